@@ -1,0 +1,1490 @@
+"""navmem: navigation with memory in a partially observable environment.
+
+A small, teachable re-implementation of the robot-navigation system of
+A. Montesanto, G. Tascini, P. Puliti and P. Baldassarri, "Navigation with
+Memory in a Partially Observable Environment". A differential-drive robot moves
+through an indoor maze of corridors, curves, three-way and four-way crossings;
+it sees through two cameras (stereo, 100x100 RGB reduced to 10x10) and feels
+walls through four contact sensors.
+
+The file reads top to bottom in the order of the data flow (Figure 1 of the
+paper):
+
+    1. Map .................. text maps of region tiles -> occupancy grid
+    2. World and robot ...... pose, differential drive, contact sensors
+    3. Stereo cameras ....... vectorised raycaster, 10x10 reduction, RGB planes
+    4. Pictures ............. top view of the map and the robot
+    5. Front ends ........... demo, render, bench, the `navmem` command line
+
+Conventions: lengths in metres [m], time in seconds [s], angles in radians
+[rad] inside the code (degrees only on the command line and in plots). The
+world frame has x to the east and y to the north; headings are measured
+counter-clockwise from the east. Every random choice comes from a
+``numpy.random.Generator`` owned by an object or passed in: a seed reproduces a
+run bit for bit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import io
+import math
+import os
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "MapSettings", "RobotSettings", "CameraSettings", "MapError", "Region", "Map",
+    "parse_map", "load_map", "bundled_maps", "TILES", "ASCII_TILES", "PALETTES",
+    "Pose", "Step", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "class_of_contact",
+    "differential_drive", "integrate_pose", "World", "RayHits", "StereoView",
+    "StereoCameras", "cast_rays", "reduce_image", "split_rgb", "top_view", "main",
+]
+
+
+class NavmemError(ValueError):
+    """A mistake a user can make: a bad option, a bad pose, a bad file."""
+
+
+def _check_range(owner: str, name: str, value, low=None, high=None, *,
+                 low_open=False, high_open=False, integer=False):
+    """Refuse ``value`` unless low <= value <= high, naming the field and the range."""
+    ok = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
+    if ok and not isinstance(value, bool) and math.isfinite(value):
+        ok = ((low is None or (value > low if low_open else value >= low))
+              and (high is None or (value < high if high_open else value <= high)))
+    else:
+        ok = False
+    if not ok:
+        lo = "(-inf" if low is None else ("(" if low_open else "[") + f"{low:g}"
+        hi = "inf)" if high is None else f"{high:g}" + (")" if high_open else "]")
+        kind = "an integer" if integer else "a number"
+        raise NavmemError(f"{owner}.{name} = {value!r} is out of range: it must be {kind} in {lo}, {hi}")
+
+
+# =============================================================================
+# 1. Map
+# =============================================================================
+# A map is a text file with one character per region tile. Every tile is the
+# same square region, "identical except for a translation or a rotation", so a
+# corridor, a curve, a three-way and a four-way crossing differ only in which
+# of their four sides are open. The compiler turns the tiles into an occupancy
+# grid of square cells: each tile is a block of cells_per_tile x cells_per_tile
+# cells, with a corridor of corridor_cells cells through its middle towards
+# each open side, and walls everywhere else.
+
+@dataclass(frozen=True)
+class MapSettings:
+    """Sizes of the compiled map (the paper gives none; these are our choices)."""
+
+    cell_size: float = 0.2
+    """Side of one occupancy-grid cell [m]. Walls are whole cells."""
+    cells_per_tile: int = 9
+    """Cells along each side of a region tile: a tile is 9 x 0.2 = 1.8 m."""
+    corridor_cells: int = 5
+    """Width of every corridor in cells (1.0 m): room for a 0.3 m robot to turn."""
+    wall_height: float = 0.5
+    """Height of the walls [m]; the cameras sit at half of it by default."""
+
+    def __post_init__(self):
+        _check_range("MapSettings", "cell_size", self.cell_size, 0.0, None, low_open=True)
+        _check_range("MapSettings", "cells_per_tile", self.cells_per_tile, 3, 64, integer=True)
+        _check_range("MapSettings", "corridor_cells", self.corridor_cells, 1,
+                     self.cells_per_tile - 2, integer=True)
+        if (self.cells_per_tile - self.corridor_cells) % 2:
+            raise NavmemError(
+                f"MapSettings.corridor_cells = {self.corridor_cells} cannot sit in the middle of "
+                f"cells_per_tile = {self.cells_per_tile}: their difference must be even")
+        _check_range("MapSettings", "wall_height", self.wall_height, 0.0, None, low_open=True)
+
+    @property
+    def tile_size(self) -> float:
+        """Side of one region tile [m]."""
+        return self.cells_per_tile * self.cell_size
+
+
+# Tile characters: kind of region and open sides (N, E, S, W).
+TILES = {
+    "─": ("corridor", "EW"), "│": ("corridor", "NS"),
+    "┌": ("curve", "ES"), "┐": ("curve", "SW"), "└": ("curve", "NE"), "┘": ("curve", "NW"),
+    "├": ("three_way", "NES"), "┤": ("three_way", "NSW"),
+    "┬": ("three_way", "ESW"), "┴": ("three_way", "NEW"),
+    "┼": ("four_way", "NESW"),
+}
+# An ASCII spelling for each tile, for editors without box-drawing characters:
+# F 7 L J look like the corners they stand for, E and 3 like the side-T's.
+ASCII_TILES = {"-": "─", "|": "│", "F": "┌", "7": "┐", "L": "└", "J": "┘",
+               "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼"}
+EMPTY_TILE = "."
+REGION_KINDS = ("corridor", "curve", "three_way", "four_way")
+_STEP = {"N": (0, -1), "E": (1, 0), "S": (0, 1), "W": (-1, 0)}   # (d column, d row) in the text
+_OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
+_SIDE_NAME = {"N": "north", "E": "east", "S": "south", "W": "west"}
+_BLOCKS = ("layout", "labels", "palettes")
+
+# Wall palettes: three colours each (base, stripe, band). Regions look alike
+# except for their palette, as the paper's regions are alike except for a
+# translation or a rotation; a map may give every region the same palette to
+# make the senses ambiguous on purpose (maps/tmaze.txt).
+PALETTES = {
+    "brick": ((178, 74, 52), (120, 40, 30), (222, 170, 140)),
+    "sand": ((222, 196, 140), (160, 130, 80), (250, 240, 210)),
+    "moss": ((92, 140, 64), (40, 80, 30), (190, 220, 150)),
+    "sky": ((96, 160, 222), (40, 90, 160), (210, 230, 250)),
+    "plum": ((130, 60, 130), (70, 20, 80), (220, 170, 220)),
+    "slate": ((90, 100, 120), (40, 45, 60), (170, 180, 200)),
+    "rust": ((190, 100, 30), (110, 50, 10), (240, 190, 120)),
+    "mint": ((140, 220, 180), (60, 150, 110), (230, 250, 240)),
+    "ochre": ((200, 150, 30), (130, 90, 10), (240, 220, 140)),
+    "teal": ((30, 140, 140), (10, 70, 80), (150, 220, 220)),
+    "rose": ((230, 130, 160), (160, 60, 90), (250, 210, 220)),
+    "olive": ((130, 130, 40), (70, 70, 10), (210, 210, 130)),
+    "navy": ((40, 50, 130), (15, 20, 70), (150, 160, 230)),
+    "coral": ((250, 120, 90), (180, 60, 40), (255, 200, 180)),
+    "lilac": ((180, 150, 230), (110, 80, 170), (235, 225, 250)),
+    "amber": ((250, 180, 40), (180, 110, 0), (255, 230, 150)),
+    "jade": ((40, 170, 100), (10, 100, 50), (170, 240, 200)),
+    "steel": ((150, 160, 170), (90, 100, 110), (220, 225, 230)),
+    "cocoa": ((110, 70, 50), (60, 35, 20), (190, 150, 120)),
+    "lemon": ((240, 230, 90), (170, 160, 30), (255, 250, 200)),
+    "stone": ((128, 128, 128), (80, 80, 80), (200, 200, 200)),
+}
+_DEFAULT_PALETTES = tuple(name for name in PALETTES if name != "stone")
+_TILE_HELP = ("tiles are " + " ".join(TILES) + " (ASCII " + " ".join(ASCII_TILES)
+              + ") and '.' for no tile")
+
+
+class MapError(NavmemError):
+    """A malformed map, located by file, line and column (both from 1)."""
+
+    def __init__(self, source: str, line: int | None, column: int | None, message: str):
+        self.source, self.line, self.column = source, line, column
+        where = source
+        if line is not None:
+            where += f", line {line}" + (f", column {column}" if column is not None else "")
+        super().__init__(f"{where}: {message}")
+
+
+@dataclass(frozen=True)
+class Region:
+    """One region tile of a map: its label, kind, place and wall palette."""
+
+    label: str
+    """The region's name in the map's labels block (the paper numbers them 1..18)."""
+    kind: str
+    """One of 'corridor', 'curve', 'three_way', 'four_way'."""
+    tile: str
+    """The box-drawing character of the tile."""
+    row: int
+    """Row of the tile in the map text, from 0 at the top."""
+    col: int
+    """Column of the tile in the map text, from 0 at the left."""
+    openings: str
+    """Open sides, a subset of 'NESW'."""
+    palette: str
+    """Name of the wall palette (a key of PALETTES)."""
+    index: int
+    """Position of the region in Map.regions (reading order)."""
+    centre: tuple
+    """Centre of the tile (x, y) [m]."""
+
+    def __repr__(self):
+        return f"Region({self.label!r}, {self.kind}, tile {self.tile!r} at row {self.row} col {self.col})"
+
+
+class Map:
+    """A compiled map: region tiles, their occupancy grid and wall palettes.
+
+    Build one with ``load_map("paper")`` or ``parse_map(text)``.
+
+    Attributes
+    ----------
+    grid : ndarray of uint8, shape (H, W)
+        1 for a wall cell, 0 for free floor; ``grid[iy, ix]`` is the cell
+        ``[ix*c, (ix+1)*c) x [iy*c, (iy+1)*c)`` with ``c = settings.cell_size``
+        and ``iy`` counted from the south (plot it with ``origin="lower"``).
+    palette_index : ndarray of int, shape (H, W)
+        Index into ``palettes`` of the palette of every cell's tile.
+    regions : tuple of Region
+        In reading order of the map text.
+    """
+
+    def __init__(self, name, source, tiles, labels, palettes, settings, positions):
+        self.name, self.source, self.settings = name, source, settings
+        self.tiles = tuple("".join(row) for row in tiles)
+        self.rows, self.cols = len(tiles), len(tiles[0])
+        n, c, s = settings.cells_per_tile, settings.corridor_cells, settings.cell_size
+        self.palettes = tuple(dict.fromkeys(list(palettes.values()) + ["stone"]))
+        self.grid = np.ones((self.rows * n, self.cols * n), dtype=np.uint8)
+        self.palette_index = np.full(self.grid.shape, self.palettes.index("stone"), dtype=np.int32)
+        self._tile_region = np.full((self.rows, self.cols), -1, dtype=np.int32)  # [ty, tx], ty from south
+        regions = []
+        w = (n - c) // 2    # wall thickness beside a corridor [cells]
+        for r, row in enumerate(tiles):
+            for q, ch in enumerate(row):
+                if ch == EMPTY_TILE:
+                    continue
+                kind, openings = TILES[ch]
+                ty = self.rows - 1 - r
+                block = np.ones((n, n), dtype=np.uint8)        # local [iy, ix], iy from south
+                block[w:w + c, w:w + c] = 0
+                if "N" in openings: block[w + c:, w:w + c] = 0
+                if "S" in openings: block[:w, w:w + c] = 0
+                if "E" in openings: block[w:w + c, w + c:] = 0
+                if "W" in openings: block[w:w + c, :w] = 0
+                self.grid[ty * n:(ty + 1) * n, q * n:(q + 1) * n] = block
+                label = labels[r][q]
+                self.palette_index[ty * n:(ty + 1) * n, q * n:(q + 1) * n] = self.palettes.index(palettes[label])
+                self._tile_region[ty, q] = len(regions)
+                centre = ((q + 0.5) * n * s, (ty + 0.5) * n * s)
+                regions.append(Region(label, kind, ch, r, q, openings, palettes[label], len(regions), centre))
+        self.regions = tuple(regions)
+        self._by_label = {reg.label: reg for reg in regions}
+        self.positions = positions        # (row, col) -> (line, column) of the tile in the text
+
+    # -- sizes and lookups ---------------------------------------------------
+    @property
+    def width(self) -> float:
+        """Extent of the map along x [m]."""
+        return self.grid.shape[1] * self.settings.cell_size
+
+    @property
+    def height(self) -> float:
+        """Extent of the map along y [m]."""
+        return self.grid.shape[0] * self.settings.cell_size
+
+    @property
+    def labels(self) -> tuple:
+        """Region labels in reading order."""
+        return tuple(reg.label for reg in self.regions)
+
+    def region(self, label) -> Region:
+        """The region with this label (``str`` or ``int``)."""
+        try:
+            return self._by_label[str(label)]
+        except KeyError:
+            raise NavmemError(f"map {self.name!r} has no region {str(label)!r}; its labels are "
+                              + ", ".join(sorted(self.labels, key=_natural))) from None
+
+    def region_at(self, x: float, y: float) -> Region | None:
+        """The region whose tile contains the point (x, y) [m], or None off the regions."""
+        ts = self.settings.tile_size
+        tx, ty = math.floor(x / ts), math.floor(y / ts)
+        if 0 <= tx < self.cols and 0 <= ty < self.rows:
+            k = self._tile_region[ty, tx]
+            return self.regions[k] if k >= 0 else None
+        return None
+
+    def is_wall(self, x: float, y: float) -> bool:
+        """True where the point (x, y) [m] is inside a wall cell or off the map."""
+        c = self.settings.cell_size
+        ix, iy = math.floor(x / c), math.floor(y / c)
+        if 0 <= iy < self.grid.shape[0] and 0 <= ix < self.grid.shape[1]:
+            return bool(self.grid[iy, ix])
+        return True
+
+    def neighbours(self, region) -> dict:
+        """The regions next to ``region`` through its open sides: {'N': Region, ...}."""
+        reg = region if isinstance(region, Region) else self.region(region)
+        out = {}
+        for side in reg.openings:
+            dq, dr = _STEP[side]
+            ty = self.rows - 1 - (reg.row + dr)
+            out[side] = self.regions[self._tile_region[ty, reg.col + dq]]
+        return out
+
+    def region_graph(self) -> dict:
+        """Adjacency of the regions: {label: [neighbour labels]} (a priori route knowledge)."""
+        return {reg.label: [n.label for n in self.neighbours(reg).values()] for reg in self.regions}
+
+    def route(self, start, goal) -> list:
+        """Shortest list of region labels from ``start`` to ``goal`` (breadth first)."""
+        start, goal = self.region(start).label, self.region(goal).label
+        graph, came, frontier = self.region_graph(), {start: None}, [start]
+        while frontier and goal not in came:
+            nxt = []
+            for lab in frontier:
+                for nb in graph[lab]:
+                    if nb not in came:
+                        came[nb] = lab
+                        nxt.append(nb)
+            frontier = nxt
+        if goal not in came:
+            raise NavmemError(f"map {self.name!r}: region {goal} cannot be reached from region {start}")
+        path = [goal]
+        while came[path[-1]] is not None:
+            path.append(came[path[-1]])
+        return path[::-1]
+
+    def door(self, a, b) -> tuple:
+        """Middle point (x, y) [m] of the open side shared by neighbouring regions a and b."""
+        ra, rb = self.region(a), self.region(b)
+        return ((ra.centre[0] + rb.centre[0]) / 2, (ra.centre[1] + rb.centre[1]) / 2)
+
+    def count(self) -> dict:
+        """Number of regions of each kind."""
+        return {kind: sum(r.kind == kind for r in self.regions) for kind in REGION_KINDS}
+
+    def text(self) -> str:
+        """The layout in box-drawing characters, one row per line."""
+        return "\n".join(self.tiles)
+
+    def __repr__(self):
+        kinds = ", ".join(f"{n} {k}" for k, n in self.count().items() if n)
+        return (f"Map({self.name!r}, {self.cols}x{self.rows} tiles of {self.settings.tile_size:g} m, "
+                f"{len(self.regions)} regions: {kinds})")
+
+    def _repr_png_(self):
+        return _png_bytes(top_view(self))
+
+
+def _natural(label: str):
+    """Sort key that puts '2' before '10'."""
+    return (0, int(label), "") if label.isdigit() else (1, 0, label)
+
+
+def _strip_comment(line: str) -> str:
+    return line.split("#", 1)[0].rstrip()
+
+
+def parse_map(text, name: str = "map", source: str | None = None,
+              settings: MapSettings | None = None) -> Map:
+    """Compile the text of a map into a Map.
+
+    The format, one block after another (``#`` starts a comment)::
+
+        layout:          # optional header: the tiles, one character each
+        F-7              # (box-drawing ─ │ ┌ ┐ └ ┘ ├ ┤ ┬ ┴ ┼ or their ASCII
+        |.|              #  spelling - | F 7 L J E 3 T ^ +; '.' is no tile)
+        L-J
+        labels:          # optional: one label per tile, '.' for no tile
+        1 2 3
+        8 . 4
+        7 6 5
+        palettes:        # optional: LABEL PALETTE, or '*' PALETTE for all
+        * stone
+        2 brick
+
+    Without a labels block the regions are numbered 1, 2, ... in reading
+    order; without palettes every region gets its own. Raises MapError,
+    naming the line and column, for anything malformed.
+    """
+    source = source or f"<{name}>"
+    settings = settings or MapSettings()
+    if isinstance(text, (bytes, bytearray)):
+        text = _decode_map(bytes(text), source)
+    blocks = {b: [] for b in _BLOCKS}
+    current = "layout"
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = _strip_comment(raw)
+        if not line.strip():
+            continue
+        head = line.strip()
+        if head.endswith(":") and head[:-1].strip().isidentifier():
+            block = head[:-1].strip().lower()
+            if block not in _BLOCKS:
+                raise MapError(source, number, raw.index(head) + 1,
+                               f"unknown block {head!r}; the blocks are "
+                               + ", ".join(b + ":" for b in _BLOCKS))
+            if blocks[block] or (block == "layout" and any(blocks.values())):
+                raise MapError(source, number, raw.index(head) + 1, f"block {head!r} appears twice")
+            current = block
+            blocks[block].append((number, None, None))     # header marker
+            continue
+        start = len(line) - len(line.lstrip())
+        blocks[current].append((number, start, line.strip()))
+    tiles, positions = _parse_layout(blocks["layout"], source)
+    labels = _parse_labels(blocks["labels"], tiles, positions, source)
+    palettes = _parse_palettes(blocks["palettes"], tiles, labels, source)
+    _check_joins(tiles, positions, source)
+    return Map(name, source, tiles, labels, palettes, settings, positions)
+
+
+def _decode_map(data: bytes, source: str) -> str:
+    if b"\x00" in data:
+        raise MapError(source, None, None, f"this is binary data (a NUL byte at offset {data.index(0)}), "
+                       "not a text map")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = data[:err.start].count(b"\n") + 1
+        column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
+        raise MapError(source, line, column, f"byte 0x{data[err.start]:02x} is not UTF-8 text; "
+                       "save the map as UTF-8 (or use the ASCII tile spellings)") from None
+
+
+def _parse_layout(rows, source):
+    rows = [r for r in rows if r[1] is not None]
+    if not rows:
+        raise MapError(source, None, None, "the map has no tiles; write at least one row of "
+                       "tiles, e.g. 'F-7' / '|.|' / 'L-J' (" + _TILE_HELP + ")")
+    tiles, positions = [], {}
+    first_number, _, first = rows[0]
+    for r, (number, start, line) in enumerate(rows):
+        row = []
+        for q, ch in enumerate(line):
+            tile = ASCII_TILES.get(ch, ch)
+            if tile not in TILES and tile != EMPTY_TILE:
+                shown = "a space" if ch == " " else f"{ch!r} (U+{ord(ch):04X})"
+                raise MapError(source, number, start + q + 1, f"found {shown}; " + _TILE_HELP)
+            row.append(tile)
+            positions[(r, q)] = (number, start + q + 1)
+        if len(row) != len(first):
+            raise MapError(source, number, start + min(len(row), len(first)) + 1,
+                           f"this row has {len(row)} tiles but the first row (line {first_number}) has "
+                           f"{len(first)}: every row needs the same number of tiles (pad with '.')")
+        tiles.append(row)
+    if all(t == EMPTY_TILE for row in tiles for t in row):
+        raise MapError(source, first_number, None, "the layout has only empty tiles ('.'); "
+                       "a map needs at least one region tile")
+    return tiles, positions
+
+
+def _parse_labels(rows, tiles, positions, source):
+    body = [r for r in rows if r[1] is not None]
+    if not rows:      # no labels block: number the regions in reading order
+        count, labels = 0, []
+        for row in tiles:
+            out = []
+            for t in row:
+                if t != EMPTY_TILE:
+                    count += 1
+                out.append(str(count) if t != EMPTY_TILE else None)
+            labels.append(out)
+        return labels
+    header = rows[0][0]
+    if len(body) != len(tiles):
+        where = body[-1][0] if body else header
+        raise MapError(source, where, None, f"the labels block has {len(body)} rows but the layout has "
+                       f"{len(tiles)}: give one row of labels per row of tiles ('.' for no tile)")
+    labels, seen = [], {}
+    for r, (number, start, line) in enumerate(body):
+        tokens = _tokens(line, start)
+        if len(tokens) != len(tiles[r]):
+            raise MapError(source, number, tokens[-1][1] if tokens else None,
+                           f"this row of labels has {len(tokens)} entries but row {r + 1} of the layout "
+                           f"has {len(tiles[r])} tiles: one label per tile, '.' for no tile")
+        out = []
+        for q, (tok, col) in enumerate(tokens):
+            tile = tiles[r][q]
+            tl, tc = positions[(r, q)]
+            if tile == EMPTY_TILE and tok != EMPTY_TILE:
+                raise MapError(source, number, col, f"label {tok!r} is given for an empty tile "
+                               f"('.' at line {tl}, column {tc}); write '.' here")
+            if tile != EMPTY_TILE and tok == EMPTY_TILE:
+                raise MapError(source, number, col, f"the tile {tile!r} at line {tl}, column {tc} has no "
+                               "label; write its label here instead of '.'")
+            if tok != EMPTY_TILE:
+                if tok in seen:
+                    raise MapError(source, number, col, f"label {tok!r} is given twice: first at line "
+                                   f"{seen[tok][0]}, column {seen[tok][1]}; every region needs its own label")
+                seen[tok] = (number, col)
+            out.append(tok if tok != EMPTY_TILE else None)
+        labels.append(out)
+    return labels
+
+
+def _parse_palettes(rows, tiles, labels, source):
+    order = [lab for row in labels for lab in row if lab is not None]
+    palettes = {lab: _DEFAULT_PALETTES[k % len(_DEFAULT_PALETTES)] for k, lab in enumerate(order)}
+    for number, start, line in (r for r in rows if r[1] is not None):
+        tokens = _tokens(line, start)
+        if len(tokens) != 2:
+            raise MapError(source, number, start + 1, f"expected 'LABEL PALETTE' (or '* PALETTE'), "
+                           f"found {len(tokens)} words")
+        (label, lcol), (palette, pcol) = tokens
+        if palette not in PALETTES:
+            raise MapError(source, number, pcol, f"unknown palette {palette!r}; the palettes are "
+                           + ", ".join(PALETTES))
+        if label == "*":
+            palettes = dict.fromkeys(palettes, palette)
+        elif label in palettes:
+            palettes[label] = palette
+        else:
+            raise MapError(source, number, lcol, f"no region is labelled {label!r}; the labels are "
+                           + ", ".join(order))
+    return palettes
+
+
+def _tokens(line, start):
+    """Split on whitespace, keeping the 1-based column of every token."""
+    out, q = [], 0
+    for tok in line.split():
+        q = line.index(tok, q)
+        out.append((tok, start + q + 1))
+        q += len(tok)
+    return out
+
+
+def _check_joins(tiles, positions, source):
+    """Every open side must meet an open side of the neighbouring tile."""
+    rows, cols = len(tiles), len(tiles[0])
+    for r in range(rows):
+        for q in range(cols):
+            tile = tiles[r][q]
+            if tile == EMPTY_TILE:
+                continue
+            line, col = positions[(r, q)]
+            for side in TILES[tile][1]:      # a closed side facing an open one is found from the open one
+                dq, dr = _STEP[side]
+                rr, qq = r + dr, q + dq
+                if not (0 <= rr < rows and 0 <= qq < cols):
+                    raise MapError(source, line, col, f"{tile!r} opens to the {_SIDE_NAME[side]}, off the "
+                                   "edge of the map; close that side or add a tile beyond it")
+                other, back = tiles[rr][qq], _OPPOSITE[side]
+                if other == EMPTY_TILE or back not in TILES[other][1]:
+                    ol, oc = positions[(rr, qq)]
+                    fits = " ".join(t for t, (_, o) in TILES.items() if back in o)
+                    raise MapError(source, line, col,
+                                   f"{tile!r} opens to the {_SIDE_NAME[side]} but its neighbour {other!r} "
+                                   f"(line {ol}, column {oc}) is closed towards it; a tile there that opens "
+                                   f"to the {_SIDE_NAME[back]} is one of {fits}")
+
+
+def _bundled_dir(package: str, folder: str) -> Path:
+    """The folder of bundled files: beside navmem.py in a checkout, else the installed package."""
+    here = Path(__file__).resolve().with_name(folder)
+    if (here / "__init__.py").exists():
+        return here
+    mod = importlib.import_module(package)
+    return Path(next(iter(mod.__path__)))
+
+
+def bundled_maps() -> dict:
+    """The maps that come with navmem: {name: path}."""
+    folder = _bundled_dir("navmem_maps", "maps")
+    return {p.stem: p for p in sorted(folder.glob("*.txt"))}
+
+
+def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
+    """Load a bundled map by name (``"paper"``) or any map file by path."""
+    text = str(name_or_path)
+    maps = bundled_maps()
+    if text in maps and not os.path.sep in text:
+        path = maps[text]
+    else:
+        path = Path(text).expanduser()
+        if not path.exists():
+            raise NavmemError(f"no map {text!r}: not a bundled map (" + ", ".join(maps)
+                              + ") and no such file")
+        if path.is_dir():
+            raise NavmemError(f"{text!r} is a folder, not a map file")
+    return parse_map(path.read_bytes(), name=path.stem, source=str(path), settings=settings)
+
+
+# =============================================================================
+# 2. World and robot
+# =============================================================================
+# The robot is a disk with two driven wheels (a "differential guide, like a
+# cart tank"). Each step it is given a pair of wheel speeds, turns them into a
+# linear and an angular velocity, and moves along that arc for one time step,
+# stopping short of any wall. Four contact sensors say which sides touch a wall.
+
+class Pose(NamedTuple):
+    """Where the robot is: x, y [m] and heading theta [rad], CCW from the east."""
+
+    x: float
+    y: float
+    theta: float
+
+
+# Discrete action set: name -> (left wheel, right wheel) speed [m/s].
+# With the default wheel base (0.25 m) and time step (0.1 s): forward moves
+# 3 cm a step; a curve moves 2.25 cm and turns 3.4 degrees; a spin turns
+# 6.9 degrees in place (13 spins make a quarter turn); back moves 1.5 cm.
+ACTIONS = {
+    "forward": (0.30, 0.30),
+    "curve_left": (0.15, 0.30),
+    "curve_right": (0.30, 0.15),
+    "spin_left": (-0.15, 0.15),
+    "spin_right": (0.15, -0.15),
+    "back": (-0.15, -0.15),
+}
+ACTION_NAMES = tuple(ACTIONS)
+
+# Class of contact: the four binary contact sensors synthesised into one value
+# 5..10, as in the paper (which does not give its mapping; this is ours).
+CONTACT_CLASSES = {5: "none", 6: "front", 7: "left", 8: "right", 9: "back", 10: "two or more"}
+
+
+def class_of_contact(front: bool, back: bool, left: bool, right: bool) -> int:
+    """5 no contact, 6 front, 7 left, 8 right, 9 back, 10 two or more sensors."""
+    n = front + back + left + right
+    if n == 0:
+        return 5
+    if n > 1:
+        return 10
+    return 6 if front else 7 if left else 8 if right else 9
+
+
+@dataclass(frozen=True)
+class RobotSettings:
+    """The robot's body and its clock (the paper gives none; these are our choices)."""
+
+    radius: float = 0.15
+    """Radius of the disk-shaped body [m]: 0.3 m across, in a 1.0 m corridor."""
+    wheel_base: float = 0.25
+    """Distance between the two wheels [m]; sets how fast a speed difference turns."""
+    dt: float = 0.1
+    """Time step [s]; the largest move of a step must stay below half a cell."""
+    contact_margin: float = 0.01
+    """A contact sensor fires when a wall is closer than this to the body [m]."""
+
+    def __post_init__(self):
+        _check_range("RobotSettings", "radius", self.radius, 0.0, None, low_open=True)
+        _check_range("RobotSettings", "wheel_base", self.wheel_base, 0.0, None, low_open=True)
+        _check_range("RobotSettings", "dt", self.dt, 0.0, 1.0, low_open=True)
+        _check_range("RobotSettings", "contact_margin", self.contact_margin, 0.0, self.radius, low_open=True)
+
+
+def differential_drive(v_left: float, v_right: float, wheel_base: float) -> tuple:
+    """Wheel speeds [m/s] -> (linear velocity v [m/s], angular velocity omega [rad/s]).
+
+    v = (v_left + v_right) / 2,   omega = (v_right - v_left) / wheel_base
+    """
+    return (v_left + v_right) / 2.0, (v_right - v_left) / wheel_base
+
+
+def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
+    """Move along the arc of constant v [m/s] and omega [rad/s] for dt [s] (exactly)."""
+    x, y, th = pose
+    if abs(omega) < 1e-12:
+        return Pose(x + v * dt * math.cos(th), y + v * dt * math.sin(th), th)
+    th2 = th + omega * dt
+    r = v / omega
+    return Pose(x + r * (math.sin(th2) - math.sin(th)), y - r * (math.cos(th2) - math.cos(th)),
+                _wrap(th2))
+
+
+def _wrap(a: float) -> float:
+    """Angle in [-pi, pi) [rad]."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Step(NamedTuple):
+    """What one step did and what the robot felt afterwards."""
+
+    pose: Pose
+    rotation: float
+    """Heading change of the step [rad] (positive = to the left); the turned-angle memory sums it."""
+    distance: float
+    """Distance the centre moved [m]."""
+    blocked: bool
+    """True when a wall stopped the move short."""
+    contacts: tuple
+    """Contact sensors (front, back, left, right), each True or False."""
+    class_of_contact: int
+    """5 none, 6 front, 7 left, 8 right, 9 back, 10 two or more (see CONTACT_CLASSES)."""
+
+
+class World:
+    """A map, a robot on it and its sensors.
+
+    >>> world = World(load_map("loop"), seed=0)
+    >>> step = world.step("forward")       # or an index into ACTION_NAMES
+
+    The robot never enters a wall: a move that would touch one stops at it
+    (the wheels slip), while turning, which never hits anything, still happens.
+
+    Parameters
+    ----------
+    map : Map or str
+        A compiled map or the name/path of one.
+    seed : int, optional
+        Seeds the world's own random generator (random start poses).
+    pose : Pose or (x, y, theta), optional
+        The start pose; by default a random free pose.
+    """
+
+    def __init__(self, map, robot: RobotSettings | None = None, camera: "CameraSettings | None" = None,
+                 seed=None, pose=None):
+        self.map = map if isinstance(map, Map) else load_map(map)
+        self.robot = robot or RobotSettings()
+        self.rng = np.random.default_rng(seed)
+        ms = self.map.settings
+        if 2 * self.robot.radius >= ms.corridor_cells * ms.cell_size:
+            raise NavmemError(f"RobotSettings.radius = {self.robot.radius} m does not fit the corridors "
+                              f"({ms.corridor_cells * ms.cell_size:g} m wide): it must be below "
+                              f"{ms.corridor_cells * ms.cell_size / 2:g} m")
+        fastest = max(max(abs(a), abs(b)) for a, b in ACTIONS.values())
+        if fastest * self.robot.dt >= ms.cell_size / 2:
+            raise NavmemError(f"RobotSettings.dt = {self.robot.dt} s lets the robot move "
+                              f"{fastest * self.robot.dt:g} m in a step: it must move less than half a "
+                              f"cell ({ms.cell_size / 2:g} m), so dt < {ms.cell_size / 2 / fastest:g}")
+        self._rows = [bytes(row) for row in self.map.grid]      # pure-Python lookups are fastest here
+        self._cell = ms.cell_size
+        self._moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
+        self._cameras = None
+        self._camera_settings = camera
+        self.pose = None
+        self.reset(pose)
+
+    # -- poses -----------------------------------------------------------
+    def is_free(self, x: float, y: float) -> bool:
+        """True where the robot's disk centred at (x, y) [m] touches no wall."""
+        return self._clear(x, y, self.robot.radius)
+
+    def _clear(self, x, y, r):
+        c, rows = self._cell, self._rows
+        r2 = r * r
+        for iy in range(math.floor((y - r) / c), math.floor((y + r) / c) + 1):
+            if iy < 0 or iy >= len(rows):
+                return False
+            row = rows[iy]
+            y0, y1 = iy * c, (iy + 1) * c
+            dy = y0 - y if y < y0 else (y - y1 if y > y1 else 0.0)
+            for ix in range(math.floor((x - r) / c), math.floor((x + r) / c) + 1):
+                if ix < 0 or ix >= len(row):
+                    return False
+                if row[ix]:
+                    x0, x1 = ix * c, (ix + 1) * c
+                    dx = x0 - x if x < x0 else (x - x1 if x > x1 else 0.0)
+                    if dx * dx + dy * dy < r2:
+                        return False
+        return True
+
+    def random_pose(self, region=None, rng=None) -> Pose:
+        """A uniformly random free pose, anywhere or in the given region."""
+        rng = self.rng if rng is None else rng
+        ts = self.map.settings.tile_size
+        for _ in range(10000):
+            reg = (self.map.region(region) if region is not None
+                   else self.map.regions[rng.integers(len(self.map.regions))])
+            x = (reg.col + rng.random()) * ts
+            y = (self.map.rows - 1 - reg.row + rng.random()) * ts
+            if self.is_free(x, y):
+                return Pose(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+        raise NavmemError("found no free pose in 10000 tries: the robot is too large for the map")
+
+    def reset(self, pose=None, region=None) -> Pose:
+        """Put the robot at ``pose`` (x, y, theta) or at a random free pose (in ``region``)."""
+        if pose is None:
+            pose = self.random_pose(region)
+        else:
+            x, y, th = (float(v) for v in pose)
+            if not all(map(math.isfinite, (x, y, th))):
+                raise NavmemError(f"pose {tuple(pose)} is not finite")
+            if not self.is_free(x, y):
+                raise NavmemError(
+                    f"pose ({x:g}, {y:g}) is inside a wall or closer than the robot's radius "
+                    f"({self.robot.radius:g} m) to one; free poses are on the corridors, e.g. a region "
+                    f"centre such as {self.map.regions[0].centre[0]:g}, {self.map.regions[0].centre[1]:g} "
+                    f"(the map spans {self.map.width:g} x {self.map.height:g} m)")
+            pose = Pose(x, y, _wrap(th))
+        self.pose = pose
+        return pose
+
+    # -- the step ------------------------------------------------------------
+    def action_index(self, action) -> int:
+        """Index of an action given by name or index."""
+        if isinstance(action, str):
+            try:
+                return ACTION_NAMES.index(action)
+            except ValueError:
+                raise NavmemError(f"unknown action {action!r}; the actions are "
+                                  + ", ".join(ACTION_NAMES)) from None
+        if isinstance(action, (int, np.integer)) and not isinstance(action, bool) \
+                and 0 <= action < len(ACTION_NAMES):
+            return int(action)
+        raise NavmemError(f"action {action!r} is not an action name ({', '.join(ACTION_NAMES)}) "
+                          f"nor an index 0..{len(ACTION_NAMES) - 1}")
+
+    def step(self, action) -> Step:
+        """Drive one time step with the named wheel-speed pair; never enters a wall."""
+        v, omega = self._moves[self.action_index(action)]
+        dt, r = self.robot.dt, self.robot.radius
+        start = self.pose
+        end = integrate_pose(start, v, omega, dt)
+        blocked = not self._clear(end.x, end.y, r)
+        if blocked:
+            # Bisect the fraction of the arc that stays clear (start is clear).
+            lo, hi = 0.0, 1.0
+            for _ in range(10):
+                mid = (lo + hi) / 2
+                p = integrate_pose(start, v, omega, dt * mid)
+                if self._clear(p.x, p.y, r):
+                    lo = mid
+                else:
+                    hi = mid
+            p = integrate_pose(start, v, omega, dt * lo)
+            end = Pose(p.x, p.y, _wrap(start.theta + omega * dt))
+        self.pose = end
+        contacts = self.contacts()
+        return Step(end, omega * dt, math.hypot(end.x - start.x, end.y - start.y), blocked,
+                    contacts, class_of_contact(*contacts))
+
+    def contacts(self) -> tuple:
+        """Contact sensors (front, back, left, right): a wall within contact_margin of that side.
+
+        Each sensor covers a quarter of the body: front within 45 degrees of
+        the heading, left and right the side quarters, back the rest.
+        """
+        x, y, th = self.pose
+        reach = self.robot.radius + self.robot.contact_margin
+        c, rows = self._cell, self._rows
+        front = back = left = right = False
+        for iy in range(math.floor((y - reach) / c), math.floor((y + reach) / c) + 1):
+            for ix in range(math.floor((x - reach) / c), math.floor((x + reach) / c) + 1):
+                if 0 <= iy < len(rows) and 0 <= ix < len(rows[iy]) and not rows[iy][ix]:
+                    continue
+                px = min(max(x, ix * c), (ix + 1) * c)        # nearest point of the cell
+                py = min(max(y, iy * c), (iy + 1) * c)
+                if (px - x) ** 2 + (py - y) ** 2 >= reach * reach:
+                    continue
+                b = _wrap(math.atan2(py - y, px - x) - th)
+                if abs(b) <= math.pi / 4:
+                    front = True
+                elif abs(b) >= 3 * math.pi / 4:
+                    back = True
+                elif b > 0:
+                    left = True
+                else:
+                    right = True
+        return (front, back, left, right)
+
+    @property
+    def class_of_contact(self) -> int:
+        """The paper's class of contact (5..10) of the current pose."""
+        return class_of_contact(*self.contacts())
+
+    @property
+    def region(self) -> Region | None:
+        """The true region (ground truth) of the current pose."""
+        return self.map.region_at(self.pose.x, self.pose.y)
+
+    # -- seeing ----------------------------------------------------------------
+    @property
+    def cameras(self) -> "StereoCameras":
+        """The robot's stereo cameras (built on first use)."""
+        if self._cameras is None:
+            self._cameras = StereoCameras(self.map, self._camera_settings)
+        return self._cameras
+
+    def see(self) -> "StereoView":
+        """Both camera images (100x100 RGB) and their depth per column, at the current pose."""
+        return self.cameras.render(self.pose)
+
+    def __repr__(self):
+        reg = self.region
+        x, y, th = self.pose
+        return (f"World({self.map.name!r}, pose=({x:.2f} m, {y:.2f} m, {math.degrees(th):.1f} deg), "
+                f"region={reg.label if reg else None!r}, contact={self.class_of_contact})")
+
+    def _repr_png_(self):
+        return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings))
+
+
+# =============================================================================
+# 3. Stereo cameras
+# =============================================================================
+# Two parallel pinhole cameras a baseline apart, looking along the heading.
+# A raycaster (as in the old first-person games) finds for every image column
+# the first wall cell along the ray; the wall's height on screen follows from
+# its perpendicular distance, so straight walls look straight (no fisheye).
+
+@dataclass(frozen=True)
+class CameraSettings:
+    """The stereo cameras (the paper says only "very close to each other")."""
+
+    width: int = 100
+    """Image width [px], as in the paper."""
+    height: int = 100
+    """Image height [px], as in the paper."""
+    fov: float = math.radians(60.0)
+    """Horizontal field of view [rad] (60 degrees)."""
+    baseline: float = 0.1
+    """Distance between the two cameras [m]: 17 px of disparity at 0.5 m, 3 px at 3 m."""
+    camera_height: float = 0.25
+    """Height of the cameras above the floor [m] (half the walls: floor and ceiling alike)."""
+    reduced: int = 10
+    """Side of the reduced image [px]: the paper's 10x10 bitmap."""
+
+    def __post_init__(self):
+        _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
+        _check_range("CameraSettings", "height", self.height, 4, 4096, integer=True)
+        _check_range("CameraSettings", "fov", self.fov, 0.0, math.pi, low_open=True, high_open=True)
+        _check_range("CameraSettings", "baseline", self.baseline, 0.0, None)
+        _check_range("CameraSettings", "camera_height", self.camera_height, 0.0, None, low_open=True)
+        _check_range("CameraSettings", "reduced", self.reduced, 1, min(self.width, self.height), integer=True)
+
+    @property
+    def focal_px(self) -> float:
+        """Focal length in pixels: (width / 2) / tan(fov / 2)."""
+        return self.width / 2 / math.tan(self.fov / 2)
+
+
+class RayHits(NamedTuple):
+    """First wall hit along each ray."""
+
+    distance: np.ndarray
+    """Ray parameter t at the hit [m]: with direction vectors whose component along
+    the heading is 1, it is the perpendicular (not fisheye) distance."""
+    ix: np.ndarray
+    """Column of the wall cell hit."""
+    iy: np.ndarray
+    """Row of the wall cell hit (from the south)."""
+    side: np.ndarray
+    """0 where the ray hit a face facing east/west (crossing x = const), 1 for north/south."""
+    u: np.ndarray
+    """Position of the hit along the wall face [m] (y on side 0, x on side 1)."""
+
+
+def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
+    """Cast rays from (ox, oy) [m] along (dx, dy) over an occupancy grid.
+
+    Vectorised over rays: the crossings of every ray with the vertical grid
+    lines x = k*cell, and with the horizontal ones y = k*cell, are computed
+    as (rays x crossings) arrays, a chunk of crossings at a time; the first
+    crossing with a wall cell behind it, in either family, is the hit. The
+    map's outer ring is wall, so every crossing before the hit lies on the
+    grid (later ones may not, and do not matter).
+    """
+    dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
+    ox = np.broadcast_to(np.asarray(ox, float), dx.shape)
+    oy = np.broadcast_to(np.asarray(oy, float), dx.shape)
+    h, w = grid.shape
+    n = dx.size
+    flat = np.ascontiguousarray(grid, dtype=np.uint8).ravel()
+    # Both families at once: first every ray against x-lines, then against y-lines;
+    # "a" is the coordinate across the lines, "b" the one along them.
+    t, a, b = _first_wall(flat, cell, np.concatenate([ox, oy]), np.concatenate([oy, ox]),
+                          np.concatenate([dx, dy]), np.concatenate([dy, dx]),
+                          np.repeat([1, w], n), np.repeat([w, 1], n), max(w, h) + 1)
+    side = (t[n:] < t[:n]).astype(np.int8)        # 1: the y-line crossing came first
+    on_y = side == 1
+    dist = np.where(on_y, t[n:], t[:n])
+    ix = np.where(on_y, b[n:], a[:n])
+    iy = np.where(on_y, a[n:], b[:n])
+    u = np.where(on_y, ox + dist * dx, oy + dist * dy)
+    return RayHits(dist, ix, iy, side, u)
+
+
+def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, n, chunks=(12,)):
+    """For every ray, the first crossing of a line a = k*cell with a wall cell behind it.
+
+    Returns its ray parameter t and the cell's indices across (a) and along (b)
+    the lines; the flat index of cell (a, b) is a*stride_a + b*stride_b. The
+    crossings are searched in two chunks: most rays end within the first.
+    """
+    ahead = da > 0
+    da = np.where(da == 0, 1e-12, da)            # parallel to the lines: the crossings are far away
+    inv = 1.0 / da
+    line0 = np.floor(oa / cell) + ahead          # the first line crossed
+    t0 = (line0 * cell - oa) * inv               # its distance along the ray (>= 0)
+    dt = cell * np.abs(inv)                      # distance between crossings
+    a0 = (line0 - 1 + ahead).astype(np.intp)     # the cell behind the first line
+    step = np.where(ahead, 1, -1)
+    b0 = (ob + t0 * db) / cell                   # b of crossing j is b0 + db_j * j [cells]
+    db_j = dt * db / cell
+    # Per ray, as columns: flat index of crossing j = i0 + di*j + floor(b0 + db_j*j)*stride_b.
+    cols = [c[:, None] for c in (a0 * stride_a, step * stride_a, b0, db_j, stride_b)]
+    hit_j = np.full(da.shape, n - 1)
+    todo = np.arange(da.size)
+    first, bounds = 0, list(chunks) + [n]
+    for size in bounds:
+        j = np.arange(first, min(first + size, n))
+        i0, di, B0, DB, SB = cols
+        idx = i0 + di * j + (B0 + DB * j).astype(np.intp) * SB         # b >= 0 while on the grid
+        wall = np.take(flat, idx, mode="clip")
+        k = wall.argmax(axis=1)
+        found = wall[np.arange(todo.size), k] != 0
+        hit_j[todo[found]] = first + k[found]
+        first += size
+        if found.all() or first >= n:
+            break
+        todo = todo[~found]
+        cols = [c[~found] for c in cols]
+    t = t0 + dt * hit_j
+    return t, a0 + step * hit_j, (b0 + db_j * hit_j).astype(np.intp)
+
+
+class StereoView(NamedTuple):
+    """What the two cameras saw."""
+
+    left: np.ndarray
+    """Left camera image, (height, width, 3) uint8."""
+    right: np.ndarray
+    """Right camera image, (height, width, 3) uint8."""
+    depth_left: np.ndarray
+    """Perpendicular distance to the wall in every column of the left image [m]."""
+    depth_right: np.ndarray
+    """Perpendicular distance to the wall in every column of the right image [m]."""
+
+
+TEXTURE_SIZE = (32, 128)   # texels (rows, columns) of a wall texture; it spans one tile along a wall
+
+
+def wall_texture(palette: str, side: int = 0) -> np.ndarray:
+    """The texture of a palette's walls, (32, 128, 3) uint8; side 1 is shaded darker.
+
+    Irregular vertical stripes and fine noise give stereo matching something
+    to match; a band near the floor gives the walls a skirting.
+    """
+    base, stripe, band = (np.array(c, float) for c in PALETTES[palette])
+    th, tw = TEXTURE_SIZE
+    rng = np.random.default_rng(list(PALETTES).index(palette) + 1)  # the same texture every run
+    img = np.empty((th, tw, 3))
+    img[:] = base
+    col = 0
+    while col < tw:
+        gap, width = rng.integers(3, 14), rng.integers(2, 7)
+        img[:, col + gap:col + gap + width] = stripe if rng.random() < 0.6 else band
+        col += gap + width
+    img[: th // 6] = band * 0.8                    # skirting (row 0 is the floor end)
+    img += rng.normal(0, 12, size=(th, tw, 1))
+    if side:
+        img *= 0.78
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+class StereoCameras:
+    """Two parallel cameras a baseline apart on the robot, and their renderer.
+
+    ``render(pose)`` returns a StereoView: both 100x100 RGB images and the
+    depth of every column (the ground truth a stereo matcher is tested on).
+    The left camera sits baseline/2 to the left of the robot's centre, the
+    right one baseline/2 to the right; both look along the heading.
+    """
+
+    def __init__(self, map: Map, settings: CameraSettings | None = None):
+        self.map = map
+        self.settings = s = settings or CameraSettings()
+        th, tw = TEXTURE_SIZE
+        # One colour table: all wall textures (palette x side), then the floor
+        # or ceiling colour of every image row; each pixel is an index into it.
+        textures = np.stack([np.stack([wall_texture(p, side) for side in (0, 1)]) for p in map.palettes])
+        slope = (s.height / 2 - (np.arange(s.height) + 0.5)) / s.focal_px   # up-slope of each row
+        dist = s.camera_height / np.maximum(np.abs(slope), 1e-9)           # floor/ceiling distance [m]
+        shade = np.clip(1.2 / (1.0 + 0.35 * dist), 0.25, 1.0)[:, None]
+        # Below the horizon a pixel off the wall sees the floor, above it the
+        # ceiling (the cameras are lower than the walls are high).
+        sky = np.where(slope[:, None] < 0, [[92, 84, 76.0]], [[200, 205, 215.0]]) * shade
+        colours = np.concatenate([textures.reshape(-1, 3), np.clip(sky, 0, 255).astype(np.uint8)])
+        self._table = colours.view(np.dtype((np.void, 3))).ravel()        # take() copies 3 bytes a pixel
+        self._sky = (textures.shape[0] * 2 * th * tw + np.arange(s.height, dtype=np.int32))[:, None]
+        self._slope = slope.astype(np.float32)[:, None]
+        self._texel_per_m = np.float32(th / map.settings.wall_height)
+        cx = ((np.arange(s.width) + 0.5) / s.width * 2 - 1) * math.tan(s.fov / 2)
+        self._cx = np.concatenate([cx, cx])                                 # both cameras at once
+        self._side = np.repeat([-s.baseline / 2, s.baseline / 2], s.width)  # left camera, then right
+
+    def rays(self, pose):
+        """Origins and directions of the 2 x width rays (left camera first)."""
+        x, y, th = pose
+        fx, fy = math.cos(th), math.sin(th)
+        rx, ry = fy, -fx                                      # unit vector to the robot's right
+        return x + self._side * rx, y + self._side * ry, fx + self._cx * rx, fy + self._cx * ry
+
+    def render(self, pose) -> StereoView:
+        """Render both cameras at ``pose`` (x, y, theta)."""
+        s, m = self.settings, self.map
+        th, tw = TEXTURE_SIZE
+        hit = cast_rays(m.grid, m.settings.cell_size, *self.rays(pose))
+        z = hit.distance
+        pal = m.palette_index[hit.iy, hit.ix]
+        u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.int32) % tw
+        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.int32)          # per column
+        # Texture row of every pixel (row 0 is the floor end); the +th keeps
+        # the truncation towards zero from folding small negatives onto row 0.
+        w = s.width
+        height = (s.camera_height + self._slope * z.astype(np.float32).reshape(2, 1, w)) * self._texel_per_m
+        v = (height + th).astype(np.int32) - th                                # (camera, row, column)
+        idx = np.where(v.astype(np.uint32) < th, base.reshape(2, 1, w) + v * tw, self._sky)
+        img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
+        return StereoView(img[0], img[1], z[:w], z[w:])
+
+    def reduce(self, image: np.ndarray) -> np.ndarray:
+        """Bilinear reduction of one camera image to reduced x reduced pixels (Pillow)."""
+        return reduce_image(image, self.settings.reduced)
+
+    def __repr__(self):
+        s = self.settings
+        return (f"StereoCameras({s.width}x{s.height} px, fov {math.degrees(s.fov):g} deg, "
+                f"baseline {s.baseline:g} m, on map {self.map.name!r})")
+
+
+def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
+    """Reduce an RGB image to size x size with Pillow's bilinear filter.
+
+    Pillow widens the filter by the reduction factor, so every output pixel
+    averages its whole patch: the paper's "integrated scaling".
+    """
+    from PIL import Image
+    return np.asarray(Image.fromarray(np.ascontiguousarray(image)).resize((size, size), Image.BILINEAR))
+
+
+def split_rgb(image: np.ndarray) -> tuple:
+    """RGB splitting: one (H, W) plane per colour component, values 0..255."""
+    return image[..., 0], image[..., 1], image[..., 2]
+
+
+# =============================================================================
+# 4. Pictures
+# =============================================================================
+
+def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
+             scale: int = 6, labels: bool = True) -> np.ndarray:
+    """The map from above as an RGB image: walls in their palettes, region labels,
+    the robot (disk, heading, field of view) and an optional trajectory.
+
+    scale is the number of pixels per grid cell.
+    """
+    from PIL import Image, ImageDraw
+    bases = np.array([PALETTES[p][0] for p in map.palettes], np.uint8)
+    g = np.pad(map.grid, 1, constant_values=1)
+    face = (map.grid == 1) & ((g[:-2, 1:-1] == 0) | (g[2:, 1:-1] == 0) | (g[1:-1, :-2] == 0) | (g[1:-1, 2:] == 0))
+    img = np.where(face[..., None], bases[map.palette_index], np.uint8(238))   # faces in their palette
+    img[(map.grid == 1) & ~face] = (70, 70, 74)                                 # rock behind the walls
+    img = img[::-1]                                                              # north up
+    im = Image.fromarray(np.ascontiguousarray(img)).resize(
+        (img.shape[1] * scale, img.shape[0] * scale), Image.NEAREST)
+    draw = ImageDraw.Draw(im)
+    c = map.settings.cell_size
+    hpx = im.size[1]
+
+    def px(x, y):
+        return (x / c * scale, hpx - y / c * scale)
+
+    if labels:
+        for reg in map.regions:
+            cx, cy = px(*reg.centre)
+            draw.text((cx, cy), reg.label, fill=(60, 60, 60), anchor="mm")
+    if trajectory is not None and len(trajectory) > 1:
+        draw.line([px(p[0], p[1]) for p in trajectory], fill=(30, 120, 220), width=2)
+    if pose is not None:
+        x, y, th = pose
+        cam = camera or CameraSettings()
+        reach = 1.2
+        for a in (th + cam.fov / 2, th - cam.fov / 2):
+            draw.line([px(x, y), px(x + reach * math.cos(a), y + reach * math.sin(a))],
+                      fill=(240, 170, 0), width=1)
+        r = RobotSettings().radius / c * scale
+        cx, cy = px(x, y)
+        draw.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 40, 40), outline=(80, 0, 0))
+        draw.line([(cx, cy), px(x + 0.2 * math.cos(th), y + 0.2 * math.sin(th))], fill=(255, 255, 255), width=2)
+    return np.asarray(im)
+
+
+def _png_bytes(image: np.ndarray) -> bytes:
+    from PIL import Image
+    buf = io.BytesIO()
+    Image.fromarray(image).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+# =============================================================================
+# 5. Front ends: pictures, demo, bench and the command line
+# =============================================================================
+# matplotlib is imported inside the functions that plot, so that `import
+# navmem` stays quick and never chooses a plotting backend for you.
+
+def plot_view(world: World, path=None, trajectory=None, title: str | None = None):
+    """A figure of the robot's situation: the map from above with the robot,
+    its field of view and the region labels, beside both camera images, their
+    10x10 reductions and the depth of every column.
+
+    Returns the matplotlib Figure; writes it to ``path`` when one is given.
+    """
+    import matplotlib.pyplot as plt
+    m, pose = world.map, world.pose
+    view = world.see()
+    cams = world.cameras
+    fig = plt.figure(figsize=(10.5, 5.2), layout="constrained")
+    grid = fig.add_gridspec(3, 3, width_ratios=[1.35, 1, 1], height_ratios=[1, 1, 0.6])
+    ax = fig.add_subplot(grid[:, 0])
+    ax.imshow(top_view(m, pose, trajectory, camera=cams.settings, labels=False),
+              extent=(0, m.width, 0, m.height))
+    for reg in m.regions:
+        ax.text(*reg.centre, reg.label, ha="center", va="center", fontsize=8, color="0.25")
+    reg = world.region
+    x, y, th = pose
+    ax.set_title(f"map {m.name!r} at ({x:.2f} m, {y:.2f} m, {math.degrees(th):.0f} deg)\n"
+                 f"region {reg.label if reg else '-'}{f' ({reg.kind})' if reg else ''}, "
+                 f"contact class {world.class_of_contact}", fontsize=9)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
+        big = fig.add_subplot(grid[0, 1 + k])
+        big.imshow(img)
+        big.set_title(f"{name} {img.shape[1]}x{img.shape[0]}", fontsize=9)
+        small = fig.add_subplot(grid[1, 1 + k])
+        red = cams.reduce(img)
+        small.imshow(red, interpolation="nearest")
+        small.set_title(f"reduced to {red.shape[1]}x{red.shape[0]}", fontsize=9)
+        for a in (big, small):
+            a.set_xticks([])
+            a.set_yticks([])
+    depth = fig.add_subplot(grid[2, 1:])
+    depth.plot(view.depth_left, label="left")
+    depth.plot(view.depth_right, label="right", linestyle="--")
+    depth.set_xlabel("image column [px]")
+    depth.set_ylabel("depth [m]")
+    depth.legend(fontsize=8, loc="upper right")
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
+
+
+def route_pilot(world: World, route: Sequence) -> list:
+    """Waypoints (x, y) [m] along a route of region labels: each door, then each centre."""
+    m = world.map
+    points = []
+    for a, b in zip(route, route[1:]):
+        points.append(m.door(a, b))
+        points.append(m.region(b).centre)
+    return points
+
+
+def pilot_action(pose: Pose, target: tuple) -> str:
+    """A hand-written steering rule towards a point: spin when far off, curve when near, else forward.
+
+    This is not learned: it uses the true pose, and it is here to show the
+    world (navmem's learned behaviours come with the learning core).
+    """
+    error = _wrap(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.theta)
+    if abs(error) > math.radians(25):
+        return "spin_left" if error > 0 else "spin_right"
+    if abs(error) > math.radians(6):
+        return "curve_left" if error > 0 else "curve_right"
+    return "forward"
+
+
+def walk(world: World, route: Sequence, max_steps: int = 2000, reach: float = 0.2):
+    """Drive the robot with pilot_action along a route of region labels; yield every Step."""
+    for target in route_pilot(world, route):
+        for _ in range(max_steps):
+            if math.hypot(target[0] - world.pose.x, target[1] - world.pose.y) < reach:
+                break
+            yield world.step(pilot_action(world.pose, target))
+            max_steps -= 1
+        if max_steps <= 0:
+            return
+
+
+def _frame(world: World, view: StereoView, trajectory, text: str, cache: dict) -> "PIL.Image.Image":
+    """One GIF frame: top view with the trajectory, both cameras, their 10x10 reductions, a status line."""
+    from PIL import Image, ImageDraw
+    top = Image.fromarray(top_view(world.map, world.pose, trajectory, camera=world.cameras.settings))
+    size = 2 * world.cameras.settings.width
+    width, height = top.width + 2 * size + 30, max(top.height, size + 110)
+    frame = Image.new("RGB", (width, height), (250, 250, 250))
+    frame.paste(top, (0, 0))
+    draw = ImageDraw.Draw(frame)
+    for k, (name, img) in enumerate((("left", view.left), ("right", view.right))):
+        x = top.width + 10 + k * (size + 10)
+        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
+        red = world.cameras.reduce(img)
+        frame.paste(Image.fromarray(red).resize((70, 70), Image.NEAREST), (x, size + 8))
+        draw.text((x + 78, size + 12), f"{name} camera\n100x100 -> 10x10", fill=(40, 40, 40))
+    draw.text((top.width + 10, size + 86), text, fill=(20, 20, 20))
+    return frame
+
+
+def demo(out_dir, map_name: str = "paper", route: Sequence | None = None, seed: int = 0,
+         max_steps: int = 900, every: int = 4, progress: bool = True) -> dict:
+    """A short walk through a map, written as an animated GIF (top view and
+    stereo views) and a summary PNG in ``out_dir``. Returns their paths.
+
+    The walk follows the shortest route between two far regions with the
+    hand-written pilot_action rule: a look at the world and its sensors, not
+    yet at learning.
+    """
+    from PIL import Image
+    world = World(map_name, seed=seed)
+    m = world.map
+    if route is None:        # the longest of the shortest routes: the most to see
+        routes = (m.route(a.label, b.label) for a in m.regions for b in m.regions)
+        route = max(routes, key=len)
+    if len(route) < 2:
+        raise NavmemError(f"map {m.name!r} has a single region: there is nowhere to walk to")
+    start = m.region(route[0])
+    first = m.door(route[0], route[1])
+    world.reset((start.centre[0], start.centre[1],
+                 math.atan2(first[1] - start.centre[1], first[0] - start.centre[0])))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    trajectory, frames, cache = [world.pose], [], {}
+    contacts, regions = 0, [start.label]
+    for k, step in enumerate(walk(world, route, max_steps=max_steps)):
+        trajectory.append(step.pose)
+        contacts += step.class_of_contact != 5
+        reg = world.region
+        if reg is not None and reg.label != regions[-1]:
+            regions.append(reg.label)
+        if k % every == 0:
+            text = (f"step {k:4d}   region {reg.label if reg else '-'} ({reg.kind if reg else '-'})   "
+                    f"contact class {step.class_of_contact} ({CONTACT_CLASSES[step.class_of_contact]})")
+            frames.append(_frame(world, world.see(), trajectory, text, cache))
+            if progress and len(frames) % 25 == 0:
+                print(f"  demo: {len(frames)} frames, region {reg.label if reg else '-'}", file=sys.stderr)
+    gif, png = out / "demo.gif", out / "demo.png"
+    frames = [f.quantize(colors=128, method=Image.Quantize.MEDIANCUT) for f in frames]
+    _atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
+                                                 duration=80, loop=0))
+    _atomic_write(png, lambda f: plot_view(world, None, trajectory,
+                                           title=f"walk through {m.name!r}: regions " + " > ".join(regions)
+                                           ).savefig(f, format="png", dpi=110))
+    _close_figures()
+    return {"gif": gif, "png": png, "steps": len(trajectory) - 1, "regions": regions,
+            "contacts": contacts, "frames": len(frames)}
+
+
+def _close_figures():
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close("all")
+
+
+def _atomic_write(path: Path, write) -> None:
+    """Write a file through a temporary sibling and a rename: a failure leaves the old file whole."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
+          stereo_steps: int = 1500, seed: int = 0) -> dict:
+    """Steps per second of the physics alone and of a full stereo step (median of repeats).
+
+    A stereo step is a physics step, both cameras rendered at 100x100,
+    reduced to 10x10 with Pillow and split into RGB planes.
+    """
+    world = World(map_name, seed=seed)
+    cams = world.cameras
+    actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
+    physics, stereo = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for a in actions:
+            world.step(a)
+        physics.append(physics_steps / (time.perf_counter() - t))
+        t = time.perf_counter()
+        for a in actions[:stereo_steps]:
+            world.step(a)
+            view = cams.render(world.pose)
+            split_rgb(cams.reduce(view.left))
+            split_rgb(cams.reduce(view.right))
+        stereo.append(stereo_steps / (time.perf_counter() - t))
+    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo)}
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="navmem", description="Navigation with memory in a partially observable "
+                "environment: maps, a differential-drive robot, stereo cameras.",
+                epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
+    p.add_argument("--version", action="version", version=f"navmem {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    q = sub.add_parser("maps", help="list the bundled maps", description="List the bundled maps "
+                       "with their region counts.", epilog="example: navmem maps")
+    q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
+                       description="Draw the top view (robot, field of view, region labels) beside the "
+                       "two camera images, their 10x10 reductions and the depth per column.",
+                       epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"), required=True,
+                   help="position [m] and heading [degrees, counter-clockwise from east]")
+    q.add_argument("-o", "--output", required=True, help="PNG file to write")
+    q = sub.add_parser("demo", help="walk through the paper's map, write a GIF and a PNG",
+                       description="A short walk through a map with a hand-written pilot, written as "
+                       "an animated GIF (top view and stereo views) and a summary PNG.",
+                       epilog="example: navmem demo -o navmem-demo")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("-o", "--output", default="navmem-demo", help="folder to write into (default: ./navmem-demo)")
+    q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    q.add_argument("--steps", type=int, default=900, help="most steps to walk (default: 900)")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("bench", help="measure physics and stereo steps per second",
+                       description="Steps per second of a physics step alone and of a full stereo step "
+                       "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs.",
+                       epilog="example: navmem bench --repeats 5")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--repeats", type=int, default=5, help="runs to take the median of (default: 5)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The ``navmem`` command line; returns the exit status."""
+    args = _build_parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except (NavmemError, OSError) as err:
+        msg = str(err) if isinstance(err, NavmemError) else f"{err.strerror or err}: {err.filename or ''}"
+        print(f"navmem: error: {msg}".rstrip(": "), file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("navmem: interrupted", file=sys.stderr)
+        return 130
+
+
+def _cmd_maps(args) -> int:
+    for name, path in bundled_maps().items():
+        m = load_map(path)
+        kinds = ", ".join(f"{n} {k.replace('_', '-')}" for k, n in m.count().items() if n)
+        print(f"{name:8s} {len(m.regions):3d} regions ({kinds})  {m.cols}x{m.rows} tiles")
+    return 0
+
+
+def _cmd_render(args) -> int:
+    x, y, theta = args.pose
+    world = World(args.map, pose=(x, y, math.radians(theta)))
+    out = Path(args.output)
+    if out.suffix.lower() != ".png":
+        raise NavmemError(f"-o {args.output}: the output must be a .png file")
+    _atomic_write(out, lambda f: plot_view(world).savefig(f, format="png", dpi=110))
+    _close_figures()
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    _check_range("demo", "steps", args.steps, 1, None, integer=True)
+    info = demo(args.output, args.map, seed=args.seed, max_steps=args.steps, progress=not args.quiet)
+    print(f"walked {info['steps']} steps through regions {' > '.join(info['regions'])} "
+          f"({info['contacts']} steps with a contact)")
+    print(f"wrote {info['gif'].resolve()} ({info['frames']} frames)")
+    print(f"wrote {info['png'].resolve()}")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    _check_range("bench", "repeats", args.repeats, 1, 100, integer=True)
+    rates = bench(args.map, repeats=args.repeats)
+    print(f"physics: {rates['physics']:,.0f} steps/s")
+    print(f"stereo: {rates['stereo']:,.0f} steps/s")
+    return 0
+
+
+_COMMANDS = {"maps": _cmd_maps, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench}
+
+
+if __name__ == "__main__":
+    # `python -m navmem`: run the main of the imported module, so that there is
+    # one navmem module (and one plugin registry), not a second __main__ copy.
+    import navmem
+    sys.exit(navmem.main())

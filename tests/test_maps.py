@@ -1,0 +1,169 @@
+"""Maps: the text format, the bundled maps and every kind of malformed map."""
+import pytest
+
+import navmem
+from navmem import MapError, load_map, parse_map
+
+PAPER_KINDS = {
+    "corridor": {2, 4, 6, 8, 10, 12, 13, 15, 17, 18},
+    "curve": {1, 3, 9, 11, 16},
+    "three_way": {7, 14},
+    "four_way": {5},
+}
+
+
+def connected(m):
+    graph = m.region_graph()
+    seen, todo = {m.labels[0]}, [m.labels[0]]
+    while todo:
+        for nb in graph[todo.pop()]:
+            if nb not in seen:
+                seen.add(nb)
+                todo.append(nb)
+    return seen == set(m.labels)
+
+
+def test_paper_map_has_the_papers_regions_exactly():
+    m = load_map("paper")
+    assert len(m.regions) == 18
+    for kind, labels in PAPER_KINDS.items():
+        assert {int(r.label) for r in m.regions if r.kind == kind} == labels, kind
+    assert sorted(int(lab) for lab in m.labels) == list(range(1, 19))
+
+
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
+def test_bundled_maps_are_connected_without_dead_ends(name):
+    m = load_map(name)
+    assert connected(m)
+    graph = m.region_graph()
+    for reg in m.regions:
+        assert len(graph[reg.label]) == len(reg.openings) >= 2      # no dead ends
+        for nb in graph[reg.label]:
+            assert reg.label in graph[nb]                          # openings meet both ways
+
+
+def test_at_least_three_bundled_maps_including_a_small_and_an_ambiguous_one():
+    maps = {name: load_map(name) for name in navmem.bundled_maps()}
+    assert {"paper", "loop", "tmaze"} <= set(maps)
+    assert len(maps["loop"].regions) < len(maps["paper"].regions)
+    assert len(set(maps["tmaze"].palettes) - {"stone"}) == 1        # every wall alike
+
+
+def test_ascii_spelling_compiles_to_the_same_grid_as_box_drawing():
+    box = parse_map("┌─┬─┐\n│.│.│\n├─┼─┤\n│.│.│\n└─┴─┘\n")
+    ascii_ = parse_map("F-T-7\n|.|.|\nE-+-3\n|.|.|\nL-^-J\n")
+    assert box.tiles == ascii_.tiles
+    assert (box.grid == ascii_.grid).all()
+
+
+def test_occupancy_grid_of_a_corridor_tile_by_hand():
+    s = navmem.MapSettings(cell_size=0.5, cells_per_tile=5, corridor_cells=1)
+    m = parse_map("┌┐\n└┘", settings=s)
+    assert m.grid.shape == (10, 10)
+    # The tile at the bottom left (└, open N and E): its corridor cell (2, 2),
+    # the arm north (rows 3-4 at column 2) and the arm east (columns 3-4 at row 2).
+    free = {(int(r), int(c)) for r, c in zip(*(m.grid[:5, :5] == 0).nonzero())}
+    assert free == {(2, 2), (3, 2), (4, 2), (2, 3), (2, 4)}
+    assert m.region_at(1.2, 1.2).tile == "└"
+    assert m.region_at(3.7, 3.7).tile == "┐"
+    assert m.region_at(-1, 0) is None
+
+
+def test_labels_palettes_comments_crlf_and_bom():
+    text = ("\ufeff# a comment\r\nlayout:\r\nF-7  # top row\r\n|.|\r\nL-J\r\n\r\nlabels:\r\n"
+            "a b c\r\nd . e\r\nf g h\r\npalettes:\r\n* stone\r\nb brick\r\n")
+    m = parse_map(text.encode("utf-8"))
+    assert m.labels == ("a", "b", "c", "d", "e", "f", "g", "h")
+    assert m.region("b").palette == "brick" and m.region("h").palette == "stone"
+    assert m.region("e").kind == "corridor" and m.region("a").kind == "curve"
+
+
+def test_unlabelled_regions_are_numbered_in_reading_order():
+    m = parse_map("F7\nLJ")
+    assert m.labels == ("1", "2", "3", "4")
+    assert len({r.palette for r in m.regions}) == 4                 # each its own palette by default
+
+
+def test_route_and_doors():
+    m = load_map("paper")
+    assert m.route(1, 16) == ["1", "18", "7", "8", "9", "10", "14", "15", "16"]
+    x, y = m.door(5, 6)
+    assert (x, y) == pytest.approx((3.6, 4.5))
+    assert m.neighbours(5) == {"N": m.region(13), "E": m.region(12), "S": m.region(4), "W": m.region(6)}
+
+
+def error(text, **kw):
+    with pytest.raises(MapError) as info:
+        parse_map(text, name="bad", source="bad.txt", **kw)
+    return info.value
+
+
+@pytest.mark.parametrize("text, line, column, words", [
+    ("F-x\n|.|\nL-J", 1, 3, "found 'x'"),
+    ("F 7\n|.|\nL-J", 1, 2, "found a space"),
+    ("F-7\n|.\nL-J", 2, 3, "has 2 tiles but the first row (line 1) has 3"),
+    ("F-7\n|.|\nL|J", 3, 1, "'└' opens to the east but its neighbour '│' (line 3, column 2) is closed"),
+    ("F-7\n|.|\nL..", 2, 3, "'│' opens to the south but its neighbour '.'"),
+    ("-", 1, 1, "opens to the east, off the edge of the map"),
+    ("  F-7\n  |.|\n  L-J\n  L-J", 4, 3, "'└' opens to the north but its neighbour '└' (line 3, column 3) is closed towards it; a tile there that opens to the south is one of │ ┌ ┐ ├ ┤ ┬ ┼"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 1", 7, 5, "label '1' is given twice: first at line 5, column 1"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 .", 7, 5, "the tile '┘' at line 3, column 3 has no label"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 9 5\n6 7 8", 6, 3, "label '9' is given for an empty tile"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5", 6, None, "the labels block has 2 rows but the layout has 3"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 5\n6 7 8", 6, 3, "has 2 entries but row 2 of the layout has 3 tiles"),
+    ("F-7\n|.|\nL-J\ncolours:\n1 red", 4, 1, "unknown block 'colours:'"),
+    ("F-7\n|.|\nL-J\npalettes:\n1 tartan", 5, 3, "unknown palette 'tartan'; the palettes are brick"),
+    ("F-7\n|.|\nL-J\npalettes:\n12 brick", 5, 1, "no region is labelled '12'"),
+    ("F-7\n|.|\nL-J\npalettes:\n1", 5, 1, "expected 'LABEL PALETTE'"),
+    ("...\n...", 1, None, "only empty tiles"),
+])
+def test_malformed_maps_say_what_and_where(text, line, column, words):
+    err = error(text)
+    assert (err.line, err.column) == (line, column)
+    assert words in str(err)
+    assert str(err).startswith("bad.txt, line")
+
+
+@pytest.mark.parametrize("data, words", [
+    (b"", "the map has no tiles"),
+    (b"# only a comment\n\n", "the map has no tiles"),
+    (b"F-7\x00\x01\x02", "binary data (a NUL byte at offset 3)"),
+])
+def test_empty_and_binary_files(data, words):
+    err = error(data)
+    assert err.line is None and words in str(err)
+
+
+def test_wrong_encoding_is_located():
+    err = error(b"F-7\n|\xff|\nL-J")
+    assert (err.line, err.column) == (2, 2) and "not UTF-8" in str(err)
+
+
+def test_load_by_name_and_by_path(tmp_path):
+    path = tmp_path / "mine.txt"
+    path.write_text("F-7\n|.|\nL-J\n", encoding="utf-8")
+    assert load_map(path).name == "mine"
+    assert load_map(str(path)).tiles == load_map("loop").tiles
+    with pytest.raises(navmem.NavmemError, match="not a bundled map .*paper.*and no such file"):
+        load_map("nowhere")
+    bad = tmp_path / "bad.txt"
+    bad.write_text("F-7\n|.|\nL-7\n", encoding="utf-8")
+    with pytest.raises(MapError, match=r"bad\.txt, line 2, column 3: '│' opens to the south but its neighbour '┐'"):
+        load_map(bad)
+
+
+def test_unknown_label_lists_the_labels():
+    with pytest.raises(navmem.NavmemError, match="has no region '99'; its labels are 1, 2, 3, 4, 5, 6"):
+        load_map("paper").region(99)
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"cell_size": -0.2}, "MapSettings.cell_size = -0.2 is out of range"),
+    ({"cells_per_tile": 9, "corridor_cells": 4}, "difference must be even"),
+    ({"corridor_cells": 9}, "MapSettings.corridor_cells = 9 is out of range: it must be an integer in [1, 7]"),
+    ({"cells_per_tile": 2.5}, "must be an integer"),
+])
+def test_map_settings_out_of_range(kwargs, words):
+    with pytest.raises(navmem.NavmemError) as info:
+        navmem.MapSettings(**kwargs)
+    assert words in str(info.value)
