@@ -976,8 +976,8 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, n, chunks=(12,))
     the lines; the flat index of cell (a, b) is a*stride_a + b*stride_b. The
     crossings are searched in two chunks: most rays end within the first.
     """
-    ahead = da > 0
     da = np.where(da == 0, 1e-12, da)            # parallel to the lines: the crossings are far away
+    ahead = da > 0
     inv = 1.0 / da
     line0 = np.floor(oa / cell) + ahead          # the first line crossed
     t0 = (line0 * cell - oa) * inv               # its distance along the ray (>= 0)

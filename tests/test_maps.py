@@ -1,4 +1,6 @@
 """Maps: the text format, the bundled maps and every kind of malformed map."""
+from pathlib import Path
+
 import pytest
 
 import navmem
@@ -167,3 +169,10 @@ def test_map_settings_out_of_range(kwargs, words):
     with pytest.raises(navmem.NavmemError) as info:
         navmem.MapSettings(**kwargs)
     assert words in str(info.value)
+
+
+def test_the_readme_map_example_compiles():
+    readme = (Path(navmem.__file__).resolve().parent / "README.md").read_text(encoding="utf-8")
+    block = readme.split("# my map: a comment", 1)[1].split("```", 1)[0]
+    m = parse_map(block, name="readme")
+    assert len(m.regions) == 13 and m.region(7).palette == "brick" and m.region(1).palette == "sand"

@@ -1,0 +1,82 @@
+"""The command line, run as a user would: python -m navmem ..."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+import navmem
+
+ROOT = Path(navmem.__file__).resolve().parent
+
+
+def run(*args, cwd=None):
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, "-m", "navmem", *args], capture_output=True, text=True,
+                          cwd=cwd, env=env, timeout=300)
+
+
+def test_maps_lists_the_bundled_maps_with_region_counts():
+    out = run("maps")
+    assert out.returncode == 0, out.stderr
+    lines = {line.split()[0]: line for line in out.stdout.splitlines()}
+    assert set(lines) == set(navmem.bundled_maps())
+    assert "18 regions (10 corridor, 5 curve, 2 three-way, 1 four-way)" in lines["paper"]
+    assert " 8 regions (4 corridor, 4 curve)" in lines["loop"]
+
+
+def test_render_writes_a_png(tmp_path):
+    out = run("render", "--map", "paper", "--pose", "4.5", "4.5", "90", "-o", str(tmp_path / "view.png"))
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == f"wrote {tmp_path / 'view.png'}"
+    with Image.open(tmp_path / "view.png") as im:
+        assert im.format == "PNG" and im.width > 800
+
+
+def test_demo_writes_a_gif_and_a_png(tmp_path):
+    out = run("demo", "-o", str(tmp_path / "d"), "--steps", "60", "--quiet")
+    assert out.returncode == 0, out.stderr
+    assert out.stderr == ""
+    with Image.open(tmp_path / "d" / "demo.gif") as im:
+        assert im.is_animated and im.n_frames == 15
+    with Image.open(tmp_path / "d" / "demo.png") as im:
+        assert im.format == "PNG"
+    assert f"wrote {tmp_path / 'd' / 'demo.gif'} (15 frames)" in out.stdout
+
+
+@pytest.mark.parametrize("args, words", [
+    (("render", "--pose", "0.1", "0.1", "0", "-o", "x.png"), "is inside a wall"),
+    (("render", "--map", "atlantis", "--pose", "1", "1", "0", "-o", "x.png"), "no map 'atlantis'"),
+    (("render", "--pose", "4.5", "4.5", "0", "-o", "x.jpg"), "the output must be a .png file"),
+    (("render", "--pose", "4.5", "4.5", "0", "-o", "no/such/folder/x.png"), "No such file or directory"),
+    (("demo", "--steps", "0"), "demo.steps = 0 is out of range"),
+    (("bench", "--repeats", "0"), "bench.repeats = 0 is out of range"),
+    (("fly",), "invalid choice: 'fly'"),
+    (("render", "--pose", "1", "x", "0", "-o", "a.png"), "invalid float value: 'x'"),
+])
+def test_user_errors_exit_non_zero_with_one_line(tmp_path, args, words):
+    out = run(*args, cwd=tmp_path)
+    assert out.returncode != 0
+    assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+    assert words in out.stderr and "Traceback" not in out.stderr
+    assert not list(tmp_path.iterdir())                   # nothing written on a failure
+
+
+def test_every_command_has_help_with_an_example():
+    for command in ("maps", "render", "demo", "bench"):
+        out = run(command, "--help")
+        assert out.returncode == 0 and f"example: navmem {command}" in out.stdout
+
+
+def test_bench_api_reports_both_rates():
+    rates = navmem.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
+    assert set(rates) == {"physics", "stereo"} and rates["physics"] > rates["stereo"] > 0
+
+
+def test_import_is_light():
+    code = "import sys, navmem; print(sorted(m for m in ('matplotlib', 'PIL') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert out.stdout.strip() == "[]", out.stderr

@@ -1,0 +1,176 @@
+"""World and robot: differential drive, collisions, contact sensors, seeds."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import navmem
+from navmem import Pose, World, class_of_contact, differential_drive, integrate_pose
+
+
+def clearance(m, x, y):
+    """Distance from (x, y) to the nearest wall cell, over the whole grid (slow and obvious)."""
+    c = m.settings.cell_size
+    iy, ix = np.nonzero(m.grid)
+    dx = np.maximum(np.maximum(ix * c - x, 0), x - (ix + 1) * c)
+    dy = np.maximum(np.maximum(iy * c - y, 0), y - (iy + 1) * c)
+    return float(np.sqrt(dx * dx + dy * dy).min())
+
+
+def test_differential_drive_by_hand():
+    assert differential_drive(0.3, 0.3, 0.25) == (0.3, 0.0)
+    assert differential_drive(-0.15, 0.15, 0.25) == pytest.approx((0.0, 1.2))
+    assert differential_drive(0.3, 0.15, 0.25) == pytest.approx((0.225, -0.6))
+
+
+@pytest.mark.parametrize("v, omega", [(0.3, 0.0), (0.225, 0.6), (0.225, -0.6), (0.0, 1.2), (-0.15, 0.0)])
+def test_integrate_pose_matches_many_small_euler_steps(v, omega):
+    start = Pose(1.0, 2.0, 0.7)
+    x, y, th = start
+    n = 20000
+    for _ in range(n):
+        x += v * math.cos(th) * 0.1 / n
+        y += v * math.sin(th) * 0.1 / n
+        th += omega * 0.1 / n
+    end = integrate_pose(start, v, omega, 0.1)
+    assert (end.x, end.y) == pytest.approx((x, y), abs=1e-6)
+    assert end.theta == pytest.approx(th, abs=1e-9)
+
+
+def test_class_of_contact_table():
+    assert class_of_contact(False, False, False, False) == 5
+    assert class_of_contact(True, False, False, False) == 6
+    assert class_of_contact(False, False, True, False) == 7
+    assert class_of_contact(False, False, False, True) == 8
+    assert class_of_contact(False, True, False, False) == 9
+    for bits in np.ndindex(2, 2, 2, 2):
+        if sum(bits) > 1:
+            assert class_of_contact(*map(bool, bits)) == 10
+    assert set(navmem.CONTACT_CLASSES) == set(range(5, 11))
+
+
+def corridor_world():
+    """Robot in corridor 6 of the paper's map (an east-west corridor, walls at y = 4.0 and 5.0 m)."""
+    m = navmem.load_map("paper")
+    reg = m.region(6)
+    assert reg.tile == "─" and reg.centre == pytest.approx((2.7, 4.5))
+    return World(m, pose=(2.7, 4.5, 0.0))
+
+
+def test_contact_sensors_by_side():
+    world = corridor_world()
+    r = world.robot.radius
+    assert world.contacts() == (False, False, False, False)
+    world.reset((2.7, 4.0 + r + 0.005, 0.0))          # south wall, robot facing east: on its right
+    assert world.contacts() == (False, False, False, True) and world.class_of_contact == 8
+    world.reset((2.7, 5.0 - r - 0.005, 0.0))          # north wall: on its left
+    assert world.contacts() == (False, False, True, False) and world.class_of_contact == 7
+    world.reset((2.7, 5.0 - r - 0.005, math.pi / 2))  # facing the north wall
+    assert world.class_of_contact == 6
+    world.reset((2.7, 5.0 - r - 0.005, -math.pi / 2))  # backing onto it
+    assert world.class_of_contact == 9
+    world.reset((2.7, 4.0 + r + 0.02, 0.0))           # 2 cm off: beyond the 1 cm margin
+    assert world.class_of_contact == 5
+
+
+def test_driving_into_a_wall_stops_at_it_and_feels_it():
+    world = corridor_world()
+    world.reset((2.7, 4.5, math.pi / 2))              # facing north, the wall 0.5 m ahead
+    steps = [world.step("forward") for _ in range(40)]
+    assert steps[0].blocked is False and steps[-1].blocked is True
+    assert steps[-1].class_of_contact == 6 and steps[-1].contacts[0]
+    assert steps[-1].distance < 1e-3
+    gap = 5.0 - world.pose.y - world.robot.radius
+    assert 0 <= gap < world.robot.contact_margin
+    turned = world.step("spin_right")                  # turning against a wall still turns
+    assert turned.rotation == pytest.approx(-0.12)
+    assert _heading_change(world.pose.theta, math.pi / 2) == pytest.approx(-0.12)
+
+
+def _heading_change(after, before):
+    return (after - before + math.pi) % (2 * math.pi) - math.pi
+
+
+def test_rotation_of_every_step_is_reported():
+    world = corridor_world()
+    total = 0.0
+    for name in ["spin_left"] * 13 + ["curve_left", "curve_right", "forward", "back", "spin_right"]:
+        before = world.pose.theta
+        step = world.step(name)
+        assert step.rotation == pytest.approx(_heading_change(step.pose.theta, before), abs=1e-12)
+        total += step.rotation
+    assert total == pytest.approx(13 * 0.12 + 0.06 - 0.06 - 0.12)
+
+
+def test_true_region_of_a_pose():
+    world = corridor_world()
+    assert world.region.label == "6" and world.region.kind == "corridor"
+    world.reset((4.5, 4.5, 0.0))
+    assert world.region.label == "5" and world.region.kind == "four_way"
+
+
+@pytest.mark.parametrize("pose, words", [
+    ((0.1, 0.1, 0.0), "inside a wall or closer than the robot's radius"),
+    ((2.7, 4.05, 0.0), "inside a wall or closer than the robot's radius"),
+    ((100.0, 4.5, 0.0), "inside a wall"),
+    ((float("nan"), 4.5, 0.0), "not finite"),
+])
+def test_bad_poses_are_refused(pose, words):
+    with pytest.raises(navmem.NavmemError, match=words):
+        corridor_world().reset(pose)
+
+
+def test_bad_actions_are_refused_with_the_names():
+    world = corridor_world()
+    with pytest.raises(navmem.NavmemError, match="unknown action 'jump'; the actions are forward, curve_left"):
+        world.step("jump")
+    with pytest.raises(navmem.NavmemError, match="nor an index 0..5"):
+        world.step(6)
+    assert world.step(0).pose == world.pose
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"radius": 0.0}, "RobotSettings.radius = 0.0 is out of range"),
+    ({"dt": -1}, "RobotSettings.dt = -1 is out of range"),
+    ({"contact_margin": 1.0}, "RobotSettings.contact_margin = 1.0 is out of range"),
+])
+def test_robot_settings_out_of_range(kwargs, words):
+    with pytest.raises(navmem.NavmemError, match=words):
+        navmem.RobotSettings(**kwargs)
+
+
+def test_robot_must_fit_and_steps_must_be_short():
+    with pytest.raises(navmem.NavmemError, match="does not fit the corridors"):
+        World("loop", robot=navmem.RobotSettings(radius=0.5))
+    with pytest.raises(navmem.NavmemError, match="must move less than half a cell"):
+        World("loop", robot=navmem.RobotSettings(dt=0.5))
+
+
+def test_seed_reproduces_and_differs():
+    a, b, c = World("paper", seed=3), World("paper", seed=3), World("paper", seed=4)
+    assert a.pose == b.pose != c.pose
+    assert [a.random_pose() for _ in range(5)] == [b.random_pose() for _ in range(5)]
+
+
+def test_random_poses_are_free_and_in_the_asked_region():
+    world = World("paper", seed=0)
+    for _ in range(200):
+        p = world.random_pose(region=14)
+        assert world.map.region_at(p.x, p.y).label == "14"
+        assert clearance(world.map, p.x, p.y) >= world.robot.radius
+
+
+runs = st.lists(st.tuples(st.integers(0, len(navmem.ACTIONS) - 1), st.integers(1, 40)), min_size=1, max_size=25)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), map_name=st.sampled_from(sorted(navmem.bundled_maps())), runs=runs)
+def test_the_robot_never_enters_a_wall(seed, map_name, runs):
+    world = World(map_name, seed=seed)
+    r = world.robot.radius
+    for action, repeat in runs:
+        for _ in range(repeat):
+            step = world.step(action)
+            assert clearance(world.map, step.pose.x, step.pose.y) >= r - 1e-12
+            assert step.class_of_contact == class_of_contact(*step.contacts)

@@ -1,0 +1,83 @@
+# %% [markdown]
+# # Tutorial 1: the map, the robot and its sensors
+#
+# navmem's robot lives in a maze of *regions*: corridors, curves, three-way
+# and four-way crossings, each one square tile, "identical except for a
+# translation or a rotation". This tutorial loads the paper's environment,
+# puts the robot in it, drives it into a wall and looks at what its cameras
+# and contact sensors report.
+#
+# Run it as a script (`python tutorials/t01_world.py`) or open it as a
+# notebook; its figures go to `tutorials/output/` (or to `$NAVMEM_OUT`).
+
+# %%
+import math
+import os
+from pathlib import Path
+
+import navmem
+
+here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
+OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
+OUT.mkdir(parents=True, exist_ok=True)
+
+# %% [markdown]
+# ## The map
+# A map is a text file, one character per region tile. The paper's map has
+# 18 regions, labelled as in the paper's Figure 3.
+
+# %%
+paper = navmem.load_map("paper")
+print(paper)
+print(paper.text())
+for kind in navmem.REGION_KINDS:
+    print(f"{kind:10s}", sorted((r.label for r in paper.regions if r.kind == kind), key=int))
+
+# %% [markdown]
+# A map is easy to write yourself: `F 7 L J` are the corners, `- |` the
+# corridors, `E 3 T ^` the three-way crossings and `+` the four-way one.
+
+# %%
+mine = navmem.parse_map("""
+F-T-7
+|.|.|
+L-^-J
+""", name="mine")
+print(mine, mine.region_graph(), sep="\n")
+
+# %% [markdown]
+# ## The robot
+# A disk with two wheels. Each action is a pair of wheel speeds; a step
+# reports how far the robot moved, how much it turned (the memory of later
+# tutorials adds this up) and what its four contact sensors feel.
+
+# %%
+x, y = paper.region(6).centre            # corridor 6, running east-west
+world = navmem.World(paper, pose=(x, y, math.pi / 2))   # facing its north wall
+print(world)
+print("actions:", navmem.ACTION_NAMES)
+for k in range(25):
+    step = world.step("forward")
+    if step.blocked:
+        break
+print(f"after {k + 1} steps: blocked={step.blocked}, contacts (front, back, left, right)={step.contacts}")
+print("class of contact:", step.class_of_contact, navmem.CONTACT_CLASSES[step.class_of_contact])
+turn = world.step("spin_left")
+print(f"a spin turns {math.degrees(turn.rotation):.1f} degrees, even against a wall")
+assert step.class_of_contact == 6     # the front sensor
+
+# %% [markdown]
+# ## What the cameras see
+# Two cameras 10 cm apart, 100x100 pixels each, reduced to 10x10 as in the
+# paper. Every column also carries its true depth: later tutorials check a
+# stereo matcher against it.
+
+# %%
+world.reset((4.5, 4.5, math.pi / 2))     # the four-way crossing, looking north
+view = world.see()
+print(view.left.shape, view.right.shape, "nearest wall", round(float(view.depth_left.min()), 2), "m")
+small = world.cameras.reduce(view.left)
+red, green, blue = navmem.split_rgb(small)
+print("10x10 red plane:\n", red)
+navmem.plot_view(world, OUT / "t01_view.png")
+print("wrote", OUT / "t01_view.png")
