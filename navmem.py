@@ -908,6 +908,11 @@ class CameraSettings:
     """Height of the cameras above the floor [m] (half the walls: floor and ceiling alike)."""
     reduced: int = 10
     """Side of the reduced image [px]: the paper's 10x10 bitmap."""
+    floor_tint: float = 0.8
+    """How much of its region's palette a floor takes (0 grey .. 1 the palette's base colour):
+    the floor near the robot is the clearest sign of the region it stands in."""
+    ceiling_tint: float = 0.6
+    """Likewise for the ceiling, with the palette's light band colour."""
 
     def __post_init__(self):
         _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
@@ -916,6 +921,8 @@ class CameraSettings:
         _check_range("CameraSettings", "baseline", self.baseline, 0.0, None)
         _check_range("CameraSettings", "camera_height", self.camera_height, 0.0, None, low_open=True)
         _check_range("CameraSettings", "reduced", self.reduced, 1, min(self.width, self.height), integer=True)
+        _check_range("CameraSettings", "floor_tint", self.floor_tint, 0.0, 1.0)
+        _check_range("CameraSettings", "ceiling_tint", self.ceiling_tint, 0.0, 1.0)
 
     @property
     def focal_px(self) -> float:
@@ -1060,18 +1067,30 @@ class StereoCameras:
         self.map = map
         self.settings = s = settings or CameraSettings()
         th, tw = TEXTURE_SIZE
-        # One colour table: all wall textures (palette x side), then the floor
-        # or ceiling colour of every image row; each pixel is an index into it.
+        # One colour table: all wall textures (palette x side), then, for every
+        # palette, the floor or ceiling colour of every image row; each pixel
+        # is an index into it. Floors and ceilings take their tile's palette
+        # too, so that the robot sees the region it stands in, not only the
+        # walls it looks at.
         textures = np.stack([np.stack([wall_texture(p, side) for side in (0, 1)]) for p in map.palettes])
         slope = (s.height / 2 - (np.arange(s.height) + 0.5)) / s.focal_px   # up-slope of each row
-        dist = s.camera_height / np.maximum(np.abs(slope), 1e-9)           # floor/ceiling distance [m]
-        shade = np.clip(1.2 / (1.0 + 0.35 * dist), 0.25, 1.0)[:, None]
-        # Below the horizon a pixel off the wall sees the floor, above it the
-        # ceiling (the cameras are lower than the walls are high).
-        sky = np.where(slope[:, None] < 0, [[92, 84, 76.0]], [[200, 205, 215.0]]) * shade
-        colours = np.concatenate([textures.reshape(-1, 3), np.clip(sky, 0, 255).astype(np.uint8)])
+        below = slope < 0                           # below the horizon: floor, above: ceiling
+        self._sky_dist = np.where(below, s.camera_height, map.settings.wall_height - s.camera_height) \
+            / np.maximum(np.abs(slope), 1e-9)                              # [m] along the heading
+        shade = np.clip(1.2 / (1.0 + 0.35 * self._sky_dist), 0.25, 1.0)[:, None]
+        sky = []
+        for p in map.palettes:
+            base, _, band = (np.array(c, float) for c in PALETTES[p])
+            floor = s.floor_tint * base + (1 - s.floor_tint) * np.array([92, 84, 76.0])
+            ceiling = s.ceiling_tint * band + (1 - s.ceiling_tint) * np.array([200, 205, 215.0])
+            sky.append(np.where(below[:, None], floor, ceiling) * shade)
+        colours = np.concatenate([textures.reshape(-1, 3), np.clip(np.concatenate(sky), 0, 255).astype(np.uint8)])
         self._table = colours.view(np.dtype((np.void, 3))).ravel()        # take() copies 3 bytes a pixel
-        self._sky = (textures.shape[0] * 2 * th * tw + np.arange(s.height, dtype=np.int32))[:, None]
+        self._rows = np.arange(s.height, dtype=np.int32)[:, None]
+        n = map.settings.cells_per_tile
+        tile_palette = map.palette_index[n // 2::n, n // 2::n].ravel()      # [ty * cols + tx]
+        self._tile_sky = (textures.shape[0] * 2 * th * tw + tile_palette * s.height).astype(np.int32)
+        self._sky_dist = self._sky_dist.astype(np.float32)[:, None]
         self._slope = slope.astype(np.float32)[:, None]
         self._texel_per_m = np.float32(th / map.settings.wall_height)
         cx = ((np.arange(s.width) + 0.5) / s.width * 2 - 1) * math.tan(s.fov / 2)
@@ -1089,17 +1108,25 @@ class StereoCameras:
         """Render both cameras at ``pose`` (x, y, theta)."""
         s, m = self.settings, self.map
         th, tw = TEXTURE_SIZE
-        hit = cast_rays(m.grid, m.settings.cell_size, *self.rays(pose))
+        ox, oy, dx, dy = self.rays(pose)
+        hit = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
         z = hit.distance
         pal = m.palette_index[hit.iy, hit.ix]
         u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.int32) % tw
         base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.int32)          # per column
         # Texture row of every pixel (row 0 is the floor end); the +th keeps
         # the truncation towards zero from folding small negatives onto row 0.
-        w = s.width
-        height = (s.camera_height + self._slope * z.astype(np.float32).reshape(2, 1, w)) * self._texel_per_m
+        w, shape = s.width, (2, 1, s.width)
+        height = (s.camera_height + self._slope * z.astype(np.float32).reshape(shape)) * self._texel_per_m
         v = (height + th).astype(np.int32) - th                                # (camera, row, column)
-        idx = np.where(v.astype(np.uint32) < th, base.reshape(2, 1, w) + v * tw, self._sky)
+        # Off the wall: the floor or ceiling point seen, in tile units, and its tile's palette.
+        # (Points beyond a wall are hidden by it, so off-map garbage there never shows.)
+        ts = m.settings.tile_size
+        tx = (ox / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dx / ts).astype(np.float32).reshape(shape)
+        ty = (oy / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dy / ts).astype(np.float32).reshape(shape)
+        tile = ty.astype(np.int32) * m.cols + tx.astype(np.int32)
+        sky = np.take(self._tile_sky, tile, mode="clip") + self._rows
+        idx = np.where(v.astype(np.uint32) < th, base.reshape(shape) + v * tw, sky)
         img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
         return StereoView(img[0], img[1], z[:w], z[w:])
 
@@ -1143,7 +1170,8 @@ def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None
     bases = np.array([PALETTES[p][0] for p in map.palettes], np.uint8)
     g = np.pad(map.grid, 1, constant_values=1)
     face = (map.grid == 1) & ((g[:-2, 1:-1] == 0) | (g[2:, 1:-1] == 0) | (g[1:-1, :-2] == 0) | (g[1:-1, 2:] == 0))
-    img = np.where(face[..., None], bases[map.palette_index], np.uint8(238))   # faces in their palette
+    floor = (0.2 * bases[map.palette_index] + 0.8 * 238).astype(np.uint8)        # floors lightly tinted
+    img = np.where(face[..., None], bases[map.palette_index], floor)             # walls in their palette
     img[(map.grid == 1) & ~face] = (70, 70, 74)                                 # rock behind the walls
     img = img[::-1]                                                              # north up
     im = Image.fromarray(np.ascontiguousarray(img)).resize(

@@ -124,3 +124,21 @@ def test_reduction_to_ten_by_ten_and_rgb_split():
 def test_camera_settings_out_of_range(kwargs, words):
     with pytest.raises(navmem.NavmemError, match=words):
         CameraSettings(**kwargs)
+
+
+def test_the_floor_ahead_has_the_colour_of_the_robots_region():
+    text = navmem.bundled_maps()["paper"].read_text(encoding="utf-8")
+    angle = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}
+    plain = StereoCameras(navmem.parse_map(text + "palettes:\n* stone\n"))
+    for label in ("5", "6", "16"):
+        own = StereoCameras(navmem.parse_map(text + f"palettes:\n* stone\n{label} brick\n"))
+        reg = own.map.region(label)
+        others = [n.label for n in own.map.neighbours(reg).values()]
+        other = StereoCameras(navmem.parse_map(text + "palettes:\n* stone\n"
+                                               + "".join(f"{n} brick\n" for n in others)))
+        for side in reg.openings:
+            pose = (*reg.centre, angle[side])
+            bottom = [c.render(pose).left[-1] for c in (plain, own, other)]
+            # The bottom row sees the floor 0.43 m ahead: still the region's own tile.
+            assert (bottom[1] != bottom[0]).any(), (label, side)
+            assert (bottom[2] == bottom[0]).all(), (label, side)
