@@ -60,7 +60,7 @@ def _check_range(owner: str, name: str, value, low=None, high=None, *,
                  low_open=False, high_open=False, integer=False):
     """Refuse ``value`` unless low <= value <= high, naming the field and the range."""
     ok = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
-    if ok and not isinstance(value, bool) and math.isfinite(value):
+    if ok and not isinstance(value, bool) and (isinstance(value, (int, np.integer)) or math.isfinite(value)):
         ok = ((low is None or (value > low if low_open else value >= low))
               and (high is None or (value < high if high_open else value <= high)))
     else:
@@ -278,6 +278,8 @@ class Map:
 
     def region_at(self, x: float, y: float) -> Region | None:
         """The region whose tile contains the point (x, y) [m], or None off the regions."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return None
         ts = self.settings.tile_size
         tx, ty = math.floor(x / ts), math.floor(y / ts)
         if 0 <= tx < self.cols and 0 <= ty < self.rows:
@@ -287,6 +289,8 @@ class Map:
 
     def is_wall(self, x: float, y: float) -> bool:
         """True where the point (x, y) [m] is inside a wall cell or off the map."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return True
         c = self.settings.cell_size
         ix, iy = math.floor(x / c), math.floor(y / c)
         if 0 <= iy < self.grid.shape[0] and 0 <= ix < self.grid.shape[1]:
@@ -306,6 +310,20 @@ class Map:
     def region_graph(self) -> dict:
         """Adjacency of the regions: {label: [neighbour labels]} (a priori route knowledge)."""
         return {reg.label: [n.label for n in self.neighbours(reg).values()] for reg in self.regions}
+
+    def hops(self, start) -> dict:
+        """Number of region-to-region moves from ``start`` to every region it can reach."""
+        graph, start = self.region_graph(), self.region(start).label
+        dist, frontier = {start: 0}, [start]
+        while frontier:
+            nxt = []
+            for lab in frontier:
+                for nb in graph[lab]:
+                    if nb not in dist:
+                        dist[nb] = dist[lab] + 1
+                        nxt.append(nb)
+            frontier = nxt
+        return dist
 
     def route(self, start, goal) -> list:
         """Shortest list of region labels from ``start`` to ``goal`` (breadth first)."""
@@ -329,6 +347,8 @@ class Map:
     def door(self, a, b) -> tuple:
         """Middle point (x, y) [m] of the open side shared by neighbouring regions a and b."""
         ra, rb = self.region(a), self.region(b)
+        if rb not in self.neighbours(ra).values():
+            raise NavmemError(f"regions {ra.label} and {rb.label} are not neighbours: no door joins them")
         return ((ra.centre[0] + rb.centre[0]) / 2, (ra.centre[1] + rb.centre[1]) / 2)
 
     def count(self) -> dict:
@@ -381,23 +401,35 @@ def parse_map(text, name: str = "map", source: str | None = None,
     """
     source = source or f"<{name}>"
     settings = settings or MapSettings()
+    if isinstance(text, os.PathLike):
+        raise NavmemError(f"parse_map takes the text of a map; to read the file {os.fspath(text)!r} "
+                          "use load_map(path)")
     if isinstance(text, (bytes, bytearray)):
         text = _decode_map(bytes(text), source)
+    # Only \n, \r\n and \r end a line, as in an editor (str.splitlines would also split on \f, \x1c, ...).
+    text = text.lstrip("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
     blocks = {b: [] for b in _BLOCKS}
     current = "layout"
-    for number, raw in enumerate(text.splitlines(), start=1):
+    for number, raw in enumerate(text.split("\n"), start=1):
         line = _strip_comment(raw)
         if not line.strip():
             continue
         head = line.strip()
-        if head.endswith(":") and head[:-1].strip().isidentifier():
-            block = head[:-1].strip().lower()
+        word = head.split(":", 1)[0].strip()
+        if ":" in head and word.isidentifier():
+            column = raw.index(head) + 1
+            block = word.lower()
             if block not in _BLOCKS:
-                raise MapError(source, number, raw.index(head) + 1,
-                               f"unknown block {head!r}; the blocks are "
+                raise MapError(source, number, column, f"unknown block {word + ':'!r}; the blocks are "
                                + ", ".join(b + ":" for b in _BLOCKS))
-            if blocks[block] or (block == "layout" and any(blocks.values())):
-                raise MapError(source, number, raw.index(head) + 1, f"block {head!r} appears twice")
+            if head != word + ":":
+                raise MapError(source, number, column, f"a block header stands alone on its line: write "
+                               f"{word + ':'!r} and put what follows it on the next lines")
+            if block == "layout" and any(blocks.values()):
+                raise MapError(source, number, column, "'layout:' must come first, before any tiles "
+                               "and before the labels: and palettes: blocks")
+            if blocks[block]:
+                raise MapError(source, number, column, f"block {head!r} appears twice")
             current = block
             blocks[block].append((number, None, None))     # header marker
             continue
@@ -484,6 +516,9 @@ def _parse_labels(rows, tiles, positions, source):
             if tile != EMPTY_TILE and tok == EMPTY_TILE:
                 raise MapError(source, number, col, f"the tile {tile!r} at line {tl}, column {tc} has no "
                                "label; write its label here instead of '.'")
+            if tok == "*":
+                raise MapError(source, number, col, "'*' cannot be a label: it stands for every region "
+                               "in the palettes block")
             if tok != EMPTY_TILE:
                 if tok in seen:
                     raise MapError(source, number, col, f"label {tok!r} is given twice: first at line "
@@ -497,6 +532,7 @@ def _parse_labels(rows, tiles, positions, source):
 def _parse_palettes(rows, tiles, labels, source):
     order = [lab for row in labels for lab in row if lab is not None]
     palettes = {lab: _DEFAULT_PALETTES[k % len(_DEFAULT_PALETTES)] for k, lab in enumerate(order)}
+    given = {}
     for number, start, line in (r for r in rows if r[1] is not None):
         tokens = _tokens(line, start)
         if len(tokens) != 2:
@@ -506,6 +542,10 @@ def _parse_palettes(rows, tiles, labels, source):
         if palette not in PALETTES:
             raise MapError(source, number, pcol, f"unknown palette {palette!r}; the palettes are "
                            + ", ".join(PALETTES))
+        if label in given:
+            raise MapError(source, number, lcol, f"the palette of {label!r} is given twice: first at line "
+                           f"{given[label][0]}, column {given[label][1]}")
+        given[label] = (number, lcol)
         if label == "*":
             palettes = dict.fromkeys(palettes, palette)
         elif label in palettes:
@@ -552,11 +592,19 @@ def _check_joins(tiles, positions, source):
 
 
 def _bundled_dir(package: str, folder: str) -> Path:
-    """The folder of bundled files: beside navmem.py in a checkout, else the installed package."""
-    here = Path(__file__).resolve().with_name(folder)
-    if (here / "__init__.py").exists():
-        return here
-    mod = importlib.import_module(package)
+    """The folder of bundled files: beside navmem.py in a checkout, else the installed package.
+
+    A checkout is recognised by its setup.cfg: installed, navmem.py sits in
+    site-packages, where a "maps" folder may well belong to somebody else.
+    """
+    root = Path(__file__).resolve().parent
+    if (root / "setup.cfg").is_file() and (root / folder / "__init__.py").is_file():
+        return root / folder
+    try:
+        mod = importlib.import_module(package)
+    except ImportError:
+        raise NavmemError(f"navmem's {folder} are missing: neither the package {package} nor "
+                          f"{root / folder} exists; reinstall navmem") from None
     return Path(next(iter(mod.__path__)))
 
 
@@ -564,6 +612,9 @@ def bundled_maps() -> dict:
     """The maps that come with navmem: {name: path}."""
     folder = _bundled_dir("navmem_maps", "maps")
     return {p.stem: p for p in sorted(folder.glob("*.txt"))}
+
+
+MAX_MAP_BYTES = 1_000_000    # a 1 MB map would already have a million tiles
 
 
 def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
@@ -577,8 +628,11 @@ def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
         if not path.exists():
             raise NavmemError(f"no map {text!r}: not a bundled map (" + ", ".join(maps)
                               + ") and no such file")
-        if path.is_dir():
-            raise NavmemError(f"{text!r} is a folder, not a map file")
+        if not path.is_file():
+            raise NavmemError(f"{text!r} is not a regular file: a map is a text file")
+        if path.stat().st_size > MAX_MAP_BYTES:
+            raise NavmemError(f"{text!r} is {path.stat().st_size:,} bytes: a map is a small text file "
+                              f"(at most {MAX_MAP_BYTES:,} bytes)")
     return parse_map(path.read_bytes(), name=path.stem, source=str(path), settings=settings)
 
 
@@ -615,6 +669,26 @@ ACTION_NAMES = tuple(ACTIONS)
 # Class of contact: the four binary contact sensors synthesised into one value
 # 5..10, as in the paper (which does not give its mapping; this is ours).
 CONTACT_CLASSES = {5: "none", 6: "front", 7: "left", 8: "right", 9: "back", 10: "two or more"}
+
+# The borders between the sensors' quarters, relative to the heading [rad], and
+# the two sensors beside each (0 front, 1 back, 2 left, 3 right).
+_CONTACT_BORDERS = ((math.pi / 4, (0, 2)), (3 * math.pi / 4, (2, 1)),
+                    (-3 * math.pi / 4, (1, 3)), (-math.pi / 4, (3, 0)))
+
+
+def _segment_hits_box(x, y, dx, dy, x0, x1, y0, y1) -> bool:
+    """Does the segment from (x, y) to (x + dx, y + dy) meet the box [x0, x1] x [y0, y1]? (slabs)"""
+    lo, hi = 0.0, 1.0
+    for p, d, a, b in ((x, dx, x0, x1), (y, dy, y0, y1)):
+        if abs(d) < 1e-15:
+            if p < a or p > b:
+                return False
+            continue
+        t0, t1 = (a - p) / d, (b - p) / d
+        lo, hi = max(lo, min(t0, t1)), min(hi, max(t0, t1))
+        if lo > hi:
+            return False
+    return True
 
 
 def class_of_contact(front: bool, back: bool, left: bool, right: bool) -> int:
@@ -678,7 +752,7 @@ class Step(NamedTuple):
     rotation: float
     """Heading change of the step [rad] (positive = to the left); the turned-angle memory sums it."""
     distance: float
-    """Distance the centre moved [m]."""
+    """Straight-line distance between the centre's start and end [m] (not the arc length)."""
     blocked: bool
     """True when a wall stopped the move short."""
     contacts: tuple
@@ -754,7 +828,8 @@ class World:
         return True
 
     def random_pose(self, region=None, rng=None) -> Pose:
-        """A uniformly random free pose, anywhere or in the given region."""
+        """A random free pose: a region drawn uniformly (or the one given), then a uniform
+        free point in its tile and a uniform heading."""
         rng = self.rng if rng is None else rng
         ts = self.map.settings.tile_size
         for _ in range(10000):
@@ -771,8 +846,11 @@ class World:
         if pose is None:
             pose = self.random_pose(region)
         else:
-            x, y, th = (float(v) for v in pose)
-            if not all(map(math.isfinite, (x, y, th))):
+            try:
+                x, y, th = (float(v) for v in pose)
+            except (TypeError, ValueError):
+                raise NavmemError(f"a pose is three numbers (x [m], y [m], theta [rad]), not {pose!r}") from None
+            if not all(math.isfinite(v) for v in (x, y, th)):
                 raise NavmemError(f"pose {tuple(pose)} is not finite")
             if not self.is_free(x, y):
                 raise NavmemError(
@@ -827,30 +905,34 @@ class World:
         """Contact sensors (front, back, left, right): a wall within contact_margin of that side.
 
         Each sensor covers a quarter of the body: front within 45 degrees of
-        the heading, left and right the side quarters, back the rest.
+        the heading, left and right the side quarters, back the rest. A wall
+        cell touches a quarter when its nearest point to the centre is within
+        reach = radius + contact_margin and in that quarter, or when it
+        crosses one of the quarter's two borders within reach (then it touches
+        both quarters beside that border).
         """
         x, y, th = self.pose
         reach = self.robot.radius + self.robot.contact_margin
+        if self._clear(x, y, reach):              # nothing within reach: the usual, quick case
+            return (False, False, False, False)
         c, rows = self._cell, self._rows
-        front = back = left = right = False
+        fired = [False, False, False, False]      # front, back, left, right
+        # The borders at +45, +135, -135 and -45 degrees, and the quarters on either side of each.
+        borders = [(math.cos(th + a), math.sin(th + a), q) for a, q in _CONTACT_BORDERS]
         for iy in range(math.floor((y - reach) / c), math.floor((y + reach) / c) + 1):
             for ix in range(math.floor((x - reach) / c), math.floor((x + reach) / c) + 1):
                 if 0 <= iy < len(rows) and 0 <= ix < len(rows[iy]) and not rows[iy][ix]:
                     continue
-                px = min(max(x, ix * c), (ix + 1) * c)        # nearest point of the cell
-                py = min(max(y, iy * c), (iy + 1) * c)
+                x0, x1, y0, y1 = ix * c, (ix + 1) * c, iy * c, (iy + 1) * c
+                px, py = min(max(x, x0), x1), min(max(y, y0), y1)     # nearest point of the cell
                 if (px - x) ** 2 + (py - y) ** 2 >= reach * reach:
                     continue
                 b = _wrap(math.atan2(py - y, px - x) - th)
-                if abs(b) <= math.pi / 4:
-                    front = True
-                elif abs(b) >= 3 * math.pi / 4:
-                    back = True
-                elif b > 0:
-                    left = True
-                else:
-                    right = True
-        return (front, back, left, right)
+                fired[0 if abs(b) <= math.pi / 4 else 1 if abs(b) >= 3 * math.pi / 4 else 2 if b > 0 else 3] = True
+                for ux, uy, (qa, qb) in borders:
+                    if _segment_hits_box(x, y, reach * ux, reach * uy, x0, x1, y0, y1):
+                        fired[qa] = fired[qb] = True
+        return tuple(fired)
 
     @property
     def class_of_contact(self) -> int:
@@ -881,7 +963,7 @@ class World:
                 f"region={reg.label if reg else None!r}, contact={self.class_of_contact})")
 
     def _repr_png_(self):
-        return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings))
+        return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings, radius=self.robot.radius))
 
 
 # =============================================================================
@@ -976,43 +1058,44 @@ def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
     return RayHits(dist, ix, iy, side, u)
 
 
-def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, n, chunks=(12,)):
+def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, chunks=(12,)):
     """For every ray, the first crossing of a line a = k*cell with a wall cell behind it.
 
-    Returns its ray parameter t and the cell's indices across (a) and along (b)
-    the lines; the flat index of cell (a, b) is a*stride_a + b*stride_b. The
-    crossings are searched in two chunks: most rays end within the first.
+    "a" is the coordinate across the lines (x for the lines x = k*cell), "b"
+    the one along them. Returns the ray parameter t of that crossing and the
+    cell's indices across (a) and along (b) the lines; the flat index of cell
+    (a, b) is a*stride_a + b*stride_b. The crossings are searched a chunk at a
+    time (first 12, then all the rest): most rays end within the first chunk.
     """
     da = np.where(da == 0, 1e-12, da)            # parallel to the lines: the crossings are far away
     ahead = da > 0
     inv = 1.0 / da
     line0 = np.floor(oa / cell) + ahead          # the first line crossed
-    t0 = (line0 * cell - oa) * inv               # its distance along the ray (>= 0)
-    dt = cell * np.abs(inv)                      # distance between crossings
+    t0 = (line0 * cell - oa) * inv               # its ray parameter (>= 0)
+    t_step = cell * np.abs(inv)                  # ray parameter between two crossings
     a0 = (line0 - 1 + ahead).astype(np.intp)     # the cell behind the first line
-    step = np.where(ahead, 1, -1)
-    b0 = (ob + t0 * db) / cell                   # b of crossing j is b0 + db_j * j [cells]
-    db_j = dt * db / cell
-    # Per ray, as columns: flat index of crossing j = i0 + di*j + floor(b0 + db_j*j)*stride_b.
-    cols = [c[:, None] for c in (a0 * stride_a, step * stride_a, b0, db_j, stride_b)]
-    hit_j = np.full(da.shape, n - 1)
-    todo = np.arange(da.size)
-    first, bounds = 0, list(chunks) + [n]
-    for size in bounds:
-        j = np.arange(first, min(first + size, n))
+    a_step = np.where(ahead, 1, -1)
+    b0 = (ob + t0 * db) / cell                   # b of crossing j is b0 + b_step * j [cells]
+    b_step = t_step * db / cell
+    # Per ray, as columns: flat index of crossing j = i0 + di*j + floor(b0 + b_step*j)*stride_b.
+    cols = [c[:, None] for c in (a0 * stride_a, a_step * stride_a, b0, b_step, stride_b)]
+    hit_j = np.full(da.shape, max_crossings - 1)
+    todo = np.arange(da.size)                    # rays without a hit so far
+    first = 0
+    for size in list(chunks) + [max_crossings]:
+        j = np.arange(first, min(first + size, max_crossings))
         i0, di, B0, DB, SB = cols
         idx = i0 + di * j + (B0 + DB * j).astype(np.intp) * SB         # b >= 0 while on the grid
         wall = np.take(flat, idx, mode="clip")
-        k = wall.argmax(axis=1)
+        k = wall.argmax(axis=1)                                        # first wall in the chunk
         found = wall[np.arange(todo.size), k] != 0
         hit_j[todo[found]] = first + k[found]
         first += size
-        if found.all() or first >= n:
+        if found.all() or first >= max_crossings:
             break
         todo = todo[~found]
         cols = [c[~found] for c in cols]
-    t = t0 + dt * hit_j
-    return t, a0 + step * hit_j, (b0 + db_j * hit_j).astype(np.intp)
+    return t0 + t_step * hit_j, a0 + a_step * hit_j, (b0 + b_step * hit_j).astype(np.intp)
 
 
 class StereoView(NamedTuple):
@@ -1147,6 +1230,10 @@ def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
     averages its whole patch: the paper's "integrated scaling".
     """
     from PIL import Image
+    image = np.asarray(image)
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+        raise NavmemError(f"reduce_image expects an (H, W, 3) uint8 RGB image, not {image.dtype} of shape "
+                          f"{image.shape}; convert with np.clip(image, 0, 255).astype(np.uint8)")
     return np.asarray(Image.fromarray(np.ascontiguousarray(image)).resize((size, size), Image.BILINEAR))
 
 
@@ -1160,12 +1247,14 @@ def split_rgb(image: np.ndarray) -> tuple:
 # =============================================================================
 
 def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
-             scale: int = 6, labels: bool = True) -> np.ndarray:
+             scale: int = 6, labels: bool = True, radius: float | None = None) -> np.ndarray:
     """The map from above as an RGB image: walls in their palettes, region labels,
     the robot (disk, heading, field of view) and an optional trajectory.
 
-    scale is the number of pixels per grid cell.
+    scale is the number of pixels per grid cell; radius the robot's [m]
+    (by default RobotSettings().radius).
     """
+    _check_range("top_view", "scale", scale, 1, 64, integer=True)
     from PIL import Image, ImageDraw
     bases = np.array([PALETTES[p][0] for p in map.palettes], np.uint8)
     g = np.pad(map.grid, 1, constant_values=1)
@@ -1196,7 +1285,7 @@ def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None
         for a in (th + cam.fov / 2, th - cam.fov / 2):
             draw.line([px(x, y), px(x + reach * math.cos(a), y + reach * math.sin(a))],
                       fill=(240, 170, 0), width=1)
-        r = RobotSettings().radius / c * scale
+        r = (radius or RobotSettings().radius) / c * scale
         cx, cy = px(x, y)
         draw.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 40, 40), outline=(80, 0, 0))
         draw.line([(cx, cy), px(x + 0.2 * math.cos(th), y + 0.2 * math.sin(th))], fill=(255, 255, 255), width=2)
@@ -1230,7 +1319,7 @@ def plot_view(world: World, path=None, trajectory=None, title: str | None = None
     fig = plt.figure(figsize=(10.5, 5.2), layout="constrained")
     grid = fig.add_gridspec(3, 3, width_ratios=[1.35, 1, 1], height_ratios=[1, 1, 0.6])
     ax = fig.add_subplot(grid[:, 0])
-    ax.imshow(top_view(m, pose, trajectory, camera=cams.settings, labels=False),
+    ax.imshow(top_view(m, pose, trajectory, camera=cams.settings, labels=False, radius=world.robot.radius),
               extent=(0, m.width, 0, m.height))
     for reg in m.regions:
         ax.text(*reg.centre, reg.label, ha="center", va="center", fontsize=8, color="0.25")
@@ -1291,21 +1380,24 @@ def pilot_action(pose: Pose, target: tuple) -> str:
 
 
 def walk(world: World, route: Sequence, max_steps: int = 2000, reach: float = 0.2):
-    """Drive the robot with pilot_action along a route of region labels; yield every Step."""
+    """Drive the robot with pilot_action along a route of region labels; yield every Step.
+
+    Stops after max_steps steps in all, or when the last waypoint is within reach [m].
+    """
+    steps = 0
     for target in route_pilot(world, route):
-        for _ in range(max_steps):
-            if math.hypot(target[0] - world.pose.x, target[1] - world.pose.y) < reach:
-                break
+        while math.hypot(target[0] - world.pose.x, target[1] - world.pose.y) >= reach:
+            if steps == max_steps:
+                return
             yield world.step(pilot_action(world.pose, target))
-            max_steps -= 1
-        if max_steps <= 0:
-            return
+            steps += 1
 
 
-def _frame(world: World, view: StereoView, trajectory, text: str, cache: dict) -> "PIL.Image.Image":
+def _frame(world: World, view: StereoView, trajectory, text: str) -> "PIL.Image.Image":
     """One GIF frame: top view with the trajectory, both cameras, their 10x10 reductions, a status line."""
     from PIL import Image, ImageDraw
-    top = Image.fromarray(top_view(world.map, world.pose, trajectory, camera=world.cameras.settings))
+    top = Image.fromarray(top_view(world.map, world.pose, trajectory, camera=world.cameras.settings,
+                                   radius=world.robot.radius))
     size = 2 * world.cameras.settings.width
     width, height = top.width + 2 * size + 30, max(top.height, size + 110)
     frame = Image.new("RGB", (width, height), (250, 250, 250))
@@ -1333,9 +1425,12 @@ def demo(out_dir, map_name: str = "paper", route: Sequence | None = None, seed: 
     from PIL import Image
     world = World(map_name, seed=seed)
     m = world.map
+    _check_range("demo", "max_steps", max_steps, 1, None, integer=True)
+    _check_range("demo", "every", every, 1, None, integer=True)
     if route is None:        # the longest of the shortest routes: the most to see
-        routes = (m.route(a.label, b.label) for a in m.regions for b in m.regions)
-        route = max(routes, key=len)
+        far = {a.label: max(m.hops(a.label).items(), key=lambda kv: kv[1]) for a in m.regions}
+        start = max(far, key=lambda lab: far[lab][1])
+        route = m.route(start, far[start][0])
     if len(route) < 2:
         raise NavmemError(f"map {m.name!r} has a single region: there is nowhere to walk to")
     start = m.region(route[0])
@@ -1344,7 +1439,7 @@ def demo(out_dir, map_name: str = "paper", route: Sequence | None = None, seed: 
                  math.atan2(first[1] - start.centre[1], first[0] - start.centre[0])))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    trajectory, frames, cache = [world.pose], [], {}
+    trajectory, frames = [world.pose], []
     contacts, regions = 0, [start.label]
     for k, step in enumerate(walk(world, route, max_steps=max_steps)):
         trajectory.append(step.pose)
@@ -1355,7 +1450,7 @@ def demo(out_dir, map_name: str = "paper", route: Sequence | None = None, seed: 
         if k % every == 0:
             text = (f"step {k:4d}   region {reg.label if reg else '-'} ({reg.kind if reg else '-'})   "
                     f"contact class {step.class_of_contact} ({CONTACT_CLASSES[step.class_of_contact]})")
-            frames.append(_frame(world, world.see(), trajectory, text, cache))
+            frames.append(_frame(world, world.see(), trajectory, text))
             if progress and len(frames) % 25 == 0:
                 print(f"  demo: {len(frames)} frames, region {reg.label if reg else '-'}", file=sys.stderr)
     gif, png = out / "demo.gif", out / "demo.png"
@@ -1378,11 +1473,17 @@ def _close_figures():
 def _atomic_write(path: Path, write) -> None:
     """Write a file through a temporary sibling and a rename: a failure leaves the old file whole."""
     path = Path(path)
+    if path.is_dir():
+        raise NavmemError(f"{path} is a folder: give a file name to write")
+    if not path.parent.is_dir():
+        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
         with open(tmp, "wb") as f:
             write(f)
         os.replace(tmp, path)
+    except OSError as err:
+        raise NavmemError(f"cannot write {path}: {err.strerror or err}") from None
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -1395,6 +1496,9 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
     A stereo step is a physics step, both cameras rendered at 100x100,
     reduced to 10x10 with Pillow and split into RGB planes.
     """
+    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
+    _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
+    _check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
     world = World(map_name, seed=seed)
     cams = world.cameras
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
@@ -1492,6 +1596,7 @@ def _cmd_render(args) -> int:
 
 def _cmd_demo(args) -> int:
     _check_range("demo", "steps", args.steps, 1, None, integer=True)
+    _check_range("demo", "seed", args.seed, 0, None, integer=True)
     info = demo(args.output, args.map, seed=args.seed, max_steps=args.steps, progress=not args.quiet)
     print(f"walked {info['steps']} steps through regions {' > '.join(info['regions'])} "
           f"({info['contacts']} steps with a contact)")

@@ -1,5 +1,10 @@
 """Stereo cameras: the vectorised raycaster against a plain per-ray reference, and the images."""
+import hashlib
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -88,19 +93,28 @@ def test_images_have_floor_below_and_ceiling_above():
 
 
 def test_each_region_paints_its_walls_in_its_palette():
-    m = navmem.load_map("paper")
-    cams = StereoCameras(m)
-    hits = cast_rays(m.grid, m.settings.cell_size, *cams.rays((2.7, 4.5, math.pi / 2)))
-    regions = {m.region_at((ix + 0.5) * 0.2, (iy + 0.5) * 0.2).label for ix, iy in zip(hits.ix, hits.iy)}
-    assert regions == {"6"}                                      # facing corridor 6's own north wall
-    assert all(m.palettes[m.palette_index[iy, ix]] == m.region(6).palette for ix, iy in zip(hits.ix, hits.iy))
+    text = navmem.bundled_maps()["paper"].read_text(encoding="utf-8")
+    pose = (2.7, 4.5, math.pi / 2)                               # in corridor 6, facing its north wall
+    colours = {}
+    for palette in ("brick", "sky"):
+        cams = StereoCameras(navmem.parse_map(text + f"palettes:\n* stone\n6 {palette}\n"))
+        img = cams.render(pose).left
+        texture = np.concatenate([navmem.wall_texture(palette, side).reshape(-1, 3) for side in (0, 1)])
+        known = {tuple(c) for c in texture}
+        wall = img[40:60].reshape(-1, 3)                          # the middle rows are all wall here
+        assert all(tuple(c) in known for c in wall), palette
+        colours[palette] = wall
+    assert (colours["brick"] != colours["sky"]).any()
 
 
-def test_same_pose_same_images_and_the_texture_is_fixed():
+def test_same_pose_same_images_and_the_texture_is_the_same_in_another_process():
     a = World("paper", pose=(4.5, 4.5, 0.3)).see()
     b = World("paper", pose=(4.5, 4.5, 0.3)).see()
     assert (a.left == b.left).all() and (a.right == b.right).all()
-    assert (navmem.wall_texture("brick") == navmem.wall_texture("brick")).all()
+    code = "import hashlib, navmem; print(hashlib.sha256(navmem.wall_texture('brick').tobytes()).hexdigest())"
+    env = dict(os.environ, PYTHONPATH=str(Path(navmem.__file__).resolve().parent))
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env).stdout.strip()
+    assert other == hashlib.sha256(navmem.wall_texture("brick").tobytes()).hexdigest()
 
 
 def test_reduction_to_ten_by_ten_and_rgb_split():
@@ -111,6 +125,8 @@ def test_reduction_to_ten_by_ten_and_rgb_split():
     assert small.shape == (10, 10, 3) and small.dtype == np.uint8
     assert (small[:, :4] == (200, 0, 0)).all() and (small[:, 6:] == (0, 0, 200)).all()
     assert (reduce_image(np.full((100, 100, 3), 77, np.uint8)) == 77).all()
+    with pytest.raises(navmem.NavmemError, match=r"expects an \(H, W, 3\) uint8 RGB image, not float64"):
+        reduce_image(img / 255.0)
     r, g, b = split_rgb(small)
     assert r.shape == (10, 10) and (r == small[..., 0]).all() and (g == 0).all() and (b == small[..., 2]).all()
 

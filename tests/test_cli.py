@@ -30,7 +30,7 @@ def test_maps_lists_the_bundled_maps_with_region_counts():
 def test_render_writes_a_png(tmp_path):
     out = run("render", "--map", "paper", "--pose", "4.5", "4.5", "90", "-o", str(tmp_path / "view.png"))
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == f"wrote {tmp_path / 'view.png'}"
+    assert out.stdout.strip() == f"wrote {(tmp_path / 'view.png').resolve()}"
     with Image.open(tmp_path / "view.png") as im:
         assert im.format == "PNG" and im.width > 800
 
@@ -43,14 +43,18 @@ def test_demo_writes_a_gif_and_a_png(tmp_path):
         assert im.is_animated and im.n_frames == 15
     with Image.open(tmp_path / "d" / "demo.png") as im:
         assert im.format == "PNG"
-    assert f"wrote {tmp_path / 'd' / 'demo.gif'} (15 frames)" in out.stdout
+    assert f"wrote {(tmp_path / 'd' / 'demo.gif').resolve()} (15 frames)" in out.stdout
 
 
 @pytest.mark.parametrize("args, words", [
     (("render", "--pose", "0.1", "0.1", "0", "-o", "x.png"), "is inside a wall"),
     (("render", "--map", "atlantis", "--pose", "1", "1", "0", "-o", "x.png"), "no map 'atlantis'"),
     (("render", "--pose", "4.5", "4.5", "0", "-o", "x.jpg"), "the output must be a .png file"),
-    (("render", "--pose", "4.5", "4.5", "0", "-o", "no/such/folder/x.png"), "No such file or directory"),
+    (("render", "--pose", "4.5", "4.5", "0", "-o", "no/such/folder/x.png"),
+     "cannot write no/such/folder/x.png: the folder no/such/folder does not exist"),
+    (("demo", "--seed", "-1"), "demo.seed = -1 is out of range"),
+    (("bench", "--repeats", "9" * 400), "bench.repeats = 999"),
+    (("render", "--map", "/dev/zero", "--pose", "1", "1", "0", "-o", "x.png"), "'/dev/zero' is not a regular file"),
     (("demo", "--steps", "0"), "demo.steps = 0 is out of range"),
     (("bench", "--repeats", "0"), "bench.repeats = 0 is out of range"),
     (("fly",), "invalid choice: 'fly'"),
@@ -62,6 +66,27 @@ def test_user_errors_exit_non_zero_with_one_line(tmp_path, args, words):
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
     assert words in out.stderr and "Traceback" not in out.stderr
     assert not list(tmp_path.iterdir())                   # nothing written on a failure
+
+
+def test_render_into_a_folder_name_is_refused(tmp_path):
+    (tmp_path / "adir.png").mkdir()
+    out = run("render", "--pose", "4.5", "4.5", "0", "-o", "adir.png", cwd=tmp_path)
+    assert out.returncode == 1 and out.stderr.strip() == "navmem: error: adir.png is a folder: give a file name to write"
+
+
+def test_demo_on_a_map_of_two_separate_loops(tmp_path):
+    (tmp_path / "two.txt").write_text("F7F7\nLJLJ\n", encoding="utf-8")
+    info = navmem.demo(tmp_path / "out", str(tmp_path / "two.txt"), max_steps=30, progress=False)
+    assert len(info["regions"]) >= 1 and info["gif"].exists()
+
+
+def test_bench_and_demo_refuse_bad_sizes(tmp_path):
+    with pytest.raises(navmem.NavmemError, match=r"bench.stereo_steps = 3000 is out of range: it must be an integer in \[1, 100\]"):
+        navmem.bench("loop", repeats=1, physics_steps=100, stereo_steps=3000)
+    with pytest.raises(navmem.NavmemError, match="bench.repeats = 0"):
+        navmem.bench("loop", repeats=0)
+    with pytest.raises(navmem.NavmemError, match="demo.every = 0"):
+        navmem.demo(tmp_path, "loop", every=0)
 
 
 def test_every_command_has_help_with_an_example():

@@ -118,6 +118,12 @@ def error(text, **kw):
     ("F-7\n|.|\nL-J\npalettes:\n12 brick", 5, 1, "no region is labelled '12'"),
     ("F-7\n|.|\nL-J\npalettes:\n1", 5, 1, "expected 'LABEL PALETTE'"),
     ("...\n...", 1, None, "only empty tiles"),
+    ("F-7\n|.|\f\nL-x", 3, 3, "found 'x'"),                       # a form feed does not end a line
+    ("F-7\r|.|\rL-x", 3, 3, "found 'x'"),                          # old Mac line ends do
+    ("F-7\n|.|\nL-J\nlabels: 1 2 3", 4, 1, "a block header stands alone on its line"),
+    ("F-7\n|.|\nL-J\nlayout:\nF-7", 4, 1, "'layout:' must come first"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 *", 7, 5, "'*' cannot be a label"),
+    ("F-7\n|.|\nL-J\npalettes:\n1 brick\n1 sand", 6, 1, "the palette of '1' is given twice: first at line 5, column 1"),
 ])
 def test_malformed_maps_say_what_and_where(text, line, column, words):
     err = error(text)
@@ -134,6 +140,24 @@ def test_malformed_maps_say_what_and_where(text, line, column, words):
 def test_empty_and_binary_files(data, words):
     err = error(data)
     assert err.line is None and words in str(err)
+
+
+def test_a_byte_order_mark_in_text_is_ignored_and_a_path_is_pointed_to_load_map(tmp_path):
+    assert parse_map("\ufeffF-7\n|.|\nL-J").tiles == load_map("loop").tiles
+    with pytest.raises(navmem.NavmemError, match="use load_map"):
+        parse_map(tmp_path / "x.txt")
+
+
+def test_a_huge_file_is_refused_before_it_is_read(tmp_path):
+    big = tmp_path / "big.txt"
+    big.write_bytes(b"-" * (navmem.MAX_MAP_BYTES + 1))
+    with pytest.raises(navmem.NavmemError, match="a map is a small text file"):
+        load_map(big)
+
+
+def test_doors_only_join_neighbours():
+    with pytest.raises(navmem.NavmemError, match="regions 1 and 16 are not neighbours"):
+        load_map("paper").door(1, 16)
 
 
 def test_wrong_encoding_is_located():

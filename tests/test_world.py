@@ -174,3 +174,39 @@ def test_the_robot_never_enters_a_wall(seed, map_name, runs):
             step = world.step(action)
             assert clearance(world.map, step.pose.x, step.pose.y) >= r - 1e-12
             assert step.class_of_contact == class_of_contact(*step.contacts)
+
+
+def reference_contacts(world, n=3600):
+    """Sensors by a dense ring of probes and the whole-grid clearance (slow and obvious)."""
+    x, y, th = world.pose
+    reach = world.robot.radius + world.robot.contact_margin
+    fired = [False] * 4
+    for k in range(n):
+        a = -math.pi + (k + 0.5) * 2 * math.pi / n           # bearing relative to the heading
+        if world.map.is_wall(x + reach * math.cos(th + a), y + reach * math.sin(th + a)):
+            quarter = 0 if abs(a) < math.pi / 4 else 1 if abs(a) > 3 * math.pi / 4 else 2 if a > 0 else 3
+            fired[quarter] = True
+    return tuple(fired)
+
+
+def test_a_wall_across_two_quarters_fires_both_sensors():
+    world = World("paper", pose=(2.7, 4.845, math.radians(50)))   # the north wall 8 mm off, ahead-left
+    assert world.contacts() == (True, False, True, False) and world.class_of_contact == 10
+
+
+def test_contact_sensors_match_a_dense_reference_near_walls():
+    world = World("paper", seed=5)
+    rng = np.random.default_rng(5)
+    checked = 0
+    while checked < 300:
+        p = world.random_pose(rng=rng)
+        if clearance(world.map, p.x, p.y) > world.robot.radius + world.robot.contact_margin:
+            continue                                    # keep the poses that touch something
+        world.reset(p)
+        assert world.contacts() == reference_contacts(world), p
+        checked += 1
+
+
+def test_a_pose_must_be_three_numbers():
+    with pytest.raises(navmem.NavmemError, match=r"a pose is three numbers \(x \[m\], y \[m\], theta \[rad\]\)"):
+        corridor_world().reset((1, 2))
