@@ -13,8 +13,10 @@ paper):
     1. Map .................. text maps of region tiles -> occupancy grid
     2. World and robot ...... pose, differential drive, contact sensors
     3. Stereo cameras ....... vectorised raycaster, 10x10 reduction, RGB planes
-    4. Pictures ............. top view of the map and the robot
-    5. Front ends ........... demo, render, bench, the `navmem` command line
+    4. Learning core ........ Q update, exploration, Dyna planning, SMDP update
+    5. Memory ............... the turned angle and its classes
+    6. Pictures ............. top view of the map and the robot
+    7. Front ends ........... demo, render, bench, the `navmem` command line
 
 Conventions: lengths in metres [m], time in seconds [s], angles in radians
 [rad] inside the code (degrees only on the command line and in plots). The
@@ -48,7 +50,9 @@ __all__ = [
     "parse_map", "load_map", "bundled_maps", "TILES", "ASCII_TILES", "PALETTES",
     "Pose", "Step", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "class_of_contact",
     "differential_drive", "integrate_pose", "World", "RayHits", "StereoView",
-    "StereoCameras", "cast_rays", "reduce_image", "split_rgb", "top_view", "main",
+    "StereoCameras", "cast_rays", "reduce_image", "split_rgb", "LearningSettings", "q_target",
+    "q_update", "smdp_update", "greedy_action", "exploration_rate", "choose_action", "DynaModel",
+    "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main",
 ]
 
 
@@ -1110,6 +1114,15 @@ class StereoView(NamedTuple):
     depth_right: np.ndarray
     """Perpendicular distance to the wall in every column of the right image [m]."""
 
+    def __repr__(self):
+        h, w, _ = self.left.shape
+        return (f"StereoView(left and right {w}x{h} RGB, depth {self.depth_left.min():.2f} to "
+                f"{self.depth_left.max():.2f} m)")
+
+    def _repr_png_(self):
+        gap = np.full((self.left.shape[0], 4, 3), 255, np.uint8)
+        return _png_bytes(np.concatenate([self.left, gap, self.right], axis=1))
+
 
 TEXTURE_SIZE = (32, 128)   # texels (rows, columns) of a wall texture; it spans one tile along a wall
 
@@ -1243,7 +1256,189 @@ def split_rgb(image: np.ndarray) -> tuple:
 
 
 # =============================================================================
-# 4. Pictures
+# 4. Learning core: tabular Q-learning, exploration, Dyna, SMDP
+# =============================================================================
+# The paper's behaviours learn with Q-learning (its eq. 1, alpha = 0.45,
+# gamma = 0.8) and speed it up by "updating several cells at once, as in
+# Dyna"; the upper level chooses among behaviours that last several steps,
+# which is SMDP Q-learning. Each rule is a short pure function.
+
+@dataclass(frozen=True)
+class LearningSettings:
+    """Q-learning settings (the paper's alpha and gamma; the rest is ours)."""
+
+    alpha: float = 0.45
+    """Learning rate, as in the paper."""
+    gamma: float = 0.8
+    """Discount factor, as in the paper."""
+    exploration_scale: float = 1000.0
+    """The paper explores with probability e^-n; with n counting steps that is gone
+    after a handful, so we use e^(-n / exploration_scale) [steps]."""
+    planning_steps: int = 5
+    """Dyna: simulated updates from the learned model after every real step (0 = plain Q-learning)."""
+
+    def __post_init__(self):
+        _check_range("LearningSettings", "alpha", self.alpha, 0.0, 1.0, low_open=True)
+        _check_range("LearningSettings", "gamma", self.gamma, 0.0, 1.0)
+        _check_range("LearningSettings", "exploration_scale", self.exploration_scale, 0.0, None, low_open=True)
+        _check_range("LearningSettings", "planning_steps", self.planning_steps, 0, 10_000, integer=True)
+
+
+def q_target(q, reward: float, s_next, gamma: float, terminal: bool) -> float:
+    """The Q-learning target: R at a terminal transition, else R + gamma * max_a Q(S', a)."""
+    return reward if terminal else reward + gamma * float(np.max(q[s_next]))
+
+
+def q_update(q, s, a: int, reward: float, s_next, alpha: float, gamma: float, terminal: bool = False) -> float:
+    """The new value of Q(S, A) after one transition (the paper's eq. 1):
+
+        Q(S, A) + alpha * [R + gamma * max_a Q(S', a) - Q(S, A)]
+
+    with target R alone when S' is terminal. ``q`` is indexed q[s][a]; the
+    caller stores the value (the function changes nothing).
+    """
+    old = float(q[s][a])
+    return old + alpha * (q_target(q, reward, s_next, gamma, terminal) - old)
+
+
+def smdp_update(q, s, o: int, rewards: Sequence[float], s_next, alpha: float, gamma: float,
+                terminal: bool = False) -> float:
+    """The new value of Q(s, o) after behaviour o ran k = len(rewards) steps from s to s':
+
+        Q(s, o) + alpha * [sum_{i<k} gamma^i r_{i+1} + gamma^k max_o' Q(s', o') - Q(s, o)]
+
+    (Sutton, Precup and Singh 1999). Discounting the bootstrap by gamma
+    instead of gamma^k is the classic bug; with k = 1 this is q_update.
+    """
+    k = len(rewards)
+    if k == 0:
+        raise NavmemError("smdp_update needs the rewards of at least one step")
+    ret = sum(gamma ** i * r for i, r in enumerate(rewards))
+    target = ret if terminal else ret + gamma ** k * float(np.max(q[s_next]))
+    old = float(q[s][o])
+    return old + alpha * (target - old)
+
+
+def greedy_action(values, rng: np.random.Generator) -> int:
+    """argmax with ties broken at random: np.argmax would always pick the first,
+    which biases a fresh all-zero table towards action 0."""
+    values = np.asarray(values)
+    best = np.flatnonzero(values == values.max())
+    return int(best[0]) if len(best) == 1 else int(rng.choice(best))
+
+
+def exploration_rate(n: int, scale: float) -> float:
+    """Probability of a random action after n learning steps: e^(-n / scale)."""
+    return math.exp(-n / scale)
+
+
+def choose_action(values, epsilon: float, rng: np.random.Generator) -> int:
+    """epsilon-greedy: a uniformly random action with probability epsilon, else greedy_action."""
+    if rng.random() < epsilon:
+        return int(rng.integers(len(values)))
+    return greedy_action(values, rng)
+
+
+class DynaModel:
+    """Dyna-Q's model (Sutton and Barto, section 8.2): the last outcome seen of every
+    (state, action), replayed for planning updates.
+
+    Planning updates only (state, action) pairs really tried, with their real
+    outcome: it never copies values across cells (which would erase what the
+    turned-angle memory tells apart).
+    """
+
+    def __init__(self):
+        self.outcomes = {}          # (s, a) -> (reward, s_next, terminal)
+
+    def learn(self, s, a: int, reward: float, s_next, terminal: bool) -> None:
+        """Model(S, A) <- (R, S', terminal)."""
+        self.outcomes[(s, a)] = (reward, s_next, terminal)
+
+    def plan(self, q, n: int, alpha: float, gamma: float, rng: np.random.Generator) -> list:
+        """n planning updates of ``q`` (in place) from remembered transitions; returns the cells touched."""
+        if not self.outcomes or n == 0:
+            return []
+        keys = list(self.outcomes)
+        touched = []
+        for k in rng.integers(len(keys), size=n):
+            s, a = keys[k]
+            reward, s_next, terminal = self.outcomes[(s, a)]
+            q[s][a] = q_update(q, s, a, reward, s_next, alpha, gamma, terminal)
+            touched.append((s, a))
+        return touched
+
+    def __len__(self):
+        return len(self.outcomes)
+
+    def __repr__(self):
+        return f"DynaModel({len(self)} remembered transitions)"
+
+
+def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal: bool,
+                settings: LearningSettings, rng: np.random.Generator) -> list:
+    """One real step of Dyna-Q: the Q update, the model update, then planning_steps planning updates.
+
+    With planning_steps = 0 it is exactly plain Q-learning (and draws no random numbers).
+    Returns the cells the planning touched.
+    """
+    q[s][a] = q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
+    if settings.planning_steps == 0:
+        return []
+    model.learn(s, a, reward, s_next, terminal)
+    return model.plan(q, settings.planning_steps, settings.alpha, settings.gamma, rng)
+
+
+# =============================================================================
+# 5. Memory: the turned angle
+# =============================================================================
+# "A real scalar number initialised to zero at the beginning of each behaviour
+# and defined turned angle. When the agent turns around its rotational axes, the
+# turned angle is updated with the rotational angle due to the action ... we
+# subdivided the 360-degree angle into an equal number of arcs."
+
+def turned_angle_class(angle: float, arcs: int) -> int:
+    """The class of turned angle: which of ``arcs`` equal arcs of 360 degrees holds ``angle`` [rad].
+
+    Arc k covers [k, k+1) * 2 pi / arcs after wrapping the angle into
+    [0, 2 pi): 0 and 2 pi are in arc 0, -1 degree is in the last arc. One arc
+    means no memory (every angle is class 0).
+    """
+    _check_range("turned_angle_class", "arcs", arcs, 1, 3600, integer=True)
+    turn = 2.0 * math.pi
+    wrapped = angle % turn
+    k = int(wrapped / turn * arcs)
+    return min(k, arcs - 1)        # wrapped can round up to 2 pi itself for a tiny negative angle
+
+
+class TurnedAngle:
+    """The turned-angle memory of one behaviour activation."""
+
+    def __init__(self, arcs: int = 8):
+        _check_range("TurnedAngle", "arcs", arcs, 1, 3600, integer=True)
+        self.arcs = arcs
+        self.angle = 0.0            # [rad], signed: left turns positive
+
+    def reset(self) -> None:
+        """Back to zero: a behaviour was activated."""
+        self.angle = 0.0
+
+    def update(self, rotation: float) -> int:
+        """Add one step's rotation [rad] (Step.rotation); returns the new class."""
+        self.angle += rotation
+        return self.klass
+
+    @property
+    def klass(self) -> int:
+        """The class of turned angle now (0 .. arcs-1)."""
+        return turned_angle_class(self.angle, self.arcs)
+
+    def __repr__(self):
+        return f"TurnedAngle({math.degrees(self.angle):.1f} deg, class {self.klass} of {self.arcs} arcs)"
+
+
+# =============================================================================
+# 6. Pictures
 # =============================================================================
 
 def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
@@ -1300,7 +1495,7 @@ def _png_bytes(image: np.ndarray) -> bytes:
 
 
 # =============================================================================
-# 5. Front ends: pictures, demo, bench and the command line
+# 7. Front ends: pictures, demo, bench and the command line
 # =============================================================================
 # matplotlib is imported inside the functions that plot, so that `import
 # navmem` stays quick and never chooses a plotting backend for you.

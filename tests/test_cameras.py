@@ -158,3 +158,14 @@ def test_the_floor_ahead_has_the_colour_of_the_robots_region():
             # The bottom row sees the floor 0.43 m ahead: still the region's own tile.
             assert (bottom[1] != bottom[0]).any(), (label, side)
             assert (bottom[2] == bottom[0]).all(), (label, side)
+
+
+def test_the_repl_shows_what_you_hold():
+    world = World("paper", pose=(4.5, 4.5, math.pi / 2))
+    view = world.see()
+    assert repr(view).startswith("StereoView(left and right 100x100 RGB, depth ")
+    assert repr(world) == "World('paper', pose=(4.50 m, 4.50 m, 90.0 deg), region='5', contact=5)"
+    assert repr(world.cameras).startswith("StereoCameras(100x100 px, fov 60 deg, baseline 0.1 m")
+    for obj in (world, world.map, view):
+        png = obj._repr_png_()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
