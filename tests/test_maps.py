@@ -200,3 +200,21 @@ def test_the_readme_map_example_compiles():
     block = readme.split("# my map: a comment", 1)[1].split("```", 1)[0]
     m = parse_map(block, name="readme")
     assert len(m.regions) == 13 and m.region(7).palette == "brick" and m.region(1).palette == "sand"
+
+
+def test_installed_layout_finds_navmem_maps_not_a_foreign_maps_package(tmp_path):
+    """Installed, navmem.py sits in site-packages beside other people's packages."""
+    import shutil
+    import subprocess
+    import sys
+    root = Path(navmem.__file__).resolve().parent
+    site = tmp_path / "site-packages"
+    (site / "maps").mkdir(parents=True)
+    (site / "maps" / "__init__.py").write_text("")                 # somebody else's "maps"
+    shutil.copy(root / "navmem.py", site / "navmem.py")
+    shutil.copytree(root / "maps", site / "navmem_maps")
+    code = "import navmem; print(sorted(navmem.bundled_maps()), navmem.bundled_maps()['paper'].parent.name)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                         env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["['loop',", "'paper',", "'tmaze']", "navmem_maps"]

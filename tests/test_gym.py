@@ -1,0 +1,118 @@
+"""The Gymnasium environment (optional extra 'gym'), checked with Gymnasium's own tools."""
+import os
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navmem
+
+gym = pytest.importorskip("gymnasium")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+IDS = navmem.register_envs()
+
+
+def test_one_id_per_bundled_map():
+    assert IDS == [navmem.gym_env_id(name) for name in navmem.bundled_maps()]
+    assert "navmem/Paper-v0" in IDS
+    assert gym.spec("navmem/Paper-v0").max_episode_steps == 150 * 18
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes(env_id):
+    check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+    check_env(gym.make(env_id, memory=True, image_size=100, render_mode="rgb_array").unwrapped)
+
+
+def test_observations_hold_the_senses_and_info_the_ground_truth():
+    env = gym.make("navmem/Paper-v0", memory=True)
+    obs, info = env.reset(seed=0, options={"start_region": "6", "target": "5"})
+    assert set(obs) == {"left", "right", "contacts", "turned_angle"}
+    assert info["region"] == "6" and info["target"] == "5" and info["region_kind"] == "corridor"
+    for _ in range(20):
+        obs, reward, terminated, truncated, info = env.step(3)        # spin left
+        assert obs in env.observation_space
+    assert obs["turned_angle"][0] == pytest.approx(20 * 0.12, abs=1e-5)
+    assert reward == pytest.approx(-0.01)
+
+
+def test_reaching_the_target_terminates_with_the_bonus():
+    env = gym.make("navmem/Paper-v0")
+    x, y = navmem.load_map("paper").region(6).centre
+    env.reset(seed=0, options={"start_pose": (x + 0.85, y, 0.0), "target": "5"})  # 5 cm from region 5
+    obs, reward, terminated, truncated, info = env.step(0)                         # 3 cm a step
+    assert info["region"] == "6" and not terminated and reward == pytest.approx(-0.01)
+    obs, reward, terminated, truncated, info = env.step(0)
+    assert info["region"] == "5" and terminated and reward == pytest.approx(0.99)
+
+
+def test_a_seeded_episode_repeats_exactly_and_another_seed_differs():
+    def episode(seed):
+        env = gym.make("navmem/Loop-v0")
+        obs, info = env.reset(seed=seed)
+        trace = [info["pose"]]
+        rng = np.random.default_rng(seed)
+        for _ in range(50):
+            obs, r, term, trunc, info = env.step(int(rng.integers(6)))
+            trace.append((info["pose"], r, obs["left"].tobytes()))
+        return trace
+    assert episode(4) == episode(4)
+    assert episode(4) != episode(5)
+
+
+def test_pickle_round_trip_continues_identically():
+    env = gym.make("navmem/Tmaze-v0")
+    env.reset(seed=2)
+    env.step(0)
+    copy = pickle.loads(pickle.dumps(env))
+    for action in (0, 1, 3, 0, 5):
+        a, b = env.step(action), copy.step(action)
+        assert a[4]["pose"] == b[4]["pose"] and (a[0]["left"] == b[0]["left"]).all()
+
+
+def test_sync_vector_environment_steps():
+    envs = gym.make_vec("navmem/Loop-v0", num_envs=2, vectorization_mode="sync")
+    obs, info = envs.reset(seed=1)
+    assert obs["left"].shape == (2, 10, 10, 3)
+    obs, reward, terminated, truncated, info = envs.step(np.array([0, 3]))
+    assert reward.shape == (2,)
+    envs.close()
+
+
+def test_rgb_array_render_is_an_image():
+    env = gym.make("navmem/Loop-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+
+
+def test_bad_options_are_refused():
+    with pytest.raises(navmem.NavmemError, match="image_size = 50"):
+        gym.make("navmem/Loop-v0", image_size=50)
+    env = gym.make("navmem/Loop-v0")
+    with pytest.raises(navmem.NavmemError, match="unknown reset options \\['goal'\\]"):
+        env.reset(seed=0, options={"goal": "3"})
+    with pytest.raises(navmem.NavmemError, match="has no region '99'"):
+        env.reset(seed=0, options={"target": 99})
+
+
+def test_make_with_the_module_prefix_registers_the_ids():
+    code = "import gymnasium; env = gymnasium.make('navmem:navmem/Loop-v0'); print(env.reset(seed=0)[1]['region'])"
+    env = dict(os.environ, PYTHONPATH=str(Path(navmem.__file__).resolve().parent))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() in navmem.load_map("loop").labels
+
+
+def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
+    code = ("import sys; sys.modules['gymnasium'] = None\n"
+            "import navmem\n"
+            "try:\n    navmem.NavMemEnv\nexcept navmem.NavmemError as e:\n    print(e)\n")
+    env = dict(os.environ, PYTHONPATH=str(Path(navmem.__file__).resolve().parent))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    assert "pip install 'navmem[gym]'" in out.stdout
