@@ -2,6 +2,7 @@
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 import navmem
 from navmem import MapError, load_map, parse_map
@@ -218,3 +219,21 @@ def test_installed_layout_finds_navmem_maps_not_a_foreign_maps_package(tmp_path)
                          env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["['loop',", "'paper',", "'tmaze']", "navmem_maps"]
+
+
+TILE_CHARS = "".join(navmem.TILES) + "".join(navmem.ASCII_TILES) + ".#: \n\t\r*x1"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.text(alphabet=TILE_CHARS, max_size=80), st.binary(max_size=80),
+                 st.lists(st.sampled_from(["F-7", "|.|", "L-J", "labels:", "palettes:", "1 2 3", "4 . 5",
+                                           "6 7 8", "* sand", "2 brick", "layout:", "# c", "", "T^+"]),
+                          max_size=12).map("\n".join)))
+def test_any_text_is_a_map_or_a_located_map_error(text):
+    try:
+        m = parse_map(text)
+    except MapError as err:
+        assert str(err).startswith("<map>")
+        assert err.line is None or (err.line >= 1 and (err.column is None or err.column >= 1))
+    else:
+        assert m.regions and m.grid.shape == (m.rows * 9, m.cols * 9)
