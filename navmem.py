@@ -54,7 +54,8 @@ __all__ = [
     "StereoCameras", "cast_rays", "reduce_image", "split_rgb", "LearningSettings", "q_target",
     "q_update", "smdp_update", "greedy_action", "exploration_rate", "choose_action", "DynaModel",
     "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs",
-    "gym_env_id",
+    "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
+    "BehaviourRegistry", "DEFAULT_REWARDS",
 ]
 
 
@@ -1440,6 +1441,225 @@ class TurnedAngle:
 
 
 # =============================================================================
+# 6. Behaviours: the lower level's plugins
+# =============================================================================
+# A behaviour is a passive module: a few constants that say what it is for.
+# The coordinator finds them (in navmem's own behaviours/ folder, installed as
+# navmem_behaviours, and in any installed package that lists a module under
+# the entry-point group "navmem.behaviours"), checks them, registers them and
+# runs them. A behaviour module declares:
+#
+#     NAME          unique name, e.g. "cross_corridor"
+#     REGION_KINDS  the region kinds it applies to, e.g. ("corridor",)
+#     INPUTS        SIGHT ("at sight": class of view + class of contact) or
+#                   BLIND (class of contact + class of turned angle)
+#     ENTRY         "any", or for a three-way crossing where its wall is as the
+#                   robot comes in: "wall_ahead" (the stem), "wall_left", "wall_right"
+#     EXIT          "straight", "left", "right", or "away" (from a wall it hit)
+#     ENDS          "region_left" (the region is left, or time-out) or
+#                   "contact_released" (no wall felt for a few steps, or time-out)
+#     REWARDS       optional: overrides of DEFAULT_REWARDS
+#     TIMEOUT       optional: steps before an activation is ended [steps]
+
+SIGHT = ("class_of_view", "class_of_contact")
+BLIND = ("class_of_contact", "class_of_turned_angle")
+BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
+BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
+BEHAVIOUR_EXITS = ("straight", "left", "right", "away")
+BEHAVIOUR_ENDS = ("region_left", "contact_released")
+DEFAULT_REWARDS = {
+    "contact": -1.0,        # every step that ends touching a wall
+    "release": 1.0,         # the step that moves away from a wall after a contact
+    "right_region": 10.0,   # leaving the region into the planned next one
+    "wrong_region": -10.0,  # leaving it into another one
+    "timeout": -5.0,        # running out of time
+}
+DEFAULT_TIMEOUT = 400       # steps: 12 m of driving, far more than a region needs
+
+
+class BehaviourError(NavmemError):
+    """A behaviour module that breaks the contract."""
+
+
+@dataclass(frozen=True)
+class Behaviour:
+    """What a behaviour module declares, checked (see check_behaviour)."""
+
+    name: str
+    region_kinds: tuple
+    inputs: tuple
+    entry: str
+    exit: str
+    ends: str
+    rewards: dict
+    timeout: int
+    doc: str
+    origin: str
+    """Where it came from: the module's name and file, or its entry point."""
+
+    @property
+    def at_sight(self) -> bool:
+        """True when it looks (uses the class of view); "blind" ones only feel and remember."""
+        return "class_of_view" in self.inputs
+
+    def __repr__(self):
+        way = "at sight" if self.at_sight else "blind"
+        return (f"Behaviour({self.name!r}, {'/'.join(self.region_kinds)}, {way}, "
+                f"entry {self.entry} -> exit {self.exit})")
+
+
+_DECLARED = ("NAME", "REGION_KINDS", "INPUTS", "ENTRY", "EXIT", "ENDS", "REWARDS", "TIMEOUT")
+
+
+def _declaration(b) -> tuple:
+    """(declared constants, where from, docstring) of a behaviour module or of a Behaviour."""
+    if isinstance(b, Behaviour):
+        rewards = {k: v for k, v in b.rewards.items() if DEFAULT_REWARDS.get(k) != v}
+        values = (b.name, b.region_kinds, b.inputs, b.entry, b.exit, b.ends, rewards, b.timeout)
+        return dict(zip(_DECLARED, values)), b.origin, b.doc
+    found = {key: getattr(b, key) for key in _DECLARED if hasattr(b, key)}
+    return found, getattr(b, "__name__", repr(b)), getattr(b, "__doc__", None) or ""
+
+
+def check_behaviour(b, origin: str | None = None) -> Behaviour:
+    """Check a behaviour module (or a Behaviour) against the contract; return the Behaviour.
+
+    Raises BehaviourError naming the module and listing every problem.
+    """
+    d, where, doc = _declaration(b)
+    origin = origin or where
+    d.setdefault("ENTRY", "any")
+    d.setdefault("REWARDS", {})
+    d.setdefault("TIMEOUT", DEFAULT_TIMEOUT)
+    problems = [f"{key} is missing" for key in ("NAME", "REGION_KINDS", "INPUTS", "EXIT", "ENDS") if key not in d]
+
+    def need(key, ok, what):
+        if key in d and not ok(d[key]):
+            problems.append(f"{key} = {d[key]!r}: {what}")
+
+    need("NAME", lambda v: isinstance(v, str) and v.isidentifier() and v == v.lower(),
+         "must be a lower-case identifier such as 'cross_corridor'")
+    need("REGION_KINDS", lambda v: isinstance(v, tuple) and v and all(k in REGION_KINDS for k in v),
+         "must be a non-empty tuple of " + ", ".join(REGION_KINDS))
+    need("INPUTS", lambda v: isinstance(v, tuple) and v and len(set(v)) == len(v)
+         and all(i in BEHAVIOUR_INPUTS for i in v),
+         "must be a tuple of distinct inputs from " + ", ".join(BEHAVIOUR_INPUTS) + " (SIGHT or BLIND)")
+    need("ENTRY", lambda v: v in BEHAVIOUR_ENTRIES, "must be one of " + ", ".join(BEHAVIOUR_ENTRIES))
+    need("ENTRY", lambda v: v == "any" or d.get("REGION_KINDS") == ("three_way",),
+         "only a three-way crossing has a wall to enter by; use 'any' for other kinds")
+    need("EXIT", lambda v: v in BEHAVIOUR_EXITS, "must be one of " + ", ".join(BEHAVIOUR_EXITS))
+    need("ENDS", lambda v: v in BEHAVIOUR_ENDS, "must be one of " + ", ".join(BEHAVIOUR_ENDS))
+    need("ENDS", lambda v: (v == "contact_released") == (d.get("EXIT") == "away"),
+         "a go-away behaviour (EXIT 'away') ends when the contact is released, every other one when "
+         "the region is left")
+    need("REWARDS", lambda v: isinstance(v, dict) and all(
+        k in DEFAULT_REWARDS and isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+        for k, x in v.items()), "must map some of " + ", ".join(DEFAULT_REWARDS) + " to finite numbers")
+    need("TIMEOUT", lambda v: isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 1_000_000,
+         "must be a whole number of steps, 1 to 1000000")
+    if problems:
+        raise BehaviourError(f"behaviour {origin}: " + "; ".join(problems))
+    first_line = doc.strip().splitlines()[0] if doc.strip() else ""
+    return Behaviour(d["NAME"], d["REGION_KINDS"], d["INPUTS"], d["ENTRY"], d["EXIT"], d["ENDS"],
+                     {**DEFAULT_REWARDS, **d["REWARDS"]}, d["TIMEOUT"], first_line, origin)
+
+
+class BehaviourRegistry:
+    """The behaviours the coordinator knows, by name; and the plugins that failed, by module.
+
+    >>> registry = BehaviourRegistry.discover()
+    >>> registry["cross_corridor"]
+    """
+
+    def __init__(self):
+        self.behaviours = {}      # name -> Behaviour
+        self.problems = []        # (module, message) of plugins that could not be registered
+
+    def register(self, module, origin: str | None = None) -> Behaviour:
+        """Check and add one behaviour module; a name taken by another module is an error naming both."""
+        b = check_behaviour(module, origin)
+        if b.name in self.behaviours:
+            raise BehaviourError(f"two behaviours are called {b.name!r}: {self.behaviours[b.name].origin} "
+                                 f"and {b.origin}; rename one of them")
+        self.behaviours[b.name] = b
+        return b
+
+    @classmethod
+    def discover(cls, entry_points: bool = True) -> "BehaviourRegistry":
+        """Find, check and register navmem's behaviours and those of installed packages.
+
+        A plugin that fails to import or breaks the contract is kept in
+        ``problems`` (module name and message); the others are registered.
+        """
+        registry = cls()
+        for module_name, load in _behaviour_modules(entry_points):
+            try:
+                module = load()
+                registry.register(module, _origin(module, module_name))
+            except BehaviourError as err:
+                if str(err).startswith("two behaviours"):
+                    raise
+                registry.problems.append((module_name, str(err)))
+            except Exception as err:          # a plugin may raise anything while importing
+                registry.problems.append((module_name, f"cannot be imported: {type(err).__name__}: {err}"))
+        return registry
+
+    def for_region(self, kind: str) -> list:
+        """The behaviours that apply to a region kind, in name order."""
+        return [b for _, b in sorted(self.behaviours.items()) if kind in b.region_kinds]
+
+    def __getitem__(self, name) -> Behaviour:
+        try:
+            return self.behaviours[name]
+        except KeyError:
+            raise NavmemError(f"no behaviour {name!r}; the behaviours are "
+                              + ", ".join(sorted(self.behaviours))) from None
+
+    def __len__(self):
+        return len(self.behaviours)
+
+    def __iter__(self):
+        return iter(sorted(self.behaviours.values(), key=lambda b: b.name))
+
+    def __repr__(self):
+        bad = f", {len(self.problems)} broken" if self.problems else ""
+        return f"BehaviourRegistry({len(self)} behaviours{bad})"
+
+
+def _behaviour_modules(entry_points: bool):
+    """(module name, loader) of every behaviour plugin: navmem's own, then installed packages'."""
+    import pkgutil
+    package = _behaviours_package()
+    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda i: i.name):
+        if not info.name.startswith("_"):
+            name = f"{package.__name__}.{info.name}"
+            yield name, (lambda name=name: importlib.import_module(name))
+    if entry_points:
+        from importlib.metadata import entry_points as eps
+        for ep in sorted(eps(group="navmem.behaviours"), key=lambda e: e.name):
+            yield f"{ep.value} (entry point {ep.name!r})", ep.load
+
+
+def _behaviours_package():
+    """navmem_behaviours: installed, or the behaviours/ folder of a checkout under that name."""
+    folder = _bundled_dir("navmem_behaviours", "behaviours")
+    if "navmem_behaviours" in sys.modules:
+        return sys.modules["navmem_behaviours"]
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("navmem_behaviours", folder / "__init__.py",
+                                                  submodule_search_locations=[str(folder)])
+    package = importlib.util.module_from_spec(spec)
+    sys.modules["navmem_behaviours"] = package
+    spec.loader.exec_module(package)
+    return package
+
+
+def _origin(module, name: str) -> str:
+    path = getattr(module, "__file__", None)
+    return f"{name} ({path})" if path else name
+
+
+# =============================================================================
 # 6. Pictures
 # =============================================================================
 
@@ -1731,6 +1951,11 @@ def _build_parser() -> argparse.ArgumentParser:
     sub.required = True
     q = sub.add_parser("maps", help="list the bundled maps", description="List the bundled maps "
                        "with their region counts.", epilog="example: navmem maps")
+    q = sub.add_parser("behaviours", help="list the behaviour plugins found, and from where",
+                       description="List the behaviours the coordinator finds: navmem's own (behaviours/) "
+                       "and those installed packages register under the entry-point group navmem.behaviours. "
+                       "Plugins that fail to load or break the contract are reported by module.",
+                       epilog="example: navmem behaviours")
     q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
                        description="Draw the top view (robot, field of view, region labels) beside the "
                        "two camera images, their 10x10 reductions and the depth per column.",
@@ -1779,6 +2004,18 @@ def _cmd_maps(args) -> int:
     return 0
 
 
+def _cmd_behaviours(args) -> int:
+    registry = BehaviourRegistry.discover()
+    for b in registry:
+        way = "at sight" if b.at_sight else "blind"
+        entry = "" if b.entry == "any" else f" ({b.entry.replace('_', ' ')})"
+        print(f"{b.name:30s} {'/'.join(b.region_kinds):10s} {way:9s} exit {b.exit:9s}{entry:14s} {b.origin}")
+    for module, message in registry.problems:
+        print(f"navmem: broken behaviour plugin {module}: {message}", file=sys.stderr)
+    print(f"{len(registry)} behaviours" + (f", {len(registry.problems)} broken plugins" if registry.problems else ""))
+    return 0
+
+
 def _cmd_render(args) -> int:
     x, y, theta = args.pose
     world = World(args.map, pose=(x, y, math.radians(theta)))
@@ -1810,7 +2047,8 @@ def _cmd_bench(args) -> int:
     return 0
 
 
-_COMMANDS = {"maps": _cmd_maps, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench}
+_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "render": _cmd_render, "demo": _cmd_demo,
+             "bench": _cmd_bench}
 
 
 # =============================================================================

@@ -27,6 +27,15 @@ def test_maps_lists_the_bundled_maps_with_region_counts():
     assert " 8 regions (4 corridor, 4 curve)" in lines["loop"]
 
 
+def test_behaviours_lists_the_fifteen_and_where_they_come_from():
+    out = run("behaviours")
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[-1] == "15 behaviours"
+    corridor = next(line for line in lines if line.startswith("cross_corridor"))
+    assert "corridor" in corridor and "at sight" in corridor and "navmem_behaviours.cross_corridor" in corridor
+
+
 def test_render_writes_a_png(tmp_path):
     out = run("render", "--map", "paper", "--pose", "4.5", "4.5", "90", "-o", str(tmp_path / "view.png"))
     assert out.returncode == 0, out.stderr
@@ -90,7 +99,7 @@ def test_bench_and_demo_refuse_bad_sizes(tmp_path):
 
 
 def test_every_command_has_help_with_an_example():
-    for command in ("maps", "render", "demo", "bench"):
+    for command in ("maps", "behaviours", "render", "demo", "bench"):
         out = run(command, "--help")
         assert out.returncode == 0 and f"example: navmem {command}" in out.stdout
 

@@ -1,0 +1,8 @@
+"""Go away from the wall of a four-way crossing the robot has hit."""
+
+NAME = "four_way_go_away"
+REGION_KINDS = ("four_way",)
+INPUTS = ("class_of_contact", "class_of_turned_angle")  # "blind"
+ENTRY = "any"
+EXIT = "away"
+ENDS = "contact_released"

@@ -1,0 +1,8 @@
+"""Three-way crossing entered with its wall on the left: go straight on."""
+
+NAME = "three_way_wall_left_straight"
+REGION_KINDS = ("three_way",)
+INPUTS = ("class_of_view", "class_of_contact")        # "at sight"
+ENTRY = "wall_left"
+EXIT = "straight"
+ENDS = "region_left"

@@ -1,0 +1,110 @@
+"""Behaviour plugins: the contract, discovery, broken plugins and the paper's fifteen."""
+import types
+
+import pytest
+
+import navmem
+from navmem import BehaviourError, BehaviourRegistry, check_behaviour
+
+REGISTRY = BehaviourRegistry.discover()
+
+
+@pytest.mark.parametrize("behaviour", list(REGISTRY), ids=lambda b: b.name)
+def test_every_discovered_behaviour_keeps_the_contract(behaviour):
+    assert check_behaviour(behaviour) == behaviour
+    assert behaviour.doc, "a behaviour says in its docstring what it does"
+
+
+def test_the_papers_fifteen():
+    assert not REGISTRY.problems
+    assert len(REGISTRY) == 15
+    counts = {kind: len(REGISTRY.for_region(kind)) for kind in navmem.REGION_KINDS}
+    assert counts == {"corridor": 1, "curve": 3, "three_way": 7, "four_way": 4}
+    three = {(b.entry, b.exit) for b in REGISTRY.for_region("three_way")}
+    assert three == {("wall_ahead", "left"), ("wall_ahead", "right"), ("wall_left", "straight"),
+                     ("wall_left", "right"), ("wall_right", "straight"), ("wall_right", "left"), ("any", "away")}
+    assert {b.exit for b in REGISTRY.for_region("four_way")} == {"left", "right", "straight", "away"}
+    assert REGISTRY["cross_corridor"].at_sight and not REGISTRY["curve_turn_right"].at_sight
+    assert all(b.ends == "contact_released" for b in REGISTRY if b.exit == "away")
+
+
+def plugin(**values):
+    base = dict(NAME="hug_wall", REGION_KINDS=("corridor",), INPUTS=navmem.SIGHT, EXIT="straight",
+                ENDS="region_left", __doc__="Hug the left wall.", __name__="student.hug_wall")
+    base.update(values)
+    return types.SimpleNamespace(**{k: v for k, v in base.items() if v is not None})
+
+
+@pytest.mark.parametrize("values, words", [
+    ({"NAME": "Hug Wall"}, "NAME = 'Hug Wall': must be a lower-case identifier"),
+    ({"NAME": None}, "NAME is missing"),
+    ({"REGION_KINDS": ("hall",)}, "REGION_KINDS = ('hall',): must be a non-empty tuple of corridor, curve"),
+    ({"REGION_KINDS": "corridor"}, "must be a non-empty tuple"),
+    ({"INPUTS": ("class_of_smell",)}, "INPUTS = ('class_of_smell',): must be a tuple of distinct inputs"),
+    ({"EXIT": "up"}, "EXIT = 'up': must be one of straight, left, right, away"),
+    ({"ENTRY": "wall_left"}, "only a three-way crossing has a wall to enter by"),
+    ({"ENDS": "contact_released"}, "a go-away behaviour (EXIT 'away') ends when the contact is released"),
+    ({"REWARDS": {"contact": "lots"}}, "REWARDS = {'contact': 'lots'}: must map some of contact, release"),
+    ({"REWARDS": {"bonus": 1.0}}, "must map some of contact"),
+    ({"TIMEOUT": 0}, "TIMEOUT = 0: must be a whole number of steps"),
+])
+def test_contract_breaches_are_named(values, words):
+    with pytest.raises(BehaviourError) as info:
+        check_behaviour(plugin(**values))
+    assert str(info.value).startswith("behaviour student.hug_wall: ")
+    assert words in str(info.value)
+
+
+def test_a_good_student_plugin_with_its_own_rewards():
+    b = check_behaviour(plugin(REWARDS={"contact": -2.0}, TIMEOUT=100))
+    assert b.rewards["contact"] == -2.0 and b.rewards["right_region"] == navmem.DEFAULT_REWARDS["right_region"]
+    assert b.timeout == 100 and b.doc == "Hug the left wall."
+
+
+def installed_package(root, name, modules, entries):
+    """A package with behaviour modules, 'installed' as a dist-info on a sys.path folder."""
+    pkg = root / name
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    for mod, text in modules.items():
+        (pkg / f"{mod}.py").write_text(text)
+    info = root / f"{name}-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(
+        "[navmem.behaviours]\n" + "".join(f"{e} = {name}.{e}\n" for e in entries))
+
+
+GOOD = '"""Wiggle along a corridor."""\nNAME = "wiggle"\nREGION_KINDS = ("corridor",)\n' \
+       'INPUTS = ("class_of_view", "class_of_contact")\nEXIT = "straight"\nENDS = "region_left"\n'
+
+
+def test_installed_plugins_are_found_and_broken_ones_reported_by_module(tmp_path, monkeypatch):
+    installed_package(tmp_path, "morebehaviours", {
+        "wiggle": GOOD,
+        "explodes": "raise RuntimeError('boom')\n",
+        "sloppy": GOOD.replace('"wiggle"', '"sloppy"').replace('"straight"', '"sideways"'),
+    }, ["explodes", "sloppy", "wiggle"])
+    monkeypatch.syspath_prepend(str(tmp_path))
+    registry = BehaviourRegistry.discover()
+    assert len(registry) == 16 and "morebehaviours.wiggle" in registry["wiggle"].origin
+    problems = dict(registry.problems)
+    assert set(problems) == {"morebehaviours.explodes (entry point 'explodes')",
+                             "morebehaviours.sloppy (entry point 'sloppy')"}
+    assert "cannot be imported: RuntimeError: boom" in problems["morebehaviours.explodes (entry point 'explodes')"]
+    assert "EXIT = 'sideways'" in problems["morebehaviours.sloppy (entry point 'sloppy')"]
+
+
+def test_two_plugins_with_one_name_is_an_error_naming_both(tmp_path, monkeypatch):
+    installed_package(tmp_path, "copycat", {"cross": GOOD.replace('"wiggle"', '"cross_corridor"')}, ["cross"])
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(BehaviourError) as info:
+        BehaviourRegistry.discover()
+    message = str(info.value)
+    assert "two behaviours are called 'cross_corridor'" in message
+    assert "navmem_behaviours.cross_corridor" in message and "copycat.cross" in message
+
+
+def test_unknown_behaviour_lists_the_names():
+    with pytest.raises(navmem.NavmemError, match="no behaviour 'fly'; the behaviours are cross_corridor, curve_go_away"):
+        REGISTRY["fly"]
