@@ -834,6 +834,19 @@ class World:
                         return False
         return True
 
+    def clearance(self, limit: float = 1.0) -> float:
+        """Distance from the robot's body to the nearest wall [m], up to ``limit``."""
+        x, y, _ = self.pose
+        c, rows, best = self._cell, self._rows, limit + self.robot.radius
+        for iy in range(math.floor((y - best) / c), math.floor((y + best) / c) + 1):
+            for ix in range(math.floor((x - best) / c), math.floor((x + best) / c) + 1):
+                if 0 <= iy < len(rows) and 0 <= ix < len(rows[iy]) and not rows[iy][ix]:
+                    continue
+                px = min(max(x, ix * c), (ix + 1) * c)
+                py = min(max(y, iy * c), (iy + 1) * c)
+                best = min(best, math.hypot(px - x, py - y))
+        return best - self.robot.radius
+
     def random_pose(self, region=None, rng=None) -> Pose:
         """A random free pose: a region drawn uniformly (or the one given), then a uniform
         free point in its tile and a uniform heading."""
@@ -1459,7 +1472,7 @@ class TurnedAngle:
 #     ENDS          "region_left" (the region is left, or time-out) or
 #                   "contact_released" (no wall felt for a few steps, or time-out)
 #     REWARDS       optional: overrides of DEFAULT_REWARDS
-#     TIMEOUT       optional: steps before an activation is ended [steps]
+#     TIMEOUT       optional: decisions before an activation is ended
 
 SIGHT = ("class_of_view", "class_of_contact")
 BLIND = ("class_of_contact", "class_of_turned_angle")
@@ -1468,13 +1481,17 @@ BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
 BEHAVIOUR_EXITS = ("straight", "left", "right", "away")
 BEHAVIOUR_ENDS = ("region_left", "contact_released")
 DEFAULT_REWARDS = {
-    "contact": -1.0,        # every step that ends touching a wall
-    "release": 1.0,         # the step that moves away from a wall after a contact
+    "contact": -1.0,        # every decision that ends touching a wall
+    "release": 1.0,         # the decision that moves away from a wall after a contact
+    "progress": 2.0,        # per metre of progress: towards the exit door, or away from the wall
     "right_region": 10.0,   # leaving the region into the planned next one
     "wrong_region": -10.0,  # leaving it into another one
     "timeout": -5.0,        # running out of time
 }
-DEFAULT_TIMEOUT = 400       # steps: 12 m of driving, far more than a region needs
+# The paper rewards a behaviour "negatively if the agent goes against the wall,
+# otherwise positively"; we make "otherwise" the progress it makes, so that
+# spinning on the spot earns nothing, and pay the outcome when the region is left.
+DEFAULT_TIMEOUT = 150       # decisions: 600 steps of 0.1 s, 18 m of driving, far more than a region needs
 
 
 class BehaviourError(NavmemError):
@@ -1657,6 +1674,298 @@ def _behaviours_package():
 def _origin(module, name: str) -> str:
     path = getattr(module, "__file__", None)
     return f"{name} ({path})" if path else name
+
+
+# =============================================================================
+# 7. Coordinator: activations, rewards and the upper level
+# =============================================================================
+# An activation runs one behaviour in one region, from the side the robot came
+# in by ("entry") towards the side the route leaves by ("exit"). Sides are
+# N, E, S, W of the tile; what a behaviour calls straight, left and right is
+# relative to the robot coming in.
+
+SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
+_LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
+
+
+def relative_side(entry: str, side: str) -> str:
+    """Where ``side`` of a tile is for a robot that came in by ``entry``: straight, left, right or back."""
+    ahead = _OPPOSITE[entry]
+    return {ahead: "straight", _LEFT_OF[ahead]: "left", _OPPOSITE[_LEFT_OF[ahead]]: "right", entry: "back"}[side]
+
+
+def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -> bool:
+    """Does behaviour b take a robot that came into ``region`` by ``entry`` out by ``exit``?
+
+    A go-away behaviour (EXIT 'away') fits any entry of its region kinds, with exit None.
+    """
+    if region.kind not in b.region_kinds or entry not in region.openings:
+        return False
+    if b.exit == "away":
+        return exit is None
+    if exit is None or exit not in region.openings or exit == entry or relative_side(entry, exit) != b.exit:
+        return False
+    if b.entry != "any":                     # a three-way crossing: where is its wall?
+        wall = next(side for side in "NESW" if side not in region.openings)
+        rel = relative_side(entry, wall)
+        return b.entry == {"straight": "wall_ahead", "left": "wall_left", "right": "wall_right"}.get(rel)
+    return True
+
+
+def scenarios(map: Map, b: Behaviour) -> list:
+    """Every (region, entry, exit) of the map where behaviour b applies (exit None for go-away)."""
+    out = []
+    for reg in map.regions:
+        for entry in reg.openings:
+            exits = [None] if b.exit == "away" else [x for x in reg.openings if x != entry]
+            out.extend((reg, entry, x) for x in exits if behaviour_fits(b, reg, entry, x))
+    return out
+
+
+def entry_pose(world: World, region: Region, entry: str, rng: np.random.Generator,
+               depth: float = 0.15, spread: float = 0.25, heading_sd: float = math.radians(15)) -> Pose:
+    """A pose just inside ``region`` by its ``entry`` side, heading in: depth [m] past the border,
+    up to spread [m] off the corridor's middle, heading within N(0, heading_sd) [rad] of straight in."""
+    ts = world.map.settings.tile_size
+    heading = SIDE_HEADING[_OPPOSITE[entry]]            # travelling away from the entry side
+    cx, cy = region.centre
+    back = ts / 2 - depth                               # from the centre to the start, against the heading
+    for _ in range(1000):
+        side = rng.uniform(-spread, spread)
+        x = cx - back * math.cos(heading) - side * math.sin(heading)
+        y = cy - back * math.sin(heading) + side * math.cos(heading)
+        if world.is_free(x, y):
+            return Pose(x, y, _wrap(heading + rng.normal(0.0, heading_sd)))
+    raise NavmemError(f"no free pose by the {_SIDE_NAME[entry]} side of region {region.label}")
+
+
+def wall_pose(world: World, region: Region, rng: np.random.Generator) -> Pose:
+    """A pose in ``region`` touching a wall: a random free pose driven straight ahead until it hits."""
+    for _ in range(100):
+        world.reset(world.random_pose(region.label, rng=rng))
+        for _ in range(80):
+            step = world.step("forward")
+            if step.blocked:
+                break
+        if world.class_of_contact != 5 and world.region is region:
+            return world.pose
+    raise NavmemError(f"found no pose touching a wall in region {region.label}")
+
+
+class Perception:
+    """What the coordinator knows of where the robot is: class of region and class of view.
+
+    This one is the ground truth, for teaching and for comparison: the true
+    region, and a class of view from the true distances straight ahead and
+    at both edges of the field of view, each near (< 0.6 m), middle
+    (< 1.5 m) or far: 27 classes. The Processing Image Module gives the
+    same two answers from the camera images instead.
+    """
+
+    ground_truth = True
+    n_views = 27
+    limits = (0.6, 1.5)          # [m] near / middle / far
+
+    def __init__(self, camera: CameraSettings | None = None):
+        half = (camera or CameraSettings()).fov / 2
+        self._angles = (half, 0.0, -half)                    # left edge, centre, right edge
+
+    def __call__(self, world: World) -> tuple:
+        """(label of the region, class of view) of the world's current pose."""
+        x, y, th = world.pose
+        dx = np.array([math.cos(th + a) for a in self._angles])
+        dy = np.array([math.sin(th + a) for a in self._angles])
+        d = cast_rays(world.map.grid, world.map.settings.cell_size, x, y, dx, dy).distance
+        bins = np.searchsorted(self.limits, d)
+        region = world.region
+        return (region.label if region else None), int(bins[0] * 9 + bins[1] * 3 + bins[2])
+
+    def __repr__(self):
+        return f"Perception(ground truth: true region, {self.n_views} classes of view from true distances)"
+
+
+@dataclass(frozen=True)
+class BehaviourSettings:
+    """How behaviours sense, remember and end (the paper gives none of these numbers)."""
+
+    arcs: int = 8
+    """Arcs of 360 degrees for the class of turned angle (45 degrees each); 1 means no memory."""
+    release_steps: int = 3
+    """A go-away activation ends after this many decisions without contact."""
+    action_repeat: int = 4
+    """Physics steps an action is held for, one decision: 12 cm forward or 28 degrees of spin.
+    With gamma = 0.8 a reward 15 decisions away still counts 0.04; 60 single steps away, 1e-6."""
+    end_on_contact: bool = False
+    """End a crossing behaviour at its first contact (the coordinator then activates the region's
+    go-away). Off while a behaviour learns alone, as in the paper's Figure 5."""
+
+    def __post_init__(self):
+        _check_range("BehaviourSettings", "arcs", self.arcs, 1, 360, integer=True)
+        _check_range("BehaviourSettings", "release_steps", self.release_steps, 1, 1000, integer=True)
+        _check_range("BehaviourSettings", "action_repeat", self.action_repeat, 1, 100, integer=True)
+
+
+def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
+    """A zero Q-table: (class of view, class of contact - 5, class of turned angle, action).
+
+    A behaviour that does not use an input has 1 class of it, so its table is
+    no bigger than what it can tell apart.
+    """
+    return np.zeros((n_views if "class_of_view" in b.inputs else 1, len(CONTACT_CLASSES),
+                     arcs if "class_of_turned_angle" in b.inputs else 1, len(ACTIONS)))
+
+
+def behaviour_state(b: Behaviour, class_of_view: int, contact: int, turned: int) -> tuple:
+    """The Q-table cell of a behaviour: the inputs it uses, 0 for those it does not."""
+    return (class_of_view if "class_of_view" in b.inputs else 0, contact - 5,
+            turned if "class_of_turned_angle" in b.inputs else 0)
+
+
+class Activation(NamedTuple):
+    """One activation of a behaviour, as recorded for the figures."""
+
+    behaviour: str
+    region: str
+    entry: str
+    exit: str | None
+    steps: int
+    reward: float
+    contacts: int
+    """Steps that ended touching a wall."""
+    outcome: str
+    """'right_region', 'wrong_region', 'released' (go-away), 'contact' (ended by one) or 'timeout'."""
+
+
+def _progress_gauge(world: World, region: Region, exit: str | None):
+    """A function of the world: how far the robot is from the exit door [m] (to be decreased),
+    or, for a go-away behaviour, minus its clearance from the walls (to be decreased too)."""
+    if exit is None:
+        return lambda: -world.clearance()
+    dx, dy = world.map.door(region.label, world.map.neighbours(region)[exit].label)
+    return lambda: math.hypot(world.pose.x - dx, world.pose.y - dy)
+
+
+def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
+                   exit: str | None, rng: np.random.Generator, *, epsilon=0.0, learning: LearningSettings | None = None,
+                   model: DynaModel | None = None, settings: BehaviourSettings | None = None) -> Activation:
+    """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
+
+    Each decision holds an action for settings.action_repeat steps and is
+    rewarded (b.rewards) for contacts, for releasing one, for progress and,
+    at the end, for the outcome. epsilon is the exploration probability, or
+    a function of the decision number within the activation that returns it.
+    With ``learning``, every decision is a Dyna-Q step on ``q`` (and ``model``).
+    """
+    settings = settings or BehaviourSettings()
+    rewards = b.rewards
+    target = world.map.neighbours(region)[exit].label if exit else None
+    gauge = _progress_gauge(world, region, exit)
+    memory = TurnedAngle(settings.arcs)
+    seen, view = perceive(world)
+    contact = world.class_of_contact
+    s = behaviour_state(b, view, contact, memory.klass)
+    total, contacts, free, outcome, steps = 0.0, 0, 0, "timeout", 0
+    for steps in range(1, b.timeout + 1):
+        eps = epsilon(steps) if callable(epsilon) else epsilon
+        a = choose_action(q[s], eps, rng)
+        before = gauge()
+        for _ in range(settings.action_repeat):
+            step = world.step(a)
+            memory.update(step.rotation)
+        seen, view = perceive(world)
+        reward = rewards["progress"] * (before - gauge())
+        done = False
+        if step.class_of_contact != 5:
+            reward += rewards["contact"]
+            contacts += 1
+            free = 0
+            if settings.end_on_contact and b.ends == "region_left":
+                done, outcome = True, "contact"
+        else:
+            if contact != 5:
+                reward += rewards["release"]
+            free += 1
+        if b.ends == "region_left" and seen is not None and seen != region.label:
+            done, outcome = True, ("right_region" if seen == target else "wrong_region")
+            reward += rewards[outcome]
+        elif b.ends == "contact_released" and free >= settings.release_steps:
+            done, outcome = True, "released"
+        elif steps == b.timeout and not done:
+            done = True
+            reward += rewards["timeout"]
+        s2 = behaviour_state(b, view, step.class_of_contact, memory.klass)
+        if learning is not None:
+            dyna_q_step(q, model if model is not None else DynaModel(), s, a, reward, s2, done, learning, rng)
+        total += reward
+        s, contact = s2, step.class_of_contact
+        if done:
+            break
+    return Activation(b.name, region.label, entry, exit, steps, total, contacts, outcome)
+
+
+class BehaviourLearner:
+    """One behaviour, its Q-table and Dyna model, learning alone as in the paper's Figures 4, 5 and 8.
+
+    Each activation starts at a random scenario of the behaviour on the map:
+    just inside a region by an entry side, heading in (or touching a wall,
+    for a go-away behaviour). Exploration follows exploration_rate over the
+    behaviour's learning iterations (steps).
+    """
+
+    def __init__(self, map, behaviour: Behaviour, perceive=None, learning: LearningSettings | None = None,
+                 settings: BehaviourSettings | None = None, seed=None):
+        self.world = World(map, seed=seed)
+        self.behaviour = behaviour
+        self.perceive = perceive or Perception()
+        self.learning = learning or LearningSettings()
+        self.settings = settings or BehaviourSettings()
+        self.rng = np.random.default_rng(seed)
+        self.q = new_q_table(behaviour, self.perceive.n_views, self.settings.arcs)
+        self.model = DynaModel()
+        self.iterations = 0
+        self.history = []           # the Activations while learning
+        self._scenarios = scenarios(self.world.map, behaviour)
+        if not self._scenarios:
+            raise NavmemError(f"behaviour {behaviour.name!r} applies nowhere on map {self.world.map.name!r}")
+
+    def _start(self, rng):
+        region, entry, exit = self._scenarios[rng.integers(len(self._scenarios))]
+        if exit is None:
+            self.world.reset(wall_pose(self.world, region, rng))
+        else:
+            self.world.reset(entry_pose(self.world, region, entry, rng))
+        return region, entry, exit
+
+    def learn(self, iterations: int = 10_000, progress=None) -> list:
+        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations."""
+        _check_range("learn", "iterations", iterations, 1, None, integer=True)
+        goal, new = self.iterations + iterations, []
+        while self.iterations < goal:
+            region, entry, exit = self._start(self.rng)
+            n0, scale = self.iterations, self.learning.exploration_scale
+            act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
+                                 epsilon=lambda k: exploration_rate(n0 + k, scale), learning=self.learning,
+                                 model=self.model, settings=self.settings)
+            self.iterations += act.steps
+            new.append(act)
+            if progress:
+                progress(self.iterations, goal)
+        self.history.extend(new)
+        return new
+
+    def test(self, activations: int = 50, seed=None) -> list:
+        """Run ``activations`` from random scenarios with exploration off and no learning."""
+        rng = np.random.default_rng(seed)
+        out = []
+        for _ in range(activations):
+            region, entry, exit = self._start(rng)
+            out.append(run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit,
+                                      rng, epsilon=0.0, settings=self.settings))
+        return out
+
+    def __repr__(self):
+        return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations, "
+                f"{len(self.history)} activations, table {self.q.shape})")
 
 
 # =============================================================================
