@@ -775,7 +775,8 @@ class World:
     >>> step = world.step("forward")       # or an index into ACTION_NAMES
 
     The robot never enters a wall: a move that would touch one stops at it
-    (the wheels slip), while turning, which never hits anything, still happens.
+    and slides along it with what is left of the move (walls are
+    axis-aligned), while turning, which never hits anything, still happens.
 
     Parameters
     ----------
@@ -915,7 +916,13 @@ class World:
                 else:
                     hi = mid
             p = integrate_pose(start, v, omega, dt * lo)
-            end = Pose(p.x, p.y, _wrap(start.theta + omega * dt))
+            x, y = p.x, p.y
+            # Slide: what is left of the move, along each axis on its own (walls are axis-aligned).
+            if self._clear(end.x, y, r):
+                x = end.x
+            if self._clear(x, end.y, r):
+                y = end.y
+            end = Pose(x, y, _wrap(start.theta + omega * dt))
         self.pose = end
         contacts = self.contacts()
         return Step(end, omega * dt, math.hypot(end.x - start.x, end.y - start.y), blocked,
@@ -1482,8 +1489,10 @@ BEHAVIOUR_EXITS = ("straight", "left", "right", "away")
 BEHAVIOUR_ENDS = ("region_left", "contact_released")
 DEFAULT_REWARDS = {
     "contact": -1.0,        # every decision that ends touching a wall
-    "release": 1.0,         # the decision that moves away from a wall after a contact
+    "release": 0.5,         # the decision that moves away from a wall after a contact (less than a
+                            # contact costs, so that bumping and backing off is no way to earn)
     "progress": 2.0,        # per metre of progress: towards the exit door, or away from the wall
+    "step": -0.05,          # every decision: time is not free, so circling is no answer either
     "right_region": 10.0,   # leaving the region into the planned next one
     "wrong_region": -10.0,  # leaving it into another one
     "timeout": -5.0,        # running out of time
@@ -1873,7 +1882,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             step = world.step(a)
             memory.update(step.rotation)
         seen, view = perceive(world)
-        reward = rewards["progress"] * (before - gauge())
+        reward = rewards["step"] + rewards["progress"] * (before - gauge())
         done = False
         if step.class_of_contact != 5:
             reward += rewards["contact"]

@@ -210,3 +210,12 @@ def test_contact_sensors_match_a_dense_reference_near_walls():
 def test_a_pose_must_be_three_numbers():
     with pytest.raises(navmem.NavmemError, match=r"a pose is three numbers \(x \[m\], y \[m\], theta \[rad\]\)"):
         corridor_world().reset((1, 2))
+
+
+def test_a_slanting_move_into_a_wall_slides_along_it():
+    world = corridor_world()
+    world.reset((2.7, 5.0 - world.robot.radius - 0.001, math.radians(45)))   # at the north wall, heading NE
+    x0 = world.pose.x
+    step = world.step("forward")
+    assert step.blocked and world.pose.x > x0 + 0.02                 # most of the 3 cm eastward share survives
+    assert 5.0 - world.pose.y >= world.robot.radius                  # and no deeper into the wall
