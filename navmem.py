@@ -1492,7 +1492,7 @@ DEFAULT_REWARDS = {
     "release": 0.5,         # the decision that moves away from a wall after a contact (less than a
                             # contact costs, so that bumping and backing off is no way to earn)
     "progress": 2.0,        # per metre of progress: towards the exit door, or away from the wall
-    "step": -0.05,          # every decision: time is not free, so circling is no answer either
+    "step": 0.0,            # every decision (a cost here would make untried actions look best)
     "right_region": 10.0,   # leaving the region into the planned next one
     "wrong_region": -10.0,  # leaving it into another one
     "timeout": -5.0,        # running out of time
