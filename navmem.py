@@ -1205,10 +1205,10 @@ class StereoCameras:
             sky.append(np.where(below[:, None], floor, ceiling) * shade)
         colours = np.concatenate([textures.reshape(-1, 3), np.clip(np.concatenate(sky), 0, 255).astype(np.uint8)])
         self._table = colours.view(np.dtype((np.void, 3))).ravel()        # take() copies 3 bytes a pixel
-        self._rows = np.arange(s.height, dtype=np.int32)[:, None]
+        self._rows = np.arange(s.height, dtype=np.intp)[:, None]
         n = map.settings.cells_per_tile
         tile_palette = map.palette_index[n // 2::n, n // 2::n].ravel()      # [ty * cols + tx]
-        self._tile_sky = (textures.shape[0] * 2 * th * tw + tile_palette * s.height).astype(np.int32)
+        self._tile_sky = (textures.shape[0] * 2 * th * tw + tile_palette * s.height).astype(np.intp)
         self._sky_dist = self._sky_dist.astype(np.float32)[:, None]
         self._slope = slope.astype(np.float32)[:, None]
         self._texel_per_m = np.float32(th / map.settings.wall_height)
@@ -1231,19 +1231,19 @@ class StereoCameras:
         hit = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
         z = hit.distance
         pal = m.palette_index[hit.iy, hit.ix]
-        u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.int32) % tw
-        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.int32)          # per column
+        u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.intp) % tw
+        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.intp)          # per column
         # Texture row of every pixel (row 0 is the floor end); the +th keeps
         # the truncation towards zero from folding small negatives onto row 0.
         w, shape = s.width, (2, 1, s.width)
         height = (s.camera_height + self._slope * z.astype(np.float32).reshape(shape)) * self._texel_per_m
-        v = (height + th).astype(np.int32) - th                                # (camera, row, column)
+        v = (height + th).astype(np.intp) - th                                # (camera, row, column)
         # Off the wall: the floor or ceiling point seen, in tile units, and its tile's palette.
         # (Points beyond a wall are hidden by it, so off-map garbage there never shows.)
         ts = m.settings.tile_size
         tx = (ox / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dx / ts).astype(np.float32).reshape(shape)
         ty = (oy / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dy / ts).astype(np.float32).reshape(shape)
-        tile = ty.astype(np.int32) * m.cols + tx.astype(np.int32)
+        tile = ty.astype(np.intp) * m.cols + tx.astype(np.intp)
         sky = np.take(self._tile_sky, tile, mode="clip") + self._rows
         idx = np.where(v.astype(np.uint32) < th, base.reshape(shape) + v * tw, sky)
         img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
