@@ -13,6 +13,8 @@ paper):
     1. Map .................. text maps of region tiles -> occupancy grid
     2. World and robot ...... pose, differential drive, contact sensors
     3. Stereo cameras ....... vectorised raycaster, 10x10 reduction, RGB planes
+    3b. Processing Image Module  LVQ rules, Region Classifier (LVQ2), stereo
+                              distance profile, View Classifier (Kohonen VQ)
     4. Learning core ........ Q update, exploration, Dyna planning, SMDP update
     5. Memory ............... the turned angle and its classes
     6. Pictures ............. top view of the map and the robot
@@ -33,6 +35,7 @@ import argparse
 import dataclasses
 import importlib
 import io
+import json
 import math
 import os
 import statistics
@@ -56,6 +59,15 @@ __all__ = [
     "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs",
     "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
     "BehaviourRegistry", "DEFAULT_REWARDS",
+    # 3b. Processing Image Module
+    "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
+    "inverse_time_rate", "LEARNING_RATES", "knn_correct", "init_class_balanced", "train_codebooks", "LVQNetwork",
+    "fit_lvq_networks", "vq_update", "KohonenVQ", "PIMDataSettings", "ViewData", "make_view_data",
+    "border_distance", "add_sensor_noise", "RegionSettings", "RegionClassifier", "image_planes",
+    "nearest_neighbour_regions", "ViewSettings", "column_disparities", "depth_from_disparity",
+    "distance_profiles", "true_profiles", "ViewClassifier", "ProcessingImageModule", "train_pim", "load_pim",
+    "evaluate_pim", "bench_pim", "confusion_matrix", "wall_distance", "view_class_map", "plot_codebooks",
+    "plot_confusion", "plot_view_classes", "PIM_FORMAT", "PIM_VERSION",
 ]
 
 
@@ -1272,6 +1284,1229 @@ def split_rgb(image: np.ndarray) -> tuple:
 
 
 # =============================================================================
+# 3b. Processing Image Module
+# =============================================================================
+# The paper's Processing Image Module (its section 2.1) turns a stereo pair
+# into two classes. The Region Classifier (Figure 2.1) says which region the
+# robot is in, from the 10x10 reduced images, with three layers of LVQ2
+# networks. The View Classifier (Figure 2.2) says how the robot stands in it:
+# a distance profile measured by stereo matching, clustered by an
+# unsupervised Kohonen VQ into a "class of view". In reading order:
+#
+#   LVQ rules ......... in_window, lvq1_update, olvq1_update, lvq2_update,
+#                       lvq21_update, lvq3_update, linear_rate, inverse_time_rate
+#   LVQ networks ...... knn_correct, init_class_balanced, train_codebooks, LVQNetwork
+#   Kohonen VQ ........ vq_update, KohonenVQ
+#   Views ............. PIMDataSettings, ViewData, make_view_data
+#   Region Classifier . RegionSettings, RegionClassifier, nearest_neighbour_regions
+#   View Classifier ... ViewSettings, column_disparities, depth_from_disparity,
+#                       distance_profiles, true_profiles, ViewClassifier
+#   The module ........ ProcessingImageModule, train_pim, load_pim, evaluate_pim, bench_pim
+#   Pictures .......... plot_codebooks, plot_confusion, plot_view_classes
+#
+# Conventions: a codebook m is (K, D), one prototype per row, with classes
+# labels (K,); a sample x is (D,) with class y; d_k = ||x - m_k|| (plain, not
+# squared). The rules return a new codebook and never change their inputs.
+# Ties between equally near prototypes go to the lower index.
+
+def _check_choice(owner: str, name: str, value, choices) -> None:
+    """Refuse ``value`` unless it is one of ``choices``, listing them."""
+    if value not in choices:
+        raise NavmemError(f"{owner}.{name} = {value!r} is not one of " + ", ".join(map(repr, choices)))
+
+
+def _check_rng(rng) -> None:
+    if not isinstance(rng, np.random.Generator):
+        raise NavmemError(f"rng must be a numpy.random.Generator, e.g. np.random.default_rng(0), "
+                          f"not {type(rng).__name__}: navmem keeps no global random state")
+
+
+# -- LVQ rules: one sample, one step -------------------------------------------
+
+def _two_nearest(m, x) -> tuple:
+    """Indices of the nearest and next-nearest PROTOTYPES (whatever their class), and all distances."""
+    d = np.sqrt(((np.asarray(m, float) - x) ** 2).sum(axis=1))
+    i, j = np.argsort(d, kind="stable")[:2]
+    return int(i), int(j), d
+
+
+def in_window(d_i: float, d_j: float, w: float) -> bool:
+    """Does x fall in the window between its two nearest prototypes?
+
+    min(d_i/d_j, d_j/d_i) > s with s = (1 - w)/(1 + w); w is the relative
+    window width (0.2 to 0.3). We use plain distances, as Kohonen (1990);
+    LVQ_PAK compares squared ones, which makes the same w a narrower window.
+    x on one prototype (ratio 0) is not in the window; on both (0/0) it is.
+    """
+    small, large = min(d_i, d_j), max(d_i, d_j)
+    return large == 0 or small / large > (1 - w) / (1 + w)
+
+
+def lvq1_update(m, labels, x, y, alpha: float) -> np.ndarray:
+    """LVQ1: m_c <- m_c + s·α·(x - m_c), c the nearest prototype, s = +1 if its class is y, else -1."""
+    m = np.array(m, dtype=float)
+    c = int(np.argmin(((m - x) ** 2).sum(axis=1)))
+    s = 1.0 if labels[c] == y else -1.0
+    m[c] += s * alpha * (x - m[c])
+    return m
+
+
+def olvq1_update(m, labels, x, y, rates, alpha_max: float = 0.3) -> tuple:
+    """OLVQ1: LVQ1 with a rate per prototype; returns (codebook, rates).
+
+    m_c <- m_c + s·α_c·(x - m_c), then α_c <- min(α_c / (1 + s·α_c), alpha_max).
+    A right winner's rate shrinks (like 1/n for a running mean), a wrong one's grows.
+    """
+    m, rates = np.array(m, dtype=float), np.array(rates, dtype=float)
+    c = int(np.argmin(((m - x) ** 2).sum(axis=1)))
+    s = 1.0 if labels[c] == y else -1.0
+    m[c] += s * rates[c] * (x - m[c])
+    rates[c] = min(rates[c] / (1 + s * rates[c]), alpha_max)
+    return m, rates
+
+
+def lvq2_update(m, labels, x, y, alpha: float, window: float = 0.3) -> np.ndarray:
+    """LVQ2 (Kohonen's original): only when the nearest prototype i is wrong, the next-nearest
+    j is right and x is in their window; then
+
+        m_i <- m_i - α·(x - m_i),   m_j <- m_j + α·(x - m_j).
+
+    In every other case nothing moves (no fall-back to LVQ1).
+    """
+    m = np.array(m, dtype=float)
+    i, j, d = _two_nearest(m, x)
+    if labels[i] != y and labels[j] == y and in_window(d[i], d[j], window):
+        m[i] -= alpha * (x - m[i])
+        m[j] += alpha * (x - m[j])
+    return m
+
+
+def lvq21_update(m, labels, x, y, alpha: float, window: float = 0.3) -> np.ndarray:
+    """LVQ2.1: the two nearest i, j differ in class, one of them is right (r, the other w),
+    x is in the window: m_r <- m_r + α·(x - m_r), m_w <- m_w - α·(x - m_w). Else nothing moves."""
+    m = np.array(m, dtype=float)
+    i, j, d = _two_nearest(m, x)
+    if (labels[i] == y) != (labels[j] == y) and in_window(d[i], d[j], window):
+        r, w = (i, j) if labels[i] == y else (j, i)
+        m[r] += alpha * (x - m[r])
+        m[w] -= alpha * (x - m[w])
+    return m
+
+
+def lvq3_update(m, labels, x, y, alpha: float, window: float = 0.3, epsilon: float = 0.1) -> np.ndarray:
+    """LVQ3: LVQ2.1, and when both nearest are right, m_k <- m_k + ε·α·(x - m_k) for both
+    (ε 0.1 to 0.5), so the prototypes keep following their class, not only its borders."""
+    m = np.array(m, dtype=float)
+    i, j, _ = _two_nearest(m, x)
+    if labels[i] == y and labels[j] == y:
+        m[[i, j]] += epsilon * alpha * (x - m[[i, j]])
+        return m
+    return lvq21_update(m, labels, x, y, alpha, window)
+
+
+def linear_rate(alpha0: float, t: int, T: int) -> float:
+    """Linear decay α(t) = α0·(T - t)/T: α0 at step 0, zero at step T (LVQ_PAK's usual)."""
+    return alpha0 * (T - t) / T
+
+
+def inverse_time_rate(alpha0: float, t: int, C: float) -> float:
+    """Inverse-time decay α(t) = α0·C/(C + t): half of α0 after C steps, never zero."""
+    return alpha0 * C / (C + t)
+
+
+# Rate schedules by name, all called f(alpha0, t, T); inverse time takes C = T/100
+# (LVQ_PAK's habit), so that α has fallen about a hundredfold by the end.
+LEARNING_RATES = {"linear": linear_rate,
+                  "inverse_time": lambda alpha0, t, T: inverse_time_rate(alpha0, t, T / 100)}
+
+
+# -- LVQ networks: initialisation, the rules vectorised, a codebook on a grid --
+
+def _squared_distances(X, m) -> np.ndarray:
+    """||x_n - m_k||² for every sample and prototype, (N, K): one matrix product, clipped at 0."""
+    d2 = (X * X).sum(axis=1)[:, None] - 2.0 * (X @ m.T) + (m * m).sum(axis=1)[None, :]
+    return np.maximum(d2, 0.0)
+
+
+def knn_correct(X, y, k: int = 5) -> np.ndarray:
+    """Does a leave-one-out vote of the k nearest samples give each sample its own class? (N,) bool.
+
+    A tie for the most votes counts as not correct: an initial prototype should
+    sit clearly inside its class. Among samples equally near, the lower index is
+    taken (a stable sort), so the answer does not depend on the machine.
+    """
+    X, y = np.asarray(X, float), np.asarray(y)
+    classes, yi = np.unique(y, return_inverse=True)
+    k = min(k, len(X) - 1)
+    one_hot = (yi[:, None] == np.arange(len(classes))).astype(np.float32)
+    out = np.empty(len(X), dtype=bool)
+    for start in range(0, len(X), 512):                 # 512 rows of distances at a time
+        rows = np.arange(start, min(start + 512, len(X)))
+        d2 = _squared_distances(X[rows], X)
+        d2[np.arange(len(rows)), rows] = np.inf
+        # The k nearest, as the first k of a stable sort, without sorting: all strictly
+        # nearer than the k-th distance, then the lowest-indexed ones tied with it.
+        kth = np.partition(d2, k - 1, axis=1)[:, k - 1:k]
+        nearer, tied = d2 < kth, d2 == kth
+        chosen = nearer | (tied & (np.cumsum(tied, axis=1) <= k - nearer.sum(axis=1, keepdims=True)))
+        votes = (chosen.astype(np.float32) @ one_hot).astype(np.int64)      # neighbours in each class
+        own = votes[np.arange(len(rows)), yi[rows]]
+        votes[np.arange(len(rows)), yi[rows]] = -1
+        out[rows] = own > votes.max(axis=1)
+    return out
+
+
+def init_class_balanced(X, y, per_class: int, rng: np.random.Generator, k: int = 5) -> tuple:
+    """Initial codebook: ``per_class`` training samples of every class (sorted class order), drawn
+    among those a k-NN vote classifies correctly (topped up from the others if too few).
+
+    Returns (codebook (C·per_class, D), labels), grouped by class.
+    """
+    _check_rng(rng)
+    X, y = np.asarray(X, float), np.asarray(y)
+    good = knn_correct(X, y, k)
+    picked = []
+    for c in np.unique(y):
+        members = np.flatnonzero(y == c)
+        if len(members) < per_class:
+            raise NavmemError(f"class {c} has {len(members)} training samples, fewer than the "
+                              f"{per_class} prototypes per class asked for")
+        ok, other = members[good[members]], members[~good[members]]
+        if len(ok) >= per_class:
+            picked.append(rng.choice(ok, per_class, replace=False))
+        else:
+            picked.append(np.concatenate([ok, rng.choice(other, per_class - len(ok), replace=False)]))
+    idx = np.concatenate(picked)
+    return X[idx].copy(), y[idx].copy()
+
+
+LVQ_RULES = ("lvq1", "olvq1", "lvq2")
+
+
+def train_codebooks(Z, y, m, labels, rule: str, epochs: float, alpha0: float, rng: np.random.Generator,
+                    window: float = 0.3, schedule: str = "linear") -> np.ndarray:
+    """Train B codebooks at once, in place, by one of the rules above: the fast path.
+
+    Z (B, N, D): network b sees Z[b]; y (N,) the classes, shared; m (B, K, D)
+    and labels (B, K). Every epoch visits the samples in one random order,
+    shared by the B networks, for round(epochs·N) steps in all. 'lvq1' and
+    'lvq2' use the rate α(t) of ``schedule``; 'olvq1' starts every rate at
+    alpha0 and caps it there. Step for step this is the arithmetic of
+    lvq1_update, olvq1_update and lvq2_update (the tests check it).
+    """
+    _check_choice("train_codebooks", "rule", rule, LVQ_RULES)
+    _check_choice("train_codebooks", "schedule", schedule, tuple(LEARNING_RATES))
+    rate = LEARNING_RATES[schedule]
+    B, N, _ = Z.shape
+    b = np.arange(B)
+    rates = np.full(labels.shape, float(alpha0))
+    s_min = (1 - window) / (1 + window)
+    T, t = int(round(epochs * N)), 0
+    while t < T:
+        for n in rng.permutation(N)[:T - t]:
+            diff = Z[:, n, None, :] - m                               # (B, K, D): x - m_k
+            d2 = np.einsum("bkd,bkd->bk", diff, diff)
+            if rule == "lvq2":
+                i, j = np.argsort(d2, axis=1, kind="stable")[:, :2].T
+                di, dj = np.sqrt(d2[b, i]), np.sqrt(d2[b, j])
+                near, far = np.minimum(di, dj), np.maximum(di, dj)
+                inside = (far == 0) | (near > s_min * far)
+                go = b[(labels[b, i] != y[n]) & (labels[b, j] == y[n]) & inside]
+                a = rate(alpha0, t, T)
+                m[go, i[go]] -= a * diff[go, i[go]]
+                m[go, j[go]] += a * diff[go, j[go]]
+            else:
+                c = np.argmin(d2, axis=1)
+                s = np.where(labels[b, c] == y[n], 1.0, -1.0)
+                a = rate(alpha0, t, T) if rule == "lvq1" else rates[b, c]
+                m[b, c] += (s * a)[:, None] * diff[b, c]
+                if rule == "olvq1":
+                    rates[b, c] = np.minimum(a / (1 + s * a), alpha0)
+            t += 1
+    return m
+
+
+class LVQNetwork:
+    """A supervised LVQ codebook laid out on a (rows, cols) grid: one row per class.
+
+    Prototype k sits at grid node (k // cols, k % cols), so "the coordinates of
+    its winner node" (the paper's output of a network) are two numbers, the
+    row naming the class. There is no neighbourhood between nodes (this is LVQ,
+    not a self-organising map). Inputs are z-scored with the training data's
+    mean and scale, so that no feature outvotes the others by its units; the
+    codebook lives in that scaled space.
+
+    Train with ``LVQNetwork.fit(X, y, per_class, rng)`` or, several at once,
+    ``fit_lvq_networks``.
+    """
+
+    def __init__(self, codebook, labels, mean, scale, cols: int):
+        self.codebook = np.asarray(codebook, float)
+        """(K, D) prototypes, in the scaled space."""
+        self.labels = np.asarray(labels, np.int64)
+        """(K,) class of every prototype."""
+        self.mean, self.scale = np.asarray(mean, float), np.asarray(scale, float)
+        self.cols = int(cols)
+        """Prototypes per class: the grid's width."""
+
+    @property
+    def grid(self) -> tuple:
+        """(rows, cols) of the grid."""
+        return len(self.codebook) // self.cols, self.cols
+
+    @classmethod
+    def fit(cls, X, y, per_class: int, rng: np.random.Generator, settings: "RegionSettings | None" = None):
+        """Train one network on X (N, D) with integer classes y (N,)."""
+        return fit_lvq_networks([X], y, per_class, rng, settings)[0]
+
+    def distances(self, X) -> np.ndarray:
+        """Distances [scaled units] from every row of X to every prototype, (N, K)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        if X.shape[1] != self.codebook.shape[1]:
+            raise NavmemError(f"this LVQNetwork takes {self.codebook.shape[1]} inputs, not {X.shape[1]}")
+        return np.sqrt(_squared_distances((X - self.mean) / self.scale, self.codebook))
+
+    def winner(self, X) -> np.ndarray:
+        """Index of the nearest prototype of every row of X, (N,)."""
+        return np.argmin(self.distances(X), axis=1)
+
+    def winner_coords(self, X) -> np.ndarray:
+        """Grid coordinates (row, col) of every row's winner node, (N, 2) float."""
+        k = self.winner(X)
+        return np.stack([k // self.cols, k % self.cols], axis=1).astype(float)
+
+    def class_distances(self, X) -> np.ndarray:
+        """Distance from every row of X to the nearest prototype of each class, (N, rows)."""
+        return self.distances(X).reshape(-1, *self.grid).min(axis=2)
+
+    def predict(self, X) -> np.ndarray:
+        """Class of every row of X: its winner's label, (N,)."""
+        return self.labels[self.winner(X)]
+
+    def __repr__(self):
+        rows, cols = self.grid
+        return (f"LVQNetwork({rows}x{cols} grid: {len(self.codebook)} prototypes of "
+                f"{self.codebook.shape[1]} inputs, {len(np.unique(self.labels))} classes)")
+
+
+def fit_lvq_networks(Xs, y, per_class: int, rng: np.random.Generator,
+                     settings: "RegionSettings | None" = None) -> list:
+    """Train one LVQNetwork per input array of Xs (each (N, D), same D) on the same classes y.
+
+    Each: class-balanced initialisation from k-NN-correct samples, placement by
+    ``settings.placement`` (LVQ1 at a linearly falling rate by default), then a
+    SHORT LVQ2 fine-tune (Kohonen: long LVQ2 runs drift). The networks train
+    together in one vectorised loop, so six cost little more than one.
+    """
+    s = settings or RegionSettings()
+    _check_rng(rng)
+    y = np.asarray(y)
+    if not np.issubdtype(y.dtype, np.integer):
+        raise NavmemError(f"classes y must be integers, not {y.dtype}")
+    Z, m, labels, scaling = [], [], [], []
+    for X in Xs:
+        X = np.asarray(X, float)
+        if X.ndim != 2 or X.shape[0] != len(y) or not np.isfinite(X).all():
+            raise NavmemError(f"LVQ training needs finite inputs of shape (N, D) with N = {len(y)} "
+                              f"classes given, not {X.shape}")
+        mean, scale = X.mean(axis=0), X.std(axis=0)
+        scale[scale == 0] = 1.0                      # a constant input: no division by zero
+        Z.append((X - mean) / scale)
+        m0, l0 = init_class_balanced(Z[-1], y, per_class, rng, s.knn_k)
+        m.append(m0)
+        labels.append(l0)
+        scaling.append((mean, scale))
+    Z, m, labels = np.stack(Z), np.stack(m), np.stack(labels)
+    train_codebooks(Z, y, m, labels, s.placement, s.placement_epochs, s.placement_alpha, rng)
+    train_codebooks(Z, y, m, labels, "lvq2", s.lvq2_epochs, s.lvq2_alpha, rng, window=s.window)
+    reach = 10 * np.abs(Z).max()
+    if not np.isfinite(m).all() or np.abs(m).max() > reach:
+        raise NavmemError(f"LVQ training diverged: the codebook reaches {np.abs(m).max():.3g}, the data only "
+                          f"{reach / 10:.3g}; use placement 'lvq1' or a smaller placement_alpha")
+    return [LVQNetwork(m[k], labels[k], *scaling[k], per_class) for k in range(len(Xs))]
+
+
+# Why the placement is LVQ1 at a falling rate, not OLVQ1: OLVQ1's rate GROWS
+# after a wrong answer. Where classes overlap so much that most winners are
+# wrong (one colour plane of a 10x10 view, 18 regions: about 25% right), most
+# steps push a prototype away from the data at the capped rate; the codebook
+# flees and grows without bound (measured: values near 1e9, chance accuracy).
+# LVQ1's rate cannot grow and sums to α0·T/2, so its pushes stay bounded.
+# fit_lvq_networks refuses a codebook that has left the data.
+
+
+# -- Kohonen VQ: unsupervised classes ------------------------------------------
+
+def vq_update(m, counts, x) -> tuple:
+    """One step of Kohonen VQ at α = 1/n_c (sequential k-means); returns (codebook, counts).
+
+    c = argmin_k ||x - m_k||;  n_c <- n_c + 1;  m_c <- m_c + (x - m_c)/n_c.
+    """
+    m, counts = np.array(m, dtype=float), np.array(counts, dtype=np.int64)
+    c = int(np.argmin(((m - x) ** 2).sum(axis=1)))
+    counts[c] += 1
+    m[c] += (x - m[c]) / counts[c]
+    return m, counts
+
+
+class KohonenVQ:
+    """Unsupervised vector quantiser: the class of an input is the index of its nearest unit.
+
+    Units start on distinct data samples (no dead units); each epoch restarts the
+    win counts at 1 (a unit's position counts as one sample), so an epoch is one
+    online k-means step and the codebook settles on k-means centres. Inputs are
+    z-scored as in LVQNetwork.
+    """
+
+    def __init__(self, codebook, mean, scale, counts=None):
+        self.codebook = np.asarray(codebook, float)
+        """(K, D) units, in the scaled space."""
+        self.mean, self.scale = np.asarray(mean, float), np.asarray(scale, float)
+        self.counts = np.zeros(len(self.codebook), np.int64) if counts is None else np.asarray(counts, np.int64)
+        """(K,) wins of every unit in the last training epoch."""
+
+    @classmethod
+    def fit(cls, X, n_classes: int, rng: np.random.Generator, epochs: int = 5) -> "KohonenVQ":
+        """Quantise X (N, D) into n_classes units by ``epochs`` shuffled passes of vq_update."""
+        _check_rng(rng)
+        X = np.asarray(X, float)
+        mean, scale = X.mean(axis=0), X.std(axis=0)
+        scale[scale == 0] = 1.0
+        Z = (X - mean) / scale
+        distinct = np.unique(Z, axis=0)
+        if len(distinct) < n_classes:
+            raise NavmemError(f"{len(distinct)} distinct inputs cannot make {n_classes} classes")
+        m = distinct[rng.choice(len(distinct), n_classes, replace=False)]
+        for _ in range(epochs):
+            counts = np.ones(n_classes, np.int64)
+            for n in rng.permutation(len(Z)):
+                m, counts = vq_update(m, counts, Z[n])
+        return cls(m, mean, scale, counts - 1)
+
+    def predict(self, X) -> np.ndarray:
+        """Class (unit index) of every row of X, (N,)."""
+        Z = (np.atleast_2d(np.asarray(X, float)) - self.mean) / self.scale
+        return np.argmin(_squared_distances(Z, self.codebook), axis=1)
+
+    def __repr__(self):
+        return f"KohonenVQ({len(self.codebook)} units of {self.codebook.shape[1]} inputs, wins {self.counts.tolist()})"
+
+
+# -- Views: the labelled data the module learns from ---------------------------
+# The paper trains the module by "supervised learning of some paths": the robot
+# is led along its routes and every view is labelled with its region. We sample
+# poses instead of driving, the same number in every region, with headings that
+# face out through one of the region's openings, as on a path.
+
+HEADING_MODES = ("travel", "uniform")
+VIEW_SPLITS = ("train", "val", "test")
+
+
+@dataclass(frozen=True)
+class PIMDataSettings:
+    """How the views the Processing Image Module learns from are sampled and spoiled."""
+
+    per_region: int = 150
+    """Training views per region: 150 x 18 regions = 2700 views, about 5 s to render."""
+    val_per_region: int = 40
+    """Validation views per region (to choose settings on; never the test views)."""
+    test_per_region: int = 40
+    """Held-out test views per region, drawn by `navmem pim eval` with another seed."""
+    heading: str = "travel"
+    """'travel': facing out through one of the region's openings (at random) plus
+    N(0, heading_sd), as a robot on a path; 'uniform': any heading."""
+    heading_sd: float = math.radians(15.0)
+    """Spread of travel headings around an opening's direction [rad]."""
+    noise: bool = True
+    """Spoil every image with sensor noise, so that no test view is a clean copy of a training one."""
+    gain_jitter: float = 0.10
+    """Brightness gain of each image drawn from U(1 - g, 1 + g): lighting, exposure."""
+    pixel_sigma: float = 6.0
+    """Standard deviation of the Gaussian noise on every pixel of the 100x100 images [grey levels]."""
+
+    def __post_init__(self):
+        for name in ("per_region", "val_per_region", "test_per_region"):
+            _check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
+        _check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
+        _check_range("PIMDataSettings", "heading_sd", self.heading_sd, 0.0, math.pi)
+        _check_range("PIMDataSettings", "gain_jitter", self.gain_jitter, 0.0, 1.0, high_open=True)
+        _check_range("PIMDataSettings", "pixel_sigma", self.pixel_sigma, 0.0, 255.0)
+
+
+@dataclass(repr=False, eq=False)
+class ViewData:
+    """Labelled views: what the module sees and where it was; arrays indexed by view."""
+
+    images: np.ndarray
+    """(N, 2, 10, 10, 3) uint8: left and right images reduced to 10x10 (after the noise)."""
+    strips: np.ndarray
+    """(N, 2, rows, 100) uint8: the grey rows of the full images that stereo matching uses."""
+    region: np.ndarray
+    """(N,) int: index of the true region in Map.regions."""
+    kind: np.ndarray
+    """(N,) int: its kind, as an index into REGION_KINDS."""
+    poses: np.ndarray
+    """(N, 3) float: x, y [m], theta [rad]."""
+    depth: np.ndarray
+    """(N, 100) float32: the renderer's true depth of every left-image column [m]."""
+    border: np.ndarray
+    """(N,) float: distance along the heading to the border of the region's tile [m]."""
+
+    def __len__(self):
+        return len(self.region)
+
+    def subset(self, index) -> "ViewData":
+        """The views picked by ``index`` (a mask or integer indices)."""
+        return ViewData(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
+
+    def __repr__(self):
+        return f"ViewData({len(self)} views of {len(np.unique(self.region))} regions)"
+
+
+def border_distance(map: Map, poses) -> np.ndarray:
+    """Distance [m] from each pose (N, 3) along its heading to the border of its region's tile."""
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    ts = map.settings.tile_size
+    out = np.full(len(poses), np.inf)
+    for p, q in ((poses[:, 0], np.cos(poses[:, 2])), (poses[:, 1], np.sin(poses[:, 2]))):
+        edge = (np.floor(p / ts) + (q > 0)) * ts                   # the tile edge ahead on this axis
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = np.minimum(out, np.where(q != 0, (edge - p) / q, np.inf))
+    return out
+
+
+def add_sensor_noise(image: np.ndarray, rng: np.random.Generator, gain_jitter: float = 0.1,
+                     pixel_sigma: float = 6.0) -> np.ndarray:
+    """A noisy copy of a uint8 image: round(clip(g·image + N(0, σ²))), g ~ U(1 - gain_jitter, 1 + gain_jitter)."""
+    noisy = image * np.float32(rng.uniform(1 - gain_jitter, 1 + gain_jitter))
+    if pixel_sigma > 0:
+        noisy += rng.standard_normal(image.shape, dtype=np.float32) * np.float32(pixel_sigma)
+    return np.clip(noisy + 0.5, 0, 255).astype(np.uint8)
+
+
+def _grey(images) -> np.ndarray:
+    """Luma 0.299 R + 0.587 G + 0.114 B of (..., 3) images, rounded to uint8."""
+    luma = images.astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
+    return np.clip(luma + 0.5, 0, 255).astype(np.uint8)
+
+
+def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Generator,
+                   settings: PIMDataSettings | None = None, rows: tuple = (40, 60), progress=None,
+                   regions: Sequence | None = None) -> ViewData:
+    """Sample ``per_region`` free poses in every region (or in ``regions``), render, spoil and label them.
+
+    Each camera image gets its own sensor noise (if settings.noise), then it is
+    reduced to 10x10 by the cameras' own Pillow filter, and its image rows
+    ``rows`` (start, stop) are kept in grey for stereo matching.
+    ``progress(done, total)`` is called every 500 views and at the end.
+    """
+    s = settings or PIMDataSettings()
+    _check_rng(rng)
+    world = World(cameras.map, camera=cameras.settings, seed=0)   # only for free poses; our rng draws them
+    poses, region = [], []
+    for reg in cameras.map.regions if regions is None else [cameras.map.region(r) for r in regions]:
+        for _ in range(per_region):
+            x, y, theta = world.random_pose(reg.label, rng)
+            if s.heading == "travel":
+                theta = SIDE_HEADING[reg.openings[rng.integers(len(reg.openings))]] + rng.normal(0, s.heading_sd)
+            poses.append((x, y, _wrap(theta)))
+            region.append(reg.index)
+    n, r, (a, b) = len(poses), cameras.settings.reduced, rows
+    images = np.empty((n, 2, r, r, 3), np.uint8)
+    strips = np.empty((n, 2, b - a, cameras.settings.width), np.uint8)
+    depth = np.empty((n, cameras.settings.width), np.float32)
+    for k, pose in enumerate(poses):
+        view = cameras.render(pose)
+        for cam, img in enumerate((view.left, view.right)):
+            if s.noise:
+                img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
+            images[k, cam] = cameras.reduce(img)
+            strips[k, cam] = _grey(img[a:b])
+        depth[k] = view.depth_left
+        if progress is not None and ((k + 1) % 500 == 0 or k + 1 == n):
+            progress(k + 1, n)
+    region = np.array(region, np.int64)
+    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in cameras.map.regions])
+    poses = np.array(poses, float).reshape(-1, 3)
+    return ViewData(images, strips, region, kinds[region], poses, depth, border_distance(cameras.map, poses))
+
+
+# -- Region Classifier (Figure 2.1) --------------------------------------------
+# Layer 1: six LVQ2 networks, one per camera and colour plane (10x10 = 100
+# inputs each), on grids (regions x layer1_per_class). Layer 2: one LVQ2
+# network over what layer 1 outputs. Layer 3: one LVQ2 network over the grid
+# coordinates of layer 2's winner, giving the class of region.
+#
+# What layer 2 reads (RegionSettings.layer2_input):
+#   "coords"           the paper's: the (row, col) of the six winners, 12 numbers. A
+#                      winner's row is its network's guess of the region, and regions
+#                      with near row numbers are not alike: much is lost (measured on
+#                      the validation views: 25% right, against 69% for the other).
+#   "class_distances"  for every network and region, the distance to the region's
+#                      nearest prototype (6 x regions numbers): the winner is the least
+#                      of them, so it holds the paper's output and how sure each
+#                      network is of every other region.
+
+LAYER2_INPUTS = ("class_distances", "coords")
+PLACEMENT_RULES = ("lvq1", "olvq1")
+
+
+@dataclass(frozen=True)
+class RegionSettings:
+    """Sizes and rates of the three-layer Region Classifier (and of every LVQNetwork)."""
+
+    layer1_per_class: int = 8
+    """Prototypes per region in every layer-1 network (18 x 8 = 144 on the paper's map);
+    on the validation views 4, 8, 16 gave 65%, 71%, 73% for 4.3, 6.0, 8.6 s of training."""
+    layer2_per_class: int = 8
+    """Prototypes per region in the layer-2 network (layer 3 has one per layer-2 node)."""
+    layer2_input: str = "class_distances"
+    """What layer 2 reads: 'class_distances' or the paper's 'coords' (see above)."""
+    placement: str = "lvq1"
+    """Rule that places a codebook before LVQ2: 'lvq1' (falling rate) or 'olvq1' (diverges here)."""
+    placement_epochs: float = 10.0
+    """Passes of the placement rule over the training views."""
+    placement_alpha: float = 0.02
+    """Its start rate on z-scored inputs (OLVQ1: also the cap); 0.05 already drifts far."""
+    lvq2_epochs: float = 1.0
+    """Passes of the LVQ2 fine-tune: short, for long LVQ2 runs drift (Kohonen)."""
+    lvq2_alpha: float = 0.03
+    """LVQ2 start rate, falling linearly to 0."""
+    window: float = 0.3
+    """Relative window width w of LVQ2 (plain distances)."""
+    knn_k: int = 5
+    """Neighbours in the k-NN vote that picks the initial prototypes."""
+
+    def __post_init__(self):
+        _check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
+        _check_range("RegionSettings", "layer2_per_class", self.layer2_per_class, 1, 1000, integer=True)
+        _check_choice("RegionSettings", "layer2_input", self.layer2_input, LAYER2_INPUTS)
+        _check_choice("RegionSettings", "placement", self.placement, PLACEMENT_RULES)
+        _check_range("RegionSettings", "placement_epochs", self.placement_epochs, 0.0, 1000.0)
+        _check_range("RegionSettings", "placement_alpha", self.placement_alpha, 0.0, 1.0, high_open=True)
+        _check_range("RegionSettings", "lvq2_epochs", self.lvq2_epochs, 0.0, 1000.0)
+        _check_range("RegionSettings", "lvq2_alpha", self.lvq2_alpha, 0.0, 1.0, high_open=True)
+        _check_range("RegionSettings", "window", self.window, 0.0, 1.0, high_open=True)
+        _check_range("RegionSettings", "knn_k", self.knn_k, 1, 100, integer=True)
+
+
+PLANE_NAMES = tuple(f"{cam} {plane}" for cam in ("left", "right") for plane in ("red", "green", "blue"))
+
+
+def image_planes(images) -> list:
+    """RGB splitting of reduced stereo views (N, 2, 10, 10, 3): six (N, 100) arrays, in PLANE_NAMES order."""
+    images = np.asarray(images)
+    if images.ndim != 5 or images.shape[1] != 2 or images.shape[-1] != 3:
+        raise NavmemError(f"expected reduced stereo views of shape (N, 2, H, W, 3), not {images.shape}")
+    return [images[:, cam, :, :, ch].reshape(len(images), -1).astype(float) for cam in (0, 1) for ch in (0, 1, 2)]
+
+
+class RegionClassifier:
+    """Class of region from a reduced stereo pair: three layers of LVQ2 networks (Figure 2.1).
+
+    >>> rc = RegionClassifier.fit(train.images, train.region, np.random.default_rng(0))
+    >>> rc.predict(test.images)                 # region indices (N,)
+    """
+
+    def __init__(self, layer1: list, layer2: LVQNetwork, layer3: LVQNetwork, settings: RegionSettings):
+        self.layer1, self.layer2, self.layer3, self.settings = layer1, layer2, layer3, settings
+
+    @classmethod
+    def fit(cls, images, region, rng: np.random.Generator, settings: RegionSettings | None = None,
+            progress=None) -> "RegionClassifier":
+        """Train the layers one after the other on the same views; ``progress(message)`` after each."""
+        s = settings or RegionSettings()
+        region = np.asarray(region, np.int64)
+        planes = image_planes(images)
+        layer1 = fit_lvq_networks(planes, region, s.layer1_per_class, rng, s)
+        if progress:
+            progress("region classifier: layer 1 (six networks) trained")
+        out1 = _layer1_output(layer1, planes, s.layer2_input)
+        layer2 = LVQNetwork.fit(out1, region, s.layer2_per_class, rng, s)
+        if progress:
+            progress("region classifier: layer 2 trained")
+        # Layer 3 reads the grid coordinates of layer 2's winner: one prototype sits
+        # on every layer-2 node (grid units, not z-scored), labelled with the region
+        # most of the training views that node wins belong to (as one labels a
+        # Kohonen map). Every input then lies ON a prototype, outside every LVQ2
+        # window, so the short LVQ2 run that follows moves nothing: layer 3 is the
+        # paper's relabelling of layer 2's nodes.
+        won = layer2.winner(out1)
+        rows, cols = layer2.grid
+        votes = np.zeros((rows * cols, region.max() + 1), np.int64)
+        np.add.at(votes, (won, region), 1)
+        labels = np.where(votes.sum(axis=1) > 0, votes.argmax(axis=1), layer2.labels)
+        nodes = np.stack([np.arange(rows * cols) // cols, np.arange(rows * cols) % cols], axis=1).astype(float)
+        coords = nodes[won]
+        m = train_codebooks(coords[None], region, nodes[None].copy(), labels[None], "lvq2",
+                            s.lvq2_epochs, s.lvq2_alpha, rng, window=s.window)
+        layer3 = LVQNetwork(m[0], labels, np.zeros(2), np.ones(2), cols)
+        if progress:
+            progress("region classifier: layer 3 trained")
+        return cls(layer1, layer2, layer3, s)
+
+    def predict(self, images) -> np.ndarray:
+        """Class of region (index into Map.regions) of every reduced view (N, 2, 10, 10, 3)."""
+        out1 = _layer1_output(self.layer1, image_planes(images), self.settings.layer2_input)
+        return self.layer3.predict(self.layer2.winner_coords(out1))
+
+    def __repr__(self):
+        s = self.settings
+        return (f"RegionClassifier(layer 1: 6 x {self.layer1[0].grid}, layer 2 on {s.layer2_input!r}: "
+                f"{self.layer2.grid}, layer 3: {len(self.layer3.codebook)} nodes)")
+
+
+def _layer1_output(layer1: list, planes: list, layer2_input: str) -> np.ndarray:
+    """What layer 2 reads, (N, F): winners' coordinates or class distances of the six networks."""
+    if layer2_input == "coords":
+        return np.concatenate([net.winner_coords(X) for net, X in zip(layer1, planes)], axis=1)
+    return np.concatenate([net.class_distances(X) for net, X in zip(layer1, planes)], axis=1)
+
+
+def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
+    """The flat baseline: the region of the nearest training view over all 600 reduced pixels, (N,)."""
+    A = np.asarray(train_images, np.float32).reshape(len(train_images), -1)
+    B = np.asarray(images, np.float32).reshape(len(images), -1)
+    a2 = (A * A).sum(axis=1)
+    nearest = np.concatenate([np.argmin(a2 - 2 * B[i:i + 512] @ A.T, axis=1)      # + |b|²: same argmin
+                              for i in range(0, len(B), 512)])
+    return np.asarray(train_region)[nearest]
+
+
+# -- View Classifier (Figure 2.2) ----------------------------------------------
+# Walls are vertical, so every image column sees one wall at one depth: the
+# matching cost of a disparity d is summed down the whole strip of rows (a
+# tall, thin block), then averaged over `block` columns. One disparity per
+# column, depth Z = f·B/d, and the profile is the median depth per column band.
+
+@dataclass(frozen=True)
+class ViewSettings:
+    """Stereo matching and the Kohonen VQ of the View Classifier."""
+
+    n_classes: int = 8
+    """K, the number of classes of view (units of the Kohonen VQ)."""
+    rows: tuple = (40, 60)
+    """Image rows (start, stop) matched, around the horizon: always wall, never floor or ceiling.
+    On the validation views rows 45-55 are 1.5 times faster but err 7.5% (median), not 6.5%."""
+    max_disparity: int = 30
+    """Largest disparity tried [px]: walls nearer than f·B/30 = 0.29 m read wrong (the robot's
+    centre gets to 0.15 m). Validation: 40 disparities err as much (6.6%) at half the speed."""
+    block: int = 7
+    """Columns the matching cost is averaged over [px] (odd)."""
+    n_bands: int = 8
+    """Column bands of the distance profile (band 0 at the left)."""
+    max_range: float = 10.0
+    """Depths are clipped here [m]; no parallax at all reads as max_range too."""
+    epochs: int = 5
+    """Passes of the Kohonen VQ over the training profiles."""
+
+    def __post_init__(self):
+        _check_range("ViewSettings", "n_classes", self.n_classes, 1, 1000, integer=True)
+        if (not isinstance(self.rows, tuple) or len(self.rows) != 2 or not all(isinstance(r, int) for r in self.rows)
+                or not 0 <= self.rows[0] < self.rows[1]):
+            raise NavmemError(f"ViewSettings.rows = {self.rows!r} must be (start, stop) image rows, 0 <= start < stop")
+        _check_range("ViewSettings", "max_disparity", self.max_disparity, 1, 1000, integer=True)
+        _check_range("ViewSettings", "block", self.block, 1, 99, integer=True)
+        if self.block % 2 == 0:
+            raise NavmemError(f"ViewSettings.block = {self.block} must be odd, so that a window has a centre")
+        _check_range("ViewSettings", "n_bands", self.n_bands, 1, 1000, integer=True)
+        _check_range("ViewSettings", "max_range", self.max_range, 0.0, None, low_open=True)
+        _check_range("ViewSettings", "epochs", self.epochs, 1, 1000, integer=True)
+
+
+def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel: bool = True) -> np.ndarray:
+    """Disparity [px] of every column of the left strips, (N, W), by block matching.
+
+    strips (N, 2, rows, W): left then right, grey. The left camera is on the
+    left, so a wall point at column x of the left image is at x - d of the right:
+
+        C[n, d, x] = mean over the block columns x' around x of Σ_rows |L[n, row, x'] - R[n, row, x' - d]|,
+
+    columns x' < d (no partner) left out of the mean, C = inf where x < d.
+    d = argmin_d C, refined by the vertex of the parabola through d - 1, d, d + 1.
+    """
+    strips = np.asarray(strips)
+    if strips.ndim != 4 or strips.shape[1] != 2:
+        raise NavmemError(f"stereo strips must be (N, 2, rows, W), not {strips.shape}")
+    n, _, _, w = strips.shape
+    _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
+    L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
+    D, r = max_disparity + 1, block // 2
+    x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
+    cost = np.full((n, D, w), np.inf, np.float32)
+    for d in range(D):
+        col = np.zeros((n, w + 1), np.float32)                          # running sums, a zero in front
+        np.cumsum(np.abs(L[:, :, d:] - R[:, :, :w - d]).sum(axis=1), axis=1, out=col[:, d + 1:])
+        lo = np.maximum(x1, d)                                           # first column with a partner
+        count = np.maximum(x2 - lo, 1)
+        cost[:, d, d:] = ((col[:, x2] - col[:, lo]) / count)[:, d:]
+    d0 = np.argmin(cost, axis=1)
+    if not subpixel:
+        return d0.astype(float)
+    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[:, None], axis=1)[:, 0]
+    c_minus, c0, c_plus = take(d0 - 1), take(d0), take(d0 + 1)
+    with np.errstate(invalid="ignore"):
+        curve = c_minus - 2 * c0 + c_plus
+        ok = (d0 > 0) & (d0 < D - 1) & np.isfinite(c_minus) & np.isfinite(c_plus) & (curve > 0)
+        offset = np.where(ok, 0.5 * (c_minus - c_plus) / np.where(ok, curve, 1), 0.0)
+    return d0 + np.clip(offset, -0.5, 0.5)
+
+
+def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range: float = np.inf) -> np.ndarray:
+    """Depth Z = f·B/d [m] from disparity d [px], focal length f [px] and baseline B [m]; d <= 0 and
+    depths beyond it read as max_range [m]."""
+    d = np.asarray(disparity, float)
+    z = np.where(d > 0, focal_px * baseline / np.where(d > 0, d, 1.0), max_range)
+    return np.minimum(z, max_range)
+
+
+def _band_medians(values, n_bands: int) -> np.ndarray:
+    """Median of (N, W) per-column values in n_bands column bands, (N, n_bands)."""
+    return np.stack([np.median(b, axis=1) for b in np.array_split(np.asarray(values, float), n_bands, axis=1)],
+                    axis=1)
+
+
+def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSettings | None = None) -> np.ndarray:
+    """Distance profile [m] of every stereo strip: the median stereo depth in each column band, (N, n_bands).
+
+    The median shrugs off the mismatches a mean would average in (the left-edge
+    columns, where few disparities can be tried, and weakly textured patches).
+    """
+    s = settings or ViewSettings()
+    depth = depth_from_disparity(column_disparities(strips, s.max_disparity, s.block), focal_px, baseline,
+                                 s.max_range)
+    return _band_medians(depth, s.n_bands)
+
+
+def true_profiles(depth, settings: ViewSettings | None = None) -> np.ndarray:
+    """The same profile from the renderer's true column depths (N, W) [m]: the ground truth."""
+    s = settings or ViewSettings()
+    return _band_medians(np.minimum(depth, s.max_range), s.n_bands)
+
+
+class ViewClassifier:
+    """Class of view: the Kohonen VQ unit nearest to the log distance profile (Figure 2.2).
+
+    The log makes 10 cm matter more near a wall than far down a corridor,
+    where stereo is least precise anyway.
+    """
+
+    def __init__(self, vq: KohonenVQ, settings: ViewSettings):
+        self.vq, self.settings = vq, settings
+
+    @classmethod
+    def fit(cls, profiles, rng: np.random.Generator, settings: ViewSettings | None = None) -> "ViewClassifier":
+        """Cluster training profiles (N, n_bands) [m] into settings.n_classes classes of view."""
+        s = settings or ViewSettings()
+        return cls(KohonenVQ.fit(np.log(profiles), s.n_classes, rng, s.epochs), s)
+
+    def predict(self, profiles) -> np.ndarray:
+        """Class of view, 0 .. K-1, of every profile (N, n_bands) [m]."""
+        return self.vq.predict(np.log(profiles))
+
+    def __repr__(self):
+        return f"ViewClassifier(K = {self.settings.n_classes} classes of view over {self.settings.n_bands} bands)"
+
+
+# -- The module: both classifiers, one model file ------------------------------
+
+PIM_FORMAT = "navmem-pim"
+"""The 'format' entry of a Processing Image Module file."""
+PIM_VERSION = 1
+"""The newest file format version this navmem reads and the one it writes."""
+BORDER_NEAR = 0.5
+"""Views whose robot is within this distance [m] of the tile border it faces mostly show the
+next region: accuracy is reported for all views and for those further in."""
+
+
+class ProcessingImageModule:
+    """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
+
+    Build one with ``train_pim``, keep it with ``save`` / ``load_pim``:
+
+    >>> pim = navmem.train_pim("paper", seed=0)
+    >>> region, view = pim.classify(left, right)     # (N, 100, 100, 3) uint8 batches, or one pair
+    >>> pim.map.regions[region[0]].label
+
+    It keeps the training views' 10x10 images too: they are the flat 1-NN
+    baseline's "codebook" (``baseline``), evaluated beside the classifier.
+    """
+
+    def __init__(self, map: Map, region: RegionClassifier, view: ViewClassifier, baseline: tuple,
+                 data: PIMDataSettings, seed: int, camera: CameraSettings | None = None, timings: dict | None = None):
+        self.map = map
+        self.cameras = StereoCameras(map, camera)
+        self.region, self.view = region, view
+        self.baseline = baseline
+        """(images (N, 2, 10, 10, 3) uint8, region (N,)) of the training views."""
+        self.data, self.seed = data, seed
+        self.timings = timings or {}
+        """Seconds spent making the training views ('data') and fitting ('fit')."""
+
+    def profiles(self, strips) -> np.ndarray:
+        """Distance profiles [m] of stereo strips (N, 2, rows, W), in batches of 256."""
+        return _batched_profiles(strips, self.cameras.settings, self.view.settings)
+
+    def _prepare(self, left, right) -> tuple:
+        """Reduced images and grey strips of a batch of stereo pairs, as the training views were made."""
+        left, right = np.asarray(left), np.asarray(right)
+        s = self.cameras.settings
+        if left.shape != right.shape or left.ndim != 4 or left.shape[1:] != (s.height, s.width, 3):
+            raise NavmemError(f"classify takes left and right images of shape (N, {s.height}, {s.width}, 3) "
+                              f"or ({s.height}, {s.width}, 3), not {left.shape} and {right.shape}")
+        reduce = self.cameras.reduce
+        images = np.stack([np.stack([reduce(x) for x in left]), np.stack([reduce(x) for x in right])], axis=1)
+        a, b = self.view.settings.rows
+        return images, np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
+
+    def classify(self, left, right) -> tuple:
+        """Class of region (index into map.regions) and class of view of stereo pairs.
+
+        left, right: (N, 100, 100, 3) uint8 batches, giving two (N,) arrays; or
+        one pair (100, 100, 3) each, giving two ints.
+        """
+        single = np.ndim(left) == 3
+        if single:
+            left, right = np.asarray(left)[None], np.asarray(right)[None]
+        images, strips = self._prepare(left, right)
+        region, view = self.region.predict(images), self.view.predict(self.profiles(strips))
+        return (int(region[0]), int(view[0])) if single else (region, view)
+
+    def classify_view(self, view: StereoView) -> tuple:
+        """(region label, class of view) of what the cameras saw: ``pim.classify_view(world.see())``."""
+        region, k = self.classify(view.left, view.right)
+        return self.map.regions[region].label, k
+
+    def save(self, path) -> Path:
+        """Write the whole module to one versioned .npz file (no pickle), atomically:
+        a save that fails leaves any old file at ``path`` as it was. Returns the path."""
+        path = Path(path)
+        meta = {"map_name": self.map.name, "map_text": _map_text(self.map),
+                "map_settings": dataclasses.asdict(self.map.settings),
+                "camera": dataclasses.asdict(self.cameras.settings), "data": dataclasses.asdict(self.data),
+                "region": dataclasses.asdict(self.region.settings), "view": dataclasses.asdict(self.view.settings),
+                "seed": self.seed, "timings": self.timings, "navmem": __version__}
+        arrays = {"format": np.array(PIM_FORMAT), "version": np.array(PIM_VERSION), "meta": np.array(json.dumps(meta))}
+        nets = {"layer1": self.region.layer1, "layer2": [self.region.layer2], "layer3": [self.region.layer3]}
+        for name, group in nets.items():
+            for key in ("codebook", "labels", "mean", "scale"):
+                arrays[f"{name}_{key}"] = np.stack([getattr(net, key) for net in group])
+            arrays[f"{name}_cols"] = np.array(group[0].cols)
+        vq = self.view.vq
+        arrays.update(view_codebook=vq.codebook, view_mean=vq.mean, view_scale=vq.scale, view_counts=vq.counts,
+                      baseline_images=self.baseline[0], baseline_region=self.baseline[1])
+        _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
+        return path
+
+    def __repr__(self):
+        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} training views, "
+                f"{self.region!r}, {self.view!r})")
+
+
+def _map_text(map: Map) -> str:
+    """A map's text, rebuilt from the compiled map: layout, labels and palettes blocks."""
+    labels = [["."] * map.cols for _ in range(map.rows)]
+    for reg in map.regions:
+        labels[reg.row][reg.col] = reg.label
+    return ("layout:\n" + map.text() + "\nlabels:\n" + "\n".join(" ".join(row) for row in labels)
+            + "\npalettes:\n" + "\n".join(f"{reg.label} {reg.palette}" for reg in map.regions) + "\n")
+
+
+def _views_rng(seed: int, split: str) -> np.random.Generator:
+    """The generator of one split's views: (seed, split) -> its own stream, so splits never share a pose."""
+    return np.random.default_rng([seed, VIEW_SPLITS.index(split)])
+
+
+def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
+              region: RegionSettings | None = None, view: ViewSettings | None = None,
+              camera: CameraSettings | None = None, progress=None) -> ProcessingImageModule:
+    """Make the training views of a map and train a Processing Image Module on them.
+
+    ``seed`` reproduces the views and the training bit for bit;
+    ``progress(message)`` reports as it goes.
+    """
+    _check_range("train_pim", "seed", seed, 0, None, integer=True)
+    m = map if isinstance(map, Map) else load_map(map)
+    data, region, view = data or PIMDataSettings(), region or RegionSettings(), view or ViewSettings()
+    cameras = StereoCameras(m, camera)
+    if view.rows[1] > cameras.settings.height:
+        raise NavmemError(f"ViewSettings.rows = {view.rows} reach below the {cameras.settings.height}-row images")
+    say = progress or (lambda message: None)
+    t0 = time.perf_counter()
+    train = make_view_data(cameras, data.per_region, _views_rng(seed, "train"), data, view.rows,
+                           lambda done, total: say(f"training views: {done}/{total} rendered"))
+    t1 = time.perf_counter()
+    rng = np.random.default_rng([seed, 99])                                 # the training's own stream
+    rc = RegionClassifier.fit(train.images, train.region, rng, region, say)
+    s = cameras.settings
+    vc = ViewClassifier.fit(_batched_profiles(train.strips, s, view), rng, view)
+    say(f"view classifier: {view.n_classes} classes of view")
+    t2 = time.perf_counter()
+    return ProcessingImageModule(m, rc, vc, (train.images, train.region), data, seed, camera,
+                                 {"data": t1 - t0, "fit": t2 - t1})
+
+
+def _batched_profiles(strips, camera: CameraSettings, view: ViewSettings) -> np.ndarray:
+    """distance_profiles in batches of 256 strips: the cost volume of a batch stays in the cache."""
+    return np.concatenate([distance_profiles(strips[i:i + 256], camera.focal_px, camera.baseline, view)
+                           for i in range(0, len(strips), 256)] or [np.empty((0, view.n_bands))])
+
+
+def load_pim(path) -> ProcessingImageModule:
+    """Read a module written by ProcessingImageModule.save.
+
+    A file that is not one (truncated, foreign, from a newer navmem, missing or
+    misshapen parts) raises NavmemError naming the file and what is wrong.
+    """
+    import zipfile
+    path = Path(path)
+    if not path.is_file():
+        raise NavmemError(f"{path}: no such file (a Processing Image Module, from `navmem pim train`)")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files}       # read it all now: a damaged member fails here
+    except AttributeError:                                 # np.load gave a plain array: a .npy file
+        raise NavmemError(f"{path}: a single .npy array, not a Processing Image Module (.npz)") from None
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as err:
+        raise NavmemError(f"{path}: cannot be read as an .npz file; it may be truncated or corrupt "
+                          f"({type(err).__name__}: {err})") from None
+    fmt, version = arrays.get("format"), arrays.get("version")
+    if fmt is None or fmt.shape != () or str(fmt) != PIM_FORMAT:
+        raise NavmemError(f"{path}: not a navmem Processing Image Module (no 'format' = {PIM_FORMAT!r}; "
+                          f"it holds " + (", ".join(sorted(arrays)) or "nothing") + ")")
+    if version is None or version.shape != () or not np.issubdtype(version.dtype, np.integer) or version < 1:
+        raise NavmemError(f"{path}: has no valid integer 'version'")
+    if int(version) > PIM_VERSION:
+        raise NavmemError(f"{path}: written by a newer navmem (file format version {int(version)}); this "
+                          f"navmem {__version__} reads up to version {PIM_VERSION}: upgrade navmem")
+    try:
+        return _pim_from_arrays(arrays)
+    except (KeyError, ValueError, TypeError, IndexError) as err:
+        what = f"lacks {err}" if isinstance(err, KeyError) else f"is inconsistent ({err})"
+        raise NavmemError(f"{path}: a {PIM_FORMAT} file that {what}") from None
+
+
+def _pim_from_arrays(a: dict) -> ProcessingImageModule:
+    meta = json.loads(str(a["meta"]))
+    m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+    camera = CameraSettings(**meta["camera"])
+    data = PIMDataSettings(**meta["data"])
+    rs = RegionSettings(**meta["region"])
+    vs = ViewSettings(**{**meta["view"], "rows": tuple(meta["view"]["rows"])})
+    nets = {}
+    for name in ("layer1", "layer2", "layer3"):
+        book, labels, mean, scale = (a[f"{name}_{k}"] for k in ("codebook", "labels", "mean", "scale"))
+        cols = int(a[f"{name}_cols"])
+        if (book.ndim != 3 or labels.shape != book.shape[:2] or mean.shape != (len(book), book.shape[2])
+                or scale.shape != mean.shape or cols < 1 or book.shape[1] % cols):
+            raise ValueError(f"{name} arrays of shapes {book.shape}, {labels.shape}, {mean.shape}, {scale.shape} "
+                             f"do not fit together")
+        nets[name] = [LVQNetwork(*parts, cols) for parts in zip(book, labels, mean, scale)]
+    n1 = nets["layer1"][0]
+    want2 = 6 * (2 if rs.layer2_input == "coords" else n1.grid[0])
+    if len(nets["layer1"]) != 6 or nets["layer2"][0].codebook.shape[1] != want2 \
+            or nets["layer3"][0].codebook.shape[1] != 2 or n1.codebook.shape[1] != camera.reduced ** 2:
+        raise ValueError("the three layers' sizes do not fit one another")
+    vq = KohonenVQ(a["view_codebook"], a["view_mean"], a["view_scale"], a["view_counts"])
+    if vq.codebook.shape != (vs.n_classes, vs.n_bands):
+        raise ValueError(f"view codebook of shape {vq.codebook.shape}, not ({vs.n_classes}, {vs.n_bands})")
+    images, region = a["baseline_images"], a["baseline_region"]
+    if images.shape[1:] != (2, camera.reduced, camera.reduced, 3) or region.shape != images.shape[:1]:
+        raise ValueError(f"baseline views of shape {images.shape} with {region.shape} labels")
+    rc = RegionClassifier(nets["layer1"], nets["layer2"][0], nets["layer3"][0], rs)
+    return ProcessingImageModule(m, rc, ViewClassifier(vq, vs), (images, region), data, int(meta["seed"]),
+                                 camera, meta.get("timings"))
+
+
+def confusion_matrix(true, predicted, n: int) -> np.ndarray:
+    """C[i, j] = number of views of class i classified as j, (n, n)."""
+    c = np.zeros((n, n), np.int64)
+    np.add.at(c, (np.asarray(true), np.asarray(predicted)), 1)
+    return c
+
+
+def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region: int | None = None,
+                 progress=None) -> dict:
+    """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run.
+
+    The test views are drawn afresh with ``seed`` (by default the training
+    seed + 1; the training seed itself is refused), ``per_region`` of them
+    (default pim.data.test_per_region), with the training's sensor noise.
+    Returns fractions region_label, region_kind, baseline_label,
+    baseline_kind, the same with a '_far' suffix for the views more than
+    BORDER_NEAR from the border they face, their counts n and n_far, the
+    confusion matrix (true x predicted region) and the median relative
+    error of the stereo profiles against the renderer's depth.
+    """
+    seed = pim.seed + 1 if seed is None else seed
+    _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
+    if seed == pim.seed:
+        raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
+    per_region = per_region or pim.data.test_per_region
+    _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
+    say = progress or (lambda message: None)
+    test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
+                          lambda done, total: say(f"test views: {done}/{total} rendered"))
+    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in pim.map.regions])
+    p = pim.region.predict(test.images)
+    b = nearest_neighbour_regions(*pim.baseline, test.images)
+    far = test.border > BORDER_NEAR
+    out = {"n": len(test), "n_far": int(far.sum()), "seed": seed,
+           "confusion": confusion_matrix(test.region, p, len(pim.map.regions)),
+           "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input}
+    for name, guess in (("region", p), ("baseline", b)):
+        for suffix, pick in (("", slice(None)), ("_far", far)):
+            out[f"{name}_label{suffix}"] = float(np.mean(guess[pick] == test.region[pick]))
+            out[f"{name}_kind{suffix}"] = float(np.mean(kinds[guess[pick]] == test.kind[pick]))
+    truth = true_profiles(test.depth, pim.view.settings)
+    out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
+    return out
+
+
+def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: int = 1000,
+              progress=None) -> dict:
+    """Time to train a module, and classification rates [stereo pairs/s], measured in one run.
+
+    Rates are for batches of already rendered 100x100 pairs (rendering is the
+    cameras' cost, not the module's): 'region+view' is the whole classify
+    (reduction, both classifiers, stereo), 'baseline' the 1-NN baseline on the
+    same pairs (its reduction included), best of three runs each.
+    """
+    _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
+    data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
+    pim = train_pim(map, seed, data, progress=progress)
+    rng = np.random.default_rng([seed, 7])
+    world = World(pim.map, camera=pim.cameras.settings, seed=0)
+    views = [pim.cameras.render(world.random_pose(rng=rng)) for _ in range(pairs)]
+    left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
+
+    def rate(f):
+        best = math.inf
+        for _ in range(3):
+            t = time.perf_counter()
+            f()
+            best = min(best, time.perf_counter() - t)
+        return pairs / best
+
+    def baseline():
+        images = pim._prepare(left, right)[0]
+        nearest_neighbour_regions(*pim.baseline, images)
+
+    images, strips = pim._prepare(left, right)
+    return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
+            "region+view": rate(lambda: pim.classify(left, right)),
+            "region": rate(lambda: pim.region.predict(images)),
+            "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
+            "baseline": rate(baseline)}
+
+
+# -- Pictures (matplotlib is imported inside, on first use) --------------------
+
+def plot_codebooks(pim: ProcessingImageModule, path=None):
+    """The layer-1 prototypes as small images: one panel per camera and colour plane, a row of
+    tiles per region (its prototypes side by side), each tile the 10x10 plane a prototype stands for."""
+    import matplotlib.pyplot as plt
+    r = pim.cameras.settings.reduced
+    fig, axes = plt.subplots(1, 6, figsize=(13, 5.8), layout="constrained")
+    for ax, net, name in zip(axes, pim.region.layer1, PLANE_NAMES):
+        rows, cols = net.grid
+        pixels = np.clip(net.codebook * net.scale + net.mean, 0, 255)      # back to grey levels
+        mosaic = np.full((rows * (r + 1) - 1, cols * (r + 1) - 1), np.nan)
+        for k, proto in enumerate(pixels):
+            i, j = divmod(k, cols)
+            mosaic[i * (r + 1):i * (r + 1) + r, j * (r + 1):j * (r + 1) + r] = proto.reshape(r, r)
+        cmap = plt.get_cmap("gray").copy()
+        cmap.set_bad("white")
+        ax.imshow(mosaic, cmap=cmap, vmin=0, vmax=255, interpolation="nearest")
+        ax.set_title(name, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks(np.arange(rows) * (r + 1) + r / 2 - 0.5,
+                      [pim.map.regions[c].label for c in net.labels[::cols]], fontsize=7)
+    axes[0].set_ylabel("region (a row of prototypes each)")
+    fig.suptitle(f"layer-1 LVQ codebooks of the Region Classifier, map {pim.map.name!r}", fontsize=10)
+    return _finish_figure(fig, path)
+
+
+def plot_confusion(result: dict, path=None):
+    """The confusion matrix of an evaluate_pim result: true region down, classified region across."""
+    import matplotlib.pyplot as plt
+    c, labels = result["confusion"], result["labels"]
+    fig, ax = plt.subplots(figsize=(7, 6.2), layout="constrained")
+    shares = c / np.maximum(c.sum(axis=1, keepdims=True), 1)
+    im = ax.imshow(shares, cmap="Blues", vmin=0, vmax=1)
+    for (i, j), v in np.ndenumerate(c):
+        if v:
+            ax.text(j, i, str(v), ha="center", va="center", fontsize=6,
+                    color="white" if shares[i, j] > 0.5 else "black")
+    ax.set_xticks(range(len(labels)), labels, fontsize=7)
+    ax.set_yticks(range(len(labels)), labels, fontsize=7)
+    ax.set_xlabel("classified as region")
+    ax.set_ylabel("true region")
+    ax.set_title(f"Region Classifier on {result['n']} held-out views: {100 * result['region_label']:.1f}% right "
+                 f"(1-NN baseline {100 * result['baseline_label']:.1f}%)", fontsize=9)
+    fig.colorbar(im, ax=ax, label="share of the true region's views", shrink=0.8)
+    return _finish_figure(fig, path)
+
+
+def wall_distance(map: Map, x, y, n_rays: int = 72) -> np.ndarray:
+    """Distance [m] from each point (x, y) to the nearest wall, by n_rays rays all round."""
+    x, y = np.atleast_1d(np.asarray(x, float)), np.atleast_1d(np.asarray(y, float))
+    a = np.linspace(-math.pi, math.pi, n_rays, endpoint=False)
+    hit = cast_rays(map.grid, map.settings.cell_size, np.repeat(x, n_rays), np.repeat(y, n_rays),
+                    np.tile(np.cos(a), len(x)), np.tile(np.sin(a), len(x)))
+    return hit.distance.reshape(len(x), n_rays).min(axis=1)
+
+
+def view_class_map(pim: ProcessingImageModule, region, n: int = 300, seed: int = 0) -> dict:
+    """Classes of view over heading and wall distance in one region: n poses of any heading.
+
+    Returns (n,) arrays heading [degrees, -180..180, 0 facing east],
+    wall_distance [m] (to the nearest wall, all round) and view_class.
+    """
+    reg = pim.map.region(region)
+    data = dataclasses.replace(pim.data, heading="uniform")
+    views = make_view_data(pim.cameras, n, np.random.default_rng([seed, 5]), data, pim.view.settings.rows,
+                           regions=[reg.label])
+    return {"heading": np.degrees(views.poses[:, 2]), "wall_distance": wall_distance(pim.map, *views.poses[:, :2].T),
+            "view_class": pim.view.predict(pim.profiles(views.strips))}
+
+
+def plot_view_classes(pim: ProcessingImageModule, regions=None, n: int = 300, seed: int = 0, path=None):
+    """How the classes of view fall over heading and distance to the walls: one panel per region
+    (by default the first region of every kind), n random poses each."""
+    import matplotlib.pyplot as plt
+    if regions is None:
+        regions = [next(r.label for r in pim.map.regions if r.kind == k)
+                   for k in REGION_KINDS if any(r.kind == k for r in pim.map.regions)]
+    K = pim.view.settings.n_classes
+    fig, axes = plt.subplots(1, len(regions), figsize=(3.6 * len(regions) + 1, 3.8), layout="constrained",
+                             squeeze=False, sharey=True)
+    cmap = plt.get_cmap("tab10" if K <= 10 else "tab20", K)
+    for ax, label in zip(axes[0], regions):
+        d = view_class_map(pim, label, n, seed)
+        sc = ax.scatter(d["heading"], d["wall_distance"], c=d["view_class"], cmap=cmap, vmin=-0.5, vmax=K - 0.5,
+                        s=12)
+        reg = pim.map.region(label)
+        ax.set_title(f"region {reg.label} ({reg.kind.replace('_', '-')}, open {reg.openings})", fontsize=9)
+        ax.set_xlabel("heading [degrees from east]")
+        ax.set_xticks([-180, -90, 0, 90, 180])
+    axes[0, 0].set_ylabel("distance to the nearest wall [m]")
+    fig.colorbar(sc, ax=axes[0, -1], ticks=range(K), label="class of view")
+    fig.suptitle("classes of view (Kohonen VQ over the stereo distance profile)", fontsize=10)
+    return _finish_figure(fig, path)
+
+
+def _finish_figure(fig, path):
+    """Write a figure to ``path`` (atomically) and close it; or return it when no path is given."""
+    if path is None:
+        return fig
+    import matplotlib.pyplot as plt
+    _atomic_write(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
+    plt.close(fig)
+    return Path(path)
+
+
+# =============================================================================
 # 4. Learning core: tabular Q-learning, exploration, Dyna, SMDP
 # =============================================================================
 # The paper's behaviours learn with Q-learning (its eq. 1, alpha = 0.45,
@@ -2288,6 +3523,32 @@ def _build_parser() -> argparse.ArgumentParser:
                        epilog="example: navmem bench --repeats 5")
     q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
     q.add_argument("--repeats", type=int, default=5, help="runs to take the median of (default: 5)")
+    q = sub.add_parser("pim", help="train, evaluate and time the Processing Image Module",
+                       description="The Processing Image Module: an LVQ2 Region Classifier and a Kohonen VQ "
+                       "View Classifier over a stereo distance profile.",
+                       epilog="example: navmem pim train --map paper -o pim.npz && navmem pim eval pim.npz")
+    pim = q.add_subparsers(dest="pim_command", metavar="SUBCOMMAND", parser_class=_Parser)
+    pim.required = True
+    t = pim.add_parser("train", help="render labelled views of a map and train the module on them",
+                       epilog="example: navmem pim train --map paper -o pim.npz")
+    e = pim.add_parser("eval", help="held-out accuracy of a trained module and of the 1-NN baseline",
+                       epilog="example: navmem pim eval pim.npz --plots pim-plots")
+    b = pim.add_parser("bench", help="time the training and the classification rates [stereo pairs/s]",
+                       epilog="example: navmem pim bench --map paper")
+    for a in (t, b):
+        a.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+        a.add_argument("--seed", type=int, default=0, help="random seed of the training views and training (default: 0)")
+        a.add_argument("--per-region", type=int, default=PIMDataSettings.per_region,
+                       help=f"training views per region (default: {PIMDataSettings.per_region})")
+    t.add_argument("--layer2", choices=LAYER2_INPUTS, default=RegionSettings.layer2_input,
+                   help="what layer 2 reads: class distances (default) or the paper's winner coordinates")
+    t.add_argument("-o", "--output", required=True, help=".npz model file to write")
+    e.add_argument("model", help=".npz model file written by `navmem pim train`")
+    e.add_argument("--seed", type=int, default=None, help="seed of the held-out views (default: the training seed + 1)")
+    e.add_argument("--per-region", type=int, default=None, help="held-out views per region (default: 40)")
+    e.add_argument("--plots", metavar="DIR", help="also write codebooks.png, confusion.png and view-classes.png here")
+    for a in (t, e, b):
+        a.add_argument("--quiet", action="store_true", help="print no progress")
     return p
 
 
@@ -2356,8 +3617,51 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_pim(args) -> int:
+    t0 = time.perf_counter()
+    say = None if args.quiet else (lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}",
+                                                         file=sys.stderr))
+    if args.pim_command == "train":
+        out = Path(args.output)
+        data = PIMDataSettings(per_region=args.per_region)
+        pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
+        pim.save(out)
+        print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
+              f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
+    elif args.pim_command == "eval":
+        pim = load_pim(args.model)
+        if args.plots and not Path(args.plots).is_dir():
+            Path(args.plots).mkdir(parents=True)
+        r = evaluate_pim(pim, args.seed, args.per_region, progress=say)
+        pct = lambda key: f"{100 * r[key]:.1f}%"
+        print(f"region label: {pct('region_label')}")
+        print(f"region type: {pct('region_kind')}")
+        print(f"1-NN baseline region label: {pct('baseline_label')}")
+        print(f"1-NN baseline region type: {pct('baseline_kind')}")
+        far = f"more than {BORDER_NEAR:g} m from the border faced ({r['n_far']} of {r['n']} views)"
+        print(f"region label, {far}: {pct('region_label_far')}")
+        print(f"region type, {far}: {pct('region_kind_far')}")
+        print(f"1-NN baseline region label, {far}: {pct('baseline_label_far')}")
+        print(f"1-NN baseline region type, {far}: {pct('baseline_kind_far')}")
+        print(f"stereo profile median relative error: {pct('profile_error')}")
+        print(f"(held-out views of seed {r['seed']}, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
+        if args.plots:
+            for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
+                               ("confusion", lambda p: plot_confusion(r, p)),
+                               ("view-classes", lambda p: plot_view_classes(pim, path=p))):
+                print(f"wrote {draw(Path(args.plots) / f'{name}.png').resolve()}")
+    else:
+        r = bench_pim(args.map, args.seed, args.per_region, progress=say)
+        print(f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s "
+              f"(views {r['data_seconds']:.1f} s, fitting {r['fit_seconds']:.1f} s)")
+        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s")
+        print(f"region alone (reduced views): {r['region']:,.0f} /s; view alone (strips): {r['view']:,.0f} /s")
+        print(f"1-NN baseline (region only): {r['baseline']:,.0f} stereo pairs/s")
+    return 0
+
+
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "render": _cmd_render, "demo": _cmd_demo,
-             "bench": _cmd_bench}
+             "bench": _cmd_bench, "pim": _cmd_pim}
 
 
 # =============================================================================
