@@ -2263,11 +2263,14 @@ def load_pim(path) -> ProcessingImageModule:
     if not path.is_file():
         raise NavmemError(f"{path}: no such file (a Processing Image Module, from `navmem pim train`)")
     try:
-        with np.load(path, allow_pickle=False) as npz:
+        npz = np.load(path, allow_pickle=False)
+        if not isinstance(npz, np.lib.npyio.NpzFile):
+            raise NavmemError(f"{path}: a single .npy array, not a Processing Image Module (.npz)")
+        with npz:
             arrays = {k: npz[k] for k in npz.files}       # read it all now: a damaged member fails here
-    except AttributeError:                                 # np.load gave a plain array: a .npy file
-        raise NavmemError(f"{path}: a single .npy array, not a Processing Image Module (.npz)") from None
     except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as err:
+        if isinstance(err, NavmemError):
+            raise
         raise NavmemError(f"{path}: cannot be read as an .npz file; it may be truncated or corrupt "
                           f"({type(err).__name__}: {err})") from None
     fmt, version = arrays.get("format"), arrays.get("version")
@@ -2407,21 +2410,21 @@ def plot_codebooks(pim: ProcessingImageModule, path=None):
     tiles per region (its prototypes side by side), each tile the 10x10 plane a prototype stands for."""
     import matplotlib.pyplot as plt
     r = pim.cameras.settings.reduced
-    fig, axes = plt.subplots(1, 6, figsize=(13, 5.8), layout="constrained")
+    fig, axes = plt.subplots(1, 6, figsize=(13, 5.0), layout="constrained")
     for ax, net, name in zip(axes, pim.region.layer1, PLANE_NAMES):
         rows, cols = net.grid
         pixels = np.clip(net.codebook * net.scale + net.mean, 0, 255)      # back to grey levels
         mosaic = np.full((rows * (r + 1) - 1, cols * (r + 1) - 1), np.nan)
+        order = sorted(range(rows), key=lambda i: _natural(pim.map.regions[net.labels[i * cols]].label))
         for k, proto in enumerate(pixels):
             i, j = divmod(k, cols)
+            i = order.index(i)                                              # rows in label order
             mosaic[i * (r + 1):i * (r + 1) + r, j * (r + 1):j * (r + 1) + r] = proto.reshape(r, r)
-        cmap = plt.get_cmap("gray").copy()
-        cmap.set_bad("white")
-        ax.imshow(mosaic, cmap=cmap, vmin=0, vmax=255, interpolation="nearest")
+        ax.imshow(mosaic, cmap=plt.get_cmap("gray").with_extremes(bad="white"), vmin=0, vmax=255, interpolation="nearest")
         ax.set_title(name, fontsize=9)
         ax.set_xticks([])
         ax.set_yticks(np.arange(rows) * (r + 1) + r / 2 - 0.5,
-                      [pim.map.regions[c].label for c in net.labels[::cols]], fontsize=7)
+                      [pim.map.regions[net.labels[i * cols]].label for i in order], fontsize=7)
     axes[0].set_ylabel("region (a row of prototypes each)")
     fig.suptitle(f"layer-1 LVQ codebooks of the Region Classifier, map {pim.map.name!r}", fontsize=10)
     return _finish_figure(fig, path)
@@ -2430,7 +2433,8 @@ def plot_codebooks(pim: ProcessingImageModule, path=None):
 def plot_confusion(result: dict, path=None):
     """The confusion matrix of an evaluate_pim result: true region down, classified region across."""
     import matplotlib.pyplot as plt
-    c, labels = result["confusion"], result["labels"]
+    order = sorted(range(len(result["labels"])), key=lambda k: _natural(result["labels"][k]))
+    c, labels = result["confusion"][np.ix_(order, order)], [result["labels"][k] for k in order]
     fig, ax = plt.subplots(figsize=(7, 6.2), layout="constrained")
     shares = c / np.maximum(c.sum(axis=1, keepdims=True), 1)
     im = ax.imshow(shares, cmap="Blues", vmin=0, vmax=1)
@@ -3540,6 +3544,7 @@ def _build_parser() -> argparse.ArgumentParser:
         a.add_argument("--seed", type=int, default=0, help="random seed of the training views and training (default: 0)")
         a.add_argument("--per-region", type=int, default=PIMDataSettings.per_region,
                        help=f"training views per region (default: {PIMDataSettings.per_region})")
+    b.add_argument("--pairs", type=int, default=1000, help="stereo pairs to classify (default: 1000)")
     t.add_argument("--layer2", choices=LAYER2_INPUTS, default=RegionSettings.layer2_input,
                    help="what layer 2 reads: class distances (default) or the paper's winner coordinates")
     t.add_argument("-o", "--output", required=True, help=".npz model file to write")
@@ -3623,6 +3628,8 @@ def _cmd_pim(args) -> int:
                                                          file=sys.stderr))
     if args.pim_command == "train":
         out = Path(args.output)
+        if not out.parent.is_dir():                 # say so now, not after the training
+            raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
         data = PIMDataSettings(per_region=args.per_region)
         pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
         pim.save(out)
@@ -3651,7 +3658,7 @@ def _cmd_pim(args) -> int:
                                ("view-classes", lambda p: plot_view_classes(pim, path=p))):
                 print(f"wrote {draw(Path(args.plots) / f'{name}.png').resolve()}")
     else:
-        r = bench_pim(args.map, args.seed, args.per_region, progress=say)
+        r = bench_pim(args.map, args.seed, args.per_region, args.pairs, progress=say)
         print(f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s "
               f"(views {r['data_seconds']:.1f} s, fitting {r['fit_seconds']:.1f} s)")
         print(f"region+view: {r['region+view']:,.0f} stereo pairs/s")

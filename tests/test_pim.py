@@ -1,0 +1,409 @@
+"""The Processing Image Module: LVQ rules by hand, fast paths against slow references, the module and its file."""
+import math
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+import navmem
+
+
+def close(a, b):
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+# -- the window and the rules, by hand -----------------------------------------
+# w = 0.3: s = 0.7/1.3 = 0.538
+
+def test_window_uses_plain_distances():
+    assert navmem.in_window(0.9, 1.1, 0.3) and navmem.in_window(1.1, 0.9, 0.3)   # 0.818, symmetric
+    assert not navmem.in_window(0.2, 1.8, 0.3)                                     # 0.111
+    assert navmem.in_window(1.0, 1.6, 0.3)              # plain: 0.625 > 0.538 ...
+    assert not navmem.in_window(1.0, 1.6 ** 2, 0.3)     # ... squared it would be 0.39: outside
+    assert not navmem.in_window(0.0, 1.0, 0.3)          # on one prototype
+    assert navmem.in_window(0.0, 0.0, 0.3)              # on both: no ZeroDivisionError
+
+
+M2, L2 = np.array([[0.0, 0.0], [2.0, 0.0]]), np.array([0, 1])
+
+
+def test_lvq1_pulls_a_right_winner_and_pushes_a_wrong_one():
+    before = M2.copy()
+    close(navmem.lvq1_update(M2, L2, np.array([0.5, 0.0]), 0, 0.1), [[0.05, 0], [2, 0]])
+    close(navmem.lvq1_update(M2, L2, np.array([0.5, 0.0]), 1, 0.1), [[-0.05, 0], [2, 0]])
+    close(M2, before)                                   # the input is never changed
+
+
+def test_olvq1_rates():
+    m, r = navmem.olvq1_update(M2, L2, np.array([1.0, 0.0]), 0, np.array([0.2, 0.3]))
+    close(m, [[0.2, 0], [2, 0]])                        # the step uses the old rate
+    close(r, [0.2 / 1.2, 0.3])                          # right: the rate shrinks, the loser's stays
+    m, r = navmem.olvq1_update(M2, L2, np.array([1.0, 0.0]), 1, np.array([0.2, 0.3]))
+    close(m, [[-0.2, 0], [2, 0]])
+    close(r, [0.25, 0.3])                               # wrong: 0.2/0.8
+    _, r = navmem.olvq1_update(M2, L2, np.array([1.0, 0.0]), 1, np.array([0.25, 0.1]))
+    close(r, [0.3, 0.1])                                # 1/3 capped at 0.3
+
+
+# Three prototypes on a line: 0 (class 0) at 0, 1 (class 1) at 2, 2 (class 1) at 10.
+M3, L3 = np.array([[0.0], [2.0], [10.0]]), np.array([0, 1, 1])
+
+
+def test_lvq2_moves_both_when_everything_holds():
+    # x = 0.9 of class 1: nearest 0 (wrong, d 0.9), next 1 (right, d 1.1), ratio 0.818
+    close(navmem.lvq2_update(M3, L3, np.array([0.9]), 1, 0.1), [[-0.09], [1.89], [10.0]])
+
+
+@pytest.mark.parametrize("x, y, why", [
+    (0.9, 0, "nearest right"),
+    (0.2, 1, "outside the window (0.2/1.8)"),
+    (0.0, 1, "x on the wrong prototype"),
+    (6.5, 0, "nearest and next-nearest both wrong"),
+])
+def test_lvq2_moves_nothing_unless_all_hold(x, y, why):
+    close(navmem.lvq2_update(M3, L3, np.array([x]), y, 0.1), M3)
+
+
+def test_next_nearest_is_a_prototype_not_a_class():
+    # two class-0 prototypes at 0 and 1, class 1 at 3: for x = 0.8 of class 1 the next-nearest
+    # is the other class-0 prototype, so LVQ2 must not move (a per-class version would)
+    m, labels = np.array([[0.0], [1.0], [3.0]]), np.array([0, 0, 1])
+    close(navmem.lvq2_update(m, labels, np.array([0.8]), 1, 0.1), m)
+    close(navmem.lvq21_update(m, labels, np.array([0.8]), 1, 0.1), m)
+
+
+def test_lvq21_also_moves_when_the_nearest_is_right():
+    close(navmem.lvq21_update(M3, L3, np.array([1.1]), 1, 0.1), [[-0.11], [1.91], [10.0]])
+    close(navmem.lvq21_update(M3, L3, np.array([0.9]), 1, 0.1), [[-0.09], [1.89], [10.0]])
+    close(navmem.lvq21_update(M3, L3, np.array([0.2]), 1, 0.1), M3)       # outside the window
+    close(navmem.lvq21_update(M3, L3, np.array([6.5]), 0, 0.1), M3)       # neither right
+
+
+def test_lvq3_pulls_both_when_both_are_right():
+    # x = 7 of class 1: nearest 2 (d 3) and 1 (d 5), both right: eps·alpha = 0.01
+    close(navmem.lvq3_update(M3, L3, np.array([7.0]), 1, 0.1, epsilon=0.1), [[0.0], [2.05], [9.97]])
+    # x = 5: nearest 1 (d 3), then a tie at d 5 that goes to the lower index, 0 (wrong): LVQ2.1
+    close(navmem.lvq3_update(M3, L3, np.array([5.0]), 1, 0.1), [[-0.5], [2.3], [10.0]])
+    close(navmem.lvq3_update(M3, L3, np.array([1.1]), 1, 0.1),
+          navmem.lvq21_update(M3, L3, np.array([1.1]), 1, 0.1))          # the border case is LVQ2.1
+    close(navmem.lvq3_update(M3, L3, np.array([6.5]), 0, 0.1), M3)
+
+
+def test_schedules():
+    assert navmem.linear_rate(0.3, 0, 100) == 0.3 and navmem.linear_rate(0.3, 50, 100) == 0.15
+    assert navmem.inverse_time_rate(0.3, 10, 10) == 0.15
+    with pytest.raises(navmem.NavmemError, match="'linear', 'inverse_time'"):
+        navmem.train_codebooks(np.zeros((1, 2, 1)), np.array([0, 1]), np.zeros((1, 2, 1)), np.array([[0, 1]]),
+                               "lvq2", 1, 0.1, np.random.default_rng(0), schedule="cosine")
+
+
+# -- initialisation and the vectorised trainer against the pure rules ----------
+
+def slow_knn_correct(X, y, k):
+    out = []
+    for n in range(len(X)):
+        d = [np.linalg.norm(X[n] - X[q]) if q != n else np.inf for q in range(len(X))]
+        near = np.argsort(d, kind="stable")[:k]
+        votes = {c: int(np.sum(y[near] == c)) for c in np.unique(y)}
+        own = votes.pop(y[n])
+        out.append(own > max(votes.values()))
+    return np.array(out)
+
+
+def test_knn_correct_by_hand_and_against_the_slow_version():
+    X = np.array([0, 1, 2, 3, 4, 5, 12.5, 10, 11, 12, 13, 14, 15], float)[:, None]   # 12.5: class 0 among 1s
+    y = np.array([0] * 7 + [1] * 6)
+    assert navmem.knn_correct(X, y, 3).tolist() == [True] * 6 + [False] + [True] * 6
+    rng = np.random.default_rng(0)
+    X2 = rng.integers(0, 4, size=(80, 2)).astype(float)          # many ties in distance
+    y2 = (X2[:, 0] + rng.integers(0, 2, 80) > 2).astype(int)
+    np.testing.assert_array_equal(navmem.knn_correct(X2, y2, 5), slow_knn_correct(X2, y2, 5))
+    m, labels = navmem.init_class_balanced(X, y, 3, np.random.default_rng(0), k=3)
+    assert labels.tolist() == [0, 0, 0, 1, 1, 1] and 12.5 not in m[:3, 0]
+    with pytest.raises(navmem.NavmemError, match="class 1 has 6"):
+        navmem.init_class_balanced(X, y, 7, np.random.default_rng(0))
+    with pytest.raises(navmem.NavmemError, match="Generator"):
+        navmem.init_class_balanced(X, y, 1, 0)
+
+
+@pytest.mark.parametrize("rule", ["lvq1", "olvq1", "lvq2"])
+def test_train_codebooks_equals_the_pure_rules_step_for_step(rule):
+    rng = np.random.default_rng(4)
+    y = rng.integers(0, 3, 40)
+    Z = rng.normal(size=(2, 40, 3)) + y[None, :, None]
+    m0, labels = rng.normal(size=(2, 6, 3)), np.tile([0, 0, 1, 1, 2, 2], (2, 1))
+    fast = navmem.train_codebooks(Z, y, m0.copy(), labels, rule, 2, 0.1, np.random.default_rng(9))
+    order = np.random.default_rng(9)
+    steps = np.concatenate([order.permutation(40) for _ in range(2)])
+    for b in range(2):
+        m, rates = m0[b], np.full(6, 0.1)
+        for t, n in enumerate(steps):
+            a = navmem.linear_rate(0.1, t, 80)
+            if rule == "lvq1":
+                m = navmem.lvq1_update(m, labels[b], Z[b, n], y[n], a)
+            elif rule == "olvq1":
+                m, rates = navmem.olvq1_update(m, labels[b], Z[b, n], y[n], rates, alpha_max=0.1)
+            else:
+                m = navmem.lvq2_update(m, labels[b], Z[b, n], y[n], a)
+        np.testing.assert_allclose(fast[b], m, atol=1e-12)
+
+
+def overlapping_classes():
+    rng = np.random.default_rng(0)
+    y = np.repeat(np.arange(18), 40)
+    return rng.normal(0, 0.35, (18, 20))[y] + rng.normal(size=(len(y), 20)), y    # ~25% right, like one plane
+
+
+def test_olvq1_divergence_is_refused_and_the_default_placement_learns():
+    X, y = overlapping_classes()
+    with pytest.raises(navmem.NavmemError, match="diverged"):
+        navmem.LVQNetwork.fit(X, y, 2, np.random.default_rng(1),
+                              navmem.RegionSettings(placement="olvq1", placement_alpha=0.3))
+    net = navmem.LVQNetwork.fit(X, y, 2, np.random.default_rng(1))
+    assert np.abs(net.codebook).max() < 2 * np.abs((X - net.mean) / net.scale).max()
+    assert np.mean(net.predict(X) == y) > 0.3                         # chance is 1/18
+    assert net.grid == (18, 2) and "18x2 grid" in repr(net)
+    k = net.winner(X[:5])
+    close(net.winner_coords(X[:5]), np.stack([k // 2, k % 2], axis=1))
+    d = net.distances(X[:5])
+    close(net.class_distances(X[:5]), np.minimum(d[:, 0::2], d[:, 1::2]))
+
+
+def test_vq_update_is_the_running_mean_of_what_a_unit_wins():
+    m, counts = navmem.vq_update([[0.0], [10.0]], [0, 0], np.array([2.0]))
+    close(m, [[2.0], [10.0]])
+    m, counts = navmem.vq_update(m, counts, np.array([4.0]))
+    close(m, [[3.0], [10.0]])
+    assert counts.tolist() == [2, 0]
+    rng = np.random.default_rng(0)
+    centres = np.array([[0, 0], [5, 0], [0, 5.0]])
+    X = np.concatenate([c + rng.normal(0, 0.3, (50, 2)) for c in centres])
+    vq = navmem.KohonenVQ.fit(X, 3, np.random.default_rng(1))
+    found = vq.codebook * vq.scale + vq.mean
+    assert max(np.linalg.norm(found - c, axis=1).min() for c in centres) < 0.2
+    assert sorted(vq.counts.tolist()) == [50, 50, 50]
+
+
+# -- stereo ----------------------------------------------------------------------
+
+def slow_column_disparity(L, R, max_d, block):
+    """Per column, the plain loops of column_disparities's formula (integer disparity)."""
+    w, r = L.shape[1], block // 2
+    out = []
+    for x in range(w):
+        costs = []
+        for d in range(max_d + 1):
+            cols = [c for c in range(max(x - r, 0), min(x + r + 1, w)) if c >= d]
+            costs.append(np.inf if x < d else np.mean([np.abs(L[:, c] - R[:, c - d]).sum() for c in cols]))
+        out.append(int(np.argmin(costs)))
+    return np.array(out)
+
+
+def test_column_disparities_against_the_slow_version_and_a_known_shift():
+    rng = np.random.default_rng(1)
+    L = rng.integers(0, 255, (4, 50)).astype(float)
+    R = np.roll(L, -6, axis=1) + rng.normal(0, 8, (4, 50))
+    strips = np.clip(np.stack([L, R])[None], 0, 255).astype(np.uint8)
+    got = navmem.column_disparities(strips, 12, 5, subpixel=False)[0]
+    np.testing.assert_array_equal(got, slow_column_disparity(*strips[0].astype(float), 12, 5))
+    tex = rng.integers(0, 255, (1, 1, 20, 140)).astype(np.uint8)
+    strips = np.concatenate([tex[..., 20:120], tex[..., 32:132]], axis=1)           # right = left moved 12 px
+    np.testing.assert_allclose(navmem.column_disparities(strips, 30)[0, 30:], 12, atol=0.05)
+
+
+def test_depth_from_disparity():
+    close(navmem.depth_from_disparity([10.0, 2.0, 0.0, -1.0], 100.0, 0.1, max_range=4.0), [1.0, 4.0, 4.0, 4.0])
+
+
+def test_border_distance_by_hand():
+    m = navmem.load_map("paper")                       # tiles of 1.8 m
+    poses = [(0.9, 0.9, 0.0), (0.9, 0.9, math.pi / 2), (1.0, 0.5, math.pi), (0.9, 0.9, math.pi / 4)]
+    close(navmem.border_distance(m, poses), [0.9, 0.9, 1.0, 0.9 * math.sqrt(2)])
+
+
+# -- the module ------------------------------------------------------------------
+
+SMALL = dict(data=navmem.PIMDataSettings(per_region=12, test_per_region=4),
+             region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
+             view=navmem.ViewSettings(n_classes=5))
+
+
+@pytest.fixture(scope="module")
+def pim():
+    return navmem.train_pim("paper", seed=3, **SMALL)
+
+
+@pytest.fixture(scope="module")
+def saved(pim, tmp_path_factory):
+    path = tmp_path_factory.mktemp("pim") / "pim.npz"
+    return pim.save(path)
+
+
+def test_views_are_labelled_reproducible_and_noisy(pim):
+    cams = pim.cameras
+    a = navmem.make_view_data(cams, 2, np.random.default_rng(0))
+    b = navmem.make_view_data(cams, 2, np.random.default_rng(0))
+    np.testing.assert_array_equal(a.images, b.images)
+    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 20, 100)
+    assert [cams.map.region_at(x, y).index for x, y, _ in a.poses] == a.region.tolist()
+    clean = navmem.make_view_data(cams, 2, np.random.default_rng(0), navmem.PIMDataSettings(noise=False))
+    np.testing.assert_array_equal(clean.poses, a.poses)
+    assert not np.array_equal(clean.images, a.images)
+    for reg, (x, y, th) in zip(a.region, a.poses):    # travel headings face an opening, within 4 sd
+        side = min(cams.map.regions[reg].openings, key=lambda s: abs(navmem._wrap(navmem.SIDE_HEADING[s] - th)))
+        assert abs(navmem._wrap(navmem.SIDE_HEADING[side] - th)) < math.radians(60)
+
+
+def test_stereo_profile_is_close_to_the_renderer_depth(pim):
+    cams = pim.cameras
+    views = navmem.make_view_data(cams, 6, np.random.default_rng(1))
+    truth = navmem.true_profiles(views.depth, pim.view.settings)
+    err = np.abs(pim.profiles(views.strips) - truth) / truth
+    assert np.median(err) < 0.10
+
+
+def test_classify_one_pair_and_a_batch_alike(pim):
+    world = navmem.World(pim.map, seed=0)
+    views = [world.see()] + [pim.cameras.render(world.random_pose()) for _ in range(3)]
+    region, view = pim.classify(np.stack([v.left for v in views]), np.stack([v.right for v in views]))
+    assert region.shape == view.shape == (4,) and (0 <= view).all() and (view < 5).all()
+    assert pim.classify(views[0].left, views[0].right) == (region[0], view[0])
+    assert pim.classify_view(views[0])[0] == pim.map.regions[region[0]].label
+    with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
+        pim.classify(views[0].left[:50], views[0].right[:50])
+    assert "ProcessingImageModule(map 'paper', 216 training views" in repr(pim)
+
+
+def test_evaluate_reports_both_and_refuses_the_training_seed(pim):
+    r = navmem.evaluate_pim(pim)
+    assert r["seed"] == 4 and r["n"] == 72 and 0 < r["n_far"] < 72
+    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_far"):
+        assert 1 / 18 < r[key] <= 1, key
+    assert r["region_kind"] >= r["region_label"] and r["confusion"].sum() == 72
+    assert np.trace(r["confusion"]) == round(72 * r["region_label"])
+    with pytest.raises(navmem.NavmemError, match="other than the training seed 3"):
+        navmem.evaluate_pim(pim, seed=3)
+
+
+def test_nearest_neighbour_baseline_finds_itself():
+    rng = np.random.default_rng(0)
+    images = rng.integers(0, 255, (20, 2, 10, 10, 3)).astype(np.uint8)
+    labels = rng.integers(0, 5, 20)
+    np.testing.assert_array_equal(navmem.nearest_neighbour_regions(images, labels, images[::-1]), labels[::-1])
+
+
+def test_the_paper_s_layer2_input_works_too(pim):
+    train = navmem.make_view_data(pim.cameras, 12, np.random.default_rng(2), SMALL["data"])
+    rc = navmem.RegionClassifier.fit(train.images, train.region, np.random.default_rng(0),
+                                     navmem.dataclasses.replace(SMALL["region"], layer2_input="coords"))
+    assert rc.layer2.codebook.shape[1] == 12                       # six winners' (row, col)
+    assert rc.predict(train.images[:3]).shape == (3,)
+
+
+# -- the model file ---------------------------------------------------------------
+
+def test_save_and_load_give_the_same_module(pim, saved):
+    back = navmem.load_pim(saved)
+    with np.load(saved, allow_pickle=False) as f:
+        assert str(f["format"]) == "navmem-pim" and int(f["version"]) == navmem.PIM_VERSION
+    world = navmem.World("paper", seed=5)
+    views = [pim.cameras.render(world.random_pose()) for _ in range(5)]
+    left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
+    for a, b in zip(pim.classify(left, right), back.classify(left, right)):
+        np.testing.assert_array_equal(a, b)
+    assert back.seed == 3 and back.map.labels == pim.map.labels and back.data == pim.data
+    assert back.region.settings == pim.region.settings and back.view.settings == pim.view.settings
+
+
+def test_a_truncated_file_is_refused_by_name(saved, tmp_path):
+    bad = tmp_path / "cut.npz"
+    bad.write_bytes(saved.read_bytes()[:len(saved.read_bytes()) // 2])
+    with pytest.raises(navmem.NavmemError, match=r"cut\.npz: .*truncated or corrupt"):
+        navmem.load_pim(bad)
+
+
+def test_foreign_files_are_refused_by_name(tmp_path):
+    np.savez(tmp_path / "other.npz", weights=np.zeros(3))
+    np.save(tmp_path / "plain.npy", np.zeros(3))
+    (tmp_path / "text.npz").write_text("hello")
+    np.savez(tmp_path / "pickled.npz", format=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(navmem.NavmemError, match=r"other\.npz: not a navmem Processing Image Module.*weights"):
+        navmem.load_pim(tmp_path / "other.npz")
+    with pytest.raises(navmem.NavmemError, match=r"plain\.npy: a single \.npy array"):
+        navmem.load_pim(tmp_path / "plain.npy")
+    with pytest.raises(navmem.NavmemError, match=r"text\.npz: cannot be read"):
+        navmem.load_pim(tmp_path / "text.npz")
+    with pytest.raises(navmem.NavmemError, match=r"pickled\.npz: cannot be read"):
+        navmem.load_pim(tmp_path / "pickled.npz")                   # no pickle, ever
+    with pytest.raises(navmem.NavmemError, match=r"missing\.npz: no such file"):
+        navmem.load_pim(tmp_path / "missing.npz")
+
+
+def rewrite(saved, path, **changes):
+    with np.load(saved, allow_pickle=False) as f:
+        arrays = {k: f[k] for k in f.files}
+    arrays.update(changes)
+    for k, v in changes.items():
+        if v is None:
+            del arrays[k]
+    np.savez(path, **arrays)
+    return path
+
+
+def test_a_newer_version_or_a_broken_part_is_refused_by_name(saved, tmp_path):
+    with pytest.raises(navmem.NavmemError, match=r"new\.npz: written by a newer navmem .*version 2.*upgrade"):
+        navmem.load_pim(rewrite(saved, tmp_path / "new.npz", version=np.array(2)))
+    with pytest.raises(navmem.NavmemError, match=r"part\.npz: .*lacks 'view_codebook'"):
+        navmem.load_pim(rewrite(saved, tmp_path / "part.npz", view_codebook=None))
+    with pytest.raises(navmem.NavmemError, match=r"shape\.npz: .*inconsistent"):
+        navmem.load_pim(rewrite(saved, tmp_path / "shape.npz", layer2_labels=np.zeros((1, 3), np.int64)))
+
+
+def test_a_failed_save_leaves_the_old_file_intact(pim, saved, tmp_path, monkeypatch):
+    path = tmp_path / "keep.npz"
+    path.write_bytes(saved.read_bytes())
+    before = path.read_bytes()
+
+    def half_then_fail(f, **arrays):
+        f.write(b"PK\x03\x04 half a file")
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(np, "savez_compressed", half_then_fail)
+    with pytest.raises(navmem.NavmemError, match="No space left"):
+        pim.save(path)
+    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["keep.npz"]
+
+
+def test_settings_are_checked_by_name():
+    with pytest.raises(navmem.NavmemError, match="RegionSettings.layer2_input = 'winners'.*'coords'"):
+        navmem.RegionSettings(layer2_input="winners")
+    with pytest.raises(navmem.NavmemError, match="ViewSettings.block = 4 must be odd"):
+        navmem.ViewSettings(block=4)
+    with pytest.raises(navmem.NavmemError, match="PIMDataSettings.heading = 'north'"):
+        navmem.PIMDataSettings(heading="north")
+    with pytest.raises(navmem.NavmemError, match="PIMDataSettings.per_region"):
+        navmem.PIMDataSettings(per_region=0)
+
+
+# -- pictures -----------------------------------------------------------------------
+
+def test_the_three_pictures_are_written(pim, tmp_path):
+    from PIL import Image
+    r = navmem.evaluate_pim(pim, per_region=2)
+    paths = [navmem.plot_codebooks(pim, tmp_path / "codebooks.png"),
+             navmem.plot_confusion(r, tmp_path / "confusion.png"),
+             navmem.plot_view_classes(pim, n=30, path=tmp_path / "views.png")]
+    for p in paths:
+        with Image.open(p) as im:
+            assert im.format == "PNG" and im.width > 500
+    d = navmem.view_class_map(pim, "5", n=20)
+    assert d["heading"].shape == d["wall_distance"].shape == d["view_class"].shape == (20,)
+    assert (d["wall_distance"] > 0.1).all() and (np.abs(d["heading"]) <= 180).all()
+
+
+def test_import_navmem_does_not_import_matplotlib():
+    code = "import sys, navmem; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=str(navmem.Path(navmem.__file__).parent))
+    assert out.stdout.strip() == "False", out.stderr
