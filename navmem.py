@@ -2420,7 +2420,8 @@ def plot_codebooks(pim: ProcessingImageModule, path=None):
             i, j = divmod(k, cols)
             i = order.index(i)                                              # rows in label order
             mosaic[i * (r + 1):i * (r + 1) + r, j * (r + 1):j * (r + 1) + r] = proto.reshape(r, r)
-        ax.imshow(mosaic, cmap=plt.get_cmap("gray").with_extremes(bad="white"), vmin=0, vmax=255, interpolation="nearest")
+        ax.imshow(mosaic, cmap=plt.get_cmap("gray").with_extremes(bad="white"), vmin=0, vmax=255,
+                  interpolation="nearest")
         ax.set_title(name, fontsize=9)
         ax.set_xticks([])
         ax.set_yticks(np.arange(rows) * (r + 1) + r / 2 - 0.5,
@@ -3541,7 +3542,8 @@ def _build_parser() -> argparse.ArgumentParser:
                        epilog="example: navmem pim bench --map paper")
     for a in (t, b):
         a.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-        a.add_argument("--seed", type=int, default=0, help="random seed of the training views and training (default: 0)")
+        a.add_argument("--seed", type=int, default=0,
+                       help="random seed of the training views and of the training (default: 0)")
         a.add_argument("--per-region", type=int, default=PIMDataSettings.per_region,
                        help=f"training views per region (default: {PIMDataSettings.per_region})")
     b.add_argument("--pairs", type=int, default=1000, help="stereo pairs to classify (default: 1000)")

@@ -314,6 +314,8 @@ def test_save_and_load_give_the_same_module(pim, saved):
     for a, b in zip(pim.classify(left, right), back.classify(left, right)):
         np.testing.assert_array_equal(a, b)
     assert back.seed == 3 and back.map.labels == pim.map.labels and back.data == pim.data
+    assert back.map.text() == pim.map.text() and [r.palette for r in back.map.regions] == \
+        [r.palette for r in pim.map.regions]                      # the map travels inside the file
     assert back.region.settings == pim.region.settings and back.view.settings == pim.view.settings
 
 
