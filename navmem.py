@@ -1987,10 +1987,10 @@ class ViewSettings:
     """K, the number of classes of view (units of the Kohonen VQ)."""
     rows: tuple = (40, 60)
     """Image rows (start, stop) matched, around the horizon: always wall, never floor or ceiling.
-    On the validation views rows 45-55 are 1.5 times faster but err 7.5% (median), not 6.5%."""
+    On the validation views rows 45-55 are 1.5 times faster but err 7.1% (median), not 6.2%."""
     max_disparity: int = 30
     """Largest disparity tried [px]: walls nearer than f·B/30 = 0.29 m read wrong (the robot's
-    centre gets to 0.15 m). Validation: 40 disparities err as much (6.6%) at half the speed."""
+    centre gets to 0.15 m). Validation: 40 disparities err as much (6.3%) at 0.6 times the speed."""
     block: int = 7
     """Columns the matching cost is averaged over [px] (odd)."""
     n_bands: int = 8
@@ -2069,13 +2069,23 @@ def _band_medians(values, n_bands: int) -> np.ndarray:
 def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSettings | None = None) -> np.ndarray:
     """Distance profile [m] of every stereo strip: the median stereo depth in each column band, (N, n_bands).
 
-    The median shrugs off the mismatches a mean would average in (the left-edge
-    columns, where few disparities can be tried, and weakly textured patches).
+    A left-image column x can try only the disparities d <= x (its partner
+    x - d must be in the right image), and a near wall at the left edge is out
+    of the right camera's view altogether. In the first max_disparity // 3
+    columns the right image is matched against the left instead (its column x
+    at x + d of the left image: the strips swapped and mirrored), the depth
+    of a point a little further right. On the validation views this takes the
+    left band's median error from 125% to 16% (all bands: 6.5% to 6.2%).
+    The median then shrugs off the mismatches left (weakly textured patches).
     """
     s = settings or ViewSettings()
-    depth = depth_from_disparity(column_disparities(strips, s.max_disparity, s.block), focal_px, baseline,
-                                 s.max_range)
-    return _band_medians(depth, s.n_bands)
+    D, w = s.max_disparity, np.shape(strips)[-1]
+    disparity = column_disparities(strips, D, s.block)
+    c = D // 3
+    edge = min(c + D + s.block, w)                            # those columns, their partners and windows
+    mirrored = np.asarray(strips)[:, ::-1, :, edge - 1::-1]   # (right, left), columns edge-1 .. 0
+    disparity[:, :c] = column_disparities(mirrored, D, s.block)[:, ::-1][:, :c]
+    return _band_medians(depth_from_disparity(disparity, focal_px, baseline, s.max_range), s.n_bands)
 
 
 def true_profiles(depth, settings: ViewSettings | None = None) -> np.ndarray:
@@ -2478,25 +2488,39 @@ def view_class_map(pim: ProcessingImageModule, region, n: int = 300, seed: int =
 
 def plot_view_classes(pim: ProcessingImageModule, regions=None, n: int = 300, seed: int = 0, path=None):
     """How the classes of view fall over heading and distance to the walls: one panel per region
-    (by default the first region of every kind), n random poses each."""
+    (by default the first region of every kind), n random poses each; below, the distance
+    profile each class of view stands for (its Kohonen unit)."""
     import matplotlib.pyplot as plt
     if regions is None:
         regions = [next(r.label for r in pim.map.regions if r.kind == k)
                    for k in REGION_KINDS if any(r.kind == k for r in pim.map.regions)]
-    K = pim.view.settings.n_classes
-    fig, axes = plt.subplots(1, len(regions), figsize=(3.6 * len(regions) + 1, 3.8), layout="constrained",
-                             squeeze=False, sharey=True)
+    K, vq = pim.view.settings.n_classes, pim.view.vq
+    fig = plt.figure(figsize=(3.6 * len(regions) + 1, 6.4), layout="constrained")
+    grid = fig.add_gridspec(2, len(regions), height_ratios=[1.5, 1])
     cmap = plt.get_cmap("tab10" if K <= 10 else "tab20", K)
-    for ax, label in zip(axes[0], regions):
+    for k, label in enumerate(regions):
+        ax = fig.add_subplot(grid[0, k], sharey=fig.axes[0] if k else None)
         d = view_class_map(pim, label, n, seed)
-        sc = ax.scatter(d["heading"], d["wall_distance"], c=d["view_class"], cmap=cmap, vmin=-0.5, vmax=K - 0.5,
-                        s=12)
+        ax.scatter(d["heading"], d["wall_distance"], c=cmap(d["view_class"]), s=12)
         reg = pim.map.region(label)
         ax.set_title(f"region {reg.label} ({reg.kind.replace('_', '-')}, open {reg.openings})", fontsize=9)
         ax.set_xlabel("heading [degrees from east]")
         ax.set_xticks([-180, -90, 0, 90, 180])
-    axes[0, 0].set_ylabel("distance to the nearest wall [m]")
-    fig.colorbar(sc, ax=axes[0, -1], ticks=range(K), label="class of view")
+        if k == 0:
+            ax.set_ylabel("distance to the nearest wall [m]")
+    ax = fig.add_subplot(grid[1, :])
+    profiles = np.exp(vq.codebook * vq.scale + vq.mean)                # units back to metres
+    for c, profile in enumerate(profiles):
+        ax.plot(profile, marker="o", color=cmap(c), label=f"class {c} ({vq.counts[c]} views)")
+    ax.set_yscale("log")
+    ticks = [t for t in (0.25, 0.5, 1, 2, 5, 10) if profiles.min() / 1.5 <= t <= profiles.max() * 1.5]
+    ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+    ax.minorticks_off()
+    ax.set_xticks(range(len(profiles[0])))
+    ax.set_xlabel("column band of the image (0 = left edge)")
+    ax.set_ylabel("distance [m]")
+    ax.set_title("the distance profile each class of view stands for (colours as above)", fontsize=9)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5), title="class of view", title_fontsize=8)
     fig.suptitle("classes of view (Kohonen VQ over the stereo distance profile)", fontsize=10)
     return _finish_figure(fig, path)
 
