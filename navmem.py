@@ -1295,7 +1295,8 @@ def split_rgb(image: np.ndarray) -> tuple:
 #
 #   LVQ rules ......... in_window, lvq1_update, olvq1_update, lvq2_update,
 #                       lvq21_update, lvq3_update, linear_rate, inverse_time_rate
-#   LVQ networks ...... knn_correct, init_class_balanced, train_codebooks, LVQNetwork
+#   LVQ networks ...... knn_correct, init_class_balanced, train_codebooks, LVQNetwork,
+#                       fit_lvq_networks
 #   Kohonen VQ ........ vq_update, KohonenVQ
 #   Views ............. PIMDataSettings, ViewData, make_view_data
 #   Region Classifier . RegionSettings, RegionClassifier, nearest_neighbour_regions

@@ -262,6 +262,7 @@ def test_stereo_profile_is_close_to_the_renderer_depth(pim):
     truth = navmem.true_profiles(views.depth, pim.view.settings)
     err = np.abs(pim.profiles(views.strips) - truth) / truth
     assert np.median(err) < 0.10
+    assert np.median(err[:, 0]) < 0.35          # the left edge, matched from the right image (125% if not)
 
 
 def test_classify_one_pair_and_a_batch_alike(pim):
