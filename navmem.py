@@ -13,13 +13,15 @@ paper):
     1. Map .................. text maps of region tiles -> occupancy grid
     2. World and robot ...... pose, differential drive, contact sensors
     3. Stereo cameras ....... vectorised raycaster, 10x10 reduction, RGB planes
-    3b. Processing Image Module  LVQ rules, Region Classifier (LVQ2), stereo
+    4. Processing Image Module  LVQ rules, Region Classifier (LVQ2), stereo
                               distance profile, View Classifier (Kohonen VQ)
-    4. Learning core ........ Q update, exploration, Dyna planning, SMDP update
-    5. Memory ............... the turned angle and its classes
-    6. Pictures ............. top view of the map and the robot
-    7. Front ends ........... demo, render, bench, the `navmem` command line
-    8. Integrations ......... a Gymnasium environment (optional extra "gym")
+    5. Learning core ........ Q update, exploration, Dyna planning, SMDP update
+    6. Memory ............... the turned angle and its classes
+    7. Behaviours ........... the plugin contract, check_behaviour, discovery
+    8. Coordinator .......... activations, rewards, a behaviour learning alone
+    9. Pictures ............. top view of the map and the robot
+   10. Front ends ........... demo, render, bench, the `navmem` command line
+   11. Integrations ......... a Gymnasium environment (optional extra "gym")
 
 Conventions: lengths in metres [m], time in seconds [s], angles in radians
 [rad] inside the code (degrees only on the command line and in plots). The
@@ -59,7 +61,7 @@ __all__ = [
     "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs",
     "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
     "BehaviourRegistry", "DEFAULT_REWARDS",
-    # 3b. Processing Image Module
+    # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
     "inverse_time_rate", "LEARNING_RATES", "knn_correct", "init_class_balanced", "train_codebooks", "LVQNetwork",
     "fit_lvq_networks", "vq_update", "KohonenVQ", "PIMDataSettings", "ViewData", "make_view_data",
@@ -1291,7 +1293,7 @@ def split_rgb(image: np.ndarray) -> tuple:
 
 
 # =============================================================================
-# 3b. Processing Image Module
+# 4. Processing Image Module
 # =============================================================================
 # The paper's Processing Image Module (its section 2.1) turns a stereo pair
 # into two classes. The Region Classifier (Figure 2.1) says which region the
@@ -2544,7 +2546,7 @@ def _finish_figure(fig, path):
 
 
 # =============================================================================
-# 4. Learning core: tabular Q-learning, exploration, Dyna, SMDP
+# 5. Learning core: tabular Q-learning, exploration, Dyna, SMDP
 # =============================================================================
 # The paper's behaviours learn with Q-learning (its eq. 1, alpha = 0.45,
 # gamma = 0.8) and speed it up by "updating several cells at once, as in
@@ -2678,7 +2680,7 @@ def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal:
 
 
 # =============================================================================
-# 5. Memory: the turned angle
+# 6. Memory: the turned angle
 # =============================================================================
 # "A real scalar number initialised to zero at the beginning of each behaviour
 # and defined turned angle. When the agent turns around its rotational axes, the
@@ -2726,7 +2728,7 @@ class TurnedAngle:
 
 
 # =============================================================================
-# 6. Behaviours: the lower level's plugins
+# 7. Behaviours: the lower level's plugins
 # =============================================================================
 # A behaviour is a passive module: a few constants that say what it is for.
 # The coordinator finds them (in navmem's own behaviours/ folder, installed as
@@ -2951,7 +2953,7 @@ def _origin(module, name: str) -> str:
 
 
 # =============================================================================
-# 7. Coordinator: activations, rewards and the upper level
+# 8. Coordinator: activations, rewards and the upper level
 # =============================================================================
 # An activation runs one behaviour in one region, from the side the robot came
 # in by ("entry") towards the side the route leaves by ("exit"). Sides are
@@ -3243,7 +3245,7 @@ class BehaviourLearner:
 
 
 # =============================================================================
-# 6. Pictures
+# 9. Pictures
 # =============================================================================
 
 def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
@@ -3300,7 +3302,7 @@ def _png_bytes(image: np.ndarray) -> bytes:
 
 
 # =============================================================================
-# 7. Front ends: pictures, demo, bench and the command line
+# 10. Front ends: pictures, demo, bench and the command line
 # =============================================================================
 # matplotlib is imported inside the functions that plot, so that `import
 # navmem` stays quick and never chooses a plotting backend for you.
@@ -3708,7 +3710,7 @@ _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "render": _cmd_re
 
 
 # =============================================================================
-# 8. Optional integrations: a Gymnasium environment
+# 11. Optional integrations: a Gymnasium environment
 # =============================================================================
 # Gymnasium is an optional extra (pip install "navmem[gym]"): navmem imports
 # it only when navmem.NavMemEnv or register_envs() is asked for. The class is
