@@ -60,7 +60,8 @@ __all__ = [
     "q_update", "smdp_update", "greedy_action", "exploration_rate", "choose_action", "DynaModel",
     "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs",
     "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
-    "BehaviourRegistry", "DEFAULT_REWARDS",
+    "BehaviourRegistry", "DEFAULT_REWARDS", "BehaviourLearner", "BehaviourSettings", "Perception",
+    "Activation", "run_activation", "save_learner", "load_learner", "train_behaviour", "plot_activations",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
     "inverse_time_rate", "LEARNING_RATES", "knn_correct", "init_class_balanced", "train_codebooks", "LVQNetwork",
@@ -2278,14 +2279,23 @@ def load_pim(path) -> ProcessingImageModule:
     A file that is not one (truncated, foreign, from a newer navmem, missing or
     misshapen parts) raises NavmemError naming the file and what is wrong.
     """
+    return _read_model_file(path, PIM_FORMAT, PIM_VERSION, "Processing Image Module",
+                            "from `navmem pim train`", _pim_from_arrays)
+
+
+def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build):
+    """Read a navmem .npz model file (no pickle): check its 'format' and 'version', then build(arrays).
+
+    Every way the file can be wrong becomes one NavmemError naming the file.
+    """
     import zipfile
     path = Path(path)
     if not path.is_file():
-        raise NavmemError(f"{path}: no such file (a Processing Image Module, from `navmem pim train`)")
+        raise NavmemError(f"{path}: no such file (a {title}, {origin})")
     try:
         npz = np.load(path, allow_pickle=False)
         if not isinstance(npz, np.lib.npyio.NpzFile):
-            raise NavmemError(f"{path}: a single .npy array, not a Processing Image Module (.npz)")
+            raise NavmemError(f"{path}: a single .npy array, not a {title} (.npz)")
         with npz:
             arrays = {k: npz[k] for k in npz.files}       # read it all now: a damaged member fails here
     except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as err:
@@ -2293,20 +2303,20 @@ def load_pim(path) -> ProcessingImageModule:
             raise
         raise NavmemError(f"{path}: cannot be read as an .npz file; it may be truncated or corrupt "
                           f"({type(err).__name__}: {err})") from None
-    fmt, version = arrays.get("format"), arrays.get("version")
-    if fmt is None or fmt.shape != () or str(fmt) != PIM_FORMAT:
-        raise NavmemError(f"{path}: not a navmem Processing Image Module (no 'format' = {PIM_FORMAT!r}; "
+    found, version = arrays.get("format"), arrays.get("version")
+    if found is None or found.shape != () or str(found) != fmt:
+        raise NavmemError(f"{path}: not a navmem {title} (no 'format' = {fmt!r}; "
                           f"it holds " + (", ".join(sorted(arrays)) or "nothing") + ")")
     if version is None or version.shape != () or not np.issubdtype(version.dtype, np.integer) or version < 1:
         raise NavmemError(f"{path}: has no valid integer 'version'")
-    if int(version) > PIM_VERSION:
+    if int(version) > newest:
         raise NavmemError(f"{path}: written by a newer navmem (file format version {int(version)}); this "
-                          f"navmem {__version__} reads up to version {PIM_VERSION}: upgrade navmem")
+                          f"navmem {__version__} reads up to version {newest}: upgrade navmem")
     try:
-        return _pim_from_arrays(arrays)
+        return build(arrays)
     except (KeyError, ValueError, TypeError, IndexError) as err:
-        what = f"lacks {err}" if isinstance(err, KeyError) else f"is inconsistent ({err})"
-        raise NavmemError(f"{path}: a {PIM_FORMAT} file that {what}") from None
+        problem = f"lacks {err}" if isinstance(err, KeyError) else f"is inconsistent ({err})"
+        raise NavmemError(f"{path}: a {fmt} file that {problem}") from None  # e.g. a part is missing
 
 
 def _pim_from_arrays(a: dict) -> ProcessingImageModule:
@@ -3242,6 +3252,122 @@ class BehaviourLearner:
     def __repr__(self):
         return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations, "
                 f"{len(self.history)} activations, table {self.q.shape})")
+
+
+LEARNER_FORMAT = "navmem-behaviour"
+"""The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
+LEARNER_VERSION = 1
+
+
+def save_learner(path, learner: BehaviourLearner) -> Path:
+    """Write a BehaviourLearner to one versioned .npz (no pickle), atomically: its Q-table, Dyna
+    model, random generator state, iteration count and history, all that resuming needs."""
+    model = list(learner.model.outcomes.items())
+    hist = learner.history
+    meta = {"behaviour": learner.behaviour.name, "map_name": learner.world.map.name,
+            "map_text": _map_text(learner.world.map), "map_settings": dataclasses.asdict(learner.world.map.settings),
+            "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
+            "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
+            "n_views": int(learner.perceive.n_views),
+            "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__}
+    arrays = {
+        "format": np.array(LEARNER_FORMAT), "version": np.array(LEARNER_VERSION), "meta": np.array(json.dumps(meta)),
+        "q": learner.q,
+        "model_key": np.array([(*s0, a) for (s0, a), _ in model], dtype=np.int64).reshape(-1, 4),
+        "model_reward": np.array([o[0] for _, o in model], dtype=float),
+        "model_next": np.array([o[1] for _, o in model], dtype=np.int64).reshape(-1, 3),
+        "model_terminal": np.array([o[2] for _, o in model], dtype=bool),
+    }
+    for field_ in Activation._fields:
+        values = [getattr(a, field_) for a in hist]
+        arrays["history_" + field_] = (np.array(["" if v is None else v for v in values], dtype=str)
+                                       if field_ in ("behaviour", "region", "entry", "exit", "outcome")
+                                       else np.array(values, dtype=float if field_ == "reward" else np.int64))
+    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    return Path(path)
+
+
+def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None) -> BehaviourLearner:
+    """Read a BehaviourLearner written by save_learner, ready to learn on (bit for bit as if never
+    stopped) or to test. ``perceive`` must give the same number of classes of view as when it was saved."""
+    def build(a):
+        meta = json.loads(str(a["meta"]))
+        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+        b = (registry or BehaviourRegistry.discover())[meta["behaviour"]]
+        seeing = perceive or Perception()
+        if seeing.n_views != meta["n_views"]:
+            raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
+                             f"{seeing.n_views}")
+        learner = BehaviourLearner(m, b, seeing, LearningSettings(**meta["learning"]),
+                                   BehaviourSettings(**meta["settings"]), seed=0)
+        if a["q"].shape != learner.q.shape:
+            raise ValueError(f"its Q-table is {a['q'].shape}, behaviour {b.name!r} needs {learner.q.shape}")
+        learner.q = a["q"].astype(float)
+        learner.rng.bit_generator.state = meta["rng"]
+        learner.iterations = int(meta["iterations"])
+        for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
+            learner.model.outcomes[(tuple(int(v) for v in key[:3]), int(key[3]))] = (
+                float(r), tuple(int(v) for v in nxt), bool(term))
+        columns = [a["history_" + f] for f in Activation._fields]
+        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
+                           for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
+        return learner
+    return _read_model_file(path, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
+                            "from save_learner or `navmem reproduce`", build)
+
+
+def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceive=None, seed=0,
+                    checkpoint=None, every: int = 1000, learning: LearningSettings | None = None,
+                    settings: BehaviourSettings | None = None, progress=None) -> BehaviourLearner:
+    """Learn a behaviour for ``iterations`` decisions in all, saving to ``checkpoint`` every ``every``.
+
+    If the checkpoint file exists, training resumes from it: an interrupted run,
+    run again, ends with the same table, bit for bit, as one never interrupted.
+    """
+    _check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
+    _check_range("train_behaviour", "every", every, 1, None, integer=True)
+    if checkpoint is not None and Path(checkpoint).exists():
+        learner = load_learner(checkpoint, perceive)
+        if learner.behaviour.name != behaviour.name:
+            raise NavmemError(f"{checkpoint}: holds behaviour {learner.behaviour.name!r}, not {behaviour.name!r}")
+    else:
+        learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
+    while learner.iterations < iterations:
+        learner.learn(min(every, iterations - learner.iterations), progress=progress)
+        if checkpoint is not None:
+            save_learner(checkpoint, learner)
+    return learner
+
+
+def plot_activations(activations: Sequence[Activation], path=None, title: str = "", what: str = "reward"):
+    """One of the paper's Figures 4-8: reward (or contacts) of every activation, in order.
+
+    Returns the matplotlib Figure; writes it to ``path`` when one is given.
+    """
+    import matplotlib.pyplot as plt
+    if what not in ("reward", "contacts"):
+        raise NavmemError(f"plot_activations: what = {what!r}; choose 'reward' or 'contacts'")
+    values = np.array([getattr(a, what) for a in activations], dtype=float)
+    fig, ax = plt.subplots(figsize=(7.5, 3.2), layout="constrained")
+    n = np.arange(1, len(values) + 1)
+    if what == "reward":
+        ax.bar(n, values, width=1.0, color=np.where(values >= 0, "tab:blue", "tab:red"))
+        ax.axhline(0, color="0.3", lw=0.8)
+    else:
+        ax.bar(n, values, width=1.0, color="tab:orange")
+    if len(values) >= 10:                                # a running mean shows the trend under the noise
+        k = max(5, len(values) // 20)
+        ax.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color="k", lw=1.2,
+                label=f"mean of {k}")
+        ax.legend(fontsize=8, loc="lower right" if what == "reward" else "upper right")
+    ax.set_xlabel("activation")
+    ax.set_ylabel("reward of the activation" if what == "reward" else "contacts (decisions touching a wall)")
+    ax.set_title(title, fontsize=10)
+    ax.set_xlim(0.5, len(values) + 0.5)
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
 
 
 # =============================================================================

@@ -125,3 +125,50 @@ def test_ground_truth_perception_by_hand():
     # Left edge and right edge see the corridor walls (0.5 m across at 30 degrees: 1.0 m, middle),
     # straight ahead is far.
     assert view == 1 * 9 + 2 * 3 + 1
+
+
+def test_training_interrupted_and_resumed_ends_bit_for_bit_as_one_run(tmp_path):
+    b = REGISTRY["cross_corridor"]
+    whole = navmem.train_behaviour("loop", b, 1200, seed=4)
+    ck = tmp_path / "ck.npz"
+    first = navmem.train_behaviour("loop", b, 500, seed=4, checkpoint=ck, every=200)   # "interrupted" here
+    assert first.iterations < whole.iterations
+    resumed = navmem.train_behaviour("loop", b, 1200, seed=4, checkpoint=ck, every=200)
+    assert resumed.q.tobytes() == whole.q.tobytes()
+    assert resumed.history == whole.history and resumed.iterations == whole.iterations
+    assert resumed.model.outcomes == whole.model.outcomes
+
+
+def test_learner_files_refuse_what_is_not_theirs(tmp_path):
+    b = REGISTRY["cross_corridor"]
+    learner = navmem.train_behaviour("loop", b, 100, seed=1)
+    path = navmem.save_learner(tmp_path / "l.npz", learner)
+    again = navmem.load_learner(path)
+    assert again.q.tobytes() == learner.q.tobytes() and again.history == learner.history
+    data = path.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
+    with pytest.raises(navmem.NavmemError, match="cut.npz: cannot be read as an .npz file"):
+        navmem.load_learner(tmp_path / "cut.npz")
+    np.savez(tmp_path / "other.npz", weights=np.zeros(3))
+    with pytest.raises(navmem.NavmemError, match="other.npz: not a navmem behaviour's learned table"):
+        navmem.load_learner(tmp_path / "other.npz")
+    with pytest.raises(navmem.NavmemError, match="it was learned with 27 classes of view"):
+        class Eight(Perception):
+            n_views = 8
+        navmem.load_learner(path, Eight())
+    with pytest.raises(navmem.NavmemError, match="holds behaviour 'cross_corridor', not 'curve_turn_left'"):
+        navmem.train_behaviour("loop", REGISTRY["curve_turn_left"], 200, checkpoint=path)
+    before = path.read_bytes()
+    with pytest.raises(navmem.NavmemError):
+        navmem.save_learner(tmp_path / "no" / "l.npz", learner)
+    assert path.read_bytes() == before
+
+
+def test_activation_figure(tmp_path):
+    b = REGISTRY["cross_corridor"]
+    learner = navmem.train_behaviour("loop", b, 300, seed=2)
+    navmem.plot_activations(learner.history, tmp_path / "fig4.png", "cross corridor", "reward")
+    navmem.plot_activations(learner.history, tmp_path / "fig5.png", "cross corridor", "contacts")
+    assert (tmp_path / "fig4.png").stat().st_size > 5000 and (tmp_path / "fig5.png").stat().st_size > 5000
+    with pytest.raises(navmem.NavmemError, match="choose 'reward' or 'contacts'"):
+        navmem.plot_activations(learner.history, None, what="steps")
