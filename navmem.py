@@ -3254,6 +3254,194 @@ class BehaviourLearner:
                 f"{len(self.history)} activations, table {self.q.shape})")
 
 
+class PIMPerception:
+    """The Processing Image Module as the coordinator's perception: both answers from the cameras.
+
+    With ground_truth=True it is the teaching switch: the true region, and the
+    class of view of the true distance profile (the renderer's depth instead of
+    stereo matching), with the same classes of view, so the same tables serve.
+    """
+
+    def __init__(self, pim: "ProcessingImageModule", ground_truth: bool = False):
+        self.pim, self.ground_truth = pim, ground_truth
+        self.n_views = pim.view.settings.n_classes
+
+    def __call__(self, world: World) -> tuple:
+        if not self.ground_truth:
+            return self.pim.classify_view(world.see())
+        ox, oy, dx, dy = self.pim.cameras.rays(world.pose)
+        w = self.pim.cameras.settings.width
+        depth = cast_rays(world.map.grid, world.map.settings.cell_size, ox[:w], oy[:w], dx[:w], dy[:w]).distance
+        region = world.region
+        return (region.label if region else None), int(self.pim.view.predict(true_profiles(depth[None]))[0])
+
+    def __repr__(self):
+        what = "true region and true distance profile" if self.ground_truth else "from the cameras"
+        return f"PIMPerception({what}, {self.n_views} classes of view)"
+
+
+@dataclass(frozen=True)
+class CoordinatorSettings:
+    """The upper level (the paper gives none of these numbers)."""
+
+    prior: float = 5.0
+    """A priori knowledge: the upper Q-value the route's behaviour starts with (others start at 0)."""
+    epsilon: float = 0.1
+    """Exploration of the upper level while it learns (off in testing)."""
+    reached: float = 10.0
+    """Upper-level reward for reaching the target region."""
+    closer: float = 1.0
+    """Upper-level reward per region of route the activation gained (negative when it lost some)."""
+    max_activations: int = 40
+    """A navigation task fails after this many activations."""
+
+    def __post_init__(self):
+        _check_range("CoordinatorSettings", "epsilon", self.epsilon, 0.0, 1.0)
+        _check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
+
+
+class Task(NamedTuple):
+    """One navigation task, as recorded: from a region to a target."""
+
+    start: str
+    target: str
+    known: bool
+    """True when the coordinator was told the start region, False when it had to see it."""
+    success: bool
+    activations: int
+    steps: int
+    """Physics steps of 0.1 s."""
+    contacts: int
+    regions: int
+    """Regions crossed (region changes on the way)."""
+    route: tuple
+    """The behaviours the coordinator activated, in order."""
+
+
+class Coordinator:
+    """The upper level: picks a behaviour for the class of region, its entry side and the target;
+    runs it until it ends; rewards it; and learns which to pick (an SMDP Q-table over
+    (region, entry side, target) x behaviour), starting from the map's routes as a priori knowledge.
+
+    ``learners`` maps behaviour names to BehaviourLearner (their tables are used, not changed).
+    A wall hit ends a crossing behaviour and activates the region's go-away behaviour (in a
+    corridor, which has none, cross corridor goes on).
+    """
+
+    def __init__(self, map, learners: dict, perceive, settings: CoordinatorSettings | None = None,
+                 learning: LearningSettings | None = None, seed=None):
+        self.world = World(map, seed=seed)
+        self.map, self.perceive = self.world.map, perceive
+        self.learners = dict(learners)
+        self.behaviours = [self.learners[n].behaviour for n in sorted(self.learners)]
+        missing = {b.name for b in BehaviourRegistry.discover()} - set(self.learners)
+        if missing:
+            raise NavmemError("the coordinator needs a learner for every behaviour; missing: " + ", ".join(sorted(missing)))
+        self.settings = settings or CoordinatorSettings()
+        self.learning = learning or LearningSettings()
+        self.rng = np.random.default_rng(seed)
+        n = len(self.map.regions)
+        self.q = np.zeros((n, 4, n, len(self.behaviours)))          # (region, entry side, target, behaviour)
+        self._hops = {r.label: self.map.hops(r.label) for r in self.map.regions}
+        for reg in self.map.regions:
+            for e, entry in enumerate("NESW"):
+                if entry not in reg.openings:
+                    continue
+                for target in self.map.regions:
+                    exit = self._route_exit(reg, target)
+                    for k, b in enumerate(self.behaviours):
+                        if exit is not None and behaviour_fits(b, reg, entry, exit):
+                            self.q[reg.index, e, target.index, k] = self.settings.prior
+        self.tasks = []
+        # The go-away behaviour of each region kind (a corridor has none: cross corridor copes alone).
+        self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
+                         for kind in b.region_kinds}
+
+    def _route_exit(self, region: Region, target: Region) -> str | None:
+        """The side of ``region`` that a shortest route to ``target`` leaves by (None when there)."""
+        if region is target:
+            return None
+        hops = self._hops[target.label]
+        return min((side for side in region.openings), key=lambda side: hops[self.map.neighbours(region)[side].label])
+
+    def choices(self, region: Region, entry: str) -> list:
+        """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``."""
+        out = []
+        for k, b in enumerate(self.behaviours):
+            if b.exit == "away":
+                continue
+            for exit in region.openings:
+                if exit != entry and behaviour_fits(b, region, entry, exit):
+                    out.append((k, b, exit))
+        return out
+
+    def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None) -> Task:
+        """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other).
+
+        known=False: the coordinator is not told the start region, only which side it is coming in
+        by (its heading); it takes the class of region that the perception gives.
+        """
+        rng = self.rng if rng is None else rng
+        m, s = self.map, self.settings
+        start = m.region(start) if start is not None else m.regions[rng.integers(len(m.regions))]
+        targets = [r for r in m.regions if r is not start]
+        target = m.region(target) if target is not None else targets[rng.integers(len(targets))]
+        entry = start.openings[rng.integers(len(start.openings))]
+        self.world.reset(entry_pose(self.world, start, entry, rng))
+        believed = start if known else (m.region(self.perceive(self.world)[0] or start.label))
+        steps = contacts = changes = 0
+        names, success = [], False
+        for _ in range(s.max_activations):
+            if self.world.region is target:
+                success = True
+                break
+            if entry not in believed.openings:          # a wrong belief: come in by any open side
+                entry = believed.openings[0]
+            away = self._go_away.get(believed.kind)
+            if self.world.class_of_contact != 5 and away is not None:
+                k, b, exit = away
+            else:
+                options = self.choices(believed, entry)
+                state = (believed.index, "NESW".index(entry), target.index)
+                values = [self.q[state][k] for k, _, _ in options]
+                pick = (int(rng.integers(len(options))) if learn and rng.random() < s.epsilon
+                        else greedy_action(values, rng))
+                k, b, exit = options[pick]
+            learner = self.learners[b.name]
+            before = self.world.region
+            act = run_activation(self.world, b, learner.q, self.perceive, believed, entry, exit, rng,
+                                 settings=dataclasses.replace(learner.settings, end_on_contact=away is not None))
+            names.append(b.name)
+            steps += act.steps * learner.settings.action_repeat
+            contacts += act.contacts
+            now = self.world.region
+            changes += now is not before
+            if exit is not None and learn:
+                gained = self._hops[target.label][before.label] - self._hops[target.label][now.label]
+                r = s.closer * gained + (s.reached if now is target else 0.0)
+                state = (believed.index, "NESW".index(entry), target.index)
+                nxt = None
+                if now is not target:
+                    side = next((x for x, n in m.neighbours(now).items() if n is before), now.openings[0])
+                    nxt = (now.index, "NESW".index(side), target.index)
+                self.q[state][k] = smdp_update(self.q, state, k, [0.0] * (act.steps - 1) + [r], nxt or state,
+                                               self.learning.alpha, self.learning.gamma, terminal=nxt is None)
+            if act.outcome in ("right_region", "wrong_region"):
+                seen = self.perceive(self.world)[0]
+                new = m.region(seen) if seen is not None else believed
+                back = next((x for x, n in m.neighbours(new).items() if n is believed), None)
+                believed, entry = new, back or entry
+        if self.world.region is target:
+            success = True
+        task = Task(start.label, target.label, known, success, len(names), steps, contacts, changes, tuple(names))
+        self.tasks.append(task)
+        return task
+
+    def __repr__(self):
+        return (f"Coordinator(map {self.map.name!r}, {len(self.behaviours)} behaviours, "
+                f"{len(self.tasks)} tasks, perception {self.perceive!r})")
+
+
 LEARNER_FORMAT = "navmem-behaviour"
 """The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
 LEARNER_VERSION = 1

@@ -172,3 +172,51 @@ def test_activation_figure(tmp_path):
     assert (tmp_path / "fig4.png").stat().st_size > 5000 and (tmp_path / "fig5.png").stat().st_size > 5000
     with pytest.raises(navmem.NavmemError, match="choose 'reward' or 'contacts'"):
         navmem.plot_activations(learner.history, None, what="steps")
+
+
+@pytest.fixture(scope="module")
+def coordinator():
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}   # untrained tables
+    return navmem.Coordinator(PAPER, learners, Perception(), seed=0)
+
+
+def test_the_route_is_the_upper_levels_a_priori_knowledge(coordinator):
+    c, m = coordinator, PAPER
+    for reg in m.regions:
+        for entry in reg.openings:
+            for target in m.regions:
+                if target is reg:
+                    continue
+                options = c.choices(reg, entry)
+                state = (reg.index, "NESW".index(entry), target.index)
+                best = max(options, key=lambda o: c.q[state][o[0]])
+                hops = m.hops(target.label)
+                nxt = m.neighbours(reg)[best[2]]
+                if c.q[state][best[0]] > 0:                       # the route's exit is open from here
+                    assert hops[nxt.label] == hops[reg.label] - 1, (reg.label, entry, target.label)
+
+
+def test_choices_are_the_behaviours_that_fit(coordinator):
+    five = PAPER.region(5)
+    names = {(b.name, exit) for _, b, exit in coordinator.choices(five, "W")}
+    assert names == {("four_way_left", "N"), ("four_way_right", "S"), ("four_way_straight", "E")}
+    seven = PAPER.region(7)                                     # ├ open N, E, S: its wall is west
+    names = {(b.name, exit) for _, b, exit in coordinator.choices(seven, "E")}
+    assert names == {("three_way_stem_right", "N"), ("three_way_stem_left", "S")}
+
+
+def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_tried():
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    c = navmem.Coordinator(PAPER, learners, Perception(), seed=3,
+                           settings=navmem.CoordinatorSettings(max_activations=3))
+    before = c.q.copy()
+    task = c.navigate(start=6, target=12, learn=True)
+    assert task.start == "6" and task.target == "12" and task.activations <= 3 and len(task.route) == task.activations
+    changed = np.argwhere(c.q != before)
+    assert len(changed) <= task.activations
+    assert c.tasks == [task]
+
+
+def test_the_coordinator_needs_every_behaviour():
+    with pytest.raises(navmem.NavmemError, match="missing: cross_corridor"):
+        navmem.Coordinator(PAPER, {}, Perception())
