@@ -3442,6 +3442,96 @@ class Coordinator:
                 f"{len(self.tasks)} tasks, perception {self.perceive!r})")
 
 
+def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None) -> dict:
+    """The paper's experiments in one run: train the image module, learn the fifteen behaviours,
+    test them, draw Figures 4-8, learn and test the upper level on navigation tasks, write a report.
+
+    The behaviours learn with the true region and the true distance profile's class of view (the
+    PIMPerception ground-truth switch, so that learning fits the time budget); testing and
+    navigation see through the cameras (cameras=True makes learning see through them too).
+    quick=True shrinks every budget, for the tests. Returns the figures of the report.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
+    # run resumes where it stopped. They must come from the same kind of run, though.
+    run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__}
+    stamp = out / "run.json"
+    if stamp.exists() and json.loads(stamp.read_text()) != run:
+        raise NavmemError(f"{out} holds a run with other settings ({stamp.read_text().strip()}); "
+                          "write into a new folder")
+    _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
+    say = progress or (lambda message: None)
+    t0 = time.perf_counter()
+    iterations, tests, tasks = (400, 3, 2) if quick else (10_000, 40, 50)
+    data = PIMDataSettings(per_region=20, test_per_region=5) if quick else None
+    pim = train_pim("paper", seed=seed, data=data, progress=say)
+    pim.save(out / "pim.npz")
+    ev = evaluate_pim(pim, progress=say)
+    say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
+    learn_with = PIMPerception(pim, ground_truth=not cameras)
+    see = PIMPerception(pim)
+    registry = BehaviourRegistry.discover()
+    learners, rows = {}, []
+    for b in registry:
+        learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
+                                  checkpoint=out / "tables" / f"{b.name}.npz" if _mkdir(out / "tables") else None)
+        learner.perceive = see
+        test = learner.test(tests, seed=seed + 1)
+        learners[b.name] = learner
+        ok = sum(a.outcome in ("right_region", "released") for a in test)
+        rows.append((b.name, "at sight" if b.at_sight else "blind", len(learner.history), ok / len(test),
+                     float(np.mean([a.contacts for a in test]))))
+        say(f"{b.name}: {len(learner.history)} activations learning, {ok}/{len(test)} right in testing")
+        if b.name == "cross_corridor":
+            cross_test = test
+    cross, right = learners["cross_corridor"], learners["curve_turn_right"]
+    figures = {
+        "fig4_cross_corridor_learning_reward.png": (cross.history, "reward", "Fig. 4: cross corridor, learning"),
+        "fig5_cross_corridor_learning_contacts.png": (cross.history, "contacts", "Fig. 5: cross corridor, contacts while learning"),
+        "fig6_cross_corridor_testing_reward.png": (cross_test, "reward", "Fig. 6: cross corridor, testing"),
+        "fig7_cross_corridor_testing_contacts.png": (cross_test, "contacts", "Fig. 7: cross corridor, contacts while testing"),
+        "fig8_curve_right_learning_reward.png": (right.history, "reward", "Fig. 8: turn right in a curve, learning"),
+    }
+    for name, (acts, what, title) in figures.items():
+        plot_activations(acts, out / name, title, what)
+    _close_figures()
+    coordinator = Coordinator("paper", learners, see, seed=seed,
+                              settings=CoordinatorSettings(max_activations=4) if quick else None)
+    for _ in range(tasks):
+        coordinator.navigate(learn=True)
+    results = {}
+    for known in (True, False):
+        rng = np.random.default_rng([seed, 7, known])
+        done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
+        crossed = max(1, sum(t.regions for t in done))
+        results[known] = (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
+                          float(np.mean([t.steps for t in done])))
+    seconds = time.perf_counter() - t0
+    lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s", "",
+             "## Processing Image Module (paper map, held-out views, noise on)", "",
+             f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
+             f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)", "",
+             f"## Behaviours: {iterations} decisions of learning each, {tests} test activations",
+             "", "| behaviour | inputs | activations learning | right in testing | contacts per test |",
+             "|---|---|---|---|---|"]
+    lines += [f"| {n} | {w} | {a} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, r, c in rows]
+    lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
+              "| start | success | contacts per region crossed | steps |", "|---|---|---|---|"]
+    lines += [f"| {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
+              for k, v in results.items()]
+    lines += ["", "Figures: " + ", ".join(figures), ""]
+    report = out / "report.md"
+    _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
+    return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,
+            "figures": [out / n for n in figures]}
+
+
+def _mkdir(path: Path) -> bool:
+    path.mkdir(parents=True, exist_ok=True)
+    return True
+
+
 LEARNER_FORMAT = "navmem-behaviour"
 """The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
 LEARNER_VERSION = 1
@@ -3855,6 +3945,15 @@ def _build_parser() -> argparse.ArgumentParser:
                        "and those installed packages register under the entry-point group navmem.behaviours. "
                        "Plugins that fail to load or break the contract are reported by module.",
                        epilog="example: navmem behaviours")
+    q = sub.add_parser("reproduce", help="the paper's experiments: image module, 15 behaviours, figures, navigation",
+                       description="Train the image module, learn and test the fifteen behaviours, draw the "
+                       "paper's Figures 4-8, learn and test navigation tasks, and write report.md.",
+                       epilog="example: navmem reproduce -o results --quick")
+    q.add_argument("-o", "--output", default="navmem-results", help="folder to write into (default: ./navmem-results)")
+    q.add_argument("--quick", action="store_true", help="small budgets (seconds, not minutes)")
+    q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    q.add_argument("--cameras", action="store_true", help="behaviours learn seeing through the cameras too (slower)")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
     q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
                        description="Draw the top view (robot, field of view, region labels) beside the "
                        "two camera images, their 10x10 reductions and the depth per column.",
@@ -3943,6 +4042,14 @@ def _cmd_behaviours(args) -> int:
     return 0
 
 
+def _cmd_reproduce(args) -> int:
+    _check_range("reproduce", "seed", args.seed, 0, None, integer=True)
+    say = None if args.quiet else (lambda message: print("  " + message, file=sys.stderr, flush=True))
+    info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say)
+    print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
+    return 0
+
+
 def _cmd_render(args) -> int:
     x, y, theta = args.pose
     world = World(args.map, pose=(x, y, math.radians(theta)))
@@ -4019,7 +4126,7 @@ def _cmd_pim(args) -> int:
     return 0
 
 
-_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "render": _cmd_render, "demo": _cmd_demo,
+_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "render": _cmd_render, "demo": _cmd_demo,
              "bench": _cmd_bench, "pim": _cmd_pim}
 
 

@@ -220,3 +220,18 @@ def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_t
 def test_the_coordinator_needs_every_behaviour():
     with pytest.raises(navmem.NavmemError, match="missing: cross_corridor"):
         navmem.Coordinator(PAPER, {}, Perception())
+
+
+def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
+    info = navmem.reproduce(tmp_path / "r", quick=True, seed=0)
+    report = info["report"].read_text()
+    assert "## Processing Image Module" in report and "region label" in report
+    assert report.count("| cross_corridor |") == 1 and "## Navigation tasks" in report
+    assert [p.name for p in info["figures"]] == [
+        "fig4_cross_corridor_learning_reward.png", "fig5_cross_corridor_learning_contacts.png",
+        "fig6_cross_corridor_testing_reward.png", "fig7_cross_corridor_testing_contacts.png",
+        "fig8_curve_right_learning_reward.png"]
+    assert all(p.stat().st_size > 5000 for p in info["figures"])
+    assert len(list((tmp_path / "r" / "tables").glob("*.npz"))) == 15
+    with pytest.raises(navmem.NavmemError, match="holds a run with other settings"):
+        navmem.reproduce(tmp_path / "r", quick=True, seed=1)
