@@ -3527,6 +3527,56 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
             "figures": [out / n for n in figures]}
 
 
+def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:
+    """Activations until the first ``run`` successes in a row while learning (None: never)."""
+    streak = 0
+    for k, a in enumerate(history, start=1):
+        streak = streak + 1 if a.outcome in ("right_region", "released") else 0
+        if streak == run:
+            return k
+    return None
+
+
+def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Sequence[str] | None = None,
+             tests: int = 40, perceive=None, progress=None) -> list:
+    """The paper's claims, measured: rows (behaviour, variant, mean, spread, per-seed values).
+
+    kind 'memory': test success of the blind behaviours with the turned angle (8 arcs) and
+    without it (1 arc). kind 'dyna': activations of learning until 5 successes in a row, with
+    Dyna planning (5 updates a step) and without it (plain Q-learning); a run that never gets
+    there counts as all its activations.
+    """
+    registry = BehaviourRegistry.discover()
+    if kind == "memory":
+        names = behaviours or [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
+        variants = {"memory (8 arcs)": (BehaviourSettings(arcs=8), LearningSettings()),
+                    "no memory (1 arc)": (BehaviourSettings(arcs=1), LearningSettings())}
+    elif kind == "dyna":
+        names = behaviours or ["cross_corridor", "curve_turn_right"]
+        variants = {"Dyna (5 planning steps)": (BehaviourSettings(), LearningSettings(planning_steps=5)),
+                    "plain Q-learning": (BehaviourSettings(), LearningSettings(planning_steps=0))}
+    else:
+        raise NavmemError(f"unknown ablation {kind!r}; the ablations are memory, dyna")
+    _check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
+    say = progress or (lambda message: None)
+    rows = []
+    for name in names:
+        b = registry[name]
+        for variant, (settings, learning) in variants.items():
+            values = []
+            for seed in range(seeds):
+                learner = train_behaviour("paper", b, iterations, perceive, seed=seed, learning=learning,
+                                          settings=settings)
+                if kind == "memory":
+                    test = learner.test(tests, seed=seed + 1000)
+                    values.append(sum(a.outcome == "right_region" for a in test) / len(test))
+                else:
+                    values.append(learned_after(learner.history) or len(learner.history))
+                say(f"{name}, {variant}, seed {seed}: {values[-1]:.3g}")
+            rows.append((name, variant, float(np.mean(values)), float(np.std(values)), values))
+    return rows
+
+
 def _mkdir(path: Path) -> bool:
     path.mkdir(parents=True, exist_ok=True)
     return True
@@ -3954,6 +4004,16 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     q.add_argument("--cameras", action="store_true", help="behaviours learn seeing through the cameras too (slower)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds",
+                       description="Measure the paper's claims: the turned-angle memory's worth for the blind "
+                       "behaviours (test success with 8 arcs and with 1), and Dyna's (activations until five "
+                       "successes in a row, with and without planning), as a table with spread over seeds.",
+                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right")
+    q.add_argument("kind", choices=["memory", "dyna"], help="which claim")
+    q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
+    q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
+    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
     q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
                        description="Draw the top view (robot, field of view, region labels) beside the "
                        "two camera images, their 10x10 reductions and the depth per column.",
@@ -4050,6 +4110,17 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_ablate(args) -> int:
+    say = None if args.quiet else (lambda message: print("  " + message, file=sys.stderr, flush=True))
+    rows = ablation(args.kind, seeds=args.seeds, iterations=args.iterations, behaviours=args.behaviours, progress=say)
+    unit = "test success" if args.kind == "memory" else "activations to 5 successes in a row"
+    print(f"{'behaviour':30s} {'variant':26s} {unit} (mean +- sd over {args.seeds} seeds)")
+    for name, variant, mean, sd, values in rows:
+        shown = f"{100 * mean:5.1f}% +- {100 * sd:4.1f}" if args.kind == "memory" else f"{mean:6.1f} +- {sd:5.1f}"
+        print(f"{name:30s} {variant:26s} {shown}")
+    return 0
+
+
 def _cmd_render(args) -> int:
     x, y, theta = args.pose
     world = World(args.map, pose=(x, y, math.radians(theta)))
@@ -4126,7 +4197,7 @@ def _cmd_pim(args) -> int:
     return 0
 
 
-_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "render": _cmd_render, "demo": _cmd_demo,
+_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate, "render": _cmd_render, "demo": _cmd_demo,
              "bench": _cmd_bench, "pim": _cmd_pim}
 
 

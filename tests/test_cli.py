@@ -99,7 +99,7 @@ def test_bench_and_demo_refuse_bad_sizes(tmp_path):
 
 
 def test_every_command_has_help_with_an_example():
-    for command in ("maps", "behaviours", "reproduce", "render", "demo", "bench"):
+    for command in ("maps", "behaviours", "reproduce", "ablate", "render", "demo", "bench"):
         out = run(command, "--help")
         assert out.returncode == 0 and f"example: navmem {command}" in out.stdout
 

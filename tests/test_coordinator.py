@@ -235,3 +235,23 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     assert len(list((tmp_path / "r" / "tables").glob("*.npz"))) == 15
     with pytest.raises(navmem.NavmemError, match="holds a run with other settings"):
         navmem.reproduce(tmp_path / "r", quick=True, seed=1)
+
+
+def test_learned_after_counts_activations_to_a_run_of_successes():
+    def acts(outcomes):
+        return [navmem.Activation("b", "1", "N", "S", 1, 0.0, 0, o) for o in outcomes]
+    ok, bad = "right_region", "timeout"
+    assert navmem.learned_after(acts([bad, ok, ok, bad, ok, ok, ok]), run=3) == 7
+    assert navmem.learned_after(acts([ok, ok]), run=3) is None
+    assert navmem.learned_after(acts(["released"] * 5)) == 5
+
+
+def test_ablations_give_one_row_per_behaviour_and_variant():
+    rows = navmem.ablation("memory", seeds=2, iterations=200, behaviours=["curve_turn_left"], tests=3)
+    assert [(r[0], r[1]) for r in rows] == [("curve_turn_left", "memory (8 arcs)"),
+                                           ("curve_turn_left", "no memory (1 arc)")]
+    assert all(len(r[4]) == 2 and 0 <= r[2] <= 1 for r in rows)
+    rows = navmem.ablation("dyna", seeds=1, iterations=200, behaviours=["cross_corridor"])
+    assert [r[1] for r in rows] == ["Dyna (5 planning steps)", "plain Q-learning"]
+    with pytest.raises(navmem.NavmemError, match="unknown ablation 'luck'; the ablations are memory, dyna"):
+        navmem.ablation("luck")
