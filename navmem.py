@@ -2375,7 +2375,7 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
     _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
     if seed == pim.seed:
         raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
-    per_region = per_region or pim.data.test_per_region
+    per_region = pim.data.test_per_region if per_region is None else per_region
     _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
     say = progress or (lambda message: None)
     test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
@@ -3267,13 +3267,14 @@ class PIMPerception:
         self.n_views = pim.view.settings.n_classes
 
     def __call__(self, world: World) -> tuple:
-        if not self.ground_truth:
-            return self.pim.classify_view(world.see())
+        if not self.ground_truth:                        # the module's own cameras, as it was trained
+            return self.pim.classify_view(self.pim.cameras.render(world.pose))
         ox, oy, dx, dy = self.pim.cameras.rays(world.pose)
         w = self.pim.cameras.settings.width
         depth = cast_rays(world.map.grid, world.map.settings.cell_size, ox[:w], oy[:w], dx[:w], dy[:w]).distance
         region = world.region
-        return (region.label if region else None), int(self.pim.view.predict(true_profiles(depth[None]))[0])
+        profile = true_profiles(depth[None], self.pim.view.settings)
+        return (region.label if region else None), int(self.pim.view.predict(profile)[0])
 
     def __repr__(self):
         what = "true region and true distance profile" if self.ground_truth else "from the cameras"
@@ -3288,6 +3289,9 @@ class CoordinatorSettings:
     """A priori knowledge: the upper Q-value the route's behaviour starts with (others start at 0)."""
     epsilon: float = 0.1
     """Exploration of the upper level while it learns (off in testing)."""
+    gamma: float = 0.98
+    """The upper level's discount per decision of the behaviour it ran (gamma^k over k decisions):
+    with the lower level's 0.8, a 15-decision crossing would count 0.035 of what follows it."""
     reached: float = 10.0
     """Upper-level reward for reaching the target region."""
     closer: float = 1.0
@@ -3297,6 +3301,7 @@ class CoordinatorSettings:
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "epsilon", self.epsilon, 0.0, 1.0)
+        _check_range("CoordinatorSettings", "gamma", self.gamma, 0.0, 1.0)
         _check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
 
 
@@ -3339,6 +3344,11 @@ class Coordinator:
             raise NavmemError("the coordinator needs a learner for every behaviour; missing: " + ", ".join(sorted(missing)))
         self.settings = settings or CoordinatorSettings()
         self.learning = learning or LearningSettings()
+        sizes = {n: l.q.shape[0] for n, l in self.learners.items() if "class_of_view" in l.behaviour.inputs}
+        wrong = [n for n, size in sizes.items() if size != perceive.n_views]
+        if wrong:
+            raise NavmemError(f"the perception gives {perceive.n_views} classes of view but the tables of "
+                              + ", ".join(wrong) + f" have {sizes[wrong[0]]}")
         self.rng = np.random.default_rng(seed)
         n = len(self.map.regions)
         self.q = np.zeros((n, 4, n, len(self.behaviours)))          # (region, entry side, target, behaviour)
@@ -3375,11 +3385,36 @@ class Coordinator:
                     out.append((k, b, exit))
         return out
 
+    def _state(self, region: Region, entry: str, target: Region) -> tuple:
+        """The upper level's state: (class of region, entry side, target)."""
+        return (region.index, "NESW".index(entry), target.index)
+
+    def _pick(self, believed: Region, entry: str, target: Region, learn: bool, rng) -> tuple:
+        """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the upper Q."""
+        away = self._go_away.get(believed.kind)
+        if self.world.class_of_contact != 5 and away is not None:
+            return away
+        options = self.choices(believed, entry)
+        values = [self.q[self._state(believed, entry, target)][k] for k, _, _ in options]
+        explore = learn and rng.random() < self.settings.epsilon
+        return options[int(rng.integers(len(options))) if explore else greedy_action(values, rng)]
+
+    def _believe(self, believed: Region, entry: str) -> tuple:
+        """The region the perception now gives, and the side it was entered by (kept if unknown)."""
+        seen = self.perceive(self.world)[0]
+        if seen is None or seen == believed.label:
+            return believed, entry
+        new = self.map.region(seen)
+        back = next((side for side, n in self.map.neighbours(new).items() if n is believed), None)
+        return new, back or (entry if entry in new.openings else new.openings[0])
+
     def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None) -> Task:
         """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other).
 
         known=False: the coordinator is not told the start region, only which side it is coming in
-        by (its heading); it takes the class of region that the perception gives.
+        by (its heading); it takes the class of region that the perception gives (the true start
+        region if the perception gives none). With learn=True, every activation of a crossing
+        behaviour is an SMDP update of the upper Q-table, from the belief before to the belief after.
         """
         rng = self.rng if rng is None else rng
         m, s = self.map, self.settings
@@ -3388,52 +3423,35 @@ class Coordinator:
         target = m.region(target) if target is not None else targets[rng.integers(len(targets))]
         entry = start.openings[rng.integers(len(start.openings))]
         self.world.reset(entry_pose(self.world, start, entry, rng))
-        believed = start if known else (m.region(self.perceive(self.world)[0] or start.label))
+        believed = start
+        if not known:
+            believed, entry = self._believe(start, entry)
         steps = contacts = changes = 0
-        names, success = [], False
+        names = []
+        hops = self._hops[target.label]
         for _ in range(s.max_activations):
             if self.world.region is target:
-                success = True
                 break
-            if entry not in believed.openings:          # a wrong belief: come in by any open side
-                entry = believed.openings[0]
-            away = self._go_away.get(believed.kind)
-            if self.world.class_of_contact != 5 and away is not None:
-                k, b, exit = away
-            else:
-                options = self.choices(believed, entry)
-                state = (believed.index, "NESW".index(entry), target.index)
-                values = [self.q[state][k] for k, _, _ in options]
-                pick = (int(rng.integers(len(options))) if learn and rng.random() < s.epsilon
-                        else greedy_action(values, rng))
-                k, b, exit = options[pick]
+            k, b, exit = self._pick(believed, entry, target, learn, rng)
             learner = self.learners[b.name]
-            before = self.world.region
+            before, state = self.world.region, self._state(believed, entry, target)
             act = run_activation(self.world, b, learner.q, self.perceive, believed, entry, exit, rng,
-                                 settings=dataclasses.replace(learner.settings, end_on_contact=away is not None))
+                                 settings=dataclasses.replace(learner.settings,
+                                                              end_on_contact=believed.kind in self._go_away))
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts
             now = self.world.region
             changes += now is not before
-            if exit is not None and learn:
-                gained = self._hops[target.label][before.label] - self._hops[target.label][now.label]
-                r = s.closer * gained + (s.reached if now is target else 0.0)
-                state = (believed.index, "NESW".index(entry), target.index)
-                nxt = None
-                if now is not target:
-                    side = next((x for x, n in m.neighbours(now).items() if n is before), now.openings[0])
-                    nxt = (now.index, "NESW".index(side), target.index)
-                self.q[state][k] = smdp_update(self.q, state, k, [0.0] * (act.steps - 1) + [r], nxt or state,
-                                               self.learning.alpha, self.learning.gamma, terminal=nxt is None)
-            if act.outcome in ("right_region", "wrong_region"):
-                seen = self.perceive(self.world)[0]
-                new = m.region(seen) if seen is not None else believed
-                back = next((x for x, n in m.neighbours(new).items() if n is believed), None)
-                believed, entry = new, back or entry
-        if self.world.region is target:
-            success = True
-        task = Task(start.label, target.label, known, success, len(names), steps, contacts, changes, tuple(names))
+            believed, entry = self._believe(believed, entry)
+            if learn and exit is not None:               # the upper level learns from crossing behaviours
+                reward = s.closer * (hops[before.label] - hops[now.label]) + (s.reached if now is target else 0.0)
+                rewards = [0.0] * (act.steps - 1) + [reward]
+                nxt = self._state(believed, entry, target)
+                self.q[state][k] = smdp_update(self.q, state, k, rewards, nxt, self.learning.alpha, s.gamma,
+                                               terminal=now is target)
+        task = Task(start.label, target.label, known, self.world.region is target, len(names), steps, contacts,
+                    changes, tuple(names))
         self.tasks.append(task)
         return task
 
@@ -3457,9 +3475,14 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     # run resumes where it stopped. They must come from the same kind of run, though.
     run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__}
     stamp = out / "run.json"
-    if stamp.exists() and json.loads(stamp.read_text()) != run:
-        raise NavmemError(f"{out} holds a run with other settings ({stamp.read_text().strip()}); "
-                          "write into a new folder")
+    if stamp.exists():
+        try:
+            before = json.loads(stamp.read_text())
+        except ValueError:
+            raise NavmemError(f"{stamp} is not a navmem run stamp (damaged?); write into a new folder") from None
+        if before != run:
+            raise NavmemError(f"{out} holds a run with other settings ({stamp.read_text().strip()}); "
+                              "write into a new folder")
     _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
@@ -3473,13 +3496,14 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     see = PIMPerception(pim)
     registry = BehaviourRegistry.discover()
     learners, rows = {}, []
+    (out / "tables").mkdir(exist_ok=True)
     for b in registry:
         learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
-                                  checkpoint=out / "tables" / f"{b.name}.npz" if _mkdir(out / "tables") else None)
+                                  checkpoint=out / "tables" / f"{b.name}.npz")
         learner.perceive = see
         test = learner.test(tests, seed=seed + 1)
         learners[b.name] = learner
-        ok = sum(a.outcome in ("right_region", "released") for a in test)
+        ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
         rows.append((b.name, "at sight" if b.at_sight else "blind", len(learner.history), ok / len(test),
                      float(np.mean([a.contacts for a in test]))))
         say(f"{b.name}: {len(learner.history)} activations learning, {ok}/{len(test)} right in testing")
@@ -3527,11 +3551,15 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
             "figures": [out / n for n in figures]}
 
 
+SUCCESS_OUTCOMES = ("right_region", "released")
+"""The outcomes of an activation that did what its behaviour is for."""
+
+
 def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:
     """Activations until the first ``run`` successes in a row while learning (None: never)."""
     streak = 0
     for k, a in enumerate(history, start=1):
-        streak = streak + 1 if a.outcome in ("right_region", "released") else 0
+        streak = streak + 1 if a.outcome in SUCCESS_OUTCOMES else 0
         if streak == run:
             return k
     return None
@@ -3577,11 +3605,6 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
     return rows
 
 
-def _mkdir(path: Path) -> bool:
-    path.mkdir(parents=True, exist_ok=True)
-    return True
-
-
 LEARNER_FORMAT = "navmem-behaviour"
 """The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
 LEARNER_VERSION = 1
@@ -3592,7 +3615,8 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
     model, random generator state, iteration count and history, all that resuming needs."""
     model = list(learner.model.outcomes.items())
     hist = learner.history
-    meta = {"behaviour": learner.behaviour.name, "map_name": learner.world.map.name,
+    meta = {"behaviour": learner.behaviour.name, "rewards": learner.behaviour.rewards,
+            "timeout": learner.behaviour.timeout, "map_name": learner.world.map.name,
             "map_text": _map_text(learner.world.map), "map_settings": dataclasses.asdict(learner.world.map.settings),
             "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
             "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
@@ -3622,6 +3646,8 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
         meta = json.loads(str(a["meta"]))
         m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
         b = (registry or BehaviourRegistry.discover())[meta["behaviour"]]
+        if b.rewards != meta["rewards"] or b.timeout != meta["timeout"]:
+            raise ValueError(f"behaviour {b.name!r} has changed its rewards or time-out since the file was written")
         seeing = perceive or Perception()
         if seeing.n_views != meta["n_views"]:
             raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
@@ -3656,8 +3682,14 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
     _check_range("train_behaviour", "every", every, 1, None, integer=True)
     if checkpoint is not None and Path(checkpoint).exists():
         learner = load_learner(checkpoint, perceive)
-        if learner.behaviour.name != behaviour.name:
-            raise NavmemError(f"{checkpoint}: holds behaviour {learner.behaviour.name!r}, not {behaviour.name!r}")
+        asked = {"behaviour": behaviour.name, "map": map.name if isinstance(map, Map) else Path(str(map)).stem,
+                 "learning": learning or LearningSettings(), "settings": settings or BehaviourSettings()}
+        found = {"behaviour": learner.behaviour.name, "map": learner.world.map.name,
+                 "learning": learner.learning, "settings": learner.settings}
+        for key in asked:
+            if asked[key] != found[key]:
+                raise NavmemError(f"{checkpoint}: holds a run with {key} {found[key]!r}, not {asked[key]!r}; "
+                                  "resume with the same settings or use another checkpoint")
     else:
         learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
     while learner.iterations < iterations:
@@ -3670,7 +3702,7 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
 def plot_activations(activations: Sequence[Activation], path=None, title: str = "", what: str = "reward"):
     """One of the paper's Figures 4-8: reward (or contacts) of every activation, in order.
 
-    Returns the matplotlib Figure; writes it to ``path`` when one is given.
+    Writes it to ``path`` (and returns the path), or returns the matplotlib Figure.
     """
     import matplotlib.pyplot as plt
     if what not in ("reward", "contacts"):
@@ -3692,10 +3724,7 @@ def plot_activations(activations: Sequence[Activation], path=None, title: str = 
     ax.set_ylabel("reward of the activation" if what == "reward" else "contacts (decisions touching a wall)")
     ax.set_title(title, fontsize=10)
     ax.set_xlim(0.5, len(values) + 0.5)
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
+    return _finish_figure(fig, path)
 
 
 # =============================================================================
@@ -4158,6 +4187,8 @@ def _cmd_pim(args) -> int:
                                                          file=sys.stderr))
     if args.pim_command == "train":
         out = Path(args.output)
+        if out.is_dir():
+            raise NavmemError(f"{out} is a folder: give a file name to write")
         if not out.parent.is_dir():                 # say so now, not after the training
             raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
         data = PIMDataSettings(per_region=args.per_region)

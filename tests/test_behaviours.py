@@ -9,10 +9,14 @@ from navmem import BehaviourError, BehaviourRegistry, check_behaviour
 REGISTRY = BehaviourRegistry.discover()
 
 
-@pytest.mark.parametrize("behaviour", list(REGISTRY), ids=lambda b: b.name)
-def test_every_discovered_behaviour_keeps_the_contract(behaviour):
-    assert check_behaviour(behaviour) == behaviour
-    assert behaviour.doc, "a behaviour says in its docstring what it does"
+MODULES = [(name, load()) for name, load in navmem._behaviour_modules(entry_points=True)]
+
+
+@pytest.mark.parametrize("name, module", MODULES, ids=[n for n, _ in MODULES])
+def test_every_discovered_behaviour_module_keeps_the_contract(name, module):
+    b = check_behaviour(module)
+    assert REGISTRY[b.name].origin.startswith(name)
+    assert b.doc, "a behaviour says in its docstring what it does"
 
 
 def test_the_papers_fifteen():

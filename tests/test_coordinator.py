@@ -131,8 +131,13 @@ def test_training_interrupted_and_resumed_ends_bit_for_bit_as_one_run(tmp_path):
     b = REGISTRY["cross_corridor"]
     whole = navmem.train_behaviour("loop", b, 1200, seed=4)
     ck = tmp_path / "ck.npz"
-    first = navmem.train_behaviour("loop", b, 500, seed=4, checkpoint=ck, every=200)   # "interrupted" here
-    assert first.iterations < whole.iterations
+
+    def interrupt(done, goal):                                   # Ctrl-C, somewhere after 500 decisions
+        if done > 500:
+            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        navmem.train_behaviour("loop", b, 1200, seed=4, checkpoint=ck, every=200, progress=interrupt)
+    assert navmem.load_learner(ck).iterations < whole.iterations
     resumed = navmem.train_behaviour("loop", b, 1200, seed=4, checkpoint=ck, every=200)
     assert resumed.q.tobytes() == whole.q.tobytes()
     assert resumed.history == whole.history and resumed.iterations == whole.iterations
@@ -156,8 +161,12 @@ def test_learner_files_refuse_what_is_not_theirs(tmp_path):
         class Eight(Perception):
             n_views = 8
         navmem.load_learner(path, Eight())
-    with pytest.raises(navmem.NavmemError, match="holds behaviour 'cross_corridor', not 'curve_turn_left'"):
+    with pytest.raises(navmem.NavmemError, match="holds a run with behaviour 'cross_corridor', not 'curve_turn_left'"):
         navmem.train_behaviour("loop", REGISTRY["curve_turn_left"], 200, checkpoint=path)
+    with pytest.raises(navmem.NavmemError, match="holds a run with map 'loop', not 'paper'"):
+        navmem.train_behaviour("paper", b, 200, checkpoint=path)
+    with pytest.raises(navmem.NavmemError, match="holds a run with settings"):
+        navmem.train_behaviour("loop", b, 200, checkpoint=path, settings=BehaviourSettings(arcs=1))
     before = path.read_bytes()
     with pytest.raises(navmem.NavmemError):
         navmem.save_learner(tmp_path / "no" / "l.npz", learner)
@@ -192,8 +201,12 @@ def test_the_route_is_the_upper_levels_a_priori_knowledge(coordinator):
                 best = max(options, key=lambda o: c.q[state][o[0]])
                 hops = m.hops(target.label)
                 nxt = m.neighbours(reg)[best[2]]
-                if c.q[state][best[0]] > 0:                       # the route's exit is open from here
+                route_exit = min(reg.openings, key=lambda side: hops[m.neighbours(reg)[side].label])
+                if route_exit != entry:                            # the route does not go back out
+                    assert c.q[state][best[0]] == c.settings.prior, (reg.label, entry, target.label)
                     assert hops[nxt.label] == hops[reg.label] - 1, (reg.label, entry, target.label)
+                else:
+                    assert c.q[state][best[0]] == 0.0
 
 
 def test_choices_are_the_behaviours_that_fit(coordinator):
@@ -203,6 +216,33 @@ def test_choices_are_the_behaviours_that_fit(coordinator):
     seven = PAPER.region(7)                                     # ├ open N, E, S: its wall is west
     names = {(b.name, exit) for _, b, exit in coordinator.choices(seven, "E")}
     assert names == {("three_way_stem_right", "N"), ("three_way_stem_left", "S")}
+
+
+def test_one_scripted_activation_is_an_smdp_update_from_belief_to_belief(monkeypatch):
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    s = navmem.CoordinatorSettings(max_activations=1)
+    c = navmem.Coordinator(PAPER, learners, Perception(), settings=s, seed=3)
+
+    def scripted(world, b, q, perceive, region, entry, exit, rng, **kw):
+        nxt = PAPER.neighbours(region)[exit]
+        world.reset((*nxt.centre, 0.0))                          # 7 decisions later, in the next region
+        return navmem.Activation(b.name, region.label, entry, exit, 7, 1.0, 0, "right_region")
+    monkeypatch.setattr(navmem, "run_activation", scripted)
+    before = c.q.copy()
+    task = c.navigate(start=6, target=12, learn=True, rng=np.random.default_rng(0))
+    changed = [tuple(i) for i in np.argwhere(c.q != before)]
+    assert len(changed) == 1 and task.activations == 1
+    (r, e, t, k) = changed[0]
+    assert PAPER.regions[r].label == "6" and PAPER.regions[t].label == "12"
+    b = c.behaviours[k]
+    exit = next(x for x in PAPER.region(6).openings if behaviour_fits(b, PAPER.region(6), "NESW"[e], x))
+    now = PAPER.neighbours(PAPER.region(6))[exit]
+    hops = PAPER.hops("12")
+    reward = s.closer * (hops["6"] - hops[now.label])
+    back = next(x for x, n in PAPER.neighbours(now).items() if n.label == "6")
+    best_next = before[now.index, "NESW".index(back), t].max()
+    expected = before[r, e, t, k] + 0.45 * (s.gamma ** 6 * reward + s.gamma ** 7 * best_next - before[r, e, t, k])
+    assert c.q[r, e, t, k] == pytest.approx(expected)
 
 
 def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_tried():
