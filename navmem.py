@@ -2564,6 +2564,9 @@ class LearningSettings:
     exploration_scale: float = 1000.0
     """The paper explores with probability e^-n; with n counting steps that is gone
     after a handful, so we use e^(-n / exploration_scale) [steps]."""
+    model_outcomes: int = 10
+    """Dyna: outcomes the model keeps of each (state, action), one drawn per planning update
+    (1 = Dyna-Q's last-outcome model, which treats the aliased world as deterministic)."""
     planning_steps: int = 5
     """Dyna: simulated updates from the learned model after every real step (0 = plain Q-learning)."""
 
@@ -2572,6 +2575,7 @@ class LearningSettings:
         _check_range("LearningSettings", "gamma", self.gamma, 0.0, 1.0)
         _check_range("LearningSettings", "exploration_scale", self.exploration_scale, 0.0, None, low_open=True)
         _check_range("LearningSettings", "planning_steps", self.planning_steps, 0, 10_000, integer=True)
+        _check_range("LearningSettings", "model_outcomes", self.model_outcomes, 1, 100_000, integer=True)
 
 
 def q_target(q, reward: float, s_next, gamma: float, terminal: bool) -> float:
@@ -2630,20 +2634,33 @@ def choose_action(values, epsilon: float, rng: np.random.Generator) -> int:
 
 
 class DynaModel:
-    """Dyna-Q's model (Sutton and Barto, section 8.2): the last outcome seen of every
-    (state, action), replayed for planning updates.
+    """Dyna-Q's model (Sutton and Barto, section 8.2): the outcomes seen of every (state, action),
+    replayed for planning updates.
+
+    Dyna-Q's own model keeps only the last outcome, which assumes a
+    deterministic world. A behaviour's state is aliased (one class of view
+    stands for many poses), so its transitions are not: replaying one
+    unlucky outcome (a wrong exit, -10) over and over drags the value of a
+    good action down until it is next tried for real. With ``keep`` > 1 the
+    model keeps the last ``keep`` outcomes of each pair and planning draws
+    one of them at random: a sample model of the stochastic transition.
 
     Planning updates only (state, action) pairs really tried, with their real
-    outcome: it never copies values across cells (which would erase what the
+    outcomes: it never copies values across cells (which would erase what the
     turned-angle memory tells apart).
     """
 
-    def __init__(self):
-        self.outcomes = {}          # (s, a) -> (reward, s_next, terminal)
+    def __init__(self, keep: int = 1):
+        _check_range("DynaModel", "keep", keep, 1, 100_000, integer=True)
+        self.keep = keep
+        self.outcomes = {}          # (s, a) -> [(reward, s_next, terminal), ...], the last `keep`
 
     def learn(self, s, a: int, reward: float, s_next, terminal: bool) -> None:
-        """Model(S, A) <- (R, S', terminal)."""
-        self.outcomes[(s, a)] = (reward, s_next, terminal)
+        """Model(S, A) <- (R, S', terminal), beside the keep - 1 outcomes before it."""
+        seen = self.outcomes.setdefault((s, a), [])
+        seen.append((reward, s_next, terminal))
+        if len(seen) > self.keep:
+            del seen[0]
 
     def plan(self, q, n: int, alpha: float, gamma: float, rng: np.random.Generator) -> list:
         """n planning updates of ``q`` (in place) from remembered transitions; returns the cells touched."""
@@ -2653,7 +2670,8 @@ class DynaModel:
         touched = []
         for k in rng.integers(len(keys), size=n):
             s, a = keys[k]
-            reward, s_next, terminal = self.outcomes[(s, a)]
+            seen = self.outcomes[(s, a)]
+            reward, s_next, terminal = seen[rng.integers(len(seen))] if len(seen) > 1 else seen[0]
             q[s][a] = q_update(q, s, a, reward, s_next, alpha, gamma, terminal)
             touched.append((s, a))
         return touched
@@ -2662,7 +2680,7 @@ class DynaModel:
         return len(self.outcomes)
 
     def __repr__(self):
-        return f"DynaModel({len(self)} remembered transitions)"
+        return f"DynaModel({len(self)} remembered (state, action) pairs, up to {self.keep} outcomes each)"
 
 
 def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal: bool,
@@ -2738,8 +2756,9 @@ class TurnedAngle:
 #
 #     NAME          unique name, e.g. "cross_corridor"
 #     REGION_KINDS  the region kinds it applies to, e.g. ("corridor",)
-#     INPUTS        SIGHT ("at sight": class of view + class of contact) or
-#                   BLIND (class of contact + class of turned angle)
+#     INPUTS        SIGHT ("at sight": class of view + class of contact),
+#                   BLIND (class of contact + class of turned angle) or
+#                   SIGHT_AND_MEMORY (all three)
 #     ENTRY         "any", or for a three-way crossing where its wall is as the
 #                   robot comes in: "wall_ahead" (the stem), "wall_left", "wall_right"
 #     EXIT          "straight", "left", "right", or "away" (from a wall it hit)
@@ -2750,6 +2769,14 @@ class TurnedAngle:
 
 SIGHT = ("class_of_view", "class_of_contact")
 BLIND = ("class_of_contact", "class_of_turned_angle")
+SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle")
+# A crossing's behaviours use all three. Blind, a robot can tell where to turn only from a wall
+# ahead (a curve, a three-way crossing entered by its stem): entering a four-way crossing, or a
+# three-way one beside its wall, it would drive on through the opening ahead (a scripted
+# "forward until the wall, then turn" succeeds 2-15 times in 40 there). At sight alone, the
+# view sees out through the openings and looks the same whichever way the robot faces (aliased);
+# the turned angle tells straight on from the way it turned. The stem's turns could go blind, but
+# learn less reliably so (one seed in three fails); curves stay blind, as in the paper.
 BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
 BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
 BEHAVIOUR_EXITS = ("straight", "left", "right", "away")
@@ -3056,8 +3083,55 @@ class Perception:
         region = world.region
         return (region.label if region else None), int(bins[0] * 9 + bins[1] * 3 + bins[2])
 
+    def region_of(self, world: World):
+        """The label of the region alone (for blind behaviours, which need no class of view)."""
+        region = world.region
+        return region.label if region else None
+
     def __repr__(self):
         return f"Perception(ground truth: true region, {self.n_views} classes of view from true distances)"
+
+
+class PIMPerception:
+    """Perception from the cameras: a trained Processing Image Module classifies what the robot sees.
+
+    >>> perceive = PIMPerception(navmem.train_pim("paper", seed=0))
+    >>> label, class_of_view = perceive(world)
+
+    The PIM's class of region is right for only about two frames in three
+    (it errs near region borders), and one wrong frame would end an
+    activation in the "wrong region". ``region="truth"`` keeps the
+    simulator's true region for ending activations (the coordinator's
+    ground-truth switch) while the behaviour still sees the PIM's class of
+    view; ``region="pim"`` uses the PIM for both.
+    """
+
+    ground_truth = False
+
+    def __init__(self, pim: "ProcessingImageModule", region: str = "truth"):
+        _check_choice("PIMPerception", "region", region, ("truth", "pim"))
+        self.pim, self.region = pim, region
+        self.n_views = pim.view.settings.n_classes
+
+    def __call__(self, world: World) -> tuple:
+        """(label of the region, class of view) of the world's current pose."""
+        label, view = self.pim.classify_view(world.cameras.render(world.pose))
+        if self.region == "truth":
+            true = world.region
+            label = true.label if true else None
+        return label, int(view)
+
+    def region_of(self, world: World):
+        """The label of the region alone: with region="truth" nothing is rendered."""
+        if self.region == "truth":
+            true = world.region
+            return true.label if true else None
+        region, _ = self.pim.classify_view(world.cameras.render(world.pose))
+        return region
+
+    def __repr__(self):
+        return (f"PIMPerception({self.n_views} classes of view from the PIM, "
+                f"class of region from {'the ground truth' if self.region == 'truth' else 'the PIM'})")
 
 
 @dataclass(frozen=True)
@@ -3071,6 +3145,20 @@ class BehaviourSettings:
     action_repeat: int = 4
     """Physics steps an action is held for, one decision: 12 cm forward or 28 degrees of spin.
     With gamma = 0.8 a reward 15 decisions away still counts 0.04; 60 single steps away, 1e-6."""
+    hold: int = 4
+    """Most chunks of action_repeat steps one decision lasts while the behaviour's state (class of
+    view, contact, turned angle) stays the same: 1 = a fixed action_repeat. A decision is then
+    "act until something you can see changes": a blind robot drives on until it feels a wall, and
+    a crossing takes 6-10 decisions instead of 20-30, short enough for gamma = 0.8 to see its
+    outcome (0.8^8 = 0.17; 0.8^25 = 0.004)."""
+    loop_breaker: int = 3
+    """Patience of the test policy's LoopBreaker: unrewarded decisions from one state in one
+    activation before it tries that state's other actions in turn (0 = plain greedy)."""
+    timeout_is_terminal: bool = False
+    """A time-out ends an activation but the behaviour's state holds no clock, so by default it is
+    a truncation (Pardo et al. 2018): the last update bootstraps and no penalty is paid. True
+    treats it as a terminal transition paying rewards["timeout"]: a penalty on whichever action
+    came last, noise the Dyna model then replays."""
     end_on_contact: bool = False
     """End a crossing behaviour at its first contact (the coordinator then activates the region's
     go-away). Off while a behaviour learns alone, as in the paper's Figure 5."""
@@ -3079,6 +3167,8 @@ class BehaviourSettings:
         _check_range("BehaviourSettings", "arcs", self.arcs, 1, 360, integer=True)
         _check_range("BehaviourSettings", "release_steps", self.release_steps, 1, 1000, integer=True)
         _check_range("BehaviourSettings", "action_repeat", self.action_repeat, 1, 100, integer=True)
+        _check_range("BehaviourSettings", "hold", self.hold, 1, 100, integer=True)
+        _check_range("BehaviourSettings", "loop_breaker", self.loop_breaker, 0, 1000, integer=True)
 
 
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
@@ -3121,36 +3211,91 @@ def _progress_gauge(world: World, region: Region, exit: str | None):
     return lambda: math.hypot(world.pose.x - dx, world.pose.y - dy)
 
 
+class LoopBreaker:
+    """Keeps a frozen greedy policy from looping forever in an aliased state.
+
+    A memoryless deterministic policy can be arbitrarily bad in a partially
+    observable world (Singh, Jaakkola and Jordan 1994): where two places look
+    alike, "spin right in view A, spin left in view B" is a loop that online
+    learning would break (each pass lowers the values) but a frozen test
+    policy never leaves. Exploration stays off; instead, once ``patience``
+    decisions from one state have earned nothing (reward <= 0) in this
+    activation, that state takes its actions in order of value, each one
+    not yet taken there in this activation first, so every action is tried.
+    patience = 0 turns it off (plain greedy).
+    """
+
+    def __init__(self, patience: int = 3):
+        self.patience = patience
+        self.stalls = {}            # state -> unrewarded decisions taken from it
+        self.taken = {}             # state -> actions taken from it since it last tried them all
+
+    def choose(self, values, s, rng: np.random.Generator) -> int:
+        """The greedy action of ``values`` in state s, or the loop breaker's pick."""
+        if not self.patience or self.stalls.get(s, 0) < self.patience:
+            return greedy_action(values, rng)
+        taken = self.taken.get(s, set())
+        if len(taken) >= len(values):
+            taken.clear()                           # all tried: start again from the best
+        order = np.argsort(-np.asarray(values, dtype=float), kind="stable")
+        return int(next(a for a in order if a not in taken))
+
+    def record(self, s, a: int, reward: float) -> None:
+        """Note the decision taken in s and what it earned."""
+        self.taken.setdefault(s, set()).add(a)
+        if reward <= 0:
+            self.stalls[s] = self.stalls.get(s, 0) + 1
+
+    def __repr__(self):
+        return f"LoopBreaker(patience {self.patience}, {sum(self.stalls.values())} unrewarded decisions)"
+
+
+def _looker(perceive, b: Behaviour):
+    """What the behaviour needs of ``perceive``: a blind one only the region (view 0), which a
+    perceive with a ``region_of`` method gives without classifying (or rendering) the view."""
+    if b.at_sight or not hasattr(perceive, "region_of"):
+        return perceive
+    return lambda world: (perceive.region_of(world), 0)
+
+
 def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
                    exit: str | None, rng: np.random.Generator, *, epsilon=0.0, learning: LearningSettings | None = None,
                    model: DynaModel | None = None, settings: BehaviourSettings | None = None) -> Activation:
     """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
 
-    Each decision holds an action for settings.action_repeat steps and is
-    rewarded (b.rewards) for contacts, for releasing one, for progress and,
-    at the end, for the outcome. epsilon is the exploration probability, or
-    a function of the decision number within the activation that returns it.
-    With ``learning``, every decision is a Dyna-Q step on ``q`` (and ``model``).
+    A decision holds an action for settings.action_repeat steps, and for
+    more such chunks (up to settings.hold) while the behaviour's state does
+    not change. Each decision is rewarded (b.rewards) for contacts, for
+    releasing one, for progress and, at the end, for the outcome. epsilon is
+    the exploration probability, or a function of the decision number within
+    the activation that returns it. With ``learning``, every decision is a
+    Dyna-Q step on ``q`` (and ``model``); without it (testing) the greedy
+    policy has a LoopBreaker (settings.loop_breaker).
     """
     settings = settings or BehaviourSettings()
     rewards = b.rewards
     target = world.map.neighbours(region)[exit].label if exit else None
     gauge = _progress_gauge(world, region, exit)
     memory = TurnedAngle(settings.arcs)
-    seen, view = perceive(world)
+    look = _looker(perceive, b)
+    breaker = LoopBreaker(settings.loop_breaker if learning is None else 0)
+    seen, view = look(world)
     contact = world.class_of_contact
     s = behaviour_state(b, view, contact, memory.klass)
     total, contacts, free, outcome, steps = 0.0, 0, 0, "timeout", 0
     for steps in range(1, b.timeout + 1):
         eps = epsilon(steps) if callable(epsilon) else epsilon
-        a = choose_action(q[s], eps, rng)
+        a = breaker.choose(q[s], s, rng) if eps == 0 else choose_action(q[s], eps, rng)
         before = gauge()
-        for _ in range(settings.action_repeat):
-            step = world.step(a)
-            memory.update(step.rotation)
-        seen, view = perceive(world)
+        for _ in range(settings.hold):              # chunks of action_repeat steps, while nothing changes
+            for _ in range(settings.action_repeat):
+                step = world.step(a)
+                memory.update(step.rotation)
+            seen, view = look(world)
+            if seen != region.label or behaviour_state(b, view, step.class_of_contact, memory.klass) != s:
+                break
         reward = rewards["step"] + rewards["progress"] * (before - gauge())
-        done = False
+        done = terminal = False
         if step.class_of_contact != 5:
             reward += rewards["contact"]
             contacts += 1
@@ -3168,10 +3313,13 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             done, outcome = True, "released"
         elif steps == b.timeout and not done:
             done = True
-            reward += rewards["timeout"]
+            if settings.timeout_is_terminal:
+                reward += rewards["timeout"]
+        terminal = done and (outcome != "timeout" or settings.timeout_is_terminal)
         s2 = behaviour_state(b, view, step.class_of_contact, memory.klass)
         if learning is not None:
-            dyna_q_step(q, model if model is not None else DynaModel(), s, a, reward, s2, done, learning, rng)
+            dyna_q_step(q, model if model is not None else DynaModel(), s, a, reward, s2, terminal, learning, rng)
+        breaker.record(s, a, reward)
         total += reward
         s, contact = s2, step.class_of_contact
         if done:
@@ -3197,7 +3345,7 @@ class BehaviourLearner:
         self.settings = settings or BehaviourSettings()
         self.rng = np.random.default_rng(seed)
         self.q = new_q_table(behaviour, self.perceive.n_views, self.settings.arcs)
-        self.model = DynaModel()
+        self.model = DynaModel(self.learning.model_outcomes)
         self.iterations = 0
         self.history = []           # the Activations while learning
         self._scenarios = scenarios(self.world.map, behaviour)

@@ -2,7 +2,7 @@
 
 NAME = "three_way_wall_right_straight"
 REGION_KINDS = ("three_way",)
-INPUTS = ("class_of_view", "class_of_contact")        # "at sight"
+INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")  # at sight, with memory
 ENTRY = "wall_right"
 EXIT = "straight"
 ENDS = "region_left"

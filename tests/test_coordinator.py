@@ -10,6 +10,7 @@ from navmem import (BehaviourRegistry, BehaviourSettings, Perception, World, beh
 
 REGISTRY = BehaviourRegistry.discover()
 PAPER = navmem.load_map("paper")
+PLAIN = BehaviourSettings(hold=1, loop_breaker=0)      # the bare mechanics: one action_repeat a decision, plain greedy
 
 
 def test_relative_sides_by_hand():
@@ -68,7 +69,7 @@ def test_driving_straight_through_a_corridor_is_rewarded_as_the_right_region():
     b = REGISTRY["cross_corridor"]
     world = World(PAPER, pose=(1.95, 4.5, 0.0))                    # corridor 6, by its west side, heading east
     act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
-                         np.random.default_rng(0))
+                         np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "right_region" and act.contacts == 0
     r = b.rewards
     travelled = 3.6 - 1.95                                         # to the door at x = 3.6 m, and a little past
@@ -80,11 +81,11 @@ def test_turning_back_is_the_wrong_region_and_staying_is_a_timeout():
     b = REGISTRY["cross_corridor"]
     world = World(PAPER, pose=(1.95, 4.5, math.pi))               # heading west, back into region 7
     act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
-                         np.random.default_rng(0))
+                         np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "wrong_region" and act.steps == 2          # 12 cm a decision: 1.83 m, then 1.71 m
     world.reset((2.7, 4.5, 0.0))
     act = run_activation(world, b, Fixed(b, "spin_left").q, Perception(), PAPER.region(6), "W", "E",
-                         np.random.default_rng(0))
+                         np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "timeout" and act.steps == b.timeout
 
 
@@ -92,7 +93,7 @@ def test_a_go_away_ends_when_the_contact_is_released():
     b = REGISTRY["curve_go_away"]
     world = World(PAPER, pose=(0.9, 0.9 - 0.5 + 0.151, -math.pi / 2))   # curve 1, backing onto... facing its south wall
     assert world.class_of_contact == 6
-    settings = BehaviourSettings()
+    settings = PLAIN
     act = run_activation(world, b, Fixed(b, "back").q, Perception(), PAPER.region(1), "N", None,
                          np.random.default_rng(0), settings=settings)
     assert act.outcome == "released" and act.steps == settings.release_steps and act.contacts == 0
@@ -102,11 +103,11 @@ def test_contacts_are_counted_and_can_end_an_activation():
     b = REGISTRY["cross_corridor"]
     world = World(PAPER, pose=(2.7, 4.5, math.pi / 2))            # facing the north wall, 0.35 m away
     act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
-                         np.random.default_rng(0))
+                         np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "timeout" and act.contacts > 100
     world.reset((2.7, 4.5, math.pi / 2))
     act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
-                         np.random.default_rng(0), settings=BehaviourSettings(end_on_contact=True))
+                         np.random.default_rng(0), settings=BehaviourSettings(hold=1, loop_breaker=0, end_on_contact=True))
     assert act.outcome == "contact" and act.contacts == 1
 
 
