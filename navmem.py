@@ -3115,11 +3115,13 @@ class PIMPerception:
 
     def __call__(self, world: World) -> tuple:
         """(label of the region, class of view) of the world's current pose."""
-        label, view = self.pim.classify_view(world.cameras.render(world.pose))
-        if self.region == "truth":
-            true = world.region
-            label = true.label if true else None
-        return label, int(view)
+        seen = world.cameras.render(world.pose)
+        if self.region == "pim":
+            label, view = self.pim.classify_view(seen)
+            return label, int(view)
+        a, b = self.pim.view.settings.rows                  # the View Classifier alone, as classify runs it
+        strips = np.stack([_grey(seen.left[None, a:b]), _grey(seen.right[None, a:b])], axis=1)
+        return self.region_of(world), int(self.pim.view.predict(self.pim.profiles(strips))[0])
 
     def region_of(self, world: World):
         """The label of the region alone: with region="truth" nothing is rendered."""
