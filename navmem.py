@@ -3103,29 +3103,42 @@ class Perception:
 
 
 class PIMPerception:
-    """Perception from the cameras: a trained Processing Image Module classifies what the robot sees.
+    """Perception through a trained Processing Image Module: class of region and class of view.
 
-    >>> perceive = PIMPerception(navmem.train_pim("paper", seed=0))
+    >>> perceive = PIMPerception(navmem.train_pim("paper", seed=0), region="pim")
     >>> label, class_of_view = perceive(world)
 
-    The PIM's class of region is right for only about two frames in three
-    (it errs near region borders), and one wrong frame would end an
-    activation in the "wrong region". ``region="truth"`` keeps the
-    simulator's true region for ending activations (the coordinator's
-    ground-truth switch) while the behaviour still sees the PIM's class of
-    view; ``region="pim"`` uses the PIM for both.
+    region: where the class of region comes from: "pim" (the Region
+    Classifier, from the cameras) or "truth" (the simulator). The Region
+    Classifier is right for only about two frames in three (it errs near
+    region borders), and one wrong frame ends an activation in the "wrong
+    region", so "truth" is the default, the coordinator's ground-truth switch.
+    view: where the class of view comes from: "cameras" (the View Classifier
+    over the stereo profile) or "truth" (the same classes of view over the
+    renderer's true depth: no stereo matching, and no rendering, so it is fast).
+    Both kinds of view use the same classes, so one Q-table serves both.
     """
 
-    ground_truth = False
-
-    def __init__(self, pim: "ProcessingImageModule", region: str = "truth"):
+    def __init__(self, pim: "ProcessingImageModule", region: str = "truth", view: str = "cameras"):
         _check_choice("PIMPerception", "region", region, ("truth", "pim"))
-        self.pim, self.region = pim, region
+        _check_choice("PIMPerception", "view", view, ("cameras", "truth"))
+        self.pim, self.region, self.view = pim, region, view
         self.n_views = pim.view.settings.n_classes
+
+    @property
+    def ground_truth(self) -> bool:
+        """True when neither answer comes from the cameras."""
+        return self.region == "truth" and self.view == "truth"
 
     def __call__(self, world: World) -> tuple:
         """(label of the region, class of view) of the world's current pose."""
-        seen = world.cameras.render(world.pose)
+        if self.view == "truth":
+            ox, oy, dx, dy = self.pim.cameras.rays(world.pose)
+            w = self.pim.cameras.settings.width
+            depth = cast_rays(world.map.grid, world.map.settings.cell_size, ox[:w], oy[:w], dx[:w], dy[:w]).distance
+            profile = true_profiles(depth[None], self.pim.view.settings)
+            return self.region_of(world), int(self.pim.view.predict(profile)[0])
+        seen = self.pim.cameras.render(world.pose)            # the module's own cameras, as it was trained
         if self.region == "pim":
             label, view = self.pim.classify_view(seen)
             return label, int(view)
@@ -3138,12 +3151,11 @@ class PIMPerception:
         if self.region == "truth":
             true = world.region
             return true.label if true else None
-        region, _ = self.pim.classify_view(world.cameras.render(world.pose))
-        return region
+        return self.pim.classify_view(self.pim.cameras.render(world.pose))[0]
 
     def __repr__(self):
-        return (f"PIMPerception({self.n_views} classes of view from the PIM, "
-                f"class of region from {'the ground truth' if self.region == 'truth' else 'the PIM'})")
+        return (f"PIMPerception(class of region from {'the ground truth' if self.region == 'truth' else 'the PIM'}, "
+                f"{self.n_views} classes of view from {'the true depth' if self.view == 'truth' else 'the cameras'})")
 
 
 @dataclass(frozen=True)
@@ -3404,33 +3416,6 @@ class BehaviourLearner:
                 f"{len(self.history)} activations, table {self.q.shape})")
 
 
-class PIMPerception:
-    """The Processing Image Module as the coordinator's perception: both answers from the cameras.
-
-    With ground_truth=True it is the teaching switch: the true region, and the
-    class of view of the true distance profile (the renderer's depth instead of
-    stereo matching), with the same classes of view, so the same tables serve.
-    """
-
-    def __init__(self, pim: "ProcessingImageModule", ground_truth: bool = False):
-        self.pim, self.ground_truth = pim, ground_truth
-        self.n_views = pim.view.settings.n_classes
-
-    def __call__(self, world: World) -> tuple:
-        if not self.ground_truth:                        # the module's own cameras, as it was trained
-            return self.pim.classify_view(self.pim.cameras.render(world.pose))
-        ox, oy, dx, dy = self.pim.cameras.rays(world.pose)
-        w = self.pim.cameras.settings.width
-        depth = cast_rays(world.map.grid, world.map.settings.cell_size, ox[:w], oy[:w], dx[:w], dy[:w]).distance
-        region = world.region
-        profile = true_profiles(depth[None], self.pim.view.settings)
-        return (region.label if region else None), int(self.pim.view.predict(profile)[0])
-
-    def __repr__(self):
-        what = "true region and true distance profile" if self.ground_truth else "from the cameras"
-        return f"PIMPerception({what}, {self.n_views} classes of view)"
-
-
 @dataclass(frozen=True)
 class CoordinatorSettings:
     """The upper level (the paper gives none of these numbers)."""
@@ -3642,8 +3627,8 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     pim.save(out / "pim.npz")
     ev = evaluate_pim(pim, progress=say)
     say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
-    learn_with = PIMPerception(pim, ground_truth=not cameras)
-    see = PIMPerception(pim)
+    learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
+    see = PIMPerception(pim, region="pim", view="cameras")
     registry = BehaviourRegistry.discover()
     learners, rows = {}, []
     (out / "tables").mkdir(exist_ok=True)
@@ -3763,7 +3748,7 @@ LEARNER_VERSION = 1
 def save_learner(path, learner: BehaviourLearner) -> Path:
     """Write a BehaviourLearner to one versioned .npz (no pickle), atomically: its Q-table, Dyna
     model, random generator state, iteration count and history, all that resuming needs."""
-    model = list(learner.model.outcomes.items())
+    model = [((s0, a), o) for (s0, a), seen in learner.model.outcomes.items() for o in seen]  # every outcome kept
     hist = learner.history
     meta = {"behaviour": learner.behaviour.name, "rewards": learner.behaviour.rewards,
             "timeout": learner.behaviour.timeout, "map_name": learner.world.map.name,
@@ -3810,8 +3795,8 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
         learner.rng.bit_generator.state = meta["rng"]
         learner.iterations = int(meta["iterations"])
         for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
-            learner.model.outcomes[(tuple(int(v) for v in key[:3]), int(key[3]))] = (
-                float(r), tuple(int(v) for v in nxt), bool(term))
+            learner.model.outcomes.setdefault((tuple(int(v) for v in key[:3]), int(key[3])), []).append(
+                (float(r), tuple(int(v) for v in nxt), bool(term)))
         columns = [a["history_" + f] for f in Activation._fields]
         learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
                            for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
