@@ -3628,7 +3628,8 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     ev = evaluate_pim(pim, progress=say)
     say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
     learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
-    see = PIMPerception(pim, region="pim", view="cameras")
+    see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
+    navigate_with = {"PIM": PIMPerception(pim, region="pim", view="cameras"), "ground truth": see}
     registry = BehaviourRegistry.discover()
     learners, rows = {}, []
     (out / "tables").mkdir(exist_ok=True)
@@ -3655,30 +3656,36 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     for name, (acts, what, title) in figures.items():
         plot_activations(acts, out / name, title, what)
     _close_figures()
-    coordinator = Coordinator("paper", learners, see, seed=seed,
+    coordinator = Coordinator("paper", learners, navigate_with["PIM"], seed=seed,
                               settings=CoordinatorSettings(max_activations=4) if quick else None)
     for _ in range(tasks):
         coordinator.navigate(learn=True)
     results = {}
-    for known in (True, False):
+    for name, known in (("PIM", True), ("PIM", False), ("ground truth", True)):
+        coordinator.perceive = navigate_with[name]
         rng = np.random.default_rng([seed, 7, known])
         done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
         crossed = max(1, sum(t.regions for t in done))
-        results[known] = (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
-                          float(np.mean([t.steps for t in done])))
+        results[(name, known)] = (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
+                                  float(np.mean([t.steps for t in done])))
+        say(f"navigation, class of region from {name}, {'known' if known else 'unknown'} start: "
+            f"{100 * results[(name, known)][0]:.0f}% reached the target")
     seconds = time.perf_counter() - t0
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s", "",
              "## Processing Image Module (paper map, held-out views, noise on)", "",
              f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
              f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)", "",
-             f"## Behaviours: {iterations} decisions of learning each, {tests} test activations",
+             f"## Behaviours: {iterations} decisions of learning each (true region and true-depth "
+             f"class of view{', cameras' if cameras else ''}), {tests} test activations through the cameras "
+             "(class of view from the PIM, true region)",
              "", "| behaviour | inputs | activations learning | right in testing | contacts per test |",
              "|---|---|---|---|---|"]
     lines += [f"| {n} | {w} | {a} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, r, c in rows]
     lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
-              "| start | success | contacts per region crossed | steps |", "|---|---|---|---|"]
-    lines += [f"| {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
-              for k, v in results.items()]
+              "| class of region from | start | success | contacts per region crossed | steps |",
+              "|---|---|---|---|---|"]
+    lines += [f"| {name} | {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
+              for (name, k), v in results.items()]
     lines += ["", "Figures: " + ", ".join(figures), ""]
     report = out / "report.md"
     _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
