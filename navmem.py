@@ -1439,6 +1439,18 @@ def _squared_distances(X, m) -> np.ndarray:
     return np.maximum(d2, 0.0)
 
 
+def fit_scaling(X) -> tuple:
+    """Per-input mean and standard deviation, to z-score inputs: z = (x - mean) / scale.
+
+    Winners are chosen by Euclidean distance, so inputs in large units would
+    outvote the others; a constant input gets scale 1 (no division by zero).
+    """
+    X = np.asarray(X, float)
+    mean, scale = X.mean(axis=0), X.std(axis=0)
+    scale[scale == 0] = 1.0
+    return mean, scale
+
+
 def knn_correct(X, y, k: int = 5) -> np.ndarray:
     """Does a leave-one-out vote of the k nearest samples give each sample its own class? (N,) bool.
 
@@ -1620,8 +1632,7 @@ def fit_lvq_networks(Xs, y, per_class: int, rng: np.random.Generator,
         if X.ndim != 2 or X.shape[0] != len(y) or not np.isfinite(X).all():
             raise NavmemError(f"LVQ training needs finite inputs of shape (N, D) with N = {len(y)} "
                               f"classes given, not {X.shape}")
-        mean, scale = X.mean(axis=0), X.std(axis=0)
-        scale[scale == 0] = 1.0                      # a constant input: no division by zero
+        mean, scale = fit_scaling(X)
         Z.append((X - mean) / scale)
         m0, l0 = init_class_balanced(Z[-1], y, per_class, rng, s.knn_k)
         m.append(m0)
@@ -1681,8 +1692,7 @@ class KohonenVQ:
         """Quantise X (N, D) into n_classes units by ``epochs`` shuffled passes of vq_update."""
         _check_rng(rng)
         X = np.asarray(X, float)
-        mean, scale = X.mean(axis=0), X.std(axis=0)
-        scale[scale == 0] = 1.0
+        mean, scale = fit_scaling(X)
         Z = (X - mean) / scale
         distinct = np.unique(Z, axis=0)
         if len(distinct) < n_classes:
@@ -3221,7 +3231,7 @@ class Activation(NamedTuple):
     steps: int
     reward: float
     contacts: int
-    """Steps that ended touching a wall."""
+    """Decisions that ended touching a wall."""
     outcome: str
     """'right_region', 'wrong_region', 'released' (go-away), 'contact' (ended by one) or 'timeout'."""
 
