@@ -3195,7 +3195,10 @@ class BehaviourSettings:
     came last, noise the Dyna model then replays."""
     end_on_contact: bool = False
     """End a crossing behaviour at its first contact (the coordinator then activates the region's
-    go-away). Off while a behaviour learns alone, as in the paper's Figure 5."""
+    go-away). Off by default: the behaviours learn to handle their contacts, as in the paper's Figure 5."""
+    region_frames: int = 1
+    """An activation ends when this many decisions in a row see a neighbouring region: 1 with
+    the true region; more with the Region Classifier, which errs near the borders."""
 
     def __post_init__(self):
         _check_range("BehaviourSettings", "arcs", self.arcs, 1, 360, integer=True)
@@ -3203,6 +3206,7 @@ class BehaviourSettings:
         _check_range("BehaviourSettings", "action_repeat", self.action_repeat, 1, 100, integer=True)
         _check_range("BehaviourSettings", "hold", self.hold, 1, 100, integer=True)
         _check_range("BehaviourSettings", "loop_breaker", self.loop_breaker, 0, 1000, integer=True)
+        _check_range("BehaviourSettings", "region_frames", self.region_frames, 1, 100, integer=True)
 
 
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
@@ -3309,14 +3313,17 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     settings = settings or BehaviourSettings()
     rewards = b.rewards
     target = world.map.neighbours(region)[exit].label if exit else None
+    nearby = {n.label for n in world.map.neighbours(region).values()}
     gauge = _progress_gauge(world, region, exit)
     memory = TurnedAngle(settings.arcs)
+    if learning is not None and model is None:
+        model = DynaModel(learning.model_outcomes)
     look = _looker(perceive, b)
     breaker = LoopBreaker(settings.loop_breaker if learning is None else 0)
     seen, view = look(world)
     contact = world.class_of_contact
     s = behaviour_state(b, view, contact, memory.klass)
-    total, contacts, free, outcome, steps = 0.0, 0, 0, "timeout", 0
+    total, contacts, free, outcome, steps, away = 0.0, 0, 0, "timeout", 0, 0
     for steps in range(1, b.timeout + 1):
         eps = epsilon(steps) if callable(epsilon) else epsilon
         a = breaker.choose(q[s], s, rng) if eps == 0 else choose_action(q[s], eps, rng)
@@ -3340,7 +3347,8 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             if contact != 5:
                 reward += rewards["release"]
             free += 1
-        if b.ends == "region_left" and seen is not None and seen != region.label:
+        away = away + 1 if seen in nearby else 0     # a region can only be left for a neighbour
+        if b.ends == "region_left" and away >= settings.region_frames:
             done, outcome = True, ("right_region" if seen == target else "wrong_region")
             reward += rewards[outcome]
         elif b.ends == "contact_released" and free >= settings.release_steps:
@@ -3352,7 +3360,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
         terminal = done and (outcome != "timeout" or settings.timeout_is_terminal)
         s2 = behaviour_state(b, view, step.class_of_contact, memory.klass)
         if learning is not None:
-            dyna_q_step(q, model if model is not None else DynaModel(), s, a, reward, s2, terminal, learning, rng)
+            dyna_q_step(q, model, s, a, reward, s2, terminal, learning, rng)
         breaker.record(s, a, reward)
         total += reward
         s, contact = s2, step.class_of_contact
@@ -3443,6 +3451,9 @@ class CoordinatorSettings:
     """Upper-level reward per region of route the activation gained (negative when it lost some)."""
     max_activations: int = 40
     """A navigation task fails after this many activations."""
+    region_frames: int = 2
+    """Decisions in a row that must see a neighbouring region before an activation counts it left
+    (BehaviourSettings.region_frames), when the class of region comes from the cameras."""
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "epsilon", self.epsilon, 0.0, 1.0)
@@ -3474,8 +3485,11 @@ class Coordinator:
     (region, entry side, target) x behaviour), starting from the map's routes as a priori knowledge.
 
     ``learners`` maps behaviour names to BehaviourLearner (their tables are used, not changed).
-    A wall hit ends a crossing behaviour and activates the region's go-away behaviour (in a
-    corridor, which has none, cross corridor goes on).
+    An activation that ends touching a wall (a time-out) is followed by the region's go-away
+    behaviour (a corridor has none: cross corridor copes alone). A wall hit ends an activation
+    only with BehaviourSettings.end_on_contact, which is off: the behaviours learned to handle
+    their own contacts (the blind ones turn at the wall they feel), and a new activation would
+    reset the turned angle they turn by.
     """
 
     def __init__(self, map, learners: dict, perceive, settings: CoordinatorSettings | None = None,
@@ -3580,9 +3594,9 @@ class Coordinator:
             k, b, exit = self._pick(believed, entry, target, learn, rng)
             learner = self.learners[b.name]
             before, state = self.world.region, self._state(believed, entry, target)
+            frames = 1 if getattr(self.perceive, "region", "truth") == "truth" else s.region_frames
             act = run_activation(self.world, b, learner.q, self.perceive, believed, entry, exit, rng,
-                                 settings=dataclasses.replace(learner.settings,
-                                                              end_on_contact=believed.kind in self._go_away))
+                                 settings=dataclasses.replace(learner.settings, region_frames=frames))
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts

@@ -1,4 +1,5 @@
 """Activations of behaviours: sides, scenarios, start poses, rewards and the learner's bookkeeping."""
+import dataclasses
 import math
 
 import numpy as np
@@ -296,3 +297,25 @@ def test_ablations_give_one_row_per_behaviour_and_variant():
     assert [r[1] for r in rows] == ["Dyna (5 planning steps)", "plain Q-learning"]
     with pytest.raises(navmem.NavmemError, match="unknown ablation 'luck'; the ablations are memory, dyna"):
         navmem.ablation("luck")
+
+
+def test_a_region_counts_as_left_only_after_enough_frames_of_a_neighbour():
+    class Flicker(Perception):
+        """The true region, except that every third look claims region 12 (a neighbour of 5) or 16 (not one)."""
+        def __init__(self, claim):
+            super().__init__()
+            self.claim, self.n = claim, 0
+
+        def __call__(self, world):
+            self.n += 1
+            label, view = super().__call__(world)
+            return (self.claim if self.n % 3 == 0 else label), view
+    b = REGISTRY["four_way_straight"]
+    q = new_q_table(b, Perception.n_views, 8)
+    q[..., navmem.ACTION_NAMES.index("spin_left")] = 1.0          # stays in region 5, spinning
+    plain = BehaviourSettings(hold=1, loop_breaker=0)
+    for claim, frames, ends in (("12", 1, True), ("12", 2, False), ("16", 1, False)):
+        world = World(PAPER, pose=(4.5, 4.5, 0.0))
+        act = run_activation(world, b, q, Flicker(claim), PAPER.region(5), "W", "E", np.random.default_rng(0),
+                             settings=dataclasses.replace(plain, region_frames=frames))
+        assert (act.outcome != "timeout") == ends, (claim, frames, act.outcome)
