@@ -4297,16 +4297,24 @@ def _cmd_behaviours(args) -> int:
     return 0
 
 
+def _progress_printer(quiet: bool):
+    """A progress callback for the commands: each message on stderr with the seconds so far, or None."""
+    if quiet:
+        return None
+    t0 = time.perf_counter()
+    return lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}", file=sys.stderr, flush=True)
+
+
 def _cmd_reproduce(args) -> int:
     _check_range("reproduce", "seed", args.seed, 0, None, integer=True)
-    say = None if args.quiet else (lambda message: print("  " + message, file=sys.stderr, flush=True))
+    say = _progress_printer(args.quiet)
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say)
     print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
     return 0
 
 
 def _cmd_ablate(args) -> int:
-    say = None if args.quiet else (lambda message: print("  " + message, file=sys.stderr, flush=True))
+    say = _progress_printer(args.quiet)
     rows = ablation(args.kind, seeds=args.seeds, iterations=args.iterations, behaviours=args.behaviours, progress=say)
     unit = "test success" if args.kind == "memory" else "activations to 5 successes in a row"
     print(f"{'behaviour':30s} {'variant':26s} {unit} (mean +- sd over {args.seeds} seeds)")
@@ -4348,9 +4356,7 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_pim(args) -> int:
-    t0 = time.perf_counter()
-    say = None if args.quiet else (lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}",
-                                                         file=sys.stderr))
+    say = _progress_printer(args.quiet)
     if args.pim_command == "train":
         out = Path(args.output)
         if out.is_dir():
