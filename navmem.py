@@ -4178,7 +4178,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="navmem", description="Navigation with memory in a partially observable "
-                "environment: maps, a differential-drive robot, stereo cameras.",
+                "environment: maps, a differential-drive robot with stereo cameras, an image module, "
+                "behaviours that learn with a turned-angle memory, and their coordinator.",
                 epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
     p.add_argument("--version", action="version", version=f"navmem {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
