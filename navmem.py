@@ -54,7 +54,7 @@ __version__ = "0.1.0"
 __all__ = [
     "MapSettings", "RobotSettings", "CameraSettings", "MapError", "Region", "Map",
     "parse_map", "load_map", "bundled_maps", "TILES", "ASCII_TILES", "PALETTES",
-    "Pose", "Step", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "class_of_contact",
+    "Pose", "Step", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact",
     "differential_drive", "integrate_pose", "World", "RayHits", "StereoView",
     "StereoCameras", "cast_rays", "reduce_image", "split_rgb", "LearningSettings", "q_target",
     "q_update", "smdp_update", "greedy_action", "exploration_rate", "choose_action", "DynaModel",
@@ -691,6 +691,7 @@ ACTION_NAMES = tuple(ACTIONS)
 # Class of contact: the four binary contact sensors synthesised into one value
 # 5..10, as in the paper (which does not give its mapping; this is ours).
 CONTACT_CLASSES = {5: "none", 6: "front", 7: "left", 8: "right", 9: "back", 10: "two or more"}
+NO_CONTACT = 5            # the class of contact of a robot touching nothing
 
 # The borders between the sensors' quarters, relative to the heading [rad], and
 # the two sensors beside each (0 front, 1 back, 2 left, 3 right).
@@ -717,7 +718,7 @@ def class_of_contact(front: bool, back: bool, left: bool, right: bool) -> int:
     """5 no contact, 6 front, 7 left, 8 right, 9 back, 10 two or more sensors."""
     n = front + back + left + right
     if n == 0:
-        return 5
+        return NO_CONTACT
     if n > 1:
         return 10
     return 6 if front else 7 if left else 8 if right else 9
@@ -3070,7 +3071,7 @@ def wall_pose(world: World, region: Region, rng: np.random.Generator) -> Pose:
             step = world.step("forward")
             if step.blocked:
                 break
-        if world.class_of_contact != 5 and world.region is region:
+        if world.class_of_contact != NO_CONTACT and world.region is region:
             return world.pose
     raise NavmemError(f"found no pose touching a wall in region {region.label}")
 
@@ -3210,7 +3211,7 @@ class BehaviourSettings:
 
 
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
-    """A zero Q-table: (class of view, class of contact - 5, class of turned angle, action).
+    """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action).
 
     A behaviour that does not use an input has 1 class of it, so its table is
     no bigger than what it can tell apart.
@@ -3221,7 +3222,7 @@ def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
 
 def behaviour_state(b: Behaviour, class_of_view: int, contact: int, turned: int) -> tuple:
     """The Q-table cell of a behaviour: the inputs it uses, 0 for those it does not."""
-    return (class_of_view if "class_of_view" in b.inputs else 0, contact - 5,
+    return (class_of_view if "class_of_view" in b.inputs else 0, contact - NO_CONTACT,
             turned if "class_of_turned_angle" in b.inputs else 0)
 
 
@@ -3337,14 +3338,14 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
                 break
         reward = rewards["step"] + rewards["progress"] * (before - gauge())
         done = terminal = False
-        if step.class_of_contact != 5:
+        if step.class_of_contact != NO_CONTACT:
             reward += rewards["contact"]
             contacts += 1
             free = 0
             if settings.end_on_contact and b.ends == "region_left":
                 done, outcome = True, "contact"
         else:
-            if contact != 5:
+            if contact != NO_CONTACT:
                 reward += rewards["release"]
             free += 1
         away = away + 1 if seen in nearby else 0     # a region can only be left for a neighbour
@@ -3551,7 +3552,7 @@ class Coordinator:
     def _pick(self, believed: Region, entry: str, target: Region, learn: bool, rng) -> tuple:
         """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the upper Q."""
         away = self._go_away.get(believed.kind)
-        if self.world.class_of_contact != 5 and away is not None:
+        if self.world.class_of_contact != NO_CONTACT and away is not None:
             return away
         options = self.choices(believed, entry)
         values = [self.q[self._state(believed, entry, target)][k] for k, _, _ in options]
@@ -4094,7 +4095,7 @@ def demo(out_dir, map_name: str = "paper", route: Sequence | None = None, seed: 
     contacts, regions = 0, [start.label]
     for k, step in enumerate(walk(world, route, max_steps=max_steps)):
         trajectory.append(step.pose)
-        contacts += step.class_of_contact != 5
+        contacts += step.class_of_contact != NO_CONTACT
         reg = world.region
         if reg is not None and reg.label != regions[-1]:
             regions.append(reg.label)
@@ -4559,7 +4560,7 @@ def _make_env_class(gym):
             self.trajectory.append(step.pose)
             reg = self.world.region
             terminated = reg is not None and reg.label == self.target
-            reward = -0.01 - (0.1 if step.class_of_contact != 5 else 0.0) + (1.0 if terminated else 0.0)
+            reward = -0.01 - (0.1 if step.class_of_contact != NO_CONTACT else 0.0) + (1.0 if terminated else 0.0)
             if self.render_mode == "human":
                 self.render()
             return self._observe(step.contacts), reward, terminated, False, self._info()
