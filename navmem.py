@@ -60,7 +60,7 @@ __all__ = [
     "q_update", "smdp_update", "greedy_action", "exploration_rate", "choose_action", "DynaModel",
     "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs",
     "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
-    "BehaviourRegistry", "DEFAULT_REWARDS", "BehaviourLearner", "BehaviourSettings", "Perception",
+    "BehaviourRegistry", "DEFAULT_REWARDS", "BehaviourLearner", "BehaviourSettings", "GroundTruthPerception",
     "Activation", "run_activation", "save_learner", "load_learner", "train_behaviour", "plot_activations",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
@@ -2755,15 +2755,15 @@ class TurnedAngle:
     def update(self, rotation: float) -> int:
         """Add one step's rotation [rad] (Step.rotation); returns the new class."""
         self.angle += rotation
-        return self.klass
+        return self.class_of_turned_angle
 
     @property
-    def klass(self) -> int:
+    def class_of_turned_angle(self) -> int:
         """The class of turned angle now (0 .. arcs-1)."""
         return turned_angle_class(self.angle, self.arcs)
 
     def __repr__(self):
-        return f"TurnedAngle({math.degrees(self.angle):.1f} deg, class {self.klass} of {self.arcs} arcs)"
+        return f"TurnedAngle({math.degrees(self.angle):.1f} deg, class {self.class_of_turned_angle} of {self.arcs} arcs)"
 
 
 # =============================================================================
@@ -3076,7 +3076,7 @@ def wall_pose(world: World, region: Region, rng: np.random.Generator) -> Pose:
     raise NavmemError(f"found no pose touching a wall in region {region.label}")
 
 
-class Perception:
+class GroundTruthPerception:
     """What the coordinator knows of where the robot is: class of region and class of view.
 
     This one is the ground truth, for teaching and for comparison: the true
@@ -3110,7 +3110,7 @@ class Perception:
         return region.label if region else None
 
     def __repr__(self):
-        return f"Perception(ground truth: true region, {self.n_views} classes of view from true distances)"
+        return f"GroundTruthPerception(ground truth: true region, {self.n_views} classes of view from true distances)"
 
 
 class PIMPerception:
@@ -3323,7 +3323,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     breaker = LoopBreaker(settings.loop_breaker if learning is None else 0)
     seen, view = look(world)
     contact = world.class_of_contact
-    s = behaviour_state(b, view, contact, memory.klass)
+    s = behaviour_state(b, view, contact, memory.class_of_turned_angle)
     total, contacts, free, outcome, steps, away = 0.0, 0, 0, "timeout", 0, 0
     for steps in range(1, b.timeout + 1):
         eps = epsilon(steps) if callable(epsilon) else epsilon
@@ -3334,7 +3334,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
                 step = world.step(a)
                 memory.update(step.rotation)
             seen, view = look(world)
-            if seen != region.label or behaviour_state(b, view, step.class_of_contact, memory.klass) != s:
+            if seen != region.label or behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle) != s:
                 break
         reward = rewards["step"] + rewards["progress"] * (before - gauge())
         done = terminal = False
@@ -3359,7 +3359,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             if settings.timeout_is_terminal:
                 reward += rewards["timeout"]
         terminal = done and (outcome != "timeout" or settings.timeout_is_terminal)
-        s2 = behaviour_state(b, view, step.class_of_contact, memory.klass)
+        s2 = behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle)
         if learning is not None:
             dyna_q_step(q, model, s, a, reward, s2, terminal, learning, rng)
         breaker.record(s, a, reward)
@@ -3383,7 +3383,7 @@ class BehaviourLearner:
                  settings: BehaviourSettings | None = None, seed=None):
         self.world = World(map, seed=seed)
         self.behaviour = behaviour
-        self.perceive = perceive or Perception()
+        self.perceive = perceive or GroundTruthPerception()
         self.learning = learning or LearningSettings()
         self.settings = settings or BehaviourSettings()
         self.rng = np.random.default_rng(seed)
@@ -3815,7 +3815,7 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
         b = (registry or BehaviourRegistry.discover())[meta["behaviour"]]
         if b.rewards != meta["rewards"] or b.timeout != meta["timeout"]:
             raise ValueError(f"behaviour {b.name!r} has changed its rewards or time-out since the file was written")
-        seeing = perceive or Perception()
+        seeing = perceive or GroundTruthPerception()
         if seeing.n_views != meta["n_views"]:
             raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
                              f"{seeing.n_views}")

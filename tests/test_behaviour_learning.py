@@ -8,13 +8,13 @@ import pytest
 
 import navmem
 from navmem import (BehaviourLearner, BehaviourRegistry, BehaviourSettings, DynaModel, LearningSettings,
-                    LoopBreaker, Perception, World, new_q_table, run_activation)
+                    LoopBreaker, GroundTruthPerception, World, new_q_table, run_activation)
 
 REGISTRY = BehaviourRegistry.discover()
 PAPER = navmem.load_map("paper")
 
 
-def fixed(b, action, n_views=Perception.n_views):
+def fixed(b, action, n_views=GroundTruthPerception.n_views):
     """A policy table that always prefers one action."""
     q = new_q_table(b, n_views, 8)
     q[..., navmem.ACTION_NAMES.index(action)] = 1.0
@@ -49,7 +49,7 @@ def test_a_policy_that_spins_for_ever_is_a_timeout_without_the_loop_breaker_and_
     ends = {}
     for patience in (0, 3):
         world = World(PAPER, pose=(2.7, 4.5, 0.0))
-        ends[patience] = run_activation(world, b, fixed(b, "spin_left"), Perception(), PAPER.region(6), "W", "E",
+        ends[patience] = run_activation(world, b, fixed(b, "spin_left"), GroundTruthPerception(), PAPER.region(6), "W", "E",
                                         np.random.default_rng(0), settings=BehaviourSettings(loop_breaker=patience))
     assert ends[0].outcome == "timeout" and ends[0].steps == b.timeout
     assert ends[3].outcome != "timeout" and ends[3].steps < b.timeout / 2
@@ -60,7 +60,7 @@ def test_the_loop_breaker_is_off_while_learning():
     b = dataclasses.replace(REGISTRY["cross_corridor"], timeout=40)
     world = World(PAPER, pose=(2.7, 4.5, 0.0))
     q = fixed(b, "spin_left") * 100.0                    # so high that 40 decisions of learning keep it best
-    act = run_activation(world, b, q, Perception(), PAPER.region(6), "W", "E", np.random.default_rng(0),
+    act = run_activation(world, b, q, GroundTruthPerception(), PAPER.region(6), "W", "E", np.random.default_rng(0),
                          learning=LearningSettings(planning_steps=0))
     assert act.outcome == "timeout" and act.steps == 40
 
@@ -72,7 +72,7 @@ def test_a_decision_holds_its_action_while_the_state_stays_the_same():
     steps = {}
     for hold in (1, 4):
         world = World(PAPER, pose=(1.95, 4.5, 0.0))      # corridor 6 heading east: the view stays the same
-        act = run_activation(world, b, fixed(b, "forward"), Perception(), PAPER.region(6), "W", "E",
+        act = run_activation(world, b, fixed(b, "forward"), GroundTruthPerception(), PAPER.region(6), "W", "E",
                              np.random.default_rng(0), settings=BehaviourSettings(hold=hold))
         assert act.outcome == "right_region"
         steps[hold] = act.steps
@@ -85,7 +85,7 @@ def test_a_blind_decision_drives_on_until_it_feels_the_wall():
     contacts = {}
     for hold in (1, 100):
         world = World(PAPER, pose=(0.9, 1.65, -math.pi / 2))     # curve 1 by its north side, its south wall 1.1 m ahead
-        act = run_activation(world, b, fixed(b, "forward"), Perception(), PAPER.region(1), "N", "E",
+        act = run_activation(world, b, fixed(b, "forward"), GroundTruthPerception(), PAPER.region(1), "N", "E",
                              np.random.default_rng(0), settings=BehaviourSettings(hold=hold, loop_breaker=0))
         assert act.outcome == "timeout"                  # it never turns
         contacts[hold] = act.contacts
@@ -102,9 +102,9 @@ def test_a_timeout_is_a_truncation_unless_told_otherwise():
         world = World(PAPER, pose=(2.7, 4.5, 0.0))
         q = fixed(b, "spin_left") * 0.0
         settings = BehaviourSettings(timeout_is_terminal=terminal)
-        view = Perception()(world)[1]
+        view = GroundTruthPerception()(world)[1]
         q[:, 0, 0, :] = 2.0                               # every view with no contact is worth 2
-        act = run_activation(world, b, q, Perception(), PAPER.region(6), "W", "E", np.random.default_rng(0),
+        act = run_activation(world, b, q, GroundTruthPerception(), PAPER.region(6), "W", "E", np.random.default_rng(0),
                              learning=LearningSettings(planning_steps=0), epsilon=0.0, settings=settings)
         assert act.outcome == "timeout"
         a = int(np.argmax(q[view, 0, 0] != 2.0))          # the one action that was updated

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import navmem
-from navmem import (BehaviourRegistry, BehaviourSettings, Perception, World, behaviour_fits, entry_pose,
+from navmem import (BehaviourRegistry, BehaviourSettings, GroundTruthPerception, World, behaviour_fits, entry_pose,
                     new_q_table, relative_side, run_activation, scenarios)
 
 REGISTRY = BehaviourRegistry.discover()
@@ -62,14 +62,14 @@ class Fixed:
     """A policy table that always prefers one action."""
 
     def __init__(self, b, action):
-        self.q = new_q_table(b, Perception.n_views, 8)
+        self.q = new_q_table(b, GroundTruthPerception.n_views, 8)
         self.q[..., navmem.ACTION_NAMES.index(action)] = 1.0
 
 
 def test_driving_straight_through_a_corridor_is_rewarded_as_the_right_region():
     b = REGISTRY["cross_corridor"]
     world = World(PAPER, pose=(1.95, 4.5, 0.0))                    # corridor 6, by its west side, heading east
-    act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
+    act = run_activation(world, b, Fixed(b, "forward").q, GroundTruthPerception(), PAPER.region(6), "W", "E",
                          np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "right_region" and act.contacts == 0
     r = b.rewards
@@ -81,11 +81,11 @@ def test_driving_straight_through_a_corridor_is_rewarded_as_the_right_region():
 def test_turning_back_is_the_wrong_region_and_staying_is_a_timeout():
     b = REGISTRY["cross_corridor"]
     world = World(PAPER, pose=(1.95, 4.5, math.pi))               # heading west, back into region 7
-    act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
+    act = run_activation(world, b, Fixed(b, "forward").q, GroundTruthPerception(), PAPER.region(6), "W", "E",
                          np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "wrong_region" and act.steps == 2          # 12 cm a decision: 1.83 m, then 1.71 m
     world.reset((2.7, 4.5, 0.0))
-    act = run_activation(world, b, Fixed(b, "spin_left").q, Perception(), PAPER.region(6), "W", "E",
+    act = run_activation(world, b, Fixed(b, "spin_left").q, GroundTruthPerception(), PAPER.region(6), "W", "E",
                          np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "timeout" and act.steps == b.timeout
 
@@ -95,7 +95,7 @@ def test_a_go_away_ends_when_the_contact_is_released():
     world = World(PAPER, pose=(0.9, 0.9 - 0.5 + 0.151, -math.pi / 2))   # curve 1, backing onto... facing its south wall
     assert world.class_of_contact == 6
     settings = PLAIN
-    act = run_activation(world, b, Fixed(b, "back").q, Perception(), PAPER.region(1), "N", None,
+    act = run_activation(world, b, Fixed(b, "back").q, GroundTruthPerception(), PAPER.region(1), "N", None,
                          np.random.default_rng(0), settings=settings)
     assert act.outcome == "released" and act.steps == settings.release_steps and act.contacts == 0
 
@@ -103,11 +103,11 @@ def test_a_go_away_ends_when_the_contact_is_released():
 def test_contacts_are_counted_and_can_end_an_activation():
     b = REGISTRY["cross_corridor"]
     world = World(PAPER, pose=(2.7, 4.5, math.pi / 2))            # facing the north wall, 0.35 m away
-    act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
+    act = run_activation(world, b, Fixed(b, "forward").q, GroundTruthPerception(), PAPER.region(6), "W", "E",
                          np.random.default_rng(0), settings=PLAIN)
     assert act.outcome == "timeout" and act.contacts > 100
     world.reset((2.7, 4.5, math.pi / 2))
-    act = run_activation(world, b, Fixed(b, "forward").q, Perception(), PAPER.region(6), "W", "E",
+    act = run_activation(world, b, Fixed(b, "forward").q, GroundTruthPerception(), PAPER.region(6), "W", "E",
                          np.random.default_rng(0), settings=BehaviourSettings(hold=1, loop_breaker=0, end_on_contact=True))
     assert act.outcome == "contact" and act.contacts == 1
 
@@ -122,7 +122,7 @@ def test_learning_changes_the_table_and_is_reproducible():
 
 def test_ground_truth_perception_by_hand():
     world = World(PAPER, pose=(2.7, 4.5, 0.0))                    # corridor 6 facing east: far ahead
-    label, view = Perception()(world)
+    label, view = GroundTruthPerception()(world)
     assert label == "6"
     # Left edge and right edge see the corridor walls (0.5 m across at 30 degrees: 1.0 m, middle),
     # straight ahead is far.
@@ -160,7 +160,7 @@ def test_learner_files_refuse_what_is_not_theirs(tmp_path):
     with pytest.raises(navmem.NavmemError, match="other.npz: not a navmem behaviour's learned table"):
         navmem.load_learner(tmp_path / "other.npz")
     with pytest.raises(navmem.NavmemError, match="it was learned with 27 classes of view"):
-        class Eight(Perception):
+        class Eight(GroundTruthPerception):
             n_views = 8
         navmem.load_learner(path, Eight())
     with pytest.raises(navmem.NavmemError, match="holds a run with behaviour 'cross_corridor', not 'curve_turn_left'"):
@@ -188,7 +188,7 @@ def test_activation_figure(tmp_path):
 @pytest.fixture(scope="module")
 def coordinator():
     learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}   # untrained tables
-    return navmem.Coordinator(PAPER, learners, Perception(), seed=0)
+    return navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
 
 
 def test_the_route_is_the_upper_levels_a_priori_knowledge(coordinator):
@@ -223,7 +223,7 @@ def test_choices_are_the_behaviours_that_fit(coordinator):
 def test_one_scripted_activation_is_an_smdp_update_from_belief_to_belief(monkeypatch):
     learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
     s = navmem.CoordinatorSettings(max_activations=1)
-    c = navmem.Coordinator(PAPER, learners, Perception(), settings=s, seed=3)
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), settings=s, seed=3)
 
     def scripted(world, b, q, perceive, region, entry, exit, rng, **kw):
         nxt = PAPER.neighbours(region)[exit]
@@ -249,7 +249,7 @@ def test_one_scripted_activation_is_an_smdp_update_from_belief_to_belief(monkeyp
 
 def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_tried():
     learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
-    c = navmem.Coordinator(PAPER, learners, Perception(), seed=3,
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=3,
                            settings=navmem.CoordinatorSettings(max_activations=3))
     before = c.q.copy()
     task = c.navigate(start=6, target=12, learn=True)
@@ -261,7 +261,7 @@ def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_t
 
 def test_the_coordinator_needs_every_behaviour():
     with pytest.raises(navmem.NavmemError, match="missing: cross_corridor"):
-        navmem.Coordinator(PAPER, {}, Perception())
+        navmem.Coordinator(PAPER, {}, GroundTruthPerception())
 
 
 def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
@@ -300,7 +300,7 @@ def test_ablations_give_one_row_per_behaviour_and_variant():
 
 
 def test_a_region_counts_as_left_only_after_enough_frames_of_a_neighbour():
-    class Flicker(Perception):
+    class Flicker(GroundTruthPerception):
         """The true region, except that every third look claims region 12 (a neighbour of 5) or 16 (not one)."""
         def __init__(self, claim):
             super().__init__()
@@ -311,7 +311,7 @@ def test_a_region_counts_as_left_only_after_enough_frames_of_a_neighbour():
             label, view = super().__call__(world)
             return (self.claim if self.n % 3 == 0 else label), view
     b = REGISTRY["four_way_straight"]
-    q = new_q_table(b, Perception.n_views, 8)
+    q = new_q_table(b, GroundTruthPerception.n_views, 8)
     q[..., navmem.ACTION_NAMES.index("spin_left")] = 1.0          # stays in region 5, spinning
     plain = BehaviourSettings(hold=1, loop_breaker=0)
     for claim, frames, ends in (("12", 1, True), ("12", 2, False), ("16", 1, False)):

@@ -123,12 +123,12 @@ def test_learning_settings_out_of_range(kwargs, words):
     assert words in str(info.value)
 
 
-@pytest.mark.parametrize("degrees, arcs, klass", [
+@pytest.mark.parametrize("degrees, arcs, class_of_turned_angle", [
     (0.0, 8, 0), (44.999, 8, 0), (45.0, 8, 1), (359.999, 8, 7), (360.0, 8, 0), (-0.001, 8, 7),
     (-45.0, 8, 7), (-45.001, 8, 6), (-90.0, 4, 3), (720.0 + 100.0, 4, 1), (123.0, 1, 0),
 ])
-def test_turned_angle_bin_edges(degrees, arcs, klass):
-    assert turned_angle_class(math.radians(degrees), arcs) == klass
+def test_turned_angle_bin_edges(degrees, arcs, class_of_turned_angle):
+    assert turned_angle_class(math.radians(degrees), arcs) == class_of_turned_angle
 
 
 def test_turned_angle_memory_sums_the_rotations_and_resets():
@@ -137,10 +137,10 @@ def test_turned_angle_memory_sums_the_rotations_and_resets():
     for _ in range(13):                         # 13 spins of 6.9 degrees: 89.4 degrees left
         memory.update(world.step("spin_left").rotation)
     assert math.degrees(memory.angle) == pytest.approx(13 * math.degrees(0.12))
-    assert memory.klass == 0
+    assert memory.class_of_turned_angle == 0
     memory.update(world.step("spin_left").rotation)
-    assert memory.klass == 1                    # past 90 degrees
+    assert memory.class_of_turned_angle == 1                    # past 90 degrees
     memory.reset()
-    assert memory.angle == 0.0 and memory.klass == 0
+    assert memory.angle == 0.0 and memory.class_of_turned_angle == 0
     with pytest.raises(navmem.NavmemError, match="TurnedAngle.arcs = 0 is out of range"):
         TurnedAngle(arcs=0)
