@@ -76,14 +76,15 @@ def test_right_image_is_the_left_shifted_by_the_disparity():
     view = World(m, pose=(x, y, math.pi)).see()
     s = CameraSettings()
     expected = s.focal_px * s.baseline / 0.5                  # d = f B / Z = 17.3 px
-    rows = slice(30, 70)
+    rows = slice(0, int(s.horizon + s.focal_px * s.camera_height / 0.5) - 1)   # the wall 0.5 m ahead
     left, right = view.left[rows].astype(float), view.right[rows].astype(float)
     cost = [np.abs(left[:, d:] - right[:, :100 - d]).mean() for d in range(40)]
     assert abs(int(np.argmin(cost)) - expected) <= 1
 
 
 def test_images_have_floor_below_and_ceiling_above():
-    world = World("paper", pose=(4.5, 4.5, math.pi / 2))
+    level = CameraSettings(camera_height=0.25, tilt=0.0)        # level cameras see both
+    world = World("paper", pose=(4.5, 4.5, math.pi / 2), camera=level)
     view = world.see()
     for img in (view.left, view.right):
         assert img.shape == (100, 100, 3) and img.dtype == np.uint8 and img.flags.c_contiguous
@@ -101,7 +102,7 @@ def test_each_region_paints_its_walls_in_its_palette():
         img = cams.render(pose).left
         texture = np.concatenate([navmem.wall_texture(palette, side).reshape(-1, 3) for side in (0, 1)])
         known = {tuple(c) for c in texture}
-        wall = img[40:60].reshape(-1, 3)                          # the middle rows are all wall here
+        wall = img[0:25].reshape(-1, 3)                           # the wall 0.5 m ahead: rows 0..26
         assert all(tuple(c) in known for c in wall), palette
         colours[palette] = wall
     assert (colours["brick"] != colours["sky"]).any()
@@ -169,3 +170,16 @@ def test_the_repl_shows_what_you_hold():
     for obj in (world, world.map, view):
         png = obj._repr_png_()
         assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_tilted_cameras_move_the_horizon_up_and_see_the_floor_near():
+    s = CameraSettings()                                        # 0.1 m high, looking 25 degrees down
+    assert math.isclose(s.horizon, 50 - 86.60254 * 0.46631, abs_tol=1e-3)    # row 9.62
+    cams = StereoCameras(navmem.load_map("paper"), s)
+    # The bottom row's centre looks down at (99.5 - 50) / f + tan(25 deg) = 1.03789:
+    # it meets the floor 0.1 / 1.03789 = 0.0963 m ahead, under the robot's front.
+    assert math.isclose(float(cams._sky_dist[-1, 0]), 0.0963, abs_tol=1e-4)
+    level = StereoCameras(navmem.load_map("paper"), CameraSettings(camera_height=0.25, tilt=0.0))
+    assert math.isclose(float(level._sky_dist[-1, 0]), 0.25 / 0.57158, rel_tol=1e-4)   # 0.437 m
+    with pytest.raises(navmem.NavmemError, match="tilt"):
+        CameraSettings(tilt=math.radians(60))

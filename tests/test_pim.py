@@ -246,7 +246,7 @@ def test_views_are_labelled_reproducible_and_noisy(pim):
     a = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     b = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     np.testing.assert_array_equal(a.images, b.images)
-    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 20, 100)
+    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 13, 100)
     assert [cams.map.region_at(x, y).index for x, y, _ in a.poses] == a.region.tolist()
     clean = navmem.make_view_data(cams, 2, np.random.default_rng(0), navmem.PIMDataSettings(noise=False))
     np.testing.assert_array_equal(clean.poses, a.poses)
@@ -279,8 +279,8 @@ def test_classify_one_pair_and_a_batch_alike(pim):
 
 def test_evaluate_reports_both_and_refuses_the_training_seed(pim):
     r = navmem.evaluate_pim(pim)
-    assert r["seed"] == 4 and r["n"] == 72 and 0 < r["n_far"] < 72
-    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_far"):
+    assert r["seed"] == 4 and r["n"] == r["n_all"] == 72 and r["margin"] == 0.15
+    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_all"):
         assert 1 / 18 < r[key] <= 1, key
     assert r["region_kind"] >= r["region_label"] and r["confusion"].sum() == 72
     assert np.trace(r["confusion"]) == round(72 * r["region_label"])
@@ -410,3 +410,17 @@ def test_import_navmem_does_not_import_matplotlib():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=str(navmem.Path(navmem.__file__).parent))
     assert out.stdout.strip() == "False", out.stderr
+
+
+def test_views_keep_the_robot_inside_its_region_by_the_margin():
+    cams = navmem.StereoCameras(navmem.load_map("loop"))
+    ts = cams.map.settings.tile_size
+    for margin in (0.0, 0.15, 0.5):
+        data = navmem.PIMDataSettings(margin=margin, noise=False)
+        views = navmem.make_view_data(cams, 30, np.random.default_rng(0), data)
+        inside = np.minimum(views.poses[:, :2] % ts, ts - views.poses[:, :2] % ts).min(axis=1)
+        assert inside.min() >= margin
+        if margin == 0.0:
+            assert inside.min() < 0.15                          # without it, bodies cross borders
+    with pytest.raises(navmem.NavmemError, match="margin"):
+        navmem.PIMDataSettings(margin=-0.1)

@@ -28,7 +28,7 @@ def model(tmp_path_factory):
     return path
 
 
-def test_eval_prints_the_four_figures_first_then_the_far_ones(model, tmp_path):
+def test_eval_prints_the_four_figures_first_then_those_anywhere(model, tmp_path):
     out = run("eval", str(model), "--per-region", "3", "--quiet", "--plots", str(tmp_path / "plots"))
     assert out.returncode == 0, out.stderr
     assert out.stderr == ""                                         # --quiet
@@ -37,7 +37,7 @@ def test_eval_prints_the_four_figures_first_then_the_far_ones(model, tmp_path):
     for line, name in zip(lines, names):
         head, value = line.split(": ")
         assert head == name and value.endswith("%") and 0 <= float(value[:-1]) <= 100
-    assert lines[4].startswith("region label, more than 0.5 m from the border faced (")
+    assert lines[4].startswith("region label, robot anywhere, body across a border too (")
     assert "held-out views of seed 3" in out.stdout and "trained with seed 2" in out.stdout
     for name in ("codebooks", "confusion", "view-classes"):
         with Image.open(tmp_path / "plots" / f"{name}.png") as im:
