@@ -205,3 +205,31 @@ def test_pim_perception_gives_the_true_region_and_the_pims_class_of_view():
     assert truth.region_of(world) == world.region.label
     with pytest.raises(navmem.NavmemError, match="PIMPerception.region = 'both' is not one of"):
         navmem.PIMPerception(pim, region="both")
+
+
+# -- the rules kept ----------------------------------------------------------------
+
+def test_keep_best_keeps_the_best_validated_table_and_leaves_learning_as_it_was(tmp_path):
+    b = REGISTRY["four_way_left"]
+    plain = navmem.train_behaviour("paper", b, 900, seed=2, every=300)
+    ck = tmp_path / "kept.npz"
+    kept = navmem.train_behaviour("paper", b, 900, seed=2, every=300, keep_best=6, checkpoint=ck)
+    live = navmem.load_learner(ck)
+    np.testing.assert_array_equal(live.q, plain.q)              # validation does not disturb learning
+    assert live.history == plain.history
+    # The kept table is one of the three checkpoints' and scores what its validation said.
+    scores, ends = [], []
+    for n in (300, 600, 900):
+        at = navmem.train_behaviour("paper", b, n, seed=2, every=300)
+        ends.append(at.iterations)                                  # an activation runs to its end
+        scores.append(at.success_rate(6, seed=[2, 17, at.iterations]))
+        if at.iterations == kept.kept["iterations"]:
+            np.testing.assert_array_equal(kept.q, at.q)
+    assert kept.kept["score"] == max(scores)
+    assert kept.kept["iterations"] == ends[max(i for i, v in enumerate(scores) if v == max(scores))]
+    np.testing.assert_array_equal(kept.q, kept.kept["q"])
+    again = navmem.load_learner(ck)
+    assert again.kept["score"] == kept.kept["score"] and again.kept["iterations"] == kept.kept["iterations"]
+    np.testing.assert_array_equal(again.kept["q"], kept.q)
+    resumed = navmem.train_behaviour("paper", b, 900, seed=2, every=300, keep_best=6, checkpoint=ck)
+    np.testing.assert_array_equal(resumed.q, kept.q)               # a finished run resumes to the same rules

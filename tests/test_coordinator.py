@@ -277,6 +277,12 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     assert len(list((tmp_path / "r" / "tables").glob("*.npz"))) == 15
     with pytest.raises(navmem.NavmemError, match="holds a run with other settings"):
         navmem.reproduce(tmp_path / "r", quick=True, seed=1)
+    # In one process, not two: the same figures, bit for bit.
+    alone = navmem.reproduce(tmp_path / "alone", quick=True, seed=0, workers=1)
+    assert alone["behaviours"] == info["behaviours"] and alone["navigation"] == info["navigation"]
+    assert alone["report"].read_text().split("\n")[3:] == report.split("\n")[3:]     # all but the timing
+    with pytest.raises(navmem.NavmemError, match="workers"):
+        navmem.reproduce(tmp_path / "w", quick=True, workers=0)
 
 
 def test_learned_after_counts_activations_to_a_run_of_successes():

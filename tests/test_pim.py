@@ -201,6 +201,38 @@ def slow_column_disparity(L, R, max_d, block):
     return np.array(out)
 
 
+def loop_costs(strips, max_d, block):
+    """The cost volume C[n, d, x] one disparity at a time, with running sums (navmem's first version)."""
+    L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
+    n, w = L.shape[0], L.shape[2]
+    D, r = max_d + 1, block // 2
+    x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
+    cost = np.full((n, D, w), np.inf, np.float32)
+    for d in range(D):
+        col = np.zeros((n, w + 1), np.float32)
+        np.cumsum(np.abs(L[:, :, d:] - R[:, :, :w - d]).sum(axis=1), axis=1, out=col[:, d + 1:])
+        lo = np.maximum(x1, d)
+        cost[:, d, d:] = ((col[:, x2] - col[:, lo]) / np.maximum(x2 - lo, 1))[:, d:]
+    return cost
+
+
+def test_column_disparities_match_the_loop_over_disparities_on_camera_strips():
+    cams = navmem.StereoCameras(navmem.load_map("paper"))
+    views = navmem.make_view_data(cams, 1, np.random.default_rng(3))
+    cost = loop_costs(views.strips, 30, 7)
+    d0 = np.argmin(cost, axis=1)
+    np.testing.assert_array_equal(navmem.column_disparities(views.strips, 30, 7, subpixel=False), d0)
+    sub = navmem.column_disparities(views.strips, 30, 7)
+    assert np.all(np.abs(sub - d0) <= 0.5) and np.any(sub != d0)
+
+
+def test_band_medians_are_array_split_medians():
+    values = np.random.default_rng(0).normal(size=(5, 100))
+    for bands in (1, 3, 8, 10, 100):
+        expected = np.stack([np.median(b, axis=1) for b in np.array_split(values, bands, axis=1)], axis=1)
+        np.testing.assert_array_equal(navmem._band_medians(values, bands), expected)
+
+
 def test_column_disparities_against_the_slow_version_and_a_known_shift():
     rng = np.random.default_rng(1)
     L = rng.integers(0, 255, (4, 50)).astype(float)
