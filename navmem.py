@@ -3153,10 +3153,12 @@ class PIMPerception:
     >>> label, class_of_view = perceive(world)
 
     region: where the class of region comes from: "pim" (the Region
-    Classifier, from the cameras) or "truth" (the simulator). The Region
-    Classifier is right for only about two frames in three (it errs near
-    region borders), and one wrong frame ends an activation in the "wrong
-    region", so "truth" is the default, the coordinator's ground-truth switch.
+    Classifier, from the cameras) or "truth" (the simulator, the default:
+    the coordinator's ground-truth switch, for teaching and comparison). The
+    Region Classifier errs mostly in the last 0.2 m before a border the robot
+    faces, where its cameras see only the next region; the coordinator
+    therefore counts a region as left only when a neighbour is seen in
+    CoordinatorSettings.region_frames decisions in a row.
     view: where the class of view comes from: "cameras" (the View Classifier
     over the stereo profile) or "truth" (the same classes of view over the
     renderer's true depth: no stereo matching, and no rendering, so it is fast).
