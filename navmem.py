@@ -20,7 +20,7 @@ paper):
     7. Behaviours ........... the plugin contract, check_behaviour, discovery
     8. Coordinator .......... activations, rewards, a behaviour learning alone
     9. Pictures ............. top view of the map and the robot
-   10. Front ends ........... demo, render, bench, the `navmem` command line
+   10. Front ends ........... demo, render, bench, soak, the `navmem` command line
    11. Integrations ......... a Gymnasium environment (optional extra "gym")
 
 Conventions: lengths in metres [m], time in seconds [s], angles in radians
@@ -58,7 +58,7 @@ __all__ = [
     "differential_drive", "integrate_pose", "World", "RayHits", "StereoView",
     "StereoCameras", "cast_rays", "reduce_image", "split_rgb", "LearningSettings", "q_target",
     "q_update", "smdp_update", "greedy_action", "exploration_rate", "choose_action", "DynaModel",
-    "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs",
+    "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs", "soak", "soak_problem",
     "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
     "BehaviourRegistry", "DEFAULT_REWARDS", "BehaviourLearner", "BehaviourSettings", "GroundTruthPerception",
     "Activation", "run_activation", "save_learner", "load_learner", "train_behaviour", "plot_activations",
@@ -80,18 +80,31 @@ class NavmemError(ValueError):
 
 def _check_range(owner: str, name: str, value, low=None, high=None, *,
                  low_open=False, high_open=False, integer=False):
-    """Refuse ``value`` unless low <= value <= high, naming the field and the range."""
-    ok = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
-    if ok and not isinstance(value, bool) and (isinstance(value, (int, np.integer)) or math.isfinite(value)):
-        ok = ((low is None or (value > low if low_open else value >= low))
-              and (high is None or (value < high if high_open else value <= high)))
-    else:
-        ok = False
+    """Refuse ``value`` unless it is a finite number (an integer if asked) with low <= value <= high,
+    naming the field and the range."""
+    kinds = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    right_type = isinstance(value, kinds) and not isinstance(value, (bool, np.bool_))
+    ok = (right_type and (isinstance(value, (int, np.integer)) or math.isfinite(value))
+          and (low is None or (value > low if low_open else value >= low))
+          and (high is None or (value < high if high_open else value <= high)))
     if not ok:
-        lo = "(-inf" if low is None else ("(" if low_open else "[") + f"{low:g}"
-        hi = "inf)" if high is None else f"{high:g}" + (")" if high_open else "]")
+        lo = "(-inf" if low is None else ("(" if low_open else "[") + _number(low)
+        hi = "inf)" if high is None else _number(high) + (")" if high_open else "]")
         kind = "an integer" if integer else "a number"
-        raise NavmemError(f"{owner}.{name} = {value!r} is out of range: it must be {kind} in {lo}, {hi}")
+        problem = "is out of range" if right_type else f"is not {kind} ({type(value).__name__})"
+        raise NavmemError(f"{owner}.{name} = {value!r} {problem}: it must be {kind} in {lo}, {hi}")
+
+
+def _number(v) -> str:
+    """A bound as a person writes it: 100000, not 1e+05; 0.5, not 0.50000."""
+    return str(int(v)) if isinstance(v, (int, np.integer)) else f"{v:g}"
+
+
+def _check_flag(owner: str, name: str, value) -> None:
+    """Refuse anything but True or False (a "yes" or a 1 is a mistake, not a switch)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise NavmemError(f"{owner}.{name} = {value!r} is not a switch ({type(value).__name__}): "
+                          "it must be True or False")
 
 
 # =============================================================================
@@ -182,6 +195,11 @@ PALETTES = {
     "stone": ((128, 128, 128), (80, 80, 80), (200, 200, 200)),
 }
 _DEFAULT_PALETTES = tuple(name for name in PALETTES if name != "stone")
+MAX_MAP_BYTES = 1_000_000
+"""The longest map text [characters, or bytes of a file]: the paper's map has 250; a longer file is not a map."""
+MAX_MAP_TILES = 10_000
+"""The most tiles a layout may have (100 x 100, 180 m across): compiling a million would take
+a minute and half a gigabyte."""
 _TILE_HELP = ("tiles are " + " ".join(TILES) + " (ASCII " + " ".join(ASCII_TILES)
               + ") and '.' for no tile")
 
@@ -391,8 +409,8 @@ class Map:
 
 
 def _natural(label: str):
-    """Sort key that puts '2' before '10'."""
-    return (0, int(label), "") if label.isdigit() else (1, 0, label)
+    """Sort key that puts '2' before '10' (only ASCII digits count: int('²') fails)."""
+    return (0, int(label), "") if label.isascii() and label.isdigit() else (1, 0, label)
 
 
 def _strip_comment(line: str) -> str:
@@ -418,15 +436,25 @@ def parse_map(text, name: str = "map", source: str | None = None,
         2 brick
 
     Without a labels block the regions are numbered 1, 2, ... in reading
-    order; without palettes every region gets its own. Raises MapError,
-    naming the line and column, for anything malformed.
+    order; without palettes every region gets its own. ``text`` is a str, or
+    bytes in UTF-8 (or UTF-16 with its byte order mark). Raises MapError,
+    naming the line and column, for anything malformed; a text longer than
+    MAX_MAP_BYTES or a layout of more than MAX_MAP_TILES tiles is refused
+    before it is compiled.
     """
     source = source or f"<{name}>"
     settings = settings or MapSettings()
     if isinstance(text, os.PathLike):
         raise NavmemError(f"parse_map takes the text of a map; to read the file {os.fspath(text)!r} "
                           "use load_map(path)")
-    if isinstance(text, (bytes, bytearray)):
+    if not isinstance(text, (str, bytes, bytearray, memoryview)):
+        raise NavmemError(f"parse_map takes the text of a map (str or bytes), not {type(text).__name__}")
+    if len(text) > MAX_MAP_BYTES:                        # before decoding or splitting it
+        line, column = _position(text if isinstance(text, str) else bytes(text), MAX_MAP_BYTES)
+        raise MapError(source, line, column, f"the map goes on past {MAX_MAP_BYTES:,} "
+                       f"{'characters' if isinstance(text, str) else 'bytes'}: a map is a small text file "
+                       "(is this the right file?)")
+    if not isinstance(text, str):
         text = _decode_map(bytes(text), source)
     # Only \n, \r\n and \r end a line, as in an editor (str.splitlines would also split on \f, \x1c, ...).
     text = text.lstrip("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
@@ -453,7 +481,7 @@ def parse_map(text, name: str = "map", source: str | None = None,
             if blocks[block]:
                 raise MapError(source, number, column, f"block {head!r} appears twice")
             current = block
-            blocks[block].append((number, None, None))     # header marker
+            blocks[block].append((number, None, column))   # header marker: line, no text, its column
             continue
         start = len(line) - len(line.lstrip())
         blocks[current].append((number, start, line.strip()))
@@ -464,27 +492,50 @@ def parse_map(text, name: str = "map", source: str | None = None,
     return Map(name, source, tiles, labels, palettes, settings, positions)
 
 
+def _position(text, offset: int) -> tuple:
+    """(line, column), both from 1, of the character (str) or byte (bytes) at ``offset``."""
+    newline = "\n" if isinstance(text, str) else b"\n"
+    start = text.rfind(newline, 0, offset) + 1
+    before = text[start:offset]
+    if isinstance(before, bytes):
+        before = before.decode("utf-8", "replace")         # columns count characters, not bytes
+    return text.count(newline, 0, offset) + 1, len(before) + 1
+
+
 def _decode_map(data: bytes, source: str) -> str:
+    """The text of a map file: UTF-8 (a byte order mark is skipped), or UTF-16 with its mark."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):        # UTF-16, as some editors save "Unicode" text
+        try:
+            return data.decode("utf-16")
+        except UnicodeDecodeError as err:
+            text = data[:err.start - err.start % 2].decode("utf-16")
+            line, column = _position(text, len(text))
+            raise MapError(source, line, column, "this UTF-16 text is damaged here (an unpaired "
+                           "surrogate or an odd byte at the end); save the map as UTF-8") from None
     if b"\x00" in data:
-        raise MapError(source, None, None, f"this is binary data (a NUL byte at offset {data.index(0)}), "
-                       "not a text map")
+        line, column = _position(data, data.index(0))
+        raise MapError(source, line, column, f"this is binary data (a NUL byte at offset {data.index(0)}), "
+                       "not a text map; a text map in UTF-16 needs its byte order mark, or save it as UTF-8")
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
-        line = data[:err.start].count(b"\n") + 1
-        column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
+        line, column = _position(data, err.start)
         raise MapError(source, line, column, f"byte 0x{data[err.start]:02x} is not UTF-8 text; "
                        "save the map as UTF-8 (or use the ASCII tile spellings)") from None
 
 
-def _parse_layout(rows, source):
-    rows = [r for r in rows if r[1] is not None]
+def _parse_layout(block, source):
+    rows = [r for r in block if r[1] is not None]
     if not rows:
-        raise MapError(source, None, None, "the map has no tiles; write at least one row of "
+        line, column = (block[0][0], block[0][2]) if block else (1, 1)   # after 'layout:', or the top
+        raise MapError(source, line, column, "the map has no tiles; write at least one row of "
                        "tiles, e.g. 'F-7' / '|.|' / 'L-J' (" + _TILE_HELP + ")")
     tiles, positions = [], {}
-    first_number, _, first = rows[0]
+    first_number, first_start, first = rows[0]
     for r, (number, start, line) in enumerate(rows):
+        if (r + 1) * max(len(line), len(first)) > MAX_MAP_TILES:      # before the compiler fills memory
+            raise MapError(source, number, start + 1, f"the layout grows past {MAX_MAP_TILES:,} tiles here "
+                           f"(row {r + 1} of {len(line)} tiles): navmem maps are smaller than that")
         row = []
         for q, ch in enumerate(line):
             tile = ASCII_TILES.get(ch, ch)
@@ -499,7 +550,7 @@ def _parse_layout(rows, source):
                            f"{len(first)}: every row needs the same number of tiles (pad with '.')")
         tiles.append(row)
     if all(t == EMPTY_TILE for row in tiles for t in row):
-        raise MapError(source, first_number, None, "the layout has only empty tiles ('.'); "
+        raise MapError(source, first_number, first_start + 1, "the layout has only empty tiles ('.'); "
                        "a map needs at least one region tile")
     return tiles, positions
 
@@ -516,10 +567,12 @@ def _parse_labels(rows, tiles, positions, source):
                 out.append(str(count) if t != EMPTY_TILE else None)
             labels.append(out)
         return labels
-    header = rows[0][0]
-    if len(body) != len(tiles):
-        where = body[-1][0] if body else header
-        raise MapError(source, where, None, f"the labels block has {len(body)} rows but the layout has "
+    if len(body) != len(tiles):       # point at the first row too many, or at the last row there is
+        if len(body) > len(tiles):
+            where, column = body[len(tiles)][0], body[len(tiles)][1] + 1
+        else:
+            where, column = (body[-1][0], body[-1][1] + 1) if body else (rows[0][0], rows[0][2])
+        raise MapError(source, where, column, f"the labels block has {len(body)} rows but the layout has "
                        f"{len(tiles)}: give one row of labels per row of tiles ('.' for no tile)")
     labels, seen = [], {}
     for r, (number, start, line) in enumerate(body):
@@ -541,6 +594,9 @@ def _parse_labels(rows, tiles, positions, source):
             if tok == "*":
                 raise MapError(source, number, col, "'*' cannot be a label: it stands for every region "
                                "in the palettes block")
+            if ":" in tok:
+                raise MapError(source, number, col + tok.index(":"), f"label {tok!r} has a ':', which would "
+                               "read as a block header in the palettes block; leave it out")
             if tok != EMPTY_TILE:
                 if tok in seen:
                     raise MapError(source, number, col, f"label {tok!r} is given twice: first at line "
@@ -636,9 +692,6 @@ def bundled_maps() -> dict:
     return {p.stem: p for p in sorted(folder.glob("*.txt"))}
 
 
-MAX_MAP_BYTES = 1_000_000    # a 1 MB map would already have a million tiles
-
-
 def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
     """Load a bundled map by name (``"paper"``) or any map file by path."""
     text = str(name_or_path)
@@ -652,10 +705,9 @@ def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
                               + ") and no such file")
         if not path.is_file():
             raise NavmemError(f"{text!r} is not a regular file: a map is a text file")
-        if path.stat().st_size > MAX_MAP_BYTES:
-            raise NavmemError(f"{text!r} is {path.stat().st_size:,} bytes: a map is a small text file "
-                              f"(at most {MAX_MAP_BYTES:,} bytes)")
-    return parse_map(path.read_bytes(), name=path.stem, source=str(path), settings=settings)
+    with open(path, "rb") as f:            # no more than the longest map: parse_map says where it ends
+        data = f.read(MAX_MAP_BYTES + 1)
+    return parse_map(data, name=path.stem, source=str(path), settings=settings)
 
 
 # =============================================================================
@@ -1043,7 +1095,7 @@ class CameraSettings:
         _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
         _check_range("CameraSettings", "height", self.height, 4, 4096, integer=True)
         _check_range("CameraSettings", "fov", self.fov, 0.0, math.pi, low_open=True, high_open=True)
-        _check_range("CameraSettings", "baseline", self.baseline, 0.0, None)
+        _check_range("CameraSettings", "baseline", self.baseline, 0.0, None, low_open=True)   # 0: no stereo
         _check_range("CameraSettings", "camera_height", self.camera_height, 0.0, None, low_open=True)
         _check_range("CameraSettings", "reduced", self.reduced, 1, min(self.width, self.height), integer=True)
         _check_range("CameraSettings", "floor_tint", self.floor_tint, 0.0, 1.0)
@@ -1750,6 +1802,7 @@ class PIMDataSettings:
         for name in ("per_region", "val_per_region", "test_per_region"):
             _check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
         _check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
+        _check_flag("PIMDataSettings", "noise", self.noise)
         _check_range("PIMDataSettings", "heading_sd", self.heading_sd, 0.0, math.pi)
         _check_range("PIMDataSettings", "gain_jitter", self.gain_jitter, 0.0, 1.0, high_open=True)
         _check_range("PIMDataSettings", "pixel_sigma", self.pixel_sigma, 0.0, 255.0)
@@ -2024,9 +2077,11 @@ class ViewSettings:
 
     def __post_init__(self):
         _check_range("ViewSettings", "n_classes", self.n_classes, 1, 1000, integer=True)
-        if (not isinstance(self.rows, tuple) or len(self.rows) != 2 or not all(isinstance(r, int) for r in self.rows)
-                or not 0 <= self.rows[0] < self.rows[1]):
-            raise NavmemError(f"ViewSettings.rows = {self.rows!r} must be (start, stop) image rows, 0 <= start < stop")
+        if (not isinstance(self.rows, tuple) or len(self.rows) != 2
+                or not all(isinstance(r, int) and not isinstance(r, bool) for r in self.rows)
+                or not 0 <= self.rows[0] < self.rows[1] <= 4096):
+            raise NavmemError(f"ViewSettings.rows = {self.rows!r} must be (start, stop) image rows, "
+                              "whole numbers with 0 <= start < stop <= 4096")
         _check_range("ViewSettings", "max_disparity", self.max_disparity, 1, 1000, integer=True)
         _check_range("ViewSettings", "block", self.block, 1, 99, integer=True)
         if self.block % 2 == 0:
@@ -2146,6 +2201,8 @@ PIM_FORMAT = "navmem-pim"
 """The 'format' entry of a Processing Image Module file."""
 PIM_VERSION = 1
 """The newest file format version this navmem reads and the one it writes."""
+MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)")}
+"""The 'format' of each kind of navmem model file -> (what it holds, the function that reads it)."""
 BORDER_NEAR = 0.5
 """Views whose robot is within this distance [m] of the tile border it faces mostly show the
 next region: accuracy is reported for all views and for those further in."""
@@ -2227,7 +2284,7 @@ class ProcessingImageModule:
         vq = self.view.vq
         arrays.update(view_codebook=vq.codebook, view_mean=vq.mean, view_scale=vq.scale, view_counts=vq.counts,
                       baseline_images=self.baseline[0], baseline_region=self.baseline[1])
-        _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
+        _atomic_write(path, lambda f: _write_npz(f, arrays))
         return path
 
     def __repr__(self):
@@ -2294,30 +2351,55 @@ def load_pim(path) -> ProcessingImageModule:
                             "from `navmem pim train`", _pim_from_arrays)
 
 
+def _write_npz(f, arrays: dict) -> None:
+    """np.savez_compressed with no pickle and no clock: the same arrays give the same bytes.
+
+    numpy stamps every member of the zip with the time of writing, so two saves of one model
+    would differ; here every member is dated 1980-01-01 (the zip format's first day).
+    """
+    import zipfile
+    with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for name, value in arrays.items():
+            member = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            member.compress_type = zipfile.ZIP_DEFLATED
+            with z.open(member, "w", force_zip64=True) as out:
+                np.lib.format.write_array(out, np.asanyarray(value), allow_pickle=False)
+
+
 def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build):
     """Read a navmem .npz model file (no pickle): check its 'format' and 'version', then build(arrays).
 
-    Every way the file can be wrong becomes one NavmemError naming the file.
+    Every way the file can be wrong becomes one NavmemError naming the file: missing, a folder,
+    empty, truncated, corrupt (any byte flipped: the zip's checksums catch it), foreign, pickled,
+    of another navmem kind, from a newer navmem, or with parts missing or misshapen.
     """
-    import zipfile
     path = Path(path)
+    if path.is_dir():
+        raise NavmemError(f"{path}: is a folder, not a {title} file ({origin})")
     if not path.is_file():
-        raise NavmemError(f"{path}: no such file (a {title}, {origin})")
+        raise NavmemError(f"{path}: " + ("no such file" if not path.exists() else "not a regular file")
+                          + f" (a {title}, {origin})")
+    if path.stat().st_size == 0:
+        raise NavmemError(f"{path}: is empty, not a {title} (an interrupted copy?)")
     try:
         npz = np.load(path, allow_pickle=False)
         if not isinstance(npz, np.lib.npyio.NpzFile):
             raise NavmemError(f"{path}: a single .npy array, not a {title} (.npz)")
         with npz:
             arrays = {k: npz[k] for k in npz.files}       # read it all now: a damaged member fails here
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as err:
-        if isinstance(err, NavmemError):
-            raise
+    except NavmemError:
+        raise
+    except Exception as err:    # zlib.error, BadZipFile, a SyntaxError or a giant shape in a damaged header...
         raise NavmemError(f"{path}: cannot be read as an .npz file; it may be truncated or corrupt "
-                          f"({type(err).__name__}: {err})") from None
+                          f"({type(err).__name__}: {_one_line(err)})") from None
     found, version = arrays.get("format"), arrays.get("version")
     if found is None or found.shape != () or str(found) != fmt:
+        other = MODEL_FORMATS.get(str(found)) if found is not None and found.shape == () else None
+        if other is not None:
+            raise NavmemError(f"{path}: is a navmem {other[0]} file, not a {title}; read it with {other[1]}")
         raise NavmemError(f"{path}: not a navmem {title} (no 'format' = {fmt!r}; "
-                          f"it holds " + (", ".join(sorted(arrays)) or "nothing") + ")")
+                          f"it holds " + (", ".join(sorted(arrays)[:12]) or "nothing")
+                          + (", ..." if len(arrays) > 12 else "") + ")")
     if version is None or version.shape != () or not np.issubdtype(version.dtype, np.integer) or version < 1:
         raise NavmemError(f"{path}: has no valid integer 'version'")
     if int(version) > newest:
@@ -2325,9 +2407,15 @@ def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build
                           f"navmem {__version__} reads up to version {newest}: upgrade navmem")
     try:
         return build(arrays)
-    except (KeyError, ValueError, TypeError, IndexError) as err:
-        problem = f"lacks {err}" if isinstance(err, KeyError) else f"is inconsistent ({err})"
+    except (KeyError, ValueError, TypeError, IndexError, AttributeError, OverflowError) as err:
+        problem = f"lacks {err}" if isinstance(err, KeyError) else f"is inconsistent ({_one_line(err)})"
         raise NavmemError(f"{path}: a {fmt} file that {problem}") from None  # e.g. a part is missing
+
+
+def _one_line(err) -> str:
+    """An exception's message on one line, and not too long for one."""
+    text = " ".join(str(err).split())
+    return text if len(text) <= 300 else text[:297] + "..."
 
 
 def _pim_from_arrays(a: dict) -> ProcessingImageModule:
@@ -2787,6 +2875,8 @@ class TurnedAngle:
 #                   "contact_released" (no wall felt for a few steps, or time-out)
 #     REWARDS       optional: overrides of DEFAULT_REWARDS
 #     TIMEOUT       optional: decisions before an activation is ended
+#     ACTIONS       optional: the actions it chooses among, names from ACTION_NAMES
+#                   (all of them by default); its Q-table has one column per action
 
 SIGHT = ("class_of_view", "class_of_contact")
 BLIND = ("class_of_contact", "class_of_turned_angle")
@@ -2812,6 +2902,7 @@ DEFAULT_REWARDS = {
     "wrong_region": -10.0,  # leaving it into another one
     "timeout": -5.0,        # running out of time
 }
+MAX_REWARD = 1e6            # a reward larger than this would overflow the Q-values' sums long before it taught
 # The paper rewards a behaviour "negatively if the agent goes against the wall,
 # otherwise positively"; we make "otherwise" the progress it makes, so that
 # spinning on the spot earns nothing, and pay the outcome when the region is left.
@@ -2837,6 +2928,8 @@ class Behaviour:
     doc: str
     origin: str
     """Where it came from: the module's name and file, or its entry point."""
+    actions: tuple = ACTION_NAMES
+    """The actions it chooses among (ACTIONS); column k of its Q-table is actions[k]."""
 
     @property
     def at_sight(self) -> bool:
@@ -2845,18 +2938,19 @@ class Behaviour:
 
     def __repr__(self):
         way = "at sight" if self.at_sight else "blind"
+        only = "" if self.actions == ACTION_NAMES else ", actions " + "/".join(self.actions)
         return (f"Behaviour({self.name!r}, {'/'.join(self.region_kinds)}, {way}, "
-                f"entry {self.entry} -> exit {self.exit})")
+                f"entry {self.entry} -> exit {self.exit}{only})")
 
 
-_DECLARED = ("NAME", "REGION_KINDS", "INPUTS", "ENTRY", "EXIT", "ENDS", "REWARDS", "TIMEOUT")
+_DECLARED = ("NAME", "REGION_KINDS", "INPUTS", "ENTRY", "EXIT", "ENDS", "REWARDS", "TIMEOUT", "ACTIONS")
 
 
 def _declaration(b) -> tuple:
     """(declared constants, where from, docstring) of a behaviour module or of a Behaviour."""
     if isinstance(b, Behaviour):
         rewards = {k: v for k, v in b.rewards.items() if DEFAULT_REWARDS.get(k) != v}
-        values = (b.name, b.region_kinds, b.inputs, b.entry, b.exit, b.ends, rewards, b.timeout)
+        values = (b.name, b.region_kinds, b.inputs, b.entry, b.exit, b.ends, rewards, b.timeout, b.actions)
         return dict(zip(_DECLARED, values)), b.origin, b.doc
     found = {key: getattr(b, key) for key in _DECLARED if hasattr(b, key)}
     return found, getattr(b, "__name__", repr(b)), getattr(b, "__doc__", None) or ""
@@ -2872,6 +2966,7 @@ def check_behaviour(b, origin: str | None = None) -> Behaviour:
     d.setdefault("ENTRY", "any")
     d.setdefault("REWARDS", {})
     d.setdefault("TIMEOUT", DEFAULT_TIMEOUT)
+    d.setdefault("ACTIONS", ACTION_NAMES)
     problems = [f"{key} is missing" for key in ("NAME", "REGION_KINDS", "INPUTS", "EXIT", "ENDS") if key not in d]
 
     def need(key, ok, what):
@@ -2895,14 +2990,18 @@ def check_behaviour(b, origin: str | None = None) -> Behaviour:
          "the region is left")
     need("REWARDS", lambda v: isinstance(v, dict) and all(
         k in DEFAULT_REWARDS and isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-        for k, x in v.items()), "must map some of " + ", ".join(DEFAULT_REWARDS) + " to finite numbers")
+        and abs(x) <= MAX_REWARD for k, x in v.items()),
+         "must map some of " + ", ".join(DEFAULT_REWARDS) + f" to numbers from {-MAX_REWARD:g} to {MAX_REWARD:g}")
     need("TIMEOUT", lambda v: isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 1_000_000,
          "must be a whole number of steps, 1 to 1000000")
+    need("ACTIONS", lambda v: isinstance(v, tuple) and v and len(set(v)) == len(v) and all(
+        isinstance(a, str) and a in ACTION_NAMES for a in v),
+         "must be a non-empty tuple of distinct action names from " + ", ".join(ACTION_NAMES))
     if problems:
         raise BehaviourError(f"behaviour {origin}: " + "; ".join(problems))
     first_line = doc.strip().splitlines()[0] if doc.strip() else ""
     return Behaviour(d["NAME"], d["REGION_KINDS"], d["INPUTS"], d["ENTRY"], d["EXIT"], d["ENDS"],
-                     {**DEFAULT_REWARDS, **d["REWARDS"]}, d["TIMEOUT"], first_line, origin)
+                     {**DEFAULT_REWARDS, **d["REWARDS"]}, d["TIMEOUT"], first_line, origin, d["ACTIONS"])
 
 
 class BehaviourRegistry:
@@ -2941,8 +3040,9 @@ class BehaviourRegistry:
                 if str(err).startswith("two behaviours"):
                     raise
                 registry.problems.append((module_name, str(err)))
-            except Exception as err:          # a plugin may raise anything while importing
-                registry.problems.append((module_name, f"cannot be imported: {type(err).__name__}: {err}"))
+            except (Exception, SystemExit) as err:       # a plugin may raise anything while importing
+                registry.problems.append((module_name,
+                                          f"cannot be imported: {type(err).__name__}: {_one_line(err)}"))
         return registry
 
     def for_region(self, kind: str) -> list:
@@ -3208,16 +3308,22 @@ class BehaviourSettings:
         _check_range("BehaviourSettings", "hold", self.hold, 1, 100, integer=True)
         _check_range("BehaviourSettings", "loop_breaker", self.loop_breaker, 0, 1000, integer=True)
         _check_range("BehaviourSettings", "region_frames", self.region_frames, 1, 100, integer=True)
+        _check_flag("BehaviourSettings", "timeout_is_terminal", self.timeout_is_terminal)
+        _check_flag("BehaviourSettings", "end_on_contact", self.end_on_contact)
 
 
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
-    """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action).
+    """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action of b.actions).
 
     A behaviour that does not use an input has 1 class of it, so its table is
     no bigger than what it can tell apart.
     """
-    return np.zeros((n_views if "class_of_view" in b.inputs else 1, len(CONTACT_CLASSES),
-                     arcs if "class_of_turned_angle" in b.inputs else 1, len(ACTIONS)))
+    return np.zeros(_table_shape(b, n_views, arcs))
+
+
+def _table_shape(b: Behaviour, n_views: int, arcs: int) -> tuple:
+    return (n_views if "class_of_view" in b.inputs else 1, len(CONTACT_CLASSES),
+            arcs if "class_of_turned_angle" in b.inputs else 1, len(b.actions))
 
 
 def behaviour_state(b: Behaviour, class_of_view: int, contact: int, turned: int) -> tuple:
@@ -3289,12 +3395,25 @@ class LoopBreaker:
         return f"LoopBreaker(patience {self.patience}, {sum(self.stalls.values())} unrewarded decisions)"
 
 
-def _looker(perceive, b: Behaviour):
+def _looker(perceive, b: Behaviour, n_views: int):
     """What the behaviour needs of ``perceive``: a blind one only the region (view 0), which a
-    perceive with a ``region_of`` method gives without classifying (or rendering) the view."""
-    if b.at_sight or not hasattr(perceive, "region_of"):
-        return perceive
-    return lambda world: (perceive.region_of(world), 0)
+    perceive with a ``region_of`` method gives without classifying (or rendering) the view.
+    A class of view that is no row of the behaviour's table is refused, naming both."""
+    if not b.at_sight and hasattr(perceive, "region_of"):
+        return lambda world: (perceive.region_of(world), 0)
+
+    def look(world):
+        seen = perceive(world)
+        ok = isinstance(seen, (tuple, list)) and len(seen) == 2
+        if ok and b.at_sight:
+            view = seen[1]
+            ok = isinstance(view, (int, np.integer)) and not isinstance(view, bool) and 0 <= view < n_views
+        if not ok:
+            raise NavmemError(f"behaviour {b.name}: the perception {perceive!r} gave {seen!r}; it must give "
+                              f"(region label, class of view) with a class of view from 0 to {n_views - 1} "
+                              f"(the rows of the behaviour's table)")
+        return tuple(seen)
+    return look
 
 
 def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
@@ -3312,6 +3431,13 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     policy has a LoopBreaker (settings.loop_breaker).
     """
     settings = settings or BehaviourSettings()
+    shape = q.shape if isinstance(q, np.ndarray) else None         # learning changes q in place: no copies
+    want = _table_shape(b, shape[0] if shape and len(shape) == 4 else 0, settings.arcs)
+    if shape != want or not want[0]:
+        raise BehaviourError(f"behaviour {b.name}: its Q-table has shape {shape}, not (classes of view, "
+                             f"{want[1]} classes of contact, {want[2]} classes of turned angle, {want[3]} actions): "
+                             "make it with new_q_table(behaviour, n_views, settings.arcs)")
+    moves = [ACTION_NAMES.index(name) for name in b.actions]    # column k of the table drives moves[k]
     rewards = b.rewards
     target = world.map.neighbours(region)[exit].label if exit else None
     nearby = {n.label for n in world.map.neighbours(region).values()}
@@ -3319,7 +3445,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     memory = TurnedAngle(settings.arcs)
     if learning is not None and model is None:
         model = DynaModel(learning.model_outcomes)
-    look = _looker(perceive, b)
+    look = _looker(perceive, b, q.shape[0])
     breaker = LoopBreaker(settings.loop_breaker if learning is None else 0)
     seen, view = look(world)
     contact = world.class_of_contact
@@ -3331,7 +3457,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
         before = gauge()
         for _ in range(settings.hold):              # chunks of action_repeat steps, while nothing changes
             for _ in range(settings.action_repeat):
-                step = world.step(a)
+                step = world.step(moves[a])
                 memory.update(step.rotation)
             seen, view = look(world)
             if seen != region.label or behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle) != s:
@@ -3383,6 +3509,8 @@ class BehaviourLearner:
                  settings: BehaviourSettings | None = None, seed=None):
         self.world = World(map, seed=seed)
         self.behaviour = behaviour
+        self.seed = seed
+        """The seed of the learner's generator (None: the operating system's entropy)."""
         self.perceive = perceive or GroundTruthPerception()
         self.learning = learning or LearningSettings()
         self.settings = settings or BehaviourSettings()
@@ -3404,7 +3532,11 @@ class BehaviourLearner:
         return region, entry, exit
 
     def learn(self, iterations: int = 10_000, progress=None) -> list:
-        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations."""
+        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations.
+
+        Every activation is recorded as soon as it ends, so that a learner stopped between two
+        (a KeyboardInterrupt raised by ``progress(done, goal)``) is whole and can be saved.
+        """
         _check_range("learn", "iterations", iterations, 1, None, integer=True)
         goal, new = self.iterations + iterations, []
         while self.iterations < goal:
@@ -3415,9 +3547,9 @@ class BehaviourLearner:
                                  model=self.model, settings=self.settings)
             self.iterations += act.steps
             new.append(act)
+            self.history.append(act)
             if progress:
                 progress(self.iterations, goal)
-        self.history.extend(new)
         return new
 
     def test(self, activations: int = 50, seed=None) -> list:
@@ -3457,9 +3589,13 @@ class CoordinatorSettings:
     (BehaviourSettings.region_frames), when the class of region comes from the cameras."""
 
     def __post_init__(self):
+        _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
         _check_range("CoordinatorSettings", "epsilon", self.epsilon, 0.0, 1.0)
         _check_range("CoordinatorSettings", "gamma", self.gamma, 0.0, 1.0)
+        _check_range("CoordinatorSettings", "reached", self.reached, 0.0, 1e6)
+        _check_range("CoordinatorSettings", "closer", self.closer, 0.0, 1e6)
         _check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
+        _check_range("CoordinatorSettings", "region_frames", self.region_frames, 1, 100, integer=True)
 
 
 class Task(NamedTuple):
@@ -3630,6 +3766,9 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     quick=True shrinks every budget, for the tests. Returns the figures of the report.
     """
     out = Path(out_dir)
+    _check_range("reproduce", "seed", seed, 0, None, integer=True)
+    if out.exists() and not out.is_dir():
+        raise NavmemError(f"{out} is a file: reproduce writes into a folder; give a new folder's name")
     out.mkdir(parents=True, exist_ok=True)
     # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
     # run resumes where it stopped. They must come from the same kind of run, though.
@@ -3637,8 +3776,8 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     stamp = out / "run.json"
     if stamp.exists():
         try:
-            before = json.loads(stamp.read_text())
-        except ValueError:
+            before = json.loads(stamp.read_text(encoding="utf-8"))
+        except (ValueError, OSError):
             raise NavmemError(f"{stamp} is not a navmem run stamp (damaged?); write into a new folder") from None
         if before != run:
             raise NavmemError(f"{out} holds a run with other settings ({stamp.read_text().strip()}); "
@@ -3742,6 +3881,15 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
     there counts as all its activations.
     """
     registry = BehaviourRegistry.discover()
+    _check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
+    _check_range("ablation", "iterations", iterations, 1, None, integer=True)
+    _check_range("ablation", "tests", tests, 1, 100_000, integer=True)
+    for name in behaviours or ():              # every name before any learning: a typo costs nothing
+        b = registry[name]
+        if kind == "memory" and "class_of_turned_angle" not in b.inputs:
+            raise NavmemError(f"behaviour {name} does not use the turned angle: the memory ablation cannot "
+                              "change it; choose among " + ", ".join(
+                                  x.name for x in registry if "class_of_turned_angle" in x.inputs))
     if kind == "memory":
         names = behaviours or [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
         variants = {"memory (8 arcs)": (BehaviourSettings(arcs=8), LearningSettings()),
@@ -3752,7 +3900,6 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
                     "plain Q-learning": (BehaviourSettings(), LearningSettings(planning_steps=0))}
     else:
         raise NavmemError(f"unknown ablation {kind!r}; the ablations are memory, dyna")
-    _check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
     say = progress or (lambda message: None)
     rows = []
     for name in names:
@@ -3775,6 +3922,7 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
 LEARNER_FORMAT = "navmem-behaviour"
 """The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
 LEARNER_VERSION = 1
+MODEL_FORMATS[LEARNER_FORMAT] = ("behaviour's learned table", "load_learner")
 
 
 def save_learner(path, learner: BehaviourLearner) -> Path:
@@ -3783,7 +3931,9 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
     model = [((s0, a), o) for (s0, a), seen in learner.model.outcomes.items() for o in seen]  # every outcome kept
     hist = learner.history
     meta = {"behaviour": learner.behaviour.name, "rewards": learner.behaviour.rewards,
-            "timeout": learner.behaviour.timeout, "map_name": learner.world.map.name,
+            "timeout": learner.behaviour.timeout, "actions": list(learner.behaviour.actions),
+            "seed": int(learner.seed) if isinstance(learner.seed, (int, np.integer)) else None,
+            "map_name": learner.world.map.name,
             "map_text": _map_text(learner.world.map), "map_settings": dataclasses.asdict(learner.world.map.settings),
             "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
             "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
@@ -3802,25 +3952,30 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
         arrays["history_" + field_] = (np.array(["" if v is None else v for v in values], dtype=str)
                                        if field_ in ("behaviour", "region", "entry", "exit", "outcome")
                                        else np.array(values, dtype=float if field_ == "reward" else np.int64))
-    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    _atomic_write(Path(path), lambda f: _write_npz(f, arrays))
     return Path(path)
 
 
 def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None) -> BehaviourLearner:
     """Read a BehaviourLearner written by save_learner, ready to learn on (bit for bit as if never
     stopped) or to test. ``perceive`` must give the same number of classes of view as when it was saved."""
+    registry = registry or BehaviourRegistry.discover()
+
     def build(a):
         meta = json.loads(str(a["meta"]))
         m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-        b = (registry or BehaviourRegistry.discover())[meta["behaviour"]]
-        if b.rewards != meta["rewards"] or b.timeout != meta["timeout"]:
-            raise ValueError(f"behaviour {b.name!r} has changed its rewards or time-out since the file was written")
+        b = registry[meta["behaviour"]]
+        if (b.rewards != meta["rewards"] or b.timeout != meta["timeout"]
+                or list(b.actions) != meta.get("actions", list(ACTION_NAMES))):
+            raise ValueError(f"behaviour {b.name!r} has changed its rewards, time-out or actions since the "
+                             "file was written")
         seeing = perceive or GroundTruthPerception()
         if seeing.n_views != meta["n_views"]:
             raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
                              f"{seeing.n_views}")
         learner = BehaviourLearner(m, b, seeing, LearningSettings(**meta["learning"]),
                                    BehaviourSettings(**meta["settings"]), seed=0)
+        learner.seed = meta.get("seed")
         if a["q"].shape != learner.q.shape:
             raise ValueError(f"its Q-table is {a['q'].shape}, behaviour {b.name!r} needs {learner.q.shape}")
         learner.q = a["q"].astype(float)
@@ -3842,17 +3997,30 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
                     settings: BehaviourSettings | None = None, progress=None) -> BehaviourLearner:
     """Learn a behaviour for ``iterations`` decisions in all, saving to ``checkpoint`` every ``every``.
 
-    If the checkpoint file exists, training resumes from it: an interrupted run,
-    run again, ends with the same table, bit for bit, as one never interrupted.
+    If the checkpoint file exists, training resumes from it: an interrupted run
+    (Ctrl-C, or a process killed at any moment: the checkpoint is written
+    atomically), run again, ends with the same table, Dyna model, generator
+    state and history, bit for bit, as one never interrupted. The checkpoint
+    must come from a run of the same behaviour, map, settings and seed.
     """
     _check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
     _check_range("train_behaviour", "every", every, 1, None, integer=True)
+    if checkpoint is not None and not Path(checkpoint).parent.is_dir():      # say so before the learning
+        raise NavmemError(f"cannot write the checkpoint {checkpoint}: the folder {Path(checkpoint).parent} "
+                          "does not exist")
     if checkpoint is not None and Path(checkpoint).exists():
-        learner = load_learner(checkpoint, perceive)
+        registry = BehaviourRegistry.discover()
+        registry.behaviours[behaviour.name] = behaviour        # the one being trained, installed or not
+        try:
+            learner = load_learner(checkpoint, perceive, registry)
+        except NavmemError as err:
+            raise NavmemError(f"{err}; delete the checkpoint to learn from the start") from None
         asked = {"behaviour": behaviour.name, "map": map.name if isinstance(map, Map) else Path(str(map)).stem,
-                 "learning": learning or LearningSettings(), "settings": settings or BehaviourSettings()}
+                 "learning": learning or LearningSettings(), "settings": settings or BehaviourSettings(),
+                 "seed": seed}
         found = {"behaviour": learner.behaviour.name, "map": learner.world.map.name,
-                 "learning": learner.learning, "settings": learner.settings}
+                 "learning": learner.learning, "settings": learner.settings,
+                 "seed": seed if learner.seed is None else learner.seed}       # files before the seed was kept
         for key in asked:
             if asked[key] != found[key]:
                 raise NavmemError(f"{checkpoint}: holds a run with {key} {found[key]!r}, not {asked[key]!r}; "
@@ -3952,7 +4120,7 @@ def _png_bytes(image: np.ndarray) -> bytes:
 
 
 # =============================================================================
-# 10. Front ends: pictures, demo, bench and the command line
+# 10. Front ends: pictures, demo, bench, soak and the command line
 # =============================================================================
 # matplotlib is imported inside the functions that plot, so that `import
 # navmem` stays quick and never chooses a plotting backend for you.
@@ -4123,7 +4291,12 @@ def _close_figures():
 
 
 def _atomic_write(path: Path, write) -> None:
-    """Write a file through a temporary sibling and a rename: a failure leaves the old file whole."""
+    """Write a file through a temporary sibling and a rename: a failure leaves the old file whole.
+
+    ``write(f)`` fills the temporary file, which is flushed to the disk before it replaces
+    ``path`` in one rename. A process killed half-way leaves ``path`` as it was and, beside it,
+    a hidden ``.NAME.tmpPID`` that nothing takes for a model (it does not end in .npz).
+    """
     path = Path(path)
     if path.is_dir():
         raise NavmemError(f"{path} is a folder: give a file name to write")
@@ -4133,6 +4306,8 @@ def _atomic_write(path: Path, write) -> None:
     try:
         with open(tmp, "wb") as f:
             write(f)
+            f.flush()
+            os.fsync(f.fileno())       # the bytes are on the disk before the name points at them
         os.replace(tmp, path)
     except OSError as err:
         raise NavmemError(f"cannot write {path}: {err.strerror or err}") from None
@@ -4168,6 +4343,129 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
             split_rgb(cams.reduce(view.right))
         stereo.append(stereo_steps / (time.perf_counter() - t))
     return {"physics": statistics.median(physics), "stereo": statistics.median(stereo)}
+
+
+def _rss_bytes() -> int:
+    """The memory the process holds now [bytes] (its resident set; the peak where /proc is missing)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):
+        import resource                                       # macOS: ru_maxrss in bytes, Linux: in KiB
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return peak if sys.platform == "darwin" else peak * 1024
+
+
+SOAK_CHECKS = {"finite": "no NaN", "walls": "never inside a wall", "cameras": "images and depths sound",
+               "memory": "memory flat"}
+"""The checks of a soak run: key -> what it makes sure of."""
+
+
+def soak_problem(world: World) -> tuple | None:
+    """What is wrong with the robot's pose, as (check, message), or None.
+
+    check "finite": a coordinate is NaN or infinite, or the heading is outside
+    [-pi, pi]; check "walls": the robot is inside a wall, measured independently of
+    the physics' own test: the centre on a wall cell, or World.clearance (the
+    distance from the body to the nearest wall cell, negative when the disk
+    overlaps one) below -1e-9 m.
+    """
+    x, y, theta = world.pose
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
+        return "finite", f"the pose ({x}, {y}, {theta}) is not finite"
+    if not -math.pi <= theta <= math.pi:
+        return "finite", f"the heading {theta} rad is outside [-pi, pi]"
+    depth = world.clearance(limit=0.0)                    # 0 unless a wall cell overlaps the disk
+    if world.map.is_wall(x, y) or depth < -1e-9:
+        return "walls", f"the robot at ({x:.4f} m, {y:.4f} m) is {max(0.0, -depth):.2e} m inside a wall"
+    return None
+
+
+def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps: int = 100_000, seed: int = 0,
+         reset_every: int = 5000, max_growth: int = 32 * 2 ** 20, world: World | None = None,
+         progress=None) -> dict:
+    """A long run of random actions that checks, at every step, that nothing has gone wrong.
+
+    physics_steps steps of the physics alone, then rendered_steps steps that also
+    render both cameras, reduce and split the images. Actions are drawn uniformly
+    (seeded), and every reset_every steps the robot is put at a random free pose, so
+    that the whole map is driven through. Checked at every step: the pose is finite
+    and the robot is not inside a wall (soak_problem); rendered, the images are
+    uint8 of the right shape and every column's depth is finite and positive.
+    Memory (the resident set) is sampled 100 times a phase; the phase fails if it
+    ever holds more than max_growth [bytes] above its level at 10% of the phase
+    (after the caches have filled). ``world`` replaces the map's own World (the
+    tests give it a broken one); ``progress(message)`` reports every 5%.
+
+    Returns the figures: per phase steps, seconds, rate [steps/s] and memory
+    (start, baseline, peak, end [bytes]); blocked and contact steps; the closest
+    the body came to a wall [m]; failures, the number of failures of each check
+    of SOAK_CHECKS; problems, the first 10 failures said in words; and ok, True
+    when every check passed.
+    """
+    _check_range("soak", "physics_steps", physics_steps, 1, None, integer=True)
+    _check_range("soak", "rendered_steps", rendered_steps, 0, None, integer=True)
+    _check_range("soak", "seed", seed, 0, None, integer=True)
+    _check_range("soak", "reset_every", reset_every, 1, None, integer=True)
+    _check_range("soak", "max_growth", max_growth, 0, None, integer=True)
+    world = world or World(map_name, seed=seed)
+    cams = world.cameras
+    shape = (cams.settings.height, cams.settings.width, 3)
+    rng = np.random.default_rng([seed, 11])                # the actions' own stream
+    say = progress or (lambda message: None)
+    problems, failures = [], dict.fromkeys(SOAK_CHECKS, 0)
+    out = {"map": world.map.name, "seed": seed, "blocked": 0, "contacts": 0, "closest": math.inf}
+
+    def fail(check, what):
+        failures[check] += 1
+        if len(problems) < 10:
+            problems.append(what)
+
+    for phase, n in (("physics", physics_steps), ("rendered", rendered_steps)):
+        if n == 0:
+            continue
+        every = max(1, n // 100)
+        memory = {"start": _rss_bytes()}
+        samples = []
+        t0 = time.perf_counter()
+        for k in range(n):
+            if k % 4096 == 0:
+                actions = rng.integers(len(ACTIONS), size=4096).tolist()
+            if k and k % reset_every == 0:
+                world.reset()
+            step = world.step(actions[k % 4096])
+            out["blocked"] += step.blocked
+            out["contacts"] += step.class_of_contact != NO_CONTACT
+            problem = soak_problem(world)
+            if problem is None and phase == "rendered":
+                view = cams.render(world.pose)
+                if (view.left.shape != shape or view.left.dtype != np.uint8 or view.right.shape != shape
+                        or not (np.isfinite(view.depth_left).all() and (view.depth_left > 0).all()
+                                and np.isfinite(view.depth_right).all() and (view.depth_right > 0).all())):
+                    problem = "cameras", "the cameras gave a wrong image or a depth that is not finite and positive"
+                split_rgb(cams.reduce(view.left))
+                split_rgb(cams.reduce(view.right))
+            if problem is not None:
+                fail(problem[0], f"{phase} step {k + 1:,}: {problem[1]}")
+                world.reset()                               # and go on from a good pose
+            elif step.blocked or k % 64 == 0:                 # blocked: as close as it gets
+                out["closest"] = min(out["closest"], world.clearance(limit=0.5))
+            if k % every == every - 1:
+                samples.append(_rss_bytes())
+                if len(samples) % 5 == 0:
+                    rate = (k + 1) / (time.perf_counter() - t0)
+                    say(f"soak: {phase} {k + 1:,}/{n:,} steps, {rate:,.0f} steps/s, "
+                        f"memory {samples[-1] / 2 ** 20:.1f} MB, {sum(failures.values())} failures")
+        seconds = time.perf_counter() - t0
+        memory.update(baseline=samples[len(samples) // 10], peak=max(samples), end=samples[-1])
+        growth = memory["peak"] - memory["baseline"]
+        if growth > max_growth:
+            fail("memory", f"{phase}: memory grew by {growth / 2 ** 20:.1f} MB, more than "
+                 f"{max_growth / 2 ** 20:.1f} MB (from {memory['baseline'] / 2 ** 20:.1f} MB at 10% of the "
+                 f"phase to {memory['peak'] / 2 ** 20:.1f} MB)")
+        out[phase] = {"steps": n, "seconds": seconds, "rate": n / seconds, "memory": memory, "growth": growth}
+    out.update(failures=failures, problems=problems, ok=not any(failures.values()))
+    return out
 
 
 class _Parser(argparse.ArgumentParser):
@@ -4228,12 +4526,20 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     q.add_argument("--steps", type=int, default=900, help="most steps to walk (default: 900)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
-    q = sub.add_parser("bench", help="measure physics and stereo steps per second",
+    q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
                        description="Steps per second of a physics step alone and of a full stereo step "
-                       "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs.",
-                       epilog="example: navmem bench --repeats 5")
+                       "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs. "
+                       "With --soak: a million physics steps and a hundred thousand rendered steps of random "
+                       "actions, checking at every step that no pose is NaN and the robot is never inside a wall, "
+                       "and that memory stays flat; exits 1 if a check fails.",
+                       epilog="example: navmem bench --repeats 5; navmem bench --soak")
     q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
     q.add_argument("--repeats", type=int, default=5, help="runs to take the median of (default: 5)")
+    q.add_argument("--soak", action="store_true", help="the long checked run instead of the rates")
+    q.add_argument("--steps", type=int, default=1_000_000, help="with --soak: physics steps (default: 1000000)")
+    q.add_argument("--rendered", type=int, default=100_000, help="with --soak: rendered steps (default: 100000)")
+    q.add_argument("--seed", type=int, default=0, help="with --soak: random seed of the actions (default: 0)")
+    q.add_argument("--quiet", action="store_true", help="with --soak: print no progress")
     q = sub.add_parser("pim", help="train, evaluate and time the Processing Image Module",
                        description="The Processing Image Module: an LVQ2 Region Classifier and a Kohonen VQ "
                        "View Classifier over a stereo distance profile.",
@@ -4350,10 +4656,35 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_bench(args) -> int:
+    if args.soak:
+        return _cmd_soak(args)
     _check_range("bench", "repeats", args.repeats, 1, 100, integer=True)
     rates = bench(args.map, repeats=args.repeats)
     print(f"physics: {rates['physics']:,.0f} steps/s")
     print(f"stereo: {rates['stereo']:,.0f} steps/s")
+    return 0
+
+
+def _cmd_soak(args) -> int:
+    r = soak(args.map, args.steps, args.rendered, args.seed, progress=_progress_printer(args.quiet))
+    mb = lambda v: f"{v / 2 ** 20:.1f} MB"
+    print(f"soak on map {r['map']!r}, seed {r['seed']}: random actions, a random free pose every 5000 steps")
+    for phase in ("physics", "rendered"):
+        if phase in r:
+            p, m = r[phase], r[phase]["memory"]
+            print(f"{phase}: {p['steps']:,} steps in {p['seconds']:.1f} s ({p['rate']:,.0f} steps/s); memory "
+                  f"{mb(m['start'])} at the start, {mb(m['baseline'])} at 10%, {mb(m['peak'])} at the peak, "
+                  f"{mb(m['end'])} at the end")
+    steps = sum(r[phase]["steps"] for phase in ("physics", "rendered") if phase in r)
+    print(f"steps stopped by a wall: {r['blocked']:,}; steps ending with a contact sensor on: {r['contacts']:,} "
+          f"(of {steps:,}); the body came within {r['closest']:.1e} m of a wall")
+    for check, what in SOAK_CHECKS.items():
+        n = r["failures"][check]
+        print(f"{what}: {'ok' if not n else f'FAILED {n:,} times'}")
+    for problem in r["problems"]:
+        print(f"  {problem}")
+    if not r["ok"]:
+        raise NavmemError("soak failed: " + "; ".join(SOAK_CHECKS[c] for c, n in r["failures"].items() if n))
     return 0
 
 

@@ -112,13 +112,15 @@ def error(text, **kw):
     ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 1", 7, 5, "label '1' is given twice: first at line 5, column 1"),
     ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 .", 7, 5, "the tile '┘' at line 3, column 3 has no label"),
     ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 9 5\n6 7 8", 6, 3, "label '9' is given for an empty tile"),
-    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5", 6, None, "the labels block has 2 rows but the layout has 3"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5", 6, 1, "the labels block has 2 rows but the layout has 3"),
+    ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 8\n9 9 9", 8, 1, "the labels block has 4 rows but the layout has 3"),
+    ("F-7\n|.|\nL-J\n  labels:", 4, 3, "the labels block has 0 rows but the layout has 3"),
     ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 5\n6 7 8", 6, 3, "has 2 entries but row 2 of the layout has 3 tiles"),
     ("F-7\n|.|\nL-J\ncolours:\n1 red", 4, 1, "unknown block 'colours:'"),
     ("F-7\n|.|\nL-J\npalettes:\n1 tartan", 5, 3, "unknown palette 'tartan'; the palettes are brick"),
     ("F-7\n|.|\nL-J\npalettes:\n12 brick", 5, 1, "no region is labelled '12'"),
     ("F-7\n|.|\nL-J\npalettes:\n1", 5, 1, "expected 'LABEL PALETTE'"),
-    ("...\n...", 1, None, "only empty tiles"),
+    ("...\n...", 1, 1, "only empty tiles"),
     ("F-7\n|.|\f\nL-x", 3, 3, "found 'x'"),                       # a form feed does not end a line
     ("F-7\r|.|\rL-x", 3, 3, "found 'x'"),                          # old Mac line ends do
     ("F-7\n|.|\nL-J\nlabels: 1 2 3", 4, 1, "a block header stands alone on its line"),
@@ -133,14 +135,16 @@ def test_malformed_maps_say_what_and_where(text, line, column, words):
     assert str(err).startswith("bad.txt, line")
 
 
-@pytest.mark.parametrize("data, words", [
-    (b"", "the map has no tiles"),
-    (b"# only a comment\n\n", "the map has no tiles"),
-    (b"F-7\x00\x01\x02", "binary data (a NUL byte at offset 3)"),
+@pytest.mark.parametrize("data, line, column, words", [
+    (b"", 1, 1, "the map has no tiles"),
+    (b"# only a comment\n\n", 1, 1, "the map has no tiles"),
+    (b"# no tiles after\n layout:\n", 2, 2, "the map has no tiles"),
+    (b"F-7\x00\x01\x02", 1, 4, "binary data (a NUL byte at offset 3)"),
+    ("F-7\n|\u00e9\x00".encode(), 2, 3, "binary data (a NUL byte at offset 7)"),      # columns count characters
 ])
-def test_empty_and_binary_files(data, words):
+def test_empty_and_binary_files(data, line, column, words):
     err = error(data)
-    assert err.line is None and words in str(err)
+    assert (err.line, err.column) == (line, column) and words in str(err)
 
 
 def test_a_byte_order_mark_in_text_is_ignored_and_a_path_is_pointed_to_load_map(tmp_path):

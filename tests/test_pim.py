@@ -369,10 +369,10 @@ def test_a_failed_save_leaves_the_old_file_intact(pim, saved, tmp_path, monkeypa
     path.write_bytes(saved.read_bytes())
     before = path.read_bytes()
 
-    def half_then_fail(f, **arrays):
+    def half_then_fail(f, arrays):
         f.write(b"PK\x03\x04 half a file")
         raise OSError(28, "No space left on device")
-    monkeypatch.setattr(np, "savez_compressed", half_then_fail)
+    monkeypatch.setattr(navmem, "_write_npz", half_then_fail)
     with pytest.raises(navmem.NavmemError, match="No space left"):
         pim.save(path)
     assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["keep.npz"]
