@@ -96,8 +96,8 @@ def _check_range(owner: str, name: str, value, low=None, high=None, *,
 
 
 def _number(v) -> str:
-    """A bound as a person writes it: 100000, not 1e+05; 0.5, not 0.50000."""
-    return str(int(v)) if isinstance(v, (int, np.integer)) else f"{v:g}"
+    """A bound as a person writes it, and exactly: 100000 (not 1e+05), 0.5, 3.141592653589793."""
+    return str(int(v)) if isinstance(v, (int, np.integer)) or float(v).is_integer() else repr(float(v))
 
 
 def _check_flag(owner: str, name: str, value) -> None:

@@ -158,7 +158,7 @@ def hostile_maps(draw):
     text = draw(st.sampled_from(BUNDLED))
     for _ in range(draw(st.integers(0, 4))):
         text = draw(st.sampled_from(MUTATIONS))(draw, text)
-    if draw(st.integers(0, 30)) == 0:
+    if draw(st.sampled_from(range(40))) == 39:           # now and then (integers(0, n) would favour 0)
         text = huge(draw, text)
     encoding = draw(st.sampled_from(["str", "utf-8", "utf-8-sig", "utf-16", "utf-16-le", "utf-16-be",
                                      "latin-1", "cp1252"]))
@@ -296,6 +296,30 @@ def test_every_numeric_setting_refuses_bad_values_naming_class_field_and_range(c
     message = str(info.value)
     assert message.startswith(f"{cls.__name__}.{f.name} = {value!r} "), message
     assert RANGE.search(message), message
+
+
+@pytest.mark.parametrize("cls, f", NUMERIC, ids=[f"{c.__name__}.{f.name}" for c, f in NUMERIC])
+def test_every_numeric_setting_keeps_to_the_range_it_states(cls, f):
+    """The range an error states is the range checked: its bounds, zero and the integers just outside."""
+    with pytest.raises(NavmemError) as info:
+        cls(**{f.name: -1})
+    kind, low, high = RANGE.search(str(info.value)).groups()
+    text = str(info.value)
+    low_open = text[text.rindex(" in ") + 4] == "("
+    high_open = text.endswith(")")
+    lo, hi = float(low), float(high)
+    candidates = [0, lo, hi] + ([lo - 1, hi + 1] if kind == "an integer" else [])
+    for v in candidates:
+        if not math.isfinite(v):
+            continue
+        value = int(v) if kind == "an integer" else float(v)
+        inside = (v > lo if low_open else v >= lo) and (v < hi if high_open else v <= hi)
+        try:
+            cls(**{f.name: value})
+        except NavmemError as err:
+            assert not inside or not str(err).startswith(f"{cls.__name__}.{f.name} ="), (value, str(err))
+        else:
+            assert inside, f"{cls.__name__}.{f.name} = {value!r} was accepted outside {text}"
 
 
 @pytest.mark.parametrize("cls, name", [(c, f.name) for c, f in FIELDS if f.type == "bool"])
@@ -1042,7 +1066,12 @@ LEAK = []
 
 
 def leak(world):
-    LEAK.append(b"x" * (16 * 2 ** 20))                      # 16 MB that nobody frees
+    """16 MB that nobody frees: fresh pages, touched (freed heap memory would not raise the resident set)."""
+    import mmap
+    block = mmap.mmap(-1, 16 * 2 ** 20)
+    for i in range(0, len(block), mmap.PAGESIZE):
+        block[i] = 1
+    LEAK.append(block)
 
 
 @pytest.mark.parametrize("fault, check, words", [
@@ -1052,6 +1081,8 @@ def leak(world):
 ])
 def test_the_soak_fails_when_the_physics_goes_wrong(fault, check, words):
     r = navmem.soak(world=Broken(fault, at=700), physics_steps=1500, rendered_steps=0, max_growth=8 * 2 ** 20)
+    for block in LEAK:
+        block.close()
     LEAK.clear()
     assert not r["ok"] and r["failures"][check] == 1 and sum(r["failures"].values()) == 1
     assert r["problems"][0].startswith(words), r["problems"]
