@@ -18,10 +18,12 @@ paper):
     5. Learning core ........ Q update, exploration, Dyna planning, SMDP update
     6. Memory ............... the turned angle and its classes
     7. Behaviours ........... the plugin contract, check_behaviour, discovery
-    8. Coordinator .......... activations, rewards, a behaviour learning alone
+    8. Coordinator .......... activations, rewards, a behaviour learning alone;
+                              experiments: reproduce, ablations, sweeps over seeds
     9. Pictures ............. top view of the map and the robot
    10. Front ends ........... demo, render, bench, the `navmem` command line
-   11. Integrations ......... a Gymnasium environment (optional extra "gym")
+   11. Integrations ......... a Gymnasium environment (optional extra "gym"),
+                              sweeps on a Dask cluster (optional extra "dask")
 
 Conventions: lengths in metres [m], time in seconds [s], angles in radians
 [rad] inside the code (degrees only on the command line and in plots). The
@@ -34,9 +36,13 @@ run bit for bit.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
+import contextlib
+import csv
 import dataclasses
 import importlib
 import io
+import itertools
 import json
 import math
 import os
@@ -62,6 +68,11 @@ __all__ = [
     "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
     "BehaviourRegistry", "DEFAULT_REWARDS", "BehaviourLearner", "BehaviourSettings", "GroundTruthPerception",
     "Activation", "run_activation", "save_learner", "load_learner", "train_behaviour", "plot_activations",
+    # 8. Experiments: sweeps
+    "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS",
+    "SWEEP_TIMING", "SweepSpec", "parse_sweep_setting", "sweep_run", "SweepResult", "sweep", "local_executor",
+    "dask_executor", "student_t_cdf", "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table",
+    "plot_sweep", "bench_sweep",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
     "inverse_time_rate", "LEARNING_RATES", "knn_correct", "init_class_balanced", "train_codebooks", "LVQNetwork",
@@ -3894,6 +3905,640 @@ def plot_activations(activations: Sequence[Activation], path=None, title: str = 
     return _finish_figure(fig, path)
 
 
+# -- Sweeps: one experiment over many seeds, in parallel -----------------------
+# A sweep runs an experiment (an ablation, a grid of settings) over many
+# seeds. One run is one task: sweep_run(spec, setting, behaviour, seed), a pure
+# top-level function that learns one behaviour with one setting and one seed,
+# tests it and returns one row. The same arguments give the same row, bit for
+# bit, in this process, in a pool of local processes or on a Dask cluster (all
+# but "seconds", the run's time). sweep() hands the runs to a concurrent.futures
+# executor and appends every row to a CSV or JSON Lines file the moment it
+# arrives, so an interrupted sweep keeps what finished and, run again, resumes.
+
+SWEEP_EXPERIMENTS = {
+    "memory": "the turned angle's worth: blind behaviours learn with 8 arcs and with 1 (no memory)",
+    "dyna": "Dyna's worth: 5 planning steps after every decision, and none (plain Q-learning)",
+    "grid": "a grid of LearningSettings and BehaviourSettings values (--set FIELD=V1,V2,...)",
+}
+_SWEEP_AXIS = {"memory": ("arcs", (8, 1)), "dyna": ("planning_steps", (5, 0))}   # what an ablation varies
+_SWEEP_METRIC = {"memory": "success", "dyna": "learned_after", "grid": "success"}  # what its table shows
+_SWEEP_BEHAVIOURS = ("cross_corridor", "curve_turn_right")      # one at sight, one blind
+
+SWEEP_METRICS = {
+    "success": "test success (fraction of test activations that did what the behaviour is for)",
+    "learned_after": "activations of learning until 5 successes in a row (all of them if never)",
+    "activations": "activations while learning",
+    "test_reward": "reward of a test activation (mean)",
+    "test_contacts": "contacts of a test activation (mean decisions touching a wall)",
+}
+"""The measures of a run a sweep's table and plot can show, and what each one is."""
+
+SWEEP_FORMATS = (".csv", ".jsonl")
+"""Files a sweep writes: CSV with a header row, or JSON Lines (one object a line)."""
+
+# The columns of a row around the settings varied: what the sweep is, which run, what it measured.
+_ROW_SPEC = ("experiment", "map", "iterations", "tests")
+_ROW_RESULT = ("seed", "activations", "learned_after", "success", "test_reward", "test_contacts", "seconds")
+_ROW_TYPES = {"experiment": str, "map": str, "behaviour": str, "iterations": int, "tests": int, "seed": int,
+              "activations": int, "learned_after": int, "success": float, "test_reward": float,
+              "test_contacts": float, "seconds": float}
+SWEEP_TIMING = ("seconds",)
+"""Row columns that measure time, not learning: the only ones that differ between two runs of a seed."""
+
+
+def _sweep_fields() -> dict:
+    """The settings a sweep can vary: field name -> (settings class, type of its value)."""
+    return {f.name: (cls, type(f.default)) for cls in (LearningSettings, BehaviourSettings)
+            for f in dataclasses.fields(cls)}
+
+
+def _setting_value(name: str, value, kind: type):
+    """``value`` (a Python value, or text from the command line) as setting ``name`` of type ``kind``."""
+    if isinstance(value, str):
+        text = value.strip().lower()
+        try:
+            if kind is bool:
+                value = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}[text]
+            else:
+                value = kind(text)
+        except (KeyError, ValueError):
+            what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
+            raise NavmemError(f"{name} = {value!r}: it must be {what}") from None
+    elif kind is float and isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
+        value = float(value)
+    elif kind is int and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        value = int(value)
+    if type(value) is not kind:
+        what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
+        raise NavmemError(f"{name} = {value!r}: it must be {what}")
+    return value
+
+
+def parse_sweep_setting(text: str) -> tuple:
+    """'alpha=0.3,0.45,0.6' (the command line's --set) -> ('alpha', ('0.3', '0.45', '0.6'))."""
+    name, eq, values = text.partition("=")
+    if not eq or not name.strip() or not values.strip():
+        raise NavmemError(f"--set {text!r}: write FIELD=VALUE,VALUE,..., e.g. --set alpha=0.3,0.45,0.6")
+    return name.strip(), tuple(v.strip() for v in values.split(","))
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep runs: an experiment, the settings it varies, behaviours, seeds and budgets.
+
+    Every combination of the grid's values is one setting; every setting,
+    behaviour and seed is one run. The ablations vary one setting themselves
+    (memory: arcs 8 and 1; dyna: planning_steps 5 and 0) and may be given more.
+
+    >>> SweepSpec("grid", {"alpha": (0.3, 0.6), "arcs": (1, 8)}, seeds=3, iterations=300)
+    """
+
+    experiment: str = "grid"
+    """One of SWEEP_EXPERIMENTS."""
+    grid: tuple = ()
+    """The settings varied: {field: values} or ((field, values), ...) over the fields of
+    LearningSettings and BehaviourSettings; stored as a tuple of (field, tuple of values)."""
+    behaviours: tuple = ()
+    """Behaviour names (empty: the experiment's own, as `navmem ablate` picks them)."""
+    seeds: int = 5
+    """Seeds 0 .. seeds-1 of every setting and behaviour."""
+    iterations: int = 10_000
+    """Decisions of learning in a run (the paper's "10000 epochs")."""
+    tests: int = 40
+    """Test activations after learning (exploration off), with seed + 1000 as `navmem ablate`."""
+    map: str = "paper"
+    """A bundled map's name or a map file (on a cluster, a file every worker can read)."""
+
+    def __post_init__(self):
+        _check_choice("SweepSpec", "experiment", self.experiment, tuple(SWEEP_EXPERIMENTS))
+        fields, grid = _sweep_fields(), []
+        given = self.grid.items() if isinstance(self.grid, dict) else self.grid
+        if self.experiment in _SWEEP_AXIS:
+            grid.append(_SWEEP_AXIS[self.experiment])
+        for item in given:
+            if not (isinstance(item, (tuple, list)) and len(item) == 2):
+                raise NavmemError(f"SweepSpec.grid: {item!r} is not a (field, values) pair")
+            name, values = item
+            if name not in fields:
+                raise NavmemError(f"--set {name}: no such setting; the settings a sweep can vary are "
+                                  + ", ".join(fields))
+            if self.experiment in _SWEEP_AXIS and name == _SWEEP_AXIS[self.experiment][0]:
+                raise NavmemError(f"--set {name}: the {self.experiment} ablation varies it itself "
+                                  f"({', '.join(map(str, grid[0][1]))}); use the grid experiment to choose its values")
+            if any(name == n for n, _ in grid):
+                raise NavmemError(f"--set {name}: given twice")
+            values = (values,) if isinstance(values, (str, int, float)) else tuple(values)
+            if not values:
+                raise NavmemError(f"--set {name}: give at least one value")
+            cls, kind = fields[name]
+            values = tuple(_setting_value(name, v, kind) for v in values)
+            if len(set(values)) < len(values):
+                raise NavmemError(f"--set {name}: a value is repeated in {', '.join(map(str, values))}")
+            for v in values:                    # the settings' own checks name the field and its range
+                cls(**{name: v})
+            grid.append((name, values))
+        if not grid:
+            raise NavmemError("the grid experiment needs a setting to vary: --set FIELD=V1,V2,... "
+                              "(e.g. --set alpha=0.3,0.45,0.6)")
+        object.__setattr__(self, "grid", tuple(grid))
+        _check_range("SweepSpec", "seeds", self.seeds, 1, 100_000, integer=True)
+        _check_range("SweepSpec", "iterations", self.iterations, 1, None, integer=True)
+        _check_range("SweepSpec", "tests", self.tests, 1, 100_000, integer=True)
+        registry, m = BehaviourRegistry.discover(), load_map(self.map)
+        if self.behaviours:
+            names = (self.behaviours,) if isinstance(self.behaviours, str) else tuple(self.behaviours)
+        elif self.experiment == "memory":
+            names = tuple(b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away")
+        else:
+            names = _SWEEP_BEHAVIOURS
+        for name in names:
+            if not scenarios(m, registry[name]):
+                raise NavmemError(f"behaviour {name!r} applies nowhere on map {m.name!r}")
+        if len(set(names)) < len(names):
+            raise NavmemError(f"SweepSpec.behaviours: a behaviour is repeated in {', '.join(names)}")
+        object.__setattr__(self, "behaviours", names)
+
+    @property
+    def axes(self) -> tuple:
+        """The names of the settings varied, in order."""
+        return tuple(name for name, _ in self.grid)
+
+    @property
+    def columns(self) -> tuple:
+        """The columns of a row of this sweep."""
+        return _ROW_SPEC + ("behaviour",) + self.axes + _ROW_RESULT
+
+    @property
+    def metric(self) -> str:
+        """What the table and the plot show by default (a key of SWEEP_METRICS)."""
+        return _SWEEP_METRIC[self.experiment]
+
+    def settings(self) -> list:
+        """Every combination of the grid's values: a list of ((field, value), ...)."""
+        return [tuple(zip(self.axes, values)) for values in itertools.product(*(v for _, v in self.grid))]
+
+    def runs(self) -> list:
+        """Every run of the sweep, (setting, behaviour, seed), by behaviour, then setting, then seed."""
+        return [(setting, b, seed) for b in self.behaviours for setting in self.settings()
+                for seed in range(self.seeds)]
+
+    def __repr__(self):
+        grid = "; ".join(f"{n}={','.join(map(str, v))}" for n, v in self.grid)
+        n = len(self.behaviours)
+        return (f"SweepSpec({self.experiment}: {grid}; {n} behaviour{'s' if n > 1 else ''}; seeds 0-{self.seeds - 1}; "
+                f"{len(self.runs())} runs of {self.iterations} decisions and {self.tests} tests on {self.map!r})")
+
+
+def sweep_run(spec: SweepSpec, setting: tuple, behaviour: str, seed: int) -> dict:
+    """One run of a sweep: ``behaviour`` learns with ``setting`` and ``seed``, is tested; its row.
+
+    A pure function of its arguments, at the top level so that executors can
+    send it to other processes: the same arguments give the same row, bit for
+    bit, wherever it runs, except "seconds", the run's wall-clock time [s].
+    The learning and test seeds are those of `navmem ablate`.
+    """
+    t0 = time.perf_counter()
+    values, fields = dict(setting), _sweep_fields()
+    learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
+    settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
+    b = BehaviourRegistry.discover()[behaviour]
+    learner = train_behaviour(spec.map, b, spec.iterations, seed=seed, learning=learning, settings=settings)
+    test = learner.test(spec.tests, seed=seed + 1000)
+    return {"experiment": spec.experiment, "map": learner.world.map.name, "iterations": spec.iterations,
+            "tests": spec.tests, "behaviour": behaviour, **values, "seed": seed,
+            "activations": len(learner.history), "learned_after": learned_after(learner.history),
+            "success": sum(a.outcome in SUCCESS_OUTCOMES for a in test) / len(test),
+            "test_reward": float(np.mean([a.reward for a in test])),
+            "test_contacts": float(np.mean([a.contacts for a in test])),
+            "seconds": time.perf_counter() - t0}
+
+
+def _metric_value(row: dict, metric: str) -> float:
+    """A row's measure; a run that never learned counts all its activations, as `navmem ablate` does."""
+    if metric == "learned_after" and row["learned_after"] is None:
+        return float(row["activations"])
+    return float(row[metric])
+
+
+def _row_key(row: dict, axes: tuple) -> tuple:
+    """What tells one run from another in a sweep's file: behaviour, setting values, seed."""
+    return (row["behaviour"], tuple(row[a] for a in axes), row["seed"])
+
+
+# -- the results file: one row a line, appended as runs finish -----------------
+
+def _sweep_types(spec: SweepSpec) -> dict:
+    fields = _sweep_fields()
+    return {**_ROW_TYPES, **{a: fields[a][1] for a in spec.axes}}
+
+
+def _cell(value) -> str:
+    """A CSV cell: floats as repr (exact when read back), booleans as true/false, None empty."""
+    if value is None:
+        return ""
+    return ("true" if value else "false") if isinstance(value, bool) else repr(value) if isinstance(value, float) \
+        else str(value)
+
+
+def _row_line(row: dict, columns: tuple, fmt: str) -> str:
+    """One row as one line of the file, newline included."""
+    if fmt == ".jsonl":
+        return json.dumps({c: row[c] for c in columns}) + "\n"
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerow([_cell(row[c]) for c in columns])
+    return out.getvalue()
+
+
+def _read_row(line: str, columns: tuple, types: dict, fmt: str, where: str) -> dict:
+    """A row back from one line of the file, every value of the type it was written with."""
+    try:
+        if fmt == ".jsonl":
+            raw = json.loads(line)
+            if not isinstance(raw, dict) or set(raw) != set(columns):
+                raise ValueError(f"its keys are not this sweep's ({', '.join(columns)})")
+        else:
+            cells = next(csv.reader([line]))
+            if len(cells) != len(columns):
+                raise ValueError(f"it has {len(cells)} cells, the header {len(columns)}")
+            raw = dict(zip(columns, cells))
+        row = {}
+        for c in columns:
+            v, kind = raw[c], types[c]
+            if c == "learned_after" and v in ("", None):
+                row[c] = None
+            elif isinstance(v, str) and kind is not str:
+                row[c] = _setting_value(c, v, kind)
+            elif kind is float and isinstance(v, int) and not isinstance(v, bool):
+                row[c] = float(v)
+            elif type(v) is kind:
+                row[c] = v
+            else:
+                raise ValueError(f"{c} = {v!r} is not {kind.__name__}")
+    except (ValueError, NavmemError) as err:
+        raise NavmemError(f"{where}: cannot read this row ({err}); is the file damaged?") from None
+    return row
+
+
+def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
+    """The rows already in a sweep's file and where its last complete line ends [bytes].
+
+    A last line without its newline is a row cut off mid-write (the sweep was
+    killed): it is dropped, and its run is done again. A row of another
+    experiment, map or budget, or a header with other columns, is an error:
+    a file never mixes two sweeps.
+    """
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1
+    fmt, columns, types = path.suffix.lower(), spec.columns, _sweep_types(spec)
+    if end == 0:                                 # no whole line: our own first line cut short, or not ours
+        start = (_row_line(dict(zip(columns, columns)), columns, fmt) if fmt == ".csv" else '{"experiment": ')
+        if not (start.encode().startswith(data) or data.startswith(start.encode())):
+            raise NavmemError(f"{path} is not a navmem sweep file: write to another file")
+    if end < len(data):
+        say(f"{path}: dropped a truncated last line (the sweep was stopped mid-write); its run is done again")
+    try:
+        lines = data[:end].decode("utf-8").split("\n")[:-1]
+    except UnicodeDecodeError:
+        raise NavmemError(f"{path} is not a navmem sweep file (not UTF-8 text)") from None
+    first = 1
+    if fmt == ".csv" and lines:
+        header = next(csv.reader([lines[0]]), [])
+        if tuple(header) != columns:
+            raise NavmemError(f"{path} holds a sweep with the columns {','.join(header)}; this one writes "
+                              f"{','.join(columns)}: write to another file")
+        first = 2
+    rows, want = {}, {c: getattr(spec, c) for c in _ROW_SPEC}
+    want["map"] = load_map(spec.map).name
+    for n, line in enumerate(lines[first - 1:], start=first):
+        if not line.strip():
+            continue
+        row = _read_row(line, columns, types, fmt, f"{path}, line {n}")
+        for c in _ROW_SPEC:
+            if row[c] != want[c]:
+                raise NavmemError(f"{path}, line {n}: a run of {c} {row[c]!r}, and this sweep's {c} is {want[c]!r}: "
+                                  "write to another file")
+        key = _row_key(row, spec.axes)
+        if key in rows:
+            raise NavmemError(f"{path}, line {n}: the run of {key[0]}, {dict(zip(spec.axes, key[1]))}, seed "
+                              f"{key[2]} is in the file twice (two sweeps writing at once?)")
+        rows[key] = row
+    return rows, end, end < len(data)
+
+
+def _check_output(output) -> Path:
+    path = Path(output)
+    if path.suffix.lower() not in SWEEP_FORMATS:
+        hint = " (.jsonl: one JSON object a line, so that rows can be appended)" if path.suffix.lower() == ".json" \
+            else ""
+        raise NavmemError(f"-o {output}: a sweep writes {' or '.join(SWEEP_FORMATS)} files{hint}")
+    if path.is_dir():
+        raise NavmemError(f"{path} is a folder: give a file name to write")
+    if not path.parent.is_dir():
+        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
+    return path
+
+
+# -- running: through any concurrent.futures executor --------------------------
+
+def _ignore_interrupts() -> None:
+    """A worker process leaves Ctrl-C to the sweep, which stops handing out runs."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _warm_worker(seconds: float) -> int:
+    """A task that keeps a worker busy for a moment, and says which process it is."""
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def local_executor(workers: int):
+    """A pool of ``workers`` local processes, started fresh ("spawn") the same on every system."""
+    import multiprocessing
+    _check_range("sweep", "workers", workers, 1, 1024, integer=True)
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
+                                                  mp_context=multiprocessing.get_context("spawn"))
+
+
+def _default_workers() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+@contextlib.contextmanager
+def _sweep_executor(workers, scheduler, executor):
+    """(executor or None for this process, what it is): the one given, a Dask cluster's or a local pool."""
+    if executor is not None:
+        yield executor, f"the executor given ({type(executor).__name__})"
+    elif scheduler is not None:
+        with dask_executor(scheduler) as (ex, n):
+            yield ex, f"the Dask cluster at {scheduler} ({n} workers)"
+    elif workers == 0:
+        yield None, "this process"
+    else:
+        n = _default_workers() if workers is None else workers
+        pool = local_executor(n)
+        try:
+            yield pool, f"{n} local process{'es' if n > 1 else ''}"
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+
+
+def _rows_as_completed(executor, spec: SweepSpec, runs: list):
+    """The row of every run as it finishes: one after the other in this process (executor None),
+    or all submitted to the executor at once; runs not yet started are cancelled if we stop."""
+    if executor is None:
+        for run in runs:
+            yield sweep_run(spec, *run)
+        return
+    futures = [executor.submit(sweep_run, spec, *run) for run in runs]
+    try:
+        for future in concurrent.futures.as_completed(futures):
+            try:
+                yield future.result()
+            except concurrent.futures.BrokenExecutor:
+                raise NavmemError("a worker process died (out of memory? or a script that starts a sweep without "
+                                  "`if __name__ == '__main__':`); the rows so far are kept: run the sweep again "
+                                  "to resume") from None
+            except ModuleNotFoundError as err:
+                if err.name != "navmem":
+                    raise
+                raise NavmemError("the workers cannot import navmem: install the same navmem on them") from None
+    finally:
+        for future in futures:
+            future.cancel()
+
+
+class SweepResult(NamedTuple):
+    """What sweep() returns: the spec, a row for every run (in spec.runs() order), and how it went."""
+
+    spec: SweepSpec
+    rows: list
+    resumed: int
+    """Rows found in the output file from an earlier, interrupted sweep."""
+    ran: int
+    """Runs done by this call."""
+    dropped: bool
+    """Whether the file ended in a truncated line, dropped and run again."""
+    where: str
+    """Where the runs ran (this process, local processes, a Dask cluster)."""
+    seconds: float
+
+
+def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler: str | None = None,
+          executor=None, progress=None) -> SweepResult:
+    """Run every run of ``spec`` that ``output`` does not hold yet; return all their rows.
+
+    Runs go to ``executor`` (any concurrent.futures executor, left open), or to
+    the Dask cluster at ``scheduler`` ('tcp://HOST:PORT', optional extra dask),
+    or to a pool of ``workers`` local processes (None: one a core; 0: one
+    after the other in this process). Each row is appended to ``output`` (.csv
+    or .jsonl) and flushed as it arrives; run again with the same file, an
+    interrupted sweep skips the runs it holds and does the rest.
+    """
+    t0 = time.perf_counter()
+    say = progress or (lambda message: None)
+    if sum(x is not None for x in (scheduler, executor)) > 1 or (workers is not None and (scheduler or executor)):
+        raise NavmemError("sweep: give one of workers, scheduler and executor")
+    if workers is not None:
+        _check_range("sweep", "workers", workers, 0, 1024, integer=True)
+    runs, axes, done, dropped = spec.runs(), spec.axes, {}, False
+    keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, axes) for s, b, seed in runs]
+    path = f = None
+    if output is not None:
+        path = _check_output(output)
+        if path.exists() and path.stat().st_size:
+            found, end, dropped = _read_sweep_file(path, spec, say)
+            wanted = set(keys)
+            done = {k: row for k, row in found.items() if k in wanted}
+            if len(found) > len(done):
+                say(f"{path} also holds {len(found) - len(done)} runs this sweep does not ask for (kept)")
+            if done:
+                say(f"resuming from {len(done)} runs found in {path}")
+            os.truncate(path, end)
+        f = open(path, "a", newline="", encoding="utf-8")
+        if f.tell() == 0 and path.suffix.lower() == ".csv":
+            f.write(_row_line(dict(zip(spec.columns, spec.columns)), spec.columns, ".csv"))
+            f.flush()
+    todo = [run for run, k in zip(runs, keys) if k not in done]
+    where = "nowhere (all done)"
+    try:
+        if todo:
+            with _sweep_executor(workers, scheduler, executor) as (ex, where):
+                say(f"{len(todo)} of {len(runs)} runs to do, on {where}")
+                rows = _rows_as_completed(ex, spec, todo)
+                try:
+                    for k, row in enumerate(rows, start=1):
+                        if f is not None:
+                            f.write(_row_line(row, spec.columns, path.suffix.lower()))
+                            f.flush()
+                        done[_row_key(row, axes)] = row
+                        setting = ", ".join(f"{a}={row[a]}" for a in axes)
+                        say(f"{k}/{len(todo)} {row['behaviour']} {setting} seed {row['seed']}: success "
+                            f"{row['success']:.2f}, learned after {row['learned_after'] or 'never'} "
+                            f"({row['seconds']:.1f} s)")
+                finally:
+                    rows.close()
+    finally:
+        if f is not None:
+            f.close()
+    return SweepResult(spec, [done[k] for k in keys], len(runs) - len(todo), len(todo), dropped, where,
+                       time.perf_counter() - t0)
+
+
+# -- the aggregate: mean and 95% interval over seeds ---------------------------
+
+def student_t_cdf(x: float, df: int) -> float:
+    """P(T <= x) for Student's t with df degrees of freedom, x >= 0: the integral of its density
+
+        f(t) = Γ((df+1)/2) / (sqrt(df π) Γ(df/2)) · (1 + t²/df)^(-(df+1)/2)
+
+    from -inf to x. With t = sqrt(df) tan u it is 1/2 plus Γ((df+1)/2) / (sqrt(π) Γ(df/2))
+    times the integral of cos(u)^(df-1) from 0 to atan(x / sqrt(df)): a smooth, bounded
+    integrand on a finite range, which Simpson's rule on 2000 intervals gets to about 1e-12.
+    """
+    n, end = 2000, math.atan(x / math.sqrt(df))
+    u = np.linspace(0.0, end, n + 1)
+    weights = np.ones(n + 1)
+    weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
+    integral = float(np.dot(weights, np.cos(u) ** (df - 1))) * (end / n) / 3.0
+    scale = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(math.pi)
+    return 0.5 + scale * integral
+
+
+def student_t_quantile(p: float, df: int) -> float:
+    """The x with P(T <= x) = p for Student's t (1/2 <= p < 1), by bisection on student_t_cdf.
+
+    t(0.975, df) is the factor of a 95% interval: 12.706 for 1 degree of freedom, 2.776 for 4,
+    2.262 for 9, tending to the normal's 1.960.
+    """
+    _check_range("student_t_quantile", "p", p, 0.5, 1.0, high_open=True)
+    _check_range("student_t_quantile", "df", df, 1, None, integer=True)
+    low, high = 0.0, 1.0
+    while student_t_cdf(high, df) < p:
+        low, high = high, 2 * high
+    for _ in range(60):
+        mid = (low + high) / 2
+        low, high = (mid, high) if student_t_cdf(mid, df) < p else (low, mid)
+    return (low + high) / 2
+
+
+def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple:
+    """(mean, sd, low, high) of a sample: sd with n - 1, the interval mean ± t(1 - (1-c)/2, n-1) · sd / sqrt(n).
+
+    With one value there is no spread to measure: sd and the interval are nan.
+    """
+    _check_range("mean_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    values = [float(v) for v in values]
+    if not values:
+        raise NavmemError("mean_interval: no values")
+    mean = statistics.fmean(values)
+    if len(values) < 2:
+        return mean, math.nan, math.nan, math.nan
+    sd = statistics.stdev(values)
+    half = student_t_quantile((1 + confidence) / 2, len(values) - 1) * sd / math.sqrt(len(values))
+    return mean, sd, mean - half, mean + half
+
+
+def sweep_table(result: SweepResult, metric: str | None = None) -> list:
+    """The aggregate over seeds: a dict per behaviour and setting, in the sweep's order, with the
+    setting, n, mean, sd, the 95% interval (low, high, Student's t) and the values of the seeds."""
+    metric = metric or result.spec.metric
+    _check_choice("sweep_table", "metric", metric, tuple(SWEEP_METRICS))
+    groups = {}
+    for row in result.rows:
+        setting = tuple((a, row[a]) for a in result.spec.axes)
+        groups.setdefault((row["behaviour"], setting), []).append(_metric_value(row, metric))
+    table = []
+    for (behaviour, setting), values in groups.items():
+        mean, sd, low, high = mean_interval(values)
+        table.append({"behaviour": behaviour, "setting": dict(setting), "n": len(values), "mean": mean, "sd": sd,
+                      "low": low, "high": high, "values": values})
+    return table
+
+
+def format_sweep_table(result: SweepResult, metric: str | None = None) -> str:
+    """The aggregate as plain-text lines, as `navmem sweep` prints it."""
+    metric = metric or result.spec.metric
+    table, axes = sweep_table(result, metric), result.spec.axes
+    width = max([9] + [len(r["behaviour"]) for r in table])
+    cols = [max([len(a)] + [len(str(r["setting"][a])) for r in table]) for a in axes]
+    num = lambda v: "-" if math.isnan(v) else f"{v:.3g}"
+    lines = [f"{result.spec.experiment}: {SWEEP_METRICS[metric]}; mean over seeds, 95% interval (Student's t)",
+             f"{'behaviour':{width}s} " + " ".join(f"{a:>{w}s}" for a, w in zip(axes, cols))
+             + f" {'n':>4s} {'mean':>8s} {'sd':>8s}  95% interval"]
+    for r in table:
+        interval = "-" if math.isnan(r["low"]) else f"[{num(r['low'])}, {num(r['high'])}]"
+        lines.append(f"{r['behaviour']:{width}s} " + " ".join(f"{str(r['setting'][a]):>{w}s}" for a, w in
+                                                              zip(axes, cols))
+                     + f" {r['n']:4d} {num(r['mean']):>8s} {num(r['sd']):>8s}  {interval}")
+    return "\n".join(lines)
+
+
+def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
+    """The aggregate as a figure: a panel per behaviour, each setting's seeds as dots and their mean
+    with its 95% interval as a bar. Writes it to ``path`` (and returns the path), or returns the Figure."""
+    import matplotlib.pyplot as plt
+    metric = metric or result.spec.metric
+    table = sweep_table(result, metric)
+    names = list(dict.fromkeys(r["behaviour"] for r in table))
+    ncols = min(3, len(names))
+    nrows = -(-len(names) // ncols)
+    settings = result.spec.settings()
+    fig, axes = plt.subplots(nrows, ncols, figsize=(1.0 + max(3.2, 0.9 * len(settings)) * ncols, 3.0 * nrows),
+                             layout="constrained", squeeze=False)
+    labels = ["\n".join(f"{a}={v}" for a, v in s) for s in settings]
+    for ax, name in zip(axes.flat, names):
+        rows = [r for r in table if r["behaviour"] == name]
+        for x, r in enumerate(rows):
+            spread = np.linspace(-0.12, 0.12, len(r["values"])) if len(r["values"]) > 1 else [0.0]
+            ax.plot(x + np.asarray(spread), r["values"], "o", ms=3, color="0.6", zorder=1)
+            if not math.isnan(r["low"]):
+                ax.errorbar(x, r["mean"], yerr=[[r["mean"] - r["low"]], [r["high"] - r["mean"]]], fmt="none",
+                            ecolor="tab:blue", elinewidth=2, capsize=5, zorder=2)
+            ax.plot(x, r["mean"], "D", color="tab:blue", ms=6, zorder=3)
+        ax.set_xticks(range(len(rows)), labels, fontsize=8)
+        ax.set_xlim(-0.6, len(rows) - 0.4)
+        ax.set_title(name.replace("_", " "), fontsize=9)
+        ax.grid(axis="y", color="0.9")
+        if metric == "success":                   # the whole range of a fraction, and any interval beyond it
+            low, high = ax.get_ylim()
+            ax.set_ylim(min(low, -0.05), max(high, 1.05))
+    for ax in list(axes.flat)[len(names):]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(metric.replace("_", " "))
+    n = result.spec.seeds
+    fig.suptitle(f"{result.spec.experiment}: {SWEEP_METRICS[metric]}\nmean and 95% interval over {n} seeds "
+                 f"(dots: seeds); {result.spec.iterations} decisions of learning, {result.spec.tests} tests",
+                 fontsize=9)
+    return _finish_figure(fig, path)
+
+
+def bench_sweep(workers: Sequence[int] = (1, 2), seeds: int = 6, iterations: int = 1000,
+                behaviours: Sequence[str] = ("cross_corridor",), progress=None) -> dict:
+    """Runs per minute of one small sweep (the dyna ablation) with each number of local worker
+    processes, and the speed-up of the most workers over the fewest.
+
+    Every pool is started and has imported navmem before the clock starts: the
+    figures are of the runs, not of starting processes.
+    """
+    spec = SweepSpec("dyna", behaviours=tuple(behaviours), seeds=seeds, iterations=iterations, tests=10)
+    say = progress or (lambda message: None)
+    rates = {}
+    for n in workers:
+        with local_executor(n) as pool:
+            while len(set(pool.map(_warm_worker, [0.2] * n))) < n:    # until every worker has answered
+                pass
+            t = time.perf_counter()
+            result = sweep(spec, executor=pool)
+            rates[n] = len(result.rows) / ((time.perf_counter() - t) / 60)
+        say(f"{n} worker{'s' if n > 1 else ''}: {rates[n]:.1f} runs/minute")
+    return {"runs": len(spec.runs()), "spec": spec, "rates": rates,
+            "speedup": rates[max(workers)] / rates[min(workers)]}
+
+
 # =============================================================================
 # 9. Pictures
 # =============================================================================
@@ -4211,6 +4856,33 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
     q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("sweep", help="an experiment over many seeds in parallel, rows to a CSV or JSON Lines file",
+                       description="Run an experiment over many seeds in parallel: the memory or dyna ablation "
+                       "(one row per behaviour, variant and seed) or a grid of settings. Runs go to local "
+                       "processes, or with --scheduler to a Dask cluster. Each row is written the moment its run "
+                       "ends; run the same command again to resume an interrupted sweep. Prints the mean and 95%% "
+                       "interval over seeds of every setting.",
+                       epilog="example: navmem sweep grid --set alpha=0.3,0.45,0.6 --set arcs=1,8 --seeds 5 "
+                       "-o grid.csv --plot grid.png")
+    q.add_argument("experiment", choices=list(SWEEP_EXPERIMENTS),
+                   help="; ".join(f"{k}: {v}" for k, v in SWEEP_EXPERIMENTS.items()))
+    q.add_argument("--set", action="append", default=[], dest="grid", metavar="FIELD=V1,V2",
+                   help="vary a LearningSettings or BehaviourSettings field (repeat for a grid), e.g. alpha=0.3,0.6")
+    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours (default: the experiment's)")
+    q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 of every setting (default: 5)")
+    q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning a run (default: 10000)")
+    q.add_argument("--tests", type=int, default=40, help="test activations a run (default: 40)")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("-o", "--output", metavar="FILE", help="rows to this .csv or .jsonl file, as they arrive; "
+                   "an existing file of the same sweep is resumed")
+    where = q.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: one a core; 0: in this process)")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="run on this Dask cluster instead (optional extra: pip install 'navmem[dask]')")
+    q.add_argument("--metric", choices=list(SWEEP_METRICS), help="what the table and plot show (default: success; "
+                   "learned_after for dyna)")
+    q.add_argument("--plot", metavar="PNG", help="also draw the mean and 95%% interval of every setting here")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
     q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
                        description="Draw the top view (robot, field of view, region labels) beside the "
                        "two camera images, their 10x10 reductions and the depth per column.",
@@ -4231,9 +4903,12 @@ def _build_parser() -> argparse.ArgumentParser:
     q = sub.add_parser("bench", help="measure physics and stereo steps per second",
                        description="Steps per second of a physics step alone and of a full stereo step "
                        "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs.",
-                       epilog="example: navmem bench --repeats 5")
+                       epilog="example: navmem bench --repeats 5   (or: navmem bench --sweep)")
     q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
     q.add_argument("--repeats", type=int, default=5, help="runs to take the median of (default: 5)")
+    q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
+                   "local worker processes, and the speed-up")
+    q.add_argument("--quiet", action="store_true", help="print no progress (--sweep)")
     q = sub.add_parser("pim", help="train, evaluate and time the Processing Image Module",
                        description="The Processing Image Module: an LVQ2 Region Classifier and a Kohonen VQ "
                        "View Classifier over a stereo distance profile.",
@@ -4326,6 +5001,37 @@ def _cmd_ablate(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    grid = [parse_sweep_setting(text) for text in args.grid]
+    spec = SweepSpec(args.experiment, grid, behaviours=tuple(args.behaviours or ()), seeds=args.seeds,
+                     iterations=args.iterations, tests=args.tests, map=args.map)
+    if args.output:
+        _check_output(args.output)
+    plot = Path(args.plot) if args.plot else None
+    if plot is not None:                         # say so now, not after the sweep
+        if plot.suffix.lower() != ".png":
+            raise NavmemError(f"--plot {args.plot}: the plot must be a .png file")
+        if not plot.parent.is_dir():
+            raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
+    say = _progress_printer(args.quiet)
+    try:
+        result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
+    except KeyboardInterrupt:
+        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
+                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
+        print(f"navmem: interrupted; {kept}", file=sys.stderr)
+        return 130
+    print(format_sweep_table(result, args.metric))
+    told = [f"{result.resumed} found in {args.output}"] if result.resumed else []
+    told += [f"{result.ran} run on {result.where}"] if result.ran else []
+    told += ["a truncated last line dropped and run again"] if result.dropped else []
+    print(f"{len(result.rows)} runs ({'; '.join(told)}) in {result.seconds:.1f} s"
+          + (f"; rows in {Path(args.output).resolve()}" if args.output else ""))
+    if plot is not None:
+        print(f"wrote {plot_sweep(result, plot, args.metric).resolve()}")
+    return 0
+
+
 def _cmd_render(args) -> int:
     x, y, theta = args.pose
     world = World(args.map, pose=(x, y, math.radians(theta)))
@@ -4351,6 +5057,15 @@ def _cmd_demo(args) -> int:
 
 def _cmd_bench(args) -> int:
     _check_range("bench", "repeats", args.repeats, 1, 100, integer=True)
+    if args.sweep:
+        r = bench_sweep(progress=_progress_printer(args.quiet))
+        spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
+        print(f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
+              f"{spec.iterations} decisions and {spec.tests} tests a run):")
+        for n, rate in r["rates"].items():
+            print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
+        print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
+        return 0
     rates = bench(args.map, repeats=args.repeats)
     print(f"physics: {rates['physics']:,.0f} steps/s")
     print(f"stereo: {rates['stereo']:,.0f} steps/s")
@@ -4402,12 +5117,12 @@ def _cmd_pim(args) -> int:
     return 0
 
 
-_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate, "render": _cmd_render, "demo": _cmd_demo,
-             "bench": _cmd_bench, "pim": _cmd_pim}
+_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
+             "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim}
 
 
 # =============================================================================
-# 11. Optional integrations: a Gymnasium environment
+# 11. Optional integrations: a Gymnasium environment, a Dask cluster for sweeps
 # =============================================================================
 # Gymnasium is an optional extra (pip install "navmem[gym]"): navmem imports
 # it only when navmem.NavMemEnv or register_envs() is asked for. The class is
@@ -4595,6 +5310,42 @@ def _make_env_class(gym):
 
     NavMemEnv.__module__, NavMemEnv.__qualname__ = __name__, "NavMemEnv"   # so that it pickles
     return NavMemEnv
+
+
+# -- Dask: the same sweeps on a cluster ----------------------------------------
+# dask.distributed is an optional extra too (pip install "navmem[dask]"),
+# imported only when a sweep is given a scheduler. A Client's get_executor() is
+# a concurrent.futures executor, so a sweep on a cluster submits the very tasks
+# a local pool gets. The workers need the same navmem installed (and any map
+# file the sweep names, at the same path).
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise NavmemError("sweeps on a Dask cluster need the optional extra: "
+                          "pip install 'navmem[dask]' (or pip install 'dask[distributed]')") from None
+    return distributed
+
+
+@contextlib.contextmanager
+def dask_executor(address: str, timeout: float = 10.0):
+    """(executor, workers): a concurrent.futures executor on the Dask cluster whose scheduler is
+    at ``address`` ('tcp://HOST:PORT'), and its number of workers; the client closes after the block.
+
+    >>> with dask_executor("tcp://127.0.0.1:8786") as (executor, n):
+    ...     result = sweep(SweepSpec("memory", seeds=20), "memory.csv", executor=executor)
+    """
+    distributed = _distributed()
+    try:
+        client = distributed.Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        raise NavmemError(f"cannot reach the Dask scheduler at {address}: {err}") from None
+    try:
+        # pure=False: every run is its own task, never merged with another that looks the same
+        yield client.get_executor(pure=False), len(client.nthreads())
+    finally:
+        client.close()
 
 
 def __getattr__(name):
