@@ -4020,8 +4020,9 @@ class SweepSpec:
                 raise NavmemError(f"SweepSpec.grid: {item!r} is not a (field, values) pair")
             name, values = item
             if name not in fields:
-                raise NavmemError(f"--set {name}: no such setting; the settings a sweep can vary are "
-                                  + ", ".join(fields))
+                known = "; ".join(f"{', '.join(n for n, (c, _) in fields.items() if c is cls)} ({cls.__name__})"
+                                  for cls in (LearningSettings, BehaviourSettings))
+                raise NavmemError(f"--set {name}: no such setting; the settings a sweep can vary are {known}")
             if self.experiment in _SWEEP_AXIS and name == _SWEEP_AXIS[self.experiment][0]:
                 raise NavmemError(f"--set {name}: the {self.experiment} ablation varies it itself "
                                   f"({', '.join(map(str, grid[0][1]))}); use the grid experiment to choose its values")
@@ -4089,8 +4090,9 @@ class SweepSpec:
                 f"{len(self.runs())} runs of {self.iterations} decisions and {self.tests} tests on {self.map!r})")
 
 
-def sweep_run(spec: SweepSpec, setting: tuple, behaviour: str, seed: int) -> dict:
-    """One run of a sweep: ``behaviour`` learns with ``setting`` and ``seed``, is tested; its row.
+def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
+    """One run of a sweep: ``behaviour`` (a Behaviour or its name) learns with ``setting`` and
+    ``seed`` and is tested; returns its row.
 
     A pure function of its arguments, at the top level so that executors can
     send it to other processes: the same arguments give the same row, bit for
@@ -4101,11 +4103,11 @@ def sweep_run(spec: SweepSpec, setting: tuple, behaviour: str, seed: int) -> dic
     values, fields = dict(setting), _sweep_fields()
     learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
     settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
-    b = BehaviourRegistry.discover()[behaviour]
+    b = behaviour if isinstance(behaviour, Behaviour) else BehaviourRegistry.discover()[behaviour]
     learner = train_behaviour(spec.map, b, spec.iterations, seed=seed, learning=learning, settings=settings)
     test = learner.test(spec.tests, seed=seed + 1000)
     return {"experiment": spec.experiment, "map": learner.world.map.name, "iterations": spec.iterations,
-            "tests": spec.tests, "behaviour": behaviour, **values, "seed": seed,
+            "tests": spec.tests, "behaviour": b.name, **values, "seed": seed,
             "activations": len(learner.history), "learned_after": learned_after(learner.history),
             "success": sum(a.outcome in SUCCESS_OUTCOMES for a in test) / len(test),
             "test_reward": float(np.mean([a.reward for a in test])),
@@ -4179,6 +4181,17 @@ def _read_row(line: str, columns: tuple, types: dict, fmt: str, where: str) -> d
     return row
 
 
+def _columns_of(line: str, fmt: str):
+    """The columns the first line of a file states: a CSV header, the keys of a JSON object (or None)."""
+    if fmt == ".csv":
+        return tuple(next(csv.reader([line]), []))
+    try:
+        row = json.loads(line)
+    except ValueError:
+        return None
+    return tuple(row) if isinstance(row, dict) else None
+
+
 def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
     """The rows already in a sweep's file and where its last complete line ends [bytes].
 
@@ -4200,13 +4213,11 @@ def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
         lines = data[:end].decode("utf-8").split("\n")[:-1]
     except UnicodeDecodeError:
         raise NavmemError(f"{path} is not a navmem sweep file (not UTF-8 text)") from None
-    first = 1
-    if fmt == ".csv" and lines:
-        header = next(csv.reader([lines[0]]), [])
-        if tuple(header) != columns:
-            raise NavmemError(f"{path} holds a sweep with the columns {','.join(header)}; this one writes "
-                              f"{','.join(columns)}: write to another file")
-        first = 2
+    stated = _columns_of(lines[0], fmt) if lines else columns      # the header, or the first row's keys
+    if stated is not None and (stated != columns if fmt == ".csv" else set(stated) != set(columns)):
+        raise NavmemError(f"{path} holds a sweep with the columns {','.join(stated)}; this one writes "
+                          f"{','.join(columns)}: write to another file")
+    first = 2 if fmt == ".csv" else 1
     rows, want = {}, {c: getattr(spec, c) for c in _ROW_SPEC}
     want["map"] = load_map(spec.map).name
     for n, line in enumerate(lines[first - 1:], start=first):
@@ -4287,7 +4298,12 @@ def _sweep_executor(workers, scheduler, executor):
 
 def _rows_as_completed(executor, spec: SweepSpec, runs: list):
     """The row of every run as it finishes: one after the other in this process (executor None),
-    or all submitted to the executor at once; runs not yet started are cancelled if we stop."""
+    or all submitted to the executor at once; runs not yet started are cancelled if we stop.
+
+    Each task carries its Behaviour (a few constants), so that the workers need not find the plugins.
+    """
+    registry = BehaviourRegistry.discover()
+    runs = [(setting, registry[name], seed) for setting, name, seed in runs]
     if executor is None:
         for run in runs:
             yield sweep_run(spec, *run)
@@ -4324,6 +4340,11 @@ class SweepResult(NamedTuple):
     where: str
     """Where the runs ran (this process, local processes, a Dask cluster)."""
     seconds: float
+
+    def __repr__(self):
+        dropped = ", a truncated line dropped" if self.dropped else ""
+        return (f"SweepResult({len(self.rows)} rows of {self.spec!r}: {self.resumed} resumed, {self.ran} run on "
+                f"{self.where}{dropped}, {self.seconds:.1f} s)")
 
 
 def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler: str | None = None,
@@ -4487,13 +4508,13 @@ def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
     nrows = -(-len(names) // ncols)
     settings = result.spec.settings()
     fig, axes = plt.subplots(nrows, ncols, figsize=(1.0 + max(3.2, 0.9 * len(settings)) * ncols, 3.0 * nrows),
-                             layout="constrained", squeeze=False)
+                             layout="constrained", squeeze=False, sharey=metric == "success")
     labels = ["\n".join(f"{a}={v}" for a, v in s) for s in settings]
     for ax, name in zip(axes.flat, names):
         rows = [r for r in table if r["behaviour"] == name]
         for x, r in enumerate(rows):
-            spread = np.linspace(-0.12, 0.12, len(r["values"])) if len(r["values"]) > 1 else [0.0]
-            ax.plot(x + np.asarray(spread), r["values"], "o", ms=3, color="0.6", zorder=1)
+            spread = np.linspace(0.12, 0.3, len(r["values"])) if len(r["values"]) > 1 else [0.2]
+            ax.plot(x + np.asarray(spread), r["values"], "o", ms=3, color="0.55", zorder=1)   # beside the bar
             if not math.isnan(r["low"]):
                 ax.errorbar(x, r["mean"], yerr=[[r["mean"] - r["low"]], [r["high"] - r["mean"]]], fmt="none",
                             ecolor="tab:blue", elinewidth=2, capsize=5, zorder=2)
@@ -4502,11 +4523,12 @@ def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
         ax.set_xlim(-0.6, len(rows) - 0.4)
         ax.set_title(name.replace("_", " "), fontsize=9)
         ax.grid(axis="y", color="0.9")
-        if metric == "success":                   # the whole range of a fraction, and any interval beyond it
-            low, high = ax.get_ylim()
-            ax.set_ylim(min(low, -0.05), max(high, 1.05))
     for ax in list(axes.flat)[len(names):]:
         ax.set_visible(False)
+    if metric == "success":                       # one scale: the whole range of a fraction, and any interval beyond
+        ends = [v for r in table for v in (r["low"], r["high"], *r["values"]) if not math.isnan(v)]
+        low, high = min([0.0] + ends), max([1.0] + ends)
+        axes[0, 0].set_ylim(low - 0.05 * (high - low), high + 0.05 * (high - low))
     for ax in axes[:, 0]:
         ax.set_ylabel(metric.replace("_", " "))
     n = result.spec.seeds
@@ -4516,7 +4538,7 @@ def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
     return _finish_figure(fig, path)
 
 
-def bench_sweep(workers: Sequence[int] = (1, 2), seeds: int = 6, iterations: int = 1000,
+def bench_sweep(workers: Sequence[int] = (1, 2), seeds: int = 10, iterations: int = 1000,
                 behaviours: Sequence[str] = ("cross_corridor",), progress=None) -> dict:
     """Runs per minute of one small sweep (the dyna ablation) with each number of local worker
     processes, and the speed-up of the most workers over the fewest.

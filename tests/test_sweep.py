@@ -48,7 +48,8 @@ def test_a_grid_is_every_combination_of_its_values():
 
 
 @pytest.mark.parametrize("grid, message", [
-    ({"beta": (1, 2)}, "--set beta: no such setting; the settings a sweep can vary are alpha, gamma"),
+    ({"beta": (1, 2)}, "--set beta: no such setting; the settings a sweep can vary are alpha, gamma,"),
+    ({"beta": (1, 2)}, "planning_steps (LearningSettings); arcs, release_steps,"),
     ({"alpha": (0.3, 1.5)}, "LearningSettings.alpha = 1.5 is out of range: it must be a number in (0, 1]"),
     ({"arcs": ("abc",)}, "arcs = 'abc': it must be an integer"),
     ({"arcs": ("2.5",)}, "arcs = '2.5': it must be an integer"),
@@ -212,6 +213,11 @@ def test_a_file_of_another_sweep_is_refused_and_left_alone(tmp_path):
             navmem.sweep(spec, out, workers=0)
         assert message in str(err.value)
         assert out.read_bytes() == before
+    jsonl = tmp_path / "rows.jsonl"
+    navmem.sweep(MEMORY, jsonl, workers=0)
+    with pytest.raises(navmem.NavmemError, match="holds a sweep with the columns experiment,map,iterations,tests,"
+                                                 "behaviour,arcs,seed,"):
+        navmem.sweep(DYNA, jsonl, workers=0)
     foreign = tmp_path / "notes.csv"
     foreign.write_text("my own notes, no newline")
     with pytest.raises(navmem.NavmemError, match="is not a navmem sweep file"):
