@@ -4236,6 +4236,25 @@ def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
     return rows, end, end < len(data)
 
 
+def _open_sweep_file(path: Path, spec: SweepSpec, keys: list, say) -> tuple:
+    """(file open to append, rows it holds of the runs ``keys``, whether a truncated line was dropped)."""
+    done, dropped = {}, False
+    if path.exists() and path.stat().st_size:
+        found, end, dropped = _read_sweep_file(path, spec, say)
+        wanted = set(keys)
+        done = {k: row for k, row in found.items() if k in wanted}
+        if len(found) > len(done):
+            say(f"{path} also holds {len(found) - len(done)} runs this sweep does not ask for (kept)")
+        if done:
+            say(f"resuming from {len(done)} runs found in {path}")
+        os.truncate(path, end)                   # without the truncated line, if any
+    f = open(path, "a", newline="", encoding="utf-8")
+    if f.tell() == 0 and path.suffix.lower() == ".csv":
+        f.write(_row_line(dict(zip(spec.columns, spec.columns)), spec.columns, ".csv"))
+        f.flush()
+    return f, done, dropped
+
+
 def _check_output(output) -> Path:
     path = Path(output)
     if path.suffix.lower() not in SWEEP_FORMATS:
@@ -4360,28 +4379,14 @@ def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler
     """
     t0 = time.perf_counter()
     say = progress or (lambda message: None)
-    if sum(x is not None for x in (scheduler, executor)) > 1 or (workers is not None and (scheduler or executor)):
+    if sum(x is not None for x in (workers, scheduler, executor)) > 1:
         raise NavmemError("sweep: give one of workers, scheduler and executor")
     if workers is not None:
         _check_range("sweep", "workers", workers, 0, 1024, integer=True)
-    runs, axes, done, dropped = spec.runs(), spec.axes, {}, False
+    runs, axes = spec.runs(), spec.axes
     keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, axes) for s, b, seed in runs]
-    path = f = None
-    if output is not None:
-        path = _check_output(output)
-        if path.exists() and path.stat().st_size:
-            found, end, dropped = _read_sweep_file(path, spec, say)
-            wanted = set(keys)
-            done = {k: row for k, row in found.items() if k in wanted}
-            if len(found) > len(done):
-                say(f"{path} also holds {len(found) - len(done)} runs this sweep does not ask for (kept)")
-            if done:
-                say(f"resuming from {len(done)} runs found in {path}")
-            os.truncate(path, end)
-        f = open(path, "a", newline="", encoding="utf-8")
-        if f.tell() == 0 and path.suffix.lower() == ".csv":
-            f.write(_row_line(dict(zip(spec.columns, spec.columns)), spec.columns, ".csv"))
-            f.flush()
+    path = None if output is None else _check_output(output)
+    f, done, dropped = (None, {}, False) if path is None else _open_sweep_file(path, spec, keys, say)
     todo = [run for run, k in zip(runs, keys) if k not in done]
     where = "nowhere (all done)"
     try:
@@ -4538,27 +4543,33 @@ def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
     return _finish_figure(fig, path)
 
 
-def bench_sweep(workers: Sequence[int] = (1, 2), seeds: int = 10, iterations: int = 1000,
+def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 10, iterations: int = 1000,
                 behaviours: Sequence[str] = ("cross_corridor",), progress=None) -> dict:
     """Runs per minute of one small sweep (the dyna ablation) with each number of local worker
-    processes, and the speed-up of the most workers over the fewest.
+    processes (the median of ``repeats``), and the speed-up of the most workers over the fewest.
 
     Every pool is started and has imported navmem before the clock starts: the
-    figures are of the runs, not of starting processes.
+    figures are of the runs, not of starting processes. The pools take turns,
+    repeat after repeat, so that a machine whose load changes weighs on each alike.
     """
+    _check_range("bench_sweep", "repeats", repeats, 1, 100, integer=True)
     spec = SweepSpec("dyna", behaviours=tuple(behaviours), seeds=seeds, iterations=iterations, tests=10)
     say = progress or (lambda message: None)
-    rates = {}
-    for n in workers:
-        with local_executor(n) as pool:
+    rates = {n: [] for n in workers}
+    with contextlib.ExitStack() as stack:
+        pools = {n: stack.enter_context(local_executor(n)) for n in workers}
+        for n, pool in pools.items():
             while len(set(pool.map(_warm_worker, [0.2] * n))) < n:    # until every worker has answered
                 pass
-            t = time.perf_counter()
-            result = sweep(spec, executor=pool)
-            rates[n] = len(result.rows) / ((time.perf_counter() - t) / 60)
-        say(f"{n} worker{'s' if n > 1 else ''}: {rates[n]:.1f} runs/minute")
-    return {"runs": len(spec.runs()), "spec": spec, "rates": rates,
-            "speedup": rates[max(workers)] / rates[min(workers)]}
+        for k in range(repeats):
+            for n, pool in pools.items():
+                t = time.perf_counter()
+                result = sweep(spec, executor=pool)
+                rates[n].append(len(result.rows) / ((time.perf_counter() - t) / 60))
+                say(f"repeat {k + 1}/{repeats}, {n} worker{'s' if n > 1 else ''}: {rates[n][-1]:.1f} runs/minute")
+    median = {n: statistics.median(r) for n, r in rates.items()}
+    return {"runs": len(spec.runs()), "spec": spec, "rates": median, "all_rates": rates,
+            "speedup": median[max(workers)] / median[min(workers)]}
 
 
 # =============================================================================
@@ -4927,7 +4938,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs.",
                        epilog="example: navmem bench --repeats 5   (or: navmem bench --sweep)")
     q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-    q.add_argument("--repeats", type=int, default=5, help="runs to take the median of (default: 5)")
+    q.add_argument("--repeats", type=int, help="runs to take the median of (default: 5; with --sweep, 1)")
     q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
                    "local worker processes, and the speed-up")
     q.add_argument("--quiet", action="store_true", help="print no progress (--sweep)")
@@ -5078,17 +5089,18 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    _check_range("bench", "repeats", args.repeats, 1, 100, integer=True)
+    repeats = args.repeats if args.repeats is not None else (1 if args.sweep else 5)
+    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
     if args.sweep:
-        r = bench_sweep(progress=_progress_printer(args.quiet))
+        r = bench_sweep(repeats=repeats, progress=_progress_printer(args.quiet))
         spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
         print(f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
-              f"{spec.iterations} decisions and {spec.tests} tests a run):")
+              f"{spec.iterations} decisions and {spec.tests} tests a run), median of {repeats}:")
         for n, rate in r["rates"].items():
             print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
         print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
         return 0
-    rates = bench(args.map, repeats=args.repeats)
+    rates = bench(args.map, repeats=repeats)
     print(f"physics: {rates['physics']:,.0f} steps/s")
     print(f"stereo: {rates['stereo']:,.0f} steps/s")
     return 0
