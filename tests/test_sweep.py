@@ -247,6 +247,9 @@ def test_t_quantiles_match_closed_forms_and_the_printed_table():
     assert navmem.student_t_quantile(0.975, 100_000) == pytest.approx(1.959964, abs=1e-4)    # the normal's
     assert navmem.student_t_quantile(0.995, 4) == pytest.approx(4.604095, abs=2e-6)
     assert navmem.student_t_cdf(0.0, 5) == 0.5
+    for x in (0.3, 1.0, 4.0, 50.0):                                  # df = 3 has a closed form too
+        exact = 0.5 + (x / (math.sqrt(3) * (1 + x * x / 3)) + math.atan(x / math.sqrt(3))) / math.pi
+        assert navmem.student_t_cdf(x, 3) == pytest.approx(exact, abs=1e-12)
 
 
 def test_mean_and_interval_by_hand():
