@@ -4893,7 +4893,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        description="Run an experiment over many seeds in parallel: the memory or dyna ablation "
                        "(one row per behaviour, variant and seed) or a grid of settings. Runs go to local "
                        "processes, or with --scheduler to a Dask cluster. Each row is written the moment its run "
-                       "ends; run the same command again to resume an interrupted sweep. Prints the mean and 95%% "
+                       "ends; run the same command again to resume an interrupted sweep. Prints the mean and 95% "
                        "interval over seeds of every setting.",
                        epilog="example: navmem sweep grid --set alpha=0.3,0.45,0.6 --set arcs=1,8 --seeds 5 "
                        "-o grid.csv --plot grid.png")
