@@ -1,4 +1,97 @@
-"""Test set-up: a non-interactive plotting backend, set here and never in the library."""
+"""Test set-up: a non-interactive plotting backend (set here, never in the library), and grading.
+
+Grading a student's file: ``python -m pytest ... --impl student_rules.py``. Every function or
+class the file defines under a name of navmem's public API (``q_update``, ``lvq2_update``, ...)
+replaces navmem's own for the whole run, inside navmem too: navmem's Dyna planning then calls the
+student's ``q_update``, and ``KohonenVQ.fit`` the student's ``vq_update``. Without ``--impl`` the
+tests run against navmem's own functions. tests/assignments.py lists which tests grade which
+function (the README's "For instructors" section prints them).
+"""
+import importlib.util
+import inspect
 import os
+import runpy
+from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--impl", metavar="FILE.py", default=None,
+        help="grade a student's module: the functions it defines with the names of navmem's "
+             "(q_update, lvq2_update, ...) replace navmem's own for this run. "
+             "Example: python -m pytest tests/test_learning.py -k smdp --impl student_rules.py")
+
+
+def _student_module(path: Path):
+    """Import a student's file under a name of its own (it is not on sys.path)."""
+    if not path.is_file():
+        raise pytest.UsageError(f"--impl {path}: no such file")
+    spec = importlib.util.spec_from_file_location(f"navmem_student_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as err:             # a student's file may raise anything, a SyntaxError too
+        raise pytest.UsageError(f"--impl {path}: cannot be imported: {type(err).__name__}: {err}") from None
+    return module
+
+
+def _replacements(path: Path, navmem) -> dict:
+    """name -> the student's object, for each public navmem name the file itself defines.
+
+    Names the file only imports (numpy, navmem's own functions) are left alone; a function whose
+    parameters are not named as navmem's is refused, since the tests pass some by name.
+    """
+    module = _student_module(path)
+    found = {name: obj for name, obj in vars(module).items()
+             if name in navmem.__all__ and getattr(obj, "__module__", None) == module.__name__}
+    if not found:
+        names = runpy.run_path(str(Path(__file__).with_name("assignments.py")))["ASSIGNMENTS"]
+        raise pytest.UsageError(
+            f"--impl {path}: defines none of navmem's functions; the assignments are "
+            + ", ".join(names) + " (any name in navmem.__all__ may be replaced)")
+    for name, obj in found.items():
+        if inspect.isfunction(obj):
+            want = list(inspect.signature(getattr(navmem, name)).parameters)
+            got = list(inspect.signature(obj).parameters)
+            if got != want:
+                raise pytest.UsageError(f"--impl {path}: {name}({', '.join(got)}) must take the parameters of "
+                                        f"navmem's: {name}({', '.join(want)})")
+    return found
+
+
+def pytest_configure(config):
+    given = config.getoption("impl")
+    if not given:
+        return
+    import navmem
+    path = (Path(config.invocation_params.dir) / given).resolve()
+    found = _replacements(path, navmem)
+    config._navmem_impl = (path, {name: getattr(navmem, name) for name in found})
+    for name, obj in found.items():
+        setattr(navmem, name, obj)
+
+
+def pytest_unconfigure(config):
+    impl = getattr(config, "_navmem_impl", None)
+    if impl:
+        import navmem
+        for name, obj in impl[1].items():
+            setattr(navmem, name, obj)
+
+
+def pytest_report_header(config):
+    impl = getattr(config, "_navmem_impl", None)
+    if impl:
+        return f"navmem --impl: {', '.join(sorted(impl[1]))} from {impl[0]}"
+    return None
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """Say at the end, even with -q, whose functions were graded."""
+    impl = getattr(config, "_navmem_impl", None)
+    if impl:
+        terminalreporter.write_line(f"graded with --impl: {', '.join(sorted(impl[1]))} from {impl[0]}")

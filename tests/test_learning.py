@@ -74,6 +74,18 @@ def test_dyna_plans_only_from_what_it_saw():
     assert q[0, 1] == pytest.approx(1 - 0.5 ** 4) and q.sum() == q[0, 1]
 
 
+def test_dyna_q_step_by_hand_updates_then_remembers_then_plans():
+    q, model, rng = np.zeros((3, 2)), DynaModel(), np.random.default_rng(0)
+    settings = LearningSettings(alpha=0.5, planning_steps=3)
+    touched = dyna_q_step(q, model, 0, 1, 1.0, 1, True, settings, rng)
+    assert touched == [(0, 1)] * 3                               # planning replays the step just seen
+    assert q[0, 1] == pytest.approx(1 - 0.5 ** 4) and q.sum() == q[0, 1]   # 1 real + 3 planned updates
+    assert len(model) == 1
+    q2 = np.zeros((3, 2))
+    assert dyna_q_step(q2, DynaModel(), 0, 1, 1.0, 1, True, LearningSettings(alpha=0.5, planning_steps=0), rng) == []
+    assert q2[0, 1] == 0.5                                       # no planning: one Q update
+
+
 def test_smdp_update_discounts_by_gamma_to_the_k():
     q = np.zeros((2, 3))
     q[1] = [10.0, 0.0, 4.0]

@@ -1,0 +1,228 @@
+"""Grading a student's rule: each assignment's test selection passes on a right file and fails on
+a wrong one, and a file that cannot be graded says why (``--impl``, see conftest.py)."""
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import navmem
+from assignments import ASSIGNMENTS, command, pytest_args
+
+ROOT = Path(navmem.__file__).resolve().parent
+
+# A student who got every rule right, written afresh (not copied from navmem.py).
+RIGHT = '''
+import math
+import numpy as np
+
+
+def in_window(d_i, d_j, w):
+    near, far = sorted((d_i, d_j))
+    return far == 0 or near / far > (1 - w) / (1 + w)
+
+
+def lvq2_update(m, labels, x, y, alpha, window=0.3):
+    m = np.array(m, dtype=float)
+    d = np.linalg.norm(m - x, axis=1)
+    first, second = np.argsort(d, kind="stable")[:2]
+    if labels[first] != y and labels[second] == y and in_window(d[first], d[second], window):
+        m[first] = m[first] - alpha * (x - m[first])
+        m[second] = m[second] + alpha * (x - m[second])
+    return m
+
+
+def vq_update(m, counts, x):
+    m, counts = np.array(m, dtype=float), np.array(counts, dtype=np.int64)
+    c = int(np.argmin(np.linalg.norm(m - x, axis=1)))
+    counts[c] += 1
+    m[c] = m[c] + (x - m[c]) / counts[c]
+    return m, counts
+
+
+def q_update(q, s, a, reward, s_next, alpha, gamma, terminal=False):
+    target = reward if terminal else reward + gamma * np.max(q[s_next])
+    return float(q[s][a] + alpha * (target - q[s][a]))
+
+
+def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng):
+    q[s][a] = q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
+    if settings.planning_steps == 0:
+        return []
+    model.learn(s, a, reward, s_next, terminal)
+    return model.plan(q, settings.planning_steps, settings.alpha, settings.gamma, rng)
+
+
+def smdp_update(q, s, o, rewards, s_next, alpha, gamma, terminal=False):
+    import navmem
+    if not rewards:
+        raise navmem.NavmemError("smdp_update needs the rewards of at least one step")
+    k = len(rewards)
+    target = sum(r * gamma ** i for i, r in enumerate(rewards))
+    if not terminal:
+        target += gamma ** k * np.max(q[s_next])
+    return float(q[s][o] + alpha * (target - q[s][o]))
+
+
+def turned_angle_class(angle, arcs):
+    k = int((angle % (2 * math.pi)) * arcs / (2 * math.pi))
+    return min(k, arcs - 1)
+'''
+
+# Classic mistakes, one function each: every selection must catch them.
+WRONG = {
+    "lvq2_update": {
+        "no window": '''
+            import numpy as np
+            def lvq2_update(m, labels, x, y, alpha, window=0.3):
+                m = np.array(m, dtype=float)
+                d = np.linalg.norm(m - x, axis=1)
+                i, j = np.argsort(d, kind="stable")[:2]
+                if labels[i] != y and labels[j] == y:
+                    m[i] -= alpha * (x - m[i])
+                    m[j] += alpha * (x - m[j])
+                return m''',
+        "signs swapped": '''
+            import numpy as np
+            import navmem
+            def lvq2_update(m, labels, x, y, alpha, window=0.3):
+                m = np.array(m, dtype=float)
+                d = np.linalg.norm(m - x, axis=1)
+                i, j = np.argsort(d, kind="stable")[:2]
+                if labels[i] != y and labels[j] == y and navmem.in_window(d[i], d[j], window):
+                    m[i] += alpha * (x - m[i])
+                    m[j] -= alpha * (x - m[j])
+                return m''',
+        "squared distances in the window": '''
+            def in_window(d_i, d_j, w):
+                near, far = sorted((d_i ** 2, d_j ** 2))
+                return far == 0 or near / far > (1 - w) / (1 + w)''',
+    },
+    "vq_update": {
+        "a fixed rate": '''
+            import numpy as np
+            def vq_update(m, counts, x):
+                m, counts = np.array(m, dtype=float), np.array(counts, dtype=np.int64)
+                c = int(np.argmin(np.linalg.norm(m - x, axis=1)))
+                counts[c] += 1
+                m[c] += 0.5 * (x - m[c])
+                return m, counts''',
+    },
+    "q_update": {
+        "bootstraps past the end": '''
+            import numpy as np
+            def q_update(q, s, a, reward, s_next, alpha, gamma, terminal=False):
+                return float(q[s][a] + alpha * (reward + gamma * np.max(q[s_next]) - q[s][a]))''',
+        "stores instead of returning": '''
+            import numpy as np
+            def q_update(q, s, a, reward, s_next, alpha, gamma, terminal=False):
+                target = reward if terminal else reward + gamma * np.max(q[s_next])
+                q[s][a] += alpha * (target - q[s][a])
+                return float(q[s][a])''',
+    },
+    "dyna_q_step": {
+        "never plans": '''
+            import navmem
+            def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng):
+                q[s][a] = navmem.q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
+                model.learn(s, a, reward, s_next, terminal)
+                return []''',
+        "plans before it remembers": '''
+            import navmem
+            def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng):
+                q[s][a] = navmem.q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
+                touched = model.plan(q, settings.planning_steps, settings.alpha, settings.gamma, rng)
+                model.learn(s, a, reward, s_next, terminal)
+                return touched''',
+    },
+    "smdp_update": {
+        "gamma instead of gamma^k": '''
+            import numpy as np
+            def smdp_update(q, s, o, rewards, s_next, alpha, gamma, terminal=False):
+                ret = sum(gamma ** i * r for i, r in enumerate(rewards))
+                target = ret if terminal else ret + gamma * np.max(q[s_next])
+                return float(q[s][o] + alpha * (target - q[s][o]))''',
+        "rewards not discounted": '''
+            import numpy as np
+            def smdp_update(q, s, o, rewards, s_next, alpha, gamma, terminal=False):
+                k = len(rewards)
+                target = sum(rewards) if terminal else sum(rewards) + gamma ** k * np.max(q[s_next])
+                return float(q[s][o] + alpha * (target - q[s][o]))''',
+    },
+    "turned_angle_class": {
+        "negative angles not wrapped": '''
+            import math
+            def turned_angle_class(angle, arcs):
+                return min(max(int(angle / (2 * math.pi) * arcs), 0), arcs - 1)''',
+        "rounds to the nearest arc": '''
+            import math
+            def turned_angle_class(angle, arcs):
+                return round((angle % (2 * math.pi)) / (2 * math.pi) * arcs) % arcs''',
+    },
+}
+
+
+# No cache written into the checkout; no hypothesis plugin (none of these tests use it, and it
+# takes a second to import in every one of these runs).
+QUIET = ["-p", "no:cacheprovider", "-p", "no:hypothesispytest", "-o", "addopts=", "-q"]
+
+
+def grade(tmp_path, args, code):
+    """Run pytest on navmem's tests with a student's file; (return code, output)."""
+    student = tmp_path / "student_rules.py"
+    student.write_text(textwrap.dedent(code))
+    out = subprocess.run([sys.executable, "-m", "pytest", *args, "--impl", str(student), *QUIET],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    return out.returncode, out.stdout + out.stderr
+
+
+def test_every_assignment_is_a_public_function_of_navmem_with_its_tests():
+    for name, a in ASSIGNMENTS.items():
+        for n in (name, *a["also"]):
+            assert n in navmem.__all__, n
+        assert all((ROOT / f).is_file() for f in a["files"]), name
+    assert set(WRONG) == set(ASSIGNMENTS)
+
+
+def test_a_right_file_passes_every_selection(tmp_path):
+    files = sorted({f for a in ASSIGNMENTS.values() for f in a["files"]})
+    every = " or ".join(f"({a['k']})" for a in ASSIGNMENTS.values())
+    code, out = grade(tmp_path, [*files, "-k", every], RIGHT)
+    assert code == 0, out[-3000:]
+    assert "graded with --impl: dyna_q_step, in_window, lvq2_update, q_update, smdp_update, turned_angle_class, " \
+           "vq_update from" in out
+    assert " passed" in out and "failed" not in out
+
+
+@pytest.mark.parametrize("name, mistake", [(n, m) for n, ms in WRONG.items() for m in ms],
+                         ids=[f"{n}: {m}" for n, ms in WRONG.items() for m in ms])
+def test_a_wrong_rule_fails_its_selection(tmp_path, name, mistake):
+    code, out = grade(tmp_path, pytest_args(name), WRONG[name][mistake])
+    assert code == 1, out[-3000:]                      # 1: tests ran and some failed (not a usage error)
+    assert " failed" in out
+
+
+def test_the_readme_prints_every_command():
+    readme = (ROOT / "README.md").read_text()
+    for name in ASSIGNMENTS:
+        assert command(name) in readme, command(name)
+
+
+@pytest.mark.parametrize("code, words", [
+    ("import numpy as np\nfrom navmem import q_update\n", "defines none of navmem's functions; the assignments are "
+                                                          "lvq2_update, vq_update, q_update"),
+    ("def q_update(q, s, a, r, s2, alpha, gamma, terminal=False):\n    return 0.0\n",
+     "q_update(q, s, a, r, s2, alpha, gamma, terminal) must take the parameters of navmem's: "
+     "q_update(q, s, a, reward, s_next, alpha, gamma, terminal)"),
+    ("def q_update(:\n", "cannot be imported: SyntaxError"),
+])
+def test_a_file_that_cannot_be_graded_says_why(tmp_path, code, words):
+    status, out = grade(tmp_path, ["tests/test_learning.py", "-k", "q_update"], code)
+    assert status == 4 and words in out, out[-2000:]      # 4: a usage error
+
+
+def test_without_impl_the_tests_use_navmems_own_rules():
+    out = subprocess.run([sys.executable, "-m", "pytest", "tests/test_learning.py", "-k", "smdp", *QUIET],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and "2 passed" in out.stdout and "--impl" not in out.stdout
