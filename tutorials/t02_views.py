@@ -185,6 +185,8 @@ save(fig, "t02_profiles.png")
 #   colour planes are what tells regions apart (their palettes).
 # - The parallax between the two images gives depth, Z = f·B/d; the median
 #   per column band is robust to the odd mismatch.
-# - Near walls have large disparities and come out precise; far ones (a
-#   disparity of a pixel or two) only roughly. The View Classifier works
-#   on the log of the profile for that reason.
+# - Walls half a metre to a few metres away come out precise; far ones (a
+#   disparity of a pixel or two) only roughly, and walls nearer than
+#   f·B/30 = 0.29 m need more than the 30 px of disparity the matcher
+#   tries. The View Classifier works on the log of the profile, where a far
+#   wall's error counts little. Tutorial 5 measures this over many views.
