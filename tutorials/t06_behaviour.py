@@ -230,7 +230,7 @@ ax.set_xlabel("x [m]")
 ax.set_ylabel("y [m]")
 ax.legend(fontsize=8, loc="lower right")
 ax.set_title("five test activations in corridor 6 (7 to the west, 5 to the east);\n"
-             "a dot where each decision looked", fontsize=10)
+             "a dot every time the behaviour looked (every 4 physics steps)", fontsize=10)
 save(fig, "t06_policy.png")
 
 # %% [markdown]
