@@ -134,7 +134,7 @@ print(pim.view, pim.view.vq)
 # class of view of every heading from the cameras.
 
 # %%
-headings = np.radians(np.arange(-180, 180, 5 if FULL else 10))
+headings = np.radians(np.arange(-180, 180, 10))
 spots = {"middle of corridor 6": (2.7, 4.5), "corridor 6, 0.25 m from its north wall": (2.7, 4.75)}
 spins = {}
 world = navmem.World(paper)
