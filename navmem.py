@@ -71,6 +71,11 @@ __all__ = [
     "distance_profiles", "true_profiles", "ViewClassifier", "ProcessingImageModule", "train_pim", "load_pim",
     "evaluate_pim", "bench_pim", "confusion_matrix", "wall_distance", "view_class_map", "plot_codebooks",
     "plot_confusion", "plot_view_classes", "PIM_FORMAT", "PIM_VERSION",
+    # 8. Coordinator, and looking inside the learners
+    "PIMPerception", "Coordinator", "CoordinatorSettings", "Task", "Moment", "Update", "plot_q_tables", "plot_trace",
+    "dyna_steps", "state_label", "aliasing", "plot_aliasing", "percept_mixing", "AliasingRow",
+    # 10. Front ends: the trained robot the demo shows
+    "demo", "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION",
 ]
 
 
@@ -1069,6 +1074,11 @@ class RayHits(NamedTuple):
     """0 where the ray hit a face facing east/west (crossing x = const), 1 for north/south."""
     u: np.ndarray
     """Position of the hit along the wall face [m] (y on side 0, x on side 1)."""
+
+    def __repr__(self):
+        d = np.atleast_1d(self.distance)
+        span = f", distance {d.min():.2f} .. {d.max():.2f} m" if d.size else ""
+        return f"RayHits({d.size} rays{span})"
 
 
 def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
@@ -2234,6 +2244,10 @@ class ProcessingImageModule:
         return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} training views, "
                 f"{self.region!r}, {self.view!r})")
 
+    def _repr_png_(self):
+        """In a notebook: the Region Classifier's first-layer codebooks (plot_codebooks)."""
+        return _figure_png(plot_codebooks(self))
+
 
 def _map_text(map: Map) -> str:
     """A map's text, rebuilt from the compiled map: layout, labels and palettes blocks."""
@@ -2683,18 +2697,25 @@ class DynaModel:
         if len(seen) > self.keep:
             del seen[0]
 
-    def plan(self, q, n: int, alpha: float, gamma: float, rng: np.random.Generator) -> list:
-        """n planning updates of ``q`` (in place) from remembered transitions; returns the cells touched."""
+    def plan(self, q, n: int, alpha: float, gamma: float, rng: np.random.Generator, trace=None) -> list:
+        """n planning updates of ``q`` (in place) from remembered transitions; returns the cells touched.
+
+        ``trace``: a list (or a function) that gets an Update("planning", ...) for every one.
+        """
         if not self.outcomes or n == 0:
             return []
         keys = list(self.outcomes)
         touched = []
+        record = _recorder(trace)
         for k in rng.integers(len(keys), size=n):
             s, a = keys[k]
             seen = self.outcomes[(s, a)]
             reward, s_next, terminal = seen[rng.integers(len(seen))] if len(seen) > 1 else seen[0]
+            old = float(q[s][a])
             q[s][a] = q_update(q, s, a, reward, s_next, alpha, gamma, terminal)
             touched.append((s, a))
+            if record:
+                record(Update("planning", s, a, old, float(q[s][a])))
         return touched
 
     def __len__(self):
@@ -2705,17 +2726,40 @@ class DynaModel:
 
 
 def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal: bool,
-                settings: LearningSettings, rng: np.random.Generator) -> list:
+                settings: LearningSettings, rng: np.random.Generator, trace=None) -> list:
     """One real step of Dyna-Q: the Q update, the model update, then planning_steps planning updates.
 
     With planning_steps = 0 it is exactly plain Q-learning (and draws no random numbers).
-    Returns the cells the planning touched.
+    Returns the cells the planning touched. ``trace``, a list or a function, gets an
+    Update for the real step and one for each planning update, in order.
     """
+    old = float(q[s][a])
     q[s][a] = q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
+    record = _recorder(trace)
+    if record:
+        record(Update("real", s, a, old, float(q[s][a])))
     if settings.planning_steps == 0:
         return []
     model.learn(s, a, reward, s_next, terminal)
-    return model.plan(q, settings.planning_steps, settings.alpha, settings.gamma, rng)
+    return model.plan(q, settings.planning_steps, settings.alpha, settings.gamma, rng, trace)
+
+
+class Update(NamedTuple):
+    """One change of a Q-table cell, as a trace records it (see dyna_q_step)."""
+
+    kind: str
+    """'real' (from a step the robot took) or 'planning' (replayed from the Dyna model)."""
+    state: tuple
+    action: int
+    old: float
+    new: float
+
+
+def _recorder(trace):
+    """The function that records an Update: trace.append for a list, trace itself for a function."""
+    if trace is None:
+        return None
+    return trace.append if hasattr(trace, "append") else trace
 
 
 # =============================================================================
@@ -3096,13 +3140,17 @@ class GroundTruthPerception:
 
     def __call__(self, world: World) -> tuple:
         """(label of the region, class of view) of the world's current pose."""
-        x, y, th = world.pose
-        dx = np.array([math.cos(th + a) for a in self._angles])
-        dy = np.array([math.sin(th + a) for a in self._angles])
-        d = cast_rays(world.map.grid, world.map.settings.cell_size, x, y, dx, dy).distance
-        bins = np.searchsorted(self.limits, d)
         region = world.region
-        return (region.label if region else None), int(bins[0] * 9 + bins[1] * 3 + bins[2])
+        return (region.label if region else None), int(self.classes_of_view(world.map, [world.pose])[0])
+
+    def classes_of_view(self, map: Map, poses) -> np.ndarray:
+        """The class of view of every pose (N, 3) on ``map``, (N,): 9 x left + 3 x centre + right bins."""
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        th = poses[:, 2:3] + np.array(self._angles)                  # (N, 3): left edge, centre, right edge
+        x, y = np.repeat(poses[:, 0], 3), np.repeat(poses[:, 1], 3)
+        d = cast_rays(map.grid, map.settings.cell_size, x, y, np.cos(th).ravel(), np.sin(th).ravel()).distance
+        bins = np.searchsorted(self.limits, d).reshape(-1, 3)
+        return bins[:, 0] * 9 + bins[:, 1] * 3 + bins[:, 2]
 
     def region_of(self, world: World):
         """The label of the region alone (for blind behaviours, which need no class of view)."""
@@ -3297,9 +3345,35 @@ def _looker(perceive, b: Behaviour):
     return lambda world: (perceive.region_of(world), 0)
 
 
+class Moment(NamedTuple):
+    """What a watcher of run_activation is shown: after every physics step, and after every decision."""
+
+    behaviour: str
+    region: str
+    """The region the activation runs in (the coordinator's belief)."""
+    decision: int
+    """Decisions of this activation so far, the current one included."""
+    action: str
+    class_of_view: int
+    """As the behaviour saw it at its last look (0 for a blind behaviour, which does not look)."""
+    class_of_contact: int
+    turned_angle: float
+    """Since the activation began [rad], left turns positive."""
+    class_of_turned_angle: int
+    reward: float | None
+    """The reward of the last finished decision (None before the first)."""
+    total: float
+    """The activation's rewards so far."""
+    ended: bool
+    """True on the call after a decision (its reward now in ``reward``), False after a physics step."""
+    outcome: str | None
+    """How the activation ended, on its last call; None before."""
+
+
 def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
                    exit: str | None, rng: np.random.Generator, *, epsilon=0.0, learning: LearningSettings | None = None,
-                   model: DynaModel | None = None, settings: BehaviourSettings | None = None) -> Activation:
+                   model: DynaModel | None = None, settings: BehaviourSettings | None = None,
+                   watch=None, trace=None) -> Activation:
     """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
 
     A decision holds an action for settings.action_repeat steps, and for
@@ -3310,6 +3384,10 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     the activation that returns it. With ``learning``, every decision is a
     Dyna-Q step on ``q`` (and ``model``); without it (testing) the greedy
     policy has a LoopBreaker (settings.loop_breaker).
+
+    ``watch(world, moment)``, if given, is called with a Moment after every
+    physics step and after every decision (to draw the activation as it runs);
+    ``trace`` records every Q update (see dyna_q_step).
     """
     settings = settings or BehaviourSettings()
     rewards = b.rewards
@@ -3325,6 +3403,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     contact = world.class_of_contact
     s = behaviour_state(b, view, contact, memory.class_of_turned_angle)
     total, contacts, free, outcome, steps, away = 0.0, 0, 0, "timeout", 0, 0
+    last = None
     for steps in range(1, b.timeout + 1):
         eps = epsilon(steps) if callable(epsilon) else epsilon
         a = breaker.choose(q[s], s, rng) if eps == 0 else choose_action(q[s], eps, rng)
@@ -3333,6 +3412,9 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             for _ in range(settings.action_repeat):
                 step = world.step(a)
                 memory.update(step.rotation)
+                if watch is not None:
+                    watch(world, Moment(b.name, region.label, steps, ACTION_NAMES[a], view, step.class_of_contact,
+                                        memory.angle, memory.class_of_turned_angle, last, total, False, None))
             seen, view = look(world)
             if seen != region.label or behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle) != s:
                 break
@@ -3361,10 +3443,13 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
         terminal = done and (outcome != "timeout" or settings.timeout_is_terminal)
         s2 = behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle)
         if learning is not None:
-            dyna_q_step(q, model, s, a, reward, s2, terminal, learning, rng)
+            dyna_q_step(q, model, s, a, reward, s2, terminal, learning, rng, trace)
         breaker.record(s, a, reward)
         total += reward
-        s, contact = s2, step.class_of_contact
+        s, contact, last = s2, step.class_of_contact, reward
+        if watch is not None:
+            watch(world, Moment(b.name, region.label, steps, ACTION_NAMES[a], view, contact, memory.angle,
+                                memory.class_of_turned_angle, last, total, True, outcome if done else None))
         if done:
             break
     return Activation(b.name, region.label, entry, exit, steps, total, contacts, outcome)
@@ -3403,8 +3488,12 @@ class BehaviourLearner:
             self.world.reset(entry_pose(self.world, region, entry, rng))
         return region, entry, exit
 
-    def learn(self, iterations: int = 10_000, progress=None) -> list:
-        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations."""
+    def learn(self, iterations: int = 10_000, progress=None, trace=None) -> list:
+        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations.
+
+        ``trace`` (a list or a function) gets an Update for every change of the Q-table: the real
+        one and then the planning_steps planning ones of every decision (see plot_trace).
+        """
         _check_range("learn", "iterations", iterations, 1, None, integer=True)
         goal, new = self.iterations + iterations, []
         while self.iterations < goal:
@@ -3412,7 +3501,7 @@ class BehaviourLearner:
             n0, scale = self.iterations, self.learning.exploration_scale
             act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
                                  epsilon=lambda k: exploration_rate(n0 + k, scale), learning=self.learning,
-                                 model=self.model, settings=self.settings)
+                                 model=self.model, settings=self.settings, trace=trace)
             self.iterations += act.steps
             new.append(act)
             if progress:
@@ -3433,6 +3522,10 @@ class BehaviourLearner:
     def __repr__(self):
         return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations, "
                 f"{len(self.history)} activations, table {self.q.shape})")
+
+    def _repr_png_(self):
+        """In a notebook: the Q-table as a heatmap (plot_q_tables)."""
+        return _figure_png(plot_q_tables(self))
 
 
 @dataclass(frozen=True)
@@ -3499,9 +3592,10 @@ class Coordinator:
         self.map, self.perceive = self.world.map, perceive
         self.learners = dict(learners)
         self.behaviours = [self.learners[n].behaviour for n in sorted(self.learners)]
-        missing = {b.name for b in BehaviourRegistry.discover()} - set(self.learners)
+        missing = {b.name for b in BehaviourRegistry.discover() if scenarios(self.map, b)} - set(self.learners)
         if missing:
-            raise NavmemError("the coordinator needs a learner for every behaviour; missing: " + ", ".join(sorted(missing)))
+            raise NavmemError(f"the coordinator needs a learner for every behaviour that applies on map "
+                              f"{self.map.name!r}; missing: " + ", ".join(sorted(missing)))
         self.settings = settings or CoordinatorSettings()
         self.learning = learning or LearningSettings()
         sizes = {n: l.q.shape[0] for n, l in self.learners.items() if "class_of_view" in l.behaviour.inputs}
@@ -3568,20 +3662,27 @@ class Coordinator:
         back = next((side for side, n in self.map.neighbours(new).items() if n is believed), None)
         return new, back or (entry if entry in new.openings else new.openings[0])
 
-    def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None) -> Task:
-        """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other).
+    def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None,
+                 entry: str | None = None, watch=None) -> Task:
+        """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other),
+        coming in by side ``entry`` of the start (N, E, S or W; random by default).
 
         known=False: the coordinator is not told the start region, only which side it is coming in
         by (its heading); it takes the class of region that the perception gives (the true start
         region if the perception gives none). With learn=True, every activation of a crossing
         behaviour is an SMDP update of the upper Q-table, from the belief before to the belief after.
+        ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
         """
         rng = self.rng if rng is None else rng
         m, s = self.map, self.settings
         start = m.region(start) if start is not None else m.regions[rng.integers(len(m.regions))]
         targets = [r for r in m.regions if r is not start]
         target = m.region(target) if target is not None else targets[rng.integers(len(targets))]
-        entry = start.openings[rng.integers(len(start.openings))]
+        if entry is None:
+            entry = start.openings[rng.integers(len(start.openings))]
+        elif entry not in start.openings:
+            raise NavmemError(f"region {start.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} "
+                              f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
         believed = start
         if not known:
@@ -3597,7 +3698,7 @@ class Coordinator:
             before, state = self.world.region, self._state(believed, entry, target)
             frames = 1 if getattr(self.perceive, "region", "truth") == "truth" else s.region_frames
             act = run_activation(self.world, b, learner.q, self.perceive, believed, entry, exit, rng,
-                                 settings=dataclasses.replace(learner.settings, region_frames=frames))
+                                 settings=dataclasses.replace(learner.settings, region_frames=frames), watch=watch)
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts
@@ -3894,17 +3995,411 @@ def plot_activations(activations: Sequence[Activation], path=None, title: str = 
     return _finish_figure(fig, path)
 
 
+# -- Inspecting learners: Q-tables and the updates that made them ---------------
+
+def _q_tables(what) -> list:
+    """[(name, inputs, q)] from a BehaviourLearner, a {name: learner} dict, learner files or a folder of them."""
+    if isinstance(what, BehaviourLearner):
+        return [(what.behaviour.name, what.behaviour.inputs, what.q)]
+    if isinstance(what, dict):
+        what = list(what.values())
+    if isinstance(what, (str, Path)):
+        what = [what]
+    out = []
+    for item in what:
+        if isinstance(item, BehaviourLearner):
+            out.append((item.behaviour.name, item.behaviour.inputs, item.q))
+        elif Path(item).is_dir():
+            files = sorted(Path(item).glob("*.npz"))
+            if not files:
+                raise NavmemError(f"{item}: a folder with no learner files (.npz) in it")
+            out.extend(_q_tables(files))
+        else:
+            out.append(_read_model_file(item, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
+                                        "from save_learner or `navmem reproduce`", _q_table_from_arrays))
+    if not out:
+        raise NavmemError("no learners to show")
+    return out
+
+
+def _q_table_from_arrays(a: dict) -> tuple:
+    """(name, inputs, q) of a learner file, without building its world: enough to look at the table."""
+    meta = json.loads(str(a["meta"]))
+    q = a["q"].astype(float)
+    if q.ndim != 4 or q.shape[1] != len(CONTACT_CLASSES) or q.shape[3] != len(ACTIONS):
+        raise ValueError(f"its Q-table is {q.shape}, not (views, {len(CONTACT_CLASSES)}, arcs, {len(ACTIONS)})")
+    inputs = tuple(name for name, n in zip(("class_of_view", "class_of_contact", "class_of_turned_angle"),
+                                           q.shape[:3]) if n > 1 or name == "class_of_contact")
+    return meta["behaviour"], inputs, q
+
+
+def state_label(s: tuple, inputs: Sequence[str]) -> str:
+    """A behaviour state (view, contact - NO_CONTACT, turned) as text, only the inputs it uses: 'v3 c6 t7'."""
+    parts = [("class_of_view", f"v{s[0]}"), ("class_of_contact", f"c{s[1] + NO_CONTACT}"),
+             ("class_of_turned_angle", f"t{s[2]}")]
+    return " ".join(text for name, text in parts if name in inputs)
+
+
+def plot_q_tables(learners, path=None, states: str = "visited"):
+    """Q-tables as heatmaps, one per behaviour: states (class of view x contact x turned angle) down,
+    actions across, the greedy action of each state dotted.
+
+    learners: a BehaviourLearner, a {name: learner} dict (as train_robot returns), learner files
+    (.npz from save_learner) or a folder of them (`navmem reproduce` writes DIR/tables).
+    states: 'visited' (only the states whose values learning changed) or 'all'.
+    Writes the figure to ``path`` (and returns the path), or returns the Figure.
+    """
+    import matplotlib.pyplot as plt
+    _check_choice("plot_q_tables", "states", states, ("visited", "all"))
+    tables = _q_tables(learners)
+    cols = min(5, len(tables))
+    rows = -(-len(tables) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols + 0.6, 4.2 * rows), layout="constrained",
+                             squeeze=False)
+    short = [n.replace("spin_", "spin ").replace("curve_", "curve ") for n in ACTION_NAMES]
+    for ax, (name, inputs, q) in zip(axes.flat, tables):
+        cells = list(np.ndindex(q.shape[:3]))
+        if states == "visited":
+            cells = [s for s in cells if np.any(q[s] != 0)]
+        ax.set_title(f"{name.replace('_', ' ')}\n{len(cells)} of {int(np.prod(q.shape[:3]))} states "
+                     + ("visited" if states == "visited" else ""), fontsize=8)
+        ax.set_xticks(range(len(ACTIONS)), short, rotation=90, fontsize=7)
+        if not cells:
+            ax.set_yticks([])
+            ax.text(0.5, 0.5, "nothing learned yet", transform=ax.transAxes, ha="center", fontsize=8)
+            continue
+        values = np.array([q[s] for s in cells])
+        top = max(float(np.abs(values).max()), 1e-9)
+        im = ax.imshow(values, cmap="RdBu_r", vmin=-top, vmax=top, aspect="auto", interpolation="nearest")
+        best = values.argmax(axis=1)
+        ax.plot(best, np.arange(len(cells)), "k.", ms=3)
+        every = max(1, -(-len(cells) // 40))                # at most 40 row labels
+        ax.set_yticks(range(0, len(cells), every), [state_label(cells[k], inputs) for k in range(0, len(cells), every)],
+                      fontsize=6)
+        fig.colorbar(im, ax=ax, shrink=0.6, pad=0.01).ax.tick_params(labelsize=6)
+    for ax in list(axes.flat)[len(tables):]:
+        ax.set_axis_off()
+    fig.suptitle("Q-tables: state (v class of view, c class of contact, t class of turned angle) x action; "
+                 "dot = greedy action", fontsize=9)
+    return _finish_figure(fig, path)
+
+
+def dyna_steps(trace: Sequence[Update]) -> list:
+    """A trace cut into Dyna steps: [(real Update, [its planning Updates]), ...]."""
+    steps = []
+    for u in trace:
+        if u.kind == "real":
+            steps.append((u, []))
+        elif steps:
+            steps[-1][1].append(u)
+        else:
+            raise NavmemError("a trace must begin with a real update, not a planning one")
+    return steps
+
+
+def plot_trace(trace: Sequence[Update], path=None, step: int = -1, inputs: Sequence[str] = BEHAVIOUR_INPUTS):
+    """Which cells Dyna touched: every cell of the trace with its number of updates, the cells of
+    Dyna step ``step`` (the real update, square; its planning updates, numbered), and the size of
+    the real and planning changes along the trace. ``inputs``: the behaviour's, for the state labels.
+    Writes the figure to ``path`` (and returns the path), or returns the Figure.
+    """
+    import matplotlib.pyplot as plt
+    steps = dyna_steps(trace)
+    if not steps:
+        raise NavmemError("the trace is empty: learn with trace=[] given, e.g. learner.learn(200, trace=log)")
+    if not -len(steps) <= step < len(steps):
+        raise NavmemError(f"plot_trace: step {step} is out of range: the trace has {len(steps)} Dyna steps")
+    states = sorted({u.state for u in trace})
+    row = {s: k for k, s in enumerate(states)}
+    counts = np.zeros((len(states), len(ACTIONS)))
+    for u in trace:
+        counts[row[u.state], u.action] += 1
+    fig, (ax, ch) = plt.subplots(1, 2, figsize=(11, max(4.0, 0.16 * len(states) + 1.5)), layout="constrained",
+                                 gridspec_kw={"width_ratios": [1, 1.4]})
+    im = ax.imshow(counts, cmap="Greys", aspect="auto", interpolation="nearest", vmin=0)
+    real, planning = steps[step]
+    number = step % len(steps) + 1
+    ax.add_patch(plt.Rectangle((real.action - 0.5, row[real.state] - 0.5), 1, 1, fill=False, ec="tab:red", lw=2.5,
+                               label="real update"))
+    for k, u in enumerate(planning, start=1):
+        ax.text(u.action, row[u.state], str(k), ha="center", va="center", fontsize=7, color="white",
+                bbox={"boxstyle": "circle,pad=0.2", "fc": "tab:blue", "ec": "none"})
+    ax.plot([], [], "o", color="tab:blue", label="planning updates, in order")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.12))
+    ax.set_xticks(range(len(ACTIONS)), ACTION_NAMES, rotation=90, fontsize=7)
+    every = max(1, -(-len(states) // 50))
+    ax.set_yticks(range(0, len(states), every), [state_label(states[k], inputs) for k in range(0, len(states), every)],
+                  fontsize=6)
+    fig.colorbar(im, ax=ax, shrink=0.6, label="updates of the cell in the whole trace")
+    ax.set_title(f"Dyna step {number} of {len(steps)}: 1 real update, {len(planning)} planning updates", fontsize=9)
+    n = np.arange(1, len(steps) + 1)
+    ch.plot(n, [abs(r.new - r.old) for r, _ in steps], color="tab:red", lw=1, label="real update |change|")
+    ch.plot(n, [sum(abs(u.new - u.old) for u in p) for _, p in steps], color="tab:blue", lw=1,
+            label="planning updates, sum of |change|")
+    ch.axvline(number, color="0.5", lw=0.8, ls="--")
+    ch.set_xlabel("Dyna step (one decision)")
+    ch.set_ylabel("|new - old| of Q")
+    ch.set_yscale("symlog", linthresh=0.01)
+    ch.legend(fontsize=7)
+    ch.set_title(f"{sum(len(p) for _, p in steps)} planning updates over {len(steps)} real ones", fontsize=9)
+    return _finish_figure(fig, path)
+
+
+def _figure_png(fig) -> bytes:
+    """A matplotlib Figure as PNG bytes, the figure closed (for _repr_png_)."""
+    import matplotlib.pyplot as plt
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+# -- Aliasing: which situations need memory ------------------------------------
+# A behaviour perceives a state (class of view, class of contact); where one
+# state stands for situations that need different actions, no policy that
+# reacts to it alone can be right in all of them: it needs memory. aliasing()
+# enumerates the situations of every scenario (region, entry, exit) of every
+# behaviour: robot positions on a lattice over the region, headings every 10
+# degrees that face along the way on (within a quarter turn of it), and the
+# turned angle, the heading change since the behaviour began (the robot came
+# in facing the entry's direction give or take 15 degrees). The way on is the
+# path through the middle of the corridors, entry door -> centre -> exit door,
+# 0.5 m ahead of the robot; an action is right there when it makes progress:
+#
+#   "ahead"          the way on is within 45 degrees of the heading
+#   "left", "right"  it is at least 15 degrees off to that side
+#
+# (between 15 and 45 degrees, either will do). Situations are grouped by what
+# the behaviour perceives (the class of view of GroundTruthPerception if the
+# behaviour looks; the class of contact), and then by that and the class of
+# turned angle. Go-away behaviours are left out: what they need, to get off
+# the wall they feel, is in the contact itself.
+
+AMBIGUOUS_SHARE = 0.1
+"""A percept group is ambiguous when its best action is wrong for at least this share of its situations
+(a few situations at the edge of an arc do not make a percept ambiguous)."""
+MEMORY_GAIN = 0.05
+"""A behaviour needs memory when its percepts alone make it wrong in at least AMBIGUOUS_SHARE of its
+situations and the turned angle takes at least this share of all its situations off that."""
+
+
+class AliasingRow(NamedTuple):
+    """How aliased one behaviour's percepts are, without and with the turned angle."""
+
+    behaviour: str
+    kind: str
+    inputs: tuple
+    situations: int
+    groups: int
+    """Percept groups (class of view if it looks, class of contact) the situations fall in."""
+    ambiguous: float
+    """Share of situations in ambiguous groups (see AMBIGUOUS_SHARE)."""
+    wrong: float
+    """Share of situations where the group's best action is wrong: the least error of any policy
+    that sees only the percept."""
+    groups_memory: int
+    ambiguous_memory: float
+    wrong_memory: float
+
+
+def percept_mixing(percepts, right) -> tuple:
+    """How mixed the needs of situations grouped by percept are: (groups, ambiguous share, wrong share).
+
+    percepts: (N, k) integers, one row a situation's percept; right: (N, A) booleans, the actions that
+    are right in it. A group's best action is the one right in most of its situations; 'wrong' is the
+    share of all situations where it is not; 'ambiguous' the share in groups where that is at least
+    AMBIGUOUS_SHARE of the group.
+    """
+    right = np.asarray(right, bool)
+    percepts = np.asarray(percepts, np.int64).reshape(len(right), -1)
+    if len(right) == 0:
+        return 0, 0.0, 0.0
+    key = np.zeros(len(right), np.int64)
+    for column in (percepts - percepts.min(axis=0)).T:           # one integer per percept: quicker to sort
+        key = key * (int(column.max()) + 1) + column
+    _, group = np.unique(key, return_inverse=True)
+    group = group.ravel()
+    n_groups = int(group.max()) + 1
+    size = np.bincount(group, minlength=n_groups)
+    served = np.stack([np.bincount(group, weights=right[:, a], minlength=n_groups) for a in range(right.shape[1])], 1)
+    missed = size - served.max(axis=1)
+    ambiguous = size[missed >= AMBIGUOUS_SHARE * size].sum()
+    return n_groups, float(ambiguous / len(right)), float(missed.sum() / len(right))
+
+
+def _turned_classes(angle, arcs: int) -> np.ndarray:
+    """turned_angle_class of every angle [rad] of an array."""
+    k = (np.mod(angle, 2 * math.pi) / (2 * math.pi) * arcs).astype(np.int64)
+    return np.minimum(k, arcs - 1)
+
+
+def _contact_at(world: World, pose) -> int:
+    """The class of contact of the robot put at ``pose``."""
+    world.reset(pose)
+    return world.class_of_contact
+
+
+def _situations(world: World, region: Region, entry: str, exit: str, spacing: float = 0.1,
+                heading_step: float = math.radians(10), entry_spread: float = math.radians(15),
+                facing: float = math.radians(60)) -> tuple:
+    """The situations of one scenario: (poses (N, 3), class of contact (N,), right actions (N, 3)), and the
+    turned angles (N, 3): one column for each entry heading (-entry_spread, 0, +entry_spread)."""
+    m = world.map
+    doors = [m.door(region.label, m.neighbours(region)[side].label) for side in (entry, exit)]
+    cx, cy = region.centre
+    path = np.array([doors[0], region.centre, doors[1], (2 * doors[1][0] - cx, 2 * doors[1][1] - cy)])
+    legs = np.diff(path, axis=0)
+    length = np.hypot(legs[:, 0], legs[:, 1])
+    start = np.concatenate([[0.0], np.cumsum(length)])
+    half = m.settings.tile_size / 2
+    grid = np.arange(-half + spacing / 2, half, spacing)
+    points = [(cx + u, cy + v) for u in grid for v in grid if world.is_free(cx + u, cy + v)]
+    headings = np.arange(-math.pi, math.pi, heading_step)
+    reach = world.robot.radius + world.robot.contact_margin
+    poses, contacts, right = [], [], []
+    for x, y in points:
+        rel = np.array([x, y]) - path[:-1]                              # nearest point of the path, 0.5 m on
+        t = np.clip((rel * legs).sum(1) / length ** 2, 0, 1)
+        gap = np.hypot(*(path[:-1] + t[:, None] * legs - (x, y)).T)
+        k = int(np.argmin(gap))
+        s = min(start[k] + t[k] * length[k] + 0.5, start[-1])
+        j = min(int(np.searchsorted(start, s, side="right")) - 1, len(legs) - 1)
+        tx, ty = path[j] + (s - start[j]) / length[j] * legs[j]
+        err = np.angle(np.exp(1j * (math.atan2(ty - y, tx - x) - headings)))   # wrapped into (-pi, pi]
+        on = np.abs(err) <= facing
+        th, e = headings[on], err[on]
+        poses.append(np.column_stack([np.full(len(th), x), np.full(len(th), y), th]))
+        if world._clear(x, y, reach):                                  # touching nothing, whatever the heading
+            contacts.append(np.full(len(th), NO_CONTACT))
+        else:
+            contacts.append([_contact_at(world, (x, y, h)) for h in th])
+        right.append(np.column_stack([np.abs(e) <= math.pi / 4, e >= math.radians(15), e <= -math.radians(15)]))
+    if not poses:
+        return np.empty((0, 3)), np.empty(0, np.int64), np.empty((0, 3), bool), np.empty((0, 3))
+    poses = np.concatenate(poses)
+    came = SIDE_HEADING[_OPPOSITE[entry]] + np.array([-entry_spread, 0.0, entry_spread])
+    turned = np.angle(np.exp(1j * (poses[:, 2:3] - came)))
+    return poses, np.concatenate(contacts).astype(np.int64), np.concatenate(right), turned
+
+
+def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None, spacing: float = 0.1,
+             sweep=(1, 2, 4, 8, 16, 32), progress=None) -> dict:
+    """Which situations need memory, on a map: percepts that stand for situations needing different actions.
+
+    For every behaviour (but the go-aways) and each of its scenarios, the situations of the comment
+    above (positions ``spacing`` [m] apart); grouped by what the behaviour perceives, then by that
+    and the class of turned angle with ``arcs`` arcs. Returns a dict: 'rows' (an AliasingRow a
+    behaviour); 'by_kind' and 'overall' ((groups, ambiguous, wrong) without and with memory);
+    'sweep' ({kind or 'all': [(arcs, ambiguous, wrong), ...]} over ``sweep``); 'needs_memory'
+    (behaviours wrong in at least AMBIGUOUS_SHARE of their situations without memory, and in
+    MEMORY_GAIN less with it); 'verdict', one line.
+    """
+    _check_range("aliasing", "arcs", arcs, 1, 360, integer=True)
+    _check_range("aliasing", "spacing", spacing, 0.02, 1.0)
+    world = World(map, seed=0)
+    m = world.map
+    registry = BehaviourRegistry.discover()
+    chosen = [registry[name] for name in behaviours] if behaviours else [b for b in registry if b.exit != "away"]
+    see = GroundTruthPerception(world.cameras.settings)
+    say = progress or (lambda message: None)
+    rows, pooled = [], {}
+    for b in chosen:
+        found = [s for s in scenarios(m, b) if s[2] is not None]
+        if not found:
+            continue
+        parts = [_situations(world, reg, entry, exit, spacing) for reg, entry, exit in found]
+        poses, contacts, right, turned = (np.concatenate([p[k] for p in parts]) for k in range(4))
+        views = see.classes_of_view(m, poses) if b.at_sight else np.zeros(len(poses), np.int64)
+        percept = np.repeat(np.stack([views, contacts], 1), 3, axis=0)     # one row per entry heading
+        right, turned = np.repeat(right, 3, axis=0), turned.ravel()
+        without = percept_mixing(percept, right)
+        with_ = percept_mixing(np.column_stack([percept, _turned_classes(turned, arcs)]), right)
+        kind = b.region_kinds[0]
+        rows.append(AliasingRow(b.name, kind, b.inputs, len(right), *without, *with_))
+        names = np.full(len(right), sorted(registry.behaviours).index(b.name))
+        pool = pooled.setdefault(kind, [])
+        pool.append((np.column_stack([names, percept]), right, turned))
+        say(f"{b.name}: {len(right)} situations in {len(found)} scenarios; a policy without memory is wrong "
+            f"in {100 * without[2]:.0f}% of them, with {arcs} arcs in {100 * with_[2]:.0f}%")
+    if not rows:
+        raise NavmemError(f"map {m.name!r}: no behaviour to diagnose (none of them applies here)")
+
+    def mix(kinds, n_arcs):
+        chunks = [c for kind in kinds for c in pooled[kind]]
+        percept = np.concatenate([c[0] for c in chunks])
+        turned = np.concatenate([c[2] for c in chunks])
+        return percept_mixing(np.column_stack([percept, _turned_classes(turned, n_arcs)]),
+                              np.concatenate([c[1] for c in chunks]))
+
+    by_kind = {kind: (mix([kind], 1), mix([kind], arcs)) for kind in pooled}
+    overall = (mix(pooled, 1), mix(pooled, arcs))
+    curves = {kind: [(n, *mix([kind], n)[1:]) for n in sweep] for kind in pooled}
+    curves["all"] = [(n, *mix(pooled, n)[1:]) for n in sweep]
+    (_, amb, wrong), (_, amb_m, wrong_m) = overall
+    needed = [r.behaviour for r in rows if r.wrong >= AMBIGUOUS_SHARE and r.wrong - r.wrong_memory >= MEMORY_GAIN]
+    if wrong < AMBIGUOUS_SHARE / 2:
+        verdict = (f"map {m.name!r}: no memory needed: a policy that sees only the percept is wrong in "
+                   f"{100 * wrong:.0f}% of the situations ({100 * amb:.0f}% are in ambiguous percept groups)")
+    else:
+        verdict = (f"map {m.name!r}: memory needed: {100 * amb:.0f}% of the situations are in ambiguous percept "
+                   f"groups, and a policy without memory is wrong in {100 * wrong:.0f}%; with {arcs} arcs of "
+                   f"turned angle {100 * amb_m:.0f}% stay ambiguous, {100 * wrong_m:.0f}% wrong")
+    return {"map": m.name, "arcs": arcs, "rows": rows, "by_kind": by_kind, "overall": overall, "sweep": curves,
+            "needs_memory": needed, "verdict": verdict}
+
+
+def plot_aliasing(result: dict, path=None):
+    """An aliasing() result: per behaviour, how often a policy that sees only its percepts must be
+    wrong, without and with the turned angle; and, per region kind, how that falls with the number
+    of arcs. Writes the figure to ``path`` (and returns the path), or returns the Figure."""
+    import matplotlib.pyplot as plt
+    rows = sorted(result["rows"], key=lambda r: (REGION_KINDS.index(r.kind), r.behaviour))
+    fig, (ax, sw) = plt.subplots(1, 2, figsize=(12.5, 5.2), layout="constrained",
+                                 gridspec_kw={"width_ratios": [1.6, 1]})
+    n = np.arange(len(rows))
+    ax.bar(n - 0.2, [100 * r.wrong for r in rows], 0.4, color="0.6", label="without memory")
+    ax.bar(n + 0.2, [100 * r.wrong_memory for r in rows], 0.4, color="tab:blue",
+           label=f"with the turned angle ({result['arcs']} arcs)")
+    ax.plot(n - 0.2, [100 * r.ambiguous for r in rows], "_", color="0.3", ms=11, mew=2)
+    ax.plot(n + 0.2, [100 * r.ambiguous_memory for r in rows], "_", color="navy", ms=11, mew=2,
+            label="situations in ambiguous percept groups")
+    ax.set_xticks(n, [f"{r.behaviour.replace('_', ' ')} ({'at sight' if 'class_of_view' in r.inputs else 'blind'})"
+                      for r in rows], rotation=55, ha="right", fontsize=7)
+    ax.set_ylabel("situations [%]")
+    ax.set_ylim(0, 118)
+    ax.set_yticks(range(0, 101, 20))
+    ax.legend(fontsize=7, loc="upper center", ncol=3)
+    ax.set_title("bars: situations where a policy that sees only the percept must be wrong", fontsize=9)
+    for kind, curve in result["sweep"].items():
+        arcs, _, wrong = zip(*curve)
+        sw.plot(arcs, [100 * w for w in wrong], "o-", ms=4, lw=2.2 if kind == "all" else 1.2,
+                color="k" if kind == "all" else None, label="all behaviours" if kind == "all" else kind.replace("_", "-"))
+    sw.set_xscale("log", base=2)
+    sw.set_xticks(arcs, [str(a) for a in arcs])
+    sw.axvline(result["arcs"], color="0.6", ls="--", lw=0.8)
+    sw.set_xlabel("arcs of turned angle (1 = no memory)")
+    sw.set_ylabel("situations a policy must get wrong [%]")
+    sw.set_ylim(bottom=0)
+    sw.legend(fontsize=7)
+    sw.set_title("how much memory helps, by region kind", fontsize=9)
+    fig.suptitle(result["verdict"], fontsize=9)
+    return _finish_figure(fig, path)
+
+
 # =============================================================================
 # 9. Pictures
 # =============================================================================
 
 def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
-             scale: int = 6, labels: bool = True, radius: float | None = None) -> np.ndarray:
+             scale: int = 6, labels: bool = True, radius: float | None = None, segments=None,
+             outline=None) -> np.ndarray:
     """The map from above as an RGB image: walls in their palettes, region labels,
     the robot (disk, heading, field of view) and an optional trajectory.
 
     scale is the number of pixels per grid cell; radius the robot's [m]
-    (by default RobotSettings().radius).
+    (by default RobotSettings().radius). ``segments``: pieces of trajectory in
+    their own colours, [(points, (r, g, b)), ...]; ``outline``: {region label:
+    (r, g, b)}, tiles to frame (a start, a target).
     """
     _check_range("top_view", "scale", scale, 1, 64, integer=True)
     from PIL import Image, ImageDraw
@@ -3928,8 +4423,15 @@ def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None
         for reg in map.regions:
             cx, cy = px(*reg.centre)
             draw.text((cx, cy), reg.label, fill=(60, 60, 60), anchor="mm")
+    ts = map.settings.tile_size
+    for label, colour in (outline or {}).items():
+        x0, y0 = map.region(label).centre[0] - ts / 2, map.region(label).centre[1] - ts / 2
+        draw.rectangle([px(x0, y0 + ts), px(x0 + ts, y0)], outline=tuple(colour), width=max(2, scale // 3))
     if trajectory is not None and len(trajectory) > 1:
         draw.line([px(p[0], p[1]) for p in trajectory], fill=(30, 120, 220), width=2)
+    for points, colour in segments or ():
+        if len(points) > 1:
+            draw.line([px(p[0], p[1]) for p in points], fill=tuple(colour), width=max(2, scale // 3))
     if pose is not None:
         x, y, th = pose
         cam = camera or CameraSettings()
@@ -4065,56 +4567,404 @@ def _frame(world: World, view: StereoView, trajectory, text: str) -> "PIL.Image.
     return frame
 
 
-def demo(out_dir, map_name: str = "paper", route: Sequence | None = None, seed: int = 0,
-         max_steps: int = 900, every: int = 4, progress: bool = True) -> dict:
-    """A short walk through a map, written as an animated GIF (top view and
-    stereo views) and a summary PNG in ``out_dir``. Returns their paths.
+def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, progress=None) -> tuple:
+    """A trained robot, quickly: an image module and every behaviour that applies on the map.
 
-    The walk follows the shortest route between two far regions with the
-    hand-written pilot_action rule: a look at the world and its sensors, not
-    yet at learning.
+    The Processing Image Module learns from ``per_region`` views a region; each behaviour
+    learns for ``iterations`` decisions with the true region and the class of view of the
+    true depth (PIMPerception's ground-truth switch: nothing is rendered, so it is fast), as
+    `navmem reproduce` does; it can then run through the cameras, whose classes of view are
+    the same. The defaults take about 15 s on a 2-core machine and learn most behaviours, not
+    all of them reliably: whole navigation tasks succeed about half the time (reproduce's 10,000
+    decisions a behaviour make them reliable). Returns (pim, {name: BehaviourLearner}).
+    """
+    _check_range("train_robot", "iterations", iterations, 1, None, integer=True)
+    m = map if isinstance(map, Map) else load_map(map)
+    say = progress or (lambda message: None)
+    pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5, test_per_region=5))
+    say(f"image module: learned from {per_region} views a region")
+    learn_with = PIMPerception(pim, region="truth", view="truth")
+    used = [b for b in BehaviourRegistry.discover() if scenarios(m, b)]
+    learners = {}
+    for k, b in enumerate(used, start=1):
+        learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed)
+        say(f"behaviour {k}/{len(used)} learned: {b.name} ({iterations} decisions)")
+    return pim, learners
+
+
+ROBOT_FORMAT = "navmem-robot"
+"""The 'format' entry of a trained robot's file: every behaviour's Q-table, and what they were learned with."""
+ROBOT_VERSION = 1
+
+
+def _physics_check(m: Map) -> list:
+    """The pose after a fixed drive from the first region's centre: a change of the physics changes it."""
+    world = World(m, pose=(*m.regions[0].centre, 0.0))
+    for k in range(240):
+        world.step(k // 20 % len(ACTIONS))
+    return [round(v, 9) for v in world.pose]
+
+
+def save_robot(path, pim: "ProcessingImageModule", learners: dict) -> Path:
+    """Write a trained robot (as train_robot returns it) to one versioned .npz, atomically: the
+    behaviours' Q-tables and settings, and what they depend on, so that load_robot can tell a file
+    that the code has outgrown. The image module is not stored (it would weigh a megabyte): its
+    training settings and the View Classifier's codebook are, and load_robot trains it again."""
+    m = pim.map
+    meta = {"map_name": m.name, "map_text": _map_text(m), "map_settings": dataclasses.asdict(m.settings),
+            "camera": dataclasses.asdict(pim.cameras.settings), "robot": dataclasses.asdict(RobotSettings()),
+            "actions": ACTIONS, "physics": _physics_check(m), "pim_seed": pim.seed,
+            "pim_data": dataclasses.asdict(pim.data), "pim_region": dataclasses.asdict(pim.region.settings),
+            "pim_view": dataclasses.asdict(pim.view.settings), "navmem": __version__,
+            "behaviours": {name: {"declared": _declaration(l.behaviour)[0], "iterations": l.iterations,
+                                  "learning": dataclasses.asdict(l.learning), "settings": dataclasses.asdict(l.settings)}
+                           for name, l in sorted(learners.items())}}
+    vq = pim.view.vq
+    arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
+              "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
+    arrays.update({f"q_{name}": l.q for name, l in learners.items()})
+    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    return Path(path)
+
+
+def load_robot(path, map=None, progress=None) -> tuple:
+    """Read a robot written by save_robot: train its image module again (as recorded) and rebuild its
+    behaviours. Returns (pim, {name: BehaviourLearner}).
+
+    A file that no longer fits the code (cameras, actions, physics, behaviours, or an image module
+    that now learns other classes of view), or was made for another map than ``map`` (a Map or a
+    name), raises NavmemError saying what changed.
+    """
+    def build(a):
+        meta = json.loads(str(a["meta"]))
+        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+        if map is not None:
+            want = map if isinstance(map, Map) else load_map(map)
+            if _map_text(want) != meta["map_text"] or want.settings != m.settings:
+                return m, meta, a, [f"map (it was made for map {meta['map_name']!r}, not {want.name!r})"]
+        changed = [what for what, now, then in (
+            ("camera settings", dataclasses.asdict(CameraSettings()), meta["camera"]),
+            ("robot settings", dataclasses.asdict(RobotSettings()), meta["robot"]),
+            ("actions", {k: list(v) for k, v in ACTIONS.items()}, meta["actions"]),
+            ("physics", _physics_check(m), meta["physics"])) if now != then]
+        registry = BehaviourRegistry.discover()
+        applying = {b.name for b in registry if scenarios(m, b)}
+        if applying != set(meta["behaviours"]):
+            changed.append("set of behaviours")
+        for name in sorted(applying & set(meta["behaviours"])):
+            declared = json.loads(json.dumps(_declaration(registry[name])[0]))       # tuples as lists
+            if declared != meta["behaviours"][name]["declared"]:
+                changed.append(f"behaviour {name}")
+        return m, meta, a, changed
+
+    m, meta, arrays, changed = _read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
+                                                "from save_robot or `navmem demo --save-robot`", build)
+    if changed:
+        raise NavmemError(f"{path}: this robot is stale: the {', '.join(changed)} changed since it was made")
+    try:
+        data, region = PIMDataSettings(**meta["pim_data"]), RegionSettings(**meta["pim_region"])
+        view = ViewSettings(**{**meta["pim_view"], "rows": tuple(meta["pim_view"]["rows"])})
+        settings = {name: (LearningSettings(**b["learning"]), BehaviourSettings(**b["settings"]))
+                    for name, b in meta["behaviours"].items()}
+    except TypeError as err:
+        raise NavmemError(f"{path}: this robot is stale: its settings no longer fit ({err})") from None
+    pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
+    vq = pim.view.vq
+    if not all(x.shape == arrays[k].shape and np.allclose(x, arrays[k], rtol=1e-6, atol=1e-9)
+               for x, k in ((vq.codebook, "view_codebook"), (vq.mean, "view_mean"), (vq.scale, "view_scale"))):
+        raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
+    perceive = PIMPerception(pim, region="truth", view="truth")
+    registry = BehaviourRegistry.discover()
+    learners = {}
+    for name, (learning, behaviour_settings) in settings.items():
+        learner = BehaviourLearner(m, registry[name], perceive, learning, behaviour_settings, seed=0)
+        q = arrays.get(f"q_{name}")
+        if q is None or q.shape != learner.q.shape:
+            raise NavmemError(f"{path}: this robot is stale: behaviour {name} needs a table of {learner.q.shape}")
+        learner.q = q.astype(float)
+        learner.iterations = int(meta["behaviours"][name]["iterations"])
+        learners[name] = learner
+    return pim, learners
+
+
+def bundled_robot(map_name: str = "paper") -> Path | None:
+    """The trained robot navmem ships for a bundled map (models/MAP-robot.npz), or None."""
+    try:
+        path = _bundled_dir("navmem_models", "models") / f"{map_name}-robot.npz"
+    except NavmemError:
+        return None
+    return path if path.is_file() else None
+
+
+# Colours of the behaviours in the demo's pictures (the order of the registry).
+_BEHAVIOUR_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+                      (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+                      (57, 59, 121), (173, 73, 74), (99, 121, 57), (206, 109, 189), (0, 0, 0))
+
+
+class _DemoStop(Exception):
+    """Raised by the demo's watcher to end a task that has run out of steps."""
+
+
+def _font(size: int):
+    """A scalable font for the frames (Pillow's own, or matplotlib's DejaVu Sans), else the bitmap one."""
+    from PIL import ImageFont
+    try:
+        return ImageFont.load_default(size=size)
+    except (TypeError, OSError, ImportError):          # Pillow < 10.1, or no FreeType
+        try:
+            import matplotlib
+            return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts/ttf/DejaVuSans.ttf"), size)
+        except (OSError, ImportError):
+            return ImageFont.load_default()
+
+
+def _gif_palette(m: Map, cameras: "StereoCameras", colours) -> "PIL.Image.Image":
+    """One palette for every frame of a GIF of map m: from its top view, a view out of every opening of
+    every region and swatches of ``colours``. Shared, it makes quantizing quick and frames small."""
+    from PIL import Image
+    views = [cameras.render((*reg.centre, SIDE_HEADING[side])).left for reg in m.regions for side in reg.openings]
+    h = views[0].shape[0]
+    swatches = np.concatenate([np.full((h, 12, 3), c, np.uint8) for c in colours], axis=1)
+    top = np.asarray(Image.fromarray(top_view(m, scale=2)).resize((h * m.cols, h * m.rows)))[:h]
+    montage = np.concatenate(views + [swatches, top], axis=1)
+    return Image.fromarray(montage).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+
+
+def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1.6) -> "PIL.Image.Image":
+    """One frame of the demo: the top view, both cameras (enlarged ``scale`` times), and the status
+    lines under the cameras. lines: [(text, (r, g, b)), ...], the first one the title.
+    """
+    from PIL import Image, ImageDraw
+    top = Image.fromarray(top)
+    size = int(scale * view.left.shape[1])
+    pad, line = 10, font.size + 5 if hasattr(font, "size") else 16
+    width = top.width + 3 * pad + 2 * size
+    height = max(top.height, size + 2 * pad + line * len(lines))
+    frame = Image.new("RGB", (width, height), (250, 250, 250))
+    frame.paste(top, (0, 0))
+    draw = ImageDraw.Draw(frame)
+    for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
+        x = top.width + pad + k * (size + pad)
+        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
+        box = draw.textbbox((x + 4, 3), name, font=font)
+        draw.rectangle([box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2], fill=(255, 255, 255))
+        draw.text((x + 4, 3), name, fill=(30, 30, 30), font=font)
+    y = size + pad
+    for text, colour in lines:
+        draw.text((top.width + pad, y), text, fill=colour, font=font)
+        y += line
+    return frame
+
+
+def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000, start=None, target=None,
+         max_steps: int = 3000, every: int = 8, per_region: int = 60, train: bool = False, robot=None,
+         save_to=None, progress=None) -> dict:
+    """A trained robot on a whole navigation task: an animated GIF and a summary PNG in ``out_dir``.
+
+    The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
+    behaviours learned 10,000 decisions each: load_robot trains its small image module again in
+    a few seconds. When there is none, when it no longer fits the code (load_robot says why) or
+    with train=True, train_robot learns one quickly (``per_region`` views a region for the image
+    module, ``iterations`` decisions a behaviour, ``seed``); ``save_to`` keeps it (save_robot).
+    Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
+    of the map's longest shortest route), with the class of view from the cameras (the View
+    Classifier) and the true class of region (the Region Classifier's guess is shown beside it:
+    it errs near borders, see PIMPerception). A frame every ``every`` physics steps shows the top
+    view with the trajectory (coloured by behaviour), both cameras, the estimated and true
+    region, class of view, class of contact, turned angle, the active behaviour, its action and
+    last reward. The task stops after ``max_steps`` physics steps. ``progress(message)`` reports.
+    Returns the paths, the task's numbers and its activations.
     """
     from PIL import Image
-    world = World(map_name, seed=seed)
-    m = world.map
     _check_range("demo", "max_steps", max_steps, 1, None, integer=True)
     _check_range("demo", "every", every, 1, None, integer=True)
-    if route is None:        # the longest of the shortest routes: the most to see
-        far = {a.label: max(m.hops(a.label).items(), key=lambda kv: kv[1]) for a in m.regions}
-        start = max(far, key=lambda lab: far[lab][1])
-        route = m.route(start, far[start][0])
-    if len(route) < 2:
-        raise NavmemError(f"map {m.name!r} has a single region: there is nowhere to walk to")
-    start = m.region(route[0])
-    first = m.door(route[0], route[1])
-    world.reset((start.centre[0], start.centre[1],
-                 math.atan2(first[1] - start.centre[1], first[0] - start.centre[0])))
+    _check_range("demo", "seed", seed, 0, None, integer=True)
+    say = progress if callable(progress) else (lambda message: None)
+    m = load_map(map_name) if not isinstance(map_name, Map) else map_name
+    if start is None:                # one end of the longest of the shortest routes: the most to see
+        longest = {a.label: max(m.hops(a.label).values()) for a in m.regions}
+        start = min((lab for lab in longest if longest[lab] == max(longest.values())), key=_natural)
+    if target is None:
+        hops = m.hops(m.region(start).label)
+        target = min((lab for lab in hops if hops[lab] == max(hops.values())), key=_natural)
+    start, target = m.region(start), m.region(target)
+    if start is target:
+        raise NavmemError(f"demo: the start and the target are both region {start.label}; the task needs two "
+                          + ("regions, and map {m.name!r} has one" if len(m.regions) == 1 else "different regions"))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    trajectory, frames = [world.pose], []
-    contacts, regions = 0, [start.label]
-    for k, step in enumerate(walk(world, route, max_steps=max_steps)):
-        trajectory.append(step.pose)
-        contacts += step.class_of_contact != NO_CONTACT
-        reg = world.region
-        if reg is not None and reg.label != regions[-1]:
-            regions.append(reg.label)
-        if k % every == 0:
-            text = (f"step {k:4d}   region {reg.label if reg else '-'} ({reg.kind if reg else '-'})   "
-                    f"contact class {step.class_of_contact} ({CONTACT_CLASSES[step.class_of_contact]})")
-            frames.append(_frame(world, world.see(), trajectory, text))
-            if progress and len(frames) % 25 == 0:
-                print(f"  demo: {len(frames)} frames, region {reg.label if reg else '-'}", file=sys.stderr)
+    t0 = time.perf_counter()
+    pim = learners = None
+    path = None if train else (Path(robot) if robot is not None else bundled_robot(m.name))
+    if path is not None:
+        say(f"loading the robot {path.name}: its image module learns again (a few seconds)")
+        try:
+            pim, learners = load_robot(path, m, progress=None)
+            source = f"loaded from {path.name}"
+            say(f"robot {source} ({time.perf_counter() - t0:.1f} s)")
+        except NavmemError as err:
+            say(f"{err}: training a robot quickly instead")
+    if learners is None:
+        pim, learners = train_robot(m, iterations, seed, per_region, say)
+        source = f"trained in {time.perf_counter() - t0:.0f} s"
+    if save_to is not None:
+        say(f"wrote {save_robot(save_to, pim, learners)}")
+    trained = time.perf_counter() - t0
+    coordinator = Coordinator(m, learners, PIMPerception(pim, region="truth", view="cameras"), seed=seed)
+    exit = coordinator._route_exit(start, target)
+    entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \
+        next(side for side in start.openings if side != exit)
+    names = sorted(learners)
+    colour = {n: _BEHAVIOUR_COLOURS[k % len(_BEHAVIOUR_COLOURS)] for k, n in enumerate(names)}
+    font, world = _font(13), coordinator.world
+    ink = [(0, 0, 0), (60, 60, 60), (20, 20, 20), (0, 130, 0), (200, 0, 0), (250, 250, 250), (255, 255, 255),
+           (30, 30, 200), (0, 160, 0), (220, 40, 40), (240, 170, 0)] + list(colour.values())
+    palette = _gif_palette(m, world.cameras, ink)
+    run = {"steps": 0, "segments": [], "activations": [], "frames": [], "pim_right": 0, "contacts": 0,
+           "regions": [start.label], "estimated": [], "true": []}
+    arcs = learners[names[0]].settings.arcs
+
+    def watch(world, moment):
+        new = not run["segments"] or run["segments"][-1][2] is not None
+        if new:
+            run["segments"].append((moment.behaviour, [world.pose], None))
+        if not moment.ended:
+            run["steps"] += 1
+            run["segments"][-1][1].append(world.pose)
+            reg = world.region
+            if reg is not None and reg.label != run["regions"][-1]:
+                run["regions"].append(reg.label)
+                say(f"navigation: region {reg.label} after {run['steps']} steps")
+        elif moment.class_of_contact != NO_CONTACT:
+            run["contacts"] += 1
+        if moment.outcome is not None:
+            name, points, _ = run["segments"][-1]
+            run["segments"][-1] = (name, points, moment.outcome)
+            run["activations"].append((name, moment.region, moment.total, moment.outcome))
+        if (not moment.ended and run["steps"] % every == 1) or moment.outcome is not None:
+            run["frames"].append(frame(world, moment))
+        if run["steps"] >= max_steps and not moment.ended:
+            raise _DemoStop
+
+    def frame(world, moment):
+        view = world.see()
+        estimated, view_class = pim.classify_view(view)
+        true = world.region
+        run["pim_right"] += true is not None and estimated == true.label
+        run["estimated"].append((run["steps"], estimated))
+        run["true"].append((run["steps"], true.label if true else None))
+        b = learners[moment.behaviour].behaviour
+        seen = (f"class of view {moment.class_of_view}" if b.at_sight else
+                f"class of view {view_class} (not used: a blind behaviour)")
+        ok = true is not None and estimated == true.label
+        reward = "-" if moment.reward is None else f"{moment.reward:+.2f}"
+        lines = [(f"map {m.name!r}: region {start.label} to target {target.label}", (0, 0, 0)),
+                 (f"step {run['steps']}  ({0.1 * run['steps']:.1f} s of driving)", (60, 60, 60)),
+                 (f"true region {true.label if true else '-'} ({true.kind.replace('_', '-') if true else '-'})",
+                  (20, 20, 20)),
+                 (f"estimated region {estimated} (Region Classifier)", (0, 130, 0) if ok else (200, 0, 0)),
+                 (seen, (20, 20, 20)),
+                 (f"class of contact {moment.class_of_contact} ({CONTACT_CLASSES[moment.class_of_contact]})",
+                  (200, 0, 0) if moment.class_of_contact != NO_CONTACT else (20, 20, 20)),
+                 (f"turned angle {math.degrees(moment.turned_angle):+.0f} deg "
+                  f"(class {moment.class_of_turned_angle} of {arcs})"
+                  + ("" if "class_of_turned_angle" in b.inputs else " (not used)"), (20, 20, 20)),
+                 (f"behaviour {moment.behaviour}", colour[moment.behaviour]),
+                 (f"action {moment.action}, last reward {reward}, total {moment.total:+.1f}"
+                  + (f": {moment.outcome.replace('_', ' ')}" if moment.outcome else ""), (20, 20, 20))]
+        segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
+        top = top_view(m, world.pose, camera=world.cameras.settings, scale=8, radius=world.robot.radius,
+                       segments=segs, outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
+        return _task_frame(top, view, lines, font).quantize(palette=palette, dither=Image.Dither.NONE)
+
+    try:
+        task = coordinator.navigate(start.label, target.label, rng=np.random.default_rng(seed), entry=entry,
+                                    watch=watch)
+        reached, stopped = task.success, False
+    except _DemoStop:
+        reached, stopped = world.region is target, True
+    navigated = time.perf_counter() - t0 - trained
+    say(f"navigation: {'reached' if reached else 'did not reach'} region {target.label} in {run['steps']} steps; "
+        f"writing {len(run['frames'])} frames")
     gif, png = out / "demo.gif", out / "demo.png"
-    frames = [f.quantize(colors=128, method=Image.Quantize.MEDIANCUT) for f in frames]
+    frames = run["frames"]
     _atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
                                                  duration=80, loop=0))
-    _atomic_write(png, lambda f: plot_view(world, None, trajectory,
-                                           title=f"walk through {m.name!r}: regions " + " > ".join(regions)
-                                           ).savefig(f, format="png", dpi=110))
+    info = {"gif": gif, "png": png, "steps": run["steps"], "regions": run["regions"], "contacts": run["contacts"],
+            "frames": len(frames), "reached": reached, "stopped": stopped, "start": start.label,
+            "target": target.label, "activations": run["activations"],
+            "region_right": run["pim_right"] / max(1, len(frames)), "train_seconds": trained, "robot": source,
+            "iterations": min(l.iterations for l in learners.values()), "per_region": pim.data.per_region,
+            "navigate_seconds": navigated}
+    _atomic_write(png, lambda f: _demo_summary(m, run, info, colour).savefig(f, format="png", dpi=100))
     _close_figures()
-    return {"gif": gif, "png": png, "steps": len(trajectory) - 1, "regions": regions,
-            "contacts": contacts, "frames": len(frames)}
+    info["seconds"] = time.perf_counter() - t0
+    return info
+
+
+def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
+    """The demo's summary figure: the whole trajectory, the reward of every activation, the regions."""
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=(12, 5.6), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=[1, 1.25])
+    ax = fig.add_subplot(grid[:, 0])
+    segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
+    ax.imshow(top_view(m, None, camera=None, scale=8, labels=False, segments=segs,
+                       outline={info["start"]: (30, 30, 200), info["target"]: (0, 160, 0)}),
+              extent=(0, m.width, 0, m.height))
+    for reg in m.regions:
+        ax.text(*reg.centre, reg.label, ha="center", va="center", fontsize=8, color="0.25")
+    if segs and segs[0][0]:
+        x, y, _ = segs[0][0][0]
+        ax.plot([x], [y], "o", color="tab:blue", ms=7, label="start")
+        x, y, _ = segs[-1][0][-1]
+        ax.plot([x], [y], "*", color="tab:green" if info["reached"] else "tab:red", ms=12, label="end")
+    used = list(dict.fromkeys(name for name, _, _ in run["segments"]))
+    for name in used:
+        ax.plot([], [], color=np.array(colour[name]) / 255, lw=3, label=name.replace("_", " "))
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.08), ncol=2, frameon=False)
+    verdict = "reached" if info["reached"] else ("stopped before" if info["stopped"] else "did not reach")
+    ax.set_title(f"map {m.name!r}: region {info['start']} to {info['target']}: {verdict} the target\n"
+                 f"{info['steps']} steps ({0.1 * info['steps']:.0f} s of driving), "
+                 f"{len(info['activations'])} activations, {info['contacts']} decisions touching a wall",
+                 fontsize=9)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    bars = fig.add_subplot(grid[0, 1])
+    acts = info["activations"]
+    n = np.arange(1, len(acts) + 1)
+    bars.bar(n, [a[2] for a in acts], color=[np.array(colour[a[0]]) / 255 for a in acts])
+    for k, (name, region, total, outcome) in zip(n, acts):
+        mark = {"right_region": "ok", "released": "ok", "wrong_region": "wrong", "timeout": "time"}.get(outcome, outcome)
+        bars.annotate(f"{region}\n{mark}", (k, total), ha="center", va="bottom" if total >= 0 else "top",
+                      fontsize=7, xytext=(0, 2 if total >= 0 else -2), textcoords="offset points")
+    bars.axhline(0, color="0.3", lw=0.8)
+    bars.set_xlabel("activation (region it ran in, and how it ended)")
+    bars.set_ylabel("reward of the activation")
+    bars.set_xticks(n)
+    bars.margins(y=0.25)
+    bars.set_title("the coordinator's activations, coloured by behaviour", fontsize=9)
+    line = fig.add_subplot(grid[1, 1])
+    labels = list(dict.fromkeys([r for r in info["regions"]] + [lab for _, lab in run["estimated"]]))
+    index = {lab: k for k, lab in enumerate(labels)}
+    steps = [s for s, lab in run["true"] if lab is not None]
+    line.step(steps, [index[lab] for _, lab in run["true"] if lab is not None], where="post", color="0.2",
+              label="true region")
+    right = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e == t]
+    wrong = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e != t]
+    for pts, c, lab in ((right, "tab:green", "Region Classifier right"), (wrong, "tab:red", "Region Classifier wrong")):
+        if pts:
+            line.plot(*zip(*pts), ".", color=c, ms=4, label=lab)
+    line.set_yticks(range(len(labels)), labels, fontsize=7)
+    line.set_xlabel("physics step (0.1 s)")
+    line.set_ylabel("region")
+    line.legend(fontsize=7, loc="best")
+    line.set_title(f"class of region: the Region Classifier is right in {100 * info['region_right']:.0f}% of "
+                   "the frames (navigation used the truth)", fontsize=9)
+    fig.suptitle(f"navmem demo: a robot {info['robot']} (image module from {info['per_region']} views a region, "
+                 f"{info['iterations']} decisions of learning a behaviour)", fontsize=10)
+    return fig
 
 
 def _close_figures():
@@ -4219,14 +5069,70 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"), required=True,
                    help="position [m] and heading [degrees, counter-clockwise from east]")
     q.add_argument("-o", "--output", required=True, help="PNG file to write")
-    q = sub.add_parser("demo", help="walk through the paper's map, write a GIF and a PNG",
-                       description="A short walk through a map with a hand-written pilot, written as "
-                       "an animated GIF (top view and stereo views) and a summary PNG.",
-                       epilog="example: navmem demo -o navmem-demo")
+    q = sub.add_parser("demo", help="a trained robot on a whole navigation task, as a GIF and a PNG",
+                       description="A trained robot (navmem's bundled one, or one trained quickly) navigates "
+                       "from a region to a target through the cameras; written as an animated GIF (top view, "
+                       "both cameras, estimated and true region, class of view, contact, turned angle, "
+                       "behaviour and reward) and a summary PNG.",
+                       epilog="example: navmem demo -o navmem-demo   (navmem demo --train --iterations 10000 "
+                       "--save-robot models/paper-robot.npz makes the bundled robot again)")
     q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
     q.add_argument("-o", "--output", default="navmem-demo", help="folder to write into (default: ./navmem-demo)")
-    q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    q.add_argument("--steps", type=int, default=900, help="most steps to walk (default: 900)")
+    q.add_argument("--seed", type=int, default=0, help="random seed of the task (and of the training) (default: 0)")
+    q.add_argument("--start", help="region to start in (default: one end of the map's longest route)")
+    q.add_argument("--target", help="region to reach (default: the other end)")
+    q.add_argument("--steps", type=int, default=3000, help="most physics steps of 0.1 s (default: 3000)")
+    q.add_argument("--train", action="store_true", help="train a robot quickly, even if one is bundled")
+    q.add_argument("--iterations", type=int, default=1000,
+                   help="decisions of learning a behaviour when training (default: 1000)")
+    q.add_argument("--robot", metavar="FILE", help="a robot file to use instead of the bundled one")
+    q.add_argument("--save-robot", metavar="FILE", help="also write the robot to this .npz file")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("show", help="look inside the learners: Q-tables, codebooks, classes of view, Dyna updates",
+                       description="Pictures of what navmem learned: behaviours' Q-tables as heatmaps, the "
+                       "image module's LVQ codebooks and its classes of view, and which cells Dyna updates.",
+                       epilog="example: navmem show qtables results/tables -o qtables.png")
+    show = q.add_subparsers(dest="show_command", metavar="WHAT", parser_class=_Parser)
+    show.required = True
+    s = show.add_parser("qtables", help="Q-tables as heatmaps, one per behaviour",
+                        description="Heatmaps of behaviours' Q-tables: states down, actions across.",
+                        epilog="example: navmem show qtables results/tables -o qtables.png")
+    s.add_argument("learners", nargs="+", metavar="FILE_OR_DIR",
+                   help="learner files (.npz from navmem reproduce's tables/ folder) or folders of them")
+    s.add_argument("--all-states", action="store_true", help="every state, not only the visited ones")
+    s.add_argument("-o", "--output", default="qtables.png", help="PNG file to write (default: qtables.png)")
+    s = show.add_parser("codebooks", help="the Region Classifier's LVQ codebooks as image grids",
+                        description="The first-layer LVQ2 codebooks of an image module, as 10x10 images.",
+                        epilog="example: navmem show codebooks pim.npz -o codebooks.png")
+    s.add_argument("model", help=".npz model file written by `navmem pim train`")
+    s.add_argument("-o", "--output", default="codebooks.png", help="PNG file to write (default: codebooks.png)")
+    s = show.add_parser("views", help="the classes of view over heading and wall distance",
+                        description="Where each class of view of an image module falls: heading against "
+                        "distance from the walls, in a region of each kind.",
+                        epilog="example: navmem show views pim.npz -o views.png")
+    s.add_argument("model", help=".npz model file written by `navmem pim train`")
+    s.add_argument("-o", "--output", default="views.png", help="PNG file to write (default: views.png)")
+    s = show.add_parser("trace", help="which Q-table cells the Dyna updates touch",
+                        description="Learn a behaviour for a few decisions with every Q update traced, and draw "
+                        "which cells a Dyna step touched (the real update and its planning updates).",
+                        epilog="example: navmem show trace curve_turn_right --iterations 300 -o trace.png")
+    s.add_argument("behaviour", help="behaviour name (see navmem behaviours)")
+    s.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    s.add_argument("--iterations", type=int, default=300, help="decisions of learning (default: 300)")
+    s.add_argument("--step", type=int, default=-1, help="which Dyna step to show, from 1 (default: the last)")
+    s.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    s.add_argument("-o", "--output", default="trace.png", help="PNG file to write (default: trace.png)")
+    q = sub.add_parser("aliasing", help="which situations need memory, on a map",
+                       description="Drive a pilot through every scenario of every behaviour, group the poses "
+                       "by what the behaviour perceives (class of view, class of contact), and measure how "
+                       "often a percept stands for situations that need different actions, without and with "
+                       "the turned angle: a verdict with numbers, and a plot.",
+                       epilog="example: navmem aliasing --map paper -o aliasing.png")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--arcs", type=int, default=BehaviourSettings.arcs,
+                   help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs})")
+    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
     q = sub.add_parser("bench", help="measure physics and stereo steps per second",
                        description="Steps per second of a physics step alone and of a full stereo step "
@@ -4341,11 +5247,74 @@ def _cmd_render(args) -> int:
 def _cmd_demo(args) -> int:
     _check_range("demo", "steps", args.steps, 1, None, integer=True)
     _check_range("demo", "seed", args.seed, 0, None, integer=True)
-    info = demo(args.output, args.map, seed=args.seed, max_steps=args.steps, progress=not args.quiet)
-    print(f"walked {info['steps']} steps through regions {' > '.join(info['regions'])} "
-          f"({info['contacts']} steps with a contact)")
+    _check_range("demo", "iterations", args.iterations, 1, None, integer=True)
+    for name in ("robot", "save_robot"):
+        if getattr(args, name) and Path(getattr(args, name)).suffix != ".npz":
+            raise NavmemError(f"--{name.replace('_', '-')} {getattr(args, name)}: a robot file must end in .npz")
+    info = demo(args.output, args.map, seed=args.seed, iterations=args.iterations, start=args.start,
+                target=args.target, max_steps=args.steps, train=args.train, robot=args.robot,
+                save_to=args.save_robot, progress=_progress_printer(args.quiet))
+    verdict = "reached" if info["reached"] else "did not reach"
+    print(f"a robot {info['robot']} {verdict} region {info['target']} from {info['start']} in {info['steps']} "
+          f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
     print(f"wrote {info['gif'].resolve()} ({info['frames']} frames)")
     print(f"wrote {info['png'].resolve()}")
+    return 0
+
+
+def _png_output(name: str) -> Path:
+    """The -o of a command that draws: a .png file in a folder that exists (checked before any work)."""
+    out = Path(name)
+    if out.suffix.lower() != ".png":
+        raise NavmemError(f"-o {name}: the output must be a .png file")
+    if out.is_dir():
+        raise NavmemError(f"{out} is a folder: give a file name to write")
+    if not out.parent.is_dir():
+        raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
+    return out
+
+
+def _cmd_show(args) -> int:
+    out = _png_output(args.output)
+    if args.show_command == "qtables":
+        plot_q_tables(args.learners, out, states="all" if args.all_states else "visited")
+    elif args.show_command == "codebooks":
+        plot_codebooks(load_pim(args.model), out)
+    elif args.show_command == "views":
+        plot_view_classes(load_pim(args.model), path=out)
+    else:
+        _check_range("show trace", "iterations", args.iterations, 1, 100_000, integer=True)
+        learner = BehaviourLearner(args.map, BehaviourRegistry.discover()[args.behaviour], seed=args.seed)
+        trace = []
+        learner.learn(args.iterations, trace=trace)
+        step = args.step - 1 if args.step > 0 else args.step
+        plot_trace(trace, out, step=step, inputs=learner.behaviour.inputs)
+        steps = dyna_steps(trace)
+        print(f"{len(steps)} Dyna steps: {len(steps)} real and {len(trace) - len(steps)} planning updates "
+              f"of {learner.behaviour.name}'s table")
+    _close_figures()
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _cmd_aliasing(args) -> int:
+    out = _png_output(args.output) if args.output else None
+    r = aliasing(args.map, arcs=args.arcs, behaviours=args.behaviours, progress=_progress_printer(args.quiet))
+    print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {f'with {args.arcs} arcs':>17s}")
+    print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
+    for row in r["rows"]:
+        way = "at sight" if "class_of_view" in row.inputs else "blind"
+        print(f"{row.behaviour:30s} {way:9s} {row.situations:10d}  {100 * row.ambiguous:8.1f}% {100 * row.wrong:6.1f}%"
+              f"  {100 * row.ambiguous_memory:8.1f}% {100 * row.wrong_memory:6.1f}%")
+    print("(ambiguous: situations in percept groups that need different actions; wrong: situations where a "
+          "policy that sees only the percept must act wrongly)")
+    if r["needs_memory"]:
+        print("memory needed by: " + ", ".join(r["needs_memory"]))
+    print(r["verdict"])
+    if out is not None:
+        plot_aliasing(r, out)
+        _close_figures()
+        print(f"wrote {out.resolve()}")
     return 0
 
 
@@ -4403,7 +5372,7 @@ def _cmd_pim(args) -> int:
 
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate, "render": _cmd_render, "demo": _cmd_demo,
-             "bench": _cmd_bench, "pim": _cmd_pim}
+             "bench": _cmd_bench, "pim": _cmd_pim, "show": _cmd_show, "aliasing": _cmd_aliasing}
 
 
 # =============================================================================
