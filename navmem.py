@@ -18,9 +18,13 @@ paper):
     5. Learning core ........ Q update, exploration, Dyna planning, SMDP update
     6. Memory ............... the turned angle and its classes
     7. Behaviours ........... the plugin contract, check_behaviour, discovery
-    8. Coordinator .......... activations, rewards, a behaviour learning alone
+    8. Coordinator .......... activations, rewards, a behaviour learning alone, the
+                              upper level, experiments; looking inside the learners
+                              (Q-table heatmaps, Dyna update traces); aliasing: which
+                              situations need memory
     9. Pictures ............. top view of the map and the robot
-   10. Front ends ........... demo, render, bench, the `navmem` command line
+   10. Front ends ........... the trained robot and the demo, render, bench, the
+                              `navmem` command line
    11. Integrations ......... a Gymnasium environment (optional extra "gym")
 
 Conventions: lengths in metres [m], time in seconds [s], angles in radians
@@ -3622,11 +3626,13 @@ class Coordinator:
                          for kind in b.region_kinds}
 
     def _route_exit(self, region: Region, target: Region) -> str | None:
-        """The side of ``region`` that a shortest route to ``target`` leaves by (None when there)."""
+        """The side of ``region`` that a shortest route to ``target`` leaves by (None when there, or when
+        no route leads there: a map may hold separate loops)."""
         if region is target:
             return None
-        hops = self._hops[target.label]
-        return min((side for side in region.openings), key=lambda side: hops[self.map.neighbours(region)[side].label])
+        hops = self._hops[target.label]                 # only the regions from which the target can be reached
+        sides = [side for side in region.openings if self.map.neighbours(region)[side].label in hops]
+        return min(sides, key=lambda side: hops[self.map.neighbours(region)[side].label]) if sides else None
 
     def choices(self, region: Region, entry: str) -> list:
         """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``."""
@@ -4133,13 +4139,18 @@ def plot_trace(trace: Sequence[Update], path=None, step: int = -1, inputs: Seque
     fig.colorbar(im, ax=ax, shrink=0.6, label="updates of the cell in the whole trace")
     ax.set_title(f"Dyna step {number} of {len(steps)}: 1 real update, {len(planning)} planning updates", fontsize=9)
     n = np.arange(1, len(steps) + 1)
-    ch.plot(n, [abs(r.new - r.old) for r, _ in steps], color="tab:red", lw=1, label="real update |change|")
-    ch.plot(n, [sum(abs(u.new - u.old) for u in p) for _, p in steps], color="tab:blue", lw=1,
-            label="planning updates, sum of |change|")
+    k = max(1, len(steps) // 30)                         # a running mean shows the trend under the noise
+    for values, colour, label in (([abs(r.new - r.old) for r, _ in steps], "tab:red", "real update"),
+                                  ([sum(abs(u.new - u.old) for u in p) for _, p in steps], "tab:blue",
+                                   "its planning updates (sum)")):
+        ch.plot(n, values, color=colour, lw=0.6, alpha=0.35)
+        ch.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color=colour, lw=1.6,
+                label=f"{label}, mean of {k}")
     ch.axvline(number, color="0.5", lw=0.8, ls="--")
     ch.set_xlabel("Dyna step (one decision)")
     ch.set_ylabel("|new - old| of Q")
     ch.set_yscale("symlog", linthresh=0.01)
+    ch.set_ylim(bottom=0)
     ch.legend(fontsize=7)
     ch.set_title(f"{sum(len(p) for _, p in steps)} planning updates over {len(steps)} real ones", fontsize=9)
     return _finish_figure(fig, path)
@@ -4211,9 +4222,9 @@ def percept_mixing(percepts, right) -> tuple:
     AMBIGUOUS_SHARE of the group.
     """
     right = np.asarray(right, bool)
-    percepts = np.asarray(percepts, np.int64).reshape(len(right), -1)
     if len(right) == 0:
         return 0, 0.0, 0.0
+    percepts = np.asarray(percepts, np.int64).reshape(len(right), -1)
     key = np.zeros(len(right), np.int64)
     for column in (percepts - percepts.min(axis=0)).T:           # one integer per percept: quicker to sort
         key = key * (int(column.max()) + 1) + column
@@ -4337,9 +4348,10 @@ def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None
     curves["all"] = [(n, *mix(pooled, n)[1:]) for n in sweep]
     (_, amb, wrong), (_, amb_m, wrong_m) = overall
     needed = [r.behaviour for r in rows if r.wrong >= AMBIGUOUS_SHARE and r.wrong - r.wrong_memory >= MEMORY_GAIN]
-    if wrong < AMBIGUOUS_SHARE / 2:
+    if wrong < AMBIGUOUS_SHARE or wrong - wrong_m < MEMORY_GAIN:
         verdict = (f"map {m.name!r}: no memory needed: a policy that sees only the percept is wrong in "
-                   f"{100 * wrong:.0f}% of the situations ({100 * amb:.0f}% are in ambiguous percept groups)")
+                   f"{100 * wrong:.0f}% of the situations ({100 * amb:.0f}% are in ambiguous percept groups), "
+                   f"with {arcs} arcs of turned angle in {100 * wrong_m:.0f}%")
     else:
         verdict = (f"map {m.name!r}: memory needed: {100 * amb:.0f}% of the situations are in ambiguous percept "
                    f"groups, and a policy without memory is wrong in {100 * wrong:.0f}%; with {arcs} arcs of "
@@ -4804,7 +4816,8 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
             source = f"loaded from {path.name}"
             say(f"robot {source} ({time.perf_counter() - t0:.1f} s)")
         except NavmemError as err:
-            say(f"{err}: training a robot quickly instead")
+            say(f"{err}: training a robot quickly instead (make a lasting one with `navmem demo --train "
+                f"--iterations 10000 --save-robot {path.name}`)")
     if learners is None:
         pim, learners = train_robot(m, iterations, seed, per_region, say)
         source = f"trained in {time.perf_counter() - t0:.0f} s"

@@ -49,10 +49,12 @@ def test_demo_writes_a_gif_and_a_png(tmp_path):
     assert out.returncode == 0, out.stderr
     assert out.stderr == ""
     with Image.open(tmp_path / "d" / "demo.gif") as im:
-        assert im.is_animated and im.n_frames == 15
+        assert im.is_animated and im.n_frames >= 8
+        frames = im.n_frames
     with Image.open(tmp_path / "d" / "demo.png") as im:
         assert im.format == "PNG"
-    assert f"wrote {(tmp_path / 'd' / 'demo.gif').resolve()} (15 frames)" in out.stdout
+    assert out.stdout.startswith("a robot loaded from paper-robot.npz did not reach region 16 from 1 in 60 steps")
+    assert f"wrote {(tmp_path / 'd' / 'demo.gif').resolve()} ({frames} frames)" in out.stdout
 
 
 @pytest.mark.parametrize("args, words", [
@@ -85,8 +87,8 @@ def test_render_into_a_folder_name_is_refused(tmp_path):
 
 def test_demo_on_a_map_of_two_separate_loops(tmp_path):
     (tmp_path / "two.txt").write_text("F7F7\nLJLJ\n", encoding="utf-8")
-    info = navmem.demo(tmp_path / "out", str(tmp_path / "two.txt"), max_steps=30, progress=False)
-    assert len(info["regions"]) >= 1 and info["gif"].exists()
+    info = navmem.demo(tmp_path / "out", str(tmp_path / "two.txt"), iterations=20, max_steps=30, progress=False)
+    assert len(info["regions"]) >= 1 and info["gif"].exists() and info["robot"].startswith("trained")
 
 
 def test_bench_and_demo_refuse_bad_sizes(tmp_path):
@@ -99,9 +101,13 @@ def test_bench_and_demo_refuse_bad_sizes(tmp_path):
 
 
 def test_every_command_has_help_with_an_example():
-    for command in ("maps", "behaviours", "reproduce", "ablate", "render", "demo", "bench"):
-        out = run(command, "--help")
-        assert out.returncode == 0 and f"example: navmem {command}" in out.stdout
+    commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
+                ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
+                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",)]
+    assert {c[0] for c in commands} == set(navmem._COMMANDS)
+    for command in commands:
+        out = run(*command, "--help")
+        assert out.returncode == 0 and f"example: navmem {' '.join(command)}" in " ".join(out.stdout.split())
 
 
 def test_bench_api_reports_both_rates():

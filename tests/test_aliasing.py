@@ -1,0 +1,102 @@
+"""Aliasing diagnostics: which situations need memory, on cases where the answer is known."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navmem
+from navmem import percept_mixing
+
+ROOT = Path(navmem.__file__).resolve().parent
+
+
+def test_mixing_by_hand():
+    ahead, left = (True, False, False), (False, True, False)
+    assert percept_mixing([[0], [0], [1]], [ahead, ahead, left]) == (2, 0.0, 0.0)       # each percept, one need
+    groups, ambiguous, wrong = percept_mixing([[0], [0], [0], [0]], [ahead, ahead, ahead, left])
+    assert (groups, ambiguous, wrong) == (1, 1.0, 0.25)                                  # one percept, two needs
+    either = (True, True, False)                                                         # both will do
+    assert percept_mixing([[0], [0]], [either, left]) == (1, 0.0, 0.0)
+    assert percept_mixing(np.empty((0, 2)), np.empty((0, 3), bool)) == (0, 0.0, 0.0)
+
+
+def test_a_few_odd_situations_do_not_make_a_percept_ambiguous():
+    ahead, right = (True, False, False), (False, False, True)
+    needs = [ahead] * 95 + [right] * 5
+    assert percept_mixing([[0]] * 100, needs) == (1, 0.0, pytest.approx(0.05))
+    assert percept_mixing([[0]] * 100, [ahead] * 85 + [right] * 15)[1] == 1.0
+
+
+def test_memory_separates_what_the_percept_mixes():
+    ahead, left = (True, False, False), (False, True, False)
+    percept = [[5], [5], [5], [5]]
+    with_memory = [[5, 0], [5, 0], [5, 2], [5, 2]]
+    needs = [ahead, ahead, left, left]
+    assert percept_mixing(percept, needs)[2] == 0.5 and percept_mixing(with_memory, needs)[2] == 0.0
+
+
+@pytest.fixture(scope="module")
+def long_loop(tmp_path_factory):
+    path = tmp_path_factory.mktemp("maps") / "long.txt"
+    path.write_text("F---7\nL---J\n", encoding="utf-8")
+    return navmem.aliasing(str(path))
+
+
+def test_a_straight_corridor_needs_no_memory(long_loop):
+    row = next(r for r in long_loop["rows"] if r.behaviour == "cross_corridor")
+    assert row.wrong < navmem.AMBIGUOUS_SHARE and "cross_corridor" not in long_loop["needs_memory"]
+    only = navmem.aliasing("loop", behaviours=["cross_corridor"])
+    assert only["verdict"].startswith("map 'loop': no memory needed")
+
+
+def test_a_blind_curve_needs_memory_and_the_turned_angle_helps(long_loop):
+    for name in ("curve_turn_left", "curve_turn_right"):
+        row = next(r for r in long_loop["rows"] if r.behaviour == name)
+        assert row.groups <= len(navmem.CONTACT_CLASSES)        # blind: the class of contact is all it has
+        assert row.wrong >= 0.2 and row.wrong - row.wrong_memory >= navmem.MEMORY_GAIN
+        assert row.groups_memory > row.groups
+        assert name in long_loop["needs_memory"]
+    assert long_loop["verdict"].startswith("map 'long': memory needed: ")
+
+
+def test_more_arcs_never_make_a_policy_more_wrong(long_loop):
+    for kind, curve in long_loop["sweep"].items():
+        arcs, _, wrong = zip(*curve)
+        assert arcs == (1, 2, 4, 8, 16, 32)
+        assert all(b <= a + 1e-12 for a, b in zip(wrong, wrong[1:])), kind   # 2^k arcs refine 2^(k-1)
+    (_, _, wrong), (_, _, wrong_memory) = long_loop["overall"]
+    assert wrong_memory < wrong
+
+
+def test_every_situation_is_free_inside_its_region_and_faces_along_the_way():
+    world = navmem.World("loop", seed=0)
+    region = world.map.regions[0]                                          # a curve
+    entry, exit = region.openings
+    poses, contacts, right, turned = navmem._situations(world, region, entry, exit)
+    assert len(poses) > 1000 and turned.shape == (len(poses), 3)
+    assert all(world.map.region_at(x, y) is region and world.is_free(x, y) for x, y, _ in poses[::50])
+    assert right.any(axis=1).all()                                         # something is always right
+    assert set(np.unique(contacts)) <= set(navmem.CONTACT_CLASSES)
+
+
+def test_aliasing_refuses_unknown_names_and_maps_without_behaviours(tmp_path):
+    with pytest.raises(navmem.NavmemError, match="no behaviour 'fly'"):
+        navmem.aliasing("loop", behaviours=["fly"])
+    with pytest.raises(navmem.NavmemError, match="no behaviour to diagnose"):
+        navmem.aliasing("loop", behaviours=["four_way_left"])
+
+
+def test_aliasing_command_prints_a_verdict_and_draws(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, "-m", "navmem", "aliasing", "--map", "loop", "-o", str(tmp_path / "a.png")],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0].split()[:2] == ["behaviour", "percept"]
+    assert any(line.startswith("curve_turn_right") and "blind" in line for line in lines)
+    assert "map 'loop': memory needed:" in out.stdout and "memory needed by: curve_turn_left" in out.stdout
+    assert "cross_corridor: " in out.stderr                                # progress
+    assert (tmp_path / "a.png").stat().st_size > 10_000

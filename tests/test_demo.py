@@ -1,0 +1,103 @@
+"""The demo's trained robot: the bundled one, one trained quickly, and a stale file told apart."""
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import navmem
+
+
+@pytest.fixture(scope="module")
+def small_robot(tmp_path_factory):
+    path = tmp_path_factory.mktemp("robot") / "loop-robot.npz"
+    pim, learners = navmem.train_robot("loop", iterations=20, seed=1, per_region=10)
+    navmem.save_robot(path, pim, learners)
+    return path, pim, learners
+
+
+def test_the_bundled_robot_loads_and_still_fits_the_code():
+    path = navmem.bundled_robot("paper")
+    assert path is not None and path.stat().st_size < 1_000_000
+    with np.load(path) as npz:
+        assert str(npz["format"]) == navmem.ROBOT_FORMAT and int(npz["version"]) == navmem.ROBOT_VERSION
+        meta = json.loads(str(npz["meta"]))
+    assert meta["camera"] == {k: v for k, v in navmem.CameraSettings().__dict__.items()}
+    pim, learners = navmem.load_robot(path, "paper")                # raises if it is stale
+    assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover())
+    assert all(l.iterations >= 10_000 for l in learners.values())
+    assert pim.data.per_region == meta["pim_data"]["per_region"] and navmem.bundled_robot("loop") is None
+
+
+def test_a_saved_robot_comes_back_the_same(small_robot):
+    path, pim, learners = small_robot
+    pim2, learners2 = navmem.load_robot(path, "loop")
+    assert sorted(learners2) == sorted(learners)
+    for name, l in learners.items():
+        assert learners2[name].q.tobytes() == l.q.tobytes() and learners2[name].settings == l.settings
+    assert np.array_equal(pim2.view.vq.codebook, pim.view.vq.codebook)
+
+
+def rewrite(path, out, meta=None, **arrays):
+    with np.load(path) as npz:
+        parts = {k: npz[k] for k in npz.files}
+    m = json.loads(str(parts["meta"]))
+    (meta or (lambda m: None))(m)
+    parts["meta"] = np.array(json.dumps(m))
+    parts.update(arrays)
+    np.savez(out, **parts)
+    return out
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda m: m["camera"].update(fov=1.0), "the camera settings changed"),
+    (lambda m: m["actions"].update(forward=[0.5, 0.5]), "the actions changed"),
+    (lambda m: m["physics"].__setitem__(0, 0.0), "the physics changed"),
+    (lambda m: m["behaviours"]["cross_corridor"]["declared"].update(EXIT="left"), "behaviour cross_corridor changed"),
+    (lambda m: m["behaviours"].pop("curve_go_away"), "the set of behaviours changed"),
+])
+def test_a_stale_robot_says_what_changed(tmp_path, small_robot, change, words):
+    stale = rewrite(small_robot[0], tmp_path / "stale.npz", change)
+    with pytest.raises(navmem.NavmemError, match=f"stale.npz: this robot is stale: .*{words}"):
+        navmem.load_robot(stale, "loop")
+
+
+def test_a_robot_for_another_map_or_other_classes_of_view_is_refused(tmp_path, small_robot):
+    with pytest.raises(navmem.NavmemError, match="made for map 'loop-robot'|made for map 'loop', not 'paper'"):
+        navmem.load_robot(small_robot[0], "paper")
+    moved = rewrite(small_robot[0], tmp_path / "moved.npz", view_codebook=small_robot[1].view.vq.codebook + 1.0)
+    with pytest.raises(navmem.NavmemError, match="gives other classes of view"):
+        navmem.load_robot(moved, "loop")
+    with pytest.raises(navmem.NavmemError, match="not a navmem-robot|holds .*format"):
+        navmem.save_learner(tmp_path / "l.npz", small_robot[2]["cross_corridor"])
+        navmem.load_robot(tmp_path / "l.npz")
+
+
+def test_the_demo_trains_quickly_when_its_robot_is_stale(tmp_path, small_robot):
+    stale = rewrite(small_robot[0], tmp_path / "stale.npz", lambda m: m["camera"].update(fov=1.0))
+    said = []
+    info = navmem.demo(tmp_path / "out", "loop", robot=stale, iterations=20, per_region=10, max_steps=40,
+                       every=5, progress=said.append)
+    assert any("this robot is stale: the camera settings changed since it was made: training a robot quickly instead" in m for m in said)
+    assert any(m.startswith("behaviour 1/") for m in said) and info["robot"].startswith("trained in")
+    assert info["steps"] == 40 and info["stopped"] and not info["reached"]
+    with Image.open(info["gif"]) as im:
+        assert im.n_frames == info["frames"] >= 8 and im.size[0] > 500
+    with Image.open(info["png"]) as im:
+        assert im.size[0] > 800
+
+
+def test_the_demo_records_its_activations_and_the_region_estimates(tmp_path, small_robot):
+    info = navmem.demo(tmp_path / "out", "loop", robot=small_robot[0], start="1", target="3", max_steps=400,
+                       progress=None)
+    assert info["robot"] == "loaded from loop-robot.npz" and (info["start"], info["target"]) == ("1", "3")
+    assert info["regions"][0] == "1" and 0.0 <= info["region_right"] <= 1.0
+    for name, region, total, outcome in info["activations"]:
+        assert name in small_robot[2] and outcome in ("right_region", "wrong_region", "released", "timeout", "contact")
+    assert info["reached"] == (info["regions"][-1] == "3")
+
+
+def test_demo_refuses_a_task_to_where_it_starts(tmp_path):
+    with pytest.raises(navmem.NavmemError, match="the start and the target are both region 2"):
+        navmem.demo(tmp_path / "out", "loop", start="2", target="2")
+    assert not (tmp_path / "out").exists()
