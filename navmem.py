@@ -4803,7 +4803,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     start, target = m.region(start), m.region(target)
     if start is target:
         raise NavmemError(f"demo: the start and the target are both region {start.label}; the task needs two "
-                          + ("regions, and map {m.name!r} has one" if len(m.regions) == 1 else "different regions"))
+                          + (f"regions, and map {m.name!r} has one" if len(m.regions) == 1 else "different regions"))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

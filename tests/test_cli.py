@@ -100,14 +100,16 @@ def test_bench_and_demo_refuse_bad_sizes(tmp_path):
         navmem.demo(tmp_path, "loop", every=0)
 
 
-def test_every_command_has_help_with_an_example():
+def test_every_command_has_help_with_an_example(capsys):
     commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
                 ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
                 ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",)]
     assert {c[0] for c in commands} == set(navmem._COMMANDS)
     for command in commands:
-        out = run(*command, "--help")
-        assert out.returncode == 0 and f"example: navmem {' '.join(command)}" in " ".join(out.stdout.split())
+        with pytest.raises(SystemExit) as done:
+            navmem.main([*command, "--help"])
+        shown = " ".join(capsys.readouterr().out.split())
+        assert done.value.code == 0 and f"example: navmem {' '.join(command)}" in shown
 
 
 def test_bench_api_reports_both_rates():
