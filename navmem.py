@@ -873,16 +873,18 @@ class World:
                 best = min(best, math.hypot(px - x, py - y))
         return best - self.robot.radius
 
-    def random_pose(self, region=None, rng=None) -> Pose:
+    def random_pose(self, region=None, rng=None, margin: float = 0.0) -> Pose:
         """A random free pose: a region drawn uniformly (or the one given), then a uniform
-        free point in its tile and a uniform heading."""
+        free point in its tile at least ``margin`` [m] from the tile's border, and a uniform
+        heading. ``margin`` = the robot's radius keeps its whole body in the region."""
         rng = self.rng if rng is None else rng
         ts = self.map.settings.tile_size
+        _check_range("random_pose", "margin", margin, 0.0, ts / 2, high_open=True)
         for _ in range(10000):
             reg = (self.map.region(region) if region is not None
                    else self.map.regions[rng.integers(len(self.map.regions))])
-            x = (reg.col + rng.random()) * ts
-            y = (self.map.rows - 1 - reg.row + rng.random()) * ts
+            x = reg.col * ts + margin + rng.random() * (ts - 2 * margin)
+            y = (self.map.rows - 1 - reg.row) * ts + margin + rng.random() * (ts - 2 * margin)
             if self.is_free(x, y):
                 return Pose(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
         raise NavmemError("found no free pose in 10000 tries: the robot is too large for the map")
@@ -1038,8 +1040,8 @@ class CameraSettings:
     """Horizontal field of view [rad] (60 degrees)."""
     baseline: float = 0.1
     """Distance between the two cameras [m]: 17 px of disparity at 0.5 m, 3 px at 3 m."""
-    camera_height: float = 0.25
-    """Height of the cameras above the floor [m] (half the walls: floor and ceiling alike)."""
+    camera_height: float = 0.1
+    """Height of the cameras above the floor [m]: low, on a small robot (the walls are 0.5 m)."""
     reduced: int = 10
     """Side of the reduced image [px]: the paper's 10x10 bitmap."""
     floor_tint: float = 0.8
@@ -1047,6 +1049,12 @@ class CameraSettings:
     the floor near the robot is the clearest sign of the region it stands in."""
     ceiling_tint: float = 0.6
     """Likewise for the ceiling, with the palette's light band colour."""
+    tilt: float = math.radians(25.0)
+    """How far the cameras look down [rad], as a raycaster does it: the horizon moves up the
+    image by focal_px·tan(tilt) rows (a y-shear), so walls stay vertical and more floor shows.
+    Low and tilted (25 degrees), the bottom row sees the floor 0.1 m ahead, under the robot's
+    own front: the floor of the region it stands in. Level at 0.25 m it saw the floor from
+    0.44 m on, and the region classifier was right on 68% of held-out views, not 99%."""
 
     def __post_init__(self):
         _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
@@ -1057,11 +1065,17 @@ class CameraSettings:
         _check_range("CameraSettings", "reduced", self.reduced, 1, min(self.width, self.height), integer=True)
         _check_range("CameraSettings", "floor_tint", self.floor_tint, 0.0, 1.0)
         _check_range("CameraSettings", "ceiling_tint", self.ceiling_tint, 0.0, 1.0)
+        _check_range("CameraSettings", "tilt", self.tilt, -math.radians(45), math.radians(45))
 
     @property
     def focal_px(self) -> float:
         """Focal length in pixels: (width / 2) / tan(fov / 2)."""
         return self.width / 2 / math.tan(self.fov / 2)
+
+    @property
+    def horizon(self) -> float:
+        """Image row of the horizon [px from the top, continuous]: height/2 - focal_px·tan(tilt)."""
+        return self.height / 2 - self.focal_px * math.tan(self.tilt)
 
 
 class RayHits(NamedTuple):
@@ -1222,7 +1236,7 @@ class StereoCameras:
         # too, so that the robot sees the region it stands in, not only the
         # walls it looks at.
         textures = np.stack([np.stack([wall_texture(p, side) for side in (0, 1)]) for p in map.palettes])
-        slope = (s.height / 2 - (np.arange(s.height) + 0.5)) / s.focal_px   # up-slope of each row
+        slope = (s.horizon - (np.arange(s.height) + 0.5)) / s.focal_px      # up-slope of each row
         below = slope < 0                           # below the horizon: floor, above: ceiling
         self._sky_dist = np.where(below, s.camera_height, map.settings.wall_height - s.camera_height) \
             / np.maximum(np.abs(slope), 1e-9)                              # [m] along the heading
@@ -1735,7 +1749,7 @@ class KohonenVQ:
 # face out through one of the region's openings, as on a path.
 
 HEADING_MODES = ("travel", "uniform")
-VIEW_SPLITS = ("train", "val", "test")
+VIEW_SPLITS = ("train", "val", "test", "test_all")
 
 
 @dataclass(frozen=True)
@@ -1748,6 +1762,9 @@ class PIMDataSettings:
     """Validation views per region (to choose settings on; never the test views)."""
     test_per_region: int = 40
     """Held-out test views per region, drawn by `navmem pim eval` with another seed."""
+    margin: float = 0.15
+    """Least distance from the robot's centre to its tile's border [m]; the robot's radius
+    (0.15) keeps its whole body in the region it is labelled with."""
     heading: str = "travel"
     """'travel': facing out through one of the region's openings (at random) plus
     N(0, heading_sd), as a robot on a path; 'uniform': any heading."""
@@ -1763,6 +1780,7 @@ class PIMDataSettings:
     def __post_init__(self):
         for name in ("per_region", "val_per_region", "test_per_region"):
             _check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
+        _check_range("PIMDataSettings", "margin", self.margin, 0.0, 0.5)
         _check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
         _check_range("PIMDataSettings", "heading_sd", self.heading_sd, 0.0, math.pi)
         _check_range("PIMDataSettings", "gain_jitter", self.gain_jitter, 0.0, 1.0, high_open=True)
@@ -1827,22 +1845,24 @@ def _grey(images) -> np.ndarray:
 
 
 def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Generator,
-                   settings: PIMDataSettings | None = None, rows: tuple = (40, 60), progress=None,
+                   settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None,
                    regions: Sequence | None = None) -> ViewData:
     """Sample ``per_region`` free poses in every region (or in ``regions``), render, spoil and label them.
 
     Each camera image gets its own sensor noise (if settings.noise), then it is
     reduced to 10x10 by the cameras' own Pillow filter, and its image rows
-    ``rows`` (start, stop) are kept in grey for stereo matching.
-    ``progress(done, total)`` is called every 500 views and at the end.
+    ``rows`` (start, stop; by default ViewSettings().rows) are kept in grey
+    for stereo matching. ``progress(done, total)`` is called every 500 views
+    and at the end.
     """
     s = settings or PIMDataSettings()
+    rows = ViewSettings().rows if rows is None else rows
     _check_rng(rng)
     world = World(cameras.map, camera=cameras.settings, seed=0)   # only for free poses; our rng draws them
     poses, region = [], []
     for reg in cameras.map.regions if regions is None else [cameras.map.region(r) for r in regions]:
         for _ in range(per_region):
-            x, y, theta = world.random_pose(reg.label, rng)
+            x, y, theta = world.random_pose(reg.label, rng, s.margin)
             if s.heading == "travel":
                 theta = SIDE_HEADING[reg.openings[rng.integers(len(reg.openings))]] + rng.normal(0, s.heading_sd)
             poses.append((x, y, _wrap(theta)))
@@ -2021,9 +2041,10 @@ class ViewSettings:
 
     n_classes: int = 8
     """K, the number of classes of view (units of the Kohonen VQ)."""
-    rows: tuple = (40, 60)
-    """Image rows (start, stop) matched, around the horizon: always wall, never floor or ceiling.
-    On the validation views rows 45-55 are 1.5 times faster but err 7.1% (median), not 6.2%."""
+    rows: tuple = (7, 20)
+    """Image rows (start, stop) matched, around the horizon (row 9.6 of the tilted cameras):
+    wall for every wall nearer than 1.3 m, wall and floor beyond. Median relative error of the
+    profiles on 360 views: rows 7-20 6.3%, 4-16 6.7%, 2-12 (always wall) 7.9%."""
     max_disparity: int = 30
     """Largest disparity tried [px]: walls nearer than f·B/30 = 0.29 m read wrong (the robot's
     centre gets to 0.15 m). Validation: 40 disparities err as much (6.3%) at 0.6 times the speed."""
@@ -2068,14 +2089,19 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
     _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
     L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
     D, r = max_disparity + 1, block // 2
+    # All disparities at once: column x of the right strip padded with D - 1 columns in
+    # front is window d's column x - d; pixels with no partner (x < d) cost 0 and count 0.
+    padded = np.concatenate([np.zeros((n, L.shape[1], D - 1), np.float32), R], axis=2)
+    shifted = np.lib.stride_tricks.sliding_window_view(padded, w, axis=2)[:, :, ::-1]   # (n, rows, D, w)
+    partner = np.arange(w)[None, :] >= np.arange(D)[:, None]                           # (D, w)
+    column = np.abs(L[:, :, None, :] - shifted).sum(axis=1) * partner                  # (n, D, w)
+    col = np.zeros((n, D, w + 1), np.float32)                           # running sums, a zero in front
+    np.cumsum(column, axis=2, out=col[:, :, 1:])
     x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
-    cost = np.full((n, D, w), np.inf, np.float32)
-    for d in range(D):
-        col = np.zeros((n, w + 1), np.float32)                          # running sums, a zero in front
-        np.cumsum(np.abs(L[:, :, d:] - R[:, :, :w - d]).sum(axis=1), axis=1, out=col[:, d + 1:])
-        lo = np.maximum(x1, d)                                           # first column with a partner
-        count = np.maximum(x2 - lo, 1)
-        cost[:, d, d:] = ((col[:, x2] - col[:, lo]) / count)[:, d:]
+    lo = np.maximum(x1[None, :], np.arange(D)[:, None])                  # first column with a partner
+    count = np.maximum(x2[None, :] - lo, 1)
+    cost = np.where(partner, (np.take(col, x2, axis=2) - np.take_along_axis(col, lo[None].repeat(n, 0), axis=2))
+                    / count, np.inf).astype(np.float32)
     d0 = np.argmin(cost, axis=1)
     if not subpixel:
         return d0.astype(float)
@@ -2097,9 +2123,15 @@ def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range:
 
 
 def _band_medians(values, n_bands: int) -> np.ndarray:
-    """Median of (N, W) per-column values in n_bands column bands, (N, n_bands)."""
-    return np.stack([np.median(b, axis=1) for b in np.array_split(np.asarray(values, float), n_bands, axis=1)],
-                    axis=1)
+    """Median of (N, W) per-column values in n_bands column bands, (N, n_bands).
+
+    The bands are numpy.array_split's: the first W % n_bands of them one column wider."""
+    values = np.asarray(values, float)
+    n, w = values.shape
+    k, narrow = w % n_bands, w // n_bands
+    wide = k * (narrow + 1)
+    return np.concatenate([np.median(values[:, :wide].reshape(n, k, narrow + 1), axis=2),
+                           np.median(values[:, wide:].reshape(n, n_bands - k, narrow), axis=2)], axis=1)
 
 
 def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSettings | None = None) -> np.ndarray:
@@ -2160,10 +2192,6 @@ PIM_FORMAT = "navmem-pim"
 """The 'format' entry of a Processing Image Module file."""
 PIM_VERSION = 1
 """The newest file format version this navmem reads and the one it writes."""
-BORDER_NEAR = 0.5
-"""Views whose robot is within this distance [m] of the tile border it faces mostly show the
-next region: accuracy is reported for all views and for those further in."""
-
 
 class ProcessingImageModule:
     """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
@@ -2190,7 +2218,7 @@ class ProcessingImageModule:
         """Seconds spent making the training views ('data') and fitting ('fit')."""
 
     def profiles(self, strips) -> np.ndarray:
-        """Distance profiles [m] of stereo strips (N, 2, rows, W), in batches of 256."""
+        """Distance profiles [m] of stereo strips (N, 2, rows, W), in batches of 32."""
         return _batched_profiles(strips, self.cameras.settings, self.view.settings)
 
     def _prepare(self, left, right) -> tuple:
@@ -2297,9 +2325,10 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
 
 
 def _batched_profiles(strips, camera: CameraSettings, view: ViewSettings) -> np.ndarray:
-    """distance_profiles in batches of 256 strips: the cost volume of a batch stays in the cache."""
-    return np.concatenate([distance_profiles(strips[i:i + 256], camera.focal_px, camera.baseline, view)
-                           for i in range(0, len(strips), 256)] or [np.empty((0, view.n_bands))])
+    """distance_profiles in batches of 32 strips: a batch's (32, 13, 31, 100) differences stay
+    in the cache (measured: 3,100 strips/s in batches of 32, 1,850 in batches of 256)."""
+    return np.concatenate([distance_profiles(strips[i:i + 32], camera.focal_px, camera.baseline, view)
+                           for i in range(0, len(strips), 32)] or [np.empty((0, view.n_bands))])
 
 
 def load_pim(path) -> ProcessingImageModule:
@@ -2393,12 +2422,14 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
 
     The test views are drawn afresh with ``seed`` (by default the training
     seed + 1; the training seed itself is refused), ``per_region`` of them
-    (default pim.data.test_per_region), with the training's sensor noise.
-    Returns fractions region_label, region_kind, baseline_label,
-    baseline_kind, the same with a '_far' suffix for the views more than
-    BORDER_NEAR from the border they face, their counts n and n_far, the
-    confusion matrix (true x predicted region) and the median relative
-    error of the stereo profiles against the renderer's depth.
+    (default pim.data.test_per_region), with the training's sensor noise and
+    margin. Returns fractions region_label, region_kind, baseline_label and
+    baseline_kind; the same with an '_all' suffix on a second set of test
+    views drawn anywhere in the regions (margin 0: the robot's body may cross
+    a border, and facing it from nearer than the cameras' nearest floor it
+    sees only the next region); their counts n and n_all; the confusion
+    matrix (true x predicted region) and the median relative error of the
+    stereo profiles against the renderer's depth.
     """
     seed = pim.seed + 1 if seed is None else seed
     _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
@@ -2407,21 +2438,23 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
     per_region = pim.data.test_per_region if per_region is None else per_region
     _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
     say = progress or (lambda message: None)
-    test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
-                          lambda done, total: say(f"test views: {done}/{total} rendered"))
     kinds = np.array([REGION_KINDS.index(reg.kind) for reg in pim.map.regions])
-    p = pim.region.predict(test.images)
-    b = nearest_neighbour_regions(*pim.baseline, test.images)
-    far = test.border > BORDER_NEAR
-    out = {"n": len(test), "n_far": int(far.sum()), "seed": seed,
-           "confusion": confusion_matrix(test.region, p, len(pim.map.regions)),
-           "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input}
-    for name, guess in (("region", p), ("baseline", b)):
-        for suffix, pick in (("", slice(None)), ("_far", far)):
-            out[f"{name}_label{suffix}"] = float(np.mean(guess[pick] == test.region[pick]))
-            out[f"{name}_kind{suffix}"] = float(np.mean(kinds[guess[pick]] == test.kind[pick]))
-    truth = true_profiles(test.depth, pim.view.settings)
-    out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
+    out = {"seed": seed, "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input,
+           "margin": pim.data.margin}
+    for suffix, data in (("", pim.data), ("_all", dataclasses.replace(pim.data, margin=0.0))):
+        test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
+                              pim.view.settings.rows,
+                              lambda done, total: say(f"test views{suffix.replace('_', ', ')}: {done}/{total} rendered"))
+        p = pim.region.predict(test.images)
+        b = nearest_neighbour_regions(*pim.baseline, test.images)
+        out["n" + suffix] = len(test)
+        for name, guess in (("region", p), ("baseline", b)):
+            out[f"{name}_label{suffix}"] = float(np.mean(guess == test.region))
+            out[f"{name}_kind{suffix}"] = float(np.mean(kinds[guess] == test.kind))
+        if not suffix:
+            out["confusion"] = confusion_matrix(test.region, p, len(pim.map.regions))
+            truth = true_profiles(test.depth, pim.view.settings)
+            out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
     return out
 
 
@@ -3480,6 +3513,9 @@ class BehaviourLearner:
         self.model = DynaModel(self.learning.model_outcomes)
         self.iterations = 0
         self.history = []           # the Activations while learning
+        self.kept = None
+        """The rules kept by train_behaviour(keep_best=...): {"q", "score", "iterations"} of the
+        table whose frozen greedy policy did best on validation scenarios, or None."""
         self._scenarios = scenarios(self.world.map, behaviour)
         if not self._scenarios:
             raise NavmemError(f"behaviour {behaviour.name!r} applies nowhere on map {self.world.map.name!r}")
@@ -3522,6 +3558,10 @@ class BehaviourLearner:
             out.append(run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit,
                                       rng, epsilon=0.0, settings=self.settings))
         return out
+
+    def success_rate(self, activations: int, seed=None) -> float:
+        """Fraction of ``activations`` test activations (exploration off) that did what the behaviour is for."""
+        return sum(a.outcome in SUCCESS_OUTCOMES for a in self.test(activations, seed)) / activations
 
     def __repr__(self):
         return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations, "
@@ -3727,15 +3767,69 @@ class Coordinator:
                 f"{len(self.tasks)} tasks, perception {self.perceive!r})")
 
 
-def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None) -> dict:
+def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep: int, seed: int, cameras: bool):
+    """One behaviour of `reproduce`: learn it (resuming its checkpoint) and test it through the
+    cameras. A task of its own, so that the behaviours can learn in parallel processes."""
+    pim = load_pim(out / "pim.npz")
+    learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
+    b = BehaviourRegistry.discover()[name]
+    learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
+                              checkpoint=out / "tables" / f"{b.name}.npz", keep_best=keep)
+    learner.perceive = PIMPerception(pim, region="truth", view="cameras")
+    test = learner.test(tests, seed=seed + 1)
+    ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
+    kept = learner.kept or {"iterations": learner.iterations, "score": float("nan")}
+    row = (b.name, "at sight" if b.at_sight else "blind", len(learner.history),
+           f"{kept['iterations']} ({100 * kept['score']:.0f}%)", ok / len(test), float(np.mean([a.contacts for a in test])))
+    return row, learner.history, test, learner.q
+
+
+def _reproduce_navigation(coordinator: "Coordinator", name: str, known: bool, tasks: int, seed: int) -> tuple:
+    """One navigation condition of `reproduce`: ``tasks`` tests, (success, contacts per region crossed, steps)."""
+    rng = np.random.default_rng([seed, 7, known])
+    done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
+    crossed = max(1, sum(t.regions for t in done))
+    return (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
+            float(np.mean([t.steps for t in done])))
+
+
+def _run_tasks(calls: list, workers: int, done=None) -> list:
+    """The results of ``calls`` [(function, args), ...], in order: in this process (workers = 1) or in
+    a pool of worker processes. ``done(index, result)`` as each finishes. The same, bit for bit, either way."""
+    if workers <= 1 or len(calls) <= 1:
+        out = []
+        for k, (f, args) in enumerate(calls):
+            out.append(f(*args))
+            if done:
+                done(k, out[-1])
+        return out
+    import concurrent.futures as cf
+    out = [None] * len(calls)
+    with cf.ProcessPoolExecutor(max_workers=min(workers, len(calls))) as pool:
+        futures = {pool.submit(f, *args): k for k, (f, args) in enumerate(calls)}
+        for future in cf.as_completed(futures):
+            k = futures[future]
+            out[k] = future.result()
+            if done:
+                done(k, out[k])
+    return out
+
+
+def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,
+              workers: int | None = None) -> dict:
     """The paper's experiments in one run: train the image module, learn the fifteen behaviours,
     test them, draw Figures 4-8, learn and test the upper level on navigation tasks, write a report.
 
     The behaviours learn with the true region and the true distance profile's class of view (the
     PIMPerception ground-truth switch, so that learning fits the time budget); testing and
     navigation see through the cameras (cameras=True makes learning see through them too).
-    quick=True shrinks every budget, for the tests. Returns the figures of the report.
+    quick=True shrinks every budget, for the tests. The behaviours, and then the three navigation
+    tests, run in ``workers`` processes (default: one per core; 1 runs all here): every one has
+    its own seeded random stream, so the results are the same, bit for bit, whatever the number.
+    Returns the figures of the report.
     """
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    _check_range("reproduce", "workers", workers, 1, 256, integer=True)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
@@ -3753,29 +3847,27 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
-    iterations, tests, tasks = (400, 3, 2) if quick else (10_000, 40, 50)
+    iterations, tests, tasks, keep = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
     data = PIMDataSettings(per_region=20, test_per_region=5) if quick else None
     pim = train_pim("paper", seed=seed, data=data, progress=say)
     pim.save(out / "pim.npz")
     ev = evaluate_pim(pim, progress=say)
     say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
-    learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
     see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
     navigate_with = {"PIM": PIMPerception(pim, region="pim", view="cameras"), "ground truth": see}
     registry = BehaviourRegistry.discover()
-    learners, rows = {}, []
     (out / "tables").mkdir(exist_ok=True)
-    for b in registry:
-        learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
-                                  checkpoint=out / "tables" / f"{b.name}.npz")
-        learner.perceive = see
-        test = learner.test(tests, seed=seed + 1)
-        learners[b.name] = learner
-        ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
-        rows.append((b.name, "at sight" if b.at_sight else "blind", len(learner.history), ok / len(test),
-                     float(np.mean([a.contacts for a in test]))))
-        say(f"{b.name}: {len(learner.history)} activations learning, {ok}/{len(test)} right in testing")
-        if b.name == "cross_corridor":
+    names = [b.name for b in registry]
+    report = lambda k, r: say(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
+                              f"{round(r[0][4] * tests)}/{tests} right in testing")
+    results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras)) for n in names],
+                         workers, report)
+    rows = [r[0] for r in results]
+    learners = {}
+    for n, (_, history, test, q) in zip(names, results):
+        learners[n] = load_learner(out / "tables" / f"{n}.npz", see, registry)
+        learners[n].q = q                                   # the rules it acts by (the kept table)
+        if n == "cross_corridor":
             cross_test = test
     cross, right = learners["cross_corridor"], learners["curve_turn_right"]
     figures = {
@@ -3792,27 +3884,31 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
                               settings=CoordinatorSettings(max_activations=4) if quick else None)
     for _ in range(tasks):
         coordinator.navigate(learn=True)
-    results = {}
-    for name, known in (("PIM", True), ("PIM", False), ("ground truth", True)):
-        coordinator.perceive = navigate_with[name]
-        rng = np.random.default_rng([seed, 7, known])
-        done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
-        crossed = max(1, sum(t.regions for t in done))
-        results[(name, known)] = (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
-                                  float(np.mean([t.steps for t in done])))
-        say(f"navigation, class of region from {name}, {'known' if known else 'unknown'} start: "
-            f"{100 * results[(name, known)][0]:.0f}% reached the target")
+    conditions = (("PIM", True), ("PIM", False), ("ground truth", True))
+    calls = []
+    for name, known in conditions:
+        c = Coordinator("paper", learners, navigate_with[name], settings=coordinator.settings, seed=seed)
+        c.q = coordinator.q.copy()                          # what the upper level learned
+        calls.append((_reproduce_navigation, (c, name, known, tasks, seed)))
+    tell = lambda k, r: say(f"navigation, class of region from {conditions[k][0]}, "
+                            f"{'known' if conditions[k][1] else 'unknown'} start: {100 * r[0]:.0f}% reached the target")
+    results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
     seconds = time.perf_counter() - t0
-    lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s", "",
+    lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
+             f"({workers} worker process{'es' if workers > 1 else ''})", "",
              "## Processing Image Module (paper map, held-out views, noise on)", "",
              f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
-             f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)", "",
+             f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)",
+             f"- the robot anywhere, its body across a border too: region label {100 * ev['region_label_all']:.1f}%, "
+             f"region type {100 * ev['region_kind_all']:.1f}%", "",
              f"## Behaviours: {iterations} decisions of learning each (true region and true-depth "
              f"class of view{', cameras' if cameras else ''}), {tests} test activations through the cameras "
-             "(class of view from the PIM, true region)",
-             "", "| behaviour | inputs | activations learning | right in testing | contacts per test |",
-             "|---|---|---|---|---|"]
-    lines += [f"| {n} | {w} | {a} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, r, c in rows]
+             "(class of view from the PIM, true region)", "",
+             f"Each acts by the table, of those after every thousand decisions, whose frozen policy did best "
+             f"on {keep} validation scenarios.",
+             "", "| behaviour | inputs | activations learning | table kept after (validation) | right in testing "
+             "| contacts per test |", "|---|---|---|---|---|---|"]
+    lines += [f"| {n} | {w} | {a} | {k} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, k, r, c in rows]
     lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
               "| class of region from | start | success | contacts per region crossed | steps |",
               "|---|---|---|---|---|"]
@@ -3895,10 +3991,12 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
             "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
             "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
             "n_views": int(learner.perceive.n_views),
-            "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__}
+            "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__,
+            "kept": None if learner.kept is None else {k: learner.kept[k] for k in ("score", "iterations")}}
     arrays = {
         "format": np.array(LEARNER_FORMAT), "version": np.array(LEARNER_VERSION), "meta": np.array(json.dumps(meta)),
         "q": learner.q,
+        "kept_q": learner.q[:0] if learner.kept is None else learner.kept["q"],
         "model_key": np.array([(*s0, a) for (s0, a), _ in model], dtype=np.int64).reshape(-1, 4),
         "model_reward": np.array([o[0] for _, o in model], dtype=float),
         "model_next": np.array([o[1] for _, o in model], dtype=np.int64).reshape(-1, 3),
@@ -3931,6 +4029,10 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
         if a["q"].shape != learner.q.shape:
             raise ValueError(f"its Q-table is {a['q'].shape}, behaviour {b.name!r} needs {learner.q.shape}")
         learner.q = a["q"].astype(float)
+        if meta.get("kept") is not None:
+            if a["kept_q"].shape != learner.q.shape:
+                raise ValueError(f"its kept Q-table is {a['kept_q'].shape}, not {learner.q.shape}")
+            learner.kept = dict(meta["kept"], q=a["kept_q"].astype(float))
         learner.rng.bit_generator.state = meta["rng"]
         learner.iterations = int(meta["iterations"])
         for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
@@ -3946,14 +4048,24 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
 
 def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceive=None, seed=0,
                     checkpoint=None, every: int = 1000, learning: LearningSettings | None = None,
-                    settings: BehaviourSettings | None = None, progress=None) -> BehaviourLearner:
+                    settings: BehaviourSettings | None = None, progress=None, keep_best: int = 0) -> BehaviourLearner:
     """Learn a behaviour for ``iterations`` decisions in all, saving to ``checkpoint`` every ``every``.
 
     If the checkpoint file exists, training resumes from it: an interrupted run,
     run again, ends with the same table, bit for bit, as one never interrupted.
+
+    keep_best = n > 0: after every ``every`` decisions the frozen greedy policy
+    is tried on n validation scenarios (their own random stream, so learning
+    goes on exactly as without them), and the table that did best (the later
+    one on a tie) is kept; the learner returned acts by it (``learner.kept``).
+    With a fixed α = 0.45 on aliased states the table never settles: on four-way
+    left (seed 0) the greedy policy was right in 68%, 95%, 88%, 45%, 95%, ...
+    of 40 tests after each thousand decisions, and a reproduce run ended on a
+    table right once in 40.
     """
     _check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
     _check_range("train_behaviour", "every", every, 1, None, integer=True)
+    _check_range("train_behaviour", "keep_best", keep_best, 0, 100_000, integer=True)
     if checkpoint is not None and Path(checkpoint).exists():
         learner = load_learner(checkpoint, perceive)
         asked = {"behaviour": behaviour.name, "map": map.name if isinstance(map, Map) else Path(str(map)).stem,
@@ -3968,8 +4080,14 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
         learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
     while learner.iterations < iterations:
         learner.learn(min(every, iterations - learner.iterations), progress=progress)
+        if keep_best:
+            score = learner.success_rate(keep_best, seed=[0 if seed is None else seed, 17, learner.iterations])
+            if learner.kept is None or score >= learner.kept["score"]:
+                learner.kept = {"q": learner.q.copy(), "score": score, "iterations": learner.iterations}
         if checkpoint is not None:
             save_learner(checkpoint, learner)
+    if learner.kept is not None:
+        learner.q = learner.kept["q"].copy()          # act by the rules kept
     return learner
 
 
@@ -5063,6 +5181,8 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--quick", action="store_true", help="small budgets (seconds, not minutes)")
     q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     q.add_argument("--cameras", action="store_true", help="behaviours learn seeing through the cameras too (slower)")
+    q.add_argument("--workers", type=int, default=None,
+                   help="processes the behaviours learn in (default: one per core; 1: all in this one)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
     q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds",
                        description="Measure the paper's claims: the turned-angle memory's worth for the blind "
@@ -5229,7 +5349,8 @@ def _progress_printer(quiet: bool):
 def _cmd_reproduce(args) -> int:
     _check_range("reproduce", "seed", args.seed, 0, None, integer=True)
     say = _progress_printer(args.quiet)
-    info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say)
+    info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
+                     workers=args.workers)
     print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
     return 0
 
@@ -5362,13 +5483,13 @@ def _cmd_pim(args) -> int:
         print(f"region type: {pct('region_kind')}")
         print(f"1-NN baseline region label: {pct('baseline_label')}")
         print(f"1-NN baseline region type: {pct('baseline_kind')}")
-        far = f"more than {BORDER_NEAR:g} m from the border faced ({r['n_far']} of {r['n']} views)"
-        print(f"region label, {far}: {pct('region_label_far')}")
-        print(f"region type, {far}: {pct('region_kind_far')}")
-        print(f"1-NN baseline region label, {far}: {pct('baseline_label_far')}")
-        print(f"1-NN baseline region type, {far}: {pct('baseline_kind_far')}")
+        anywhere = f"robot anywhere, body across a border too ({r['n_all']} views)"
+        print(f"region label, {anywhere}: {pct('region_label_all')}")
+        print(f"region type, {anywhere}: {pct('region_kind_all')}")
+        print(f"1-NN baseline region label, {anywhere}: {pct('baseline_label_all')}")
+        print(f"1-NN baseline region type, {anywhere}: {pct('baseline_kind_all')}")
         print(f"stereo profile median relative error: {pct('profile_error')}")
-        print(f"(held-out views of seed {r['seed']}, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
+        print(f"(held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
         if args.plots:
             for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
                                ("confusion", lambda p: plot_confusion(r, p)),

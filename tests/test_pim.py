@@ -201,6 +201,38 @@ def slow_column_disparity(L, R, max_d, block):
     return np.array(out)
 
 
+def loop_costs(strips, max_d, block):
+    """The cost volume C[n, d, x] one disparity at a time, with running sums (navmem's first version)."""
+    L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
+    n, w = L.shape[0], L.shape[2]
+    D, r = max_d + 1, block // 2
+    x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
+    cost = np.full((n, D, w), np.inf, np.float32)
+    for d in range(D):
+        col = np.zeros((n, w + 1), np.float32)
+        np.cumsum(np.abs(L[:, :, d:] - R[:, :, :w - d]).sum(axis=1), axis=1, out=col[:, d + 1:])
+        lo = np.maximum(x1, d)
+        cost[:, d, d:] = ((col[:, x2] - col[:, lo]) / np.maximum(x2 - lo, 1))[:, d:]
+    return cost
+
+
+def test_column_disparities_match_the_loop_over_disparities_on_camera_strips():
+    cams = navmem.StereoCameras(navmem.load_map("paper"))
+    views = navmem.make_view_data(cams, 1, np.random.default_rng(3))
+    cost = loop_costs(views.strips, 30, 7)
+    d0 = np.argmin(cost, axis=1)
+    np.testing.assert_array_equal(navmem.column_disparities(views.strips, 30, 7, subpixel=False), d0)
+    sub = navmem.column_disparities(views.strips, 30, 7)
+    assert np.all(np.abs(sub - d0) <= 0.5) and np.any(sub != d0)
+
+
+def test_band_medians_are_array_split_medians():
+    values = np.random.default_rng(0).normal(size=(5, 100))
+    for bands in (1, 3, 8, 10, 100):
+        expected = np.stack([np.median(b, axis=1) for b in np.array_split(values, bands, axis=1)], axis=1)
+        np.testing.assert_array_equal(navmem._band_medians(values, bands), expected)
+
+
 def test_column_disparities_against_the_slow_version_and_a_known_shift():
     rng = np.random.default_rng(1)
     L = rng.integers(0, 255, (4, 50)).astype(float)
@@ -246,7 +278,7 @@ def test_views_are_labelled_reproducible_and_noisy(pim):
     a = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     b = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     np.testing.assert_array_equal(a.images, b.images)
-    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 20, 100)
+    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 13, 100)
     assert [cams.map.region_at(x, y).index for x, y, _ in a.poses] == a.region.tolist()
     clean = navmem.make_view_data(cams, 2, np.random.default_rng(0), navmem.PIMDataSettings(noise=False))
     np.testing.assert_array_equal(clean.poses, a.poses)
@@ -279,8 +311,8 @@ def test_classify_one_pair_and_a_batch_alike(pim):
 
 def test_evaluate_reports_both_and_refuses_the_training_seed(pim):
     r = navmem.evaluate_pim(pim)
-    assert r["seed"] == 4 and r["n"] == 72 and 0 < r["n_far"] < 72
-    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_far"):
+    assert r["seed"] == 4 and r["n"] == r["n_all"] == 72 and r["margin"] == 0.15
+    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_all"):
         assert 1 / 18 < r[key] <= 1, key
     assert r["region_kind"] >= r["region_label"] and r["confusion"].sum() == 72
     assert np.trace(r["confusion"]) == round(72 * r["region_label"])
@@ -410,3 +442,17 @@ def test_import_navmem_does_not_import_matplotlib():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=str(navmem.Path(navmem.__file__).parent))
     assert out.stdout.strip() == "False", out.stderr
+
+
+def test_views_keep_the_robot_inside_its_region_by_the_margin():
+    cams = navmem.StereoCameras(navmem.load_map("loop"))
+    ts = cams.map.settings.tile_size
+    for margin in (0.0, 0.15, 0.5):
+        data = navmem.PIMDataSettings(margin=margin, noise=False)
+        views = navmem.make_view_data(cams, 30, np.random.default_rng(0), data)
+        inside = np.minimum(views.poses[:, :2] % ts, ts - views.poses[:, :2] % ts).min(axis=1)
+        assert inside.min() >= margin
+        if margin == 0.0:
+            assert inside.min() < 0.15                          # without it, bodies cross borders
+    with pytest.raises(navmem.NavmemError, match="margin"):
+        navmem.PIMDataSettings(margin=-0.1)
