@@ -4289,7 +4289,7 @@ def _figure_png(fig) -> bytes:
 # reacts to it alone can be right in all of them: it needs memory. aliasing()
 # enumerates the situations of every scenario (region, entry, exit) of every
 # behaviour: robot positions on a lattice over the region, headings every 10
-# degrees that face along the way on (within a quarter turn of it), and the
+# degrees that face along the way on (within 60 degrees of it), and the
 # turned angle, the heading change since the behaviour began (the robot came
 # in facing the entry's direction give or take 15 degrees). The way on is the
 # path through the middle of the corridors, entry door -> centre -> exit door,
@@ -4362,6 +4362,11 @@ def _turned_classes(angle, arcs: int) -> np.ndarray:
     return np.minimum(k, arcs - 1)
 
 
+def _wrap_angles(a) -> np.ndarray:
+    """Angles [rad] of an array wrapped into [-pi, pi), as _wrap does one."""
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
 def _contact_at(world: World, pose) -> int:
     """The class of contact of the robot put at ``pose``."""
     world.reset(pose)
@@ -4394,7 +4399,7 @@ def _situations(world: World, region: Region, entry: str, exit: str, spacing: fl
         s = min(start[k] + t[k] * length[k] + 0.5, start[-1])
         j = min(int(np.searchsorted(start, s, side="right")) - 1, len(legs) - 1)
         tx, ty = path[j] + (s - start[j]) / length[j] * legs[j]
-        err = np.angle(np.exp(1j * (math.atan2(ty - y, tx - x) - headings)))   # wrapped into (-pi, pi]
+        err = _wrap_angles(math.atan2(ty - y, tx - x) - headings)
         on = np.abs(err) <= facing
         th, e = headings[on], err[on]
         poses.append(np.column_stack([np.full(len(th), x), np.full(len(th), y), th]))
@@ -4407,7 +4412,7 @@ def _situations(world: World, region: Region, entry: str, exit: str, spacing: fl
         return np.empty((0, 3)), np.empty(0, np.int64), np.empty((0, 3), bool), np.empty((0, 3))
     poses = np.concatenate(poses)
     came = SIDE_HEADING[_OPPOSITE[entry]] + np.array([-entry_spread, 0.0, entry_spread])
-    turned = np.angle(np.exp(1j * (poses[:, 2:3] - came)))
+    turned = _wrap_angles(poses[:, 2:3] - came)
     return poses, np.concatenate(contacts).astype(np.int64), np.concatenate(right), turned
 
 
@@ -4697,7 +4702,8 @@ def _frame(world: World, view: StereoView, trajectory, text: str) -> "PIL.Image.
     return frame
 
 
-def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, progress=None) -> tuple:
+def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, keep_best: int = 0,
+                progress=None) -> tuple:
     """A trained robot, quickly: an image module and every behaviour that applies on the map.
 
     The Processing Image Module learns from ``per_region`` views a region; each behaviour
@@ -4706,7 +4712,8 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     `navmem reproduce` does; it can then run through the cameras, whose classes of view are
     the same. The defaults take about 15 s on a 2-core machine and learn most behaviours, not
     all of them reliably: whole navigation tasks succeed about half the time (reproduce's 10,000
-    decisions a behaviour make them reliable). Returns (pim, {name: BehaviourLearner}).
+    decisions a behaviour make them reliable). keep_best: see train_behaviour (the bundled robot
+    was made with 20). Returns (pim, {name: BehaviourLearner}).
     """
     _check_range("train_robot", "iterations", iterations, 1, None, integer=True)
     m = map if isinstance(map, Map) else load_map(map)
@@ -4717,7 +4724,7 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     used = [b for b in BehaviourRegistry.discover() if scenarios(m, b)]
     learners = {}
     for k, b in enumerate(used, start=1):
-        learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed)
+        learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
         say(f"behaviour {k}/{len(used)} learned: {b.name} ({iterations} decisions)")
     return pim, learners
 
@@ -4889,14 +4896,15 @@ def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1
 
 def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000, start=None, target=None,
          max_steps: int = 3000, every: int = 8, per_region: int = 60, train: bool = False, robot=None,
-         save_to=None, progress=None) -> dict:
+         save_to=None, keep_best: int = 0, progress=None) -> dict:
     """A trained robot on a whole navigation task: an animated GIF and a summary PNG in ``out_dir``.
 
     The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
     behaviours learned 10,000 decisions each: load_robot trains its small image module again in
     a few seconds. When there is none, when it no longer fits the code (load_robot says why) or
     with train=True, train_robot learns one quickly (``per_region`` views a region for the image
-    module, ``iterations`` decisions a behaviour, ``seed``); ``save_to`` keeps it (save_robot).
+    module, ``iterations`` decisions a behaviour, ``seed``, ``keep_best``); ``save_to`` keeps it
+    (save_robot).
     Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
     of the map's longest shortest route), with the class of view from the cameras (the View
     Classifier) and the true class of region (the Region Classifier's guess is shown beside it:
@@ -4935,9 +4943,9 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
             say(f"robot {source} ({time.perf_counter() - t0:.1f} s)")
         except NavmemError as err:
             say(f"{err}: training a robot quickly instead (make a lasting one with `navmem demo --train "
-                f"--iterations 10000 --save-robot {path.name}`)")
+                f"--iterations 10000 --keep-best 20 --save-robot {path.name}`)")
     if learners is None:
-        pim, learners = train_robot(m, iterations, seed, per_region, say)
+        pim, learners = train_robot(m, iterations, seed, per_region, keep_best, say)
         source = f"trained in {time.perf_counter() - t0:.0f} s"
     if save_to is not None:
         say(f"wrote {save_robot(save_to, pim, learners)}")
@@ -5208,7 +5216,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        "both cameras, estimated and true region, class of view, contact, turned angle, "
                        "behaviour and reward) and a summary PNG.",
                        epilog="example: navmem demo -o navmem-demo   (navmem demo --train --iterations 10000 "
-                       "--save-robot models/paper-robot.npz makes the bundled robot again)")
+                       "--keep-best 20 --save-robot models/paper-robot.npz makes the bundled robot again)")
     q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
     q.add_argument("-o", "--output", default="navmem-demo", help="folder to write into (default: ./navmem-demo)")
     q.add_argument("--seed", type=int, default=0, help="random seed of the task (and of the training) (default: 0)")
@@ -5218,6 +5226,9 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--train", action="store_true", help="train a robot quickly, even if one is bundled")
     q.add_argument("--iterations", type=int, default=1000,
                    help="decisions of learning a behaviour when training (default: 1000)")
+    q.add_argument("--keep-best", type=int, default=0, metavar="N",
+                   help="when training, keep each behaviour's table that did best in N validation tests "
+                   "after every 1000 decisions (default: 0, the last table)")
     q.add_argument("--robot", metavar="FILE", help="a robot file to use instead of the bundled one")
     q.add_argument("--save-robot", metavar="FILE", help="also write the robot to this .npz file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
@@ -5387,7 +5398,7 @@ def _cmd_demo(args) -> int:
             raise NavmemError(f"--{name.replace('_', '-')} {getattr(args, name)}: a robot file must end in .npz")
     info = demo(args.output, args.map, seed=args.seed, iterations=args.iterations, start=args.start,
                 target=args.target, max_steps=args.steps, train=args.train, robot=args.robot,
-                save_to=args.save_robot, progress=_progress_printer(args.quiet))
+                save_to=args.save_robot, keep_best=args.keep_best, progress=_progress_printer(args.quiet))
     verdict = "reached" if info["reached"] else "did not reach"
     print(f"a robot {info['robot']} {verdict} region {info['target']} from {info['start']} in {info['steps']} "
           f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
