@@ -4147,9 +4147,10 @@ def _q_tables(what) -> list:
 
 
 def _q_table_from_arrays(a: dict) -> tuple:
-    """(name, inputs, q) of a learner file, without building its world: enough to look at the table."""
+    """(name, inputs, q) of a learner file, without building its world: enough to look at the table.
+    q is the table the behaviour acts by: the one train_behaviour(keep_best=...) kept, if it kept one."""
     meta = json.loads(str(a["meta"]))
-    q = a["q"].astype(float)
+    q = (a["kept_q"] if "kept_q" in a and a["kept_q"].size else a["q"]).astype(float)
     if q.ndim != 4 or q.shape[1] != len(CONTACT_CLASSES) or q.shape[3] != len(ACTIONS):
         raise ValueError(f"its Q-table is {q.shape}, not (views, {len(CONTACT_CLASSES)}, arcs, {len(ACTIONS)})")
     inputs = tuple(name for name, n in zip(("class_of_view", "class_of_contact", "class_of_turned_angle"),
@@ -4169,7 +4170,8 @@ def plot_q_tables(learners, path=None, states: str = "visited"):
     actions across, the greedy action of each state dotted.
 
     learners: a BehaviourLearner, a {name: learner} dict (as train_robot returns), learner files
-    (.npz from save_learner) or a folder of them (`navmem reproduce` writes DIR/tables).
+    (.npz from save_learner) or a folder of them (`navmem reproduce` writes DIR/tables); from a
+    file, the table the behaviour acts by (the one training kept, with keep_best).
     states: 'visited' (only the states whose values learning changed) or 'all'.
     Writes the figure to ``path`` (and returns the path), or returns the Figure.
     """

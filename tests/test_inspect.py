@@ -202,3 +202,12 @@ def test_notebook_images(learner, pim_file):
     for obj in (world.map, world, world.see(), learner, navmem.load_pim(pim_file)):
         width, height = png_size(obj._repr_png_())
         assert width >= 100 and height >= 100, type(obj).__name__
+
+
+def test_a_learner_file_shows_the_table_it_acts_by(tmp_path):
+    learner = navmem.train_behaviour("loop", REGISTRY["curve_turn_left"], 60, seed=2, every=20, keep_best=2)
+    assert learner.kept is not None
+    learner.q = learner.q + 1.0                   # the learning table, now unlike the kept one
+    navmem.save_learner(tmp_path / "l.npz", learner)
+    shown = navmem.plot_q_tables(tmp_path / "l.npz", states="all").axes[0].images[0].get_array()
+    assert np.array_equal(np.asarray(shown), learner.kept["q"].reshape(-1, len(navmem.ACTIONS)))
