@@ -46,7 +46,7 @@ def q_update(q, s, a, reward, s_next, alpha, gamma, terminal=False):
     return float(q[s][a] + alpha * (target - q[s][a]))
 
 
-def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng):
+def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng, trace=None):
     q[s][a] = q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
     if settings.planning_steps == 0:
         return []
@@ -124,13 +124,13 @@ WRONG = {
     "dyna_q_step": {
         "never plans": '''
             import navmem
-            def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng):
+            def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng, trace=None):
                 q[s][a] = navmem.q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
                 model.learn(s, a, reward, s_next, terminal)
                 return []''',
         "plans before it remembers": '''
             import navmem
-            def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng):
+            def dyna_q_step(q, model, s, a, reward, s_next, terminal, settings, rng, trace=None):
                 q[s][a] = navmem.q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
                 touched = model.plan(q, settings.planning_steps, settings.alpha, settings.gamma, rng)
                 model.learn(s, a, reward, s_next, terminal)
