@@ -5857,9 +5857,9 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
                  (f"turned angle {math.degrees(moment.turned_angle):+.0f} deg "
                   f"(class {moment.class_of_turned_angle} of {arcs})"
                   + ("" if "class_of_turned_angle" in b.inputs else " (not used)"), (20, 20, 20)),
-                 (f"behaviour {moment.behaviour}", colour[moment.behaviour]),
-                 (f"action {moment.action}, last reward {reward}, total {moment.total:+.1f}"
-                  + (f": {moment.outcome.replace('_', ' ')}" if moment.outcome else ""), (20, 20, 20))]
+                 (f"behaviour {moment.behaviour}" + (f": {moment.outcome.replace('_', ' ')}" if moment.outcome
+                                                      else ""), colour[moment.behaviour]),
+                 (f"action {moment.action}, last reward {reward}, total {moment.total:+.1f}", (20, 20, 20))]
         segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
         top = top_view(m, world.pose, camera=world.cameras.settings, scale=8, radius=world.robot.radius,
                        segments=segs, outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
