@@ -107,10 +107,11 @@ save(fig, "t02_stereo.png")
 # ## The distance profile
 # The View Classifier does not read the 10x10 images: it measures how far
 # the walls are. Walls are vertical, so every image column sees one wall at
-# one depth. navmem matches grey rows 40-60 of the left image against the
-# right one, column by column (block matching), turns each disparity into
-# a depth Z = f·B/d, and keeps the median depth in 8 column bands: the
-# *distance profile*, 8 numbers in metres.
+# one depth. navmem matches grey rows 7-20 of the left image (around the
+# horizon of its cameras, which look 25 degrees down) against the right
+# one, column by column (block matching), turns each disparity into a depth
+# Z = f·B/d, and keeps the median depth in 8 column bands: the *distance
+# profile*, 8 numbers in metres.
 #
 # The grey strips are made here by hand, with the same weights navmem uses.
 
