@@ -227,11 +227,14 @@ class MapError(NavmemError):
     """A malformed map, located by file, line and column (both from 1)."""
 
     def __init__(self, source: str, line: int | None, column: int | None, message: str):
-        self.source, self.line, self.column = source, line, column
+        self.source, self.line, self.column, self.message = source, line, column, message
         where = source
         if line is not None:
             where += f", line {line}" + (f", column {column}" if column is not None else "")
         super().__init__(f"{where}: {message}")
+
+    def __reduce__(self):                   # so that one raised in a worker process comes back whole
+        return MapError, (self.source, self.line, self.column, self.message)
 
 
 @dataclass(frozen=True)
@@ -2106,7 +2109,8 @@ class ViewSettings:
     """K, the number of classes of view (units of the Kohonen VQ)."""
     rows: tuple = (7, 20)
     """Image rows (start, stop) matched, around the horizon (row 9.6 of the tilted cameras):
-    wall for every wall nearer than 1.3 m, wall and floor beyond. Median relative error of the
+    all wall for every wall nearer than 0.9 m, wall and floor beyond (train_pim refuses rows
+    that do not straddle its cameras' horizon). Median relative error of the
     profiles on 360 views: rows 7-20 6.3%, 4-16 6.7%, 2-12 (always wall) 7.9%."""
     max_disparity: int = 30
     """Largest disparity tried [px]: walls nearer than f·B/30 = 0.29 m read wrong (the robot's
@@ -2152,6 +2156,9 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
         raise NavmemError(f"stereo strips must be (N, 2, rows, W), not {strips.shape}")
     n, _, _, w = strips.shape
     _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
+    if n > 32:                              # in batches: the cost volume of 32 strips stays small
+        return np.concatenate([column_disparities(strips[i:i + 32], max_disparity, block, subpixel)
+                               for i in range(0, n, 32)])
     L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
     D, r = max_disparity + 1, block // 2
     # All disparities at once: column x of the right strip padded with D - 1 columns in
@@ -2159,7 +2166,8 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
     padded = np.concatenate([np.zeros((n, L.shape[1], D - 1), np.float32), R], axis=2)
     shifted = np.lib.stride_tricks.sliding_window_view(padded, w, axis=2)[:, :, ::-1]   # (n, rows, D, w)
     partner = np.arange(w)[None, :] >= np.arange(D)[:, None]                           # (D, w)
-    column = np.abs(L[:, :, None, :] - shifted).sum(axis=1) * partner                  # (n, D, w)
+    diff = L[:, :, None, :] - shifted
+    column = np.abs(diff, out=diff).sum(axis=1) * partner                               # (n, D, w)
     col = np.zeros((n, D, w + 1), np.float32)                           # running sums, a zero in front
     np.cumsum(column, axis=2, out=col[:, :, 1:])
     x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
@@ -2255,8 +2263,10 @@ class ViewClassifier:
 
 PIM_FORMAT = "navmem-pim"
 """The 'format' entry of a Processing Image Module file."""
-PIM_VERSION = 1
-"""The newest file format version this navmem reads and the one it writes."""
+PIM_VERSION = 2
+"""The newest file format version this navmem reads and the one it writes. Version 1 had no
+CameraSettings.tilt and no PIMDataSettings.margin: its files are read with tilt 0 and margin 0,
+the level cameras and the data they were trained with."""
 MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)")}
 """The 'format' of each kind of navmem model file -> (what it holds, the function that reads it)."""
 
@@ -2376,6 +2386,9 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     cameras = StereoCameras(m, camera)
     if view.rows[1] > cameras.settings.height:
         raise NavmemError(f"ViewSettings.rows = {view.rows} reach below the {cameras.settings.height}-row images")
+    if not view.rows[0] <= cameras.settings.horizon < view.rows[1]:
+        raise NavmemError(f"ViewSettings.rows = {view.rows} do not hold the cameras' horizon (row "
+                          f"{cameras.settings.horizon:.1f}), where the walls are: take rows around it")
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
     train = make_view_data(cameras, data.per_region, _views_rng(seed, "train"), data, view.rows,
@@ -2478,8 +2491,8 @@ def _one_line(err) -> str:
 def _pim_from_arrays(a: dict) -> ProcessingImageModule:
     meta = json.loads(str(a["meta"]))
     m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-    camera = CameraSettings(**meta["camera"])
-    data = PIMDataSettings(**meta["data"])
+    camera = CameraSettings(**{"tilt": 0.0, **meta["camera"]})               # version 1: level cameras
+    data = PIMDataSettings(**{"margin": 0.0, **meta["data"]})               # version 1: no margin
     rs = RegionSettings(**meta["region"])
     vs = ViewSettings(**{**meta["view"], "rows": tuple(meta["view"]["rows"])})
     nets = {}
@@ -3656,6 +3669,11 @@ class BehaviourLearner:
         self.kept = None
         """The rules kept by train_behaviour(keep_best=...): {"q", "score", "iterations"} of the
         table whose frozen greedy policy did best on validation scenarios, or None."""
+        self.keep_best = 0
+        """Validation scenarios of each keep_best test (0: none), as train_behaviour was asked."""
+        self.live_q = None
+        """While the learner acts by the kept table (q is a copy of it): the table learning goes
+        on from. learn() takes it back; save_learner saves it as the learner's table."""
         self._scenarios = scenarios(self.world.map, behaviour)
         if not self._scenarios:
             raise NavmemError(f"behaviour {behaviour.name!r} applies nowhere on map {self.world.map.name!r}")
@@ -3677,6 +3695,8 @@ class BehaviourLearner:
         one and then the planning_steps planning ones of every decision (see plot_trace).
         """
         _check_range("learn", "iterations", iterations, 1, None, integer=True)
+        if self.live_q is not None:                     # learning goes on from the live table
+            self.q, self.live_q = self.live_q, None
         goal, new = self.iterations + iterations, []
         while self.iterations < goal:
             region, entry, exit = self._start(self.rng)
@@ -3949,15 +3969,19 @@ def _run_tasks(calls: list, workers: int, done=None) -> list:
             if done:
                 done(k, out[-1])
         return out
-    import concurrent.futures as cf
     out = [None] * len(calls)
-    with cf.ProcessPoolExecutor(max_workers=min(workers, len(calls))) as pool:
+    pool = local_executor(min(workers, len(calls)))      # spawned workers that leave Ctrl-C to us
+    try:
         futures = {pool.submit(f, *args): k for k, (f, args) in enumerate(calls)}
-        for future in cf.as_completed(futures):
+        for future in concurrent.futures.as_completed(futures):
             k = futures[future]
             out[k] = future.result()
             if done:
                 done(k, out[k])
+    except BaseException:                                 # an error or Ctrl-C: start nothing more
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
     return out
 
 
@@ -3974,7 +3998,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     its own seeded random stream, so the results are the same, bit for bit, whatever the number.
     Returns the figures of the report.
     """
-    workers = (os.cpu_count() or 1) if workers is None else workers
+    workers = _default_workers() if workers is None else workers
     _check_range("reproduce", "workers", workers, 1, 256, integer=True)
     out = Path(out_dir)
     _check_range("reproduce", "seed", seed, 0, None, integer=True)
@@ -3983,16 +4007,21 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     out.mkdir(parents=True, exist_ok=True)
     # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
     # run resumes where it stopped. They must come from the same kind of run, though.
-    run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__}
+    run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__,
+           "camera_settings": dataclasses.asdict(CameraSettings()), "view_settings": dataclasses.asdict(ViewSettings()),
+           "pim_data": dataclasses.asdict(PIMDataSettings(per_region=20, test_per_region=5) if quick
+                                          else PIMDataSettings())}
     stamp = out / "run.json"
     if stamp.exists():
         try:
             before = json.loads(stamp.read_text(encoding="utf-8"))
         except (ValueError, OSError):
             raise NavmemError(f"{stamp} is not a navmem run stamp (damaged?); write into a new folder") from None
+        run = json.loads(json.dumps(run))                       # as it reads back (tuples become lists)
         if before != run:
-            raise NavmemError(f"{out} holds a run with other settings ({stamp.read_text().strip()}); "
-                              "write into a new folder")
+            other = sorted(k for k in set(before) | set(run) if before.get(k) != run.get(k))
+            raise NavmemError(f"{out} holds a run with other settings (it differs in {', '.join(other)}: "
+                              f"{json.dumps({k: before.get(k) for k in other})}); write into a new folder")
     _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
@@ -4014,8 +4043,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     rows = [r[0] for r in results]
     learners = {}
     for n, (_, history, test, q) in zip(names, results):
-        learners[n] = load_learner(out / "tables" / f"{n}.npz", see, registry)
-        learners[n].q = q                                   # the rules it acts by (the kept table)
+        learners[n] = load_learner(out / "tables" / f"{n}.npz", see, registry)     # acts by its kept table
         if n == "cross_corridor":
             cross_test = test
     cross, right = learners["cross_corridor"], learners["curve_turn_right"]
@@ -4152,10 +4180,11 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
             "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
             "n_views": int(learner.perceive.n_views),
             "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__,
-            "kept": None if learner.kept is None else {k: learner.kept[k] for k in ("score", "iterations")}}
+            "kept": None if learner.kept is None else {k: learner.kept[k] for k in ("score", "iterations")},
+            "keep_best": learner.keep_best}
     arrays = {
         "format": np.array(LEARNER_FORMAT), "version": np.array(LEARNER_VERSION), "meta": np.array(json.dumps(meta)),
-        "q": learner.q,
+        "q": learner.q if learner.live_q is None else learner.live_q,
         "kept_q": learner.q[:0] if learner.kept is None else learner.kept["q"],
         "model_key": np.array([(*s0, a) for (s0, a), _ in model], dtype=np.int64).reshape(-1, 4),
         "model_reward": np.array([o[0] for _, o in model], dtype=float),
@@ -4198,6 +4227,8 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
             if a["kept_q"].shape != learner.q.shape:
                 raise ValueError(f"its kept Q-table is {a['kept_q'].shape}, not {learner.q.shape}")
             learner.kept = dict(meta["kept"], q=a["kept_q"].astype(float))
+            learner.live_q, learner.q = learner.q, learner.kept["q"].copy()      # acts by the rules kept
+        learner.keep_best = int(meta.get("keep_best", 0))
         learner.rng.bit_generator.state = meta["rng"]
         learner.iterations = int(meta["iterations"])
         for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
@@ -4246,16 +4277,18 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
             raise NavmemError(f"{err}; delete the checkpoint to learn from the start") from None
         asked = {"behaviour": behaviour.name, "map": map.name if isinstance(map, Map) else Path(str(map)).stem,
                  "learning": learning or LearningSettings(), "settings": settings or BehaviourSettings(),
-                 "seed": seed}
+                 "seed": seed, "keep_best": keep_best}
         found = {"behaviour": learner.behaviour.name, "map": learner.world.map.name,
                  "learning": learner.learning, "settings": learner.settings,
-                 "seed": seed if learner.seed is None else learner.seed}       # files before the seed was kept
+                 "seed": seed if learner.seed is None else learner.seed,       # files before the seed was kept
+                 "keep_best": learner.keep_best}
         for key in asked:
             if asked[key] != found[key]:
                 raise NavmemError(f"{checkpoint}: holds a run with {key} {found[key]!r}, not {asked[key]!r}; "
                                   "resume with the same settings or use another checkpoint")
     else:
         learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
+        learner.keep_best = keep_best
     while learner.iterations < iterations:
         learner.learn(min(every, iterations - learner.iterations), progress=progress)
         if keep_best:
@@ -4264,8 +4297,8 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
                 learner.kept = {"q": learner.q.copy(), "score": score, "iterations": learner.iterations}
         if checkpoint is not None:
             save_learner(checkpoint, learner)
-    if learner.kept is not None:
-        learner.q = learner.kept["q"].copy()          # act by the rules kept
+    if learner.kept is not None and learner.live_q is None:
+        learner.live_q, learner.q = learner.q, learner.kept["q"].copy()      # act by the rules kept
     return learner
 
 
@@ -6582,7 +6615,8 @@ def _cmd_pim(args) -> int:
         print(f"1-NN baseline region label, {anywhere}: {pct('baseline_label_all')}")
         print(f"1-NN baseline region type, {anywhere}: {pct('baseline_kind_all')}")
         print(f"stereo profile median relative error: {pct('profile_error')}")
-        print(f"(held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
+        print(f"({r['n']} held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's "
+              f"tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
         if args.plots:
             for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
                                ("confusion", lambda p: plot_confusion(r, p)),

@@ -215,7 +215,8 @@ def test_keep_best_keeps_the_best_validated_table_and_leaves_learning_as_it_was(
     ck = tmp_path / "kept.npz"
     kept = navmem.train_behaviour("paper", b, 900, seed=2, every=300, keep_best=6, checkpoint=ck)
     live = navmem.load_learner(ck)
-    np.testing.assert_array_equal(live.q, plain.q)              # validation does not disturb learning
+    np.testing.assert_array_equal(live.live_q, plain.q)         # validation does not disturb learning
+    np.testing.assert_array_equal(live.q, kept.q)               # a loaded learner acts by the kept table
     assert live.history == plain.history
     # The kept table is one of the three checkpoints' and scores what its validation said.
     scores, ends = [], []
@@ -233,3 +234,16 @@ def test_keep_best_keeps_the_best_validated_table_and_leaves_learning_as_it_was(
     np.testing.assert_array_equal(again.kept["q"], kept.q)
     resumed = navmem.train_behaviour("paper", b, 900, seed=2, every=300, keep_best=6, checkpoint=ck)
     np.testing.assert_array_equal(resumed.q, kept.q)               # a finished run resumes to the same rules
+
+
+def test_a_learner_acting_by_its_kept_table_learns_on_from_its_live_one(tmp_path):
+    b = REGISTRY["four_way_left"]
+    whole = navmem.train_behaviour("paper", b, 900, seed=1, every=300, keep_best=4)
+    part = navmem.train_behaviour("paper", b, 600, seed=1, every=300, keep_best=4)
+    navmem.save_learner(tmp_path / "part.npz", part)            # saved while acting by its kept table
+    resumed = navmem.train_behaviour("paper", b, 900, seed=1, every=300, keep_best=4, checkpoint=tmp_path / "part.npz")
+    np.testing.assert_array_equal(resumed.live_q, whole.live_q)
+    np.testing.assert_array_equal(resumed.q, whole.q)
+    assert resumed.history == whole.history and resumed.kept["iterations"] == whole.kept["iterations"]
+    with pytest.raises(navmem.NavmemError, match="keep_best"):
+        navmem.train_behaviour("paper", b, 1200, seed=1, every=300, keep_best=0, checkpoint=tmp_path / "part.npz")

@@ -275,7 +275,8 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
         "fig8_curve_right_learning_reward.png"]
     assert all(p.stat().st_size > 5000 for p in info["figures"])
     assert len(list((tmp_path / "r" / "tables").glob("*.npz"))) == 15
-    with pytest.raises(navmem.NavmemError, match="holds a run with other settings"):
+    with pytest.raises(navmem.NavmemError,
+                       match=r"holds a run with other settings \(it differs in seed: \{\"seed\": 0\}\)"):
         navmem.reproduce(tmp_path / "r", quick=True, seed=1)
     # In one process, not two: the same figures, bit for bit.
     alone = navmem.reproduce(tmp_path / "alone", quick=True, seed=0, workers=1)

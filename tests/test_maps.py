@@ -241,3 +241,14 @@ def test_any_text_is_a_map_or_a_located_map_error(text):
         assert err.line is None or (err.line >= 1 and (err.column is None or err.column >= 1))
     else:
         assert m.regions and m.grid.shape == (m.rows * 9, m.cols * 9)
+
+
+def test_a_map_error_survives_a_trip_to_a_worker_process():
+    import pickle
+    try:
+        navmem.parse_map("layout:\n-x\n", source="bad.txt")
+    except navmem.MapError as err:
+        back = pickle.loads(pickle.dumps(err))
+        assert str(back) == str(err) and (back.line, back.column, back.source) == (err.line, err.column, "bad.txt")
+    else:
+        raise AssertionError("the map should be refused")

@@ -388,8 +388,8 @@ def rewrite(saved, path, **changes):
 
 
 def test_a_newer_version_or_a_broken_part_is_refused_by_name(saved, tmp_path):
-    with pytest.raises(navmem.NavmemError, match=r"new\.npz: written by a newer navmem .*version 2.*upgrade"):
-        navmem.load_pim(rewrite(saved, tmp_path / "new.npz", version=np.array(2)))
+    with pytest.raises(navmem.NavmemError, match=r"new\.npz: written by a newer navmem .*version 3.*upgrade"):
+        navmem.load_pim(rewrite(saved, tmp_path / "new.npz", version=np.array(navmem.PIM_VERSION + 1)))
     with pytest.raises(navmem.NavmemError, match=r"part\.npz: .*lacks 'view_codebook'"):
         navmem.load_pim(rewrite(saved, tmp_path / "part.npz", view_codebook=None))
     with pytest.raises(navmem.NavmemError, match=r"shape\.npz: .*inconsistent"):
@@ -456,3 +456,22 @@ def test_views_keep_the_robot_inside_its_region_by_the_margin():
             assert inside.min() < 0.15                          # without it, bodies cross borders
     with pytest.raises(navmem.NavmemError, match="margin"):
         navmem.PIMDataSettings(margin=-0.1)
+
+
+def test_a_version_1_file_is_read_with_its_level_cameras_and_no_margin(pim, tmp_path):
+    import json
+    pim.save(tmp_path / "new.npz")
+    with np.load(tmp_path / "new.npz") as f:
+        arrays = {k: f[k] for k in f.files}
+    meta = json.loads(str(arrays["meta"]))
+    del meta["camera"]["tilt"], meta["data"]["margin"]
+    arrays.update(version=np.array(1), meta=np.array(json.dumps(meta)))
+    np.savez(tmp_path / "old.npz", **arrays)
+    old = navmem.load_pim(tmp_path / "old.npz")
+    assert old.cameras.settings.tilt == 0.0 and old.data.margin == 0.0
+    assert navmem.load_pim(tmp_path / "new.npz").cameras.settings.tilt == pim.cameras.settings.tilt > 0
+
+
+def test_stereo_rows_must_hold_the_horizon():
+    with pytest.raises(navmem.NavmemError, match=r"do not hold the cameras' horizon \(row 9.6\)"):
+        navmem.train_pim("loop", view=navmem.ViewSettings(rows=(40, 60)))
