@@ -3978,8 +3978,12 @@ def _run_tasks(calls: list, workers: int, done=None) -> list:
             out[k] = future.result()
             if done:
                 done(k, out[k])
-    except BaseException:                                 # an error or Ctrl-C: start nothing more
+    except BaseException as err:                          # an error or Ctrl-C: start nothing more
         pool.shutdown(wait=False, cancel_futures=True)
+        if isinstance(err, concurrent.futures.process.BrokenProcessPool):
+            raise NavmemError("a worker process died: in a script, call this under "
+                              "`if __name__ == \"__main__\":` (the workers import the script again), "
+                              "or pass workers=1") from None
         raise
     pool.shutdown()
     return out
@@ -3996,6 +4000,8 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     quick=True shrinks every budget, for the tests. The behaviours, and then the three navigation
     tests, run in ``workers`` processes (default: one per core; 1 runs all here): every one has
     its own seeded random stream, so the results are the same, bit for bit, whatever the number.
+    The workers are started fresh ("spawn") and import the calling script again: in a script,
+    call reproduce under ``if __name__ == "__main__":``.
     Returns the figures of the report.
     """
     workers = _default_workers() if workers is None else workers
