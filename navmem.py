@@ -1117,9 +1117,10 @@ class CameraSettings:
     tilt: float = math.radians(25.0)
     """How far the cameras look down [rad], as a raycaster does it: the horizon moves up the
     image by focal_px·tan(tilt) rows (a y-shear), so walls stay vertical and more floor shows
-    (0 to 45 degrees: 0 looks level). Low and tilted (25 degrees), the bottom row sees the floor 0.1 m ahead, under the robot's
-    own front: the floor of the region it stands in. Level at 0.25 m it saw the floor from
-    0.44 m on, and the region classifier was right on 68% of held-out views, not 99%."""
+    (0 to 45 degrees: 0 looks level). Low and tilted (25 degrees), the bottom row sees the
+    floor 0.1 m ahead, under the robot's own front (its body is not drawn): the floor of the
+    region it stands in. Level at 0.25 m it saw the floor from 0.44 m on, and the region
+    classifier was right on 68% of held-out views, not 99%."""
 
     def __post_init__(self):
         _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
