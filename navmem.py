@@ -3776,7 +3776,8 @@ class Task(NamedTuple):
     success: bool
     activations: int
     steps: int
-    """Physics steps of 0.1 s."""
+    """Decisions x action_repeat: a lower bound on the physics steps of 0.1 s (a decision held
+    while the state stays the same runs up to BehaviourSettings.hold times longer)."""
     contacts: int
     regions: int
     """Regions crossed (region changes on the way)."""
@@ -6793,6 +6794,9 @@ def _make_env_class(gym):
         def step(self, action):
             if self.target is None:
                 raise NavmemError("call reset() before step()")
+            if not self.action_space.contains(action):
+                raise NavmemError(f"NavMemEnv.step: action {action!r} is not in {self.action_space} "
+                                  f"(0 .. {len(ACTIONS) - 1}: {', '.join(ACTION_NAMES)})")
             step = self.world.step(int(action))
             self.turned += step.rotation
             self.trajectory.append(step.pose)

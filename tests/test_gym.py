@@ -98,6 +98,11 @@ def test_bad_options_are_refused():
         env.reset(seed=0, options={"goal": "3"})
     with pytest.raises(navmem.NavmemError, match="has no region '99'"):
         env.reset(seed=0, options={"target": 99})
+    env.reset(seed=0)
+    for bad in ("fly", 6, -1):
+        with pytest.raises(navmem.NavmemError, match=r"action .* is not in Discrete\(6\) \(0 \.\. 5: forward"):
+            env.unwrapped.step(bad)
+    env.unwrapped.step(np.int64(5))                                 # numpy integers are actions too
 
 
 def test_make_with_the_module_prefix_registers_the_ids():
