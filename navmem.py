@@ -5795,9 +5795,9 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     module, ``iterations`` decisions a behaviour, ``seed``, ``keep_best``); ``save_to`` keeps it
     (save_robot).
     Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
-    of the map's longest shortest route), with the class of view from the cameras (the View
-    Classifier) and the true class of region (the Region Classifier's guess is shown beside it:
-    it errs near borders, see PIMPerception). A frame every ``every`` physics steps shows the top
+    of the map's longest shortest route), seeing through its cameras: the class of region from
+    the Region Classifier and the class of view from the View Classifier, as in the paper (the
+    true region is shown beside the estimated one). A frame every ``every`` physics steps shows the top
     view with the trajectory (coloured by behaviour), both cameras, the estimated and true
     region, class of view, class of contact, turned angle, the active behaviour, its action and
     last reward. The task stops after ``max_steps`` physics steps. ``progress(message)`` reports.
@@ -5839,7 +5839,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     if save_to is not None:
         say(f"wrote {save_robot(save_to, pim, learners)}")
     trained = time.perf_counter() - t0
-    coordinator = Coordinator(m, learners, PIMPerception(pim, region="truth", view="cameras"), seed=seed)
+    coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
     exit = coordinator._route_exit(start, target)
     entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \
         next(side for side in start.openings if side != exit)
@@ -5989,7 +5989,7 @@ def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
     line.set_ylabel("region")
     line.legend(fontsize=7, loc="best")
     line.set_title(f"class of region: the Region Classifier is right in {100 * info['region_right']:.0f}% of "
-                   "the frames (navigation used the truth)", fontsize=9)
+                   "the frames (navigation used its answers)", fontsize=9)
     fig.suptitle(f"navmem demo: a robot {info['robot']} (image module from {info['per_region']} views a region, "
                  f"{info['iterations']} decisions of learning a behaviour)", fontsize=10)
     return fig
