@@ -2157,7 +2157,8 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
         raise NavmemError(f"stereo strips must be (N, 2, rows, W), not {strips.shape}")
     n, _, _, w = strips.shape
     _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
-    if n > 32:                              # in batches: the cost volume of 32 strips stays small
+    if n > 32:          # in batches: a batch's (32, 13, 31, 100) differences stay in the cache
+                        # (measured: 3,100 strips/s in batches of 32, 1,850 in batches of 256)
         return np.concatenate([column_disparities(strips[i:i + 32], max_disparity, block, subpixel)
                                for i in range(0, n, 32)])
     L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
@@ -2296,8 +2297,9 @@ class ProcessingImageModule:
         """Seconds spent making the training views ('data') and fitting ('fit')."""
 
     def profiles(self, strips) -> np.ndarray:
-        """Distance profiles [m] of stereo strips (N, 2, rows, W), in batches of 32."""
-        return _batched_profiles(strips, self.cameras.settings, self.view.settings)
+        """Distance profiles [m] of stereo strips (N, 2, rows, W)."""
+        s = self.cameras.settings
+        return distance_profiles(strips, s.focal_px, s.baseline, self.view.settings)
 
     def _prepare(self, left, right) -> tuple:
         """Reduced images and grey strips of a batch of stereo pairs, as the training views were made."""
@@ -2398,18 +2400,11 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     rng = np.random.default_rng([seed, 99])                                 # the training's own stream
     rc = RegionClassifier.fit(train.images, train.region, rng, region, say)
     s = cameras.settings
-    vc = ViewClassifier.fit(_batched_profiles(train.strips, s, view), rng, view)
+    vc = ViewClassifier.fit(distance_profiles(train.strips, s.focal_px, s.baseline, view), rng, view)
     say(f"view classifier: {view.n_classes} classes of view")
     t2 = time.perf_counter()
     return ProcessingImageModule(m, rc, vc, (train.images, train.region), data, seed, camera,
                                  {"data": t1 - t0, "fit": t2 - t1})
-
-
-def _batched_profiles(strips, camera: CameraSettings, view: ViewSettings) -> np.ndarray:
-    """distance_profiles in batches of 32 strips: a batch's (32, 13, 31, 100) differences stay
-    in the cache (measured: 3,100 strips/s in batches of 32, 1,850 in batches of 256)."""
-    return np.concatenate([distance_profiles(strips[i:i + 32], camera.focal_px, camera.baseline, view)
-                           for i in range(0, len(strips), 32)] or [np.empty((0, view.n_bands))])
 
 
 def load_pim(path) -> ProcessingImageModule:
@@ -3722,6 +3717,11 @@ class BehaviourLearner:
                                       rng, epsilon=0.0, settings=self.settings))
         return out
 
+    def act_by_kept(self) -> None:
+        """Act by the kept table (a copy of it in q), keeping the live one in live_q for learning."""
+        if self.kept is not None and self.live_q is None:
+            self.live_q, self.q = self.q, self.kept["q"].copy()
+
     def success_rate(self, activations: int, seed=None) -> float:
         """Fraction of ``activations`` test activations (exploration off) that did what the behaviour is for."""
         return sum(a.outcome in SUCCESS_OUTCOMES for a in self.test(activations, seed)) / activations
@@ -3973,19 +3973,15 @@ def _run_tasks(calls: list, workers: int, done=None) -> list:
         return out
     out = [None] * len(calls)
     pool = local_executor(min(workers, len(calls)))      # spawned workers that leave Ctrl-C to us
+    died = ("in a script, call this under `if __name__ == \"__main__\":` (the workers import the script "
+            "again), or pass workers=1")
     try:
-        futures = {pool.submit(f, *args): k for k, (f, args) in enumerate(calls)}
-        for future in concurrent.futures.as_completed(futures):
-            k = futures[future]
-            out[k] = future.result()
+        for k, result in _as_completed(pool, calls, died):
+            out[k] = result
             if done:
-                done(k, out[k])
-    except BaseException as err:                          # an error or Ctrl-C: start nothing more
+                done(k, result)
+    except BaseException:                                 # an error or Ctrl-C: start nothing more
         pool.shutdown(wait=False, cancel_futures=True)
-        if isinstance(err, concurrent.futures.process.BrokenProcessPool):
-            raise NavmemError("a worker process died: in a script, call this under "
-                              "`if __name__ == \"__main__\":` (the workers import the script again), "
-                              "or pass workers=1") from None
         raise
     pool.shutdown()
     return out
@@ -4015,10 +4011,11 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     out.mkdir(parents=True, exist_ok=True)
     # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
     # run resumes where it stopped. They must come from the same kind of run, though.
+    iterations, tests, tasks, keep = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
+    data = PIMDataSettings(per_region=20, test_per_region=5) if quick else PIMDataSettings()
     run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__,
            "camera_settings": dataclasses.asdict(CameraSettings()), "view_settings": dataclasses.asdict(ViewSettings()),
-           "pim_data": dataclasses.asdict(PIMDataSettings(per_region=20, test_per_region=5) if quick
-                                          else PIMDataSettings())}
+           "pim_data": dataclasses.asdict(data)}
     stamp = out / "run.json"
     if stamp.exists():
         try:
@@ -4033,8 +4030,6 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
-    iterations, tests, tasks, keep = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
-    data = PIMDataSettings(per_region=20, test_per_region=5) if quick else None
     pim = train_pim("paper", seed=seed, data=data, progress=say)
     pim.save(out / "pim.npz")
     ev = evaluate_pim(pim, progress=say)
@@ -4235,7 +4230,7 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
             if a["kept_q"].shape != learner.q.shape:
                 raise ValueError(f"its kept Q-table is {a['kept_q'].shape}, not {learner.q.shape}")
             learner.kept = dict(meta["kept"], q=a["kept_q"].astype(float))
-            learner.live_q, learner.q = learner.q, learner.kept["q"].copy()      # acts by the rules kept
+            learner.act_by_kept()
         learner.keep_best = int(meta.get("keep_best", 0))
         learner.rng.bit_generator.state = meta["rng"]
         learner.iterations = int(meta["iterations"])
@@ -4305,8 +4300,7 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
                 learner.kept = {"q": learner.q.copy(), "score": score, "iterations": learner.iterations}
         if checkpoint is not None:
             save_learner(checkpoint, learner)
-    if learner.kept is not None and learner.live_q is None:
-        learner.live_q, learner.q = learner.q, learner.kept["q"].copy()      # act by the rules kept
+    learner.act_by_kept()
     return learner
 
 
@@ -4760,19 +4754,27 @@ def _rows_as_completed(executor, spec: SweepSpec, runs: list):
         for run in runs:
             yield sweep_run(spec, *run)
         return
-    futures = [executor.submit(sweep_run, spec, *run) for run in runs]
+    died = ("out of memory, or a script that starts a sweep without `if __name__ == '__main__':`; "
+            "the rows so far are kept: run the sweep again to resume")
+    for _, row in _as_completed(executor, [(sweep_run, (spec, *run)) for run in runs], died):
+        yield row
+
+
+def _as_completed(executor, calls: list, died: str):
+    """(index, result) of each of ``calls`` [(function, args), ...] as it finishes on ``executor``;
+    the calls not started yet are cancelled if we stop. ``died``: what to tell if a worker dies."""
+    futures = {executor.submit(f, *args): k for k, (f, args) in enumerate(calls)}
     try:
         for future in concurrent.futures.as_completed(futures):
             try:
-                yield future.result()
+                result = future.result()
             except concurrent.futures.BrokenExecutor:
-                raise NavmemError("a worker process died (out of memory? or a script that starts a sweep without "
-                                  "`if __name__ == '__main__':`); the rows so far are kept: run the sweep again "
-                                  "to resume") from None
+                raise NavmemError(f"a worker process died: {died}") from None
             except ModuleNotFoundError as err:
                 if err.name != "navmem":
                     raise
                 raise NavmemError("the workers cannot import navmem: install the same navmem on them") from None
+            yield futures[future], result
     finally:
         for future in futures:
             future.cancel()
