@@ -7,8 +7,8 @@ through an indoor maze of corridors, curves, three-way and four-way crossings;
 it sees through two cameras (stereo, 100x100 RGB reduced to 10x10) and feels
 walls through four contact sensors.
 
-The file reads top to bottom in the order of the data flow (Figure 1 of the
-paper):
+This file is the paper's system and nothing else. It reads top to bottom in
+the order of the data flow (Figure 1 of the paper):
 
     1. Map .................. text maps of region tiles -> occupancy grid
     2. World and robot ...... pose, differential drive, contact sensors
@@ -17,16 +17,15 @@ paper):
                               distance profile, View Classifier (Kohonen VQ)
     5. Learning core ........ Q update, exploration, Dyna planning, SMDP update
     6. Memory ............... the turned angle and its classes
-    7. Behaviours ........... the plugin contract, check_behaviour, discovery
-    8. Coordinator .......... activations, rewards, a behaviour learning alone, the
-                              upper level; experiments: reproduce, ablations, sweeps over
-                              seeds; looking inside the learners (Q-table heatmaps, Dyna
-                              update traces); aliasing: which situations need memory
-    9. Pictures ............. top view of the map and the robot
-   10. Front ends ........... the trained robot and the demo, render, bench, soak, the
-                              `navmem` command line
-   11. Integrations ......... a Gymnasium environment (optional extra "gym"),
-                              sweeps on a Dask cluster (optional extra "dask")
+    7. Behaviours ........... the plugin contract, check_behaviour, the registry
+    8. Coordinator .......... activations (state, reward, ending), a behaviour
+                              learning alone, learner files, the upper level
+    9. Pictures ............. the map and the robot from above (notebook reprs)
+
+What is built on top of it (reproduce and the ablations, sweeps, diagnostics,
+plots, the demo and the trained robot, bench and soak, the Gymnasium
+environment, the `navmem` command line) is the package navmem_lab beside this
+file: ``import navmem_lab as lab``. navmem.py never imports it at import time.
 
 Conventions: lengths in metres [m], time in seconds [s], angles in radians
 [rad] inside the code (degrees only on the command line and in plots). The
@@ -38,21 +37,15 @@ run bit for bit.
 
 from __future__ import annotations
 
-import argparse
-import concurrent.futures
-import contextlib
-import csv
 import dataclasses
 import importlib
 import io
-import itertools
 import json
 import math
 import os
-import statistics
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple, Sequence
 
@@ -61,40 +54,53 @@ import numpy as np
 __version__ = "0.1.0"
 
 __all__ = [
-    "MapSettings", "RobotSettings", "CameraSettings", "MapError", "Region", "Map",
-    "parse_map", "load_map", "bundled_maps", "TILES", "ASCII_TILES", "PALETTES",
-    "Pose", "Step", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact",
-    "differential_drive", "integrate_pose", "World", "RayHits", "StereoView",
-    "StereoCameras", "cast_rays", "reduce_image", "split_rgb", "LearningSettings", "q_target",
-    "q_update", "smdp_update", "greedy_action", "exploration_rate", "choose_action", "DynaModel",
-    "dyna_q_step", "turned_angle_class", "TurnedAngle", "top_view", "main", "register_envs", "soak", "soak_problem",
-    "gym_env_id", "SIGHT", "BLIND", "Behaviour", "BehaviourError", "check_behaviour",
-    "BehaviourRegistry", "DEFAULT_REWARDS", "BehaviourLearner", "BehaviourSettings", "GroundTruthPerception",
-    "Activation", "run_activation", "save_learner", "load_learner", "train_behaviour", "plot_activations",
-    # 8. Experiments: sweeps
-    "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS",
-    "SWEEP_TIMING", "SweepSpec", "parse_sweep_setting", "sweep_run", "SweepResult", "sweep", "local_executor",
-    "dask_executor", "student_t_cdf", "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table",
-    "plot_sweep", "bench_sweep",
+    # 0. Errors and small tools
+    "NavmemError",
+    # 1. Map
+    "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "PALETTES", "MAX_MAP_BYTES",
+    "MAX_MAP_TILES", "MapError", "Region", "Map", "parse_map", "bundled_maps", "load_map",
+    # 2. World and robot
+    "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
+    "differential_drive", "integrate_pose", "Step", "World",
+    # 3. Stereo cameras
+    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "StereoCameras",
+    "reduce_image", "split_rgb",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
-    "inverse_time_rate", "LEARNING_RATES", "knn_correct", "init_class_balanced", "train_codebooks", "LVQNetwork",
-    "fit_lvq_networks", "vq_update", "KohonenVQ", "PIMDataSettings", "ViewData", "make_view_data",
-    "border_distance", "add_sensor_noise", "RegionSettings", "RegionClassifier", "image_planes",
-    "nearest_neighbour_regions", "ViewSettings", "column_disparities", "depth_from_disparity",
-    "distance_profiles", "true_profiles", "ViewClassifier", "ProcessingImageModule", "train_pim", "load_pim",
-    "evaluate_pim", "bench_pim", "confusion_matrix", "wall_distance", "view_class_map", "plot_codebooks",
-    "plot_confusion", "plot_view_classes", "PIM_FORMAT", "PIM_VERSION",
-    # 8. Coordinator, and looking inside the learners
-    "PIMPerception", "Coordinator", "CoordinatorSettings", "Task", "Moment", "Update", "plot_q_tables", "plot_trace",
-    "dyna_steps", "state_label", "aliasing", "plot_aliasing", "percept_mixing", "AliasingRow",
-    # 10. Front ends: the trained robot the demo shows
-    "demo", "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION",
+    "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
+    "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ", "HEADING_MODES",
+    "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise", "make_view_data",
+    "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES", "image_planes", "RegionClassifier",
+    "ViewSettings", "column_disparities", "depth_from_disparity", "distance_profiles", "true_profiles",
+    "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS", "ProcessingImageModule", "train_pim",
+    "load_pim",
+    # 5. Learning core
+    "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action", "exploration_rate",
+    "choose_action", "DynaModel", "dyna_q_step", "Update",
+    # 6. Memory
+    "turned_angle_class", "TurnedAngle",
+    # 7. Behaviours
+    "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
+    "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "MAX_REWARD", "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour",
+    "check_behaviour", "BehaviourRegistry",
+    # 8. Coordinator
+    "SIDE_HEADING", "relative_side", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
+    "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "new_q_table", "behaviour_state",
+    "Activation", "LoopBreaker", "Moment", "run_activation", "BehaviourLearner", "CoordinatorSettings",
+    "Task", "Coordinator", "SUCCESS_OUTCOMES", "LEARNER_FORMAT", "LEARNER_VERSION", "save_learner",
+    "load_learner", "train_behaviour",
+    # 9. Pictures
+    "top_view",
 ]
 
 
 class NavmemError(ValueError):
     """A mistake a user can make: a bad option, a bad pose, a bad file."""
+
+
+def _number(v) -> str:
+    """A bound as a person writes it, and exactly: 100000 (not 1e+05), 0.5, 3.141592653589793."""
+    return str(int(v)) if isinstance(v, (int, np.integer)) or float(v).is_integer() else repr(float(v))
 
 
 def _check_range(owner: str, name: str, value, low=None, high=None, *,
@@ -114,16 +120,53 @@ def _check_range(owner: str, name: str, value, low=None, high=None, *,
         raise NavmemError(f"{owner}.{name} = {value!r} {problem}: it must be {kind} in {lo}, {hi}")
 
 
-def _number(v) -> str:
-    """A bound as a person writes it, and exactly: 100000 (not 1e+05), 0.5, 3.141592653589793."""
-    return str(int(v)) if isinstance(v, (int, np.integer)) or float(v).is_integer() else repr(float(v))
-
-
 def _check_flag(owner: str, name: str, value) -> None:
     """Refuse anything but True or False (a "yes" or a 1 is a mistake, not a switch)."""
     if not isinstance(value, (bool, np.bool_)):
         raise NavmemError(f"{owner}.{name} = {value!r} is not a switch ({type(value).__name__}): "
                           "it must be True or False")
+
+
+def _figure_png(fig) -> bytes:
+    """A matplotlib Figure as PNG bytes, the figure closed (for _repr_png_)."""
+    import matplotlib.pyplot as plt
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _png_bytes(image: np.ndarray) -> bytes:
+    from PIL import Image
+    buf = io.BytesIO()
+    Image.fromarray(image).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _atomic_write(path: Path, write) -> None:
+    """Write a file through a temporary sibling and a rename: a failure leaves the old file whole.
+
+    ``write(f)`` fills the temporary file, which is flushed to the disk before it replaces
+    ``path`` in one rename. A process killed half-way leaves ``path`` as it was and, beside it,
+    a hidden ``.NAME.tmpPID`` that nothing takes for a model (it does not end in .npz).
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise NavmemError(f"{path} is a folder: give a file name to write")
+    if not path.parent.is_dir():
+        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())       # the bytes are on the disk before the name points at them
+        os.replace(tmp, path)
+    except OSError as err:
+        raise NavmemError(f"cannot write {path}: {err.strerror or err}") from None
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 # =============================================================================
@@ -136,6 +179,7 @@ def _check_flag(owner: str, name: str, value) -> None:
 # grid of square cells: each tile is a block of cells_per_tile x cells_per_tile
 # cells, with a corridor of corridor_cells cells through its middle towards
 # each open side, and walls everywhere else.
+
 
 @dataclass(frozen=True)
 class MapSettings:
@@ -181,6 +225,9 @@ ASCII_TILES = {"-": "─", "|": "│", "F": "┌", "7": "┐", "L": "└", "J": 
                "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼"}
 EMPTY_TILE = "."
 REGION_KINDS = ("corridor", "curve", "three_way", "four_way")
+
+
+SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
 _STEP = {"N": (0, -1), "E": (1, 0), "S": (0, 1), "W": (-1, 0)}   # (d column, d row) in the text
 _OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
 _SIDE_NAME = {"N": "north", "E": "east", "S": "south", "W": "west"}
@@ -262,6 +309,11 @@ class Region:
 
     def __repr__(self):
         return f"Region({self.label!r}, {self.kind}, tile {self.tile!r} at row {self.row} col {self.col})"
+
+
+def _natural(label: str):
+    """Sort key that puts '2' before '10' (only ASCII digits count: int('²') fails)."""
+    return (0, int(label), "") if label.isascii() and label.isdigit() else (1, 0, label)
 
 
 class Map:
@@ -430,88 +482,8 @@ class Map:
         return _png_bytes(top_view(self))
 
 
-def _natural(label: str):
-    """Sort key that puts '2' before '10' (only ASCII digits count: int('²') fails)."""
-    return (0, int(label), "") if label.isascii() and label.isdigit() else (1, 0, label)
-
-
 def _strip_comment(line: str) -> str:
     return line.split("#", 1)[0].rstrip()
-
-
-def parse_map(text, name: str = "map", source: str | None = None,
-              settings: MapSettings | None = None) -> Map:
-    """Compile the text of a map into a Map.
-
-    The format, one block after another (``#`` starts a comment)::
-
-        layout:          # optional header: the tiles, one character each
-        F-7              # (box-drawing ─ │ ┌ ┐ └ ┘ ├ ┤ ┬ ┴ ┼ or their ASCII
-        |.|              #  spelling - | F 7 L J E 3 T ^ +; '.' is no tile)
-        L-J
-        labels:          # optional: one label per tile, '.' for no tile
-        1 2 3
-        8 . 4
-        7 6 5
-        palettes:        # optional: LABEL PALETTE, or '*' PALETTE for all
-        * stone
-        2 brick
-
-    Without a labels block the regions are numbered 1, 2, ... in reading
-    order; without palettes every region gets its own. ``text`` is a str, or
-    bytes in UTF-8 (or UTF-16 with its byte order mark). Raises MapError,
-    naming the line and column, for anything malformed; a text longer than
-    MAX_MAP_BYTES or a layout of more than MAX_MAP_TILES tiles is refused
-    before it is compiled.
-    """
-    source = source or f"<{name}>"
-    settings = settings or MapSettings()
-    if isinstance(text, os.PathLike):
-        raise NavmemError(f"parse_map takes the text of a map; to read the file {os.fspath(text)!r} "
-                          "use load_map(path)")
-    if not isinstance(text, (str, bytes, bytearray, memoryview)):
-        raise NavmemError(f"parse_map takes the text of a map (str or bytes), not {type(text).__name__}")
-    if len(text) > MAX_MAP_BYTES:                        # before decoding or splitting it
-        line, column = _position(text if isinstance(text, str) else bytes(text), MAX_MAP_BYTES)
-        raise MapError(source, line, column, f"the map goes on past {MAX_MAP_BYTES:,} "
-                       f"{'characters' if isinstance(text, str) else 'bytes'}: a map is a small text file "
-                       "(is this the right file?)")
-    if not isinstance(text, str):
-        text = _decode_map(bytes(text), source)
-    # Only \n, \r\n and \r end a line, as in an editor (str.splitlines would also split on \f, \x1c, ...).
-    text = text.lstrip("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
-    blocks = {b: [] for b in _BLOCKS}
-    current = "layout"
-    for number, raw in enumerate(text.split("\n"), start=1):
-        line = _strip_comment(raw)
-        if not line.strip():
-            continue
-        head = line.strip()
-        word = head.split(":", 1)[0].strip()
-        if ":" in head and word.isidentifier():
-            column = raw.index(head) + 1
-            block = word.lower()
-            if block not in _BLOCKS:
-                raise MapError(source, number, column, f"unknown block {word + ':'!r}; the blocks are "
-                               + ", ".join(b + ":" for b in _BLOCKS))
-            if head != word + ":":
-                raise MapError(source, number, column, f"a block header stands alone on its line: write "
-                               f"{word + ':'!r} and put what follows it on the next lines")
-            if block == "layout" and any(blocks.values()):
-                raise MapError(source, number, column, "'layout:' must come first, before any tiles "
-                               "and before the labels: and palettes: blocks")
-            if blocks[block]:
-                raise MapError(source, number, column, f"block {head!r} appears twice")
-            current = block
-            blocks[block].append((number, None, column))   # header marker: line, no text, its column
-            continue
-        start = len(line) - len(line.lstrip())
-        blocks[current].append((number, start, line.strip()))
-    tiles, positions = _parse_layout(blocks["layout"], source)
-    labels = _parse_labels(blocks["labels"], tiles, positions, source)
-    palettes = _parse_palettes(blocks["palettes"], tiles, labels, source)
-    _check_joins(tiles, positions, source)
-    return Map(name, source, tiles, labels, palettes, settings, positions)
 
 
 def _position(text, offset: int) -> tuple:
@@ -575,6 +547,16 @@ def _parse_layout(block, source):
         raise MapError(source, first_number, first_start + 1, "the layout has only empty tiles ('.'); "
                        "a map needs at least one region tile")
     return tiles, positions
+
+
+def _tokens(line, start):
+    """Split on whitespace, keeping the 1-based column of every token."""
+    out, q = [], 0
+    for tok in line.split():
+        q = line.index(tok, q)
+        out.append((tok, start + q + 1))
+        q += len(tok)
+    return out
 
 
 def _parse_labels(rows, tiles, positions, source):
@@ -656,16 +638,6 @@ def _parse_palettes(rows, tiles, labels, source):
     return palettes
 
 
-def _tokens(line, start):
-    """Split on whitespace, keeping the 1-based column of every token."""
-    out, q = [], 0
-    for tok in line.split():
-        q = line.index(tok, q)
-        out.append((tok, start + q + 1))
-        q += len(tok)
-    return out
-
-
 def _check_joins(tiles, positions, source):
     """Every open side must meet an open side of the neighbouring tile."""
     rows, cols = len(tiles), len(tiles[0])
@@ -689,6 +661,81 @@ def _check_joins(tiles, positions, source):
                                    f"{tile!r} opens to the {_SIDE_NAME[side]} but its neighbour {other!r} "
                                    f"(line {ol}, column {oc}) is closed towards it; a tile there that opens "
                                    f"to the {_SIDE_NAME[back]} is one of {fits}")
+
+
+def parse_map(text, name: str = "map", source: str | None = None,
+              settings: MapSettings | None = None) -> Map:
+    """Compile the text of a map into a Map.
+
+    The format, one block after another (``#`` starts a comment)::
+
+        layout:          # optional header: the tiles, one character each
+        F-7              # (box-drawing ─ │ ┌ ┐ └ ┘ ├ ┤ ┬ ┴ ┼ or their ASCII
+        |.|              #  spelling - | F 7 L J E 3 T ^ +; '.' is no tile)
+        L-J
+        labels:          # optional: one label per tile, '.' for no tile
+        1 2 3
+        8 . 4
+        7 6 5
+        palettes:        # optional: LABEL PALETTE, or '*' PALETTE for all
+        * stone
+        2 brick
+
+    Without a labels block the regions are numbered 1, 2, ... in reading
+    order; without palettes every region gets its own. ``text`` is a str, or
+    bytes in UTF-8 (or UTF-16 with its byte order mark). Raises MapError,
+    naming the line and column, for anything malformed; a text longer than
+    MAX_MAP_BYTES or a layout of more than MAX_MAP_TILES tiles is refused
+    before it is compiled.
+    """
+    source = source or f"<{name}>"
+    settings = settings or MapSettings()
+    if isinstance(text, os.PathLike):
+        raise NavmemError(f"parse_map takes the text of a map; to read the file {os.fspath(text)!r} "
+                          "use load_map(path)")
+    if not isinstance(text, (str, bytes, bytearray, memoryview)):
+        raise NavmemError(f"parse_map takes the text of a map (str or bytes), not {type(text).__name__}")
+    if len(text) > MAX_MAP_BYTES:                        # before decoding or splitting it
+        line, column = _position(text if isinstance(text, str) else bytes(text), MAX_MAP_BYTES)
+        raise MapError(source, line, column, f"the map goes on past {MAX_MAP_BYTES:,} "
+                       f"{'characters' if isinstance(text, str) else 'bytes'}: a map is a small text file "
+                       "(is this the right file?)")
+    if not isinstance(text, str):
+        text = _decode_map(bytes(text), source)
+    # Only \n, \r\n and \r end a line, as in an editor (str.splitlines would also split on \f, \x1c, ...).
+    text = text.lstrip("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
+    blocks = {b: [] for b in _BLOCKS}
+    current = "layout"
+    for number, raw in enumerate(text.split("\n"), start=1):
+        line = _strip_comment(raw)
+        if not line.strip():
+            continue
+        head = line.strip()
+        word = head.split(":", 1)[0].strip()
+        if ":" in head and word.isidentifier():
+            column = raw.index(head) + 1
+            block = word.lower()
+            if block not in _BLOCKS:
+                raise MapError(source, number, column, f"unknown block {word + ':'!r}; the blocks are "
+                               + ", ".join(b + ":" for b in _BLOCKS))
+            if head != word + ":":
+                raise MapError(source, number, column, f"a block header stands alone on its line: write "
+                               f"{word + ':'!r} and put what follows it on the next lines")
+            if block == "layout" and any(blocks.values()):
+                raise MapError(source, number, column, "'layout:' must come first, before any tiles "
+                               "and before the labels: and palettes: blocks")
+            if blocks[block]:
+                raise MapError(source, number, column, f"block {head!r} appears twice")
+            current = block
+            blocks[block].append((number, None, column))   # header marker: line, no text, its column
+            continue
+        start = len(line) - len(line.lstrip())
+        blocks[current].append((number, start, line.strip()))
+    tiles, positions = _parse_layout(blocks["layout"], source)
+    labels = _parse_labels(blocks["labels"], tiles, positions, source)
+    palettes = _parse_palettes(blocks["palettes"], tiles, labels, source)
+    _check_joins(tiles, positions, source)
+    return Map(name, source, tiles, labels, palettes, settings, positions)
 
 
 def _bundled_dir(package: str, folder: str) -> Path:
@@ -739,6 +786,7 @@ def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
 # cart tank"). Each step it is given a pair of wheel speeds, turns them into a
 # linear and an angular velocity, and moves along that arc for one time step,
 # stopping short of any wall. Four contact sensors say which sides touch a wall.
+
 
 class Pose(NamedTuple):
     """Where the robot is: x, y [m] and heading theta [rad], CCW from the east."""
@@ -826,6 +874,11 @@ def differential_drive(v_left: float, v_right: float, wheel_base: float) -> tupl
     return (v_left + v_right) / 2.0, (v_right - v_left) / wheel_base
 
 
+def _wrap(a: float) -> float:
+    """Angle in [-pi, pi) [rad]."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
     """Move along the arc of constant v [m/s] and omega [rad/s] for dt [s] (exactly)."""
     x, y, th = pose
@@ -835,11 +888,6 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
     r = v / omega
     return Pose(x + r * (math.sin(th2) - math.sin(th)), y - r * (math.cos(th2) - math.cos(th)),
                 _wrap(th2))
-
-
-def _wrap(a: float) -> float:
-    """Angle in [-pi, pi) [rad]."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class Step(NamedTuple):
@@ -1093,6 +1141,7 @@ class World:
 # the first wall cell along the ray; the wall's height on screen follows from
 # its perpendicular distance, so straight walls look straight (no fisheye).
 
+
 @dataclass(frozen=True)
 class CameraSettings:
     """The stereo cameras (the paper says only "very close to each other")."""
@@ -1165,36 +1214,6 @@ class RayHits(NamedTuple):
         return f"RayHits({d.size} rays{span})"
 
 
-def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
-    """Cast rays from (ox, oy) [m] along (dx, dy) over an occupancy grid.
-
-    Vectorised over rays: the crossings of every ray with the vertical grid
-    lines x = k*cell, and with the horizontal ones y = k*cell, are computed
-    as (rays x crossings) arrays, a chunk of crossings at a time; the first
-    crossing with a wall cell behind it, in either family, is the hit. The
-    map's outer ring is wall, so every crossing before the hit lies on the
-    grid (later ones may not, and do not matter).
-    """
-    dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
-    ox = np.broadcast_to(np.asarray(ox, float), dx.shape)
-    oy = np.broadcast_to(np.asarray(oy, float), dx.shape)
-    h, w = grid.shape
-    n = dx.size
-    flat = np.ascontiguousarray(grid, dtype=np.uint8).ravel()
-    # Both families at once: first every ray against x-lines, then against y-lines;
-    # "a" is the coordinate across the lines, "b" the one along them.
-    t, a, b = _first_wall(flat, cell, np.concatenate([ox, oy]), np.concatenate([oy, ox]),
-                          np.concatenate([dx, dy]), np.concatenate([dy, dx]),
-                          np.repeat([1, w], n), np.repeat([w, 1], n), max(w, h) + 1)
-    side = (t[n:] < t[:n]).astype(np.int8)        # 1: the y-line crossing came first
-    on_y = side == 1
-    dist = np.where(on_y, t[n:], t[:n])
-    ix = np.where(on_y, b[n:], a[:n])
-    iy = np.where(on_y, a[n:], b[:n])
-    u = np.where(on_y, ox + dist * dx, oy + dist * dy)
-    return RayHits(dist, ix, iy, side, u)
-
-
 def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, chunks=(12,)):
     """For every ray, the first crossing of a line a = k*cell with a wall cell behind it.
 
@@ -1233,6 +1252,36 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
         todo = todo[~found]
         cols = [c[~found] for c in cols]
     return t0 + t_step * hit_j, a0 + a_step * hit_j, (b0 + b_step * hit_j).astype(np.intp)
+
+
+def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
+    """Cast rays from (ox, oy) [m] along (dx, dy) over an occupancy grid.
+
+    Vectorised over rays: the crossings of every ray with the vertical grid
+    lines x = k*cell, and with the horizontal ones y = k*cell, are computed
+    as (rays x crossings) arrays, a chunk of crossings at a time; the first
+    crossing with a wall cell behind it, in either family, is the hit. The
+    map's outer ring is wall, so every crossing before the hit lies on the
+    grid (later ones may not, and do not matter).
+    """
+    dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
+    ox = np.broadcast_to(np.asarray(ox, float), dx.shape)
+    oy = np.broadcast_to(np.asarray(oy, float), dx.shape)
+    h, w = grid.shape
+    n = dx.size
+    flat = np.ascontiguousarray(grid, dtype=np.uint8).ravel()
+    # Both families at once: first every ray against x-lines, then against y-lines;
+    # "a" is the coordinate across the lines, "b" the one along them.
+    t, a, b = _first_wall(flat, cell, np.concatenate([ox, oy]), np.concatenate([oy, ox]),
+                          np.concatenate([dx, dy]), np.concatenate([dy, dx]),
+                          np.repeat([1, w], n), np.repeat([w, 1], n), max(w, h) + 1)
+    side = (t[n:] < t[:n]).astype(np.int8)        # 1: the y-line crossing came first
+    on_y = side == 1
+    dist = np.where(on_y, t[n:], t[:n])
+    ix = np.where(on_y, b[n:], a[:n])
+    iy = np.where(on_y, a[n:], b[:n])
+    u = np.where(on_y, ox + dist * dx, oy + dist * dy)
+    return RayHits(dist, ix, iy, side, u)
 
 
 class StereoView(NamedTuple):
@@ -1281,6 +1330,25 @@ def wall_texture(palette: str, side: int = 0) -> np.ndarray:
     if side:
         img *= 0.78
     return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
+    """Reduce an RGB image to size x size with Pillow's bilinear filter.
+
+    Pillow widens the filter by the reduction factor, so every output pixel
+    averages its whole patch: the paper's "integrated scaling".
+    """
+    from PIL import Image
+    image = np.asarray(image)
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+        raise NavmemError(f"reduce_image expects an (H, W, 3) uint8 RGB image, not {image.dtype} of shape "
+                          f"{image.shape}; convert with np.clip(image, 0, 255).astype(np.uint8)")
+    return np.asarray(Image.fromarray(np.ascontiguousarray(image)).resize((size, size), Image.BILINEAR))
+
+
+def split_rgb(image: np.ndarray) -> tuple:
+    """RGB splitting: one (H, W) plane per colour component, values 0..255."""
+    return image[..., 0], image[..., 1], image[..., 2]
 
 
 class StereoCameras:
@@ -1369,25 +1437,6 @@ class StereoCameras:
                 f"baseline {s.baseline:g} m, on map {self.map.name!r})")
 
 
-def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
-    """Reduce an RGB image to size x size with Pillow's bilinear filter.
-
-    Pillow widens the filter by the reduction factor, so every output pixel
-    averages its whole patch: the paper's "integrated scaling".
-    """
-    from PIL import Image
-    image = np.asarray(image)
-    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-        raise NavmemError(f"reduce_image expects an (H, W, 3) uint8 RGB image, not {image.dtype} of shape "
-                          f"{image.shape}; convert with np.clip(image, 0, 255).astype(np.uint8)")
-    return np.asarray(Image.fromarray(np.ascontiguousarray(image)).resize((size, size), Image.BILINEAR))
-
-
-def split_rgb(image: np.ndarray) -> tuple:
-    """RGB splitting: one (H, W) plane per colour component, values 0..255."""
-    return image[..., 0], image[..., 1], image[..., 2]
-
-
 # =============================================================================
 # 4. Processing Image Module
 # =============================================================================
@@ -1415,6 +1464,7 @@ def split_rgb(image: np.ndarray) -> tuple:
 # squared). The rules return a new codebook and never change their inputs.
 # Ties between equally near prototypes go to the lower index.
 
+
 def _check_choice(owner: str, name: str, value, choices) -> None:
     """Refuse ``value`` unless it is one of ``choices``, listing them."""
     if value not in choices:
@@ -1428,6 +1478,7 @@ def _check_rng(rng) -> None:
 
 
 # -- LVQ rules: one sample, one step -------------------------------------------
+
 
 def _two_nearest(m, x) -> tuple:
     """Indices of the nearest and next-nearest PROTOTYPES (whatever their class), and all distances."""
@@ -1527,6 +1578,7 @@ LEARNING_RATES = {"linear": linear_rate,
 
 
 # -- LVQ networks: initialisation, the rules vectorised, a codebook on a grid --
+
 
 def _squared_distances(X, m) -> np.ndarray:
     """||x_n - m_k||² for every sample and prototype, (N, K): one matrix product, clipped at 0."""
@@ -1753,6 +1805,7 @@ def fit_lvq_networks(Xs, y, per_class: int, rng: np.random.Generator,
 
 
 # -- Kohonen VQ: unsupervised classes ------------------------------------------
+
 
 def vq_update(m, counts, x) -> tuple:
     """One step of Kohonen VQ at α = 1/n_c (sequential k-means); returns (codebook, counts).
@@ -2024,6 +2077,13 @@ def image_planes(images) -> list:
     return [images[:, cam, :, :, ch].reshape(len(images), -1).astype(float) for cam in (0, 1) for ch in (0, 1, 2)]
 
 
+def _layer1_output(layer1: list, planes: list, layer2_input: str) -> np.ndarray:
+    """What layer 2 reads, (N, F): winners' coordinates or class distances of the six networks."""
+    if layer2_input == "coords":
+        return np.concatenate([net.winner_coords(X) for net, X in zip(layer1, planes)], axis=1)
+    return np.concatenate([net.class_distances(X) for net, X in zip(layer1, planes)], axis=1)
+
+
 class RegionClassifier:
     """Class of region from a reduced stereo pair: three layers of LVQ2 networks (Figure 2.1).
 
@@ -2079,28 +2139,12 @@ class RegionClassifier:
                 f"{self.layer2.grid}, layer 3: {len(self.layer3.codebook)} nodes)")
 
 
-def _layer1_output(layer1: list, planes: list, layer2_input: str) -> np.ndarray:
-    """What layer 2 reads, (N, F): winners' coordinates or class distances of the six networks."""
-    if layer2_input == "coords":
-        return np.concatenate([net.winner_coords(X) for net, X in zip(layer1, planes)], axis=1)
-    return np.concatenate([net.class_distances(X) for net, X in zip(layer1, planes)], axis=1)
-
-
-def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
-    """The flat baseline: the region of the nearest training view over all 600 reduced pixels, (N,)."""
-    A = np.asarray(train_images, np.float32).reshape(len(train_images), -1)
-    B = np.asarray(images, np.float32).reshape(len(images), -1)
-    a2 = (A * A).sum(axis=1)
-    nearest = np.concatenate([np.argmin(a2 - 2 * B[i:i + 512] @ A.T, axis=1)      # + |b|²: same argmin
-                              for i in range(0, len(B), 512)])
-    return np.asarray(train_region)[nearest]
-
-
 # -- View Classifier (Figure 2.2) ----------------------------------------------
 # Walls are vertical, so every image column sees one wall at one depth: the
 # matching cost of a disparity d is summed down the whole strip of rows (a
 # tall, thin block), then averaged over `block` columns. One disparity per
 # column, depth Z = f·B/d, and the profile is the median depth per column band.
+
 
 @dataclass(frozen=True)
 class ViewSettings:
@@ -2269,8 +2313,34 @@ PIM_VERSION = 2
 """The newest file format version this navmem reads and the one it writes. Version 1 had no
 CameraSettings.tilt and no PIMDataSettings.margin: its files are read with tilt 0 and margin 0,
 the level cameras and the data they were trained with."""
-MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)")}
+MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)"),
+                 "navmem-robot": ("trained robot", "navmem_lab.load_robot (or `navmem demo --robot`)")}
 """The 'format' of each kind of navmem model file -> (what it holds, the function that reads it)."""
+
+
+def _map_text(map: Map) -> str:
+    """A map's text, rebuilt from the compiled map: layout, labels and palettes blocks."""
+    labels = [["."] * map.cols for _ in range(map.rows)]
+    for reg in map.regions:
+        labels[reg.row][reg.col] = reg.label
+    return ("layout:\n" + map.text() + "\nlabels:\n" + "\n".join(" ".join(row) for row in labels)
+            + "\npalettes:\n" + "\n".join(f"{reg.label} {reg.palette}" for reg in map.regions) + "\n")
+
+
+def _write_npz(f, arrays: dict) -> None:
+    """np.savez_compressed with no pickle and no clock: the same arrays give the same bytes.
+
+    numpy stamps every member of the zip with the time of writing, so two saves of one model
+    would differ; here every member is dated 1980-01-01 (the zip format's first day).
+    """
+    import zipfile
+    with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for name, value in arrays.items():
+            member = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            member.compress_type = zipfile.ZIP_DEFLATED
+            with z.open(member, "w", force_zip64=True) as out:
+                np.lib.format.write_array(out, np.asanyarray(value), allow_pickle=False)
+
 
 class ProcessingImageModule:
     """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
@@ -2357,17 +2427,10 @@ class ProcessingImageModule:
                 f"{self.region!r}, {self.view!r})")
 
     def _repr_png_(self):
-        """In a notebook: the Region Classifier's first-layer codebooks (plot_codebooks)."""
+        """In a notebook: the Region Classifier's first-layer codebooks (navmem_lab.plot_codebooks).
+        The one place navmem.py reaches the lab: when a notebook asks for the picture, not at import."""
+        from navmem_lab.plots import plot_codebooks
         return _figure_png(plot_codebooks(self))
-
-
-def _map_text(map: Map) -> str:
-    """A map's text, rebuilt from the compiled map: layout, labels and palettes blocks."""
-    labels = [["."] * map.cols for _ in range(map.rows)]
-    for reg in map.regions:
-        labels[reg.row][reg.col] = reg.label
-    return ("layout:\n" + map.text() + "\nlabels:\n" + "\n".join(" ".join(row) for row in labels)
-            + "\npalettes:\n" + "\n".join(f"{reg.label} {reg.palette}" for reg in map.regions) + "\n")
 
 
 def _views_rng(seed: int, split: str) -> np.random.Generator:
@@ -2407,29 +2470,10 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
                                  {"data": t1 - t0, "fit": t2 - t1})
 
 
-def load_pim(path) -> ProcessingImageModule:
-    """Read a module written by ProcessingImageModule.save.
-
-    A file that is not one (truncated, foreign, from a newer navmem, missing or
-    misshapen parts) raises NavmemError naming the file and what is wrong.
-    """
-    return _read_model_file(path, PIM_FORMAT, PIM_VERSION, "Processing Image Module",
-                            "from `navmem pim train`", _pim_from_arrays)
-
-
-def _write_npz(f, arrays: dict) -> None:
-    """np.savez_compressed with no pickle and no clock: the same arrays give the same bytes.
-
-    numpy stamps every member of the zip with the time of writing, so two saves of one model
-    would differ; here every member is dated 1980-01-01 (the zip format's first day).
-    """
-    import zipfile
-    with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as z:
-        for name, value in arrays.items():
-            member = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            member.compress_type = zipfile.ZIP_DEFLATED
-            with z.open(member, "w", force_zip64=True) as out:
-                np.lib.format.write_array(out, np.asanyarray(value), allow_pickle=False)
+def _one_line(err) -> str:
+    """An exception's message on one line, and not too long for one."""
+    text = " ".join(str(err).split())
+    return text if len(text) <= 300 else text[:297] + "..."
 
 
 def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build):
@@ -2478,12 +2522,6 @@ def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build
         raise NavmemError(f"{path}: a {fmt} file that {problem}") from None  # e.g. a part is missing
 
 
-def _one_line(err) -> str:
-    """An exception's message on one line, and not too long for one."""
-    text = " ".join(str(err).split())
-    return text if len(text) <= 300 else text[:297] + "..."
-
-
 def _pim_from_arrays(a: dict) -> ProcessingImageModule:
     meta = json.loads(str(a["meta"]))
     m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
@@ -2516,212 +2554,14 @@ def _pim_from_arrays(a: dict) -> ProcessingImageModule:
                                  camera, meta.get("timings"))
 
 
-def confusion_matrix(true, predicted, n: int) -> np.ndarray:
-    """C[i, j] = number of views of class i classified as j, (n, n)."""
-    c = np.zeros((n, n), np.int64)
-    np.add.at(c, (np.asarray(true), np.asarray(predicted)), 1)
-    return c
+def load_pim(path) -> ProcessingImageModule:
+    """Read a module written by ProcessingImageModule.save.
 
-
-def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region: int | None = None,
-                 progress=None) -> dict:
-    """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run.
-
-    The test views are drawn afresh with ``seed`` (by default the training
-    seed + 1; the training seed itself is refused), ``per_region`` of them
-    (default pim.data.test_per_region), with the training's sensor noise and
-    margin. Returns fractions region_label, region_kind, baseline_label and
-    baseline_kind; the same with an '_all' suffix on a second set of test
-    views drawn anywhere in the regions (margin 0: the robot's body may cross
-    a border, and facing it from nearer than the cameras' nearest floor it
-    sees only the next region); their counts n and n_all; the confusion
-    matrix (true x predicted region) and the median relative error of the
-    stereo profiles against the renderer's depth.
+    A file that is not one (truncated, foreign, from a newer navmem, missing or
+    misshapen parts) raises NavmemError naming the file and what is wrong.
     """
-    seed = pim.seed + 1 if seed is None else seed
-    _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
-    if seed == pim.seed:
-        raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
-    per_region = pim.data.test_per_region if per_region is None else per_region
-    _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
-    say = progress or (lambda message: None)
-    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in pim.map.regions])
-    out = {"seed": seed, "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input,
-           "margin": pim.data.margin}
-    for suffix, data in (("", pim.data), ("_all", dataclasses.replace(pim.data, margin=0.0))):
-        test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
-                              pim.view.settings.rows,
-                              lambda done, total: say(f"test views{suffix.replace('_', ', ')}: {done}/{total} rendered"))
-        p = pim.region.predict(test.images)
-        b = nearest_neighbour_regions(*pim.baseline, test.images)
-        out["n" + suffix] = len(test)
-        for name, guess in (("region", p), ("baseline", b)):
-            out[f"{name}_label{suffix}"] = float(np.mean(guess == test.region))
-            out[f"{name}_kind{suffix}"] = float(np.mean(kinds[guess] == test.kind))
-        if not suffix:
-            out["confusion"] = confusion_matrix(test.region, p, len(pim.map.regions))
-            truth = true_profiles(test.depth, pim.view.settings)
-            out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
-    return out
-
-
-def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: int = 1000,
-              progress=None) -> dict:
-    """Time to train a module, and classification rates [stereo pairs/s], measured in one run.
-
-    Rates are for batches of already rendered 100x100 pairs (rendering is the
-    cameras' cost, not the module's): 'region+view' is the whole classify
-    (reduction, both classifiers, stereo), 'baseline' the 1-NN baseline on the
-    same pairs (its reduction included), best of three runs each.
-    """
-    _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
-    data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
-    pim = train_pim(map, seed, data, progress=progress)
-    rng = np.random.default_rng([seed, 7])
-    world = World(pim.map, camera=pim.cameras.settings, seed=0)
-    views = [pim.cameras.render(world.random_pose(rng=rng)) for _ in range(pairs)]
-    left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
-
-    def rate(f):
-        best = math.inf
-        for _ in range(3):
-            t = time.perf_counter()
-            f()
-            best = min(best, time.perf_counter() - t)
-        return pairs / best
-
-    def baseline():
-        images = pim._prepare(left, right)[0]
-        nearest_neighbour_regions(*pim.baseline, images)
-
-    images, strips = pim._prepare(left, right)
-    return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
-            "region+view": rate(lambda: pim.classify(left, right)),
-            "region": rate(lambda: pim.region.predict(images)),
-            "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
-            "baseline": rate(baseline)}
-
-
-# -- Pictures (matplotlib is imported inside, on first use) --------------------
-
-def plot_codebooks(pim: ProcessingImageModule, path=None):
-    """The layer-1 prototypes as small images: one panel per camera and colour plane, a row of
-    tiles per region (its prototypes side by side), each tile the 10x10 plane a prototype stands for."""
-    import matplotlib.pyplot as plt
-    r = pim.cameras.settings.reduced
-    fig, axes = plt.subplots(1, 6, figsize=(13, 5.0), layout="constrained")
-    for ax, net, name in zip(axes, pim.region.layer1, PLANE_NAMES):
-        rows, cols = net.grid
-        pixels = np.clip(net.codebook * net.scale + net.mean, 0, 255)      # back to grey levels
-        mosaic = np.full((rows * (r + 1) - 1, cols * (r + 1) - 1), np.nan)
-        order = sorted(range(rows), key=lambda i: _natural(pim.map.regions[net.labels[i * cols]].label))
-        for k, proto in enumerate(pixels):
-            i, j = divmod(k, cols)
-            i = order.index(i)                                              # rows in label order
-            mosaic[i * (r + 1):i * (r + 1) + r, j * (r + 1):j * (r + 1) + r] = proto.reshape(r, r)
-        ax.imshow(mosaic, cmap=plt.get_cmap("gray").with_extremes(bad="white"), vmin=0, vmax=255,
-                  interpolation="nearest")
-        ax.set_title(name, fontsize=9)
-        ax.set_xticks([])
-        ax.set_yticks(np.arange(rows) * (r + 1) + r / 2 - 0.5,
-                      [pim.map.regions[net.labels[i * cols]].label for i in order], fontsize=7)
-    axes[0].set_ylabel("region (a row of prototypes each)")
-    fig.suptitle(f"layer-1 LVQ codebooks of the Region Classifier, map {pim.map.name!r}", fontsize=10)
-    return _finish_figure(fig, path)
-
-
-def plot_confusion(result: dict, path=None):
-    """The confusion matrix of an evaluate_pim result: true region down, classified region across."""
-    import matplotlib.pyplot as plt
-    order = sorted(range(len(result["labels"])), key=lambda k: _natural(result["labels"][k]))
-    c, labels = result["confusion"][np.ix_(order, order)], [result["labels"][k] for k in order]
-    fig, ax = plt.subplots(figsize=(7, 6.2), layout="constrained")
-    shares = c / np.maximum(c.sum(axis=1, keepdims=True), 1)
-    im = ax.imshow(shares, cmap="Blues", vmin=0, vmax=1)
-    for (i, j), v in np.ndenumerate(c):
-        if v:
-            ax.text(j, i, str(v), ha="center", va="center", fontsize=6,
-                    color="white" if shares[i, j] > 0.5 else "black")
-    ax.set_xticks(range(len(labels)), labels, fontsize=7)
-    ax.set_yticks(range(len(labels)), labels, fontsize=7)
-    ax.set_xlabel("classified as region")
-    ax.set_ylabel("true region")
-    ax.set_title(f"Region Classifier on {result['n']} held-out views: {100 * result['region_label']:.1f}% right "
-                 f"(1-NN baseline {100 * result['baseline_label']:.1f}%)", fontsize=9)
-    fig.colorbar(im, ax=ax, label="share of the true region's views", shrink=0.8)
-    return _finish_figure(fig, path)
-
-
-def wall_distance(map: Map, x, y, n_rays: int = 72) -> np.ndarray:
-    """Distance [m] from each point (x, y) to the nearest wall, by n_rays rays all round."""
-    x, y = np.atleast_1d(np.asarray(x, float)), np.atleast_1d(np.asarray(y, float))
-    a = np.linspace(-math.pi, math.pi, n_rays, endpoint=False)
-    hit = cast_rays(map.grid, map.settings.cell_size, np.repeat(x, n_rays), np.repeat(y, n_rays),
-                    np.tile(np.cos(a), len(x)), np.tile(np.sin(a), len(x)))
-    return hit.distance.reshape(len(x), n_rays).min(axis=1)
-
-
-def view_class_map(pim: ProcessingImageModule, region, n: int = 300, seed: int = 0) -> dict:
-    """Classes of view over heading and wall distance in one region: n poses of any heading.
-
-    Returns (n,) arrays heading [degrees, -180..180, 0 facing east],
-    wall_distance [m] (to the nearest wall, all round) and view_class.
-    """
-    reg = pim.map.region(region)
-    data = dataclasses.replace(pim.data, heading="uniform")
-    views = make_view_data(pim.cameras, n, np.random.default_rng([seed, 5]), data, pim.view.settings.rows,
-                           regions=[reg.label])
-    return {"heading": np.degrees(views.poses[:, 2]), "wall_distance": wall_distance(pim.map, *views.poses[:, :2].T),
-            "view_class": pim.view.predict(pim.profiles(views.strips))}
-
-
-def plot_view_classes(pim: ProcessingImageModule, regions=None, n: int = 300, seed: int = 0, path=None):
-    """How the classes of view fall over heading and distance to the walls: one panel per region
-    (by default the first region of every kind), n random poses each; below, the distance
-    profile each class of view stands for (its Kohonen unit)."""
-    import matplotlib.pyplot as plt
-    if regions is None:
-        regions = [next(r.label for r in pim.map.regions if r.kind == k)
-                   for k in REGION_KINDS if any(r.kind == k for r in pim.map.regions)]
-    K, vq = pim.view.settings.n_classes, pim.view.vq
-    fig = plt.figure(figsize=(3.6 * len(regions) + 1, 6.4), layout="constrained")
-    grid = fig.add_gridspec(2, len(regions), height_ratios=[1.5, 1])
-    cmap = plt.get_cmap("tab10" if K <= 10 else "tab20", K)
-    for k, label in enumerate(regions):
-        ax = fig.add_subplot(grid[0, k], sharey=fig.axes[0] if k else None)
-        d = view_class_map(pim, label, n, seed)
-        ax.scatter(d["heading"], d["wall_distance"], c=cmap(d["view_class"]), s=12)
-        reg = pim.map.region(label)
-        ax.set_title(f"region {reg.label} ({reg.kind.replace('_', '-')}, open {reg.openings})", fontsize=9)
-        ax.set_xlabel("heading [degrees from east]")
-        ax.set_xticks([-180, -90, 0, 90, 180])
-        if k == 0:
-            ax.set_ylabel("distance to the nearest wall [m]")
-    ax = fig.add_subplot(grid[1, :])
-    profiles = np.exp(vq.codebook * vq.scale + vq.mean)                # units back to metres
-    for c, profile in enumerate(profiles):
-        ax.plot(profile, marker="o", color=cmap(c), label=f"class {c} ({vq.counts[c]} views)")
-    ax.set_yscale("log")
-    ticks = [t for t in (0.25, 0.5, 1, 2, 5, 10) if profiles.min() / 1.5 <= t <= profiles.max() * 1.5]
-    ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
-    ax.minorticks_off()
-    ax.set_xticks(range(len(profiles[0])))
-    ax.set_xlabel("column band of the image (0 = left edge)")
-    ax.set_ylabel("distance [m]")
-    ax.set_title("the distance profile each class of view stands for (colours as above)", fontsize=9)
-    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5), title="class of view", title_fontsize=8)
-    fig.suptitle("classes of view (Kohonen VQ over the stereo distance profile)", fontsize=10)
-    return _finish_figure(fig, path)
-
-
-def _finish_figure(fig, path):
-    """Write a figure to ``path`` (atomically) and close it; or return it when no path is given."""
-    if path is None:
-        return fig
-    import matplotlib.pyplot as plt
-    _atomic_write(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
-    plt.close(fig)
-    return Path(path)
+    return _read_model_file(path, PIM_FORMAT, PIM_VERSION, "Processing Image Module",
+                            "from `navmem pim train`", _pim_from_arrays)
 
 
 # =============================================================================
@@ -2731,6 +2571,7 @@ def _finish_figure(fig, path):
 # gamma = 0.8) and speed it up by "updating several cells at once, as in
 # Dyna"; the upper level chooses among behaviours that last several steps,
 # which is SMDP Q-learning. Each rule is a short pure function.
+
 
 @dataclass(frozen=True)
 class LearningSettings:
@@ -2812,6 +2653,24 @@ def choose_action(values, epsilon: float, rng: np.random.Generator) -> int:
     return greedy_action(values, rng)
 
 
+class Update(NamedTuple):
+    """One change of a Q-table cell, as a trace records it (see dyna_q_step)."""
+
+    kind: str
+    """'real' (from a step the robot took) or 'planning' (replayed from the Dyna model)."""
+    state: tuple
+    action: int
+    old: float
+    new: float
+
+
+def _recorder(trace):
+    """The function that records an Update: trace.append for a list, trace itself for a function."""
+    if trace is None:
+        return None
+    return trace.append if hasattr(trace, "append") else trace
+
+
 class DynaModel:
     """Dyna-Q's model (Sutton and Barto, section 8.2): the outcomes seen of every (state, action),
     replayed for planning updates.
@@ -2888,24 +2747,6 @@ def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal:
     return model.plan(q, settings.planning_steps, settings.alpha, settings.gamma, rng, trace)
 
 
-class Update(NamedTuple):
-    """One change of a Q-table cell, as a trace records it (see dyna_q_step)."""
-
-    kind: str
-    """'real' (from a step the robot took) or 'planning' (replayed from the Dyna model)."""
-    state: tuple
-    action: int
-    old: float
-    new: float
-
-
-def _recorder(trace):
-    """The function that records an Update: trace.append for a list, trace itself for a function."""
-    if trace is None:
-        return None
-    return trace.append if hasattr(trace, "append") else trace
-
-
 # =============================================================================
 # 6. Memory: the turned angle
 # =============================================================================
@@ -2913,6 +2754,7 @@ def _recorder(trace):
 # and defined turned angle. When the agent turns around its rotational axes, the
 # turned angle is updated with the rotational angle due to the action ... we
 # subdivided the 360-degree angle into an equal number of arcs."
+
 
 def turned_angle_class(angle: float, arcs: int) -> int:
     """The class of turned angle: which of ``arcs`` equal arcs of 360 degrees holds ``angle`` [rad].
@@ -3104,6 +2946,39 @@ def check_behaviour(b, origin: str | None = None) -> Behaviour:
                      {**DEFAULT_REWARDS, **d["REWARDS"]}, d["TIMEOUT"], first_line, origin, d["ACTIONS"])
 
 
+def _behaviours_package():
+    """navmem_behaviours: installed, or the behaviours/ folder of a checkout under that name."""
+    folder = _bundled_dir("navmem_behaviours", "behaviours")
+    if "navmem_behaviours" in sys.modules:
+        return sys.modules["navmem_behaviours"]
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("navmem_behaviours", folder / "__init__.py",
+                                                  submodule_search_locations=[str(folder)])
+    package = importlib.util.module_from_spec(spec)
+    sys.modules["navmem_behaviours"] = package
+    spec.loader.exec_module(package)
+    return package
+
+
+def _behaviour_modules(entry_points: bool):
+    """(module name, loader) of every behaviour plugin: navmem's own, then installed packages'."""
+    import pkgutil
+    package = _behaviours_package()
+    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda i: i.name):
+        if not info.name.startswith("_"):
+            name = f"{package.__name__}.{info.name}"
+            yield name, (lambda name=name: importlib.import_module(name))
+    if entry_points:
+        from importlib.metadata import entry_points as eps
+        for ep in sorted(eps(group="navmem.behaviours"), key=lambda e: e.name):
+            yield f"{ep.value} (entry point {ep.name!r})", ep.load
+
+
+def _origin(module, name: str) -> str:
+    path = getattr(module, "__file__", None)
+    return f"{name} ({path})" if path else name
+
+
 class BehaviourRegistry:
     """The behaviours the coordinator knows, by name; and the plugins that failed, by module.
 
@@ -3167,39 +3042,6 @@ class BehaviourRegistry:
         return f"BehaviourRegistry({len(self)} behaviours{bad})"
 
 
-def _behaviour_modules(entry_points: bool):
-    """(module name, loader) of every behaviour plugin: navmem's own, then installed packages'."""
-    import pkgutil
-    package = _behaviours_package()
-    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda i: i.name):
-        if not info.name.startswith("_"):
-            name = f"{package.__name__}.{info.name}"
-            yield name, (lambda name=name: importlib.import_module(name))
-    if entry_points:
-        from importlib.metadata import entry_points as eps
-        for ep in sorted(eps(group="navmem.behaviours"), key=lambda e: e.name):
-            yield f"{ep.value} (entry point {ep.name!r})", ep.load
-
-
-def _behaviours_package():
-    """navmem_behaviours: installed, or the behaviours/ folder of a checkout under that name."""
-    folder = _bundled_dir("navmem_behaviours", "behaviours")
-    if "navmem_behaviours" in sys.modules:
-        return sys.modules["navmem_behaviours"]
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("navmem_behaviours", folder / "__init__.py",
-                                                  submodule_search_locations=[str(folder)])
-    package = importlib.util.module_from_spec(spec)
-    sys.modules["navmem_behaviours"] = package
-    spec.loader.exec_module(package)
-    return package
-
-
-def _origin(module, name: str) -> str:
-    path = getattr(module, "__file__", None)
-    return f"{name} ({path})" if path else name
-
-
 # =============================================================================
 # 8. Coordinator: activations, rewards and the upper level
 # =============================================================================
@@ -3207,8 +3049,6 @@ def _origin(module, name: str) -> str:
 # in by ("entry") towards the side the route leaves by ("exit"). Sides are
 # N, E, S, W of the tile; what a behaviour calls straight, left and right is
 # relative to the robot coming in.
-
-SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
 _LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
 
 
@@ -3418,6 +3258,11 @@ class BehaviourSettings:
         _check_flag("BehaviourSettings", "end_on_contact", self.end_on_contact)
 
 
+def _table_shape(b: Behaviour, n_views: int, arcs: int) -> tuple:
+    return (n_views if "class_of_view" in b.inputs else 1, len(CONTACT_CLASSES),
+            arcs if "class_of_turned_angle" in b.inputs else 1, len(b.actions))
+
+
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
     """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action of b.actions).
 
@@ -3425,11 +3270,6 @@ def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
     no bigger than what it can tell apart.
     """
     return np.zeros(_table_shape(b, n_views, arcs))
-
-
-def _table_shape(b: Behaviour, n_views: int, arcs: int) -> tuple:
-    return (n_views if "class_of_view" in b.inputs else 1, len(CONTACT_CLASSES),
-            arcs if "class_of_turned_angle" in b.inputs else 1, len(b.actions))
 
 
 def behaviour_state(b: Behaviour, class_of_view: int, contact: int, turned: int) -> tuple:
@@ -3639,6 +3479,10 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     return Activation(b.name, region.label, entry, exit, steps, total, contacts, outcome)
 
 
+SUCCESS_OUTCOMES = ("right_region", "released")
+"""The outcomes of an activation that did what its behaviour is for."""
+
+
 class BehaviourLearner:
     """One behaviour, its Q-table and Dyna model, learning alone as in the paper's Figures 4, 5 and 8.
 
@@ -3731,7 +3575,9 @@ class BehaviourLearner:
                 f"{len(self.history)} activations, table {self.q.shape})")
 
     def _repr_png_(self):
-        """In a notebook: the Q-table as a heatmap (plot_q_tables)."""
+        """In a notebook: the Q-table as a heatmap (navmem_lab.plot_q_tables), drawn by the lab when
+        a notebook asks for it, not at import."""
+        from navmem_lab.plots import plot_q_tables
         return _figure_png(plot_q_tables(self))
 
 
@@ -3935,234 +3781,6 @@ class Coordinator:
                 f"{len(self.tasks)} tasks, perception {self.perceive!r})")
 
 
-def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep: int, seed: int, cameras: bool):
-    """One behaviour of `reproduce`: learn it (resuming its checkpoint) and test it through the
-    cameras. A task of its own, so that the behaviours can learn in parallel processes."""
-    pim = load_pim(out / "pim.npz")
-    learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
-    b = BehaviourRegistry.discover()[name]
-    learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
-                              checkpoint=out / "tables" / f"{b.name}.npz", keep_best=keep)
-    learner.perceive = PIMPerception(pim, region="truth", view="cameras")
-    test = learner.test(tests, seed=seed + 1)
-    ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
-    kept = learner.kept or {"iterations": learner.iterations, "score": float("nan")}
-    row = (b.name, "at sight" if b.at_sight else "blind", len(learner.history),
-           f"{kept['iterations']} ({100 * kept['score']:.0f}%)", ok / len(test), float(np.mean([a.contacts for a in test])))
-    return row, learner.history, test, learner.q
-
-
-def _reproduce_navigation(coordinator: "Coordinator", name: str, known: bool, tasks: int, seed: int) -> tuple:
-    """One navigation condition of `reproduce`: ``tasks`` tests, (success, contacts per region crossed, steps)."""
-    rng = np.random.default_rng([seed, 7, known])
-    done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
-    crossed = max(1, sum(t.regions for t in done))
-    return (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
-            float(np.mean([t.steps for t in done])))
-
-
-def _run_tasks(calls: list, workers: int, done=None) -> list:
-    """The results of ``calls`` [(function, args), ...], in order: in this process (workers = 1) or in
-    a pool of worker processes. ``done(index, result)`` as each finishes. The same, bit for bit, either way."""
-    if workers <= 1 or len(calls) <= 1:
-        out = []
-        for k, (f, args) in enumerate(calls):
-            out.append(f(*args))
-            if done:
-                done(k, out[-1])
-        return out
-    out = [None] * len(calls)
-    pool = local_executor(min(workers, len(calls)))      # spawned workers that leave Ctrl-C to us
-    died = ("in a script, call this under `if __name__ == \"__main__\":` (the workers import the script "
-            "again), or pass workers=1")
-    try:
-        for k, result in _as_completed(pool, calls, died):
-            out[k] = result
-            if done:
-                done(k, result)
-    except BaseException:                                 # an error or Ctrl-C: start nothing more
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
-    return out
-
-
-def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,
-              workers: int | None = None) -> dict:
-    """The paper's experiments in one run: train the image module, learn the fifteen behaviours,
-    test them, draw Figures 4-8, learn and test the upper level on navigation tasks, write a report.
-
-    The behaviours learn with the true region and the true distance profile's class of view (the
-    PIMPerception ground-truth switch, so that learning fits the time budget); testing and
-    navigation see through the cameras (cameras=True makes learning see through them too).
-    quick=True shrinks every budget, for the tests. The behaviours, and then the three navigation
-    tests, run in ``workers`` processes (default: one per core; 1 runs all here): every one has
-    its own seeded random stream, so the results are the same, bit for bit, whatever the number.
-    The workers are started fresh ("spawn") and import the calling script again: in a script,
-    call reproduce under ``if __name__ == "__main__":``.
-    Returns the figures of the report.
-    """
-    workers = _default_workers() if workers is None else workers
-    _check_range("reproduce", "workers", workers, 1, 256, integer=True)
-    out = Path(out_dir)
-    _check_range("reproduce", "seed", seed, 0, None, integer=True)
-    if out.exists() and not out.is_dir():
-        raise NavmemError(f"{out} is a file: reproduce writes into a folder; give a new folder's name")
-    out.mkdir(parents=True, exist_ok=True)
-    # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
-    # run resumes where it stopped. They must come from the same kind of run, though.
-    iterations, tests, tasks, keep = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
-    data = PIMDataSettings(per_region=20, test_per_region=5) if quick else PIMDataSettings()
-    run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__,
-           "camera_settings": dataclasses.asdict(CameraSettings()), "view_settings": dataclasses.asdict(ViewSettings()),
-           "pim_data": dataclasses.asdict(data)}
-    stamp = out / "run.json"
-    if stamp.exists():
-        try:
-            before = json.loads(stamp.read_text(encoding="utf-8"))
-        except (ValueError, OSError):
-            raise NavmemError(f"{stamp} is not a navmem run stamp (damaged?); write into a new folder") from None
-        run = json.loads(json.dumps(run))                       # as it reads back (tuples become lists)
-        if before != run:
-            other = sorted(k for k in set(before) | set(run) if before.get(k) != run.get(k))
-            raise NavmemError(f"{out} holds a run with other settings (it differs in {', '.join(other)}: "
-                              f"{json.dumps({k: before.get(k) for k in other})}); write into a new folder")
-    _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
-    say = progress or (lambda message: None)
-    t0 = time.perf_counter()
-    pim = train_pim("paper", seed=seed, data=data, progress=say)
-    pim.save(out / "pim.npz")
-    ev = evaluate_pim(pim, progress=say)
-    say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
-    see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
-    navigate_with = {"PIM": PIMPerception(pim, region="pim", view="cameras"), "ground truth": see}
-    registry = BehaviourRegistry.discover()
-    (out / "tables").mkdir(exist_ok=True)
-    names = [b.name for b in registry]
-    report = lambda k, r: say(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
-                              f"{round(r[0][4] * tests)}/{tests} right in testing")
-    results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras)) for n in names],
-                         workers, report)
-    rows = [r[0] for r in results]
-    learners = {}
-    for n, (_, history, test, q) in zip(names, results):
-        learners[n] = load_learner(out / "tables" / f"{n}.npz", see, registry)     # acts by its kept table
-        if n == "cross_corridor":
-            cross_test = test
-    cross, right = learners["cross_corridor"], learners["curve_turn_right"]
-    figures = {
-        "fig4_cross_corridor_learning_reward.png": (cross.history, "reward", "Fig. 4: cross corridor, learning"),
-        "fig5_cross_corridor_learning_contacts.png": (cross.history, "contacts", "Fig. 5: cross corridor, contacts while learning"),
-        "fig6_cross_corridor_testing_reward.png": (cross_test, "reward", "Fig. 6: cross corridor, testing"),
-        "fig7_cross_corridor_testing_contacts.png": (cross_test, "contacts", "Fig. 7: cross corridor, contacts while testing"),
-        "fig8_curve_right_learning_reward.png": (right.history, "reward", "Fig. 8: turn right in a curve, learning"),
-    }
-    for name, (acts, what, title) in figures.items():
-        plot_activations(acts, out / name, title, what)
-    _close_figures()
-    coordinator = Coordinator("paper", learners, navigate_with["PIM"], seed=seed,
-                              settings=CoordinatorSettings(max_activations=4) if quick else None)
-    for _ in range(tasks):
-        coordinator.navigate(learn=True)
-    conditions = (("PIM", True), ("PIM", False), ("ground truth", True))
-    calls = []
-    for name, known in conditions:
-        c = Coordinator("paper", learners, navigate_with[name], settings=coordinator.settings, seed=seed)
-        c.q = coordinator.q.copy()                          # what the upper level learned
-        calls.append((_reproduce_navigation, (c, name, known, tasks, seed)))
-    tell = lambda k, r: say(f"navigation, class of region from {conditions[k][0]}, "
-                            f"{'known' if conditions[k][1] else 'unknown'} start: {100 * r[0]:.0f}% reached the target")
-    results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
-    seconds = time.perf_counter() - t0
-    lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
-             f"({workers} worker process{'es' if workers > 1 else ''})", "",
-             "## Processing Image Module (paper map, held-out views, noise on)", "",
-             f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
-             f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)",
-             f"- the robot anywhere, its body across a border too: region label {100 * ev['region_label_all']:.1f}%, "
-             f"region type {100 * ev['region_kind_all']:.1f}%", "",
-             f"## Behaviours: {iterations} decisions of learning each (true region and true-depth "
-             f"class of view{', cameras' if cameras else ''}), {tests} test activations through the cameras "
-             "(class of view from the PIM, true region)", "",
-             f"Each acts by the table, of those after every thousand decisions, whose frozen policy did best "
-             f"on {keep} validation scenarios.",
-             "", "| behaviour | inputs | activations learning | table kept after (validation) | right in testing "
-             "| contacts per test |", "|---|---|---|---|---|---|"]
-    lines += [f"| {n} | {w} | {a} | {k} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, k, r, c in rows]
-    lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
-              "| class of region from | start | success | contacts per region crossed | steps |",
-              "|---|---|---|---|---|"]
-    lines += [f"| {name} | {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
-              for (name, k), v in results.items()]
-    lines += ["", "Figures: " + ", ".join(figures), ""]
-    report = out / "report.md"
-    _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
-    return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,
-            "figures": [out / n for n in figures]}
-
-
-SUCCESS_OUTCOMES = ("right_region", "released")
-"""The outcomes of an activation that did what its behaviour is for."""
-
-
-def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:
-    """Activations until the first ``run`` successes in a row while learning (None: never)."""
-    streak = 0
-    for k, a in enumerate(history, start=1):
-        streak = streak + 1 if a.outcome in SUCCESS_OUTCOMES else 0
-        if streak == run:
-            return k
-    return None
-
-
-def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Sequence[str] | None = None,
-             tests: int = 40, perceive=None, progress=None) -> list:
-    """The paper's claims, measured: rows (behaviour, variant, mean, spread, per-seed values).
-
-    kind 'memory': test success of the blind behaviours with the turned angle (8 arcs) and
-    without it (1 arc). kind 'dyna': activations of learning until 5 successes in a row, with
-    Dyna planning (5 updates a step) and without it (plain Q-learning); a run that never gets
-    there counts as all its activations.
-    """
-    registry = BehaviourRegistry.discover()
-    _check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
-    _check_range("ablation", "iterations", iterations, 1, None, integer=True)
-    _check_range("ablation", "tests", tests, 1, 100_000, integer=True)
-    for name in behaviours or ():              # every name before any learning: a typo costs nothing
-        b = registry[name]
-        if kind == "memory" and "class_of_turned_angle" not in b.inputs:
-            raise NavmemError(f"behaviour {name} does not use the turned angle: the memory ablation cannot "
-                              "change it; choose among " + ", ".join(
-                                  x.name for x in registry if "class_of_turned_angle" in x.inputs))
-    if kind == "memory":
-        names = behaviours or [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
-        variants = {"memory (8 arcs)": (BehaviourSettings(arcs=8), LearningSettings()),
-                    "no memory (1 arc)": (BehaviourSettings(arcs=1), LearningSettings())}
-    elif kind == "dyna":
-        names = behaviours or ["cross_corridor", "curve_turn_right"]
-        variants = {"Dyna (5 planning steps)": (BehaviourSettings(), LearningSettings(planning_steps=5)),
-                    "plain Q-learning": (BehaviourSettings(), LearningSettings(planning_steps=0))}
-    else:
-        raise NavmemError(f"unknown ablation {kind!r}; the ablations are memory, dyna")
-    say = progress or (lambda message: None)
-    rows = []
-    for name in names:
-        b = registry[name]
-        for variant, (settings, learning) in variants.items():
-            values = []
-            for seed in range(seeds):
-                learner = train_behaviour("paper", b, iterations, perceive, seed=seed, learning=learning,
-                                          settings=settings)
-                if kind == "memory":
-                    test = learner.test(tests, seed=seed + 1000)
-                    values.append(sum(a.outcome == "right_region" for a in test) / len(test))
-                else:
-                    values.append(learned_after(learner.history) or len(learner.history))
-                say(f"{name}, {variant}, seed {seed}: {values[-1]:.3g}")
-            rows.append((name, variant, float(np.mean(values)), float(np.std(values)), values))
-    return rows
-
-
 LEARNER_FORMAT = "navmem-behaviour"
 """The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
 LEARNER_VERSION = 1
@@ -4304,1116 +3922,10 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
     return learner
 
 
-def plot_activations(activations: Sequence[Activation], path=None, title: str = "", what: str = "reward"):
-    """One of the paper's Figures 4-8: reward (or contacts) of every activation, in order.
-
-    Writes it to ``path`` (and returns the path), or returns the matplotlib Figure.
-    """
-    import matplotlib.pyplot as plt
-    if what not in ("reward", "contacts"):
-        raise NavmemError(f"plot_activations: what = {what!r}; choose 'reward' or 'contacts'")
-    values = np.array([getattr(a, what) for a in activations], dtype=float)
-    fig, ax = plt.subplots(figsize=(7.5, 3.2), layout="constrained")
-    n = np.arange(1, len(values) + 1)
-    if what == "reward":
-        ax.bar(n, values, width=1.0, color=np.where(values >= 0, "tab:blue", "tab:red"))
-        ax.axhline(0, color="0.3", lw=0.8)
-    else:
-        ax.bar(n, values, width=1.0, color="tab:orange")
-    if len(values) >= 10:                                # a running mean shows the trend under the noise
-        k = max(5, len(values) // 20)
-        ax.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color="k", lw=1.2,
-                label=f"mean of {k}")
-        ax.legend(fontsize=8, loc="lower right" if what == "reward" else "upper right")
-    ax.set_xlabel("activation")
-    ax.set_ylabel("reward of the activation" if what == "reward" else "contacts (decisions touching a wall)")
-    ax.set_title(title, fontsize=10)
-    ax.set_xlim(0.5, len(values) + 0.5)
-    return _finish_figure(fig, path)
-
-
-# -- Sweeps: one experiment over many seeds, in parallel -----------------------
-# A sweep runs an experiment (an ablation, a grid of settings) over many
-# seeds. One run is one task: sweep_run(spec, setting, behaviour, seed), a pure
-# top-level function that learns one behaviour with one setting and one seed,
-# tests it and returns one row. The same arguments give the same row, bit for
-# bit, in this process, in a pool of local processes or on a Dask cluster (all
-# but "seconds", the run's time). sweep() hands the runs to a concurrent.futures
-# executor and appends every row to a CSV or JSON Lines file the moment it
-# arrives, so an interrupted sweep keeps what finished and, run again, resumes.
-
-SWEEP_EXPERIMENTS = {
-    "memory": "the turned angle's worth: blind behaviours learn with 8 arcs and with 1 (no memory)",
-    "dyna": "Dyna's worth: 5 planning steps after every decision, and none (plain Q-learning)",
-    "grid": "a grid of LearningSettings and BehaviourSettings values (--set FIELD=V1,V2,...)",
-}
-_SWEEP_AXIS = {"memory": ("arcs", (8, 1)), "dyna": ("planning_steps", (5, 0))}   # what an ablation varies
-_SWEEP_METRIC = {"memory": "success", "dyna": "learned_after", "grid": "success"}  # what its table shows
-_SWEEP_BEHAVIOURS = ("cross_corridor", "curve_turn_right")      # one at sight, one blind
-
-SWEEP_METRICS = {
-    "success": "test success (fraction of test activations that did what the behaviour is for)",
-    "learned_after": "activations of learning until 5 successes in a row (all of them if never)",
-    "activations": "activations while learning",
-    "test_reward": "reward of a test activation (mean)",
-    "test_contacts": "contacts of a test activation (mean decisions touching a wall)",
-}
-"""The measures of a run a sweep's table and plot can show, and what each one is."""
-
-SWEEP_FORMATS = (".csv", ".jsonl")
-"""Files a sweep writes: CSV with a header row, or JSON Lines (one object a line)."""
-
-# The columns of a row around the settings varied: what the sweep is, which run, what it measured.
-_ROW_SPEC = ("experiment", "map", "iterations", "tests")
-_ROW_RESULT = ("seed", "activations", "learned_after", "success", "test_reward", "test_contacts", "seconds")
-_ROW_TYPES = {"experiment": str, "map": str, "behaviour": str, "iterations": int, "tests": int, "seed": int,
-              "activations": int, "learned_after": int, "success": float, "test_reward": float,
-              "test_contacts": float, "seconds": float}
-SWEEP_TIMING = ("seconds",)
-"""Row columns that measure time, not learning: the only ones that differ between two runs of a seed."""
-
-
-def _sweep_fields() -> dict:
-    """The settings a sweep can vary: field name -> (settings class, type of its value)."""
-    return {f.name: (cls, type(f.default)) for cls in (LearningSettings, BehaviourSettings)
-            for f in dataclasses.fields(cls)}
-
-
-def _setting_value(name: str, value, kind: type):
-    """``value`` (a Python value, or text from the command line) as setting ``name`` of type ``kind``."""
-    if isinstance(value, str):
-        text = value.strip().lower()
-        try:
-            if kind is bool:
-                value = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}[text]
-            else:
-                value = kind(text)
-        except (KeyError, ValueError):
-            what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
-            raise NavmemError(f"{name} = {value!r}: it must be {what}") from None
-    elif kind is float and isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
-        value = float(value)
-    elif kind is int and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
-        value = int(value)
-    if type(value) is not kind:
-        what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
-        raise NavmemError(f"{name} = {value!r}: it must be {what}")
-    return value
-
-
-def parse_sweep_setting(text: str) -> tuple:
-    """'alpha=0.3,0.45,0.6' (the command line's --set) -> ('alpha', ('0.3', '0.45', '0.6'))."""
-    name, eq, values = text.partition("=")
-    if not eq or not name.strip() or not values.strip():
-        raise NavmemError(f"--set {text!r}: write FIELD=VALUE,VALUE,..., e.g. --set alpha=0.3,0.45,0.6")
-    return name.strip(), tuple(v.strip() for v in values.split(","))
-
-
-@dataclass(frozen=True)
-class SweepSpec:
-    """What a sweep runs: an experiment, the settings it varies, behaviours, seeds and budgets.
-
-    Every combination of the grid's values is one setting; every setting,
-    behaviour and seed is one run. The ablations vary one setting themselves
-    (memory: arcs 8 and 1; dyna: planning_steps 5 and 0) and may be given more.
-
-    >>> SweepSpec("grid", {"alpha": (0.3, 0.6), "arcs": (1, 8)}, seeds=3, iterations=300)
-    """
-
-    experiment: str = "grid"
-    """One of SWEEP_EXPERIMENTS."""
-    grid: tuple = ()
-    """The settings varied: {field: values} or ((field, values), ...) over the fields of
-    LearningSettings and BehaviourSettings; stored as a tuple of (field, tuple of values)."""
-    behaviours: tuple = ()
-    """Behaviour names (empty: the experiment's own, as `navmem ablate` picks them)."""
-    seeds: int = 5
-    """Seeds 0 .. seeds-1 of every setting and behaviour."""
-    iterations: int = 10_000
-    """Decisions of learning in a run (the paper's "10000 epochs")."""
-    tests: int = 40
-    """Test activations after learning (exploration off), with seed + 1000 as `navmem ablate`."""
-    map: str = "paper"
-    """A bundled map's name or a map file (on a cluster, a file every worker can read)."""
-
-    def __post_init__(self):
-        _check_choice("SweepSpec", "experiment", self.experiment, tuple(SWEEP_EXPERIMENTS))
-        fields, grid = _sweep_fields(), []
-        given = self.grid.items() if isinstance(self.grid, dict) else self.grid
-        if self.experiment in _SWEEP_AXIS:
-            grid.append(_SWEEP_AXIS[self.experiment])
-        for item in given:
-            if not (isinstance(item, (tuple, list)) and len(item) == 2):
-                raise NavmemError(f"SweepSpec.grid: {item!r} is not a (field, values) pair")
-            name, values = item
-            if name not in fields:
-                known = "; ".join(f"{', '.join(n for n, (c, _) in fields.items() if c is cls)} ({cls.__name__})"
-                                  for cls in (LearningSettings, BehaviourSettings))
-                raise NavmemError(f"--set {name}: no such setting; the settings a sweep can vary are {known}")
-            if self.experiment in _SWEEP_AXIS and name == _SWEEP_AXIS[self.experiment][0]:
-                raise NavmemError(f"--set {name}: the {self.experiment} ablation varies it itself "
-                                  f"({', '.join(map(str, grid[0][1]))}); use the grid experiment to choose its values")
-            if any(name == n for n, _ in grid):
-                raise NavmemError(f"--set {name}: given twice")
-            values = (values,) if isinstance(values, (str, int, float)) else tuple(values)
-            if not values:
-                raise NavmemError(f"--set {name}: give at least one value")
-            cls, kind = fields[name]
-            values = tuple(_setting_value(name, v, kind) for v in values)
-            if len(set(values)) < len(values):
-                raise NavmemError(f"--set {name}: a value is repeated in {', '.join(map(str, values))}")
-            for v in values:                    # the settings' own checks name the field and its range
-                cls(**{name: v})
-            grid.append((name, values))
-        if not grid:
-            raise NavmemError("the grid experiment needs a setting to vary: --set FIELD=V1,V2,... "
-                              "(e.g. --set alpha=0.3,0.45,0.6)")
-        object.__setattr__(self, "grid", tuple(grid))
-        _check_range("SweepSpec", "seeds", self.seeds, 1, 100_000, integer=True)
-        _check_range("SweepSpec", "iterations", self.iterations, 1, None, integer=True)
-        _check_range("SweepSpec", "tests", self.tests, 1, 100_000, integer=True)
-        registry, m = BehaviourRegistry.discover(), load_map(self.map)
-        if self.behaviours:
-            names = (self.behaviours,) if isinstance(self.behaviours, str) else tuple(self.behaviours)
-        elif self.experiment == "memory":
-            names = tuple(b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away")
-        else:
-            names = _SWEEP_BEHAVIOURS
-        for name in names:
-            if not scenarios(m, registry[name]):
-                raise NavmemError(f"behaviour {name!r} applies nowhere on map {m.name!r}")
-        if len(set(names)) < len(names):
-            raise NavmemError(f"SweepSpec.behaviours: a behaviour is repeated in {', '.join(names)}")
-        object.__setattr__(self, "behaviours", names)
-
-    @property
-    def axes(self) -> tuple:
-        """The names of the settings varied, in order."""
-        return tuple(name for name, _ in self.grid)
-
-    @property
-    def columns(self) -> tuple:
-        """The columns of a row of this sweep."""
-        return _ROW_SPEC + ("behaviour",) + self.axes + _ROW_RESULT
-
-    @property
-    def metric(self) -> str:
-        """What the table and the plot show by default (a key of SWEEP_METRICS)."""
-        return _SWEEP_METRIC[self.experiment]
-
-    def settings(self) -> list:
-        """Every combination of the grid's values: a list of ((field, value), ...)."""
-        return [tuple(zip(self.axes, values)) for values in itertools.product(*(v for _, v in self.grid))]
-
-    def runs(self) -> list:
-        """Every run of the sweep, (setting, behaviour, seed), by behaviour, then setting, then seed."""
-        return [(setting, b, seed) for b in self.behaviours for setting in self.settings()
-                for seed in range(self.seeds)]
-
-    def __repr__(self):
-        grid = "; ".join(f"{n}={','.join(map(str, v))}" for n, v in self.grid)
-        n = len(self.behaviours)
-        return (f"SweepSpec({self.experiment}: {grid}; {n} behaviour{'s' if n > 1 else ''}; seeds 0-{self.seeds - 1}; "
-                f"{len(self.runs())} runs of {self.iterations} decisions and {self.tests} tests on {self.map!r})")
-
-
-def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
-    """One run of a sweep: ``behaviour`` (a Behaviour or its name) learns with ``setting`` and
-    ``seed`` and is tested; returns its row.
-
-    A pure function of its arguments, at the top level so that executors can
-    send it to other processes: the same arguments give the same row, bit for
-    bit, wherever it runs, except "seconds", the run's wall-clock time [s].
-    The learning and test seeds are those of `navmem ablate`.
-    """
-    t0 = time.perf_counter()
-    values, fields = dict(setting), _sweep_fields()
-    learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
-    settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
-    b = behaviour if isinstance(behaviour, Behaviour) else BehaviourRegistry.discover()[behaviour]
-    learner = train_behaviour(spec.map, b, spec.iterations, seed=seed, learning=learning, settings=settings)
-    test = learner.test(spec.tests, seed=seed + 1000)
-    return {"experiment": spec.experiment, "map": learner.world.map.name, "iterations": spec.iterations,
-            "tests": spec.tests, "behaviour": b.name, **values, "seed": seed,
-            "activations": len(learner.history), "learned_after": learned_after(learner.history),
-            "success": sum(a.outcome in SUCCESS_OUTCOMES for a in test) / len(test),
-            "test_reward": float(np.mean([a.reward for a in test])),
-            "test_contacts": float(np.mean([a.contacts for a in test])),
-            "seconds": time.perf_counter() - t0}
-
-
-def _metric_value(row: dict, metric: str) -> float:
-    """A row's measure; a run that never learned counts all its activations, as `navmem ablate` does."""
-    if metric == "learned_after" and row["learned_after"] is None:
-        return float(row["activations"])
-    return float(row[metric])
-
-
-def _row_key(row: dict, axes: tuple) -> tuple:
-    """What tells one run from another in a sweep's file: behaviour, setting values, seed."""
-    return (row["behaviour"], tuple(row[a] for a in axes), row["seed"])
-
-
-# -- the results file: one row a line, appended as runs finish -----------------
-
-def _sweep_types(spec: SweepSpec) -> dict:
-    fields = _sweep_fields()
-    return {**_ROW_TYPES, **{a: fields[a][1] for a in spec.axes}}
-
-
-def _cell(value) -> str:
-    """A CSV cell: floats as repr (exact when read back), booleans as true/false, None empty."""
-    if value is None:
-        return ""
-    return ("true" if value else "false") if isinstance(value, bool) else repr(value) if isinstance(value, float) \
-        else str(value)
-
-
-def _row_line(row: dict, columns: tuple, fmt: str) -> str:
-    """One row as one line of the file, newline included."""
-    if fmt == ".jsonl":
-        return json.dumps({c: row[c] for c in columns}) + "\n"
-    out = io.StringIO()
-    csv.writer(out, lineterminator="\n").writerow([_cell(row[c]) for c in columns])
-    return out.getvalue()
-
-
-def _read_row(line: str, columns: tuple, types: dict, fmt: str, where: str) -> dict:
-    """A row back from one line of the file, every value of the type it was written with."""
-    try:
-        if fmt == ".jsonl":
-            raw = json.loads(line)
-            if not isinstance(raw, dict) or set(raw) != set(columns):
-                raise ValueError(f"its keys are not this sweep's ({', '.join(columns)})")
-        else:
-            cells = next(csv.reader([line]))
-            if len(cells) != len(columns):
-                raise ValueError(f"it has {len(cells)} cells, the header {len(columns)}")
-            raw = dict(zip(columns, cells))
-        row = {}
-        for c in columns:
-            v, kind = raw[c], types[c]
-            if c == "learned_after" and v in ("", None):
-                row[c] = None
-            elif isinstance(v, str) and kind is not str:
-                row[c] = _setting_value(c, v, kind)
-            elif kind is float and isinstance(v, int) and not isinstance(v, bool):
-                row[c] = float(v)
-            elif type(v) is kind:
-                row[c] = v
-            else:
-                raise ValueError(f"{c} = {v!r} is not {kind.__name__}")
-    except (ValueError, NavmemError) as err:
-        raise NavmemError(f"{where}: cannot read this row ({err}); is the file damaged?") from None
-    return row
-
-
-def _columns_of(line: str, fmt: str):
-    """The columns the first line of a file states: a CSV header, the keys of a JSON object (or None)."""
-    if fmt == ".csv":
-        return tuple(next(csv.reader([line]), []))
-    try:
-        row = json.loads(line)
-    except ValueError:
-        return None
-    return tuple(row) if isinstance(row, dict) else None
-
-
-def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
-    """The rows already in a sweep's file and where its last complete line ends [bytes].
-
-    A last line without its newline is a row cut off mid-write (the sweep was
-    killed): it is dropped, and its run is done again. A row of another
-    experiment, map or budget, or a header with other columns, is an error:
-    a file never mixes two sweeps.
-    """
-    data = path.read_bytes()
-    end = data.rfind(b"\n") + 1
-    fmt, columns, types = path.suffix.lower(), spec.columns, _sweep_types(spec)
-    if end == 0:                                 # no whole line: our own first line cut short, or not ours
-        start = (_row_line(dict(zip(columns, columns)), columns, fmt) if fmt == ".csv" else '{"experiment": ')
-        if not (start.encode().startswith(data) or data.startswith(start.encode())):
-            raise NavmemError(f"{path} is not a navmem sweep file: write to another file")
-    if end < len(data):
-        say(f"{path}: dropped a truncated last line (the sweep was stopped mid-write); its run is done again")
-    try:
-        lines = data[:end].decode("utf-8").split("\n")[:-1]
-    except UnicodeDecodeError:
-        raise NavmemError(f"{path} is not a navmem sweep file (not UTF-8 text)") from None
-    stated = _columns_of(lines[0], fmt) if lines else columns      # the header, or the first row's keys
-    if stated is not None and (stated != columns if fmt == ".csv" else set(stated) != set(columns)):
-        raise NavmemError(f"{path} holds a sweep with the columns {','.join(stated)}; this one writes "
-                          f"{','.join(columns)}: write to another file")
-    first = 2 if fmt == ".csv" else 1
-    rows, want = {}, {c: getattr(spec, c) for c in _ROW_SPEC}
-    want["map"] = load_map(spec.map).name
-    for n, line in enumerate(lines[first - 1:], start=first):
-        if not line.strip():
-            continue
-        row = _read_row(line, columns, types, fmt, f"{path}, line {n}")
-        for c in _ROW_SPEC:
-            if row[c] != want[c]:
-                raise NavmemError(f"{path}, line {n}: a run of {c} {row[c]!r}, and this sweep's {c} is {want[c]!r}: "
-                                  "write to another file")
-        key = _row_key(row, spec.axes)
-        if key in rows:
-            raise NavmemError(f"{path}, line {n}: the run of {key[0]}, {dict(zip(spec.axes, key[1]))}, seed "
-                              f"{key[2]} is in the file twice (two sweeps writing at once?)")
-        rows[key] = row
-    return rows, end, end < len(data)
-
-
-def _open_sweep_file(path: Path, spec: SweepSpec, keys: list, say) -> tuple:
-    """(file open to append, rows it holds of the runs ``keys``, whether a truncated line was dropped)."""
-    done, dropped = {}, False
-    if path.exists() and path.stat().st_size:
-        found, end, dropped = _read_sweep_file(path, spec, say)
-        wanted = set(keys)
-        done = {k: row for k, row in found.items() if k in wanted}
-        if len(found) > len(done):
-            say(f"{path} also holds {len(found) - len(done)} runs this sweep does not ask for (kept)")
-        if done:
-            say(f"resuming from {len(done)} runs found in {path}")
-        os.truncate(path, end)                   # without the truncated line, if any
-    f = open(path, "a", newline="", encoding="utf-8")
-    if f.tell() == 0 and path.suffix.lower() == ".csv":
-        f.write(_row_line(dict(zip(spec.columns, spec.columns)), spec.columns, ".csv"))
-        f.flush()
-    return f, done, dropped
-
-
-def _check_output(output) -> Path:
-    path = Path(output)
-    if path.suffix.lower() not in SWEEP_FORMATS:
-        hint = " (.jsonl: one JSON object a line, so that rows can be appended)" if path.suffix.lower() == ".json" \
-            else ""
-        raise NavmemError(f"-o {output}: a sweep writes {' or '.join(SWEEP_FORMATS)} files{hint}")
-    if path.is_dir():
-        raise NavmemError(f"{path} is a folder: give a file name to write")
-    if not path.parent.is_dir():
-        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
-    return path
-
-
-# -- running: through any concurrent.futures executor --------------------------
-
-def _ignore_interrupts() -> None:
-    """A worker process leaves Ctrl-C to the sweep, which stops handing out runs."""
-    import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _warm_worker(seconds: float) -> int:
-    """A task that keeps a worker busy for a moment, and says which process it is."""
-    time.sleep(seconds)
-    return os.getpid()
-
-
-def local_executor(workers: int):
-    """A pool of ``workers`` local processes, started fresh ("spawn") the same on every system."""
-    import multiprocessing
-    _check_range("sweep", "workers", workers, 1, 1024, integer=True)
-    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
-                                                  mp_context=multiprocessing.get_context("spawn"))
-
-
-def _default_workers() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-
-
-@contextlib.contextmanager
-def _sweep_executor(workers, scheduler, executor):
-    """(executor or None for this process, what it is): the one given, a Dask cluster's or a local pool."""
-    if executor is not None:
-        yield executor, f"the executor given ({type(executor).__name__})"
-    elif scheduler is not None:
-        with dask_executor(scheduler) as (ex, n):
-            yield ex, f"the Dask cluster at {scheduler} ({n} workers)"
-    elif workers == 0:
-        yield None, "this process"
-    else:
-        n = _default_workers() if workers is None else workers
-        pool = local_executor(n)
-        try:
-            yield pool, f"{n} local process{'es' if n > 1 else ''}"
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
-
-
-def _rows_as_completed(executor, spec: SweepSpec, runs: list):
-    """The row of every run as it finishes: one after the other in this process (executor None),
-    or all submitted to the executor at once; runs not yet started are cancelled if we stop.
-
-    Each task carries its Behaviour (a few constants), so that the workers need not find the plugins.
-    """
-    registry = BehaviourRegistry.discover()
-    runs = [(setting, registry[name], seed) for setting, name, seed in runs]
-    if executor is None:
-        for run in runs:
-            yield sweep_run(spec, *run)
-        return
-    died = ("out of memory, or a script that starts a sweep without `if __name__ == '__main__':`; "
-            "the rows so far are kept: run the sweep again to resume")
-    for _, row in _as_completed(executor, [(sweep_run, (spec, *run)) for run in runs], died):
-        yield row
-
-
-def _as_completed(executor, calls: list, died: str):
-    """(index, result) of each of ``calls`` [(function, args), ...] as it finishes on ``executor``;
-    the calls not started yet are cancelled if we stop. ``died``: what to tell if a worker dies."""
-    futures = {executor.submit(f, *args): k for k, (f, args) in enumerate(calls)}
-    try:
-        for future in concurrent.futures.as_completed(futures):
-            try:
-                result = future.result()
-            except concurrent.futures.BrokenExecutor:
-                raise NavmemError(f"a worker process died: {died}") from None
-            except ModuleNotFoundError as err:
-                if err.name != "navmem":
-                    raise
-                raise NavmemError("the workers cannot import navmem: install the same navmem on them") from None
-            yield futures[future], result
-    finally:
-        for future in futures:
-            future.cancel()
-
-
-class SweepResult(NamedTuple):
-    """What sweep() returns: the spec, a row for every run (in spec.runs() order), and how it went."""
-
-    spec: SweepSpec
-    rows: list
-    resumed: int
-    """Rows found in the output file from an earlier, interrupted sweep."""
-    ran: int
-    """Runs done by this call."""
-    dropped: bool
-    """Whether the file ended in a truncated line, dropped and run again."""
-    where: str
-    """Where the runs ran (this process, local processes, a Dask cluster)."""
-    seconds: float
-
-    def __repr__(self):
-        dropped = ", a truncated line dropped" if self.dropped else ""
-        return (f"SweepResult({len(self.rows)} rows of {self.spec!r}: {self.resumed} resumed, {self.ran} run on "
-                f"{self.where}{dropped}, {self.seconds:.1f} s)")
-
-
-def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler: str | None = None,
-          executor=None, progress=None) -> SweepResult:
-    """Run every run of ``spec`` that ``output`` does not hold yet; return all their rows.
-
-    Runs go to ``executor`` (any concurrent.futures executor, left open), or to
-    the Dask cluster at ``scheduler`` ('tcp://HOST:PORT', optional extra dask),
-    or to a pool of ``workers`` local processes (None: one a core; 0: one
-    after the other in this process). Each row is appended to ``output`` (.csv
-    or .jsonl) and flushed as it arrives; run again with the same file, an
-    interrupted sweep skips the runs it holds and does the rest.
-    """
-    t0 = time.perf_counter()
-    say = progress or (lambda message: None)
-    if sum(x is not None for x in (workers, scheduler, executor)) > 1:
-        raise NavmemError("sweep: give one of workers, scheduler and executor")
-    if workers is not None:
-        _check_range("sweep", "workers", workers, 0, 1024, integer=True)
-    runs, axes = spec.runs(), spec.axes
-    keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, axes) for s, b, seed in runs]
-    path = None if output is None else _check_output(output)
-    f, done, dropped = (None, {}, False) if path is None else _open_sweep_file(path, spec, keys, say)
-    todo = [run for run, k in zip(runs, keys) if k not in done]
-    where = "nowhere (all done)"
-    try:
-        if todo:
-            with _sweep_executor(workers, scheduler, executor) as (ex, where):
-                say(f"{len(todo)} of {len(runs)} runs to do, on {where}")
-                rows = _rows_as_completed(ex, spec, todo)
-                try:
-                    for k, row in enumerate(rows, start=1):
-                        if f is not None:
-                            f.write(_row_line(row, spec.columns, path.suffix.lower()))
-                            f.flush()
-                        done[_row_key(row, axes)] = row
-                        setting = ", ".join(f"{a}={row[a]}" for a in axes)
-                        say(f"{k}/{len(todo)} {row['behaviour']} {setting} seed {row['seed']}: success "
-                            f"{row['success']:.2f}, learned after {row['learned_after'] or 'never'} "
-                            f"({row['seconds']:.1f} s)")
-                finally:
-                    rows.close()
-    finally:
-        if f is not None:
-            f.close()
-    return SweepResult(spec, [done[k] for k in keys], len(runs) - len(todo), len(todo), dropped, where,
-                       time.perf_counter() - t0)
-
-
-# -- the aggregate: mean and 95% interval over seeds ---------------------------
-
-def student_t_cdf(x: float, df: int) -> float:
-    """P(T <= x) for Student's t with df degrees of freedom, x >= 0: the integral of its density
-
-        f(t) = Γ((df+1)/2) / (sqrt(df π) Γ(df/2)) · (1 + t²/df)^(-(df+1)/2)
-
-    from -inf to x. With t = sqrt(df) tan u it is 1/2 plus Γ((df+1)/2) / (sqrt(π) Γ(df/2))
-    times the integral of cos(u)^(df-1) from 0 to atan(x / sqrt(df)): a smooth, bounded
-    integrand on a finite range, which Simpson's rule on 2000 intervals gets to about 1e-12.
-    """
-    n, end = 2000, math.atan(x / math.sqrt(df))
-    u = np.linspace(0.0, end, n + 1)
-    weights = np.ones(n + 1)
-    weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
-    integral = float(np.dot(weights, np.cos(u) ** (df - 1))) * (end / n) / 3.0
-    scale = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(math.pi)
-    return 0.5 + scale * integral
-
-
-def student_t_quantile(p: float, df: int) -> float:
-    """The x with P(T <= x) = p for Student's t (1/2 <= p < 1), by bisection on student_t_cdf.
-
-    t(0.975, df) is the factor of a 95% interval: 12.706 for 1 degree of freedom, 2.776 for 4,
-    2.262 for 9, tending to the normal's 1.960.
-    """
-    _check_range("student_t_quantile", "p", p, 0.5, 1.0, high_open=True)
-    _check_range("student_t_quantile", "df", df, 1, None, integer=True)
-    low, high = 0.0, 1.0
-    while student_t_cdf(high, df) < p:
-        low, high = high, 2 * high
-    for _ in range(60):
-        mid = (low + high) / 2
-        low, high = (mid, high) if student_t_cdf(mid, df) < p else (low, mid)
-    return (low + high) / 2
-
-
-def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple:
-    """(mean, sd, low, high) of a sample: sd with n - 1, the interval mean ± t(1 - (1-c)/2, n-1) · sd / sqrt(n).
-
-    With one value there is no spread to measure: sd and the interval are nan.
-    """
-    _check_range("mean_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
-    values = [float(v) for v in values]
-    if not values:
-        raise NavmemError("mean_interval: no values")
-    mean = statistics.fmean(values)
-    if len(values) < 2:
-        return mean, math.nan, math.nan, math.nan
-    sd = statistics.stdev(values)
-    half = student_t_quantile((1 + confidence) / 2, len(values) - 1) * sd / math.sqrt(len(values))
-    return mean, sd, mean - half, mean + half
-
-
-def sweep_table(result: SweepResult, metric: str | None = None) -> list:
-    """The aggregate over seeds: a dict per behaviour and setting, in the sweep's order, with the
-    setting, n, mean, sd, the 95% interval (low, high, Student's t) and the values of the seeds."""
-    metric = metric or result.spec.metric
-    _check_choice("sweep_table", "metric", metric, tuple(SWEEP_METRICS))
-    groups = {}
-    for row in result.rows:
-        setting = tuple((a, row[a]) for a in result.spec.axes)
-        groups.setdefault((row["behaviour"], setting), []).append(_metric_value(row, metric))
-    table = []
-    for (behaviour, setting), values in groups.items():
-        mean, sd, low, high = mean_interval(values)
-        table.append({"behaviour": behaviour, "setting": dict(setting), "n": len(values), "mean": mean, "sd": sd,
-                      "low": low, "high": high, "values": values})
-    return table
-
-
-def format_sweep_table(result: SweepResult, metric: str | None = None) -> str:
-    """The aggregate as plain-text lines, as `navmem sweep` prints it."""
-    metric = metric or result.spec.metric
-    table, axes = sweep_table(result, metric), result.spec.axes
-    width = max([9] + [len(r["behaviour"]) for r in table])
-    cols = [max([len(a)] + [len(str(r["setting"][a])) for r in table]) for a in axes]
-    num = lambda v: "-" if math.isnan(v) else f"{v:.3g}"
-    lines = [f"{result.spec.experiment}: {SWEEP_METRICS[metric]}; mean over seeds, 95% interval (Student's t)",
-             f"{'behaviour':{width}s} " + " ".join(f"{a:>{w}s}" for a, w in zip(axes, cols))
-             + f" {'n':>4s} {'mean':>8s} {'sd':>8s}  95% interval"]
-    for r in table:
-        interval = "-" if math.isnan(r["low"]) else f"[{num(r['low'])}, {num(r['high'])}]"
-        lines.append(f"{r['behaviour']:{width}s} " + " ".join(f"{str(r['setting'][a]):>{w}s}" for a, w in
-                                                              zip(axes, cols))
-                     + f" {r['n']:4d} {num(r['mean']):>8s} {num(r['sd']):>8s}  {interval}")
-    return "\n".join(lines)
-
-
-def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
-    """The aggregate as a figure: a panel per behaviour, each setting's seeds as dots and their mean
-    with its 95% interval as a bar. Writes it to ``path`` (and returns the path), or returns the Figure."""
-    import matplotlib.pyplot as plt
-    metric = metric or result.spec.metric
-    table = sweep_table(result, metric)
-    names = list(dict.fromkeys(r["behaviour"] for r in table))
-    ncols = min(3, len(names))
-    nrows = -(-len(names) // ncols)
-    settings = result.spec.settings()
-    fig, axes = plt.subplots(nrows, ncols, figsize=(1.0 + max(3.2, 0.9 * len(settings)) * ncols, 3.0 * nrows),
-                             layout="constrained", squeeze=False, sharey=metric == "success")
-    labels = ["\n".join(f"{a}={v}" for a, v in s) for s in settings]
-    for ax, name in zip(axes.flat, names):
-        rows = [r for r in table if r["behaviour"] == name]
-        for x, r in enumerate(rows):
-            spread = np.linspace(0.12, 0.3, len(r["values"])) if len(r["values"]) > 1 else [0.2]
-            ax.plot(x + np.asarray(spread), r["values"], "o", ms=3, color="0.55", zorder=1)   # beside the bar
-            if not math.isnan(r["low"]):
-                ax.errorbar(x, r["mean"], yerr=[[r["mean"] - r["low"]], [r["high"] - r["mean"]]], fmt="none",
-                            ecolor="tab:blue", elinewidth=2, capsize=5, zorder=2)
-            ax.plot(x, r["mean"], "D", color="tab:blue", ms=6, zorder=3)
-        ax.set_xticks(range(len(rows)), labels, fontsize=8)
-        ax.set_xlim(-0.6, len(rows) - 0.4)
-        ax.set_title(name.replace("_", " "), fontsize=9)
-        ax.grid(axis="y", color="0.9")
-    for ax in list(axes.flat)[len(names):]:
-        ax.set_visible(False)
-    if metric == "success":                       # one scale: the whole range of a fraction, and any interval beyond
-        ends = [v for r in table for v in (r["low"], r["high"], *r["values"]) if not math.isnan(v)]
-        low, high = min([0.0] + ends), max([1.0] + ends)
-        axes[0, 0].set_ylim(low - 0.05 * (high - low), high + 0.05 * (high - low))
-    for ax in axes[:, 0]:
-        ax.set_ylabel(metric.replace("_", " "))
-    n = result.spec.seeds
-    fig.suptitle(f"{result.spec.experiment}: {SWEEP_METRICS[metric]}\nmean and 95% interval over {n} seeds "
-                 f"(dots: seeds); {result.spec.iterations} decisions of learning, {result.spec.tests} tests",
-                 fontsize=9)
-    return _finish_figure(fig, path)
-
-
-def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 10, iterations: int = 1000,
-                behaviours: Sequence[str] = ("cross_corridor",), progress=None) -> dict:
-    """Runs per minute of one small sweep (the dyna ablation) with each number of local worker
-    processes (the median of ``repeats``), and the speed-up of the most workers over the fewest.
-
-    Every pool is started and has imported navmem before the clock starts: the
-    figures are of the runs, not of starting processes. The pools take turns,
-    repeat after repeat, so that a machine whose load changes weighs on each alike.
-    """
-    _check_range("bench_sweep", "repeats", repeats, 1, 100, integer=True)
-    spec = SweepSpec("dyna", behaviours=tuple(behaviours), seeds=seeds, iterations=iterations, tests=10)
-    say = progress or (lambda message: None)
-    rates = {n: [] for n in workers}
-    with contextlib.ExitStack() as stack:
-        pools = {n: stack.enter_context(local_executor(n)) for n in workers}
-        for n, pool in pools.items():
-            while len(set(pool.map(_warm_worker, [0.2] * n))) < n:    # until every worker has answered
-                pass
-        for k in range(repeats):
-            for n, pool in pools.items():
-                t = time.perf_counter()
-                result = sweep(spec, executor=pool)
-                rates[n].append(len(result.rows) / ((time.perf_counter() - t) / 60))
-                say(f"repeat {k + 1}/{repeats}, {n} worker{'s' if n > 1 else ''}: {rates[n][-1]:.1f} runs/minute")
-    median = {n: statistics.median(r) for n, r in rates.items()}
-    return {"runs": len(spec.runs()), "spec": spec, "rates": median, "all_rates": rates,
-            "speedup": median[max(workers)] / median[min(workers)]}
-
-
-# -- Inspecting learners: Q-tables and the updates that made them ---------------
-
-def _q_tables(what) -> list:
-    """[(name, inputs, q)] from a BehaviourLearner, a {name: learner} dict, learner files or a folder of them."""
-    if isinstance(what, BehaviourLearner):
-        return [(what.behaviour.name, what.behaviour.inputs, what.q)]
-    if isinstance(what, dict):
-        what = list(what.values())
-    if isinstance(what, (str, Path)):
-        what = [what]
-    out = []
-    for item in what:
-        if isinstance(item, BehaviourLearner):
-            out.append((item.behaviour.name, item.behaviour.inputs, item.q))
-        elif Path(item).is_dir():
-            files = sorted(Path(item).glob("*.npz"))
-            if not files:
-                raise NavmemError(f"{item}: a folder with no learner files (.npz) in it")
-            out.extend(_q_tables(files))
-        else:
-            out.append(_read_model_file(item, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
-                                        "from save_learner or `navmem reproduce`", _q_table_from_arrays))
-    if not out:
-        raise NavmemError("no learners to show")
-    return out
-
-
-def _q_table_from_arrays(a: dict) -> tuple:
-    """(name, inputs, q) of a learner file, without building its world: enough to look at the table.
-    q is the table the behaviour acts by: the one train_behaviour(keep_best=...) kept, if it kept one."""
-    meta = json.loads(str(a["meta"]))
-    q = (a["kept_q"] if "kept_q" in a and a["kept_q"].size else a["q"]).astype(float)
-    if q.ndim != 4 or q.shape[1] != len(CONTACT_CLASSES) or q.shape[3] != len(ACTIONS):
-        raise ValueError(f"its Q-table is {q.shape}, not (views, {len(CONTACT_CLASSES)}, arcs, {len(ACTIONS)})")
-    inputs = tuple(name for name, n in zip(("class_of_view", "class_of_contact", "class_of_turned_angle"),
-                                           q.shape[:3]) if n > 1 or name == "class_of_contact")
-    return meta["behaviour"], inputs, q
-
-
-def state_label(s: tuple, inputs: Sequence[str]) -> str:
-    """A behaviour state (view, contact - NO_CONTACT, turned) as text, only the inputs it uses: 'v3 c6 t7'."""
-    parts = [("class_of_view", f"v{s[0]}"), ("class_of_contact", f"c{s[1] + NO_CONTACT}"),
-             ("class_of_turned_angle", f"t{s[2]}")]
-    return " ".join(text for name, text in parts if name in inputs)
-
-
-def plot_q_tables(learners, path=None, states: str = "visited"):
-    """Q-tables as heatmaps, one per behaviour: states (class of view x contact x turned angle) down,
-    actions across, the greedy action of each state dotted.
-
-    learners: a BehaviourLearner, a {name: learner} dict (as train_robot returns), learner files
-    (.npz from save_learner) or a folder of them (`navmem reproduce` writes DIR/tables); from a
-    file, the table the behaviour acts by (the one training kept, with keep_best).
-    states: 'visited' (only the states whose values learning changed) or 'all'.
-    Writes the figure to ``path`` (and returns the path), or returns the Figure.
-    """
-    import matplotlib.pyplot as plt
-    _check_choice("plot_q_tables", "states", states, ("visited", "all"))
-    tables = _q_tables(learners)
-    cols = min(5, len(tables))
-    rows = -(-len(tables) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols + 0.6, 4.2 * rows), layout="constrained",
-                             squeeze=False)
-    short = [n.replace("spin_", "spin ").replace("curve_", "curve ") for n in ACTION_NAMES]
-    for ax, (name, inputs, q) in zip(axes.flat, tables):
-        cells = list(np.ndindex(q.shape[:3]))
-        if states == "visited":
-            cells = [s for s in cells if np.any(q[s] != 0)]
-        ax.set_title(f"{name.replace('_', ' ')}\n{len(cells)} of {int(np.prod(q.shape[:3]))} states "
-                     + ("visited" if states == "visited" else ""), fontsize=8)
-        ax.set_xticks(range(len(ACTIONS)), short, rotation=90, fontsize=7)
-        if not cells:
-            ax.set_yticks([])
-            ax.text(0.5, 0.5, "nothing learned yet", transform=ax.transAxes, ha="center", fontsize=8)
-            continue
-        values = np.array([q[s] for s in cells])
-        top = max(float(np.abs(values).max()), 1e-9)
-        im = ax.imshow(values, cmap="RdBu_r", vmin=-top, vmax=top, aspect="auto", interpolation="nearest")
-        best = values.argmax(axis=1)
-        ax.plot(best, np.arange(len(cells)), "k.", ms=3)
-        every = max(1, -(-len(cells) // 40))                # at most 40 row labels
-        ax.set_yticks(range(0, len(cells), every), [state_label(cells[k], inputs) for k in range(0, len(cells), every)],
-                      fontsize=6)
-        fig.colorbar(im, ax=ax, shrink=0.6, pad=0.01).ax.tick_params(labelsize=6)
-    for ax in list(axes.flat)[len(tables):]:
-        ax.set_axis_off()
-    fig.suptitle("Q-tables: state (v class of view, c class of contact, t class of turned angle) x action; "
-                 "dot = greedy action", fontsize=9)
-    return _finish_figure(fig, path)
-
-
-def dyna_steps(trace: Sequence[Update]) -> list:
-    """A trace cut into Dyna steps: [(real Update, [its planning Updates]), ...]."""
-    steps = []
-    for u in trace:
-        if u.kind == "real":
-            steps.append((u, []))
-        elif steps:
-            steps[-1][1].append(u)
-        else:
-            raise NavmemError("a trace must begin with a real update, not a planning one")
-    return steps
-
-
-def plot_trace(trace: Sequence[Update], path=None, step: int = -1, inputs: Sequence[str] = BEHAVIOUR_INPUTS):
-    """Which cells Dyna touched: every cell of the trace with its number of updates, the cells of
-    Dyna step ``step`` (the real update, square; its planning updates, numbered), and the size of
-    the real and planning changes along the trace. ``inputs``: the behaviour's, for the state labels.
-    Writes the figure to ``path`` (and returns the path), or returns the Figure.
-    """
-    import matplotlib.pyplot as plt
-    steps = dyna_steps(trace)
-    if not steps:
-        raise NavmemError("the trace is empty: learn with trace=[] given, e.g. learner.learn(200, trace=log)")
-    if not -len(steps) <= step < len(steps):
-        raise NavmemError(f"plot_trace: step {step} is out of range: the trace has {len(steps)} Dyna steps")
-    states = sorted({u.state for u in trace})
-    row = {s: k for k, s in enumerate(states)}
-    counts = np.zeros((len(states), len(ACTIONS)))
-    for u in trace:
-        counts[row[u.state], u.action] += 1
-    fig, (ax, ch) = plt.subplots(1, 2, figsize=(11, max(4.0, 0.16 * len(states) + 1.5)), layout="constrained",
-                                 gridspec_kw={"width_ratios": [1, 1.4]})
-    im = ax.imshow(counts, cmap="Greys", aspect="auto", interpolation="nearest", vmin=0)
-    real, planning = steps[step]
-    number = step % len(steps) + 1
-    ax.add_patch(plt.Rectangle((real.action - 0.5, row[real.state] - 0.5), 1, 1, fill=False, ec="tab:red", lw=2.5,
-                               label="real update"))
-    for k, u in enumerate(planning, start=1):
-        ax.text(u.action, row[u.state], str(k), ha="center", va="center", fontsize=7, color="white",
-                bbox={"boxstyle": "circle,pad=0.2", "fc": "tab:blue", "ec": "none"})
-    ax.plot([], [], "o", color="tab:blue", label="planning updates, in order")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.12))
-    ax.set_xticks(range(len(ACTIONS)), ACTION_NAMES, rotation=90, fontsize=7)
-    every = max(1, -(-len(states) // 50))
-    ax.set_yticks(range(0, len(states), every), [state_label(states[k], inputs) for k in range(0, len(states), every)],
-                  fontsize=6)
-    fig.colorbar(im, ax=ax, shrink=0.6, label="updates of the cell in the whole trace")
-    ax.set_title(f"Dyna step {number} of {len(steps)}: 1 real update, {len(planning)} planning updates", fontsize=9)
-    n = np.arange(1, len(steps) + 1)
-    k = max(1, len(steps) // 30)                         # a running mean shows the trend under the noise
-    for values, colour, label in (([abs(r.new - r.old) for r, _ in steps], "tab:red", "real update"),
-                                  ([sum(abs(u.new - u.old) for u in p) for _, p in steps], "tab:blue",
-                                   "its planning updates (sum)")):
-        ch.plot(n, values, color=colour, lw=0.6, alpha=0.35)
-        ch.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color=colour, lw=1.6,
-                label=f"{label}, mean of {k}")
-    ch.axvline(number, color="0.5", lw=0.8, ls="--")
-    ch.set_xlabel("Dyna step (one decision)")
-    ch.set_ylabel("|new - old| of Q")
-    ch.set_yscale("symlog", linthresh=0.01)
-    ch.set_ylim(bottom=0)
-    ch.legend(fontsize=7)
-    ch.set_title(f"{sum(len(p) for _, p in steps)} planning updates over {len(steps)} real ones", fontsize=9)
-    return _finish_figure(fig, path)
-
-
-def _figure_png(fig) -> bytes:
-    """A matplotlib Figure as PNG bytes, the figure closed (for _repr_png_)."""
-    import matplotlib.pyplot as plt
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80)
-    plt.close(fig)
-    return buf.getvalue()
-
-
-# -- Aliasing: which situations need memory ------------------------------------
-# A behaviour perceives a state (class of view, class of contact); where one
-# state stands for situations that need different actions, no policy that
-# reacts to it alone can be right in all of them: it needs memory. aliasing()
-# enumerates the situations of every scenario (region, entry, exit) of every
-# behaviour: robot positions on a lattice over the region, headings every 10
-# degrees that face along the way on (within 60 degrees of it), and the
-# turned angle, the heading change since the behaviour began (the robot came
-# in facing the entry's direction give or take 15 degrees). The way on is the
-# path through the middle of the corridors, entry door -> centre -> exit door,
-# 0.5 m ahead of the robot; an action is right there when it makes progress:
-#
-#   "ahead"          the way on is within 45 degrees of the heading
-#   "left", "right"  it is at least 15 degrees off to that side
-#
-# (between 15 and 45 degrees, either will do). Situations are grouped by what
-# the behaviour perceives (the class of view of GroundTruthPerception if the
-# behaviour looks; the class of contact), and then by that and the class of
-# turned angle. Go-away behaviours are left out: what they need, to get off
-# the wall they feel, is in the contact itself.
-
-AMBIGUOUS_SHARE = 0.1
-"""A percept group is ambiguous when its best action is wrong for at least this share of its situations
-(a few situations at the edge of an arc do not make a percept ambiguous)."""
-MEMORY_GAIN = 0.05
-"""A behaviour needs memory when its percepts alone make it wrong in at least AMBIGUOUS_SHARE of its
-situations and the turned angle takes at least this share of all its situations off that."""
-
-
-class AliasingRow(NamedTuple):
-    """How aliased one behaviour's percepts are, without and with the turned angle."""
-
-    behaviour: str
-    kind: str
-    inputs: tuple
-    situations: int
-    groups: int
-    """Percept groups (class of view if it looks, class of contact) the situations fall in."""
-    ambiguous: float
-    """Share of situations in ambiguous groups (see AMBIGUOUS_SHARE)."""
-    wrong: float
-    """Share of situations where the group's best action is wrong: the least error of any policy
-    that sees only the percept."""
-    groups_memory: int
-    ambiguous_memory: float
-    wrong_memory: float
-
-
-def percept_mixing(percepts, right) -> tuple:
-    """How mixed the needs of situations grouped by percept are: (groups, ambiguous share, wrong share).
-
-    percepts: (N, k) integers, one row a situation's percept; right: (N, A) booleans, the actions that
-    are right in it. A group's best action is the one right in most of its situations; 'wrong' is the
-    share of all situations where it is not; 'ambiguous' the share in groups where that is at least
-    AMBIGUOUS_SHARE of the group.
-    """
-    right = np.asarray(right, bool)
-    if len(right) == 0:
-        return 0, 0.0, 0.0
-    percepts = np.asarray(percepts, np.int64).reshape(len(right), -1)
-    key = np.zeros(len(right), np.int64)
-    for column in (percepts - percepts.min(axis=0)).T:           # one integer per percept: quicker to sort
-        key = key * (int(column.max()) + 1) + column
-    _, group = np.unique(key, return_inverse=True)
-    group = group.ravel()
-    n_groups = int(group.max()) + 1
-    size = np.bincount(group, minlength=n_groups)
-    served = np.stack([np.bincount(group, weights=right[:, a], minlength=n_groups) for a in range(right.shape[1])], 1)
-    missed = size - served.max(axis=1)
-    ambiguous = size[missed >= AMBIGUOUS_SHARE * size].sum()
-    return n_groups, float(ambiguous / len(right)), float(missed.sum() / len(right))
-
-
-def _turned_classes(angle, arcs: int) -> np.ndarray:
-    """turned_angle_class of every angle [rad] of an array."""
-    k = (np.mod(angle, 2 * math.pi) / (2 * math.pi) * arcs).astype(np.int64)
-    return np.minimum(k, arcs - 1)
-
-
-def _wrap_angles(a) -> np.ndarray:
-    """Angles [rad] of an array wrapped into [-pi, pi), as _wrap does one."""
-    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
-
-
-def _contact_at(world: World, pose) -> int:
-    """The class of contact of the robot put at ``pose``."""
-    world.reset(pose)
-    return world.class_of_contact
-
-
-def _situations(world: World, region: Region, entry: str, exit: str, spacing: float = 0.1,
-                heading_step: float = math.radians(10), entry_spread: float = math.radians(15),
-                facing: float = math.radians(60)) -> tuple:
-    """The situations of one scenario: (poses (N, 3), class of contact (N,), right actions (N, 3)), and the
-    turned angles (N, 3): one column for each entry heading (-entry_spread, 0, +entry_spread)."""
-    m = world.map
-    doors = [m.door(region.label, m.neighbours(region)[side].label) for side in (entry, exit)]
-    cx, cy = region.centre
-    path = np.array([doors[0], region.centre, doors[1], (2 * doors[1][0] - cx, 2 * doors[1][1] - cy)])
-    legs = np.diff(path, axis=0)
-    length = np.hypot(legs[:, 0], legs[:, 1])
-    start = np.concatenate([[0.0], np.cumsum(length)])
-    half = m.settings.tile_size / 2
-    grid = np.arange(-half + spacing / 2, half, spacing)
-    points = [(cx + u, cy + v) for u in grid for v in grid if world.is_free(cx + u, cy + v)]
-    headings = np.arange(-math.pi, math.pi, heading_step)
-    reach = world.robot.radius + world.robot.contact_margin
-    poses, contacts, right = [], [], []
-    for x, y in points:
-        rel = np.array([x, y]) - path[:-1]                              # nearest point of the path, 0.5 m on
-        t = np.clip((rel * legs).sum(1) / length ** 2, 0, 1)
-        gap = np.hypot(*(path[:-1] + t[:, None] * legs - (x, y)).T)
-        k = int(np.argmin(gap))
-        s = min(start[k] + t[k] * length[k] + 0.5, start[-1])
-        j = min(int(np.searchsorted(start, s, side="right")) - 1, len(legs) - 1)
-        tx, ty = path[j] + (s - start[j]) / length[j] * legs[j]
-        err = _wrap_angles(math.atan2(ty - y, tx - x) - headings)
-        on = np.abs(err) <= facing
-        th, e = headings[on], err[on]
-        poses.append(np.column_stack([np.full(len(th), x), np.full(len(th), y), th]))
-        if world._clear(x, y, reach):                                  # touching nothing, whatever the heading
-            contacts.append(np.full(len(th), NO_CONTACT))
-        else:
-            contacts.append([_contact_at(world, (x, y, h)) for h in th])
-        right.append(np.column_stack([np.abs(e) <= math.pi / 4, e >= math.radians(15), e <= -math.radians(15)]))
-    if not poses:
-        return np.empty((0, 3)), np.empty(0, np.int64), np.empty((0, 3), bool), np.empty((0, 3))
-    poses = np.concatenate(poses)
-    came = SIDE_HEADING[_OPPOSITE[entry]] + np.array([-entry_spread, 0.0, entry_spread])
-    turned = _wrap_angles(poses[:, 2:3] - came)
-    return poses, np.concatenate(contacts).astype(np.int64), np.concatenate(right), turned
-
-
-def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None, spacing: float = 0.1,
-             sweep=(1, 2, 4, 8, 16, 32), progress=None) -> dict:
-    """Which situations need memory, on a map: percepts that stand for situations needing different actions.
-
-    For every behaviour (but the go-aways) and each of its scenarios, the situations of the comment
-    above (positions ``spacing`` [m] apart); grouped by what the behaviour perceives, then by that
-    and the class of turned angle with ``arcs`` arcs. Returns a dict: 'rows' (an AliasingRow a
-    behaviour); 'by_kind' and 'overall' ((groups, ambiguous, wrong) without and with memory);
-    'sweep' ({kind or 'all': [(arcs, ambiguous, wrong), ...]} over ``sweep``); 'needs_memory'
-    (behaviours wrong in at least AMBIGUOUS_SHARE of their situations without memory, and in
-    MEMORY_GAIN less with it); 'verdict', one line.
-    """
-    _check_range("aliasing", "arcs", arcs, 1, 360, integer=True)
-    _check_range("aliasing", "spacing", spacing, 0.02, 1.0)
-    world = World(map, seed=0)
-    m = world.map
-    registry = BehaviourRegistry.discover()
-    chosen = [registry[name] for name in behaviours] if behaviours else [b for b in registry if b.exit != "away"]
-    see = GroundTruthPerception(world.cameras.settings)
-    say = progress or (lambda message: None)
-    rows, pooled = [], {}
-    for b in chosen:
-        found = [s for s in scenarios(m, b) if s[2] is not None]
-        if not found:
-            continue
-        parts = [_situations(world, reg, entry, exit, spacing) for reg, entry, exit in found]
-        poses, contacts, right, turned = (np.concatenate([p[k] for p in parts]) for k in range(4))
-        views = see.classes_of_view(m, poses) if b.at_sight else np.zeros(len(poses), np.int64)
-        percept = np.repeat(np.stack([views, contacts], 1), 3, axis=0)     # one row per entry heading
-        right, turned = np.repeat(right, 3, axis=0), turned.ravel()
-        without = percept_mixing(percept, right)
-        with_ = percept_mixing(np.column_stack([percept, _turned_classes(turned, arcs)]), right)
-        kind = b.region_kinds[0]
-        rows.append(AliasingRow(b.name, kind, b.inputs, len(right), *without, *with_))
-        names = np.full(len(right), sorted(registry.behaviours).index(b.name))
-        pool = pooled.setdefault(kind, [])
-        pool.append((np.column_stack([names, percept]), right, turned))
-        say(f"{b.name}: {len(right)} situations in {len(found)} scenarios; a policy without memory is wrong "
-            f"in {100 * without[2]:.0f}% of them, with {arcs} arcs in {100 * with_[2]:.0f}%")
-    if not rows:
-        raise NavmemError(f"map {m.name!r}: no behaviour to diagnose (none of them applies here)")
-
-    def mix(kinds, n_arcs):
-        chunks = [c for kind in kinds for c in pooled[kind]]
-        percept = np.concatenate([c[0] for c in chunks])
-        turned = np.concatenate([c[2] for c in chunks])
-        return percept_mixing(np.column_stack([percept, _turned_classes(turned, n_arcs)]),
-                              np.concatenate([c[1] for c in chunks]))
-
-    by_kind = {kind: (mix([kind], 1), mix([kind], arcs)) for kind in pooled}
-    overall = (mix(pooled, 1), mix(pooled, arcs))
-    curves = {kind: [(n, *mix([kind], n)[1:]) for n in sweep] for kind in pooled}
-    curves["all"] = [(n, *mix(pooled, n)[1:]) for n in sweep]
-    (_, amb, wrong), (_, amb_m, wrong_m) = overall
-    needed = [r.behaviour for r in rows if r.wrong >= AMBIGUOUS_SHARE and r.wrong - r.wrong_memory >= MEMORY_GAIN]
-    if wrong < AMBIGUOUS_SHARE or wrong - wrong_m < MEMORY_GAIN:
-        verdict = (f"map {m.name!r}: no memory needed: a policy that sees only the percept is wrong in "
-                   f"{100 * wrong:.0f}% of the situations ({100 * amb:.0f}% are in ambiguous percept groups), "
-                   f"with {arcs} arcs of turned angle in {100 * wrong_m:.0f}%")
-    else:
-        verdict = (f"map {m.name!r}: memory needed: {100 * amb:.0f}% of the situations are in ambiguous percept "
-                   f"groups, and a policy without memory is wrong in {100 * wrong:.0f}%; with {arcs} arcs of "
-                   f"turned angle {100 * amb_m:.0f}% stay ambiguous, {100 * wrong_m:.0f}% wrong")
-    return {"map": m.name, "arcs": arcs, "rows": rows, "by_kind": by_kind, "overall": overall, "sweep": curves,
-            "needs_memory": needed, "verdict": verdict}
-
-
-def plot_aliasing(result: dict, path=None):
-    """An aliasing() result: per behaviour, how often a policy that sees only its percepts must be
-    wrong, without and with the turned angle; and, per region kind, how that falls with the number
-    of arcs. Writes the figure to ``path`` (and returns the path), or returns the Figure."""
-    import matplotlib.pyplot as plt
-    rows = sorted(result["rows"], key=lambda r: (REGION_KINDS.index(r.kind), r.behaviour))
-    fig, (ax, sw) = plt.subplots(1, 2, figsize=(12.5, 5.2), layout="constrained",
-                                 gridspec_kw={"width_ratios": [1.6, 1]})
-    n = np.arange(len(rows))
-    ax.bar(n - 0.2, [100 * r.wrong for r in rows], 0.4, color="0.6", label="without memory")
-    ax.bar(n + 0.2, [100 * r.wrong_memory for r in rows], 0.4, color="tab:blue",
-           label=f"with the turned angle ({result['arcs']} arcs)")
-    ax.plot(n - 0.2, [100 * r.ambiguous for r in rows], "_", color="0.3", ms=11, mew=2)
-    ax.plot(n + 0.2, [100 * r.ambiguous_memory for r in rows], "_", color="navy", ms=11, mew=2,
-            label="situations in ambiguous percept groups")
-    ax.set_xticks(n, [f"{r.behaviour.replace('_', ' ')} ({'at sight' if 'class_of_view' in r.inputs else 'blind'})"
-                      for r in rows], rotation=55, ha="right", fontsize=7)
-    ax.set_ylabel("situations [%]")
-    ax.set_ylim(0, 118)
-    ax.set_yticks(range(0, 101, 20))
-    ax.legend(fontsize=7, loc="upper center", ncol=3)
-    ax.set_title("bars: situations where a policy that sees only the percept must be wrong", fontsize=9)
-    for kind, curve in result["sweep"].items():
-        arcs, _, wrong = zip(*curve)
-        sw.plot(arcs, [100 * w for w in wrong], "o-", ms=4, lw=2.2 if kind == "all" else 1.2,
-                color="k" if kind == "all" else None, label="all behaviours" if kind == "all" else kind.replace("_", "-"))
-    sw.set_xscale("log", base=2)
-    sw.set_xticks(arcs, [str(a) for a in arcs])
-    sw.axvline(result["arcs"], color="0.6", ls="--", lw=0.8)
-    sw.set_xlabel("arcs of turned angle (1 = no memory)")
-    sw.set_ylabel("situations a policy must get wrong [%]")
-    sw.set_ylim(bottom=0)
-    sw.legend(fontsize=7)
-    sw.set_title("how much memory helps, by region kind", fontsize=9)
-    fig.suptitle(result["verdict"], fontsize=9)
-    return _finish_figure(fig, path)
-
-
 # =============================================================================
 # 9. Pictures
 # =============================================================================
+
 
 def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
              scale: int = 6, labels: bool = True, radius: float | None = None, segments=None,
@@ -5471,1428 +3983,8 @@ def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None
     return np.asarray(im)
 
 
-def _png_bytes(image: np.ndarray) -> bytes:
-    from PIL import Image
-    buf = io.BytesIO()
-    Image.fromarray(image).save(buf, format="PNG")
-    return buf.getvalue()
-
-
-# =============================================================================
-# 10. Front ends: pictures, demo, bench, soak and the command line
-# =============================================================================
-# matplotlib is imported inside the functions that plot, so that `import
-# navmem` stays quick and never chooses a plotting backend for you.
-
-def plot_view(world: World, path=None, trajectory=None, title: str | None = None):
-    """A figure of the robot's situation: the map from above with the robot,
-    its field of view and the region labels, beside both camera images, their
-    10x10 reductions and the depth of every column.
-
-    Returns the matplotlib Figure; writes it to ``path`` when one is given.
-    """
-    import matplotlib.pyplot as plt
-    m, pose = world.map, world.pose
-    view = world.see()
-    cams = world.cameras
-    fig = plt.figure(figsize=(10.5, 5.2), layout="constrained")
-    grid = fig.add_gridspec(3, 3, width_ratios=[1.35, 1, 1], height_ratios=[1, 1, 0.6])
-    ax = fig.add_subplot(grid[:, 0])
-    ax.imshow(top_view(m, pose, trajectory, camera=cams.settings, labels=False, radius=world.robot.radius),
-              extent=(0, m.width, 0, m.height))
-    for reg in m.regions:
-        ax.text(*reg.centre, reg.label, ha="center", va="center", fontsize=8, color="0.25")
-    reg = world.region
-    x, y, th = pose
-    ax.set_title(f"map {m.name!r} at ({x:.2f} m, {y:.2f} m, {math.degrees(th):.0f} deg)\n"
-                 f"region {reg.label if reg else '-'}{f' ({reg.kind})' if reg else ''}, "
-                 f"contact class {world.class_of_contact}", fontsize=9)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
-        big = fig.add_subplot(grid[0, 1 + k])
-        big.imshow(img)
-        big.set_title(f"{name} {img.shape[1]}x{img.shape[0]}", fontsize=9)
-        small = fig.add_subplot(grid[1, 1 + k])
-        red = cams.reduce(img)
-        small.imshow(red, interpolation="nearest")
-        small.set_title(f"reduced to {red.shape[1]}x{red.shape[0]}", fontsize=9)
-        for a in (big, small):
-            a.set_xticks([])
-            a.set_yticks([])
-    depth = fig.add_subplot(grid[2, 1:])
-    depth.plot(view.depth_left, label="left")
-    depth.plot(view.depth_right, label="right", linestyle="--")
-    depth.set_xlabel("image column [px]")
-    depth.set_ylabel("depth [m]")
-    depth.legend(fontsize=8, loc="upper right")
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
-
-
-def route_pilot(world: World, route: Sequence) -> list:
-    """Waypoints (x, y) [m] along a route of region labels: each door, then each centre."""
-    m = world.map
-    points = []
-    for a, b in zip(route, route[1:]):
-        points.append(m.door(a, b))
-        points.append(m.region(b).centre)
-    return points
-
-
-def pilot_action(pose: Pose, target: tuple) -> str:
-    """A hand-written steering rule towards a point: spin when far off, curve when near, else forward.
-
-    This is not learned: it uses the true pose, and it is here to show the
-    world (navmem's learned behaviours come with the learning core).
-    """
-    error = _wrap(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.theta)
-    if abs(error) > math.radians(25):
-        return "spin_left" if error > 0 else "spin_right"
-    if abs(error) > math.radians(6):
-        return "curve_left" if error > 0 else "curve_right"
-    return "forward"
-
-
-def walk(world: World, route: Sequence, max_steps: int = 2000, reach: float = 0.2):
-    """Drive the robot with pilot_action along a route of region labels; yield every Step.
-
-    Stops after max_steps steps in all, or when the last waypoint is within reach [m].
-    """
-    steps = 0
-    for target in route_pilot(world, route):
-        while math.hypot(target[0] - world.pose.x, target[1] - world.pose.y) >= reach:
-            if steps == max_steps:
-                return
-            yield world.step(pilot_action(world.pose, target))
-            steps += 1
-
-
-def _frame(world: World, view: StereoView, trajectory, text: str) -> "PIL.Image.Image":
-    """One GIF frame: top view with the trajectory, both cameras, their 10x10 reductions, a status line."""
-    from PIL import Image, ImageDraw
-    top = Image.fromarray(top_view(world.map, world.pose, trajectory, camera=world.cameras.settings,
-                                   radius=world.robot.radius))
-    size = 2 * world.cameras.settings.width
-    width, height = top.width + 2 * size + 30, max(top.height, size + 110)
-    frame = Image.new("RGB", (width, height), (250, 250, 250))
-    frame.paste(top, (0, 0))
-    draw = ImageDraw.Draw(frame)
-    for k, (name, img) in enumerate((("left", view.left), ("right", view.right))):
-        x = top.width + 10 + k * (size + 10)
-        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
-        red = world.cameras.reduce(img)
-        frame.paste(Image.fromarray(red).resize((70, 70), Image.NEAREST), (x, size + 8))
-        draw.text((x + 78, size + 12), f"{name} camera\n100x100 -> 10x10", fill=(40, 40, 40))
-    draw.text((top.width + 10, size + 86), text, fill=(20, 20, 20))
-    return frame
-
-
-def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, keep_best: int = 0,
-                progress=None) -> tuple:
-    """A trained robot, quickly: an image module and every behaviour that applies on the map.
-
-    The Processing Image Module learns from ``per_region`` views a region; each behaviour
-    learns for ``iterations`` decisions with the true region and the class of view of the
-    true depth (PIMPerception's ground-truth switch: nothing is rendered, so it is fast), as
-    `navmem reproduce` does; it can then run through the cameras, whose classes of view are
-    the same. The defaults take about 15 s on a 2-core machine and learn most behaviours, not
-    all of them reliably: whole navigation tasks succeed about half the time (reproduce's 10,000
-    decisions a behaviour make them reliable). keep_best: see train_behaviour (the bundled robot
-    was made with 20). Returns (pim, {name: BehaviourLearner}).
-    """
-    _check_range("train_robot", "iterations", iterations, 1, None, integer=True)
-    m = map if isinstance(map, Map) else load_map(map)
-    say = progress or (lambda message: None)
-    pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5, test_per_region=5))
-    say(f"image module: learned from {per_region} views a region")
-    learn_with = PIMPerception(pim, region="truth", view="truth")
-    used = [b for b in BehaviourRegistry.discover() if scenarios(m, b)]
-    learners = {}
-    for k, b in enumerate(used, start=1):
-        learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
-        say(f"behaviour {k}/{len(used)} learned: {b.name} ({iterations} decisions)")
-    return pim, learners
-
-
-ROBOT_FORMAT = "navmem-robot"
-"""The 'format' entry of a trained robot's file: every behaviour's Q-table, and what they were learned with."""
-ROBOT_VERSION = 1
-MODEL_FORMATS[ROBOT_FORMAT] = ("trained robot", "load_robot (or `navmem demo --robot`)")
-
-
-def _physics_check(m: Map) -> list:
-    """The pose after a fixed drive from the first region's centre: a change of the physics changes it."""
-    world = World(m, pose=(*m.regions[0].centre, 0.0))
-    for k in range(240):
-        world.step(k // 20 % len(ACTIONS))
-    return [round(v, 9) for v in world.pose]
-
-
-def save_robot(path, pim: "ProcessingImageModule", learners: dict) -> Path:
-    """Write a trained robot (as train_robot returns it) to one versioned .npz, atomically: the
-    behaviours' Q-tables and settings, and what they depend on, so that load_robot can tell a file
-    that the code has outgrown. The image module is not stored (it would weigh a megabyte): its
-    training settings and the View Classifier's codebook are, and load_robot trains it again."""
-    m = pim.map
-    meta = {"map_name": m.name, "map_text": _map_text(m), "map_settings": dataclasses.asdict(m.settings),
-            "camera": dataclasses.asdict(pim.cameras.settings), "robot": dataclasses.asdict(RobotSettings()),
-            "actions": ACTIONS, "physics": _physics_check(m), "pim_seed": pim.seed,
-            "pim_data": dataclasses.asdict(pim.data), "pim_region": dataclasses.asdict(pim.region.settings),
-            "pim_view": dataclasses.asdict(pim.view.settings), "navmem": __version__,
-            "behaviours": {name: {"declared": _declaration(l.behaviour)[0], "iterations": l.iterations,
-                                  "learning": dataclasses.asdict(l.learning), "settings": dataclasses.asdict(l.settings)}
-                           for name, l in sorted(learners.items())}}
-    vq = pim.view.vq
-    arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
-              "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
-    arrays.update({f"q_{name}": l.q for name, l in learners.items()})
-    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
-    return Path(path)
-
-
-def load_robot(path, map=None, progress=None) -> tuple:
-    """Read a robot written by save_robot: train its image module again (as recorded) and rebuild its
-    behaviours. Returns (pim, {name: BehaviourLearner}).
-
-    A file that no longer fits the code (cameras, actions, physics, behaviours, or an image module
-    that now learns other classes of view), or was made for another map than ``map`` (a Map or a
-    name), raises NavmemError saying what changed.
-    """
-    def build(a):
-        meta = json.loads(str(a["meta"]))
-        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-        if map is not None:
-            want = map if isinstance(map, Map) else load_map(map)
-            if _map_text(want) != meta["map_text"] or want.settings != m.settings:
-                return m, meta, a, [f"map (it was made for map {meta['map_name']!r}, not {want.name!r})"]
-        changed = [what for what, now, then in (
-            ("camera settings", dataclasses.asdict(CameraSettings()), meta["camera"]),
-            ("robot settings", dataclasses.asdict(RobotSettings()), meta["robot"]),
-            ("actions", {k: list(v) for k, v in ACTIONS.items()}, meta["actions"]),
-            ("physics", _physics_check(m), meta["physics"])) if now != then]
-        registry = BehaviourRegistry.discover()
-        applying = {b.name for b in registry if scenarios(m, b)}
-        if applying != set(meta["behaviours"]):
-            changed.append("set of behaviours")
-        for name in sorted(applying & set(meta["behaviours"])):
-            declared = json.loads(json.dumps(_declaration(registry[name])[0]))       # tuples as lists
-            if declared != meta["behaviours"][name]["declared"]:
-                changed.append(f"behaviour {name}")
-        return m, meta, a, changed
-
-    m, meta, arrays, changed = _read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
-                                                "from save_robot or `navmem demo --save-robot`", build)
-    if changed:
-        raise NavmemError(f"{path}: this robot is stale: the {', '.join(changed)} changed since it was made")
-    try:
-        data, region = PIMDataSettings(**meta["pim_data"]), RegionSettings(**meta["pim_region"])
-        view = ViewSettings(**{**meta["pim_view"], "rows": tuple(meta["pim_view"]["rows"])})
-        settings = {name: (LearningSettings(**b["learning"]), BehaviourSettings(**b["settings"]))
-                    for name, b in meta["behaviours"].items()}
-    except TypeError as err:
-        raise NavmemError(f"{path}: this robot is stale: its settings no longer fit ({err})") from None
-    pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
-    vq = pim.view.vq
-    if not all(x.shape == arrays[k].shape and np.allclose(x, arrays[k], rtol=1e-6, atol=1e-9)
-               for x, k in ((vq.codebook, "view_codebook"), (vq.mean, "view_mean"), (vq.scale, "view_scale"))):
-        raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
-    perceive = PIMPerception(pim, region="truth", view="truth")
-    registry = BehaviourRegistry.discover()
-    learners = {}
-    for name, (learning, behaviour_settings) in settings.items():
-        learner = BehaviourLearner(m, registry[name], perceive, learning, behaviour_settings, seed=0)
-        q = arrays.get(f"q_{name}")
-        if q is None or q.shape != learner.q.shape:
-            raise NavmemError(f"{path}: this robot is stale: behaviour {name} needs a table of {learner.q.shape}")
-        learner.q = q.astype(float)
-        learner.iterations = int(meta["behaviours"][name]["iterations"])
-        learners[name] = learner
-    return pim, learners
-
-
-def bundled_robot(map_name: str = "paper") -> Path | None:
-    """The trained robot navmem ships for a bundled map (models/MAP-robot.npz), or None."""
-    try:
-        path = _bundled_dir("navmem_models", "models") / f"{map_name}-robot.npz"
-    except NavmemError:
-        return None
-    return path if path.is_file() else None
-
-
-# Colours of the behaviours in the demo's pictures (the order of the registry).
-_BEHAVIOUR_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-                      (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
-                      (57, 59, 121), (173, 73, 74), (99, 121, 57), (206, 109, 189), (0, 0, 0))
-
-
-class _DemoStop(Exception):
-    """Raised by the demo's watcher to end a task that has run out of steps."""
-
-
-def _font(size: int):
-    """A scalable font for the frames (Pillow's own, or matplotlib's DejaVu Sans), else the bitmap one."""
-    from PIL import ImageFont
-    try:
-        return ImageFont.load_default(size=size)
-    except (TypeError, OSError, ImportError):          # Pillow < 10.1, or no FreeType
-        try:
-            import matplotlib
-            return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts/ttf/DejaVuSans.ttf"), size)
-        except (OSError, ImportError):
-            return ImageFont.load_default()
-
-
-def _gif_palette(m: Map, cameras: "StereoCameras", colours) -> "PIL.Image.Image":
-    """One palette for every frame of a GIF of map m: from its top view, a view out of every opening of
-    every region and swatches of ``colours``. Shared, it makes quantizing quick and frames small."""
-    from PIL import Image
-    views = [cameras.render((*reg.centre, SIDE_HEADING[side])).left for reg in m.regions for side in reg.openings]
-    h = views[0].shape[0]
-    swatches = np.concatenate([np.full((h, 12, 3), c, np.uint8) for c in colours], axis=1)
-    top = np.asarray(Image.fromarray(top_view(m, scale=2)).resize((h * m.cols, h * m.rows)))[:h]
-    montage = np.concatenate(views + [swatches, top], axis=1)
-    return Image.fromarray(montage).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
-
-
-def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1.6) -> "PIL.Image.Image":
-    """One frame of the demo: the top view, both cameras (enlarged ``scale`` times), and the status
-    lines under the cameras. lines: [(text, (r, g, b)), ...], the first one the title.
-    """
-    from PIL import Image, ImageDraw
-    top = Image.fromarray(top)
-    size = int(scale * view.left.shape[1])
-    pad, line = 10, font.size + 5 if hasattr(font, "size") else 16
-    width = top.width + 3 * pad + 2 * size
-    height = max(top.height, size + 2 * pad + line * len(lines))
-    frame = Image.new("RGB", (width, height), (250, 250, 250))
-    frame.paste(top, (0, 0))
-    draw = ImageDraw.Draw(frame)
-    for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
-        x = top.width + pad + k * (size + pad)
-        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
-        box = draw.textbbox((x + 4, 3), name, font=font)
-        draw.rectangle([box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2], fill=(255, 255, 255))
-        draw.text((x + 4, 3), name, fill=(30, 30, 30), font=font)
-    y = size + pad
-    for text, colour in lines:
-        draw.text((top.width + pad, y), text, fill=colour, font=font)
-        y += line
-    return frame
-
-
-def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000, start=None, target=None,
-         max_steps: int = 3000, every: int = 8, per_region: int = 60, train: bool = False, robot=None,
-         save_to=None, keep_best: int = 0, progress=None) -> dict:
-    """A trained robot on a whole navigation task: an animated GIF and a summary PNG in ``out_dir``.
-
-    The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
-    behaviours learned 10,000 decisions each: load_robot trains its small image module again in
-    a few seconds. When there is none, when it no longer fits the code (load_robot says why) or
-    with train=True, train_robot learns one quickly (``per_region`` views a region for the image
-    module, ``iterations`` decisions a behaviour, ``seed``, ``keep_best``); ``save_to`` keeps it
-    (save_robot).
-    Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
-    of the map's longest shortest route), seeing through its cameras: the class of region from
-    the Region Classifier and the class of view from the View Classifier, as in the paper (the
-    true region is shown beside the estimated one). A frame every ``every`` physics steps shows the top
-    view with the trajectory (coloured by behaviour), both cameras, the estimated and true
-    region, class of view, class of contact, turned angle, the active behaviour, its action and
-    last reward. The task stops after ``max_steps`` physics steps. ``progress(message)`` reports.
-    Returns the paths, the task's numbers and its activations.
-    """
-    from PIL import Image
-    _check_range("demo", "max_steps", max_steps, 1, None, integer=True)
-    _check_range("demo", "every", every, 1, None, integer=True)
-    _check_range("demo", "seed", seed, 0, None, integer=True)
-    say = progress if callable(progress) else (lambda message: None)
-    m = load_map(map_name) if not isinstance(map_name, Map) else map_name
-    if start is None:                # one end of the longest of the shortest routes: the most to see
-        longest = {a.label: max(m.hops(a.label).values()) for a in m.regions}
-        start = min((lab for lab in longest if longest[lab] == max(longest.values())), key=_natural)
-    if target is None:
-        hops = m.hops(m.region(start).label)
-        target = min((lab for lab in hops if hops[lab] == max(hops.values())), key=_natural)
-    start, target = m.region(start), m.region(target)
-    if start is target:
-        raise NavmemError(f"demo: the start and the target are both region {start.label}; the task needs two "
-                          + (f"regions, and map {m.name!r} has one" if len(m.regions) == 1 else "different regions"))
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    pim = learners = None
-    path = None if train else (Path(robot) if robot is not None else bundled_robot(m.name))
-    if path is not None:
-        say(f"loading the robot {path.name}: its image module learns again (a few seconds)")
-        try:
-            pim, learners = load_robot(path, m, progress=None)
-            source = f"loaded from {path.name}"
-            say(f"robot {source} ({time.perf_counter() - t0:.1f} s)")
-        except NavmemError as err:
-            say(f"{err}: training a robot quickly instead (make a lasting one with `navmem demo --train "
-                f"--iterations 10000 --keep-best 20 --save-robot {path.name}`)")
-    if learners is None:
-        pim, learners = train_robot(m, iterations, seed, per_region, keep_best, say)
-        source = f"trained in {time.perf_counter() - t0:.0f} s"
-    if save_to is not None:
-        say(f"wrote {save_robot(save_to, pim, learners)}")
-    trained = time.perf_counter() - t0
-    coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
-    exit = coordinator._route_exit(start, target)
-    entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \
-        next(side for side in start.openings if side != exit)
-    names = sorted(learners)
-    colour = {n: _BEHAVIOUR_COLOURS[k % len(_BEHAVIOUR_COLOURS)] for k, n in enumerate(names)}
-    font, world = _font(13), coordinator.world
-    ink = [(0, 0, 0), (60, 60, 60), (20, 20, 20), (0, 130, 0), (200, 0, 0), (250, 250, 250), (255, 255, 255),
-           (30, 30, 200), (0, 160, 0), (220, 40, 40), (240, 170, 0)] + list(colour.values())
-    palette = _gif_palette(m, world.cameras, ink)
-    run = {"steps": 0, "segments": [], "activations": [], "frames": [], "pim_right": 0, "contacts": 0,
-           "regions": [start.label], "estimated": [], "true": []}
-    arcs = learners[names[0]].settings.arcs
-
-    def watch(world, moment):
-        new = not run["segments"] or run["segments"][-1][2] is not None
-        if new:
-            run["segments"].append((moment.behaviour, [world.pose], None))
-        if not moment.ended:
-            run["steps"] += 1
-            run["segments"][-1][1].append(world.pose)
-            reg = world.region
-            if reg is not None and reg.label != run["regions"][-1]:
-                run["regions"].append(reg.label)
-                say(f"navigation: region {reg.label} after {run['steps']} steps")
-        elif moment.class_of_contact != NO_CONTACT:
-            run["contacts"] += 1
-        if moment.outcome is not None:
-            name, points, _ = run["segments"][-1]
-            run["segments"][-1] = (name, points, moment.outcome)
-            run["activations"].append((name, moment.region, moment.total, moment.outcome))
-        if (not moment.ended and run["steps"] % every == 1) or moment.outcome is not None:
-            run["frames"].append(frame(world, moment))
-        if run["steps"] >= max_steps and not moment.ended:
-            raise _DemoStop
-
-    def frame(world, moment):
-        view = world.see()
-        estimated, view_class = pim.classify_view(view)
-        true = world.region
-        run["pim_right"] += true is not None and estimated == true.label
-        run["estimated"].append((run["steps"], estimated))
-        run["true"].append((run["steps"], true.label if true else None))
-        b = learners[moment.behaviour].behaviour
-        seen = (f"class of view {moment.class_of_view}" if b.at_sight else
-                f"class of view {view_class} (not used: a blind behaviour)")
-        ok = true is not None and estimated == true.label
-        reward = "-" if moment.reward is None else f"{moment.reward:+.2f}"
-        lines = [(f"map {m.name!r}: region {start.label} to target {target.label}", (0, 0, 0)),
-                 (f"step {run['steps']}  ({0.1 * run['steps']:.1f} s of driving)", (60, 60, 60)),
-                 (f"true region {true.label if true else '-'} ({true.kind.replace('_', '-') if true else '-'})",
-                  (20, 20, 20)),
-                 (f"estimated region {estimated} (Region Classifier)", (0, 130, 0) if ok else (200, 0, 0)),
-                 (seen, (20, 20, 20)),
-                 (f"class of contact {moment.class_of_contact} ({CONTACT_CLASSES[moment.class_of_contact]})",
-                  (200, 0, 0) if moment.class_of_contact != NO_CONTACT else (20, 20, 20)),
-                 (f"turned angle {math.degrees(moment.turned_angle):+.0f} deg "
-                  f"(class {moment.class_of_turned_angle} of {arcs})"
-                  + ("" if "class_of_turned_angle" in b.inputs else " (not used)"), (20, 20, 20)),
-                 (f"behaviour {moment.behaviour}" + (f": {moment.outcome.replace('_', ' ')}" if moment.outcome
-                                                      else ""), colour[moment.behaviour]),
-                 (f"action {moment.action}, last reward {reward}, total {moment.total:+.1f}", (20, 20, 20))]
-        segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
-        top = top_view(m, world.pose, camera=world.cameras.settings, scale=8, radius=world.robot.radius,
-                       segments=segs, outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
-        return _task_frame(top, view, lines, font).quantize(palette=palette, dither=Image.Dither.NONE)
-
-    try:
-        task = coordinator.navigate(start.label, target.label, rng=np.random.default_rng(seed), entry=entry,
-                                    watch=watch)
-        reached, stopped = task.success, False
-    except _DemoStop:
-        reached, stopped = world.region is target, True
-    navigated = time.perf_counter() - t0 - trained
-    say(f"navigation: {'reached' if reached else 'did not reach'} region {target.label} in {run['steps']} steps; "
-        f"writing {len(run['frames'])} frames")
-    gif, png = out / "demo.gif", out / "demo.png"
-    frames = run["frames"]
-    _atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
-                                                 duration=80, loop=0))
-    info = {"gif": gif, "png": png, "steps": run["steps"], "regions": run["regions"], "contacts": run["contacts"],
-            "frames": len(frames), "reached": reached, "stopped": stopped, "start": start.label,
-            "target": target.label, "activations": run["activations"],
-            "region_right": run["pim_right"] / max(1, len(frames)), "train_seconds": trained, "robot": source,
-            "iterations": min(l.iterations for l in learners.values()), "per_region": pim.data.per_region,
-            "navigate_seconds": navigated}
-    _atomic_write(png, lambda f: _demo_summary(m, run, info, colour).savefig(f, format="png", dpi=100))
-    _close_figures()
-    info["seconds"] = time.perf_counter() - t0
-    return info
-
-
-def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
-    """The demo's summary figure: the whole trajectory, the reward of every activation, the regions."""
-    import matplotlib.pyplot as plt
-    fig = plt.figure(figsize=(12, 5.6), layout="constrained")
-    grid = fig.add_gridspec(2, 2, width_ratios=[1, 1.25])
-    ax = fig.add_subplot(grid[:, 0])
-    segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
-    ax.imshow(top_view(m, None, camera=None, scale=8, labels=False, segments=segs,
-                       outline={info["start"]: (30, 30, 200), info["target"]: (0, 160, 0)}),
-              extent=(0, m.width, 0, m.height))
-    for reg in m.regions:
-        ax.text(*reg.centre, reg.label, ha="center", va="center", fontsize=8, color="0.25")
-    if segs and segs[0][0]:
-        x, y, _ = segs[0][0][0]
-        ax.plot([x], [y], "o", color="tab:blue", ms=7, label="start")
-        x, y, _ = segs[-1][0][-1]
-        ax.plot([x], [y], "*", color="tab:green" if info["reached"] else "tab:red", ms=12, label="end")
-    used = list(dict.fromkeys(name for name, _, _ in run["segments"]))
-    for name in used:
-        ax.plot([], [], color=np.array(colour[name]) / 255, lw=3, label=name.replace("_", " "))
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.08), ncol=2, frameon=False)
-    verdict = "reached" if info["reached"] else ("stopped before" if info["stopped"] else "did not reach")
-    ax.set_title(f"map {m.name!r}: region {info['start']} to {info['target']}: {verdict} the target\n"
-                 f"{info['steps']} steps ({0.1 * info['steps']:.0f} s of driving), "
-                 f"{len(info['activations'])} activations, {info['contacts']} decisions touching a wall",
-                 fontsize=9)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    bars = fig.add_subplot(grid[0, 1])
-    acts = info["activations"]
-    n = np.arange(1, len(acts) + 1)
-    bars.bar(n, [a[2] for a in acts], color=[np.array(colour[a[0]]) / 255 for a in acts])
-    for k, (name, region, total, outcome) in zip(n, acts):
-        mark = {"right_region": "ok", "released": "ok", "wrong_region": "wrong", "timeout": "time"}.get(outcome, outcome)
-        bars.annotate(f"{region}\n{mark}", (k, total), ha="center", va="bottom" if total >= 0 else "top",
-                      fontsize=7, xytext=(0, 2 if total >= 0 else -2), textcoords="offset points")
-    bars.axhline(0, color="0.3", lw=0.8)
-    bars.set_xlabel("activation (region it ran in, and how it ended)")
-    bars.set_ylabel("reward of the activation")
-    bars.set_xticks(n)
-    bars.margins(y=0.25)
-    bars.set_title("the coordinator's activations, coloured by behaviour", fontsize=9)
-    line = fig.add_subplot(grid[1, 1])
-    labels = list(dict.fromkeys([r for r in info["regions"]] + [lab for _, lab in run["estimated"]]))
-    index = {lab: k for k, lab in enumerate(labels)}
-    steps = [s for s, lab in run["true"] if lab is not None]
-    line.step(steps, [index[lab] for _, lab in run["true"] if lab is not None], where="post", color="0.2",
-              label="true region")
-    right = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e == t]
-    wrong = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e != t]
-    for pts, c, lab in ((right, "tab:green", "Region Classifier right"), (wrong, "tab:red", "Region Classifier wrong")):
-        if pts:
-            line.plot(*zip(*pts), ".", color=c, ms=4, label=lab)
-    line.set_yticks(range(len(labels)), labels, fontsize=7)
-    line.set_xlabel("physics step (0.1 s)")
-    line.set_ylabel("region")
-    line.legend(fontsize=7, loc="best")
-    line.set_title(f"class of region: the Region Classifier is right in {100 * info['region_right']:.0f}% of "
-                   "the frames (navigation used its answers)", fontsize=9)
-    fig.suptitle(f"navmem demo: a robot {info['robot']} (image module from {info['per_region']} views a region, "
-                 f"{info['iterations']} decisions of learning a behaviour)", fontsize=10)
-    return fig
-
-
-def _close_figures():
-    if "matplotlib.pyplot" in sys.modules:
-        sys.modules["matplotlib.pyplot"].close("all")
-
-
-def _atomic_write(path: Path, write) -> None:
-    """Write a file through a temporary sibling and a rename: a failure leaves the old file whole.
-
-    ``write(f)`` fills the temporary file, which is flushed to the disk before it replaces
-    ``path`` in one rename. A process killed half-way leaves ``path`` as it was and, beside it,
-    a hidden ``.NAME.tmpPID`` that nothing takes for a model (it does not end in .npz).
-    """
-    path = Path(path)
-    if path.is_dir():
-        raise NavmemError(f"{path} is a folder: give a file name to write")
-    if not path.parent.is_dir():
-        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())       # the bytes are on the disk before the name points at them
-        os.replace(tmp, path)
-    except OSError as err:
-        raise NavmemError(f"cannot write {path}: {err.strerror or err}") from None
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
-          stereo_steps: int = 1500, seed: int = 0) -> dict:
-    """Steps per second of the physics alone and of a full stereo step (median of repeats).
-
-    A stereo step is a physics step, both cameras rendered at 100x100,
-    reduced to 10x10 with Pillow and split into RGB planes.
-    """
-    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
-    _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
-    _check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
-    world = World(map_name, seed=seed)
-    cams = world.cameras
-    actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
-    physics, stereo = [], []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        for a in actions:
-            world.step(a)
-        physics.append(physics_steps / (time.perf_counter() - t))
-        t = time.perf_counter()
-        for a in actions[:stereo_steps]:
-            world.step(a)
-            view = cams.render(world.pose)
-            split_rgb(cams.reduce(view.left))
-            split_rgb(cams.reduce(view.right))
-        stereo.append(stereo_steps / (time.perf_counter() - t))
-    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo)}
-
-
-def _rss_bytes() -> int:
-    """The memory the process holds now [bytes] (its resident set; the peak where /proc is missing)."""
-    try:
-        with open("/proc/self/statm") as f:
-            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, IndexError, AttributeError):
-        import resource                                       # macOS: ru_maxrss in bytes, Linux: in KiB
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-        return peak if sys.platform == "darwin" else peak * 1024
-
-
-SOAK_CHECKS = {"finite": "no NaN", "walls": "never inside a wall", "cameras": "images and depths sound",
-               "memory": "memory flat"}
-"""The checks of a soak run: key -> what it makes sure of."""
-
-
-def soak_problem(world: World) -> tuple | None:
-    """What is wrong with the robot's pose, as (check, message), or None.
-
-    check "finite": a coordinate is NaN or infinite, or the heading is outside
-    [-pi, pi]; check "walls": the robot is inside a wall, measured independently of
-    the physics' own test: the centre on a wall cell, or World.clearance (the
-    distance from the body to the nearest wall cell, negative when the disk
-    overlaps one) below -1e-9 m.
-    """
-    x, y, theta = world.pose
-    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
-        return "finite", f"the pose ({x}, {y}, {theta}) is not finite"
-    if not -math.pi <= theta <= math.pi:
-        return "finite", f"the heading {theta} rad is outside [-pi, pi]"
-    depth = world.clearance(limit=0.0)                    # 0 unless a wall cell overlaps the disk
-    if world.map.is_wall(x, y) or depth < -1e-9:
-        return "walls", f"the robot at ({x:.4f} m, {y:.4f} m) is {max(0.0, -depth):.2e} m inside a wall"
-    return None
-
-
-def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps: int = 100_000, seed: int = 0,
-         reset_every: int = 5000, max_growth: int = 32 * 2 ** 20, world: World | None = None,
-         progress=None) -> dict:
-    """A long run of random actions that checks, at every step, that nothing has gone wrong.
-
-    physics_steps steps of the physics alone, then rendered_steps steps that also
-    render both cameras, reduce and split the images. Actions are drawn uniformly
-    (seeded), and every reset_every steps the robot is put at a random free pose, so
-    that the whole map is driven through. Checked at every step: the pose is finite
-    and the robot is not inside a wall (soak_problem); rendered, the images are
-    uint8 of the right shape and every column's depth is finite and positive.
-    Memory (the resident set) is sampled 100 times a phase; the phase fails if it
-    ever holds more than max_growth [bytes] above its level at 10% of the phase
-    (after the caches have filled). ``world`` replaces the map's own World (the
-    tests give it a broken one); ``progress(message)`` reports every 5%.
-
-    Returns the figures: per phase steps, seconds, rate [steps/s] and memory
-    (start, baseline, peak, end [bytes]); blocked and contact steps; the closest
-    the body came to a wall [m]; failures, the number of failures of each check
-    of SOAK_CHECKS; problems, the first 10 failures said in words; and ok, True
-    when every check passed.
-    """
-    _check_range("soak", "physics_steps", physics_steps, 1, None, integer=True)
-    _check_range("soak", "rendered_steps", rendered_steps, 0, None, integer=True)
-    _check_range("soak", "seed", seed, 0, None, integer=True)
-    _check_range("soak", "reset_every", reset_every, 1, None, integer=True)
-    _check_range("soak", "max_growth", max_growth, 0, None, integer=True)
-    world = world or World(map_name, seed=seed)
-    cams = world.cameras
-    shape = (cams.settings.height, cams.settings.width, 3)
-    rng = np.random.default_rng([seed, 11])                # the actions' own stream
-    say = progress or (lambda message: None)
-    problems, failures = [], dict.fromkeys(SOAK_CHECKS, 0)
-    out = {"map": world.map.name, "seed": seed, "blocked": 0, "contacts": 0, "closest": math.inf}
-
-    def fail(check, what):
-        failures[check] += 1
-        if len(problems) < 10:
-            problems.append(what)
-
-    for phase, n in (("physics", physics_steps), ("rendered", rendered_steps)):
-        if n == 0:
-            continue
-        every = max(1, n // 100)
-        memory = {"start": _rss_bytes()}
-        samples = []
-        t0 = time.perf_counter()
-        for k in range(n):
-            if k % 4096 == 0:
-                actions = rng.integers(len(ACTIONS), size=4096).tolist()
-            if k and k % reset_every == 0:
-                world.reset()
-            step = world.step(actions[k % 4096])
-            out["blocked"] += step.blocked
-            out["contacts"] += step.class_of_contact != NO_CONTACT
-            problem = soak_problem(world)
-            if problem is None and phase == "rendered":
-                view = cams.render(world.pose)
-                if (view.left.shape != shape or view.left.dtype != np.uint8 or view.right.shape != shape
-                        or not (np.isfinite(view.depth_left).all() and (view.depth_left > 0).all()
-                                and np.isfinite(view.depth_right).all() and (view.depth_right > 0).all())):
-                    problem = "cameras", "the cameras gave a wrong image or a depth that is not finite and positive"
-                split_rgb(cams.reduce(view.left))
-                split_rgb(cams.reduce(view.right))
-            if problem is not None:
-                fail(problem[0], f"{phase} step {k + 1:,}: {problem[1]}")
-                world.reset()                               # and go on from a good pose
-            elif step.blocked or k % 64 == 0:                 # blocked: as close as it gets
-                out["closest"] = min(out["closest"], world.clearance(limit=0.5))
-            if k % every == every - 1:
-                samples.append(_rss_bytes())
-                if len(samples) % 5 == 0:
-                    rate = (k + 1) / (time.perf_counter() - t0)
-                    say(f"soak: {phase} {k + 1:,}/{n:,} steps, {rate:,.0f} steps/s, "
-                        f"memory {samples[-1] / 2 ** 20:.1f} MB, {sum(failures.values())} failures")
-        seconds = time.perf_counter() - t0
-        memory.update(baseline=samples[len(samples) // 10], peak=max(samples), end=samples[-1])
-        growth = memory["peak"] - memory["baseline"]
-        if growth > max_growth:
-            fail("memory", f"{phase}: memory grew by {growth / 2 ** 20:.1f} MB, more than "
-                 f"{max_growth / 2 ** 20:.1f} MB (from {memory['baseline'] / 2 ** 20:.1f} MB at 10% of the "
-                 f"phase to {memory['peak'] / 2 ** 20:.1f} MB)")
-        out[phase] = {"steps": n, "seconds": seconds, "rate": n / seconds, "memory": memory, "growth": growth}
-    out.update(failures=failures, problems=problems, ok=not any(failures.values()))
-    return out
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line."""
-
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
-
-def _build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="navmem", description="Navigation with memory in a partially observable "
-                "environment: maps, a differential-drive robot with stereo cameras, an image module, "
-                "behaviours that learn with a turned-angle memory, and their coordinator.",
-                epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
-    p.add_argument("--version", action="version", version=f"navmem {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    sub.required = True
-    q = sub.add_parser("maps", help="list the bundled maps", description="List the bundled maps "
-                       "with their region counts.", epilog="example: navmem maps")
-    q = sub.add_parser("behaviours", help="list the behaviour plugins found, and from where",
-                       description="List the behaviours the coordinator finds: navmem's own (behaviours/) "
-                       "and those installed packages register under the entry-point group navmem.behaviours. "
-                       "Plugins that fail to load or break the contract are reported by module.",
-                       epilog="example: navmem behaviours")
-    q = sub.add_parser("reproduce", help="the paper's experiments: image module, 15 behaviours, figures, navigation",
-                       description="Train the image module, learn and test the fifteen behaviours, draw the "
-                       "paper's Figures 4-8, learn and test navigation tasks, and write report.md.",
-                       epilog="example: navmem reproduce -o results --quick")
-    q.add_argument("-o", "--output", default="navmem-results", help="folder to write into (default: ./navmem-results)")
-    q.add_argument("--quick", action="store_true", help="small budgets (seconds, not minutes)")
-    q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    q.add_argument("--cameras", action="store_true", help="behaviours learn seeing through the cameras too (slower)")
-    q.add_argument("--workers", type=int, default=None,
-                   help="processes the behaviours learn in (default: one per core; 1: all in this one)")
-    q.add_argument("--quiet", action="store_true", help="print no progress")
-    q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds",
-                       description="Measure the paper's claims: the turned-angle memory's worth for the blind "
-                       "behaviours (test success with 8 arcs and with 1), and Dyna's (activations until five "
-                       "successes in a row, with and without planning), as a table with spread over seeds.",
-                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right")
-    q.add_argument("kind", choices=["memory", "dyna"], help="which claim")
-    q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
-    q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
-    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
-    q.add_argument("--quiet", action="store_true", help="print no progress")
-    q = sub.add_parser("sweep", help="an experiment over many seeds in parallel, rows to a CSV or JSON Lines file",
-                       description="Run an experiment over many seeds in parallel: the memory or dyna ablation "
-                       "(one row per behaviour, variant and seed) or a grid of settings. Runs go to local "
-                       "processes, or with --scheduler to a Dask cluster. Each row is written the moment its run "
-                       "ends; run the same command again to resume an interrupted sweep. Prints the mean and 95% "
-                       "interval over seeds of every setting.",
-                       epilog="example: navmem sweep grid --set alpha=0.3,0.45,0.6 --set arcs=1,8 --seeds 5 "
-                       "-o grid.csv --plot grid.png")
-    q.add_argument("experiment", choices=list(SWEEP_EXPERIMENTS),
-                   help="; ".join(f"{k}: {v}" for k, v in SWEEP_EXPERIMENTS.items()))
-    q.add_argument("--set", action="append", default=[], dest="grid", metavar="FIELD=V1,V2",
-                   help="vary a LearningSettings or BehaviourSettings field (repeat for a grid), e.g. alpha=0.3,0.6")
-    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours (default: the experiment's)")
-    q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 of every setting (default: 5)")
-    q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning a run (default: 10000)")
-    q.add_argument("--tests", type=int, default=40, help="test activations a run (default: 40)")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-    q.add_argument("-o", "--output", metavar="FILE", help="rows to this .csv or .jsonl file, as they arrive; "
-                   "an existing file of the same sweep is resumed")
-    where = q.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, help="local worker processes (default: one a core; 0: in this process)")
-    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                       help="run on this Dask cluster instead (optional extra: pip install 'navmem[dask]')")
-    q.add_argument("--metric", choices=list(SWEEP_METRICS), help="what the table and plot show (default: success; "
-                   "learned_after for dyna)")
-    q.add_argument("--plot", metavar="PNG", help="also draw the mean and 95%% interval of every setting here")
-    q.add_argument("--quiet", action="store_true", help="print no progress")
-    q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
-                       description="Draw the top view (robot, field of view, region labels) beside the "
-                       "two camera images, their 10x10 reductions and the depth per column.",
-                       epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-    q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"), required=True,
-                   help="position [m] and heading [degrees, counter-clockwise from east]")
-    q.add_argument("-o", "--output", required=True, help="PNG file to write")
-    q = sub.add_parser("demo", help="a trained robot on a whole navigation task, as a GIF and a PNG",
-                       description="A trained robot (navmem's bundled one, or one trained quickly) navigates "
-                       "from a region to a target through the cameras; written as an animated GIF (top view, "
-                       "both cameras, estimated and true region, class of view, contact, turned angle, "
-                       "behaviour and reward) and a summary PNG.",
-                       epilog="example: navmem demo -o navmem-demo   (navmem demo --train --iterations 10000 "
-                       "--keep-best 20 --save-robot models/paper-robot.npz makes the bundled robot again)")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-    q.add_argument("-o", "--output", default="navmem-demo", help="folder to write into (default: ./navmem-demo)")
-    q.add_argument("--seed", type=int, default=0, help="random seed of the task (and of the training) (default: 0)")
-    q.add_argument("--start", help="region to start in (default: one end of the map's longest route)")
-    q.add_argument("--target", help="region to reach (default: the other end)")
-    q.add_argument("--steps", type=int, default=3000, help="most physics steps of 0.1 s (default: 3000)")
-    q.add_argument("--train", action="store_true", help="train a robot quickly, even if one is bundled")
-    q.add_argument("--iterations", type=int, default=1000,
-                   help="decisions of learning a behaviour when training (default: 1000)")
-    q.add_argument("--keep-best", type=int, default=0, metavar="N",
-                   help="when training, keep each behaviour's table that did best in N validation tests "
-                   "after every 1000 decisions (default: 0, the last table)")
-    q.add_argument("--robot", metavar="FILE", help="a robot file to use instead of the bundled one")
-    q.add_argument("--save-robot", metavar="FILE", help="also write the robot to this .npz file")
-    q.add_argument("--quiet", action="store_true", help="print no progress")
-    q = sub.add_parser("show", help="look inside the learners: Q-tables, codebooks, classes of view, Dyna updates",
-                       description="Pictures of what navmem learned: behaviours' Q-tables as heatmaps, the "
-                       "image module's LVQ codebooks and its classes of view, and which cells Dyna updates.",
-                       epilog="example: navmem show qtables results/tables -o qtables.png")
-    show = q.add_subparsers(dest="show_command", metavar="WHAT", parser_class=_Parser)
-    show.required = True
-    s = show.add_parser("qtables", help="Q-tables as heatmaps, one per behaviour",
-                        description="Heatmaps of behaviours' Q-tables: states down, actions across.",
-                        epilog="example: navmem show qtables results/tables -o qtables.png")
-    s.add_argument("learners", nargs="+", metavar="FILE_OR_DIR",
-                   help="learner files (.npz from navmem reproduce's tables/ folder) or folders of them")
-    s.add_argument("--all-states", action="store_true", help="every state, not only the visited ones")
-    s.add_argument("-o", "--output", default="qtables.png", help="PNG file to write (default: qtables.png)")
-    s = show.add_parser("codebooks", help="the Region Classifier's LVQ codebooks as image grids",
-                        description="The first-layer LVQ2 codebooks of an image module, as 10x10 images.",
-                        epilog="example: navmem show codebooks pim.npz -o codebooks.png")
-    s.add_argument("model", help=".npz model file written by `navmem pim train`")
-    s.add_argument("-o", "--output", default="codebooks.png", help="PNG file to write (default: codebooks.png)")
-    s = show.add_parser("views", help="the classes of view over heading and wall distance",
-                        description="Where each class of view of an image module falls: heading against "
-                        "distance from the walls, in a region of each kind.",
-                        epilog="example: navmem show views pim.npz -o views.png")
-    s.add_argument("model", help=".npz model file written by `navmem pim train`")
-    s.add_argument("-o", "--output", default="views.png", help="PNG file to write (default: views.png)")
-    s = show.add_parser("trace", help="which Q-table cells the Dyna updates touch",
-                        description="Learn a behaviour for a few decisions with every Q update traced, and draw "
-                        "which cells a Dyna step touched (the real update and its planning updates).",
-                        epilog="example: navmem show trace curve_turn_right --iterations 300 -o trace.png")
-    s.add_argument("behaviour", help="behaviour name (see navmem behaviours)")
-    s.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-    s.add_argument("--iterations", type=int, default=300, help="decisions of learning (default: 300)")
-    s.add_argument("--step", type=int, default=-1, help="which Dyna step to show, from 1 (default: the last)")
-    s.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    s.add_argument("-o", "--output", default="trace.png", help="PNG file to write (default: trace.png)")
-    q = sub.add_parser("aliasing", help="which situations need memory, on a map",
-                       description="Drive a pilot through every scenario of every behaviour, group the poses "
-                       "by what the behaviour perceives (class of view, class of contact), and measure how "
-                       "often a percept stands for situations that need different actions, without and with "
-                       "the turned angle: a verdict with numbers, and a plot.",
-                       epilog="example: navmem aliasing --map paper -o aliasing.png")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-    q.add_argument("--arcs", type=int, default=BehaviourSettings.arcs,
-                   help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs})")
-    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
-    q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
-    q.add_argument("--quiet", action="store_true", help="print no progress")
-    q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
-                       description="Steps per second of a physics step alone and of a full stereo step "
-                       "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs. "
-                       "With --soak: a million physics steps and a hundred thousand rendered steps of random "
-                       "actions, checking at every step that no pose is NaN and the robot is never inside a wall, "
-                       "and that memory stays flat; exits 1 if a check fails. With --sweep: runs/minute of a "
-                       "small sweep with 1 and 2 local worker processes, and the speed-up.",
-                       epilog="example: navmem bench --repeats 5; navmem bench --soak; navmem bench --sweep")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-    q.add_argument("--repeats", type=int, help="runs to take the median of (default: 5; with --sweep, 1)")
-    q.add_argument("--soak", action="store_true", help="the long checked run instead of the rates")
-    q.add_argument("--steps", type=int, default=1_000_000, help="with --soak: physics steps (default: 1000000)")
-    q.add_argument("--rendered", type=int, default=100_000, help="with --soak: rendered steps (default: 100000)")
-    q.add_argument("--seed", type=int, default=0, help="with --soak: random seed of the actions (default: 0)")
-    q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
-                   "local worker processes, and the speed-up")
-    q.add_argument("--quiet", action="store_true", help="with --soak or --sweep: print no progress")
-    q = sub.add_parser("pim", help="train, evaluate and time the Processing Image Module",
-                       description="The Processing Image Module: an LVQ2 Region Classifier and a Kohonen VQ "
-                       "View Classifier over a stereo distance profile.",
-                       epilog="example: navmem pim train --map paper -o pim.npz && navmem pim eval pim.npz")
-    pim = q.add_subparsers(dest="pim_command", metavar="SUBCOMMAND", parser_class=_Parser)
-    pim.required = True
-    t = pim.add_parser("train", help="render labelled views of a map and train the module on them",
-                       epilog="example: navmem pim train --map paper -o pim.npz")
-    e = pim.add_parser("eval", help="held-out accuracy of a trained module and of the 1-NN baseline",
-                       epilog="example: navmem pim eval pim.npz --plots pim-plots")
-    b = pim.add_parser("bench", help="time the training and the classification rates [stereo pairs/s]",
-                       epilog="example: navmem pim bench --map paper")
-    for a in (t, b):
-        a.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
-        a.add_argument("--seed", type=int, default=0,
-                       help="random seed of the training views and of the training (default: 0)")
-        a.add_argument("--per-region", type=int, default=PIMDataSettings.per_region,
-                       help=f"training views per region (default: {PIMDataSettings.per_region})")
-    b.add_argument("--pairs", type=int, default=1000, help="stereo pairs to classify (default: 1000)")
-    t.add_argument("--layer2", choices=LAYER2_INPUTS, default=RegionSettings.layer2_input,
-                   help="what layer 2 reads: class distances (default) or the paper's winner coordinates")
-    t.add_argument("-o", "--output", required=True, help=".npz model file to write")
-    e.add_argument("model", help=".npz model file written by `navmem pim train`")
-    e.add_argument("--seed", type=int, default=None, help="seed of the held-out views (default: the training seed + 1)")
-    e.add_argument("--per-region", type=int, default=None, help="held-out views per region (default: 40)")
-    e.add_argument("--plots", metavar="DIR", help="also write codebooks.png, confusion.png and view-classes.png here")
-    for a in (t, e, b):
-        a.add_argument("--quiet", action="store_true", help="print no progress")
-    return p
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """The ``navmem`` command line; returns the exit status."""
-    args = _build_parser().parse_args(argv)
-    try:
-        return _COMMANDS[args.command](args)
-    except (NavmemError, OSError) as err:
-        msg = str(err) if isinstance(err, NavmemError) else f"{err.strerror or err}: {err.filename or ''}"
-        print(f"navmem: error: {msg}".rstrip(": "), file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("navmem: interrupted", file=sys.stderr)
-        return 130
-
-
-def _cmd_maps(args) -> int:
-    for name, path in bundled_maps().items():
-        m = load_map(path)
-        kinds = ", ".join(f"{n} {k.replace('_', '-')}" for k, n in m.count().items() if n)
-        print(f"{name:8s} {len(m.regions):3d} regions ({kinds})  {m.cols}x{m.rows} tiles")
-    return 0
-
-
-def _cmd_behaviours(args) -> int:
-    registry = BehaviourRegistry.discover()
-    for b in registry:
-        way = "at sight" if b.at_sight else "blind"
-        entry = "" if b.entry == "any" else f" ({b.entry.replace('_', ' ')})"
-        print(f"{b.name:30s} {'/'.join(b.region_kinds):10s} {way:9s} exit {b.exit:9s}{entry:14s} {b.origin}")
-    for module, message in registry.problems:
-        print(f"navmem: broken behaviour plugin {module}: {message}", file=sys.stderr)
-    print(f"{len(registry)} behaviours" + (f", {len(registry.problems)} broken plugins" if registry.problems else ""))
-    return 0
-
-
-def _progress_printer(quiet: bool):
-    """A progress callback for the commands: each message on stderr with the seconds so far, or None."""
-    if quiet:
-        return None
-    t0 = time.perf_counter()
-    return lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}", file=sys.stderr, flush=True)
-
-
-def _cmd_reproduce(args) -> int:
-    _check_range("reproduce", "seed", args.seed, 0, None, integer=True)
-    say = _progress_printer(args.quiet)
-    info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
-                     workers=args.workers)
-    print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
-    return 0
-
-
-def _cmd_ablate(args) -> int:
-    say = _progress_printer(args.quiet)
-    rows = ablation(args.kind, seeds=args.seeds, iterations=args.iterations, behaviours=args.behaviours, progress=say)
-    unit = "test success" if args.kind == "memory" else "activations to 5 successes in a row"
-    print(f"{'behaviour':30s} {'variant':26s} {unit} (mean +- sd over {args.seeds} seeds)")
-    for name, variant, mean, sd, values in rows:
-        shown = f"{100 * mean:5.1f}% +- {100 * sd:4.1f}" if args.kind == "memory" else f"{mean:6.1f} +- {sd:5.1f}"
-        print(f"{name:30s} {variant:26s} {shown}")
-    return 0
-
-
-def _cmd_sweep(args) -> int:
-    grid = [parse_sweep_setting(text) for text in args.grid]
-    spec = SweepSpec(args.experiment, grid, behaviours=tuple(args.behaviours or ()), seeds=args.seeds,
-                     iterations=args.iterations, tests=args.tests, map=args.map)
-    if args.output:
-        _check_output(args.output)
-    plot = Path(args.plot) if args.plot else None
-    if plot is not None:                         # say so now, not after the sweep
-        if plot.suffix.lower() != ".png":
-            raise NavmemError(f"--plot {args.plot}: the plot must be a .png file")
-        if not plot.parent.is_dir():
-            raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
-    say = _progress_printer(args.quiet)
-    try:
-        result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
-    except KeyboardInterrupt:
-        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
-                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
-        print(f"navmem: interrupted; {kept}", file=sys.stderr)
-        return 130
-    print(format_sweep_table(result, args.metric))
-    told = [f"{result.resumed} found in {args.output}"] if result.resumed else []
-    told += [f"{result.ran} run on {result.where}"] if result.ran else []
-    told += ["a truncated last line dropped and run again"] if result.dropped else []
-    print(f"{len(result.rows)} runs ({'; '.join(told)}) in {result.seconds:.1f} s"
-          + (f"; rows in {Path(args.output).resolve()}" if args.output else ""))
-    if plot is not None:
-        print(f"wrote {plot_sweep(result, plot, args.metric).resolve()}")
-    return 0
-
-
-def _cmd_render(args) -> int:
-    x, y, theta = args.pose
-    world = World(args.map, pose=(x, y, math.radians(theta)))
-    out = Path(args.output)
-    if out.suffix.lower() != ".png":
-        raise NavmemError(f"-o {args.output}: the output must be a .png file")
-    _atomic_write(out, lambda f: plot_view(world).savefig(f, format="png", dpi=110))
-    _close_figures()
-    print(f"wrote {out.resolve()}")
-    return 0
-
-
-def _cmd_demo(args) -> int:
-    _check_range("demo", "steps", args.steps, 1, None, integer=True)
-    _check_range("demo", "seed", args.seed, 0, None, integer=True)
-    _check_range("demo", "iterations", args.iterations, 1, None, integer=True)
-    for name in ("robot", "save_robot"):
-        if getattr(args, name) and Path(getattr(args, name)).suffix != ".npz":
-            raise NavmemError(f"--{name.replace('_', '-')} {getattr(args, name)}: a robot file must end in .npz")
-    info = demo(args.output, args.map, seed=args.seed, iterations=args.iterations, start=args.start,
-                target=args.target, max_steps=args.steps, train=args.train, robot=args.robot,
-                save_to=args.save_robot, keep_best=args.keep_best, progress=_progress_printer(args.quiet))
-    verdict = "reached" if info["reached"] else "did not reach"
-    print(f"a robot {info['robot']} {verdict} region {info['target']} from {info['start']} in {info['steps']} "
-          f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
-    print(f"wrote {info['gif'].resolve()} ({info['frames']} frames)")
-    print(f"wrote {info['png'].resolve()}")
-    return 0
-
-
-def _png_output(name: str) -> Path:
-    """The -o of a command that draws: a .png file in a folder that exists (checked before any work)."""
-    out = Path(name)
-    if out.suffix.lower() != ".png":
-        raise NavmemError(f"-o {name}: the output must be a .png file")
-    if out.is_dir():
-        raise NavmemError(f"{out} is a folder: give a file name to write")
-    if not out.parent.is_dir():
-        raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
-    return out
-
-
-def _cmd_show(args) -> int:
-    out = _png_output(args.output)
-    if args.show_command == "qtables":
-        plot_q_tables(args.learners, out, states="all" if args.all_states else "visited")
-    elif args.show_command == "codebooks":
-        plot_codebooks(load_pim(args.model), out)
-    elif args.show_command == "views":
-        plot_view_classes(load_pim(args.model), path=out)
-    else:
-        _check_range("show trace", "iterations", args.iterations, 1, 100_000, integer=True)
-        learner = BehaviourLearner(args.map, BehaviourRegistry.discover()[args.behaviour], seed=args.seed)
-        trace = []
-        learner.learn(args.iterations, trace=trace)
-        step = args.step - 1 if args.step > 0 else args.step
-        plot_trace(trace, out, step=step, inputs=learner.behaviour.inputs)
-        steps = dyna_steps(trace)
-        print(f"{len(steps)} Dyna steps: {len(steps)} real and {len(trace) - len(steps)} planning updates "
-              f"of {learner.behaviour.name}'s table")
-    _close_figures()
-    print(f"wrote {out.resolve()}")
-    return 0
-
-
-def _cmd_aliasing(args) -> int:
-    out = _png_output(args.output) if args.output else None
-    r = aliasing(args.map, arcs=args.arcs, behaviours=args.behaviours, progress=_progress_printer(args.quiet))
-    print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {f'with {args.arcs} arcs':>17s}")
-    print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
-    for row in r["rows"]:
-        way = "at sight" if "class_of_view" in row.inputs else "blind"
-        print(f"{row.behaviour:30s} {way:9s} {row.situations:10d}  {100 * row.ambiguous:8.1f}% {100 * row.wrong:6.1f}%"
-              f"  {100 * row.ambiguous_memory:8.1f}% {100 * row.wrong_memory:6.1f}%")
-    print("(ambiguous: situations in percept groups that need different actions; wrong: situations where a "
-          "policy that sees only the percept must act wrongly)")
-    if r["needs_memory"]:
-        print("memory needed by: " + ", ".join(r["needs_memory"]))
-    print(r["verdict"])
-    if out is not None:
-        plot_aliasing(r, out)
-        _close_figures()
-        print(f"wrote {out.resolve()}")
-    return 0
-
-
-def _cmd_bench(args) -> int:
-    if args.soak:
-        return _cmd_soak(args)
-    repeats = args.repeats if args.repeats is not None else (1 if args.sweep else 5)
-    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
-    if args.sweep:
-        r = bench_sweep(repeats=repeats, progress=_progress_printer(args.quiet))
-        spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
-        print(f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
-              f"{spec.iterations} decisions and {spec.tests} tests a run), median of {repeats}:")
-        for n, rate in r["rates"].items():
-            print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
-        print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
-        return 0
-    rates = bench(args.map, repeats=repeats)
-    print(f"physics: {rates['physics']:,.0f} steps/s")
-    print(f"stereo: {rates['stereo']:,.0f} steps/s")
-    return 0
-
-
-def _cmd_soak(args) -> int:
-    r = soak(args.map, args.steps, args.rendered, args.seed, progress=_progress_printer(args.quiet))
-    mb = lambda v: f"{v / 2 ** 20:.1f} MB"
-    print(f"soak on map {r['map']!r}, seed {r['seed']}: random actions, a random free pose every 5000 steps")
-    for phase in ("physics", "rendered"):
-        if phase in r:
-            p, m = r[phase], r[phase]["memory"]
-            print(f"{phase}: {p['steps']:,} steps in {p['seconds']:.1f} s ({p['rate']:,.0f} steps/s); memory "
-                  f"{mb(m['start'])} at the start, {mb(m['baseline'])} at 10%, {mb(m['peak'])} at the peak, "
-                  f"{mb(m['end'])} at the end")
-    steps = sum(r[phase]["steps"] for phase in ("physics", "rendered") if phase in r)
-    print(f"steps stopped by a wall: {r['blocked']:,}; steps ending with a contact sensor on: {r['contacts']:,} "
-          f"(of {steps:,}); the body came within {r['closest']:.1e} m of a wall")
-    for check, what in SOAK_CHECKS.items():
-        n = r["failures"][check]
-        print(f"{what}: {'ok' if not n else f'FAILED {n:,} times'}")
-    for problem in r["problems"]:
-        print(f"  {problem}")
-    if not r["ok"]:
-        raise NavmemError("soak failed: " + "; ".join(SOAK_CHECKS[c] for c, n in r["failures"].items() if n))
-    return 0
-
-
-def _cmd_pim(args) -> int:
-    say = _progress_printer(args.quiet)
-    if args.pim_command == "train":
-        out = Path(args.output)
-        if out.is_dir():
-            raise NavmemError(f"{out} is a folder: give a file name to write")
-        if not out.parent.is_dir():                 # say so now, not after the training
-            raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
-        data = PIMDataSettings(per_region=args.per_region)
-        pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
-        pim.save(out)
-        print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
-              f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
-    elif args.pim_command == "eval":
-        pim = load_pim(args.model)
-        if args.plots and not Path(args.plots).is_dir():
-            Path(args.plots).mkdir(parents=True)
-        r = evaluate_pim(pim, args.seed, args.per_region, progress=say)
-        pct = lambda key: f"{100 * r[key]:.1f}%"
-        print(f"region label: {pct('region_label')}")
-        print(f"region type: {pct('region_kind')}")
-        print(f"1-NN baseline region label: {pct('baseline_label')}")
-        print(f"1-NN baseline region type: {pct('baseline_kind')}")
-        anywhere = f"robot anywhere, body across a border too ({r['n_all']} views)"
-        print(f"region label, {anywhere}: {pct('region_label_all')}")
-        print(f"region type, {anywhere}: {pct('region_kind_all')}")
-        print(f"1-NN baseline region label, {anywhere}: {pct('baseline_label_all')}")
-        print(f"1-NN baseline region type, {anywhere}: {pct('baseline_kind_all')}")
-        print(f"stereo profile median relative error: {pct('profile_error')}")
-        print(f"({r['n']} held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's "
-              f"tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
-        if args.plots:
-            for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
-                               ("confusion", lambda p: plot_confusion(r, p)),
-                               ("view-classes", lambda p: plot_view_classes(pim, path=p))):
-                print(f"wrote {draw(Path(args.plots) / f'{name}.png').resolve()}")
-    else:
-        r = bench_pim(args.map, args.seed, args.per_region, args.pairs, progress=say)
-        print(f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s "
-              f"(views {r['data_seconds']:.1f} s, fitting {r['fit_seconds']:.1f} s)")
-        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s")
-        print(f"region alone (reduced views): {r['region']:,.0f} /s; view alone (strips): {r['view']:,.0f} /s")
-        print(f"1-NN baseline (region only): {r['baseline']:,.0f} stereo pairs/s")
-    return 0
-
-
-_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
-             "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing}
-
-
-# =============================================================================
-# 11. Optional integrations: a Gymnasium environment, a Dask cluster for sweeps
-# =============================================================================
-# Gymnasium is an optional extra (pip install "navmem[gym]"): navmem imports
-# it only when navmem.NavMemEnv or register_envs() is asked for. The class is
-# built on first use, so that `import navmem` never needs gymnasium.
-
-def _gymnasium():
-    try:
-        import gymnasium
-    except ImportError:
-        raise NavmemError("the Gymnasium environment needs the optional extra: "
-                          "pip install 'navmem[gym]' (or pip install gymnasium)") from None
-    return gymnasium
-
-
-def gym_env_id(map_name: str) -> str:
-    """The registered Gymnasium id of a bundled map: 'paper' -> 'navmem/Paper-v0'."""
-    return f"navmem/{map_name.capitalize()}-v0"
-
-
-def register_envs() -> list:
-    """Register one Gymnasium id per bundled map (navmem/Paper-v0, ...); returns the ids.
-
-    Called for you when navmem.NavMemEnv is first used, and when navmem is
-    imported after gymnasium (as gymnasium.make("navmem:navmem/Paper-v0") does).
-    """
-    gym = _gymnasium()
-    ids = []
-    for name in bundled_maps():
-        env_id = gym_env_id(name)
-        if env_id not in gym.registry:
-            steps = 150 * len(load_map(name).regions)          # time enough to cross the map twice
-            gym.register(id=env_id, entry_point="navmem:NavMemEnv", kwargs={"map": name},
-                         max_episode_steps=steps)
-        ids.append(env_id)
-    return ids
-
-
-def _make_env_class(gym):
-    spaces = gym.spaces
-
-    class NavMemEnv(gym.Env):
-        """Drive navmem's robot to a target region, seeing what it sees.
-
-        Description
-            The robot starts at a random free pose (or one given in
-            ``reset(options=...)``) and must reach the target region of the
-            map. It sees through its two cameras and feels through its four
-            contact sensors; where it is stays hidden (it is in ``info``).
-
-        Action Space
-            ``Discrete(6)``:
-
-            ====  ===========  =====================================
-            0     forward      both wheels 0.30 m/s
-            1     curve_left   0.15 / 0.30 m/s
-            2     curve_right  0.30 / 0.15 m/s
-            3     spin_left    -0.15 / 0.15 m/s (6.9 degrees a step)
-            4     spin_right   0.15 / -0.15 m/s
-            5     back         both wheels -0.15 m/s
-            ====  ===========  =====================================
-
-        Observation Space
-            ``Dict``: ``left`` and ``right`` camera images, uint8, height x
-            width x 3 (10x10 by default, ``image_size=100`` for the full
-            images); ``contacts``, MultiBinary(4) (front, back, left, right);
-            with ``memory=True`` also ``turned_angle``, the sum of the
-            rotations since the episode began, wrapped into [-pi, pi) [rad]
-            (the paper bins it into arcs of 360 degrees, so no more is needed).
-
-        Rewards
-            -0.01 every step, -0.1 more on a step that ends touching a wall,
-            +1 on reaching the target region.
-
-        Termination
-            Terminated when the robot is in the target region; truncated by
-            the registered ``max_episode_steps`` (150 steps per region).
-
-        Options of reset
-            ``start_region`` (a label), ``start_pose`` (x [m], y [m],
-            theta [rad]), ``target`` (a label); by default the start is
-            random and the target a random other region.
-        """
-
-        metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 12}
-
-        def __init__(self, map="paper", target=None, image_size: int = 10, memory: bool = False,
-                     render_mode=None, robot: RobotSettings | None = None, camera: CameraSettings | None = None):
-            if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-                raise NavmemError(f"render_mode {render_mode!r} is not one of "
-                                  + ", ".join(self.metadata["render_modes"]))
-            self.world = World(map, robot=robot, camera=camera, seed=0)
-            cams = self.world.cameras.settings
-            if image_size not in (cams.reduced, cams.width):
-                raise NavmemError(f"image_size = {image_size!r}: it must be {cams.reduced} (the reduced images) "
-                                  f"or {cams.width} (the full camera images)")
-            if cams.width != cams.height:
-                raise NavmemError("NavMemEnv needs square camera images (CameraSettings.width == height)")
-            self.image_size, self.memory, self.render_mode = image_size, memory, render_mode
-            self.default_target = None if target is None else self.world.map.region(target).label
-            image = spaces.Box(0, 255, (image_size, image_size, 3), np.uint8)
-            obs = {"left": image, "right": image, "contacts": spaces.MultiBinary(4)}
-            if memory:
-                obs["turned_angle"] = spaces.Box(-math.pi, math.pi, (1,), np.float32)
-            self.observation_space = spaces.Dict(obs)
-            self.action_space = spaces.Discrete(len(ACTIONS))
-            self.target, self.turned, self.trajectory, self._figure = None, 0.0, [], None
-
-        def _observe(self, contacts):
-            view = self.world.see()
-            left, right = view.left, view.right
-            if self.image_size != left.shape[0]:
-                left, right = self.world.cameras.reduce(left), self.world.cameras.reduce(right)
-            obs = {"left": left, "right": right, "contacts": np.array(contacts, dtype=np.int8)}
-            if self.memory:
-                obs["turned_angle"] = np.array([_wrap(self.turned)], dtype=np.float32).clip(-math.pi, math.pi)
-            return obs
-
-        def _info(self):
-            reg = self.world.region
-            return {"pose": self.world.pose, "region": reg.label if reg else None,
-                    "region_kind": reg.kind if reg else None, "target": self.target,
-                    "class_of_contact": self.world.class_of_contact}
-
-        def reset(self, *, seed=None, options=None):
-            super().reset(seed=seed)
-            options = dict(options or {})
-            unknown = set(options) - {"start_region", "start_pose", "target"}
-            if unknown:
-                raise NavmemError(f"unknown reset options {sorted(unknown)}; the options are start_region, "
-                                  "start_pose, target")
-            m = self.world.map
-            if "start_pose" in options:
-                self.world.reset(options["start_pose"])
-            else:
-                self.world.reset(self.world.random_pose(options.get("start_region"), rng=self.np_random))
-            start = self.world.region.label
-            target = options.get("target", self.default_target)
-            if target is None:
-                others = [r.label for r in m.regions if r.label != start] or [start]
-                target = others[int(self.np_random.integers(len(others)))]
-            self.target = m.region(target).label
-            self.turned, self.trajectory = 0.0, [self.world.pose]
-            return self._observe(self.world.contacts()), self._info()
-
-        def step(self, action):
-            if self.target is None:
-                raise NavmemError("call reset() before step()")
-            if not self.action_space.contains(action):
-                raise NavmemError(f"NavMemEnv.step: action {action!r} is not in {self.action_space} "
-                                  f"(0 .. {len(ACTIONS) - 1}: {', '.join(ACTION_NAMES)})")
-            step = self.world.step(int(action))
-            self.turned += step.rotation
-            self.trajectory.append(step.pose)
-            reg = self.world.region
-            terminated = reg is not None and reg.label == self.target
-            reward = -0.01 - (0.1 if step.class_of_contact != NO_CONTACT else 0.0) + (1.0 if terminated else 0.0)
-            if self.render_mode == "human":
-                self.render()
-            return self._observe(step.contacts), reward, terminated, False, self._info()
-
-        def render(self):
-            if self.render_mode is None:
-                return None
-            reg = self.world.region
-            text = (f"region {reg.label if reg else '-'} -> target {self.target}   "
-                    f"contact class {self.world.class_of_contact}")
-            frame = np.asarray(_frame(self.world, self.world.see(), self.trajectory, text))
-            if self.render_mode == "rgb_array":
-                return frame
-            import matplotlib.pyplot as plt
-            if self._figure is None:
-                self._figure = plt.figure("navmem")
-                self._image = self._figure.add_subplot().imshow(frame)
-                self._image.axes.set_axis_off()
-            self._image.set_data(frame)
-            plt.pause(1.0 / self.metadata["render_fps"])
-            return None
-
-        def close(self):
-            if self._figure is not None:
-                import matplotlib.pyplot as plt
-                plt.close(self._figure)
-                self._figure = None
-
-        def __repr__(self):
-            return (f"NavMemEnv(map={self.world.map.name!r}, image_size={self.image_size}, "
-                    f"memory={self.memory}, target={self.target!r})")
-
-    NavMemEnv.__module__, NavMemEnv.__qualname__ = __name__, "NavMemEnv"   # so that it pickles
-    return NavMemEnv
-
-
-# -- Dask: the same sweeps on a cluster ----------------------------------------
-# dask.distributed is an optional extra too (pip install "navmem[dask]"),
-# imported only when a sweep is given a scheduler. A Client's get_executor() is
-# a concurrent.futures executor, so a sweep on a cluster submits the very tasks
-# a local pool gets. The workers need the same navmem installed (and any map
-# file the sweep names, at the same path).
-
-def _distributed():
-    try:
-        import distributed
-    except ImportError:
-        raise NavmemError("sweeps on a Dask cluster need the optional extra: "
-                          "pip install 'navmem[dask]' (or pip install 'dask[distributed]')") from None
-    return distributed
-
-
-@contextlib.contextmanager
-def dask_executor(address: str, timeout: float = 10.0):
-    """(executor, workers): a concurrent.futures executor on the Dask cluster whose scheduler is
-    at ``address`` ('tcp://HOST:PORT'), and its number of workers; the client closes after the block.
-
-    >>> with dask_executor("tcp://127.0.0.1:8786") as (executor, n):
-    ...     result = sweep(SweepSpec("memory", seeds=20), "memory.csv", executor=executor)
-    """
-    distributed = _distributed()
-    try:
-        client = distributed.Client(address, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError, ValueError, TypeError) as err:
-        raise NavmemError(f"cannot reach the Dask scheduler at {address}: {err}") from None
-    try:
-        # pure=False: every run is its own task, never merged with another that looks the same
-        yield client.get_executor(pure=False), len(client.nthreads())
-    finally:
-        client.close()
-
-
-def __getattr__(name):
-    """Build navmem.NavMemEnv on first use (PEP 562), so import navmem needs no gymnasium."""
-    if name == "NavMemEnv":
-        cls = _make_env_class(_gymnasium())
-        globals()["NavMemEnv"] = cls
-        register_envs()
-        return cls
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-if sys.modules.get("gymnasium") is not None:   # imported by gymnasium.make("navmem:..."): register the ids now
-    register_envs()
-
-
 if __name__ == "__main__":
-    # `python -m navmem`: run the main of the imported module, so that there is
-    # one navmem module (and one plugin registry), not a second __main__ copy.
-    import navmem
-    sys.exit(navmem.main())
+    # `python navmem.py ...` runs the command line of the lab beside this file, on the one imported
+    # navmem module (a second __main__ copy would have a plugin registry of its own).
+    from navmem_lab.cli import main
+    sys.exit(main())

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import navmem
-from navmem import percept_mixing
+import navmem_lab
+import navmem_lab as lab
+from navmem_lab import percept_mixing
 
 ROOT = Path(navmem.__file__).resolve().parent
 
@@ -42,13 +44,13 @@ def test_memory_separates_what_the_percept_mixes():
 def long_loop(tmp_path_factory):
     path = tmp_path_factory.mktemp("maps") / "long.txt"
     path.write_text("F---7\nL---J\n", encoding="utf-8")
-    return navmem.aliasing(str(path))
+    return lab.aliasing(str(path))
 
 
 def test_a_straight_corridor_needs_no_memory(long_loop):
     row = next(r for r in long_loop["rows"] if r.behaviour == "cross_corridor")
-    assert row.wrong < navmem.AMBIGUOUS_SHARE and "cross_corridor" not in long_loop["needs_memory"]
-    only = navmem.aliasing("loop", behaviours=["cross_corridor"])
+    assert row.wrong < lab.AMBIGUOUS_SHARE and "cross_corridor" not in long_loop["needs_memory"]
+    only = lab.aliasing("loop", behaviours=["cross_corridor"])
     assert only["verdict"].startswith("map 'loop': no memory needed")
 
 
@@ -56,7 +58,7 @@ def test_a_blind_curve_needs_memory_and_the_turned_angle_helps(long_loop):
     for name in ("curve_turn_left", "curve_turn_right"):
         row = next(r for r in long_loop["rows"] if r.behaviour == name)
         assert row.groups <= len(navmem.CONTACT_CLASSES)        # blind: the class of contact is all it has
-        assert row.wrong >= 0.2 and row.wrong - row.wrong_memory >= navmem.MEMORY_GAIN
+        assert row.wrong >= 0.2 and row.wrong - row.wrong_memory >= lab.MEMORY_GAIN
         assert row.groups_memory > row.groups
         assert name in long_loop["needs_memory"]
     assert long_loop["verdict"].startswith("map 'long': memory needed: ")
@@ -75,7 +77,7 @@ def test_every_situation_is_free_inside_its_region_and_faces_along_the_way():
     world = navmem.World("loop", seed=0)
     region = world.map.regions[0]                                          # a curve
     entry, exit = region.openings
-    poses, contacts, right, turned = navmem._situations(world, region, entry, exit)
+    poses, contacts, right, turned = navmem_lab.diagnostics._situations(world, region, entry, exit)
     assert len(poses) > 1000 and turned.shape == (len(poses), 3)
     assert all(world.map.region_at(x, y) is region and world.is_free(x, y) for x, y, _ in poses[::50])
     assert right.any(axis=1).all()                                         # something is always right
@@ -84,9 +86,9 @@ def test_every_situation_is_free_inside_its_region_and_faces_along_the_way():
 
 def test_aliasing_refuses_unknown_names_and_maps_without_behaviours(tmp_path):
     with pytest.raises(navmem.NavmemError, match="no behaviour 'fly'"):
-        navmem.aliasing("loop", behaviours=["fly"])
+        lab.aliasing("loop", behaviours=["fly"])
     with pytest.raises(navmem.NavmemError, match="no behaviour to diagnose"):
-        navmem.aliasing("loop", behaviours=["four_way_left"])
+        lab.aliasing("loop", behaviours=["four_way_left"])
 
 
 def test_aliasing_command_prints_a_verdict_and_draws(tmp_path):

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 import navmem
-from navmem import (BehaviourLearner, BehaviourRegistry, BehaviourSettings, DynaModel, LearningSettings,
-                    LoopBreaker, GroundTruthPerception, World, new_q_table, run_activation)
+from navmem import BehaviourLearner, BehaviourRegistry, BehaviourSettings, DynaModel, LearningSettings, LoopBreaker, GroundTruthPerception, World, new_q_table, run_activation
 
 REGISTRY = BehaviourRegistry.discover()
 PAPER = navmem.load_map("paper")

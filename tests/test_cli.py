@@ -8,6 +8,8 @@ import pytest
 from PIL import Image
 
 import navmem
+import navmem_lab
+import navmem_lab as lab
 
 ROOT = Path(navmem.__file__).resolve().parent
 
@@ -87,33 +89,33 @@ def test_render_into_a_folder_name_is_refused(tmp_path):
 
 def test_demo_on_a_map_of_two_separate_loops(tmp_path):
     (tmp_path / "two.txt").write_text("F7F7\nLJLJ\n", encoding="utf-8")
-    info = navmem.demo(tmp_path / "out", str(tmp_path / "two.txt"), iterations=20, max_steps=30, progress=False)
+    info = lab.demo(tmp_path / "out", str(tmp_path / "two.txt"), iterations=20, max_steps=30, progress=False)
     assert len(info["regions"]) >= 1 and info["gif"].exists() and info["robot"].startswith("trained")
 
 
 def test_bench_and_demo_refuse_bad_sizes(tmp_path):
     with pytest.raises(navmem.NavmemError, match=r"bench.stereo_steps = 3000 is out of range: it must be an integer in \[1, 100\]"):
-        navmem.bench("loop", repeats=1, physics_steps=100, stereo_steps=3000)
+        lab.bench("loop", repeats=1, physics_steps=100, stereo_steps=3000)
     with pytest.raises(navmem.NavmemError, match="bench.repeats = 0"):
-        navmem.bench("loop", repeats=0)
+        lab.bench("loop", repeats=0)
     with pytest.raises(navmem.NavmemError, match="demo.every = 0"):
-        navmem.demo(tmp_path, "loop", every=0)
+        lab.demo(tmp_path, "loop", every=0)
 
 
 def test_every_command_has_help_with_an_example(capsys):
     commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
                 ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
                 ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",)]
-    assert {c[0] for c in commands} == set(navmem._COMMANDS)
+    assert {c[0] for c in commands} == set(navmem_lab.cli._COMMANDS)
     for command in commands:
         with pytest.raises(SystemExit) as done:
-            navmem.main([*command, "--help"])
+            lab.main([*command, "--help"])
         shown = " ".join(capsys.readouterr().out.split())
         assert done.value.code == 0 and f"example: navmem {' '.join(command)}" in shown
 
 
 def test_bench_api_reports_both_rates():
-    rates = navmem.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
+    rates = lab.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
     assert set(rates) == {"physics", "stereo"} and rates["physics"] > rates["stereo"] > 0
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import navmem
-from navmem import (BehaviourRegistry, BehaviourSettings, GroundTruthPerception, World, behaviour_fits, entry_pose,
-                    new_q_table, relative_side, run_activation, scenarios)
+import navmem_lab as lab
+from navmem import BehaviourRegistry, BehaviourSettings, GroundTruthPerception, World, behaviour_fits, entry_pose, new_q_table, relative_side, run_activation, scenarios
 
 REGISTRY = BehaviourRegistry.discover()
 PAPER = navmem.load_map("paper")
@@ -178,11 +178,11 @@ def test_learner_files_refuse_what_is_not_theirs(tmp_path):
 def test_activation_figure(tmp_path):
     b = REGISTRY["cross_corridor"]
     learner = navmem.train_behaviour("loop", b, 300, seed=2)
-    navmem.plot_activations(learner.history, tmp_path / "fig4.png", "cross corridor", "reward")
-    navmem.plot_activations(learner.history, tmp_path / "fig5.png", "cross corridor", "contacts")
+    lab.plot_activations(learner.history, tmp_path / "fig4.png", "cross corridor", "reward")
+    lab.plot_activations(learner.history, tmp_path / "fig5.png", "cross corridor", "contacts")
     assert (tmp_path / "fig4.png").stat().st_size > 5000 and (tmp_path / "fig5.png").stat().st_size > 5000
     with pytest.raises(navmem.NavmemError, match="choose 'reward' or 'contacts'"):
-        navmem.plot_activations(learner.history, None, what="steps")
+        lab.plot_activations(learner.history, None, what="steps")
 
 
 @pytest.fixture(scope="module")
@@ -265,7 +265,7 @@ def test_the_coordinator_needs_every_behaviour():
 
 
 def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
-    info = navmem.reproduce(tmp_path / "r", quick=True, seed=0)
+    info = lab.reproduce(tmp_path / "r", quick=True, seed=0)
     report = info["report"].read_text()
     assert "## Processing Image Module" in report and "region label" in report
     assert report.count("| cross_corridor |") == 1 and "## Navigation tasks" in report
@@ -277,33 +277,33 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     assert len(list((tmp_path / "r" / "tables").glob("*.npz"))) == 15
     with pytest.raises(navmem.NavmemError,
                        match=r"holds a run with other settings \(it differs in seed: \{\"seed\": 0\}\)"):
-        navmem.reproduce(tmp_path / "r", quick=True, seed=1)
+        lab.reproduce(tmp_path / "r", quick=True, seed=1)
     # In one process, not two: the same figures, bit for bit.
-    alone = navmem.reproduce(tmp_path / "alone", quick=True, seed=0, workers=1)
+    alone = lab.reproduce(tmp_path / "alone", quick=True, seed=0, workers=1)
     assert alone["behaviours"] == info["behaviours"] and alone["navigation"] == info["navigation"]
     assert alone["report"].read_text().split("\n")[3:] == report.split("\n")[3:]     # all but the timing
     with pytest.raises(navmem.NavmemError, match="workers"):
-        navmem.reproduce(tmp_path / "w", quick=True, workers=0)
+        lab.reproduce(tmp_path / "w", quick=True, workers=0)
 
 
 def test_learned_after_counts_activations_to_a_run_of_successes():
     def acts(outcomes):
         return [navmem.Activation("b", "1", "N", "S", 1, 0.0, 0, o) for o in outcomes]
     ok, bad = "right_region", "timeout"
-    assert navmem.learned_after(acts([bad, ok, ok, bad, ok, ok, ok]), run=3) == 7
-    assert navmem.learned_after(acts([ok, ok]), run=3) is None
-    assert navmem.learned_after(acts(["released"] * 5)) == 5
+    assert lab.learned_after(acts([bad, ok, ok, bad, ok, ok, ok]), run=3) == 7
+    assert lab.learned_after(acts([ok, ok]), run=3) is None
+    assert lab.learned_after(acts(["released"] * 5)) == 5
 
 
 def test_ablations_give_one_row_per_behaviour_and_variant():
-    rows = navmem.ablation("memory", seeds=2, iterations=200, behaviours=["curve_turn_left"], tests=3)
+    rows = lab.ablation("memory", seeds=2, iterations=200, behaviours=["curve_turn_left"], tests=3)
     assert [(r[0], r[1]) for r in rows] == [("curve_turn_left", "memory (8 arcs)"),
                                            ("curve_turn_left", "no memory (1 arc)")]
     assert all(len(r[4]) == 2 and 0 <= r[2] <= 1 for r in rows)
-    rows = navmem.ablation("dyna", seeds=1, iterations=200, behaviours=["cross_corridor"])
+    rows = lab.ablation("dyna", seeds=1, iterations=200, behaviours=["cross_corridor"])
     assert [r[1] for r in rows] == ["Dyna (5 planning steps)", "plain Q-learning"]
     with pytest.raises(navmem.NavmemError, match="unknown ablation 'luck'; the ablations are memory, dyna"):
-        navmem.ablation("luck")
+        lab.ablation("luck")
 
 
 def test_a_region_counts_as_left_only_after_enough_frames_of_a_neighbour():

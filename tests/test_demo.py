@@ -6,32 +6,33 @@ import pytest
 from PIL import Image
 
 import navmem
+import navmem_lab as lab
 
 
 @pytest.fixture(scope="module")
 def small_robot(tmp_path_factory):
     path = tmp_path_factory.mktemp("robot") / "loop-robot.npz"
-    pim, learners = navmem.train_robot("loop", iterations=20, seed=1, per_region=10)
-    navmem.save_robot(path, pim, learners)
+    pim, learners = lab.train_robot("loop", iterations=20, seed=1, per_region=10)
+    lab.save_robot(path, pim, learners)
     return path, pim, learners
 
 
 def test_the_bundled_robot_loads_and_still_fits_the_code():
-    path = navmem.bundled_robot("paper")
+    path = lab.bundled_robot("paper")
     assert path is not None and path.stat().st_size < 1_000_000
     with np.load(path) as npz:
-        assert str(npz["format"]) == navmem.ROBOT_FORMAT and int(npz["version"]) == navmem.ROBOT_VERSION
+        assert str(npz["format"]) == lab.ROBOT_FORMAT and int(npz["version"]) == lab.ROBOT_VERSION
         meta = json.loads(str(npz["meta"]))
     assert meta["camera"] == {k: v for k, v in navmem.CameraSettings().__dict__.items()}
-    pim, learners = navmem.load_robot(path, "paper")                # raises if it is stale
+    pim, learners = lab.load_robot(path, "paper")                # raises if it is stale
     assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover())
     assert all(l.iterations >= 10_000 for l in learners.values())
-    assert pim.data.per_region == meta["pim_data"]["per_region"] and navmem.bundled_robot("loop") is None
+    assert pim.data.per_region == meta["pim_data"]["per_region"] and lab.bundled_robot("loop") is None
 
 
 def test_a_saved_robot_comes_back_the_same(small_robot):
     path, pim, learners = small_robot
-    pim2, learners2 = navmem.load_robot(path, "loop")
+    pim2, learners2 = lab.load_robot(path, "loop")
     assert sorted(learners2) == sorted(learners)
     for name, l in learners.items():
         assert learners2[name].q.tobytes() == l.q.tobytes() and learners2[name].settings == l.settings
@@ -59,27 +60,27 @@ def rewrite(path, out, meta=None, **arrays):
 def test_a_stale_robot_says_what_changed(tmp_path, small_robot, change, words):
     stale = rewrite(small_robot[0], tmp_path / "stale.npz", change)
     with pytest.raises(navmem.NavmemError, match=f"stale.npz: this robot is stale: .*{words}"):
-        navmem.load_robot(stale, "loop")
+        lab.load_robot(stale, "loop")
 
 
 def test_a_robot_for_another_map_or_other_classes_of_view_is_refused(tmp_path, small_robot):
     with pytest.raises(navmem.NavmemError, match="made for map 'loop-robot'|made for map 'loop', not 'paper'"):
-        navmem.load_robot(small_robot[0], "paper")
+        lab.load_robot(small_robot[0], "paper")
     moved = rewrite(small_robot[0], tmp_path / "moved.npz", view_codebook=small_robot[1].view.vq.codebook + 1.0)
     with pytest.raises(navmem.NavmemError, match="gives other classes of view"):
-        navmem.load_robot(moved, "loop")
+        lab.load_robot(moved, "loop")
     with pytest.raises(navmem.NavmemError, match="behaviour's learned table file, not a trained robot; read it with load_learner"):
         navmem.save_learner(tmp_path / "l.npz", small_robot[2]["cross_corridor"])
-        navmem.load_robot(tmp_path / "l.npz")
+        lab.load_robot(tmp_path / "l.npz")
     with pytest.raises(navmem.NavmemError, match="trained robot file, not a Processing Image Module; read it with "
-                                                 "load_robot"):
+                                                 "navmem_lab.load_robot"):
         navmem.load_pim(small_robot[0])
 
 
 def test_the_demo_trains_quickly_when_its_robot_is_stale(tmp_path, small_robot):
     stale = rewrite(small_robot[0], tmp_path / "stale.npz", lambda m: m["camera"].update(fov=1.0))
     said = []
-    info = navmem.demo(tmp_path / "out", "loop", robot=stale, iterations=20, per_region=10, max_steps=40,
+    info = lab.demo(tmp_path / "out", "loop", robot=stale, iterations=20, per_region=10, max_steps=40,
                        every=5, progress=said.append)
     assert any("this robot is stale: the camera settings changed since it was made: training a robot quickly instead" in m for m in said)
     assert any(m.startswith("behaviour 1/") for m in said) and info["robot"].startswith("trained in")
@@ -91,7 +92,7 @@ def test_the_demo_trains_quickly_when_its_robot_is_stale(tmp_path, small_robot):
 
 
 def test_the_demo_records_its_activations_and_the_region_estimates(tmp_path, small_robot):
-    info = navmem.demo(tmp_path / "out", "loop", robot=small_robot[0], start="1", target="3", max_steps=400,
+    info = lab.demo(tmp_path / "out", "loop", robot=small_robot[0], start="1", target="3", max_steps=400,
                        progress=None)
     assert info["robot"] == "loaded from loop-robot.npz" and (info["start"], info["target"]) == ("1", "3")
     assert info["regions"][0] == "1" and 0.0 <= info["region_right"] <= 1.0
@@ -102,5 +103,5 @@ def test_the_demo_records_its_activations_and_the_region_estimates(tmp_path, sma
 
 def test_demo_refuses_a_task_to_where_it_starts(tmp_path):
     with pytest.raises(navmem.NavmemError, match="the start and the target are both region 2"):
-        navmem.demo(tmp_path / "out", "loop", start="2", target="2")
+        lab.demo(tmp_path / "out", "loop", start="2", target="2")
     assert not (tmp_path / "out").exists()

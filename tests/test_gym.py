@@ -9,15 +9,16 @@ import numpy as np
 import pytest
 
 import navmem
+import navmem_lab as lab
 
 gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-IDS = navmem.register_envs()
+IDS = lab.register_envs()
 
 
 def test_one_id_per_bundled_map():
-    assert IDS == [navmem.gym_env_id(name) for name in navmem.bundled_maps()]
+    assert IDS == [lab.gym_env_id(name) for name in navmem.bundled_maps()]
     assert "navmem/Paper-v0" in IDS
     assert gym.spec("navmem/Paper-v0").max_episode_steps == 150 * 18
 
@@ -106,7 +107,7 @@ def test_bad_options_are_refused():
 
 
 def test_make_with_the_module_prefix_registers_the_ids():
-    code = "import gymnasium; env = gymnasium.make('navmem:navmem/Loop-v0'); print(env.reset(seed=0)[1]['region'])"
+    code = "import gymnasium; env = gymnasium.make('navmem_lab:navmem/Loop-v0'); print(env.reset(seed=0)[1]['region'])"
     env = dict(os.environ, PYTHONPATH=str(Path(navmem.__file__).resolve().parent))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
@@ -115,8 +116,8 @@ def test_make_with_the_module_prefix_registers_the_ids():
 
 def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
     code = ("import sys; sys.modules['gymnasium'] = None\n"
-            "import navmem\n"
-            "try:\n    navmem.NavMemEnv\nexcept navmem.NavmemError as e:\n    print(e)\n")
+            "import navmem, navmem_lab as lab\n"
+            "try:\n    lab.NavMemEnv\nexcept navmem.NavmemError as e:\n    print(e)\n")
     env = dict(os.environ, PYTHONPATH=str(Path(navmem.__file__).resolve().parent))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr

@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 import navmem
+import navmem_lab as lab
 from navmem import DynaModel, LearningSettings, Update, dyna_q_step, q_update
 
 ROOT = Path(navmem.__file__).resolve().parent
@@ -48,7 +49,7 @@ def test_a_dyna_step_records_one_real_and_planning_steps_planning_updates():
         dyna_q_step(q, model, s, a, float(k % 3 == 0), s + 1, s == 3, settings, rng, trace)
     kinds = [u.kind for u in trace]
     assert len(trace) == 20 * 5 and kinds == ["real", "planning", "planning", "planning", "planning"] * 20
-    steps = navmem.dyna_steps(trace)
+    steps = lab.dyna_steps(trace)
     assert len(steps) == 20 and all(len(p) == 4 for _, p in steps)
     replay = np.zeros((5, 2))                 # the trace holds every change: replayed, it makes the table
     for u in trace:
@@ -70,7 +71,7 @@ def test_a_learner_traces_exactly_planning_steps_updates_per_decision(learner):
     before = learner.iterations
     learner.learn(60, trace=trace)
     decisions = learner.iterations - before
-    steps = navmem.dyna_steps(trace)
+    steps = lab.dyna_steps(trace)
     assert len(steps) == decisions
     assert all(len(p) == learner.learning.planning_steps for _, p in steps)
     assert {u.state for u in trace} <= set(np.ndindex(learner.q.shape[:3]))
@@ -78,45 +79,45 @@ def test_a_learner_traces_exactly_planning_steps_updates_per_decision(learner):
 
 def test_dyna_steps_refuses_a_trace_that_starts_with_planning():
     with pytest.raises(navmem.NavmemError, match="must begin with a real update"):
-        navmem.dyna_steps([Update("planning", (0, 0, 0), 1, 0.0, 1.0)])
+        lab.dyna_steps([Update("planning", (0, 0, 0), 1, 0.0, 1.0)])
 
 
 def test_plot_trace_marks_one_dyna_step(tmp_path, learner):
     trace = []
     learner.learn(20, trace=trace)
-    fig = navmem.plot_trace(trace, step=0, inputs=learner.behaviour.inputs)
+    fig = lab.plot_trace(trace, step=0, inputs=learner.behaviour.inputs)
     counts = fig.axes[0].images[0].get_array()
     assert counts.shape == (len({u.state for u in trace}), len(navmem.ACTIONS)) and counts.sum() == len(trace)
     labels = [t.get_text() for t in fig.axes[0].texts]
     assert labels == [str(k) for k in range(1, learner.learning.planning_steps + 1)]
-    assert navmem.plot_trace(trace, tmp_path / "t.png") == tmp_path / "t.png"
+    assert lab.plot_trace(trace, tmp_path / "t.png") == tmp_path / "t.png"
     assert png_size((tmp_path / "t.png").read_bytes())[0] > 600
     with pytest.raises(navmem.NavmemError, match="out of range"):
-        navmem.plot_trace(trace, step=10_000)
+        lab.plot_trace(trace, step=10_000)
     with pytest.raises(navmem.NavmemError, match="the trace is empty"):
-        navmem.plot_trace([])
+        lab.plot_trace([])
 
 
 # -- Q-tables as heatmaps ----------------------------------------------------------
 
 def test_q_table_heatmap_rows_are_the_visited_states(learner):
-    fig = navmem.plot_q_tables(learner)
+    fig = lab.plot_q_tables(learner)
     shown = fig.axes[0].images[0].get_array()
     visited = [s for s in np.ndindex(learner.q.shape[:3]) if np.any(learner.q[s] != 0)]
     assert shown.shape == (len(visited), len(navmem.ACTIONS))
     assert np.array_equal(np.asarray(shown), np.array([learner.q[s] for s in visited]))
-    every = navmem.plot_q_tables(learner, states="all").axes[0].images[0].get_array()
+    every = lab.plot_q_tables(learner, states="all").axes[0].images[0].get_array()
     assert every.shape == (int(np.prod(learner.q.shape[:3])), len(navmem.ACTIONS))
     ticks = [t.get_text() for t in fig.axes[0].get_yticklabels()]
-    assert ticks[0] == navmem.state_label(visited[0], learner.behaviour.inputs) and ticks[0].startswith("c")
+    assert ticks[0] == lab.state_label(visited[0], learner.behaviour.inputs) and ticks[0].startswith("c")
     with pytest.raises(navmem.NavmemError, match="'visited', 'all'"):
-        navmem.plot_q_tables(learner, states="some")
+        lab.plot_q_tables(learner, states="some")
 
 
 def test_state_labels_name_only_the_inputs_used():
-    assert navmem.state_label((3, 1, 7), navmem.SIGHT_AND_MEMORY) == "v3 c6 t7"
-    assert navmem.state_label((0, 0, 2), navmem.BLIND) == "c5 t2"
-    assert navmem.state_label((4, 5, 0), navmem.SIGHT) == "v4 c10"
+    assert lab.state_label((3, 1, 7), navmem.SIGHT_AND_MEMORY) == "v3 c6 t7"
+    assert lab.state_label((0, 0, 2), navmem.BLIND) == "c5 t2"
+    assert lab.state_label((4, 5, 0), navmem.SIGHT) == "v4 c10"
 
 
 def test_q_tables_from_files_and_a_folder(tmp_path, learner):
@@ -125,16 +126,16 @@ def test_q_tables_from_files_and_a_folder(tmp_path, learner):
     (tmp_path / "tables").mkdir()
     navmem.save_learner(tmp_path / "tables" / "a.npz", learner)
     navmem.save_learner(tmp_path / "tables" / "b.npz", other)
-    fig = navmem.plot_q_tables(tmp_path / "tables")
+    fig = lab.plot_q_tables(tmp_path / "tables")
     titles = [ax.get_title() for ax in fig.axes if ax.images]
     assert titles[0].startswith("curve turn right") and titles[1].startswith("cross corridor")
-    assert navmem.plot_q_tables({"x": learner, "y": other}, tmp_path / "q.png").is_file()
+    assert lab.plot_q_tables({"x": learner, "y": other}, tmp_path / "q.png").is_file()
     (tmp_path / "empty").mkdir()
     with pytest.raises(navmem.NavmemError, match="empty: a folder with no learner files"):
-        navmem.plot_q_tables(tmp_path / "empty")
+        lab.plot_q_tables(tmp_path / "empty")
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(navmem.NavmemError, match="bad.npz: cannot be read"):
-        navmem.plot_q_tables([tmp_path / "bad.npz"])
+        lab.plot_q_tables([tmp_path / "bad.npz"])
 
 
 # -- the command line ------------------------------------------------------------------
@@ -209,5 +210,5 @@ def test_a_learner_file_shows_the_table_it_acts_by(tmp_path):
     assert learner.kept is not None
     learner.q = learner.q + 1.0                   # the learning table, now unlike the kept one
     navmem.save_learner(tmp_path / "l.npz", learner)
-    shown = navmem.plot_q_tables(tmp_path / "l.npz", states="all").axes[0].images[0].get_array()
+    shown = lab.plot_q_tables(tmp_path / "l.npz", states="all").axes[0].images[0].get_array()
     assert np.array_equal(np.asarray(shown), learner.kept["q"].reshape(-1, len(navmem.ACTIONS)))

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import navmem
+import navmem_lab as lab
 
 
 def close(a, b):
@@ -310,21 +311,21 @@ def test_classify_one_pair_and_a_batch_alike(pim):
 
 
 def test_evaluate_reports_both_and_refuses_the_training_seed(pim):
-    r = navmem.evaluate_pim(pim)
+    r = lab.evaluate_pim(pim)
     assert r["seed"] == 4 and r["n"] == r["n_all"] == 72 and r["margin"] == 0.15
     for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_all"):
         assert 1 / 18 < r[key] <= 1, key
     assert r["region_kind"] >= r["region_label"] and r["confusion"].sum() == 72
     assert np.trace(r["confusion"]) == round(72 * r["region_label"])
     with pytest.raises(navmem.NavmemError, match="other than the training seed 3"):
-        navmem.evaluate_pim(pim, seed=3)
+        lab.evaluate_pim(pim, seed=3)
 
 
 def test_nearest_neighbour_baseline_finds_itself():
     rng = np.random.default_rng(0)
     images = rng.integers(0, 255, (20, 2, 10, 10, 3)).astype(np.uint8)
     labels = rng.integers(0, 5, 20)
-    np.testing.assert_array_equal(navmem.nearest_neighbour_regions(images, labels, images[::-1]), labels[::-1])
+    np.testing.assert_array_equal(lab.nearest_neighbour_regions(images, labels, images[::-1]), labels[::-1])
 
 
 def test_the_paper_s_layer2_input_works_too(pim):
@@ -425,14 +426,14 @@ def test_settings_are_checked_by_name():
 
 def test_the_three_pictures_are_written(pim, tmp_path):
     from PIL import Image
-    r = navmem.evaluate_pim(pim, per_region=2)
-    paths = [navmem.plot_codebooks(pim, tmp_path / "codebooks.png"),
-             navmem.plot_confusion(r, tmp_path / "confusion.png"),
-             navmem.plot_view_classes(pim, n=30, path=tmp_path / "views.png")]
+    r = lab.evaluate_pim(pim, per_region=2)
+    paths = [lab.plot_codebooks(pim, tmp_path / "codebooks.png"),
+             lab.plot_confusion(r, tmp_path / "confusion.png"),
+             lab.plot_view_classes(pim, n=30, path=tmp_path / "views.png")]
     for p in paths:
         with Image.open(p) as im:
             assert im.format == "PNG" and im.width > 500
-    d = navmem.view_class_map(pim, "5", n=20)
+    d = lab.view_class_map(pim, "5", n=20)
     assert d["heading"].shape == d["wall_distance"].shape == d["view_class"].shape == (20,)
     assert (d["wall_distance"] > 0.1).all() and (np.abs(d["heading"]) <= 180).all()
 

@@ -22,6 +22,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import navmem
+import navmem_lab
+import navmem_lab as lab
 from navmem import BehaviourError, MapError, NavmemError
 
 ROOT = Path(navmem.__file__).resolve().parent
@@ -364,10 +366,10 @@ ZERO_AND_EDGES = [
     (lambda: navmem.DynaModel(keep=0), "DynaModel.keep = 0 is out of range"),
     (lambda: navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 0), "train_behaviour.iterations = 0"),
     (lambda: navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 10, every=0), "train_behaviour.every = 0"),
-    (lambda: navmem.ablation("dyna", seeds=0), f"ablation.seeds = 0 is out of range: {I} [1, 1000]"),
-    (lambda: navmem.ablation("memory", tests=0), "ablation.tests = 0 is out of range"),
-    (lambda: navmem.soak("loop", physics_steps=0), "soak.physics_steps = 0 is out of range"),
-    (lambda: navmem.reproduce("unused", seed=-1), "reproduce.seed = -1 is out of range"),
+    (lambda: lab.ablation("dyna", seeds=0), f"ablation.seeds = 0 is out of range: {I} [1, 1000]"),
+    (lambda: lab.ablation("memory", tests=0), "ablation.tests = 0 is out of range"),
+    (lambda: lab.soak("loop", physics_steps=0), "soak.physics_steps = 0 is out of range"),
+    (lambda: lab.reproduce("unused", seed=-1), "reproduce.seed = -1 is out of range"),
 ]
 
 
@@ -390,9 +392,9 @@ def test_unknown_action_and_behaviour_names_list_the_names():
     with pytest.raises(NavmemError, match="no behaviour 'fly'; the behaviours are cross_corridor, "):
         REGISTRY["fly"]
     with pytest.raises(NavmemError, match="no behaviour 'fly'"):
-        navmem.ablation("memory", behaviours=["curve_turn_right", "fly"])     # before any learning
+        lab.ablation("memory", behaviours=["curve_turn_right", "fly"])     # before any learning
     with pytest.raises(NavmemError, match="behaviour cross_corridor does not use the turned angle"):
-        navmem.ablation("memory", behaviours=["cross_corridor"])
+        lab.ablation("memory", behaviours=["cross_corridor"])
 
 
 # =============================================================================
@@ -575,14 +577,14 @@ def test_a_damaged_run_stamp_or_checkpoint_says_what_to_do(tmp_path):
     run.mkdir()
     (run / "run.json").write_bytes(b"\xff\x00{")
     with pytest.raises(NavmemError, match="run.json is not a navmem run stamp .*write into a new folder"):
-        navmem.reproduce(run, quick=True)
+        lab.reproduce(run, quick=True)
     (run / "run.json").unlink()
     (run / "run.json").mkdir()
     with pytest.raises(NavmemError, match="run.json is not a navmem run stamp"):
-        navmem.reproduce(run, quick=True)
+        lab.reproduce(run, quick=True)
     (tmp_path / "afile").write_text("")
     with pytest.raises(NavmemError, match="afile is a file: reproduce writes into a folder"):
-        navmem.reproduce(tmp_path / "afile", quick=True)
+        lab.reproduce(tmp_path / "afile", quick=True)
     ck = tmp_path / "ck.npz"
     ck.write_bytes(b"PK\x03\x04 damaged")
     with pytest.raises(NavmemError, match=r"ck\.npz: cannot be read .*delete the checkpoint to learn from the start"):
@@ -916,13 +918,13 @@ def cli(*args):
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
-            code = navmem.main([str(a) for a in args])
+            code = lab.main([str(a) for a in args])
         except SystemExit as exit:
             code = exit.code
     return code, out.getvalue(), err.getvalue()
 
 
-COMMANDS = commands(navmem._build_parser())
+COMMANDS = commands(navmem_lab.cli._build_parser())
 
 
 def test_the_parser_has_the_commands_we_know():
@@ -1028,15 +1030,15 @@ def test_a_user_error_in_a_real_process_is_one_line_too(junk, args, words, tmp_p
 # =============================================================================
 
 def test_a_short_soak_passes_and_reports_its_figures():
-    r = navmem.soak("paper", physics_steps=2000, rendered_steps=100, seed=3, reset_every=500)
-    assert r["ok"] and r["problems"] == [] and set(r["failures"]) == set(navmem.SOAK_CHECKS)
+    r = lab.soak("paper", physics_steps=2000, rendered_steps=100, seed=3, reset_every=500)
+    assert r["ok"] and r["problems"] == [] and set(r["failures"]) == set(lab.SOAK_CHECKS)
     assert r["physics"]["steps"] == 2000 and r["rendered"]["steps"] == 100
     for phase in ("physics", "rendered"):
         m = r[phase]["memory"]
         assert r[phase]["rate"] > 0 and set(m) == {"start", "baseline", "peak", "end"}
         assert 0 < m["baseline"] <= m["peak"] and r[phase]["growth"] <= 32 * 2 ** 20
     assert r["blocked"] > 0 and r["contacts"] > 0 and 0 <= r["closest"] < 0.01     # it did drive into walls
-    again = navmem.soak("paper", physics_steps=2000, rendered_steps=100, seed=3, reset_every=500)
+    again = lab.soak("paper", physics_steps=2000, rendered_steps=100, seed=3, reset_every=500)
     assert (again["blocked"], again["contacts"], again["closest"]) == (r["blocked"], r["contacts"], r["closest"])
 
 
@@ -1081,7 +1083,7 @@ def leak(world):
     (leak, "memory", "physics: memory grew by 1"),
 ])
 def test_the_soak_fails_when_the_physics_goes_wrong(fault, check, words):
-    r = navmem.soak(world=Broken(fault, at=700), physics_steps=1500, rendered_steps=0, max_growth=8 * 2 ** 20)
+    r = lab.soak(world=Broken(fault, at=700), physics_steps=1500, rendered_steps=0, max_growth=8 * 2 ** 20)
     for block in LEAK:
         block.close()
     LEAK.clear()
@@ -1091,24 +1093,24 @@ def test_the_soak_fails_when_the_physics_goes_wrong(fault, check, words):
 
 def test_soak_problem_by_hand():
     world = navmem.World("loop", pose=(0.9, 0.9, 0.0))
-    assert navmem.soak_problem(world) is None
+    assert lab.soak_problem(world) is None
     world.pose = navmem.Pose(0.5, 0.9, 0.0)                 # the disk 0.05 m into the corridor's west wall
-    check, message = navmem.soak_problem(world)
+    check, message = lab.soak_problem(world)
     assert check == "walls" and "5.00e-02 m inside a wall" in message
     world.pose = navmem.Pose(0.9, math.inf, 0.0)
-    assert navmem.soak_problem(world)[0] == "finite"
+    assert lab.soak_problem(world)[0] == "finite"
     world.pose = navmem.Pose(0.9, 0.9, 4.0)
-    assert navmem.soak_problem(world) == ("finite", "the heading 4.0 rad is outside [-pi, pi]")
+    assert lab.soak_problem(world) == ("finite", "the heading 4.0 rad is outside [-pi, pi]")
 
 
 def test_bench_soak_prints_the_figures_and_fails_with_one_line(monkeypatch):
     code, out, err = cli("bench", "--soak", "--map", "loop", "--steps", "600", "--rendered", "20")
     assert code == 0, err
     assert "physics: 600 steps in " in out and "rendered: 20 steps in " in out
-    for what in navmem.SOAK_CHECKS.values():
+    for what in lab.SOAK_CHECKS.values():
         assert f"{what}: ok" in out
     assert "soak: physics 600/600 steps" in err                    # progress on stderr
-    monkeypatch.setattr(navmem, "soak_problem", lambda world: ("walls", "made up"))
+    monkeypatch.setattr(navmem_lab.benchmarks, "soak_problem", lambda world: ("walls", "made up"))
     code, out, err = cli("bench", "--soak", "--map", "loop", "--steps", "300", "--rendered", "0", "--quiet")
     assert code == 1 and "never inside a wall: FAILED 300 times" in out and "physics step 1: made up" in out
     assert err == "navmem: error: soak failed: never inside a wall\n"

@@ -11,21 +11,22 @@ from pathlib import Path
 import pytest
 
 import navmem
+import navmem_lab as lab
 
 ROOT = Path(navmem.__file__).resolve().parent
 # Tiny budgets: a run takes a tenth of a second or so.
-MEMORY = navmem.SweepSpec("memory", behaviours=("curve_turn_right",), seeds=3, iterations=200, tests=5)
-DYNA = navmem.SweepSpec("dyna", behaviours=("curve_turn_left",), seeds=2, iterations=200, tests=4)
+MEMORY = lab.SweepSpec("memory", behaviours=("curve_turn_right",), seeds=3, iterations=200, tests=5)
+DYNA = lab.SweepSpec("dyna", behaviours=("curve_turn_left",), seeds=2, iterations=200, tests=4)
 
 
 def learning(rows):
     """The rows without their timing, which is all that may differ between two runs of a seed."""
-    return [{k: v for k, v in row.items() if k not in navmem.SWEEP_TIMING} for row in rows]
+    return [{k: v for k, v in row.items() if k not in lab.SWEEP_TIMING} for row in rows]
 
 
 @pytest.fixture(scope="module")
 def memory_rows():
-    return navmem.sweep(MEMORY, workers=0).rows
+    return lab.sweep(MEMORY, workers=0).rows
 
 
 def run_cli(*args, **kw):
@@ -36,14 +37,14 @@ def run_cli(*args, **kw):
 # -- the spec and its runs ------------------------------------------------------
 
 def test_a_grid_is_every_combination_of_its_values():
-    spec = navmem.SweepSpec("grid", {"alpha": ("0.3", "0.6"), "arcs": (1, 8)}, seeds=2, iterations=100)
+    spec = lab.SweepSpec("grid", {"alpha": ("0.3", "0.6"), "arcs": (1, 8)}, seeds=2, iterations=100)
     assert spec.axes == ("alpha", "arcs")
     assert spec.settings() == [(("alpha", 0.3), ("arcs", 1)), (("alpha", 0.3), ("arcs", 8)),
                                (("alpha", 0.6), ("arcs", 1)), (("alpha", 0.6), ("arcs", 8))]
     assert len(spec.runs()) == 4 * 2 * 2                       # settings x default behaviours x seeds
     assert spec.behaviours == ("cross_corridor", "curve_turn_right")
     assert MEMORY.axes == ("arcs",) and MEMORY.grid == (("arcs", (8, 1)),) and MEMORY.metric == "success"
-    assert navmem.SweepSpec("memory", iterations=100).behaviours[:2] == ("curve_turn_left", "curve_turn_right")
+    assert lab.SweepSpec("memory", iterations=100).behaviours[:2] == ("curve_turn_left", "curve_turn_right")
     assert "6 runs" in repr(MEMORY)
 
 
@@ -61,33 +62,33 @@ def test_a_grid_is_every_combination_of_its_values():
 ])
 def test_bad_settings_are_refused_naming_the_field(grid, message):
     with pytest.raises(navmem.NavmemError) as err:
-        navmem.SweepSpec("grid", grid, iterations=100)
+        lab.SweepSpec("grid", grid, iterations=100)
     assert message in str(err.value)
 
 
 def test_other_bad_specs_are_refused():
     with pytest.raises(navmem.NavmemError, match="--set arcs: the memory ablation varies it itself"):
-        navmem.SweepSpec("memory", {"arcs": (2, 4)})
+        lab.SweepSpec("memory", {"arcs": (2, 4)})
     with pytest.raises(navmem.NavmemError, match="is not one of 'memory', 'dyna', 'grid'"):
-        navmem.SweepSpec("nope")
+        lab.SweepSpec("nope")
     with pytest.raises(navmem.NavmemError, match="no behaviour 'nope'; the behaviours are cross_corridor"):
-        navmem.SweepSpec("dyna", behaviours=("nope",))
+        lab.SweepSpec("dyna", behaviours=("nope",))
     with pytest.raises(navmem.NavmemError, match="applies nowhere on map 'loop'"):
-        navmem.SweepSpec("dyna", behaviours=("four_way_left",), map="loop")
+        lab.SweepSpec("dyna", behaviours=("four_way_left",), map="loop")
     with pytest.raises(navmem.NavmemError, match=r"SweepSpec.seeds = 0 is out of range"):
-        navmem.SweepSpec("dyna", seeds=0)
+        lab.SweepSpec("dyna", seeds=0)
     with pytest.raises(navmem.NavmemError, match=r"\.jsonl: one JSON object a line"):
-        navmem.sweep(MEMORY, "rows.json", workers=0)
-    assert navmem.parse_sweep_setting("alpha=0.3, 0.6") == ("alpha", ("0.3", "0.6"))
+        lab.sweep(MEMORY, "rows.json", workers=0)
+    assert lab.parse_sweep_setting("alpha=0.3, 0.6") == ("alpha", ("0.3", "0.6"))
     with pytest.raises(navmem.NavmemError, match="write FIELD=VALUE,VALUE"):
-        navmem.parse_sweep_setting("alpha")
+        lab.parse_sweep_setting("alpha")
 
 
 # -- the same rows wherever they run -----------------------------------------------
 
 def test_a_run_is_a_pure_function_of_its_arguments(memory_rows):
     setting, behaviour, seed = MEMORY.runs()[1]
-    row = navmem.sweep_run(MEMORY, setting, behaviour, seed)
+    row = lab.sweep_run(MEMORY, setting, behaviour, seed)
     assert learning([row]) == learning([memory_rows[1]])
     assert list(row) == list(MEMORY.columns)
     assert row["arcs"] == 8 and row["seed"] == 1 and row["behaviour"] == "curve_turn_right"
@@ -96,16 +97,16 @@ def test_a_run_is_a_pure_function_of_its_arguments(memory_rows):
 
 def test_the_memory_sweep_measures_what_navmem_ablate_does(memory_rows):
     # ablation() is an independent loop over the same seeds: one row per seed there, per run here.
-    ablate = navmem.ablation("memory", seeds=3, iterations=200, behaviours=["curve_turn_right"], tests=5)
+    ablate = lab.ablation("memory", seeds=3, iterations=200, behaviours=["curve_turn_right"], tests=5)
     assert [values for _, _, _, _, values in ablate] == [
         [r["success"] for r in memory_rows if r["arcs"] == arcs] for arcs in (8, 1)]
 
 
 def test_same_rows_in_this_process_and_in_local_processes(tmp_path, memory_rows):
-    result = navmem.sweep(MEMORY, tmp_path / "rows.csv", workers=2)
+    result = lab.sweep(MEMORY, tmp_path / "rows.csv", workers=2)
     assert result.where == "2 local processes" and result.ran == 6
     assert learning(result.rows) == learning(memory_rows)
-    again = navmem.sweep(MEMORY, tmp_path / "rows.csv", workers=2)      # read back from the file: the same values
+    again = lab.sweep(MEMORY, tmp_path / "rows.csv", workers=2)      # read back from the file: the same values
     assert again.ran == 0 and again.resumed == 6 and again.rows == result.rows
 
 
@@ -113,19 +114,19 @@ def test_same_rows_on_a_dask_local_cluster(tmp_path, memory_rows):
     distributed = pytest.importorskip("distributed")   # in the test extra: CI runs this
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None, worker_dashboard_address=None) as cluster:
-        result = navmem.sweep(MEMORY, tmp_path / "rows.jsonl", scheduler=cluster.scheduler_address)
+        result = lab.sweep(MEMORY, tmp_path / "rows.jsonl", scheduler=cluster.scheduler_address)
         assert "Dask cluster" in result.where and "(2 workers)" in result.where
         assert learning(result.rows) == learning(memory_rows)
-        with navmem.dask_executor(cluster.scheduler_address) as (executor, workers):   # any executor will do
-            again = navmem.sweep(DYNA, executor=executor)
+        with lab.dask_executor(cluster.scheduler_address) as (executor, workers):   # any executor will do
+            again = lab.sweep(DYNA, executor=executor)
         assert workers == 2
-    assert learning(again.rows) == learning(navmem.sweep(DYNA, workers=0).rows)
+    assert learning(again.rows) == learning(lab.sweep(DYNA, workers=0).rows)
 
 
 def test_an_unreachable_scheduler_is_one_clear_error():
     pytest.importorskip("distributed")
     with pytest.raises(navmem.NavmemError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
-        with navmem.dask_executor("tcp://127.0.0.1:9", timeout=0.5):
+        with lab.dask_executor("tcp://127.0.0.1:9", timeout=0.5):
             pass
 
 
@@ -147,11 +148,11 @@ def stop_after(n):
 def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path, suffix, memory_rows):
     out = tmp_path / f"rows{suffix}"
     with pytest.raises(Stop):
-        navmem.sweep(MEMORY, out, workers=0, progress=stop_after(2))
+        lab.sweep(MEMORY, out, workers=0, progress=stop_after(2))
     lines = out.read_text().splitlines()
     assert len(lines) == 2 + (suffix == ".csv")                      # two rows (and the header)
     told = []
-    result = navmem.sweep(MEMORY, out, workers=0, progress=told.append)
+    result = lab.sweep(MEMORY, out, workers=0, progress=told.append)
     assert (result.resumed, result.ran, result.dropped) == (2, 4, False)
     assert "resuming from 2 runs found in" in " ".join(told)
     assert learning(result.rows) == learning(memory_rows)            # the same set as never interrupted
@@ -164,17 +165,17 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path, suffix, memor
 @pytest.mark.parametrize("suffix", [".csv", ".jsonl"])
 def test_a_truncated_last_line_is_dropped_and_run_again(tmp_path, suffix, memory_rows):
     out = tmp_path / f"rows{suffix}"
-    navmem.sweep(MEMORY, out, workers=0)
+    lab.sweep(MEMORY, out, workers=0)
     whole = out.read_bytes()
     out.write_bytes(whole[:-9])                                      # killed in the middle of the last row
     told = []
-    result = navmem.sweep(MEMORY, out, workers=0, progress=told.append)
+    result = lab.sweep(MEMORY, out, workers=0, progress=told.append)
     assert (result.resumed, result.ran, result.dropped) == (5, 1, True)
     assert any("dropped a truncated last line" in m for m in told)
     assert learning(result.rows) == learning(memory_rows)
     assert len(out.read_bytes().splitlines()) == len(whole.splitlines())
     out.write_bytes(whole[:7])                                       # killed while writing the first line
-    assert navmem.sweep(MEMORY, out, workers=0).ran == 6
+    assert lab.sweep(MEMORY, out, workers=0).ran == 6
 
 
 def test_a_killed_command_resumes(tmp_path):
@@ -199,40 +200,40 @@ def test_a_killed_command_resumes(tmp_path):
 
 def test_a_file_of_another_sweep_is_refused_and_left_alone(tmp_path):
     out = tmp_path / "rows.csv"
-    navmem.sweep(MEMORY, out, workers=0)
+    lab.sweep(MEMORY, out, workers=0)
     before = out.read_bytes()
     cases = [
         (DYNA, "holds a sweep with the columns experiment,map,iterations,tests,behaviour,arcs,"),
-        (navmem.SweepSpec("memory", behaviours=("curve_turn_right",), seeds=3, iterations=300, tests=5),
+        (lab.SweepSpec("memory", behaviours=("curve_turn_right",), seeds=3, iterations=300, tests=5),
          "line 2: a run of iterations 200, and this sweep's iterations is 300: write to another file"),
-        (navmem.SweepSpec("grid", {"arcs": (8, 1)}, behaviours=("curve_turn_right",), iterations=200, tests=5),
+        (lab.SweepSpec("grid", {"arcs": (8, 1)}, behaviours=("curve_turn_right",), iterations=200, tests=5),
          "line 2: a run of experiment 'memory', and this sweep's experiment is 'grid'"),
     ]
     for spec, message in cases:
         with pytest.raises(navmem.NavmemError) as err:
-            navmem.sweep(spec, out, workers=0)
+            lab.sweep(spec, out, workers=0)
         assert message in str(err.value)
         assert out.read_bytes() == before
     jsonl = tmp_path / "rows.jsonl"
-    navmem.sweep(MEMORY, jsonl, workers=0)
+    lab.sweep(MEMORY, jsonl, workers=0)
     with pytest.raises(navmem.NavmemError, match="holds a sweep with the columns experiment,map,iterations,tests,"
                                                  "behaviour,arcs,seed,"):
-        navmem.sweep(DYNA, jsonl, workers=0)
+        lab.sweep(DYNA, jsonl, workers=0)
     foreign = tmp_path / "notes.csv"
     foreign.write_text("my own notes, no newline")
     with pytest.raises(navmem.NavmemError, match="is not a navmem sweep file"):
-        navmem.sweep(MEMORY, foreign, workers=0)
+        lab.sweep(MEMORY, foreign, workers=0)
     assert foreign.read_text() == "my own notes, no newline"
     out.write_bytes(before.replace(b",200,5,curve_turn_right,8,1,", b",200,5,curve_turn_right,8,x,"))
     with pytest.raises(navmem.NavmemError, match=r"line 3: cannot read this row \(seed = 'x'"):
-        navmem.sweep(MEMORY, out, workers=0)
+        lab.sweep(MEMORY, out, workers=0)
 
 
 def test_a_file_can_grow_by_more_seeds(tmp_path, memory_rows):
     out = tmp_path / "rows.jsonl"
-    small = navmem.SweepSpec("memory", behaviours=("curve_turn_right",), seeds=2, iterations=200, tests=5)
-    navmem.sweep(small, out, workers=0)
-    result = navmem.sweep(MEMORY, out, workers=0)
+    small = lab.SweepSpec("memory", behaviours=("curve_turn_right",), seeds=2, iterations=200, tests=5)
+    lab.sweep(small, out, workers=0)
+    result = lab.sweep(MEMORY, out, workers=0)
     assert (result.resumed, result.ran) == (4, 2)
     assert learning(result.rows) == learning(memory_rows)
 
@@ -240,51 +241,51 @@ def test_a_file_can_grow_by_more_seeds(tmp_path, memory_rows):
 # -- the aggregate ---------------------------------------------------------------
 
 def test_t_quantiles_match_closed_forms_and_the_printed_table():
-    assert navmem.student_t_quantile(0.975, 1) == pytest.approx(math.tan(0.475 * math.pi), rel=1e-10)  # Cauchy
-    assert navmem.student_t_quantile(0.975, 2) == pytest.approx(0.95 * math.sqrt(2 / (1 - 0.95 ** 2)), rel=1e-10)
+    assert lab.student_t_quantile(0.975, 1) == pytest.approx(math.tan(0.475 * math.pi), rel=1e-10)  # Cauchy
+    assert lab.student_t_quantile(0.975, 2) == pytest.approx(0.95 * math.sqrt(2 / (1 - 0.95 ** 2)), rel=1e-10)
     for df, t in [(3, 3.182446), (4, 2.776445), (9, 2.262157), (19, 2.093024), (29, 2.045230), (120, 1.979930)]:
-        assert navmem.student_t_quantile(0.975, df) == pytest.approx(t, abs=2e-6)
-    assert navmem.student_t_quantile(0.975, 100_000) == pytest.approx(1.959964, abs=1e-4)    # the normal's
-    assert navmem.student_t_quantile(0.995, 4) == pytest.approx(4.604095, abs=2e-6)
-    assert navmem.student_t_cdf(0.0, 5) == 0.5
+        assert lab.student_t_quantile(0.975, df) == pytest.approx(t, abs=2e-6)
+    assert lab.student_t_quantile(0.975, 100_000) == pytest.approx(1.959964, abs=1e-4)    # the normal's
+    assert lab.student_t_quantile(0.995, 4) == pytest.approx(4.604095, abs=2e-6)
+    assert lab.student_t_cdf(0.0, 5) == 0.5
     for x in (0.3, 1.0, 4.0, 50.0):                                  # df = 3 has a closed form too
         exact = 0.5 + (x / (math.sqrt(3) * (1 + x * x / 3)) + math.atan(x / math.sqrt(3))) / math.pi
-        assert navmem.student_t_cdf(x, 3) == pytest.approx(exact, abs=1e-12)
+        assert lab.student_t_cdf(x, 3) == pytest.approx(exact, abs=1e-12)
 
 
 def test_mean_and_interval_by_hand():
-    mean, sd, low, high = navmem.mean_interval([0.2, 0.4, 0.9])
+    mean, sd, low, high = lab.mean_interval([0.2, 0.4, 0.9])
     # mean 0.5; sd = sqrt((0.09 + 0.01 + 0.16) / 2) = sqrt(0.13); t(0.975, 2) = 4.302653
     assert mean == pytest.approx(0.5) and sd == pytest.approx(math.sqrt(0.13))
     half = 4.302652729749464 * math.sqrt(0.13) / math.sqrt(3)
     assert (low, high) == pytest.approx((0.5 - half, 0.5 + half))
-    assert navmem.mean_interval([7.0])[0] == 7.0 and math.isnan(navmem.mean_interval([7.0])[2])
+    assert lab.mean_interval([7.0])[0] == 7.0 and math.isnan(lab.mean_interval([7.0])[2])
 
 
 def test_the_table_aggregates_over_seeds():
-    spec = navmem.SweepSpec("dyna", behaviours=("curve_turn_left",), seeds=3, iterations=200, tests=4)
+    spec = lab.SweepSpec("dyna", behaviours=("curve_turn_left",), seeds=3, iterations=200, tests=4)
     made = []
     for (setting, behaviour, seed), (after, activations) in zip(
             spec.runs(), [(10, 30), (None, 40), (20, 30), (6, 9), (8, 9), (10, 9)]):
         made.append({"behaviour": behaviour, **dict(setting), "seed": seed, "learned_after": after,
                      "activations": activations, "success": 1.0})
-    result = navmem.SweepResult(spec, made, 0, 6, False, "by hand", 0.0)
-    planning, plain = navmem.sweep_table(result)                     # learned_after, the dyna default
+    result = lab.SweepResult(spec, made, 0, 6, False, "by hand", 0.0)
+    planning, plain = lab.sweep_table(result)                     # learned_after, the dyna default
     assert planning["setting"] == {"planning_steps": 5} and planning["values"] == [10.0, 40.0, 20.0]
     assert planning["mean"] == pytest.approx(70 / 3)               # a run that never learned counts all 40
     assert plain["mean"] == 8.0 and plain["sd"] == 2.0
     assert (plain["low"], plain["high"]) == pytest.approx((8 - 4.302653 * 2 / math.sqrt(3),
                                                           8 + 4.302653 * 2 / math.sqrt(3)), abs=1e-5)
-    text = navmem.format_sweep_table(result)
+    text = lab.format_sweep_table(result)
     assert "planning_steps" in text and "[3.03, 13]" in text
-    assert navmem.sweep_table(result, "success")[0]["sd"] == 0.0
+    assert lab.sweep_table(result, "success")[0]["sd"] == 0.0
     with pytest.raises(navmem.NavmemError, match="is not one of 'success'"):
-        navmem.sweep_table(result, "speed")
+        lab.sweep_table(result, "speed")
 
 
 def test_the_plot_is_written(tmp_path, memory_rows):
-    result = navmem.SweepResult(MEMORY, memory_rows, 6, 0, False, "", 0.0)
-    path = navmem.plot_sweep(result, tmp_path / "sweep.png")
+    result = lab.SweepResult(MEMORY, memory_rows, 6, 0, False, "", 0.0)
+    path = lab.plot_sweep(result, tmp_path / "sweep.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -324,8 +325,8 @@ def test_command_line_errors_are_one_line(args, message, tmp_path):
 
 
 def test_without_distributed_the_scheduler_says_how_to_install_it():
-    code = ("import sys; sys.modules['distributed'] = None; import navmem; "
-            "sys.exit(navmem.main(['sweep', 'memory', '--scheduler', 'tcp://127.0.0.1:9', '--quiet']))")
+    code = ("import sys; sys.modules['distributed'] = None; import navmem_lab as lab; "
+            "sys.exit(lab.main(['sweep', 'memory', '--scheduler', 'tcp://127.0.0.1:9', '--quiet']))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert out.returncode == 1
@@ -335,6 +336,6 @@ def test_without_distributed_the_scheduler_says_how_to_install_it():
 
 def test_help_has_an_example_and_the_bench_measures_the_speed_up():
     assert "example: navmem sweep grid --set alpha=" in run_cli("sweep", "--help").stdout
-    r = navmem.bench_sweep(workers=(1, 2), seeds=2, iterations=100)
+    r = lab.bench_sweep(workers=(1, 2), seeds=2, iterations=100)
     assert r["runs"] == 4 and set(r["rates"]) == {1, 2} and min(r["rates"].values()) > 0
     assert r["speedup"] == pytest.approx(r["rates"][2] / r["rates"][1])

@@ -16,6 +16,7 @@ import os
 from pathlib import Path
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -79,5 +80,5 @@ print(view.left.shape, view.right.shape, "nearest wall", round(float(view.depth_
 small = world.cameras.reduce(view.left)
 red, green, blue = navmem.split_rgb(small)
 print("10x10 red plane:\n", red)
-navmem.plot_view(world, OUT / "t01_view.png")
+lab.plot_view(world, OUT / "t01_view.png")
 print("wrote", OUT / "t01_view.png")

@@ -27,6 +27,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -109,13 +110,13 @@ assert region == pim.region.predict(images)[0]
 # only the next region.
 
 # %%
-result = navmem.evaluate_pim(pim)
+result = lab.evaluate_pim(pim)
 print(f"{result['n']} held-out views inside their regions, {result['n_all']} anywhere")
 print(f"{'':26s} {'region label':>13s} {'region kind':>12s} {'label, anywhere':>16s}")
 for name, key in (("Region Classifier", "region"), ("1-NN baseline", "baseline")):
     print(f"{name:26s} {100 * result[key + '_label']:12.1f}% {100 * result[key + '_kind']:11.1f}% "
           f"{100 * result[key + '_label_all']:15.1f}%")
-navmem.plot_confusion(result, OUT / "t04_confusion.png")
+lab.plot_confusion(result, OUT / "t04_confusion.png")
 print("wrote", OUT / "t04_confusion.png")
 
 # %% [markdown]
@@ -129,7 +130,7 @@ print("wrote", OUT / "t04_confusion.png")
 # prototypes differ mostly by the brightness of their lower rows.
 
 # %%
-navmem.plot_codebooks(pim, OUT / "t04_codebooks.png")
+lab.plot_codebooks(pim, OUT / "t04_codebooks.png")
 print("wrote", OUT / "t04_codebooks.png")
 
 # %% [markdown]
@@ -144,7 +145,7 @@ print("wrote", OUT / "t04_codebooks.png")
 test = navmem.make_view_data(pim.cameras, data.test_per_region, np.random.default_rng(42),
                              dataclasses.replace(data, margin=0.0))
 ours = pim.region.predict(test.images)
-nn = navmem.nearest_neighbour_regions(*pim.baseline, test.images)
+nn = lab.nearest_neighbour_regions(*pim.baseline, test.images)
 paper_way = navmem.RegionClassifier.fit(*pim.baseline, np.random.default_rng(0),
                                         navmem.RegionSettings(layer2_input="coords"))
 theirs = paper_way.predict(test.images)

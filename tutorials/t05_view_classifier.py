@@ -26,6 +26,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -165,7 +166,7 @@ ax.set_title("the class of view, heading by heading, as the robot turns on the s
              fontsize=10)
 save(fig, "t05_spin.png")
 
-navmem.plot_view_classes(pim, n=300 if FULL else 120, path=OUT / "t05_view_classes.png")
+lab.plot_view_classes(pim, n=300 if FULL else 120, path=OUT / "t05_view_classes.png")
 print("wrote", OUT / "t05_view_classes.png")
 
 # %% [markdown]

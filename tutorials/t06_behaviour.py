@@ -29,6 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -156,8 +157,8 @@ for start in range(0, len(history), max(1, len(history) // 6)):
           f"{100 * np.mean([a.outcome == 'right_region' for a in chunk]):5.1f}% right region, "
           f"mean reward {np.mean([a.reward for a in chunk]):+6.2f}, "
           f"contacts {np.mean([a.contacts for a in chunk]):.1f}")
-navmem.plot_activations(history, OUT / "t06_fig4_learning_reward.png", "cross corridor, learning (cf. Fig. 4)")
-navmem.plot_activations(history, OUT / "t06_fig5_learning_contacts.png",
+lab.plot_activations(history, OUT / "t06_fig4_learning_reward.png", "cross corridor, learning (cf. Fig. 4)")
+lab.plot_activations(history, OUT / "t06_fig5_learning_contacts.png",
                         "cross corridor, contacts while learning (cf. Fig. 5)", what="contacts")
 print("wrote", OUT / "t06_fig4_learning_reward.png", "and", OUT / "t06_fig5_learning_contacts.png")
 
@@ -170,7 +171,7 @@ tests = learner.test(40, seed=1)
 ok = sum(a.outcome == "right_region" for a in tests)
 print(f"testing: {ok}/{len(tests)} activations leave by the right side; "
       f"mean reward {np.mean([a.reward for a in tests]):+.2f}, contacts {np.mean([a.contacts for a in tests]):.2f}")
-navmem.plot_activations(tests, OUT / "t06_fig6_testing_reward.png", "cross corridor, testing (cf. Fig. 6)")
+lab.plot_activations(tests, OUT / "t06_fig6_testing_reward.png", "cross corridor, testing (cf. Fig. 6)")
 print("wrote", OUT / "t06_fig6_testing_reward.png")
 
 # %% [markdown]

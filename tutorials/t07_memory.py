@@ -30,6 +30,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -201,4 +202,4 @@ save(fig, "t07_memory.png")
 #   each. With 1 arc it cannot, and the behaviour mostly fails.
 # - The paper's other claim, that blind behaviours learn more slowly than
 #   those at sight, shows in the reward figures: compare tutorial 6's with
-#   `navmem.plot_activations(learners["memory: 8 arcs"].history, "fig8.png")`.
+#   `lab.plot_activations(learners["memory: 8 arcs"].history, "fig8.png")`.

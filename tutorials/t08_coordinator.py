@@ -32,6 +32,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -129,7 +130,7 @@ print(task)
 print(f"reached the target: {task.success}; {task.activations} activations, {task.regions} region changes, "
       f"{task.steps} physics steps ({task.steps * 0.1:.0f} s), {task.contacts} decisions touching a wall")
 print("behaviours activated:", " -> ".join(task.route))
-navmem.plot_view(coordinator.world, OUT / "t08_task.png", trajectory=trace.path,
+lab.plot_view(coordinator.world, OUT / "t08_task.png", trajectory=trace.path,
                  title=f"navigation task 1 -> 16: {'reached' if task.success else 'failed'} in "
                        f"{task.activations} activations (blue: the path)")
 print("wrote", OUT / "t08_task.png")

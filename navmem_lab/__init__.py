@@ -1,0 +1,80 @@
+"""navmem_lab: what is built on top of navmem.py, the paper's system.
+
+navmem.py is the paper; this package stands beside it, one module per job:
+
+    experiments .. reproduce (the paper's Figures 4-8 and its report), ablations,
+                   the image module's evaluation and its 1-NN baseline
+    sweeps ....... runs over seeds and settings, local processes or a Dask cluster,
+                   their tables and intervals
+    diagnostics .. aliasing (which situations need memory), looking inside learners
+    plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
+    demos ........ the trained robot (train, save, load, the bundled one) and the demo
+    benchmarks ... speed figures, and the soak test
+    envs ......... the Gymnasium environment (optional extra "gym")
+    cli .......... the `navmem` command line
+
+Every public name of those modules is here too, so a REPL needs one import more than
+navmem's own::
+
+    >>> import navmem, navmem_lab as lab
+    >>> lab.reproduce("out", quick=True)
+    >>> lab.plot_q_tables(navmem.train_behaviour("paper", "cross_corridor", 1000))
+
+NavMemEnv, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
+(or at once when gymnasium is already imported, as gymnasium.make("navmem_lab:...") does),
+so that ``import navmem_lab`` never needs gymnasium.
+"""
+
+import sys
+
+from navmem_lab.sweeps import (SWEEP_EXPERIMENTS, SWEEP_FORMATS, SWEEP_METRICS, SWEEP_TIMING, SweepResult,
+                               SweepSpec, dask_executor, format_sweep_table, learned_after, local_executor,
+                               mean_interval, parse_sweep_setting, student_t_cdf, student_t_quantile, sweep,
+                               sweep_run, sweep_table)
+from navmem_lab.experiments import ablation, confusion_matrix, evaluate_pim, nearest_neighbour_regions, reproduce
+from navmem_lab.diagnostics import (AMBIGUOUS_SHARE, MEMORY_GAIN, AliasingRow, aliasing, dyna_steps,
+                                    percept_mixing, view_class_map, wall_distance)
+from navmem_lab.plots import (plot_activations, plot_aliasing, plot_codebooks, plot_confusion, plot_q_tables,
+                              plot_sweep, plot_trace, plot_view, plot_view_classes, state_label)
+from navmem_lab.demos import (ROBOT_FORMAT, ROBOT_VERSION, bundled_robot, demo, load_robot, pilot_action,
+                             route_pilot, save_robot, train_robot, walk)
+from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak, soak_problem
+from navmem_lab.cli import main
+
+_ENVS = ("NavMemEnv", "register_envs", "gym_env_id")
+
+__all__ = [
+    # experiments
+    "reproduce", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
+    # sweeps
+    "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
+    "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",
+    "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table",
+    # diagnostics
+    "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
+    "view_class_map", "wall_distance",
+    # plots
+    "plot_activations", "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
+    "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",
+    # demo
+    "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
+    "route_pilot", "pilot_action", "walk",
+    # bench
+    "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
+    # envs (imported on first use)
+    *_ENVS,
+    # cli
+    "main",
+]
+
+
+def __getattr__(name):
+    """navmem_lab.NavMemEnv and the other names of navmem_lab.envs, imported on first use (PEP 562)."""
+    if name in _ENVS:
+        from navmem_lab import envs
+        return getattr(envs, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+if sys.modules.get("gymnasium") is not None:   # gymnasium.make("navmem_lab:navmem/Paper-v0"): register now
+    from navmem_lab import envs  # noqa: F401

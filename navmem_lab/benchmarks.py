@@ -1,0 +1,235 @@
+"""navmem_lab.benchmarks: TODO docstring."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import statistics
+import sys
+import time
+from typing import Sequence
+
+import numpy as np
+
+from navmem import (ACTIONS, NO_CONTACT, PIMDataSettings, World, _check_range, split_rgb, train_pim)
+from navmem_lab.sweeps import (SweepSpec, _warm_worker, local_executor, sweep)
+from navmem_lab.experiments import (nearest_neighbour_regions)
+
+
+def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: int = 1000,
+              progress=None) -> dict:
+    """Time to train a module, and classification rates [stereo pairs/s], measured in one run.
+
+    Rates are for batches of already rendered 100x100 pairs (rendering is the
+    cameras' cost, not the module's): 'region+view' is the whole classify
+    (reduction, both classifiers, stereo), 'baseline' the 1-NN baseline on the
+    same pairs (its reduction included), best of three runs each.
+    """
+    _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
+    data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
+    pim = train_pim(map, seed, data, progress=progress)
+    rng = np.random.default_rng([seed, 7])
+    world = World(pim.map, camera=pim.cameras.settings, seed=0)
+    views = [pim.cameras.render(world.random_pose(rng=rng)) for _ in range(pairs)]
+    left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
+
+    def rate(f):
+        best = math.inf
+        for _ in range(3):
+            t = time.perf_counter()
+            f()
+            best = min(best, time.perf_counter() - t)
+        return pairs / best
+
+    def baseline():
+        images = pim._prepare(left, right)[0]
+        nearest_neighbour_regions(*pim.baseline, images)
+
+    images, strips = pim._prepare(left, right)
+    return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
+            "region+view": rate(lambda: pim.classify(left, right)),
+            "region": rate(lambda: pim.region.predict(images)),
+            "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
+            "baseline": rate(baseline)}
+
+
+def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 10, iterations: int = 1000,
+                behaviours: Sequence[str] = ("cross_corridor",), progress=None) -> dict:
+    """Runs per minute of one small sweep (the dyna ablation) with each number of local worker
+    processes (the median of ``repeats``), and the speed-up of the most workers over the fewest.
+
+    Every pool is started and has imported navmem before the clock starts: the
+    figures are of the runs, not of starting processes. The pools take turns,
+    repeat after repeat, so that a machine whose load changes weighs on each alike.
+    """
+    _check_range("bench_sweep", "repeats", repeats, 1, 100, integer=True)
+    spec = SweepSpec("dyna", behaviours=tuple(behaviours), seeds=seeds, iterations=iterations, tests=10)
+    say = progress or (lambda message: None)
+    rates = {n: [] for n in workers}
+    with contextlib.ExitStack() as stack:
+        pools = {n: stack.enter_context(local_executor(n)) for n in workers}
+        for n, pool in pools.items():
+            while len(set(pool.map(_warm_worker, [0.2] * n))) < n:    # until every worker has answered
+                pass
+        for k in range(repeats):
+            for n, pool in pools.items():
+                t = time.perf_counter()
+                result = sweep(spec, executor=pool)
+                rates[n].append(len(result.rows) / ((time.perf_counter() - t) / 60))
+                say(f"repeat {k + 1}/{repeats}, {n} worker{'s' if n > 1 else ''}: {rates[n][-1]:.1f} runs/minute")
+    median = {n: statistics.median(r) for n, r in rates.items()}
+    return {"runs": len(spec.runs()), "spec": spec, "rates": median, "all_rates": rates,
+            "speedup": median[max(workers)] / median[min(workers)]}
+
+
+def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
+          stereo_steps: int = 1500, seed: int = 0) -> dict:
+    """Steps per second of the physics alone and of a full stereo step (median of repeats).
+
+    A stereo step is a physics step, both cameras rendered at 100x100,
+    reduced to 10x10 with Pillow and split into RGB planes.
+    """
+    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
+    _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
+    _check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
+    world = World(map_name, seed=seed)
+    cams = world.cameras
+    actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
+    physics, stereo = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for a in actions:
+            world.step(a)
+        physics.append(physics_steps / (time.perf_counter() - t))
+        t = time.perf_counter()
+        for a in actions[:stereo_steps]:
+            world.step(a)
+            view = cams.render(world.pose)
+            split_rgb(cams.reduce(view.left))
+            split_rgb(cams.reduce(view.right))
+        stereo.append(stereo_steps / (time.perf_counter() - t))
+    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo)}
+
+
+def _rss_bytes() -> int:
+    """The memory the process holds now [bytes] (its resident set; the peak where /proc is missing)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):
+        import resource                                       # macOS: ru_maxrss in bytes, Linux: in KiB
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return peak if sys.platform == "darwin" else peak * 1024
+
+
+SOAK_CHECKS = {"finite": "no NaN", "walls": "never inside a wall", "cameras": "images and depths sound",
+               "memory": "memory flat"}
+"""The checks of a soak run: key -> what it makes sure of."""
+
+
+def soak_problem(world: World) -> tuple | None:
+    """What is wrong with the robot's pose, as (check, message), or None.
+
+    check "finite": a coordinate is NaN or infinite, or the heading is outside
+    [-pi, pi]; check "walls": the robot is inside a wall, measured independently of
+    the physics' own test: the centre on a wall cell, or World.clearance (the
+    distance from the body to the nearest wall cell, negative when the disk
+    overlaps one) below -1e-9 m.
+    """
+    x, y, theta = world.pose
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
+        return "finite", f"the pose ({x}, {y}, {theta}) is not finite"
+    if not -math.pi <= theta <= math.pi:
+        return "finite", f"the heading {theta} rad is outside [-pi, pi]"
+    depth = world.clearance(limit=0.0)                    # 0 unless a wall cell overlaps the disk
+    if world.map.is_wall(x, y) or depth < -1e-9:
+        return "walls", f"the robot at ({x:.4f} m, {y:.4f} m) is {max(0.0, -depth):.2e} m inside a wall"
+    return None
+
+
+def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps: int = 100_000, seed: int = 0,
+         reset_every: int = 5000, max_growth: int = 32 * 2 ** 20, world: World | None = None,
+         progress=None) -> dict:
+    """A long run of random actions that checks, at every step, that nothing has gone wrong.
+
+    physics_steps steps of the physics alone, then rendered_steps steps that also
+    render both cameras, reduce and split the images. Actions are drawn uniformly
+    (seeded), and every reset_every steps the robot is put at a random free pose, so
+    that the whole map is driven through. Checked at every step: the pose is finite
+    and the robot is not inside a wall (soak_problem); rendered, the images are
+    uint8 of the right shape and every column's depth is finite and positive.
+    Memory (the resident set) is sampled 100 times a phase; the phase fails if it
+    ever holds more than max_growth [bytes] above its level at 10% of the phase
+    (after the caches have filled). ``world`` replaces the map's own World (the
+    tests give it a broken one); ``progress(message)`` reports every 5%.
+
+    Returns the figures: per phase steps, seconds, rate [steps/s] and memory
+    (start, baseline, peak, end [bytes]); blocked and contact steps; the closest
+    the body came to a wall [m]; failures, the number of failures of each check
+    of SOAK_CHECKS; problems, the first 10 failures said in words; and ok, True
+    when every check passed.
+    """
+    _check_range("soak", "physics_steps", physics_steps, 1, None, integer=True)
+    _check_range("soak", "rendered_steps", rendered_steps, 0, None, integer=True)
+    _check_range("soak", "seed", seed, 0, None, integer=True)
+    _check_range("soak", "reset_every", reset_every, 1, None, integer=True)
+    _check_range("soak", "max_growth", max_growth, 0, None, integer=True)
+    world = world or World(map_name, seed=seed)
+    cams = world.cameras
+    shape = (cams.settings.height, cams.settings.width, 3)
+    rng = np.random.default_rng([seed, 11])                # the actions' own stream
+    say = progress or (lambda message: None)
+    problems, failures = [], dict.fromkeys(SOAK_CHECKS, 0)
+    out = {"map": world.map.name, "seed": seed, "blocked": 0, "contacts": 0, "closest": math.inf}
+
+    def fail(check, what):
+        failures[check] += 1
+        if len(problems) < 10:
+            problems.append(what)
+
+    for phase, n in (("physics", physics_steps), ("rendered", rendered_steps)):
+        if n == 0:
+            continue
+        every = max(1, n // 100)
+        memory = {"start": _rss_bytes()}
+        samples = []
+        t0 = time.perf_counter()
+        for k in range(n):
+            if k % 4096 == 0:
+                actions = rng.integers(len(ACTIONS), size=4096).tolist()
+            if k and k % reset_every == 0:
+                world.reset()
+            step = world.step(actions[k % 4096])
+            out["blocked"] += step.blocked
+            out["contacts"] += step.class_of_contact != NO_CONTACT
+            problem = soak_problem(world)
+            if problem is None and phase == "rendered":
+                view = cams.render(world.pose)
+                if (view.left.shape != shape or view.left.dtype != np.uint8 or view.right.shape != shape
+                        or not (np.isfinite(view.depth_left).all() and (view.depth_left > 0).all()
+                                and np.isfinite(view.depth_right).all() and (view.depth_right > 0).all())):
+                    problem = "cameras", "the cameras gave a wrong image or a depth that is not finite and positive"
+                split_rgb(cams.reduce(view.left))
+                split_rgb(cams.reduce(view.right))
+            if problem is not None:
+                fail(problem[0], f"{phase} step {k + 1:,}: {problem[1]}")
+                world.reset()                               # and go on from a good pose
+            elif step.blocked or k % 64 == 0:                 # blocked: as close as it gets
+                out["closest"] = min(out["closest"], world.clearance(limit=0.5))
+            if k % every == every - 1:
+                samples.append(_rss_bytes())
+                if len(samples) % 5 == 0:
+                    rate = (k + 1) / (time.perf_counter() - t0)
+                    say(f"soak: {phase} {k + 1:,}/{n:,} steps, {rate:,.0f} steps/s, "
+                        f"memory {samples[-1] / 2 ** 20:.1f} MB, {sum(failures.values())} failures")
+        seconds = time.perf_counter() - t0
+        memory.update(baseline=samples[len(samples) // 10], peak=max(samples), end=samples[-1])
+        growth = memory["peak"] - memory["baseline"]
+        if growth > max_growth:
+            fail("memory", f"{phase}: memory grew by {growth / 2 ** 20:.1f} MB, more than "
+                 f"{max_growth / 2 ** 20:.1f} MB (from {memory['baseline'] / 2 ** 20:.1f} MB at 10% of the "
+                 f"phase to {memory['peak'] / 2 ** 20:.1f} MB)")
+        out[phase] = {"steps": n, "seconds": seconds, "rate": n / seconds, "memory": memory, "growth": growth}
+    out.update(failures=failures, problems=problems, ok=not any(failures.values()))
+    return out

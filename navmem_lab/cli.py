@@ -1,0 +1,486 @@
+"""navmem_lab.cli: TODO docstring."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+
+from navmem import (BehaviourLearner, BehaviourRegistry, BehaviourSettings, LAYER2_INPUTS, NavmemError, PIMDataSettings, RegionSettings, World, __version__, _atomic_write, _check_range, bundled_maps, load_map, load_pim, train_pim)
+from navmem_lab.sweeps import (SWEEP_EXPERIMENTS, SWEEP_METRICS, SweepSpec, _check_output, format_sweep_table, parse_sweep_setting, sweep)
+from navmem_lab.experiments import (ablation, evaluate_pim, reproduce)
+from navmem_lab.diagnostics import (aliasing, dyna_steps)
+from navmem_lab.plots import (_close_figures, plot_aliasing, plot_codebooks, plot_confusion, plot_q_tables, plot_sweep, plot_trace, plot_view, plot_view_classes)
+from navmem_lab.demos import (demo)
+from navmem_lab.benchmarks import (SOAK_CHECKS, bench, bench_pim, bench_sweep, soak)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="navmem", description="Navigation with memory in a partially observable "
+                "environment: maps, a differential-drive robot with stereo cameras, an image module, "
+                "behaviours that learn with a turned-angle memory, and their coordinator.",
+                epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
+    p.add_argument("--version", action="version", version=f"navmem {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    q = sub.add_parser("maps", help="list the bundled maps", description="List the bundled maps "
+                       "with their region counts.", epilog="example: navmem maps")
+    q = sub.add_parser("behaviours", help="list the behaviour plugins found, and from where",
+                       description="List the behaviours the coordinator finds: navmem's own (behaviours/) "
+                       "and those installed packages register under the entry-point group navmem.behaviours. "
+                       "Plugins that fail to load or break the contract are reported by module.",
+                       epilog="example: navmem behaviours")
+    q = sub.add_parser("reproduce", help="the paper's experiments: image module, 15 behaviours, figures, navigation",
+                       description="Train the image module, learn and test the fifteen behaviours, draw the "
+                       "paper's Figures 4-8, learn and test navigation tasks, and write report.md.",
+                       epilog="example: navmem reproduce -o results --quick")
+    q.add_argument("-o", "--output", default="navmem-results", help="folder to write into (default: ./navmem-results)")
+    q.add_argument("--quick", action="store_true", help="small budgets (seconds, not minutes)")
+    q.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    q.add_argument("--cameras", action="store_true", help="behaviours learn seeing through the cameras too (slower)")
+    q.add_argument("--workers", type=int, default=None,
+                   help="processes the behaviours learn in (default: one per core; 1: all in this one)")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds",
+                       description="Measure the paper's claims: the turned-angle memory's worth for the blind "
+                       "behaviours (test success with 8 arcs and with 1), and Dyna's (activations until five "
+                       "successes in a row, with and without planning), as a table with spread over seeds.",
+                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right")
+    q.add_argument("kind", choices=["memory", "dyna"], help="which claim")
+    q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
+    q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
+    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("sweep", help="an experiment over many seeds in parallel, rows to a CSV or JSON Lines file",
+                       description="Run an experiment over many seeds in parallel: the memory or dyna ablation "
+                       "(one row per behaviour, variant and seed) or a grid of settings. Runs go to local "
+                       "processes, or with --scheduler to a Dask cluster. Each row is written the moment its run "
+                       "ends; run the same command again to resume an interrupted sweep. Prints the mean and 95% "
+                       "interval over seeds of every setting.",
+                       epilog="example: navmem sweep grid --set alpha=0.3,0.45,0.6 --set arcs=1,8 --seeds 5 "
+                       "-o grid.csv --plot grid.png")
+    q.add_argument("experiment", choices=list(SWEEP_EXPERIMENTS),
+                   help="; ".join(f"{k}: {v}" for k, v in SWEEP_EXPERIMENTS.items()))
+    q.add_argument("--set", action="append", default=[], dest="grid", metavar="FIELD=V1,V2",
+                   help="vary a LearningSettings or BehaviourSettings field (repeat for a grid), e.g. alpha=0.3,0.6")
+    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours (default: the experiment's)")
+    q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 of every setting (default: 5)")
+    q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning a run (default: 10000)")
+    q.add_argument("--tests", type=int, default=40, help="test activations a run (default: 40)")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("-o", "--output", metavar="FILE", help="rows to this .csv or .jsonl file, as they arrive; "
+                   "an existing file of the same sweep is resumed")
+    where = q.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: one a core; 0: in this process)")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="run on this Dask cluster instead (optional extra: pip install 'navmem[dask]')")
+    q.add_argument("--metric", choices=list(SWEEP_METRICS), help="what the table and plot show (default: success; "
+                   "learned_after for dyna)")
+    q.add_argument("--plot", metavar="PNG", help="also draw the mean and 95%% interval of every setting here")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
+                       description="Draw the top view (robot, field of view, region labels) beside the "
+                       "two camera images, their 10x10 reductions and the depth per column.",
+                       epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"), required=True,
+                   help="position [m] and heading [degrees, counter-clockwise from east]")
+    q.add_argument("-o", "--output", required=True, help="PNG file to write")
+    q = sub.add_parser("demo", help="a trained robot on a whole navigation task, as a GIF and a PNG",
+                       description="A trained robot (navmem's bundled one, or one trained quickly) navigates "
+                       "from a region to a target through the cameras; written as an animated GIF (top view, "
+                       "both cameras, estimated and true region, class of view, contact, turned angle, "
+                       "behaviour and reward) and a summary PNG.",
+                       epilog="example: navmem demo -o navmem-demo   (navmem demo --train --iterations 10000 "
+                       "--keep-best 20 --save-robot models/paper-robot.npz makes the bundled robot again)")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("-o", "--output", default="navmem-demo", help="folder to write into (default: ./navmem-demo)")
+    q.add_argument("--seed", type=int, default=0, help="random seed of the task (and of the training) (default: 0)")
+    q.add_argument("--start", help="region to start in (default: one end of the map's longest route)")
+    q.add_argument("--target", help="region to reach (default: the other end)")
+    q.add_argument("--steps", type=int, default=3000, help="most physics steps of 0.1 s (default: 3000)")
+    q.add_argument("--train", action="store_true", help="train a robot quickly, even if one is bundled")
+    q.add_argument("--iterations", type=int, default=1000,
+                   help="decisions of learning a behaviour when training (default: 1000)")
+    q.add_argument("--keep-best", type=int, default=0, metavar="N",
+                   help="when training, keep each behaviour's table that did best in N validation tests "
+                   "after every 1000 decisions (default: 0, the last table)")
+    q.add_argument("--robot", metavar="FILE", help="a robot file to use instead of the bundled one")
+    q.add_argument("--save-robot", metavar="FILE", help="also write the robot to this .npz file")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("show", help="look inside the learners: Q-tables, codebooks, classes of view, Dyna updates",
+                       description="Pictures of what navmem learned: behaviours' Q-tables as heatmaps, the "
+                       "image module's LVQ codebooks and its classes of view, and which cells Dyna updates.",
+                       epilog="example: navmem show qtables results/tables -o qtables.png")
+    show = q.add_subparsers(dest="show_command", metavar="WHAT", parser_class=_Parser)
+    show.required = True
+    s = show.add_parser("qtables", help="Q-tables as heatmaps, one per behaviour",
+                        description="Heatmaps of behaviours' Q-tables: states down, actions across.",
+                        epilog="example: navmem show qtables results/tables -o qtables.png")
+    s.add_argument("learners", nargs="+", metavar="FILE_OR_DIR",
+                   help="learner files (.npz from navmem reproduce's tables/ folder) or folders of them")
+    s.add_argument("--all-states", action="store_true", help="every state, not only the visited ones")
+    s.add_argument("-o", "--output", default="qtables.png", help="PNG file to write (default: qtables.png)")
+    s = show.add_parser("codebooks", help="the Region Classifier's LVQ codebooks as image grids",
+                        description="The first-layer LVQ2 codebooks of an image module, as 10x10 images.",
+                        epilog="example: navmem show codebooks pim.npz -o codebooks.png")
+    s.add_argument("model", help=".npz model file written by `navmem pim train`")
+    s.add_argument("-o", "--output", default="codebooks.png", help="PNG file to write (default: codebooks.png)")
+    s = show.add_parser("views", help="the classes of view over heading and wall distance",
+                        description="Where each class of view of an image module falls: heading against "
+                        "distance from the walls, in a region of each kind.",
+                        epilog="example: navmem show views pim.npz -o views.png")
+    s.add_argument("model", help=".npz model file written by `navmem pim train`")
+    s.add_argument("-o", "--output", default="views.png", help="PNG file to write (default: views.png)")
+    s = show.add_parser("trace", help="which Q-table cells the Dyna updates touch",
+                        description="Learn a behaviour for a few decisions with every Q update traced, and draw "
+                        "which cells a Dyna step touched (the real update and its planning updates).",
+                        epilog="example: navmem show trace curve_turn_right --iterations 300 -o trace.png")
+    s.add_argument("behaviour", help="behaviour name (see navmem behaviours)")
+    s.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    s.add_argument("--iterations", type=int, default=300, help="decisions of learning (default: 300)")
+    s.add_argument("--step", type=int, default=-1, help="which Dyna step to show, from 1 (default: the last)")
+    s.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    s.add_argument("-o", "--output", default="trace.png", help="PNG file to write (default: trace.png)")
+    q = sub.add_parser("aliasing", help="which situations need memory, on a map",
+                       description="Drive a pilot through every scenario of every behaviour, group the poses "
+                       "by what the behaviour perceives (class of view, class of contact), and measure how "
+                       "often a percept stands for situations that need different actions, without and with "
+                       "the turned angle: a verdict with numbers, and a plot.",
+                       epilog="example: navmem aliasing --map paper -o aliasing.png")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--arcs", type=int, default=BehaviourSettings.arcs,
+                   help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs})")
+    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+    q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
+                       description="Steps per second of a physics step alone and of a full stereo step "
+                       "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs. "
+                       "With --soak: a million physics steps and a hundred thousand rendered steps of random "
+                       "actions, checking at every step that no pose is NaN and the robot is never inside a wall, "
+                       "and that memory stays flat; exits 1 if a check fails. With --sweep: runs/minute of a "
+                       "small sweep with 1 and 2 local worker processes, and the speed-up.",
+                       epilog="example: navmem bench --repeats 5; navmem bench --soak; navmem bench --sweep")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--repeats", type=int, help="runs to take the median of (default: 5; with --sweep, 1)")
+    q.add_argument("--soak", action="store_true", help="the long checked run instead of the rates")
+    q.add_argument("--steps", type=int, default=1_000_000, help="with --soak: physics steps (default: 1000000)")
+    q.add_argument("--rendered", type=int, default=100_000, help="with --soak: rendered steps (default: 100000)")
+    q.add_argument("--seed", type=int, default=0, help="with --soak: random seed of the actions (default: 0)")
+    q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
+                   "local worker processes, and the speed-up")
+    q.add_argument("--quiet", action="store_true", help="with --soak or --sweep: print no progress")
+    q = sub.add_parser("pim", help="train, evaluate and time the Processing Image Module",
+                       description="The Processing Image Module: an LVQ2 Region Classifier and a Kohonen VQ "
+                       "View Classifier over a stereo distance profile.",
+                       epilog="example: navmem pim train --map paper -o pim.npz && navmem pim eval pim.npz")
+    pim = q.add_subparsers(dest="pim_command", metavar="SUBCOMMAND", parser_class=_Parser)
+    pim.required = True
+    t = pim.add_parser("train", help="render labelled views of a map and train the module on them",
+                       epilog="example: navmem pim train --map paper -o pim.npz")
+    e = pim.add_parser("eval", help="held-out accuracy of a trained module and of the 1-NN baseline",
+                       epilog="example: navmem pim eval pim.npz --plots pim-plots")
+    b = pim.add_parser("bench", help="time the training and the classification rates [stereo pairs/s]",
+                       epilog="example: navmem pim bench --map paper")
+    for a in (t, b):
+        a.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+        a.add_argument("--seed", type=int, default=0,
+                       help="random seed of the training views and of the training (default: 0)")
+        a.add_argument("--per-region", type=int, default=PIMDataSettings.per_region,
+                       help=f"training views per region (default: {PIMDataSettings.per_region})")
+    b.add_argument("--pairs", type=int, default=1000, help="stereo pairs to classify (default: 1000)")
+    t.add_argument("--layer2", choices=LAYER2_INPUTS, default=RegionSettings.layer2_input,
+                   help="what layer 2 reads: class distances (default) or the paper's winner coordinates")
+    t.add_argument("-o", "--output", required=True, help=".npz model file to write")
+    e.add_argument("model", help=".npz model file written by `navmem pim train`")
+    e.add_argument("--seed", type=int, default=None, help="seed of the held-out views (default: the training seed + 1)")
+    e.add_argument("--per-region", type=int, default=None, help="held-out views per region (default: 40)")
+    e.add_argument("--plots", metavar="DIR", help="also write codebooks.png, confusion.png and view-classes.png here")
+    for a in (t, e, b):
+        a.add_argument("--quiet", action="store_true", help="print no progress")
+    return p
+
+
+def _cmd_maps(args) -> int:
+    for name, path in bundled_maps().items():
+        m = load_map(path)
+        kinds = ", ".join(f"{n} {k.replace('_', '-')}" for k, n in m.count().items() if n)
+        print(f"{name:8s} {len(m.regions):3d} regions ({kinds})  {m.cols}x{m.rows} tiles")
+    return 0
+
+
+def _cmd_behaviours(args) -> int:
+    registry = BehaviourRegistry.discover()
+    for b in registry:
+        way = "at sight" if b.at_sight else "blind"
+        entry = "" if b.entry == "any" else f" ({b.entry.replace('_', ' ')})"
+        print(f"{b.name:30s} {'/'.join(b.region_kinds):10s} {way:9s} exit {b.exit:9s}{entry:14s} {b.origin}")
+    for module, message in registry.problems:
+        print(f"navmem: broken behaviour plugin {module}: {message}", file=sys.stderr)
+    print(f"{len(registry)} behaviours" + (f", {len(registry.problems)} broken plugins" if registry.problems else ""))
+    return 0
+
+
+def _progress_printer(quiet: bool):
+    """A progress callback for the commands: each message on stderr with the seconds so far, or None."""
+    if quiet:
+        return None
+    t0 = time.perf_counter()
+    return lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}", file=sys.stderr, flush=True)
+
+
+def _cmd_reproduce(args) -> int:
+    _check_range("reproduce", "seed", args.seed, 0, None, integer=True)
+    say = _progress_printer(args.quiet)
+    info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
+                     workers=args.workers)
+    print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
+    return 0
+
+
+def _cmd_ablate(args) -> int:
+    say = _progress_printer(args.quiet)
+    rows = ablation(args.kind, seeds=args.seeds, iterations=args.iterations, behaviours=args.behaviours, progress=say)
+    unit = "test success" if args.kind == "memory" else "activations to 5 successes in a row"
+    print(f"{'behaviour':30s} {'variant':26s} {unit} (mean +- sd over {args.seeds} seeds)")
+    for name, variant, mean, sd, values in rows:
+        shown = f"{100 * mean:5.1f}% +- {100 * sd:4.1f}" if args.kind == "memory" else f"{mean:6.1f} +- {sd:5.1f}"
+        print(f"{name:30s} {variant:26s} {shown}")
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    grid = [parse_sweep_setting(text) for text in args.grid]
+    spec = SweepSpec(args.experiment, grid, behaviours=tuple(args.behaviours or ()), seeds=args.seeds,
+                     iterations=args.iterations, tests=args.tests, map=args.map)
+    if args.output:
+        _check_output(args.output)
+    plot = Path(args.plot) if args.plot else None
+    if plot is not None:                         # say so now, not after the sweep
+        if plot.suffix.lower() != ".png":
+            raise NavmemError(f"--plot {args.plot}: the plot must be a .png file")
+        if not plot.parent.is_dir():
+            raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
+    say = _progress_printer(args.quiet)
+    try:
+        result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
+    except KeyboardInterrupt:
+        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
+                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
+        print(f"navmem: interrupted; {kept}", file=sys.stderr)
+        return 130
+    print(format_sweep_table(result, args.metric))
+    told = [f"{result.resumed} found in {args.output}"] if result.resumed else []
+    told += [f"{result.ran} run on {result.where}"] if result.ran else []
+    told += ["a truncated last line dropped and run again"] if result.dropped else []
+    print(f"{len(result.rows)} runs ({'; '.join(told)}) in {result.seconds:.1f} s"
+          + (f"; rows in {Path(args.output).resolve()}" if args.output else ""))
+    if plot is not None:
+        print(f"wrote {plot_sweep(result, plot, args.metric).resolve()}")
+    return 0
+
+
+def _cmd_render(args) -> int:
+    x, y, theta = args.pose
+    world = World(args.map, pose=(x, y, math.radians(theta)))
+    out = Path(args.output)
+    if out.suffix.lower() != ".png":
+        raise NavmemError(f"-o {args.output}: the output must be a .png file")
+    _atomic_write(out, lambda f: plot_view(world).savefig(f, format="png", dpi=110))
+    _close_figures()
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    _check_range("demo", "steps", args.steps, 1, None, integer=True)
+    _check_range("demo", "seed", args.seed, 0, None, integer=True)
+    _check_range("demo", "iterations", args.iterations, 1, None, integer=True)
+    for name in ("robot", "save_robot"):
+        if getattr(args, name) and Path(getattr(args, name)).suffix != ".npz":
+            raise NavmemError(f"--{name.replace('_', '-')} {getattr(args, name)}: a robot file must end in .npz")
+    info = demo(args.output, args.map, seed=args.seed, iterations=args.iterations, start=args.start,
+                target=args.target, max_steps=args.steps, train=args.train, robot=args.robot,
+                save_to=args.save_robot, keep_best=args.keep_best, progress=_progress_printer(args.quiet))
+    verdict = "reached" if info["reached"] else "did not reach"
+    print(f"a robot {info['robot']} {verdict} region {info['target']} from {info['start']} in {info['steps']} "
+          f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
+    print(f"wrote {info['gif'].resolve()} ({info['frames']} frames)")
+    print(f"wrote {info['png'].resolve()}")
+    return 0
+
+
+def _png_output(name: str) -> Path:
+    """The -o of a command that draws: a .png file in a folder that exists (checked before any work)."""
+    out = Path(name)
+    if out.suffix.lower() != ".png":
+        raise NavmemError(f"-o {name}: the output must be a .png file")
+    if out.is_dir():
+        raise NavmemError(f"{out} is a folder: give a file name to write")
+    if not out.parent.is_dir():
+        raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
+    return out
+
+
+def _cmd_show(args) -> int:
+    out = _png_output(args.output)
+    if args.show_command == "qtables":
+        plot_q_tables(args.learners, out, states="all" if args.all_states else "visited")
+    elif args.show_command == "codebooks":
+        plot_codebooks(load_pim(args.model), out)
+    elif args.show_command == "views":
+        plot_view_classes(load_pim(args.model), path=out)
+    else:
+        _check_range("show trace", "iterations", args.iterations, 1, 100_000, integer=True)
+        learner = BehaviourLearner(args.map, BehaviourRegistry.discover()[args.behaviour], seed=args.seed)
+        trace = []
+        learner.learn(args.iterations, trace=trace)
+        step = args.step - 1 if args.step > 0 else args.step
+        plot_trace(trace, out, step=step, inputs=learner.behaviour.inputs)
+        steps = dyna_steps(trace)
+        print(f"{len(steps)} Dyna steps: {len(steps)} real and {len(trace) - len(steps)} planning updates "
+              f"of {learner.behaviour.name}'s table")
+    _close_figures()
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _cmd_aliasing(args) -> int:
+    out = _png_output(args.output) if args.output else None
+    r = aliasing(args.map, arcs=args.arcs, behaviours=args.behaviours, progress=_progress_printer(args.quiet))
+    print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {f'with {args.arcs} arcs':>17s}")
+    print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
+    for row in r["rows"]:
+        way = "at sight" if "class_of_view" in row.inputs else "blind"
+        print(f"{row.behaviour:30s} {way:9s} {row.situations:10d}  {100 * row.ambiguous:8.1f}% {100 * row.wrong:6.1f}%"
+              f"  {100 * row.ambiguous_memory:8.1f}% {100 * row.wrong_memory:6.1f}%")
+    print("(ambiguous: situations in percept groups that need different actions; wrong: situations where a "
+          "policy that sees only the percept must act wrongly)")
+    if r["needs_memory"]:
+        print("memory needed by: " + ", ".join(r["needs_memory"]))
+    print(r["verdict"])
+    if out is not None:
+        plot_aliasing(r, out)
+        _close_figures()
+        print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _cmd_soak(args) -> int:
+    r = soak(args.map, args.steps, args.rendered, args.seed, progress=_progress_printer(args.quiet))
+    mb = lambda v: f"{v / 2 ** 20:.1f} MB"
+    print(f"soak on map {r['map']!r}, seed {r['seed']}: random actions, a random free pose every 5000 steps")
+    for phase in ("physics", "rendered"):
+        if phase in r:
+            p, m = r[phase], r[phase]["memory"]
+            print(f"{phase}: {p['steps']:,} steps in {p['seconds']:.1f} s ({p['rate']:,.0f} steps/s); memory "
+                  f"{mb(m['start'])} at the start, {mb(m['baseline'])} at 10%, {mb(m['peak'])} at the peak, "
+                  f"{mb(m['end'])} at the end")
+    steps = sum(r[phase]["steps"] for phase in ("physics", "rendered") if phase in r)
+    print(f"steps stopped by a wall: {r['blocked']:,}; steps ending with a contact sensor on: {r['contacts']:,} "
+          f"(of {steps:,}); the body came within {r['closest']:.1e} m of a wall")
+    for check, what in SOAK_CHECKS.items():
+        n = r["failures"][check]
+        print(f"{what}: {'ok' if not n else f'FAILED {n:,} times'}")
+    for problem in r["problems"]:
+        print(f"  {problem}")
+    if not r["ok"]:
+        raise NavmemError("soak failed: " + "; ".join(SOAK_CHECKS[c] for c, n in r["failures"].items() if n))
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    if args.soak:
+        return _cmd_soak(args)
+    repeats = args.repeats if args.repeats is not None else (1 if args.sweep else 5)
+    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
+    if args.sweep:
+        r = bench_sweep(repeats=repeats, progress=_progress_printer(args.quiet))
+        spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
+        print(f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
+              f"{spec.iterations} decisions and {spec.tests} tests a run), median of {repeats}:")
+        for n, rate in r["rates"].items():
+            print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
+        print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
+        return 0
+    rates = bench(args.map, repeats=repeats)
+    print(f"physics: {rates['physics']:,.0f} steps/s")
+    print(f"stereo: {rates['stereo']:,.0f} steps/s")
+    return 0
+
+
+def _cmd_pim(args) -> int:
+    say = _progress_printer(args.quiet)
+    if args.pim_command == "train":
+        out = Path(args.output)
+        if out.is_dir():
+            raise NavmemError(f"{out} is a folder: give a file name to write")
+        if not out.parent.is_dir():                 # say so now, not after the training
+            raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
+        data = PIMDataSettings(per_region=args.per_region)
+        pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
+        pim.save(out)
+        print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
+              f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
+    elif args.pim_command == "eval":
+        pim = load_pim(args.model)
+        if args.plots and not Path(args.plots).is_dir():
+            Path(args.plots).mkdir(parents=True)
+        r = evaluate_pim(pim, args.seed, args.per_region, progress=say)
+        pct = lambda key: f"{100 * r[key]:.1f}%"
+        print(f"region label: {pct('region_label')}")
+        print(f"region type: {pct('region_kind')}")
+        print(f"1-NN baseline region label: {pct('baseline_label')}")
+        print(f"1-NN baseline region type: {pct('baseline_kind')}")
+        anywhere = f"robot anywhere, body across a border too ({r['n_all']} views)"
+        print(f"region label, {anywhere}: {pct('region_label_all')}")
+        print(f"region type, {anywhere}: {pct('region_kind_all')}")
+        print(f"1-NN baseline region label, {anywhere}: {pct('baseline_label_all')}")
+        print(f"1-NN baseline region type, {anywhere}: {pct('baseline_kind_all')}")
+        print(f"stereo profile median relative error: {pct('profile_error')}")
+        print(f"({r['n']} held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's "
+              f"tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
+        if args.plots:
+            for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
+                               ("confusion", lambda p: plot_confusion(r, p)),
+                               ("view-classes", lambda p: plot_view_classes(pim, path=p))):
+                print(f"wrote {draw(Path(args.plots) / f'{name}.png').resolve()}")
+    else:
+        r = bench_pim(args.map, args.seed, args.per_region, args.pairs, progress=say)
+        print(f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s "
+              f"(views {r['data_seconds']:.1f} s, fitting {r['fit_seconds']:.1f} s)")
+        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s")
+        print(f"region alone (reduced views): {r['region']:,.0f} /s; view alone (strips): {r['view']:,.0f} /s")
+        print(f"1-NN baseline (region only): {r['baseline']:,.0f} stereo pairs/s")
+    return 0
+
+
+_COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
+             "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
+             "show": _cmd_show, "aliasing": _cmd_aliasing}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The ``navmem`` command line; returns the exit status."""
+    args = _build_parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except (NavmemError, OSError) as err:
+        msg = str(err) if isinstance(err, NavmemError) else f"{err.strerror or err}: {err.filename or ''}"
+        print(f"navmem: error: {msg}".rstrip(": "), file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("navmem: interrupted", file=sys.stderr)
+        return 130

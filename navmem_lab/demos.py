@@ -1,0 +1,480 @@
+"""navmem_lab.demos: TODO docstring."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+from navmem import (ACTIONS, BehaviourLearner, BehaviourRegistry, BehaviourSettings, CONTACT_CLASSES, CameraSettings, Coordinator, LearningSettings, Map, MapSettings, NO_CONTACT, NavmemError, PIMDataSettings, PIMPerception, Pose, RegionSettings, RobotSettings, SIDE_HEADING, StereoView, ViewSettings, World, ProcessingImageModule, StereoCameras, _OPPOSITE, __version__, _atomic_write, _bundled_dir, _check_range, _declaration, _map_text, _natural, _read_model_file, _wrap, load_map, parse_map, scenarios, top_view, train_behaviour, train_pim)
+from navmem_lab.plots import (_close_figures)
+
+if TYPE_CHECKING:
+    from PIL import Image
+
+
+def route_pilot(world: World, route: Sequence) -> list:
+    """Waypoints (x, y) [m] along a route of region labels: each door, then each centre."""
+    m = world.map
+    points = []
+    for a, b in zip(route, route[1:]):
+        points.append(m.door(a, b))
+        points.append(m.region(b).centre)
+    return points
+
+
+def pilot_action(pose: Pose, target: tuple) -> str:
+    """A hand-written steering rule towards a point: spin when far off, curve when near, else forward.
+
+    This is not learned: it uses the true pose, and it is here to show the
+    world (navmem's learned behaviours come with the learning core).
+    """
+    error = _wrap(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.theta)
+    if abs(error) > math.radians(25):
+        return "spin_left" if error > 0 else "spin_right"
+    if abs(error) > math.radians(6):
+        return "curve_left" if error > 0 else "curve_right"
+    return "forward"
+
+
+def walk(world: World, route: Sequence, max_steps: int = 2000, reach: float = 0.2):
+    """Drive the robot with pilot_action along a route of region labels; yield every Step.
+
+    Stops after max_steps steps in all, or when the last waypoint is within reach [m].
+    """
+    steps = 0
+    for target in route_pilot(world, route):
+        while math.hypot(target[0] - world.pose.x, target[1] - world.pose.y) >= reach:
+            if steps == max_steps:
+                return
+            yield world.step(pilot_action(world.pose, target))
+            steps += 1
+
+
+def _frame(world: World, view: StereoView, trajectory, text: str) -> Image.Image:
+    """One GIF frame: top view with the trajectory, both cameras, their 10x10 reductions, a status line."""
+    from PIL import Image, ImageDraw
+    top = Image.fromarray(top_view(world.map, world.pose, trajectory, camera=world.cameras.settings,
+                                   radius=world.robot.radius))
+    size = 2 * world.cameras.settings.width
+    width, height = top.width + 2 * size + 30, max(top.height, size + 110)
+    frame = Image.new("RGB", (width, height), (250, 250, 250))
+    frame.paste(top, (0, 0))
+    draw = ImageDraw.Draw(frame)
+    for k, (name, img) in enumerate((("left", view.left), ("right", view.right))):
+        x = top.width + 10 + k * (size + 10)
+        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
+        red = world.cameras.reduce(img)
+        frame.paste(Image.fromarray(red).resize((70, 70), Image.NEAREST), (x, size + 8))
+        draw.text((x + 78, size + 12), f"{name} camera\n100x100 -> 10x10", fill=(40, 40, 40))
+    draw.text((top.width + 10, size + 86), text, fill=(20, 20, 20))
+    return frame
+
+
+def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, keep_best: int = 0,
+                progress=None) -> tuple:
+    """A trained robot, quickly: an image module and every behaviour that applies on the map.
+
+    The Processing Image Module learns from ``per_region`` views a region; each behaviour
+    learns for ``iterations`` decisions with the true region and the class of view of the
+    true depth (PIMPerception's ground-truth switch: nothing is rendered, so it is fast), as
+    `navmem reproduce` does; it can then run through the cameras, whose classes of view are
+    the same. The defaults take about 15 s on a 2-core machine and learn most behaviours, not
+    all of them reliably: whole navigation tasks succeed about half the time (reproduce's 10,000
+    decisions a behaviour make them reliable). keep_best: see train_behaviour (the bundled robot
+    was made with 20). Returns (pim, {name: BehaviourLearner}).
+    """
+    _check_range("train_robot", "iterations", iterations, 1, None, integer=True)
+    m = map if isinstance(map, Map) else load_map(map)
+    say = progress or (lambda message: None)
+    pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5, test_per_region=5))
+    say(f"image module: learned from {per_region} views a region")
+    learn_with = PIMPerception(pim, region="truth", view="truth")
+    used = [b for b in BehaviourRegistry.discover() if scenarios(m, b)]
+    learners = {}
+    for k, b in enumerate(used, start=1):
+        learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
+        say(f"behaviour {k}/{len(used)} learned: {b.name} ({iterations} decisions)")
+    return pim, learners
+
+
+ROBOT_FORMAT = "navmem-robot"
+"""The 'format' entry of a trained robot's file: every behaviour's Q-table, and what they were learned with."""
+ROBOT_VERSION = 1
+
+
+def _physics_check(m: Map) -> list:
+    """The pose after a fixed drive from the first region's centre: a change of the physics changes it."""
+    world = World(m, pose=(*m.regions[0].centre, 0.0))
+    for k in range(240):
+        world.step(k // 20 % len(ACTIONS))
+    return [round(v, 9) for v in world.pose]
+
+
+def save_robot(path, pim: ProcessingImageModule, learners: dict) -> Path:
+    """Write a trained robot (as train_robot returns it) to one versioned .npz, atomically: the
+    behaviours' Q-tables and settings, and what they depend on, so that load_robot can tell a file
+    that the code has outgrown. The image module is not stored (it would weigh a megabyte): its
+    training settings and the View Classifier's codebook are, and load_robot trains it again."""
+    m = pim.map
+    meta = {"map_name": m.name, "map_text": _map_text(m), "map_settings": dataclasses.asdict(m.settings),
+            "camera": dataclasses.asdict(pim.cameras.settings), "robot": dataclasses.asdict(RobotSettings()),
+            "actions": ACTIONS, "physics": _physics_check(m), "pim_seed": pim.seed,
+            "pim_data": dataclasses.asdict(pim.data), "pim_region": dataclasses.asdict(pim.region.settings),
+            "pim_view": dataclasses.asdict(pim.view.settings), "navmem": __version__,
+            "behaviours": {name: {"declared": _declaration(l.behaviour)[0], "iterations": l.iterations,
+                                  "learning": dataclasses.asdict(l.learning), "settings": dataclasses.asdict(l.settings)}
+                           for name, l in sorted(learners.items())}}
+    vq = pim.view.vq
+    arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
+              "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
+    arrays.update({f"q_{name}": l.q for name, l in learners.items()})
+    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    return Path(path)
+
+
+def load_robot(path, map=None, progress=None) -> tuple:
+    """Read a robot written by save_robot: train its image module again (as recorded) and rebuild its
+    behaviours. Returns (pim, {name: BehaviourLearner}).
+
+    A file that no longer fits the code (cameras, actions, physics, behaviours, or an image module
+    that now learns other classes of view), or was made for another map than ``map`` (a Map or a
+    name), raises NavmemError saying what changed.
+    """
+    def build(a):
+        meta = json.loads(str(a["meta"]))
+        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+        if map is not None:
+            want = map if isinstance(map, Map) else load_map(map)
+            if _map_text(want) != meta["map_text"] or want.settings != m.settings:
+                return m, meta, a, [f"map (it was made for map {meta['map_name']!r}, not {want.name!r})"]
+        changed = [what for what, now, then in (
+            ("camera settings", dataclasses.asdict(CameraSettings()), meta["camera"]),
+            ("robot settings", dataclasses.asdict(RobotSettings()), meta["robot"]),
+            ("actions", {k: list(v) for k, v in ACTIONS.items()}, meta["actions"]),
+            ("physics", _physics_check(m), meta["physics"])) if now != then]
+        registry = BehaviourRegistry.discover()
+        applying = {b.name for b in registry if scenarios(m, b)}
+        if applying != set(meta["behaviours"]):
+            changed.append("set of behaviours")
+        for name in sorted(applying & set(meta["behaviours"])):
+            declared = json.loads(json.dumps(_declaration(registry[name])[0]))       # tuples as lists
+            if declared != meta["behaviours"][name]["declared"]:
+                changed.append(f"behaviour {name}")
+        return m, meta, a, changed
+
+    m, meta, arrays, changed = _read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
+                                                "from save_robot or `navmem demo --save-robot`", build)
+    if changed:
+        raise NavmemError(f"{path}: this robot is stale: the {', '.join(changed)} changed since it was made")
+    try:
+        data, region = PIMDataSettings(**meta["pim_data"]), RegionSettings(**meta["pim_region"])
+        view = ViewSettings(**{**meta["pim_view"], "rows": tuple(meta["pim_view"]["rows"])})
+        settings = {name: (LearningSettings(**b["learning"]), BehaviourSettings(**b["settings"]))
+                    for name, b in meta["behaviours"].items()}
+    except TypeError as err:
+        raise NavmemError(f"{path}: this robot is stale: its settings no longer fit ({err})") from None
+    pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
+    vq = pim.view.vq
+    if not all(x.shape == arrays[k].shape and np.allclose(x, arrays[k], rtol=1e-6, atol=1e-9)
+               for x, k in ((vq.codebook, "view_codebook"), (vq.mean, "view_mean"), (vq.scale, "view_scale"))):
+        raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
+    perceive = PIMPerception(pim, region="truth", view="truth")
+    registry = BehaviourRegistry.discover()
+    learners = {}
+    for name, (learning, behaviour_settings) in settings.items():
+        learner = BehaviourLearner(m, registry[name], perceive, learning, behaviour_settings, seed=0)
+        q = arrays.get(f"q_{name}")
+        if q is None or q.shape != learner.q.shape:
+            raise NavmemError(f"{path}: this robot is stale: behaviour {name} needs a table of {learner.q.shape}")
+        learner.q = q.astype(float)
+        learner.iterations = int(meta["behaviours"][name]["iterations"])
+        learners[name] = learner
+    return pim, learners
+
+
+def bundled_robot(map_name: str = "paper") -> Path | None:
+    """The trained robot navmem ships for a bundled map (models/MAP-robot.npz), or None."""
+    try:
+        path = _bundled_dir("navmem_models", "models") / f"{map_name}-robot.npz"
+    except NavmemError:
+        return None
+    return path if path.is_file() else None
+
+
+# Colours of the behaviours in the demo's pictures (the order of the registry).
+_BEHAVIOUR_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+                      (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+                      (57, 59, 121), (173, 73, 74), (99, 121, 57), (206, 109, 189), (0, 0, 0))
+
+
+class _DemoStop(Exception):
+    """Raised by the demo's watcher to end a task that has run out of steps."""
+
+
+def _font(size: int):
+    """A scalable font for the frames (Pillow's own, or matplotlib's DejaVu Sans), else the bitmap one."""
+    from PIL import ImageFont
+    try:
+        return ImageFont.load_default(size=size)
+    except (TypeError, OSError, ImportError):          # Pillow < 10.1, or no FreeType
+        try:
+            import matplotlib
+            return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts/ttf/DejaVuSans.ttf"), size)
+        except (OSError, ImportError):
+            return ImageFont.load_default()
+
+
+def _gif_palette(m: Map, cameras: StereoCameras, colours) -> Image.Image:
+    """One palette for every frame of a GIF of map m: from its top view, a view out of every opening of
+    every region and swatches of ``colours``. Shared, it makes quantizing quick and frames small."""
+    from PIL import Image
+    views = [cameras.render((*reg.centre, SIDE_HEADING[side])).left for reg in m.regions for side in reg.openings]
+    h = views[0].shape[0]
+    swatches = np.concatenate([np.full((h, 12, 3), c, np.uint8) for c in colours], axis=1)
+    top = np.asarray(Image.fromarray(top_view(m, scale=2)).resize((h * m.cols, h * m.rows)))[:h]
+    montage = np.concatenate(views + [swatches, top], axis=1)
+    return Image.fromarray(montage).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+
+
+def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1.6) -> Image.Image:
+    """One frame of the demo: the top view, both cameras (enlarged ``scale`` times), and the status
+    lines under the cameras. lines: [(text, (r, g, b)), ...], the first one the title.
+    """
+    from PIL import Image, ImageDraw
+    top = Image.fromarray(top)
+    size = int(scale * view.left.shape[1])
+    pad, line = 10, font.size + 5 if hasattr(font, "size") else 16
+    width = top.width + 3 * pad + 2 * size
+    height = max(top.height, size + 2 * pad + line * len(lines))
+    frame = Image.new("RGB", (width, height), (250, 250, 250))
+    frame.paste(top, (0, 0))
+    draw = ImageDraw.Draw(frame)
+    for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
+        x = top.width + pad + k * (size + pad)
+        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
+        box = draw.textbbox((x + 4, 3), name, font=font)
+        draw.rectangle([box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2], fill=(255, 255, 255))
+        draw.text((x + 4, 3), name, fill=(30, 30, 30), font=font)
+    y = size + pad
+    for text, colour in lines:
+        draw.text((top.width + pad, y), text, fill=colour, font=font)
+        y += line
+    return frame
+
+
+def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
+    """The demo's summary figure: the whole trajectory, the reward of every activation, the regions."""
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=(12, 5.6), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=[1, 1.25])
+    ax = fig.add_subplot(grid[:, 0])
+    segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
+    ax.imshow(top_view(m, None, camera=None, scale=8, labels=False, segments=segs,
+                       outline={info["start"]: (30, 30, 200), info["target"]: (0, 160, 0)}),
+              extent=(0, m.width, 0, m.height))
+    for reg in m.regions:
+        ax.text(*reg.centre, reg.label, ha="center", va="center", fontsize=8, color="0.25")
+    if segs and segs[0][0]:
+        x, y, _ = segs[0][0][0]
+        ax.plot([x], [y], "o", color="tab:blue", ms=7, label="start")
+        x, y, _ = segs[-1][0][-1]
+        ax.plot([x], [y], "*", color="tab:green" if info["reached"] else "tab:red", ms=12, label="end")
+    used = list(dict.fromkeys(name for name, _, _ in run["segments"]))
+    for name in used:
+        ax.plot([], [], color=np.array(colour[name]) / 255, lw=3, label=name.replace("_", " "))
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.08), ncol=2, frameon=False)
+    verdict = "reached" if info["reached"] else ("stopped before" if info["stopped"] else "did not reach")
+    ax.set_title(f"map {m.name!r}: region {info['start']} to {info['target']}: {verdict} the target\n"
+                 f"{info['steps']} steps ({0.1 * info['steps']:.0f} s of driving), "
+                 f"{len(info['activations'])} activations, {info['contacts']} decisions touching a wall",
+                 fontsize=9)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    bars = fig.add_subplot(grid[0, 1])
+    acts = info["activations"]
+    n = np.arange(1, len(acts) + 1)
+    bars.bar(n, [a[2] for a in acts], color=[np.array(colour[a[0]]) / 255 for a in acts])
+    for k, (name, region, total, outcome) in zip(n, acts):
+        mark = {"right_region": "ok", "released": "ok", "wrong_region": "wrong", "timeout": "time"}.get(outcome, outcome)
+        bars.annotate(f"{region}\n{mark}", (k, total), ha="center", va="bottom" if total >= 0 else "top",
+                      fontsize=7, xytext=(0, 2 if total >= 0 else -2), textcoords="offset points")
+    bars.axhline(0, color="0.3", lw=0.8)
+    bars.set_xlabel("activation (region it ran in, and how it ended)")
+    bars.set_ylabel("reward of the activation")
+    bars.set_xticks(n)
+    bars.margins(y=0.25)
+    bars.set_title("the coordinator's activations, coloured by behaviour", fontsize=9)
+    line = fig.add_subplot(grid[1, 1])
+    labels = list(dict.fromkeys([r for r in info["regions"]] + [lab for _, lab in run["estimated"]]))
+    index = {lab: k for k, lab in enumerate(labels)}
+    steps = [s for s, lab in run["true"] if lab is not None]
+    line.step(steps, [index[lab] for _, lab in run["true"] if lab is not None], where="post", color="0.2",
+              label="true region")
+    right = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e == t]
+    wrong = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e != t]
+    for pts, c, lab in ((right, "tab:green", "Region Classifier right"), (wrong, "tab:red", "Region Classifier wrong")):
+        if pts:
+            line.plot(*zip(*pts), ".", color=c, ms=4, label=lab)
+    line.set_yticks(range(len(labels)), labels, fontsize=7)
+    line.set_xlabel("physics step (0.1 s)")
+    line.set_ylabel("region")
+    line.legend(fontsize=7, loc="best")
+    line.set_title(f"class of region: the Region Classifier is right in {100 * info['region_right']:.0f}% of "
+                   "the frames (navigation used its answers)", fontsize=9)
+    fig.suptitle(f"navmem demo: a robot {info['robot']} (image module from {info['per_region']} views a region, "
+                 f"{info['iterations']} decisions of learning a behaviour)", fontsize=10)
+    return fig
+
+
+def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000, start=None, target=None,
+         max_steps: int = 3000, every: int = 8, per_region: int = 60, train: bool = False, robot=None,
+         save_to=None, keep_best: int = 0, progress=None) -> dict:
+    """A trained robot on a whole navigation task: an animated GIF and a summary PNG in ``out_dir``.
+
+    The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
+    behaviours learned 10,000 decisions each: load_robot trains its small image module again in
+    a few seconds. When there is none, when it no longer fits the code (load_robot says why) or
+    with train=True, train_robot learns one quickly (``per_region`` views a region for the image
+    module, ``iterations`` decisions a behaviour, ``seed``, ``keep_best``); ``save_to`` keeps it
+    (save_robot).
+    Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
+    of the map's longest shortest route), seeing through its cameras: the class of region from
+    the Region Classifier and the class of view from the View Classifier, as in the paper (the
+    true region is shown beside the estimated one). A frame every ``every`` physics steps shows the top
+    view with the trajectory (coloured by behaviour), both cameras, the estimated and true
+    region, class of view, class of contact, turned angle, the active behaviour, its action and
+    last reward. The task stops after ``max_steps`` physics steps. ``progress(message)`` reports.
+    Returns the paths, the task's numbers and its activations.
+    """
+    from PIL import Image
+    _check_range("demo", "max_steps", max_steps, 1, None, integer=True)
+    _check_range("demo", "every", every, 1, None, integer=True)
+    _check_range("demo", "seed", seed, 0, None, integer=True)
+    say = progress if callable(progress) else (lambda message: None)
+    m = load_map(map_name) if not isinstance(map_name, Map) else map_name
+    if start is None:                # one end of the longest of the shortest routes: the most to see
+        longest = {a.label: max(m.hops(a.label).values()) for a in m.regions}
+        start = min((lab for lab in longest if longest[lab] == max(longest.values())), key=_natural)
+    if target is None:
+        hops = m.hops(m.region(start).label)
+        target = min((lab for lab in hops if hops[lab] == max(hops.values())), key=_natural)
+    start, target = m.region(start), m.region(target)
+    if start is target:
+        raise NavmemError(f"demo: the start and the target are both region {start.label}; the task needs two "
+                          + (f"regions, and map {m.name!r} has one" if len(m.regions) == 1 else "different regions"))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    pim = learners = None
+    path = None if train else (Path(robot) if robot is not None else bundled_robot(m.name))
+    if path is not None:
+        say(f"loading the robot {path.name}: its image module learns again (a few seconds)")
+        try:
+            pim, learners = load_robot(path, m, progress=None)
+            source = f"loaded from {path.name}"
+            say(f"robot {source} ({time.perf_counter() - t0:.1f} s)")
+        except NavmemError as err:
+            say(f"{err}: training a robot quickly instead (make a lasting one with `navmem demo --train "
+                f"--iterations 10000 --keep-best 20 --save-robot {path.name}`)")
+    if learners is None:
+        pim, learners = train_robot(m, iterations, seed, per_region, keep_best, say)
+        source = f"trained in {time.perf_counter() - t0:.0f} s"
+    if save_to is not None:
+        say(f"wrote {save_robot(save_to, pim, learners)}")
+    trained = time.perf_counter() - t0
+    coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
+    exit = coordinator._route_exit(start, target)
+    entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \
+        next(side for side in start.openings if side != exit)
+    names = sorted(learners)
+    colour = {n: _BEHAVIOUR_COLOURS[k % len(_BEHAVIOUR_COLOURS)] for k, n in enumerate(names)}
+    font, world = _font(13), coordinator.world
+    ink = [(0, 0, 0), (60, 60, 60), (20, 20, 20), (0, 130, 0), (200, 0, 0), (250, 250, 250), (255, 255, 255),
+           (30, 30, 200), (0, 160, 0), (220, 40, 40), (240, 170, 0)] + list(colour.values())
+    palette = _gif_palette(m, world.cameras, ink)
+    run = {"steps": 0, "segments": [], "activations": [], "frames": [], "pim_right": 0, "contacts": 0,
+           "regions": [start.label], "estimated": [], "true": []}
+    arcs = learners[names[0]].settings.arcs
+
+    def watch(world, moment):
+        new = not run["segments"] or run["segments"][-1][2] is not None
+        if new:
+            run["segments"].append((moment.behaviour, [world.pose], None))
+        if not moment.ended:
+            run["steps"] += 1
+            run["segments"][-1][1].append(world.pose)
+            reg = world.region
+            if reg is not None and reg.label != run["regions"][-1]:
+                run["regions"].append(reg.label)
+                say(f"navigation: region {reg.label} after {run['steps']} steps")
+        elif moment.class_of_contact != NO_CONTACT:
+            run["contacts"] += 1
+        if moment.outcome is not None:
+            name, points, _ = run["segments"][-1]
+            run["segments"][-1] = (name, points, moment.outcome)
+            run["activations"].append((name, moment.region, moment.total, moment.outcome))
+        if (not moment.ended and run["steps"] % every == 1) or moment.outcome is not None:
+            run["frames"].append(frame(world, moment))
+        if run["steps"] >= max_steps and not moment.ended:
+            raise _DemoStop
+
+    def frame(world, moment):
+        view = world.see()
+        estimated, view_class = pim.classify_view(view)
+        true = world.region
+        run["pim_right"] += true is not None and estimated == true.label
+        run["estimated"].append((run["steps"], estimated))
+        run["true"].append((run["steps"], true.label if true else None))
+        b = learners[moment.behaviour].behaviour
+        seen = (f"class of view {moment.class_of_view}" if b.at_sight else
+                f"class of view {view_class} (not used: a blind behaviour)")
+        ok = true is not None and estimated == true.label
+        reward = "-" if moment.reward is None else f"{moment.reward:+.2f}"
+        lines = [(f"map {m.name!r}: region {start.label} to target {target.label}", (0, 0, 0)),
+                 (f"step {run['steps']}  ({0.1 * run['steps']:.1f} s of driving)", (60, 60, 60)),
+                 (f"true region {true.label if true else '-'} ({true.kind.replace('_', '-') if true else '-'})",
+                  (20, 20, 20)),
+                 (f"estimated region {estimated} (Region Classifier)", (0, 130, 0) if ok else (200, 0, 0)),
+                 (seen, (20, 20, 20)),
+                 (f"class of contact {moment.class_of_contact} ({CONTACT_CLASSES[moment.class_of_contact]})",
+                  (200, 0, 0) if moment.class_of_contact != NO_CONTACT else (20, 20, 20)),
+                 (f"turned angle {math.degrees(moment.turned_angle):+.0f} deg "
+                  f"(class {moment.class_of_turned_angle} of {arcs})"
+                  + ("" if "class_of_turned_angle" in b.inputs else " (not used)"), (20, 20, 20)),
+                 (f"behaviour {moment.behaviour}" + (f": {moment.outcome.replace('_', ' ')}" if moment.outcome
+                                                      else ""), colour[moment.behaviour]),
+                 (f"action {moment.action}, last reward {reward}, total {moment.total:+.1f}", (20, 20, 20))]
+        segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
+        top = top_view(m, world.pose, camera=world.cameras.settings, scale=8, radius=world.robot.radius,
+                       segments=segs, outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
+        return _task_frame(top, view, lines, font).quantize(palette=palette, dither=Image.Dither.NONE)
+
+    try:
+        task = coordinator.navigate(start.label, target.label, rng=np.random.default_rng(seed), entry=entry,
+                                    watch=watch)
+        reached, stopped = task.success, False
+    except _DemoStop:
+        reached, stopped = world.region is target, True
+    navigated = time.perf_counter() - t0 - trained
+    say(f"navigation: {'reached' if reached else 'did not reach'} region {target.label} in {run['steps']} steps; "
+        f"writing {len(run['frames'])} frames")
+    gif, png = out / "demo.gif", out / "demo.png"
+    frames = run["frames"]
+    _atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
+                                                 duration=80, loop=0))
+    info = {"gif": gif, "png": png, "steps": run["steps"], "regions": run["regions"], "contacts": run["contacts"],
+            "frames": len(frames), "reached": reached, "stopped": stopped, "start": start.label,
+            "target": target.label, "activations": run["activations"],
+            "region_right": run["pim_right"] / max(1, len(frames)), "train_seconds": trained, "robot": source,
+            "iterations": min(l.iterations for l in learners.values()), "per_region": pim.data.per_region,
+            "navigate_seconds": navigated}
+    _atomic_write(png, lambda f: _demo_summary(m, run, info, colour).savefig(f, format="png", dpi=100))
+    _close_figures()
+    info["seconds"] = time.perf_counter() - t0
+    return info

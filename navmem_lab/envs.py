@@ -1,0 +1,206 @@
+"""navmem_lab.envs: navmem's robot as a Gymnasium environment (the optional extra "gym").
+
+One ordinary class, NavMemEnv, and one Gymnasium id per bundled map (navmem/Paper-v0,
+navmem/Loop-v0, navmem/Tmaze-v0), registered when this module is imported:
+
+    >>> import gymnasium, navmem_lab
+    >>> env = gymnasium.make("navmem/Paper-v0", memory=True)
+
+or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Paper-v0")``.
+``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
+
+Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact sensors,
+the cameras), the actions and classes of contact, bundled_maps and load_map (1. Map).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from navmem import (ACTION_NAMES, ACTIONS, NO_CONTACT, CameraSettings, NavmemError, RobotSettings, World, _wrap,
+                    bundled_maps, load_map)
+from navmem_lab.demos import _frame
+
+try:
+    import gymnasium as gym
+    from gymnasium import spaces
+except ImportError:
+    raise NavmemError("the Gymnasium environment needs the optional extra: "
+                      "pip install 'navmem[gym]' (or pip install gymnasium)") from None
+
+
+class NavMemEnv(gym.Env):
+    """Drive navmem's robot to a target region, seeing what it sees.
+
+    Description
+        The robot starts at a random free pose (or one given in
+        ``reset(options=...)``) and must reach the target region of the
+        map. It sees through its two cameras and feels through its four
+        contact sensors; where it is stays hidden (it is in ``info``).
+
+    Action Space
+        ``Discrete(6)``:
+
+        ====  ===========  =====================================
+        0     forward      both wheels 0.30 m/s
+        1     curve_left   0.15 / 0.30 m/s
+        2     curve_right  0.30 / 0.15 m/s
+        3     spin_left    -0.15 / 0.15 m/s (6.9 degrees a step)
+        4     spin_right   0.15 / -0.15 m/s
+        5     back         both wheels -0.15 m/s
+        ====  ===========  =====================================
+
+    Observation Space
+        ``Dict``: ``left`` and ``right`` camera images, uint8, height x
+        width x 3 (10x10 by default, ``image_size=100`` for the full
+        images); ``contacts``, MultiBinary(4) (front, back, left, right);
+        with ``memory=True`` also ``turned_angle``, the sum of the
+        rotations since the episode began, wrapped into [-pi, pi) [rad]
+        (the paper bins it into arcs of 360 degrees, so no more is needed).
+
+    Rewards
+        -0.01 every step, -0.1 more on a step that ends touching a wall,
+        +1 on reaching the target region.
+
+    Termination
+        Terminated when the robot is in the target region; truncated by
+        the registered ``max_episode_steps`` (150 steps per region).
+
+    Options of reset
+        ``start_region`` (a label), ``start_pose`` (x [m], y [m],
+        theta [rad]), ``target`` (a label); by default the start is
+        random and the target a random other region.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 12}
+
+    def __init__(self, map="paper", target=None, image_size: int = 10, memory: bool = False,
+                 render_mode=None, robot: RobotSettings | None = None, camera: CameraSettings | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise NavmemError(f"render_mode {render_mode!r} is not one of "
+                              + ", ".join(self.metadata["render_modes"]))
+        self.world = World(map, robot=robot, camera=camera, seed=0)
+        cams = self.world.cameras.settings
+        if image_size not in (cams.reduced, cams.width):
+            raise NavmemError(f"image_size = {image_size!r}: it must be {cams.reduced} (the reduced images) "
+                              f"or {cams.width} (the full camera images)")
+        if cams.width != cams.height:
+            raise NavmemError("NavMemEnv needs square camera images (CameraSettings.width == height)")
+        self.image_size, self.memory, self.render_mode = image_size, memory, render_mode
+        self.default_target = None if target is None else self.world.map.region(target).label
+        image = spaces.Box(0, 255, (image_size, image_size, 3), np.uint8)
+        obs = {"left": image, "right": image, "contacts": spaces.MultiBinary(4)}
+        if memory:
+            obs["turned_angle"] = spaces.Box(-math.pi, math.pi, (1,), np.float32)
+        self.observation_space = spaces.Dict(obs)
+        self.action_space = spaces.Discrete(len(ACTIONS))
+        self.target, self.turned, self.trajectory, self._figure = None, 0.0, [], None
+
+    def _observe(self, contacts):
+        view = self.world.see()
+        left, right = view.left, view.right
+        if self.image_size != left.shape[0]:
+            left, right = self.world.cameras.reduce(left), self.world.cameras.reduce(right)
+        obs = {"left": left, "right": right, "contacts": np.array(contacts, dtype=np.int8)}
+        if self.memory:
+            obs["turned_angle"] = np.array([_wrap(self.turned)], dtype=np.float32).clip(-math.pi, math.pi)
+        return obs
+
+    def _info(self):
+        reg = self.world.region
+        return {"pose": self.world.pose, "region": reg.label if reg else None,
+                "region_kind": reg.kind if reg else None, "target": self.target,
+                "class_of_contact": self.world.class_of_contact}
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"start_region", "start_pose", "target"}
+        if unknown:
+            raise NavmemError(f"unknown reset options {sorted(unknown)}; the options are start_region, "
+                              "start_pose, target")
+        m = self.world.map
+        if "start_pose" in options:
+            self.world.reset(options["start_pose"])
+        else:
+            self.world.reset(self.world.random_pose(options.get("start_region"), rng=self.np_random))
+        start = self.world.region.label
+        target = options.get("target", self.default_target)
+        if target is None:
+            others = [r.label for r in m.regions if r.label != start] or [start]
+            target = others[int(self.np_random.integers(len(others)))]
+        self.target = m.region(target).label
+        self.turned, self.trajectory = 0.0, [self.world.pose]
+        return self._observe(self.world.contacts()), self._info()
+
+    def step(self, action):
+        if self.target is None:
+            raise NavmemError("call reset() before step()")
+        if not self.action_space.contains(action):
+            raise NavmemError(f"NavMemEnv.step: action {action!r} is not in {self.action_space} "
+                              f"(0 .. {len(ACTIONS) - 1}: {', '.join(ACTION_NAMES)})")
+        step = self.world.step(int(action))
+        self.turned += step.rotation
+        self.trajectory.append(step.pose)
+        reg = self.world.region
+        terminated = reg is not None and reg.label == self.target
+        reward = -0.01 - (0.1 if step.class_of_contact != NO_CONTACT else 0.0) + (1.0 if terminated else 0.0)
+        if self.render_mode == "human":
+            self.render()
+        return self._observe(step.contacts), reward, terminated, False, self._info()
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        reg = self.world.region
+        text = (f"region {reg.label if reg else '-'} -> target {self.target}   "
+                f"contact class {self.world.class_of_contact}")
+        frame = np.asarray(_frame(self.world, self.world.see(), self.trajectory, text))
+        if self.render_mode == "rgb_array":
+            return frame
+        import matplotlib.pyplot as plt
+        if self._figure is None:
+            self._figure = plt.figure("navmem")
+            self._image = self._figure.add_subplot().imshow(frame)
+            self._image.axes.set_axis_off()
+        self._image.set_data(frame)
+        plt.pause(1.0 / self.metadata["render_fps"])
+        return None
+
+    def close(self):
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+            plt.close(self._figure)
+            self._figure = None
+
+    def __repr__(self):
+        return (f"NavMemEnv(map={self.world.map.name!r}, image_size={self.image_size}, "
+                f"memory={self.memory}, target={self.target!r})")
+
+
+def gym_env_id(map_name: str) -> str:
+    """The registered Gymnasium id of a bundled map: 'paper' -> 'navmem/Paper-v0'."""
+    return f"navmem/{map_name.capitalize()}-v0"
+
+
+def register_envs() -> list:
+    """Register one Gymnasium id per bundled map (navmem/Paper-v0, ...); returns the ids.
+
+    Called when this module is first imported: by ``navmem_lab.NavMemEnv``, by
+    ``import navmem_lab.envs``, and by ``gymnasium.make("navmem_lab:navmem/Paper-v0")``
+    (gymnasium imports navmem_lab, which imports this module when gymnasium is loaded).
+    """
+    ids = []
+    for name in bundled_maps():
+        env_id = gym_env_id(name)
+        if env_id not in gym.registry:
+            steps = 150 * len(load_map(name).regions)          # time enough to cross the map twice
+            gym.register(id=env_id, entry_point="navmem_lab.envs:NavMemEnv", kwargs={"map": name},
+                         max_episode_steps=steps)
+        ids.append(env_id)
+    return ids
+
+
+register_envs()

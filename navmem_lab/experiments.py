@@ -1,0 +1,288 @@
+"""navmem_lab.experiments: TODO docstring."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from navmem import (BehaviourRegistry, BehaviourSettings, CameraSettings, Coordinator, CoordinatorSettings, LearningSettings, NavmemError, PIMDataSettings, PIMPerception, ProcessingImageModule, REGION_KINDS, SUCCESS_OUTCOMES, ViewSettings, __version__, _atomic_write, _check_range, _views_rng, load_learner, load_pim, make_view_data, train_behaviour, train_pim, true_profiles)
+from navmem_lab.sweeps import (_as_completed, _default_workers, learned_after, local_executor)
+from navmem_lab.plots import (_close_figures, plot_activations)
+
+
+def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
+    """The flat baseline: the region of the nearest training view over all 600 reduced pixels, (N,)."""
+    A = np.asarray(train_images, np.float32).reshape(len(train_images), -1)
+    B = np.asarray(images, np.float32).reshape(len(images), -1)
+    a2 = (A * A).sum(axis=1)
+    nearest = np.concatenate([np.argmin(a2 - 2 * B[i:i + 512] @ A.T, axis=1)      # + |b|²: same argmin
+                              for i in range(0, len(B), 512)])
+    return np.asarray(train_region)[nearest]
+
+
+def confusion_matrix(true, predicted, n: int) -> np.ndarray:
+    """C[i, j] = number of views of class i classified as j, (n, n)."""
+    c = np.zeros((n, n), np.int64)
+    np.add.at(c, (np.asarray(true), np.asarray(predicted)), 1)
+    return c
+
+
+def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region: int | None = None,
+                 progress=None) -> dict:
+    """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run.
+
+    The test views are drawn afresh with ``seed`` (by default the training
+    seed + 1; the training seed itself is refused), ``per_region`` of them
+    (default pim.data.test_per_region), with the training's sensor noise and
+    margin. Returns fractions region_label, region_kind, baseline_label and
+    baseline_kind; the same with an '_all' suffix on a second set of test
+    views drawn anywhere in the regions (margin 0: the robot's body may cross
+    a border, and facing it from nearer than the cameras' nearest floor it
+    sees only the next region); their counts n and n_all; the confusion
+    matrix (true x predicted region) and the median relative error of the
+    stereo profiles against the renderer's depth.
+    """
+    seed = pim.seed + 1 if seed is None else seed
+    _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
+    if seed == pim.seed:
+        raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
+    per_region = pim.data.test_per_region if per_region is None else per_region
+    _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
+    say = progress or (lambda message: None)
+    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in pim.map.regions])
+    out = {"seed": seed, "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input,
+           "margin": pim.data.margin}
+    for suffix, data in (("", pim.data), ("_all", dataclasses.replace(pim.data, margin=0.0))):
+        test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
+                              pim.view.settings.rows,
+                              lambda done, total: say(f"test views{suffix.replace('_', ', ')}: {done}/{total} rendered"))
+        p = pim.region.predict(test.images)
+        b = nearest_neighbour_regions(*pim.baseline, test.images)
+        out["n" + suffix] = len(test)
+        for name, guess in (("region", p), ("baseline", b)):
+            out[f"{name}_label{suffix}"] = float(np.mean(guess == test.region))
+            out[f"{name}_kind{suffix}"] = float(np.mean(kinds[guess] == test.kind))
+        if not suffix:
+            out["confusion"] = confusion_matrix(test.region, p, len(pim.map.regions))
+            truth = true_profiles(test.depth, pim.view.settings)
+            out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
+    return out
+
+
+def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep: int, seed: int, cameras: bool):
+    """One behaviour of `reproduce`: learn it (resuming its checkpoint) and test it through the
+    cameras. A task of its own, so that the behaviours can learn in parallel processes."""
+    pim = load_pim(out / "pim.npz")
+    learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
+    b = BehaviourRegistry.discover()[name]
+    learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
+                              checkpoint=out / "tables" / f"{b.name}.npz", keep_best=keep)
+    learner.perceive = PIMPerception(pim, region="truth", view="cameras")
+    test = learner.test(tests, seed=seed + 1)
+    ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
+    kept = learner.kept or {"iterations": learner.iterations, "score": float("nan")}
+    row = (b.name, "at sight" if b.at_sight else "blind", len(learner.history),
+           f"{kept['iterations']} ({100 * kept['score']:.0f}%)", ok / len(test), float(np.mean([a.contacts for a in test])))
+    return row, learner.history, test, learner.q
+
+
+def _reproduce_navigation(coordinator: "Coordinator", name: str, known: bool, tasks: int, seed: int) -> tuple:
+    """One navigation condition of `reproduce`: ``tasks`` tests, (success, contacts per region crossed, steps)."""
+    rng = np.random.default_rng([seed, 7, known])
+    done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
+    crossed = max(1, sum(t.regions for t in done))
+    return (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
+            float(np.mean([t.steps for t in done])))
+
+
+def _run_tasks(calls: list, workers: int, done=None) -> list:
+    """The results of ``calls`` [(function, args), ...], in order: in this process (workers = 1) or in
+    a pool of worker processes. ``done(index, result)`` as each finishes. The same, bit for bit, either way."""
+    if workers <= 1 or len(calls) <= 1:
+        out = []
+        for k, (f, args) in enumerate(calls):
+            out.append(f(*args))
+            if done:
+                done(k, out[-1])
+        return out
+    out = [None] * len(calls)
+    pool = local_executor(min(workers, len(calls)))      # spawned workers that leave Ctrl-C to us
+    died = ("in a script, call this under `if __name__ == \"__main__\":` (the workers import the script "
+            "again), or pass workers=1")
+    try:
+        for k, result in _as_completed(pool, calls, died):
+            out[k] = result
+            if done:
+                done(k, result)
+    except BaseException:                                 # an error or Ctrl-C: start nothing more
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return out
+
+
+def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,
+              workers: int | None = None) -> dict:
+    """The paper's experiments in one run: train the image module, learn the fifteen behaviours,
+    test them, draw Figures 4-8, learn and test the upper level on navigation tasks, write a report.
+
+    The behaviours learn with the true region and the true distance profile's class of view (the
+    PIMPerception ground-truth switch, so that learning fits the time budget); testing and
+    navigation see through the cameras (cameras=True makes learning see through them too).
+    quick=True shrinks every budget, for the tests. The behaviours, and then the three navigation
+    tests, run in ``workers`` processes (default: one per core; 1 runs all here): every one has
+    its own seeded random stream, so the results are the same, bit for bit, whatever the number.
+    The workers are started fresh ("spawn") and import the calling script again: in a script,
+    call reproduce under ``if __name__ == "__main__":``.
+    Returns the figures of the report.
+    """
+    workers = _default_workers() if workers is None else workers
+    _check_range("reproduce", "workers", workers, 1, 256, integer=True)
+    out = Path(out_dir)
+    _check_range("reproduce", "seed", seed, 0, None, integer=True)
+    if out.exists() and not out.is_dir():
+        raise NavmemError(f"{out} is a file: reproduce writes into a folder; give a new folder's name")
+    out.mkdir(parents=True, exist_ok=True)
+    # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
+    # run resumes where it stopped. They must come from the same kind of run, though.
+    iterations, tests, tasks, keep = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
+    data = PIMDataSettings(per_region=20, test_per_region=5) if quick else PIMDataSettings()
+    run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__,
+           "camera_settings": dataclasses.asdict(CameraSettings()), "view_settings": dataclasses.asdict(ViewSettings()),
+           "pim_data": dataclasses.asdict(data)}
+    stamp = out / "run.json"
+    if stamp.exists():
+        try:
+            before = json.loads(stamp.read_text(encoding="utf-8"))
+        except (ValueError, OSError):
+            raise NavmemError(f"{stamp} is not a navmem run stamp (damaged?); write into a new folder") from None
+        run = json.loads(json.dumps(run))                       # as it reads back (tuples become lists)
+        if before != run:
+            other = sorted(k for k in set(before) | set(run) if before.get(k) != run.get(k))
+            raise NavmemError(f"{out} holds a run with other settings (it differs in {', '.join(other)}: "
+                              f"{json.dumps({k: before.get(k) for k in other})}); write into a new folder")
+    _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
+    say = progress or (lambda message: None)
+    t0 = time.perf_counter()
+    pim = train_pim("paper", seed=seed, data=data, progress=say)
+    pim.save(out / "pim.npz")
+    ev = evaluate_pim(pim, progress=say)
+    say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
+    see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
+    navigate_with = {"PIM": PIMPerception(pim, region="pim", view="cameras"), "ground truth": see}
+    registry = BehaviourRegistry.discover()
+    (out / "tables").mkdir(exist_ok=True)
+    names = [b.name for b in registry]
+    report = lambda k, r: say(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
+                              f"{round(r[0][4] * tests)}/{tests} right in testing")
+    results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras)) for n in names],
+                         workers, report)
+    rows = [r[0] for r in results]
+    learners = {}
+    for n, (_, history, test, q) in zip(names, results):
+        learners[n] = load_learner(out / "tables" / f"{n}.npz", see, registry)     # acts by its kept table
+        if n == "cross_corridor":
+            cross_test = test
+    cross, right = learners["cross_corridor"], learners["curve_turn_right"]
+    figures = {
+        "fig4_cross_corridor_learning_reward.png": (cross.history, "reward", "Fig. 4: cross corridor, learning"),
+        "fig5_cross_corridor_learning_contacts.png": (cross.history, "contacts", "Fig. 5: cross corridor, contacts while learning"),
+        "fig6_cross_corridor_testing_reward.png": (cross_test, "reward", "Fig. 6: cross corridor, testing"),
+        "fig7_cross_corridor_testing_contacts.png": (cross_test, "contacts", "Fig. 7: cross corridor, contacts while testing"),
+        "fig8_curve_right_learning_reward.png": (right.history, "reward", "Fig. 8: turn right in a curve, learning"),
+    }
+    for name, (acts, what, title) in figures.items():
+        plot_activations(acts, out / name, title, what)
+    _close_figures()
+    coordinator = Coordinator("paper", learners, navigate_with["PIM"], seed=seed,
+                              settings=CoordinatorSettings(max_activations=4) if quick else None)
+    for _ in range(tasks):
+        coordinator.navigate(learn=True)
+    conditions = (("PIM", True), ("PIM", False), ("ground truth", True))
+    calls = []
+    for name, known in conditions:
+        c = Coordinator("paper", learners, navigate_with[name], settings=coordinator.settings, seed=seed)
+        c.q = coordinator.q.copy()                          # what the upper level learned
+        calls.append((_reproduce_navigation, (c, name, known, tasks, seed)))
+    tell = lambda k, r: say(f"navigation, class of region from {conditions[k][0]}, "
+                            f"{'known' if conditions[k][1] else 'unknown'} start: {100 * r[0]:.0f}% reached the target")
+    results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
+    seconds = time.perf_counter() - t0
+    lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
+             f"({workers} worker process{'es' if workers > 1 else ''})", "",
+             "## Processing Image Module (paper map, held-out views, noise on)", "",
+             f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
+             f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)",
+             f"- the robot anywhere, its body across a border too: region label {100 * ev['region_label_all']:.1f}%, "
+             f"region type {100 * ev['region_kind_all']:.1f}%", "",
+             f"## Behaviours: {iterations} decisions of learning each (true region and true-depth "
+             f"class of view{', cameras' if cameras else ''}), {tests} test activations through the cameras "
+             "(class of view from the PIM, true region)", "",
+             f"Each acts by the table, of those after every thousand decisions, whose frozen policy did best "
+             f"on {keep} validation scenarios.",
+             "", "| behaviour | inputs | activations learning | table kept after (validation) | right in testing "
+             "| contacts per test |", "|---|---|---|---|---|---|"]
+    lines += [f"| {n} | {w} | {a} | {k} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, k, r, c in rows]
+    lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
+              "| class of region from | start | success | contacts per region crossed | steps |",
+              "|---|---|---|---|---|"]
+    lines += [f"| {name} | {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
+              for (name, k), v in results.items()]
+    lines += ["", "Figures: " + ", ".join(figures), ""]
+    report = out / "report.md"
+    _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
+    return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,
+            "figures": [out / n for n in figures]}
+
+
+def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Sequence[str] | None = None,
+             tests: int = 40, perceive=None, progress=None) -> list:
+    """The paper's claims, measured: rows (behaviour, variant, mean, spread, per-seed values).
+
+    kind 'memory': test success of the blind behaviours with the turned angle (8 arcs) and
+    without it (1 arc). kind 'dyna': activations of learning until 5 successes in a row, with
+    Dyna planning (5 updates a step) and without it (plain Q-learning); a run that never gets
+    there counts as all its activations.
+    """
+    registry = BehaviourRegistry.discover()
+    _check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
+    _check_range("ablation", "iterations", iterations, 1, None, integer=True)
+    _check_range("ablation", "tests", tests, 1, 100_000, integer=True)
+    for name in behaviours or ():              # every name before any learning: a typo costs nothing
+        b = registry[name]
+        if kind == "memory" and "class_of_turned_angle" not in b.inputs:
+            raise NavmemError(f"behaviour {name} does not use the turned angle: the memory ablation cannot "
+                              "change it; choose among " + ", ".join(
+                                  x.name for x in registry if "class_of_turned_angle" in x.inputs))
+    if kind == "memory":
+        names = behaviours or [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
+        variants = {"memory (8 arcs)": (BehaviourSettings(arcs=8), LearningSettings()),
+                    "no memory (1 arc)": (BehaviourSettings(arcs=1), LearningSettings())}
+    elif kind == "dyna":
+        names = behaviours or ["cross_corridor", "curve_turn_right"]
+        variants = {"Dyna (5 planning steps)": (BehaviourSettings(), LearningSettings(planning_steps=5)),
+                    "plain Q-learning": (BehaviourSettings(), LearningSettings(planning_steps=0))}
+    else:
+        raise NavmemError(f"unknown ablation {kind!r}; the ablations are memory, dyna")
+    say = progress or (lambda message: None)
+    rows = []
+    for name in names:
+        b = registry[name]
+        for variant, (settings, learning) in variants.items():
+            values = []
+            for seed in range(seeds):
+                learner = train_behaviour("paper", b, iterations, perceive, seed=seed, learning=learning,
+                                          settings=settings)
+                if kind == "memory":
+                    test = learner.test(tests, seed=seed + 1000)
+                    values.append(sum(a.outcome == "right_region" for a in test) / len(test))
+                else:
+                    values.append(learned_after(learner.history) or len(learner.history))
+                say(f"{name}, {variant}, seed {seed}: {values[-1]:.3g}")
+            rows.append((name, variant, float(np.mean(values)), float(np.std(values)), values))
+    return rows

@@ -1,0 +1,429 @@
+"""navmem_lab.plots: TODO docstring."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from navmem import (ACTIONS, ACTION_NAMES, Activation, BEHAVIOUR_INPUTS, BehaviourLearner, CONTACT_CLASSES, LEARNER_FORMAT, LEARNER_VERSION, NO_CONTACT, NavmemError, PLANE_NAMES, ProcessingImageModule, REGION_KINDS, Update, World, _atomic_write, _check_choice, _natural, _read_model_file, top_view)
+from navmem_lab.sweeps import (SWEEP_METRICS, SweepResult, sweep_table)
+from navmem_lab.diagnostics import (dyna_steps, view_class_map)
+
+
+# -- Pictures (matplotlib is imported inside, on first use) --------------------
+
+
+def _finish_figure(fig, path):
+    """Write a figure to ``path`` (atomically) and close it; or return it when no path is given."""
+    if path is None:
+        return fig
+    import matplotlib.pyplot as plt
+    _atomic_write(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_codebooks(pim: ProcessingImageModule, path=None):
+    """The layer-1 prototypes as small images: one panel per camera and colour plane, a row of
+    tiles per region (its prototypes side by side), each tile the 10x10 plane a prototype stands for."""
+    import matplotlib.pyplot as plt
+    r = pim.cameras.settings.reduced
+    fig, axes = plt.subplots(1, 6, figsize=(13, 5.0), layout="constrained")
+    for ax, net, name in zip(axes, pim.region.layer1, PLANE_NAMES):
+        rows, cols = net.grid
+        pixels = np.clip(net.codebook * net.scale + net.mean, 0, 255)      # back to grey levels
+        mosaic = np.full((rows * (r + 1) - 1, cols * (r + 1) - 1), np.nan)
+        order = sorted(range(rows), key=lambda i: _natural(pim.map.regions[net.labels[i * cols]].label))
+        for k, proto in enumerate(pixels):
+            i, j = divmod(k, cols)
+            i = order.index(i)                                              # rows in label order
+            mosaic[i * (r + 1):i * (r + 1) + r, j * (r + 1):j * (r + 1) + r] = proto.reshape(r, r)
+        ax.imshow(mosaic, cmap=plt.get_cmap("gray").with_extremes(bad="white"), vmin=0, vmax=255,
+                  interpolation="nearest")
+        ax.set_title(name, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks(np.arange(rows) * (r + 1) + r / 2 - 0.5,
+                      [pim.map.regions[net.labels[i * cols]].label for i in order], fontsize=7)
+    axes[0].set_ylabel("region (a row of prototypes each)")
+    fig.suptitle(f"layer-1 LVQ codebooks of the Region Classifier, map {pim.map.name!r}", fontsize=10)
+    return _finish_figure(fig, path)
+
+
+def plot_confusion(result: dict, path=None):
+    """The confusion matrix of an evaluate_pim result: true region down, classified region across."""
+    import matplotlib.pyplot as plt
+    order = sorted(range(len(result["labels"])), key=lambda k: _natural(result["labels"][k]))
+    c, labels = result["confusion"][np.ix_(order, order)], [result["labels"][k] for k in order]
+    fig, ax = plt.subplots(figsize=(7, 6.2), layout="constrained")
+    shares = c / np.maximum(c.sum(axis=1, keepdims=True), 1)
+    im = ax.imshow(shares, cmap="Blues", vmin=0, vmax=1)
+    for (i, j), v in np.ndenumerate(c):
+        if v:
+            ax.text(j, i, str(v), ha="center", va="center", fontsize=6,
+                    color="white" if shares[i, j] > 0.5 else "black")
+    ax.set_xticks(range(len(labels)), labels, fontsize=7)
+    ax.set_yticks(range(len(labels)), labels, fontsize=7)
+    ax.set_xlabel("classified as region")
+    ax.set_ylabel("true region")
+    ax.set_title(f"Region Classifier on {result['n']} held-out views: {100 * result['region_label']:.1f}% right "
+                 f"(1-NN baseline {100 * result['baseline_label']:.1f}%)", fontsize=9)
+    fig.colorbar(im, ax=ax, label="share of the true region's views", shrink=0.8)
+    return _finish_figure(fig, path)
+
+
+def plot_view_classes(pim: ProcessingImageModule, regions=None, n: int = 300, seed: int = 0, path=None):
+    """How the classes of view fall over heading and distance to the walls: one panel per region
+    (by default the first region of every kind), n random poses each; below, the distance
+    profile each class of view stands for (its Kohonen unit)."""
+    import matplotlib.pyplot as plt
+    if regions is None:
+        regions = [next(r.label for r in pim.map.regions if r.kind == k)
+                   for k in REGION_KINDS if any(r.kind == k for r in pim.map.regions)]
+    K, vq = pim.view.settings.n_classes, pim.view.vq
+    fig = plt.figure(figsize=(3.6 * len(regions) + 1, 6.4), layout="constrained")
+    grid = fig.add_gridspec(2, len(regions), height_ratios=[1.5, 1])
+    cmap = plt.get_cmap("tab10" if K <= 10 else "tab20", K)
+    for k, label in enumerate(regions):
+        ax = fig.add_subplot(grid[0, k], sharey=fig.axes[0] if k else None)
+        d = view_class_map(pim, label, n, seed)
+        ax.scatter(d["heading"], d["wall_distance"], c=cmap(d["view_class"]), s=12)
+        reg = pim.map.region(label)
+        ax.set_title(f"region {reg.label} ({reg.kind.replace('_', '-')}, open {reg.openings})", fontsize=9)
+        ax.set_xlabel("heading [degrees from east]")
+        ax.set_xticks([-180, -90, 0, 90, 180])
+        if k == 0:
+            ax.set_ylabel("distance to the nearest wall [m]")
+    ax = fig.add_subplot(grid[1, :])
+    profiles = np.exp(vq.codebook * vq.scale + vq.mean)                # units back to metres
+    for c, profile in enumerate(profiles):
+        ax.plot(profile, marker="o", color=cmap(c), label=f"class {c} ({vq.counts[c]} views)")
+    ax.set_yscale("log")
+    ticks = [t for t in (0.25, 0.5, 1, 2, 5, 10) if profiles.min() / 1.5 <= t <= profiles.max() * 1.5]
+    ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+    ax.minorticks_off()
+    ax.set_xticks(range(len(profiles[0])))
+    ax.set_xlabel("column band of the image (0 = left edge)")
+    ax.set_ylabel("distance [m]")
+    ax.set_title("the distance profile each class of view stands for (colours as above)", fontsize=9)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5), title="class of view", title_fontsize=8)
+    fig.suptitle("classes of view (Kohonen VQ over the stereo distance profile)", fontsize=10)
+    return _finish_figure(fig, path)
+
+
+def plot_activations(activations: Sequence[Activation], path=None, title: str = "", what: str = "reward"):
+    """One of the paper's Figures 4-8: reward (or contacts) of every activation, in order.
+
+    Writes it to ``path`` (and returns the path), or returns the matplotlib Figure.
+    """
+    import matplotlib.pyplot as plt
+    if what not in ("reward", "contacts"):
+        raise NavmemError(f"plot_activations: what = {what!r}; choose 'reward' or 'contacts'")
+    values = np.array([getattr(a, what) for a in activations], dtype=float)
+    fig, ax = plt.subplots(figsize=(7.5, 3.2), layout="constrained")
+    n = np.arange(1, len(values) + 1)
+    if what == "reward":
+        ax.bar(n, values, width=1.0, color=np.where(values >= 0, "tab:blue", "tab:red"))
+        ax.axhline(0, color="0.3", lw=0.8)
+    else:
+        ax.bar(n, values, width=1.0, color="tab:orange")
+    if len(values) >= 10:                                # a running mean shows the trend under the noise
+        k = max(5, len(values) // 20)
+        ax.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color="k", lw=1.2,
+                label=f"mean of {k}")
+        ax.legend(fontsize=8, loc="lower right" if what == "reward" else "upper right")
+    ax.set_xlabel("activation")
+    ax.set_ylabel("reward of the activation" if what == "reward" else "contacts (decisions touching a wall)")
+    ax.set_title(title, fontsize=10)
+    ax.set_xlim(0.5, len(values) + 0.5)
+    return _finish_figure(fig, path)
+
+
+def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
+    """The aggregate as a figure: a panel per behaviour, each setting's seeds as dots and their mean
+    with its 95% interval as a bar. Writes it to ``path`` (and returns the path), or returns the Figure."""
+    import matplotlib.pyplot as plt
+    metric = metric or result.spec.metric
+    table = sweep_table(result, metric)
+    names = list(dict.fromkeys(r["behaviour"] for r in table))
+    ncols = min(3, len(names))
+    nrows = -(-len(names) // ncols)
+    settings = result.spec.settings()
+    fig, axes = plt.subplots(nrows, ncols, figsize=(1.0 + max(3.2, 0.9 * len(settings)) * ncols, 3.0 * nrows),
+                             layout="constrained", squeeze=False, sharey=metric == "success")
+    labels = ["\n".join(f"{a}={v}" for a, v in s) for s in settings]
+    for ax, name in zip(axes.flat, names):
+        rows = [r for r in table if r["behaviour"] == name]
+        for x, r in enumerate(rows):
+            spread = np.linspace(0.12, 0.3, len(r["values"])) if len(r["values"]) > 1 else [0.2]
+            ax.plot(x + np.asarray(spread), r["values"], "o", ms=3, color="0.55", zorder=1)   # beside the bar
+            if not math.isnan(r["low"]):
+                ax.errorbar(x, r["mean"], yerr=[[r["mean"] - r["low"]], [r["high"] - r["mean"]]], fmt="none",
+                            ecolor="tab:blue", elinewidth=2, capsize=5, zorder=2)
+            ax.plot(x, r["mean"], "D", color="tab:blue", ms=6, zorder=3)
+        ax.set_xticks(range(len(rows)), labels, fontsize=8)
+        ax.set_xlim(-0.6, len(rows) - 0.4)
+        ax.set_title(name.replace("_", " "), fontsize=9)
+        ax.grid(axis="y", color="0.9")
+    for ax in list(axes.flat)[len(names):]:
+        ax.set_visible(False)
+    if metric == "success":                       # one scale: the whole range of a fraction, and any interval beyond
+        ends = [v for r in table for v in (r["low"], r["high"], *r["values"]) if not math.isnan(v)]
+        low, high = min([0.0] + ends), max([1.0] + ends)
+        axes[0, 0].set_ylim(low - 0.05 * (high - low), high + 0.05 * (high - low))
+    for ax in axes[:, 0]:
+        ax.set_ylabel(metric.replace("_", " "))
+    n = result.spec.seeds
+    fig.suptitle(f"{result.spec.experiment}: {SWEEP_METRICS[metric]}\nmean and 95% interval over {n} seeds "
+                 f"(dots: seeds); {result.spec.iterations} decisions of learning, {result.spec.tests} tests",
+                 fontsize=9)
+    return _finish_figure(fig, path)
+
+
+# -- Inspecting learners: Q-tables and the updates that made them ---------------
+
+
+def _q_table_from_arrays(a: dict) -> tuple:
+    """(name, inputs, q) of a learner file, without building its world: enough to look at the table.
+    q is the table the behaviour acts by: the one train_behaviour(keep_best=...) kept, if it kept one."""
+    meta = json.loads(str(a["meta"]))
+    q = (a["kept_q"] if "kept_q" in a and a["kept_q"].size else a["q"]).astype(float)
+    if q.ndim != 4 or q.shape[1] != len(CONTACT_CLASSES) or q.shape[3] != len(ACTIONS):
+        raise ValueError(f"its Q-table is {q.shape}, not (views, {len(CONTACT_CLASSES)}, arcs, {len(ACTIONS)})")
+    inputs = tuple(name for name, n in zip(("class_of_view", "class_of_contact", "class_of_turned_angle"),
+                                           q.shape[:3]) if n > 1 or name == "class_of_contact")
+    return meta["behaviour"], inputs, q
+
+
+def _q_tables(what) -> list:
+    """[(name, inputs, q)] from a BehaviourLearner, a {name: learner} dict, learner files or a folder of them."""
+    if isinstance(what, BehaviourLearner):
+        return [(what.behaviour.name, what.behaviour.inputs, what.q)]
+    if isinstance(what, dict):
+        what = list(what.values())
+    if isinstance(what, (str, Path)):
+        what = [what]
+    out = []
+    for item in what:
+        if isinstance(item, BehaviourLearner):
+            out.append((item.behaviour.name, item.behaviour.inputs, item.q))
+        elif Path(item).is_dir():
+            files = sorted(Path(item).glob("*.npz"))
+            if not files:
+                raise NavmemError(f"{item}: a folder with no learner files (.npz) in it")
+            out.extend(_q_tables(files))
+        else:
+            out.append(_read_model_file(item, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
+                                        "from save_learner or `navmem reproduce`", _q_table_from_arrays))
+    if not out:
+        raise NavmemError("no learners to show")
+    return out
+
+
+def state_label(s: tuple, inputs: Sequence[str]) -> str:
+    """A behaviour state (view, contact - NO_CONTACT, turned) as text, only the inputs it uses: 'v3 c6 t7'."""
+    parts = [("class_of_view", f"v{s[0]}"), ("class_of_contact", f"c{s[1] + NO_CONTACT}"),
+             ("class_of_turned_angle", f"t{s[2]}")]
+    return " ".join(text for name, text in parts if name in inputs)
+
+
+def plot_q_tables(learners, path=None, states: str = "visited"):
+    """Q-tables as heatmaps, one per behaviour: states (class of view x contact x turned angle) down,
+    actions across, the greedy action of each state dotted.
+
+    learners: a BehaviourLearner, a {name: learner} dict (as train_robot returns), learner files
+    (.npz from save_learner) or a folder of them (`navmem reproduce` writes DIR/tables); from a
+    file, the table the behaviour acts by (the one training kept, with keep_best).
+    states: 'visited' (only the states whose values learning changed) or 'all'.
+    Writes the figure to ``path`` (and returns the path), or returns the Figure.
+    """
+    import matplotlib.pyplot as plt
+    _check_choice("plot_q_tables", "states", states, ("visited", "all"))
+    tables = _q_tables(learners)
+    cols = min(5, len(tables))
+    rows = -(-len(tables) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols + 0.6, 4.2 * rows), layout="constrained",
+                             squeeze=False)
+    short = [n.replace("spin_", "spin ").replace("curve_", "curve ") for n in ACTION_NAMES]
+    for ax, (name, inputs, q) in zip(axes.flat, tables):
+        cells = list(np.ndindex(q.shape[:3]))
+        if states == "visited":
+            cells = [s for s in cells if np.any(q[s] != 0)]
+        ax.set_title(f"{name.replace('_', ' ')}\n{len(cells)} of {int(np.prod(q.shape[:3]))} states "
+                     + ("visited" if states == "visited" else ""), fontsize=8)
+        ax.set_xticks(range(len(ACTIONS)), short, rotation=90, fontsize=7)
+        if not cells:
+            ax.set_yticks([])
+            ax.text(0.5, 0.5, "nothing learned yet", transform=ax.transAxes, ha="center", fontsize=8)
+            continue
+        values = np.array([q[s] for s in cells])
+        top = max(float(np.abs(values).max()), 1e-9)
+        im = ax.imshow(values, cmap="RdBu_r", vmin=-top, vmax=top, aspect="auto", interpolation="nearest")
+        best = values.argmax(axis=1)
+        ax.plot(best, np.arange(len(cells)), "k.", ms=3)
+        every = max(1, -(-len(cells) // 40))                # at most 40 row labels
+        ax.set_yticks(range(0, len(cells), every), [state_label(cells[k], inputs) for k in range(0, len(cells), every)],
+                      fontsize=6)
+        fig.colorbar(im, ax=ax, shrink=0.6, pad=0.01).ax.tick_params(labelsize=6)
+    for ax in list(axes.flat)[len(tables):]:
+        ax.set_axis_off()
+    fig.suptitle("Q-tables: state (v class of view, c class of contact, t class of turned angle) x action; "
+                 "dot = greedy action", fontsize=9)
+    return _finish_figure(fig, path)
+
+
+def plot_trace(trace: Sequence[Update], path=None, step: int = -1, inputs: Sequence[str] = BEHAVIOUR_INPUTS):
+    """Which cells Dyna touched: every cell of the trace with its number of updates, the cells of
+    Dyna step ``step`` (the real update, square; its planning updates, numbered), and the size of
+    the real and planning changes along the trace. ``inputs``: the behaviour's, for the state labels.
+    Writes the figure to ``path`` (and returns the path), or returns the Figure.
+    """
+    import matplotlib.pyplot as plt
+    steps = dyna_steps(trace)
+    if not steps:
+        raise NavmemError("the trace is empty: learn with trace=[] given, e.g. learner.learn(200, trace=log)")
+    if not -len(steps) <= step < len(steps):
+        raise NavmemError(f"plot_trace: step {step} is out of range: the trace has {len(steps)} Dyna steps")
+    states = sorted({u.state for u in trace})
+    row = {s: k for k, s in enumerate(states)}
+    counts = np.zeros((len(states), len(ACTIONS)))
+    for u in trace:
+        counts[row[u.state], u.action] += 1
+    fig, (ax, ch) = plt.subplots(1, 2, figsize=(11, max(4.0, 0.16 * len(states) + 1.5)), layout="constrained",
+                                 gridspec_kw={"width_ratios": [1, 1.4]})
+    im = ax.imshow(counts, cmap="Greys", aspect="auto", interpolation="nearest", vmin=0)
+    real, planning = steps[step]
+    number = step % len(steps) + 1
+    ax.add_patch(plt.Rectangle((real.action - 0.5, row[real.state] - 0.5), 1, 1, fill=False, ec="tab:red", lw=2.5,
+                               label="real update"))
+    for k, u in enumerate(planning, start=1):
+        ax.text(u.action, row[u.state], str(k), ha="center", va="center", fontsize=7, color="white",
+                bbox={"boxstyle": "circle,pad=0.2", "fc": "tab:blue", "ec": "none"})
+    ax.plot([], [], "o", color="tab:blue", label="planning updates, in order")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.12))
+    ax.set_xticks(range(len(ACTIONS)), ACTION_NAMES, rotation=90, fontsize=7)
+    every = max(1, -(-len(states) // 50))
+    ax.set_yticks(range(0, len(states), every), [state_label(states[k], inputs) for k in range(0, len(states), every)],
+                  fontsize=6)
+    fig.colorbar(im, ax=ax, shrink=0.6, label="updates of the cell in the whole trace")
+    ax.set_title(f"Dyna step {number} of {len(steps)}: 1 real update, {len(planning)} planning updates", fontsize=9)
+    n = np.arange(1, len(steps) + 1)
+    k = max(1, len(steps) // 30)                         # a running mean shows the trend under the noise
+    for values, colour, label in (([abs(r.new - r.old) for r, _ in steps], "tab:red", "real update"),
+                                  ([sum(abs(u.new - u.old) for u in p) for _, p in steps], "tab:blue",
+                                   "its planning updates (sum)")):
+        ch.plot(n, values, color=colour, lw=0.6, alpha=0.35)
+        ch.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color=colour, lw=1.6,
+                label=f"{label}, mean of {k}")
+    ch.axvline(number, color="0.5", lw=0.8, ls="--")
+    ch.set_xlabel("Dyna step (one decision)")
+    ch.set_ylabel("|new - old| of Q")
+    ch.set_yscale("symlog", linthresh=0.01)
+    ch.set_ylim(bottom=0)
+    ch.legend(fontsize=7)
+    ch.set_title(f"{sum(len(p) for _, p in steps)} planning updates over {len(steps)} real ones", fontsize=9)
+    return _finish_figure(fig, path)
+
+
+def plot_aliasing(result: dict, path=None):
+    """An aliasing() result: per behaviour, how often a policy that sees only its percepts must be
+    wrong, without and with the turned angle; and, per region kind, how that falls with the number
+    of arcs. Writes the figure to ``path`` (and returns the path), or returns the Figure."""
+    import matplotlib.pyplot as plt
+    rows = sorted(result["rows"], key=lambda r: (REGION_KINDS.index(r.kind), r.behaviour))
+    fig, (ax, sw) = plt.subplots(1, 2, figsize=(12.5, 5.2), layout="constrained",
+                                 gridspec_kw={"width_ratios": [1.6, 1]})
+    n = np.arange(len(rows))
+    ax.bar(n - 0.2, [100 * r.wrong for r in rows], 0.4, color="0.6", label="without memory")
+    ax.bar(n + 0.2, [100 * r.wrong_memory for r in rows], 0.4, color="tab:blue",
+           label=f"with the turned angle ({result['arcs']} arcs)")
+    ax.plot(n - 0.2, [100 * r.ambiguous for r in rows], "_", color="0.3", ms=11, mew=2)
+    ax.plot(n + 0.2, [100 * r.ambiguous_memory for r in rows], "_", color="navy", ms=11, mew=2,
+            label="situations in ambiguous percept groups")
+    ax.set_xticks(n, [f"{r.behaviour.replace('_', ' ')} ({'at sight' if 'class_of_view' in r.inputs else 'blind'})"
+                      for r in rows], rotation=55, ha="right", fontsize=7)
+    ax.set_ylabel("situations [%]")
+    ax.set_ylim(0, 118)
+    ax.set_yticks(range(0, 101, 20))
+    ax.legend(fontsize=7, loc="upper center", ncol=3)
+    ax.set_title("bars: situations where a policy that sees only the percept must be wrong", fontsize=9)
+    for kind, curve in result["sweep"].items():
+        arcs, _, wrong = zip(*curve)
+        sw.plot(arcs, [100 * w for w in wrong], "o-", ms=4, lw=2.2 if kind == "all" else 1.2,
+                color="k" if kind == "all" else None, label="all behaviours" if kind == "all" else kind.replace("_", "-"))
+    sw.set_xscale("log", base=2)
+    sw.set_xticks(arcs, [str(a) for a in arcs])
+    sw.axvline(result["arcs"], color="0.6", ls="--", lw=0.8)
+    sw.set_xlabel("arcs of turned angle (1 = no memory)")
+    sw.set_ylabel("situations a policy must get wrong [%]")
+    sw.set_ylim(bottom=0)
+    sw.legend(fontsize=7)
+    sw.set_title("how much memory helps, by region kind", fontsize=9)
+    fig.suptitle(result["verdict"], fontsize=9)
+    return _finish_figure(fig, path)
+
+
+# =============================================================================
+# 10. Front ends: pictures, demo, bench, soak and the command line
+# =============================================================================
+# matplotlib is imported inside the functions that plot, so that `import
+# navmem` stays quick and never chooses a plotting backend for you.
+
+
+def plot_view(world: World, path=None, trajectory=None, title: str | None = None):
+    """A figure of the robot's situation: the map from above with the robot,
+    its field of view and the region labels, beside both camera images, their
+    10x10 reductions and the depth of every column.
+
+    Returns the matplotlib Figure; writes it to ``path`` when one is given.
+    """
+    import matplotlib.pyplot as plt
+    m, pose = world.map, world.pose
+    view = world.see()
+    cams = world.cameras
+    fig = plt.figure(figsize=(10.5, 5.2), layout="constrained")
+    grid = fig.add_gridspec(3, 3, width_ratios=[1.35, 1, 1], height_ratios=[1, 1, 0.6])
+    ax = fig.add_subplot(grid[:, 0])
+    ax.imshow(top_view(m, pose, trajectory, camera=cams.settings, labels=False, radius=world.robot.radius),
+              extent=(0, m.width, 0, m.height))
+    for reg in m.regions:
+        ax.text(*reg.centre, reg.label, ha="center", va="center", fontsize=8, color="0.25")
+    reg = world.region
+    x, y, th = pose
+    ax.set_title(f"map {m.name!r} at ({x:.2f} m, {y:.2f} m, {math.degrees(th):.0f} deg)\n"
+                 f"region {reg.label if reg else '-'}{f' ({reg.kind})' if reg else ''}, "
+                 f"contact class {world.class_of_contact}", fontsize=9)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
+        big = fig.add_subplot(grid[0, 1 + k])
+        big.imshow(img)
+        big.set_title(f"{name} {img.shape[1]}x{img.shape[0]}", fontsize=9)
+        small = fig.add_subplot(grid[1, 1 + k])
+        red = cams.reduce(img)
+        small.imshow(red, interpolation="nearest")
+        small.set_title(f"reduced to {red.shape[1]}x{red.shape[0]}", fontsize=9)
+        for a in (big, small):
+            a.set_xticks([])
+            a.set_yticks([])
+    depth = fig.add_subplot(grid[2, 1:])
+    depth.plot(view.depth_left, label="left")
+    depth.plot(view.depth_right, label="right", linestyle="--")
+    depth.set_xlabel("image column [px]")
+    depth.set_ylabel("depth [m]")
+    depth.legend(fontsize=8, loc="upper right")
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
+
+
+def _close_figures():
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close("all")

@@ -1,0 +1,677 @@
+"""navmem_lab.sweeps: TODO docstring."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import contextlib
+import csv
+import dataclasses
+import io
+import itertools
+import json
+import math
+import os
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from navmem import (Activation, Behaviour, BehaviourRegistry, BehaviourSettings, LearningSettings, NavmemError, SUCCESS_OUTCOMES, _check_choice, _check_range, load_map, scenarios, train_behaviour)
+
+
+def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:
+    """Activations until the first ``run`` successes in a row while learning (None: never)."""
+    streak = 0
+    for k, a in enumerate(history, start=1):
+        streak = streak + 1 if a.outcome in SUCCESS_OUTCOMES else 0
+        if streak == run:
+            return k
+    return None
+
+
+# -- Sweeps: one experiment over many seeds, in parallel -----------------------
+# A sweep runs an experiment (an ablation, a grid of settings) over many
+# seeds. One run is one task: sweep_run(spec, setting, behaviour, seed), a pure
+# top-level function that learns one behaviour with one setting and one seed,
+# tests it and returns one row. The same arguments give the same row, bit for
+# bit, in this process, in a pool of local processes or on a Dask cluster (all
+# but "seconds", the run's time). sweep() hands the runs to a concurrent.futures
+# executor and appends every row to a CSV or JSON Lines file the moment it
+# arrives, so an interrupted sweep keeps what finished and, run again, resumes.
+
+SWEEP_EXPERIMENTS = {
+    "memory": "the turned angle's worth: blind behaviours learn with 8 arcs and with 1 (no memory)",
+    "dyna": "Dyna's worth: 5 planning steps after every decision, and none (plain Q-learning)",
+    "grid": "a grid of LearningSettings and BehaviourSettings values (--set FIELD=V1,V2,...)",
+}
+_SWEEP_AXIS = {"memory": ("arcs", (8, 1)), "dyna": ("planning_steps", (5, 0))}   # what an ablation varies
+_SWEEP_METRIC = {"memory": "success", "dyna": "learned_after", "grid": "success"}  # what its table shows
+_SWEEP_BEHAVIOURS = ("cross_corridor", "curve_turn_right")      # one at sight, one blind
+
+SWEEP_METRICS = {
+    "success": "test success (fraction of test activations that did what the behaviour is for)",
+    "learned_after": "activations of learning until 5 successes in a row (all of them if never)",
+    "activations": "activations while learning",
+    "test_reward": "reward of a test activation (mean)",
+    "test_contacts": "contacts of a test activation (mean decisions touching a wall)",
+}
+"""The measures of a run a sweep's table and plot can show, and what each one is."""
+
+SWEEP_FORMATS = (".csv", ".jsonl")
+"""Files a sweep writes: CSV with a header row, or JSON Lines (one object a line)."""
+
+# The columns of a row around the settings varied: what the sweep is, which run, what it measured.
+_ROW_SPEC = ("experiment", "map", "iterations", "tests")
+_ROW_RESULT = ("seed", "activations", "learned_after", "success", "test_reward", "test_contacts", "seconds")
+_ROW_TYPES = {"experiment": str, "map": str, "behaviour": str, "iterations": int, "tests": int, "seed": int,
+              "activations": int, "learned_after": int, "success": float, "test_reward": float,
+              "test_contacts": float, "seconds": float}
+SWEEP_TIMING = ("seconds",)
+"""Row columns that measure time, not learning: the only ones that differ between two runs of a seed."""
+
+
+def _sweep_fields() -> dict:
+    """The settings a sweep can vary: field name -> (settings class, type of its value)."""
+    return {f.name: (cls, type(f.default)) for cls in (LearningSettings, BehaviourSettings)
+            for f in dataclasses.fields(cls)}
+
+
+def _setting_value(name: str, value, kind: type):
+    """``value`` (a Python value, or text from the command line) as setting ``name`` of type ``kind``."""
+    if isinstance(value, str):
+        text = value.strip().lower()
+        try:
+            if kind is bool:
+                value = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}[text]
+            else:
+                value = kind(text)
+        except (KeyError, ValueError):
+            what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
+            raise NavmemError(f"{name} = {value!r}: it must be {what}") from None
+    elif kind is float and isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
+        value = float(value)
+    elif kind is int and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        value = int(value)
+    if type(value) is not kind:
+        what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
+        raise NavmemError(f"{name} = {value!r}: it must be {what}")
+    return value
+
+
+def parse_sweep_setting(text: str) -> tuple:
+    """'alpha=0.3,0.45,0.6' (the command line's --set) -> ('alpha', ('0.3', '0.45', '0.6'))."""
+    name, eq, values = text.partition("=")
+    if not eq or not name.strip() or not values.strip():
+        raise NavmemError(f"--set {text!r}: write FIELD=VALUE,VALUE,..., e.g. --set alpha=0.3,0.45,0.6")
+    return name.strip(), tuple(v.strip() for v in values.split(","))
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep runs: an experiment, the settings it varies, behaviours, seeds and budgets.
+
+    Every combination of the grid's values is one setting; every setting,
+    behaviour and seed is one run. The ablations vary one setting themselves
+    (memory: arcs 8 and 1; dyna: planning_steps 5 and 0) and may be given more.
+
+    >>> SweepSpec("grid", {"alpha": (0.3, 0.6), "arcs": (1, 8)}, seeds=3, iterations=300)
+    """
+
+    experiment: str = "grid"
+    """One of SWEEP_EXPERIMENTS."""
+    grid: tuple = ()
+    """The settings varied: {field: values} or ((field, values), ...) over the fields of
+    LearningSettings and BehaviourSettings; stored as a tuple of (field, tuple of values)."""
+    behaviours: tuple = ()
+    """Behaviour names (empty: the experiment's own, as `navmem ablate` picks them)."""
+    seeds: int = 5
+    """Seeds 0 .. seeds-1 of every setting and behaviour."""
+    iterations: int = 10_000
+    """Decisions of learning in a run (the paper's "10000 epochs")."""
+    tests: int = 40
+    """Test activations after learning (exploration off), with seed + 1000 as `navmem ablate`."""
+    map: str = "paper"
+    """A bundled map's name or a map file (on a cluster, a file every worker can read)."""
+
+    def __post_init__(self):
+        _check_choice("SweepSpec", "experiment", self.experiment, tuple(SWEEP_EXPERIMENTS))
+        fields, grid = _sweep_fields(), []
+        given = self.grid.items() if isinstance(self.grid, dict) else self.grid
+        if self.experiment in _SWEEP_AXIS:
+            grid.append(_SWEEP_AXIS[self.experiment])
+        for item in given:
+            if not (isinstance(item, (tuple, list)) and len(item) == 2):
+                raise NavmemError(f"SweepSpec.grid: {item!r} is not a (field, values) pair")
+            name, values = item
+            if name not in fields:
+                known = "; ".join(f"{', '.join(n for n, (c, _) in fields.items() if c is cls)} ({cls.__name__})"
+                                  for cls in (LearningSettings, BehaviourSettings))
+                raise NavmemError(f"--set {name}: no such setting; the settings a sweep can vary are {known}")
+            if self.experiment in _SWEEP_AXIS and name == _SWEEP_AXIS[self.experiment][0]:
+                raise NavmemError(f"--set {name}: the {self.experiment} ablation varies it itself "
+                                  f"({', '.join(map(str, grid[0][1]))}); use the grid experiment to choose its values")
+            if any(name == n for n, _ in grid):
+                raise NavmemError(f"--set {name}: given twice")
+            values = (values,) if isinstance(values, (str, int, float)) else tuple(values)
+            if not values:
+                raise NavmemError(f"--set {name}: give at least one value")
+            cls, kind = fields[name]
+            values = tuple(_setting_value(name, v, kind) for v in values)
+            if len(set(values)) < len(values):
+                raise NavmemError(f"--set {name}: a value is repeated in {', '.join(map(str, values))}")
+            for v in values:                    # the settings' own checks name the field and its range
+                cls(**{name: v})
+            grid.append((name, values))
+        if not grid:
+            raise NavmemError("the grid experiment needs a setting to vary: --set FIELD=V1,V2,... "
+                              "(e.g. --set alpha=0.3,0.45,0.6)")
+        object.__setattr__(self, "grid", tuple(grid))
+        _check_range("SweepSpec", "seeds", self.seeds, 1, 100_000, integer=True)
+        _check_range("SweepSpec", "iterations", self.iterations, 1, None, integer=True)
+        _check_range("SweepSpec", "tests", self.tests, 1, 100_000, integer=True)
+        registry, m = BehaviourRegistry.discover(), load_map(self.map)
+        if self.behaviours:
+            names = (self.behaviours,) if isinstance(self.behaviours, str) else tuple(self.behaviours)
+        elif self.experiment == "memory":
+            names = tuple(b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away")
+        else:
+            names = _SWEEP_BEHAVIOURS
+        for name in names:
+            if not scenarios(m, registry[name]):
+                raise NavmemError(f"behaviour {name!r} applies nowhere on map {m.name!r}")
+        if len(set(names)) < len(names):
+            raise NavmemError(f"SweepSpec.behaviours: a behaviour is repeated in {', '.join(names)}")
+        object.__setattr__(self, "behaviours", names)
+
+    @property
+    def axes(self) -> tuple:
+        """The names of the settings varied, in order."""
+        return tuple(name for name, _ in self.grid)
+
+    @property
+    def columns(self) -> tuple:
+        """The columns of a row of this sweep."""
+        return _ROW_SPEC + ("behaviour",) + self.axes + _ROW_RESULT
+
+    @property
+    def metric(self) -> str:
+        """What the table and the plot show by default (a key of SWEEP_METRICS)."""
+        return _SWEEP_METRIC[self.experiment]
+
+    def settings(self) -> list:
+        """Every combination of the grid's values: a list of ((field, value), ...)."""
+        return [tuple(zip(self.axes, values)) for values in itertools.product(*(v for _, v in self.grid))]
+
+    def runs(self) -> list:
+        """Every run of the sweep, (setting, behaviour, seed), by behaviour, then setting, then seed."""
+        return [(setting, b, seed) for b in self.behaviours for setting in self.settings()
+                for seed in range(self.seeds)]
+
+    def __repr__(self):
+        grid = "; ".join(f"{n}={','.join(map(str, v))}" for n, v in self.grid)
+        n = len(self.behaviours)
+        return (f"SweepSpec({self.experiment}: {grid}; {n} behaviour{'s' if n > 1 else ''}; seeds 0-{self.seeds - 1}; "
+                f"{len(self.runs())} runs of {self.iterations} decisions and {self.tests} tests on {self.map!r})")
+
+
+def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
+    """One run of a sweep: ``behaviour`` (a Behaviour or its name) learns with ``setting`` and
+    ``seed`` and is tested; returns its row.
+
+    A pure function of its arguments, at the top level so that executors can
+    send it to other processes: the same arguments give the same row, bit for
+    bit, wherever it runs, except "seconds", the run's wall-clock time [s].
+    The learning and test seeds are those of `navmem ablate`.
+    """
+    t0 = time.perf_counter()
+    values, fields = dict(setting), _sweep_fields()
+    learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
+    settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
+    b = behaviour if isinstance(behaviour, Behaviour) else BehaviourRegistry.discover()[behaviour]
+    learner = train_behaviour(spec.map, b, spec.iterations, seed=seed, learning=learning, settings=settings)
+    test = learner.test(spec.tests, seed=seed + 1000)
+    return {"experiment": spec.experiment, "map": learner.world.map.name, "iterations": spec.iterations,
+            "tests": spec.tests, "behaviour": b.name, **values, "seed": seed,
+            "activations": len(learner.history), "learned_after": learned_after(learner.history),
+            "success": sum(a.outcome in SUCCESS_OUTCOMES for a in test) / len(test),
+            "test_reward": float(np.mean([a.reward for a in test])),
+            "test_contacts": float(np.mean([a.contacts for a in test])),
+            "seconds": time.perf_counter() - t0}
+
+
+def _metric_value(row: dict, metric: str) -> float:
+    """A row's measure; a run that never learned counts all its activations, as `navmem ablate` does."""
+    if metric == "learned_after" and row["learned_after"] is None:
+        return float(row["activations"])
+    return float(row[metric])
+
+
+def _row_key(row: dict, axes: tuple) -> tuple:
+    """What tells one run from another in a sweep's file: behaviour, setting values, seed."""
+    return (row["behaviour"], tuple(row[a] for a in axes), row["seed"])
+
+
+# -- the results file: one row a line, appended as runs finish -----------------
+
+
+def _sweep_types(spec: SweepSpec) -> dict:
+    fields = _sweep_fields()
+    return {**_ROW_TYPES, **{a: fields[a][1] for a in spec.axes}}
+
+
+def _cell(value) -> str:
+    """A CSV cell: floats as repr (exact when read back), booleans as true/false, None empty."""
+    if value is None:
+        return ""
+    return ("true" if value else "false") if isinstance(value, bool) else repr(value) if isinstance(value, float) \
+        else str(value)
+
+
+def _row_line(row: dict, columns: tuple, fmt: str) -> str:
+    """One row as one line of the file, newline included."""
+    if fmt == ".jsonl":
+        return json.dumps({c: row[c] for c in columns}) + "\n"
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerow([_cell(row[c]) for c in columns])
+    return out.getvalue()
+
+
+def _read_row(line: str, columns: tuple, types: dict, fmt: str, where: str) -> dict:
+    """A row back from one line of the file, every value of the type it was written with."""
+    try:
+        if fmt == ".jsonl":
+            raw = json.loads(line)
+            if not isinstance(raw, dict) or set(raw) != set(columns):
+                raise ValueError(f"its keys are not this sweep's ({', '.join(columns)})")
+        else:
+            cells = next(csv.reader([line]))
+            if len(cells) != len(columns):
+                raise ValueError(f"it has {len(cells)} cells, the header {len(columns)}")
+            raw = dict(zip(columns, cells))
+        row = {}
+        for c in columns:
+            v, kind = raw[c], types[c]
+            if c == "learned_after" and v in ("", None):
+                row[c] = None
+            elif isinstance(v, str) and kind is not str:
+                row[c] = _setting_value(c, v, kind)
+            elif kind is float and isinstance(v, int) and not isinstance(v, bool):
+                row[c] = float(v)
+            elif type(v) is kind:
+                row[c] = v
+            else:
+                raise ValueError(f"{c} = {v!r} is not {kind.__name__}")
+    except (ValueError, NavmemError) as err:
+        raise NavmemError(f"{where}: cannot read this row ({err}); is the file damaged?") from None
+    return row
+
+
+def _columns_of(line: str, fmt: str):
+    """The columns the first line of a file states: a CSV header, the keys of a JSON object (or None)."""
+    if fmt == ".csv":
+        return tuple(next(csv.reader([line]), []))
+    try:
+        row = json.loads(line)
+    except ValueError:
+        return None
+    return tuple(row) if isinstance(row, dict) else None
+
+
+def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
+    """The rows already in a sweep's file and where its last complete line ends [bytes].
+
+    A last line without its newline is a row cut off mid-write (the sweep was
+    killed): it is dropped, and its run is done again. A row of another
+    experiment, map or budget, or a header with other columns, is an error:
+    a file never mixes two sweeps.
+    """
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1
+    fmt, columns, types = path.suffix.lower(), spec.columns, _sweep_types(spec)
+    if end == 0:                                 # no whole line: our own first line cut short, or not ours
+        start = (_row_line(dict(zip(columns, columns)), columns, fmt) if fmt == ".csv" else '{"experiment": ')
+        if not (start.encode().startswith(data) or data.startswith(start.encode())):
+            raise NavmemError(f"{path} is not a navmem sweep file: write to another file")
+    if end < len(data):
+        say(f"{path}: dropped a truncated last line (the sweep was stopped mid-write); its run is done again")
+    try:
+        lines = data[:end].decode("utf-8").split("\n")[:-1]
+    except UnicodeDecodeError:
+        raise NavmemError(f"{path} is not a navmem sweep file (not UTF-8 text)") from None
+    stated = _columns_of(lines[0], fmt) if lines else columns      # the header, or the first row's keys
+    if stated is not None and (stated != columns if fmt == ".csv" else set(stated) != set(columns)):
+        raise NavmemError(f"{path} holds a sweep with the columns {','.join(stated)}; this one writes "
+                          f"{','.join(columns)}: write to another file")
+    first = 2 if fmt == ".csv" else 1
+    rows, want = {}, {c: getattr(spec, c) for c in _ROW_SPEC}
+    want["map"] = load_map(spec.map).name
+    for n, line in enumerate(lines[first - 1:], start=first):
+        if not line.strip():
+            continue
+        row = _read_row(line, columns, types, fmt, f"{path}, line {n}")
+        for c in _ROW_SPEC:
+            if row[c] != want[c]:
+                raise NavmemError(f"{path}, line {n}: a run of {c} {row[c]!r}, and this sweep's {c} is {want[c]!r}: "
+                                  "write to another file")
+        key = _row_key(row, spec.axes)
+        if key in rows:
+            raise NavmemError(f"{path}, line {n}: the run of {key[0]}, {dict(zip(spec.axes, key[1]))}, seed "
+                              f"{key[2]} is in the file twice (two sweeps writing at once?)")
+        rows[key] = row
+    return rows, end, end < len(data)
+
+
+def _open_sweep_file(path: Path, spec: SweepSpec, keys: list, say) -> tuple:
+    """(file open to append, rows it holds of the runs ``keys``, whether a truncated line was dropped)."""
+    done, dropped = {}, False
+    if path.exists() and path.stat().st_size:
+        found, end, dropped = _read_sweep_file(path, spec, say)
+        wanted = set(keys)
+        done = {k: row for k, row in found.items() if k in wanted}
+        if len(found) > len(done):
+            say(f"{path} also holds {len(found) - len(done)} runs this sweep does not ask for (kept)")
+        if done:
+            say(f"resuming from {len(done)} runs found in {path}")
+        os.truncate(path, end)                   # without the truncated line, if any
+    f = open(path, "a", newline="", encoding="utf-8")
+    if f.tell() == 0 and path.suffix.lower() == ".csv":
+        f.write(_row_line(dict(zip(spec.columns, spec.columns)), spec.columns, ".csv"))
+        f.flush()
+    return f, done, dropped
+
+
+def _check_output(output) -> Path:
+    path = Path(output)
+    if path.suffix.lower() not in SWEEP_FORMATS:
+        hint = " (.jsonl: one JSON object a line, so that rows can be appended)" if path.suffix.lower() == ".json" \
+            else ""
+        raise NavmemError(f"-o {output}: a sweep writes {' or '.join(SWEEP_FORMATS)} files{hint}")
+    if path.is_dir():
+        raise NavmemError(f"{path} is a folder: give a file name to write")
+    if not path.parent.is_dir():
+        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
+    return path
+
+
+# -- running: through any concurrent.futures executor --------------------------
+
+
+def _ignore_interrupts() -> None:
+    """A worker process leaves Ctrl-C to the sweep, which stops handing out runs."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _warm_worker(seconds: float) -> int:
+    """A task that keeps a worker busy for a moment, and says which process it is."""
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def local_executor(workers: int):
+    """A pool of ``workers`` local processes, started fresh ("spawn") the same on every system."""
+    import multiprocessing
+    _check_range("sweep", "workers", workers, 1, 1024, integer=True)
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
+                                                  mp_context=multiprocessing.get_context("spawn"))
+
+
+def _default_workers() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise NavmemError("sweeps on a Dask cluster need the optional extra: "
+                          "pip install 'navmem[dask]' (or pip install 'dask[distributed]')") from None
+    return distributed
+
+
+@contextlib.contextmanager
+def dask_executor(address: str, timeout: float = 10.0):
+    """(executor, workers): a concurrent.futures executor on the Dask cluster whose scheduler is
+    at ``address`` ('tcp://HOST:PORT'), and its number of workers; the client closes after the block.
+
+    >>> with dask_executor("tcp://127.0.0.1:8786") as (executor, n):
+    ...     result = sweep(SweepSpec("memory", seeds=20), "memory.csv", executor=executor)
+    """
+    distributed = _distributed()
+    try:
+        client = distributed.Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        raise NavmemError(f"cannot reach the Dask scheduler at {address}: {err}") from None
+    try:
+        # pure=False: every run is its own task, never merged with another that looks the same
+        yield client.get_executor(pure=False), len(client.nthreads())
+    finally:
+        client.close()
+
+
+@contextlib.contextmanager
+def _sweep_executor(workers, scheduler, executor):
+    """(executor or None for this process, what it is): the one given, a Dask cluster's or a local pool."""
+    if executor is not None:
+        yield executor, f"the executor given ({type(executor).__name__})"
+    elif scheduler is not None:
+        with dask_executor(scheduler) as (ex, n):
+            yield ex, f"the Dask cluster at {scheduler} ({n} workers)"
+    elif workers == 0:
+        yield None, "this process"
+    else:
+        n = _default_workers() if workers is None else workers
+        pool = local_executor(n)
+        try:
+            yield pool, f"{n} local process{'es' if n > 1 else ''}"
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+
+
+def _as_completed(executor, calls: list, died: str):
+    """(index, result) of each of ``calls`` [(function, args), ...] as it finishes on ``executor``;
+    the calls not started yet are cancelled if we stop. ``died``: what to tell if a worker dies."""
+    futures = {executor.submit(f, *args): k for k, (f, args) in enumerate(calls)}
+    try:
+        for future in concurrent.futures.as_completed(futures):
+            try:
+                result = future.result()
+            except concurrent.futures.BrokenExecutor:
+                raise NavmemError(f"a worker process died: {died}") from None
+            except ModuleNotFoundError as err:
+                if err.name != "navmem":
+                    raise
+                raise NavmemError("the workers cannot import navmem: install the same navmem on them") from None
+            yield futures[future], result
+    finally:
+        for future in futures:
+            future.cancel()
+
+
+def _rows_as_completed(executor, spec: SweepSpec, runs: list):
+    """The row of every run as it finishes: one after the other in this process (executor None),
+    or all submitted to the executor at once; runs not yet started are cancelled if we stop.
+
+    Each task carries its Behaviour (a few constants), so that the workers need not find the plugins.
+    """
+    registry = BehaviourRegistry.discover()
+    runs = [(setting, registry[name], seed) for setting, name, seed in runs]
+    if executor is None:
+        for run in runs:
+            yield sweep_run(spec, *run)
+        return
+    died = ("out of memory, or a script that starts a sweep without `if __name__ == '__main__':`; "
+            "the rows so far are kept: run the sweep again to resume")
+    for _, row in _as_completed(executor, [(sweep_run, (spec, *run)) for run in runs], died):
+        yield row
+
+
+class SweepResult(NamedTuple):
+    """What sweep() returns: the spec, a row for every run (in spec.runs() order), and how it went."""
+
+    spec: SweepSpec
+    rows: list
+    resumed: int
+    """Rows found in the output file from an earlier, interrupted sweep."""
+    ran: int
+    """Runs done by this call."""
+    dropped: bool
+    """Whether the file ended in a truncated line, dropped and run again."""
+    where: str
+    """Where the runs ran (this process, local processes, a Dask cluster)."""
+    seconds: float
+
+    def __repr__(self):
+        dropped = ", a truncated line dropped" if self.dropped else ""
+        return (f"SweepResult({len(self.rows)} rows of {self.spec!r}: {self.resumed} resumed, {self.ran} run on "
+                f"{self.where}{dropped}, {self.seconds:.1f} s)")
+
+
+def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler: str | None = None,
+          executor=None, progress=None) -> SweepResult:
+    """Run every run of ``spec`` that ``output`` does not hold yet; return all their rows.
+
+    Runs go to ``executor`` (any concurrent.futures executor, left open), or to
+    the Dask cluster at ``scheduler`` ('tcp://HOST:PORT', optional extra dask),
+    or to a pool of ``workers`` local processes (None: one a core; 0: one
+    after the other in this process). Each row is appended to ``output`` (.csv
+    or .jsonl) and flushed as it arrives; run again with the same file, an
+    interrupted sweep skips the runs it holds and does the rest.
+    """
+    t0 = time.perf_counter()
+    say = progress or (lambda message: None)
+    if sum(x is not None for x in (workers, scheduler, executor)) > 1:
+        raise NavmemError("sweep: give one of workers, scheduler and executor")
+    if workers is not None:
+        _check_range("sweep", "workers", workers, 0, 1024, integer=True)
+    runs, axes = spec.runs(), spec.axes
+    keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, axes) for s, b, seed in runs]
+    path = None if output is None else _check_output(output)
+    f, done, dropped = (None, {}, False) if path is None else _open_sweep_file(path, spec, keys, say)
+    todo = [run for run, k in zip(runs, keys) if k not in done]
+    where = "nowhere (all done)"
+    try:
+        if todo:
+            with _sweep_executor(workers, scheduler, executor) as (ex, where):
+                say(f"{len(todo)} of {len(runs)} runs to do, on {where}")
+                rows = _rows_as_completed(ex, spec, todo)
+                try:
+                    for k, row in enumerate(rows, start=1):
+                        if f is not None:
+                            f.write(_row_line(row, spec.columns, path.suffix.lower()))
+                            f.flush()
+                        done[_row_key(row, axes)] = row
+                        setting = ", ".join(f"{a}={row[a]}" for a in axes)
+                        say(f"{k}/{len(todo)} {row['behaviour']} {setting} seed {row['seed']}: success "
+                            f"{row['success']:.2f}, learned after {row['learned_after'] or 'never'} "
+                            f"({row['seconds']:.1f} s)")
+                finally:
+                    rows.close()
+    finally:
+        if f is not None:
+            f.close()
+    return SweepResult(spec, [done[k] for k in keys], len(runs) - len(todo), len(todo), dropped, where,
+                       time.perf_counter() - t0)
+
+
+# -- the aggregate: mean and 95% interval over seeds ---------------------------
+
+
+def student_t_cdf(x: float, df: int) -> float:
+    """P(T <= x) for Student's t with df degrees of freedom, x >= 0: the integral of its density
+
+        f(t) = Γ((df+1)/2) / (sqrt(df π) Γ(df/2)) · (1 + t²/df)^(-(df+1)/2)
+
+    from -inf to x. With t = sqrt(df) tan u it is 1/2 plus Γ((df+1)/2) / (sqrt(π) Γ(df/2))
+    times the integral of cos(u)^(df-1) from 0 to atan(x / sqrt(df)): a smooth, bounded
+    integrand on a finite range, which Simpson's rule on 2000 intervals gets to about 1e-12.
+    """
+    n, end = 2000, math.atan(x / math.sqrt(df))
+    u = np.linspace(0.0, end, n + 1)
+    weights = np.ones(n + 1)
+    weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
+    integral = float(np.dot(weights, np.cos(u) ** (df - 1))) * (end / n) / 3.0
+    scale = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(math.pi)
+    return 0.5 + scale * integral
+
+
+def student_t_quantile(p: float, df: int) -> float:
+    """The x with P(T <= x) = p for Student's t (1/2 <= p < 1), by bisection on student_t_cdf.
+
+    t(0.975, df) is the factor of a 95% interval: 12.706 for 1 degree of freedom, 2.776 for 4,
+    2.262 for 9, tending to the normal's 1.960.
+    """
+    _check_range("student_t_quantile", "p", p, 0.5, 1.0, high_open=True)
+    _check_range("student_t_quantile", "df", df, 1, None, integer=True)
+    low, high = 0.0, 1.0
+    while student_t_cdf(high, df) < p:
+        low, high = high, 2 * high
+    for _ in range(60):
+        mid = (low + high) / 2
+        low, high = (mid, high) if student_t_cdf(mid, df) < p else (low, mid)
+    return (low + high) / 2
+
+
+def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple:
+    """(mean, sd, low, high) of a sample: sd with n - 1, the interval mean ± t(1 - (1-c)/2, n-1) · sd / sqrt(n).
+
+    With one value there is no spread to measure: sd and the interval are nan.
+    """
+    _check_range("mean_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    values = [float(v) for v in values]
+    if not values:
+        raise NavmemError("mean_interval: no values")
+    mean = statistics.fmean(values)
+    if len(values) < 2:
+        return mean, math.nan, math.nan, math.nan
+    sd = statistics.stdev(values)
+    half = student_t_quantile((1 + confidence) / 2, len(values) - 1) * sd / math.sqrt(len(values))
+    return mean, sd, mean - half, mean + half
+
+
+def sweep_table(result: SweepResult, metric: str | None = None) -> list:
+    """The aggregate over seeds: a dict per behaviour and setting, in the sweep's order, with the
+    setting, n, mean, sd, the 95% interval (low, high, Student's t) and the values of the seeds."""
+    metric = metric or result.spec.metric
+    _check_choice("sweep_table", "metric", metric, tuple(SWEEP_METRICS))
+    groups = {}
+    for row in result.rows:
+        setting = tuple((a, row[a]) for a in result.spec.axes)
+        groups.setdefault((row["behaviour"], setting), []).append(_metric_value(row, metric))
+    table = []
+    for (behaviour, setting), values in groups.items():
+        mean, sd, low, high = mean_interval(values)
+        table.append({"behaviour": behaviour, "setting": dict(setting), "n": len(values), "mean": mean, "sd": sd,
+                      "low": low, "high": high, "values": values})
+    return table
+
+
+def format_sweep_table(result: SweepResult, metric: str | None = None) -> str:
+    """The aggregate as plain-text lines, as `navmem sweep` prints it."""
+    metric = metric or result.spec.metric
+    table, axes = sweep_table(result, metric), result.spec.axes
+    width = max([9] + [len(r["behaviour"]) for r in table])
+    cols = [max([len(a)] + [len(str(r["setting"][a])) for r in table]) for a in axes]
+    num = lambda v: "-" if math.isnan(v) else f"{v:.3g}"
+    lines = [f"{result.spec.experiment}: {SWEEP_METRICS[metric]}; mean over seeds, 95% interval (Student's t)",
+             f"{'behaviour':{width}s} " + " ".join(f"{a:>{w}s}" for a, w in zip(axes, cols))
+             + f" {'n':>4s} {'mean':>8s} {'sd':>8s}  95% interval"]
+    for r in table:
+        interval = "-" if math.isnan(r["low"]) else f"[{num(r['low'])}, {num(r['high'])}]"
+        lines.append(f"{r['behaviour']:{width}s} " + " ".join(f"{str(r['setting'][a]):>{w}s}" for a, w in
+                                                              zip(axes, cols))
+                     + f" {r['n']:4d} {num(r['mean']):>8s} {num(r['sd']):>8s}  {interval}")
+    return "\n".join(lines)
+
+
+# -- Dask: the same sweeps on a cluster ----------------------------------------
+# dask.distributed is an optional extra too (pip install "navmem[dask]"),
+# imported only when a sweep is given a scheduler. A Client's get_executor() is
+# a concurrent.futures executor, so a sweep on a cluster submits the very tasks
+# a local pool gets. The workers need the same navmem installed (and any map
+# file the sweep names, at the same path).
