@@ -45,26 +45,27 @@ import math
 import os
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 __version__ = "0.1.0"
 
 __all__ = [
-    # 0. Errors and small tools
+    # 0. Errors
     "NavmemError",
     # 1. Map
-    "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "PALETTES", "MAX_MAP_BYTES",
-    "MAX_MAP_TILES", "MapError", "Region", "Map", "parse_map", "bundled_maps", "load_map",
+    "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "PALETTES",
+    "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "Map", "parse_map", "bundled_maps", "load_map",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
     "differential_drive", "integrate_pose", "Step", "World",
     # 3. Stereo cameras
-    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "StereoCameras",
-    "reduce_image", "split_rgb",
+    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "reduce_image",
+    "split_rgb", "StereoCameras",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
     "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
@@ -76,19 +77,19 @@ __all__ = [
     "load_pim",
     # 5. Learning core
     "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action", "exploration_rate",
-    "choose_action", "DynaModel", "dyna_q_step", "Update",
+    "choose_action", "Update", "DynaModel", "dyna_q_step",
     # 6. Memory
     "turned_angle_class", "TurnedAngle",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "MAX_REWARD", "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour",
-    "check_behaviour", "BehaviourRegistry",
+    "check_behaviour", "BehaviourRegistry", "behaviour_registry",
     # 8. Coordinator
-    "SIDE_HEADING", "relative_side", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
-    "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "new_q_table", "behaviour_state",
-    "Activation", "LoopBreaker", "Moment", "run_activation", "BehaviourLearner", "CoordinatorSettings",
-    "Task", "Coordinator", "SUCCESS_OUTCOMES", "LEARNER_FORMAT", "LEARNER_VERSION", "save_learner",
-    "load_learner", "train_behaviour",
+    "relative_side", "behaviour_fits", "scenarios", "entry_pose", "wall_pose", "GroundTruthPerception",
+    "PIMPerception", "BehaviourSettings", "new_q_table", "behaviour_state", "Activation", "LoopBreaker",
+    "Moment", "hold_action", "decision_reward", "activation_ending", "run_activation", "SUCCESS_OUTCOMES",
+    "BehaviourLearner", "LEARNER_FORMAT", "LEARNER_VERSION", "save_learner", "load_learner",
+    "train_behaviour", "CoordinatorSettings", "Task", "Coordinator",
     # 9. Pictures
     "top_view",
 ]
@@ -352,10 +353,14 @@ class Map:
                 ty = self.rows - 1 - r
                 block = np.ones((n, n), dtype=np.uint8)        # local [iy, ix], iy from south
                 block[w:w + c, w:w + c] = 0
-                if "N" in openings: block[w + c:, w:w + c] = 0
-                if "S" in openings: block[:w, w:w + c] = 0
-                if "E" in openings: block[w:w + c, w + c:] = 0
-                if "W" in openings: block[w:w + c, :w] = 0
+                if "N" in openings:
+                    block[w + c:, w:w + c] = 0
+                if "S" in openings:
+                    block[:w, w:w + c] = 0
+                if "E" in openings:
+                    block[w:w + c, w + c:] = 0
+                if "W" in openings:
+                    block[w:w + c, :w] = 0
                 self.grid[ty * n:(ty + 1) * n, q * n:(q + 1) * n] = block
                 label = labels[r][q]
                 self.palette_index[ty * n:(ty + 1) * n, q * n:(q + 1) * n] = self.palettes.index(palettes[label])
@@ -765,7 +770,7 @@ def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
     """Load a bundled map by name (``"paper"``) or any map file by path."""
     text = str(name_or_path)
     maps = bundled_maps()
-    if text in maps and not os.path.sep in text:
+    if text in maps and os.path.sep not in text:
         path = maps[text]
     else:
         path = Path(text).expanduser()
@@ -926,7 +931,7 @@ class World:
         The start pose; by default a random free pose.
     """
 
-    def __init__(self, map, robot: RobotSettings | None = None, camera: "CameraSettings | None" = None,
+    def __init__(self, map, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
                  seed=None, pose=None):
         self.map = map if isinstance(map, Map) else load_map(map)
         self.robot = robot or RobotSettings()
@@ -1113,13 +1118,13 @@ class World:
 
     # -- seeing ----------------------------------------------------------------
     @property
-    def cameras(self) -> "StereoCameras":
+    def cameras(self) -> StereoCameras:
         """The robot's stereo cameras (built on first use)."""
         if self._cameras is None:
             self._cameras = StereoCameras(self.map, self._camera_settings)
         return self._cameras
 
-    def see(self) -> "StereoView":
+    def see(self) -> StereoView:
         """Both camera images (100x100 RGB) and their depth per column, at the current pose."""
         return self.cameras.render(self.pose)
 
@@ -1453,11 +1458,13 @@ class StereoCameras:
 #                       fit_lvq_networks
 #   Kohonen VQ ........ vq_update, KohonenVQ
 #   Views ............. PIMDataSettings, ViewData, make_view_data
-#   Region Classifier . RegionSettings, RegionClassifier, nearest_neighbour_regions
+#   Region Classifier . RegionSettings, RegionClassifier
 #   View Classifier ... ViewSettings, column_disparities, depth_from_disparity,
 #                       distance_profiles, true_profiles, ViewClassifier
-#   The module ........ ProcessingImageModule, train_pim, load_pim, evaluate_pim, bench_pim
-#   Pictures .......... plot_codebooks, plot_confusion, plot_view_classes
+#   The module ........ ProcessingImageModule, train_pim, load_pim
+#
+# Measuring it (evaluate_pim, the 1-NN baseline, bench_pim) and its pictures
+# (plot_codebooks, plot_confusion, plot_view_classes) are in navmem_lab.
 #
 # Conventions: a codebook m is (K, D), one prototype per row, with classes
 # labels (K,); a sample x is (D,) with class y; d_k = ||x - m_k|| (plain, not
@@ -1725,7 +1732,7 @@ class LVQNetwork:
         return len(self.codebook) // self.cols, self.cols
 
     @classmethod
-    def fit(cls, X, y, per_class: int, rng: np.random.Generator, settings: "RegionSettings | None" = None):
+    def fit(cls, X, y, per_class: int, rng: np.random.Generator, settings: RegionSettings | None = None):
         """Train one network on X (N, D) with integer classes y (N,)."""
         return fit_lvq_networks([X], y, per_class, rng, settings)[0]
 
@@ -1760,7 +1767,7 @@ class LVQNetwork:
 
 
 def fit_lvq_networks(Xs, y, per_class: int, rng: np.random.Generator,
-                     settings: "RegionSettings | None" = None) -> list:
+                     settings: RegionSettings | None = None) -> list:
     """Train one LVQNetwork per input array of Xs (each (N, D), same D) on the same classes y.
 
     Each: class-balanced initialisation from k-NN-correct samples, placement by
@@ -1836,7 +1843,7 @@ class KohonenVQ:
         """(K,) wins of every unit in the last training epoch."""
 
     @classmethod
-    def fit(cls, X, n_classes: int, rng: np.random.Generator, epochs: int = 5) -> "KohonenVQ":
+    def fit(cls, X, n_classes: int, rng: np.random.Generator, epochs: int = 5) -> KohonenVQ:
         """Quantise X (N, D) into n_classes units by ``epochs`` shuffled passes of vq_update."""
         _check_rng(rng)
         X = np.asarray(X, float)
@@ -1929,7 +1936,7 @@ class ViewData:
     def __len__(self):
         return len(self.region)
 
-    def subset(self, index) -> "ViewData":
+    def subset(self, index) -> ViewData:
         """The views picked by ``index`` (a mask or integer indices)."""
         return ViewData(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
 
@@ -2096,7 +2103,7 @@ class RegionClassifier:
 
     @classmethod
     def fit(cls, images, region, rng: np.random.Generator, settings: RegionSettings | None = None,
-            progress=None) -> "RegionClassifier":
+            progress=None) -> RegionClassifier:
         """Train the layers one after the other on the same views; ``progress(message)`` after each."""
         s = settings or RegionSettings()
         region = np.asarray(region, np.int64)
@@ -2292,7 +2299,7 @@ class ViewClassifier:
         self.vq, self.settings = vq, settings
 
     @classmethod
-    def fit(cls, profiles, rng: np.random.Generator, settings: ViewSettings | None = None) -> "ViewClassifier":
+    def fit(cls, profiles, rng: np.random.Generator, settings: ViewSettings | None = None) -> ViewClassifier:
         """Cluster training profiles (N, n_bands) [m] into settings.n_classes classes of view."""
         s = settings or ViewSettings()
         return cls(KohonenVQ.fit(np.log(profiles), s.n_classes, rng, s.epochs), s)
@@ -2793,7 +2800,8 @@ class TurnedAngle:
         return turned_angle_class(self.angle, self.arcs)
 
     def __repr__(self):
-        return f"TurnedAngle({math.degrees(self.angle):.1f} deg, class {self.class_of_turned_angle} of {self.arcs} arcs)"
+        return (f"TurnedAngle({math.degrees(self.angle):.1f} deg, class {self.class_of_turned_angle} "
+                f"of {self.arcs} arcs)")
 
 
 # =============================================================================
@@ -3000,7 +3008,7 @@ class BehaviourRegistry:
         return b
 
     @classmethod
-    def discover(cls, entry_points: bool = True) -> "BehaviourRegistry":
+    def discover(cls, entry_points: bool = True) -> BehaviourRegistry:
         """Find, check and register navmem's behaviours and those of installed packages.
 
         A plugin that fails to import or breaks the contract is kept in
@@ -3042,13 +3050,46 @@ class BehaviourRegistry:
         return f"BehaviourRegistry({len(self)} behaviours{bad})"
 
 
+_REGISTRY = None            # the one registry, once discovered (see behaviour_registry)
+
+
+def behaviour_registry(refresh: bool = False) -> BehaviourRegistry:
+    """The one registry of behaviours: discovered on first use, then the same object every time.
+
+    Everything that needs the behaviours (the coordinator, learner files, the lab) takes a
+    ``registry`` argument and falls back to this one. ``refresh=True`` discovers again, after
+    forgetting what Python cached of the plugin folders and modules: for a plugin written or
+    changed while the REPL runs.
+
+    >>> registry = behaviour_registry()
+    >>> registry["cross_corridor"]
+    """
+    global _REGISTRY
+    if refresh:
+        importlib.invalidate_caches()                       # see files written since the last look
+        for name in [n for n in sys.modules if n.startswith("navmem_behaviours.")]:
+            del sys.modules[name]                           # and read changed ones again
+    if refresh or _REGISTRY is None:
+        _REGISTRY = BehaviourRegistry.discover()
+    return _REGISTRY
+
+
 # =============================================================================
 # 8. Coordinator: activations, rewards and the upper level
 # =============================================================================
 # An activation runs one behaviour in one region, from the side the robot came
 # in by ("entry") towards the side the route leaves by ("exit"). Sides are
 # N, E, S, W of the tile; what a behaviour calls straight, left and right is
-# relative to the robot coming in.
+# relative to the robot coming in. In reading order:
+#
+#   Scenarios ......... relative_side, behaviour_fits, scenarios, entry_pose, wall_pose
+#   Perception ........ GroundTruthPerception, PIMPerception
+#   Activations ....... BehaviourSettings, new_q_table, behaviour_state, LoopBreaker,
+#                       hold_action (the state), decision_reward (the reward),
+#                       activation_ending (the ending), run_activation
+#   Learning alone .... BehaviourLearner, save_learner, load_learner, train_behaviour
+#   The upper level ... CoordinatorSettings, Task, Coordinator
+
 _LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
 
 
@@ -3176,7 +3217,7 @@ class PIMPerception:
     Both kinds of view use the same classes, so one Q-table serves both.
     """
 
-    def __init__(self, pim: "ProcessingImageModule", region: str = "truth", view: str = "cameras"):
+    def __init__(self, pim: ProcessingImageModule, region: str = "truth", view: str = "cameras"):
         _check_choice("PIMPerception", "region", region, ("truth", "pim"))
         _check_choice("PIMPerception", "view", view, ("cameras", "truth"))
         self.pim, self.region, self.view = pim, region, view
@@ -3387,32 +3428,92 @@ class Moment(NamedTuple):
     """How the activation ended, on its last call; None before."""
 
 
+def hold_action(world: World, move: int, b: Behaviour, s: tuple, view: int, memory: TurnedAngle, look,
+                region: Region, settings: BehaviourSettings, shown=None) -> tuple:
+    """The state after one decision. Holds action ``move`` for chunks of settings.action_repeat
+    physics steps, up to settings.hold chunks while the behaviour's state stays ``s`` (and the
+    robot sees ``region``); the turned angle adds up every rotation on the way. Returns (the last
+    Step, the region seen, the class of view) for the state the decision ended in.
+
+    ``view`` is the class of view the decision was taken at; ``shown(step, view)``, if given, is
+    called after every physics step with the class of view of the last look (to draw it).
+    """
+    for _ in range(settings.hold):
+        for _ in range(settings.action_repeat):
+            step = world.step(move)
+            memory.update(step.rotation)
+            if shown is not None:
+                shown(step, view)
+        seen, view = look(world)
+        if seen != region.label or behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle) != s:
+            break
+    return step, seen, view
+
+
+def decision_reward(rewards: dict, progress: float, contact: int, contact_before: int) -> float:
+    """The reward of one decision, before its activation's ending:
+
+        R = r_step + r_progress * progress  (+ r_contact if it ends touching a wall,
+                                             or + r_release if it ends free after a contact)
+
+    progress [m]: how much nearer the exit door the decision brought the robot (see _progress_gauge).
+    """
+    reward = rewards["step"] + rewards["progress"] * progress
+    if contact != NO_CONTACT:
+        reward += rewards["contact"]
+    elif contact_before != NO_CONTACT:
+        reward += rewards["release"]
+    return reward
+
+
+def activation_ending(b: Behaviour, settings: BehaviourSettings, decision: int, seen, target,
+                      away: int, free: int, touching: bool) -> str | None:
+    """The ending: how the activation ends after this decision, or None while it goes on.
+
+    'right_region' or 'wrong_region' once ``away`` decisions in a row (settings.region_frames) saw a
+    neighbouring region, ``seen`` the target or not; for a go-away behaviour 'released' once ``free``
+    decisions in a row felt no wall (settings.release_steps); 'contact' on touching a wall with
+    settings.end_on_contact; 'timeout' at decision b.timeout.
+    """
+    if b.ends == "region_left" and away >= settings.region_frames:
+        return "right_region" if seen == target else "wrong_region"
+    if b.ends == "contact_released" and free >= settings.release_steps:
+        return "released"
+    if touching and settings.end_on_contact and b.ends == "region_left":
+        return "contact"
+    return "timeout" if decision == b.timeout else None
+
+
+def _check_q_table(b: Behaviour, q, settings: BehaviourSettings) -> None:
+    """Refuse a Q-table that is not (classes of view, classes of contact, classes of turned angle,
+    actions) for behaviour b; learning changes it in place, so it must be a numpy array itself."""
+    shape = q.shape if isinstance(q, np.ndarray) else None
+    want = _table_shape(b, shape[0] if shape and len(shape) == 4 else 0, settings.arcs)
+    if shape != want or not want[0]:
+        raise BehaviourError(f"behaviour {b.name}: its Q-table has shape {shape}, not (classes of view, "
+                             f"{want[1]} classes of contact, {want[2]} classes of turned angle, {want[3]} actions): "
+                             "make it with new_q_table(behaviour, n_views, settings.arcs)")
+
+
 def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
                    exit: str | None, rng: np.random.Generator, *, epsilon=0.0, learning: LearningSettings | None = None,
                    model: DynaModel | None = None, settings: BehaviourSettings | None = None,
                    watch=None, trace=None) -> Activation:
     """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
 
-    A decision holds an action for settings.action_repeat steps, and for
-    more such chunks (up to settings.hold) while the behaviour's state does
-    not change. Each decision is rewarded (b.rewards) for contacts, for
-    releasing one, for progress and, at the end, for the outcome. epsilon is
-    the exploration probability, or a function of the decision number within
-    the activation that returns it. With ``learning``, every decision is a
-    Dyna-Q step on ``q`` (and ``model``); without it (testing) the greedy
-    policy has a LoopBreaker (settings.loop_breaker).
+    Every decision: choose an action for the state; hold it (hold_action: the next state); reward
+    it (decision_reward, and the ending's reward); see whether the activation ends
+    (activation_ending). epsilon is the exploration probability, or a function of the decision
+    number within the activation that returns it. With ``learning``, every decision is a Dyna-Q
+    step on ``q`` (and ``model``); without it (testing) the greedy policy has a LoopBreaker
+    (settings.loop_breaker).
 
-    ``watch(world, moment)``, if given, is called with a Moment after every
-    physics step and after every decision (to draw the activation as it runs);
-    ``trace`` records every Q update (see dyna_q_step).
+    ``watch(world, moment)``, if given, is called with a Moment after every physics step and after
+    every decision (to draw the activation as it runs); ``trace`` records every Q update (see
+    dyna_q_step).
     """
     settings = settings or BehaviourSettings()
-    shape = q.shape if isinstance(q, np.ndarray) else None         # learning changes q in place: no copies
-    want = _table_shape(b, shape[0] if shape and len(shape) == 4 else 0, settings.arcs)
-    if shape != want or not want[0]:
-        raise BehaviourError(f"behaviour {b.name}: its Q-table has shape {shape}, not (classes of view, "
-                             f"{want[1]} classes of contact, {want[2]} classes of turned angle, {want[3]} actions): "
-                             "make it with new_q_table(behaviour, n_views, settings.arcs)")
+    _check_q_table(b, q, settings)
     moves = [ACTION_NAMES.index(name) for name in b.actions]    # column k of the table drives moves[k]
     rewards = b.rewards
     target = world.map.neighbours(region)[exit].label if exit else None
@@ -3426,45 +3527,26 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     seen, view = look(world)
     contact = world.class_of_contact
     s = behaviour_state(b, view, contact, memory.class_of_turned_angle)
-    total, contacts, free, outcome, steps, away = 0.0, 0, 0, "timeout", 0, 0
-    last = None
-    for steps in range(1, b.timeout + 1):
-        eps = epsilon(steps) if callable(epsilon) else epsilon
+    total, contacts, free, away, last, outcome = 0.0, 0, 0, 0, None, None
+
+    def shown(step, view):
+        watch(world, Moment(b.name, region.label, decision, ACTION_NAMES[a], view, step.class_of_contact,
+                            memory.angle, memory.class_of_turned_angle, last, total, False, None))
+
+    for decision in range(1, b.timeout + 1):
+        eps = epsilon(decision) if callable(epsilon) else epsilon
         a = breaker.choose(q[s], s, rng) if eps == 0 else choose_action(q[s], eps, rng)
         before = gauge()
-        for _ in range(settings.hold):              # chunks of action_repeat steps, while nothing changes
-            for _ in range(settings.action_repeat):
-                step = world.step(moves[a])
-                memory.update(step.rotation)
-                if watch is not None:
-                    watch(world, Moment(b.name, region.label, steps, ACTION_NAMES[a], view, step.class_of_contact,
-                                        memory.angle, memory.class_of_turned_angle, last, total, False, None))
-            seen, view = look(world)
-            if seen != region.label or behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle) != s:
-                break
-        reward = rewards["step"] + rewards["progress"] * (before - gauge())
-        done = terminal = False
-        if step.class_of_contact != NO_CONTACT:
-            reward += rewards["contact"]
-            contacts += 1
-            free = 0
-            if settings.end_on_contact and b.ends == "region_left":
-                done, outcome = True, "contact"
-        else:
-            if contact != NO_CONTACT:
-                reward += rewards["release"]
-            free += 1
+        step, seen, view = hold_action(world, moves[a], b, s, view, memory, look, region, settings,
+                                       shown if watch is not None else None)
+        touching = step.class_of_contact != NO_CONTACT
+        reward = decision_reward(rewards, before - gauge(), step.class_of_contact, contact)
+        contacts, free = contacts + touching, 0 if touching else free + 1
         away = away + 1 if seen in nearby else 0     # a region can only be left for a neighbour
-        if b.ends == "region_left" and away >= settings.region_frames:
-            done, outcome = True, ("right_region" if seen == target else "wrong_region")
+        outcome = activation_ending(b, settings, decision, seen, target, away, free, touching)
+        if outcome in ("right_region", "wrong_region") or (outcome == "timeout" and settings.timeout_is_terminal):
             reward += rewards[outcome]
-        elif b.ends == "contact_released" and free >= settings.release_steps:
-            done, outcome = True, "released"
-        elif steps == b.timeout and not done:
-            done = True
-            if settings.timeout_is_terminal:
-                reward += rewards["timeout"]
-        terminal = done and (outcome != "timeout" or settings.timeout_is_terminal)
+        terminal = outcome is not None and (outcome != "timeout" or settings.timeout_is_terminal)
         s2 = behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle)
         if learning is not None:
             dyna_q_step(q, model, s, a, reward, s2, terminal, learning, rng, trace)
@@ -3472,11 +3554,11 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
         total += reward
         s, contact, last = s2, step.class_of_contact, reward
         if watch is not None:
-            watch(world, Moment(b.name, region.label, steps, ACTION_NAMES[a], view, contact, memory.angle,
-                                memory.class_of_turned_angle, last, total, True, outcome if done else None))
-        if done:
+            watch(world, Moment(b.name, region.label, decision, ACTION_NAMES[a], view, contact, memory.angle,
+                                memory.class_of_turned_angle, last, total, True, outcome))
+        if outcome is not None:
             break
-    return Activation(b.name, region.label, entry, exit, steps, total, contacts, outcome)
+    return Activation(b.name, region.label, entry, exit, decision, total, contacts, outcome)
 
 
 SUCCESS_OUTCOMES = ("right_region", "released")
@@ -3542,8 +3624,8 @@ class BehaviourLearner:
             region, entry, exit = self._start(self.rng)
             n0, scale = self.iterations, self.learning.exploration_scale
             act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
-                                 epsilon=lambda k: exploration_rate(n0 + k, scale), learning=self.learning,
-                                 model=self.model, settings=self.settings, trace=trace)
+                                 epsilon=lambda k, n0=n0, scale=scale: exploration_rate(n0 + k, scale),
+                                 learning=self.learning, model=self.model, settings=self.settings, trace=trace)
             self.iterations += act.steps
             new.append(act)
             self.history.append(act)
@@ -3579,6 +3661,148 @@ class BehaviourLearner:
         a notebook asks for it, not at import."""
         from navmem_lab.plots import plot_q_tables
         return _figure_png(plot_q_tables(self))
+
+
+LEARNER_FORMAT = "navmem-behaviour"
+"""The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
+LEARNER_VERSION = 1
+MODEL_FORMATS[LEARNER_FORMAT] = ("behaviour's learned table", "load_learner")
+
+
+def save_learner(path, learner: BehaviourLearner) -> Path:
+    """Write a BehaviourLearner to one versioned .npz (no pickle), atomically: its Q-table, Dyna
+    model, random generator state, iteration count and history, all that resuming needs."""
+    model = [((s0, a), o) for (s0, a), seen in learner.model.outcomes.items() for o in seen]  # every outcome kept
+    hist = learner.history
+    meta = {"behaviour": learner.behaviour.name, "rewards": learner.behaviour.rewards,
+            "timeout": learner.behaviour.timeout, "actions": list(learner.behaviour.actions),
+            "seed": int(learner.seed) if isinstance(learner.seed, (int, np.integer)) else None,
+            "map_name": learner.world.map.name,
+            "map_text": _map_text(learner.world.map), "map_settings": dataclasses.asdict(learner.world.map.settings),
+            "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
+            "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
+            "n_views": int(learner.perceive.n_views),
+            "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__,
+            "kept": None if learner.kept is None else {k: learner.kept[k] for k in ("score", "iterations")},
+            "keep_best": learner.keep_best}
+    arrays = {
+        "format": np.array(LEARNER_FORMAT), "version": np.array(LEARNER_VERSION), "meta": np.array(json.dumps(meta)),
+        "q": learner.q if learner.live_q is None else learner.live_q,
+        "kept_q": learner.q[:0] if learner.kept is None else learner.kept["q"],
+        "model_key": np.array([(*s0, a) for (s0, a), _ in model], dtype=np.int64).reshape(-1, 4),
+        "model_reward": np.array([o[0] for _, o in model], dtype=float),
+        "model_next": np.array([o[1] for _, o in model], dtype=np.int64).reshape(-1, 3),
+        "model_terminal": np.array([o[2] for _, o in model], dtype=bool),
+    }
+    for field_ in Activation._fields:
+        values = [getattr(a, field_) for a in hist]
+        arrays["history_" + field_] = (np.array(["" if v is None else v for v in values], dtype=str)
+                                       if field_ in ("behaviour", "region", "entry", "exit", "outcome")
+                                       else np.array(values, dtype=float if field_ == "reward" else np.int64))
+    _atomic_write(Path(path), lambda f: _write_npz(f, arrays))
+    return Path(path)
+
+
+def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None) -> BehaviourLearner:
+    """Read a BehaviourLearner written by save_learner, ready to learn on (bit for bit as if never
+    stopped) or to test. ``perceive`` must give the same number of classes of view as when it was saved."""
+    registry = registry or behaviour_registry()
+
+    def build(a):
+        meta = json.loads(str(a["meta"]))
+        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+        b = registry[meta["behaviour"]]
+        if (b.rewards != meta["rewards"] or b.timeout != meta["timeout"]
+                or list(b.actions) != meta.get("actions", list(ACTION_NAMES))):
+            raise ValueError(f"behaviour {b.name!r} has changed its rewards, time-out or actions since the "
+                             "file was written")
+        seeing = perceive or GroundTruthPerception()
+        if seeing.n_views != meta["n_views"]:
+            raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
+                             f"{seeing.n_views}")
+        learner = BehaviourLearner(m, b, seeing, LearningSettings(**meta["learning"]),
+                                   BehaviourSettings(**meta["settings"]), seed=0)
+        learner.seed = meta.get("seed")
+        if a["q"].shape != learner.q.shape:
+            raise ValueError(f"its Q-table is {a['q'].shape}, behaviour {b.name!r} needs {learner.q.shape}")
+        learner.q = a["q"].astype(float)
+        if meta.get("kept") is not None:
+            if a["kept_q"].shape != learner.q.shape:
+                raise ValueError(f"its kept Q-table is {a['kept_q'].shape}, not {learner.q.shape}")
+            learner.kept = dict(meta["kept"], q=a["kept_q"].astype(float))
+            learner.act_by_kept()
+        learner.keep_best = int(meta.get("keep_best", 0))
+        learner.rng.bit_generator.state = meta["rng"]
+        learner.iterations = int(meta["iterations"])
+        for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
+            learner.model.outcomes.setdefault((tuple(int(v) for v in key[:3]), int(key[3])), []).append(
+                (float(r), tuple(int(v) for v in nxt), bool(term)))
+        columns = [a["history_" + f] for f in Activation._fields]
+        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
+                           for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
+        return learner
+    return _read_model_file(path, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
+                            "from save_learner or `navmem reproduce`", build)
+
+
+def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceive=None, seed=0,
+                    checkpoint=None, every: int = 1000, learning: LearningSettings | None = None,
+                    settings: BehaviourSettings | None = None, progress=None, keep_best: int = 0) -> BehaviourLearner:
+    """Learn a behaviour for ``iterations`` decisions in all, saving to ``checkpoint`` every ``every``.
+
+    If the checkpoint file exists, training resumes from it: an interrupted run
+    (Ctrl-C, or a process killed at any moment: the checkpoint is written
+    atomically), run again, ends with the same table, Dyna model, generator
+    state and history, bit for bit, as one never interrupted. The checkpoint
+    must come from a run of the same behaviour, map, settings and seed.
+
+    keep_best = n > 0: after every ``every`` decisions the frozen greedy policy
+    is tried on n validation scenarios (their own random stream, so learning
+    goes on exactly as without them), and the table that did best (the later
+    one on a tie) is kept; the learner returned acts by it (``learner.kept``).
+    With a fixed α = 0.45 on aliased states the table never settles: on four-way
+    left (seed 0) the greedy policy was right in 68%, 95%, 88%, 45%, 95%, ...
+    of 40 tests after each thousand decisions, and a reproduce run ended on a
+    table right once in 40.
+    """
+    _check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
+    _check_range("train_behaviour", "every", every, 1, None, integer=True)
+    _check_range("train_behaviour", "keep_best", keep_best, 0, 100_000, integer=True)
+    if checkpoint is not None and not Path(checkpoint).parent.is_dir():      # say so before the learning
+        raise NavmemError(f"cannot write the checkpoint {checkpoint}: the folder {Path(checkpoint).parent} "
+                          "does not exist")
+    if checkpoint is not None and Path(checkpoint).exists():
+        registry = BehaviourRegistry()                         # the one registry, and the behaviour being
+        registry.behaviours = {**behaviour_registry().behaviours, behaviour.name: behaviour}   # trained
+
+        try:
+            learner = load_learner(checkpoint, perceive, registry)
+        except NavmemError as err:
+            raise NavmemError(f"{err}; delete the checkpoint to learn from the start") from None
+        asked = {"behaviour": behaviour.name, "map": map.name if isinstance(map, Map) else Path(str(map)).stem,
+                 "learning": learning or LearningSettings(), "settings": settings or BehaviourSettings(),
+                 "seed": seed, "keep_best": keep_best}
+        found = {"behaviour": learner.behaviour.name, "map": learner.world.map.name,
+                 "learning": learner.learning, "settings": learner.settings,
+                 "seed": seed if learner.seed is None else learner.seed,       # files before the seed was kept
+                 "keep_best": learner.keep_best}
+        for key in asked:
+            if asked[key] != found[key]:
+                raise NavmemError(f"{checkpoint}: holds a run with {key} {found[key]!r}, not {asked[key]!r}; "
+                                  "resume with the same settings or use another checkpoint")
+    else:
+        learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
+        learner.keep_best = keep_best
+    while learner.iterations < iterations:
+        learner.learn(min(every, iterations - learner.iterations), progress=progress)
+        if keep_best:
+            score = learner.success_rate(keep_best, seed=[0 if seed is None else seed, 17, learner.iterations])
+            if learner.kept is None or score >= learner.kept["score"]:
+                learner.kept = {"q": learner.q.copy(), "score": score, "iterations": learner.iterations}
+        if checkpoint is not None:
+            save_learner(checkpoint, learner)
+    learner.act_by_kept()
+    return learner
 
 
 @dataclass(frozen=True)
@@ -3645,18 +3869,20 @@ class Coordinator:
     """
 
     def __init__(self, map, learners: dict, perceive, settings: CoordinatorSettings | None = None,
-                 learning: LearningSettings | None = None, seed=None):
+                 learning: LearningSettings | None = None, seed=None, registry: BehaviourRegistry | None = None):
         self.world = World(map, seed=seed)
         self.map, self.perceive = self.world.map, perceive
+        self.registry = registry or behaviour_registry()
+        """The behaviours it knows (by default the one registry): it needs a learner for each that applies."""
         self.learners = dict(learners)
         self.behaviours = [self.learners[n].behaviour for n in sorted(self.learners)]
-        missing = {b.name for b in BehaviourRegistry.discover() if scenarios(self.map, b)} - set(self.learners)
+        missing = {b.name for b in self.registry if scenarios(self.map, b)} - set(self.learners)
         if missing:
             raise NavmemError(f"the coordinator needs a learner for every behaviour that applies on map "
                               f"{self.map.name!r}; missing: " + ", ".join(sorted(missing)))
         self.settings = settings or CoordinatorSettings()
         self.learning = learning or LearningSettings()
-        sizes = {n: l.q.shape[0] for n, l in self.learners.items() if "class_of_view" in l.behaviour.inputs}
+        sizes = {n: lr.q.shape[0] for n, lr in self.learners.items() if "class_of_view" in lr.behaviour.inputs}
         wrong = [n for n, size in sizes.items() if size != perceive.n_views]
         if wrong:
             raise NavmemError(f"the perception gives {perceive.n_views} classes of view but the tables of "
@@ -3781,151 +4007,11 @@ class Coordinator:
                 f"{len(self.tasks)} tasks, perception {self.perceive!r})")
 
 
-LEARNER_FORMAT = "navmem-behaviour"
-"""The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
-LEARNER_VERSION = 1
-MODEL_FORMATS[LEARNER_FORMAT] = ("behaviour's learned table", "load_learner")
-
-
-def save_learner(path, learner: BehaviourLearner) -> Path:
-    """Write a BehaviourLearner to one versioned .npz (no pickle), atomically: its Q-table, Dyna
-    model, random generator state, iteration count and history, all that resuming needs."""
-    model = [((s0, a), o) for (s0, a), seen in learner.model.outcomes.items() for o in seen]  # every outcome kept
-    hist = learner.history
-    meta = {"behaviour": learner.behaviour.name, "rewards": learner.behaviour.rewards,
-            "timeout": learner.behaviour.timeout, "actions": list(learner.behaviour.actions),
-            "seed": int(learner.seed) if isinstance(learner.seed, (int, np.integer)) else None,
-            "map_name": learner.world.map.name,
-            "map_text": _map_text(learner.world.map), "map_settings": dataclasses.asdict(learner.world.map.settings),
-            "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
-            "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
-            "n_views": int(learner.perceive.n_views),
-            "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__,
-            "kept": None if learner.kept is None else {k: learner.kept[k] for k in ("score", "iterations")},
-            "keep_best": learner.keep_best}
-    arrays = {
-        "format": np.array(LEARNER_FORMAT), "version": np.array(LEARNER_VERSION), "meta": np.array(json.dumps(meta)),
-        "q": learner.q if learner.live_q is None else learner.live_q,
-        "kept_q": learner.q[:0] if learner.kept is None else learner.kept["q"],
-        "model_key": np.array([(*s0, a) for (s0, a), _ in model], dtype=np.int64).reshape(-1, 4),
-        "model_reward": np.array([o[0] for _, o in model], dtype=float),
-        "model_next": np.array([o[1] for _, o in model], dtype=np.int64).reshape(-1, 3),
-        "model_terminal": np.array([o[2] for _, o in model], dtype=bool),
-    }
-    for field_ in Activation._fields:
-        values = [getattr(a, field_) for a in hist]
-        arrays["history_" + field_] = (np.array(["" if v is None else v for v in values], dtype=str)
-                                       if field_ in ("behaviour", "region", "entry", "exit", "outcome")
-                                       else np.array(values, dtype=float if field_ == "reward" else np.int64))
-    _atomic_write(Path(path), lambda f: _write_npz(f, arrays))
-    return Path(path)
-
-
-def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None) -> BehaviourLearner:
-    """Read a BehaviourLearner written by save_learner, ready to learn on (bit for bit as if never
-    stopped) or to test. ``perceive`` must give the same number of classes of view as when it was saved."""
-    registry = registry or BehaviourRegistry.discover()
-
-    def build(a):
-        meta = json.loads(str(a["meta"]))
-        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-        b = registry[meta["behaviour"]]
-        if (b.rewards != meta["rewards"] or b.timeout != meta["timeout"]
-                or list(b.actions) != meta.get("actions", list(ACTION_NAMES))):
-            raise ValueError(f"behaviour {b.name!r} has changed its rewards, time-out or actions since the "
-                             "file was written")
-        seeing = perceive or GroundTruthPerception()
-        if seeing.n_views != meta["n_views"]:
-            raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
-                             f"{seeing.n_views}")
-        learner = BehaviourLearner(m, b, seeing, LearningSettings(**meta["learning"]),
-                                   BehaviourSettings(**meta["settings"]), seed=0)
-        learner.seed = meta.get("seed")
-        if a["q"].shape != learner.q.shape:
-            raise ValueError(f"its Q-table is {a['q'].shape}, behaviour {b.name!r} needs {learner.q.shape}")
-        learner.q = a["q"].astype(float)
-        if meta.get("kept") is not None:
-            if a["kept_q"].shape != learner.q.shape:
-                raise ValueError(f"its kept Q-table is {a['kept_q'].shape}, not {learner.q.shape}")
-            learner.kept = dict(meta["kept"], q=a["kept_q"].astype(float))
-            learner.act_by_kept()
-        learner.keep_best = int(meta.get("keep_best", 0))
-        learner.rng.bit_generator.state = meta["rng"]
-        learner.iterations = int(meta["iterations"])
-        for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
-            learner.model.outcomes.setdefault((tuple(int(v) for v in key[:3]), int(key[3])), []).append(
-                (float(r), tuple(int(v) for v in nxt), bool(term)))
-        columns = [a["history_" + f] for f in Activation._fields]
-        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
-                           for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
-        return learner
-    return _read_model_file(path, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
-                            "from save_learner or `navmem reproduce`", build)
-
-
-def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceive=None, seed=0,
-                    checkpoint=None, every: int = 1000, learning: LearningSettings | None = None,
-                    settings: BehaviourSettings | None = None, progress=None, keep_best: int = 0) -> BehaviourLearner:
-    """Learn a behaviour for ``iterations`` decisions in all, saving to ``checkpoint`` every ``every``.
-
-    If the checkpoint file exists, training resumes from it: an interrupted run
-    (Ctrl-C, or a process killed at any moment: the checkpoint is written
-    atomically), run again, ends with the same table, Dyna model, generator
-    state and history, bit for bit, as one never interrupted. The checkpoint
-    must come from a run of the same behaviour, map, settings and seed.
-
-    keep_best = n > 0: after every ``every`` decisions the frozen greedy policy
-    is tried on n validation scenarios (their own random stream, so learning
-    goes on exactly as without them), and the table that did best (the later
-    one on a tie) is kept; the learner returned acts by it (``learner.kept``).
-    With a fixed α = 0.45 on aliased states the table never settles: on four-way
-    left (seed 0) the greedy policy was right in 68%, 95%, 88%, 45%, 95%, ...
-    of 40 tests after each thousand decisions, and a reproduce run ended on a
-    table right once in 40.
-    """
-    _check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
-    _check_range("train_behaviour", "every", every, 1, None, integer=True)
-    _check_range("train_behaviour", "keep_best", keep_best, 0, 100_000, integer=True)
-    if checkpoint is not None and not Path(checkpoint).parent.is_dir():      # say so before the learning
-        raise NavmemError(f"cannot write the checkpoint {checkpoint}: the folder {Path(checkpoint).parent} "
-                          "does not exist")
-    if checkpoint is not None and Path(checkpoint).exists():
-        registry = BehaviourRegistry.discover()
-        registry.behaviours[behaviour.name] = behaviour        # the one being trained, installed or not
-        try:
-            learner = load_learner(checkpoint, perceive, registry)
-        except NavmemError as err:
-            raise NavmemError(f"{err}; delete the checkpoint to learn from the start") from None
-        asked = {"behaviour": behaviour.name, "map": map.name if isinstance(map, Map) else Path(str(map)).stem,
-                 "learning": learning or LearningSettings(), "settings": settings or BehaviourSettings(),
-                 "seed": seed, "keep_best": keep_best}
-        found = {"behaviour": learner.behaviour.name, "map": learner.world.map.name,
-                 "learning": learner.learning, "settings": learner.settings,
-                 "seed": seed if learner.seed is None else learner.seed,       # files before the seed was kept
-                 "keep_best": learner.keep_best}
-        for key in asked:
-            if asked[key] != found[key]:
-                raise NavmemError(f"{checkpoint}: holds a run with {key} {found[key]!r}, not {asked[key]!r}; "
-                                  "resume with the same settings or use another checkpoint")
-    else:
-        learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
-        learner.keep_best = keep_best
-    while learner.iterations < iterations:
-        learner.learn(min(every, iterations - learner.iterations), progress=progress)
-        if keep_best:
-            score = learner.success_rate(keep_best, seed=[0 if seed is None else seed, 17, learner.iterations])
-            if learner.kept is None or score >= learner.kept["score"]:
-                learner.kept = {"q": learner.q.copy(), "score": score, "iterations": learner.iterations}
-        if checkpoint is not None:
-            save_learner(checkpoint, learner)
-    learner.act_by_kept()
-    return learner
-
-
 # =============================================================================
 # 9. Pictures
 # =============================================================================
-
+# What the notebook reprs of Map and World draw (the other figures are in
+# navmem_lab.plots). Pillow is imported inside, on first use.
 
 def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
              scale: int = 6, labels: bool = True, radius: float | None = None, segments=None,

@@ -27,19 +27,62 @@ so that ``import navmem_lab`` never needs gymnasium.
 
 import sys
 
-from navmem_lab.sweeps import (SWEEP_EXPERIMENTS, SWEEP_FORMATS, SWEEP_METRICS, SWEEP_TIMING, SweepResult,
-                               SweepSpec, dask_executor, format_sweep_table, learned_after, local_executor,
-                               mean_interval, parse_sweep_setting, student_t_cdf, student_t_quantile, sweep,
-                               sweep_run, sweep_table)
-from navmem_lab.experiments import ablation, confusion_matrix, evaluate_pim, nearest_neighbour_regions, reproduce
-from navmem_lab.diagnostics import (AMBIGUOUS_SHARE, MEMORY_GAIN, AliasingRow, aliasing, dyna_steps,
-                                    percept_mixing, view_class_map, wall_distance)
-from navmem_lab.plots import (plot_activations, plot_aliasing, plot_codebooks, plot_confusion, plot_q_tables,
-                              plot_sweep, plot_trace, plot_view, plot_view_classes, state_label)
-from navmem_lab.demos import (ROBOT_FORMAT, ROBOT_VERSION, bundled_robot, demo, load_robot, pilot_action,
-                             route_pilot, save_robot, train_robot, walk)
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak, soak_problem
 from navmem_lab.cli import main
+from navmem_lab.demos import (
+    ROBOT_FORMAT,
+    ROBOT_VERSION,
+    bundled_robot,
+    demo,
+    load_robot,
+    pilot_action,
+    route_pilot,
+    save_robot,
+    train_robot,
+    walk,
+)
+from navmem_lab.diagnostics import (
+    AMBIGUOUS_SHARE,
+    MEMORY_GAIN,
+    AliasingRow,
+    aliasing,
+    dyna_steps,
+    percept_mixing,
+    view_class_map,
+    wall_distance,
+)
+from navmem_lab.experiments import ablation, confusion_matrix, evaluate_pim, nearest_neighbour_regions, reproduce
+from navmem_lab.plots import (
+    plot_activations,
+    plot_aliasing,
+    plot_codebooks,
+    plot_confusion,
+    plot_q_tables,
+    plot_sweep,
+    plot_trace,
+    plot_view,
+    plot_view_classes,
+    state_label,
+)
+from navmem_lab.sweeps import (
+    SWEEP_EXPERIMENTS,
+    SWEEP_FORMATS,
+    SWEEP_METRICS,
+    SWEEP_TIMING,
+    SweepResult,
+    SweepSpec,
+    dask_executor,
+    format_sweep_table,
+    learned_after,
+    local_executor,
+    mean_interval,
+    parse_sweep_setting,
+    student_t_cdf,
+    student_t_quantile,
+    sweep,
+    sweep_run,
+    sweep_table,
+)
 
 _ENVS = ("NavMemEnv", "register_envs", "gym_env_id")
 

@@ -1,4 +1,14 @@
-"""navmem_lab.benchmarks: TODO docstring."""
+"""navmem_lab.benchmarks: speed figures, and the soak test.
+
+bench() measures physics steps and rendered stereo steps a second; bench_pim() the image
+module's training time and stereo pairs a second (beside the 1-NN baseline); bench_sweep() the
+speed-up of a sweep on more worker processes. soak() drives a robot for a million steps and
+checks, as it goes, that nothing breaks (soak_problem: no NaN, never inside a wall, images sound,
+no memory leak).
+
+Uses from navmem.py: World and its physics (2. World and robot), the stereo cameras (3),
+train_pim and the PIM's perception (4).
+"""
 
 from __future__ import annotations
 
@@ -8,13 +18,13 @@ import os
 import statistics
 import sys
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
-from navmem import (ACTIONS, NO_CONTACT, PIMDataSettings, World, _check_range, split_rgb, train_pim)
-from navmem_lab.sweeps import (SweepSpec, _warm_worker, local_executor, sweep)
-from navmem_lab.experiments import (nearest_neighbour_regions)
+from navmem import ACTIONS, NO_CONTACT, PIMDataSettings, World, _check_range, split_rgb, train_pim
+from navmem_lab.experiments import nearest_neighbour_regions
+from navmem_lab.sweeps import SweepSpec, _warm_worker, local_executor, sweep
 
 
 def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: int = 1000,
@@ -118,7 +128,7 @@ def _rss_bytes() -> int:
         with open("/proc/self/statm") as f:
             return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
     except (OSError, ValueError, IndexError, AttributeError):
-        import resource                                       # macOS: ru_maxrss in bytes, Linux: in KiB
+        import resource  # macOS: ru_maxrss in bytes, Linux: in KiB
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         return peak if sys.platform == "darwin" else peak * 1024
 

@@ -1,4 +1,13 @@
-"""navmem_lab.cli: TODO docstring."""
+"""navmem_lab.cli: the `navmem` command line, one small function per command.
+
+`navmem maps | behaviours | reproduce | ablate | sweep | render | demo | bench | pim | show |
+aliasing`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
+can make end with one line on stderr (``navmem: error: ...``) and exit status 1; Ctrl-C with
+``navmem: interrupted`` and 130. The console script `navmem`, `python -m navmem_lab` and `python -m navmem` run main().
+
+Uses from navmem.py: load_map and bundled_maps (1), World (2), train_pim and load_pim (4), the
+behaviour registry (7), BehaviourLearner (8); and every module of the lab.
+"""
 
 from __future__ import annotations
 
@@ -6,17 +15,50 @@ import argparse
 import math
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
-
-from navmem import (BehaviourLearner, BehaviourRegistry, BehaviourSettings, LAYER2_INPUTS, NavmemError, PIMDataSettings, RegionSettings, World, __version__, _atomic_write, _check_range, bundled_maps, load_map, load_pim, train_pim)
-from navmem_lab.sweeps import (SWEEP_EXPERIMENTS, SWEEP_METRICS, SweepSpec, _check_output, format_sweep_table, parse_sweep_setting, sweep)
-from navmem_lab.experiments import (ablation, evaluate_pim, reproduce)
-from navmem_lab.diagnostics import (aliasing, dyna_steps)
-from navmem_lab.plots import (_close_figures, plot_aliasing, plot_codebooks, plot_confusion, plot_q_tables, plot_sweep, plot_trace, plot_view, plot_view_classes)
-from navmem_lab.demos import (demo)
-from navmem_lab.benchmarks import (SOAK_CHECKS, bench, bench_pim, bench_sweep, soak)
+from navmem import (
+    LAYER2_INPUTS,
+    BehaviourLearner,
+    BehaviourSettings,
+    NavmemError,
+    PIMDataSettings,
+    RegionSettings,
+    World,
+    __version__,
+    _atomic_write,
+    _check_range,
+    behaviour_registry,
+    bundled_maps,
+    load_map,
+    load_pim,
+    train_pim,
+)
+from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
+from navmem_lab.demos import demo
+from navmem_lab.diagnostics import aliasing, dyna_steps
+from navmem_lab.experiments import ablation, evaluate_pim, reproduce
+from navmem_lab.plots import (
+    _close_figures,
+    plot_aliasing,
+    plot_codebooks,
+    plot_confusion,
+    plot_q_tables,
+    plot_sweep,
+    plot_trace,
+    plot_view,
+    plot_view_classes,
+)
+from navmem_lab.sweeps import (
+    SWEEP_EXPERIMENTS,
+    SWEEP_METRICS,
+    SweepSpec,
+    _check_output,
+    format_sweep_table,
+    parse_sweep_setting,
+    sweep,
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -26,21 +68,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="navmem", description="Navigation with memory in a partially observable "
-                "environment: maps, a differential-drive robot with stereo cameras, an image module, "
-                "behaviours that learn with a turned-angle memory, and their coordinator.",
-                epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
-    p.add_argument("--version", action="version", version=f"navmem {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    sub.required = True
-    q = sub.add_parser("maps", help="list the bundled maps", description="List the bundled maps "
-                       "with their region counts.", epilog="example: navmem maps")
-    q = sub.add_parser("behaviours", help="list the behaviour plugins found, and from where",
-                       description="List the behaviours the coordinator finds: navmem's own (behaviours/) "
-                       "and those installed packages register under the entry-point group navmem.behaviours. "
-                       "Plugins that fail to load or break the contract are reported by module.",
-                       epilog="example: navmem behaviours")
+def _add_maps(sub) -> None:
+    """The arguments of `navmem maps`."""
+    sub.add_parser("maps", help="list the bundled maps", description="List the bundled maps "
+                   "with their region counts.", epilog="example: navmem maps")
+
+
+def _add_behaviours(sub) -> None:
+    """The arguments of `navmem behaviours`."""
+    sub.add_parser("behaviours", help="list the behaviour plugins found, and from where",
+                   description="List the behaviours the coordinator finds: navmem's own (behaviours/) "
+                   "and those installed packages register under the entry-point group navmem.behaviours. "
+                   "Plugins that fail to load or break the contract are reported by module.",
+                   epilog="example: navmem behaviours")
+
+
+def _add_reproduce(sub) -> None:
+    """The arguments of `navmem reproduce`."""
     q = sub.add_parser("reproduce", help="the paper's experiments: image module, 15 behaviours, figures, navigation",
                        description="Train the image module, learn and test the fifteen behaviours, draw the "
                        "paper's Figures 4-8, learn and test navigation tasks, and write report.md.",
@@ -52,6 +96,10 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--workers", type=int, default=None,
                    help="processes the behaviours learn in (default: one per core; 1: all in this one)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_ablate(sub) -> None:
+    """The arguments of `navmem ablate`."""
     q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds",
                        description="Measure the paper's claims: the turned-angle memory's worth for the blind "
                        "behaviours (test success with 8 arcs and with 1), and Dyna's (activations until five "
@@ -62,6 +110,10 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
     q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_sweep(sub) -> None:
+    """The arguments of `navmem sweep`."""
     q = sub.add_parser("sweep", help="an experiment over many seeds in parallel, rows to a CSV or JSON Lines file",
                        description="Run an experiment over many seeds in parallel: the memory or dyna ablation "
                        "(one row per behaviour, variant and seed) or a grid of settings. Runs go to local "
@@ -89,6 +141,10 @@ def _build_parser() -> argparse.ArgumentParser:
                    "learned_after for dyna)")
     q.add_argument("--plot", metavar="PNG", help="also draw the mean and 95%% interval of every setting here")
     q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_render(sub) -> None:
+    """The arguments of `navmem render`."""
     q = sub.add_parser("render", help="draw the map, the robot and what its cameras see",
                        description="Draw the top view (robot, field of view, region labels) beside the "
                        "two camera images, their 10x10 reductions and the depth per column.",
@@ -97,6 +153,10 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"), required=True,
                    help="position [m] and heading [degrees, counter-clockwise from east]")
     q.add_argument("-o", "--output", required=True, help="PNG file to write")
+
+
+def _add_demo(sub) -> None:
+    """The arguments of `navmem demo`."""
     q = sub.add_parser("demo", help="a trained robot on a whole navigation task, as a GIF and a PNG",
                        description="A trained robot (navmem's bundled one, or one trained quickly) navigates "
                        "from a region to a target through the cameras; written as an animated GIF (top view, "
@@ -119,6 +179,10 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--robot", metavar="FILE", help="a robot file to use instead of the bundled one")
     q.add_argument("--save-robot", metavar="FILE", help="also write the robot to this .npz file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_show(sub) -> None:
+    """The arguments of `navmem show`."""
     q = sub.add_parser("show", help="look inside the learners: Q-tables, codebooks, classes of view, Dyna updates",
                        description="Pictures of what navmem learned: behaviours' Q-tables as heatmaps, the "
                        "image module's LVQ codebooks and its classes of view, and which cells Dyna updates.",
@@ -153,6 +217,10 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--step", type=int, default=-1, help="which Dyna step to show, from 1 (default: the last)")
     s.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     s.add_argument("-o", "--output", default="trace.png", help="PNG file to write (default: trace.png)")
+
+
+def _add_aliasing(sub) -> None:
+    """The arguments of `navmem aliasing`."""
     q = sub.add_parser("aliasing", help="which situations need memory, on a map",
                        description="Drive a pilot through every scenario of every behaviour, group the poses "
                        "by what the behaviour perceives (class of view, class of contact), and measure how "
@@ -165,6 +233,10 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
     q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_bench(sub) -> None:
+    """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
                        description="Steps per second of a physics step alone and of a full stereo step "
                        "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs. "
@@ -182,6 +254,10 @@ def _build_parser() -> argparse.ArgumentParser:
     q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
                    "local worker processes, and the speed-up")
     q.add_argument("--quiet", action="store_true", help="with --soak or --sweep: print no progress")
+
+
+def _add_pim(sub) -> None:
+    """The arguments of `navmem pim`."""
     q = sub.add_parser("pim", help="train, evaluate and time the Processing Image Module",
                        description="The Processing Image Module: an LVQ2 Region Classifier and a Kohonen VQ "
                        "View Classifier over a stereo distance profile.",
@@ -210,6 +286,19 @@ def _build_parser() -> argparse.ArgumentParser:
     e.add_argument("--plots", metavar="DIR", help="also write codebooks.png, confusion.png and view-classes.png here")
     for a in (t, e, b):
         a.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="navmem", description="Navigation with memory in a partially observable "
+                "environment: maps, a differential-drive robot with stereo cameras, an image module, "
+                "behaviours that learn with a turned-angle memory, and their coordinator.",
+                epilog="example: navmem render --map paper --pose 4.5 4.5 90 -o view.png")
+    p.add_argument("--version", action="version", version=f"navmem {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_render, _add_demo,
+                _add_show, _add_aliasing, _add_bench, _add_pim):
+        add(sub)
     return p
 
 
@@ -222,7 +311,7 @@ def _cmd_maps(args) -> int:
 
 
 def _cmd_behaviours(args) -> int:
-    registry = BehaviourRegistry.discover()
+    registry = behaviour_registry()
     for b in registry:
         way = "at sight" if b.at_sight else "blind"
         entry = "" if b.entry == "any" else f" ({b.entry.replace('_', ' ')})"
@@ -255,7 +344,7 @@ def _cmd_ablate(args) -> int:
     rows = ablation(args.kind, seeds=args.seeds, iterations=args.iterations, behaviours=args.behaviours, progress=say)
     unit = "test success" if args.kind == "memory" else "activations to 5 successes in a row"
     print(f"{'behaviour':30s} {'variant':26s} {unit} (mean +- sd over {args.seeds} seeds)")
-    for name, variant, mean, sd, values in rows:
+    for name, variant, mean, sd, _ in rows:
         shown = f"{100 * mean:5.1f}% +- {100 * sd:4.1f}" if args.kind == "memory" else f"{mean:6.1f} +- {sd:5.1f}"
         print(f"{name:30s} {variant:26s} {shown}")
     return 0
@@ -344,7 +433,7 @@ def _cmd_show(args) -> int:
         plot_view_classes(load_pim(args.model), path=out)
     else:
         _check_range("show trace", "iterations", args.iterations, 1, 100_000, integer=True)
-        learner = BehaviourLearner(args.map, BehaviourRegistry.discover()[args.behaviour], seed=args.seed)
+        learner = BehaviourLearner(args.map, behaviour_registry()[args.behaviour], seed=args.seed)
         trace = []
         learner.learn(args.iterations, trace=trace)
         step = args.step - 1 if args.step > 0 else args.step
@@ -360,7 +449,8 @@ def _cmd_show(args) -> int:
 def _cmd_aliasing(args) -> int:
     out = _png_output(args.output) if args.output else None
     r = aliasing(args.map, arcs=args.arcs, behaviours=args.behaviours, progress=_progress_printer(args.quiet))
-    print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {f'with {args.arcs} arcs':>17s}")
+    with_memory = f"with {args.arcs} arcs"
+    print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {with_memory:>17s}")
     print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
     for row in r["rows"]:
         way = "at sight" if "class_of_view" in row.inputs else "blind"

@@ -1,4 +1,15 @@
-"""navmem_lab.demos: TODO docstring."""
+"""navmem_lab.demos: the trained robot, and the demo that shows it navigating.
+
+train_robot() trains an image module and every behaviour; save_robot(), load_robot() and
+bundled_robot() keep it in one file (models/paper-robot.npz is bundled, so the demo starts at
+once). demo() lets the coordinator take the robot from region to region through its cameras and
+writes a GIF and a picture of the route. walk(), route_pilot() and pilot_action() drive a
+robot along a route by hand (no learning), for tutorials.
+
+Uses from navmem.py: train_pim, PIMPerception (4, 8), train_behaviour, BehaviourLearner,
+Coordinator (8. Coordinator), the behaviour registry (7), World and its cameras (2, 3),
+top_view (9. Pictures), the model-file helpers (_read_model_file, _atomic_write).
+"""
 
 from __future__ import annotations
 
@@ -6,13 +17,54 @@ import dataclasses
 import json
 import math
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from navmem import (ACTIONS, BehaviourLearner, BehaviourRegistry, BehaviourSettings, CONTACT_CLASSES, CameraSettings, Coordinator, LearningSettings, Map, MapSettings, NO_CONTACT, NavmemError, PIMDataSettings, PIMPerception, Pose, RegionSettings, RobotSettings, SIDE_HEADING, StereoView, ViewSettings, World, ProcessingImageModule, StereoCameras, _OPPOSITE, __version__, _atomic_write, _bundled_dir, _check_range, _declaration, _map_text, _natural, _read_model_file, _wrap, load_map, parse_map, scenarios, top_view, train_behaviour, train_pim)
-from navmem_lab.plots import (_close_figures)
+from navmem import (
+    _OPPOSITE,
+    ACTIONS,
+    CONTACT_CLASSES,
+    NO_CONTACT,
+    SIDE_HEADING,
+    BehaviourLearner,
+    BehaviourSettings,
+    CameraSettings,
+    Coordinator,
+    LearningSettings,
+    Map,
+    MapSettings,
+    NavmemError,
+    PIMDataSettings,
+    PIMPerception,
+    Pose,
+    ProcessingImageModule,
+    RegionSettings,
+    RobotSettings,
+    StereoCameras,
+    StereoView,
+    ViewSettings,
+    World,
+    __version__,
+    _atomic_write,
+    _bundled_dir,
+    _check_range,
+    _declaration,
+    _map_text,
+    _natural,
+    _read_model_file,
+    _wrap,
+    behaviour_registry,
+    load_map,
+    parse_map,
+    scenarios,
+    top_view,
+    train_behaviour,
+    train_pim,
+)
+from navmem_lab.plots import _close_figures
 
 if TYPE_CHECKING:
     from PIL import Image
@@ -95,7 +147,7 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5, test_per_region=5))
     say(f"image module: learned from {per_region} views a region")
     learn_with = PIMPerception(pim, region="truth", view="truth")
-    used = [b for b in BehaviourRegistry.discover() if scenarios(m, b)]
+    used = [b for b in behaviour_registry() if scenarios(m, b)]
     learners = {}
     for k, b in enumerate(used, start=1):
         learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
@@ -127,13 +179,14 @@ def save_robot(path, pim: ProcessingImageModule, learners: dict) -> Path:
             "actions": ACTIONS, "physics": _physics_check(m), "pim_seed": pim.seed,
             "pim_data": dataclasses.asdict(pim.data), "pim_region": dataclasses.asdict(pim.region.settings),
             "pim_view": dataclasses.asdict(pim.view.settings), "navmem": __version__,
-            "behaviours": {name: {"declared": _declaration(l.behaviour)[0], "iterations": l.iterations,
-                                  "learning": dataclasses.asdict(l.learning), "settings": dataclasses.asdict(l.settings)}
-                           for name, l in sorted(learners.items())}}
+            "behaviours": {name: {"declared": _declaration(lr.behaviour)[0], "iterations": lr.iterations,
+                                  "learning": dataclasses.asdict(lr.learning),
+                                  "settings": dataclasses.asdict(lr.settings)}
+                           for name, lr in sorted(learners.items())}}
     vq = pim.view.vq
     arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
               "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
-    arrays.update({f"q_{name}": l.q for name, l in learners.items()})
+    arrays.update({f"q_{name}": lr.q for name, lr in learners.items()})
     _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
     return Path(path)
 
@@ -158,7 +211,7 @@ def load_robot(path, map=None, progress=None) -> tuple:
             ("robot settings", dataclasses.asdict(RobotSettings()), meta["robot"]),
             ("actions", {k: list(v) for k, v in ACTIONS.items()}, meta["actions"]),
             ("physics", _physics_check(m), meta["physics"])) if now != then]
-        registry = BehaviourRegistry.discover()
+        registry = behaviour_registry()
         applying = {b.name for b in registry if scenarios(m, b)}
         if applying != set(meta["behaviours"]):
             changed.append("set of behaviours")
@@ -185,7 +238,7 @@ def load_robot(path, map=None, progress=None) -> tuple:
                for x, k in ((vq.codebook, "view_codebook"), (vq.mean, "view_mean"), (vq.scale, "view_scale"))):
         raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
     perceive = PIMPerception(pim, region="truth", view="truth")
-    registry = BehaviourRegistry.discover()
+    registry = behaviour_registry()
     learners = {}
     for name, (learning, behaviour_settings) in settings.items():
         learner = BehaviourLearner(m, registry[name], perceive, learning, behaviour_settings, seed=0)
@@ -300,8 +353,9 @@ def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
     acts = info["activations"]
     n = np.arange(1, len(acts) + 1)
     bars.bar(n, [a[2] for a in acts], color=[np.array(colour[a[0]]) / 255 for a in acts])
-    for k, (name, region, total, outcome) in zip(n, acts):
-        mark = {"right_region": "ok", "released": "ok", "wrong_region": "wrong", "timeout": "time"}.get(outcome, outcome)
+    marks = {"right_region": "ok", "released": "ok", "wrong_region": "wrong", "timeout": "time"}
+    for k, (_, region, total, outcome) in zip(n, acts):
+        mark = marks.get(outcome, outcome)
         bars.annotate(f"{region}\n{mark}", (k, total), ha="center", va="bottom" if total >= 0 else "top",
                       fontsize=7, xytext=(0, 2 if total >= 0 else -2), textcoords="offset points")
     bars.axhline(0, color="0.3", lw=0.8)
@@ -472,7 +526,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
             "frames": len(frames), "reached": reached, "stopped": stopped, "start": start.label,
             "target": target.label, "activations": run["activations"],
             "region_right": run["pim_right"] / max(1, len(frames)), "train_seconds": trained, "robot": source,
-            "iterations": min(l.iterations for l in learners.values()), "per_region": pim.data.per_region,
+            "iterations": min(lr.iterations for lr in learners.values()), "per_region": pim.data.per_region,
             "navigate_seconds": navigated}
     _atomic_write(png, lambda f: _demo_summary(m, run, info, colour).savefig(f, format="png", dpi=100))
     _close_figures()

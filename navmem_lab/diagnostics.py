@@ -1,14 +1,41 @@
-"""navmem_lab.diagnostics: TODO docstring."""
+"""navmem_lab.diagnostics: looking inside the system.
+
+aliasing() enumerates the situations of every behaviour's scenarios and tells which ones look
+alike but need different actions: where a behaviour needs the turned-angle memory.
+dyna_steps() groups a Dyna update trace by decision; view_class_map() and wall_distance() show
+what the View Classifier's classes stand for.
+
+Uses from navmem.py: World, cast_rays and the contact sensors (2, 3), GroundTruthPerception,
+scenarios and the sides of a tile (8. Coordinator), the turned-angle classes (6. Memory), Update
+(5. Learning core), make_view_data (4. Processing Image Module).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
-from navmem import (BehaviourRegistry, GroundTruthPerception, Map, NO_CONTACT, NavmemError, ProcessingImageModule, Region, SIDE_HEADING, Update, World, _OPPOSITE, _check_range, cast_rays, make_view_data, scenarios)
+from navmem import (
+    _OPPOSITE,
+    NO_CONTACT,
+    SIDE_HEADING,
+    GroundTruthPerception,
+    Map,
+    NavmemError,
+    ProcessingImageModule,
+    Region,
+    Update,
+    World,
+    _check_range,
+    behaviour_registry,
+    cast_rays,
+    make_view_data,
+    scenarios,
+)
 
 
 def wall_distance(map: Map, x, y, n_rays: int = 72) -> np.ndarray:
@@ -196,7 +223,7 @@ def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None
     _check_range("aliasing", "spacing", spacing, 0.02, 1.0)
     world = World(map, seed=0)
     m = world.map
-    registry = BehaviourRegistry.discover()
+    registry = behaviour_registry()
     chosen = [registry[name] for name in behaviours] if behaviours else [b for b in registry if b.exit != "away"]
     see = GroundTruthPerception(world.cameras.settings)
     say = progress or (lambda message: None)

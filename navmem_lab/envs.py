@@ -19,8 +19,18 @@ import math
 
 import numpy as np
 
-from navmem import (ACTION_NAMES, ACTIONS, NO_CONTACT, CameraSettings, NavmemError, RobotSettings, World, _wrap,
-                    bundled_maps, load_map)
+from navmem import (
+    ACTION_NAMES,
+    ACTIONS,
+    NO_CONTACT,
+    CameraSettings,
+    NavmemError,
+    RobotSettings,
+    World,
+    _wrap,
+    bundled_maps,
+    load_map,
+)
 from navmem_lab.demos import _frame
 
 try:

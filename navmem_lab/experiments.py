@@ -1,18 +1,53 @@
-"""navmem_lab.experiments: TODO docstring."""
+"""navmem_lab.experiments: the paper's experiments, and measuring the image module.
+
+reproduce() writes the paper's Figures 4-8 and a report: the Processing Image Module trained and
+evaluated, every behaviour learned alone (in parallel processes, resumable), then navigation
+tasks through the coordinator. ablation() compares the turned-angle memory (arcs 8 against 1) or
+Dyna planning (5 steps against 0) over seeds. evaluate_pim() measures the Region Classifier and
+the View Classifier on held-out views, beside the 1-NN baseline (nearest_neighbour_regions).
+
+Uses from navmem.py: train_pim, load_pim, make_view_data and the PIM's settings (4. Processing
+Image Module), train_behaviour, load_learner, PIMPerception, Coordinator (8. Coordinator), the
+behaviour registry (7. Behaviours).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import json
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
-from navmem import (BehaviourRegistry, BehaviourSettings, CameraSettings, Coordinator, CoordinatorSettings, LearningSettings, NavmemError, PIMDataSettings, PIMPerception, ProcessingImageModule, REGION_KINDS, SUCCESS_OUTCOMES, ViewSettings, __version__, _atomic_write, _check_range, _views_rng, load_learner, load_pim, make_view_data, train_behaviour, train_pim, true_profiles)
-from navmem_lab.sweeps import (_as_completed, _default_workers, learned_after, local_executor)
-from navmem_lab.plots import (_close_figures, plot_activations)
+from navmem import (
+    REGION_KINDS,
+    SUCCESS_OUTCOMES,
+    BehaviourSettings,
+    CameraSettings,
+    Coordinator,
+    CoordinatorSettings,
+    LearningSettings,
+    NavmemError,
+    PIMDataSettings,
+    PIMPerception,
+    ProcessingImageModule,
+    ViewSettings,
+    __version__,
+    _atomic_write,
+    _check_range,
+    _views_rng,
+    behaviour_registry,
+    load_learner,
+    load_pim,
+    make_view_data,
+    train_behaviour,
+    train_pim,
+    true_profiles,
+)
+from navmem_lab.plots import _close_figures, plot_activations
+from navmem_lab.sweeps import _as_completed, _default_workers, learned_after, local_executor
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
@@ -60,7 +95,8 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
     for suffix, data in (("", pim.data), ("_all", dataclasses.replace(pim.data, margin=0.0))):
         test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
                               pim.view.settings.rows,
-                              lambda done, total: say(f"test views{suffix.replace('_', ', ')}: {done}/{total} rendered"))
+                              lambda done, total, what=suffix:
+                              say(f"test views{what.replace('_', ', ')}: {done}/{total} rendered"))
         p = pim.region.predict(test.images)
         b = nearest_neighbour_regions(*pim.baseline, test.images)
         out["n" + suffix] = len(test)
@@ -79,7 +115,7 @@ def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep
     cameras. A task of its own, so that the behaviours can learn in parallel processes."""
     pim = load_pim(out / "pim.npz")
     learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
-    b = BehaviourRegistry.discover()[name]
+    b = behaviour_registry()[name]
     learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
                               checkpoint=out / "tables" / f"{b.name}.npz", keep_best=keep)
     learner.perceive = PIMPerception(pim, region="truth", view="cameras")
@@ -87,11 +123,12 @@ def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep
     ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
     kept = learner.kept or {"iterations": learner.iterations, "score": float("nan")}
     row = (b.name, "at sight" if b.at_sight else "blind", len(learner.history),
-           f"{kept['iterations']} ({100 * kept['score']:.0f}%)", ok / len(test), float(np.mean([a.contacts for a in test])))
+           f"{kept['iterations']} ({100 * kept['score']:.0f}%)", ok / len(test),
+           float(np.mean([a.contacts for a in test])))
     return row, learner.history, test, learner.q
 
 
-def _reproduce_navigation(coordinator: "Coordinator", name: str, known: bool, tasks: int, seed: int) -> tuple:
+def _reproduce_navigation(coordinator: Coordinator, name: str, known: bool, tasks: int, seed: int) -> tuple:
     """One navigation condition of `reproduce`: ``tasks`` tests, (success, contacts per region crossed, steps)."""
     rng = np.random.default_rng([seed, 7, known])
     done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
@@ -175,7 +212,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
     see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
     navigate_with = {"PIM": PIMPerception(pim, region="pim", view="cameras"), "ground truth": see}
-    registry = BehaviourRegistry.discover()
+    registry = behaviour_registry()
     (out / "tables").mkdir(exist_ok=True)
     names = [b.name for b in registry]
     report = lambda k, r: say(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
@@ -184,16 +221,18 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
                          workers, report)
     rows = [r[0] for r in results]
     learners = {}
-    for n, (_, history, test, q) in zip(names, results):
+    for n, (_, _, test, _) in zip(names, results):
         learners[n] = load_learner(out / "tables" / f"{n}.npz", see, registry)     # acts by its kept table
         if n == "cross_corridor":
             cross_test = test
     cross, right = learners["cross_corridor"], learners["curve_turn_right"]
     figures = {
         "fig4_cross_corridor_learning_reward.png": (cross.history, "reward", "Fig. 4: cross corridor, learning"),
-        "fig5_cross_corridor_learning_contacts.png": (cross.history, "contacts", "Fig. 5: cross corridor, contacts while learning"),
+        "fig5_cross_corridor_learning_contacts.png": (cross.history, "contacts",
+                                                      "Fig. 5: cross corridor, contacts while learning"),
         "fig6_cross_corridor_testing_reward.png": (cross_test, "reward", "Fig. 6: cross corridor, testing"),
-        "fig7_cross_corridor_testing_contacts.png": (cross_test, "contacts", "Fig. 7: cross corridor, contacts while testing"),
+        "fig7_cross_corridor_testing_contacts.png": (cross_test, "contacts",
+                                                     "Fig. 7: cross corridor, contacts while testing"),
         "fig8_curve_right_learning_reward.png": (right.history, "reward", "Fig. 8: turn right in a curve, learning"),
     }
     for name, (acts, what, title) in figures.items():
@@ -249,7 +288,7 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
     Dyna planning (5 updates a step) and without it (plain Q-learning); a run that never gets
     there counts as all its activations.
     """
-    registry = BehaviourRegistry.discover()
+    registry = behaviour_registry()
     _check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
     _check_range("ablation", "iterations", iterations, 1, None, integer=True)
     _check_range("ablation", "tests", tests, 1, 100_000, integer=True)

@@ -1,19 +1,48 @@
-"""navmem_lab.plots: TODO docstring."""
+"""navmem_lab.plots: the figures, each a function that returns a matplotlib Figure.
+
+Activations (the paper's Figures 4-8), Q-tables as heatmaps, Dyna update traces, the Region
+Classifier's codebooks and confusion, the classes of view, sweeps, aliasing, and the robot's
+view (the map from above beside both cameras). matplotlib is imported inside each function, on
+first use, and never chooses a backend; ``path=`` writes the figure too.
+
+Uses from navmem.py: top_view (9. Pictures), the learners and their files (8. Coordinator),
+the Processing Image Module (4), Update (5. Learning core), World and its cameras (2, 3).
+"""
 
 from __future__ import annotations
 
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
-from navmem import (ACTIONS, ACTION_NAMES, Activation, BEHAVIOUR_INPUTS, BehaviourLearner, CONTACT_CLASSES, LEARNER_FORMAT, LEARNER_VERSION, NO_CONTACT, NavmemError, PLANE_NAMES, ProcessingImageModule, REGION_KINDS, Update, World, _atomic_write, _check_choice, _natural, _read_model_file, top_view)
-from navmem_lab.sweeps import (SWEEP_METRICS, SweepResult, sweep_table)
-from navmem_lab.diagnostics import (dyna_steps, view_class_map)
-
+from navmem import (
+    ACTION_NAMES,
+    ACTIONS,
+    BEHAVIOUR_INPUTS,
+    CONTACT_CLASSES,
+    LEARNER_FORMAT,
+    LEARNER_VERSION,
+    NO_CONTACT,
+    PLANE_NAMES,
+    REGION_KINDS,
+    Activation,
+    BehaviourLearner,
+    NavmemError,
+    ProcessingImageModule,
+    Update,
+    World,
+    _atomic_write,
+    _check_choice,
+    _natural,
+    _read_model_file,
+    top_view,
+)
+from navmem_lab.diagnostics import dyna_steps, view_class_map
+from navmem_lab.sweeps import SWEEP_METRICS, SweepResult, sweep_table
 
 # -- Pictures (matplotlib is imported inside, on first use) --------------------
 
@@ -354,7 +383,8 @@ def plot_aliasing(result: dict, path=None):
     for kind, curve in result["sweep"].items():
         arcs, _, wrong = zip(*curve)
         sw.plot(arcs, [100 * w for w in wrong], "o-", ms=4, lw=2.2 if kind == "all" else 1.2,
-                color="k" if kind == "all" else None, label="all behaviours" if kind == "all" else kind.replace("_", "-"))
+                color="k" if kind == "all" else None,
+                label="all behaviours" if kind == "all" else kind.replace("_", "-"))
     sw.set_xscale("log", base=2)
     sw.set_xticks(arcs, [str(a) for a in arcs])
     sw.axvline(result["arcs"], color="0.6", ls="--", lw=0.8)

@@ -1,4 +1,15 @@
-"""navmem_lab.sweeps: TODO docstring."""
+"""navmem_lab.sweeps: one experiment over many seeds and settings, and what it measured.
+
+A sweep runs an experiment (the memory or Dyna ablation, or a grid of settings) over many seeds,
+one run a task: sweep_run(spec, setting, behaviour, seed) learns one behaviour with one setting
+and one seed, tests it and returns one row. Rows go to a CSV or JSON Lines file as they arrive,
+so an interrupted sweep resumes. The runs go to any concurrent.futures executor: a pool of local
+processes (local_executor) or a Dask cluster (dask_executor, the optional extra "dask"). The
+aggregate is a mean with a 95% interval from Student's t (student_t_quantile, mean_interval).
+
+Uses from navmem.py: train_behaviour, BehaviourLearner.test and SUCCESS_OUTCOMES (8. Coordinator),
+LearningSettings (5. Learning core), BehaviourSettings and the behaviour registry (7, 8), load_map (1).
+"""
 
 from __future__ import annotations
 
@@ -13,13 +24,27 @@ import math
 import os
 import statistics
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
-from navmem import (Activation, Behaviour, BehaviourRegistry, BehaviourSettings, LearningSettings, NavmemError, SUCCESS_OUTCOMES, _check_choice, _check_range, load_map, scenarios, train_behaviour)
+from navmem import (
+    SUCCESS_OUTCOMES,
+    Activation,
+    Behaviour,
+    BehaviourSettings,
+    LearningSettings,
+    NavmemError,
+    _check_choice,
+    _check_range,
+    behaviour_registry,
+    load_map,
+    scenarios,
+    train_behaviour,
+)
 
 
 def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:
@@ -172,7 +197,7 @@ class SweepSpec:
         _check_range("SweepSpec", "seeds", self.seeds, 1, 100_000, integer=True)
         _check_range("SweepSpec", "iterations", self.iterations, 1, None, integer=True)
         _check_range("SweepSpec", "tests", self.tests, 1, 100_000, integer=True)
-        registry, m = BehaviourRegistry.discover(), load_map(self.map)
+        registry, m = behaviour_registry(), load_map(self.map)
         if self.behaviours:
             names = (self.behaviours,) if isinstance(self.behaviours, str) else tuple(self.behaviours)
         elif self.experiment == "memory":
@@ -230,7 +255,7 @@ def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
     values, fields = dict(setting), _sweep_fields()
     learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
     settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
-    b = behaviour if isinstance(behaviour, Behaviour) else BehaviourRegistry.discover()[behaviour]
+    b = behaviour if isinstance(behaviour, Behaviour) else behaviour_registry()[behaviour]
     learner = train_behaviour(spec.map, b, spec.iterations, seed=seed, learning=learning, settings=settings)
     test = learner.test(spec.tests, seed=seed + 1000)
     return {"experiment": spec.experiment, "map": learner.world.map.name, "iterations": spec.iterations,
@@ -499,7 +524,7 @@ def _rows_as_completed(executor, spec: SweepSpec, runs: list):
 
     Each task carries its Behaviour (a few constants), so that the workers need not find the plugins.
     """
-    registry = BehaviourRegistry.discover()
+    registry = behaviour_registry()
     runs = [(setting, registry[name], seed) for setting, name, seed in runs]
     if executor is None:
         for run in runs:
