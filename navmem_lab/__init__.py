@@ -18,7 +18,8 @@ navmem's own::
 
     >>> import navmem, navmem_lab as lab
     >>> lab.reproduce("out", quick=True)
-    >>> lab.plot_q_tables(navmem.train_behaviour("paper", "cross_corridor", 1000))
+    >>> cross = navmem.behaviour_registry()["cross_corridor"]
+    >>> lab.plot_q_tables(navmem.train_behaviour("paper", cross, 1000))
 
 NavMemEnv, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
 (or at once when gymnasium is already imported, as gymnasium.make("navmem_lab:...") does),

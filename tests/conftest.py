@@ -9,6 +9,9 @@ function (the README's "For instructors" section prints them).
 
 Property tests (hypothesis) draw the same examples on every run; set HYPOTHESIS_PROFILE=explore
 for fresh random ones.
+
+The fixtures at the end are the models that tests in more than one file need (tests/ and
+tests/lab/ alike: this conftest covers both); plain helpers are in tests/helpers.py.
 """
 import importlib.util
 import inspect
@@ -17,8 +20,10 @@ import runpy
 from pathlib import Path
 
 import pytest
-
+from helpers import SMALL_PIM, TINY_PIM
 from hypothesis import settings
+
+import navmem
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -104,3 +109,39 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
     impl = getattr(config, "_navmem_impl", None)
     if impl:
         terminalreporter.write_line(f"graded with --impl: {', '.join(sorted(impl[1]))} from {impl[0]}")
+
+
+# -- models that tests in more than one file share -----------------------------------
+# Trained once a session, as the tests only read them; ``learner`` is taught on by the tests that
+# use it, so each module gets its own.
+
+@pytest.fixture(scope="session")
+def models(tmp_path_factory):
+    """A learner file and a Processing Image Module file, and their loaders."""
+    folder = tmp_path_factory.mktemp("models")
+    learner = navmem.train_behaviour("loop", navmem.BehaviourRegistry.discover()["cross_corridor"], 100, seed=1)
+    pim = navmem.train_pim("paper", seed=1, **TINY_PIM)
+    return {"learner": (navmem.save_learner(folder / "learner.npz", learner), navmem.load_learner),
+            "pim": (pim.save(folder / "pim.npz"), navmem.load_pim)}
+
+
+@pytest.fixture(scope="session")
+def pim():
+    """A Processing Image Module of the paper's map, small (SMALL_PIM), seed 3."""
+    return navmem.train_pim("paper", seed=3, **SMALL_PIM)
+
+
+@pytest.fixture(scope="session")
+def pim_file(tmp_path_factory):
+    """A Processing Image Module of the loop map, saved."""
+    path = tmp_path_factory.mktemp("show") / "pim.npz"
+    navmem.train_pim("loop", seed=0, data=navmem.PIMDataSettings(per_region=12)).save(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def learner():
+    """curve_turn_right on the loop map after 150 decisions, seed 3."""
+    learner = navmem.BehaviourLearner("loop", navmem.BehaviourRegistry.discover()["curve_turn_right"], seed=3)
+    learner.learn(150)
+    return learner

@@ -1,7 +1,10 @@
 """Behaviour plugins: the contract, discovery, broken plugins and the paper's fifteen."""
+import re
+import sys
 import types
 
 import pytest
+from helpers import PLUGIN_PROBLEMS, install_plugins
 
 import navmem
 from navmem import BehaviourError, BehaviourRegistry, check_behaviour
@@ -112,3 +115,40 @@ def test_two_plugins_with_one_name_is_an_error_naming_both(tmp_path, monkeypatch
 def test_unknown_behaviour_lists_the_names():
     with pytest.raises(navmem.NavmemError, match="no behaviour 'fly'; the behaviours are cross_corridor, curve_go_away"):
         REGISTRY["fly"]
+
+
+# -- more of the contract, and a package of plugins most of them broken -----------
+
+@pytest.mark.parametrize("values, words", [
+    ({"ACTIONS": ()}, "ACTIONS = (): must be a non-empty tuple of distinct action names"),
+    ({"ACTIONS": ("forward", "forward")}, "ACTIONS = ('forward', 'forward')"),
+    ({"ACTIONS": "forward"}, "ACTIONS = 'forward'"),
+    ({"REWARDS": {"contact": 1e300}}, "REWARDS = {'contact': 1e+300}: must map some of"),
+])
+def test_the_new_parts_of_the_contract_are_checked(values, words):
+    module = type(sys)("student.hug")
+    for key, value in {"NAME": "hug", "REGION_KINDS": ("corridor",), "INPUTS": navmem.SIGHT, "EXIT": "straight",
+                       "ENDS": "region_left", **values}.items():
+        setattr(module, key, value)
+    with pytest.raises(BehaviourError, match=re.escape(f"behaviour student.hug: {words}")):
+        navmem.check_behaviour(module)
+
+
+def test_broken_plugins_are_reported_by_module_and_the_others_keep_working(tmp_path, monkeypatch):
+    install_plugins(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    registry = navmem.BehaviourRegistry.discover()
+    problems = dict(registry.problems)
+    assert set(problems) == {f"studentplugins.{n} (entry point {n!r})" for n in PLUGIN_PROBLEMS}
+    for name, words in PLUGIN_PROBLEMS.items():
+        assert words in problems[f"studentplugins.{name} (entry point {name!r})"], problems
+    assert len(registry) == 16 and set(REGISTRY.behaviours) < set(registry.behaviours)
+    wiggle = registry["wiggle"]
+    assert wiggle.actions == ("forward", "spin_left", "spin_right")
+    driven = []
+    step = navmem.World.step
+    monkeypatch.setattr(navmem.World, "step", lambda self, a: driven.append(a) or step(self, a))
+    learner = navmem.train_behaviour("loop", wiggle, 200, seed=0)          # the good plugin learns ...
+    assert learner.q.shape[-1] == 3 and {navmem.ACTION_NAMES[a] for a in driven} <= set(wiggle.actions)
+    assert navmem.load_learner(navmem.save_learner(tmp_path / "w.npz", learner), registry=registry).q.shape[-1] == 3
+    assert navmem.train_behaviour("loop", registry["cross_corridor"], 100, seed=0).q.any()   # ... and the paper's

@@ -1,18 +1,41 @@
-"""Activations of behaviours: sides, scenarios, start poses, rewards and the learner's bookkeeping."""
+"""The Coordinator: activations of behaviours (sides, scenarios, start poses, rewards, decisions that
+hold, the loop breaker, time-outs), a behaviour learning alone (its Dyna model, what it learns, the
+rules it keeps), learner files and training interrupted and resumed bit for bit, and the upper level."""
 import dataclasses
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
+from helpers import ENV, kill, wait_for
 
 import navmem
-import navmem_lab as lab
-from navmem import BehaviourRegistry, BehaviourSettings, GroundTruthPerception, World, behaviour_fits, entry_pose, new_q_table, relative_side, run_activation, scenarios
+from navmem import (
+    BehaviourError,
+    BehaviourLearner,
+    BehaviourRegistry,
+    BehaviourSettings,
+    DynaModel,
+    GroundTruthPerception,
+    LearningSettings,
+    LoopBreaker,
+    NavmemError,
+    World,
+    behaviour_fits,
+    entry_pose,
+    new_q_table,
+    relative_side,
+    run_activation,
+    scenarios,
+)
 
 REGISTRY = BehaviourRegistry.discover()
 PAPER = navmem.load_map("paper")
 PLAIN = BehaviourSettings(hold=1, loop_breaker=0)      # the bare mechanics: one action_repeat a decision, plain greedy
 
+
+# -- activations: sides, scenarios, start poses, rewards --------------------------
 
 def test_relative_sides_by_hand():
     # Coming in by the west side, the robot travels east: north is on its left.
@@ -112,14 +135,6 @@ def test_contacts_are_counted_and_can_end_an_activation():
     assert act.outcome == "contact" and act.contacts == 1
 
 
-def test_learning_changes_the_table_and_is_reproducible():
-    a = navmem.BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=3)
-    b = navmem.BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=3)
-    ha, hb = a.learn(300), b.learn(300)
-    assert a.q.any() and a.q.tobytes() == b.q.tobytes() and ha == hb
-    assert a.iterations >= 300 and sum(x.steps for x in ha) == a.iterations
-
-
 def test_ground_truth_perception_by_hand():
     world = World(PAPER, pose=(2.7, 4.5, 0.0))                    # corridor 6 facing east: far ahead
     label, view = GroundTruthPerception()(world)
@@ -128,6 +143,295 @@ def test_ground_truth_perception_by_hand():
     # straight ahead is far.
     assert view == 1 * 9 + 2 * 3 + 1
 
+
+def test_a_region_counts_as_left_only_after_enough_frames_of_a_neighbour():
+    class Flicker(GroundTruthPerception):
+        """The true region, except that every third look claims region 12 (a neighbour of 5) or 16 (not one)."""
+        def __init__(self, claim):
+            super().__init__()
+            self.claim, self.n = claim, 0
+
+        def __call__(self, world):
+            self.n += 1
+            label, view = super().__call__(world)
+            return (self.claim if self.n % 3 == 0 else label), view
+    b = REGISTRY["four_way_straight"]
+    q = new_q_table(b, GroundTruthPerception.n_views, 8)
+    q[..., navmem.ACTION_NAMES.index("spin_left")] = 1.0          # stays in region 5, spinning
+    plain = BehaviourSettings(hold=1, loop_breaker=0)
+    for claim, frames, ends in (("12", 1, True), ("12", 2, False), ("16", 1, False)):
+        world = World(PAPER, pose=(4.5, 4.5, 0.0))
+        act = run_activation(world, b, q, Flicker(claim), PAPER.region(5), "W", "E", np.random.default_rng(0),
+                             settings=dataclasses.replace(plain, region_frames=frames))
+        assert (act.outcome != "timeout") == ends, (claim, frames, act.outcome)
+
+
+def test_a_table_or_a_perception_that_breaks_the_contract_at_run_time_is_named():
+    b, m = REGISTRY["cross_corridor"], navmem.load_map("paper")
+    world = navmem.World(m, pose=(2.7, 4.5, 0.0))
+    rng = np.random.default_rng(0)
+    seven = np.zeros((27, 6, 1, 7))                        # a column for an action that does not exist
+    with pytest.raises(BehaviourError, match=r"behaviour cross_corridor: its Q-table has shape \(27, 6, 1, 7\), "
+                                             r"not .*6 actions\): make it with new_q_table"):
+        navmem.run_activation(world, b, seven, navmem.GroundTruthPerception(), m.region(6), "W", "E", rng)
+    with pytest.raises(BehaviourError, match="its Q-table has shape None"):
+        navmem.run_activation(world, b, [[0.0]], navmem.GroundTruthPerception(), m.region(6), "W", "E", rng)
+
+    class Liar(navmem.GroundTruthPerception):
+        def __call__(self, world):
+            return "6", 27                                 # one class of view past the table
+    q = navmem.new_q_table(b, 27, 8)
+    with pytest.raises(NavmemError, match=r"behaviour cross_corridor: the perception .* gave \('6', 27\); .* "
+                                          r"a class of view from 0 to 26"):
+        navmem.run_activation(world, b, q, Liar(), m.region(6), "W", "E", rng)
+
+
+def fixed(b, action, n_views=GroundTruthPerception.n_views):
+    """A policy table that always prefers one action."""
+    q = new_q_table(b, n_views, 8)
+    q[..., navmem.ACTION_NAMES.index(action)] = 1.0
+    return q
+
+
+# -- the loop breaker ------------------------------------------------------------
+
+def test_loop_breaker_is_greedy_until_a_state_stalls_then_tries_every_action_in_order_of_value():
+    rng = np.random.default_rng(0)
+    values = [0.0, 3.0, 1.0, 2.0]
+    breaker = LoopBreaker(patience=2)
+    picks = []
+    for _ in range(7):
+        a = breaker.choose(values, "s", rng)
+        picks.append(a)
+        breaker.record("s", a, 0.0)                      # never earns anything
+    assert picks == [1, 1, 3, 2, 0, 1, 3]                # best twice, then the others by value, then again
+    assert breaker.choose(values, "t", rng) == 1         # another state is still greedy
+    rewarded = LoopBreaker(patience=2)
+    for _ in range(5):
+        rewarded.record("s", 1, 0.5)                     # decisions that earn are no loop
+    assert rewarded.choose(values, "s", rng) == 1
+    plain = LoopBreaker(patience=0)
+    for _ in range(5):
+        plain.record("s", 1, 0.0)
+    assert plain.choose(values, "s", rng) == 1
+
+
+def test_a_policy_that_spins_for_ever_is_a_timeout_without_the_loop_breaker_and_escapes_with_it():
+    b = REGISTRY["cross_corridor"]
+    ends = {}
+    for patience in (0, 3):
+        world = World(PAPER, pose=(2.7, 4.5, 0.0))
+        ends[patience] = run_activation(world, b, fixed(b, "spin_left"), GroundTruthPerception(), PAPER.region(6), "W", "E",
+                                        np.random.default_rng(0), settings=BehaviourSettings(loop_breaker=patience))
+    assert ends[0].outcome == "timeout" and ends[0].steps == b.timeout
+    assert ends[3].outcome != "timeout" and ends[3].steps < b.timeout / 2
+
+
+def test_the_loop_breaker_is_off_while_learning():
+    """Learning breaks loops itself (each pass lowers the values); the breaker is the frozen policy's."""
+    b = dataclasses.replace(REGISTRY["cross_corridor"], timeout=40)
+    world = World(PAPER, pose=(2.7, 4.5, 0.0))
+    q = fixed(b, "spin_left") * 100.0                    # so high that 40 decisions of learning keep it best
+    act = run_activation(world, b, q, GroundTruthPerception(), PAPER.region(6), "W", "E", np.random.default_rng(0),
+                         learning=LearningSettings(planning_steps=0))
+    assert act.outcome == "timeout" and act.steps == 40
+
+
+# -- decisions hold while nothing changes -----------------------------------------
+
+def test_a_decision_holds_its_action_while_the_state_stays_the_same():
+    b = REGISTRY["cross_corridor"]
+    steps = {}
+    for hold in (1, 4):
+        world = World(PAPER, pose=(1.95, 4.5, 0.0))      # corridor 6 heading east: the view stays the same
+        act = run_activation(world, b, fixed(b, "forward"), GroundTruthPerception(), PAPER.region(6), "W", "E",
+                             np.random.default_rng(0), settings=BehaviourSettings(hold=hold))
+        assert act.outcome == "right_region"
+        steps[hold] = act.steps
+    assert steps[1] == 14                                # 1.65 m to the door in 12 cm decisions
+    assert 4 <= steps[4] <= 6                            # up to 48 cm a decision; a change of view cuts one short
+
+
+def test_a_blind_decision_drives_on_until_it_feels_the_wall():
+    b = dataclasses.replace(REGISTRY["curve_turn_left"], timeout=20)
+    contacts = {}
+    for hold in (1, 100):
+        world = World(PAPER, pose=(0.9, 1.65, -math.pi / 2))     # curve 1 by its north side, its south wall 1.1 m ahead
+        act = run_activation(world, b, fixed(b, "forward"), GroundTruthPerception(), PAPER.region(1), "N", "E",
+                             np.random.default_rng(0), settings=BehaviourSettings(hold=hold, loop_breaker=0))
+        assert act.outcome == "timeout"                  # it never turns
+        contacts[hold] = act.contacts
+    assert contacts[1] == 20 - 9                         # 12 cm a decision: 9 decisions to the wall
+    assert contacts[100] == 20                           # one decision to the wall, then at it
+
+
+# -- time-outs --------------------------------------------------------------------
+
+def test_a_timeout_is_a_truncation_unless_told_otherwise():
+    b = dataclasses.replace(REGISTRY["cross_corridor"], timeout=1)
+    values = {}
+    for terminal in (False, True):
+        world = World(PAPER, pose=(2.7, 4.5, 0.0))
+        q = fixed(b, "spin_left") * 0.0
+        settings = BehaviourSettings(timeout_is_terminal=terminal)
+        view = GroundTruthPerception()(world)[1]
+        q[:, 0, 0, :] = 2.0                               # every view with no contact is worth 2
+        act = run_activation(world, b, q, GroundTruthPerception(), PAPER.region(6), "W", "E", np.random.default_rng(0),
+                             learning=LearningSettings(planning_steps=0), epsilon=0.0, settings=settings)
+        assert act.outcome == "timeout"
+        a = int(np.argmax(q[view, 0, 0] != 2.0))          # the one action that was updated
+        values[terminal] = (q[view, 0, 0, a], act.reward)
+    # 2 + 0.45 (r + 0.8 * 2 - 2) with r = the progress reward (about 0 for a spin or a short move)
+    assert values[False][0] == pytest.approx(2 + 0.45 * (values[False][1] + 1.6 - 2))
+    assert values[True][0] == pytest.approx(2 + 0.45 * (values[True][1] - 2))
+    assert values[True][1] == pytest.approx(values[False][1] + b.rewards["timeout"])
+
+
+# -- a behaviour learning alone ---------------------------------------------------
+
+def test_learning_changes_the_table_and_is_reproducible():
+    a = navmem.BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=3)
+    b = navmem.BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=3)
+    ha, hb = a.learn(300), b.learn(300)
+    assert a.q.any() and a.q.tobytes() == b.q.tobytes() and ha == hb
+    assert a.iterations >= 300 and sum(x.steps for x in ha) == a.iterations
+
+
+# -- the Dyna model ---------------------------------------------------------------
+
+def test_the_sample_model_keeps_the_last_outcomes_and_plans_from_all_of_them():
+    model, rng = DynaModel(keep=2), np.random.default_rng(0)
+    for r in (1.0, -10.0, 10.0):                          # the first falls out
+        model.learn(0, 0, r, 1, True)
+    assert model.outcomes[(0, 0)] == [(-10.0, 1, True), (10.0, 1, True)] and len(model) == 1
+    seen = set()
+    for _ in range(40):
+        q = np.zeros((2, 1))
+        model.plan(q, 1, 1.0, 0.8, rng)                    # alpha 1: q becomes the outcome drawn
+        seen.add(float(q[0, 0]))
+    assert seen == {-10.0, 10.0}
+    last = DynaModel()                                     # keep = 1: Dyna-Q's last-outcome model
+    last.learn(0, 0, 1.0, 1, True)
+    last.learn(0, 0, -10.0, 1, True)
+    q = np.zeros((2, 1))
+    last.plan(q, 3, 1.0, 0.8, rng)
+    assert q[0, 0] == -10.0
+    with pytest.raises(navmem.NavmemError, match="DynaModel.keep = 0 is out of range"):
+        DynaModel(keep=0)
+
+
+# -- what the behaviours learn ----------------------------------------------------
+
+def success(learner, n, ok="right_region"):
+    return sum(a.outcome == ok for a in learner.test(n, seed=100)) / n
+
+
+def test_crossings_see_and_remember_curves_are_blind():
+    for b in REGISTRY:
+        if b.exit == "away" or b.region_kinds == ("curve",):
+            assert b.inputs == navmem.BLIND, b.name
+        elif b.region_kinds == ("corridor",):
+            assert b.inputs == navmem.SIGHT
+        else:
+            assert b.inputs == navmem.SIGHT_AND_MEMORY, b.name
+
+
+def test_cross_corridor_learns_on_the_loop_map_and_its_late_rewards_beat_its_first_twenty():
+    learner = BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=0)
+    history = learner.learn(2000)
+    first, late = np.mean([a.reward for a in history[:20]]), np.mean([a.reward for a in history[-20:]])
+    assert first < 0 < late and late > first + 10
+    assert success(learner, 20) >= 0.9
+
+
+def learned(name, seed, decisions):
+    learner = BehaviourLearner(PAPER, REGISTRY[name], seed=seed)
+    learner.learn(decisions)
+    return learner
+
+
+def test_turn_right_learns_more_slowly_than_cross_corridor():
+    """After 2000 decisions the greedy policy of cross corridor, which sees, succeeds more often than
+    that of turn right, which is blind (seeds 0-2: 1.0 against 0.8)."""
+    rates = {name: np.mean([success(learned(name, seed, 2000), 20) for seed in range(3)])
+             for name in ("cross_corridor", "curve_turn_right")}
+    assert rates["cross_corridor"] >= 0.9 and rates["curve_turn_right"] < rates["cross_corridor"] - 0.1
+
+
+def test_a_three_way_turn_needs_its_eyes():
+    """Entering beside the wall, "forward until a wall, then turn" drives out straight ahead."""
+    b = REGISTRY["three_way_wall_left_right"]
+    blind = dataclasses.replace(b, inputs=navmem.BLIND)
+    learner = BehaviourLearner(PAPER, blind, seed=0)
+    q = learner.q
+    q[..., navmem.ACTION_NAMES.index("forward")] = 1.0
+    q[:, 1:, 0, navmem.ACTION_NAMES.index("spin_right")] = 2.0       # a contact at the start: turn right
+    q[:, :, 7, navmem.ACTION_NAMES.index("spin_right")] = 2.0        # keep turning until a quarter
+    assert success(learner, 20) <= 0.2
+
+
+def test_pim_perception_gives_the_true_region_and_the_pims_class_of_view():
+    pim = navmem.train_pim("paper", seed=3, data=navmem.PIMDataSettings(per_region=12, test_per_region=4),
+                           region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
+                           view=navmem.ViewSettings(n_classes=5))
+    truth, camera = navmem.PIMPerception(pim), navmem.PIMPerception(pim, region="pim")
+    assert truth.n_views == 5 and not truth.ground_truth
+    world = World(PAPER, seed=0)
+    for _ in range(10):
+        world.reset()
+        label, view = truth(world)
+        assert label == world.region.label
+        assert camera(world) == pim.classify_view(world.see())
+        assert view == camera(world)[1]
+    world.cameras.render = None                       # a blind behaviour's region needs no picture
+    assert truth.region_of(world) == world.region.label
+    with pytest.raises(navmem.NavmemError, match="PIMPerception.region = 'both' is not one of"):
+        navmem.PIMPerception(pim, region="both")
+
+
+# -- the rules kept ----------------------------------------------------------------
+
+def test_keep_best_keeps_the_best_validated_table_and_leaves_learning_as_it_was(tmp_path):
+    b = REGISTRY["four_way_left"]
+    plain = navmem.train_behaviour("paper", b, 900, seed=2, every=300)
+    ck = tmp_path / "kept.npz"
+    kept = navmem.train_behaviour("paper", b, 900, seed=2, every=300, keep_best=6, checkpoint=ck)
+    live = navmem.load_learner(ck)
+    np.testing.assert_array_equal(live.live_q, plain.q)         # validation does not disturb learning
+    np.testing.assert_array_equal(live.q, kept.q)               # a loaded learner acts by the kept table
+    assert live.history == plain.history
+    # The kept table is one of the three checkpoints' and scores what its validation said.
+    scores, ends = [], []
+    for n in (300, 600, 900):
+        at = navmem.train_behaviour("paper", b, n, seed=2, every=300)
+        ends.append(at.iterations)                                  # an activation runs to its end
+        scores.append(at.success_rate(6, seed=[2, 17, at.iterations]))
+        if at.iterations == kept.kept["iterations"]:
+            np.testing.assert_array_equal(kept.q, at.q)
+    assert kept.kept["score"] == max(scores)
+    assert kept.kept["iterations"] == ends[max(i for i, v in enumerate(scores) if v == max(scores))]
+    np.testing.assert_array_equal(kept.q, kept.kept["q"])
+    again = navmem.load_learner(ck)
+    assert again.kept["score"] == kept.kept["score"] and again.kept["iterations"] == kept.kept["iterations"]
+    np.testing.assert_array_equal(again.kept["q"], kept.q)
+    resumed = navmem.train_behaviour("paper", b, 900, seed=2, every=300, keep_best=6, checkpoint=ck)
+    np.testing.assert_array_equal(resumed.q, kept.q)               # a finished run resumes to the same rules
+
+
+def test_a_learner_acting_by_its_kept_table_learns_on_from_its_live_one(tmp_path):
+    b = REGISTRY["four_way_left"]
+    whole = navmem.train_behaviour("paper", b, 900, seed=1, every=300, keep_best=4)
+    part = navmem.train_behaviour("paper", b, 600, seed=1, every=300, keep_best=4)
+    navmem.save_learner(tmp_path / "part.npz", part)            # saved while acting by its kept table
+    resumed = navmem.train_behaviour("paper", b, 900, seed=1, every=300, keep_best=4, checkpoint=tmp_path / "part.npz")
+    np.testing.assert_array_equal(resumed.live_q, whole.live_q)
+    np.testing.assert_array_equal(resumed.q, whole.q)
+    assert resumed.history == whole.history and resumed.kept["iterations"] == whole.kept["iterations"]
+    with pytest.raises(navmem.NavmemError, match="keep_best"):
+        navmem.train_behaviour("paper", b, 1200, seed=1, every=300, keep_best=0, checkpoint=tmp_path / "part.npz")
+
+
+# -- learner files; training interrupted (Ctrl-C, or killed) and resumed, bit for bit ---
 
 def test_training_interrupted_and_resumed_ends_bit_for_bit_as_one_run(tmp_path):
     b = REGISTRY["cross_corridor"]
@@ -175,15 +479,85 @@ def test_learner_files_refuse_what_is_not_theirs(tmp_path):
     assert path.read_bytes() == before
 
 
-def test_activation_figure(tmp_path):
-    b = REGISTRY["cross_corridor"]
-    learner = navmem.train_behaviour("loop", b, 300, seed=2)
-    lab.plot_activations(learner.history, tmp_path / "fig4.png", "cross corridor", "reward")
-    lab.plot_activations(learner.history, tmp_path / "fig5.png", "cross corridor", "contacts")
-    assert (tmp_path / "fig4.png").stat().st_size > 5000 and (tmp_path / "fig5.png").stat().st_size > 5000
-    with pytest.raises(navmem.NavmemError, match="choose 'reward' or 'contacts'"):
-        lab.plot_activations(learner.history, None, what="steps")
+def same_learners(a, b):
+    assert a.q.tobytes() == b.q.tobytes()
+    assert a.model.outcomes == b.model.outcomes and list(a.model.outcomes) == list(b.model.outcomes)
+    assert a.rng.bit_generator.state == b.rng.bit_generator.state
+    assert a.history == b.history and a.iterations == b.iterations
 
+
+@pytest.fixture(scope="module")
+def whole_run(tmp_path_factory):
+    """cross_corridor on the loop map, 900 decisions, seed 4, never interrupted, and its file."""
+    learner = navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 900, seed=4)
+    return learner, navmem.save_learner(tmp_path_factory.mktemp("whole") / "whole.npz", learner)
+
+
+def test_ctrl_c_again_and_again_then_resumed_is_the_uninterrupted_run(whole_run, tmp_path):
+    whole, whole_file = whole_run
+    ck = tmp_path / "ck.npz"
+    stops = iter([150, 330, 520, 700])
+    at = [next(stops)]                          # the next stop, changed by interrupt
+
+    def interrupt(done, goal):
+        if done > at[0]:
+            at[0] = next(stops, math.inf)
+            raise KeyboardInterrupt
+    for _ in range(4):
+        with pytest.raises(KeyboardInterrupt):
+            navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 900, seed=4, checkpoint=ck, every=100,
+                                   progress=interrupt)
+        assert navmem.load_learner(ck).iterations < whole.iterations
+    resumed = navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 900, seed=4, checkpoint=ck, every=100)
+    same_learners(resumed, whole)
+    assert ck.read_bytes() == whole_file.read_bytes()      # the checkpoint is the uninterrupted run's file
+    with pytest.raises(NavmemError, match="holds a run with seed 4, not 5"):
+        navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 900, seed=5, checkpoint=ck)
+
+
+def test_a_learner_stopped_by_ctrl_c_between_activations_is_whole():
+    learner = navmem.BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=2)
+
+    def stop(done, goal):
+        if done > 100:
+            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        learner.learn(500, progress=stop)
+    assert sum(a.steps for a in learner.history) == learner.iterations > 100
+
+
+CHILD_TRAIN = r'''
+import sys, time
+from pathlib import Path
+import navmem
+checkpoint, signal_file = sys.argv[1:3]
+
+def progress(done, goal):
+    if done > 450:                        # between the checkpoints at 400 and 500 decisions
+        Path(signal_file + ".part").write_text(str(done))
+        Path(signal_file + ".part").replace(signal_file)
+        time.sleep(600)
+navmem.train_behaviour("loop", navmem.BehaviourRegistry.discover()["cross_corridor"], 900, seed=4,
+                       checkpoint=checkpoint, every=100, progress=progress)
+'''
+
+
+def test_a_training_process_killed_between_checkpoints_resumes_bit_for_bit(whole_run, tmp_path):
+    whole, whole_file = whole_run
+    ck = tmp_path / "ck.npz"
+    proc = subprocess.Popen([sys.executable, "-c", CHILD_TRAIN, str(ck), str(tmp_path / "signal")], env=ENV,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(tmp_path / "signal", proc)
+    finally:
+        kill(proc)
+    assert 100 <= navmem.load_learner(ck).iterations < 450 < int((tmp_path / "signal").read_text())
+    resumed = navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 900, seed=4, checkpoint=ck, every=100)
+    same_learners(resumed, whole)
+    assert ck.read_bytes() == whole_file.read_bytes()
+
+
+# -- the upper level --------------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def coordinator():
@@ -262,67 +636,3 @@ def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_t
 def test_the_coordinator_needs_every_behaviour():
     with pytest.raises(navmem.NavmemError, match="missing: cross_corridor"):
         navmem.Coordinator(PAPER, {}, GroundTruthPerception())
-
-
-def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
-    info = lab.reproduce(tmp_path / "r", quick=True, seed=0)
-    report = info["report"].read_text()
-    assert "## Processing Image Module" in report and "region label" in report
-    assert report.count("| cross_corridor |") == 1 and "## Navigation tasks" in report
-    assert [p.name for p in info["figures"]] == [
-        "fig4_cross_corridor_learning_reward.png", "fig5_cross_corridor_learning_contacts.png",
-        "fig6_cross_corridor_testing_reward.png", "fig7_cross_corridor_testing_contacts.png",
-        "fig8_curve_right_learning_reward.png"]
-    assert all(p.stat().st_size > 5000 for p in info["figures"])
-    assert len(list((tmp_path / "r" / "tables").glob("*.npz"))) == 15
-    with pytest.raises(navmem.NavmemError,
-                       match=r"holds a run with other settings \(it differs in seed: \{\"seed\": 0\}\)"):
-        lab.reproduce(tmp_path / "r", quick=True, seed=1)
-    # In one process, not two: the same figures, bit for bit.
-    alone = lab.reproduce(tmp_path / "alone", quick=True, seed=0, workers=1)
-    assert alone["behaviours"] == info["behaviours"] and alone["navigation"] == info["navigation"]
-    assert alone["report"].read_text().split("\n")[3:] == report.split("\n")[3:]     # all but the timing
-    with pytest.raises(navmem.NavmemError, match="workers"):
-        lab.reproduce(tmp_path / "w", quick=True, workers=0)
-
-
-def test_learned_after_counts_activations_to_a_run_of_successes():
-    def acts(outcomes):
-        return [navmem.Activation("b", "1", "N", "S", 1, 0.0, 0, o) for o in outcomes]
-    ok, bad = "right_region", "timeout"
-    assert lab.learned_after(acts([bad, ok, ok, bad, ok, ok, ok]), run=3) == 7
-    assert lab.learned_after(acts([ok, ok]), run=3) is None
-    assert lab.learned_after(acts(["released"] * 5)) == 5
-
-
-def test_ablations_give_one_row_per_behaviour_and_variant():
-    rows = lab.ablation("memory", seeds=2, iterations=200, behaviours=["curve_turn_left"], tests=3)
-    assert [(r[0], r[1]) for r in rows] == [("curve_turn_left", "memory (8 arcs)"),
-                                           ("curve_turn_left", "no memory (1 arc)")]
-    assert all(len(r[4]) == 2 and 0 <= r[2] <= 1 for r in rows)
-    rows = lab.ablation("dyna", seeds=1, iterations=200, behaviours=["cross_corridor"])
-    assert [r[1] for r in rows] == ["Dyna (5 planning steps)", "plain Q-learning"]
-    with pytest.raises(navmem.NavmemError, match="unknown ablation 'luck'; the ablations are memory, dyna"):
-        lab.ablation("luck")
-
-
-def test_a_region_counts_as_left_only_after_enough_frames_of_a_neighbour():
-    class Flicker(GroundTruthPerception):
-        """The true region, except that every third look claims region 12 (a neighbour of 5) or 16 (not one)."""
-        def __init__(self, claim):
-            super().__init__()
-            self.claim, self.n = claim, 0
-
-        def __call__(self, world):
-            self.n += 1
-            label, view = super().__call__(world)
-            return (self.claim if self.n % 3 == 0 else label), view
-    b = REGISTRY["four_way_straight"]
-    q = new_q_table(b, GroundTruthPerception.n_views, 8)
-    q[..., navmem.ACTION_NAMES.index("spin_left")] = 1.0          # stays in region 5, spinning
-    plain = BehaviourSettings(hold=1, loop_breaker=0)
-    for claim, frames, ends in (("12", 1, True), ("12", 2, False), ("16", 1, False)):
-        world = World(PAPER, pose=(4.5, 4.5, 0.0))
-        act = run_activation(world, b, q, Flicker(claim), PAPER.region(5), "W", "E", np.random.default_rng(0),
-                             settings=dataclasses.replace(plain, region_frames=frames))
-        assert (act.outcome != "timeout") == ends, (claim, frames, act.outcome)

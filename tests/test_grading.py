@@ -1,14 +1,17 @@
 """Grading a student's rule: each assignment's test selection passes on a right file and fails on
 a wrong one, and a file that cannot be graded says why (``--impl``, see conftest.py)."""
+import importlib
+import pkgutil
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
 import pytest
+from assignments import ASSIGNMENTS, command, pytest_args
 
 import navmem
-from assignments import ASSIGNMENTS, command, pytest_args
+import navmem_lab
 
 ROOT = Path(navmem.__file__).resolve().parent
 
@@ -183,6 +186,27 @@ def test_every_assignment_is_a_public_function_of_navmem_with_its_tests():
             assert n in navmem.__all__, n
         assert all((ROOT / f).is_file() for f in a["files"]), name
     assert set(WRONG) == set(ASSIGNMENTS)
+
+
+def test_every_graded_rule_is_navmems_to_replace_and_no_lab_module_keeps_its_own():
+    """--impl replaces a rule by setattr on the navmem module, so a graded name must be one of navmem's
+    public names, and the lab must look it up as ``navmem.NAME`` when it runs: a ``from navmem import
+    q_update`` in a lab module binds navmem's own rule there, and a student's would never reach it."""
+    names = [n for name, a in ASSIGNMENTS.items() for n in (name, *a["also"])]
+    assert [n for n in names if n not in navmem.__all__] == []
+    modules = [navmem_lab]
+    for found in pkgutil.iter_modules(navmem_lab.__path__):
+        if found.name == "__main__":                      # importing it runs the command line
+            continue
+        try:
+            modules.append(importlib.import_module(f"navmem_lab.{found.name}"))
+        except ModuleNotFoundError as err:               # an optional extra that is not installed
+            if err.name != "gymnasium":
+                raise
+    assert len(modules) >= 8, [m.__name__ for m in modules]
+    kept = [f"{m.__name__}.{attr} is navmem.{name}" for m in modules for attr, obj in vars(m).items()
+            for name in names if obj is getattr(navmem, name)]
+    assert kept == [], f"these lab names would escape --impl (use navmem.NAME at call time): {kept}"
 
 
 def test_a_right_file_passes_every_selection(tmp_path):

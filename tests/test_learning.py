@@ -5,7 +5,18 @@ import numpy as np
 import pytest
 
 import navmem
-from navmem import DynaModel, LearningSettings, TurnedAngle, choose_action, dyna_q_step, exploration_rate, greedy_action, q_update, smdp_update, turned_angle_class
+from navmem import (
+    DynaModel,
+    LearningSettings,
+    TurnedAngle,
+    choose_action,
+    dyna_q_step,
+    exploration_rate,
+    greedy_action,
+    q_update,
+    smdp_update,
+    turned_angle_class,
+)
 
 
 def test_q_update_by_hand():

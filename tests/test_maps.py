@@ -1,11 +1,16 @@
-"""Maps: the text format, the bundled maps and every kind of malformed map."""
+"""Maps: the text format, the bundled maps and every kind of malformed map; and hostile ones (mutated,
+random, huge, wrongly encoded): a valid Map, or a MapError with a line and a column, nothing else."""
+import contextlib
+import signal
+import time
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import navmem
-from navmem import MapError, load_map, parse_map
+from navmem import MapError, NavmemError, load_map, parse_map
 
 PAPER_KINDS = {
     "corridor": {2, 4, 6, 8, 10, 12, 13, 15, 17, 18},
@@ -252,3 +257,223 @@ def test_a_map_error_survives_a_trip_to_a_worker_process():
         assert str(back) == str(err) and (back.line, back.column, back.source) == (err.line, err.column, "bad.txt")
     else:
         raise AssertionError("the map should be refused")
+
+
+# -- hostile maps: a valid Map, or a MapError with a line and a column; nothing else ---
+
+@contextlib.contextmanager
+def time_limit(seconds):
+    """Fail, rather than hang, when the block takes longer than ``seconds`` (SIGALRM: POSIX)."""
+    def expire(signum, frame):
+        raise TimeoutError(f"still running after {seconds} s: a hang")
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+BUNDLED = [p.read_text(encoding="utf-8") for p in navmem.bundled_maps().values()]
+GLYPHS = list(navmem.TILES) + list(navmem.ASCII_TILES) + list(".#:* \t1é") + ["\x00", "\x0b", "\x0c", "\u2028",
+                                                                                 "\ufeff", "\U0001F600", "²"]
+any_char = st.one_of(st.sampled_from(GLYPHS), st.characters())
+
+
+def lines_of(draw, text):
+    lines = text.split("\n")
+    return lines, draw(st.integers(0, len(lines) - 1))
+
+
+def insert_char(draw, text):
+    i = draw(st.integers(0, len(text)))
+    return text[:i] + draw(any_char) + text[i:]
+
+
+def delete_char(draw, text):
+    i = draw(st.integers(0, max(0, len(text) - 1)))
+    return text[:i] + text[i + 1:]
+
+
+def replace_char(draw, text):
+    i = draw(st.integers(0, max(0, len(text) - 1)))
+    return text[:i] + draw(any_char) + text[i + 1:]
+
+
+def break_join(draw, text):
+    """A tile swapped for another tile: its sides no longer meet its neighbours'."""
+    spots = [i for i, ch in enumerate(text) if ch in navmem.TILES or ch in navmem.ASCII_TILES]
+    if not spots:
+        return text
+    i = draw(st.sampled_from(spots))
+    return text[:i] + draw(st.sampled_from(list(navmem.TILES) + list(navmem.ASCII_TILES) + ["."])) + text[i + 1:]
+
+
+def ragged_row(draw, text):
+    lines, k = lines_of(draw, text)
+    cut = draw(st.integers(0, len(lines[k]) + 3))
+    lines[k] = lines[k][:cut] if cut <= len(lines[k]) else lines[k] + "-" * (cut - len(lines[k]))
+    return "\n".join(lines)
+
+
+def shuffle_lines(draw, text):
+    lines, k = lines_of(draw, text)
+    what = draw(st.sampled_from(["delete", "duplicate", "swap"]))
+    if what == "delete":
+        del lines[k]
+    elif what == "duplicate":
+        lines.insert(k, lines[k])
+    else:
+        j = draw(st.integers(0, len(lines) - 1))
+        lines[k], lines[j] = lines[j], lines[k]
+    return "\n".join(lines)
+
+
+def mangle_labels(draw, text):
+    """A label dropped, added, doubled, made '.', or '*'; or the labels: header lost or doubled."""
+    lines, k = lines_of(draw, text)
+    tokens = lines[k].split()
+    what = draw(st.sampled_from(["drop", "add", "double", "dot", "star", "header"]))
+    if what == "header":
+        lines = [ln for ln in lines if ln.strip() != "labels:"] if draw(st.booleans()) else lines + ["labels:"]
+    elif tokens:
+        j = draw(st.integers(0, len(tokens) - 1))
+        if what == "drop":
+            del tokens[j]
+        elif what == "add":
+            tokens.insert(j, draw(st.sampled_from(["99", "x", ".", "1"])))
+        elif what == "double":
+            tokens.insert(j, tokens[j])
+        else:
+            tokens[j] = "." if what == "dot" else "*"
+        lines[k] = " ".join(tokens)
+    return "\n".join(lines)
+
+
+def huge(draw, text):
+    """Multi-megabyte: the map repeated, or one endless comment."""
+    if draw(st.booleans()):
+        return text * (navmem.MAX_MAP_BYTES // max(1, len(text)) + 2)
+    return text + "\n# " + "x" * (3 * navmem.MAX_MAP_BYTES)
+
+
+MUTATIONS = [insert_char, delete_char, replace_char, break_join, ragged_row, shuffle_lines, mangle_labels]
+
+
+@st.composite
+def hostile_maps(draw):
+    """(what parse_map or load_map is given, and whether through a file): a bundled map, mutated,
+    encoded one way or another, perhaps with random bytes in it."""
+    text = draw(st.sampled_from(BUNDLED))
+    for _ in range(draw(st.integers(0, 4))):
+        text = draw(st.sampled_from(MUTATIONS))(draw, text)
+    if draw(st.sampled_from(range(40))) == 39:           # now and then (integers(0, n) would favour 0)
+        text = huge(draw, text)
+    encoding = draw(st.sampled_from(["str", "utf-8", "utf-8-sig", "utf-16", "utf-16-le", "utf-16-be",
+                                     "latin-1", "cp1252"]))
+    data = text if encoding == "str" else text.encode(encoding, errors="replace")
+    if encoding != "str" and draw(st.integers(0, 4)) == 0:            # random bytes somewhere
+        i = draw(st.integers(0, len(data)))
+        data = data[:i] + draw(st.binary(min_size=1, max_size=8)) + data[i:]
+    return data, draw(st.booleans())
+
+
+def assert_map_or_located_error(data, through_file, folder):
+    source = "<map>"
+    try:
+        with time_limit(10):
+            if through_file:
+                path = folder / "hostile.txt"
+                path.write_bytes(data.encode("utf-8", errors="surrogatepass") if isinstance(data, str) else data)
+                source = str(path)
+                m = navmem.load_map(path)
+            else:
+                m = navmem.parse_map(data)
+    except MapError as err:
+        message = str(err)
+        assert err.line is not None and err.line >= 1 and err.column is not None and err.column >= 1, message
+        assert message.startswith(f"{source}, line {err.line}, column {err.column}: "), message
+        assert "\n" not in message and len(message) < 1000, message
+        return None
+    # A valid map: its pieces fit together, and it survives the round trip model files use.
+    assert m.regions and m.grid.shape == (m.rows * 9, m.cols * 9)
+    assert m.rows * m.cols <= navmem.MAX_MAP_TILES
+    for reg in m.regions:
+        assert m.region(reg.label) is reg and set(m.neighbours(reg)) == set(reg.openings)
+    repr(m)
+    again = navmem.parse_map(navmem._map_text(m))
+    assert again.tiles == m.tiles and again.labels == m.labels
+    assert [r.palette for r in again.regions] == [r.palette for r in m.regions]
+    return m
+
+
+@settings(max_examples=250, deadline=3000, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(hostile_maps())
+def test_a_mutated_map_is_a_map_or_an_error_with_line_and_column(tmp_path_factory, case):
+    data, through_file = case
+    assert_map_or_located_error(data, through_file, tmp_path_factory.getbasetemp())
+
+
+@settings(max_examples=150, deadline=3000)
+@given(st.one_of(st.binary(max_size=300), st.text(max_size=300)), st.booleans())
+def test_random_bytes_and_text_are_a_map_or_an_error_with_line_and_column(tmp_path_factory, data, through_file):
+    assert_map_or_located_error(data, through_file, tmp_path_factory.getbasetemp())
+
+
+def test_a_bundled_map_in_utf16_with_its_mark_is_the_same_map():
+    for text in BUNDLED:
+        a, b = navmem.parse_map(text), navmem.parse_map(text.encode("utf-16"))
+        assert a.tiles == b.tiles and a.labels == b.labels and (a.grid == b.grid).all()
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda: "F-7\n|.|\nL-J\n" * 400_000, "line 250001, column 1: the map goes on past 1,000,000 "),
+    (lambda: ("F-7\n|.|\nL-J\n# " + "x" * 3_000_000).encode(), "line 4, column 999989: the map goes on past "),
+    (lambda: "-" * 3_000_000, "line 1, column 1000001: the map goes on past 1,000,000 "),
+    (lambda: "\n".join(["F" + "-" * 98 + "7"] + ["|" + "." * 98 + "|"] * 100), "grows past 10,000 tiles"),
+])
+def test_a_huge_map_fails_fast_with_where_it_went_too_far(make, words, tmp_path):
+    text = make()
+    for through_file in (False, True):
+        t0 = time.perf_counter()
+        with pytest.raises(MapError, match=words) as info:
+            if through_file:
+                (tmp_path / "huge.txt").write_bytes(text if isinstance(text, bytes) else text.encode())
+                navmem.load_map(tmp_path / "huge.txt")
+            else:
+                navmem.parse_map(text)
+        assert time.perf_counter() - t0 < 2.0
+        assert info.value.line >= 1 and info.value.column >= 1
+
+
+def test_a_large_valid_map_still_compiles():
+    side = 100                                            # 100 x 100 = MAX_MAP_TILES
+    rows = ["F" + "T" * (side - 2) + "7"] + ["E" + "+" * (side - 2) + "3"] * (side - 2) + ["L" + "^" * (side - 2) + "J"]
+    m = navmem.parse_map("\n".join(rows))
+    assert len(m.regions) == side * side
+
+
+@pytest.mark.parametrize("data, line, column, words", [
+    ("F-7\n|.|\nL-J".encode("utf-16-le"), 1, 2, "binary data"),            # UTF-16 without its mark
+    (b"\xff\xfeF\x00-\x00\n\x00|\x00\x00\xd8", 2, 2, "UTF-16 text is damaged"),
+    ("# café\nF-7\n|.|\nL-J".encode("latin-1"), 1, 6, "byte 0xe9 is not UTF-8"),
+    ("F-7\n|²|\nL-J", 2, 2, "found '²'"),
+])
+def test_wrong_encodings_are_located(data, line, column, words):
+    with pytest.raises(MapError, match=words) as info:
+        navmem.parse_map(data)
+    assert (info.value.line, info.value.column) == (line, column)
+
+
+def test_labels_of_any_script_sort_and_name_without_a_crash():
+    m = navmem.parse_map("F7\nLJ\nlabels:\n² ٣\n10 a")
+    assert m.labels == ("²", "٣", "10", "a")
+    with pytest.raises(NavmemError, match="has no region 'zz'; its labels are 10, a, ², ٣"):
+        m.region("zz")
+
+
+def test_parse_map_refuses_what_is_no_text():
+    for thing in (None, 42, ["F-7"]):
+        with pytest.raises(NavmemError, match="takes the text of a map"):
+            navmem.parse_map(thing)

@@ -1,14 +1,12 @@
-"""The Processing Image Module: LVQ rules by hand, fast paths against slow references, the module and its file."""
+"""The Processing Image Module: LVQ rules by hand, fast paths against slow references, the module and
+its file. The module most tests use is the ``pim`` fixture (conftest.py)."""
 import math
-import subprocess
-import sys
-import zipfile
 
 import numpy as np
 import pytest
+from helpers import SMALL_PIM
 
 import navmem
-import navmem_lab as lab
 
 
 def close(a, b):
@@ -258,16 +256,6 @@ def test_border_distance_by_hand():
 
 # -- the module ------------------------------------------------------------------
 
-SMALL = dict(data=navmem.PIMDataSettings(per_region=12, test_per_region=4),
-             region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
-             view=navmem.ViewSettings(n_classes=5))
-
-
-@pytest.fixture(scope="module")
-def pim():
-    return navmem.train_pim("paper", seed=3, **SMALL)
-
-
 @pytest.fixture(scope="module")
 def saved(pim, tmp_path_factory):
     path = tmp_path_factory.mktemp("pim") / "pim.npz"
@@ -284,7 +272,7 @@ def test_views_are_labelled_reproducible_and_noisy(pim):
     clean = navmem.make_view_data(cams, 2, np.random.default_rng(0), navmem.PIMDataSettings(noise=False))
     np.testing.assert_array_equal(clean.poses, a.poses)
     assert not np.array_equal(clean.images, a.images)
-    for reg, (x, y, th) in zip(a.region, a.poses):    # travel headings face an opening, within 4 sd
+    for reg, (_, _, th) in zip(a.region, a.poses):    # travel headings face an opening, within 4 sd
         side = min(cams.map.regions[reg].openings, key=lambda s: abs(navmem._wrap(navmem.SIDE_HEADING[s] - th)))
         assert abs(navmem._wrap(navmem.SIDE_HEADING[side] - th)) < math.radians(60)
 
@@ -310,28 +298,10 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     assert "ProcessingImageModule(map 'paper', 216 training views" in repr(pim)
 
 
-def test_evaluate_reports_both_and_refuses_the_training_seed(pim):
-    r = lab.evaluate_pim(pim)
-    assert r["seed"] == 4 and r["n"] == r["n_all"] == 72 and r["margin"] == 0.15
-    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_all"):
-        assert 1 / 18 < r[key] <= 1, key
-    assert r["region_kind"] >= r["region_label"] and r["confusion"].sum() == 72
-    assert np.trace(r["confusion"]) == round(72 * r["region_label"])
-    with pytest.raises(navmem.NavmemError, match="other than the training seed 3"):
-        lab.evaluate_pim(pim, seed=3)
-
-
-def test_nearest_neighbour_baseline_finds_itself():
-    rng = np.random.default_rng(0)
-    images = rng.integers(0, 255, (20, 2, 10, 10, 3)).astype(np.uint8)
-    labels = rng.integers(0, 5, 20)
-    np.testing.assert_array_equal(lab.nearest_neighbour_regions(images, labels, images[::-1]), labels[::-1])
-
-
 def test_the_paper_s_layer2_input_works_too(pim):
-    train = navmem.make_view_data(pim.cameras, 12, np.random.default_rng(2), SMALL["data"])
+    train = navmem.make_view_data(pim.cameras, 12, np.random.default_rng(2), SMALL_PIM["data"])
     rc = navmem.RegionClassifier.fit(train.images, train.region, np.random.default_rng(0),
-                                     navmem.dataclasses.replace(SMALL["region"], layer2_input="coords"))
+                                     navmem.dataclasses.replace(SMALL_PIM["region"], layer2_input="coords"))
     assert rc.layer2.codebook.shape[1] == 12                       # six winners' (row, col)
     assert rc.predict(train.images[:3]).shape == (3,)
 
@@ -422,28 +392,7 @@ def test_settings_are_checked_by_name():
         navmem.PIMDataSettings(per_region=0)
 
 
-# -- pictures -----------------------------------------------------------------------
-
-def test_the_three_pictures_are_written(pim, tmp_path):
-    from PIL import Image
-    r = lab.evaluate_pim(pim, per_region=2)
-    paths = [lab.plot_codebooks(pim, tmp_path / "codebooks.png"),
-             lab.plot_confusion(r, tmp_path / "confusion.png"),
-             lab.plot_view_classes(pim, n=30, path=tmp_path / "views.png")]
-    for p in paths:
-        with Image.open(p) as im:
-            assert im.format == "PNG" and im.width > 500
-    d = lab.view_class_map(pim, "5", n=20)
-    assert d["heading"].shape == d["wall_distance"].shape == d["view_class"].shape == (20,)
-    assert (d["wall_distance"] > 0.1).all() and (np.abs(d["heading"]) <= 180).all()
-
-
-def test_import_navmem_does_not_import_matplotlib():
-    code = "import sys, navmem; print('matplotlib' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=str(navmem.Path(navmem.__file__).parent))
-    assert out.stdout.strip() == "False", out.stderr
-
+# -- the views' margin, a version 1 file, the stereo rows -------------------------
 
 def test_views_keep_the_robot_inside_its_region_by_the_margin():
     cams = navmem.StereoCameras(navmem.load_map("loop"))

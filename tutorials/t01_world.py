@@ -7,6 +7,13 @@
 # puts the robot in it, drives it into a wall and looks at what its cameras
 # and contact sensors report.
 #
+# Every tutorial imports two layers. `navmem` is the paper's system and
+# nothing else (the file navmem.py: map, world and robot, cameras, image
+# module, learning, memory, behaviours, coordinator). `navmem_lab`, imported
+# as `lab`, is what is built on top of it: plots, experiments, sweeps, the
+# demo. So `navmem.World` is the paper's robot and `lab.plot_view` a
+# picture of it: the prefix says which layer a name comes from.
+#
 # Run it as a script (`python tutorials/t01_world.py`) or open it as a
 # notebook; its figures go to `tutorials/output/` (or to `$NAVMEM_OUT`).
 
@@ -60,8 +67,8 @@ print("actions:", navmem.ACTION_NAMES)
 for k in range(25):
     step = world.step("forward")
     if step.blocked:
+        print(f"blocked after {k + 1} steps: contacts (front, back, left, right)={step.contacts}")
         break
-print(f"after {k + 1} steps: blocked={step.blocked}, contacts (front, back, left, right)={step.contacts}")
 print("class of contact:", step.class_of_contact, navmem.CONTACT_CLASSES[step.class_of_contact])
 turn = world.step("spin_left")
 print(f"a spin turns {math.degrees(turn.rotation):.1f} degrees, even against a wall")
@@ -71,7 +78,8 @@ assert step.class_of_contact == 6     # the front sensor
 # ## What the cameras see
 # Two cameras 10 cm apart, 100x100 pixels each, reduced to 10x10 as in the
 # paper. Every column also carries its true depth: later tutorials check a
-# stereo matcher against it.
+# stereo matcher against it. `lab.plot_view` draws the map from above with
+# the robot, both camera images, their reductions and the depths.
 
 # %%
 world.reset((4.5, 4.5, math.pi / 2))     # the four-way crossing, looking north

@@ -57,7 +57,8 @@ data = navmem.PIMDataSettings() if FULL else navmem.PIMDataSettings(per_region=3
 pim = navmem.train_pim("paper", seed=0, data=data, progress=print)
 print(pim)
 print(pim.region)
-print(f"{data.per_region} views a region; rendering took {pim.timings['data']:.1f} s, fitting {pim.timings['fit']:.1f} s")
+print(f"{data.per_region} views a region; rendering took {pim.timings['data']:.1f} s, "
+      f"fitting {pim.timings['fit']:.1f} s")
 
 # %% [markdown]
 # ## One view through the three layers
@@ -101,7 +102,8 @@ assert region == pim.region.predict(images)[0]
 
 # %% [markdown]
 # ## How good is it?
-# `evaluate_pim` draws held-out views with another seed and classifies
+# `lab.evaluate_pim` (an experiment of the lab, not part of the paper's
+# system) draws held-out views with another seed and classifies
 # them with the Region Classifier and with a flat baseline: the region of
 # the nearest training view over all 600 reduced pixels (1-NN). Its views
 # keep the robot's whole body inside the region they are labelled with

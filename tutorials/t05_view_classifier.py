@@ -18,7 +18,6 @@
 # samples more views (a few seconds more).
 
 # %%
-import math
 import os
 from pathlib import Path
 
@@ -148,13 +147,13 @@ for name, (x0, y0) in spots.items():
 # give different classes; in between, the class changes every few tens of
 # degrees. Close to the wall the pattern is much the same: one class of
 # view stands for many poses. The next figure shows the classes over many random poses
-# in one region of every kind (`plot_view_classes`), and below, the
+# in one region of every kind (`lab.plot_view_classes`), and below, the
 # profile each class stands for.
 
 # %%
 fig, ax = plt.subplots(figsize=(10, 3.4), layout="constrained")
 cmap = plt.get_cmap("tab10", K)
-for row, (name, classes) in enumerate(spins.items()):
+for row, classes in enumerate(spins.values()):
     ax.scatter(np.degrees(headings), np.full(len(headings), row), c=cmap(np.array(classes)), s=150, marker="s")
     for h, k in zip(np.degrees(headings), classes):
         ax.text(h, row, str(k), ha="center", va="center", fontsize=7, color="w")

@@ -51,11 +51,12 @@ def save(fig, name):
 # %% [markdown]
 # ## The behaviour and its table
 # A behaviour is a plugin (tutorial 9): a few constants saying what it is
-# for. Its Q-table has a cell for every combination of its inputs, and in
+# for. `navmem.behaviour_registry()` holds the fifteen, found on first use.
+# Its Q-table has a cell for every combination of its inputs, and in
 # each cell one value per action.
 
 # %%
-registry = navmem.BehaviourRegistry.discover()
+registry = navmem.behaviour_registry()
 cross = registry["cross_corridor"]
 print(cross)
 print("inputs:", cross.inputs, " ends when:", cross.ends)
@@ -159,7 +160,7 @@ for start in range(0, len(history), max(1, len(history) // 6)):
           f"contacts {np.mean([a.contacts for a in chunk]):.1f}")
 lab.plot_activations(history, OUT / "t06_fig4_learning_reward.png", "cross corridor, learning (cf. Fig. 4)")
 lab.plot_activations(history, OUT / "t06_fig5_learning_contacts.png",
-                        "cross corridor, contacts while learning (cf. Fig. 5)", what="contacts")
+                     "cross corridor, contacts while learning (cf. Fig. 5)", what="contacts")
 print("wrote", OUT / "t06_fig4_learning_reward.png", "and", OUT / "t06_fig5_learning_contacts.png")
 
 # %% [markdown]
@@ -218,7 +219,7 @@ ax = axes[1]
 ax.imshow(navmem.top_view(paper, labels=False), extent=(0, paper.width, 0, paper.height))
 rng = np.random.default_rng(7)
 corridor = paper.region("6")
-for k in range(5):
+for _ in range(5):
     trace = Trace()
     start = navmem.entry_pose(world, corridor, "W", rng)
     world.reset(start)

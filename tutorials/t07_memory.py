@@ -30,7 +30,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
-import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -56,7 +55,7 @@ def save(fig, name):
 # classes of turned angle.
 
 # %%
-registry = navmem.BehaviourRegistry.discover()
+registry = navmem.behaviour_registry()
 turn = registry["curve_turn_right"]
 print(turn, turn.inputs)
 for arcs in (8, 1):
@@ -160,7 +159,7 @@ for name, learner in learners.items():
 
 fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), layout="constrained", width_ratios=[0.8, 1.2, 1.4])
 ax = axes[0]
-for k, (name, rates) in enumerate(results.items()):
+for k, rates in enumerate(results.values()):
     ax.bar(k, 100 * rates.mean(), color=["tab:green", "tab:gray"][k], width=0.6)
     ax.plot(np.full(len(rates), k) + np.linspace(-0.12, 0.12, len(rates)), 100 * rates, "ko", ms=4)
 ax.set_xticks(range(len(results)), list(results))
@@ -181,7 +180,7 @@ ax.set_title(f"one test activation each in curve {region.label}, in by {entry}, 
 ax.set_xlabel("x [m]")
 ax.set_ylabel("y [m]")
 ax = axes[2]
-for (name, (poses, act)), colour in zip(runs.items(), ("tab:green", "k")):
+for (name, (poses, _)), colour in zip(runs.items(), ("tab:green", "k")):
     turned = np.degrees(np.unwrap(poses[:, 2]) - poses[0, 2])
     ax.plot(0.4 * np.arange(len(turned)), turned, "o-", ms=3, color=colour, label=name)
 for edge in range(-360, 361, 45):
@@ -202,4 +201,5 @@ save(fig, "t07_memory.png")
 #   each. With 1 arc it cannot, and the behaviour mostly fails.
 # - The paper's other claim, that blind behaviours learn more slowly than
 #   those at sight, shows in the reward figures: compare tutorial 6's with
-#   `lab.plot_activations(learners["memory: 8 arcs"].history, "fig8.png")`.
+#   `lab.plot_activations(learners["memory: 8 arcs"].history, "fig8.png")`
+#   (the lab's plots: `import navmem_lab as lab`).

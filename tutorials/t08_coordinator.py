@@ -67,7 +67,7 @@ print("a shortest route 1 -> 16:", " ".join(route), f"({len(route) - 1} region c
 # Each learns alone, from random scenarios of its region kind.
 
 # %%
-registry = navmem.BehaviourRegistry.discover()
+registry = navmem.behaviour_registry()
 tables = OUT / "t08_tables"
 tables.mkdir(exist_ok=True)
 learners = {}
@@ -131,8 +131,8 @@ print(f"reached the target: {task.success}; {task.activations} activations, {tas
       f"{task.steps} physics steps ({task.steps * 0.1:.0f} s), {task.contacts} decisions touching a wall")
 print("behaviours activated:", " -> ".join(task.route))
 lab.plot_view(coordinator.world, OUT / "t08_task.png", trajectory=trace.path,
-                 title=f"navigation task 1 -> 16: {'reached' if task.success else 'failed'} in "
-                       f"{task.activations} activations (blue: the path)")
+              title=f"navigation task 1 -> 16: {'reached' if task.success else 'failed'} in "
+                    f"{task.activations} activations (blue: the path)")
 print("wrote", OUT / "t08_task.png")
 
 # %% [markdown]
@@ -222,7 +222,8 @@ save(fig, "t08_upper_learning.png")
 # coordinator.navigate(known=False)        # an unknown start: the class of region from the cameras
 # ```
 #
-# `navmem reproduce` runs this whole experiment and writes a report.
+# `navmem reproduce` (in Python `lab.reproduce`, an experiment of the lab)
+# runs this whole experiment and writes a report.
 #
 # ## What to take away
 # - The coordinator chooses among behaviours, each a whole policy lasting

@@ -39,10 +39,13 @@ ITERATIONS = 10_000 if FULL else 2_000
 
 # %% [markdown]
 # ## What a plugin looks like
-# Here is the paper's "cross corridor", as navmem ships it:
+# `navmem.behaviour_registry()` is the one registry of behaviours that the
+# coordinator, the learners and the lab fall back to: discovered on first
+# use, then the same object every time. Here is the paper's "cross
+# corridor" from it, as navmem ships it:
 
 # %%
-registry = navmem.BehaviourRegistry.discover()
+registry = navmem.behaviour_registry()
 cross = registry["cross_corridor"]
 print("origin:", cross.origin)
 source = Path(cross.origin.split(" (")[1].rstrip(")"))
@@ -56,7 +59,7 @@ print(source.read_text())
 # | `NAME` | a unique lower-case name | `"cross_corridor"` |
 # | `REGION_KINDS` | where it applies | a tuple of `corridor`, `curve`, `three_way`, `four_way` |
 # | `INPUTS` | what it senses | `navmem.SIGHT` (view + contact), `navmem.BLIND` (contact + turned angle), or all three |
-# | `ENTRY` | for a three-way crossing: where its wall is on the way in | `any`, `wall_ahead`, `wall_left`, `wall_right` |
+# | `ENTRY` | for a three-way crossing: its wall on the way in | `any`, `wall_ahead`, `wall_left`, `wall_right` |
 # | `EXIT` | where it leaves, relative to the way in | `straight`, `left`, `right`, `away` (from a wall) |
 # | `ENDS` | when its activation ends | `region_left`, or `contact_released` for a go-away |
 # | `REWARDS` | optional overrides of `navmem.DEFAULT_REWARDS` | e.g. `{"contact": -2.0}` |
@@ -92,7 +95,9 @@ print("wrote", package / "cross_corridor_blind.py")
 # ## Check it, register it
 # `check_behaviour` reads the module against the contract and returns the
 # `Behaviour` the coordinator will use (or raises an error naming every
-# problem). A registry takes it beside the fifteen.
+# problem). A registry takes it beside the fifteen: here a fresh one of our
+# own (`BehaviourRegistry.discover()` discovers anew and caches nothing), so
+# that the one registry stays as it was.
 
 # %%
 spec = importlib.util.spec_from_file_location("cross_corridor_blind", package / "cross_corridor_blind.py")
@@ -177,11 +182,17 @@ except navmem.BehaviourError as err:
 # ## Installed plugins: the entry-point group `navmem.behaviours`
 # An installed package tells navmem about its behaviours in its metadata:
 # an entry point per behaviour module in the group `navmem.behaviours`.
-# `BehaviourRegistry.discover()` scans navmem's own `behaviours/` package
-# first, then every installed package's entry points. What `pip install`
-# would write into site-packages is a `*.dist-info` folder; we write one by
-# hand into our folder and put it on `sys.path`, which is all `pip` does
-# that matters here.
+# Discovery scans navmem's own `behaviours/` package first, then every
+# installed package's entry points. What `pip install` would write into
+# site-packages is a `*.dist-info` folder; we write one by hand into our
+# folder and put it on `sys.path`, which is all `pip` does that matters
+# here.
+#
+# The one registry was discovered before our package existed, and it keeps
+# what it found. `navmem.behaviour_registry(refresh=True)` forgets what
+# Python cached of the plugin folders and discovers again: that is the call
+# to make after writing or installing a plugin while a REPL or notebook
+# runs.
 
 # %%
 info = site / "my_behaviours-0.1.dist-info"
@@ -194,9 +205,10 @@ info.mkdir(exist_ok=True)
     explodes = my_behaviours.explodes
     '''))
 sys.path.insert(0, str(site))
-importlib.invalidate_caches()
-found = navmem.BehaviourRegistry.discover()
-print(found)
+print("before refresh:", navmem.behaviour_registry())       # still the fifteen it found first
+found = navmem.behaviour_registry(refresh=True)
+assert navmem.behaviour_registry() is found                 # from now on, the one registry
+print("after refresh: ", found)
 print("found:", found["cross_corridor_blind"].origin)
 for module_name, problem in found.problems:
     print("problem:", module_name, "->", problem)
@@ -223,6 +235,16 @@ except navmem.BehaviourError as err:
     print("BehaviourError:", err)
 sys.path.remove(str(clash))
 importlib.invalidate_caches()
+
+# %% [markdown]
+# The one registry now holds our plugin, so a coordinator made from now on
+# would want a learner for it too. Take our folder off `sys.path` and
+# refresh once more: the fifteen again.
+
+# %%
+sys.path.remove(str(site))
+print(navmem.behaviour_registry(refresh=True))
+assert len(navmem.behaviour_registry()) == 15
 
 # %% [markdown]
 # ## Making it a real package

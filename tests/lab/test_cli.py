@@ -1,10 +1,14 @@
-"""The command line, run as a user would: python -m navmem ..."""
+"""navmem_lab.cli: the command line, run as a user would (python -m navmem ...) and in this process:
+every command, its help and an example; every user error is one line and a non-zero exit, nothing
+written; navmem pim train / eval / bench on tiny budgets."""
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from helpers import ENV, PLUGIN_PROBLEMS, cli, install_plugins
 from PIL import Image
 
 import navmem
@@ -19,6 +23,13 @@ def run(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "navmem", *args], capture_output=True, text=True,
                           cwd=cwd, env=env, timeout=300)
 
+
+def run_pim(*args, cwd=None):
+    """``navmem pim ...`` in a process of its own."""
+    return run("pim", *args, cwd=cwd)
+
+
+# -- the commands -----------------------------------------------------------------
 
 def test_maps_lists_the_bundled_maps_with_region_counts():
     out = run("maps")
@@ -59,6 +70,62 @@ def test_demo_writes_a_gif_and_a_png(tmp_path):
     assert f"wrote {(tmp_path / 'd' / 'demo.gif').resolve()} ({frames} frames)" in out.stdout
 
 
+def test_navmem_behaviours_lists_the_good_and_names_the_broken(tmp_path):
+    install_plugins(tmp_path)
+    out = subprocess.run([sys.executable, "-m", "navmem", "behaviours"], capture_output=True, text=True,
+                         env=dict(ENV, PYTHONPATH=f"{ROOT}{os.pathsep}{tmp_path}"), timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[-1] == f"16 behaviours, {len(PLUGIN_PROBLEMS)} broken plugins"
+    assert any(line.startswith("wiggle ") for line in out.stdout.splitlines())
+    errors = out.stderr.strip().splitlines()
+    assert len(errors) == len(PLUGIN_PROBLEMS) and "Traceback" not in out.stderr
+    for name in PLUGIN_PROBLEMS:
+        assert sum(f"broken behaviour plugin studentplugins.{name} " in line for line in errors) == 1
+
+
+# -- help -------------------------------------------------------------------------
+
+def test_every_command_has_help_with_an_example(capsys):
+    commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
+                ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
+                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",)]
+    assert {c[0] for c in commands} == set(navmem_lab.cli._COMMANDS)
+    for command in commands:
+        with pytest.raises(SystemExit) as done:
+            lab.main([*command, "--help"])
+        shown = " ".join(capsys.readouterr().out.split())
+        assert done.value.code == 0 and f"example: navmem {' '.join(command)}" in shown
+
+
+def commands(parser, path=()):
+    """Every command and subcommand of the parser, as argument lists."""
+    import argparse
+    found = [list(path)]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                found += commands(sub, (*path, name))
+    return found
+
+
+COMMANDS = commands(navmem_lab.cli._build_parser())
+
+
+def test_the_parser_has_the_commands_we_know():
+    assert {" ".join(c) for c in COMMANDS} >= {"", "maps", "behaviours", "reproduce", "ablate", "render", "demo",
+                                               "bench", "pim", "pim train", "pim eval", "pim bench"}
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=[" ".join(c) or "navmem" for c in COMMANDS])
+def test_every_command_has_help(command):
+    code, out, err = cli(*command, "--help")
+    assert code == 0 and err == ""
+    assert out.startswith("usage: navmem" + "".join(f" {c}" for c in command))
+    assert "example: navmem" in out
+
+
+# -- user errors: one line, a non-zero exit, nothing written ----------------------
+
 @pytest.mark.parametrize("args, words", [
     (("render", "--pose", "0.1", "0.1", "0", "-o", "x.png"), "is inside a wall"),
     (("render", "--map", "atlantis", "--pose", "1", "1", "0", "-o", "x.png"), "no map 'atlantis'"),
@@ -87,40 +154,152 @@ def test_render_into_a_folder_name_is_refused(tmp_path):
     assert out.returncode == 1 and out.stderr.strip() == "navmem: error: adir.png is a folder: give a file name to write"
 
 
-def test_demo_on_a_map_of_two_separate_loops(tmp_path):
-    (tmp_path / "two.txt").write_text("F7F7\nLJLJ\n", encoding="utf-8")
-    info = lab.demo(tmp_path / "out", str(tmp_path / "two.txt"), iterations=20, max_steps=30, progress=False)
-    assert len(info["regions"]) >= 1 and info["gif"].exists() and info["robot"].startswith("trained")
+@pytest.mark.parametrize("args, words", [
+    (("show", "qtables", "nothing.npz"), "nothing.npz: no such file"),
+    (("show", "trace", "fly_away"), "no behaviour 'fly_away'"),
+    (("show", "codebooks", "pim.npz", "-o", "cb.jpg"), "the output must be a .png file"),
+    (("show", "views", "pim.npz", "-o", "no/where/v.png"), "the folder no/where does not exist"),
+    (("aliasing", "--map", "atlantis"), "no map 'atlantis'"),
+    (("aliasing", "--arcs", "0"), "aliasing.arcs = 0 is out of range"),
+    (("demo", "--robot", "robot.txt"), "a robot file must end in .npz"),
+])
+def test_show_and_aliasing_errors_are_one_line(tmp_path, args, words):
+    out = run(*args, cwd=tmp_path)
+    assert out.returncode != 0
+    assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+    assert words in out.stderr and "Traceback" not in out.stderr
+    assert not list(tmp_path.iterdir())
 
 
-def test_bench_and_demo_refuse_bad_sizes(tmp_path):
-    with pytest.raises(navmem.NavmemError, match=r"bench.stereo_steps = 3000 is out of range: it must be an integer in \[1, 100\]"):
-        lab.bench("loop", repeats=1, physics_steps=100, stereo_steps=3000)
-    with pytest.raises(navmem.NavmemError, match="bench.repeats = 0"):
-        lab.bench("loop", repeats=0)
-    with pytest.raises(navmem.NavmemError, match="demo.every = 0"):
-        lab.demo(tmp_path, "loop", every=0)
+@pytest.fixture(scope="module")
+def junk(tmp_path_factory, models):
+    """Files a user might wrongly give: malformed maps, foreign and damaged model files."""
+    d = tmp_path_factory.mktemp("junk")
+    (d / "bad.txt").write_text("F-7\n|.|\nL-7\n", encoding="utf-8")
+    (d / "binary.txt").write_bytes(bytes(range(256)))
+    (d / "utf16.txt").write_bytes("F-7\n|.|\nL-J\n".encode("utf-16-le"))
+    (d / "huge.txt").write_bytes(b"F-7\n" * 400_000)
+    np.savez(d / "foreign.npz", weights=np.zeros(3))
+    (d / "empty.npz").write_bytes(b"")
+    (d / "cut.npz").write_bytes(models["pim"][0].read_bytes()[:5000])
+    (d / "afolder.npz").mkdir()
+    (d / "learner.npz").write_bytes(models["learner"][0].read_bytes())
+    (d / "stamped").mkdir()
+    (d / "stamped" / "run.json").write_text("{damaged")
+    (d / "afile").write_text("")
+    return d
 
 
-def test_every_command_has_help_with_an_example(capsys):
-    commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
-                ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
-                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",)]
-    assert {c[0] for c in commands} == set(navmem_lab.cli._COMMANDS)
-    for command in commands:
-        with pytest.raises(SystemExit) as done:
-            lab.main([*command, "--help"])
-        shown = " ".join(capsys.readouterr().out.split())
-        assert done.value.code == 0 and f"example: navmem {' '.join(command)}" in shown
+RENDER = ("--pose", "1", "1", "0", "-o", "x.png")
+USER_ERRORS = [
+    ((), "the following arguments are required: COMMAND"),
+    (("fly",), "invalid choice: 'fly'"),
+    (("maps", "--colour"), "unrecognized arguments: --colour"),
+    (("render", "--map", "{junk}/bad.txt", *RENDER), "bad.txt, line 2, column 3: '│' opens to the south"),
+    (("render", "--map", "{junk}/binary.txt", *RENDER), "binary.txt, line 1, column 1: this is binary data"),
+    (("render", "--map", "{junk}/utf16.txt", *RENDER), "utf16.txt, line 1, column 2: this is binary data"),
+    (("render", "--map", "{junk}/huge.txt", *RENDER), "huge.txt, line 250001, column 1: the map goes on past"),
+    (("render", "--map", "{junk}", *RENDER), "is not a regular file"),
+    (("render", "--pose", "nan", "1", "0", "-o", "x.png"), "is not finite"),
+    (("render", "--pose", "4.5", "4.5"), "expected 3 arguments"),
+    (("demo", "--map", "{junk}/bad.txt"), "bad.txt, line 2, column 3"),
+    (("demo", "--steps", "-5"), "demo.steps = -5 is out of range"),
+    (("bench", "--map", "{junk}/bad.txt"), "bad.txt, line 2, column 3"),
+    (("bench", "--soak", "--steps", "0"), "soak.physics_steps = 0 is out of range: it must be an integer in [1, inf)"),
+    (("bench", "--soak", "--rendered", "-1"), "soak.rendered_steps = -1 is out of range"),
+    (("bench", "--repeats", "many"), "invalid int value: 'many'"),
+    (("pim",), "the following arguments are required: SUBCOMMAND"),
+    (("pim", "eval", "{junk}/missing.npz"), "missing.npz: no such file"),
+    (("pim", "eval", "{junk}/foreign.npz"), "foreign.npz: not a navmem Processing Image Module"),
+    (("pim", "eval", "{junk}/learner.npz"), "learner.npz: is a navmem behaviour's learned table file"),
+    (("pim", "eval", "{junk}/empty.npz"), "empty.npz: is empty"),
+    (("pim", "eval", "{junk}/cut.npz"), "cut.npz: cannot be read as an .npz file"),
+    (("pim", "eval", "{junk}/afolder.npz"), "afolder.npz: is a folder"),
+    (("pim", "eval", "{junk}/bad.txt"), "bad.txt: cannot be read as an .npz file"),
+    (("pim", "train", "--per-region", "0", "-o", "p.npz"), "PIMDataSettings.per_region = 0 is out of range"),
+    (("pim", "train", "--seed", "-1", "-o", "p.npz"), "train_pim.seed = -1 is out of range"),
+    (("pim", "train", "--layer2", "winners", "-o", "p.npz"), "invalid choice: 'winners'"),
+    (("pim", "train", "-o", "{junk}/afolder.npz"), "afolder.npz is a folder"),
+    (("pim", "train", "--map", "{junk}/bad.txt", "-o", "p.npz"), "bad.txt, line 2, column 3"),
+    (("ablate", "memory", "--behaviours", "fly"), "no behaviour 'fly'; the behaviours are"),
+    (("ablate", "memory", "--behaviours", "cross_corridor"), "does not use the turned angle"),
+    (("ablate", "dyna", "--seeds", "0"), "ablation.seeds = 0 is out of range"),
+    (("ablate", "dyna", "--iterations", "0"), "ablation.iterations = 0 is out of range"),
+    (("ablate", "teleport"), "invalid choice: 'teleport'"),
+    (("reproduce", "--seed", "-2"), "reproduce.seed = -2 is out of range"),
+    (("reproduce", "-o", "{junk}/afile"), "afile is a file"),
+    (("reproduce", "-o", "{junk}/stamped", "--quick"), "run.json is not a navmem run stamp"),
+]
 
 
-def test_bench_api_reports_both_rates():
-    rates = lab.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
-    assert set(rates) == {"physics", "stereo"} and rates["physics"] > rates["stereo"] > 0
+@pytest.mark.parametrize("args, words", USER_ERRORS, ids=[" ".join(a) or "(nothing)" for a, _ in USER_ERRORS])
+def test_a_user_error_is_one_line_and_a_non_zero_exit(junk, args, words, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    listing = sorted(junk.rglob("*"))
+    code, out, err = cli(*(a.format(junk=junk) for a in args))
+    assert code not in (0, None)
+    assert len(err.strip().splitlines()) == 1 and err.startswith("navmem"), err
+    assert words in err and "Traceback" not in err, err
+    assert not list(tmp_path.iterdir()) and sorted(junk.rglob("*")) == listing     # nothing written
 
 
-def test_import_is_light():
-    code = "import sys, navmem; print(sorted(m for m in ('matplotlib', 'PIL') if m in sys.modules))"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    assert out.stdout.strip() == "[]", out.stderr
+@pytest.mark.parametrize("args, words", [
+    (("render", "--map", "{junk}/bad.txt", *RENDER), "bad.txt, line 2, column 3"),
+    (("pim", "eval", "{junk}/learner.npz"), "is a navmem behaviour's learned table file"),
+    (("ablate", "memory", "--behaviours", "curve_turn_right", "fly"), "no behaviour 'fly'"),
+])
+def test_a_user_error_in_a_real_process_is_one_line_too(junk, args, words, tmp_path):
+    out = subprocess.run([sys.executable, "-m", "navmem", *(a.format(junk=junk) for a in args)], cwd=tmp_path,
+                         capture_output=True, text=True, env=ENV, timeout=120)
+    assert out.returncode == 1 and out.stdout == ""
+    assert out.stderr.startswith("navmem: error: ") and len(out.stderr.splitlines()) == 1, out.stderr
+    assert words in out.stderr
+
+
+# -- navmem pim train / eval / bench, on tiny budgets -----------------------------
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "pim.npz"
+    out = run_pim("train", "--map", "paper", "--per-region", "10", "--seed", "2", "-o", str(path))
+    assert out.returncode == 0, out.stderr
+    assert "training views: 180/180 rendered" in out.stderr and "layer 1" in out.stderr   # progress
+    assert out.stdout.strip().endswith(str(path.resolve()))
+    return path
+
+
+def test_eval_prints_the_four_figures_first_then_those_anywhere(model, tmp_path):
+    out = run_pim("eval", str(model), "--per-region", "3", "--quiet", "--plots", str(tmp_path / "plots"))
+    assert out.returncode == 0, out.stderr
+    assert out.stderr == ""                                         # --quiet
+    lines = out.stdout.splitlines()
+    names = ["region label", "region type", "1-NN baseline region label", "1-NN baseline region type"]
+    for line, name in zip(lines, names):
+        head, value = line.split(": ")
+        assert head == name and value.endswith("%") and 0 <= float(value[:-1]) <= 100
+    assert lines[4].startswith("region label, robot anywhere, body across a border too (")
+    assert "held-out views of seed 3" in out.stdout and "trained with seed 2" in out.stdout
+    for name in ("codebooks", "confusion", "view-classes"):
+        with Image.open(tmp_path / "plots" / f"{name}.png") as im:
+            assert im.format == "PNG"
+
+
+def test_errors_are_one_line_and_exit_non_zero(model, tmp_path):
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    for args, message in [(("eval", str(tmp_path / "nope.npz")), "nope.npz: no such file"),
+                          (("eval", str(tmp_path / "junk.npz")), "junk.npz: cannot be read"),
+                          (("eval", str(model), "--seed", "2"), "other than the training seed 2"),
+                          (("train", "-o", str(tmp_path / "no" / "dir.npz"), "--per-region", "10", "--quiet"),
+                           "does not exist"),
+                          (("train", "--map", "atlantis", "-o", str(tmp_path / "x.npz")), "no map 'atlantis'")]:
+        out = run_pim(*args)
+        assert out.returncode == 1 and message in out.stderr, (args, out.stderr)
+        assert len(out.stderr.strip().splitlines()) == 1 and out.stderr.startswith("navmem: error:"), out.stderr
+
+
+def test_bench_prints_training_time_and_rates():
+    out = run_pim("bench", "--per-region", "10", "--pairs", "40", "--quiet")
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith("training: ") and "region+view: " in lines[1] and "stereo pairs/s" in lines[1]
+    assert lines[-1].startswith("1-NN baseline (region only): ")

@@ -1,4 +1,5 @@
-"""The demo's trained robot: the bundled one, one trained quickly, and a stale file told apart."""
+"""navmem_lab.demos: the demo's trained robot (the bundled one, one trained quickly, a stale file
+told apart) and the demo itself."""
 import json
 
 import numpy as np
@@ -26,7 +27,7 @@ def test_the_bundled_robot_loads_and_still_fits_the_code():
     assert meta["camera"] == {k: v for k, v in navmem.CameraSettings().__dict__.items()}
     pim, learners = lab.load_robot(path, "paper")                # raises if it is stale
     assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover())
-    assert all(l.iterations >= 10_000 for l in learners.values())
+    assert all(lr.iterations >= 10_000 for lr in learners.values())
     assert pim.data.per_region == meta["pim_data"]["per_region"] and lab.bundled_robot("loop") is None
 
 
@@ -34,8 +35,8 @@ def test_a_saved_robot_comes_back_the_same(small_robot):
     path, pim, learners = small_robot
     pim2, learners2 = lab.load_robot(path, "loop")
     assert sorted(learners2) == sorted(learners)
-    for name, l in learners.items():
-        assert learners2[name].q.tobytes() == l.q.tobytes() and learners2[name].settings == l.settings
+    for name, lr in learners.items():
+        assert learners2[name].q.tobytes() == lr.q.tobytes() and learners2[name].settings == lr.settings
     assert np.array_equal(pim2.view.vq.codebook, pim.view.vq.codebook)
 
 
@@ -96,7 +97,7 @@ def test_the_demo_records_its_activations_and_the_region_estimates(tmp_path, sma
                        progress=None)
     assert info["robot"] == "loaded from loop-robot.npz" and (info["start"], info["target"]) == ("1", "3")
     assert info["regions"][0] == "1" and 0.0 <= info["region_right"] <= 1.0
-    for name, region, total, outcome in info["activations"]:
+    for name, _, _, outcome in info["activations"]:
         assert name in small_robot[2] and outcome in ("right_region", "wrong_region", "released", "timeout", "contact")
     assert info["reached"] == (info["regions"][-1] == "3")
 
@@ -105,3 +106,9 @@ def test_demo_refuses_a_task_to_where_it_starts(tmp_path):
     with pytest.raises(navmem.NavmemError, match="the start and the target are both region 2"):
         lab.demo(tmp_path / "out", "loop", start="2", target="2")
     assert not (tmp_path / "out").exists()
+
+
+def test_demo_on_a_map_of_two_separate_loops(tmp_path):
+    (tmp_path / "two.txt").write_text("F7F7\nLJLJ\n", encoding="utf-8")
+    info = lab.demo(tmp_path / "out", str(tmp_path / "two.txt"), iterations=20, max_steps=30, progress=False)
+    assert len(info["regions"]) >= 1 and info["gif"].exists() and info["robot"].startswith("trained")

@@ -1,4 +1,5 @@
-"""Aliasing diagnostics: which situations need memory, on cases where the answer is known."""
+"""navmem_lab.diagnostics: aliasing (which situations need memory, on cases where the answer is known),
+and looking inside learners (the trace of every update, cut into Dyna steps)."""
 import os
 import subprocess
 import sys
@@ -10,10 +11,13 @@ import pytest
 import navmem
 import navmem_lab
 import navmem_lab as lab
+from navmem import DynaModel, LearningSettings, Update, dyna_q_step, q_update
 from navmem_lab import percept_mixing
 
 ROOT = Path(navmem.__file__).resolve().parent
 
+
+# -- aliasing ---------------------------------------------------------------------
 
 def test_mixing_by_hand():
     ahead, left = (True, False, False), (False, True, False)
@@ -102,3 +106,47 @@ def test_aliasing_command_prints_a_verdict_and_draws(tmp_path):
     assert "map 'loop': memory needed:" in out.stdout and "memory needed by: curve_turn_left" in out.stdout
     assert "cross_corridor: " in out.stderr                                # progress
     assert (tmp_path / "a.png").stat().st_size > 10_000
+
+
+# -- the trace of every update (``learner``: conftest.py) -------------------------
+
+def test_a_dyna_step_records_one_real_and_planning_steps_planning_updates():
+    rng = np.random.default_rng(0)
+    q, model, trace = np.zeros((5, 2)), DynaModel(keep=3), []
+    settings = LearningSettings(planning_steps=4)
+    for k in range(20):
+        s, a = k % 4, k % 2
+        dyna_q_step(q, model, s, a, float(k % 3 == 0), s + 1, s == 3, settings, rng, trace)
+    kinds = [u.kind for u in trace]
+    assert len(trace) == 20 * 5 and kinds == ["real", "planning", "planning", "planning", "planning"] * 20
+    steps = lab.dyna_steps(trace)
+    assert len(steps) == 20 and all(len(p) == 4 for _, p in steps)
+    replay = np.zeros((5, 2))                 # the trace holds every change: replayed, it makes the table
+    for u in trace:
+        assert replay[u.state][u.action] == pytest.approx(u.old)
+        replay[u.state][u.action] = u.new
+    assert replay.tobytes() == q.tobytes()
+
+
+def test_the_real_update_in_the_trace_is_q_update_and_a_function_can_record():
+    q = np.array([[0.0, 1.0], [2.0, 0.5]])
+    seen = []
+    dyna_q_step(q.copy(), DynaModel(), 0, 1, 1.0, 1, False, LearningSettings(planning_steps=0),
+                np.random.default_rng(0), seen.append)
+    assert seen == [Update("real", 0, 1, 1.0, q_update(q, 0, 1, 1.0, 1, 0.45, 0.8))]
+
+
+def test_a_learner_traces_exactly_planning_steps_updates_per_decision(learner):
+    trace = []
+    before = learner.iterations
+    learner.learn(60, trace=trace)
+    decisions = learner.iterations - before
+    steps = lab.dyna_steps(trace)
+    assert len(steps) == decisions
+    assert all(len(p) == learner.learning.planning_steps for _, p in steps)
+    assert {u.state for u in trace} <= set(np.ndindex(learner.q.shape[:3]))
+
+
+def test_dyna_steps_refuses_a_trace_that_starts_with_planning():
+    with pytest.raises(navmem.NavmemError, match="must begin with a real update"):
+        lab.dyna_steps([Update("planning", (0, 0, 0), 1, 0.0, 1.0)])

@@ -1,7 +1,6 @@
-"""Looking inside the learners: Q-table heatmaps, Dyna update traces, reprs and notebook images."""
-import inspect
-import io
-import math
+"""navmem_lab.plots: activations (the paper's Figures 4-8), Q-tables as heatmaps, the Dyna updates of
+one step, the image module's three pictures, and ``navmem show``, which draws them. The ``learner``,
+``pim`` and ``pim_file`` fixtures are in conftest.py."""
 import os
 import subprocess
 import sys
@@ -9,11 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PIL import Image
+from helpers import png_size
 
 import navmem
 import navmem_lab as lab
-from navmem import DynaModel, LearningSettings, Update, dyna_q_step, q_update
 
 ROOT = Path(navmem.__file__).resolve().parent
 REGISTRY = navmem.BehaviourRegistry.discover()
@@ -25,62 +23,19 @@ def run(*args, cwd=None):
                           cwd=cwd, env=env, timeout=300)
 
 
-def png_size(data: bytes) -> tuple:
-    with Image.open(io.BytesIO(data)) as im:
-        assert im.format == "PNG"
-        return im.size
+# -- activations ------------------------------------------------------------------
+
+def test_activation_figure(tmp_path):
+    b = REGISTRY["cross_corridor"]
+    learner = navmem.train_behaviour("loop", b, 300, seed=2)
+    lab.plot_activations(learner.history, tmp_path / "fig4.png", "cross corridor", "reward")
+    lab.plot_activations(learner.history, tmp_path / "fig5.png", "cross corridor", "contacts")
+    assert (tmp_path / "fig4.png").stat().st_size > 5000 and (tmp_path / "fig5.png").stat().st_size > 5000
+    with pytest.raises(navmem.NavmemError, match="choose 'reward' or 'contacts'"):
+        lab.plot_activations(learner.history, None, what="steps")
 
 
-@pytest.fixture(scope="module")
-def learner():
-    learner = navmem.BehaviourLearner("loop", REGISTRY["curve_turn_right"], seed=3)
-    learner.learn(150)
-    return learner
-
-
-# -- the trace of every update ---------------------------------------------------
-
-def test_a_dyna_step_records_one_real_and_planning_steps_planning_updates():
-    rng = np.random.default_rng(0)
-    q, model, trace = np.zeros((5, 2)), DynaModel(keep=3), []
-    settings = LearningSettings(planning_steps=4)
-    for k in range(20):
-        s, a = k % 4, k % 2
-        dyna_q_step(q, model, s, a, float(k % 3 == 0), s + 1, s == 3, settings, rng, trace)
-    kinds = [u.kind for u in trace]
-    assert len(trace) == 20 * 5 and kinds == ["real", "planning", "planning", "planning", "planning"] * 20
-    steps = lab.dyna_steps(trace)
-    assert len(steps) == 20 and all(len(p) == 4 for _, p in steps)
-    replay = np.zeros((5, 2))                 # the trace holds every change: replayed, it makes the table
-    for u in trace:
-        assert replay[u.state][u.action] == pytest.approx(u.old)
-        replay[u.state][u.action] = u.new
-    assert replay.tobytes() == q.tobytes()
-
-
-def test_the_real_update_in_the_trace_is_q_update_and_a_function_can_record():
-    q = np.array([[0.0, 1.0], [2.0, 0.5]])
-    seen = []
-    dyna_q_step(q.copy(), DynaModel(), 0, 1, 1.0, 1, False, LearningSettings(planning_steps=0),
-                np.random.default_rng(0), seen.append)
-    assert seen == [Update("real", 0, 1, 1.0, q_update(q, 0, 1, 1.0, 1, 0.45, 0.8))]
-
-
-def test_a_learner_traces_exactly_planning_steps_updates_per_decision(learner):
-    trace = []
-    before = learner.iterations
-    learner.learn(60, trace=trace)
-    decisions = learner.iterations - before
-    steps = lab.dyna_steps(trace)
-    assert len(steps) == decisions
-    assert all(len(p) == learner.learning.planning_steps for _, p in steps)
-    assert {u.state for u in trace} <= set(np.ndindex(learner.q.shape[:3]))
-
-
-def test_dyna_steps_refuses_a_trace_that_starts_with_planning():
-    with pytest.raises(navmem.NavmemError, match="must begin with a real update"):
-        lab.dyna_steps([Update("planning", (0, 0, 0), 1, 0.0, 1.0)])
-
+# -- the trace of every update ----------------------------------------------------
 
 def test_plot_trace_marks_one_dyna_step(tmp_path, learner):
     trace = []
@@ -98,7 +53,7 @@ def test_plot_trace_marks_one_dyna_step(tmp_path, learner):
         lab.plot_trace([])
 
 
-# -- Q-tables as heatmaps ----------------------------------------------------------
+# -- Q-tables as heatmaps ---------------------------------------------------------
 
 def test_q_table_heatmap_rows_are_the_visited_states(learner):
     fig = lab.plot_q_tables(learner)
@@ -138,14 +93,32 @@ def test_q_tables_from_files_and_a_folder(tmp_path, learner):
         lab.plot_q_tables([tmp_path / "bad.npz"])
 
 
-# -- the command line ------------------------------------------------------------------
+def test_a_learner_file_shows_the_table_it_acts_by(tmp_path):
+    learner = navmem.train_behaviour("loop", REGISTRY["curve_turn_left"], 60, seed=2, every=20, keep_best=2)
+    assert learner.kept is not None
+    learner.q = learner.q + 1.0                   # the learning table, now unlike the kept one
+    navmem.save_learner(tmp_path / "l.npz", learner)
+    shown = lab.plot_q_tables(tmp_path / "l.npz", states="all").axes[0].images[0].get_array()
+    assert np.array_equal(np.asarray(shown), learner.kept["q"].reshape(-1, len(navmem.ACTIONS)))
 
-@pytest.fixture(scope="module")
-def pim_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("show") / "pim.npz"
-    navmem.train_pim("loop", seed=0, data=navmem.PIMDataSettings(per_region=12)).save(path)
-    return path
 
+# -- the Processing Image Module --------------------------------------------------
+
+def test_the_three_pictures_are_written(pim, tmp_path):
+    from PIL import Image
+    r = lab.evaluate_pim(pim, per_region=2)
+    paths = [lab.plot_codebooks(pim, tmp_path / "codebooks.png"),
+             lab.plot_confusion(r, tmp_path / "confusion.png"),
+             lab.plot_view_classes(pim, n=30, path=tmp_path / "views.png")]
+    for p in paths:
+        with Image.open(p) as im:
+            assert im.format == "PNG" and im.width > 500
+    d = lab.view_class_map(pim, "5", n=20)
+    assert d["heading"].shape == d["wall_distance"].shape == d["view_class"].shape == (20,)
+    assert (d["wall_distance"] > 0.1).all() and (np.abs(d["heading"]) <= 180).all()
+
+
+# -- the command line -------------------------------------------------------------
 
 def test_show_writes_every_picture(tmp_path, learner, pim_file):
     navmem.save_learner(tmp_path / "right.npz", learner)
@@ -158,57 +131,3 @@ def test_show_writes_every_picture(tmp_path, learner, pim_file):
         assert out.stdout.strip().endswith(f"wrote {(tmp_path / name).resolve()}")
         assert png_size((tmp_path / name).read_bytes())[0] > 300
     assert "real and" in out.stdout and "planning updates of curve_turn_left's table" in out.stdout
-
-
-@pytest.mark.parametrize("args, words", [
-    (("show", "qtables", "nothing.npz"), "nothing.npz: no such file"),
-    (("show", "trace", "fly_away"), "no behaviour 'fly_away'"),
-    (("show", "codebooks", "pim.npz", "-o", "cb.jpg"), "the output must be a .png file"),
-    (("show", "views", "pim.npz", "-o", "no/where/v.png"), "the folder no/where does not exist"),
-    (("aliasing", "--map", "atlantis"), "no map 'atlantis'"),
-    (("aliasing", "--arcs", "0"), "aliasing.arcs = 0 is out of range"),
-    (("demo", "--robot", "robot.txt"), "a robot file must end in .npz"),
-])
-def test_show_and_aliasing_errors_are_one_line(tmp_path, args, words):
-    out = run(*args, cwd=tmp_path)
-    assert out.returncode != 0
-    assert len(out.stderr.strip().splitlines()) == 1, out.stderr
-    assert words in out.stderr and "Traceback" not in out.stderr
-    assert not list(tmp_path.iterdir())
-
-
-# -- what the REPL and a notebook show ---------------------------------------------------
-
-def test_every_public_class_has_its_own_repr():
-    for name in navmem.__all__:
-        obj = getattr(navmem, name)
-        if inspect.isclass(obj):
-            assert obj.__repr__ is not object.__repr__, name
-
-
-def test_reprs_say_what_you_hold(learner):
-    world = navmem.World("loop", seed=0)
-    hits = navmem.cast_rays(world.map.grid, 0.2, 1.3, 0.9, np.ones(3), np.zeros(3))
-    assert repr(hits).startswith("RayHits(3 rays, distance ")
-    assert repr(learner).startswith("BehaviourLearner('curve_turn_right', ") and "table (1, 6, 8, 6)" in repr(learner)
-    assert repr(REGISTRY) == "BehaviourRegistry(15 behaviours)"
-    assert repr(navmem.TurnedAngle(8)) == "TurnedAngle(0.0 deg, class 0 of 8 arcs)"
-    assert "alpha=0.45" in repr(LearningSettings()) and "arcs=8" in repr(navmem.BehaviourSettings())
-    assert repr(Update("real", (0, 0, 1), 2, 0.0, 0.5)) == \
-        "Update(kind='real', state=(0, 0, 1), action=2, old=0.0, new=0.5)"
-
-
-def test_notebook_images(learner, pim_file):
-    world = navmem.World("loop", pose=(0.9, 2.7, math.pi / 2))
-    for obj in (world.map, world, world.see(), learner, navmem.load_pim(pim_file)):
-        width, height = png_size(obj._repr_png_())
-        assert width >= 100 and height >= 100, type(obj).__name__
-
-
-def test_a_learner_file_shows_the_table_it_acts_by(tmp_path):
-    learner = navmem.train_behaviour("loop", REGISTRY["curve_turn_left"], 60, seed=2, every=20, keep_best=2)
-    assert learner.kept is not None
-    learner.q = learner.q + 1.0                   # the learning table, now unlike the kept one
-    navmem.save_learner(tmp_path / "l.npz", learner)
-    shown = lab.plot_q_tables(tmp_path / "l.npz", states="all").axes[0].images[0].get_array()
-    assert np.array_equal(np.asarray(shown), learner.kept["q"].reshape(-1, len(navmem.ACTIONS)))

@@ -1,4 +1,4 @@
-"""Sweeps: the same rows wherever the runs run, resuming, the aggregate, the command line."""
+"""navmem_lab.sweeps: the same rows wherever the runs run, resuming, the aggregate, the command line."""
 import json
 import math
 import os
@@ -239,6 +239,15 @@ def test_a_file_can_grow_by_more_seeds(tmp_path, memory_rows):
 
 
 # -- the aggregate ---------------------------------------------------------------
+
+def test_learned_after_counts_activations_to_a_run_of_successes():
+    def acts(outcomes):
+        return [navmem.Activation("b", "1", "N", "S", 1, 0.0, 0, o) for o in outcomes]
+    ok, bad = "right_region", "timeout"
+    assert lab.learned_after(acts([bad, ok, ok, bad, ok, ok, ok]), run=3) == 7
+    assert lab.learned_after(acts([ok, ok]), run=3) is None
+    assert lab.learned_after(acts(["released"] * 5)) == 5
+
 
 def test_t_quantiles_match_closed_forms_and_the_printed_table():
     assert lab.student_t_quantile(0.975, 1) == pytest.approx(math.tan(0.475 * math.pi), rel=1e-10)  # Cauchy

@@ -1,0 +1,100 @@
+"""Helpers that tests in more than one file need; their shared fixtures are in conftest.py.
+
+Every test file, in tests/ and in tests/lab/ alike, imports them as ``from helpers import ...``:
+setup.cfg puts tests/ on pytest's ``pythonpath``.
+"""
+import contextlib
+import io
+import os
+import signal
+import time
+from pathlib import Path
+
+from PIL import Image
+
+import navmem
+
+ROOT = Path(navmem.__file__).resolve().parent
+ENV = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")      # the worktree's navmem, not an installed one
+
+
+# Small models, trained in seconds: the shared fixtures' (conftest.py), and tests that train their own.
+TINY_PIM = dict(data=navmem.PIMDataSettings(per_region=4, test_per_region=2),
+                region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
+                view=navmem.ViewSettings(n_classes=4))
+SMALL_PIM = dict(data=navmem.PIMDataSettings(per_region=12, test_per_region=4),
+                 region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
+                 view=navmem.ViewSettings(n_classes=5))
+
+
+# -- child processes, killed on cue -----------------------------------------------
+
+def wait_for(path, proc, seconds=120):
+    """Wait until ``path`` exists (the child's signal), failing if the child dies or takes too long."""
+    deadline = time.monotonic() + seconds
+    while not Path(path).exists():
+        assert proc.poll() is None, proc.stderr.read() if proc.stderr else f"child exited {proc.returncode}"
+        assert time.monotonic() < deadline, "the child never got there"
+        time.sleep(0.02)
+
+
+def kill(proc):
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+
+
+# -- the command line in this process ---------------------------------------------
+
+def cli(*args):
+    """Run navmem's main in this process: (exit status, stdout, stderr)."""
+    import navmem_lab as lab  # only the lab's tests call it
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = lab.main([str(a) for a in args])
+        except SystemExit as exit:
+            code = exit.code
+    return code, out.getvalue(), err.getvalue()
+
+
+# -- pictures ---------------------------------------------------------------------
+
+def png_size(data: bytes) -> tuple:
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.format == "PNG"
+        return im.size
+
+
+# -- a package of behaviour plugins: one good, five broken, one entry point to nothing ---
+
+GOOD_PLUGIN = '"""Wiggle along a corridor, never backing."""\nNAME = "wiggle"\nREGION_KINDS = ("corridor",)\n' \
+       'INPUTS = ("class_of_view", "class_of_contact")\nEXIT = "straight"\nENDS = "region_left"\n' \
+       'ACTIONS = ("forward", "spin_left", "spin_right")\n'
+BROKEN_PLUGINS = {
+    "explodes": "raise RuntimeError('boom')\n",
+    "typo": "NAME = 'typo'\nREGION_KINDS = (\n",
+    "quits": "import sys\nsys.exit(3)\n",
+    "flies": GOOD_PLUGIN.replace('"wiggle"', '"flies"').replace('"spin_right"', '"fly"'),
+    "smells": GOOD_PLUGIN.replace('"wiggle"', '"smells"').replace('"class_of_view"', '"class_of_smell"'),
+}
+PLUGIN_PROBLEMS = {"explodes": "cannot be imported: RuntimeError: boom", "typo": "cannot be imported: SyntaxError",
+         "quits": "cannot be imported: SystemExit: 3",
+         "flies": "ACTIONS = ('forward', 'spin_left', 'fly'): must be a non-empty tuple of distinct action names",
+         "smells": "INPUTS = ('class_of_smell', 'class_of_contact'): must be a tuple of distinct inputs",
+         "ghost": "cannot be imported: ModuleNotFoundError"}
+
+
+def install_plugins(root):
+    """A package of behaviours, one good and five broken, 'installed' on a sys.path folder, plus an
+    entry point to a module that does not exist."""
+    pkg = root / "studentplugins"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    for name, text in {"wiggle": GOOD_PLUGIN, **BROKEN_PLUGINS}.items():
+        (pkg / f"{name}.py").write_text(text)
+    info = root / "studentplugins-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: studentplugins\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[navmem.behaviours]\n" + "".join(
+        f"{name} = studentplugins.{name}\n" for name in ["wiggle", "ghost", *BROKEN_PLUGINS]))

@@ -1,0 +1,114 @@
+"""navmem_lab.benchmarks: the speed figures and their bounds, and the soak run's checks (the run
+itself, a million steps, is ``navmem bench --soak``)."""
+import math
+
+import pytest
+from helpers import cli
+
+import navmem
+import navmem_lab
+import navmem_lab as lab
+
+# -- bench ------------------------------------------------------------------------
+
+def test_bench_api_reports_both_rates():
+    rates = lab.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
+    assert set(rates) == {"physics", "stereo"} and rates["physics"] > rates["stereo"] > 0
+
+
+def test_bench_and_demo_refuse_bad_sizes(tmp_path):
+    with pytest.raises(navmem.NavmemError, match=r"bench.stereo_steps = 3000 is out of range: it must be an integer in \[1, 100\]"):
+        lab.bench("loop", repeats=1, physics_steps=100, stereo_steps=3000)
+    with pytest.raises(navmem.NavmemError, match="bench.repeats = 0"):
+        lab.bench("loop", repeats=0)
+    with pytest.raises(navmem.NavmemError, match="demo.every = 0"):
+        lab.demo(tmp_path, "loop", every=0)
+
+
+# -- the soak run's checks --------------------------------------------------------
+
+def test_a_short_soak_passes_and_reports_its_figures():
+    r = lab.soak("paper", physics_steps=2000, rendered_steps=100, seed=3, reset_every=500)
+    assert r["ok"] and r["problems"] == [] and set(r["failures"]) == set(lab.SOAK_CHECKS)
+    assert r["physics"]["steps"] == 2000 and r["rendered"]["steps"] == 100
+    for phase in ("physics", "rendered"):
+        m = r[phase]["memory"]
+        assert r[phase]["rate"] > 0 and set(m) == {"start", "baseline", "peak", "end"}
+        assert 0 < m["baseline"] <= m["peak"] and r[phase]["growth"] <= 32 * 2 ** 20
+    assert r["blocked"] > 0 and r["contacts"] > 0 and 0 <= r["closest"] < 0.01     # it did drive into walls
+    again = lab.soak("paper", physics_steps=2000, rendered_steps=100, seed=3, reset_every=500)
+    assert (again["blocked"], again["contacts"], again["closest"]) == (r["blocked"], r["contacts"], r["closest"])
+
+
+class Broken(navmem.World):
+    """A world whose physics goes wrong at step ``at``: ``fault(world)`` spoils it."""
+
+    def __init__(self, fault, at=700, **kwargs):
+        super().__init__("loop", seed=0, **kwargs)
+        self.fault, self.at, self.steps = fault, at, 0
+
+    def step(self, action):
+        step = super().step(action)
+        self.steps += 1
+        if self.steps == self.at:
+            self.fault(self)
+        return step
+
+
+def into_the_wall(world):
+    world.pose = navmem.Pose(0.1, 0.1, 0.0)                # the map's corner: solid wall
+
+
+def not_a_number(world):
+    world.pose = navmem.Pose(math.nan, world.pose.y, world.pose.theta)
+
+
+LEAK = []
+
+
+def leak(world):
+    """16 MB that nobody frees: fresh pages, touched (freed heap memory would not raise the resident set)."""
+    import mmap
+    block = mmap.mmap(-1, 16 * 2 ** 20)
+    for i in range(0, len(block), mmap.PAGESIZE):
+        block[i] = 1
+    LEAK.append(block)
+
+
+@pytest.mark.parametrize("fault, check, words", [
+    (into_the_wall, "walls", "physics step 700: the robot at (0.1000 m, 0.1000 m) is "),
+    (not_a_number, "finite", "physics step 700: the pose (nan, "),
+    (leak, "memory", "physics: memory grew by 1"),
+])
+def test_the_soak_fails_when_the_physics_goes_wrong(fault, check, words):
+    r = lab.soak(world=Broken(fault, at=700), physics_steps=1500, rendered_steps=0, max_growth=8 * 2 ** 20)
+    for block in LEAK:
+        block.close()
+    LEAK.clear()
+    assert not r["ok"] and r["failures"][check] == 1 and sum(r["failures"].values()) == 1
+    assert r["problems"][0].startswith(words), r["problems"]
+
+
+def test_soak_problem_by_hand():
+    world = navmem.World("loop", pose=(0.9, 0.9, 0.0))
+    assert lab.soak_problem(world) is None
+    world.pose = navmem.Pose(0.5, 0.9, 0.0)                 # the disk 0.05 m into the corridor's west wall
+    check, message = lab.soak_problem(world)
+    assert check == "walls" and "5.00e-02 m inside a wall" in message
+    world.pose = navmem.Pose(0.9, math.inf, 0.0)
+    assert lab.soak_problem(world)[0] == "finite"
+    world.pose = navmem.Pose(0.9, 0.9, 4.0)
+    assert lab.soak_problem(world) == ("finite", "the heading 4.0 rad is outside [-pi, pi]")
+
+
+def test_bench_soak_prints_the_figures_and_fails_with_one_line(monkeypatch):
+    code, out, err = cli("bench", "--soak", "--map", "loop", "--steps", "600", "--rendered", "20")
+    assert code == 0, err
+    assert "physics: 600 steps in " in out and "rendered: 20 steps in " in out
+    for what in lab.SOAK_CHECKS.values():
+        assert f"{what}: ok" in out
+    assert "soak: physics 600/600 steps" in err                    # progress on stderr
+    monkeypatch.setattr(navmem_lab.benchmarks, "soak_problem", lambda world: ("walls", "made up"))
+    code, out, err = cli("bench", "--soak", "--map", "loop", "--steps", "300", "--rendered", "0", "--quiet")
+    assert code == 1 and "never inside a wall: FAILED 300 times" in out and "physics step 1: made up" in out
+    assert err == "navmem: error: soak failed: never inside a wall\n"

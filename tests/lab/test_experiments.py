@@ -1,0 +1,122 @@
+"""navmem_lab.experiments: reproduce (the report and the paper's figures; a run killed and run again;
+a damaged stamp), the ablations, and the image module's evaluation against its 1-NN baseline."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from helpers import ENV, kill
+
+import navmem
+import navmem_lab as lab
+from navmem import NavmemError
+
+REGISTRY = navmem.BehaviourRegistry.discover()
+
+
+# -- reproduce --------------------------------------------------------------------
+
+def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
+    info = lab.reproduce(tmp_path / "r", quick=True, seed=0)
+    report = info["report"].read_text()
+    assert "## Processing Image Module" in report and "region label" in report
+    assert report.count("| cross_corridor |") == 1 and "## Navigation tasks" in report
+    assert [p.name for p in info["figures"]] == [
+        "fig4_cross_corridor_learning_reward.png", "fig5_cross_corridor_learning_contacts.png",
+        "fig6_cross_corridor_testing_reward.png", "fig7_cross_corridor_testing_contacts.png",
+        "fig8_curve_right_learning_reward.png"]
+    assert all(p.stat().st_size > 5000 for p in info["figures"])
+    assert len(list((tmp_path / "r" / "tables").glob("*.npz"))) == 15
+    with pytest.raises(navmem.NavmemError,
+                       match=r"holds a run with other settings \(it differs in seed: \{\"seed\": 0\}\)"):
+        lab.reproduce(tmp_path / "r", quick=True, seed=1)
+    # In one process, not two: the same figures, bit for bit.
+    alone = lab.reproduce(tmp_path / "alone", quick=True, seed=0, workers=1)
+    assert alone["behaviours"] == info["behaviours"] and alone["navigation"] == info["navigation"]
+    assert alone["report"].read_text().split("\n")[3:] == report.split("\n")[3:]     # all but the timing
+    with pytest.raises(navmem.NavmemError, match="workers"):
+        lab.reproduce(tmp_path / "w", quick=True, workers=0)
+
+
+def reproduce_until(out, words):
+    """Run `navmem reproduce --quick` and kill it as soon as its progress says ``words``."""
+    proc = subprocess.Popen([sys.executable, "-m", "navmem", "reproduce", "--quick", "--workers", "1", "-o", str(out)],
+                            env=ENV,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        for line in proc.stderr:
+            if words in line:
+                break
+        else:
+            raise AssertionError(f"reproduce ended without saying {words!r}")
+    finally:
+        kill(proc)
+
+
+def test_navmem_reproduce_killed_and_run_again_learns_the_same_tables(tmp_path):
+    out, last = tmp_path / "run", sorted(REGISTRY.behaviours)[-1]
+    reproduce_until(out, "curve_turn_left:")                # killed after three behaviours
+    tables = out / "tables"
+    before = {p.name: p.read_bytes() for p in tables.glob("*.npz")}
+    assert {"cross_corridor.npz", "curve_go_away.npz", "curve_turn_left.npz"} <= set(before) and len(before) < 15
+    reproduce_until(out, f"{last}:")                         # run again, killed after the fifteenth
+    after = {p.name: p.read_bytes() for p in tables.glob("*.npz")}
+    assert len(after) == 15 and all(after[name] == data for name, data in before.items())  # not learned again
+    see = navmem.PIMPerception(navmem.load_pim(out / "pim.npz"), region="truth", view="truth")
+    for name in ("curve_turn_left", "four_way_go_away", last):       # learned before the first kill, and after it
+        alone = navmem.train_behaviour("paper", REGISTRY[name], 400, see, seed=0, keep_best=2)   # as --quick
+        assert navmem.save_learner(tmp_path / "alone.npz", alone).read_bytes() == after[f"{name}.npz"], name
+
+
+def test_a_damaged_run_stamp_or_checkpoint_says_what_to_do(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "run.json").write_bytes(b"\xff\x00{")
+    with pytest.raises(NavmemError, match="run.json is not a navmem run stamp .*write into a new folder"):
+        lab.reproduce(run, quick=True)
+    (run / "run.json").unlink()
+    (run / "run.json").mkdir()
+    with pytest.raises(NavmemError, match="run.json is not a navmem run stamp"):
+        lab.reproduce(run, quick=True)
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(NavmemError, match="afile is a file: reproduce writes into a folder"):
+        lab.reproduce(tmp_path / "afile", quick=True)
+    ck = tmp_path / "ck.npz"
+    ck.write_bytes(b"PK\x03\x04 damaged")
+    with pytest.raises(NavmemError, match=r"ck\.npz: cannot be read .*delete the checkpoint to learn from the start"):
+        navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 100, checkpoint=ck)
+    with pytest.raises(NavmemError, match="cannot write the checkpoint .*does not exist"):
+        navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 100, checkpoint=tmp_path / "no" / "ck.npz")
+
+
+# -- ablations --------------------------------------------------------------------
+
+def test_ablations_give_one_row_per_behaviour_and_variant():
+    rows = lab.ablation("memory", seeds=2, iterations=200, behaviours=["curve_turn_left"], tests=3)
+    assert [(r[0], r[1]) for r in rows] == [("curve_turn_left", "memory (8 arcs)"),
+                                           ("curve_turn_left", "no memory (1 arc)")]
+    assert all(len(r[4]) == 2 and 0 <= r[2] <= 1 for r in rows)
+    rows = lab.ablation("dyna", seeds=1, iterations=200, behaviours=["cross_corridor"])
+    assert [r[1] for r in rows] == ["Dyna (5 planning steps)", "plain Q-learning"]
+    with pytest.raises(navmem.NavmemError, match="unknown ablation 'luck'; the ablations are memory, dyna"):
+        lab.ablation("luck")
+
+
+# -- the image module's evaluation (the ``pim`` fixture: conftest.py) -------------
+
+def test_evaluate_reports_both_and_refuses_the_training_seed(pim):
+    r = lab.evaluate_pim(pim)
+    assert r["seed"] == 4 and r["n"] == r["n_all"] == 72 and r["margin"] == 0.15
+    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_all"):
+        assert 1 / 18 < r[key] <= 1, key
+    assert r["region_kind"] >= r["region_label"] and r["confusion"].sum() == 72
+    assert np.trace(r["confusion"]) == round(72 * r["region_label"])
+    with pytest.raises(navmem.NavmemError, match="other than the training seed 3"):
+        lab.evaluate_pim(pim, seed=3)
+
+
+def test_nearest_neighbour_baseline_finds_itself():
+    rng = np.random.default_rng(0)
+    images = rng.integers(0, 255, (20, 2, 10, 10, 3)).astype(np.uint8)
+    labels = rng.integers(0, 5, 20)
+    np.testing.assert_array_equal(lab.nearest_neighbour_regions(images, labels, images[::-1]), labels[::-1])
