@@ -89,7 +89,7 @@ def test_no_global_random_generator_is_ever_called(monkeypatch, in_two_processes
 def test_the_sources_use_no_global_random_state():
     pattern = re.compile(r"np\.random\.(?!default_rng\b|Generator\b)\w+|numpy\.random\.(?!Generator\b)\w+\(|"
                          r"^\s*(import random\b|from random import)", re.M)
-    for path in [ROOT / "navmem.py", *sorted((ROOT / "behaviours").glob("*.py")),
-                 *sorted((ROOT / "tutorials").glob("*.py"))]:
+    for path in [ROOT / "navmem.py", *sorted((ROOT / "navmem_lab").glob("*.py")),
+                 *sorted((ROOT / "behaviours").glob("*.py")), *sorted((ROOT / "tutorials").glob("*.py"))]:
         found = pattern.findall(path.read_text(encoding="utf-8"))
         assert not found, f"{path.name}: {found}"
