@@ -144,6 +144,16 @@ def _png_bytes(image: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
+def _check_writable(path) -> Path:
+    """Refuse a file name that is a folder, or whose folder does not exist (before any work)."""
+    path = Path(path)
+    if path.is_dir():
+        raise NavmemError(f"{path} is a folder: give a file name to write")
+    if not path.parent.is_dir():
+        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
+    return path
+
+
 def _atomic_write(path: Path, write) -> None:
     """Write a file through a temporary sibling and a rename: a failure leaves the old file whole.
 
@@ -151,11 +161,7 @@ def _atomic_write(path: Path, write) -> None:
     ``path`` in one rename. A process killed half-way leaves ``path`` as it was and, beside it,
     a hidden ``.NAME.tmpPID`` that nothing takes for a model (it does not end in .npz).
     """
-    path = Path(path)
-    if path.is_dir():
-        raise NavmemError(f"{path} is a folder: give a file name to write")
-    if not path.parent.is_dir():
-        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
+    path = _check_writable(path)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
         with open(tmp, "wb") as f:

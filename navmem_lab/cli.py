@@ -29,6 +29,7 @@ from navmem import (
     __version__,
     _atomic_write,
     _check_range,
+    _check_writable,
     behaviour_registry,
     bundled_maps,
     load_map,
@@ -416,11 +417,7 @@ def _png_output(name: str) -> Path:
     out = Path(name)
     if out.suffix.lower() != ".png":
         raise NavmemError(f"-o {name}: the output must be a .png file")
-    if out.is_dir():
-        raise NavmemError(f"{out} is a folder: give a file name to write")
-    if not out.parent.is_dir():
-        raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
-    return out
+    return _check_writable(out)
 
 
 def _cmd_show(args) -> int:
@@ -514,11 +511,7 @@ def _cmd_bench(args) -> int:
 def _cmd_pim(args) -> int:
     say = _progress_printer(args.quiet)
     if args.pim_command == "train":
-        out = Path(args.output)
-        if out.is_dir():
-            raise NavmemError(f"{out} is a folder: give a file name to write")
-        if not out.parent.is_dir():                 # say so now, not after the training
-            raise NavmemError(f"cannot write {out}: the folder {out.parent} does not exist")
+        out = _check_writable(args.output)          # say so now, not after the training
         data = PIMDataSettings(per_region=args.per_region)
         pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
         pim.save(out)

@@ -40,6 +40,7 @@ from navmem import (
     NavmemError,
     _check_choice,
     _check_range,
+    _check_writable,
     behaviour_registry,
     load_map,
     scenarios,
@@ -414,11 +415,7 @@ def _check_output(output) -> Path:
         hint = " (.jsonl: one JSON object a line, so that rows can be appended)" if path.suffix.lower() == ".json" \
             else ""
         raise NavmemError(f"-o {output}: a sweep writes {' or '.join(SWEEP_FORMATS)} files{hint}")
-    if path.is_dir():
-        raise NavmemError(f"{path} is a folder: give a file name to write")
-    if not path.parent.is_dir():
-        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
-    return path
+    return _check_writable(path)
 
 
 # -- running: through any concurrent.futures executor --------------------------
