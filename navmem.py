@@ -76,20 +76,22 @@ __all__ = [
     "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS", "ProcessingImageModule", "train_pim",
     "load_pim",
     # 5. Learning core
-    "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action", "exploration_rate",
-    "choose_action", "Update", "DynaModel", "dyna_q_step",
+    "PLANNERS", "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update",
+    "greedy_action", "exploration_rate", "visit_step_size", "nonzero_fraction", "choose_action", "Update",
+    "DynaModel", "expected_target", "sweep_priority", "PrioritizedSweeping", "new_model", "dyna_q_step",
     # 6. Memory
     "turned_angle_class", "TurnedAngle",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
-    "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "MAX_REWARD", "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour",
-    "check_behaviour", "BehaviourRegistry", "behaviour_registry",
+    "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
+    "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "check_behaviour", "BehaviourRegistry",
+    "behaviour_registry",
     # 8. Coordinator
     "relative_side", "behaviour_fits", "scenarios", "entry_pose", "wall_pose", "GroundTruthPerception",
-    "PIMPerception", "BehaviourSettings", "new_q_table", "behaviour_state", "Activation", "LoopBreaker",
-    "Moment", "hold_action", "decision_reward", "activation_ending", "run_activation", "SUCCESS_OUTCOMES",
-    "BehaviourLearner", "LEARNER_FORMAT", "LEARNER_VERSION", "save_learner", "load_learner",
-    "train_behaviour", "CoordinatorSettings", "Task", "Coordinator",
+    "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table", "behaviour_state", "Activation",
+    "LoopBreaker", "Moment", "hold_action", "decision_reward", "activation_ending", "run_activation",
+    "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT", "LEARNER_VERSION", "save_learner",
+    "load_learner", "train_behaviour", "CoordinatorSettings", "Task", "Coordinator",
     # 9. Pictures
     "top_view",
 ]
@@ -2586,6 +2588,12 @@ def load_pim(path) -> ProcessingImageModule:
 # which is SMDP Q-learning. Each rule is a short pure function.
 
 
+PLANNERS = ("dyna", "prioritized")
+"""The planners of LearningSettings.planner: Dyna-Q's random replay, prioritised sweeping."""
+EXPLORATION_SCHEDULES = {"exponential": "e^(-n / scale)", "inverse": "scale / (scale + n)"}
+"""The smooth exploration schedules of LearningSettings.exploration, and their formulas."""
+
+
 @dataclass(frozen=True)
 class LearningSettings:
     """Q-learning settings (the paper's alpha and gamma; the rest is ours)."""
@@ -2602,8 +2610,31 @@ class LearningSettings:
     (1 = Dyna-Q's last-outcome model, which treats the aliased world as deterministic)."""
     planning_steps: int = 5
     """Dyna: simulated updates from the learned model after every real step (0 = plain Q-learning)."""
+    planner: str = "dyna"
+    """Which cells the planning updates (a key of PLANNERS): "dyna", remembered pairs drawn at
+    random; "prioritized", prioritised sweeping (Moore and Atkeson 1993): the pairs whose value
+    the last change moved most, working back from it through their predecessors."""
+    priority_threshold: float = 1e-3
+    """Prioritised sweeping: a pair joins the queue only if its priority exceeds this θ."""
+    step_size_power: float = 0.0
+    """κ of the step size by visit count, alpha / n(s, a)^κ (visit_step_size): 0 keeps the paper's
+    fixed alpha; κ in (0.5, 1] meets the Robbins-Monro conditions, so that the table settles."""
+    exploration: str = "exponential"
+    """The smooth exploration schedule (a key of EXPLORATION_SCHEDULES): "exponential",
+    e^(-n / scale), all but gone after 5 scales; "inverse", scale / (scale + n), which decays
+    for ever but never stops (greedy in the limit with infinite exploration)."""
+    random_phase: float = 0.0
+    """The paper's random phase: "the movement of the agent is initially random until the Q-table
+    has a rather high number of non-zero values". Actions are random until this fraction of the
+    reachable cells is non-zero (nonzero_fraction), then the smooth schedule starts from n = 0.
+    0 = no random phase."""
 
     def __post_init__(self):
+        _check_choice("LearningSettings", "planner", self.planner, PLANNERS)
+        _check_choice("LearningSettings", "exploration", self.exploration, tuple(EXPLORATION_SCHEDULES))
+        _check_range("LearningSettings", "priority_threshold", self.priority_threshold, 0.0, 1e6)
+        _check_range("LearningSettings", "step_size_power", self.step_size_power, 0.0, 1.0)
+        _check_range("LearningSettings", "random_phase", self.random_phase, 0.0, 1.0, high_open=True)
         _check_range("LearningSettings", "alpha", self.alpha, 0.0, 1.0, low_open=True)
         _check_range("LearningSettings", "gamma", self.gamma, 0.0, 1.0)
         _check_range("LearningSettings", "exploration_scale", self.exploration_scale, 0.0, None, low_open=True)
@@ -2654,9 +2685,30 @@ def greedy_action(values, rng: np.random.Generator) -> int:
     return int(best[0]) if len(best) == 1 else int(rng.choice(best))
 
 
-def exploration_rate(n: int, scale: float) -> float:
-    """Probability of a random action after n learning steps: e^(-n / scale)."""
+def exploration_rate(n: int, scale: float, schedule: str = "exponential") -> float:
+    """Probability of a random action after n learning steps: e^(-n / scale) ("exponential"),
+    or scale / (scale + n) ("inverse")."""
+    if schedule == "inverse":
+        return scale / (scale + n)
     return math.exp(-n / scale)
+
+
+def visit_step_size(alpha0: float, n: int, kappa: float) -> float:
+    """The step size of the n-th update of a (state, action) pair: alpha0 / n^kappa.
+
+    kappa = 0 is the fixed alpha0; kappa = 1 makes Q(s, a) the running mean of its targets;
+    kappa in (0.5, 1] satisfies the Robbins-Monro conditions (sum alpha = inf, sum alpha^2 < inf),
+    so that the values settle even where aliasing makes the targets noisy. n < 1 counts as 1.
+    """
+    return alpha0 / max(n, 1) ** kappa
+
+
+def nonzero_fraction(q, visits) -> float:
+    """The fraction of the reachable cells of ``q`` that are non-zero: cells (s, a) of every state s
+    visited so far (``visits``, counts shaped like q), over all its actions. 0 before any visit."""
+    seen = np.asarray(visits).sum(axis=-1) > 0
+    cells = int(seen.sum()) * q.shape[-1]
+    return float(np.count_nonzero(q[seen])) / cells if cells else 0.0
 
 
 def choose_action(values, epsilon: float, rng: np.random.Generator) -> int:
@@ -2705,9 +2757,21 @@ class DynaModel:
         _check_range("DynaModel", "keep", keep, 1, 100_000, integer=True)
         self.keep = keep
         self.outcomes = {}          # (s, a) -> [(reward, s_next, terminal), ...], the last `keep`
+        self.last = None
+        """The (state, action) learned last: the real step that prioritised sweeping works back from."""
+        self.step_sizes = None
+        """None: planning updates use the alpha given to plan. (alpha0, visits, kappa): each cell's
+        own visit_step_size(alpha0, visits[s][a], kappa) (set by a learner with step_size_power > 0)."""
+
+    def _step(self, alpha: float, s, a: int) -> float:
+        if self.step_sizes is None:
+            return alpha
+        alpha0, visits, kappa = self.step_sizes
+        return visit_step_size(alpha0, int(visits[s][a]), kappa)
 
     def learn(self, s, a: int, reward: float, s_next, terminal: bool) -> None:
         """Model(S, A) <- (R, S', terminal), beside the keep - 1 outcomes before it."""
+        self.last = (s, a)
         seen = self.outcomes.setdefault((s, a), [])
         seen.append((reward, s_next, terminal))
         if len(seen) > self.keep:
@@ -2717,6 +2781,7 @@ class DynaModel:
         """n planning updates of ``q`` (in place) from remembered transitions; returns the cells touched.
 
         ``trace``: a list (or a function) that gets an Update("planning", ...) for every one.
+        The step size is ``alpha``, or each cell's own by visit count (see step_sizes).
         """
         if not self.outcomes or n == 0:
             return []
@@ -2728,7 +2793,7 @@ class DynaModel:
             seen = self.outcomes[(s, a)]
             reward, s_next, terminal = seen[rng.integers(len(seen))] if len(seen) > 1 else seen[0]
             old = float(q[s][a])
-            q[s][a] = q_update(q, s, a, reward, s_next, alpha, gamma, terminal)
+            q[s][a] = q_update(q, s, a, reward, s_next, self._step(alpha, s, a), gamma, terminal)
             touched.append((s, a))
             if record:
                 record(Update("planning", s, a, old, float(q[s][a])))
@@ -2741,9 +2806,107 @@ class DynaModel:
         return f"DynaModel({len(self)} remembered (state, action) pairs, up to {self.keep} outcomes each)"
 
 
+def expected_target(q, outcomes, gamma: float) -> float:
+    """The model's expected target of a pair: the mean over its remembered outcomes (R, S', terminal)
+    of q_target, R + gamma * max_a Q(S', a) (R alone at a terminal one)."""
+    return sum(q_target(q, r, s2, gamma, end) for r, s2, end in outcomes) / len(outcomes)
+
+
+def sweep_priority(q, s, a: int, outcomes, gamma: float) -> float:
+    """Prioritised sweeping's priority of (s, a): how far its value is from the model's target,
+
+        P(s, a) = | E[R + gamma * max_a' Q(S', a')] - Q(s, a) |
+
+    the expectation over the outcomes the model remembers of (s, a) (expected_target).
+    """
+    return abs(expected_target(q, outcomes, gamma) - float(q[s][a]))
+
+
+class PrioritizedSweeping(DynaModel):
+    """Prioritised sweeping (Moore and Atkeson 1993; Sutton and Barto, section 8.4): the model of
+    DynaModel, and which pairs lead to each state, so that planning works back from a change.
+
+    After a real step of (s, a) the queue gets (s, a) and every predecessor (s̄, ā) of s (a pair a
+    remembered outcome of which leads to s), each with its sweep_priority if that exceeds θ. Each
+    planning update pops the pair of highest priority, moves it to its expected target,
+
+        Q(s, a) <- Q(s, a) + alpha * (E[R + gamma * max_a' Q(S', a')] - Q(s, a)),
+
+    and queues the predecessors of s with their new priorities. The queue starts empty at every
+    real step (so that a learner saved and resumed goes on bit for bit), and planning ends early
+    when it runs dry: with a sparse reward most steps change nothing worth propagating.
+    """
+
+    def __init__(self, keep: int = 1, threshold: float = 1e-3):
+        super().__init__(keep)
+        _check_range("PrioritizedSweeping", "threshold", threshold, 0.0, 1e6)
+        self.threshold = threshold
+        self.predecessors = {}      # s' -> {(s, a): remembered outcomes of (s, a) that lead to s'}
+
+    def learn(self, s, a: int, reward: float, s_next, terminal: bool) -> None:
+        """Model(S, A) <- (R, S', terminal), and S' remembers (S, A) as a predecessor while that outcome is kept."""
+        seen = self.outcomes.get((s, a), [])
+        if len(seen) == self.keep:                      # the oldest outcome is forgotten
+            _, gone, gone_end = seen[0]
+            if not gone_end:
+                links = self.predecessors[gone]
+                links[(s, a)] -= 1
+                if not links[(s, a)]:
+                    del links[(s, a)]
+        super().learn(s, a, reward, s_next, terminal)
+        if not terminal:
+            links = self.predecessors.setdefault(s_next, {})
+            links[(s, a)] = links.get((s, a), 0) + 1
+
+    def plan(self, q, n: int, alpha: float, gamma: float, rng: np.random.Generator, trace=None) -> list:
+        """Up to n prioritised updates of ``q`` (in place) after the real step learned last (self.last);
+        returns the cells touched. ``rng`` is not used: the order is the priorities' (ties by cell)."""
+        import heapq
+        if self.last is None or n == 0:
+            return []
+        queue, best, record, touched = [], {}, _recorder(trace), []
+
+        def push(s0, a0):
+            p = sweep_priority(q, s0, a0, self.outcomes[(s0, a0)], gamma)
+            if p > self.threshold and p > best.get((s0, a0), 0.0):
+                best[(s0, a0)] = p
+                heapq.heappush(queue, (-p, s0, a0))
+
+        s, a = self.last
+        if (s, a) in self.outcomes:
+            push(s, a)
+        for s0, a0 in sorted(self.predecessors.get(s, ())):
+            push(s0, a0)
+        while queue and len(touched) < n:
+            p, s0, a0 = heapq.heappop(queue)
+            if best.get((s0, a0)) != -p:                # a stale entry: the pair was queued again higher
+                continue
+            del best[(s0, a0)]
+            old = float(q[s0][a0])
+            q[s0][a0] = old + self._step(alpha, s0, a0) * (expected_target(q, self.outcomes[(s0, a0)], gamma) - old)
+            touched.append((s0, a0))
+            if record:
+                record(Update("planning", s0, a0, old, float(q[s0][a0])))
+            for s1, a1 in sorted(self.predecessors.get(s0, ())):
+                push(s1, a1)
+        return touched
+
+    def __repr__(self):
+        return (f"PrioritizedSweeping({len(self)} remembered (state, action) pairs, up to {self.keep} outcomes "
+                f"each, θ = {self.threshold:g})")
+
+
+def new_model(settings: LearningSettings) -> DynaModel:
+    """The planning model that settings.planner asks for (DynaModel or PrioritizedSweeping)."""
+    if settings.planner == "prioritized":
+        return PrioritizedSweeping(settings.model_outcomes, settings.priority_threshold)
+    return DynaModel(settings.model_outcomes)
+
+
 def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal: bool,
                 settings: LearningSettings, rng: np.random.Generator, trace=None) -> list:
-    """One real step of Dyna-Q: the Q update, the model update, then planning_steps planning updates.
+    """One real step of Dyna-Q: the Q update, the model update, then planning_steps planning updates
+    (by the model's planner: random replay, or prioritised sweeping from this step).
 
     With planning_steps = 0 it is exactly plain Q-learning (and draws no random numbers).
     Returns the cells the planning touched. ``trace``, a list or a function, gets an
@@ -2858,10 +3021,25 @@ DEFAULT_REWARDS = {
     "wrong_region": -10.0,  # leaving it into another one
     "timeout": -5.0,        # running out of time
 }
+PAPER_REWARDS = {
+    "contact": -1.0,        # the paper: "negatively if the agent goes against the wall"
+    "release": 0.5,
+    "progress": 0.0,        # "the reward is zero if there are no collisions": no shaping by progress
+    "step": 0.0,
+    "right_region": 10.0,
+    "wrong_region": -10.0,
+    "timeout": 0.0,         # nothing for running out of time: "0 otherwise"
+}
 MAX_REWARD = 1e6            # a reward larger than this would overflow the Q-values' sums long before it taught
 # The paper rewards a behaviour "negatively if the agent goes against the wall,
-# otherwise positively"; we make "otherwise" the progress it makes, so that
-# spinning on the spot earns nothing, and pay the outcome when the region is left.
+# otherwise positively"; DEFAULT_REWARDS make "otherwise" the progress it makes, so
+# that spinning on the spot earns nothing, and pay the outcome when the region is
+# left. PAPER_REWARDS is the sparse set the paper describes. Every experiment and
+# report names the set it used (BehaviourSettings.rewards).
+REWARD_SETS = {"default": DEFAULT_REWARDS, "paper": PAPER_REWARDS}
+"""The named reward sets: BehaviourSettings.rewards picks one by name."""
+REWARD_SET_NAMES = {"default": "DEFAULT_REWARDS", "paper": "PAPER_REWARDS"}
+"""How a report names each set."""
 DEFAULT_TIMEOUT = 150       # decisions: 600 steps of 0.1 s, 18 m of driving, far more than a region needs
 
 
@@ -3293,8 +3471,13 @@ class BehaviourSettings:
     region_frames: int = 1
     """An activation ends when this many decisions in a row see a neighbouring region: 1 with
     the true region; more with the Region Classifier, which errs near the borders."""
+    rewards: str = "default"
+    """The reward set, a key of REWARD_SETS: "default" (DEFAULT_REWARDS, +2 a metre of progress)
+    or "paper" (PAPER_REWARDS, the paper's sparse set). A behaviour's own REWARDS overrides apply
+    on top of either."""
 
     def __post_init__(self):
+        _check_choice("BehaviourSettings", "rewards", self.rewards, tuple(REWARD_SETS))
         _check_range("BehaviourSettings", "arcs", self.arcs, 1, 360, integer=True)
         _check_range("BehaviourSettings", "release_steps", self.release_steps, 1, 1000, integer=True)
         _check_range("BehaviourSettings", "action_repeat", self.action_repeat, 1, 100, integer=True)
@@ -3303,6 +3486,14 @@ class BehaviourSettings:
         _check_range("BehaviourSettings", "region_frames", self.region_frames, 1, 100, integer=True)
         _check_flag("BehaviourSettings", "timeout_is_terminal", self.timeout_is_terminal)
         _check_flag("BehaviourSettings", "end_on_contact", self.end_on_contact)
+
+
+def behaviour_rewards(b: Behaviour, reward_set: str = "default") -> dict:
+    """The rewards behaviour b learns by under a named set: REWARD_SETS[reward_set], with the
+    behaviour's own REWARDS overrides (the entries where b.rewards differs from DEFAULT_REWARDS) on top."""
+    _check_choice("behaviour_rewards", "reward_set", reward_set, tuple(REWARD_SETS))
+    own = {k: v for k, v in b.rewards.items() if DEFAULT_REWARDS.get(k) != v}
+    return {**REWARD_SETS[reward_set], **own}
 
 
 def _table_shape(b: Behaviour, n_views: int, arcs: int) -> tuple:
@@ -3504,13 +3695,15 @@ def _check_q_table(b: Behaviour, q, settings: BehaviourSettings) -> None:
 def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
                    exit: str | None, rng: np.random.Generator, *, epsilon=0.0, learning: LearningSettings | None = None,
                    model: DynaModel | None = None, settings: BehaviourSettings | None = None,
-                   watch=None, trace=None) -> Activation:
+                   watch=None, trace=None, visits=None) -> Activation:
     """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
 
     Every decision: choose an action for the state; hold it (hold_action: the next state); reward
     it (decision_reward, and the ending's reward); see whether the activation ends
     (activation_ending). epsilon is the exploration probability, or a function of the decision
-    number within the activation that returns it. With ``learning``, every decision is a Dyna-Q
+    number within the activation that returns it. ``visits`` (counts shaped like q) counts the
+    visits of every (state, action) while learning (LearningSettings.step_size_power).
+    With ``learning``, every decision is a Dyna-Q
     step on ``q`` (and ``model``); without it (testing) the greedy policy has a LoopBreaker
     (settings.loop_breaker).
 
@@ -3521,13 +3714,15 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     settings = settings or BehaviourSettings()
     _check_q_table(b, q, settings)
     moves = [ACTION_NAMES.index(name) for name in b.actions]    # column k of the table drives moves[k]
-    rewards = b.rewards
+    rewards = b.rewards if settings.rewards == "default" else behaviour_rewards(b, settings.rewards)
     target = world.map.neighbours(region)[exit].label if exit else None
     nearby = {n.label for n in world.map.neighbours(region).values()}
     gauge = _progress_gauge(world, region, exit)
     memory = TurnedAngle(settings.arcs)
     if learning is not None and model is None:
-        model = DynaModel(learning.model_outcomes)
+        model = new_model(learning)
+    if learning is not None and visits is not None and learning.step_size_power:
+        model.step_sizes = (learning.alpha, visits, learning.step_size_power)
     look = _looker(perceive, b, q.shape[0])
     breaker = LoopBreaker(settings.loop_breaker if learning is None else 0)
     seen, view = look(world)
@@ -3555,7 +3750,13 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
         terminal = outcome is not None and (outcome != "timeout" or settings.timeout_is_terminal)
         s2 = behaviour_state(b, view, step.class_of_contact, memory.class_of_turned_angle)
         if learning is not None:
-            dyna_q_step(q, model, s, a, reward, s2, terminal, learning, rng, trace)
+            step_rule = learning
+            if visits is not None:
+                visits[s][a] += 1
+                if learning.step_size_power:            # this pair's own step, alpha / n(s, a)^κ
+                    step = visit_step_size(learning.alpha, int(visits[s][a]), learning.step_size_power)
+                    step_rule = dataclasses.replace(learning, alpha=step)
+            dyna_q_step(q, model, s, a, reward, s2, terminal, step_rule, rng, trace)
         breaker.record(s, a, reward)
         total += reward
         s, contact, last = s2, step.class_of_contact, reward
@@ -3591,7 +3792,11 @@ class BehaviourLearner:
         self.settings = settings or BehaviourSettings()
         self.rng = np.random.default_rng(seed)
         self.q = new_q_table(behaviour, self.perceive.n_views, self.settings.arcs)
-        self.model = DynaModel(self.learning.model_outcomes)
+        self.model = new_model(self.learning)
+        self.visits = np.zeros(self.q.shape, dtype=np.int64)
+        """Real updates of every (state, action) so far (the step size by visit count, the random phase)."""
+        self.phase_end = 0 if self.learning.random_phase == 0 else None
+        """The decision at which the random phase ended (None while it lasts; 0 without one)."""
         self.iterations = 0
         self.history = []           # the Activations while learning
         self.kept = None
@@ -3628,16 +3833,26 @@ class BehaviourLearner:
         goal, new = self.iterations + iterations, []
         while self.iterations < goal:
             region, entry, exit = self._start(self.rng)
-            n0, scale = self.iterations, self.learning.exploration_scale
             act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
-                                 epsilon=lambda k, n0=n0, scale=scale: exploration_rate(n0 + k, scale),
-                                 learning=self.learning, model=self.model, settings=self.settings, trace=trace)
+                                 epsilon=lambda k, n0=self.iterations: self._epsilon(n0 + k),
+                                 learning=self.learning, model=self.model, settings=self.settings, trace=trace,
+                                 visits=self.visits)
             self.iterations += act.steps
             new.append(act)
             self.history.append(act)
             if progress:
                 progress(self.iterations, goal)
         return new
+
+    def _epsilon(self, n: int) -> float:
+        """The exploration probability of learning decision n (counted from 1 over the learner's life):
+        1 during the random phase, then the smooth schedule counted from its end."""
+        lr = self.learning
+        if self.phase_end is None:
+            if nonzero_fraction(self.q, self.visits) < lr.random_phase:
+                return 1.0
+            self.phase_end = n - 1
+        return exploration_rate(n - self.phase_end, lr.exploration_scale, lr.exploration)
 
     def test(self, activations: int = 50, seed=None) -> list:
         """Run ``activations`` from random scenarios with exploration off and no learning."""
@@ -3690,11 +3905,12 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
             "n_views": int(learner.perceive.n_views),
             "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__,
             "kept": None if learner.kept is None else {k: learner.kept[k] for k in ("score", "iterations")},
-            "keep_best": learner.keep_best}
+            "keep_best": learner.keep_best, "phase_end": learner.phase_end}
     arrays = {
         "format": np.array(LEARNER_FORMAT), "version": np.array(LEARNER_VERSION), "meta": np.array(json.dumps(meta)),
         "q": learner.q if learner.live_q is None else learner.live_q,
         "kept_q": learner.q[:0] if learner.kept is None else learner.kept["q"],
+        "visits": learner.visits,
         "model_key": np.array([(*s0, a) for (s0, a), _ in model], dtype=np.int64).reshape(-1, 4),
         "model_reward": np.array([o[0] for _, o in model], dtype=float),
         "model_next": np.array([o[1] for _, o in model], dtype=np.int64).reshape(-1, 3),
@@ -3740,9 +3956,14 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
         learner.keep_best = int(meta.get("keep_best", 0))
         learner.rng.bit_generator.state = meta["rng"]
         learner.iterations = int(meta["iterations"])
+        learner.phase_end = meta.get("phase_end", 0)
+        if "visits" in a:
+            if a["visits"].shape != learner.q.shape:
+                raise ValueError(f"its visit counts are {a['visits'].shape}, not {learner.q.shape}")
+            learner.visits = a["visits"].astype(np.int64)
         for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
-            learner.model.outcomes.setdefault((tuple(int(v) for v in key[:3]), int(key[3])), []).append(
-                (float(r), tuple(int(v) for v in nxt), bool(term)))
+            learner.model.learn(tuple(int(v) for v in key[:3]), int(key[3]), float(r), tuple(int(v) for v in nxt),
+                                bool(term))
         columns = [a["history_" + f] for f in Activation._fields]
         learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
                            for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
