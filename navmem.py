@@ -2806,20 +2806,23 @@ class DynaModel:
         return f"DynaModel({len(self)} remembered (state, action) pairs, up to {self.keep} outcomes each)"
 
 
-def expected_target(q, outcomes, gamma: float) -> float:
+def expected_target(q, outcomes, gamma: float, value=None) -> float:
     """The model's expected target of a pair: the mean over its remembered outcomes (R, S', terminal)
-    of q_target, R + gamma * max_a Q(S', a) (R alone at a terminal one)."""
-    return sum(q_target(q, r, s2, gamma, end) for r, s2, end in outcomes) / len(outcomes)
+    of q_target, R + gamma * max_a Q(S', a) (R alone at a terminal one). ``value(s)``, if given,
+    is max_a Q(s, a) (a cache of it)."""
+    if value is None:
+        return sum(q_target(q, r, s2, gamma, end) for r, s2, end in outcomes) / len(outcomes)
+    return sum(r if end else r + gamma * value(s2) for r, s2, end in outcomes) / len(outcomes)
 
 
-def sweep_priority(q, s, a: int, outcomes, gamma: float) -> float:
+def sweep_priority(q, s, a: int, outcomes, gamma: float, value=None) -> float:
     """Prioritised sweeping's priority of (s, a): how far its value is from the model's target,
 
         P(s, a) = | E[R + gamma * max_a' Q(S', a')] - Q(s, a) |
 
     the expectation over the outcomes the model remembers of (s, a) (expected_target).
     """
-    return abs(expected_target(q, outcomes, gamma) - float(q[s][a]))
+    return abs(expected_target(q, outcomes, gamma, value) - float(q[s][a]))
 
 
 class PrioritizedSweeping(DynaModel):
@@ -2864,10 +2867,16 @@ class PrioritizedSweeping(DynaModel):
         import heapq
         if self.last is None or n == 0:
             return []
-        queue, best, record, touched = [], {}, _recorder(trace), []
+        queue, best, record, touched, values = [], {}, _recorder(trace), [], {}
+
+        def value(s0):                                  # max_a Q(s0, a), cached while planning
+            v = values.get(s0)
+            if v is None:
+                v = values[s0] = float(np.max(q[s0]))
+            return v
 
         def push(s0, a0):
-            p = sweep_priority(q, s0, a0, self.outcomes[(s0, a0)], gamma)
+            p = sweep_priority(q, s0, a0, self.outcomes[(s0, a0)], gamma, value)
             if p > self.threshold and p > best.get((s0, a0), 0.0):
                 best[(s0, a0)] = p
                 heapq.heappush(queue, (-p, s0, a0))
@@ -2882,13 +2891,16 @@ class PrioritizedSweeping(DynaModel):
             if best.get((s0, a0)) != -p:                # a stale entry: the pair was queued again higher
                 continue
             del best[(s0, a0)]
-            old = float(q[s0][a0])
-            q[s0][a0] = old + self._step(alpha, s0, a0) * (expected_target(q, self.outcomes[(s0, a0)], gamma) - old)
+            old, was = float(q[s0][a0]), value(s0)
+            q[s0][a0] = old + self._step(alpha, s0, a0) * (expected_target(q, self.outcomes[(s0, a0)], gamma,
+                                                                             value) - old)
             touched.append((s0, a0))
             if record:
                 record(Update("planning", s0, a0, old, float(q[s0][a0])))
-            for s1, a1 in sorted(self.predecessors.get(s0, ())):
-                push(s1, a1)
+            values[s0] = float(np.max(q[s0]))
+            if values[s0] != was:                       # the predecessors' targets moved: their priorities too
+                for s1, a1 in sorted(self.predecessors.get(s0, ())):
+                    push(s1, a1)
         return touched
 
     def __repr__(self):

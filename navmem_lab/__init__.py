@@ -6,6 +6,8 @@ navmem.py is the paper; this package stands beside it, one module per job:
                    the image module's evaluation and its 1-NN baseline
     sweeps ....... runs over seeds and settings, local processes or a Dask cluster,
                    their tables and intervals
+    curves ....... learning curves over seeds: bootstrap and Wilson intervals, AUC,
+                   effects against a baseline, the learning report
     diagnostics .. aliasing (which situations need memory), looking inside learners
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
     demos ........ the trained robot (train, save, load, the bundled one) and the demo
@@ -30,6 +32,21 @@ import sys
 
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak, soak_problem
 from navmem_lab.cli import main
+from navmem_lab.curves import (
+    CURVE_BUDGETS,
+    LEARNING_EXPERIMENTS,
+    LEVEL,
+    bootstrap_interval,
+    curve_auc,
+    curve_effects,
+    curve_table,
+    decisions_to,
+    format_curve_table,
+    format_effects,
+    learning_report,
+    learning_spec,
+    wilson_interval,
+)
 from navmem_lab.demos import (
     ROBOT_FORMAT,
     ROBOT_VERSION,
@@ -58,6 +75,7 @@ from navmem_lab.plots import (
     plot_aliasing,
     plot_codebooks,
     plot_confusion,
+    plot_curves,
     plot_q_tables,
     plot_sweep,
     plot_trace,
@@ -70,6 +88,7 @@ from navmem_lab.sweeps import (
     SWEEP_FORMATS,
     SWEEP_METRICS,
     SWEEP_TIMING,
+    SWEEP_VIEWS,
     SweepResult,
     SweepSpec,
     dask_executor,
@@ -93,13 +112,17 @@ __all__ = [
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",
-    "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table",
+    "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table", "SWEEP_VIEWS",
+    # curves
+    "CURVE_BUDGETS", "LEVEL", "wilson_interval", "bootstrap_interval", "curve_auc", "decisions_to", "curve_table",
+    "curve_effects", "format_curve_table", "format_effects", "learning_report",
+    "LEARNING_EXPERIMENTS", "learning_spec",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance",
     # plots
     "plot_activations", "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
-    "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",
+    "plot_view_classes", "plot_sweep", "plot_curves", "plot_aliasing", "plot_view",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
     "route_pilot", "pilot_action", "walk",

@@ -1,6 +1,6 @@
 """navmem_lab.cli: the `navmem` command line, one small function per command.
 
-`navmem maps | behaviours | reproduce | ablate | sweep | render | demo | bench | pim | show |
+`navmem maps | behaviours | reproduce | ablate | sweep | curves | render | demo | bench | pim | show |
 aliasing`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
 can make end with one line on stderr (``navmem: error: ...``) and exit status 1; Ctrl-C with
 ``navmem: interrupted`` and 130. The console script `navmem`, `python -m navmem_lab` and `python -m navmem` run main().
@@ -37,6 +37,7 @@ from navmem import (
     train_pim,
 )
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
+from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_report, learning_spec
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps
 from navmem_lab.experiments import ablation, evaluate_pim, reproduce
@@ -54,6 +55,7 @@ from navmem_lab.plots import (
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_METRICS,
+    SWEEP_VIEWS,
     SweepSpec,
     _check_output,
     format_sweep_table,
@@ -110,6 +112,32 @@ def _add_ablate(sub) -> None:
     q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
     q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_curves(sub) -> None:
+    """The arguments of `navmem curves`."""
+    q = sub.add_parser("curves", help="learning curves over 20 seeds: Dyna, prioritised sweeping, step sizes, "
+                       "the random phase; a report with intervals and band plots",
+                       description="Measure how fast behaviours learn: greedy test success (exploration off, fresh "
+                       "scenarios) after " + ", ".join(f"{b:,}" for b in CURVE_BUDGETS) + " decisions, over many "
+                       "seeds, for each learning experiment: " + "; ".join(f"{k}: {v[0]}" for k, v in
+                                                                        LEARNING_EXPERIMENTS.items())
+                       + ". Each experiment's rows go to DIR/NAME.jsonl as they arrive (run again to resume); "
+                       "DIR/report.md gives the mean curves with 95% bootstrap intervals over seeds, the AUC, "
+                       "the decisions to 90% and every setting's effect against plain Q-learning, with "
+                       "DIR/curves_NAME.png. Heavy: the four experiments at 20 seeds are about 800 runs.",
+                       epilog="example: navmem curves dyna prioritized -o learning --workers 2")
+    q.add_argument("experiments", nargs="*", choices=[[]] + list(LEARNING_EXPERIMENTS), metavar="EXPERIMENT",
+                   help="which (default: all): " + ", ".join(LEARNING_EXPERIMENTS))
+    q.add_argument("-o", "--output", required=True, metavar="DIR", help="folder for the rows, report and plots")
+    q.add_argument("--seeds", type=int, default=20, help="seeds 0..N-1 of every setting (default: 20)")
+    q.add_argument("--tests", type=int, default=20, help="test scenarios at every budget (default: 20)")
+    q.add_argument("--budgets", metavar="N,N,...", help="decisions at which to test (default: "
+                   + ",".join(map(str, CURVE_BUDGETS)) + ")")
+    q.add_argument("--view", choices=list(SWEEP_VIEWS), default="oracle",
+                   help="; ".join(f"{k}: {v}" for k, v in SWEEP_VIEWS.items()))
+    q.add_argument("--workers", type=int, help="local worker processes (default: one a core; 0: in this process)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -297,8 +325,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"navmem {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_render, _add_demo,
-                _add_show, _add_aliasing, _add_bench, _add_pim):
+    for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_curves, _add_render,
+                _add_demo, _add_show, _add_aliasing, _add_bench, _add_pim):
         add(sub)
     return p
 
@@ -348,6 +376,38 @@ def _cmd_ablate(args) -> int:
     for name, variant, mean, sd, _ in rows:
         shown = f"{100 * mean:5.1f}% +- {100 * sd:4.1f}" if args.kind == "memory" else f"{mean:6.1f} +- {sd:5.1f}"
         print(f"{name:30s} {variant:26s} {shown}")
+    return 0
+
+
+def _cmd_curves(args) -> int:
+    budgets = CURVE_BUDGETS
+    if args.budgets:
+        try:
+            budgets = tuple(int(b) for b in args.budgets.split(","))
+        except ValueError:
+            raise NavmemError(f"--budgets {args.budgets}: give whole numbers of decisions, "
+                              "e.g. 250,1000,4000") from None
+    names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
+    specs = {n: learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view) for n in names}
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise NavmemError(f"-o {args.output} is a file: give a folder for the rows, the report and the plots")
+    out.mkdir(parents=True, exist_ok=True)
+    say = _progress_printer(args.quiet)
+    results = {}
+    try:
+        for name, spec in specs.items():
+            results[name] = sweep(spec, out / f"{name}.jsonl", workers=args.workers,
+                                  progress=None if say is None else lambda m, name=name: say(f"{name}: {m}"))
+    except KeyboardInterrupt:
+        print(f"navmem: interrupted; the runs finished so far are in {out}: run the same command again to resume",
+              file=sys.stderr)
+        return 130
+    command = "navmem curves " + " ".join(names) + f" -o {args.output} --seeds {args.seeds} --tests {args.tests}" \
+        + (f" --budgets {args.budgets}" if args.budgets else "") + (f" --view {args.view}" if args.view != "oracle"
+                                                                   else "")
+    report = learning_report(results, out, command=command)
+    print(f"wrote {report.resolve()} and {len(results)} plots ({sum(len(r.rows) for r in results.values())} runs)")
     return 0
 
 
@@ -552,7 +612,7 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing}
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "curves": _cmd_curves}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

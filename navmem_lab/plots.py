@@ -29,6 +29,7 @@ from navmem import (
     NO_CONTACT,
     PLANE_NAMES,
     REGION_KINDS,
+    REWARD_SET_NAMES,
     Activation,
     BehaviourLearner,
     NavmemError,
@@ -209,6 +210,52 @@ def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
     n = result.spec.seeds
     fig.suptitle(f"{result.spec.experiment}: {SWEEP_METRICS[metric]}\nmean and 95% interval over {n} seeds "
                  f"(dots: seeds); {result.spec.iterations} decisions of learning, {result.spec.tests} tests",
+                 fontsize=9)
+    return _finish_figure(fig, path)
+
+
+def plot_curves(table: list, path=None, title: str = "", panel: str = "rewards"):
+    """Learning curves with bands (a curve_table): a panel per behaviour (and per value of the setting
+    ``panel``, e.g. the reward set, when the table varies it), a line per other setting: the mean
+    greedy success over seeds at every budget on a log scale of decisions, its 95% interval as a
+    band, and the 90% level as a dotted line. Writes it to ``path``, or returns the Figure."""
+    import matplotlib.pyplot as plt
+    key = lambda e: (e["behaviour"], e["setting"].get(panel))
+    panels = list(dict.fromkeys(key(e) for e in table))
+    ncols = min(2, len(panels))
+    nrows = -(-len(panels) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 3.4 * nrows), layout="constrained",
+                             squeeze=False, sharey=True)
+    colours = plt.get_cmap("tab10")
+    lines = list(dict.fromkeys(tuple((k, v) for k, v in e["setting"].items() if k != panel) for e in table))
+    for ax, (behaviour, value) in zip(axes.flat, panels):
+        for e in table:
+            if key(e) != (behaviour, value):
+                continue
+            line = tuple((k, v) for k, v in e["setting"].items() if k != panel)
+            c = colours(lines.index(line) % 10)
+            low, high = np.array(e["interval"]).T
+            ax.fill_between(e["budgets"], low, high, color=c, alpha=0.15, lw=0)
+            label = ", ".join(f"{k}={v}" for k, v in line) or "all"
+            ax.plot(e["budgets"], e["mean"], "o-", color=c, ms=3, lw=1.4, label=f"{label} (AUC {e['auc']:.2f})")
+        ax.axhline(0.9, color="0.5", ls=":", lw=1)
+        ax.set_xscale("log")
+        budgets = table[0]["budgets"]
+        ax.set_xticks(budgets, [f"{b:,}" for b in budgets], fontsize=7)
+        ax.minorticks_off()
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(color="0.92")
+        shown = REWARD_SET_NAMES.get(value, value) if panel == "rewards" else value
+        what = behaviour.replace("_", " ") + (f", {panel} {shown}" if value is not None else "")
+        ax.set_title(what, fontsize=9)
+        ax.set_xlabel("decisions of learning")
+        ax.legend(fontsize=6.5, loc="lower right")
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("greedy test success")
+    n = max(e["n"] for e in table)
+    fig.suptitle((title + "\n" if title else "") + f"mean over {n} seeds, band: 95% bootstrap interval over seeds",
                  fontsize=9)
     return _finish_figure(fig, path)
 

@@ -32,12 +32,15 @@ from typing import NamedTuple
 import numpy as np
 
 from navmem import (
+    REWARD_SET_NAMES,
     SUCCESS_OUTCOMES,
     Activation,
     Behaviour,
+    BehaviourLearner,
     BehaviourSettings,
     LearningSettings,
     NavmemError,
+    PIMPerception,
     _check_choice,
     _check_range,
     _check_writable,
@@ -45,6 +48,7 @@ from navmem import (
     load_map,
     scenarios,
     train_behaviour,
+    train_pim,
 )
 
 
@@ -95,6 +99,11 @@ _ROW_RESULT = ("seed", "activations", "learned_after", "success", "test_reward",
 _ROW_TYPES = {"experiment": str, "map": str, "behaviour": str, "iterations": int, "tests": int, "seed": int,
               "activations": int, "learned_after": int, "success": float, "test_reward": float,
               "test_contacts": float, "seconds": float}
+SWEEP_VIEWS = {
+    "oracle": "the oracle view (the class of view of the true distance profile, 27 classes)",
+    "classifier": "the View Classifier (the class of view from the stereo cameras, PIM of seed 0)",
+}
+"""What a sweep's behaviours learn and are tested through (the class of region is the true one)."""
 SWEEP_TIMING = ("seconds",)
 """Row columns that measure time, not learning: the only ones that differ between two runs of a seed."""
 
@@ -112,7 +121,7 @@ def _setting_value(name: str, value, kind: type):
         try:
             if kind is bool:
                 value = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}[text]
-            else:
+            elif kind is not str:
                 value = kind(text)
         except (KeyError, ValueError):
             what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
@@ -121,8 +130,10 @@ def _setting_value(name: str, value, kind: type):
         value = float(value)
     elif kind is int and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
         value = int(value)
+    if isinstance(value, str) and kind is str:
+        value = value.strip()
     if type(value) is not kind:
-        what = {bool: "true or false", int: "an integer", float: "a number"}[kind]
+        what = {bool: "true or false", int: "an integer", float: "a number", str: "a name"}[kind]
         raise NavmemError(f"{name} = {value!r}: it must be {what}")
     return value
 
@@ -161,9 +172,30 @@ class SweepSpec:
     """Test activations after learning (exploration off), with seed + 1000 as `navmem ablate`."""
     map: str = "paper"
     """A bundled map's name or a map file (on a cluster, a file every worker can read)."""
+    budgets: tuple = ()
+    """Learning curves: greedy test success (``tests`` fresh scenarios, exploration off) after each
+    of these numbers of decisions, one column success_N each; the run learns up to the last one
+    (which then replaces ``iterations``). Empty: one test, after ``iterations``."""
+    keep: int = 0
+    """Validation scenarios of keep_best (0: none): every 1,000 decisions (and at every budget) the
+    frozen greedy table is tried on ``keep`` validation scenarios and the best is kept; the row then
+    has kept_success, the kept table's success on the same fresh test scenarios as the final one,
+    beside its validation score kept_validation (the selection's optimism is their gap)."""
+    view: str = "oracle"
+    """What the behaviours learn and are tested through (a key of SWEEP_VIEWS)."""
 
     def __post_init__(self):
         _check_choice("SweepSpec", "experiment", self.experiment, tuple(SWEEP_EXPERIMENTS))
+        _check_choice("SweepSpec", "view", self.view, tuple(SWEEP_VIEWS))
+        _check_range("SweepSpec", "keep", self.keep, 0, 100_000, integer=True)
+        budgets = (self.budgets,) if isinstance(self.budgets, int) else tuple(self.budgets)
+        for b in budgets:
+            _check_range("SweepSpec", "budgets", b, 1, 10_000_000, integer=True)
+        if list(budgets) != sorted(set(budgets)):
+            raise NavmemError(f"SweepSpec.budgets = {budgets}: give increasing numbers of decisions, each once")
+        object.__setattr__(self, "budgets", tuple(int(b) for b in budgets))
+        if budgets:
+            object.__setattr__(self, "iterations", int(budgets[-1]))
         fields, grid = _sweep_fields(), []
         given = self.grid.items() if isinstance(self.grid, dict) else self.grid
         if self.experiment in _SWEEP_AXIS:
@@ -220,7 +252,19 @@ class SweepSpec:
     @property
     def columns(self) -> tuple:
         """The columns of a row of this sweep."""
-        return _ROW_SPEC + ("behaviour",) + self.axes + _ROW_RESULT
+        return _ROW_SPEC + ("behaviour",) + self.axes + _ROW_RESULT + self.extra_columns
+
+    @property
+    def extra_columns(self) -> tuple:
+        """The columns after the usual ones: what the rows learned through, the curve's, keep_best's."""
+        return (("view",) + tuple(f"success_{b}" for b in self.budgets)
+                + (("kept_success", "kept_validation", "kept_at") if self.keep else ()))
+
+    @property
+    def reward_set(self) -> str:
+        """The reward set of the runs, by its name in navmem (or 'varied' when the grid varies it)."""
+        return "varied (see the rewards column)" if "rewards" in self.axes else REWARD_SET_NAMES[
+            BehaviourSettings().rewards]
 
     @property
     def metric(self) -> str:
@@ -257,15 +301,69 @@ def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
     learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
     settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
     b = behaviour if isinstance(behaviour, Behaviour) else behaviour_registry()[behaviour]
-    learner = train_behaviour(spec.map, b, spec.iterations, seed=seed, learning=learning, settings=settings)
-    test = learner.test(spec.tests, seed=seed + 1000)
+    perceive = _perception(spec)
+    extra = {"view": spec.view}
+    if spec.budgets or spec.keep:
+        learner, test, extra = _curve_run(spec, b, seed, learning, settings, perceive)
+    else:
+        learner = train_behaviour(spec.map, b, spec.iterations, perceive, seed=seed, learning=learning,
+                                  settings=settings)
+        test = learner.test(spec.tests, seed=seed + 1000)
     return {"experiment": spec.experiment, "map": learner.world.map.name, "iterations": spec.iterations,
             "tests": spec.tests, "behaviour": b.name, **values, "seed": seed,
             "activations": len(learner.history), "learned_after": learned_after(learner.history),
-            "success": sum(a.outcome in SUCCESS_OUTCOMES for a in test) / len(test),
-            "test_reward": float(np.mean([a.reward for a in test])),
+            "success": _success(test), "test_reward": float(np.mean([a.reward for a in test])),
             "test_contacts": float(np.mean([a.contacts for a in test])),
-            "seconds": time.perf_counter() - t0}
+            "seconds": time.perf_counter() - t0, **extra}
+
+
+def _success(test) -> float:
+    return sum(a.outcome in SUCCESS_OUTCOMES for a in test) / len(test)
+
+
+_PIMS = {}      # one image module per process and map, trained once (a sweep through the View Classifier)
+
+
+def _perception(spec: SweepSpec):
+    """What the runs of ``spec`` see by: None (the oracle view) or the View Classifier of a PIM of seed 0."""
+    if spec.view == "oracle":
+        return None
+    if spec.map not in _PIMS:
+        _PIMS[spec.map] = train_pim(spec.map, seed=0)
+    return PIMPerception(_PIMS[spec.map], region="truth", view="cameras")
+
+
+def _curve_run(spec: SweepSpec, b: Behaviour, seed: int, learning, settings, perceive) -> tuple:
+    """A run that is tested along the way: (learner, the last test, the extra columns).
+
+    After each budget the greedy table is tested on ``spec.tests`` fresh scenarios (their own stream,
+    [seed, 1000, budget]); with spec.keep, every 1,000 decisions and at every budget it is validated on
+    spec.keep scenarios ([seed, 17, decisions], as train_behaviour's keep_best) and the best table (the
+    later on a tie) is kept, then tested on the final test's scenarios. Learning is not disturbed:
+    the tests draw from their own generators.
+    """
+    learner = BehaviourLearner(spec.map, b, perceive, learning, settings, seed=seed)
+    stops = sorted(set(spec.budgets or (spec.iterations,))
+                   | (set(range(1000, spec.iterations + 1, 1000)) if spec.keep else set()))
+    extra, kept, test = {"view": spec.view}, None, None
+    last = stops[-1]
+    for stop in stops:
+        if learner.iterations < stop:
+            learner.learn(stop - learner.iterations)
+        if stop in spec.budgets or stop == last:
+            test = learner.test(spec.tests, seed=[seed, 1000, stop])
+            if stop in spec.budgets:
+                extra[f"success_{stop}"] = _success(test)
+        if spec.keep:
+            score = learner.success_rate(spec.keep, seed=[seed, 17, stop])
+            if kept is None or score >= kept[1]:
+                kept = (learner.q.copy(), score, learner.iterations)
+    if spec.keep:
+        final_q, learner.q = learner.q, kept[0]
+        extra.update(kept_success=_success(learner.test(spec.tests, seed=[seed, 1000, last])),
+                     kept_validation=kept[1], kept_at=kept[2])
+        learner.q = final_q
+    return learner, test, extra
 
 
 def _metric_value(row: dict, metric: str) -> float:
@@ -285,7 +383,9 @@ def _row_key(row: dict, axes: tuple) -> tuple:
 
 def _sweep_types(spec: SweepSpec) -> dict:
     fields = _sweep_fields()
-    return {**_ROW_TYPES, **{a: fields[a][1] for a in spec.axes}}
+    extra = {c: float for c in spec.extra_columns}
+    extra.update(view=str, kept_at=int)
+    return {**_ROW_TYPES, **{a: fields[a][1] for a in spec.axes}, **extra}
 
 
 def _cell(value) -> str:
@@ -374,11 +474,12 @@ def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
     first = 2 if fmt == ".csv" else 1
     rows, want = {}, {c: getattr(spec, c) for c in _ROW_SPEC}
     want["map"] = load_map(spec.map).name
+    want["view"] = spec.view
     for n, line in enumerate(lines[first - 1:], start=first):
         if not line.strip():
             continue
         row = _read_row(line, columns, types, fmt, f"{path}, line {n}")
-        for c in _ROW_SPEC:
+        for c in _ROW_SPEC + ("view",):
             if row[c] != want[c]:
                 raise NavmemError(f"{path}, line {n}: a run of {c} {row[c]!r}, and this sweep's {c} is {want[c]!r}: "
                                   "write to another file")

@@ -1,0 +1,343 @@
+"""navmem_lab.curves: learning curves over seeds, their intervals, and the effects of a setting.
+
+The measure of how fast a behaviour learns is its learning curve: the greedy test success
+(exploration off, fresh scenarios) after 250, 500, 1,000, 2,000, 4,000 and 10,000 decisions,
+over many seeds (a sweep with SweepSpec.budgets). curve_table() aggregates it: the mean over
+seeds at every budget with a seeded percentile bootstrap interval over seeds (it stays inside
+[0, 1]), the area under the curve, the decisions the mean curve needs to reach 90%, and
+learned_after as a secondary figure. curve_effects() compares every setting with a baseline
+(plain Q-learning) seed by seed. wilson_interval() is the interval of one success rate.
+learning_report() writes all of it, with the band plot, to a folder.
+
+Uses from navmem.py: REWARD_SET_NAMES (7. Behaviours), NavmemError and its range checks.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from navmem import REWARD_SET_NAMES, NavmemError, _atomic_write, _check_choice, _check_range
+from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, _metric_value
+
+CURVE_BUDGETS = (125, 250, 500, 1000, 2000, 4000, 10000)
+"""The budgets of a learning curve [decisions]: the issue's 250-10,000, and 125 so that a setting
+that halves what plain Q-learning needs at 250 can show it."""
+LEVEL = 0.9
+"""The success a curve must reach: "90% greedy success"."""
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple:
+    """The Wilson score interval of a success rate p = successes / n (it stays inside [0, 1]):
+
+        (p + z²/2n ± z·sqrt(p(1 - p)/n + z²/4n²)) / (1 + z²/n),  z the normal quantile (1.96 at 95%).
+    """
+    _check_range("wilson_interval", "n", n, 1, None, integer=True)
+    _check_range("wilson_interval", "successes", successes, 0, n, integer=True)
+    _check_range("wilson_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    z = _normal_quantile((1 + confidence) / 2)
+    p = successes / n
+    centre = p + z * z / (2 * n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    scale = 1 + z * z / n
+    return max(0.0, (centre - half) / scale), min(1.0, (centre + half) / scale)
+
+
+def _normal_quantile(p: float) -> float:
+    """The x with Φ(x) = p, by bisection on Φ(x) = (1 + erf(x / sqrt 2)) / 2."""
+    low, high = -10.0, 10.0
+    for _ in range(100):
+        mid = (low + high) / 2
+        low, high = (mid, high) if (1 + math.erf(mid / math.sqrt(2))) / 2 < p else (low, mid)
+    return (low + high) / 2
+
+
+def bootstrap_interval(values: Sequence[float], seed: int = 0, resamples: int = 2000,
+                       confidence: float = 0.95, statistic=np.mean) -> tuple:
+    """A percentile bootstrap interval of ``statistic`` (the mean) over ``values`` (one per seed):
+    ``resamples`` resamples of the seeds with replacement, drawn from np.random.default_rng(seed),
+    and the (1 - c)/2 and (1 + c)/2 quantiles of the statistic over them. The interval of a mean of
+    rates in [0, 1] stays in [0, 1]. With one value it is that value."""
+    _check_range("bootstrap_interval", "resamples", resamples, 1, 10_000_000, integer=True)
+    _check_range("bootstrap_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        raise NavmemError("bootstrap_interval: no values")
+    pick = np.random.default_rng(seed).integers(values.size, size=(resamples, values.size))
+    stats = np.array([statistic(values[k]) for k in pick]) if statistic is not np.mean else values[pick].mean(axis=1)
+    return (float(np.quantile(stats, (1 - confidence) / 2)), float(np.quantile(stats, (1 + confidence) / 2)))
+
+
+def curve_auc(budgets: Sequence[int], rates: Sequence[float]) -> float:
+    """The area under a learning curve on a log scale of decisions, divided by its width:
+
+        AUC = Σ_k (log b_{k+1} - log b_k) (r_k + r_{k+1}) / 2  /  (log b_last - log b_first)
+
+    (the trapezoid rule). 1 = right at every budget; a curve that doubles its speed gains as much at
+    250 decisions as at 4,000."""
+    x, y = np.log(np.asarray(budgets, dtype=float)), np.asarray(rates, dtype=float)
+    if x.size < 2 or x.size != y.size:
+        raise NavmemError("curve_auc: give at least two budgets, and one rate for each")
+    return float(np.sum(np.diff(x) * (y[1:] + y[:-1]) / 2) / (x[-1] - x[0]))
+
+
+def decisions_to(budgets: Sequence[int], rates: Sequence[float], level: float = LEVEL) -> float:
+    """The first budget at which the curve reaches ``level`` and stays there at every later budget
+    (inf if it never does): a table that reaches 90% and drops again has not learned."""
+    reached = math.inf
+    for b, r in zip(reversed(list(budgets)), reversed(list(rates))):
+        if r < level:
+            break
+        reached = b
+    return float(reached)
+
+
+def _setting_of(row: dict, axes: tuple) -> tuple:
+    return tuple((a, row[a]) for a in axes)
+
+
+def _groups(result: SweepResult) -> dict:
+    """{(behaviour, setting): rows sorted by seed}, in the sweep's order."""
+    groups = {}
+    for row in result.rows:
+        groups.setdefault((row["behaviour"], _setting_of(row, result.spec.axes)), []).append(row)
+    return {k: sorted(v, key=lambda r: r["seed"]) for k, v in groups.items()}
+
+
+def _curves(rows: list, budgets: tuple) -> np.ndarray:
+    return np.array([[r[f"success_{b}"] for b in budgets] for r in rows], dtype=float)
+
+
+def _mean_curve_reach(curves: np.ndarray, budgets: tuple) -> float:
+    return decisions_to(budgets, curves.mean(axis=0))
+
+
+def curve_table(result: SweepResult, seed: int = 0, resamples: int = 2000) -> list:
+    """The learning curves of a sweep with budgets, aggregated over seeds: a dict per behaviour and
+    setting with n (seeds), the mean success at every budget and its bootstrap interval (over seeds,
+    seeded), the AUC (mean and interval), ``reach``: the decisions the mean curve needs to reach 90%
+    for good (with the interval of the same over bootstrap resamples of the seeds), learned_after
+    (mean, secondary), and with keep_best the final and the kept table's success (pooled over seeds'
+    tests, Wilson interval) and the kept tables' validation score."""
+    spec = result.spec
+    if not spec.budgets:
+        raise NavmemError("curve_table: the sweep has no budgets (SweepSpec.budgets): it measured no curve")
+    budgets, table = spec.budgets, []
+    for (behaviour, setting), rows in _groups(result).items():
+        curves = _curves(rows, budgets)
+        auc = [curve_auc(budgets, c) for c in curves]
+        pick = np.random.default_rng(seed).integers(len(rows), size=(resamples, len(rows)))
+        reach = np.array([_mean_curve_reach(curves[k], budgets) for k in pick])
+        entry = {"behaviour": behaviour, "setting": dict(setting), "n": len(rows), "budgets": budgets,
+                 "mean": curves.mean(axis=0).tolist(),
+                 "interval": [bootstrap_interval(curves[:, j], seed, resamples) for j in range(len(budgets))],
+                 "auc": float(np.mean(auc)), "auc_interval": bootstrap_interval(auc, seed, resamples),
+                 "reach": _mean_curve_reach(curves, budgets),
+                 "reach_interval": (float(np.quantile(reach, 0.025, method="inverted_cdf")),
+                                    float(np.quantile(reach, 0.975, method="inverted_cdf"))),
+                 "learned_after": float(np.mean([_metric_value(r, "learned_after") for r in rows])),
+                 "seeds": [r["seed"] for r in rows], "curves": curves.tolist(), "aucs": auc}
+        if spec.keep:
+            n = spec.tests * len(rows)
+            final = round(sum(r["success"] for r in rows) * spec.tests)
+            kept = round(sum(r["kept_success"] for r in rows) * spec.tests)
+            entry.update(final=final / n, final_interval=wilson_interval(final, n), kept=kept / n,
+                         kept_interval=wilson_interval(kept, n),
+                         kept_validation=float(np.mean([r["kept_validation"] for r in rows])),
+                         kept_at=float(np.median([r["kept_at"] for r in rows])))
+        table.append(entry)
+    return table
+
+
+def _baseline_of(setting: dict, baseline: dict) -> dict:
+    out = dict(setting)
+    out.update({k: v for k, v in baseline.items() if k in setting})
+    return out
+
+
+def curve_effects(table: list, baseline: dict, seed: int = 0, resamples: int = 2000) -> list:
+    """Every setting against its baseline (the same setting with the ``baseline`` values, e.g.
+    {"planning_steps": 0}), seed by seed (the same seeds: a paired bootstrap): the difference of AUC
+    and of success at every budget with their intervals, and the ratio of the decisions the mean
+    curves need to reach 90% (setting / baseline) with its interval, a curve that never reaches it
+    counting as reaching it at twice the last budget (censored). ``halves``: that ratio <= 1/2,
+    the goal of the Dyna claim; ``surely`` when the interval's upper end is <= 1/2 too."""
+    index = {(e["behaviour"], tuple(sorted(e["setting"].items()))): e for e in table}
+    out = []
+    for e in table:
+        base_setting = _baseline_of(e["setting"], baseline)
+        if base_setting == e["setting"]:
+            continue
+        base = index.get((e["behaviour"], tuple(sorted(base_setting.items()))))
+        if base is None:
+            continue
+        common = sorted(set(e["seeds"]) & set(base["seeds"]))
+        a = np.array([e["curves"][e["seeds"].index(s)] for s in common])
+        b = np.array([base["curves"][base["seeds"].index(s)] for s in common])
+        budgets = e["budgets"]
+        d_auc = [curve_auc(budgets, x) - curve_auc(budgets, y) for x, y in zip(a, b)]
+        pick = np.random.default_rng(seed).integers(len(common), size=(resamples, len(common)))
+        censor = 2.0 * budgets[-1]              # "never" (within the budgets) counts as twice the last budget
+        reach = lambda x, budgets=budgets, censor=censor: min(_mean_curve_reach(x, budgets), censor)
+        ratios = np.array([reach(a[k]) / reach(b[k]) for k in pick])
+        ratio = reach(a) / reach(b)
+        high = float(np.quantile(ratios, 0.975, method="inverted_cdf"))
+        out.append({"behaviour": e["behaviour"], "setting": e["setting"], "baseline": base_setting, "n": len(common),
+                    "budgets": budgets,
+                    "d_auc": float(np.mean(d_auc)), "d_auc_interval": bootstrap_interval(d_auc, seed, resamples),
+                    "d_success": (a - b).mean(axis=0).tolist(),
+                    "d_success_interval": [bootstrap_interval(a[:, j] - b[:, j], seed, resamples)
+                                           for j in range(len(budgets))],
+                    "reach": e["reach"], "baseline_reach": base["reach"], "ratio": ratio,
+                    "ratio_interval": (float(np.quantile(ratios, 0.025, method="inverted_cdf")), high),
+                    "halves": ratio <= 0.5, "surely": high <= 0.5})
+    return out
+
+
+def _num(v: float, digits: int = 2) -> str:
+    return "never" if math.isinf(v) else f"{int(v)}" if float(v).is_integer() and abs(v) >= 1 else f"{v:.{digits}f}"
+
+
+def _setting_text(setting: dict) -> str:
+    return ", ".join(f"{k}={REWARD_SET_NAMES.get(v, v) if k == 'rewards' else v}" for k, v in setting.items())
+
+
+def _delta(effect: dict, at: dict, b: int) -> str:
+    if b not in at:
+        return "-"
+    k = at[b]
+    lo, hi = effect["d_success_interval"][k]
+    return f"{effect['d_success'][k]:+.2f} [{lo:+.2f}, {hi:+.2f}]"
+
+
+def format_effects(effects: list) -> str:
+    """The effects of curve_effects as a Markdown table."""
+    lines = ["Effects against the baseline, seed by seed (paired bootstrap over seeds): the AUC difference, "
+             "the success difference at 500 and 2,000 decisions, and the ratio of the decisions the mean "
+             "curves need to reach 90% for good (setting / baseline; the goal is <= 0.5).", "",
+             "| behaviour | setting | against | ΔAUC | Δ at 500 | Δ at 2000 | decisions to 90% | ratio | halves? |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for f in effects:
+        at = {b: k for k, b in enumerate(f["budgets"])}
+        lo, hi = f["ratio_interval"]
+        verdict = "yes, surely" if f["surely"] else "yes (interval reaches above 0.5)" if f["halves"] else "no"
+        against = _setting_text({k: v for k, v in f["baseline"].items() if f["setting"].get(k) != v})
+        lines.append(f"| {f['behaviour']} | {_setting_text(f['setting'])} | {against} | "
+                     f"{f['d_auc']:+.3f} [{f['d_auc_interval'][0]:+.3f}, {f['d_auc_interval'][1]:+.3f}] | "
+                     f"{_delta(f, at, 500)} | {_delta(f, at, 2000)} | {_num(f['reach'])} vs "
+                     f"{_num(f['baseline_reach'])} | {_num(f['ratio'])} [{_num(lo)}, {_num(hi)}] | {verdict} |")
+    return "\n".join(lines)
+
+
+def format_curve_table(result: SweepResult, table: list) -> str:
+    """The curves and (with keep_best) final against kept, as Markdown."""
+    spec, budgets = result.spec, result.spec.budgets
+    lines = [f"Greedy test success (exploration off, {spec.tests} fresh test scenarios a budget), mean over "
+             f"seeds with a 95% percentile bootstrap interval over seeds (2,000 resamples, seeded); AUC on a log "
+             f"scale of decisions; 'reaches 90%': the first budget from which the mean curve stays >= 90%.", "",
+             "| behaviour | setting | seeds | " + " | ".join(str(b) for b in budgets)
+             + " | AUC | reaches 90% | learned_after (secondary) |",
+             "|---|---|---|" + "---|" * len(budgets) + "---|---|---|"]
+    for e in table:
+        cells = [f"{m:.2f} [{lo:.2f}, {hi:.2f}]" for m, (lo, hi) in zip(e["mean"], e["interval"])]
+        lo, hi = e["reach_interval"]
+        lines.append(f"| {e['behaviour']} | {_setting_text(e['setting'])} | {e['n']} | " + " | ".join(cells)
+                     + f" | {e['auc']:.3f} [{e['auc_interval'][0]:.3f}, {e['auc_interval'][1]:.3f}] | "
+                     f"{_num(e['reach'])} [{_num(lo)}, {_num(hi)}] | {e['learned_after']:.1f} |")
+    if spec.keep:
+        lines += ["", f"Final unselected table against the kept one (keep_best: the best of the tables every "
+                  f"1,000 decisions on {spec.keep} validation scenarios), both on the same fresh test scenarios "
+                  f"after {spec.iterations} decisions; pooled over seeds' tests, Wilson 95% intervals.", "",
+                  "| behaviour | setting | final table | kept table | kept table's validation score | kept after "
+                  "(median) |", "|---|---|---|---|---|---|"]
+        for e in table:
+            lines.append(f"| {e['behaviour']} | {_setting_text(e['setting'])} | {e['final']:.3f} "
+                         f"[{e['final_interval'][0]:.3f}, {e['final_interval'][1]:.3f}] | {e['kept']:.3f} "
+                         f"[{e['kept_interval'][0]:.3f}, {e['kept_interval'][1]:.3f}] | {e['kept_validation']:.3f} | "
+                         f"{e['kept_at']:.0f} |")
+    return "\n".join(lines)
+
+
+def _full_setting(setting: dict, keys: Sequence[str]) -> dict:
+    """A setting with every one of ``keys``, the defaults of LearningSettings and BehaviourSettings
+    for those it does not give (so that the settings of two sweeps compare)."""
+    from navmem_lab.sweeps import _sweep_fields
+    fields = _sweep_fields()
+    return {k: setting[k] if k in setting else getattr(fields[k][0](), k) for k in keys}
+
+
+def learning_report(results: dict, out_dir, baseline: dict | None = None, command: str = "",
+                    seed: int = 0) -> Path:
+    """Write the learning-curve report of several sweeps to ``out_dir``: report.md (the header says
+    the reward sets, the view, the seeds, the machine's load) and one band plot per sweep
+    (curves_NAME.png), then the effects of every setting against ``baseline`` (by default plain
+    Q-learning: planning_steps 0, planner dyna), the settings of all the sweeps compared together.
+    ``results``: {name: SweepResult with budgets}. Returns the report's path."""
+    from navmem_lab.plots import _close_figures, plot_curves
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise NavmemError(f"{out} is a file: the learning report is written into a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
+    lines = ["# navmem learning curves", "",
+             f"Made {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}" + (f" by `{command}`" if command else "")
+             + f"; machine load (1, 5, 15 min) when written: {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} "
+             f"on {os.cpu_count()} cores.", ""]
+    baseline = baseline or {"planning_steps": 0, "planner": "dyna"}
+    tables = {name: curve_table(result, seed) for name, result in results.items()}
+    keys = list(dict.fromkeys(k for table in tables.values() for e in table for k in e["setting"]))
+    keys += [k for k in baseline if k not in keys]
+    everything = [{**e, "setting": _full_setting(e["setting"], keys)} for table in tables.values() for e in table]
+    effects = curve_effects(everything, baseline, seed)
+    for name, result in results.items():
+        spec, table = result.spec, tables[name]
+        seconds = sum(r["seconds"] for r in result.rows)
+        lines += [f"## {name}", "",
+                  f"- {len(result.rows)} runs: {spec!r}",
+                  f"- reward set: {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}",
+                  f"- {seconds / 60:.0f} min of run time in all ({seconds / max(1, len(result.rows)):.1f} s a run, "
+                  "under the load above)", "",
+                  format_curve_table(result, table), "",
+                  f"![{name}](curves_{name}.png)", ""]
+        plot_curves(table, out / f"curves_{name}.png", title=f"{name}: greedy success, mean and 95% band")
+    _close_figures()
+    if effects:
+        lines += ["## Effects", "", format_effects(effects), ""]
+    report = out / "report.md"
+    _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
+    return report
+
+
+# -- the learning experiments: the sweeps behind `navmem curves` ----------------
+
+_BOTH = ("cross_corridor", "curve_turn_right")          # one at sight, one blind, as the issue's figures
+LEARNING_EXPERIMENTS = {
+    "dyna": ("Dyna-Q's planning steps 0, 5, 20 and 50 under both reward sets (0 = plain Q-learning)",
+             {"planning_steps": (0, 5, 20, 50), "rewards": ("default", "paper")}, _BOTH, 0),
+    "prioritized": ("prioritised sweeping (Moore and Atkeson) with 5 and 20 updates a step, both reward sets",
+                    {"planner": ("prioritized",), "planning_steps": (5, 20), "rewards": ("default", "paper")},
+                    _BOTH, 0),
+    "settle": ("tables that settle: step size alpha / n(s, a)^κ (κ 0 and 0.8) and exploration e^(-n/scale) "
+               "or scale/(scale+n), plain Q-learning; the final table beside keep_best's (20 validation scenarios)",
+               {"planning_steps": (0,), "step_size_power": (0.0, 0.8), "exploration": ("exponential", "inverse")},
+               ("four_way_left",), 20),
+    "random_phase": ("the paper's random phase: random actions until 0, 30% or 60% of the reachable cells are "
+                     "non-zero, then the smooth schedule; plain Q-learning under PAPER_REWARDS",
+                     {"planning_steps": (0,), "random_phase": (0.0, 0.3, 0.6), "rewards": ("paper",)},
+                     ("curve_turn_right",), 0),
+}
+"""The learning experiments: name -> (what it runs, the grid, the behaviours, keep_best's validation scenarios)."""
+
+
+def learning_spec(name: str, seeds: int = 20, tests: int = 20, budgets: Sequence[int] = CURVE_BUDGETS,
+                  view: str = "oracle", map: str = "paper") -> SweepSpec:
+    """The sweep of learning experiment ``name`` (a key of LEARNING_EXPERIMENTS)."""
+    _check_choice("learning_spec", "name", name, tuple(LEARNING_EXPERIMENTS))
+    _, grid, behaviours, keep = LEARNING_EXPERIMENTS[name]
+    return SweepSpec("grid", grid, behaviours=behaviours, seeds=seeds, budgets=tuple(budgets), tests=tests,
+                     keep=keep, view=view, map=map)
