@@ -3766,8 +3766,8 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             if visits is not None:
                 visits[s][a] += 1
                 if learning.step_size_power:            # this pair's own step, alpha / n(s, a)^κ
-                    step = visit_step_size(learning.alpha, int(visits[s][a]), learning.step_size_power)
-                    step_rule = dataclasses.replace(learning, alpha=step)
+                    alpha_n = visit_step_size(learning.alpha, int(visits[s][a]), learning.step_size_power)
+                    step_rule = dataclasses.replace(learning, alpha=alpha_n)
             dyna_q_step(q, model, s, a, reward, s2, terminal, step_rule, rng, trace)
         breaker.record(s, a, reward)
         total += reward

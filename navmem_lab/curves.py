@@ -45,7 +45,8 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple:
     centre = p + z * z / (2 * n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
     scale = 1 + z * z / n
-    return max(0.0, (centre - half) / scale), min(1.0, (centre + half) / scale)
+    low, high = (centre - half) / scale, (centre + half) / scale
+    return (0.0 if successes == 0 else max(0.0, low)), (1.0 if successes == n else min(1.0, high))   # exact ends
 
 
 def _normal_quantile(p: float) -> float:
@@ -271,12 +272,14 @@ def _full_setting(setting: dict, keys: Sequence[str]) -> dict:
     return {k: setting[k] if k in setting else getattr(fields[k][0](), k) for k in keys}
 
 
-def learning_report(results: dict, out_dir, baseline: dict | None = None, command: str = "",
+def learning_report(results: dict, out_dir, baselines: dict | None = None, command: str = "",
                     seed: int = 0) -> Path:
     """Write the learning-curve report of several sweeps to ``out_dir``: report.md (the header says
     the reward sets, the view, the seeds, the machine's load) and one band plot per sweep
-    (curves_NAME.png), then the effects of every setting against ``baseline`` (by default plain
-    Q-learning: planning_steps 0, planner dyna), the settings of all the sweeps compared together.
+    (curves_NAME.png), then the effects of every setting against its sweep's baseline (``baselines``
+    {name: {field: value}}; by default a LEARNING_EXPERIMENTS one's own, else plain Q-learning:
+    planning_steps 0, planner dyna), the settings of all the sweeps compared together (so that
+    prioritised sweeping is set against the plain Q-learning of the dyna sweep).
     ``results``: {name: SweepResult with budgets}. Returns the report's path."""
     from navmem_lab.plots import _close_figures, plot_curves
     out = Path(out_dir)
@@ -288,12 +291,20 @@ def learning_report(results: dict, out_dir, baseline: dict | None = None, comman
              f"Made {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}" + (f" by `{command}`" if command else "")
              + f"; machine load (1, 5, 15 min) when written: {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} "
              f"on {os.cpu_count()} cores.", ""]
-    baseline = baseline or {"planning_steps": 0, "planner": "dyna"}
+    plain = {"planning_steps": 0, "planner": "dyna"}
+    baselines = {name: (baselines or {}).get(name, LEARNING_EXPERIMENTS.get(name, (0, 0, 0, 0, plain))[4])
+                 for name in results}
     tables = {name: curve_table(result, seed) for name, result in results.items()}
     keys = list(dict.fromkeys(k for table in tables.values() for e in table for k in e["setting"]))
-    keys += [k for k in baseline if k not in keys]
-    everything = [{**e, "setting": _full_setting(e["setting"], keys)} for table in tables.values() for e in table]
-    effects = curve_effects(everything, baseline, seed)
+    keys += [k for b in baselines.values() for k in b if k not in keys]
+    full = {name: [{**e, "setting": _full_setting(e["setting"], keys)} for e in table]
+            for name, table in tables.items()}
+    everything = [e for table in full.values() for e in table]
+    effects = []
+    for name, table in full.items():
+        mine = {(e["behaviour"], tuple(sorted(e["setting"].items()))) for e in table}
+        effects += [f for f in curve_effects(everything, baselines[name], seed)
+                    if (f["behaviour"], tuple(sorted(f["setting"].items()))) in mine]
     for name, result in results.items():
         spec, table = result.spec, tables[name]
         seconds = sum(r["seconds"] for r in result.rows)
@@ -318,26 +329,28 @@ def learning_report(results: dict, out_dir, baseline: dict | None = None, comman
 _BOTH = ("cross_corridor", "curve_turn_right")          # one at sight, one blind, as the issue's figures
 LEARNING_EXPERIMENTS = {
     "dyna": ("Dyna-Q's planning steps 0, 5, 20 and 50 under both reward sets (0 = plain Q-learning)",
-             {"planning_steps": (0, 5, 20, 50), "rewards": ("default", "paper")}, _BOTH, 0),
+             {"planning_steps": (0, 5, 20, 50), "rewards": ("default", "paper")}, _BOTH, 0,
+             {"planning_steps": 0, "planner": "dyna"}),
     "prioritized": ("prioritised sweeping (Moore and Atkeson) with 5 and 20 updates a step, both reward sets",
                     {"planner": ("prioritized",), "planning_steps": (5, 20), "rewards": ("default", "paper")},
-                    _BOTH, 0),
+                    _BOTH, 0, {"planning_steps": 0, "planner": "dyna"}),
     "settle": ("tables that settle: step size alpha / n(s, a)^κ (κ 0 and 0.8) and exploration e^(-n/scale) "
                "or scale/(scale+n), plain Q-learning; the final table beside keep_best's (20 validation scenarios)",
                {"planning_steps": (0,), "step_size_power": (0.0, 0.8), "exploration": ("exponential", "inverse")},
-               ("four_way_left",), 20),
+               ("four_way_left",), 20, {"step_size_power": 0.0, "exploration": "exponential"}),
     "random_phase": ("the paper's random phase: random actions until 0, 30% or 60% of the reachable cells are "
                      "non-zero, then the smooth schedule; plain Q-learning under PAPER_REWARDS",
                      {"planning_steps": (0,), "random_phase": (0.0, 0.3, 0.6), "rewards": ("paper",)},
-                     ("curve_turn_right",), 0),
+                     ("curve_turn_right",), 0, {"random_phase": 0.0}),
 }
-"""The learning experiments: name -> (what it runs, the grid, the behaviours, keep_best's validation scenarios)."""
+"""The learning experiments: name -> (what it runs, the grid, the behaviours, keep_best's validation scenarios,
+the baseline its effects are measured against)."""
 
 
 def learning_spec(name: str, seeds: int = 20, tests: int = 20, budgets: Sequence[int] = CURVE_BUDGETS,
                   view: str = "oracle", map: str = "paper") -> SweepSpec:
     """The sweep of learning experiment ``name`` (a key of LEARNING_EXPERIMENTS)."""
     _check_choice("learning_spec", "name", name, tuple(LEARNING_EXPERIMENTS))
-    _, grid, behaviours, keep = LEARNING_EXPERIMENTS[name]
+    _, grid, behaviours, keep, _ = LEARNING_EXPERIMENTS[name]
     return SweepSpec("grid", grid, behaviours=behaviours, seeds=seeds, budgets=tuple(budgets), tests=tests,
                      keep=keep, view=view, map=map)

@@ -152,3 +152,15 @@ def test_broken_plugins_are_reported_by_module_and_the_others_keep_working(tmp_p
     assert learner.q.shape[-1] == 3 and {navmem.ACTION_NAMES[a] for a in driven} <= set(wiggle.actions)
     assert navmem.load_learner(navmem.save_learner(tmp_path / "w.npz", learner), registry=registry).q.shape[-1] == 3
     assert navmem.train_behaviour("loop", registry["cross_corridor"], 100, seed=0).q.any()   # ... and the paper's
+
+
+def test_the_paper_reward_set_is_the_papers():
+    assert navmem.PAPER_REWARDS == {"contact": -1.0, "release": 0.5, "progress": 0.0, "step": 0.0,
+                                    "right_region": 10.0, "wrong_region": -10.0, "timeout": 0.0}
+    assert set(navmem.PAPER_REWARDS) == set(navmem.DEFAULT_REWARDS)
+    assert navmem.REWARD_SETS == {"default": navmem.DEFAULT_REWARDS, "paper": navmem.PAPER_REWARDS}
+    b = check_behaviour(plugin(REWARDS={"contact": -2.0}))
+    assert navmem.behaviour_rewards(b, "paper") == {**navmem.PAPER_REWARDS, "contact": -2.0}   # its own on top
+    assert navmem.behaviour_rewards(b) == b.rewards
+    with pytest.raises(navmem.NavmemError, match="reward_set = 'dense'"):
+        navmem.behaviour_rewards(b, "dense")

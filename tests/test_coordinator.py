@@ -636,3 +636,18 @@ def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_t
 def test_the_coordinator_needs_every_behaviour():
     with pytest.raises(navmem.NavmemError, match="missing: cross_corridor"):
         navmem.Coordinator(PAPER, {}, GroundTruthPerception())
+
+
+def test_a_behaviour_learns_by_the_reward_set_its_settings_name():
+    b = navmem.behaviour_registry()["cross_corridor"]
+    totals = {}
+    for name in ("default", "paper"):
+        learner = navmem.BehaviourLearner("paper", b, settings=navmem.BehaviourSettings(rewards=name), seed=4,
+                                          learning=navmem.LearningSettings(planning_steps=0))
+        learner.learn(300)
+        totals[name] = [a.reward for a in learner.history]
+    # the paper's set pays only contacts (-1), releases (+0.5) and the region left (+-10): multiples of 0.5
+    assert all(2 * r == round(2 * r) for r in totals["paper"])
+    assert not all(2 * r == round(2 * r) for r in totals["default"])      # +2 a metre of progress
+    with pytest.raises(navmem.NavmemError, match="rewards = 'sparse' is not one of 'default', 'paper'"):
+        navmem.BehaviourSettings(rewards="sparse")

@@ -50,7 +50,7 @@ def test_a_grid_is_every_combination_of_its_values():
 
 @pytest.mark.parametrize("grid, message", [
     ({"beta": (1, 2)}, "--set beta: no such setting; the settings a sweep can vary are alpha, gamma,"),
-    ({"beta": (1, 2)}, "planning_steps (LearningSettings); arcs, release_steps,"),
+    ({"beta": (1, 2)}, "random_phase (LearningSettings); arcs, release_steps,"),
     ({"alpha": (0.3, 1.5)}, "LearningSettings.alpha = 1.5 is out of range: it must be a number in (0, 1]"),
     ({"arcs": ("abc",)}, "arcs = 'abc': it must be an integer"),
     ({"arcs": ("2.5",)}, "arcs = '2.5': it must be an integer"),

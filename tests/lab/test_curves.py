@@ -1,0 +1,105 @@
+"""navmem_lab.curves: the intervals and the area against hand-computed values, the curve table and the
+effects on rows made up for the purpose, a tiny learning sweep resumed, and `navmem curves`."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+import navmem
+import navmem_lab as lab
+from navmem_lab.cli import main
+
+SPEC = lab.SweepSpec("grid", {"planning_steps": (0, 20)}, behaviours=("curve_turn_right",), seeds=4,
+                     budgets=(250, 500, 1000), tests=10)
+
+
+def test_wilson_interval_by_hand():
+    # 8 of 10: p = 0.8, z = 1.959964; (0.8 + 0.19208 -+ 1.959964 * sqrt(0.016 + 0.0009604)) / 1.384146
+    assert lab.wilson_interval(8, 10) == pytest.approx((0.49016, 0.94332), abs=1e-5)
+    low, high = lab.wilson_interval(0, 10)
+    assert low == 0.0 and high == pytest.approx(0.27753, abs=1e-5)       # inside [0, 1], unlike p +- 1.96 se
+    assert lab.wilson_interval(10, 10) == pytest.approx((0.72247, 1.0), abs=1e-5)
+    with pytest.raises(navmem.NavmemError, match="successes = 11 is out of range"):
+        lab.wilson_interval(11, 10)
+
+
+def test_bootstrap_interval_stays_inside_the_values_and_is_seeded():
+    values = [0.0, 1.0, 1.0, 0.0, 1.0, 0.9]
+    low, high = lab.bootstrap_interval(values, seed=3)
+    assert 0.0 <= low < np.mean(values) < high <= 1.0
+    assert lab.bootstrap_interval(values, seed=3) == (low, high)
+    assert lab.bootstrap_interval([0.4] * 5) == (0.4, 0.4)
+    # the mean of a resample of n values, n = 2: {0, 0.5, 1} with chances 1/4, 1/2, 1/4
+    assert lab.bootstrap_interval([0.0, 1.0], resamples=4000) == (0.0, 1.0)
+    assert lab.bootstrap_interval([0.0, 1.0], resamples=4000, confidence=0.4) == (0.5, 0.5)
+
+
+def test_area_under_the_curve_and_decisions_to_by_hand():
+    assert lab.curve_auc((1, 2, 4), (0.0, 1.0, 1.0)) == pytest.approx(0.75)        # equal widths on a log scale
+    assert lab.curve_auc((250, 10_000), (0.5, 0.5)) == pytest.approx(0.5)
+    assert lab.decisions_to((1, 2, 3, 4), (0.95, 0.5, 0.9, 0.95)) == 3             # 90% for good from 3
+    assert lab.decisions_to((1, 2), (0.95, 0.5)) == math.inf
+
+
+def rows(curves: dict) -> list:
+    """Rows of SPEC with these curves: {planning_steps: [curve of seed 0, of seed 1, ...]}."""
+    out = []
+    for steps, per_seed in curves.items():
+        for seed, curve in enumerate(per_seed):
+            out.append({"behaviour": "curve_turn_right", "planning_steps": steps, "seed": seed, "activations": 50,
+                        "learned_after": 10 + steps, "success": curve[-1], "seconds": 1.0,
+                        **{f"success_{b}": r for b, r in zip(SPEC.budgets, curve)}})
+    return out
+
+
+def test_the_curve_table_and_the_effects_on_made_up_rows():
+    plain = [(0.2, 0.5, 0.95)] * 4                              # 90% at 1,000 decisions
+    dyna = [(0.95, 0.9, 1.0), (0.9, 0.95, 1.0), (0.9, 1.0, 1.0), (1.0, 0.9, 0.9)]     # 90% at 250
+    result = lab.SweepResult(SPEC, rows({0: plain, 20: dyna}), 0, 8, False, "here", 1.0)
+    table = lab.curve_table(result)
+    first, second = table
+    assert first["setting"] == {"planning_steps": 0} and first["n"] == 4
+    assert first["mean"] == pytest.approx([0.2, 0.5, 0.95]) and first["interval"][0] == (0.2, 0.2)
+    assert first["reach"] == 1000 and second["reach"] == 250 and first["learned_after"] == 10
+    assert first["auc"] == pytest.approx(((0.2 + 0.5) / 2 + (0.5 + 0.95) / 2) / 2)
+    (effect,) = lab.curve_effects(table, {"planning_steps": 0})
+    assert effect["ratio"] == 0.25 and effect["halves"] and effect["surely"]        # every resample agrees
+    assert effect["d_success"] == pytest.approx([0.7375, 0.4375, 0.025])
+    assert effect["d_auc"] > 0 and effect["d_auc_interval"][0] > 0
+    text = lab.format_effects([effect])
+    assert "| curve_turn_right | planning_steps=20 | planning_steps=0 |" in text and "yes, surely" in text
+    never = lab.SweepResult(SPEC, rows({0: [(0.2, 0.5, 0.6)] * 4, 20: dyna}), 0, 8, False, "here", 1.0)
+    (effect,) = lab.curve_effects(lab.curve_table(never), {"planning_steps": 0})
+    assert effect["ratio"] == 250 / 2000 and effect["baseline_reach"] == math.inf      # censored at 2 x 1,000
+
+
+def test_a_learning_sweep_writes_its_curve_columns_and_resumes(tmp_path):
+    spec = lab.SweepSpec("grid", {"rewards": ("paper",)}, behaviours=("curve_turn_right",), seeds=2,
+                         budgets=(60, 120), tests=3, keep=2)
+    assert spec.iterations == 120 and spec.reward_set == "varied (see the rewards column)"
+    assert spec.columns[-6:] == ("view", "success_60", "success_120", "kept_success", "kept_validation", "kept_at")
+    first = lab.sweep(spec, tmp_path / "rows.jsonl", workers=0)
+    again = lab.sweep(spec, tmp_path / "rows.jsonl", workers=0)
+    assert again.ran == 0 and again.resumed == 2 and again.rows == first.rows
+    row = first.rows[0]
+    assert row["view"] == "oracle" and row["rewards"] == "paper" and row["success"] == row["success_120"]
+    assert 0 <= row["kept_success"] <= 1 and row["kept_at"] >= 60
+    with pytest.raises(navmem.NavmemError, match="give increasing numbers of decisions"):
+        lab.SweepSpec("grid", {"rewards": ("paper",)}, budgets=(500, 250))
+    with pytest.raises(navmem.NavmemError, match="rewards = 'dense' is not one of"):
+        lab.SweepSpec("grid", {"rewards": ("dense",)})
+
+
+def test_navmem_curves_writes_a_report_that_names_the_reward_set(tmp_path, capsys):
+    args = ["curves", "random_phase", "-o", str(tmp_path), "--seeds", "2", "--tests", "2", "--budgets", "40,80",
+            "--workers", "0", "--quiet"]
+    assert main(args) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "reward set: varied" in report and "PAPER_REWARDS" in report and "the oracle view" in report
+    assert "machine load" in report and "## Effects" in report and (tmp_path / "curves_random_phase.png").stat().st_size
+    rows = [json.loads(line) for line in (tmp_path / "random_phase.jsonl").read_text().splitlines()]
+    assert len(rows) == 6 and {r["random_phase"] for r in rows} == {0.0, 0.3, 0.6}
+    assert main(args) == 0                                    # resumed: nothing is run again
+    assert main(["curves", "-o", str(tmp_path / "x"), "--budgets", "10,x"]) == 1
+    assert "--budgets 10,x: give whole numbers" in capsys.readouterr().err
