@@ -87,11 +87,12 @@ __all__ = [
     "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "check_behaviour", "BehaviourRegistry",
     "behaviour_registry",
     # 8. Coordinator
-    "relative_side", "behaviour_fits", "scenarios", "entry_pose", "wall_pose", "GroundTruthPerception",
-    "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table", "behaviour_state", "Activation",
-    "LoopBreaker", "Moment", "hold_action", "decision_reward", "activation_ending", "run_activation",
-    "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT", "LEARNER_VERSION", "save_learner",
-    "load_learner", "train_behaviour", "CoordinatorSettings", "Task", "Coordinator",
+    "relative_side", "entry_behind", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
+    "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table",
+    "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
+    "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT",
+    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "CoordinatorSettings", "Task",
+    "Coordinator",
     # 9. Pictures
     "top_view",
 ]
@@ -3295,6 +3296,20 @@ def relative_side(entry: str, side: str) -> str:
     return {ahead: "straight", _LEFT_OF[ahead]: "left", _OPPOSITE[_LEFT_OF[ahead]]: "right", entry: "back"}[side]
 
 
+def entry_behind(region: Region, theta: float, entry: str) -> str:
+    """The side a robot heading ``theta`` [rad] comes into ``region`` by, as its heading tells: the
+    opening behind it (opposite the side its heading points to); ``entry`` if that side is a wall.
+
+    A go-away backs away from a wall, and may back across a border: the robot is then in the next
+    region facing the one it left, and the side it crossed is ahead of it, not behind. Taken as the
+    entry, it would hide the way back (no behaviour leaves by its entry) and the robot would
+    ping-pong between the two regions (corridor 18 and crossing 7 of the paper's map).
+    """
+    ahead = min("NESW", key=lambda side: abs(_wrap(theta - SIDE_HEADING[side])))
+    behind = _OPPOSITE[ahead]
+    return behind if behind in region.openings else entry
+
+
 def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -> bool:
     """Does behaviour b take a robot that came into ``region`` by ``entry`` out by ``exit``?
 
@@ -4229,7 +4244,10 @@ class Coordinator:
             contacts += act.contacts
             now = self.world.region
             changes += now is not before
+            was = believed
             believed, entry = self._believe(believed, entry)
+            if b.exit == "away" and believed is not was:     # backed across a border: the way back is ahead
+                entry = entry_behind(believed, self.world.pose.theta, entry)
             if learn and exit is not None:               # the upper level learns from crossing behaviours
                 reward = s.closer * (hops[before.label] - hops[now.label]) + (s.reached if now is target else 0.0)
                 rewards = [0.0] * (act.steps - 1) + [reward]

@@ -86,6 +86,7 @@ from navmem_lab.plots import (
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_FORMATS,
+    SWEEP_INTERVALS,
     SWEEP_METRICS,
     SWEEP_TIMING,
     SWEEP_VIEWS,
@@ -113,6 +114,7 @@ __all__ = [
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",
     "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table", "SWEEP_VIEWS",
+    "SWEEP_INTERVALS",
     # curves
     "CURVE_BUDGETS", "LEVEL", "wilson_interval", "bootstrap_interval", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",

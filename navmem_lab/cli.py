@@ -40,7 +40,7 @@ from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, so
 from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_report, learning_spec
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps
-from navmem_lab.experiments import ablation, evaluate_pim, reproduce
+from navmem_lab.experiments import evaluate_pim, reproduce
 from navmem_lab.plots import (
     _close_figures,
     plot_aliasing,
@@ -102,16 +102,29 @@ def _add_reproduce(sub) -> None:
 
 
 def _add_ablate(sub) -> None:
-    """The arguments of `navmem ablate`."""
-    q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds",
-                       description="Measure the paper's claims: the turned-angle memory's worth for the blind "
-                       "behaviours (test success with 8 arcs and with 1), and Dyna's (activations until five "
-                       "successes in a row, with and without planning), as a table with spread over seeds.",
-                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right")
+    """The arguments of `navmem ablate`: a front end over `navmem sweep memory|dyna`."""
+    registry = behaviour_registry()
+    memory = [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
+    q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds (a sweep)",
+                       description="Measure the paper's claims through `navmem sweep`: memory runs the "
+                       f"{len(memory)} crossing behaviours that use the turned angle ({', '.join(memory)}) with 8 "
+                       "arcs and with 1 (no memory) and shows their test success; dyna runs cross_corridor and "
+                       "curve_turn_right with 5 planning steps and with none (plain Q-learning) and shows the "
+                       "activations until five successes in a row (learned_after: a secondary measure, gated by "
+                       "exploration; `navmem curves dyna` measures learning speed by greedy learning curves). "
+                       "Every run is one row of the sweep: local worker processes, a count with an ETA, -o FILE to "
+                       "keep the rows and resume; the table is the sweep's (mean over seeds, 95% interval: a "
+                       "bootstrap over seeds for success, inside [0, 1]; Student's t for counts). Under "
+                       "DEFAULT_REWARDS, through the oracle view.",
+                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right --workers 2")
     q.add_argument("kind", choices=["memory", "dyna"], help="which claim")
     q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
     q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
+    q.add_argument("--tests", type=int, default=40, help="test activations a run (default: 40)")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("-o", "--output", metavar="FILE", help="rows to this .csv or .jsonl file, as they arrive; "
+                   "an existing file of the same ablation is resumed")
+    q.add_argument("--workers", type=int, help="local worker processes (default: one a core; 0: in this process)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -369,13 +382,31 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_ablate(args) -> int:
+    registry = behaviour_registry()
+    for name in args.behaviours or ():              # every name before any learning: a typo costs nothing
+        b = registry[name]
+        if args.kind == "memory" and "class_of_turned_angle" not in b.inputs:
+            raise NavmemError(f"behaviour {name} does not use the turned angle: the memory ablation cannot "
+                              "change it; choose among " + ", ".join(
+                                  x.name for x in registry if "class_of_turned_angle" in x.inputs))
+    _check_range("ablate", "seeds", args.seeds, 1, 100_000, integer=True)
+    _check_range("ablate", "iterations", args.iterations, 1, None, integer=True)
+    spec = SweepSpec(args.kind, behaviours=tuple(args.behaviours or ()), seeds=args.seeds,
+                     iterations=args.iterations, tests=args.tests)
+    if args.output:
+        _check_output(args.output)
     say = _progress_printer(args.quiet)
-    rows = ablation(args.kind, seeds=args.seeds, iterations=args.iterations, behaviours=args.behaviours, progress=say)
-    unit = "test success" if args.kind == "memory" else "activations to 5 successes in a row"
-    print(f"{'behaviour':30s} {'variant':26s} {unit} (mean +- sd over {args.seeds} seeds)")
-    for name, variant, mean, sd, _ in rows:
-        shown = f"{100 * mean:5.1f}% +- {100 * sd:4.1f}" if args.kind == "memory" else f"{mean:6.1f} +- {sd:5.1f}"
-        print(f"{name:30s} {variant:26s} {shown}")
+    try:
+        result = sweep(spec, args.output, workers=args.workers, progress=say)
+    except KeyboardInterrupt:
+        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
+                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
+        print(f"navmem: interrupted; {kept}", file=sys.stderr)
+        return 130
+    print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
+    print(format_sweep_table(result))
+    print(f"{len(result.rows)} runs ({result.resumed} resumed, {result.ran} run on {result.where}) in "
+          f"{result.seconds:.1f} s" + (f"; rows in {Path(args.output).resolve()}" if args.output else ""))
     return 0
 
 

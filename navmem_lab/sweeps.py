@@ -690,9 +690,10 @@ def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler
                             f.flush()
                         done[_row_key(row, axes)] = row
                         setting = ", ".join(f"{a}={row[a]}" for a in axes)
+                        eta = (time.perf_counter() - t0) / k * (len(todo) - k)
                         say(f"{k}/{len(todo)} {row['behaviour']} {setting} seed {row['seed']}: success "
                             f"{row['success']:.2f}, learned after {row['learned_after'] or 'never'} "
-                            f"({row['seconds']:.1f} s)")
+                            f"({row['seconds']:.1f} s; ETA {eta / 60:.1f} min)")
                 finally:
                     rows.close()
     finally:
@@ -757,9 +758,22 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple:
     return mean, sd, mean - half, mean + half
 
 
+def _bootstrap_mean(values: list, seed: int = 0, resamples: int = 2000) -> tuple:
+    """The 95% percentile bootstrap interval of the mean over seeds (seeded; inside the values' range)."""
+    x = np.asarray(values, dtype=float)
+    means = x[np.random.default_rng(seed).integers(x.size, size=(resamples, x.size))].mean(axis=1)
+    return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
+
+
+SWEEP_INTERVALS = {"success": "bootstrap"}
+"""The interval of a metric's mean over seeds: a seeded percentile bootstrap over seeds for a rate (it
+stays inside [0, 1]); Student's t for the others (counts, rewards)."""
+
+
 def sweep_table(result: SweepResult, metric: str | None = None) -> list:
     """The aggregate over seeds: a dict per behaviour and setting, in the sweep's order, with the
-    setting, n, mean, sd, the 95% interval (low, high, Student's t) and the values of the seeds."""
+    setting, n, mean, sd, the 95% interval (low, high: a bootstrap over seeds for success, Student's t
+    for the other metrics; see SWEEP_INTERVALS) and the values of the seeds."""
     metric = metric or result.spec.metric
     _check_choice("sweep_table", "metric", metric, tuple(SWEEP_METRICS))
     groups = {}
@@ -769,6 +783,8 @@ def sweep_table(result: SweepResult, metric: str | None = None) -> list:
     table = []
     for (behaviour, setting), values in groups.items():
         mean, sd, low, high = mean_interval(values)
+        if SWEEP_INTERVALS.get(metric) == "bootstrap" and len(values) > 1:
+            low, high = _bootstrap_mean(values)
         table.append({"behaviour": behaviour, "setting": dict(setting), "n": len(values), "mean": mean, "sd": sd,
                       "low": low, "high": high, "values": values})
     return table
@@ -781,7 +797,8 @@ def format_sweep_table(result: SweepResult, metric: str | None = None) -> str:
     width = max([9] + [len(r["behaviour"]) for r in table])
     cols = [max([len(a)] + [len(str(r["setting"][a])) for r in table]) for a in axes]
     num = lambda v: "-" if math.isnan(v) else f"{v:.3g}"
-    lines = [f"{result.spec.experiment}: {SWEEP_METRICS[metric]}; mean over seeds, 95% interval (Student's t)",
+    how = "bootstrap over seeds" if SWEEP_INTERVALS.get(metric) == "bootstrap" else "Student's t"
+    lines = [f"{result.spec.experiment}: {SWEEP_METRICS[metric]}; mean over seeds, 95% interval ({how})",
              f"{'behaviour':{width}s} " + " ".join(f"{a:>{w}s}" for a, w in zip(axes, cols))
              + f" {'n':>4s} {'mean':>8s} {'sd':>8s}  95% interval"]
     for r in table:

@@ -651,3 +651,35 @@ def test_a_behaviour_learns_by_the_reward_set_its_settings_name():
     assert not all(2 * r == round(2 * r) for r in totals["default"])      # +2 a metre of progress
     with pytest.raises(navmem.NavmemError, match="rewards = 'sparse' is not one of 'default', 'paper'"):
         navmem.BehaviourSettings(rewards="sparse")
+
+
+def test_entry_behind_is_the_opening_behind_the_robot():
+    eighteen, seven = PAPER.region(18), PAPER.region(7)              # a N-S corridor; ├ open N, E, S
+    assert navmem.entry_behind(eighteen, math.pi / 2, "N") == "S"     # facing north: came in from the south
+    assert navmem.entry_behind(eighteen, -math.pi / 2 + 0.3, "S") == "N"
+    assert navmem.entry_behind(seven, 0.1, "S") == "S"                # facing east, behind it the wall: kept
+
+
+def test_a_go_away_that_backs_into_the_corridor_does_not_ping_pong(monkeypatch):
+    # In crossing 7 on the way north to 9, the robot ends touching a wall; the three-way go-away backs it
+    # into corridor 18, facing 7 again. The next activation must head back north into 7 (entry S of 18),
+    # not south to 1: taking the crossed side N as the entry hid the way back.
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=1,
+                           settings=navmem.CoordinatorSettings(max_activations=3))
+    ran = []
+
+    def scripted(world, b, q, perceive, region, entry, exit, rng, **kw):
+        ran.append((b.name, region.label, entry, exit))
+        if len(ran) == 1:                                             # a crossing behaviour that hits a wall
+            world.reset(navmem.wall_pose(world, region, rng))
+            return navmem.Activation(b.name, region.label, entry, exit, 9, -1.0, 1, "timeout")
+        if len(ran) == 2:                                             # the go-away backs across the border
+            x, y = PAPER.region(18).centre
+            world.reset((x, y, math.pi / 2))
+            return navmem.Activation(b.name, region.label, entry, exit, 4, 0.5, 1, "released")
+        return navmem.Activation(b.name, region.label, entry, exit, 5, 0.0, 0, "timeout")
+    monkeypatch.setattr(navmem, "run_activation", scripted)
+    c.navigate(start=7, target=9, entry="S", rng=np.random.default_rng(0))
+    assert ran[0][1:] == ("7", "S", "N") and ran[1][0] == "three_way_go_away"
+    assert ran[2] == ("cross_corridor", "18", "S", "N")              # back towards 7, on the route
