@@ -45,6 +45,7 @@ from navmem_lab.curves import (
     format_effects,
     learning_report,
     learning_spec,
+    saved_rows,
     wilson_interval,
 )
 from navmem_lab.demos import (
@@ -118,7 +119,7 @@ __all__ = [
     # curves
     "CURVE_BUDGETS", "LEVEL", "wilson_interval", "bootstrap_interval", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",
-    "LEARNING_EXPERIMENTS", "learning_spec",
+    "LEARNING_EXPERIMENTS", "learning_spec", "saved_rows",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance",

@@ -37,7 +37,7 @@ from navmem import (
     train_pim,
 )
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
-from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_report, learning_spec
+from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_report, learning_spec, saved_rows
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps
 from navmem_lab.experiments import evaluate_pim, reproduce
@@ -151,6 +151,8 @@ def _add_curves(sub) -> None:
     q.add_argument("--view", choices=list(SWEEP_VIEWS), default="oracle",
                    help="; ".join(f"{k}: {v}" for k, v in SWEEP_VIEWS.items()))
     q.add_argument("--workers", type=int, help="local worker processes (default: one a core; 0: in this process)")
+    q.add_argument("--report-only", action="store_true", help="run nothing: write the report from the rows "
+                   "already in DIR (settings with fewer seeds show their n)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -428,6 +430,11 @@ def _cmd_curves(args) -> int:
     results = {}
     try:
         for name, spec in specs.items():
+            if args.report_only:
+                found = saved_rows(spec, out / f"{name}.jsonl")
+                if found is not None:
+                    results[name] = found
+                continue
             results[name] = sweep(spec, out / f"{name}.jsonl", workers=args.workers,
                                   progress=None if say is None else lambda m, name=name: say(f"{name}: {m}"))
     except KeyboardInterrupt:
@@ -437,6 +444,8 @@ def _cmd_curves(args) -> int:
     command = "navmem curves " + " ".join(names) + f" -o {args.output} --seeds {args.seeds} --tests {args.tests}" \
         + (f" --budgets {args.budgets}" if args.budgets else "") + (f" --view {args.view}" if args.view != "oracle"
                                                                    else "")
+    if not results:
+        raise NavmemError(f"{out} holds no rows of " + ", ".join(names) + ": run without --report-only first")
     report = learning_report(results, out, command=command)
     print(f"wrote {report.resolve()} and {len(results)} plots ({sum(len(r.rows) for r in results.values())} runs)")
     return 0

@@ -354,3 +354,16 @@ def learning_spec(name: str, seeds: int = 20, tests: int = 20, budgets: Sequence
     _, grid, behaviours, keep, _ = LEARNING_EXPERIMENTS[name]
     return SweepSpec("grid", grid, behaviours=behaviours, seeds=seeds, budgets=tuple(budgets), tests=tests,
                      keep=keep, view=view, map=map)
+
+
+def saved_rows(spec: SweepSpec, path) -> SweepResult | None:
+    """The rows of ``spec`` already in its file ``path`` (None if there are none), without running any:
+    a SweepResult of the runs done so far, in the spec's order (a setting may have fewer seeds)."""
+    from navmem_lab.sweeps import _read_sweep_file, _row_key
+    path = Path(path)
+    if not path.is_file() or not path.stat().st_size:
+        return None
+    found, _, dropped = _read_sweep_file(path, spec, lambda message: None)
+    keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, spec.axes) for s, b, seed in spec.runs()]
+    rows = [found[k] for k in keys if k in found]
+    return SweepResult(spec, rows, len(rows), 0, dropped, "nowhere (the rows saved)", 0.0) if rows else None

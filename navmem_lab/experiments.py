@@ -23,6 +23,7 @@ import numpy as np
 
 from navmem import (
     REGION_KINDS,
+    REWARD_SET_NAMES,
     SUCCESS_OUTCOMES,
     BehaviourSettings,
     CameraSettings,
@@ -46,8 +47,18 @@ from navmem import (
     train_pim,
     true_profiles,
 )
+from navmem_lab.curves import bootstrap_interval, wilson_interval
 from navmem_lab.plots import _close_figures, plot_activations
-from navmem_lab.sweeps import _as_completed, _default_workers, learned_after, local_executor
+from navmem_lab.sweeps import (
+    SweepResult,
+    SweepSpec,
+    _as_completed,
+    _default_workers,
+    learned_after,
+    local_executor,
+    sweep,
+    sweep_table,
+)
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
@@ -121,10 +132,15 @@ def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep
     learner.perceive = PIMPerception(pim, region="truth", view="cameras")
     test = learner.test(tests, seed=seed + 1)
     ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
+    final_ok = ok
+    if learner.live_q is not None:            # the final, unselected table, on the same fresh scenarios
+        kept_q, learner.q = learner.q, learner.live_q
+        final_ok = sum(a.outcome in SUCCESS_OUTCOMES for a in learner.test(tests, seed=seed + 1))
+        learner.q = kept_q
     kept = learner.kept or {"iterations": learner.iterations, "score": float("nan")}
     row = (b.name, "at sight" if b.at_sight else "blind", len(learner.history),
            f"{kept['iterations']} ({100 * kept['score']:.0f}%)", ok / len(test),
-           float(np.mean([a.contacts for a in test])))
+           float(np.mean([a.contacts for a in test])), final_ok / len(test), learned_after(learner.history))
     return row, learner.history, test, learner.q
 
 
@@ -133,8 +149,10 @@ def _reproduce_navigation(coordinator: Coordinator, name: str, known: bool, task
     rng = np.random.default_rng([seed, 7, known])
     done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
     crossed = max(1, sum(t.regions for t in done))
+    shortest = [coordinator.map.hops(t.target)[t.start] for t in done]     # region changes of the shortest route
     return (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
-            float(np.mean([t.steps for t in done])))
+            float(np.mean([t.steps for t in done])), float(np.mean([t.regions for t in done])),
+            float(np.mean([t.activations for t in done])), float(np.mean(shortest)))
 
 
 def _run_tasks(calls: list, workers: int, done=None) -> list:
@@ -161,6 +179,39 @@ def _run_tasks(calls: list, workers: int, done=None) -> list:
         raise
     pool.shutdown()
     return out
+
+
+def _rate(rate: float, n: int) -> str:
+    """A success rate of n tests with its Wilson 95% interval, in percent."""
+    low, high = wilson_interval(round(rate * n), n)
+    return f"{100 * rate:.0f}% [{100 * low:.0f}, {100 * high:.0f}]"
+
+
+_MEMORY_BEHAVIOURS = ("curve_turn_right", "curve_turn_left")
+
+
+def _memory_ablation(quick: bool, workers: int, say) -> SweepResult:
+    """The memory ablation of `reproduce`: turn right and turn left, 8 arcs against 1, through `sweep`."""
+    spec = SweepSpec("memory", behaviours=_MEMORY_BEHAVIOURS, seeds=2 if quick else 10,
+                     iterations=400 if quick else 10_000, tests=5 if quick else 40)
+    return sweep(spec, workers=0 if workers <= 1 else workers, progress=None)
+
+
+def _memory_lines(result: SweepResult) -> list:
+    """Section 4 of the report: with and without the turned angle, and the gain, each with its interval."""
+    spec = result.spec
+    table = {(r["behaviour"], r["setting"]["arcs"]): r for r in sweep_table(result, "success")}
+    lines = [f"## Memory ablation: the blind curves with and without the turned angle ({spec.seeds} seeds, "
+             f"{spec.iterations} decisions, {spec.tests} tests each; {spec.reward_set}, oracle view)", "",
+             "Mean test success over seeds with a 95% bootstrap interval over seeds; the gain is paired by seed.", "",
+             "| behaviour | with the turned angle (8 arcs) | without (1 arc) | gain [points] |", "|---|---|---|---|"]
+    for name in spec.behaviours:
+        on, off = table[(name, 8)], table[(name, 1)]
+        gains = [100 * (a - b) for a, b in zip(on["values"], off["values"])]
+        low, high = bootstrap_interval(gains)
+        cell = lambda r: f"{100 * r['mean']:.1f}% [{100 * r['low']:.1f}, {100 * r['high']:.1f}]"
+        lines.append(f"| {name} | {cell(on)} | {cell(off)} | {np.mean(gains):+.1f} [{low:+.1f}, {high:+.1f}] |")
+    return lines
 
 
 def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,
@@ -251,9 +302,14 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     tell = lambda k, r: say(f"navigation, class of region from {conditions[k][0]}, "
                             f"{'known' if conditions[k][1] else 'unknown'} start: {100 * r[0]:.0f}% reached the target")
     results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
+    memory = _memory_ablation(quick, workers, say)
     seconds = time.perf_counter() - t0
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
              f"({workers} worker process{'es' if workers > 1 else ''})", "",
+             f"Reward set {REWARD_SET_NAMES[BehaviourSettings().rewards]}. View source: the behaviours learn "
+             f"through {'the View Classifier (cameras)' if cameras else 'the oracle view (true-depth class of view)'}"
+             " and are tested through the View Classifier." + (" Quick budgets: the figures only check the "
+                                                                "pipeline." if quick else ""), "",
              "## Processing Image Module (paper map, held-out views, noise on)", "",
              f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
              f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)",
@@ -263,20 +319,25 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
              f"class of view{', cameras' if cameras else ''}), {tests} test activations through the cameras "
              "(class of view from the PIM, true region)", "",
              f"Each acts by the table, of those after every thousand decisions, whose frozen policy did best "
-             f"on {keep} validation scenarios.",
-             "", "| behaviour | inputs | activations learning | table kept after (validation) | right in testing "
-             "| contacts per test |", "|---|---|---|---|---|---|"]
-    lines += [f"| {n} | {w} | {a} | {k} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, k, r, c in rows]
+             f"on {keep} validation scenarios (keep_best). Beside it, the final unselected table on the same "
+             f"fresh test scenarios: their gap is the selection's optimism. Wilson 95% intervals over the "
+             f"{tests} tests; learned_after (activations until 5 successes in a row while exploring) is secondary.",
+             "", "| behaviour | inputs | activations learning | learned_after | table kept after (validation) "
+             "| final table | kept table | contacts per test |", "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {n} | {w} | {a} | {'never' if la is None else la} | {k} | {_rate(f, tests)} | {_rate(r, tests)} "
+              f"| {c:.1f} |" for n, w, a, k, r, c, f, la in rows]
+    lines += ["", *_memory_lines(memory)]
     lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
-              "| class of region from | start | success | contacts per region crossed | steps |",
-              "|---|---|---|---|---|"]
-    lines += [f"| {name} | {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
-              for (name, k), v in results.items()]
+              "| class of region from | start | success | contacts per region crossed | steps "
+              "| region changes per task | activations per task | shortest route (region changes) |",
+              "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {name} | {'known' if k else 'unknown'} region | {_rate(v[0], tasks)} | {v[1]:.1f} | {v[2]:.0f} "
+              f"| {v[3]:.1f} | {v[4]:.1f} | {v[5]:.1f} |" for (name, k), v in results.items()]
     lines += ["", "Figures: " + ", ".join(figures), ""]
     report = out / "report.md"
     _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
     return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,
-            "figures": [out / n for n in figures]}
+            "memory": sweep_table(memory, "success"), "figures": [out / n for n in figures]}
 
 
 def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Sequence[str] | None = None,
