@@ -175,6 +175,12 @@ def _add_sweep(sub) -> None:
     q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning a run (default: 10000)")
     q.add_argument("--tests", type=int, default=40, help="test activations a run (default: 40)")
     q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--budgets", metavar="N,N,...", help="learning curves: test after each of these numbers of "
+                   "decisions (columns success_N; learns up to the last, instead of --iterations)")
+    q.add_argument("--keep", type=int, default=0, help="keep_best's validation scenarios: the row also gives the "
+                   "kept table's success beside the final one's (default: 0, none)")
+    q.add_argument("--view", choices=list(SWEEP_VIEWS), default="oracle",
+                   help="; ".join(f"{k}: {v}" for k, v in SWEEP_VIEWS.items()))
     q.add_argument("-o", "--output", metavar="FILE", help="rows to this .csv or .jsonl file, as they arrive; "
                    "an existing file of the same sweep is resumed")
     where = q.add_mutually_exclusive_group()
@@ -412,14 +418,18 @@ def _cmd_ablate(args) -> int:
     return 0
 
 
+def _budgets(text: str | None) -> tuple:
+    """--budgets 250,1000,4000 as a tuple of decisions (empty when not given)."""
+    if not text:
+        return ()
+    try:
+        return tuple(int(b) for b in text.split(","))
+    except ValueError:
+        raise NavmemError(f"--budgets {text}: give whole numbers of decisions, e.g. 250,1000,4000") from None
+
+
 def _cmd_curves(args) -> int:
-    budgets = CURVE_BUDGETS
-    if args.budgets:
-        try:
-            budgets = tuple(int(b) for b in args.budgets.split(","))
-        except ValueError:
-            raise NavmemError(f"--budgets {args.budgets}: give whole numbers of decisions, "
-                              "e.g. 250,1000,4000") from None
+    budgets = _budgets(args.budgets) or CURVE_BUDGETS
     names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
     specs = {n: learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view) for n in names}
     out = Path(args.output)
@@ -454,7 +464,8 @@ def _cmd_curves(args) -> int:
 def _cmd_sweep(args) -> int:
     grid = [parse_sweep_setting(text) for text in args.grid]
     spec = SweepSpec(args.experiment, grid, behaviours=tuple(args.behaviours or ()), seeds=args.seeds,
-                     iterations=args.iterations, tests=args.tests, map=args.map)
+                     iterations=args.iterations, tests=args.tests, map=args.map, budgets=_budgets(args.budgets),
+                     keep=args.keep, view=args.view)
     if args.output:
         _check_output(args.output)
     plot = Path(args.plot) if args.plot else None
@@ -471,6 +482,7 @@ def _cmd_sweep(args) -> int:
                 if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
         print(f"navmem: interrupted; {kept}", file=sys.stderr)
         return 130
+    print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
     print(format_sweep_table(result, args.metric))
     told = [f"{result.resumed} found in {args.output}"] if result.resumed else []
     told += [f"{result.ran} run on {result.where}"] if result.ran else []

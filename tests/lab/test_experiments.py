@@ -21,6 +21,11 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     report = info["report"].read_text()
     assert "## Processing Image Module" in report and "region label" in report
     assert report.count("| cross_corridor |") == 1 and "## Navigation tasks" in report
+    assert "Reward set DEFAULT_REWARDS" in report and "| final table | kept table |" in report
+    assert "## Memory ablation" in report and report.count("| curve_turn_left | ") == 2     # behaviours and memory
+    assert {(r["behaviour"], r["setting"]["arcs"]) for r in info["memory"]} == {
+        (b, a) for b in ("curve_turn_right", "curve_turn_left") for a in (8, 1)}
+    assert all(0 <= r["low"] <= r["mean"] <= r["high"] <= 1 for r in info["memory"])
     assert [p.name for p in info["figures"]] == [
         "fig4_cross_corridor_learning_reward.png", "fig5_cross_corridor_learning_contacts.png",
         "fig6_cross_corridor_testing_reward.png", "fig7_cross_corridor_testing_contacts.png",
