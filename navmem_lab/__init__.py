@@ -36,6 +36,7 @@ from navmem_lab.curves import (
     CURVE_BUDGETS,
     LEARNING_EXPERIMENTS,
     LEVEL,
+    UPPER_CONDITIONS,
     bootstrap_interval,
     curve_auc,
     curve_effects,
@@ -43,9 +44,12 @@ from navmem_lab.curves import (
     decisions_to,
     format_curve_table,
     format_effects,
+    format_upper,
     learning_report,
     learning_spec,
     saved_rows,
+    upper_level_curve,
+    upper_level_report,
     wilson_interval,
 )
 from navmem_lab.demos import (
@@ -80,6 +84,7 @@ from navmem_lab.plots import (
     plot_q_tables,
     plot_sweep,
     plot_trace,
+    plot_upper,
     plot_view,
     plot_view_classes,
     state_label,
@@ -120,12 +125,13 @@ __all__ = [
     "CURVE_BUDGETS", "LEVEL", "wilson_interval", "bootstrap_interval", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",
     "LEARNING_EXPERIMENTS", "learning_spec", "saved_rows",
+    "UPPER_CONDITIONS", "upper_level_curve", "format_upper", "upper_level_report",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance",
     # plots
     "plot_activations", "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
-    "plot_view_classes", "plot_sweep", "plot_curves", "plot_aliasing", "plot_view",
+    "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
     "route_pilot", "pilot_action", "walk",

@@ -24,6 +24,7 @@ from navmem import (
     BehaviourSettings,
     NavmemError,
     PIMDataSettings,
+    PIMPerception,
     RegionSettings,
     World,
     __version__,
@@ -37,8 +38,16 @@ from navmem import (
     train_pim,
 )
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
-from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_report, learning_spec, saved_rows
-from navmem_lab.demos import demo
+from navmem_lab.curves import (
+    CURVE_BUDGETS,
+    LEARNING_EXPERIMENTS,
+    learning_report,
+    learning_spec,
+    saved_rows,
+    upper_level_curve,
+    upper_level_report,
+)
+from navmem_lab.demos import bundled_robot, demo, load_robot
 from navmem_lab.diagnostics import aliasing, dyna_steps
 from navmem_lab.experiments import evaluate_pim, reproduce
 from navmem_lab.plots import (
@@ -153,6 +162,9 @@ def _add_curves(sub) -> None:
     q.add_argument("--workers", type=int, help="local worker processes (default: one a core; 0: in this process)")
     q.add_argument("--report-only", action="store_true", help="run nothing: write the report from the rows "
                    "already in DIR (settings with fewer seeds show their n)")
+    q.add_argument("--upper", type=int, metavar="TASKS", help="instead, the upper level learning over TASKS "
+                   "navigation tasks from scratch (only the target's reward), beside TASKS/5 with the a priori "
+                   "routes and with random choices, the bundled robot's tables: DIR/upper.md and DIR/upper.png")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -428,8 +440,28 @@ def _budgets(text: str | None) -> tuple:
         raise NavmemError(f"--budgets {text}: give whole numbers of decisions, e.g. 250,1000,4000") from None
 
 
+def _curves_upper(args) -> int:
+    """`navmem curves --upper TASKS`: the upper level's learning curves, with the bundled robot."""
+    _check_range("curves", "upper", args.upper, 5, 10_000_000, integer=True)
+    robot = bundled_robot("paper")
+    if robot is None:
+        raise NavmemError("the bundled robot (models/paper-robot.npz) is missing: the upper level needs its tables")
+    say = _progress_printer(args.quiet)
+    pim, learners = load_robot(robot, progress=say)
+    perceive = PIMPerception(pim, region="truth", view="truth")
+    block = max(1, args.upper // 20)
+    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, progress=say)]
+    few = max(block, args.upper // 5)
+    curves += [upper_level_curve(learners, perceive, c, few, block, progress=say) for c in ("routes", "random")]
+    path = upper_level_report(curves, args.output, command=f"navmem curves --upper {args.upper} -o {args.output}")
+    print(f"wrote {path.resolve()}")
+    return 0
+
+
 def _cmd_curves(args) -> int:
     budgets = _budgets(args.budgets) or CURVE_BUDGETS
+    if args.upper is not None:
+        return _curves_upper(args)
     names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
     specs = {n: learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view) for n in names}
     out = Path(args.output)

@@ -367,3 +367,77 @@ def saved_rows(spec: SweepSpec, path) -> SweepResult | None:
     keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, spec.axes) for s, b, seed in spec.runs()]
     rows = [found[k] for k in keys if k in found]
     return SweepResult(spec, rows, len(rows), 0, dropped, "nowhere (the rows saved)", 0.0) if rows else None
+
+
+# -- the upper level: learning which behaviour to pick, task after task ----------
+
+UPPER_CONDITIONS = {
+    "routes": "a priori routes (the default: the route's behaviour starts at prior 5, +1 a region gained)",
+    "scratch": "from scratch: no a priori routes and no reward for regions gained, only +10 at the target",
+    "random": "random choices at every crossing (exploration 1, nothing learned that is used)",
+}
+"""The conditions upper_level_curve compares."""
+
+
+def upper_level_curve(learners: dict, perceive, condition: str = "scratch", tasks: int = 1000, block: int = 50,
+                      map="paper", seed: int = 0, progress=None, max_activations: int = 40) -> dict:
+    """The upper level learning over ``tasks`` navigation tasks (each learning as it goes), measured in
+    blocks of ``block`` tasks: success with its Wilson interval, and activations and region changes per
+    task against the shortest route's region changes. ``learners``: the behaviours' tables (used, not
+    changed); condition: a key of UPPER_CONDITIONS; a task fails after max_activations.
+    Returns {"blocks": [...], "condition", ...}."""
+    from navmem import Coordinator, CoordinatorSettings
+    _check_choice("upper_level_curve", "condition", condition, tuple(UPPER_CONDITIONS))
+    _check_range("upper_level_curve", "tasks", tasks, 1, 10_000_000, integer=True)
+    _check_range("upper_level_curve", "block", block, 1, tasks, integer=True)
+    settings = {"routes": {}, "scratch": {"prior": 0.0, "closer": 0.0},
+                "random": {"prior": 0.0, "closer": 0.0, "epsilon": 1.0}}[condition]
+    settings = CoordinatorSettings(max_activations=max_activations, **settings)
+    c = Coordinator(map, learners, perceive, settings=settings, seed=seed)
+    rng, blocks, done = np.random.default_rng([seed, 13]), [], []
+    for k in range(1, tasks + 1):
+        done.append(c.navigate(learn=True, rng=rng))
+        if k % block == 0 or k == tasks:
+            part = done[-(k - (len(blocks) * block)):]
+            ok = sum(t.success for t in part)
+            shortest = [c.map.hops(t.target)[t.start] for t in part]
+            blocks.append({"tasks": k, "success": ok / len(part), "interval": wilson_interval(ok, len(part)),
+                           "activations": float(np.mean([t.activations for t in part])),
+                           "regions": float(np.mean([t.regions for t in part])),
+                           "shortest": float(np.mean(shortest))})
+            if progress:
+                progress(f"{condition}: {k}/{tasks} tasks, success {100 * ok / len(part):.0f}% in the last {len(part)}")
+    return {"condition": condition, "what": UPPER_CONDITIONS[condition], "blocks": blocks, "map": c.map.name}
+
+
+def format_upper(curves: list) -> str:
+    """upper_level_curve results as Markdown: a row per block of tasks of every condition."""
+    lines = ["Success of each block of tasks with its Wilson 95% interval; activations and region changes per task "
+             "against the shortest route's region changes (the same tasks' mean).", "",
+             "| condition | tasks so far | success | activations per task | region changes per task | shortest route |",
+             "|---|---|---|---|---|---|"]
+    for curve in curves:
+        for b in curve["blocks"]:
+            lo, hi = b["interval"]
+            lines.append(f"| {curve['condition']} | {b['tasks']} | {100 * b['success']:.0f}% [{100 * lo:.0f}, "
+                         f"{100 * hi:.0f}] | {b['activations']:.1f} | {b['regions']:.1f} | {b['shortest']:.1f} |")
+    return "\n".join(lines)
+
+
+def upper_level_report(curves: list, out_dir, command: str = "") -> Path:
+    """Write the upper level's curves to out_dir/upper.md and the plot out_dir/upper.png; returns upper.md."""
+    from navmem_lab.plots import plot_upper
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
+    lines = ["# navmem: the upper level, learning", "",
+             f"Made {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}" + (f" by `{command}`" if command else "")
+             + f"; machine load {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} on {os.cpu_count()} cores. Map "
+             f"{curves[0]['map']}; the bundled robot's behaviour tables (learned under DEFAULT_REWARDS through the "
+             "oracle view), the class of region and of view given true.", ""]
+    lines += [f"- {c['condition']}: {c['what']}" for c in curves]
+    lines += ["", format_upper(curves), "", "![upper](upper.png)", ""]
+    plot_upper(curves, out / "upper.png")
+    path = out / "upper.md"
+    _atomic_write(path, lambda f: f.write("\n".join(lines).encode()))
+    return path

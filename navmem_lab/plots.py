@@ -260,6 +260,30 @@ def plot_curves(table: list, path=None, title: str = "", panel: str = "rewards")
     return _finish_figure(fig, path)
 
 
+def plot_upper(curves: list, path=None):
+    """The upper level learning (upper_level_curve results): success per block of tasks with its Wilson
+    band, and activations per task against the shortest route, a line per condition."""
+    import matplotlib.pyplot as plt
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.4), layout="constrained")
+    for k, curve in enumerate(curves):
+        x = [b["tasks"] for b in curve["blocks"]]
+        low, high = np.array([b["interval"] for b in curve["blocks"]]).T
+        c = plt.get_cmap("tab10")(k)
+        left.fill_between(x, low, high, color=c, alpha=0.15, lw=0)
+        left.plot(x, [b["success"] for b in curve["blocks"]], "o-", ms=3, color=c, label=curve["condition"])
+        right.plot(x, [b["activations"] for b in curve["blocks"]], "o-", ms=3, color=c, label=curve["condition"])
+        right.plot(x, [b["shortest"] for b in curve["blocks"]], ":", color=c, lw=1)
+    left.set_ylim(-0.02, 1.02)
+    left.set_ylabel("success of the block's tasks")
+    right.set_ylabel("activations per task (dotted: shortest route)")
+    for ax in (left, right):
+        ax.set_xlabel("navigation tasks learned from")
+        ax.grid(color="0.92")
+        ax.legend(fontsize=7)
+    fig.suptitle("the upper level learning; band: Wilson 95% interval of each block", fontsize=9)
+    return _finish_figure(fig, path)
+
+
 # -- Inspecting learners: Q-tables and the updates that made them ---------------
 
 

@@ -103,3 +103,17 @@ def test_navmem_curves_writes_a_report_that_names_the_reward_set(tmp_path, capsy
     assert main(args) == 0                                    # resumed: nothing is run again
     assert main(["curves", "-o", str(tmp_path / "x"), "--budgets", "10,x"]) == 1
     assert "--budgets 10,x: give whole numbers" in capsys.readouterr().err
+
+
+def test_the_upper_level_curve_counts_its_blocks(tmp_path):
+    learners = {b.name: navmem.BehaviourLearner("loop", b, seed=0) for b in navmem.behaviour_registry()
+                if navmem.scenarios(navmem.load_map("loop"), b)}
+    curve = lab.upper_level_curve(learners, navmem.GroundTruthPerception(), "scratch", tasks=5, block=2, map="loop",
+                                  max_activations=2)
+    assert [b["tasks"] for b in curve["blocks"]] == [2, 4, 5]
+    assert all(0 <= b["interval"][0] <= b["success"] <= b["interval"][1] <= 1 for b in curve["blocks"])
+    assert all(1 <= b["activations"] <= 2 and b["shortest"] >= 1 for b in curve["blocks"])
+    path = lab.upper_level_report([curve], tmp_path, command="test")
+    assert "| scratch | 4 |" in path.read_text() and (tmp_path / "upper.png").stat().st_size
+    with pytest.raises(navmem.NavmemError, match="condition = 'luck'"):
+        lab.upper_level_curve(learners, navmem.GroundTruthPerception(), "luck", map="loop")
