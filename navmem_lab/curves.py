@@ -337,7 +337,7 @@ LEARNING_EXPERIMENTS = {
     "settle": ("tables that settle: step size alpha / n(s, a)^κ (κ 0 and 0.8) and exploration e^(-n/scale) "
                "or scale/(scale+n), plain Q-learning; the final table beside keep_best's (20 validation scenarios)",
                {"planning_steps": (0,), "step_size_power": (0.0, 0.8), "exploration": ("exponential", "inverse")},
-               ("four_way_left",), 20, {"step_size_power": 0.0, "exploration": "exponential"}),
+               ("curve_turn_right",), 20, {"step_size_power": 0.0, "exploration": "exponential"}),
     "random_phase": ("the paper's random phase: random actions until 0, 30% or 60% of the reachable cells are "
                      "non-zero, then the smooth schedule; plain Q-learning under PAPER_REWARDS",
                      {"planning_steps": (0,), "random_phase": (0.0, 0.3, 0.6), "rewards": ("paper",)},
