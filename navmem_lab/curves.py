@@ -166,7 +166,8 @@ def curve_effects(table: list, baseline: dict, seed: int = 0, resamples: int = 2
     {"planning_steps": 0}), seed by seed (the same seeds: a paired bootstrap): the difference of AUC
     and of success at every budget with their intervals, and the ratio of the decisions the mean
     curves need to reach 90% (setting / baseline) with its interval, a curve that never reaches it
-    counting as reaching it at twice the last budget (censored). ``halves``: that ratio <= 1/2,
+    counting as reaching it at twice the last budget (censored; then ``halves`` needs the setting to
+    reach it by half the last budget). ``halves``: that ratio <= 1/2,
     the goal of the Dyna claim; ``surely`` when the interval's upper end is <= 1/2 too."""
     index = {(e["behaviour"], tuple(sorted(e["setting"].items()))): e for e in table}
     out = []
@@ -196,7 +197,10 @@ def curve_effects(table: list, baseline: dict, seed: int = 0, resamples: int = 2
                                            for j in range(len(budgets))],
                     "reach": e["reach"], "baseline_reach": base["reach"], "ratio": ratio,
                     "ratio_interval": (float(np.quantile(ratios, 0.025, method="inverted_cdf")), high),
-                    "halves": ratio <= 0.5, "surely": high <= 0.5})
+                    # a baseline that never gets there within the budgets is censored: halving it is shown
+                    # only when the setting gets there by half the last budget
+                    "halves": ratio <= 0.5 and (math.isfinite(base["reach"]) or e["reach"] <= budgets[-1] / 2),
+                    "surely": high <= 0.5 and (math.isfinite(base["reach"]) or e["reach"] <= budgets[-1] / 2)})
     return out
 
 
