@@ -2331,6 +2331,31 @@ MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem p
 """The 'format' of each kind of navmem model file -> (what it holds, the function that reads it)."""
 
 
+def _refuse_other_kind(path, fmt: str) -> Path:
+    """Refuse to write a model of kind ``fmt`` over a file that holds anything else (before any work).
+
+    Only an empty file, or a navmem model file of the same kind, may be replaced: a robot saved
+    over an image module, or over a file that is no navmem model at all, would lose it.
+    """
+    path = _check_writable(path)
+    if not path.exists() or path.stat().st_size == 0:
+        return path
+    found = None
+    try:
+        npz = np.load(path, allow_pickle=False)
+        if isinstance(npz, np.lib.npyio.NpzFile):
+            with npz:
+                found = str(npz["format"]) if "format" in npz.files and npz["format"].shape == () else None
+    except Exception:                       # not an .npz at all (text, pickle, a damaged file): not ours
+        found = None
+    if found == fmt:
+        return path
+    what = MODEL_FORMATS.get(found, (None,))[0]
+    held = f"a navmem {what} file" if what else "not a navmem model file"
+    raise NavmemError(f"{path}: is {held}; refusing to write a {MODEL_FORMATS[fmt][0]} over it "
+                      "(remove it first, or give another name)")
+
+
 def _map_text(map: Map) -> str:
     """A map's text, rebuilt from the compiled map: layout, labels and palettes blocks."""
     labels = [["."] * map.cols for _ in range(map.rows)]
@@ -2362,7 +2387,8 @@ class ProcessingImageModule:
 
     >>> pim = navmem.train_pim("paper", seed=0)
     >>> region, view = pim.classify(left, right)     # (N, 100, 100, 3) uint8 batches, or one pair
-    >>> pim.map.regions[region[0]].label
+    >>> pim.region_classes[region[0]]                 # class of region -> its region label
+    >>> label, view = pim.classify_view(world.see())  # or the label at once
 
     It keeps the training views' 10x10 images too: they are the flat 1-NN
     baseline's "codebook" (``baseline``), evaluated beside the classifier.
@@ -2396,11 +2422,18 @@ class ProcessingImageModule:
         a, b = self.view.settings.rows
         return images, np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
 
-    def classify(self, left, right) -> tuple:
-        """Class of region (index into map.regions) and class of view of stereo pairs.
+    @property
+    def region_classes(self) -> tuple:
+        """The table of the classes of region: ``region_classes[k]`` is the region label that class k stands for."""
+        return tuple(reg.label for reg in self.map.regions)
 
-        left, right: (N, 100, 100, 3) uint8 batches, giving two (N,) arrays; or
-        one pair (100, 100, 3) each, giving two ints.
+    def classify(self, left, right) -> tuple:
+        """Class of region and class of view of stereo pairs, as indices.
+
+        The class of region k is an index into ``region_classes`` (the region labels, in the order
+        of map.regions): ``pim.region_classes[k]`` is its label; classify_view gives the label
+        directly. left, right: (N, 100, 100, 3) uint8 batches, giving two (N,) arrays; or one pair
+        (100, 100, 3) each, giving two ints.
         """
         single = np.ndim(left) == 3
         if single:
@@ -2412,7 +2445,7 @@ class ProcessingImageModule:
     def classify_view(self, view: StereoView) -> tuple:
         """(region label, class of view) of what the cameras saw: ``pim.classify_view(world.see())``."""
         region, k = self.classify(view.left, view.right)
-        return self.map.regions[region].label, k
+        return self.region_classes[region], k
 
     def save(self, path) -> Path:
         """Write the whole module to one versioned .npz file (no pickle), atomically:
@@ -2432,7 +2465,7 @@ class ProcessingImageModule:
         vq = self.view.vq
         arrays.update(view_codebook=vq.codebook, view_mean=vq.mean, view_scale=vq.scale, view_counts=vq.counts,
                       baseline_images=self.baseline[0], baseline_region=self.baseline[1])
-        _atomic_write(path, lambda f: _write_npz(f, arrays))
+        _atomic_write(_refuse_other_kind(path, PIM_FORMAT), lambda f: _write_npz(f, arrays))
         return path
 
     def __repr__(self):
@@ -3705,7 +3738,7 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
         arrays["history_" + field_] = (np.array(["" if v is None else v for v in values], dtype=str)
                                        if field_ in ("behaviour", "region", "entry", "exit", "outcome")
                                        else np.array(values, dtype=float if field_ == "reward" else np.int64))
-    _atomic_write(Path(path), lambda f: _write_npz(f, arrays))
+    _atomic_write(_refuse_other_kind(path, LEARNER_FORMAT), lambda f: _write_npz(f, arrays))
     return Path(path)
 
 

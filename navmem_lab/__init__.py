@@ -52,7 +52,14 @@ from navmem_lab.diagnostics import (
     view_class_map,
     wall_distance,
 )
-from navmem_lab.experiments import ablation, confusion_matrix, evaluate_pim, nearest_neighbour_regions, reproduce
+from navmem_lab.experiments import (
+    QUICK_NOTE,
+    ablation,
+    confusion_matrix,
+    evaluate_pim,
+    nearest_neighbour_regions,
+    reproduce,
+)
 from navmem_lab.plots import (
     plot_activations,
     plot_aliasing,
@@ -89,7 +96,7 @@ _ENVS = ("NavMemEnv", "register_envs", "gym_env_id")
 
 __all__ = [
     # experiments
-    "reproduce", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
+    "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",

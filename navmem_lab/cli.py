@@ -20,6 +20,7 @@ from pathlib import Path
 
 from navmem import (
     LAYER2_INPUTS,
+    PIM_FORMAT,
     BehaviourLearner,
     BehaviourSettings,
     NavmemError,
@@ -30,6 +31,7 @@ from navmem import (
     _atomic_write,
     _check_range,
     _check_writable,
+    _refuse_other_kind,
     behaviour_registry,
     bundled_maps,
     load_map,
@@ -39,7 +41,7 @@ from navmem import (
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps
-from navmem_lab.experiments import ablation, evaluate_pim, reproduce
+from navmem_lab.experiments import QUICK_NOTE, ablation, evaluate_pim, reproduce
 from navmem_lab.plots import (
     _close_figures,
     plot_aliasing,
@@ -337,6 +339,8 @@ def _cmd_reproduce(args) -> int:
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
     print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
+    if args.quick:
+        print(f"note: {QUICK_NOTE}")
     return 0
 
 
@@ -511,7 +515,7 @@ def _cmd_bench(args) -> int:
 def _cmd_pim(args) -> int:
     say = _progress_printer(args.quiet)
     if args.pim_command == "train":
-        out = _check_writable(args.output)          # say so now, not after the training
+        out = _refuse_other_kind(args.output, PIM_FORMAT)   # say so now, not after the training
         data = PIMDataSettings(per_region=args.per_region)
         pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
         pim.save(out)

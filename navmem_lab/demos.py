@@ -55,6 +55,7 @@ from navmem import (
     _map_text,
     _natural,
     _read_model_file,
+    _refuse_other_kind,
     _wrap,
     behaviour_registry,
     load_map,
@@ -187,7 +188,7 @@ def save_robot(path, pim: ProcessingImageModule, learners: dict) -> Path:
     arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
               "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
     arrays.update({f"q_{name}": lr.q for name, lr in learners.items()})
-    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    _atomic_write(_refuse_other_kind(path, ROBOT_FORMAT), lambda f: np.savez_compressed(f, **arrays))
     return Path(path)
 
 
@@ -393,10 +394,12 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
 
     The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
     behaviours learned 10,000 decisions each: load_robot trains its small image module again in
-    a few seconds. When there is none, when it no longer fits the code (load_robot says why) or
-    with train=True, train_robot learns one quickly (``per_region`` views a region for the image
-    module, ``iterations`` decisions a behaviour, ``seed``, ``keep_best``); ``save_to`` keeps it
-    (save_robot).
+    a few seconds. A ``robot`` file that is missing, of another kind or stale is an error (never
+    silently another robot). When no robot is bundled, when the bundled one no longer fits the
+    code (the progress says why) or with train=True, train_robot learns one quickly
+    (``per_region`` views a region for the image module, ``iterations`` decisions a behaviour,
+    ``seed``, ``keep_best``); ``save_to`` keeps it (save_robot), and is refused before any work
+    if it names a file that is not a trained robot.
     Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
     of the map's longest shortest route), seeing through its cameras: the class of region from
     the Region Classifier and the class of view from the View Classifier, as in the paper (the
@@ -422,11 +425,17 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     if start is target:
         raise NavmemError(f"demo: the start and the target are both region {start.label}; the task needs two "
                           + (f"regions, and map {m.name!r} has one" if len(m.regions) == 1 else "different regions"))
+    if train and robot is not None:
+        raise NavmemError("demo: give a robot file or train=True (--train), not both")
+    if save_to is not None:
+        _refuse_other_kind(save_to, ROBOT_FORMAT)          # say so now, not after the training
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     pim = learners = None
     path = None if train else (Path(robot) if robot is not None else bundled_robot(m.name))
+    if robot is not None:                         # missing, or not a robot: say so before anything else
+        _read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
+                         "give a file from `navmem demo --save-robot`, or leave out --robot", lambda a: None)
     if path is not None:
         say(f"loading the robot {path.name}: its image module learns again (a few seconds)")
         try:
@@ -434,14 +443,18 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
             source = f"loaded from {path.name}"
             say(f"robot {source} ({time.perf_counter() - t0:.1f} s)")
         except NavmemError as err:
-            say(f"{err}: training a robot quickly instead (make a lasting one with `navmem demo --train "
-                f"--iterations 10000 --keep-best 20 --save-robot {path.name}`)")
+            lasting = ("make one with `navmem demo --train --iterations 10000 --keep-best 20 --save-robot "
+                       f"{path.name}`")
+            if robot is not None:                 # the file the user named: never swap in another robot
+                raise NavmemError(f"{err} ({lasting}, or leave out --robot)") from None
+            say(f"the bundled robot does not fit: {err}: training a robot quickly instead ({lasting})")
     if learners is None:
         pim, learners = train_robot(m, iterations, seed, per_region, keep_best, say)
         source = f"trained in {time.perf_counter() - t0:.0f} s"
     if save_to is not None:
         say(f"wrote {save_robot(save_to, pim, learners)}")
     trained = time.perf_counter() - t0
+    out.mkdir(parents=True, exist_ok=True)
     coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
     exit = coordinator._route_exit(start, target)
     entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \

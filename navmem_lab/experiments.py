@@ -163,6 +163,12 @@ def _run_tasks(calls: list, workers: int, done=None) -> list:
     return out
 
 
+QUICK_NOTE = ("Quick budgets only check that the pipeline runs end to end: 400 decisions a behaviour and 2 "
+              "navigation tasks learn next to nothing, so low scores (0% navigation) are expected; the "
+              "paper's figures come from a full run (without --quick).")
+"""What a quick run of reproduce says about its figures, in its report and on the command line."""
+
+
 def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,
               workers: int | None = None) -> dict:
     """The paper's experiments in one run: train the image module, learn the fifteen behaviours,
@@ -273,6 +279,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     lines += [f"| {name} | {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
               for (name, k), v in results.items()]
     lines += ["", "Figures: " + ", ".join(figures), ""]
+    lines[3:3] = [QUICK_NOTE, ""] if quick else []         # right under the header
     report = out / "report.md"
     _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
     return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,

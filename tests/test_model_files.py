@@ -173,3 +173,30 @@ def test_a_save_killed_half_way_leaves_the_previous_file_whole(models, kind, tmp
     assert sorted(p.name for p in tmp_path.glob("*.npz")) == ["model.npz"]          # and no model
     with pytest.raises(NavmemError):
         load(partial[0])                                    # nor loadable as one
+
+
+# -- a save never replaces a file of another kind ---------------------------------------
+
+def test_a_save_refuses_to_overwrite_a_model_of_another_kind_or_a_foreign_file(models, tmp_path):
+    pim = navmem.load_pim(models["pim"][0])
+    learner = navmem.load_learner(models["learner"][0])
+    (tmp_path / "learner.npz").write_bytes(models["learner"][0].read_bytes())
+    (tmp_path / "pim.npz").write_bytes(models["pim"][0].read_bytes())
+    np.savez(tmp_path / "data.npz", weights=np.arange(3))
+    (tmp_path / "notes.txt").write_text("my notes")
+    listing = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for save, target, words in [
+            (pim.save, "learner.npz", "is a navmem behaviour's learned table file; refusing to write a Processing "
+                                      "Image Module over it"),
+            (lambda p: navmem.save_learner(p, learner), "pim.npz", "is a navmem Processing Image Module file; "
+                                                                   "refusing to write a behaviour's learned table"),
+            (pim.save, "data.npz", "is not a navmem model file"),
+            (pim.save, "notes.txt", "is not a navmem model file")]:
+        with pytest.raises(NavmemError, match=words):
+            save(tmp_path / target)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == listing        # nothing touched
+    pim.save(tmp_path / "pim.npz")                                                # the same kind: replaced
+    navmem.save_learner(tmp_path / "learner.npz", learner)
+    (tmp_path / "empty.npz").write_bytes(b"")
+    pim.save(tmp_path / "empty.npz")
+    navmem.load_pim(tmp_path / "empty.npz")

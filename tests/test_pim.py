@@ -292,7 +292,10 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     region, view = pim.classify(np.stack([v.left for v in views]), np.stack([v.right for v in views]))
     assert region.shape == view.shape == (4,) and (0 <= view).all() and (view < 5).all()
     assert pim.classify(views[0].left, views[0].right) == (region[0], view[0])
-    assert pim.classify_view(views[0])[0] == pim.map.regions[region[0]].label
+    assert pim.classify_view(views[0])[0] == pim.map.regions[region[0]].label == pim.region_classes[region[0]]
+    assert pim.region_classes == pim.map.labels and len(set(pim.region_classes)) == len(pim.map.regions)
+    one = pim.map.region("1")                                   # region 1 is not the first in reading order
+    assert pim.region_classes.index("1") == pim.map.regions.index(one) != 0
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
         pim.classify(views[0].left[:50], views[0].right[:50])
     assert "ProcessingImageModule(map 'paper', 216 training views" in repr(pim)

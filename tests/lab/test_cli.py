@@ -228,6 +228,14 @@ USER_ERRORS = [
     (("ablate", "teleport"), "invalid choice: 'teleport'"),
     (("reproduce", "--seed", "-2"), "reproduce.seed = -2 is out of range"),
     (("reproduce", "-o", "{junk}/afile"), "afile is a file"),
+    (("pim", "train", "-o", "{junk}/learner.npz"), "learner.npz: is a navmem behaviour's learned table file; "
+                                                    "refusing to write a Processing Image Module over it"),
+    (("pim", "train", "-o", "{junk}/foreign.npz"), "foreign.npz: is not a navmem model file; refusing"),
+    (("demo", "--robot", "{junk}/missing.npz"), "missing.npz: no such file"),
+    (("demo", "--robot", "{junk}/learner.npz"), "is a navmem behaviour's learned table file, not a trained robot"),
+    (("demo", "--robot", "{junk}/cut.npz"), "cut.npz: cannot be read as an .npz file"),
+    (("demo", "--save-robot", "{junk}/learner.npz"), "refusing to write a trained robot over it"),
+    (("demo", "--train", "--robot", "{junk}/learner.npz"), "not both"),
     (("reproduce", "-o", "{junk}/stamped", "--quick"), "run.json is not a navmem run stamp"),
 ]
 

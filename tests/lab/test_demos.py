@@ -78,12 +78,14 @@ def test_a_robot_for_another_map_or_other_classes_of_view_is_refused(tmp_path, s
         navmem.load_pim(small_robot[0])
 
 
-def test_the_demo_trains_quickly_when_its_robot_is_stale(tmp_path, small_robot):
+def test_the_demo_trains_quickly_when_its_bundled_robot_is_stale(tmp_path, small_robot, monkeypatch):
     stale = rewrite(small_robot[0], tmp_path / "stale.npz", lambda m: m["camera"].update(fov=1.0))
+    monkeypatch.setattr(lab.demos, "bundled_robot", lambda name: stale)
     said = []
-    info = lab.demo(tmp_path / "out", "loop", robot=stale, iterations=20, per_region=10, max_steps=40,
+    info = lab.demo(tmp_path / "out", "loop", iterations=20, per_region=10, max_steps=40,
                        every=5, progress=said.append)
-    assert any("this robot is stale: the camera settings changed since it was made: training a robot quickly instead" in m for m in said)
+    assert any("the bundled robot does not fit: " in m and "this robot is stale: the camera settings changed since "
+               "it was made: training a robot quickly instead" in m for m in said)
     assert any(m.startswith("behaviour 1/") for m in said) and info["robot"].startswith("trained in")
     assert info["steps"] == 40 and info["stopped"] and not info["reached"]
     with Image.open(info["gif"]) as im:
@@ -112,3 +114,40 @@ def test_demo_on_a_map_of_two_separate_loops(tmp_path):
     (tmp_path / "two.txt").write_text("F7F7\nLJLJ\n", encoding="utf-8")
     info = lab.demo(tmp_path / "out", str(tmp_path / "two.txt"), iterations=20, max_steps=30, progress=False)
     assert len(info["regions"]) >= 1 and info["gif"].exists() and info["robot"].startswith("trained")
+
+
+# -- a robot file the user named is that robot, or an error: never silently another one ----
+
+@pytest.mark.parametrize("make, words", [
+    (lambda d, models, robot: d / "missing.npz", "missing.npz: no such file"),
+    (lambda d, models, robot: models["pim"][0], "is a navmem Processing Image Module file, not a trained robot"),
+    (lambda d, models, robot: rewrite(robot, d / "stale.npz", lambda m: m["camera"].update(fov=1.0)),
+     "stale.npz: this robot is stale: the camera settings changed"),
+])
+def test_a_named_robot_that_cannot_be_used_is_an_error_not_another_robot(tmp_path, models, small_robot, make, words):
+    said = []
+    with pytest.raises(navmem.NavmemError, match=words):
+        lab.demo(tmp_path / "out", "loop", robot=make(tmp_path, models, small_robot[0]), iterations=20,
+                 per_region=10, max_steps=40, progress=said.append)
+    assert not any(m.startswith("behaviour 1/") for m in said)             # nothing was trained instead
+    assert not (tmp_path / "out" / "demo.gif").exists()
+
+
+def test_save_robot_refuses_to_overwrite_a_file_of_another_kind_before_any_work(tmp_path, models, small_robot):
+    pim_copy = tmp_path / "pim.npz"
+    pim_copy.write_bytes(models["pim"][0].read_bytes())
+    before = pim_copy.read_bytes()
+    said = []
+    with pytest.raises(navmem.NavmemError, match="pim.npz: is a navmem Processing Image Module file; refusing to "
+                                                 "write a trained robot over it"):
+        lab.demo(tmp_path / "out", "loop", train=True, iterations=20, per_region=10, max_steps=40,
+                 save_to=pim_copy, progress=said.append)
+    assert pim_copy.read_bytes() == before and not said                   # refused before the training
+    with pytest.raises(navmem.NavmemError, match="refusing to write a trained robot"):
+        lab.save_robot(pim_copy, small_robot[1], small_robot[2])
+    assert pim_copy.read_bytes() == before
+    again = tmp_path / "robot.npz"                                         # a robot over a robot is fine
+    again.write_bytes(small_robot[0].read_bytes())
+    lab.save_robot(again, small_robot[1], small_robot[2])
+    with pytest.raises(navmem.NavmemError, match="not both"):
+        lab.demo(tmp_path / "out", "loop", train=True, robot=small_robot[0])

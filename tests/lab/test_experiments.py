@@ -20,6 +20,7 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     info = lab.reproduce(tmp_path / "r", quick=True, seed=0)
     report = info["report"].read_text()
     assert "## Processing Image Module" in report and "region label" in report
+    assert report.split("\n")[3] == lab.QUICK_NOTE and "only check that the pipeline runs" in lab.QUICK_NOTE
     assert report.count("| cross_corridor |") == 1 and "## Navigation tasks" in report
     assert [p.name for p in info["figures"]] == [
         "fig4_cross_corridor_learning_reward.png", "fig5_cross_corridor_learning_contacts.png",
