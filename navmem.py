@@ -2486,11 +2486,12 @@ def _views_rng(seed: int, split: str) -> np.random.Generator:
 
 def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
               region: RegionSettings | None = None, view: ViewSettings | None = None,
-              camera: CameraSettings | None = None, progress=None) -> ProcessingImageModule:
+              camera: CameraSettings | None = None, progress=None, count=None) -> ProcessingImageModule:
     """Make the training views of a map and train a Processing Image Module on them.
 
     ``seed`` reproduces the views and the training bit for bit;
-    ``progress(message)`` reports as it goes.
+    ``progress(message)`` reports as it goes, and ``count(done, total)`` as the training views
+    render (every 500 views; a progress bar's counts).
     """
     _check_range("train_pim", "seed", seed, 0, None, integer=True)
     m = map if isinstance(map, Map) else load_map(map)
@@ -2504,7 +2505,7 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
     train = make_view_data(cameras, data.per_region, _views_rng(seed, "train"), data, view.rows,
-                           lambda done, total: say(f"training views: {done}/{total} rendered"))
+                           count or (lambda done, total: say(f"training views: {done}/{total} rendered")))
     t1 = time.perf_counter()
     rng = np.random.default_rng([seed, 99])                                 # the training's own stream
     rc = RegionClassifier.fit(train.images, train.region, rng, region, say)

@@ -10,6 +10,7 @@ navmem.py is the paper; this package stands beside it, one module per job:
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
     demos ........ the trained robot (train, save, load, the bundled one) and the demo
     benchmarks ... speed figures, and the soak test
+    progress ..... what long runs tell while they run: lines, and tqdm bars with an ETA
     envs ......... the Gymnasium environment (optional extra "gym")
     cli .......... the `navmem` command line
 
@@ -72,6 +73,7 @@ from navmem_lab.plots import (
     plot_view_classes,
     state_label,
 )
+from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_FORMATS,
@@ -112,6 +114,8 @@ __all__ = [
     "route_pilot", "pilot_action", "walk",
     # bench
     "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
+    # progress
+    "Progress", "progress_bar",
     # envs (imported on first use)
     *_ENVS,
     # cli

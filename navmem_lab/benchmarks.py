@@ -24,6 +24,7 @@ import numpy as np
 
 from navmem import ACTIONS, NO_CONTACT, PIMDataSettings, World, _check_range, split_rgb, train_pim
 from navmem_lab.experiments import nearest_neighbour_regions
+from navmem_lab.progress import progress_bar
 from navmem_lab.sweeps import SweepSpec, _warm_worker, local_executor, sweep
 
 
@@ -189,7 +190,6 @@ def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps
     cams = world.cameras
     shape = (cams.settings.height, cams.settings.width, 3)
     rng = np.random.default_rng([seed, 11])                # the actions' own stream
-    say = progress or (lambda message: None)
     problems, failures = [], dict.fromkeys(SOAK_CHECKS, 0)
     out = {"map": world.map.name, "seed": seed, "blocked": 0, "contacts": 0, "closest": math.inf}
 
@@ -204,6 +204,7 @@ def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps
         every = max(1, n // 100)
         memory = {"start": _rss_bytes()}
         samples = []
+        bar = progress_bar(progress, n, f"soak: {phase}", "step")
         t0 = time.perf_counter()
         for k in range(n):
             if k % 4096 == 0:
@@ -227,12 +228,13 @@ def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps
                 world.reset()                               # and go on from a good pose
             elif step.blocked or k % 64 == 0:                 # blocked: as close as it gets
                 out["closest"] = min(out["closest"], world.clearance(limit=0.5))
-            if k % every == every - 1:
+            if k % every == every - 1 or k == n - 1:
                 samples.append(_rss_bytes())
-                if len(samples) % 5 == 0:
-                    rate = (k + 1) / (time.perf_counter() - t0)
-                    say(f"soak: {phase} {k + 1:,}/{n:,} steps, {rate:,.0f} steps/s, "
-                        f"memory {samples[-1] / 2 ** 20:.1f} MB, {sum(failures.values())} failures")
+                rate = (k + 1) / (time.perf_counter() - t0)
+                bar.step(f"{rate:,.0f} steps/s, memory {samples[-1] / 2 ** 20:.1f} MB, "
+                         f"{sum(failures.values())} failures" if len(samples) % 5 == 0 else None,
+                         k + 1 - bar.n)
+        bar.close()
         seconds = time.perf_counter() - t0
         memory.update(baseline=samples[len(samples) // 10], peak=max(samples), end=samples[-1])
         growth = memory["peak"] - memory["baseline"]

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -53,6 +52,7 @@ from navmem_lab.plots import (
     plot_view,
     plot_view_classes,
 )
+from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_METRICS,
@@ -325,12 +325,9 @@ def _cmd_behaviours(args) -> int:
     return 0
 
 
-def _progress_printer(quiet: bool):
-    """A progress callback for the commands: each message on stderr with the seconds so far, or None."""
-    if quiet:
-        return None
-    t0 = time.perf_counter()
-    return lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}", file=sys.stderr, flush=True)
+def _progress_printer(quiet: bool) -> Progress:
+    """The commands' progress: lines on stderr with the seconds so far, and bars there when it is a terminal."""
+    return Progress(quiet)
 
 
 def _cmd_reproduce(args) -> int:
@@ -517,7 +514,9 @@ def _cmd_pim(args) -> int:
     if args.pim_command == "train":
         out = _refuse_other_kind(args.output, PIM_FORMAT)   # say so now, not after the training
         data = PIMDataSettings(per_region=args.per_region)
-        pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
+        with progress_bar(say, 0, "training views", "view") as bar:
+            pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say,
+                            count=bar.count)
         pim.save(out)
         print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
               f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")

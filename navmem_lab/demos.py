@@ -66,6 +66,7 @@ from navmem import (
     train_pim,
 )
 from navmem_lab.plots import _close_figures
+from navmem_lab.progress import progress_bar
 
 if TYPE_CHECKING:
     from PIL import Image
@@ -145,14 +146,17 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     _check_range("train_robot", "iterations", iterations, 1, None, integer=True)
     m = map if isinstance(map, Map) else load_map(map)
     say = progress or (lambda message: None)
-    pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5, test_per_region=5))
+    with progress_bar(progress, 0, "image module: training views", "view") as bar:
+        pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5,
+                                                           test_per_region=5), count=bar.count)
     say(f"image module: learned from {per_region} views a region")
     learn_with = PIMPerception(pim, region="truth", view="truth")
     used = [b for b in behaviour_registry() if scenarios(m, b)]
     learners = {}
-    for k, b in enumerate(used, start=1):
-        learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
-        say(f"behaviour {k}/{len(used)} learned: {b.name} ({iterations} decisions)")
+    with progress_bar(progress, len(used), "behaviour", "behaviour") as bar:
+        for b in used:
+            learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
+            bar.step(f"{b.name} learned ({iterations} decisions)")
     return pim, learners
 
 

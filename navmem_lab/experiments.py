@@ -47,6 +47,7 @@ from navmem import (
     true_profiles,
 )
 from navmem_lab.plots import _close_figures, plot_activations
+from navmem_lab.progress import progress_bar
 from navmem_lab.sweeps import _as_completed, _default_workers, learned_after, local_executor
 
 
@@ -88,15 +89,13 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
         raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
     per_region = pim.data.test_per_region if per_region is None else per_region
     _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
-    say = progress or (lambda message: None)
     kinds = np.array([REGION_KINDS.index(reg.kind) for reg in pim.map.regions])
     out = {"seed": seed, "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input,
            "margin": pim.data.margin}
     for suffix, data in (("", pim.data), ("_all", dataclasses.replace(pim.data, margin=0.0))):
-        test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
-                              pim.view.settings.rows,
-                              lambda done, total, what=suffix:
-                              say(f"test views{what.replace('_', ', ')}: {done}/{total} rendered"))
+        with progress_bar(progress, 0, "held-out views" + suffix.replace("_", ", "), "view") as bar:
+            test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
+                                  pim.view.settings.rows, bar.count)
         p = pim.region.predict(test.images)
         b = nearest_neighbour_regions(*pim.baseline, test.images)
         out["n" + suffix] = len(test)
@@ -212,7 +211,11 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
-    pim = train_pim("paper", seed=seed, data=data, progress=say)
+    done = sorted(p.stem for p in (out / "tables").glob("*.npz")) if (out / "tables").is_dir() else []
+    if done:
+        say(f"resuming the run in {out}: {len(done)} behaviours have a checkpoint there, and go on from it")
+    with progress_bar(progress, 0, "image module: training views", "view") as bar:
+        pim = train_pim("paper", seed=seed, data=data, progress=say, count=bar.count)
     pim.save(out / "pim.npz")
     ev = evaluate_pim(pim, progress=say)
     say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
@@ -221,10 +224,11 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     registry = behaviour_registry()
     (out / "tables").mkdir(exist_ok=True)
     names = [b.name for b in registry]
-    report = lambda k, r: say(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
-                              f"{round(r[0][4] * tests)}/{tests} right in testing")
-    results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras)) for n in names],
-                         workers, report)
+    with progress_bar(progress, len(names), "behaviours", "behaviour") as bar:
+        report = lambda k, r: bar.step(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
+                                       f"{round(r[0][4] * tests)}/{tests} right in testing")
+        results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras))
+                              for n in names], workers, report)
     rows = [r[0] for r in results]
     learners = {}
     for n, (_, _, test, _) in zip(names, results):
@@ -246,17 +250,21 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     _close_figures()
     coordinator = Coordinator("paper", learners, navigate_with["PIM"], seed=seed,
                               settings=CoordinatorSettings(max_activations=4) if quick else None)
-    for _ in range(tasks):
-        coordinator.navigate(learn=True)
+    with progress_bar(progress, tasks, "navigation: the upper level learning", "task") as bar:
+        for _ in range(tasks):
+            task = coordinator.navigate(learn=True)
+            bar.step(f"{'reached' if task.success else 'missed'} the target")
     conditions = (("PIM", True), ("PIM", False), ("ground truth", True))
     calls = []
     for name, known in conditions:
         c = Coordinator("paper", learners, navigate_with[name], settings=coordinator.settings, seed=seed)
         c.q = coordinator.q.copy()                          # what the upper level learned
         calls.append((_reproduce_navigation, (c, name, known, tasks, seed)))
-    tell = lambda k, r: say(f"navigation, class of region from {conditions[k][0]}, "
-                            f"{'known' if conditions[k][1] else 'unknown'} start: {100 * r[0]:.0f}% reached the target")
-    results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
+    with progress_bar(progress, len(calls), f"navigation: {len(calls)} tests of {tasks} tasks", "test") as bar:
+        start = lambda k: "known" if conditions[k][1] else "unknown"
+        tell = lambda k, r: bar.step(f"class of region from {conditions[k][0]}, {start(k)} start: "
+                                     f"{100 * r[0]:.0f}% reached the target")
+        results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
     seconds = time.perf_counter() - t0
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
              f"({workers} worker process{'es' if workers > 1 else ''})", "",
@@ -315,7 +323,7 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
                     "plain Q-learning": (BehaviourSettings(), LearningSettings(planning_steps=0))}
     else:
         raise NavmemError(f"unknown ablation {kind!r}; the ablations are memory, dyna")
-    say = progress or (lambda message: None)
+    bar = progress_bar(progress, len(names) * len(variants) * seeds, f"{kind} ablation", "run")
     rows = []
     for name in names:
         b = registry[name]
@@ -329,6 +337,7 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
                     values.append(sum(a.outcome == "right_region" for a in test) / len(test))
                 else:
                     values.append(learned_after(learner.history) or len(learner.history))
-                say(f"{name}, {variant}, seed {seed}: {values[-1]:.3g}")
+                bar.step(f"{name}, {variant}, seed {seed}: {values[-1]:.3g}")
             rows.append((name, variant, float(np.mean(values)), float(np.std(values)), values))
+    bar.close()
     return rows

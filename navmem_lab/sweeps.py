@@ -46,6 +46,7 @@ from navmem import (
     scenarios,
     train_behaviour,
 )
+from navmem_lab.progress import progress_bar
 
 
 def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:
@@ -582,17 +583,19 @@ def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler
             with _sweep_executor(workers, scheduler, executor) as (ex, where):
                 say(f"{len(todo)} of {len(runs)} runs to do, on {where}")
                 rows = _rows_as_completed(ex, spec, todo)
+                bar = progress_bar(progress, len(todo), f"{spec.experiment} sweep", "run")
                 try:
-                    for k, row in enumerate(rows, start=1):
+                    for row in rows:
                         if f is not None:
                             f.write(_row_line(row, spec.columns, path.suffix.lower()))
                             f.flush()
                         done[_row_key(row, axes)] = row
                         setting = ", ".join(f"{a}={row[a]}" for a in axes)
-                        say(f"{k}/{len(todo)} {row['behaviour']} {setting} seed {row['seed']}: success "
-                            f"{row['success']:.2f}, learned after {row['learned_after'] or 'never'} "
-                            f"({row['seconds']:.1f} s)")
+                        bar.step(f"{row['behaviour']} {setting} seed {row['seed']}: success "
+                                 f"{row['success']:.2f}, learned after {row['learned_after'] or 'never'} "
+                                 f"({row['seconds']:.1f} s)")
                 finally:
+                    bar.close()
                     rows.close()
     finally:
         if f is not None:

@@ -107,7 +107,7 @@ def test_bench_soak_prints_the_figures_and_fails_with_one_line(monkeypatch):
     assert "physics: 600 steps in " in out and "rendered: 20 steps in " in out
     for what in lab.SOAK_CHECKS.values():
         assert f"{what}: ok" in out
-    assert "soak: physics 600/600 steps" in err                    # progress on stderr
+    assert "soak: physics 600/600: " in err and "steps/s" in err   # progress on stderr
     monkeypatch.setattr(navmem_lab.benchmarks, "soak_problem", lambda world: ("walls", "made up"))
     code, out, err = cli("bench", "--soak", "--map", "loop", "--steps", "300", "--rendered", "0", "--quiet")
     assert code == 1 and "never inside a wall: FAILED 300 times" in out and "physics step 1: made up" in out

@@ -271,7 +271,7 @@ def model(tmp_path_factory):
     path = tmp_path_factory.mktemp("cli") / "pim.npz"
     out = run_pim("train", "--map", "paper", "--per-region", "10", "--seed", "2", "-o", str(path))
     assert out.returncode == 0, out.stderr
-    assert "training views: 180/180 rendered" in out.stderr and "layer 1" in out.stderr   # progress
+    assert "training views: 180/180" in out.stderr and "layer 1" in out.stderr   # progress
     assert out.stdout.strip().endswith(str(path.resolve()))
     return path
 

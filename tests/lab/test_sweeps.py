@@ -139,7 +139,7 @@ class Stop(KeyboardInterrupt):
 def stop_after(n):
     """A progress callback that interrupts the sweep (as Ctrl-C would) once n rows have arrived."""
     def say(message):
-        if message.startswith(f"{n}/"):
+        if f" sweep {n}/" in message:
             raise Stop
     return say
 
@@ -308,7 +308,7 @@ def test_the_command_line_sweeps_prints_the_table_and_plots(tmp_path):
     assert first.returncode == 0, first.stderr
     assert "test success" in first.stdout and "95% interval" in first.stdout
     assert "8 runs (8 run on 2 local processes)" in first.stdout
-    assert "8/8 curve_turn_right" in first.stderr and "curve_turn_right alpha=0.6, arcs=8 seed 1:" in first.stderr
+    assert "grid sweep 8/8: curve_turn_right" in first.stderr and "curve_turn_right alpha=0.6, arcs=8 seed 1:" in first.stderr
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert out.read_text().splitlines()[0].startswith("experiment,map,iterations,tests,behaviour,alpha,arcs,seed")
     again = run_cli(*args[:-2], "--quiet", "--metric", "test_contacts")
