@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -365,13 +366,7 @@ def _cmd_sweep(args) -> int:
         if not plot.parent.is_dir():
             raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
     say = _progress_printer(args.quiet)
-    try:
-        result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
-    except KeyboardInterrupt:
-        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
-                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
-        print(f"navmem: interrupted; {kept}", file=sys.stderr)
-        return 130
+    result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
     print(format_sweep_table(result, args.metric))
     told = [f"{result.resumed} found in {args.output}"] if result.resumed else []
     told += [f"{result.ran} run on {result.where}"] if result.ran else []
@@ -558,9 +553,49 @@ _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd
              "show": _cmd_show, "aliasing": _cmd_aliasing}
 
 
+def _kept(args, started: float) -> tuple:
+    """After a Ctrl-C: (what the interrupted command kept, whether running it again resumes)."""
+    if args.command == "reproduce":
+        tables = sorted(Path(args.output, "tables").glob("*.npz")) if Path(args.output).is_dir() else []
+        if tables:
+            return (f"{len(tables)} behaviours' checkpoints in {Path(args.output) / 'tables'} (each as of its last "
+                    "thousand decisions)", True)
+    elif args.command == "sweep":
+        if args.output and Path(args.output).is_file():
+            return f"the runs finished so far, in {args.output}", True
+        if not args.output:
+            return "nothing (give -o FILE to keep each run's row as it ends, and resume)", False
+    elif args.command == "demo" and args.save_robot:
+        saved = Path(args.save_robot)
+        if saved.is_file() and saved.stat().st_mtime >= started:
+            return f"the robot, in {saved} (give --robot {saved} instead of --train)", False
+    elif args.command == "ablate":
+        return (f"nothing (`navmem sweep {args.kind} -o FILE` runs the same ablation, keeping each run's row "
+                "and resuming)", False)
+    return "nothing", False
+
+
+def _command_line(argv) -> str:
+    """The command as the user typed it, to run again."""
+    import shlex
+    return "navmem " + shlex.join(sys.argv[1:] if argv is None else [str(a) for a in argv])
+
+
+def _interrupted(args, argv, started: float) -> int:
+    """Ctrl-C: one line saying what was kept and the command that resumes (or runs it again)."""
+    bars = sys.modules.get("tqdm")
+    for bar in list(getattr(getattr(bars, "tqdm", None), "_instances", ()) or ()):
+        bar.close()                                 # the bar's line ends before ours
+    kept, resumes = _kept(args, started)
+    again = "to resume, run" if resumes else "to run it again"
+    print(f"navmem: interrupted; kept {kept}; {again}: {_command_line(argv)}", file=sys.stderr, flush=True)
+    return 130
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The ``navmem`` command line; returns the exit status."""
     args = _build_parser().parse_args(argv)
+    started = time.time()
     try:
         return _COMMANDS[args.command](args)
     except (NavmemError, OSError) as err:
@@ -568,5 +603,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"navmem: error: {msg}".rstrip(": "), file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("navmem: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted(args, argv, started)

@@ -48,7 +48,7 @@ from navmem import (
 )
 from navmem_lab.plots import _close_figures, plot_activations
 from navmem_lab.progress import progress_bar
-from navmem_lab.sweeps import _as_completed, _default_workers, learned_after, local_executor
+from navmem_lab.sweeps import _as_completed, _default_workers, _stop_pool, learned_after, local_executor
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
@@ -156,7 +156,7 @@ def _run_tasks(calls: list, workers: int, done=None) -> list:
             if done:
                 done(k, result)
     except BaseException:                                 # an error or Ctrl-C: start nothing more
-        pool.shutdown(wait=False, cancel_futures=True)
+        _stop_pool(pool)
         raise
     pool.shutdown()
     return out

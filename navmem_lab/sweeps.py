@@ -428,6 +428,35 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+@contextlib.contextmanager
+def _interrupts_ignored():
+    """Ctrl-C ignored while worker processes start: a process started with SIGINT ignored keeps it so
+    from its first instruction (Python installs its KeyboardInterrupt handler only where SIGINT is at
+    its default), so a Ctrl-C that comes while a worker is still importing cannot print its traceback.
+    Only the main thread can change a signal's handler; elsewhere this does nothing."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+def _stop_pool(pool) -> None:
+    """Stop a local pool at once (an error or Ctrl-C): cancel what has not started, end the workers.
+
+    A worker stopped mid-run loses only that run: every file a run keeps is written whole or not at all.
+    """
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
+
+
 def _warm_worker(seconds: float) -> int:
     """A task that keeps a worker busy for a moment, and says which process it is."""
     time.sleep(seconds)
@@ -438,8 +467,9 @@ def local_executor(workers: int):
     """A pool of ``workers`` local processes, started fresh ("spawn") the same on every system."""
     import multiprocessing
     _check_range("sweep", "workers", workers, 1, 1024, integer=True)
-    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
-                                                  mp_context=multiprocessing.get_context("spawn"))
+    with _interrupts_ignored():              # the pool's helper process starts here, its workers at the first submit
+        return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
+                                                      mp_context=multiprocessing.get_context("spawn"))
 
 
 def _default_workers() -> int:
@@ -491,7 +521,7 @@ def _sweep_executor(workers, scheduler, executor):
         try:
             yield pool, f"{n} local process{'es' if n > 1 else ''}"
         except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
+            _stop_pool(pool)
             raise
         pool.shutdown()
 
@@ -499,7 +529,8 @@ def _sweep_executor(workers, scheduler, executor):
 def _as_completed(executor, calls: list, died: str):
     """(index, result) of each of ``calls`` [(function, args), ...] as it finishes on ``executor``;
     the calls not started yet are cancelled if we stop. ``died``: what to tell if a worker dies."""
-    futures = {executor.submit(f, *args): k for k, (f, args) in enumerate(calls)}
+    with _interrupts_ignored():              # a local pool starts its worker processes at the first submit
+        futures = {executor.submit(f, *args): k for k, (f, args) in enumerate(calls)}
     try:
         for future in concurrent.futures.as_completed(futures):
             try:

@@ -4,6 +4,7 @@ written; navmem pim train / eval / bench on tiny budgets."""
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -311,3 +312,37 @@ def test_bench_prints_training_time_and_rates():
     lines = out.stdout.splitlines()
     assert lines[0].startswith("training: ") and "region+view: " in lines[1] and "stereo pairs/s" in lines[1]
     assert lines[-1].startswith("1-NN baseline (region only): ")
+
+
+# -- Ctrl-C anywhere: one line, what was kept, the command that resumes ----------------
+
+def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tmp_path):
+    """Ten Ctrl-Cs (SIGINT to the whole process group, as a terminal sends it) at seeded random moments
+    of a quick reproduce and of a sweep on two worker processes, resumed into the same folder each time."""
+    import random
+    import signal
+    rng = random.Random(14)
+    commands = [["reproduce", "--quick", "--workers", "2", "-o", str(tmp_path / "run")],
+                ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "4", "--iterations", "300",
+                 "--tests", "3", "--workers", "2", "-o", str(tmp_path / "rows.csv")]]
+    said = []
+    for k in range(10):
+        args = commands[k % 2]
+        proc = subprocess.Popen([sys.executable, "-m", "navmem_lab", *args], env=ENV, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+        first = proc.stderr.readline()                 # past Python's imports: the command has started
+        time.sleep(rng.uniform(1.0, 6.0) if k % 2 == 0 else rng.uniform(0.0, 2.5))   # reproduce's phases are longer
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+        err = first + err
+        said.append(err)
+        assert "Traceback" not in err and "Error" not in err, err
+        if proc.returncode == 0:                        # it ended before the signal came
+            continue
+        assert proc.returncode == 130, err
+        last = err.strip().splitlines()[-1]
+        assert [line for line in err.splitlines() if line.startswith("navmem:")] == [last], err
+        assert last.startswith("navmem: interrupted; kept ") and last.endswith("navmem " + " ".join(args)), last
+    told = " ".join(said)
+    assert "resuming the run in" in told and "resuming from" in told         # a resumed run says so
+    assert "to resume, run: navmem reproduce" in told
