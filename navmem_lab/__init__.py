@@ -62,15 +62,18 @@ from navmem_lab.experiments import (
     reproduce,
 )
 from navmem_lab.plots import (
+    PAPER_WINDOW,
     plot_activations,
     plot_aliasing,
     plot_codebooks,
     plot_confusion,
+    plot_paper_figures,
     plot_q_tables,
     plot_sweep,
     plot_trace,
     plot_view,
     plot_view_classes,
+    running_mean,
     state_label,
 )
 from navmem_lab.progress import Progress, progress_bar
@@ -107,7 +110,8 @@ __all__ = [
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance",
     # plots
-    "plot_activations", "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
+    "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
+    "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",

@@ -271,6 +271,10 @@ _BEHAVIOUR_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 4
                       (57, 59, 121), (173, 73, 74), (99, 121, 57), (206, 109, 189), (0, 0, 0))
 
 
+HOLD_LAST_FRAME = 3000
+"""How long the demo's GIF shows its last frame [ms] (every other frame: 80 ms), before it loops."""
+
+
 class _DemoStop(Exception):
     """Raised by the demo's watcher to end a task that has run out of steps."""
 
@@ -300,9 +304,34 @@ def _gif_palette(m: Map, cameras: StereoCameras, colours) -> Image.Image:
     return Image.fromarray(montage).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
 
 
-def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1.6) -> Image.Image:
-    """One frame of the demo: the top view, both cameras (enlarged ``scale`` times), and the status
-    lines under the cameras. lines: [(text, (r, g, b)), ...], the first one the title.
+def _legend_strip(width: int, colour: dict, font, start: str, target: str) -> Image.Image:
+    """The demo's legend, under every frame: the outlines of the start and target regions, and the
+    colour of the trajectory under each behaviour (the trajectory takes the colour of the behaviour
+    that drove it)."""
+    from PIL import Image, ImageDraw
+    line = font.size + 5 if hasattr(font, "size") else 14
+    cols = 3
+    rows = -(-len(colour) // cols)
+    strip = Image.new("RGB", (width, (rows + 1) * line + 12), (250, 250, 250))
+    draw = ImageDraw.Draw(strip)
+    x = 8
+    for text, ink in ((f"start region {start}", (30, 30, 200)), (f"target region {target}", (0, 160, 0))):
+        draw.rectangle([x, 7, x + 16, 7 + line - 6], outline=ink, width=2)
+        draw.text((x + 22, 5), text, fill=(20, 20, 20), font=font)
+        x += 30 + int(draw.textlength(text, font=font))
+    draw.text((x + 6, 5), "trajectory: the colour of the behaviour that drove it", fill=(20, 20, 20), font=font)
+    cell = (width - 16) // cols
+    for k, (name, ink) in enumerate(colour.items()):
+        cx, cy = 8 + (k // rows) * cell, 6 + (k % rows + 1) * line
+        draw.rectangle([cx, cy + 3, cx + 16, cy + line - 5], fill=ink)
+        draw.text((cx + 22, cy), name.replace("_", " "), fill=(20, 20, 20), font=font)
+    return strip
+
+
+def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1.6, legend=None) -> Image.Image:
+    """One frame of the demo: the top view, both cameras (enlarged ``scale`` times), the status
+    lines under the cameras, and under all that the ``legend`` image if one is given.
+    lines: [(text, (r, g, b)), ...], the first one the title.
     """
     from PIL import Image, ImageDraw
     top = Image.fromarray(top)
@@ -310,7 +339,9 @@ def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1
     pad, line = 10, font.size + 5 if hasattr(font, "size") else 16
     width = top.width + 3 * pad + 2 * size
     height = max(top.height, size + 2 * pad + line * len(lines))
-    frame = Image.new("RGB", (width, height), (250, 250, 250))
+    frame = Image.new("RGB", (width, height + (legend.height if legend is not None else 0)), (250, 250, 250))
+    if legend is not None:
+        frame.paste(legend, (0, height))
     frame.paste(top, (0, 0))
     draw = ImageDraw.Draw(frame)
     for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
@@ -346,7 +377,7 @@ def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
     used = list(dict.fromkeys(name for name, _, _ in run["segments"]))
     for name in used:
         ax.plot([], [], color=np.array(colour[name]) / 255, lw=3, label=name.replace("_", " "))
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.08), ncol=2, frameon=False)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.11), ncol=2, frameon=False)
     verdict = "reached" if info["reached"] else ("stopped before" if info["stopped"] else "did not reach")
     ax.set_title(f"map {m.name!r}: region {info['start']} to {info['target']}: {verdict} the target\n"
                  f"{info['steps']} steps ({0.1 * info['steps']:.0f} s of driving), "
@@ -469,6 +500,8 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     ink = [(0, 0, 0), (60, 60, 60), (20, 20, 20), (0, 130, 0), (200, 0, 0), (250, 250, 250), (255, 255, 255),
            (30, 30, 200), (0, 160, 0), (220, 40, 40), (240, 170, 0)] + list(colour.values())
     palette = _gif_palette(m, world.cameras, ink)
+    legend = _legend_strip(_task_frame(top_view(m, scale=8), world.see(), [], font).width, colour, _font(11),
+                           start.label, target.label)
     run = {"steps": 0, "segments": [], "activations": [], "frames": [], "pim_right": 0, "contacts": 0,
            "regions": [start.label], "estimated": [], "true": []}
     arcs = learners[names[0]].settings.arcs
@@ -524,7 +557,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
         segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
         top = top_view(m, world.pose, camera=world.cameras.settings, scale=8, radius=world.robot.radius,
                        segments=segs, outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
-        return _task_frame(top, view, lines, font).quantize(palette=palette, dither=Image.Dither.NONE)
+        return _task_frame(top, view, lines, font, legend=legend).quantize(palette=palette, dither=Image.Dither.NONE)
 
     try:
         task = coordinator.navigate(start.label, target.label, rng=np.random.default_rng(seed), entry=entry,
@@ -537,8 +570,9 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
         f"writing {len(run['frames'])} frames")
     gif, png = out / "demo.gif", out / "demo.png"
     frames = run["frames"]
+    durations = [80] * (len(frames) - 1) + [HOLD_LAST_FRAME]           # the end stays up to be read
     _atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
-                                                 duration=80, loop=0))
+                                                 duration=durations, loop=0))
     info = {"gif": gif, "png": png, "steps": run["steps"], "regions": run["regions"], "contacts": run["contacts"],
             "frames": len(frames), "reached": reached, "stopped": stopped, "start": start.label,
             "target": target.label, "activations": run["activations"],

@@ -22,6 +22,7 @@ import numpy as np
 from navmem import (
     ACTION_NAMES,
     ACTIONS,
+    CONTACT_CLASSES,
     NO_CONTACT,
     CameraSettings,
     NavmemError,
@@ -166,7 +167,7 @@ class NavMemEnv(gym.Env):
             return None
         reg = self.world.region
         text = (f"region {reg.label if reg else '-'} -> target {self.target}   "
-                f"contact class {self.world.class_of_contact}")
+                f"class of contact {self.world.class_of_contact} ({CONTACT_CLASSES[self.world.class_of_contact]})")
         frame = np.asarray(_frame(self.world, self.world.see(), self.trajectory, text))
         if self.render_mode == "rgb_array":
             return frame

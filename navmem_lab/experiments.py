@@ -46,7 +46,7 @@ from navmem import (
     train_pim,
     true_profiles,
 )
-from navmem_lab.plots import _close_figures, plot_activations
+from navmem_lab.plots import _close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
 from navmem_lab.sweeps import _as_completed, _default_workers, _stop_pool, learned_after, local_executor
 
@@ -236,17 +236,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
         if n == "cross_corridor":
             cross_test = test
     cross, right = learners["cross_corridor"], learners["curve_turn_right"]
-    figures = {
-        "fig4_cross_corridor_learning_reward.png": (cross.history, "reward", "Fig. 4: cross corridor, learning"),
-        "fig5_cross_corridor_learning_contacts.png": (cross.history, "contacts",
-                                                      "Fig. 5: cross corridor, contacts while learning"),
-        "fig6_cross_corridor_testing_reward.png": (cross_test, "reward", "Fig. 6: cross corridor, testing"),
-        "fig7_cross_corridor_testing_contacts.png": (cross_test, "contacts",
-                                                     "Fig. 7: cross corridor, contacts while testing"),
-        "fig8_curve_right_learning_reward.png": (right.history, "reward", "Fig. 8: turn right in a curve, learning"),
-    }
-    for name, (acts, what, title) in figures.items():
-        plot_activations(acts, out / name, title, what)
+    figures = plot_paper_figures(out, cross.history, cross_test, right.history)
     _close_figures()
     coordinator = Coordinator("paper", learners, navigate_with["PIM"], seed=seed,
                               settings=CoordinatorSettings(max_activations=4) if quick else None)

@@ -37,6 +37,7 @@ from navmem import (
     World,
     _atomic_write,
     _check_choice,
+    _check_range,
     _natural,
     _read_model_file,
     top_view,
@@ -144,32 +145,99 @@ def plot_view_classes(pim: ProcessingImageModule, regions=None, n: int = 300, se
     return _finish_figure(fig, path)
 
 
-def plot_activations(activations: Sequence[Activation], path=None, title: str = "", what: str = "reward"):
-    """One of the paper's Figures 4-8: reward (or contacts) of every activation, in order.
+def running_mean(values, window: int) -> np.ndarray:
+    """The mean of each value and the ``window - 1`` before it (fewer at the start), (N,)."""
+    values = np.asarray(values, dtype=float)
+    sums = np.cumsum(np.concatenate([[0.0], values]))
+    n = np.arange(1, len(values) + 1)
+    first = np.maximum(0, n - window)
+    return (sums[n] - sums[first]) / (n - first)
 
-    Writes it to ``path`` (and returns the path), or returns the matplotlib Figure.
+
+PAPER_WINDOW = 20
+"""Activations in the running mean of the paper's Figures 4-8 (the same in every one, so they compare)."""
+
+
+def plot_activations(activations: Sequence[Activation], path=None, title: str = "", what: str = "reward",
+                     window: int = PAPER_WINDOW, xlim: tuple | None = None, ylim: tuple | None = None,
+                     note: str | None = None):
+    """One of the paper's Figures 4-8: each activation's reward (or contacts) as a dot, in order,
+    with the running mean of ``window`` activations as a line.
+
+    xlim, ylim: the axes' ranges (plot_paper_figures gives figures that compare the same ones);
+    note: a line of text under the title. Writes it to ``path`` (and returns the path), or
+    returns the matplotlib Figure.
     """
     import matplotlib.pyplot as plt
     if what not in ("reward", "contacts"):
         raise NavmemError(f"plot_activations: what = {what!r}; choose 'reward' or 'contacts'")
+    _check_range("plot_activations", "window", window, 1, None, integer=True)
     values = np.array([getattr(a, what) for a in activations], dtype=float)
     fig, ax = plt.subplots(figsize=(7.5, 3.2), layout="constrained")
     n = np.arange(1, len(values) + 1)
     if what == "reward":
-        ax.bar(n, values, width=1.0, color=np.where(values >= 0, "tab:blue", "tab:red"))
         ax.axhline(0, color="0.3", lw=0.8)
+        colours = np.where(values >= 0, "tab:blue", "tab:red")
     else:
-        ax.bar(n, values, width=1.0, color="tab:orange")
-    if len(values) >= 10:                                # a running mean shows the trend under the noise
-        k = max(5, len(values) // 20)
-        ax.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color="k", lw=1.2,
-                label=f"mean of {k}")
+        colours = "tab:orange"
+    ax.scatter(n, values, s=12, c=colours, alpha=0.55, linewidths=0, label="one activation", zorder=2)
+    if len(values):
+        ax.plot(n, running_mean(values, window), color="k", lw=1.3, label=f"mean of the last {window}", zorder=3)
         ax.legend(fontsize=8, loc="lower right" if what == "reward" else "upper right")
     ax.set_xlabel("activation")
-    ax.set_ylabel("reward of the activation" if what == "reward" else "contacts (decisions touching a wall)")
-    ax.set_title(title, fontsize=10)
-    ax.set_xlim(0.5, len(values) + 0.5)
+    ax.set_ylabel("reward of the activation" if what == "reward" else "decisions touching a wall")
+    ax.set_title(title + (f"\n{note}" if note else ""), fontsize=10)
+    ax.set_xlim(xlim or (0.5, max(1, len(values)) + 0.5))
+    if ylim is not None:
+        ax.set_ylim(ylim)
+    ax.grid(axis="y", color="0.92")
     return _finish_figure(fig, path)
+
+
+def _shared_range(*series, pad: float = 0.05) -> tuple:
+    """One y range that holds every value of every series (and 0), padded."""
+    values = np.concatenate([np.asarray(v, dtype=float) for v in series if len(v)] or [np.zeros(1)])
+    low, high = min(0.0, float(values.min())), max(0.0, float(values.max()))
+    span = (high - low) or 1.0
+    return low - pad * span, high + pad * span
+
+
+def plot_paper_figures(out_dir, cross_learning: Sequence[Activation], cross_testing: Sequence[Activation],
+                       right_learning: Sequence[Activation], window: int = PAPER_WINDOW) -> dict:
+    """The paper's Figures 4-8 into ``out_dir``, drawn to compare: every learning figure (4, 5, 8)
+    on one x range, the testing ones (6, 7) on another; every reward figure (4, 6, 8) on one y
+    range and both contact figures (5, 7) on another; one running-mean window in all.
+
+    A testing figure where no activation touched a wall says so: the kept table crosses the
+    corridor without a contact, which is the result (learning's contacts, on the same axes in
+    Figure 5, are what it learned away). Returns {file name: path}.
+    """
+    out = Path(out_dir)
+    learn_x = (0.5, max(len(cross_learning), len(right_learning), 1) + 0.5)
+    test_x = (0.5, max(len(cross_testing), 1) + 0.5)
+    reward = lambda acts: [a.reward for a in acts]
+    contacts = lambda acts: [a.contacts for a in acts]
+    reward_y = _shared_range(reward(cross_learning), reward(cross_testing), reward(right_learning))
+    contact_y = _shared_range(contacts(cross_learning), contacts(cross_testing))
+    touched = sum(a.contacts > 0 for a in cross_testing)
+    test_note = (f"no test activation touched a wall (0 of {len(cross_testing)})" if not touched else
+                 f"{touched} of {len(cross_testing)} test activations touched a wall")
+    figures = {
+        "fig4_cross_corridor_learning_reward.png": (cross_learning, "reward", "Fig. 4: cross corridor, learning",
+                                                    learn_x, reward_y, None),
+        "fig5_cross_corridor_learning_contacts.png": (cross_learning, "contacts",
+                                                      "Fig. 5: cross corridor, contacts while learning",
+                                                      learn_x, contact_y, None),
+        "fig6_cross_corridor_testing_reward.png": (cross_testing, "reward", "Fig. 6: cross corridor, testing",
+                                                   test_x, reward_y, None),
+        "fig7_cross_corridor_testing_contacts.png": (cross_testing, "contacts",
+                                                     "Fig. 7: cross corridor, contacts while testing",
+                                                     test_x, contact_y, test_note),
+        "fig8_curve_right_learning_reward.png": (right_learning, "reward", "Fig. 8: turn right in a curve, learning",
+                                                 learn_x, reward_y, None),
+    }
+    return {name: plot_activations(acts, out / name, title, what, window, xlim, ylim, note)
+            for name, (acts, what, title, xlim, ylim, note) in figures.items()}
 
 
 def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
@@ -300,8 +368,9 @@ def plot_q_tables(learners, path=None, states: str = "visited"):
         fig.colorbar(im, ax=ax, shrink=0.6, pad=0.01).ax.tick_params(labelsize=6)
     for ax in list(axes.flat)[len(tables):]:
         ax.set_axis_off()
+    contacts = ", ".join(f"c{k} {name}" for k, name in CONTACT_CLASSES.items())
     fig.suptitle("Q-tables: state (v class of view, c class of contact, t class of turned angle) x action; "
-                 "dot = greedy action", fontsize=9)
+                 f"dot = greedy action\nclasses of contact: {contacts}", fontsize=9)
     return _finish_figure(fig, path)
 
 
@@ -426,7 +495,7 @@ def plot_view(world: World, path=None, trajectory=None, title: str | None = None
     x, y, th = pose
     ax.set_title(f"map {m.name!r} at ({x:.2f} m, {y:.2f} m, {math.degrees(th):.0f} deg)\n"
                  f"region {reg.label if reg else '-'}{f' ({reg.kind})' if reg else ''}, "
-                 f"contact class {world.class_of_contact}", fontsize=9)
+                 f"class of contact {world.class_of_contact} ({CONTACT_CLASSES[world.class_of_contact]})", fontsize=9)
     if title:
         fig.suptitle(title, fontsize=10)
     ax.set_xlabel("x [m]")

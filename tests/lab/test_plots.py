@@ -131,3 +131,39 @@ def test_show_writes_every_picture(tmp_path, learner, pim_file):
         assert out.stdout.strip().endswith(f"wrote {(tmp_path / name).resolve()}")
         assert png_size((tmp_path / name).read_bytes())[0] > 300
     assert "real and" in out.stdout and "planning updates of curve_turn_left's table" in out.stdout
+
+
+# -- the paper's Figures 4-8: dots, one running mean, shared axes ----------------------
+
+def test_running_mean_against_the_obvious_loop():
+    values = np.random.default_rng(0).normal(size=37)
+    for window in (1, 5, 20, 50):
+        slow = [np.mean(values[max(0, k + 1 - window):k + 1]) for k in range(len(values))]
+        assert np.allclose(lab.running_mean(values, window), slow)
+
+
+def test_the_paper_figures_share_their_axes_and_say_when_testing_touched_no_wall(tmp_path, monkeypatch):
+    act = lambda reward, contacts: navmem.Activation("b", "1", "west", "east", 5, reward, contacts, "right_region")
+    rng = np.random.default_rng(1)
+    cross = [act(float(r), int(c)) for r, c in zip(rng.normal(0, 10, 300), rng.integers(0, 30, 300))]
+    right = [act(float(r), 0) for r in rng.normal(-20, 5, 120)]
+    test = [act(10.0, 0) for _ in range(40)]
+    drawn = {}
+    real = lab.plots.plot_activations
+
+    def spy(acts, path, title, what, window, xlim, ylim, note):
+        fig = real(acts, None, title, what, window, xlim, ylim, note)
+        drawn[Path(path).name] = (fig.axes[0].get_xlim(), fig.axes[0].get_ylim(), fig.axes[0].get_title(), window)
+        return real(acts, path, title, what, window, xlim, ylim, note)
+
+    monkeypatch.setattr(lab.plots, "plot_activations", spy)
+    paths = lab.plot_paper_figures(tmp_path, cross, test, right)
+    assert sorted(paths) == sorted(drawn) and all(p.is_file() for p in paths.values())
+    fig = {k[:4]: v for k, v in drawn.items()}
+    assert fig["fig4"][0] == fig["fig5"][0] == fig["fig8"][0] == (0.5, 300.5)          # learning: one x range
+    assert fig["fig6"][0] == fig["fig7"][0] == (0.5, 40.5)                             # testing: another
+    assert fig["fig4"][1] == fig["fig6"][1] == fig["fig8"][1]                          # rewards: one y range
+    assert fig["fig5"][1] == fig["fig7"][1] and fig["fig7"][1][1] > 29                 # contacts: one y range
+    assert fig["fig8"][1][0] < min(a.reward for a in right)
+    assert len({v[3] for v in drawn.values()}) == 1                                    # one smoothing
+    assert "no test activation touched a wall (0 of 40)" in fig["fig7"][2]
