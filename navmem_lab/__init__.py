@@ -32,6 +32,7 @@ import sys
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak, soak_problem
 from navmem_lab.cli import main
 from navmem_lab.demos import (
+    HOLD_LAST_FRAME,
     ROBOT_FORMAT,
     ROBOT_VERSION,
     bundled_robot,
@@ -114,7 +115,7 @@ __all__ = [
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",
     # demo
-    "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
+    "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo", "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
     # bench
     "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
