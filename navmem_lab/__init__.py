@@ -115,7 +115,8 @@ __all__ = [
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",
     # demo
-    "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo", "HOLD_LAST_FRAME",
+    "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
+    "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
     # bench
     "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
