@@ -11,7 +11,8 @@ navmem.py is the paper; this package stands beside it, one module per job:
     demos ........ the trained robot (train, save, load, the bundled one) and the demo
     benchmarks ... speed figures, and the soak test
     progress ..... what long runs tell while they run: lines, and tqdm bars with an ETA
-    envs ......... the Gymnasium environment (optional extra "gym")
+    manual ....... drive the robot with the keyboard (`navmem play`)
+    envs ......... the Gymnasium environment (optional extra "gym") and its percept wrappers
     cli .......... the `navmem` command line
 
 Every public name of those modules is here too, so a REPL needs one import more than
@@ -22,7 +23,7 @@ navmem's own::
     >>> cross = navmem.behaviour_registry()["cross_corridor"]
     >>> lab.plot_q_tables(navmem.train_behaviour("paper", cross, 1000))
 
-NavMemEnv, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
+NavMemEnv, its wrappers, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
 (or at once when gymnasium is already imported, as gymnasium.make("navmem_lab:...") does),
 so that ``import navmem_lab`` never needs gymnasium.
 """
@@ -62,6 +63,7 @@ from navmem_lab.experiments import (
     nearest_neighbour_regions,
     reproduce,
 )
+from navmem_lab.manual import PLAY_KEYS, ManualControl, play
 from navmem_lab.plots import (
     PAPER_WINDOW,
     plot_activations,
@@ -98,7 +100,7 @@ from navmem_lab.sweeps import (
     sweep_table,
 )
 
-_ENVS = ("NavMemEnv", "register_envs", "gym_env_id")
+_ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "register_envs", "gym_env_id")
 
 __all__ = [
     # experiments
@@ -122,6 +124,8 @@ __all__ = [
     "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
     # progress
     "Progress", "progress_bar",
+    # manual
+    "PLAY_KEYS", "ManualControl", "play",
     # envs (imported on first use)
     *_ENVS,
     # cli

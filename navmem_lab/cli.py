@@ -1,7 +1,7 @@
 """navmem_lab.cli: the `navmem` command line, one small function per command.
 
 `navmem maps | behaviours | reproduce | ablate | sweep | render | demo | bench | pim | show |
-aliasing`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
+aliasing | play`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
 can make end with one line on stderr (``navmem: error: ...``) and exit status 1; Ctrl-C with
 ``navmem: interrupted`` and 130. The console script `navmem`, `python -m navmem_lab` and `python -m navmem` run main().
 
@@ -42,6 +42,7 @@ from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, so
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps
 from navmem_lab.experiments import QUICK_NOTE, ablation, evaluate_pim, reproduce
+from navmem_lab.manual import play
 from navmem_lab.plots import (
     _close_figures,
     plot_aliasing,
@@ -239,6 +240,21 @@ def _add_aliasing(sub) -> None:
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
+def _add_play(sub) -> None:
+    """The arguments of `navmem play`."""
+    q = sub.add_parser("play", help="drive the robot with the keyboard, in a window",
+                       description="Drive the robot by hand in a matplotlib window: the map from above beside "
+                       "both cameras, and what the robot senses. Keys: arrows or w/a/s/d (forward, spin left, "
+                       "back, spin right), q/e curve left/right, r a new random pose, escape quits. Needs a "
+                       "display.", epilog="example: navmem play --map paper --target 16")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"),
+                   help="start pose: position [m] and heading [degrees] (default: a random free pose)")
+    q.add_argument("--target", help="a region to reach (the status line says when it is reached)")
+    q.add_argument("--repeat", type=int, default=4, help="physics steps of 0.1 s a key press (default: 4)")
+    q.add_argument("--seed", type=int, default=0, help="random seed of the start pose (default: 0)")
+
+
 def _add_bench(sub) -> None:
     """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
@@ -301,7 +317,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_render, _add_demo,
-                _add_show, _add_aliasing, _add_bench, _add_pim):
+                _add_show, _add_aliasing, _add_bench, _add_pim, _add_play):
         add(sub)
     return p
 
@@ -405,6 +421,13 @@ def _cmd_demo(args) -> int:
           f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
     print(f"wrote {info['gif'].resolve()} ({info['frames']} frames)")
     print(f"wrote {info['png'].resolve()}")
+    return 0
+
+
+def _cmd_play(args) -> int:
+    pose = None if args.pose is None else (args.pose[0], args.pose[1], math.radians(args.pose[2]))
+    control = play(args.map, pose=pose, target=args.target, repeat=args.repeat, seed=args.seed)
+    print(f"drove {control.steps} steps" + (f"; reached region {control.target}" if control.reached else ""))
     return 0
 
 
@@ -550,7 +573,7 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing}
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "play": _cmd_play}
 
 
 def _kept(args, started: float) -> tuple:

@@ -10,7 +10,12 @@ or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Pape
 ``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
 
 Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact sensors,
-the cameras), the actions and classes of contact, bundled_maps and load_map (1. Map).
+the cameras), the actions and classes of contact, bundled_maps and load_map (1. Map); for the
+percept wrappers GroundTruthPerception (8) and TurnedAngle (6. Memory).
+
+PerceptObservation gives the paper's percepts (class of region, of view, of contact, of turned
+angle) as a MultiDiscrete observation, and DiscreteObservation makes that one Discrete state
+for a tabular learner (tutorial t11).
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from navmem import (
     load_map,
 )
 from navmem_lab.demos import _frame
+from navmem_lab.manual import _interactive_backend
 
 try:
     import gymnasium as gym
@@ -144,6 +150,8 @@ class NavMemEnv(gym.Env):
             target = others[int(self.np_random.integers(len(others)))]
         self.target = m.region(target).label
         self.turned, self.trajectory = 0.0, [self.world.pose]
+        if self.render_mode == "human":
+            self.render()                              # the first picture, before any step
         return self._observe(self.world.contacts()), self._info()
 
     def step(self, action):
@@ -172,6 +180,9 @@ class NavMemEnv(gym.Env):
         if self.render_mode == "rgb_array":
             return frame
         import matplotlib.pyplot as plt
+        if not _interactive_backend():
+            _warn_no_display()
+            return None
         if self._figure is None:
             self._figure = plt.figure("navmem")
             self._image = self._figure.add_subplot().imshow(frame)
@@ -189,6 +200,107 @@ class NavMemEnv(gym.Env):
     def __repr__(self):
         return (f"NavMemEnv(map={self.world.map.name!r}, image_size={self.image_size}, "
                 f"memory={self.memory}, target={self.target!r})")
+
+
+_WARNED = []
+
+
+def _warn_no_display() -> None:
+    """Say once (a process) that human rendering shows nothing here, rather than nothing at all."""
+    if not _WARNED:
+        import warnings
+
+        import matplotlib
+        _WARNED.append(True)
+        warnings.warn(f"NavMemEnv: render_mode='human' needs a display, and matplotlib's backend is "
+                      f"{matplotlib.get_backend()!r}: nothing is shown. Use render_mode='rgb_array' for the "
+                      "frames, or run where there is a display.", UserWarning, stacklevel=3)
+
+
+# -- the paper's percepts as a discrete observation ---------------------------------
+
+
+class PerceptObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """NavMemEnv observed as the paper's robot perceives: four classes instead of images.
+
+    The observation is ``MultiDiscrete([regions + 1, views, 6, arcs])``:
+
+    ====  ======================  ===================================================
+    0     class of region         index into ``region_classes`` (the map's region
+                                  labels; the last one, ``None``, between regions)
+    1     class of view           from ``perceive`` (its n_views classes)
+    2     class of contact        navmem's 5..10 less 5: none, front, left, right,
+                                  back, two or more (navmem.CONTACT_CLASSES)
+    3     class of turned angle   the rotation since the class of region last
+                                  changed, in ``arcs`` equal arcs of 360 degrees
+    ====  ======================  ===================================================
+
+    perceive: anything that, called with the World, gives (region label, class of view) and has
+    ``n_views``: by default navmem.GroundTruthPerception (the true region and 27 classes of view
+    from the true distances; nothing to train, nothing rendered), or a navmem.PIMPerception to see
+    through a trained image module (``region="pim"``: the Region Classifier's class of region).
+    The turned angle starts again at zero whenever the class of region changes, as the paper's
+    memory starts again with each behaviour, which is activated on entering a region. The
+    camera images the environment renders are dropped; the rewards and the ending stay its own.
+    """
+
+    def __init__(self, env, perceive=None, arcs: int = 8):
+        gym.utils.RecordConstructorArgs.__init__(self, perceive=perceive, arcs=arcs)
+        gym.ObservationWrapper.__init__(self, env)
+        from navmem import GroundTruthPerception, TurnedAngle
+        base = env.unwrapped
+        if not isinstance(base, NavMemEnv):
+            raise NavmemError(f"PerceptObservation wraps a NavMemEnv, not {type(base).__name__}")
+        self.perceive = perceive if perceive is not None else GroundTruthPerception(base.world.cameras.settings)
+        self.memory = TurnedAngle(arcs)
+        self.region_classes = tuple(base.world.map.labels) + (None,)
+        self._index = {label: k for k, label in enumerate(self.region_classes)}
+        self.observation_space = spaces.MultiDiscrete([len(self.region_classes), int(self.perceive.n_views),
+                                                       len(CONTACT_CLASSES), arcs])
+        self._region, self._turned = None, 0.0
+
+    def reset(self, *, seed=None, options=None):
+        self._region, self._turned = None, 0.0
+        self.memory.reset()
+        return super().reset(seed=seed, options=options)
+
+    def observation(self, observation):
+        world = self.env.unwrapped.world
+        turned = self.env.unwrapped.turned                       # the rotation since the episode began [rad]
+        self.memory.update(turned - self._turned)
+        self._turned = turned
+        label, view = self.perceive(world)
+        region = self._index.get(label, len(self.region_classes) - 1)
+        if region != self._region:                               # a new class of region: the memory restarts
+            self._region = region
+            self.memory.reset()
+        return np.array([region, view, world.class_of_contact - NO_CONTACT, self.memory.class_of_turned_angle],
+                        dtype=np.int64)
+
+
+class DiscreteObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """A MultiDiscrete observation as one Discrete state index (row-major), for a tabular learner:
+
+    >>> env = DiscreteObservation(PerceptObservation(gymnasium.make("navmem/Loop-v0")))
+    >>> q = np.zeros((env.observation_space.n, env.action_space.n))
+
+    ``unravel(s)`` gives the parts back.
+    """
+
+    def __init__(self, env):
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ObservationWrapper.__init__(self, env)
+        if not isinstance(env.observation_space, spaces.MultiDiscrete):
+            raise NavmemError(f"DiscreteObservation needs a MultiDiscrete observation, not {env.observation_space}")
+        self.sizes = tuple(int(n) for n in env.observation_space.nvec)
+        self.observation_space = spaces.Discrete(int(np.prod(self.sizes)))
+
+    def observation(self, observation):
+        return int(np.ravel_multi_index(tuple(int(v) for v in observation), self.sizes))
+
+    def unravel(self, state: int) -> tuple:
+        """The parts of a state index, as PerceptObservation gives them."""
+        return tuple(int(v) for v in np.unravel_index(state, self.sizes))
 
 
 def gym_env_id(map_name: str) -> str:

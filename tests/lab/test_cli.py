@@ -89,7 +89,7 @@ def test_navmem_behaviours_lists_the_good_and_names_the_broken(tmp_path):
 def test_every_command_has_help_with_an_example(capsys):
     commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
                 ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
-                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",)]
+                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",), ("play",)]
     assert {c[0] for c in commands} == set(navmem_lab.cli._COMMANDS)
     for command in commands:
         with pytest.raises(SystemExit) as done:

@@ -1,4 +1,5 @@
 """The Gymnasium environment (optional extra 'gym'), checked with Gymnasium's own tools."""
+import math
 import os
 import pickle
 import subprocess
@@ -122,3 +123,47 @@ def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
     assert "pip install 'navmem[gym]'" in out.stdout
+
+
+# -- human rendering, and the paper's percepts as a discrete observation ----------------
+
+def test_human_mode_renders_on_reset_and_warns_once_without_a_display(monkeypatch):
+    import warnings
+    drawn = []
+    monkeypatch.setattr(lab.envs, "_WARNED", [])
+    env = lab.NavMemEnv("loop", render_mode="human")
+    real = env.render
+    monkeypatch.setattr(env, "render", lambda: drawn.append(1) or real())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        env.reset(seed=0)
+        assert drawn == [1]                                     # a picture before any step
+        for _ in range(3):
+            env.step(0)
+    said = [w for w in caught if "render_mode='human' needs a display" in str(w.message)]
+    assert len(said) == 1 and len(drawn) == 4
+
+
+def test_percepts_pass_check_env_and_are_the_paper_classes():
+    base = gym.make("navmem/Paper-v0")
+    env = lab.PerceptObservation(base)
+    check_env(env, skip_render_check=True)
+    flat = lab.DiscreteObservation(lab.PerceptObservation(gym.make("navmem/Paper-v0")))
+    check_env(flat, skip_render_check=True)
+    assert env.observation_space.nvec.tolist() == [19, 27, 6, 8] and flat.observation_space.n == 19 * 27 * 6 * 8
+    x, y = navmem.load_map("paper").region(6).centre
+    obs, _ = env.reset(seed=0, options={"start_pose": (x, y, math.pi / 2), "target": "5"})
+    world = env.unwrapped.world
+    truth = navmem.GroundTruthPerception()(world)
+    assert env.region_classes[obs[0]] == "6" and obs[1] == truth[1] and obs[2] == world.class_of_contact - 5
+    assert obs[3] == 0
+    for _ in range(40):                                          # facing a wall, press on: a front contact
+        obs, *_ = env.step(0)
+    assert navmem.CONTACT_CLASSES[obs[2] + 5] == "front" and env.region_classes[obs[0]] == "6"
+    for _ in range(14):                                          # 14 spins left: 96 deg, the third arc of 45
+        obs, *_ = env.step(3)
+    assert obs[3] == navmem.turned_angle_class(env.unwrapped.turned, 8) == 2
+    s, _ = flat.reset(seed=0, options={"start_pose": (x, y, math.pi / 2), "target": "5"})
+    assert flat.unravel(s)[0] == env.region_classes.index("6")
+    with pytest.raises(navmem.NavmemError, match="wraps a NavMemEnv"):
+        lab.PerceptObservation(gym.make("CartPole-v1"))
