@@ -6,7 +6,7 @@ parameters, and the tests that pin the rule grade it:
 
     python -m pytest tests/test_learning.py -k "q_update or q_learning" --impl student_rules.py
 
-(``--impl`` is defined in tests/conftest.py.) The README's "For instructors" table, tutorial 10
+(``--impl`` is defined in tests/conftest.py.) The "For instructors" table of the guide (docs/guide/instructors.rst), tutorial 10
 and tests/test_grading.py all read this one list; test_grading checks that every selection
 passes on a correct file and fails on a wrong one.
 """
@@ -72,6 +72,6 @@ def pytest_args(name: str, impl: str | None = None) -> list:
 
 
 def command(name: str, impl: str = "student_rules.py") -> str:
-    """The command line that grades one assignment, as the README prints it."""
+    """The command line that grades one assignment, as the instructors' guide prints it."""
     a = ASSIGNMENTS[name]
     return f'python -m pytest {" ".join(a["files"])} -k "{a["k"]}" --impl {impl}'

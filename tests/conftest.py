@@ -5,7 +5,7 @@ class the file defines under a name of navmem's public API (``q_update``, ``lvq2
 replaces navmem's own for the whole run, inside navmem too: navmem's Dyna planning then calls the
 student's ``q_update``, and ``KohonenVQ.fit`` the student's ``vq_update``. Without ``--impl`` the
 tests run against navmem's own functions. tests/assignments.py lists which tests grade which
-function (the README's "For instructors" section prints them).
+function (the guide's "For instructors" page, docs/guide/instructors.rst, prints them).
 
 Property tests (hypothesis) draw the same examples on every run; set HYPOTHESIS_PROFILE=explore
 for fresh random ones.

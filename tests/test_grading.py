@@ -227,10 +227,10 @@ def test_a_wrong_rule_fails_its_selection(tmp_path, name, mistake):
     assert " failed" in out
 
 
-def test_the_readme_prints_every_command():
-    readme = (ROOT / "README.md").read_text()
+def test_the_instructors_guide_prints_every_command():
+    guide = (ROOT / "docs" / "guide" / "instructors.rst").read_text()
     for name in ASSIGNMENTS:
-        assert command(name) in readme, command(name)
+        assert command(name) in guide, command(name)
 
 
 @pytest.mark.parametrize("code, words", [

@@ -2,6 +2,7 @@
 random, huge, wrongly encoded): a valid Map, or a MapError with a line and a column, nothing else."""
 import contextlib
 import signal
+import textwrap
 import time
 from pathlib import Path
 
@@ -205,10 +206,10 @@ def test_map_settings_out_of_range(kwargs, words):
     assert words in str(info.value)
 
 
-def test_the_readme_map_example_compiles():
-    readme = (Path(navmem.__file__).resolve().parent / "README.md").read_text(encoding="utf-8")
-    block = readme.split("# my map: a comment", 1)[1].split("```", 1)[0]
-    m = parse_map(block, name="readme")
+def test_the_guide_map_example_compiles():
+    guide = (Path(navmem.__file__).resolve().parent / "docs" / "guide" / "maps.rst").read_text(encoding="utf-8")
+    block = textwrap.dedent(guide.split("   # my map: a comment", 1)[1].split("\n\n", 1)[0])
+    m = parse_map(block, name="guide")
     assert len(m.regions) == 13 and m.region(7).palette == "brick" and m.region(1).palette == "sand"
 
 

@@ -19,11 +19,13 @@ def test_there_are_tutorials_numbered_from_one_without_gaps():
 
 
 @pytest.mark.parametrize("path", TUTORIALS, ids=lambda p: p.stem)
-def test_tutorial_is_a_notebook_in_percent_cells_and_listed_in_the_readme(path):
+def test_tutorial_is_a_notebook_in_percent_cells_and_in_the_docs_gallery(path):
     text = path.read_text()
     assert text.startswith("# %% [markdown]\n# # Tutorial "), "a tutorial opens with a markdown cell and its title"
     assert re.search(r"^# %%$", text, re.M), "and has code cells"
-    assert f"tutorials/{path.name}" in (ROOT / "README.md").read_text(), "the README lists every tutorial"
+    conf = (ROOT / "docs" / "conf.py").read_text()
+    assert 'glob("t[0-9][0-9]_*.py")' in conf, "the docs' gallery takes every tutorial file"
+    assert "tutorials/index" in (ROOT / "docs" / "index.rst").read_text(), "and the docs' index lists the gallery"
 
 
 @pytest.mark.parametrize("path", TUTORIALS, ids=lambda p: p.stem)

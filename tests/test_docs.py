@@ -1,0 +1,67 @@
+"""The documentation site (docs/): every tutorial goes into the gallery, and the site builds with
+warnings as errors (skipped when Sphinx is not installed: the docs extra, `pip install ".[docs]"`)."""
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import navmem
+
+ROOT = Path(navmem.__file__).resolve().parent
+sys.path.insert(0, str(ROOT / "docs"))
+import navmem_docs  # noqa: E402
+
+TUTORIALS = sorted((ROOT / "tutorials").glob("t[0-9][0-9]_*.py"))
+
+
+@pytest.mark.parametrize("path", TUTORIALS, ids=lambda p: p.stem)
+def test_every_tutorial_goes_into_the_gallery_with_its_title(path, tmp_path):
+    copy = navmem_docs.gallery_copy(path, tmp_path)
+    text = copy.read_text()
+    title = re.match(r'"""\n(Tutorial \d+\b.*)\n(=+)\n', text)
+    assert title and len(title.group(2)) >= len(title.group(1)), text[:300]
+    compile(text, str(copy), "exec")                           # still the same Python
+    assert "# %% [markdown]" not in text
+    conf = (ROOT / "docs" / "conf.py").read_text()
+    pattern = re.search(r'"filename_pattern": os.environ.get\("NAVMEM_DOCS_RUN", r"(.+?)"\)', conf).group(1)
+    assert re.search(pattern, path.name)                      # the gallery runs every tutorial
+
+
+def test_markdown_becomes_restructured_text():
+    rst = navmem_docs.markdown_to_rst("## The `q_update`\nSee [Gym](https://gymnasium.farama.org):\n- one\n- two\n\n"
+                                      "| a | b |\n|---|---|\n| 1 | `x` |\n")
+    assert "The ``q_update``\n----------------" in rst
+    assert "`Gym <https://gymnasium.farama.org>`__:\n\n- one\n- two" in rst
+    assert ".. list-table::" in rst and "   * - 1\n     - ``x``" in rst
+
+
+def test_the_guide_takes_every_page_and_the_index_every_part():
+    index = (ROOT / "docs" / "index.rst").read_text()
+    assert ":glob:\n\n   guide/*" in index and "tutorials/index" in index and "api/navmem" in index
+    assert len(list((ROOT / "docs" / "guide").glob("*.rst"))) >= 10
+
+
+@pytest.mark.skipif(not (importlib.util.find_spec("sphinx") and importlib.util.find_spec("sphinx_gallery")),
+                    reason="the docs extra (Sphinx, sphinx-gallery) is not installed")
+def test_the_site_builds_with_warnings_as_errors(tmp_path):
+    """Every page, with warnings as errors; tutorial 1 runs (small budget) and shows its figure, the
+    others are shown without running (NAVMEM_DOCS_RUN), so that the build takes seconds."""
+    env = dict(os.environ, NAVMEM_DOCS_RUN="t01_", NAVMEM_BUDGET="small", MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+                          str(ROOT / "docs"), str(tmp_path)], capture_output=True, text=True, env=env, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    for path in TUTORIALS:
+        page = tmp_path / "tutorials" / f"{path.stem}.html"
+        assert page.is_file() and f"{path.stem}.ipynb" in page.read_text()      # with its notebook
+    assert "sphx_glr_t01_world_001.png" in (tmp_path / "tutorials" / "t01_world.html").read_text()
+    api = (tmp_path / "api" / "navmem.html").read_text()
+    for section in ("1. Map", "4. Processing Image Module", "5. Learning core", "8. Coordinator"):
+        assert section in api
+    assert 'id="navmem.q_update"' in api and 'id="navmem.lvq2_update"' in api
+    assert 'id="navmem_lab.envs.PerceptObservation"' in (tmp_path / "api" / "lab.html").read_text()
+    for page in (ROOT / "docs" / "guide").glob("*.rst"):
+        assert (tmp_path / "guide" / f"{page.stem}.html").is_file()
