@@ -65,3 +65,19 @@ def test_the_site_builds_with_warnings_as_errors(tmp_path):
     assert 'id="navmem_lab.envs.PerceptObservation"' in (tmp_path / "api" / "lab.html").read_text()
     for page in (ROOT / "docs" / "guide").glob("*.rst"):
         assert (tmp_path / "guide" / f"{page.stem}.html").is_file()
+
+
+def test_the_readme_is_short_and_every_python_snippet_in_it_runs(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 200
+    assert "python -m pip install . && navmem demo\npython -m pip install \".[test]\" && python -m pytest" in readme
+    snippets = re.findall(r"```python\n(.*?)```", readme, re.S)
+    assert len(snippets) >= 3 and any('if __name__ == "__main__":' in s for s in snippets)
+    for k, code in enumerate(snippets):
+        script = tmp_path / f"snippet{k}.py"
+        script.write_text(code)
+        out = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                             env=dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg"))
+        assert out.returncode == 0, f"README snippet {k}:\n{code}\n{out.stderr[-3000:]}"
+    for link in re.findall(r"\]\((docs/[^)]+)\)", readme):
+        assert (ROOT / link).is_file(), link
