@@ -18,8 +18,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path[:0] = [str(ROOT), str(HERE)]                   # navmem from this checkout, and the build helpers
 
-import navmem  # noqa: E402
 import navmem_docs  # noqa: E402
+
+import navmem  # noqa: E402
 
 BUILD = HERE / "_build"
 os.environ.setdefault("NAVMEM_BUDGET", "small")
