@@ -242,7 +242,7 @@ importlib.invalidate_caches()
 # refresh once more: the fifteen again.
 
 # %%
-sys.path.remove(str(site))
+sys.path[:] = [p for p in sys.path if p != str(site)]     # (a runner may have taken it off already)
 print(navmem.behaviour_registry(refresh=True))
 assert len(navmem.behaviour_registry()) == 15
 
