@@ -94,6 +94,12 @@ fig.savefig(OUT / "t11_learning_curve.png", dpi=100)
 print("wrote", OUT / "t11_learning_curve.png", "; states visited:", int((q != 0).any(axis=1).sum()))
 
 # %% [markdown]
+# With `NAVMEM_BUDGET=full` (600 episodes, seed 0) the mean return rises
+# from -15.2 in the first fifth to -4.5 in the last, but mostly by learning
+# to keep off the walls: the robot reaches region 3 in only 11% of the last
+# 120 episodes (97 of 600 in all), and a return near -3 is an episode that
+# timed out without touching a wall.
+#
 # ## What to take away
 # - The paper's percepts are a small discrete state: a table learns on it
 #   where the raw images would need a network.

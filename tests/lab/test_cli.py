@@ -331,7 +331,9 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         proc = subprocess.Popen([sys.executable, "-m", "navmem_lab", *args], env=ENV, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, start_new_session=True)
         first = proc.stderr.readline()                 # past Python's imports: the command has started
-        time.sleep(rng.uniform(1.0, 6.0) if k % 2 == 0 else rng.uniform(0.0, 2.5))   # reproduce's phases are longer
+        while k == 0 and "behaviours " not in first:   # the first try: once a behaviour has its checkpoint
+            first += proc.stderr.readline()
+        time.sleep(rng.uniform(0.0, 4.0) if k % 2 == 0 else rng.uniform(0.0, 2.5))
         os.killpg(proc.pid, signal.SIGINT)
         out, err = proc.communicate(timeout=120)
         err = first + err
@@ -343,6 +345,8 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         last = err.strip().splitlines()[-1]
         assert [line for line in err.splitlines() if line.startswith("navmem:")] == [last], err
         assert last.startswith("navmem: interrupted; kept ") and last.endswith("navmem " + " ".join(args)), last
+        assert ("to resume, run: " in last) == (" kept nothing" not in last), last
+        if k == 0:
+            assert "behaviours' checkpoints in" in last and "to resume, run: navmem reproduce" in last, last
     told = " ".join(said)
     assert "resuming the run in" in told and "resuming from" in told         # a resumed run says so
-    assert "to resume, run: navmem reproduce" in told
