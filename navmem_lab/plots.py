@@ -274,10 +274,11 @@ def plot_sweep(result: SweepResult, path=None, metric: str | None = None):
         axes[0, 0].set_ylim(low - 0.05 * (high - low), high + 0.05 * (high - low))
     for ax in axes[:, 0]:
         ax.set_ylabel(metric.replace("_", " "))
-    n = result.spec.seeds
-    fig.suptitle(f"{result.spec.experiment}: {SWEEP_METRICS[metric]}\nmean and 95% interval over {n} seeds "
-                 f"(dots: seeds); {result.spec.iterations} decisions of learning, {result.spec.tests} tests",
-                 fontsize=9)
+    import textwrap
+    n, width = result.spec.seeds, max(40, int(14 * fig.get_figwidth()))      # characters the figure holds
+    title = (f"{result.spec.experiment}: {SWEEP_METRICS[metric]}; mean and 95% interval over {n} seeds "
+             f"(dots: seeds); {result.spec.iterations} decisions of learning, {result.spec.tests} tests")
+    fig.suptitle(textwrap.fill(title, width), fontsize=9)
     return _finish_figure(fig, path)
 
 
@@ -424,6 +425,8 @@ def plot_trace(trace: Sequence[Update], path=None, step: int = -1, inputs: Seque
     ch.set_ylim(bottom=0)
     ch.legend(fontsize=7)
     ch.set_title(f"{sum(len(p) for _, p in steps)} planning updates over {len(steps)} real ones", fontsize=9)
+    contacts = ", ".join(f"c{k} {name}" for k, name in CONTACT_CLASSES.items())
+    fig.suptitle(f"states: v class of view, c class of contact ({contacts}), t class of turned angle", fontsize=8)
     return _finish_figure(fig, path)
 
 
