@@ -1,7 +1,7 @@
 """navmem_lab.cli: the `navmem` command line, one small function per command.
 
-`navmem maps | behaviours | reproduce | ablate | sweep | curves | render | demo | bench | pim | show |
-aliasing`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
+`navmem maps | behaviours | reproduce | ablate | sweep | curves | render | demo | bench | pim |
+show | aliasing | play`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
 can make end with one line on stderr (``navmem: error: ...``) and exit status 1; Ctrl-C with
 ``navmem: interrupted`` and 130. The console script `navmem`, `python -m navmem_lab` and `python -m navmem` run main().
 
@@ -20,6 +20,7 @@ from pathlib import Path
 
 from navmem import (
     LAYER2_INPUTS,
+    PIM_FORMAT,
     BehaviourLearner,
     BehaviourSettings,
     NavmemError,
@@ -31,6 +32,7 @@ from navmem import (
     _atomic_write,
     _check_range,
     _check_writable,
+    _refuse_other_kind,
     behaviour_registry,
     bundled_maps,
     load_map,
@@ -49,7 +51,8 @@ from navmem_lab.curves import (
 )
 from navmem_lab.demos import bundled_robot, demo, load_robot
 from navmem_lab.diagnostics import aliasing, dyna_steps
-from navmem_lab.experiments import evaluate_pim, reproduce
+from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, reproduce
+from navmem_lab.manual import play
 from navmem_lab.plots import (
     _close_figures,
     plot_aliasing,
@@ -61,6 +64,7 @@ from navmem_lab.plots import (
     plot_view,
     plot_view_classes,
 )
+from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_METRICS,
@@ -297,6 +301,21 @@ def _add_aliasing(sub) -> None:
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
+def _add_play(sub) -> None:
+    """The arguments of `navmem play`."""
+    q = sub.add_parser("play", help="drive the robot with the keyboard, in a window",
+                       description="Drive the robot by hand in a matplotlib window: the map from above beside "
+                       "both cameras, and what the robot senses. Keys: arrows or w/a/s/d (forward, spin left, "
+                       "back, spin right), q/e curve left/right, r a new random pose, escape quits. Needs a "
+                       "display.", epilog="example: navmem play --map paper --target 16")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"),
+                   help="start pose: position [m] and heading [degrees] (default: a random free pose)")
+    q.add_argument("--target", help="a region to reach (the status line says when it is reached)")
+    q.add_argument("--repeat", type=int, default=4, help="physics steps of 0.1 s a key press (default: 4)")
+    q.add_argument("--seed", type=int, default=0, help="random seed of the start pose (default: 0)")
+
+
 def _add_bench(sub) -> None:
     """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
@@ -359,7 +378,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_curves, _add_render,
-                _add_demo, _add_show, _add_aliasing, _add_bench, _add_pim):
+                _add_demo, _add_show, _add_aliasing, _add_bench, _add_pim, _add_play):
         add(sub)
     return p
 
@@ -384,12 +403,9 @@ def _cmd_behaviours(args) -> int:
     return 0
 
 
-def _progress_printer(quiet: bool):
-    """A progress callback for the commands: each message on stderr with the seconds so far, or None."""
-    if quiet:
-        return None
-    t0 = time.perf_counter()
-    return lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}", file=sys.stderr, flush=True)
+def _progress_printer(quiet: bool) -> Progress:
+    """The commands' progress: lines on stderr with the seconds so far, and bars there when it is a terminal."""
+    return Progress(quiet)
 
 
 def _cmd_reproduce(args) -> int:
@@ -398,6 +414,8 @@ def _cmd_reproduce(args) -> int:
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
     print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
+    if args.quick:
+        print(f"note: {QUICK_NOTE}")
     return 0
 
 
@@ -416,13 +434,7 @@ def _cmd_ablate(args) -> int:
     if args.output:
         _check_output(args.output)
     say = _progress_printer(args.quiet)
-    try:
-        result = sweep(spec, args.output, workers=args.workers, progress=say)
-    except KeyboardInterrupt:
-        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
-                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
-        print(f"navmem: interrupted; {kept}", file=sys.stderr)
-        return 130
+    result = sweep(spec, args.output, workers=args.workers, progress=say)
     print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
     print(format_sweep_table(result))
     print(f"{len(result.rows)} runs ({result.resumed} resumed, {result.ran} run on {result.where}) in "
@@ -470,19 +482,14 @@ def _cmd_curves(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     say = _progress_printer(args.quiet)
     results = {}
-    try:
-        for name, spec in specs.items():
-            if args.report_only:
-                found = saved_rows(spec, out / f"{name}.jsonl")
-                if found is not None:
-                    results[name] = found
-                continue
-            results[name] = sweep(spec, out / f"{name}.jsonl", workers=args.workers,
-                                  progress=None if say is None else lambda m, name=name: say(f"{name}: {m}"))
-    except KeyboardInterrupt:
-        print(f"navmem: interrupted; the runs finished so far are in {out}: run the same command again to resume",
-              file=sys.stderr)
-        return 130
+    for name, spec in specs.items():
+        if args.report_only:
+            found = saved_rows(spec, out / f"{name}.jsonl")
+            if found is not None:
+                results[name] = found
+            continue
+        say(f"{name}: {LEARNING_EXPERIMENTS[name][0]}")
+        results[name] = sweep(spec, out / f"{name}.jsonl", workers=args.workers, progress=say)
     command = "navmem curves " + " ".join(names) + f" -o {args.output} --seeds {args.seeds} --tests {args.tests}" \
         + (f" --budgets {args.budgets}" if args.budgets else "") + (f" --view {args.view}" if args.view != "oracle"
                                                                    else "")
@@ -507,13 +514,7 @@ def _cmd_sweep(args) -> int:
         if not plot.parent.is_dir():
             raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
     say = _progress_printer(args.quiet)
-    try:
-        result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
-    except KeyboardInterrupt:
-        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
-                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
-        print(f"navmem: interrupted; {kept}", file=sys.stderr)
-        return 130
+    result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
     print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
     print(format_sweep_table(result, args.metric))
     told = [f"{result.resumed} found in {args.output}"] if result.resumed else []
@@ -553,6 +554,13 @@ def _cmd_demo(args) -> int:
           f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
     print(f"wrote {info['gif'].resolve()} ({info['frames']} frames)")
     print(f"wrote {info['png'].resolve()}")
+    return 0
+
+
+def _cmd_play(args) -> int:
+    pose = None if args.pose is None else (args.pose[0], args.pose[1], math.radians(args.pose[2]))
+    control = play(args.map, pose=pose, target=args.target, repeat=args.repeat, seed=args.seed)
+    print(f"drove {control.steps} steps" + (f"; reached region {control.target}" if control.reached else ""))
     return 0
 
 
@@ -655,9 +663,11 @@ def _cmd_bench(args) -> int:
 def _cmd_pim(args) -> int:
     say = _progress_printer(args.quiet)
     if args.pim_command == "train":
-        out = _check_writable(args.output)          # say so now, not after the training
+        out = _refuse_other_kind(args.output, PIM_FORMAT)   # say so now, not after the training
         data = PIMDataSettings(per_region=args.per_region)
-        pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
+        with progress_bar(say, 0, "training views", "view") as bar:
+            pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say,
+                            count=bar.count)
         pim.save(out)
         print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
               f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
@@ -696,12 +706,55 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing, "curves": _cmd_curves}
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "play": _cmd_play, "curves": _cmd_curves}
+
+
+def _kept(args, started: float) -> tuple:
+    """After a Ctrl-C: (what the interrupted command kept, whether running it again resumes)."""
+    if args.command == "reproduce":
+        tables = sorted(Path(args.output, "tables").glob("*.npz")) if Path(args.output).is_dir() else []
+        if tables:
+            return (f"{len(tables)} behaviours' checkpoints in {Path(args.output) / 'tables'} (each as of its last "
+                    "thousand decisions)", True)
+    elif args.command == "sweep":
+        if args.output and Path(args.output).is_file():
+            return f"the runs finished so far, in {args.output}", True
+        if not args.output:
+            return "nothing (give -o FILE to keep each run's row as it ends, and resume)", False
+    elif args.command == "demo" and args.save_robot:
+        saved = Path(args.save_robot)
+        if saved.is_file() and saved.stat().st_mtime >= started:
+            return f"the robot, in {saved} (give --robot {saved} instead of --train)", False
+    elif args.command == "ablate":
+        if args.output and Path(args.output).is_file():
+            return f"the runs finished so far, in {args.output}", True
+        return "nothing (give -o FILE to keep each run's row as it ends, and resume)", False
+    elif args.command == "curves" and args.upper is None and Path(args.output).is_dir():
+        return f"the runs finished so far, in {args.output}/*.jsonl", True
+    return "nothing", False
+
+
+def _command_line(argv) -> str:
+    """The command as the user typed it, to run again."""
+    import shlex
+    return "navmem " + shlex.join(sys.argv[1:] if argv is None else [str(a) for a in argv])
+
+
+def _interrupted(args, argv, started: float) -> int:
+    """Ctrl-C: one line saying what was kept and the command that resumes (or runs it again)."""
+    bars = sys.modules.get("tqdm")
+    for bar in list(getattr(getattr(bars, "tqdm", None), "_instances", ()) or ()):
+        bar.close()                                 # the bar's line ends before ours
+    kept, resumes = _kept(args, started)
+    again = "to resume, run" if resumes else "to run it again"
+    print(f"navmem: interrupted; kept {kept}; {again}: {_command_line(argv)}", file=sys.stderr, flush=True)
+    return 130
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The ``navmem`` command line; returns the exit status."""
     args = _build_parser().parse_args(argv)
+    started = time.time()
     try:
         return _COMMANDS[args.command](args)
     except (NavmemError, OSError) as err:
@@ -709,5 +762,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"navmem: error: {msg}".rstrip(": "), file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("navmem: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted(args, argv, started)

@@ -55,6 +55,7 @@ from navmem import (
     _map_text,
     _natural,
     _read_model_file,
+    _refuse_other_kind,
     _wrap,
     behaviour_registry,
     load_map,
@@ -65,6 +66,7 @@ from navmem import (
     train_pim,
 )
 from navmem_lab.plots import _close_figures
+from navmem_lab.progress import progress_bar
 
 if TYPE_CHECKING:
     from PIL import Image
@@ -144,14 +146,17 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     _check_range("train_robot", "iterations", iterations, 1, None, integer=True)
     m = map if isinstance(map, Map) else load_map(map)
     say = progress or (lambda message: None)
-    pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5, test_per_region=5))
+    with progress_bar(progress, 0, "image module: training views", "view") as bar:
+        pim = train_pim(m, seed=seed, data=PIMDataSettings(per_region=per_region, val_per_region=5,
+                                                           test_per_region=5), count=bar.count)
     say(f"image module: learned from {per_region} views a region")
     learn_with = PIMPerception(pim, region="truth", view="truth")
     used = [b for b in behaviour_registry() if scenarios(m, b)]
     learners = {}
-    for k, b in enumerate(used, start=1):
-        learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
-        say(f"behaviour {k}/{len(used)} learned: {b.name} ({iterations} decisions)")
+    with progress_bar(progress, len(used), "behaviour", "behaviour") as bar:
+        for b in used:
+            learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
+            bar.step(f"{b.name} learned ({iterations} decisions)")
     return pim, learners
 
 
@@ -187,7 +192,7 @@ def save_robot(path, pim: ProcessingImageModule, learners: dict) -> Path:
     arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
               "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
     arrays.update({f"q_{name}": lr.q for name, lr in learners.items()})
-    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **arrays))
+    _atomic_write(_refuse_other_kind(path, ROBOT_FORMAT), lambda f: np.savez_compressed(f, **arrays))
     return Path(path)
 
 
@@ -266,6 +271,10 @@ _BEHAVIOUR_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 4
                       (57, 59, 121), (173, 73, 74), (99, 121, 57), (206, 109, 189), (0, 0, 0))
 
 
+HOLD_LAST_FRAME = 3000
+"""How long the demo's GIF shows its last frame [ms] (every other frame: 80 ms), before it loops."""
+
+
 class _DemoStop(Exception):
     """Raised by the demo's watcher to end a task that has run out of steps."""
 
@@ -295,9 +304,34 @@ def _gif_palette(m: Map, cameras: StereoCameras, colours) -> Image.Image:
     return Image.fromarray(montage).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
 
 
-def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1.6) -> Image.Image:
-    """One frame of the demo: the top view, both cameras (enlarged ``scale`` times), and the status
-    lines under the cameras. lines: [(text, (r, g, b)), ...], the first one the title.
+def _legend_strip(width: int, colour: dict, font, start: str, target: str) -> Image.Image:
+    """The demo's legend, under every frame: the outlines of the start and target regions, and the
+    colour of the trajectory under each behaviour (the trajectory takes the colour of the behaviour
+    that drove it)."""
+    from PIL import Image, ImageDraw
+    line = font.size + 5 if hasattr(font, "size") else 14
+    cols = 3
+    rows = -(-len(colour) // cols)
+    strip = Image.new("RGB", (width, (rows + 1) * line + 12), (250, 250, 250))
+    draw = ImageDraw.Draw(strip)
+    x = 8
+    for text, ink in ((f"start region {start}", (30, 30, 200)), (f"target region {target}", (0, 160, 0))):
+        draw.rectangle([x, 7, x + 16, 7 + line - 6], outline=ink, width=2)
+        draw.text((x + 22, 5), text, fill=(20, 20, 20), font=font)
+        x += 30 + int(draw.textlength(text, font=font))
+    draw.text((x + 6, 5), "trajectory: the colour of the behaviour that drove it", fill=(20, 20, 20), font=font)
+    cell = (width - 16) // cols
+    for k, (name, ink) in enumerate(colour.items()):
+        cx, cy = 8 + (k // rows) * cell, 6 + (k % rows + 1) * line
+        draw.rectangle([cx, cy + 3, cx + 16, cy + line - 5], fill=ink)
+        draw.text((cx + 22, cy), name.replace("_", " "), fill=(20, 20, 20), font=font)
+    return strip
+
+
+def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1.6, legend=None) -> Image.Image:
+    """One frame of the demo: the top view, both cameras (enlarged ``scale`` times), the status
+    lines under the cameras, and under all that the ``legend`` image if one is given.
+    lines: [(text, (r, g, b)), ...], the first one the title.
     """
     from PIL import Image, ImageDraw
     top = Image.fromarray(top)
@@ -305,7 +339,9 @@ def _task_frame(top: np.ndarray, view: StereoView, lines, font, scale: float = 1
     pad, line = 10, font.size + 5 if hasattr(font, "size") else 16
     width = top.width + 3 * pad + 2 * size
     height = max(top.height, size + 2 * pad + line * len(lines))
-    frame = Image.new("RGB", (width, height), (250, 250, 250))
+    frame = Image.new("RGB", (width, height + (legend.height if legend is not None else 0)), (250, 250, 250))
+    if legend is not None:
+        frame.paste(legend, (0, height))
     frame.paste(top, (0, 0))
     draw = ImageDraw.Draw(frame)
     for k, (name, img) in enumerate((("left camera", view.left), ("right camera", view.right))):
@@ -341,7 +377,7 @@ def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
     used = list(dict.fromkeys(name for name, _, _ in run["segments"]))
     for name in used:
         ax.plot([], [], color=np.array(colour[name]) / 255, lw=3, label=name.replace("_", " "))
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.08), ncol=2, frameon=False)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.11), ncol=2, frameon=False)
     verdict = "reached" if info["reached"] else ("stopped before" if info["stopped"] else "did not reach")
     ax.set_title(f"map {m.name!r}: region {info['start']} to {info['target']}: {verdict} the target\n"
                  f"{info['steps']} steps ({0.1 * info['steps']:.0f} s of driving), "
@@ -393,10 +429,12 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
 
     The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
     behaviours learned 10,000 decisions each: load_robot trains its small image module again in
-    a few seconds. When there is none, when it no longer fits the code (load_robot says why) or
-    with train=True, train_robot learns one quickly (``per_region`` views a region for the image
-    module, ``iterations`` decisions a behaviour, ``seed``, ``keep_best``); ``save_to`` keeps it
-    (save_robot).
+    a few seconds. A ``robot`` file that is missing, of another kind or stale is an error (never
+    silently another robot). When no robot is bundled, when the bundled one no longer fits the
+    code (the progress says why) or with train=True, train_robot learns one quickly
+    (``per_region`` views a region for the image module, ``iterations`` decisions a behaviour,
+    ``seed``, ``keep_best``); ``save_to`` keeps it (save_robot), and is refused before any work
+    if it names a file that is not a trained robot.
     Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
     of the map's longest shortest route), seeing through its cameras: the class of region from
     the Region Classifier and the class of view from the View Classifier, as in the paper (the
@@ -422,11 +460,17 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     if start is target:
         raise NavmemError(f"demo: the start and the target are both region {start.label}; the task needs two "
                           + (f"regions, and map {m.name!r} has one" if len(m.regions) == 1 else "different regions"))
+    if train and robot is not None:
+        raise NavmemError("demo: give a robot file or train=True (--train), not both")
+    if save_to is not None:
+        _refuse_other_kind(save_to, ROBOT_FORMAT)          # say so now, not after the training
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     pim = learners = None
     path = None if train else (Path(robot) if robot is not None else bundled_robot(m.name))
+    if robot is not None:                         # missing, or not a robot: say so before anything else
+        _read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
+                         "give a file from `navmem demo --save-robot`, or leave out --robot", lambda a: None)
     if path is not None:
         say(f"loading the robot {path.name}: its image module learns again (a few seconds)")
         try:
@@ -434,14 +478,18 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
             source = f"loaded from {path.name}"
             say(f"robot {source} ({time.perf_counter() - t0:.1f} s)")
         except NavmemError as err:
-            say(f"{err}: training a robot quickly instead (make a lasting one with `navmem demo --train "
-                f"--iterations 10000 --keep-best 20 --save-robot {path.name}`)")
+            lasting = ("make one with `navmem demo --train --iterations 10000 --keep-best 20 --save-robot "
+                       f"{path.name}`")
+            if robot is not None:                 # the file the user named: never swap in another robot
+                raise NavmemError(f"{err} ({lasting}, or leave out --robot)") from None
+            say(f"the bundled robot does not fit: {err}: training a robot quickly instead ({lasting})")
     if learners is None:
         pim, learners = train_robot(m, iterations, seed, per_region, keep_best, say)
         source = f"trained in {time.perf_counter() - t0:.0f} s"
     if save_to is not None:
         say(f"wrote {save_robot(save_to, pim, learners)}")
     trained = time.perf_counter() - t0
+    out.mkdir(parents=True, exist_ok=True)
     coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
     exit = coordinator._route_exit(start, target)
     entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \
@@ -452,6 +500,8 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     ink = [(0, 0, 0), (60, 60, 60), (20, 20, 20), (0, 130, 0), (200, 0, 0), (250, 250, 250), (255, 255, 255),
            (30, 30, 200), (0, 160, 0), (220, 40, 40), (240, 170, 0)] + list(colour.values())
     palette = _gif_palette(m, world.cameras, ink)
+    legend = _legend_strip(_task_frame(top_view(m, scale=8), world.see(), [], font).width, colour, _font(11),
+                           start.label, target.label)
     run = {"steps": 0, "segments": [], "activations": [], "frames": [], "pim_right": 0, "contacts": 0,
            "regions": [start.label], "estimated": [], "true": []}
     arcs = learners[names[0]].settings.arcs
@@ -507,7 +557,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
         segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
         top = top_view(m, world.pose, camera=world.cameras.settings, scale=8, radius=world.robot.radius,
                        segments=segs, outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
-        return _task_frame(top, view, lines, font).quantize(palette=palette, dither=Image.Dither.NONE)
+        return _task_frame(top, view, lines, font, legend=legend).quantize(palette=palette, dither=Image.Dither.NONE)
 
     try:
         task = coordinator.navigate(start.label, target.label, rng=np.random.default_rng(seed), entry=entry,
@@ -520,8 +570,9 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
         f"writing {len(run['frames'])} frames")
     gif, png = out / "demo.gif", out / "demo.png"
     frames = run["frames"]
+    durations = [80] * (len(frames) - 1) + [HOLD_LAST_FRAME]           # the end stays up to be read
     _atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
-                                                 duration=80, loop=0))
+                                                 duration=durations, loop=0))
     info = {"gif": gif, "png": png, "steps": run["steps"], "regions": run["regions"], "contacts": run["contacts"],
             "frames": len(frames), "reached": reached, "stopped": stopped, "start": start.label,
             "target": target.label, "activations": run["activations"],

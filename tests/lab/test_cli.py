@@ -4,6 +4,7 @@ written; navmem pim train / eval / bench on tiny budgets."""
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +89,7 @@ def test_navmem_behaviours_lists_the_good_and_names_the_broken(tmp_path):
 def test_every_command_has_help_with_an_example(capsys):
     commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
                 ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
-                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",), ("curves",)]
+                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",), ("play",), ("curves",)]
     assert {c[0] for c in commands} == set(navmem_lab.cli._COMMANDS)
     for command in commands:
         with pytest.raises(SystemExit) as done:
@@ -228,6 +229,14 @@ USER_ERRORS = [
     (("ablate", "teleport"), "invalid choice: 'teleport'"),
     (("reproduce", "--seed", "-2"), "reproduce.seed = -2 is out of range"),
     (("reproduce", "-o", "{junk}/afile"), "afile is a file"),
+    (("pim", "train", "-o", "{junk}/learner.npz"), "learner.npz: is a navmem behaviour's learned table file; "
+                                                    "refusing to write a Processing Image Module over it"),
+    (("pim", "train", "-o", "{junk}/foreign.npz"), "foreign.npz: is not a navmem model file; refusing"),
+    (("demo", "--robot", "{junk}/missing.npz"), "missing.npz: no such file"),
+    (("demo", "--robot", "{junk}/learner.npz"), "is a navmem behaviour's learned table file, not a trained robot"),
+    (("demo", "--robot", "{junk}/cut.npz"), "cut.npz: cannot be read as an .npz file"),
+    (("demo", "--save-robot", "{junk}/learner.npz"), "refusing to write a trained robot over it"),
+    (("demo", "--train", "--robot", "{junk}/learner.npz"), "not both"),
     (("reproduce", "-o", "{junk}/stamped", "--quick"), "run.json is not a navmem run stamp"),
 ]
 
@@ -263,7 +272,7 @@ def model(tmp_path_factory):
     path = tmp_path_factory.mktemp("cli") / "pim.npz"
     out = run_pim("train", "--map", "paper", "--per-region", "10", "--seed", "2", "-o", str(path))
     assert out.returncode == 0, out.stderr
-    assert "training views: 180/180 rendered" in out.stderr and "layer 1" in out.stderr   # progress
+    assert "training views: 180/180" in out.stderr and "layer 1" in out.stderr   # progress
     assert out.stdout.strip().endswith(str(path.resolve()))
     return path
 
@@ -303,3 +312,41 @@ def test_bench_prints_training_time_and_rates():
     lines = out.stdout.splitlines()
     assert lines[0].startswith("training: ") and "region+view: " in lines[1] and "stereo pairs/s" in lines[1]
     assert lines[-1].startswith("1-NN baseline (region only): ")
+
+
+# -- Ctrl-C anywhere: one line, what was kept, the command that resumes ----------------
+
+def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tmp_path):
+    """Ten Ctrl-Cs (SIGINT to the whole process group, as a terminal sends it) at seeded random moments
+    of a quick reproduce and of a sweep on two worker processes, resumed into the same folder each time."""
+    import random
+    import signal
+    rng = random.Random(14)
+    commands = [["reproduce", "--quick", "--workers", "2", "-o", str(tmp_path / "run")],
+                ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "4", "--iterations", "300",
+                 "--tests", "3", "--workers", "2", "-o", str(tmp_path / "rows.csv")]]
+    said = []
+    for k in range(10):
+        args = commands[k % 2]
+        proc = subprocess.Popen([sys.executable, "-m", "navmem_lab", *args], env=ENV, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+        first = proc.stderr.readline()                 # past Python's imports: the command has started
+        while k == 0 and "behaviours " not in first:   # the first try: once a behaviour has its checkpoint
+            first += proc.stderr.readline()
+        time.sleep(rng.uniform(0.0, 4.0) if k % 2 == 0 else rng.uniform(0.0, 2.5))
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+        err = first + err
+        said.append(err)
+        assert "Traceback" not in err and "Error" not in err, err
+        if proc.returncode == 0:                        # it ended before the signal came
+            continue
+        assert proc.returncode == 130, err
+        last = err.strip().splitlines()[-1]
+        assert [line for line in err.splitlines() if line.startswith("navmem:")] == [last], err
+        assert last.startswith("navmem: interrupted; kept ") and last.endswith("navmem " + " ".join(args)), last
+        assert ("to resume, run: " in last) == (" kept nothing" not in last), last
+        if k == 0:
+            assert "behaviours' checkpoints in" in last and "to resume, run: navmem reproduce" in last, last
+    told = " ".join(said)
+    assert "resuming the run in" in told and "resuming from" in told         # a resumed run says so
