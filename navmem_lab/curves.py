@@ -220,6 +220,14 @@ def _delta(effect: dict, at: dict, b: int) -> str:
     return f"{effect['d_success'][k]:+.2f} [{lo:+.2f}, {hi:+.2f}]"
 
 
+def _short(setting: dict) -> dict:
+    """A setting without the fields at their defaults (the reward set and planning steps always shown)."""
+    from navmem_lab.sweeps import _sweep_fields
+    fields = _sweep_fields()
+    return {k: v for k, v in setting.items()
+            if k in ("rewards", "planning_steps") or k not in fields or getattr(fields[k][0](), k) != v}
+
+
 def format_effects(effects: list) -> str:
     """The effects of curve_effects as a Markdown table."""
     lines = ["Effects against the baseline, seed by seed (paired bootstrap over seeds): the AUC difference, "
@@ -232,7 +240,7 @@ def format_effects(effects: list) -> str:
         lo, hi = f["ratio_interval"]
         verdict = "yes, surely" if f["surely"] else "yes (interval reaches above 0.5)" if f["halves"] else "no"
         against = _setting_text({k: v for k, v in f["baseline"].items() if f["setting"].get(k) != v})
-        lines.append(f"| {f['behaviour']} | {_setting_text(f['setting'])} | {against} | "
+        lines.append(f"| {f['behaviour']} | {_setting_text(_short(f['setting']))} | {against} | "
                      f"{f['d_auc']:+.3f} [{f['d_auc_interval'][0]:+.3f}, {f['d_auc_interval'][1]:+.3f}] | "
                      f"{_delta(f, at, 500)} | {_delta(f, at, 2000)} | {_num(f['reach'])} vs "
                      f"{_num(f['baseline_reach'])} | {_num(f['ratio'])} [{_num(lo)}, {_num(hi)}] | {verdict} |")
