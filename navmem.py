@@ -1238,7 +1238,10 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     ahead = da > 0
     inv = 1.0 / da
     line0 = np.floor(oa / cell) + ahead          # the first line crossed
-    t0 = (line0 * cell - oa) * inv               # its ray parameter (>= 0)
+    # Its ray parameter, >= 0. For an origin on a line, floor(oa / cell) * cell - oa rounds to about
+    # +-1e-16: the line is crossed at t = 0, not a little behind the origin (with an almost parallel
+    # ray, da ~ 1e-16 at a heading of pi, that -1e-16 became -7 m and the cell fell off the grid).
+    t0 = np.maximum((line0 * cell - oa) * inv, 0.0)
     t_step = cell * np.abs(inv)                  # ray parameter between two crossings
     a0 = (line0 - 1 + ahead).astype(np.intp)     # the cell behind the first line
     a_step = np.where(ahead, 1, -1)

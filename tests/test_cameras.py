@@ -183,3 +183,125 @@ def test_tilted_cameras_move_the_horizon_up_and_see_the_floor_near():
     assert math.isclose(float(level._sky_dist[-1, 0]), 0.25 / 0.57158, rel_tol=1e-4)   # 0.437 m
     with pytest.raises(navmem.NavmemError, match="tilt"):
         CameraSettings(tilt=math.radians(60))
+
+
+def brute_force_depths(grid, cell, ox, oy, dx, dy, eps=1e-9):
+    """The first wall along each ray by testing the ray against every wall cell's box (slabs).
+
+    Obvious and slow: no grid walk at all. A ray that only grazes a wall (along a grid line, or
+    through a corner between two walls) may be called a hit or not within float rounding; so two
+    answers per ray: ``touch``, where it first comes within eps of a wall cell, and ``enter``,
+    where it first goes eps deep into one. A sound raycaster returns a depth between the two;
+    for all but grazing rays they are the same to 1e-8 m. Only wall cells next to a free cell
+    are tested (a ray from free space meets one of them first).
+    """
+    wall = np.asarray(grid, bool)
+    free = np.pad(~wall, 1)
+    near_free = np.zeros_like(wall)
+    for sy in (-1, 0, 1):
+        for sx in (-1, 0, 1):
+            near_free |= free[1 + sy:1 + sy + wall.shape[0], 1 + sx:1 + sx + wall.shape[1]]
+    iy, ix = np.nonzero(wall & near_free)
+    x0, y0 = ix * cell, iy * cell
+    rays = [np.asarray(v, float) for v in (ox, oy, dx, dy)]
+    if len(rays[0]) > 1000:                         # in chunks of rays, to stay in the cache
+        parts = [brute_force_depths(grid, cell, *(v[k:k + 1000] for v in rays), eps=eps)
+                 for k in range(0, len(rays[0]), 1000)]
+        return [np.concatenate(p) for p in zip(*parts)]
+    o = [v[:, None] for v in rays]
+    answers = []
+    for grow in (eps, -eps):                        # the box widened (touch), then narrowed (enter)
+        lo, hi = np.zeros((len(o[0]), len(ix))), np.full((len(o[0]), len(ix)), np.inf)
+        for p, d, a in ((o[0], o[2], x0), (o[1], o[3], y0)):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1, t2 = (a - grow - p) / d, (a + cell + grow - p) / d
+            inside = (p >= a - grow) & (p <= a + cell + grow)   # a ray parallel to the slab
+            t1 = np.where(d == 0, np.where(inside, -np.inf, np.inf), t1)    # outside: never in the slab
+            t2 = np.where(d == 0, np.inf, t2)
+            lo, hi = np.maximum(lo, np.minimum(t1, t2)), np.minimum(hi, np.maximum(t1, t2))
+        answers.append(np.where(lo <= hi, lo, np.inf).min(axis=1))
+    return answers
+
+
+def _lattice_on_grid_lines(m, step=0.05):
+    """Every point (x, y) every ``step`` [m] along the grid lines of a map: x or y on a line."""
+    cell = m.settings.cell_size
+    xs = [round(k * step, 6) for k in range(1, round(m.width / step))]
+    ys = [round(k * step, 6) for k in range(1, round(m.height / step))]
+    on_line = lambda v: abs(v / cell - round(v / cell)) < 1e-9
+    return [(x, y) for x in xs for y in ys if on_line(x) or on_line(y)]
+
+
+def _check_hits(m, hits, ox, oy, dx, dy):
+    """Every ray hit a wall cell on the grid, at a distance >= 0, at a point on that cell's border."""
+    cell = m.settings.cell_size
+    assert (hits.distance >= 0).all()
+    assert ((0 <= hits.ix) & (hits.ix < m.grid.shape[1]) & (0 <= hits.iy) & (hits.iy < m.grid.shape[0])).all()
+    assert m.grid[hits.iy, hits.ix].all()
+    hx, hy = ox + hits.distance * dx, oy + hits.distance * dy
+    gap = np.maximum(np.abs(hx - (hits.ix + 0.5) * cell), np.abs(hy - (hits.iy + 0.5) * cell)) - cell / 2
+    assert np.abs(gap).max() < 1e-9
+
+
+HEADINGS_45 = [k * math.pi / 4 for k in range(-4, 5)]        # every 45 degrees, both -pi and pi
+
+
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
+def test_rays_from_every_grid_line_point_along_the_axes_and_diagonals(name):
+    """Every lattice pose on a grid line (every 0.05 m) where the robot fits, headings every 45
+    degrees, odd and even image widths; the columns at the edges and the middle (where a ray runs
+    exactly along an axis or a diagonal): no negative distance, every hit a wall cell on the grid."""
+    m = navmem.load_map(name)
+    world = World(m, seed=0)
+    x, y = np.array([p for p in _lattice_on_grid_lines(m) if world.is_free(*p)]).T
+    for width in (100, 101):
+        cams = StereoCameras(m, CameraSettings(width=width, height=8, reduced=4))
+        cols = np.r_[0, width // 2 - 1, width // 2, width // 2 + 1, width - 1]
+        cols = np.concatenate([cols, cols + width])                   # both cameras
+        for th in HEADINGS_45:
+            ox0, oy0, dx, dy = (v[cols] for v in cams.rays((0.0, 0.0, th)))
+            # The same numbers as cams.rays((x, y, th)): x + (side * rx), y + (side * ry).
+            ox, oy = (x[:, None] + ox0).ravel(), (y[:, None] + oy0).ravel()
+            dx, dy = np.tile(dx, len(x)), np.tile(dy, len(x))
+            _check_hits(m, cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy), ox, oy, dx, dy)
+
+
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
+def test_rays_from_grid_lines_equal_the_brute_force_reference(name):
+    """Whole images from lattice poses on grid lines (a seeded sample of them, a fifth at grid
+    vertices), headings every 45 degrees, odd and even widths: no error, and the depth of every
+    column equal to the brute-force reference."""
+    m = navmem.load_map(name)
+    world = World(m, seed=0)
+    cell = m.settings.cell_size
+    points = [p for p in _lattice_on_grid_lines(m) if world.is_free(*p)]
+    rng = np.random.default_rng(15)
+    vertices = [p for p in points if all(abs(v / cell - round(v / cell)) < 1e-9 for v in p)]
+    sample = [points[k] for k in rng.choice(len(points), 16, replace=False)]
+    sample += [vertices[k] for k in rng.choice(len(vertices), 4, replace=False)]
+    grazing = total = 0
+    for width in (100, 101):
+        cams = StereoCameras(m, CameraSettings(width=width, height=8, reduced=4))
+        rays = [cams.rays((x, y, th)) for x, y in sample for th in HEADINGS_45]
+        ox, oy, dx, dy = (np.concatenate(r) for r in zip(*rays))
+        hits = cast_rays(m.grid, cell, ox, oy, dx, dy)
+        _check_hits(m, hits, ox, oy, dx, dy)
+        touch, enter = brute_force_depths(m.grid, cell, ox, oy, dx, dy)
+        assert (hits.distance >= touch - 1e-9).all() and (hits.distance <= enter + 1e-9).all()
+        grazing += int((enter - touch > 1e-8).sum())
+        total += len(dx)
+        for x, y in sample:                                          # the whole render, as the robot sees
+            for th in HEADINGS_45:
+                view = cams.render((x, y, th))
+                assert view.depth_left.min() >= 0 and view.depth_right.min() >= 0
+    assert grazing < 0.05 * total          # for nearly every ray the reference has one answer
+
+
+def test_the_raycaster_bug_of_issue_15():
+    """A ray from a grid line at a heading of exactly pi: it had a negative distance, or fell off the grid."""
+    m = navmem.load_map("paper")
+    a = np.linspace(-math.pi, math.pi, 72, endpoint=False)
+    hits = cast_rays(m.grid, m.settings.cell_size, np.full(72, 4.3), np.full(72, 6.8), np.cos(a), np.sin(a))
+    assert hits.distance.min() == pytest.approx(0.3)              # the wall 0.3 m away, not -7.25 m
+    view = World(m, camera=CameraSettings(width=101), pose=(7.9, 6.75, math.pi)).see()   # raised IndexError
+    assert view.depth_left.min() > 0
