@@ -64,8 +64,8 @@ __all__ = [
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
     "differential_drive", "integrate_pose", "Step", "World",
     # 3. Stereo cameras
-    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "reduce_image",
-    "split_rgb", "StereoCameras",
+    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture",
+    "bilinear_weights", "reduce_image", "split_rgb", "StereoCameras",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
     "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
@@ -1346,18 +1346,78 @@ def wall_texture(palette: str, side: int = 0) -> np.ndarray:
     return np.clip(img, 0, 255).astype(np.uint8)
 
 
-def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
-    """Reduce an RGB image to size x size with Pillow's bilinear filter.
+_FIXED_POINT = 22            # Pillow's 8-bit resampling: coefficients in units of 2^-22
+_WEIGHTS = {}               # (n_in, n_out) -> weight matrix, made once
+_ONE_THREAD_GEMM = 65536 * 4    # OpenBLAS multiplies on one thread up to m·n·k = this
 
-    Pillow widens the filter by the reduction factor, so every output pixel
-    averages its whole patch: the paper's "integrated scaling".
+
+def bilinear_weights(n_in: int, n_out: int) -> np.ndarray:
+    """The (n_out, n_in) matrix W of Pillow's bilinear reduction along one axis: out = W · in.
+
+    A triangle filter widened by the reduction factor s = n_in / n_out (so that every
+    output pixel averages its whole patch, the paper's "integrated scaling"): output
+    pixel o, centred at c = (o + 0.5)·s in input pixels, weighs input pixel x by
+    max(0, 1 - |x + 0.5 - c| / s) over x in [round(c - s), round(c + s)), the weights
+    normalised to sum 1, then rounded to fixed point as Pillow does (integers in units
+    of 2^-22: so that W · in, with Pillow's rounding, gives its very output).
     """
-    from PIL import Image
+    key = (int(n_in), int(n_out))
+    if key not in _WEIGHTS:
+        scale = n_in / n_out
+        width = max(scale, 1.0)                      # the filter's half-width [input pixels]
+        w = np.zeros((n_out, n_in))
+        for o in range(n_out):
+            centre = (o + 0.5) * scale
+            lo, hi = max(int(centre - width + 0.5), 0), min(int(centre + width + 0.5), n_in)
+            taps = [max(0.0, 1.0 - abs((x - centre + 0.5) * (1.0 / width))) for x in range(lo, hi)]
+            total = 0.0
+            for t in taps:                           # summed in order, as Pillow does
+                total += t
+            w[o, lo:hi] = np.floor(np.array(taps) / (total or 1.0) * (1 << _FIXED_POINT) + 0.5)
+        w.flags.writeable = False
+        _WEIGHTS[key] = w
+    return _WEIGHTS[key]
+
+
+def _fixed_point_round(t: np.ndarray) -> np.ndarray:
+    """Pillow's rounding of a fixed-point sum to a grey level: floor(t / 2^22 + 1/2), clipped to 0..255."""
+    t += 1 << (_FIXED_POINT - 1)
+    t *= 1.0 / (1 << _FIXED_POINT)
+    np.floor(t, out=t)
+    return np.clip(t, 0, 255, out=t)
+
+
+def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
+    """Reduce RGB images (..., H, W, 3) uint8 to (..., size, size, 3): out = Wy · image · Wxᵀ.
+
+    Wx = bilinear_weights(W, size), Wy = bilinear_weights(H, size), per colour plane:
+    Pillow's bilinear filter, which widens by the reduction factor so that every output
+    pixel averages its whole patch (the paper's "integrated scaling"). Done as Pillow
+    does it, the horizontal pass first, its result rounded to whole grey levels, then the
+    vertical one; the sums are exact in float64 (integers below 2^31), so the output is
+    Pillow's to the bit where Pillow takes the passes in this order (every image not far
+    taller than wide; Pillow 13 starts with the vertical pass on those, and then it
+    differs from it by at most one grey level). A batch is one call.
+    """
     image = np.asarray(image)
-    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-        raise NavmemError(f"reduce_image expects an (H, W, 3) uint8 RGB image, not {image.dtype} of shape "
-                          f"{image.shape}; convert with np.clip(image, 0, 255).astype(np.uint8)")
-    return np.asarray(Image.fromarray(np.ascontiguousarray(image)).resize((size, size), Image.BILINEAR))
+    if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
+        raise NavmemError(f"reduce_image expects (H, W, 3) uint8 RGB images (or a batch of them, (..., H, W, 3)), "
+                          f"not {image.dtype} of shape {image.shape}; convert with "
+                          "np.clip(image, 0, 255).astype(np.uint8)")
+    *batch, h, w, _ = image.shape
+    n = math.prod(batch)
+    planes = np.empty((n, h, 3, w))                  # every row's colour planes, one after another
+    planes[...] = image.reshape(n, h, w, 3).transpose(0, 1, 3, 2)
+    planes, wx = planes.reshape(-1, w), bilinear_weights(w, size).T
+    # In blocks small enough that OpenBLAS runs each on one thread: on a busy machine its
+    # threads wait for each other (a stereo pair took 5x as long in one product as in three).
+    step = max(1, _ONE_THREAD_GEMM // (w * size))
+    rows = np.empty((len(planes), size))
+    for k in range(0, len(planes), step):
+        np.matmul(planes[k:k + step], wx, out=rows[k:k + step])
+    rows = _fixed_point_round(rows).reshape(n, h, 3 * size)                              # [image, y, (colour, o)]
+    out = _fixed_point_round(bilinear_weights(h, size) @ rows)                          # [image, p, (colour, o)]
+    return out.reshape(n, size, 3, size).transpose(0, 1, 3, 2).astype(np.uint8).reshape(*batch, size, size, 3)
 
 
 def split_rgb(image: np.ndarray) -> tuple:
@@ -1442,7 +1502,7 @@ class StereoCameras:
         return StereoView(img[0], img[1], z[:w], z[w:])
 
     def reduce(self, image: np.ndarray) -> np.ndarray:
-        """Bilinear reduction of one camera image to reduced x reduced pixels (Pillow)."""
+        """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels (as Pillow's)."""
         return reduce_image(image, self.settings.reduced)
 
     def __repr__(self):
@@ -1986,7 +2046,7 @@ def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Gener
     """Sample ``per_region`` free poses in every region (or in ``regions``), render, spoil and label them.
 
     Each camera image gets its own sensor noise (if settings.noise), then it is
-    reduced to 10x10 by the cameras' own Pillow filter, and its image rows
+    reduced to 10x10 by the cameras' own (Pillow's bilinear) filter, and its image rows
     ``rows`` (start, stop; by default ViewSettings().rows) are kept in grey
     for stereo matching. ``progress(done, total)`` is called every 500 views
     and at the end.
@@ -2007,14 +2067,19 @@ def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Gener
     images = np.empty((n, 2, r, r, 3), np.uint8)
     strips = np.empty((n, 2, b - a, cameras.settings.width), np.uint8)
     depth = np.empty((n, cameras.settings.width), np.float32)
+    chunk = 250                                    # views reduced in one call
+    seen = np.empty((chunk, 2, cameras.settings.height, cameras.settings.width, 3), np.uint8)
     for k, pose in enumerate(poses):
         view = cameras.render(pose)
         for cam, img in enumerate((view.left, view.right)):
             if s.noise:
                 img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
-            images[k, cam] = cameras.reduce(img)
+            seen[k % chunk, cam] = img
             strips[k, cam] = _grey(img[a:b])
         depth[k] = view.depth_left
+        if (k + 1) % chunk == 0 or k + 1 == n:
+            first = k - k % chunk
+            images[first:k + 1] = cameras.reduce(seen[:k + 1 - first])
         if progress is not None and ((k + 1) % 500 == 0 or k + 1 == n):
             progress(k + 1, n)
     region = np.array(region, np.int64)
@@ -2394,8 +2459,7 @@ class ProcessingImageModule:
         if left.shape != right.shape or left.ndim != 4 or left.shape[1:] != (s.height, s.width, 3):
             raise NavmemError(f"classify takes left and right images of shape (N, {s.height}, {s.width}, 3) "
                               f"or ({s.height}, {s.width}, 3), not {left.shape} and {right.shape}")
-        reduce = self.cameras.reduce
-        images = np.stack([np.stack([reduce(x) for x in left]), np.stack([reduce(x) for x in right])], axis=1)
+        images = self.cameras.reduce(np.stack([left, right], axis=1))       # (N, 2, 10, 10, 3)
         a, b = self.view.settings.rows
         return images, np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
 

@@ -126,7 +126,7 @@ def test_reduction_to_ten_by_ten_and_rgb_split():
     assert small.shape == (10, 10, 3) and small.dtype == np.uint8
     assert (small[:, :4] == (200, 0, 0)).all() and (small[:, 6:] == (0, 0, 200)).all()
     assert (reduce_image(np.full((100, 100, 3), 77, np.uint8)) == 77).all()
-    with pytest.raises(navmem.NavmemError, match=r"expects an \(H, W, 3\) uint8 RGB image, not float64"):
+    with pytest.raises(navmem.NavmemError, match=r"expects \(H, W, 3\) uint8 RGB images .*not float64"):
         reduce_image(img / 255.0)
     r, g, b = split_rgb(small)
     assert r.shape == (10, 10) and (r == small[..., 0]).all() and (g == 0).all() and (b == small[..., 2]).all()
@@ -305,3 +305,46 @@ def test_the_raycaster_bug_of_issue_15():
     assert hits.distance.min() == pytest.approx(0.3)              # the wall 0.3 m away, not -7.25 m
     view = World(m, camera=CameraSettings(width=101), pose=(7.9, 6.75, math.pi)).see()   # raised IndexError
     assert view.depth_left.min() > 0
+
+
+def _pillow_reduce(image, size):
+    from PIL import Image
+    return np.asarray(Image.fromarray(image).resize((size, size), Image.BILINEAR))
+
+
+def test_the_numpy_reduction_is_pillows_bilinear_on_random_images():
+    """Within one grey level everywhere; to the bit wherever Pillow takes the horizontal pass first
+    (images no taller than wide: the cameras' are square)."""
+    rng = np.random.default_rng(2)
+    for trial in range(60):
+        h, w = (int(v) for v in rng.integers(4, 130, 2))
+        size = int(rng.integers(1, min(h, w) + 1))
+        img = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+        if trial % 2:
+            img = np.cumsum(img, axis=1, dtype=np.uint8)          # smooth ramps, with wraps: edges
+        ours, pillows = reduce_image(img, size).astype(int), _pillow_reduce(img, size).astype(int)
+        assert ours.shape == pillows.shape and np.abs(ours - pillows).max() <= 1, (h, w, size)
+        if h <= w:
+            assert (ours == pillows).all(), (h, w, size)
+
+
+def test_the_numpy_reduction_is_pillows_on_rendered_images_and_batches_are_the_same():
+    world = World("paper", seed=3)
+    views = [world.cameras.render(world.random_pose()) for _ in range(12)]
+    images = np.stack([np.stack([v.left, v.right]) for v in views])         # (12, 2, 100, 100, 3)
+    batch = reduce_image(images)
+    assert batch.shape == (12, 2, 10, 10, 3) and batch.dtype == np.uint8
+    for k, v in enumerate(views):
+        assert (batch[k, 0] == _pillow_reduce(v.left, 10)).all() and (batch[k, 1] == _pillow_reduce(v.right, 10)).all()
+        assert (world.cameras.reduce(v.left) == batch[k, 0]).all()
+    for size in (1, 7, 33, 100):
+        assert (reduce_image(views[0].left, size) == _pillow_reduce(views[0].left, size)).all()
+
+
+def test_bilinear_weights_are_a_widened_triangle():
+    w = navmem.bilinear_weights(100, 10) / 2 ** 22
+    assert w.shape == (10, 100) and np.allclose(w.sum(axis=1), 1, atol=1e-5)
+    # Output pixel 4 is centred on input 45: weights 1 - |x + 0.5 - 45| / 10 over 35..54, over their sum 10.
+    x = np.arange(100)
+    assert np.allclose(w[4], np.maximum(0, 1 - np.abs(x + 0.5 - 45) / 10) / 10, atol=1e-6)
+    assert (navmem.bilinear_weights(8, 8) == np.eye(8) * 2 ** 22).all()      # no reduction: the identity
