@@ -901,6 +901,32 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
                 _wrap(th2))
 
 
+_OPEN_RADII = {}            # (grid bytes, shape, cell) -> _open_radii, computed once per map
+
+
+def _open_radii(grid: np.ndarray, cell: float) -> list:
+    """Per free cell, how far its whole square is from every wall cell [m], less 1e-9 (0 on walls):
+    a disk of a smaller radius centred anywhere in the cell touches no wall. As lists, for the physics."""
+    grid = np.asarray(grid, bool)
+    key = (grid.tobytes(), grid.shape, cell)
+    if key not in _OPEN_RADII:
+        _OPEN_RADII[key] = _open_radii_of(grid, cell)
+    return _OPEN_RADII[key]
+
+
+def _open_radii_of(grid: np.ndarray, cell: float) -> list:
+    wy, wx = np.nonzero(grid)
+    if not len(wy):
+        return np.full(grid.shape, np.inf).tolist()
+    iy, ix = np.nonzero(~grid)
+    # The gap between two cells' squares, along each axis [cells]: |i - j| - 1, at least 0.
+    gx = np.maximum(np.abs(ix[:, None] - wx[None, :]) - 1, 0)
+    gy = np.maximum(np.abs(iy[:, None] - wy[None, :]) - 1, 0)
+    out = np.zeros(grid.shape)
+    out[iy, ix] = np.sqrt((gx * gx + gy * gy).min(axis=1)) * cell - 1e-9
+    return out.tolist()
+
+
 class Step(NamedTuple):
     """What one step did and what the robot felt afterwards."""
 
@@ -954,6 +980,7 @@ class World:
                               f"cell ({ms.cell_size / 2:g} m), so dt < {ms.cell_size / 2 / fastest:g}")
         self._rows = [bytes(row) for row in self.map.grid]      # pure-Python lookups are fastest here
         self._cell = ms.cell_size
+        self._open = _open_radii(self.map.grid, ms.cell_size)
         self._moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
         self._cameras = None
         self._camera_settings = camera
@@ -967,6 +994,9 @@ class World:
 
     def _clear(self, x, y, r):
         c, rows = self._cell, self._rows
+        iy, ix = math.floor(y / c), math.floor(x / c)
+        if 0 <= iy < len(rows) and 0 <= ix < len(rows[0]) and self._open[iy][ix] >= r:
+            return True                     # a disk of radius r anywhere in this cell touches no wall
         r2 = r * r
         for iy in range(math.floor((y - r) / c), math.floor((y + r) / c) + 1):
             if iy < 0 or iy >= len(rows):
@@ -2322,6 +2352,16 @@ def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range:
     return np.minimum(z, max_range)
 
 
+def _medians(values) -> np.ndarray:
+    """numpy.median along the last axis, to the bit, without its per-call cost (a sort and the middle one or two)."""
+    m = values.shape[-1]
+    if m == 0:
+        return np.full(values.shape[:-1], np.nan)
+    s = np.sort(values, axis=-1)
+    middle = s[..., m // 2] if m % 2 else (s[..., m // 2 - 1] + s[..., m // 2]) / 2
+    return np.where(np.isnan(s[..., -1]), np.nan, middle)      # a NaN sorts last; median gives NaN
+
+
 def _band_medians(values, n_bands: int) -> np.ndarray:
     """Median of (N, W) per-column values in n_bands column bands, (N, n_bands).
 
@@ -2330,8 +2370,10 @@ def _band_medians(values, n_bands: int) -> np.ndarray:
     n, w = values.shape
     k, narrow = w % n_bands, w // n_bands
     wide = k * (narrow + 1)
-    return np.concatenate([np.median(values[:, :wide].reshape(n, k, narrow + 1), axis=2),
-                           np.median(values[:, wide:].reshape(n, n_bands - k, narrow), axis=2)], axis=1)
+    if k == 0:
+        return _medians(values.reshape(n, n_bands, narrow))
+    return np.concatenate([_medians(values[:, :wide].reshape(n, k, narrow + 1)),
+                           _medians(values[:, wide:].reshape(n, n_bands - k, narrow))], axis=1)
 
 
 def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSettings | None = None) -> np.ndarray:
