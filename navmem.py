@@ -62,7 +62,7 @@ __all__ = [
     "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "Map", "parse_map", "bundled_maps", "load_map",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
-    "differential_drive", "integrate_pose", "Step", "World",
+    "differential_drive", "integrate_pose", "Step", "RobotSteps", "World", "Robots",
     # 3. Stereo cameras
     "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture",
     "bilinear_weights", "reduce_image", "split_rgb", "StereoCameras",
@@ -943,6 +943,46 @@ class Step(NamedTuple):
     """5 none, 6 front, 7 left, 8 right, 9 back, 10 two or more (see CONTACT_CLASSES)."""
 
 
+def _segments_hit_boxes(x, y, dx, dy, x0, x1, y0, y1) -> np.ndarray:
+    """_segment_hits_box on arrays (the same operations, so the same answers)."""
+    lo, hi = np.zeros(np.shape(x)), np.ones(np.shape(x))
+    ok = np.ones(np.shape(x), bool)
+    for p, d, a, b in ((x, dx, x0, x1), (y, dy, y0, y1)):
+        flat = np.abs(d) < 1e-15
+        ok &= ~(flat & ((p < a) | (p > b)))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (a - p) / d, (b - p) / d
+        lo = np.where(flat, lo, np.maximum(lo, np.minimum(t0, t1)))
+        hi = np.where(flat, hi, np.minimum(hi, np.maximum(t0, t1)))
+        ok &= ~(lo > hi)
+    return ok
+
+
+def _contact_classes(contacts) -> np.ndarray:
+    """class_of_contact for every row of (n, 4) contacts (front, back, left, right)."""
+    contacts = np.asarray(contacts, bool)
+    one = np.where(contacts[:, 0], 6, np.where(contacts[:, 2], 7, np.where(contacts[:, 3], 8, 9)))
+    n = contacts.sum(axis=1)
+    return np.where(n == 0, NO_CONTACT, np.where(n > 1, 10, one))
+
+
+class RobotSteps(NamedTuple):
+    """What one step of Robots did: Step's fields, one row per robot."""
+
+    poses: np.ndarray
+    """(n, 3) x, y [m], theta [rad] after the step."""
+    rotation: np.ndarray
+    """(n,) heading change [rad]."""
+    distance: np.ndarray
+    """(n,) straight-line distance moved [m]."""
+    blocked: np.ndarray
+    """(n,) True where a wall stopped the move short."""
+    contacts: np.ndarray
+    """(n, 4) contact sensors: front, back, left, right."""
+    class_of_contact: np.ndarray
+    """(n,) 5..10, as World's."""
+
+
 class World:
     """A map, a robot on it and its sensors.
 
@@ -1174,6 +1214,171 @@ class World:
         return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings, radius=self.robot.radius))
 
 
+class Robots:
+    """B robots on one map, stepped at once: World's physics and contact sensors, vectorised.
+
+    >>> robots = Robots(load_map("paper"), 64, seed=0)
+    >>> steps = robots.step(np.zeros(64, int))       # every robot forward; steps.poses is (64, 3)
+
+    Robot k does exactly what ``World`` does with the same pose and action, to the
+    bit (the same floating-point operations, on arrays): the same arc, the same
+    bisection to the wall, the same slide along it, the same contact sensors. The
+    robots do not see or touch each other. ``see(k)`` renders robot k's cameras.
+
+    Parameters
+    ----------
+    map : Map or str
+    n : int
+        How many robots.
+    seed : int, optional
+        Seeds the random start poses.
+    poses : (n, 3) array, optional
+        The start poses (x [m], y [m], theta [rad]); by default random free poses.
+    """
+
+    def __init__(self, map, n: int, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
+                 seed=None, poses=None):
+        _check_range("Robots", "n", n, 1, None, integer=True)
+        self.world = World(map, robot, camera, seed=seed)        # the checks, the cameras, random poses
+        self.map, self.robot, self.n = self.world.map, self.world.robot, n
+        # The grid with a margin of wall around it, flat, so that the cells near a robot are one lookup.
+        reach = self.robot.radius + self.robot.contact_margin
+        self._pad = math.floor(2 * reach / self.world._cell) + 3
+        grid = np.pad(self.map.grid.astype(bool), self._pad, constant_values=True)
+        self._flat, self._stride = grid.ravel(), grid.shape[1]
+        self._offsets = {k: np.divmod(np.arange(k * k), k) for k in range(1, self._pad + 1)}
+        self._moves = np.array(self.world._moves)                 # (actions, 2): v [m/s], omega [rad/s]
+        self.poses = np.empty((n, 3))
+        self.reset(poses)
+
+    def reset(self, poses=None, which=None) -> np.ndarray:
+        """Put robots ``which`` (default all) at ``poses`` (k, 3), or at random free poses; returns all poses."""
+        which = np.arange(self.n) if which is None else np.atleast_1d(which)
+        if poses is None:
+            poses = [self.world.random_pose() for _ in which]
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        if len(poses) != len(which):
+            raise NavmemError(f"Robots.reset: {len(poses)} poses for {len(which)} robots")
+        for k, pose in zip(which, poses):
+            self.poses[k] = self.world.reset(pose)                 # checked free, heading wrapped
+        self.world.reset(self.poses[0])
+        return self.poses
+
+    def _cells(self, x, y, r: float) -> tuple:
+        """The cells (n, k²) of the square of side 2r around each (x, y), as World's loops visit them:
+        rows iy, columns ix, and whether each is a wall cell in that square."""
+        c, pad, stride = self.world._cell, self._pad, self._stride
+        k = math.floor(2 * r / c) + 2                              # cells a disk can span, per axis
+        if k > pad:
+            raise NavmemError(f"Robots: a reach of {r:g} m is more than the map's margin")
+        di, dj = self._offsets[k]
+        iy0, ix0 = np.floor((y - r) / c).astype(np.intp), np.floor((x - r) / c).astype(np.intp)
+        iy1, ix1 = np.floor((y + r) / c).astype(np.intp), np.floor((x + r) / c).astype(np.intp)
+        iy, ix = iy0[:, None] + di, ix0[:, None] + dj
+        wall = self._flat[(iy + pad) * stride + ix + pad] & (iy <= iy1[:, None]) & (ix <= ix1[:, None])
+        return iy, ix, wall
+
+    def _clear(self, x, y, r: float) -> np.ndarray:
+        """World._clear for every (x, y): True where a disk of radius r touches no wall.
+
+        (World's also says False where the disk's square leaves the map; the map's outer ring of
+        wall, a cell wide, keeps every disk that is near free space from reaching that far.)"""
+        c = self.world._cell
+        iy, ix, wall = self._cells(x, y, r)
+        x, y = x[:, None], y[:, None]
+        dy = np.maximum(np.maximum(iy * c - y, y - (iy + 1) * c), 0.0)     # y0 - y, y - y1 or 0, as World's
+        dx = np.maximum(np.maximum(ix * c - x, x - (ix + 1) * c), 0.0)
+        return ~(wall & (dx * dx + dy * dy < r * r)).any(axis=1)
+
+    @staticmethod
+    def _arc(x, y, th, v, omega, dt):
+        """integrate_pose on arrays (the same operations, so the same numbers)."""
+        straight = np.abs(omega) < 1e-12
+        th2 = th + omega * dt
+        r = v / np.where(straight, 1.0, omega)
+        xs, ys = x + v * dt * np.cos(th), y + v * dt * np.sin(th)
+        xa, ya = x + r * (np.sin(th2) - np.sin(th)), y - r * (np.cos(th2) - np.cos(th))
+        return (np.where(straight, xs, xa), np.where(straight, ys, ya),
+                np.where(straight, th, (th2 + math.pi) % (2.0 * math.pi) - math.pi))
+
+    def step(self, actions) -> RobotSteps:
+        """Drive every robot one time step with its action (indices into ACTION_NAMES, shape (n,))."""
+        actions = np.asarray(actions)
+        if actions.shape != (self.n,) or not np.issubdtype(actions.dtype, np.integer) \
+                or actions.min() < 0 or actions.max() >= len(ACTION_NAMES):
+            raise NavmemError(f"Robots.step takes ({self.n},) action indices 0..{len(ACTION_NAMES) - 1}, "
+                              f"not {actions.dtype} of shape {actions.shape}")
+        v, omega = self._moves[actions, 0], self._moves[actions, 1]
+        dt, r = self.robot.dt, self.robot.radius
+        x, y, th = self.poses.T
+        ex, ey, eth = self._arc(x, y, th, v, omega, dt)
+        blocked = ~self._clear(ex, ey, r)
+        b = np.nonzero(blocked)[0]
+        if len(b):
+            bx, by, bth, bv, bo = x[b], y[b], th[b], v[b], omega[b]
+            lo, hi = np.zeros(len(b)), np.ones(len(b))
+            rows = np.arange(len(b))
+            # World's ten halvings of the clear part of the arc, three at a time: every midpoint the
+            # next three could try is tested in one call (the same numbers: all are multiples of 2^-10).
+            for levels in (3, 3, 3, 1):
+                parts = 2 ** levels
+                m = np.arange(1, parts)
+                frac = lo[:, None] + (hi - lo)[:, None] * m / parts
+                px, py, _ = self._arc(*(np.repeat(a, parts - 1) for a in (bx, by, bth, bv, bo)), dt * frac.ravel())
+                ok = self._clear(px, py, r).reshape(len(b), parts - 1)
+                low, high = np.zeros(len(b), np.intp), np.full(len(b), parts)
+                for _ in range(levels):
+                    mid = (low + high) // 2
+                    good = ok[rows, mid - 1]
+                    low, high = np.where(good, mid, low), np.where(good, high, mid)
+                lo, hi = lo + (hi - lo) * low / parts, lo + (hi - lo) * high / parts
+            px, py, _ = self._arc(bx, by, bth, bv, bo, dt * lo)
+            px = np.where(self._clear(ex[b], py, r), ex[b], px)   # slide along each axis
+            py = np.where(self._clear(px, ey[b], r), ey[b], py)
+            ex, ey = ex.copy(), ey.copy()
+            ex[b], ey[b] = px, py
+            eth = eth.copy()
+            eth[b] = (bth + bo * dt + math.pi) % (2.0 * math.pi) - math.pi
+        self.poses = np.stack([ex, ey, eth], axis=1)
+        contacts = self.contacts()
+        return RobotSteps(self.poses, omega * dt, np.hypot(ex - x, ey - y), blocked, contacts,
+                          _contact_classes(contacts))
+
+    def contacts(self) -> np.ndarray:
+        """World.contacts for every robot, (n, 4) bool: front, back, left, right."""
+        x, y, th = self.poses.T
+        reach = self.robot.radius + self.robot.contact_margin
+        fired = np.zeros((self.n, 4), bool)
+        near = np.nonzero(~self._clear(x, y, reach))[0]          # the others touch nothing
+        if not len(near):
+            return fired
+        c = self.world._cell
+        iy, ix, wall = self._cells(x[near], y[near], reach)
+        cells, robot = np.nonzero(wall)[1], np.nonzero(wall)[0]    # every wall cell near a robot
+        iy, ix = iy[robot, cells], ix[robot, cells]
+        x, y, th = x[near][robot], y[near][robot], th[near][robot]
+        x0, x1, y0, y1 = ix * c, (ix + 1) * c, iy * c, (iy + 1) * c
+        px, py = np.minimum(np.maximum(x, x0), x1), np.minimum(np.maximum(y, y0), y1)
+        within = (px - x) ** 2 + (py - y) ** 2 < reach * reach
+        b = (np.arctan2(py - y, px - x) - th + math.pi) % (2.0 * math.pi) - math.pi
+        ab = np.abs(b)
+        quarter = np.where(ab <= math.pi / 4, 0, np.where(ab >= 3 * math.pi / 4, 1, np.where(b > 0, 2, 3)))
+        f = np.zeros((len(near), 4), bool)
+        f[robot[within], quarter[within]] = True
+        for a, (qa, qb) in _CONTACT_BORDERS:
+            hit = within & _segments_hit_boxes(x, y, reach * np.cos(th + a), reach * np.sin(th + a), x0, x1, y0, y1)
+            f[robot[hit], qa] = f[robot[hit], qb] = True
+        fired[near] = f
+        return fired
+
+    def see(self, k: int) -> StereoView:
+        """Robot k's two camera images and depths."""
+        return self.world.cameras.render(self.poses[k])
+
+    def __repr__(self):
+        return f"Robots({self.n} on {self.map.name!r})"
+
+
 # =============================================================================
 # 3. Stereo cameras
 # =============================================================================
@@ -1298,6 +1503,16 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     return t0 + t_step * hit_j, a0 + a_step * hit_j, (b0 + b_step * hit_j).astype(np.intp)
 
 
+_STRIDES = {}
+
+
+def _strides(w: int, n: int) -> tuple:
+    """The flat-index strides across and along the lines of n x-line rays, then n y-line rays."""
+    if (w, n) not in _STRIDES:
+        _STRIDES[(w, n)] = (np.repeat([1, w], n), np.repeat([w, 1], n))
+    return _STRIDES[(w, n)]
+
+
 def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
     """Cast rays from (ox, oy) [m] along (dx, dy) over an occupancy grid.
 
@@ -1309,16 +1524,19 @@ def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
     grid (later ones may not, and do not matter).
     """
     dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
-    ox = np.broadcast_to(np.asarray(ox, float), dx.shape)
-    oy = np.broadcast_to(np.asarray(oy, float), dx.shape)
-    h, w = grid.shape
     n = dx.size
-    flat = np.ascontiguousarray(grid, dtype=np.uint8).ravel()
     # Both families at once: first every ray against x-lines, then against y-lines;
     # "a" is the coordinate across the lines, "b" the one along them.
-    t, a, b = _first_wall(flat, cell, np.concatenate([ox, oy]), np.concatenate([oy, ox]),
-                          np.concatenate([dx, dy]), np.concatenate([dy, dx]),
-                          np.repeat([1, w], n), np.repeat([w, 1], n), max(w, h) + 1)
+    o = np.empty((2, 2, n))                       # [family][a, b]
+    o[0, 0], o[0, 1], o[1, 0], o[1, 1] = ox, oy, oy, ox
+    d = np.empty((2, 2, n))
+    d[0, 0], d[0, 1], d[1, 0], d[1, 1] = dx, dy, dy, dx
+    h, w = grid.shape
+    flat = grid.ravel() if grid.dtype == np.uint8 and grid.flags.c_contiguous else \
+        np.ascontiguousarray(grid, dtype=np.uint8).ravel()
+    t, a, b = _first_wall(flat, cell, o[:, 0].ravel(), o[:, 1].ravel(), d[:, 0].ravel(), d[:, 1].ravel(),
+                          *_strides(w, n), max(w, h) + 1)
+    ox, oy = o[0, 0], o[0, 1]
     side = (t[n:] < t[:n]).astype(np.int8)        # 1: the y-line crossing came first
     on_y = side == 1
     dist = np.where(on_y, t[n:], t[:n])

@@ -51,16 +51,54 @@ def test_class_of_contact_table():
     assert set(navmem.CONTACT_CLASSES) == set(range(5, 11))
 
 
-def corridor_world():
+class OneOfRobots:
+    """World's interface over navmem.Robots: robot 0 of three is the one tested (the other two are
+    elsewhere on the map), so that the one-robot tests check the vectorised physics as well."""
+
+    def __init__(self, map, seed=None, pose=None):
+        self.robots = navmem.Robots(map, 3, seed=seed)
+        self.map, self.robot = self.robots.map, self.robots.robot
+        self.world = self.robots.world
+        self.reset(pose)
+
+    @property
+    def pose(self):
+        return Pose(*(float(v) for v in self.robots.poses[0]))
+
+    def reset(self, pose=None):
+        self.robots.reset([pose if pose is not None else self.world.random_pose()], which=[0])
+        return self.pose
+
+    def random_pose(self, rng=None, region=None):
+        return self.world.random_pose(region, rng)
+
+    def step(self, action):
+        s = self.robots.step(np.array([self.world.action_index(action), 0, 3]))
+        return navmem.Step(self.pose, float(s.rotation[0]), float(s.distance[0]), bool(s.blocked[0]),
+                           tuple(bool(c) for c in s.contacts[0]), int(s.class_of_contact[0]))
+
+    def contacts(self):
+        return tuple(bool(c) for c in self.robots.contacts()[0])
+
+    @property
+    def class_of_contact(self):
+        return class_of_contact(*self.contacts())
+
+
+BOTH = pytest.mark.parametrize("make", [World, OneOfRobots], ids=["World", "Robots"])
+
+
+def corridor_world(make=World):
     """Robot in corridor 6 of the paper's map (an east-west corridor, walls at y = 4.0 and 5.0 m)."""
     m = navmem.load_map("paper")
     reg = m.region(6)
     assert reg.tile == "─" and reg.centre == pytest.approx((2.7, 4.5))
-    return World(m, pose=(2.7, 4.5, 0.0))
+    return make(m, pose=(2.7, 4.5, 0.0))
 
 
-def test_contact_sensors_by_side():
-    world = corridor_world()
+@BOTH
+def test_contact_sensors_by_side(make):
+    world = corridor_world(make)
     r = world.robot.radius
     assert world.contacts() == (False, False, False, False)
     world.reset((2.7, 4.0 + r + 0.005, 0.0))          # south wall, robot facing east: on its right
@@ -75,8 +113,9 @@ def test_contact_sensors_by_side():
     assert world.class_of_contact == 5
 
 
-def test_driving_into_a_wall_stops_at_it_and_feels_it():
-    world = corridor_world()
+@BOTH
+def test_driving_into_a_wall_stops_at_it_and_feels_it(make):
+    world = corridor_world(make)
     world.reset((2.7, 4.5, math.pi / 2))              # facing north, the wall 0.5 m ahead
     steps = [world.step("forward") for _ in range(40)]
     assert steps[0].blocked is False and steps[-1].blocked is True
@@ -93,8 +132,9 @@ def _heading_change(after, before):
     return (after - before + math.pi) % (2 * math.pi) - math.pi
 
 
-def test_rotation_of_every_step_is_reported():
-    world = corridor_world()
+@BOTH
+def test_rotation_of_every_step_is_reported(make):
+    world = corridor_world(make)
     total = 0.0
     for name in ["spin_left"] * 13 + ["curve_left", "curve_right", "forward", "back", "spin_right"]:
         before = world.pose.theta
@@ -165,10 +205,11 @@ def test_random_poses_are_free_and_in_the_asked_region():
 runs = st.lists(st.tuples(st.integers(0, len(navmem.ACTIONS) - 1), st.integers(1, 40)), min_size=1, max_size=25)
 
 
-@settings(max_examples=40, deadline=None)
+@BOTH
+@settings(max_examples=25, deadline=None)           # x 2: World and Robots
 @given(seed=st.integers(0, 10_000), map_name=st.sampled_from(sorted(navmem.bundled_maps())), runs=runs)
-def test_the_robot_never_enters_a_wall(seed, map_name, runs):
-    world = World(map_name, seed=seed)
+def test_the_robot_never_enters_a_wall(make, seed, map_name, runs):
+    world = make(map_name, seed=seed)
     r = world.robot.radius
     for action, repeat in runs:
         for _ in range(repeat):
@@ -190,13 +231,15 @@ def reference_contacts(world, n=3600):
     return tuple(fired)
 
 
-def test_a_wall_across_two_quarters_fires_both_sensors():
-    world = World("paper", pose=(2.7, 4.845, math.radians(50)))   # the north wall 8 mm off, ahead-left
+@BOTH
+def test_a_wall_across_two_quarters_fires_both_sensors(make):
+    world = make("paper", pose=(2.7, 4.845, math.radians(50)))   # the north wall 8 mm off, ahead-left
     assert world.contacts() == (True, False, True, False) and world.class_of_contact == 10
 
 
-def test_contact_sensors_match_a_dense_reference_near_walls():
-    world = World("paper", seed=5)
+@BOTH
+def test_contact_sensors_match_a_dense_reference_near_walls(make):
+    world = make("paper", seed=5)
     rng = np.random.default_rng(5)
     checked = 0
     while checked < 300:
@@ -213,10 +256,35 @@ def test_a_pose_must_be_three_numbers():
         corridor_world().reset((1, 2))
 
 
-def test_a_slanting_move_into_a_wall_slides_along_it():
-    world = corridor_world()
+@BOTH
+def test_a_slanting_move_into_a_wall_slides_along_it(make):
+    world = corridor_world(make)
     world.reset((2.7, 5.0 - world.robot.radius - 0.001, math.radians(45)))   # at the north wall, heading NE
     x0 = world.pose.x
     step = world.step("forward")
     assert step.blocked and world.pose.x > x0 + 0.02                 # most of the 3 cm eastward share survives
     assert 5.0 - world.pose.y >= world.robot.radius                  # and no deeper into the wall
+
+
+@pytest.mark.parametrize("map_name", sorted(navmem.bundled_maps()))
+def test_robots_step_as_many_worlds_do_to_the_bit(map_name):
+    """B robots stepped at once against B Worlds stepped one by one: the same poses, contacts and
+    blocked moves, to the bit, step after step (half the actions forward, so walls are met often)."""
+    robots = navmem.Robots(map_name, 24, seed=5)
+    worlds = [World(map_name, pose=p) for p in robots.poses]
+    rng = np.random.default_rng(0)
+    blocked = 0
+    for _ in range(150):
+        a = rng.integers(len(navmem.ACTIONS), size=24)
+        a[rng.random(24) < 0.5] = 0
+        steps = robots.step(a)
+        for k, world in enumerate(worlds):
+            one = world.step(int(a[k]))
+            assert tuple(steps.poses[k]) == tuple(one.pose)
+            assert tuple(steps.contacts[k]) == one.contacts and steps.class_of_contact[k] == one.class_of_contact
+            assert steps.blocked[k] == one.blocked and steps.rotation[k] == one.rotation
+            assert steps.distance[k] == pytest.approx(one.distance, abs=1e-15)
+        blocked += int(steps.blocked.sum())
+    assert blocked > 100                            # the walls were met, many times
+    with pytest.raises(navmem.NavmemError, match=r"Robots.step takes \(24,\) action indices"):
+        robots.step(np.zeros(5, int))
