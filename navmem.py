@@ -904,17 +904,8 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
 _OPEN_RADII = {}            # (grid bytes, shape, cell) -> _open_radii, computed once per map
 
 
-def _open_radii(grid: np.ndarray, cell: float) -> list:
-    """Per free cell, how far its whole square is from every wall cell [m], less 1e-9 (0 on walls):
-    a disk of a smaller radius centred anywhere in the cell touches no wall. As lists, for the physics."""
-    grid = np.asarray(grid, bool)
-    key = (grid.tobytes(), grid.shape, cell)
-    if key not in _OPEN_RADII:
-        _OPEN_RADII[key] = _open_radii_of(grid, cell)
-    return _OPEN_RADII[key]
-
-
 def _open_radii_of(grid: np.ndarray, cell: float) -> list:
+    """_open_radii, computed: the least gap between the cell's square and a wall cell's, over all walls."""
     wy, wx = np.nonzero(grid)
     if not len(wy):
         return np.full(grid.shape, np.inf).tolist()
@@ -925,6 +916,16 @@ def _open_radii_of(grid: np.ndarray, cell: float) -> list:
     out = np.zeros(grid.shape)
     out[iy, ix] = np.sqrt((gx * gx + gy * gy).min(axis=1)) * cell - 1e-9
     return out.tolist()
+
+
+def _open_radii(grid: np.ndarray, cell: float) -> list:
+    """Per free cell, how far its whole square is from every wall cell [m], less 1e-9 (0 on walls):
+    a disk of a smaller radius centred anywhere in the cell touches no wall. As lists, for the physics."""
+    grid = np.asarray(grid, bool)
+    key = (grid.tobytes(), grid.shape, cell)
+    if key not in _OPEN_RADII:
+        _OPEN_RADII[key] = _open_radii_of(grid, cell)
+    return _OPEN_RADII[key]
 
 
 class Step(NamedTuple):

@@ -21,7 +21,7 @@ navmem's own::
     >>> cross = navmem.behaviour_registry()["cross_corridor"]
     >>> lab.plot_q_tables(navmem.train_behaviour("paper", cross, 1000))
 
-NavMemEnv, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
+NavMemEnv, NavMemVectorEnv, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
 (or at once when gymnasium is already imported, as gymnasium.make("navmem_lab:...") does),
 so that ``import navmem_lab`` never needs gymnasium.
 """
@@ -85,7 +85,7 @@ from navmem_lab.sweeps import (
     sweep_table,
 )
 
-_ENVS = ("NavMemEnv", "register_envs", "gym_env_id")
+_ENVS = ("NavMemEnv", "NavMemVectorEnv", "register_envs", "gym_env_id")
 
 __all__ = [
     # experiments

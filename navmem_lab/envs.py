@@ -1,6 +1,8 @@
 """navmem_lab.envs: navmem's robot as a Gymnasium environment (the optional extra "gym").
 
-One ordinary class, NavMemEnv, and one Gymnasium id per bundled map (navmem/Paper-v0,
+One ordinary class, NavMemEnv, its vector form NavMemVectorEnv (many robots at once:
+``gymnasium.make_vec("navmem/Paper-v0", num_envs=64, vectorization_mode="vector_entry_point")``),
+and one Gymnasium id per bundled map (navmem/Paper-v0,
 navmem/Loop-v0, navmem/Tmaze-v0), registered when this module is imported:
 
     >>> import gymnasium, navmem_lab
@@ -9,8 +11,9 @@ navmem/Loop-v0, navmem/Tmaze-v0), registered when this module is imported:
 or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Paper-v0")``.
 ``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
 
-Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact sensors,
-the cameras), the actions and classes of contact, bundled_maps and load_map (1. Map).
+Uses from navmem.py: World and Robots (2. World and robot: the pose, the physics, the contact
+sensors, the cameras), the batched reduction (3), the actions and classes of contact,
+bundled_maps and load_map (1. Map).
 """
 
 from __future__ import annotations
@@ -25,8 +28,10 @@ from navmem import (
     NO_CONTACT,
     CameraSettings,
     NavmemError,
+    Robots,
     RobotSettings,
     World,
+    _contact_classes,
     _wrap,
     bundled_maps,
     load_map,
@@ -208,9 +213,127 @@ def register_envs() -> list:
         if env_id not in gym.registry:
             steps = 150 * len(load_map(name).regions)          # time enough to cross the map twice
             gym.register(id=env_id, entry_point="navmem_lab.envs:NavMemEnv", kwargs={"map": name},
-                         max_episode_steps=steps)
+                         max_episode_steps=steps, vector_entry_point="navmem_lab.envs:NavMemVectorEnv")
         ids.append(env_id)
     return ids
 
 
 register_envs()
+
+
+# -- many robots at once: a native Gymnasium vector environment ---------------------------------
+
+class NavMemVectorEnv(gym.vector.VectorEnv):
+    """``num_envs`` NavMemEnv at once, as one Gymnasium vector environment.
+
+    >>> envs = gymnasium.make_vec("navmem/Paper-v0", num_envs=64, vectorization_mode="vector_entry_point")
+
+    Step for step the same as ``SyncVectorEnv`` over ``num_envs`` single NavMemEnv
+    with the registered time limit and the same seeds (an int seed s seeds sub-environment
+    k with s + k), to the bit: the same observations, rewards, terminations, truncations
+    and the next-step autoreset of Gymnasium's vector environments. It is faster because
+    the physics of all robots is one navmem.Robots step and the camera images of all of
+    them are reduced in one call, with no per-environment wrappers. ``info`` holds
+    arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
+    """
+
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, map="paper", target=None, image_size: int = 10, memory: bool = False,
+                 robot: RobotSettings | None = None, camera: CameraSettings | None = None,
+                 max_episode_steps: int | None = None):
+        if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
+            raise NavmemError(f"num_envs = {num_envs!r}: it must be a whole number >= 1")
+        self._single = NavMemEnv(map, target, image_size, memory, robot=robot, camera=camera)
+        self.robots = Robots(self._single.world.map, num_envs, robot, camera, seed=0)
+        self.world = self.robots.world                       # random poses, the cameras
+        self.num_envs, self.image_size, self.memory = num_envs, image_size, memory
+        self.max_episode_steps = max_episode_steps
+        self.single_observation_space = self._single.observation_space
+        self.single_action_space = self._single.action_space
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
+        self.default_target = self._single.default_target
+        self._rngs = [None] * num_envs
+        self.targets = [None] * num_envs
+        self.turned = np.zeros(num_envs)
+        self.elapsed = np.zeros(num_envs, np.int64)
+        self._autoreset = np.zeros(num_envs, bool)
+
+    def _reset_one(self, k: int, seed=None, options=None) -> None:
+        """Sub-environment k as NavMemEnv.reset does it (with its own seeded generator)."""
+        if seed is not None or self._rngs[k] is None:
+            self._rngs[k], _ = gym.utils.seeding.np_random(seed)
+        rng, options = self._rngs[k], dict(options or {})
+        unknown = set(options) - {"start_region", "start_pose", "target"}
+        if unknown:
+            raise NavmemError(f"unknown reset options {sorted(unknown)}; the options are start_region, "
+                              "start_pose, target")
+        m = self.world.map
+        pose = options["start_pose"] if "start_pose" in options else \
+            self.world.random_pose(options.get("start_region"), rng=rng)
+        self.robots.reset([pose], which=[k])
+        start = m.region_at(*self.robots.poses[k, :2]).label
+        target = options.get("target", self.default_target)
+        if target is None:
+            others = [r.label for r in m.regions if r.label != start] or [start]
+            target = others[int(rng.integers(len(others)))]
+        self.targets[k] = m.region(target).label
+        self.turned[k], self.elapsed[k] = 0.0, 0
+
+    def _observe(self, contacts) -> dict:
+        cams = self.world.cameras
+        views = [cams.render(p) for p in self.robots.poses]
+        images = np.stack([np.stack([v.left, v.right]) for v in views])        # (n, 2, H, W, 3)
+        if self.image_size != images.shape[2]:
+            images = cams.reduce(images)
+        obs = {"left": images[:, 0], "right": images[:, 1], "contacts": np.asarray(contacts, np.int8)}
+        if self.memory:
+            wrapped = (self.turned + math.pi) % (2.0 * math.pi) - math.pi
+            obs["turned_angle"] = wrapped.astype(np.float32)[:, None].clip(-math.pi, math.pi)
+        return obs
+
+    def _info(self) -> dict:
+        m = self.world.map
+        regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
+        contacts = self.robots.contacts()
+        return {"region": np.array([r.label if r else None for r in regions], object),
+                "target": np.array(self.targets, object), "pose": self.robots.poses.copy(),
+                "class_of_contact": _contact_classes(contacts)}
+
+    def reset(self, *, seed=None, options=None):
+        seeds = [None] * self.num_envs if seed is None else \
+            [seed + k for k in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+        if len(seeds) != self.num_envs:
+            raise NavmemError(f"{len(seeds)} seeds for {self.num_envs} environments")
+        for k, s in enumerate(seeds):
+            self._reset_one(k, s, options)
+        self._autoreset[:] = False
+        return self._observe(self.robots.contacts()), self._info()
+
+    def step(self, actions):
+        actions = np.asarray(actions)
+        if actions.shape != (self.num_envs,) or not np.issubdtype(actions.dtype, np.integer) \
+                or actions.min() < 0 or actions.max() >= len(ACTIONS):
+            raise NavmemError(f"NavMemVectorEnv.step takes ({self.num_envs},) actions 0 .. {len(ACTIONS) - 1} "
+                              f"({', '.join(ACTION_NAMES)}), not {actions.dtype} of shape {actions.shape}")
+        again = self._autoreset.copy()                       # ended last step: reset now, action ignored
+        steps = self.robots.step(actions)
+        for k in np.nonzero(again)[0]:
+            self._reset_one(k)
+        contacts = steps.contacts.copy()
+        if again.any():
+            contacts[again] = self.robots.contacts()[again]
+        m = self.world.map
+        live = ~again
+        self.turned[live] += steps.rotation[live]
+        self.elapsed[live] += 1
+        regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
+        terminated = np.array([r is not None and r.label == t for r, t in zip(regions, self.targets)]) & live
+        rewards = np.where(live, -0.01 - 0.1 * (steps.class_of_contact != NO_CONTACT) + 1.0 * terminated, 0.0)
+        truncated = live & (self.elapsed >= self.max_episode_steps) if self.max_episode_steps else np.zeros_like(live)
+        self._autoreset = terminated | truncated
+        return self._observe(contacts), rewards, terminated, truncated, self._info()
+
+    def __repr__(self):
+        return f"NavMemVectorEnv({self.num_envs} x map={self.world.map.name!r}, image_size={self.image_size})"

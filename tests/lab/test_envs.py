@@ -122,3 +122,30 @@ def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
     assert "pip install 'navmem[gym]'" in out.stdout
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"memory": True, "image_size": 100}])
+def test_the_vector_env_is_sync_vector_env_over_single_envs_step_for_step(kwargs):
+    """make_vec(vector_entry_point) against SyncVectorEnv over single envs, the same seeds: the same
+    observations, rewards, terminations and truncations, through the time limit and autoresets."""
+    n = 3
+    vec = gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                             max_episode_steps=20, **kwargs)
+    sync = gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="sync", max_episode_steps=20,
+                              **kwargs)
+    assert isinstance(vec, lab.NavMemVectorEnv) and vec.observation_space == sync.observation_space
+    a, _ = vec.reset(seed=7)
+    b, _ = sync.reset(seed=7)
+    assert all((a[k] == b[k]).all() for k in b)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for t in range(70):
+        act = rng.integers(6, size=n)
+        a, ra, ta, ua, ai = vec.step(act)
+        b, rb, tb, ub, _ = sync.step(act)
+        assert all((a[k] == b[k]).all() for k in b), t
+        assert (ra == rb).all() and (ta == tb).all() and (ua == ub).all(), t
+        ended += int((ta | ua).sum())
+    assert ended >= n * 3                               # every env was reset along the way
+    with pytest.raises(navmem.NavmemError, match=r"NavMemVectorEnv.step takes \(3,\) actions"):
+        vec.step(np.zeros(2, int))
