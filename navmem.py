@@ -1716,6 +1716,12 @@ class StereoCameras:
         cx = ((np.arange(s.width) + 0.5) / s.width * 2 - 1) * math.tan(s.fov / 2)
         self._cx = np.concatenate([cx, cx])                                 # both cameras at once
         self._side = np.repeat([-s.baseline / 2, s.baseline / 2], s.width)  # left camera, then right
+        # One palette under every tile (the paper's alike regions): each image row's floor or
+        # ceiling colour is the same wherever the robot is, so off the walls the index is per row.
+        self._one_sky = self._tile_sky[0] + self._rows if (tile_palette == tile_palette[0]).all() else None
+        self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp))
+        self._sky_buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp),
+                             np.empty((2, s.height, s.width), np.intp))
 
     def rays(self, pose):
         """Origins and directions of the 2 x width rays (left camera first)."""
@@ -1725,7 +1731,13 @@ class StereoCameras:
         return x + self._side * rx, y + self._side * ry, fx + self._cx * rx, fy + self._cx * ry
 
     def render(self, pose) -> StereoView:
-        """Render both cameras at ``pose`` (x, y, theta)."""
+        """Render both cameras at ``pose`` (x, y, theta).
+
+        Per column (both cameras' 2 x width rays at once): the wall hit, its distance z, the
+        texture column. Per pixel, in a few passes over two reused buffers: the texture row
+        v = floor((camera_height + slope(row) · z) · texels per metre) where 0 <= v < 32 (on
+        the wall), else the floor or ceiling seen there, then one gather of 3-byte colours.
+        """
         s, m = self.settings, self.map
         th, tw = TEXTURE_SIZE
         ox, oy, dx, dy = self.rays(pose)
@@ -1734,21 +1746,42 @@ class StereoCameras:
         pal = m.palette_index[hit.iy, hit.ix]
         u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.intp) % tw
         base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.intp)          # per column
-        # Texture row of every pixel (row 0 is the floor end); the +th keeps
-        # the truncation towards zero from folding small negatives onto row 0.
         w, shape = s.width, (2, 1, s.width)
-        height = (s.camera_height + self._slope * z.astype(np.float32).reshape(shape)) * self._texel_per_m
-        v = (height + th).astype(np.intp) - th                                # (camera, row, column)
-        # Off the wall: the floor or ceiling point seen, in tile units, and its tile's palette.
-        # (Points beyond a wall are hidden by it, so off-map garbage there never shows.)
-        ts = m.settings.tile_size
-        tx = (ox / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dx / ts).astype(np.float32).reshape(shape)
-        ty = (oy / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dy / ts).astype(np.float32).reshape(shape)
-        tile = ty.astype(np.intp) * m.cols + tx.astype(np.intp)
-        sky = np.take(self._tile_sky, tile, mode="clip") + self._rows
-        idx = np.where(v.astype(np.uint32) < th, base.reshape(shape) + v * tw, sky)
+        height, idx = self._buffers
+        # Texture row of every pixel (row 0 is the floor end); the +th keeps the truncation
+        # towards zero from folding small negatives onto row 0.
+        np.multiply(self._slope, z.astype(np.float32).reshape(shape), out=height)
+        height += s.camera_height
+        height *= self._texel_per_m
+        height += th
+        v = height.astype(np.intp)
+        v -= th                                                               # (camera, row, column)
+        wall = v.view(np.uintp) < th
+        v *= tw
+        v += base.reshape(shape)
+        np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky)
+        np.copyto(idx, v, where=wall)
         img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
         return StereoView(img[0], img[1], z[:w], z[w:])
+
+    def _sky(self, ox, oy, dx, dy) -> np.ndarray:
+        """The floor or ceiling colour index of every pixel, (2, height, width): the tile under the
+        point seen, and its palette. (Points beyond a wall are hidden by it, so off-map garbage
+        there never shows.)"""
+        m, shape = self.map, (2, 1, self.settings.width)
+        ts = m.settings.tile_size
+        t, tile, row = self._sky_buffers
+        np.multiply(self._sky_dist, (dy / ts).astype(np.float32).reshape(shape), out=t)
+        t += (oy / ts).astype(np.float32).reshape(shape)                   # tile units north
+        np.copyto(tile, t, casting="unsafe")                                # truncated, as astype does
+        tile *= m.cols
+        np.multiply(self._sky_dist, (dx / ts).astype(np.float32).reshape(shape), out=t)
+        t += (ox / ts).astype(np.float32).reshape(shape)                   # tile units east
+        np.copyto(row, t, casting="unsafe")
+        tile += row
+        np.take(self._tile_sky, tile, mode="clip", out=row)
+        row += self._rows
+        return row
 
     def reduce(self, image: np.ndarray) -> np.ndarray:
         """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels (as Pillow's)."""

@@ -348,3 +348,52 @@ def test_bilinear_weights_are_a_widened_triangle():
     x = np.arange(100)
     assert np.allclose(w[4], np.maximum(0, 1 - np.abs(x + 0.5 - 45) / 10) / 10, atol=1e-6)
     assert (navmem.bilinear_weights(8, 8) == np.eye(8) * 2 ** 22).all()      # no reduction: the identity
+
+
+def reference_render(cams, pose):
+    """Both cameras, one ray and one pixel at a time (plain loops over the render's formulas, in the
+    same float32 steps): the texture row of the wall hit, or the floor or ceiling of the tile seen."""
+    s, m = cams.settings, cams.map
+    th, tw = navmem.TEXTURE_SIZE
+    ts, f32 = m.settings.tile_size, np.float32
+    ox, oy, dx, dy = cams.rays(pose)
+    hits = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
+    textures = {}
+    n = m.settings.cells_per_tile
+    tiles = m.palette_index[n // 2::n, n // 2::n].ravel()
+    sky_start = len(m.palettes) * 2 * th * tw
+    out = np.zeros((2 * s.width, s.height, 3), np.uint8)
+    for col in range(2 * s.width):
+        z, side = hits.distance[col], int(hits.side[col])
+        pal = int(m.palette_index[hits.iy[col], hits.ix[col]])
+        if (pal, side) not in textures:
+            textures[pal, side] = navmem.wall_texture(m.palettes[pal], side)
+        u = int((hits.u[col] % ts) * (tw / ts)) % tw
+        for row in range(s.height):
+            slope, far = cams._slope[row, 0], cams._sky_dist[row, 0]
+            v = int((f32(slope * f32(z)) + f32(s.camera_height)) * cams._texel_per_m + f32(th)) - th
+            if 0 <= v < th:
+                out[col, row] = textures[pal, side][v, u]
+            else:
+                tx = int(far * f32(dx[col] / ts) + f32(ox[col] / ts))
+                ty = int(far * f32(dy[col] / ts) + f32(oy[col] / ts))
+                tile = min(max(ty * m.cols + tx, 0), len(tiles) - 1)
+                out[col, row] = np.frombuffer(cams._table[sky_start + tiles[tile] * s.height + row].tobytes(), np.uint8)
+    out = out.transpose(1, 0, 2)
+    return out[:, :s.width], out[:, s.width:], hits.distance[:s.width], hits.distance[s.width:]
+
+
+@pytest.mark.parametrize("name", ["paper", "loop"])
+def test_the_render_equals_the_per_ray_reference(name):
+    world = World(name, seed=8)
+    alike = StereoCameras(navmem.parse_map(navmem.bundled_maps()[name].read_text(encoding="utf-8")
+                                           + "palettes:\n* stone\n"))            # one palette: the per-row sky
+    assert alike._one_sky is not None
+    for cams in (world.cameras, alike):
+        for _ in range(3):
+            pose = world.random_pose()
+            view, ref = cams.render(pose), reference_render(cams, pose)
+            assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
+            assert (view.depth_left == ref[2]).all() and (view.depth_right == ref[3]).all()
+    a, b = world.cameras.render(world.random_pose()), world.cameras.render(world.random_pose())
+    assert (a.left != b.left).any()                    # each view its own arrays, not a reused buffer
