@@ -28,7 +28,17 @@ so that ``import navmem_lab`` never needs gymnasium.
 
 import sys
 
-from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak, soak_problem
+from navmem_lab.benchmarks import (
+    SOAK_CHECKS,
+    bench,
+    bench_batch,
+    bench_pim,
+    bench_reduction,
+    bench_sweep,
+    bench_vector_env,
+    soak,
+    soak_problem,
+)
 from navmem_lab.cli import main
 from navmem_lab.demos import (
     ROBOT_FORMAT,
@@ -104,7 +114,8 @@ __all__ = [
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
     "route_pilot", "pilot_action", "walk",
     # bench
-    "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
+    "bench", "bench_batch", "bench_reduction", "bench_vector_env", "bench_pim", "bench_sweep", "soak",
+    "soak_problem", "SOAK_CHECKS",
     # envs (imported on first use)
     *_ENVS,
     # cli

@@ -1,12 +1,15 @@
 """navmem_lab.benchmarks: speed figures, and the soak test.
 
-bench() measures physics steps and rendered stereo steps a second; bench_pim() the image
-module's training time and stereo pairs a second (beside the 1-NN baseline); bench_sweep() the
+bench() measures physics steps and rendered stereo steps a second; bench_batch() robot-steps a
+second against the number of robots stepped at once (navmem.Robots beside a loop of Worlds);
+bench_reduction() the numpy reduction beside Pillow's; bench_vector_env() the native vector env
+beside Gymnasium's SyncVectorEnv; bench_pim() the image module's training time and stereo pairs a
+second (beside the 1-NN baseline, and beside the reduction by Pillow); bench_sweep() the
 speed-up of a sweep on more worker processes. soak() drives a robot for a million steps and
 checks, as it goes, that nothing breaks (soak_problem: no NaN, never inside a wall, images sound,
 no memory leak).
 
-Uses from navmem.py: World and its physics (2. World and robot), the stereo cameras (3),
+Uses from navmem.py: World, Robots and their physics (2. World and robot), the stereo cameras (3),
 train_pim and the PIM's perception (4).
 """
 
@@ -22,7 +25,18 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from navmem import ACTIONS, NO_CONTACT, PIMDataSettings, World, _check_range, split_rgb, train_pim
+from navmem import (
+    ACTIONS,
+    NO_CONTACT,
+    NavmemError,
+    PIMDataSettings,
+    Robots,
+    World,
+    _check_range,
+    _grey,
+    split_rgb,
+    train_pim,
+)
 from navmem_lab.experiments import nearest_neighbour_regions
 from navmem_lab.sweeps import SweepSpec, _warm_worker, local_executor, sweep
 
@@ -34,7 +48,8 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     Rates are for batches of already rendered 100x100 pairs (rendering is the
     cameras' cost, not the module's): 'region+view' is the whole classify
     (reduction, both classifiers, stereo), 'baseline' the 1-NN baseline on the
-    same pairs (its reduction included), best of three runs each.
+    same pairs (its reduction included), 'region+view_pillow' the whole classify with
+    each image reduced by Pillow (as before), best of three runs each.
     """
     _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
     data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
@@ -56,9 +71,18 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
         images = pim._prepare(left, right)[0]
         nearest_neighbour_regions(*pim.baseline, images)
 
+    def classify_pillow():                    # as classify ran before the reduction was numpy's
+        size = pim.cameras.settings.reduced
+        images = np.stack([np.stack([_pillow_reduce(x, size) for x in left]),
+                           np.stack([_pillow_reduce(x, size) for x in right])], axis=1)
+        a, b = pim.view.settings.rows
+        strips = np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
+        return pim.region.predict(images), pim.view.predict(pim.profiles(strips))
+
     images, strips = pim._prepare(left, right)
     return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
             "region+view": rate(lambda: pim.classify(left, right)),
+            "region+view_pillow": rate(classify_pillow),
             "region": rate(lambda: pim.region.predict(images)),
             "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
             "baseline": rate(baseline)}
@@ -93,20 +117,28 @@ def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 
             "speedup": median[max(workers)] / median[min(workers)]}
 
 
+def _pillow_reduce(image, size: int) -> np.ndarray:
+    """The reduction as navmem made it before numpy did: Pillow's bilinear resize of one image."""
+    from PIL import Image
+    return np.asarray(Image.fromarray(image).resize((size, size), Image.BILINEAR))
+
+
 def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
           stereo_steps: int = 1500, seed: int = 0) -> dict:
     """Steps per second of the physics alone and of a full stereo step (median of repeats).
 
-    A stereo step is a physics step, both cameras rendered at 100x100,
-    reduced to 10x10 with Pillow and split into RGB planes.
+    A stereo step is a physics step, both cameras rendered at 100x100, the pair
+    reduced to 10x10 in one numpy call and split into RGB planes ('stereo'); the same
+    with each image reduced by Pillow, as before ('stereo_pillow'), in the same run.
     """
     _check_range("bench", "repeats", repeats, 1, 100, integer=True)
     _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
     _check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
     world = World(map_name, seed=seed)
     cams = world.cameras
+    size = cams.settings.reduced
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
-    physics, stereo = [], []
+    physics, stereo, pillow = [], [], []
     for _ in range(repeats):
         t = time.perf_counter()
         for a in actions:
@@ -116,10 +148,116 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
         for a in actions[:stereo_steps]:
             world.step(a)
             view = cams.render(world.pose)
-            split_rgb(cams.reduce(view.left))
-            split_rgb(cams.reduce(view.right))
+            small = cams.reduce(np.stack([view.left, view.right]))
+            split_rgb(small[0])
+            split_rgb(small[1])
         stereo.append(stereo_steps / (time.perf_counter() - t))
-    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo)}
+        t = time.perf_counter()
+        for a in actions[:stereo_steps]:
+            world.step(a)
+            view = cams.render(world.pose)
+            split_rgb(_pillow_reduce(view.left, size))
+            split_rgb(_pillow_reduce(view.right, size))
+        pillow.append(stereo_steps / (time.perf_counter() - t))
+    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo),
+            "stereo_pillow": statistics.median(pillow)}
+
+
+def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64), robot_steps: int = 2048,
+                rendered_steps: int = 256, repeats: int = 3, seed: int = 0) -> dict:
+    """Robot-steps per second against the batch size B: navmem.Robots (B robots a call) beside
+    B Worlds stepped in a Python loop, for the physics alone and with both cameras rendered and
+    reduced (Robots: the batch's images reduced in one call; the loop: Pillow, one image at a time).
+
+    Each figure is the best of ``repeats``, the two ways taking turns. Returns
+    {B: {"physics": ..., "physics_loop": ..., "rendered": ..., "rendered_loop": ...}} [robot-steps/s].
+    """
+    _check_range("bench_batch", "repeats", repeats, 1, 100, integer=True)
+    out = {}
+    for B in sizes:
+        _check_range("bench_batch", "B", B, 1, 100_000, integer=True)
+        out[B] = _bench_batch_of(map_name, B, max(1, robot_steps // B), max(1, rendered_steps // B), repeats, seed)
+    return out
+
+
+def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) -> dict:
+    """bench_batch's figures for one batch size B: n batch steps of physics, nr rendered."""
+    robots = Robots(map_name, B, seed=seed)
+    worlds = [World(robots.map, pose=p) for p in robots.poses]
+    cams, size = robots.world.cameras, robots.world.cameras.settings.reduced
+    acts = np.random.default_rng([seed, B]).integers(len(ACTIONS), size=(n, B))
+    lists = acts.tolist()
+    best = dict.fromkeys(("physics", "physics_loop", "rendered", "rendered_loop"), 0.0)
+
+    def rate(key, f, steps):
+        t = time.perf_counter()
+        f()
+        best[key] = max(best[key], steps * B / (time.perf_counter() - t))
+
+    def batch_rendered():
+        for a in acts[:nr]:
+            robots.step(a)
+            cams.reduce(np.stack([np.stack(cams.render(p)[:2]) for p in robots.poses]))
+
+    def loop_rendered():
+        for a in lists[:nr]:
+            for w, ak in zip(worlds, a):
+                w.step(ak)
+                view = cams.render(w.pose)
+                _pillow_reduce(view.left, size)
+                _pillow_reduce(view.right, size)
+
+    for _ in range(repeats):
+        rate("physics", lambda: [robots.step(a) for a in acts], n)
+        rate("physics_loop", lambda: [w.step(ak) for a in lists for w, ak in zip(worlds, a)], n)
+        rate("rendered", batch_rendered, nr)
+        rate("rendered_loop", loop_rendered, nr)
+    return best
+
+
+def bench_reduction(pairs: int = 64, repeats: int = 5, seed: int = 0) -> dict:
+    """Microseconds per 100x100 image reduced to 10x10: numpy one stereo pair a call ('pair'), numpy
+    ``pairs`` pairs a call ('batch'), Pillow one image a call ('pillow'); best of ``repeats``."""
+    _check_range("bench_reduction", "pairs", pairs, 1, 10_000, integer=True)
+    world = World("paper", seed=seed)
+    cams = world.cameras
+    views = [cams.render(world.random_pose()) for _ in range(pairs)]
+    batch = np.stack([np.stack([v.left, v.right]) for v in views])
+    best = dict.fromkeys(("pair", "batch", "pillow"), math.inf)
+    for _ in range(repeats):
+        for key, f in (("pair", lambda: [cams.reduce(b) for b in batch]), ("batch", lambda: cams.reduce(batch)),
+                       ("pillow", lambda: [_pillow_reduce(im, 10) for b in batch for im in b])):
+            t = time.perf_counter()
+            f()
+            best[key] = min(best[key], (time.perf_counter() - t) / (2 * pairs) * 1e6)
+    return best
+
+
+def bench_vector_env(num_envs: int = 64, steps: int = 20, repeats: int = 3, seed: int = 0) -> dict | None:
+    """Env-steps per second of navmem/Paper-v0 as the native vector env ('vector') and as
+    Gymnasium's SyncVectorEnv over ``num_envs`` single envs ('sync'), taking turns, best of
+    ``repeats``; None without gymnasium."""
+    try:
+        import gymnasium
+
+        import navmem_lab.envs  # noqa: F401  (registers the ids)
+    except (ImportError, NavmemError):
+        return None
+    envs = {mode: gymnasium.make_vec("navmem/Paper-v0", num_envs=num_envs, vectorization_mode=mode)
+            for mode in ("vector_entry_point", "sync")}
+    acts = np.random.default_rng(seed).integers(len(ACTIONS), size=(steps, num_envs))
+    best = {"vector": 0.0, "sync": 0.0}
+    for env in envs.values():
+        env.reset(seed=seed)
+    for _ in range(repeats):
+        for env, key in zip(envs.values(), best):
+            t = time.perf_counter()
+            for a in acts:
+                env.step(a)
+            best[key] = max(best[key], steps * num_envs / (time.perf_counter() - t))
+    for env in envs.values():
+        env.close()
+    return best
 
 
 def _rss_bytes() -> int:

@@ -36,7 +36,16 @@ from navmem import (
     load_pim,
     train_pim,
 )
-from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
+from navmem_lab.benchmarks import (
+    SOAK_CHECKS,
+    bench,
+    bench_batch,
+    bench_pim,
+    bench_reduction,
+    bench_sweep,
+    bench_vector_env,
+    soak,
+)
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps
 from navmem_lab.experiments import ablation, evaluate_pim, reproduce
@@ -240,7 +249,10 @@ def _add_bench(sub) -> None:
     """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
                        description="Steps per second of a physics step alone and of a full stereo step "
-                       "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs. "
+                       "(two 100x100 renders, reduced to 10x10, RGB split), median of several runs; the "
+                       "reduction; robot-steps/s against the number of robots stepped at once (B = 1, 4, 16, "
+                       "64), physics alone and rendered; the vector env beside SyncVectorEnv; the image "
+                       "module's stereo pairs/s; each beside the previous implementation, as a ratio. "
                        "With --soak: a million physics steps and a hundred thousand rendered steps of random "
                        "actions, checking at every step that no pose is NaN and the robot is never inside a wall, "
                        "and that memory stays flat; exits 1 if a check fails. With --sweep: runs/minute of a "
@@ -254,7 +266,7 @@ def _add_bench(sub) -> None:
     q.add_argument("--seed", type=int, default=0, help="with --soak: random seed of the actions (default: 0)")
     q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
                    "local worker processes, and the speed-up")
-    q.add_argument("--quiet", action="store_true", help="with --soak or --sweep: print no progress")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
 def _add_pim(sub) -> None:
@@ -502,10 +514,40 @@ def _cmd_bench(args) -> int:
             print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
         print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
         return 0
-    rates = bench(args.map, repeats=repeats)
-    print(f"physics: {rates['physics']:,.0f} steps/s")
-    print(f"stereo: {rates['stereo']:,.0f} steps/s")
+    _print_bench(args.map, repeats, _progress_printer(args.quiet))
     return 0
+
+
+def _print_bench(map_name, repeats: int, say) -> None:
+    """`navmem bench`'s figures, each beside the previous implementation's from the same run."""
+    x = lambda new, old: f"{new / old:.2f}x"
+    rates = bench(map_name, repeats=repeats)
+    print(f"physics, one robot: {rates['physics']:,.0f} steps/s")
+    print(f"single stereo step (physics, two 100x100 renders, the pair reduced in one numpy call): "
+          f"{rates['stereo']:,.0f} steps/s; with Pillow's reductions as before {rates['stereo_pillow']:,.0f} "
+          f"({x(rates['stereo'], rates['stereo_pillow'])})")
+    r = bench_reduction()
+    print(f"reduction 100x100 -> 10x10 [us an image]: numpy a pair a call {r['pair']:.1f}, numpy 64 pairs a call "
+          f"{r['batch']:.1f}, Pillow an image a call {r['pillow']:.1f} (numpy pair {x(r['pillow'], r['pair'])} "
+          f"as fast, batch {x(r['pillow'], r['batch'])})")
+    print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]:")
+    print("     B   physics   loop  ratio | rendered  loop  ratio | us a rendered robot-step")
+    for B, f in bench_batch(map_name, repeats=min(repeats, 3)).items():
+        print(f"  {B:4d} {f['physics']:9,.0f} {f['physics_loop']:6,.0f} {x(f['physics'], f['physics_loop']):>6} |"
+              f" {f['rendered']:8,.0f} {f['rendered_loop']:5,.0f} {x(f['rendered'], f['rendered_loop']):>6} |"
+              f" {1e6 / f['rendered']:.0f}")
+    v = bench_vector_env()
+    if v is None:
+        print("vector env: gymnasium is not installed (pip install 'navmem[gym]')")
+    else:
+        print(f"vector env, 64 envs of navmem/Paper-v0: native {v['vector']:,.0f} env-steps/s, SyncVectorEnv over "
+              f"64 single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
+    say("training a small image module for its rates ...")
+    p = bench_pim(map_name, per_region=20, pairs=512)
+    print(f"image module, classify (reduction, both classifiers, block matching): {p['region+view']:,.0f} stereo "
+          f"pairs/s; with Pillow's reductions as before {p['region+view_pillow']:,.0f} "
+          f"({x(p['region+view'], p['region+view_pillow'])}); region classifier alone {p['region']:,.0f}, "
+          f"view classifier (block matching) alone {p['view']:,.0f}")
 
 
 def _cmd_pim(args) -> int:

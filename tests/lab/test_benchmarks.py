@@ -13,7 +13,8 @@ import navmem_lab as lab
 
 def test_bench_api_reports_both_rates():
     rates = lab.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
-    assert set(rates) == {"physics", "stereo"} and rates["physics"] > rates["stereo"] > 0
+    assert set(rates) == {"physics", "stereo", "stereo_pillow"}
+    assert rates["physics"] > rates["stereo"] > 0 and rates["stereo_pillow"] > 0
 
 
 def test_bench_and_demo_refuse_bad_sizes(tmp_path):
@@ -112,3 +113,15 @@ def test_bench_soak_prints_the_figures_and_fails_with_one_line(monkeypatch):
     code, out, err = cli("bench", "--soak", "--map", "loop", "--steps", "300", "--rendered", "0", "--quiet")
     assert code == 1 and "never inside a wall: FAILED 300 times" in out and "physics step 1: made up" in out
     assert err == "navmem: error: soak failed: never inside a wall\n"
+
+
+def test_the_batch_reduction_and_vector_env_benches_report_their_figures():
+    batch = lab.bench_batch("loop", sizes=(1, 3), robot_steps=12, rendered_steps=3, repeats=1)
+    assert set(batch) == {1, 3}
+    assert all(set(f) == {"physics", "physics_loop", "rendered", "rendered_loop"} and min(f.values()) > 0
+               for f in batch.values())
+    red = lab.bench_reduction(pairs=2, repeats=1)
+    assert set(red) == {"pair", "batch", "pillow"} and min(red.values()) > 0
+    pytest.importorskip("gymnasium")
+    vec = lab.bench_vector_env(num_envs=2, steps=2, repeats=1)
+    assert set(vec) == {"vector", "sync"} and min(vec.values()) > 0
