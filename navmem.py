@@ -1784,8 +1784,22 @@ class StereoCameras:
         return row
 
     def reduce(self, image: np.ndarray) -> np.ndarray:
-        """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels (as Pillow's)."""
-        return reduce_image(image, self.settings.reduced)
+        """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels.
+
+        The same bits as reduce_image (the tests check it), by Pillow one image at a time:
+        on this 2-core machine that was faster than numpy's products, by 1.1-1.4x for a
+        stereo pair and 2x for a batch of 64 pairs (see ``navmem bench``).
+        """
+        from PIL import Image
+        image = np.asarray(image)
+        if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
+            return reduce_image(image, self.settings.reduced)           # its error message
+        size = (self.settings.reduced,) * 2
+        flat = image.reshape(-1, *image.shape[-3:])
+        out = np.empty((len(flat), *size, 3), np.uint8)
+        for k, one in enumerate(flat):
+            out[k] = np.asarray(Image.fromarray(one).resize(size, Image.BILINEAR))
+        return out.reshape(*image.shape[:-3], *size, 3)
 
     def __repr__(self):
         s = self.settings

@@ -34,6 +34,7 @@ from navmem import (
     World,
     _check_range,
     _grey,
+    reduce_image,
     split_rgb,
     train_pim,
 )
@@ -48,8 +49,8 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     Rates are for batches of already rendered 100x100 pairs (rendering is the
     cameras' cost, not the module's): 'region+view' is the whole classify
     (reduction, both classifiers, stereo), 'baseline' the 1-NN baseline on the
-    same pairs (its reduction included), 'region+view_pillow' the whole classify with
-    each image reduced by Pillow (as before), best of three runs each.
+    same pairs (its reduction included), 'region+view_numpy' the whole classify with
+    the batch reduced by navmem.reduce_image instead of Pillow, best of three runs each.
     """
     _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
     data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
@@ -71,10 +72,8 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
         images = pim._prepare(left, right)[0]
         nearest_neighbour_regions(*pim.baseline, images)
 
-    def classify_pillow():                    # as classify ran before the reduction was numpy's
-        size = pim.cameras.settings.reduced
-        images = np.stack([np.stack([_pillow_reduce(x, size) for x in left]),
-                           np.stack([_pillow_reduce(x, size) for x in right])], axis=1)
+    def classify_numpy():                     # the batch reduced in one numpy call instead
+        images = reduce_image(np.stack([left, right], axis=1), pim.cameras.settings.reduced)
         a, b = pim.view.settings.rows
         strips = np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
         return pim.region.predict(images), pim.view.predict(pim.profiles(strips))
@@ -82,7 +81,7 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     images, strips = pim._prepare(left, right)
     return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
             "region+view": rate(lambda: pim.classify(left, right)),
-            "region+view_pillow": rate(classify_pillow),
+            "region+view_numpy": rate(classify_numpy),
             "region": rate(lambda: pim.region.predict(images)),
             "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
             "baseline": rate(baseline)}
@@ -127,9 +126,10 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
           stereo_steps: int = 1500, seed: int = 0) -> dict:
     """Steps per second of the physics alone and of a full stereo step (median of repeats).
 
-    A stereo step is a physics step, both cameras rendered at 100x100, the pair
-    reduced to 10x10 in one numpy call and split into RGB planes ('stereo'); the same
-    with each image reduced by Pillow, as before ('stereo_pillow'), in the same run.
+    A stereo step is a physics step, both cameras rendered at 100x100, each reduced
+    to 10x10 by the cameras' own reduction (Pillow's) and split into RGB planes
+    ('stereo'); the same with the pair reduced in one numpy call, navmem.reduce_image
+    ('stereo_numpy'), in the same run.
     """
     _check_range("bench", "repeats", repeats, 1, 100, integer=True)
     _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
@@ -138,7 +138,7 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
     cams = world.cameras
     size = cams.settings.reduced
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
-    physics, stereo, pillow = [], [], []
+    physics, stereo, numpy_ = [], [], []
     for _ in range(repeats):
         t = time.perf_counter()
         for a in actions:
@@ -148,26 +148,26 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
         for a in actions[:stereo_steps]:
             world.step(a)
             view = cams.render(world.pose)
-            small = cams.reduce(np.stack([view.left, view.right]))
-            split_rgb(small[0])
-            split_rgb(small[1])
+            split_rgb(cams.reduce(view.left))
+            split_rgb(cams.reduce(view.right))
         stereo.append(stereo_steps / (time.perf_counter() - t))
         t = time.perf_counter()
         for a in actions[:stereo_steps]:
             world.step(a)
             view = cams.render(world.pose)
-            split_rgb(_pillow_reduce(view.left, size))
-            split_rgb(_pillow_reduce(view.right, size))
-        pillow.append(stereo_steps / (time.perf_counter() - t))
+            small = reduce_image(np.stack([view.left, view.right]), size)
+            split_rgb(small[0])
+            split_rgb(small[1])
+        numpy_.append(stereo_steps / (time.perf_counter() - t))
     return {"physics": statistics.median(physics), "stereo": statistics.median(stereo),
-            "stereo_pillow": statistics.median(pillow)}
+            "stereo_numpy": statistics.median(numpy_)}
 
 
 def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64), robot_steps: int = 2048,
                 rendered_steps: int = 256, repeats: int = 3, seed: int = 0) -> dict:
     """Robot-steps per second against the batch size B: navmem.Robots (B robots a call) beside
     B Worlds stepped in a Python loop, for the physics alone and with both cameras rendered and
-    reduced (Robots: the batch's images reduced in one call; the loop: Pillow, one image at a time).
+    reduced (Robots: the batch's images reduced in one numpy call; the loop: Pillow, an image at a time).
 
     Each figure is the best of ``repeats``, the two ways taking turns. Returns
     {B: {"physics": ..., "physics_loop": ..., "rendered": ..., "rendered_loop": ...}} [robot-steps/s].
@@ -197,7 +197,7 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
     def batch_rendered():
         for a in acts[:nr]:
             robots.step(a)
-            cams.reduce(np.stack([np.stack(cams.render(p)[:2]) for p in robots.poses]))
+            reduce_image(np.stack([np.stack(cams.render(p)[:2]) for p in robots.poses]), size)
 
     def loop_rendered():
         for a in lists[:nr]:
@@ -225,7 +225,7 @@ def bench_reduction(pairs: int = 64, repeats: int = 5, seed: int = 0) -> dict:
     batch = np.stack([np.stack([v.left, v.right]) for v in views])
     best = dict.fromkeys(("pair", "batch", "pillow"), math.inf)
     for _ in range(repeats):
-        for key, f in (("pair", lambda: [cams.reduce(b) for b in batch]), ("batch", lambda: cams.reduce(batch)),
+        for key, f in (("pair", lambda: [reduce_image(b) for b in batch]), ("batch", lambda: reduce_image(batch)),
                        ("pillow", lambda: [_pillow_reduce(im, 10) for b in batch for im in b])):
             t = time.perf_counter()
             f()

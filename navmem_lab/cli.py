@@ -523,13 +523,13 @@ def _print_bench(map_name, repeats: int, say) -> None:
     x = lambda new, old: f"{new / old:.2f}x"
     rates = bench(map_name, repeats=repeats)
     print(f"physics, one robot: {rates['physics']:,.0f} steps/s")
-    print(f"single stereo step (physics, two 100x100 renders, the pair reduced in one numpy call): "
-          f"{rates['stereo']:,.0f} steps/s; with Pillow's reductions as before {rates['stereo_pillow']:,.0f} "
-          f"({x(rates['stereo'], rates['stereo_pillow'])})")
+    print(f"single stereo step (physics, two 100x100 renders reduced by Pillow, RGB split): "
+          f"{rates['stereo']:,.0f} steps/s; with the pair reduced in one numpy call instead "
+          f"{rates['stereo_numpy']:,.0f} ({x(rates['stereo_numpy'], rates['stereo'])})")
     r = bench_reduction()
-    print(f"reduction 100x100 -> 10x10 [us an image]: numpy a pair a call {r['pair']:.1f}, numpy 64 pairs a call "
-          f"{r['batch']:.1f}, Pillow an image a call {r['pillow']:.1f} (numpy pair {x(r['pillow'], r['pair'])} "
-          f"as fast, batch {x(r['pillow'], r['batch'])})")
+    print(f"reduction 100x100 -> 10x10 [us an image]: Pillow an image a call {r['pillow']:.1f}, numpy a pair a "
+          f"call {r['pair']:.1f} ({x(r['pillow'], r['pair'])} Pillow's speed), numpy 64 pairs a call "
+          f"{r['batch']:.1f} ({x(r['pillow'], r['batch'])})")
     print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]:")
     print("     B   physics   loop  ratio | rendered  loop  ratio | us a rendered robot-step")
     for B, f in bench_batch(map_name, repeats=min(repeats, 3)).items():
@@ -545,8 +545,8 @@ def _print_bench(map_name, repeats: int, say) -> None:
     say("training a small image module for its rates ...")
     p = bench_pim(map_name, per_region=20, pairs=512)
     print(f"image module, classify (reduction, both classifiers, block matching): {p['region+view']:,.0f} stereo "
-          f"pairs/s; with Pillow's reductions as before {p['region+view_pillow']:,.0f} "
-          f"({x(p['region+view'], p['region+view_pillow'])}); region classifier alone {p['region']:,.0f}, "
+          f"pairs/s; with the batch reduced by numpy instead {p['region+view_numpy']:,.0f} "
+          f"({x(p['region+view_numpy'], p['region+view'])}); region classifier alone {p['region']:,.0f}, "
           f"view classifier (block matching) alone {p['view']:,.0f}")
 
 
