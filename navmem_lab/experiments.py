@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -108,6 +109,17 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
             truth = true_profiles(test.depth, pim.view.settings)
             out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
     return out
+
+
+def _peak_memory_mb() -> tuple:
+    """The peak resident memory [MB] of this process and of its largest finished child (0 if none)."""
+    try:
+        import resource
+    except ImportError:                                   # Windows: not measured
+        return 0.0, 0.0
+    unit = 1 if sys.platform == "darwin" else 1024        # ru_maxrss: bytes on macOS, KiB on Linux
+    return tuple(resource.getrusage(who).ru_maxrss * unit / 2 ** 20
+                 for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
 
 
 def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep: int, seed: int, cameras: bool):
@@ -252,8 +264,10 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
                             f"{'known' if conditions[k][1] else 'unknown'} start: {100 * r[0]:.0f}% reached the target")
     results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
     seconds = time.perf_counter() - t0
+    peak = _peak_memory_mb()
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
-             f"({workers} worker process{'es' if workers > 1 else ''})", "",
+             f"({workers} worker process{'es' if workers > 1 else ''}), peak memory {peak[0]:.0f} MB"
+             + (f" (the largest worker {peak[1]:.0f} MB)" if peak[1] else ""), "",
              "## Processing Image Module (paper map, held-out views, noise on)", "",
              f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
              f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)",
