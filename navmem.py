@@ -1655,6 +1655,10 @@ def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
                           "np.clip(image, 0, 255).astype(np.uint8)")
     *batch, h, w, _ = image.shape
     n = math.prod(batch)
+    if n > 4:                 # a few images a time: their float copies stay in the cache (3x faster at 128)
+        flat = image.reshape(n, h, w, 3)
+        return np.concatenate([reduce_image(flat[k:k + 4], size) for k in range(0, n, 4)]).reshape(
+            *batch, size, size, 3)
     planes = np.empty((n, h, 3, w))                  # every row's colour planes, one after another
     planes[...] = image.reshape(n, h, w, 3).transpose(0, 1, 3, 2)
     planes, wx = planes.reshape(-1, w), bilinear_weights(w, size).T

@@ -168,7 +168,7 @@ def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64), 
                 rendered_steps: int = 256, repeats: int = 3, seed: int = 0) -> dict:
     """Robot-steps per second against the batch size B: navmem.Robots (B robots a call) beside
     B Worlds stepped in a Python loop, for the physics alone and with both cameras rendered and
-    reduced (Robots: the batch's images reduced in one numpy call; the loop: Pillow, an image at a time).
+    reduced (both by the cameras' own reduction).
 
     Each figure is the best of ``repeats``, the two ways taking turns. Returns
     {B: {"physics": ..., "physics_loop": ..., "rendered": ..., "rendered_loop": ...}} [robot-steps/s].
@@ -185,7 +185,7 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
     """bench_batch's figures for one batch size B: n batch steps of physics, nr rendered."""
     robots = Robots(map_name, B, seed=seed)
     worlds = [World(robots.map, pose=p) for p in robots.poses]
-    cams, size = robots.world.cameras, robots.world.cameras.settings.reduced
+    cams = robots.world.cameras
     acts = np.random.default_rng([seed, B]).integers(len(ACTIONS), size=(n, B))
     lists = acts.tolist()
     best = dict.fromkeys(("physics", "physics_loop", "rendered", "rendered_loop"), 0.0)
@@ -198,15 +198,15 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
     def batch_rendered():
         for a in acts[:nr]:
             robots.step(a)
-            reduce_image(np.stack([np.stack(cams.render(p)[:2]) for p in robots.poses]), size)
+            cams.reduce(np.stack([np.stack(cams.render(p)[:2]) for p in robots.poses]))
 
     def loop_rendered():
         for a in lists[:nr]:
             for w, ak in zip(worlds, a):
                 w.step(ak)
                 view = cams.render(w.pose)
-                _pillow_reduce(view.left, size)
-                _pillow_reduce(view.right, size)
+                cams.reduce(view.left)
+                cams.reduce(view.right)
 
     for _ in range(repeats):
         rate("physics", lambda: [robots.step(a) for a in acts], n)
