@@ -60,6 +60,7 @@ __all__ = [
     # 1. Map
     "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "PALETTES",
     "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "Map", "parse_map", "bundled_maps", "load_map",
+    "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
     "differential_drive", "integrate_pose", "Step", "World",
@@ -71,15 +72,16 @@ __all__ = [
     "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
     "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ", "HEADING_MODES",
     "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise", "make_view_data",
-    "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES", "image_planes", "RegionClassifier",
-    "ViewSettings", "column_disparities", "depth_from_disparity", "distance_profiles", "true_profiles",
-    "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS", "ProcessingImageModule", "train_pim",
-    "load_pim",
+    "make_entry_views", "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES", "image_planes",
+    "RegionClassifier", "ViewSettings", "column_disparities", "depth_from_disparity", "distance_profiles",
+    "true_profiles", "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS", "ProcessingImageModule",
+    "train_pim", "load_pim",
     # 5. Learning core
     "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action", "exploration_rate",
     "choose_action", "Update", "DynaModel", "dyna_q_step",
     # 6. Memory
-    "turned_angle_class", "TurnedAngle",
+    "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "belief_predict",
+    "observation_model", "belief_update", "region_belief",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "MAX_REWARD", "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour",
@@ -790,6 +792,43 @@ def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
     return parse_map(data, name=path.stem, source=str(path), settings=settings)
 
 
+# -- The class of region: what the views can tell on entering a region --------
+# On alike regions the views cannot tell WHICH region the robot is in, only what
+# it looks like from where the robot stands: on entering it, facing in, which of
+# straight on, left and right are open. A curve is then a "curve left" or a
+# "curve right", a three-way crossing is entered by its stem ("three-way left
+# right") or by an arm ("three-way straight left" / "straight right"). The
+# palette is part of the class where the map paints regions differently (its
+# colour is what the views show first): on a painted map nearly every (region,
+# side) has a class of its own, on an alike one there are seven classes.
+
+OPENING_CLASSES = {"": "dead end", "s": "corridor", "l": "curve left", "r": "curve right",
+                   "lr": "three-way left right", "ls": "three-way straight left",
+                   "rs": "three-way straight right", "lrs": "four-way"}
+"""The class of region of an alike region, by its open sides seen on entering (l, r, s sorted)."""
+
+
+def class_of_region(map: Map, region, entry: str) -> str:
+    """What the views can tell of ``region`` entered by side ``entry`` (N, E, S or W), facing in.
+
+    Which of straight on, left and right are open (OPENING_CLASSES), preceded by the palette's
+    name when the map's regions are not all painted alike: "curve left", or "brick curve left".
+    """
+    reg = region if isinstance(region, Region) else map.region(region)
+    if entry not in reg.openings:
+        raise NavmemError(f"region {reg.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} side "
+                          f"to be entered by; its openings are " + ", ".join(reg.openings))
+    ahead = "NESW".index(_OPPOSITE[entry])
+    rel = {"NESW"[ahead]: "s", "NESW"[(ahead + 1) % 4]: "r", "NESW"[(ahead + 3) % 4]: "l"}
+    name = OPENING_CLASSES["".join(sorted(rel[side] for side in reg.openings if side != entry))]
+    return name if len({r.palette for r in map.regions}) == 1 else f"{reg.palette} {name}"
+
+
+def classes_of_region(map: Map) -> tuple:
+    """Every class of region the map has (class_of_region of each region and side), sorted."""
+    return tuple(sorted({class_of_region(map, reg, side) for reg in map.regions for side in reg.openings}))
+
+
 # =============================================================================
 # 2. World and robot
 # =============================================================================
@@ -1161,8 +1200,13 @@ class CameraSettings:
     """Image width [px], as in the paper."""
     height: int = 100
     """Image height [px], as in the paper."""
-    fov: float = math.radians(60.0)
-    """Horizontal field of view [rad] (60 degrees)."""
+    fov: float = math.radians(90.0)
+    """Horizontal field of view [rad] (90 degrees). The paper's regions look alike, so the class of
+    region is in the walls' shape: whether the region opens left, right or straight on. From
+    where a robot enters a region, facing in, a side opening lies 0.1 to 1.3 m ahead and 0.5 m
+    aside; at 60 degrees (30 each side) only its far end is in view, at 90 all of it. On held-out
+    entry views with noise, the Region Classifier was right on 72% at 60 degrees and 85% at 90
+    (level cameras, 150 views a class; the 1-NN baseline 78% and 87%); 120 degrees did worse."""
     baseline: float = 0.1
     """Distance between the two cameras [m]: 17 px of disparity at 0.5 m, 3 px at 3 m."""
     camera_height: float = 0.1
@@ -1174,13 +1218,13 @@ class CameraSettings:
     the floor near the robot is the clearest sign of the region it stands in."""
     ceiling_tint: float = 0.6
     """Likewise for the ceiling, with the palette's light band colour."""
-    tilt: float = math.radians(25.0)
+    tilt: float = 0.0
     """How far the cameras look down [rad], as a raycaster does it: the horizon moves up the
     image by focal_px·tan(tilt) rows (a y-shear), so walls stay vertical and more floor shows
-    (0 to 45 degrees: 0 looks level). Low and tilted (25 degrees), the bottom row sees the
-    floor 0.1 m ahead, under the robot's own front (its body is not drawn): the floor of the
-    region it stands in. Level at 0.25 m it saw the floor from 0.44 m on, and the region
-    classifier was right on 68% of held-out views, not 99%."""
+    (0 to 45 degrees: 0 looks level, the default). Tilted 25 degrees down, the bottom row saw
+    the floor 0.1 m ahead: the floor's colour told a painted region (99% of region labels right),
+    but on alike regions the floor is the same everywhere and the walls filled only the top tenth
+    of the image: the class of region was right on 55% of entry views (60 degrees), 72% level."""
 
     def __post_init__(self):
         _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
@@ -1881,7 +1925,7 @@ class KohonenVQ:
 # face out through one of the region's openings, as on a path.
 
 HEADING_MODES = ("travel", "uniform")
-VIEW_SPLITS = ("train", "val", "test", "test_all")
+VIEW_SPLITS = ("train", "val", "test", "test_all", "train_entry", "val_entry", "test_entry")
 
 
 @dataclass(frozen=True)
@@ -1908,10 +1952,30 @@ class PIMDataSettings:
     """Brightness gain of each image drawn from U(1 - g, 1 + g): lighting, exposure."""
     pixel_sigma: float = 6.0
     """Standard deviation of the Gaussian noise on every pixel of the 100x100 images [grey levels]."""
+    entry_per_place: int | None = None
+    """Views on entering a region, facing in, by each of its sides (a place: region, side), that
+    the Region Classifier learns from; None: per_region / 2 (75: 3000 views of the paper's 40
+    places). The held-out and validation entry views number test_per_region and val_per_region
+    a place: a class of region counts as often as the coordinator meets it."""
+    entry_depth: tuple = (0.05, 0.35)
+    """How far past the border [m] an entry view is taken, uniformly: where an activation that
+    crossed the border has ended (region_frames decisions of up to 0.1 m after the crossing)."""
+    entry_spread: float = 0.25
+    """Up to how far off the corridor's middle [m] an entry view is taken (a robot's lane)."""
 
     def __post_init__(self):
         for name in ("per_region", "val_per_region", "test_per_region"):
             _check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
+        if self.entry_per_place is not None:
+            _check_range("PIMDataSettings", "entry_per_place", self.entry_per_place, 1, 100_000, integer=True)
+        if isinstance(self.entry_depth, list):              # as JSON gives it back
+            object.__setattr__(self, "entry_depth", tuple(self.entry_depth))
+        if (not isinstance(self.entry_depth, tuple) or len(self.entry_depth) != 2
+                or not all(isinstance(d, (int, float)) for d in self.entry_depth)
+                or not 0.0 <= self.entry_depth[0] <= self.entry_depth[1] <= 0.8):
+            raise NavmemError(f"PIMDataSettings.entry_depth = {self.entry_depth!r} must be a tuple (near, far) "
+                              f"of depths [m] with 0 <= near <= far <= 0.8")
+        _check_range("PIMDataSettings", "entry_spread", self.entry_spread, 0.0, 0.4)
         _check_range("PIMDataSettings", "margin", self.margin, 0.0, 0.5)
         _check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
         _check_flag("PIMDataSettings", "noise", self.noise)
@@ -1938,6 +2002,13 @@ class ViewData:
     """(N, 100) float32: the renderer's true depth of every left-image column [m]."""
     border: np.ndarray
     """(N,) float: distance along the heading to the border of the region's tile [m]."""
+    place_class: np.ndarray | None = None
+    """(N,) int: the class of region (index into classes_of_region(map)) of a view taken on entering
+    a region (make_entry_views); -1 for a view taken anywhere (make_view_data)."""
+
+    def __post_init__(self):
+        if self.place_class is None:
+            self.place_class = np.full(len(self.region), -1, np.int64)
 
     def __len__(self):
         return len(self.region)
@@ -1977,6 +2048,30 @@ def _grey(images) -> np.ndarray:
     return np.clip(luma + 0.5, 0, 255).astype(np.uint8)
 
 
+def _render_views(cameras: StereoCameras, poses, region, rng, s: PIMDataSettings, rows: tuple, progress,
+                  place_class=None) -> ViewData:
+    """Render, spoil (sensor noise) and reduce the views from ``poses`` in regions ``region``."""
+    n, r, (a, b) = len(poses), cameras.settings.reduced, rows
+    images = np.empty((n, 2, r, r, 3), np.uint8)
+    strips = np.empty((n, 2, b - a, cameras.settings.width), np.uint8)
+    depth = np.empty((n, cameras.settings.width), np.float32)
+    for k, pose in enumerate(poses):
+        view = cameras.render(pose)
+        for cam, img in enumerate((view.left, view.right)):
+            if s.noise:
+                img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
+            images[k, cam] = cameras.reduce(img)
+            strips[k, cam] = _grey(img[a:b])
+        depth[k] = view.depth_left
+        if progress is not None and ((k + 1) % 500 == 0 or k + 1 == n):
+            progress(k + 1, n)
+    region = np.array(region, np.int64)
+    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in cameras.map.regions])
+    poses = np.array(poses, float).reshape(-1, 3)
+    return ViewData(images, strips, region, kinds[region], poses, depth, border_distance(cameras.map, poses),
+                    None if place_class is None else np.array(place_class, np.int64))
+
+
 def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Generator,
                    settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None,
                    regions: Sequence | None = None) -> ViewData:
@@ -2000,24 +2095,42 @@ def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Gener
                 theta = SIDE_HEADING[reg.openings[rng.integers(len(reg.openings))]] + rng.normal(0, s.heading_sd)
             poses.append((x, y, _wrap(theta)))
             region.append(reg.index)
-    n, r, (a, b) = len(poses), cameras.settings.reduced, rows
-    images = np.empty((n, 2, r, r, 3), np.uint8)
-    strips = np.empty((n, 2, b - a, cameras.settings.width), np.uint8)
-    depth = np.empty((n, cameras.settings.width), np.float32)
-    for k, pose in enumerate(poses):
-        view = cameras.render(pose)
-        for cam, img in enumerate((view.left, view.right)):
-            if s.noise:
-                img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
-            images[k, cam] = cameras.reduce(img)
-            strips[k, cam] = _grey(img[a:b])
-        depth[k] = view.depth_left
-        if progress is not None and ((k + 1) % 500 == 0 or k + 1 == n):
-            progress(k + 1, n)
-    region = np.array(region, np.int64)
-    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in cameras.map.regions])
-    poses = np.array(poses, float).reshape(-1, 3)
-    return ViewData(images, strips, region, kinds[region], poses, depth, border_distance(cameras.map, poses))
+    return _render_views(cameras, poses, region, rng, s, rows, progress)
+
+
+def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Generator,
+                     settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None) -> ViewData:
+    """Views taken where the coordinator asks for the class of region: on entering a region, facing in.
+
+    ``per_place`` views for every place (region, side entered by) of the map; each from
+    settings.entry_depth past the border, up to settings.entry_spread off the corridor's middle,
+    heading in within N(0, heading_sd). The views' place_class is their class of region; the
+    noise and the reduction are make_view_data's.
+    """
+    s = settings or PIMDataSettings()
+    rows = ViewSettings().rows if rows is None else rows
+    _check_rng(rng)
+    m = cameras.map
+    names = classes_of_region(m)
+    world = World(m, camera=cameras.settings, seed=0)
+    half, poses, region, place_class = m.settings.tile_size / 2, [], [], []
+    for reg, side in ((reg, side) for reg in m.regions for side in "NESW" if side in reg.openings):
+        c = names.index(class_of_region(m, reg, side))
+        for _ in range(per_place):
+            heading = SIDE_HEADING[_OPPOSITE[side]]
+            for _ in range(1000):
+                back = half - rng.uniform(*s.entry_depth)
+                off = rng.uniform(-s.entry_spread, s.entry_spread)
+                x = reg.centre[0] - back * math.cos(heading) - off * math.sin(heading)
+                y = reg.centre[1] - back * math.sin(heading) + off * math.cos(heading)
+                if world.is_free(x, y):
+                    break
+            else:
+                raise NavmemError(f"no free pose by the {_SIDE_NAME[side]} side of region {reg.label}")
+            poses.append((x, y, _wrap(heading + rng.normal(0.0, s.heading_sd))))
+            region.append(reg.index)
+            place_class.append(c)
+    return _render_views(cameras, poses, region, rng, s, rows, progress, place_class)
 
 
 # -- Region Classifier (Figure 2.1) --------------------------------------------
@@ -2044,9 +2157,11 @@ PLACEMENT_RULES = ("lvq1", "olvq1")
 class RegionSettings:
     """Sizes and rates of the three-layer Region Classifier (and of every LVQNetwork)."""
 
-    layer1_per_class: int = 8
-    """Prototypes per region in every layer-1 network (18 x 8 = 144 on the paper's map);
-    on the validation views 4, 8, 16 gave 65%, 71%, 73% for 4.3, 6.0, 8.6 s of training."""
+    layer1_per_class: int | None = None
+    """Prototypes per class of region in every layer-1 network; None: 224 in all, at least 8 a
+    class (32 for the 7 classes of the alike paper map, 8 for the 27 of the painted one). A class
+    of an alike map gathers views of many regions and sides: on its entry views 8, 16, 32 gave
+    75%, 82%, 85% right (when a class was a region label, 4, 8, 16 gave 65%, 71%, 73%)."""
     layer2_per_class: int = 8
     """Prototypes per region in the layer-2 network (layer 3 has one per layer-2 node)."""
     layer2_input: str = "class_distances"
@@ -2067,7 +2182,8 @@ class RegionSettings:
     """Neighbours in the k-NN vote that picks the initial prototypes."""
 
     def __post_init__(self):
-        _check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
+        if self.layer1_per_class is not None:
+            _check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
         _check_range("RegionSettings", "layer2_per_class", self.layer2_per_class, 1, 1000, integer=True)
         _check_choice("RegionSettings", "layer2_input", self.layer2_input, LAYER2_INPUTS)
         _check_choice("RegionSettings", "placement", self.placement, PLACEMENT_RULES)
@@ -2114,7 +2230,8 @@ class RegionClassifier:
         s = settings or RegionSettings()
         region = np.asarray(region, np.int64)
         planes = image_planes(images)
-        layer1 = fit_lvq_networks(planes, region, s.layer1_per_class, rng, s)
+        per_class = s.layer1_per_class or max(8, 224 // (int(region.max()) + 1))
+        layer1 = fit_lvq_networks(planes, region, per_class, rng, s)
         if progress:
             progress("region classifier: layer 1 (six networks) trained")
         out1 = _layer1_output(layer1, planes, s.layer2_input)
@@ -2165,11 +2282,12 @@ class ViewSettings:
 
     n_classes: int = 8
     """K, the number of classes of view (units of the Kohonen VQ)."""
-    rows: tuple = (7, 20)
-    """Image rows (start, stop) matched, around the horizon (row 9.6 of the tilted cameras):
-    all wall for every wall nearer than 0.9 m, wall and floor beyond (train_pim refuses rows
-    that do not straddle its cameras' horizon). Median relative error of the
-    profiles on 360 views: rows 7-20 6.3%, 4-16 6.7%, 2-12 (always wall) 7.9%."""
+    rows: tuple = (42, 58)
+    """Image rows (start, stop) matched, around the horizon (row 50 of the level cameras): all
+    wall for every wall nearer than 0.6 m, wall and floor or ceiling beyond (train_pim refuses
+    rows that do not straddle its cameras' horizon). Median relative error of the profiles on
+    360 views: rows 42-58 9.5%, 40-55 9.7%, 36-52 9.8% (at 60 degrees and tilted, rows 7-20 of
+    that horizon gave 6.3%: a wider field of view has a shorter focal length, less disparity)."""
     max_disparity: int = 30
     """Largest disparity tried [px]: walls nearer than f·B/30 = 0.29 m read wrong (the robot's
     centre gets to 0.15 m). Validation: 40 disparities err as much (6.3%) at 0.6 times the speed."""
@@ -2322,10 +2440,11 @@ class ViewClassifier:
 
 PIM_FORMAT = "navmem-pim"
 """The 'format' entry of a Processing Image Module file."""
-PIM_VERSION = 2
+PIM_VERSION = 3
 """The newest file format version this navmem reads and the one it writes. Version 1 had no
 CameraSettings.tilt and no PIMDataSettings.margin: its files are read with tilt 0 and margin 0,
-the level cameras and the data they were trained with."""
+the level cameras and the data they were trained with. Versions 1 and 2 had a Region Classifier
+of region labels: they are refused (version 3 tells the class of region)."""
 MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)"),
                  "navmem-robot": ("trained robot", "navmem_lab.load_robot (or `navmem demo --robot`)")}
 """The 'format' of each kind of navmem model file -> (what it holds, the function that reads it)."""
@@ -2355,6 +2474,11 @@ def _write_npz(f, arrays: dict) -> None:
                 np.lib.format.write_array(out, np.asanyarray(value), allow_pickle=False)
 
 
+def _views_rng(seed: int, split: str) -> np.random.Generator:
+    """The generator of one split's views: (seed, split) -> its own stream, so splits never share a pose."""
+    return np.random.default_rng([seed, VIEW_SPLITS.index(split)])
+
+
 class ProcessingImageModule:
     """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
 
@@ -2364,8 +2488,11 @@ class ProcessingImageModule:
     >>> region, view = pim.classify(left, right)     # (N, 100, 100, 3) uint8 batches, or one pair
     >>> pim.map.regions[region[0]].label
 
-    It keeps the training views' 10x10 images too: they are the flat 1-NN
-    baseline's "codebook" (``baseline``), evaluated beside the classifier.
+    The Region Classifier gives the class of region (an index into ``pim.classes``, the map's
+    classes_of_region): what the views can tell on entering a region, facing in. It learned it
+    from views taken there (make_entry_views); the View Classifier from views anywhere. The
+    module keeps the entry views' 10x10 images too: they are the flat 1-NN baseline's
+    "codebook" (``baseline``), evaluated beside the classifier.
     """
 
     def __init__(self, map: Map, region: RegionClassifier, view: ViewClassifier, baseline: tuple,
@@ -2373,8 +2500,10 @@ class ProcessingImageModule:
         self.map = map
         self.cameras = StereoCameras(map, camera)
         self.region, self.view = region, view
+        self.classes = classes_of_region(map)
+        """The classes of region the Region Classifier tells apart (its outputs index them)."""
         self.baseline = baseline
-        """(images (N, 2, 10, 10, 3) uint8, region (N,)) of the training views."""
+        """(images (N, 2, 10, 10, 3) uint8, class of region (N,)) of the training entry views."""
         self.data, self.seed = data, seed
         self.timings = timings or {}
         """Seconds spent making the training views ('data') and fitting ('fit')."""
@@ -2397,7 +2526,7 @@ class ProcessingImageModule:
         return images, np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
 
     def classify(self, left, right) -> tuple:
-        """Class of region (index into map.regions) and class of view of stereo pairs.
+        """Class of region (index into pim.classes) and class of view of stereo pairs.
 
         left, right: (N, 100, 100, 3) uint8 batches, giving two (N,) arrays; or
         one pair (100, 100, 3) each, giving two ints.
@@ -2409,10 +2538,23 @@ class ProcessingImageModule:
         region, view = self.region.predict(images), self.view.predict(self.profiles(strips))
         return (int(region[0]), int(view[0])) if single else (region, view)
 
+    def region_confusion(self) -> np.ndarray:
+        """C[i, j] = validation entry views of class of region i that the Region Classifier reads as j
+        (val_per_region a place, split "val_entry": never the training or the test views); measured
+        once and kept. The coordinator's observation model comes from it."""
+        if getattr(self, "_confusion", None) is None:
+            val = make_entry_views(self.cameras, self.data.val_per_region, _views_rng(self.seed, "val_entry"),
+                                   self.data, self.view.settings.rows)
+            C = np.zeros((len(self.classes), len(self.classes)), np.int64)
+            np.add.at(C, (val.place_class, self.region.predict(val.images)), 1)
+            self._confusion = C
+        return self._confusion
+
     def classify_view(self, view: StereoView) -> tuple:
-        """(region label, class of view) of what the cameras saw: ``pim.classify_view(world.see())``."""
+        """(class of region, class of view) of what the cameras saw: ``pim.classify_view(world.see())``;
+        the class of region as its name in pim.classes ("curve left")."""
         region, k = self.classify(view.left, view.right)
-        return self.map.regions[region].label, k
+        return self.classes[region], k
 
     def save(self, path) -> Path:
         """Write the whole module to one versioned .npz file (no pickle), atomically:
@@ -2436,7 +2578,8 @@ class ProcessingImageModule:
         return path
 
     def __repr__(self):
-        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} training views, "
+        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} entry views of "
+                f"{len(self.classes)} classes of region, "
                 f"{self.region!r}, {self.view!r})")
 
     def _repr_png_(self):
@@ -2446,15 +2589,12 @@ class ProcessingImageModule:
         return _figure_png(plot_codebooks(self))
 
 
-def _views_rng(seed: int, split: str) -> np.random.Generator:
-    """The generator of one split's views: (seed, split) -> its own stream, so splits never share a pose."""
-    return np.random.default_rng([seed, VIEW_SPLITS.index(split)])
-
-
 def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
               region: RegionSettings | None = None, view: ViewSettings | None = None,
               camera: CameraSettings | None = None, progress=None) -> ProcessingImageModule:
-    """Make the training views of a map and train a Processing Image Module on them.
+    """Make the training views of a map and train a Processing Image Module on them: the Region
+    Classifier on views on entering a region (make_entry_views), the View Classifier on views
+    anywhere (make_view_data).
 
     ``seed`` reproduces the views and the training bit for bit;
     ``progress(message)`` reports as it goes.
@@ -2472,14 +2612,18 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     t0 = time.perf_counter()
     train = make_view_data(cameras, data.per_region, _views_rng(seed, "train"), data, view.rows,
                            lambda done, total: say(f"training views: {done}/{total} rendered"))
+    entry = make_entry_views(cameras, data.entry_per_place or max(1, data.per_region // 2),
+                             _views_rng(seed, "train_entry"), data, view.rows,
+                             lambda done, total: say(f"entry views: {done}/{total} rendered"))
     t1 = time.perf_counter()
     rng = np.random.default_rng([seed, 99])                                 # the training's own stream
-    rc = RegionClassifier.fit(train.images, train.region, rng, region, say)
+    rc = RegionClassifier.fit(entry.images, entry.place_class, rng, region, say)
     s = cameras.settings
-    vc = ViewClassifier.fit(distance_profiles(train.strips, s.focal_px, s.baseline, view), rng, view)
+    vc = ViewClassifier.fit(distance_profiles(train.strips, s.focal_px, s.baseline, view),
+                            np.random.default_rng([seed, 98]), view)       # its own: the same whatever the RC
     say(f"view classifier: {view.n_classes} classes of view")
     t2 = time.perf_counter()
-    return ProcessingImageModule(m, rc, vc, (train.images, train.region), data, seed, camera,
+    return ProcessingImageModule(m, rc, vc, (entry.images, entry.place_class), data, seed, camera,
                                  {"data": t1 - t0, "fit": t2 - t1})
 
 
@@ -2536,6 +2680,10 @@ def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build
 
 
 def _pim_from_arrays(a: dict) -> ProcessingImageModule:
+    if int(a["version"]) < 3:
+        raise NavmemError(f"a Processing Image Module file of version {int(a['version'])}: its Region Classifier "
+                          "tells region labels, which alike regions cannot show; train it again (train_pim or "
+                          "`navmem pim train`) to learn the class of region")
     meta = json.loads(str(a["meta"]))
     m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
     camera = CameraSettings(**{"tilt": 0.0, **meta["camera"]})               # version 1: level cameras
@@ -2808,6 +2956,108 @@ class TurnedAngle:
     def __repr__(self):
         return (f"TurnedAngle({math.degrees(self.angle):.1f} deg, class {self.class_of_turned_angle} "
                 f"of {self.arcs} arcs)")
+
+
+# -- The belief over places: memory at the upper level --------------------------
+# On alike regions one look does not tell where the robot is; a memory of what
+# it saw and how it moved does. A place is (region, side entered by); the
+# belief b is a probability vector over the map's places (places(map)). After
+# every activation: predict from the side it left by (the map's region graph
+# moves every place through that side, or rules it out where that side is a
+# wall), then update from the class of region seen on entering (the Region
+# Classifier's measured confusion, floored). A discrete Bayes filter (Thrun,
+# Burgard & Fox, Probabilistic Robotics, ch. 2).
+
+
+def places(map: Map) -> tuple:
+    """Every place of the map: (region label, side entered by), in reading order, sides N E S W."""
+    return tuple((reg.label, side) for reg in map.regions for side in "NESW" if side in reg.openings)
+
+
+def start_belief(map: Map, start=None, entry: str | None = None) -> np.ndarray:
+    """The belief before any move: certain at (start, entry) when both are known, uniform over the
+    start's sides when only the region is, uniform over every place when nothing is."""
+    where = places(map)
+    if start is None:
+        return np.full(len(where), 1.0 / len(where))
+    label = (start if isinstance(start, Region) else map.region(start)).label    # one the map lacks: an error
+    if entry is not None and (label, entry) not in where:
+        raise NavmemError(f"region {label} cannot be entered by side {entry!r}; its sides are "
+                          + ", ".join(map.region(label).openings))
+    mask = np.array([lab == label and (entry is None or side == entry) for lab, side in where], float)
+    return mask / mask.sum()
+
+
+def place_transition(map: Map, exit: str | None) -> np.ndarray:
+    """T[j, i] = P(x' = j | x = i, the robot left by side ``exit``), (P, P): 1 where place j is
+    across side exit of place i's region (entered by the opposite side), a zero column where that
+    side of i is a wall; exit None (the activation ended in its region) is the identity."""
+    where = places(map)
+    if exit is None:
+        return np.eye(len(where))
+    if exit not in _OPPOSITE:
+        raise NavmemError(f"an exit side is one of N, E, S, W (or None), not {exit!r}")
+    index = {x: k for k, x in enumerate(where)}
+    T = np.zeros((len(where), len(where)))
+    for i, (label, _) in enumerate(where):
+        across = map.neighbours(label).get(exit)
+        if across is not None:
+            T[index[(across.label, _OPPOSITE[exit])], i] = 1.0
+    return T
+
+
+def belief_predict(belief, transition) -> np.ndarray:
+    """The predict step: b̄(x') = Σ_x P(x' | x, o) · b(x), i.e. b̄ = T @ b.
+
+    Raises NavmemError when no place the robot may be in could make the move (b̄ sums to 0)."""
+    b = np.asarray(belief, float)
+    out = np.asarray(transition, float) @ b
+    total = out.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        raise NavmemError("no place the robot may be in could have made that move (the belief after the "
+                          "predict step sums to 0): the move or the map is not the robot's")
+    return out / total
+
+
+def observation_model(confusion, place_class, floor: float = 0.02) -> np.ndarray:
+    """L[z, x] = P(z | x): the chance that the class of region z is seen in place x, (Z, P).
+
+    From the Region Classifier's confusion C (true class x seen class, counts on held-out views):
+    P(z | c) = max(C[c, z] / Σ_z' C[c, z'], floor), renormalised over z, and x's class c =
+    place_class[x]. The floor keeps every place possible after any misread; a class never tested
+    is uniform."""
+    C = np.asarray(confusion, float)
+    _check_range("observation_model", "floor", floor, 0.0, 1.0, low_open=True, high_open=True)
+    if C.ndim != 2 or C.shape[0] != C.shape[1] or (C < 0).any() or not np.isfinite(C).all():
+        raise NavmemError(f"a confusion matrix is square, of counts >= 0, not of shape {C.shape}")
+    rows = C.sum(axis=1, keepdims=True)
+    P = np.where(rows > 0, C / np.where(rows > 0, rows, 1.0), 1.0 / len(C))
+    P = np.maximum(P, floor)
+    P /= P.sum(axis=1, keepdims=True)
+    return P[np.asarray(place_class, np.int64)].T
+
+
+def belief_update(belief, likelihood) -> np.ndarray:
+    """The update step on a percept z: b(x) = η · P(z | x) · b̄(x), η = 1 / Σ_x P(z | x) · b̄(x).
+
+    ``likelihood`` is the row L[z] of observation_model. Raises NavmemError (never NaN) when the
+    percept has probability 0 in every place the robot may be in."""
+    b, L = np.asarray(belief, float), np.asarray(likelihood, float)
+    if L.shape != b.shape:
+        raise NavmemError(f"the likelihood has {L.shape} values, the belief {b.shape}: one a place")
+    out = L * b
+    total = out.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        raise NavmemError("the percept has probability 0 in every place the robot may be in: floor the "
+                          "observation model (observation_model's floor) so that a misread stays possible")
+    return out / total
+
+
+def region_belief(map: Map, belief, label) -> float:
+    """The probability that the robot is in region ``label`` (any side): Σ_side b(label, side)."""
+    label = map.region(label).label                          # a region the map lacks: a clear error
+    b = np.asarray(belief, float)
+    return float(sum(p for (lab, _), p in zip(places(map), b) if lab == label))
 
 
 # =============================================================================
@@ -3200,6 +3450,10 @@ class GroundTruthPerception:
         region = world.region
         return region.label if region else None
 
+    def class_of_region(self, world: World, entry: str) -> str:
+        """The true class of region of the robot's region entered by ``entry`` (class_of_region)."""
+        return class_of_region(world.map, world.region, entry)
+
     def __repr__(self):
         return f"GroundTruthPerception(ground truth: true region, {self.n_views} classes of view from true distances)"
 
@@ -3209,14 +3463,14 @@ class PIMPerception:
 
     >>> perceive = PIMPerception(navmem.train_pim("paper", seed=0), region="pim")
     >>> label, class_of_view = perceive(world)
+    >>> perceive.class_of_region(world, "S")       # what the coordinator's belief is updated with
 
-    region: where the class of region comes from: "pim" (the Region
-    Classifier, from the cameras) or "truth" (the simulator, the default:
-    the coordinator's ground-truth switch, for teaching and comparison). The
-    Region Classifier errs mostly in the last 0.2 m before a border the robot
-    faces, where its cameras see only the next region; the coordinator
-    therefore counts a region as left only when a neighbour is seen in
-    CoordinatorSettings.region_frames decisions in a row.
+    region: where the class of region (``class_of_region``: what the views tell on entering a
+    region, facing in) comes from: "pim" (the Region Classifier, from the cameras) or "truth"
+    (the map, the default: the ground-truth switch, for teaching and comparison). On alike
+    regions no view tells a region's label: the label that ``__call__`` and ``region_of`` give,
+    by which an activation sees that it crossed a border, is the simulator's (a real robot would
+    count it by odometry), whatever ``region`` says.
     view: where the class of view comes from: "cameras" (the View Classifier
     over the stereo profile) or "truth" (the same classes of view over the
     renderer's true depth: no stereo matching, and no rendering, so it is fast).
@@ -3243,18 +3497,20 @@ class PIMPerception:
             profile = true_profiles(depth[None], self.pim.view.settings)
             return self.region_of(world), int(self.pim.view.predict(profile)[0])
         seen = self.pim.cameras.render(world.pose)            # the module's own cameras, as it was trained
-        if self.region == "pim":
-            label, view = self.pim.classify_view(seen)
-            return label, int(view)
         a, b = self.pim.view.settings.rows                  # the View Classifier alone, as classify runs it
         strips = np.stack([_grey(seen.left[None, a:b]), _grey(seen.right[None, a:b])], axis=1)
         return self.region_of(world), int(self.pim.view.predict(self.pim.profiles(strips))[0])
 
     def region_of(self, world: World):
-        """The label of the region alone: with region="truth" nothing is rendered."""
+        """The label of the region the robot is in (the simulator's: the border-crossing event)."""
+        true = world.region
+        return true.label if true else None
+
+    def class_of_region(self, world: World, entry: str) -> str:
+        """The class of region seen now (region="pim": the Region Classifier on the cameras' views;
+        "truth": class_of_region of the true region entered by ``entry``)."""
         if self.region == "truth":
-            true = world.region
-            return true.label if true else None
+            return class_of_region(world.map, world.region, entry)
         return self.pim.classify_view(self.pim.cameras.render(world.pose))[0]
 
     def __repr__(self):
@@ -3831,6 +4087,11 @@ class CoordinatorSettings:
     region_frames: int = 2
     """Decisions in a row that must see a neighbouring region before an activation counts it left
     (BehaviourSettings.region_frames), when the class of region comes from the cameras."""
+    observation_floor: float = 0.02
+    """The least P(class of region seen | place) of the belief's observation model: a misread never
+    makes the true place impossible (observation_model)."""
+    certain: float = 0.95
+    """The belief counts the robot's place as certain once the most likely place holds this much."""
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -3840,6 +4101,9 @@ class CoordinatorSettings:
         _check_range("CoordinatorSettings", "closer", self.closer, 0.0, 1e6)
         _check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
         _check_range("CoordinatorSettings", "region_frames", self.region_frames, 1, 100, integer=True)
+        _check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
+                     low_open=True, high_open=True)
+        _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
 
 
 class Task(NamedTuple):
@@ -3859,6 +4123,9 @@ class Task(NamedTuple):
     """Regions crossed (region changes on the way)."""
     route: tuple
     """The behaviours the coordinator activated, in order."""
+    localised: int | None = None
+    """Region crossings after which the belief was first certain (CoordinatorSettings.certain) and
+    right; None if it never was. 0 for a known start."""
 
 
 class Coordinator:
@@ -3907,6 +4174,22 @@ class Coordinator:
                         if exit is not None and behaviour_fits(b, reg, entry, exit):
                             self.q[reg.index, e, target.index, k] = self.settings.prior
         self.tasks = []
+        self.places = places(self.map)
+        """The places the belief is over: (region label, side entered by)."""
+        classes = classes_of_region(self.map)
+        pim = getattr(perceive, "pim", None)
+        seen_by_pim = pim is not None and getattr(perceive, "region", "truth") == "pim"
+        confusion = pim.region_confusion() if seen_by_pim else np.eye(len(classes))
+        if seen_by_pim and tuple(pim.classes) != classes:
+            raise NavmemError(f"the image module tells the classes of region of map {pim.map.name!r}, not of "
+                              f"map {self.map.name!r}")
+        self.observation = observation_model(confusion, [classes.index(class_of_region(self.map, lab, side))
+                                                         for lab, side in self.places], self.settings.observation_floor)
+        """P(class of region seen | place), (classes, places): from the Region Classifier's measured
+        confusion (region="pim"), else from a perfect one; floored."""
+        self._classes = classes
+        self.belief = start_belief(self.map)
+        """The belief over self.places, as the last task left it."""
         # The go-away behaviour of each region kind (a corridor has none: cross corridor copes alone).
         self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
                          for kind in b.region_kinds}
@@ -3945,24 +4228,46 @@ class Coordinator:
         explore = learn and rng.random() < self.settings.epsilon
         return options[int(rng.integers(len(options))) if explore else greedy_action(values, rng)]
 
-    def _believe(self, believed: Region, entry: str) -> tuple:
-        """The region the perception now gives, and the side it was entered by (kept if unknown)."""
-        seen = self.perceive(self.world)[0]
-        if seen is None or seen == believed.label:
-            return believed, entry
-        new = self.map.region(seen)
-        back = next((side for side, n in self.map.neighbours(new).items() if n is believed), None)
-        return new, back or (entry if entry in new.openings else new.openings[0])
+    def believed_place(self) -> tuple:
+        """(Region, side entered by, probability) of the most likely place of the belief."""
+        k = int(np.argmax(self.belief))
+        label, side = self.places[k]
+        return self.map.region(label), side, float(self.belief[k])
+
+    def belief_step(self, exit: str | None, entry: str) -> np.ndarray:
+        """One step of the belief after an activation: predict from the side the robot left by (None:
+        it stayed), then, when it crossed into a region by ``entry``, update from the class of region
+        the perception sees there. Returns the new belief (also kept in self.belief)."""
+        b = belief_predict(self.belief, place_transition(self.map, exit))
+        if exit is not None:
+            b = self.observe(b, entry)
+        self.belief = b
+        return b
+
+    def observe(self, belief, entry: str) -> np.ndarray:
+        """The update step on the class of region the perception sees now (entered by ``entry``)."""
+        z = self.perceive.class_of_region(self.world, entry)
+        if z not in self._classes:
+            raise NavmemError(f"the perception saw a class of region {z!r} that map {self.map.name!r} has not")
+        return belief_update(belief, self.observation[self._classes.index(z)])
+
+    def _localised(self, region: Region, entry: str) -> bool:
+        """Is the belief certain (settings.certain), and right about (region, entry)?"""
+        believed, side, p = self.believed_place()
+        return p >= self.settings.certain and believed is region and side == entry
 
     def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None,
                  entry: str | None = None, watch=None) -> Task:
         """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other),
         coming in by side ``entry`` of the start (N, E, S or W; random by default).
 
-        known=False: the coordinator is not told the start region, only which side it is coming in
-        by (its heading); it takes the class of region that the perception gives (the true start
-        region if the perception gives none). With learn=True, every activation of a crossing
-        behaviour is an SMDP update of the upper Q-table, from the belief before to the belief after.
+        The coordinator acts on its belief over places (self.belief): it runs the behaviour of the
+        most likely place (believed_place) and, after every activation, predicts from the side the
+        robot left by and updates from the class of region it sees (belief_step). known=True: the
+        belief starts certain at the start region and side; known=False: uniform over every place,
+        then updated with the class of region seen at the start. With learn=True, every activation
+        of a crossing behaviour is an SMDP update of the upper Q-table, from the most likely place
+        before to the most likely place after.
         ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
         """
         rng = self.rng if rng is None else rng
@@ -3976,35 +4281,51 @@ class Coordinator:
             raise NavmemError(f"region {start.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} "
                               f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
-        believed = start
-        if not known:
-            believed, entry = self._believe(start, entry)
+        true_entry = entry                           # where the robot truly is: for the record only
+        if known:
+            self.belief = start_belief(m, start, entry)
+        else:
+            self.belief = self.observe(start_belief(m), entry)
+        localised = 0 if self._localised(start, true_entry) else None
         steps = contacts = changes = 0
         names = []
         hops = self._hops[target.label]
         for _ in range(s.max_activations):
             if self.world.region is target:
                 break
+            believed, entry, _ = self.believed_place()
             k, b, exit = self._pick(believed, entry, target, learn, rng)
             learner = self.learners[b.name]
             before, state = self.world.region, self._state(believed, entry, target)
-            frames = 1 if getattr(self.perceive, "region", "truth") == "truth" else s.region_frames
-            act = run_activation(self.world, b, learner.q, self.perceive, believed, entry, exit, rng,
-                                 settings=dataclasses.replace(learner.settings, region_frames=frames), watch=watch)
+            # The behaviour runs where the robot truly is: the region and side given to run_activation
+            # only tell it when a border is crossed (the simulator's event) and name its outcome.
+            run_exit = None if b.exit == "away" else next(
+                (side for side in before.openings if side != true_entry and relative_side(true_entry, side) == b.exit),
+                None)
+            act = run_activation(self.world, b, learner.q, self.perceive, before, true_entry, run_exit, rng,
+                                 settings=dataclasses.replace(learner.settings, region_frames=1), watch=watch)
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts
             now = self.world.region
             changes += now is not before
-            believed, entry = self._believe(believed, entry)
+            left_by = None if now is before else next(
+                (side for side, n in m.neighbours(before).items() if n is now), None)
+            if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
+                self.belief = start_belief(m)
+            else:
+                true_entry = true_entry if left_by is None else _OPPOSITE[left_by]
+                self.belief_step(left_by, true_entry)
+            if localised is None and self._localised(now, true_entry):
+                localised = changes
             if learn and exit is not None:               # the upper level learns from crossing behaviours
                 reward = s.closer * (hops[before.label] - hops[now.label]) + (s.reached if now is target else 0.0)
                 rewards = [0.0] * (act.steps - 1) + [reward]
-                nxt = self._state(believed, entry, target)
+                nxt = self._state(*self.believed_place()[:2], target)
                 self.q[state][k] = smdp_update(self.q, state, k, rewards, nxt, self.learning.alpha, s.gamma,
                                                terminal=now is target)
         task = Task(start.label, target.label, known, self.world.region is target, len(names), steps, contacts,
-                    changes, tuple(names))
+                    changes, tuple(names), localised)
         self.tasks.append(task)
         return task
 

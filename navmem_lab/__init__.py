@@ -48,7 +48,10 @@ from navmem_lab.diagnostics import (
     AliasingRow,
     aliasing,
     dyna_steps,
+    indistinguishable,
+    localisation_crossings,
     percept_mixing,
+    upper_aliasing,
     view_class_map,
     wall_distance,
 )
@@ -96,7 +99,7 @@ __all__ = [
     "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
-    "view_class_map", "wall_distance",
+    "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
     # plots
     "plot_activations", "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",

@@ -38,7 +38,7 @@ from navmem import (
 )
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
 from navmem_lab.demos import demo
-from navmem_lab.diagnostics import aliasing, dyna_steps
+from navmem_lab.diagnostics import aliasing, dyna_steps, upper_aliasing
 from navmem_lab.experiments import ablation, evaluate_pim, reproduce
 from navmem_lab.plots import (
     _close_figures,
@@ -228,10 +228,14 @@ def _add_aliasing(sub) -> None:
                        "often a percept stands for situations that need different actions, without and with "
                        "the turned angle: a verdict with numbers, and a plot.",
                        epilog="example: navmem aliasing --map paper -o aliasing.png")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--map", help="bundled map name or map file (default: paper; with --upper every bundled map)")
     q.add_argument("--arcs", type=int, default=BehaviourSettings.arcs,
                    help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs})")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("--upper", action="store_true",
+                   help="the upper level instead, for every bundled map (or --map given): from each start "
+                   "(region, side entered by), the region crossings needed until the place is certain with "
+                   "perfect percepts, and the starts no percepts and moves can tell apart (they need a landmark)")
     q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
@@ -443,9 +447,30 @@ def _cmd_show(args) -> int:
     return 0
 
 
+def _print_upper_aliasing(name) -> None:
+    """The upper-level aliasing of one map, as `navmem aliasing --upper` prints it."""
+    r = upper_aliasing(name)
+    print(f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
+          f"entered by; '-' never: needs a landmark)")
+    by_region = {}
+    for (label, side), k in r["crossings"].items():
+        by_region.setdefault(label, []).append(f"{side} {'-' if k is None else k}")
+    for label, cells in by_region.items():
+        print(f"  region {label:>4s}: " + ", ".join(cells))
+    for (label, side), twins in r["alike"].items():
+        print(f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
+              + ": needs a landmark")
+    print(r["verdict"])
+
+
 def _cmd_aliasing(args) -> int:
+    if args.upper:
+        for name in [args.map] if args.map else list(bundled_maps()):
+            _print_upper_aliasing(name)
+        return 0
     out = _png_output(args.output) if args.output else None
-    r = aliasing(args.map, arcs=args.arcs, behaviours=args.behaviours, progress=_progress_printer(args.quiet))
+    r = aliasing(args.map or "paper", arcs=args.arcs, behaviours=args.behaviours,
+                 progress=_progress_printer(args.quiet))
     with_memory = f"with {args.arcs} arcs"
     print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {with_memory:>17s}")
     print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")

@@ -3,11 +3,14 @@
 aliasing() enumerates the situations of every behaviour's scenarios and tells which ones look
 alike but need different actions: where a behaviour needs the turned-angle memory.
 dyna_steps() groups a Dyna update trace by decision; view_class_map() and wall_distance() show
-what the View Classifier's classes stand for.
+what the View Classifier's classes stand for. upper_aliasing() does the same at the upper level:
+from each place, how many region crossings until the place is certain with perfect percepts, and
+which places no sequence of percepts and moves can tell apart (they need a landmark).
 
 Uses from navmem.py: World, cast_rays and the contact sensors (2, 3), GroundTruthPerception,
 scenarios and the sides of a tile (8. Coordinator), the turned-angle classes (6. Memory), Update
-(5. Learning core), make_view_data (4. Processing Image Module).
+(5. Learning core), make_view_data (4. Processing Image Module), places and class_of_region (1. Map,
+6. Memory).
 """
 
 from __future__ import annotations
@@ -33,7 +36,10 @@ from navmem import (
     _check_range,
     behaviour_registry,
     cast_rays,
+    class_of_region,
+    load_map,
     make_view_data,
+    places,
     scenarios,
 )
 
@@ -272,3 +278,96 @@ def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None
                    f"turned angle {100 * amb_m:.0f}% stay ambiguous, {100 * wrong_m:.0f}% wrong")
     return {"map": m.name, "arcs": arcs, "rows": rows, "by_kind": by_kind, "overall": overall, "sweep": curves,
             "needs_memory": needed, "verdict": verdict}
+
+
+# -- The upper level: which starts can be told apart ----------------------------
+# A place is (region, side entered by); the robot sees the class of region on
+# entering (perfect percepts here) and knows which side it left by (a compass).
+# It moves on through any open side but the one it came in by (no behaviour
+# turns back); a place it may be in that has that side closed is ruled out, one
+# that has it open moves across it (as the belief's place_transition does).
+
+
+def _place_moves(m: Map):
+    """(classes, moves, across): class of region of every place, the sides it can move on by, and
+    across[x][side] = the place across that side (None where it is a wall)."""
+    where = places(m)
+    index = {x: k for k, x in enumerate(where)}
+    classes = [class_of_region(m, label, side) for label, side in where]
+    across = []
+    for label, _ in where:
+        nb = m.neighbours(label)
+        across.append({s: (index[(nb[s].label, _OPPOSITE[s])] if s in nb else None) for s in "NESW"})
+    moves = [[s for s in "NESW" if across[k][s] is not None and s != where[k][1]] for k in range(len(where))]
+    return classes, moves, across
+
+
+def indistinguishable(map="paper") -> dict:
+    """{place: the other places that no sequence of percepts and moves from it ever tells it apart
+    from}: a robot starting at the place can never be certain of it.
+
+    The largest relation in which x and y differ, show the same class of region, and every move
+    of x can be made from y too, leading to two places that again differ and are again related
+    (two places that a move leads to the same place are told apart: after it the place is sure)."""
+    m = map if isinstance(map, Map) else load_map(map)
+    classes, moves, across = _place_moves(m)
+    n = len(classes)
+    alike = {(x, y) for x in range(n) for y in range(n) if x != y and classes[x] == classes[y]}
+    changed = True
+    while changed:
+        changed = False
+        for x, y in sorted(alike):
+            if any(across[y][s] is None or (across[x][s], across[y][s]) not in alike for s in moves[x]):
+                alike.discard((x, y))
+                changed = True
+    where = places(m)
+    return {where[x]: [where[y] for y in range(n) if (x, y) in alike] for x in range(n)}
+
+
+def localisation_crossings(map="paper") -> dict:
+    """{place: the fewest region crossings after which a robot starting there (entering it) can be
+    certain of its place, with perfect percepts and the best moves; None if it never can}.
+
+    Breadth first over (true place, places it may still be in): start with the places of the
+    start's class of region; every move keeps the places that can make it and see what is seen."""
+    m = map if isinstance(map, Map) else load_map(map)
+    classes, moves, across = _place_moves(m)
+    out = {}
+    for start, place in enumerate(places(m)):
+        state = (start, frozenset(y for y in range(len(classes)) if classes[y] == classes[start]))
+        frontier, seen, depth, found = [state], {state}, 0, None
+        while frontier and found is None:
+            if any(len(S) == 1 for _, S in frontier):
+                found = depth
+                break
+            nxt = []
+            for x, S in frontier:
+                for s in moves[x]:
+                    x2 = across[x][s]
+                    S2 = frozenset(across[y][s] for y in S if across[y][s] is not None
+                                   and classes[across[y][s]] == classes[x2])
+                    if (x2, S2) not in seen:
+                        seen.add((x2, S2))
+                        nxt.append((x2, S2))
+            frontier, depth = nxt, depth + 1
+        out[place] = found
+    return out
+
+
+def upper_aliasing(map="paper") -> dict:
+    """The upper-level aliasing of a map: 'crossings' (localisation_crossings), 'alike'
+    (indistinguishable: the places that have twins, with them), 'never' (places that can never be
+    certain), 'needs_landmark' (True when there are any) and 'verdict', one line."""
+    m = map if isinstance(map, Map) else load_map(map)
+    crossings = localisation_crossings(m)
+    alike = {x: ys for x, ys in indistinguishable(m).items() if ys}
+    never = [x for x, k in crossings.items() if k is None]
+    known = [k for k in crossings.values() if k is not None]
+    verdict = (f"map {m.name!r}: {len(crossings)} places (region, side entered by); "
+               + (f"certain after {min(known)} to {max(known)} crossings (median {float(np.median(known)):g})"
+                  if known else "none can ever be certain"))
+    if never:
+        verdict += (f"; {len(never)} places no percepts and moves can ever tell apart (needs a landmark): "
+                    + ", ".join(f"{label}{side}" for label, side in never[:8]) + (" ..." if len(never) > 8 else ""))
+    return {"map": m.name, "crossings": crossings, "alike": alike, "never": never, "needs_landmark": bool(never),
+            "verdict": verdict}

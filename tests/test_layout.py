@@ -28,6 +28,7 @@ ALLOWED_FORWARD = {
     ("LVQNetwork", "fit_lvq_networks"): "LVQNetwork.fit and fit_lvq_networks build each other",
     ("fit_lvq_networks", "RegionSettings"): "its default settings are the Region Classifier's",
     ("make_view_data", "ViewSettings"): "its default rows are the View Classifier's",
+    ("make_entry_views", "ViewSettings"): "its default rows are the View Classifier's",
 }
 
 

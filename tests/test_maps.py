@@ -227,7 +227,7 @@ def test_installed_layout_finds_navmem_maps_not_a_foreign_maps_package(tmp_path)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
                          env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["['loop',", "'paper',", "'tmaze']", "navmem_maps"]
+    assert out.stdout.split() == ["['loop',", "'paper',", "'paper-painted',", "'tmaze']", "navmem_maps"]
 
 
 TILE_CHARS = "".join(navmem.TILES) + "".join(navmem.ASCII_TILES) + ".#: \n\t\r*x1"

@@ -292,10 +292,10 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     region, view = pim.classify(np.stack([v.left for v in views]), np.stack([v.right for v in views]))
     assert region.shape == view.shape == (4,) and (0 <= view).all() and (view < 5).all()
     assert pim.classify(views[0].left, views[0].right) == (region[0], view[0])
-    assert pim.classify_view(views[0])[0] == pim.map.regions[region[0]].label
+    assert pim.classify_view(views[0])[0] == pim.classes[region[0]]
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
         pim.classify(views[0].left[:50], views[0].right[:50])
-    assert "ProcessingImageModule(map 'paper', 216 training views" in repr(pim)
+    assert "ProcessingImageModule(map 'paper', 84 entry views of 7 classes of region" in repr(pim)   # 12 a class
 
 
 def test_the_paper_s_layer2_input_works_too(pim):
@@ -408,18 +408,18 @@ def test_views_keep_the_robot_inside_its_region_by_the_margin():
         navmem.PIMDataSettings(margin=-0.1)
 
 
-def test_a_version_1_file_is_read_with_its_level_cameras_and_no_margin(pim, tmp_path):
-    import json
+@pytest.mark.parametrize("version", [1, 2])
+def test_a_file_whose_region_classifier_tells_region_labels_is_refused(pim, tmp_path, version):
+    """Versions 1 and 2 learned region labels, which alike regions cannot show: train again."""
     pim.save(tmp_path / "new.npz")
     with np.load(tmp_path / "new.npz") as f:
         arrays = {k: f[k] for k in f.files}
-    meta = json.loads(str(arrays["meta"]))
-    del meta["camera"]["tilt"], meta["data"]["margin"]
-    arrays.update(version=np.array(1), meta=np.array(json.dumps(meta)))
+    arrays.update(version=np.array(version))
     np.savez(tmp_path / "old.npz", **arrays)
-    old = navmem.load_pim(tmp_path / "old.npz")
-    assert old.cameras.settings.tilt == 0.0 and old.data.margin == 0.0
-    assert navmem.load_pim(tmp_path / "new.npz").cameras.settings.tilt == pim.cameras.settings.tilt > 0
+    with pytest.raises(navmem.NavmemError, match=rf"old.npz: .*version {version}: its Region Classifier tells "
+                                                 r"region labels.*train it again"):
+        navmem.load_pim(tmp_path / "old.npz")
+    assert navmem.load_pim(tmp_path / "new.npz").classes == pim.classes
 
 
 def test_stereo_rows_must_hold_the_horizon():
