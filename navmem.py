@@ -2159,11 +2159,13 @@ class RegionSettings:
 
     layer1_per_class: int | None = None
     """Prototypes per class of region in every layer-1 network; None: 224 in all, at least 8 a
-    class (32 for the 7 classes of the alike paper map, 8 for the 27 of the painted one). A class
+    class (32 for the 7 classes of the alike paper map, 8 for the 27 of the painted one), and no
+    more than the fewest training views of a class. A class
     of an alike map gathers views of many regions and sides: on its entry views 8, 16, 32 gave
     75%, 82%, 85% right (when a class was a region label, 4, 8, 16 gave 65%, 71%, 73%)."""
     layer2_per_class: int = 8
-    """Prototypes per region in the layer-2 network (layer 3 has one per layer-2 node)."""
+    """Prototypes per class of region in the layer-2 network (layer 3 has one per layer-2 node);
+    no more than the fewest training views of a class (a tiny training set)."""
     layer2_input: str = "class_distances"
     """What layer 2 reads: 'class_distances' or the paper's 'coords' (see above)."""
     placement: str = "lvq1"
@@ -2230,12 +2232,13 @@ class RegionClassifier:
         s = settings or RegionSettings()
         region = np.asarray(region, np.int64)
         planes = image_planes(images)
-        per_class = s.layer1_per_class or max(8, 224 // (int(region.max()) + 1))
+        counts = np.bincount(region)
+        per_class = s.layer1_per_class or min(max(8, 224 // len(counts)), int(counts[counts > 0].min()))
         layer1 = fit_lvq_networks(planes, region, per_class, rng, s)
         if progress:
             progress("region classifier: layer 1 (six networks) trained")
         out1 = _layer1_output(layer1, planes, s.layer2_input)
-        layer2 = LVQNetwork.fit(out1, region, s.layer2_per_class, rng, s)
+        layer2 = LVQNetwork.fit(out1, region, min(s.layer2_per_class, int(counts[counts > 0].min())), rng, s)
         if progress:
             progress("region classifier: layer 2 trained")
         # Layer 3 reads the grid coordinates of layer 2's winner: one prototype sits
@@ -4084,9 +4087,12 @@ class CoordinatorSettings:
     """Upper-level reward per region of route the activation gained (negative when it lost some)."""
     max_activations: int = 40
     """A navigation task fails after this many activations."""
-    region_frames: int = 2
-    """Decisions in a row that must see a neighbouring region before an activation counts it left
-    (BehaviourSettings.region_frames), when the class of region comes from the cameras."""
+    region_frames: int = 4
+    """Decisions in a row that must find the robot in a neighbouring region before an activation
+    counts it left (BehaviourSettings.region_frames): a robot rocking on a border (forward, back)
+    does not cross it back and forth. With the bundled robot, from known starts with the true
+    class of region, 2 frames reached the target in 21 of 30 tasks (a curve "left" by a robot
+    still facing the wall, which cross corridor then backed out of), 4 in 30 of 30."""
     observation_floor: float = 0.02
     """The least P(class of region seen | place) of the belief's observation model: a misread never
     makes the true place impossible (observation_model)."""
@@ -4303,7 +4309,8 @@ class Coordinator:
                 (side for side in before.openings if side != true_entry and relative_side(true_entry, side) == b.exit),
                 None)
             act = run_activation(self.world, b, learner.q, self.perceive, before, true_entry, run_exit, rng,
-                                 settings=dataclasses.replace(learner.settings, region_frames=1), watch=watch)
+                                 settings=dataclasses.replace(learner.settings, region_frames=s.region_frames),
+                                 watch=watch)
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts

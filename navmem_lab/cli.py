@@ -540,7 +540,7 @@ def _cmd_pim(args) -> int:
         data = PIMDataSettings(per_region=args.per_region)
         pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
         pim.save(out)
-        print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
+        print(f"trained on {len(pim.baseline[1])} entry views of map {pim.map.name!r} in "
               f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
     elif args.pim_command == "eval":
         pim = load_pim(args.model)
@@ -548,18 +548,15 @@ def _cmd_pim(args) -> int:
             Path(args.plots).mkdir(parents=True)
         r = evaluate_pim(pim, args.seed, args.per_region, progress=say)
         pct = lambda key: f"{100 * r[key]:.1f}%"
-        print(f"region label: {pct('region_label')}")
-        print(f"region type: {pct('region_kind')}")
-        print(f"1-NN baseline region label: {pct('baseline_label')}")
-        print(f"1-NN baseline region type: {pct('baseline_kind')}")
-        anywhere = f"robot anywhere, body across a border too ({r['n_all']} views)"
-        print(f"region label, {anywhere}: {pct('region_label_all')}")
-        print(f"region type, {anywhere}: {pct('region_kind_all')}")
-        print(f"1-NN baseline region label, {anywhere}: {pct('baseline_label_all')}")
-        print(f"1-NN baseline region type, {anywhere}: {pct('baseline_kind_all')}")
+        print(f"class of region (on entering a region, facing in; {r['n']} held-out views): "
+              f"{pct('class_of_region')}")
+        print(f"1-NN baseline class of region: {pct('baseline')}")
+        for name, share in r["by_class"].items():
+            print(f"  {name}: {100 * share:.1f}%")
+        print(f"class of view from the stereo pair as from the true depth: {pct('class_of_view')}")
         print(f"stereo profile median relative error: {pct('profile_error')}")
-        print(f"({r['n']} held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's "
-              f"tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
+        print(f"(held-out views of seed {r['seed']}, layer 2 reads {pim.region.settings.layer2_input}, "
+              f"trained with seed {pim.seed})")
         if args.plots:
             for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
                                ("confusion", lambda p: plot_confusion(r, p)),

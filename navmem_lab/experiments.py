@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 
 from navmem import (
-    REGION_KINDS,
     SUCCESS_OUTCOMES,
     BehaviourSettings,
     CameraSettings,
@@ -41,6 +40,7 @@ from navmem import (
     behaviour_registry,
     load_learner,
     load_pim,
+    make_entry_views,
     make_view_data,
     train_behaviour,
     train_pim,
@@ -51,7 +51,7 @@ from navmem_lab.sweeps import _as_completed, _default_workers, learned_after, lo
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
-    """The flat baseline: the region of the nearest training view over all 600 reduced pixels, (N,)."""
+    """The flat baseline: the class (of region) of the nearest training view over all 600 reduced pixels, (N,)."""
     A = np.asarray(train_images, np.float32).reshape(len(train_images), -1)
     B = np.asarray(images, np.float32).reshape(len(images), -1)
     a2 = (A * A).sum(axis=1)
@@ -69,18 +69,18 @@ def confusion_matrix(true, predicted, n: int) -> np.ndarray:
 
 def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region: int | None = None,
                  progress=None) -> dict:
-    """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run.
+    """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run, and of the
+    View Classifier.
 
-    The test views are drawn afresh with ``seed`` (by default the training
-    seed + 1; the training seed itself is refused), ``per_region`` of them
-    (default pim.data.test_per_region), with the training's sensor noise and
-    margin. Returns fractions region_label, region_kind, baseline_label and
-    baseline_kind; the same with an '_all' suffix on a second set of test
-    views drawn anywhere in the regions (margin 0: the robot's body may cross
-    a border, and facing it from nearer than the cameras' nearest floor it
-    sees only the next region); their counts n and n_all; the confusion
-    matrix (true x predicted region) and the median relative error of the
-    stereo profiles against the renderer's depth.
+    The class of region is measured where the coordinator asks for it: on held-out views taken on
+    entering a region, facing in (make_entry_views; ``per_region`` a place, default
+    pim.data.test_per_region), drawn afresh with ``seed`` (by default the training seed + 1; the
+    training seed itself is refused), with the training's sensor noise. Returns 'classes' (the
+    map's classes of region), 'class_of_region' and 'baseline' (fractions right), 'by_class'
+    (fraction right per class), 'n' and the 'confusion' matrix (true x read class); then, on
+    views anywhere (make_view_data, ``per_region`` a region), 'class_of_view' (the share whose class
+    of view from the stereo pair is the one from the renderer's true depth), 'n_views' and the
+    median relative error of the stereo profiles, 'profile_error'.
     """
     seed = pim.seed + 1 if seed is None else seed
     _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
@@ -89,24 +89,23 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
     per_region = pim.data.test_per_region if per_region is None else per_region
     _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
     say = progress or (lambda message: None)
-    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in pim.map.regions])
-    out = {"seed": seed, "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input,
-           "margin": pim.data.margin}
-    for suffix, data in (("", pim.data), ("_all", dataclasses.replace(pim.data, margin=0.0))):
-        test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
-                              pim.view.settings.rows,
-                              lambda done, total, what=suffix:
-                              say(f"test views{what.replace('_', ', ')}: {done}/{total} rendered"))
-        p = pim.region.predict(test.images)
-        b = nearest_neighbour_regions(*pim.baseline, test.images)
-        out["n" + suffix] = len(test)
-        for name, guess in (("region", p), ("baseline", b)):
-            out[f"{name}_label{suffix}"] = float(np.mean(guess == test.region))
-            out[f"{name}_kind{suffix}"] = float(np.mean(kinds[guess] == test.kind))
-        if not suffix:
-            out["confusion"] = confusion_matrix(test.region, p, len(pim.map.regions))
-            truth = true_profiles(test.depth, pim.view.settings)
-            out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
+    entry = make_entry_views(pim.cameras, per_region, _views_rng(seed, "test_entry"), pim.data, pim.view.settings.rows,
+                             lambda done, total: say(f"held-out entry views: {done}/{total} rendered"))
+    read = pim.region.predict(entry.images)
+    near = nearest_neighbour_regions(*pim.baseline, entry.images)
+    n = len(pim.classes)
+    confusion = confusion_matrix(entry.place_class, read, n)
+    out = {"seed": seed, "map": pim.map.name, "classes": pim.classes, "n": len(entry),
+           "class_of_region": float(np.mean(read == entry.place_class)),
+           "baseline": float(np.mean(near == entry.place_class)), "confusion": confusion,
+           "by_class": {pim.classes[c]: float(confusion[c, c] / max(1, confusion[c].sum())) for c in range(n)}}
+    views = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
+                           lambda done, total: say(f"held-out views: {done}/{total} rendered"))
+    truth = true_profiles(views.depth, pim.view.settings)
+    stereo = pim.profiles(views.strips)
+    out["n_views"] = len(views)
+    out["class_of_view"] = float(np.mean(pim.view.predict(stereo) == pim.view.predict(truth)))
+    out["profile_error"] = float(np.median(np.abs(stereo - truth) / truth))
     return out
 
 

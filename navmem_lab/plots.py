@@ -37,7 +37,6 @@ from navmem import (
     World,
     _atomic_write,
     _check_choice,
-    _natural,
     _read_model_file,
     top_view,
 )
@@ -59,7 +58,8 @@ def _finish_figure(fig, path):
 
 def plot_codebooks(pim: ProcessingImageModule, path=None):
     """The layer-1 prototypes as small images: one panel per camera and colour plane, a row of
-    tiles per region (its prototypes side by side), each tile the 10x10 plane a prototype stands for."""
+    tiles per class of region (its prototypes side by side), each tile the 10x10 plane a
+    prototype stands for."""
     import matplotlib.pyplot as plt
     r = pim.cameras.settings.reduced
     fig, axes = plt.subplots(1, 6, figsize=(13, 5.0), layout="constrained")
@@ -67,27 +67,27 @@ def plot_codebooks(pim: ProcessingImageModule, path=None):
         rows, cols = net.grid
         pixels = np.clip(net.codebook * net.scale + net.mean, 0, 255)      # back to grey levels
         mosaic = np.full((rows * (r + 1) - 1, cols * (r + 1) - 1), np.nan)
-        order = sorted(range(rows), key=lambda i: _natural(pim.map.regions[net.labels[i * cols]].label))
+        order = sorted(range(rows), key=lambda i: pim.classes[net.labels[i * cols]])
         for k, proto in enumerate(pixels):
             i, j = divmod(k, cols)
-            i = order.index(i)                                              # rows in label order
+            i = order.index(i)                                              # rows in the classes' order
             mosaic[i * (r + 1):i * (r + 1) + r, j * (r + 1):j * (r + 1) + r] = proto.reshape(r, r)
         ax.imshow(mosaic, cmap=plt.get_cmap("gray").with_extremes(bad="white"), vmin=0, vmax=255,
-                  interpolation="nearest")
+                  interpolation="nearest", aspect="auto")
         ax.set_title(name, fontsize=9)
         ax.set_xticks([])
         ax.set_yticks(np.arange(rows) * (r + 1) + r / 2 - 0.5,
-                      [pim.map.regions[net.labels[i * cols]].label for i in order], fontsize=7)
-    axes[0].set_ylabel("region (a row of prototypes each)")
+                      [pim.classes[net.labels[i * cols]] if name.startswith("left red") else ""
+                       for i in order], fontsize=7)
+    axes[0].set_ylabel("class of region (a row of prototypes each)")
     fig.suptitle(f"layer-1 LVQ codebooks of the Region Classifier, map {pim.map.name!r}", fontsize=10)
     return _finish_figure(fig, path)
 
 
 def plot_confusion(result: dict, path=None):
-    """The confusion matrix of an evaluate_pim result: true region down, classified region across."""
+    """The confusion matrix of an evaluate_pim result: true class of region down, read class across."""
     import matplotlib.pyplot as plt
-    order = sorted(range(len(result["labels"])), key=lambda k: _natural(result["labels"][k]))
-    c, labels = result["confusion"][np.ix_(order, order)], [result["labels"][k] for k in order]
+    c, labels = result["confusion"], list(result["classes"])
     fig, ax = plt.subplots(figsize=(7, 6.2), layout="constrained")
     shares = c / np.maximum(c.sum(axis=1, keepdims=True), 1)
     im = ax.imshow(shares, cmap="Blues", vmin=0, vmax=1)
@@ -95,13 +95,14 @@ def plot_confusion(result: dict, path=None):
         if v:
             ax.text(j, i, str(v), ha="center", va="center", fontsize=6,
                     color="white" if shares[i, j] > 0.5 else "black")
-    ax.set_xticks(range(len(labels)), labels, fontsize=7)
+    ax.set_xticks(range(len(labels)), labels, fontsize=7, rotation=60, ha="right")
     ax.set_yticks(range(len(labels)), labels, fontsize=7)
-    ax.set_xlabel("classified as region")
-    ax.set_ylabel("true region")
-    ax.set_title(f"Region Classifier on {result['n']} held-out views: {100 * result['region_label']:.1f}% right "
-                 f"(1-NN baseline {100 * result['baseline_label']:.1f}%)", fontsize=9)
-    fig.colorbar(im, ax=ax, label="share of the true region's views", shrink=0.8)
+    ax.set_xlabel("read as")
+    ax.set_ylabel("true class of region")
+    ax.set_title(f"Region Classifier, map {result.get('map', '?')!r}, {result['n']} held-out entry views: "
+                 f"{100 * result['class_of_region']:.1f}% right (1-NN baseline {100 * result['baseline']:.1f}%)",
+                 fontsize=9)
+    fig.colorbar(im, ax=ax, label="share of the true class's views", shrink=0.8)
     return _finish_figure(fig, path)
 
 

@@ -65,7 +65,8 @@ def test_axis_aligned_rays_and_a_ray_along_a_grid_line():
 def test_depth_is_perpendicular_no_fisheye():
     m = navmem.load_map("paper")
     x, y = m.region(1).centre                   # curve └: its west wall is 0.5 m from the centre
-    view = World(m, pose=(x, y, math.pi)).see()
+    narrow = CameraSettings(fov=math.radians(60))    # at 90 degrees the edge columns see the side walls
+    view = World(m, pose=(x, y, math.pi), camera=narrow).see()
     assert view.depth_left == pytest.approx(np.full(100, 0.5))
     assert view.depth_right == pytest.approx(np.full(100, 0.5))
 
@@ -94,7 +95,7 @@ def test_images_have_floor_below_and_ceiling_above():
 
 
 def test_each_region_paints_its_walls_in_its_palette():
-    text = navmem.bundled_maps()["paper"].read_text(encoding="utf-8")
+    text = navmem.bundled_maps()["paper-painted"].read_text(encoding="utf-8")
     pose = (2.7, 4.5, math.pi / 2)                               # in corridor 6, facing its north wall
     colours = {}
     for palette in ("brick", "sky"):
@@ -102,7 +103,7 @@ def test_each_region_paints_its_walls_in_its_palette():
         img = cams.render(pose).left
         texture = np.concatenate([navmem.wall_texture(palette, side).reshape(-1, 3) for side in (0, 1)])
         known = {tuple(c) for c in texture}
-        wall = img[0:25].reshape(-1, 3)                           # the wall 0.5 m ahead: rows 0..26
+        wall = img[12:58].reshape(-1, 3)              # the wall 0.5 m ahead: rows 10..60 of the level cameras
         assert all(tuple(c) in known for c in wall), palette
         colours[palette] = wall
     assert (colours["brick"] != colours["sky"]).any()
@@ -144,7 +145,7 @@ def test_camera_settings_out_of_range(kwargs, words):
 
 
 def test_the_floor_ahead_has_the_colour_of_the_robots_region():
-    text = navmem.bundled_maps()["paper"].read_text(encoding="utf-8")
+    text = navmem.bundled_maps()["paper-painted"].read_text(encoding="utf-8")
     angle = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}
     plain = StereoCameras(navmem.parse_map(text + "palettes:\n* stone\n"))
     for label in ("5", "6", "16"):
@@ -166,20 +167,21 @@ def test_the_repl_shows_what_you_hold():
     view = world.see()
     assert repr(view).startswith("StereoView(left and right 100x100 RGB, depth ")
     assert repr(world) == "World('paper', pose=(4.50 m, 4.50 m, 90.0 deg), region='5', contact=5)"
-    assert repr(world.cameras).startswith("StereoCameras(100x100 px, fov 60 deg, baseline 0.1 m")
+    assert repr(world.cameras).startswith("StereoCameras(100x100 px, fov 90 deg, baseline 0.1 m")
     for obj in (world, world.map, view):
         png = obj._repr_png_()
         assert png[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_tilted_cameras_move_the_horizon_up_and_see_the_floor_near():
-    s = CameraSettings()                                        # 0.1 m high, looking 25 degrees down
+    assert CameraSettings().horizon == 50.0                     # level by default: the middle row
+    s = CameraSettings(fov=math.radians(60), tilt=math.radians(25))   # 0.1 m high, looking 25 degrees down
     assert math.isclose(s.horizon, 50 - 86.60254 * 0.46631, abs_tol=1e-3)    # row 9.62
     cams = StereoCameras(navmem.load_map("paper"), s)
     # The bottom row's centre looks down at (99.5 - 50) / f + tan(25 deg) = 1.03789:
     # it meets the floor 0.1 / 1.03789 = 0.0963 m ahead, under the robot's front.
     assert math.isclose(float(cams._sky_dist[-1, 0]), 0.0963, abs_tol=1e-4)
-    level = StereoCameras(navmem.load_map("paper"), CameraSettings(camera_height=0.25, tilt=0.0))
+    level = StereoCameras(navmem.load_map("paper"), CameraSettings(fov=math.radians(60), camera_height=0.25))
     assert math.isclose(float(level._sky_dist[-1, 0]), 0.25 / 0.57158, rel_tol=1e-4)   # 0.437 m
     with pytest.raises(navmem.NavmemError, match="tilt"):
         CameraSettings(tilt=math.radians(60))

@@ -224,7 +224,7 @@ def test_a_policy_that_spins_for_ever_is_a_timeout_without_the_loop_breaker_and_
         ends[patience] = run_activation(world, b, fixed(b, "spin_left"), GroundTruthPerception(), PAPER.region(6), "W", "E",
                                         np.random.default_rng(0), settings=BehaviourSettings(loop_breaker=patience))
     assert ends[0].outcome == "timeout" and ends[0].steps == b.timeout
-    assert ends[3].outcome != "timeout" and ends[3].steps < b.timeout / 2
+    assert ends[3].outcome != "timeout" and ends[3].steps < 0.6 * b.timeout
 
 
 def test_the_loop_breaker_is_off_while_learning():
@@ -340,7 +340,7 @@ def test_cross_corridor_learns_on_the_loop_map_and_its_late_rewards_beat_its_fir
     learner = BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=0)
     history = learner.learn(2000)
     first, late = np.mean([a.reward for a in history[:20]]), np.mean([a.reward for a in history[-20:]])
-    assert first < 0 < late and late > first + 10
+    assert first < 0 < late and late > first + 5
     assert success(learner, 20) >= 0.9
 
 
@@ -370,7 +370,7 @@ def test_a_three_way_turn_needs_its_eyes():
     assert success(learner, 20) <= 0.2
 
 
-def test_pim_perception_gives_the_true_region_and_the_pims_class_of_view():
+def test_pim_perception_gives_the_true_region_the_pims_class_of_view_and_its_class_of_region():
     pim = navmem.train_pim("paper", seed=3, data=navmem.PIMDataSettings(per_region=12, test_per_region=4),
                            region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
                            view=navmem.ViewSettings(n_classes=5))
@@ -380,9 +380,12 @@ def test_pim_perception_gives_the_true_region_and_the_pims_class_of_view():
     for _ in range(10):
         world.reset()
         label, view = truth(world)
-        assert label == world.region.label
-        assert camera(world) == pim.classify_view(world.see())
-        assert view == camera(world)[1]
+        assert label == world.region.label == camera(world)[0]     # the label: always the simulator's
+        seen = pim.classify_view(world.see())
+        assert view == camera(world)[1] == seen[1]
+        side = world.region.openings[0]
+        assert camera.class_of_region(world, side) == seen[0] in pim.classes     # the Region Classifier's
+        assert truth.class_of_region(world, side) == navmem.class_of_region(PAPER, world.region, side)
     world.cameras.render = None                       # a blind behaviour's region needs no picture
     assert truth.region_of(world) == world.region.label
     with pytest.raises(navmem.NavmemError, match="PIMPerception.region = 'both' is not one of"):

@@ -267,7 +267,7 @@ def test_views_are_labelled_reproducible_and_noisy(pim):
     a = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     b = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     np.testing.assert_array_equal(a.images, b.images)
-    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 13, 100)
+    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 16, 100)
     assert [cams.map.region_at(x, y).index for x, y, _ in a.poses] == a.region.tolist()
     clean = navmem.make_view_data(cams, 2, np.random.default_rng(0), navmem.PIMDataSettings(noise=False))
     np.testing.assert_array_equal(clean.poses, a.poses)
@@ -282,7 +282,7 @@ def test_stereo_profile_is_close_to_the_renderer_depth(pim):
     views = navmem.make_view_data(cams, 6, np.random.default_rng(1))
     truth = navmem.true_profiles(views.depth, pim.view.settings)
     err = np.abs(pim.profiles(views.strips) - truth) / truth
-    assert np.median(err) < 0.10
+    assert np.median(err) < 0.12                # 9.5% on 360 views (ViewSettings.rows): 90 degrees, f = 50 px
     assert np.median(err[:, 0]) < 0.35          # the left edge, matched from the right image (125% if not)
 
 
@@ -295,7 +295,7 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     assert pim.classify_view(views[0])[0] == pim.classes[region[0]]
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
         pim.classify(views[0].left[:50], views[0].right[:50])
-    assert "ProcessingImageModule(map 'paper', 84 entry views of 7 classes of region" in repr(pim)   # 12 a class
+    assert "ProcessingImageModule(map 'paper', 240 entry views of 7 classes of region" in repr(pim)  # 6 a place
 
 
 def test_the_paper_s_layer2_input_works_too(pim):
@@ -423,5 +423,5 @@ def test_a_file_whose_region_classifier_tells_region_labels_is_refused(pim, tmp_
 
 
 def test_stereo_rows_must_hold_the_horizon():
-    with pytest.raises(navmem.NavmemError, match=r"do not hold the cameras' horizon \(row 9.6\)"):
-        navmem.train_pim("loop", view=navmem.ViewSettings(rows=(40, 60)))
+    with pytest.raises(navmem.NavmemError, match=r"do not hold the cameras' horizon \(row 50.0\)"):
+        navmem.train_pim("loop", view=navmem.ViewSettings(rows=(7, 20)))

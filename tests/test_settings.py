@@ -26,7 +26,21 @@ def test_the_settings_classes_are_all_found():
     assert {c.__name__ for c in SETTINGS} >= {"MapSettings", "RobotSettings", "CameraSettings", "LearningSettings",
                                               "BehaviourSettings", "CoordinatorSettings", "PIMDataSettings",
                                               "RegionSettings", "ViewSettings"}
-    assert {f.type for _, f in FIELDS} <= {"int", "float", "bool", "str", "tuple"}      # all checked below
+    assert {f.type for _, f in FIELDS} <= {"int", "float", "bool", "str", "tuple", "int | None"}   # all checked below
+
+
+OPTIONAL = [(c, f) for c, f in FIELDS if f.type == "int | None"]
+
+
+@pytest.mark.parametrize("cls, f", OPTIONAL, ids=[f"{c.__name__}.{f.name}" for c, f in OPTIONAL])
+def test_every_optional_count_takes_none_and_refuses_what_is_no_count(cls, f):
+    """None means "derived from the others" (see the field's docstring); anything else must be in range."""
+    assert getattr(cls(**{f.name: None}), f.name) is None
+    for value in (-1, 0, math.nan, "1", True, 2.5):
+        with pytest.raises(NavmemError) as info:
+            cls(**{f.name: value})
+        assert str(info.value).startswith(f"{cls.__name__}.{f.name} = {value!r} "), str(info.value)
+        assert RANGE.search(str(info.value)), str(info.value)
 
 
 @pytest.mark.parametrize("cls, f", NUMERIC, ids=[f"{c.__name__}.{f.name}" for c, f in NUMERIC])

@@ -150,3 +150,43 @@ def test_a_learner_traces_exactly_planning_steps_updates_per_decision(learner):
 def test_dyna_steps_refuses_a_trace_that_starts_with_planning():
     with pytest.raises(navmem.NavmemError, match="must begin with a real update"):
         lab.dyna_steps([Update("planning", (0, 0, 0), 1, 0.0, 1.0)])
+
+
+# -- the upper level: which starts can be told apart ----------------------------
+
+TWIN_LOOPS = "┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n"      # two identical loops side by side, not joined
+
+
+def test_a_map_with_two_symmetric_starts_is_reported_as_needing_a_landmark():
+    m = navmem.parse_map(TWIN_LOOPS, name="twins")
+    r = lab.upper_aliasing(m)
+    assert r["needs_landmark"] and len(r["never"]) == 16 and set(r["crossings"].values()) == {None}
+    assert r["alike"][("1", "E")] == [("3", "E")]          # the same corner of the other loop
+    assert "needs a landmark" in r["verdict"] and "1E" in r["verdict"]
+
+
+def test_a_loop_of_alike_curves_is_certain_after_one_crossing():
+    """By hand: round a loop of four curves all read "curve right" (or all "curve left"), so one
+    look leaves four places; the side the robot then leaves by is open in only one of them."""
+    m = navmem.parse_map("┌┐\n└┘\n\npalettes:\n* sand\n", name="square")
+    r = lab.upper_aliasing(m)
+    assert r["crossings"] == dict.fromkeys(navmem.places(m), 1)
+    assert not r["needs_landmark"] and r["alike"] == {}
+
+
+def test_a_painted_map_tells_most_places_at_once():
+    crossings = lab.localisation_crossings("paper-painted")
+    # a painted curve or crossing shows its palette and how it opens: certain at once; a corridor looks
+    # the same from both ends, so it needs one crossing
+    m = navmem.load_map("paper-painted")
+    assert all(k == (1 if m.region(label).kind in ("corridor", "four_way") else 0)
+               for (label, _), k in crossings.items())
+
+
+def test_navmem_aliasing_upper_names_the_starts_that_need_a_landmark(tmp_path, capsys):
+    path = tmp_path / "twins.txt"
+    path.write_text(TWIN_LOOPS, encoding="utf-8")
+    assert navmem_lab.main(["aliasing", "--upper", "--map", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "start 1E cannot be told apart from 3E: needs a landmark" in out
+    assert "region    1: E -, S -" in out

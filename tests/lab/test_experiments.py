@@ -106,11 +106,15 @@ def test_ablations_give_one_row_per_behaviour_and_variant():
 
 def test_evaluate_reports_both_and_refuses_the_training_seed(pim):
     r = lab.evaluate_pim(pim)
-    assert r["seed"] == 4 and r["n"] == r["n_all"] == 72 and r["margin"] == 0.15
-    for key in ("region_label", "region_kind", "baseline_label", "baseline_kind", "region_label_all"):
-        assert 1 / 18 < r[key] <= 1, key
-    assert r["region_kind"] >= r["region_label"] and r["confusion"].sum() == 72
-    assert np.trace(r["confusion"]) == round(72 * r["region_label"])
+    assert r["seed"] == 4 and r["n"] == 40 * 4 and r["n_views"] == 18 * 4      # 40 places, 18 regions, 4 each
+    assert r["classes"] == navmem.classes_of_region(pim.map) and len(r["classes"]) == 7
+    for key in ("class_of_region", "baseline", "class_of_view"):
+        assert 1 / 7 < r[key] <= 1, key
+    assert r["confusion"].shape == (7, 7) and r["confusion"].sum() == 160
+    assert np.trace(r["confusion"]) == round(160 * r["class_of_region"])
+    rows = r["confusion"].sum(axis=1)
+    assert r["by_class"]["four-way"] == pytest.approx(r["confusion"][3, 3] / rows[3])
+    assert rows[r["classes"].index("corridor")] == 20 * 4          # a class counts as often as its places
     with pytest.raises(navmem.NavmemError, match="other than the training seed 3"):
         lab.evaluate_pim(pim, seed=3)
 
