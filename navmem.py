@@ -1962,6 +1962,11 @@ class PIMDataSettings:
     crossed the border has ended (region_frames decisions of up to 0.1 m after the crossing)."""
     entry_spread: float = 0.25
     """Up to how far off the corridor's middle [m] an entry view is taken (a robot's lane)."""
+    entry_heading_sd: float = math.radians(15.0)
+    """Spread of an entry view's heading around straight in [rad]. During navigation 90% of the
+    robot's readings were within -25 and +60 degrees of straight in, and most misreadings came with
+    the larger errors; yet 30 degrees here did worse: 77% right on validation entry views, 84% as
+    the coordinator read them (15 degrees: 89% and 87%): the classes blur into one another."""
 
     def __post_init__(self):
         for name in ("per_region", "val_per_region", "test_per_region"):
@@ -1976,6 +1981,7 @@ class PIMDataSettings:
             raise NavmemError(f"PIMDataSettings.entry_depth = {self.entry_depth!r} must be a tuple (near, far) "
                               f"of depths [m] with 0 <= near <= far <= 0.8")
         _check_range("PIMDataSettings", "entry_spread", self.entry_spread, 0.0, 0.4)
+        _check_range("PIMDataSettings", "entry_heading_sd", self.entry_heading_sd, 0.0, math.pi)
         _check_range("PIMDataSettings", "margin", self.margin, 0.0, 0.5)
         _check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
         _check_flag("PIMDataSettings", "noise", self.noise)
@@ -2104,7 +2110,7 @@ def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Gene
 
     ``per_place`` views for every place (region, side entered by) of the map; each from
     settings.entry_depth past the border, up to settings.entry_spread off the corridor's middle,
-    heading in within N(0, heading_sd). The views' place_class is their class of region; the
+    heading in within N(0, entry_heading_sd). The views' place_class is their class of region; the
     noise and the reduction are make_view_data's.
     """
     s = settings or PIMDataSettings()
@@ -2127,7 +2133,7 @@ def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Gene
                     break
             else:
                 raise NavmemError(f"no free pose by the {_SIDE_NAME[side]} side of region {reg.label}")
-            poses.append((x, y, _wrap(heading + rng.normal(0.0, s.heading_sd))))
+            poses.append((x, y, _wrap(heading + rng.normal(0.0, s.entry_heading_sd))))
             region.append(reg.index)
             place_class.append(c)
     return _render_views(cameras, poses, region, rng, s, rows, progress, place_class)
@@ -4194,6 +4200,9 @@ class Coordinator:
         """P(class of region seen | place), (classes, places): from the Region Classifier's measured
         confusion (region="pim"), else from a perfect one; floored."""
         self._classes = classes
+        self.reads = []
+        """(true class of region, class read) of every update of the belief: the class of region as
+        the coordinator uses it, to be scored."""
         self.belief = start_belief(self.map)
         """The belief over self.places, as the last task left it."""
         # The go-away behaviour of each region kind (a corridor has none: cross corridor copes alone).
@@ -4240,21 +4249,28 @@ class Coordinator:
         label, side = self.places[k]
         return self.map.region(label), side, float(self.belief[k])
 
-    def belief_step(self, exit: str | None, entry: str) -> np.ndarray:
+    def belief_step(self, exit: str | None, entry: str, frames: Sequence = ()) -> np.ndarray:
         """One step of the belief after an activation: predict from the side the robot left by (None:
         it stayed), then, when it crossed into a region by ``entry``, update from the class of region
-        the perception sees there. Returns the new belief (also kept in self.belief)."""
+        seen there (``frames``: what it read at the decisions past the border; see observe).
+        Returns the new belief (also kept in self.belief)."""
         b = belief_predict(self.belief, place_transition(self.map, exit))
         if exit is not None:
-            b = self.observe(b, entry)
+            b = self.observe(b, entry, frames)
         self.belief = b
         return b
 
-    def observe(self, belief, entry: str) -> np.ndarray:
-        """The update step on the class of region the perception sees now (entered by ``entry``)."""
-        z = self.perceive.class_of_region(self.world, entry)
+    def observe(self, belief, entry: str, frames: Sequence = ()) -> np.ndarray:
+        """The update step on the class of region seen on entering (by side ``entry``): the one most of
+        ``frames`` read (the decisions since the robot crossed the border, CoordinatorSettings.
+        region_frames of them; a tie goes to the latest), or the perception's reading now if there
+        are none. Every reading used is kept in self.reads with the true class, to be scored."""
+        reads = [z for z in frames if z is not None]
+        z = max(reversed(reads), key=reads.count) if reads else self.perceive.class_of_region(self.world, entry)
         if z not in self._classes:
             raise NavmemError(f"the perception saw a class of region {z!r} that map {self.map.name!r} has not")
+        if self.world.region is not None and entry in self.world.region.openings:
+            self.reads.append((class_of_region(self.map, self.world.region, entry), z))
         return belief_update(belief, self.observation[self._classes.index(z)])
 
     def _localised(self, region: Region, entry: str) -> bool:
@@ -4308,9 +4324,18 @@ class Coordinator:
             run_exit = None if b.exit == "away" else next(
                 (side for side in before.openings if side != true_entry and relative_side(true_entry, side) == b.exit),
                 None)
+            frames = []                                  # the class of region of every decision past the border
+
+            def look(world, moment, before=before, frames=frames):
+                if moment.ended and world.region not in (before, None):
+                    side = next((sd for sd, n in m.neighbours(world.region).items() if n is before), None)
+                    frames.append(None if side is None else self.perceive.class_of_region(world, side))
+                if watch is not None:
+                    watch(world, moment)
+
             act = run_activation(self.world, b, learner.q, self.perceive, before, true_entry, run_exit, rng,
                                  settings=dataclasses.replace(learner.settings, region_frames=s.region_frames),
-                                 watch=watch)
+                                 watch=look)
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts
@@ -4322,7 +4347,7 @@ class Coordinator:
                 self.belief = start_belief(m)
             else:
                 true_entry = true_entry if left_by is None else _OPPOSITE[left_by]
-                self.belief_step(left_by, true_entry)
+                self.belief_step(left_by, true_entry, frames[-s.region_frames:])
             if localised is None and self._localised(now, true_entry):
                 localised = changes
             if learn and exit is not None:               # the upper level learns from crossing behaviours

@@ -1,0 +1,195 @@
+"""navmem_lab.localisation: where am I? Navigation and self-localisation figures over seeds.
+
+navigation_tasks() runs navigation tasks through a coordinator and records, for each, whether it
+reached its target, its activations against the shortest route, and after how many region crossings
+its belief was certain and right, beside the fewest the map itself needs from that start
+(localisation_crossings). localisation_tasks() does the same with targets far away, so that there is
+time to localise. summarise_tasks() turns them into the report's figures (Wilson intervals), and
+localisation_figures() runs it all over seeds on the alike paper map and the painted one: the
+figures of `navmem localisation` and of reproduce's sections 2 and 5.
+
+Uses from navmem.py: load_map (1. Map), train_pim, ProcessingImageModule, PIMPerception (4, 8),
+the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: load_robot and bundled_robot
+(demos), localisation_crossings (diagnostics), evaluate_pim (experiments).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from navmem import (
+    Coordinator,
+    Map,
+    NavmemError,
+    PIMDataSettings,
+    PIMPerception,
+    ProcessingImageModule,
+    _check_range,
+    load_map,
+    train_pim,
+)
+from navmem_lab.diagnostics import localisation_crossings
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple:
+    """The Wilson score interval of a success rate successes / n (95% for z = 1.96), inside [0, 1]:
+    (p + z²/2n ± z·sqrt(p(1 - p)/n + z²/4n²)) / (1 + z²/n)."""
+    if n <= 0:
+        raise NavmemError(f"a success rate needs at least one trial, not {n}")
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bool) -> dict:
+    m = coordinator.map
+    start = m.regions[rng.integers(len(m.regions))]
+    entry = start.openings[rng.integers(len(start.openings))]
+    hops = m.hops(start.label)
+    if far:                                               # the farthest regions: time to localise
+        most = max(hops.values())
+        targets = [r for r in m.regions if hops.get(r.label) == most]
+    else:
+        targets = [r for r in m.regions if r is not start and r.label in hops]
+    target = targets[rng.integers(len(targets))]
+    task = coordinator.navigate(start.label, target.label, known=known, rng=rng, entry=entry)
+    least = 0 if known else minimum[(start.label, entry)]
+    return {"start": start.label, "entry": entry, "target": target.label, "known": known, "success": task.success,
+            "activations": task.activations, "shortest": hops[target.label], "localised": task.localised,
+            "minimum": least, "crossings": task.regions,
+            "within": task.localised is not None and least is not None and task.localised <= least + 2}
+
+
+def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: int = 0) -> list:
+    """``tasks`` navigation tasks from random starts (region and side) to random other regions, each
+    a dict: start, entry, target, known, success, activations, shortest (region crossings of the
+    shortest route), localised (crossings until the belief was certain and right, None if never),
+    minimum (the fewest the map needs from that start: 0 when known), within (localised <= minimum + 2)."""
+    _check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
+    rng = np.random.default_rng([seed, 12, known])
+    minimum = localisation_crossings(coordinator.map)
+    return [_one_task(coordinator, known, rng, minimum, far=False) for _ in range(tasks)]
+
+
+def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0) -> list:
+    """Like navigation_tasks from unknown starts, with targets among the regions farthest from the start:
+    a task then lasts long enough to show when the robot became sure of its place."""
+    _check_range("localisation_tasks", "tasks", tasks, 1, 100_000, integer=True)
+    rng = np.random.default_rng([seed, 13])
+    minimum = localisation_crossings(coordinator.map)
+    return [_one_task(coordinator, False, rng, minimum, far=True) for _ in range(tasks)]
+
+
+def summarise_tasks(rows: list) -> dict:
+    """The figures of a list of task rows: success and its Wilson interval; activations per task, the
+    shortest route's crossings and the share of tasks within 1.5 x shortest + minimum activations;
+    localisation: share certain and right within minimum + 2 crossings (with its interval), and
+    the median crossings until certain beside the map's own median minimum."""
+    if not rows:
+        raise NavmemError("no tasks to summarise")
+    n = len(rows)
+    ok = sum(r["success"] for r in rows)
+    within = sum(r["within"] for r in rows)
+    localised = [r["localised"] for r in rows if r["localised"] is not None]
+    budget = sum(r["activations"] <= 1.5 * r["shortest"] + (r["minimum"] or 0) for r in rows)
+    return {"tasks": n, "success": ok / n, "success_interval": wilson_interval(ok, n),
+            "activations": float(np.mean([r["activations"] for r in rows])),
+            "shortest": float(np.mean([r["shortest"] for r in rows])),
+            "within_budget": budget / n,
+            "localised_within": within / n, "localised_interval": wilson_interval(within, n),
+            "localised_median": float(np.median(localised)) if localised else math.nan,
+            "never_localised": n - len(localised),
+            "minimum_median": float(np.median([r["minimum"] for r in rows if r["minimum"] is not None]))}
+
+
+def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageModule) -> ProcessingImageModule:
+    """``pim`` with the Region Classifier (and its map, its 1-NN baseline) of ``other``: the View
+    Classifier stays the one a robot's behaviours learned their classes of view with."""
+    return ProcessingImageModule(other.map, other.region, pim.view, other.baseline, other.data, other.seed,
+                                 pim.cameras.settings, other.timings)
+
+
+def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0, 1, 2), tasks: int = 30,
+                         localise: int = 100, per_region: int | None = None, progress=None) -> dict:
+    """The navigation and localisation figures of a trained robot (pim, learners; e.g. load_robot of
+    the bundled one) on each map, over ``seeds``.
+
+    For every seed and map: a Region Classifier trained with that seed (the robot's View Classifier
+    kept), evaluated on held-out entry views beside the 1-NN baseline (evaluate_pim); ``tasks``
+    navigation tasks from a known and from an unknown start, and ``localise`` localisation tasks,
+    the class of region from the Region Classifier, the class of view from the cameras. Returns
+    {map: {"seeds": [per-seed dict of evaluate_pim and summarise_tasks figures], "pooled": the
+    figures of all seeds' tasks together}}.
+    """
+    from navmem_lab.experiments import evaluate_pim
+    pim, learners = robot
+    say = progress or (lambda message: None)
+    out = {}
+    for name in maps:
+        m = name if isinstance(name, Map) else load_map(name)
+        per_seed, pooled = [], {"known": [], "unknown": [], "localise": []}
+        for seed in seeds:
+            t0 = time.perf_counter()
+            data = PIMDataSettings() if per_region is None else PIMDataSettings(per_region=per_region)
+            trained = train_pim(m, seed=seed, data=data, camera=pim.cameras.settings)
+            module = with_region_classifier(pim, trained)
+            ev = evaluate_pim(module, seed=seed + 1000)
+            perceive = PIMPerception(module, region="pim", view="cameras")
+            coordinator = Coordinator(m, learners, perceive, seed=seed)
+            rows = {"known": navigation_tasks(coordinator, True, tasks, seed),
+                    "unknown": navigation_tasks(coordinator, False, tasks, seed),
+                    "localise": localisation_tasks(coordinator, localise, seed)}
+            for key, value in rows.items():
+                pooled[key] += value
+            per_seed.append({"seed": seed, "class_of_region": ev["class_of_region"], "baseline": ev["baseline"],
+                             "class_of_view": ev["class_of_view"], "seconds": time.perf_counter() - t0,
+                             **{key: summarise_tasks(value) for key, value in rows.items()}})
+            s = per_seed[-1]
+            say(f"map {m.name}, seed {seed}: class of region {100 * s['class_of_region']:.1f}% (1-NN "
+                f"{100 * s['baseline']:.1f}%), known {100 * s['known']['success']:.0f}%, unknown "
+                f"{100 * s['unknown']['success']:.0f}%, localised within the minimum + 2 in "
+                f"{100 * s['localise']['localised_within']:.0f}% ({s['seconds']:.0f} s)")
+        out[m.name] = {"seeds": per_seed, "pooled": {key: summarise_tasks(v) for key, v in pooled.items()}}
+    return out
+
+
+def format_localisation_figures(figures: dict) -> str:
+    """The figures of localisation_figures as a Markdown table per map (mean and range over seeds, and the
+    pooled tasks with their Wilson intervals)."""
+    lines = []
+    for name, f in figures.items():
+        seeds = f["seeds"]
+
+        def spread(get, scale=100.0, digits=1):
+            values = [scale * get(s) for s in seeds]
+            return f"{np.mean(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f})"
+
+        p = f["pooled"]
+        ci = lambda r: f"[{100 * r[0]:.0f}, {100 * r[1]:.0f}]"
+        lines += [f"### map {name} ({len(seeds)} seeds: mean (min-max) over seeds; pooled with a Wilson 95% "
+                  "interval)", "",
+                  "| figure | over seeds | pooled |", "|---|---|---|",
+                  f"| class of region right (held-out entry views, noise on) | {spread(lambda s: s['class_of_region'])}% "
+                  "| |",
+                  f"| 1-NN baseline, same views | {spread(lambda s: s['baseline'])}% | |",
+                  f"| class of view from the stereo pair = from the true depth | "
+                  f"{spread(lambda s: s['class_of_view'])}% | |"]
+        for key, what in (("known", "known start"), ("unknown", "unknown start")):
+            lines.append(f"| navigation success, {what} | {spread(lambda s: s[key]['success'])}% | "
+                         f"{100 * p[key]['success']:.0f}% {ci(p[key]['success_interval'])} of {p[key]['tasks']} |")
+            lines.append(f"| activations per task / shortest route, {what} | "
+                         f"{spread(lambda s: s[key]['activations'], 1, 2)} / {spread(lambda s: s[key]['shortest'], 1, 2)} "
+                         f"| within 1.5 x shortest + minimum: {100 * p[key]['within_budget']:.0f}% |")
+        q = p["localise"]
+        lines += [f"| certain and right within the map's minimum + 2 crossings (far targets) | "
+                  f"{spread(lambda s: s['localise']['localised_within'])}% | {100 * q['localised_within']:.0f}% "
+                  f"{ci(q['localised_interval'])} of {q['tasks']} |",
+                  f"| crossings until certain: median / the map's own minimum (median) | "
+                  f"{spread(lambda s: s['localise']['localised_median'], 1, 1)} / "
+                  f"{spread(lambda s: s['localise']['minimum_median'], 1, 1)} | {q['localised_median']:g} / "
+                  f"{q['minimum_median']:g} ({q['never_localised']} never certain) |", ""]
+    return "\n".join(lines)
