@@ -6,7 +6,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
                    the image module's evaluation and its 1-NN baseline
     sweeps ....... runs over seeds and settings, local processes or a Dask cluster,
                    their tables and intervals
-    diagnostics .. aliasing (which situations need memory), looking inside learners
+    diagnostics .. aliasing (which situations need memory; which starts need a landmark),
+                   looking inside learners
+    localisation . where am I: navigation and self-localisation figures over seeds
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
     demos ........ the trained robot (train, save, load, the bundled one) and the demo
     benchmarks ... speed figures, and the soak test
@@ -56,9 +58,20 @@ from navmem_lab.diagnostics import (
     wall_distance,
 )
 from navmem_lab.experiments import ablation, confusion_matrix, evaluate_pim, nearest_neighbour_regions, reproduce
+from navmem_lab.localisation import (
+    format_localisation_figures,
+    localisation_figures,
+    localisation_tasks,
+    navigation_tasks,
+    summarise_tasks,
+    wilson_interval,
+    with_region_classifier,
+)
 from navmem_lab.plots import (
+    belief_image,
     plot_activations,
     plot_aliasing,
+    plot_belief_steps,
     plot_codebooks,
     plot_confusion,
     plot_q_tables,
@@ -100,9 +113,12 @@ __all__ = [
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
+    # localisation
+    "navigation_tasks", "localisation_tasks", "summarise_tasks", "wilson_interval", "with_region_classifier",
+    "localisation_figures", "format_localisation_figures",
     # plots
     "plot_activations", "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
-    "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",
+    "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view", "belief_image", "plot_belief_steps",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
     "route_pilot", "pilot_action", "walk",

@@ -161,7 +161,8 @@ def _add_demo(sub) -> None:
     q = sub.add_parser("demo", help="a trained robot on a whole navigation task, as a GIF and a PNG",
                        description="A trained robot (navmem's bundled one, or one trained quickly) navigates "
                        "from a region to a target through the cameras; written as an animated GIF (top view, "
-                       "both cameras, estimated and true region, class of view, contact, turned angle, "
+                       "both cameras, the belief over places shaded on the map, true and believed region, class of "
+                       "region seen, class of view, contact, turned angle, "
                        "behaviour and reward) and a summary PNG.",
                        epilog="example: navmem demo -o navmem-demo   (navmem demo --train --iterations 10000 "
                        "--keep-best 20 --save-robot models/paper-robot.npz makes the bundled robot again)")
@@ -240,6 +241,25 @@ def _add_aliasing(sub) -> None:
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
+def _add_localisation(sub) -> None:
+    """The arguments of `navmem localisation`."""
+    q = sub.add_parser("localisation", help="where am I? navigation and self-localisation figures over seeds",
+                       description="The bundled robot (or --robot) on the alike paper map and the painted one: "
+                       "per seed, a Region Classifier trained with that seed and measured on held-out entry views "
+                       "beside the 1-NN baseline; navigation from known and unknown starts; and localisation "
+                       "tasks (far targets): crossings until the belief is certain and right, against the map's "
+                       "own minimum. Prints a Markdown table per map (mean and range over seeds; pooled with "
+                       "Wilson intervals).",
+                       epilog="example: navmem localisation --seeds 5 --tasks 30 --localise 100 -o localisation.md")
+    q.add_argument("--robot", metavar="FILE", help="a robot file (default: the bundled one)")
+    q.add_argument("--maps", nargs="+", default=["paper", "paper-painted"], help="maps (default: paper paper-painted)")
+    q.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: 3)")
+    q.add_argument("--tasks", type=int, default=30, help="navigation tasks per start kind and seed (default: 30)")
+    q.add_argument("--localise", type=int, default=100, help="localisation tasks per seed (default: 100)")
+    q.add_argument("-o", "--output", help="also write the tables to this Markdown file")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
 def _add_bench(sub) -> None:
     """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
@@ -302,7 +322,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_render, _add_demo,
-                _add_show, _add_aliasing, _add_bench, _add_pim):
+                _add_show, _add_aliasing, _add_localisation, _add_bench, _add_pim):
         add(sub)
     return p
 
@@ -490,6 +510,25 @@ def _cmd_aliasing(args) -> int:
     return 0
 
 
+def _cmd_localisation(args) -> int:
+    from navmem_lab.demos import bundled_robot, load_robot
+    from navmem_lab.localisation import format_localisation_figures, localisation_figures
+    _check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
+    out = _check_writable(args.output) if args.output else None
+    path = args.robot or bundled_robot("paper")
+    if path is None:
+        raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
+    say = _progress_printer(args.quiet)
+    figures = localisation_figures(load_robot(path), args.maps, tuple(range(args.seeds)), args.tasks, args.localise,
+                                   progress=say)
+    text = format_localisation_figures(figures)
+    print(text)
+    if out is not None:
+        _atomic_write(out, lambda f: f.write(text.encode()))
+        print(f"wrote {out.resolve()}")
+    return 0
+
+
 def _cmd_soak(args) -> int:
     r = soak(args.map, args.steps, args.rendered, args.seed, progress=_progress_printer(args.quiet))
     mb = lambda v: f"{v / 2 ** 20:.1f} MB"
@@ -574,7 +613,7 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing}
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "localisation": _cmd_localisation}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

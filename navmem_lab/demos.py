@@ -64,7 +64,7 @@ from navmem import (
     train_behaviour,
     train_pim,
 )
-from navmem_lab.plots import _close_figures
+from navmem_lab.plots import _close_figures, belief_image
 
 if TYPE_CHECKING:
     from PIL import Image
@@ -372,15 +372,16 @@ def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
               label="true region")
     right = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e == t]
     wrong = [(s, index[e]) for (s, e), (_, t) in zip(run["estimated"], run["true"]) if e != t]
-    for pts, c, lab in ((right, "tab:green", "Region Classifier right"), (wrong, "tab:red", "Region Classifier wrong")):
+    for pts, c, lab in ((right, "tab:green", "most likely region right"),
+                        (wrong, "tab:red", "most likely region wrong")):
         if pts:
             line.plot(*zip(*pts), ".", color=c, ms=4, label=lab)
     line.set_yticks(range(len(labels)), labels, fontsize=7)
     line.set_xlabel("physics step (0.1 s)")
-    line.set_ylabel("region")
+    line.set_ylabel("region (true, and the belief's most likely)")
     line.legend(fontsize=7, loc="best")
-    line.set_title(f"class of region: the Region Classifier is right in {100 * info['region_right']:.0f}% of "
-                   "the frames (navigation used its answers)", fontsize=9)
+    line.set_title(f"where am I: the belief's most likely region is the true one in {100 * info['region_right']:.0f}%"
+                   " of the frames (the coordinator acts on it)", fontsize=9)
     fig.suptitle(f"navmem demo: a robot {info['robot']} (image module from {info['per_region']} views a region, "
                  f"{info['iterations']} decisions of learning a behaviour)", fontsize=10)
     return fig
@@ -388,7 +389,7 @@ def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
 
 def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000, start=None, target=None,
          max_steps: int = 3000, every: int = 8, per_region: int = 60, train: bool = False, robot=None,
-         save_to=None, keep_best: int = 0, progress=None) -> dict:
+         save_to=None, keep_best: int = 0, known: bool = False, progress=None) -> dict:
     """A trained robot on a whole navigation task: an animated GIF and a summary PNG in ``out_dir``.
 
     The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
@@ -399,11 +400,13 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     (save_robot).
     Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
     of the map's longest shortest route), seeing through its cameras: the class of region from
-    the Region Classifier and the class of view from the View Classifier, as in the paper (the
-    true region is shown beside the estimated one). A frame every ``every`` physics steps shows the top
-    view with the trajectory (coloured by behaviour), both cameras, the estimated and true
-    region, class of view, class of contact, turned angle, the active behaviour, its action and
-    last reward. The task stops after ``max_steps`` physics steps. ``progress(message)`` reports.
+    the Region Classifier and the class of view from the View Classifier, as in the paper; it is
+    not told where it starts (known=False, the default: its belief starts uniform) and works it
+    out from memory. A frame every ``every`` physics steps shows the top view shaded by the belief
+    (belief_image) with the trajectory (coloured by behaviour), both cameras, the true region and
+    the most likely place, the class of region seen, class of view, class of contact, turned
+    angle, the active behaviour, its action and last reward. The task stops after ``max_steps``
+    physics steps. ``progress(message)`` reports.
     Returns the paths, the task's numbers and its activations.
     """
     from PIL import Image
@@ -480,21 +483,24 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
 
     def frame(world, moment):
         view = world.see()
-        estimated, view_class = pim.classify_view(view)
+        read, view_class = pim.classify_view(view)
+        believed, side, p = coordinator.believed_place()
         true = world.region
-        run["pim_right"] += true is not None and estimated == true.label
-        run["estimated"].append((run["steps"], estimated))
+        run["pim_right"] += true is not None and believed is true
+        run["estimated"].append((run["steps"], believed.label))
         run["true"].append((run["steps"], true.label if true else None))
         b = learners[moment.behaviour].behaviour
         seen = (f"class of view {moment.class_of_view}" if b.at_sight else
                 f"class of view {view_class} (not used: a blind behaviour)")
-        ok = true is not None and estimated == true.label
+        ok = true is not None and believed is true
         reward = "-" if moment.reward is None else f"{moment.reward:+.2f}"
         lines = [(f"map {m.name!r}: region {start.label} to target {target.label}", (0, 0, 0)),
                  (f"step {run['steps']}  ({0.1 * run['steps']:.1f} s of driving)", (60, 60, 60)),
                  (f"true region {true.label if true else '-'} ({true.kind.replace('_', '-') if true else '-'})",
                   (20, 20, 20)),
-                 (f"estimated region {estimated} (Region Classifier)", (0, 130, 0) if ok else (200, 0, 0)),
+                 (f"believed: region {believed.label}, entered by {side} ({100 * p:.0f}%)",
+                  (0, 130, 0) if ok else (200, 0, 0)),
+                 (f"class of region seen now: {read}", (20, 20, 20)),
                  (seen, (20, 20, 20)),
                  (f"class of contact {moment.class_of_contact} ({CONTACT_CLASSES[moment.class_of_contact]})",
                   (200, 0, 0) if moment.class_of_contact != NO_CONTACT else (20, 20, 20)),
@@ -505,13 +511,14 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
                                                       else ""), colour[moment.behaviour]),
                  (f"action {moment.action}, last reward {reward}, total {moment.total:+.1f}", (20, 20, 20))]
         segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
-        top = top_view(m, world.pose, camera=world.cameras.settings, scale=8, radius=world.robot.radius,
-                       segments=segs, outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
+        top = belief_image(m, coordinator.belief, world.pose, scale=8, camera=world.cameras.settings,
+                           radius=world.robot.radius, segments=segs,
+                           outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
         return _task_frame(top, view, lines, font).quantize(palette=palette, dither=Image.Dither.NONE)
 
     try:
-        task = coordinator.navigate(start.label, target.label, rng=np.random.default_rng(seed), entry=entry,
-                                    watch=watch)
+        task = coordinator.navigate(start.label, target.label, known=known, rng=np.random.default_rng(seed),
+                                    entry=entry, watch=watch)
         reached, stopped = task.success, False
     except _DemoStop:
         reached, stopped = world.region is target, True

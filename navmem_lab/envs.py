@@ -1,7 +1,8 @@
 """navmem_lab.envs: navmem's robot as a Gymnasium environment (the optional extra "gym").
 
-One ordinary class, NavMemEnv, and one Gymnasium id per bundled map (navmem/Paper-v0,
-navmem/Loop-v0, navmem/Tmaze-v0), registered when this module is imported:
+One ordinary class, NavMemEnv, and one Gymnasium id per bundled map (navmem/Paper-v0, the alike
+paper map and the default; navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0,
+navmem/Tmaze-v0), registered when this module is imported:
 
     >>> import gymnasium, navmem_lab
     >>> env = gymnasium.make("navmem/Paper-v0", memory=True)
@@ -191,8 +192,9 @@ class NavMemEnv(gym.Env):
 
 
 def gym_env_id(map_name: str) -> str:
-    """The registered Gymnasium id of a bundled map: 'paper' -> 'navmem/Paper-v0'."""
-    return f"navmem/{map_name.capitalize()}-v0"
+    """The registered Gymnasium id of a bundled map: 'paper' -> 'navmem/Paper-v0',
+    'paper-painted' -> 'navmem/PaperPainted-v0'."""
+    return "navmem/" + "".join(part.capitalize() for part in map_name.split("-")) + "-v0"
 
 
 def register_envs() -> list:

@@ -46,6 +46,7 @@ from navmem import (
     train_pim,
     true_profiles,
 )
+from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
 from navmem_lab.plots import _close_figures, plot_activations
 from navmem_lab.sweeps import _as_completed, _default_workers, learned_after, local_executor
 
@@ -128,12 +129,12 @@ def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep
 
 
 def _reproduce_navigation(coordinator: Coordinator, name: str, known: bool, tasks: int, seed: int) -> tuple:
-    """One navigation condition of `reproduce`: ``tasks`` tests, (success, contacts per region crossed, steps)."""
-    rng = np.random.default_rng([seed, 7, known])
-    done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
+    """One navigation condition of `reproduce` (map ``name``): ``tasks`` tests, (summarise_tasks of them,
+    contacts per region crossed, the (true, read) classes of region the belief was updated with)."""
+    rows = navigation_tasks(coordinator, known, tasks, seed)
+    done = coordinator.tasks[-tasks:]
     crossed = max(1, sum(t.regions for t in done))
-    return (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
-            float(np.mean([t.steps for t in done])))
+    return summarise_tasks(rows), sum(t.contacts for t in done) / crossed, list(coordinator.reads)
 
 
 def _run_tasks(calls: list, workers: int, done=None) -> list:
@@ -207,10 +208,14 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     t0 = time.perf_counter()
     pim = train_pim("paper", seed=seed, data=data, progress=say)
     pim.save(out / "pim.npz")
-    ev = evaluate_pim(pim, progress=say)
-    say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
+    painted = with_region_classifier(pim, train_pim("paper-painted", seed=seed, data=data, progress=say))
+    ev = {"paper": evaluate_pim(pim, progress=say), "paper-painted": evaluate_pim(painted, progress=say)}
+    for name, e in ev.items():
+        say(f"image module, map {name}: class of region {100 * e['class_of_region']:.1f}% on held-out entry views "
+            f"(1-NN {100 * e['baseline']:.1f}%)")
     see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
-    navigate_with = {"PIM": PIMPerception(pim, region="pim", view="cameras"), "ground truth": see}
+    navigate_with = {"paper": PIMPerception(pim, region="pim", view="cameras"),
+                     "paper-painted": PIMPerception(painted, region="pim", view="cameras")}
     registry = behaviour_registry()
     (out / "tables").mkdir(exist_ok=True)
     names = [b.name for b in registry]
@@ -237,27 +242,38 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     for name, (acts, what, title) in figures.items():
         plot_activations(acts, out / name, title, what)
     _close_figures()
-    coordinator = Coordinator("paper", learners, navigate_with["PIM"], seed=seed,
+    coordinator = Coordinator("paper", learners, navigate_with["paper"], seed=seed,
                               settings=CoordinatorSettings(max_activations=4) if quick else None)
     for _ in range(tasks):
         coordinator.navigate(learn=True)
-    conditions = (("PIM", True), ("PIM", False), ("ground truth", True))
+    conditions = (("paper", True), ("paper", False), ("paper-painted", True), ("paper-painted", False))
     calls = []
     for name, known in conditions:
-        c = Coordinator("paper", learners, navigate_with[name], settings=coordinator.settings, seed=seed)
-        c.q = coordinator.q.copy()                          # what the upper level learned
+        c = Coordinator(name, learners, navigate_with[name], settings=coordinator.settings, seed=seed)
+        c.q = coordinator.q.copy()                          # what the upper level learned (the same layout)
         calls.append((_reproduce_navigation, (c, name, known, tasks, seed)))
-    tell = lambda k, r: say(f"navigation, class of region from {conditions[k][0]}, "
-                            f"{'known' if conditions[k][1] else 'unknown'} start: {100 * r[0]:.0f}% reached the target")
+    tell = lambda k, r: say(f"navigation, map {conditions[k][0]}, {'known' if conditions[k][1] else 'unknown'} "
+                            f"start: {100 * r[0]['success']:.0f}% reached the target")
     results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
+    used = {name: [z for (n, _), r in results.items() if n == name for z in r[2]] for name in navigate_with}
     seconds = time.perf_counter() - t0
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
              f"({workers} worker process{'es' if workers > 1 else ''})", "",
-             "## Processing Image Module (paper map, held-out views, noise on)", "",
-             f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
-             f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)",
-             f"- the robot anywhere, its body across a border too: region label {100 * ev['region_label_all']:.1f}%, "
-             f"region type {100 * ev['region_kind_all']:.1f}%", "",
+             "## Image module, per map (held-out views, sensor noise on)", "",
+             "The class of region is what the views tell on entering a region, facing in (its openings; "
+             "and its palette where regions are painted): measured on held-out entry views, beside the 1-NN "
+             "baseline on the same views, and as the coordinator used it in the navigation tests below "
+             "(the class most read at the decisions past each border, against the true one). The class of "
+             "view: the share of held-out views whose class from the stereo pair is the one from the "
+             "renderer's true depth.", "",
+             "| map | class of region | 1-NN baseline | as the coordinator used it | class of view | "
+             "stereo profile error |", "|---|---|---|---|---|---|"]
+    for name, e in ev.items():
+        reads = used[name]
+        share = f"{100 * np.mean([a == b for a, b in reads]):.1f}% of {len(reads)}" if reads else "-"
+        lines.append(f"| {name} | {100 * e['class_of_region']:.1f}% of {e['n']} | {100 * e['baseline']:.1f}% | "
+                     f"{share} | {100 * e['class_of_view']:.1f}% | {100 * e['profile_error']:.1f}% |")
+    lines += ["",
              f"## Behaviours: {iterations} decisions of learning each (true region and true-depth "
              f"class of view{', cameras' if cameras else ''}), {tests} test activations through the cameras "
              "(class of view from the PIM, true region)", "",
@@ -266,11 +282,21 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
              "", "| behaviour | inputs | activations learning | table kept after (validation) | right in testing "
              "| contacts per test |", "|---|---|---|---|---|---|"]
     lines += [f"| {n} | {w} | {a} | {k} | {100 * r:.0f}% | {c:.1f} |" for n, w, a, k, r, c in rows]
-    lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
-              "| class of region from | start | success | contacts per region crossed | steps |",
-              "|---|---|---|---|---|"]
-    lines += [f"| {name} | {'known' if k else 'unknown'} region | {100 * v[0]:.0f}% | {v[1]:.1f} | {v[2]:.0f} |"
-              for (name, k), v in results.items()]
+    lines += ["", f"## Navigation tasks, per map ({tasks} learning on the alike map, then {tasks} tests each)", "",
+              "The class of region from the Region Classifier, the class of view from the cameras; the coordinator "
+              "acts on its belief over places (a known start is certain, an unknown one uniform). Localisation: "
+              "region crossings until the belief was certain and right, beside the fewest the map itself needs "
+              "from that start (`navmem aliasing --upper`).", "",
+              "| map | start | success [Wilson 95%] | activations per task | shortest route | within 1.5 x shortest "
+              "+ minimum | crossings until certain (median) | the map's minimum (median) | contacts per region "
+              "crossed |", "|---|---|---|---|---|---|---|---|---|"]
+    for (name, k), (f, contacts, _) in results.items():
+        low, high = f["success_interval"]
+        median = "-" if f["localised_median"] is None else f"{f['localised_median']:g}"
+        lines.append(f"| {name} | {'known' if k else 'unknown'} | {100 * f['success']:.0f}% [{100 * low:.0f}, "
+                     f"{100 * high:.0f}] | {f['activations']:.1f} | {f['shortest']:.1f} | "
+                     f"{100 * f['within_budget']:.0f}% | {median} | {f['minimum_median']:g} | "
+                     f"{contacts:.1f} |")
     lines += ["", "Figures: " + ", ".join(figures), ""]
     report = out / "report.md"
     _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))

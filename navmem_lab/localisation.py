@@ -88,7 +88,7 @@ def summarise_tasks(rows: list) -> dict:
     """The figures of a list of task rows: success and its Wilson interval; activations per task, the
     shortest route's crossings and the share of tasks within 1.5 x shortest + minimum activations;
     localisation: share certain and right within minimum + 2 crossings (with its interval), and
-    the median crossings until certain beside the map's own median minimum."""
+    the median crossings until certain (None if never) beside the map's own median minimum."""
     if not rows:
         raise NavmemError("no tasks to summarise")
     n = len(rows)
@@ -101,7 +101,7 @@ def summarise_tasks(rows: list) -> dict:
             "shortest": float(np.mean([r["shortest"] for r in rows])),
             "within_budget": budget / n,
             "localised_within": within / n, "localised_interval": wilson_interval(within, n),
-            "localised_median": float(np.median(localised)) if localised else math.nan,
+            "localised_median": float(np.median(localised)) if localised else None,
             "never_localised": n - len(localised),
             "minimum_median": float(np.median([r["minimum"] for r in rows if r["minimum"] is not None]))}
 
@@ -145,7 +145,9 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
                     "localise": localisation_tasks(coordinator, localise, seed)}
             for key, value in rows.items():
                 pooled[key] += value
+            reads = coordinator.reads
             per_seed.append({"seed": seed, "class_of_region": ev["class_of_region"], "baseline": ev["baseline"],
+                             "as_used": float(np.mean([a == b for a, b in reads])) if reads else math.nan,
                              "class_of_view": ev["class_of_view"], "seconds": time.perf_counter() - t0,
                              **{key: summarise_tasks(value) for key, value in rows.items()}})
             s = per_seed[-1]
@@ -157,39 +159,43 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
     return out
 
 
+def _spread(seeds, get, scale=100.0, digits=1) -> str:
+    """mean (min-max) over seeds of get(seed figures) x scale."""
+    values = [scale * get(s) for s in seeds]
+    return f"{np.mean(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f})"
+
+
 def format_localisation_figures(figures: dict) -> str:
     """The figures of localisation_figures as a Markdown table per map (mean and range over seeds, and the
     pooled tasks with their Wilson intervals)."""
     lines = []
+    ci = lambda r: f"[{100 * r[0]:.0f}, {100 * r[1]:.0f}]"
     for name, f in figures.items():
-        seeds = f["seeds"]
-
-        def spread(get, scale=100.0, digits=1):
-            values = [scale * get(s) for s in seeds]
-            return f"{np.mean(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f})"
-
-        p = f["pooled"]
-        ci = lambda r: f"[{100 * r[0]:.0f}, {100 * r[1]:.0f}]"
+        seeds, p = f["seeds"], f["pooled"]
         lines += [f"### map {name} ({len(seeds)} seeds: mean (min-max) over seeds; pooled with a Wilson 95% "
                   "interval)", "",
                   "| figure | over seeds | pooled |", "|---|---|---|",
-                  f"| class of region right (held-out entry views, noise on) | {spread(lambda s: s['class_of_region'])}% "
-                  "| |",
-                  f"| 1-NN baseline, same views | {spread(lambda s: s['baseline'])}% | |",
+                  f"| class of region right (held-out entry views, noise on) | "
+                  f"{_spread(seeds, lambda s: s['class_of_region'])}% | |",
+                  f"| 1-NN baseline, same views | {_spread(seeds, lambda s: s['baseline'])}% | |",
+                  f"| class of region as the coordinator used it | {_spread(seeds, lambda s: s['as_used'])}% | |",
                   f"| class of view from the stereo pair = from the true depth | "
-                  f"{spread(lambda s: s['class_of_view'])}% | |"]
+                  f"{_spread(seeds, lambda s: s['class_of_view'])}% | |"]
         for key, what in (("known", "known start"), ("unknown", "unknown start")):
-            lines.append(f"| navigation success, {what} | {spread(lambda s: s[key]['success'])}% | "
-                         f"{100 * p[key]['success']:.0f}% {ci(p[key]['success_interval'])} of {p[key]['tasks']} |")
+            q = p[key]
+            lines.append(f"| navigation success, {what} | {_spread(seeds, lambda s, k=key: s[k]['success'])}% | "
+                         f"{100 * q['success']:.0f}% {ci(q['success_interval'])} of {q['tasks']} |")
             lines.append(f"| activations per task / shortest route, {what} | "
-                         f"{spread(lambda s: s[key]['activations'], 1, 2)} / {spread(lambda s: s[key]['shortest'], 1, 2)} "
-                         f"| within 1.5 x shortest + minimum: {100 * p[key]['within_budget']:.0f}% |")
+                         f"{_spread(seeds, lambda s, k=key: s[k]['activations'], 1, 2)} / "
+                         f"{_spread(seeds, lambda s, k=key: s[k]['shortest'], 1, 2)} "
+                         f"| within 1.5 x shortest + minimum: {100 * q['within_budget']:.0f}% |")
         q = p["localise"]
         lines += [f"| certain and right within the map's minimum + 2 crossings (far targets) | "
-                  f"{spread(lambda s: s['localise']['localised_within'])}% | {100 * q['localised_within']:.0f}% "
-                  f"{ci(q['localised_interval'])} of {q['tasks']} |",
+                  f"{_spread(seeds, lambda s: s['localise']['localised_within'])}% | "
+                  f"{100 * q['localised_within']:.0f}% {ci(q['localised_interval'])} of {q['tasks']} |",
                   f"| crossings until certain: median / the map's own minimum (median) | "
-                  f"{spread(lambda s: s['localise']['localised_median'], 1, 1)} / "
-                  f"{spread(lambda s: s['localise']['minimum_median'], 1, 1)} | {q['localised_median']:g} / "
+                  f"{_spread(seeds, lambda s: s['localise']['localised_median'] or math.nan, 1, 1)} / "
+                  f"{_spread(seeds, lambda s: s['localise']['minimum_median'], 1, 1)} | "
+                  f"{q['localised_median'] or '-'} / "
                   f"{q['minimum_median']:g} ({q['never_localised']} never certain) |", ""]
     return "\n".join(lines)

@@ -1,11 +1,13 @@
 """navmem_lab.plots: the figures, each a function that returns a matplotlib Figure.
 
 Activations (the paper's Figures 4-8), Q-tables as heatmaps, Dyna update traces, the Region
-Classifier's codebooks and confusion, the classes of view, sweeps, aliasing, and the robot's
-view (the map from above beside both cameras). matplotlib is imported inside each function, on
-first use, and never chooses a backend; ``path=`` writes the figure too.
+Classifier's codebooks and confusion, the classes of view, sweeps, aliasing, the robot's view
+(the map from above beside both cameras), and the belief over places shaded on the map.
+matplotlib is imported inside each function, on first use, and never chooses a backend;
+``path=`` writes the figure too.
 
-Uses from navmem.py: top_view (9. Pictures), the learners and their files (8. Coordinator),
+Uses from navmem.py: top_view (9. Pictures), places (6. Memory), the learners and their files
+(8. Coordinator),
 the Processing Image Module (4), Update (5. Learning core), World and its cameras (2, 3).
 """
 
@@ -31,6 +33,7 @@ from navmem import (
     REGION_KINDS,
     Activation,
     BehaviourLearner,
+    Map,
     NavmemError,
     ProcessingImageModule,
     Update,
@@ -38,6 +41,7 @@ from navmem import (
     _atomic_write,
     _check_choice,
     _read_model_file,
+    places,
     top_view,
 )
 from navmem_lab.diagnostics import dyna_steps, view_class_map
@@ -453,6 +457,61 @@ def plot_view(world: World, path=None, trajectory=None, title: str | None = None
         fig.savefig(path, dpi=110)
         plt.close(fig)
     return fig
+
+
+def belief_image(map: Map, belief, pose=None, true: str | None = None, scale: int = 6, **top) -> np.ndarray:
+    """The map from above (top_view) with every region tile shaded by the belief that the robot is
+    in it (Σ over its sides of b(region, side), darker orange for more, relative to the most likely
+    region) and its share written in; the true region, if given, framed in green. ``top``: more of
+    top_view's arguments (segments, outline, camera, radius). An RGB array."""
+    b = np.asarray(belief, float)
+    where = places(map)
+    if b.shape != (len(where),):
+        raise NavmemError(f"a belief over map {map.name!r} has {len(where)} places (places(map)), not {b.shape}")
+    outline = {**top.pop("outline", None or {}), **({true: (30, 160, 60)} if true is not None else {})}
+    img = top_view(map, pose=pose, scale=scale, labels=False, outline=outline, **top).astype(float)
+    share = {label: 0.0 for label in map.labels}
+    for (label, _), p in zip(where, b):
+        share[label] += p
+    top = max(share.values()) or 1.0
+    ts, c = map.settings.tile_size, map.settings.cell_size
+    h = img.shape[0]
+    for reg in map.regions:
+        x0, y0 = (reg.centre[0] - ts / 2) / c * scale, h - (reg.centre[1] + ts / 2) / c * scale
+        r0, c0, n = int(round(y0)), int(round(x0)), int(round(ts / c * scale))
+        a = 0.75 * share[reg.label] / top
+        tile = img[r0:r0 + n, c0:c0 + n]
+        tile[:] = (1 - a) * tile + a * np.array([235, 120, 20])
+    from PIL import Image, ImageDraw
+    im = Image.fromarray(np.clip(img, 0, 255).astype(np.uint8))
+    draw = ImageDraw.Draw(im)
+    for reg in map.regions:
+        x, y = reg.centre[0] / c * scale, h - reg.centre[1] / c * scale
+        draw.text((x, y - 6), reg.label, fill=(40, 40, 40), anchor="mm")
+        if share[reg.label] >= 0.005:
+            draw.text((x, y + 7), f"{100 * share[reg.label]:.0f}%", fill=(0, 0, 0), anchor="mm")
+    return np.asarray(im)
+
+
+def plot_belief_steps(map: Map, beliefs: Sequence, truths: Sequence | None = None, titles: Sequence | None = None,
+                      path=None, cols: int = 4):
+    """One panel per belief (belief_image): the map shaded by where the robot believes it is, e.g.
+    after every region crossing; ``truths`` the true region of each, framed."""
+    import matplotlib.pyplot as plt
+    n = len(beliefs)
+    if n == 0:
+        raise NavmemError("plot_belief_steps needs at least one belief")
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, min(cols, n), figsize=(3.4 * min(cols, n), 3.1 * rows), layout="constrained",
+                             squeeze=False)
+    for k, ax in enumerate(axes.ravel()):
+        ax.axis("off")
+        if k < n:
+            ax.imshow(belief_image(map, beliefs[k], true=None if truths is None else truths[k], scale=4))
+            ax.set_title(titles[k] if titles is not None else f"after {k} crossings", fontsize=9)
+    fig.suptitle(f"where am I? the belief over the regions of map {map.name!r} (the true region framed)",
+                 fontsize=10)
+    return _finish_figure(fig, path)
 
 
 def _close_figures():

@@ -23,7 +23,8 @@ def test_tutorial_is_a_notebook_in_percent_cells_and_listed_in_the_readme(path):
     text = path.read_text()
     assert text.startswith("# %% [markdown]\n# # Tutorial "), "a tutorial opens with a markdown cell and its title"
     assert re.search(r"^# %%$", text, re.M), "and has code cells"
-    assert f"tutorials/{path.name}" in (ROOT / "README.md").read_text(), "the README lists every tutorial"
+    listed = (ROOT / "README.md").read_text() + "".join(p.read_text() for p in (ROOT / "docs").glob("guide/*.rst"))
+    assert f"tutorials/{path.name}" in listed, "the README (or a guide page under docs/guide) lists every tutorial"
 
 
 @pytest.mark.parametrize("path", TUTORIALS, ids=lambda p: p.stem)

@@ -88,7 +88,8 @@ def test_navmem_behaviours_lists_the_good_and_names_the_broken(tmp_path):
 def test_every_command_has_help_with_an_example(capsys):
     commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
                 ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
-                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",)]
+                ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",),
+                ("localisation",)]
     assert {c[0] for c in commands} == set(navmem_lab.cli._COMMANDS)
     for command in commands:
         with pytest.raises(SystemExit) as done:
@@ -161,6 +162,9 @@ def test_render_into_a_folder_name_is_refused(tmp_path):
     (("show", "views", "pim.npz", "-o", "no/where/v.png"), "the folder no/where does not exist"),
     (("aliasing", "--map", "atlantis"), "no map 'atlantis'"),
     (("aliasing", "--arcs", "0"), "aliasing.arcs = 0 is out of range"),
+    (("aliasing", "--upper", "--map", "atlantis"), "no map 'atlantis'"),
+    (("localisation", "--seeds", "0"), "localisation.seeds = 0 is out of range"),
+    (("localisation", "--robot", "nothing.npz"), "nothing.npz: no such file"),
     (("demo", "--robot", "robot.txt"), "a robot file must end in .npz"),
 ])
 def test_show_and_aliasing_errors_are_one_line(tmp_path, args, words):
@@ -268,16 +272,18 @@ def model(tmp_path_factory):
     return path
 
 
-def test_eval_prints_the_four_figures_first_then_those_anywhere(model, tmp_path):
+def test_eval_prints_the_class_of_region_beside_the_baseline_then_each_class(model, tmp_path):
     out = run_pim("eval", str(model), "--per-region", "3", "--quiet", "--plots", str(tmp_path / "plots"))
     assert out.returncode == 0, out.stderr
     assert out.stderr == ""                                         # --quiet
     lines = out.stdout.splitlines()
-    names = ["region label", "region type", "1-NN baseline region label", "1-NN baseline region type"]
-    for line, name in zip(lines, names):
-        head, value = line.split(": ")
-        assert head == name and value.endswith("%") and 0 <= float(value[:-1]) <= 100
-    assert lines[4].startswith("region label, robot anywhere, body across a border too (")
+    assert lines[0].startswith("class of region (on entering a region, facing in; ")
+    assert lines[1].startswith("1-NN baseline class of region: ")
+    for line in lines[:2]:
+        value = line.rsplit(": ", 1)[1]
+        assert value.endswith("%") and 0 <= float(value[:-1]) <= 100
+    classes = navmem.load_pim(model).classes
+    assert [line.split(":")[0].strip() for line in lines[2:2 + len(classes)]] == list(classes)
     assert "held-out views of seed 3" in out.stdout and "trained with seed 2" in out.stdout
     for name in ("codebooks", "confusion", "view-classes"):
         with Image.open(tmp_path / "plots" / f"{name}.png") as im:

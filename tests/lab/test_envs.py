@@ -1,4 +1,5 @@
 """The Gymnasium environment (optional extra 'gym'), checked with Gymnasium's own tools."""
+import inspect
 import os
 import pickle
 import subprocess
@@ -19,7 +20,10 @@ IDS = lab.register_envs()
 
 def test_one_id_per_bundled_map():
     assert IDS == [lab.gym_env_id(name) for name in navmem.bundled_maps()]
-    assert "navmem/Paper-v0" in IDS
+    assert "navmem/Paper-v0" in IDS and "navmem/PaperPainted-v0" in IDS
+    assert gym.spec("navmem/Paper-v0").kwargs["map"] == "paper"                   # the alike map, the default
+    assert gym.spec("navmem/PaperPainted-v0").kwargs["map"] == "paper-painted"
+    assert inspect.signature(lab.NavMemEnv).parameters["map"].default == "paper"
     assert gym.spec("navmem/Paper-v0").max_episode_steps == 150 * 18
 
 

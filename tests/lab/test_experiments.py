@@ -19,8 +19,12 @@ REGISTRY = navmem.BehaviourRegistry.discover()
 def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     info = lab.reproduce(tmp_path / "r", quick=True, seed=0)
     report = info["report"].read_text()
-    assert "## Processing Image Module" in report and "region label" in report
-    assert report.count("| cross_corridor |") == 1 and "## Navigation tasks" in report
+    assert "## Image module, per map" in report and "class of region" in report
+    image, navigation = report.split("## Behaviours")[0], report.split("## Navigation tasks")[1]
+    assert image.index("| paper |") < image.index("| paper-painted |")           # the alike map first
+    assert navigation.index("| paper | known |") < navigation.index("| paper | unknown |") \
+        < navigation.index("| paper-painted | known |") < navigation.index("| paper-painted | unknown |")
+    assert report.count("| cross_corridor |") == 1 and "[Wilson 95%]" in report
     assert [p.name for p in info["figures"]] == [
         "fig4_cross_corridor_learning_reward.png", "fig5_cross_corridor_learning_contacts.png",
         "fig6_cross_corridor_testing_reward.png", "fig7_cross_corridor_testing_contacts.png",

@@ -1,0 +1,153 @@
+# %% [markdown]
+# # Tutorial 11: where am I? The belief over places
+#
+# The paper's environment "can be divided in identical regions, except for a
+# translation or a rotation", and its robot must go "from an unknown region to
+# any known region". On the alike map `paper` one look never tells the robot
+# WHICH region it is in: only what the region looks like from where it enters
+# it, facing in: its "class of region" (is it open straight on, to the left,
+# to the right?). A memory of what it saw and how it moved does tell it.
+#
+# navmem's coordinator keeps that memory as a belief: a probability for every
+# place (region, side entered by), updated after every activation by a
+# discrete Bayes filter:
+#
+# - predict: the robot left by a side (it knows its heading): every place
+#   moves across that side, and a place where that side is a wall is ruled out;
+# - update: multiply by the chance of the class of region seen, in each place,
+#   and normalise.
+#
+# This tutorial runs the filter by hand on a path, then watches the
+# coordinator localise a robot that starts nowhere in particular, with a
+# picture of the map shaded by the belief after each crossing.
+#
+# Figures go to `tutorials/output/` (or `$NAVMEM_OUT`). It uses the bundled
+# robot (its image module learns again, about 15 s); `NAVMEM_BUDGET=full`
+# runs more tasks.
+
+# %%
+import os
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import navmem
+import navmem_lab as lab
+
+here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
+OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
+OUT.mkdir(parents=True, exist_ok=True)
+BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
+if BUDGET not in ("small", "full"):
+    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
+TASKS = 30 if BUDGET == "full" else 6
+
+
+def save(fig, name):
+    """Write a figure next to the others and close it."""
+    fig.savefig(OUT / name, dpi=110)
+    plt.close(fig)
+    print("wrote", OUT / name)
+
+
+# %% [markdown]
+# ## Places and their classes of region
+# A place is a region and the side the robot came in by. The paper's map has
+# 18 regions and 40 places, but only seven classes of region: what a robot
+# can tell on entering.
+
+# %%
+paper = navmem.load_map("paper")
+where = navmem.places(paper)
+classes = navmem.classes_of_region(paper)
+print(f"{len(paper.regions)} regions, {len(where)} places, {len(classes)} classes of region: {', '.join(classes)}")
+for place in [("9", "S"), ("9", "E"), ("7", "E"), ("5", "W")]:
+    print(f"  entering region {place[0]} by its {place[1]} side, the robot sees: "
+          f"{navmem.class_of_region(paper, *place)}")
+
+# %% [markdown]
+# ## The filter by hand
+# Perfect percepts first (the confusion matrix of a reader that never errs,
+# floored at 2%: a misread must never make the true place impossible). The
+# robot starts in region 18, having come in from the south, and does not know
+# it: the belief is uniform. It drives north three times, then east twice.
+
+# %%
+place_class = [classes.index(navmem.class_of_region(paper, *x)) for x in where]
+L = navmem.observation_model(np.eye(len(classes)) * 100, place_class, floor=0.02)
+belief = navmem.start_belief(paper)                       # uniform: nothing known
+true = ("18", "S")
+belief = navmem.belief_update(belief, L[place_class[where.index(true)]])
+beliefs, truths, titles = [belief], [true[0]], ["at the start"]
+for side in "NNNEE":
+    across = paper.neighbours(true[0])[side]
+    true = (across.label, {"N": "S", "S": "N", "E": "W", "W": "E"}[side])
+    belief = navmem.belief_predict(belief, navmem.place_transition(paper, side))   # moved: left by `side`
+    seen = place_class[where.index(true)]
+    belief = navmem.belief_update(belief, L[seen])                                # looked
+    beliefs.append(belief)
+    truths.append(true[0])
+    titles.append(f"left by {side}, saw {classes[seen]}")
+    best = where[int(np.argmax(belief))]
+    print(f"left by {side}: saw {classes[seen]!r}; most likely {best} with {belief.max():.2f} (truly {true})")
+save(lab.plot_belief_steps(paper, beliefs, truths, titles), "t11_belief_by_hand.png")
+
+# %% [markdown]
+# How many crossings does the map itself need? `navmem aliasing --upper`
+# answers for every start, with perfect percepts and the best moves. A map
+# with symmetric places has starts no percepts and moves can ever tell apart:
+# they need a landmark.
+
+# %%
+need = lab.localisation_crossings(paper)
+print(f"from ('18', 'S') the map needs {need[('18', 'S')]} crossings; over all starts: "
+      f"{min(need.values())} to {max(need.values())}")
+twins = navmem.parse_map("┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n", name="twins")
+print(lab.upper_aliasing(twins)["verdict"])
+
+# %% [markdown]
+# ## The robot localises itself
+# Now the bundled robot, its class of region from the Region Classifier (its
+# measured confusion is the filter's observation model), its class of view
+# from the cameras. The coordinator always runs the behaviour of the most
+# likely place; after each activation it predicts and updates. We record the
+# belief after every crossing.
+
+# %%
+pim, learners = lab.load_robot(lab.bundled_robot("paper"))
+confusion = pim.region_confusion()
+print(f"Region Classifier on validation entry views: {np.trace(confusion) / confusion.sum():.1%} right")
+coordinator = navmem.Coordinator(paper, learners, navmem.PIMPerception(pim, region="pim", view="cameras"), seed=2)
+steps = []
+
+
+def watch(world, moment):
+    """After every decision: note the belief once a new region has been entered (from the next activation)."""
+    if moment.ended and moment.decision == 1:
+        steps.append((coordinator.belief.copy(), world.region.label))
+
+
+task = coordinator.navigate("18", "16", known=False, entry="S", watch=watch)
+steps.append((coordinator.belief.copy(), coordinator.world.region.label))
+print(f"from region 18 to 16, start unknown: {'reached' if task.success else 'failed'} in {task.activations} "
+      f"activations; certain and right after {task.localised} crossings")
+shown = steps[:8]
+save(lab.plot_belief_steps(paper, [b for b, _ in shown], [r for _, r in shown],
+                           [f"activation {k + 1}" for k in range(len(shown))]), "t11_belief_robot.png")
+
+# %% [markdown]
+# ## Known and unknown starts
+# A known start is certain from the first step; an unknown one pays a few
+# crossings to localise. The painted map tells most places at once.
+
+# %%
+for name in ("paper", "paper-painted"):
+    c = navmem.Coordinator(name, learners, navmem.PIMPerception(pim, region="truth", view="cameras"), seed=3)
+    for known in (True, False):
+        tasks = [c.navigate(known=known) for _ in range(TASKS)]
+        done = [t.localised for t in tasks if t.localised is not None]
+        print(f"map {name}, {'known' if known else 'unknown'} start (true class of region): "
+              f"{sum(t.success for t in tasks)}/{TASKS} reached, "
+              f"{np.mean([t.activations for t in tasks]):.1f} activations a task, "
+              f"certain after {np.median(done) if done else float('nan'):g} crossings (median)")
