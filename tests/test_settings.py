@@ -149,3 +149,10 @@ def test_unknown_action_and_behaviour_names_list_the_names():
         lab.ablation("memory", behaviours=["curve_turn_right", "fly"])     # before any learning
     with pytest.raises(NavmemError, match="behaviour cross_corridor does not use the turned angle"):
         lab.ablation("memory", behaviours=["cross_corridor"])
+
+
+@pytest.mark.parametrize("depth", [(0.3, 0.1), (-0.1, 0.2), (0.1, 0.9), (0.1,), ("a", 0.2), 0.2])
+def test_entry_depth_refuses_what_is_no_pair_of_depths(depth):
+    with pytest.raises(NavmemError, match=r"PIMDataSettings.entry_depth = .* 0 <= near <= far <= 0.8"):
+        navmem.PIMDataSettings(entry_depth=depth)
+    assert navmem.PIMDataSettings(entry_depth=[0.1, 0.2]).entry_depth == (0.1, 0.2)   # as JSON gives it back
