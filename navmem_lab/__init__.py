@@ -12,7 +12,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
     demos ........ the trained robot (train, save, load, the bundled one) and the demo
     benchmarks ... speed figures, and the soak test
-    envs ......... the Gymnasium environment (optional extra "gym")
+    progress ..... what long runs tell while they run: lines, and tqdm bars with an ETA
+    manual ....... drive the robot with the keyboard (`navmem play`)
+    envs ......... the Gymnasium environment (optional extra "gym") and its percept wrappers
     cli .......... the `navmem` command line
 
 Every public name of those modules is here too, so a REPL needs one import more than
@@ -23,7 +25,7 @@ navmem's own::
     >>> cross = navmem.behaviour_registry()["cross_corridor"]
     >>> lab.plot_q_tables(navmem.train_behaviour("paper", cross, 1000))
 
-NavMemEnv, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
+NavMemEnv, its wrappers, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
 (or at once when gymnasium is already imported, as gymnasium.make("navmem_lab:...") does),
 so that ``import navmem_lab`` never needs gymnasium.
 """
@@ -33,6 +35,7 @@ import sys
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak, soak_problem
 from navmem_lab.cli import main
 from navmem_lab.demos import (
+    HOLD_LAST_FRAME,
     ROBOT_FORMAT,
     ROBOT_VERSION,
     bundled_robot,
@@ -57,7 +60,14 @@ from navmem_lab.diagnostics import (
     view_class_map,
     wall_distance,
 )
-from navmem_lab.experiments import ablation, confusion_matrix, evaluate_pim, nearest_neighbour_regions, reproduce
+from navmem_lab.experiments import (
+    QUICK_NOTE,
+    ablation,
+    confusion_matrix,
+    evaluate_pim,
+    nearest_neighbour_regions,
+    reproduce,
+)
 from navmem_lab.localisation import (
     format_localisation_figures,
     localisation_figures,
@@ -67,20 +77,25 @@ from navmem_lab.localisation import (
     wilson_interval,
     with_region_classifier,
 )
+from navmem_lab.manual import PLAY_KEYS, ManualControl, play
 from navmem_lab.plots import (
+    PAPER_WINDOW,
     belief_image,
     plot_activations,
     plot_aliasing,
     plot_belief_steps,
     plot_codebooks,
     plot_confusion,
+    plot_paper_figures,
     plot_q_tables,
     plot_sweep,
     plot_trace,
     plot_view,
     plot_view_classes,
+    running_mean,
     state_label,
 )
+from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_FORMATS,
@@ -101,11 +116,11 @@ from navmem_lab.sweeps import (
     sweep_table,
 )
 
-_ENVS = ("NavMemEnv", "register_envs", "gym_env_id")
+_ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "register_envs", "gym_env_id")
 
 __all__ = [
     # experiments
-    "reproduce", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
+    "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",
@@ -117,13 +132,19 @@ __all__ = [
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "wilson_interval", "with_region_classifier",
     "localisation_figures", "format_localisation_figures",
     # plots
-    "plot_activations", "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
+    "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
+    "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view", "belief_image", "plot_belief_steps",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
+    "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
     # bench
     "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
+    # progress
+    "Progress", "progress_bar",
+    # manual
+    "PLAY_KEYS", "ManualControl", "play",
     # envs (imported on first use)
     *_ENVS,
     # cli

@@ -1,7 +1,7 @@
 """navmem_lab.cli: the `navmem` command line, one small function per command.
 
 `navmem maps | behaviours | reproduce | ablate | sweep | render | demo | bench | pim | show |
-aliasing`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
+aliasing | play`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
 can make end with one line on stderr (``navmem: error: ...``) and exit status 1; Ctrl-C with
 ``navmem: interrupted`` and 130. The console script `navmem`, `python -m navmem_lab` and `python -m navmem` run main().
 
@@ -20,6 +20,7 @@ from pathlib import Path
 
 from navmem import (
     LAYER2_INPUTS,
+    PIM_FORMAT,
     BehaviourLearner,
     BehaviourSettings,
     NavmemError,
@@ -30,6 +31,7 @@ from navmem import (
     _atomic_write,
     _check_range,
     _check_writable,
+    _refuse_other_kind,
     behaviour_registry,
     bundled_maps,
     load_map,
@@ -39,7 +41,8 @@ from navmem import (
 from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps, upper_aliasing
-from navmem_lab.experiments import ablation, evaluate_pim, reproduce
+from navmem_lab.experiments import QUICK_NOTE, ablation, evaluate_pim, reproduce
+from navmem_lab.manual import play
 from navmem_lab.plots import (
     _close_figures,
     plot_aliasing,
@@ -51,6 +54,7 @@ from navmem_lab.plots import (
     plot_view,
     plot_view_classes,
 )
+from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_METRICS,
@@ -260,6 +264,21 @@ def _add_localisation(sub) -> None:
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
+def _add_play(sub) -> None:
+    """The arguments of `navmem play`."""
+    q = sub.add_parser("play", help="drive the robot with the keyboard, in a window",
+                       description="Drive the robot by hand in a matplotlib window: the map from above beside "
+                       "both cameras, and what the robot senses. Keys: arrows or w/a/s/d (forward, spin left, "
+                       "back, spin right), q/e curve left/right, r a new random pose, escape quits. Needs a "
+                       "display.", epilog="example: navmem play --map paper --target 16")
+    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--pose", nargs=3, type=float, metavar=("X", "Y", "THETA"),
+                   help="start pose: position [m] and heading [degrees] (default: a random free pose)")
+    q.add_argument("--target", help="a region to reach (the status line says when it is reached)")
+    q.add_argument("--repeat", type=int, default=4, help="physics steps of 0.1 s a key press (default: 4)")
+    q.add_argument("--seed", type=int, default=0, help="random seed of the start pose (default: 0)")
+
+
 def _add_bench(sub) -> None:
     """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
@@ -322,7 +341,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_render, _add_demo,
-                _add_show, _add_aliasing, _add_localisation, _add_bench, _add_pim):
+                _add_show, _add_aliasing, _add_localisation, _add_bench, _add_pim, _add_play):
         add(sub)
     return p
 
@@ -347,12 +366,9 @@ def _cmd_behaviours(args) -> int:
     return 0
 
 
-def _progress_printer(quiet: bool):
-    """A progress callback for the commands: each message on stderr with the seconds so far, or None."""
-    if quiet:
-        return None
-    t0 = time.perf_counter()
-    return lambda message: print(f"  [{time.perf_counter() - t0:5.1f} s] {message}", file=sys.stderr, flush=True)
+def _progress_printer(quiet: bool) -> Progress:
+    """The commands' progress: lines on stderr with the seconds so far, and bars there when it is a terminal."""
+    return Progress(quiet)
 
 
 def _cmd_reproduce(args) -> int:
@@ -361,6 +377,8 @@ def _cmd_reproduce(args) -> int:
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
     print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
+    if args.quick:
+        print(f"note: {QUICK_NOTE}")
     return 0
 
 
@@ -388,13 +406,7 @@ def _cmd_sweep(args) -> int:
         if not plot.parent.is_dir():
             raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
     say = _progress_printer(args.quiet)
-    try:
-        result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
-    except KeyboardInterrupt:
-        kept = (f"the runs finished so far are in {args.output}: run the same command again to resume"
-                if args.output else "nothing was kept (give -o FILE to keep the rows and resume)")
-        print(f"navmem: interrupted; {kept}", file=sys.stderr)
-        return 130
+    result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
     print(format_sweep_table(result, args.metric))
     told = [f"{result.resumed} found in {args.output}"] if result.resumed else []
     told += [f"{result.ran} run on {result.where}"] if result.ran else []
@@ -433,6 +445,13 @@ def _cmd_demo(args) -> int:
           f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
     print(f"wrote {info['gif'].resolve()} ({info['frames']} frames)")
     print(f"wrote {info['png'].resolve()}")
+    return 0
+
+
+def _cmd_play(args) -> int:
+    pose = None if args.pose is None else (args.pose[0], args.pose[1], math.radians(args.pose[2]))
+    control = play(args.map, pose=pose, target=args.target, repeat=args.repeat, seed=args.seed)
+    print(f"drove {control.steps} steps" + (f"; reached region {control.target}" if control.reached else ""))
     return 0
 
 
@@ -575,9 +594,11 @@ def _cmd_bench(args) -> int:
 def _cmd_pim(args) -> int:
     say = _progress_printer(args.quiet)
     if args.pim_command == "train":
-        out = _check_writable(args.output)          # say so now, not after the training
+        out = _refuse_other_kind(args.output, PIM_FORMAT)   # say so now, not after the training
         data = PIMDataSettings(per_region=args.per_region)
-        pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say)
+        with progress_bar(say, 0, "training views", "view") as bar:
+            pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say,
+                            count=bar.count)
         pim.save(out)
         print(f"trained on {len(pim.baseline[1])} entry views of map {pim.map.name!r} in "
               f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
@@ -613,12 +634,53 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing, "localisation": _cmd_localisation}
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "localisation": _cmd_localisation,
+             "play": _cmd_play}
+
+
+def _kept(args, started: float) -> tuple:
+    """After a Ctrl-C: (what the interrupted command kept, whether running it again resumes)."""
+    if args.command == "reproduce":
+        tables = sorted(Path(args.output, "tables").glob("*.npz")) if Path(args.output).is_dir() else []
+        if tables:
+            return (f"{len(tables)} behaviours' checkpoints in {Path(args.output) / 'tables'} (each as of its last "
+                    "thousand decisions)", True)
+    elif args.command == "sweep":
+        if args.output and Path(args.output).is_file():
+            return f"the runs finished so far, in {args.output}", True
+        if not args.output:
+            return "nothing (give -o FILE to keep each run's row as it ends, and resume)", False
+    elif args.command == "demo" and args.save_robot:
+        saved = Path(args.save_robot)
+        if saved.is_file() and saved.stat().st_mtime >= started:
+            return f"the robot, in {saved} (give --robot {saved} instead of --train)", False
+    elif args.command == "ablate":
+        return (f"nothing (`navmem sweep {args.kind} -o FILE` runs the same ablation, keeping each run's row "
+                "and resuming)", False)
+    return "nothing", False
+
+
+def _command_line(argv) -> str:
+    """The command as the user typed it, to run again."""
+    import shlex
+    return "navmem " + shlex.join(sys.argv[1:] if argv is None else [str(a) for a in argv])
+
+
+def _interrupted(args, argv, started: float) -> int:
+    """Ctrl-C: one line saying what was kept and the command that resumes (or runs it again)."""
+    bars = sys.modules.get("tqdm")
+    for bar in list(getattr(getattr(bars, "tqdm", None), "_instances", ()) or ()):
+        bar.close()                                 # the bar's line ends before ours
+    kept, resumes = _kept(args, started)
+    again = "to resume, run" if resumes else "to run it again"
+    print(f"navmem: interrupted; kept {kept}; {again}: {_command_line(argv)}", file=sys.stderr, flush=True)
+    return 130
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The ``navmem`` command line; returns the exit status."""
     args = _build_parser().parse_args(argv)
+    started = time.time()
     try:
         return _COMMANDS[args.command](args)
     except (NavmemError, OSError) as err:
@@ -626,5 +688,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"navmem: error: {msg}".rstrip(": "), file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("navmem: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted(args, argv, started)

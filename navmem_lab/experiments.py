@@ -47,8 +47,9 @@ from navmem import (
     true_profiles,
 )
 from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
-from navmem_lab.plots import _close_figures, plot_activations
-from navmem_lab.sweeps import _as_completed, _default_workers, learned_after, local_executor
+from navmem_lab.plots import _close_figures, plot_paper_figures
+from navmem_lab.progress import progress_bar
+from navmem_lab.sweeps import _as_completed, _default_workers, _stop_pool, learned_after, local_executor
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
@@ -89,9 +90,9 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
         raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
     per_region = pim.data.test_per_region if per_region is None else per_region
     _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
-    say = progress or (lambda message: None)
-    entry = make_entry_views(pim.cameras, per_region, _views_rng(seed, "test_entry"), pim.data, pim.view.settings.rows,
-                             lambda done, total: say(f"held-out entry views: {done}/{total} rendered"))
+    with progress_bar(progress, 0, "held-out entry views", "view") as bar:
+        entry = make_entry_views(pim.cameras, per_region, _views_rng(seed, "test_entry"), pim.data,
+                                 pim.view.settings.rows, bar.count)
     read = pim.region.predict(entry.images)
     near = nearest_neighbour_regions(*pim.baseline, entry.images)
     n = len(pim.classes)
@@ -100,8 +101,9 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
            "class_of_region": float(np.mean(read == entry.place_class)),
            "baseline": float(np.mean(near == entry.place_class)), "confusion": confusion,
            "by_class": {pim.classes[c]: float(confusion[c, c] / max(1, confusion[c].sum())) for c in range(n)}}
-    views = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
-                           lambda done, total: say(f"held-out views: {done}/{total} rendered"))
+    with progress_bar(progress, 0, "held-out views", "view") as bar:
+        views = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
+                               bar.count)
     truth = true_profiles(views.depth, pim.view.settings)
     stereo = pim.profiles(views.strips)
     out["n_views"] = len(views)
@@ -157,10 +159,16 @@ def _run_tasks(calls: list, workers: int, done=None) -> list:
             if done:
                 done(k, result)
     except BaseException:                                 # an error or Ctrl-C: start nothing more
-        pool.shutdown(wait=False, cancel_futures=True)
+        _stop_pool(pool)
         raise
     pool.shutdown()
     return out
+
+
+QUICK_NOTE = ("Quick budgets only check that the pipeline runs end to end: 400 decisions a behaviour and 2 "
+              "navigation tasks learn next to nothing, so low scores (0% navigation) are expected; the "
+              "paper's figures come from a full run (without --quick).")
+"""What a quick run of reproduce says about its figures, in its report and on the command line."""
 
 
 def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,
@@ -206,7 +214,11 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
-    pim = train_pim("paper", seed=seed, data=data, progress=say)
+    done = sorted(p.stem for p in (out / "tables").glob("*.npz")) if (out / "tables").is_dir() else []
+    if done:
+        say(f"resuming the run in {out}: {len(done)} behaviours have a checkpoint there, and go on from it")
+    with progress_bar(progress, 0, "image module: training views", "view") as bar:
+        pim = train_pim("paper", seed=seed, data=data, progress=say, count=bar.count)
     pim.save(out / "pim.npz")
     painted = with_region_classifier(pim, train_pim("paper-painted", seed=seed, data=data, progress=say))
     ev = {"paper": evaluate_pim(pim, progress=say), "paper-painted": evaluate_pim(painted, progress=say)}
@@ -219,10 +231,11 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     registry = behaviour_registry()
     (out / "tables").mkdir(exist_ok=True)
     names = [b.name for b in registry]
-    report = lambda k, r: say(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
-                              f"{round(r[0][4] * tests)}/{tests} right in testing")
-    results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras)) for n in names],
-                         workers, report)
+    with progress_bar(progress, len(names), "behaviours", "behaviour") as bar:
+        report = lambda k, r: bar.step(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
+                                       f"{round(r[0][4] * tests)}/{tests} right in testing")
+        results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras))
+                              for n in names], workers, report)
     rows = [r[0] for r in results]
     learners = {}
     for n, (_, _, test, _) in zip(names, results):
@@ -230,31 +243,25 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
         if n == "cross_corridor":
             cross_test = test
     cross, right = learners["cross_corridor"], learners["curve_turn_right"]
-    figures = {
-        "fig4_cross_corridor_learning_reward.png": (cross.history, "reward", "Fig. 4: cross corridor, learning"),
-        "fig5_cross_corridor_learning_contacts.png": (cross.history, "contacts",
-                                                      "Fig. 5: cross corridor, contacts while learning"),
-        "fig6_cross_corridor_testing_reward.png": (cross_test, "reward", "Fig. 6: cross corridor, testing"),
-        "fig7_cross_corridor_testing_contacts.png": (cross_test, "contacts",
-                                                     "Fig. 7: cross corridor, contacts while testing"),
-        "fig8_curve_right_learning_reward.png": (right.history, "reward", "Fig. 8: turn right in a curve, learning"),
-    }
-    for name, (acts, what, title) in figures.items():
-        plot_activations(acts, out / name, title, what)
+    figures = plot_paper_figures(out, cross.history, cross_test, right.history)
     _close_figures()
     coordinator = Coordinator("paper", learners, navigate_with["paper"], seed=seed,
                               settings=CoordinatorSettings(max_activations=4) if quick else None)
-    for _ in range(tasks):
-        coordinator.navigate(learn=True)
+    with progress_bar(progress, tasks, "navigation: the upper level learning", "task") as bar:
+        for _ in range(tasks):
+            task = coordinator.navigate(learn=True)
+            bar.step(f"{'reached' if task.success else 'missed'} the target")
     conditions = (("paper", True), ("paper", False), ("paper-painted", True), ("paper-painted", False))
     calls = []
     for name, known in conditions:
         c = Coordinator(name, learners, navigate_with[name], settings=coordinator.settings, seed=seed)
         c.q = coordinator.q.copy()                          # what the upper level learned (the same layout)
         calls.append((_reproduce_navigation, (c, name, known, tasks, seed)))
-    tell = lambda k, r: say(f"navigation, map {conditions[k][0]}, {'known' if conditions[k][1] else 'unknown'} "
-                            f"start: {100 * r[0]['success']:.0f}% reached the target")
-    results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
+    with progress_bar(progress, len(calls), f"navigation: {len(calls)} tests of {tasks} tasks", "test") as bar:
+        start = lambda k: "known" if conditions[k][1] else "unknown"
+        tell = lambda k, r: bar.step(f"map {conditions[k][0]}, {start(k)} start: "
+                                     f"{100 * r[0]['success']:.0f}% reached the target")
+        results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
     used = {name: [z for (n, _), r in results.items() if n == name for z in r[2]] for name in navigate_with}
     seconds = time.perf_counter() - t0
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
@@ -298,6 +305,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
                      f"{100 * f['within_budget']:.0f}% | {median} | {f['minimum_median']:g} | "
                      f"{contacts:.1f} |")
     lines += ["", "Figures: " + ", ".join(figures), ""]
+    lines[3:3] = [QUICK_NOTE, ""] if quick else []         # right under the header
     report = out / "report.md"
     _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
     return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,
@@ -333,7 +341,7 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
                     "plain Q-learning": (BehaviourSettings(), LearningSettings(planning_steps=0))}
     else:
         raise NavmemError(f"unknown ablation {kind!r}; the ablations are memory, dyna")
-    say = progress or (lambda message: None)
+    bar = progress_bar(progress, len(names) * len(variants) * seeds, f"{kind} ablation", "run")
     rows = []
     for name in names:
         b = registry[name]
@@ -347,6 +355,7 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
                     values.append(sum(a.outcome == "right_region" for a in test) / len(test))
                 else:
                     values.append(learned_after(learner.history) or len(learner.history))
-                say(f"{name}, {variant}, seed {seed}: {values[-1]:.3g}")
+                bar.step(f"{name}, {variant}, seed {seed}: {values[-1]:.3g}")
             rows.append((name, variant, float(np.mean(values)), float(np.std(values)), values))
+    bar.close()
     return rows

@@ -292,7 +292,8 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     region, view = pim.classify(np.stack([v.left for v in views]), np.stack([v.right for v in views]))
     assert region.shape == view.shape == (4,) and (0 <= view).all() and (view < 5).all()
     assert pim.classify(views[0].left, views[0].right) == (region[0], view[0])
-    assert pim.classify_view(views[0])[0] == pim.classes[region[0]]
+    assert pim.classify_view(views[0])[0] == pim.classes[region[0]] == pim.region_classes[region[0]]
+    assert pim.region_classes == pim.classes == navmem.classes_of_region(pim.map)   # not labels: alike regions
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
         pim.classify(views[0].left[:50], views[0].right[:50])
     assert "ProcessingImageModule(map 'paper', 240 entry views of 7 classes of region" in repr(pim)  # 6 a place

@@ -25,6 +25,7 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     assert navigation.index("| paper | known |") < navigation.index("| paper | unknown |") \
         < navigation.index("| paper-painted | known |") < navigation.index("| paper-painted | unknown |")
     assert report.count("| cross_corridor |") == 1 and "[Wilson 95%]" in report
+    assert report.split("\n")[3] == lab.QUICK_NOTE and "only check that the pipeline runs" in lab.QUICK_NOTE
     assert [p.name for p in info["figures"]] == [
         "fig4_cross_corridor_learning_reward.png", "fig5_cross_corridor_learning_contacts.png",
         "fig6_cross_corridor_testing_reward.png", "fig7_cross_corridor_testing_contacts.png",

@@ -1,5 +1,5 @@
 # %% [markdown]
-# # Tutorial 11: where am I? The belief over places
+# # Tutorial 12: where am I? The belief over places
 #
 # The paper's environment "can be divided in identical regions, except for a
 # translation or a rotation", and its robot must go "from an unknown region to
@@ -91,7 +91,7 @@ for side in "NNNEE":
     titles.append(f"left by {side}, saw {classes[seen]}")
     best = where[int(np.argmax(belief))]
     print(f"left by {side}: saw {classes[seen]!r}; most likely {best} with {belief.max():.2f} (truly {true})")
-save(lab.plot_belief_steps(paper, beliefs, truths, titles), "t11_belief_by_hand.png")
+save(lab.plot_belief_steps(paper, beliefs, truths, titles), "t12_belief_by_hand.png")
 
 # %% [markdown]
 # How many crossings does the map itself need? `navmem aliasing --upper`
@@ -134,7 +134,7 @@ print(f"from region 18 to 16, start unknown: {'reached' if task.success else 'fa
       f"activations; certain and right after {task.localised} crossings")
 shown = steps[:8]
 save(lab.plot_belief_steps(paper, [b for b, _ in shown], [r for _, r in shown],
-                           [f"activation {k + 1}" for k in range(len(shown))]), "t11_belief_robot.png")
+                           [f"activation {k + 1}" for k in range(len(shown))]), "t12_belief_robot.png")
 
 # %% [markdown]
 # ## Known and unknown starts
