@@ -41,7 +41,7 @@ OUT.mkdir(parents=True, exist_ok=True)
 BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
 if BUDGET not in ("small", "full"):
     raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-TASKS = 30 if BUDGET == "full" else 6
+TASKS = 30 if BUDGET == "full" else 3
 
 
 def save(fig, name):
