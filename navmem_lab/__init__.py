@@ -6,7 +6,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
                    the image module's evaluation and its 1-NN baseline
     sweeps ....... runs over seeds and settings, local processes or a Dask cluster,
                    their tables and intervals
-    diagnostics .. aliasing (which situations need memory), looking inside learners
+    diagnostics .. aliasing (which situations need memory; which starts need a landmark),
+                   looking inside learners
+    localisation . where am I: navigation and self-localisation figures over seeds
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
     demos ........ the trained robot (train, save, load, the bundled one) and the demo
     benchmarks ... speed figures, and the soak test
@@ -62,7 +64,10 @@ from navmem_lab.diagnostics import (
     AliasingRow,
     aliasing,
     dyna_steps,
+    indistinguishable,
+    localisation_crossings,
     percept_mixing,
+    upper_aliasing,
     view_class_map,
     wall_distance,
 )
@@ -74,11 +79,22 @@ from navmem_lab.experiments import (
     nearest_neighbour_regions,
     reproduce,
 )
+from navmem_lab.localisation import (
+    format_localisation_figures,
+    localisation_figures,
+    localisation_tasks,
+    navigation_tasks,
+    summarise_tasks,
+    wilson_interval,
+    with_region_classifier,
+)
 from navmem_lab.manual import PLAY_KEYS, ManualControl, play
 from navmem_lab.plots import (
     PAPER_WINDOW,
+    belief_image,
     plot_activations,
     plot_aliasing,
+    plot_belief_steps,
     plot_codebooks,
     plot_confusion,
     plot_paper_figures,
@@ -122,11 +138,14 @@ __all__ = [
     "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
-    "view_class_map", "wall_distance",
+    "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
+    # localisation
+    "navigation_tasks", "localisation_tasks", "summarise_tasks", "wilson_interval", "with_region_classifier",
+    "localisation_figures", "format_localisation_figures",
     # plots
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
-    "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view",
+    "plot_view_classes", "plot_sweep", "plot_aliasing", "plot_view", "belief_image", "plot_belief_steps",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
     "HOLD_LAST_FRAME",

@@ -49,7 +49,7 @@ from navmem_lab.benchmarks import (
     soak,
 )
 from navmem_lab.demos import demo
-from navmem_lab.diagnostics import aliasing, dyna_steps
+from navmem_lab.diagnostics import aliasing, dyna_steps, upper_aliasing
 from navmem_lab.experiments import QUICK_NOTE, ablation, evaluate_pim, reproduce
 from navmem_lab.manual import play
 from navmem_lab.plots import (
@@ -174,7 +174,8 @@ def _add_demo(sub) -> None:
     q = sub.add_parser("demo", help="a trained robot on a whole navigation task, as a GIF and a PNG",
                        description="A trained robot (navmem's bundled one, or one trained quickly) navigates "
                        "from a region to a target through the cameras; written as an animated GIF (top view, "
-                       "both cameras, estimated and true region, class of view, contact, turned angle, "
+                       "both cameras, the belief over places shaded on the map, true and believed region, class of "
+                       "region seen, class of view, contact, turned angle, "
                        "behaviour and reward) and a summary PNG.",
                        epilog="example: navmem demo -o navmem-demo   (navmem demo --train --iterations 10000 "
                        "--keep-best 20 --save-robot models/paper-robot.npz makes the bundled robot again)")
@@ -241,11 +242,34 @@ def _add_aliasing(sub) -> None:
                        "often a percept stands for situations that need different actions, without and with "
                        "the turned angle: a verdict with numbers, and a plot.",
                        epilog="example: navmem aliasing --map paper -o aliasing.png")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--map", help="bundled map name or map file (default: paper; with --upper every bundled map)")
     q.add_argument("--arcs", type=int, default=BehaviourSettings.arcs,
                    help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs})")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("--upper", action="store_true",
+                   help="the upper level instead, for every bundled map (or --map given): from each start "
+                   "(region, side entered by), the region crossings needed until the place is certain with "
+                   "perfect percepts, and the starts no percepts and moves can tell apart (they need a landmark)")
     q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_localisation(sub) -> None:
+    """The arguments of `navmem localisation`."""
+    q = sub.add_parser("localisation", help="where am I? navigation and self-localisation figures over seeds",
+                       description="The bundled robot (or --robot) on the alike paper map and the painted one: "
+                       "per seed, a Region Classifier trained with that seed and measured on held-out entry views "
+                       "beside the 1-NN baseline; navigation from known and unknown starts; and localisation "
+                       "tasks (far targets): crossings until the belief is certain and right, against the map's "
+                       "own minimum. Prints a Markdown table per map (mean and range over seeds; pooled with "
+                       "Wilson intervals).",
+                       epilog="example: navmem localisation --seeds 5 --tasks 30 --localise 100 -o localisation.md")
+    q.add_argument("--robot", metavar="FILE", help="a robot file (default: the bundled one)")
+    q.add_argument("--maps", nargs="+", default=["paper", "paper-painted"], help="maps (default: paper paper-painted)")
+    q.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: 3)")
+    q.add_argument("--tasks", type=int, default=30, help="navigation tasks per start kind and seed (default: 30)")
+    q.add_argument("--localise", type=int, default=100, help="localisation tasks per seed (default: 100)")
+    q.add_argument("-o", "--output", help="also write the tables to this Markdown file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -329,7 +353,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_render, _add_demo,
-                _add_show, _add_aliasing, _add_bench, _add_pim, _add_play):
+                _add_show, _add_aliasing, _add_localisation, _add_bench, _add_pim, _add_play):
         add(sub)
     return p
 
@@ -474,9 +498,30 @@ def _cmd_show(args) -> int:
     return 0
 
 
+def _print_upper_aliasing(name) -> None:
+    """The upper-level aliasing of one map, as `navmem aliasing --upper` prints it."""
+    r = upper_aliasing(name)
+    print(f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
+          f"entered by; '-' never: needs a landmark)")
+    by_region = {}
+    for (label, side), k in r["crossings"].items():
+        by_region.setdefault(label, []).append(f"{side} {'-' if k is None else k}")
+    for label, cells in by_region.items():
+        print(f"  region {label:>4s}: " + ", ".join(cells))
+    for (label, side), twins in r["alike"].items():
+        print(f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
+              + ": needs a landmark")
+    print(r["verdict"])
+
+
 def _cmd_aliasing(args) -> int:
+    if args.upper:
+        for name in [args.map] if args.map else list(bundled_maps()):
+            _print_upper_aliasing(name)
+        return 0
     out = _png_output(args.output) if args.output else None
-    r = aliasing(args.map, arcs=args.arcs, behaviours=args.behaviours, progress=_progress_printer(args.quiet))
+    r = aliasing(args.map or "paper", arcs=args.arcs, behaviours=args.behaviours,
+                 progress=_progress_printer(args.quiet))
     with_memory = f"with {args.arcs} arcs"
     print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {with_memory:>17s}")
     print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
@@ -492,6 +537,25 @@ def _cmd_aliasing(args) -> int:
     if out is not None:
         plot_aliasing(r, out)
         _close_figures()
+        print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _cmd_localisation(args) -> int:
+    from navmem_lab.demos import bundled_robot, load_robot
+    from navmem_lab.localisation import format_localisation_figures, localisation_figures
+    _check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
+    out = _check_writable(args.output) if args.output else None
+    path = args.robot or bundled_robot("paper")
+    if path is None:
+        raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
+    say = _progress_printer(args.quiet)
+    figures = localisation_figures(load_robot(path), args.maps, tuple(range(args.seeds)), args.tasks, args.localise,
+                                   progress=say)
+    text = format_localisation_figures(figures)
+    print(text)
+    if out is not None:
+        _atomic_write(out, lambda f: f.write(text.encode()))
         print(f"wrote {out.resolve()}")
     return 0
 
@@ -578,7 +642,7 @@ def _cmd_pim(args) -> int:
             pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say,
                             count=bar.count)
         pim.save(out)
-        print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
+        print(f"trained on {len(pim.baseline[1])} entry views of map {pim.map.name!r} in "
               f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
     elif args.pim_command == "eval":
         pim = load_pim(args.model)
@@ -586,18 +650,15 @@ def _cmd_pim(args) -> int:
             Path(args.plots).mkdir(parents=True)
         r = evaluate_pim(pim, args.seed, args.per_region, progress=say)
         pct = lambda key: f"{100 * r[key]:.1f}%"
-        print(f"region label: {pct('region_label')}")
-        print(f"region type: {pct('region_kind')}")
-        print(f"1-NN baseline region label: {pct('baseline_label')}")
-        print(f"1-NN baseline region type: {pct('baseline_kind')}")
-        anywhere = f"robot anywhere, body across a border too ({r['n_all']} views)"
-        print(f"region label, {anywhere}: {pct('region_label_all')}")
-        print(f"region type, {anywhere}: {pct('region_kind_all')}")
-        print(f"1-NN baseline region label, {anywhere}: {pct('baseline_label_all')}")
-        print(f"1-NN baseline region type, {anywhere}: {pct('baseline_kind_all')}")
+        print(f"class of region (on entering a region, facing in; {r['n']} held-out views): "
+              f"{pct('class_of_region')}")
+        print(f"1-NN baseline class of region: {pct('baseline')}")
+        for name, share in r["by_class"].items():
+            print(f"  {name}: {100 * share:.1f}%")
+        print(f"class of view from the stereo pair as from the true depth: {pct('class_of_view')}")
         print(f"stereo profile median relative error: {pct('profile_error')}")
-        print(f"({r['n']} held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's "
-              f"tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
+        print(f"(held-out views of seed {r['seed']}, layer 2 reads {pim.region.settings.layer2_input}, "
+              f"trained with seed {pim.seed})")
         if args.plots:
             for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
                                ("confusion", lambda p: plot_confusion(r, p)),
@@ -615,7 +676,8 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing, "play": _cmd_play}
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "localisation": _cmd_localisation,
+             "play": _cmd_play}
 
 
 def _kept(args, started: float) -> tuple:

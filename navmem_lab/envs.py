@@ -2,8 +2,9 @@
 
 One ordinary class, NavMemEnv, its vector form NavMemVectorEnv (many robots at once:
 ``gymnasium.make_vec("navmem/Paper-v0", num_envs=64, vectorization_mode="vector_entry_point")``),
-and one Gymnasium id per bundled map (navmem/Paper-v0,
-navmem/Loop-v0, navmem/Tmaze-v0), registered when this module is imported:
+and one Gymnasium id per bundled map (navmem/Paper-v0, the alike paper map and the default;
+navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0, navmem/Tmaze-v0), registered when
+this module is imported:
 
     >>> import gymnasium, navmem_lab
     >>> env = gymnasium.make("navmem/Paper-v0", memory=True)
@@ -308,8 +309,9 @@ class DiscreteObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArg
 
 
 def gym_env_id(map_name: str) -> str:
-    """The registered Gymnasium id of a bundled map: 'paper' -> 'navmem/Paper-v0'."""
-    return f"navmem/{map_name.capitalize()}-v0"
+    """The registered Gymnasium id of a bundled map: 'paper' -> 'navmem/Paper-v0',
+    'paper-painted' -> 'navmem/PaperPainted-v0'."""
+    return "navmem/" + "".join(part.capitalize() for part in map_name.split("-")) + "-v0"
 
 
 def register_envs() -> list:

@@ -1,11 +1,13 @@
 """navmem_lab.plots: the figures, each a function that returns a matplotlib Figure.
 
 Activations (the paper's Figures 4-8), Q-tables as heatmaps, Dyna update traces, the Region
-Classifier's codebooks and confusion, the classes of view, sweeps, aliasing, and the robot's
-view (the map from above beside both cameras). matplotlib is imported inside each function, on
-first use, and never chooses a backend; ``path=`` writes the figure too.
+Classifier's codebooks and confusion, the classes of view, sweeps, aliasing, the robot's view
+(the map from above beside both cameras), and the belief over places shaded on the map.
+matplotlib is imported inside each function, on first use, and never chooses a backend;
+``path=`` writes the figure too.
 
-Uses from navmem.py: top_view (9. Pictures), the learners and their files (8. Coordinator),
+Uses from navmem.py: top_view (9. Pictures), places (6. Memory), the learners and their files
+(8. Coordinator),
 the Processing Image Module (4), Update (5. Learning core), World and its cameras (2, 3).
 """
 
@@ -31,6 +33,7 @@ from navmem import (
     REGION_KINDS,
     Activation,
     BehaviourLearner,
+    Map,
     NavmemError,
     ProcessingImageModule,
     Update,
@@ -38,8 +41,8 @@ from navmem import (
     _atomic_write,
     _check_choice,
     _check_range,
-    _natural,
     _read_model_file,
+    places,
     top_view,
 )
 from navmem_lab.diagnostics import dyna_steps, view_class_map
@@ -60,7 +63,8 @@ def _finish_figure(fig, path):
 
 def plot_codebooks(pim: ProcessingImageModule, path=None):
     """The layer-1 prototypes as small images: one panel per camera and colour plane, a row of
-    tiles per region (its prototypes side by side), each tile the 10x10 plane a prototype stands for."""
+    tiles per class of region (its prototypes side by side), each tile the 10x10 plane a
+    prototype stands for."""
     import matplotlib.pyplot as plt
     r = pim.cameras.settings.reduced
     fig, axes = plt.subplots(1, 6, figsize=(13, 5.0), layout="constrained")
@@ -68,27 +72,27 @@ def plot_codebooks(pim: ProcessingImageModule, path=None):
         rows, cols = net.grid
         pixels = np.clip(net.codebook * net.scale + net.mean, 0, 255)      # back to grey levels
         mosaic = np.full((rows * (r + 1) - 1, cols * (r + 1) - 1), np.nan)
-        order = sorted(range(rows), key=lambda i: _natural(pim.map.regions[net.labels[i * cols]].label))
+        order = sorted(range(rows), key=lambda i: pim.classes[net.labels[i * cols]])
         for k, proto in enumerate(pixels):
             i, j = divmod(k, cols)
-            i = order.index(i)                                              # rows in label order
+            i = order.index(i)                                              # rows in the classes' order
             mosaic[i * (r + 1):i * (r + 1) + r, j * (r + 1):j * (r + 1) + r] = proto.reshape(r, r)
         ax.imshow(mosaic, cmap=plt.get_cmap("gray").with_extremes(bad="white"), vmin=0, vmax=255,
-                  interpolation="nearest")
+                  interpolation="nearest", aspect="auto")
         ax.set_title(name, fontsize=9)
         ax.set_xticks([])
         ax.set_yticks(np.arange(rows) * (r + 1) + r / 2 - 0.5,
-                      [pim.map.regions[net.labels[i * cols]].label for i in order], fontsize=7)
-    axes[0].set_ylabel("region (a row of prototypes each)")
+                      [pim.classes[net.labels[i * cols]] if name.startswith("left red") else ""
+                       for i in order], fontsize=7)
+    axes[0].set_ylabel("class of region (a row of prototypes each)")
     fig.suptitle(f"layer-1 LVQ codebooks of the Region Classifier, map {pim.map.name!r}", fontsize=10)
     return _finish_figure(fig, path)
 
 
 def plot_confusion(result: dict, path=None):
-    """The confusion matrix of an evaluate_pim result: true region down, classified region across."""
+    """The confusion matrix of an evaluate_pim result: true class of region down, read class across."""
     import matplotlib.pyplot as plt
-    order = sorted(range(len(result["labels"])), key=lambda k: _natural(result["labels"][k]))
-    c, labels = result["confusion"][np.ix_(order, order)], [result["labels"][k] for k in order]
+    c, labels = result["confusion"], list(result["classes"])
     fig, ax = plt.subplots(figsize=(7, 6.2), layout="constrained")
     shares = c / np.maximum(c.sum(axis=1, keepdims=True), 1)
     im = ax.imshow(shares, cmap="Blues", vmin=0, vmax=1)
@@ -96,13 +100,14 @@ def plot_confusion(result: dict, path=None):
         if v:
             ax.text(j, i, str(v), ha="center", va="center", fontsize=6,
                     color="white" if shares[i, j] > 0.5 else "black")
-    ax.set_xticks(range(len(labels)), labels, fontsize=7)
+    ax.set_xticks(range(len(labels)), labels, fontsize=7, rotation=60, ha="right")
     ax.set_yticks(range(len(labels)), labels, fontsize=7)
-    ax.set_xlabel("classified as region")
-    ax.set_ylabel("true region")
-    ax.set_title(f"Region Classifier on {result['n']} held-out views: {100 * result['region_label']:.1f}% right "
-                 f"(1-NN baseline {100 * result['baseline_label']:.1f}%)", fontsize=9)
-    fig.colorbar(im, ax=ax, label="share of the true region's views", shrink=0.8)
+    ax.set_xlabel("read as")
+    ax.set_ylabel("true class of region")
+    ax.set_title(f"Region Classifier, map {result.get('map', '?')!r}, {result['n']} held-out entry views: "
+                 f"{100 * result['class_of_region']:.1f}% right (1-NN baseline {100 * result['baseline']:.1f}%)",
+                 fontsize=9)
+    fig.colorbar(im, ax=ax, label="share of the true class's views", shrink=0.8)
     return _finish_figure(fig, path)
 
 
@@ -524,6 +529,61 @@ def plot_view(world: World, path=None, trajectory=None, title: str | None = None
         fig.savefig(path, dpi=110)
         plt.close(fig)
     return fig
+
+
+def belief_image(map: Map, belief, pose=None, true: str | None = None, scale: int = 6, **top) -> np.ndarray:
+    """The map from above (top_view) with every region tile shaded by the belief that the robot is
+    in it (Σ over its sides of b(region, side), darker orange for more, relative to the most likely
+    region) and its share written in; the true region, if given, framed in green. ``top``: more of
+    top_view's arguments (segments, outline, camera, radius). An RGB array."""
+    b = np.asarray(belief, float)
+    where = places(map)
+    if b.shape != (len(where),):
+        raise NavmemError(f"a belief over map {map.name!r} has {len(where)} places (places(map)), not {b.shape}")
+    outline = {**top.pop("outline", None or {}), **({true: (30, 160, 60)} if true is not None else {})}
+    img = top_view(map, pose=pose, scale=scale, labels=False, outline=outline, **top).astype(float)
+    share = {label: 0.0 for label in map.labels}
+    for (label, _), p in zip(where, b):
+        share[label] += p
+    top = max(share.values()) or 1.0
+    ts, c = map.settings.tile_size, map.settings.cell_size
+    h = img.shape[0]
+    for reg in map.regions:
+        x0, y0 = (reg.centre[0] - ts / 2) / c * scale, h - (reg.centre[1] + ts / 2) / c * scale
+        r0, c0, n = int(round(y0)), int(round(x0)), int(round(ts / c * scale))
+        a = 0.75 * share[reg.label] / top
+        tile = img[r0:r0 + n, c0:c0 + n]
+        tile[:] = (1 - a) * tile + a * np.array([235, 120, 20])
+    from PIL import Image, ImageDraw
+    im = Image.fromarray(np.clip(img, 0, 255).astype(np.uint8))
+    draw = ImageDraw.Draw(im)
+    for reg in map.regions:
+        x, y = reg.centre[0] / c * scale, h - reg.centre[1] / c * scale
+        draw.text((x, y - 6), reg.label, fill=(40, 40, 40), anchor="mm")
+        if share[reg.label] >= 0.005:
+            draw.text((x, y + 7), f"{100 * share[reg.label]:.0f}%", fill=(0, 0, 0), anchor="mm")
+    return np.asarray(im)
+
+
+def plot_belief_steps(map: Map, beliefs: Sequence, truths: Sequence | None = None, titles: Sequence | None = None,
+                      path=None, cols: int = 4):
+    """One panel per belief (belief_image): the map shaded by where the robot believes it is, e.g.
+    after every region crossing; ``truths`` the true region of each, framed."""
+    import matplotlib.pyplot as plt
+    n = len(beliefs)
+    if n == 0:
+        raise NavmemError("plot_belief_steps needs at least one belief")
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, min(cols, n), figsize=(3.4 * min(cols, n), 3.1 * rows), layout="constrained",
+                             squeeze=False)
+    for k, ax in enumerate(axes.ravel()):
+        ax.axis("off")
+        if k < n:
+            ax.imshow(belief_image(map, beliefs[k], true=None if truths is None else truths[k], scale=4))
+            ax.set_title(titles[k] if titles is not None else f"after {k} crossings", fontsize=9)
+    fig.suptitle(f"where am I? the belief over the regions of map {map.name!r} (the true region framed)",
+                 fontsize=10)
+    return _finish_figure(fig, path)
 
 
 def _close_figures():
