@@ -60,36 +60,38 @@ __all__ = [
     # 1. Map
     "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "PALETTES",
     "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "Map", "parse_map", "bundled_maps", "load_map",
+    "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
-    "differential_drive", "integrate_pose", "Step", "World",
+    "differential_drive", "integrate_pose", "Step", "RobotSteps", "World", "Robots",
     # 3. Stereo cameras
-    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "reduce_image",
-    "split_rgb", "StereoCameras",
+    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture",
+    "bilinear_weights", "reduce_image", "split_rgb", "StereoCameras",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
     "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
     "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ", "HEADING_MODES",
     "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise", "make_view_data",
-    "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES", "image_planes", "RegionClassifier",
-    "ViewSettings", "column_disparities", "depth_from_disparity", "distance_profiles", "true_profiles",
-    "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS", "ProcessingImageModule", "train_pim",
-    "load_pim",
+    "make_entry_views", "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES", "image_planes",
+    "RegionClassifier", "ViewSettings", "column_disparities", "depth_from_disparity", "distance_profiles",
+    "true_profiles", "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS", "ProcessingImageModule",
+    "train_pim", "load_pim",
     # 5. Learning core
     "PLANNERS", "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update",
     "greedy_action", "exploration_rate", "visit_step_size", "nonzero_fraction", "choose_action", "Update",
     "DynaModel", "expected_target", "sweep_priority", "PrioritizedSweeping", "new_model", "dyna_q_step",
     # 6. Memory
-    "turned_angle_class", "TurnedAngle",
+    "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "belief_predict",
+    "observation_model", "belief_update", "region_belief",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
     "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "check_behaviour", "BehaviourRegistry",
     "behaviour_registry",
     # 8. Coordinator
-    "relative_side", "entry_behind", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
-    "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table",
-    "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
+    "relative_side", "entry_behind", "reorient_belief", "behaviour_fits", "scenarios", "entry_pose",
+    "wall_pose", "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards",
+    "new_q_table", "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
     "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT",
     "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "CoordinatorSettings", "Task",
     "Coordinator",
@@ -793,6 +795,43 @@ def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
     return parse_map(data, name=path.stem, source=str(path), settings=settings)
 
 
+# -- The class of region: what the views can tell on entering a region --------
+# On alike regions the views cannot tell WHICH region the robot is in, only what
+# it looks like from where the robot stands: on entering it, facing in, which of
+# straight on, left and right are open. A curve is then a "curve left" or a
+# "curve right", a three-way crossing is entered by its stem ("three-way left
+# right") or by an arm ("three-way straight left" / "straight right"). The
+# palette is part of the class where the map paints regions differently (its
+# colour is what the views show first): on a painted map nearly every (region,
+# side) has a class of its own, on an alike one there are seven classes.
+
+OPENING_CLASSES = {"": "dead end", "s": "corridor", "l": "curve left", "r": "curve right",
+                   "lr": "three-way left right", "ls": "three-way straight left",
+                   "rs": "three-way straight right", "lrs": "four-way"}
+"""The class of region of an alike region, by its open sides seen on entering (l, r, s sorted)."""
+
+
+def class_of_region(map: Map, region, entry: str) -> str:
+    """What the views can tell of ``region`` entered by side ``entry`` (N, E, S or W), facing in.
+
+    Which of straight on, left and right are open (OPENING_CLASSES), preceded by the palette's
+    name when the map's regions are not all painted alike: "curve left", or "brick curve left".
+    """
+    reg = region if isinstance(region, Region) else map.region(region)
+    if entry not in reg.openings:
+        raise NavmemError(f"region {reg.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} side "
+                          f"to be entered by; its openings are " + ", ".join(reg.openings))
+    ahead = "NESW".index(_OPPOSITE[entry])
+    rel = {"NESW"[ahead]: "s", "NESW"[(ahead + 1) % 4]: "r", "NESW"[(ahead + 3) % 4]: "l"}
+    name = OPENING_CLASSES["".join(sorted(rel[side] for side in reg.openings if side != entry))]
+    return name if len({r.palette for r in map.regions}) == 1 else f"{reg.palette} {name}"
+
+
+def classes_of_region(map: Map) -> tuple:
+    """Every class of region the map has (class_of_region of each region and side), sorted."""
+    return tuple(sorted({class_of_region(map, reg, side) for reg in map.regions for side in reg.openings}))
+
+
 # =============================================================================
 # 2. World and robot
 # =============================================================================
@@ -904,6 +943,33 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
                 _wrap(th2))
 
 
+_OPEN_RADII = {}            # (grid bytes, shape, cell) -> _open_radii, computed once per map
+
+
+def _open_radii_of(grid: np.ndarray, cell: float) -> list:
+    """_open_radii, computed: the least gap between the cell's square and a wall cell's, over all walls."""
+    wy, wx = np.nonzero(grid)
+    if not len(wy):
+        return np.full(grid.shape, np.inf).tolist()
+    iy, ix = np.nonzero(~grid)
+    # The gap between two cells' squares, along each axis [cells]: |i - j| - 1, at least 0.
+    gx = np.maximum(np.abs(ix[:, None] - wx[None, :]) - 1, 0)
+    gy = np.maximum(np.abs(iy[:, None] - wy[None, :]) - 1, 0)
+    out = np.zeros(grid.shape)
+    out[iy, ix] = np.sqrt((gx * gx + gy * gy).min(axis=1)) * cell - 1e-9
+    return out.tolist()
+
+
+def _open_radii(grid: np.ndarray, cell: float) -> list:
+    """Per free cell, how far its whole square is from every wall cell [m], less 1e-9 (0 on walls):
+    a disk of a smaller radius centred anywhere in the cell touches no wall. As lists, for the physics."""
+    grid = np.asarray(grid, bool)
+    key = (grid.tobytes(), grid.shape, cell)
+    if key not in _OPEN_RADII:
+        _OPEN_RADII[key] = _open_radii_of(grid, cell)
+    return _OPEN_RADII[key]
+
+
 class Step(NamedTuple):
     """What one step did and what the robot felt afterwards."""
 
@@ -918,6 +984,46 @@ class Step(NamedTuple):
     """Contact sensors (front, back, left, right), each True or False."""
     class_of_contact: int
     """5 none, 6 front, 7 left, 8 right, 9 back, 10 two or more (see CONTACT_CLASSES)."""
+
+
+def _segments_hit_boxes(x, y, dx, dy, x0, x1, y0, y1) -> np.ndarray:
+    """_segment_hits_box on arrays (the same operations, so the same answers)."""
+    lo, hi = np.zeros(np.shape(x)), np.ones(np.shape(x))
+    ok = np.ones(np.shape(x), bool)
+    for p, d, a, b in ((x, dx, x0, x1), (y, dy, y0, y1)):
+        flat = np.abs(d) < 1e-15
+        ok &= ~(flat & ((p < a) | (p > b)))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (a - p) / d, (b - p) / d
+        lo = np.where(flat, lo, np.maximum(lo, np.minimum(t0, t1)))
+        hi = np.where(flat, hi, np.minimum(hi, np.maximum(t0, t1)))
+        ok &= ~(lo > hi)
+    return ok
+
+
+def _contact_classes(contacts) -> np.ndarray:
+    """class_of_contact for every row of (n, 4) contacts (front, back, left, right)."""
+    contacts = np.asarray(contacts, bool)
+    one = np.where(contacts[:, 0], 6, np.where(contacts[:, 2], 7, np.where(contacts[:, 3], 8, 9)))
+    n = contacts.sum(axis=1)
+    return np.where(n == 0, NO_CONTACT, np.where(n > 1, 10, one))
+
+
+class RobotSteps(NamedTuple):
+    """What one step of Robots did: Step's fields, one row per robot."""
+
+    poses: np.ndarray
+    """(n, 3) x, y [m], theta [rad] after the step."""
+    rotation: np.ndarray
+    """(n,) heading change [rad]."""
+    distance: np.ndarray
+    """(n,) straight-line distance moved [m]."""
+    blocked: np.ndarray
+    """(n,) True where a wall stopped the move short."""
+    contacts: np.ndarray
+    """(n, 4) contact sensors: front, back, left, right."""
+    class_of_contact: np.ndarray
+    """(n,) 5..10, as World's."""
 
 
 class World:
@@ -957,6 +1063,7 @@ class World:
                               f"cell ({ms.cell_size / 2:g} m), so dt < {ms.cell_size / 2 / fastest:g}")
         self._rows = [bytes(row) for row in self.map.grid]      # pure-Python lookups are fastest here
         self._cell = ms.cell_size
+        self._open = _open_radii(self.map.grid, ms.cell_size)
         self._moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
         self._cameras = None
         self._camera_settings = camera
@@ -970,6 +1077,9 @@ class World:
 
     def _clear(self, x, y, r):
         c, rows = self._cell, self._rows
+        iy, ix = math.floor(y / c), math.floor(x / c)
+        if 0 <= iy < len(rows) and 0 <= ix < len(rows[0]) and self._open[iy][ix] >= r:
+            return True                     # a disk of radius r anywhere in this cell touches no wall
         r2 = r * r
         for iy in range(math.floor((y - r) / c), math.floor((y + r) / c) + 1):
             if iy < 0 or iy >= len(rows):
@@ -1147,6 +1257,171 @@ class World:
         return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings, radius=self.robot.radius))
 
 
+class Robots:
+    """B robots on one map, stepped at once: World's physics and contact sensors, vectorised.
+
+    >>> robots = Robots(load_map("paper"), 64, seed=0)
+    >>> steps = robots.step(np.zeros(64, int))       # every robot forward; steps.poses is (64, 3)
+
+    Robot k does exactly what ``World`` does with the same pose and action, to the
+    bit (the same floating-point operations, on arrays): the same arc, the same
+    bisection to the wall, the same slide along it, the same contact sensors. The
+    robots do not see or touch each other. ``see(k)`` renders robot k's cameras.
+
+    Parameters
+    ----------
+    map : Map or str
+    n : int
+        How many robots.
+    seed : int, optional
+        Seeds the random start poses.
+    poses : (n, 3) array, optional
+        The start poses (x [m], y [m], theta [rad]); by default random free poses.
+    """
+
+    def __init__(self, map, n: int, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
+                 seed=None, poses=None):
+        _check_range("Robots", "n", n, 1, None, integer=True)
+        self.world = World(map, robot, camera, seed=seed)        # the checks, the cameras, random poses
+        self.map, self.robot, self.n = self.world.map, self.world.robot, n
+        # The grid with a margin of wall around it, flat, so that the cells near a robot are one lookup.
+        reach = self.robot.radius + self.robot.contact_margin
+        self._pad = math.floor(2 * reach / self.world._cell) + 3
+        grid = np.pad(self.map.grid.astype(bool), self._pad, constant_values=True)
+        self._flat, self._stride = grid.ravel(), grid.shape[1]
+        self._offsets = {k: np.divmod(np.arange(k * k), k) for k in range(1, self._pad + 1)}
+        self._moves = np.array(self.world._moves)                 # (actions, 2): v [m/s], omega [rad/s]
+        self.poses = np.empty((n, 3))
+        self.reset(poses)
+
+    def reset(self, poses=None, which=None) -> np.ndarray:
+        """Put robots ``which`` (default all) at ``poses`` (k, 3), or at random free poses; returns all poses."""
+        which = np.arange(self.n) if which is None else np.atleast_1d(which)
+        if poses is None:
+            poses = [self.world.random_pose() for _ in which]
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        if len(poses) != len(which):
+            raise NavmemError(f"Robots.reset: {len(poses)} poses for {len(which)} robots")
+        for k, pose in zip(which, poses):
+            self.poses[k] = self.world.reset(pose)                 # checked free, heading wrapped
+        self.world.reset(self.poses[0])
+        return self.poses
+
+    def _cells(self, x, y, r: float) -> tuple:
+        """The cells (n, k²) of the square of side 2r around each (x, y), as World's loops visit them:
+        rows iy, columns ix, and whether each is a wall cell in that square."""
+        c, pad, stride = self.world._cell, self._pad, self._stride
+        k = math.floor(2 * r / c) + 2                              # cells a disk can span, per axis
+        if k > pad:
+            raise NavmemError(f"Robots: a reach of {r:g} m is more than the map's margin")
+        di, dj = self._offsets[k]
+        iy0, ix0 = np.floor((y - r) / c).astype(np.intp), np.floor((x - r) / c).astype(np.intp)
+        iy1, ix1 = np.floor((y + r) / c).astype(np.intp), np.floor((x + r) / c).astype(np.intp)
+        iy, ix = iy0[:, None] + di, ix0[:, None] + dj
+        wall = self._flat[(iy + pad) * stride + ix + pad] & (iy <= iy1[:, None]) & (ix <= ix1[:, None])
+        return iy, ix, wall
+
+    def _clear(self, x, y, r: float) -> np.ndarray:
+        """World._clear for every (x, y): True where a disk of radius r touches no wall.
+
+        (World's also says False where the disk's square leaves the map; the map's outer ring of
+        wall, a cell wide, keeps every disk that is near free space from reaching that far.)"""
+        c = self.world._cell
+        iy, ix, wall = self._cells(x, y, r)
+        x, y = x[:, None], y[:, None]
+        dy = np.maximum(np.maximum(iy * c - y, y - (iy + 1) * c), 0.0)     # y0 - y, y - y1 or 0, as World's
+        dx = np.maximum(np.maximum(ix * c - x, x - (ix + 1) * c), 0.0)
+        return ~(wall & (dx * dx + dy * dy < r * r)).any(axis=1)
+
+    @staticmethod
+    def _arc(x, y, th, v, omega, dt):
+        """integrate_pose on arrays (the same operations, so the same numbers)."""
+        straight = np.abs(omega) < 1e-12
+        th2 = th + omega * dt
+        r = v / np.where(straight, 1.0, omega)
+        xs, ys = x + v * dt * np.cos(th), y + v * dt * np.sin(th)
+        xa, ya = x + r * (np.sin(th2) - np.sin(th)), y - r * (np.cos(th2) - np.cos(th))
+        return (np.where(straight, xs, xa), np.where(straight, ys, ya),
+                np.where(straight, th, (th2 + math.pi) % (2.0 * math.pi) - math.pi))
+
+    def step(self, actions) -> RobotSteps:
+        """Drive every robot one time step with its action (indices into ACTION_NAMES, shape (n,))."""
+        actions = np.asarray(actions)
+        if actions.shape != (self.n,) or not np.issubdtype(actions.dtype, np.integer) \
+                or actions.min() < 0 or actions.max() >= len(ACTION_NAMES):
+            raise NavmemError(f"Robots.step takes ({self.n},) action indices 0..{len(ACTION_NAMES) - 1}, "
+                              f"not {actions.dtype} of shape {actions.shape}")
+        v, omega = self._moves[actions, 0], self._moves[actions, 1]
+        dt, r = self.robot.dt, self.robot.radius
+        x, y, th = self.poses.T
+        ex, ey, eth = self._arc(x, y, th, v, omega, dt)
+        blocked = ~self._clear(ex, ey, r)
+        b = np.nonzero(blocked)[0]
+        if len(b):
+            bx, by, bth, bv, bo = x[b], y[b], th[b], v[b], omega[b]
+            lo, hi = np.zeros(len(b)), np.ones(len(b))
+            rows = np.arange(len(b))
+            # World's ten halvings of the clear part of the arc, three at a time: every midpoint the
+            # next three could try is tested in one call (the same numbers: all are multiples of 2^-10).
+            for levels in (3, 3, 3, 1):
+                parts = 2 ** levels
+                m = np.arange(1, parts)
+                frac = lo[:, None] + (hi - lo)[:, None] * m / parts
+                px, py, _ = self._arc(*(np.repeat(a, parts - 1) for a in (bx, by, bth, bv, bo)), dt * frac.ravel())
+                ok = self._clear(px, py, r).reshape(len(b), parts - 1)
+                low, high = np.zeros(len(b), np.intp), np.full(len(b), parts)
+                for _ in range(levels):
+                    mid = (low + high) // 2
+                    good = ok[rows, mid - 1]
+                    low, high = np.where(good, mid, low), np.where(good, high, mid)
+                lo, hi = lo + (hi - lo) * low / parts, lo + (hi - lo) * high / parts
+            px, py, _ = self._arc(bx, by, bth, bv, bo, dt * lo)
+            px = np.where(self._clear(ex[b], py, r), ex[b], px)   # slide along each axis
+            py = np.where(self._clear(px, ey[b], r), ey[b], py)
+            ex, ey = ex.copy(), ey.copy()
+            ex[b], ey[b] = px, py
+            eth = eth.copy()
+            eth[b] = (bth + bo * dt + math.pi) % (2.0 * math.pi) - math.pi
+        self.poses = np.stack([ex, ey, eth], axis=1)
+        contacts = self.contacts()
+        return RobotSteps(self.poses, omega * dt, np.hypot(ex - x, ey - y), blocked, contacts,
+                          _contact_classes(contacts))
+
+    def contacts(self) -> np.ndarray:
+        """World.contacts for every robot, (n, 4) bool: front, back, left, right."""
+        x, y, th = self.poses.T
+        reach = self.robot.radius + self.robot.contact_margin
+        fired = np.zeros((self.n, 4), bool)
+        near = np.nonzero(~self._clear(x, y, reach))[0]          # the others touch nothing
+        if not len(near):
+            return fired
+        c = self.world._cell
+        iy, ix, wall = self._cells(x[near], y[near], reach)
+        cells, robot = np.nonzero(wall)[1], np.nonzero(wall)[0]    # every wall cell near a robot
+        iy, ix = iy[robot, cells], ix[robot, cells]
+        x, y, th = x[near][robot], y[near][robot], th[near][robot]
+        x0, x1, y0, y1 = ix * c, (ix + 1) * c, iy * c, (iy + 1) * c
+        px, py = np.minimum(np.maximum(x, x0), x1), np.minimum(np.maximum(y, y0), y1)
+        within = (px - x) ** 2 + (py - y) ** 2 < reach * reach
+        b = (np.arctan2(py - y, px - x) - th + math.pi) % (2.0 * math.pi) - math.pi
+        ab = np.abs(b)
+        quarter = np.where(ab <= math.pi / 4, 0, np.where(ab >= 3 * math.pi / 4, 1, np.where(b > 0, 2, 3)))
+        f = np.zeros((len(near), 4), bool)
+        f[robot[within], quarter[within]] = True
+        for a, (qa, qb) in _CONTACT_BORDERS:
+            hit = within & _segments_hit_boxes(x, y, reach * np.cos(th + a), reach * np.sin(th + a), x0, x1, y0, y1)
+            f[robot[hit], qa] = f[robot[hit], qb] = True
+        fired[near] = f
+        return fired
+
+    def see(self, k: int) -> StereoView:
+        """Robot k's two camera images and depths."""
+        return self.world.cameras.render(self.poses[k])
+
+    def __repr__(self):
+        return f"Robots({self.n} on {self.map.name!r})"
+
+
 # =============================================================================
 # 3. Stereo cameras
 # =============================================================================
@@ -1164,8 +1439,13 @@ class CameraSettings:
     """Image width [px], as in the paper."""
     height: int = 100
     """Image height [px], as in the paper."""
-    fov: float = math.radians(60.0)
-    """Horizontal field of view [rad] (60 degrees)."""
+    fov: float = math.radians(90.0)
+    """Horizontal field of view [rad] (90 degrees). The paper's regions look alike, so the class of
+    region is in the walls' shape: whether the region opens left, right or straight on. From
+    where a robot enters a region, facing in, a side opening lies 0.1 to 1.3 m ahead and 0.5 m
+    aside; at 60 degrees (30 each side) only its far end is in view, at 90 all of it. On held-out
+    entry views with noise, the Region Classifier was right on 72% at 60 degrees and 85% at 90
+    (level cameras, 150 views a class; the 1-NN baseline 78% and 87%); 120 degrees did worse."""
     baseline: float = 0.1
     """Distance between the two cameras [m]: 17 px of disparity at 0.5 m, 3 px at 3 m."""
     camera_height: float = 0.1
@@ -1177,13 +1457,13 @@ class CameraSettings:
     the floor near the robot is the clearest sign of the region it stands in."""
     ceiling_tint: float = 0.6
     """Likewise for the ceiling, with the palette's light band colour."""
-    tilt: float = math.radians(25.0)
+    tilt: float = 0.0
     """How far the cameras look down [rad], as a raycaster does it: the horizon moves up the
     image by focal_px·tan(tilt) rows (a y-shear), so walls stay vertical and more floor shows
-    (0 to 45 degrees: 0 looks level). Low and tilted (25 degrees), the bottom row sees the
-    floor 0.1 m ahead, under the robot's own front (its body is not drawn): the floor of the
-    region it stands in. Level at 0.25 m it saw the floor from 0.44 m on, and the region
-    classifier was right on 68% of held-out views, not 99%."""
+    (0 to 45 degrees: 0 looks level, the default). Tilted 25 degrees down, the bottom row saw
+    the floor 0.1 m ahead: the floor's colour told a painted region (99% of region labels right),
+    but on alike regions the floor is the same everywhere and the walls filled only the top tenth
+    of the image: the class of region was right on 55% of entry views (60 degrees), 72% level."""
 
     def __post_init__(self):
         _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
@@ -1241,7 +1521,10 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     ahead = da > 0
     inv = 1.0 / da
     line0 = np.floor(oa / cell) + ahead          # the first line crossed
-    t0 = (line0 * cell - oa) * inv               # its ray parameter (>= 0)
+    # Its ray parameter, >= 0. For an origin on a line, floor(oa / cell) * cell - oa rounds to about
+    # +-1e-16: the line is crossed at t = 0, not a little behind the origin (with an almost parallel
+    # ray, da ~ 1e-16 at a heading of pi, that -1e-16 became -7 m and the cell fell off the grid).
+    t0 = np.maximum((line0 * cell - oa) * inv, 0.0)
     t_step = cell * np.abs(inv)                  # ray parameter between two crossings
     a0 = (line0 - 1 + ahead).astype(np.intp)     # the cell behind the first line
     a_step = np.where(ahead, 1, -1)
@@ -1268,6 +1551,16 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     return t0 + t_step * hit_j, a0 + a_step * hit_j, (b0 + b_step * hit_j).astype(np.intp)
 
 
+_STRIDES = {}
+
+
+def _strides(w: int, n: int) -> tuple:
+    """The flat-index strides across and along the lines of n x-line rays, then n y-line rays."""
+    if (w, n) not in _STRIDES:
+        _STRIDES[(w, n)] = (np.repeat([1, w], n), np.repeat([w, 1], n))
+    return _STRIDES[(w, n)]
+
+
 def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
     """Cast rays from (ox, oy) [m] along (dx, dy) over an occupancy grid.
 
@@ -1279,16 +1572,19 @@ def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
     grid (later ones may not, and do not matter).
     """
     dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
-    ox = np.broadcast_to(np.asarray(ox, float), dx.shape)
-    oy = np.broadcast_to(np.asarray(oy, float), dx.shape)
-    h, w = grid.shape
     n = dx.size
-    flat = np.ascontiguousarray(grid, dtype=np.uint8).ravel()
     # Both families at once: first every ray against x-lines, then against y-lines;
     # "a" is the coordinate across the lines, "b" the one along them.
-    t, a, b = _first_wall(flat, cell, np.concatenate([ox, oy]), np.concatenate([oy, ox]),
-                          np.concatenate([dx, dy]), np.concatenate([dy, dx]),
-                          np.repeat([1, w], n), np.repeat([w, 1], n), max(w, h) + 1)
+    o = np.empty((2, 2, n))                       # [family][a, b]
+    o[0, 0], o[0, 1], o[1, 0], o[1, 1] = ox, oy, oy, ox
+    d = np.empty((2, 2, n))
+    d[0, 0], d[0, 1], d[1, 0], d[1, 1] = dx, dy, dy, dx
+    h, w = grid.shape
+    flat = grid.ravel() if grid.dtype == np.uint8 and grid.flags.c_contiguous else \
+        np.ascontiguousarray(grid, dtype=np.uint8).ravel()
+    t, a, b = _first_wall(flat, cell, o[:, 0].ravel(), o[:, 1].ravel(), d[:, 0].ravel(), d[:, 1].ravel(),
+                          *_strides(w, n), max(w, h) + 1)
+    ox, oy = o[0, 0], o[0, 1]
     side = (t[n:] < t[:n]).astype(np.int8)        # 1: the y-line crossing came first
     on_y = side == 1
     dist = np.where(on_y, t[n:], t[:n])
@@ -1346,18 +1642,82 @@ def wall_texture(palette: str, side: int = 0) -> np.ndarray:
     return np.clip(img, 0, 255).astype(np.uint8)
 
 
-def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
-    """Reduce an RGB image to size x size with Pillow's bilinear filter.
+_FIXED_POINT = 22            # Pillow's 8-bit resampling: coefficients in units of 2^-22
+_WEIGHTS = {}               # (n_in, n_out) -> weight matrix, made once
+_ONE_THREAD_GEMM = 65536 * 4    # OpenBLAS multiplies on one thread up to m·n·k = this
 
-    Pillow widens the filter by the reduction factor, so every output pixel
-    averages its whole patch: the paper's "integrated scaling".
+
+def bilinear_weights(n_in: int, n_out: int) -> np.ndarray:
+    """The (n_out, n_in) matrix W of Pillow's bilinear reduction along one axis: out = W · in.
+
+    A triangle filter widened by the reduction factor s = n_in / n_out (so that every
+    output pixel averages its whole patch, the paper's "integrated scaling"): output
+    pixel o, centred at c = (o + 0.5)·s in input pixels, weighs input pixel x by
+    max(0, 1 - |x + 0.5 - c| / s) over x in [round(c - s), round(c + s)), the weights
+    normalised to sum 1, then rounded to fixed point as Pillow does (integers in units
+    of 2^-22: so that W · in, with Pillow's rounding, gives its very output).
     """
-    from PIL import Image
+    key = (int(n_in), int(n_out))
+    if key not in _WEIGHTS:
+        scale = n_in / n_out
+        width = max(scale, 1.0)                      # the filter's half-width [input pixels]
+        w = np.zeros((n_out, n_in))
+        for o in range(n_out):
+            centre = (o + 0.5) * scale
+            lo, hi = max(int(centre - width + 0.5), 0), min(int(centre + width + 0.5), n_in)
+            taps = [max(0.0, 1.0 - abs((x - centre + 0.5) * (1.0 / width))) for x in range(lo, hi)]
+            total = 0.0
+            for t in taps:                           # summed in order, as Pillow does
+                total += t
+            w[o, lo:hi] = np.floor(np.array(taps) / (total or 1.0) * (1 << _FIXED_POINT) + 0.5)
+        w.flags.writeable = False
+        _WEIGHTS[key] = w
+    return _WEIGHTS[key]
+
+
+def _fixed_point_round(t: np.ndarray) -> np.ndarray:
+    """Pillow's rounding of a fixed-point sum to a grey level: floor(t / 2^22 + 1/2), clipped to 0..255."""
+    t += 1 << (_FIXED_POINT - 1)
+    t *= 1.0 / (1 << _FIXED_POINT)
+    np.floor(t, out=t)
+    return np.clip(t, 0, 255, out=t)
+
+
+def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
+    """Reduce RGB images (..., H, W, 3) uint8 to (..., size, size, 3): out = Wy · image · Wxᵀ.
+
+    Wx = bilinear_weights(W, size), Wy = bilinear_weights(H, size), per colour plane:
+    Pillow's bilinear filter, which widens by the reduction factor so that every output
+    pixel averages its whole patch (the paper's "integrated scaling"). Done as Pillow
+    does it, the horizontal pass first, its result rounded to whole grey levels, then the
+    vertical one; the sums are exact in float64 (integers below 2^31), so the output is
+    Pillow's to the bit where Pillow takes the passes in this order (every image not far
+    taller than wide; Pillow 13 starts with the vertical pass on those, and then it
+    differs from it by at most one grey level). A batch is one call.
+    """
     image = np.asarray(image)
-    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-        raise NavmemError(f"reduce_image expects an (H, W, 3) uint8 RGB image, not {image.dtype} of shape "
-                          f"{image.shape}; convert with np.clip(image, 0, 255).astype(np.uint8)")
-    return np.asarray(Image.fromarray(np.ascontiguousarray(image)).resize((size, size), Image.BILINEAR))
+    if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
+        raise NavmemError(f"reduce_image expects (H, W, 3) uint8 RGB images (or a batch of them, (..., H, W, 3)), "
+                          f"not {image.dtype} of shape {image.shape}; convert with "
+                          "np.clip(image, 0, 255).astype(np.uint8)")
+    *batch, h, w, _ = image.shape
+    n = math.prod(batch)
+    if n > 4:                 # a few images a time: their float copies stay in the cache (3x faster at 128)
+        flat = image.reshape(n, h, w, 3)
+        return np.concatenate([reduce_image(flat[k:k + 4], size) for k in range(0, n, 4)]).reshape(
+            *batch, size, size, 3)
+    planes = np.empty((n, h, 3, w))                  # every row's colour planes, one after another
+    planes[...] = image.reshape(n, h, w, 3).transpose(0, 1, 3, 2)
+    planes, wx = planes.reshape(-1, w), bilinear_weights(w, size).T
+    # In blocks small enough that OpenBLAS runs each on one thread: on a busy machine its
+    # threads wait for each other (a stereo pair took 5x as long in one product as in three).
+    step = max(1, _ONE_THREAD_GEMM // (w * size))
+    rows = np.empty((len(planes), size))
+    for k in range(0, len(planes), step):
+        np.matmul(planes[k:k + step], wx, out=rows[k:k + step])
+    rows = _fixed_point_round(rows).reshape(n, h, 3 * size)                              # [image, y, (colour, o)]
+    out = _fixed_point_round(bilinear_weights(h, size) @ rows)                          # [image, p, (colour, o)]
+    return out.reshape(n, size, 3, size).transpose(0, 1, 3, 2).astype(np.uint8).reshape(*batch, size, size, 3)
 
 
 def split_rgb(image: np.ndarray) -> tuple:
@@ -1407,6 +1767,12 @@ class StereoCameras:
         cx = ((np.arange(s.width) + 0.5) / s.width * 2 - 1) * math.tan(s.fov / 2)
         self._cx = np.concatenate([cx, cx])                                 # both cameras at once
         self._side = np.repeat([-s.baseline / 2, s.baseline / 2], s.width)  # left camera, then right
+        # One palette under every tile (the paper's alike regions): each image row's floor or
+        # ceiling colour is the same wherever the robot is, so off the walls the index is per row.
+        self._one_sky = self._tile_sky[0] + self._rows if (tile_palette == tile_palette[0]).all() else None
+        self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp))
+        self._sky_buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp),
+                             np.empty((2, s.height, s.width), np.intp))
 
     def rays(self, pose):
         """Origins and directions of the 2 x width rays (left camera first)."""
@@ -1416,7 +1782,13 @@ class StereoCameras:
         return x + self._side * rx, y + self._side * ry, fx + self._cx * rx, fy + self._cx * ry
 
     def render(self, pose) -> StereoView:
-        """Render both cameras at ``pose`` (x, y, theta)."""
+        """Render both cameras at ``pose`` (x, y, theta).
+
+        Per column (both cameras' 2 x width rays at once): the wall hit, its distance z, the
+        texture column. Per pixel, in a few passes over two reused buffers: the texture row
+        v = floor((camera_height + slope(row) · z) · texels per metre) where 0 <= v < 32 (on
+        the wall), else the floor or ceiling seen there, then one gather of 3-byte colours.
+        """
         s, m = self.settings, self.map
         th, tw = TEXTURE_SIZE
         ox, oy, dx, dy = self.rays(pose)
@@ -1425,25 +1797,60 @@ class StereoCameras:
         pal = m.palette_index[hit.iy, hit.ix]
         u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.intp) % tw
         base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.intp)          # per column
-        # Texture row of every pixel (row 0 is the floor end); the +th keeps
-        # the truncation towards zero from folding small negatives onto row 0.
         w, shape = s.width, (2, 1, s.width)
-        height = (s.camera_height + self._slope * z.astype(np.float32).reshape(shape)) * self._texel_per_m
-        v = (height + th).astype(np.intp) - th                                # (camera, row, column)
-        # Off the wall: the floor or ceiling point seen, in tile units, and its tile's palette.
-        # (Points beyond a wall are hidden by it, so off-map garbage there never shows.)
-        ts = m.settings.tile_size
-        tx = (ox / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dx / ts).astype(np.float32).reshape(shape)
-        ty = (oy / ts).astype(np.float32).reshape(shape) + self._sky_dist * (dy / ts).astype(np.float32).reshape(shape)
-        tile = ty.astype(np.intp) * m.cols + tx.astype(np.intp)
-        sky = np.take(self._tile_sky, tile, mode="clip") + self._rows
-        idx = np.where(v.astype(np.uint32) < th, base.reshape(shape) + v * tw, sky)
+        height, idx = self._buffers
+        # Texture row of every pixel (row 0 is the floor end); the +th keeps the truncation
+        # towards zero from folding small negatives onto row 0.
+        np.multiply(self._slope, z.astype(np.float32).reshape(shape), out=height)
+        height += s.camera_height
+        height *= self._texel_per_m
+        height += th
+        v = height.astype(np.intp)
+        v -= th                                                               # (camera, row, column)
+        wall = v.view(np.uintp) < th
+        v *= tw
+        v += base.reshape(shape)
+        np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky)
+        np.copyto(idx, v, where=wall)
         img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
         return StereoView(img[0], img[1], z[:w], z[w:])
 
+    def _sky(self, ox, oy, dx, dy) -> np.ndarray:
+        """The floor or ceiling colour index of every pixel, (2, height, width): the tile under the
+        point seen, and its palette. (Points beyond a wall are hidden by it, so off-map garbage
+        there never shows.)"""
+        m, shape = self.map, (2, 1, self.settings.width)
+        ts = m.settings.tile_size
+        t, tile, row = self._sky_buffers
+        np.multiply(self._sky_dist, (dy / ts).astype(np.float32).reshape(shape), out=t)
+        t += (oy / ts).astype(np.float32).reshape(shape)                   # tile units north
+        np.copyto(tile, t, casting="unsafe")                                # truncated, as astype does
+        tile *= m.cols
+        np.multiply(self._sky_dist, (dx / ts).astype(np.float32).reshape(shape), out=t)
+        t += (ox / ts).astype(np.float32).reshape(shape)                   # tile units east
+        np.copyto(row, t, casting="unsafe")
+        tile += row
+        np.take(self._tile_sky, tile, mode="clip", out=row)
+        row += self._rows
+        return row
+
     def reduce(self, image: np.ndarray) -> np.ndarray:
-        """Bilinear reduction of one camera image to reduced x reduced pixels (Pillow)."""
-        return reduce_image(image, self.settings.reduced)
+        """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels.
+
+        The same bits as reduce_image (the tests check it), by Pillow one image at a time:
+        on this 2-core machine that was faster than numpy's products, by 1.1-1.4x for a
+        stereo pair and 2x for a batch of 64 pairs (see ``navmem bench``).
+        """
+        from PIL import Image
+        image = np.asarray(image)
+        if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
+            return reduce_image(image, self.settings.reduced)           # its error message
+        size = (self.settings.reduced,) * 2
+        flat = image.reshape(-1, *image.shape[-3:])
+        out = np.empty((len(flat), *size, 3), np.uint8)
+        for k, one in enumerate(flat):
+            out[k] = np.asarray(Image.fromarray(one).resize(size, Image.BILINEAR))
+        return out.reshape(*image.shape[:-3], *size, 3)
 
     def __repr__(self):
         s = self.settings
@@ -1884,7 +2291,7 @@ class KohonenVQ:
 # face out through one of the region's openings, as on a path.
 
 HEADING_MODES = ("travel", "uniform")
-VIEW_SPLITS = ("train", "val", "test", "test_all")
+VIEW_SPLITS = ("train", "val", "test", "test_all", "train_entry", "val_entry", "test_entry")
 
 
 @dataclass(frozen=True)
@@ -1911,10 +2318,36 @@ class PIMDataSettings:
     """Brightness gain of each image drawn from U(1 - g, 1 + g): lighting, exposure."""
     pixel_sigma: float = 6.0
     """Standard deviation of the Gaussian noise on every pixel of the 100x100 images [grey levels]."""
+    entry_per_place: int | None = None
+    """Views on entering a region, facing in, by each of its sides (a place: region, side), that
+    the Region Classifier learns from; None: per_region / 2 (75: 3000 views of the paper's 40
+    places). The held-out and validation entry views number test_per_region and val_per_region
+    a place: a class of region counts as often as the coordinator meets it."""
+    entry_depth: tuple = (0.05, 0.35)
+    """How far past the border [m] an entry view is taken, uniformly: where an activation that
+    crossed the border has ended (region_frames decisions of up to 0.1 m after the crossing)."""
+    entry_spread: float = 0.25
+    """Up to how far off the corridor's middle [m] an entry view is taken (a robot's lane)."""
+    entry_heading_sd: float = math.radians(15.0)
+    """Spread of an entry view's heading around straight in [rad]. During navigation 90% of the
+    robot's readings were within -25 and +60 degrees of straight in, and most misreadings came with
+    the larger errors; yet 30 degrees here did worse: 77% right on validation entry views, 84% as
+    the coordinator read them (15 degrees: 89% and 87%): the classes blur into one another."""
 
     def __post_init__(self):
         for name in ("per_region", "val_per_region", "test_per_region"):
             _check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
+        if self.entry_per_place is not None:
+            _check_range("PIMDataSettings", "entry_per_place", self.entry_per_place, 1, 100_000, integer=True)
+        if isinstance(self.entry_depth, list):              # as JSON gives it back
+            object.__setattr__(self, "entry_depth", tuple(self.entry_depth))
+        if (not isinstance(self.entry_depth, tuple) or len(self.entry_depth) != 2
+                or not all(isinstance(d, (int, float)) for d in self.entry_depth)
+                or not 0.0 <= self.entry_depth[0] <= self.entry_depth[1] <= 0.8):
+            raise NavmemError(f"PIMDataSettings.entry_depth = {self.entry_depth!r} must be a tuple (near, far) "
+                              f"of depths [m] with 0 <= near <= far <= 0.8")
+        _check_range("PIMDataSettings", "entry_spread", self.entry_spread, 0.0, 0.4)
+        _check_range("PIMDataSettings", "entry_heading_sd", self.entry_heading_sd, 0.0, math.pi)
         _check_range("PIMDataSettings", "margin", self.margin, 0.0, 0.5)
         _check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
         _check_flag("PIMDataSettings", "noise", self.noise)
@@ -1941,6 +2374,13 @@ class ViewData:
     """(N, 100) float32: the renderer's true depth of every left-image column [m]."""
     border: np.ndarray
     """(N,) float: distance along the heading to the border of the region's tile [m]."""
+    place_class: np.ndarray | None = None
+    """(N,) int: the class of region (index into classes_of_region(map)) of a view taken on entering
+    a region (make_entry_views); -1 for a view taken anywhere (make_view_data)."""
+
+    def __post_init__(self):
+        if self.place_class is None:
+            self.place_class = np.full(len(self.region), -1, np.int64)
 
     def __len__(self):
         return len(self.region)
@@ -1980,13 +2420,42 @@ def _grey(images) -> np.ndarray:
     return np.clip(luma + 0.5, 0, 255).astype(np.uint8)
 
 
+def _render_views(cameras: StereoCameras, poses, region, rng, s: PIMDataSettings, rows: tuple, progress,
+                  place_class=None) -> ViewData:
+    """Render, spoil (sensor noise) and reduce the views from ``poses`` in regions ``region``."""
+    n, r, (a, b) = len(poses), cameras.settings.reduced, rows
+    images = np.empty((n, 2, r, r, 3), np.uint8)
+    strips = np.empty((n, 2, b - a, cameras.settings.width), np.uint8)
+    depth = np.empty((n, cameras.settings.width), np.float32)
+    chunk = 250                                    # views reduced in one call
+    seen = np.empty((chunk, 2, cameras.settings.height, cameras.settings.width, 3), np.uint8)
+    for k, pose in enumerate(poses):
+        view = cameras.render(pose)
+        for cam, img in enumerate((view.left, view.right)):
+            if s.noise:
+                img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
+            seen[k % chunk, cam] = img
+            strips[k, cam] = _grey(img[a:b])
+        depth[k] = view.depth_left
+        if (k + 1) % chunk == 0 or k + 1 == n:
+            first = k - k % chunk
+            images[first:k + 1] = cameras.reduce(seen[:k + 1 - first])
+        if progress is not None and ((k + 1) % 500 == 0 or k + 1 == n):
+            progress(k + 1, n)
+    region = np.array(region, np.int64)
+    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in cameras.map.regions])
+    poses = np.array(poses, float).reshape(-1, 3)
+    return ViewData(images, strips, region, kinds[region], poses, depth, border_distance(cameras.map, poses),
+                    None if place_class is None else np.array(place_class, np.int64))
+
+
 def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Generator,
                    settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None,
                    regions: Sequence | None = None) -> ViewData:
     """Sample ``per_region`` free poses in every region (or in ``regions``), render, spoil and label them.
 
     Each camera image gets its own sensor noise (if settings.noise), then it is
-    reduced to 10x10 by the cameras' own Pillow filter, and its image rows
+    reduced to 10x10 by the cameras' own (Pillow's bilinear) filter, and its image rows
     ``rows`` (start, stop; by default ViewSettings().rows) are kept in grey
     for stereo matching. ``progress(done, total)`` is called every 500 views
     and at the end.
@@ -2003,24 +2472,42 @@ def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Gener
                 theta = SIDE_HEADING[reg.openings[rng.integers(len(reg.openings))]] + rng.normal(0, s.heading_sd)
             poses.append((x, y, _wrap(theta)))
             region.append(reg.index)
-    n, r, (a, b) = len(poses), cameras.settings.reduced, rows
-    images = np.empty((n, 2, r, r, 3), np.uint8)
-    strips = np.empty((n, 2, b - a, cameras.settings.width), np.uint8)
-    depth = np.empty((n, cameras.settings.width), np.float32)
-    for k, pose in enumerate(poses):
-        view = cameras.render(pose)
-        for cam, img in enumerate((view.left, view.right)):
-            if s.noise:
-                img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
-            images[k, cam] = cameras.reduce(img)
-            strips[k, cam] = _grey(img[a:b])
-        depth[k] = view.depth_left
-        if progress is not None and ((k + 1) % 500 == 0 or k + 1 == n):
-            progress(k + 1, n)
-    region = np.array(region, np.int64)
-    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in cameras.map.regions])
-    poses = np.array(poses, float).reshape(-1, 3)
-    return ViewData(images, strips, region, kinds[region], poses, depth, border_distance(cameras.map, poses))
+    return _render_views(cameras, poses, region, rng, s, rows, progress)
+
+
+def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Generator,
+                     settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None) -> ViewData:
+    """Views taken where the coordinator asks for the class of region: on entering a region, facing in.
+
+    ``per_place`` views for every place (region, side entered by) of the map; each from
+    settings.entry_depth past the border, up to settings.entry_spread off the corridor's middle,
+    heading in within N(0, entry_heading_sd). The views' place_class is their class of region; the
+    noise and the reduction are make_view_data's.
+    """
+    s = settings or PIMDataSettings()
+    rows = ViewSettings().rows if rows is None else rows
+    _check_rng(rng)
+    m = cameras.map
+    names = classes_of_region(m)
+    world = World(m, camera=cameras.settings, seed=0)
+    half, poses, region, place_class = m.settings.tile_size / 2, [], [], []
+    for reg, side in ((reg, side) for reg in m.regions for side in "NESW" if side in reg.openings):
+        c = names.index(class_of_region(m, reg, side))
+        for _ in range(per_place):
+            heading = SIDE_HEADING[_OPPOSITE[side]]
+            for _ in range(1000):
+                back = half - rng.uniform(*s.entry_depth)
+                off = rng.uniform(-s.entry_spread, s.entry_spread)
+                x = reg.centre[0] - back * math.cos(heading) - off * math.sin(heading)
+                y = reg.centre[1] - back * math.sin(heading) + off * math.cos(heading)
+                if world.is_free(x, y):
+                    break
+            else:
+                raise NavmemError(f"no free pose by the {_SIDE_NAME[side]} side of region {reg.label}")
+            poses.append((x, y, _wrap(heading + rng.normal(0.0, s.entry_heading_sd))))
+            region.append(reg.index)
+            place_class.append(c)
+    return _render_views(cameras, poses, region, rng, s, rows, progress, place_class)
 
 
 # -- Region Classifier (Figure 2.1) --------------------------------------------
@@ -2047,11 +2534,15 @@ PLACEMENT_RULES = ("lvq1", "olvq1")
 class RegionSettings:
     """Sizes and rates of the three-layer Region Classifier (and of every LVQNetwork)."""
 
-    layer1_per_class: int = 8
-    """Prototypes per region in every layer-1 network (18 x 8 = 144 on the paper's map);
-    on the validation views 4, 8, 16 gave 65%, 71%, 73% for 4.3, 6.0, 8.6 s of training."""
+    layer1_per_class: int | None = None
+    """Prototypes per class of region in every layer-1 network; None: 224 in all, at least 8 a
+    class (32 for the 7 classes of the alike paper map, 8 for the 27 of the painted one), and no
+    more than the fewest training views of a class. A class
+    of an alike map gathers views of many regions and sides: on its entry views 8, 16, 32 gave
+    75%, 82%, 85% right (when a class was a region label, 4, 8, 16 gave 65%, 71%, 73%)."""
     layer2_per_class: int = 8
-    """Prototypes per region in the layer-2 network (layer 3 has one per layer-2 node)."""
+    """Prototypes per class of region in the layer-2 network (layer 3 has one per layer-2 node);
+    no more than the fewest training views of a class (a tiny training set)."""
     layer2_input: str = "class_distances"
     """What layer 2 reads: 'class_distances' or the paper's 'coords' (see above)."""
     placement: str = "lvq1"
@@ -2070,7 +2561,8 @@ class RegionSettings:
     """Neighbours in the k-NN vote that picks the initial prototypes."""
 
     def __post_init__(self):
-        _check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
+        if self.layer1_per_class is not None:
+            _check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
         _check_range("RegionSettings", "layer2_per_class", self.layer2_per_class, 1, 1000, integer=True)
         _check_choice("RegionSettings", "layer2_input", self.layer2_input, LAYER2_INPUTS)
         _check_choice("RegionSettings", "placement", self.placement, PLACEMENT_RULES)
@@ -2117,11 +2609,13 @@ class RegionClassifier:
         s = settings or RegionSettings()
         region = np.asarray(region, np.int64)
         planes = image_planes(images)
-        layer1 = fit_lvq_networks(planes, region, s.layer1_per_class, rng, s)
+        counts = np.bincount(region)
+        per_class = s.layer1_per_class or min(max(8, 224 // len(counts)), int(counts[counts > 0].min()))
+        layer1 = fit_lvq_networks(planes, region, per_class, rng, s)
         if progress:
             progress("region classifier: layer 1 (six networks) trained")
         out1 = _layer1_output(layer1, planes, s.layer2_input)
-        layer2 = LVQNetwork.fit(out1, region, s.layer2_per_class, rng, s)
+        layer2 = LVQNetwork.fit(out1, region, min(s.layer2_per_class, int(counts[counts > 0].min())), rng, s)
         if progress:
             progress("region classifier: layer 2 trained")
         # Layer 3 reads the grid coordinates of layer 2's winner: one prototype sits
@@ -2168,11 +2662,12 @@ class ViewSettings:
 
     n_classes: int = 8
     """K, the number of classes of view (units of the Kohonen VQ)."""
-    rows: tuple = (7, 20)
-    """Image rows (start, stop) matched, around the horizon (row 9.6 of the tilted cameras):
-    all wall for every wall nearer than 0.9 m, wall and floor beyond (train_pim refuses rows
-    that do not straddle its cameras' horizon). Median relative error of the
-    profiles on 360 views: rows 7-20 6.3%, 4-16 6.7%, 2-12 (always wall) 7.9%."""
+    rows: tuple = (42, 58)
+    """Image rows (start, stop) matched, around the horizon (row 50 of the level cameras): all
+    wall for every wall nearer than 0.6 m, wall and floor or ceiling beyond (train_pim refuses
+    rows that do not straddle its cameras' horizon). Median relative error of the profiles on
+    360 views: rows 42-58 9.5%, 40-55 9.7%, 36-52 9.8% (at 60 degrees and tilted, rows 7-20 of
+    that horizon gave 6.3%: a wider field of view has a shorter focal length, less disparity)."""
     max_disparity: int = 30
     """Largest disparity tried [px]: walls nearer than f·B/30 = 0.29 m read wrong (the robot's
     centre gets to 0.15 m). Validation: 40 disparities err as much (6.3%) at 0.6 times the speed."""
@@ -2257,6 +2752,16 @@ def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range:
     return np.minimum(z, max_range)
 
 
+def _medians(values) -> np.ndarray:
+    """numpy.median along the last axis, to the bit, without its per-call cost (a sort and the middle one or two)."""
+    m = values.shape[-1]
+    if m == 0:
+        return np.full(values.shape[:-1], np.nan)
+    s = np.sort(values, axis=-1)
+    middle = s[..., m // 2] if m % 2 else (s[..., m // 2 - 1] + s[..., m // 2]) / 2
+    return np.where(np.isnan(s[..., -1]), np.nan, middle)      # a NaN sorts last; median gives NaN
+
+
 def _band_medians(values, n_bands: int) -> np.ndarray:
     """Median of (N, W) per-column values in n_bands column bands, (N, n_bands).
 
@@ -2265,8 +2770,10 @@ def _band_medians(values, n_bands: int) -> np.ndarray:
     n, w = values.shape
     k, narrow = w % n_bands, w // n_bands
     wide = k * (narrow + 1)
-    return np.concatenate([np.median(values[:, :wide].reshape(n, k, narrow + 1), axis=2),
-                           np.median(values[:, wide:].reshape(n, n_bands - k, narrow), axis=2)], axis=1)
+    if k == 0:
+        return _medians(values.reshape(n, n_bands, narrow))
+    return np.concatenate([_medians(values[:, :wide].reshape(n, k, narrow + 1)),
+                           _medians(values[:, wide:].reshape(n, n_bands - k, narrow))], axis=1)
 
 
 def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSettings | None = None) -> np.ndarray:
@@ -2325,10 +2832,11 @@ class ViewClassifier:
 
 PIM_FORMAT = "navmem-pim"
 """The 'format' entry of a Processing Image Module file."""
-PIM_VERSION = 2
+PIM_VERSION = 3
 """The newest file format version this navmem reads and the one it writes. Version 1 had no
 CameraSettings.tilt and no PIMDataSettings.margin: its files are read with tilt 0 and margin 0,
-the level cameras and the data they were trained with."""
+the level cameras and the data they were trained with. Versions 1 and 2 had a Region Classifier
+of region labels: they are refused (version 3 tells the class of region)."""
 MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)"),
                  "navmem-robot": ("trained robot", "navmem_lab.load_robot (or `navmem demo --robot`)")}
 """The 'format' of each kind of navmem model file -> (what it holds, the function that reads it)."""
@@ -2383,6 +2891,11 @@ def _write_npz(f, arrays: dict) -> None:
                 np.lib.format.write_array(out, np.asanyarray(value), allow_pickle=False)
 
 
+def _views_rng(seed: int, split: str) -> np.random.Generator:
+    """The generator of one split's views: (seed, split) -> its own stream, so splits never share a pose."""
+    return np.random.default_rng([seed, VIEW_SPLITS.index(split)])
+
+
 class ProcessingImageModule:
     """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
 
@@ -2393,8 +2906,11 @@ class ProcessingImageModule:
     >>> pim.region_classes[region[0]]                 # class of region -> its region label
     >>> label, view = pim.classify_view(world.see())  # or the label at once
 
-    It keeps the training views' 10x10 images too: they are the flat 1-NN
-    baseline's "codebook" (``baseline``), evaluated beside the classifier.
+    The Region Classifier gives the class of region (an index into ``pim.classes``, the map's
+    classes_of_region): what the views can tell on entering a region, facing in. It learned it
+    from views taken there (make_entry_views); the View Classifier from views anywhere. The
+    module keeps the entry views' 10x10 images too: they are the flat 1-NN baseline's
+    "codebook" (``baseline``), evaluated beside the classifier.
     """
 
     def __init__(self, map: Map, region: RegionClassifier, view: ViewClassifier, baseline: tuple,
@@ -2402,8 +2918,10 @@ class ProcessingImageModule:
         self.map = map
         self.cameras = StereoCameras(map, camera)
         self.region, self.view = region, view
+        self.classes = classes_of_region(map)
+        """The classes of region the Region Classifier tells apart (its outputs index them)."""
         self.baseline = baseline
-        """(images (N, 2, 10, 10, 3) uint8, region (N,)) of the training views."""
+        """(images (N, 2, 10, 10, 3) uint8, class of region (N,)) of the training entry views."""
         self.data, self.seed = data, seed
         self.timings = timings or {}
         """Seconds spent making the training views ('data') and fitting ('fit')."""
@@ -2420,21 +2938,21 @@ class ProcessingImageModule:
         if left.shape != right.shape or left.ndim != 4 or left.shape[1:] != (s.height, s.width, 3):
             raise NavmemError(f"classify takes left and right images of shape (N, {s.height}, {s.width}, 3) "
                               f"or ({s.height}, {s.width}, 3), not {left.shape} and {right.shape}")
-        reduce = self.cameras.reduce
-        images = np.stack([np.stack([reduce(x) for x in left]), np.stack([reduce(x) for x in right])], axis=1)
+        images = self.cameras.reduce(np.stack([left, right], axis=1))       # (N, 2, 10, 10, 3)
         a, b = self.view.settings.rows
         return images, np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
 
     @property
     def region_classes(self) -> tuple:
-        """The table of the classes of region: ``region_classes[k]`` is the region label that class k stands for."""
-        return tuple(reg.label for reg in self.map.regions)
+        """The table of the classes of region: ``region_classes[k]`` is the name of class k (the
+        same as ``classes``: "corridor", "curve left", ...; on alike regions never a label)."""
+        return self.classes
 
     def classify(self, left, right) -> tuple:
         """Class of region and class of view of stereo pairs, as indices.
 
-        The class of region k is an index into ``region_classes`` (the region labels, in the order
-        of map.regions): ``pim.region_classes[k]`` is its label; classify_view gives the label
+        The class of region k is an index into ``classes`` (= ``region_classes``, the map's
+        classes_of_region): ``pim.classes[k]`` is its name; classify_view gives the name
         directly. left, right: (N, 100, 100, 3) uint8 batches, giving two (N,) arrays; or one pair
         (100, 100, 3) each, giving two ints.
         """
@@ -2445,10 +2963,23 @@ class ProcessingImageModule:
         region, view = self.region.predict(images), self.view.predict(self.profiles(strips))
         return (int(region[0]), int(view[0])) if single else (region, view)
 
+    def region_confusion(self) -> np.ndarray:
+        """C[i, j] = validation entry views of class of region i that the Region Classifier reads as j
+        (val_per_region a place, split "val_entry": never the training or the test views); measured
+        once and kept. The coordinator's observation model comes from it."""
+        if getattr(self, "_confusion", None) is None:
+            val = make_entry_views(self.cameras, self.data.val_per_region, _views_rng(self.seed, "val_entry"),
+                                   self.data, self.view.settings.rows)
+            C = np.zeros((len(self.classes), len(self.classes)), np.int64)
+            np.add.at(C, (val.place_class, self.region.predict(val.images)), 1)
+            self._confusion = C
+        return self._confusion
+
     def classify_view(self, view: StereoView) -> tuple:
-        """(region label, class of view) of what the cameras saw: ``pim.classify_view(world.see())``."""
+        """(class of region, class of view) of what the cameras saw: ``pim.classify_view(world.see())``;
+        the class of region as its name in pim.classes ("curve left")."""
         region, k = self.classify(view.left, view.right)
-        return self.region_classes[region], k
+        return self.classes[region], k
 
     def save(self, path) -> Path:
         """Write the whole module to one versioned .npz file (no pickle), atomically:
@@ -2472,7 +3003,8 @@ class ProcessingImageModule:
         return path
 
     def __repr__(self):
-        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} training views, "
+        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} entry views of "
+                f"{len(self.classes)} classes of region, "
                 f"{self.region!r}, {self.view!r})")
 
     def _repr_png_(self):
@@ -2482,15 +3014,12 @@ class ProcessingImageModule:
         return _figure_png(plot_codebooks(self))
 
 
-def _views_rng(seed: int, split: str) -> np.random.Generator:
-    """The generator of one split's views: (seed, split) -> its own stream, so splits never share a pose."""
-    return np.random.default_rng([seed, VIEW_SPLITS.index(split)])
-
-
 def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
               region: RegionSettings | None = None, view: ViewSettings | None = None,
               camera: CameraSettings | None = None, progress=None, count=None) -> ProcessingImageModule:
-    """Make the training views of a map and train a Processing Image Module on them.
+    """Make the training views of a map and train a Processing Image Module on them: the Region
+    Classifier on views on entering a region (make_entry_views), the View Classifier on views
+    anywhere (make_view_data).
 
     ``seed`` reproduces the views and the training bit for bit;
     ``progress(message)`` reports as it goes, and ``count(done, total)`` as the training views
@@ -2509,14 +3038,18 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     t0 = time.perf_counter()
     train = make_view_data(cameras, data.per_region, _views_rng(seed, "train"), data, view.rows,
                            count or (lambda done, total: say(f"training views: {done}/{total} rendered")))
+    entry = make_entry_views(cameras, data.entry_per_place or max(1, data.per_region // 2),
+                             _views_rng(seed, "train_entry"), data, view.rows,
+                             lambda done, total: say(f"entry views: {done}/{total} rendered"))
     t1 = time.perf_counter()
     rng = np.random.default_rng([seed, 99])                                 # the training's own stream
-    rc = RegionClassifier.fit(train.images, train.region, rng, region, say)
+    rc = RegionClassifier.fit(entry.images, entry.place_class, rng, region, say)
     s = cameras.settings
-    vc = ViewClassifier.fit(distance_profiles(train.strips, s.focal_px, s.baseline, view), rng, view)
+    vc = ViewClassifier.fit(distance_profiles(train.strips, s.focal_px, s.baseline, view),
+                            np.random.default_rng([seed, 98]), view)       # its own: the same whatever the RC
     say(f"view classifier: {view.n_classes} classes of view")
     t2 = time.perf_counter()
-    return ProcessingImageModule(m, rc, vc, (train.images, train.region), data, seed, camera,
+    return ProcessingImageModule(m, rc, vc, (entry.images, entry.place_class), data, seed, camera,
                                  {"data": t1 - t0, "fit": t2 - t1})
 
 
@@ -2573,6 +3106,10 @@ def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build
 
 
 def _pim_from_arrays(a: dict) -> ProcessingImageModule:
+    if int(a["version"]) < 3:
+        raise NavmemError(f"a Processing Image Module file of version {int(a['version'])}: its Region Classifier "
+                          "tells region labels, which alike regions cannot show; train it again (train_pim or "
+                          "`navmem pim train`) to learn the class of region")
     meta = json.loads(str(a["meta"]))
     m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
     camera = CameraSettings(**{"tilt": 0.0, **meta["camera"]})               # version 1: level cameras
@@ -3020,6 +3557,108 @@ class TurnedAngle:
                 f"of {self.arcs} arcs)")
 
 
+# -- The belief over places: memory at the upper level --------------------------
+# On alike regions one look does not tell where the robot is; a memory of what
+# it saw and how it moved does. A place is (region, side entered by); the
+# belief b is a probability vector over the map's places (places(map)). After
+# every activation: predict from the side it left by (the map's region graph
+# moves every place through that side, or rules it out where that side is a
+# wall), then update from the class of region seen on entering (the Region
+# Classifier's measured confusion, floored). A discrete Bayes filter (Thrun,
+# Burgard & Fox, Probabilistic Robotics, ch. 2).
+
+
+def places(map: Map) -> tuple:
+    """Every place of the map: (region label, side entered by), in reading order, sides N E S W."""
+    return tuple((reg.label, side) for reg in map.regions for side in "NESW" if side in reg.openings)
+
+
+def start_belief(map: Map, start=None, entry: str | None = None) -> np.ndarray:
+    """The belief before any move: certain at (start, entry) when both are known, uniform over the
+    start's sides when only the region is, uniform over every place when nothing is."""
+    where = places(map)
+    if start is None:
+        return np.full(len(where), 1.0 / len(where))
+    label = (start if isinstance(start, Region) else map.region(start)).label    # one the map lacks: an error
+    if entry is not None and (label, entry) not in where:
+        raise NavmemError(f"region {label} cannot be entered by side {entry!r}; its sides are "
+                          + ", ".join(map.region(label).openings))
+    mask = np.array([lab == label and (entry is None or side == entry) for lab, side in where], float)
+    return mask / mask.sum()
+
+
+def place_transition(map: Map, exit: str | None) -> np.ndarray:
+    """T[j, i] = P(x' = j | x = i, the robot left by side ``exit``), (P, P): 1 where place j is
+    across side exit of place i's region (entered by the opposite side), a zero column where that
+    side of i is a wall; exit None (the activation ended in its region) is the identity."""
+    where = places(map)
+    if exit is None:
+        return np.eye(len(where))
+    if exit not in _OPPOSITE:
+        raise NavmemError(f"an exit side is one of N, E, S, W (or None), not {exit!r}")
+    index = {x: k for k, x in enumerate(where)}
+    T = np.zeros((len(where), len(where)))
+    for i, (label, _) in enumerate(where):
+        across = map.neighbours(label).get(exit)
+        if across is not None:
+            T[index[(across.label, _OPPOSITE[exit])], i] = 1.0
+    return T
+
+
+def belief_predict(belief, transition) -> np.ndarray:
+    """The predict step: b̄(x') = Σ_x P(x' | x, o) · b(x), i.e. b̄ = T @ b.
+
+    Raises NavmemError when no place the robot may be in could make the move (b̄ sums to 0)."""
+    b = np.asarray(belief, float)
+    out = np.asarray(transition, float) @ b
+    total = out.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        raise NavmemError("no place the robot may be in could have made that move (the belief after the "
+                          "predict step sums to 0): the move or the map is not the robot's")
+    return out / total
+
+
+def observation_model(confusion, place_class, floor: float = 0.02) -> np.ndarray:
+    """L[z, x] = P(z | x): the chance that the class of region z is seen in place x, (Z, P).
+
+    From the Region Classifier's confusion C (true class x seen class, counts on held-out views):
+    P(z | c) = max(C[c, z] / Σ_z' C[c, z'], floor), renormalised over z, and x's class c =
+    place_class[x]. The floor keeps every place possible after any misread; a class never tested
+    is uniform."""
+    C = np.asarray(confusion, float)
+    _check_range("observation_model", "floor", floor, 0.0, 1.0, low_open=True, high_open=True)
+    if C.ndim != 2 or C.shape[0] != C.shape[1] or (C < 0).any() or not np.isfinite(C).all():
+        raise NavmemError(f"a confusion matrix is square, of counts >= 0, not of shape {C.shape}")
+    rows = C.sum(axis=1, keepdims=True)
+    P = np.where(rows > 0, C / np.where(rows > 0, rows, 1.0), 1.0 / len(C))
+    P = np.maximum(P, floor)
+    P /= P.sum(axis=1, keepdims=True)
+    return P[np.asarray(place_class, np.int64)].T
+
+
+def belief_update(belief, likelihood) -> np.ndarray:
+    """The update step on a percept z: b(x) = η · P(z | x) · b̄(x), η = 1 / Σ_x P(z | x) · b̄(x).
+
+    ``likelihood`` is the row L[z] of observation_model. Raises NavmemError (never NaN) when the
+    percept has probability 0 in every place the robot may be in."""
+    b, L = np.asarray(belief, float), np.asarray(likelihood, float)
+    if L.shape != b.shape:
+        raise NavmemError(f"the likelihood has {L.shape} values, the belief {b.shape}: one a place")
+    out = L * b
+    total = out.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        raise NavmemError("the percept has probability 0 in every place the robot may be in: floor the "
+                          "observation model (observation_model's floor) so that a misread stays possible")
+    return out / total
+
+
+def region_belief(map: Map, belief, label) -> float:
+    """The probability that the robot is in region ``label`` (any side): Σ_side b(label, side)."""
+    label = map.region(label).label                          # a region the map lacks: a clear error
+    b = np.asarray(belief, float)
+    return float(sum(p for (lab, _), p in zip(places(map), b) if lab == label))
+
+
 # =============================================================================
 # 7. Behaviours: the lower level's plugins
 # =============================================================================
@@ -3344,6 +3983,18 @@ def entry_behind(region: Region, theta: float, entry: str) -> str:
     return behind if behind in region.openings else entry
 
 
+def reorient_belief(map: Map, belief, theta: float) -> np.ndarray:
+    """The belief over places with every place's side entered by read again from the heading:
+    b'(r, entry_behind(r, theta, s)) = sum of b(r, s). After a go-away backed the robot across a
+    border the side it crossed is ahead of it (see entry_behind)."""
+    where = places(map)
+    index = {p: k for k, p in enumerate(where)}
+    out = np.zeros(len(where))
+    for k, (label, side) in enumerate(where):
+        out[index[(label, entry_behind(map.region(label), theta, side))]] += belief[k]
+    return out
+
+
 def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -> bool:
     """Does behaviour b take a robot that came into ``region`` by ``entry`` out by ``exit``?
 
@@ -3439,6 +4090,10 @@ class GroundTruthPerception:
         region = world.region
         return region.label if region else None
 
+    def class_of_region(self, world: World, entry: str) -> str:
+        """The true class of region of the robot's region entered by ``entry`` (class_of_region)."""
+        return class_of_region(world.map, world.region, entry)
+
     def __repr__(self):
         return f"GroundTruthPerception(ground truth: true region, {self.n_views} classes of view from true distances)"
 
@@ -3448,14 +4103,14 @@ class PIMPerception:
 
     >>> perceive = PIMPerception(navmem.train_pim("paper", seed=0), region="pim")
     >>> label, class_of_view = perceive(world)
+    >>> perceive.class_of_region(world, "S")       # what the coordinator's belief is updated with
 
-    region: where the class of region comes from: "pim" (the Region
-    Classifier, from the cameras) or "truth" (the simulator, the default:
-    the coordinator's ground-truth switch, for teaching and comparison). The
-    Region Classifier errs mostly in the last 0.2 m before a border the robot
-    faces, where its cameras see only the next region; the coordinator
-    therefore counts a region as left only when a neighbour is seen in
-    CoordinatorSettings.region_frames decisions in a row.
+    region: where the class of region (``class_of_region``: what the views tell on entering a
+    region, facing in) comes from: "pim" (the Region Classifier, from the cameras) or "truth"
+    (the map, the default: the ground-truth switch, for teaching and comparison). On alike
+    regions no view tells a region's label: the label that ``__call__`` and ``region_of`` give,
+    by which an activation sees that it crossed a border, is the simulator's (a real robot would
+    count it by odometry), whatever ``region`` says.
     view: where the class of view comes from: "cameras" (the View Classifier
     over the stereo profile) or "truth" (the same classes of view over the
     renderer's true depth: no stereo matching, and no rendering, so it is fast).
@@ -3482,18 +4137,20 @@ class PIMPerception:
             profile = true_profiles(depth[None], self.pim.view.settings)
             return self.region_of(world), int(self.pim.view.predict(profile)[0])
         seen = self.pim.cameras.render(world.pose)            # the module's own cameras, as it was trained
-        if self.region == "pim":
-            label, view = self.pim.classify_view(seen)
-            return label, int(view)
         a, b = self.pim.view.settings.rows                  # the View Classifier alone, as classify runs it
         strips = np.stack([_grey(seen.left[None, a:b]), _grey(seen.right[None, a:b])], axis=1)
         return self.region_of(world), int(self.pim.view.predict(self.pim.profiles(strips))[0])
 
     def region_of(self, world: World):
-        """The label of the region alone: with region="truth" nothing is rendered."""
+        """The label of the region the robot is in (the simulator's: the border-crossing event)."""
+        true = world.region
+        return true.label if true else None
+
+    def class_of_region(self, world: World, entry: str) -> str:
+        """The class of region seen now (region="pim": the Region Classifier on the cameras' views;
+        "truth": class_of_region of the true region entered by ``entry``)."""
         if self.region == "truth":
-            true = world.region
-            return true.label if true else None
+            return class_of_region(world.map, world.region, entry)
         return self.pim.classify_view(self.pim.cameras.render(world.pose))[0]
 
     def __repr__(self):
@@ -4110,9 +4767,17 @@ class CoordinatorSettings:
     """Upper-level reward per region of route the activation gained (negative when it lost some)."""
     max_activations: int = 40
     """A navigation task fails after this many activations."""
-    region_frames: int = 2
-    """Decisions in a row that must see a neighbouring region before an activation counts it left
-    (BehaviourSettings.region_frames), when the class of region comes from the cameras."""
+    region_frames: int = 4
+    """Decisions in a row that must find the robot in a neighbouring region before an activation
+    counts it left (BehaviourSettings.region_frames): a robot rocking on a border (forward, back)
+    does not cross it back and forth. With the bundled robot, from known starts with the true
+    class of region, 2 frames reached the target in 21 of 30 tasks (a curve "left" by a robot
+    still facing the wall, which cross corridor then backed out of), 4 in 30 of 30."""
+    observation_floor: float = 0.02
+    """The least P(class of region seen | place) of the belief's observation model: a misread never
+    makes the true place impossible (observation_model)."""
+    certain: float = 0.95
+    """The belief counts the robot's place as certain once the most likely place holds this much."""
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -4122,6 +4787,9 @@ class CoordinatorSettings:
         _check_range("CoordinatorSettings", "closer", self.closer, 0.0, 1e6)
         _check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
         _check_range("CoordinatorSettings", "region_frames", self.region_frames, 1, 100, integer=True)
+        _check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
+                     low_open=True, high_open=True)
+        _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
 
 
 class Task(NamedTuple):
@@ -4141,6 +4809,9 @@ class Task(NamedTuple):
     """Regions crossed (region changes on the way)."""
     route: tuple
     """The behaviours the coordinator activated, in order."""
+    localised: int | None = None
+    """Region crossings after which the belief was first certain (CoordinatorSettings.certain) and
+    right; None if it never was. 0 for a known start."""
 
 
 class Coordinator:
@@ -4189,6 +4860,25 @@ class Coordinator:
                         if exit is not None and behaviour_fits(b, reg, entry, exit):
                             self.q[reg.index, e, target.index, k] = self.settings.prior
         self.tasks = []
+        self.places = places(self.map)
+        """The places the belief is over: (region label, side entered by)."""
+        classes = classes_of_region(self.map)
+        pim = getattr(perceive, "pim", None)
+        seen_by_pim = pim is not None and getattr(perceive, "region", "truth") == "pim"
+        confusion = pim.region_confusion() if seen_by_pim else np.eye(len(classes))
+        if seen_by_pim and tuple(pim.classes) != classes:
+            raise NavmemError(f"the image module tells the classes of region of map {pim.map.name!r}, not of "
+                              f"map {self.map.name!r}")
+        self.observation = observation_model(confusion, [classes.index(class_of_region(self.map, lab, side))
+                                                         for lab, side in self.places], self.settings.observation_floor)
+        """P(class of region seen | place), (classes, places): from the Region Classifier's measured
+        confusion (region="pim"), else from a perfect one; floored."""
+        self._classes = classes
+        self.reads = []
+        """(true class of region, class read) of every update of the belief: the class of region as
+        the coordinator uses it, to be scored."""
+        self.belief = start_belief(self.map)
+        """The belief over self.places, as the last task left it."""
         # The go-away behaviour of each region kind (a corridor has none: cross corridor copes alone).
         self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
                          for kind in b.region_kinds}
@@ -4227,24 +4917,53 @@ class Coordinator:
         explore = learn and rng.random() < self.settings.epsilon
         return options[int(rng.integers(len(options))) if explore else greedy_action(values, rng)]
 
-    def _believe(self, believed: Region, entry: str) -> tuple:
-        """The region the perception now gives, and the side it was entered by (kept if unknown)."""
-        seen = self.perceive(self.world)[0]
-        if seen is None or seen == believed.label:
-            return believed, entry
-        new = self.map.region(seen)
-        back = next((side for side, n in self.map.neighbours(new).items() if n is believed), None)
-        return new, back or (entry if entry in new.openings else new.openings[0])
+    def believed_place(self) -> tuple:
+        """(Region, side entered by, probability) of the most likely place of the belief."""
+        k = int(np.argmax(self.belief))
+        label, side = self.places[k]
+        return self.map.region(label), side, float(self.belief[k])
+
+    def belief_step(self, exit: str | None, entry: str, frames: Sequence = ()) -> np.ndarray:
+        """One step of the belief after an activation: predict from the side the robot left by (None:
+        it stayed), then, when it crossed into a region by ``entry``, update from the class of region
+        seen there (``frames``: what it read at the decisions past the border; see observe).
+        Returns the new belief (also kept in self.belief)."""
+        b = belief_predict(self.belief, place_transition(self.map, exit))
+        if exit is not None:
+            b = self.observe(b, entry, frames)
+        self.belief = b
+        return b
+
+    def observe(self, belief, entry: str, frames: Sequence = ()) -> np.ndarray:
+        """The update step on the class of region seen on entering (by side ``entry``): the one most of
+        ``frames`` read (the decisions since the robot crossed the border, CoordinatorSettings.
+        region_frames of them; a tie goes to the latest), or the perception's reading now if there
+        are none. Every reading used is kept in self.reads with the true class, to be scored."""
+        reads = [z for z in frames if z is not None]
+        z = max(reversed(reads), key=reads.count) if reads else self.perceive.class_of_region(self.world, entry)
+        if z not in self._classes:
+            raise NavmemError(f"the perception saw a class of region {z!r} that map {self.map.name!r} has not")
+        if self.world.region is not None and entry in self.world.region.openings:
+            self.reads.append((class_of_region(self.map, self.world.region, entry), z))
+        return belief_update(belief, self.observation[self._classes.index(z)])
+
+    def _localised(self, region: Region, entry: str) -> bool:
+        """Is the belief certain (settings.certain), and right about (region, entry)?"""
+        believed, side, p = self.believed_place()
+        return p >= self.settings.certain and believed is region and side == entry
 
     def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None,
                  entry: str | None = None, watch=None) -> Task:
         """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other),
         coming in by side ``entry`` of the start (N, E, S or W; random by default).
 
-        known=False: the coordinator is not told the start region, only which side it is coming in
-        by (its heading); it takes the class of region that the perception gives (the true start
-        region if the perception gives none). With learn=True, every activation of a crossing
-        behaviour is an SMDP update of the upper Q-table, from the belief before to the belief after.
+        The coordinator acts on its belief over places (self.belief): it runs the behaviour of the
+        most likely place (believed_place) and, after every activation, predicts from the side the
+        robot left by and updates from the class of region it sees (belief_step). known=True: the
+        belief starts certain at the start region and side; known=False: uniform over every place,
+        then updated with the class of region seen at the start. With learn=True, every activation
+        of a crossing behaviour is an SMDP update of the upper Q-table, from the most likely place
+        before to the most likely place after.
         ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
         """
         rng = self.rng if rng is None else rng
@@ -4258,38 +4977,64 @@ class Coordinator:
             raise NavmemError(f"region {start.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} "
                               f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
-        believed = start
-        if not known:
-            believed, entry = self._believe(start, entry)
+        true_entry = entry                           # where the robot truly is: for the record only
+        if known:
+            self.belief = start_belief(m, start, entry)
+        else:
+            self.belief = self.observe(start_belief(m), entry)
+        localised = 0 if self._localised(start, true_entry) else None
         steps = contacts = changes = 0
         names = []
         hops = self._hops[target.label]
         for _ in range(s.max_activations):
             if self.world.region is target:
                 break
+            believed, entry, _ = self.believed_place()
             k, b, exit = self._pick(believed, entry, target, learn, rng)
             learner = self.learners[b.name]
             before, state = self.world.region, self._state(believed, entry, target)
-            frames = 1 if getattr(self.perceive, "region", "truth") == "truth" else s.region_frames
-            act = run_activation(self.world, b, learner.q, self.perceive, believed, entry, exit, rng,
-                                 settings=dataclasses.replace(learner.settings, region_frames=frames), watch=watch)
+            # The behaviour runs where the robot truly is: the region and side given to run_activation
+            # only tell it when a border is crossed (the simulator's event) and name its outcome.
+            run_exit = None if b.exit == "away" else next(
+                (side for side in before.openings if side != true_entry and relative_side(true_entry, side) == b.exit),
+                None)
+            frames = []                                  # the class of region of every decision past the border
+
+            def look(world, moment, before=before, frames=frames):
+                if moment.ended and world.region not in (before, None):
+                    side = next((sd for sd, n in m.neighbours(world.region).items() if n is before), None)
+                    frames.append(None if side is None else self.perceive.class_of_region(world, side))
+                if watch is not None:
+                    watch(world, moment)
+
+            act = run_activation(self.world, b, learner.q, self.perceive, before, true_entry, run_exit, rng,
+                                 settings=dataclasses.replace(learner.settings, region_frames=s.region_frames),
+                                 watch=look)
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts
             now = self.world.region
             changes += now is not before
-            was = believed
-            believed, entry = self._believe(believed, entry)
-            if b.exit == "away" and believed is not was:     # backed across a border: the way back is ahead
-                entry = entry_behind(believed, self.world.pose.theta, entry)
+            left_by = None if now is before else next(
+                (side for side, n in m.neighbours(before).items() if n is now), None)
+            if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
+                self.belief = start_belief(m)
+            else:
+                true_entry = true_entry if left_by is None else _OPPOSITE[left_by]
+                self.belief_step(left_by, true_entry, frames[-s.region_frames:])
+            if localised is None and self._localised(now, true_entry):
+                localised = changes
+            if b.exit == "away" and now is not before:      # backed across a border: the way back is ahead
+                self.belief = reorient_belief(m, self.belief, self.world.pose.theta)
+                true_entry = entry_behind(now, self.world.pose.theta, true_entry)
             if learn and exit is not None:               # the upper level learns from crossing behaviours
                 reward = s.closer * (hops[before.label] - hops[now.label]) + (s.reached if now is target else 0.0)
                 rewards = [0.0] * (act.steps - 1) + [reward]
-                nxt = self._state(believed, entry, target)
+                nxt = self._state(*self.believed_place()[:2], target)
                 self.q[state][k] = smdp_update(self.q, state, k, rewards, nxt, self.learning.alpha, s.gamma,
                                                terminal=now is target)
         task = Task(start.label, target.label, known, self.world.region is target, len(names), steps, contacts,
-                    changes, tuple(names))
+                    changes, tuple(names), localised)
         self.tasks.append(task)
         return task
 

@@ -8,7 +8,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
                    their tables and intervals
     curves ....... learning curves over seeds: bootstrap and Wilson intervals, AUC,
                    effects against a baseline, the learning report
-    diagnostics .. aliasing (which situations need memory), looking inside learners
+    diagnostics .. aliasing (which situations need memory; which starts need a landmark),
+                   looking inside learners
+    localisation . where am I: navigation and self-localisation figures over seeds
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
     demos ........ the trained robot (train, save, load, the bundled one) and the demo
     benchmarks ... speed figures, and the soak test
@@ -25,14 +27,25 @@ navmem's own::
     >>> cross = navmem.behaviour_registry()["cross_corridor"]
     >>> lab.plot_q_tables(navmem.train_behaviour("paper", cross, 1000))
 
-NavMemEnv, its wrappers, register_envs and gym_env_id come from navmem_lab.envs, imported on first use
+NavMemEnv, its wrappers, NavMemVectorEnv, register_envs and gym_env_id come from navmem_lab.envs,
+imported on first use
 (or at once when gymnasium is already imported, as gymnasium.make("navmem_lab:...") does),
 so that ``import navmem_lab`` never needs gymnasium.
 """
 
 import sys
 
-from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak, soak_problem
+from navmem_lab.benchmarks import (
+    SOAK_CHECKS,
+    bench,
+    bench_batch,
+    bench_pim,
+    bench_reduction,
+    bench_sweep,
+    bench_vector_env,
+    soak,
+    soak_problem,
+)
 from navmem_lab.cli import main
 from navmem_lab.curves import (
     CURVE_BUDGETS,
@@ -73,7 +86,10 @@ from navmem_lab.diagnostics import (
     AliasingRow,
     aliasing,
     dyna_steps,
+    indistinguishable,
+    localisation_crossings,
     percept_mixing,
+    upper_aliasing,
     view_class_map,
     wall_distance,
 )
@@ -85,11 +101,21 @@ from navmem_lab.experiments import (
     nearest_neighbour_regions,
     reproduce,
 )
+from navmem_lab.localisation import (
+    format_localisation_figures,
+    localisation_figures,
+    localisation_tasks,
+    navigation_tasks,
+    summarise_tasks,
+    with_region_classifier,
+)
 from navmem_lab.manual import PLAY_KEYS, ManualControl, play
 from navmem_lab.plots import (
     PAPER_WINDOW,
+    belief_image,
     plot_activations,
     plot_aliasing,
+    plot_belief_steps,
     plot_codebooks,
     plot_confusion,
     plot_curves,
@@ -126,7 +152,7 @@ from navmem_lab.sweeps import (
     sweep_table,
 )
 
-_ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "register_envs", "gym_env_id")
+_ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "NavMemVectorEnv", "register_envs", "gym_env_id")
 
 __all__ = [
     # experiments
@@ -143,17 +169,22 @@ __all__ = [
     "UPPER_CONDITIONS", "upper_level_curve", "format_upper", "upper_level_report",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
-    "view_class_map", "wall_distance",
+    "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
+    # localisation
+    "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
+    "localisation_figures", "format_localisation_figures",
     # plots
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
-    "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view",
+    "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
+    "plot_belief_steps",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
     "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
     # bench
-    "bench", "bench_pim", "bench_sweep", "soak", "soak_problem", "SOAK_CHECKS",
+    "bench", "bench_batch", "bench_reduction", "bench_vector_env", "bench_pim", "bench_sweep", "soak",
+    "soak_problem", "SOAK_CHECKS",
     # progress
     "Progress", "progress_bar",
     # manual

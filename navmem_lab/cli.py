@@ -39,7 +39,16 @@ from navmem import (
     load_pim,
     train_pim,
 )
-from navmem_lab.benchmarks import SOAK_CHECKS, bench, bench_pim, bench_sweep, soak
+from navmem_lab.benchmarks import (
+    SOAK_CHECKS,
+    bench,
+    bench_batch,
+    bench_pim,
+    bench_reduction,
+    bench_sweep,
+    bench_vector_env,
+    soak,
+)
 from navmem_lab.curves import (
     CURVE_BUDGETS,
     LEARNING_EXPERIMENTS,
@@ -50,7 +59,7 @@ from navmem_lab.curves import (
     upper_level_report,
 )
 from navmem_lab.demos import bundled_robot, demo, load_robot
-from navmem_lab.diagnostics import aliasing, dyna_steps
+from navmem_lab.diagnostics import aliasing, dyna_steps, upper_aliasing
 from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, reproduce
 from navmem_lab.manual import play
 from navmem_lab.plots import (
@@ -226,7 +235,8 @@ def _add_demo(sub) -> None:
     q = sub.add_parser("demo", help="a trained robot on a whole navigation task, as a GIF and a PNG",
                        description="A trained robot (navmem's bundled one, or one trained quickly) navigates "
                        "from a region to a target through the cameras; written as an animated GIF (top view, "
-                       "both cameras, estimated and true region, class of view, contact, turned angle, "
+                       "both cameras, the belief over places shaded on the map, true and believed region, class of "
+                       "region seen, class of view, contact, turned angle, "
                        "behaviour and reward) and a summary PNG.",
                        epilog="example: navmem demo -o navmem-demo   (navmem demo --train --iterations 10000 "
                        "--keep-best 20 --save-robot models/paper-robot.npz makes the bundled robot again)")
@@ -293,11 +303,34 @@ def _add_aliasing(sub) -> None:
                        "often a percept stands for situations that need different actions, without and with "
                        "the turned angle: a verdict with numbers, and a plot.",
                        epilog="example: navmem aliasing --map paper -o aliasing.png")
-    q.add_argument("--map", default="paper", help="bundled map name or map file (default: paper)")
+    q.add_argument("--map", help="bundled map name or map file (default: paper; with --upper every bundled map)")
     q.add_argument("--arcs", type=int, default=BehaviourSettings.arcs,
                    help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs})")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("--upper", action="store_true",
+                   help="the upper level instead, for every bundled map (or --map given): from each start "
+                   "(region, side entered by), the region crossings needed until the place is certain with "
+                   "perfect percepts, and the starts no percepts and moves can tell apart (they need a landmark)")
     q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
+def _add_localisation(sub) -> None:
+    """The arguments of `navmem localisation`."""
+    q = sub.add_parser("localisation", help="where am I? navigation and self-localisation figures over seeds",
+                       description="The bundled robot (or --robot) on the alike paper map and the painted one: "
+                       "per seed, a Region Classifier trained with that seed and measured on held-out entry views "
+                       "beside the 1-NN baseline; navigation from known and unknown starts; and localisation "
+                       "tasks (far targets): crossings until the belief is certain and right, against the map's "
+                       "own minimum. Prints a Markdown table per map (mean and range over seeds; pooled with "
+                       "Wilson intervals).",
+                       epilog="example: navmem localisation --seeds 5 --tasks 30 --localise 100 -o localisation.md")
+    q.add_argument("--robot", metavar="FILE", help="a robot file (default: the bundled one)")
+    q.add_argument("--maps", nargs="+", default=["paper", "paper-painted"], help="maps (default: paper paper-painted)")
+    q.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: 3)")
+    q.add_argument("--tasks", type=int, default=30, help="navigation tasks per start kind and seed (default: 30)")
+    q.add_argument("--localise", type=int, default=100, help="localisation tasks per seed (default: 100)")
+    q.add_argument("-o", "--output", help="also write the tables to this Markdown file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -320,7 +353,10 @@ def _add_bench(sub) -> None:
     """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
                        description="Steps per second of a physics step alone and of a full stereo step "
-                       "(two 100x100 renders, reduced to 10x10, RGB split); median of several runs. "
+                       "(two 100x100 renders, reduced to 10x10, RGB split), median of several runs; the "
+                       "reduction; robot-steps/s against the number of robots stepped at once (B = 1, 4, 16, "
+                       "64), physics alone and rendered; the vector env beside SyncVectorEnv; the image "
+                       "module's stereo pairs/s; each beside the previous implementation, as a ratio. "
                        "With --soak: a million physics steps and a hundred thousand rendered steps of random "
                        "actions, checking at every step that no pose is NaN and the robot is never inside a wall, "
                        "and that memory stays flat; exits 1 if a check fails. With --sweep: runs/minute of a "
@@ -334,7 +370,7 @@ def _add_bench(sub) -> None:
     q.add_argument("--seed", type=int, default=0, help="with --soak: random seed of the actions (default: 0)")
     q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
                    "local worker processes, and the speed-up")
-    q.add_argument("--quiet", action="store_true", help="with --soak or --sweep: print no progress")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
 def _add_pim(sub) -> None:
@@ -378,7 +414,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_curves, _add_render,
-                _add_demo, _add_show, _add_aliasing, _add_bench, _add_pim, _add_play):
+                _add_demo, _add_show, _add_aliasing, _add_localisation, _add_bench, _add_pim, _add_play):
         add(sub)
     return p
 
@@ -595,9 +631,30 @@ def _cmd_show(args) -> int:
     return 0
 
 
+def _print_upper_aliasing(name) -> None:
+    """The upper-level aliasing of one map, as `navmem aliasing --upper` prints it."""
+    r = upper_aliasing(name)
+    print(f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
+          f"entered by; '-' never: needs a landmark)")
+    by_region = {}
+    for (label, side), k in r["crossings"].items():
+        by_region.setdefault(label, []).append(f"{side} {'-' if k is None else k}")
+    for label, cells in by_region.items():
+        print(f"  region {label:>4s}: " + ", ".join(cells))
+    for (label, side), twins in r["alike"].items():
+        print(f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
+              + ": needs a landmark")
+    print(r["verdict"])
+
+
 def _cmd_aliasing(args) -> int:
+    if args.upper:
+        for name in [args.map] if args.map else list(bundled_maps()):
+            _print_upper_aliasing(name)
+        return 0
     out = _png_output(args.output) if args.output else None
-    r = aliasing(args.map, arcs=args.arcs, behaviours=args.behaviours, progress=_progress_printer(args.quiet))
+    r = aliasing(args.map or "paper", arcs=args.arcs, behaviours=args.behaviours,
+                 progress=_progress_printer(args.quiet))
     with_memory = f"with {args.arcs} arcs"
     print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {with_memory:>17s}")
     print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
@@ -613,6 +670,25 @@ def _cmd_aliasing(args) -> int:
     if out is not None:
         plot_aliasing(r, out)
         _close_figures()
+        print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _cmd_localisation(args) -> int:
+    from navmem_lab.demos import bundled_robot, load_robot
+    from navmem_lab.localisation import format_localisation_figures, localisation_figures
+    _check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
+    out = _check_writable(args.output) if args.output else None
+    path = args.robot or bundled_robot("paper")
+    if path is None:
+        raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
+    say = _progress_printer(args.quiet)
+    figures = localisation_figures(load_robot(path), args.maps, tuple(range(args.seeds)), args.tasks, args.localise,
+                                   progress=say)
+    text = format_localisation_figures(figures)
+    print(text)
+    if out is not None:
+        _atomic_write(out, lambda f: f.write(text.encode()))
         print(f"wrote {out.resolve()}")
     return 0
 
@@ -654,10 +730,40 @@ def _cmd_bench(args) -> int:
             print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
         print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
         return 0
-    rates = bench(args.map, repeats=repeats)
-    print(f"physics: {rates['physics']:,.0f} steps/s")
-    print(f"stereo: {rates['stereo']:,.0f} steps/s")
+    _print_bench(args.map, repeats, _progress_printer(args.quiet))
     return 0
+
+
+def _print_bench(map_name, repeats: int, say) -> None:
+    """`navmem bench`'s figures, each beside the previous implementation's from the same run."""
+    x = lambda new, old: f"{new / old:.2f}x"
+    rates = bench(map_name, repeats=repeats)
+    print(f"physics, one robot: {rates['physics']:,.0f} steps/s")
+    print(f"single stereo step (physics, two 100x100 renders reduced by Pillow, RGB split): "
+          f"{rates['stereo']:,.0f} steps/s; with the pair reduced in one numpy call instead "
+          f"{rates['stereo_numpy']:,.0f} ({x(rates['stereo_numpy'], rates['stereo'])})")
+    r = bench_reduction()
+    print(f"reduction 100x100 -> 10x10 [us an image]: Pillow an image a call {r['pillow']:.1f}, numpy a pair a "
+          f"call {r['pair']:.1f} ({x(r['pillow'], r['pair'])} Pillow's speed), numpy 64 pairs a call "
+          f"{r['batch']:.1f} ({x(r['pillow'], r['batch'])})")
+    print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]:")
+    print("     B   physics   loop  ratio | rendered  loop  ratio | us a rendered robot-step")
+    for B, f in bench_batch(map_name, repeats=min(repeats, 3)).items():
+        print(f"  {B:4d} {f['physics']:9,.0f} {f['physics_loop']:6,.0f} {x(f['physics'], f['physics_loop']):>6} |"
+              f" {f['rendered']:8,.0f} {f['rendered_loop']:5,.0f} {x(f['rendered'], f['rendered_loop']):>6} |"
+              f" {1e6 / f['rendered']:.0f}")
+    v = bench_vector_env()
+    if v is None:
+        print("vector env: gymnasium is not installed (pip install 'navmem[gym]')")
+    else:
+        print(f"vector env, 64 envs of navmem/Paper-v0: native {v['vector']:,.0f} env-steps/s, SyncVectorEnv over "
+              f"64 single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
+    say("training a small image module for its rates ...")
+    p = bench_pim(map_name, per_region=20, pairs=512)
+    print(f"image module, classify (reduction, both classifiers, block matching): {p['region+view']:,.0f} stereo "
+          f"pairs/s; with the batch reduced by numpy instead {p['region+view_numpy']:,.0f} "
+          f"({x(p['region+view_numpy'], p['region+view'])}); region classifier alone {p['region']:,.0f}, "
+          f"view classifier (block matching) alone {p['view']:,.0f}")
 
 
 def _cmd_pim(args) -> int:
@@ -669,7 +775,7 @@ def _cmd_pim(args) -> int:
             pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say,
                             count=bar.count)
         pim.save(out)
-        print(f"trained on {len(pim.baseline[1])} views of map {pim.map.name!r} in "
+        print(f"trained on {len(pim.baseline[1])} entry views of map {pim.map.name!r} in "
               f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
     elif args.pim_command == "eval":
         pim = load_pim(args.model)
@@ -677,18 +783,15 @@ def _cmd_pim(args) -> int:
             Path(args.plots).mkdir(parents=True)
         r = evaluate_pim(pim, args.seed, args.per_region, progress=say)
         pct = lambda key: f"{100 * r[key]:.1f}%"
-        print(f"region label: {pct('region_label')}")
-        print(f"region type: {pct('region_kind')}")
-        print(f"1-NN baseline region label: {pct('baseline_label')}")
-        print(f"1-NN baseline region type: {pct('baseline_kind')}")
-        anywhere = f"robot anywhere, body across a border too ({r['n_all']} views)"
-        print(f"region label, {anywhere}: {pct('region_label_all')}")
-        print(f"region type, {anywhere}: {pct('region_kind_all')}")
-        print(f"1-NN baseline region label, {anywhere}: {pct('baseline_label_all')}")
-        print(f"1-NN baseline region type, {anywhere}: {pct('baseline_kind_all')}")
+        print(f"class of region (on entering a region, facing in; {r['n']} held-out views): "
+              f"{pct('class_of_region')}")
+        print(f"1-NN baseline class of region: {pct('baseline')}")
+        for name, share in r["by_class"].items():
+            print(f"  {name}: {100 * share:.1f}%")
+        print(f"class of view from the stereo pair as from the true depth: {pct('class_of_view')}")
         print(f"stereo profile median relative error: {pct('profile_error')}")
-        print(f"({r['n']} held-out views of seed {r['seed']}, at least {r['margin']:g} m inside their region's "
-              f"tile, layer 2 reads {r['layer2_input']}, trained with seed {pim.seed})")
+        print(f"(held-out views of seed {r['seed']}, layer 2 reads {pim.region.settings.layer2_input}, "
+              f"trained with seed {pim.seed})")
         if args.plots:
             for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
                                ("confusion", lambda p: plot_confusion(r, p)),
@@ -706,7 +809,8 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing, "play": _cmd_play, "curves": _cmd_curves}
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "localisation": _cmd_localisation,
+             "play": _cmd_play, "curves": _cmd_curves}
 
 
 def _kept(args, started: float) -> tuple:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,7 +23,6 @@ from pathlib import Path
 import numpy as np
 
 from navmem import (
-    REGION_KINDS,
     REWARD_SET_NAMES,
     SUCCESS_OUTCOMES,
     BehaviourSettings,
@@ -42,12 +42,14 @@ from navmem import (
     behaviour_registry,
     load_learner,
     load_pim,
+    make_entry_views,
     make_view_data,
     train_behaviour,
     train_pim,
     true_profiles,
 )
 from navmem_lab.curves import bootstrap_interval, wilson_interval
+from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
 from navmem_lab.plots import _close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
 from navmem_lab.sweeps import (
@@ -64,7 +66,7 @@ from navmem_lab.sweeps import (
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
-    """The flat baseline: the region of the nearest training view over all 600 reduced pixels, (N,)."""
+    """The flat baseline: the class (of region) of the nearest training view over all 600 reduced pixels, (N,)."""
     A = np.asarray(train_images, np.float32).reshape(len(train_images), -1)
     B = np.asarray(images, np.float32).reshape(len(images), -1)
     a2 = (A * A).sum(axis=1)
@@ -82,18 +84,18 @@ def confusion_matrix(true, predicted, n: int) -> np.ndarray:
 
 def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region: int | None = None,
                  progress=None) -> dict:
-    """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run.
+    """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run, and of the
+    View Classifier.
 
-    The test views are drawn afresh with ``seed`` (by default the training
-    seed + 1; the training seed itself is refused), ``per_region`` of them
-    (default pim.data.test_per_region), with the training's sensor noise and
-    margin. Returns fractions region_label, region_kind, baseline_label and
-    baseline_kind; the same with an '_all' suffix on a second set of test
-    views drawn anywhere in the regions (margin 0: the robot's body may cross
-    a border, and facing it from nearer than the cameras' nearest floor it
-    sees only the next region); their counts n and n_all; the confusion
-    matrix (true x predicted region) and the median relative error of the
-    stereo profiles against the renderer's depth.
+    The class of region is measured where the coordinator asks for it: on held-out views taken on
+    entering a region, facing in (make_entry_views; ``per_region`` a place, default
+    pim.data.test_per_region), drawn afresh with ``seed`` (by default the training seed + 1; the
+    training seed itself is refused), with the training's sensor noise. Returns 'classes' (the
+    map's classes of region), 'class_of_region' and 'baseline' (fractions right), 'by_class'
+    (fraction right per class), 'n' and the 'confusion' matrix (true x read class); then, on
+    views anywhere (make_view_data, ``per_region`` a region), 'class_of_view' (the share whose class
+    of view from the stereo pair is the one from the renderer's true depth), 'n_views' and the
+    median relative error of the stereo profiles, 'profile_error'.
     """
     seed = pim.seed + 1 if seed is None else seed
     _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
@@ -101,24 +103,37 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
         raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
     per_region = pim.data.test_per_region if per_region is None else per_region
     _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
-    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in pim.map.regions])
-    out = {"seed": seed, "labels": pim.map.labels, "layer2_input": pim.region.settings.layer2_input,
-           "margin": pim.data.margin}
-    for suffix, data in (("", pim.data), ("_all", dataclasses.replace(pim.data, margin=0.0))):
-        with progress_bar(progress, 0, "held-out views" + suffix.replace("_", ", "), "view") as bar:
-            test = make_view_data(pim.cameras, per_region, _views_rng(seed, "test" + suffix), data,
-                                  pim.view.settings.rows, bar.count)
-        p = pim.region.predict(test.images)
-        b = nearest_neighbour_regions(*pim.baseline, test.images)
-        out["n" + suffix] = len(test)
-        for name, guess in (("region", p), ("baseline", b)):
-            out[f"{name}_label{suffix}"] = float(np.mean(guess == test.region))
-            out[f"{name}_kind{suffix}"] = float(np.mean(kinds[guess] == test.kind))
-        if not suffix:
-            out["confusion"] = confusion_matrix(test.region, p, len(pim.map.regions))
-            truth = true_profiles(test.depth, pim.view.settings)
-            out["profile_error"] = float(np.median(np.abs(pim.profiles(test.strips) - truth) / truth))
+    with progress_bar(progress, 0, "held-out entry views", "view") as bar:
+        entry = make_entry_views(pim.cameras, per_region, _views_rng(seed, "test_entry"), pim.data,
+                                 pim.view.settings.rows, bar.count)
+    read = pim.region.predict(entry.images)
+    near = nearest_neighbour_regions(*pim.baseline, entry.images)
+    n = len(pim.classes)
+    confusion = confusion_matrix(entry.place_class, read, n)
+    out = {"seed": seed, "map": pim.map.name, "classes": pim.classes, "n": len(entry),
+           "class_of_region": float(np.mean(read == entry.place_class)),
+           "baseline": float(np.mean(near == entry.place_class)), "confusion": confusion,
+           "by_class": {pim.classes[c]: float(confusion[c, c] / max(1, confusion[c].sum())) for c in range(n)}}
+    with progress_bar(progress, 0, "held-out views", "view") as bar:
+        views = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
+                               bar.count)
+    truth = true_profiles(views.depth, pim.view.settings)
+    stereo = pim.profiles(views.strips)
+    out["n_views"] = len(views)
+    out["class_of_view"] = float(np.mean(pim.view.predict(stereo) == pim.view.predict(truth)))
+    out["profile_error"] = float(np.median(np.abs(stereo - truth) / truth))
     return out
+
+
+def _peak_memory_mb() -> tuple:
+    """The peak resident memory [MB] of this process and of its largest finished child (0 if none)."""
+    try:
+        import resource
+    except ImportError:                                   # Windows: not measured
+        return 0.0, 0.0
+    unit = 1 if sys.platform == "darwin" else 1024        # ru_maxrss: bytes on macOS, KiB on Linux
+    return tuple(resource.getrusage(who).ru_maxrss * unit / 2 ** 20
+                 for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
 
 
 def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep: int, seed: int, cameras: bool):
@@ -145,14 +160,12 @@ def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep
 
 
 def _reproduce_navigation(coordinator: Coordinator, name: str, known: bool, tasks: int, seed: int) -> tuple:
-    """One navigation condition of `reproduce`: ``tasks`` tests, (success, contacts per region crossed, steps)."""
-    rng = np.random.default_rng([seed, 7, known])
-    done = [coordinator.navigate(known=known, rng=rng) for _ in range(tasks)]
+    """One navigation condition of `reproduce` (map ``name``): ``tasks`` tests, (summarise_tasks of them,
+    contacts per region crossed, the (true, read) classes of region the belief was updated with)."""
+    rows = navigation_tasks(coordinator, known, tasks, seed)
+    done = coordinator.tasks[-tasks:]
     crossed = max(1, sum(t.regions for t in done))
-    shortest = [coordinator.map.hops(t.target)[t.start] for t in done]     # region changes of the shortest route
-    return (sum(t.success for t in done) / len(done), sum(t.contacts for t in done) / crossed,
-            float(np.mean([t.steps for t in done])), float(np.mean([t.regions for t in done])),
-            float(np.mean([t.activations for t in done])), float(np.mean(shortest)))
+    return summarise_tasks(rows), sum(t.contacts for t in done) / crossed, list(coordinator.reads)
 
 
 def _run_tasks(calls: list, workers: int, done=None) -> list:
@@ -269,10 +282,14 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     with progress_bar(progress, 0, "image module: training views", "view") as bar:
         pim = train_pim("paper", seed=seed, data=data, progress=say, count=bar.count)
     pim.save(out / "pim.npz")
-    ev = evaluate_pim(pim, progress=say)
-    say(f"image module: region label {100 * ev['region_label']:.1f}% on held-out views")
+    painted = with_region_classifier(pim, train_pim("paper-painted", seed=seed, data=data, progress=say))
+    ev = {"paper": evaluate_pim(pim, progress=say), "paper-painted": evaluate_pim(painted, progress=say)}
+    for name, e in ev.items():
+        say(f"image module, map {name}: class of region {100 * e['class_of_region']:.1f}% on held-out entry views "
+            f"(1-NN {100 * e['baseline']:.1f}%)")
     see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
-    navigate_with = {"PIM": PIMPerception(pim, region="pim", view="cameras"), "ground truth": see}
+    navigate_with = {"paper": PIMPerception(pim, region="pim", view="cameras"),
+                     "paper-painted": PIMPerception(painted, region="pim", view="cameras")}
     registry = behaviour_registry()
     (out / "tables").mkdir(exist_ok=True)
     names = [b.name for b in registry]
@@ -290,36 +307,48 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     cross, right = learners["cross_corridor"], learners["curve_turn_right"]
     figures = plot_paper_figures(out, cross.history, cross_test, right.history)
     _close_figures()
-    coordinator = Coordinator("paper", learners, navigate_with["PIM"], seed=seed,
+    coordinator = Coordinator("paper", learners, navigate_with["paper"], seed=seed,
                               settings=CoordinatorSettings(max_activations=4) if quick else None)
     with progress_bar(progress, tasks, "navigation: the upper level learning", "task") as bar:
         for _ in range(tasks):
             task = coordinator.navigate(learn=True)
             bar.step(f"{'reached' if task.success else 'missed'} the target")
-    conditions = (("PIM", True), ("PIM", False), ("ground truth", True))
+    conditions = (("paper", True), ("paper", False), ("paper-painted", True), ("paper-painted", False))
     calls = []
     for name, known in conditions:
-        c = Coordinator("paper", learners, navigate_with[name], settings=coordinator.settings, seed=seed)
-        c.q = coordinator.q.copy()                          # what the upper level learned
+        c = Coordinator(name, learners, navigate_with[name], settings=coordinator.settings, seed=seed)
+        c.q = coordinator.q.copy()                          # what the upper level learned (the same layout)
         calls.append((_reproduce_navigation, (c, name, known, tasks, seed)))
     with progress_bar(progress, len(calls), f"navigation: {len(calls)} tests of {tasks} tasks", "test") as bar:
         start = lambda k: "known" if conditions[k][1] else "unknown"
-        tell = lambda k, r: bar.step(f"class of region from {conditions[k][0]}, {start(k)} start: "
-                                     f"{100 * r[0]:.0f}% reached the target")
+        tell = lambda k, r: bar.step(f"map {conditions[k][0]}, {start(k)} start: "
+                                     f"{100 * r[0]['success']:.0f}% reached the target")
         results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
+    used = {name: [z for (n, _), r in results.items() if n == name for z in r[2]] for name in navigate_with}
     memory = _memory_ablation(quick, workers, say)
     seconds = time.perf_counter() - t0
+    peak = _peak_memory_mb()
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "
-             f"({workers} worker process{'es' if workers > 1 else ''})", "",
+             f"({workers} worker process{'es' if workers > 1 else ''}), peak memory {peak[0]:.0f} MB"
+             + (f" (the largest worker {peak[1]:.0f} MB)" if peak[1] else ""), "",
              f"Reward set {REWARD_SET_NAMES[BehaviourSettings().rewards]}. View source: the behaviours learn "
              f"through {'the View Classifier (cameras)' if cameras else 'the oracle view (true-depth class of view)'}"
-             " and are tested through the View Classifier." + (" Quick budgets: the figures only check the "
-                                                                "pipeline." if quick else ""), "",
-             "## Processing Image Module (paper map, held-out views, noise on)", "",
-             f"- region label {100 * ev['region_label']:.1f}%, region type {100 * ev['region_kind']:.1f}% "
-             f"(1-NN baseline {100 * ev['baseline_label']:.1f}% / {100 * ev['baseline_kind']:.1f}%)",
-             f"- the robot anywhere, its body across a border too: region label {100 * ev['region_label_all']:.1f}%, "
-             f"region type {100 * ev['region_kind_all']:.1f}%", "",
+             " and are tested through the View Classifier.", "",
+             "## Image module, per map (held-out views, sensor noise on)", "",
+             "The class of region is what the views tell on entering a region, facing in (its openings; "
+             "and its palette where regions are painted): measured on held-out entry views, beside the 1-NN "
+             "baseline on the same views, and as the coordinator used it in the navigation tests below "
+             "(the class most read at the decisions past each border, against the true one). The class of "
+             "view: the share of held-out views whose class from the stereo pair is the one from the "
+             "renderer's true depth.", "",
+             "| map | class of region | 1-NN baseline | as the coordinator used it | class of view | "
+             "stereo profile error |", "|---|---|---|---|---|---|"]
+    for name, e in ev.items():
+        reads = used[name]
+        share = f"{100 * np.mean([a == b for a, b in reads]):.1f}% of {len(reads)}" if reads else "-"
+        lines.append(f"| {name} | {100 * e['class_of_region']:.1f}% of {e['n']} | {100 * e['baseline']:.1f}% | "
+                     f"{share} | {100 * e['class_of_view']:.1f}% | {100 * e['profile_error']:.1f}% |")
+    lines += ["",
              f"## Behaviours: {iterations} decisions of learning each (true region and true-depth "
              f"class of view{', cameras' if cameras else ''}), {tests} test activations through the cameras "
              "(class of view from the PIM, true region)", "",
@@ -332,12 +361,21 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     lines += [f"| {n} | {w} | {a} | {'never' if la is None else la} | {k} | {_rate(f, tests)} | {_rate(r, tests)} "
               f"| {c:.1f} |" for n, w, a, k, r, c, f, la in rows]
     lines += ["", *_memory_lines(memory)]
-    lines += ["", f"## Navigation tasks ({tasks} learning, then {tasks} tests each)", "",
-              "| class of region from | start | success | contacts per region crossed | steps "
-              "| region changes per task | activations per task | shortest route (region changes) |",
-              "|---|---|---|---|---|---|---|---|"]
-    lines += [f"| {name} | {'known' if k else 'unknown'} region | {_rate(v[0], tasks)} | {v[1]:.1f} | {v[2]:.0f} "
-              f"| {v[3]:.1f} | {v[4]:.1f} | {v[5]:.1f} |" for (name, k), v in results.items()]
+    lines += ["", f"## Navigation tasks, per map ({tasks} learning on the alike map, then {tasks} tests each)", "",
+              "The class of region from the Region Classifier, the class of view from the cameras; the coordinator "
+              "acts on its belief over places (a known start is certain, an unknown one uniform). Localisation: "
+              "region crossings until the belief was certain and right, beside the fewest the map itself needs "
+              "from that start (`navmem aliasing --upper`).", "",
+              "| map | start | success [Wilson 95%] | activations per task | shortest route | within 1.5 x shortest "
+              "+ minimum | crossings until certain (median) | the map's minimum (median) | contacts per region "
+              "crossed |", "|---|---|---|---|---|---|---|---|---|"]
+    for (name, k), (f, contacts, _) in results.items():
+        low, high = f["success_interval"]
+        median = "-" if f["localised_median"] is None else f"{f['localised_median']:g}"
+        lines.append(f"| {name} | {'known' if k else 'unknown'} | {100 * f['success']:.0f}% [{100 * low:.0f}, "
+                     f"{100 * high:.0f}] | {f['activations']:.1f} | {f['shortest']:.1f} | "
+                     f"{100 * f['within_budget']:.0f}% | {median} | {f['minimum_median']:g} | "
+                     f"{contacts:.1f} |")
     lines += ["", "Figures: " + ", ".join(figures), ""]
     lines[3:3] = [QUICK_NOTE, ""] if quick else []         # right under the header
     report = out / "report.md"

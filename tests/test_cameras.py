@@ -65,7 +65,8 @@ def test_axis_aligned_rays_and_a_ray_along_a_grid_line():
 def test_depth_is_perpendicular_no_fisheye():
     m = navmem.load_map("paper")
     x, y = m.region(1).centre                   # curve └: its west wall is 0.5 m from the centre
-    view = World(m, pose=(x, y, math.pi)).see()
+    narrow = CameraSettings(fov=math.radians(60))    # at 90 degrees the edge columns see the side walls
+    view = World(m, pose=(x, y, math.pi), camera=narrow).see()
     assert view.depth_left == pytest.approx(np.full(100, 0.5))
     assert view.depth_right == pytest.approx(np.full(100, 0.5))
 
@@ -94,7 +95,7 @@ def test_images_have_floor_below_and_ceiling_above():
 
 
 def test_each_region_paints_its_walls_in_its_palette():
-    text = navmem.bundled_maps()["paper"].read_text(encoding="utf-8")
+    text = navmem.bundled_maps()["paper-painted"].read_text(encoding="utf-8")
     pose = (2.7, 4.5, math.pi / 2)                               # in corridor 6, facing its north wall
     colours = {}
     for palette in ("brick", "sky"):
@@ -102,7 +103,7 @@ def test_each_region_paints_its_walls_in_its_palette():
         img = cams.render(pose).left
         texture = np.concatenate([navmem.wall_texture(palette, side).reshape(-1, 3) for side in (0, 1)])
         known = {tuple(c) for c in texture}
-        wall = img[0:25].reshape(-1, 3)                           # the wall 0.5 m ahead: rows 0..26
+        wall = img[12:58].reshape(-1, 3)              # the wall 0.5 m ahead: rows 10..60 of the level cameras
         assert all(tuple(c) in known for c in wall), palette
         colours[palette] = wall
     assert (colours["brick"] != colours["sky"]).any()
@@ -126,7 +127,7 @@ def test_reduction_to_ten_by_ten_and_rgb_split():
     assert small.shape == (10, 10, 3) and small.dtype == np.uint8
     assert (small[:, :4] == (200, 0, 0)).all() and (small[:, 6:] == (0, 0, 200)).all()
     assert (reduce_image(np.full((100, 100, 3), 77, np.uint8)) == 77).all()
-    with pytest.raises(navmem.NavmemError, match=r"expects an \(H, W, 3\) uint8 RGB image, not float64"):
+    with pytest.raises(navmem.NavmemError, match=r"expects \(H, W, 3\) uint8 RGB images .*not float64"):
         reduce_image(img / 255.0)
     r, g, b = split_rgb(small)
     assert r.shape == (10, 10) and (r == small[..., 0]).all() and (g == 0).all() and (b == small[..., 2]).all()
@@ -144,7 +145,7 @@ def test_camera_settings_out_of_range(kwargs, words):
 
 
 def test_the_floor_ahead_has_the_colour_of_the_robots_region():
-    text = navmem.bundled_maps()["paper"].read_text(encoding="utf-8")
+    text = navmem.bundled_maps()["paper-painted"].read_text(encoding="utf-8")
     angle = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}
     plain = StereoCameras(navmem.parse_map(text + "palettes:\n* stone\n"))
     for label in ("5", "6", "16"):
@@ -166,20 +167,235 @@ def test_the_repl_shows_what_you_hold():
     view = world.see()
     assert repr(view).startswith("StereoView(left and right 100x100 RGB, depth ")
     assert repr(world) == "World('paper', pose=(4.50 m, 4.50 m, 90.0 deg), region='5', contact=5)"
-    assert repr(world.cameras).startswith("StereoCameras(100x100 px, fov 60 deg, baseline 0.1 m")
+    assert repr(world.cameras).startswith("StereoCameras(100x100 px, fov 90 deg, baseline 0.1 m")
     for obj in (world, world.map, view):
         png = obj._repr_png_()
         assert png[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_tilted_cameras_move_the_horizon_up_and_see_the_floor_near():
-    s = CameraSettings()                                        # 0.1 m high, looking 25 degrees down
+    assert CameraSettings().horizon == 50.0                     # level by default: the middle row
+    s = CameraSettings(fov=math.radians(60), tilt=math.radians(25))   # 0.1 m high, looking 25 degrees down
     assert math.isclose(s.horizon, 50 - 86.60254 * 0.46631, abs_tol=1e-3)    # row 9.62
     cams = StereoCameras(navmem.load_map("paper"), s)
     # The bottom row's centre looks down at (99.5 - 50) / f + tan(25 deg) = 1.03789:
     # it meets the floor 0.1 / 1.03789 = 0.0963 m ahead, under the robot's front.
     assert math.isclose(float(cams._sky_dist[-1, 0]), 0.0963, abs_tol=1e-4)
-    level = StereoCameras(navmem.load_map("paper"), CameraSettings(camera_height=0.25, tilt=0.0))
+    level = StereoCameras(navmem.load_map("paper"), CameraSettings(fov=math.radians(60), camera_height=0.25))
     assert math.isclose(float(level._sky_dist[-1, 0]), 0.25 / 0.57158, rel_tol=1e-4)   # 0.437 m
     with pytest.raises(navmem.NavmemError, match="tilt"):
         CameraSettings(tilt=math.radians(60))
+
+
+def brute_force_depths(grid, cell, ox, oy, dx, dy, eps=1e-9):
+    """The first wall along each ray by testing the ray against every wall cell's box (slabs).
+
+    Obvious and slow: no grid walk at all. A ray that only grazes a wall (along a grid line, or
+    through a corner between two walls) may be called a hit or not within float rounding; so two
+    answers per ray: ``touch``, where it first comes within eps of a wall cell, and ``enter``,
+    where it first goes eps deep into one. A sound raycaster returns a depth between the two;
+    for all but grazing rays they are the same to 1e-8 m. Only wall cells next to a free cell
+    are tested (a ray from free space meets one of them first).
+    """
+    wall = np.asarray(grid, bool)
+    free = np.pad(~wall, 1)
+    near_free = np.zeros_like(wall)
+    for sy in (-1, 0, 1):
+        for sx in (-1, 0, 1):
+            near_free |= free[1 + sy:1 + sy + wall.shape[0], 1 + sx:1 + sx + wall.shape[1]]
+    iy, ix = np.nonzero(wall & near_free)
+    x0, y0 = ix * cell, iy * cell
+    rays = [np.asarray(v, float) for v in (ox, oy, dx, dy)]
+    if len(rays[0]) > 1000:                         # in chunks of rays, to stay in the cache
+        parts = [brute_force_depths(grid, cell, *(v[k:k + 1000] for v in rays), eps=eps)
+                 for k in range(0, len(rays[0]), 1000)]
+        return [np.concatenate(p) for p in zip(*parts)]
+    o = [v[:, None] for v in rays]
+    answers = []
+    for grow in (eps, -eps):                        # the box widened (touch), then narrowed (enter)
+        lo, hi = np.zeros((len(o[0]), len(ix))), np.full((len(o[0]), len(ix)), np.inf)
+        for p, d, a in ((o[0], o[2], x0), (o[1], o[3], y0)):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1, t2 = (a - grow - p) / d, (a + cell + grow - p) / d
+            inside = (p >= a - grow) & (p <= a + cell + grow)   # a ray parallel to the slab
+            t1 = np.where(d == 0, np.where(inside, -np.inf, np.inf), t1)    # outside: never in the slab
+            t2 = np.where(d == 0, np.inf, t2)
+            lo, hi = np.maximum(lo, np.minimum(t1, t2)), np.minimum(hi, np.maximum(t1, t2))
+        answers.append(np.where(lo <= hi, lo, np.inf).min(axis=1))
+    return answers
+
+
+def _lattice_on_grid_lines(m, step=0.05):
+    """Every point (x, y) every ``step`` [m] along the grid lines of a map: x or y on a line."""
+    cell = m.settings.cell_size
+    xs = [round(k * step, 6) for k in range(1, round(m.width / step))]
+    ys = [round(k * step, 6) for k in range(1, round(m.height / step))]
+    on_line = lambda v: abs(v / cell - round(v / cell)) < 1e-9
+    return [(x, y) for x in xs for y in ys if on_line(x) or on_line(y)]
+
+
+def _check_hits(m, hits, ox, oy, dx, dy):
+    """Every ray hit a wall cell on the grid, at a distance >= 0, at a point on that cell's border."""
+    cell = m.settings.cell_size
+    assert (hits.distance >= 0).all()
+    assert ((0 <= hits.ix) & (hits.ix < m.grid.shape[1]) & (0 <= hits.iy) & (hits.iy < m.grid.shape[0])).all()
+    assert m.grid[hits.iy, hits.ix].all()
+    hx, hy = ox + hits.distance * dx, oy + hits.distance * dy
+    gap = np.maximum(np.abs(hx - (hits.ix + 0.5) * cell), np.abs(hy - (hits.iy + 0.5) * cell)) - cell / 2
+    assert np.abs(gap).max() < 1e-9
+
+
+HEADINGS_45 = [k * math.pi / 4 for k in range(-4, 5)]        # every 45 degrees, both -pi and pi
+
+
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
+def test_rays_from_every_grid_line_point_along_the_axes_and_diagonals(name):
+    """Every lattice pose on a grid line (every 0.05 m) where the robot fits, headings every 45
+    degrees, odd and even image widths; the columns at the edges and the middle (where a ray runs
+    exactly along an axis or a diagonal): no negative distance, every hit a wall cell on the grid."""
+    m = navmem.load_map(name)
+    world = World(m, seed=0)
+    x, y = np.array([p for p in _lattice_on_grid_lines(m) if world.is_free(*p)]).T
+    for width in (100, 101):
+        cams = StereoCameras(m, CameraSettings(width=width, height=8, reduced=4))
+        cols = np.r_[0, width // 2 - 1, width // 2, width // 2 + 1, width - 1]
+        cols = np.concatenate([cols, cols + width])                   # both cameras
+        for th in HEADINGS_45:
+            ox0, oy0, dx, dy = (v[cols] for v in cams.rays((0.0, 0.0, th)))
+            # The same numbers as cams.rays((x, y, th)): x + (side * rx), y + (side * ry).
+            ox, oy = (x[:, None] + ox0).ravel(), (y[:, None] + oy0).ravel()
+            dx, dy = np.tile(dx, len(x)), np.tile(dy, len(x))
+            _check_hits(m, cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy), ox, oy, dx, dy)
+
+
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
+def test_rays_from_grid_lines_equal_the_brute_force_reference(name):
+    """Whole images from lattice poses on grid lines (a seeded sample of them, a fifth at grid
+    vertices), headings every 45 degrees, odd and even widths: no error, and the depth of every
+    column equal to the brute-force reference."""
+    m = navmem.load_map(name)
+    world = World(m, seed=0)
+    cell = m.settings.cell_size
+    points = [p for p in _lattice_on_grid_lines(m) if world.is_free(*p)]
+    rng = np.random.default_rng(15)
+    vertices = [p for p in points if all(abs(v / cell - round(v / cell)) < 1e-9 for v in p)]
+    sample = [points[k] for k in rng.choice(len(points), 16, replace=False)]
+    sample += [vertices[k] for k in rng.choice(len(vertices), 4, replace=False)]
+    grazing = total = 0
+    for width in (100, 101):
+        cams = StereoCameras(m, CameraSettings(width=width, height=8, reduced=4))
+        rays = [cams.rays((x, y, th)) for x, y in sample for th in HEADINGS_45]
+        ox, oy, dx, dy = (np.concatenate(r) for r in zip(*rays))
+        hits = cast_rays(m.grid, cell, ox, oy, dx, dy)
+        _check_hits(m, hits, ox, oy, dx, dy)
+        touch, enter = brute_force_depths(m.grid, cell, ox, oy, dx, dy)
+        assert (hits.distance >= touch - 1e-9).all() and (hits.distance <= enter + 1e-9).all()
+        grazing += int((enter - touch > 1e-8).sum())
+        total += len(dx)
+        for x, y in sample:                                          # the whole render, as the robot sees
+            for th in HEADINGS_45:
+                view = cams.render((x, y, th))
+                assert view.depth_left.min() >= 0 and view.depth_right.min() >= 0
+    assert grazing < 0.05 * total          # for nearly every ray the reference has one answer
+
+
+def test_the_raycaster_bug_of_issue_15():
+    """A ray from a grid line at a heading of exactly pi: it had a negative distance, or fell off the grid."""
+    m = navmem.load_map("paper")
+    a = np.linspace(-math.pi, math.pi, 72, endpoint=False)
+    hits = cast_rays(m.grid, m.settings.cell_size, np.full(72, 4.3), np.full(72, 6.8), np.cos(a), np.sin(a))
+    assert hits.distance.min() == pytest.approx(0.3)              # the wall 0.3 m away, not -7.25 m
+    view = World(m, camera=CameraSettings(width=101), pose=(7.9, 6.75, math.pi)).see()   # raised IndexError
+    assert view.depth_left.min() > 0
+
+
+def _pillow_reduce(image, size):
+    from PIL import Image
+    return np.asarray(Image.fromarray(image).resize((size, size), Image.BILINEAR))
+
+
+def test_the_numpy_reduction_is_pillows_bilinear_on_random_images():
+    """Within one grey level everywhere; to the bit wherever Pillow takes the horizontal pass first
+    (images no taller than wide: the cameras' are square)."""
+    rng = np.random.default_rng(2)
+    for trial in range(60):
+        h, w = (int(v) for v in rng.integers(4, 130, 2))
+        size = int(rng.integers(1, min(h, w) + 1))
+        img = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+        if trial % 2:
+            img = np.cumsum(img, axis=1, dtype=np.uint8)          # smooth ramps, with wraps: edges
+        ours, pillows = reduce_image(img, size).astype(int), _pillow_reduce(img, size).astype(int)
+        assert ours.shape == pillows.shape and np.abs(ours - pillows).max() <= 1, (h, w, size)
+        if h <= w:
+            assert (ours == pillows).all(), (h, w, size)
+
+
+def test_the_numpy_reduction_is_pillows_on_rendered_images_and_batches_are_the_same():
+    world = World("paper", seed=3)
+    views = [world.cameras.render(world.random_pose()) for _ in range(12)]
+    images = np.stack([np.stack([v.left, v.right]) for v in views])         # (12, 2, 100, 100, 3)
+    batch = reduce_image(images)
+    assert batch.shape == (12, 2, 10, 10, 3) and batch.dtype == np.uint8
+    for k, v in enumerate(views):
+        assert (batch[k, 0] == _pillow_reduce(v.left, 10)).all() and (batch[k, 1] == _pillow_reduce(v.right, 10)).all()
+        assert (world.cameras.reduce(v.left) == batch[k, 0]).all()
+    for size in (1, 7, 33, 100):
+        assert (reduce_image(views[0].left, size) == _pillow_reduce(views[0].left, size)).all()
+
+
+def test_bilinear_weights_are_a_widened_triangle():
+    w = navmem.bilinear_weights(100, 10) / 2 ** 22
+    assert w.shape == (10, 100) and np.allclose(w.sum(axis=1), 1, atol=1e-5)
+    # Output pixel 4 is centred on input 45: weights 1 - |x + 0.5 - 45| / 10 over 35..54, over their sum 10.
+    x = np.arange(100)
+    assert np.allclose(w[4], np.maximum(0, 1 - np.abs(x + 0.5 - 45) / 10) / 10, atol=1e-6)
+    assert (navmem.bilinear_weights(8, 8) == np.eye(8) * 2 ** 22).all()      # no reduction: the identity
+
+
+def reference_render(cams, pose):
+    """Both cameras, one ray and one pixel at a time (plain loops over the render's formulas, in the
+    same float32 steps): the texture row of the wall hit, or the floor or ceiling of the tile seen."""
+    s, m = cams.settings, cams.map
+    th, tw = navmem.TEXTURE_SIZE
+    ts, f32 = m.settings.tile_size, np.float32
+    ox, oy, dx, dy = cams.rays(pose)
+    hits = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
+    textures = {}
+    n = m.settings.cells_per_tile
+    tiles = m.palette_index[n // 2::n, n // 2::n].ravel()
+    sky_start = len(m.palettes) * 2 * th * tw
+    out = np.zeros((2 * s.width, s.height, 3), np.uint8)
+    for col in range(2 * s.width):
+        z, side = hits.distance[col], int(hits.side[col])
+        pal = int(m.palette_index[hits.iy[col], hits.ix[col]])
+        if (pal, side) not in textures:
+            textures[pal, side] = navmem.wall_texture(m.palettes[pal], side)
+        u = int((hits.u[col] % ts) * (tw / ts)) % tw
+        for row in range(s.height):
+            slope, far = cams._slope[row, 0], cams._sky_dist[row, 0]
+            v = int((f32(slope * f32(z)) + f32(s.camera_height)) * cams._texel_per_m + f32(th)) - th
+            if 0 <= v < th:
+                out[col, row] = textures[pal, side][v, u]
+            else:
+                tx = int(far * f32(dx[col] / ts) + f32(ox[col] / ts))
+                ty = int(far * f32(dy[col] / ts) + f32(oy[col] / ts))
+                tile = min(max(ty * m.cols + tx, 0), len(tiles) - 1)
+                out[col, row] = np.frombuffer(cams._table[sky_start + tiles[tile] * s.height + row].tobytes(), np.uint8)
+    out = out.transpose(1, 0, 2)
+    return out[:, :s.width], out[:, s.width:], hits.distance[:s.width], hits.distance[s.width:]
+
+
+@pytest.mark.parametrize("name", ["paper-painted", "loop"])
+def test_the_render_equals_the_per_ray_reference(name):
+    world = World(name, seed=8)
+    alike = StereoCameras(navmem.parse_map(navmem.bundled_maps()[name].read_text(encoding="utf-8")
+                                           + "palettes:\n* stone\n"))            # one palette: the per-row sky
+    assert alike._one_sky is not None
+    for cams in (world.cameras, alike):
+        for _ in range(3):
+            pose = world.random_pose()
+            view, ref = cams.render(pose), reference_render(cams, pose)
+            assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
+            assert (view.depth_left == ref[2]).all() and (view.depth_right == ref[3]).all()
+    a, b = world.cameras.render(world.random_pose()), world.cameras.render(world.random_pose())
+    assert (a.left != b.left).any()                    # each view its own arrays, not a reused buffer

@@ -267,7 +267,7 @@ def test_views_are_labelled_reproducible_and_noisy(pim):
     a = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     b = navmem.make_view_data(cams, 2, np.random.default_rng(0))
     np.testing.assert_array_equal(a.images, b.images)
-    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 13, 100)
+    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 16, 100)
     assert [cams.map.region_at(x, y).index for x, y, _ in a.poses] == a.region.tolist()
     clean = navmem.make_view_data(cams, 2, np.random.default_rng(0), navmem.PIMDataSettings(noise=False))
     np.testing.assert_array_equal(clean.poses, a.poses)
@@ -282,7 +282,7 @@ def test_stereo_profile_is_close_to_the_renderer_depth(pim):
     views = navmem.make_view_data(cams, 6, np.random.default_rng(1))
     truth = navmem.true_profiles(views.depth, pim.view.settings)
     err = np.abs(pim.profiles(views.strips) - truth) / truth
-    assert np.median(err) < 0.10
+    assert np.median(err) < 0.12                # 9.5% on 360 views (ViewSettings.rows): 90 degrees, f = 50 px
     assert np.median(err[:, 0]) < 0.35          # the left edge, matched from the right image (125% if not)
 
 
@@ -292,13 +292,11 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     region, view = pim.classify(np.stack([v.left for v in views]), np.stack([v.right for v in views]))
     assert region.shape == view.shape == (4,) and (0 <= view).all() and (view < 5).all()
     assert pim.classify(views[0].left, views[0].right) == (region[0], view[0])
-    assert pim.classify_view(views[0])[0] == pim.map.regions[region[0]].label == pim.region_classes[region[0]]
-    assert pim.region_classes == pim.map.labels and len(set(pim.region_classes)) == len(pim.map.regions)
-    one = pim.map.region("1")                                   # region 1 is not the first in reading order
-    assert pim.region_classes.index("1") == pim.map.regions.index(one) != 0
+    assert pim.classify_view(views[0])[0] == pim.classes[region[0]] == pim.region_classes[region[0]]
+    assert pim.region_classes == pim.classes == navmem.classes_of_region(pim.map)   # not labels: alike regions
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
         pim.classify(views[0].left[:50], views[0].right[:50])
-    assert "ProcessingImageModule(map 'paper', 216 training views" in repr(pim)
+    assert "ProcessingImageModule(map 'paper', 240 entry views of 7 classes of region" in repr(pim)  # 6 a place
 
 
 def test_the_paper_s_layer2_input_works_too(pim):
@@ -411,20 +409,20 @@ def test_views_keep_the_robot_inside_its_region_by_the_margin():
         navmem.PIMDataSettings(margin=-0.1)
 
 
-def test_a_version_1_file_is_read_with_its_level_cameras_and_no_margin(pim, tmp_path):
-    import json
+@pytest.mark.parametrize("version", [1, 2])
+def test_a_file_whose_region_classifier_tells_region_labels_is_refused(pim, tmp_path, version):
+    """Versions 1 and 2 learned region labels, which alike regions cannot show: train again."""
     pim.save(tmp_path / "new.npz")
     with np.load(tmp_path / "new.npz") as f:
         arrays = {k: f[k] for k in f.files}
-    meta = json.loads(str(arrays["meta"]))
-    del meta["camera"]["tilt"], meta["data"]["margin"]
-    arrays.update(version=np.array(1), meta=np.array(json.dumps(meta)))
+    arrays.update(version=np.array(version))
     np.savez(tmp_path / "old.npz", **arrays)
-    old = navmem.load_pim(tmp_path / "old.npz")
-    assert old.cameras.settings.tilt == 0.0 and old.data.margin == 0.0
-    assert navmem.load_pim(tmp_path / "new.npz").cameras.settings.tilt == pim.cameras.settings.tilt > 0
+    with pytest.raises(navmem.NavmemError, match=rf"old.npz: .*version {version}: its Region Classifier tells "
+                                                 r"region labels.*train it again"):
+        navmem.load_pim(tmp_path / "old.npz")
+    assert navmem.load_pim(tmp_path / "new.npz").classes == pim.classes
 
 
 def test_stereo_rows_must_hold_the_horizon():
-    with pytest.raises(navmem.NavmemError, match=r"do not hold the cameras' horizon \(row 9.6\)"):
-        navmem.train_pim("loop", view=navmem.ViewSettings(rows=(40, 60)))
+    with pytest.raises(navmem.NavmemError, match=r"do not hold the cameras' horizon \(row 50.0\)"):
+        navmem.train_pim("loop", view=navmem.ViewSettings(rows=(7, 20)))
