@@ -366,14 +366,14 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
               "acts on its belief over places (a known start is certain, an unknown one uniform). Localisation: "
               "region crossings until the belief was certain and right, beside the fewest the map itself needs "
               "from that start (`navmem aliasing --upper`).", "",
-              "| map | start | success [Wilson 95%] | activations per task | shortest route | within 1.5 x shortest "
-              "+ minimum | crossings until certain (median) | the map's minimum (median) | contacts per region "
-              "crossed |", "|---|---|---|---|---|---|---|---|---|"]
+              "| map | start | success [Wilson 95%] | activations per task | region changes per task | shortest route "
+              "| within 1.5 x shortest + minimum | crossings until certain (median) | the map's minimum (median) "
+              "| contacts per region crossed |", "|---|---|---|---|---|---|---|---|---|---|"]
     for (name, k), (f, contacts, _) in results.items():
         low, high = f["success_interval"]
         median = "-" if f["localised_median"] is None else f"{f['localised_median']:g}"
         lines.append(f"| {name} | {'known' if k else 'unknown'} | {100 * f['success']:.0f}% [{100 * low:.0f}, "
-                     f"{100 * high:.0f}] | {f['activations']:.1f} | {f['shortest']:.1f} | "
+                     f"{100 * high:.0f}] | {f['activations']:.1f} | {f['regions']:.1f} | {f['shortest']:.1f} | "
                      f"{100 * f['within_budget']:.0f}% | {median} | {f['minimum_median']:g} | "
                      f"{contacts:.1f} |")
     lines += ["", "Figures: " + ", ".join(figures), ""]

@@ -75,8 +75,8 @@ def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0) -> l
 
 
 def summarise_tasks(rows: list) -> dict:
-    """The figures of a list of task rows: success and its Wilson interval; activations per task, the
-    shortest route's crossings and the share of tasks within 1.5 x shortest + minimum activations;
+    """The figures of a list of task rows: success and its Wilson interval; activations and region
+    changes per task, the shortest route's crossings and the share of tasks within 1.5 x shortest + minimum activations;
     localisation: share certain and right within minimum + 2 crossings (with its interval), and
     the median crossings until certain (None if never) beside the map's own median minimum."""
     if not rows:
@@ -89,6 +89,7 @@ def summarise_tasks(rows: list) -> dict:
     return {"tasks": n, "success": ok / n, "success_interval": wilson_interval(ok, n),
             "activations": float(np.mean([r["activations"] for r in rows])),
             "shortest": float(np.mean([r["shortest"] for r in rows])),
+            "regions": float(np.mean([r["crossings"] for r in rows])),
             "within_budget": budget / n,
             "localised_within": within / n, "localised_interval": wilson_interval(within, n),
             "localised_median": float(np.median(localised)) if localised else None,

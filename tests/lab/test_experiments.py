@@ -27,6 +27,7 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     assert report.count("| cross_corridor |") == 1 and "[Wilson 95%]" in report
     assert report.split("\n")[3] == lab.QUICK_NOTE and "only check that the pipeline runs" in lab.QUICK_NOTE
     assert "Reward set DEFAULT_REWARDS" in report and "| final table | kept table |" in report
+    assert "| region changes per task | shortest route |" in report
     assert "## Memory ablation" in report and report.count("| curve_turn_left | ") == 2     # behaviours and memory
     assert {(r["behaviour"], r["setting"]["arcs"]) for r in info["memory"]} == {
         (b, a) for b in ("curve_turn_right", "curve_turn_left") for a in (8, 1)}
