@@ -228,46 +228,70 @@ def _warn_no_display() -> None:
 class PerceptObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """NavMemEnv observed as the paper's robot perceives: four classes instead of images.
 
-    The observation is ``MultiDiscrete([regions + 1, views, 6, arcs])``:
+    The observation is ``MultiDiscrete([len(region_classes), views, 6, arcs])``:
 
     ====  ======================  ===================================================
-    0     class of region         index into ``region_classes`` (the map's region
-                                  labels; the last one, ``None``, between regions)
+    0     class of region         index into ``region_classes``: navmem.classes_of_region
+                                  of the map (what the views tell on entering a region,
+                                  facing in), then ``None`` (not known: between regions,
+                                  or a start whose way in is a wall)
     1     class of view           from ``perceive`` (its n_views classes)
     2     class of contact        navmem's 5..10 less 5: none, front, left, right,
                                   back, two or more (navmem.CONTACT_CLASSES)
-    3     class of turned angle   the rotation since the class of region last
-                                  changed, in ``arcs`` equal arcs of 360 degrees
+    3     class of turned angle   the rotation since the robot entered its region,
+                                  in ``arcs`` equal arcs of 360 degrees
     ====  ======================  ===================================================
 
-    perceive: anything that, called with the World, gives (region label, class of view) and has
-    ``n_views``: by default navmem.GroundTruthPerception (the true region and 27 classes of view
-    from the true distances; nothing to train, nothing rendered), or a navmem.PIMPerception to see
-    through a trained image module (``region="pim"``: the Region Classifier's class of region).
-    The turned angle starts again at zero whenever the class of region changes, as the paper's
-    memory starts again with each behaviour, which is activated on entering a region. The
-    camera images the environment renders are dropped; the rewards and the ending stay its own.
+    region="class" (the default) is the paper's percept: the class of region of the region the
+    robot is in, entered by the side it came in by (at the start: the side behind it), as
+    ``perceive.class_of_region`` tells it. On the alike paper map that names a region's shape,
+    not which region it is. region="label" observes the region's label instead (the map's labels,
+    then ``None``): an oracle, the place a robot that knows where it is would use.
+    perceive: anything that, called with the World, gives (region label, class of view), has
+    ``n_views`` and ``class_of_region(world, entry)``: by default navmem.GroundTruthPerception (the
+    true class of region and 27 classes of view from the true distances; nothing to train, nothing
+    rendered), or a navmem.PIMPerception to see through a trained image module (``region="pim"``:
+    the Region Classifier's class of region). The region's label that ``perceive`` gives is the
+    simulator's border-crossing event, as in the coordinator. The turned angle starts again at zero
+    whenever the robot enters a region, as the paper's memory starts again with each behaviour,
+    which is activated on entering a region. The camera images the environment renders are
+    dropped; the rewards and the ending stay its own.
     """
 
-    def __init__(self, env, perceive=None, arcs: int = 8):
-        gym.utils.RecordConstructorArgs.__init__(self, perceive=perceive, arcs=arcs)
+    def __init__(self, env, perceive=None, arcs: int = 8, region: str = "class"):
+        gym.utils.RecordConstructorArgs.__init__(self, perceive=perceive, arcs=arcs, region=region)
         gym.ObservationWrapper.__init__(self, env)
-        from navmem import GroundTruthPerception, TurnedAngle
+        from navmem import GroundTruthPerception, TurnedAngle, classes_of_region
         base = env.unwrapped
         if not isinstance(base, NavMemEnv):
             raise NavmemError(f"PerceptObservation wraps a NavMemEnv, not {type(base).__name__}")
+        if region not in ("class", "label"):
+            raise NavmemError(f"PerceptObservation: region must be 'class' or 'label', not {region!r}")
         self.perceive = perceive if perceive is not None else GroundTruthPerception(base.world.cameras.settings)
         self.memory = TurnedAngle(arcs)
-        self.region_classes = tuple(base.world.map.labels) + (None,)
-        self._index = {label: k for k, label in enumerate(self.region_classes)}
+        self.region = region
+        names = classes_of_region(base.world.map) if region == "class" else tuple(base.world.map.labels)
+        self.region_classes = tuple(names) + (None,)
+        self._index = {name: k for k, name in enumerate(self.region_classes)}
         self.observation_space = spaces.MultiDiscrete([len(self.region_classes), int(self.perceive.n_views),
                                                        len(CONTACT_CLASSES), arcs])
-        self._region, self._turned = None, 0.0
+        self._label, self._class, self._turned = None, None, 0.0
 
     def reset(self, *, seed=None, options=None):
-        self._region, self._turned = None, 0.0
+        self._label, self._class, self._turned = None, None, 0.0
         self.memory.reset()
         return super().reset(seed=seed, options=options)
+
+    def _class_of_region(self, world, came_from) -> object:
+        """The class of region of the robot's region, entered from region ``came_from`` (None: at a start)."""
+        if self.region == "label" or world.region is None:
+            return world.region.label if world.region is not None else None
+        sides = world.map.neighbours(world.region)
+        entry = next((side for side, n in sides.items() if came_from is not None and n.label == came_from), None)
+        if entry is None:                                        # a start, or a jump: the side behind the robot
+            behind = int(round(((world.pose[2] + math.pi) % (2 * math.pi)) / (math.pi / 2))) % 4
+            entry = "ENWS"[behind]
+        return self.perceive.class_of_region(world, entry) if entry in world.region.openings else None
 
     def observation(self, observation):
         world = self.env.unwrapped.world
@@ -275,12 +299,14 @@ class PerceptObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs
         self.memory.update(turned - self._turned)
         self._turned = turned
         label, view = self.perceive(world)
-        region = self._index.get(label, len(self.region_classes) - 1)
-        if region != self._region:                               # a new class of region: the memory restarts
-            self._region = region
-            self.memory.reset()
-        return np.array([region, view, world.class_of_contact - NO_CONTACT, self.memory.class_of_turned_angle],
-                        dtype=np.int64)
+        if label != self._label:                                 # a border crossed: the memory restarts
+            if label is not None:
+                self._class = self._class_of_region(world, self._label)
+                self.memory.reset()
+            self._label = label if label is not None else self._label
+        name = self._class if label is not None else None
+        return np.array([self._index.get(name, len(self.region_classes) - 1), view,
+                         world.class_of_contact - NO_CONTACT, self.memory.class_of_turned_angle], dtype=np.int64)
 
 
 class DiscreteObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):

@@ -39,8 +39,9 @@ EPISODES = 600 if BUDGET == "full" else 20
 # ## The environment, seen through the paper's percepts
 #
 # `gymnasium.make` builds the environment with its time limit;
-# `PerceptObservation` uses the true region and the true distances for the
-# classes (`navmem.GroundTruthPerception`: nothing to train, nothing
+# `PerceptObservation` uses the true class of region (what the views tell on
+# entering a region; on the loop map, painted, it includes the region's
+# colour) and the true distances for the classes (`navmem.GroundTruthPerception`: nothing to train, nothing
 # rendered for them). Pass `perceive=navmem.PIMPerception(pim, region="pim")`
 # to see through a trained image module instead.
 

@@ -181,20 +181,42 @@ def test_percepts_pass_check_env_and_are_the_paper_classes():
     check_env(env, skip_render_check=True)
     flat = lab.DiscreteObservation(lab.PerceptObservation(gym.make("navmem/Paper-v0")))
     check_env(flat, skip_render_check=True)
-    assert env.observation_space.nvec.tolist() == [19, 27, 6, 8] and flat.observation_space.n == 19 * 27 * 6 * 8
-    x, y = navmem.load_map("paper").region(6).centre
+    m = navmem.load_map("paper")
+    classes = navmem.classes_of_region(m)
+    assert env.region_classes == classes + (None,) and len(classes) == 7       # the alike map: shapes, not places
+    assert env.observation_space.nvec.tolist() == [8, 27, 6, 8] and flat.observation_space.n == 8 * 27 * 6 * 8
+    x, y = m.region(6).centre                                   # corridor 6 runs east-west
     obs, _ = env.reset(seed=0, options={"start_pose": (x, y, math.pi / 2), "target": "5"})
     world = env.unwrapped.world
     truth = navmem.GroundTruthPerception()(world)
-    assert env.region_classes[obs[0]] == "6" and obs[1] == truth[1] and obs[2] == world.class_of_contact - 5
+    assert env.region_classes[obs[0]] is None, "facing north, its way in (south) is a wall: not known"
+    assert obs[1] == truth[1] and obs[2] == world.class_of_contact - 5
     assert obs[3] == 0
     for _ in range(40):                                          # facing a wall, press on: a front contact
         obs, *_ = env.step(0)
-    assert navmem.CONTACT_CLASSES[obs[2] + 5] == "front" and env.region_classes[obs[0]] == "6"
+    assert navmem.CONTACT_CLASSES[obs[2] + 5] == "front"
     for _ in range(14):                                          # 14 spins left: 96 deg, the third arc of 45
         obs, *_ = env.step(3)
     assert obs[3] == navmem.turned_angle_class(env.unwrapped.turned, 8) == 2
-    s, _ = flat.reset(seed=0, options={"start_pose": (x, y, math.pi / 2), "target": "5"})
-    assert flat.unravel(s)[0] == env.region_classes.index("6")
+    labels = lab.PerceptObservation(gym.make("navmem/Paper-v0"), region="label")    # the oracle: the place itself
+    obs, _ = labels.reset(seed=0, options={"start_pose": (x, y, math.pi / 2), "target": "5"})
+    assert labels.region_classes[obs[0]] == "6" and len(labels.region_classes) == 19
+    s, _ = flat.reset(seed=0, options={"start_pose": (x, y, 0.0), "target": "5"})   # facing east: came in by W
+    assert flat.unravel(s)[0] == classes.index("corridor")
+    obs, _ = env.reset(seed=0, options={"start_pose": (x, y, 0.0), "target": "5"})
+    for _ in range(60):                                          # drive east into crossing 5, entered by its W side
+        obs, *_ = env.step(0)
+        if env.unwrapped.world.region.label == "5" and obs[3] == 0:
+            break
+    assert env.unwrapped.world.region.label == "5"
+    assert env.region_classes[obs[0]] == navmem.class_of_region(m, m.region(5), "W")
+    opposite = {"N": "S", "S": "N", "E": "W", "W": "E"}
+    for reg in (r for r in m.regions if r.kind in ("curve", "three-way")):    # a start: the way in is behind it
+        for side in reg.openings:
+            pose = (*reg.centre, navmem.SIDE_HEADING[opposite[side]])
+            obs, _ = env.reset(seed=0, options={"start_pose": pose, "target": "5" if reg.label != "5" else "6"})
+            assert env.region_classes[obs[0]] == navmem.class_of_region(m, reg, side), (reg.label, side)
+    with pytest.raises(navmem.NavmemError, match="'class' or 'label'"):
+        lab.PerceptObservation(gym.make("navmem/Paper-v0"), region="kind")
     with pytest.raises(navmem.NavmemError, match="wraps a NavMemEnv"):
         lab.PerceptObservation(gym.make("CartPole-v1"))
