@@ -943,31 +943,32 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
                 _wrap(th2))
 
 
-_OPEN_RADII = {}            # (grid bytes, shape, cell) -> _open_radii, computed once per map
+_OPEN_REACH = 4            # cells: walls farther than this are not looked for (the radii are capped)
 
 
-def _open_radii_of(grid: np.ndarray, cell: float) -> list:
-    """_open_radii, computed: the least gap between the cell's square and a wall cell's, over all walls."""
-    wy, wx = np.nonzero(grid)
-    if not len(wy):
-        return np.full(grid.shape, np.inf).tolist()
-    iy, ix = np.nonzero(~grid)
-    # The gap between two cells' squares, along each axis [cells]: |i - j| - 1, at least 0.
-    gx = np.maximum(np.abs(ix[:, None] - wx[None, :]) - 1, 0)
-    gy = np.maximum(np.abs(iy[:, None] - wy[None, :]) - 1, 0)
-    out = np.zeros(grid.shape)
-    out[iy, ix] = np.sqrt((gx * gx + gy * gy).min(axis=1)) * cell - 1e-9
-    return out.tolist()
+def _open_radii_of(grid: np.ndarray, cell: float, reach: int = _OPEN_REACH) -> np.ndarray:
+    """_open_radii, computed: the least gap between the cell's square and a wall cell's square,
+    over the walls within ``reach`` cells along each axis; a cell with none that near gets
+    reach * cell, which every farther wall's gap is at least. Memory in the grid's size."""
+    grid = np.asarray(grid, bool)
+    h, w = grid.shape
+    walls = np.pad(grid, reach)                    # outside the grid: no wall, as before
+    best = np.full(grid.shape, float(reach))
+    for dy in range(-reach, reach + 1):
+        for dx in range(-reach, reach + 1):
+            gap = math.hypot(max(abs(dx) - 1, 0), max(abs(dy) - 1, 0))   # between two squares [cells]
+            near = walls[reach + dy:reach + dy + h, reach + dx:reach + dx + w]
+            np.minimum(best, np.where(near, gap, np.inf), out=best)
+    out = best * cell - 1e-9
+    out[grid] = 0.0
+    return out
 
 
 def _open_radii(grid: np.ndarray, cell: float) -> list:
-    """Per free cell, how far its whole square is from every wall cell [m], less 1e-9 (0 on walls):
-    a disk of a smaller radius centred anywhere in the cell touches no wall. As lists, for the physics."""
-    grid = np.asarray(grid, bool)
-    key = (grid.tobytes(), grid.shape, cell)
-    if key not in _OPEN_RADII:
-        _OPEN_RADII[key] = _open_radii_of(grid, cell)
-    return _OPEN_RADII[key]
+    """Per free cell, a lower bound of how far its whole square is from every wall cell [m], less
+    1e-9 (0 on walls): a disk of a smaller radius centred anywhere in the cell touches no wall. As
+    lists, for the physics. Computed per World (a few milliseconds), so nothing is kept between maps."""
+    return _open_radii_of(grid, cell).tolist()
 
 
 class Step(NamedTuple):
@@ -4998,12 +4999,12 @@ class Coordinator:
             run_exit = None if b.exit == "away" else next(
                 (side for side in before.openings if side != true_entry and relative_side(true_entry, side) == b.exit),
                 None)
-            frames = []                                  # the class of region of every decision past the border
+            frames = []                                  # (region, class of region) of every decision past the border
 
             def look(world, moment, before=before, frames=frames):
                 if moment.ended and world.region not in (before, None):
                     side = next((sd for sd, n in m.neighbours(world.region).items() if n is before), None)
-                    frames.append(None if side is None else self.perceive.class_of_region(world, side))
+                    frames.append((world.region, None if side is None else self.perceive.class_of_region(world, side)))
                 if watch is not None:
                     watch(world, moment)
 
@@ -5017,16 +5018,20 @@ class Coordinator:
             changes += now is not before
             left_by = None if now is before else next(
                 (side for side, n in m.neighbours(before).items() if n is now), None)
+            theta = self.world.pose.theta
             if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
-                self.belief = start_belief(m)
+                true_entry = entry_behind(now, theta, now.openings[0])
+                self.belief = self.observe(start_belief(m), true_entry)
+            elif b.exit == "away" and now is not before:    # backed across a border: the way back is ahead
+                # Its views face out of the region, which the observation model never measured: predict
+                # only, then read every place's side entered by again from the heading.
+                self.belief = reorient_belief(m, belief_predict(self.belief, place_transition(m, left_by)), theta)
+                true_entry = entry_behind(now, theta, _OPPOSITE[left_by])
             else:
                 true_entry = true_entry if left_by is None else _OPPOSITE[left_by]
-                self.belief_step(left_by, true_entry, frames[-s.region_frames:])
+                self.belief_step(left_by, true_entry, [z for r, z in frames if r is now][-s.region_frames:])
             if localised is None and self._localised(now, true_entry):
                 localised = changes
-            if b.exit == "away" and now is not before:      # backed across a border: the way back is ahead
-                self.belief = reorient_belief(m, self.belief, self.world.pose.theta)
-                true_entry = entry_behind(now, self.world.pose.theta, true_entry)
             if learn and exit is not None:               # the upper level learns from crossing behaviours
                 reward = s.closer * (hops[before.label] - hops[now.label]) + (s.reached if now is target else 0.0)
                 rewards = [0.0] * (act.steps - 1) + [reward]

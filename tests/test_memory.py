@@ -61,7 +61,7 @@ def noisy_model(m, rng):
     return navmem.observation_model(confusion, [classes.index(navmem.class_of_region(m, *x)) for x in where], 0.02)
 
 
-@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("seed", range(12))
 def test_the_filter_agrees_with_the_enumeration_of_paths(small, seed):
     rng = np.random.default_rng(seed)
     L = noisy_model(small, rng)
@@ -130,21 +130,32 @@ def test_a_percept_impossible_everywhere_is_a_clear_error_not_nan(small):
 
 
 def test_a_misread_never_makes_the_true_place_impossible(small):
-    """The true place keeps a share after any run of misreads, and wins back once seen right."""
+    """From a spread belief, a run of misreads leaves the true place a share (the floor's), and
+    reading right wins it back: both equal to the closed form b ~ L[wrong]^5 * L[right]^n."""
     classes = navmem.classes_of_region(small)
     where = navmem.places(small)
-    place_class = [classes.index(navmem.class_of_region(small, *x)) for x in where]
-    L = navmem.observation_model(np.eye(len(classes)) * 100, place_class, floor=0.02)   # a confident reader
+    place_class = np.array([classes.index(navmem.class_of_region(small, *x)) for x in where])
     true = where.index(("2", "W"))
     wrong = next(z for z in range(len(classes)) if z != place_class[true])
-    b = navmem.start_belief(small, "2", "W")
-    for _ in range(5):                                         # five misreads in a row, staying put
-        b = navmem.belief_update(navmem.belief_predict(b, navmem.place_transition(small, None)), L[wrong])
-        assert b[true] > 0 and np.isfinite(b).all()
-    for _ in range(20):
-        b = navmem.belief_update(b, L[place_class[true]])
-    assert b[true] > 0.9
-    # a floor of (almost) zero is what would have made it impossible
+    stay = navmem.place_transition(small, None)
+    shares = {}
+    for floor in (0.02, 1e-12):
+        L = navmem.observation_model(np.eye(len(classes)) * 100, place_class, floor=floor)   # a confident reader
+        b = navmem.start_belief(small)                             # unknown: uniform over the places
+        assert b[true] < 0.5
+        for _ in range(5):                                         # five misreads in a row, staying put
+            b = navmem.belief_update(navmem.belief_predict(b, stay), L[wrong])
+            assert b[true] > 0 and np.isfinite(b).all()
+        closed = L[wrong] ** 5 / (L[wrong] ** 5).sum()
+        assert np.allclose(b, closed, rtol=1e-9, atol=0)
+        shares[floor] = b[true]
+        for _ in range(20):
+            b = navmem.belief_update(b, L[place_class[true]])
+        closed = L[wrong] ** 5 * L[place_class[true]] ** 20
+        assert np.allclose(b, closed / closed.sum(), rtol=1e-9, atol=0)
+        if floor == 0.02:
+            assert b[place_class == place_class[true]].sum() > 0.9    # back on the places of its class
+    assert shares[0.02] > 1e-10 and shares[1e-12] < 1e-50, shares      # the floor is what keeps it possible
     with pytest.raises(navmem.NavmemError, match="floor"):
         navmem.observation_model(np.eye(len(classes)), place_class, floor=0.0)
 

@@ -211,7 +211,7 @@ def test_percepts_pass_check_env_and_are_the_paper_classes():
     assert env.unwrapped.world.region.label == "5"
     assert env.region_classes[obs[0]] == navmem.class_of_region(m, m.region(5), "W")
     opposite = {"N": "S", "S": "N", "E": "W", "W": "E"}
-    for reg in (r for r in m.regions if r.kind in ("curve", "three-way")):    # a start: the way in is behind it
+    for reg in (r for r in m.regions if r.kind in ("curve", "three_way")):    # a start: the way in is behind it
         for side in reg.openings:
             pose = (*reg.centre, navmem.SIDE_HEADING[opposite[side]])
             obs, _ = env.reset(seed=0, options={"start_pose": pose, "target": "5" if reg.label != "5" else "6"})
