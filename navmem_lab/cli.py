@@ -304,14 +304,16 @@ def _add_aliasing(sub) -> None:
                        "the turned angle: a verdict with numbers, and a plot.",
                        epilog="example: navmem aliasing --map paper -o aliasing.png")
     q.add_argument("--map", help="bundled map name or map file (default: paper; with --upper every bundled map)")
-    q.add_argument("--arcs", type=int, default=BehaviourSettings.arcs,
-                   help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs})")
-    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours")
+    q.add_argument("--arcs", type=int,                   # None: not given (refused with --upper)
+                   help=f"arcs of 360 degrees for the turned angle (default: {BehaviourSettings.arcs}; "
+                   "not with --upper)")
+    q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours (not with --upper)")
     q.add_argument("--upper", action="store_true",
                    help="the upper level instead, for every bundled map (or --map given): from each start "
                    "(region, side entered by), the region crossings needed until the place is certain with "
                    "perfect percepts, and the starts no percepts and moves can tell apart (they need a landmark)")
-    q.add_argument("-o", "--output", help="also draw the plot into this PNG file")
+    q.add_argument("-o", "--output", help="also draw the plot into this PNG file (with --upper: also write the "
+                   "text printed into this text file, e.g. upper.txt)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -649,13 +651,32 @@ def _print_upper_aliasing(name) -> None:
 
 def _cmd_aliasing(args) -> int:
     if args.upper:
+        # Each map's upper-level aliasing, printed and with -o also written as text (atomically; a .png is
+        # refused: the upper level draws no plot). --arcs and --behaviours belong to the lower level: refused.
+        import contextlib
+        import io
+        given = [flag for flag, value in (("--arcs", args.arcs), ("--behaviours", args.behaviours))
+                 if value is not None]
+        if given:
+            raise NavmemError(f"{' and '.join(given)} cannot go with --upper (the upper level has no arcs nor "
+                              "behaviours)")
+        out = _check_writable(args.output) if args.output else None
+        if out is not None and out.suffix.lower() == ".png":
+            raise NavmemError(f"-o {args.output}: with --upper there is no plot; -o writes the text (e.g. upper.txt)")
+        text = io.StringIO()
         for name in [args.map] if args.map else list(bundled_maps()):
-            _print_upper_aliasing(name)
+            with contextlib.redirect_stdout(text):       # the lines as printed: to print and to write
+                _print_upper_aliasing(name)
+        print(text.getvalue(), end="")
+        if out is not None:
+            _atomic_write(out, lambda f: f.write(text.getvalue().encode()))
+            print(f"wrote {out.resolve()}")
         return 0
     out = _png_output(args.output) if args.output else None
-    r = aliasing(args.map or "paper", arcs=args.arcs, behaviours=args.behaviours,
+    arcs = BehaviourSettings.arcs if args.arcs is None else args.arcs
+    r = aliasing(args.map or "paper", arcs=arcs, behaviours=args.behaviours,
                  progress=_progress_printer(args.quiet))
-    with_memory = f"with {args.arcs} arcs"
+    with_memory = f"with {arcs} arcs"
     print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {with_memory:>17s}")
     print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
     for row in r["rows"]:
@@ -676,15 +697,16 @@ def _cmd_aliasing(args) -> int:
 
 def _cmd_localisation(args) -> int:
     from navmem_lab.demos import bundled_robot, load_robot
-    from navmem_lab.localisation import format_localisation_figures, localisation_figures
+    from navmem_lab.localisation import _figures_inputs, format_localisation_figures, localisation_figures
     _check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
+    # tasks, localise and every map before the robot is loaded (its image module is trained again: seconds)
+    maps, seeds = _figures_inputs("localisation", args.maps, range(args.seeds), args.tasks, args.localise)
     out = _check_writable(args.output) if args.output else None
     path = args.robot or bundled_robot("paper")
     if path is None:
         raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
     say = _progress_printer(args.quiet)
-    figures = localisation_figures(load_robot(path), args.maps, tuple(range(args.seeds)), args.tasks, args.localise,
-                                   progress=say)
+    figures = localisation_figures(load_robot(path), maps, tuple(seeds), args.tasks, args.localise, progress=say)
     text = format_localisation_figures(figures)
     print(text)
     if out is not None:

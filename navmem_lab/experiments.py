@@ -372,9 +372,10 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     for (name, k), (f, contacts, _) in results.items():
         low, high = f["success_interval"]
         median = "-" if f["localised_median"] is None else f"{f['localised_median']:g}"
+        minimum = "-" if f["minimum_median"] is None else f"{f['minimum_median']:g}"   # every start needs a landmark
         lines.append(f"| {name} | {'known' if k else 'unknown'} | {100 * f['success']:.0f}% [{100 * low:.0f}, "
                      f"{100 * high:.0f}] | {f['activations']:.1f} | {f['regions']:.1f} | {f['shortest']:.1f} | "
-                     f"{100 * f['within_budget']:.0f}% | {median} | {f['minimum_median']:g} | "
+                     f"{100 * f['within_budget']:.0f}% | {median} | {minimum} | "
                      f"{contacts:.1f} |")
     lines += ["", "Figures: " + ", ".join(figures), ""]
     lines[3:3] = [QUICK_NOTE, ""] if quick else []         # right under the header

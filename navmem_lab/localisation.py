@@ -15,7 +15,6 @@ the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: load_robot
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -78,13 +77,15 @@ def summarise_tasks(rows: list) -> dict:
     """The figures of a list of task rows: success and its Wilson interval; activations and region
     changes per task, the shortest route's crossings and the share of tasks within 1.5 x shortest + minimum activations;
     localisation: share certain and right within minimum + 2 crossings (with its interval), and
-    the median crossings until certain (None if never) beside the map's own median minimum."""
+    the median crossings until certain beside the map's own median minimum (either None when no task
+    has one: never certain, or every start needs a landmark)."""
     if not rows:
         raise NavmemError("no tasks to summarise")
     n = len(rows)
     ok = sum(r["success"] for r in rows)
     within = sum(r["within"] for r in rows)
     localised = [r["localised"] for r in rows if r["localised"] is not None]
+    minimum = [r["minimum"] for r in rows if r["minimum"] is not None]
     budget = sum(r["activations"] <= 1.5 * r["shortest"] + (r["minimum"] or 0) for r in rows)
     return {"tasks": n, "success": ok / n, "success_interval": wilson_interval(ok, n),
             "activations": float(np.mean([r["activations"] for r in rows])),
@@ -94,7 +95,7 @@ def summarise_tasks(rows: list) -> dict:
             "localised_within": within / n, "localised_interval": wilson_interval(within, n),
             "localised_median": float(np.median(localised)) if localised else None,
             "never_localised": n - len(localised),
-            "minimum_median": float(np.median([r["minimum"] for r in rows if r["minimum"] is not None]))}
+            "minimum_median": float(np.median(minimum)) if minimum else None}
 
 
 def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageModule) -> ProcessingImageModule:
@@ -102,6 +103,32 @@ def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageMod
     Classifier stays the one a robot's behaviours learned their classes of view with."""
     return ProcessingImageModule(other.map, other.region, pim.view, other.baseline, other.data, other.seed,
                                  pim.cameras.settings, other.timings)
+
+
+def _figures_inputs(owner: str, maps, seeds, tasks: int, localise: int) -> tuple:
+    """The checks localisation_figures makes before any work, also for `navmem localisation` before it
+    loads its robot: tasks and localise in range, seeds distinct integers >= 0, and every map loaded
+    (a name, a file or a Map; one alone is a list of one), no map twice. Returns (the Maps, the seeds)."""
+    _check_range(owner, "tasks", tasks, 1, 100_000, integer=True)
+    _check_range(owner, "localise", localise, 1, 100_000, integer=True)
+    if isinstance(seeds, (int, np.integer)):
+        raise NavmemError(f"{owner}: seeds = {seeds!r} must be a list of seeds, e.g. range({seeds})")
+    seeds = list(seeds)
+    if not seeds:
+        raise NavmemError(f"{owner}: no seeds given")
+    for seed in seeds:
+        _check_range(owner, "seeds", seed, 0, None, integer=True)
+    twice = sorted({seed for seed in seeds if seeds.count(seed) > 1})
+    if twice:
+        raise NavmemError(f"{owner}: seed {twice[0]} is given twice (its tasks would be pooled twice)")
+    loaded = [m if isinstance(m, Map) else load_map(m) for m in ([maps] if isinstance(maps, (str, Map)) else maps)]
+    if not loaded:
+        raise NavmemError(f"{owner}: no maps given")
+    names = [m.name for m in loaded]
+    twice = [name for k, name in enumerate(names) if name in names[:k]]
+    if twice:
+        raise NavmemError(f"{owner}: map {twice[0]!r} is given twice (the figures are kept by map name)")
+    return loaded, seeds
 
 
 def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0, 1, 2), tasks: int = 30,
@@ -114,18 +141,25 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
     navigation tasks from a known and from an unknown start, and ``localise`` localisation tasks,
     the class of region from the Region Classifier, the class of view from the cameras. Returns
     {map: {"seeds": [per-seed dict of evaluate_pim and summarise_tasks figures], "pooled": the
-    figures of all seeds' tasks together}}.
+    figures of all seeds' tasks together}}. as_used (the share of the coordinator's readings of the
+    class of region that were right) is None when it read none.
+
+    Everything is checked before the first Region Classifier is trained: the counts and seeds
+    (distinct integers >= 0), every map (no map twice: the figures are kept by its name), the
+    per_region, and that the robot's behaviours can drive every map.
     """
     from navmem_lab.experiments import evaluate_pim
     pim, learners = robot
+    loaded, seeds = _figures_inputs("localisation_figures", maps, seeds, tasks, localise)
+    data = PIMDataSettings() if per_region is None else PIMDataSettings(per_region=per_region)
+    for m in loaded:                                      # a map the robot cannot drive fails now, not later
+        Coordinator(m, learners, PIMPerception(pim, region="truth", view="cameras"))
     say = progress or (lambda message: None)
     out = {}
-    for name in maps:
-        m = name if isinstance(name, Map) else load_map(name)
+    for m in loaded:
         per_seed, pooled = [], {"known": [], "unknown": [], "localise": []}
         for seed in seeds:
             t0 = time.perf_counter()
-            data = PIMDataSettings() if per_region is None else PIMDataSettings(per_region=per_region)
             trained = train_pim(m, seed=seed, data=data, camera=pim.cameras.settings)
             module = with_region_classifier(pim, trained)
             ev = evaluate_pim(module, seed=seed + 1000)
@@ -138,7 +172,7 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
                 pooled[key] += value
             reads = coordinator.reads
             per_seed.append({"seed": seed, "class_of_region": ev["class_of_region"], "baseline": ev["baseline"],
-                             "as_used": float(np.mean([a == b for a, b in reads])) if reads else math.nan,
+                             "as_used": float(np.mean([a == b for a, b in reads])) if reads else None,
                              "class_of_view": ev["class_of_view"], "seconds": time.perf_counter() - t0,
                              **{key: summarise_tasks(value) for key, value in rows.items()}})
             s = per_seed[-1]
@@ -150,10 +184,19 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
     return out
 
 
-def _spread(seeds, get, scale=100.0, digits=1) -> str:
-    """mean (min-max) over seeds of get(seed figures) x scale."""
-    values = [scale * get(s) for s in seeds]
-    return f"{np.mean(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f})"
+def _spread(seeds, get, scale=100.0, digits=1, unit="%") -> str:
+    """mean (min-max) over seeds of get(seed figures) x scale, with its unit; a figure that is None (no task
+    had it) is left out, the seeds that had one then counted; "-" when none had it."""
+    values = [scale * v for v in (get(s) for s in seeds) if v is not None]
+    if not values:
+        return "-"
+    text = f"{np.mean(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f}){unit}"
+    return text if len(values) == len(seeds) else f"{text}, {len(values)} of {len(seeds)} seeds"
+
+
+def _median(value) -> str:
+    """A pooled median of crossings, "-" when None."""
+    return "-" if value is None else f"{value:g}"
 
 
 def format_localisation_figures(figures: dict) -> str:
@@ -167,26 +210,26 @@ def format_localisation_figures(figures: dict) -> str:
                   "interval)", "",
                   "| figure | over seeds | pooled |", "|---|---|---|",
                   f"| class of region right (held-out entry views, noise on) | "
-                  f"{_spread(seeds, lambda s: s['class_of_region'])}% | |",
-                  f"| 1-NN baseline, same views | {_spread(seeds, lambda s: s['baseline'])}% | |",
-                  f"| class of region as the coordinator used it | {_spread(seeds, lambda s: s['as_used'])}% | |",
+                  f"{_spread(seeds, lambda s: s['class_of_region'])} | |",
+                  f"| 1-NN baseline, same views | {_spread(seeds, lambda s: s['baseline'])} | |",
+                  f"| class of region as the coordinator used it | {_spread(seeds, lambda s: s['as_used'])} | |",
                   f"| class of view from the stereo pair = from the true depth | "
-                  f"{_spread(seeds, lambda s: s['class_of_view'])}% | |"]
+                  f"{_spread(seeds, lambda s: s['class_of_view'])} | |"]
         for key, what in (("known", "known start"), ("unknown", "unknown start")):
             q = p[key]
-            lines.append(f"| navigation success, {what} | {_spread(seeds, lambda s, k=key: s[k]['success'])}% | "
+            lines.append(f"| navigation success, {what} | {_spread(seeds, lambda s, k=key: s[k]['success'])} | "
                          f"{100 * q['success']:.0f}% {ci(q['success_interval'])} of {q['tasks']} |")
             lines.append(f"| activations per task / shortest route, {what} | "
-                         f"{_spread(seeds, lambda s, k=key: s[k]['activations'], 1, 2)} / "
-                         f"{_spread(seeds, lambda s, k=key: s[k]['shortest'], 1, 2)} "
+                         f"{_spread(seeds, lambda s, k=key: s[k]['activations'], 1, 2, '')} / "
+                         f"{_spread(seeds, lambda s, k=key: s[k]['shortest'], 1, 2, '')} "
                          f"| within 1.5 x shortest + minimum: {100 * q['within_budget']:.0f}% |")
         q = p["localise"]
         lines += [f"| certain and right within the map's minimum + 2 crossings (far targets) | "
-                  f"{_spread(seeds, lambda s: s['localise']['localised_within'])}% | "
+                  f"{_spread(seeds, lambda s: s['localise']['localised_within'])} | "
                   f"{100 * q['localised_within']:.0f}% {ci(q['localised_interval'])} of {q['tasks']} |",
                   f"| crossings until certain: median / the map's own minimum (median) | "
-                  f"{_spread(seeds, lambda s: s['localise']['localised_median'] or math.nan, 1, 1)} / "
-                  f"{_spread(seeds, lambda s: s['localise']['minimum_median'], 1, 1)} | "
-                  f"{q['localised_median'] or '-'} / "
-                  f"{q['minimum_median']:g} ({q['never_localised']} never certain) |", ""]
+                  f"{_spread(seeds, lambda s: s['localise']['localised_median'], 1, 1, '')} / "
+                  f"{_spread(seeds, lambda s: s['localise']['minimum_median'], 1, 1, '')} | "
+                  f"{_median(q['localised_median'])} / "
+                  f"{_median(q['minimum_median'])} ({q['never_localised']} never certain) |", ""]
     return "\n".join(lines)

@@ -164,6 +164,10 @@ def test_render_into_a_folder_name_is_refused(tmp_path):
     (("aliasing", "--map", "atlantis"), "no map 'atlantis'"),
     (("aliasing", "--arcs", "0"), "aliasing.arcs = 0 is out of range"),
     (("aliasing", "--upper", "--map", "atlantis"), "no map 'atlantis'"),
+    (("aliasing", "--upper", "--arcs", "4"), "--arcs cannot go with --upper"),
+    (("aliasing", "--upper", "--behaviours", "cross_corridor"), "--behaviours cannot go with --upper"),
+    (("aliasing", "--upper", "--map", "loop", "-o", "up.png"), "with --upper there is no plot; -o writes the text"),
+    (("aliasing", "--upper", "--map", "loop", "-o", "no/up.txt"), "the folder no does not exist"),
     (("localisation", "--seeds", "0"), "localisation.seeds = 0 is out of range"),
     (("localisation", "--robot", "nothing.npz"), "nothing.npz: no such file"),
     (("demo", "--robot", "robot.txt"), "a robot file must end in .npz"),
@@ -174,6 +178,30 @@ def test_show_and_aliasing_errors_are_one_line(tmp_path, args, words):
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
     assert words in out.stderr and "Traceback" not in out.stderr
     assert not list(tmp_path.iterdir())
+
+
+def test_aliasing_upper_writes_the_text_it_prints(tmp_path):
+    out = tmp_path / "up.txt"
+    out.write_text("an older run\n")
+    code, printed, err = cli("aliasing", "--upper", "--map", "loop", "-o", out)
+    assert code == 0, err
+    assert printed.startswith("map loop: region crossings until the place is certain")
+    assert printed == out.read_text() + f"wrote {out.resolve()}\n"            # the old text replaced whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["up.txt"]           # no temporary file left
+
+
+@pytest.mark.parametrize("args, words", [
+    (("--tasks", "0"), "localisation.tasks = 0 is out of range"),
+    (("--localise", "0"), "localisation.localise = 0 is out of range"),
+    (("--maps", "paper", "nosuch"), "no map 'nosuch'"),
+    (("--maps", "paper", "paper"), "localisation: map 'paper' is given twice"),
+    (("--seeds", "0"), "localisation.seeds = 0 is out of range"),
+])
+def test_localisation_checks_its_options_and_maps_before_loading_the_robot(monkeypatch, tmp_path, args, words):
+    monkeypatch.setattr("navmem_lab.demos.load_robot", lambda *a, **k: pytest.fail("the robot was loaded first"))
+    code, printed, err = cli("localisation", *args, "-o", tmp_path / "loc.md")
+    assert code == 1 and err.startswith("navmem: error: ") and words in err
+    assert len(err.splitlines()) == 1 and not list(tmp_path.iterdir())
 
 
 @pytest.fixture(scope="module")

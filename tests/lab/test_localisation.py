@@ -1,0 +1,192 @@
+"""navmem_lab.localisation: the figures of task rows checked by hand (medians of 0, no landmark-free
+start, no readings), the table they print, the checks made before any work, and navigation and
+localisation tasks with the ground-truth perception on small maps."""
+import warnings
+
+import numpy as np
+import pytest
+
+import navmem
+import navmem_lab as lab
+from navmem_lab.localisation import _figures_inputs
+
+TWIN_LOOPS = "┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n"      # two alike loops, not joined: every start needs a landmark
+
+
+def row(success=True, activations=2, shortest=2, localised=0, minimum=0, crossings=2, within=True):
+    return {"start": "1", "entry": "E", "target": "3", "known": False, "success": success,
+            "activations": activations, "shortest": shortest, "localised": localised, "minimum": minimum,
+            "crossings": crossings, "within": within}
+
+
+# -- summarise_tasks, by hand ---------------------------------------------------------
+
+def test_summarise_tasks_by_hand():
+    rows = [row(True, 3, 2, 1, 0, 2, True),          # 3 <= 1.5 x 2 + 0: within budget
+            row(True, 5, 2, None, 1, 4, False),      # 5 > 1.5 x 2 + 1
+            row(False, 4, 2, 3, 1, 4, False),        # 4 <= 1.5 x 2 + 1
+            row(True, 2, 1, 2, 2, 1, True)]          # 2 <= 1.5 x 1 + 2
+    f = lab.summarise_tasks(rows)
+    assert f["tasks"] == 4 and f["success"] == 0.75
+    assert f["success_interval"] == pytest.approx((0.3006, 0.9544), abs=1e-4)     # Wilson 3 of 4
+    assert f["activations"] == 3.5 and f["shortest"] == 1.75 and f["regions"] == 2.75
+    assert f["within_budget"] == 0.75
+    assert f["localised_within"] == 0.5
+    assert f["localised_interval"] == pytest.approx((0.1500, 0.8500), abs=1e-4)   # Wilson 2 of 4
+    assert f["localised_median"] == 2.0 and f["never_localised"] == 1               # median of 1, 3, 2
+    assert f["minimum_median"] == 1.0                                               # median of 0, 1, 1, 2
+
+
+def test_a_median_of_zero_crossings_is_zero_not_missing():
+    f = lab.summarise_tasks([row(localised=0, minimum=0), row(localised=0, minimum=0)])
+    assert f["localised_median"] == 0.0 and f["minimum_median"] == 0.0
+    assert f["never_localised"] == 0
+
+
+@pytest.mark.filterwarnings("error")                    # np.median([]) would warn and give NaN
+def test_when_every_start_needs_a_landmark_the_minimum_median_is_none():
+    f = lab.summarise_tasks([row(localised=None, minimum=None, within=False)] * 3)
+    assert f["minimum_median"] is None and f["localised_median"] is None
+    assert f["never_localised"] == 3 and f["localised_within"] == 0.0
+    assert f["within_budget"] == 1.0                      # no minimum counts as 0: 2 <= 1.5 x 2
+
+
+def test_summarise_tasks_refuses_no_rows():
+    with pytest.raises(navmem.NavmemError, match="no tasks to summarise"):
+        lab.summarise_tasks([])
+
+
+# -- the printed table ------------------------------------------------------------
+
+def seed_figures(seed, as_used, rows):
+    f = lab.summarise_tasks(rows)
+    return {"seed": seed, "class_of_region": 0.9, "baseline": 0.8, "as_used": as_used, "class_of_view": 1.0,
+            "seconds": 1.0, "known": f, "unknown": f, "localise": f}
+
+
+def figures(per_seed, rows):
+    f = lab.summarise_tasks(rows)
+    return {"m": {"seeds": per_seed, "pooled": {"known": f, "unknown": f, "localise": f}}}
+
+
+def line(text, start):
+    return next(x for x in text.splitlines() if x.startswith(start))
+
+
+def test_the_table_prints_zero_crossings_as_zero_and_no_readings_as_a_dash():
+    rows = [row(localised=0, minimum=0)] * 2
+    text = lab.format_localisation_figures(figures([seed_figures(0, None, rows), seed_figures(1, None, rows)], rows))
+    assert "nan" not in text
+    assert line(text, "| crossings until certain") == ("| crossings until certain: median / the map's own minimum "
+                                                        "(median) | 0.0 (0.0-0.0) / 0.0 (0.0-0.0) | 0 / 0 "
+                                                        "(0 never certain) |")
+    assert line(text, "| class of region as the coordinator") == "| class of region as the coordinator used it | - | |"
+    assert line(text, "| class of region right") == ("| class of region right (held-out entry views, noise on) | "
+                                                      "90.0 (90.0-90.0)% | |")
+
+
+def test_the_table_counts_the_seeds_a_figure_is_missing_from():
+    good = [row(localised=1, minimum=1)]
+    never = [row(localised=None, minimum=None, within=False)]
+    text = lab.format_localisation_figures(figures([seed_figures(0, 0.5, good), seed_figures(1, None, never)],
+                                                   never))
+    assert "nan" not in text
+    assert line(text, "| class of region as the coordinator") == ("| class of region as the coordinator used it | "
+                                                                  "50.0 (50.0-50.0)%, 1 of 2 seeds | |")
+    assert line(text, "| crossings until certain") == ("| crossings until certain: median / the map's own minimum "
+                                                        "(median) | 1.0 (1.0-1.0), 1 of 2 seeds / 1.0 (1.0-1.0), "
+                                                        "1 of 2 seeds | - / - (1 never certain) |")
+
+
+# -- the checks before any work --------------------------------------------------------
+# The robot (None, {}) cannot be used: a check that came after any work would fail otherwise.
+
+NO_ROBOT = (None, {})
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"maps": ("loop", "loop")}, "localisation_figures: map 'loop' is given twice"),
+    ({"maps": ("loop", navmem.load_map("loop"))}, "map 'loop' is given twice"),
+    ({"maps": ("loop", "nosuch")}, "no map 'nosuch'"),
+    ({"maps": ()}, "no maps given"),
+    ({"tasks": 0}, "localisation_figures.tasks = 0 is out of range"),
+    ({"localise": 0}, "localisation_figures.localise = 0 is out of range"),
+    ({"seeds": ()}, "no seeds given"),
+    ({"seeds": (0, 1, 0)}, "seed 0 is given twice"),
+    ({"seeds": (-1,)}, "localisation_figures.seeds = -1 is out of range"),
+    ({"seeds": 3}, "must be a list of seeds, e.g. range"),
+])
+def test_localisation_figures_checks_everything_first(kw, words, monkeypatch):
+    monkeypatch.setattr("navmem_lab.localisation.train_pim", lambda *a, **k: pytest.fail("trained before the checks"))
+    with pytest.raises(navmem.NavmemError, match=words):
+        lab.localisation_figures(NO_ROBOT, **{"maps": ("loop",), **kw})
+
+
+def test_the_maps_are_loaded_once_whatever_they_are_given_as(tmp_path):
+    path = tmp_path / "square.txt"
+    path.write_text("┌┐\n└┘\n\npalettes:\n* sand\n", encoding="utf-8")
+    maps, seeds = _figures_inputs("f", ["loop", str(path)], iter([2, 0]), 1, 1)
+    assert [m.name for m in maps] == ["loop", "square"] and seeds == [2, 0]
+    maps, _ = _figures_inputs("f", "tmaze", [0], 1, 1)                     # one map alone, not its letters
+    assert [m.name for m in maps] == ["tmaze"]
+
+
+# -- navigation and localisation tasks, ground truth --------------------------------------
+
+def coordinator(m, seed=0):
+    learners = {b.name: navmem.BehaviourLearner(m, b, seed=0) for b in navmem.behaviour_registry()
+                if navmem.scenarios(m, b)}                       # untrained tables: the rows, not the skill
+    return navmem.Coordinator(m, learners, navmem.GroundTruthPerception(), seed=seed,
+                              settings=navmem.CoordinatorSettings(max_activations=4))
+
+
+def check_rows(m, c, rows, known, far):
+    minimum = lab.localisation_crossings(m)
+    assert len(rows) == len(c.tasks)
+    for r, task in zip(rows, c.tasks):
+        start = m.region(r["start"])
+        hops = m.hops(r["start"])
+        assert r["entry"] in start.openings and r["target"] != r["start"] and r["known"] is known
+        assert (task.start, task.target, task.known) == (r["start"], r["target"], known)
+        assert (r["success"], r["activations"], r["crossings"], r["localised"]) == (
+            task.success, task.activations, task.regions, task.localised)
+        assert r["shortest"] == hops[r["target"]]
+        if far:
+            assert r["shortest"] == max(hops.values())
+        assert r["minimum"] == (0 if known else minimum[(r["start"], r["entry"])])
+        if known:
+            assert r["localised"] == 0                   # told where it starts: certain at once
+        elif r["localised"] is not None:                  # perfect percepts cannot beat the map's own minimum
+            assert r["localised"] >= r["minimum"]
+        assert r["within"] == (r["localised"] is not None and r["minimum"] is not None
+                               and r["localised"] <= r["minimum"] + 2)
+
+
+def test_navigation_tasks_from_known_and_unknown_starts_record_what_the_coordinator_did():
+    m = navmem.load_map("loop")
+    for known in (True, False):
+        c = coordinator(m)
+        rows = lab.navigation_tasks(c, known, 4, seed=1)
+        check_rows(m, c, rows, known, far=False)
+        assert lab.navigation_tasks(coordinator(m), known, 4, seed=1) == rows     # the seed reproduces them
+
+
+def test_localisation_tasks_go_to_the_farthest_regions():
+    m = navmem.load_map("tmaze")
+    c = coordinator(m)
+    rows = lab.localisation_tasks(c, 4, seed=2)
+    check_rows(m, c, rows, False, far=True)
+    assert any(r["minimum"] > 0 for r in rows)           # tmaze: a start needs crossings to be told
+
+
+def test_on_twin_loops_no_start_can_be_told_and_the_figures_say_so():
+    m = navmem.parse_map(TWIN_LOOPS, name="twins")
+    c = coordinator(m)
+    rows = lab.localisation_tasks(c, 3, seed=0)
+    check_rows(m, c, rows, False, far=True)
+    assert all(r["minimum"] is None and r["localised"] is None and not r["within"] for r in rows)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        f = lab.summarise_tasks(rows)
+    assert f["minimum_median"] is None and f["localised_median"] is None and f["never_localised"] == 3
+    assert np.isfinite(f["activations"])
