@@ -1448,7 +1448,8 @@ class CameraSettings:
     entry views with noise, the Region Classifier was right on 72% at 60 degrees and 85% at 90
     (level cameras, 150 views a class; the 1-NN baseline 78% and 87%); 120 degrees did worse."""
     baseline: float = 0.1
-    """Distance between the two cameras [m]: 17 px of disparity at 0.5 m, 3 px at 3 m."""
+    """Distance between the two cameras [m]: with the 90-degree cameras' focal length of 50 px,
+    10 px of disparity at 0.5 m, 1.7 px at 3 m."""
     camera_height: float = 0.1
     """Height of the cameras above the floor [m]: low, on a small robot (the walls are 0.5 m)."""
     reduced: int = 10
@@ -2670,8 +2671,9 @@ class ViewSettings:
     360 views: rows 42-58 9.5%, 40-55 9.7%, 36-52 9.8% (at 60 degrees and tilted, rows 7-20 of
     that horizon gave 6.3%: a wider field of view has a shorter focal length, less disparity)."""
     max_disparity: int = 30
-    """Largest disparity tried [px]: walls nearer than f·B/30 = 0.29 m read wrong (the robot's
-    centre gets to 0.15 m). Validation: 40 disparities err as much (6.3%) at 0.6 times the speed."""
+    """Largest disparity tried [px]: walls nearer than f·B/30 = 0.17 m read wrong (f = 50 px at
+    90 degrees; the robot's centre gets to 0.15 m). Measured with the former 60-degree cameras:
+    40 disparities erred as much (6.3%) at 0.6 times the speed."""
     block: int = 7
     """Columns the matching cost is averaged over [px] (odd)."""
     n_bands: int = 8

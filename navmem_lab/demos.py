@@ -414,10 +414,10 @@ def _demo_summary(m: Map, run: dict, info: dict, colour: dict):
             line.plot(*zip(*pts), ".", color=c, ms=4, label=lab)
     line.set_yticks(range(len(labels)), labels, fontsize=7)
     line.set_xlabel("physics step (0.1 s)")
-    line.set_ylabel("region (true, and the belief's most likely)")
+    line.set_ylabel("region")
     line.legend(fontsize=7, loc="best")
-    line.set_title(f"where am I: the belief's most likely region is the true one in {100 * info['region_right']:.0f}%"
-                   " of the frames (the coordinator acts on it)", fontsize=9)
+    line.set_title(f"where am I: the belief's most likely region (the coordinator acts on it)\n"
+                   f"is the true one in {100 * info['region_right']:.0f}% of the frames", fontsize=9)
     fig.suptitle(f"navmem demo: a robot {info['robot']} (image module from {info['per_region']} views a region, "
                  f"{info['iterations']} decisions of learning a behaviour)", fontsize=10)
     return fig

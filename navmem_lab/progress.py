@@ -21,10 +21,11 @@ import time
 class Progress:
     """Messages and tqdm bars on stderr for the command line.
 
-    >>> say = Progress()
-    >>> say("image module: 99.2% on held-out views")       # a line, with the seconds so far
+    >>> say = Progress()                                    # each line comes with the seconds so far
+    >>> say("image module, map paper: class of region 86.8% on held-out entry views (1-NN 86.6%)")
     >>> with progress_bar(say, 15, "behaviours") as bar:    # behaviours: 7/15 [00:31<00:36, ...]
-    ...     bar.step("cross_corridor: 40/40 right")
+    ...     bar.step("cross_corridor: 1506 activations learning, table kept after 10001 (100%), "
+    ...              "39/40 right in testing")
     """
 
     def __init__(self, quiet: bool = False, file=None):

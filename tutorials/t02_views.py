@@ -107,9 +107,11 @@ save(fig, "t02_stereo.png")
 # ## The distance profile
 # The View Classifier does not read the 10x10 images: it measures how far
 # the walls are. Walls are vertical, so every image column sees one wall at
-# one depth. navmem matches grey rows 7-20 of the left image (around the
-# horizon of its cameras, which look 25 degrees down) against the right
-# one, column by column (block matching), turns each disparity into a depth
+# one depth. The cameras look level, so the horizon is row 50, the middle of
+# the 100-row image; navmem matches grey rows 42-58 of the left image, a band
+# around it, against the right one (every wall nearer than 0.6 m fills that
+# band; the walls are 0.5 m high and the cameras 0.1 m above the floor),
+# column by column (block matching), turns each disparity into a depth
 # Z = f·B/d, and keeps the median depth in 8 column bands: the *distance
 # profile*, 8 numbers in metres.
 #
@@ -183,11 +185,14 @@ save(fig, "t02_profiles.png")
 #
 # ## What to take away
 # - Two 100x100 RGB images a step; their 10x10 reductions split into six
-#   colour planes are what tells regions apart (their palettes).
+#   colour planes are what the Region Classifier reads. On the paper's map,
+#   where every region has the same palette, what they can tell is the
+#   walls' shape on entering (which sides are open); on `paper-painted` the
+#   colours tell regions apart too.
 # - The parallax between the two images gives depth, Z = f·B/d; the median
 #   per column band is robust to the odd mismatch.
 # - Walls half a metre to a few metres away come out precise; far ones (a
 #   disparity of a pixel or two) only roughly, and walls nearer than
-#   f·B/30 = 0.29 m need more than the 30 px of disparity the matcher
-#   tries. The View Classifier works on the log of the profile, where a far
+#   f·B/30 = 0.17 m (f = 50 px at 90 degrees) need more than the 30 px of
+#   disparity the matcher tries. The View Classifier works on the log of the profile, where a far
 #   wall's error counts little. Tutorial 5 measures this over many views.

@@ -95,11 +95,13 @@ fig.savefig(OUT / "t11_learning_curve.png", dpi=100)
 print("wrote", OUT / "t11_learning_curve.png", "; states visited:", int((q != 0).any(axis=1).sum()))
 
 # %% [markdown]
-# With `NAVMEM_BUDGET=full` (600 episodes, seed 0) the mean return rises
-# from -15.2 in the first fifth to -4.5 in the last, but mostly by learning
-# to keep off the walls: the robot reaches region 3 in only 11% of the last
-# 120 episodes (97 of 600 in all), and a return near -3 is an episode that
-# timed out without touching a wall.
+# With `NAVMEM_BUDGET=full` (600 episodes, seed 0) the run printed a mean
+# return of -15.79 in the first fifth and -4.83 in the last, but that is
+# almost all learning to keep off the walls: the robot reached region 3 in
+# 25 of the 600 episodes and in 2% of the last fifth, and a return near -3
+# is an episode that timed out (300 steps) without touching a wall. The
+# table visited 1,485 of its 16,848 states. One table for the whole route,
+# on the class of region, does not learn the route in this budget.
 #
 # ## What to take away
 # - The paper's percepts are a small discrete state: a table learns on it
