@@ -59,7 +59,7 @@ from navmem_lab.curves import (
     upper_level_report,
 )
 from navmem_lab.demos import bundled_robot, demo, load_robot
-from navmem_lab.diagnostics import aliasing, dyna_steps, upper_aliasing
+from navmem_lab.diagnostics import AMBIGUOUS_SHARE, aliasing, dyna_steps, upper_aliasing
 from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, reproduce
 from navmem_lab.manual import play
 from navmem_lab.plots import (
@@ -683,8 +683,9 @@ def _cmd_aliasing(args) -> int:
         way = "at sight" if "class_of_view" in row.inputs else "blind"
         print(f"{row.behaviour:30s} {way:9s} {row.situations:10d}  {100 * row.ambiguous:8.1f}% {100 * row.wrong:6.1f}%"
               f"  {100 * row.ambiguous_memory:8.1f}% {100 * row.wrong_memory:6.1f}%")
-    print("(ambiguous: situations in percept groups that need different actions; wrong: situations where a "
-          "policy that sees only the percept must act wrongly)")
+    print(f"(ambiguous: situations in percept groups where the group's best action is wrong in at least "
+          f"{100 * AMBIGUOUS_SHARE:.0f}% of the group; wrong: situations, in any group, where a "
+          "policy that sees only the percept must act wrongly, so wrong can exceed ambiguous)")
     if r["needs_memory"]:
         print("memory needed by: " + ", ".join(r["needs_memory"]))
     print(r["verdict"])
