@@ -437,6 +437,11 @@ class Map:
             out[side] = self.regions[self._tile_region[ty, reg.col + dq]]
         return out
 
+    def side_towards(self, region, other) -> str | None:
+        """The side of ``region`` that opens onto region ``other``: N, E, S or W; None if not neighbours."""
+        there = other if isinstance(other, Region) else self.region(other)
+        return next((side for side, n in self.neighbours(region).items() if n is there), None)
+
     def region_graph(self) -> dict:
         """Adjacency of the regions: {label: [neighbour labels]} (a priori route knowledge)."""
         return {reg.label: [n.label for n in self.neighbours(reg).values()] for reg in self.regions}
@@ -5005,7 +5010,7 @@ class Coordinator:
 
             def look(world, moment, before=before, frames=frames):
                 if moment.ended and world.region not in (before, None):
-                    side = next((sd for sd, n in m.neighbours(world.region).items() if n is before), None)
+                    side = m.side_towards(world.region, before)
                     frames.append((world.region, None if side is None else self.perceive.class_of_region(world, side)))
                 if watch is not None:
                     watch(world, moment)
@@ -5018,8 +5023,7 @@ class Coordinator:
             contacts += act.contacts
             now = self.world.region
             changes += now is not before
-            left_by = None if now is before else next(
-                (side for side, n in m.neighbours(before).items() if n is now), None)
+            left_by = None if now is before else m.side_towards(before, now)
             theta = self.world.pose.theta
             if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
                 true_entry = entry_behind(now, theta, now.openings[0])

@@ -40,6 +40,7 @@ from navmem import (
     _contact_classes,
     _wrap,
     bundled_maps,
+    entry_behind,
     load_map,
 )
 from navmem_lab.demos import _frame
@@ -286,12 +287,10 @@ class PerceptObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs
         """The class of region of the robot's region, entered from region ``came_from`` (None: at a start)."""
         if self.region == "label" or world.region is None:
             return world.region.label if world.region is not None else None
-        sides = world.map.neighbours(world.region)
-        entry = next((side for side, n in sides.items() if came_from is not None and n.label == came_from), None)
+        entry = None if came_from is None else world.map.side_towards(world.region, came_from)
         if entry is None:                                        # a start, or a jump: the side behind the robot
-            behind = int(round(((world.pose[2] + math.pi) % (2 * math.pi)) / (math.pi / 2))) % 4
-            entry = "ENWS"[behind]
-        return self.perceive.class_of_region(world, entry) if entry in world.region.openings else None
+            entry = entry_behind(world.region, world.pose[2], None)
+        return None if entry is None else self.perceive.class_of_region(world, entry)
 
     def observation(self, observation):
         world = self.env.unwrapped.world

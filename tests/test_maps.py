@@ -478,3 +478,11 @@ def test_parse_map_refuses_what_is_no_text():
     for thing in (None, 42, ["F-7"]):
         with pytest.raises(NavmemError, match="takes the text of a map"):
             navmem.parse_map(thing)
+
+
+def test_side_towards_names_the_opening_onto_a_neighbour_and_none_elsewhere():
+    m = navmem.load_map("paper")
+    for reg in m.regions:
+        for side, other in m.neighbours(reg).items():
+            assert m.side_towards(reg, other) == side and m.side_towards(reg.label, other.label) == side
+    assert m.side_towards("6", "5") == "E" and m.side_towards("6", "16") is None
