@@ -633,28 +633,24 @@ def _cmd_show(args) -> int:
     return 0
 
 
-def _print_upper_aliasing(name) -> None:
-    """The upper-level aliasing of one map, as `navmem aliasing --upper` prints it."""
+def _upper_aliasing_lines(name) -> list:
+    """The upper-level aliasing of one map, as `navmem aliasing --upper` prints it: its lines."""
     r = upper_aliasing(name)
-    print(f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
-          f"entered by; '-' never: needs a landmark)")
+    lines = [f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
+             f"entered by; '-' never: needs a landmark)"]
     by_region = {}
     for (label, side), k in r["crossings"].items():
         by_region.setdefault(label, []).append(f"{side} {'-' if k is None else k}")
-    for label, cells in by_region.items():
-        print(f"  region {label:>4s}: " + ", ".join(cells))
-    for (label, side), twins in r["alike"].items():
-        print(f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
-              + ": needs a landmark")
-    print(r["verdict"])
+    lines += [f"  region {label:>4s}: " + ", ".join(cells) for label, cells in by_region.items()]
+    lines += [f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
+              + ": needs a landmark" for (label, side), twins in r["alike"].items()]
+    return lines + [r["verdict"]]
 
 
 def _cmd_aliasing(args) -> int:
     if args.upper:
         # Each map's upper-level aliasing, printed and with -o also written as text (atomically; a .png is
         # refused: the upper level draws no plot). --arcs and --behaviours belong to the lower level: refused.
-        import contextlib
-        import io
         given = [flag for flag, value in (("--arcs", args.arcs), ("--behaviours", args.behaviours))
                  if value is not None]
         if given:
@@ -663,13 +659,11 @@ def _cmd_aliasing(args) -> int:
         out = _check_writable(args.output) if args.output else None
         if out is not None and out.suffix.lower() == ".png":
             raise NavmemError(f"-o {args.output}: with --upper there is no plot; -o writes the text (e.g. upper.txt)")
-        text = io.StringIO()
-        for name in [args.map] if args.map else list(bundled_maps()):
-            with contextlib.redirect_stdout(text):       # the lines as printed: to print and to write
-                _print_upper_aliasing(name)
-        print(text.getvalue(), end="")
+        text = "".join(line + "\n" for name in ([args.map] if args.map else list(bundled_maps()))
+                       for line in _upper_aliasing_lines(name))
+        print(text, end="")
         if out is not None:
-            _atomic_write(out, lambda f: f.write(text.getvalue().encode()))
+            _atomic_write(out, lambda f: f.write(text.encode()))
             print(f"wrote {out.resolve()}")
         return 0
     out = _png_output(args.output) if args.output else None
