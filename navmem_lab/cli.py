@@ -441,14 +441,9 @@ def _cmd_behaviours(args) -> int:
     return 0
 
 
-def _progress_printer(quiet: bool) -> Progress:
-    """The commands' progress: lines on stderr with the seconds so far, and bars there when it is a terminal."""
-    return Progress(quiet)
-
-
 def _cmd_reproduce(args) -> int:
     _check_range("reproduce", "seed", args.seed, 0, None, integer=True)
-    say = _progress_printer(args.quiet)
+    say = Progress(args.quiet)
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
     print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
@@ -471,7 +466,7 @@ def _cmd_ablate(args) -> int:
                      iterations=args.iterations, tests=args.tests)
     if args.output:
         _check_output(args.output)
-    say = _progress_printer(args.quiet)
+    say = Progress(args.quiet)
     result = sweep(spec, args.output, workers=args.workers, progress=say)
     print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
     print(format_sweep_table(result))
@@ -496,7 +491,7 @@ def _curves_upper(args) -> int:
     robot = bundled_robot("paper")
     if robot is None:
         raise NavmemError("the bundled robot (models/paper-robot.npz) is missing: the upper level needs its tables")
-    say = _progress_printer(args.quiet)
+    say = Progress(args.quiet)
     pim, learners = load_robot(robot, progress=say)
     perceive = PIMPerception(pim, region="truth", view="truth")
     block = max(1, args.upper // 20)
@@ -518,7 +513,7 @@ def _cmd_curves(args) -> int:
     if out.exists() and not out.is_dir():
         raise NavmemError(f"-o {args.output} is a file: give a folder for the rows, the report and the plots")
     out.mkdir(parents=True, exist_ok=True)
-    say = _progress_printer(args.quiet)
+    say = Progress(args.quiet)
     results = {}
     for name, spec in specs.items():
         if args.report_only:
@@ -551,7 +546,7 @@ def _cmd_sweep(args) -> int:
             raise NavmemError(f"--plot {args.plot}: the plot must be a .png file")
         if not plot.parent.is_dir():
             raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
-    say = _progress_printer(args.quiet)
+    say = Progress(args.quiet)
     result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
     print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
     print(format_sweep_table(result, args.metric))
@@ -586,7 +581,7 @@ def _cmd_demo(args) -> int:
             raise NavmemError(f"--{name.replace('_', '-')} {getattr(args, name)}: a robot file must end in .npz")
     info = demo(args.output, args.map, seed=args.seed, iterations=args.iterations, start=args.start,
                 target=args.target, max_steps=args.steps, train=args.train, robot=args.robot,
-                save_to=args.save_robot, keep_best=args.keep_best, progress=_progress_printer(args.quiet))
+                save_to=args.save_robot, keep_best=args.keep_best, progress=Progress(args.quiet))
     verdict = "reached" if info["reached"] else "did not reach"
     print(f"a robot {info['robot']} {verdict} region {info['target']} from {info['start']} in {info['steps']} "
           f"steps through regions {' > '.join(info['regions'])} ({info['contacts']} decisions touching a wall)")
@@ -669,7 +664,7 @@ def _cmd_aliasing(args) -> int:
     out = _png_output(args.output) if args.output else None
     arcs = BehaviourSettings.arcs if args.arcs is None else args.arcs
     r = aliasing(args.map or "paper", arcs=arcs, behaviours=args.behaviours,
-                 progress=_progress_printer(args.quiet))
+                 progress=Progress(args.quiet))
     with_memory = f"with {arcs} arcs"
     print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {with_memory:>17s}")
     print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
@@ -700,7 +695,7 @@ def _cmd_localisation(args) -> int:
     path = args.robot or bundled_robot("paper")
     if path is None:
         raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
-    say = _progress_printer(args.quiet)
+    say = Progress(args.quiet)
     figures = localisation_figures(load_robot(path), maps, tuple(seeds), args.tasks, args.localise, progress=say)
     text = format_localisation_figures(figures)
     print(text)
@@ -711,7 +706,7 @@ def _cmd_localisation(args) -> int:
 
 
 def _cmd_soak(args) -> int:
-    r = soak(args.map, args.steps, args.rendered, args.seed, progress=_progress_printer(args.quiet))
+    r = soak(args.map, args.steps, args.rendered, args.seed, progress=Progress(args.quiet))
     mb = lambda v: f"{v / 2 ** 20:.1f} MB"
     print(f"soak on map {r['map']!r}, seed {r['seed']}: random actions, a random free pose every 5000 steps")
     for phase in ("physics", "rendered"):
@@ -739,7 +734,7 @@ def _cmd_bench(args) -> int:
     repeats = args.repeats if args.repeats is not None else (1 if args.sweep else 5)
     _check_range("bench", "repeats", repeats, 1, 100, integer=True)
     if args.sweep:
-        r = bench_sweep(repeats=repeats, progress=_progress_printer(args.quiet))
+        r = bench_sweep(repeats=repeats, progress=Progress(args.quiet))
         spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
         print(f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
               f"{spec.iterations} decisions and {spec.tests} tests a run), median of {repeats}:")
@@ -747,7 +742,7 @@ def _cmd_bench(args) -> int:
             print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
         print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
         return 0
-    _print_bench(args.map, repeats, _progress_printer(args.quiet))
+    _print_bench(args.map, repeats, Progress(args.quiet))
     return 0
 
 
@@ -784,7 +779,7 @@ def _print_bench(map_name, repeats: int, say) -> None:
 
 
 def _cmd_pim(args) -> int:
-    say = _progress_printer(args.quiet)
+    say = Progress(args.quiet)
     if args.pim_command == "train":
         out = _refuse_other_kind(args.output, PIM_FORMAT)   # say so now, not after the training
         data = PIMDataSettings(per_region=args.per_region)
