@@ -54,6 +54,30 @@ except ImportError:
                       "pip install 'navmem[gym]' (or pip install gymnasium)") from None
 
 
+def _reset_options(options) -> dict:
+    """The options of a reset, checked: start_region, start_pose and target, nothing else."""
+    options = dict(options or {})
+    unknown = set(options) - {"start_region", "start_pose", "target"}
+    if unknown:
+        raise NavmemError(f"unknown reset options {sorted(unknown)}; the options are start_region, "
+                          "start_pose, target")
+    return options
+
+
+def _task_target(m, start: str, target, rng) -> str:
+    """The label of a task's target: ``target`` if given, else a random region other than ``start``."""
+    if target is None:
+        others = [r.label for r in m.regions if r.label != start] or [start]
+        target = others[int(rng.integers(len(others)))]
+    return m.region(target).label
+
+
+def _reward(touching, terminated):
+    """The environment's reward (scalars or arrays): -0.01 a step, -0.1 more on a step that ends
+    touching a wall, +1 on reaching the target region."""
+    return -0.01 - 0.1 * touching + 1.0 * terminated
+
+
 class NavMemEnv(gym.Env):
     """Drive navmem's robot to a target region, seeing what it sees.
 
@@ -139,22 +163,14 @@ class NavMemEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"start_region", "start_pose", "target"}
-        if unknown:
-            raise NavmemError(f"unknown reset options {sorted(unknown)}; the options are start_region, "
-                              "start_pose, target")
+        options = _reset_options(options)
         m = self.world.map
         if "start_pose" in options:
             self.world.reset(options["start_pose"])
         else:
             self.world.reset(self.world.random_pose(options.get("start_region"), rng=self.np_random))
-        start = self.world.region.label
-        target = options.get("target", self.default_target)
-        if target is None:
-            others = [r.label for r in m.regions if r.label != start] or [start]
-            target = others[int(self.np_random.integers(len(others)))]
-        self.target = m.region(target).label
+        self.target = _task_target(m, self.world.region.label, options.get("target", self.default_target),
+                                   self.np_random)
         self.turned, self.trajectory = 0.0, [self.world.pose]
         if self.render_mode == "human":
             self.render()                              # the first picture, before any step
@@ -171,7 +187,7 @@ class NavMemEnv(gym.Env):
         self.trajectory.append(step.pose)
         reg = self.world.region
         terminated = reg is not None and reg.label == self.target
-        reward = -0.01 - (0.1 if step.class_of_contact != NO_CONTACT else 0.0) + (1.0 if terminated else 0.0)
+        reward = _reward(step.class_of_contact != NO_CONTACT, terminated)
         if self.render_mode == "human":
             self.render()
         return self._observe(step.contacts), reward, terminated, False, self._info()
@@ -408,21 +424,13 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         """Sub-environment k as NavMemEnv.reset does it (with its own seeded generator)."""
         if seed is not None or self._rngs[k] is None:
             self._rngs[k], _ = gym.utils.seeding.np_random(seed)
-        rng, options = self._rngs[k], dict(options or {})
-        unknown = set(options) - {"start_region", "start_pose", "target"}
-        if unknown:
-            raise NavmemError(f"unknown reset options {sorted(unknown)}; the options are start_region, "
-                              "start_pose, target")
+        rng, options = self._rngs[k], _reset_options(options)
         m = self.world.map
         pose = options["start_pose"] if "start_pose" in options else \
             self.world.random_pose(options.get("start_region"), rng=rng)
         self.robots.reset([pose], which=[k])
-        start = m.region_at(*self.robots.poses[k, :2]).label
-        target = options.get("target", self.default_target)
-        if target is None:
-            others = [r.label for r in m.regions if r.label != start] or [start]
-            target = others[int(rng.integers(len(others)))]
-        self.targets[k] = m.region(target).label
+        self.targets[k] = _task_target(m, m.region_at(*self.robots.poses[k, :2]).label,
+                                       options.get("target", self.default_target), rng)
         self.turned[k], self.elapsed[k] = 0.0, 0
 
     def _observe(self, contacts) -> dict:
@@ -433,8 +441,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
             images = cams.reduce(images)
         obs = {"left": images[:, 0], "right": images[:, 1], "contacts": np.asarray(contacts, np.int8)}
         if self.memory:
-            wrapped = (self.turned + math.pi) % (2.0 * math.pi) - math.pi
-            obs["turned_angle"] = wrapped.astype(np.float32)[:, None].clip(-math.pi, math.pi)
+            obs["turned_angle"] = _wrap(self.turned).astype(np.float32)[:, None].clip(-math.pi, math.pi)
         return obs
 
     def _info(self) -> dict:
@@ -474,7 +481,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         self.elapsed[live] += 1
         regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
         terminated = np.array([r is not None and r.label == t for r, t in zip(regions, self.targets)]) & live
-        rewards = np.where(live, -0.01 - 0.1 * (steps.class_of_contact != NO_CONTACT) + 1.0 * terminated, 0.0)
+        rewards = np.where(live, _reward(steps.class_of_contact != NO_CONTACT, terminated), 0.0)
         truncated = live & (self.elapsed >= self.max_episode_steps) if self.max_episode_steps else np.zeros_like(live)
         self._autoreset = terminated | truncated
         return self._observe(contacts), rewards, terminated, truncated, self._info()
