@@ -52,7 +52,6 @@ from navmem_lab.curves import (
     LEARNING_EXPERIMENTS,
     LEVEL,
     UPPER_CONDITIONS,
-    bootstrap_interval,
     curve_auc,
     curve_effects,
     curve_table,
@@ -139,6 +138,7 @@ from navmem_lab.sweeps import (
     SWEEP_VIEWS,
     SweepResult,
     SweepSpec,
+    bootstrap_interval,
     dask_executor,
     format_sweep_table,
     learned_after,
@@ -160,10 +160,10 @@ __all__ = [
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",
-    "student_t_quantile", "mean_interval", "sweep_table", "format_sweep_table", "SWEEP_VIEWS",
+    "student_t_quantile", "mean_interval", "bootstrap_interval", "sweep_table", "format_sweep_table", "SWEEP_VIEWS",
     "SWEEP_INTERVALS",
     # curves
-    "CURVE_BUDGETS", "LEVEL", "wilson_interval", "bootstrap_interval", "curve_auc", "decisions_to", "curve_table",
+    "CURVE_BUDGETS", "LEVEL", "wilson_interval", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",
     "LEARNING_EXPERIMENTS", "learning_spec", "saved_rows",
     "UPPER_CONDITIONS", "upper_level_curve", "format_upper", "upper_level_report",

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from navmem import REWARD_SET_NAMES, NavmemError, _atomic_write, _check_choice, _check_range
-from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, _metric_value
+from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, _metric_value, bootstrap_interval
 
 CURVE_BUDGETS = (125, 250, 500, 1000, 2000, 4000, 10000)
 """The budgets of a learning curve [decisions]: the issue's 250-10,000, and 125 so that a setting
@@ -56,22 +56,6 @@ def _normal_quantile(p: float) -> float:
         mid = (low + high) / 2
         low, high = (mid, high) if (1 + math.erf(mid / math.sqrt(2))) / 2 < p else (low, mid)
     return (low + high) / 2
-
-
-def bootstrap_interval(values: Sequence[float], seed: int = 0, resamples: int = 2000,
-                       confidence: float = 0.95, statistic=np.mean) -> tuple:
-    """A percentile bootstrap interval of ``statistic`` (the mean) over ``values`` (one per seed):
-    ``resamples`` resamples of the seeds with replacement, drawn from np.random.default_rng(seed),
-    and the (1 - c)/2 and (1 + c)/2 quantiles of the statistic over them. The interval of a mean of
-    rates in [0, 1] stays in [0, 1]. With one value it is that value."""
-    _check_range("bootstrap_interval", "resamples", resamples, 1, 10_000_000, integer=True)
-    _check_range("bootstrap_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
-    values = np.asarray(values, dtype=float)
-    if values.size == 0:
-        raise NavmemError("bootstrap_interval: no values")
-    pick = np.random.default_rng(seed).integers(values.size, size=(resamples, values.size))
-    stats = np.array([statistic(values[k]) for k in pick]) if statistic is not np.mean else values[pick].mean(axis=1)
-    return (float(np.quantile(stats, (1 - confidence) / 2)), float(np.quantile(stats, (1 + confidence) / 2)))
 
 
 def curve_auc(budgets: Sequence[int], rates: Sequence[float]) -> float:

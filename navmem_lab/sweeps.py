@@ -791,11 +791,20 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple:
     return mean, sd, mean - half, mean + half
 
 
-def _bootstrap_mean(values: list, seed: int = 0, resamples: int = 2000) -> tuple:
-    """The 95% percentile bootstrap interval of the mean over seeds (seeded; inside the values' range)."""
-    x = np.asarray(values, dtype=float)
-    means = x[np.random.default_rng(seed).integers(x.size, size=(resamples, x.size))].mean(axis=1)
-    return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
+def bootstrap_interval(values: Sequence[float], seed: int = 0, resamples: int = 2000,
+                       confidence: float = 0.95, statistic=np.mean) -> tuple:
+    """A percentile bootstrap interval of ``statistic`` (the mean) over ``values`` (one per seed):
+    ``resamples`` resamples of the seeds with replacement, drawn from np.random.default_rng(seed),
+    and the (1 - c)/2 and (1 + c)/2 quantiles of the statistic over them. The interval of a mean of
+    rates in [0, 1] stays in [0, 1]. With one value it is that value."""
+    _check_range("bootstrap_interval", "resamples", resamples, 1, 10_000_000, integer=True)
+    _check_range("bootstrap_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        raise NavmemError("bootstrap_interval: no values")
+    pick = np.random.default_rng(seed).integers(values.size, size=(resamples, values.size))
+    stats = np.array([statistic(values[k]) for k in pick]) if statistic is not np.mean else values[pick].mean(axis=1)
+    return (float(np.quantile(stats, (1 - confidence) / 2)), float(np.quantile(stats, (1 + confidence) / 2)))
 
 
 SWEEP_INTERVALS = {"success": "bootstrap"}
@@ -817,7 +826,7 @@ def sweep_table(result: SweepResult, metric: str | None = None) -> list:
     for (behaviour, setting), values in groups.items():
         mean, sd, low, high = mean_interval(values)
         if SWEEP_INTERVALS.get(metric) == "bootstrap" and len(values) > 1:
-            low, high = _bootstrap_mean(values)
+            low, high = bootstrap_interval(values)
         table.append({"behaviour": behaviour, "setting": dict(setting), "n": len(values), "mean": mean, "sd": sd,
                       "low": low, "high": high, "values": values})
     return table
