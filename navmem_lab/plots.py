@@ -492,7 +492,7 @@ def plot_trace(trace: Sequence[Update], path=None, step: int = -1, inputs: Seque
                                   ([sum(abs(u.new - u.old) for u in p) for _, p in steps], "tab:blue",
                                    "its planning updates (sum)")):
         ch.plot(n, values, color=colour, lw=0.6, alpha=0.35)
-        ch.plot(n[k - 1:], np.convolve(values, np.ones(k) / k, mode="valid"), color=colour, lw=1.6,
+        ch.plot(n[k - 1:], running_mean(values, k)[k - 1:], color=colour, lw=1.6,
                 label=f"{label}, mean of {k}")
     ch.axvline(number, color="0.5", lw=0.8, ls="--")
     ch.set_xlabel("Dyna step (one decision)")
