@@ -82,7 +82,8 @@ __all__ = [
     "DynaModel", "expected_target", "sweep_priority", "PrioritizedSweeping", "new_model", "dyna_q_step",
     # 6. Memory
     "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "belief_predict",
-    "observation_model", "belief_update", "region_belief",
+    "observation_model", "belief_update", "region_belief", "belief_entropy", "expected_entropy",
+    "information_move",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
@@ -3667,6 +3668,49 @@ def region_belief(map: Map, belief, label) -> float:
     return float(sum(p for (lab, _), p in zip(places(map), b) if lab == label))
 
 
+# -- Moving to find out where one is ----------------------------------------------
+# While the belief is spread, a move is worth what it tells: the coordinator may
+# pick the exit whose crossing is expected to leave the least uncertainty.
+
+
+def belief_entropy(belief) -> float:
+    """H(b) = -Σ_x b(x) log2 b(x) [bits], 0 log 0 = 0: 0 when the place is certain, log2 P when uniform."""
+    b = np.asarray(belief, float)
+    b = b[b > 0]
+    return float(-(b * np.log2(b)).sum())
+
+
+def expected_entropy(belief, transition, observation) -> float:
+    """The entropy expected after trying the move of ``transition`` (T of place_transition) and
+    seeing the class of region on the other side (``observation``: L of observation_model):
+
+        m = Σ T b   (the chance that the move is open from where the robot is),
+        b̄ = T b / m,   P(z) = Σ_x L[z, x] b̄(x),   b_z = L[z] · b̄ / P(z),
+        E[H] = (1 - m) · H(b) + m · Σ_z P(z) · H(b_z)
+
+    Where the side is a wall the robot stays, and the filter then learns nothing (the identity,
+    as belief_step does): that share keeps H(b).
+    """
+    b = np.asarray(belief, float)
+    moved = np.asarray(transition, float) @ b
+    m = float(moved.sum())
+    if m <= 0.0:
+        return belief_entropy(b)
+    joint = np.asarray(observation, float) * (moved / m)                 # (Z, P): P(z, x')
+    seen = joint.sum(axis=1)
+    after = sum(p * belief_entropy(row / p) for row, p in zip(joint, seen) if p > 0)
+    return (1.0 - m) * belief_entropy(b) + m * after
+
+
+def information_move(belief, transitions: dict, observation):
+    """The move that is expected to tell most about where the robot is:
+    argmin over the moves s of expected_entropy(b, T_s, L), ``transitions`` {move: T_s} (the
+    first listed wins a tie). Moves are whatever place_transition takes (exit sides N, E, S, W)."""
+    if not transitions:
+        raise NavmemError("information_move needs at least one move to choose among")
+    return min(transitions, key=lambda s: expected_entropy(belief, transitions[s], observation))
+
+
 # =============================================================================
 # 7. Behaviours: the lower level's plugins
 # =============================================================================
@@ -4786,6 +4830,10 @@ class CoordinatorSettings:
     makes the true place impossible (observation_model)."""
     certain: float = 0.95
     """The belief counts the robot's place as certain once the most likely place holds this much."""
+    seek: bool = True
+    """While the belief is not certain, move to find out where the robot is: of the believed
+    place's crossing behaviours, run one whose exit is the information_move (the least expected
+    entropy after the crossing); False: always the route's behaviour of the most likely place."""
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -4798,6 +4846,7 @@ class CoordinatorSettings:
         _check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
                      low_open=True, high_open=True)
         _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
+        _check_flag("CoordinatorSettings", "seek", self.seek)
 
 
 class Task(NamedTuple):
@@ -4836,7 +4885,8 @@ class Coordinator:
     """
 
     def __init__(self, map, learners: dict, perceive, settings: CoordinatorSettings | None = None,
-                 learning: LearningSettings | None = None, seed=None, registry: BehaviourRegistry | None = None):
+                 learning: LearningSettings | None = None, seed=None, registry: BehaviourRegistry | None = None,
+                 confusion=None):
         self.world = World(map, seed=seed)
         self.map, self.perceive = self.world.map, perceive
         self.registry = registry or behaviour_registry()
@@ -4873,20 +4923,26 @@ class Coordinator:
         classes = classes_of_region(self.map)
         pim = getattr(perceive, "pim", None)
         seen_by_pim = pim is not None and getattr(perceive, "region", "truth") == "pim"
-        confusion = pim.region_confusion() if seen_by_pim else np.eye(len(classes))
+        if confusion is None:
+            confusion = pim.region_confusion() if seen_by_pim else np.eye(len(classes))
+        elif np.shape(confusion) != (len(classes),) * 2:
+            raise NavmemError(f"the confusion of the classes of region is {len(classes)} x {len(classes)} on map "
+                              f"{self.map.name!r}, not {np.shape(confusion)}")
         if seen_by_pim and tuple(pim.classes) != classes:
             raise NavmemError(f"the image module tells the classes of region of map {pim.map.name!r}, not of "
                               f"map {self.map.name!r}")
         self.observation = observation_model(confusion, [classes.index(class_of_region(self.map, lab, side))
                                                          for lab, side in self.places], self.settings.observation_floor)
-        """P(class of region seen | place), (classes, places): from the Region Classifier's measured
-        confusion (region="pim"), else from a perfect one; floored."""
+        """P(class of region seen | place), (classes, places): from ``confusion`` (true class x class
+        read, counts; e.g. of the frame vote as the coordinator reads it) when given, else the Region
+        Classifier's measured confusion (region="pim"), else a perfect one; floored."""
         self._classes = classes
         self.reads = []
         """(true class of region, class read) of every update of the belief: the class of region as
         the coordinator uses it, to be scored."""
         self.belief = start_belief(self.map)
         """The belief over self.places, as the last task left it."""
+        self._transitions = {}                                     # place_transition by exit, made once
         # The go-away behaviour of each region kind (a corridor has none: cross corridor copes alone).
         self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
                          for kind in b.region_kinds}
@@ -4921,9 +4977,22 @@ class Coordinator:
         if self.world.class_of_contact != NO_CONTACT and away is not None:
             return away
         options = self.choices(believed, entry)
-        values = [self.q[self._state(believed, entry, target)][k] for k, _, _ in options]
         explore = learn and rng.random() < self.settings.epsilon
+        if self.settings.seek and not explore and self.belief.max() < self.settings.certain:
+            options = self._seeking(options)
+        values = [self.q[self._state(believed, entry, target)][k] for k, _, _ in options]
         return options[int(rng.integers(len(options))) if explore else greedy_action(values, rng)]
+
+    def _seeking(self, options: list) -> list:
+        """The options whose exit is the information_move among the options' exits (settings.seek)."""
+        exits = list(dict.fromkeys(exit for _, _, exit in options))
+        if len(exits) < 2:
+            return options
+        for exit in exits:
+            if exit not in self._transitions:
+                self._transitions[exit] = place_transition(self.map, exit)
+        best = information_move(self.belief, {exit: self._transitions[exit] for exit in exits}, self.observation)
+        return [o for o in options if o[2] == best]
 
     def believed_place(self) -> tuple:
         """(Region, side entered by, probability) of the most likely place of the belief."""

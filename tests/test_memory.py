@@ -2,6 +2,7 @@
 a brute-force enumeration of every path, and its errors."""
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -168,3 +169,58 @@ def test_the_observation_model_is_the_floored_row_normalised_confusion():
     assert np.allclose(L[:, 0], row0) and np.allclose(L[:, 3], row0)
     assert np.allclose(L[:, 1], 1 / 3)                         # a class never tested: uniform
     assert np.allclose(L.sum(axis=0), 1.0)
+
+
+def _entropy(p):
+    return -sum(q * math.log2(q) for q in p if q > 0)
+
+
+def slow_expected_entropy(m, belief, side, L):
+    """Every true place and every class it could show after the move, each path weighted: the entropy
+    of the filter's belief after (side, z) by the enumeration, and H(belief) where the side is a wall."""
+    where = navmem.places(m)
+    stay, seen = 0.0, {}
+    for x, p in zip(where, belief):
+        across = m.neighbours(x[0]).get(side)
+        if across is None:
+            stay += p
+            continue
+        there = where.index((across.label, {"N": "S", "S": "N", "E": "W", "W": "E"}[side]))
+        for z in range(len(L)):
+            seen[z] = seen.get(z, 0.0) + p * L[z, there]
+    out = stay * _entropy(belief)
+    for z, pz in seen.items():
+        if pz > 0:
+            out += pz * _entropy(enumerate_posterior(m, belief, [side], [z], L))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_expected_entropy_agrees_with_the_enumeration(small, seed):
+    rng = np.random.default_rng(seed)
+    L = noisy_model(small, rng)
+    belief = rng.dirichlet(np.ones(len(navmem.places(small))) * 0.5)
+    for side in "NESW":
+        fast = navmem.expected_entropy(belief, navmem.place_transition(small, side), L)
+        assert abs(fast - slow_expected_entropy(small, belief, side, L)) < 1e-9, side
+    moves = {side: navmem.place_transition(small, side) for side in "NESW"}
+    best = navmem.information_move(belief, moves, L)
+    assert best == min("NESW", key=lambda side: slow_expected_entropy(small, belief, side, L))
+
+
+def test_the_information_move_is_the_one_that_tells_the_places_apart():
+    # places 0 and 1 are equally likely; move "a" leads them to places of one class (2, 3), move "b"
+    # to places of two classes (4, 5): only "b" tells where the robot is.
+    T = {s: np.zeros((6, 6)) for s in "ab"}
+    T["a"][2, 0] = T["a"][3, 1] = 1.0
+    T["b"][4, 0] = T["b"][5, 1] = 1.0
+    L = navmem.observation_model(np.eye(2) * 50, [0, 0, 0, 0, 0, 1], floor=0.02)
+    b = np.array([0.5, 0.5, 0, 0, 0, 0])
+    assert navmem.belief_entropy(b) == pytest.approx(1.0)
+    assert navmem.expected_entropy(b, T["a"], L) == pytest.approx(1.0)
+    assert navmem.expected_entropy(b, T["b"], L) < 0.3
+    assert navmem.information_move(b, T, L) == "b"
+    assert navmem.information_move(b, {"a": T["a"], "c": T["a"]}, L) == "a"      # a tie: the first listed
+    assert navmem.expected_entropy(b, np.zeros((6, 6)), L) == pytest.approx(1.0)   # a wall everywhere: no news
+    with pytest.raises(navmem.NavmemError, match="at least one move"):
+        navmem.information_move(b, {}, L)
