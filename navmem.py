@@ -72,10 +72,10 @@ __all__ = [
     "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
     "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ", "HEADING_MODES",
     "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise", "make_view_data",
-    "make_entry_views", "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES", "image_planes",
-    "RegionClassifier", "ViewSettings", "column_disparities", "depth_from_disparity", "distance_profiles",
-    "true_profiles", "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS", "ProcessingImageModule",
-    "train_pim", "load_pim",
+    "make_entry_views", "make_views_at", "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES",
+    "image_planes", "RegionClassifier", "ViewSettings", "column_disparities", "depth_from_disparity",
+    "distance_profiles", "true_profiles", "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS",
+    "ProcessingImageModule", "train_pim", "load_pim",
     # 5. Learning core
     "PLANNERS", "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update",
     "greedy_action", "exploration_rate", "visit_step_size", "nonzero_fraction", "choose_action", "Update",
@@ -94,8 +94,8 @@ __all__ = [
     "wall_pose", "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards",
     "new_q_table", "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
     "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT",
-    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "CoordinatorSettings", "Task",
-    "Coordinator",
+    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "frame_vote", "CoordinatorSettings",
+    "Task", "Coordinator",
     # 9. Pictures
     "top_view",
 ]
@@ -2518,6 +2518,21 @@ def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Gene
     return _render_views(cameras, poses, region, rng, s, rows, progress, place_class)
 
 
+def make_views_at(cameras: StereoCameras, poses, region, place_class, rng: np.random.Generator,
+                  settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None) -> ViewData:
+    """Views from given poses (N, 3) in regions ``region`` (indices into Map.regions), labelled with
+    their class of region ``place_class`` (indices into classes_of_region): e.g. the frames a robot
+    read on its own trajectories past the borders. The noise and the reduction are make_view_data's."""
+    s = settings or PIMDataSettings()
+    _check_rng(rng)
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    if not len(poses) == len(region) == len(place_class):
+        raise NavmemError(f"make_views_at: {len(poses)} poses, {len(region)} regions and {len(place_class)} "
+                          "classes of region: one of each a view")
+    return _render_views(cameras, [tuple(p) for p in poses], region, rng, s,
+                         ViewSettings().rows if rows is None else rows, progress, place_class)
+
+
 # -- Region Classifier (Figure 2.1) --------------------------------------------
 # Layer 1: six LVQ2 networks, one per camera and colour plane (10x10 = 100
 # inputs each), on grids (regions x layer1_per_class). Layer 2: one LVQ2
@@ -4802,6 +4817,15 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
     return learner
 
 
+def frame_vote(reads: Sequence):
+    """The class of region the robot takes from several frames: the one read most often, a tie going
+    to the latest read (the robot has come further in)."""
+    if not len(reads):
+        raise NavmemError("frame_vote needs at least one reading")
+    reads = list(reads)
+    return max(reversed(reads), key=reads.count)
+
+
 @dataclass(frozen=True)
 class CoordinatorSettings:
     """The upper level (the paper gives none of these numbers)."""
@@ -5017,7 +5041,7 @@ class Coordinator:
         region_frames of them; a tie goes to the latest), or the perception's reading now if there
         are none. Every reading used is kept in self.reads with the true class, to be scored."""
         reads = [z for z in frames if z is not None]
-        z = max(reversed(reads), key=reads.count) if reads else self.perceive.class_of_region(self.world, entry)
+        z = frame_vote(reads) if reads else self.perceive.class_of_region(self.world, entry)
         if z not in self._classes:
             raise NavmemError(f"the perception saw a class of region {z!r} that map {self.map.name!r} has not")
         if self.world.region is not None and entry in self.world.region.openings:

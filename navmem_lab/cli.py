@@ -332,6 +332,12 @@ def _add_localisation(sub) -> None:
     q.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: 3)")
     q.add_argument("--tasks", type=int, default=30, help="navigation tasks per start kind and seed (default: 30)")
     q.add_argument("--localise", type=int, default=100, help="localisation tasks per seed (default: 100)")
+    q.add_argument("--views", choices=("trajectory", "entry"), default="trajectory",
+                   help="what the Region Classifier learns from: frames on the robot's own trajectories "
+                   "(default) or views sampled on entering a region")
+    q.add_argument("--trajectory-tasks", type=int, default=300,
+                   help="navigation tasks whose frames it learns from (default: 300; a third as many each "
+                   "for validation and test)")
     q.add_argument("-o", "--output", help="also write the tables to this Markdown file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
@@ -696,7 +702,9 @@ def _cmd_localisation(args) -> int:
     if path is None:
         raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
     say = Progress(args.quiet)
-    figures = localisation_figures(load_robot(path), maps, tuple(seeds), args.tasks, args.localise, progress=say)
+    _check_range("localisation", "trajectory_tasks", args.trajectory_tasks, 3, 100_000, integer=True)
+    figures = localisation_figures(load_robot(path), maps, tuple(seeds), args.tasks, args.localise, progress=say,
+                                   views=args.views, trajectory_tasks=args.trajectory_tasks)
     text = format_localisation_figures(figures)
     print(text)
     if out is not None:

@@ -15,6 +15,7 @@ the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: load_robot
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -26,8 +27,14 @@ from navmem import (
     PIMDataSettings,
     PIMPerception,
     ProcessingImageModule,
+    RegionClassifier,
+    RegionSettings,
     _check_range,
+    class_of_region,
+    classes_of_region,
+    frame_vote,
     load_map,
+    make_views_at,
     train_pim,
 )
 from navmem_lab.curves import wilson_interval
@@ -105,6 +112,117 @@ def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageMod
                                  pim.cameras.settings, other.timings)
 
 
+_SPLITS = ("train", "val", "test")
+
+
+def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split: str = "train") -> dict:
+    """The frames the coordinator reads the class of region from, taken on the robot's own
+    trajectories: over ``tasks`` navigation tasks (half from known starts, half from unknown ones;
+    random stream (seed, split)), every decision past a border of a crossing activation (not a
+    go-away: the belief is not updated from those). Arrays by frame: 'poses' (N, 3), 'region' (N,)
+    the region entered, 'place_class' (N,) its class of region entered by the side crossed (index
+    into classes_of_region), 'crossing' (N,) which border crossing the frame belongs to."""
+    _check_range("trajectory_frames", "tasks", tasks, 1, 100_000, integer=True)
+    if split not in _SPLITS:
+        raise NavmemError(f"trajectory_frames: split {split!r} is not one of " + ", ".join(_SPLITS))
+    m = coordinator.map
+    names = classes_of_region(m)
+    away = {b.name for b in coordinator.behaviours if b.exit == "away"}
+    rng = np.random.default_rng([seed, 21, _SPLITS.index(split)])
+    out = {"poses": [], "region": [], "place_class": [], "crossing": []}
+    crossing = [0]
+
+    def watch(world, moment):
+        if not moment.ended:
+            return
+        if world.region is not None and world.region.label != moment.region and moment.behaviour not in away:
+            side = m.side_towards(world.region, m.region(moment.region))
+            if side is not None:
+                out["poses"].append(tuple(world.pose))
+                out["region"].append(world.region.index)
+                out["place_class"].append(names.index(class_of_region(m, world.region, side)))
+                out["crossing"].append(crossing[0])
+        if moment.outcome is not None:
+            crossing[0] += 1
+
+    for k in range(tasks):
+        coordinator.navigate(known=k % 2 == 0, rng=rng, watch=watch)
+    return {"poses": np.array(out["poses"], float).reshape(-1, 3), "region": np.array(out["region"], np.int64),
+            "place_class": np.array(out["place_class"], np.int64), "crossing": np.array(out["crossing"], np.int64)}
+
+
+def frame_votes(frames: dict, read, k: int) -> tuple:
+    """(true class, class voted) of every border crossing of ``frames`` (trajectory_frames), the vote
+    taken as the coordinator takes it (navmem.frame_vote) over the last ``k`` frames in the region
+    finally entered, ``read`` (N,) being the class read in each frame."""
+    read = np.asarray(read)
+    true, voted = [], []
+    for c in np.unique(frames["crossing"]):
+        at = np.flatnonzero(frames["crossing"] == c)
+        at = at[frames["region"][at] == frames["region"][at[-1]]][-k:]
+        true.append(int(frames["place_class"][at[-1]]))
+        voted.append(int(frame_vote(read[at].tolist())))
+    return np.array(true, np.int64), np.array(voted, np.int64)
+
+
+TRAJECTORY_REGION = RegionSettings(layer1_per_class=64, layer2_per_class=16)
+"""The Region Classifier's sizes for trajectory frames (about 8,000 views of 7 classes): on held-out
+trajectories 64 / 16 prototypes a class gave 93.5% of frames right (95.4% of votes), the default 32 / 8
+92.5% (95.0%); 128 / 32 94.9% (96.7%) in twice the time."""
+
+
+def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks: int = 300,
+                                 settings: RegionSettings | None = None, progress=None) -> dict:
+    """A Region Classifier trained where and how the coordinator asks for the class of region: on the
+    frames the robot's own behaviours carry it across borders with (trajectory_frames, sensor noise
+    on), its training, validation and test trajectories drawn apart (the test ones held out).
+
+    The frames are recorded by a coordinator with the true class of region (region="truth") and the
+    class of view from the cameras, ``tasks`` tasks for training and tasks / 3 each for validation
+    and test. Returns 'pim' (the robot's image module with this Region Classifier and, as its 1-NN
+    baseline's codebook, the training frames), 'vote_confusion' (true class x class voted, counts, on
+    the validation crossings: the observation model of the vote as the coordinator uses it), and
+    the held-out figures: 'frames' / 'frames_baseline' (share of test frames right, Region Classifier
+    / 1-NN), 'votes' / 'votes_baseline' (share of test crossings whose vote of region_frames frames
+    is right), 'n_frames', 'n_crossings', 'n_train'.
+    """
+    from navmem_lab.experiments import confusion_matrix, nearest_neighbour_regions
+    pim, learners = robot
+    m = map if isinstance(map, Map) else load_map(map)
+    _check_range("trajectory_region_classifier", "tasks", tasks, 3, 100_000, integer=True)
+    say = progress or (lambda message: None)
+    names = classes_of_region(m)
+    here = ProcessingImageModule(m, pim.region, pim.view, pim.baseline, pim.data, pim.seed, pim.cameras.settings)
+    recorder = Coordinator(m, learners, PIMPerception(here, region="truth", view="cameras"), seed=seed)
+    k = recorder.settings.region_frames
+    frames, views = {}, {}
+    for split, count in zip(_SPLITS, (tasks, tasks // 3, tasks // 3)):
+        frames[split] = trajectory_frames(recorder, count, seed, split)
+        f = frames[split]
+        views[split] = make_views_at(here.cameras, f["poses"], f["region"], f["place_class"],
+                                     np.random.default_rng([seed, 22, _SPLITS.index(split)]), pim.data,
+                                     pim.view.settings.rows)
+        say(f"map {m.name}: {len(f['poses'])} {split} frames on the robot's trajectories")
+    train = views["train"]
+    s = settings or TRAJECTORY_REGION
+    fewest = int(np.bincount(train.place_class)[np.unique(train.place_class)].min())
+    if s.layer1_per_class is not None and s.layer1_per_class > fewest:      # a short run: no more than it has
+        s = dataclasses.replace(s, layer1_per_class=fewest)
+    rc = RegionClassifier.fit(train.images, train.place_class, np.random.default_rng([seed, 99]), s)
+    module = ProcessingImageModule(m, rc, pim.view, (train.images, train.place_class), pim.data, seed,
+                                   pim.cameras.settings)
+    true, voted = frame_votes(frames["val"], rc.predict(views["val"].images), k)
+    test, f = views["test"], frames["test"]
+    read, near = rc.predict(test.images), nearest_neighbour_regions(train.images, train.place_class, test.images)
+    vote_true, vote_rc = frame_votes(f, read, k)
+    vote_near = frame_votes(f, near, k)[1]
+    return {"pim": module, "vote_confusion": confusion_matrix(true, voted, len(names)),
+            "frames": float(np.mean(read == test.place_class)),
+            "frames_baseline": float(np.mean(near == test.place_class)),
+            "votes": float(np.mean(vote_rc == vote_true)), "votes_baseline": float(np.mean(vote_near == vote_true)),
+            "n_frames": len(test), "n_crossings": len(vote_true), "n_train": len(train)}
+
+
 def _figures_inputs(owner: str, maps, seeds, tasks: int, localise: int) -> tuple:
     """The checks localisation_figures makes before any work, also for `navmem localisation` before it
     loads its robot: tasks and localise in range, seeds distinct integers >= 0, and every map loaded
@@ -131,13 +249,24 @@ def _figures_inputs(owner: str, maps, seeds, tasks: int, localise: int) -> tuple
     return loaded, seeds
 
 
+VIEW_SOURCES = ("trajectory", "entry")
+"""Where the Region Classifier of localisation_figures learns from: frames on the robot's own
+trajectories (trajectory_region_classifier) or views sampled on entering (train_pim's entry views)."""
+
+
 def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0, 1, 2), tasks: int = 30,
-                         localise: int = 100, per_region: int | None = None, progress=None) -> dict:
+                         localise: int = 100, per_region: int | None = None, progress=None,
+                         views: str = "trajectory", trajectory_tasks: int = 300) -> dict:
     """The navigation and localisation figures of a trained robot (pim, learners; e.g. load_robot of
     the bundled one) on each map, over ``seeds``.
 
     For every seed and map: a Region Classifier trained with that seed (the robot's View Classifier
-    kept), evaluated on held-out entry views beside the 1-NN baseline (evaluate_pim); ``tasks``
+    kept), evaluated on held-out entry views beside the 1-NN baseline (evaluate_pim); with
+    views="trajectory" (the default) it learns from the frames on ``trajectory_tasks`` of the
+    robot's own trajectories, is measured on held-out ones (frames and votes, beside the 1-NN
+    baseline: 'frames', 'frames_baseline', 'votes', 'votes_baseline') and the coordinator's
+    observation model is the measured confusion of its vote; with views="entry" it learns from
+    train_pim's entry views and the observation model is its single-frame confusion. ``tasks``
     navigation tasks from a known and from an unknown start, and ``localise`` localisation tasks,
     the class of region from the Region Classifier, the class of view from the cameras. Returns
     {map: {"seeds": [per-seed dict of evaluate_pim and summarise_tasks figures], "pooled": the
@@ -151,6 +280,9 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
     from navmem_lab.experiments import evaluate_pim
     pim, learners = robot
     loaded, seeds = _figures_inputs("localisation_figures", maps, seeds, tasks, localise)
+    if views not in VIEW_SOURCES:
+        raise NavmemError(f"localisation_figures: views = {views!r} is not one of " + ", ".join(VIEW_SOURCES))
+    _check_range("localisation_figures", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)
     data = PIMDataSettings() if per_region is None else PIMDataSettings(per_region=per_region)
     for m in loaded:                                      # a map the robot cannot drive fails now, not later
         Coordinator(m, learners, PIMPerception(pim, region="truth", view="cameras"))
@@ -160,11 +292,15 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
         per_seed, pooled = [], {"known": [], "unknown": [], "localise": []}
         for seed in seeds:
             t0 = time.perf_counter()
-            trained = train_pim(m, seed=seed, data=data, camera=pim.cameras.settings)
-            module = with_region_classifier(pim, trained)
+            if views == "trajectory":
+                on_paths = trajectory_region_classifier(robot, m, seed, trajectory_tasks)
+                module, confusion = on_paths.pop("pim"), on_paths.pop("vote_confusion")
+            else:
+                trained = train_pim(m, seed=seed, data=data, camera=pim.cameras.settings)
+                module, confusion, on_paths = with_region_classifier(pim, trained), None, {}
             ev = evaluate_pim(module, seed=seed + 1000)
             perceive = PIMPerception(module, region="pim", view="cameras")
-            coordinator = Coordinator(m, learners, perceive, seed=seed)
+            coordinator = Coordinator(m, learners, perceive, seed=seed, confusion=confusion)
             rows = {"known": navigation_tasks(coordinator, True, tasks, seed),
                     "unknown": navigation_tasks(coordinator, False, tasks, seed),
                     "localise": localisation_tasks(coordinator, localise, seed)}
@@ -174,10 +310,14 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
             per_seed.append({"seed": seed, "class_of_region": ev["class_of_region"], "baseline": ev["baseline"],
                              "as_used": float(np.mean([a == b for a, b in reads])) if reads else None,
                              "class_of_view": ev["class_of_view"], "seconds": time.perf_counter() - t0,
+                             **on_paths,
                              **{key: summarise_tasks(value) for key, value in rows.items()}})
             s = per_seed[-1]
-            say(f"map {m.name}, seed {seed}: class of region {100 * s['class_of_region']:.1f}% (1-NN "
-                f"{100 * s['baseline']:.1f}%), known {100 * s['known']['success']:.0f}%, unknown "
+            paths = (f"on held-out trajectories {100 * s['votes']:.1f}% of votes (1-NN "
+                     f"{100 * s['votes_baseline']:.1f}%), " if on_paths else "")
+            used = "-" if s["as_used"] is None else f"{100 * s['as_used']:.1f}%"
+            say(f"map {m.name}, seed {seed}: {paths}entry views {100 * s['class_of_region']:.1f}% (1-NN "
+                f"{100 * s['baseline']:.1f}%), as used {used}, known {100 * s['known']['success']:.0f}%, unknown "
                 f"{100 * s['unknown']['success']:.0f}%, localised within the minimum + 2 in "
                 f"{100 * s['localise']['localised_within']:.0f}% ({s['seconds']:.0f} s)")
         out[m.name] = {"seeds": per_seed, "pooled": {key: summarise_tasks(v) for key, v in pooled.items()}}
@@ -209,6 +349,12 @@ def format_localisation_figures(figures: dict) -> str:
         lines += [f"### map {name} ({len(seeds)} seeds: mean (min-max) over seeds; pooled with a Wilson 95% "
                   "interval)", "",
                   "| figure | over seeds | pooled |", "|---|---|---|",
+                  *([f"| class of region right, held-out trajectory frames (noise on): one frame | "
+                     f"{_spread(seeds, lambda s: s['frames'])} | "
+                     f"1-NN {_spread(seeds, lambda s: s['frames_baseline'])} |",
+                     f"| class of region right, held-out trajectories: the vote of the frames past a border | "
+                     f"{_spread(seeds, lambda s: s['votes'])} | 1-NN {_spread(seeds, lambda s: s['votes_baseline'])} |"]
+                    if "votes" in seeds[0] else []),
                   f"| class of region right (held-out entry views, noise on) | "
                   f"{_spread(seeds, lambda s: s['class_of_region'])} | |",
                   f"| 1-NN baseline, same views | {_spread(seeds, lambda s: s['baseline'])} | |",
