@@ -101,11 +101,16 @@ from navmem_lab.experiments import (
     reproduce,
 )
 from navmem_lab.localisation import (
+    TRAJECTORY_REGION,
+    VIEW_SOURCES,
     format_localisation_figures,
+    frame_votes,
     localisation_figures,
     localisation_tasks,
     navigation_tasks,
     summarise_tasks,
+    trajectory_frames,
+    trajectory_region_classifier,
     with_region_classifier,
 )
 from navmem_lab.manual import PLAY_KEYS, ManualControl, play
@@ -172,7 +177,8 @@ __all__ = [
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
     # localisation
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
-    "localisation_figures", "format_localisation_figures",
+    "localisation_figures", "format_localisation_figures", "trajectory_frames", "frame_votes", "TRAJECTORY_REGION",
+    "trajectory_region_classifier", "VIEW_SOURCES",
     # plots
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",

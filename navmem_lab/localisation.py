@@ -6,9 +6,13 @@ its belief was certain and right, beside the fewest the map itself needs from th
 (localisation_crossings). localisation_tasks() does the same with targets far away, so that there is
 time to localise. summarise_tasks() turns them into the report's figures (Wilson intervals), and
 localisation_figures() runs it all over seeds on the alike paper map and the painted one: the
-figures of `navmem localisation` and of reproduce's sections 2 and 5.
+figures of `navmem localisation` and of reproduce's sections 2 and 5. trajectory_frames() records the
+frames the coordinator reads the class of region from, on the robot's own trajectories past the
+borders; trajectory_region_classifier() trains the Region Classifier on them and measures it, and the
+vote of frames the coordinator takes (frame_votes), on held-out trajectories beside the 1-NN baseline.
 
-Uses from navmem.py: load_map (1. Map), train_pim, ProcessingImageModule, PIMPerception (4, 8),
+Uses from navmem.py: load_map, class_of_region (1. Map), train_pim, make_views_at, RegionClassifier,
+ProcessingImageModule, PIMPerception (4, 8), frame_vote (8),
 the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: load_robot and bundled_robot
 (demos), localisation_crossings (diagnostics), evaluate_pim (experiments).
 """

@@ -29,6 +29,7 @@ ALLOWED_FORWARD = {
     ("fit_lvq_networks", "RegionSettings"): "its default settings are the Region Classifier's",
     ("make_view_data", "ViewSettings"): "its default rows are the View Classifier's",
     ("make_entry_views", "ViewSettings"): "its default rows are the View Classifier's",
+    ("make_views_at", "ViewSettings"): "its default rows are the View Classifier's",
 }
 
 

@@ -277,6 +277,22 @@ def test_views_are_labelled_reproducible_and_noisy(pim):
         assert abs(navmem._wrap(navmem.SIDE_HEADING[side] - th)) < math.radians(60)
 
 
+def test_views_at_given_poses_are_those_poses_rendered_labelled_and_spoiled(pim):
+    cams = pim.cameras
+    entry = navmem.make_entry_views(cams, 1, np.random.default_rng(3))
+    at = navmem.make_views_at(cams, entry.poses, entry.region, entry.place_class, np.random.default_rng(4))
+    np.testing.assert_array_equal(at.poses, entry.poses)
+    np.testing.assert_array_equal(at.region, entry.region)
+    np.testing.assert_array_equal(at.place_class, entry.place_class)
+    clean = navmem.make_views_at(cams, entry.poses[:2], entry.region[:2], entry.place_class[:2],
+                                 np.random.default_rng(4), navmem.PIMDataSettings(noise=False))
+    np.testing.assert_array_equal(clean.images[0], cams.reduce(np.stack([cams.render(entry.poses[0]).left,
+                                                                       cams.render(entry.poses[0]).right])[None])[0])
+    assert not np.array_equal(clean.images, at.images[:2])
+    with pytest.raises(navmem.NavmemError, match="one of each a view"):
+        navmem.make_views_at(cams, entry.poses, entry.region[:-1], entry.place_class, np.random.default_rng(0))
+
+
 def test_stereo_profile_is_close_to_the_renderer_depth(pim):
     cams = pim.cameras
     views = navmem.make_view_data(cams, 6, np.random.default_rng(1))

@@ -190,3 +190,47 @@ def test_on_twin_loops_no_start_can_be_told_and_the_figures_say_so():
         f = lab.summarise_tasks(rows)
     assert f["minimum_median"] is None and f["localised_median"] is None and f["never_localised"] == 3
     assert np.isfinite(f["activations"])
+
+
+# -- the frames on the robot's own trajectories ----------------------------------------
+
+def test_trajectory_frames_are_the_frames_past_a_border_with_their_class():
+    m = navmem.load_map("tmaze")
+    f = lab.trajectory_frames(coordinator(m), 6, seed=0)
+    assert len(f["poses"]) > 0
+    assert len(f["poses"]) == len(f["region"]) == len(f["place_class"]) == len(f["crossing"])
+    assert (np.diff(f["crossing"]) >= 0).all()
+    names = navmem.classes_of_region(m)
+    for (x, y, _), r, c in zip(f["poses"], f["region"], f["place_class"]):
+        region = m.regions[r]
+        assert m.region_at(x, y) is region                                   # the frame is in the region entered
+        assert names[c] in {navmem.class_of_region(m, region, side) for side in region.openings}
+    again = lab.trajectory_frames(coordinator(m), 6, seed=0)
+    assert all(np.array_equal(f[k], again[k]) for k in f)                    # the seed reproduces them
+    other = lab.trajectory_frames(coordinator(m), 6, seed=0, split="test")
+    assert not np.array_equal(other["poses"][:5], f["poses"][:5])            # a split has its own stream
+    with pytest.raises(navmem.NavmemError, match="split 'dev'"):
+        lab.trajectory_frames(coordinator(m), 1, split="dev")
+
+
+def test_frame_votes_take_the_last_frames_in_the_region_entered_as_the_coordinator_does():
+    frames = {"crossing": np.array([0, 0, 0, 1, 1, 1, 1, 2]), "region": np.array([3, 3, 3, 5, 4, 4, 4, 2]),
+              "place_class": np.array([1, 1, 1, 2, 0, 0, 0, 6])}
+    read = np.array([1, 2, 2, 2, 0, 3, 3, 6])
+    true, voted = lab.frame_votes(frames, read, 4)
+    assert true.tolist() == [1, 0, 6]
+    assert voted.tolist() == [2, 3, 6]           # crossing 1: region 5's frame is left out (0, 3, 3 -> 3)
+    assert lab.frame_votes(frames, read, 2)[1].tolist() == [2, 3, 6]
+    read2 = np.array([1, 2, 2, 2, 0, 0, 3, 6])
+    assert lab.frame_votes(frames, read2, 2)[1].tolist() == [2, 3, 6]       # 0, 3: a tie goes to the latest
+    assert navmem.frame_vote(["a", "b", "b", "a"]) == "a" and navmem.frame_vote(["a", "b", "b"]) == "b"
+    with pytest.raises(navmem.NavmemError, match="at least one reading"):
+        navmem.frame_vote([])
+
+
+@pytest.mark.parametrize("kw, words", [({"views": "paths"}, "views = 'paths' is not one of trajectory, entry"),
+                                       ({"trajectory_tasks": 2}, "trajectory_tasks = 2 is out of range")])
+def test_localisation_figures_checks_its_view_source_first(kw, words, monkeypatch):
+    monkeypatch.setattr("navmem_lab.localisation.trajectory_frames", lambda *a, **k: pytest.fail("ran before"))
+    with pytest.raises(navmem.NavmemError, match=words):
+        lab.localisation_figures(NO_ROBOT, maps=("loop",), **kw)
