@@ -4849,9 +4849,13 @@ class CoordinatorSettings:
     does not cross it back and forth. With the bundled robot, from known starts with the true
     class of region, 2 frames reached the target in 21 of 30 tasks (a curve "left" by a robot
     still facing the wall, which cross corridor then backed out of), 4 in 30 of 30."""
-    observation_floor: float = 0.02
+    observation_floor: float = 0.005
     """The least P(class of region seen | place) of the belief's observation model: a misread never
-    makes the true place impossible (observation_model)."""
+    makes the true place impossible (observation_model). With perfect percepts on the alike paper
+    map and the best moves, 0.005 makes the belief certain (0.95) after as few crossings as the
+    map's own minimum from every start (navmem aliasing --upper); 0.02 needed 1 more from 18 of its
+    40 starts and 2 more from 4, so "the minimum + 2" left no room for a misread there. (On a
+    painted map no floor makes one look certain: 27 classes, each floored.)"""
     certain: float = 0.95
     """The belief counts the robot's place as certain once the most likely place holds this much."""
     seek: bool = True

@@ -335,8 +335,8 @@ def _add_localisation(sub) -> None:
     q.add_argument("--views", choices=("trajectory", "entry"), default="trajectory",
                    help="what the Region Classifier learns from: frames on the robot's own trajectories "
                    "(default) or views sampled on entering a region")
-    q.add_argument("--trajectory-tasks", type=int, default=300,
-                   help="navigation tasks whose frames it learns from (default: 300; a third as many each "
+    q.add_argument("--trajectory-tasks", type=int, default=600,
+                   help="navigation tasks whose frames it learns from (default: 600; a third as many each "
                    "for validation and test)")
     q.add_argument("-o", "--output", help="also write the tables to this Markdown file")
     q.add_argument("--quiet", action="store_true", help="print no progress")

@@ -169,13 +169,14 @@ def frame_votes(frames: dict, read, k: int) -> tuple:
     return np.array(true, np.int64), np.array(voted, np.int64)
 
 
-TRAJECTORY_REGION = RegionSettings(layer1_per_class=64, layer2_per_class=16)
-"""The Region Classifier's sizes for trajectory frames (about 8,000 views of 7 classes): on held-out
-trajectories 64 / 16 prototypes a class gave 93.5% of frames right (95.4% of votes), the default 32 / 8
-92.5% (95.0%); 128 / 32 94.9% (96.7%) in twice the time."""
+TRAJECTORY_REGION = RegionSettings(layer1_per_class=128, layer2_per_class=32)
+"""The Region Classifier's sizes for trajectory frames (thousands of views of 7 classes): trained on
+9,682 frames of 360 tasks, on 3,404 held-out frames (840 crossings), 128 / 32 prototypes a class
+(layers 1 / 2) gave 94.9% of frames right and 96.7% of votes, 64 / 16 93.5% (95.4%) in 60% of the
+time, the default 32 / 8 92.5% (95.0%); the 1-NN baseline 94.5% (97.1%)."""
 
 
-def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks: int = 300,
+def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks: int = 600,
                                  settings: RegionSettings | None = None, progress=None) -> dict:
     """A Region Classifier trained where and how the coordinator asks for the class of region: on the
     frames the robot's own behaviours carry it across borders with (trajectory_frames, sensor noise
@@ -260,7 +261,7 @@ trajectories (trajectory_region_classifier) or views sampled on entering (train_
 
 def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0, 1, 2), tasks: int = 30,
                          localise: int = 100, per_region: int | None = None, progress=None,
-                         views: str = "trajectory", trajectory_tasks: int = 300) -> dict:
+                         views: str = "trajectory", trajectory_tasks: int = 600) -> dict:
     """The navigation and localisation figures of a trained robot (pim, learners; e.g. load_robot of
     the bundled one) on each map, over ``seeds``.
 

@@ -597,6 +597,31 @@ def test_choices_are_the_behaviours_that_fit(coordinator):
     assert names == {("three_way_stem_right", "N"), ("three_way_stem_left", "S")}
 
 
+def test_while_the_belief_is_spread_it_runs_the_information_move_and_once_certain_the_route():
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    where = navmem.places(PAPER)
+    seeking = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
+    routing = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0,
+                                 settings=navmem.CoordinatorSettings(seek=False))
+    five, target = PAPER.region(5), PAPER.region(9)
+    # spread over the four-way entered from the west and the corridors 6 and 12 entered from the west
+    spread = np.zeros(len(where))
+    for place, p in ((("5", "W"), 0.5), (("6", "W"), 0.25), (("12", "W"), 0.25)):
+        spread[where.index(place)] = p
+    moves = {exit: navmem.place_transition(PAPER, exit) for _, _, exit in seeking.choices(five, "W")}
+    best = navmem.information_move(spread, moves, seeking.observation)
+    route = routing._route_exit(five, target)
+    assert best != route                             # the case tells the two choices apart
+    rng = np.random.default_rng(0)
+    for c in (seeking, routing):
+        c.world.reset((*five.centre, 0.0))
+        c.belief = spread.copy()
+    assert seeking._pick(five, "W", target, False, rng)[2] == best
+    assert routing._pick(five, "W", target, False, rng)[2] == route
+    seeking.belief = navmem.start_belief(PAPER, 5, "W")                 # certain: the route again
+    assert seeking._pick(five, "W", target, False, rng)[2] == route
+
+
 def test_one_scripted_activation_is_an_smdp_update_from_belief_to_belief(monkeypatch):
     learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
     s = navmem.CoordinatorSettings(max_activations=1)
