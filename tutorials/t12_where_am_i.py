@@ -94,6 +94,24 @@ for side in "NNNEE":
 save(lab.plot_belief_steps(paper, beliefs, truths, titles), "t12_belief_by_hand.png")
 
 # %% [markdown]
+# ## Which move tells most?
+# While the belief is spread, a move is worth what it tells. After the first
+# look (the belief `beliefs[0]`), each way out is scored by the entropy the
+# belief is expected to keep after crossing it and looking again
+# (`navmem.expected_entropy`): the coordinator, while it is not yet certain,
+# runs the behaviour whose exit scores least (`navmem.information_move`,
+# `CoordinatorSettings.seek`).
+
+# %%
+print(f"entropy after the first look: {navmem.belief_entropy(beliefs[0]):.2f} bits")
+for side in "NESW":
+    T = navmem.place_transition(paper, side)
+    print(f"  leave by {side}: expected entropy after the crossing "
+          f"{navmem.expected_entropy(beliefs[0], T, L):.2f} bits")
+moves = {side: navmem.place_transition(paper, side) for side in "NESW"}
+print("the information move:", navmem.information_move(beliefs[0], moves, L))
+
+# %% [markdown]
 # How many crossings does the map itself need? `navmem aliasing --upper`
 # answers for every start, with perfect percepts and the best moves. A map
 # with symmetric places has starts no percepts and moves can ever tell apart:
@@ -110,8 +128,9 @@ print(lab.upper_aliasing(twins)["verdict"])
 # ## The robot localises itself
 # Now the bundled robot, its class of region from the Region Classifier (its
 # measured confusion is the filter's observation model), its class of view
-# from the cameras. The coordinator always runs the behaviour of the most
-# likely place; after each activation it predicts and updates. We record the
+# from the cameras. The coordinator runs a behaviour of the most likely place
+# (while it is not certain, the one of the information move); after each
+# activation it predicts and updates. We record the
 # belief after every crossing.
 
 # %%
