@@ -1475,11 +1475,11 @@ class Robots:
         slide along the wall; written into poses.
 
         The halvings are not asked one after the other. Where they end, lo = k / 1024, is guessed
-        first (the distance to the walls at the start, half-way and at the end, taken as linear
-        between them), and the ten points World's halvings would ask on their way to k - 1, k and
+        first (where a parabola through the gaps to the walls at the start, half-way and at the
+        end crosses 0), and the ten points World's halvings would ask on their way to k - 1, k and
         k + 1 are tested in one call: where each answer is the one that leads to a guess, they end
         there (the same points asked, the same answers; one guess at most can pass). Under random
-        actions 19 robots in 20 pass (7 in 10 are pressed against a wall: k = 0); for the others
+        actions 997 blocked moves in 1000 pass (7 in 10 are pressed against a wall: k = 0); for the others
         World's own halvings run (World._clear_part)."""
         dt, r, m = self.robot.dt, self.robot.radius, len(b)
         vs, rho, omega = self._vs[actions, None], self._rho[actions, None], self._omega[actions, None]
@@ -1488,7 +1488,15 @@ class Robots:
         hx, hy = self._arc(x, y, th, vs[:, 0], rho[:, 0], omega[:, 0], dt * 0.5)
         g0, gm, g1 = (self._gaps(np.array([[x, hx, ex], [y, hy, ey]]).transpose(0, 2, 1), x, y) - r).T
         with np.errstate(all="ignore"):
+            # The first root in [0, 1] of the parabola through the three (a curve bends its distance),
+            # else of the two lines between them.
+            a = 2 * (g1 - 2 * gm + g0)
+            b_ = g1 - g0 - a
+            q = -(b_ + np.copysign(np.sqrt(np.maximum(b_ * b_ - 4 * a * g0, 0.0)), b_)) / 2
+            roots = np.stack([q / a, g0 / q])
+            roots[~((roots >= 0) & (roots <= 1)) | (b_ * b_ < 4 * a * g0)] = np.inf
             t = np.where(gm < 0, 0.5 * g0 / (g0 - gm), 0.5 + 0.5 * gm / (gm - g1))
+            t = np.where(np.isfinite(roots.min(axis=0)), roots.min(axis=0), t)
         guess = np.clip(np.nan_to_num(np.floor(t * 1024)), 1, 1022).astype(np.intp)[:, None] + (-1, 0, 1)
         mids, answers = self._PATHS
         frac = np.concatenate([mids[guess].reshape(m, 30), guess / 1024], axis=1)   # 3 x 10 asked, 3 ends

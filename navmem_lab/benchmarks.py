@@ -164,36 +164,59 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
             "stereo_numpy": statistics.median(numpy_)}
 
 
-def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64), robot_steps: int = 2048,
+def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64, 256), steps: int = 100,
                 rendered_steps: int = 256, repeats: int = 3, seed: int = 0) -> dict:
     """Robot-steps per second against the batch size B: navmem.Robots (B robots a call) beside
     B Worlds stepped in a Python loop, for the physics alone and with both cameras rendered and
     reduced (both by the cameras' own reduction).
 
-    Each figure is the best of ``repeats``, the two ways taking turns. Returns
-    {B: {"physics": ..., "physics_loop": ..., "rendered": ..., "rendered_loop": ...}} [robot-steps/s].
+    The physics runs ``steps`` steps of random actions at every B, from random poses: long
+    enough for the robots to meet the walls as often as random driving does (about half the
+    robot-steps end in contact and a quarter blocked, which World makes dearer: its halvings).
+    The rendered figures take rendered_steps robot-steps. Each figure is the best of ``repeats``,
+    the two ways taking turns. Returns {B: {"physics": ..., "physics_loop": ..., "rendered": ...,
+    "rendered_loop": ... [robot-steps/s], "blocked": ..., "contact": ... [fractions of the
+    robot-steps]}}.
     """
     _check_range("bench_batch", "repeats", repeats, 1, 100, integer=True)
+    _check_range("bench_batch", "steps", steps, 1, None, integer=True)
     out = {}
     for B in sizes:
         _check_range("bench_batch", "B", B, 1, 100_000, integer=True)
-        out[B] = _bench_batch_of(map_name, B, max(1, robot_steps // B), max(1, rendered_steps // B), repeats, seed)
+        out[B] = _bench_batch_of(map_name, B, steps, max(1, rendered_steps // B), repeats, seed)
     return out
 
 
 def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) -> dict:
     """bench_batch's figures for one batch size B: n batch steps of physics, nr rendered."""
     robots = Robots(map_name, B, seed=seed)
-    worlds = [World(robots.map, pose=p) for p in robots.poses]
+    start = robots.poses.copy()
+    worlds = [World(robots.map, pose=p) for p in start]
     cams = robots.world.cameras
     acts = np.random.default_rng([seed, B]).integers(len(ACTIONS), size=(n, B))
     lists = acts.tolist()
     best = dict.fromkeys(("physics", "physics_loop", "rendered", "rendered_loop"), 0.0)
+    met = {"blocked": 0, "contact": 0}
 
     def rate(key, f, steps):
         t = time.perf_counter()
         f()
         best[key] = max(best[key], steps * B / (time.perf_counter() - t))
+
+    def batch():
+        robots.reset(start)
+        met["blocked"] = met["contact"] = 0
+        for a in acts:
+            s = robots.step(a)
+            met["blocked"] += int(s.blocked.sum())
+            met["contact"] += int((s.class_of_contact != NO_CONTACT).sum())
+
+    def loop():
+        for w, p in zip(worlds, start):
+            w.reset(p)
+        for a in lists:
+            for w, ak in zip(worlds, a):
+                w.step(ak)
 
     def batch_rendered():
         for a in acts[:nr]:
@@ -209,11 +232,11 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
                 cams.reduce(view.right)
 
     for _ in range(repeats):
-        rate("physics", lambda: [robots.step(a) for a in acts], n)
-        rate("physics_loop", lambda: [w.step(ak) for a in lists for w, ak in zip(worlds, a)], n)
+        rate("physics", batch, n)
+        rate("physics_loop", loop, n)
         rate("rendered", batch_rendered, nr)
         rate("rendered_loop", loop_rendered, nr)
-    return best
+    return {**best, "blocked": met["blocked"] / (n * B), "contact": met["contact"] / (n * B)}
 
 
 def bench_reduction(pairs: int = 64, repeats: int = 5, seed: int = 0) -> dict:

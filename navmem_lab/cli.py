@@ -758,10 +758,13 @@ def _print_bench(map_name, repeats: int, say) -> None:
     print(f"reduction 100x100 -> 10x10 [us an image]: Pillow an image a call {r['pillow']:.1f}, numpy a pair a "
           f"call {r['pair']:.1f} ({x(r['pillow'], r['pair'])} Pillow's speed), numpy 64 pairs a call "
           f"{r['batch']:.1f} ({x(r['pillow'], r['batch'])})")
-    print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]:")
-    print("     B   physics   loop  ratio | rendered  loop  ratio | us a rendered robot-step")
+    print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]; physics: 100 steps")
+    print("of random actions from random poses (the share of robot-steps blocked and in contact beside them):")
+    print("     B   physics      loop  ratio  us/robot | blocked contact | rendered  loop  ratio | "
+          "us a rendered robot-step")
     for B, f in bench_batch(map_name, repeats=min(repeats, 3)).items():
-        print(f"  {B:4d} {f['physics']:9,.0f} {f['physics_loop']:6,.0f} {x(f['physics'], f['physics_loop']):>6} |"
+        print(f"  {B:4d} {f['physics']:9,.0f} {f['physics_loop']:9,.0f} {x(f['physics'], f['physics_loop']):>6}"
+              f" {1e6 / f['physics']:9.1f} | {f['blocked']:7.0%} {f['contact']:7.0%} |"
               f" {f['rendered']:8,.0f} {f['rendered_loop']:5,.0f} {x(f['rendered'], f['rendered_loop']):>6} |"
               f" {1e6 / f['rendered']:.0f}")
     v = bench_vector_env()

@@ -116,10 +116,12 @@ def test_bench_soak_prints_the_figures_and_fails_with_one_line(monkeypatch):
 
 
 def test_the_batch_reduction_and_vector_env_benches_report_their_figures():
-    batch = lab.bench_batch("loop", sizes=(1, 3), robot_steps=12, rendered_steps=3, repeats=1)
+    batch = lab.bench_batch("paper", sizes=(1, 3), steps=40, rendered_steps=3, repeats=1)
     assert set(batch) == {1, 3}
-    assert all(set(f) == {"physics", "physics_loop", "rendered", "rendered_loop"} and min(f.values()) > 0
-               for f in batch.values())
+    rates = ("physics", "physics_loop", "rendered", "rendered_loop")
+    assert all(set(f) == {*rates, "blocked", "contact"} and min(f[k] for k in rates) > 0 for f in batch.values())
+    assert all(0 <= f["blocked"] <= f["contact"] <= 1 for f in batch.values())
+    assert max(f["contact"] for f in batch.values()) > 0          # 40 random steps meet a wall
     red = lab.bench_reduction(pairs=2, repeats=1)
     assert set(red) == {"pair", "batch", "pillow"} and min(red.values()) > 0
     pytest.importorskip("gymnasium")
