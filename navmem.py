@@ -2840,6 +2840,67 @@ class ViewSettings:
         _check_range("ViewSettings", "epochs", self.epochs, 1, 1000, integer=True)
 
 
+_MATCH_TABLES = {}      # (disparities D, width w, half-block r) -> column_disparities' tables
+
+
+def _match_tables(D: int, w: int, r: int) -> tuple:
+    """column_disparities' tables for D disparities over w columns and windows of 2r + 1, (D, w):
+    where (d, x) has no partner (x < d), and how many columns its window averages (float32)."""
+    if (D, w, r) not in _MATCH_TABLES:
+        x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
+        lo = np.maximum(x1[None, :], np.arange(D)[:, None])                  # first column with a partner
+        _MATCH_TABLES[(D, w, r)] = (np.arange(w)[None, :] < np.arange(D)[:, None],
+                                    np.maximum(x2 - lo, 1).astype(np.float32))
+    return _MATCH_TABLES[(D, w, r)]
+
+
+def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndarray:
+    """column_disparities of columns x0 .. W-1 only (the others' sums are not made), (n, W - x0)."""
+    n, _, rows, w = strips.shape
+    start, width = max(x0 - r, 0), w - x0
+    # Columns first, the strips last (every slice below is one contiguous block). The column sums
+    # Σ_rows |L[x'] - R[x' - d]| sit at x' = x0 - r + i, zero where x' has no partner or lies off
+    # the strip, so that a window's sum is a sum of 2r + 1 shifted copies.
+    grey = strips.dtype == np.uint8
+    L, R = (np.ascontiguousarray(strips[:, k].transpose(2, 1, 0), None if grey else np.float32) for k in (0, 1))
+    sums = np.zeros((D, width + 2 * r, n), (np.uint16 if rows <= 257 else np.uint32) if grey else np.float32)
+    high = np.empty((w, rows, n), L.dtype)
+    for d in range(D):
+        a = max(start, d)
+        if a >= w:
+            continue
+        h = high[:w - a]
+        if grey:                                     # |L - R| = max - min, in 8 bits
+            np.maximum(L[a:], R[a - d:w - d], out=h)
+            h -= np.minimum(L[a:], R[a - d:w - d])
+        else:
+            np.abs(np.subtract(L[a:], R[a - d:w - d], out=h), out=h)
+        np.add.reduce(h, axis=1, dtype=sums.dtype, out=sums[d, a - x0 + r:w - x0 + r])
+    if grey and (2 * r + 1) * rows * 255 >= 2 ** 16:
+        sums = sums.astype(np.int64)                 # a window's sum would not fit 16 bits
+    cost = sums[:, :width].copy()                    # the window sums, 2r + 1 copies added
+    for j in range(1, 2 * r + 1):
+        cost += sums[:, j:j + width]
+    cost = cost.astype(np.float32)                   # grey: whole numbers, exact below 2^24
+    no_partner, count = (t[:, x0:, None] for t in _match_tables(D, w, r))
+    cost /= count                                    # float32 S / count, as float64 then rounded (see below)
+    np.copyto(cost, np.inf, where=no_partner)
+    d0 = np.zeros((width, n), np.intp)               # argmin over d, a plane at a time (the first of ties)
+    c0 = cost[0].copy()
+    for d in range(1, D):
+        np.copyto(d0, d, where=cost[d] < c0)
+        np.minimum(c0, cost[d], out=c0)
+    if not subpixel:
+        return d0.T.astype(float)
+    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[None], axis=0)[0]
+    c_minus, c_plus = take(d0 - 1), take(d0 + 1)
+    with np.errstate(invalid="ignore"):
+        curve = c_minus - 2 * c0 + c_plus
+        ok = (d0 > 0) & (d0 < D - 1) & np.isfinite(c_minus) & np.isfinite(c_plus) & (curve > 0)
+        offset = np.where(ok, 0.5 * (c_minus - c_plus) / np.where(ok, curve, 1), 0.0)
+    return (d0 + np.clip(offset, -0.5, 0.5)).T
+
+
 def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel: bool = True) -> np.ndarray:
     """Disparity [px] of every column of the left strips, (N, W), by block matching.
 
@@ -2850,42 +2911,25 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
 
     columns x' < d (no partner) left out of the mean, C = inf where x < d.
     d = argmin_d C, refined by the vertex of the parabola through d - 1, d, d + 1.
+
+    A batch of 128 strips takes a few numpy calls a disparity. For grey levels (uint8) the
+    column sums Σ_rows |L - R| are whole numbers, made in 8 and 16 bits (|a - b| = max - min)
+    and run-summed in 32; each mean is the exact window sum over its count, rounded once to
+    float32 (as float64 then float32 would: a quotient by 3, 5, 6 or 7 never falls on a tie).
     """
     strips = np.asarray(strips)
     if strips.ndim != 4 or strips.shape[1] != 2:
         raise NavmemError(f"stereo strips must be (N, 2, rows, W), not {strips.shape}")
-    n, _, _, w = strips.shape
+    n, _, rows, w = strips.shape
     _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
-    if n > 32:          # in batches: a batch's (32, 13, 31, 100) differences stay in the cache
-                        # (measured: 3,100 strips/s in batches of 32, 1,850 in batches of 256)
-        return np.concatenate([column_disparities(strips[i:i + 32], max_disparity, block, subpixel)
-                               for i in range(0, n, 32)])
-    L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
-    D, r = max_disparity + 1, block // 2
-    # All disparities at once: column x of the right strip padded with D - 1 columns in
-    # front is window d's column x - d; pixels with no partner (x < d) cost 0 and count 0.
-    padded = np.concatenate([np.zeros((n, L.shape[1], D - 1), np.float32), R], axis=2)
-    shifted = np.lib.stride_tricks.sliding_window_view(padded, w, axis=2)[:, :, ::-1]   # (n, rows, D, w)
-    partner = np.arange(w)[None, :] >= np.arange(D)[:, None]                           # (D, w)
-    diff = L[:, :, None, :] - shifted
-    column = np.abs(diff, out=diff).sum(axis=1) * partner                               # (n, D, w)
-    col = np.zeros((n, D, w + 1), np.float32)                           # running sums, a zero in front
-    np.cumsum(column, axis=2, out=col[:, :, 1:])
-    x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
-    lo = np.maximum(x1[None, :], np.arange(D)[:, None])                  # first column with a partner
-    count = np.maximum(x2[None, :] - lo, 1)
-    cost = np.where(partner, (np.take(col, x2, axis=2) - np.take_along_axis(col, lo[None].repeat(n, 0), axis=2))
-                    / count, np.inf).astype(np.float32)
-    d0 = np.argmin(cost, axis=1)
-    if not subpixel:
-        return d0.astype(float)
-    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[:, None], axis=1)[:, 0]
-    c_minus, c0, c_plus = take(d0 - 1), take(d0), take(d0 + 1)
-    with np.errstate(invalid="ignore"):
-        curve = c_minus - 2 * c0 + c_plus
-        ok = (d0 > 0) & (d0 < D - 1) & np.isfinite(c_minus) & np.isfinite(c_plus) & (curve > 0)
-        offset = np.where(ok, 0.5 * (c_minus - c_plus) / np.where(ok, curve, 1), 0.0)
-    return d0 + np.clip(offset, -0.5, 0.5)
+    return _batched(lambda s: _disparities(s, max_disparity + 1, block // 2, subpixel), strips)
+
+
+def _batched(f, strips, size: int = 128) -> np.ndarray:
+    """f over batches of ``size`` strips (their planes stay in the cache), joined."""
+    if len(strips) <= size:
+        return f(strips)
+    return np.concatenate([f(strips[i:i + size]) for i in range(0, len(strips), size)])
 
 
 def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range: float = np.inf) -> np.ndarray:
@@ -2938,7 +2982,9 @@ def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSe
     c = D // 3
     edge = min(c + D + s.block, w)                            # those columns, their partners and windows
     mirrored = np.asarray(strips)[:, ::-1, :, edge - 1::-1]   # (right, left), columns edge-1 .. 0
-    disparity[:, :c] = column_disparities(mirrored, D, s.block)[:, ::-1][:, :c]
+    if len(mirrored) and c:                                   # only its last c columns are wanted
+        disparity[:, :c] = _batched(lambda m: _disparities(m, D + 1, s.block // 2, True, edge - c),
+                                    mirrored)[:, ::-1]
     return _band_medians(depth_from_disparity(disparity, focal_px, baseline, s.max_range), s.n_bands)
 
 

@@ -225,6 +225,54 @@ def test_column_disparities_match_the_loop_over_disparities_on_camera_strips():
     assert np.all(np.abs(sub - d0) <= 0.5) and np.any(sub != d0)
 
 
+def subpixel_from_costs(cost):
+    """The parabola's vertex through d - 1, d, d + 1 of a cost volume (N, D, W), as the docstring says."""
+    D = cost.shape[1]
+    d0 = np.argmin(cost, axis=1)
+    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[:, None], axis=1)[:, 0]
+    cm, c0, cp = take(d0 - 1), take(d0), take(d0 + 1)
+    with np.errstate(invalid="ignore"):
+        curve = cm - 2 * c0 + cp
+        ok = (d0 > 0) & (d0 < D - 1) & np.isfinite(cm) & np.isfinite(cp) & (curve > 0)
+        offset = np.where(ok, 0.5 * (cm - cp) / np.where(ok, curve, 1), 0.0)
+    return d0 + np.clip(offset, -0.5, 0.5)
+
+
+@pytest.mark.parametrize("n, rows, w, max_d, block", [(70, 16, 100, 30, 7), (3, 5, 40, 12, 3), (2, 300, 33, 32, 9)])
+def test_column_disparities_in_small_integers_are_the_float_cost_volumes_to_the_bit(n, rows, w, max_d, block):
+    """The batched matcher (8/16-bit column sums, running sums in 32 bits, batches of 64) against the
+    cost volume built one disparity at a time in float32: the same disparities, subpixel included."""
+    rng = np.random.default_rng(n)
+    tex = rng.integers(0, 256, (n, 1, rows, w + 8)).astype(np.uint8)
+    noisy = np.clip(tex[..., 3:3 + w] + rng.normal(0, 10, (n, 1, rows, w)), 0, 255).astype(np.uint8)
+    strips = np.concatenate([tex[..., :w], noisy], axis=1)                   # the right strip 3 px on
+    want = subpixel_from_costs(loop_costs(strips, max_d, block))
+    np.testing.assert_array_equal(navmem.column_disparities(strips, max_d, block), want)
+    mirrored = strips[:, ::-1, :, ::-1]                                   # a view, as distance_profiles passes
+    np.testing.assert_array_equal(navmem.column_disparities(mirrored, max_d, block),
+                                  subpixel_from_costs(loop_costs(np.ascontiguousarray(mirrored), max_d, block)))
+    as_float = strips.astype(float) + 0.25                                 # not grey levels: the float path
+    np.testing.assert_array_equal(navmem.column_disparities(as_float, max_d, block),
+                                  subpixel_from_costs(loop_costs(as_float, max_d, block)))
+
+
+def test_distance_profiles_are_those_of_the_float_cost_volumes_to_the_bit():
+    """distance_profiles (its left-edge pass on only the columns it keeps) against the profiles made
+    from the reference cost volumes of the whole strips and of the whole mirrored edge."""
+    cams = navmem.StereoCameras(navmem.load_map("paper"))
+    views = navmem.make_view_data(cams, 4, np.random.default_rng(5))
+    s = navmem.ViewSettings()
+    D, c = s.max_disparity, s.max_disparity // 3
+    disparity = subpixel_from_costs(loop_costs(views.strips, D, s.block))
+    edge = c + D + s.block
+    mirrored = np.ascontiguousarray(views.strips[:, ::-1, :, edge - 1::-1])
+    disparity[:, :c] = subpixel_from_costs(loop_costs(mirrored, D, s.block))[:, ::-1][:, :c]
+    depth = navmem.depth_from_disparity(disparity, cams.settings.focal_px, cams.settings.baseline, s.max_range)
+    np.testing.assert_array_equal(navmem.distance_profiles(views.strips, cams.settings.focal_px,
+                                                           cams.settings.baseline, s),
+                                  navmem._band_medians(depth, s.n_bands))
+
+
 def test_band_medians_are_array_split_medians():
     values = np.random.default_rng(0).normal(size=(5, 100))
     for bands in (1, 3, 8, 10, 100):
