@@ -1980,20 +1980,33 @@ class StereoCameras:
     def reduce(self, image: np.ndarray) -> np.ndarray:
         """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels.
 
-        The same bits as reduce_image (the tests check it), by Pillow one image at a time:
-        on this 2-core machine that was faster than numpy's products, by 1.1-1.4x for a
-        stereo pair and 2x for a batch of 64 pairs (see ``navmem bench``).
+        The same bits as Pillow's resize of each image (and as reduce_image; the tests check
+        both). A batch is reduced in two calls: the images stacked into one tall image, whose
+        rows Pillow reduces in one resize (its horizontal pass, rounded to grey levels, as it
+        does for one image), then the vertical pass, out = Wy · rows, by numpy, exact in float64.
+        On this 2-core machine that is about 1.3x Pillow an image at a time, where numpy's two
+        products were no faster than Pillow. Images taller than wide go one at a time through
+        Pillow, which may take its passes in the other order for them.
         """
         from PIL import Image
         image = np.asarray(image)
         if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
             return reduce_image(image, self.settings.reduced)           # its error message
-        size = (self.settings.reduced,) * 2
-        flat = image.reshape(-1, *image.shape[-3:])
-        out = np.empty((len(flat), *size, 3), np.uint8)
-        for k, one in enumerate(flat):
-            out[k] = np.asarray(Image.fromarray(one).resize(size, Image.BILINEAR))
-        return out.reshape(*image.shape[:-3], *size, 3)
+        *batch, h, w, _ = image.shape
+        size = self.settings.reduced
+        flat = np.ascontiguousarray(image.reshape(-1, h, w, 3))
+        out = np.empty((len(flat), size, size, 3), np.uint8)
+        if h > w:
+            for k, one in enumerate(flat):
+                out[k] = np.asarray(Image.fromarray(one).resize((size, size), Image.BILINEAR))
+            return out.reshape(*batch, size, size, 3)
+        wy = bilinear_weights(h, size)
+        for k in range(0, len(flat), 256):                    # 256 images a resize: 7.7 MB of rows at 100x100
+            part = flat[k:k + 256]
+            tall = Image.fromarray(part.reshape(-1, w, 3)).resize((size, len(part) * h), Image.BILINEAR)
+            rows = np.asarray(tall).reshape(len(part), h, 3 * size).astype(np.float64)
+            out[k:k + 256] = _fixed_point_round(np.matmul(wy, rows)).reshape(len(part), size, size, 3)
+        return out.reshape(*batch, size, size, 3)
 
     def __repr__(self):
         s = self.settings

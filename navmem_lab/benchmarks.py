@@ -47,11 +47,14 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
               progress=None) -> dict:
     """Time to train a module, and classification rates [stereo pairs/s], measured in one run.
 
-    Rates are for batches of already rendered 100x100 pairs (rendering is the
-    cameras' cost, not the module's): 'region+view' is the whole classify
-    (reduction, both classifiers, stereo), 'baseline' the 1-NN baseline on the
-    same pairs (its reduction included), 'region+view_numpy' the whole classify with
-    the batch reduced by navmem.reduce_image instead of Pillow, best of three runs each.
+    Rates are for already rendered 100x100 pairs (rendering is the cameras' cost, not the
+    module's), best of three runs each: 'region+view' is the whole classify of a batch of
+    ``pairs`` (reduction, both classifiers, block matching); 'per_pair' the same, a pair a call
+    (the obvious loop; the tests check that both give the same classes); 'region+view_pillow' the
+    batch with its images reduced by Pillow one at a time, as classify did before; 'perception'
+    both classifiers and the block matching from the batch's reduced images and strips (no
+    reduction), 'region' and 'view' each alone; 'baseline' the 1-NN baseline on the same pairs
+    (its reduction included).
     """
     _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
     data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
@@ -60,21 +63,23 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     world = World(pim.map, camera=pim.cameras.settings, seed=0)
     views = [pim.cameras.render(world.random_pose(rng=rng)) for _ in range(pairs)]
     left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
+    few = min(pairs, 100)
 
-    def rate(f):
+    def rate(f, n=pairs):
         best = math.inf
         for _ in range(3):
             t = time.perf_counter()
             f()
             best = min(best, time.perf_counter() - t)
-        return pairs / best
+        return n / best
 
     def baseline():
         images = pim._prepare(left, right)[0]
         nearest_neighbour_regions(*pim.baseline, images)
 
-    def classify_numpy():                     # the batch reduced in one numpy call instead
-        images = reduce_image(np.stack([left, right], axis=1), pim.cameras.settings.reduced)
+    def classify_pillow():                    # the images reduced by Pillow one at a time instead
+        size = pim.cameras.settings.reduced
+        images = np.stack([[_pillow_reduce(a, size), _pillow_reduce(b, size)] for a, b in zip(left, right)])
         a, b = pim.view.settings.rows
         strips = np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
         return pim.region.predict(images), pim.view.predict(pim.profiles(strips))
@@ -82,7 +87,9 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     images, strips = pim._prepare(left, right)
     return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
             "region+view": rate(lambda: pim.classify(left, right)),
-            "region+view_numpy": rate(classify_numpy),
+            "per_pair": rate(lambda: [pim.classify(left[k], right[k]) for k in range(few)], few),
+            "region+view_pillow": rate(classify_pillow),
+            "perception": rate(lambda: (pim.region.predict(images), pim.view.predict(pim.profiles(strips)))),
             "region": rate(lambda: pim.region.predict(images)),
             "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
             "baseline": rate(baseline)}

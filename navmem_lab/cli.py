@@ -775,10 +775,13 @@ def _print_bench(map_name, repeats: int, say) -> None:
               f"64 single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
     say("training a small image module for its rates ...")
     p = bench_pim(map_name, per_region=20, pairs=512)
-    print(f"image module, classify (reduction, both classifiers, block matching): {p['region+view']:,.0f} stereo "
-          f"pairs/s; with the batch reduced by numpy instead {p['region+view_numpy']:,.0f} "
-          f"({x(p['region+view_numpy'], p['region+view'])}); region classifier alone {p['region']:,.0f}, "
-          f"view classifier (block matching) alone {p['view']:,.0f}")
+    print(f"image module, classify 512 pairs a call (reduction, both classifiers, block matching): "
+          f"{p['region+view']:,.0f} stereo pairs/s; a pair a call {p['per_pair']:,.0f} "
+          f"({x(p['region+view'], p['per_pair'])}); with the images reduced by Pillow one at a time, as before, "
+          f"{p['region+view_pillow']:,.0f} ({x(p['region+view'], p['region+view_pillow'])})")
+    print(f"  from the reduced images and strips (both classifiers and block matching, no reduction): "
+          f"{p['perception']:,.0f} pairs/s; region classifier alone {p['region']:,.0f}, view classifier "
+          f"(block matching) alone {p['view']:,.0f}")
 
 
 def _cmd_pim(args) -> int:
@@ -816,7 +819,8 @@ def _cmd_pim(args) -> int:
         r = bench_pim(args.map, args.seed, args.per_region, args.pairs, progress=say)
         print(f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s "
               f"(views {r['data_seconds']:.1f} s, fitting {r['fit_seconds']:.1f} s)")
-        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s")
+        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s ({r['per_pair']:,.0f} a pair a call); "
+              f"from reduced images and strips {r['perception']:,.0f} /s")
         print(f"region alone (reduced views): {r['region']:,.0f} /s; view alone (strips): {r['view']:,.0f} /s")
         print(f"1-NN baseline (region only): {r['baseline']:,.0f} stereo pairs/s")
     return 0

@@ -343,6 +343,22 @@ def test_the_numpy_reduction_is_pillows_on_rendered_images_and_batches_are_the_s
         assert (reduce_image(views[0].left, size) == _pillow_reduce(views[0].left, size)).all()
 
 
+@pytest.mark.parametrize("width, height, reduced", [(100, 100, 10), (37, 20, 7), (20, 37, 5), (64, 64, 64)])
+def test_the_cameras_reduce_a_batch_as_pillow_reduces_each_image(width, height, reduced):
+    """StereoCameras.reduce (Pillow's rows of one tall image, then numpy's columns) against Pillow's
+    resize of every image on its own: rendered pairs and random images, to the bit."""
+    cams = StereoCameras(navmem.load_map("paper"), CameraSettings(width=width, height=height, reduced=reduced))
+    world = World("paper", seed=4)
+    rng = np.random.default_rng(width)
+    rendered = np.stack([np.stack(cams.render(world.random_pose())[:2]) for _ in range(3)])     # (3, 2, H, W, 3)
+    noise = rng.integers(0, 256, (5, 2, height, width, 3), dtype=np.uint8)
+    for images in (rendered, noise, np.concatenate([noise] * 60)):                 # 600 images: two tall ones
+        got = cams.reduce(images)
+        want = np.stack([[_pillow_reduce(img, reduced) for img in pair] for pair in images])
+        assert got.shape == want.shape and (got == want).all()
+    assert (cams.reduce(noise[0, 0]) == _pillow_reduce(noise[0, 0], reduced)).all()      # one image
+
+
 def test_bilinear_weights_are_a_widened_triangle():
     w = navmem.bilinear_weights(100, 10) / 2 ** 22
     assert w.shape == (10, 100) and np.allclose(w.sum(axis=1), 1, atol=1e-5)

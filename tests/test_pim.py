@@ -340,6 +340,10 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     region, view = pim.classify(np.stack([v.left for v in views]), np.stack([v.right for v in views]))
     assert region.shape == view.shape == (4,) and (0 <= view).all() and (view < 5).all()
     assert pim.classify(views[0].left, views[0].right) == (region[0], view[0])
+    assert all(pim.classify(v.left, v.right) == (region[k], view[k]) for k, v in enumerate(views))
+    many = [pim.cameras.render(world.random_pose()) for _ in range(150)]           # more than a batch of 128
+    regions, kinds = pim.classify(np.stack([v.left for v in many]), np.stack([v.right for v in many]))
+    assert [pim.classify(v.left, v.right) for v in many] == list(zip(regions, kinds))
     assert pim.classify_view(views[0])[0] == pim.classes[region[0]] == pim.region_classes[region[0]]
     assert pim.region_classes == pim.classes == navmem.classes_of_region(pim.map)   # not labels: alike regions
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
