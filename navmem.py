@@ -1912,8 +1912,21 @@ class StereoCameras:
         self._side = np.repeat([-s.baseline / 2, s.baseline / 2], s.width)  # left camera, then right
         # One palette under every tile (the paper's alike regions): each image row's floor or
         # ceiling colour is the same wherever the robot is, so off the walls the index is per row.
-        self._one_sky = self._tile_sky[0] + self._rows if (tile_palette == tile_palette[0]).all() else None
-        self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp))
+        # (Tiles with no free cell never show their floor: walls two cells thick hide them, unless
+        # the cameras look over the walls, whose "ceiling" then lies behind them, anywhere.)
+        rows_, cols_ = map.grid.shape[0] // n, map.grid.shape[1] // n
+        seen = (~np.asarray(map.grid, bool)).reshape(rows_, n, cols_, n).any(axis=(1, 3)).ravel()
+        if s.camera_height >= map.settings.wall_height or not seen.any():
+            seen[:] = True
+        one = (tile_palette[seen] == tile_palette[seen][0]).all()
+        self._one_sky = self._tile_sky[seen.argmax()] + self._rows if one else None
+        if self._one_sky is not None:            # then every image starts as the same floor and ceiling
+            self._sky_image = np.broadcast_to(np.take(self._table, self._one_sky), (2, s.height, s.width)).copy()
+        # The wall of a column z away spans the rows whose up-slope is in [-camera_height / z,
+        # (wall_height - camera_height) / z): the rows seen through no wall lie outside both ends'.
+        self._slopes = slope
+        self._wall_height = map.settings.wall_height
+        self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.int32))
         self._sky_buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp),
                              np.empty((2, s.height, s.width), np.intp))
 
@@ -1941,22 +1954,42 @@ class StereoCameras:
         u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.intp) % tw
         base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.intp)          # per column
         w, shape = s.width, (2, 1, s.width)
-        height, idx = self._buffers
+        a, b = 0, s.height
+        if self._one_sky is not None:                # only the rows a wall can reach need the passes below
+            a, b = self._wall_rows(float(z.min()), float(z.max()))
+        height, idx = (buf[:, a:b] for buf in self._buffers)
         # Texture row of every pixel (row 0 is the floor end); the +th keeps the truncation
         # towards zero from folding small negatives onto row 0.
-        np.multiply(self._slope, z.astype(np.float32).reshape(shape), out=height)
+        np.multiply(self._slope[a:b], z.astype(np.float32).reshape(shape), out=height)
         height += s.camera_height
         height *= self._texel_per_m
         height += th
-        v = height.astype(np.intp)
+        v = height.astype(np.int32)                  # a colour table far below 2^31 entries
         v -= th                                                               # (camera, row, column)
-        wall = v.view(np.uintp) < th
+        wall = v.view(np.uint32) < th
         v *= tw
-        v += base.reshape(shape)
-        np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky)
+        v += base.astype(np.int32).reshape(shape)
+        np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky[a:b])
         np.copyto(idx, v, where=wall)
-        img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
+        if self._one_sky is None:
+            img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
+        else:
+            img = self._sky_image.copy()
+            img[:, a:b] = np.take(self._table, idx)
+            img = img.view(np.uint8).reshape(2, s.height, w, 3)
         return StereoView(img[0], img[1], z[:w], z[w:])
+
+    def _wall_rows(self, near: float, far: float) -> tuple:
+        """The image rows (first, stop) a wall between near and far [m] can reach, a row's margin
+        either side (the passes round in float32); the others show the floor or the ceiling."""
+        s = self.settings
+        if not near > 0:
+            return 0, s.height
+        up, down = s.camera_height, self._wall_height - s.camera_height
+        top = max(down / near, down / far) + 2 / s.focal_px          # the largest up-slope a wall shows
+        bottom = min(-up / near, -up / far) - 2 / s.focal_px
+        rows = np.flatnonzero((self._slopes <= top) & (self._slopes >= bottom))
+        return (int(rows[0]), int(rows[-1]) + 1) if len(rows) else (0, 0)
 
     def _sky(self, ox, oy, dx, dy) -> np.ndarray:
         """The floor or ceiling colour index of every pixel, (2, height, width): the tile under the

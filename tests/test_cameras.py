@@ -401,6 +401,20 @@ def reference_render(cams, pose):
     return out[:, :s.width], out[:, s.width:], hits.distance[:s.width], hits.distance[s.width:]
 
 
+def test_the_alike_paper_map_renders_its_floor_and_ceiling_by_rows_and_as_the_reference():
+    """Its empty tiles have another palette, but no floor of theirs shows: the per-row sky, and the
+    rows a wall can reach, on poses against walls, far down corridors, tilted and from above the walls."""
+    world = World("paper", seed=9)
+    for settings in (CameraSettings(), CameraSettings(tilt=math.radians(20)), CameraSettings(camera_height=0.7)):
+        cams = StereoCameras(world.map, settings)
+        assert (cams._one_sky is not None) == (settings.camera_height < world.map.settings.wall_height)
+        poses = [world.random_pose() for _ in range(2)] + [(2.7, 4.0 + 0.151, -math.pi / 2), (2.7, 4.5, math.pi),
+                                                           (4.5, 2.7, math.pi / 2)]
+        for pose in poses:
+            view, ref = cams.render(pose), reference_render(cams, pose)
+            assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
+
+
 @pytest.mark.parametrize("name", ["paper-painted", "loop"])
 def test_the_render_equals_the_per_ray_reference(name):
     world = World(name, seed=8)
