@@ -134,10 +134,10 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
           stereo_steps: int = 1500, seed: int = 0) -> dict:
     """Steps per second of the physics alone and of a full stereo step (median of repeats).
 
-    A stereo step is a physics step, both cameras rendered at 100x100, each reduced
-    to 10x10 by the cameras' own reduction (Pillow's) and split into RGB planes
-    ('stereo'); the same with the pair reduced in one numpy call, navmem.reduce_image
-    ('stereo_numpy'), in the same run.
+    A stereo step is a physics step, both cameras rendered at 100x100, the pair reduced to
+    10x10 by the cameras' own reduction in one call and split into RGB planes ('stereo'); the
+    same with each image reduced by Pillow on its own, as navmem did before ('stereo_pillow'),
+    in the same run, the two taking turns.
     """
     _check_range("bench", "repeats", repeats, 1, 100, integer=True)
     _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
@@ -146,7 +146,7 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
     cams = world.cameras
     size = cams.settings.reduced
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
-    physics, stereo, numpy_ = [], [], []
+    physics, stereo, pillow = [], [], []
     for _ in range(repeats):
         t = time.perf_counter()
         for a in actions:
@@ -156,19 +156,19 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
         for a in actions[:stereo_steps]:
             world.step(a)
             view = cams.render(world.pose)
-            split_rgb(cams.reduce(view.left))
-            split_rgb(cams.reduce(view.right))
+            small = cams.reduce(np.stack([view.left, view.right]))
+            split_rgb(small[0])
+            split_rgb(small[1])
         stereo.append(stereo_steps / (time.perf_counter() - t))
         t = time.perf_counter()
         for a in actions[:stereo_steps]:
             world.step(a)
             view = cams.render(world.pose)
-            small = reduce_image(np.stack([view.left, view.right]), size)
-            split_rgb(small[0])
-            split_rgb(small[1])
-        numpy_.append(stereo_steps / (time.perf_counter() - t))
+            split_rgb(_pillow_reduce(view.left, size))
+            split_rgb(_pillow_reduce(view.right, size))
+        pillow.append(stereo_steps / (time.perf_counter() - t))
     return {"physics": statistics.median(physics), "stereo": statistics.median(stereo),
-            "stereo_numpy": statistics.median(numpy_)}
+            "stereo_pillow": statistics.median(pillow)}
 
 
 def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64, 256), steps: int = 100,

@@ -751,9 +751,9 @@ def _print_bench(map_name, repeats: int, say) -> None:
     x = lambda new, old: f"{new / old:.2f}x"
     rates = bench(map_name, repeats=repeats)
     print(f"physics, one robot: {rates['physics']:,.0f} steps/s")
-    print(f"single stereo step (physics, two 100x100 renders reduced by Pillow, RGB split): "
-          f"{rates['stereo']:,.0f} steps/s; with the pair reduced in one numpy call instead "
-          f"{rates['stereo_numpy']:,.0f} ({x(rates['stereo_numpy'], rates['stereo'])})")
+    print(f"single stereo step (physics, two 100x100 renders, the pair reduced in one call, RGB split): "
+          f"{rates['stereo']:,.0f} steps/s; with each image reduced by Pillow on its own, as before, "
+          f"{rates['stereo_pillow']:,.0f} ({x(rates['stereo'], rates['stereo_pillow'])})")
     r = bench_reduction()
     print(f"reduction 100x100 -> 10x10 [us an image]: Pillow an image a call {r['pillow']:.1f}, numpy a pair a "
           f"call {r['pair']:.1f} ({x(r['pillow'], r['pair'])} Pillow's speed), numpy 64 pairs a call "

@@ -13,8 +13,8 @@ import navmem_lab as lab
 
 def test_bench_api_reports_both_rates():
     rates = lab.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
-    assert set(rates) == {"physics", "stereo", "stereo_numpy"}
-    assert rates["physics"] > rates["stereo"] > 0 and rates["stereo_numpy"] > 0
+    assert set(rates) == {"physics", "stereo", "stereo_pillow"}
+    assert rates["physics"] > rates["stereo"] > 0 and rates["stereo_pillow"] > 0
 
 
 def test_bench_and_demo_refuse_bad_sizes(tmp_path):
