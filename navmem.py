@@ -2908,20 +2908,30 @@ def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndar
     # Σ_rows |L[x'] - R[x' - d]| sit at x' = x0 - r + i, zero where x' has no partner or lies off
     # the strip, so that a window's sum is a sum of 2r + 1 shifted copies.
     grey = strips.dtype == np.uint8
-    L, R = (np.ascontiguousarray(strips[:, k].transpose(2, 1, 0), None if grey else np.float32) for k in (0, 1))
     sums = np.zeros((D, width + 2 * r, n), (np.uint16 if rows <= 257 else np.uint32) if grey else np.float32)
-    high = np.empty((w, rows, n), L.dtype)
-    for d in range(D):
-        a = max(start, d)
-        if a >= w:
-            continue
-        h = high[:w - a]
-        if grey:                                     # |L - R| = max - min, in 8 bits
-            np.maximum(L[a:], R[a - d:w - d], out=h)
-            h -= np.minimum(L[a:], R[a - d:w - d])
-        else:
-            np.abs(np.subtract(L[a:], R[a - d:w - d], out=h), out=h)
-        np.add.reduce(h, axis=1, dtype=sums.dtype, out=sums[d, a - x0 + r:w - x0 + r])
+    if n < 16:                                       # a few strips: every disparity at once (fewer calls)
+        kind = (np.int16 if rows <= 128 else np.int32) if grey else np.float32
+        L, R = strips[:, 0, :, start:].astype(kind), strips[:, 1].astype(kind)
+        padded = np.concatenate([np.zeros((n, rows, D - 1), kind), R], axis=2)
+        shifted = np.lib.stride_tricks.sliding_window_view(padded, w, axis=2)[:, :, ::-1, start:]  # R[x - d]
+        diff = L[:, :, None, :] - shifted                                     # (n, rows, D, x)
+        column = np.abs(diff, out=diff).sum(axis=1, dtype=sums.dtype)        # (n, D, x)
+        column[:, _match_tables(D, w, r)[0][:, start:]] = 0                   # no partner
+        sums[:, start - x0 + r:w - x0 + r] = column.transpose(1, 2, 0)
+    else:                                            # many: a disparity at a time, over the batch
+        L, R = (np.ascontiguousarray(strips[:, k].transpose(2, 1, 0), None if grey else np.float32) for k in (0, 1))
+        high = np.empty((w, rows, n), L.dtype)
+        for d in range(D):
+            a = max(start, d)
+            if a >= w:
+                continue
+            h = high[:w - a]
+            if grey:                                 # |L - R| = max - min, in 8 bits
+                np.maximum(L[a:], R[a - d:w - d], out=h)
+                h -= np.minimum(L[a:], R[a - d:w - d])
+            else:
+                np.abs(np.subtract(L[a:], R[a - d:w - d], out=h), out=h)
+            np.add.reduce(h, axis=1, dtype=sums.dtype, out=sums[d, a - x0 + r:w - x0 + r])
     if grey and (2 * r + 1) * rows * 255 >= 2 ** 16:
         sums = sums.astype(np.int64)                 # a window's sum would not fit 16 bits
     cost = sums[:, :width].copy()                    # the window sums, 2r + 1 copies added
@@ -2931,14 +2941,18 @@ def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndar
     no_partner, count = (t[:, x0:, None] for t in _match_tables(D, w, r))
     cost /= count                                    # float32 S / count, as float64 then rounded (see below)
     np.copyto(cost, np.inf, where=no_partner)
-    d0 = np.zeros((width, n), np.intp)               # argmin over d, a plane at a time (the first of ties)
-    c0 = cost[0].copy()
-    for d in range(1, D):
-        np.copyto(d0, d, where=cost[d] < c0)
-        np.minimum(c0, cost[d], out=c0)
+    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[None], axis=0)[0]
+    if n < 16:                                       # argmin over d (the first of ties)
+        d0 = np.argmin(cost, axis=0)
+        c0 = take(d0)
+    else:                                            # the same, a plane at a time
+        d0 = np.zeros((width, n), np.intp)
+        c0 = cost[0].copy()
+        for d in range(1, D):
+            np.copyto(d0, d, where=cost[d] < c0)
+            np.minimum(c0, cost[d], out=c0)
     if not subpixel:
         return d0.T.astype(float)
-    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[None], axis=0)[0]
     c_minus, c_plus = take(d0 - 1), take(d0 + 1)
     with np.errstate(invalid="ignore"):
         curve = c_minus - 2 * c0 + c_plus

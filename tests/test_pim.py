@@ -263,14 +263,15 @@ def test_distance_profiles_are_those_of_the_float_cost_volumes_to_the_bit():
     views = navmem.make_view_data(cams, 4, np.random.default_rng(5))
     s = navmem.ViewSettings()
     D, c = s.max_disparity, s.max_disparity // 3
-    disparity = subpixel_from_costs(loop_costs(views.strips, D, s.block))
-    edge = c + D + s.block
-    mirrored = np.ascontiguousarray(views.strips[:, ::-1, :, edge - 1::-1])
-    disparity[:, :c] = subpixel_from_costs(loop_costs(mirrored, D, s.block))[:, ::-1][:, :c]
-    depth = navmem.depth_from_disparity(disparity, cams.settings.focal_px, cams.settings.baseline, s.max_range)
-    np.testing.assert_array_equal(navmem.distance_profiles(views.strips, cams.settings.focal_px,
-                                                           cams.settings.baseline, s),
-                                  navmem._band_medians(depth, s.n_bands))
+    for strips in (views.strips, views.strips[:5]):            # a batch, and a few (every disparity at once)
+        disparity = subpixel_from_costs(loop_costs(strips, D, s.block))
+        edge = c + D + s.block
+        mirrored = np.ascontiguousarray(strips[:, ::-1, :, edge - 1::-1])
+        disparity[:, :c] = subpixel_from_costs(loop_costs(mirrored, D, s.block))[:, ::-1][:, :c]
+        depth = navmem.depth_from_disparity(disparity, cams.settings.focal_px, cams.settings.baseline, s.max_range)
+        np.testing.assert_array_equal(navmem.distance_profiles(strips, cams.settings.focal_px,
+                                                               cams.settings.baseline, s),
+                                      navmem._band_medians(depth, s.n_bands))
 
 
 def test_band_medians_are_array_split_medians():
