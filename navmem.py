@@ -1945,14 +1945,27 @@ class StereoCameras:
         v = floor((camera_height + slope(row) · z) · texels per metre) where 0 <= v < 32 (on
         the wall), else the floor or ceiling seen there, then one gather of 3-byte colours.
         """
+        return self.render_many([pose])[0]
+
+    def render_many(self, poses) -> list:
+        """render() of every pose, as a list of StereoView: the rays of all of them cast in one
+        call (the per-column work, where the calls cost more than the arithmetic), then every
+        image composed on its own (its pixels stay in the cache). The same images as render's."""
         s, m = self.settings, self.map
         th, tw = TEXTURE_SIZE
-        ox, oy, dx, dy = self.rays(pose)
+        rays = [self.rays(p) for p in poses]
+        ox, oy, dx, dy = (np.concatenate(part) for part in zip(*rays)) if len(rays) > 1 else rays[0]
         hit = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
-        z = hit.distance
         pal = m.palette_index[hit.iy, hit.ix]
         u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.intp) % tw
-        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.intp)          # per column
+        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.int32)          # per column
+        n = 2 * s.width
+        return [self._compose(hit.distance[k * n:(k + 1) * n], base[k * n:(k + 1) * n], *ray)
+                for k, ray in enumerate(rays)]
+
+    def _compose(self, z, base, ox, oy, dx, dy) -> StereoView:
+        """One pose's two images from its columns: depth z and texture column base, (2 x width,)."""
+        s, th, tw = self.settings, *TEXTURE_SIZE
         w, shape = s.width, (2, 1, s.width)
         a, b = 0, s.height
         if self._one_sky is not None:                # only the rows a wall can reach need the passes below
@@ -1968,7 +1981,7 @@ class StereoCameras:
         v -= th                                                               # (camera, row, column)
         wall = v.view(np.uint32) < th
         v *= tw
-        v += base.astype(np.int32).reshape(shape)
+        v += base.reshape(shape)
         np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky[a:b])
         np.copyto(idx, v, where=wall)
         if self._one_sky is None:

@@ -228,7 +228,7 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
     def batch_rendered():
         for a in acts[:nr]:
             robots.step(a)
-            cams.reduce(np.stack([np.stack(cams.render(p)[:2]) for p in robots.poses]))
+            cams.reduce(np.stack([np.stack(v[:2]) for v in cams.render_many(robots.poses)]))
 
     def loop_rendered():
         for a in lists[:nr]:

@@ -435,7 +435,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
 
     def _observe(self, contacts) -> dict:
         cams = self.world.cameras
-        views = [cams.render(p) for p in self.robots.poses]
+        views = cams.render_many(self.robots.poses)                            # the rays in one call
         images = np.stack([np.stack([v.left, v.right]) for v in views])        # (n, 2, H, W, 3)
         if self.image_size != images.shape[2]:
             images = cams.reduce(images)
@@ -444,10 +444,9 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
             obs["turned_angle"] = _wrap(self.turned).astype(np.float32)[:, None].clip(-math.pi, math.pi)
         return obs
 
-    def _info(self) -> dict:
+    def _info(self, contacts) -> dict:
         m = self.world.map
         regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
-        contacts = self.robots.contacts()
         return {"region": np.array([r.label if r else None for r in regions], object),
                 "target": np.array(self.targets, object), "pose": self.robots.poses.copy(),
                 "class_of_contact": _contact_classes(contacts)}
@@ -460,7 +459,8 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         for k, s in enumerate(seeds):
             self._reset_one(k, s, options)
         self._autoreset[:] = False
-        return self._observe(self.robots.contacts()), self._info()
+        contacts = self.robots.contacts()
+        return self._observe(contacts), self._info(contacts)
 
     def step(self, actions):
         actions = np.asarray(actions)
@@ -484,7 +484,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         rewards = np.where(live, _reward(steps.class_of_contact != NO_CONTACT, terminated), 0.0)
         truncated = live & (self.elapsed >= self.max_episode_steps) if self.max_episode_steps else np.zeros_like(live)
         self._autoreset = terminated | truncated
-        return self._observe(contacts), rewards, terminated, truncated, self._info()
+        return self._observe(contacts), rewards, terminated, truncated, self._info(contacts)
 
     def __repr__(self):
         return f"NavMemVectorEnv({self.num_envs} x map={self.world.map.name!r}, image_size={self.image_size})"

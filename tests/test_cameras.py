@@ -415,6 +415,18 @@ def test_the_alike_paper_map_renders_its_floor_and_ceiling_by_rows_and_as_the_re
             assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
 
 
+@pytest.mark.parametrize("name", ["paper", "paper-painted"])
+def test_rendering_many_poses_at_once_gives_each_one_s_images(name):
+    world = World(name, seed=10)
+    poses = [world.random_pose() for _ in range(7)] + [(2.7, 4.0 + 0.151, -math.pi / 2)]
+    many = world.cameras.render_many(poses)
+    for pose, view in zip(poses, many):
+        ref = reference_render(world.cameras, pose)
+        assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
+        assert (view.depth_left == ref[2]).all() and (view.depth_right == ref[3]).all()
+    assert [len(world.cameras.render_many(poses[:1]))] == [1]
+
+
 @pytest.mark.parametrize("name", ["paper-painted", "loop"])
 def test_the_render_equals_the_per_ray_reference(name):
     world = World(name, seed=8)
