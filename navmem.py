@@ -2031,8 +2031,8 @@ class StereoCameras:
         rows Pillow reduces in one resize (its horizontal pass, rounded to grey levels, as it
         does for one image), then the vertical pass, out = Wy · rows, by numpy, exact in float64.
         On this 2-core machine that is about 1.3x Pillow an image at a time, where numpy's two
-        products were no faster than Pillow. Images taller than wide go one at a time through
-        Pillow, which may take its passes in the other order for them.
+        products were no faster than Pillow. Up to four images, and images taller than wide (for
+        which Pillow may take its passes in the other order), go one at a time through Pillow.
         """
         from PIL import Image
         image = np.asarray(image)
@@ -2042,7 +2042,7 @@ class StereoCameras:
         size = self.settings.reduced
         flat = np.ascontiguousarray(image.reshape(-1, h, w, 3))
         out = np.empty((len(flat), size, size, 3), np.uint8)
-        if h > w:
+        if h > w or len(flat) <= 4:                 # (a pair alone: Pillow's own two passes are as quick)
             for k, one in enumerate(flat):
                 out[k] = np.asarray(Image.fromarray(one).resize((size, size), Image.BILINEAR))
             return out.reshape(*batch, size, size, 3)

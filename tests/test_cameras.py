@@ -352,7 +352,7 @@ def test_the_cameras_reduce_a_batch_as_pillow_reduces_each_image(width, height, 
     rng = np.random.default_rng(width)
     rendered = np.stack([np.stack(cams.render(world.random_pose())[:2]) for _ in range(3)])     # (3, 2, H, W, 3)
     noise = rng.integers(0, 256, (5, 2, height, width, 3), dtype=np.uint8)
-    for images in (rendered, noise, np.concatenate([noise] * 60)):                 # 600 images: two tall ones
+    for images in (rendered, noise, noise[:2], np.concatenate([noise] * 60)):      # 600 images: two tall ones
         got = cams.reduce(images)
         want = np.stack([[_pillow_reduce(img, reduced) for img in pair] for pair in images])
         assert got.shape == want.shape and (got == want).all()
