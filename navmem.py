@@ -2964,14 +2964,14 @@ def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndar
         for d in range(1, D):
             np.copyto(d0, d, where=cost[d] < c0)
             np.minimum(c0, cost[d], out=c0)
-    if not subpixel:
-        return d0.T.astype(float)
+    if not subpixel:                                 # (C order, as the strips: later sums add in that order)
+        return np.ascontiguousarray(d0.T, dtype=float)
     c_minus, c_plus = take(d0 - 1), take(d0 + 1)
     with np.errstate(invalid="ignore"):
         curve = c_minus - 2 * c0 + c_plus
         ok = (d0 > 0) & (d0 < D - 1) & np.isfinite(c_minus) & np.isfinite(c_plus) & (curve > 0)
         offset = np.where(ok, 0.5 * (c_minus - c_plus) / np.where(ok, curve, 1), 0.0)
-    return (d0 + np.clip(offset, -0.5, 0.5)).T
+    return np.ascontiguousarray((d0 + np.clip(offset, -0.5, 0.5)).T)
 
 
 def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel: bool = True) -> np.ndarray:

@@ -386,14 +386,12 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     Step for step the same as ``SyncVectorEnv`` over ``num_envs`` single NavMemEnv
     with the registered time limit and the same seeds (an int seed s seeds sub-environment
     k with s + k), to the bit: the same observations, rewards, terminations, truncations
-    and the next-step autoreset of Gymnasium's vector environments. Its cameras do the same
-    work as theirs: every robot's pair is rendered on its own and reduced by Pillow an image
-    at a time. Nor is the physics where it gains: one navmem.Robots step for 64 robots ran
-    at 0.62x a Python loop of 64 Worlds in the same ``navmem bench`` run that measured this
-    class at 1.31x SyncVectorEnv over 64 envs (2,148 against 1,637 env-steps/s on a shared
-    2-core machine whose load varies: only the ratio, measured in one run, counts). What it leaves
-    out is the per-environment layer: the wrappers gymnasium.make puts around each single
-    env, and gathering their observation and info dicts into batches. ``info`` holds
+    and the next-step autoreset of Gymnasium's vector environments. It steps its robots with
+    one navmem.Robots call, casts all their cameras' rays in one call
+    (StereoCameras.render_many; each pair is then composed on its own) and reduces all the
+    images in one call. Measured in one ``navmem bench`` run on a shared 2-core machine, it
+    ran 1.6x SyncVectorEnv over 64 envs (the rendering is most of a step either way; only the
+    ratio, measured in one run, counts). ``info`` holds
     arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
     """
 

@@ -247,7 +247,9 @@ def test_column_disparities_in_small_integers_are_the_float_cost_volumes_to_the_
     noisy = np.clip(tex[..., 3:3 + w] + rng.normal(0, 10, (n, 1, rows, w)), 0, 255).astype(np.uint8)
     strips = np.concatenate([tex[..., :w], noisy], axis=1)                   # the right strip 3 px on
     want = subpixel_from_costs(loop_costs(strips, max_d, block))
-    np.testing.assert_array_equal(navmem.column_disparities(strips, max_d, block), want)
+    got = navmem.column_disparities(strips, max_d, block)
+    np.testing.assert_array_equal(got, want)
+    assert got.flags.c_contiguous          # in C order: a mean over it adds in the same order as before
     mirrored = strips[:, ::-1, :, ::-1]                                   # a view, as distance_profiles passes
     np.testing.assert_array_equal(navmem.column_disparities(mirrored, max_d, block),
                                   subpixel_from_costs(loop_costs(np.ascontiguousarray(mirrored), max_d, block)))
@@ -269,9 +271,10 @@ def test_distance_profiles_are_those_of_the_float_cost_volumes_to_the_bit():
         mirrored = np.ascontiguousarray(strips[:, ::-1, :, edge - 1::-1])
         disparity[:, :c] = subpixel_from_costs(loop_costs(mirrored, D, s.block))[:, ::-1][:, :c]
         depth = navmem.depth_from_disparity(disparity, cams.settings.focal_px, cams.settings.baseline, s.max_range)
-        np.testing.assert_array_equal(navmem.distance_profiles(strips, cams.settings.focal_px,
-                                                               cams.settings.baseline, s),
-                                      navmem._band_medians(depth, s.n_bands))
+        got = navmem.distance_profiles(strips, cams.settings.focal_px, cams.settings.baseline, s)
+        want = navmem._band_medians(depth, s.n_bands)
+        np.testing.assert_array_equal(got, want)
+        assert got.strides == want.strides and (np.log(got).mean(axis=0) == np.log(want).mean(axis=0)).all()
 
 
 def test_band_medians_are_array_split_medians():
