@@ -389,9 +389,10 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     and the next-step autoreset of Gymnasium's vector environments. It steps its robots with
     one navmem.Robots call, casts all their cameras' rays in one call
     (StereoCameras.render_many; each pair is then composed on its own) and reduces all the
-    images in one call. Measured in one ``navmem bench`` run on a shared 2-core machine, it
-    ran 1.6x SyncVectorEnv over 64 envs (the rendering is most of a step either way; only the
-    ratio, measured in one run, counts). ``info`` holds
+    images in one call. Measured in ``navmem bench`` runs on a shared 2-core machine, it ran
+    1.8x and 1.9x SyncVectorEnv over 64 envs (1,998 against 1,115 env-steps/s at a load of 5:
+    the rendering is most of a step either way; only the ratio, measured in one run, counts).
+    ``info`` holds
     arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
     """
 
