@@ -2913,6 +2913,13 @@ def _match_tables(D: int, w: int, r: int) -> tuple:
     return _MATCH_TABLES[(D, w, r)]
 
 
+def _batched(f, strips, size: int = 128) -> np.ndarray:
+    """f over batches of ``size`` strips (their planes stay in the cache), joined."""
+    if len(strips) <= size:
+        return f(strips)
+    return np.concatenate([f(strips[i:i + size]) for i in range(0, len(strips), size)])
+
+
 def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndarray:
     """column_disparities of columns x0 .. W-1 only (the others' sums are not made), (n, W - x0)."""
     n, _, rows, w = strips.shape
@@ -2996,13 +3003,6 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
     n, _, rows, w = strips.shape
     _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
     return _batched(lambda s: _disparities(s, max_disparity + 1, block // 2, subpixel), strips)
-
-
-def _batched(f, strips, size: int = 128) -> np.ndarray:
-    """f over batches of ``size`` strips (their planes stay in the cache), joined."""
-    if len(strips) <= size:
-        return f(strips)
-    return np.concatenate([f(strips[i:i + size]) for i in range(0, len(strips), size)])
 
 
 def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range: float = np.inf) -> np.ndarray:
