@@ -230,13 +230,18 @@ TILES = {
     "├": ("three_way", "NES"), "┤": ("three_way", "NSW"),
     "┬": ("three_way", "ESW"), "┴": ("three_way", "NEW"),
     "┼": ("four_way", "NESW"),
+    "╵": ("dead_end", "N"), "╶": ("dead_end", "E"), "╷": ("dead_end", "S"), "╴": ("dead_end", "W"),
 }
+# A dead end (a corridor closed at one end, open on one side only) is not in the paper: its maze has
+# none. A bigger maze needs them, and the robot needs a behaviour that turns back (behaviours/turn_back.py).
 # An ASCII spelling for each tile, for editors without box-drawing characters:
-# F 7 L J look like the corners they stand for, E and 3 like the side-T's.
+# F 7 L J look like the corners they stand for, E and 3 like the side-T's; a dead end is
+# written by the side it opens to, as a cup or a bracket: u (open north), n (south), [ (east), ] (west).
 ASCII_TILES = {"-": "─", "|": "│", "F": "┌", "7": "┐", "L": "└", "J": "┘",
-               "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼"}
+               "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼",
+               "u": "╵", "[": "╶", "n": "╷", "]": "╴"}
 EMPTY_TILE = "."
-REGION_KINDS = ("corridor", "curve", "three_way", "four_way")
+REGION_KINDS = ("corridor", "curve", "three_way", "four_way", "dead_end")
 
 
 SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
@@ -303,7 +308,7 @@ class Region:
     label: str
     """The region's name in the map's labels block (the paper numbers them 1..18)."""
     kind: str
-    """One of 'corridor', 'curve', 'three_way', 'four_way'."""
+    """One of 'corridor', 'curve', 'three_way', 'four_way', 'dead_end' (REGION_KINDS)."""
     tile: str
     """The box-drawing character of the tile."""
     row: int
@@ -691,9 +696,9 @@ def parse_map(text, name: str = "map", source: str | None = None,
     The format, one block after another (``#`` starts a comment)::
 
         layout:          # optional header: the tiles, one character each
-        F-7              # (box-drawing ─ │ ┌ ┐ └ ┘ ├ ┤ ┬ ┴ ┼ or their ASCII
-        |.|              #  spelling - | F 7 L J E 3 T ^ +; '.' is no tile)
-        L-J
+        F-7              # (box-drawing ─ │ ┌ ┐ └ ┘ ├ ┤ ┬ ┴ ┼, dead ends ╵ ╶ ╷ ╴,
+        |.|              #  or their ASCII spelling - | F 7 L J E 3 T ^ + u [ n ];
+        L-J              #  '.' is no tile)
         labels:          # optional: one label per tile, '.' for no tile
         1 2 3
         8 . 4
@@ -3598,7 +3603,8 @@ def start_belief(map: Map, start=None, entry: str | None = None) -> np.ndarray:
 def place_transition(map: Map, exit: str | None) -> np.ndarray:
     """T[j, i] = P(x' = j | x = i, the robot left by side ``exit``), (P, P): 1 where place j is
     across side exit of place i's region (entered by the opposite side), a zero column where that
-    side of i is a wall; exit None (the activation ended in its region) is the identity."""
+    side of i is a wall; exit None (the activation ended in its region) is the identity. A move
+    back (a turn-back's: ``exit`` is the side place i was entered by) crosses that side like any other."""
     where = places(map)
     if exit is None:
         return np.eye(len(where))
@@ -3683,7 +3689,8 @@ def region_belief(map: Map, belief, label) -> float:
 #                   SIGHT_AND_MEMORY (all three)
 #     ENTRY         "any", or for a three-way crossing where its wall is as the
 #                   robot comes in: "wall_ahead" (the stem), "wall_left", "wall_right"
-#     EXIT          "straight", "left", "right", or "away" (from a wall it hit)
+#     EXIT          "straight", "left", "right", "back" (out by the side it came in by:
+#                   a dead end's), or "away" (from a wall it hit)
 #     ENDS          "region_left" (the region is left, or time-out) or
 #                   "contact_released" (no wall felt for a few steps, or time-out)
 #     REWARDS       optional: overrides of DEFAULT_REWARDS
@@ -3703,7 +3710,7 @@ SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle"
 # learn less reliably so (one seed in three fails); curves stay blind, as in the paper.
 BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
 BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
-BEHAVIOUR_EXITS = ("straight", "left", "right", "away")
+BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")
 BEHAVIOUR_ENDS = ("region_left", "contact_released")
 DEFAULT_REWARDS = {
     "contact": -1.0,        # every decision that ends touching a wall
@@ -4006,13 +4013,14 @@ def reorient_belief(map: Map, belief, theta: float) -> np.ndarray:
 def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -> bool:
     """Does behaviour b take a robot that came into ``region`` by ``entry`` out by ``exit``?
 
-    A go-away behaviour (EXIT 'away') fits any entry of its region kinds, with exit None.
+    A go-away behaviour (EXIT 'away') fits any entry of its region kinds, with exit None; a
+    turn-back one (EXIT 'back') the exit that is its entry.
     """
     if region.kind not in b.region_kinds or entry not in region.openings:
         return False
     if b.exit == "away":
         return exit is None
-    if exit is None or exit not in region.openings or exit == entry or relative_side(entry, exit) != b.exit:
+    if exit is None or exit not in region.openings or relative_side(entry, exit) != b.exit:
         return False
     if b.entry != "any":                     # a three-way crossing: where is its wall?
         wall = next(side for side in "NESW" if side not in region.openings)
@@ -4026,7 +4034,7 @@ def scenarios(map: Map, b: Behaviour) -> list:
     out = []
     for reg in map.regions:
         for entry in reg.openings:
-            exits = [None] if b.exit == "away" else [x for x in reg.openings if x != entry]
+            exits = [None] if b.exit == "away" else list(reg.openings)
             out.extend((reg, entry, x) for x in exits if behaviour_fits(b, reg, entry, x))
     return out
 
@@ -4901,13 +4909,14 @@ class Coordinator:
         return min(sides, key=lambda side: hops[self.map.neighbours(region)[side].label]) if sides else None
 
     def choices(self, region: Region, entry: str) -> list:
-        """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``."""
+        """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``
+        (a turn-back one leaves by ``entry`` itself)."""
         out = []
         for k, b in enumerate(self.behaviours):
             if b.exit == "away":
                 continue
             for exit in region.openings:
-                if exit != entry and behaviour_fits(b, region, entry, exit):
+                if behaviour_fits(b, region, entry, exit):
                     out.append((k, b, exit))
         return out
 
@@ -5003,9 +5012,8 @@ class Coordinator:
             before, state = self.world.region, self._state(believed, entry, target)
             # The behaviour runs where the robot truly is: the region and side given to run_activation
             # only tell it when a border is crossed (the simulator's event) and name its outcome.
-            run_exit = None if b.exit == "away" else next(
-                (side for side in before.openings if side != true_entry and relative_side(true_entry, side) == b.exit),
-                None)
+            run_exit = None if b.exit == "away" else next(     # "back" is true_entry itself
+                (side for side in before.openings if relative_side(true_entry, side) == b.exit), None)
             frames = []                                  # (region, class of region) of every decision past the border
 
             def look(world, moment, before=before, frames=frames):

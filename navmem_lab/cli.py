@@ -37,6 +37,7 @@ from navmem import (
     bundled_maps,
     load_map,
     load_pim,
+    scenarios,
     train_pim,
 )
 from navmem_lab.benchmarks import (
@@ -126,7 +127,9 @@ def _add_reproduce(sub) -> None:
 def _add_ablate(sub) -> None:
     """The arguments of `navmem ablate`: a front end over `navmem sweep memory|dyna`."""
     registry = behaviour_registry()
-    memory = [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
+    paper = load_map("paper")
+    memory = [b.name for b in registry
+              if "class_of_turned_angle" in b.inputs and b.exit != "away" and scenarios(paper, b)]
     q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds (a sweep)",
                        description="Measure the paper's claims through `navmem sweep`: memory runs the "
                        f"{len(memory)} crossing behaviours that use the turned angle ({', '.join(memory)}) with 8 "

@@ -327,8 +327,8 @@ LEARNING_EXPERIMENTS = {
     "dyna": ("Dyna-Q's planning steps 0, 5, 20 and 50 under both reward sets (0 = plain Q-learning)",
              {"planning_steps": (0, 5, 20, 50), "rewards": ("default", "paper")}, _BOTH, 0,
              {"planning_steps": 0, "planner": "dyna"}),
-    "prioritized": ("prioritised sweeping (Moore and Atkeson) with 5 and 20 updates a step, both reward sets",
-                    {"planner": ("prioritized",), "planning_steps": (5, 20), "rewards": ("default", "paper")},
+    "prioritized": ("prioritised sweeping (Moore and Atkeson) with 5, 20 and 50 updates a step, both reward sets",
+                    {"planner": ("prioritized",), "planning_steps": (5, 20, 50), "rewards": ("default", "paper")},
                     _BOTH, 0, {"planning_steps": 0, "planner": "dyna"}),
     "settle": ("tables that settle: step size alpha / n(s, a)^κ (κ 0 and 0.8) and exploration e^(-n/scale) "
                "or scale/(scale+n), plain Q-learning; the final table beside keep_best's (20 validation scenarios)",

@@ -7,8 +7,8 @@ Dyna planning (5 steps against 0) over seeds. evaluate_pim() measures the Region
 the View Classifier on held-out views, beside the 1-NN baseline (nearest_neighbour_regions).
 
 Uses from navmem.py: train_pim, load_pim, make_view_data and the PIM's settings (4. Processing
-Image Module), train_behaviour, load_learner, PIMPerception, Coordinator (8. Coordinator), the
-behaviour registry (7. Behaviours).
+Image Module), train_behaviour, load_learner, PIMPerception, scenarios, Coordinator (8. Coordinator), the
+behaviour registry (7. Behaviours), load_map (1. Map).
 """
 
 from __future__ import annotations
@@ -41,9 +41,11 @@ from navmem import (
     _views_rng,
     behaviour_registry,
     load_learner,
+    load_map,
     load_pim,
     make_entry_views,
     make_view_data,
+    scenarios,
     train_behaviour,
     train_pim,
     true_profiles,
@@ -293,7 +295,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
                      "paper-painted": PIMPerception(painted, region="pim", view="cameras")}
     registry = behaviour_registry()
     (out / "tables").mkdir(exist_ok=True)
-    names = [b.name for b in registry]
+    names = [b.name for b in registry if scenarios(load_map("paper"), b)]          # turn_back has no dead end here
     with progress_bar(progress, len(names), "behaviours", "behaviour") as bar:
         report = lambda k, r: bar.step(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
                                        f"{round(r[0][4] * tests)}/{tests} right in testing")
@@ -406,7 +408,8 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
                               "change it; choose among " + ", ".join(
                                   x.name for x in registry if "class_of_turned_angle" in x.inputs))
     if kind == "memory":
-        names = behaviours or [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
+        names = behaviours or [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"
+                               and scenarios(load_map("paper"), b)]
         variants = {"memory (8 arcs)": (BehaviourSettings(arcs=8), LearningSettings()),
                     "no memory (1 arc)": (BehaviourSettings(arcs=1), LearningSettings())}
     elif kind == "dyna":

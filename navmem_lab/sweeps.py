@@ -235,7 +235,8 @@ class SweepSpec:
         if self.behaviours:
             names = (self.behaviours,) if isinstance(self.behaviours, str) else tuple(self.behaviours)
         elif self.experiment == "memory":
-            names = tuple(b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away")
+            names = tuple(b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"
+                          and scenarios(m, b))          # turn_back remembers too, but applies only in dead ends
         else:
             names = _SWEEP_BEHAVIOURS
         for name in names:

@@ -1,4 +1,4 @@
-"""Behaviour plugins: the contract, discovery, broken plugins and the paper's fifteen."""
+"""Behaviour plugins: the contract, discovery, broken plugins, the paper's fifteen and turn_back."""
 import re
 import sys
 import types
@@ -22,11 +22,14 @@ def test_every_discovered_behaviour_module_keeps_the_contract(name, module):
     assert b.doc, "a behaviour says in its docstring what it does"
 
 
-def test_the_papers_fifteen():
+def test_the_papers_fifteen_and_turn_back():
     assert not REGISTRY.problems
-    assert len(REGISTRY) == 15
+    assert len(REGISTRY) == 16
     counts = {kind: len(REGISTRY.for_region(kind)) for kind in navmem.REGION_KINDS}
-    assert counts == {"corridor": 1, "curve": 3, "three_way": 7, "four_way": 4}
+    assert counts == {"corridor": 1, "curve": 3, "three_way": 7, "four_way": 4, "dead_end": 1}
+    back = REGISTRY["turn_back"]                              # the sixteenth, beyond the paper
+    assert (back.region_kinds, back.exit, back.ends, back.at_sight) == (("dead_end",), "back", "region_left", False)
+    assert "beyond the paper" in sys.modules["navmem_behaviours.turn_back"].__doc__
     three = {(b.entry, b.exit) for b in REGISTRY.for_region("three_way")}
     assert three == {("wall_ahead", "left"), ("wall_ahead", "right"), ("wall_left", "straight"),
                      ("wall_left", "right"), ("wall_right", "straight"), ("wall_right", "left"), ("any", "away")}
@@ -48,7 +51,7 @@ def plugin(**values):
     ({"REGION_KINDS": ("hall",)}, "REGION_KINDS = ('hall',): must be a non-empty tuple of corridor, curve"),
     ({"REGION_KINDS": "corridor"}, "must be a non-empty tuple"),
     ({"INPUTS": ("class_of_smell",)}, "INPUTS = ('class_of_smell',): must be a tuple of distinct inputs"),
-    ({"EXIT": "up"}, "EXIT = 'up': must be one of straight, left, right, away"),
+    ({"EXIT": "up"}, "EXIT = 'up': must be one of straight, left, right, back, away"),
     ({"ENTRY": "wall_left"}, "only a three-way crossing has a wall to enter by"),
     ({"ENDS": "contact_released"}, "a go-away behaviour (EXIT 'away') ends when the contact is released"),
     ({"REWARDS": {"contact": "lots"}}, "REWARDS = {'contact': 'lots'}: must map some of contact, release"),
@@ -94,7 +97,7 @@ def test_installed_plugins_are_found_and_broken_ones_reported_by_module(tmp_path
     }, ["explodes", "sloppy", "wiggle"])
     monkeypatch.syspath_prepend(str(tmp_path))
     registry = BehaviourRegistry.discover()
-    assert len(registry) == 16 and "morebehaviours.wiggle" in registry["wiggle"].origin
+    assert len(registry) == 17 and "morebehaviours.wiggle" in registry["wiggle"].origin
     problems = dict(registry.problems)
     assert set(problems) == {"morebehaviours.explodes (entry point 'explodes')",
                              "morebehaviours.sloppy (entry point 'sloppy')"}
@@ -142,7 +145,7 @@ def test_broken_plugins_are_reported_by_module_and_the_others_keep_working(tmp_p
     assert set(problems) == {f"studentplugins.{n} (entry point {n!r})" for n in PLUGIN_PROBLEMS}
     for name, words in PLUGIN_PROBLEMS.items():
         assert words in problems[f"studentplugins.{name} (entry point {name!r})"], problems
-    assert len(registry) == 16 and set(REGISTRY.behaviours) < set(registry.behaviours)
+    assert len(registry) == 17 and set(REGISTRY.behaviours) < set(registry.behaviours)
     wiggle = registry["wiggle"]
     assert wiggle.actions == ("forward", "spin_left", "spin_right")
     driven = []

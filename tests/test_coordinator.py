@@ -43,8 +43,9 @@ def test_relative_sides_by_hand():
     assert [relative_side("N", s) for s in "SEWN"] == ["straight", "left", "right", "back"]
 
 
-def test_every_behaviour_applies_somewhere_on_the_papers_map_and_each_crossing_once():
+def test_every_paper_behaviour_applies_somewhere_on_the_papers_map_and_each_crossing_once():
     counts = {b.name: len(scenarios(PAPER, b)) for b in REGISTRY}
+    assert counts.pop("turn_back") == 0                    # beyond the paper: no dead end in its maze
     assert all(counts.values()), counts
     # Corridors: 10 regions x 2 entries. Curves: 5 x 2 entries, one turn each way overall.
     assert counts["cross_corridor"] == 20
@@ -328,7 +329,7 @@ def success(learner, n, ok="right_region"):
 
 def test_crossings_see_and_remember_curves_are_blind():
     for b in REGISTRY:
-        if b.exit == "away" or b.region_kinds == ("curve",):
+        if b.exit == "away" or b.region_kinds in (("curve",), ("dead_end",)):
             assert b.inputs == navmem.BLIND, b.name
         elif b.region_kinds == ("corridor",):
             assert b.inputs == navmem.SIGHT
@@ -564,7 +565,8 @@ def test_a_training_process_killed_between_checkpoints_resumes_bit_for_bit(whole
 
 @pytest.fixture(scope="module")
 def coordinator():
-    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}   # untrained tables
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY
+                if navmem.scenarios(PAPER, b)}   # untrained tables
     return navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
 
 
@@ -598,7 +600,8 @@ def test_choices_are_the_behaviours_that_fit(coordinator):
 
 
 def test_one_scripted_activation_is_an_smdp_update_from_belief_to_belief(monkeypatch):
-    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY
+                if navmem.scenarios(PAPER, b)}
     s = navmem.CoordinatorSettings(max_activations=1)
     c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), settings=s, seed=3)
 
@@ -625,7 +628,8 @@ def test_one_scripted_activation_is_an_smdp_update_from_belief_to_belief(monkeyp
 
 
 def test_a_navigation_task_is_recorded_and_upper_learning_touches_only_what_it_tried():
-    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY
+                if navmem.scenarios(PAPER, b)}
     c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=3,
                            settings=navmem.CoordinatorSettings(max_activations=3))
     before = c.q.copy()
@@ -667,7 +671,8 @@ def test_a_go_away_that_backs_into_the_corridor_does_not_ping_pong(monkeypatch):
     # In crossing 7 on the way north to 9, the robot ends touching a wall; the three-way go-away backs it
     # into corridor 18, facing 7 again. The next activation must head back north into 7 (entry S of 18),
     # not south to 1: taking the crossed side N as the entry hid the way back.
-    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY
+                if navmem.scenarios(PAPER, b)}
     c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=1,
                            settings=navmem.CoordinatorSettings(max_activations=3))
     ran = []
@@ -686,3 +691,55 @@ def test_a_go_away_that_backs_into_the_corridor_does_not_ping_pong(monkeypatch):
     c.navigate(start=7, target=9, entry="S", rng=np.random.default_rng(0))
     assert ran[0][1:] == ("7", "S", "N") and ran[1][0] == "three_way_go_away"
     assert ran[2] == ("cross_corridor", "18", "S", "N")              # back towards 7, on the route
+
+
+# -- dead ends: turn_back, the sixteenth behaviour (beyond the paper) ------------------
+
+DEAD = navmem.parse_map("[-T-]\n..u..")       # dead ends 1 (E), 5 (W) and 6 (N, below the crossing 3)
+
+
+def test_turn_back_fits_only_the_way_it_came_in_and_no_other_behaviour_does():
+    back, cross = REGISTRY["turn_back"], REGISTRY["cross_corridor"]
+    one = DEAD.region(1)
+    assert not behaviour_fits(cross, DEAD.region(2), "W", "W")             # the others never leave by their entry
+    assert behaviour_fits(back, one, "E", "E") and relative_side("E", "E") == "back"
+    assert not behaviour_fits(back, DEAD.region(2), "W", "W")              # a corridor: no turning back
+    assert [(r.label, e, x) for r, e, x in scenarios(DEAD, back)] == [("1", "E", "E"), ("5", "W", "W"),
+                                                                        ("6", "N", "N")]
+    assert all(x != e for b in REGISTRY if b.exit != "back" for _, e, x in scenarios(DEAD, b))
+    assert not scenarios(PAPER, back)                                        # the paper's maze has no dead end
+
+
+def test_turn_back_learns_to_face_about_and_leave_a_dead_end():
+    learner = navmem.train_behaviour(DEAD, REGISTRY["turn_back"], 1500, seed=0)
+    untrained = BehaviourLearner(DEAD, REGISTRY["turn_back"], seed=0)
+    learned, blind_luck = learner.test(20, seed=100), untrained.test(20, seed=100)
+    assert all(a.outcome == "right_region" for a in learned)        # one way out: even luck finds it, slowly
+    assert np.mean([a.steps for a in learned]) <= 8 < 20 <= np.mean([a.steps for a in blind_luck])
+    assert "back" not in learner.behaviour.actions                   # it faces about: no reversing out
+    region, entry, exit = scenarios(DEAD, learner.behaviour)[0]
+    learner.world.reset(entry_pose(learner.world, region, entry, np.random.default_rng(3)))
+    run_activation(learner.world, learner.behaviour, learner.q, learner.perceive, region, entry, exit,
+                   np.random.default_rng(3))
+    assert learner.world.region.label == "2" and math.cos(learner.world.pose.theta) > 0.5    # heading east, out
+
+
+def test_the_coordinator_turns_back_out_of_a_dead_end_and_the_belief_follows(monkeypatch):
+    learners = {b.name: BehaviourLearner(DEAD, b, seed=0) for b in REGISTRY if scenarios(DEAD, b)}
+    c = navmem.Coordinator(DEAD, learners, GroundTruthPerception(), seed=0,
+                           settings=navmem.CoordinatorSettings(max_activations=3))
+    assert [(b.name, x) for _, b, x in c.choices(DEAD.region(1), "E")] == [("turn_back", "E")]
+    k = c.behaviours.index(REGISTRY["turn_back"])
+    assert c.q[c._state(DEAD.region(1), "E", DEAD.region(6))][k] == c.settings.prior    # the route's behaviour
+    ran = []
+
+    def scripted(world, b, q, perceive, region, entry, exit, rng, **kw):       # every activation does its job
+        ran.append((b.name, region.label, entry, exit))
+        across = DEAD.neighbours(region)[exit]
+        world.reset(navmem.entry_pose(world, across, DEAD.side_towards(across, region), rng))
+        return navmem.Activation(b.name, region.label, entry, exit, 5, 10.0, 0, "right_region")
+    monkeypatch.setattr(navmem, "run_activation", scripted)
+    task = c.navigate(start=1, target=3, entry="E", rng=np.random.default_rng(0))
+    assert ran == [("turn_back", "1", "E", "E"), ("cross_corridor", "2", "W", "E")]
+    assert task.success and task.regions == 2
+    assert c.believed_place()[:2] == (DEAD.region(3), "W")

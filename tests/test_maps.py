@@ -41,14 +41,40 @@ def test_paper_map_has_the_papers_regions_exactly():
 
 
 @pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
-def test_bundled_maps_are_connected_without_dead_ends(name):
+def test_bundled_maps_are_connected_with_dead_ends_only_as_dead_end_tiles(name):
     m = load_map(name)
     assert connected(m)
     graph = m.region_graph()
     for reg in m.regions:
-        assert len(graph[reg.label]) == len(reg.openings) >= 2      # no dead ends
+        assert len(graph[reg.label]) == len(reg.openings) >= (1 if reg.kind == "dead_end" else 2)
         for nb in graph[reg.label]:
             assert reg.label in graph[nb]                          # openings meet both ways
+    assert (name == "maze") == any(reg.kind == "dead_end" for reg in m.regions)    # the paper's have none
+
+
+def test_the_maze_is_bigger_with_dead_ends_alike_regions_and_real_choices():
+    m = load_map("maze")
+    assert len(m.regions) >= 30 and m.count()["dead_end"] >= 6
+    assert len(set(m.palettes) - {"stone"}) == 1                    # alike, as the paper's
+    crossings = [r for r in m.regions if len(r.openings) >= 3]
+    assert len(crossings) >= 8
+    assert max(len(m.route(a.label, b.label)) - 1 for a in m.regions for b in m.regions) >= 15
+
+
+def test_dead_end_tiles_in_both_spellings_by_hand():
+    box, ascii_ = parse_map("╶╴\n"), parse_map("[]\n")
+    assert box.tiles == ascii_.tiles == ("╶╴",) and (box.grid == ascii_.grid).all()
+    assert [(r.kind, r.openings) for r in box.regions] == [("dead_end", "E"), ("dead_end", "W")]
+    assert parse_map("n\nu").tiles == ("╷", "╵")
+    s = navmem.MapSettings(cell_size=0.5, cells_per_tile=5, corridor_cells=1)
+    m = parse_map("[]", settings=s)             # ╶ open east only: its middle cell (2, 2) and the arm east
+    free = {(int(r), int(c)) for r, c in zip(*(m.grid[:5, :5] == 0).nonzero())}
+    assert free == {(2, 2), (2, 3), (2, 4)}
+    assert navmem.class_of_region(parse_map("[]\npalettes:\n* sand"), "1", "E") == "dead end"
+    err = error("[-\n")                                        # a corridor that runs off the edge
+    assert "'─' opens to the east, off the edge" in str(err)
+    err = error("n\n|\n.")                                    # a dead end can close what a corridor opens
+    assert (err.line, err.column) == (2, 1) and str(err).endswith("is one of │ └ ┘ ├ ┤ ┴ ┼ ╵")
 
 
 def test_at_least_three_bundled_maps_including_a_small_and_an_ambiguous_one():
@@ -114,7 +140,7 @@ def error(text, **kw):
     ("F-7\n|.|\nL|J", 3, 1, "'└' opens to the east but its neighbour '│' (line 3, column 2) is closed"),
     ("F-7\n|.|\nL..", 2, 3, "'│' opens to the south but its neighbour '.'"),
     ("-", 1, 1, "opens to the east, off the edge of the map"),
-    ("  F-7\n  |.|\n  L-J\n  L-J", 4, 3, "'└' opens to the north but its neighbour '└' (line 3, column 3) is closed towards it; a tile there that opens to the south is one of │ ┌ ┐ ├ ┤ ┬ ┼"),
+    ("  F-7\n  |.|\n  L-J\n  L-J", 4, 3, "'└' opens to the north but its neighbour '└' (line 3, column 3) is closed towards it; a tile there that opens to the south is one of │ ┌ ┐ ├ ┤ ┬ ┼ ╷"),
     ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 1", 7, 5, "label '1' is given twice: first at line 5, column 1"),
     ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 . 5\n6 7 .", 7, 5, "the tile '┘' at line 3, column 3 has no label"),
     ("F-7\n|.|\nL-J\nlabels:\n1 2 3\n4 9 5\n6 7 8", 6, 3, "label '9' is given for an empty tile"),
@@ -228,7 +254,7 @@ def test_installed_layout_finds_navmem_maps_not_a_foreign_maps_package(tmp_path)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
                          env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["['loop',", "'paper',", "'paper-painted',", "'tmaze']", "navmem_maps"]
+    assert out.stdout.split() == ["['loop',", "'maze',", "'paper',", "'paper-painted',", "'tmaze']", "navmem_maps"]
 
 
 TILE_CHARS = "".join(navmem.TILES) + "".join(navmem.ASCII_TILES) + ".#: \n\t\r*x1"

@@ -106,6 +106,18 @@ def test_the_transition_follows_the_region_graph(small):
     assert np.array_equal(navmem.place_transition(small, None), np.eye(len(where)))
 
 
+def test_a_move_back_out_of_a_dead_end_crosses_the_side_it_came_in_by():
+    m = navmem.parse_map("[-]")                  # dead end 1 (open E), corridor 2, dead end 3 (open W)
+    where = navmem.places(m)
+    assert where == (("1", "E"), ("2", "E"), ("2", "W"), ("3", "W"))
+    back = navmem.belief_predict(navmem.start_belief(m, "1", "E"), navmem.place_transition(m, "E"))
+    assert back[where.index(("2", "W"))] == 1.0   # turned back through E: in the corridor, entered by its W side
+    T = navmem.place_transition(m, "W")          # from the corridor entered by W, back the way it came (W)
+    assert T[where.index(("1", "E")), where.index(("2", "W"))] == 1.0
+    assert T[where.index(("1", "E")), where.index(("2", "E"))] == 1.0
+    assert T[:, where.index(("1", "E"))].sum() == 0.0     # a dead end open E has no W side
+
+
 def test_asking_about_a_region_the_map_lacks_is_a_clear_error(small):
     with pytest.raises(navmem.NavmemError, match="has no region '99'; its labels are 1, 2"):
         navmem.start_belief(small, "99")

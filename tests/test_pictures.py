@@ -30,7 +30,7 @@ def test_reprs_say_what_you_hold(learner):
     hits = navmem.cast_rays(world.map.grid, 0.2, 1.3, 0.9, np.ones(3), np.zeros(3))
     assert repr(hits).startswith("RayHits(3 rays, distance ")
     assert repr(learner).startswith("BehaviourLearner('curve_turn_right', ") and "table (1, 6, 8, 6)" in repr(learner)
-    assert repr(REGISTRY) == "BehaviourRegistry(15 behaviours)"
+    assert repr(REGISTRY) == "BehaviourRegistry(16 behaviours)"
     assert repr(navmem.TurnedAngle(8)) == "TurnedAngle(0.0 deg, class 0 of 8 arcs)"
     assert "alpha=0.45" in repr(LearningSettings()) and "arcs=8" in repr(navmem.BehaviourSettings())
     assert repr(Update("real", (0, 0, 1), 2, 0.0, 0.5)) == \

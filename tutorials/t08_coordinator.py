@@ -63,7 +63,7 @@ route = paper.route("1", "16")
 print("a shortest route 1 -> 16:", " ".join(route), f"({len(route) - 1} region changes; there are others as short)")
 
 # %% [markdown]
-# ## The lower level: fifteen behaviours
+# ## The lower level: fifteen behaviours (and turn_back, for maps with dead ends)
 # Each learns alone, from random scenarios of its region kind.
 
 # %%
@@ -71,7 +71,7 @@ registry = navmem.behaviour_registry()
 tables = OUT / "t08_tables"
 tables.mkdir(exist_ok=True)
 learners = {}
-for b in registry:
+for b in (b for b in registry if navmem.scenarios(paper, b)):     # turn_back needs a dead end: none here
     learners[b.name] = navmem.train_behaviour("paper", b, ITERATIONS, seed=0, checkpoint=tables / f"{b.name}.npz")
     late = learners[b.name].history[-20:]
     good = sum(a.outcome in navmem.SUCCESS_OUTCOMES for a in late)

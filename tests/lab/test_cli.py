@@ -41,11 +41,12 @@ def test_maps_lists_the_bundled_maps_with_region_counts():
     assert " 8 regions (4 corridor, 4 curve)" in lines["loop"]
 
 
-def test_behaviours_lists_the_fifteen_and_where_they_come_from():
+def test_behaviours_lists_the_sixteen_and_where_they_come_from():
     out = run("behaviours")
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
-    assert lines[-1] == "15 behaviours"
+    assert lines[-1] == "16 behaviours"
+    assert "dead_end" in next(line for line in lines if line.startswith("turn_back"))
     corridor = next(line for line in lines if line.startswith("cross_corridor"))
     assert "corridor" in corridor and "at sight" in corridor and "navmem_behaviours.cross_corridor" in corridor
 
@@ -76,7 +77,7 @@ def test_navmem_behaviours_lists_the_good_and_names_the_broken(tmp_path):
     out = subprocess.run([sys.executable, "-m", "navmem", "behaviours"], capture_output=True, text=True,
                          env=dict(ENV, PYTHONPATH=f"{ROOT}{os.pathsep}{tmp_path}"), timeout=120)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.splitlines()[-1] == f"16 behaviours, {len(PLUGIN_PROBLEMS)} broken plugins"
+    assert out.stdout.splitlines()[-1] == f"17 behaviours, {len(PLUGIN_PROBLEMS)} broken plugins"
     assert any(line.startswith("wiggle ") for line in out.stdout.splitlines())
     errors = out.stderr.strip().splitlines()
     assert len(errors) == len(PLUGIN_PROBLEMS) and "Traceback" not in out.stderr
