@@ -52,6 +52,7 @@ from navmem_lab.curves import (
     LEARNING_EXPERIMENTS,
     LEVEL,
     UPPER_CONDITIONS,
+    VIEW_EXPERIMENTS,
     curve_auc,
     curve_effects,
     curve_table,
@@ -61,6 +62,7 @@ from navmem_lab.curves import (
     format_upper,
     learning_report,
     learning_spec,
+    perception_text,
     saved_rows,
     upper_level_curve,
     upper_level_report,
@@ -165,8 +167,8 @@ __all__ = [
     # curves
     "CURVE_BUDGETS", "LEVEL", "wilson_interval", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",
-    "LEARNING_EXPERIMENTS", "learning_spec", "saved_rows",
-    "UPPER_CONDITIONS", "upper_level_curve", "format_upper", "upper_level_report",
+    "LEARNING_EXPERIMENTS", "VIEW_EXPERIMENTS", "learning_spec", "saved_rows",
+    "UPPER_CONDITIONS", "upper_level_curve", "perception_text", "format_upper", "upper_level_report",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",

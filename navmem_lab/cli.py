@@ -53,6 +53,7 @@ from navmem_lab.benchmarks import (
 from navmem_lab.curves import (
     CURVE_BUDGETS,
     LEARNING_EXPERIMENTS,
+    VIEW_EXPERIMENTS,
     learning_report,
     learning_spec,
     saved_rows,
@@ -180,7 +181,10 @@ def _add_curves(sub) -> None:
                    "already in DIR (settings with fewer seeds show their n)")
     q.add_argument("--upper", type=int, metavar="TASKS", help="instead, the upper level learning over TASKS "
                    "navigation tasks from scratch (only the target's reward), beside TASKS/5 with the a priori "
-                   "routes and with random choices, the bundled robot's tables: DIR/upper.md and DIR/upper.png")
+                   "routes and with random choices, the map's bundled robot's tables: DIR/upper.md and "
+                   "DIR/upper.png (DIR/upper-MAP.* on another map than paper)")
+    q.add_argument("--map", default="paper", help="with --upper: the map, which needs a bundled robot "
+                   "(paper, maze) (default: paper)")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -489,19 +493,27 @@ def _budgets(text: str | None) -> tuple:
 
 
 def _curves_upper(args) -> int:
-    """`navmem curves --upper TASKS`: the upper level's learning curves, with the bundled robot."""
+    """`navmem curves --upper TASKS [--map NAME]`: the upper level's learning curves, with the map's bundled robot."""
     _check_range("curves", "upper", args.upper, 5, 10_000_000, integer=True)
-    robot = bundled_robot("paper")
+    m = load_map(args.map)
+    robot = bundled_robot(m.name)
     if robot is None:
-        raise NavmemError("the bundled robot (models/paper-robot.npz) is missing: the upper level needs its tables")
+        raise NavmemError(f"map {m.name!r} has no bundled robot (models/{m.name}-robot.npz): the upper level "
+                          f"needs its tables (`navmem demo --map {m.name} --train --iterations 10000 --keep-best 20 "
+                          f"--save-robot models/{m.name}-robot.npz` makes one)")
     say = Progress(args.quiet)
-    pim, learners = load_robot(robot, progress=say)
+    t0 = time.perf_counter()
+    pim, learners = load_robot(robot, m, progress=say)
     perceive = PIMPerception(pim, region="truth", view="truth")
     block = max(1, args.upper // 20)
-    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, progress=say)]
+    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, map=m, progress=say)]
     few = max(block, args.upper // 5)
-    curves += [upper_level_curve(learners, perceive, c, few, block, progress=say) for c in ("routes", "random")]
-    path = upper_level_report(curves, args.output, command=f"navmem curves --upper {args.upper} -o {args.output}")
+    curves += [upper_level_curve(learners, perceive, c, few, block, map=m, progress=say) for c in ("routes", "random")]
+    stem = "upper" if m.name == "paper" else f"upper-{m.name}"
+    command = f"navmem curves --upper {args.upper}" + ("" if m.name == "paper" else f" --map {m.name}") \
+        + f" -o {args.output}"
+    path = upper_level_report(curves, args.output, command=command, robot=f"the bundled robot {robot.name}",
+                              stem=stem, seconds=time.perf_counter() - t0)
     print(f"wrote {path.resolve()}")
     return 0
 
@@ -511,7 +523,14 @@ def _cmd_curves(args) -> int:
     if args.upper is not None:
         return _curves_upper(args)
     names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
-    specs = {n: learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view) for n in names}
+    specs, baselines = {}, {}
+    for n in names:
+        if n in VIEW_EXPERIMENTS:                # through both views: the classifier's measured against the oracle's
+            for view, file in (("oracle", n), ("classifier", f"{n}-classifier")):
+                specs[file] = learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=view)
+                baselines[file] = LEARNING_EXPERIMENTS[n][4]
+        else:
+            specs[n] = learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view)
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise NavmemError(f"-o {args.output} is a file: give a folder for the rows, the report and the plots")
@@ -524,14 +543,14 @@ def _cmd_curves(args) -> int:
             if found is not None:
                 results[name] = found
             continue
-        say(f"{name}: {LEARNING_EXPERIMENTS[name][0]}")
+        say(f"{name}: {LEARNING_EXPERIMENTS[name.removesuffix('-classifier')][0]}")
         results[name] = sweep(spec, out / f"{name}.jsonl", workers=args.workers, progress=say)
     command = "navmem curves " + " ".join(names) + f" -o {args.output} --seeds {args.seeds} --tests {args.tests}" \
         + (f" --budgets {args.budgets}" if args.budgets else "") + (f" --view {args.view}" if args.view != "oracle"
                                                                    else "")
     if not results:
         raise NavmemError(f"{out} holds no rows of " + ", ".join(names) + ": run without --report-only first")
-    report = learning_report(results, out, command=command)
+    report = learning_report(results, out, baselines=baselines, command=command)
     print(f"wrote {report.resolve()} and {len(results)} plots ({sum(len(r.rows) for r in results.values())} runs)")
     return 0
 

@@ -265,7 +265,8 @@ def _full_setting(setting: dict, keys: Sequence[str]) -> dict:
     for those it does not give (so that the settings of two sweeps compare)."""
     from navmem_lab.sweeps import _sweep_fields
     fields = _sweep_fields()
-    return {k: setting[k] if k in setting else getattr(fields[k][0](), k) for k in keys}
+    default = lambda k: getattr(fields[k][0](), k) if k in fields else {"view": "oracle"}[k]
+    return {k: setting[k] if k in setting else default(k) for k in keys}
 
 
 def learning_report(results: dict, out_dir, baselines: dict | None = None, command: str = "",
@@ -291,6 +292,10 @@ def learning_report(results: dict, out_dir, baselines: dict | None = None, comma
     baselines = {name: (baselines or {}).get(name, LEARNING_EXPERIMENTS.get(name, (0, 0, 0, 0, plain))[4])
                  for name in results}
     tables = {name: curve_table(result, seed) for name, result in results.items()}
+    if len({result.spec.view for result in results.values()}) > 1:     # the view is then part of a setting
+        for name, table in tables.items():
+            for e in table:
+                e["setting"]["view"] = results[name].spec.view
     keys = list(dict.fromkeys(k for table in tables.values() for e in table for k in e["setting"]))
     keys += [k for b in baselines.values() for k in b if k not in keys]
     full = {name: [{**e, "setting": _full_setting(e["setting"], keys)} for e in table]
@@ -338,9 +343,16 @@ LEARNING_EXPERIMENTS = {
                      "non-zero, then the smooth schedule; plain Q-learning under PAPER_REWARDS",
                      {"planning_steps": (0,), "random_phase": (0.0, 0.3, 0.6), "rewards": ("paper",)},
                      ("curve_turn_right",), 0, {"random_phase": 0.0}),
+    "views": ("learning through the View Classifier (a PIM of seed 0, trained once and shared by every seed) "
+              "beside the oracle view: cross corridor (at sight; a blind behaviour sees no view), Dyna 5, "
+              "DEFAULT_REWARDS; two sweeps, NAME.jsonl (oracle) and NAME-classifier.jsonl",
+              {"planning_steps": (5,)}, ("cross_corridor",), 0, {"view": "oracle"}),
 }
 """The learning experiments: name -> (what it runs, the grid, the behaviours, keep_best's validation scenarios,
-the baseline its effects are measured against)."""
+the baseline its effects are measured against). "views" runs its grid through both views (VIEW_EXPERIMENTS)."""
+VIEW_EXPERIMENTS = ("views",)
+"""The experiments that run their grid twice, through the oracle view and through the View Classifier,
+and measure the classifier's against the oracle's seed by seed."""
 
 
 def learning_spec(name: str, seeds: int = 20, tests: int = 20, budgets: Sequence[int] = CURVE_BUDGETS,
@@ -403,7 +415,20 @@ def upper_level_curve(learners: dict, perceive, condition: str = "scratch", task
                            "shortest": float(np.mean(shortest))})
             if progress:
                 progress(f"{condition}: {k}/{tasks} tasks, success {100 * ok / len(part):.0f}% in the last {len(part)}")
-    return {"condition": condition, "what": UPPER_CONDITIONS[condition], "blocks": blocks, "map": c.map.name}
+    return {"condition": condition, "what": UPPER_CONDITIONS[condition], "blocks": blocks, "map": c.map.name,
+            "perception": perception_text(perceive), "max_activations": max_activations}
+
+
+def perception_text(perceive) -> str:
+    """Where a perception's class of region and class of view come from, in words (for a report's header)."""
+    region = getattr(perceive, "region", "truth")
+    view = getattr(perceive, "view", None)
+    if view is None:
+        return (f"the oracle view ({perceive.n_views} classes of view from the true distances), "
+                "the class of region true")
+    return ("the class of region " + ("true" if region == "truth" else "from the Region Classifier")
+            + f", the class of view from the View Classifier ({perceive.n_views} classes) "
+            + ("over the true depth (no stereo matching)" if view == "truth" else "through the cameras"))
 
 
 def format_upper(curves: list) -> str:
@@ -420,20 +445,26 @@ def format_upper(curves: list) -> str:
     return "\n".join(lines)
 
 
-def upper_level_report(curves: list, out_dir, command: str = "") -> Path:
-    """Write the upper level's curves to out_dir/upper.md and the plot out_dir/upper.png; returns upper.md."""
+def upper_level_report(curves: list, out_dir, command: str = "", robot: str = "the bundled robot's",
+                       stem: str = "upper", seconds: float | None = None) -> Path:
+    """Write the upper level's curves to out_dir/STEM.md and the plot out_dir/STEM.png; returns STEM.md.
+    ``robot`` names whose behaviour tables were used; the header says the map, the perception (its view
+    source), a task's most activations and the machine's load."""
     from navmem_lab.plots import plot_upper
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
-    lines = ["# navmem: the upper level, learning", "",
+    first = curves[0]
+    took = "" if seconds is None else f" It took {seconds / 60:.1f} min under that load."
+    lines = [f"# navmem: the upper level, learning (map {first['map']})", "",
              f"Made {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}" + (f" by `{command}`" if command else "")
-             + f"; machine load {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} on {os.cpu_count()} cores. Map "
-             f"{curves[0]['map']}; the bundled robot's behaviour tables (learned under DEFAULT_REWARDS through the "
-             "oracle view), the class of region and of view given true.", ""]
+             + f"; machine load {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} on {os.cpu_count()} cores.{took} Map "
+             f"{first['map']}; {robot} behaviour tables (learned under DEFAULT_REWARDS), used and not changed; "
+             f"perception: {first.get('perception', 'not recorded')}; a task fails after "
+             f"{first.get('max_activations', 40)} activations.", ""]
     lines += [f"- {c['condition']}: {c['what']}" for c in curves]
-    lines += ["", format_upper(curves), "", "![upper](upper.png)", ""]
-    plot_upper(curves, out / "upper.png")
-    path = out / "upper.md"
+    lines += ["", format_upper(curves), "", f"![upper]({stem}.png)", ""]
+    plot_upper(curves, out / f"{stem}.png", title=f"map {first['map']}")
+    path = out / f"{stem}.md"
     _atomic_write(path, lambda f: f.write("\n".join(lines).encode()))
     return path

@@ -496,7 +496,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
     exit = coordinator._route_exit(start, target)
     entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \
-        next(side for side in start.openings if side != exit)
+        next((side for side in start.openings if side != exit), exit)      # a dead end: in by its way out
     names = sorted(learners)
     colour = {n: _BEHAVIOUR_COLOURS[k % len(_BEHAVIOUR_COLOURS)] for k, n in enumerate(names)}
     font, world = _font(13), coordinator.world

@@ -334,7 +334,7 @@ def plot_curves(table: list, path=None, title: str = "", panel: str = "rewards")
     return _finish_figure(fig, path)
 
 
-def plot_upper(curves: list, path=None):
+def plot_upper(curves: list, path=None, title: str = ""):
     """The upper level learning (upper_level_curve results): success per block of tasks with its Wilson
     band, and activations per task against the shortest route, a line per condition."""
     import matplotlib.pyplot as plt
@@ -354,7 +354,8 @@ def plot_upper(curves: list, path=None):
         ax.set_xlabel("navigation tasks learned from")
         ax.grid(color="0.92")
         ax.legend(fontsize=7)
-    fig.suptitle("the upper level learning; band: Wilson 95% interval of each block", fontsize=9)
+    fig.suptitle((f"{title}: " if title else "") + "the upper level learning; band: Wilson 95% interval of each block",
+                 fontsize=9)
     return _finish_figure(fig, path)
 
 

@@ -172,6 +172,7 @@ def test_render_into_a_folder_name_is_refused(tmp_path):
     (("localisation", "--seeds", "0"), "localisation.seeds = 0 is out of range"),
     (("localisation", "--robot", "nothing.npz"), "nothing.npz: no such file"),
     (("demo", "--robot", "robot.txt"), "a robot file must end in .npz"),
+    (("curves", "--upper", "20", "--map", "loop", "-o", "up"), "map 'loop' has no bundled robot (models/loop-robot.npz)"),
 ])
 def test_show_and_aliasing_errors_are_one_line(tmp_path, args, words):
     out = run(*args, cwd=tmp_path)

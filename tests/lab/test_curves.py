@@ -1,5 +1,6 @@
 """navmem_lab.curves: the intervals and the area against hand-computed values, the curve table and the
 effects on rows made up for the purpose, a tiny learning sweep resumed, and `navmem curves`."""
+import dataclasses
 import json
 import math
 
@@ -117,3 +118,29 @@ def test_the_upper_level_curve_counts_its_blocks(tmp_path):
     assert "| scratch | 4 |" in path.read_text() and (tmp_path / "upper.png").stat().st_size
     with pytest.raises(navmem.NavmemError, match="condition = 'luck'"):
         lab.upper_level_curve(learners, navmem.GroundTruthPerception(), "luck", map="loop")
+
+
+def test_learning_through_the_view_classifier_sees_by_the_pims_classes_of_view(pim, monkeypatch, tmp_path):
+    import navmem_lab.sweeps as sweeps_module
+    monkeypatch.setitem(sweeps_module._PIMS, "paper", pim)      # the session's small PIM: none trained here
+    seen, real = [], navmem.PIMPerception.__call__
+
+    def counting(self, world):
+        out = real(self, world)
+        seen.append((self.view, out[1]))
+        return out
+    monkeypatch.setattr(navmem.PIMPerception, "__call__", counting)
+    spec = lab.SweepSpec("grid", {"planning_steps": (0,)}, behaviours=("cross_corridor",), seeds=2, budgets=(10, 20),
+                         tests=1, view="classifier")
+    classifier = lab.sweep(spec, tmp_path / "views-classifier.jsonl", workers=0)
+    assert [r["view"] for r in classifier.rows] == ["classifier", "classifier"]
+    assert seen and {v for v, _ in seen} == {"cameras"}                 # every look through the cameras
+    assert {c for _, c in seen} <= set(range(pim.view.settings.n_classes)) and len({c for _, c in seen}) > 1
+    looks = len(seen)
+    oracle = lab.sweep(dataclasses.replace(spec, view="oracle"), tmp_path / "views.jsonl", workers=0)
+    assert len(seen) == looks and oracle.rows[0]["view"] == "oracle"   # the oracle view never looks through it
+    report = lab.learning_report({"views": oracle, "views-classifier": classifier}, tmp_path / "r",
+                                 baselines={"views": {"view": "oracle"}, "views-classifier": {"view": "oracle"}})
+    text = report.read_text()
+    assert "learned and tested through the View Classifier" in text and "learned and tested through the oracle" in text
+    assert "| cross_corridor | planning_steps=0, view=classifier | view=oracle |" in text     # paired by seed
