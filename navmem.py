@@ -4924,10 +4924,15 @@ class Coordinator:
         """The upper level's state: (class of region, entry side, target)."""
         return (region.index, "NESW".index(entry), target.index)
 
-    def _pick(self, believed: Region, entry: str, target: Region, learn: bool, rng) -> tuple:
-        """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the upper Q."""
+    def _pick(self, believed: Region, entry: str, target: Region, learn: bool, rng, arrived: bool = False) -> tuple:
+        """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the upper Q.
+
+        Not on a contact the robot ``arrived`` with (the last activation crossed into this region
+        touching a wall): the region's crossing behaviour handles that one. A go-away then would back
+        the robot into the region it came from, facing this one, and in a curve, whose opening behind
+        it is a wall, no behaviour fits the way it faces: it ping-ponged between two curves."""
         away = self._go_away.get(believed.kind)
-        if self.world.class_of_contact != NO_CONTACT and away is not None:
+        if self.world.class_of_contact != NO_CONTACT and away is not None and not arrived:
             return away
         options = self.choices(believed, entry)
         values = [self.q[self._state(believed, entry, target)][k] for k, _, _ in options]
@@ -5001,13 +5006,13 @@ class Coordinator:
             self.belief = self.observe(start_belief(m), entry)
         localised = 0 if self._localised(start, true_entry) else None
         steps = contacts = changes = 0
-        names = []
+        names, arrived = [], False
         hops = self._hops[target.label]
         for _ in range(s.max_activations):
             if self.world.region is target:
                 break
             believed, entry, _ = self.believed_place()
-            k, b, exit = self._pick(believed, entry, target, learn, rng)
+            k, b, exit = self._pick(believed, entry, target, learn, rng, arrived)
             learner = self.learners[b.name]
             before, state = self.world.region, self._state(believed, entry, target)
             # The behaviour runs where the robot truly is: the region and side given to run_activation
@@ -5031,6 +5036,7 @@ class Coordinator:
             contacts += act.contacts
             now = self.world.region
             changes += now is not before
+            arrived = now is not before
             left_by = None if now is before else m.side_towards(before, now)
             theta = self.world.pose.theta
             if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform

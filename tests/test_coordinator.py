@@ -743,3 +743,23 @@ def test_the_coordinator_turns_back_out_of_a_dead_end_and_the_belief_follows(mon
     assert ran == [("turn_back", "1", "E", "E"), ("cross_corridor", "2", "W", "E")]
     assert task.success and task.regions == 2
     assert c.believed_place()[:2] == (DEAD.region(3), "W")
+
+
+def test_a_contact_the_robot_arrives_with_is_the_crossing_behaviours_a_timeout_against_a_wall_the_go_aways(
+        monkeypatch):
+    # Corridor 2 east into curve 3 (open N, W): cross corridor arrives touching a wall. Backing out by the
+    # curve's go-away would face 3 from 2 again (curves ping-ponged so on the maze): the curve's own turn
+    # runs. Only a contact the activation ends with in its own region (a time-out) calls the go-away.
+    learners = {b.name: BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if scenarios(PAPER, b)}
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0,
+                           settings=navmem.CoordinatorSettings(max_activations=3))
+    ran = []
+
+    def scripted(world, b, q, perceive, region, entry, exit, rng, **kw):
+        ran.append(b.name)
+        world.reset(navmem.wall_pose(world, PAPER.region(3), rng))        # in curve 3, touching a wall
+        return navmem.Activation(b.name, region.label, entry, exit, 5, 0.0, 1,
+                                 "right_region" if len(ran) == 1 else "timeout")
+    monkeypatch.setattr(navmem, "run_activation", scripted)
+    c.navigate(start=2, target=4, entry="W", rng=np.random.default_rng(0))
+    assert ran == ["cross_corridor", "curve_turn_left", "curve_go_away"]
