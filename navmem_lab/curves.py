@@ -317,6 +317,11 @@ def learning_report(results: dict, out_dir, baselines: dict | None = None, comma
                   format_curve_table(result, table), "",
                   f"![{name}](curves_{name}.png)", ""]
         plot_curves(table, out / f"curves_{name}.png", title=f"{name}: greedy success, mean and 95% band")
+        if f"{name}-classifier" in results:      # the two views of one experiment in one figure
+            both = f"curves_{name}-oracle-and-classifier.png"
+            plot_curves(table + tables[f"{name}-classifier"], out / both,
+                        title=f"{name}: the oracle view and the View Classifier, mean and 95% band")
+            lines += [f"![{name}, both views]({both})", ""]
     _close_figures()
     if effects:
         lines += ["## Effects", "", format_effects(effects), ""]

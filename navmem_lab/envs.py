@@ -3,7 +3,7 @@
 One ordinary class, NavMemEnv, its vector form NavMemVectorEnv (many robots at once:
 ``gymnasium.make_vec("navmem/Paper-v0", num_envs=64, vectorization_mode="vector_entry_point")``),
 and one Gymnasium id per bundled map (navmem/Paper-v0, the alike paper map and the default;
-navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0, navmem/Tmaze-v0), registered when
+navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0, navmem/Tmaze-v0, navmem/Maze-v0), registered when
 this module is imported:
 
     >>> import gymnasium, navmem_lab

@@ -336,7 +336,7 @@ def plot_curves(table: list, path=None, title: str = "", panel: str = "rewards")
 
 def plot_upper(curves: list, path=None, title: str = ""):
     """The upper level learning (upper_level_curve results): success per block of tasks with its Wilson
-    band, and activations per task against the shortest route, a line per condition."""
+    band, and activations and region changes per task against the shortest route, a line per condition."""
     import matplotlib.pyplot as plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.4), layout="constrained")
     for k, curve in enumerate(curves):
@@ -346,10 +346,12 @@ def plot_upper(curves: list, path=None, title: str = ""):
         left.fill_between(x, low, high, color=c, alpha=0.15, lw=0)
         left.plot(x, [b["success"] for b in curve["blocks"]], "o-", ms=3, color=c, label=curve["condition"])
         right.plot(x, [b["activations"] for b in curve["blocks"]], "o-", ms=3, color=c, label=curve["condition"])
+        right.plot(x, [b["regions"] for b in curve["blocks"]], "--", color=c, lw=1)
         right.plot(x, [b["shortest"] for b in curve["blocks"]], ":", color=c, lw=1)
     left.set_ylim(-0.02, 1.02)
     left.set_ylabel("success of the block's tasks")
-    right.set_ylabel("activations per task (dotted: shortest route)")
+    right.set_ylabel("per task")
+    right.set_title("activations (solid), region changes (dashed), shortest route (dotted)", fontsize=8)
     for ax in (left, right):
         ax.set_xlabel("navigation tasks learned from")
         ax.grid(color="0.92")

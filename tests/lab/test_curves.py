@@ -144,3 +144,4 @@ def test_learning_through_the_view_classifier_sees_by_the_pims_classes_of_view(p
     text = report.read_text()
     assert "learned and tested through the View Classifier" in text and "learned and tested through the oracle" in text
     assert "| cross_corridor | planning_steps=0, view=classifier | view=oracle |" in text     # paired by seed
+    assert (tmp_path / "r" / "curves_views-oracle-and-classifier.png").stat().st_size          # one figure, both
