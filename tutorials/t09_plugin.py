@@ -1,8 +1,9 @@
 # %% [markdown]
 # # Tutorial 9: writing your own behaviour plugin
 #
-# The paper's fifteen behaviours are plugins: plain Python modules of a
-# few constants, which the coordinator discovers, checks and registers. You
+# The paper's fifteen behaviours (and a sixteenth, turn_back, for dead ends)
+# are plugins: plain Python modules of a few constants, which the
+# coordinator discovers, checks and registers. You
 # can add your own the same way, as a file in navmem's `behaviours/` folder
 # or, better, in a package of your own that lists it under the entry-point
 # group `navmem.behaviours`.
@@ -205,14 +206,14 @@ info.mkdir(exist_ok=True)
     explodes = my_behaviours.explodes
     '''))
 sys.path.insert(0, str(site))
-print("before refresh:", navmem.behaviour_registry())       # still the fifteen it found first
+print("before refresh:", navmem.behaviour_registry())       # still the sixteen it found first
 found = navmem.behaviour_registry(refresh=True)
 assert navmem.behaviour_registry() is found                 # from now on, the one registry
 print("after refresh: ", found)
 print("found:", found["cross_corridor_blind"].origin)
 for module_name, problem in found.problems:
     print("problem:", module_name, "->", problem)
-assert len(found) == 16 and len(found.problems) == 2
+assert len(found) == 17 and len(found.problems) == 2
 
 # %% [markdown]
 # The broken plugins do not stop the others. Two plugins with one name,
@@ -239,12 +240,12 @@ importlib.invalidate_caches()
 # %% [markdown]
 # The one registry now holds our plugin, so a coordinator made from now on
 # would want a learner for it too. Take our folder off `sys.path` and
-# refresh once more: the fifteen again.
+# refresh once more: the sixteen again (the paper's fifteen and turn_back).
 
 # %%
 sys.path[:] = [p for p in sys.path if p != str(site)]     # (a runner may have taken it off already)
 print(navmem.behaviour_registry(refresh=True))
-assert len(navmem.behaviour_registry()) == 15
+assert len(navmem.behaviour_registry()) == 16
 
 # %% [markdown]
 # ## Making it a real package
