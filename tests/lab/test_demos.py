@@ -26,7 +26,8 @@ def test_the_bundled_robot_loads_and_still_fits_the_code():
         meta = json.loads(str(npz["meta"]))
     assert meta["camera"] == {k: v for k, v in navmem.CameraSettings().__dict__.items()}
     pim, learners = lab.load_robot(path, "paper")                # raises if it is stale
-    assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover())
+    paper = navmem.load_map("paper")                             # every behaviour but turn_back (no dead end)
+    assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover() if navmem.scenarios(paper, b))
     assert all(lr.iterations >= 10_000 for lr in learners.values())
     assert pim.data.per_region == meta["pim_data"]["per_region"] and lab.bundled_robot("loop") is None
 

@@ -12,6 +12,7 @@ import navmem_lab as lab
 from navmem import NavmemError
 
 REGISTRY = navmem.BehaviourRegistry.discover()
+PAPER = navmem.load_map("paper")
 
 
 # -- reproduce --------------------------------------------------------------------
@@ -65,7 +66,7 @@ def reproduce_until(out, words):
 
 
 def test_navmem_reproduce_killed_and_run_again_learns_the_same_tables(tmp_path):
-    out, last = tmp_path / "run", sorted(REGISTRY.behaviours)[-1]
+    out, last = tmp_path / "run", sorted(n for n, b in REGISTRY.behaviours.items() if navmem.scenarios(PAPER, b))[-1]
     reproduce_until(out, "curve_turn_left:")                # killed after three behaviours
     tables = out / "tables"
     before = {p.name: p.read_bytes() for p in tables.glob("*.npz")}
