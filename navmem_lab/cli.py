@@ -185,6 +185,9 @@ def _add_curves(sub) -> None:
                    "DIR/upper.png (DIR/upper-MAP.* on another map than paper)")
     q.add_argument("--map", default="paper", help="with --upper: the map, which needs a bundled robot "
                    "(paper, maze) (default: paper)")
+    q.add_argument("--region-frames", type=int, metavar="N", help="with --upper: decisions in the next region "
+                   "before an activation counts it left (CoordinatorSettings.region_frames; default 4); the "
+                   "report is then DIR/upper[-MAP]-framesN.md")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -506,12 +509,15 @@ def _curves_upper(args) -> int:
     pim, learners = load_robot(robot, m, progress=say)
     perceive = PIMPerception(pim, region="truth", view="truth")
     block = max(1, args.upper // 20)
-    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, map=m, progress=say)]
+    frames = args.region_frames
+    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, map=m, progress=say,
+                                region_frames=frames)]
     few = max(block, args.upper // 5)
-    curves += [upper_level_curve(learners, perceive, c, few, block, map=m, progress=say) for c in ("routes", "random")]
-    stem = "upper" if m.name == "paper" else f"upper-{m.name}"
+    curves += [upper_level_curve(learners, perceive, c, few, block, map=m, progress=say, region_frames=frames)
+               for c in ("routes", "random")]
+    stem = ("upper" if m.name == "paper" else f"upper-{m.name}") + ("" if frames is None else f"-frames{frames}")
     command = f"navmem curves --upper {args.upper}" + ("" if m.name == "paper" else f" --map {m.name}") \
-        + f" -o {args.output}"
+        + ("" if frames is None else f" --region-frames {frames}") + f" -o {args.output}"
     path = upper_level_report(curves, args.output, command=command, robot=f"the bundled robot {robot.name}",
                               stem=stem, seconds=time.perf_counter() - t0)
     print(f"wrote {path.resolve()}")

@@ -393,11 +393,13 @@ UPPER_CONDITIONS = {
 
 
 def upper_level_curve(learners: dict, perceive, condition: str = "scratch", tasks: int = 1000, block: int = 50,
-                      map="paper", seed: int = 0, progress=None, max_activations: int = 40) -> dict:
+                      map="paper", seed: int = 0, progress=None, max_activations: int = 40,
+                      region_frames: int | None = None) -> dict:
     """The upper level learning over ``tasks`` navigation tasks (each learning as it goes), measured in
     blocks of ``block`` tasks: success with its Wilson interval, and activations and region changes per
     task against the shortest route's region changes. ``learners``: the behaviours' tables (used, not
-    changed); condition: a key of UPPER_CONDITIONS; a task fails after max_activations.
+    changed); condition: a key of UPPER_CONDITIONS; a task fails after max_activations; region_frames:
+    CoordinatorSettings.region_frames (None: its default, 4).
     Returns {"blocks": [...], "condition", ...}."""
     from navmem import Coordinator, CoordinatorSettings
     _check_choice("upper_level_curve", "condition", condition, tuple(UPPER_CONDITIONS))
@@ -405,6 +407,8 @@ def upper_level_curve(learners: dict, perceive, condition: str = "scratch", task
     _check_range("upper_level_curve", "block", block, 1, tasks, integer=True)
     settings = {"routes": {}, "scratch": {"prior": 0.0, "closer": 0.0},
                 "random": {"prior": 0.0, "closer": 0.0, "epsilon": 1.0}}[condition]
+    if region_frames is not None:
+        settings["region_frames"] = region_frames
     settings = CoordinatorSettings(max_activations=max_activations, **settings)
     c = Coordinator(map, learners, perceive, settings=settings, seed=seed)
     rng, blocks, done = np.random.default_rng([seed, 13]), [], []
@@ -421,7 +425,8 @@ def upper_level_curve(learners: dict, perceive, condition: str = "scratch", task
             if progress:
                 progress(f"{condition}: {k}/{tasks} tasks, success {100 * ok / len(part):.0f}% in the last {len(part)}")
     return {"condition": condition, "what": UPPER_CONDITIONS[condition], "blocks": blocks, "map": c.map.name,
-            "perception": perception_text(perceive), "max_activations": max_activations}
+            "perception": perception_text(perceive), "max_activations": max_activations,
+            "region_frames": settings.region_frames}
 
 
 def perception_text(perceive) -> str:
@@ -466,7 +471,8 @@ def upper_level_report(curves: list, out_dir, command: str = "", robot: str = "t
              + f"; machine load {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} on {os.cpu_count()} cores.{took} Map "
              f"{first['map']}; {robot} behaviour tables (learned under DEFAULT_REWARDS), used and not changed; "
              f"perception: {first.get('perception', 'not recorded')}; a task fails after "
-             f"{first.get('max_activations', 40)} activations.", ""]
+             f"{first.get('max_activations', 40)} activations; a region counts as left after "
+             f"{first.get('region_frames', 4)} decisions in the next one (CoordinatorSettings.region_frames).", ""]
     lines += [f"- {c['condition']}: {c['what']}" for c in curves]
     lines += ["", format_upper(curves), "", f"![upper]({stem}.png)", ""]
     plot_upper(curves, out / f"{stem}.png", title=f"map {first['map']}")

@@ -110,12 +110,13 @@ def test_the_upper_level_curve_counts_its_blocks(tmp_path):
     learners = {b.name: navmem.BehaviourLearner("loop", b, seed=0) for b in navmem.behaviour_registry()
                 if navmem.scenarios(navmem.load_map("loop"), b)}
     curve = lab.upper_level_curve(learners, navmem.GroundTruthPerception(), "scratch", tasks=5, block=2, map="loop",
-                                  max_activations=2)
-    assert [b["tasks"] for b in curve["blocks"]] == [2, 4, 5]
+                                  max_activations=2, region_frames=1)
+    assert [b["tasks"] for b in curve["blocks"]] == [2, 4, 5] and curve["region_frames"] == 1
     assert all(0 <= b["interval"][0] <= b["success"] <= b["interval"][1] <= 1 for b in curve["blocks"])
     assert all(1 <= b["activations"] <= 2 and b["shortest"] >= 1 for b in curve["blocks"])
     path = lab.upper_level_report([curve], tmp_path, command="test")
     assert "| scratch | 4 |" in path.read_text() and (tmp_path / "upper.png").stat().st_size
+    assert "the oracle view (27 classes of view" in path.read_text() and "after 1 decisions" in path.read_text()
     with pytest.raises(navmem.NavmemError, match="condition = 'luck'"):
         lab.upper_level_curve(learners, navmem.GroundTruthPerception(), "luck", map="loop")
 
