@@ -1656,6 +1656,9 @@ class RayHits(NamedTuple):
         return f"RayHits({d.size} rays{span})"
 
 
+_VERTEX = 1e-9      # [cells] a crossing this close to a grid vertex checks the cells on both sides of it
+
+
 def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, chunks=(12,)):
     """For every ray, the first crossing of a line a = k*cell with a wall cell behind it.
 
@@ -1664,6 +1667,12 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     cell's indices across (a) and along (b) the lines; the flat index of cell
     (a, b) is a*stride_a + b*stride_b. The crossings are searched a chunk at a
     time (first 12, then all the rest): most rays end within the first chunk.
+
+    A crossing within 1e-9 cells of a grid vertex is ambiguous in floating point. Exactly
+    through the vertex the ray goes on into the cell diagonally ahead, which neither family
+    would see if each rounded the vertex the other way. So each crossing also checks the cell
+    1e-9 cells further along b, the way the ray moves; a wall in either is a hit there. A ray
+    along a line (db = 0) checks one cell, as before.
     """
     da = np.where(da == 0, 1e-12, da)            # parallel to the lines: the crossings are far away
     ahead = da > 0
@@ -1678,16 +1687,18 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     a_step = np.where(ahead, 1, -1)
     b0 = (ob + t0 * db) / cell                   # b of crossing j is b0 + b_step * j [cells]
     b_step = t_step * db / cell
+    v_b = np.sign(b_step) * _VERTEX              # the way the ray moves along b, 1e-9 cells
     # Per ray, as columns: flat index of crossing j = i0 + di*j + floor(b0 + b_step*j)*stride_b.
-    cols = [c[:, None] for c in (a0 * stride_a, a_step * stride_a, b0, b_step, stride_b)]
+    cols = [c[:, None] for c in (a0 * stride_a, a_step * stride_a, b0, b_step, stride_b, v_b)]
     hit_j = np.full(da.shape, max_crossings - 1)
     todo = np.arange(da.size)                    # rays without a hit so far
     first = 0
     for size in list(chunks) + [max_crossings]:
         j = np.arange(first, min(first + size, max_crossings))
-        i0, di, B0, DB, SB = cols
-        idx = i0 + di * j + (B0 + DB * j).astype(np.intp) * SB         # b >= 0 while on the grid
-        wall = np.take(flat, idx, mode="clip")
+        i0, di, B0, DB, SB, VB = cols
+        across, along = i0 + di * j, B0 + DB * j
+        wall = np.take(flat, across + along.astype(np.intp) * SB, mode="clip")      # b >= 0 while on the grid
+        wall |= np.take(flat, across + (along + VB).astype(np.intp) * SB, mode="clip")
         k = wall.argmax(axis=1)                                        # first wall in the chunk
         found = wall[np.arange(todo.size), k] != 0
         hit_j[todo[found]] = first + k[found]
@@ -1696,7 +1707,10 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
             break
         todo = todo[~found]
         cols = [c[~found] for c in cols]
-    return t0 + t_step * hit_j, a0 + a_step * hit_j, (b0 + b_step * hit_j).astype(np.intp)
+    a_hit, b_hit = a0 + a_step * hit_j, b0 + b_step * hit_j
+    at = b_hit.astype(np.intp)
+    wall_at = np.take(flat, a_hit * stride_a + at * stride_b, mode="clip") != 0
+    return t0 + t_step * hit_j, a_hit, np.where(wall_at, at, (b_hit + v_b).astype(np.intp))
 
 
 _STRIDES = {}

@@ -268,14 +268,7 @@ def test_rays_from_every_grid_line_point_along_the_axes_and_diagonals(name):
             _check_hits(m, cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy), ox, oy, dx, dy)
 
 
-VERTEX_BUG = pytest.mark.xfail(strict=True, reason=(
-    "a known raycaster bug the maze's sample finds (issue 13 left section 3 to issue 15): cast_rays(maze grid, "
-    "0.2, [5.8], [4.25], [1.0], [-0.25]) gives 1.2 m; the ray passes exactly through the grid vertex (6.8, 4.0) "
-    "into the wall cell (ix 34, iy 19) diagonally ahead, which starts at 1.0 m (1e-9 higher, it gives 1.0)"))
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=VERTEX_BUG) if n == "maze" else n
-                                  for n in sorted(navmem.bundled_maps())])
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
 def test_rays_from_grid_lines_equal_the_brute_force_reference(name):
     """Whole images from lattice poses on grid lines (a seeded sample of them, a fifth at grid
     vertices), headings every 45 degrees, odd and even widths: no error, and the depth of every
@@ -304,6 +297,14 @@ def test_rays_from_grid_lines_equal_the_brute_force_reference(name):
                 view = cams.render((x, y, th))
                 assert view.depth_left.min() >= 0 and view.depth_right.min() >= 0
     assert grazing < 0.05 * total          # for nearly every ray the reference has one answer
+
+
+def test_a_ray_exactly_through_a_grid_vertex_hits_the_wall_cell_diagonally_ahead():
+    """Found by the maze's lattice sample: each family of grid lines rounded the vertex (6.8, 4.0)
+    to the free cell beside the wall, so the ray went on to 1.2 m."""
+    m = navmem.load_map("maze")
+    hits = cast_rays(m.grid, m.settings.cell_size, np.array([5.8]), np.array([4.25]), np.array([1.0]), np.array([-0.25]))
+    assert (hits.distance[0], hits.ix[0], hits.iy[0]) == (pytest.approx(1.0), 34, 19)
 
 
 def test_the_raycaster_bug_of_issue_15():
