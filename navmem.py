@@ -231,13 +231,18 @@ TILES = {
     "├": ("three_way", "NES"), "┤": ("three_way", "NSW"),
     "┬": ("three_way", "ESW"), "┴": ("three_way", "NEW"),
     "┼": ("four_way", "NESW"),
+    "╵": ("dead_end", "N"), "╶": ("dead_end", "E"), "╷": ("dead_end", "S"), "╴": ("dead_end", "W"),
 }
+# A dead end (a corridor closed at one end, open on one side only) is not in the paper: its maze has
+# none. A bigger maze needs them, and the robot needs a behaviour that turns back (behaviours/turn_back.py).
 # An ASCII spelling for each tile, for editors without box-drawing characters:
-# F 7 L J look like the corners they stand for, E and 3 like the side-T's.
+# F 7 L J look like the corners they stand for, E and 3 like the side-T's; a dead end is
+# written by the side it opens to, as a cup or a bracket: u (open north), n (south), [ (east), ] (west).
 ASCII_TILES = {"-": "─", "|": "│", "F": "┌", "7": "┐", "L": "└", "J": "┘",
-               "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼"}
+               "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼",
+               "u": "╵", "[": "╶", "n": "╷", "]": "╴"}
 EMPTY_TILE = "."
-REGION_KINDS = ("corridor", "curve", "three_way", "four_way")
+REGION_KINDS = ("corridor", "curve", "three_way", "four_way", "dead_end")
 
 
 SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
@@ -304,7 +309,7 @@ class Region:
     label: str
     """The region's name in the map's labels block (the paper numbers them 1..18)."""
     kind: str
-    """One of 'corridor', 'curve', 'three_way', 'four_way'."""
+    """One of 'corridor', 'curve', 'three_way', 'four_way', 'dead_end' (REGION_KINDS)."""
     tile: str
     """The box-drawing character of the tile."""
     row: int
@@ -692,9 +697,9 @@ def parse_map(text, name: str = "map", source: str | None = None,
     The format, one block after another (``#`` starts a comment)::
 
         layout:          # optional header: the tiles, one character each
-        F-7              # (box-drawing ─ │ ┌ ┐ └ ┘ ├ ┤ ┬ ┴ ┼ or their ASCII
-        |.|              #  spelling - | F 7 L J E 3 T ^ +; '.' is no tile)
-        L-J
+        F-7              # (box-drawing ─ │ ┌ ┐ └ ┘ ├ ┤ ┬ ┴ ┼, dead ends ╵ ╶ ╷ ╴,
+        |.|              #  or their ASCII spelling - | F 7 L J E 3 T ^ + u [ n ];
+        L-J              #  '.' is no tile)
         labels:          # optional: one label per tile, '.' for no tile
         1 2 3
         8 . 4
@@ -993,21 +998,6 @@ class Step(NamedTuple):
     """5 none, 6 front, 7 left, 8 right, 9 back, 10 two or more (see CONTACT_CLASSES)."""
 
 
-def _segments_hit_boxes(x, y, dx, dy, x0, x1, y0, y1) -> np.ndarray:
-    """_segment_hits_box on arrays (the same operations, so the same answers)."""
-    lo, hi = np.zeros(np.shape(x)), np.ones(np.shape(x))
-    ok = np.ones(np.shape(x), bool)
-    for p, d, a, b in ((x, dx, x0, x1), (y, dy, y0, y1)):
-        flat = np.abs(d) < 1e-15
-        ok &= ~(flat & ((p < a) | (p > b)))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t0, t1 = (a - p) / d, (b - p) / d
-        lo = np.where(flat, lo, np.maximum(lo, np.minimum(t0, t1)))
-        hi = np.where(flat, hi, np.minimum(hi, np.maximum(t0, t1)))
-        ok &= ~(lo > hi)
-    return ok
-
-
 def _contact_classes(contacts) -> np.ndarray:
     """class_of_contact for every row of (n, 4) contacts (front, back, left, right)."""
     contacts = np.asarray(contacts, bool)
@@ -1177,16 +1167,7 @@ class World:
         end = integrate_pose(start, v, omega, dt)
         blocked = not self._clear(end.x, end.y, r)
         if blocked:
-            # Bisect the fraction of the arc that stays clear (start is clear).
-            lo, hi = 0.0, 1.0
-            for _ in range(10):
-                mid = (lo + hi) / 2
-                p = integrate_pose(start, v, omega, dt * mid)
-                if self._clear(p.x, p.y, r):
-                    lo = mid
-                else:
-                    hi = mid
-            p = integrate_pose(start, v, omega, dt * lo)
+            p = integrate_pose(start, v, omega, dt * self._clear_part(start, v, omega))
             x, y = p.x, p.y
             # Slide: what is left of the move, along each axis on its own (walls are axis-aligned).
             if self._clear(end.x, y, r):
@@ -1198,6 +1179,20 @@ class World:
         contacts = self.contacts()
         return Step(end, omega * dt, math.hypot(end.x - start.x, end.y - start.y), blocked,
                     contacts, class_of_contact(*contacts))
+
+    def _clear_part(self, start: Pose, v: float, omega: float) -> float:
+        """The fraction of the step's arc that stays clear, as ten halvings find it (start is clear):
+        a multiple of 2^-10."""
+        dt, r = self.robot.dt, self.robot.radius
+        lo, hi = 0.0, 1.0
+        for _ in range(10):
+            mid = (lo + hi) / 2
+            p = integrate_pose(start, v, omega, dt * mid)
+            if self._clear(p.x, p.y, r):
+                lo = mid
+            else:
+                hi = mid
+        return lo
 
     def contacts(self) -> tuple:
         """Contact sensors (front, back, left, right): a wall within contact_margin of that side.
@@ -1264,6 +1259,53 @@ class World:
         return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings, radius=self.robot.radius))
 
 
+_FINE = {}              # (grid, cell, radii, sub) -> the fine clearance classes of a map, made once
+
+
+def _fine_clearance(grid: np.ndarray, cell: float, radius: float, reach: float, sub: int) -> np.ndarray:
+    """Per little square of side cell/sub, (rows·sub, cols·sub) uint8: 0 where a disk of radius
+    ``reach`` centred anywhere in it touches no wall, 1 where one of ``radius`` touches none, 2
+    elsewhere (there the exact test decides). From the least gap between the square, grown by
+    1e-7 m on every side (a point's rounding to its square), and the wall cells within reach,
+    less 1e-9 m, as _open_radii: a lower bound of the distance to every wall."""
+    grid = np.asarray(grid, bool)
+    key = (grid.tobytes(), grid.shape, cell, radius, reach, sub)
+    if key not in _FINE:
+        h, w = grid.shape
+        coarse = _open_radii_of(grid, cell)
+        out = np.empty((h, sub, w, sub), np.uint8)
+        out[...] = np.where(coarse >= reach, 0, 2)[:, None, :, None]
+        iy, ix = np.nonzero(~grid & (coarse < reach))         # the free cells near a wall
+        near = math.ceil(reach / cell)                         # walls farther are more than reach away
+        walls = np.pad(grid, near, constant_values=True)
+        f, grow, j = cell / sub, 1e-7, np.arange(sub)
+        edges = [(i[:, None] * cell + j * f - grow, i[:, None] * cell + (j + 1) * f + grow) for i in (ix, iy)]
+        best = np.full((len(iy), sub, sub), np.inf)          # [cell, little row, little column]
+        for dy in range(-near, near + 1):
+            for dx in range(-near, near + 1):
+                wall = walls[iy + near + dy, ix + near + dx]
+                gaps = []
+                for (lo, hi), i, d in zip(edges, (ix, iy), (dx, dy)):
+                    w0 = ((i + d) * cell)[:, None]
+                    gaps.append(np.maximum(np.maximum(w0 - hi, lo - (w0 + cell)), 0.0))
+                gap = np.hypot(gaps[1][:, :, None], gaps[0][:, None, :])
+                np.minimum(best, np.where(wall[:, None, None], gap, np.inf), out=best)
+        best -= 1e-9
+        out[iy, :, ix, :] = np.where(best >= reach, 0, np.where(best >= radius, 1, 2))
+        if len(_FINE) >= 8:
+            _FINE.clear()
+        _FINE[key] = out.reshape(h * sub, w * sub)
+    return _FINE[key]
+
+
+def _halving_paths(levels: int = 10) -> tuple:
+    """For every place World's halvings can end, lo = k / 2^levels: the points they asked on the way,
+    (2^levels, levels) fractions of the arc, and the answers (True: clear) that lead there."""
+    k, j = np.arange(2 ** levels)[:, None], np.arange(1, levels + 1)
+    low = k & ~((1 << (levels + 1 - j)) - 1)                   # what halving j starts from
+    return (low + (1 << (levels - j))) / 2 ** levels, ((k >> (levels - j)) & 1).astype(bool)
+
+
 class Robots:
     """B robots on one map, stepped at once: World's physics and contact sensors, vectorised.
 
@@ -1274,6 +1316,11 @@ class Robots:
     bit (the same floating-point operations, on arrays): the same arc, the same
     bisection to the wall, the same slide along it, the same contact sensors. The
     robots do not see or touch each other. ``see(k)`` renders robot k's cameras.
+
+    Most robots, most steps, end their move far from every wall: a table of the map in
+    squares of 1.25 cm (_fine_clearance) says so, and they need nothing more. Only those
+    near a wall take the exact tests (World's, on arrays), and a blocked move's ten halvings
+    are guessed and checked at once (_stop_at_wall).
 
     Parameters
     ----------
@@ -1286,18 +1333,47 @@ class Robots:
         The start poses (x [m], y [m], theta [rad]); by default random free poses.
     """
 
+    _PATHS = _halving_paths()
+
     def __init__(self, map, n: int, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
                  seed=None, poses=None):
         _check_range("Robots", "n", n, 1, None, integer=True)
         self.world = World(map, robot, camera, seed=seed)        # the checks, the cameras, random poses
         self.map, self.robot, self.n = self.world.map, self.world.robot, n
+        c, r = self.world._cell, self.robot.radius
+        self._c, self._reach = c, r + self.robot.contact_margin
         # The grid with a margin of wall around it, flat, so that the cells near a robot are one lookup.
-        reach = self.robot.radius + self.robot.contact_margin
-        self._pad = math.floor(2 * reach / self.world._cell) + 3
+        self._pad = math.floor(2 * self._reach / c) + 3
         grid = np.pad(self.map.grid.astype(bool), self._pad, constant_values=True)
         self._flat, self._stride = grid.ravel(), grid.shape[1]
-        self._offsets = {k: np.divmod(np.arange(k * k), k) for k in range(1, self._pad + 1)}
-        self._moves = np.array(self.world._moves)                 # (actions, 2): v [m/s], omega [rad/s]
+        self._span = {}                 # radius -> (cells per axis k, 0..k-1, flat offsets of the k x k cells)
+        for radius in (r, self._reach):
+            k = math.floor(2 * radius / c) + 2
+            if k > self._pad:
+                raise NavmemError(f"Robots: a reach of {radius:g} m is more than the map's margin")
+            dy, dx = np.divmod(np.arange(k * k), k)
+            self._span[radius] = (np.arange(k, dtype=float), (dy * self._stride + dx).reshape(k, k))
+        self._corner = self._pad * self._stride + self._pad         # flat index of cell (0, 0)
+        dy, dx = np.divmod(np.arange(16), 4)
+        self._ar4, self._off4 = np.arange(4.0), (dy * self._stride + dx).reshape(4, 4)
+        h, w = self.map.grid.shape
+        sub = 16 if h * w * 256 <= 2 ** 24 else 4 if h * w * 16 <= 2 ** 24 else 1
+        self._fine = _fine_clearance(self.map.grid, c, r, self._reach, sub).ravel()   # squares of cell/sub
+        self._per_m, self._fine_stride = sub / c, w * sub
+        moves = np.array(self.world._moves)                        # (actions, 2): v [m/s], omega [rad/s]
+        dt = self.robot.dt
+        straight = np.abs(moves[:, 1]) < 1e-12
+        self._v, self._omega, self._straight = moves[:, 0], moves[:, 1], straight
+        # Per action, so that one formula serves both kinds of move: x + (vs·dt·cos θ + ρ·(sin θ' - sin θ)),
+        # with vs = v and ρ = 0 for a straight move, vs = 0 and ρ = v/ω on an arc (the terms that drop are 0).
+        self._vs = np.where(straight, moves[:, 0], 0.0)
+        self._rho = np.where(straight, 0.0, moves[:, 0] / np.where(straight, 1.0, moves[:, 1]))
+        self._vdt, self._wdt = self._vs * dt, moves[:, 1] * dt
+        angles = np.array([a for a, _ in _CONTACT_BORDERS])
+        self._borders = angles
+        self._border_quarters = np.zeros((4, 4), bool)             # border j fires quarters qa and qb
+        for j, (_, (qa, qb)) in enumerate(_CONTACT_BORDERS):
+            self._border_quarters[j, [qa, qb]] = True
         self.poses = np.empty((n, 3))
         self.reset(poses)
 
@@ -1309,47 +1385,62 @@ class Robots:
         poses = np.asarray(poses, float).reshape(-1, 3)
         if len(poses) != len(which):
             raise NavmemError(f"Robots.reset: {len(poses)} poses for {len(which)} robots")
+        self.poses = self.poses.copy()
         for k, pose in zip(which, poses):
             self.poses[k] = self.world.reset(pose)                 # checked free, heading wrapped
         self.world.reset(self.poses[0])
         return self.poses
 
-    def _cells(self, x, y, r: float) -> tuple:
-        """The cells (n, k²) of the square of side 2r around each (x, y), as World's loops visit them:
-        rows iy, columns ix, and whether each is a wall cell in that square."""
-        c, pad, stride = self.world._cell, self._pad, self._stride
-        k = math.floor(2 * r / c) + 2                              # cells a disk can span, per axis
-        if k > pad:
-            raise NavmemError(f"Robots: a reach of {r:g} m is more than the map's margin")
-        di, dj = self._offsets[k]
-        iy0, ix0 = np.floor((y - r) / c).astype(np.intp), np.floor((x - r) / c).astype(np.intp)
-        iy1, ix1 = np.floor((y + r) / c).astype(np.intp), np.floor((x + r) / c).astype(np.intp)
-        iy, ix = iy0[:, None] + di, ix0[:, None] + dj
-        wall = self._flat[(iy + pad) * stride + ix + pad] & (iy <= iy1[:, None]) & (ix <= ix1[:, None])
-        return iy, ix, wall
+    def _near(self, x, y) -> np.ndarray:
+        """The fine clearance class (0 clear of reach, 1 clear, 2 unknown) of every point."""
+        return self._fine[(y * self._per_m).astype(np.intp) * self._fine_stride + (x * self._per_m).astype(np.intp)]
 
-    def _clear(self, x, y, r: float) -> np.ndarray:
-        """World._clear for every (x, y): True where a disk of radius r touches no wall.
+    def _cells(self, z, r: float) -> tuple:
+        """The k x k cells World's loops visit around each point of z (2, m) = (x, y) for a radius r:
+        their edges lo, hi (2, m, k) [m] along x and along y, where each axis's cells pass World's
+        range (2, m, k), and (m, k, k) whether each is a wall."""
+        c, (ar, offsets) = self._c, self._span[r]
+        first = np.floor((z - r) / c)                              # World's range: first .. last cell
+        last = np.floor((z + r) / c)
+        cells = first[:, :, None] + ar                             # cell indices, as floats (exact)
+        lo, hi = cells * c, (cells + 1) * c
+        corner = (first[1] * self._stride + first[0]).astype(np.intp) + self._corner
+        return lo, hi, cells > last[:, :, None], self._flat[corner[:, None, None] + offsets]
+
+    def _clear(self, z, r: float) -> np.ndarray:
+        """World._clear for every point of z (2, m) = (x, y): True where a disk of radius r touches no wall.
 
         (World's also says False where the disk's square leaves the map; the map's outer ring of
         wall, a cell wide, keeps every disk that is near free space from reaching that far.)"""
-        c = self.world._cell
-        iy, ix, wall = self._cells(x, y, r)
-        x, y = x[:, None], y[:, None]
-        dy = np.maximum(np.maximum(iy * c - y, y - (iy + 1) * c), 0.0)     # y0 - y, y - y1 or 0, as World's
-        dx = np.maximum(np.maximum(ix * c - x, x - (ix + 1) * c), 0.0)
-        return ~(wall & (dx * dx + dy * dy < r * r)).any(axis=1)
+        lo, hi, outside, wall = self._cells(z, r)
+        zc = z[:, :, None]
+        d = np.maximum(np.maximum(lo - zc, zc - hi), 0.0)        # y0 - y, y - y1 or 0, as World's
+        d[outside] = np.inf
+        d *= d
+        wall &= (d[0][:, None, :] + d[1][:, :, None]) < r * r
+        return ~wall.reshape(len(wall), -1).any(axis=1)
+
+    def _gaps(self, points, x, y) -> np.ndarray:
+        """Distance [m] from points (2, m, P) to the nearest wall cell of the 4 x 4 around each start
+        (x, y) (m,): the walls a step from there can meet."""
+        c = self._c
+        first = np.floor((np.stack([x, y]) - (self.robot.radius + 0.05)) / c)
+        lo = (first[:, :, None] + self._ar4) * c                   # (2, m, 4)
+        corner = (first[1] * self._stride + first[0]).astype(np.intp) + self._corner
+        wall = self._flat[corner[:, None, None] + self._off4]    # (m, 4, 4)
+        q = points[:, :, :, None]
+        d = np.maximum(np.maximum(lo[:, :, None, :] - q, q - (lo[:, :, None, :] + c)), 0.0)
+        d *= d
+        d2 = np.where(wall[:, None], d[0][:, :, None, :] + d[1][:, :, :, None], np.inf)
+        return np.sqrt(d2.reshape(*d2.shape[:2], -1).min(axis=2))
 
     @staticmethod
-    def _arc(x, y, th, v, omega, dt):
-        """integrate_pose on arrays (the same operations, so the same numbers)."""
-        straight = np.abs(omega) < 1e-12
-        th2 = th + omega * dt
-        r = v / np.where(straight, 1.0, omega)
-        xs, ys = x + v * dt * np.cos(th), y + v * dt * np.sin(th)
-        xa, ya = x + r * (np.sin(th2) - np.sin(th)), y - r * (np.cos(th2) - np.cos(th))
-        return (np.where(straight, xs, xa), np.where(straight, ys, ya),
-                np.where(straight, th, (th2 + math.pi) % (2.0 * math.pi) - math.pi))
+    def _arc(x, y, th, vs, rho, omega, t):
+        """integrate_pose's (x, y) after t [s] on arrays, in the form x + (vs·t·cos θ + ρ·(sin θ' - sin θ)),
+        which gives its very numbers (see __init__)."""
+        a, th2 = vs * t, th + omega * t
+        s, c = np.sin(th), np.cos(th)
+        return x + (a * c + rho * (np.sin(th2) - s)), y + (a * s - rho * (np.cos(th2) - c))
 
     def step(self, actions) -> RobotSteps:
         """Drive every robot one time step with its action (indices into ACTION_NAMES, shape (n,))."""
@@ -1358,67 +1449,117 @@ class Robots:
                 or actions.min() < 0 or actions.max() >= len(ACTION_NAMES):
             raise NavmemError(f"Robots.step takes ({self.n},) action indices 0..{len(ACTION_NAMES) - 1}, "
                               f"not {actions.dtype} of shape {actions.shape}")
-        v, omega = self._moves[actions, 0], self._moves[actions, 1]
-        dt, r = self.robot.dt, self.robot.radius
         x, y, th = self.poses.T
-        ex, ey, eth = self._arc(x, y, th, v, omega, dt)
-        blocked = ~self._clear(ex, ey, r)
-        b = np.nonzero(blocked)[0]
-        if len(b):
-            bx, by, bth, bv, bo = x[b], y[b], th[b], v[b], omega[b]
-            lo, hi = np.zeros(len(b)), np.ones(len(b))
-            rows = np.arange(len(b))
-            # World's ten halvings of the clear part of the arc, three at a time: every midpoint the
-            # next three could try is tested in one call (the same numbers: all are multiples of 2^-10).
-            for levels in (3, 3, 3, 1):
-                parts = 2 ** levels
-                m = np.arange(1, parts)
-                frac = lo[:, None] + (hi - lo)[:, None] * m / parts
-                px, py, _ = self._arc(*(np.repeat(a, parts - 1) for a in (bx, by, bth, bv, bo)), dt * frac.ravel())
-                ok = self._clear(px, py, r).reshape(len(b), parts - 1)
-                low, high = np.zeros(len(b), np.intp), np.full(len(b), parts)
-                for _ in range(levels):
-                    mid = (low + high) // 2
-                    good = ok[rows, mid - 1]
-                    low, high = np.where(good, mid, low), np.where(good, high, mid)
-                lo, hi = lo + (hi - lo) * low / parts, lo + (hi - lo) * high / parts
-            px, py, _ = self._arc(bx, by, bth, bv, bo, dt * lo)
-            px = np.where(self._clear(ex[b], py, r), ex[b], px)   # slide along each axis
-            py = np.where(self._clear(px, ey[b], r), ey[b], py)
-            ex, ey = ex.copy(), ey.copy()
-            ex[b], ey[b] = px, py
-            eth = eth.copy()
-            eth[b] = (bth + bo * dt + math.pi) % (2.0 * math.pi) - math.pi
-        self.poses = np.stack([ex, ey, eth], axis=1)
-        contacts = self.contacts()
-        return RobotSteps(self.poses, omega * dt, np.hypot(ex - x, ey - y), blocked, contacts,
-                          _contact_classes(contacts))
+        wdt, rho = self._wdt[actions], self._rho[actions]
+        th2 = th + wdt
+        s, c = np.sin(th), np.cos(th)
+        poses = np.empty((self.n, 3))
+        ex, ey, eth = poses.T
+        a = self._vdt[actions]
+        np.add(x, a * c + rho * (np.sin(th2) - s), out=ex)             # integrate_pose, as _arc
+        np.add(y, a * s - rho * (np.cos(th2) - c), out=ey)
+        np.copyto(eth, np.where(self._straight[actions], th, (th2 + math.pi) % (2.0 * math.pi) - math.pi))
+        near = self._near(ex, ey)
+        blocked = np.zeros(self.n, bool)
+        contacts = np.zeros((self.n, 4), bool)
+        classes = np.full(self.n, NO_CONTACT)
+        slow = np.flatnonzero(near)
+        if len(slow):
+            maybe = slow[near[slow] == 2]
+            if len(maybe):
+                hit = maybe[~self._clear(poses[maybe, :2].T, self.robot.radius)]
+                if len(hit):
+                    blocked[hit] = True
+                    self._stop_at_wall(hit, x[hit], y[hit], th[hit], actions[hit], poses)
+            contacts[slow] = self._contacts_at(poses[slow].T)
+            classes[slow] = _contact_classes(contacts[slow])
+        self.poses = poses
+        return RobotSteps(poses, wdt, np.hypot(ex - x, ey - y), blocked, contacts, classes)
+
+    def _stop_at_wall(self, b, x, y, th, actions, poses) -> None:
+        """World.step's blocked move for robots b: the ten halvings of the clear part of the arc, the
+        slide along the wall; written into poses.
+
+        The halvings are not asked one after the other. Where they end, lo = k / 1024, is guessed
+        first (where a parabola through the gaps to the walls at the start, half-way and at the
+        end crosses 0), and the ten points World's halvings would ask on their way to k - 1, k and
+        k + 1 are tested in one call: where each answer is the one that leads to a guess, they end
+        there (the same points asked, the same answers; one guess at most can pass). Under random
+        actions 997 blocked moves in 1000 pass (7 in 10 are pressed against a wall: k = 0); for the others
+        World's own halvings run (World._clear_part)."""
+        dt, r, m = self.robot.dt, self.robot.radius, len(b)
+        vs, rho, omega = self._vs[actions, None], self._rho[actions, None], self._omega[actions, None]
+        xc, yc, tc = x[:, None], y[:, None], th[:, None]
+        ex, ey = poses[b, 0], poses[b, 1]
+        hx, hy = self._arc(x, y, th, vs[:, 0], rho[:, 0], omega[:, 0], dt * 0.5)
+        g0, gm, g1 = (self._gaps(np.array([[x, hx, ex], [y, hy, ey]]).transpose(0, 2, 1), x, y) - r).T
+        with np.errstate(all="ignore"):
+            # The first root in [0, 1] of the parabola through the three (a curve bends its distance),
+            # else of the two lines between them.
+            a = 2 * (g1 - 2 * gm + g0)
+            b_ = g1 - g0 - a
+            q = -(b_ + np.copysign(np.sqrt(np.maximum(b_ * b_ - 4 * a * g0, 0.0)), b_)) / 2
+            roots = np.stack([q / a, g0 / q])
+            roots[~((roots >= 0) & (roots <= 1)) | (b_ * b_ < 4 * a * g0)] = np.inf
+            t = np.where(gm < 0, 0.5 * g0 / (g0 - gm), 0.5 + 0.5 * gm / (gm - g1))
+            t = np.where(np.isfinite(roots.min(axis=0)), roots.min(axis=0), t)
+        guess = np.clip(np.nan_to_num(np.floor(t * 1024)), 1, 1022).astype(np.intp)[:, None] + (-1, 0, 1)
+        mids, answers = self._PATHS
+        frac = np.concatenate([mids[guess].reshape(m, 30), guess / 1024], axis=1)   # 3 x 10 asked, 3 ends
+        px, py = self._arc(xc, yc, tc, vs, rho, omega, dt * frac)
+        ok = self._clear(np.stack([px[:, :30].ravel(), py[:, :30].ravel()]), r).reshape(m, 3, 10)
+        right = (ok == answers[guess]).all(axis=2)                          # (m, 3): at most one is
+        which = right.argmax(axis=1)
+        px, py = px[np.arange(m), 30 + which], py[np.arange(m), 30 + which]
+        for j in np.flatnonzero(~right.any(axis=1)):                      # wrong guesses: World's own halvings
+            v, om = self.world._moves[actions[j]]
+            start = Pose(float(x[j]), float(y[j]), float(th[j]))
+            px[j], py[j], _ = integrate_pose(start, v, om, dt * self.world._clear_part(start, v, om))
+        # Slide, what is left of the move along each axis on its own: (ex, py), then (x', ey) with
+        # x' = ex if that was clear, else px; (ex, ey) itself is blocked, so only (px, ey) is asked.
+        ok = self._clear(np.stack([np.concatenate([ex, px]), np.concatenate([py, ey])]), r)
+        slide_x = ok[:m]
+        poses[b, 0] = np.where(slide_x, ex, px)
+        poses[b, 1] = np.where(~slide_x & ok[m:], ey, py)
+        poses[b, 2] = (th + self._wdt[actions] + math.pi) % (2.0 * math.pi) - math.pi
+
+    def _contacts_at(self, z) -> np.ndarray:
+        """World.contacts at every pose of z (3, m) = (x, y, theta), (m, 4) bool: front, back, left, right."""
+        reach, m = self._reach, z.shape[1]
+        lo, hi, outside, wall = self._cells(z[:2], reach)
+        zc = z[:2, :, None]
+        rel = np.minimum(np.maximum(zc, lo), hi) - zc               # nearest point of each cell, from the centre
+        sq = rel * rel
+        sq[outside] = np.inf
+        wall &= (sq[0][:, None, :] + sq[1][:, :, None]) < reach * reach     # the wall cells within reach
+        th = z[2]
+        b = (np.arctan2(rel[1][:, :, None], rel[0][:, None, :]) - th[:, None, None] + math.pi) % (2.0 * math.pi) \
+            - math.pi
+        ab = np.abs(b)
+        quarter = np.where(ab <= math.pi / 4, 0, np.where(ab >= 3 * math.pi / 4, 1, np.where(b > 0, 2, 3)))
+        fired = ((quarter[:, :, :, None] == np.arange(4)) & wall[:, :, :, None]).reshape(m, -1, 4).any(axis=1)
+        # The four borders' segments, reach long, against the cells within reach, both axes at once:
+        # _segment_hits_box's slabs on (axis, robot, border, cell along that axis).
+        ang = th[:, None] + self._borders
+        d = reach * np.stack([np.cos(ang), np.sin(ang)])[:, :, :, None]
+        p, a0, a1 = z[:2, :, None, None], lo[:, :, None, :], hi[:, :, None, :]
+        flat = np.abs(d) < 1e-15
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (a0 - p) / d, (a1 - p) / d
+        out = flat & ((p < a0) | (p > a1))
+        low, high = np.where(flat, 0.0, np.minimum(t0, t1)), np.where(flat, 1.0, np.maximum(t0, t1))
+        low = np.maximum(np.maximum(low[0][:, :, None, :], low[1][:, :, :, None]), 0.0)
+        high = np.minimum(np.minimum(high[0][:, :, None, :], high[1][:, :, :, None]), 1.0)
+        hit = wall[:, None] & ~(out[0][:, :, None, :] | out[1][:, :, :, None] | (low > high))
+        hit = hit.reshape(m, 4, -1).any(axis=2)                                       # (robot, border)
+        return fired | (hit[:, :, None] & self._border_quarters).any(axis=1)
 
     def contacts(self) -> np.ndarray:
         """World.contacts for every robot, (n, 4) bool: front, back, left, right."""
-        x, y, th = self.poses.T
-        reach = self.robot.radius + self.robot.contact_margin
         fired = np.zeros((self.n, 4), bool)
-        near = np.nonzero(~self._clear(x, y, reach))[0]          # the others touch nothing
-        if not len(near):
-            return fired
-        c = self.world._cell
-        iy, ix, wall = self._cells(x[near], y[near], reach)
-        cells, robot = np.nonzero(wall)[1], np.nonzero(wall)[0]    # every wall cell near a robot
-        iy, ix = iy[robot, cells], ix[robot, cells]
-        x, y, th = x[near][robot], y[near][robot], th[near][robot]
-        x0, x1, y0, y1 = ix * c, (ix + 1) * c, iy * c, (iy + 1) * c
-        px, py = np.minimum(np.maximum(x, x0), x1), np.minimum(np.maximum(y, y0), y1)
-        within = (px - x) ** 2 + (py - y) ** 2 < reach * reach
-        b = (np.arctan2(py - y, px - x) - th + math.pi) % (2.0 * math.pi) - math.pi
-        ab = np.abs(b)
-        quarter = np.where(ab <= math.pi / 4, 0, np.where(ab >= 3 * math.pi / 4, 1, np.where(b > 0, 2, 3)))
-        f = np.zeros((len(near), 4), bool)
-        f[robot[within], quarter[within]] = True
-        for a, (qa, qb) in _CONTACT_BORDERS:
-            hit = within & _segments_hit_boxes(x, y, reach * np.cos(th + a), reach * np.sin(th + a), x0, x1, y0, y1)
-            f[robot[hit], qa] = f[robot[hit], qb] = True
-        fired[near] = f
+        near = np.flatnonzero(self._near(self.poses[:, 0], self.poses[:, 1]))
+        if len(near):
+            fired[near] = self._contacts_at(self.poses[near].T)
         return fired
 
     def see(self, k: int) -> StereoView:
@@ -1516,6 +1657,9 @@ class RayHits(NamedTuple):
         return f"RayHits({d.size} rays{span})"
 
 
+_VERTEX = 1e-9      # [cells] a crossing this close to a grid vertex checks the cells on both sides of it
+
+
 def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, chunks=(12,)):
     """For every ray, the first crossing of a line a = k*cell with a wall cell behind it.
 
@@ -1524,6 +1668,12 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     cell's indices across (a) and along (b) the lines; the flat index of cell
     (a, b) is a*stride_a + b*stride_b. The crossings are searched a chunk at a
     time (first 12, then all the rest): most rays end within the first chunk.
+
+    A crossing within 1e-9 cells of a grid vertex is ambiguous in floating point. Exactly
+    through the vertex the ray goes on into the cell diagonally ahead, which neither family
+    would see if each rounded the vertex the other way. So each crossing also checks the cell
+    1e-9 cells further along b, the way the ray moves; a wall in either is a hit there. A ray
+    along a line (db = 0) checks one cell, as before.
     """
     da = np.where(da == 0, 1e-12, da)            # parallel to the lines: the crossings are far away
     ahead = da > 0
@@ -1538,16 +1688,18 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
     a_step = np.where(ahead, 1, -1)
     b0 = (ob + t0 * db) / cell                   # b of crossing j is b0 + b_step * j [cells]
     b_step = t_step * db / cell
+    v_b = np.sign(b_step) * _VERTEX              # the way the ray moves along b, 1e-9 cells
     # Per ray, as columns: flat index of crossing j = i0 + di*j + floor(b0 + b_step*j)*stride_b.
-    cols = [c[:, None] for c in (a0 * stride_a, a_step * stride_a, b0, b_step, stride_b)]
+    cols = [c[:, None] for c in (a0 * stride_a, a_step * stride_a, b0, b_step, stride_b, v_b)]
     hit_j = np.full(da.shape, max_crossings - 1)
     todo = np.arange(da.size)                    # rays without a hit so far
     first = 0
     for size in list(chunks) + [max_crossings]:
         j = np.arange(first, min(first + size, max_crossings))
-        i0, di, B0, DB, SB = cols
-        idx = i0 + di * j + (B0 + DB * j).astype(np.intp) * SB         # b >= 0 while on the grid
-        wall = np.take(flat, idx, mode="clip")
+        i0, di, B0, DB, SB, VB = cols
+        across, along = i0 + di * j, B0 + DB * j
+        wall = np.take(flat, across + along.astype(np.intp) * SB, mode="clip")      # b >= 0 while on the grid
+        wall |= np.take(flat, across + (along + VB).astype(np.intp) * SB, mode="clip")
         k = wall.argmax(axis=1)                                        # first wall in the chunk
         found = wall[np.arange(todo.size), k] != 0
         hit_j[todo[found]] = first + k[found]
@@ -1556,7 +1708,10 @@ def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, c
             break
         todo = todo[~found]
         cols = [c[~found] for c in cols]
-    return t0 + t_step * hit_j, a0 + a_step * hit_j, (b0 + b_step * hit_j).astype(np.intp)
+    a_hit, b_hit = a0 + a_step * hit_j, b0 + b_step * hit_j
+    at = b_hit.astype(np.intp)
+    wall_at = np.take(flat, a_hit * stride_a + at * stride_b, mode="clip") != 0
+    return t0 + t_step * hit_j, a_hit, np.where(wall_at, at, (b_hit + v_b).astype(np.intp))
 
 
 _STRIDES = {}
@@ -1777,8 +1932,21 @@ class StereoCameras:
         self._side = np.repeat([-s.baseline / 2, s.baseline / 2], s.width)  # left camera, then right
         # One palette under every tile (the paper's alike regions): each image row's floor or
         # ceiling colour is the same wherever the robot is, so off the walls the index is per row.
-        self._one_sky = self._tile_sky[0] + self._rows if (tile_palette == tile_palette[0]).all() else None
-        self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp))
+        # (Tiles with no free cell never show their floor: walls two cells thick hide them, unless
+        # the cameras look over the walls, whose "ceiling" then lies behind them, anywhere.)
+        rows_, cols_ = map.grid.shape[0] // n, map.grid.shape[1] // n
+        seen = (~np.asarray(map.grid, bool)).reshape(rows_, n, cols_, n).any(axis=(1, 3)).ravel()
+        if s.camera_height >= map.settings.wall_height or not seen.any():
+            seen[:] = True
+        one = (tile_palette[seen] == tile_palette[seen][0]).all()
+        self._one_sky = self._tile_sky[seen.argmax()] + self._rows if one else None
+        if self._one_sky is not None:            # then every image starts as the same floor and ceiling
+            self._sky_image = np.broadcast_to(np.take(self._table, self._one_sky), (2, s.height, s.width)).copy()
+        # The wall of a column z away spans the rows whose up-slope is in [-camera_height / z,
+        # (wall_height - camera_height) / z): the rows seen through no wall lie outside both ends'.
+        self._slopes = slope
+        self._wall_height = map.settings.wall_height
+        self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.int32))
         self._sky_buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp),
                              np.empty((2, s.height, s.width), np.intp))
 
@@ -1797,31 +1965,64 @@ class StereoCameras:
         v = floor((camera_height + slope(row) · z) · texels per metre) where 0 <= v < 32 (on
         the wall), else the floor or ceiling seen there, then one gather of 3-byte colours.
         """
+        return self.render_many([pose])[0]
+
+    def render_many(self, poses) -> list:
+        """render() of every pose, as a list of StereoView: the rays of all of them cast in one
+        call (the per-column work, where the calls cost more than the arithmetic), then every
+        image composed on its own (its pixels stay in the cache). The same images as render's."""
         s, m = self.settings, self.map
         th, tw = TEXTURE_SIZE
-        ox, oy, dx, dy = self.rays(pose)
+        rays = [self.rays(p) for p in poses]
+        ox, oy, dx, dy = (np.concatenate(part) for part in zip(*rays)) if len(rays) > 1 else rays[0]
         hit = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
-        z = hit.distance
         pal = m.palette_index[hit.iy, hit.ix]
         u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.intp) % tw
-        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.intp)          # per column
+        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.int32)          # per column
+        n = 2 * s.width
+        return [self._compose(hit.distance[k * n:(k + 1) * n], base[k * n:(k + 1) * n], *ray)
+                for k, ray in enumerate(rays)]
+
+    def _compose(self, z, base, ox, oy, dx, dy) -> StereoView:
+        """One pose's two images from its columns: depth z and texture column base, (2 x width,)."""
+        s, th, tw = self.settings, *TEXTURE_SIZE
         w, shape = s.width, (2, 1, s.width)
-        height, idx = self._buffers
+        a, b = 0, s.height
+        if self._one_sky is not None:                # only the rows a wall can reach need the passes below
+            a, b = self._wall_rows(float(z.min()), float(z.max()))
+        height, idx = (buf[:, a:b] for buf in self._buffers)
         # Texture row of every pixel (row 0 is the floor end); the +th keeps the truncation
         # towards zero from folding small negatives onto row 0.
-        np.multiply(self._slope, z.astype(np.float32).reshape(shape), out=height)
+        np.multiply(self._slope[a:b], z.astype(np.float32).reshape(shape), out=height)
         height += s.camera_height
         height *= self._texel_per_m
         height += th
-        v = height.astype(np.intp)
+        v = height.astype(np.int32)                  # a colour table far below 2^31 entries
         v -= th                                                               # (camera, row, column)
-        wall = v.view(np.uintp) < th
+        wall = v.view(np.uint32) < th
         v *= tw
         v += base.reshape(shape)
-        np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky)
+        np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky[a:b])
         np.copyto(idx, v, where=wall)
-        img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
+        if self._one_sky is None:
+            img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
+        else:
+            img = self._sky_image.copy()
+            img[:, a:b] = np.take(self._table, idx)
+            img = img.view(np.uint8).reshape(2, s.height, w, 3)
         return StereoView(img[0], img[1], z[:w], z[w:])
+
+    def _wall_rows(self, near: float, far: float) -> tuple:
+        """The image rows (first, stop) a wall between near and far [m] can reach, a row's margin
+        either side (the passes round in float32); the others show the floor or the ceiling."""
+        s = self.settings
+        if not near > 0:
+            return 0, s.height
+        up, down = s.camera_height, self._wall_height - s.camera_height
+        top = max(down / near, down / far) + 2 / s.focal_px          # the largest up-slope a wall shows
+        bottom = min(-up / near, -up / far) - 2 / s.focal_px
+        rows = np.flatnonzero((self._slopes <= top) & (self._slopes >= bottom))
+        return (int(rows[0]), int(rows[-1]) + 1) if len(rows) else (0, 0)
 
     def _sky(self, ox, oy, dx, dy) -> np.ndarray:
         """The floor or ceiling colour index of every pixel, (2, height, width): the tile under the
@@ -1845,20 +2046,33 @@ class StereoCameras:
     def reduce(self, image: np.ndarray) -> np.ndarray:
         """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels.
 
-        The same bits as reduce_image (the tests check it), by Pillow one image at a time:
-        on this 2-core machine that was faster than numpy's products, by 1.1-1.4x for a
-        stereo pair and 2x for a batch of 64 pairs (see ``navmem bench``).
+        The same bits as Pillow's resize of each image (and as reduce_image; the tests check
+        both). A batch is reduced in two calls: the images stacked into one tall image, whose
+        rows Pillow reduces in one resize (its horizontal pass, rounded to grey levels, as it
+        does for one image), then the vertical pass, out = Wy · rows, by numpy, exact in float64.
+        On this 2-core machine that is about 1.3x Pillow an image at a time, where numpy's two
+        products were no faster than Pillow. Up to four images, and images taller than wide (for
+        which Pillow may take its passes in the other order), go one at a time through Pillow.
         """
         from PIL import Image
         image = np.asarray(image)
         if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
             return reduce_image(image, self.settings.reduced)           # its error message
-        size = (self.settings.reduced,) * 2
-        flat = image.reshape(-1, *image.shape[-3:])
-        out = np.empty((len(flat), *size, 3), np.uint8)
-        for k, one in enumerate(flat):
-            out[k] = np.asarray(Image.fromarray(one).resize(size, Image.BILINEAR))
-        return out.reshape(*image.shape[:-3], *size, 3)
+        *batch, h, w, _ = image.shape
+        size = self.settings.reduced
+        flat = np.ascontiguousarray(image.reshape(-1, h, w, 3))
+        out = np.empty((len(flat), size, size, 3), np.uint8)
+        if h > w or len(flat) <= 4:                 # (a pair alone: Pillow's own two passes are as quick)
+            for k, one in enumerate(flat):
+                out[k] = np.asarray(Image.fromarray(one).resize((size, size), Image.BILINEAR))
+            return out.reshape(*batch, size, size, 3)
+        wy = bilinear_weights(h, size)
+        for k in range(0, len(flat), 256):                    # 256 images a resize: 7.7 MB of rows at 100x100
+            part = flat[k:k + 256]
+            tall = Image.fromarray(part.reshape(-1, w, 3)).resize((size, len(part) * h), Image.BILINEAR)
+            rows = np.asarray(tall).reshape(len(part), h, 3 * size).astype(np.float64)
+            out[k:k + 256] = _fixed_point_round(np.matmul(wy, rows)).reshape(len(part), size, size, 3)
+        return out.reshape(*batch, size, size, 3)
 
     def __repr__(self):
         s = self.settings
@@ -2720,6 +2934,88 @@ class ViewSettings:
         _check_range("ViewSettings", "epochs", self.epochs, 1, 1000, integer=True)
 
 
+_MATCH_TABLES = {}      # (disparities D, width w, half-block r) -> column_disparities' tables
+
+
+def _match_tables(D: int, w: int, r: int) -> tuple:
+    """column_disparities' tables for D disparities over w columns and windows of 2r + 1, (D, w):
+    where (d, x) has no partner (x < d), and how many columns its window averages (float32)."""
+    if (D, w, r) not in _MATCH_TABLES:
+        x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
+        lo = np.maximum(x1[None, :], np.arange(D)[:, None])                  # first column with a partner
+        _MATCH_TABLES[(D, w, r)] = (np.arange(w)[None, :] < np.arange(D)[:, None],
+                                    np.maximum(x2 - lo, 1).astype(np.float32))
+    return _MATCH_TABLES[(D, w, r)]
+
+
+def _batched(f, strips, size: int = 128) -> np.ndarray:
+    """f over batches of ``size`` strips (their planes stay in the cache), joined."""
+    if len(strips) <= size:
+        return f(strips)
+    return np.concatenate([f(strips[i:i + size]) for i in range(0, len(strips), size)])
+
+
+def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndarray:
+    """column_disparities of columns x0 .. W-1 only (the others' sums are not made), (n, W - x0)."""
+    n, _, rows, w = strips.shape
+    start, width = max(x0 - r, 0), w - x0
+    # Columns first, the strips last (every slice below is one contiguous block). The column sums
+    # Σ_rows |L[x'] - R[x' - d]| sit at x' = x0 - r + i, zero where x' has no partner or lies off
+    # the strip, so that a window's sum is a sum of 2r + 1 shifted copies.
+    grey = strips.dtype == np.uint8
+    sums = np.zeros((D, width + 2 * r, n), (np.uint16 if rows <= 257 else np.uint32) if grey else np.float32)
+    if n < 16:                                       # a few strips: every disparity at once (fewer calls)
+        kind = (np.int16 if rows <= 128 else np.int32) if grey else np.float32
+        L, R = strips[:, 0, :, start:].astype(kind), strips[:, 1].astype(kind)
+        padded = np.concatenate([np.zeros((n, rows, D - 1), kind), R], axis=2)
+        shifted = np.lib.stride_tricks.sliding_window_view(padded, w, axis=2)[:, :, ::-1, start:]  # R[x - d]
+        diff = L[:, :, None, :] - shifted                                     # (n, rows, D, x)
+        column = np.abs(diff, out=diff).sum(axis=1, dtype=sums.dtype)        # (n, D, x)
+        column[:, _match_tables(D, w, r)[0][:, start:]] = 0                   # no partner
+        sums[:, start - x0 + r:w - x0 + r] = column.transpose(1, 2, 0)
+    else:                                            # many: a disparity at a time, over the batch
+        L, R = (np.ascontiguousarray(strips[:, k].transpose(2, 1, 0), None if grey else np.float32) for k in (0, 1))
+        high = np.empty((w, rows, n), L.dtype)
+        for d in range(D):
+            a = max(start, d)
+            if a >= w:
+                continue
+            h = high[:w - a]
+            if grey:                                 # |L - R| = max - min, in 8 bits
+                np.maximum(L[a:], R[a - d:w - d], out=h)
+                h -= np.minimum(L[a:], R[a - d:w - d])
+            else:
+                np.abs(np.subtract(L[a:], R[a - d:w - d], out=h), out=h)
+            np.add.reduce(h, axis=1, dtype=sums.dtype, out=sums[d, a - x0 + r:w - x0 + r])
+    if grey and (2 * r + 1) * rows * 255 >= 2 ** 16:
+        sums = sums.astype(np.int64)                 # a window's sum would not fit 16 bits
+    cost = sums[:, :width].copy()                    # the window sums, 2r + 1 copies added
+    for j in range(1, 2 * r + 1):
+        cost += sums[:, j:j + width]
+    cost = cost.astype(np.float32)                   # grey: whole numbers, exact below 2^24
+    no_partner, count = (t[:, x0:, None] for t in _match_tables(D, w, r))
+    cost /= count                                    # float32 S / count, as float64 then rounded (see below)
+    np.copyto(cost, np.inf, where=no_partner)
+    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[None], axis=0)[0]
+    if n < 16:                                       # argmin over d (the first of ties)
+        d0 = np.argmin(cost, axis=0)
+        c0 = take(d0)
+    else:                                            # the same, a plane at a time
+        d0 = np.zeros((width, n), np.intp)
+        c0 = cost[0].copy()
+        for d in range(1, D):
+            np.copyto(d0, d, where=cost[d] < c0)
+            np.minimum(c0, cost[d], out=c0)
+    if not subpixel:                                 # (C order, as the strips: later sums add in that order)
+        return np.ascontiguousarray(d0.T, dtype=float)
+    c_minus, c_plus = take(d0 - 1), take(d0 + 1)
+    with np.errstate(invalid="ignore"):
+        curve = c_minus - 2 * c0 + c_plus
+        ok = (d0 > 0) & (d0 < D - 1) & np.isfinite(c_minus) & np.isfinite(c_plus) & (curve > 0)
+        offset = np.where(ok, 0.5 * (c_minus - c_plus) / np.where(ok, curve, 1), 0.0)
+    return np.ascontiguousarray((d0 + np.clip(offset, -0.5, 0.5)).T)
+
+
 def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel: bool = True) -> np.ndarray:
     """Disparity [px] of every column of the left strips, (N, W), by block matching.
 
@@ -2730,42 +3026,18 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
 
     columns x' < d (no partner) left out of the mean, C = inf where x < d.
     d = argmin_d C, refined by the vertex of the parabola through d - 1, d, d + 1.
+
+    A batch of 128 strips takes a few numpy calls a disparity. For grey levels (uint8) the
+    column sums Σ_rows |L - R| are whole numbers, made in 8 and 16 bits (|a - b| = max - min)
+    and run-summed in 32; each mean is the exact window sum over its count, rounded once to
+    float32 (as float64 then float32 would: a quotient by 3, 5, 6 or 7 never falls on a tie).
     """
     strips = np.asarray(strips)
     if strips.ndim != 4 or strips.shape[1] != 2:
         raise NavmemError(f"stereo strips must be (N, 2, rows, W), not {strips.shape}")
-    n, _, _, w = strips.shape
+    n, _, rows, w = strips.shape
     _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
-    if n > 32:          # in batches: a batch's (32, 13, 31, 100) differences stay in the cache
-                        # (measured: 3,100 strips/s in batches of 32, 1,850 in batches of 256)
-        return np.concatenate([column_disparities(strips[i:i + 32], max_disparity, block, subpixel)
-                               for i in range(0, n, 32)])
-    L, R = strips[:, 0].astype(np.float32), strips[:, 1].astype(np.float32)
-    D, r = max_disparity + 1, block // 2
-    # All disparities at once: column x of the right strip padded with D - 1 columns in
-    # front is window d's column x - d; pixels with no partner (x < d) cost 0 and count 0.
-    padded = np.concatenate([np.zeros((n, L.shape[1], D - 1), np.float32), R], axis=2)
-    shifted = np.lib.stride_tricks.sliding_window_view(padded, w, axis=2)[:, :, ::-1]   # (n, rows, D, w)
-    partner = np.arange(w)[None, :] >= np.arange(D)[:, None]                           # (D, w)
-    diff = L[:, :, None, :] - shifted
-    column = np.abs(diff, out=diff).sum(axis=1) * partner                               # (n, D, w)
-    col = np.zeros((n, D, w + 1), np.float32)                           # running sums, a zero in front
-    np.cumsum(column, axis=2, out=col[:, :, 1:])
-    x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
-    lo = np.maximum(x1[None, :], np.arange(D)[:, None])                  # first column with a partner
-    count = np.maximum(x2[None, :] - lo, 1)
-    cost = np.where(partner, (np.take(col, x2, axis=2) - np.take_along_axis(col, lo[None].repeat(n, 0), axis=2))
-                    / count, np.inf).astype(np.float32)
-    d0 = np.argmin(cost, axis=1)
-    if not subpixel:
-        return d0.astype(float)
-    take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[:, None], axis=1)[:, 0]
-    c_minus, c0, c_plus = take(d0 - 1), take(d0), take(d0 + 1)
-    with np.errstate(invalid="ignore"):
-        curve = c_minus - 2 * c0 + c_plus
-        ok = (d0 > 0) & (d0 < D - 1) & np.isfinite(c_minus) & np.isfinite(c_plus) & (curve > 0)
-        offset = np.where(ok, 0.5 * (c_minus - c_plus) / np.where(ok, curve, 1), 0.0)
-    return d0 + np.clip(offset, -0.5, 0.5)
+    return _batched(lambda s: _disparities(s, max_disparity + 1, block // 2, subpixel), strips)
 
 
 def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range: float = np.inf) -> np.ndarray:
@@ -2818,7 +3090,9 @@ def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSe
     c = D // 3
     edge = min(c + D + s.block, w)                            # those columns, their partners and windows
     mirrored = np.asarray(strips)[:, ::-1, :, edge - 1::-1]   # (right, left), columns edge-1 .. 0
-    disparity[:, :c] = column_disparities(mirrored, D, s.block)[:, ::-1][:, :c]
+    if len(mirrored) and c:                                   # only its last c columns are wanted
+        disparity[:, :c] = _batched(lambda m: _disparities(m, D + 1, s.block // 2, True, edge - c),
+                                    mirrored)[:, ::-1]
     return _band_medians(depth_from_disparity(disparity, focal_px, baseline, s.max_range), s.n_bands)
 
 
@@ -3614,7 +3888,8 @@ def start_belief(map: Map, start=None, entry: str | None = None) -> np.ndarray:
 def place_transition(map: Map, exit: str | None) -> np.ndarray:
     """T[j, i] = P(x' = j | x = i, the robot left by side ``exit``), (P, P): 1 where place j is
     across side exit of place i's region (entered by the opposite side), a zero column where that
-    side of i is a wall; exit None (the activation ended in its region) is the identity."""
+    side of i is a wall; exit None (the activation ended in its region) is the identity. A move
+    back (a turn-back's: ``exit`` is the side place i was entered by) crosses that side like any other."""
     where = places(map)
     if exit is None:
         return np.eye(len(where))
@@ -3742,7 +4017,8 @@ def information_move(belief, transitions: dict, observation):
 #                   SIGHT_AND_MEMORY (all three)
 #     ENTRY         "any", or for a three-way crossing where its wall is as the
 #                   robot comes in: "wall_ahead" (the stem), "wall_left", "wall_right"
-#     EXIT          "straight", "left", "right", or "away" (from a wall it hit)
+#     EXIT          "straight", "left", "right", "back" (out by the side it came in by:
+#                   a dead end's), or "away" (from a wall it hit)
 #     ENDS          "region_left" (the region is left, or time-out) or
 #                   "contact_released" (no wall felt for a few steps, or time-out)
 #     REWARDS       optional: overrides of DEFAULT_REWARDS
@@ -3762,7 +4038,7 @@ SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle"
 # learn less reliably so (one seed in three fails); curves stay blind, as in the paper.
 BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
 BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
-BEHAVIOUR_EXITS = ("straight", "left", "right", "away")
+BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")
 BEHAVIOUR_ENDS = ("region_left", "contact_released")
 DEFAULT_REWARDS = {
     "contact": -1.0,        # every decision that ends touching a wall
@@ -4065,13 +4341,14 @@ def reorient_belief(map: Map, belief, theta: float) -> np.ndarray:
 def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -> bool:
     """Does behaviour b take a robot that came into ``region`` by ``entry`` out by ``exit``?
 
-    A go-away behaviour (EXIT 'away') fits any entry of its region kinds, with exit None.
+    A go-away behaviour (EXIT 'away') fits any entry of its region kinds, with exit None; a
+    turn-back one (EXIT 'back') the exit that is its entry.
     """
     if region.kind not in b.region_kinds or entry not in region.openings:
         return False
     if b.exit == "away":
         return exit is None
-    if exit is None or exit not in region.openings or exit == entry or relative_side(entry, exit) != b.exit:
+    if exit is None or exit not in region.openings or relative_side(entry, exit) != b.exit:
         return False
     if b.entry != "any":                     # a three-way crossing: where is its wall?
         wall = next(side for side in "NESW" if side not in region.openings)
@@ -4085,7 +4362,7 @@ def scenarios(map: Map, b: Behaviour) -> list:
     out = []
     for reg in map.regions:
         for entry in reg.openings:
-            exits = [None] if b.exit == "away" else [x for x in reg.openings if x != entry]
+            exits = [None] if b.exit == "away" else list(reg.openings)
             out.extend((reg, entry, x) for x in exits if behaviour_fits(b, reg, entry, x))
     return out
 
@@ -4988,13 +5265,14 @@ class Coordinator:
         return min(sides, key=lambda side: hops[self.map.neighbours(region)[side].label]) if sides else None
 
     def choices(self, region: Region, entry: str) -> list:
-        """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``."""
+        """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``
+        (a turn-back one leaves by ``entry`` itself)."""
         out = []
         for k, b in enumerate(self.behaviours):
             if b.exit == "away":
                 continue
             for exit in region.openings:
-                if exit != entry and behaviour_fits(b, region, entry, exit):
+                if behaviour_fits(b, region, entry, exit):
                     out.append((k, b, exit))
         return out
 
@@ -5002,10 +5280,15 @@ class Coordinator:
         """The upper level's state: (class of region, entry side, target)."""
         return (region.index, "NESW".index(entry), target.index)
 
-    def _pick(self, believed: Region, entry: str, target: Region, learn: bool, rng) -> tuple:
-        """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the upper Q."""
+    def _pick(self, believed: Region, entry: str, target: Region, learn: bool, rng, arrived: bool = False) -> tuple:
+        """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the upper Q.
+
+        Not on a contact the robot ``arrived`` with (the last activation crossed into this region
+        touching a wall): the region's crossing behaviour handles that one. A go-away then would back
+        the robot into the region it came from, facing this one, and in a curve, whose opening behind
+        it is a wall, no behaviour fits the way it faces: it ping-ponged between two curves."""
         away = self._go_away.get(believed.kind)
-        if self.world.class_of_contact != NO_CONTACT and away is not None:
+        if self.world.class_of_contact != NO_CONTACT and away is not None and not arrived:
             return away
         options = self.choices(believed, entry)
         explore = learn and rng.random() < self.settings.epsilon
@@ -5093,20 +5376,19 @@ class Coordinator:
             self.belief = self.observe(start_belief(m), entry)
         localised = 0 if self._localised(start, true_entry) else None
         steps = contacts = changes = 0
-        names = []
+        names, arrived = [], False
         hops = self._hops[target.label]
         for _ in range(s.max_activations):
             if self.world.region is target:
                 break
             believed, entry, _ = self.believed_place()
-            k, b, exit = self._pick(believed, entry, target, learn, rng)
+            k, b, exit = self._pick(believed, entry, target, learn, rng, arrived)
             learner = self.learners[b.name]
             before, state = self.world.region, self._state(believed, entry, target)
             # The behaviour runs where the robot truly is: the region and side given to run_activation
             # only tell it when a border is crossed (the simulator's event) and name its outcome.
-            run_exit = None if b.exit == "away" else next(
-                (side for side in before.openings if side != true_entry and relative_side(true_entry, side) == b.exit),
-                None)
+            run_exit = None if b.exit == "away" else next(     # "back" is true_entry itself
+                (side for side in before.openings if relative_side(true_entry, side) == b.exit), None)
             frames = []                                  # (region, class of region) of every decision past the border
 
             def look(world, moment, before=before, frames=frames):
@@ -5124,6 +5406,7 @@ class Coordinator:
             contacts += act.contacts
             now = self.world.region
             changes += now is not before
+            arrived = now is not before
             left_by = None if now is before else m.side_towards(before, now)
             theta = self.world.pose.theta
             if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform

@@ -47,11 +47,14 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
               progress=None) -> dict:
     """Time to train a module, and classification rates [stereo pairs/s], measured in one run.
 
-    Rates are for batches of already rendered 100x100 pairs (rendering is the
-    cameras' cost, not the module's): 'region+view' is the whole classify
-    (reduction, both classifiers, stereo), 'baseline' the 1-NN baseline on the
-    same pairs (its reduction included), 'region+view_numpy' the whole classify with
-    the batch reduced by navmem.reduce_image instead of Pillow, best of three runs each.
+    Rates are for already rendered 100x100 pairs (rendering is the cameras' cost, not the
+    module's), best of three runs each: 'region+view' is the whole classify of a batch of
+    ``pairs`` (reduction, both classifiers, block matching); 'per_pair' the same, a pair a call
+    (the obvious loop; the tests check that both give the same classes); 'region+view_pillow' the
+    batch with its images reduced by Pillow one at a time, as classify did before; 'perception'
+    both classifiers and the block matching from the batch's reduced images and strips (no
+    reduction), 'region' and 'view' each alone; 'baseline' the 1-NN baseline on the same pairs
+    (its reduction included).
     """
     _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
     data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
@@ -60,21 +63,23 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     world = World(pim.map, camera=pim.cameras.settings, seed=0)
     views = [pim.cameras.render(world.random_pose(rng=rng)) for _ in range(pairs)]
     left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
+    few = min(pairs, 100)
 
-    def rate(f):
+    def rate(f, n=pairs):
         best = math.inf
         for _ in range(3):
             t = time.perf_counter()
             f()
             best = min(best, time.perf_counter() - t)
-        return pairs / best
+        return n / best
 
     def baseline():
         images = pim._prepare(left, right)[0]
         nearest_neighbour_regions(*pim.baseline, images)
 
-    def classify_numpy():                     # the batch reduced in one numpy call instead
-        images = reduce_image(np.stack([left, right], axis=1), pim.cameras.settings.reduced)
+    def classify_pillow():                    # the images reduced by Pillow one at a time instead
+        size = pim.cameras.settings.reduced
+        images = np.stack([[_pillow_reduce(a, size), _pillow_reduce(b, size)] for a, b in zip(left, right)])
         a, b = pim.view.settings.rows
         strips = np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
         return pim.region.predict(images), pim.view.predict(pim.profiles(strips))
@@ -82,7 +87,9 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     images, strips = pim._prepare(left, right)
     return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
             "region+view": rate(lambda: pim.classify(left, right)),
-            "region+view_numpy": rate(classify_numpy),
+            "per_pair": rate(lambda: [pim.classify(left[k], right[k]) for k in range(few)], few),
+            "region+view_pillow": rate(classify_pillow),
+            "perception": rate(lambda: (pim.region.predict(images), pim.view.predict(pim.profiles(strips)))),
             "region": rate(lambda: pim.region.predict(images)),
             "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
             "baseline": rate(baseline)}
@@ -127,10 +134,10 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
           stereo_steps: int = 1500, seed: int = 0) -> dict:
     """Steps per second of the physics alone and of a full stereo step (median of repeats).
 
-    A stereo step is a physics step, both cameras rendered at 100x100, each reduced
-    to 10x10 by the cameras' own reduction (Pillow's) and split into RGB planes
-    ('stereo'); the same with the pair reduced in one numpy call, navmem.reduce_image
-    ('stereo_numpy'), in the same run.
+    A stereo step is a physics step, both cameras rendered at 100x100, the pair reduced to
+    10x10 by the cameras' own reduction in one call and split into RGB planes ('stereo'); the
+    same with each image reduced by Pillow on its own, as navmem did before ('stereo_pillow'),
+    in the same run, the two taking turns.
     """
     _check_range("bench", "repeats", repeats, 1, 100, integer=True)
     _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
@@ -139,7 +146,7 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
     cams = world.cameras
     size = cams.settings.reduced
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
-    physics, stereo, numpy_ = [], [], []
+    physics, stereo, pillow = [], [], []
     for _ in range(repeats):
         t = time.perf_counter()
         for a in actions:
@@ -149,56 +156,79 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
         for a in actions[:stereo_steps]:
             world.step(a)
             view = cams.render(world.pose)
-            split_rgb(cams.reduce(view.left))
-            split_rgb(cams.reduce(view.right))
+            small = cams.reduce(np.stack([view.left, view.right]))
+            split_rgb(small[0])
+            split_rgb(small[1])
         stereo.append(stereo_steps / (time.perf_counter() - t))
         t = time.perf_counter()
         for a in actions[:stereo_steps]:
             world.step(a)
             view = cams.render(world.pose)
-            small = reduce_image(np.stack([view.left, view.right]), size)
-            split_rgb(small[0])
-            split_rgb(small[1])
-        numpy_.append(stereo_steps / (time.perf_counter() - t))
+            split_rgb(_pillow_reduce(view.left, size))
+            split_rgb(_pillow_reduce(view.right, size))
+        pillow.append(stereo_steps / (time.perf_counter() - t))
     return {"physics": statistics.median(physics), "stereo": statistics.median(stereo),
-            "stereo_numpy": statistics.median(numpy_)}
+            "stereo_pillow": statistics.median(pillow)}
 
 
-def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64), robot_steps: int = 2048,
+def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64, 256), steps: int = 100,
                 rendered_steps: int = 256, repeats: int = 3, seed: int = 0) -> dict:
     """Robot-steps per second against the batch size B: navmem.Robots (B robots a call) beside
     B Worlds stepped in a Python loop, for the physics alone and with both cameras rendered and
     reduced (both by the cameras' own reduction).
 
-    Each figure is the best of ``repeats``, the two ways taking turns. Returns
-    {B: {"physics": ..., "physics_loop": ..., "rendered": ..., "rendered_loop": ...}} [robot-steps/s].
+    The physics runs ``steps`` steps of random actions at every B, from random poses: long
+    enough for the robots to meet the walls as often as random driving does (about half the
+    robot-steps end in contact and a quarter blocked, which World makes dearer: its halvings).
+    The rendered figures take rendered_steps robot-steps. Each figure is the best of ``repeats``,
+    the two ways taking turns. Returns {B: {"physics": ..., "physics_loop": ..., "rendered": ...,
+    "rendered_loop": ... [robot-steps/s], "blocked": ..., "contact": ... [fractions of the
+    robot-steps]}}.
     """
     _check_range("bench_batch", "repeats", repeats, 1, 100, integer=True)
+    _check_range("bench_batch", "steps", steps, 1, None, integer=True)
     out = {}
     for B in sizes:
         _check_range("bench_batch", "B", B, 1, 100_000, integer=True)
-        out[B] = _bench_batch_of(map_name, B, max(1, robot_steps // B), max(1, rendered_steps // B), repeats, seed)
+        out[B] = _bench_batch_of(map_name, B, steps, max(1, rendered_steps // B), repeats, seed)
     return out
 
 
 def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) -> dict:
     """bench_batch's figures for one batch size B: n batch steps of physics, nr rendered."""
     robots = Robots(map_name, B, seed=seed)
-    worlds = [World(robots.map, pose=p) for p in robots.poses]
+    start = robots.poses.copy()
+    worlds = [World(robots.map, pose=p) for p in start]
     cams = robots.world.cameras
     acts = np.random.default_rng([seed, B]).integers(len(ACTIONS), size=(n, B))
     lists = acts.tolist()
     best = dict.fromkeys(("physics", "physics_loop", "rendered", "rendered_loop"), 0.0)
+    met = {"blocked": 0, "contact": 0}
 
     def rate(key, f, steps):
         t = time.perf_counter()
         f()
         best[key] = max(best[key], steps * B / (time.perf_counter() - t))
 
+    def batch():
+        robots.reset(start)
+        met["blocked"] = met["contact"] = 0
+        for a in acts:
+            s = robots.step(a)
+            met["blocked"] += int(s.blocked.sum())
+            met["contact"] += int((s.class_of_contact != NO_CONTACT).sum())
+
+    def loop():
+        for w, p in zip(worlds, start):
+            w.reset(p)
+        for a in lists:
+            for w, ak in zip(worlds, a):
+                w.step(ak)
+
     def batch_rendered():
         for a in acts[:nr]:
             robots.step(a)
-            cams.reduce(np.stack([np.stack(cams.render(p)[:2]) for p in robots.poses]))
+            cams.reduce(np.stack([np.stack(v[:2]) for v in cams.render_many(robots.poses)]))
 
     def loop_rendered():
         for a in lists[:nr]:
@@ -209,11 +239,11 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
                 cams.reduce(view.right)
 
     for _ in range(repeats):
-        rate("physics", lambda: [robots.step(a) for a in acts], n)
-        rate("physics_loop", lambda: [w.step(ak) for a in lists for w, ak in zip(worlds, a)], n)
+        rate("physics", batch, n)
+        rate("physics_loop", loop, n)
         rate("rendered", batch_rendered, nr)
         rate("rendered_loop", loop_rendered, nr)
-    return best
+    return {**best, "blocked": met["blocked"] / (n * B), "contact": met["contact"] / (n * B)}
 
 
 def bench_reduction(pairs: int = 64, repeats: int = 5, seed: int = 0) -> dict:

@@ -37,6 +37,7 @@ from navmem import (
     bundled_maps,
     load_map,
     load_pim,
+    scenarios,
     train_pim,
 )
 from navmem_lab.benchmarks import (
@@ -52,6 +53,7 @@ from navmem_lab.benchmarks import (
 from navmem_lab.curves import (
     CURVE_BUDGETS,
     LEARNING_EXPERIMENTS,
+    VIEW_EXPERIMENTS,
     learning_report,
     learning_spec,
     saved_rows,
@@ -126,7 +128,9 @@ def _add_reproduce(sub) -> None:
 def _add_ablate(sub) -> None:
     """The arguments of `navmem ablate`: a front end over `navmem sweep memory|dyna`."""
     registry = behaviour_registry()
-    memory = [b.name for b in registry if "class_of_turned_angle" in b.inputs and b.exit != "away"]
+    paper = load_map("paper")
+    memory = [b.name for b in registry
+              if "class_of_turned_angle" in b.inputs and b.exit != "away" and scenarios(paper, b)]
     q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds (a sweep)",
                        description="Measure the paper's claims through `navmem sweep`: memory runs the "
                        f"{len(memory)} crossing behaviours that use the turned angle ({', '.join(memory)}) with 8 "
@@ -177,7 +181,13 @@ def _add_curves(sub) -> None:
                    "already in DIR (settings with fewer seeds show their n)")
     q.add_argument("--upper", type=int, metavar="TASKS", help="instead, the upper level learning over TASKS "
                    "navigation tasks from scratch (only the target's reward), beside TASKS/5 with the a priori "
-                   "routes and with random choices, the bundled robot's tables: DIR/upper.md and DIR/upper.png")
+                   "routes and with random choices, the map's bundled robot's tables: DIR/upper.md and "
+                   "DIR/upper.png (DIR/upper-MAP.* on another map than paper)")
+    q.add_argument("--map", default="paper", help="with --upper: the map, which needs a bundled robot "
+                   "(paper, maze) (default: paper)")
+    q.add_argument("--region-frames", type=int, metavar="N", help="with --upper: decisions in the next region "
+                   "before an activation counts it left (CoordinatorSettings.region_frames; default 4); the "
+                   "report is then DIR/upper[-MAP]-framesN.md")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -492,19 +502,30 @@ def _budgets(text: str | None) -> tuple:
 
 
 def _curves_upper(args) -> int:
-    """`navmem curves --upper TASKS`: the upper level's learning curves, with the bundled robot."""
+    """`navmem curves --upper TASKS [--map NAME]`: the upper level's learning curves, with the map's bundled robot."""
     _check_range("curves", "upper", args.upper, 5, 10_000_000, integer=True)
-    robot = bundled_robot("paper")
+    m = load_map(args.map)
+    robot = bundled_robot(m.name)
     if robot is None:
-        raise NavmemError("the bundled robot (models/paper-robot.npz) is missing: the upper level needs its tables")
+        raise NavmemError(f"map {m.name!r} has no bundled robot (models/{m.name}-robot.npz): the upper level "
+                          f"needs its tables (`navmem demo --map {m.name} --train --iterations 10000 --keep-best 20 "
+                          f"--save-robot models/{m.name}-robot.npz` makes one)")
     say = Progress(args.quiet)
-    pim, learners = load_robot(robot, progress=say)
+    t0 = time.perf_counter()
+    pim, learners = load_robot(robot, m, progress=say)
     perceive = PIMPerception(pim, region="truth", view="truth")
     block = max(1, args.upper // 20)
-    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, progress=say)]
+    frames = args.region_frames
+    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, map=m, progress=say,
+                                region_frames=frames)]
     few = max(block, args.upper // 5)
-    curves += [upper_level_curve(learners, perceive, c, few, block, progress=say) for c in ("routes", "random")]
-    path = upper_level_report(curves, args.output, command=f"navmem curves --upper {args.upper} -o {args.output}")
+    curves += [upper_level_curve(learners, perceive, c, few, block, map=m, progress=say, region_frames=frames)
+               for c in ("routes", "random")]
+    stem = ("upper" if m.name == "paper" else f"upper-{m.name}") + ("" if frames is None else f"-frames{frames}")
+    command = f"navmem curves --upper {args.upper}" + ("" if m.name == "paper" else f" --map {m.name}") \
+        + ("" if frames is None else f" --region-frames {frames}") + f" -o {args.output}"
+    path = upper_level_report(curves, args.output, command=command, robot=f"the bundled robot {robot.name}",
+                              stem=stem, seconds=time.perf_counter() - t0)
     print(f"wrote {path.resolve()}")
     return 0
 
@@ -514,7 +535,14 @@ def _cmd_curves(args) -> int:
     if args.upper is not None:
         return _curves_upper(args)
     names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
-    specs = {n: learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view) for n in names}
+    specs, baselines = {}, {}
+    for n in names:
+        if n in VIEW_EXPERIMENTS:                # through both views: the classifier's measured against the oracle's
+            for view, file in (("oracle", n), ("classifier", f"{n}-classifier")):
+                specs[file] = learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=view)
+                baselines[file] = LEARNING_EXPERIMENTS[n][4]
+        else:
+            specs[n] = learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view)
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise NavmemError(f"-o {args.output} is a file: give a folder for the rows, the report and the plots")
@@ -527,14 +555,14 @@ def _cmd_curves(args) -> int:
             if found is not None:
                 results[name] = found
             continue
-        say(f"{name}: {LEARNING_EXPERIMENTS[name][0]}")
+        say(f"{name}: {LEARNING_EXPERIMENTS[name.removesuffix('-classifier')][0]}")
         results[name] = sweep(spec, out / f"{name}.jsonl", workers=args.workers, progress=say)
     command = "navmem curves " + " ".join(names) + f" -o {args.output} --seeds {args.seeds} --tests {args.tests}" \
         + (f" --budgets {args.budgets}" if args.budgets else "") + (f" --view {args.view}" if args.view != "oracle"
                                                                    else "")
     if not results:
         raise NavmemError(f"{out} holds no rows of " + ", ".join(names) + ": run without --report-only first")
-    report = learning_report(results, out, command=command)
+    report = learning_report(results, out, baselines=baselines, command=command)
     print(f"wrote {report.resolve()} and {len(results)} plots ({sum(len(r.rows) for r in results.values())} runs)")
     return 0
 
@@ -759,17 +787,20 @@ def _print_bench(map_name, repeats: int, say) -> None:
     x = lambda new, old: f"{new / old:.2f}x"
     rates = bench(map_name, repeats=repeats)
     print(f"physics, one robot: {rates['physics']:,.0f} steps/s")
-    print(f"single stereo step (physics, two 100x100 renders reduced by Pillow, RGB split): "
-          f"{rates['stereo']:,.0f} steps/s; with the pair reduced in one numpy call instead "
-          f"{rates['stereo_numpy']:,.0f} ({x(rates['stereo_numpy'], rates['stereo'])})")
+    print(f"single stereo step (physics, two 100x100 renders, the pair reduced in one call, RGB split): "
+          f"{rates['stereo']:,.0f} steps/s; with each image reduced by Pillow on its own, as before, "
+          f"{rates['stereo_pillow']:,.0f} ({x(rates['stereo'], rates['stereo_pillow'])})")
     r = bench_reduction()
     print(f"reduction 100x100 -> 10x10 [us an image]: Pillow an image a call {r['pillow']:.1f}, numpy a pair a "
           f"call {r['pair']:.1f} ({x(r['pillow'], r['pair'])} Pillow's speed), numpy 64 pairs a call "
           f"{r['batch']:.1f} ({x(r['pillow'], r['batch'])})")
-    print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]:")
-    print("     B   physics   loop  ratio | rendered  loop  ratio | us a rendered robot-step")
+    print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]; physics: 100 steps")
+    print("of random actions from random poses (the share of robot-steps blocked and in contact beside them):")
+    print("     B   physics      loop  ratio  us/robot | blocked contact | rendered  loop  ratio | "
+          "us a rendered robot-step")
     for B, f in bench_batch(map_name, repeats=min(repeats, 3)).items():
-        print(f"  {B:4d} {f['physics']:9,.0f} {f['physics_loop']:6,.0f} {x(f['physics'], f['physics_loop']):>6} |"
+        print(f"  {B:4d} {f['physics']:9,.0f} {f['physics_loop']:9,.0f} {x(f['physics'], f['physics_loop']):>6}"
+              f" {1e6 / f['physics']:9.1f} | {f['blocked']:7.0%} {f['contact']:7.0%} |"
               f" {f['rendered']:8,.0f} {f['rendered_loop']:5,.0f} {x(f['rendered'], f['rendered_loop']):>6} |"
               f" {1e6 / f['rendered']:.0f}")
     v = bench_vector_env()
@@ -780,10 +811,13 @@ def _print_bench(map_name, repeats: int, say) -> None:
               f"64 single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
     say("training a small image module for its rates ...")
     p = bench_pim(map_name, per_region=20, pairs=512)
-    print(f"image module, classify (reduction, both classifiers, block matching): {p['region+view']:,.0f} stereo "
-          f"pairs/s; with the batch reduced by numpy instead {p['region+view_numpy']:,.0f} "
-          f"({x(p['region+view_numpy'], p['region+view'])}); region classifier alone {p['region']:,.0f}, "
-          f"view classifier (block matching) alone {p['view']:,.0f}")
+    print(f"image module, classify 512 pairs a call (reduction, both classifiers, block matching): "
+          f"{p['region+view']:,.0f} stereo pairs/s; a pair a call {p['per_pair']:,.0f} "
+          f"({x(p['region+view'], p['per_pair'])}); with the images reduced by Pillow one at a time, as before, "
+          f"{p['region+view_pillow']:,.0f} ({x(p['region+view'], p['region+view_pillow'])})")
+    print(f"  from the reduced images and strips (both classifiers and block matching, no reduction): "
+          f"{p['perception']:,.0f} pairs/s; region classifier alone {p['region']:,.0f}, view classifier "
+          f"(block matching) alone {p['view']:,.0f}")
 
 
 def _cmd_pim(args) -> int:
@@ -821,7 +855,8 @@ def _cmd_pim(args) -> int:
         r = bench_pim(args.map, args.seed, args.per_region, args.pairs, progress=say)
         print(f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s "
               f"(views {r['data_seconds']:.1f} s, fitting {r['fit_seconds']:.1f} s)")
-        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s")
+        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s ({r['per_pair']:,.0f} a pair a call); "
+              f"from reduced images and strips {r['perception']:,.0f} /s")
         print(f"region alone (reduced views): {r['region']:,.0f} /s; view alone (strips): {r['view']:,.0f} /s")
         print(f"1-NN baseline (region only): {r['baseline']:,.0f} stereo pairs/s")
     return 0

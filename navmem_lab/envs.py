@@ -3,7 +3,7 @@
 One ordinary class, NavMemEnv, its vector form NavMemVectorEnv (many robots at once:
 ``gymnasium.make_vec("navmem/Paper-v0", num_envs=64, vectorization_mode="vector_entry_point")``),
 and one Gymnasium id per bundled map (navmem/Paper-v0, the alike paper map and the default;
-navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0, navmem/Tmaze-v0), registered when
+navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0, navmem/Tmaze-v0, navmem/Maze-v0), registered when
 this module is imported:
 
     >>> import gymnasium, navmem_lab
@@ -386,14 +386,13 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     Step for step the same as ``SyncVectorEnv`` over ``num_envs`` single NavMemEnv
     with the registered time limit and the same seeds (an int seed s seeds sub-environment
     k with s + k), to the bit: the same observations, rewards, terminations, truncations
-    and the next-step autoreset of Gymnasium's vector environments. Its cameras do the same
-    work as theirs: every robot's pair is rendered on its own and reduced by Pillow an image
-    at a time. Nor is the physics where it gains: one navmem.Robots step for 64 robots ran
-    at 0.62x a Python loop of 64 Worlds in the same ``navmem bench`` run that measured this
-    class at 1.31x SyncVectorEnv over 64 envs (2,148 against 1,637 env-steps/s on a shared
-    2-core machine whose load varies: only the ratio, measured in one run, counts). What it leaves
-    out is the per-environment layer: the wrappers gymnasium.make puts around each single
-    env, and gathering their observation and info dicts into batches. ``info`` holds
+    and the next-step autoreset of Gymnasium's vector environments. It steps its robots with
+    one navmem.Robots call, casts all their cameras' rays in one call
+    (StereoCameras.render_many; each pair is then composed on its own) and reduces all the
+    images in one call. Measured in ``navmem bench`` runs on a shared 2-core machine, it ran
+    1.8x and 1.9x SyncVectorEnv over 64 envs (1,998 against 1,115 env-steps/s at a load of 5:
+    the rendering is most of a step either way; only the ratio, measured in one run, counts).
+    ``info`` holds
     arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
     """
 
@@ -435,7 +434,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
 
     def _observe(self, contacts) -> dict:
         cams = self.world.cameras
-        views = [cams.render(p) for p in self.robots.poses]
+        views = cams.render_many(self.robots.poses)                            # the rays in one call
         images = np.stack([np.stack([v.left, v.right]) for v in views])        # (n, 2, H, W, 3)
         if self.image_size != images.shape[2]:
             images = cams.reduce(images)
@@ -444,10 +443,9 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
             obs["turned_angle"] = _wrap(self.turned).astype(np.float32)[:, None].clip(-math.pi, math.pi)
         return obs
 
-    def _info(self) -> dict:
+    def _info(self, contacts) -> dict:
         m = self.world.map
         regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
-        contacts = self.robots.contacts()
         return {"region": np.array([r.label if r else None for r in regions], object),
                 "target": np.array(self.targets, object), "pose": self.robots.poses.copy(),
                 "class_of_contact": _contact_classes(contacts)}
@@ -460,7 +458,8 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         for k, s in enumerate(seeds):
             self._reset_one(k, s, options)
         self._autoreset[:] = False
-        return self._observe(self.robots.contacts()), self._info()
+        contacts = self.robots.contacts()
+        return self._observe(contacts), self._info(contacts)
 
     def step(self, actions):
         actions = np.asarray(actions)
@@ -484,7 +483,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         rewards = np.where(live, _reward(steps.class_of_contact != NO_CONTACT, terminated), 0.0)
         truncated = live & (self.elapsed >= self.max_episode_steps) if self.max_episode_steps else np.zeros_like(live)
         self._autoreset = terminated | truncated
-        return self._observe(contacts), rewards, terminated, truncated, self._info()
+        return self._observe(contacts), rewards, terminated, truncated, self._info(contacts)
 
     def __repr__(self):
         return f"NavMemVectorEnv({self.num_envs} x map={self.world.map.name!r}, image_size={self.image_size})"

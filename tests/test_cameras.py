@@ -299,6 +299,14 @@ def test_rays_from_grid_lines_equal_the_brute_force_reference(name):
     assert grazing < 0.05 * total          # for nearly every ray the reference has one answer
 
 
+def test_a_ray_exactly_through_a_grid_vertex_hits_the_wall_cell_diagonally_ahead():
+    """Found by the maze's lattice sample: each family of grid lines rounded the vertex (6.8, 4.0)
+    to the free cell beside the wall, so the ray went on to 1.2 m."""
+    m = navmem.load_map("maze")
+    hits = cast_rays(m.grid, m.settings.cell_size, np.array([5.8]), np.array([4.25]), np.array([1.0]), np.array([-0.25]))
+    assert (hits.distance[0], hits.ix[0], hits.iy[0]) == (pytest.approx(1.0), 34, 19)
+
+
 def test_the_raycaster_bug_of_issue_15():
     """A ray from a grid line at a heading of exactly pi: it had a negative distance, or fell off the grid."""
     m = navmem.load_map("paper")
@@ -343,6 +351,22 @@ def test_the_numpy_reduction_is_pillows_on_rendered_images_and_batches_are_the_s
         assert (reduce_image(views[0].left, size) == _pillow_reduce(views[0].left, size)).all()
 
 
+@pytest.mark.parametrize("width, height, reduced", [(100, 100, 10), (37, 20, 7), (20, 37, 5), (64, 64, 64)])
+def test_the_cameras_reduce_a_batch_as_pillow_reduces_each_image(width, height, reduced):
+    """StereoCameras.reduce (Pillow's rows of one tall image, then numpy's columns) against Pillow's
+    resize of every image on its own: rendered pairs and random images, to the bit."""
+    cams = StereoCameras(navmem.load_map("paper"), CameraSettings(width=width, height=height, reduced=reduced))
+    world = World("paper", seed=4)
+    rng = np.random.default_rng(width)
+    rendered = np.stack([np.stack(cams.render(world.random_pose())[:2]) for _ in range(3)])     # (3, 2, H, W, 3)
+    noise = rng.integers(0, 256, (5, 2, height, width, 3), dtype=np.uint8)
+    for images in (rendered, noise, noise[:2], np.concatenate([noise] * 60)):      # 600 images: two tall ones
+        got = cams.reduce(images)
+        want = np.stack([[_pillow_reduce(img, reduced) for img in pair] for pair in images])
+        assert got.shape == want.shape and (got == want).all()
+    assert (cams.reduce(noise[0, 0]) == _pillow_reduce(noise[0, 0], reduced)).all()      # one image
+
+
 def test_bilinear_weights_are_a_widened_triangle():
     w = navmem.bilinear_weights(100, 10) / 2 ** 22
     assert w.shape == (10, 100) and np.allclose(w.sum(axis=1), 1, atol=1e-5)
@@ -383,6 +407,32 @@ def reference_render(cams, pose):
                 out[col, row] = np.frombuffer(cams._table[sky_start + tiles[tile] * s.height + row].tobytes(), np.uint8)
     out = out.transpose(1, 0, 2)
     return out[:, :s.width], out[:, s.width:], hits.distance[:s.width], hits.distance[s.width:]
+
+
+def test_the_alike_paper_map_renders_its_floor_and_ceiling_by_rows_and_as_the_reference():
+    """Its empty tiles have another palette, but no floor of theirs shows: the per-row sky, and the
+    rows a wall can reach, on poses against walls, far down corridors, tilted and from above the walls."""
+    world = World("paper", seed=9)
+    for settings in (CameraSettings(), CameraSettings(tilt=math.radians(20)), CameraSettings(camera_height=0.7)):
+        cams = StereoCameras(world.map, settings)
+        assert (cams._one_sky is not None) == (settings.camera_height < world.map.settings.wall_height)
+        poses = [world.random_pose() for _ in range(2)] + [(2.7, 4.0 + 0.151, -math.pi / 2), (2.7, 4.5, math.pi),
+                                                           (4.5, 2.7, math.pi / 2)]
+        for pose in poses:
+            view, ref = cams.render(pose), reference_render(cams, pose)
+            assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
+
+
+@pytest.mark.parametrize("name", ["paper", "paper-painted"])
+def test_rendering_many_poses_at_once_gives_each_one_s_images(name):
+    world = World(name, seed=10)
+    poses = [world.random_pose() for _ in range(7)] + [(2.7, 4.0 + 0.151, -math.pi / 2)]
+    many = world.cameras.render_many(poses)
+    for pose, view in zip(poses, many):
+        ref = reference_render(world.cameras, pose)
+        assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
+        assert (view.depth_left == ref[2]).all() and (view.depth_right == ref[3]).all()
+    assert [len(world.cameras.render_many(poses[:1]))] == [1]
 
 
 @pytest.mark.parametrize("name", ["paper-painted", "loop"])
