@@ -600,7 +600,7 @@ def test_choices_are_the_behaviours_that_fit(coordinator):
 
 
 def test_while_the_belief_is_spread_it_runs_the_information_move_and_once_certain_the_route():
-    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY}
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
     where = navmem.places(PAPER)
     seeking = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
     routing = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0,
