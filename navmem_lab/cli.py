@@ -331,8 +331,9 @@ def _add_localisation(sub) -> None:
     """The arguments of `navmem localisation`."""
     q = sub.add_parser("localisation", help="where am I? navigation and self-localisation figures over seeds",
                        description="The bundled robot (or --robot) on the alike paper map and the painted one: "
-                       "per seed, a Region Classifier trained with that seed and measured on held-out entry views "
-                       "beside the 1-NN baseline; navigation from known and unknown starts; and localisation "
+                       "per seed, a Region Classifier trained with that seed (on frames along the robot's own "
+                       "trajectories, or on entry views: --views) and measured on held-out ones beside the 1-NN "
+                       "baseline; navigation from known and unknown starts; and localisation "
                        "tasks (far targets): crossings until the belief is certain and right, against the map's "
                        "own minimum. Prints a Markdown table per map (mean and range over seeds; pooled with "
                        "Wilson intervals).",
