@@ -1348,9 +1348,7 @@ class Robots:
         self._flat, self._stride = grid.ravel(), grid.shape[1]
         self._span = {}                 # radius -> (cells per axis k, 0..k-1, flat offsets of the k x k cells)
         for radius in (r, self._reach):
-            k = math.floor(2 * radius / c) + 2
-            if k > self._pad:
-                raise NavmemError(f"Robots: a reach of {radius:g} m is more than the map's margin")
+            k = math.floor(2 * radius / c) + 2          # <= _pad: radius <= reach, so the k x k cells stay on the pad
             dy, dx = np.divmod(np.arange(k * k), k)
             self._span[radius] = (np.arange(k, dtype=float), (dy * self._stride + dx).reshape(k, k))
         self._corner = self._pad * self._stride + self._pad         # flat index of cell (0, 0)
@@ -3917,7 +3915,7 @@ def belief_predict(belief, transition) -> np.ndarray:
     return out / total
 
 
-def observation_model(confusion, place_class, floor: float = 0.02) -> np.ndarray:
+def observation_model(confusion, place_class, floor: float = 0.005) -> np.ndarray:
     """L[z, x] = P(z | x): the chance that the class of region z is seen in place x, (Z, P).
 
     From the Region Classifier's confusion C (true class x seen class, counts on held-out views):
@@ -5138,7 +5136,8 @@ class CoordinatorSettings:
     seek: bool = True
     """While the belief is not certain, move to find out where the robot is: of the believed
     place's crossing behaviours, run one whose exit is the information_move (the least expected
-    entropy after the crossing); False: always the route's behaviour of the most likely place.
+    entropy after the crossing; each exit scored as the compass side it has in the believed place,
+    see Coordinator._seeking); False: always the route's behaviour of the most likely place.
     With the bundled robot and a Region Classifier trained on its trajectories, on the alike paper
     map: certain and right within the map's minimum + 2 crossings in 92% of 300 far-target tasks
     with it, 88% without (3 seeds)."""
@@ -5298,7 +5297,13 @@ class Coordinator:
         return options[int(rng.integers(len(options))) if explore else greedy_action(values, rng)]
 
     def _seeking(self, options: list) -> list:
-        """The options whose exit is the information_move among the options' exits (settings.seek)."""
+        """The options whose exit is the information_move among the options' exits (settings.seek).
+
+        Each exit is scored as a compass side for every place the robot may be in: exact when those
+        places were entered by the same side (after the first crossing, nearly always), an
+        approximation at an unknown start's first decision, where one behaviour would leave
+        places entered by other sides by other compass sides. The belief itself is updated from
+        the side actually left by (belief_step), so it stays exact either way."""
         exits = list(dict.fromkeys(exit for _, _, exit in options))
         if len(exits) < 2:
             return options

@@ -183,7 +183,7 @@ def _add_curves(sub) -> None:
                    "navigation tasks from scratch (only the target's reward), beside TASKS/5 with the a priori "
                    "routes and with random choices, the map's bundled robot's tables: DIR/upper.md and "
                    "DIR/upper.png (DIR/upper-MAP.* on another map than paper)")
-    q.add_argument("--map", default="paper", help="with --upper: the map, which needs a bundled robot "
+    q.add_argument("--map", help="with --upper: the map, which needs a bundled robot "
                    "(paper, maze) (default: paper)")
     q.add_argument("--region-frames", type=int, metavar="N", help="with --upper: decisions in the next region "
                    "before an activation counts it left (CoordinatorSettings.region_frames; default 4); the "
@@ -346,9 +346,9 @@ def _add_localisation(sub) -> None:
     q.add_argument("--views", choices=("trajectory", "entry"), default="trajectory",
                    help="what the Region Classifier learns from: frames on the robot's own trajectories "
                    "(default) or views sampled on entering a region")
-    q.add_argument("--trajectory-tasks", type=int, default=600,
+    q.add_argument("--trajectory-tasks", type=int,
                    help="navigation tasks whose frames it learns from (default: 600; a third as many each "
-                   "for validation and test)")
+                   "for validation and test; only with --views trajectory)")
     q.add_argument("-o", "--output", help="also write the tables to this Markdown file")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
@@ -505,7 +505,9 @@ def _budgets(text: str | None) -> tuple:
 def _curves_upper(args) -> int:
     """`navmem curves --upper TASKS [--map NAME]`: the upper level's learning curves, with the map's bundled robot."""
     _check_range("curves", "upper", args.upper, 5, 10_000_000, integer=True)
-    m = load_map(args.map)
+    if args.region_frames is not None:
+        _check_range("curves", "region_frames", args.region_frames, 1, 100, integer=True)
+    m = load_map(args.map or "paper")
     robot = bundled_robot(m.name)
     if robot is None:
         raise NavmemError(f"map {m.name!r} has no bundled robot (models/{m.name}-robot.npz): the upper level "
@@ -535,6 +537,10 @@ def _cmd_curves(args) -> int:
     budgets = _budgets(args.budgets) or CURVE_BUDGETS
     if args.upper is not None:
         return _curves_upper(args)
+    given = [f"--{o.replace('_', '-')}" for o in ("map", "region_frames") if getattr(args, o) is not None]
+    if given:
+        verb = "goes" if len(given) == 1 else "go"
+        raise NavmemError(f"{' and '.join(given)} only {verb} with --upper (the behaviours' curves are on the paper map)")
     names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
     specs, baselines = {}, {}
     for n in names:
@@ -731,9 +737,12 @@ def _cmd_localisation(args) -> int:
     if path is None:
         raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
     say = Progress(args.quiet)
-    _check_range("localisation", "trajectory_tasks", args.trajectory_tasks, 3, 100_000, integer=True)
+    if args.trajectory_tasks is not None and args.views == "entry":
+        raise NavmemError("--trajectory-tasks only goes with --views trajectory (entry views are sampled, not driven)")
+    trajectory_tasks = 600 if args.trajectory_tasks is None else args.trajectory_tasks
+    _check_range("localisation", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)
     figures = localisation_figures(load_robot(path), maps, tuple(seeds), args.tasks, args.localise, progress=say,
-                                   views=args.views, trajectory_tasks=args.trajectory_tasks)
+                                   views=args.views, trajectory_tasks=trajectory_tasks)
     text = format_localisation_figures(figures)
     print(text)
     if out is not None:

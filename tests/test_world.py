@@ -368,7 +368,7 @@ def test_a_batch_of_robots_some_against_walls_some_free_steps_as_worlds_do():
     assert kinds == {(True, True), (False, True), (False, False)}      # every case met, in the same batches
 
 
-@pytest.mark.parametrize("map_name", ["paper", "tmaze"])
+@pytest.mark.parametrize("map_name", ["paper", "tmaze", "maze"])
 def test_the_fine_clearance_table_never_calls_a_point_clear_that_is_not(map_name):
     robots = navmem.Robots(map_name, 1, seed=0)
     w, r = robots.world, robots.robot.radius

@@ -51,7 +51,8 @@ def save(fig, name):
 # %% [markdown]
 # ## The behaviour and its table
 # A behaviour is a plugin (tutorial 9): a few constants saying what it is
-# for. `navmem.behaviour_registry()` holds the fifteen, found on first use.
+# for. `navmem.behaviour_registry()` holds the sixteen (the paper's
+# fifteen and turn_back), found on first use.
 # Its Q-table has a cell for every combination of its inputs, and in
 # each cell one value per action.
 

@@ -96,7 +96,7 @@ print("wrote", package / "cross_corridor_blind.py")
 # ## Check it, register it
 # `check_behaviour` reads the module against the contract and returns the
 # `Behaviour` the coordinator will use (or raises an error naming every
-# problem). A registry takes it beside the fifteen: here a fresh one of our
+# problem). A registry takes it beside the sixteen: here a fresh one of our
 # own (`BehaviourRegistry.discover()` discovers anew and caches nothing), so
 # that the one registry stays as it was.
 

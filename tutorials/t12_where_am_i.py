@@ -69,7 +69,8 @@ for place in [("9", "S"), ("9", "E"), ("7", "E"), ("5", "W")]:
 # %% [markdown]
 # ## The filter by hand
 # Perfect percepts first (the confusion matrix of a reader that never errs,
-# floored at 2%: a misread must never make the true place impossible). The
+# floored at 2% here, the coordinator floors at 0.5%: a misread must never
+# make the true place impossible). The
 # robot starts in region 18, having come in from the south, and does not know
 # it: the belief is uniform. It drives north three times, then east twice.
 

@@ -173,6 +173,10 @@ def test_render_into_a_folder_name_is_refused(tmp_path):
     (("localisation", "--robot", "nothing.npz"), "nothing.npz: no such file"),
     (("demo", "--robot", "robot.txt"), "a robot file must end in .npz"),
     (("curves", "--upper", "20", "--map", "loop", "-o", "up"), "map 'loop' has no bundled robot (models/loop-robot.npz)"),
+    (("curves", "--upper", "20", "--region-frames", "0", "-o", "up"), "curves.region_frames = 0 is out of range"),
+    (("curves", "dyna", "--map", "maze", "-o", "up"), "--map only goes with --upper"),
+    (("curves", "dyna", "--region-frames", "2", "-o", "up"), "--region-frames only goes with --upper"),
+    (("localisation", "--views", "entry", "--trajectory-tasks", "50"), "--trajectory-tasks only goes with --views trajectory"),
 ])
 def test_show_and_aliasing_errors_are_one_line(tmp_path, args, words):
     out = run(*args, cwd=tmp_path)
