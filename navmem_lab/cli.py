@@ -540,7 +540,8 @@ def _cmd_curves(args) -> int:
     given = [f"--{o.replace('_', '-')}" for o in ("map", "region_frames") if getattr(args, o) is not None]
     if given:
         verb = "goes" if len(given) == 1 else "go"
-        raise NavmemError(f"{' and '.join(given)} only {verb} with --upper (the behaviours' curves are on the paper map)")
+        raise NavmemError(f"{' and '.join(given)} only {verb} with --upper "
+                          "(the behaviours' curves are on the paper map)")
     names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
     specs, baselines = {}, {}
     for n in names:
