@@ -533,11 +533,16 @@ def _curves_upper(args) -> int:
     return 0
 
 
+def _given(args, *dests) -> list:
+    """The flags of the options ``dests`` (argparse dest names) given on the command line (not None)."""
+    return [f"--{d.replace('_', '-')}" for d in dests if getattr(args, d) is not None]
+
+
 def _cmd_curves(args) -> int:
     budgets = _budgets(args.budgets) or CURVE_BUDGETS
     if args.upper is not None:
         return _curves_upper(args)
-    given = [f"--{o.replace('_', '-')}" for o in ("map", "region_frames") if getattr(args, o) is not None]
+    given = _given(args, "map", "region_frames")
     if given:
         verb = "goes" if len(given) == 1 else "go"
         raise NavmemError(f"{' and '.join(given)} only {verb} with --upper "
@@ -688,8 +693,7 @@ def _cmd_aliasing(args) -> int:
     if args.upper:
         # Each map's upper-level aliasing, printed and with -o also written as text (atomically; a .png is
         # refused: the upper level draws no plot). --arcs and --behaviours belong to the lower level: refused.
-        given = [flag for flag, value in (("--arcs", args.arcs), ("--behaviours", args.behaviours))
-                 if value is not None]
+        given = _given(args, "arcs", "behaviours")
         if given:
             raise NavmemError(f"{' and '.join(given)} cannot go with --upper (the upper level has no arcs nor "
                               "behaviours)")
