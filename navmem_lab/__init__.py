@@ -39,6 +39,8 @@ from navmem_lab.benchmarks import (
     SOAK_CHECKS,
     bench,
     bench_batch,
+    bench_batch_clear,
+    bench_floor,
     bench_pim,
     bench_reduction,
     bench_sweep,
@@ -191,7 +193,8 @@ __all__ = [
     "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
     # bench
-    "bench", "bench_batch", "bench_reduction", "bench_vector_env", "bench_pim", "bench_sweep", "soak",
+    "bench", "bench_batch", "bench_batch_clear", "bench_floor", "bench_reduction", "bench_vector_env", "bench_pim",
+    "bench_sweep", "soak",
     "soak_problem", "SOAK_CHECKS",
     # progress
     "Progress", "progress_bar",

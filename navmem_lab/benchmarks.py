@@ -2,6 +2,8 @@
 
 bench() measures physics steps and rendered stereo steps a second; bench_batch() robot-steps a
 second against the number of robots stepped at once (navmem.Robots beside a loop of Worlds);
+bench_batch_clear() the same far from
+every wall; bench_floor() what the parts of a stereo step that cannot be skipped cost;
 bench_reduction() the numpy reduction beside Pillow's; bench_vector_env() the native vector env
 beside Gymnasium's SyncVectorEnv; bench_pim() the image module's training time and stereo pairs a
 second (beside the 1-NN baseline, and beside the reduction by Pillow); bench_sweep() the
@@ -171,6 +173,65 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
             "stereo_pillow": statistics.median(pillow)}
 
 
+def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, seed: int = 0) -> dict:
+    """What the parts of a stereo step that no renderer of these images can skip cost, in
+    microseconds a step (best of ``repeats`` over ``steps`` poses of random driving), beside the
+    whole step: 'physics' (World.step), 'rays' (cast_rays of the pair's 2 x 100 rays), 'gather'
+    (one np.take of a precomputed colour index per pixel, the 20,000 of a pair: the issue's
+    floor of the composition), 'pillow' (Pillow's bilinear resize of both images, the reference
+    the reduction must equal) and 'step' (bench's stereo step). 'floor' is the sum of the four:
+    no stereo step built from these parts is quicker, even if everything else cost nothing.
+    """
+    from navmem import cast_rays
+    _check_range("bench_floor", "steps", steps, 1, None, integer=True)
+    _check_range("bench_floor", "repeats", repeats, 1, 100, integer=True)
+    world = World(map_name, seed=seed)
+    cams, m = world.cameras, world.map
+    size = cams.settings.reduced
+    actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=steps)]
+    poses = []
+    for a in actions:
+        world.step(a)
+        poses.append(world.pose)
+    views = [cams.render(p) for p in poses[:8]]
+    index = np.random.default_rng(seed).integers(0, len(cams._table), size=(2, *views[0].left.shape[:2]))
+
+    def physics():
+        for a in actions:
+            world.step(a)
+
+    def rays():
+        for p in poses:
+            cast_rays(m.grid, m.settings.cell_size, *cams.rays(p))
+
+    def gather():
+        for _ in poses:
+            np.take(cams._table, index)
+
+    def pillow():
+        for k in range(len(poses)):
+            v = views[k % len(views)]
+            _pillow_reduce(v.left, size)
+            _pillow_reduce(v.right, size)
+
+    def step():
+        for a in actions:
+            world.step(a)
+            view = cams.render(world.pose)
+            small = cams.reduce(np.stack([view.left, view.right]))
+            split_rgb(small[0])
+            split_rgb(small[1])
+
+    best = dict.fromkeys(("physics", "rays", "gather", "pillow", "step"), math.inf)
+    for _ in range(repeats):
+        for key, f in (("physics", physics), ("rays", rays), ("gather", gather), ("pillow", pillow), ("step", step)):
+            t = time.perf_counter()
+            f()
+            best[key] = min(best[key], (time.perf_counter() - t) / steps * 1e6)
+    best["floor"] = best["physics"] + best["rays"] + best["gather"] + best["pillow"]
+    return best
+
+
 def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64, 256), steps: int = 100,
                 rendered_steps: int = 256, repeats: int = 3, seed: int = 0) -> dict:
     """Robot-steps per second against the batch size B: navmem.Robots (B robots a call) beside
@@ -244,6 +305,37 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
         rate("rendered", batch_rendered, nr)
         rate("rendered_loop", loop_rendered, nr)
     return {**best, "blocked": met["blocked"] / (n * B), "contact": met["contact"] / (n * B)}
+
+
+def bench_batch_clear(map_name: str = "paper", B: int = 64, steps: int = 20, repeats: int = 5,
+                      seed: int = 0) -> dict:
+    """Robot-steps per second of B robots far from every wall, each turning on the spot, as
+    navmem.Robots and as a loop of Worlds, best of ``repeats``: the batch's quickest case (no
+    exact wall or contact test is ever needed), beside bench_batch's random driving."""
+    _check_range("bench_batch_clear", "B", B, 1, 100_000, integer=True)
+    _check_range("bench_batch_clear", "repeats", repeats, 1, 100, integer=True)
+    robots = Robots(map_name, B, seed=seed)
+    poses = []
+    while len(poses) < B:                            # poses whose fine square is clear of reach
+        p = robots.world.random_pose()
+        if robots._near(np.array([p[0]]), np.array([p[1]]))[0] == 0:
+            poses.append(p)
+    worlds = [World(robots.map, pose=p) for p in poses]
+    spin = list(ACTIONS).index("spin_left")
+    acts = np.full(B, spin)
+    best = {"physics": 0.0, "physics_loop": 0.0}
+    for _ in range(repeats):
+        robots.reset(poses)
+        t = time.perf_counter()
+        for _ in range(steps):
+            robots.step(acts)
+        best["physics"] = max(best["physics"], steps * B / (time.perf_counter() - t))
+        t = time.perf_counter()
+        for _ in range(steps):
+            for w in worlds:
+                w.step(spin)
+        best["physics_loop"] = max(best["physics_loop"], steps * B / (time.perf_counter() - t))
+    return best
 
 
 def bench_reduction(pairs: int = 64, repeats: int = 5, seed: int = 0) -> dict:

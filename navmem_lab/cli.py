@@ -44,6 +44,8 @@ from navmem_lab.benchmarks import (
     SOAK_CHECKS,
     bench,
     bench_batch,
+    bench_batch_clear,
+    bench_floor,
     bench_pim,
     bench_reduction,
     bench_sweep,
@@ -374,8 +376,9 @@ def _add_bench(sub) -> None:
                        description="Steps per second of a physics step alone and of a full stereo step "
                        "(two 100x100 renders, reduced to 10x10, RGB split), median of several runs; the "
                        "reduction; robot-steps/s against the number of robots stepped at once (B = 1, 4, 16, "
-                       "64), physics alone and rendered; the vector env beside SyncVectorEnv; the image "
-                       "module's stereo pairs/s; each beside the previous implementation, as a ratio. "
+                       "64, 256), physics alone and rendered, and 64 far from every wall; what the parts of a "
+                       "stereo step that cannot be skipped cost (its floor); the vector env beside SyncVectorEnv; "
+                       "the image module's stereo pairs/s; each beside the previous implementation, as a ratio. "
                        "With --soak: a million physics steps and a hundred thousand rendered steps of random "
                        "actions, checking at every step that no pose is NaN and the robot is never inside a wall, "
                        "and that memory stays flat; exits 1 if a check fails. With --sweep: runs/minute of a "
@@ -818,6 +821,14 @@ def _print_bench(map_name, repeats: int, say) -> None:
               f" {1e6 / f['physics']:9.1f} | {f['blocked']:7.0%} {f['contact']:7.0%} |"
               f" {f['rendered']:8,.0f} {f['rendered_loop']:5,.0f} {x(f['rendered'], f['rendered_loop']):>6} |"
               f" {1e6 / f['rendered']:.0f}")
+    c = bench_batch_clear(map_name, repeats=min(repeats, 3))
+    print(f"  64 robots far from every wall, turning on the spot (no exact test needed): {c['physics']:,.0f}, "
+          f"loop {c['physics_loop']:,.0f} ({x(c['physics'], c['physics_loop'])})")
+    f = bench_floor(map_name, repeats=min(repeats, 3))
+    print(f"a stereo step's parts that cannot be skipped [us]: physics {f['physics']:.0f} + cast_rays of 200 rays "
+          f"{f['rays']:.0f} + one gather of 20,000 colours {f['gather']:.0f} + Pillow's two reductions "
+          f"{f['pillow']:.0f} = {f['floor']:.0f}, at most {1e6 / f['floor']:,.0f} steps/s if the rest cost nothing; "
+          f"the whole step {f['step']:.0f} ({1e6 / f['step']:,.0f} steps/s)")
     v = bench_vector_env()
     if v is None:
         print("vector env: gymnasium is not installed (pip install 'navmem[gym]')")

@@ -122,8 +122,22 @@ def test_the_batch_reduction_and_vector_env_benches_report_their_figures():
     assert all(set(f) == {*rates, "blocked", "contact"} and min(f[k] for k in rates) > 0 for f in batch.values())
     assert all(0 <= f["blocked"] <= f["contact"] <= 1 for f in batch.values())
     assert max(f["contact"] for f in batch.values()) > 0          # 40 random steps meet a wall
+    clear = lab.bench_batch_clear("paper", B=3, steps=2, repeats=1)
+    assert set(clear) == {"physics", "physics_loop"} and min(clear.values()) > 0
     red = lab.bench_reduction(pairs=2, repeats=1)
     assert set(red) == {"pair", "batch", "pillow"} and min(red.values()) > 0
     pytest.importorskip("gymnasium")
     vec = lab.bench_vector_env(num_envs=2, steps=2, repeats=1)
     assert set(vec) == {"vector", "sync"} and min(vec.values()) > 0
+
+
+def test_the_floor_of_a_stereo_step_is_the_sum_of_its_parts():
+    f = lab.bench_floor("paper", steps=20, repeats=1)
+    parts = ("physics", "rays", "gather", "pillow")
+    assert min(f[k] for k in parts) > 0
+    assert f["floor"] == pytest.approx(sum(f[k] for k in parts))
+    assert f["step"] > 0
+    with pytest.raises(navmem.NavmemError, match="bench_floor.steps = 0"):
+        lab.bench_floor("paper", steps=0)
+    with pytest.raises(navmem.NavmemError, match="bench_batch_clear.B = 0"):
+        lab.bench_batch_clear("paper", B=0)
