@@ -33,6 +33,7 @@ from navmem import (
     BehaviourSettings,
     CameraSettings,
     Coordinator,
+    KohonenVQ,
     LearningSettings,
     Map,
     MapSettings,
@@ -196,13 +197,28 @@ def save_robot(path, pim: ProcessingImageModule, learners: dict) -> Path:
     return Path(path)
 
 
+def _same_view_classes(vq: KohonenVQ, codebook, mean, scale, rtol: float = 1e-3) -> bool:
+    """Whether a View Classifier trained again gives the classes of view of a saved one: its codebook,
+    mean and scale within ``rtol`` of the saved ones (relative to each array's largest value), and
+    every saved prototype nearest to its own unit of today's codebook, in today's scaled space."""
+    now = (vq.codebook, vq.mean, vq.scale)
+    if any(a.shape != np.shape(b) for a, b in zip(now, (codebook, mean, scale))):
+        return False
+    if any(np.max(np.abs(a - b)) > rtol * np.max(np.abs(b)) for a, b in zip(now, (codebook, mean, scale))):
+        return False
+    back = (np.asarray(codebook) * scale + mean - vq.mean) / vq.scale        # the saved units in today's space
+    nearest = np.argmin(((back[:, None, :] - vq.codebook[None]) ** 2).sum(axis=2), axis=1)
+    return bool((nearest == np.arange(len(vq.codebook))).all())
+
+
 def load_robot(path, map=None, progress=None) -> tuple:
     """Read a robot written by save_robot: train its image module again (as recorded) and rebuild its
     behaviours. Returns (pim, {name: BehaviourLearner}).
 
     A file that no longer fits the code (cameras, actions, physics, behaviours, or an image module
-    that now learns other classes of view), or was made for another map than ``map`` (a Map or a
-    name), raises NavmemError saying what changed.
+    that now learns other classes of view: _same_view_classes), or was made for another map than
+    ``map`` (a Map or a name), raises NavmemError saying what changed. The View Classifier is the
+    saved one, to the bit, which the tables learned with.
     """
     def build(a):
         meta = json.loads(str(a["meta"]))
@@ -238,10 +254,12 @@ def load_robot(path, map=None, progress=None) -> tuple:
     except TypeError as err:
         raise NavmemError(f"{path}: this robot is stale: its settings no longer fit ({err})") from None
     pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
-    vq = pim.view.vq
-    if not all(x.shape == arrays[k].shape and np.allclose(x, arrays[k], rtol=1e-6, atol=1e-9)
-               for x, k in ((vq.codebook, "view_codebook"), (vq.mean, "view_mean"), (vq.scale, "view_scale"))):
+    vq, saved = pim.view.vq, [arrays[k] for k in ("view_codebook", "view_mean", "view_scale")]
+    if not _same_view_classes(vq, *saved):
         raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
+    # Its tables learned with the saved classes of view: use them to the bit (another machine's floating
+    # point moves the View Classifier trained again by about 1e-6).
+    pim.view.vq = KohonenVQ(*saved, counts=vq.counts)
     perceive = PIMPerception(pim, region="truth", view="truth")
     registry = behaviour_registry()
     learners = {}

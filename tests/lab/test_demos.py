@@ -18,6 +18,20 @@ def small_robot(tmp_path_factory):
     return path, pim, learners
 
 
+@pytest.mark.parametrize("map_name", ["paper", "maze"])
+def test_every_bundled_robot_loads_and_still_fits_the_code(map_name):
+    """A change that alters what the image module learns (the raycaster's, say) makes a robot stale;
+    the demo would then train a new one in its place, quietly."""
+    path = lab.bundled_robot(map_name)
+    assert path is not None and path.stat().st_size < 1_000_000
+    with np.load(path) as npz:
+        assert str(npz["format"]) == lab.ROBOT_FORMAT and int(npz["version"]) == lab.ROBOT_VERSION
+    pim, learners = lab.load_robot(path, map_name)              # raises if it is stale
+    m = navmem.load_map(map_name)
+    assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover() if navmem.scenarios(m, b))
+    assert all(lr.iterations >= 10_000 for lr in learners.values())
+
+
 def test_the_bundled_robot_loads_and_still_fits_the_code():
     path = lab.bundled_robot("paper")
     assert path is not None and path.stat().st_size < 1_000_000
@@ -152,3 +166,21 @@ def test_save_robot_refuses_to_overwrite_a_file_of_another_kind_before_any_work(
     lab.save_robot(again, small_robot[1], small_robot[2])
     with pytest.raises(navmem.NavmemError, match="not both"):
         lab.demo(tmp_path / "out", "loop", train=True, robot=small_robot[0])
+
+
+def test_a_view_classifier_trained_again_fits_within_floating_point_drift_not_beyond(small_robot):
+    path, pim, _ = small_robot
+    vq = pim.view.vq
+    saved = (vq.codebook.copy(), vq.mean.copy(), vq.scale.copy())
+    assert lab.demos._same_view_classes(vq, *saved)
+    drift = (saved[0] * (1 + 3e-6), saved[1], saved[2])         # another machine's last bits
+    assert lab.demos._same_view_classes(vq, *drift)
+    moved = (saved[0] + 0.01 * np.abs(saved[0]).max(), saved[1], saved[2])
+    assert not lab.demos._same_view_classes(vq, *moved)
+    swapped = (saved[0][::-1].copy(), saved[1], saved[2])      # the same units, other classes
+    assert not lab.demos._same_view_classes(vq, *swapped, rtol=100.0)
+    assert not lab.demos._same_view_classes(vq, saved[0][:-1], saved[1], saved[2])
+    pim2, _ = lab.load_robot(path, "loop")                      # the saved View Classifier, to the bit
+    with np.load(path) as npz:
+        assert pim2.view.vq.codebook.tobytes() == npz["view_codebook"].tobytes()
+        assert pim2.view.vq.scale.tobytes() == npz["view_scale"].tobytes()
