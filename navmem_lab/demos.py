@@ -239,7 +239,10 @@ def load_robot(path, map=None, progress=None) -> tuple:
         raise NavmemError(f"{path}: this robot is stale: its settings no longer fit ({err})") from None
     pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
     vq = pim.view.vq
-    if not all(x.shape == arrays[k].shape and np.allclose(x, arrays[k], rtol=1e-6, atol=1e-9)
+    # Within 1e-4 / 1e-5, not to the last bits: another machine (its CPU's kernels, its library versions)
+    # trains the image module a little apart (on an AMD EPYC the bundled paper robot's codebook came out
+    # up to 7e-6 from the one it was made with, and was refused as stale at 1e-6 / 1e-9).
+    if not all(x.shape == arrays[k].shape and np.allclose(x, arrays[k], rtol=1e-4, atol=1e-5)
                for x, k in ((vq.codebook, "view_codebook"), (vq.mean, "view_mean"), (vq.scale, "view_scale"))):
         raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
     perceive = PIMPerception(pim, region="truth", view="truth")
