@@ -5131,6 +5131,13 @@ class CoordinatorSettings:
     map's own minimum from every start (navmem aliasing --upper); 0.02 needed 1 more from 18 of its
     40 starts and 2 more from 4, so "the minimum + 2" left no room for a misread there. (On a
     painted map no floor makes one look certain: 27 classes, each floored.)"""
+    face_in: bool = True
+    """At an unknown start, before its first look, the robot spins in place to face the nearest
+    compass direction (square_up): the class of region is what the views tell facing in, and it is
+    read there from one frame with no vote. An unknown start's heading is up to 15 degrees (sd) off
+    straight in: with the bundled robot on the alike paper map, a Region Classifier trained on its
+    trajectories read the start's class right in 90.3% of 300 starts as they were, 99.7% squared up
+    (one seed); off 10-20 degrees 89%, beyond 20 64%. False: it looks as it stands."""
     certain: float = 0.95
     """The belief counts the robot's place as certain once the most likely place holds this much."""
     seek: bool = True
@@ -5153,6 +5160,7 @@ class CoordinatorSettings:
         _check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
                      low_open=True, high_open=True)
         _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
+        _check_flag("CoordinatorSettings", "face_in", self.face_in)
         _check_flag("CoordinatorSettings", "seek", self.seek)
 
 
@@ -5343,6 +5351,18 @@ class Coordinator:
             self.reads.append((class_of_region(self.map, self.world.region, entry), z))
         return belief_update(belief, self.observation[self._classes.index(z)])
 
+    def square_up(self) -> int:
+        """Spin the robot in place (spin_left, spin_right) until it faces the nearest compass direction,
+        within half a spin (3.5 degrees); returns the physics steps it took (settings.face_in)."""
+        near = math.radians(3.5)
+        for k in range(40):                        # 13 spins make a quarter turn: 7 reach any heading
+            theta = self.world.pose.theta
+            off = min((_wrap(SIDE_HEADING[side] - theta) for side in "NESW"), key=abs)
+            if abs(off) <= near:
+                return k
+            self.world.step("spin_left" if off > 0 else "spin_right")
+        return k + 1
+
     def _localised(self, region: Region, entry: str) -> bool:
         """Is the belief certain (settings.certain), and right about (region, entry)?"""
         believed, side, p = self.believed_place()
@@ -5375,12 +5395,13 @@ class Coordinator:
                               f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
         true_entry = entry                           # where the robot truly is: for the record only
+        steps = contacts = changes = 0
         if known:
             self.belief = start_belief(m, start, entry)
         else:
+            steps += self.square_up() if s.face_in else 0
             self.belief = self.observe(start_belief(m), entry)
         localised = 0 if self._localised(start, true_entry) else None
-        steps = contacts = changes = 0
         names, arrived = [], False
         hops = self._hops[target.label]
         for _ in range(s.max_activations):

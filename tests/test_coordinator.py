@@ -788,3 +788,49 @@ def test_a_contact_the_robot_arrives_with_is_the_crossing_behaviours_a_timeout_a
     monkeypatch.setattr(navmem, "run_activation", scripted)
     c.navigate(start=2, target=4, entry="W", rng=np.random.default_rng(0))
     assert ran == ["cross_corridor", "curve_turn_left", "curve_go_away"]
+
+
+def test_square_up_faces_the_nearest_compass_direction_without_moving():
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
+    x, y = PAPER.region(5).centre
+    for theta, side in ((0.3, "E"), (-0.3, "E"), (0.78, "E"), (0.8, "N"), (2.0, "N"), (-2.9, "W"), (-1.2, "S")):
+        c.world.reset((x, y, theta))
+        steps = c.square_up()
+        off = navmem._wrap(c.world.pose.theta - navmem.SIDE_HEADING[side])
+        assert abs(off) <= math.radians(3.5) and c.world.pose[:2] == (x, y), (theta, side)
+        assert steps == round(abs(navmem._wrap(navmem.SIDE_HEADING[side] - theta)) / math.radians(6.9)), theta
+    assert c.square_up() == 0                                  # already square: no step
+    with pytest.raises(NavmemError, match="CoordinatorSettings.face_in = 1 is not a switch"):
+        navmem.CoordinatorSettings(face_in=1)
+
+
+@pytest.mark.parametrize("face_in", [True, False])
+def test_an_unknown_start_looks_squared_up_with_face_in_and_a_known_start_does_not_turn(monkeypatch, face_in):
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    s = navmem.CoordinatorSettings(max_activations=1, face_in=face_in)
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), settings=s, seed=0)
+    looks, starts = [], []
+
+    def look(self, world, entry):
+        looks.append(world.pose.theta)
+        return navmem.class_of_region(world.map, world.region, entry)
+
+    def stay(world, b, q, perceive, region, entry, exit, rng, **kw):   # the activation's start pose; no move
+        starts.append(world.pose)
+        return navmem.Activation(b.name, region.label, entry, exit, 1, 0.0, 0, "timeout")
+
+    monkeypatch.setattr(GroundTruthPerception, "class_of_region", look)
+    monkeypatch.setattr(navmem, "run_activation", stay)
+    offs = []
+    for seed in range(8):                                  # start headings N(0, 15 degrees) off straight in
+        for known in (True, False):
+            looks.clear()
+            c.navigate(start=6, target=12, known=known, rng=np.random.default_rng(seed), entry="W")
+        offs.append(abs(navmem._wrap(looks[0])))           # entered from the west: straight in is east, 0
+        assert abs(navmem._wrap(starts[-1].theta)) == offs[-1]           # it runs from where it looked
+        assert starts[-2][:2] == starts[-1][:2]                          # the same start, not moved
+    squared = [off <= math.radians(3.5) for off in offs]
+    assert all(squared) if face_in else not all(squared)
+    known_offs = [abs(navmem._wrap(p.theta)) for p in starts[::2]]       # a known start does not look: as placed
+    assert not all(off <= math.radians(3.5) for off in known_offs)
