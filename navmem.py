@@ -5138,6 +5138,14 @@ class CoordinatorSettings:
     straight in: with the bundled robot on the alike paper map, a Region Classifier trained on its
     trajectories read the start's class right in 90.3% of 300 starts as they were, 99.7% squared up
     (one seed); off 10-20 degrees 89%, beyond 20 64%. False: it looks as it stands."""
+    hand_over: float = math.radians(30)
+    """[rad] A crossing behaviour activated in a region the robot has just entered starts facing
+    straight in (from the side it crossed: square_up) when the robot heads more than this off it;
+    pi: never. The behaviours learned from entry poses heading in (entry_pose: within N(0, 15
+    degrees)), but the one before runs on for CoordinatorSettings.region_frames decisions past the
+    border, a curve's still turning: with the bundled robot on the alike paper map, cross corridor
+    handed a robot within 30 degrees of straight in left by the side it was run for in 372 of 372
+    activations, 30-60 degrees off in 65% of 49, 60-120 in 13% of 46 (150 tasks, true percepts)."""
     certain: float = 0.95
     """The belief counts the robot's place as certain once the most likely place holds this much."""
     seek: bool = True
@@ -5161,6 +5169,7 @@ class CoordinatorSettings:
                      low_open=True, high_open=True)
         _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
         _check_flag("CoordinatorSettings", "face_in", self.face_in)
+        _check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
         _check_flag("CoordinatorSettings", "seek", self.seek)
 
 
@@ -5351,13 +5360,15 @@ class Coordinator:
             self.reads.append((class_of_region(self.map, self.world.region, entry), z))
         return belief_update(belief, self.observation[self._classes.index(z)])
 
-    def square_up(self) -> int:
-        """Spin the robot in place (spin_left, spin_right) until it faces the nearest compass direction,
-        within half a spin (3.5 degrees); returns the physics steps it took (settings.face_in)."""
+    def square_up(self, entry: str | None = None) -> int:
+        """Spin the robot in place (spin_left, spin_right) until it faces straight in from side ``entry``
+        (None: the nearest compass direction), within half a spin (3.5 degrees); returns the physics
+        steps it took (settings.face_in, settings.hand_over)."""
         near = math.radians(3.5)
-        for k in range(40):                        # 13 spins make a quarter turn: 7 reach any heading
+        aims = "NESW" if entry is None else _OPPOSITE[entry]
+        for k in range(40):                        # 13 spins make a quarter turn: 26 reach any heading
             theta = self.world.pose.theta
-            off = min((_wrap(SIDE_HEADING[side] - theta) for side in "NESW"), key=abs)
+            off = min((_wrap(SIDE_HEADING[side] - theta) for side in aims), key=abs)
             if abs(off) <= near:
                 return k
             self.world.step("spin_left" if off > 0 else "spin_right")
@@ -5402,7 +5413,7 @@ class Coordinator:
             steps += self.square_up() if s.face_in else 0
             self.belief = self.observe(start_belief(m), entry)
         localised = 0 if self._localised(start, true_entry) else None
-        names, arrived = [], False
+        names, arrived, crossed = [], False, None          # crossed: the side it came in by, past a border
         hops = self._hops[target.label]
         for _ in range(s.max_activations):
             if self.world.region is target:
@@ -5410,6 +5421,9 @@ class Coordinator:
             believed, entry, _ = self.believed_place()
             k, b, exit = self._pick(believed, entry, target, learn, rng, arrived)
             learner = self.learners[b.name]
+            if crossed is not None and b.exit != "away" and \
+                    abs(_wrap(self.world.pose.theta - SIDE_HEADING[_OPPOSITE[crossed]])) > s.hand_over:
+                steps += self.square_up(crossed)          # hand over facing in, as the behaviours learned
             before, state = self.world.region, self._state(believed, entry, target)
             # The behaviour runs where the robot truly is: the region and side given to run_activation
             # only tell it when a border is crossed (the simulator's event) and name its outcome.
@@ -5434,6 +5448,7 @@ class Coordinator:
             changes += now is not before
             arrived = now is not before
             left_by = None if now is before else m.side_towards(before, now)
+            crossed = None if left_by is None or b.exit == "away" else _OPPOSITE[left_by]
             theta = self.world.pose.theta
             if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
                 true_entry = entry_behind(now, theta, now.openings[0])

@@ -834,3 +834,28 @@ def test_an_unknown_start_looks_squared_up_with_face_in_and_a_known_start_does_n
     assert all(squared) if face_in else not all(squared)
     known_offs = [abs(navmem._wrap(p.theta)) for p in starts[::2]]       # a known start does not look: as placed
     assert not all(off <= math.radians(3.5) for off in known_offs)
+
+
+@pytest.mark.parametrize("hand_over, squared", [(math.radians(30), True), (math.pi, False)])
+def test_a_crossing_behaviour_is_handed_the_robot_facing_in_past_a_border(monkeypatch, hand_over, squared):
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    s = navmem.CoordinatorSettings(max_activations=3, hand_over=hand_over)
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), settings=s, seed=0)
+    starts = []
+
+    def scripted(world, b, q, perceive, region, entry, exit, rng, **kw):
+        starts.append((region.label, world.pose))
+        nxt = PAPER.neighbours(region)[exit]                  # into the next region, still turning: 60 deg off
+        heading = navmem.SIDE_HEADING[exit] + math.radians(60)
+        world.reset((*nxt.centre, heading))
+        return navmem.Activation(b.name, region.label, entry, exit, 7, 1.0, 0, "right_region")
+
+    monkeypatch.setattr(navmem, "run_activation", scripted)
+    task = c.navigate(start=6, target=12, known=True, rng=np.random.default_rng(0), entry="W")
+    assert [label for label, _ in starts] == ["6", "5"] and task.success
+    off = abs(navmem._wrap(starts[1][1].theta - navmem.SIDE_HEADING["E"]))     # came into 5 from the west
+    assert (off <= math.radians(3.5)) == squared and (off == pytest.approx(math.radians(60))) != squared
+    assert starts[1][1][:2] == PAPER.region(5).centre                           # turned where it stood
+    assert abs(navmem._wrap(starts[0][1].theta)) < math.radians(45)              # the start: not turned
+    with pytest.raises(NavmemError, match="CoordinatorSettings.hand_over = -0.1 is out of range"):
+        navmem.CoordinatorSettings(hand_over=-0.1)
