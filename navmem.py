@@ -94,8 +94,8 @@ __all__ = [
     "wall_pose", "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards",
     "new_q_table", "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
     "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT",
-    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "frame_vote", "CoordinatorSettings",
-    "Task", "Coordinator",
+    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "frame_vote", "REGION_LOOKS",
+    "CoordinatorSettings", "Task", "Coordinator",
     # 9. Pictures
     "top_view",
 ]
@@ -5101,6 +5101,10 @@ def frame_vote(reads: Sequence):
     return max(reversed(reads), key=reads.count)
 
 
+REGION_LOOKS = ("facing_in", "past_border")
+"""The ways CoordinatorSettings.region_look reads the class of region after a crossing."""
+
+
 @dataclass(frozen=True)
 class CoordinatorSettings:
     """The upper level (the paper gives none of these numbers)."""
@@ -5124,6 +5128,17 @@ class CoordinatorSettings:
     does not cross it back and forth. With the bundled robot, from known starts with the true
     class of region, 2 frames reached the target in 21 of 30 tasks (a curve "left" by a robot
     still facing the wall, which cross corridor then backed out of), 4 in 30 of 30."""
+    region_look: str = "facing_in"
+    """How the robot reads the class of region after crossing a border: "facing_in", it squares up
+    to face straight in from the side it crossed (square_up) and reads one frame; "past_border",
+    the vote (frame_vote) of the region_frames frames at the decisions past the border, as the
+    behaviour that crossed it drove them. The class of region is what the views tell facing in, and
+    the frames past a border are taken by a behaviour still turning: with the bundled robot on the
+    alike paper map, frames past a border within 10 degrees of straight in were right in 99.1%,
+    30-45 degrees off 88.4%, beyond 90 58.0%; a Region Classifier trained on past-border frames
+    was right in 95.2% of its votes there, in 99.0% of the squared-up looks (one seed, 180 tasks).
+    The squared-up look is also the view the crossing behaviour that follows starts from (see
+    hand_over)."""
     observation_floor: float = 0.005
     """The least P(class of region seen | place) of the belief's observation model: a misread never
     makes the true place impossible (observation_model). With perfect percepts on the alike paper
@@ -5169,6 +5184,7 @@ class CoordinatorSettings:
                      low_open=True, high_open=True)
         _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
         _check_flag("CoordinatorSettings", "face_in", self.face_in)
+        _check_choice("CoordinatorSettings", "region_look", self.region_look, REGION_LOOKS)
         _check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
         _check_flag("CoordinatorSettings", "seek", self.seek)
 
@@ -5432,7 +5448,7 @@ class Coordinator:
             frames = []                                  # (region, class of region) of every decision past the border
 
             def look(world, moment, before=before, frames=frames):
-                if moment.ended and world.region not in (before, None):
+                if s.region_look == "past_border" and moment.ended and world.region not in (before, None):
                     side = m.side_towards(world.region, before)
                     frames.append((world.region, None if side is None else self.perceive.class_of_region(world, side)))
                 if watch is not None:
@@ -5460,7 +5476,11 @@ class Coordinator:
                 true_entry = entry_behind(now, theta, _OPPOSITE[left_by])
             else:
                 true_entry = true_entry if left_by is None else _OPPOSITE[left_by]
-                self.belief_step(left_by, true_entry, [z for r, z in frames if r is now][-s.region_frames:])
+                past = [z for r, z in frames if r is now][-s.region_frames:]
+                if left_by is not None and s.region_look == "facing_in":
+                    steps += self.square_up(true_entry)  # then observe reads the one frame facing in
+                    past = []
+                self.belief_step(left_by, true_entry, past)
             if localised is None and self._localised(now, true_entry):
                 localised = changes
             if learn and exit is not None:               # the upper level learns from crossing behaviours

@@ -119,13 +119,33 @@ def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageMod
 _SPLITS = ("train", "val", "test")
 
 
+class _Recording:
+    """A perception that passes everything on to ``perceive`` and calls ``record(world, entry)`` at
+    every class of region asked of it: the coordinator's looks."""
+
+    def __init__(self, perceive, record):
+        self._perceive, self._record = perceive, record
+
+    def __getattr__(self, name):
+        return getattr(self._perceive, name)
+
+    def __call__(self, world):
+        return self._perceive(world)
+
+    def class_of_region(self, world, entry):
+        self._record(world, entry)
+        return self._perceive.class_of_region(world, entry)
+
+
 def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split: str = "train") -> dict:
     """The frames the coordinator reads the class of region from, taken on the robot's own
-    trajectories: over ``tasks`` navigation tasks (half from known starts, half from unknown ones;
-    random stream (seed, split)), every decision past a border of a crossing activation (not a
-    go-away: the belief is not updated from those). Arrays by frame: 'poses' (N, 3), 'region' (N,)
-    the region entered, 'place_class' (N,) its class of region entered by the side crossed (index
-    into classes_of_region), 'crossing' (N,) which border crossing the frame belongs to."""
+    trajectories over ``tasks`` navigation tasks (half from known starts, half from unknown ones;
+    random stream (seed, split)). With CoordinatorSettings.region_look "facing_in" (the default),
+    every look it takes: squared up after each crossing, and at an unknown start; with
+    "past_border", every decision past a border of a crossing activation (not a go-away: the belief
+    is not updated from those). Arrays by frame: 'poses' (N, 3), 'region' (N,) the region entered,
+    'place_class' (N,) its class of region entered by the side crossed (index into
+    classes_of_region), 'crossing' (N,) which look (border crossing) the frame belongs to."""
     _check_range("trajectory_frames", "tasks", tasks, 1, 100_000, integer=True)
     if split not in _SPLITS:
         raise NavmemError(f"trajectory_frames: split {split!r} is not one of " + ", ".join(_SPLITS))
@@ -135,6 +155,14 @@ def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split
     rng = np.random.default_rng([seed, 21, _SPLITS.index(split)])
     out = {"poses": [], "region": [], "place_class": [], "crossing": []}
     crossing = [0]
+
+    def looked(world, entry):
+        if world.region is not None and entry in world.region.openings:
+            out["poses"].append(tuple(world.pose))
+            out["region"].append(world.region.index)
+            out["place_class"].append(names.index(class_of_region(m, world.region, entry)))
+            out["crossing"].append(crossing[0])
+            crossing[0] += 1
 
     def watch(world, moment):
         if not moment.ended:
@@ -149,8 +177,15 @@ def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split
         if moment.outcome is not None:
             crossing[0] += 1
 
-    for k in range(tasks):
-        coordinator.navigate(known=k % 2 == 0, rng=rng, watch=watch)
+    facing = coordinator.settings.region_look == "facing_in"
+    perceive = coordinator.perceive
+    if facing:
+        coordinator.perceive = _Recording(perceive, looked)
+    try:
+        for k in range(tasks):
+            coordinator.navigate(known=k % 2 == 0, rng=rng, watch=None if facing else watch)
+    finally:
+        coordinator.perceive = perceive
     return {"poses": np.array(out["poses"], float).reshape(-1, 3), "region": np.array(out["region"], np.int64),
             "place_class": np.array(out["place_class"], np.int64), "crossing": np.array(out["crossing"], np.int64)}
 
@@ -199,7 +234,7 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     names = classes_of_region(m)
     here = ProcessingImageModule(m, pim.region, pim.view, pim.baseline, pim.data, pim.seed, pim.cameras.settings)
     recorder = Coordinator(m, learners, PIMPerception(here, region="truth", view="cameras"), seed=seed)
-    k = recorder.settings.region_frames
+    k = recorder.settings.region_frames if recorder.settings.region_look == "past_border" else 1
     frames, views = {}, {}
     for split, count in zip(_SPLITS, (tasks, tasks // 3, tasks // 3)):
         frames[split] = trajectory_frames(recorder, count, seed, split)
