@@ -1,6 +1,7 @@
 """navmem_lab.localisation: the figures of task rows checked by hand (medians of 0, no landmark-free
 start, no readings), the table they print, the checks made before any work, and navigation and
 localisation tasks with the ground-truth perception on small maps."""
+import math
 import warnings
 
 import numpy as np
@@ -211,6 +212,29 @@ def test_trajectory_frames_are_the_frames_past_a_border_with_their_class():
     assert not np.array_equal(other["poses"][:5], f["poses"][:5])            # a split has its own stream
     with pytest.raises(navmem.NavmemError, match="split 'dev'"):
         lab.trajectory_frames(coordinator(m), 1, split="dev")
+
+
+@pytest.mark.parametrize("look", navmem.REGION_LOOKS)
+def test_trajectory_frames_are_the_looks_the_coordinator_takes(look):
+    m = navmem.load_map("paper")
+    learners = {b.name: navmem.BehaviourLearner(m, b, seed=0) for b in navmem.behaviour_registry()
+                if navmem.scenarios(m, b)}
+    c = navmem.Coordinator(m, learners, navmem.GroundTruthPerception(), seed=0,
+                           settings=navmem.CoordinatorSettings(max_activations=6, region_look=look))
+    f = lab.trajectory_frames(c, 8, seed=0)
+    assert isinstance(c.perceive, navmem.GroundTruthPerception)                  # given back as it was
+    names = navmem.classes_of_region(m)
+    offs = []
+    for (x, y, theta), r, k in zip(f["poses"], f["region"], f["place_class"]):
+        region = m.regions[r]
+        sides = [side for side in region.openings if names[k] == navmem.class_of_region(m, region, side)]
+        offs.append(min(abs(navmem._wrap(theta - navmem.SIDE_HEADING[{"N": "S", "S": "N", "E": "W", "W": "E"}[side]]))
+                        for side in sides))
+    squared = np.array(offs) <= math.radians(3.5)
+    if look == "facing_in":                    # one squared-up frame a look, as many as the reads it scored
+        assert squared.all() and len(np.unique(f["crossing"])) == len(f["crossing"]) == len(c.reads)
+    else:                                      # several frames a crossing, as the behaviour drove them
+        assert not squared.all() and len(np.unique(f["crossing"])) < len(f["crossing"])
 
 
 def test_frame_votes_take_the_last_frames_in_the_region_entered_as_the_coordinator_does():
