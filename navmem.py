@@ -5170,7 +5170,7 @@ class CoordinatorSettings:
     see Coordinator._seeking); False: always the route's behaviour of the most likely place.
     With the bundled robot and a Region Classifier trained on its trajectories, on the alike paper
     map: certain and right within the map's minimum + 2 crossings in 92% of 300 far-target tasks
-    with it, 88% without (3 seeds)."""
+    with it, 88% without (3 seeds; measured with region_look "past_border" and no hand_over)."""
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -5403,11 +5403,13 @@ class Coordinator:
         The coordinator acts on its belief over places (self.belief): it runs a behaviour of the
         most likely place (believed_place; while the belief is not certain, with settings.seek, the
         one whose exit is the information_move) and, after every activation, predicts from the side the
-        robot left by and updates from the class of region it sees (belief_step). known=True: the
-        belief starts certain at the start region and side; known=False: uniform over every place,
-        then updated with the class of region seen at the start. With learn=True, every activation
-        of a crossing behaviour is an SMDP update of the upper Q-table, from the most likely place
-        before to the most likely place after.
+        robot left by and updates from the class of region it sees (belief_step; with
+        settings.region_look "facing_in" looking squared up from the side it crossed, and a crossing
+        behaviour is handed the robot facing in: settings.hand_over). known=True: the belief starts
+        certain at the start region and side; known=False: uniform over every place, then updated
+        with the class of region seen at the start (squared up first with settings.face_in). With
+        learn=True, every activation of a crossing behaviour is an SMDP update of the upper Q-table,
+        from the most likely place before to the most likely place after.
         ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
         """
         rng = self.rng if rng is None else rng

@@ -7,9 +7,10 @@ its belief was certain and right, beside the fewest the map itself needs from th
 time to localise. summarise_tasks() turns them into the report's figures (Wilson intervals), and
 localisation_figures() runs it all over seeds on the alike paper map and the painted one: the
 figures of `navmem localisation` and of reproduce's sections 2 and 5. trajectory_frames() records the
-frames the coordinator reads the class of region from, on the robot's own trajectories past the
-borders; trajectory_region_classifier() trains the Region Classifier on them and measures it, and the
-vote of frames the coordinator takes (frame_votes), on held-out trajectories beside the 1-NN baseline.
+frames the coordinator reads the class of region from, on the robot's own trajectories (its looks
+squared up after each crossing, or the frames past the borders: CoordinatorSettings.region_look);
+trajectory_region_classifier() trains the Region Classifier on them and measures it, and the class
+as the coordinator takes it (frame_votes), on held-out trajectories beside the 1-NN baseline.
 
 Uses from navmem.py: load_map, class_of_region (1. Map), train_pim, make_views_at, RegionClassifier,
 ProcessingImageModule, PIMPerception (4, 8), frame_vote (8),
@@ -205,10 +206,11 @@ def frame_votes(frames: dict, read, k: int) -> tuple:
 
 
 TRAJECTORY_REGION = RegionSettings(layer1_per_class=128, layer2_per_class=32)
-"""The Region Classifier's sizes for trajectory frames (thousands of views of 7 classes): trained on
-9,682 frames of 360 tasks, on 3,404 held-out frames (840 crossings), 128 / 32 prototypes a class
-(layers 1 / 2) gave 94.9% of frames right and 96.7% of votes, 64 / 16 93.5% (95.4%) in 60% of the
-time, the default 32 / 8 92.5% (95.0%); the 1-NN baseline 94.5% (97.1%)."""
+"""The Region Classifier's sizes for trajectory frames (thousands of views of 7 classes), chosen on
+the frames past the borders (region_look "past_border"): trained on 9,682 frames of 360 tasks, on
+3,404 held-out frames (840 crossings), 128 / 32 prototypes a class (layers 1 / 2) gave 94.9% of
+frames right and 96.7% of votes, 64 / 16 93.5% (95.4%) in 60% of the time, the default 32 / 8
+92.5% (95.0%); the 1-NN baseline 94.5% (97.1%)."""
 
 
 def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks: int = 600,
@@ -223,8 +225,9 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     baseline's codebook, the training frames), 'vote_confusion' (true class x class voted, counts, on
     the validation crossings: the observation model of the vote as the coordinator uses it), and
     the held-out figures: 'frames' / 'frames_baseline' (share of test frames right, Region Classifier
-    / 1-NN), 'votes' / 'votes_baseline' (share of test crossings whose vote of region_frames frames
-    is right), 'n_frames', 'n_crossings', 'n_train'.
+    / 1-NN), 'votes' / 'votes_baseline' (share of test crossings whose class as the coordinator
+    takes it is right: the vote of region_frames frames with region_look "past_border", the one
+    squared-up frame with "facing_in"), 'n_frames', 'n_crossings', 'n_train'.
     """
     from navmem_lab.experiments import confusion_matrix, nearest_neighbour_regions
     pim, learners = robot

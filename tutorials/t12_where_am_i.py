@@ -131,8 +131,11 @@ print(lab.upper_aliasing(twins)["verdict"])
 # measured confusion is the filter's observation model), its class of view
 # from the cameras. The coordinator runs a behaviour of the most likely place
 # (while it is not certain, the one of the information move); after each
-# activation it predicts and updates. We record the
-# belief after every crossing.
+# activation it predicts and updates. It reads the class of region squared
+# up: past a border it spins in place to face straight in from the side it
+# crossed, and looks once (`CoordinatorSettings.region_look`; at an unknown
+# start it faces the nearest compass direction first, `face_in`). We record
+# the belief after every crossing.
 
 # %%
 pim, learners = lab.load_robot(lab.bundled_robot("paper"))

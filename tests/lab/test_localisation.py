@@ -225,7 +225,7 @@ def test_trajectory_frames_are_the_looks_the_coordinator_takes(look):
     assert isinstance(c.perceive, navmem.GroundTruthPerception)                  # given back as it was
     names = navmem.classes_of_region(m)
     offs = []
-    for (x, y, theta), r, k in zip(f["poses"], f["region"], f["place_class"]):
+    for (_, _, theta), r, k in zip(f["poses"], f["region"], f["place_class"]):
         region = m.regions[r]
         sides = [side for side in region.openings if names[k] == navmem.class_of_region(m, region, side)]
         offs.append(min(abs(navmem._wrap(theta - navmem.SIDE_HEADING[{"N": "S", "S": "N", "E": "W", "W": "E"}[side]]))
