@@ -803,6 +803,8 @@ def test_square_up_faces_the_nearest_compass_direction_without_moving():
     assert c.square_up() == 0                                  # already square: no step
     with pytest.raises(NavmemError, match="CoordinatorSettings.face_in = 1 is not a switch"):
         navmem.CoordinatorSettings(face_in=1)
+    with pytest.raises(NavmemError, match="region_look.*'facing_in', 'past_border'"):
+        navmem.CoordinatorSettings(region_look="around")
 
 
 @pytest.mark.parametrize("face_in", [True, False])
@@ -836,10 +838,12 @@ def test_an_unknown_start_looks_squared_up_with_face_in_and_a_known_start_does_n
     assert not all(off <= math.radians(3.5) for off in known_offs)
 
 
-@pytest.mark.parametrize("hand_over, squared", [(math.radians(30), True), (math.pi, False)])
-def test_a_crossing_behaviour_is_handed_the_robot_facing_in_past_a_border(monkeypatch, hand_over, squared):
+@pytest.mark.parametrize("look, hand_over, squared", [("past_border", math.radians(30), True),
+                                                       ("past_border", math.pi, False),
+                                                       ("facing_in", math.pi, True)])   # it looked squared up
+def test_a_crossing_behaviour_is_handed_the_robot_facing_in_past_a_border(monkeypatch, look, hand_over, squared):
     learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
-    s = navmem.CoordinatorSettings(max_activations=3, hand_over=hand_over)
+    s = navmem.CoordinatorSettings(max_activations=3, hand_over=hand_over, region_look=look)
     c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), settings=s, seed=0)
     starts = []
 
