@@ -356,7 +356,7 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
                              **on_paths,
                              **{key: summarise_tasks(value) for key, value in rows.items()}})
             s = per_seed[-1]
-            paths = (f"on held-out trajectories {100 * s['votes']:.1f}% of votes (1-NN "
+            paths = (f"on held-out trajectories {100 * s['votes']:.1f}% of crossings read right (1-NN "
                      f"{100 * s['votes_baseline']:.1f}%), " if on_paths else "")
             used = "-" if s["as_used"] is None else f"{100 * s['as_used']:.1f}%"
             say(f"map {m.name}, seed {seed}: {paths}entry views {100 * s['class_of_region']:.1f}% (1-NN "
@@ -395,7 +395,7 @@ def format_localisation_figures(figures: dict) -> str:
                   *([f"| class of region right, held-out trajectory frames (noise on): one frame | "
                      f"{_spread(seeds, lambda s: s['frames'])} | "
                      f"1-NN {_spread(seeds, lambda s: s['frames_baseline'])} |",
-                     f"| class of region right, held-out trajectories: the vote of the frames past a border | "
+                     f"| class of region right, held-out trajectories, as the coordinator reads it after a crossing | "
                      f"{_spread(seeds, lambda s: s['votes'])} | 1-NN {_spread(seeds, lambda s: s['votes_baseline'])} |"]
                     if "votes" in seeds[0] else []),
                   f"| class of region right (held-out entry views, noise on) | "
