@@ -5248,12 +5248,13 @@ class Coordinator:
         n = len(self.map.regions)
         self.q = np.zeros((n, 4, n, len(self.behaviours)))          # (region, entry side, target, behaviour)
         self._hops = {r.label: self.map.hops(r.label) for r in self.map.regions}
+        self._drives = self._drive_lengths()
         for reg in self.map.regions:
             for e, entry in enumerate("NESW"):
                 if entry not in reg.openings:
                     continue
                 for target in self.map.regions:
-                    exit = self._route_exit(reg, target)
+                    exit = self._route_exit(reg, target, entry)
                     for k, b in enumerate(self.behaviours):
                         if exit is not None and behaviour_fits(b, reg, entry, exit):
                             self.q[reg.index, e, target.index, k] = self.settings.prior
@@ -5287,14 +5288,58 @@ class Coordinator:
         self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
                          for kind in b.region_kinds}
 
-    def _route_exit(self, region: Region, target: Region) -> str | None:
+    def _drive_lengths(self) -> dict:
+        """{target label: {place: the fewest crossings that take a robot from that place (region, side
+        entered by) into the target, each by a side some crossing behaviour leaves its place by}};
+        a place from which none do is missing. On a map without a turn-back behaviour no route
+        leaves a region by the side it came in by, and the shortest route over the regions may
+        need that (from corridor 15 entered from the west, region 14 behind it is 7 crossings
+        away on the paper map, not 1)."""
+        where = places(self.map)
+        moves = {}
+        for label, entry in where:
+            region = self.map.region(label)
+            fits = {exit for _, _, exit in self.choices(region, entry)}
+            moves[(label, entry)] = [(self.map.neighbours(region)[x].label, _OPPOSITE[x])
+                                     for x in region.openings if x in fits]
+        out = {}
+        for target in self.map.regions:
+            d, frontier = {p: 0 for p in where if p[0] == target.label}, True
+            while frontier:                             # unit steps on a few dozen places: relax to the end
+                frontier = False
+                for p in where:
+                    best = min((d[q] + 1 for q in moves[p] if q in d), default=None)
+                    if p[0] != target.label and best is not None and best < d.get(p, best + 1):
+                        d[p], frontier = best, True
+            out[target.label] = d
+        return out
+
+    def _route_exit(self, region: Region, target: Region, entry: str | None = None) -> str | None:
         """The side of ``region`` that a shortest route to ``target`` leaves by (None when there, or when
-        no route leads there: a map may hold separate loops)."""
+        no route leads there: a map may hold separate loops). Given the side ``entry`` it came in by,
+        the shortest route the behaviours can drive (_drive_lengths: none leaves by its entry
+        but a turn-back); else the shortest over the regions."""
         if region is target:
             return None
+        if entry is not None:
+            d = self._drives[target.label]
+            fits = {exit for _, _, exit in self.choices(region, entry)}
+            ahead = {x: (self.map.neighbours(region)[x].label, _OPPOSITE[x]) for x in region.openings if x in fits}
+            sides = [x for x in region.openings if x in ahead and ahead[x] in d]
+            return min(sides, key=lambda x: d[ahead[x]]) if sides else None
         hops = self._hops[target.label]                 # only the regions from which the target can be reached
         sides = [side for side in region.openings if self.map.neighbours(region)[side].label in hops]
         return min(sides, key=lambda side: hops[self.map.neighbours(region)[side].label]) if sides else None
+
+    def route_length(self, start, entry: str, target) -> int | None:
+        """The fewest region crossings that drive a robot from ``start`` entered by side ``entry`` into
+        ``target``, each by a side a crossing behaviour can leave by (see _drive_lengths): the
+        shortest route this robot can take; None when it cannot get there."""
+        start, target = self.map.region(start), self.map.region(target)
+        if entry not in start.openings:
+            raise NavmemError(f"region {start.label} cannot be entered by side {entry!r}; its sides are "
+                              + ", ".join(start.openings))
+        return self._drives[target.label].get((start.label, entry))
 
     def choices(self, region: Region, entry: str) -> list:
         """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``

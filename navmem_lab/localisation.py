@@ -60,7 +60,8 @@ def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bo
     task = coordinator.navigate(start.label, target.label, known=known, rng=rng, entry=entry)
     least = 0 if known else minimum[(start.label, entry)]
     return {"start": start.label, "entry": entry, "target": target.label, "known": known, "success": task.success,
-            "activations": task.activations, "shortest": hops[target.label], "localised": task.localised,
+            "activations": task.activations, "shortest": hops[target.label],
+            "drivable": coordinator.route_length(start.label, entry, target.label), "localised": task.localised,
             "minimum": least, "crossings": task.regions,
             "within": task.localised is not None and least is not None and task.localised <= least + 2}
 
@@ -68,8 +69,10 @@ def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bo
 def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: int = 0) -> list:
     """``tasks`` navigation tasks from random starts (region and side) to random other regions, each
     a dict: start, entry, target, known, success, activations, shortest (region crossings of the
-    shortest route), localised (crossings until the belief was certain and right, None if never),
-    minimum (the fewest the map needs from that start: 0 when known), within (localised <= minimum + 2)."""
+    shortest route), drivable (of the shortest route the behaviours can drive from that start and
+    side, Coordinator.route_length: none leaves by its entry but a turn-back), localised (crossings
+    until the belief was certain and right, None if never), minimum (the fewest the map needs from
+    that start: 0 when known), within (localised <= minimum + 2)."""
     _check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 12, known])
     minimum = localisation_crossings(coordinator.map)
@@ -87,10 +90,12 @@ def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0) -> l
 
 def summarise_tasks(rows: list) -> dict:
     """The figures of a list of task rows: success and its Wilson interval; activations and region
-    changes per task, the shortest route's crossings and the share of tasks within 1.5 x shortest + minimum activations;
-    localisation: share certain and right within minimum + 2 crossings (with its interval), and
-    the median crossings until certain beside the map's own median minimum (either None when no task
-    has one: never certain, or every start needs a landmark)."""
+    changes per task, the shortest route's crossings and the share of tasks within 1.5 x shortest +
+    minimum activations; the same against the shortest drivable route ('drivable',
+    'within_drivable_budget': None when no row has one); localisation: share certain and right
+    within minimum + 2 crossings (with its interval), and the median crossings until certain beside
+    the map's own median minimum (either None when no task has one: never certain, or every start
+    needs a landmark)."""
     if not rows:
         raise NavmemError("no tasks to summarise")
     n = len(rows)
@@ -99,11 +104,15 @@ def summarise_tasks(rows: list) -> dict:
     localised = [r["localised"] for r in rows if r["localised"] is not None]
     minimum = [r["minimum"] for r in rows if r["minimum"] is not None]
     budget = sum(r["activations"] <= 1.5 * r["shortest"] + (r["minimum"] or 0) for r in rows)
+    drives = [r for r in rows if r.get("drivable") is not None]
+    drive_budget = sum(r["activations"] <= 1.5 * r["drivable"] + (r["minimum"] or 0) for r in drives)
     return {"tasks": n, "success": ok / n, "success_interval": wilson_interval(ok, n),
             "activations": float(np.mean([r["activations"] for r in rows])),
             "shortest": float(np.mean([r["shortest"] for r in rows])),
             "regions": float(np.mean([r["crossings"] for r in rows])),
             "within_budget": budget / n,
+            "drivable": float(np.mean([r["drivable"] for r in drives])) if drives else None,
+            "within_drivable_budget": drive_budget / len(drives) if drives else None,
             "localised_within": within / n, "localised_interval": wilson_interval(within, n),
             "localised_median": float(np.median(localised)) if localised else None,
             "never_localised": n - len(localised),
@@ -412,6 +421,10 @@ def format_localisation_figures(figures: dict) -> str:
                          f"{_spread(seeds, lambda s, k=key: s[k]['activations'], 1, 2, '')} / "
                          f"{_spread(seeds, lambda s, k=key: s[k]['shortest'], 1, 2, '')} "
                          f"| within 1.5 x shortest + minimum: {100 * q['within_budget']:.0f}% |")
+            if q.get("drivable") is not None:
+                lines.append(f"| shortest route the behaviours can drive (no U-turn), {what} | "
+                             f"{_spread(seeds, lambda s, k=key: s[k]['drivable'], 1, 2, '')} | within 1.5 x "
+                             f"it + minimum: {100 * q['within_drivable_budget']:.0f}% |")
         q = p["localise"]
         lines += [f"| certain and right within the map's minimum + 2 crossings (far targets) | "
                   f"{_spread(seeds, lambda s: s['localise']['localised_within'])} | "

@@ -863,3 +863,36 @@ def test_a_crossing_behaviour_is_handed_the_robot_facing_in_past_a_border(monkey
     assert abs(navmem._wrap(starts[0][1].theta)) < math.radians(45)              # the start: not turned
     with pytest.raises(NavmemError, match="CoordinatorSettings.hand_over = -0.1 is out of range"):
         navmem.CoordinatorSettings(hand_over=-0.1)
+
+
+def test_the_a_priori_route_is_the_shortest_the_behaviours_can_drive():
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
+    opposite = {"N": "S", "S": "N", "E": "W", "W": "E"}
+
+    def slow(start, entry, target):                     # breadth first over (region, side entered by), no U-turn
+        frontier, seen, depth = [(start, entry)], {(start, entry)}, 0
+        while frontier:
+            if any(label == target for label, _ in frontier):
+                return depth
+            nxt = []
+            for label, side in frontier:
+                for exit, there in PAPER.neighbours(label).items():
+                    place = (there.label, opposite[exit])
+                    if exit != side and place not in seen:
+                        seen.add(place)
+                        nxt.append(place)
+            frontier, depth = nxt, depth + 1
+        return None
+
+    for label, entry in navmem.places(PAPER):
+        for target in ("1", "9", "14", "16"):
+            assert c.route_length(label, entry, target) == slow(label, entry, target), (label, entry, target)
+    assert c.route_length(15, "W", 14) == 7 and c.route_length(15, "E", 14) == 1
+    fifteen, fourteen = PAPER.region(15), PAPER.region(14)
+    assert c._route_exit(fifteen, fourteen) == "W"                       # over the regions: back the way it came
+    assert c._route_exit(fifteen, fourteen, "W") == "E"                  # what it can drive: on round the loop
+    k = next(k for k, b, exit in c.choices(fifteen, "W") if exit == "E")
+    assert c.q[fifteen.index, "NESW".index("W"), fourteen.index, k] == c.settings.prior
+    with pytest.raises(NavmemError, match="region 15 cannot be entered by side 'N'"):
+        c.route_length(15, "N", 14)
