@@ -5214,7 +5214,8 @@ class Task(NamedTuple):
 class Coordinator:
     """The upper level: picks a behaviour for the class of region, its entry side and the target;
     runs it until it ends; rewards it; and learns which to pick (an SMDP Q-table over
-    (region, entry side, target) x behaviour), starting from the map's routes as a priori knowledge.
+    (region, entry side, target) x behaviour), starting from the map's routes as a priori knowledge
+    (from each place, the shortest route its behaviours can drive: route_length).
 
     ``learners`` maps behaviour names to BehaviourLearner (their tables are used, not changed).
     An activation that ends touching a wall (a time-out) is followed by the region's go-away
