@@ -586,8 +586,11 @@ def test_the_route_is_the_upper_levels_a_priori_knowledge(coordinator):
                 if route_exit != entry:                            # the route does not go back out
                     assert c.q[state][best[0]] == c.settings.prior, (reg.label, entry, target.label)
                     assert hops[nxt.label] == hops[reg.label] - 1, (reg.label, entry, target.label)
-                else:
-                    assert c.q[state][best[0]] == 0.0
+                else:              # no behaviour leaves by its entry: the shortest route it can drive
+                    assert c.q[state][best[0]] == c.settings.prior, (reg.label, entry, target.label)
+                    after = c.route_length(nxt.label, navmem._OPPOSITE[best[2]], target.label)
+                    drive = c.route_length(reg.label, entry, target.label)
+                    assert after == drive - 1 and drive >= hops[reg.label], (reg.label, entry, target.label)
 
 
 def test_choices_are_the_behaviours_that_fit(coordinator):
