@@ -94,8 +94,8 @@ __all__ = [
     "wall_pose", "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards",
     "new_q_table", "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
     "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT",
-    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "frame_vote", "CoordinatorSettings",
-    "Task", "Coordinator",
+    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "frame_vote", "REGION_LOOKS",
+    "CoordinatorSettings", "Task", "Coordinator",
     # 9. Pictures
     "top_view",
 ]
@@ -5101,6 +5101,10 @@ def frame_vote(reads: Sequence):
     return max(reversed(reads), key=reads.count)
 
 
+REGION_LOOKS = ("facing_in", "past_border")
+"""The ways CoordinatorSettings.region_look reads the class of region after a crossing."""
+
+
 @dataclass(frozen=True)
 class CoordinatorSettings:
     """The upper level (the paper gives none of these numbers)."""
@@ -5124,6 +5128,17 @@ class CoordinatorSettings:
     does not cross it back and forth. With the bundled robot, from known starts with the true
     class of region, 2 frames reached the target in 21 of 30 tasks (a curve "left" by a robot
     still facing the wall, which cross corridor then backed out of), 4 in 30 of 30."""
+    region_look: str = "facing_in"
+    """How the robot reads the class of region after crossing a border: "facing_in", it squares up
+    to face straight in from the side it crossed (square_up) and reads one frame; "past_border",
+    the vote (frame_vote) of the region_frames frames at the decisions past the border, as the
+    behaviour that crossed it drove them. The class of region is what the views tell facing in, and
+    the frames past a border are taken by a behaviour still turning: with the bundled robot on the
+    alike paper map, frames past a border within 10 degrees of straight in were right in 99.1%,
+    30-45 degrees off 88.4%, beyond 90 58.0%; a Region Classifier trained on past-border frames
+    was right in 95.2% of its votes there, in 99.0% of the squared-up looks (one seed, 180 tasks).
+    The squared-up look is also the view the crossing behaviour that follows starts from (see
+    hand_over)."""
     observation_floor: float = 0.005
     """The least P(class of region seen | place) of the belief's observation model: a misread never
     makes the true place impossible (observation_model). With perfect percepts on the alike paper
@@ -5131,6 +5146,21 @@ class CoordinatorSettings:
     map's own minimum from every start (navmem aliasing --upper); 0.02 needed 1 more from 18 of its
     40 starts and 2 more from 4, so "the minimum + 2" left no room for a misread there. (On a
     painted map no floor makes one look certain: 27 classes, each floored.)"""
+    face_in: bool = True
+    """At an unknown start, before its first look, the robot spins in place to face the nearest
+    compass direction (square_up): the class of region is what the views tell facing in, and it is
+    read there from one frame with no vote. An unknown start's heading is up to 15 degrees (sd) off
+    straight in: with the bundled robot on the alike paper map, a Region Classifier trained on its
+    trajectories read the start's class right in 90.3% of 300 starts as they were, 99.7% squared up
+    (one seed); off 10-20 degrees 89%, beyond 20 64%. False: it looks as it stands."""
+    hand_over: float = math.radians(30)
+    """[rad] A crossing behaviour activated in a region the robot has just entered starts facing
+    straight in (from the side it crossed: square_up) when the robot heads more than this off it;
+    pi: never. The behaviours learned from entry poses heading in (entry_pose: within N(0, 15
+    degrees)), but the one before runs on for CoordinatorSettings.region_frames decisions past the
+    border, a curve's still turning: with the bundled robot on the alike paper map, cross corridor
+    handed a robot within 30 degrees of straight in left by the side it was run for in 372 of 372
+    activations, 30-60 degrees off in 65% of 49, 60-120 in 13% of 46 (150 tasks, true percepts)."""
     certain: float = 0.95
     """The belief counts the robot's place as certain once the most likely place holds this much."""
     seek: bool = True
@@ -5140,7 +5170,7 @@ class CoordinatorSettings:
     see Coordinator._seeking); False: always the route's behaviour of the most likely place.
     With the bundled robot and a Region Classifier trained on its trajectories, on the alike paper
     map: certain and right within the map's minimum + 2 crossings in 92% of 300 far-target tasks
-    with it, 88% without (3 seeds)."""
+    with it, 88% without (3 seeds; measured with region_look "past_border" and no hand_over)."""
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -5153,6 +5183,9 @@ class CoordinatorSettings:
         _check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
                      low_open=True, high_open=True)
         _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
+        _check_flag("CoordinatorSettings", "face_in", self.face_in)
+        _check_choice("CoordinatorSettings", "region_look", self.region_look, REGION_LOOKS)
+        _check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
         _check_flag("CoordinatorSettings", "seek", self.seek)
 
 
@@ -5181,7 +5214,8 @@ class Task(NamedTuple):
 class Coordinator:
     """The upper level: picks a behaviour for the class of region, its entry side and the target;
     runs it until it ends; rewards it; and learns which to pick (an SMDP Q-table over
-    (region, entry side, target) x behaviour), starting from the map's routes as a priori knowledge.
+    (region, entry side, target) x behaviour), starting from the map's routes as a priori knowledge
+    (from each place, the shortest route its behaviours can drive: route_length).
 
     ``learners`` maps behaviour names to BehaviourLearner (their tables are used, not changed).
     An activation that ends touching a wall (a time-out) is followed by the region's go-away
@@ -5215,12 +5249,13 @@ class Coordinator:
         n = len(self.map.regions)
         self.q = np.zeros((n, 4, n, len(self.behaviours)))          # (region, entry side, target, behaviour)
         self._hops = {r.label: self.map.hops(r.label) for r in self.map.regions}
+        self._drives = self._drive_lengths()
         for reg in self.map.regions:
             for e, entry in enumerate("NESW"):
                 if entry not in reg.openings:
                     continue
                 for target in self.map.regions:
-                    exit = self._route_exit(reg, target)
+                    exit = self._route_exit(reg, target, entry)
                     for k, b in enumerate(self.behaviours):
                         if exit is not None and behaviour_fits(b, reg, entry, exit):
                             self.q[reg.index, e, target.index, k] = self.settings.prior
@@ -5254,14 +5289,58 @@ class Coordinator:
         self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
                          for kind in b.region_kinds}
 
-    def _route_exit(self, region: Region, target: Region) -> str | None:
+    def _drive_lengths(self) -> dict:
+        """{target label: {place: the fewest crossings that take a robot from that place (region, side
+        entered by) into the target, each by a side some crossing behaviour leaves its place by}};
+        a place from which none do is missing. On a map without a turn-back behaviour no route
+        leaves a region by the side it came in by, and the shortest route over the regions may
+        need that (from corridor 15 entered from the west, region 14 behind it is 7 crossings
+        away on the paper map, not 1)."""
+        where = places(self.map)
+        moves = {}
+        for label, entry in where:
+            region = self.map.region(label)
+            fits = {exit for _, _, exit in self.choices(region, entry)}
+            moves[(label, entry)] = [(self.map.neighbours(region)[x].label, _OPPOSITE[x])
+                                     for x in region.openings if x in fits]
+        out = {}
+        for target in self.map.regions:
+            d, frontier = {p: 0 for p in where if p[0] == target.label}, True
+            while frontier:                             # unit steps on a few dozen places: relax to the end
+                frontier = False
+                for p in where:
+                    best = min((d[q] + 1 for q in moves[p] if q in d), default=None)
+                    if p[0] != target.label and best is not None and best < d.get(p, best + 1):
+                        d[p], frontier = best, True
+            out[target.label] = d
+        return out
+
+    def _route_exit(self, region: Region, target: Region, entry: str | None = None) -> str | None:
         """The side of ``region`` that a shortest route to ``target`` leaves by (None when there, or when
-        no route leads there: a map may hold separate loops)."""
+        no route leads there: a map may hold separate loops). Given the side ``entry`` it came in by,
+        the shortest route the behaviours can drive (_drive_lengths: none leaves by its entry
+        but a turn-back); else the shortest over the regions."""
         if region is target:
             return None
+        if entry is not None:
+            d = self._drives[target.label]
+            fits = {exit for _, _, exit in self.choices(region, entry)}
+            ahead = {x: (self.map.neighbours(region)[x].label, _OPPOSITE[x]) for x in region.openings if x in fits}
+            sides = [x for x in region.openings if x in ahead and ahead[x] in d]
+            return min(sides, key=lambda x: d[ahead[x]]) if sides else None
         hops = self._hops[target.label]                 # only the regions from which the target can be reached
         sides = [side for side in region.openings if self.map.neighbours(region)[side].label in hops]
         return min(sides, key=lambda side: hops[self.map.neighbours(region)[side].label]) if sides else None
+
+    def route_length(self, start, entry: str, target) -> int | None:
+        """The fewest region crossings that drive a robot from ``start`` entered by side ``entry`` into
+        ``target``, each by a side a crossing behaviour can leave by (see _drive_lengths): the
+        shortest route this robot can take; None when it cannot get there."""
+        start, target = self.map.region(start), self.map.region(target)
+        if entry not in start.openings:
+            raise NavmemError(f"region {start.label} cannot be entered by side {entry!r}; its sides are "
+                              + ", ".join(start.openings))
+        return self._drives[target.label].get((start.label, entry))
 
     def choices(self, region: Region, entry: str) -> list:
         """(index, behaviour, exit side) of every crossing behaviour that can run in ``region`` from ``entry``
@@ -5343,6 +5422,20 @@ class Coordinator:
             self.reads.append((class_of_region(self.map, self.world.region, entry), z))
         return belief_update(belief, self.observation[self._classes.index(z)])
 
+    def square_up(self, entry: str | None = None) -> int:
+        """Spin the robot in place (spin_left, spin_right) until it faces straight in from side ``entry``
+        (None: the nearest compass direction), within half a spin (3.5 degrees); returns the physics
+        steps it took (settings.face_in, settings.hand_over)."""
+        near = math.radians(3.5)
+        aims = "NESW" if entry is None else _OPPOSITE[entry]
+        for k in range(40):                        # 13 spins make a quarter turn: 26 reach any heading
+            theta = self.world.pose.theta
+            off = min((_wrap(SIDE_HEADING[side] - theta) for side in aims), key=abs)
+            if abs(off) <= near:
+                return k
+            self.world.step("spin_left" if off > 0 else "spin_right")
+        return k + 1
+
     def _localised(self, region: Region, entry: str) -> bool:
         """Is the belief certain (settings.certain), and right about (region, entry)?"""
         believed, side, p = self.believed_place()
@@ -5356,11 +5449,13 @@ class Coordinator:
         The coordinator acts on its belief over places (self.belief): it runs a behaviour of the
         most likely place (believed_place; while the belief is not certain, with settings.seek, the
         one whose exit is the information_move) and, after every activation, predicts from the side the
-        robot left by and updates from the class of region it sees (belief_step). known=True: the
-        belief starts certain at the start region and side; known=False: uniform over every place,
-        then updated with the class of region seen at the start. With learn=True, every activation
-        of a crossing behaviour is an SMDP update of the upper Q-table, from the most likely place
-        before to the most likely place after.
+        robot left by and updates from the class of region it sees (belief_step; with
+        settings.region_look "facing_in" looking squared up from the side it crossed, and a crossing
+        behaviour is handed the robot facing in: settings.hand_over). known=True: the belief starts
+        certain at the start region and side; known=False: uniform over every place, then updated
+        with the class of region seen at the start (squared up first with settings.face_in). With
+        learn=True, every activation of a crossing behaviour is an SMDP update of the upper Q-table,
+        from the most likely place before to the most likely place after.
         ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
         """
         rng = self.rng if rng is None else rng
@@ -5375,13 +5470,14 @@ class Coordinator:
                               f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
         true_entry = entry                           # where the robot truly is: for the record only
+        steps = contacts = changes = 0
         if known:
             self.belief = start_belief(m, start, entry)
         else:
+            steps += self.square_up() if s.face_in else 0
             self.belief = self.observe(start_belief(m), entry)
         localised = 0 if self._localised(start, true_entry) else None
-        steps = contacts = changes = 0
-        names, arrived = [], False
+        names, arrived, crossed = [], False, None          # crossed: the side it came in by, past a border
         hops = self._hops[target.label]
         for _ in range(s.max_activations):
             if self.world.region is target:
@@ -5389,6 +5485,9 @@ class Coordinator:
             believed, entry, _ = self.believed_place()
             k, b, exit = self._pick(believed, entry, target, learn, rng, arrived)
             learner = self.learners[b.name]
+            if crossed is not None and b.exit != "away" and \
+                    abs(_wrap(self.world.pose.theta - SIDE_HEADING[_OPPOSITE[crossed]])) > s.hand_over:
+                steps += self.square_up(crossed)          # hand over facing in, as the behaviours learned
             before, state = self.world.region, self._state(believed, entry, target)
             # The behaviour runs where the robot truly is: the region and side given to run_activation
             # only tell it when a border is crossed (the simulator's event) and name its outcome.
@@ -5397,7 +5496,7 @@ class Coordinator:
             frames = []                                  # (region, class of region) of every decision past the border
 
             def look(world, moment, before=before, frames=frames):
-                if moment.ended and world.region not in (before, None):
+                if s.region_look == "past_border" and moment.ended and world.region not in (before, None):
                     side = m.side_towards(world.region, before)
                     frames.append((world.region, None if side is None else self.perceive.class_of_region(world, side)))
                 if watch is not None:
@@ -5413,6 +5512,7 @@ class Coordinator:
             changes += now is not before
             arrived = now is not before
             left_by = None if now is before else m.side_towards(before, now)
+            crossed = None if left_by is None or b.exit == "away" else _OPPOSITE[left_by]
             theta = self.world.pose.theta
             if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
                 true_entry = entry_behind(now, theta, now.openings[0])
@@ -5424,7 +5524,11 @@ class Coordinator:
                 true_entry = entry_behind(now, theta, _OPPOSITE[left_by])
             else:
                 true_entry = true_entry if left_by is None else _OPPOSITE[left_by]
-                self.belief_step(left_by, true_entry, [z for r, z in frames if r is now][-s.region_frames:])
+                past = [z for r, z in frames if r is now][-s.region_frames:]
+                if left_by is not None and s.region_look == "facing_in":
+                    steps += self.square_up(true_entry)  # then observe reads the one frame facing in
+                    past = []
+                self.belief_step(left_by, true_entry, past)
             if localised is None and self._localised(now, true_entry):
                 localised = changes
             if learn and exit is not None:               # the upper level learns from crossing behaviours

@@ -7,9 +7,10 @@ its belief was certain and right, beside the fewest the map itself needs from th
 time to localise. summarise_tasks() turns them into the report's figures (Wilson intervals), and
 localisation_figures() runs it all over seeds on the alike paper map and the painted one: the
 figures of `navmem localisation` and of reproduce's sections 2 and 5. trajectory_frames() records the
-frames the coordinator reads the class of region from, on the robot's own trajectories past the
-borders; trajectory_region_classifier() trains the Region Classifier on them and measures it, and the
-vote of frames the coordinator takes (frame_votes), on held-out trajectories beside the 1-NN baseline.
+frames the coordinator reads the class of region from, on the robot's own trajectories (its looks
+squared up after each crossing, or the frames past the borders: CoordinatorSettings.region_look);
+trajectory_region_classifier() trains the Region Classifier on them and measures it, and the class
+as the coordinator takes it (frame_votes), on held-out trajectories beside the 1-NN baseline.
 
 Uses from navmem.py: load_map, class_of_region (1. Map), train_pim, make_views_at, RegionClassifier,
 ProcessingImageModule, PIMPerception (4, 8), frame_vote (8),
@@ -59,7 +60,8 @@ def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bo
     task = coordinator.navigate(start.label, target.label, known=known, rng=rng, entry=entry)
     least = 0 if known else minimum[(start.label, entry)]
     return {"start": start.label, "entry": entry, "target": target.label, "known": known, "success": task.success,
-            "activations": task.activations, "shortest": hops[target.label], "localised": task.localised,
+            "activations": task.activations, "shortest": hops[target.label],
+            "drivable": coordinator.route_length(start.label, entry, target.label), "localised": task.localised,
             "minimum": least, "crossings": task.regions,
             "within": task.localised is not None and least is not None and task.localised <= least + 2}
 
@@ -67,8 +69,10 @@ def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bo
 def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: int = 0) -> list:
     """``tasks`` navigation tasks from random starts (region and side) to random other regions, each
     a dict: start, entry, target, known, success, activations, shortest (region crossings of the
-    shortest route), localised (crossings until the belief was certain and right, None if never),
-    minimum (the fewest the map needs from that start: 0 when known), within (localised <= minimum + 2)."""
+    shortest route), drivable (of the shortest route the behaviours can drive from that start and
+    side, Coordinator.route_length: none leaves by its entry but a turn-back), localised (crossings
+    until the belief was certain and right, None if never), minimum (the fewest the map needs from
+    that start: 0 when known), within (localised <= minimum + 2)."""
     _check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 12, known])
     minimum = localisation_crossings(coordinator.map)
@@ -86,10 +90,12 @@ def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0) -> l
 
 def summarise_tasks(rows: list) -> dict:
     """The figures of a list of task rows: success and its Wilson interval; activations and region
-    changes per task, the shortest route's crossings and the share of tasks within 1.5 x shortest + minimum activations;
-    localisation: share certain and right within minimum + 2 crossings (with its interval), and
-    the median crossings until certain beside the map's own median minimum (either None when no task
-    has one: never certain, or every start needs a landmark)."""
+    changes per task, the shortest route's crossings and the share of tasks within 1.5 x shortest +
+    minimum activations; the same against the shortest drivable route ('drivable',
+    'within_drivable_budget': None when no row has one); localisation: share certain and right
+    within minimum + 2 crossings (with its interval), and the median crossings until certain beside
+    the map's own median minimum (either None when no task has one: never certain, or every start
+    needs a landmark)."""
     if not rows:
         raise NavmemError("no tasks to summarise")
     n = len(rows)
@@ -98,11 +104,15 @@ def summarise_tasks(rows: list) -> dict:
     localised = [r["localised"] for r in rows if r["localised"] is not None]
     minimum = [r["minimum"] for r in rows if r["minimum"] is not None]
     budget = sum(r["activations"] <= 1.5 * r["shortest"] + (r["minimum"] or 0) for r in rows)
+    drives = [r for r in rows if r.get("drivable") is not None]
+    drive_budget = sum(r["activations"] <= 1.5 * r["drivable"] + (r["minimum"] or 0) for r in drives)
     return {"tasks": n, "success": ok / n, "success_interval": wilson_interval(ok, n),
             "activations": float(np.mean([r["activations"] for r in rows])),
             "shortest": float(np.mean([r["shortest"] for r in rows])),
             "regions": float(np.mean([r["crossings"] for r in rows])),
             "within_budget": budget / n,
+            "drivable": float(np.mean([r["drivable"] for r in drives])) if drives else None,
+            "within_drivable_budget": drive_budget / len(drives) if drives else None,
             "localised_within": within / n, "localised_interval": wilson_interval(within, n),
             "localised_median": float(np.median(localised)) if localised else None,
             "never_localised": n - len(localised),
@@ -119,13 +129,33 @@ def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageMod
 _SPLITS = ("train", "val", "test")
 
 
+class _Recording:
+    """A perception that passes everything on to ``perceive`` and calls ``record(world, entry)`` at
+    every class of region asked of it: the coordinator's looks."""
+
+    def __init__(self, perceive, record):
+        self._perceive, self._record = perceive, record
+
+    def __getattr__(self, name):
+        return getattr(self._perceive, name)
+
+    def __call__(self, world):
+        return self._perceive(world)
+
+    def class_of_region(self, world, entry):
+        self._record(world, entry)
+        return self._perceive.class_of_region(world, entry)
+
+
 def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split: str = "train") -> dict:
     """The frames the coordinator reads the class of region from, taken on the robot's own
-    trajectories: over ``tasks`` navigation tasks (half from known starts, half from unknown ones;
-    random stream (seed, split)), every decision past a border of a crossing activation (not a
-    go-away: the belief is not updated from those). Arrays by frame: 'poses' (N, 3), 'region' (N,)
-    the region entered, 'place_class' (N,) its class of region entered by the side crossed (index
-    into classes_of_region), 'crossing' (N,) which border crossing the frame belongs to."""
+    trajectories over ``tasks`` navigation tasks (half from known starts, half from unknown ones;
+    random stream (seed, split)). With CoordinatorSettings.region_look "facing_in" (the default),
+    every look it takes: squared up after each crossing, and at an unknown start; with
+    "past_border", every decision past a border of a crossing activation (not a go-away: the belief
+    is not updated from those). Arrays by frame: 'poses' (N, 3), 'region' (N,) the region entered,
+    'place_class' (N,) its class of region entered by the side crossed (index into
+    classes_of_region), 'crossing' (N,) which look (border crossing) the frame belongs to."""
     _check_range("trajectory_frames", "tasks", tasks, 1, 100_000, integer=True)
     if split not in _SPLITS:
         raise NavmemError(f"trajectory_frames: split {split!r} is not one of " + ", ".join(_SPLITS))
@@ -135,6 +165,14 @@ def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split
     rng = np.random.default_rng([seed, 21, _SPLITS.index(split)])
     out = {"poses": [], "region": [], "place_class": [], "crossing": []}
     crossing = [0]
+
+    def looked(world, entry):
+        if world.region is not None and entry in world.region.openings:
+            out["poses"].append(tuple(world.pose))
+            out["region"].append(world.region.index)
+            out["place_class"].append(names.index(class_of_region(m, world.region, entry)))
+            out["crossing"].append(crossing[0])
+            crossing[0] += 1
 
     def watch(world, moment):
         if not moment.ended:
@@ -149,8 +187,15 @@ def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split
         if moment.outcome is not None:
             crossing[0] += 1
 
-    for k in range(tasks):
-        coordinator.navigate(known=k % 2 == 0, rng=rng, watch=watch)
+    facing = coordinator.settings.region_look == "facing_in"
+    perceive = coordinator.perceive
+    if facing:
+        coordinator.perceive = _Recording(perceive, looked)
+    try:
+        for k in range(tasks):
+            coordinator.navigate(known=k % 2 == 0, rng=rng, watch=None if facing else watch)
+    finally:
+        coordinator.perceive = perceive
     return {"poses": np.array(out["poses"], float).reshape(-1, 3), "region": np.array(out["region"], np.int64),
             "place_class": np.array(out["place_class"], np.int64), "crossing": np.array(out["crossing"], np.int64)}
 
@@ -170,10 +215,11 @@ def frame_votes(frames: dict, read, k: int) -> tuple:
 
 
 TRAJECTORY_REGION = RegionSettings(layer1_per_class=128, layer2_per_class=32)
-"""The Region Classifier's sizes for trajectory frames (thousands of views of 7 classes): trained on
-9,682 frames of 360 tasks, on 3,404 held-out frames (840 crossings), 128 / 32 prototypes a class
-(layers 1 / 2) gave 94.9% of frames right and 96.7% of votes, 64 / 16 93.5% (95.4%) in 60% of the
-time, the default 32 / 8 92.5% (95.0%); the 1-NN baseline 94.5% (97.1%)."""
+"""The Region Classifier's sizes for trajectory frames (thousands of views of 7 classes), chosen on
+the frames past the borders (region_look "past_border"): trained on 9,682 frames of 360 tasks, on
+3,404 held-out frames (840 crossings), 128 / 32 prototypes a class (layers 1 / 2) gave 94.9% of
+frames right and 96.7% of votes, 64 / 16 93.5% (95.4%) in 60% of the time, the default 32 / 8
+92.5% (95.0%); the 1-NN baseline 94.5% (97.1%)."""
 
 
 def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks: int = 600,
@@ -188,8 +234,9 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     baseline's codebook, the training frames), 'vote_confusion' (true class x class voted, counts, on
     the validation crossings: the observation model of the vote as the coordinator uses it), and
     the held-out figures: 'frames' / 'frames_baseline' (share of test frames right, Region Classifier
-    / 1-NN), 'votes' / 'votes_baseline' (share of test crossings whose vote of region_frames frames
-    is right), 'n_frames', 'n_crossings', 'n_train'.
+    / 1-NN), 'votes' / 'votes_baseline' (share of test crossings whose class as the coordinator
+    takes it is right: the vote of region_frames frames with region_look "past_border", the one
+    squared-up frame with "facing_in"), 'n_frames', 'n_crossings', 'n_train'.
     """
     from navmem_lab.experiments import confusion_matrix, nearest_neighbour_regions
     pim, learners = robot
@@ -199,7 +246,7 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     names = classes_of_region(m)
     here = ProcessingImageModule(m, pim.region, pim.view, pim.baseline, pim.data, pim.seed, pim.cameras.settings)
     recorder = Coordinator(m, learners, PIMPerception(here, region="truth", view="cameras"), seed=seed)
-    k = recorder.settings.region_frames
+    k = recorder.settings.region_frames if recorder.settings.region_look == "past_border" else 1
     frames, views = {}, {}
     for split, count in zip(_SPLITS, (tasks, tasks // 3, tasks // 3)):
         frames[split] = trajectory_frames(recorder, count, seed, split)
@@ -318,7 +365,7 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
                              **on_paths,
                              **{key: summarise_tasks(value) for key, value in rows.items()}})
             s = per_seed[-1]
-            paths = (f"on held-out trajectories {100 * s['votes']:.1f}% of votes (1-NN "
+            paths = (f"on held-out trajectories {100 * s['votes']:.1f}% of crossings read right (1-NN "
                      f"{100 * s['votes_baseline']:.1f}%), " if on_paths else "")
             used = "-" if s["as_used"] is None else f"{100 * s['as_used']:.1f}%"
             say(f"map {m.name}, seed {seed}: {paths}entry views {100 * s['class_of_region']:.1f}% (1-NN "
@@ -357,7 +404,7 @@ def format_localisation_figures(figures: dict) -> str:
                   *([f"| class of region right, held-out trajectory frames (noise on): one frame | "
                      f"{_spread(seeds, lambda s: s['frames'])} | "
                      f"1-NN {_spread(seeds, lambda s: s['frames_baseline'])} |",
-                     f"| class of region right, held-out trajectories: the vote of the frames past a border | "
+                     f"| class of region right, held-out trajectories, as the coordinator reads it after a crossing | "
                      f"{_spread(seeds, lambda s: s['votes'])} | 1-NN {_spread(seeds, lambda s: s['votes_baseline'])} |"]
                     if "votes" in seeds[0] else []),
                   f"| class of region right (held-out entry views, noise on) | "
@@ -374,6 +421,10 @@ def format_localisation_figures(figures: dict) -> str:
                          f"{_spread(seeds, lambda s, k=key: s[k]['activations'], 1, 2, '')} / "
                          f"{_spread(seeds, lambda s, k=key: s[k]['shortest'], 1, 2, '')} "
                          f"| within 1.5 x shortest + minimum: {100 * q['within_budget']:.0f}% |")
+            if q.get("drivable") is not None:
+                lines.append(f"| shortest route the behaviours can drive (no U-turn), {what} | "
+                             f"{_spread(seeds, lambda s, k=key: s[k]['drivable'], 1, 2, '')} | within 1.5 x "
+                             f"it + minimum: {100 * q['within_drivable_budget']:.0f}% |")
         q = p["localise"]
         lines += [f"| certain and right within the map's minimum + 2 crossings (far targets) | "
                   f"{_spread(seeds, lambda s: s['localise']['localised_within'])} | "

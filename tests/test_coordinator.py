@@ -586,8 +586,11 @@ def test_the_route_is_the_upper_levels_a_priori_knowledge(coordinator):
                 if route_exit != entry:                            # the route does not go back out
                     assert c.q[state][best[0]] == c.settings.prior, (reg.label, entry, target.label)
                     assert hops[nxt.label] == hops[reg.label] - 1, (reg.label, entry, target.label)
-                else:
-                    assert c.q[state][best[0]] == 0.0
+                else:              # no behaviour leaves by its entry: the shortest route it can drive
+                    assert c.q[state][best[0]] == c.settings.prior, (reg.label, entry, target.label)
+                    after = c.route_length(nxt.label, navmem._OPPOSITE[best[2]], target.label)
+                    drive = c.route_length(reg.label, entry, target.label)
+                    assert after == drive - 1 and drive >= hops[reg.label], (reg.label, entry, target.label)
 
 
 def test_choices_are_the_behaviours_that_fit(coordinator):
@@ -788,3 +791,111 @@ def test_a_contact_the_robot_arrives_with_is_the_crossing_behaviours_a_timeout_a
     monkeypatch.setattr(navmem, "run_activation", scripted)
     c.navigate(start=2, target=4, entry="W", rng=np.random.default_rng(0))
     assert ran == ["cross_corridor", "curve_turn_left", "curve_go_away"]
+
+
+def test_square_up_faces_the_nearest_compass_direction_without_moving():
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
+    x, y = PAPER.region(5).centre
+    for theta, side in ((0.3, "E"), (-0.3, "E"), (0.78, "E"), (0.8, "N"), (2.0, "N"), (-2.9, "W"), (-1.2, "S")):
+        c.world.reset((x, y, theta))
+        steps = c.square_up()
+        off = navmem._wrap(c.world.pose.theta - navmem.SIDE_HEADING[side])
+        assert abs(off) <= math.radians(3.5) and c.world.pose[:2] == (x, y), (theta, side)
+        assert steps == round(abs(navmem._wrap(navmem.SIDE_HEADING[side] - theta)) / math.radians(6.9)), theta
+    assert c.square_up() == 0                                  # already square: no step
+    with pytest.raises(NavmemError, match="CoordinatorSettings.face_in = 1 is not a switch"):
+        navmem.CoordinatorSettings(face_in=1)
+    with pytest.raises(NavmemError, match="region_look.*'facing_in', 'past_border'"):
+        navmem.CoordinatorSettings(region_look="around")
+
+
+@pytest.mark.parametrize("face_in", [True, False])
+def test_an_unknown_start_looks_squared_up_with_face_in_and_a_known_start_does_not_turn(monkeypatch, face_in):
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    s = navmem.CoordinatorSettings(max_activations=1, face_in=face_in)
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), settings=s, seed=0)
+    looks, starts = [], []
+
+    def look(self, world, entry):
+        looks.append(world.pose.theta)
+        return navmem.class_of_region(world.map, world.region, entry)
+
+    def stay(world, b, q, perceive, region, entry, exit, rng, **kw):   # the activation's start pose; no move
+        starts.append(world.pose)
+        return navmem.Activation(b.name, region.label, entry, exit, 1, 0.0, 0, "timeout")
+
+    monkeypatch.setattr(GroundTruthPerception, "class_of_region", look)
+    monkeypatch.setattr(navmem, "run_activation", stay)
+    offs = []
+    for seed in range(8):                                  # start headings N(0, 15 degrees) off straight in
+        for known in (True, False):
+            looks.clear()
+            c.navigate(start=6, target=12, known=known, rng=np.random.default_rng(seed), entry="W")
+        offs.append(abs(navmem._wrap(looks[0])))           # entered from the west: straight in is east, 0
+        assert abs(navmem._wrap(starts[-1].theta)) == offs[-1]           # it runs from where it looked
+        assert starts[-2][:2] == starts[-1][:2]                          # the same start, not moved
+    squared = [off <= math.radians(3.5) for off in offs]
+    assert all(squared) if face_in else not all(squared)
+    known_offs = [abs(navmem._wrap(p.theta)) for p in starts[::2]]       # a known start does not look: as placed
+    assert not all(off <= math.radians(3.5) for off in known_offs)
+
+
+@pytest.mark.parametrize("look, hand_over, squared", [("past_border", math.radians(30), True),
+                                                       ("past_border", math.pi, False),
+                                                       ("facing_in", math.pi, True)])   # it looked squared up
+def test_a_crossing_behaviour_is_handed_the_robot_facing_in_past_a_border(monkeypatch, look, hand_over, squared):
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    s = navmem.CoordinatorSettings(max_activations=3, hand_over=hand_over, region_look=look)
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), settings=s, seed=0)
+    starts = []
+
+    def scripted(world, b, q, perceive, region, entry, exit, rng, **kw):
+        starts.append((region.label, world.pose))
+        nxt = PAPER.neighbours(region)[exit]                  # into the next region, still turning: 60 deg off
+        heading = navmem.SIDE_HEADING[exit] + math.radians(60)
+        world.reset((*nxt.centre, heading))
+        return navmem.Activation(b.name, region.label, entry, exit, 7, 1.0, 0, "right_region")
+
+    monkeypatch.setattr(navmem, "run_activation", scripted)
+    task = c.navigate(start=6, target=12, known=True, rng=np.random.default_rng(0), entry="W")
+    assert [label for label, _ in starts] == ["6", "5"] and task.success
+    off = abs(navmem._wrap(starts[1][1].theta - navmem.SIDE_HEADING["E"]))     # came into 5 from the west
+    assert (off <= math.radians(3.5)) == squared and (off == pytest.approx(math.radians(60))) != squared
+    assert starts[1][1][:2] == PAPER.region(5).centre                           # turned where it stood
+    assert abs(navmem._wrap(starts[0][1].theta)) < math.radians(45)              # the start: not turned
+    with pytest.raises(NavmemError, match="CoordinatorSettings.hand_over = -0.1 is out of range"):
+        navmem.CoordinatorSettings(hand_over=-0.1)
+
+
+def test_the_a_priori_route_is_the_shortest_the_behaviours_can_drive():
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
+    c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
+    opposite = {"N": "S", "S": "N", "E": "W", "W": "E"}
+
+    def slow(start, entry, target):                     # breadth first over (region, side entered by), no U-turn
+        frontier, seen, depth = [(start, entry)], {(start, entry)}, 0
+        while frontier:
+            if any(label == target for label, _ in frontier):
+                return depth
+            nxt = []
+            for label, side in frontier:
+                for exit, there in PAPER.neighbours(label).items():
+                    place = (there.label, opposite[exit])
+                    if exit != side and place not in seen:
+                        seen.add(place)
+                        nxt.append(place)
+            frontier, depth = nxt, depth + 1
+        return None
+
+    for label, entry in navmem.places(PAPER):
+        for target in ("1", "9", "14", "16"):
+            assert c.route_length(label, entry, target) == slow(label, entry, target), (label, entry, target)
+    assert c.route_length(15, "W", 14) == 7 and c.route_length(15, "E", 14) == 1
+    fifteen, fourteen = PAPER.region(15), PAPER.region(14)
+    assert c._route_exit(fifteen, fourteen) == "W"                       # over the regions: back the way it came
+    assert c._route_exit(fifteen, fourteen, "W") == "E"                  # what it can drive: on round the loop
+    k = next(k for k, b, exit in c.choices(fifteen, "W") if exit == "E")
+    assert c.q[fifteen.index, "NESW".index("W"), fourteen.index, k] == c.settings.prior
+    with pytest.raises(NavmemError, match="region 15 cannot be entered by side 'N'"):
+        c.route_length(15, "N", 14)
