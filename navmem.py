@@ -5138,7 +5138,8 @@ class CoordinatorSettings:
     30-45 degrees off 88.4%, beyond 90 58.0%; a Region Classifier trained on past-border frames
     was right in 95.2% of its votes there, in 99.0% of the squared-up looks (one seed, 180 tasks).
     The squared-up look is also the view the crossing behaviour that follows starts from (see
-    hand_over)."""
+    hand_over). A robot lost (in a region that is not a neighbour of the one it left) starts again
+    from a uniform belief and reads as it stands, with no square-up."""
     observation_floor: float = 0.005
     """The least P(class of region seen | place) of the belief's observation model: a misread never
     makes the true place impossible (observation_model). With perfect percepts on the alike paper
@@ -5337,7 +5338,7 @@ class Coordinator:
         ``target``, each by a side a crossing behaviour can leave by (see _drive_lengths): the
         shortest route this robot can take; None when it cannot get there."""
         start, target = self.map.region(start), self.map.region(target)
-        if entry not in start.openings:
+        if not (isinstance(entry, str) and len(entry) == 1 and entry in start.openings):
             raise NavmemError(f"region {start.label} cannot be entered by side {entry!r}; its sides are "
                               + ", ".join(start.openings))
         return self._drives[target.label].get((start.label, entry))
@@ -5424,11 +5425,14 @@ class Coordinator:
 
     def square_up(self, entry: str | None = None) -> int:
         """Spin the robot in place (spin_left, spin_right) until it faces straight in from side ``entry``
-        (None: the nearest compass direction), within half a spin (3.5 degrees); returns the physics
-        steps it took (settings.face_in, settings.hand_over)."""
-        near = math.radians(3.5)
+        (None: the nearest compass direction), within half a spin (3.5 degrees for the default robot,
+        whose spin turns 6.9); returns the physics steps it took (settings.face_in, settings.hand_over)."""
+        if entry is not None and entry not in _OPPOSITE:
+            raise NavmemError(f"square_up: entry {entry!r} is not a side; give one of N, E, S, W (or None)")
+        spin = abs(differential_drive(*ACTIONS["spin_left"], self.world.robot.wheel_base)[1]) * self.world.robot.dt
+        near = max(math.radians(3.5), spin / 2)
         aims = "NESW" if entry is None else _OPPOSITE[entry]
-        for k in range(40):                        # 13 spins make a quarter turn: 26 reach any heading
+        for k in range(max(40, math.ceil(math.pi / spin) + 2)):      # 13 spins make a quarter turn: 27 half a turn
             theta = self.world.pose.theta
             off = min((_wrap(SIDE_HEADING[side] - theta) for side in aims), key=abs)
             if abs(off) <= near:
@@ -5456,7 +5460,8 @@ class Coordinator:
         with the class of region seen at the start (squared up first with settings.face_in). With
         learn=True, every activation of a crossing behaviour is an SMDP update of the upper Q-table,
         from the most likely place before to the most likely place after.
-        ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
+        ``watch(world, moment)`` is shown every activation as it runs (see run_activation); the
+        square-up spins between activations are not shown.
         """
         rng = self.rng if rng is None else rng
         m, s = self.map, self.settings
@@ -5465,8 +5470,8 @@ class Coordinator:
         target = m.region(target) if target is not None else targets[rng.integers(len(targets))]
         if entry is None:
             entry = start.openings[rng.integers(len(start.openings))]
-        elif entry not in start.openings:
-            raise NavmemError(f"region {start.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} "
+        elif not (isinstance(entry, str) and len(entry) == 1 and entry in start.openings):
+            raise NavmemError(f"region {start.label} has no opening on its {_SIDE_NAME.get(str(entry), repr(entry))} "
                               f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
         true_entry = entry                           # where the robot truly is: for the record only

@@ -313,13 +313,19 @@ def bench_batch_clear(map_name: str = "paper", B: int = 64, steps: int = 20, rep
     navmem.Robots and as a loop of Worlds, best of ``repeats``: the batch's quickest case (no
     exact wall or contact test is ever needed), beside bench_batch's random driving."""
     _check_range("bench_batch_clear", "B", B, 1, 100_000, integer=True)
+    _check_range("bench_batch_clear", "steps", steps, 1, None, integer=True)
     _check_range("bench_batch_clear", "repeats", repeats, 1, 100, integer=True)
     robots = Robots(map_name, B, seed=seed)
     poses = []
-    while len(poses) < B:                            # poses whose fine square is clear of reach
+    for _ in range(1000 * B):                        # poses whose fine square is clear of reach
         p = robots.world.random_pose()
         if robots._near(np.array([p[0]]), np.array([p[1]]))[0] == 0:
             poses.append(p)
+            if len(poses) == B:
+                break
+    else:
+        raise NavmemError(f"bench_batch_clear: map {robots.map.name!r} has too few poses far from every wall "
+                          f"({len(poses)} of {B} in {1000 * B} tries)")
     worlds = [World(robots.map, pose=p) for p in poses]
     spin = list(ACTIONS).index("spin_left")
     acts = np.full(B, spin)

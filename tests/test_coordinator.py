@@ -804,6 +804,11 @@ def test_square_up_faces_the_nearest_compass_direction_without_moving():
         assert abs(off) <= math.radians(3.5) and c.world.pose[:2] == (x, y), (theta, side)
         assert steps == round(abs(navmem._wrap(navmem.SIDE_HEADING[side] - theta)) / math.radians(6.9)), theta
     assert c.square_up() == 0                                  # already square: no step
+    with pytest.raises(NavmemError, match="square_up: entry 'X' is not a side"):
+        c.square_up("X")
+    for bad in ("", "EW"):
+        with pytest.raises(NavmemError, match="region 5 has no opening"):
+            c.navigate(start=5, target=6, entry=bad)
     with pytest.raises(NavmemError, match="CoordinatorSettings.face_in = 1 is not a switch"):
         navmem.CoordinatorSettings(face_in=1)
     with pytest.raises(NavmemError, match="region_look.*'facing_in', 'past_border'"):
@@ -899,3 +904,6 @@ def test_the_a_priori_route_is_the_shortest_the_behaviours_can_drive():
     assert c.q[fifteen.index, "NESW".index("W"), fourteen.index, k] == c.settings.prior
     with pytest.raises(NavmemError, match="region 15 cannot be entered by side 'N'"):
         c.route_length(15, "N", 14)
+    for bad in ("", "EW", 5, None):                 # not one side: openings is a string, "" and "EW" are in it
+        with pytest.raises(NavmemError, match="region 15 cannot be entered by side"):
+            c.route_length(15, bad, 14)

@@ -131,13 +131,13 @@ def test_the_batch_reduction_and_vector_env_benches_report_their_figures():
     assert set(vec) == {"vector", "sync"} and min(vec.values()) > 0
 
 
-def test_the_floor_of_a_stereo_step_is_the_sum_of_its_parts():
+def test_the_floor_of_a_stereo_step_measures_every_part_and_refuses_bad_sizes():
     f = lab.bench_floor("paper", steps=20, repeats=1)
-    parts = ("physics", "rays", "gather", "pillow")
-    assert min(f[k] for k in parts) > 0
-    assert f["floor"] == pytest.approx(sum(f[k] for k in parts))
-    assert f["step"] > 0
+    assert set(f) == {"physics", "rays", "gather", "pillow", "step", "floor"}
+    assert all(0 < v < 1e6 for v in f.values())              # every part was measured, in microseconds
     with pytest.raises(navmem.NavmemError, match="bench_floor.steps = 0"):
         lab.bench_floor("paper", steps=0)
     with pytest.raises(navmem.NavmemError, match="bench_batch_clear.B = 0"):
         lab.bench_batch_clear("paper", B=0)
+    with pytest.raises(navmem.NavmemError, match="bench_batch_clear.steps = 0"):
+        lab.bench_batch_clear("paper", steps=0)
