@@ -5298,23 +5298,30 @@ class Coordinator:
         need that (from corridor 15 entered from the west, region 14 behind it is 7 crossings
         away on the paper map, not 1)."""
         where = places(self.map)
-        moves = {}
+        into = {p: [] for p in where}                   # place -> the places one drivable crossing before it
         for label, entry in where:
-            region = self.map.region(label)
-            fits = {exit for _, _, exit in self.choices(region, entry)}
-            moves[(label, entry)] = [(self.map.neighbours(region)[x].label, _OPPOSITE[x])
-                                     for x in region.openings if x in fits]
+            for ahead in self._drive_moves(self.map.region(label), entry).values():
+                into[ahead].append((label, entry))
         out = {}
-        for target in self.map.regions:
-            d, frontier = {p: 0 for p in where if p[0] == target.label}, True
-            while frontier:                             # unit steps on a few dozen places: relax to the end
-                frontier = False
-                for p in where:
-                    best = min((d[q] + 1 for q in moves[p] if q in d), default=None)
-                    if p[0] != target.label and best is not None and best < d.get(p, best + 1):
-                        d[p], frontier = best, True
+        for target in self.map.regions:                 # breadth-first, backwards from the target's places
+            d = {p: 0 for p in where if p[0] == target.label}
+            frontier = list(d)
+            while frontier:
+                later = []
+                for p in frontier:
+                    for q in into[p]:
+                        if q not in d:
+                            d[q] = d[p] + 1
+                            later.append(q)
+                frontier = later
             out[target.label] = d
         return out
+
+    def _drive_moves(self, region: Region, entry: str) -> dict:
+        """{exit side: the place (region label, side entered by) it leads to} of every side some crossing
+        behaviour leaves ``region`` by, entered by ``entry``."""
+        fits = {exit for _, _, exit in self.choices(region, entry)}
+        return {x: (self.map.neighbours(region)[x].label, _OPPOSITE[x]) for x in region.openings if x in fits}
 
     def _route_exit(self, region: Region, target: Region, entry: str | None = None) -> str | None:
         """The side of ``region`` that a shortest route to ``target`` leaves by (None when there, or when
@@ -5324,9 +5331,7 @@ class Coordinator:
         if region is target:
             return None
         if entry is not None:
-            d = self._drives[target.label]
-            fits = {exit for _, _, exit in self.choices(region, entry)}
-            ahead = {x: (self.map.neighbours(region)[x].label, _OPPOSITE[x]) for x in region.openings if x in fits}
+            d, ahead = self._drives[target.label], self._drive_moves(region, entry)
             sides = [x for x in region.openings if x in ahead and ahead[x] in d]
             return min(sides, key=lambda x: d[ahead[x]]) if sides else None
         hops = self._hops[target.label]                 # only the regions from which the target can be reached
@@ -5429,7 +5434,7 @@ class Coordinator:
         whose spin turns 6.9); returns the physics steps it took (settings.face_in, settings.hand_over)."""
         if entry is not None and entry not in _OPPOSITE:
             raise NavmemError(f"square_up: entry {entry!r} is not a side; give one of N, E, S, W (or None)")
-        spin = abs(differential_drive(*ACTIONS["spin_left"], self.world.robot.wheel_base)[1]) * self.world.robot.dt
+        spin = abs(self.world._moves[ACTION_NAMES.index("spin_left")][1]) * self.world.robot.dt
         near = max(math.radians(3.5), spin / 2)
         aims = "NESW" if entry is None else _OPPOSITE[entry]
         for k in range(max(40, math.ceil(math.pi / spin) + 2)):      # 13 spins make a quarter turn: 27 half a turn
