@@ -2,14 +2,13 @@
 
 bench() measures physics steps and rendered stereo steps a second; bench_batch() robot-steps a
 second against the number of robots stepped at once (navmem.Robots beside a loop of Worlds);
-bench_batch_clear() the same far from
-every wall; bench_floor() what the parts of a stereo step that cannot be skipped cost;
-bench_reduction() the numpy reduction beside Pillow's; bench_vector_env() the native vector env
-beside Gymnasium's SyncVectorEnv; bench_pim() the image module's training time and stereo pairs a
-second (beside the 1-NN baseline, and beside the reduction by Pillow); bench_sweep() the
-speed-up of a sweep on more worker processes. soak() drives a robot for a million steps and
-checks, as it goes, that nothing breaks (soak_problem: no NaN, never inside a wall, images sound,
-no memory leak).
+bench_batch_clear() the same far from every wall; bench_floor() what the parts of a stereo step
+that cannot be skipped cost; bench_reduction() the numpy reduction beside Pillow's;
+bench_vector_env() the native vector env beside Gymnasium's SyncVectorEnv; bench_pim() the image
+module's training time and stereo pairs a second (beside the 1-NN baseline, and beside the
+reduction by Pillow); bench_sweep() the speed-up of a sweep on more worker processes. soak()
+drives a robot for a million steps and checks, as it goes, that nothing breaks (soak_problem: no
+NaN, never inside a wall, images sound, no memory leak).
 
 Uses from navmem.py: World, Robots and their physics (2. World and robot), the stereo cameras (3),
 train_pim and the PIM's perception (4).
@@ -132,6 +131,16 @@ def _pillow_reduce(image, size: int) -> np.ndarray:
     return np.asarray(Image.fromarray(image).resize((size, size), Image.BILINEAR))
 
 
+def _stereo_step(world: World, action: int) -> None:
+    """One stereo step: the physics, both cameras rendered, the pair reduced in one call, RGB split."""
+    world.step(action)
+    cams = world.cameras
+    view = cams.render(world.pose)
+    small = cams.reduce(np.stack([view.left, view.right]))
+    split_rgb(small[0])
+    split_rgb(small[1])
+
+
 def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
           stereo_steps: int = 1500, seed: int = 0) -> dict:
     """Steps per second of the physics alone and of a full stereo step (median of repeats).
@@ -156,11 +165,7 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
         physics.append(physics_steps / (time.perf_counter() - t))
         t = time.perf_counter()
         for a in actions[:stereo_steps]:
-            world.step(a)
-            view = cams.render(world.pose)
-            small = cams.reduce(np.stack([view.left, view.right]))
-            split_rgb(small[0])
-            split_rgb(small[1])
+            _stereo_step(world, a)
         stereo.append(stereo_steps / (time.perf_counter() - t))
         t = time.perf_counter()
         for a in actions[:stereo_steps]:
@@ -216,11 +221,7 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
 
     def step():
         for a in actions:
-            world.step(a)
-            view = cams.render(world.pose)
-            small = cams.reduce(np.stack([view.left, view.right]))
-            split_rgb(small[0])
-            split_rgb(small[1])
+            _stereo_step(world, a)
 
     best = dict.fromkeys(("physics", "rays", "gather", "pillow", "step"), math.inf)
     for _ in range(repeats):
