@@ -26,22 +26,11 @@ def test_every_bundled_robot_loads_and_still_fits_the_code(map_name):
     assert path is not None and path.stat().st_size < 1_000_000
     with np.load(path) as npz:
         assert str(npz["format"]) == lab.ROBOT_FORMAT and int(npz["version"]) == lab.ROBOT_VERSION
-    pim, learners = lab.load_robot(path, map_name)              # raises if it is stale
-    m = navmem.load_map(map_name)
-    assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover() if navmem.scenarios(m, b))
-    assert all(lr.iterations >= 10_000 for lr in learners.values())
-
-
-def test_the_bundled_robot_loads_and_still_fits_the_code():
-    path = lab.bundled_robot("paper")
-    assert path is not None and path.stat().st_size < 1_000_000
-    with np.load(path) as npz:
-        assert str(npz["format"]) == lab.ROBOT_FORMAT and int(npz["version"]) == lab.ROBOT_VERSION
         meta = json.loads(str(npz["meta"]))
     assert meta["camera"] == {k: v for k, v in navmem.CameraSettings().__dict__.items()}
-    pim, learners = lab.load_robot(path, "paper")                # raises if it is stale
-    paper = navmem.load_map("paper")                             # every behaviour but turn_back (no dead end)
-    assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover() if navmem.scenarios(paper, b))
+    pim, learners = lab.load_robot(path, map_name)              # raises if it is stale
+    m = navmem.load_map(map_name)                                # on paper every behaviour but turn_back (no dead end)
+    assert sorted(learners) == sorted(b.name for b in navmem.BehaviourRegistry.discover() if navmem.scenarios(m, b))
     assert all(lr.iterations >= 10_000 for lr in learners.values())
     assert pim.data.per_region == meta["pim_data"]["per_region"] and lab.bundled_robot("loop") is None
 
