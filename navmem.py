@@ -19,13 +19,13 @@ the order of the data flow (Figure 1 of the paper):
     6. Memory ............... the turned angle and its classes
     7. Behaviours ........... the plugin contract, check_behaviour, the registry
     8. Coordinator .......... activations (state, reward, ending), a behaviour
-                              learning alone, learner files, the upper level
+                              learning alone, the upper level
     9. Pictures ............. the map and the robot from above (notebook reprs)
 
 What is built on top of it (reproduce and the ablations, sweeps, diagnostics,
-plots, the demo and the trained robot, bench and soak, the Gymnasium
-environment, the `navmem` command line) is the package navmem_lab beside this
-file: ``import navmem_lab as lab``. navmem.py never imports it at import time.
+plots, model files, experiment variants, the demo and the trained robot, bench,
+the Gymnasium environment, the `navmem` command line) is the lab, a package
+beside this file that imports navmem; navmem.py never names it.
 
 Conventions: lengths in metres [m], time in seconds [s], angles in radians
 [rad] inside the code (degrees only on the command line and in plots). The
@@ -40,7 +40,6 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import io
-import json
 import math
 import os
 import sys
@@ -55,46 +54,43 @@ import numpy as np
 __version__ = "0.1.0"
 
 __all__ = [
-    # 0. Errors
-    "NavmemError",
+    # 0. Errors and checks
+    "NavmemError", "one_line",
     # 1. Map
-    "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "PALETTES",
-    "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "Map", "parse_map", "bundled_maps", "load_map",
-    "OPENING_CLASSES", "class_of_region", "classes_of_region",
+    "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "PALETTES", "MAX_MAP_BYTES",
+    "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map", "parse_map", "bundled_dir", "bundled_maps",
+    "load_map", "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
     "differential_drive", "integrate_pose", "Step", "RobotSteps", "World", "Robots",
     # 3. Stereo cameras
-    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture",
-    "bilinear_weights", "reduce_image", "split_rgb", "StereoCameras",
+    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "bilinear_weights",
+    "reduce_image", "split_rgb", "StereoCameras",
     # 4. Processing Image Module
     "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
     "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
-    "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ", "HEADING_MODES",
-    "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise", "make_view_data",
+    "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ", "HEADING_MODES", "VIEW_SPLITS",
+    "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise", "grey_levels", "make_view_data",
     "make_entry_views", "make_views_at", "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES",
     "image_planes", "RegionClassifier", "ViewSettings", "column_disparities", "depth_from_disparity",
-    "distance_profiles", "true_profiles", "ViewClassifier", "PIM_FORMAT", "PIM_VERSION", "MODEL_FORMATS",
-    "ProcessingImageModule", "train_pim", "load_pim",
+    "distance_profiles", "true_profiles", "ViewClassifier", "views_rng", "ProcessingImageModule", "train_pim",
     # 5. Learning core
-    "PLANNERS", "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update",
-    "greedy_action", "exploration_rate", "visit_step_size", "nonzero_fraction", "choose_action", "Update",
-    "DynaModel", "expected_target", "sweep_priority", "PrioritizedSweeping", "new_model", "dyna_q_step",
+    "PLANNERS", "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action",
+    "exploration_rate", "visit_step_size", "nonzero_fraction", "choose_action", "Update", "DynaModel",
+    "expected_target", "sweep_priority", "PrioritizedSweeping", "new_model", "dyna_q_step",
     # 6. Memory
     "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "belief_predict",
-    "observation_model", "belief_update", "region_belief", "belief_entropy", "expected_entropy",
-    "information_move",
+    "observation_model", "belief_update", "region_belief", "belief_entropy", "expected_entropy", "information_move",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
-    "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "check_behaviour", "BehaviourRegistry",
+    "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "behaviour_declaration", "check_behaviour", "BehaviourRegistry",
     "behaviour_registry",
     # 8. Coordinator
-    "relative_side", "entry_behind", "reorient_belief", "behaviour_fits", "scenarios", "entry_pose",
-    "wall_pose", "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards",
-    "new_q_table", "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
-    "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "LEARNER_FORMAT",
-    "LEARNER_VERSION", "save_learner", "load_learner", "train_behaviour", "frame_vote", "REGION_LOOKS",
+    "relative_side", "entry_behind", "reorient_belief", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
+    "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table",
+    "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward", "activation_ending",
+    "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "train_behaviour", "frame_vote", "REGION_LOOKS",
     "CoordinatorSettings", "Task", "Coordinator",
     # 9. Pictures
     "top_view",
@@ -134,13 +130,10 @@ def _check_flag(owner: str, name: str, value) -> None:
                           "it must be True or False")
 
 
-def _figure_png(fig) -> bytes:
-    """A matplotlib Figure as PNG bytes, the figure closed (for _repr_png_)."""
-    import matplotlib.pyplot as plt
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80)
-    plt.close(fig)
-    return buf.getvalue()
+def one_line(err) -> str:
+    """An exception's message on one line, and not too long for one (for an error that names another)."""
+    text = " ".join(str(err).split())
+    return text if len(text) <= 300 else text[:297] + "..."
 
 
 def _png_bytes(image: np.ndarray) -> bytes:
@@ -148,38 +141,6 @@ def _png_bytes(image: np.ndarray) -> bytes:
     buf = io.BytesIO()
     Image.fromarray(image).save(buf, format="PNG")
     return buf.getvalue()
-
-
-def _check_writable(path) -> Path:
-    """Refuse a file name that is a folder, or whose folder does not exist (before any work)."""
-    path = Path(path)
-    if path.is_dir():
-        raise NavmemError(f"{path} is a folder: give a file name to write")
-    if not path.parent.is_dir():
-        raise NavmemError(f"cannot write {path}: the folder {path.parent} does not exist")
-    return path
-
-
-def _atomic_write(path: Path, write) -> None:
-    """Write a file through a temporary sibling and a rename: a failure leaves the old file whole.
-
-    ``write(f)`` fills the temporary file, which is flushed to the disk before it replaces
-    ``path`` in one rename. A process killed half-way leaves ``path`` as it was and, beside it,
-    a hidden ``.NAME.tmpPID`` that nothing takes for a model (it does not end in .npz).
-    """
-    path = _check_writable(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())       # the bytes are on the disk before the name points at them
-        os.replace(tmp, path)
-    except OSError as err:
-        raise NavmemError(f"cannot write {path}: {err.strerror or err}") from None
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 # =============================================================================
@@ -329,7 +290,7 @@ class Region:
         return f"Region({self.label!r}, {self.kind}, tile {self.tile!r} at row {self.row} col {self.col})"
 
 
-def _natural(label: str):
+def natural_order(label: str):
     """Sort key that puts '2' before '10' (only ASCII digits count: int('²') fails)."""
     return (0, int(label), "") if label.isascii() and label.isdigit() else (1, 0, label)
 
@@ -410,7 +371,7 @@ class Map:
             return self._by_label[str(label)]
         except KeyError:
             raise NavmemError(f"map {self.name!r} has no region {str(label)!r}; its labels are "
-                              + ", ".join(sorted(self.labels, key=_natural))) from None
+                              + ", ".join(sorted(self.labels, key=natural_order))) from None
 
     def region_at(self, x: float, y: float) -> Region | None:
         """The region whose tile contains the point (x, y) [m], or None off the regions."""
@@ -765,7 +726,7 @@ def parse_map(text, name: str = "map", source: str | None = None,
     return Map(name, source, tiles, labels, palettes, settings, positions)
 
 
-def _bundled_dir(package: str, folder: str) -> Path:
+def bundled_dir(package: str, folder: str) -> Path:
     """The folder of bundled files: beside navmem.py in a checkout, else the installed package.
 
     A checkout is recognised by its setup.cfg: installed, navmem.py sits in
@@ -784,7 +745,7 @@ def _bundled_dir(package: str, folder: str) -> Path:
 
 def bundled_maps() -> dict:
     """The maps that come with navmem: {name: path}."""
-    folder = _bundled_dir("navmem_maps", "maps")
+    folder = bundled_dir("navmem_maps", "maps")
     return {p.stem: p for p in sorted(folder.glob("*.txt"))}
 
 
@@ -2097,10 +2058,11 @@ class StereoCameras:
 #   Region Classifier . RegionSettings, RegionClassifier
 #   View Classifier ... ViewSettings, column_disparities, depth_from_disparity,
 #                       distance_profiles, true_profiles, ViewClassifier
-#   The module ........ ProcessingImageModule, train_pim, load_pim
+#   The module ........ ProcessingImageModule, train_pim
 #
-# Measuring it (evaluate_pim, the 1-NN baseline, bench_pim) and its pictures
-# (plot_codebooks, plot_confusion, plot_view_classes) are in navmem_lab.
+# Measuring it (evaluate_pim, the 1-NN baseline, bench_pim), its pictures
+# (plot_codebooks, plot_confusion, plot_view_classes) and its file (save_pim,
+# load_pim) are in the lab.
 #
 # Conventions: a codebook m is (K, D), one prototype per row, with classes
 # labels (K,); a sample x is (D,) with class y; d_k = ||x - m_k|| (plain, not
@@ -2634,7 +2596,7 @@ def add_sensor_noise(image: np.ndarray, rng: np.random.Generator, gain_jitter: f
     return np.clip(noisy + 0.5, 0, 255).astype(np.uint8)
 
 
-def _grey(images) -> np.ndarray:
+def grey_levels(images) -> np.ndarray:
     """Luma 0.299 R + 0.587 G + 0.114 B of (..., 3) images, rounded to uint8."""
     luma = images.astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
     return np.clip(luma + 0.5, 0, 255).astype(np.uint8)
@@ -2655,7 +2617,7 @@ def _render_views(cameras: StereoCameras, poses, region, rng, s: PIMDataSettings
             if s.noise:
                 img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
             seen[k % chunk, cam] = img
-            strips[k, cam] = _grey(img[a:b])
+            strips[k, cam] = grey_levels(img[a:b])
         depth[k] = view.depth_left
         if (k + 1) % chunk == 0 or k + 1 == n:
             first = k - k % chunk
@@ -3126,68 +3088,8 @@ class ViewClassifier:
 
 # -- The module: both classifiers, one model file ------------------------------
 
-PIM_FORMAT = "navmem-pim"
-"""The 'format' entry of a Processing Image Module file."""
-PIM_VERSION = 3
-"""The newest file format version this navmem reads and the one it writes. Version 1 had no
-CameraSettings.tilt and no PIMDataSettings.margin: its files are read with tilt 0 and margin 0,
-the level cameras and the data they were trained with. Versions 1 and 2 had a Region Classifier
-of region labels: they are refused (version 3 tells the class of region)."""
-MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)"),
-                 "navmem-robot": ("trained robot", "navmem_lab.load_robot (or `navmem demo --robot`)")}
-"""The 'format' of each kind of navmem model file -> (what it holds, the function that reads it)."""
 
-
-def _refuse_other_kind(path, fmt: str) -> Path:
-    """Refuse to write a model of kind ``fmt`` over a file that holds anything else (before any work).
-
-    Only an empty file, or a navmem model file of the same kind, may be replaced: a robot saved
-    over an image module, or over a file that is no navmem model at all, would lose it.
-    """
-    path = _check_writable(path)
-    if not path.exists() or path.stat().st_size == 0:
-        return path
-    found = None
-    try:
-        npz = np.load(path, allow_pickle=False)
-        if isinstance(npz, np.lib.npyio.NpzFile):
-            with npz:
-                found = str(npz["format"]) if "format" in npz.files and npz["format"].shape == () else None
-    except Exception:                       # not an .npz at all (text, pickle, a damaged file): not ours
-        found = None
-    if found == fmt:
-        return path
-    what = MODEL_FORMATS.get(found, (None,))[0]
-    held = f"a navmem {what} file" if what else "not a navmem model file"
-    raise NavmemError(f"{path}: is {held}; refusing to write a {MODEL_FORMATS[fmt][0]} over it "
-                      "(remove it first, or give another name)")
-
-
-def _map_text(map: Map) -> str:
-    """A map's text, rebuilt from the compiled map: layout, labels and palettes blocks."""
-    labels = [["."] * map.cols for _ in range(map.rows)]
-    for reg in map.regions:
-        labels[reg.row][reg.col] = reg.label
-    return ("layout:\n" + map.text() + "\nlabels:\n" + "\n".join(" ".join(row) for row in labels)
-            + "\npalettes:\n" + "\n".join(f"{reg.label} {reg.palette}" for reg in map.regions) + "\n")
-
-
-def _write_npz(f, arrays: dict) -> None:
-    """np.savez_compressed with no pickle and no clock: the same arrays give the same bytes.
-
-    numpy stamps every member of the zip with the time of writing, so two saves of one model
-    would differ; here every member is dated 1980-01-01 (the zip format's first day).
-    """
-    import zipfile
-    with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as z:
-        for name, value in arrays.items():
-            member = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            member.compress_type = zipfile.ZIP_DEFLATED
-            with z.open(member, "w", force_zip64=True) as out:
-                np.lib.format.write_array(out, np.asanyarray(value), allow_pickle=False)
-
-
-def _views_rng(seed: int, split: str) -> np.random.Generator:
+def views_rng(seed: int, split: str) -> np.random.Generator:
     """The generator of one split's views: (seed, split) -> its own stream, so splits never share a pose."""
     return np.random.default_rng([seed, VIEW_SPLITS.index(split)])
 
@@ -3195,7 +3097,7 @@ def _views_rng(seed: int, split: str) -> np.random.Generator:
 class ProcessingImageModule:
     """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
 
-    Build one with ``train_pim``, keep it with ``save`` / ``load_pim``:
+    Build one with ``train_pim`` (the lab keeps it in a file: save_pim, load_pim):
 
     >>> pim = navmem.train_pim("paper", seed=0)
     >>> region, view = pim.classify(left, right)     # (N, 100, 100, 3) uint8 batches, or one pair
@@ -3236,7 +3138,7 @@ class ProcessingImageModule:
                               f"or ({s.height}, {s.width}, 3), not {left.shape} and {right.shape}")
         images = self.cameras.reduce(np.stack([left, right], axis=1))       # (N, 2, 10, 10, 3)
         a, b = self.view.settings.rows
-        return images, np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
+        return images, np.stack([grey_levels(left[:, a:b]), grey_levels(right[:, a:b])], axis=1)
 
     @property
     def region_classes(self) -> tuple:
@@ -3264,7 +3166,7 @@ class ProcessingImageModule:
         (val_per_region a place, split "val_entry": never the training or the test views); measured
         once and kept. The coordinator's observation model comes from it."""
         if getattr(self, "_confusion", None) is None:
-            val = make_entry_views(self.cameras, self.data.val_per_region, _views_rng(self.seed, "val_entry"),
+            val = make_entry_views(self.cameras, self.data.val_per_region, views_rng(self.seed, "val_entry"),
                                    self.data, self.view.settings.rows)
             C = np.zeros((len(self.classes), len(self.classes)), np.int64)
             np.add.at(C, (val.place_class, self.region.predict(val.images)), 1)
@@ -3277,37 +3179,10 @@ class ProcessingImageModule:
         region, k = self.classify(view.left, view.right)
         return self.classes[region], k
 
-    def save(self, path) -> Path:
-        """Write the whole module to one versioned .npz file (no pickle), atomically:
-        a save that fails leaves any old file at ``path`` as it was. Returns the path."""
-        path = Path(path)
-        meta = {"map_name": self.map.name, "map_text": _map_text(self.map),
-                "map_settings": dataclasses.asdict(self.map.settings),
-                "camera": dataclasses.asdict(self.cameras.settings), "data": dataclasses.asdict(self.data),
-                "region": dataclasses.asdict(self.region.settings), "view": dataclasses.asdict(self.view.settings),
-                "seed": self.seed, "timings": self.timings, "navmem": __version__}
-        arrays = {"format": np.array(PIM_FORMAT), "version": np.array(PIM_VERSION), "meta": np.array(json.dumps(meta))}
-        nets = {"layer1": self.region.layer1, "layer2": [self.region.layer2], "layer3": [self.region.layer3]}
-        for name, group in nets.items():
-            for key in ("codebook", "labels", "mean", "scale"):
-                arrays[f"{name}_{key}"] = np.stack([getattr(net, key) for net in group])
-            arrays[f"{name}_cols"] = np.array(group[0].cols)
-        vq = self.view.vq
-        arrays.update(view_codebook=vq.codebook, view_mean=vq.mean, view_scale=vq.scale, view_counts=vq.counts,
-                      baseline_images=self.baseline[0], baseline_region=self.baseline[1])
-        _atomic_write(_refuse_other_kind(path, PIM_FORMAT), lambda f: _write_npz(f, arrays))
-        return path
-
     def __repr__(self):
         return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} entry views of "
                 f"{len(self.classes)} classes of region, "
                 f"{self.region!r}, {self.view!r})")
-
-    def _repr_png_(self):
-        """In a notebook: the Region Classifier's first-layer codebooks (navmem_lab.plot_codebooks).
-        The one place navmem.py reaches the lab: when a notebook asks for the picture, not at import."""
-        from navmem_lab.plots import plot_codebooks
-        return _figure_png(plot_codebooks(self))
 
 
 def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
@@ -3332,10 +3207,10 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
                           f"{cameras.settings.horizon:.1f}), where the walls are: take rows around it")
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
-    train = make_view_data(cameras, data.per_region, _views_rng(seed, "train"), data, view.rows,
+    train = make_view_data(cameras, data.per_region, views_rng(seed, "train"), data, view.rows,
                            count or (lambda done, total: say(f"training views: {done}/{total} rendered")))
     entry = make_entry_views(cameras, data.entry_per_place or max(1, data.per_region // 2),
-                             _views_rng(seed, "train_entry"), data, view.rows,
+                             views_rng(seed, "train_entry"), data, view.rows,
                              lambda done, total: say(f"entry views: {done}/{total} rendered"))
     t1 = time.perf_counter()
     rng = np.random.default_rng([seed, 99])                                 # the training's own stream
@@ -3347,104 +3222,6 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     t2 = time.perf_counter()
     return ProcessingImageModule(m, rc, vc, (entry.images, entry.place_class), data, seed, camera,
                                  {"data": t1 - t0, "fit": t2 - t1})
-
-
-def _one_line(err) -> str:
-    """An exception's message on one line, and not too long for one."""
-    text = " ".join(str(err).split())
-    return text if len(text) <= 300 else text[:297] + "..."
-
-
-def _read_model_file(path, fmt: str, newest: int, title: str, origin: str, build):
-    """Read a navmem .npz model file (no pickle): check its 'format' and 'version', then build(arrays).
-
-    Every way the file can be wrong becomes one NavmemError naming the file: missing, a folder,
-    empty, truncated, corrupt (any byte flipped: the zip's checksums catch it), foreign, pickled,
-    of another navmem kind, from a newer navmem, or with parts missing or misshapen.
-    """
-    path = Path(path)
-    if path.is_dir():
-        raise NavmemError(f"{path}: is a folder, not a {title} file ({origin})")
-    if not path.is_file():
-        raise NavmemError(f"{path}: " + ("no such file" if not path.exists() else "not a regular file")
-                          + f" (a {title}, {origin})")
-    if path.stat().st_size == 0:
-        raise NavmemError(f"{path}: is empty, not a {title} (an interrupted copy?)")
-    try:
-        npz = np.load(path, allow_pickle=False)
-        if not isinstance(npz, np.lib.npyio.NpzFile):
-            raise NavmemError(f"{path}: a single .npy array, not a {title} (.npz)")
-        with npz:
-            arrays = {k: npz[k] for k in npz.files}       # read it all now: a damaged member fails here
-    except NavmemError:
-        raise
-    except Exception as err:    # zlib.error, BadZipFile, a SyntaxError or a giant shape in a damaged header...
-        raise NavmemError(f"{path}: cannot be read as an .npz file; it may be truncated or corrupt "
-                          f"({type(err).__name__}: {_one_line(err)})") from None
-    found, version = arrays.get("format"), arrays.get("version")
-    if found is None or found.shape != () or str(found) != fmt:
-        other = MODEL_FORMATS.get(str(found)) if found is not None and found.shape == () else None
-        if other is not None:
-            raise NavmemError(f"{path}: is a navmem {other[0]} file, not a {title}; read it with {other[1]}")
-        raise NavmemError(f"{path}: not a navmem {title} (no 'format' = {fmt!r}; "
-                          f"it holds " + (", ".join(sorted(arrays)[:12]) or "nothing")
-                          + (", ..." if len(arrays) > 12 else "") + ")")
-    if version is None or version.shape != () or not np.issubdtype(version.dtype, np.integer) or version < 1:
-        raise NavmemError(f"{path}: has no valid integer 'version'")
-    if int(version) > newest:
-        raise NavmemError(f"{path}: written by a newer navmem (file format version {int(version)}); this "
-                          f"navmem {__version__} reads up to version {newest}: upgrade navmem")
-    try:
-        return build(arrays)
-    except (KeyError, ValueError, TypeError, IndexError, AttributeError, OverflowError) as err:
-        problem = f"lacks {err}" if isinstance(err, KeyError) else f"is inconsistent ({_one_line(err)})"
-        raise NavmemError(f"{path}: a {fmt} file that {problem}") from None  # e.g. a part is missing
-
-
-def _pim_from_arrays(a: dict) -> ProcessingImageModule:
-    if int(a["version"]) < 3:
-        raise NavmemError(f"a Processing Image Module file of version {int(a['version'])}: its Region Classifier "
-                          "tells region labels, which alike regions cannot show; train it again (train_pim or "
-                          "`navmem pim train`) to learn the class of region")
-    meta = json.loads(str(a["meta"]))
-    m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-    camera = CameraSettings(**{"tilt": 0.0, **meta["camera"]})               # version 1: level cameras
-    data = PIMDataSettings(**{"margin": 0.0, **meta["data"]})               # version 1: no margin
-    rs = RegionSettings(**meta["region"])
-    vs = ViewSettings(**{**meta["view"], "rows": tuple(meta["view"]["rows"])})
-    nets = {}
-    for name in ("layer1", "layer2", "layer3"):
-        book, labels, mean, scale = (a[f"{name}_{k}"] for k in ("codebook", "labels", "mean", "scale"))
-        cols = int(a[f"{name}_cols"])
-        if (book.ndim != 3 or labels.shape != book.shape[:2] or mean.shape != (len(book), book.shape[2])
-                or scale.shape != mean.shape or cols < 1 or book.shape[1] % cols):
-            raise ValueError(f"{name} arrays of shapes {book.shape}, {labels.shape}, {mean.shape}, {scale.shape} "
-                             f"do not fit together")
-        nets[name] = [LVQNetwork(*parts, cols) for parts in zip(book, labels, mean, scale)]
-    n1 = nets["layer1"][0]
-    want2 = 6 * (2 if rs.layer2_input == "coords" else n1.grid[0])
-    if len(nets["layer1"]) != 6 or nets["layer2"][0].codebook.shape[1] != want2 \
-            or nets["layer3"][0].codebook.shape[1] != 2 or n1.codebook.shape[1] != camera.reduced ** 2:
-        raise ValueError("the three layers' sizes do not fit one another")
-    vq = KohonenVQ(a["view_codebook"], a["view_mean"], a["view_scale"], a["view_counts"])
-    if vq.codebook.shape != (vs.n_classes, vs.n_bands):
-        raise ValueError(f"view codebook of shape {vq.codebook.shape}, not ({vs.n_classes}, {vs.n_bands})")
-    images, region = a["baseline_images"], a["baseline_region"]
-    if images.shape[1:] != (2, camera.reduced, camera.reduced, 3) or region.shape != images.shape[:1]:
-        raise ValueError(f"baseline views of shape {images.shape} with {region.shape} labels")
-    rc = RegionClassifier(nets["layer1"], nets["layer2"][0], nets["layer3"][0], rs)
-    return ProcessingImageModule(m, rc, ViewClassifier(vq, vs), (images, region), data, int(meta["seed"]),
-                                 camera, meta.get("timings"))
-
-
-def load_pim(path) -> ProcessingImageModule:
-    """Read a module written by ProcessingImageModule.save.
-
-    A file that is not one (truncated, foreign, from a newer navmem, missing or
-    misshapen parts) raises NavmemError naming the file and what is wrong.
-    """
-    return _read_model_file(path, PIM_FORMAT, PIM_VERSION, "Processing Image Module",
-                            "from `navmem pim train`", _pim_from_arrays)
 
 
 # =============================================================================
@@ -4107,7 +3884,7 @@ class Behaviour:
 _DECLARED = ("NAME", "REGION_KINDS", "INPUTS", "ENTRY", "EXIT", "ENDS", "REWARDS", "TIMEOUT", "ACTIONS")
 
 
-def _declaration(b) -> tuple:
+def behaviour_declaration(b) -> tuple:
     """(declared constants, where from, docstring) of a behaviour module or of a Behaviour."""
     if isinstance(b, Behaviour):
         rewards = {k: v for k, v in b.rewards.items() if DEFAULT_REWARDS.get(k) != v}
@@ -4122,7 +3899,7 @@ def check_behaviour(b, origin: str | None = None) -> Behaviour:
 
     Raises BehaviourError naming the module and listing every problem.
     """
-    d, where, doc = _declaration(b)
+    d, where, doc = behaviour_declaration(b)
     origin = origin or where
     d.setdefault("ENTRY", "any")
     d.setdefault("REWARDS", {})
@@ -4167,7 +3944,7 @@ def check_behaviour(b, origin: str | None = None) -> Behaviour:
 
 def _behaviours_package():
     """navmem_behaviours: installed, or the behaviours/ folder of a checkout under that name."""
-    folder = _bundled_dir("navmem_behaviours", "behaviours")
+    folder = bundled_dir("navmem_behaviours", "behaviours")
     if "navmem_behaviours" in sys.modules:
         return sys.modules["navmem_behaviours"]
     import importlib.util
@@ -4236,7 +4013,7 @@ class BehaviourRegistry:
                 registry.problems.append((module_name, str(err)))
             except (Exception, SystemExit) as err:       # a plugin may raise anything while importing
                 registry.problems.append((module_name,
-                                          f"cannot be imported: {type(err).__name__}: {_one_line(err)}"))
+                                          f"cannot be imported: {type(err).__name__}: {one_line(err)}"))
         return registry
 
     def for_region(self, kind: str) -> list:
@@ -4267,7 +4044,7 @@ _REGISTRY = None            # the one registry, once discovered (see behaviour_r
 def behaviour_registry(refresh: bool = False) -> BehaviourRegistry:
     """The one registry of behaviours: discovered on first use, then the same object every time.
 
-    Everything that needs the behaviours (the coordinator, learner files, the lab) takes a
+    Everything that needs the behaviours (the coordinator, the learners' files, the lab) takes a
     ``registry`` argument and falls back to this one. ``refresh=True`` discovers again, after
     forgetting what Python cached of the plugin folders and modules: for a plugin written or
     changed while the REPL runs.
@@ -4298,7 +4075,7 @@ def behaviour_registry(refresh: bool = False) -> BehaviourRegistry:
 #   Activations ....... BehaviourSettings, new_q_table, behaviour_state, LoopBreaker,
 #                       hold_action (the state), decision_reward (the reward),
 #                       activation_ending (the ending), run_activation
-#   Learning alone .... BehaviourLearner, save_learner, load_learner, train_behaviour
+#   Learning alone .... BehaviourLearner, train_behaviour
 #   The upper level ... CoordinatorSettings, Task, Coordinator
 
 _LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
@@ -4480,7 +4257,7 @@ class PIMPerception:
             return self.region_of(world), int(self.pim.view.predict(profile)[0])
         seen = self.pim.cameras.render(world.pose)            # the module's own cameras, as it was trained
         a, b = self.pim.view.settings.rows                  # the View Classifier alone, as classify runs it
-        strips = np.stack([_grey(seen.left[None, a:b]), _grey(seen.right[None, a:b])], axis=1)
+        strips = np.stack([grey_levels(seen.left[None, a:b]), grey_levels(seen.right[None, a:b])], axis=1)
         return self.region_of(world), int(self.pim.view.predict(self.pim.profiles(strips))[0])
 
     def region_of(self, world: World):
@@ -4866,7 +4643,7 @@ class BehaviourLearner:
         """Validation scenarios of each keep_best test (0: none), as train_behaviour was asked."""
         self.live_q = None
         """While the learner acts by the kept table (q is a copy of it): the table learning goes
-        on from. learn() takes it back; save_learner saves it as the learner's table."""
+        on from. learn() takes it back; a saved learner keeps it as its table."""
         self._scenarios = scenarios(self.world.map, behaviour)
         if not self._scenarios:
             raise NavmemError(f"behaviour {behaviour.name!r} applies nowhere on map {self.world.map.name!r}")
@@ -4937,147 +4714,26 @@ class BehaviourLearner:
         return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations, "
                 f"{len(self.history)} activations, table {self.q.shape})")
 
-    def _repr_png_(self):
-        """In a notebook: the Q-table as a heatmap (navmem_lab.plot_q_tables), drawn by the lab when
-        a notebook asks for it, not at import."""
-        from navmem_lab.plots import plot_q_tables
-        return _figure_png(plot_q_tables(self))
-
-
-LEARNER_FORMAT = "navmem-behaviour"
-"""The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
-LEARNER_VERSION = 1
-MODEL_FORMATS[LEARNER_FORMAT] = ("behaviour's learned table", "load_learner")
-
-
-def save_learner(path, learner: BehaviourLearner) -> Path:
-    """Write a BehaviourLearner to one versioned .npz (no pickle), atomically: its Q-table, Dyna
-    model, random generator state, iteration count and history, all that resuming needs."""
-    model = [((s0, a), o) for (s0, a), seen in learner.model.outcomes.items() for o in seen]  # every outcome kept
-    hist = learner.history
-    meta = {"behaviour": learner.behaviour.name, "rewards": learner.behaviour.rewards,
-            "timeout": learner.behaviour.timeout, "actions": list(learner.behaviour.actions),
-            "seed": int(learner.seed) if isinstance(learner.seed, (int, np.integer)) else None,
-            "map_name": learner.world.map.name,
-            "map_text": _map_text(learner.world.map), "map_settings": dataclasses.asdict(learner.world.map.settings),
-            "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
-            "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
-            "n_views": int(learner.perceive.n_views),
-            "ground_truth": bool(getattr(learner.perceive, "ground_truth", False)), "navmem": __version__,
-            "kept": None if learner.kept is None else {k: learner.kept[k] for k in ("score", "iterations")},
-            "keep_best": learner.keep_best, "phase_end": learner.phase_end}
-    arrays = {
-        "format": np.array(LEARNER_FORMAT), "version": np.array(LEARNER_VERSION), "meta": np.array(json.dumps(meta)),
-        "q": learner.q if learner.live_q is None else learner.live_q,
-        "kept_q": learner.q[:0] if learner.kept is None else learner.kept["q"],
-        "visits": learner.visits,
-        "model_key": np.array([(*s0, a) for (s0, a), _ in model], dtype=np.int64).reshape(-1, 4),
-        "model_reward": np.array([o[0] for _, o in model], dtype=float),
-        "model_next": np.array([o[1] for _, o in model], dtype=np.int64).reshape(-1, 3),
-        "model_terminal": np.array([o[2] for _, o in model], dtype=bool),
-    }
-    for field_ in Activation._fields:
-        values = [getattr(a, field_) for a in hist]
-        arrays["history_" + field_] = (np.array(["" if v is None else v for v in values], dtype=str)
-                                       if field_ in ("behaviour", "region", "entry", "exit", "outcome")
-                                       else np.array(values, dtype=float if field_ == "reward" else np.int64))
-    _atomic_write(_refuse_other_kind(path, LEARNER_FORMAT), lambda f: _write_npz(f, arrays))
-    return Path(path)
-
-
-def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None) -> BehaviourLearner:
-    """Read a BehaviourLearner written by save_learner, ready to learn on (bit for bit as if never
-    stopped) or to test. ``perceive`` must give the same number of classes of view as when it was saved."""
-    registry = registry or behaviour_registry()
-
-    def build(a):
-        meta = json.loads(str(a["meta"]))
-        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-        b = registry[meta["behaviour"]]
-        if (b.rewards != meta["rewards"] or b.timeout != meta["timeout"]
-                or list(b.actions) != meta.get("actions", list(ACTION_NAMES))):
-            raise ValueError(f"behaviour {b.name!r} has changed its rewards, time-out or actions since the "
-                             "file was written")
-        seeing = perceive or GroundTruthPerception()
-        if seeing.n_views != meta["n_views"]:
-            raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
-                             f"{seeing.n_views}")
-        learner = BehaviourLearner(m, b, seeing, LearningSettings(**meta["learning"]),
-                                   BehaviourSettings(**meta["settings"]), seed=0)
-        learner.seed = meta.get("seed")
-        if a["q"].shape != learner.q.shape:
-            raise ValueError(f"its Q-table is {a['q'].shape}, behaviour {b.name!r} needs {learner.q.shape}")
-        learner.q = a["q"].astype(float)
-        if meta.get("kept") is not None:
-            if a["kept_q"].shape != learner.q.shape:
-                raise ValueError(f"its kept Q-table is {a['kept_q'].shape}, not {learner.q.shape}")
-            learner.kept = dict(meta["kept"], q=a["kept_q"].astype(float))
-            learner.act_by_kept()
-        learner.keep_best = int(meta.get("keep_best", 0))
-        learner.rng.bit_generator.state = meta["rng"]
-        learner.iterations = int(meta["iterations"])
-        learner.phase_end = meta.get("phase_end", 0)
-        if "visits" in a:
-            if a["visits"].shape != learner.q.shape:
-                raise ValueError(f"its visit counts are {a['visits'].shape}, not {learner.q.shape}")
-            learner.visits = a["visits"].astype(np.int64)
-        for key, r, nxt, term in zip(a["model_key"], a["model_reward"], a["model_next"], a["model_terminal"]):
-            learner.model.learn(tuple(int(v) for v in key[:3]), int(key[3]), float(r), tuple(int(v) for v in nxt),
-                                bool(term))
-        columns = [a["history_" + f] for f in Activation._fields]
-        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
-                           for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
-        return learner
-    return _read_model_file(path, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
-                            "from save_learner or `navmem reproduce`", build)
-
 
 def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceive=None, seed=0,
-                    checkpoint=None, every: int = 1000, learning: LearningSettings | None = None,
-                    settings: BehaviourSettings | None = None, progress=None, keep_best: int = 0) -> BehaviourLearner:
-    """Learn a behaviour for ``iterations`` decisions in all, saving to ``checkpoint`` every ``every``.
+                    every: int = 1000, learning: LearningSettings | None = None,
+                    settings: BehaviourSettings | None = None, progress=None, keep_best: int = 0,
+                    learner: BehaviourLearner | None = None, after_block=None) -> BehaviourLearner:
+    """Learn a behaviour for ``iterations`` decisions in all, in blocks of ``every``.
 
-    If the checkpoint file exists, training resumes from it: an interrupted run
-    (Ctrl-C, or a process killed at any moment: the checkpoint is written
-    atomically), run again, ends with the same table, Dyna model, generator
-    state and history, bit for bit, as one never interrupted. The checkpoint
-    must come from a run of the same behaviour, map, settings and seed.
+    keep_best = n > 0: after every block the frozen greedy policy is tried on n validation
+    scenarios (their own random stream, so learning goes on exactly as without them), and the
+    table that did best (the later one on a tie) is kept; the learner returned acts by it
+    (``learner.kept``). A fixed α on aliased states never lets the table settle, so the last
+    table is not always the best one.
 
-    keep_best = n > 0: after every ``every`` decisions the frozen greedy policy
-    is tried on n validation scenarios (their own random stream, so learning
-    goes on exactly as without them), and the table that did best (the later
-    one on a tie) is kept; the learner returned acts by it (``learner.kept``).
-    With a fixed α = 0.45 on aliased states the table never settles: on four-way
-    left (seed 0) the greedy policy was right in 68%, 95%, 88%, 45%, 95%, ...
-    of 40 tests after each thousand decisions, and a reproduce run ended on a
-    table right once in 40.
+    ``learner``: go on with this one (made by an earlier call with the same arguments) instead
+    of a new one; ``after_block(learner)`` is called after every block (to save it, say).
     """
     _check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
     _check_range("train_behaviour", "every", every, 1, None, integer=True)
     _check_range("train_behaviour", "keep_best", keep_best, 0, 100_000, integer=True)
-    if checkpoint is not None and not Path(checkpoint).parent.is_dir():      # say so before the learning
-        raise NavmemError(f"cannot write the checkpoint {checkpoint}: the folder {Path(checkpoint).parent} "
-                          "does not exist")
-    if checkpoint is not None and Path(checkpoint).exists():
-        registry = BehaviourRegistry()                         # the one registry, and the behaviour being
-        registry.behaviours = {**behaviour_registry().behaviours, behaviour.name: behaviour}   # trained
-
-        try:
-            learner = load_learner(checkpoint, perceive, registry)
-        except NavmemError as err:
-            raise NavmemError(f"{err}; delete the checkpoint to learn from the start") from None
-        asked = {"behaviour": behaviour.name, "map": map.name if isinstance(map, Map) else Path(str(map)).stem,
-                 "learning": learning or LearningSettings(), "settings": settings or BehaviourSettings(),
-                 "seed": seed, "keep_best": keep_best}
-        found = {"behaviour": learner.behaviour.name, "map": learner.world.map.name,
-                 "learning": learner.learning, "settings": learner.settings,
-                 "seed": seed if learner.seed is None else learner.seed,       # files before the seed was kept
-                 "keep_best": learner.keep_best}
-        for key in asked:
-            if asked[key] != found[key]:
-                raise NavmemError(f"{checkpoint}: holds a run with {key} {found[key]!r}, not {asked[key]!r}; "
-                                  "resume with the same settings or use another checkpoint")
-    else:
+    if learner is None:
         learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
         learner.keep_best = keep_best
     while learner.iterations < iterations:
@@ -5086,8 +4742,8 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
             score = learner.success_rate(keep_best, seed=[0 if seed is None else seed, 17, learner.iterations])
             if learner.kept is None or score >= learner.kept["score"]:
                 learner.kept = {"q": learner.q.copy(), "score": score, "iterations": learner.iterations}
-        if checkpoint is not None:
-            save_learner(checkpoint, learner)
+        if after_block is not None:
+            after_block(learner)
     learner.act_by_kept()
     return learner
 
@@ -5560,8 +5216,8 @@ class Coordinator:
 # =============================================================================
 # 9. Pictures
 # =============================================================================
-# What the notebook reprs of Map and World draw (the other figures are in
-# navmem_lab.plots). Pillow is imported inside, on first use.
+# What the notebook reprs of Map and World draw (the other figures are the
+# lab's). Pillow is imported inside, on first use.
 
 def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
              scale: int = 6, labels: bool = True, radius: float | None = None, segments=None,
@@ -5617,10 +5273,3 @@ def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None
         draw.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 40, 40), outline=(80, 0, 0))
         draw.line([(cx, cy), px(x + 0.2 * math.cos(th), y + 0.2 * math.sin(th))], fill=(255, 255, 255), width=2)
     return np.asarray(im)
-
-
-if __name__ == "__main__":
-    # `python navmem.py ...` runs the command line of the lab beside this file, on the one imported
-    # navmem module (a second __main__ copy would have a plugin registry of its own).
-    from navmem_lab.cli import main
-    sys.exit(main())

@@ -12,7 +12,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
                    looking inside learners
     localisation . where am I: navigation and self-localisation figures over seeds
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
-    demos ........ the trained robot (train, save, load, the bundled one) and the demo
+    demos ........ the trained robot (train it) and the demo
+    model_files .. every model file: the image module, a behaviour's table and its
+                   checkpoints, the trained robot; writing any file safely
     benchmarks ... speed figures, and the soak test
     progress ..... what long runs tell while they run: lines, and tqdm bars with an ETA
     manual ....... drive the robot with the keyboard (`navmem play`)
@@ -72,14 +74,9 @@ from navmem_lab.curves import (
 )
 from navmem_lab.demos import (
     HOLD_LAST_FRAME,
-    ROBOT_FORMAT,
-    ROBOT_VERSION,
-    bundled_robot,
     demo,
-    load_robot,
     pilot_action,
     route_pilot,
-    save_robot,
     train_robot,
     walk,
 )
@@ -118,8 +115,31 @@ from navmem_lab.localisation import (
     with_region_classifier,
 )
 from navmem_lab.manual import PLAY_KEYS, ManualControl, play
+from navmem_lab.model_files import (
+    LEARNER_FORMAT,
+    LEARNER_VERSION,
+    MODEL_FORMATS,
+    PIM_FORMAT,
+    PIM_VERSION,
+    ROBOT_FORMAT,
+    ROBOT_VERSION,
+    atomic_write,
+    bundled_robot,
+    check_writable,
+    load_learner,
+    load_pim,
+    load_robot,
+    map_text,
+    read_model_file,
+    refuse_other_kind,
+    save_learner,
+    save_pim,
+    save_robot,
+    train_with_checkpoint,
+)
 from navmem_lab.plots import (
     PAPER_WINDOW,
+    add_notebook_pictures,
     belief_image,
     plot_activations,
     plot_aliasing,
@@ -187,11 +207,15 @@ __all__ = [
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
-    "plot_belief_steps",
+    "plot_belief_steps", "add_notebook_pictures",
     # demo
-    "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
-    "HOLD_LAST_FRAME",
+    "train_robot", "demo", "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
+    # model files
+    "check_writable", "atomic_write", "PIM_FORMAT", "PIM_VERSION", "LEARNER_FORMAT", "LEARNER_VERSION",
+    "ROBOT_FORMAT", "ROBOT_VERSION", "MODEL_FORMATS", "refuse_other_kind", "map_text", "read_model_file",
+    "save_pim", "load_pim", "save_learner", "load_learner", "train_with_checkpoint", "save_robot", "load_robot",
+    "bundled_robot",
     # bench
     "bench", "bench_batch", "bench_batch_clear", "bench_floor", "bench_reduction", "bench_vector_env", "bench_pim",
     "bench_sweep", "soak",
@@ -205,6 +229,8 @@ __all__ = [
     # cli
     "main",
 ]
+
+add_notebook_pictures()     # the image module's and a learner's pictures in a notebook (drawn by navmem_lab.plots)
 
 
 def __getattr__(name):

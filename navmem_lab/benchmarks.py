@@ -34,7 +34,7 @@ from navmem import (
     Robots,
     World,
     _check_range,
-    _grey,
+    grey_levels,
     reduce_image,
     split_rgb,
     train_pim,
@@ -82,7 +82,7 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
         size = pim.cameras.settings.reduced
         images = np.stack([[_pillow_reduce(a, size), _pillow_reduce(b, size)] for a, b in zip(left, right)])
         a, b = pim.view.settings.rows
-        strips = np.stack([_grey(left[:, a:b]), _grey(right[:, a:b])], axis=1)
+        strips = np.stack([grey_levels(left[:, a:b]), grey_levels(right[:, a:b])], axis=1)
         return pim.region.predict(images), pim.view.predict(pim.profiles(strips))
 
     images, strips = pim._prepare(left, right)

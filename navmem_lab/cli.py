@@ -20,7 +20,6 @@ from pathlib import Path
 
 from navmem import (
     LAYER2_INPUTS,
-    PIM_FORMAT,
     BehaviourLearner,
     BehaviourSettings,
     NavmemError,
@@ -29,14 +28,10 @@ from navmem import (
     RegionSettings,
     World,
     __version__,
-    _atomic_write,
     _check_range,
-    _check_writable,
-    _refuse_other_kind,
     behaviour_registry,
     bundled_maps,
     load_map,
-    load_pim,
     scenarios,
     train_pim,
 )
@@ -62,10 +57,20 @@ from navmem_lab.curves import (
     upper_level_curve,
     upper_level_report,
 )
-from navmem_lab.demos import bundled_robot, demo, load_robot
+from navmem_lab.demos import demo
 from navmem_lab.diagnostics import AMBIGUOUS_SHARE, aliasing, dyna_steps, upper_aliasing
 from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, reproduce
 from navmem_lab.manual import play
+from navmem_lab.model_files import (
+    PIM_FORMAT,
+    atomic_write,
+    bundled_robot,
+    check_writable,
+    load_pim,
+    load_robot,
+    refuse_other_kind,
+    save_pim,
+)
 from navmem_lab.plots import (
     _close_figures,
     plot_aliasing,
@@ -616,7 +621,7 @@ def _cmd_render(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise NavmemError(f"-o {args.output}: the output must be a .png file")
-    _atomic_write(out, lambda f: plot_view(world).savefig(f, format="png", dpi=110))
+    atomic_write(out, lambda f: plot_view(world).savefig(f, format="png", dpi=110))
     _close_figures()
     print(f"wrote {out.resolve()}")
     return 0
@@ -652,7 +657,7 @@ def _png_output(name: str) -> Path:
     out = Path(name)
     if out.suffix.lower() != ".png":
         raise NavmemError(f"-o {name}: the output must be a .png file")
-    return _check_writable(out)
+    return check_writable(out)
 
 
 def _cmd_show(args) -> int:
@@ -700,14 +705,14 @@ def _cmd_aliasing(args) -> int:
         if given:
             raise NavmemError(f"{' and '.join(given)} cannot go with --upper (the upper level has no arcs nor "
                               "behaviours)")
-        out = _check_writable(args.output) if args.output else None
+        out = check_writable(args.output) if args.output else None
         if out is not None and out.suffix.lower() == ".png":
             raise NavmemError(f"-o {args.output}: with --upper there is no plot; -o writes the text (e.g. upper.txt)")
         text = "".join(line + "\n" for name in ([args.map] if args.map else list(bundled_maps()))
                        for line in _upper_aliasing_lines(name))
         print(text, end="")
         if out is not None:
-            _atomic_write(out, lambda f: f.write(text.encode()))
+            atomic_write(out, lambda f: f.write(text.encode()))
             print(f"wrote {out.resolve()}")
         return 0
     out = _png_output(args.output) if args.output else None
@@ -735,12 +740,11 @@ def _cmd_aliasing(args) -> int:
 
 
 def _cmd_localisation(args) -> int:
-    from navmem_lab.demos import bundled_robot, load_robot
     from navmem_lab.localisation import _figures_inputs, format_localisation_figures, localisation_figures
     _check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
     # tasks, localise and every map before the robot is loaded (its image module is trained again: seconds)
     maps, seeds = _figures_inputs("localisation", args.maps, range(args.seeds), args.tasks, args.localise)
-    out = _check_writable(args.output) if args.output else None
+    out = check_writable(args.output) if args.output else None
     path = args.robot or bundled_robot("paper")
     if path is None:
         raise NavmemError("no bundled robot: give one with --robot (navmem demo --train --save-robot FILE makes one)")
@@ -754,7 +758,7 @@ def _cmd_localisation(args) -> int:
     text = format_localisation_figures(figures)
     print(text)
     if out is not None:
-        _atomic_write(out, lambda f: f.write(text.encode()))
+        atomic_write(out, lambda f: f.write(text.encode()))
         print(f"wrote {out.resolve()}")
     return 0
 
@@ -849,12 +853,12 @@ def _print_bench(map_name, repeats: int, say) -> None:
 def _cmd_pim(args) -> int:
     say = Progress(args.quiet)
     if args.pim_command == "train":
-        out = _refuse_other_kind(args.output, PIM_FORMAT)   # say so now, not after the training
+        out = refuse_other_kind(args.output, PIM_FORMAT)   # say so now, not after the training
         data = PIMDataSettings(per_region=args.per_region)
         with progress_bar(say, 0, "training views", "view") as bar:
             pim = train_pim(args.map, args.seed, data, RegionSettings(layer2_input=args.layer2), progress=say,
                             count=bar.count)
-        pim.save(out)
+        save_pim(out, pim)
         print(f"trained on {len(pim.baseline[1])} entry views of map {pim.map.name!r} in "
               f"{pim.timings['data'] + pim.timings['fit']:.1f} s; wrote {out.resolve()}")
     elif args.pim_command == "eval":

@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from navmem import REWARD_SET_NAMES, NavmemError, _atomic_write, _check_choice, _check_range
+from navmem import REWARD_SET_NAMES, NavmemError, _check_choice, _check_range
+from navmem_lab.model_files import atomic_write
 from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, _metric_value, bootstrap_interval
 
 CURVE_BUDGETS = (125, 250, 500, 1000, 2000, 4000, 10000)
@@ -326,7 +327,7 @@ def learning_report(results: dict, out_dir, baselines: dict | None = None, comma
     if effects:
         lines += ["## Effects", "", format_effects(effects), ""]
     report = out / "report.md"
-    _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
+    atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
     return report
 
 
@@ -477,5 +478,5 @@ def upper_level_report(curves: list, out_dir, command: str = "", robot: str = "t
     lines += ["", format_upper(curves), "", f"![upper]({stem}.png)", ""]
     plot_upper(curves, out / f"{stem}.png", title=f"map {first['map']}")
     path = out / f"{stem}.md"
-    _atomic_write(path, lambda f: f.write("\n".join(lines).encode()))
+    atomic_write(path, lambda f: f.write("\n".join(lines).encode()))
     return path

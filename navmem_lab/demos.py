@@ -1,20 +1,18 @@
 """navmem_lab.demos: the trained robot, and the demo that shows it navigating.
 
-train_robot() trains an image module and every behaviour; save_robot(), load_robot() and
-bundled_robot() keep it in one file (models/paper-robot.npz is bundled, so the demo starts at
-once). demo() lets the coordinator take the robot from region to region through its cameras and
-writes a GIF and a picture of the route. walk(), route_pilot() and pilot_action() drive a
-robot along a route by hand (no learning), for tutorials.
+train_robot() trains an image module and every behaviour (navmem_lab.model_files keeps such a
+robot in one file: models/paper-robot.npz is bundled, so the demo starts at once). demo() lets
+the coordinator take the robot from region to region through its cameras and writes a GIF and a
+picture of the route. walk(), route_pilot() and pilot_action() drive a robot along a route by
+hand (no learning), for tutorials.
 
 Uses from navmem.py: train_pim, PIMPerception (4, 8), train_behaviour, BehaviourLearner,
 Coordinator (8. Coordinator), the behaviour registry (7), World and its cameras (2, 3),
-top_view (9. Pictures), the model-file helpers (_read_model_file, _atomic_write).
+top_view (9. Pictures).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import math
 import time
 from collections.abc import Sequence
@@ -25,46 +23,37 @@ import numpy as np
 
 from navmem import (
     _OPPOSITE,
-    ACTIONS,
     CONTACT_CLASSES,
     NO_CONTACT,
     SIDE_HEADING,
-    BehaviourLearner,
-    BehaviourSettings,
-    CameraSettings,
     Coordinator,
-    KohonenVQ,
-    LearningSettings,
     Map,
-    MapSettings,
     NavmemError,
     PIMDataSettings,
     PIMPerception,
     Pose,
-    ProcessingImageModule,
-    RegionSettings,
-    RobotSettings,
     StereoCameras,
     StereoView,
-    ViewSettings,
     World,
-    __version__,
-    _atomic_write,
-    _bundled_dir,
     _check_range,
-    _declaration,
-    _map_text,
-    _natural,
-    _read_model_file,
-    _refuse_other_kind,
     _wrap,
     behaviour_registry,
     load_map,
-    parse_map,
+    natural_order,
     scenarios,
     top_view,
     train_behaviour,
     train_pim,
+)
+from navmem_lab.model_files import (
+    ROBOT_FORMAT,
+    ROBOT_VERSION,
+    atomic_write,
+    bundled_robot,
+    load_robot,
+    read_model_file,
+    refuse_other_kind,
+    save_robot,
 )
 from navmem_lab.plots import _close_figures, belief_image
 from navmem_lab.progress import progress_bar
@@ -159,128 +148,6 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
             learners[b.name] = train_behaviour(m, b, iterations, learn_with, seed=seed, keep_best=keep_best)
             bar.step(f"{b.name} learned ({iterations} decisions)")
     return pim, learners
-
-
-ROBOT_FORMAT = "navmem-robot"
-"""The 'format' entry of a trained robot's file: every behaviour's Q-table, and what they were learned with."""
-ROBOT_VERSION = 1
-
-
-def _physics_check(m: Map) -> list:
-    """The pose after a fixed drive from the first region's centre: a change of the physics changes it."""
-    world = World(m, pose=(*m.regions[0].centre, 0.0))
-    for k in range(240):
-        world.step(k // 20 % len(ACTIONS))
-    return [round(v, 9) for v in world.pose]
-
-
-def save_robot(path, pim: ProcessingImageModule, learners: dict) -> Path:
-    """Write a trained robot (as train_robot returns it) to one versioned .npz, atomically: the
-    behaviours' Q-tables and settings, and what they depend on, so that load_robot can tell a file
-    that the code has outgrown. The image module is not stored (it would weigh a megabyte): its
-    training settings and the View Classifier's codebook are, and load_robot trains it again."""
-    m = pim.map
-    meta = {"map_name": m.name, "map_text": _map_text(m), "map_settings": dataclasses.asdict(m.settings),
-            "camera": dataclasses.asdict(pim.cameras.settings), "robot": dataclasses.asdict(RobotSettings()),
-            "actions": ACTIONS, "physics": _physics_check(m), "pim_seed": pim.seed,
-            "pim_data": dataclasses.asdict(pim.data), "pim_region": dataclasses.asdict(pim.region.settings),
-            "pim_view": dataclasses.asdict(pim.view.settings), "navmem": __version__,
-            "behaviours": {name: {"declared": _declaration(lr.behaviour)[0], "iterations": lr.iterations,
-                                  "learning": dataclasses.asdict(lr.learning),
-                                  "settings": dataclasses.asdict(lr.settings)}
-                           for name, lr in sorted(learners.items())}}
-    vq = pim.view.vq
-    arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
-              "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
-    arrays.update({f"q_{name}": lr.q for name, lr in learners.items()})
-    _atomic_write(_refuse_other_kind(path, ROBOT_FORMAT), lambda f: np.savez_compressed(f, **arrays))
-    return Path(path)
-
-
-def _same_view_classes(vq: KohonenVQ, codebook, mean, scale, rtol: float = 1e-3) -> bool:
-    """Whether a View Classifier trained again gives the classes of view of a saved one: its codebook,
-    mean and scale within ``rtol`` of the saved ones (relative to each array's largest value), and
-    every saved prototype nearest to its own unit of today's codebook, in today's scaled space."""
-    now = (vq.codebook, vq.mean, vq.scale)
-    if any(a.shape != np.shape(b) for a, b in zip(now, (codebook, mean, scale))):
-        return False
-    if any(np.max(np.abs(a - b)) > rtol * np.max(np.abs(b)) for a, b in zip(now, (codebook, mean, scale))):
-        return False
-    back = (np.asarray(codebook) * scale + mean - vq.mean) / vq.scale        # the saved units in today's space
-    nearest = np.argmin(((back[:, None, :] - vq.codebook[None]) ** 2).sum(axis=2), axis=1)
-    return bool((nearest == np.arange(len(vq.codebook))).all())
-
-
-def load_robot(path, map=None, progress=None) -> tuple:
-    """Read a robot written by save_robot: train its image module again (as recorded) and rebuild its
-    behaviours. Returns (pim, {name: BehaviourLearner}).
-
-    A file that no longer fits the code (cameras, actions, physics, behaviours, or an image module
-    that now learns other classes of view: _same_view_classes), or was made for another map than
-    ``map`` (a Map or a name), raises NavmemError saying what changed. The View Classifier is the
-    saved one, to the bit, which the tables learned with.
-    """
-    def build(a):
-        meta = json.loads(str(a["meta"]))
-        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-        if map is not None:
-            want = map if isinstance(map, Map) else load_map(map)
-            if _map_text(want) != meta["map_text"] or want.settings != m.settings:
-                return m, meta, a, [f"map (it was made for map {meta['map_name']!r}, not {want.name!r})"]
-        changed = [what for what, now, then in (
-            ("camera settings", dataclasses.asdict(CameraSettings()), meta["camera"]),
-            ("robot settings", dataclasses.asdict(RobotSettings()), meta["robot"]),
-            ("actions", {k: list(v) for k, v in ACTIONS.items()}, meta["actions"]),
-            ("physics", _physics_check(m), meta["physics"])) if now != then]
-        registry = behaviour_registry()
-        applying = {b.name for b in registry if scenarios(m, b)}
-        if applying != set(meta["behaviours"]):
-            changed.append("set of behaviours")
-        for name in sorted(applying & set(meta["behaviours"])):
-            declared = json.loads(json.dumps(_declaration(registry[name])[0]))       # tuples as lists
-            if declared != meta["behaviours"][name]["declared"]:
-                changed.append(f"behaviour {name}")
-        return m, meta, a, changed
-
-    m, meta, arrays, changed = _read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
-                                                "from save_robot or `navmem demo --save-robot`", build)
-    if changed:
-        raise NavmemError(f"{path}: this robot is stale: the {', '.join(changed)} changed since it was made")
-    try:
-        data, region = PIMDataSettings(**meta["pim_data"]), RegionSettings(**meta["pim_region"])
-        view = ViewSettings(**{**meta["pim_view"], "rows": tuple(meta["pim_view"]["rows"])})
-        settings = {name: (LearningSettings(**b["learning"]), BehaviourSettings(**b["settings"]))
-                    for name, b in meta["behaviours"].items()}
-    except TypeError as err:
-        raise NavmemError(f"{path}: this robot is stale: its settings no longer fit ({err})") from None
-    pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
-    vq, saved = pim.view.vq, [arrays[k] for k in ("view_codebook", "view_mean", "view_scale")]
-    if not _same_view_classes(vq, *saved):
-        raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
-    # Its tables learned with the saved classes of view: use them to the bit (another machine's floating
-    # point moves the View Classifier trained again by about 1e-6).
-    pim.view.vq = KohonenVQ(*saved, counts=vq.counts)
-    perceive = PIMPerception(pim, region="truth", view="truth")
-    registry = behaviour_registry()
-    learners = {}
-    for name, (learning, behaviour_settings) in settings.items():
-        learner = BehaviourLearner(m, registry[name], perceive, learning, behaviour_settings, seed=0)
-        q = arrays.get(f"q_{name}")
-        if q is None or q.shape != learner.q.shape:
-            raise NavmemError(f"{path}: this robot is stale: behaviour {name} needs a table of {learner.q.shape}")
-        learner.q = q.astype(float)
-        learner.iterations = int(meta["behaviours"][name]["iterations"])
-        learners[name] = learner
-    return pim, learners
-
-
-def bundled_robot(map_name: str = "paper") -> Path | None:
-    """The trained robot navmem ships for a bundled map (models/MAP-robot.npz), or None."""
-    try:
-        path = _bundled_dir("navmem_models", "models") / f"{map_name}-robot.npz"
-    except NavmemError:
-        return None
-    return path if path.is_file() else None
 
 
 # Colours of the behaviours in the demo's pictures (the order of the registry).
@@ -473,10 +340,10 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     m = load_map(map_name) if not isinstance(map_name, Map) else map_name
     if start is None:                # one end of the longest of the shortest routes: the most to see
         longest = {a.label: max(m.hops(a.label).values()) for a in m.regions}
-        start = min((lab for lab in longest if longest[lab] == max(longest.values())), key=_natural)
+        start = min((lab for lab in longest if longest[lab] == max(longest.values())), key=natural_order)
     if target is None:
         hops = m.hops(m.region(start).label)
-        target = min((lab for lab in hops if hops[lab] == max(hops.values())), key=_natural)
+        target = min((lab for lab in hops if hops[lab] == max(hops.values())), key=natural_order)
     start, target = m.region(start), m.region(target)
     if start is target:
         raise NavmemError(f"demo: the start and the target are both region {start.label}; the task needs two "
@@ -484,13 +351,13 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     if train and robot is not None:
         raise NavmemError("demo: give a robot file or train=True (--train), not both")
     if save_to is not None:
-        _refuse_other_kind(save_to, ROBOT_FORMAT)          # say so now, not after the training
+        refuse_other_kind(save_to, ROBOT_FORMAT)          # say so now, not after the training
     out = Path(out_dir)
     t0 = time.perf_counter()
     pim = learners = None
     path = None if train else (Path(robot) if robot is not None else bundled_robot(m.name))
     if robot is not None:                         # missing, or not a robot: say so before anything else
-        _read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
+        read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
                          "give a file from `navmem demo --save-robot`, or leave out --robot", lambda a: None)
     if path is not None:
         say(f"loading the robot {path.name}: its image module learns again (a few seconds)")
@@ -596,7 +463,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     gif, png = out / "demo.gif", out / "demo.png"
     frames = run["frames"]
     durations = [80] * (len(frames) - 1) + [HOLD_LAST_FRAME]           # the end stays up to be read
-    _atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
+    atomic_write(gif, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
                                                  duration=durations, loop=0))
     info = {"gif": gif, "png": png, "steps": run["steps"], "regions": run["regions"], "contacts": run["contacts"],
             "frames": len(frames), "reached": reached, "stopped": stopped, "start": start.label,
@@ -604,7 +471,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
             "region_right": run["pim_right"] / max(1, len(frames)), "train_seconds": trained, "robot": source,
             "iterations": min(lr.iterations for lr in learners.values()), "per_region": pim.data.per_region,
             "navigate_seconds": navigated}
-    _atomic_write(png, lambda f: _demo_summary(m, run, info, colour).savefig(f, format="png", dpi=100))
+    atomic_write(png, lambda f: _demo_summary(m, run, info, colour).savefig(f, format="png", dpi=100))
     _close_figures()
     info["seconds"] = time.perf_counter() - t0
     return info

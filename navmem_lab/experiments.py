@@ -36,22 +36,20 @@ from navmem import (
     ProcessingImageModule,
     ViewSettings,
     __version__,
-    _atomic_write,
     _check_range,
-    _views_rng,
     behaviour_registry,
-    load_learner,
     load_map,
-    load_pim,
     make_entry_views,
     make_view_data,
     scenarios,
     train_behaviour,
     train_pim,
     true_profiles,
+    views_rng,
 )
 from navmem_lab.curves import wilson_interval
 from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
+from navmem_lab.model_files import atomic_write, load_learner, load_pim, save_pim, train_with_checkpoint
 from navmem_lab.plots import _close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
 from navmem_lab.sweeps import (
@@ -107,7 +105,7 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
     per_region = pim.data.test_per_region if per_region is None else per_region
     _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
     with progress_bar(progress, 0, "held-out entry views", "view") as bar:
-        entry = make_entry_views(pim.cameras, per_region, _views_rng(seed, "test_entry"), pim.data,
+        entry = make_entry_views(pim.cameras, per_region, views_rng(seed, "test_entry"), pim.data,
                                  pim.view.settings.rows, bar.count)
     read = pim.region.predict(entry.images)
     near = nearest_neighbour_regions(*pim.baseline, entry.images)
@@ -118,7 +116,7 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
            "baseline": float(np.mean(near == entry.place_class)), "confusion": confusion,
            "by_class": {pim.classes[c]: float(confusion[c, c] / max(1, confusion[c].sum())) for c in range(n)}}
     with progress_bar(progress, 0, "held-out views", "view") as bar:
-        views = make_view_data(pim.cameras, per_region, _views_rng(seed, "test"), pim.data, pim.view.settings.rows,
+        views = make_view_data(pim.cameras, per_region, views_rng(seed, "test"), pim.data, pim.view.settings.rows,
                                bar.count)
     truth = true_profiles(views.depth, pim.view.settings)
     stereo = pim.profiles(views.strips)
@@ -145,8 +143,8 @@ def _reproduce_behaviour(out: Path, name: str, iterations: int, tests: int, keep
     pim = load_pim(out / "pim.npz")
     learn_with = PIMPerception(pim, region="truth", view="cameras" if cameras else "truth")
     b = behaviour_registry()[name]
-    learner = train_behaviour("paper", b, iterations, learn_with, seed=seed,
-                              checkpoint=out / "tables" / f"{b.name}.npz", keep_best=keep)
+    learner = train_with_checkpoint("paper", b, iterations, out / "tables" / f"{b.name}.npz", learn_with, seed=seed,
+                                    keep_best=keep)
     learner.perceive = PIMPerception(pim, region="truth", view="cameras")
     test = learner.test(tests, seed=seed + 1)
     ok = sum(a.outcome in SUCCESS_OUTCOMES for a in test)
@@ -276,7 +274,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
             other = sorted(k for k in set(before) | set(run) if before.get(k) != run.get(k))
             raise NavmemError(f"{out} holds a run with other settings (it differs in {', '.join(other)}: "
                               f"{json.dumps({k: before.get(k) for k in other})}); write into a new folder")
-    _atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
+    atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
     done = sorted(p.stem for p in (out / "tables").glob("*.npz")) if (out / "tables").is_dir() else []
@@ -284,7 +282,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
         say(f"resuming the run in {out}: {len(done)} behaviours have a checkpoint there, and go on from it")
     with progress_bar(progress, 0, "image module: training views", "view") as bar:
         pim = train_pim("paper", seed=seed, data=data, progress=say, count=bar.count)
-    pim.save(out / "pim.npz")
+    save_pim(out / "pim.npz", pim)
     painted = with_region_classifier(pim, train_pim("paper-painted", seed=seed, data=data, progress=say))
     ev = {"paper": evaluate_pim(pim, progress=say), "paper-painted": evaluate_pim(painted, progress=say)}
     for name, e in ev.items():
@@ -383,7 +381,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     lines += ["", "Figures: " + ", ".join(figures), ""]
     lines[3:3] = [QUICK_NOTE, ""] if quick else []         # right under the header
     report = out / "report.md"
-    _atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
+    atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
     return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,
             "memory": sweep_table(memory, "success"), "figures": [out / n for n in figures]}
 

@@ -26,8 +26,6 @@ from navmem import (
     ACTIONS,
     BEHAVIOUR_INPUTS,
     CONTACT_CLASSES,
-    LEARNER_FORMAT,
-    LEARNER_VERSION,
     NO_CONTACT,
     PLANE_NAMES,
     REGION_KINDS,
@@ -39,14 +37,13 @@ from navmem import (
     ProcessingImageModule,
     Update,
     World,
-    _atomic_write,
     _check_choice,
     _check_range,
-    _read_model_file,
     places,
     top_view,
 )
 from navmem_lab.diagnostics import dyna_steps, view_class_map
+from navmem_lab.model_files import LEARNER_FORMAT, LEARNER_VERSION, atomic_write, read_model_file
 from navmem_lab.sweeps import SWEEP_METRICS, SweepResult, sweep_table
 
 # -- Pictures (matplotlib is imported inside, on first use) --------------------
@@ -57,7 +54,7 @@ def _finish_figure(fig, path):
     if path is None:
         return fig
     import matplotlib.pyplot as plt
-    _atomic_write(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
+    atomic_write(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
     plt.close(fig)
     return Path(path)
 
@@ -394,7 +391,7 @@ def _q_tables(what) -> list:
                 raise NavmemError(f"{item}: a folder with no learner files (.npz) in it")
             out.extend(_q_tables(files))
         else:
-            out.append(_read_model_file(item, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
+            out.append(read_model_file(item, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
                                         "from save_learner or `navmem reproduce`", _q_table_from_arrays))
     if not out:
         raise NavmemError("no learners to show")
@@ -663,3 +660,22 @@ def plot_belief_steps(map: Map, beliefs: Sequence, truths: Sequence | None = Non
 def _close_figures():
     if "matplotlib.pyplot" in sys.modules:
         sys.modules["matplotlib.pyplot"].close("all")
+
+
+def _figure_png(fig) -> bytes:
+    """A matplotlib Figure as PNG bytes, the figure closed (for _repr_png_)."""
+    import io
+
+    import matplotlib.pyplot as plt
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def add_notebook_pictures() -> None:
+    """Give navmem's ProcessingImageModule and BehaviourLearner their pictures in a notebook
+    (``_repr_png_``): the first layer's codebooks (plot_codebooks) and the Q-tables (plot_q_tables).
+    navmem.py draws no figure of its own; importing navmem_lab calls this."""
+    ProcessingImageModule._repr_png_ = lambda self: _figure_png(plot_codebooks(self))
+    BehaviourLearner._repr_png_ = lambda self: _figure_png(plot_q_tables(self))

@@ -43,13 +43,13 @@ from navmem import (
     PIMPerception,
     _check_choice,
     _check_range,
-    _check_writable,
     behaviour_registry,
     load_map,
     scenarios,
     train_behaviour,
     train_pim,
 )
+from navmem_lab.model_files import check_writable
 from navmem_lab.progress import progress_bar
 
 
@@ -518,7 +518,7 @@ def _check_output(output) -> Path:
         hint = " (.jsonl: one JSON object a line, so that rows can be appended)" if path.suffix.lower() == ".json" \
             else ""
         raise NavmemError(f"-o {output}: a sweep writes {' or '.join(SWEEP_FORMATS)} files{hint}")
-    return _check_writable(path)
+    return check_writable(path)
 
 
 # -- running: through any concurrent.futures executor --------------------------

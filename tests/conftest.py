@@ -24,6 +24,7 @@ from helpers import SMALL_PIM, TINY_PIM
 from hypothesis import settings
 
 import navmem
+import navmem_lab
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -121,8 +122,8 @@ def models(tmp_path_factory):
     folder = tmp_path_factory.mktemp("models")
     learner = navmem.train_behaviour("loop", navmem.BehaviourRegistry.discover()["cross_corridor"], 100, seed=1)
     pim = navmem.train_pim("paper", seed=1, **TINY_PIM)
-    return {"learner": (navmem.save_learner(folder / "learner.npz", learner), navmem.load_learner),
-            "pim": (pim.save(folder / "pim.npz"), navmem.load_pim)}
+    return {"learner": (navmem_lab.save_learner(folder / "learner.npz", learner), navmem_lab.load_learner),
+            "pim": (navmem_lab.save_pim(folder / "pim.npz", pim), navmem_lab.load_pim)}
 
 
 @pytest.fixture(scope="session")
@@ -135,7 +136,7 @@ def pim():
 def pim_file(tmp_path_factory):
     """A Processing Image Module of the loop map, saved."""
     path = tmp_path_factory.mktemp("show") / "pim.npz"
-    navmem.train_pim("loop", seed=0, data=navmem.PIMDataSettings(per_region=12)).save(path)
+    navmem_lab.save_pim(path, navmem.train_pim("loop", seed=0, data=navmem.PIMDataSettings(per_region=12)))
     return path
 
 

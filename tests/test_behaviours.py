@@ -7,6 +7,7 @@ import pytest
 from helpers import PLUGIN_PROBLEMS, install_plugins
 
 import navmem
+import navmem_lab
 from navmem import BehaviourError, BehaviourRegistry, check_behaviour
 
 REGISTRY = BehaviourRegistry.discover()
@@ -153,7 +154,7 @@ def test_broken_plugins_are_reported_by_module_and_the_others_keep_working(tmp_p
     monkeypatch.setattr(navmem.World, "step", lambda self, a: driven.append(a) or step(self, a))
     learner = navmem.train_behaviour("loop", wiggle, 200, seed=0)          # the good plugin learns ...
     assert learner.q.shape[-1] == 3 and {navmem.ACTION_NAMES[a] for a in driven} <= set(wiggle.actions)
-    assert navmem.load_learner(navmem.save_learner(tmp_path / "w.npz", learner), registry=registry).q.shape[-1] == 3
+    assert navmem_lab.load_learner(navmem_lab.save_learner(tmp_path / "w.npz", learner), registry=registry).q.shape[-1] == 3
     assert navmem.train_behaviour("loop", registry["cross_corridor"], 100, seed=0).q.any()   # ... and the paper's
 
 

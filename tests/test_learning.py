@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import navmem
+import navmem_lab
 from navmem import (
     DynaModel,
     LearningSettings,
@@ -227,8 +228,8 @@ def test_a_learner_with_the_new_options_resumes_bit_for_bit(tmp_path):
     learning = LearningSettings(planner="prioritized", planning_steps=3, step_size_power=0.8, exploration="inverse",
                                 random_phase=0.2)
     kw = dict(seed=3, every=100, learning=learning, settings=navmem.BehaviourSettings(rewards="paper"))
-    navmem.train_behaviour("paper", b, 200, checkpoint=tmp_path / "t.npz", **kw)
-    resumed = navmem.train_behaviour("paper", b, 400, checkpoint=tmp_path / "t.npz", **kw)
+    navmem_lab.train_with_checkpoint("paper", b, 200, checkpoint=tmp_path / "t.npz", **kw)
+    resumed = navmem_lab.train_with_checkpoint("paper", b, 400, checkpoint=tmp_path / "t.npz", **kw)
     straight = navmem.train_behaviour("paper", b, 400, **kw)
     assert np.array_equal(resumed.q, straight.q) and np.array_equal(resumed.visits, straight.visits)
     assert resumed.phase_end == straight.phase_end is not None and straight.phase_end > 0

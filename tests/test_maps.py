@@ -11,6 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import navmem
+import navmem_lab
 from navmem import MapError, NavmemError, load_map, parse_map
 
 PAPER_KINDS = {
@@ -429,7 +430,7 @@ def assert_map_or_located_error(data, through_file, folder):
     for reg in m.regions:
         assert m.region(reg.label) is reg and set(m.neighbours(reg)) == set(reg.openings)
     repr(m)
-    again = navmem.parse_map(navmem._map_text(m))
+    again = navmem.parse_map(navmem_lab.model_files.map_text(m))
     assert again.tiles == m.tiles and again.labels == m.labels
     assert [r.palette for r in again.regions] == [r.palette for r in m.regions]
     return m

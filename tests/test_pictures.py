@@ -12,6 +12,7 @@ import numpy as np
 from helpers import png_size
 
 import navmem
+import navmem_lab
 from navmem import LearningSettings, Update
 
 ROOT = Path(navmem.__file__).resolve().parent
@@ -39,7 +40,7 @@ def test_reprs_say_what_you_hold(learner):
 
 def test_notebook_images(learner, pim_file):
     world = navmem.World("loop", pose=(0.9, 2.7, math.pi / 2))
-    for obj in (world.map, world, world.see(), learner, navmem.load_pim(pim_file)):
+    for obj in (world.map, world, world.see(), learner, navmem_lab.load_pim(pim_file)):
         width, height = png_size(obj._repr_png_())
         assert width >= 100 and height >= 100, type(obj).__name__
 

@@ -308,11 +308,6 @@ def test_border_distance_by_hand():
 
 # -- the module ------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def saved(pim, tmp_path_factory):
-    path = tmp_path_factory.mktemp("pim") / "pim.npz"
-    return pim.save(path)
-
 
 def test_views_are_labelled_reproducible_and_noisy(pim):
     cams = pim.cameras
@@ -381,78 +376,6 @@ def test_the_paper_s_layer2_input_works_too(pim):
 
 # -- the model file ---------------------------------------------------------------
 
-def test_save_and_load_give_the_same_module(pim, saved):
-    back = navmem.load_pim(saved)
-    with np.load(saved, allow_pickle=False) as f:
-        assert str(f["format"]) == "navmem-pim" and int(f["version"]) == navmem.PIM_VERSION
-    world = navmem.World("paper", seed=5)
-    views = [pim.cameras.render(world.random_pose()) for _ in range(5)]
-    left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
-    for a, b in zip(pim.classify(left, right), back.classify(left, right)):
-        np.testing.assert_array_equal(a, b)
-    assert back.seed == 3 and back.map.labels == pim.map.labels and back.data == pim.data
-    assert back.map.text() == pim.map.text() and [r.palette for r in back.map.regions] == \
-        [r.palette for r in pim.map.regions]                      # the map travels inside the file
-    assert back.region.settings == pim.region.settings and back.view.settings == pim.view.settings
-
-
-def test_a_truncated_file_is_refused_by_name(saved, tmp_path):
-    bad = tmp_path / "cut.npz"
-    bad.write_bytes(saved.read_bytes()[:len(saved.read_bytes()) // 2])
-    with pytest.raises(navmem.NavmemError, match=r"cut\.npz: .*truncated or corrupt"):
-        navmem.load_pim(bad)
-
-
-def test_foreign_files_are_refused_by_name(tmp_path):
-    np.savez(tmp_path / "other.npz", weights=np.zeros(3))
-    np.save(tmp_path / "plain.npy", np.zeros(3))
-    (tmp_path / "text.npz").write_text("hello")
-    np.savez(tmp_path / "pickled.npz", format=np.array([{"a": 1}], dtype=object))
-    with pytest.raises(navmem.NavmemError, match=r"other\.npz: not a navmem Processing Image Module.*weights"):
-        navmem.load_pim(tmp_path / "other.npz")
-    with pytest.raises(navmem.NavmemError, match=r"plain\.npy: a single \.npy array"):
-        navmem.load_pim(tmp_path / "plain.npy")
-    with pytest.raises(navmem.NavmemError, match=r"text\.npz: cannot be read"):
-        navmem.load_pim(tmp_path / "text.npz")
-    with pytest.raises(navmem.NavmemError, match=r"pickled\.npz: cannot be read"):
-        navmem.load_pim(tmp_path / "pickled.npz")                   # no pickle, ever
-    with pytest.raises(navmem.NavmemError, match=r"missing\.npz: no such file"):
-        navmem.load_pim(tmp_path / "missing.npz")
-
-
-def rewrite(saved, path, **changes):
-    with np.load(saved, allow_pickle=False) as f:
-        arrays = {k: f[k] for k in f.files}
-    arrays.update(changes)
-    for k, v in changes.items():
-        if v is None:
-            del arrays[k]
-    np.savez(path, **arrays)
-    return path
-
-
-def test_a_newer_version_or_a_broken_part_is_refused_by_name(saved, tmp_path):
-    with pytest.raises(navmem.NavmemError, match=r"new\.npz: written by a newer navmem .*version 3.*upgrade"):
-        navmem.load_pim(rewrite(saved, tmp_path / "new.npz", version=np.array(navmem.PIM_VERSION + 1)))
-    with pytest.raises(navmem.NavmemError, match=r"part\.npz: .*lacks 'view_codebook'"):
-        navmem.load_pim(rewrite(saved, tmp_path / "part.npz", view_codebook=None))
-    with pytest.raises(navmem.NavmemError, match=r"shape\.npz: .*inconsistent"):
-        navmem.load_pim(rewrite(saved, tmp_path / "shape.npz", layer2_labels=np.zeros((1, 3), np.int64)))
-
-
-def test_a_failed_save_leaves_the_old_file_intact(pim, saved, tmp_path, monkeypatch):
-    path = tmp_path / "keep.npz"
-    path.write_bytes(saved.read_bytes())
-    before = path.read_bytes()
-
-    def half_then_fail(f, arrays):
-        f.write(b"PK\x03\x04 half a file")
-        raise OSError(28, "No space left on device")
-    monkeypatch.setattr(navmem, "_write_npz", half_then_fail)
-    with pytest.raises(navmem.NavmemError, match="No space left"):
-        pim.save(path)
-    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["keep.npz"]
-
 
 def test_settings_are_checked_by_name():
     with pytest.raises(navmem.NavmemError, match="RegionSettings.layer2_input = 'winners'.*'coords'"):
@@ -479,20 +402,6 @@ def test_views_keep_the_robot_inside_its_region_by_the_margin():
             assert inside.min() < 0.15                          # without it, bodies cross borders
     with pytest.raises(navmem.NavmemError, match="margin"):
         navmem.PIMDataSettings(margin=-0.1)
-
-
-@pytest.mark.parametrize("version", [1, 2])
-def test_a_file_whose_region_classifier_tells_region_labels_is_refused(pim, tmp_path, version):
-    """Versions 1 and 2 learned region labels, which alike regions cannot show: train again."""
-    pim.save(tmp_path / "new.npz")
-    with np.load(tmp_path / "new.npz") as f:
-        arrays = {k: f[k] for k in f.files}
-    arrays.update(version=np.array(version))
-    np.savez(tmp_path / "old.npz", **arrays)
-    with pytest.raises(navmem.NavmemError, match=rf"old.npz: .*version {version}: its Region Classifier tells "
-                                                 r"region labels.*train it again"):
-        navmem.load_pim(tmp_path / "old.npz")
-    assert navmem.load_pim(tmp_path / "new.npz").classes == pim.classes
 
 
 def test_stereo_rows_must_hold_the_horizon():

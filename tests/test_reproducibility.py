@@ -14,6 +14,7 @@ import hashlib, tempfile
 from pathlib import Path
 import numpy as np
 import navmem
+import navmem_lab
 
 
 def fingerprint(seed):
@@ -24,7 +25,7 @@ def fingerprint(seed):
         h.update(repr(world.step(int(a)).pose).encode())
     learner = navmem.train_behaviour("loop", navmem.BehaviourRegistry.discover()["curve_turn_right"], 200, seed=seed)
     with tempfile.TemporaryDirectory() as folder:
-        h.update(navmem.save_learner(Path(folder) / "l.npz", learner).read_bytes())
+        h.update(navmem_lab.save_learner(Path(folder) / "l.npz", learner).read_bytes())
     h.update(repr(learner.test(3, seed=seed)).encode())
     pim = navmem.train_pim("paper", seed=seed, data=navmem.PIMDataSettings(per_region=4, test_per_region=2),
                            region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),

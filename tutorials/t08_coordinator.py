@@ -72,7 +72,7 @@ tables = OUT / "t08_tables"
 tables.mkdir(exist_ok=True)
 learners = {}
 for b in (b for b in registry if navmem.scenarios(paper, b)):     # turn_back needs a dead end: none here
-    learners[b.name] = navmem.train_behaviour("paper", b, ITERATIONS, seed=0, checkpoint=tables / f"{b.name}.npz")
+    learners[b.name] = lab.train_with_checkpoint("paper", b, ITERATIONS, seed=0, checkpoint=tables / f"{b.name}.npz")
     late = learners[b.name].history[-20:]
     good = sum(a.outcome in navmem.SUCCESS_OUTCOMES for a in late)
     print(f"{b.name:30s} {'at sight' if b.at_sight else 'blind':8s} {len(learners[b.name].history):4d} activations, "

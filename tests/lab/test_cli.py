@@ -204,7 +204,7 @@ def test_aliasing_upper_writes_the_text_it_prints(tmp_path):
     (("--seeds", "0"), "localisation.seeds = 0 is out of range"),
 ])
 def test_localisation_checks_its_options_and_maps_before_loading_the_robot(monkeypatch, tmp_path, args, words):
-    monkeypatch.setattr("navmem_lab.demos.load_robot", lambda *a, **k: pytest.fail("the robot was loaded first"))
+    monkeypatch.setattr("navmem_lab.model_files.load_robot", lambda *a, **k: pytest.fail("the robot was loaded first"))
     code, printed, err = cli("localisation", *args, "-o", tmp_path / "loc.md")
     assert code == 1 and err.startswith("navmem: error: ") and words in err
     assert len(err.splitlines()) == 1 and not list(tmp_path.iterdir())
@@ -325,7 +325,7 @@ def test_eval_prints_the_class_of_region_beside_the_baseline_then_each_class(mod
     for line in lines[:2]:
         value = line.rsplit(": ", 1)[1]
         assert value.endswith("%") and 0 <= float(value[:-1]) <= 100
-    classes = navmem.load_pim(model).classes
+    classes = navmem_lab.load_pim(model).classes
     assert [line.split(":")[0].strip() for line in lines[2:2 + len(classes)]] == list(classes)
     assert "held-out views of seed 3" in out.stdout and "trained with seed 2" in out.stdout
     for name in ("codebooks", "confusion", "view-classes"):

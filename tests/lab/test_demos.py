@@ -75,11 +75,11 @@ def test_a_robot_for_another_map_or_other_classes_of_view_is_refused(tmp_path, s
     with pytest.raises(navmem.NavmemError, match="gives other classes of view"):
         lab.load_robot(moved, "loop")
     with pytest.raises(navmem.NavmemError, match="behaviour's learned table file, not a trained robot; read it with load_learner"):
-        navmem.save_learner(tmp_path / "l.npz", small_robot[2]["cross_corridor"])
+        lab.save_learner(tmp_path / "l.npz", small_robot[2]["cross_corridor"])
         lab.load_robot(tmp_path / "l.npz")
     with pytest.raises(navmem.NavmemError, match="trained robot file, not a Processing Image Module; read it with "
                                                  "navmem_lab.load_robot"):
-        navmem.load_pim(small_robot[0])
+        lab.load_pim(small_robot[0])
 
 
 def test_the_demo_trains_quickly_when_its_bundled_robot_is_stale(tmp_path, small_robot, monkeypatch):
@@ -161,14 +161,14 @@ def test_a_view_classifier_trained_again_fits_within_floating_point_drift_not_be
     path, pim, _ = small_robot
     vq = pim.view.vq
     saved = (vq.codebook.copy(), vq.mean.copy(), vq.scale.copy())
-    assert lab.demos._same_view_classes(vq, *saved)
+    assert lab.model_files._same_view_classes(vq, *saved)
     drift = (saved[0] * (1 + 3e-6), saved[1], saved[2])         # another machine's last bits
-    assert lab.demos._same_view_classes(vq, *drift)
+    assert lab.model_files._same_view_classes(vq, *drift)
     moved = (saved[0] + 0.01 * np.abs(saved[0]).max(), saved[1], saved[2])
-    assert not lab.demos._same_view_classes(vq, *moved)
+    assert not lab.model_files._same_view_classes(vq, *moved)
     swapped = (saved[0][::-1].copy(), saved[1], saved[2])      # the same units, other classes
-    assert not lab.demos._same_view_classes(vq, *swapped, rtol=100.0)
-    assert not lab.demos._same_view_classes(vq, saved[0][:-1], saved[1], saved[2])
+    assert not lab.model_files._same_view_classes(vq, *swapped, rtol=100.0)
+    assert not lab.model_files._same_view_classes(vq, saved[0][:-1], saved[1], saved[2])
     pim2, _ = lab.load_robot(path, "loop")                      # the saved View Classifier, to the bit
     with np.load(path) as npz:
         assert pim2.view.vq.codebook.tobytes() == npz["view_codebook"].tobytes()

@@ -74,10 +74,10 @@ def test_navmem_reproduce_killed_and_run_again_learns_the_same_tables(tmp_path):
     reproduce_until(out, f"{last}:")                         # run again, killed after the fifteenth
     after = {p.name: p.read_bytes() for p in tables.glob("*.npz")}
     assert len(after) == 15 and all(after[name] == data for name, data in before.items())  # not learned again
-    see = navmem.PIMPerception(navmem.load_pim(out / "pim.npz"), region="truth", view="truth")
+    see = navmem.PIMPerception(lab.load_pim(out / "pim.npz"), region="truth", view="truth")
     for name in ("curve_turn_left", "four_way_go_away", last):       # learned before the first kill, and after it
         alone = navmem.train_behaviour("paper", REGISTRY[name], 400, see, seed=0, keep_best=2)   # as --quick
-        assert navmem.save_learner(tmp_path / "alone.npz", alone).read_bytes() == after[f"{name}.npz"], name
+        assert lab.save_learner(tmp_path / "alone.npz", alone).read_bytes() == after[f"{name}.npz"], name
 
 
 def test_a_damaged_run_stamp_or_checkpoint_says_what_to_do(tmp_path):
@@ -96,9 +96,9 @@ def test_a_damaged_run_stamp_or_checkpoint_says_what_to_do(tmp_path):
     ck = tmp_path / "ck.npz"
     ck.write_bytes(b"PK\x03\x04 damaged")
     with pytest.raises(NavmemError, match=r"ck\.npz: cannot be read .*delete the checkpoint to learn from the start"):
-        navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 100, checkpoint=ck)
+        lab.train_with_checkpoint("loop", REGISTRY["cross_corridor"], 100, checkpoint=ck)
     with pytest.raises(NavmemError, match="cannot write the checkpoint .*does not exist"):
-        navmem.train_behaviour("loop", REGISTRY["cross_corridor"], 100, checkpoint=tmp_path / "no" / "ck.npz")
+        lab.train_with_checkpoint("loop", REGISTRY["cross_corridor"], 100, checkpoint=tmp_path / "no" / "ck.npz")
 
 
 # -- ablations --------------------------------------------------------------------

@@ -79,8 +79,8 @@ def test_q_tables_from_files_and_a_folder(tmp_path, learner):
     other = navmem.BehaviourLearner("loop", REGISTRY["cross_corridor"], seed=1)
     other.learn(40)
     (tmp_path / "tables").mkdir()
-    navmem.save_learner(tmp_path / "tables" / "a.npz", learner)
-    navmem.save_learner(tmp_path / "tables" / "b.npz", other)
+    lab.save_learner(tmp_path / "tables" / "a.npz", learner)
+    lab.save_learner(tmp_path / "tables" / "b.npz", other)
     fig = lab.plot_q_tables(tmp_path / "tables")
     titles = [ax.get_title() for ax in fig.axes if ax.images]
     assert titles[0].startswith("curve turn right") and titles[1].startswith("cross corridor")
@@ -97,7 +97,7 @@ def test_a_learner_file_shows_the_table_it_acts_by(tmp_path):
     learner = navmem.train_behaviour("loop", REGISTRY["curve_turn_left"], 60, seed=2, every=20, keep_best=2)
     assert learner.kept is not None
     learner.q = learner.q + 1.0                   # the learning table, now unlike the kept one
-    navmem.save_learner(tmp_path / "l.npz", learner)
+    lab.save_learner(tmp_path / "l.npz", learner)
     shown = lab.plot_q_tables(tmp_path / "l.npz", states="all").axes[0].images[0].get_array()
     assert np.array_equal(np.asarray(shown), learner.kept["q"].reshape(-1, len(navmem.ACTIONS)))
 
@@ -121,7 +121,7 @@ def test_the_three_pictures_are_written(pim, tmp_path):
 # -- the command line -------------------------------------------------------------
 
 def test_show_writes_every_picture(tmp_path, learner, pim_file):
-    navmem.save_learner(tmp_path / "right.npz", learner)
+    lab.save_learner(tmp_path / "right.npz", learner)
     for args, name in ((("qtables", str(tmp_path / "right.npz")), "q.png"),
                        (("codebooks", str(pim_file)), "cb.png"),
                        (("views", str(pim_file)), "v.png"),

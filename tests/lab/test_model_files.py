@@ -11,6 +11,7 @@ import pytest
 from helpers import ENV, kill, wait_for
 
 import navmem
+import navmem_lab
 from navmem import NavmemError
 
 
@@ -110,7 +111,7 @@ def test_nothing_is_ever_unpickled(models, tmp_path, monkeypatch):
 
 def test_saves_are_byte_for_byte_the_same_for_the_same_model(models, tmp_path):
     path, load = models["learner"]
-    again = navmem.save_learner(tmp_path / "again.npz", load(path))
+    again = navmem_lab.save_learner(tmp_path / "again.npz", load(path))
     assert again.read_bytes() == path.read_bytes()          # no time stamps: a hash names a model
 
 
@@ -118,15 +119,17 @@ CHILD_SAVE = r'''
 import sys, time
 from pathlib import Path
 import navmem
+import navmem
+import navmem_lab
 kind, target, signal_file = sys.argv[1:4]
 if kind == "learner":
     model = navmem.train_behaviour("loop", navmem.BehaviourRegistry.discover()["cross_corridor"], 150, seed=9)
-    save = lambda: navmem.save_learner(target, model)
+    save = lambda: navmem_lab.save_learner(target, model)
 else:
     model = navmem.train_pim("paper", seed=9, data=navmem.PIMDataSettings(per_region=4, test_per_region=2),
                              region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
                              view=navmem.ViewSettings(n_classes=4))
-    save = lambda: model.save(target)
+    save = lambda: navmem_lab.save_pim(target, model)
 
 
 class Stalling:
@@ -146,8 +149,8 @@ class Stalling:
         return getattr(self.f, name)
 
 
-write_npz = navmem._write_npz
-navmem._write_npz = lambda f, arrays: write_npz(Stalling(f), arrays)
+write_npz = navmem_lab.model_files._write_npz
+navmem_lab.model_files._write_npz = lambda f, arrays: write_npz(Stalling(f), arrays)
 save()
 '''
 
@@ -178,25 +181,121 @@ def test_a_save_killed_half_way_leaves_the_previous_file_whole(models, kind, tmp
 # -- a save never replaces a file of another kind ---------------------------------------
 
 def test_a_save_refuses_to_overwrite_a_model_of_another_kind_or_a_foreign_file(models, tmp_path):
-    pim = navmem.load_pim(models["pim"][0])
-    learner = navmem.load_learner(models["learner"][0])
+    pim = navmem_lab.load_pim(models["pim"][0])
+    learner = navmem_lab.load_learner(models["learner"][0])
     (tmp_path / "learner.npz").write_bytes(models["learner"][0].read_bytes())
     (tmp_path / "pim.npz").write_bytes(models["pim"][0].read_bytes())
     np.savez(tmp_path / "data.npz", weights=np.arange(3))
     (tmp_path / "notes.txt").write_text("my notes")
     listing = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     for save, target, words in [
-            (pim.save, "learner.npz", "is a navmem behaviour's learned table file; refusing to write a Processing "
+            (lambda p: navmem_lab.save_pim(p, pim), "learner.npz", "is a navmem behaviour's learned table file; refusing to write a Processing "
                                       "Image Module over it"),
-            (lambda p: navmem.save_learner(p, learner), "pim.npz", "is a navmem Processing Image Module file; "
+            (lambda p: navmem_lab.save_learner(p, learner), "pim.npz", "is a navmem Processing Image Module file; "
                                                                    "refusing to write a behaviour's learned table"),
-            (pim.save, "data.npz", "is not a navmem model file"),
-            (pim.save, "notes.txt", "is not a navmem model file")]:
+            (lambda p: navmem_lab.save_pim(p, pim), "data.npz", "is not a navmem model file"),
+            (lambda p: navmem_lab.save_pim(p, pim), "notes.txt", "is not a navmem model file")]:
         with pytest.raises(NavmemError, match=words):
             save(tmp_path / target)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == listing        # nothing touched
-    pim.save(tmp_path / "pim.npz")                                                # the same kind: replaced
-    navmem.save_learner(tmp_path / "learner.npz", learner)
+    navmem_lab.save_pim(tmp_path / "pim.npz", pim)                                                # the same kind: replaced
+    navmem_lab.save_learner(tmp_path / "learner.npz", learner)
     (tmp_path / "empty.npz").write_bytes(b"")
-    pim.save(tmp_path / "empty.npz")
-    navmem.load_pim(tmp_path / "empty.npz")
+    navmem_lab.save_pim(tmp_path / "empty.npz", pim)
+    navmem_lab.load_pim(tmp_path / "empty.npz")
+
+
+# -- The Processing Image Module's file ------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def saved(pim, tmp_path_factory):
+    path = tmp_path_factory.mktemp("pim") / "pim.npz"
+    return navmem_lab.save_pim(path, pim)
+
+
+def test_save_and_load_give_the_same_module(pim, saved):
+    back = navmem_lab.load_pim(saved)
+    with np.load(saved, allow_pickle=False) as f:
+        assert str(f["format"]) == "navmem-pim" and int(f["version"]) == navmem_lab.PIM_VERSION
+    world = navmem.World("paper", seed=5)
+    views = [pim.cameras.render(world.random_pose()) for _ in range(5)]
+    left, right = np.stack([v.left for v in views]), np.stack([v.right for v in views])
+    for a, b in zip(pim.classify(left, right), back.classify(left, right)):
+        np.testing.assert_array_equal(a, b)
+    assert back.seed == 3 and back.map.labels == pim.map.labels and back.data == pim.data
+    assert back.map.text() == pim.map.text() and [r.palette for r in back.map.regions] == \
+        [r.palette for r in pim.map.regions]                      # the map travels inside the file
+    assert back.region.settings == pim.region.settings and back.view.settings == pim.view.settings
+
+
+def test_a_truncated_file_is_refused_by_name(saved, tmp_path):
+    bad = tmp_path / "cut.npz"
+    bad.write_bytes(saved.read_bytes()[:len(saved.read_bytes()) // 2])
+    with pytest.raises(navmem.NavmemError, match=r"cut\.npz: .*truncated or corrupt"):
+        navmem_lab.load_pim(bad)
+
+
+def test_foreign_files_are_refused_by_name(tmp_path):
+    np.savez(tmp_path / "other.npz", weights=np.zeros(3))
+    np.save(tmp_path / "plain.npy", np.zeros(3))
+    (tmp_path / "text.npz").write_text("hello")
+    np.savez(tmp_path / "pickled.npz", format=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(navmem.NavmemError, match=r"other\.npz: not a navmem Processing Image Module.*weights"):
+        navmem_lab.load_pim(tmp_path / "other.npz")
+    with pytest.raises(navmem.NavmemError, match=r"plain\.npy: a single \.npy array"):
+        navmem_lab.load_pim(tmp_path / "plain.npy")
+    with pytest.raises(navmem.NavmemError, match=r"text\.npz: cannot be read"):
+        navmem_lab.load_pim(tmp_path / "text.npz")
+    with pytest.raises(navmem.NavmemError, match=r"pickled\.npz: cannot be read"):
+        navmem_lab.load_pim(tmp_path / "pickled.npz")                   # no pickle, ever
+    with pytest.raises(navmem.NavmemError, match=r"missing\.npz: no such file"):
+        navmem_lab.load_pim(tmp_path / "missing.npz")
+
+
+def rewrite(saved, path, **changes):
+    with np.load(saved, allow_pickle=False) as f:
+        arrays = {k: f[k] for k in f.files}
+    arrays.update(changes)
+    for k, v in changes.items():
+        if v is None:
+            del arrays[k]
+    np.savez(path, **arrays)
+    return path
+
+
+def test_a_newer_version_or_a_broken_part_is_refused_by_name(saved, tmp_path):
+    with pytest.raises(navmem.NavmemError, match=r"new\.npz: written by a newer navmem .*version 3.*upgrade"):
+        navmem_lab.load_pim(rewrite(saved, tmp_path / "new.npz", version=np.array(navmem_lab.PIM_VERSION + 1)))
+    with pytest.raises(navmem.NavmemError, match=r"part\.npz: .*lacks 'view_codebook'"):
+        navmem_lab.load_pim(rewrite(saved, tmp_path / "part.npz", view_codebook=None))
+    with pytest.raises(navmem.NavmemError, match=r"shape\.npz: .*inconsistent"):
+        navmem_lab.load_pim(rewrite(saved, tmp_path / "shape.npz", layer2_labels=np.zeros((1, 3), np.int64)))
+
+
+def test_a_failed_save_leaves_the_old_file_intact(pim, saved, tmp_path, monkeypatch):
+    path = tmp_path / "keep.npz"
+    path.write_bytes(saved.read_bytes())
+    before = path.read_bytes()
+
+    def half_then_fail(f, arrays):
+        f.write(b"PK\x03\x04 half a file")
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(navmem_lab.model_files, "_write_npz", half_then_fail)
+    with pytest.raises(navmem.NavmemError, match="No space left"):
+        navmem_lab.save_pim(path, pim)
+    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["keep.npz"]
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_a_file_whose_region_classifier_tells_region_labels_is_refused(pim, tmp_path, version):
+    """Versions 1 and 2 learned region labels, which alike regions cannot show: train again."""
+    navmem_lab.save_pim(tmp_path / "new.npz", pim)
+    with np.load(tmp_path / "new.npz") as f:
+        arrays = {k: f[k] for k in f.files}
+    arrays.update(version=np.array(version))
+    np.savez(tmp_path / "old.npz", **arrays)
+    with pytest.raises(navmem.NavmemError, match=rf"old.npz: .*version {version}: its Region Classifier tells "
+                                                 r"region labels.*train it again"):
+        navmem_lab.load_pim(tmp_path / "old.npz")
+    assert navmem_lab.load_pim(tmp_path / "new.npz").classes == pim.classes
