@@ -6,8 +6,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
                    the image module's evaluation and its 1-NN baseline
     sweeps ....... runs over seeds and settings, local processes or a Dask cluster,
                    their tables and intervals
-    curves ....... learning curves over seeds: bootstrap and Wilson intervals, AUC,
-                   effects against a baseline, the learning report
+    curves ....... learning curves over seeds: their intervals, AUC, effects against a
+                   baseline, the learning report
+    stats ........ the intervals: Student's t, the bootstrap, Wilson (and the normal quantile)
     diagnostics .. aliasing (which situations need memory; which starts need a landmark),
                    looking inside learners
     localisation . where am I: navigation and self-localisation figures over seeds
@@ -68,7 +69,6 @@ from navmem_lab.curves import (
     saved_rows,
     upper_level_curve,
     upper_level_report,
-    wilson_interval,
 )
 from navmem_lab.demos import (
     HOLD_LAST_FRAME,
@@ -138,6 +138,14 @@ from navmem_lab.plots import (
     state_label,
 )
 from navmem_lab.progress import Progress, progress_bar
+from navmem_lab.stats import (
+    bootstrap_interval,
+    mean_interval,
+    normal_quantile,
+    student_t_cdf,
+    student_t_quantile,
+    wilson_interval,
+)
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_FORMATS,
@@ -147,15 +155,11 @@ from navmem_lab.sweeps import (
     SWEEP_VIEWS,
     SweepResult,
     SweepSpec,
-    bootstrap_interval,
     dask_executor,
     format_sweep_table,
     learned_after,
     local_executor,
-    mean_interval,
     parse_sweep_setting,
-    student_t_cdf,
-    student_t_quantile,
     sweep,
     sweep_run,
     sweep_table,
@@ -168,11 +172,13 @@ __all__ = [
     "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
-    "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",
-    "student_t_quantile", "mean_interval", "bootstrap_interval", "sweep_table", "format_sweep_table", "SWEEP_VIEWS",
-    "SWEEP_INTERVALS",
+    "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
+    "sweep_table", "format_sweep_table", "SWEEP_VIEWS", "SWEEP_INTERVALS",
+    # stats
+    "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval", "normal_quantile",
+    "wilson_interval",
     # curves
-    "CURVE_BUDGETS", "LEVEL", "wilson_interval", "curve_auc", "decisions_to", "curve_table",
+    "CURVE_BUDGETS", "LEVEL", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",
     "LEARNING_EXPERIMENTS", "VIEW_EXPERIMENTS", "learning_spec", "saved_rows",
     "UPPER_CONDITIONS", "upper_level_curve", "perception_text", "format_upper", "upper_level_report",

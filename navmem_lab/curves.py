@@ -6,8 +6,8 @@ over many seeds (a sweep with SweepSpec.budgets). curve_table() aggregates it: t
 seeds at every budget with a seeded percentile bootstrap interval over seeds (it stays inside
 [0, 1]), the area under the curve, the decisions the mean curve needs to reach 90%, and
 learned_after as a secondary figure. curve_effects() compares every setting with a baseline
-(plain Q-learning) seed by seed. wilson_interval() is the interval of one success rate.
-learning_report() writes all of it, with the band plot, to a folder.
+(plain Q-learning) seed by seed. The intervals come from navmem_lab.stats. learning_report()
+writes all of it, with the band plot, to a folder.
 
 Uses from navmem.py: REWARD_SET_NAMES (7. Behaviours), NavmemError and its range checks.
 """
@@ -23,39 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from navmem import REWARD_SET_NAMES, NavmemError, _atomic_write, _check_choice, _check_range
-from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, _metric_value, bootstrap_interval
+from navmem_lab.stats import bootstrap_interval, wilson_interval
+from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, _metric_value
 
 CURVE_BUDGETS = (125, 250, 500, 1000, 2000, 4000, 10000)
 """The budgets of a learning curve [decisions]: the issue's 250-10,000, and 125 so that a setting
 that halves what plain Q-learning needs at 250 can show it."""
 LEVEL = 0.9
 """The success a curve must reach: "90% greedy success"."""
-
-
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple:
-    """The Wilson score interval of a success rate p = successes / n (it stays inside [0, 1]):
-
-        (p + z²/2n ± z·sqrt(p(1 - p)/n + z²/4n²)) / (1 + z²/n),  z the normal quantile (1.96 at 95%).
-    """
-    _check_range("wilson_interval", "n", n, 1, None, integer=True)
-    _check_range("wilson_interval", "successes", successes, 0, n, integer=True)
-    _check_range("wilson_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
-    z = _normal_quantile((1 + confidence) / 2)
-    p = successes / n
-    centre = p + z * z / (2 * n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    scale = 1 + z * z / n
-    low, high = (centre - half) / scale, (centre + half) / scale
-    return (0.0 if successes == 0 else max(0.0, low)), (1.0 if successes == n else min(1.0, high))   # exact ends
-
-
-def _normal_quantile(p: float) -> float:
-    """The x with Φ(x) = p, by bisection on Φ(x) = (1 + erf(x / sqrt 2)) / 2."""
-    low, high = -10.0, 10.0
-    for _ in range(100):
-        mid = (low + high) / 2
-        low, high = (mid, high) if (1 + math.erf(mid / math.sqrt(2))) / 2 < p else (low, mid)
-    return (low + high) / 2
 
 
 def curve_auc(budgets: Sequence[int], rates: Sequence[float]) -> float:

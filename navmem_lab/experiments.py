@@ -50,17 +50,16 @@ from navmem import (
     train_pim,
     true_profiles,
 )
-from navmem_lab.curves import wilson_interval
 from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
 from navmem_lab.plots import _close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
+from navmem_lab.stats import bootstrap_interval, wilson_interval
 from navmem_lab.sweeps import (
     SweepResult,
     SweepSpec,
     _as_completed,
     _default_workers,
     _stop_pool,
-    bootstrap_interval,
     learned_after,
     local_executor,
     sweep,

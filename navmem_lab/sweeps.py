@@ -5,7 +5,8 @@ one run a task: sweep_run(spec, setting, behaviour, seed) learns one behaviour w
 and one seed, tests it and returns one row. Rows go to a CSV or JSON Lines file as they arrive,
 so an interrupted sweep resumes. The runs go to any concurrent.futures executor: a pool of local
 processes (local_executor) or a Dask cluster (dask_executor, the optional extra "dask"). The
-aggregate is a mean with a 95% interval from Student's t (student_t_quantile, mean_interval).
+aggregate is a mean with a 95% interval over seeds (mean_interval and bootstrap_interval, from
+navmem_lab.stats).
 
 Uses from navmem.py: train_behaviour, BehaviourLearner.test and SUCCESS_OUTCOMES (8. Coordinator),
 LearningSettings (5. Learning core), BehaviourSettings and the behaviour registry (7, 8), load_map (1).
@@ -22,7 +23,6 @@ import itertools
 import json
 import math
 import os
-import statistics
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -51,6 +51,7 @@ from navmem import (
     train_pim,
 )
 from navmem_lab.progress import progress_bar
+from navmem_lab.stats import bootstrap_interval, mean_interval
 
 
 def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:
@@ -738,74 +739,6 @@ def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler
 
 
 # -- the aggregate: mean and 95% interval over seeds ---------------------------
-
-
-def student_t_cdf(x: float, df: int) -> float:
-    """P(T <= x) for Student's t with df degrees of freedom, x >= 0: the integral of its density
-
-        f(t) = Γ((df+1)/2) / (sqrt(df π) Γ(df/2)) · (1 + t²/df)^(-(df+1)/2)
-
-    from -inf to x. With t = sqrt(df) tan u it is 1/2 plus Γ((df+1)/2) / (sqrt(π) Γ(df/2))
-    times the integral of cos(u)^(df-1) from 0 to atan(x / sqrt(df)): a smooth, bounded
-    integrand on a finite range, which Simpson's rule on 2000 intervals gets to about 1e-12.
-    """
-    n, end = 2000, math.atan(x / math.sqrt(df))
-    u = np.linspace(0.0, end, n + 1)
-    weights = np.ones(n + 1)
-    weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
-    integral = float(np.dot(weights, np.cos(u) ** (df - 1))) * (end / n) / 3.0
-    scale = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(math.pi)
-    return 0.5 + scale * integral
-
-
-def student_t_quantile(p: float, df: int) -> float:
-    """The x with P(T <= x) = p for Student's t (1/2 <= p < 1), by bisection on student_t_cdf.
-
-    t(0.975, df) is the factor of a 95% interval: 12.706 for 1 degree of freedom, 2.776 for 4,
-    2.262 for 9, tending to the normal's 1.960.
-    """
-    _check_range("student_t_quantile", "p", p, 0.5, 1.0, high_open=True)
-    _check_range("student_t_quantile", "df", df, 1, None, integer=True)
-    low, high = 0.0, 1.0
-    while student_t_cdf(high, df) < p:
-        low, high = high, 2 * high
-    for _ in range(60):
-        mid = (low + high) / 2
-        low, high = (mid, high) if student_t_cdf(mid, df) < p else (low, mid)
-    return (low + high) / 2
-
-
-def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple:
-    """(mean, sd, low, high) of a sample: sd with n - 1, the interval mean ± t(1 - (1-c)/2, n-1) · sd / sqrt(n).
-
-    With one value there is no spread to measure: sd and the interval are nan.
-    """
-    _check_range("mean_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
-    values = [float(v) for v in values]
-    if not values:
-        raise NavmemError("mean_interval: no values")
-    mean = statistics.fmean(values)
-    if len(values) < 2:
-        return mean, math.nan, math.nan, math.nan
-    sd = statistics.stdev(values)
-    half = student_t_quantile((1 + confidence) / 2, len(values) - 1) * sd / math.sqrt(len(values))
-    return mean, sd, mean - half, mean + half
-
-
-def bootstrap_interval(values: Sequence[float], seed: int = 0, resamples: int = 2000,
-                       confidence: float = 0.95, statistic=np.mean) -> tuple:
-    """A percentile bootstrap interval of ``statistic`` (the mean) over ``values`` (one per seed):
-    ``resamples`` resamples of the seeds with replacement, drawn from np.random.default_rng(seed),
-    and the (1 - c)/2 and (1 + c)/2 quantiles of the statistic over them. The interval of a mean of
-    rates in [0, 1] stays in [0, 1]. With one value it is that value."""
-    _check_range("bootstrap_interval", "resamples", resamples, 1, 10_000_000, integer=True)
-    _check_range("bootstrap_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
-    values = np.asarray(values, dtype=float)
-    if values.size == 0:
-        raise NavmemError("bootstrap_interval: no values")
-    pick = np.random.default_rng(seed).integers(values.size, size=(resamples, values.size))
-    stats = np.array([statistic(values[k]) for k in pick]) if statistic is not np.mean else values[pick].mean(axis=1)
-    return (float(np.quantile(stats, (1 - confidence) / 2)), float(np.quantile(stats, (1 + confidence) / 2)))
 
 
 SWEEP_INTERVALS = {"success": "bootstrap"}

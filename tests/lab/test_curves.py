@@ -4,7 +4,6 @@ import dataclasses
 import json
 import math
 
-import numpy as np
 import pytest
 
 import navmem
@@ -13,27 +12,6 @@ from navmem_lab.cli import main
 
 SPEC = lab.SweepSpec("grid", {"planning_steps": (0, 20)}, behaviours=("curve_turn_right",), seeds=4,
                      budgets=(250, 500, 1000), tests=10)
-
-
-def test_wilson_interval_by_hand():
-    # 8 of 10: p = 0.8, z = 1.959964; (0.8 + 0.19208 -+ 1.959964 * sqrt(0.016 + 0.0009604)) / 1.384146
-    assert lab.wilson_interval(8, 10) == pytest.approx((0.49016, 0.94332), abs=1e-5)
-    low, high = lab.wilson_interval(0, 10)
-    assert low == 0.0 and high == pytest.approx(0.27753, abs=1e-5)       # inside [0, 1], unlike p +- 1.96 se
-    assert lab.wilson_interval(10, 10) == pytest.approx((0.72247, 1.0), abs=1e-5)
-    with pytest.raises(navmem.NavmemError, match="successes = 11 is out of range"):
-        lab.wilson_interval(11, 10)
-
-
-def test_bootstrap_interval_stays_inside_the_values_and_is_seeded():
-    values = [0.0, 1.0, 1.0, 0.0, 1.0, 0.9]
-    low, high = lab.bootstrap_interval(values, seed=3)
-    assert 0.0 <= low < np.mean(values) < high <= 1.0
-    assert lab.bootstrap_interval(values, seed=3) == (low, high)
-    assert lab.bootstrap_interval([0.4] * 5) == (0.4, 0.4)
-    # the mean of a resample of n values, n = 2: {0, 0.5, 1} with chances 1/4, 1/2, 1/4
-    assert lab.bootstrap_interval([0.0, 1.0], resamples=4000) == (0.0, 1.0)
-    assert lab.bootstrap_interval([0.0, 1.0], resamples=4000, confidence=0.4) == (0.5, 0.5)
 
 
 def test_area_under_the_curve_and_decisions_to_by_hand():

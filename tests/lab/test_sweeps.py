@@ -249,28 +249,6 @@ def test_learned_after_counts_activations_to_a_run_of_successes():
     assert lab.learned_after(acts(["released"] * 5)) == 5
 
 
-def test_t_quantiles_match_closed_forms_and_the_printed_table():
-    assert lab.student_t_quantile(0.975, 1) == pytest.approx(math.tan(0.475 * math.pi), rel=1e-10)  # Cauchy
-    assert lab.student_t_quantile(0.975, 2) == pytest.approx(0.95 * math.sqrt(2 / (1 - 0.95 ** 2)), rel=1e-10)
-    for df, t in [(3, 3.182446), (4, 2.776445), (9, 2.262157), (19, 2.093024), (29, 2.045230), (120, 1.979930)]:
-        assert lab.student_t_quantile(0.975, df) == pytest.approx(t, abs=2e-6)
-    assert lab.student_t_quantile(0.975, 100_000) == pytest.approx(1.959964, abs=1e-4)    # the normal's
-    assert lab.student_t_quantile(0.995, 4) == pytest.approx(4.604095, abs=2e-6)
-    assert lab.student_t_cdf(0.0, 5) == 0.5
-    for x in (0.3, 1.0, 4.0, 50.0):                                  # df = 3 has a closed form too
-        exact = 0.5 + (x / (math.sqrt(3) * (1 + x * x / 3)) + math.atan(x / math.sqrt(3))) / math.pi
-        assert lab.student_t_cdf(x, 3) == pytest.approx(exact, abs=1e-12)
-
-
-def test_mean_and_interval_by_hand():
-    mean, sd, low, high = lab.mean_interval([0.2, 0.4, 0.9])
-    # mean 0.5; sd = sqrt((0.09 + 0.01 + 0.16) / 2) = sqrt(0.13); t(0.975, 2) = 4.302653
-    assert mean == pytest.approx(0.5) and sd == pytest.approx(math.sqrt(0.13))
-    half = 4.302652729749464 * math.sqrt(0.13) / math.sqrt(3)
-    assert (low, high) == pytest.approx((0.5 - half, 0.5 + half))
-    assert lab.mean_interval([7.0])[0] == 7.0 and math.isnan(lab.mean_interval([7.0])[2])
-
-
 def test_the_table_aggregates_over_seeds():
     spec = lab.SweepSpec("dyna", behaviours=("curve_turn_left",), seeds=3, iterations=200, tests=4)
     made = []
