@@ -66,7 +66,6 @@ from navmem_lab.curves import (
     learning_report,
     learning_spec,
     perception_text,
-    saved_rows,
     upper_level_curve,
     upper_level_report,
 )
@@ -110,6 +109,7 @@ from navmem_lab.localisation import (
     format_localisation_figures,
     frame_votes,
     localisation_figures,
+    localisation_inputs,
     localisation_tasks,
     navigation_tasks,
     summarise_tasks,
@@ -117,10 +117,11 @@ from navmem_lab.localisation import (
     trajectory_region_classifier,
     with_region_classifier,
 )
-from navmem_lab.manual import PLAY_KEYS, ManualControl, play
+from navmem_lab.manual import PLAY_KEYS, ManualControl, interactive_backend, play, robot_frame
 from navmem_lab.plots import (
     PAPER_WINDOW,
     belief_image,
+    close_figures,
     plot_activations,
     plot_aliasing,
     plot_belief_steps,
@@ -155,12 +156,18 @@ from navmem_lab.sweeps import (
     SWEEP_VIEWS,
     SweepResult,
     SweepSpec,
+    check_sweep_output,
     dask_executor,
+    default_workers,
     format_sweep_table,
     learned_after,
     local_executor,
+    metric_value,
     parse_sweep_setting,
+    run_calls,
+    saved_rows,
     sweep,
+    sweep_fields,
     sweep_run,
     sweep_table,
 )
@@ -173,27 +180,28 @@ __all__ = [
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
-    "sweep_table", "format_sweep_table", "SWEEP_VIEWS", "SWEEP_INTERVALS",
+    "sweep_table", "format_sweep_table", "SWEEP_VIEWS", "SWEEP_INTERVALS", "sweep_fields", "metric_value",
+    "check_sweep_output", "default_workers", "run_calls", "saved_rows",
     # stats
     "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval", "normal_quantile",
     "wilson_interval",
     # curves
     "CURVE_BUDGETS", "LEVEL", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",
-    "LEARNING_EXPERIMENTS", "VIEW_EXPERIMENTS", "learning_spec", "saved_rows",
+    "LEARNING_EXPERIMENTS", "VIEW_EXPERIMENTS", "learning_spec",
     "UPPER_CONDITIONS", "upper_level_curve", "perception_text", "format_upper", "upper_level_report",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
     # localisation
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
-    "localisation_figures", "format_localisation_figures", "trajectory_frames", "frame_votes", "TRAJECTORY_REGION",
-    "trajectory_region_classifier", "VIEW_SOURCES",
+    "localisation_figures", "localisation_inputs", "format_localisation_figures", "trajectory_frames",
+    "frame_votes", "TRAJECTORY_REGION", "trajectory_region_classifier", "VIEW_SOURCES",
     # plots
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
-    "plot_belief_steps",
+    "plot_belief_steps", "close_figures",
     # demo
     "train_robot", "save_robot", "load_robot", "bundled_robot", "ROBOT_FORMAT", "ROBOT_VERSION", "demo",
     "HOLD_LAST_FRAME",
@@ -205,7 +213,7 @@ __all__ = [
     # progress
     "Progress", "progress_bar",
     # manual
-    "PLAY_KEYS", "ManualControl", "play",
+    "PLAY_KEYS", "ManualControl", "play", "robot_frame", "interactive_backend",
     # envs (imported on first use)
     *_ENVS,
     # cli

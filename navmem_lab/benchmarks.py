@@ -41,7 +41,7 @@ from navmem import (
 )
 from navmem_lab.experiments import nearest_neighbour_regions
 from navmem_lab.progress import progress_bar
-from navmem_lab.sweeps import SweepSpec, _warm_worker, local_executor, sweep
+from navmem_lab.sweeps import SweepSpec, local_executor, sweep
 
 
 def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: int = 1000,
@@ -94,6 +94,13 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
             "region": rate(lambda: pim.region.predict(images)),
             "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
             "baseline": rate(baseline)}
+
+
+def _warm_worker(seconds: float) -> int:
+    """A task that keeps a worker busy for a moment, and says which process it is (bench_sweep
+    starts every worker with it before the clock starts)."""
+    time.sleep(seconds)
+    return os.getpid()
 
 
 def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 10, iterations: int = 1000,

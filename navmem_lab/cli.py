@@ -58,7 +58,6 @@ from navmem_lab.curves import (
     VIEW_EXPERIMENTS,
     learning_report,
     learning_spec,
-    saved_rows,
     upper_level_curve,
     upper_level_report,
 )
@@ -67,7 +66,7 @@ from navmem_lab.diagnostics import AMBIGUOUS_SHARE, aliasing, dyna_steps, upper_
 from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, reproduce
 from navmem_lab.manual import play
 from navmem_lab.plots import (
-    _close_figures,
+    close_figures,
     plot_aliasing,
     plot_codebooks,
     plot_confusion,
@@ -83,9 +82,10 @@ from navmem_lab.sweeps import (
     SWEEP_METRICS,
     SWEEP_VIEWS,
     SweepSpec,
-    _check_output,
+    check_sweep_output,
     format_sweep_table,
     parse_sweep_setting,
+    saved_rows,
     sweep,
 )
 
@@ -485,7 +485,7 @@ def _cmd_ablate(args) -> int:
     spec = SweepSpec(args.kind, behaviours=tuple(args.behaviours or ()), seeds=args.seeds,
                      iterations=args.iterations, tests=args.tests)
     if args.output:
-        _check_output(args.output)
+        check_sweep_output(args.output)
     say = Progress(args.quiet)
     result = sweep(spec, args.output, workers=args.workers, progress=say)
     print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
@@ -589,7 +589,7 @@ def _cmd_sweep(args) -> int:
                      iterations=args.iterations, tests=args.tests, map=args.map, budgets=_budgets(args.budgets),
                      keep=args.keep, view=args.view)
     if args.output:
-        _check_output(args.output)
+        check_sweep_output(args.output)
     plot = Path(args.plot) if args.plot else None
     if plot is not None:                         # say so now, not after the sweep
         if plot.suffix.lower() != ".png":
@@ -617,7 +617,7 @@ def _cmd_render(args) -> int:
     if out.suffix.lower() != ".png":
         raise NavmemError(f"-o {args.output}: the output must be a .png file")
     _atomic_write(out, lambda f: plot_view(world).savefig(f, format="png", dpi=110))
-    _close_figures()
+    close_figures()
     print(f"wrote {out.resolve()}")
     return 0
 
@@ -673,7 +673,7 @@ def _cmd_show(args) -> int:
         steps = dyna_steps(trace)
         print(f"{len(steps)} Dyna steps: {len(steps)} real and {len(trace) - len(steps)} planning updates "
               f"of {learner.behaviour.name}'s table")
-    _close_figures()
+    close_figures()
     print(f"wrote {out.resolve()}")
     return 0
 
@@ -729,17 +729,17 @@ def _cmd_aliasing(args) -> int:
     print(r["verdict"])
     if out is not None:
         plot_aliasing(r, out)
-        _close_figures()
+        close_figures()
         print(f"wrote {out.resolve()}")
     return 0
 
 
 def _cmd_localisation(args) -> int:
     from navmem_lab.demos import bundled_robot, load_robot
-    from navmem_lab.localisation import _figures_inputs, format_localisation_figures, localisation_figures
+    from navmem_lab.localisation import format_localisation_figures, localisation_figures, localisation_inputs
     _check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
     # tasks, localise and every map before the robot is loaded (its image module is trained again: seconds)
-    maps, seeds = _figures_inputs("localisation", args.maps, range(args.seeds), args.tasks, args.localise)
+    maps, seeds = localisation_inputs("localisation", args.maps, range(args.seeds), args.tasks, args.localise)
     out = _check_writable(args.output) if args.output else None
     path = args.robot or bundled_robot("paper")
     if path is None:

@@ -24,7 +24,7 @@ import numpy as np
 
 from navmem import REWARD_SET_NAMES, NavmemError, _atomic_write, _check_choice, _check_range
 from navmem_lab.stats import bootstrap_interval, wilson_interval
-from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, _metric_value
+from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, metric_value, sweep_fields
 
 CURVE_BUDGETS = (125, 250, 500, 1000, 2000, 4000, 10000)
 """The budgets of a learning curve [decisions]: the issue's 250-10,000, and 125 so that a setting
@@ -100,7 +100,7 @@ def curve_table(result: SweepResult, seed: int = 0, resamples: int = 2000) -> li
                  "reach": _mean_curve_reach(curves, budgets),
                  "reach_interval": (float(np.quantile(reach, 0.025, method="inverted_cdf")),
                                     float(np.quantile(reach, 0.975, method="inverted_cdf"))),
-                 "learned_after": float(np.mean([_metric_value(r, "learned_after") for r in rows])),
+                 "learned_after": float(np.mean([metric_value(r, "learned_after") for r in rows])),
                  "seeds": [r["seed"] for r in rows], "curves": curves.tolist(), "aucs": auc}
         if spec.keep:
             n = spec.tests * len(rows)
@@ -181,8 +181,7 @@ def _delta(effect: dict, at: dict, b: int) -> str:
 
 def _short(setting: dict) -> dict:
     """A setting without the fields at their defaults (the reward set and planning steps always shown)."""
-    from navmem_lab.sweeps import _sweep_fields
-    fields = _sweep_fields()
+    fields = sweep_fields()
     return {k: v for k, v in setting.items()
             if k in ("rewards", "planning_steps") or k not in fields or getattr(fields[k][0](), k) != v}
 
@@ -238,8 +237,7 @@ def format_curve_table(result: SweepResult, table: list) -> str:
 def _full_setting(setting: dict, keys: Sequence[str]) -> dict:
     """A setting with every one of ``keys``, the defaults of LearningSettings and BehaviourSettings
     for those it does not give (so that the settings of two sweeps compare)."""
-    from navmem_lab.sweeps import _sweep_fields
-    fields = _sweep_fields()
+    fields = sweep_fields()
     default = lambda k: getattr(fields[k][0](), k) if k in fields else {"view": "oracle"}[k]
     return {k: setting[k] if k in setting else default(k) for k in keys}
 
@@ -253,7 +251,7 @@ def learning_report(results: dict, out_dir, baselines: dict | None = None, comma
     planning_steps 0, planner dyna), the settings of all the sweeps compared together (so that
     prioritised sweeping is set against the plain Q-learning of the dyna sweep).
     ``results``: {name: SweepResult with budgets}. Returns the report's path."""
-    from navmem_lab.plots import _close_figures, plot_curves
+    from navmem_lab.plots import close_figures, plot_curves
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise NavmemError(f"{out} is a file: the learning report is written into a folder")
@@ -297,7 +295,7 @@ def learning_report(results: dict, out_dir, baselines: dict | None = None, comma
             plot_curves(table + tables[f"{name}-classifier"], out / both,
                         title=f"{name}: the oracle view and the View Classifier, mean and 95% band")
             lines += [f"![{name}, both views]({both})", ""]
-    _close_figures()
+    close_figures()
     if effects:
         lines += ["## Effects", "", format_effects(effects), ""]
     report = out / "report.md"
@@ -342,19 +340,6 @@ def learning_spec(name: str, seeds: int = 20, tests: int = 20, budgets: Sequence
     _, grid, behaviours, keep, _ = LEARNING_EXPERIMENTS[name]
     return SweepSpec("grid", grid, behaviours=behaviours, seeds=seeds, budgets=tuple(budgets), tests=tests,
                      keep=keep, view=view, map=map)
-
-
-def saved_rows(spec: SweepSpec, path) -> SweepResult | None:
-    """The rows of ``spec`` already in its file ``path`` (None if there are none), without running any:
-    a SweepResult of the runs done so far, in the spec's order (a setting may have fewer seeds)."""
-    from navmem_lab.sweeps import _read_sweep_file, _row_key
-    path = Path(path)
-    if not path.is_file() or not path.stat().st_size:
-        return None
-    found, _, dropped = _read_sweep_file(path, spec, lambda message: None)
-    keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, spec.axes) for s, b, seed in spec.runs()]
-    rows = [found[k] for k in keys if k in found]
-    return SweepResult(spec, rows, len(rows), 0, dropped, "nowhere (the rows saved)", 0.0) if rows else None
 
 
 # -- the upper level: learning which behaviour to pick, task after task ----------

@@ -66,7 +66,7 @@ from navmem import (
     train_behaviour,
     train_pim,
 )
-from navmem_lab.plots import _close_figures, belief_image
+from navmem_lab.plots import belief_image, close_figures
 from navmem_lab.progress import progress_bar
 
 if TYPE_CHECKING:
@@ -109,26 +109,6 @@ def walk(world: World, route: Sequence, max_steps: int = 2000, reach: float = 0.
                 return
             yield world.step(pilot_action(world.pose, target))
             steps += 1
-
-
-def _frame(world: World, view: StereoView, trajectory, text: str) -> Image.Image:
-    """One GIF frame: top view with the trajectory, both cameras, their 10x10 reductions, a status line."""
-    from PIL import Image, ImageDraw
-    top = Image.fromarray(top_view(world.map, world.pose, trajectory, camera=world.cameras.settings,
-                                   radius=world.robot.radius))
-    size = 2 * world.cameras.settings.width
-    width, height = top.width + 2 * size + 30, max(top.height, size + 110)
-    frame = Image.new("RGB", (width, height), (250, 250, 250))
-    frame.paste(top, (0, 0))
-    draw = ImageDraw.Draw(frame)
-    for k, (name, img) in enumerate((("left", view.left), ("right", view.right))):
-        x = top.width + 10 + k * (size + 10)
-        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
-        red = world.cameras.reduce(img)
-        frame.paste(Image.fromarray(red).resize((70, 70), Image.NEAREST), (x, size + 8))
-        draw.text((x + 78, size + 12), f"{name} camera\n100x100 -> 10x10", fill=(40, 40, 40))
-    draw.text((top.width + 10, size + 86), text, fill=(20, 20, 20))
-    return frame
 
 
 def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, keep_best: int = 0,
@@ -605,6 +585,6 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
             "iterations": min(lr.iterations for lr in learners.values()), "per_region": pim.data.per_region,
             "navigate_seconds": navigated}
     _atomic_write(png, lambda f: _demo_summary(m, run, info, colour).savefig(f, format="png", dpi=100))
-    _close_figures()
+    close_figures()
     info["seconds"] = time.perf_counter() - t0
     return info

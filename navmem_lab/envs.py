@@ -43,8 +43,7 @@ from navmem import (
     entry_behind,
     load_map,
 )
-from navmem_lab.demos import _frame
-from navmem_lab.manual import _interactive_backend
+from navmem_lab.manual import interactive_backend, robot_frame
 
 try:
     import gymnasium as gym
@@ -198,11 +197,11 @@ class NavMemEnv(gym.Env):
         reg = self.world.region
         text = (f"region {reg.label if reg else '-'} -> target {self.target}   "
                 f"class of contact {self.world.class_of_contact} ({CONTACT_CLASSES[self.world.class_of_contact]})")
-        frame = np.asarray(_frame(self.world, self.world.see(), self.trajectory, text))
+        frame = np.asarray(robot_frame(self.world, self.world.see(), self.trajectory, text))
         if self.render_mode == "rgb_array":
             return frame
         import matplotlib.pyplot as plt
-        if not _interactive_backend():
+        if not interactive_backend():
             _warn_no_display()
             return None
         if self._figure is None:

@@ -51,17 +51,15 @@ from navmem import (
     true_profiles,
 )
 from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
-from navmem_lab.plots import _close_figures, plot_paper_figures
+from navmem_lab.plots import close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
 from navmem_lab.stats import bootstrap_interval, wilson_interval
 from navmem_lab.sweeps import (
     SweepResult,
     SweepSpec,
-    _as_completed,
-    _default_workers,
-    _stop_pool,
+    default_workers,
     learned_after,
-    local_executor,
+    run_calls,
     sweep,
     sweep_table,
 )
@@ -170,32 +168,6 @@ def _reproduce_navigation(coordinator: Coordinator, name: str, known: bool, task
     return summarise_tasks(rows), sum(t.contacts for t in done) / crossed, list(coordinator.reads)
 
 
-def _run_tasks(calls: list, workers: int, done=None) -> list:
-    """The results of ``calls`` [(function, args), ...], in order: in this process (workers = 1) or in
-    a pool of worker processes. ``done(index, result)`` as each finishes. The same, bit for bit, either way."""
-    if workers <= 1 or len(calls) <= 1:
-        out = []
-        for k, (f, args) in enumerate(calls):
-            out.append(f(*args))
-            if done:
-                done(k, out[-1])
-        return out
-    out = [None] * len(calls)
-    pool = local_executor(min(workers, len(calls)))      # spawned workers that leave Ctrl-C to us
-    died = ("in a script, call this under `if __name__ == \"__main__\":` (the workers import the script "
-            "again), or pass workers=1")
-    try:
-        for k, result in _as_completed(pool, calls, died):
-            out[k] = result
-            if done:
-                done(k, result)
-    except BaseException:                                 # an error or Ctrl-C: start nothing more
-        _stop_pool(pool)
-        raise
-    pool.shutdown()
-    return out
-
-
 def _rate(rate: float, n: int) -> str:
     """A success rate of n tests with its Wilson 95% interval, in percent."""
     low, high = wilson_interval(round(rate * n), n)
@@ -250,7 +222,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     call reproduce under ``if __name__ == "__main__":``.
     Returns the figures of the report.
     """
-    workers = _default_workers() if workers is None else workers
+    workers = default_workers() if workers is None else workers
     _check_range("reproduce", "workers", workers, 1, 256, integer=True)
     out = Path(out_dir)
     _check_range("reproduce", "seed", seed, 0, None, integer=True)
@@ -298,7 +270,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     with progress_bar(progress, len(names), "behaviours", "behaviour") as bar:
         report = lambda k, r: bar.step(f"{r[0][0]}: {r[0][2]} activations learning, table kept after {r[0][3]}, "
                                        f"{round(r[0][4] * tests)}/{tests} right in testing")
-        results = _run_tasks([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras))
+        results = run_calls([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras))
                               for n in names], workers, report)
     rows = [r[0] for r in results]
     learners = {}
@@ -308,7 +280,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
             cross_test = test
     cross, right = learners["cross_corridor"], learners["curve_turn_right"]
     figures = plot_paper_figures(out, cross.history, cross_test, right.history)
-    _close_figures()
+    close_figures()
     coordinator = Coordinator("paper", learners, navigate_with["paper"], seed=seed,
                               settings=CoordinatorSettings(max_activations=4) if quick else None)
     with progress_bar(progress, tasks, "navigation: the upper level learning", "task") as bar:
@@ -325,7 +297,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
         start = lambda k: "known" if conditions[k][1] else "unknown"
         tell = lambda k, r: bar.step(f"map {conditions[k][0]}, {start(k)} start: "
                                      f"{100 * r[0]['success']:.0f}% reached the target")
-        results = dict(zip(conditions, _run_tasks(calls, workers, tell)))
+        results = dict(zip(conditions, run_calls(calls, workers, tell)))
     used = {name: [z for (n, _), r in results.items() if n == name for z in r[2]] for name in navigate_with}
     memory = _memory_ablation(quick, workers, say)
     seconds = time.perf_counter() - t0

@@ -275,10 +275,11 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
             "n_frames": len(test), "n_crossings": len(vote_true), "n_train": len(train)}
 
 
-def _figures_inputs(owner: str, maps, seeds, tasks: int, localise: int) -> tuple:
+def localisation_inputs(owner: str, maps, seeds, tasks: int, localise: int) -> tuple:
     """The checks localisation_figures makes before any work, also for `navmem localisation` before it
-    loads its robot: tasks and localise in range, seeds distinct integers >= 0, and every map loaded
-    (a name, a file or a Map; one alone is a list of one), no map twice. Returns (the Maps, the seeds)."""
+    loads its robot (``owner`` names the caller in an error): tasks and localise in range, seeds distinct
+    integers >= 0, and every map loaded (a name, a file or a Map; one alone is a list of one), no map
+    twice. Returns (the Maps, the seeds)."""
     _check_range(owner, "tasks", tasks, 1, 100_000, integer=True)
     _check_range(owner, "localise", localise, 1, 100_000, integer=True)
     if isinstance(seeds, (int, np.integer)):
@@ -331,7 +332,7 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
     """
     from navmem_lab.experiments import evaluate_pim
     pim, learners = robot
-    loaded, seeds = _figures_inputs("localisation_figures", maps, seeds, tasks, localise)
+    loaded, seeds = localisation_inputs("localisation_figures", maps, seeds, tasks, localise)
     if views not in VIEW_SOURCES:
         raise NavmemError(f"localisation_figures: views = {views!r} is not one of " + ", ".join(VIEW_SOURCES))
     _check_range("localisation_figures", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)

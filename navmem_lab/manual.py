@@ -10,24 +10,65 @@ one action for a few physics steps, as MiniGrid's manual control does for its gr
     q / e             curve left / right
     backspace / r     a new random pose  escape           close the window
 
-It needs no Gymnasium: it drives navmem's World itself. ``play(show=False)`` builds the window
-without showing it, so that a test (on the Agg backend) can press keys with ManualControl.press.
+robot_frame() draws that picture (NavMemEnv.render shows the same one). It needs no Gymnasium:
+it drives navmem's World itself. ``play(show=False)`` builds the window without showing it, so
+that a test (on the Agg backend) can press keys with ManualControl.press.
 
-Uses from navmem.py: World (2. World and robot), ACTIONS and CONTACT_CLASSES, TurnedAngle (6. Memory).
+Uses from navmem.py: World (2. World and robot), StereoView (3. Stereo cameras), ACTIONS and
+CONTACT_CLASSES, TurnedAngle (6. Memory), top_view (9. Pictures).
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from navmem import CONTACT_CLASSES, NavmemError, TurnedAngle, World, _check_range
-from navmem_lab.demos import _frame
+from navmem import CONTACT_CLASSES, NavmemError, StereoView, TurnedAngle, World, _check_range, top_view
+
+if TYPE_CHECKING:
+    from PIL import Image
 
 PLAY_KEYS = {"up": "forward", "w": "forward", "down": "back", "s": "back", "left": "spin_left", "a": "spin_left",
              "right": "spin_right", "d": "spin_right", "q": "curve_left", "e": "curve_right"}
 """The keys of `navmem play` and the action each one runs (see navmem.ACTIONS)."""
+
+
+def robot_frame(world: World, view: StereoView, trajectory, text: str) -> Image.Image:
+    """The picture of the robot now, as `navmem play` and NavMemEnv.render show it: the top view with the
+    trajectory, both cameras and their 10x10 reductions, and a status line ``text``."""
+    from PIL import Image, ImageDraw
+    top = Image.fromarray(top_view(world.map, world.pose, trajectory, camera=world.cameras.settings,
+                                   radius=world.robot.radius))
+    size = 2 * world.cameras.settings.width
+    width, height = top.width + 2 * size + 30, max(top.height, size + 110)
+    frame = Image.new("RGB", (width, height), (250, 250, 250))
+    frame.paste(top, (0, 0))
+    draw = ImageDraw.Draw(frame)
+    for k, (name, img) in enumerate((("left", view.left), ("right", view.right))):
+        x = top.width + 10 + k * (size + 10)
+        frame.paste(Image.fromarray(img).resize((size, size), Image.NEAREST), (x, 0))
+        red = world.cameras.reduce(img)
+        frame.paste(Image.fromarray(red).resize((70, 70), Image.NEAREST), (x, size + 8))
+        draw.text((x + 78, size + 12), f"{name} camera\n100x100 -> 10x10", fill=(40, 40, 40))
+    draw.text((top.width + 10, size + 86), text, fill=(20, 20, 20))
+    return frame
+
+
+def interactive_backend() -> bool:
+    """Whether matplotlib's backend can open a window (not Agg, pdf, svg, ... and not the inline one):
+    play and NavMemEnv's "human" rendering ask before they show one."""
+    import matplotlib
+    backend = matplotlib.get_backend().lower()
+    try:                                                   # matplotlib >= 3.9
+        from matplotlib.backends import BackendFilter, backend_registry
+        interactive = backend_registry.list_builtin(BackendFilter.INTERACTIVE)
+    except ImportError:
+        from matplotlib import rcsetup
+        interactive = rcsetup.interactive_bk
+    custom = backend.startswith("module://") and "inline" not in backend      # a custom backend: try it
+    return backend in {b.lower() for b in interactive} or custom
 
 
 class ManualControl:
@@ -68,7 +109,7 @@ class ManualControl:
 
     def frame(self) -> np.ndarray:
         """The picture now: top view with the trajectory, both cameras and their 10x10 reductions."""
-        return np.asarray(_frame(self.world, self.world.see(), self.trajectory, ""))
+        return np.asarray(robot_frame(self.world, self.world.see(), self.trajectory, ""))
 
     def press(self, key) -> str | None:
         """What a key does (the window calls this on every key press); returns the action run, if any."""
@@ -109,7 +150,7 @@ def play(map="paper", pose=None, target=None, repeat: int = 4, seed: int = 0, sh
     """
     import matplotlib
     import matplotlib.pyplot as plt
-    if show and not _interactive_backend():
+    if show and not interactive_backend():
         raise NavmemError(f"play needs a window, but matplotlib's backend is {matplotlib.get_backend()!r} (no "
                           "display?): run it on a desktop, or set MPLBACKEND to an interactive one (e.g. TkAgg)")
     world = World(map, pose=pose, seed=seed)
@@ -117,17 +158,3 @@ def play(map="paper", pose=None, target=None, repeat: int = 4, seed: int = 0, sh
     if show:
         plt.show()
     return control
-
-
-def _interactive_backend() -> bool:
-    """Whether matplotlib's backend can open a window (not Agg, pdf, svg, ... and not the inline one)."""
-    import matplotlib
-    backend = matplotlib.get_backend().lower()
-    try:                                                   # matplotlib >= 3.9
-        from matplotlib.backends import BackendFilter, backend_registry
-        interactive = backend_registry.list_builtin(BackendFilter.INTERACTIVE)
-    except ImportError:
-        from matplotlib import rcsetup
-        interactive = rcsetup.interactive_bk
-    custom = backend.startswith("module://") and "inline" not in backend      # a custom backend: try it
-    return backend in {b.lower() for b in interactive} or custom

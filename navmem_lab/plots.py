@@ -660,6 +660,8 @@ def plot_belief_steps(map: Map, beliefs: Sequence, truths: Sequence | None = Non
     return _finish_figure(fig, path)
 
 
-def _close_figures():
+def close_figures() -> None:
+    """Close every open matplotlib figure, if pyplot was imported at all: the lab's commands call it after
+    writing their pictures, so that a long run does not keep every figure it drew."""
     if "matplotlib.pyplot" in sys.modules:
         sys.modules["matplotlib.pyplot"].close("all")

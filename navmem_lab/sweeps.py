@@ -110,8 +110,9 @@ SWEEP_TIMING = ("seconds",)
 """Row columns that measure time, not learning: the only ones that differ between two runs of a seed."""
 
 
-def _sweep_fields() -> dict:
-    """The settings a sweep can vary: field name -> (settings class, type of its value)."""
+def sweep_fields() -> dict:
+    """The settings a sweep can vary: field name -> (settings class, type of its value), every field of
+    LearningSettings and BehaviourSettings (curves reads their defaults from the classes too)."""
     return {f.name: (cls, type(f.default)) for cls in (LearningSettings, BehaviourSettings)
             for f in dataclasses.fields(cls)}
 
@@ -198,7 +199,7 @@ class SweepSpec:
         object.__setattr__(self, "budgets", tuple(int(b) for b in budgets))
         if budgets:
             object.__setattr__(self, "iterations", int(budgets[-1]))
-        fields, grid = _sweep_fields(), []
+        fields, grid = sweep_fields(), []
         given = self.grid.items() if isinstance(self.grid, dict) else self.grid
         if self.experiment in _SWEEP_AXIS:
             grid.append(_SWEEP_AXIS[self.experiment])
@@ -300,7 +301,7 @@ def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
     The learning and test seeds are those of `navmem ablate`.
     """
     t0 = time.perf_counter()
-    values, fields = dict(setting), _sweep_fields()
+    values, fields = dict(setting), sweep_fields()
     learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
     settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
     b = behaviour if isinstance(behaviour, Behaviour) else behaviour_registry()[behaviour]
@@ -369,8 +370,9 @@ def _curve_run(spec: SweepSpec, b: Behaviour, seed: int, learning, settings, per
     return learner, test, extra
 
 
-def _metric_value(row: dict, metric: str) -> float:
-    """A row's measure; a run that never learned counts all its activations, as `navmem ablate` does."""
+def metric_value(row: dict, metric: str) -> float:
+    """A row's measure ``metric`` (a key of SWEEP_METRICS) as a float; a run that never learned counts all
+    its activations as its learned_after, as `navmem ablate` does."""
     if metric == "learned_after" and row["learned_after"] is None:
         return float(row["activations"])
     return float(row[metric])
@@ -385,7 +387,7 @@ def _row_key(row: dict, axes: tuple) -> tuple:
 
 
 def _sweep_types(spec: SweepSpec) -> dict:
-    fields = _sweep_fields()
+    fields = sweep_fields()
     extra = {c: float for c in spec.extra_columns}
     extra.update(view=str, kept_at=int)
     return {**_ROW_TYPES, **{a: fields[a][1] for a in spec.axes}, **extra}
@@ -513,7 +515,9 @@ def _open_sweep_file(path: Path, spec: SweepSpec, keys: list, say) -> tuple:
     return f, done, dropped
 
 
-def _check_output(output) -> Path:
+def check_sweep_output(output) -> Path:
+    """The file ``output`` a sweep writes its rows to, checked before any run: a .csv or .jsonl file
+    (SWEEP_FORMATS) in a folder that exists and can be written; an error says what would be right."""
     path = Path(output)
     if path.suffix.lower() not in SWEEP_FORMATS:
         hint = " (.jsonl: one JSON object a line, so that rows can be appended)" if path.suffix.lower() == ".json" \
@@ -560,12 +564,6 @@ def _stop_pool(pool) -> None:
             process.terminate()
 
 
-def _warm_worker(seconds: float) -> int:
-    """A task that keeps a worker busy for a moment, and says which process it is."""
-    time.sleep(seconds)
-    return os.getpid()
-
-
 def local_executor(workers: int):
     """A pool of ``workers`` local processes, started fresh ("spawn") the same on every system."""
     import multiprocessing
@@ -575,7 +573,9 @@ def local_executor(workers: int):
                                                       mp_context=multiprocessing.get_context("spawn"))
 
 
-def _default_workers() -> int:
+def default_workers() -> int:
+    """The number of local worker processes a sweep or reproduce uses by default: one a core this
+    process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
@@ -619,7 +619,7 @@ def _sweep_executor(workers, scheduler, executor):
     elif workers == 0:
         yield None, "this process"
     else:
-        n = _default_workers() if workers is None else workers
+        n = default_workers() if workers is None else workers
         pool = local_executor(n)
         try:
             yield pool, f"{n} local process{'es' if n > 1 else ''}"
@@ -648,6 +648,32 @@ def _as_completed(executor, calls: list, died: str):
     finally:
         for future in futures:
             future.cancel()
+
+
+def run_calls(calls: list, workers: int, done=None) -> list:
+    """The results of ``calls`` [(function, args), ...], in order: in this process (workers = 1) or in
+    a pool of worker processes. ``done(index, result)`` as each finishes. The same, bit for bit, either way."""
+    if workers <= 1 or len(calls) <= 1:
+        out = []
+        for k, (f, args) in enumerate(calls):
+            out.append(f(*args))
+            if done:
+                done(k, out[-1])
+        return out
+    out = [None] * len(calls)
+    pool = local_executor(min(workers, len(calls)))      # spawned workers that leave Ctrl-C to us
+    died = ("in a script, call this under `if __name__ == \"__main__\":` (the workers import the script "
+            "again), or pass workers=1")
+    try:
+        for k, result in _as_completed(pool, calls, died):
+            out[k] = result
+            if done:
+                done(k, result)
+    except BaseException:                                 # an error or Ctrl-C: start nothing more
+        _stop_pool(pool)
+        raise
+    pool.shutdown()
+    return out
 
 
 def _rows_as_completed(executor, spec: SweepSpec, runs: list):
@@ -708,7 +734,7 @@ def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler
         _check_range("sweep", "workers", workers, 0, 1024, integer=True)
     runs, axes = spec.runs(), spec.axes
     keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, axes) for s, b, seed in runs]
-    path = None if output is None else _check_output(output)
+    path = None if output is None else check_sweep_output(output)
     f, done, dropped = (None, {}, False) if path is None else _open_sweep_file(path, spec, keys, say)
     todo = [run for run, k in zip(runs, keys) if k not in done]
     where = "nowhere (all done)"
@@ -738,6 +764,18 @@ def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler
                        time.perf_counter() - t0)
 
 
+def saved_rows(spec: SweepSpec, path) -> SweepResult | None:
+    """The rows of ``spec`` already in its file ``path`` (None if there are none), without running any:
+    a SweepResult of the runs done so far, in the spec's order (a setting may have fewer seeds)."""
+    path = Path(path)
+    if not path.is_file() or not path.stat().st_size:
+        return None
+    found, _, dropped = _read_sweep_file(path, spec, lambda message: None)
+    keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, spec.axes) for s, b, seed in spec.runs()]
+    rows = [found[k] for k in keys if k in found]
+    return SweepResult(spec, rows, len(rows), 0, dropped, "nowhere (the rows saved)", 0.0) if rows else None
+
+
 # -- the aggregate: mean and 95% interval over seeds ---------------------------
 
 
@@ -755,7 +793,7 @@ def sweep_table(result: SweepResult, metric: str | None = None) -> list:
     groups = {}
     for row in result.rows:
         setting = tuple((a, row[a]) for a in result.spec.axes)
-        groups.setdefault((row["behaviour"], setting), []).append(_metric_value(row, metric))
+        groups.setdefault((row["behaviour"], setting), []).append(metric_value(row, metric))
     table = []
     for (behaviour, setting), values in groups.items():
         mean, sd, low, high = mean_interval(values)

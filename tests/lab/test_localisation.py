@@ -9,7 +9,7 @@ import pytest
 
 import navmem
 import navmem_lab as lab
-from navmem_lab.localisation import _figures_inputs
+from navmem_lab.localisation import localisation_inputs
 
 TWIN_LOOPS = "┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n"      # two alike loops, not joined: every start needs a landmark
 
@@ -126,9 +126,9 @@ def test_localisation_figures_checks_everything_first(kw, words, monkeypatch):
 def test_the_maps_are_loaded_once_whatever_they_are_given_as(tmp_path):
     path = tmp_path / "square.txt"
     path.write_text("┌┐\n└┘\n\npalettes:\n* sand\n", encoding="utf-8")
-    maps, seeds = _figures_inputs("f", ["loop", str(path)], iter([2, 0]), 1, 1)
+    maps, seeds = localisation_inputs("f", ["loop", str(path)], iter([2, 0]), 1, 1)
     assert [m.name for m in maps] == ["loop", "square"] and seeds == [2, 0]
-    maps, _ = _figures_inputs("f", "tmaze", [0], 1, 1)                     # one map alone, not its letters
+    maps, _ = localisation_inputs("f", "tmaze", [0], 1, 1)                     # one map alone, not its letters
     assert [m.name for m in maps] == ["tmaze"]
 
 

@@ -39,7 +39,7 @@ def test_keys_drive_the_robot_as_the_actions_do():
 
 
 def test_play_without_a_display_is_one_line_not_a_silent_nothing(monkeypatch):
-    monkeypatch.setattr(lab.manual, "_interactive_backend", lambda: False)
+    monkeypatch.setattr(lab.manual, "interactive_backend", lambda: False)
     code, out, err = cli("play", "--map", "loop")
     assert code == 1 and err.startswith("navmem: error: play needs a window") and len(err.splitlines()) == 1
     with pytest.raises(navmem.NavmemError, match="repeat = 0"):
