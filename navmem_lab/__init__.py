@@ -6,8 +6,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
                    the image module's evaluation and its 1-NN baseline
     sweeps ....... runs over seeds and settings, local processes or a Dask cluster,
                    their tables and intervals
-    curves ....... learning curves over seeds: bootstrap and Wilson intervals, AUC,
-                   effects against a baseline, the learning report
+    curves ....... learning curves over seeds: their intervals, AUC, effects against a
+                   baseline, the learning report
+    stats ........ the intervals: Student's t, the bootstrap, Wilson (and the normal quantile)
     diagnostics .. aliasing (which situations need memory; which starts need a landmark),
                    looking inside learners
     localisation . where am I: navigation and self-localisation figures over seeds
@@ -67,10 +68,8 @@ from navmem_lab.curves import (
     learning_report,
     learning_spec,
     perception_text,
-    saved_rows,
     upper_level_curve,
     upper_level_report,
-    wilson_interval,
 )
 from navmem_lab.demos import (
     HOLD_LAST_FRAME,
@@ -107,6 +106,7 @@ from navmem_lab.localisation import (
     format_localisation_figures,
     frame_votes,
     localisation_figures,
+    localisation_inputs,
     localisation_tasks,
     navigation_tasks,
     summarise_tasks,
@@ -114,7 +114,7 @@ from navmem_lab.localisation import (
     trajectory_region_classifier,
     with_region_classifier,
 )
-from navmem_lab.manual import PLAY_KEYS, ManualControl, play
+from navmem_lab.manual import PLAY_KEYS, ManualControl, interactive_backend, play, robot_frame
 from navmem_lab.model_files import (
     LEARNER_FORMAT,
     LEARNER_VERSION,
@@ -141,6 +141,7 @@ from navmem_lab.plots import (
     PAPER_WINDOW,
     add_notebook_pictures,
     belief_image,
+    close_figures,
     plot_activations,
     plot_aliasing,
     plot_belief_steps,
@@ -158,6 +159,14 @@ from navmem_lab.plots import (
     state_label,
 )
 from navmem_lab.progress import Progress, progress_bar
+from navmem_lab.stats import (
+    bootstrap_interval,
+    mean_interval,
+    normal_quantile,
+    student_t_cdf,
+    student_t_quantile,
+    wilson_interval,
+)
 from navmem_lab.sweeps import (
     SWEEP_EXPERIMENTS,
     SWEEP_FORMATS,
@@ -167,16 +176,18 @@ from navmem_lab.sweeps import (
     SWEEP_VIEWS,
     SweepResult,
     SweepSpec,
-    bootstrap_interval,
+    check_sweep_output,
     dask_executor,
+    default_workers,
     format_sweep_table,
     learned_after,
     local_executor,
-    mean_interval,
+    metric_value,
     parse_sweep_setting,
-    student_t_cdf,
-    student_t_quantile,
+    run_calls,
+    saved_rows,
     sweep,
+    sweep_fields,
     sweep_run,
     sweep_table,
 )
@@ -188,26 +199,29 @@ __all__ = [
     "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
-    "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep", "student_t_cdf",
-    "student_t_quantile", "mean_interval", "bootstrap_interval", "sweep_table", "format_sweep_table", "SWEEP_VIEWS",
-    "SWEEP_INTERVALS",
+    "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
+    "sweep_table", "format_sweep_table", "SWEEP_VIEWS", "SWEEP_INTERVALS", "sweep_fields", "metric_value",
+    "check_sweep_output", "default_workers", "run_calls", "saved_rows",
+    # stats
+    "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval", "normal_quantile",
+    "wilson_interval",
     # curves
-    "CURVE_BUDGETS", "LEVEL", "wilson_interval", "curve_auc", "decisions_to", "curve_table",
+    "CURVE_BUDGETS", "LEVEL", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report",
-    "LEARNING_EXPERIMENTS", "VIEW_EXPERIMENTS", "learning_spec", "saved_rows",
+    "LEARNING_EXPERIMENTS", "VIEW_EXPERIMENTS", "learning_spec",
     "UPPER_CONDITIONS", "upper_level_curve", "perception_text", "format_upper", "upper_level_report",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
     # localisation
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
-    "localisation_figures", "format_localisation_figures", "trajectory_frames", "frame_votes", "TRAJECTORY_REGION",
-    "trajectory_region_classifier", "VIEW_SOURCES",
+    "localisation_figures", "localisation_inputs", "format_localisation_figures", "trajectory_frames",
+    "frame_votes", "TRAJECTORY_REGION", "trajectory_region_classifier", "VIEW_SOURCES",
     # plots
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
-    "plot_belief_steps", "add_notebook_pictures",
+    "plot_belief_steps", "add_notebook_pictures", "close_figures",
     # demo
     "train_robot", "demo", "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
@@ -223,7 +237,7 @@ __all__ = [
     # progress
     "Progress", "progress_bar",
     # manual
-    "PLAY_KEYS", "ManualControl", "play",
+    "PLAY_KEYS", "ManualControl", "play", "robot_frame", "interactive_backend",
     # envs (imported on first use)
     *_ENVS,
     # cli
