@@ -282,8 +282,8 @@ _DEFAULT_PALETTES = tuple(name for name in PALETTES if name != "stone")
 MAX_MAP_BYTES = 1_000_000
 """The longest map text [characters, or bytes of a file]: the paper's map has 250; a longer file is not a map."""
 MAX_MAP_TILES = 10_000
-"""The most tiles a layout may have (100 x 100, 180 m across): compiling a million would take
-a minute and half a gigabyte."""
+"""The most tiles a layout may have (100 x 100, 180 m across): a bound on the compiler's time and
+memory (docs/guide/maps.rst)."""
 _TILE_HELP = ("tiles are " + " ".join(TILES) + " (ASCII " + " ".join(ASCII_TILES)
               + ") and '.' for no tile")
 
@@ -1586,15 +1586,13 @@ class CameraSettings:
     height: int = 100
     """Image height [px], as in the paper."""
     fov: float = math.radians(90.0)
-    """Horizontal field of view [rad] (90 degrees). The paper's regions look alike, so the class of
-    region is in the walls' shape: whether the region opens left, right or straight on. From
-    where a robot enters a region, facing in, a side opening lies 0.1 to 1.3 m ahead and 0.5 m
-    aside; at 60 degrees (30 each side) only its far end is in view, at 90 all of it. On held-out
-    entry views with noise, the Region Classifier was right on 72% at 60 degrees and 85% at 90
-    (level cameras, 150 views a class; the 1-NN baseline 78% and 87%); 120 degrees did worse."""
+    """Horizontal field of view [rad], in (0, pi). 90 degrees: on alike regions the class of region is
+    in the walls' shape (whether the region opens left, right or straight on), and at 90 degrees a
+    robot entering a region sees a side opening whole. Chosen on held-out entry views
+    (docs/guide/pim.rst, "How the defaults were chosen")."""
     baseline: float = 0.1
-    """Distance between the two cameras [m]: with the 90-degree cameras' focal length of 50 px,
-    10 px of disparity at 0.5 m, 1.7 px at 3 m."""
+    """Distance between the two cameras [m], > 0: a wall at depth Z is seen at a disparity of
+    focal_px·baseline/Z [px] between them."""
     camera_height: float = 0.1
     """Height of the cameras above the floor [m]: low, on a small robot (the walls are 0.5 m)."""
     reduced: int = 10
@@ -1607,10 +1605,8 @@ class CameraSettings:
     tilt: float = 0.0
     """How far the cameras look down [rad], as a raycaster does it: the horizon moves up the
     image by focal_px·tan(tilt) rows (a y-shear), so walls stay vertical and more floor shows
-    (0 to 45 degrees: 0 looks level, the default). Tilted 25 degrees down, the bottom row saw
-    the floor 0.1 m ahead: the floor's colour told a painted region (99% of region labels right),
-    but on alike regions the floor is the same everywhere and the walls filled only the top tenth
-    of the image: the class of region was right on 55% of entry views (60 degrees), 72% level."""
+    (0 to 45 degrees: 0 looks level, the default). Level, because on alike regions the floor is
+    the same everywhere and the class of region is in the walls (docs/guide/pim.rst)."""
 
     def __post_init__(self):
         _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
@@ -2440,10 +2436,10 @@ def fit_lvq_networks(Xs, y, per_class: int, rng: np.random.Generator,
 
 # Why the placement is LVQ1 at a falling rate, not OLVQ1: OLVQ1's rate GROWS
 # after a wrong answer. Where classes overlap so much that most winners are
-# wrong (one colour plane of a 10x10 view, 18 regions: about 25% right), most
-# steps push a prototype away from the data at the capped rate; the codebook
-# flees and grows without bound (measured: values near 1e9, chance accuracy).
-# LVQ1's rate cannot grow and sums to α0·T/2, so its pushes stay bounded.
+# wrong (one colour plane of a 10x10 view), most steps push a prototype away
+# from the data at the capped rate, and the codebook flees and grows without
+# bound (docs/guide/pim.rst, "How the defaults were chosen"). LVQ1's rate
+# cannot grow and sums to α0·T/2, so its pushes stay bounded.
 # fit_lvq_networks refuses a codebook that has left the data.
 
 
@@ -2519,7 +2515,7 @@ class PIMDataSettings:
     """How the views the Processing Image Module learns from are sampled and spoiled."""
 
     per_region: int = 150
-    """Training views per region: 150 x 18 regions = 2700 views, about 5 s to render."""
+    """Training views per region, anywhere in it (the View Classifier's); entry_per_place follows from it."""
     val_per_region: int = 40
     """Validation views per region (to choose settings on; never the test views)."""
     test_per_region: int = 40
@@ -2549,10 +2545,9 @@ class PIMDataSettings:
     entry_spread: float = 0.25
     """Up to how far off the corridor's middle [m] an entry view is taken (a robot's lane)."""
     entry_heading_sd: float = math.radians(15.0)
-    """Spread of an entry view's heading around straight in [rad]. During navigation 90% of the
-    robot's readings were within -25 and +60 degrees of straight in, and most misreadings came with
-    the larger errors; yet 30 degrees here did worse: 77% right on validation entry views, 84% as
-    the coordinator read them (15 degrees: 89% and 87%): the classes blur into one another."""
+    """Spread of an entry view's heading around straight in [rad], 0 to pi. A wider spread blurs the
+    classes into one another: 15 degrees was chosen on validation entry views (docs/guide/pim.rst,
+    "How the defaults were chosen")."""
 
     def __post_init__(self):
         for name in ("per_region", "val_per_region", "test_per_region"):
@@ -2754,8 +2749,8 @@ def make_views_at(cameras: StereoCameras, poses, region, place_class, rng: np.ra
 # What layer 2 reads (RegionSettings.layer2_input):
 #   "coords"           the paper's: the (row, col) of the six winners, 12 numbers. A
 #                      winner's row is its network's guess of the region, and regions
-#                      with near row numbers are not alike: much is lost (measured on
-#                      the validation views: 25% right, against 69% for the other).
+#                      with near row numbers are not alike: much is lost (see
+#                      docs/guide/pim.rst, "How the defaults were chosen").
 #   "class_distances"  for every network and region, the distance to the region's
 #                      nearest prototype (6 x regions numbers): the winner is the least
 #                      of them, so it holds the paper's output and how sure each
@@ -2770,11 +2765,10 @@ class RegionSettings:
     """Sizes and rates of the three-layer Region Classifier (and of every LVQNetwork)."""
 
     layer1_per_class: int | None = None
-    """Prototypes per class of region in every layer-1 network; None: 224 in all, at least 8 a
-    class (32 for the 7 classes of the alike paper map, 8 for the 27 of the painted one), and no
-    more than the fewest training views of a class. A class
-    of an alike map gathers views of many regions and sides: on its entry views 8, 16, 32 gave
-    75%, 82%, 85% right (when a class was a region label, 4, 8, 16 gave 65%, 71%, 73%)."""
+    """Prototypes per class of region in every layer-1 network, 1 to 1000; None: 224 in all, at
+    least 8 a class (32 for the 7 classes of the alike paper map, 8 for the 27 of the painted one),
+    and no more than the fewest training views of a class. A class of an alike map gathers views
+    of many regions and sides, so it needs many prototypes (docs/guide/pim.rst)."""
     layer2_per_class: int = 8
     """Prototypes per class of region in the layer-2 network (layer 3 has one per layer-2 node);
     no more than the fewest training views of a class (a tiny training set)."""
@@ -2785,7 +2779,7 @@ class RegionSettings:
     placement_epochs: float = 10.0
     """Passes of the placement rule over the training views."""
     placement_alpha: float = 0.02
-    """Its start rate on z-scored inputs (OLVQ1: also the cap); 0.05 already drifts far."""
+    """Its start rate on z-scored inputs (OLVQ1: also the cap), in [0, 1); a larger one drifts far."""
     lvq2_epochs: float = 1.0
     """Passes of the LVQ2 fine-tune: short, for long LVQ2 runs drift (Kohonen)."""
     lvq2_alpha: float = 0.03
@@ -2900,13 +2894,11 @@ class ViewSettings:
     rows: tuple = (42, 58)
     """Image rows (start, stop) matched, around the horizon (row 50 of the level cameras): all
     wall for every wall nearer than 0.6 m, wall and floor or ceiling beyond (train_pim refuses
-    rows that do not straddle its cameras' horizon). Median relative error of the profiles on
-    360 views: rows 42-58 9.5%, 40-55 9.7%, 36-52 9.8% (at 60 degrees and tilted, rows 7-20 of
-    that horizon gave 6.3%: a wider field of view has a shorter focal length, less disparity)."""
+    rows that do not straddle its cameras' horizon). Chosen by the profiles' error against the
+    true depth (docs/guide/pim.rst, "How the defaults were chosen")."""
     max_disparity: int = 30
-    """Largest disparity tried [px]: walls nearer than f·B/30 = 0.17 m read wrong (f = 50 px at
-    90 degrees; the robot's centre gets to 0.15 m). Measured with the former 60-degree cameras:
-    40 disparities erred as much (6.3%) at 0.6 times the speed."""
+    """Largest disparity tried [px], 1 to 1000: walls nearer than focal_px·baseline/max_disparity
+    [m] read wrong (docs/guide/pim.rst)."""
     block: int = 7
     """Columns the matching cost is averaged over [px] (odd)."""
     n_bands: int = 8
@@ -4029,11 +4021,11 @@ BLIND = ("class_of_contact", "class_of_turned_angle")
 SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle")
 # A crossing's behaviours use all three. Blind, a robot can tell where to turn only from a wall
 # ahead (a curve, a three-way crossing entered by its stem): entering a four-way crossing, or a
-# three-way one beside its wall, it would drive on through the opening ahead (a scripted
-# "forward until the wall, then turn" succeeds 2-15 times in 40 there). At sight alone, the
+# three-way one beside its wall, it would drive on through the opening ahead. At sight alone, the
 # view sees out through the openings and looks the same whichever way the robot faces (aliased);
 # the turned angle tells straight on from the way it turned. The stem's turns could go blind, but
-# learn less reliably so (one seed in three fails); curves stay blind, as in the paper.
+# learn less reliably so; curves stay blind, as in the paper (docs/guide/learning.rst, "How the
+# defaults were chosen").
 BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
 BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
 BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")
@@ -4509,14 +4501,15 @@ class BehaviourSettings:
     release_steps: int = 3
     """A go-away activation ends after this many decisions without contact."""
     action_repeat: int = 4
-    """Physics steps an action is held for, one decision: 12 cm forward or 28 degrees of spin.
-    With gamma = 0.8 a reward 15 decisions away still counts 0.04; 60 single steps away, 1e-6."""
+    """Physics steps an action is held for, one decision, 1 to 100: 12 cm forward or 28 degrees of
+    spin with the default robot. Fewer decisions to a region let gamma = 0.8 see further ahead
+    (docs/guide/learning.rst, "How the defaults were chosen")."""
     hold: int = 4
     """Most chunks of action_repeat steps one decision lasts while the behaviour's state (class of
-    view, contact, turned angle) stays the same: 1 = a fixed action_repeat. A decision is then
-    "act until something you can see changes": a blind robot drives on until it feels a wall, and
-    a crossing takes 6-10 decisions instead of 20-30, short enough for gamma = 0.8 to see its
-    outcome (0.8^8 = 0.17; 0.8^25 = 0.004)."""
+    view, contact, turned angle) stays the same, 1 to 100: 1 = a fixed action_repeat. A decision is
+    then "act until something you can see changes": a blind robot drives on until it feels a wall,
+    and a crossing takes few enough decisions for gamma = 0.8 to see its outcome
+    (docs/guide/learning.rst)."""
     loop_breaker: int = 3
     """Patience of the test policy's LoopBreaker: unrewarded decisions from one state in one
     activation before it tries that state's other actions in turn (0 = plain greedy)."""
@@ -5114,8 +5107,8 @@ class CoordinatorSettings:
     epsilon: float = 0.1
     """Exploration of the upper level while it learns (off in testing)."""
     gamma: float = 0.98
-    """The upper level's discount per decision of the behaviour it ran (gamma^k over k decisions):
-    with the lower level's 0.8, a 15-decision crossing would count 0.035 of what follows it."""
+    """The upper level's discount per decision of the behaviour it ran (gamma^k over k decisions), 0 to
+    1: near 1, for a crossing lasts many decisions (docs/guide/learning.rst, "How the defaults were chosen")."""
     reached: float = 10.0
     """Upper-level reward for reaching the target region."""
     closer: float = 1.0
@@ -5123,55 +5116,40 @@ class CoordinatorSettings:
     max_activations: int = 40
     """A navigation task fails after this many activations."""
     region_frames: int = 4
-    """Decisions in a row that must find the robot in a neighbouring region before an activation
-    counts it left (BehaviourSettings.region_frames): a robot rocking on a border (forward, back)
-    does not cross it back and forth. With the bundled robot, from known starts with the true
-    class of region, 2 frames reached the target in 21 of 30 tasks (a curve "left" by a robot
-    still facing the wall, which cross corridor then backed out of), 4 in 30 of 30."""
+    """Decisions in a row, 1 to 100, that must find the robot in a neighbouring region before an
+    activation counts it left (BehaviourSettings.region_frames): a robot rocking on a border
+    (forward, back) does not cross it back and forth. Chosen on navigation tasks
+    (docs/guide/localisation.rst, "How the defaults were chosen")."""
     region_look: str = "facing_in"
-    """How the robot reads the class of region after crossing a border: "facing_in", it squares up
-    to face straight in from the side it crossed (square_up) and reads one frame; "past_border",
-    the vote (frame_vote) of the region_frames frames at the decisions past the border, as the
-    behaviour that crossed it drove them. The class of region is what the views tell facing in, and
-    the frames past a border are taken by a behaviour still turning: with the bundled robot on the
-    alike paper map, frames past a border within 10 degrees of straight in were right in 99.1%,
-    30-45 degrees off 88.4%, beyond 90 58.0%; a Region Classifier trained on past-border frames
-    was right in 95.2% of its votes there, in 99.0% of the squared-up looks (one seed, 180 tasks).
-    The squared-up look is also the view the crossing behaviour that follows starts from (see
-    hand_over). A robot lost (in a region that is not a neighbour of the one it left) starts again
-    from a uniform belief and reads as it stands, with no square-up."""
+    """How the robot reads the class of region after crossing a border (REGION_LOOKS): "facing_in"
+    squares up to face straight in from the side it crossed (square_up) and reads one frame, the
+    view the crossing behaviour that follows then starts from (hand_over); "past_border" takes the
+    vote (frame_vote) of the region_frames frames past the border, as the behaviour that crossed it
+    drove them, still turning. A robot lost (in a region that is not a neighbour of the one it
+    left) starts again from a uniform belief and reads as it stands (docs/guide/localisation.rst)."""
     observation_floor: float = 0.005
-    """The least P(class of region seen | place) of the belief's observation model: a misread never
-    makes the true place impossible (observation_model). With perfect percepts on the alike paper
-    map and the best moves, 0.005 makes the belief certain (0.95) after as few crossings as the
-    map's own minimum from every start (navmem aliasing --upper); 0.02 needed 1 more from 18 of its
-    40 starts and 2 more from 4, so "the minimum + 2" left no room for a misread there. (On a
-    painted map no floor makes one look certain: 27 classes, each floored.)"""
+    """The least P(class of region seen | place) of the belief's observation model, in (0, 1): a
+    misread never makes the true place impossible (observation_model). Small enough that, with
+    perfect percepts, the belief is certain after as few crossings as the map itself needs
+    (navmem aliasing --upper; docs/guide/localisation.rst)."""
     face_in: bool = True
     """At an unknown start, before its first look, the robot spins in place to face the nearest
     compass direction (square_up): the class of region is what the views tell facing in, and it is
-    read there from one frame with no vote. An unknown start's heading is up to 15 degrees (sd) off
-    straight in: with the bundled robot on the alike paper map, a Region Classifier trained on its
-    trajectories read the start's class right in 90.3% of 300 starts as they were, 99.7% squared up
-    (one seed); off 10-20 degrees 89%, beyond 20 64%. False: it looks as it stands."""
+    read there from one frame with no vote. False: it looks as it stands (docs/guide/localisation.rst)."""
     hand_over: float = math.radians(30)
-    """[rad] A crossing behaviour activated in a region the robot has just entered starts facing
-    straight in (from the side it crossed: square_up) when the robot heads more than this off it;
-    pi: never. The behaviours learned from entry poses heading in (entry_pose: within N(0, 15
-    degrees)), but the one before runs on for CoordinatorSettings.region_frames decisions past the
-    border, a curve's still turning: with the bundled robot on the alike paper map, cross corridor
-    handed a robot within 30 degrees of straight in left by the side it was run for in 372 of 372
-    activations, 30-60 degrees off in 65% of 49, 60-120 in 13% of 46 (150 tasks, true percepts)."""
+    """[rad], 0 to pi. A crossing behaviour activated in a region the robot has just entered starts
+    facing straight in (from the side it crossed: square_up) when the robot heads more than this
+    off it; pi: never. The behaviours learned from entry poses heading in (entry_pose), but the one
+    before runs on for region_frames decisions past the border, a curve's still turning, and a
+    crossing behaviour handed a robot far off straight in mostly fails (docs/guide/localisation.rst)."""
     certain: float = 0.95
     """The belief counts the robot's place as certain once the most likely place holds this much."""
     seek: bool = True
     """While the belief is not certain, move to find out where the robot is: of the believed
     place's crossing behaviours, run one whose exit is the information_move (the least expected
     entropy after the crossing; each exit scored as the compass side it has in the believed place,
-    see Coordinator._seeking); False: always the route's behaviour of the most likely place.
-    With the bundled robot and a Region Classifier trained on its trajectories, on the alike paper
-    map: certain and right within the map's minimum + 2 crossings in 92% of 300 far-target tasks
-    with it, 88% without (3 seeds; measured with region_look "past_border" and no hand_over)."""
+    see Coordinator._seeking); False: always the route's behaviour of the most likely place
+    (docs/guide/localisation.rst)."""
 
     def __post_init__(self):
         _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -5295,8 +5273,7 @@ class Coordinator:
         entered by) into the target, each by a side some crossing behaviour leaves its place by}};
         a place from which none do is missing. On a map without a turn-back behaviour no route
         leaves a region by the side it came in by, and the shortest route over the regions may
-        need that (from corridor 15 entered from the west, region 14 behind it is 7 crossings
-        away on the paper map, not 1)."""
+        need that, so a region just behind the robot can be a loop away (docs/guide/localisation.rst)."""
         where = places(self.map)
         into = {p: [] for p in where}                   # place -> the places one drivable crossing before it
         for label, entry in where:

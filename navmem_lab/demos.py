@@ -139,9 +139,9 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     learns for ``iterations`` decisions with the true region and the class of view of the
     true depth (PIMPerception's ground-truth switch: nothing is rendered, so it is fast), as
     `navmem reproduce` does; it can then run through the cameras, whose classes of view are
-    the same. The defaults take about 15 s on a 2-core machine and learn most behaviours, not
-    all of them reliably: whole navigation tasks succeed about half the time (reproduce's 10,000
-    decisions a behaviour make them reliable). keep_best: see train_behaviour (the bundled robot
+    the same. The defaults are small budgets, for a quick look: they learn most behaviours, not
+    all of them reliably (reproduce's 10,000 decisions a behaviour make them reliable; see
+    docs/guide/learning.rst for what they give). keep_best: see train_behaviour (the bundled robot
     was made with 20). Returns (pim, {name: BehaviourLearner}).
     """
     _check_range("train_robot", "iterations", iterations, 1, None, integer=True)

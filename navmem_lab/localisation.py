@@ -215,11 +215,9 @@ def frame_votes(frames: dict, read, k: int) -> tuple:
 
 
 TRAJECTORY_REGION = RegionSettings(layer1_per_class=128, layer2_per_class=32)
-"""The Region Classifier's sizes for trajectory frames (thousands of views of 7 classes), chosen on
-the frames past the borders (region_look "past_border"): trained on 9,682 frames of 360 tasks, on
-3,404 held-out frames (840 crossings), 128 / 32 prototypes a class (layers 1 / 2) gave 94.9% of
-frames right and 96.7% of votes, 64 / 16 93.5% (95.4%) in 60% of the time, the default 32 / 8
-92.5% (95.0%); the 1-NN baseline 94.5% (97.1%)."""
+"""The Region Classifier's sizes for trajectory frames (thousands of views of 7 classes): 128 and 32
+prototypes a class in layers 1 and 2, more than RegionSettings' default, chosen on held-out frames
+past the borders (docs/guide/localisation.rst, "How the defaults were chosen")."""
 
 
 def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks: int = 600,
