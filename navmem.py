@@ -55,43 +55,45 @@ __version__ = "0.1.0"
 
 __all__ = [
     # 0. Errors and checks
-    "NavmemError", "one_line",
+    "NavmemError", "check_range", "check_choice", "one_line", "VARIANT_KINDS", "VARIANTS", "register_variant",
+    "variant",
     # 1. Map
-    "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "PALETTES", "MAX_MAP_BYTES",
-    "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map", "parse_map", "bundled_dir", "bundled_maps",
-    "load_map", "OPENING_CLASSES", "class_of_region", "classes_of_region",
+    "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "OPPOSITE_SIDE",
+    "PALETTES", "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map", "parse_map",
+    "bundled_dir", "bundled_maps", "load_map", "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
-    "differential_drive", "integrate_pose", "Step", "RobotSteps", "World", "Robots",
+    "differential_drive", "wrap_angle", "integrate_pose", "Step", "RobotSteps", "World", "Robots",
     # 3. Stereo cameras
     "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "bilinear_weights",
     "reduce_image", "split_rgb", "StereoCameras",
     # 4. Processing Image Module
-    "in_window", "lvq1_update", "olvq1_update", "lvq2_update", "lvq21_update", "lvq3_update", "linear_rate",
-    "inverse_time_rate", "LEARNING_RATES", "fit_scaling", "knn_correct", "init_class_balanced", "LVQ_RULES",
-    "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ", "HEADING_MODES", "VIEW_SPLITS",
-    "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise", "grey_levels", "make_view_data",
-    "make_entry_views", "make_views_at", "LAYER2_INPUTS", "PLACEMENT_RULES", "RegionSettings", "PLANE_NAMES",
-    "image_planes", "RegionClassifier", "ViewSettings", "column_disparities", "depth_from_disparity",
-    "distance_profiles", "true_profiles", "ViewClassifier", "views_rng", "ProcessingImageModule", "train_pim",
+    "two_nearest", "in_window", "lvq1_update", "lvq2_update", "linear_rate", "fit_scaling", "knn_correct",
+    "init_class_balanced", "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ",
+    "HEADING_MODES", "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise",
+    "grey_levels", "make_view_data", "make_entry_views", "make_views_at", "LAYER2_INPUTS", "RegionSettings",
+    "PLANE_NAMES", "image_planes", "RegionClassifier", "ViewSettings", "column_disparities",
+    "depth_from_disparity", "distance_profiles", "true_profiles", "ViewClassifier", "views_rng",
+    "ProcessingImageModule", "train_pim",
     # 5. Learning core
-    "PLANNERS", "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action",
-    "exploration_rate", "visit_step_size", "nonzero_fraction", "choose_action", "Update", "DynaModel",
-    "expected_target", "sweep_priority", "PrioritizedSweeping", "new_model", "dyna_q_step",
+    "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action",
+    "exploration_rate", "nonzero_fraction", "choose_action", "Update", "trace_recorder", "DynaModel", "new_model",
+    "dyna_q_step",
     # 6. Memory
     "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "belief_predict",
-    "observation_model", "belief_update", "region_belief", "belief_entropy", "expected_entropy", "information_move",
+    "observation_model", "belief_update", "region_belief", "belief_entropy", "expected_entropy",
+    "information_move",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
-    "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "behaviour_declaration", "check_behaviour", "BehaviourRegistry",
-    "behaviour_registry",
+    "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "behaviour_declaration", "check_behaviour",
+    "BehaviourRegistry", "behaviour_registry",
     # 8. Coordinator
     "relative_side", "entry_behind", "reorient_belief", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
     "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table",
-    "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward", "activation_ending",
-    "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "train_behaviour", "frame_vote", "REGION_LOOKS",
-    "CoordinatorSettings", "Task", "Coordinator",
+    "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
+    "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "train_behaviour",
+    "frame_vote", "REGION_LOOKS", "CoordinatorSettings", "Task", "Coordinator",
     # 9. Pictures
     "top_view",
 ]
@@ -106,7 +108,7 @@ def _number(v) -> str:
     return str(int(v)) if isinstance(v, (int, np.integer)) or float(v).is_integer() else repr(float(v))
 
 
-def _check_range(owner: str, name: str, value, low=None, high=None, *,
+def check_range(owner: str, name: str, value, low=None, high=None, *,
                  low_open=False, high_open=False, integer=False):
     """Refuse ``value`` unless it is a finite number (an integer if asked) with low <= value <= high,
     naming the field and the range."""
@@ -123,6 +125,12 @@ def _check_range(owner: str, name: str, value, low=None, high=None, *,
         raise NavmemError(f"{owner}.{name} = {value!r} {problem}: it must be {kind} in {lo}, {hi}")
 
 
+def check_choice(owner: str, name: str, value, choices) -> None:
+    """Refuse ``value`` unless it is one of ``choices``, listing them."""
+    if value not in choices:
+        raise NavmemError(f"{owner}.{name} = {value!r} is not one of " + ", ".join(map(repr, choices)))
+
+
 def _check_flag(owner: str, name: str, value) -> None:
     """Refuse anything but True or False (a "yes" or a 1 is a mistake, not a switch)."""
     if not isinstance(value, (bool, np.bool_)):
@@ -134,6 +142,45 @@ def one_line(err) -> str:
     """An exception's message on one line, and not too long for one (for an error that names another)."""
     text = " ".join(str(err).split())
     return text if len(text) <= 300 else text[:297] + "..."
+
+
+# -- The variants seam -----------------------------------------------------------
+# Where the paper fixes a rule, an experiment may want to try another. Each such
+# place looks its rule up by name in VARIANTS: navmem registers the paper's rule
+# (and the defaults) beside its code; the lab registers the experiment variants
+# (OLVQ1, the inverse-time rate, prioritised sweeping, the step size by visit
+# count), and a course or a user can register their own the same way.
+
+VARIANT_KINDS = {
+    "codebook_rule": "step(m, labels, diff, d2, y, alpha, state): one sample's step on B codebooks at once, "
+                     "in place (train_codebooks, RegionSettings.placement)",
+    "learning_rate": "rate(alpha0, t, T) -> the rate of step t of T (train_codebooks' schedule)",
+    "planner": "new(settings) -> a DynaModel that plans (LearningSettings.planner)",
+    "step_size": "alpha(alpha0, n, kappa) -> the step of a pair's n-th update (LearningSettings.step_size_power)",
+}
+"""The places a variant plugs into, and what an implementation of each is called with."""
+VARIANTS = {kind: {} for kind in VARIANT_KINDS}
+"""kind -> {name: implementation}: every rule registered for each place of VARIANT_KINDS."""
+
+
+def register_variant(kind: str, name: str, implementation) -> None:
+    """Make ``implementation`` the rule called ``name`` at the place ``kind`` (see VARIANT_KINDS)."""
+    check_choice("register_variant", "kind", kind, tuple(VARIANT_KINDS))
+    if not isinstance(name, str) or not name.isidentifier():
+        raise NavmemError(f"register_variant: the name {name!r} is not a word (letters, digits and _)")
+    if not callable(implementation):
+        raise NavmemError(f"register_variant: the {kind} {name!r} is {type(implementation).__name__}, not a function")
+    VARIANTS[kind][name] = implementation
+
+
+def variant(kind: str, name: str, owner: str):
+    """The rule ``name`` registered at ``kind``; an error names ``owner`` (who asked) and the rules there are."""
+    rules = VARIANTS[kind]
+    if name not in rules:
+        known = "is not one of " + ", ".join(map(repr, rules)) if rules else f"is no {kind} rule: none is registered"
+        raise NavmemError(f"{owner} = {name!r} {known} (the lab registers its variants when it is "
+                          "imported; register_variant adds one)")
+    return rules[name]
 
 
 def _png_bytes(image: np.ndarray) -> bytes:
@@ -169,15 +216,15 @@ class MapSettings:
     """Height of the walls [m]; the cameras sit at half of it by default."""
 
     def __post_init__(self):
-        _check_range("MapSettings", "cell_size", self.cell_size, 0.0, None, low_open=True)
-        _check_range("MapSettings", "cells_per_tile", self.cells_per_tile, 3, 64, integer=True)
-        _check_range("MapSettings", "corridor_cells", self.corridor_cells, 1,
+        check_range("MapSettings", "cell_size", self.cell_size, 0.0, None, low_open=True)
+        check_range("MapSettings", "cells_per_tile", self.cells_per_tile, 3, 64, integer=True)
+        check_range("MapSettings", "corridor_cells", self.corridor_cells, 1,
                      self.cells_per_tile - 2, integer=True)
         if (self.cells_per_tile - self.corridor_cells) % 2:
             raise NavmemError(
                 f"MapSettings.corridor_cells = {self.corridor_cells} cannot sit in the middle of "
                 f"cells_per_tile = {self.cells_per_tile}: their difference must be even")
-        _check_range("MapSettings", "wall_height", self.wall_height, 0.0, None, low_open=True)
+        check_range("MapSettings", "wall_height", self.wall_height, 0.0, None, low_open=True)
 
     @property
     def tile_size(self) -> float:
@@ -208,7 +255,8 @@ REGION_KINDS = ("corridor", "curve", "three_way", "four_way", "dead_end")
 
 SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
 _STEP = {"N": (0, -1), "E": (1, 0), "S": (0, 1), "W": (-1, 0)}   # (d column, d row) in the text
-_OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
+OPPOSITE_SIDE = {"N": "S", "S": "N", "E": "W", "W": "E"}
+"""The side across a region from each side: a robot leaving by one enters the next region by this one."""
 _SIDE_NAME = {"N": "north", "E": "east", "S": "south", "W": "west"}
 _BLOCKS = ("layout", "labels", "palettes")
 
@@ -641,7 +689,7 @@ def _check_joins(tiles, positions, source):
                 if not (0 <= rr < rows and 0 <= qq < cols):
                     raise MapError(source, line, col, f"{tile!r} opens to the {_SIDE_NAME[side]}, off the "
                                    "edge of the map; close that side or add a tile beyond it")
-                other, back = tiles[rr][qq], _OPPOSITE[side]
+                other, back = tiles[rr][qq], OPPOSITE_SIDE[side]
                 if other == EMPTY_TILE or back not in TILES[other][1]:
                     ol, oc = positions[(rr, qq)]
                     fits = " ".join(t for t, (_, o) in TILES.items() if back in o)
@@ -793,7 +841,7 @@ def class_of_region(map: Map, region, entry: str) -> str:
     if entry not in reg.openings:
         raise NavmemError(f"region {reg.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} side "
                           f"to be entered by; its openings are " + ", ".join(reg.openings))
-    ahead = "NESW".index(_OPPOSITE[entry])
+    ahead = "NESW".index(OPPOSITE_SIDE[entry])
     rel = {"NESW"[ahead]: "s", "NESW"[(ahead + 1) % 4]: "r", "NESW"[(ahead + 3) % 4]: "l"}
     name = OPENING_CLASSES["".join(sorted(rel[side] for side in reg.openings if side != entry))]
     return name if len({r.palette for r in map.regions}) == 1 else f"{reg.palette} {name}"
@@ -885,10 +933,10 @@ class RobotSettings:
     """A contact sensor fires when a wall is closer than this to the body [m]."""
 
     def __post_init__(self):
-        _check_range("RobotSettings", "radius", self.radius, 0.0, None, low_open=True)
-        _check_range("RobotSettings", "wheel_base", self.wheel_base, 0.0, None, low_open=True)
-        _check_range("RobotSettings", "dt", self.dt, 0.0, 1.0, low_open=True)
-        _check_range("RobotSettings", "contact_margin", self.contact_margin, 0.0, self.radius, low_open=True)
+        check_range("RobotSettings", "radius", self.radius, 0.0, None, low_open=True)
+        check_range("RobotSettings", "wheel_base", self.wheel_base, 0.0, None, low_open=True)
+        check_range("RobotSettings", "dt", self.dt, 0.0, 1.0, low_open=True)
+        check_range("RobotSettings", "contact_margin", self.contact_margin, 0.0, self.radius, low_open=True)
 
 
 def differential_drive(v_left: float, v_right: float, wheel_base: float) -> tuple:
@@ -899,7 +947,7 @@ def differential_drive(v_left: float, v_right: float, wheel_base: float) -> tupl
     return (v_left + v_right) / 2.0, (v_right - v_left) / wheel_base
 
 
-def _wrap(a: float) -> float:
+def wrap_angle(a: float) -> float:
     """Angle in [-pi, pi) [rad]."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -912,7 +960,7 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
     th2 = th + omega * dt
     r = v / omega
     return Pose(x + r * (math.sin(th2) - math.sin(th)), y - r * (math.cos(th2) - math.cos(th)),
-                _wrap(th2))
+                wrap_angle(th2))
 
 
 _OPEN_REACH = 4            # cells: walls farther than this are not looked for (the radii are capped)
@@ -1074,7 +1122,7 @@ class World:
         heading. ``margin`` = the robot's radius keeps its whole body in the region."""
         rng = self.rng if rng is None else rng
         ts = self.map.settings.tile_size
-        _check_range("random_pose", "margin", margin, 0.0, ts / 2, high_open=True)
+        check_range("random_pose", "margin", margin, 0.0, ts / 2, high_open=True)
         for _ in range(10000):
             reg = (self.map.region(region) if region is not None
                    else self.map.regions[rng.integers(len(self.map.regions))])
@@ -1101,7 +1149,7 @@ class World:
                     f"({self.robot.radius:g} m) to one; free poses are on the corridors, e.g. a region "
                     f"centre such as {self.map.regions[0].centre[0]:g}, {self.map.regions[0].centre[1]:g} "
                     f"(the map spans {self.map.width:g} x {self.map.height:g} m)")
-            pose = Pose(x, y, _wrap(th))
+            pose = Pose(x, y, wrap_angle(th))
         self.pose = pose
         return pose
 
@@ -1135,7 +1183,7 @@ class World:
                 x = end.x
             if self._clear(x, end.y, r):
                 y = end.y
-            end = Pose(x, y, _wrap(start.theta + omega * dt))
+            end = Pose(x, y, wrap_angle(start.theta + omega * dt))
         self.pose = end
         contacts = self.contacts()
         return Step(end, omega * dt, math.hypot(end.x - start.x, end.y - start.y), blocked,
@@ -1181,7 +1229,7 @@ class World:
                 px, py = min(max(x, x0), x1), min(max(y, y0), y1)     # nearest point of the cell
                 if (px - x) ** 2 + (py - y) ** 2 >= reach * reach:
                     continue
-                b = _wrap(math.atan2(py - y, px - x) - th)
+                b = wrap_angle(math.atan2(py - y, px - x) - th)
                 fired[0 if abs(b) <= math.pi / 4 else 1 if abs(b) >= 3 * math.pi / 4 else 2 if b > 0 else 3] = True
                 for ux, uy, (qa, qb) in borders:
                     if _segment_hits_box(x, y, reach * ux, reach * uy, x0, x1, y0, y1):
@@ -1298,7 +1346,7 @@ class Robots:
 
     def __init__(self, map, n: int, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
                  seed=None, poses=None):
-        _check_range("Robots", "n", n, 1, None, integer=True)
+        check_range("Robots", "n", n, 1, None, integer=True)
         self.world = World(map, robot, camera, seed=seed)        # the checks, the cameras, random poses
         self.map, self.robot, self.n = self.world.map, self.world.robot, n
         c, r = self.world._cell, self.robot.radius
@@ -1570,15 +1618,15 @@ class CameraSettings:
     the same everywhere and the class of region is in the walls (docs/guide/pim.rst)."""
 
     def __post_init__(self):
-        _check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
-        _check_range("CameraSettings", "height", self.height, 4, 4096, integer=True)
-        _check_range("CameraSettings", "fov", self.fov, 0.0, math.pi, low_open=True, high_open=True)
-        _check_range("CameraSettings", "baseline", self.baseline, 0.0, None, low_open=True)   # 0: no stereo
-        _check_range("CameraSettings", "camera_height", self.camera_height, 0.0, None, low_open=True)
-        _check_range("CameraSettings", "reduced", self.reduced, 1, min(self.width, self.height), integer=True)
-        _check_range("CameraSettings", "floor_tint", self.floor_tint, 0.0, 1.0)
-        _check_range("CameraSettings", "ceiling_tint", self.ceiling_tint, 0.0, 1.0)
-        _check_range("CameraSettings", "tilt", self.tilt, 0.0, math.radians(45))
+        check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
+        check_range("CameraSettings", "height", self.height, 4, 4096, integer=True)
+        check_range("CameraSettings", "fov", self.fov, 0.0, math.pi, low_open=True, high_open=True)
+        check_range("CameraSettings", "baseline", self.baseline, 0.0, None, low_open=True)   # 0: no stereo
+        check_range("CameraSettings", "camera_height", self.camera_height, 0.0, None, low_open=True)
+        check_range("CameraSettings", "reduced", self.reduced, 1, min(self.width, self.height), integer=True)
+        check_range("CameraSettings", "floor_tint", self.floor_tint, 0.0, 1.0)
+        check_range("CameraSettings", "ceiling_tint", self.ceiling_tint, 0.0, 1.0)
+        check_range("CameraSettings", "tilt", self.tilt, 0.0, math.radians(45))
 
     @property
     def focal_px(self) -> float:
@@ -2045,8 +2093,7 @@ class StereoCameras:
 # a distance profile measured by stereo matching, clustered by an
 # unsupervised Kohonen VQ into a "class of view". In reading order:
 #
-#   LVQ rules ......... in_window, lvq1_update, olvq1_update, lvq2_update,
-#                       lvq21_update, lvq3_update, linear_rate, inverse_time_rate
+#   LVQ rules ......... in_window, lvq1_update, lvq2_update, linear_rate
 #   LVQ networks ...... knn_correct, init_class_balanced, train_codebooks, LVQNetwork,
 #                       fit_lvq_networks
 #   Kohonen VQ ........ vq_update, KohonenVQ
@@ -2066,12 +2113,6 @@ class StereoCameras:
 # Ties between equally near prototypes go to the lower index.
 
 
-def _check_choice(owner: str, name: str, value, choices) -> None:
-    """Refuse ``value`` unless it is one of ``choices``, listing them."""
-    if value not in choices:
-        raise NavmemError(f"{owner}.{name} = {value!r} is not one of " + ", ".join(map(repr, choices)))
-
-
 def _check_rng(rng) -> None:
     if not isinstance(rng, np.random.Generator):
         raise NavmemError(f"rng must be a numpy.random.Generator, e.g. np.random.default_rng(0), "
@@ -2081,7 +2122,7 @@ def _check_rng(rng) -> None:
 # -- LVQ rules: one sample, one step -------------------------------------------
 
 
-def _two_nearest(m, x) -> tuple:
+def two_nearest(m, x) -> tuple:
     """Indices of the nearest and next-nearest PROTOTYPES (whatever their class), and all distances."""
     d = np.sqrt(((np.asarray(m, float) - x) ** 2).sum(axis=1))
     i, j = np.argsort(d, kind="stable")[:2]
@@ -2109,20 +2150,6 @@ def lvq1_update(m, labels, x, y, alpha: float) -> np.ndarray:
     return m
 
 
-def olvq1_update(m, labels, x, y, rates, alpha_max: float = 0.3) -> tuple:
-    """OLVQ1: LVQ1 with a rate per prototype; returns (codebook, rates).
-
-    m_c <- m_c + s·α_c·(x - m_c), then α_c <- min(α_c / (1 + s·α_c), alpha_max).
-    A right winner's rate shrinks (like 1/n for a running mean), a wrong one's grows.
-    """
-    m, rates = np.array(m, dtype=float), np.array(rates, dtype=float)
-    c = int(np.argmin(((m - x) ** 2).sum(axis=1)))
-    s = 1.0 if labels[c] == y else -1.0
-    m[c] += s * rates[c] * (x - m[c])
-    rates[c] = min(rates[c] / (1 + s * rates[c]), alpha_max)
-    return m, rates
-
-
 def lvq2_update(m, labels, x, y, alpha: float, window: float = 0.3) -> np.ndarray:
     """LVQ2 (Kohonen's original): only when the nearest prototype i is wrong, the next-nearest
     j is right and x is in their window; then
@@ -2132,34 +2159,11 @@ def lvq2_update(m, labels, x, y, alpha: float, window: float = 0.3) -> np.ndarra
     In every other case nothing moves (no fall-back to LVQ1).
     """
     m = np.array(m, dtype=float)
-    i, j, d = _two_nearest(m, x)
+    i, j, d = two_nearest(m, x)
     if labels[i] != y and labels[j] == y and in_window(d[i], d[j], window):
         m[i] -= alpha * (x - m[i])
         m[j] += alpha * (x - m[j])
     return m
-
-
-def lvq21_update(m, labels, x, y, alpha: float, window: float = 0.3) -> np.ndarray:
-    """LVQ2.1: the two nearest i, j differ in class, one of them is right (r, the other w),
-    x is in the window: m_r <- m_r + α·(x - m_r), m_w <- m_w - α·(x - m_w). Else nothing moves."""
-    m = np.array(m, dtype=float)
-    i, j, d = _two_nearest(m, x)
-    if (labels[i] == y) != (labels[j] == y) and in_window(d[i], d[j], window):
-        r, w = (i, j) if labels[i] == y else (j, i)
-        m[r] += alpha * (x - m[r])
-        m[w] -= alpha * (x - m[w])
-    return m
-
-
-def lvq3_update(m, labels, x, y, alpha: float, window: float = 0.3, epsilon: float = 0.1) -> np.ndarray:
-    """LVQ3: LVQ2.1, and when both nearest are right, m_k <- m_k + ε·α·(x - m_k) for both
-    (ε 0.1 to 0.5), so the prototypes keep following their class, not only its borders."""
-    m = np.array(m, dtype=float)
-    i, j, _ = _two_nearest(m, x)
-    if labels[i] == y and labels[j] == y:
-        m[[i, j]] += epsilon * alpha * (x - m[[i, j]])
-        return m
-    return lvq21_update(m, labels, x, y, alpha, window)
 
 
 def linear_rate(alpha0: float, t: int, T: int) -> float:
@@ -2167,15 +2171,7 @@ def linear_rate(alpha0: float, t: int, T: int) -> float:
     return alpha0 * (T - t) / T
 
 
-def inverse_time_rate(alpha0: float, t: int, C: float) -> float:
-    """Inverse-time decay α(t) = α0·C/(C + t): half of α0 after C steps, never zero."""
-    return alpha0 * C / (C + t)
-
-
-# Rate schedules by name, all called f(alpha0, t, T); inverse time takes C = T/100
-# (LVQ_PAK's habit), so that α has fallen about a hundredfold by the end.
-LEARNING_RATES = {"linear": linear_rate,
-                  "inverse_time": lambda alpha0, t, T: inverse_time_rate(alpha0, t, T / 100)}
+register_variant("learning_rate", "linear", linear_rate)
 
 
 # -- LVQ networks: initialisation, the rules vectorised, a codebook on a grid --
@@ -2251,48 +2247,49 @@ def init_class_balanced(X, y, per_class: int, rng: np.random.Generator, k: int =
     return X[idx].copy(), y[idx].copy()
 
 
-LVQ_RULES = ("lvq1", "olvq1", "lvq2")
+def _lvq1_steps(m, labels, diff, d2, y, alpha: float, state: dict) -> None:
+    """lvq1_update on B codebooks at once, in place: diff (B, K, D) is x - m, d2 (B, K) its squared length."""
+    b = state["b"]
+    c = np.argmin(d2, axis=1)
+    s = np.where(labels[b, c] == y, 1.0, -1.0)
+    m[b, c] += (s * alpha)[:, None] * diff[b, c]
+
+
+def _lvq2_steps(m, labels, diff, d2, y, alpha: float, state: dict) -> None:
+    """lvq2_update on B codebooks at once, in place (the window is state["window"])."""
+    b, w = state["b"], state["window"]
+    i, j = np.argsort(d2, axis=1, kind="stable")[:, :2].T
+    di, dj = np.sqrt(d2[b, i]), np.sqrt(d2[b, j])
+    near, far = np.minimum(di, dj), np.maximum(di, dj)
+    inside = (far == 0) | (near > (1 - w) / (1 + w) * far)
+    go = b[(labels[b, i] != y) & (labels[b, j] == y) & inside]
+    m[go, i[go]] -= alpha * diff[go, i[go]]
+    m[go, j[go]] += alpha * diff[go, j[go]]
+
+
+register_variant("codebook_rule", "lvq1", _lvq1_steps)
+register_variant("codebook_rule", "lvq2", _lvq2_steps)
 
 
 def train_codebooks(Z, y, m, labels, rule: str, epochs: float, alpha0: float, rng: np.random.Generator,
                     window: float = 0.3, schedule: str = "linear") -> np.ndarray:
-    """Train B codebooks at once, in place, by one of the rules above: the fast path.
+    """Train B codebooks at once, in place, by a codebook rule of VARIANTS: the fast path.
 
     Z (B, N, D): network b sees Z[b]; y (N,) the classes, shared; m (B, K, D)
     and labels (B, K). Every epoch visits the samples in one random order,
-    shared by the B networks, for round(epochs·N) steps in all. 'lvq1' and
-    'lvq2' use the rate α(t) of ``schedule``; 'olvq1' starts every rate at
-    alpha0 and caps it there. Step for step this is the arithmetic of
-    lvq1_update, olvq1_update and lvq2_update (the tests check it).
+    shared by the B networks, for round(epochs·N) steps in all, at the rate
+    α(t) of ``schedule``. Step for step this is the arithmetic of lvq1_update
+    and lvq2_update (the tests check it).
     """
-    _check_choice("train_codebooks", "rule", rule, LVQ_RULES)
-    _check_choice("train_codebooks", "schedule", schedule, tuple(LEARNING_RATES))
-    rate = LEARNING_RATES[schedule]
+    step = variant("codebook_rule", rule, "train_codebooks.rule")
+    rate = variant("learning_rate", schedule, "train_codebooks.schedule")
     B, N, _ = Z.shape
-    b = np.arange(B)
-    rates = np.full(labels.shape, float(alpha0))
-    s_min = (1 - window) / (1 + window)
+    state = {"b": np.arange(B), "window": window, "alpha0": float(alpha0)}   # a rule may keep more in it
     T, t = int(round(epochs * N)), 0
     while t < T:
         for n in rng.permutation(N)[:T - t]:
             diff = Z[:, n, None, :] - m                               # (B, K, D): x - m_k
-            d2 = np.einsum("bkd,bkd->bk", diff, diff)
-            if rule == "lvq2":
-                i, j = np.argsort(d2, axis=1, kind="stable")[:, :2].T
-                di, dj = np.sqrt(d2[b, i]), np.sqrt(d2[b, j])
-                near, far = np.minimum(di, dj), np.maximum(di, dj)
-                inside = (far == 0) | (near > s_min * far)
-                go = b[(labels[b, i] != y[n]) & (labels[b, j] == y[n]) & inside]
-                a = rate(alpha0, t, T)
-                m[go, i[go]] -= a * diff[go, i[go]]
-                m[go, j[go]] += a * diff[go, j[go]]
-            else:
-                c = np.argmin(d2, axis=1)
-                s = np.where(labels[b, c] == y[n], 1.0, -1.0)
-                a = rate(alpha0, t, T) if rule == "lvq1" else rates[b, c]
-                m[b, c] += (s * a)[:, None] * diff[b, c]
-                if rule == "olvq1":
-                    rates[b, c] = np.minimum(a / (1 + s * a), alpha0)
+            step(m, labels, diff, np.einsum("bkd,bkd->bk", diff, diff), y[n], rate(alpha0, t, T), state)
             t += 1
     return m
 
@@ -2396,13 +2393,6 @@ def fit_lvq_networks(Xs, y, per_class: int, rng: np.random.Generator,
     return [LVQNetwork(m[k], labels[k], *scaling[k], per_class) for k in range(len(Xs))]
 
 
-# Why the placement is LVQ1 at a falling rate, not OLVQ1: OLVQ1's rate GROWS
-# after a wrong answer. Where classes overlap so much that most winners are
-# wrong (one colour plane of a 10x10 view), most steps push a prototype away
-# from the data at the capped rate, and the codebook flees and grows without
-# bound (docs/guide/pim.rst, "How the defaults were chosen"). LVQ1's rate
-# cannot grow and sums to α0·T/2, so its pushes stay bounded.
-# fit_lvq_networks refuses a codebook that has left the data.
 
 
 # -- Kohonen VQ: unsupervised classes ------------------------------------------
@@ -2513,9 +2503,9 @@ class PIMDataSettings:
 
     def __post_init__(self):
         for name in ("per_region", "val_per_region", "test_per_region"):
-            _check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
+            check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
         if self.entry_per_place is not None:
-            _check_range("PIMDataSettings", "entry_per_place", self.entry_per_place, 1, 100_000, integer=True)
+            check_range("PIMDataSettings", "entry_per_place", self.entry_per_place, 1, 100_000, integer=True)
         if isinstance(self.entry_depth, list):              # as JSON gives it back
             object.__setattr__(self, "entry_depth", tuple(self.entry_depth))
         if (not isinstance(self.entry_depth, tuple) or len(self.entry_depth) != 2
@@ -2523,14 +2513,14 @@ class PIMDataSettings:
                 or not 0.0 <= self.entry_depth[0] <= self.entry_depth[1] <= 0.8):
             raise NavmemError(f"PIMDataSettings.entry_depth = {self.entry_depth!r} must be a tuple (near, far) "
                               f"of depths [m] with 0 <= near <= far <= 0.8")
-        _check_range("PIMDataSettings", "entry_spread", self.entry_spread, 0.0, 0.4)
-        _check_range("PIMDataSettings", "entry_heading_sd", self.entry_heading_sd, 0.0, math.pi)
-        _check_range("PIMDataSettings", "margin", self.margin, 0.0, 0.5)
-        _check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
+        check_range("PIMDataSettings", "entry_spread", self.entry_spread, 0.0, 0.4)
+        check_range("PIMDataSettings", "entry_heading_sd", self.entry_heading_sd, 0.0, math.pi)
+        check_range("PIMDataSettings", "margin", self.margin, 0.0, 0.5)
+        check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
         _check_flag("PIMDataSettings", "noise", self.noise)
-        _check_range("PIMDataSettings", "heading_sd", self.heading_sd, 0.0, math.pi)
-        _check_range("PIMDataSettings", "gain_jitter", self.gain_jitter, 0.0, 1.0, high_open=True)
-        _check_range("PIMDataSettings", "pixel_sigma", self.pixel_sigma, 0.0, 255.0)
+        check_range("PIMDataSettings", "heading_sd", self.heading_sd, 0.0, math.pi)
+        check_range("PIMDataSettings", "gain_jitter", self.gain_jitter, 0.0, 1.0, high_open=True)
+        check_range("PIMDataSettings", "pixel_sigma", self.pixel_sigma, 0.0, 255.0)
 
 
 @dataclass(repr=False, eq=False)
@@ -2647,7 +2637,7 @@ def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Gener
             x, y, theta = world.random_pose(reg.label, rng, s.margin)
             if s.heading == "travel":
                 theta = SIDE_HEADING[reg.openings[rng.integers(len(reg.openings))]] + rng.normal(0, s.heading_sd)
-            poses.append((x, y, _wrap(theta)))
+            poses.append((x, y, wrap_angle(theta)))
             region.append(reg.index)
     return _render_views(cameras, poses, region, rng, s, rows, progress)
 
@@ -2671,7 +2661,7 @@ def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Gene
     for reg, side in ((reg, side) for reg in m.regions for side in "NESW" if side in reg.openings):
         c = names.index(class_of_region(m, reg, side))
         for _ in range(per_place):
-            heading = SIDE_HEADING[_OPPOSITE[side]]
+            heading = SIDE_HEADING[OPPOSITE_SIDE[side]]
             for _ in range(1000):
                 back = half - rng.uniform(*s.entry_depth)
                 off = rng.uniform(-s.entry_spread, s.entry_spread)
@@ -2681,7 +2671,7 @@ def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Gene
                     break
             else:
                 raise NavmemError(f"no free pose by the {_SIDE_NAME[side]} side of region {reg.label}")
-            poses.append((x, y, _wrap(heading + rng.normal(0.0, s.entry_heading_sd))))
+            poses.append((x, y, wrap_angle(heading + rng.normal(0.0, s.entry_heading_sd))))
             region.append(reg.index)
             place_class.append(c)
     return _render_views(cameras, poses, region, rng, s, rows, progress, place_class)
@@ -2719,7 +2709,6 @@ def make_views_at(cameras: StereoCameras, poses, region, place_class, rng: np.ra
 #                      network is of every other region.
 
 LAYER2_INPUTS = ("class_distances", "coords")
-PLACEMENT_RULES = ("lvq1", "olvq1")
 
 
 @dataclass(frozen=True)
@@ -2737,7 +2726,8 @@ class RegionSettings:
     layer2_input: str = "class_distances"
     """What layer 2 reads: 'class_distances' or the paper's 'coords' (see above)."""
     placement: str = "lvq1"
-    """Rule that places a codebook before LVQ2: 'lvq1' (falling rate) or 'olvq1' (diverges here)."""
+    """Rule that places a codebook before LVQ2: a codebook rule of VARIANTS other than 'lvq2', the
+    paper's 'lvq1' (at a falling rate) or a variant (the lab's 'olvq1', which diverges here)."""
     placement_epochs: float = 10.0
     """Passes of the placement rule over the training views."""
     placement_alpha: float = 0.02
@@ -2753,16 +2743,17 @@ class RegionSettings:
 
     def __post_init__(self):
         if self.layer1_per_class is not None:
-            _check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
-        _check_range("RegionSettings", "layer2_per_class", self.layer2_per_class, 1, 1000, integer=True)
-        _check_choice("RegionSettings", "layer2_input", self.layer2_input, LAYER2_INPUTS)
-        _check_choice("RegionSettings", "placement", self.placement, PLACEMENT_RULES)
-        _check_range("RegionSettings", "placement_epochs", self.placement_epochs, 0.0, 1000.0)
-        _check_range("RegionSettings", "placement_alpha", self.placement_alpha, 0.0, 1.0, high_open=True)
-        _check_range("RegionSettings", "lvq2_epochs", self.lvq2_epochs, 0.0, 1000.0)
-        _check_range("RegionSettings", "lvq2_alpha", self.lvq2_alpha, 0.0, 1.0, high_open=True)
-        _check_range("RegionSettings", "window", self.window, 0.0, 1.0, high_open=True)
-        _check_range("RegionSettings", "knn_k", self.knn_k, 1, 100, integer=True)
+            check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
+        check_range("RegionSettings", "layer2_per_class", self.layer2_per_class, 1, 1000, integer=True)
+        check_choice("RegionSettings", "layer2_input", self.layer2_input, LAYER2_INPUTS)
+        check_choice("RegionSettings", "placement", self.placement,
+                     tuple(rule for rule in VARIANTS["codebook_rule"] if rule != "lvq2"))
+        check_range("RegionSettings", "placement_epochs", self.placement_epochs, 0.0, 1000.0)
+        check_range("RegionSettings", "placement_alpha", self.placement_alpha, 0.0, 1.0, high_open=True)
+        check_range("RegionSettings", "lvq2_epochs", self.lvq2_epochs, 0.0, 1000.0)
+        check_range("RegionSettings", "lvq2_alpha", self.lvq2_alpha, 0.0, 1.0, high_open=True)
+        check_range("RegionSettings", "window", self.window, 0.0, 1.0, high_open=True)
+        check_range("RegionSettings", "knn_k", self.knn_k, 1, 100, integer=True)
 
 
 PLANE_NAMES = tuple(f"{cam} {plane}" for cam in ("left", "right") for plane in ("red", "green", "blue"))
@@ -2871,19 +2862,19 @@ class ViewSettings:
     """Passes of the Kohonen VQ over the training profiles."""
 
     def __post_init__(self):
-        _check_range("ViewSettings", "n_classes", self.n_classes, 1, 1000, integer=True)
+        check_range("ViewSettings", "n_classes", self.n_classes, 1, 1000, integer=True)
         if (not isinstance(self.rows, tuple) or len(self.rows) != 2
                 or not all(isinstance(r, int) and not isinstance(r, bool) for r in self.rows)
                 or not 0 <= self.rows[0] < self.rows[1] <= 4096):
             raise NavmemError(f"ViewSettings.rows = {self.rows!r} must be (start, stop) image rows, "
                               "whole numbers with 0 <= start < stop <= 4096")
-        _check_range("ViewSettings", "max_disparity", self.max_disparity, 1, 1000, integer=True)
-        _check_range("ViewSettings", "block", self.block, 1, 99, integer=True)
+        check_range("ViewSettings", "max_disparity", self.max_disparity, 1, 1000, integer=True)
+        check_range("ViewSettings", "block", self.block, 1, 99, integer=True)
         if self.block % 2 == 0:
             raise NavmemError(f"ViewSettings.block = {self.block} must be odd, so that a window has a centre")
-        _check_range("ViewSettings", "n_bands", self.n_bands, 1, 1000, integer=True)
-        _check_range("ViewSettings", "max_range", self.max_range, 0.0, None, low_open=True)
-        _check_range("ViewSettings", "epochs", self.epochs, 1, 1000, integer=True)
+        check_range("ViewSettings", "n_bands", self.n_bands, 1, 1000, integer=True)
+        check_range("ViewSettings", "max_range", self.max_range, 0.0, None, low_open=True)
+        check_range("ViewSettings", "epochs", self.epochs, 1, 1000, integer=True)
 
 
 _MATCH_TABLES = {}      # (disparities D, width w, half-block r) -> column_disparities' tables
@@ -2988,7 +2979,7 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
     if strips.ndim != 4 or strips.shape[1] != 2:
         raise NavmemError(f"stereo strips must be (N, 2, rows, W), not {strips.shape}")
     n, _, rows, w = strips.shape
-    _check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
+    check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
     return _batched(lambda s: _disparities(s, max_disparity + 1, block // 2, subpixel), strips)
 
 
@@ -3188,7 +3179,7 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     ``progress(message)`` reports as it goes, and ``count(done, total)`` as the training views
     render (every 500 views; a progress bar's counts).
     """
-    _check_range("train_pim", "seed", seed, 0, None, integer=True)
+    check_range("train_pim", "seed", seed, 0, None, integer=True)
     m = map if isinstance(map, Map) else load_map(map)
     data, region, view = data or PIMDataSettings(), region or RegionSettings(), view or ViewSettings()
     cameras = StereoCameras(m, camera)
@@ -3225,8 +3216,6 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
 # which is SMDP Q-learning. Each rule is a short pure function.
 
 
-PLANNERS = ("dyna", "prioritized")
-"""The planners of LearningSettings.planner: Dyna-Q's random replay, prioritised sweeping."""
 EXPLORATION_SCHEDULES = {"exponential": "e^(-n / scale)", "inverse": "scale / (scale + n)"}
 """The smooth exploration schedules of LearningSettings.exploration, and their formulas."""
 
@@ -3248,14 +3237,13 @@ class LearningSettings:
     planning_steps: int = 5
     """Dyna: simulated updates from the learned model after every real step (0 = plain Q-learning)."""
     planner: str = "dyna"
-    """Which cells the planning updates (a key of PLANNERS): "dyna", remembered pairs drawn at
-    random; "prioritized", prioritised sweeping (Moore and Atkeson 1993): the pairs whose value
-    the last change moved most, working back from it through their predecessors."""
+    """Which cells the planning updates (a planner of VARIANTS): "dyna", remembered pairs drawn at
+    random; a variant such as the lab's "prioritized" (prioritised sweeping)."""
     priority_threshold: float = 1e-3
     """Prioritised sweeping: a pair joins the queue only if its priority exceeds this θ."""
     step_size_power: float = 0.0
-    """κ of the step size by visit count, alpha / n(s, a)^κ (visit_step_size): 0 keeps the paper's
-    fixed alpha; κ in (0.5, 1] meets the Robbins-Monro conditions, so that the table settles."""
+    """κ of a step size by visit count, alpha / n(s, a)^κ: 0 keeps the paper's fixed alpha; above 0,
+    the step_size rule "by_visits" of VARIANTS gives each pair's step."""
     exploration: str = "exponential"
     """The smooth exploration schedule (a key of EXPLORATION_SCHEDULES): "exponential",
     e^(-n / scale), all but gone after 5 scales; "inverse", scale / (scale + n), which decays
@@ -3267,16 +3255,18 @@ class LearningSettings:
     0 = no random phase."""
 
     def __post_init__(self):
-        _check_choice("LearningSettings", "planner", self.planner, PLANNERS)
-        _check_choice("LearningSettings", "exploration", self.exploration, tuple(EXPLORATION_SCHEDULES))
-        _check_range("LearningSettings", "priority_threshold", self.priority_threshold, 0.0, 1e6)
-        _check_range("LearningSettings", "step_size_power", self.step_size_power, 0.0, 1.0)
-        _check_range("LearningSettings", "random_phase", self.random_phase, 0.0, 1.0, high_open=True)
-        _check_range("LearningSettings", "alpha", self.alpha, 0.0, 1.0, low_open=True)
-        _check_range("LearningSettings", "gamma", self.gamma, 0.0, 1.0)
-        _check_range("LearningSettings", "exploration_scale", self.exploration_scale, 0.0, None, low_open=True)
-        _check_range("LearningSettings", "planning_steps", self.planning_steps, 0, 10_000, integer=True)
-        _check_range("LearningSettings", "model_outcomes", self.model_outcomes, 1, 100_000, integer=True)
+        variant("planner", self.planner, "LearningSettings.planner")
+        check_choice("LearningSettings", "exploration", self.exploration, tuple(EXPLORATION_SCHEDULES))
+        check_range("LearningSettings", "priority_threshold", self.priority_threshold, 0.0, 1e6)
+        check_range("LearningSettings", "step_size_power", self.step_size_power, 0.0, 1.0)
+        if self.step_size_power:
+            variant("step_size", "by_visits", "LearningSettings.step_size_power's rule")
+        check_range("LearningSettings", "random_phase", self.random_phase, 0.0, 1.0, high_open=True)
+        check_range("LearningSettings", "alpha", self.alpha, 0.0, 1.0, low_open=True)
+        check_range("LearningSettings", "gamma", self.gamma, 0.0, 1.0)
+        check_range("LearningSettings", "exploration_scale", self.exploration_scale, 0.0, None, low_open=True)
+        check_range("LearningSettings", "planning_steps", self.planning_steps, 0, 10_000, integer=True)
+        check_range("LearningSettings", "model_outcomes", self.model_outcomes, 1, 100_000, integer=True)
 
 
 def q_target(q, reward: float, s_next, gamma: float, terminal: bool) -> float:
@@ -3330,16 +3320,6 @@ def exploration_rate(n: int, scale: float, schedule: str = "exponential") -> flo
     return math.exp(-n / scale)
 
 
-def visit_step_size(alpha0: float, n: int, kappa: float) -> float:
-    """The step size of the n-th update of a (state, action) pair: alpha0 / n^kappa.
-
-    kappa = 0 is the fixed alpha0; kappa = 1 makes Q(s, a) the running mean of its targets;
-    kappa in (0.5, 1] satisfies the Robbins-Monro conditions (sum alpha = inf, sum alpha^2 < inf),
-    so that the values settle even where aliasing makes the targets noisy. n < 1 counts as 1.
-    """
-    return alpha0 / max(n, 1) ** kappa
-
-
 def nonzero_fraction(q, visits) -> float:
     """The fraction of the reachable cells of ``q`` that are non-zero: cells (s, a) of every state s
     visited so far (``visits``, counts shaped like q), over all its actions. 0 before any visit."""
@@ -3366,7 +3346,7 @@ class Update(NamedTuple):
     new: float
 
 
-def _recorder(trace):
+def trace_recorder(trace):
     """The function that records an Update: trace.append for a list, trace itself for a function."""
     if trace is None:
         return None
@@ -3391,20 +3371,21 @@ class DynaModel:
     """
 
     def __init__(self, keep: int = 1):
-        _check_range("DynaModel", "keep", keep, 1, 100_000, integer=True)
+        check_range("DynaModel", "keep", keep, 1, 100_000, integer=True)
         self.keep = keep
         self.outcomes = {}          # (s, a) -> [(reward, s_next, terminal), ...], the last `keep`
         self.last = None
         """The (state, action) learned last: the real step that prioritised sweeping works back from."""
         self.step_sizes = None
         """None: planning updates use the alpha given to plan. (alpha0, visits, kappa): each cell's
-        own visit_step_size(alpha0, visits[s][a], kappa) (set by a learner with step_size_power > 0)."""
+        own step, the step_size rule "by_visits" of (alpha0, visits[s][a], kappa) (set by a learner with
+        step_size_power > 0)."""
 
     def _step(self, alpha: float, s, a: int) -> float:
         if self.step_sizes is None:
             return alpha
         alpha0, visits, kappa = self.step_sizes
-        return visit_step_size(alpha0, int(visits[s][a]), kappa)
+        return variant("step_size", "by_visits", "DynaModel.step_sizes")(alpha0, int(visits[s][a]), kappa)
 
     def learn(self, s, a: int, reward: float, s_next, terminal: bool) -> None:
         """Model(S, A) <- (R, S', terminal), beside the keep - 1 outcomes before it."""
@@ -3424,7 +3405,7 @@ class DynaModel:
             return []
         keys = list(self.outcomes)
         touched = []
-        record = _recorder(trace)
+        record = trace_recorder(trace)
         for k in rng.integers(len(keys), size=n):
             s, a = keys[k]
             seen = self.outcomes[(s, a)]
@@ -3443,113 +3424,16 @@ class DynaModel:
         return f"DynaModel({len(self)} remembered (state, action) pairs, up to {self.keep} outcomes each)"
 
 
-def expected_target(q, outcomes, gamma: float, value=None) -> float:
-    """The model's expected target of a pair: the mean over its remembered outcomes (R, S', terminal)
-    of q_target, R + gamma * max_a Q(S', a) (R alone at a terminal one). ``value(s)``, if given,
-    is max_a Q(s, a) (a cache of it)."""
-    if value is None:
-        return sum(q_target(q, r, s2, gamma, end) for r, s2, end in outcomes) / len(outcomes)
-    return sum(r if end else r + gamma * value(s2) for r, s2, end in outcomes) / len(outcomes)
+def _dyna_model(settings: LearningSettings) -> DynaModel:
+    return DynaModel(settings.model_outcomes)
 
 
-def sweep_priority(q, s, a: int, outcomes, gamma: float, value=None) -> float:
-    """Prioritised sweeping's priority of (s, a): how far its value is from the model's target,
-
-        P(s, a) = | E[R + gamma * max_a' Q(S', a')] - Q(s, a) |
-
-    the expectation over the outcomes the model remembers of (s, a) (expected_target).
-    """
-    return abs(expected_target(q, outcomes, gamma, value) - float(q[s][a]))
-
-
-class PrioritizedSweeping(DynaModel):
-    """Prioritised sweeping (Moore and Atkeson 1993; Sutton and Barto, section 8.4): the model of
-    DynaModel, and which pairs lead to each state, so that planning works back from a change.
-
-    After a real step of (s, a) the queue gets (s, a) and every predecessor (s̄, ā) of s (a pair a
-    remembered outcome of which leads to s), each with its sweep_priority if that exceeds θ. Each
-    planning update pops the pair of highest priority, moves it to its expected target,
-
-        Q(s, a) <- Q(s, a) + alpha * (E[R + gamma * max_a' Q(S', a')] - Q(s, a)),
-
-    and queues the predecessors of s with their new priorities. The queue starts empty at every
-    real step (so that a learner saved and resumed goes on bit for bit), and planning ends early
-    when it runs dry: with a sparse reward most steps change nothing worth propagating.
-    """
-
-    def __init__(self, keep: int = 1, threshold: float = 1e-3):
-        super().__init__(keep)
-        _check_range("PrioritizedSweeping", "threshold", threshold, 0.0, 1e6)
-        self.threshold = threshold
-        self.predecessors = {}      # s' -> {(s, a): remembered outcomes of (s, a) that lead to s'}
-
-    def learn(self, s, a: int, reward: float, s_next, terminal: bool) -> None:
-        """Model(S, A) <- (R, S', terminal), and S' remembers (S, A) as a predecessor while that outcome is kept."""
-        seen = self.outcomes.get((s, a), [])
-        if len(seen) == self.keep:                      # the oldest outcome is forgotten
-            _, gone, gone_end = seen[0]
-            if not gone_end:
-                links = self.predecessors[gone]
-                links[(s, a)] -= 1
-                if not links[(s, a)]:
-                    del links[(s, a)]
-        super().learn(s, a, reward, s_next, terminal)
-        if not terminal:
-            links = self.predecessors.setdefault(s_next, {})
-            links[(s, a)] = links.get((s, a), 0) + 1
-
-    def plan(self, q, n: int, alpha: float, gamma: float, rng: np.random.Generator, trace=None) -> list:
-        """Up to n prioritised updates of ``q`` (in place) after the real step learned last (self.last);
-        returns the cells touched. ``rng`` is not used: the order is the priorities' (ties by cell)."""
-        import heapq
-        if self.last is None or n == 0:
-            return []
-        queue, best, record, touched, values = [], {}, _recorder(trace), [], {}
-
-        def value(s0):                                  # max_a Q(s0, a), cached while planning
-            v = values.get(s0)
-            if v is None:
-                v = values[s0] = float(np.max(q[s0]))
-            return v
-
-        def push(s0, a0):
-            p = sweep_priority(q, s0, a0, self.outcomes[(s0, a0)], gamma, value)
-            if p > self.threshold and p > best.get((s0, a0), 0.0):
-                best[(s0, a0)] = p
-                heapq.heappush(queue, (-p, s0, a0))
-
-        s, a = self.last
-        if (s, a) in self.outcomes:
-            push(s, a)
-        for s0, a0 in sorted(self.predecessors.get(s, ())):
-            push(s0, a0)
-        while queue and len(touched) < n:
-            p, s0, a0 = heapq.heappop(queue)
-            if best.get((s0, a0)) != -p:                # a stale entry: the pair was queued again higher
-                continue
-            del best[(s0, a0)]
-            old, was = float(q[s0][a0]), value(s0)
-            q[s0][a0] = old + self._step(alpha, s0, a0) * (expected_target(q, self.outcomes[(s0, a0)], gamma,
-                                                                             value) - old)
-            touched.append((s0, a0))
-            if record:
-                record(Update("planning", s0, a0, old, float(q[s0][a0])))
-            values[s0] = float(np.max(q[s0]))
-            if values[s0] != was:                       # the predecessors' targets moved: their priorities too
-                for s1, a1 in sorted(self.predecessors.get(s0, ())):
-                    push(s1, a1)
-        return touched
-
-    def __repr__(self):
-        return (f"PrioritizedSweeping({len(self)} remembered (state, action) pairs, up to {self.keep} outcomes "
-                f"each, θ = {self.threshold:g})")
+register_variant("planner", "dyna", _dyna_model)
 
 
 def new_model(settings: LearningSettings) -> DynaModel:
-    """The planning model that settings.planner asks for (DynaModel or PrioritizedSweeping)."""
-    if settings.planner == "prioritized":
-        return PrioritizedSweeping(settings.model_outcomes, settings.priority_threshold)
-    return DynaModel(settings.model_outcomes)
+    """The planning model that settings.planner asks for (a planner of VARIANTS; "dyna": a DynaModel)."""
+    return variant("planner", settings.planner, "LearningSettings.planner")(settings)
 
 
 def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal: bool,
@@ -3563,7 +3447,7 @@ def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal:
     """
     old = float(q[s][a])
     q[s][a] = q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
-    record = _recorder(trace)
+    record = trace_recorder(trace)
     if record:
         record(Update("real", s, a, old, float(q[s][a])))
     if settings.planning_steps == 0:
@@ -3588,7 +3472,7 @@ def turned_angle_class(angle: float, arcs: int) -> int:
     [0, 2 pi): 0 and 2 pi are in arc 0, -1 degree is in the last arc. One arc
     means no memory (every angle is class 0).
     """
-    _check_range("turned_angle_class", "arcs", arcs, 1, 3600, integer=True)
+    check_range("turned_angle_class", "arcs", arcs, 1, 3600, integer=True)
     turn = 2.0 * math.pi
     wrapped = angle % turn
     k = int(wrapped / turn * arcs)
@@ -3599,7 +3483,7 @@ class TurnedAngle:
     """The turned-angle memory of one behaviour activation."""
 
     def __init__(self, arcs: int = 8):
-        _check_range("TurnedAngle", "arcs", arcs, 1, 3600, integer=True)
+        check_range("TurnedAngle", "arcs", arcs, 1, 3600, integer=True)
         self.arcs = arcs
         self.angle = 0.0            # [rad], signed: left turns positive
 
@@ -3660,14 +3544,14 @@ def place_transition(map: Map, exit: str | None) -> np.ndarray:
     where = places(map)
     if exit is None:
         return np.eye(len(where))
-    if exit not in _OPPOSITE:
+    if exit not in OPPOSITE_SIDE:
         raise NavmemError(f"an exit side is one of N, E, S, W (or None), not {exit!r}")
     index = {x: k for k, x in enumerate(where)}
     T = np.zeros((len(where), len(where)))
     for i, (label, _) in enumerate(where):
         across = map.neighbours(label).get(exit)
         if across is not None:
-            T[index[(across.label, _OPPOSITE[exit])], i] = 1.0
+            T[index[(across.label, OPPOSITE_SIDE[exit])], i] = 1.0
     return T
 
 
@@ -3692,7 +3576,7 @@ def observation_model(confusion, place_class, floor: float = 0.005) -> np.ndarra
     place_class[x]. The floor keeps every place possible after any misread; a class never tested
     is uniform."""
     C = np.asarray(confusion, float)
-    _check_range("observation_model", "floor", floor, 0.0, 1.0, low_open=True, high_open=True)
+    check_range("observation_model", "floor", floor, 0.0, 1.0, low_open=True, high_open=True)
     if C.ndim != 2 or C.shape[0] != C.shape[1] or (C < 0).any() or not np.isfinite(C).all():
         raise NavmemError(f"a confusion matrix is square, of counts >= 0, not of shape {C.shape}")
     rows = C.sum(axis=1, keepdims=True)
@@ -4075,8 +3959,8 @@ _LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            #
 
 def relative_side(entry: str, side: str) -> str:
     """Where ``side`` of a tile is for a robot that came in by ``entry``: straight, left, right or back."""
-    ahead = _OPPOSITE[entry]
-    return {ahead: "straight", _LEFT_OF[ahead]: "left", _OPPOSITE[_LEFT_OF[ahead]]: "right", entry: "back"}[side]
+    ahead = OPPOSITE_SIDE[entry]
+    return {ahead: "straight", _LEFT_OF[ahead]: "left", OPPOSITE_SIDE[_LEFT_OF[ahead]]: "right", entry: "back"}[side]
 
 
 def entry_behind(region: Region, theta: float, entry: str) -> str:
@@ -4088,8 +3972,8 @@ def entry_behind(region: Region, theta: float, entry: str) -> str:
     entry, it would hide the way back (no behaviour leaves by its entry) and the robot would
     ping-pong between the two regions (corridor 18 and crossing 7 of the paper's map).
     """
-    ahead = min("NESW", key=lambda side: abs(_wrap(theta - SIDE_HEADING[side])))
-    behind = _OPPOSITE[ahead]
+    ahead = min("NESW", key=lambda side: abs(wrap_angle(theta - SIDE_HEADING[side])))
+    behind = OPPOSITE_SIDE[ahead]
     return behind if behind in region.openings else entry
 
 
@@ -4139,7 +4023,7 @@ def entry_pose(world: World, region: Region, entry: str, rng: np.random.Generato
     """A pose just inside ``region`` by its ``entry`` side, heading in: depth [m] past the border,
     up to spread [m] off the corridor's middle, heading within N(0, heading_sd) [rad] of straight in."""
     ts = world.map.settings.tile_size
-    heading = SIDE_HEADING[_OPPOSITE[entry]]            # travelling away from the entry side
+    heading = SIDE_HEADING[OPPOSITE_SIDE[entry]]            # travelling away from the entry side
     cx, cy = region.centre
     back = ts / 2 - depth                               # from the centre to the start, against the heading
     for _ in range(1000):
@@ -4147,7 +4031,7 @@ def entry_pose(world: World, region: Region, entry: str, rng: np.random.Generato
         x = cx - back * math.cos(heading) - side * math.sin(heading)
         y = cy - back * math.sin(heading) + side * math.cos(heading)
         if world.is_free(x, y):
-            return Pose(x, y, _wrap(heading + rng.normal(0.0, heading_sd)))
+            return Pose(x, y, wrap_angle(heading + rng.normal(0.0, heading_sd)))
     raise NavmemError(f"no free pose by the {_SIDE_NAME[entry]} side of region {region.label}")
 
 
@@ -4229,8 +4113,8 @@ class PIMPerception:
     """
 
     def __init__(self, pim: ProcessingImageModule, region: str = "truth", view: str = "cameras"):
-        _check_choice("PIMPerception", "region", region, ("truth", "pim"))
-        _check_choice("PIMPerception", "view", view, ("cameras", "truth"))
+        check_choice("PIMPerception", "region", region, ("truth", "pim"))
+        check_choice("PIMPerception", "view", view, ("cameras", "truth"))
         self.pim, self.region, self.view = pim, region, view
         self.n_views = pim.view.settings.n_classes
 
@@ -4307,13 +4191,13 @@ class BehaviourSettings:
     on top of either."""
 
     def __post_init__(self):
-        _check_choice("BehaviourSettings", "rewards", self.rewards, tuple(REWARD_SETS))
-        _check_range("BehaviourSettings", "arcs", self.arcs, 1, 360, integer=True)
-        _check_range("BehaviourSettings", "release_steps", self.release_steps, 1, 1000, integer=True)
-        _check_range("BehaviourSettings", "action_repeat", self.action_repeat, 1, 100, integer=True)
-        _check_range("BehaviourSettings", "hold", self.hold, 1, 100, integer=True)
-        _check_range("BehaviourSettings", "loop_breaker", self.loop_breaker, 0, 1000, integer=True)
-        _check_range("BehaviourSettings", "region_frames", self.region_frames, 1, 100, integer=True)
+        check_choice("BehaviourSettings", "rewards", self.rewards, tuple(REWARD_SETS))
+        check_range("BehaviourSettings", "arcs", self.arcs, 1, 360, integer=True)
+        check_range("BehaviourSettings", "release_steps", self.release_steps, 1, 1000, integer=True)
+        check_range("BehaviourSettings", "action_repeat", self.action_repeat, 1, 100, integer=True)
+        check_range("BehaviourSettings", "hold", self.hold, 1, 100, integer=True)
+        check_range("BehaviourSettings", "loop_breaker", self.loop_breaker, 0, 1000, integer=True)
+        check_range("BehaviourSettings", "region_frames", self.region_frames, 1, 100, integer=True)
         _check_flag("BehaviourSettings", "timeout_is_terminal", self.timeout_is_terminal)
         _check_flag("BehaviourSettings", "end_on_contact", self.end_on_contact)
 
@@ -4321,7 +4205,7 @@ class BehaviourSettings:
 def behaviour_rewards(b: Behaviour, reward_set: str = "default") -> dict:
     """The rewards behaviour b learns by under a named set: REWARD_SETS[reward_set], with the
     behaviour's own REWARDS overrides (the entries where b.rewards differs from DEFAULT_REWARDS) on top."""
-    _check_choice("behaviour_rewards", "reward_set", reward_set, tuple(REWARD_SETS))
+    check_choice("behaviour_rewards", "reward_set", reward_set, tuple(REWARD_SETS))
     own = {k: v for k, v in b.rewards.items() if DEFAULT_REWARDS.get(k) != v}
     return {**REWARD_SETS[reward_set], **own}
 
@@ -4583,8 +4467,9 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             step_rule = learning
             if visits is not None:
                 visits[s][a] += 1
-                if learning.step_size_power:            # this pair's own step, alpha / n(s, a)^κ
-                    alpha_n = visit_step_size(learning.alpha, int(visits[s][a]), learning.step_size_power)
+                if learning.step_size_power:            # this pair's own step, by its visits
+                    alpha_n = variant("step_size", "by_visits", "LearningSettings.step_size_power's rule")(
+                        learning.alpha, int(visits[s][a]), learning.step_size_power)
                     step_rule = dataclasses.replace(learning, alpha=alpha_n)
             dyna_q_step(q, model, s, a, reward, s2, terminal, step_rule, rng, trace)
         breaker.record(s, a, reward)
@@ -4657,7 +4542,7 @@ class BehaviourLearner:
         ``trace`` (a list or a function) gets an Update for every change of the Q-table: the real
         one and then the planning_steps planning ones of every decision (see plot_trace).
         """
-        _check_range("learn", "iterations", iterations, 1, None, integer=True)
+        check_range("learn", "iterations", iterations, 1, None, integer=True)
         if self.live_q is not None:                     # learning goes on from the live table
             self.q, self.live_q = self.live_q, None
         goal, new = self.iterations + iterations, []
@@ -4723,9 +4608,9 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
     ``learner``: go on with this one (made by an earlier call with the same arguments) instead
     of a new one; ``after_block(learner)`` is called after every block (to save it, say).
     """
-    _check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
-    _check_range("train_behaviour", "every", every, 1, None, integer=True)
-    _check_range("train_behaviour", "keep_best", keep_best, 0, 100_000, integer=True)
+    check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
+    check_range("train_behaviour", "every", every, 1, None, integer=True)
+    check_range("train_behaviour", "keep_best", keep_best, 0, 100_000, integer=True)
     if learner is None:
         learner = BehaviourLearner(map, behaviour, perceive, learning, settings, seed=seed)
         learner.keep_best = keep_best
@@ -4808,19 +4693,19 @@ class CoordinatorSettings:
     (docs/guide/localisation.rst)."""
 
     def __post_init__(self):
-        _check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
-        _check_range("CoordinatorSettings", "epsilon", self.epsilon, 0.0, 1.0)
-        _check_range("CoordinatorSettings", "gamma", self.gamma, 0.0, 1.0)
-        _check_range("CoordinatorSettings", "reached", self.reached, 0.0, 1e6)
-        _check_range("CoordinatorSettings", "closer", self.closer, 0.0, 1e6)
-        _check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
-        _check_range("CoordinatorSettings", "region_frames", self.region_frames, 1, 100, integer=True)
-        _check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
+        check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
+        check_range("CoordinatorSettings", "epsilon", self.epsilon, 0.0, 1.0)
+        check_range("CoordinatorSettings", "gamma", self.gamma, 0.0, 1.0)
+        check_range("CoordinatorSettings", "reached", self.reached, 0.0, 1e6)
+        check_range("CoordinatorSettings", "closer", self.closer, 0.0, 1e6)
+        check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
+        check_range("CoordinatorSettings", "region_frames", self.region_frames, 1, 100, integer=True)
+        check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
                      low_open=True, high_open=True)
-        _check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
+        check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
         _check_flag("CoordinatorSettings", "face_in", self.face_in)
-        _check_choice("CoordinatorSettings", "region_look", self.region_look, REGION_LOOKS)
-        _check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
+        check_choice("CoordinatorSettings", "region_look", self.region_look, REGION_LOOKS)
+        check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
         _check_flag("CoordinatorSettings", "seek", self.seek)
 
 
@@ -4954,7 +4839,7 @@ class Coordinator:
         """{exit side: the place (region label, side entered by) it leads to} of every side some crossing
         behaviour leaves ``region`` by, entered by ``entry``."""
         fits = {exit for _, _, exit in self.choices(region, entry)}
-        return {x: (self.map.neighbours(region)[x].label, _OPPOSITE[x]) for x in region.openings if x in fits}
+        return {x: (self.map.neighbours(region)[x].label, OPPOSITE_SIDE[x]) for x in region.openings if x in fits}
 
     def _route_exit(self, region: Region, target: Region, entry: str | None = None) -> str | None:
         """The side of ``region`` that a shortest route to ``target`` leaves by (None when there, or when
@@ -5065,14 +4950,14 @@ class Coordinator:
         """Spin the robot in place (spin_left, spin_right) until it faces straight in from side ``entry``
         (None: the nearest compass direction), within half a spin (3.5 degrees for the default robot,
         whose spin turns 6.9); returns the physics steps it took (settings.face_in, settings.hand_over)."""
-        if entry is not None and entry not in _OPPOSITE:
+        if entry is not None and entry not in OPPOSITE_SIDE:
             raise NavmemError(f"square_up: entry {entry!r} is not a side; give one of N, E, S, W (or None)")
         spin = abs(self.world._moves[ACTION_NAMES.index("spin_left")][1]) * self.world.robot.dt
         near = max(math.radians(3.5), spin / 2)
-        aims = "NESW" if entry is None else _OPPOSITE[entry]
+        aims = "NESW" if entry is None else OPPOSITE_SIDE[entry]
         for k in range(max(40, math.ceil(math.pi / spin) + 2)):      # 13 spins make a quarter turn: 27 half a turn
             theta = self.world.pose.theta
-            off = min((_wrap(SIDE_HEADING[side] - theta) for side in aims), key=abs)
+            off = min((wrap_angle(SIDE_HEADING[side] - theta) for side in aims), key=abs)
             if abs(off) <= near:
                 return k
             self.world.step("spin_left" if off > 0 else "spin_right")
@@ -5129,7 +5014,7 @@ class Coordinator:
             k, b, exit = self._pick(believed, entry, target, learn, rng, arrived)
             learner = self.learners[b.name]
             if crossed is not None and b.exit != "away" and \
-                    abs(_wrap(self.world.pose.theta - SIDE_HEADING[_OPPOSITE[crossed]])) > s.hand_over:
+                    abs(wrap_angle(self.world.pose.theta - SIDE_HEADING[OPPOSITE_SIDE[crossed]])) > s.hand_over:
                 steps += self.square_up(crossed)          # hand over facing in, as the behaviours learned
             before, state = self.world.region, self._state(believed, entry, target)
             # The behaviour runs where the robot truly is: the region and side given to run_activation
@@ -5155,7 +5040,7 @@ class Coordinator:
             changes += now is not before
             arrived = now is not before
             left_by = None if now is before else m.side_towards(before, now)
-            crossed = None if left_by is None or b.exit == "away" else _OPPOSITE[left_by]
+            crossed = None if left_by is None or b.exit == "away" else OPPOSITE_SIDE[left_by]
             theta = self.world.pose.theta
             if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
                 true_entry = entry_behind(now, theta, now.openings[0])
@@ -5164,9 +5049,9 @@ class Coordinator:
                 # Its views face out of the region, which the observation model never measured: predict
                 # only, then read every place's side entered by again from the heading.
                 self.belief = reorient_belief(m, belief_predict(self.belief, place_transition(m, left_by)), theta)
-                true_entry = entry_behind(now, theta, _OPPOSITE[left_by])
+                true_entry = entry_behind(now, theta, OPPOSITE_SIDE[left_by])
             else:
-                true_entry = true_entry if left_by is None else _OPPOSITE[left_by]
+                true_entry = true_entry if left_by is None else OPPOSITE_SIDE[left_by]
                 past = [z for r, z in frames if r is now][-s.region_frames:]
                 if left_by is not None and s.region_look == "facing_in":
                     steps += self.square_up(true_entry)  # then observe reads the one frame facing in
@@ -5207,7 +5092,7 @@ def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None
     their own colours, [(points, (r, g, b)), ...]; ``outline``: {region label:
     (r, g, b)}, tiles to frame (a start, a target).
     """
-    _check_range("top_view", "scale", scale, 1, 64, integer=True)
+    check_range("top_view", "scale", scale, 1, 64, integer=True)
     from PIL import Image, ImageDraw
     bases = np.array([PALETTES[p][0] for p in map.palettes], np.uint8)
     g = np.pad(map.grid, 1, constant_values=1)

@@ -16,6 +16,9 @@ navmem.py is the paper; this package stands beside it, one module per job:
     demos ........ the trained robot (train it) and the demo
     model_files .. every model file: the image module, a behaviour's table and its
                    checkpoints, the trained robot; writing any file safely
+    variants ..... the experiment variants (OLVQ1, LVQ2.1, LVQ3, the inverse-time rate,
+                   prioritised sweeping, the step size by visits), registered in navmem's
+                   variants seam when the lab is imported
     benchmarks ... speed figures, and the soak test
     progress ..... what long runs tell while they run: lines, and tqdm bars with an ETA
     manual ....... drive the robot with the keyboard (`navmem play`)
@@ -38,6 +41,7 @@ so that ``import navmem_lab`` never needs gymnasium.
 
 import sys
 
+import navmem_lab.variants  # noqa: F401  (first: the variants are registered before any module reads a setting)
 from navmem_lab.benchmarks import (
     SOAK_CHECKS,
     bench,
@@ -191,6 +195,19 @@ from navmem_lab.sweeps import (
     sweep_run,
     sweep_table,
 )
+from navmem_lab.variants import (
+    PrioritizedSweeping,
+    expected_target,
+    inverse_time_rate,
+    inverse_time_schedule,
+    lvq3_update,
+    lvq21_update,
+    olvq1_steps,
+    olvq1_update,
+    prioritized_sweeping,
+    sweep_priority,
+    visit_step_size,
+)
 
 _ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "NavMemVectorEnv", "register_envs", "gym_env_id")
 
@@ -230,6 +247,9 @@ __all__ = [
     "ROBOT_FORMAT", "ROBOT_VERSION", "MODEL_FORMATS", "refuse_other_kind", "map_text", "read_model_file",
     "save_pim", "load_pim", "save_learner", "load_learner", "train_with_checkpoint", "save_robot", "load_robot",
     "bundled_robot",
+    # variants
+    "olvq1_update", "lvq21_update", "lvq3_update", "inverse_time_rate", "olvq1_steps", "inverse_time_schedule",
+    "visit_step_size", "expected_target", "sweep_priority", "PrioritizedSweeping", "prioritized_sweeping",
     # bench
     "bench", "bench_batch", "bench_batch_clear", "bench_floor", "bench_reduction", "bench_vector_env", "bench_pim",
     "bench_sweep", "soak",

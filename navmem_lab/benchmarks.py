@@ -33,7 +33,7 @@ from navmem import (
     PIMDataSettings,
     Robots,
     World,
-    _check_range,
+    check_range,
     grey_levels,
     reduce_image,
     split_rgb,
@@ -57,7 +57,7 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     reduction), 'region' and 'view' each alone; 'baseline' the 1-NN baseline on the same pairs
     (its reduction included).
     """
-    _check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
+    check_range("bench_pim", "pairs", pairs, 1, 100_000, integer=True)
     data = PIMDataSettings(**({} if per_region is None else {"per_region": per_region}))
     pim = train_pim(map, seed, data, progress=progress)
     rng = np.random.default_rng([seed, 7])
@@ -112,7 +112,7 @@ def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 
     figures are of the runs, not of starting processes. The pools take turns,
     repeat after repeat, so that a machine whose load changes weighs on each alike.
     """
-    _check_range("bench_sweep", "repeats", repeats, 1, 100, integer=True)
+    check_range("bench_sweep", "repeats", repeats, 1, 100, integer=True)
     spec = SweepSpec("dyna", behaviours=tuple(behaviours), seeds=seeds, iterations=iterations, tests=10)
     say = progress or (lambda message: None)
     rates = {n: [] for n in workers}
@@ -157,9 +157,9 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
     same with each image reduced by Pillow on its own, as navmem did before ('stereo_pillow'),
     in the same run, the two taking turns.
     """
-    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
-    _check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
-    _check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
+    check_range("bench", "repeats", repeats, 1, 100, integer=True)
+    check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
+    check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
     world = World(map_name, seed=seed)
     cams = world.cameras
     size = cams.settings.reduced
@@ -195,8 +195,8 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
     no stereo step built from these parts is quicker, even if everything else cost nothing.
     """
     from navmem import cast_rays
-    _check_range("bench_floor", "steps", steps, 1, None, integer=True)
-    _check_range("bench_floor", "repeats", repeats, 1, 100, integer=True)
+    check_range("bench_floor", "steps", steps, 1, None, integer=True)
+    check_range("bench_floor", "repeats", repeats, 1, 100, integer=True)
     world = World(map_name, seed=seed)
     cams, m = world.cameras, world.map
     size = cams.settings.reduced
@@ -254,11 +254,11 @@ def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64, 2
     "rendered_loop": ... [robot-steps/s], "blocked": ..., "contact": ... [fractions of the
     robot-steps]}}.
     """
-    _check_range("bench_batch", "repeats", repeats, 1, 100, integer=True)
-    _check_range("bench_batch", "steps", steps, 1, None, integer=True)
+    check_range("bench_batch", "repeats", repeats, 1, 100, integer=True)
+    check_range("bench_batch", "steps", steps, 1, None, integer=True)
     out = {}
     for B in sizes:
-        _check_range("bench_batch", "B", B, 1, 100_000, integer=True)
+        check_range("bench_batch", "B", B, 1, 100_000, integer=True)
         out[B] = _bench_batch_of(map_name, B, steps, max(1, rendered_steps // B), repeats, seed)
     return out
 
@@ -320,9 +320,9 @@ def bench_batch_clear(map_name: str = "paper", B: int = 64, steps: int = 20, rep
     """Robot-steps per second of B robots far from every wall, each turning on the spot, as
     navmem.Robots and as a loop of Worlds, best of ``repeats``: the batch's quickest case (no
     exact wall or contact test is ever needed), beside bench_batch's random driving."""
-    _check_range("bench_batch_clear", "B", B, 1, 100_000, integer=True)
-    _check_range("bench_batch_clear", "steps", steps, 1, None, integer=True)
-    _check_range("bench_batch_clear", "repeats", repeats, 1, 100, integer=True)
+    check_range("bench_batch_clear", "B", B, 1, 100_000, integer=True)
+    check_range("bench_batch_clear", "steps", steps, 1, None, integer=True)
+    check_range("bench_batch_clear", "repeats", repeats, 1, 100, integer=True)
     robots = Robots(map_name, B, seed=seed)
     poses = []
     for _ in range(1000 * B):                        # poses whose fine square is clear of reach
@@ -355,7 +355,7 @@ def bench_batch_clear(map_name: str = "paper", B: int = 64, steps: int = 20, rep
 def bench_reduction(pairs: int = 64, repeats: int = 5, seed: int = 0) -> dict:
     """Microseconds per 100x100 image reduced to 10x10: numpy one stereo pair a call ('pair'), numpy
     ``pairs`` pairs a call ('batch'), Pillow one image a call ('pillow'); best of ``repeats``."""
-    _check_range("bench_reduction", "pairs", pairs, 1, 10_000, integer=True)
+    check_range("bench_reduction", "pairs", pairs, 1, 10_000, integer=True)
     world = World("paper", seed=seed)
     cams = world.cameras
     views = [cams.render(world.random_pose()) for _ in range(pairs)]
@@ -455,11 +455,11 @@ def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps
     of SOAK_CHECKS; problems, the first 10 failures said in words; and ok, True
     when every check passed.
     """
-    _check_range("soak", "physics_steps", physics_steps, 1, None, integer=True)
-    _check_range("soak", "rendered_steps", rendered_steps, 0, None, integer=True)
-    _check_range("soak", "seed", seed, 0, None, integer=True)
-    _check_range("soak", "reset_every", reset_every, 1, None, integer=True)
-    _check_range("soak", "max_growth", max_growth, 0, None, integer=True)
+    check_range("soak", "physics_steps", physics_steps, 1, None, integer=True)
+    check_range("soak", "rendered_steps", rendered_steps, 0, None, integer=True)
+    check_range("soak", "seed", seed, 0, None, integer=True)
+    check_range("soak", "reset_every", reset_every, 1, None, integer=True)
+    check_range("soak", "max_growth", max_growth, 0, None, integer=True)
     world = world or World(map_name, seed=seed)
     cams = world.cameras
     shape = (cams.settings.height, cams.settings.width, 3)

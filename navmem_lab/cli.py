@@ -3,7 +3,7 @@
 `navmem maps | behaviours | reproduce | ablate | sweep | curves | render | demo | bench | pim |
 show | aliasing | play`: each _cmd_* function reads its arguments and calls the lab or navmem. Errors a user
 can make end with one line on stderr (``navmem: error: ...``) and exit status 1; Ctrl-C with
-``navmem: interrupted`` and 130. The console script `navmem`, `python -m navmem_lab` and `python -m navmem` run main().
+``navmem: interrupted`` and 130. The console script `navmem` and `python -m navmem_lab` run main().
 
 Uses from navmem.py: load_map and bundled_maps (1), World (2), train_pim and load_pim (4), the
 behaviour registry (7), BehaviourLearner (8); and every module of the lab.
@@ -28,9 +28,9 @@ from navmem import (
     RegionSettings,
     World,
     __version__,
-    _check_range,
     behaviour_registry,
     bundled_maps,
+    check_range,
     load_map,
     scenarios,
     train_pim,
@@ -467,7 +467,7 @@ def _cmd_behaviours(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    _check_range("reproduce", "seed", args.seed, 0, None, integer=True)
+    check_range("reproduce", "seed", args.seed, 0, None, integer=True)
     say = Progress(args.quiet)
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
@@ -485,8 +485,8 @@ def _cmd_ablate(args) -> int:
             raise NavmemError(f"behaviour {name} does not use the turned angle: the memory ablation cannot "
                               "change it; choose among " + ", ".join(
                                   x.name for x in registry if "class_of_turned_angle" in x.inputs))
-    _check_range("ablate", "seeds", args.seeds, 1, 100_000, integer=True)
-    _check_range("ablate", "iterations", args.iterations, 1, None, integer=True)
+    check_range("ablate", "seeds", args.seeds, 1, 100_000, integer=True)
+    check_range("ablate", "iterations", args.iterations, 1, None, integer=True)
     spec = SweepSpec(args.kind, behaviours=tuple(args.behaviours or ()), seeds=args.seeds,
                      iterations=args.iterations, tests=args.tests)
     if args.output:
@@ -512,9 +512,9 @@ def _budgets(text: str | None) -> tuple:
 
 def _curves_upper(args) -> int:
     """`navmem curves --upper TASKS [--map NAME]`: the upper level's learning curves, with the map's bundled robot."""
-    _check_range("curves", "upper", args.upper, 5, 10_000_000, integer=True)
+    check_range("curves", "upper", args.upper, 5, 10_000_000, integer=True)
     if args.region_frames is not None:
-        _check_range("curves", "region_frames", args.region_frames, 1, 100, integer=True)
+        check_range("curves", "region_frames", args.region_frames, 1, 100, integer=True)
     m = load_map(args.map or "paper")
     robot = bundled_robot(m.name)
     if robot is None:
@@ -628,9 +628,9 @@ def _cmd_render(args) -> int:
 
 
 def _cmd_demo(args) -> int:
-    _check_range("demo", "steps", args.steps, 1, None, integer=True)
-    _check_range("demo", "seed", args.seed, 0, None, integer=True)
-    _check_range("demo", "iterations", args.iterations, 1, None, integer=True)
+    check_range("demo", "steps", args.steps, 1, None, integer=True)
+    check_range("demo", "seed", args.seed, 0, None, integer=True)
+    check_range("demo", "iterations", args.iterations, 1, None, integer=True)
     for name in ("robot", "save_robot"):
         if getattr(args, name) and Path(getattr(args, name)).suffix != ".npz":
             raise NavmemError(f"--{name.replace('_', '-')} {getattr(args, name)}: a robot file must end in .npz")
@@ -669,7 +669,7 @@ def _cmd_show(args) -> int:
     elif args.show_command == "views":
         plot_view_classes(load_pim(args.model), path=out)
     else:
-        _check_range("show trace", "iterations", args.iterations, 1, 100_000, integer=True)
+        check_range("show trace", "iterations", args.iterations, 1, 100_000, integer=True)
         learner = BehaviourLearner(args.map, behaviour_registry()[args.behaviour], seed=args.seed)
         trace = []
         learner.learn(args.iterations, trace=trace)
@@ -741,7 +741,7 @@ def _cmd_aliasing(args) -> int:
 
 def _cmd_localisation(args) -> int:
     from navmem_lab.localisation import format_localisation_figures, localisation_figures, localisation_inputs
-    _check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
+    check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
     # tasks, localise and every map before the robot is loaded (its image module is trained again: seconds)
     maps, seeds = localisation_inputs("localisation", args.maps, range(args.seeds), args.tasks, args.localise)
     out = check_writable(args.output) if args.output else None
@@ -752,7 +752,7 @@ def _cmd_localisation(args) -> int:
     if args.trajectory_tasks is not None and args.views == "entry":
         raise NavmemError("--trajectory-tasks only goes with --views trajectory (entry views are sampled, not driven)")
     trajectory_tasks = 600 if args.trajectory_tasks is None else args.trajectory_tasks
-    _check_range("localisation", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)
+    check_range("localisation", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)
     figures = localisation_figures(load_robot(path), maps, tuple(seeds), args.tasks, args.localise, progress=say,
                                    views=args.views, trajectory_tasks=trajectory_tasks)
     text = format_localisation_figures(figures)
@@ -790,7 +790,7 @@ def _cmd_bench(args) -> int:
     if args.soak:
         return _cmd_soak(args)
     repeats = args.repeats if args.repeats is not None else (1 if args.sweep else 5)
-    _check_range("bench", "repeats", repeats, 1, 100, integer=True)
+    check_range("bench", "repeats", repeats, 1, 100, integer=True)
     if args.sweep:
         r = bench_sweep(repeats=repeats, progress=Progress(args.quiet))
         spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from navmem import REWARD_SET_NAMES, NavmemError, _check_choice, _check_range
+from navmem import REWARD_SET_NAMES, NavmemError, check_choice, check_range
 from navmem_lab.model_files import atomic_write
 from navmem_lab.stats import bootstrap_interval, wilson_interval
 from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, metric_value, sweep_fields
@@ -337,7 +337,7 @@ and measure the classifier's against the oracle's seed by seed."""
 def learning_spec(name: str, seeds: int = 20, tests: int = 20, budgets: Sequence[int] = CURVE_BUDGETS,
                   view: str = "oracle", map: str = "paper") -> SweepSpec:
     """The sweep of learning experiment ``name`` (a key of LEARNING_EXPERIMENTS)."""
-    _check_choice("learning_spec", "name", name, tuple(LEARNING_EXPERIMENTS))
+    check_choice("learning_spec", "name", name, tuple(LEARNING_EXPERIMENTS))
     _, grid, behaviours, keep, _ = LEARNING_EXPERIMENTS[name]
     return SweepSpec("grid", grid, behaviours=behaviours, seeds=seeds, budgets=tuple(budgets), tests=tests,
                      keep=keep, view=view, map=map)
@@ -363,9 +363,9 @@ def upper_level_curve(learners: dict, perceive, condition: str = "scratch", task
     CoordinatorSettings.region_frames (None: its default, 4).
     Returns {"blocks": [...], "condition", ...}."""
     from navmem import Coordinator, CoordinatorSettings
-    _check_choice("upper_level_curve", "condition", condition, tuple(UPPER_CONDITIONS))
-    _check_range("upper_level_curve", "tasks", tasks, 1, 10_000_000, integer=True)
-    _check_range("upper_level_curve", "block", block, 1, tasks, integer=True)
+    check_choice("upper_level_curve", "condition", condition, tuple(UPPER_CONDITIONS))
+    check_range("upper_level_curve", "tasks", tasks, 1, 10_000_000, integer=True)
+    check_range("upper_level_curve", "block", block, 1, tasks, integer=True)
     settings = {"routes": {}, "scratch": {"prior": 0.0, "closer": 0.0},
                 "random": {"prior": 0.0, "closer": 0.0, "epsilon": 1.0}}[condition]
     if region_frames is not None:

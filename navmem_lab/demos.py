@@ -22,9 +22,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from navmem import (
-    _OPPOSITE,
     CONTACT_CLASSES,
     NO_CONTACT,
+    OPPOSITE_SIDE,
     SIDE_HEADING,
     Coordinator,
     Map,
@@ -35,15 +35,15 @@ from navmem import (
     StereoCameras,
     StereoView,
     World,
-    _check_range,
-    _wrap,
     behaviour_registry,
+    check_range,
     load_map,
     natural_order,
     scenarios,
     top_view,
     train_behaviour,
     train_pim,
+    wrap_angle,
 )
 from navmem_lab.model_files import (
     ROBOT_FORMAT,
@@ -78,7 +78,7 @@ def pilot_action(pose: Pose, target: tuple) -> str:
     This is not learned: it uses the true pose, and it is here to show the
     world (navmem's learned behaviours come with the learning core).
     """
-    error = _wrap(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.theta)
+    error = wrap_angle(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.theta)
     if abs(error) > math.radians(25):
         return "spin_left" if error > 0 else "spin_right"
     if abs(error) > math.radians(6):
@@ -113,7 +113,7 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     docs/guide/learning.rst for what they give). keep_best: see train_behaviour (the bundled robot
     was made with 20). Returns (pim, {name: BehaviourLearner}).
     """
-    _check_range("train_robot", "iterations", iterations, 1, None, integer=True)
+    check_range("train_robot", "iterations", iterations, 1, None, integer=True)
     m = map if isinstance(map, Map) else load_map(map)
     say = progress or (lambda message: None)
     with progress_bar(progress, 0, "image module: training views", "view") as bar:
@@ -313,9 +313,9 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     Returns the paths, the task's numbers and its activations.
     """
     from PIL import Image
-    _check_range("demo", "max_steps", max_steps, 1, None, integer=True)
-    _check_range("demo", "every", every, 1, None, integer=True)
-    _check_range("demo", "seed", seed, 0, None, integer=True)
+    check_range("demo", "max_steps", max_steps, 1, None, integer=True)
+    check_range("demo", "every", every, 1, None, integer=True)
+    check_range("demo", "seed", seed, 0, None, integer=True)
     say = progress if callable(progress) else (lambda message: None)
     m = load_map(map_name) if not isinstance(map_name, Map) else map_name
     if start is None:                # one end of the longest of the shortest routes: the most to see
@@ -360,7 +360,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     out.mkdir(parents=True, exist_ok=True)
     coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
     exit = coordinator._route_exit(start, target)
-    entry = _OPPOSITE[exit] if exit and _OPPOSITE[exit] in start.openings else \
+    entry = OPPOSITE_SIDE[exit] if exit and OPPOSITE_SIDE[exit] in start.openings else \
         next((side for side in start.openings if side != exit), exit)      # a dead end: in by its way out
     names = sorted(learners)
     colour = {n: _BEHAVIOUR_COLOURS[k % len(_BEHAVIOUR_COLOURS)] for k, n in enumerate(names)}

@@ -23,8 +23,8 @@ from typing import NamedTuple
 import numpy as np
 
 from navmem import (
-    _OPPOSITE,
     NO_CONTACT,
+    OPPOSITE_SIDE,
     SIDE_HEADING,
     GroundTruthPerception,
     Map,
@@ -33,9 +33,9 @@ from navmem import (
     Region,
     Update,
     World,
-    _check_range,
     behaviour_registry,
     cast_rays,
+    check_range,
     class_of_region,
     load_map,
     make_view_data,
@@ -160,7 +160,7 @@ def _turned_classes(angle, arcs: int) -> np.ndarray:
 
 
 def _wrap_angles(a) -> np.ndarray:
-    """Angles [rad] of an array wrapped into [-pi, pi), as _wrap does one."""
+    """Angles [rad] of an array wrapped into [-pi, pi), as wrap_angle does one."""
     return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
 
 
@@ -208,7 +208,7 @@ def _situations(world: World, region: Region, entry: str, exit: str, spacing: fl
     if not poses:
         return np.empty((0, 3)), np.empty(0, np.int64), np.empty((0, 3), bool), np.empty((0, 3))
     poses = np.concatenate(poses)
-    came = SIDE_HEADING[_OPPOSITE[entry]] + np.array([-entry_spread, 0.0, entry_spread])
+    came = SIDE_HEADING[OPPOSITE_SIDE[entry]] + np.array([-entry_spread, 0.0, entry_spread])
     turned = _wrap_angles(poses[:, 2:3] - came)
     return poses, np.concatenate(contacts).astype(np.int64), np.concatenate(right), turned
 
@@ -225,8 +225,8 @@ def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None
     (behaviours wrong in at least AMBIGUOUS_SHARE of their situations without memory, and in
     MEMORY_GAIN less with it); 'verdict', one line.
     """
-    _check_range("aliasing", "arcs", arcs, 1, 360, integer=True)
-    _check_range("aliasing", "spacing", spacing, 0.02, 1.0)
+    check_range("aliasing", "arcs", arcs, 1, 360, integer=True)
+    check_range("aliasing", "spacing", spacing, 0.02, 1.0)
     world = World(map, seed=0)
     m = world.map
     registry = behaviour_registry()
@@ -297,7 +297,7 @@ def _place_moves(m: Map):
     across = []
     for label, _ in where:
         nb = m.neighbours(label)
-        across.append({s: (index[(nb[s].label, _OPPOSITE[s])] if s in nb else None) for s in "NESW"})
+        across.append({s: (index[(nb[s].label, OPPOSITE_SIDE[s])] if s in nb else None) for s in "NESW"})
     moves = [[s for s in "NESW" if across[k][s] is not None and s != where[k][1]] for k in range(len(where))]
     return classes, moves, across
 

@@ -38,10 +38,10 @@ from navmem import (
     RobotSettings,
     World,
     _contact_classes,
-    _wrap,
     bundled_maps,
     entry_behind,
     load_map,
+    wrap_angle,
 )
 from navmem_lab.manual import interactive_backend, robot_frame
 
@@ -151,7 +151,7 @@ class NavMemEnv(gym.Env):
             left, right = self.world.cameras.reduce(left), self.world.cameras.reduce(right)
         obs = {"left": left, "right": right, "contacts": np.array(contacts, dtype=np.int8)}
         if self.memory:
-            obs["turned_angle"] = np.array([_wrap(self.turned)], dtype=np.float32).clip(-math.pi, math.pi)
+            obs["turned_angle"] = np.array([wrap_angle(self.turned)], dtype=np.float32).clip(-math.pi, math.pi)
         return obs
 
     def _info(self):
@@ -439,7 +439,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
             images = cams.reduce(images)
         obs = {"left": images[:, 0], "right": images[:, 1], "contacts": np.asarray(contacts, np.int8)}
         if self.memory:
-            obs["turned_angle"] = _wrap(self.turned).astype(np.float32)[:, None].clip(-math.pi, math.pi)
+            obs["turned_angle"] = wrap_angle(self.turned).astype(np.float32)[:, None].clip(-math.pi, math.pi)
         return obs
 
     def _info(self, contacts) -> dict:

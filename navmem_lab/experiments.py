@@ -36,8 +36,8 @@ from navmem import (
     ProcessingImageModule,
     ViewSettings,
     __version__,
-    _check_range,
     behaviour_registry,
+    check_range,
     load_map,
     make_entry_views,
     make_view_data,
@@ -96,11 +96,11 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
     median relative error of the stereo profiles, 'profile_error'.
     """
     seed = pim.seed + 1 if seed is None else seed
-    _check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
+    check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
     if seed == pim.seed:
         raise NavmemError(f"the held-out views need a seed other than the training seed {pim.seed}")
     per_region = pim.data.test_per_region if per_region is None else per_region
-    _check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
+    check_range("evaluate_pim", "per_region", per_region, 1, 100_000, integer=True)
     with progress_bar(progress, 0, "held-out entry views", "view") as bar:
         entry = make_entry_views(pim.cameras, per_region, views_rng(seed, "test_entry"), pim.data,
                                  pim.view.settings.rows, bar.count)
@@ -221,9 +221,9 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     Returns the figures of the report.
     """
     workers = default_workers() if workers is None else workers
-    _check_range("reproduce", "workers", workers, 1, 256, integer=True)
+    check_range("reproduce", "workers", workers, 1, 256, integer=True)
     out = Path(out_dir)
-    _check_range("reproduce", "seed", seed, 0, None, integer=True)
+    check_range("reproduce", "seed", seed, 0, None, integer=True)
     if out.exists() and not out.is_dir():
         raise NavmemError(f"{out} is a file: reproduce writes into a folder; give a new folder's name")
     out.mkdir(parents=True, exist_ok=True)
@@ -367,9 +367,9 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
     there counts as all its activations.
     """
     registry = behaviour_registry()
-    _check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
-    _check_range("ablation", "iterations", iterations, 1, None, integer=True)
-    _check_range("ablation", "tests", tests, 1, 100_000, integer=True)
+    check_range("ablation", "seeds", seeds, 1, 1000, integer=True)
+    check_range("ablation", "iterations", iterations, 1, None, integer=True)
+    check_range("ablation", "tests", tests, 1, 100_000, integer=True)
     for name in behaviours or ():              # every name before any learning: a typo costs nothing
         b = registry[name]
         if kind == "memory" and "class_of_turned_angle" not in b.inputs:

@@ -34,7 +34,7 @@ from navmem import (
     ProcessingImageModule,
     RegionClassifier,
     RegionSettings,
-    _check_range,
+    check_range,
     class_of_region,
     classes_of_region,
     frame_vote,
@@ -73,7 +73,7 @@ def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: in
     side, Coordinator.route_length: none leaves by its entry but a turn-back), localised (crossings
     until the belief was certain and right, None if never), minimum (the fewest the map needs from
     that start: 0 when known), within (localised <= minimum + 2)."""
-    _check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
+    check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 12, known])
     minimum = localisation_crossings(coordinator.map)
     return [_one_task(coordinator, known, rng, minimum, far=False) for _ in range(tasks)]
@@ -82,7 +82,7 @@ def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: in
 def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0) -> list:
     """Like navigation_tasks from unknown starts, with targets among the regions farthest from the start:
     a task then lasts long enough to show when the robot became sure of its place."""
-    _check_range("localisation_tasks", "tasks", tasks, 1, 100_000, integer=True)
+    check_range("localisation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 13])
     minimum = localisation_crossings(coordinator.map)
     return [_one_task(coordinator, False, rng, minimum, far=True) for _ in range(tasks)]
@@ -156,7 +156,7 @@ def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split
     is not updated from those). Arrays by frame: 'poses' (N, 3), 'region' (N,) the region entered,
     'place_class' (N,) its class of region entered by the side crossed (index into
     classes_of_region), 'crossing' (N,) which look (border crossing) the frame belongs to."""
-    _check_range("trajectory_frames", "tasks", tasks, 1, 100_000, integer=True)
+    check_range("trajectory_frames", "tasks", tasks, 1, 100_000, integer=True)
     if split not in _SPLITS:
         raise NavmemError(f"trajectory_frames: split {split!r} is not one of " + ", ".join(_SPLITS))
     m = coordinator.map
@@ -239,7 +239,7 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     from navmem_lab.experiments import confusion_matrix, nearest_neighbour_regions
     pim, learners = robot
     m = map if isinstance(map, Map) else load_map(map)
-    _check_range("trajectory_region_classifier", "tasks", tasks, 3, 100_000, integer=True)
+    check_range("trajectory_region_classifier", "tasks", tasks, 3, 100_000, integer=True)
     say = progress or (lambda message: None)
     names = classes_of_region(m)
     here = ProcessingImageModule(m, pim.region, pim.view, pim.baseline, pim.data, pim.seed, pim.cameras.settings)
@@ -278,15 +278,15 @@ def localisation_inputs(owner: str, maps, seeds, tasks: int, localise: int) -> t
     loads its robot (``owner`` names the caller in an error): tasks and localise in range, seeds distinct
     integers >= 0, and every map loaded (a name, a file or a Map; one alone is a list of one), no map
     twice. Returns (the Maps, the seeds)."""
-    _check_range(owner, "tasks", tasks, 1, 100_000, integer=True)
-    _check_range(owner, "localise", localise, 1, 100_000, integer=True)
+    check_range(owner, "tasks", tasks, 1, 100_000, integer=True)
+    check_range(owner, "localise", localise, 1, 100_000, integer=True)
     if isinstance(seeds, (int, np.integer)):
         raise NavmemError(f"{owner}: seeds = {seeds!r} must be a list of seeds, e.g. range({seeds})")
     seeds = list(seeds)
     if not seeds:
         raise NavmemError(f"{owner}: no seeds given")
     for seed in seeds:
-        _check_range(owner, "seeds", seed, 0, None, integer=True)
+        check_range(owner, "seeds", seed, 0, None, integer=True)
     twice = sorted({seed for seed in seeds if seeds.count(seed) > 1})
     if twice:
         raise NavmemError(f"{owner}: seed {twice[0]} is given twice (its tasks would be pooled twice)")
@@ -333,7 +333,7 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
     loaded, seeds = localisation_inputs("localisation_figures", maps, seeds, tasks, localise)
     if views not in VIEW_SOURCES:
         raise NavmemError(f"localisation_figures: views = {views!r} is not one of " + ", ".join(VIEW_SOURCES))
-    _check_range("localisation_figures", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)
+    check_range("localisation_figures", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)
     data = PIMDataSettings() if per_region is None else PIMDataSettings(per_region=per_region)
     for m in loaded:                                      # a map the robot cannot drive fails now, not later
         Coordinator(m, learners, PIMPerception(pim, region="truth", view="cameras"))

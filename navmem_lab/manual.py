@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from navmem import CONTACT_CLASSES, NavmemError, StereoView, TurnedAngle, World, _check_range, top_view
+from navmem import CONTACT_CLASSES, NavmemError, StereoView, TurnedAngle, World, check_range, top_view
 
 if TYPE_CHECKING:
     from PIL import Image
@@ -80,7 +80,7 @@ class ManualControl:
 
     def __init__(self, world: World, target=None, repeat: int = 4, arcs: int = 8):
         import matplotlib.pyplot as plt
-        _check_range("play", "repeat", repeat, 1, 100, integer=True)
+        check_range("play", "repeat", repeat, 1, 100, integer=True)
         self.world, self.repeat = world, repeat
         self.target = None if target is None else world.map.region(target).label
         self.memory = TurnedAngle(arcs)

@@ -37,8 +37,8 @@ from navmem import (
     ProcessingImageModule,
     Update,
     World,
-    _check_choice,
-    _check_range,
+    check_choice,
+    check_range,
     places,
     top_view,
 )
@@ -174,7 +174,7 @@ def plot_activations(activations: Sequence[Activation], path=None, title: str = 
     import matplotlib.pyplot as plt
     if what not in ("reward", "contacts"):
         raise NavmemError(f"plot_activations: what = {what!r}; choose 'reward' or 'contacts'")
-    _check_range("plot_activations", "window", window, 1, None, integer=True)
+    check_range("plot_activations", "window", window, 1, None, integer=True)
     values = np.array([getattr(a, what) for a in activations], dtype=float)
     fig, ax = plt.subplots(figsize=(7.5, 3.2), layout="constrained")
     n = np.arange(1, len(values) + 1)
@@ -416,7 +416,7 @@ def plot_q_tables(learners, path=None, states: str = "visited"):
     Writes the figure to ``path`` (and returns the path), or returns the Figure.
     """
     import matplotlib.pyplot as plt
-    _check_choice("plot_q_tables", "states", states, ("visited", "all"))
+    check_choice("plot_q_tables", "states", states, ("visited", "all"))
     tables = _q_tables(learners)
     cols = min(5, len(tables))
     rows = -(-len(tables) // cols)

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from navmem import NavmemError, _check_range
+from navmem import NavmemError, check_range
 
 
 def normal_quantile(p: float) -> float:
@@ -33,9 +33,9 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple:
 
         (p + z²/2n ± z·sqrt(p(1 - p)/n + z²/4n²)) / (1 + z²/n),  z the normal quantile (1.96 at 95%).
     """
-    _check_range("wilson_interval", "n", n, 1, None, integer=True)
-    _check_range("wilson_interval", "successes", successes, 0, n, integer=True)
-    _check_range("wilson_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    check_range("wilson_interval", "n", n, 1, None, integer=True)
+    check_range("wilson_interval", "successes", successes, 0, n, integer=True)
+    check_range("wilson_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
     z = normal_quantile((1 + confidence) / 2)
     p = successes / n
     centre = p + z * z / (2 * n)
@@ -69,8 +69,8 @@ def student_t_quantile(p: float, df: int) -> float:
     t(0.975, df) is the factor of a 95% interval: 12.706 for 1 degree of freedom, 2.776 for 4,
     2.262 for 9, tending to the normal's 1.960.
     """
-    _check_range("student_t_quantile", "p", p, 0.5, 1.0, high_open=True)
-    _check_range("student_t_quantile", "df", df, 1, None, integer=True)
+    check_range("student_t_quantile", "p", p, 0.5, 1.0, high_open=True)
+    check_range("student_t_quantile", "df", df, 1, None, integer=True)
     low, high = 0.0, 1.0
     while student_t_cdf(high, df) < p:
         low, high = high, 2 * high
@@ -85,7 +85,7 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple:
 
     With one value there is no spread to measure: sd and the interval are nan.
     """
-    _check_range("mean_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    check_range("mean_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
     values = [float(v) for v in values]
     if not values:
         raise NavmemError("mean_interval: no values")
@@ -103,8 +103,8 @@ def bootstrap_interval(values: Sequence[float], seed: int = 0, resamples: int = 
     ``resamples`` resamples of the seeds with replacement, drawn from np.random.default_rng(seed),
     and the (1 - c)/2 and (1 + c)/2 quantiles of the statistic over them. The interval of a mean of
     rates in [0, 1] stays in [0, 1]. With one value it is that value."""
-    _check_range("bootstrap_interval", "resamples", resamples, 1, 10_000_000, integer=True)
-    _check_range("bootstrap_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    check_range("bootstrap_interval", "resamples", resamples, 1, 10_000_000, integer=True)
+    check_range("bootstrap_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
     values = np.asarray(values, dtype=float)
     if values.size == 0:
         raise NavmemError("bootstrap_interval: no values")

@@ -41,9 +41,9 @@ from navmem import (
     LearningSettings,
     NavmemError,
     PIMPerception,
-    _check_choice,
-    _check_range,
     behaviour_registry,
+    check_choice,
+    check_range,
     load_map,
     scenarios,
     train_behaviour,
@@ -188,12 +188,12 @@ class SweepSpec:
     """What the behaviours learn and are tested through (a key of SWEEP_VIEWS)."""
 
     def __post_init__(self):
-        _check_choice("SweepSpec", "experiment", self.experiment, tuple(SWEEP_EXPERIMENTS))
-        _check_choice("SweepSpec", "view", self.view, tuple(SWEEP_VIEWS))
-        _check_range("SweepSpec", "keep", self.keep, 0, 100_000, integer=True)
+        check_choice("SweepSpec", "experiment", self.experiment, tuple(SWEEP_EXPERIMENTS))
+        check_choice("SweepSpec", "view", self.view, tuple(SWEEP_VIEWS))
+        check_range("SweepSpec", "keep", self.keep, 0, 100_000, integer=True)
         budgets = (self.budgets,) if isinstance(self.budgets, int) else tuple(self.budgets)
         for b in budgets:
-            _check_range("SweepSpec", "budgets", b, 1, 10_000_000, integer=True)
+            check_range("SweepSpec", "budgets", b, 1, 10_000_000, integer=True)
         if list(budgets) != sorted(set(budgets)):
             raise NavmemError(f"SweepSpec.budgets = {budgets}: give increasing numbers of decisions, each once")
         object.__setattr__(self, "budgets", tuple(int(b) for b in budgets))
@@ -230,9 +230,9 @@ class SweepSpec:
             raise NavmemError("the grid experiment needs a setting to vary: --set FIELD=V1,V2,... "
                               "(e.g. --set alpha=0.3,0.45,0.6)")
         object.__setattr__(self, "grid", tuple(grid))
-        _check_range("SweepSpec", "seeds", self.seeds, 1, 100_000, integer=True)
-        _check_range("SweepSpec", "iterations", self.iterations, 1, None, integer=True)
-        _check_range("SweepSpec", "tests", self.tests, 1, 100_000, integer=True)
+        check_range("SweepSpec", "seeds", self.seeds, 1, 100_000, integer=True)
+        check_range("SweepSpec", "iterations", self.iterations, 1, None, integer=True)
+        check_range("SweepSpec", "tests", self.tests, 1, 100_000, integer=True)
         registry, m = behaviour_registry(), load_map(self.map)
         if self.behaviours:
             names = (self.behaviours,) if isinstance(self.behaviours, str) else tuple(self.behaviours)
@@ -567,7 +567,7 @@ def _stop_pool(pool) -> None:
 def local_executor(workers: int):
     """A pool of ``workers`` local processes, started fresh ("spawn") the same on every system."""
     import multiprocessing
-    _check_range("sweep", "workers", workers, 1, 1024, integer=True)
+    check_range("sweep", "workers", workers, 1, 1024, integer=True)
     with _interrupts_ignored():              # the pool's helper process starts here, its workers at the first submit
         return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
                                                       mp_context=multiprocessing.get_context("spawn"))
@@ -731,7 +731,7 @@ def sweep(spec: SweepSpec, output=None, *, workers: int | None = None, scheduler
     if sum(x is not None for x in (workers, scheduler, executor)) > 1:
         raise NavmemError("sweep: give one of workers, scheduler and executor")
     if workers is not None:
-        _check_range("sweep", "workers", workers, 0, 1024, integer=True)
+        check_range("sweep", "workers", workers, 0, 1024, integer=True)
     runs, axes = spec.runs(), spec.axes
     keys = [_row_key({"behaviour": b, **dict(s), "seed": seed}, axes) for s, b, seed in runs]
     path = None if output is None else check_sweep_output(output)
@@ -789,7 +789,7 @@ def sweep_table(result: SweepResult, metric: str | None = None) -> list:
     setting, n, mean, sd, the 95% interval (low, high: a bootstrap over seeds for success, Student's t
     for the other metrics; see SWEEP_INTERVALS) and the values of the seeds."""
     metric = metric or result.spec.metric
-    _check_choice("sweep_table", "metric", metric, tuple(SWEEP_METRICS))
+    check_choice("sweep_table", "metric", metric, tuple(SWEEP_METRICS))
     groups = {}
     for row in result.rows:
         setting = tuple((a, row[a]) for a in result.spec.axes)

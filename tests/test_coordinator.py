@@ -76,7 +76,7 @@ def test_entry_pose_is_just_inside_heading_in():
     for _ in range(50):
         p = entry_pose(world, reg, "W", rng)
         assert PAPER.region_at(p.x, p.y) is reg and 1.8 < p.x < 2.1
-        assert abs(navmem._wrap(p.theta)) < math.radians(60)       # heading east, give or take
+        assert abs(navmem.wrap_angle(p.theta)) < math.radians(60)       # heading east, give or take
 
 
 class Fixed:
@@ -434,7 +434,7 @@ def test_the_route_is_the_upper_levels_a_priori_knowledge(coordinator):
                     assert hops[nxt.label] == hops[reg.label] - 1, (reg.label, entry, target.label)
                 else:              # no behaviour leaves by its entry: the shortest route it can drive
                     assert c.q[state][best[0]] == c.settings.prior, (reg.label, entry, target.label)
-                    after = c.route_length(nxt.label, navmem._OPPOSITE[best[2]], target.label)
+                    after = c.route_length(nxt.label, navmem.OPPOSITE_SIDE[best[2]], target.label)
                     drive = c.route_length(reg.label, entry, target.label)
                     assert after == drive - 1 and drive >= hops[reg.label], (reg.label, entry, target.label)
 
@@ -646,9 +646,9 @@ def test_square_up_faces_the_nearest_compass_direction_without_moving():
     for theta, side in ((0.3, "E"), (-0.3, "E"), (0.78, "E"), (0.8, "N"), (2.0, "N"), (-2.9, "W"), (-1.2, "S")):
         c.world.reset((x, y, theta))
         steps = c.square_up()
-        off = navmem._wrap(c.world.pose.theta - navmem.SIDE_HEADING[side])
+        off = navmem.wrap_angle(c.world.pose.theta - navmem.SIDE_HEADING[side])
         assert abs(off) <= math.radians(3.5) and c.world.pose[:2] == (x, y), (theta, side)
-        assert steps == round(abs(navmem._wrap(navmem.SIDE_HEADING[side] - theta)) / math.radians(6.9)), theta
+        assert steps == round(abs(navmem.wrap_angle(navmem.SIDE_HEADING[side] - theta)) / math.radians(6.9)), theta
     assert c.square_up() == 0                                  # already square: no step
     with pytest.raises(NavmemError, match="square_up: entry 'X' is not a side"):
         c.square_up("X")
@@ -683,12 +683,12 @@ def test_an_unknown_start_looks_squared_up_with_face_in_and_a_known_start_does_n
         for known in (True, False):
             looks.clear()
             c.navigate(start=6, target=12, known=known, rng=np.random.default_rng(seed), entry="W")
-        offs.append(abs(navmem._wrap(looks[0])))           # entered from the west: straight in is east, 0
-        assert abs(navmem._wrap(starts[-1].theta)) == offs[-1]           # it runs from where it looked
+        offs.append(abs(navmem.wrap_angle(looks[0])))           # entered from the west: straight in is east, 0
+        assert abs(navmem.wrap_angle(starts[-1].theta)) == offs[-1]           # it runs from where it looked
         assert starts[-2][:2] == starts[-1][:2]                          # the same start, not moved
     squared = [off <= math.radians(3.5) for off in offs]
     assert all(squared) if face_in else not all(squared)
-    known_offs = [abs(navmem._wrap(p.theta)) for p in starts[::2]]       # a known start does not look: as placed
+    known_offs = [abs(navmem.wrap_angle(p.theta)) for p in starts[::2]]       # a known start does not look: as placed
     assert not all(off <= math.radians(3.5) for off in known_offs)
 
 
@@ -711,10 +711,10 @@ def test_a_crossing_behaviour_is_handed_the_robot_facing_in_past_a_border(monkey
     monkeypatch.setattr(navmem, "run_activation", scripted)
     task = c.navigate(start=6, target=12, known=True, rng=np.random.default_rng(0), entry="W")
     assert [label for label, _ in starts] == ["6", "5"] and task.success
-    off = abs(navmem._wrap(starts[1][1].theta - navmem.SIDE_HEADING["E"]))     # came into 5 from the west
+    off = abs(navmem.wrap_angle(starts[1][1].theta - navmem.SIDE_HEADING["E"]))     # came into 5 from the west
     assert (off <= math.radians(3.5)) == squared and (off == pytest.approx(math.radians(60))) != squared
     assert starts[1][1][:2] == PAPER.region(5).centre                           # turned where it stood
-    assert abs(navmem._wrap(starts[0][1].theta)) < math.radians(45)              # the start: not turned
+    assert abs(navmem.wrap_angle(starts[0][1].theta)) < math.radians(45)              # the start: not turned
     with pytest.raises(NavmemError, match="CoordinatorSettings.hand_over = -0.1 is out of range"):
         navmem.CoordinatorSettings(hand_over=-0.1)
 

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 import navmem
-import navmem_lab
 from navmem import (
     DynaModel,
     LearningSettings,
@@ -171,13 +170,6 @@ def test_turned_angle_memory_sums_the_rotations_and_resets():
 
 # -- step sizes by visit count, the random phase, prioritised sweeping (issue 13) ----------------
 
-def test_visit_step_size_by_hand():
-    assert navmem.visit_step_size(0.45, 1, 0.8) == 0.45
-    assert navmem.visit_step_size(0.45, 4, 0.5) == pytest.approx(0.225)
-    assert navmem.visit_step_size(0.5, 10, 1.0) == pytest.approx(0.05)
-    assert navmem.visit_step_size(0.45, 7, 0.0) == 0.45             # κ = 0: the paper's fixed alpha
-    assert navmem.visit_step_size(0.45, 0, 1.0) == 0.45             # not visited yet counts as once
-
 
 def test_inverse_exploration_schedule_by_hand():
     assert exploration_rate(0, 100.0, "inverse") == 1.0
@@ -195,45 +187,6 @@ def test_nonzero_fraction_counts_the_cells_of_visited_states():
 
 A, B = (0, 0, 0), (1, 0, 0)
 
-
-def test_sweep_priority_by_hand():
-    q = np.zeros((2, 1, 1, 2))
-    q[B] = [0.75, 0.1]
-    q[A][0] = 0.1875
-    # outcomes of (A, 0): R = 0 into B, and R = 2 ending; expected target ((0 + 0.5 * 0.75) + 2) / 2 = 1.1875
-    outcomes = [(0.0, B, False), (2.0, B, True)]
-    assert navmem.expected_target(q, outcomes, 0.5) == pytest.approx(1.1875)
-    assert navmem.sweep_priority(q, A, 0, outcomes, 0.5) == pytest.approx(1.0)
-
-
-def test_prioritized_sweeping_by_hand_works_back_from_the_reward():
-    # A --a0, R 0--> B --a1, R 1--> end. alpha = gamma = 0.5, θ = 0.
-    settings = LearningSettings(alpha=0.5, gamma=0.5, planning_steps=5, planner="prioritized",
-                                priority_threshold=0.0, model_outcomes=1)
-    q, model, rng, trace = np.zeros((2, 1, 1, 2)), navmem.new_model(settings), np.random.default_rng(0), []
-    assert isinstance(model, navmem.PrioritizedSweeping)
-    assert dyna_q_step(q, model, A, 0, 0.0, B, False, settings, rng) == []     # nothing is off its target
-    touched = dyna_q_step(q, model, B, 1, 1.0, B, True, settings, rng, trace)
-    # real: Q(B,1) = 0.5. Queue: (B,1) at |1 - 0.5| = 0.5, its predecessor (A,0) at |0.5 * 0.5 - 0| = 0.25.
-    # pop (B,1): 0.5 + 0.5 * (1 - 0.5) = 0.75; V(B) moved, (A,0) requeued at 0.375; pop it: 0.5 * 0.375.
-    assert touched == [(B, 1), (A, 0)]
-    assert q[B][1] == pytest.approx(0.75) and q[A][0] == pytest.approx(0.1875)
-    assert [u.kind for u in trace] == ["real", "planning", "planning"]
-    model.learn(A, 0, 0.0, A, False)                     # keep = 1: A's outcome into B is forgotten, and its link
-    assert (A, 0) not in model.predecessors[B] and model.predecessors[A] == {(A, 0): 1}
-
-
-def test_a_learner_with_the_new_options_resumes_bit_for_bit(tmp_path):
-    b = navmem.behaviour_registry()["curve_turn_right"]
-    learning = LearningSettings(planner="prioritized", planning_steps=3, step_size_power=0.8, exploration="inverse",
-                                random_phase=0.2)
-    kw = dict(seed=3, every=100, learning=learning, settings=navmem.BehaviourSettings(rewards="paper"))
-    navmem_lab.train_with_checkpoint("paper", b, 200, checkpoint=tmp_path / "t.npz", **kw)
-    resumed = navmem_lab.train_with_checkpoint("paper", b, 400, checkpoint=tmp_path / "t.npz", **kw)
-    straight = navmem.train_behaviour("paper", b, 400, **kw)
-    assert np.array_equal(resumed.q, straight.q) and np.array_equal(resumed.visits, straight.visits)
-    assert resumed.phase_end == straight.phase_end is not None and straight.phase_end > 0
-    assert straight.visits.sum() == sum(a.steps for a in straight.history)      # one visit a decision
 
 
 def test_the_random_phase_acts_at_random_until_enough_cells_are_non_zero():

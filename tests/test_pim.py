@@ -35,16 +35,6 @@ def test_lvq1_pulls_a_right_winner_and_pushes_a_wrong_one():
     close(M2, before)                                   # the input is never changed
 
 
-def test_olvq1_rates():
-    m, r = navmem.olvq1_update(M2, L2, np.array([1.0, 0.0]), 0, np.array([0.2, 0.3]))
-    close(m, [[0.2, 0], [2, 0]])                        # the step uses the old rate
-    close(r, [0.2 / 1.2, 0.3])                          # right: the rate shrinks, the loser's stays
-    m, r = navmem.olvq1_update(M2, L2, np.array([1.0, 0.0]), 1, np.array([0.2, 0.3]))
-    close(m, [[-0.2, 0], [2, 0]])
-    close(r, [0.25, 0.3])                               # wrong: 0.2/0.8
-    _, r = navmem.olvq1_update(M2, L2, np.array([1.0, 0.0]), 1, np.array([0.25, 0.1]))
-    close(r, [0.3, 0.1])                                # 1/3 capped at 0.3
-
 
 # Three prototypes on a line: 0 (class 0) at 0, 1 (class 1) at 2, 2 (class 1) at 10.
 M3, L3 = np.array([[0.0], [2.0], [10.0]]), np.array([0, 1, 1])
@@ -70,30 +60,12 @@ def test_next_nearest_is_a_prototype_not_a_class():
     # is the other class-0 prototype, so LVQ2 must not move (a per-class version would)
     m, labels = np.array([[0.0], [1.0], [3.0]]), np.array([0, 0, 1])
     close(navmem.lvq2_update(m, labels, np.array([0.8]), 1, 0.1), m)
-    close(navmem.lvq21_update(m, labels, np.array([0.8]), 1, 0.1), m)
 
-
-def test_lvq21_also_moves_when_the_nearest_is_right():
-    close(navmem.lvq21_update(M3, L3, np.array([1.1]), 1, 0.1), [[-0.11], [1.91], [10.0]])
-    close(navmem.lvq21_update(M3, L3, np.array([0.9]), 1, 0.1), [[-0.09], [1.89], [10.0]])
-    close(navmem.lvq21_update(M3, L3, np.array([0.2]), 1, 0.1), M3)       # outside the window
-    close(navmem.lvq21_update(M3, L3, np.array([6.5]), 0, 0.1), M3)       # neither right
-
-
-def test_lvq3_pulls_both_when_both_are_right():
-    # x = 7 of class 1: nearest 2 (d 3) and 1 (d 5), both right: eps·alpha = 0.01
-    close(navmem.lvq3_update(M3, L3, np.array([7.0]), 1, 0.1, epsilon=0.1), [[0.0], [2.05], [9.97]])
-    # x = 5: nearest 1 (d 3), then a tie at d 5 that goes to the lower index, 0 (wrong): LVQ2.1
-    close(navmem.lvq3_update(M3, L3, np.array([5.0]), 1, 0.1), [[-0.5], [2.3], [10.0]])
-    close(navmem.lvq3_update(M3, L3, np.array([1.1]), 1, 0.1),
-          navmem.lvq21_update(M3, L3, np.array([1.1]), 1, 0.1))          # the border case is LVQ2.1
-    close(navmem.lvq3_update(M3, L3, np.array([6.5]), 0, 0.1), M3)
 
 
 def test_schedules():
     assert navmem.linear_rate(0.3, 0, 100) == 0.3 and navmem.linear_rate(0.3, 50, 100) == 0.15
-    assert navmem.inverse_time_rate(0.3, 10, 10) == 0.15
-    with pytest.raises(navmem.NavmemError, match="'linear', 'inverse_time'"):
+    with pytest.raises(navmem.NavmemError, match="schedule = 'cosine' is not one of 'linear'"):
         navmem.train_codebooks(np.zeros((1, 2, 1)), np.array([0, 1]), np.zeros((1, 2, 1)), np.array([[0, 1]]),
                                "lvq2", 1, 0.1, np.random.default_rng(0), schedule="cosine")
 
@@ -127,7 +99,7 @@ def test_knn_correct_by_hand_and_against_the_slow_version():
         navmem.init_class_balanced(X, y, 1, 0)
 
 
-@pytest.mark.parametrize("rule", ["lvq1", "olvq1", "lvq2"])
+@pytest.mark.parametrize("rule", ["lvq1", "lvq2"])
 def test_train_codebooks_equals_the_pure_rules_step_for_step(rule):
     rng = np.random.default_rng(4)
     y = rng.integers(0, 3, 40)
@@ -137,13 +109,11 @@ def test_train_codebooks_equals_the_pure_rules_step_for_step(rule):
     order = np.random.default_rng(9)
     steps = np.concatenate([order.permutation(40) for _ in range(2)])
     for b in range(2):
-        m, rates = m0[b], np.full(6, 0.1)
+        m = m0[b]
         for t, n in enumerate(steps):
             a = navmem.linear_rate(0.1, t, 80)
             if rule == "lvq1":
                 m = navmem.lvq1_update(m, labels[b], Z[b, n], y[n], a)
-            elif rule == "olvq1":
-                m, rates = navmem.olvq1_update(m, labels[b], Z[b, n], y[n], rates, alpha_max=0.1)
             else:
                 m = navmem.lvq2_update(m, labels[b], Z[b, n], y[n], a)
         np.testing.assert_allclose(fast[b], m, atol=1e-12)
@@ -155,11 +125,8 @@ def overlapping_classes():
     return rng.normal(0, 0.35, (18, 20))[y] + rng.normal(size=(len(y), 20)), y    # ~25% right, like one plane
 
 
-def test_olvq1_divergence_is_refused_and_the_default_placement_learns():
+def test_the_default_placement_learns_overlapping_classes():
     X, y = overlapping_classes()
-    with pytest.raises(navmem.NavmemError, match="diverged"):
-        navmem.LVQNetwork.fit(X, y, 2, np.random.default_rng(1),
-                              navmem.RegionSettings(placement="olvq1", placement_alpha=0.3))
     net = navmem.LVQNetwork.fit(X, y, 2, np.random.default_rng(1))
     assert np.abs(net.codebook).max() < 2 * np.abs((X - net.mean) / net.scale).max()
     assert np.mean(net.predict(X) == y) > 0.3                         # chance is 1/18
@@ -320,8 +287,8 @@ def test_views_are_labelled_reproducible_and_noisy(pim):
     np.testing.assert_array_equal(clean.poses, a.poses)
     assert not np.array_equal(clean.images, a.images)
     for reg, (_, _, th) in zip(a.region, a.poses):    # travel headings face an opening, within 4 sd
-        side = min(cams.map.regions[reg].openings, key=lambda s: abs(navmem._wrap(navmem.SIDE_HEADING[s] - th)))
-        assert abs(navmem._wrap(navmem.SIDE_HEADING[side] - th)) < math.radians(60)
+        side = min(cams.map.regions[reg].openings, key=lambda s: abs(navmem.wrap_angle(navmem.SIDE_HEADING[s] - th)))
+        assert abs(navmem.wrap_angle(navmem.SIDE_HEADING[side] - th)) < math.radians(60)
 
 
 def test_views_at_given_poses_are_those_poses_rendered_labelled_and_spoiled(pim):

@@ -1,4 +1,4 @@
-"""navmem_lab.cli: the command line, run as a user would (python -m navmem ...) and in this process:
+"""navmem_lab.cli: the command line, run as a user would (python -m navmem_lab ...) and in this process:
 every command, its help and an example; every user error is one line and a non-zero exit, nothing
 written; navmem pim train / eval / bench on tiny budgets."""
 import os
@@ -21,7 +21,7 @@ ROOT = Path(navmem.__file__).resolve().parent
 
 def run(*args, cwd=None):
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "navmem", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "navmem_lab", *args], capture_output=True, text=True,
                           cwd=cwd, env=env, timeout=300)
 
 
@@ -74,7 +74,7 @@ def test_demo_writes_a_gif_and_a_png(tmp_path):
 
 def test_navmem_behaviours_lists_the_good_and_names_the_broken(tmp_path):
     install_plugins(tmp_path)
-    out = subprocess.run([sys.executable, "-m", "navmem", "behaviours"], capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-m", "navmem_lab", "behaviours"], capture_output=True, text=True,
                          env=dict(ENV, PYTHONPATH=f"{ROOT}{os.pathsep}{tmp_path}"), timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.splitlines()[-1] == f"17 behaviours, {len(PLUGIN_PROBLEMS)} broken plugins"
@@ -296,7 +296,7 @@ def test_a_user_error_is_one_line_and_a_non_zero_exit(junk, args, words, tmp_pat
     (("ablate", "memory", "--behaviours", "curve_turn_right", "fly"), "no behaviour 'fly'"),
 ])
 def test_a_user_error_in_a_real_process_is_one_line_too(junk, args, words, tmp_path):
-    out = subprocess.run([sys.executable, "-m", "navmem", *(a.format(junk=junk) for a in args)], cwd=tmp_path,
+    out = subprocess.run([sys.executable, "-m", "navmem_lab", *(a.format(junk=junk) for a in args)], cwd=tmp_path,
                          capture_output=True, text=True, env=ENV, timeout=120)
     assert out.returncode == 1 and out.stdout == ""
     assert out.stderr.startswith("navmem: error: ") and len(out.stderr.splitlines()) == 1, out.stderr

@@ -97,7 +97,7 @@ def test_aliasing_refuses_unknown_names_and_maps_without_behaviours(tmp_path):
 
 def test_aliasing_command_prints_a_verdict_and_draws(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
-    out = subprocess.run([sys.executable, "-m", "navmem", "aliasing", "--map", "loop", "-o", str(tmp_path / "a.png")],
+    out = subprocess.run([sys.executable, "-m", "navmem_lab", "aliasing", "--map", "loop", "-o", str(tmp_path / "a.png")],
                          capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()

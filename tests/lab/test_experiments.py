@@ -52,7 +52,7 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
 
 def reproduce_until(out, words):
     """Run `navmem reproduce --quick` and kill it as soon as its progress says ``words``."""
-    proc = subprocess.Popen([sys.executable, "-m", "navmem", "reproduce", "--quick", "--workers", "1", "-o", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "navmem_lab", "reproduce", "--quick", "--workers", "1", "-o", str(out)],
                             env=ENV,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:

@@ -228,7 +228,7 @@ def test_trajectory_frames_are_the_looks_the_coordinator_takes(look):
     for (_, _, theta), r, k in zip(f["poses"], f["region"], f["place_class"]):
         region = m.regions[r]
         sides = [side for side in region.openings if names[k] == navmem.class_of_region(m, region, side)]
-        offs.append(min(abs(navmem._wrap(theta - navmem.SIDE_HEADING[{"N": "S", "S": "N", "E": "W", "W": "E"}[side]]))
+        offs.append(min(abs(navmem.wrap_angle(theta - navmem.SIDE_HEADING[{"N": "S", "S": "N", "E": "W", "W": "E"}[side]]))
                         for side in sides))
     squared = np.array(offs) <= math.radians(3.5)
     if look == "facing_in":                    # one squared-up frame a look, as many as the reads it scored

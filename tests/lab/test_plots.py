@@ -19,7 +19,7 @@ REGISTRY = navmem.BehaviourRegistry.discover()
 
 def run(*args, cwd=None):
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "navmem", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "navmem_lab", *args], capture_output=True, text=True,
                           cwd=cwd, env=env, timeout=300)
 
 

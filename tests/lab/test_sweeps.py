@@ -31,7 +31,7 @@ def memory_rows():
 
 def run_cli(*args, **kw):
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "navmem", *args], capture_output=True, text=True, env=env, **kw)
+    return subprocess.run([sys.executable, "-m", "navmem_lab", *args], capture_output=True, text=True, env=env, **kw)
 
 
 # -- the spec and its runs ------------------------------------------------------
@@ -183,7 +183,7 @@ def test_a_killed_command_resumes(tmp_path):
     args = ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "12", "--iterations", "200",
             "--tests", "5", "--workers", "0", "-o", str(out), "--quiet"]
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
-    proc = subprocess.Popen([sys.executable, "-m", "navmem", *args], env=env, stdout=subprocess.DEVNULL,
+    proc = subprocess.Popen([sys.executable, "-m", "navmem_lab", *args], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and (not out.exists() or out.read_text().count("\n") < 4):
