@@ -62,8 +62,8 @@ __all__ = [
     "PALETTES", "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map", "parse_map",
     "bundled_dir", "bundled_maps", "load_map", "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
-    "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "class_of_contact", "RobotSettings",
-    "differential_drive", "wrap_angle", "integrate_pose", "Step", "RobotSteps", "World", "Robots",
+    "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "CONTACT_BORDERS", "class_of_contact",
+    "RobotSettings", "differential_drive", "wrap_angle", "integrate_pose", "open_radii", "Step", "World",
     # 3. Stereo cameras
     "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "bilinear_weights",
     "reduce_image", "split_rgb", "StereoCameras",
@@ -888,10 +888,10 @@ ACTION_NAMES = tuple(ACTIONS)
 CONTACT_CLASSES = {5: "none", 6: "front", 7: "left", 8: "right", 9: "back", 10: "two or more"}
 NO_CONTACT = 5            # the class of contact of a robot touching nothing
 
-# The borders between the sensors' quarters, relative to the heading [rad], and
-# the two sensors beside each (0 front, 1 back, 2 left, 3 right).
-_CONTACT_BORDERS = ((math.pi / 4, (0, 2)), (3 * math.pi / 4, (2, 1)),
-                    (-3 * math.pi / 4, (1, 3)), (-math.pi / 4, (3, 0)))
+CONTACT_BORDERS = ((math.pi / 4, (0, 2)), (3 * math.pi / 4, (2, 1)),
+                   (-3 * math.pi / 4, (1, 3)), (-math.pi / 4, (3, 0)))
+"""The borders between the contact sensors' quarters, relative to the heading [rad], and the two
+sensors beside each (0 front, 1 back, 2 left, 3 right)."""
 
 
 def _segment_hits_box(x, y, dx, dy, x0, x1, y0, y1) -> bool:
@@ -966,8 +966,8 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
 _OPEN_REACH = 4            # cells: walls farther than this are not looked for (the radii are capped)
 
 
-def _open_radii_of(grid: np.ndarray, cell: float, reach: int = _OPEN_REACH) -> np.ndarray:
-    """_open_radii, computed: the least gap between the cell's square and a wall cell's square,
+def open_radii(grid: np.ndarray, cell: float, reach: int = _OPEN_REACH) -> np.ndarray:
+    """Per cell, the least gap [m] between the cell's square and a wall cell's square, less 1e-9 (0 on walls),
     over the walls within ``reach`` cells along each axis; a cell with none that near gets
     reach * cell, which every farther wall's gap is at least. Memory in the grid's size."""
     grid = np.asarray(grid, bool)
@@ -988,7 +988,7 @@ def _open_radii(grid: np.ndarray, cell: float) -> list:
     """Per free cell, a lower bound of how far its whole square is from every wall cell [m], less
     1e-9 (0 on walls): a disk of a smaller radius centred anywhere in the cell touches no wall. As
     lists, for the physics. Computed per World (a few milliseconds), so nothing is kept between maps."""
-    return _open_radii_of(grid, cell).tolist()
+    return open_radii(grid, cell).tolist()
 
 
 class Step(NamedTuple):
@@ -1005,31 +1005,6 @@ class Step(NamedTuple):
     """Contact sensors (front, back, left, right), each True or False."""
     class_of_contact: int
     """5 none, 6 front, 7 left, 8 right, 9 back, 10 two or more (see CONTACT_CLASSES)."""
-
-
-def _contact_classes(contacts) -> np.ndarray:
-    """class_of_contact for every row of (n, 4) contacts (front, back, left, right)."""
-    contacts = np.asarray(contacts, bool)
-    one = np.where(contacts[:, 0], 6, np.where(contacts[:, 2], 7, np.where(contacts[:, 3], 8, 9)))
-    n = contacts.sum(axis=1)
-    return np.where(n == 0, NO_CONTACT, np.where(n > 1, 10, one))
-
-
-class RobotSteps(NamedTuple):
-    """What one step of Robots did: Step's fields, one row per robot."""
-
-    poses: np.ndarray
-    """(n, 3) x, y [m], theta [rad] after the step."""
-    rotation: np.ndarray
-    """(n,) heading change [rad]."""
-    distance: np.ndarray
-    """(n,) straight-line distance moved [m]."""
-    blocked: np.ndarray
-    """(n,) True where a wall stopped the move short."""
-    contacts: np.ndarray
-    """(n, 4) contact sensors: front, back, left, right."""
-    class_of_contact: np.ndarray
-    """(n,) 5..10, as World's."""
 
 
 class World:
@@ -1176,7 +1151,7 @@ class World:
         end = integrate_pose(start, v, omega, dt)
         blocked = not self._clear(end.x, end.y, r)
         if blocked:
-            p = integrate_pose(start, v, omega, dt * self._clear_part(start, v, omega))
+            p = integrate_pose(start, v, omega, dt * self.clear_part(start, v, omega))
             x, y = p.x, p.y
             # Slide: what is left of the move, along each axis on its own (walls are axis-aligned).
             if self._clear(end.x, y, r):
@@ -1189,7 +1164,7 @@ class World:
         return Step(end, omega * dt, math.hypot(end.x - start.x, end.y - start.y), blocked,
                     contacts, class_of_contact(*contacts))
 
-    def _clear_part(self, start: Pose, v: float, omega: float) -> float:
+    def clear_part(self, start: Pose, v: float, omega: float) -> float:
         """The fraction of the step's arc that stays clear, as ten halvings find it (start is clear):
         a multiple of 2^-10."""
         dt, r = self.robot.dt, self.robot.radius
@@ -1220,7 +1195,7 @@ class World:
         c, rows = self._cell, self._rows
         fired = [False, False, False, False]      # front, back, left, right
         # The borders at +45, +135, -135 and -45 degrees, and the quarters on either side of each.
-        borders = [(math.cos(th + a), math.sin(th + a), q) for a, q in _CONTACT_BORDERS]
+        borders = [(math.cos(th + a), math.sin(th + a), q) for a, q in CONTACT_BORDERS]
         for iy in range(math.floor((y - reach) / c), math.floor((y + reach) / c) + 1):
             for ix in range(math.floor((x - reach) / c), math.floor((x + reach) / c) + 1):
                 if 0 <= iy < len(rows) and 0 <= ix < len(rows[iy]) and not rows[iy][ix]:
@@ -1266,315 +1241,6 @@ class World:
 
     def _repr_png_(self):
         return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings, radius=self.robot.radius))
-
-
-_FINE = {}              # (grid, cell, radii, sub) -> the fine clearance classes of a map, made once
-
-
-def _fine_clearance(grid: np.ndarray, cell: float, radius: float, reach: float, sub: int) -> np.ndarray:
-    """Per little square of side cell/sub, (rows·sub, cols·sub) uint8: 0 where a disk of radius
-    ``reach`` centred anywhere in it touches no wall, 1 where one of ``radius`` touches none, 2
-    elsewhere (there the exact test decides). From the least gap between the square, grown by
-    1e-7 m on every side (a point's rounding to its square), and the wall cells within reach,
-    less 1e-9 m, as _open_radii: a lower bound of the distance to every wall."""
-    grid = np.asarray(grid, bool)
-    key = (grid.tobytes(), grid.shape, cell, radius, reach, sub)
-    if key not in _FINE:
-        h, w = grid.shape
-        coarse = _open_radii_of(grid, cell)
-        out = np.empty((h, sub, w, sub), np.uint8)
-        out[...] = np.where(coarse >= reach, 0, 2)[:, None, :, None]
-        iy, ix = np.nonzero(~grid & (coarse < reach))         # the free cells near a wall
-        near = math.ceil(reach / cell)                         # walls farther are more than reach away
-        walls = np.pad(grid, near, constant_values=True)
-        f, grow, j = cell / sub, 1e-7, np.arange(sub)
-        edges = [(i[:, None] * cell + j * f - grow, i[:, None] * cell + (j + 1) * f + grow) for i in (ix, iy)]
-        best = np.full((len(iy), sub, sub), np.inf)          # [cell, little row, little column]
-        for dy in range(-near, near + 1):
-            for dx in range(-near, near + 1):
-                wall = walls[iy + near + dy, ix + near + dx]
-                gaps = []
-                for (lo, hi), i, d in zip(edges, (ix, iy), (dx, dy)):
-                    w0 = ((i + d) * cell)[:, None]
-                    gaps.append(np.maximum(np.maximum(w0 - hi, lo - (w0 + cell)), 0.0))
-                gap = np.hypot(gaps[1][:, :, None], gaps[0][:, None, :])
-                np.minimum(best, np.where(wall[:, None, None], gap, np.inf), out=best)
-        best -= 1e-9
-        out[iy, :, ix, :] = np.where(best >= reach, 0, np.where(best >= radius, 1, 2))
-        if len(_FINE) >= 8:
-            _FINE.clear()
-        _FINE[key] = out.reshape(h * sub, w * sub)
-    return _FINE[key]
-
-
-def _halving_paths(levels: int = 10) -> tuple:
-    """For every place World's halvings can end, lo = k / 2^levels: the points they asked on the way,
-    (2^levels, levels) fractions of the arc, and the answers (True: clear) that lead there."""
-    k, j = np.arange(2 ** levels)[:, None], np.arange(1, levels + 1)
-    low = k & ~((1 << (levels + 1 - j)) - 1)                   # what halving j starts from
-    return (low + (1 << (levels - j))) / 2 ** levels, ((k >> (levels - j)) & 1).astype(bool)
-
-
-class Robots:
-    """B robots on one map, stepped at once: World's physics and contact sensors, vectorised.
-
-    >>> robots = Robots(load_map("paper"), 64, seed=0)
-    >>> steps = robots.step(np.zeros(64, int))       # every robot forward; steps.poses is (64, 3)
-
-    Robot k does exactly what ``World`` does with the same pose and action, to the
-    bit (the same floating-point operations, on arrays): the same arc, the same
-    bisection to the wall, the same slide along it, the same contact sensors. The
-    robots do not see or touch each other. ``see(k)`` renders robot k's cameras.
-
-    Most robots, most steps, end their move far from every wall: a table of the map in
-    squares of 1.25 cm (_fine_clearance) says so, and they need nothing more. Only those
-    near a wall take the exact tests (World's, on arrays), and a blocked move's ten halvings
-    are guessed and checked at once (_stop_at_wall).
-
-    Parameters
-    ----------
-    map : Map or str
-    n : int
-        How many robots.
-    seed : int, optional
-        Seeds the random start poses.
-    poses : (n, 3) array, optional
-        The start poses (x [m], y [m], theta [rad]); by default random free poses.
-    """
-
-    _PATHS = _halving_paths()
-
-    def __init__(self, map, n: int, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
-                 seed=None, poses=None):
-        check_range("Robots", "n", n, 1, None, integer=True)
-        self.world = World(map, robot, camera, seed=seed)        # the checks, the cameras, random poses
-        self.map, self.robot, self.n = self.world.map, self.world.robot, n
-        c, r = self.world._cell, self.robot.radius
-        self._c, self._reach = c, r + self.robot.contact_margin
-        # The grid with a margin of wall around it, flat, so that the cells near a robot are one lookup.
-        self._pad = math.floor(2 * self._reach / c) + 3
-        grid = np.pad(self.map.grid.astype(bool), self._pad, constant_values=True)
-        self._flat, self._stride = grid.ravel(), grid.shape[1]
-        self._span = {}                 # radius -> (cells per axis k, 0..k-1, flat offsets of the k x k cells)
-        for radius in (r, self._reach):
-            k = math.floor(2 * radius / c) + 2          # <= _pad: radius <= reach, so the k x k cells stay on the pad
-            dy, dx = np.divmod(np.arange(k * k), k)
-            self._span[radius] = (np.arange(k, dtype=float), (dy * self._stride + dx).reshape(k, k))
-        self._corner = self._pad * self._stride + self._pad         # flat index of cell (0, 0)
-        dy, dx = np.divmod(np.arange(16), 4)
-        self._ar4, self._off4 = np.arange(4.0), (dy * self._stride + dx).reshape(4, 4)
-        h, w = self.map.grid.shape
-        sub = 16 if h * w * 256 <= 2 ** 24 else 4 if h * w * 16 <= 2 ** 24 else 1
-        self._fine = _fine_clearance(self.map.grid, c, r, self._reach, sub).ravel()   # squares of cell/sub
-        self._per_m, self._fine_stride = sub / c, w * sub
-        moves = np.array(self.world._moves)                        # (actions, 2): v [m/s], omega [rad/s]
-        dt = self.robot.dt
-        straight = np.abs(moves[:, 1]) < 1e-12
-        self._v, self._omega, self._straight = moves[:, 0], moves[:, 1], straight
-        # Per action, so that one formula serves both kinds of move: x + (vs·dt·cos θ + ρ·(sin θ' - sin θ)),
-        # with vs = v and ρ = 0 for a straight move, vs = 0 and ρ = v/ω on an arc (the terms that drop are 0).
-        self._vs = np.where(straight, moves[:, 0], 0.0)
-        self._rho = np.where(straight, 0.0, moves[:, 0] / np.where(straight, 1.0, moves[:, 1]))
-        self._vdt, self._wdt = self._vs * dt, moves[:, 1] * dt
-        angles = np.array([a for a, _ in _CONTACT_BORDERS])
-        self._borders = angles
-        self._border_quarters = np.zeros((4, 4), bool)             # border j fires quarters qa and qb
-        for j, (_, (qa, qb)) in enumerate(_CONTACT_BORDERS):
-            self._border_quarters[j, [qa, qb]] = True
-        self.poses = np.empty((n, 3))
-        self.reset(poses)
-
-    def reset(self, poses=None, which=None) -> np.ndarray:
-        """Put robots ``which`` (default all) at ``poses`` (k, 3), or at random free poses; returns all poses."""
-        which = np.arange(self.n) if which is None else np.atleast_1d(which)
-        if poses is None:
-            poses = [self.world.random_pose() for _ in which]
-        poses = np.asarray(poses, float).reshape(-1, 3)
-        if len(poses) != len(which):
-            raise NavmemError(f"Robots.reset: {len(poses)} poses for {len(which)} robots")
-        self.poses = self.poses.copy()
-        for k, pose in zip(which, poses):
-            self.poses[k] = self.world.reset(pose)                 # checked free, heading wrapped
-        self.world.reset(self.poses[0])
-        return self.poses
-
-    def _near(self, x, y) -> np.ndarray:
-        """The fine clearance class (0 clear of reach, 1 clear, 2 unknown) of every point."""
-        return self._fine[(y * self._per_m).astype(np.intp) * self._fine_stride + (x * self._per_m).astype(np.intp)]
-
-    def _cells(self, z, r: float) -> tuple:
-        """The k x k cells World's loops visit around each point of z (2, m) = (x, y) for a radius r:
-        their edges lo, hi (2, m, k) [m] along x and along y, where each axis's cells pass World's
-        range (2, m, k), and (m, k, k) whether each is a wall."""
-        c, (ar, offsets) = self._c, self._span[r]
-        first = np.floor((z - r) / c)                              # World's range: first .. last cell
-        last = np.floor((z + r) / c)
-        cells = first[:, :, None] + ar                             # cell indices, as floats (exact)
-        lo, hi = cells * c, (cells + 1) * c
-        corner = (first[1] * self._stride + first[0]).astype(np.intp) + self._corner
-        return lo, hi, cells > last[:, :, None], self._flat[corner[:, None, None] + offsets]
-
-    def _clear(self, z, r: float) -> np.ndarray:
-        """World._clear for every point of z (2, m) = (x, y): True where a disk of radius r touches no wall.
-
-        (World's also says False where the disk's square leaves the map; the map's outer ring of
-        wall, a cell wide, keeps every disk that is near free space from reaching that far.)"""
-        lo, hi, outside, wall = self._cells(z, r)
-        zc = z[:, :, None]
-        d = np.maximum(np.maximum(lo - zc, zc - hi), 0.0)        # y0 - y, y - y1 or 0, as World's
-        d[outside] = np.inf
-        d *= d
-        wall &= (d[0][:, None, :] + d[1][:, :, None]) < r * r
-        return ~wall.reshape(len(wall), -1).any(axis=1)
-
-    def _gaps(self, points, x, y) -> np.ndarray:
-        """Distance [m] from points (2, m, P) to the nearest wall cell of the 4 x 4 around each start
-        (x, y) (m,): the walls a step from there can meet."""
-        c = self._c
-        first = np.floor((np.stack([x, y]) - (self.robot.radius + 0.05)) / c)
-        lo = (first[:, :, None] + self._ar4) * c                   # (2, m, 4)
-        corner = (first[1] * self._stride + first[0]).astype(np.intp) + self._corner
-        wall = self._flat[corner[:, None, None] + self._off4]    # (m, 4, 4)
-        q = points[:, :, :, None]
-        d = np.maximum(np.maximum(lo[:, :, None, :] - q, q - (lo[:, :, None, :] + c)), 0.0)
-        d *= d
-        d2 = np.where(wall[:, None], d[0][:, :, None, :] + d[1][:, :, :, None], np.inf)
-        return np.sqrt(d2.reshape(*d2.shape[:2], -1).min(axis=2))
-
-    @staticmethod
-    def _arc(x, y, th, vs, rho, omega, t):
-        """integrate_pose's (x, y) after t [s] on arrays, in the form x + (vs·t·cos θ + ρ·(sin θ' - sin θ)),
-        which gives its very numbers (see __init__)."""
-        a, th2 = vs * t, th + omega * t
-        s, c = np.sin(th), np.cos(th)
-        return x + (a * c + rho * (np.sin(th2) - s)), y + (a * s - rho * (np.cos(th2) - c))
-
-    def step(self, actions) -> RobotSteps:
-        """Drive every robot one time step with its action (indices into ACTION_NAMES, shape (n,))."""
-        actions = np.asarray(actions)
-        if actions.shape != (self.n,) or not np.issubdtype(actions.dtype, np.integer) \
-                or actions.min() < 0 or actions.max() >= len(ACTION_NAMES):
-            raise NavmemError(f"Robots.step takes ({self.n},) action indices 0..{len(ACTION_NAMES) - 1}, "
-                              f"not {actions.dtype} of shape {actions.shape}")
-        x, y, th = self.poses.T
-        wdt, rho = self._wdt[actions], self._rho[actions]
-        th2 = th + wdt
-        s, c = np.sin(th), np.cos(th)
-        poses = np.empty((self.n, 3))
-        ex, ey, eth = poses.T
-        a = self._vdt[actions]
-        np.add(x, a * c + rho * (np.sin(th2) - s), out=ex)             # integrate_pose, as _arc
-        np.add(y, a * s - rho * (np.cos(th2) - c), out=ey)
-        np.copyto(eth, np.where(self._straight[actions], th, (th2 + math.pi) % (2.0 * math.pi) - math.pi))
-        near = self._near(ex, ey)
-        blocked = np.zeros(self.n, bool)
-        contacts = np.zeros((self.n, 4), bool)
-        classes = np.full(self.n, NO_CONTACT)
-        slow = np.flatnonzero(near)
-        if len(slow):
-            maybe = slow[near[slow] == 2]
-            if len(maybe):
-                hit = maybe[~self._clear(poses[maybe, :2].T, self.robot.radius)]
-                if len(hit):
-                    blocked[hit] = True
-                    self._stop_at_wall(hit, x[hit], y[hit], th[hit], actions[hit], poses)
-            contacts[slow] = self._contacts_at(poses[slow].T)
-            classes[slow] = _contact_classes(contacts[slow])
-        self.poses = poses
-        return RobotSteps(poses, wdt, np.hypot(ex - x, ey - y), blocked, contacts, classes)
-
-    def _stop_at_wall(self, b, x, y, th, actions, poses) -> None:
-        """World.step's blocked move for robots b: the ten halvings of the clear part of the arc, the
-        slide along the wall; written into poses.
-
-        The halvings are not asked one after the other. Where they end, lo = k / 1024, is guessed
-        first (where a parabola through the gaps to the walls at the start, half-way and at the
-        end crosses 0), and the ten points World's halvings would ask on their way to k - 1, k and
-        k + 1 are tested in one call: where each answer is the one that leads to a guess, they end
-        there (the same points asked, the same answers; one guess at most can pass). Under random
-        actions 997 blocked moves in 1000 pass (7 in 10 are pressed against a wall: k = 0); for the others
-        World's own halvings run (World._clear_part)."""
-        dt, r, m = self.robot.dt, self.robot.radius, len(b)
-        vs, rho, omega = self._vs[actions, None], self._rho[actions, None], self._omega[actions, None]
-        xc, yc, tc = x[:, None], y[:, None], th[:, None]
-        ex, ey = poses[b, 0], poses[b, 1]
-        hx, hy = self._arc(x, y, th, vs[:, 0], rho[:, 0], omega[:, 0], dt * 0.5)
-        g0, gm, g1 = (self._gaps(np.array([[x, hx, ex], [y, hy, ey]]).transpose(0, 2, 1), x, y) - r).T
-        with np.errstate(all="ignore"):
-            # The first root in [0, 1] of the parabola through the three (a curve bends its distance),
-            # else of the two lines between them.
-            a = 2 * (g1 - 2 * gm + g0)
-            b_ = g1 - g0 - a
-            q = -(b_ + np.copysign(np.sqrt(np.maximum(b_ * b_ - 4 * a * g0, 0.0)), b_)) / 2
-            roots = np.stack([q / a, g0 / q])
-            roots[~((roots >= 0) & (roots <= 1)) | (b_ * b_ < 4 * a * g0)] = np.inf
-            t = np.where(gm < 0, 0.5 * g0 / (g0 - gm), 0.5 + 0.5 * gm / (gm - g1))
-            t = np.where(np.isfinite(roots.min(axis=0)), roots.min(axis=0), t)
-        guess = np.clip(np.nan_to_num(np.floor(t * 1024)), 1, 1022).astype(np.intp)[:, None] + (-1, 0, 1)
-        mids, answers = self._PATHS
-        frac = np.concatenate([mids[guess].reshape(m, 30), guess / 1024], axis=1)   # 3 x 10 asked, 3 ends
-        px, py = self._arc(xc, yc, tc, vs, rho, omega, dt * frac)
-        ok = self._clear(np.stack([px[:, :30].ravel(), py[:, :30].ravel()]), r).reshape(m, 3, 10)
-        right = (ok == answers[guess]).all(axis=2)                          # (m, 3): at most one is
-        which = right.argmax(axis=1)
-        px, py = px[np.arange(m), 30 + which], py[np.arange(m), 30 + which]
-        for j in np.flatnonzero(~right.any(axis=1)):                      # wrong guesses: World's own halvings
-            v, om = self.world._moves[actions[j]]
-            start = Pose(float(x[j]), float(y[j]), float(th[j]))
-            px[j], py[j], _ = integrate_pose(start, v, om, dt * self.world._clear_part(start, v, om))
-        # Slide, what is left of the move along each axis on its own: (ex, py), then (x', ey) with
-        # x' = ex if that was clear, else px; (ex, ey) itself is blocked, so only (px, ey) is asked.
-        ok = self._clear(np.stack([np.concatenate([ex, px]), np.concatenate([py, ey])]), r)
-        slide_x = ok[:m]
-        poses[b, 0] = np.where(slide_x, ex, px)
-        poses[b, 1] = np.where(~slide_x & ok[m:], ey, py)
-        poses[b, 2] = (th + self._wdt[actions] + math.pi) % (2.0 * math.pi) - math.pi
-
-    def _contacts_at(self, z) -> np.ndarray:
-        """World.contacts at every pose of z (3, m) = (x, y, theta), (m, 4) bool: front, back, left, right."""
-        reach, m = self._reach, z.shape[1]
-        lo, hi, outside, wall = self._cells(z[:2], reach)
-        zc = z[:2, :, None]
-        rel = np.minimum(np.maximum(zc, lo), hi) - zc               # nearest point of each cell, from the centre
-        sq = rel * rel
-        sq[outside] = np.inf
-        wall &= (sq[0][:, None, :] + sq[1][:, :, None]) < reach * reach     # the wall cells within reach
-        th = z[2]
-        b = (np.arctan2(rel[1][:, :, None], rel[0][:, None, :]) - th[:, None, None] + math.pi) % (2.0 * math.pi) \
-            - math.pi
-        ab = np.abs(b)
-        quarter = np.where(ab <= math.pi / 4, 0, np.where(ab >= 3 * math.pi / 4, 1, np.where(b > 0, 2, 3)))
-        fired = ((quarter[:, :, :, None] == np.arange(4)) & wall[:, :, :, None]).reshape(m, -1, 4).any(axis=1)
-        # The four borders' segments, reach long, against the cells within reach, both axes at once:
-        # _segment_hits_box's slabs on (axis, robot, border, cell along that axis).
-        ang = th[:, None] + self._borders
-        d = reach * np.stack([np.cos(ang), np.sin(ang)])[:, :, :, None]
-        p, a0, a1 = z[:2, :, None, None], lo[:, :, None, :], hi[:, :, None, :]
-        flat = np.abs(d) < 1e-15
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t0, t1 = (a0 - p) / d, (a1 - p) / d
-        out = flat & ((p < a0) | (p > a1))
-        low, high = np.where(flat, 0.0, np.minimum(t0, t1)), np.where(flat, 1.0, np.maximum(t0, t1))
-        low = np.maximum(np.maximum(low[0][:, :, None, :], low[1][:, :, :, None]), 0.0)
-        high = np.minimum(np.minimum(high[0][:, :, None, :], high[1][:, :, :, None]), 1.0)
-        hit = wall[:, None] & ~(out[0][:, :, None, :] | out[1][:, :, :, None] | (low > high))
-        hit = hit.reshape(m, 4, -1).any(axis=2)                                       # (robot, border)
-        return fired | (hit[:, :, None] & self._border_quarters).any(axis=1)
-
-    def contacts(self) -> np.ndarray:
-        """World.contacts for every robot, (n, 4) bool: front, back, left, right."""
-        fired = np.zeros((self.n, 4), bool)
-        near = np.flatnonzero(self._near(self.poses[:, 0], self.poses[:, 1]))
-        if len(near):
-            fired[near] = self._contacts_at(self.poses[near].T)
-        return fired
-
-    def see(self, k: int) -> StereoView:
-        """Robot k's two camera images and depths."""
-        return self.world.cameras.render(self.poses[k])
-
-    def __repr__(self):
-        return f"Robots({self.n} on {self.map.name!r})"
 
 
 # =============================================================================
@@ -1968,26 +1634,22 @@ class StereoCameras:
         v = floor((camera_height + slope(row) · z) · texels per metre) where 0 <= v < 32 (on
         the wall), else the floor or ceiling seen there, then one gather of 3-byte colours.
         """
-        return self.render_many([pose])[0]
+        rays = self.rays(pose)
+        return self.compose(*self.columns(*rays), *rays)
 
-    def render_many(self, poses) -> list:
-        """render() of every pose, as a list of StereoView: the rays of all of them cast in one
-        call (the per-column work, where the calls cost more than the arithmetic), then every
-        image composed on its own (its pixels stay in the cache). The same images as render's."""
-        s, m = self.settings, self.map
-        th, tw = TEXTURE_SIZE
-        rays = [self.rays(p) for p in poses]
-        ox, oy, dx, dy = (np.concatenate(part) for part in zip(*rays)) if len(rays) > 1 else rays[0]
+    def columns(self, ox, oy, dx, dy) -> tuple:
+        """The per-column work of rendering, for rays (origins ox, oy and directions dx, dy, of any
+        number of poses): (z, base), the distance [m] to the wall each ray hits and the colour-table
+        index of that wall's texture column (int32)."""
+        m, (th, tw) = self.map, TEXTURE_SIZE
         hit = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
         pal = m.palette_index[hit.iy, hit.ix]
         u = ((hit.u % m.settings.tile_size) * (tw / m.settings.tile_size)).astype(np.intp) % tw
-        base = ((pal * 2 + hit.side) * (th * tw) + u).astype(np.int32)          # per column
-        n = 2 * s.width
-        return [self._compose(hit.distance[k * n:(k + 1) * n], base[k * n:(k + 1) * n], *ray)
-                for k, ray in enumerate(rays)]
+        return hit.distance, ((pal * 2 + hit.side) * (th * tw) + u).astype(np.int32)
 
-    def _compose(self, z, base, ox, oy, dx, dy) -> StereoView:
-        """One pose's two images from its columns: depth z and texture column base, (2 x width,)."""
+    def compose(self, z, base, ox, oy, dx, dy) -> StereoView:
+        """One pose's two images from its columns (columns(): depth z and texture column base, both
+        (2 x width,)) and its rays (rays())."""
         s, th, tw = self.settings, *TEXTURE_SIZE
         w, shape = s.width, (2, 1, s.width)
         a, b = 0, s.height

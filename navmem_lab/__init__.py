@@ -19,6 +19,8 @@ navmem.py is the paper; this package stands beside it, one module per job:
     variants ..... the experiment variants (OLVQ1, LVQ2.1, LVQ3, the inverse-time rate,
                    prioritised sweeping, the step size by visits), registered in navmem's
                    variants seam when the lab is imported
+    batched ...... many robots stepped at once (Robots) and many poses rendered at once
+                   (render_many), for the vector env
     benchmarks ... speed figures, and the soak test
     progress ..... what long runs tell while they run: lines, and tqdm bars with an ETA
     manual ....... drive the robot with the keyboard (`navmem play`)
@@ -42,6 +44,7 @@ so that ``import navmem_lab`` never needs gymnasium.
 import sys
 
 import navmem_lab.variants  # noqa: F401  (first: the variants are registered before any module reads a setting)
+from navmem_lab.batched import Robots, RobotSteps, contact_classes, fine_clearance, halving_paths, render_many
 from navmem_lab.benchmarks import (
     SOAK_CHECKS,
     bench,
@@ -250,6 +253,8 @@ __all__ = [
     # variants
     "olvq1_update", "lvq21_update", "lvq3_update", "inverse_time_rate", "olvq1_steps", "inverse_time_schedule",
     "visit_step_size", "expected_target", "sweep_priority", "PrioritizedSweeping", "prioritized_sweeping",
+    # batched
+    "Robots", "RobotSteps", "contact_classes", "fine_clearance", "halving_paths", "render_many",
     # bench
     "bench", "bench_batch", "bench_batch_clear", "bench_floor", "bench_reduction", "bench_vector_env", "bench_pim",
     "bench_sweep", "soak",

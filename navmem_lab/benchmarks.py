@@ -1,7 +1,7 @@
 """navmem_lab.benchmarks: speed figures, and the soak test.
 
 bench() measures physics steps and rendered stereo steps a second; bench_batch() robot-steps a
-second against the number of robots stepped at once (navmem.Robots beside a loop of Worlds);
+second against the number of robots stepped at once (navmem_lab.batched.Robots beside a loop of Worlds);
 bench_batch_clear() the same far from every wall; bench_floor() what the parts of a stereo step
 that cannot be skipped cost; bench_reduction() the numpy reduction beside Pillow's;
 bench_vector_env() the native vector env beside Gymnasium's SyncVectorEnv; bench_pim() the image
@@ -10,7 +10,7 @@ reduction by Pillow); bench_sweep() the speed-up of a sweep on more worker proce
 drives a robot for a million steps and checks, as it goes, that nothing breaks (soak_problem: no
 NaN, never inside a wall, images sound, no memory leak).
 
-Uses from navmem.py: World, Robots and their physics (2. World and robot), the stereo cameras (3),
+Uses from navmem.py: World and its physics (2. World and robot), the stereo cameras (3),
 train_pim and the PIM's perception (4).
 """
 
@@ -31,7 +31,6 @@ from navmem import (
     NO_CONTACT,
     NavmemError,
     PIMDataSettings,
-    Robots,
     World,
     check_range,
     grey_levels,
@@ -39,6 +38,7 @@ from navmem import (
     split_rgb,
     train_pim,
 )
+from navmem_lab.batched import Robots, render_many
 from navmem_lab.experiments import nearest_neighbour_regions
 from navmem_lab.progress import progress_bar
 from navmem_lab.sweeps import SweepSpec, local_executor, sweep
@@ -242,7 +242,7 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
 
 def bench_batch(map_name: str = "paper", sizes: Sequence[int] = (1, 4, 16, 64, 256), steps: int = 100,
                 rendered_steps: int = 256, repeats: int = 3, seed: int = 0) -> dict:
-    """Robot-steps per second against the batch size B: navmem.Robots (B robots a call) beside
+    """Robot-steps per second against the batch size B: Robots (B robots a call) beside
     B Worlds stepped in a Python loop, for the physics alone and with both cameras rendered and
     reduced (both by the cameras' own reduction).
 
@@ -297,7 +297,7 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
     def batch_rendered():
         for a in acts[:nr]:
             robots.step(a)
-            cams.reduce(np.stack([np.stack(v[:2]) for v in cams.render_many(robots.poses)]))
+            cams.reduce(np.stack([np.stack(v[:2]) for v in render_many(cams, robots.poses)]))
 
     def loop_rendered():
         for a in lists[:nr]:
@@ -318,7 +318,7 @@ def _bench_batch_of(map_name, B: int, n: int, nr: int, repeats: int, seed: int) 
 def bench_batch_clear(map_name: str = "paper", B: int = 64, steps: int = 20, repeats: int = 5,
                       seed: int = 0) -> dict:
     """Robot-steps per second of B robots far from every wall, each turning on the spot, as
-    navmem.Robots and as a loop of Worlds, best of ``repeats``: the batch's quickest case (no
+    Robots and as a loop of Worlds, best of ``repeats``: the batch's quickest case (no
     exact wall or contact test is ever needed), beside bench_batch's random driving."""
     check_range("bench_batch_clear", "B", B, 1, 100_000, integer=True)
     check_range("bench_batch_clear", "steps", steps, 1, None, integer=True)

@@ -816,7 +816,7 @@ def _print_bench(map_name, repeats: int, say) -> None:
     print(f"reduction 100x100 -> 10x10 [us an image]: Pillow an image a call {r['pillow']:.1f}, numpy a pair a "
           f"call {r['pair']:.1f} ({x(r['pillow'], r['pair'])} Pillow's speed), numpy 64 pairs a call "
           f"{r['batch']:.1f} ({x(r['pillow'], r['batch'])})")
-    print("robots stepped at once (navmem.Robots) beside a Python loop of Worlds [robot-steps/s]; physics: 100 steps")
+    print("robots stepped at once (batched.Robots) beside a Python loop of Worlds [robot-steps/s]; physics: 100 steps")
     print("of random actions from random poses (the share of robot-steps blocked and in contact beside them):")
     print("     B   physics      loop  ratio  us/robot | blocked contact | rendered  loop  ratio | "
           "us a rendered robot-step")

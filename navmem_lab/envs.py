@@ -12,7 +12,7 @@ this module is imported:
 or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Paper-v0")``.
 ``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
 
-Uses from navmem.py: World and Robots (2. World and robot: the pose, the physics, the contact
+Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact
 sensors, the cameras), the actions and classes of contact, bundled_maps and load_map (1. Map);
 for the percept wrappers GroundTruthPerception (8) and TurnedAngle (6. Memory).
 
@@ -34,15 +34,14 @@ from navmem import (
     NO_CONTACT,
     CameraSettings,
     NavmemError,
-    Robots,
     RobotSettings,
     World,
-    _contact_classes,
     bundled_maps,
     entry_behind,
     load_map,
     wrap_angle,
 )
+from navmem_lab.batched import Robots, contact_classes, render_many
 from navmem_lab.manual import interactive_backend, robot_frame
 
 try:
@@ -386,8 +385,8 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     with the registered time limit and the same seeds (an int seed s seeds sub-environment
     k with s + k), to the bit: the same observations, rewards, terminations, truncations
     and the next-step autoreset of Gymnasium's vector environments. It steps its robots with
-    one navmem.Robots call, casts all their cameras' rays in one call
-    (StereoCameras.render_many; each pair is then composed on its own) and reduces all the
+    one Robots call (navmem_lab.batched), casts all their cameras' rays in one call
+    (render_many; each pair is then composed on its own) and reduces all the
     images in one call. Measured in ``navmem bench`` runs on a shared 2-core machine, it ran
     1.8x and 1.9x SyncVectorEnv over 64 envs (1,998 against 1,115 env-steps/s at a load of 5:
     the rendering is most of a step either way; only the ratio, measured in one run, counts).
@@ -433,7 +432,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
 
     def _observe(self, contacts) -> dict:
         cams = self.world.cameras
-        views = cams.render_many(self.robots.poses)                            # the rays in one call
+        views = render_many(cams, self.robots.poses)                            # the rays in one call
         images = np.stack([np.stack([v.left, v.right]) for v in views])        # (n, 2, H, W, 3)
         if self.image_size != images.shape[2]:
             images = cams.reduce(images)
@@ -447,7 +446,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
         return {"region": np.array([r.label if r else None for r in regions], object),
                 "target": np.array(self.targets, object), "pose": self.robots.poses.copy(),
-                "class_of_contact": _contact_classes(contacts)}
+                "class_of_contact": contact_classes(contacts)}
 
     def reset(self, *, seed=None, options=None):
         seeds = [None] * self.num_envs if seed is None else \

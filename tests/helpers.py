@@ -10,6 +10,7 @@ import signal
 import time
 from pathlib import Path
 
+import numpy as np
 from PIL import Image
 
 import navmem
@@ -98,3 +99,47 @@ def install_plugins(root):
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: studentplugins\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text("[navmem.behaviours]\n" + "".join(
         f"{name} = studentplugins.{name}\n" for name in ["wiggle", "ghost", *BROKEN_PLUGINS]))
+
+
+# -- slow, obvious references of the world and the cameras ------------------------
+
+def clearance(m, x, y):
+    """Distance from (x, y) to the nearest wall cell, over the whole grid (slow and obvious)."""
+    c = m.settings.cell_size
+    iy, ix = np.nonzero(m.grid)
+    dx = np.maximum(np.maximum(ix * c - x, 0), x - (ix + 1) * c)
+    dy = np.maximum(np.maximum(iy * c - y, 0), y - (iy + 1) * c)
+    return float(np.sqrt(dx * dx + dy * dy).min())
+
+
+def reference_render(cams, pose):
+    """Both cameras, one ray and one pixel at a time (plain loops over the render's formulas, in the
+    same float32 steps): the texture row of the wall hit, or the floor or ceiling of the tile seen."""
+    s, m = cams.settings, cams.map
+    th, tw = navmem.TEXTURE_SIZE
+    ts, f32 = m.settings.tile_size, np.float32
+    ox, oy, dx, dy = cams.rays(pose)
+    hits = navmem.cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
+    textures = {}
+    n = m.settings.cells_per_tile
+    tiles = m.palette_index[n // 2::n, n // 2::n].ravel()
+    sky_start = len(m.palettes) * 2 * th * tw
+    out = np.zeros((2 * s.width, s.height, 3), np.uint8)
+    for col in range(2 * s.width):
+        z, side = hits.distance[col], int(hits.side[col])
+        pal = int(m.palette_index[hits.iy[col], hits.ix[col]])
+        if (pal, side) not in textures:
+            textures[pal, side] = navmem.wall_texture(m.palettes[pal], side)
+        u = int((hits.u[col] % ts) * (tw / ts)) % tw
+        for row in range(s.height):
+            slope, far = cams._slope[row, 0], cams._sky_dist[row, 0]
+            v = int((f32(slope * f32(z)) + f32(s.camera_height)) * cams._texel_per_m + f32(th)) - th
+            if 0 <= v < th:
+                out[col, row] = textures[pal, side][v, u]
+            else:
+                tx = int(far * f32(dx[col] / ts) + f32(ox[col] / ts))
+                ty = int(far * f32(dy[col] / ts) + f32(oy[col] / ts))
+                tile = min(max(ty * m.cols + tx, 0), len(tiles) - 1)
+                out[col, row] = np.frombuffer(cams._table[sky_start + tiles[tile] * s.height + row].tobytes(), np.uint8)
+    out = out.transpose(1, 0, 2)
+    return out[:, :s.width], out[:, s.width:], hits.distance[:s.width], hits.distance[s.width:]

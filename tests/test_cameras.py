@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import reference_render
 
 import navmem
 from navmem import CameraSettings, StereoCameras, World, cast_rays, reduce_image, split_rgb
@@ -376,38 +377,6 @@ def test_bilinear_weights_are_a_widened_triangle():
     assert (navmem.bilinear_weights(8, 8) == np.eye(8) * 2 ** 22).all()      # no reduction: the identity
 
 
-def reference_render(cams, pose):
-    """Both cameras, one ray and one pixel at a time (plain loops over the render's formulas, in the
-    same float32 steps): the texture row of the wall hit, or the floor or ceiling of the tile seen."""
-    s, m = cams.settings, cams.map
-    th, tw = navmem.TEXTURE_SIZE
-    ts, f32 = m.settings.tile_size, np.float32
-    ox, oy, dx, dy = cams.rays(pose)
-    hits = cast_rays(m.grid, m.settings.cell_size, ox, oy, dx, dy)
-    textures = {}
-    n = m.settings.cells_per_tile
-    tiles = m.palette_index[n // 2::n, n // 2::n].ravel()
-    sky_start = len(m.palettes) * 2 * th * tw
-    out = np.zeros((2 * s.width, s.height, 3), np.uint8)
-    for col in range(2 * s.width):
-        z, side = hits.distance[col], int(hits.side[col])
-        pal = int(m.palette_index[hits.iy[col], hits.ix[col]])
-        if (pal, side) not in textures:
-            textures[pal, side] = navmem.wall_texture(m.palettes[pal], side)
-        u = int((hits.u[col] % ts) * (tw / ts)) % tw
-        for row in range(s.height):
-            slope, far = cams._slope[row, 0], cams._sky_dist[row, 0]
-            v = int((f32(slope * f32(z)) + f32(s.camera_height)) * cams._texel_per_m + f32(th)) - th
-            if 0 <= v < th:
-                out[col, row] = textures[pal, side][v, u]
-            else:
-                tx = int(far * f32(dx[col] / ts) + f32(ox[col] / ts))
-                ty = int(far * f32(dy[col] / ts) + f32(oy[col] / ts))
-                tile = min(max(ty * m.cols + tx, 0), len(tiles) - 1)
-                out[col, row] = np.frombuffer(cams._table[sky_start + tiles[tile] * s.height + row].tobytes(), np.uint8)
-    out = out.transpose(1, 0, 2)
-    return out[:, :s.width], out[:, s.width:], hits.distance[:s.width], hits.distance[s.width:]
-
 
 def test_the_alike_paper_map_renders_its_floor_and_ceiling_by_rows_and_as_the_reference():
     """Its empty tiles have another palette, but no floor of theirs shows: the per-row sky, and the
@@ -422,17 +391,6 @@ def test_the_alike_paper_map_renders_its_floor_and_ceiling_by_rows_and_as_the_re
             view, ref = cams.render(pose), reference_render(cams, pose)
             assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
 
-
-@pytest.mark.parametrize("name", ["paper", "paper-painted"])
-def test_rendering_many_poses_at_once_gives_each_one_s_images(name):
-    world = World(name, seed=10)
-    poses = [world.random_pose() for _ in range(7)] + [(2.7, 4.0 + 0.151, -math.pi / 2)]
-    many = world.cameras.render_many(poses)
-    for pose, view in zip(poses, many):
-        ref = reference_render(world.cameras, pose)
-        assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
-        assert (view.depth_left == ref[2]).all() and (view.depth_right == ref[3]).all()
-    assert [len(world.cameras.render_many(poses[:1]))] == [1]
 
 
 @pytest.mark.parametrize("name", ["paper-painted", "loop"])
