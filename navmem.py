@@ -63,10 +63,10 @@ __all__ = [
     "bundled_dir", "bundled_maps", "load_map", "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "CONTACT_BORDERS", "class_of_contact",
-    "RobotSettings", "differential_drive", "wrap_angle", "integrate_pose", "open_radii", "Step", "World",
+    "RobotSettings", "differential_drive", "wrap_angle", "integrate_pose", "Step", "World",
     # 3. Stereo cameras
-    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "bilinear_weights",
-    "reduce_image", "split_rgb", "StereoCameras",
+    "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "split_rgb",
+    "StereoCameras",
     # 4. Processing Image Module
     "two_nearest", "in_window", "lvq1_update", "lvq2_update", "linear_rate", "fit_scaling", "knn_correct",
     "init_class_balanced", "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ",
@@ -963,34 +963,6 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
                 wrap_angle(th2))
 
 
-_OPEN_REACH = 4            # cells: walls farther than this are not looked for (the radii are capped)
-
-
-def open_radii(grid: np.ndarray, cell: float, reach: int = _OPEN_REACH) -> np.ndarray:
-    """Per cell, the least gap [m] between the cell's square and a wall cell's square, less 1e-9 (0 on walls),
-    over the walls within ``reach`` cells along each axis; a cell with none that near gets
-    reach * cell, which every farther wall's gap is at least. Memory in the grid's size."""
-    grid = np.asarray(grid, bool)
-    h, w = grid.shape
-    walls = np.pad(grid, reach)                    # outside the grid: no wall, as before
-    best = np.full(grid.shape, float(reach))
-    for dy in range(-reach, reach + 1):
-        for dx in range(-reach, reach + 1):
-            gap = math.hypot(max(abs(dx) - 1, 0), max(abs(dy) - 1, 0))   # between two squares [cells]
-            near = walls[reach + dy:reach + dy + h, reach + dx:reach + dx + w]
-            np.minimum(best, np.where(near, gap, np.inf), out=best)
-    out = best * cell - 1e-9
-    out[grid] = 0.0
-    return out
-
-
-def _open_radii(grid: np.ndarray, cell: float) -> list:
-    """Per free cell, a lower bound of how far its whole square is from every wall cell [m], less
-    1e-9 (0 on walls): a disk of a smaller radius centred anywhere in the cell touches no wall. As
-    lists, for the physics. Computed per World (a few milliseconds), so nothing is kept between maps."""
-    return open_radii(grid, cell).tolist()
-
-
 class Step(NamedTuple):
     """What one step did and what the robot felt afterwards."""
 
@@ -1044,7 +1016,6 @@ class World:
                               f"cell ({ms.cell_size / 2:g} m), so dt < {ms.cell_size / 2 / fastest:g}")
         self._rows = [bytes(row) for row in self.map.grid]      # pure-Python lookups are fastest here
         self._cell = ms.cell_size
-        self._open = _open_radii(self.map.grid, ms.cell_size)
         self._moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
         self._cameras = None
         self._camera_settings = camera
@@ -1054,13 +1025,11 @@ class World:
     # -- poses -----------------------------------------------------------
     def is_free(self, x: float, y: float) -> bool:
         """True where the robot's disk centred at (x, y) [m] touches no wall."""
-        return self._clear(x, y, self.robot.radius)
+        return self.is_clear(x, y, self.robot.radius)
 
-    def _clear(self, x, y, r):
+    def is_clear(self, x: float, y: float, r: float) -> bool:
+        """True where a disk of radius r [m] centred at (x, y) touches no wall (the robot's body: is_free)."""
         c, rows = self._cell, self._rows
-        iy, ix = math.floor(y / c), math.floor(x / c)
-        if 0 <= iy < len(rows) and 0 <= ix < len(rows[0]) and self._open[iy][ix] >= r:
-            return True                     # a disk of radius r anywhere in this cell touches no wall
         r2 = r * r
         for iy in range(math.floor((y - r) / c), math.floor((y + r) / c) + 1):
             if iy < 0 or iy >= len(rows):
@@ -1149,14 +1118,14 @@ class World:
         dt, r = self.robot.dt, self.robot.radius
         start = self.pose
         end = integrate_pose(start, v, omega, dt)
-        blocked = not self._clear(end.x, end.y, r)
+        blocked = not self.is_clear(end.x, end.y, r)
         if blocked:
             p = integrate_pose(start, v, omega, dt * self.clear_part(start, v, omega))
             x, y = p.x, p.y
             # Slide: what is left of the move, along each axis on its own (walls are axis-aligned).
-            if self._clear(end.x, y, r):
+            if self.is_clear(end.x, y, r):
                 x = end.x
-            if self._clear(x, end.y, r):
+            if self.is_clear(x, end.y, r):
                 y = end.y
             end = Pose(x, y, wrap_angle(start.theta + omega * dt))
         self.pose = end
@@ -1172,7 +1141,7 @@ class World:
         for _ in range(10):
             mid = (lo + hi) / 2
             p = integrate_pose(start, v, omega, dt * mid)
-            if self._clear(p.x, p.y, r):
+            if self.is_clear(p.x, p.y, r):
                 lo = mid
             else:
                 hi = mid
@@ -1190,7 +1159,7 @@ class World:
         """
         x, y, th = self.pose
         reach = self.robot.radius + self.robot.contact_margin
-        if self._clear(x, y, reach):              # nothing within reach: the usual, quick case
+        if self.is_clear(x, y, reach):              # nothing within reach: the usual, quick case
             return (False, False, False, False)
         c, rows = self._cell, self._rows
         fired = [False, False, False, False]      # front, back, left, right
@@ -1474,84 +1443,6 @@ def wall_texture(palette: str, side: int = 0) -> np.ndarray:
     return np.clip(img, 0, 255).astype(np.uint8)
 
 
-_FIXED_POINT = 22            # Pillow's 8-bit resampling: coefficients in units of 2^-22
-_WEIGHTS = {}               # (n_in, n_out) -> weight matrix, made once
-_ONE_THREAD_GEMM = 65536 * 4    # OpenBLAS multiplies on one thread up to m·n·k = this
-
-
-def bilinear_weights(n_in: int, n_out: int) -> np.ndarray:
-    """The (n_out, n_in) matrix W of Pillow's bilinear reduction along one axis: out = W · in.
-
-    A triangle filter widened by the reduction factor s = n_in / n_out (so that every
-    output pixel averages its whole patch, the paper's "integrated scaling"): output
-    pixel o, centred at c = (o + 0.5)·s in input pixels, weighs input pixel x by
-    max(0, 1 - |x + 0.5 - c| / s) over x in [round(c - s), round(c + s)), the weights
-    normalised to sum 1, then rounded to fixed point as Pillow does (integers in units
-    of 2^-22: so that W · in, with Pillow's rounding, gives its very output).
-    """
-    key = (int(n_in), int(n_out))
-    if key not in _WEIGHTS:
-        scale = n_in / n_out
-        width = max(scale, 1.0)                      # the filter's half-width [input pixels]
-        w = np.zeros((n_out, n_in))
-        for o in range(n_out):
-            centre = (o + 0.5) * scale
-            lo, hi = max(int(centre - width + 0.5), 0), min(int(centre + width + 0.5), n_in)
-            taps = [max(0.0, 1.0 - abs((x - centre + 0.5) * (1.0 / width))) for x in range(lo, hi)]
-            total = 0.0
-            for t in taps:                           # summed in order, as Pillow does
-                total += t
-            w[o, lo:hi] = np.floor(np.array(taps) / (total or 1.0) * (1 << _FIXED_POINT) + 0.5)
-        w.flags.writeable = False
-        _WEIGHTS[key] = w
-    return _WEIGHTS[key]
-
-
-def _fixed_point_round(t: np.ndarray) -> np.ndarray:
-    """Pillow's rounding of a fixed-point sum to a grey level: floor(t / 2^22 + 1/2), clipped to 0..255."""
-    t += 1 << (_FIXED_POINT - 1)
-    t *= 1.0 / (1 << _FIXED_POINT)
-    np.floor(t, out=t)
-    return np.clip(t, 0, 255, out=t)
-
-
-def reduce_image(image: np.ndarray, size: int = 10) -> np.ndarray:
-    """Reduce RGB images (..., H, W, 3) uint8 to (..., size, size, 3): out = Wy · image · Wxᵀ.
-
-    Wx = bilinear_weights(W, size), Wy = bilinear_weights(H, size), per colour plane:
-    Pillow's bilinear filter, which widens by the reduction factor so that every output
-    pixel averages its whole patch (the paper's "integrated scaling"). Done as Pillow
-    does it, the horizontal pass first, its result rounded to whole grey levels, then the
-    vertical one; the sums are exact in float64 (integers below 2^31), so the output is
-    Pillow's to the bit where Pillow takes the passes in this order (every image not far
-    taller than wide; Pillow 13 starts with the vertical pass on those, and then it
-    differs from it by at most one grey level). A batch is one call.
-    """
-    image = np.asarray(image)
-    if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
-        raise NavmemError(f"reduce_image expects (H, W, 3) uint8 RGB images (or a batch of them, (..., H, W, 3)), "
-                          f"not {image.dtype} of shape {image.shape}; convert with "
-                          "np.clip(image, 0, 255).astype(np.uint8)")
-    *batch, h, w, _ = image.shape
-    n = math.prod(batch)
-    if n > 4:                 # a few images a time: their float copies stay in the cache (3x faster at 128)
-        flat = image.reshape(n, h, w, 3)
-        return np.concatenate([reduce_image(flat[k:k + 4], size) for k in range(0, n, 4)]).reshape(
-            *batch, size, size, 3)
-    planes = np.empty((n, h, 3, w))                  # every row's colour planes, one after another
-    planes[...] = image.reshape(n, h, w, 3).transpose(0, 1, 3, 2)
-    planes, wx = planes.reshape(-1, w), bilinear_weights(w, size).T
-    # In blocks small enough that OpenBLAS runs each on one thread: on a busy machine its
-    # threads wait for each other (a stereo pair took 5x as long in one product as in three).
-    step = max(1, _ONE_THREAD_GEMM // (w * size))
-    rows = np.empty((len(planes), size))
-    for k in range(0, len(planes), step):
-        np.matmul(planes[k:k + step], wx, out=rows[k:k + step])
-    rows = _fixed_point_round(rows).reshape(n, h, 3 * size)                              # [image, y, (colour, o)]
-    out = _fixed_point_round(bilinear_weights(h, size) @ rows)                          # [image, p, (colour, o)]
-    return out.reshape(n, size, 3, size).transpose(0, 1, 3, 2).astype(np.uint8).reshape(*batch, size, size, 3)
-
-
 def split_rgb(image: np.ndarray) -> tuple:
     """RGB splitting: one (H, W) plane per colour component, values 0..255."""
     return image[..., 0], image[..., 1], image[..., 2]
@@ -1588,7 +1479,9 @@ class StereoCameras:
             ceiling = s.ceiling_tint * band + (1 - s.ceiling_tint) * np.array([200, 205, 215.0])
             sky.append(np.where(below[:, None], floor, ceiling) * shade)
         colours = np.concatenate([textures.reshape(-1, 3), np.clip(np.concatenate(sky), 0, 255).astype(np.uint8)])
-        self._table = colours.view(np.dtype((np.void, 3))).ravel()        # take() copies 3 bytes a pixel
+        self.colour_table = colours.view(np.dtype((np.void, 3))).ravel()        # take() copies 3 bytes a pixel
+        """Every colour a pixel can take, 3 bytes each: the wall textures, then each palette's floor and
+        ceiling rows; an image is one np.take of it by the pixels' indices."""
         self._rows = np.arange(s.height, dtype=np.intp)[:, None]
         n = map.settings.cells_per_tile
         tile_palette = map.palette_index[n // 2::n, n // 2::n].ravel()      # [ty * cols + tx]
@@ -1599,22 +1492,6 @@ class StereoCameras:
         cx = ((np.arange(s.width) + 0.5) / s.width * 2 - 1) * math.tan(s.fov / 2)
         self._cx = np.concatenate([cx, cx])                                 # both cameras at once
         self._side = np.repeat([-s.baseline / 2, s.baseline / 2], s.width)  # left camera, then right
-        # One palette under every tile (the paper's alike regions): each image row's floor or
-        # ceiling colour is the same wherever the robot is, so off the walls the index is per row.
-        # (Tiles with no free cell never show their floor: walls two cells thick hide them, unless
-        # the cameras look over the walls, whose "ceiling" then lies behind them, anywhere.)
-        rows_, cols_ = map.grid.shape[0] // n, map.grid.shape[1] // n
-        seen = (~np.asarray(map.grid, bool)).reshape(rows_, n, cols_, n).any(axis=(1, 3)).ravel()
-        if s.camera_height >= map.settings.wall_height or not seen.any():
-            seen[:] = True
-        one = (tile_palette[seen] == tile_palette[seen][0]).all()
-        self._one_sky = self._tile_sky[seen.argmax()] + self._rows if one else None
-        if self._one_sky is not None:            # then every image starts as the same floor and ceiling
-            self._sky_image = np.broadcast_to(np.take(self._table, self._one_sky), (2, s.height, s.width)).copy()
-        # The wall of a column z away spans the rows whose up-slope is in [-camera_height / z,
-        # (wall_height - camera_height) / z): the rows seen through no wall lie outside both ends'.
-        self._slopes = slope
-        self._wall_height = map.settings.wall_height
         self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.int32))
         self._sky_buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp),
                              np.empty((2, s.height, s.width), np.intp))
@@ -1652,13 +1529,10 @@ class StereoCameras:
         (2 x width,)) and its rays (rays())."""
         s, th, tw = self.settings, *TEXTURE_SIZE
         w, shape = s.width, (2, 1, s.width)
-        a, b = 0, s.height
-        if self._one_sky is not None:                # only the rows a wall can reach need the passes below
-            a, b = self._wall_rows(float(z.min()), float(z.max()))
-        height, idx = (buf[:, a:b] for buf in self._buffers)
+        height, idx = self._buffers
         # Texture row of every pixel (row 0 is the floor end); the +th keeps the truncation
         # towards zero from folding small negatives onto row 0.
-        np.multiply(self._slope[a:b], z.astype(np.float32).reshape(shape), out=height)
+        np.multiply(self._slope, z.astype(np.float32).reshape(shape), out=height)
         height += s.camera_height
         height *= self._texel_per_m
         height += th
@@ -1667,27 +1541,10 @@ class StereoCameras:
         wall = v.view(np.uint32) < th
         v *= tw
         v += base.reshape(shape)
-        np.copyto(idx, self._sky(ox, oy, dx, dy) if self._one_sky is None else self._one_sky[a:b])
+        np.copyto(idx, self._sky(ox, oy, dx, dy))
         np.copyto(idx, v, where=wall)
-        if self._one_sky is None:
-            img = np.take(self._table, idx).view(np.uint8).reshape(2, s.height, w, 3)
-        else:
-            img = self._sky_image.copy()
-            img[:, a:b] = np.take(self._table, idx)
-            img = img.view(np.uint8).reshape(2, s.height, w, 3)
+        img = np.take(self.colour_table, idx).view(np.uint8).reshape(2, s.height, w, 3)
         return StereoView(img[0], img[1], z[:w], z[w:])
-
-    def _wall_rows(self, near: float, far: float) -> tuple:
-        """The image rows (first, stop) a wall between near and far [m] can reach, a row's margin
-        either side (the passes round in float32); the others show the floor or the ceiling."""
-        s = self.settings
-        if not near > 0:
-            return 0, s.height
-        up, down = s.camera_height, self._wall_height - s.camera_height
-        top = max(down / near, down / far) + 2 / s.focal_px          # the largest up-slope a wall shows
-        bottom = min(-up / near, -up / far) - 2 / s.focal_px
-        rows = np.flatnonzero((self._slopes <= top) & (self._slopes >= bottom))
-        return (int(rows[0]), int(rows[-1]) + 1) if len(rows) else (0, 0)
 
     def _sky(self, ox, oy, dx, dy) -> np.ndarray:
         """The floor or ceiling colour index of every pixel, (2, height, width): the tile under the
@@ -1709,34 +1566,22 @@ class StereoCameras:
         return row
 
     def reduce(self, image: np.ndarray) -> np.ndarray:
-        """Bilinear reduction of camera images (..., H, W, 3) to reduced x reduced pixels.
-
-        The same bits as Pillow's resize of each image (and as reduce_image; the tests check
-        both). A batch is reduced in two calls: the images stacked into one tall image, whose
-        rows Pillow reduces in one resize (its horizontal pass, rounded to grey levels, as it
-        does for one image), then the vertical pass, out = Wy · rows, by numpy, exact in float64.
-        On this 2-core machine that is about 1.3x Pillow an image at a time, where numpy's two
-        products were no faster than Pillow. Up to four images, and images taller than wide (for
-        which Pillow may take its passes in the other order), go one at a time through Pillow.
-        """
+        """Reduce camera images (..., H, W, 3) uint8 to (..., reduced, reduced, 3), one at a time by
+        Pillow's bilinear resize: its triangle filter widens by the reduction factor, so that every
+        output pixel averages its whole patch (the paper's "integrated scaling"; tests/helpers.py
+        writes it out as two matrices, and the tests check Pillow against them)."""
         from PIL import Image
         image = np.asarray(image)
         if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
-            return reduce_image(image, self.settings.reduced)           # its error message
+            raise NavmemError(f"StereoCameras.reduce expects (H, W, 3) uint8 RGB images (or a batch of them, "
+                              f"(..., H, W, 3)), not {image.dtype} of shape {image.shape}; convert with "
+                              "np.clip(image, 0, 255).astype(np.uint8)")
         *batch, h, w, _ = image.shape
         size = self.settings.reduced
         flat = np.ascontiguousarray(image.reshape(-1, h, w, 3))
         out = np.empty((len(flat), size, size, 3), np.uint8)
-        if h > w or len(flat) <= 4:                 # (a pair alone: Pillow's own two passes are as quick)
-            for k, one in enumerate(flat):
-                out[k] = np.asarray(Image.fromarray(one).resize((size, size), Image.BILINEAR))
-            return out.reshape(*batch, size, size, 3)
-        wy = bilinear_weights(h, size)
-        for k in range(0, len(flat), 256):                    # 256 images a resize: 7.7 MB of rows at 100x100
-            part = flat[k:k + 256]
-            tall = Image.fromarray(part.reshape(-1, w, 3)).resize((size, len(part) * h), Image.BILINEAR)
-            rows = np.asarray(tall).reshape(len(part), h, 3 * size).astype(np.float64)
-            out[k:k + 256] = _fixed_point_round(np.matmul(wy, rows)).reshape(len(part), size, size, 3)
+        for k, one in enumerate(flat):
+            out[k] = np.asarray(Image.fromarray(one).resize((size, size), Image.BILINEAR))
         return out.reshape(*batch, size, size, 3)
 
     def __repr__(self):
@@ -2539,18 +2384,12 @@ class ViewSettings:
         check_range("ViewSettings", "epochs", self.epochs, 1, 1000, integer=True)
 
 
-_MATCH_TABLES = {}      # (disparities D, width w, half-block r) -> column_disparities' tables
-
-
 def _match_tables(D: int, w: int, r: int) -> tuple:
     """column_disparities' tables for D disparities over w columns and windows of 2r + 1, (D, w):
     where (d, x) has no partner (x < d), and how many columns its window averages (float32)."""
-    if (D, w, r) not in _MATCH_TABLES:
-        x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
-        lo = np.maximum(x1[None, :], np.arange(D)[:, None])                  # first column with a partner
-        _MATCH_TABLES[(D, w, r)] = (np.arange(w)[None, :] < np.arange(D)[:, None],
-                                    np.maximum(x2 - lo, 1).astype(np.float32))
-    return _MATCH_TABLES[(D, w, r)]
+    x1, x2 = np.clip(np.arange(w) - r, 0, w), np.clip(np.arange(w) + r + 1, 0, w)
+    lo = np.maximum(x1[None, :], np.arange(D)[:, None])                      # first column with a partner
+    return np.arange(w)[None, :] < np.arange(D)[:, None], np.maximum(x2 - lo, 1).astype(np.float32)
 
 
 def _batched(f, strips, size: int = 128) -> np.ndarray:
@@ -2560,16 +2399,17 @@ def _batched(f, strips, size: int = 128) -> np.ndarray:
     return np.concatenate([f(strips[i:i + size]) for i in range(0, len(strips), size)])
 
 
-def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndarray:
+def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0, at_once: bool | None = None) -> np.ndarray:
     """column_disparities of columns x0 .. W-1 only (the others' sums are not made), (n, W - x0)."""
     n, _, rows, w = strips.shape
+    at_once = n < 16 if at_once is None else at_once
     start, width = max(x0 - r, 0), w - x0
     # Columns first, the strips last (every slice below is one contiguous block). The column sums
     # Σ_rows |L[x'] - R[x' - d]| sit at x' = x0 - r + i, zero where x' has no partner or lies off
     # the strip, so that a window's sum is a sum of 2r + 1 shifted copies.
     grey = strips.dtype == np.uint8
     sums = np.zeros((D, width + 2 * r, n), (np.uint16 if rows <= 257 else np.uint32) if grey else np.float32)
-    if n < 16:                                       # a few strips: every disparity at once (fewer calls)
+    if at_once:                                      # a few strips: every disparity at once (fewer calls)
         kind = (np.int16 if rows <= 128 else np.int32) if grey else np.float32
         L, R = strips[:, 0, :, start:].astype(kind), strips[:, 1].astype(kind)
         padded = np.concatenate([np.zeros((n, rows, D - 1), kind), R], axis=2)
@@ -2602,7 +2442,7 @@ def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndar
     cost /= count                                    # float32 S / count, as float64 then rounded (see below)
     np.copyto(cost, np.inf, where=no_partner)
     take = lambda k: np.take_along_axis(cost, np.clip(k, 0, D - 1)[None], axis=0)[0]
-    if n < 16:                                       # argmin over d (the first of ties)
+    if at_once:                                      # argmin over d (the first of ties)
         d0 = np.argmin(cost, axis=0)
         c0 = take(d0)
     else:                                            # the same, a plane at a time
@@ -2621,7 +2461,8 @@ def _disparities(strips, D: int, r: int, subpixel: bool, x0: int = 0) -> np.ndar
     return np.ascontiguousarray((d0 + np.clip(offset, -0.5, 0.5)).T)
 
 
-def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel: bool = True) -> np.ndarray:
+def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel: bool = True,
+                       at_once: bool | None = None) -> np.ndarray:
     """Disparity [px] of every column of the left strips, (N, W), by block matching.
 
     strips (N, 2, rows, W): left then right, grey. The left camera is on the
@@ -2636,13 +2477,17 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
     column sums Σ_rows |L - R| are whole numbers, made in 8 and 16 bits (|a - b| = max - min)
     and run-summed in 32; each mean is the exact window sum over its count, rounded once to
     float32 (as float64 then float32 would: a quotient by 3, 5, 6 or 7 never falls on a tie).
+
+    ``at_once``: every disparity in one pass of a few large calls (quick for a few strips), or one
+    disparity at a time over the whole batch (quick for many); None, the default, takes the first
+    under 16 strips. The same disparities either way (the tests check; bench prints what each buys).
     """
     strips = np.asarray(strips)
     if strips.ndim != 4 or strips.shape[1] != 2:
         raise NavmemError(f"stereo strips must be (N, 2, rows, W), not {strips.shape}")
     n, _, rows, w = strips.shape
     check_range("column_disparities", "max_disparity", max_disparity, 0, w - 1, integer=True)
-    return _batched(lambda s: _disparities(s, max_disparity + 1, block // 2, subpixel), strips)
+    return _batched(lambda s: _disparities(s, max_disparity + 1, block // 2, subpixel, at_once=at_once), strips)
 
 
 def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range: float = np.inf) -> np.ndarray:
@@ -2653,28 +2498,11 @@ def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range:
     return np.minimum(z, max_range)
 
 
-def _medians(values) -> np.ndarray:
-    """numpy.median along the last axis, to the bit, without its per-call cost (a sort and the middle one or two)."""
-    m = values.shape[-1]
-    if m == 0:
-        return np.full(values.shape[:-1], np.nan)
-    s = np.sort(values, axis=-1)
-    middle = s[..., m // 2] if m % 2 else (s[..., m // 2 - 1] + s[..., m // 2]) / 2
-    return np.where(np.isnan(s[..., -1]), np.nan, middle)      # a NaN sorts last; median gives NaN
-
-
 def _band_medians(values, n_bands: int) -> np.ndarray:
-    """Median of (N, W) per-column values in n_bands column bands, (N, n_bands).
-
-    The bands are numpy.array_split's: the first W % n_bands of them one column wider."""
+    """Median of (N, W) per-column values in n_bands column bands, (N, n_bands): numpy.array_split's
+    bands, the first W % n_bands of them one column wider."""
     values = np.asarray(values, float)
-    n, w = values.shape
-    k, narrow = w % n_bands, w // n_bands
-    wide = k * (narrow + 1)
-    if k == 0:
-        return _medians(values.reshape(n, n_bands, narrow))
-    return np.concatenate([_medians(values[:, :wide].reshape(n, k, narrow + 1)),
-                           _medians(values[:, wide:].reshape(n, n_bands - k, narrow))], axis=1)
+    return np.stack([np.median(band, axis=1) for band in np.array_split(values, n_bands, axis=1)], axis=1)
 
 
 def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSettings | None = None) -> np.ndarray:
@@ -2774,7 +2602,7 @@ class ProcessingImageModule:
         s = self.cameras.settings
         return distance_profiles(strips, s.focal_px, s.baseline, self.view.settings)
 
-    def _prepare(self, left, right) -> tuple:
+    def prepare(self, left, right) -> tuple:
         """Reduced images and grey strips of a batch of stereo pairs, as the training views were made."""
         left, right = np.asarray(left), np.asarray(right)
         s = self.cameras.settings
@@ -2802,7 +2630,7 @@ class ProcessingImageModule:
         single = np.ndim(left) == 3
         if single:
             left, right = np.asarray(left)[None], np.asarray(right)[None]
-        images, strips = self._prepare(left, right)
+        images, strips = self.prepare(left, right)
         region, view = self.region.predict(images), self.view.predict(self.profiles(strips))
         return (int(region[0]), int(view[0])) if single else (region, view)
 
@@ -4437,7 +4265,7 @@ class Coordinator:
                 if entry not in reg.openings:
                     continue
                 for target in self.map.regions:
-                    exit = self._route_exit(reg, target, entry)
+                    exit = self.route_exit(reg, target, entry)
                     for k, b in enumerate(self.behaviours):
                         if exit is not None and behaviour_fits(b, reg, entry, exit):
                             self.q[reg.index, e, target.index, k] = self.settings.prior
@@ -4503,7 +4331,7 @@ class Coordinator:
         fits = {exit for _, _, exit in self.choices(region, entry)}
         return {x: (self.map.neighbours(region)[x].label, OPPOSITE_SIDE[x]) for x in region.openings if x in fits}
 
-    def _route_exit(self, region: Region, target: Region, entry: str | None = None) -> str | None:
+    def route_exit(self, region: Region, target: Region, entry: str | None = None) -> str | None:
         """The side of ``region`` that a shortest route to ``target`` leaves by (None when there, or when
         no route leads there: a map may hold separate loops). Given the side ``entry`` it came in by,
         the shortest route the behaviours can drive (_drive_lengths: none leaves by its entry

@@ -44,17 +44,31 @@ so that ``import navmem_lab`` never needs gymnasium.
 import sys
 
 import navmem_lab.variants  # noqa: F401  (first: the variants are registered before any module reads a setting)
-from navmem_lab.batched import Robots, RobotSteps, contact_classes, fine_clearance, halving_paths, render_many
+from navmem_lab.batched import (
+    OPEN_REACH,
+    Robots,
+    RobotSteps,
+    contact_classes,
+    fine_clearance,
+    halving_paths,
+    open_radii,
+    render_many,
+)
 from navmem_lab.benchmarks import (
     SOAK_CHECKS,
     bench,
     bench_batch,
     bench_batch_clear,
+    bench_fast_paths,
     bench_floor,
     bench_pim,
-    bench_reduction,
+    bench_report,
     bench_sweep,
     bench_vector_env,
+    format_bench,
+    format_bench_sweep,
+    format_pim_bench,
+    format_soak,
     soak,
     soak_problem,
 )
@@ -92,6 +106,8 @@ from navmem_lab.diagnostics import (
     AliasingRow,
     aliasing,
     dyna_steps,
+    format_aliasing,
+    format_upper_aliasing,
     indistinguishable,
     localisation_crossings,
     percept_mixing,
@@ -104,6 +120,7 @@ from navmem_lab.experiments import (
     ablation,
     confusion_matrix,
     evaluate_pim,
+    format_pim_evaluation,
     nearest_neighbour_regions,
     reproduce,
 )
@@ -216,7 +233,8 @@ _ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "NavMemVector
 
 __all__ = [
     # experiments
-    "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "confusion_matrix", "nearest_neighbour_regions",
+    "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "format_pim_evaluation", "confusion_matrix",
+    "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
@@ -233,6 +251,7 @@ __all__ = [
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
+    "format_aliasing", "format_upper_aliasing",
     # localisation
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
     "localisation_figures", "localisation_inputs", "format_localisation_figures", "trajectory_frames",
@@ -254,10 +273,11 @@ __all__ = [
     "olvq1_update", "lvq21_update", "lvq3_update", "inverse_time_rate", "olvq1_steps", "inverse_time_schedule",
     "visit_step_size", "expected_target", "sweep_priority", "PrioritizedSweeping", "prioritized_sweeping",
     # batched
-    "Robots", "RobotSteps", "contact_classes", "fine_clearance", "halving_paths", "render_many",
+    "Robots", "RobotSteps", "contact_classes", "OPEN_REACH", "open_radii", "fine_clearance", "halving_paths",
+    "render_many",
     # bench
-    "bench", "bench_batch", "bench_batch_clear", "bench_floor", "bench_reduction", "bench_vector_env", "bench_pim",
-    "bench_sweep", "soak",
+    "bench", "bench_batch", "bench_batch_clear", "bench_floor", "bench_fast_paths", "bench_vector_env", "bench_pim",
+    "bench_sweep", "soak", "bench_report", "format_bench", "format_bench_sweep", "format_pim_bench", "format_soak",
     "soak_problem", "SOAK_CHECKS",
     # progress
     "Progress", "progress_bar",

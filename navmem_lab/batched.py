@@ -7,7 +7,7 @@ caster. NavMemVectorEnv (envs) steps its robots with them; `navmem bench --vecto
 against a World a robot (docs/guide/many-robots.rst).
 
 Uses from navmem.py: World, Pose, RobotSettings, ACTIONS and ACTION_NAMES, differential_drive,
-integrate_pose, NO_CONTACT, CONTACT_BORDERS and open_radii (2. World and robot); CameraSettings,
+integrate_pose, NO_CONTACT and CONTACT_BORDERS (2. World and robot); CameraSettings,
 StereoCameras and StereoView (3. Stereo cameras).
 """
 
@@ -33,7 +33,6 @@ from navmem import (
     check_range,
     differential_drive,
     integrate_pose,
-    open_radii,
 )
 
 
@@ -64,6 +63,28 @@ class RobotSteps(NamedTuple):
 
 
 
+OPEN_REACH = 4
+"""Cells: open_radii looks no farther for walls (its radii are capped at OPEN_REACH cells)."""
+
+
+def open_radii(grid: np.ndarray, cell: float, reach: int = OPEN_REACH) -> np.ndarray:
+    """Per cell, the least gap [m] between the cell's square and a wall cell's square, less 1e-9 (0 on walls),
+    over the walls within ``reach`` cells along each axis; a cell with none that near gets
+    reach * cell, which every farther wall's gap is at least. Memory in the grid's size."""
+    grid = np.asarray(grid, bool)
+    h, w = grid.shape
+    walls = np.pad(grid, reach)                    # outside the grid: no wall, as before
+    best = np.full(grid.shape, float(reach))
+    for dy in range(-reach, reach + 1):
+        for dx in range(-reach, reach + 1):
+            gap = math.hypot(max(abs(dx) - 1, 0), max(abs(dy) - 1, 0))   # between two squares [cells]
+            near = walls[reach + dy:reach + dy + h, reach + dx:reach + dx + w]
+            np.minimum(best, np.where(near, gap, np.inf), out=best)
+    out = best * cell - 1e-9
+    out[grid] = 0.0
+    return out
+
+
 _FINE = {}              # (grid, cell, radii, sub) -> the fine clearance classes of a map, made once
 
 
@@ -72,7 +93,7 @@ def fine_clearance(grid: np.ndarray, cell: float, radius: float, reach: float, s
     ``reach`` centred anywhere in it touches no wall, 1 where one of ``radius`` touches none, 2
     elsewhere (there the exact test decides). From the least gap between the square, grown by
     1e-7 m on every side (a point's rounding to its square), and the wall cells within reach,
-    less 1e-9 m, as navmem.open_radii: a lower bound of the distance to every wall."""
+    less 1e-9 m, as open_radii: a lower bound of the distance to every wall."""
     grid = np.asarray(grid, bool)
     key = (grid.tobytes(), grid.shape, cell, radius, reach, sub)
     if key not in _FINE:
@@ -195,7 +216,7 @@ class Robots:
         self.world.reset(self.poses[0])
         return self.poses
 
-    def _near(self, x, y) -> np.ndarray:
+    def clearance_classes(self, x, y) -> np.ndarray:
         """The fine clearance class (0 clear of reach, 1 clear, 2 unknown) of every point."""
         return self._fine[(y * self._per_m).astype(np.intp) * self._fine_stride + (x * self._per_m).astype(np.intp)]
 
@@ -212,7 +233,7 @@ class Robots:
         return lo, hi, cells > last[:, :, None], self._flat[corner[:, None, None] + offsets]
 
     def _clear(self, z, r: float) -> np.ndarray:
-        """World._clear for every point of z (2, m) = (x, y): True where a disk of radius r touches no wall.
+        """World.is_clear for every point of z (2, m) = (x, y): True where a disk of radius r touches no wall.
 
         (World's also says False where the disk's square leaves the map; the map's outer ring of
         wall, a cell wide, keeps every disk that is near free space from reaching that far.)"""
@@ -263,7 +284,7 @@ class Robots:
         np.add(x, a * c + rho * (np.sin(th2) - s), out=ex)             # integrate_pose, as _arc
         np.add(y, a * s - rho * (np.cos(th2) - c), out=ey)
         np.copyto(eth, np.where(self._straight[actions], th, (th2 + math.pi) % (2.0 * math.pi) - math.pi))
-        near = self._near(ex, ey)
+        near = self.clearance_classes(ex, ey)
         blocked = np.zeros(self.n, bool)
         contacts = np.zeros((self.n, 4), bool)
         classes = np.full(self.n, NO_CONTACT)
@@ -361,7 +382,7 @@ class Robots:
     def contacts(self) -> np.ndarray:
         """World.contacts for every robot, (n, 4) bool: front, back, left, right."""
         fired = np.zeros((self.n, 4), bool)
-        near = np.flatnonzero(self._near(self.poses[:, 0], self.poses[:, 1]))
+        near = np.flatnonzero(self.clearance_classes(self.poses[:, 0], self.poses[:, 1]))
         if len(near):
             fired[near] = self._contacts_at(self.poses[near].T)
         return fired

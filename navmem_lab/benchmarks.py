@@ -3,10 +3,9 @@
 bench() measures physics steps and rendered stereo steps a second; bench_batch() robot-steps a
 second against the number of robots stepped at once (navmem_lab.batched.Robots beside a loop of Worlds);
 bench_batch_clear() the same far from every wall; bench_floor() what the parts of a stereo step
-that cannot be skipped cost; bench_reduction() the numpy reduction beside Pillow's;
-bench_vector_env() the native vector env beside Gymnasium's SyncVectorEnv; bench_pim() the image
-module's training time and stereo pairs a second (beside the 1-NN baseline, and beside the
-reduction by Pillow); bench_sweep() the speed-up of a sweep on more worker processes. soak()
+that cannot be skipped cost; bench_vector_env() the native vector env beside Gymnasium's
+SyncVectorEnv; bench_pim() the image module's training time and stereo pairs a second (beside the
+1-NN baseline); bench_sweep() the speed-up of a sweep on more worker processes. soak()
 drives a robot for a million steps and checks, as it goes, that nothing breaks (soak_problem: no
 NaN, never inside a wall, images sound, no memory leak).
 
@@ -31,10 +30,11 @@ from navmem import (
     NO_CONTACT,
     NavmemError,
     PIMDataSettings,
+    ViewSettings,
     World,
     check_range,
+    column_disparities,
     grey_levels,
-    reduce_image,
     split_rgb,
     train_pim,
 )
@@ -51,8 +51,7 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
     Rates are for already rendered 100x100 pairs (rendering is the cameras' cost, not the
     module's), best of three runs each: 'region+view' is the whole classify of a batch of
     ``pairs`` (reduction, both classifiers, block matching); 'per_pair' the same, a pair a call
-    (the obvious loop; the tests check that both give the same classes); 'region+view_pillow' the
-    batch with its images reduced by Pillow one at a time, as classify did before; 'perception'
+    (the obvious loop; the tests check that both give the same classes); 'perception'
     both classifiers and the block matching from the batch's reduced images and strips (no
     reduction), 'region' and 'view' each alone; 'baseline' the 1-NN baseline on the same pairs
     (its reduction included).
@@ -75,21 +74,13 @@ def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: 
         return n / best
 
     def baseline():
-        images = pim._prepare(left, right)[0]
+        images = pim.prepare(left, right)[0]
         nearest_neighbour_regions(*pim.baseline, images)
 
-    def classify_pillow():                    # the images reduced by Pillow one at a time instead
-        size = pim.cameras.settings.reduced
-        images = np.stack([[_pillow_reduce(a, size), _pillow_reduce(b, size)] for a, b in zip(left, right)])
-        a, b = pim.view.settings.rows
-        strips = np.stack([grey_levels(left[:, a:b]), grey_levels(right[:, a:b])], axis=1)
-        return pim.region.predict(images), pim.view.predict(pim.profiles(strips))
-
-    images, strips = pim._prepare(left, right)
+    images, strips = pim.prepare(left, right)
     return {"data_seconds": pim.timings["data"], "fit_seconds": pim.timings["fit"],
             "region+view": rate(lambda: pim.classify(left, right)),
             "per_pair": rate(lambda: [pim.classify(left[k], right[k]) for k in range(few)], few),
-            "region+view_pillow": rate(classify_pillow),
             "perception": rate(lambda: (pim.region.predict(images), pim.view.predict(pim.profiles(strips)))),
             "region": rate(lambda: pim.region.predict(images)),
             "view": rate(lambda: pim.view.predict(pim.profiles(strips))),
@@ -132,12 +123,6 @@ def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 
             "speedup": median[max(workers)] / median[min(workers)]}
 
 
-def _pillow_reduce(image, size: int) -> np.ndarray:
-    """The reduction as navmem made it before numpy did: Pillow's bilinear resize of one image."""
-    from PIL import Image
-    return np.asarray(Image.fromarray(image).resize((size, size), Image.BILINEAR))
-
-
 def _stereo_step(world: World, action: int) -> None:
     """One stereo step: the physics, both cameras rendered, the pair reduced in one call, RGB split."""
     world.step(action)
@@ -150,21 +135,14 @@ def _stereo_step(world: World, action: int) -> None:
 
 def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
           stereo_steps: int = 1500, seed: int = 0) -> dict:
-    """Steps per second of the physics alone and of a full stereo step (median of repeats).
-
-    A stereo step is a physics step, both cameras rendered at 100x100, the pair reduced to
-    10x10 by the cameras' own reduction in one call and split into RGB planes ('stereo'); the
-    same with each image reduced by Pillow on its own, as navmem did before ('stereo_pillow'),
-    in the same run, the two taking turns.
-    """
+    """Steps per second of the physics alone and of a full stereo step (median of repeats): a physics
+    step, both cameras rendered at 100x100, the pair reduced to 10x10 and split into RGB planes."""
     check_range("bench", "repeats", repeats, 1, 100, integer=True)
     check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
     check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
     world = World(map_name, seed=seed)
-    cams = world.cameras
-    size = cams.settings.reduced
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
-    physics, stereo, pillow = [], [], []
+    physics, stereo = [], []
     for _ in range(repeats):
         t = time.perf_counter()
         for a in actions:
@@ -174,15 +152,7 @@ def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
         for a in actions[:stereo_steps]:
             _stereo_step(world, a)
         stereo.append(stereo_steps / (time.perf_counter() - t))
-        t = time.perf_counter()
-        for a in actions[:stereo_steps]:
-            world.step(a)
-            view = cams.render(world.pose)
-            split_rgb(_pillow_reduce(view.left, size))
-            split_rgb(_pillow_reduce(view.right, size))
-        pillow.append(stereo_steps / (time.perf_counter() - t))
-    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo),
-            "stereo_pillow": statistics.median(pillow)}
+    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo)}
 
 
 def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, seed: int = 0) -> dict:
@@ -199,14 +169,13 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
     check_range("bench_floor", "repeats", repeats, 1, 100, integer=True)
     world = World(map_name, seed=seed)
     cams, m = world.cameras, world.map
-    size = cams.settings.reduced
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=steps)]
     poses = []
     for a in actions:
         world.step(a)
         poses.append(world.pose)
     views = [cams.render(p) for p in poses[:8]]
-    index = np.random.default_rng(seed).integers(0, len(cams._table), size=(2, *views[0].left.shape[:2]))
+    index = np.random.default_rng(seed).integers(0, len(cams.colour_table), size=(2, *views[0].left.shape[:2]))
 
     def physics():
         for a in actions:
@@ -218,13 +187,13 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
 
     def gather():
         for _ in poses:
-            np.take(cams._table, index)
+            np.take(cams.colour_table, index)
 
     def pillow():
         for k in range(len(poses)):
             v = views[k % len(views)]
-            _pillow_reduce(v.left, size)
-            _pillow_reduce(v.right, size)
+            cams.reduce(v.left)
+            cams.reduce(v.right)
 
     def step():
         for a in actions:
@@ -327,7 +296,7 @@ def bench_batch_clear(map_name: str = "paper", B: int = 64, steps: int = 20, rep
     poses = []
     for _ in range(1000 * B):                        # poses whose fine square is clear of reach
         p = robots.world.random_pose()
-        if robots._near(np.array([p[0]]), np.array([p[1]]))[0] == 0:
+        if robots.clearance_classes(np.array([p[0]]), np.array([p[1]]))[0] == 0:
             poses.append(p)
             if len(poses) == B:
                 break
@@ -352,22 +321,31 @@ def bench_batch_clear(map_name: str = "paper", B: int = 64, steps: int = 20, rep
     return best
 
 
-def bench_reduction(pairs: int = 64, repeats: int = 5, seed: int = 0) -> dict:
-    """Microseconds per 100x100 image reduced to 10x10: numpy one stereo pair a call ('pair'), numpy
-    ``pairs`` pairs a call ('batch'), Pillow one image a call ('pillow'); best of ``repeats``."""
-    check_range("bench_reduction", "pairs", pairs, 1, 10_000, integer=True)
-    world = World("paper", seed=seed)
-    cams = world.cameras
+def bench_fast_paths(map_name: str = "paper", pairs: int = 512, repeats: int = 5, seed: int = 0) -> dict:
+    """What navmem.py's one remaining speed-only path buys, in one run, against the plain path beside it:
+    the block matching of column_disparities, which takes every disparity at once for a few strips
+    and one disparity at a time over a batch. Stereo pairs per second of block matching on the View
+    Classifier's strips of rendered views, one pair a call and ``pairs`` a call, each way (best of
+    ``repeats``, the ways taking turns): {"one": {"chosen", "other"}, "batch": {"chosen", "other"}}.
+    (The lab's own batched paths, Robots and render_many, are bench_batch's.)"""
+    check_range("bench_fast_paths", "pairs", pairs, 16, 100_000, integer=True)
+    check_range("bench_fast_paths", "repeats", repeats, 1, 100, integer=True)
+    world = World(map_name, seed=seed)
+    cams, (a, b) = world.cameras, ViewSettings().rows
     views = [cams.render(world.random_pose()) for _ in range(pairs)]
-    batch = np.stack([np.stack([v.left, v.right]) for v in views])
-    best = dict.fromkeys(("pair", "batch", "pillow"), math.inf)
+    strips = np.stack([np.stack([grey_levels(v.left[a:b]), grey_levels(v.right[a:b])]) for v in views])
+    few = strips[:1]
+    ways = {("one", "chosen"): lambda: [column_disparities(few) for _ in range(64)],
+            ("one", "other"): lambda: [column_disparities(few, at_once=False) for _ in range(64)],
+            ("batch", "chosen"): lambda: column_disparities(strips),
+            ("batch", "other"): lambda: column_disparities(strips, at_once=True)}
+    best = dict.fromkeys(ways, 0.0)
     for _ in range(repeats):
-        for key, f in (("pair", lambda: [reduce_image(b) for b in batch]), ("batch", lambda: reduce_image(batch)),
-                       ("pillow", lambda: [_pillow_reduce(im, 10) for b in batch for im in b])):
+        for key, f in ways.items():
             t = time.perf_counter()
             f()
-            best[key] = min(best[key], (time.perf_counter() - t) / (2 * pairs) * 1e6)
-    return best
+            best[key] = max(best[key], (64 if key[0] == "one" else pairs) / (time.perf_counter() - t))
+    return {size: {way: best[(size, way)] for way in ("chosen", "other")} for size in ("one", "batch")}
 
 
 def bench_vector_env(num_envs: int = 64, steps: int = 20, repeats: int = 3, seed: int = 0) -> dict | None:
@@ -519,3 +497,104 @@ def soak(map_name: str = "paper", physics_steps: int = 1_000_000, rendered_steps
         out[phase] = {"steps": n, "seconds": seconds, "rate": n / seconds, "memory": memory, "growth": growth}
     out.update(failures=failures, problems=problems, ok=not any(failures.values()))
     return out
+
+
+def format_soak(r: dict) -> str:
+    """soak()'s figures as `navmem bench --soak` prints them: each phase's rate and memory, the walls
+    met, and every check, ok or how often it failed (with the first problems found)."""
+    mb = lambda v: f"{v / 2 ** 20:.1f} MB"
+    lines = [f"soak on map {r['map']!r}, seed {r['seed']}: random actions, a random free pose every 5000 steps"]
+    for phase in ("physics", "rendered"):
+        if phase in r:
+            p, m = r[phase], r[phase]["memory"]
+            lines.append(f"{phase}: {p['steps']:,} steps in {p['seconds']:.1f} s ({p['rate']:,.0f} steps/s); memory "
+                         f"{mb(m['start'])} at the start, {mb(m['baseline'])} at 10%, {mb(m['peak'])} at the peak, "
+                         f"{mb(m['end'])} at the end")
+    steps = sum(r[phase]["steps"] for phase in ("physics", "rendered") if phase in r)
+    lines.append(f"steps stopped by a wall: {r['blocked']:,}; steps ending with a contact sensor on: "
+                 f"{r['contacts']:,} (of {steps:,}); the body came within {r['closest']:.1e} m of a wall")
+    for check, what in SOAK_CHECKS.items():
+        n = r["failures"][check]
+        lines.append(f"{what}: {'ok' if not n else f'FAILED {n:,} times'}")
+    return "\n".join(lines + [f"  {problem}" for problem in r["problems"]])
+
+
+def format_bench_sweep(r: dict, repeats: int) -> str:
+    """bench_sweep()'s figures as `navmem bench --sweep` prints them: runs per minute with each number
+    of workers, and the speed-up."""
+    spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
+    lines = [f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
+             f"{spec.iterations} decisions and {spec.tests} tests a run), median of {repeats}:"]
+    lines += [f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute" for n, rate in r["rates"].items()]
+    return "\n".join(lines + [f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x"])
+
+
+def format_pim_bench(r: dict) -> str:
+    """bench_pim()'s figures as `navmem pim bench` prints them."""
+    return "\n".join([
+        f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s (views {r['data_seconds']:.1f} s, "
+        f"fitting {r['fit_seconds']:.1f} s)",
+        f"region+view: {r['region+view']:,.0f} stereo pairs/s ({r['per_pair']:,.0f} a pair a call); "
+        f"from reduced images and strips {r['perception']:,.0f} /s",
+        f"region alone (reduced views): {r['region']:,.0f} /s; view alone (strips): {r['view']:,.0f} /s",
+        f"1-NN baseline (region only): {r['baseline']:,.0f} stereo pairs/s"])
+
+
+def bench_report(map_name: str = "paper", repeats: int = 5, progress=None) -> dict:
+    """Every figure of `navmem bench`, measured in one run: {"stereo": bench(), "batch": bench_batch(),
+    "clear": bench_batch_clear(), "floor": bench_floor(), "vector": bench_vector_env() (None without
+    gymnasium), "fast_paths": bench_fast_paths(), "pim": bench_pim() on a small module}."""
+    say = progress or (lambda message: None)
+    few = min(repeats, 3)
+    say("timing the physics and the stereo step ...")
+    figures = {"stereo": bench(map_name, repeats=repeats)}
+    say("timing robots stepped at once ...")
+    figures.update(batch=bench_batch(map_name, repeats=few), clear=bench_batch_clear(map_name, repeats=few))
+    say("timing the parts of a stereo step ...")
+    figures["floor"] = bench_floor(map_name, repeats=few)
+    say("timing the vector env and the block matching's two paths ...")
+    figures.update(vector=bench_vector_env(), fast_paths=bench_fast_paths(map_name, repeats=few))
+    say("training a small image module for its rates ...")
+    figures["pim"] = bench_pim(map_name, per_region=20, pairs=512)
+    return figures
+
+
+def format_bench(figures: dict) -> str:
+    """bench_report()'s figures as `navmem bench` prints them, each beside the plain path or the bound it
+    is measured against in the same run."""
+    x = lambda new, old: f"{new / old:.2f}x"
+    s, f, c, p = figures["stereo"], figures["floor"], figures["clear"], figures["pim"]
+    lines = [f"physics, one robot: {s['physics']:,.0f} steps/s",
+             f"single stereo step (physics, two 100x100 renders, both reduced, RGB split): {s['stereo']:,.0f} steps/s",
+             "robots stepped at once (batched.Robots) beside a Python loop of Worlds [robot-steps/s]; physics: "
+             "100 steps", "of random actions from random poses (the share of robot-steps blocked and in contact "
+             "beside them):",
+             "     B   physics      loop  ratio  us/robot | blocked contact | rendered  loop  ratio | "
+             "us a rendered robot-step"]
+    for B, b in figures["batch"].items():
+        lines.append(f"  {B:4d} {b['physics']:9,.0f} {b['physics_loop']:9,.0f} {x(b['physics'], b['physics_loop']):>6}"
+                     f" {1e6 / b['physics']:9.1f} | {b['blocked']:7.0%} {b['contact']:7.0%} |"
+                     f" {b['rendered']:8,.0f} {b['rendered_loop']:5,.0f} {x(b['rendered'], b['rendered_loop']):>6} |"
+                     f" {1e6 / b['rendered']:.0f}")
+    lines += [f"  64 robots far from every wall, turning on the spot (no exact test needed): {c['physics']:,.0f}, "
+              f"loop {c['physics_loop']:,.0f} ({x(c['physics'], c['physics_loop'])})",
+              f"a stereo step's parts that cannot be skipped [us]: physics {f['physics']:.0f} + cast_rays of 200 rays "
+              f"{f['rays']:.0f} + one gather of 20,000 colours {f['gather']:.0f} + Pillow's two reductions "
+              f"{f['pillow']:.0f} = {f['floor']:.0f}, at most {1e6 / f['floor']:,.0f} steps/s if the rest cost "
+              f"nothing; the whole step {f['step']:.0f} ({1e6 / f['step']:,.0f} steps/s)"]
+    v = figures["vector"]
+    lines.append("vector env: gymnasium is not installed (pip install 'navmem[gym]')" if v is None else
+                 f"vector env, 64 envs of navmem/Paper-v0: native {v['vector']:,.0f} env-steps/s, SyncVectorEnv over "
+                 f"64 single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
+    one, batch = figures["fast_paths"]["one"], figures["fast_paths"]["batch"]
+    lines += [f"fast path, block matching [stereo pairs/s]: a pair a call, every disparity at once "
+              f"{one['chosen']:,.0f}, one at a time {one['other']:,.0f} ({x(one['chosen'], one['other'])}); "
+              f"512 pairs a call, one disparity at a time {batch['chosen']:,.0f}, every one at once "
+              f"{batch['other']:,.0f} ({x(batch['chosen'], batch['other'])})",
+              f"image module, classify 512 pairs a call (reduction, both classifiers, block matching): "
+              f"{p['region+view']:,.0f} stereo pairs/s; a pair a call {p['per_pair']:,.0f} "
+              f"({x(p['region+view'], p['per_pair'])})",
+              f"  from the reduced images and strips (both classifiers and block matching, no reduction): "
+              f"{p['perception']:,.0f} pairs/s; region classifier alone {p['region']:,.0f}, view classifier "
+              f"(block matching) alone {p['view']:,.0f}"]
+    return "\n".join(lines)

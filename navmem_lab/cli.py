@@ -37,14 +37,13 @@ from navmem import (
 )
 from navmem_lab.benchmarks import (
     SOAK_CHECKS,
-    bench,
-    bench_batch,
-    bench_batch_clear,
-    bench_floor,
     bench_pim,
-    bench_reduction,
+    bench_report,
     bench_sweep,
-    bench_vector_env,
+    format_bench,
+    format_bench_sweep,
+    format_pim_bench,
+    format_soak,
     soak,
 )
 from navmem_lab.curves import (
@@ -57,8 +56,8 @@ from navmem_lab.curves import (
     upper_level_report,
 )
 from navmem_lab.demos import demo
-from navmem_lab.diagnostics import AMBIGUOUS_SHARE, aliasing, dyna_steps, upper_aliasing
-from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, reproduce
+from navmem_lab.diagnostics import aliasing, dyna_steps, format_aliasing, format_upper_aliasing, upper_aliasing
+from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, format_pim_evaluation, reproduce
 from navmem_lab.manual import play
 from navmem_lab.model_files import (
     PIM_FORMAT,
@@ -683,20 +682,6 @@ def _cmd_show(args) -> int:
     return 0
 
 
-def _upper_aliasing_lines(name) -> list:
-    """The upper-level aliasing of one map, as `navmem aliasing --upper` prints it: its lines."""
-    r = upper_aliasing(name)
-    lines = [f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
-             f"entered by; '-' never: needs a landmark)"]
-    by_region = {}
-    for (label, side), k in r["crossings"].items():
-        by_region.setdefault(label, []).append(f"{side} {'-' if k is None else k}")
-    lines += [f"  region {label:>4s}: " + ", ".join(cells) for label, cells in by_region.items()]
-    lines += [f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
-              + ": needs a landmark" for (label, side), twins in r["alike"].items()]
-    return lines + [r["verdict"]]
-
-
 def _cmd_aliasing(args) -> int:
     if args.upper:
         # Each map's upper-level aliasing, printed and with -o also written as text (atomically; a .png is
@@ -708,8 +693,8 @@ def _cmd_aliasing(args) -> int:
         out = check_writable(args.output) if args.output else None
         if out is not None and out.suffix.lower() == ".png":
             raise NavmemError(f"-o {args.output}: with --upper there is no plot; -o writes the text (e.g. upper.txt)")
-        text = "".join(line + "\n" for name in ([args.map] if args.map else list(bundled_maps()))
-                       for line in _upper_aliasing_lines(name))
+        text = "".join(format_upper_aliasing(upper_aliasing(name)) + "\n"
+                       for name in ([args.map] if args.map else list(bundled_maps())))
         print(text, end="")
         if out is not None:
             atomic_write(out, lambda f: f.write(text.encode()))
@@ -719,19 +704,7 @@ def _cmd_aliasing(args) -> int:
     arcs = BehaviourSettings.arcs if args.arcs is None else args.arcs
     r = aliasing(args.map or "paper", arcs=arcs, behaviours=args.behaviours,
                  progress=Progress(args.quiet))
-    with_memory = f"with {arcs} arcs"
-    print(f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {with_memory:>17s}")
-    print(f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}")
-    for row in r["rows"]:
-        way = "at sight" if "class_of_view" in row.inputs else "blind"
-        print(f"{row.behaviour:30s} {way:9s} {row.situations:10d}  {100 * row.ambiguous:8.1f}% {100 * row.wrong:6.1f}%"
-              f"  {100 * row.ambiguous_memory:8.1f}% {100 * row.wrong_memory:6.1f}%")
-    print(f"(ambiguous: situations in percept groups where the group's best action is wrong in at least "
-          f"{100 * AMBIGUOUS_SHARE:.0f}% of the group; wrong: situations, in any group, where a "
-          "policy that sees only the percept must act wrongly, so wrong can exceed ambiguous)")
-    if r["needs_memory"]:
-        print("memory needed by: " + ", ".join(r["needs_memory"]))
-    print(r["verdict"])
+    print(format_aliasing(r, arcs))
     if out is not None:
         plot_aliasing(r, out)
         close_figures()
@@ -765,22 +738,7 @@ def _cmd_localisation(args) -> int:
 
 def _cmd_soak(args) -> int:
     r = soak(args.map, args.steps, args.rendered, args.seed, progress=Progress(args.quiet))
-    mb = lambda v: f"{v / 2 ** 20:.1f} MB"
-    print(f"soak on map {r['map']!r}, seed {r['seed']}: random actions, a random free pose every 5000 steps")
-    for phase in ("physics", "rendered"):
-        if phase in r:
-            p, m = r[phase], r[phase]["memory"]
-            print(f"{phase}: {p['steps']:,} steps in {p['seconds']:.1f} s ({p['rate']:,.0f} steps/s); memory "
-                  f"{mb(m['start'])} at the start, {mb(m['baseline'])} at 10%, {mb(m['peak'])} at the peak, "
-                  f"{mb(m['end'])} at the end")
-    steps = sum(r[phase]["steps"] for phase in ("physics", "rendered") if phase in r)
-    print(f"steps stopped by a wall: {r['blocked']:,}; steps ending with a contact sensor on: {r['contacts']:,} "
-          f"(of {steps:,}); the body came within {r['closest']:.1e} m of a wall")
-    for check, what in SOAK_CHECKS.items():
-        n = r["failures"][check]
-        print(f"{what}: {'ok' if not n else f'FAILED {n:,} times'}")
-    for problem in r["problems"]:
-        print(f"  {problem}")
+    print(format_soak(r))
     if not r["ok"]:
         raise NavmemError("soak failed: " + "; ".join(SOAK_CHECKS[c] for c, n in r["failures"].items() if n))
     return 0
@@ -793,61 +751,10 @@ def _cmd_bench(args) -> int:
     check_range("bench", "repeats", repeats, 1, 100, integer=True)
     if args.sweep:
         r = bench_sweep(repeats=repeats, progress=Progress(args.quiet))
-        spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
-        print(f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
-              f"{spec.iterations} decisions and {spec.tests} tests a run), median of {repeats}:")
-        for n, rate in r["rates"].items():
-            print(f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute")
-        print(f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x")
+        print(format_bench_sweep(r, repeats))
         return 0
-    _print_bench(args.map, repeats, Progress(args.quiet))
+    print(format_bench(bench_report(args.map, repeats, Progress(args.quiet))))
     return 0
-
-
-def _print_bench(map_name, repeats: int, say) -> None:
-    """`navmem bench`'s figures, each beside the previous implementation's from the same run."""
-    x = lambda new, old: f"{new / old:.2f}x"
-    rates = bench(map_name, repeats=repeats)
-    print(f"physics, one robot: {rates['physics']:,.0f} steps/s")
-    print(f"single stereo step (physics, two 100x100 renders, the pair reduced in one call, RGB split): "
-          f"{rates['stereo']:,.0f} steps/s; with each image reduced by Pillow on its own, as before, "
-          f"{rates['stereo_pillow']:,.0f} ({x(rates['stereo'], rates['stereo_pillow'])})")
-    r = bench_reduction()
-    print(f"reduction 100x100 -> 10x10 [us an image]: Pillow an image a call {r['pillow']:.1f}, numpy a pair a "
-          f"call {r['pair']:.1f} ({x(r['pillow'], r['pair'])} Pillow's speed), numpy 64 pairs a call "
-          f"{r['batch']:.1f} ({x(r['pillow'], r['batch'])})")
-    print("robots stepped at once (batched.Robots) beside a Python loop of Worlds [robot-steps/s]; physics: 100 steps")
-    print("of random actions from random poses (the share of robot-steps blocked and in contact beside them):")
-    print("     B   physics      loop  ratio  us/robot | blocked contact | rendered  loop  ratio | "
-          "us a rendered robot-step")
-    for B, f in bench_batch(map_name, repeats=min(repeats, 3)).items():
-        print(f"  {B:4d} {f['physics']:9,.0f} {f['physics_loop']:9,.0f} {x(f['physics'], f['physics_loop']):>6}"
-              f" {1e6 / f['physics']:9.1f} | {f['blocked']:7.0%} {f['contact']:7.0%} |"
-              f" {f['rendered']:8,.0f} {f['rendered_loop']:5,.0f} {x(f['rendered'], f['rendered_loop']):>6} |"
-              f" {1e6 / f['rendered']:.0f}")
-    c = bench_batch_clear(map_name, repeats=min(repeats, 3))
-    print(f"  64 robots far from every wall, turning on the spot (no exact test needed): {c['physics']:,.0f}, "
-          f"loop {c['physics_loop']:,.0f} ({x(c['physics'], c['physics_loop'])})")
-    f = bench_floor(map_name, repeats=min(repeats, 3))
-    print(f"a stereo step's parts that cannot be skipped [us]: physics {f['physics']:.0f} + cast_rays of 200 rays "
-          f"{f['rays']:.0f} + one gather of 20,000 colours {f['gather']:.0f} + Pillow's two reductions "
-          f"{f['pillow']:.0f} = {f['floor']:.0f}, at most {1e6 / f['floor']:,.0f} steps/s if the rest cost nothing; "
-          f"the whole step {f['step']:.0f} ({1e6 / f['step']:,.0f} steps/s)")
-    v = bench_vector_env()
-    if v is None:
-        print("vector env: gymnasium is not installed (pip install 'navmem[gym]')")
-    else:
-        print(f"vector env, 64 envs of navmem/Paper-v0: native {v['vector']:,.0f} env-steps/s, SyncVectorEnv over "
-              f"64 single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
-    say("training a small image module for its rates ...")
-    p = bench_pim(map_name, per_region=20, pairs=512)
-    print(f"image module, classify 512 pairs a call (reduction, both classifiers, block matching): "
-          f"{p['region+view']:,.0f} stereo pairs/s; a pair a call {p['per_pair']:,.0f} "
-          f"({x(p['region+view'], p['per_pair'])}); with the images reduced by Pillow one at a time, as before, "
-          f"{p['region+view_pillow']:,.0f} ({x(p['region+view'], p['region+view_pillow'])})")
-    print(f"  from the reduced images and strips (both classifiers and block matching, no reduction): "
-          f"{p['perception']:,.0f} pairs/s; region classifier alone {p['region']:,.0f}, view classifier "
-          f"(block matching) alone {p['view']:,.0f}")
 
 
 def _cmd_pim(args) -> int:
@@ -866,16 +773,7 @@ def _cmd_pim(args) -> int:
         if args.plots and not Path(args.plots).is_dir():
             Path(args.plots).mkdir(parents=True)
         r = evaluate_pim(pim, args.seed, args.per_region, progress=say)
-        pct = lambda key: f"{100 * r[key]:.1f}%"
-        print(f"class of region (on entering a region, facing in; {r['n']} held-out views): "
-              f"{pct('class_of_region')}")
-        print(f"1-NN baseline class of region: {pct('baseline')}")
-        for name, share in r["by_class"].items():
-            print(f"  {name}: {100 * share:.1f}%")
-        print(f"class of view from the stereo pair as from the true depth: {pct('class_of_view')}")
-        print(f"stereo profile median relative error: {pct('profile_error')}")
-        print(f"(held-out views of seed {r['seed']}, layer 2 reads {pim.region.settings.layer2_input}, "
-              f"trained with seed {pim.seed})")
+        print(format_pim_evaluation(r, pim))
         if args.plots:
             for name, draw in (("codebooks", lambda p: plot_codebooks(pim, p)),
                                ("confusion", lambda p: plot_confusion(r, p)),
@@ -883,12 +781,7 @@ def _cmd_pim(args) -> int:
                 print(f"wrote {draw(Path(args.plots) / f'{name}.png').resolve()}")
     else:
         r = bench_pim(args.map, args.seed, args.per_region, args.pairs, progress=say)
-        print(f"training: {r['data_seconds'] + r['fit_seconds']:.1f} s "
-              f"(views {r['data_seconds']:.1f} s, fitting {r['fit_seconds']:.1f} s)")
-        print(f"region+view: {r['region+view']:,.0f} stereo pairs/s ({r['per_pair']:,.0f} a pair a call); "
-              f"from reduced images and strips {r['perception']:,.0f} /s")
-        print(f"region alone (reduced views): {r['region']:,.0f} /s; view alone (strips): {r['view']:,.0f} /s")
-        print(f"1-NN baseline (region only): {r['baseline']:,.0f} stereo pairs/s")
+        print(format_pim_bench(r))
     return 0
 
 

@@ -359,7 +359,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     trained = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     coordinator = Coordinator(m, learners, PIMPerception(pim, region="pim", view="cameras"), seed=seed)
-    exit = coordinator._route_exit(start, target)
+    exit = coordinator.route_exit(start, target)
     entry = OPPOSITE_SIDE[exit] if exit and OPPOSITE_SIDE[exit] in start.openings else \
         next((side for side in start.openings if side != exit), exit)      # a dead end: in by its way out
     names = sorted(learners)

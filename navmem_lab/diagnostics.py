@@ -6,6 +6,7 @@ dyna_steps() groups a Dyna update trace by decision; view_class_map() and wall_d
 what the View Classifier's classes stand for. upper_aliasing() does the same at the upper level:
 from each place, how many region crossings until the place is certain with perfect percepts, and
 which places no sequence of percepts and moves can tell apart (they need a landmark).
+format_aliasing() and format_upper_aliasing() write both as `navmem aliasing` prints them.
 
 Uses from navmem.py: World, cast_rays and the contact sensors (2, 3), GroundTruthPerception,
 scenarios and the sides of a tile (8. Coordinator), the turned-angle classes (6. Memory), Update
@@ -200,7 +201,7 @@ def _situations(world: World, region: Region, entry: str, exit: str, spacing: fl
         on = np.abs(err) <= facing
         th, e = headings[on], err[on]
         poses.append(np.column_stack([np.full(len(th), x), np.full(len(th), y), th]))
-        if world._clear(x, y, reach):                                  # touching nothing, whatever the heading
+        if world.is_clear(x, y, reach):                                  # touching nothing, whatever the heading
             contacts.append(np.full(len(th), NO_CONTACT))
         else:
             contacts.append([_contact_at(world, (x, y, h)) for h in th])
@@ -371,3 +372,35 @@ def upper_aliasing(map="paper") -> dict:
                     + ", ".join(f"{label}{side}" for label, side in never[:8]) + (" ..." if len(never) > 8 else ""))
     return {"map": m.name, "crossings": crossings, "alike": alike, "never": never, "needs_landmark": bool(never),
             "verdict": verdict}
+
+
+def format_aliasing(r: dict, arcs: int) -> str:
+    """aliasing()'s figures as `navmem aliasing` prints them: a row a behaviour, without memory and
+    with ``arcs`` arcs of turned angle, then the behaviours that need memory and the verdict."""
+    memory = f"with {arcs} arcs"
+    lines = [f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {memory:>17s}",
+             f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}"]
+    for row in r["rows"]:
+        way = "at sight" if "class_of_view" in row.inputs else "blind"
+        lines.append(f"{row.behaviour:30s} {way:9s} {row.situations:10d}  {100 * row.ambiguous:8.1f}% "
+                     f"{100 * row.wrong:6.1f}%  {100 * row.ambiguous_memory:8.1f}% {100 * row.wrong_memory:6.1f}%")
+    lines.append(f"(ambiguous: situations in percept groups where the group's best action is wrong in at least "
+                 f"{100 * AMBIGUOUS_SHARE:.0f}% of the group; wrong: situations, in any group, where a "
+                 "policy that sees only the percept must act wrongly, so wrong can exceed ambiguous)")
+    if r["needs_memory"]:
+        lines.append("memory needed by: " + ", ".join(r["needs_memory"]))
+    return "\n".join(lines + [r["verdict"]])
+
+
+def format_upper_aliasing(r: dict) -> str:
+    """upper_aliasing()'s figures as `navmem aliasing --upper` prints them: the crossings from every start
+    place (region + side entered by), the starts that need a landmark, and the verdict."""
+    lines = [f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
+             f"entered by; '-' never: needs a landmark)"]
+    by_region = {}
+    for (label, side), k in r["crossings"].items():
+        by_region.setdefault(label, []).append(f"{side} {'-' if k is None else k}")
+    lines += [f"  region {label:>4s}: " + ", ".join(cells) for label, cells in by_region.items()]
+    lines += [f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
+              + ": needs a landmark" for (label, side), twins in r["alike"].items()]
+    return "\n".join(lines + [r["verdict"]])

@@ -405,3 +405,17 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
             rows.append((name, variant, float(np.mean(values)), float(np.std(values)), values))
     bar.close()
     return rows
+
+
+def format_pim_evaluation(r: dict, pim: ProcessingImageModule) -> str:
+    """evaluate_pim()'s figures as `navmem pim eval` prints them: the class of region against the 1-NN
+    baseline and by class, the class of view and the stereo profile's error."""
+    pct = lambda key: f"{100 * r[key]:.1f}%"
+    lines = [f"class of region (on entering a region, facing in; {r['n']} held-out views): {pct('class_of_region')}",
+             f"1-NN baseline class of region: {pct('baseline')}"]
+    lines += [f"  {name}: {100 * share:.1f}%" for name, share in r["by_class"].items()]
+    lines += [f"class of view from the stereo pair as from the true depth: {pct('class_of_view')}",
+              f"stereo profile median relative error: {pct('profile_error')}",
+              f"(held-out views of seed {r['seed']}, layer 2 reads {pim.region.settings.layer2_input}, "
+              f"trained with seed {pim.seed})"]
+    return "\n".join(lines)

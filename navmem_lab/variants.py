@@ -15,7 +15,8 @@ the batched form of OLVQ1 is checked step for step against olvq1_update (tests/l
 
 Uses from navmem.py: register_variant (0. Errors and checks), in_window and two_nearest
 (4. Processing Image Module), DynaModel, LearningSettings, q_target, Update and trace_recorder
-(5. Learning core).
+(5. Learning core). in_window is looked up as navmem.in_window when LVQ2.1 runs, so that a course's
+own (tests/assignments.py) reaches it too.
 """
 
 from __future__ import annotations
@@ -24,17 +25,8 @@ import heapq
 
 import numpy as np
 
-from navmem import (
-    DynaModel,
-    LearningSettings,
-    Update,
-    check_range,
-    in_window,
-    q_target,
-    register_variant,
-    trace_recorder,
-    two_nearest,
-)
+import navmem
+from navmem import LearningSettings, Update, check_range, q_target, register_variant, trace_recorder, two_nearest
 
 # -- LVQ: OLVQ1, LVQ2.1, LVQ3 and the inverse-time rate ------------------------
 
@@ -58,7 +50,7 @@ def lvq21_update(m, labels, x, y, alpha: float, window: float = 0.3) -> np.ndarr
     x is in the window: m_r <- m_r + α·(x - m_r), m_w <- m_w - α·(x - m_w). Else nothing moves."""
     m = np.array(m, dtype=float)
     i, j, d = two_nearest(m, x)
-    if (labels[i] == y) != (labels[j] == y) and in_window(d[i], d[j], window):
+    if (labels[i] == y) != (labels[j] == y) and navmem.in_window(d[i], d[j], window):
         r, w = (i, j) if labels[i] == y else (j, i)
         m[r] += alpha * (x - m[r])
         m[w] -= alpha * (x - m[w])
@@ -139,7 +131,7 @@ def sweep_priority(q, s, a: int, outcomes, gamma: float, value=None) -> float:
     return abs(expected_target(q, outcomes, gamma, value) - float(q[s][a]))
 
 
-class PrioritizedSweeping(DynaModel):
+class PrioritizedSweeping(navmem.DynaModel):
     """Prioritised sweeping (Moore and Atkeson 1993; Sutton and Barto, section 8.4): the model of
     DynaModel, and which pairs lead to each state, so that planning works back from a change.
 

@@ -140,6 +140,38 @@ def reference_render(cams, pose):
                 tx = int(far * f32(dx[col] / ts) + f32(ox[col] / ts))
                 ty = int(far * f32(dy[col] / ts) + f32(oy[col] / ts))
                 tile = min(max(ty * m.cols + tx, 0), len(tiles) - 1)
-                out[col, row] = np.frombuffer(cams._table[sky_start + tiles[tile] * s.height + row].tobytes(), np.uint8)
+                out[col, row] = np.frombuffer(cams.colour_table[sky_start + tiles[tile] * s.height + row].tobytes(), np.uint8)
     out = out.transpose(1, 0, 2)
     return out[:, :s.width], out[:, s.width:], hits.distance[:s.width], hits.distance[s.width:]
+
+
+def bilinear_weights(n_in: int, n_out: int) -> np.ndarray:
+    """The (n_out, n_in) matrix W of Pillow's bilinear reduction along one axis, out = W · in, in its
+    fixed-point form (units of 2^-22): a triangle filter widened by the reduction factor s = n_in / n_out,
+    so that output pixel o, centred at c = (o + 0.5)·s, weighs input x by max(0, 1 - |x + 0.5 - c| / s)
+    over x in [round(c - s), round(c + s)), the weights normalised to sum 1 (the paper's "integrated
+    scaling")."""
+    scale = n_in / n_out
+    width = max(scale, 1.0)
+    w = np.zeros((n_out, n_in))
+    for o in range(n_out):
+        centre = (o + 0.5) * scale
+        lo, hi = max(int(centre - width + 0.5), 0), min(int(centre + width + 0.5), n_in)
+        taps = [max(0.0, 1.0 - abs((x - centre + 0.5) * (1.0 / width))) for x in range(lo, hi)]
+        total = 0.0
+        for tap in taps:                                 # summed in order, as Pillow does
+            total += tap
+        w[o, lo:hi] = np.floor(np.array(taps) / (total or 1.0) * (1 << 22) + 0.5)
+    return w
+
+
+def matrix_reduce(image: np.ndarray, size: int = 10) -> np.ndarray:
+    """An (H, W, 3) uint8 image reduced to (size, size, 3) as two matrix products, Wy · image · Wxᵀ per
+    colour plane, each pass rounded to grey levels as Pillow rounds it (floor(t / 2^22 + 1/2), clipped),
+    the horizontal pass first: Pillow's own order on images no taller than wide."""
+    def grey(t):
+        return np.clip(np.floor((t + (1 << 21)) / (1 << 22)), 0, 255)
+    h, w, _ = image.shape
+    planes = image.astype(np.float64).transpose(2, 0, 1)                           # (colour, y, x)
+    rows = grey(planes @ bilinear_weights(w, size).T)                               # (colour, y, o)
+    return grey(bilinear_weights(h, size) @ rows).transpose(1, 2, 0).astype(np.uint8)

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import reference_render
+from helpers import bilinear_weights, matrix_reduce, reference_render
 
 import navmem
-from navmem import CameraSettings, StereoCameras, World, cast_rays, reduce_image, split_rgb
+from navmem import CameraSettings, StereoCameras, World, cast_rays, split_rgb
 
 
 def reference_ray(grid, cell, ox, oy, dx, dy):
@@ -124,12 +124,13 @@ def test_reduction_to_ten_by_ten_and_rgb_split():
     img = np.zeros((100, 100, 3), np.uint8)
     img[:, :50] = (200, 0, 0)
     img[:, 50:] = (0, 0, 200)
-    small = reduce_image(img)
+    cams = StereoCameras(navmem.load_map("loop"))
+    small = cams.reduce(img)
     assert small.shape == (10, 10, 3) and small.dtype == np.uint8
     assert (small[:, :4] == (200, 0, 0)).all() and (small[:, 6:] == (0, 0, 200)).all()
-    assert (reduce_image(np.full((100, 100, 3), 77, np.uint8)) == 77).all()
-    with pytest.raises(navmem.NavmemError, match=r"expects \(H, W, 3\) uint8 RGB images .*not float64"):
-        reduce_image(img / 255.0)
+    assert (cams.reduce(np.full((100, 100, 3), 77, np.uint8)) == 77).all()
+    with pytest.raises(navmem.NavmemError, match=r"reduce expects \(H, W, 3\) uint8 RGB images .*not float64"):
+        cams.reduce(img / 255.0)
     r, g, b = split_rgb(small)
     assert r.shape == (10, 10) and (r == small[..., 0]).all() and (g == 0).all() and (b == small[..., 2]).all()
 
@@ -323,8 +324,9 @@ def _pillow_reduce(image, size):
     return np.asarray(Image.fromarray(image).resize((size, size), Image.BILINEAR))
 
 
-def test_the_numpy_reduction_is_pillows_bilinear_on_random_images():
-    """Within one grey level everywhere; to the bit wherever Pillow takes the horizontal pass first
+def test_pillows_bilinear_reduction_is_the_two_matrices_on_random_images():
+    """Pillow's reduction, which the cameras use, against the filter written out (helpers.matrix_reduce):
+    within one grey level everywhere; to the bit wherever Pillow takes the horizontal pass first
     (images no taller than wide: the cameras' are square)."""
     rng = np.random.default_rng(2)
     for trial in range(60):
@@ -333,58 +335,57 @@ def test_the_numpy_reduction_is_pillows_bilinear_on_random_images():
         img = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
         if trial % 2:
             img = np.cumsum(img, axis=1, dtype=np.uint8)          # smooth ramps, with wraps: edges
-        ours, pillows = reduce_image(img, size).astype(int), _pillow_reduce(img, size).astype(int)
+        ours, pillows = matrix_reduce(img, size).astype(int), _pillow_reduce(img, size).astype(int)
         assert ours.shape == pillows.shape and np.abs(ours - pillows).max() <= 1, (h, w, size)
         if h <= w:
             assert (ours == pillows).all(), (h, w, size)
 
 
-def test_the_numpy_reduction_is_pillows_on_rendered_images_and_batches_are_the_same():
+def test_the_cameras_reduction_is_the_two_matrices_on_rendered_images_and_batches():
     world = World("paper", seed=3)
     views = [world.cameras.render(world.random_pose()) for _ in range(12)]
     images = np.stack([np.stack([v.left, v.right]) for v in views])         # (12, 2, 100, 100, 3)
-    batch = reduce_image(images)
+    batch = world.cameras.reduce(images)
     assert batch.shape == (12, 2, 10, 10, 3) and batch.dtype == np.uint8
     for k, v in enumerate(views):
-        assert (batch[k, 0] == _pillow_reduce(v.left, 10)).all() and (batch[k, 1] == _pillow_reduce(v.right, 10)).all()
+        assert (batch[k, 0] == matrix_reduce(v.left, 10)).all() and (batch[k, 1] == matrix_reduce(v.right, 10)).all()
         assert (world.cameras.reduce(v.left) == batch[k, 0]).all()
     for size in (1, 7, 33, 100):
-        assert (reduce_image(views[0].left, size) == _pillow_reduce(views[0].left, size)).all()
+        assert (matrix_reduce(views[0].left, size) == _pillow_reduce(views[0].left, size)).all()
 
 
 @pytest.mark.parametrize("width, height, reduced", [(100, 100, 10), (37, 20, 7), (20, 37, 5), (64, 64, 64)])
 def test_the_cameras_reduce_a_batch_as_pillow_reduces_each_image(width, height, reduced):
-    """StereoCameras.reduce (Pillow's rows of one tall image, then numpy's columns) against Pillow's
-    resize of every image on its own: rendered pairs and random images, to the bit."""
+    """StereoCameras.reduce of batches of every shape, against the filter written out, image by image:
+    to the bit on images no taller than wide, within a grey level on the others."""
     cams = StereoCameras(navmem.load_map("paper"), CameraSettings(width=width, height=height, reduced=reduced))
     world = World("paper", seed=4)
     rng = np.random.default_rng(width)
     rendered = np.stack([np.stack(cams.render(world.random_pose())[:2]) for _ in range(3)])     # (3, 2, H, W, 3)
     noise = rng.integers(0, 256, (5, 2, height, width, 3), dtype=np.uint8)
     for images in (rendered, noise, noise[:2], np.concatenate([noise] * 60)):      # 600 images: two tall ones
-        got = cams.reduce(images)
-        want = np.stack([[_pillow_reduce(img, reduced) for img in pair] for pair in images])
-        assert got.shape == want.shape and (got == want).all()
+        got = cams.reduce(images).astype(int)
+        want = np.stack([[matrix_reduce(img, reduced) for img in pair] for pair in images]).astype(int)
+        assert got.shape == want.shape and np.abs(got - want).max() <= (0 if height <= width else 1)
     assert (cams.reduce(noise[0, 0]) == _pillow_reduce(noise[0, 0], reduced)).all()      # one image
 
 
 def test_bilinear_weights_are_a_widened_triangle():
-    w = navmem.bilinear_weights(100, 10) / 2 ** 22
+    w = bilinear_weights(100, 10) / 2 ** 22
     assert w.shape == (10, 100) and np.allclose(w.sum(axis=1), 1, atol=1e-5)
     # Output pixel 4 is centred on input 45: weights 1 - |x + 0.5 - 45| / 10 over 35..54, over their sum 10.
     x = np.arange(100)
     assert np.allclose(w[4], np.maximum(0, 1 - np.abs(x + 0.5 - 45) / 10) / 10, atol=1e-6)
-    assert (navmem.bilinear_weights(8, 8) == np.eye(8) * 2 ** 22).all()      # no reduction: the identity
+    assert (bilinear_weights(8, 8) == np.eye(8) * 2 ** 22).all()      # no reduction: the identity
 
 
 
-def test_the_alike_paper_map_renders_its_floor_and_ceiling_by_rows_and_as_the_reference():
-    """Its empty tiles have another palette, but no floor of theirs shows: the per-row sky, and the
-    rows a wall can reach, on poses against walls, far down corridors, tilted and from above the walls."""
+def test_the_alike_paper_map_renders_its_floor_and_ceiling_as_the_reference():
+    """Its empty tiles have another palette, but no floor of theirs shows: on poses against walls, far
+    down corridors, tilted and from above the walls."""
     world = World("paper", seed=9)
     for settings in (CameraSettings(), CameraSettings(tilt=math.radians(20)), CameraSettings(camera_height=0.7)):
         cams = StereoCameras(world.map, settings)
-        assert (cams._one_sky is not None) == (settings.camera_height < world.map.settings.wall_height)
         poses = [world.random_pose() for _ in range(2)] + [(2.7, 4.0 + 0.151, -math.pi / 2), (2.7, 4.5, math.pi),
                                                            (4.5, 2.7, math.pi / 2)]
         for pose in poses:
@@ -397,8 +398,7 @@ def test_the_alike_paper_map_renders_its_floor_and_ceiling_by_rows_and_as_the_re
 def test_the_render_equals_the_per_ray_reference(name):
     world = World(name, seed=8)
     alike = StereoCameras(navmem.parse_map(navmem.bundled_maps()[name].read_text(encoding="utf-8")
-                                           + "palettes:\n* stone\n"))            # one palette: the per-row sky
-    assert alike._one_sky is not None
+                                           + "palettes:\n* stone\n"))            # one palette everywhere
     for cams in (world.cameras, alike):
         for _ in range(3):
             pose = world.random_pose()

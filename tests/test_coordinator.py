@@ -461,7 +461,7 @@ def test_while_the_belief_is_spread_it_runs_the_information_move_and_once_certai
         spread[where.index(place)] = p
     moves = {exit: navmem.place_transition(PAPER, exit) for _, _, exit in seeking.choices(five, "W")}
     best = navmem.information_move(spread, moves, seeking.observation)
-    route = routing._route_exit(five, target)
+    route = routing.route_exit(five, target)
     assert best != route                             # the case tells the two choices apart
     rng = np.random.default_rng(0)
     for c in (seeking, routing):
@@ -744,8 +744,8 @@ def test_the_a_priori_route_is_the_shortest_the_behaviours_can_drive():
             assert c.route_length(label, entry, target) == slow(label, entry, target), (label, entry, target)
     assert c.route_length(15, "W", 14) == 7 and c.route_length(15, "E", 14) == 1
     fifteen, fourteen = PAPER.region(15), PAPER.region(14)
-    assert c._route_exit(fifteen, fourteen) == "W"                       # over the regions: back the way it came
-    assert c._route_exit(fifteen, fourteen, "W") == "E"                  # what it can drive: on round the loop
+    assert c.route_exit(fifteen, fourteen) == "W"                       # over the regions: back the way it came
+    assert c.route_exit(fifteen, fourteen, "W") == "E"                  # what it can drive: on round the loop
     k = next(k for k, b, exit in c.choices(fifteen, "W") if exit == "E")
     assert c.q[fifteen.index, "NESW".index("W"), fourteen.index, k] == c.settings.prior
     with pytest.raises(NavmemError, match="region 15 cannot be entered by side 'N'"):

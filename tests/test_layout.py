@@ -81,26 +81,60 @@ def test_importing_navmem_imports_neither_the_lab_nor_matplotlib():
     assert out.stdout.strip() == "[]"
 
 
-def test_navmem_reaches_the_lab_only_inside_notebook_pictures_and_its_main():
-    """No import of navmem_lab at module level; inside a function only where a repr draws a figure."""
-    places = []
-    for node in ast.walk(CORE):
-        if isinstance(node, (ast.Import, ast.ImportFrom)):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
-            if any(n.split(".")[0] == "navmem_lab" for n in names):
-                places.append(node.lineno)
-    owners = {}
-    for node in ast.walk(CORE):
-        if isinstance(node, (ast.FunctionDef, ast.If)):
-            for sub in ast.walk(node):
-                if getattr(sub, "lineno", None) in places:
-                    owners.setdefault(sub.lineno, node)
-    for line in places:
-        owner = owners.get(line)
-        ok = (isinstance(owner, ast.FunctionDef) and owner.name == "_repr_png_") or (
-            isinstance(owner, ast.If) and "__main__" in ast.unparse(owner.test))
-        assert ok, f"navmem.py line {line} imports navmem_lab outside a _repr_png_ or the __main__ guard"
-    assert places, "the reprs of ProcessingImageModule and BehaviourLearner draw with navmem_lab.plots"
+def test_navmem_py_never_names_the_lab():
+    """Not in an import, a lazy import, a string, a comment or a __main__ guard: the core knows
+    nothing of what is built on it (the lab adds navmem's notebook pictures when it is imported)."""
+    text = (ROOT / "navmem.py").read_text(encoding="utf-8")
+    lines = [k for k, line in enumerate(text.splitlines(), 1) if "navmem_lab" in line.replace("-", "_")]
+    assert lines == [], f"navmem.py names navmem_lab on lines {lines}"
+    assert "__main__" not in text, "navmem.py has a __main__ guard: the command line is navmem_lab's"
+
+
+# Lines of each part of navmem.py (the preamble is everything before "1. Map": the docstring, the
+# imports, __all__, the errors and checks and the variants seam), so that the file cannot grow again
+# unnoticed: a part that must grow says so here, in a change someone reviews.
+SECTION_BUDGETS = {"preamble": 200, "1. Map": 670, "2. World and robot": 370, "3. Stereo cameras": 385,
+                   "4. Processing Image Module": 1115, "5. Learning core": 255, "6. Memory": 200,
+                   "7. Behaviours": 290, "8. Coordinator": 1145, "9. Pictures": 65}
+
+
+def section_lengths(text: str) -> dict:
+    """Lines of every section of navmem.py's text, each from the '# ====' rule above its '# N. Title'
+    header to the rule above the next (the preamble: everything before the first)."""
+    lines = text.splitlines()
+    starts = [(k - 1, line[2:].split(":")[0]) for k, line in enumerate(lines)
+              if line[:2] == "# " and line[2:3].isdigit() and ". " in line[:6]]
+    if not starts:
+        return {"preamble": len(lines)}
+    out = {"preamble": starts[0][0]}
+    for (start, name), (end, _) in zip(starts, [*starts[1:], (len(lines), None)]):
+        out[name] = end - start
+    return out
+
+
+def over_budget(lengths: dict, budgets: dict) -> list:
+    """'section N: L lines, K over its budget of B' for every section over budget (or with none)."""
+    return [f"section {name}: {n} lines, {n - budgets[name]} over its budget of {budgets[name]}"
+            if name in budgets else f"section {name}: {n} lines and no budget in SECTION_BUDGETS"
+            for name, n in lengths.items() if n > budgets.get(name, -1)]
+
+
+def test_every_section_of_navmem_py_keeps_to_its_line_budget():
+    lengths = section_lengths((ROOT / "navmem.py").read_text(encoding="utf-8"))
+    assert set(lengths) == set(SECTION_BUDGETS), sorted(lengths)
+    assert over_budget(lengths, SECTION_BUDGETS) == []
+
+
+def test_the_budget_check_says_which_section_is_over_and_by_how_much():
+    rule = "# " + "=" * 20
+    text = "\n".join(['"""doc"""', "import math", rule, "# 1. Map", rule, *["x = 1"] * 9, rule, "# 2. World: w",
+                      rule, "y = 2"])
+    lengths = section_lengths(text)
+    assert lengths == {"preamble": 2, "1. Map": 12, "2. World": 4}
+    assert over_budget(lengths, {"preamble": 2, "1. Map": 10, "2. World": 4}) == [
+        "section 1. Map: 12 lines, 2 over its budget of 10"]
+    assert over_budget(lengths, {"preamble": 2, "1. Map": 12}) == [
+        "section 2. World: 4 lines and no budget in SECTION_BUDGETS"]
 
 
 def test_all_lists_every_public_name_of_navmem_py_in_the_order_of_the_file():

@@ -244,12 +244,6 @@ def test_distance_profiles_are_those_of_the_float_cost_volumes_to_the_bit():
         assert got.strides == want.strides and (np.log(got).mean(axis=0) == np.log(want).mean(axis=0)).all()
 
 
-def test_band_medians_are_array_split_medians():
-    values = np.random.default_rng(0).normal(size=(5, 100))
-    for bands in (1, 3, 8, 10, 100):
-        expected = np.stack([np.median(b, axis=1) for b in np.array_split(values, bands, axis=1)], axis=1)
-        np.testing.assert_array_equal(navmem._band_medians(values, bands), expected)
-
 
 def test_column_disparities_against_the_slow_version_and_a_known_shift():
     rng = np.random.default_rng(1)

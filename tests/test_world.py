@@ -260,29 +260,6 @@ def test_a_slanting_move_into_a_wall_slides_along_it(make):
 
 
 
-def _open_radii_all_pairs(grid, cell):
-    """The obvious definition: the least gap between a free cell's square and every wall cell's square."""
-    grid = np.asarray(grid, bool)
-    out = np.zeros(grid.shape)
-    walls = np.argwhere(grid)
-    for y, x in np.argwhere(~grid):
-        gaps = np.maximum(np.abs(walls - (y, x)) - 1, 0)
-        out[y, x] = np.sqrt((gaps ** 2).sum(axis=1)).min() * cell - 1e-9 if len(walls) else np.inf
-    return out
-
-
-@pytest.mark.parametrize("name", ["paper", "tmaze"])
-def test_open_radii_are_the_all_pairs_gaps_capped_at_their_reach(name):
-    m = navmem.load_map(name)
-    cap = navmem._OPEN_REACH * m.settings.cell_size - 1e-9
-    assert np.allclose(navmem.open_radii(m.grid, m.settings.cell_size),
-                       np.minimum(_open_radii_all_pairs(m.grid, m.settings.cell_size), cap), rtol=0, atol=1e-12)
-    rng = np.random.default_rng(3)                   # open rooms: far from every wall, the cap holds
-    grid = rng.random((30, 40)) < 0.02
-    got = navmem.open_radii(grid, 0.2)
-    want = np.minimum(_open_radii_all_pairs(grid, 0.2), navmem._OPEN_REACH * 0.2 - 1e-9)
-    assert (want == navmem._OPEN_REACH * 0.2 - 1e-9).any() and np.allclose(got, want, rtol=0, atol=1e-12)
-
 
 def test_a_large_map_builds_its_world_in_memory_of_the_grids_size():
     import tracemalloc

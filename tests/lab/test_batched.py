@@ -9,7 +9,7 @@ from helpers import clearance, reference_render
 
 import navmem
 from navmem import World
-from navmem_lab.batched import Robots, halving_paths, render_many
+from navmem_lab.batched import OPEN_REACH, Robots, halving_paths, open_radii, render_many
 
 
 @pytest.mark.parametrize("map_name", sorted(navmem.bundled_maps()))
@@ -89,13 +89,13 @@ def test_the_fine_clearance_table_never_calls_a_point_clear_that_is_not(map_name
     y = rng.uniform(0, w.map.height, 20000)
     free = np.array([w.is_free(a, b) for a, b in zip(x, y)])
     x, y = x[free], y[free]
-    near = robots._near(x, y)
+    near = robots.clearance_classes(x, y)
     for a, b, k in zip(x, y, near):
         if k == 0:
-            assert w._clear(a, b, reach)
+            assert w.is_clear(a, b, reach)
         if k <= 1:
-            assert w._clear(a, b, r)
-    truly_far = np.array([w._clear(a, b, reach) for a, b in zip(x, y)])
+            assert w.is_clear(a, b, r)
+    truly_far = np.array([w.is_clear(a, b, reach) for a, b in zip(x, y)])
     assert (near == 0).sum() > 0.9 * truly_far.sum()                 # and it says so of most of them
 
 
@@ -124,3 +124,27 @@ def test_rendering_many_poses_at_once_gives_each_one_s_images(name):
         assert (view.left == ref[0]).all() and (view.right == ref[1]).all()
         assert (view.depth_left == ref[2]).all() and (view.depth_right == ref[3]).all()
     assert [len(render_many(world.cameras, poses[:1]))] == [1]
+
+
+def _open_radii_all_pairs(grid, cell):
+    """The obvious definition: the least gap between a free cell's square and every wall cell's square."""
+    grid = np.asarray(grid, bool)
+    out = np.zeros(grid.shape)
+    walls = np.argwhere(grid)
+    for y, x in np.argwhere(~grid):
+        gaps = np.maximum(np.abs(walls - (y, x)) - 1, 0)
+        out[y, x] = np.sqrt((gaps ** 2).sum(axis=1)).min() * cell - 1e-9 if len(walls) else np.inf
+    return out
+
+
+@pytest.mark.parametrize("name", ["paper", "tmaze"])
+def test_open_radii_are_the_all_pairs_gaps_capped_at_their_reach(name):
+    m = navmem.load_map(name)
+    cap = OPEN_REACH * m.settings.cell_size - 1e-9
+    assert np.allclose(open_radii(m.grid, m.settings.cell_size),
+                       np.minimum(_open_radii_all_pairs(m.grid, m.settings.cell_size), cap), rtol=0, atol=1e-12)
+    rng = np.random.default_rng(3)                   # open rooms: far from every wall, the cap holds
+    grid = rng.random((30, 40)) < 0.02
+    got = open_radii(grid, 0.2)
+    want = np.minimum(_open_radii_all_pairs(grid, 0.2), OPEN_REACH * 0.2 - 1e-9)
+    assert (want == OPEN_REACH * 0.2 - 1e-9).any() and np.allclose(got, want, rtol=0, atol=1e-12)

@@ -13,8 +13,8 @@ import navmem_lab as lab
 
 def test_bench_api_reports_both_rates():
     rates = lab.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
-    assert set(rates) == {"physics", "stereo", "stereo_pillow"}
-    assert rates["physics"] > rates["stereo"] > 0 and rates["stereo_pillow"] > 0
+    assert set(rates) == {"physics", "stereo"}
+    assert rates["physics"] > rates["stereo"] > 0
 
 
 def test_bench_and_demo_refuse_bad_sizes(tmp_path):
@@ -115,7 +115,7 @@ def test_bench_soak_prints_the_figures_and_fails_with_one_line(monkeypatch):
     assert err == "navmem: error: soak failed: never inside a wall\n"
 
 
-def test_the_batch_reduction_and_vector_env_benches_report_their_figures():
+def test_the_batch_fast_path_and_vector_env_benches_report_their_figures():
     batch = lab.bench_batch("paper", sizes=(1, 3), steps=40, rendered_steps=3, repeats=1)
     assert set(batch) == {1, 3}
     rates = ("physics", "physics_loop", "rendered", "rendered_loop")
@@ -124,8 +124,11 @@ def test_the_batch_reduction_and_vector_env_benches_report_their_figures():
     assert max(f["contact"] for f in batch.values()) > 0          # 40 random steps meet a wall
     clear = lab.bench_batch_clear("paper", B=3, steps=2, repeats=1)
     assert set(clear) == {"physics", "physics_loop"} and min(clear.values()) > 0
-    red = lab.bench_reduction(pairs=2, repeats=1)
-    assert set(red) == {"pair", "batch", "pillow"} and min(red.values()) > 0
+    fast = lab.bench_fast_paths("loop", pairs=16, repeats=1)
+    assert set(fast) == {"one", "batch"} and all(set(f) == {"chosen", "other"} and min(f.values()) > 0
+                                                 for f in fast.values())
+    with pytest.raises(navmem.NavmemError, match="bench_fast_paths.pairs = 4"):
+        lab.bench_fast_paths("loop", pairs=4)
     pytest.importorskip("gymnasium")
     vec = lab.bench_vector_env(num_envs=2, steps=2, repeats=1)
     assert set(vec) == {"vector", "sync"} and min(vec.values()) > 0
@@ -141,3 +144,21 @@ def test_the_floor_of_a_stereo_step_measures_every_part_and_refuses_bad_sizes():
         lab.bench_batch_clear("paper", B=0)
     with pytest.raises(navmem.NavmemError, match="bench_batch_clear.steps = 0"):
         lab.bench_batch_clear("paper", steps=0)
+
+
+def test_the_bench_report_is_formatted_beside_what_each_figure_is_measured_against():
+    """format_bench on figures made up by hand: every line and ratio where `navmem bench` prints it."""
+    batch = {"physics": 200.0, "physics_loop": 100.0, "rendered": 30.0, "rendered_loop": 20.0, "blocked": 0.25,
+             "contact": 0.5}
+    figures = {"stereo": {"physics": 5000.0, "stereo": 1000.0}, "batch": {64: batch},
+               "clear": {"physics": 900.0, "physics_loop": 300.0},
+               "floor": {"physics": 30.0, "rays": 200.0, "gather": 70.0, "pillow": 100.0, "step": 800.0, "floor": 400.0},
+               "vector": None, "fast_paths": {"one": {"chosen": 500.0, "other": 250.0},
+                                              "batch": {"chosen": 3000.0, "other": 2000.0}},
+               "pim": {"region+view": 3000.0, "per_pair": 750.0, "perception": 5000.0, "region": 9000.0, "view": 8000.0}}
+    text = lab.format_bench(figures)
+    assert "physics, one robot: 5,000 steps/s" in text and "RGB split): 1,000 steps/s" in text
+    assert "    64       200       100  2.00x    5000.0 |     25%     50% |       30    20  1.50x | 33333" in text
+    assert "(3.00x)" in text and "= 400, at most 2,500 steps/s" in text and "gymnasium is not installed" in text
+    assert "every disparity at once 500, one at a time 250 (2.00x)" in text and "every one at once 2,000 (1.50x)" in text
+    assert "3,000 stereo pairs/s; a pair a call 750 (4.00x)" in text

@@ -118,3 +118,58 @@ def g(x):
 '''
     assert private_lab_uses(source, "cli") == []          # its own _Parser; navmem's names are another check's
     assert private_lab_uses(source, "plots") == [(5, "navmem_lab.cli._Parser")]
+
+
+# -- navmem.py's private names: none in the lab ---------------------------------------
+
+# Underscored names that are public protocols, not private: namedtuple's API and IPython's display hook.
+PROTOCOLS = {"_fields", "_replace", "_asdict", "_make", "_repr_png_"}
+
+
+def private_navmem_uses(source: str) -> list:
+    """(line, name) for every private name the code takes from navmem.py: ``from navmem import _x``
+    (anywhere in the file) or ``navmem._x`` (also through ``import navmem as n``)."""
+    tree = ast.parse(source)
+    names = {a.asname or a.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+             for a in node.names if a.name == "navmem"}
+    found = [(node.lineno, a.name) for node in ast.walk(tree)
+             if isinstance(node, ast.ImportFrom) and node.module == "navmem" and not node.level
+             for a in node.names if _private(a.name)]
+    found += [(node.lineno, node.attr) for node in ast.walk(tree) if isinstance(node, ast.Attribute)
+              and isinstance(node.value, ast.Name) and node.value.id in names and _private(node.attr)]
+    return sorted(found)
+
+
+def private_attribute_uses(source: str) -> list:
+    """(line, 'x._y') for every private attribute the code reads of an object that is not its own
+    (``self`` or ``cls``): ``pim._prepare``, ``world._cell``; protocols (PROTOCOLS) aside."""
+    return sorted((node.lineno, f"{ast.unparse(node.value)}.{node.attr}") for node in ast.walk(ast.parse(source))
+                  if isinstance(node, ast.Attribute) and _private(node.attr) and node.attr not in PROTOCOLS
+                  and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")))
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_no_lab_module_uses_a_private_name_of_navmem(module):
+    source = (LAB / f"{module}.py").read_text(encoding="utf-8")
+    uses = private_navmem_uses(source) + private_attribute_uses(source)
+    assert uses == [], f"navmem_lab.{module} uses private names of navmem.py: " + ", ".join(
+        f"{name} (line {line})" for line, name in uses) + "; make them public (documented) or move them"
+
+
+def test_the_navmem_check_finds_private_names_however_they_are_reached():
+    source = '''
+import navmem
+import navmem as nm
+from navmem import World, _atomic_write
+from navmem import (
+    load_map,
+    _grey,
+)
+
+
+def f(pim, world, row):
+    return navmem._check_range, nm._wrap, pim._prepare(1), world._cell, self._own, row._fields, navmem.World
+'''
+    assert private_navmem_uses(source) == [(4, "_atomic_write"), (5, "_grey"), (12, "_check_range"), (12, "_wrap")]
+    assert private_attribute_uses(source) == [(12, "navmem._check_range"), (12, "nm._wrap"), (12, "pim._prepare"),
+                                              (12, "world._cell")]
