@@ -175,3 +175,28 @@ def matrix_reduce(image: np.ndarray, size: int = 10) -> np.ndarray:
     planes = image.astype(np.float64).transpose(2, 0, 1)                           # (colour, y, x)
     rows = grey(planes @ bilinear_weights(w, size).T)                               # (colour, y, o)
     return grey(bilinear_weights(h, size) @ rows).transpose(1, 2, 0).astype(np.uint8)
+
+
+# -- codebooks for the LVQ rules ---------------------------------------------------
+
+def two_codebooks():
+    """Two codebooks of 6 prototypes (2 a class) over 40 samples of 3 classes in 3-D, trained by
+    train_codebooks(rule) for 2 epochs from 0.1 with seed 9; and the sample order those epochs visit
+    (the same seed's permutations), for a test to replay one sample at a time.
+    Returns (Z, y, m0, labels, steps, train): train(rule) gives the batched result."""
+    rng = np.random.default_rng(4)
+    y = rng.integers(0, 3, 40)
+    Z = rng.normal(size=(2, 40, 3)) + y[None, :, None]
+    m0, labels = rng.normal(size=(2, 6, 3)), np.tile([0, 0, 1, 1, 2, 2], (2, 1))
+    order = np.random.default_rng(9)
+    steps = np.concatenate([order.permutation(40) for _ in range(2)])
+    train = lambda rule: navmem.train_codebooks(Z, y, m0.copy(), labels, rule, 2, 0.1, np.random.default_rng(9))
+    return Z, y, m0, labels, steps, train
+
+
+def overlapping_classes():
+    """720 samples of 18 classes in 20-D that overlap so much that a nearest-prototype rule is right
+    on about a quarter of them, as on one colour plane of a 10x10 view."""
+    rng = np.random.default_rng(0)
+    y = np.repeat(np.arange(18), 40)
+    return rng.normal(0, 0.35, (18, 20))[y] + rng.normal(size=(len(y), 20)), y

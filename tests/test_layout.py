@@ -199,3 +199,20 @@ def test_the_linter_passes():
     out = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "."], capture_output=True,
                          text=True, cwd=ROOT)
     assert out.returncode == 0, f"ruff found:\n{out.stdout}{out.stderr}"
+
+
+def guide_modules(text: str) -> list:
+    """The modules the layout guide's table of the lab lists: its rows' first cells, ``name``."""
+    table = text[text.index("   * - module of ``navmem_lab``"):]
+    table = table[:table.index("\n\n", table.index("   * - ``"))]
+    return [line.split("``")[1] for line in table.splitlines() if line.startswith("   * - ``")]
+
+
+def test_the_layout_guide_lists_every_lab_module_once_with_its_job():
+    text = (ROOT / "docs" / "guide" / "layout.rst").read_text(encoding="utf-8")
+    listed = guide_modules(text)
+    assert sorted(listed) == LAB_MODULES, f"in the guide, not a module: {sorted(set(listed) - set(LAB_MODULES))}; " \
+                                          f"a module the guide misses: {sorted(set(LAB_MODULES) - set(listed))}"
+    assert len(listed) == len(set(listed))
+    assert guide_modules("   * - module of ``navmem_lab``\n     - job\n   * - ``a``\n     - x\n   * - ``b``\n"
+                         "     - y\n\nafter\n   * - ``c``\n") == ["a", "b"]

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import SMALL_PIM
+from helpers import SMALL_PIM, overlapping_classes, two_codebooks
 
 import navmem
 
@@ -101,13 +101,8 @@ def test_knn_correct_by_hand_and_against_the_slow_version():
 
 @pytest.mark.parametrize("rule", ["lvq1", "lvq2"])
 def test_train_codebooks_equals_the_pure_rules_step_for_step(rule):
-    rng = np.random.default_rng(4)
-    y = rng.integers(0, 3, 40)
-    Z = rng.normal(size=(2, 40, 3)) + y[None, :, None]
-    m0, labels = rng.normal(size=(2, 6, 3)), np.tile([0, 0, 1, 1, 2, 2], (2, 1))
-    fast = navmem.train_codebooks(Z, y, m0.copy(), labels, rule, 2, 0.1, np.random.default_rng(9))
-    order = np.random.default_rng(9)
-    steps = np.concatenate([order.permutation(40) for _ in range(2)])
+    Z, y, m0, labels, steps, train = two_codebooks()
+    fast = train(rule)
     for b in range(2):
         m = m0[b]
         for t, n in enumerate(steps):
@@ -117,12 +112,6 @@ def test_train_codebooks_equals_the_pure_rules_step_for_step(rule):
             else:
                 m = navmem.lvq2_update(m, labels[b], Z[b, n], y[n], a)
         np.testing.assert_allclose(fast[b], m, atol=1e-12)
-
-
-def overlapping_classes():
-    rng = np.random.default_rng(0)
-    y = np.repeat(np.arange(18), 40)
-    return rng.normal(0, 0.35, (18, 20))[y] + rng.normal(size=(len(y), 20)), y    # ~25% right, like one plane
 
 
 def test_the_default_placement_learns_overlapping_classes():

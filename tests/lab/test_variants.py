@@ -4,6 +4,7 @@ inverse-time rate, the step size by visit count and prioritised sweeping; and th
 into (navmem.VARIANTS, register_variant)."""
 import numpy as np
 import pytest
+from helpers import overlapping_classes, two_codebooks
 
 import navmem
 import navmem_lab as lab
@@ -65,24 +66,13 @@ def test_the_inverse_time_rate_and_its_schedule():
 
 
 def test_batched_olvq1_equals_olvq1_update_step_for_step():
-    rng = np.random.default_rng(4)
-    y = rng.integers(0, 3, 40)
-    Z = rng.normal(size=(2, 40, 3)) + y[None, :, None]
-    m0, labels = rng.normal(size=(2, 6, 3)), np.tile([0, 0, 1, 1, 2, 2], (2, 1))
-    fast = navmem.train_codebooks(Z, y, m0.copy(), labels, "olvq1", 2, 0.1, np.random.default_rng(9))
-    order = np.random.default_rng(9)
-    steps = np.concatenate([order.permutation(40) for _ in range(2)])
+    Z, y, m0, labels, steps, train = two_codebooks()
+    fast = train("olvq1")
     for b in range(2):
         m, rates = m0[b], np.full(6, 0.1)
         for n in steps:
             m, rates = lab.olvq1_update(m, labels[b], Z[b, n], y[n], rates, alpha_max=0.1)
         np.testing.assert_allclose(fast[b], m, atol=1e-12)
-
-
-def overlapping_classes():
-    rng = np.random.default_rng(0)
-    y = np.repeat(np.arange(18), 40)
-    return rng.normal(0, 0.35, (18, 20))[y] + rng.normal(size=(len(y), 20)), y    # ~25% right, like one plane
 
 
 def test_olvq1_placement_diverges_on_overlapping_classes_and_is_refused():
