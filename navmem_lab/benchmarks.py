@@ -28,6 +28,7 @@ import numpy as np
 from navmem import (
     ACTIONS,
     NO_CONTACT,
+    Map,
     NavmemError,
     PIMDataSettings,
     ViewSettings,
@@ -35,6 +36,7 @@ from navmem import (
     check_range,
     column_disparities,
     grey_levels,
+    load_map,
     split_rgb,
     train_pim,
 )
@@ -546,6 +548,7 @@ def bench_report(map_name: str = "paper", repeats: int = 5, progress=None) -> di
     gymnasium), "fast_paths": bench_fast_paths(), "pim": bench_pim() on a small module}."""
     say = progress or (lambda message: None)
     few = min(repeats, 3)
+    map_name = map_name if isinstance(map_name, Map) else load_map(map_name)     # a bad map: said before any work
     say("timing the physics and the stereo step ...")
     figures = {"stereo": bench(map_name, repeats=repeats)}
     say("timing robots stepped at once ...")
