@@ -10,6 +10,7 @@ walls through four contact sensors.
 This file is the paper's system and nothing else. It reads top to bottom in
 the order of the data flow (Figure 1 of the paper):
 
+    0. Errors and checks .... NavmemError, the range checks, the variants seam
     1. Map .................. text maps of region tiles -> occupancy grid
     2. World and robot ...... pose, differential drive, contact sensors
     3. Stereo cameras ....... vectorised raycaster, 10x10 reduction, RGB planes
@@ -99,6 +100,13 @@ __all__ = [
 ]
 
 
+# =============================================================================
+# 0. Errors and checks
+# =============================================================================
+# What every part below refuses bad input with, and the seam where the lab's
+# experiment variants plug in.
+
+
 class NavmemError(ValueError):
     """A mistake a user can make: a bad option, a bad pose, a bad file."""
 
@@ -173,10 +181,11 @@ def register_variant(kind: str, name: str, implementation) -> None:
     VARIANTS[kind][name] = implementation
 
 
-def variant(kind: str, name: str, owner: str):
-    """The rule ``name`` registered at ``kind``; an error names ``owner`` (who asked) and the rules there are."""
-    rules = VARIANTS[kind]
-    if name not in rules:
+def variant(kind: str, name: str, owner: str, but: tuple = ()):
+    """The rule ``name`` registered at ``kind`` (any but those in ``but``); an error names ``owner``
+    (who asked) and the rules there are."""
+    rules = {key: rule for key, rule in VARIANTS[kind].items() if key not in but} if but else VARIANTS[kind]
+    if not isinstance(name, str) or name not in rules:
         known = "is not one of " + ", ".join(map(repr, rules)) if rules else f"is no {kind} rule: none is registered"
         raise NavmemError(f"{owner} = {name!r} {known} (the lab registers its variants when it is "
                           "imported; register_variant adds one)")
@@ -2253,8 +2262,7 @@ class RegionSettings:
             check_range("RegionSettings", "layer1_per_class", self.layer1_per_class, 1, 1000, integer=True)
         check_range("RegionSettings", "layer2_per_class", self.layer2_per_class, 1, 1000, integer=True)
         check_choice("RegionSettings", "layer2_input", self.layer2_input, LAYER2_INPUTS)
-        check_choice("RegionSettings", "placement", self.placement,
-                     tuple(rule for rule in VARIANTS["codebook_rule"] if rule != "lvq2"))
+        variant("codebook_rule", self.placement, "RegionSettings.placement", but=("lvq2",))
         check_range("RegionSettings", "placement_epochs", self.placement_epochs, 0.0, 1000.0)
         check_range("RegionSettings", "placement_alpha", self.placement_alpha, 0.0, 1.0, high_open=True)
         check_range("RegionSettings", "lvq2_epochs", self.lvq2_epochs, 0.0, 1000.0)

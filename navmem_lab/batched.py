@@ -3,12 +3,12 @@
 Robots is B robots on one map, World's physics and contact sensors on arrays: robot k does, to the
 bit, what navmem.World does with the same pose and action (tests/lab/test_batched.py and the World
 tests parametrised over both check it). render_many renders many poses with one call of the ray
-caster. NavMemVectorEnv (envs) steps its robots with them; `navmem bench --vector` measures them
+caster. NavMemVectorEnv (envs) steps its robots with them; `navmem bench` measures them
 against a World a robot (docs/guide/many-robots.rst).
 
 Uses from navmem.py: World, Pose, RobotSettings, ACTIONS and ACTION_NAMES, differential_drive,
 integrate_pose, NO_CONTACT and CONTACT_BORDERS (2. World and robot); CameraSettings,
-StereoCameras and StereoView (3. Stereo cameras).
+StereoCameras and StereoView (3. Stereo cameras); NavmemError and check_range (0).
 """
 
 from __future__ import annotations

@@ -9,8 +9,8 @@ SyncVectorEnv; bench_pim() the image module's training time and stereo pairs a s
 drives a robot for a million steps and checks, as it goes, that nothing breaks (soak_problem: no
 NaN, never inside a wall, images sound, no memory leak).
 
-Uses from navmem.py: World and its physics (2. World and robot), the stereo cameras (3),
-train_pim and the PIM's perception (4).
+Uses from navmem.py: load_map (1. Map), World and its physics (2. World and robot), the stereo
+cameras and cast_rays (3), train_pim, grey_levels, column_disparities and the PIM's perception (4).
 """
 
 from __future__ import annotations

@@ -5,8 +5,9 @@ show | aliasing | play`: each _cmd_* function reads its arguments and calls the 
 can make end with one line on stderr (``navmem: error: ...``) and exit status 1; Ctrl-C with
 ``navmem: interrupted`` and 130. The console script `navmem` and `python -m navmem_lab` run main().
 
-Uses from navmem.py: load_map and bundled_maps (1), World (2), train_pim and load_pim (4), the
-behaviour registry (7), BehaviourLearner (8); and every module of the lab.
+Uses from navmem.py: NavmemError and check_range (0), load_map and bundled_maps (1), World (2),
+train_pim and the image module's settings (4), the behaviour registry (7), BehaviourLearner,
+BehaviourSettings, scenarios and PIMPerception (8); and every module of the lab.
 """
 
 from __future__ import annotations
@@ -378,11 +379,12 @@ def _add_bench(sub) -> None:
     """The arguments of `navmem bench`."""
     q = sub.add_parser("bench", help="measure physics and stereo steps per second; --soak: a long checked run",
                        description="Steps per second of a physics step alone and of a full stereo step "
-                       "(two 100x100 renders, reduced to 10x10, RGB split), median of several runs; the "
-                       "reduction; robot-steps/s against the number of robots stepped at once (B = 1, 4, 16, "
+                       "(two 100x100 renders, reduced to 10x10, RGB split), median of several runs; robot-steps/s "
+                       "against the number of robots stepped at once (B = 1, 4, 16, "
                        "64, 256), physics alone and rendered, and 64 far from every wall; what the parts of a "
                        "stereo step that cannot be skipped cost (its floor); the vector env beside SyncVectorEnv; "
-                       "the image module's stereo pairs/s; each beside the previous implementation, as a ratio. "
+                       "the block matching's two paths; the image module's stereo pairs/s; each beside the plain path "
+                       "or the bound it is measured against, as a ratio. "
                        "With --soak: a million physics steps and a hundred thousand rendered steps of random "
                        "actions, checking at every step that no pose is NaN and the robot is never inside a wall, "
                        "and that memory stays flat; exits 1 if a check fails. With --sweep: runs/minute of a "

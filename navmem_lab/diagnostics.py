@@ -9,7 +9,8 @@ which places no sequence of percepts and moves can tell apart (they need a landm
 format_aliasing() and format_upper_aliasing() write both as `navmem aliasing` prints them.
 
 Uses from navmem.py: World, cast_rays and the contact sensors (2, 3), GroundTruthPerception,
-scenarios and the sides of a tile (8. Coordinator), the turned-angle classes (6. Memory), Update
+scenarios and the sides of a tile (8. Coordinator), the behaviour registry (7), the
+ProcessingImageModule (4), the turned-angle classes (6. Memory), Update
 (5. Learning core), make_view_data (4. Processing Image Module), places and class_of_region (1. Map,
 6. Memory).
 """

@@ -13,8 +13,9 @@ or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Pape
 ``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
 
 Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact
-sensors, the cameras), the actions and classes of contact, bundled_maps and load_map (1. Map);
-for the percept wrappers GroundTruthPerception (8) and TurnedAngle (6. Memory).
+sensors, the cameras), wrap_angle, the actions and classes of contact, bundled_maps, load_map and
+classes_of_region (1. Map), entry_behind (8); for the percept wrappers GroundTruthPerception (8) and
+TurnedAngle (6. Memory).
 
 PerceptObservation gives the paper's percepts (class of region, of view, of contact, of turned
 angle) as a MultiDiscrete observation, and DiscreteObservation makes that one Discrete state
@@ -387,9 +388,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     and the next-step autoreset of Gymnasium's vector environments. It steps its robots with
     one Robots call (navmem_lab.batched), casts all their cameras' rays in one call
     (render_many; each pair is then composed on its own) and reduces all the
-    images in one call. Measured in ``navmem bench`` runs on a shared 2-core machine, it ran
-    1.8x and 1.9x SyncVectorEnv over 64 envs (1,998 against 1,115 env-steps/s at a load of 5:
-    the rendering is most of a step either way; only the ratio, measured in one run, counts).
+    images in one call (what that buys: ``navmem bench``, docs/guide/speed.rst).
     ``info`` holds
     arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
     """

@@ -6,9 +6,10 @@ tasks through the coordinator. ablation() compares the turned-angle memory (arcs
 Dyna planning (5 steps against 0) over seeds. evaluate_pim() measures the Region Classifier and
 the View Classifier on held-out views, beside the 1-NN baseline (nearest_neighbour_regions).
 
-Uses from navmem.py: train_pim, load_pim, make_view_data and the PIM's settings (4. Processing
-Image Module), train_behaviour, load_learner, PIMPerception, scenarios, Coordinator (8. Coordinator), the
-behaviour registry (7. Behaviours), load_map (1. Map).
+Uses from navmem.py: train_pim, make_view_data, make_entry_views, views_rng, true_profiles and the
+PIM's settings (4. Processing Image Module), LearningSettings (5), train_behaviour, PIMPerception,
+scenarios, Coordinator and their settings (8. Coordinator), the behaviour registry (7. Behaviours),
+load_map (1. Map); from the lab: its model files (model_files).
 """
 
 from __future__ import annotations

@@ -14,8 +14,8 @@ as the coordinator takes it (frame_votes), on held-out trajectories beside the 1
 
 Uses from navmem.py: load_map, class_of_region (1. Map), train_pim, make_views_at, RegionClassifier,
 ProcessingImageModule, PIMPerception (4, 8), frame_vote (8),
-the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: load_robot and bundled_robot
-(demos), localisation_crossings (diagnostics), evaluate_pim (experiments), wilson_interval (stats).
+the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: localisation_crossings
+(diagnostics), evaluate_pim (experiments), wilson_interval (stats).
 """
 
 from __future__ import annotations

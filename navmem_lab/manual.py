@@ -14,8 +14,8 @@ robot_frame() draws that picture (NavMemEnv.render shows the same one). It needs
 it drives navmem's World itself. ``play(show=False)`` builds the window without showing it, so
 that a test (on the Agg backend) can press keys with ManualControl.press.
 
-Uses from navmem.py: World (2. World and robot), StereoView (3. Stereo cameras), ACTIONS and
-CONTACT_CLASSES, TurnedAngle (6. Memory), top_view (9. Pictures).
+Uses from navmem.py: check_range (0), World and CONTACT_CLASSES (2. World and robot), StereoView
+(3. Stereo cameras), TurnedAngle (6. Memory), top_view (9. Pictures).
 """
 
 from __future__ import annotations

@@ -7,9 +7,11 @@ with a 'format' and a 'version' entry and no pickle; read_model_file turns every
 wrong into one NavmemError naming it. atomic_write writes any file through a temporary sibling and a
 rename, so that a failure leaves the old file whole.
 
-Uses from navmem.py: the map's parser (1. Map), the Processing Image Module's classes and settings
-(4), LearningSettings (5), the behaviour registry and its declarations (7), BehaviourLearner,
-BehaviourSettings, GroundTruthPerception, PIMPerception, train_behaviour (8. Coordinator).
+Uses from navmem.py: one_line (0), the map's parser, load_map and bundled_dir (1. Map), World,
+RobotSettings and the actions (2), CameraSettings (3), the Processing Image Module's classes, its
+settings and train_pim (4), LearningSettings (5), the behaviour registry and its declarations (7),
+BehaviourLearner, BehaviourSettings, Activation, scenarios, GroundTruthPerception, PIMPerception and
+train_behaviour (8. Coordinator).
 """
 
 from __future__ import annotations

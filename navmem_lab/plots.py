@@ -6,8 +6,8 @@ Classifier's codebooks and confusion, the classes of view, sweeps, aliasing, the
 matplotlib is imported inside each function, on first use, and never chooses a backend;
 ``path=`` writes the figure too.
 
-Uses from navmem.py: top_view (9. Pictures), places (6. Memory), the learners and their files
-(8. Coordinator),
+Uses from navmem.py: top_view (9. Pictures), places (6. Memory), the learners and their
+Activations (8. Coordinator),
 the Processing Image Module (4), Update (5. Learning core), World and its cameras (2, 3).
 """
 

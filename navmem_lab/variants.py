@@ -13,7 +13,7 @@ and two LVQ rules no code path uses, kept as references beside the paper's LVQ2:
 LVQ3 (Kohonen 1990). Each rule is a short pure function with its formula, as in navmem.py;
 the batched form of OLVQ1 is checked step for step against olvq1_update (tests/lab/test_variants.py).
 
-Uses from navmem.py: register_variant (0. Errors and checks), in_window and two_nearest
+Uses from navmem.py: register_variant and check_range (0. Errors and checks), in_window and two_nearest
 (4. Processing Image Module), DynaModel, LearningSettings, q_target, Update and trace_recorder
 (5. Learning core). in_window is looked up as navmem.in_window when LVQ2.1 runs, so that a course's
 own (tests/assignments.py) reaches it too.
@@ -85,7 +85,9 @@ def olvq1_steps(m, labels, diff, d2, y, alpha: float, state: dict) -> None:
     cannot grow and sums to α0·T/2. fit_lvq_networks refuses a codebook that has left the data.
     """
     b, alpha0 = state["b"], state["alpha0"]
-    rates = state.setdefault("rates", np.full(labels.shape, alpha0))
+    if "rates" not in state:                           # the first step: every rate starts at alpha0
+        state["rates"] = np.full(labels.shape, alpha0)
+    rates = state["rates"]
     c = np.argmin(d2, axis=1)
     s = np.where(labels[b, c] == y, 1.0, -1.0)
     a = rates[b, c]

@@ -90,10 +90,10 @@ def test_navmem_py_never_names_the_lab():
     assert "__main__" not in text, "navmem.py has a __main__ guard: the command line is navmem_lab's"
 
 
-# Lines of each part of navmem.py (the preamble is everything before "1. Map": the docstring, the
-# imports, __all__, the errors and checks and the variants seam), so that the file cannot grow again
+# Lines of each part of navmem.py (the preamble is everything before "0. Errors and checks": the
+# docstring, the imports and __all__), so that the file cannot grow again
 # unnoticed: a part that must grow says so here, in a change someone reviews.
-SECTION_BUDGETS = {"preamble": 200, "1. Map": 670, "2. World and robot": 370, "3. Stereo cameras": 385,
+SECTION_BUDGETS = {"preamble": 110, "0. Errors and checks": 110, "1. Map": 670, "2. World and robot": 370, "3. Stereo cameras": 385,
                    "4. Processing Image Module": 1115, "5. Learning core": 255, "6. Memory": 200,
                    "7. Behaviours": 290, "8. Coordinator": 1145, "9. Pictures": 65}
 
@@ -161,7 +161,7 @@ def test_navmem_py_reads_in_the_order_of_the_data_flow():
     text = (ROOT / "navmem.py").read_text(encoding="utf-8")
     headers = [line[2:].split(":")[0] for line in text.splitlines() if line[:2] == "# " and line[2:3].isdigit()
                and ". " in line[:6]]
-    assert headers == ["1. Map", "2. World and robot", "3. Stereo cameras", "4. Processing Image Module",
+    assert headers == ["0. Errors and checks", "1. Map", "2. World and robot", "3. Stereo cameras", "4. Processing Image Module",
                        "5. Learning core", "6. Memory", "7. Behaviours", "8. Coordinator", "9. Pictures"]
 
 
