@@ -21,16 +21,14 @@ the order of the data flow (Figure 1 of the paper):
     7. Behaviours ........... the plugin contract, check_behaviour, the registry
     8. Coordinator .......... activations (state, reward, ending), a behaviour
                               learning alone, the upper level
-    9. Pictures ............. the map and the robot from above (notebook reprs)
 
-What is built on top of it (reproduce and the ablations, sweeps, diagnostics,
-plots, model files, experiment variants, the demo and the trained robot, bench,
-the Gymnasium environment, the `navmem` command line) is the lab, a package
-beside this file that imports navmem; navmem.py never names it.
+What is built on top of it (the training views, experiments, sweeps, plots and
+pictures, model files, variants, the demo, bench, the Gymnasium environment, the
+`navmem` command line) is the lab, a package beside this file; navmem.py never
+names it.
 
-Conventions: lengths in metres [m], time in seconds [s], angles in radians
-[rad] inside the code (degrees only on the command line and in plots). The
-world frame has x to the east and y to the north; headings are measured
+Conventions: metres [m], seconds [s] and radians [rad] (degrees only on the
+command line and in plots); x to the east, y to the north, headings
 counter-clockwise from the east. Every random choice comes from a
 ``numpy.random.Generator`` owned by an object or passed in: a seed reproduces a
 run bit for bit.
@@ -40,11 +38,9 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import io
 import math
 import os
 import sys
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,26 +52,25 @@ __version__ = "0.1.0"
 
 __all__ = [
     # 0. Errors and checks
-    "NavmemError", "check_range", "check_choice", "one_line", "VARIANT_KINDS", "VARIANTS", "register_variant",
-    "variant",
+    "NavmemError", "check_range", "check_choice", "check_flag", "check_rng", "one_line", "VARIANT_KINDS",
+    "VARIANTS", "register_variant", "variant",
     # 1. Map
     "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "OPPOSITE_SIDE",
-    "PALETTES", "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map", "parse_map",
-    "bundled_dir", "bundled_maps", "load_map", "OPENING_CLASSES", "class_of_region", "classes_of_region",
+    "SIDE_NAMES", "PALETTES", "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map",
+    "parse_map", "bundled_dir", "bundled_maps", "load_map", "OPENING_CLASSES", "class_of_region",
+    "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "CONTACT_BORDERS", "class_of_contact",
     "RobotSettings", "differential_drive", "wrap_angle", "integrate_pose", "Step", "World",
     # 3. Stereo cameras
     "CameraSettings", "RayHits", "cast_rays", "StereoView", "TEXTURE_SIZE", "wall_texture", "split_rgb",
-    "StereoCameras",
+    "grey_levels", "StereoCameras",
     # 4. Processing Image Module
     "two_nearest", "in_window", "lvq1_update", "lvq2_update", "linear_rate", "fit_scaling", "knn_correct",
     "init_class_balanced", "train_codebooks", "LVQNetwork", "fit_lvq_networks", "vq_update", "KohonenVQ",
-    "HEADING_MODES", "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise",
-    "grey_levels", "make_view_data", "make_entry_views", "make_views_at", "LAYER2_INPUTS", "RegionSettings",
-    "PLANE_NAMES", "image_planes", "RegionClassifier", "ViewSettings", "column_disparities",
-    "depth_from_disparity", "distance_profiles", "true_profiles", "ViewClassifier", "views_rng",
-    "ProcessingImageModule", "train_pim",
+    "LAYER2_INPUTS", "RegionSettings", "PLANE_NAMES", "image_planes", "RegionClassifier", "ViewSettings",
+    "column_disparities", "depth_from_disparity", "distance_profiles", "true_profiles", "ViewClassifier",
+    "ProcessingImageModule",
     # 5. Learning core
     "EXPLORATION_SCHEDULES", "LearningSettings", "q_target", "q_update", "smdp_update", "greedy_action",
     "exploration_rate", "nonzero_fraction", "choose_action", "Update", "trace_recorder", "DynaModel", "new_model",
@@ -95,8 +90,6 @@ __all__ = [
     "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
     "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "train_behaviour",
     "frame_vote", "REGION_LOOKS", "CoordinatorSettings", "Task", "Coordinator",
-    # 9. Pictures
-    "top_view",
 ]
 
 
@@ -139,11 +132,18 @@ def check_choice(owner: str, name: str, value, choices) -> None:
         raise NavmemError(f"{owner}.{name} = {value!r} is not one of " + ", ".join(map(repr, choices)))
 
 
-def _check_flag(owner: str, name: str, value) -> None:
+def check_flag(owner: str, name: str, value) -> None:
     """Refuse anything but True or False (a "yes" or a 1 is a mistake, not a switch)."""
     if not isinstance(value, (bool, np.bool_)):
         raise NavmemError(f"{owner}.{name} = {value!r} is not a switch ({type(value).__name__}): "
                           "it must be True or False")
+
+
+def check_rng(rng) -> None:
+    """Refuse an rng that is not a numpy.random.Generator."""
+    if not isinstance(rng, np.random.Generator):
+        raise NavmemError(f"rng must be a numpy.random.Generator, e.g. np.random.default_rng(0), "
+                          f"not {type(rng).__name__}: navmem keeps no global random state")
 
 
 def one_line(err) -> str:
@@ -153,11 +153,9 @@ def one_line(err) -> str:
 
 
 # -- The variants seam -----------------------------------------------------------
-# Where the paper fixes a rule, an experiment may want to try another. Each such
-# place looks its rule up by name in VARIANTS: navmem registers the paper's rule
-# (and the defaults) beside its code; the lab registers the experiment variants
-# (OLVQ1, the inverse-time rate, prioritised sweeping, the step size by visit
-# count), and a course or a user can register their own the same way.
+# Where the paper fixes a rule, an experiment may want another. Each such place
+# looks its rule up by name in VARIANTS: navmem registers the paper's rules beside
+# their code; the lab and a course register theirs the same way.
 
 VARIANT_KINDS = {
     "codebook_rule": "step(m, labels, diff, d2, y, alpha, state): one sample's step on B codebooks at once, "
@@ -192,23 +190,14 @@ def variant(kind: str, name: str, owner: str, but: tuple = ()):
     return rules[name]
 
 
-def _png_bytes(image: np.ndarray) -> bytes:
-    from PIL import Image
-    buf = io.BytesIO()
-    Image.fromarray(image).save(buf, format="PNG")
-    return buf.getvalue()
-
-
 # =============================================================================
 # 1. Map
 # =============================================================================
 # A map is a text file with one character per region tile. Every tile is the
-# same square region, "identical except for a translation or a rotation", so a
-# corridor, a curve, a three-way and a four-way crossing differ only in which
-# of their four sides are open. The compiler turns the tiles into an occupancy
-# grid of square cells: each tile is a block of cells_per_tile x cells_per_tile
-# cells, with a corridor of corridor_cells cells through its middle towards
-# each open side, and walls everywhere else.
+# same square region, "identical except for a translation or a rotation": the
+# kinds differ only in which of their four sides are open. The compiler turns
+# the tiles into an occupancy grid: each tile a block of cells_per_tile squared
+# cells, a corridor of corridor_cells cells from its middle to each open side.
 
 
 @dataclass(frozen=True)
@@ -227,8 +216,7 @@ class MapSettings:
     def __post_init__(self):
         check_range("MapSettings", "cell_size", self.cell_size, 0.0, None, low_open=True)
         check_range("MapSettings", "cells_per_tile", self.cells_per_tile, 3, 64, integer=True)
-        check_range("MapSettings", "corridor_cells", self.corridor_cells, 1,
-                     self.cells_per_tile - 2, integer=True)
+        check_range("MapSettings", "corridor_cells", self.corridor_cells, 1, self.cells_per_tile - 2, integer=True)
         if (self.cells_per_tile - self.corridor_cells) % 2:
             raise NavmemError(
                 f"MapSettings.corridor_cells = {self.corridor_cells} cannot sit in the middle of "
@@ -266,7 +254,7 @@ SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   #
 _STEP = {"N": (0, -1), "E": (1, 0), "S": (0, 1), "W": (-1, 0)}   # (d column, d row) in the text
 OPPOSITE_SIDE = {"N": "S", "S": "N", "E": "W", "W": "E"}
 """The side across a region from each side: a robot leaving by one enters the next region by this one."""
-_SIDE_NAME = {"N": "north", "E": "east", "S": "south", "W": "west"}
+SIDE_NAMES = {"N": "north", "E": "east", "S": "south", "W": "west"}
 _BLOCKS = ("layout", "labels", "palettes")
 
 # Wall palettes: three colours each (base, stripe, band). Regions look alike
@@ -353,20 +341,10 @@ def natural_order(label: str):
 
 
 class Map:
-    """A compiled map: region tiles, their occupancy grid and wall palettes.
-
-    Build one with ``load_map("paper")`` or ``parse_map(text)``.
-
-    Attributes
-    ----------
-    grid : ndarray of uint8, shape (H, W)
-        1 for a wall cell, 0 for free floor; ``grid[iy, ix]`` is the cell
-        ``[ix*c, (ix+1)*c) x [iy*c, (iy+1)*c)`` with ``c = settings.cell_size``
-        and ``iy`` counted from the south (plot it with ``origin="lower"``).
-    palette_index : ndarray of int, shape (H, W)
-        Index into ``palettes`` of the palette of every cell's tile.
-    regions : tuple of Region
-        In reading order of the map text.
+    """A compiled map: region tiles, their occupancy grid and wall palettes; ``load_map("paper")``
+    or ``parse_map(text)`` builds one. ``grid`` (H, W) uint8: 1 for a wall cell, 0 for floor;
+    ``grid[iy, ix]`` is the cell [ix*c, (ix+1)*c) x [iy*c, (iy+1)*c), c = settings.cell_size, iy
+    from the south. ``palette_index`` (H, W): every cell's palette; ``regions``: in reading order.
     """
 
     def __init__(self, name, source, tiles, labels, palettes, settings, positions):
@@ -522,9 +500,6 @@ class Map:
         kinds = ", ".join(f"{n} {k}" for k, n in self.count().items() if n)
         return (f"Map({self.name!r}, {self.cols}x{self.rows} tiles of {self.settings.tile_size:g} m, "
                 f"{len(self.regions)} regions: {kinds})")
-
-    def _repr_png_(self):
-        return _png_bytes(top_view(self))
 
 
 def _strip_comment(line: str) -> str:
@@ -696,16 +671,16 @@ def _check_joins(tiles, positions, source):
                 dq, dr = _STEP[side]
                 rr, qq = r + dr, q + dq
                 if not (0 <= rr < rows and 0 <= qq < cols):
-                    raise MapError(source, line, col, f"{tile!r} opens to the {_SIDE_NAME[side]}, off the "
+                    raise MapError(source, line, col, f"{tile!r} opens to the {SIDE_NAMES[side]}, off the "
                                    "edge of the map; close that side or add a tile beyond it")
                 other, back = tiles[rr][qq], OPPOSITE_SIDE[side]
                 if other == EMPTY_TILE or back not in TILES[other][1]:
                     ol, oc = positions[(rr, qq)]
                     fits = " ".join(t for t, (_, o) in TILES.items() if back in o)
                     raise MapError(source, line, col,
-                                   f"{tile!r} opens to the {_SIDE_NAME[side]} but its neighbour {other!r} "
+                                   f"{tile!r} opens to the {SIDE_NAMES[side]} but its neighbour {other!r} "
                                    f"(line {ol}, column {oc}) is closed towards it; a tile there that opens "
-                                   f"to the {_SIDE_NAME[back]} is one of {fits}")
+                                   f"to the {SIDE_NAMES[back]} is one of {fits}")
 
 
 def parse_map(text, name: str = "map", source: str | None = None,
@@ -726,12 +701,9 @@ def parse_map(text, name: str = "map", source: str | None = None,
         * stone
         2 brick
 
-    Without a labels block the regions are numbered 1, 2, ... in reading
-    order; without palettes every region gets its own. ``text`` is a str, or
-    bytes in UTF-8 (or UTF-16 with its byte order mark). Raises MapError,
-    naming the line and column, for anything malformed; a text longer than
-    MAX_MAP_BYTES or a layout of more than MAX_MAP_TILES tiles is refused
-    before it is compiled.
+    Without labels the regions are numbered 1, 2, ... in reading order; without palettes every
+    region gets its own. ``text`` is a str, or UTF-8 (or UTF-16 with a BOM) bytes. Raises MapError,
+    naming the line and column, for anything malformed or too large (MAX_MAP_BYTES, MAX_MAP_TILES).
     """
     source = source or f"<{name}>"
     settings = settings or MapSettings()
@@ -826,13 +798,9 @@ def load_map(name_or_path, settings: MapSettings | None = None) -> Map:
 
 # -- The class of region: what the views can tell on entering a region --------
 # On alike regions the views cannot tell WHICH region the robot is in, only what
-# it looks like from where the robot stands: on entering it, facing in, which of
-# straight on, left and right are open. A curve is then a "curve left" or a
-# "curve right", a three-way crossing is entered by its stem ("three-way left
-# right") or by an arm ("three-way straight left" / "straight right"). The
-# palette is part of the class where the map paints regions differently (its
-# colour is what the views show first): on a painted map nearly every (region,
-# side) has a class of its own, on an alike one there are seven classes.
+# it looks like on entering it, facing in: which of straight on, left and right
+# are open ("curve left", "three-way left right", ...). The palette is part of the
+# class where the map paints regions differently.
 
 OPENING_CLASSES = {"": "dead end", "s": "corridor", "l": "curve left", "r": "curve right",
                    "lr": "three-way left right", "ls": "three-way straight left",
@@ -848,7 +816,7 @@ def class_of_region(map: Map, region, entry: str) -> str:
     """
     reg = region if isinstance(region, Region) else map.region(region)
     if entry not in reg.openings:
-        raise NavmemError(f"region {reg.label} has no opening on its {_SIDE_NAME.get(entry, repr(entry))} side "
+        raise NavmemError(f"region {reg.label} has no opening on its {SIDE_NAMES.get(entry, repr(entry))} side "
                           f"to be entered by; its openings are " + ", ".join(reg.openings))
     ahead = "NESW".index(OPPOSITE_SIDE[entry])
     rel = {"NESW"[ahead]: "s", "NESW"[(ahead + 1) % 4]: "r", "NESW"[(ahead + 3) % 4]: "l"}
@@ -994,18 +962,10 @@ class World:
     >>> world = World(load_map("loop"), seed=0)
     >>> step = world.step("forward")       # or an index into ACTION_NAMES
 
-    The robot never enters a wall: a move that would touch one stops at it
-    and slides along it with what is left of the move (walls are
-    axis-aligned), while turning, which never hits anything, still happens.
-
-    Parameters
-    ----------
-    map : Map or str
-        A compiled map or the name/path of one.
-    seed : int, optional
-        Seeds the world's own random generator (random start poses).
-    pose : Pose or (x, y, theta), optional
-        The start pose; by default a random free pose.
+    The robot never enters a wall: a move that would touch one stops at it and slides along it
+    with what is left of the move, while turning still happens. ``map``: a Map or the name/path of
+    one; ``seed`` seeds the world's own generator (random start poses); ``pose``: the start pose
+    (x, y, theta), by default a random free one.
     """
 
     def __init__(self, map, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
@@ -1158,14 +1118,9 @@ class World:
 
     def contacts(self) -> tuple:
         """Contact sensors (front, back, left, right): a wall within contact_margin of that side.
-
-        Each sensor covers a quarter of the body: front within 45 degrees of
-        the heading, left and right the side quarters, back the rest. A wall
-        cell touches a quarter when its nearest point to the centre is within
-        reach = radius + contact_margin and in that quarter, or when it
-        crosses one of the quarter's two borders within reach (then it touches
-        both quarters beside that border).
-        """
+        Each covers a quarter of the body (front: within 45 degrees of the heading). A wall cell
+        touches a quarter when its nearest point is within reach = radius + contact_margin and in
+        that quarter, or when it crosses one of the quarter's borders within reach (both quarters)."""
         x, y, th = self.pose
         reach = self.robot.radius + self.robot.contact_margin
         if self.is_clear(x, y, reach):              # nothing within reach: the usual, quick case
@@ -1217,9 +1172,6 @@ class World:
         return (f"World({self.map.name!r}, pose=({x:.2f} m, {y:.2f} m, {math.degrees(th):.1f} deg), "
                 f"region={reg.label if reg else None!r}, contact={self.class_of_contact})")
 
-    def _repr_png_(self):
-        return _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings, radius=self.robot.radius))
-
 
 # =============================================================================
 # 3. Stereo cameras
@@ -1239,10 +1191,7 @@ class CameraSettings:
     height: int = 100
     """Image height [px], as in the paper."""
     fov: float = math.radians(90.0)
-    """Horizontal field of view [rad], in (0, pi). 90 degrees: on alike regions the class of region is
-    in the walls' shape (whether the region opens left, right or straight on), and at 90 degrees a
-    robot entering a region sees a side opening whole. Chosen on held-out entry views
-    (docs/guide/pim.rst, "How the defaults were chosen")."""
+    """Horizontal field of view [rad], in (0, pi) (docs/guide/pim.rst, "How the defaults were chosen")."""
     baseline: float = 0.1
     """Distance between the two cameras [m], > 0: a wall at depth Z is seen at a disparity of
     focal_px·baseline/Z [px] between them."""
@@ -1251,15 +1200,12 @@ class CameraSettings:
     reduced: int = 10
     """Side of the reduced image [px]: the paper's 10x10 bitmap."""
     floor_tint: float = 0.8
-    """How much of its region's palette a floor takes (0 grey .. 1 the palette's base colour):
-    the floor near the robot is the clearest sign of the region it stands in."""
+    """How much of its region's palette a floor takes (0 grey .. 1 the palette's base colour)."""
     ceiling_tint: float = 0.6
     """Likewise for the ceiling, with the palette's light band colour."""
     tilt: float = 0.0
-    """How far the cameras look down [rad], as a raycaster does it: the horizon moves up the
-    image by focal_px·tan(tilt) rows (a y-shear), so walls stay vertical and more floor shows
-    (0 to 45 degrees: 0 looks level, the default). Level, because on alike regions the floor is
-    the same everywhere and the class of region is in the walls (docs/guide/pim.rst)."""
+    """How far the cameras look down [rad], 0 to 45 degrees, as a raycaster does it: the horizon moves
+    up the image by focal_px·tan(tilt) rows (a y-shear), so walls stay vertical."""
 
     def __post_init__(self):
         check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
@@ -1310,17 +1256,11 @@ _VERTEX = 1e-9      # [cells] a crossing this close to a grid vertex checks the 
 def _first_wall(flat, cell, oa, ob, da, db, stride_a, stride_b, max_crossings, chunks=(12,)):
     """For every ray, the first crossing of a line a = k*cell with a wall cell behind it.
 
-    "a" is the coordinate across the lines (x for the lines x = k*cell), "b"
-    the one along them. Returns the ray parameter t of that crossing and the
-    cell's indices across (a) and along (b) the lines; the flat index of cell
-    (a, b) is a*stride_a + b*stride_b. The crossings are searched a chunk at a
-    time (first 12, then all the rest): most rays end within the first chunk.
-
-    A crossing within 1e-9 cells of a grid vertex is ambiguous in floating point. Exactly
-    through the vertex the ray goes on into the cell diagonally ahead, which neither family
-    would see if each rounded the vertex the other way. So each crossing also checks the cell
-    1e-9 cells further along b, the way the ray moves; a wall in either is a hit there. A ray
-    along a line (db = 0) checks one cell, as before.
+    "a" is the coordinate across the lines (x for the lines x = k*cell), "b" the one along them.
+    Returns the ray parameter t of that crossing and the cell's indices across (a) and along (b)
+    the lines (flat index a*stride_a + b*stride_b), searching a chunk of crossings at a time. Each
+    crossing also checks the cell 1e-9 cells further along b, so a ray exactly through a grid
+    vertex sees the cell diagonally ahead.
     """
     da = np.where(da == 0, 1e-12, da)            # parallel to the lines: the crossings are far away
     ahead = da > 0
@@ -1374,12 +1314,9 @@ def _strides(w: int, n: int) -> tuple:
 def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
     """Cast rays from (ox, oy) [m] along (dx, dy) over an occupancy grid.
 
-    Vectorised over rays: the crossings of every ray with the vertical grid
-    lines x = k*cell, and with the horizontal ones y = k*cell, are computed
-    as (rays x crossings) arrays, a chunk of crossings at a time; the first
-    crossing with a wall cell behind it, in either family, is the hit. The
-    map's outer ring is wall, so every crossing before the hit lies on the
-    grid (later ones may not, and do not matter).
+    Vectorised over rays: the crossings of every ray with the grid lines x = k*cell and
+    y = k*cell are (rays x crossings) arrays; the first crossing with a wall cell behind it, in
+    either family, is the hit (the map's outer ring is wall).
     """
     dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
     n = dx.size
@@ -1421,10 +1358,6 @@ class StereoView(NamedTuple):
         return (f"StereoView(left and right {w}x{h} RGB, depth {self.depth_left.min():.2f} to "
                 f"{self.depth_left.max():.2f} m)")
 
-    def _repr_png_(self):
-        gap = np.full((self.left.shape[0], 4, 3), 255, np.uint8)
-        return _png_bytes(np.concatenate([self.left, gap, self.right], axis=1))
-
 
 TEXTURE_SIZE = (32, 128)   # texels (rows, columns) of a wall texture; it spans one tile along a wall
 
@@ -1457,24 +1390,23 @@ def split_rgb(image: np.ndarray) -> tuple:
     return image[..., 0], image[..., 1], image[..., 2]
 
 
-class StereoCameras:
-    """Two parallel cameras a baseline apart on the robot, and their renderer.
+def grey_levels(images) -> np.ndarray:
+    """Luma 0.299 R + 0.587 G + 0.114 B of (..., 3) images, rounded to uint8."""
+    luma = images.astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
+    return np.clip(luma + 0.5, 0, 255).astype(np.uint8)
 
-    ``render(pose)`` returns a StereoView: both 100x100 RGB images and the
-    depth of every column (the ground truth a stereo matcher is tested on).
-    The left camera sits baseline/2 to the left of the robot's centre, the
-    right one baseline/2 to the right; both look along the heading.
-    """
+
+
+class StereoCameras:
+    """Two parallel cameras baseline/2 to the left and right of the robot's centre, looking along the
+    heading, and their renderer: ``render(pose)`` gives a StereoView (both images, column depths)."""
 
     def __init__(self, map: Map, settings: CameraSettings | None = None):
         self.map = map
         self.settings = s = settings or CameraSettings()
         th, tw = TEXTURE_SIZE
-        # One colour table: all wall textures (palette x side), then, for every
-        # palette, the floor or ceiling colour of every image row; each pixel
-        # is an index into it. Floors and ceilings take their tile's palette
-        # too, so that the robot sees the region it stands in, not only the
-        # walls it looks at.
+        # One colour table: all wall textures (palette x side), then, for every palette, the
+        # floor or ceiling colour of every image row; each pixel is an index into it.
         textures = np.stack([np.stack([wall_texture(p, side) for side in (0, 1)]) for p in map.palettes])
         slope = (s.horizon - (np.arange(s.height) + 0.5)) / s.focal_px      # up-slope of each row
         below = slope < 0                           # below the horizon: floor, above: ceiling
@@ -1513,13 +1445,9 @@ class StereoCameras:
         return x + self._side * rx, y + self._side * ry, fx + self._cx * rx, fy + self._cx * ry
 
     def render(self, pose) -> StereoView:
-        """Render both cameras at ``pose`` (x, y, theta).
-
-        Per column (both cameras' 2 x width rays at once): the wall hit, its distance z, the
-        texture column. Per pixel, in a few passes over two reused buffers: the texture row
-        v = floor((camera_height + slope(row) · z) · texels per metre) where 0 <= v < 32 (on
-        the wall), else the floor or ceiling seen there, then one gather of 3-byte colours.
-        """
+        """Render both cameras at ``pose`` (x, y, theta): per column the wall hit, its distance z and
+        texture column (columns); per pixel the texture row v = floor((camera_height + slope(row) · z)
+        · texels per metre) on the wall, else the floor or ceiling seen there (compose)."""
         rays = self.rays(pose)
         return self.compose(*self.columns(*rays), *rays)
 
@@ -1602,37 +1530,25 @@ class StereoCameras:
 # =============================================================================
 # 4. Processing Image Module
 # =============================================================================
-# The paper's Processing Image Module (its section 2.1) turns a stereo pair
-# into two classes. The Region Classifier (Figure 2.1) says which region the
-# robot is in, from the 10x10 reduced images, with three layers of LVQ2
-# networks. The View Classifier (Figure 2.2) says how the robot stands in it:
-# a distance profile measured by stereo matching, clustered by an
-# unsupervised Kohonen VQ into a "class of view". In reading order:
+# The paper's Processing Image Module (its section 2.1) turns a stereo pair into
+# two classes: the Region Classifier (Figure 2.1, three layers of LVQ2 networks
+# on the 10x10 images) the class of region; the View Classifier (Figure 2.2, a
+# stereo distance profile clustered by a Kohonen VQ) the class of view:
 #
 #   LVQ rules ......... in_window, lvq1_update, lvq2_update, linear_rate
 #   LVQ networks ...... knn_correct, init_class_balanced, train_codebooks, LVQNetwork,
 #                       fit_lvq_networks
 #   Kohonen VQ ........ vq_update, KohonenVQ
-#   Views ............. PIMDataSettings, ViewData, make_view_data
 #   Region Classifier . RegionSettings, RegionClassifier
 #   View Classifier ... ViewSettings, column_disparities, depth_from_disparity,
 #                       distance_profiles, true_profiles, ViewClassifier
-#   The module ........ ProcessingImageModule, train_pim
-#
-# Measuring it (evaluate_pim, the 1-NN baseline, bench_pim), its pictures
-# (plot_codebooks, plot_confusion, plot_view_classes) and its file (save_pim,
-# load_pim) are in the lab.
+#   The module ........ ProcessingImageModule
+#   (the labelled views it learns from, train_pim and its file are the lab's)
 #
 # Conventions: a codebook m is (K, D), one prototype per row, with classes
 # labels (K,); a sample x is (D,) with class y; d_k = ||x - m_k|| (plain, not
 # squared). The rules return a new codebook and never change their inputs.
 # Ties between equally near prototypes go to the lower index.
-
-
-def _check_rng(rng) -> None:
-    if not isinstance(rng, np.random.Generator):
-        raise NavmemError(f"rng must be a numpy.random.Generator, e.g. np.random.default_rng(0), "
-                          f"not {type(rng).__name__}: navmem keeps no global random state")
 
 
 # -- LVQ rules: one sample, one step -------------------------------------------
@@ -1646,13 +1562,9 @@ def two_nearest(m, x) -> tuple:
 
 
 def in_window(d_i: float, d_j: float, w: float) -> bool:
-    """Does x fall in the window between its two nearest prototypes?
-
-    min(d_i/d_j, d_j/d_i) > s with s = (1 - w)/(1 + w); w is the relative
-    window width (0.2 to 0.3). We use plain distances, as Kohonen (1990);
-    LVQ_PAK compares squared ones, which makes the same w a narrower window.
-    x on one prototype (ratio 0) is not in the window; on both (0/0) it is.
-    """
+    """Does x fall in the window between its two nearest prototypes? min(d_i/d_j, d_j/d_i) > s with
+    s = (1 - w)/(1 + w), w the relative window width (0.2 to 0.3), on plain distances as Kohonen
+    (1990). x on one prototype (ratio 0) is not in the window; on both (0/0) it is."""
     small, large = min(d_i, d_j), max(d_i, d_j)
     return large == 0 or small / large > (1 - w) / (1 + w)
 
@@ -1700,11 +1612,8 @@ def _squared_distances(X, m) -> np.ndarray:
 
 
 def fit_scaling(X) -> tuple:
-    """Per-input mean and standard deviation, to z-score inputs: z = (x - mean) / scale.
-
-    Winners are chosen by Euclidean distance, so inputs in large units would
-    outvote the others; a constant input gets scale 1 (no division by zero).
-    """
+    """Per-input mean and standard deviation, to z-score inputs: z = (x - mean) / scale (a constant
+    input gets scale 1)."""
     X = np.asarray(X, float)
     mean, scale = X.mean(axis=0), X.std(axis=0)
     scale[scale == 0] = 1.0
@@ -1713,11 +1622,7 @@ def fit_scaling(X) -> tuple:
 
 def knn_correct(X, y, k: int = 5) -> np.ndarray:
     """Does a leave-one-out vote of the k nearest samples give each sample its own class? (N,) bool.
-
-    A tie for the most votes counts as not correct: an initial prototype should
-    sit clearly inside its class. Among samples equally near, the lower index is
-    taken (a stable sort), so the answer does not depend on the machine.
-    """
+    A tie for the most votes counts as not correct; among samples equally near, the lower index wins."""
     X, y = np.asarray(X, float), np.asarray(y)
     classes, yi = np.unique(y, return_inverse=True)
     k = min(k, len(X) - 1)
@@ -1742,10 +1647,8 @@ def knn_correct(X, y, k: int = 5) -> np.ndarray:
 def init_class_balanced(X, y, per_class: int, rng: np.random.Generator, k: int = 5) -> tuple:
     """Initial codebook: ``per_class`` training samples of every class (sorted class order), drawn
     among those a k-NN vote classifies correctly (topped up from the others if too few).
-
-    Returns (codebook (C·per_class, D), labels), grouped by class.
-    """
-    _check_rng(rng)
+    Returns (codebook (C·per_class, D), labels), grouped by class."""
+    check_rng(rng)
     X, y = np.asarray(X, float), np.asarray(y)
     good = knn_correct(X, y, k)
     picked = []
@@ -1789,14 +1692,12 @@ register_variant("codebook_rule", "lvq2", _lvq2_steps)
 
 def train_codebooks(Z, y, m, labels, rule: str, epochs: float, alpha0: float, rng: np.random.Generator,
                     window: float = 0.3, schedule: str = "linear") -> np.ndarray:
-    """Train B codebooks at once, in place, by a codebook rule of VARIANTS: the fast path.
+    """Train B codebooks at once, in place, by a codebook rule of VARIANTS.
 
-    Z (B, N, D): network b sees Z[b]; y (N,) the classes, shared; m (B, K, D)
-    and labels (B, K). Every epoch visits the samples in one random order,
-    shared by the B networks, for round(epochs·N) steps in all, at the rate
-    α(t) of ``schedule``. Step for step this is the arithmetic of lvq1_update
-    and lvq2_update (the tests check it).
-    """
+    Z (B, N, D): network b sees Z[b]; y (N,) the classes, shared; m (B, K, D) and labels (B, K).
+    Every epoch visits the samples in one random order, shared by the B networks, for
+    round(epochs·N) steps in all, at the rate α(t) of ``schedule``: step for step the arithmetic
+    of lvq1_update and lvq2_update."""
     step = variant("codebook_rule", rule, "train_codebooks.rule")
     rate = variant("learning_rate", schedule, "train_codebooks.schedule")
     B, N, _ = Z.shape
@@ -1813,15 +1714,10 @@ def train_codebooks(Z, y, m, labels, rule: str, epochs: float, alpha0: float, rn
 class LVQNetwork:
     """A supervised LVQ codebook laid out on a (rows, cols) grid: one row per class.
 
-    Prototype k sits at grid node (k // cols, k % cols), so "the coordinates of
-    its winner node" (the paper's output of a network) are two numbers, the
-    row naming the class. There is no neighbourhood between nodes (this is LVQ,
-    not a self-organising map). Inputs are z-scored with the training data's
-    mean and scale, so that no feature outvotes the others by its units; the
-    codebook lives in that scaled space.
-
-    Train with ``LVQNetwork.fit(X, y, per_class, rng)`` or, several at once,
-    ``fit_lvq_networks``.
+    Prototype k sits at grid node (k // cols, k % cols), so "the coordinates of its winner node"
+    (the paper's output of a network) are two numbers, the row naming the class; no neighbourhood
+    between nodes. Inputs are z-scored with the training data's mean and scale; the codebook lives
+    in that scaled space. Train with ``LVQNetwork.fit`` or, several at once, ``fit_lvq_networks``.
     """
 
     def __init__(self, codebook, labels, mean, scale, cols: int):
@@ -1875,15 +1771,11 @@ class LVQNetwork:
 
 def fit_lvq_networks(Xs, y, per_class: int, rng: np.random.Generator,
                      settings: RegionSettings | None = None) -> list:
-    """Train one LVQNetwork per input array of Xs (each (N, D), same D) on the same classes y.
-
-    Each: class-balanced initialisation from k-NN-correct samples, placement by
-    ``settings.placement`` (LVQ1 at a linearly falling rate by default), then a
-    SHORT LVQ2 fine-tune (Kohonen: long LVQ2 runs drift). The networks train
-    together in one vectorised loop, so six cost little more than one.
-    """
+    """Train one LVQNetwork per input array of Xs (each (N, D), same D) on the same classes y: a
+    class-balanced initialisation from k-NN-correct samples, placement by ``settings.placement``
+    (LVQ1 by default), then a short LVQ2 fine-tune (long LVQ2 runs drift), all in one vectorised loop."""
     s = settings or RegionSettings()
-    _check_rng(rng)
+    check_rng(rng)
     y = np.asarray(y)
     if not np.issubdtype(y.dtype, np.integer):
         raise NavmemError(f"classes y must be integers, not {y.dtype}")
@@ -1927,13 +1819,9 @@ def vq_update(m, counts, x) -> tuple:
 
 
 class KohonenVQ:
-    """Unsupervised vector quantiser: the class of an input is the index of its nearest unit.
-
-    Units start on distinct data samples (no dead units); each epoch restarts the
-    win counts at 1 (a unit's position counts as one sample), so an epoch is one
-    online k-means step and the codebook settles on k-means centres. Inputs are
-    z-scored as in LVQNetwork.
-    """
+    """Unsupervised vector quantiser: the class of an input is the index of its nearest unit. Units
+    start on distinct data samples; each epoch restarts the win counts at 1, so an epoch is one
+    online k-means step. Inputs are z-scored as in LVQNetwork."""
 
     def __init__(self, codebook, mean, scale, counts=None):
         self.codebook = np.asarray(codebook, float)
@@ -1945,7 +1833,7 @@ class KohonenVQ:
     @classmethod
     def fit(cls, X, n_classes: int, rng: np.random.Generator, epochs: int = 5) -> KohonenVQ:
         """Quantise X (N, D) into n_classes units by ``epochs`` shuffled passes of vq_update."""
-        _check_rng(rng)
+        check_rng(rng)
         X = np.asarray(X, float)
         mean, scale = fit_scaling(X)
         Z = (X - mean) / scale
@@ -1968,261 +1856,16 @@ class KohonenVQ:
         return f"KohonenVQ({len(self.codebook)} units of {self.codebook.shape[1]} inputs, wins {self.counts.tolist()})"
 
 
-# -- Views: the labelled data the module learns from ---------------------------
-# The paper trains the module by "supervised learning of some paths": the robot
-# is led along its routes and every view is labelled with its region. We sample
-# poses instead of driving, the same number in every region, with headings that
-# face out through one of the region's openings, as on a path.
-
-HEADING_MODES = ("travel", "uniform")
-VIEW_SPLITS = ("train", "val", "test", "test_all", "train_entry", "val_entry", "test_entry")
-
-
-@dataclass(frozen=True)
-class PIMDataSettings:
-    """How the views the Processing Image Module learns from are sampled and spoiled."""
-
-    per_region: int = 150
-    """Training views per region, anywhere in it (the View Classifier's); entry_per_place follows from it."""
-    val_per_region: int = 40
-    """Validation views per region (to choose settings on; never the test views)."""
-    test_per_region: int = 40
-    """Held-out test views per region, drawn by `navmem pim eval` with another seed."""
-    margin: float = 0.15
-    """Least distance from the robot's centre to its tile's border [m]; the robot's radius
-    (0.15) keeps its whole body in the region it is labelled with."""
-    heading: str = "travel"
-    """'travel': facing out through one of the region's openings (at random) plus
-    N(0, heading_sd), as a robot on a path; 'uniform': any heading."""
-    heading_sd: float = math.radians(15.0)
-    """Spread of travel headings around an opening's direction [rad]."""
-    noise: bool = True
-    """Spoil every image with sensor noise, so that no test view is a clean copy of a training one."""
-    gain_jitter: float = 0.10
-    """Brightness gain of each image drawn from U(1 - g, 1 + g): lighting, exposure."""
-    pixel_sigma: float = 6.0
-    """Standard deviation of the Gaussian noise on every pixel of the 100x100 images [grey levels]."""
-    entry_per_place: int | None = None
-    """Views on entering a region, facing in, by each of its sides (a place: region, side), that
-    the Region Classifier learns from; None: per_region / 2 (75: 3000 views of the paper's 40
-    places). The held-out and validation entry views number test_per_region and val_per_region
-    a place: a class of region counts as often as the coordinator meets it."""
-    entry_depth: tuple = (0.05, 0.35)
-    """How far past the border [m] an entry view is taken, uniformly: where an activation that
-    crossed the border has ended (region_frames decisions of up to 0.1 m after the crossing)."""
-    entry_spread: float = 0.25
-    """Up to how far off the corridor's middle [m] an entry view is taken (a robot's lane)."""
-    entry_heading_sd: float = math.radians(15.0)
-    """Spread of an entry view's heading around straight in [rad], 0 to pi. A wider spread blurs the
-    classes into one another: 15 degrees was chosen on validation entry views (docs/guide/pim.rst,
-    "How the defaults were chosen")."""
-
-    def __post_init__(self):
-        for name in ("per_region", "val_per_region", "test_per_region"):
-            check_range("PIMDataSettings", name, getattr(self, name), 1, 100_000, integer=True)
-        if self.entry_per_place is not None:
-            check_range("PIMDataSettings", "entry_per_place", self.entry_per_place, 1, 100_000, integer=True)
-        if isinstance(self.entry_depth, list):              # as JSON gives it back
-            object.__setattr__(self, "entry_depth", tuple(self.entry_depth))
-        if (not isinstance(self.entry_depth, tuple) or len(self.entry_depth) != 2
-                or not all(isinstance(d, (int, float)) for d in self.entry_depth)
-                or not 0.0 <= self.entry_depth[0] <= self.entry_depth[1] <= 0.8):
-            raise NavmemError(f"PIMDataSettings.entry_depth = {self.entry_depth!r} must be a tuple (near, far) "
-                              f"of depths [m] with 0 <= near <= far <= 0.8")
-        check_range("PIMDataSettings", "entry_spread", self.entry_spread, 0.0, 0.4)
-        check_range("PIMDataSettings", "entry_heading_sd", self.entry_heading_sd, 0.0, math.pi)
-        check_range("PIMDataSettings", "margin", self.margin, 0.0, 0.5)
-        check_choice("PIMDataSettings", "heading", self.heading, HEADING_MODES)
-        _check_flag("PIMDataSettings", "noise", self.noise)
-        check_range("PIMDataSettings", "heading_sd", self.heading_sd, 0.0, math.pi)
-        check_range("PIMDataSettings", "gain_jitter", self.gain_jitter, 0.0, 1.0, high_open=True)
-        check_range("PIMDataSettings", "pixel_sigma", self.pixel_sigma, 0.0, 255.0)
-
-
-@dataclass(repr=False, eq=False)
-class ViewData:
-    """Labelled views: what the module sees and where it was; arrays indexed by view."""
-
-    images: np.ndarray
-    """(N, 2, 10, 10, 3) uint8: left and right images reduced to 10x10 (after the noise)."""
-    strips: np.ndarray
-    """(N, 2, rows, 100) uint8: the grey rows of the full images that stereo matching uses."""
-    region: np.ndarray
-    """(N,) int: index of the true region in Map.regions."""
-    kind: np.ndarray
-    """(N,) int: its kind, as an index into REGION_KINDS."""
-    poses: np.ndarray
-    """(N, 3) float: x, y [m], theta [rad]."""
-    depth: np.ndarray
-    """(N, 100) float32: the renderer's true depth of every left-image column [m]."""
-    border: np.ndarray
-    """(N,) float: distance along the heading to the border of the region's tile [m]."""
-    place_class: np.ndarray | None = None
-    """(N,) int: the class of region (index into classes_of_region(map)) of a view taken on entering
-    a region (make_entry_views); -1 for a view taken anywhere (make_view_data)."""
-
-    def __post_init__(self):
-        if self.place_class is None:
-            self.place_class = np.full(len(self.region), -1, np.int64)
-
-    def __len__(self):
-        return len(self.region)
-
-    def subset(self, index) -> ViewData:
-        """The views picked by ``index`` (a mask or integer indices)."""
-        return ViewData(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
-
-    def __repr__(self):
-        return f"ViewData({len(self)} views of {len(np.unique(self.region))} regions)"
-
-
-def border_distance(map: Map, poses) -> np.ndarray:
-    """Distance [m] from each pose (N, 3) along its heading to the border of its region's tile."""
-    poses = np.asarray(poses, float).reshape(-1, 3)
-    ts = map.settings.tile_size
-    out = np.full(len(poses), np.inf)
-    for p, q in ((poses[:, 0], np.cos(poses[:, 2])), (poses[:, 1], np.sin(poses[:, 2]))):
-        edge = (np.floor(p / ts) + (q > 0)) * ts                   # the tile edge ahead on this axis
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out = np.minimum(out, np.where(q != 0, (edge - p) / q, np.inf))
-    return out
-
-
-def add_sensor_noise(image: np.ndarray, rng: np.random.Generator, gain_jitter: float = 0.1,
-                     pixel_sigma: float = 6.0) -> np.ndarray:
-    """A noisy copy of a uint8 image: round(clip(g·image + N(0, σ²))), g ~ U(1 - gain_jitter, 1 + gain_jitter)."""
-    noisy = image * np.float32(rng.uniform(1 - gain_jitter, 1 + gain_jitter))
-    if pixel_sigma > 0:
-        noisy += rng.standard_normal(image.shape, dtype=np.float32) * np.float32(pixel_sigma)
-    return np.clip(noisy + 0.5, 0, 255).astype(np.uint8)
-
-
-def grey_levels(images) -> np.ndarray:
-    """Luma 0.299 R + 0.587 G + 0.114 B of (..., 3) images, rounded to uint8."""
-    luma = images.astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
-    return np.clip(luma + 0.5, 0, 255).astype(np.uint8)
-
-
-def _render_views(cameras: StereoCameras, poses, region, rng, s: PIMDataSettings, rows: tuple, progress,
-                  place_class=None) -> ViewData:
-    """Render, spoil (sensor noise) and reduce the views from ``poses`` in regions ``region``."""
-    n, r, (a, b) = len(poses), cameras.settings.reduced, rows
-    images = np.empty((n, 2, r, r, 3), np.uint8)
-    strips = np.empty((n, 2, b - a, cameras.settings.width), np.uint8)
-    depth = np.empty((n, cameras.settings.width), np.float32)
-    chunk = 250                                    # views reduced in one call
-    seen = np.empty((chunk, 2, cameras.settings.height, cameras.settings.width, 3), np.uint8)
-    for k, pose in enumerate(poses):
-        view = cameras.render(pose)
-        for cam, img in enumerate((view.left, view.right)):
-            if s.noise:
-                img = add_sensor_noise(img, rng, s.gain_jitter, s.pixel_sigma)
-            seen[k % chunk, cam] = img
-            strips[k, cam] = grey_levels(img[a:b])
-        depth[k] = view.depth_left
-        if (k + 1) % chunk == 0 or k + 1 == n:
-            first = k - k % chunk
-            images[first:k + 1] = cameras.reduce(seen[:k + 1 - first])
-        if progress is not None and ((k + 1) % 500 == 0 or k + 1 == n):
-            progress(k + 1, n)
-    region = np.array(region, np.int64)
-    kinds = np.array([REGION_KINDS.index(reg.kind) for reg in cameras.map.regions])
-    poses = np.array(poses, float).reshape(-1, 3)
-    return ViewData(images, strips, region, kinds[region], poses, depth, border_distance(cameras.map, poses),
-                    None if place_class is None else np.array(place_class, np.int64))
-
-
-def make_view_data(cameras: StereoCameras, per_region: int, rng: np.random.Generator,
-                   settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None,
-                   regions: Sequence | None = None) -> ViewData:
-    """Sample ``per_region`` free poses in every region (or in ``regions``), render, spoil and label them.
-
-    Each camera image gets its own sensor noise (if settings.noise), then it is
-    reduced to 10x10 by the cameras' own (Pillow's bilinear) filter, and its image rows
-    ``rows`` (start, stop; by default ViewSettings().rows) are kept in grey
-    for stereo matching. ``progress(done, total)`` is called every 500 views
-    and at the end.
-    """
-    s = settings or PIMDataSettings()
-    rows = ViewSettings().rows if rows is None else rows
-    _check_rng(rng)
-    world = World(cameras.map, camera=cameras.settings, seed=0)   # only for free poses; our rng draws them
-    poses, region = [], []
-    for reg in cameras.map.regions if regions is None else [cameras.map.region(r) for r in regions]:
-        for _ in range(per_region):
-            x, y, theta = world.random_pose(reg.label, rng, s.margin)
-            if s.heading == "travel":
-                theta = SIDE_HEADING[reg.openings[rng.integers(len(reg.openings))]] + rng.normal(0, s.heading_sd)
-            poses.append((x, y, wrap_angle(theta)))
-            region.append(reg.index)
-    return _render_views(cameras, poses, region, rng, s, rows, progress)
-
-
-def make_entry_views(cameras: StereoCameras, per_place: int, rng: np.random.Generator,
-                     settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None) -> ViewData:
-    """Views taken where the coordinator asks for the class of region: on entering a region, facing in.
-
-    ``per_place`` views for every place (region, side entered by) of the map; each from
-    settings.entry_depth past the border, up to settings.entry_spread off the corridor's middle,
-    heading in within N(0, entry_heading_sd). The views' place_class is their class of region; the
-    noise and the reduction are make_view_data's.
-    """
-    s = settings or PIMDataSettings()
-    rows = ViewSettings().rows if rows is None else rows
-    _check_rng(rng)
-    m = cameras.map
-    names = classes_of_region(m)
-    world = World(m, camera=cameras.settings, seed=0)
-    half, poses, region, place_class = m.settings.tile_size / 2, [], [], []
-    for reg, side in ((reg, side) for reg in m.regions for side in "NESW" if side in reg.openings):
-        c = names.index(class_of_region(m, reg, side))
-        for _ in range(per_place):
-            heading = SIDE_HEADING[OPPOSITE_SIDE[side]]
-            for _ in range(1000):
-                back = half - rng.uniform(*s.entry_depth)
-                off = rng.uniform(-s.entry_spread, s.entry_spread)
-                x = reg.centre[0] - back * math.cos(heading) - off * math.sin(heading)
-                y = reg.centre[1] - back * math.sin(heading) + off * math.cos(heading)
-                if world.is_free(x, y):
-                    break
-            else:
-                raise NavmemError(f"no free pose by the {_SIDE_NAME[side]} side of region {reg.label}")
-            poses.append((x, y, wrap_angle(heading + rng.normal(0.0, s.entry_heading_sd))))
-            region.append(reg.index)
-            place_class.append(c)
-    return _render_views(cameras, poses, region, rng, s, rows, progress, place_class)
-
-
-def make_views_at(cameras: StereoCameras, poses, region, place_class, rng: np.random.Generator,
-                  settings: PIMDataSettings | None = None, rows: tuple | None = None, progress=None) -> ViewData:
-    """Views from given poses (N, 3) in regions ``region`` (indices into Map.regions), labelled with
-    their class of region ``place_class`` (indices into classes_of_region): e.g. the frames a robot
-    read on its own trajectories past the borders. The noise and the reduction are make_view_data's."""
-    s = settings or PIMDataSettings()
-    _check_rng(rng)
-    poses = np.asarray(poses, float).reshape(-1, 3)
-    if not len(poses) == len(region) == len(place_class):
-        raise NavmemError(f"make_views_at: {len(poses)} poses, {len(region)} regions and {len(place_class)} "
-                          "classes of region: one of each a view")
-    return _render_views(cameras, [tuple(p) for p in poses], region, rng, s,
-                         ViewSettings().rows if rows is None else rows, progress, place_class)
-
-
 # -- Region Classifier (Figure 2.1) --------------------------------------------
 # Layer 1: six LVQ2 networks, one per camera and colour plane (10x10 = 100
 # inputs each), on grids (regions x layer1_per_class). Layer 2: one LVQ2
 # network over what layer 1 outputs. Layer 3: one LVQ2 network over the grid
 # coordinates of layer 2's winner, giving the class of region.
 #
-# What layer 2 reads (RegionSettings.layer2_input):
-#   "coords"           the paper's: the (row, col) of the six winners, 12 numbers. A
-#                      winner's row is its network's guess of the region, and regions
-#                      with near row numbers are not alike: much is lost (see
-#                      docs/guide/pim.rst, "How the defaults were chosen").
-#   "class_distances"  for every network and region, the distance to the region's
-#                      nearest prototype (6 x regions numbers): the winner is the least
-#                      of them, so it holds the paper's output and how sure each
-#                      network is of every other region.
+# What layer 2 reads (RegionSettings.layer2_input): "coords", the paper's (row, col)
+# of the six winners, 12 numbers; or "class_distances", for every network and
+# region the distance to the region's nearest prototype, which holds the winner
+# and how sure each network is of every other region (docs/guide/pim.rst).
 
 LAYER2_INPUTS = ("class_distances", "coords")
 
@@ -2233,17 +1876,14 @@ class RegionSettings:
 
     layer1_per_class: int | None = None
     """Prototypes per class of region in every layer-1 network, 1 to 1000; None: 224 in all, at
-    least 8 a class (32 for the 7 classes of the alike paper map, 8 for the 27 of the painted one),
-    and no more than the fewest training views of a class. A class of an alike map gathers views
-    of many regions and sides, so it needs many prototypes (docs/guide/pim.rst)."""
+    least 8 a class, and no more than the fewest training views of a class."""
     layer2_per_class: int = 8
     """Prototypes per class of region in the layer-2 network (layer 3 has one per layer-2 node);
     no more than the fewest training views of a class (a tiny training set)."""
     layer2_input: str = "class_distances"
     """What layer 2 reads: 'class_distances' or the paper's 'coords' (see above)."""
     placement: str = "lvq1"
-    """Rule that places a codebook before LVQ2: a codebook rule of VARIANTS other than 'lvq2', the
-    paper's 'lvq1' (at a falling rate) or a variant (the lab's 'olvq1', which diverges here)."""
+    """Rule that places a codebook before LVQ2: a codebook rule of VARIANTS other than 'lvq2'."""
     placement_epochs: float = 10.0
     """Passes of the placement rule over the training views."""
     placement_alpha: float = 0.02
@@ -2315,12 +1955,9 @@ class RegionClassifier:
         layer2 = LVQNetwork.fit(out1, region, min(s.layer2_per_class, int(counts[counts > 0].min())), rng, s)
         if progress:
             progress("region classifier: layer 2 trained")
-        # Layer 3 reads the grid coordinates of layer 2's winner: one prototype sits
-        # on every layer-2 node (grid units, not z-scored), labelled with the region
-        # most of the training views that node wins belong to (as one labels a
-        # Kohonen map). Every input then lies ON a prototype, outside every LVQ2
-        # window, so the short LVQ2 run that follows moves nothing: layer 3 is the
-        # paper's relabelling of layer 2's nodes.
+        # Layer 3 reads the grid coordinates of layer 2's winner: one prototype on every layer-2
+        # node, labelled with the class most of the views that node wins belong to. Every input
+        # lies ON a prototype, so the LVQ2 run that follows moves nothing: a relabelling.
         won = layer2.winner(out1)
         rows, cols = layer2.grid
         votes = np.zeros((rows * cols, region.max() + 1), np.int64)
@@ -2360,13 +1997,9 @@ class ViewSettings:
     n_classes: int = 8
     """K, the number of classes of view (units of the Kohonen VQ)."""
     rows: tuple = (42, 58)
-    """Image rows (start, stop) matched, around the horizon (row 50 of the level cameras): all
-    wall for every wall nearer than 0.6 m, wall and floor or ceiling beyond (train_pim refuses
-    rows that do not straddle its cameras' horizon). Chosen by the profiles' error against the
-    true depth (docs/guide/pim.rst, "How the defaults were chosen")."""
+    """Image rows (start, stop) matched, around the horizon (row 50 of the level cameras)."""
     max_disparity: int = 30
-    """Largest disparity tried [px], 1 to 1000: walls nearer than focal_px·baseline/max_disparity
-    [m] read wrong (docs/guide/pim.rst)."""
+    """Largest disparity tried [px], 1 to 1000: walls nearer than focal_px·baseline/max_disparity read wrong."""
     block: int = 7
     """Columns the matching cost is averaged over [px] (odd)."""
     n_bands: int = 8
@@ -2479,16 +2112,12 @@ def column_disparities(strips, max_disparity: int = 30, block: int = 7, subpixel
         C[n, d, x] = mean over the block columns x' around x of Σ_rows |L[n, row, x'] - R[n, row, x' - d]|,
 
     columns x' < d (no partner) left out of the mean, C = inf where x < d.
-    d = argmin_d C, refined by the vertex of the parabola through d - 1, d, d + 1.
+    d = argmin_d C, refined by the vertex of the parabola through d - 1, d, d + 1. Grey levels
+    (uint8) are summed in whole numbers, each mean rounded once to float32.
 
-    A batch of 128 strips takes a few numpy calls a disparity. For grey levels (uint8) the
-    column sums Σ_rows |L - R| are whole numbers, made in 8 and 16 bits (|a - b| = max - min)
-    and run-summed in 32; each mean is the exact window sum over its count, rounded once to
-    float32 (as float64 then float32 would: a quotient by 3, 5, 6 or 7 never falls on a tie).
-
-    ``at_once``: every disparity in one pass of a few large calls (quick for a few strips), or one
-    disparity at a time over the whole batch (quick for many); None, the default, takes the first
-    under 16 strips. The same disparities either way (the tests check; bench prints what each buys).
+    ``at_once``: every disparity in one pass (quick for a few strips), or one disparity at a time
+    over the whole batch (quick for many); None takes the first under 16 strips. The same
+    disparities either way (the tests check; bench prints what each buys).
     """
     strips = np.asarray(strips)
     if strips.ndim != 4 or strips.shape[1] != 2:
@@ -2516,14 +2145,10 @@ def _band_medians(values, n_bands: int) -> np.ndarray:
 def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSettings | None = None) -> np.ndarray:
     """Distance profile [m] of every stereo strip: the median stereo depth in each column band, (N, n_bands).
 
-    A left-image column x can try only the disparities d <= x (its partner
-    x - d must be in the right image), and a near wall at the left edge is out
-    of the right camera's view altogether. In the first max_disparity // 3
-    columns the right image is matched against the left instead (its column x
-    at x + d of the left image: the strips swapped and mirrored), the depth
-    of a point a little further right. On the validation views this takes the
-    left band's median error from 125% to 16% (all bands: 6.5% to 6.2%).
-    The median then shrugs off the mismatches left (weakly textured patches).
+    A left-image column x can try only the disparities d <= x, so in the first max_disparity // 3
+    columns the right image is matched against the left instead (the strips swapped and mirrored):
+    the depth of a point a little further right (docs/guide/pim.rst). The median shrugs off the
+    mismatches left.
     """
     s = settings or ViewSettings()
     D, w = s.max_disparity, np.shape(strips)[-1]
@@ -2532,8 +2157,7 @@ def distance_profiles(strips, focal_px: float, baseline: float, settings: ViewSe
     edge = min(c + D + s.block, w)                            # those columns, their partners and windows
     mirrored = np.asarray(strips)[:, ::-1, :, edge - 1::-1]   # (right, left), columns edge-1 .. 0
     if len(mirrored) and c:                                   # only its last c columns are wanted
-        disparity[:, :c] = _batched(lambda m: _disparities(m, D + 1, s.block // 2, True, edge - c),
-                                    mirrored)[:, ::-1]
+        disparity[:, :c] = _batched(lambda m: _disparities(m, D + 1, s.block // 2, True, edge - c), mirrored)[:, ::-1]
     return _band_medians(depth_from_disparity(disparity, focal_px, baseline, s.max_range), s.n_bands)
 
 
@@ -2544,11 +2168,8 @@ def true_profiles(depth, settings: ViewSettings | None = None) -> np.ndarray:
 
 
 class ViewClassifier:
-    """Class of view: the Kohonen VQ unit nearest to the log distance profile (Figure 2.2).
-
-    The log makes 10 cm matter more near a wall than far down a corridor,
-    where stereo is least precise anyway.
-    """
+    """Class of view: the Kohonen VQ unit nearest to the log distance profile (Figure 2.2); the log
+    makes 10 cm matter more near a wall than far down a corridor."""
 
     def __init__(self, vq: KohonenVQ, settings: ViewSettings):
         self.vq, self.settings = vq, settings
@@ -2567,43 +2188,32 @@ class ViewClassifier:
         return f"ViewClassifier(K = {self.settings.n_classes} classes of view over {self.settings.n_bands} bands)"
 
 
-# -- The module: both classifiers, one model file ------------------------------
-
-
-def views_rng(seed: int, split: str) -> np.random.Generator:
-    """The generator of one split's views: (seed, split) -> its own stream, so splits never share a pose."""
-    return np.random.default_rng([seed, VIEW_SPLITS.index(split)])
+# -- The module: both classifiers ---------------------------------------------
 
 
 class ProcessingImageModule:
     """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
 
-    Build one with ``train_pim`` (the lab keeps it in a file: save_pim, load_pim):
-
-    >>> pim = navmem.train_pim("paper", seed=0)
     >>> region, view = pim.classify(left, right)     # (N, 100, 100, 3) uint8 batches, or one pair
-    >>> pim.region_classes[region[0]]                 # class of region -> its region label
-    >>> label, view = pim.classify_view(world.see())  # or the label at once
+    >>> pim.region_classes[region[0]]                 # class of region -> its name
+    >>> label, view = pim.classify_view(world.see())  # or the name at once
 
-    The Region Classifier gives the class of region (an index into ``pim.classes``, the map's
-    classes_of_region): what the views can tell on entering a region, facing in. It learned it
-    from views taken there (make_entry_views); the View Classifier from views anywhere. The
-    module keeps the entry views' 10x10 images too: they are the flat 1-NN baseline's
-    "codebook" (``baseline``), evaluated beside the classifier.
+    The class of region is an index into ``pim.classes`` (the map's classes_of_region). The lab
+    trains a module on labelled views (its train_pim). ``confusion``: counts of (true class of
+    region, class read) on views it did not learn from, the coordinator's observation model's source.
     """
 
-    def __init__(self, map: Map, region: RegionClassifier, view: ViewClassifier, baseline: tuple,
-                 data: PIMDataSettings, seed: int, camera: CameraSettings | None = None, timings: dict | None = None):
+    def __init__(self, map: Map, region: RegionClassifier, view: ViewClassifier,
+                 camera: CameraSettings | None = None, confusion=None):
         self.map = map
         self.cameras = StereoCameras(map, camera)
         self.region, self.view = region, view
         self.classes = classes_of_region(map)
         """The classes of region the Region Classifier tells apart (its outputs index them)."""
-        self.baseline = baseline
-        """(images (N, 2, 10, 10, 3) uint8, class of region (N,)) of the training entry views."""
-        self.data, self.seed = data, seed
-        self.timings = timings or {}
-        """Seconds spent making the training views ('data') and fitting ('fit')."""
+        if confusion is not None and np.shape(confusion) != (len(self.classes),) * 2:
+            raise NavmemError(f"the confusion of the classes of region is {len(self.classes)} x "
+                              f"{len(self.classes)} on map {map.name!r}, not {np.shape(confusion)}")
+        self._confusion = confusion
 
     def profiles(self, strips) -> np.ndarray:
         """Distance profiles [m] of stereo strips (N, 2, rows, W)."""
@@ -2628,13 +2238,8 @@ class ProcessingImageModule:
         return self.classes
 
     def classify(self, left, right) -> tuple:
-        """Class of region and class of view of stereo pairs, as indices.
-
-        The class of region k is an index into ``classes`` (= ``region_classes``, the map's
-        classes_of_region): ``pim.classes[k]`` is its name; classify_view gives the name
-        directly. left, right: (N, 100, 100, 3) uint8 batches, giving two (N,) arrays; or one pair
-        (100, 100, 3) each, giving two ints.
-        """
+        """Class of region (an index into ``classes``) and class of view of stereo pairs: left, right
+        (N, 100, 100, 3) uint8 batches give two (N,) arrays; one pair (100, 100, 3) two ints."""
         single = np.ndim(left) == 3
         if single:
             left, right = np.asarray(left)[None], np.asarray(right)[None]
@@ -2643,15 +2248,11 @@ class ProcessingImageModule:
         return (int(region[0]), int(view[0])) if single else (region, view)
 
     def region_confusion(self) -> np.ndarray:
-        """C[i, j] = validation entry views of class of region i that the Region Classifier reads as j
-        (val_per_region a place, split "val_entry": never the training or the test views); measured
-        once and kept. The coordinator's observation model comes from it."""
-        if getattr(self, "_confusion", None) is None:
-            val = make_entry_views(self.cameras, self.data.val_per_region, views_rng(self.seed, "val_entry"),
-                                   self.data, self.view.settings.rows)
-            C = np.zeros((len(self.classes), len(self.classes)), np.int64)
-            np.add.at(C, (val.place_class, self.region.predict(val.images)), 1)
-            self._confusion = C
+        """C[i, j] = views of class of region i that the Region Classifier reads as j, on views it
+        did not learn from: the coordinator's observation model comes from it."""
+        if self._confusion is None:
+            raise NavmemError(f"{self!r} has no measured confusion of its classes of region: give it one "
+                              "(confusion=), or give the Coordinator its own")
         return self._confusion
 
     def classify_view(self, view: StereoView) -> tuple:
@@ -2661,48 +2262,8 @@ class ProcessingImageModule:
         return self.classes[region], k
 
     def __repr__(self):
-        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} entry views of "
-                f"{len(self.classes)} classes of region, "
+        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.classes)} classes of region, "
                 f"{self.region!r}, {self.view!r})")
-
-
-def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
-              region: RegionSettings | None = None, view: ViewSettings | None = None,
-              camera: CameraSettings | None = None, progress=None, count=None) -> ProcessingImageModule:
-    """Make the training views of a map and train a Processing Image Module on them: the Region
-    Classifier on views on entering a region (make_entry_views), the View Classifier on views
-    anywhere (make_view_data).
-
-    ``seed`` reproduces the views and the training bit for bit;
-    ``progress(message)`` reports as it goes, and ``count(done, total)`` as the training views
-    render (every 500 views; a progress bar's counts).
-    """
-    check_range("train_pim", "seed", seed, 0, None, integer=True)
-    m = map if isinstance(map, Map) else load_map(map)
-    data, region, view = data or PIMDataSettings(), region or RegionSettings(), view or ViewSettings()
-    cameras = StereoCameras(m, camera)
-    if view.rows[1] > cameras.settings.height:
-        raise NavmemError(f"ViewSettings.rows = {view.rows} reach below the {cameras.settings.height}-row images")
-    if not view.rows[0] <= cameras.settings.horizon < view.rows[1]:
-        raise NavmemError(f"ViewSettings.rows = {view.rows} do not hold the cameras' horizon (row "
-                          f"{cameras.settings.horizon:.1f}), where the walls are: take rows around it")
-    say = progress or (lambda message: None)
-    t0 = time.perf_counter()
-    train = make_view_data(cameras, data.per_region, views_rng(seed, "train"), data, view.rows,
-                           count or (lambda done, total: say(f"training views: {done}/{total} rendered")))
-    entry = make_entry_views(cameras, data.entry_per_place or max(1, data.per_region // 2),
-                             views_rng(seed, "train_entry"), data, view.rows,
-                             lambda done, total: say(f"entry views: {done}/{total} rendered"))
-    t1 = time.perf_counter()
-    rng = np.random.default_rng([seed, 99])                                 # the training's own stream
-    rc = RegionClassifier.fit(entry.images, entry.place_class, rng, region, say)
-    s = cameras.settings
-    vc = ViewClassifier.fit(distance_profiles(train.strips, s.focal_px, s.baseline, view),
-                            np.random.default_rng([seed, 98]), view)       # its own: the same whatever the RC
-    say(f"view classifier: {view.n_classes} classes of view")
-    t2 = time.perf_counter()
-    return ProcessingImageModule(m, rc, vc, (entry.images, entry.place_class), data, seed, camera,
-                                 {"data": t1 - t0, "fit": t2 - t1})
 
 
 # =============================================================================
@@ -2735,22 +2296,18 @@ class LearningSettings:
     planning_steps: int = 5
     """Dyna: simulated updates from the learned model after every real step (0 = plain Q-learning)."""
     planner: str = "dyna"
-    """Which cells the planning updates (a planner of VARIANTS): "dyna", remembered pairs drawn at
-    random; a variant such as the lab's "prioritized" (prioritised sweeping)."""
+    """Which cells the planning updates (a planner of VARIANTS): "dyna", remembered pairs at random."""
     priority_threshold: float = 1e-3
     """Prioritised sweeping: a pair joins the queue only if its priority exceeds this θ."""
     step_size_power: float = 0.0
     """κ of a step size by visit count, alpha / n(s, a)^κ: 0 keeps the paper's fixed alpha; above 0,
     the step_size rule "by_visits" of VARIANTS gives each pair's step."""
     exploration: str = "exponential"
-    """The smooth exploration schedule (a key of EXPLORATION_SCHEDULES): "exponential",
-    e^(-n / scale), all but gone after 5 scales; "inverse", scale / (scale + n), which decays
-    for ever but never stops (greedy in the limit with infinite exploration)."""
+    """The smooth exploration schedule, a key of EXPLORATION_SCHEDULES: "exponential" or "inverse"."""
     random_phase: float = 0.0
     """The paper's random phase: "the movement of the agent is initially random until the Q-table
-    has a rather high number of non-zero values". Actions are random until this fraction of the
-    reachable cells is non-zero (nonzero_fraction), then the smooth schedule starts from n = 0.
-    0 = no random phase."""
+    has a rather high number of non-zero values": random until this fraction of the reachable cells
+    is non-zero (nonzero_fraction), then the smooth schedule from n = 0; 0 = no random phase."""
 
     def __post_init__(self):
         variant("planner", self.planner, "LearningSettings.planner")
@@ -2777,8 +2334,7 @@ def q_update(q, s, a: int, reward: float, s_next, alpha: float, gamma: float, te
 
         Q(S, A) + alpha * [R + gamma * max_a Q(S', a) - Q(S, A)]
 
-    with target R alone when S' is terminal. ``q`` is indexed q[s][a]; the
-    caller stores the value (the function changes nothing).
+    with target R alone when S' is terminal. ``q`` is indexed q[s][a]; the caller stores the value.
     """
     old = float(q[s][a])
     return old + alpha * (q_target(q, reward, s_next, gamma, terminal) - old)
@@ -2790,8 +2346,7 @@ def smdp_update(q, s, o: int, rewards: Sequence[float], s_next, alpha: float, ga
 
         Q(s, o) + alpha * [sum_{i<k} gamma^i r_{i+1} + gamma^k max_o' Q(s', o') - Q(s, o)]
 
-    (Sutton, Precup and Singh 1999). Discounting the bootstrap by gamma
-    instead of gamma^k is the classic bug; with k = 1 this is q_update.
+    (Sutton, Precup and Singh 1999); with k = 1 this is q_update.
     """
     k = len(rewards)
     if k == 0:
@@ -2855,17 +2410,10 @@ class DynaModel:
     """Dyna-Q's model (Sutton and Barto, section 8.2): the outcomes seen of every (state, action),
     replayed for planning updates.
 
-    Dyna-Q's own model keeps only the last outcome, which assumes a
-    deterministic world. A behaviour's state is aliased (one class of view
-    stands for many poses), so its transitions are not: replaying one
-    unlucky outcome (a wrong exit, -10) over and over drags the value of a
-    good action down until it is next tried for real. With ``keep`` > 1 the
-    model keeps the last ``keep`` outcomes of each pair and planning draws
-    one of them at random: a sample model of the stochastic transition.
-
-    Planning updates only (state, action) pairs really tried, with their real
-    outcomes: it never copies values across cells (which would erase what the
-    turned-angle memory tells apart).
+    Dyna-Q's own model keeps only the last outcome (a deterministic world); an aliased state's
+    transitions are not deterministic, so with ``keep`` > 1 the model keeps the last ``keep``
+    outcomes of each pair and planning draws one at random: a sample model. Planning updates only
+    pairs really tried, with their real outcomes.
     """
 
     def __init__(self, keep: int = 1):
@@ -2875,9 +2423,8 @@ class DynaModel:
         self.last = None
         """The (state, action) learned last: the real step that prioritised sweeping works back from."""
         self.step_sizes = None
-        """None: planning updates use the alpha given to plan. (alpha0, visits, kappa): each cell's
-        own step, the step_size rule "by_visits" of (alpha0, visits[s][a], kappa) (set by a learner with
-        step_size_power > 0)."""
+        """None: planning uses the alpha given to plan; (alpha0, visits, kappa): each cell's own step by
+        the step_size rule "by_visits" (set by a learner with step_size_power > 0)."""
 
     def _step(self, alpha: float, s, a: int) -> float:
         if self.step_sizes is None:
@@ -2895,10 +2442,7 @@ class DynaModel:
 
     def plan(self, q, n: int, alpha: float, gamma: float, rng: np.random.Generator, trace=None) -> list:
         """n planning updates of ``q`` (in place) from remembered transitions; returns the cells touched.
-
-        ``trace``: a list (or a function) that gets an Update("planning", ...) for every one.
-        The step size is ``alpha``, or each cell's own by visit count (see step_sizes).
-        """
+        ``trace`` (a list or a function) gets an Update("planning", ...) for every one."""
         if not self.outcomes or n == 0:
             return []
         keys = list(self.outcomes)
@@ -2939,9 +2483,8 @@ def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal:
     """One real step of Dyna-Q: the Q update, the model update, then planning_steps planning updates
     (by the model's planner: random replay, or prioritised sweeping from this step).
 
-    With planning_steps = 0 it is exactly plain Q-learning (and draws no random numbers).
-    Returns the cells the planning touched. ``trace``, a list or a function, gets an
-    Update for the real step and one for each planning update, in order.
+    With planning_steps = 0 it is exactly plain Q-learning. Returns the cells the planning touched;
+    ``trace`` (a list or a function) gets an Update for every update, in order.
     """
     old = float(q[s][a])
     q[s][a] = q_update(q, s, a, reward, s_next, settings.alpha, settings.gamma, terminal)
@@ -2965,11 +2508,8 @@ def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal:
 
 def turned_angle_class(angle: float, arcs: int) -> int:
     """The class of turned angle: which of ``arcs`` equal arcs of 360 degrees holds ``angle`` [rad].
-
-    Arc k covers [k, k+1) * 2 pi / arcs after wrapping the angle into
-    [0, 2 pi): 0 and 2 pi are in arc 0, -1 degree is in the last arc. One arc
-    means no memory (every angle is class 0).
-    """
+    Arc k covers [k, k+1) * 2 pi / arcs of the angle wrapped into [0, 2 pi): -1 degree is in the
+    last arc. One arc means no memory."""
     check_range("turned_angle_class", "arcs", arcs, 1, 3600, integer=True)
     turn = 2.0 * math.pi
     wrapped = angle % turn
@@ -3005,14 +2545,11 @@ class TurnedAngle:
 
 
 # -- The belief over places: memory at the upper level --------------------------
-# On alike regions one look does not tell where the robot is; a memory of what
-# it saw and how it moved does. A place is (region, side entered by); the
-# belief b is a probability vector over the map's places (places(map)). After
-# every activation: predict from the side it left by (the map's region graph
-# moves every place through that side, or rules it out where that side is a
-# wall), then update from the class of region seen on entering (the Region
-# Classifier's measured confusion, floored). A discrete Bayes filter (Thrun,
-# Burgard & Fox, Probabilistic Robotics, ch. 2).
+# On alike regions one look does not tell where the robot is; a memory of what it
+# saw and how it moved does. A place is (region, side entered by); the belief b is
+# a probability vector over places(map). After every activation: predict from the
+# side it left by, then update from the class of region seen on entering. A
+# discrete Bayes filter (Thrun, Burgard & Fox, Probabilistic Robotics, ch. 2).
 
 
 def places(map: Map) -> tuple:
@@ -3127,8 +2664,7 @@ def expected_entropy(belief, transition, observation) -> float:
         b̄ = T b / m,   P(z) = Σ_x L[z, x] b̄(x),   b_z = L[z] · b̄ / P(z),
         E[H] = (1 - m) · H(b) + m · Σ_z P(z) · H(b_z)
 
-    Where the side is a wall the robot stays, and the filter then learns nothing (the identity,
-    as belief_step does): that share keeps H(b).
+    Where the side is a wall the robot stays and learns nothing: that share keeps H(b).
     """
     b = np.asarray(belief, float)
     moved = np.asarray(transition, float) @ b
@@ -3178,13 +2714,7 @@ def information_move(belief, transitions: dict, observation):
 SIGHT = ("class_of_view", "class_of_contact")
 BLIND = ("class_of_contact", "class_of_turned_angle")
 SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle")
-# A crossing's behaviours use all three. Blind, a robot can tell where to turn only from a wall
-# ahead (a curve, a three-way crossing entered by its stem): entering a four-way crossing, or a
-# three-way one beside its wall, it would drive on through the opening ahead. At sight alone, the
-# view sees out through the openings and looks the same whichever way the robot faces (aliased);
-# the turned angle tells straight on from the way it turned. The stem's turns could go blind, but
-# learn less reliably so; curves stay blind, as in the paper (docs/guide/learning.rst, "How the
-# defaults were chosen").
+# A crossing's behaviours use all three; curves stay blind, as in the paper (docs/guide/learning.rst).
 BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
 BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
 BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")
@@ -3209,16 +2739,14 @@ PAPER_REWARDS = {
     "timeout": 0.0,         # nothing for running out of time: "0 otherwise"
 }
 MAX_REWARD = 1e6            # a reward larger than this would overflow the Q-values' sums long before it taught
-# The paper rewards a behaviour "negatively if the agent goes against the wall,
-# otherwise positively"; DEFAULT_REWARDS make "otherwise" the progress it makes, so
-# that spinning on the spot earns nothing, and pay the outcome when the region is
-# left. PAPER_REWARDS is the sparse set the paper describes. Every experiment and
-# report names the set it used (BehaviourSettings.rewards).
+# The paper rewards a behaviour "negatively if the agent goes against the wall, otherwise
+# positively"; DEFAULT_REWARDS make "otherwise" the progress it makes and pay the outcome when the
+# region is left; PAPER_REWARDS is the sparse set the paper describes.
 REWARD_SETS = {"default": DEFAULT_REWARDS, "paper": PAPER_REWARDS}
 """The named reward sets: BehaviourSettings.rewards picks one by name."""
 REWARD_SET_NAMES = {"default": "DEFAULT_REWARDS", "paper": "PAPER_REWARDS"}
 """How a report names each set."""
-DEFAULT_TIMEOUT = 150       # decisions: 600 steps of 0.1 s, 18 m of driving, far more than a region needs
+DEFAULT_TIMEOUT = 150       # decisions before an activation is ended
 
 
 class BehaviourError(NavmemError):
@@ -3416,16 +2944,9 @@ _REGISTRY = None            # the one registry, once discovered (see behaviour_r
 
 
 def behaviour_registry(refresh: bool = False) -> BehaviourRegistry:
-    """The one registry of behaviours: discovered on first use, then the same object every time.
-
-    Everything that needs the behaviours (the coordinator, the learners' files, the lab) takes a
-    ``registry`` argument and falls back to this one. ``refresh=True`` discovers again, after
-    forgetting what Python cached of the plugin folders and modules: for a plugin written or
-    changed while the REPL runs.
-
-    >>> registry = behaviour_registry()
-    >>> registry["cross_corridor"]
-    """
+    """The one registry of behaviours: discovered on first use, then the same object every time
+    (what takes a ``registry`` argument falls back to it). ``refresh=True`` discovers again, for a
+    plugin written or changed while the REPL runs: ``behaviour_registry()["cross_corridor"]``."""
     global _REGISTRY
     if refresh:
         importlib.invalidate_caches()                       # see files written since the last look
@@ -3463,13 +2984,8 @@ def relative_side(entry: str, side: str) -> str:
 
 def entry_behind(region: Region, theta: float, entry: str) -> str:
     """The side a robot heading ``theta`` [rad] comes into ``region`` by, as its heading tells: the
-    opening behind it (opposite the side its heading points to); ``entry`` if that side is a wall.
-
-    A go-away backs away from a wall, and may back across a border: the robot is then in the next
-    region facing the one it left, and the side it crossed is ahead of it, not behind. Taken as the
-    entry, it would hide the way back (no behaviour leaves by its entry) and the robot would
-    ping-pong between the two regions (corridor 18 and crossing 7 of the paper's map).
-    """
+    opening behind it; ``entry`` if that side is a wall. A go-away that backed the robot across a
+    border leaves the side it crossed ahead of it, not behind (docs/guide/localisation.rst)."""
     ahead = min("NESW", key=lambda side: abs(wrap_angle(theta - SIDE_HEADING[side])))
     behind = OPPOSITE_SIDE[ahead]
     return behind if behind in region.openings else entry
@@ -3530,7 +3046,7 @@ def entry_pose(world: World, region: Region, entry: str, rng: np.random.Generato
         y = cy - back * math.sin(heading) + side * math.cos(heading)
         if world.is_free(x, y):
             return Pose(x, y, wrap_angle(heading + rng.normal(0.0, heading_sd)))
-    raise NavmemError(f"no free pose by the {_SIDE_NAME[entry]} side of region {region.label}")
+    raise NavmemError(f"no free pose by the {SIDE_NAMES[entry]} side of region {region.label}")
 
 
 def wall_pose(world: World, region: Region, rng: np.random.Generator) -> Pose:
@@ -3547,14 +3063,9 @@ def wall_pose(world: World, region: Region, rng: np.random.Generator) -> Pose:
 
 
 class GroundTruthPerception:
-    """What the coordinator knows of where the robot is: class of region and class of view.
-
-    This one is the ground truth, for teaching and for comparison: the true
-    region, and a class of view from the true distances straight ahead and
-    at both edges of the field of view, each near (< 0.6 m), middle
-    (< 1.5 m) or far: 27 classes. The Processing Image Module gives the
-    same two answers from the camera images instead.
-    """
+    """Perception from the ground truth, for teaching and comparison: the true region, and a class of
+    view from the true distances straight ahead and at both edges of the field of view, each near,
+    middle or far (``limits``): 27 classes. PIMPerception gives the same answers from the cameras."""
 
     ground_truth = True
     n_views = 27
@@ -3594,20 +3105,13 @@ class GroundTruthPerception:
 class PIMPerception:
     """Perception through a trained Processing Image Module: class of region and class of view.
 
-    >>> perceive = PIMPerception(navmem.train_pim("paper", seed=0), region="pim")
+    >>> perceive = PIMPerception(pim, region="pim")     # pim: a trained ProcessingImageModule
     >>> label, class_of_view = perceive(world)
     >>> perceive.class_of_region(world, "S")       # what the coordinator's belief is updated with
 
-    region: where the class of region (``class_of_region``: what the views tell on entering a
-    region, facing in) comes from: "pim" (the Region Classifier, from the cameras) or "truth"
-    (the map, the default: the ground-truth switch, for teaching and comparison). On alike
-    regions no view tells a region's label: the label that ``__call__`` and ``region_of`` give,
-    by which an activation sees that it crossed a border, is the simulator's (a real robot would
-    count it by odometry), whatever ``region`` says.
-    view: where the class of view comes from: "cameras" (the View Classifier
-    over the stereo profile) or "truth" (the same classes of view over the
-    renderer's true depth: no stereo matching, and no rendering, so it is fast).
-    Both kinds of view use the same classes, so one Q-table serves both.
+    region: "pim" (the Region Classifier, from the cameras) or "truth" (the map: the ground-truth
+    switch, the default); the label ``__call__`` and ``region_of`` give is the simulator's either
+    way. view: "cameras" (the View Classifier) or "truth" (the same classes over the true depth).
     """
 
     def __init__(self, pim: ProcessingImageModule, region: str = "truth", view: str = "cameras"):
@@ -3660,33 +3164,23 @@ class BehaviourSettings:
     release_steps: int = 3
     """A go-away activation ends after this many decisions without contact."""
     action_repeat: int = 4
-    """Physics steps an action is held for, one decision, 1 to 100: 12 cm forward or 28 degrees of
-    spin with the default robot. Fewer decisions to a region let gamma = 0.8 see further ahead
-    (docs/guide/learning.rst, "How the defaults were chosen")."""
+    """Physics steps an action is held for, one decision, 1 to 100 (docs/guide/learning.rst)."""
     hold: int = 4
     """Most chunks of action_repeat steps one decision lasts while the behaviour's state (class of
-    view, contact, turned angle) stays the same, 1 to 100: 1 = a fixed action_repeat. A decision is
-    then "act until something you can see changes": a blind robot drives on until it feels a wall,
-    and a crossing takes few enough decisions for gamma = 0.8 to see its outcome
-    (docs/guide/learning.rst)."""
+    view, contact, turned angle) stays the same, 1 to 100: 1 = a fixed action_repeat."""
     loop_breaker: int = 3
     """Patience of the test policy's LoopBreaker: unrewarded decisions from one state in one
     activation before it tries that state's other actions in turn (0 = plain greedy)."""
     timeout_is_terminal: bool = False
-    """A time-out ends an activation but the behaviour's state holds no clock, so by default it is
-    a truncation (Pardo et al. 2018): the last update bootstraps and no penalty is paid. True
-    treats it as a terminal transition paying rewards["timeout"]: a penalty on whichever action
-    came last, noise the Dyna model then replays."""
+    """False: a time-out is a truncation (the state holds no clock; Pardo et al. 2018): the last update
+    bootstraps, no penalty. True: a terminal transition paying rewards["timeout"]."""
     end_on_contact: bool = False
-    """End a crossing behaviour at its first contact (the coordinator then activates the region's
-    go-away). Off by default: the behaviours learn to handle their contacts, as in the paper's Figure 5."""
+    """End a crossing behaviour at its first contact (the coordinator then activates the go-away)."""
     region_frames: int = 1
     """An activation ends when this many decisions in a row see a neighbouring region: 1 with
     the true region; more with the Region Classifier, which errs near the borders."""
     rewards: str = "default"
-    """The reward set, a key of REWARD_SETS: "default" (DEFAULT_REWARDS, +2 a metre of progress)
-    or "paper" (PAPER_REWARDS, the paper's sparse set). A behaviour's own REWARDS overrides apply
-    on top of either."""
+    """The reward set, a key of REWARD_SETS ("default" or "paper"); a behaviour's own REWARDS apply on top."""
 
     def __post_init__(self):
         check_choice("BehaviourSettings", "rewards", self.rewards, tuple(REWARD_SETS))
@@ -3696,8 +3190,8 @@ class BehaviourSettings:
         check_range("BehaviourSettings", "hold", self.hold, 1, 100, integer=True)
         check_range("BehaviourSettings", "loop_breaker", self.loop_breaker, 0, 1000, integer=True)
         check_range("BehaviourSettings", "region_frames", self.region_frames, 1, 100, integer=True)
-        _check_flag("BehaviourSettings", "timeout_is_terminal", self.timeout_is_terminal)
-        _check_flag("BehaviourSettings", "end_on_contact", self.end_on_contact)
+        check_flag("BehaviourSettings", "timeout_is_terminal", self.timeout_is_terminal)
+        check_flag("BehaviourSettings", "end_on_contact", self.end_on_contact)
 
 
 def behaviour_rewards(b: Behaviour, reward_set: str = "default") -> dict:
@@ -3714,11 +3208,8 @@ def _table_shape(b: Behaviour, n_views: int, arcs: int) -> tuple:
 
 
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
-    """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action of b.actions).
-
-    A behaviour that does not use an input has 1 class of it, so its table is
-    no bigger than what it can tell apart.
-    """
+    """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action of
+    b.actions); an input the behaviour does not use has 1 class."""
     return np.zeros(_table_shape(b, n_views, arcs))
 
 
@@ -3753,18 +3244,10 @@ def _progress_gauge(world: World, region: Region, exit: str | None):
 
 
 class LoopBreaker:
-    """Keeps a frozen greedy policy from looping forever in an aliased state.
-
-    A memoryless deterministic policy can be arbitrarily bad in a partially
-    observable world (Singh, Jaakkola and Jordan 1994): where two places look
-    alike, "spin right in view A, spin left in view B" is a loop that online
-    learning would break (each pass lowers the values) but a frozen test
-    policy never leaves. Exploration stays off; instead, once ``patience``
-    decisions from one state have earned nothing (reward <= 0) in this
-    activation, that state takes its actions in order of value, each one
-    not yet taken there in this activation first, so every action is tried.
-    patience = 0 turns it off (plain greedy).
-    """
+    """Keeps a frozen greedy policy from looping forever in an aliased state (a memoryless policy can
+    loop where two places look alike: Singh, Jaakkola and Jordan 1994). Once ``patience`` decisions
+    from one state have earned nothing (reward <= 0) in this activation, that state takes its
+    actions in order of value, those not yet taken there first. patience = 0: plain greedy."""
 
     def __init__(self, patience: int = 3):
         self.patience = patience
@@ -3813,40 +3296,32 @@ def _looker(perceive, b: Behaviour, n_views: int):
 
 
 class Moment(NamedTuple):
-    """What a watcher of run_activation is shown: after every physics step, and after every decision."""
+    """What a watcher of run_activation is shown, after every physics step (ended False) and after
+    every decision (ended True): the region the activation runs in, its decisions so far, the class
+    of view of the last look (0 for a blind behaviour), the turned angle since it began [rad], the
+    reward of the last finished decision (None before the first), the rewards so far (total), and
+    how it ended (outcome, on its last call)."""
 
     behaviour: str
     region: str
-    """The region the activation runs in (the coordinator's belief)."""
     decision: int
-    """Decisions of this activation so far, the current one included."""
     action: str
     class_of_view: int
-    """As the behaviour saw it at its last look (0 for a blind behaviour, which does not look)."""
     class_of_contact: int
     turned_angle: float
-    """Since the activation began [rad], left turns positive."""
     class_of_turned_angle: int
     reward: float | None
-    """The reward of the last finished decision (None before the first)."""
     total: float
-    """The activation's rewards so far."""
     ended: bool
-    """True on the call after a decision (its reward now in ``reward``), False after a physics step."""
     outcome: str | None
-    """How the activation ended, on its last call; None before."""
 
 
 def hold_action(world: World, move: int, b: Behaviour, s: tuple, view: int, memory: TurnedAngle, look,
                 region: Region, settings: BehaviourSettings, shown=None) -> tuple:
     """The state after one decision. Holds action ``move`` for chunks of settings.action_repeat
     physics steps, up to settings.hold chunks while the behaviour's state stays ``s`` (and the
-    robot sees ``region``); the turned angle adds up every rotation on the way. Returns (the last
-    Step, the region seen, the class of view) for the state the decision ended in.
-
-    ``view`` is the class of view the decision was taken at; ``shown(step, view)``, if given, is
-    called after every physics step with the class of view of the last look (to draw it).
-    """
+    robot sees ``region``); the turned angle adds up every rotation. Returns (the last Step, the
+    region seen, the class of view). ``shown(step, view)`` is called after every physics step."""
     for _ in range(settings.hold):
         for _ in range(settings.action_repeat):
             step = world.step(move)
@@ -3910,18 +3385,12 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
                    watch=None, trace=None, visits=None) -> Activation:
     """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
 
-    Every decision: choose an action for the state; hold it (hold_action: the next state); reward
-    it (decision_reward, and the ending's reward); see whether the activation ends
-    (activation_ending). epsilon is the exploration probability, or a function of the decision
-    number within the activation that returns it. ``visits`` (counts shaped like q) counts the
-    visits of every (state, action) while learning (LearningSettings.step_size_power).
-    With ``learning``, every decision is a Dyna-Q
-    step on ``q`` (and ``model``); without it (testing) the greedy policy has a LoopBreaker
-    (settings.loop_breaker).
-
-    ``watch(world, moment)``, if given, is called with a Moment after every physics step and after
-    every decision (to draw the activation as it runs); ``trace`` records every Q update (see
-    dyna_q_step).
+    Every decision: choose an action (epsilon: a probability, or a function of the decision
+    number); hold it (hold_action); reward it (decision_reward, and the ending's reward); see
+    whether the activation ends (activation_ending). With ``learning`` every decision is a Dyna-Q
+    step on ``q`` and ``model`` (``visits``, shaped like q, counts them); without it the greedy
+    policy has a LoopBreaker. ``watch(world, moment)`` is shown a Moment after every physics step
+    and every decision; ``trace`` records every Q update (dyna_q_step).
     """
     settings = settings or BehaviourSettings()
     _check_q_table(b, q, settings)
@@ -3986,13 +3455,9 @@ SUCCESS_OUTCOMES = ("right_region", "released")
 
 
 class BehaviourLearner:
-    """One behaviour, its Q-table and Dyna model, learning alone as in the paper's Figures 4, 5 and 8.
-
-    Each activation starts at a random scenario of the behaviour on the map:
-    just inside a region by an entry side, heading in (or touching a wall,
-    for a go-away behaviour). Exploration follows exploration_rate over the
-    behaviour's learning iterations (steps).
-    """
+    """One behaviour, its Q-table and Dyna model, learning alone as in the paper's Figures 4, 5 and 8:
+    each activation starts at a random scenario of the behaviour (entry_pose, or wall_pose for a
+    go-away), exploring by exploration_rate over the learner's decisions."""
 
     def __init__(self, map, behaviour: Behaviour, perceive=None, learning: LearningSettings | None = None,
                  settings: BehaviourSettings | None = None, seed=None):
@@ -4013,13 +3478,11 @@ class BehaviourLearner:
         self.iterations = 0
         self.history = []           # the Activations while learning
         self.kept = None
-        """The rules kept by train_behaviour(keep_best=...): {"q", "score", "iterations"} of the
-        table whose frozen greedy policy did best on validation scenarios, or None."""
+        """train_behaviour(keep_best=...)'s best table on validation: {"q", "score", "iterations"}."""
         self.keep_best = 0
-        """Validation scenarios of each keep_best test (0: none), as train_behaviour was asked."""
+        """Validation scenarios of each keep_best test (0: none)."""
         self.live_q = None
-        """While the learner acts by the kept table (q is a copy of it): the table learning goes
-        on from. learn() takes it back; a saved learner keeps it as its table."""
+        """While the learner acts by the kept table (a copy in q): the table learning goes on from."""
         self._scenarios = scenarios(self.world.map, behaviour)
         if not self._scenarios:
             raise NavmemError(f"behaviour {behaviour.name!r} applies nowhere on map {self.world.map.name!r}")
@@ -4033,13 +3496,9 @@ class BehaviourLearner:
         return region, entry, exit
 
     def learn(self, iterations: int = 10_000, progress=None, trace=None) -> list:
-        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations.
-
-        Every activation is recorded as soon as it ends, so that a learner stopped between two
-        (a KeyboardInterrupt raised by ``progress(done, goal)``) is whole and can be saved.
-        ``trace`` (a list or a function) gets an Update for every change of the Q-table: the real
-        one and then the planning_steps planning ones of every decision (see plot_trace).
-        """
+        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations,
+        each recorded as it ends (a learner stopped by ``progress(done, goal)`` raising is whole).
+        ``trace`` (a list or a function) gets an Update for every change of the Q-table."""
         check_range("learn", "iterations", iterations, 1, None, integer=True)
         if self.live_q is not None:                     # learning goes on from the live table
             self.q, self.live_q = self.live_q, None
@@ -4097,14 +3556,10 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
                     learner: BehaviourLearner | None = None, after_block=None) -> BehaviourLearner:
     """Learn a behaviour for ``iterations`` decisions in all, in blocks of ``every``.
 
-    keep_best = n > 0: after every block the frozen greedy policy is tried on n validation
-    scenarios (their own random stream, so learning goes on exactly as without them), and the
-    table that did best (the later one on a tie) is kept; the learner returned acts by it
-    (``learner.kept``). A fixed α on aliased states never lets the table settle, so the last
-    table is not always the best one.
-
-    ``learner``: go on with this one (made by an earlier call with the same arguments) instead
-    of a new one; ``after_block(learner)`` is called after every block (to save it, say).
+    keep_best = n > 0: after every block the frozen greedy policy is tried on n validation scenarios
+    (their own random stream) and the table that did best (the later on a tie) is kept; the learner
+    returned acts by it (``learner.kept``). ``learner``: go on with this one (made by an earlier
+    call with the same arguments); ``after_block(learner)`` is called after every block.
     """
     check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
     check_range("train_behaviour", "every", every, 1, None, integer=True)
@@ -4146,8 +3601,7 @@ class CoordinatorSettings:
     epsilon: float = 0.1
     """Exploration of the upper level while it learns (off in testing)."""
     gamma: float = 0.98
-    """The upper level's discount per decision of the behaviour it ran (gamma^k over k decisions), 0 to
-    1: near 1, for a crossing lasts many decisions (docs/guide/learning.rst, "How the defaults were chosen")."""
+    """The upper level's discount per decision of the behaviour it ran (gamma^k over k decisions)."""
     reached: float = 10.0
     """Upper-level reward for reaching the target region."""
     closer: float = 1.0
@@ -4156,39 +3610,25 @@ class CoordinatorSettings:
     """A navigation task fails after this many activations."""
     region_frames: int = 4
     """Decisions in a row, 1 to 100, that must find the robot in a neighbouring region before an
-    activation counts it left (BehaviourSettings.region_frames): a robot rocking on a border
-    (forward, back) does not cross it back and forth. Chosen on navigation tasks
-    (docs/guide/localisation.rst, "How the defaults were chosen")."""
+    activation counts it left (BehaviourSettings.region_frames; docs/guide/localisation.rst)."""
     region_look: str = "facing_in"
     """How the robot reads the class of region after crossing a border (REGION_LOOKS): "facing_in"
-    squares up to face straight in from the side it crossed (square_up) and reads one frame, the
-    view the crossing behaviour that follows then starts from (hand_over); "past_border" takes the
-    vote (frame_vote) of the region_frames frames past the border, as the behaviour that crossed it
-    drove them, still turning. A robot lost (in a region that is not a neighbour of the one it
-    left) starts again from a uniform belief and reads as it stands (docs/guide/localisation.rst)."""
+    squares up to face straight in (square_up) and reads one frame; "past_border" takes the vote
+    (frame_vote) of the region_frames frames past the border, as the crossing behaviour drove them."""
     observation_floor: float = 0.005
     """The least P(class of region seen | place) of the belief's observation model, in (0, 1): a
-    misread never makes the true place impossible (observation_model). Small enough that, with
-    perfect percepts, the belief is certain after as few crossings as the map itself needs
-    (navmem aliasing --upper; docs/guide/localisation.rst)."""
+    misread never makes the true place impossible (observation_model)."""
     face_in: bool = True
     """At an unknown start, before its first look, the robot spins in place to face the nearest
-    compass direction (square_up): the class of region is what the views tell facing in, and it is
-    read there from one frame with no vote. False: it looks as it stands (docs/guide/localisation.rst)."""
+    compass direction (square_up); False: it looks as it stands."""
     hand_over: float = math.radians(30)
     """[rad], 0 to pi. A crossing behaviour activated in a region the robot has just entered starts
-    facing straight in (from the side it crossed: square_up) when the robot heads more than this
-    off it; pi: never. The behaviours learned from entry poses heading in (entry_pose), but the one
-    before runs on for region_frames decisions past the border, a curve's still turning, and a
-    crossing behaviour handed a robot far off straight in mostly fails (docs/guide/localisation.rst)."""
+    facing straight in (square_up) when the robot heads more than this off it; pi: never."""
     certain: float = 0.95
     """The belief counts the robot's place as certain once the most likely place holds this much."""
     seek: bool = True
-    """While the belief is not certain, move to find out where the robot is: of the believed
-    place's crossing behaviours, run one whose exit is the information_move (the least expected
-    entropy after the crossing; each exit scored as the compass side it has in the believed place,
-    see Coordinator._seeking); False: always the route's behaviour of the most likely place
-    (docs/guide/localisation.rst)."""
+    """While the belief is not certain, run the believed place's crossing behaviour whose exit is the
+    information_move (Coordinator._seeking); False: always the route's behaviour of the most likely place."""
 
     def __post_init__(self):
         check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -4201,10 +3641,10 @@ class CoordinatorSettings:
         check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
                      low_open=True, high_open=True)
         check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
-        _check_flag("CoordinatorSettings", "face_in", self.face_in)
+        check_flag("CoordinatorSettings", "face_in", self.face_in)
         check_choice("CoordinatorSettings", "region_look", self.region_look, REGION_LOOKS)
         check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
-        _check_flag("CoordinatorSettings", "seek", self.seek)
+        check_flag("CoordinatorSettings", "seek", self.seek)
 
 
 class Task(NamedTuple):
@@ -4217,8 +3657,7 @@ class Task(NamedTuple):
     success: bool
     activations: int
     steps: int
-    """Decisions x action_repeat: a lower bound on the physics steps of 0.1 s (a decision held
-    while the state stays the same runs up to BehaviourSettings.hold times longer)."""
+    """Decisions x action_repeat: a lower bound on the physics steps (a decision may be held longer)."""
     contacts: int
     regions: int
     """Regions crossed (region changes on the way)."""
@@ -4237,10 +3676,7 @@ class Coordinator:
 
     ``learners`` maps behaviour names to BehaviourLearner (their tables are used, not changed).
     An activation that ends touching a wall (a time-out) is followed by the region's go-away
-    behaviour (a corridor has none: cross corridor copes alone). A wall hit ends an activation
-    only with BehaviourSettings.end_on_contact, which is off: the behaviours learned to handle
-    their own contacts (the blind ones turn at the wall they feel), and a new activation would
-    reset the turned angle they turn by.
+    behaviour (a corridor has none: cross corridor copes alone).
     """
 
     def __init__(self, map, learners: dict, perceive, settings: CoordinatorSettings | None = None,
@@ -4310,9 +3746,7 @@ class Coordinator:
     def _drive_lengths(self) -> dict:
         """{target label: {place: the fewest crossings that take a robot from that place (region, side
         entered by) into the target, each by a side some crossing behaviour leaves its place by}};
-        a place from which none do is missing. On a map without a turn-back behaviour no route
-        leaves a region by the side it came in by, and the shortest route over the regions may
-        need that, so a region just behind the robot can be a loop away (docs/guide/localisation.rst)."""
+        a place from which none do is missing (docs/guide/localisation.rst)."""
         where = places(self.map)
         into = {p: [] for p in where}                   # place -> the places one drivable crossing before it
         for label, entry in where:
@@ -4381,12 +3815,9 @@ class Coordinator:
         return (region.index, "NESW".index(entry), target.index)
 
     def _pick(self, believed: Region, entry: str, target: Region, learn: bool, rng, arrived: bool = False) -> tuple:
-        """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the upper Q.
-
-        Not on a contact the robot ``arrived`` with (the last activation crossed into this region
-        touching a wall): the region's crossing behaviour handles that one. A go-away then would back
-        the robot into the region it came from, facing this one, and in a curve, whose opening behind
-        it is a wall, no behaviour fits the way it faces: it ping-ponged between two curves."""
+        """(index, behaviour, exit) to activate: the go-away on a contact, else epsilon-greedy on the
+        upper Q. Not on a contact the robot ``arrived`` with: the region's crossing behaviour handles
+        that one (a go-away would back it into the region it came from)."""
         away = self._go_away.get(believed.kind)
         if self.world.class_of_contact != NO_CONTACT and away is not None and not arrived:
             return away
@@ -4398,13 +3829,8 @@ class Coordinator:
         return options[int(rng.integers(len(options))) if explore else greedy_action(values, rng)]
 
     def _seeking(self, options: list) -> list:
-        """The options whose exit is the information_move among the options' exits (settings.seek).
-
-        Each exit is scored as a compass side for every place the robot may be in: exact when those
-        places were entered by the same side (after the first crossing, nearly always), an
-        approximation at an unknown start's first decision, where one behaviour would leave
-        places entered by other sides by other compass sides. The belief itself is updated from
-        the side actually left by (belief_step), so it stays exact either way."""
+        """The options whose exit is the information_move among the options' exits (settings.seek),
+        each exit scored as a compass side for every place the robot may be in."""
         exits = list(dict.fromkeys(exit for _, _, exit in options))
         if len(exits) < 2:
             return options
@@ -4471,18 +3897,10 @@ class Coordinator:
         """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other),
         coming in by side ``entry`` of the start (N, E, S or W; random by default).
 
-        The coordinator acts on its belief over places (self.belief): it runs a behaviour of the
-        most likely place (believed_place; while the belief is not certain, with settings.seek, the
-        one whose exit is the information_move) and, after every activation, predicts from the side the
-        robot left by and updates from the class of region it sees (belief_step; with
-        settings.region_look "facing_in" looking squared up from the side it crossed, and a crossing
-        behaviour is handed the robot facing in: settings.hand_over). known=True: the belief starts
-        certain at the start region and side; known=False: uniform over every place, then updated
-        with the class of region seen at the start (squared up first with settings.face_in). With
-        learn=True, every activation of a crossing behaviour is an SMDP update of the upper Q-table,
-        from the most likely place before to the most likely place after.
-        ``watch(world, moment)`` is shown every activation as it runs (see run_activation); the
-        square-up spins between activations are not shown.
+        It runs a behaviour of the most likely place of its belief (_pick), then predicts and updates
+        the belief (belief_step). known=True: the belief starts certain at the start place; False:
+        uniform, then updated from what it sees. learn=True: SMDP updates of the upper Q-table.
+        ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
         """
         rng = self.rng if rng is None else rng
         m, s = self.map, self.settings
@@ -4492,7 +3910,7 @@ class Coordinator:
         if entry is None:
             entry = start.openings[rng.integers(len(start.openings))]
         elif not (isinstance(entry, str) and len(entry) == 1 and entry in start.openings):
-            raise NavmemError(f"region {start.label} has no opening on its {_SIDE_NAME.get(str(entry), repr(entry))} "
+            raise NavmemError(f"region {start.label} has no opening on its {SIDE_NAMES.get(str(entry), repr(entry))} "
                               f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
         true_entry = entry                           # where the robot truly is: for the record only
@@ -4571,65 +3989,3 @@ class Coordinator:
     def __repr__(self):
         return (f"Coordinator(map {self.map.name!r}, {len(self.behaviours)} behaviours, "
                 f"{len(self.tasks)} tasks, perception {self.perceive!r})")
-
-
-# =============================================================================
-# 9. Pictures
-# =============================================================================
-# What the notebook reprs of Map and World draw (the other figures are the
-# lab's). Pillow is imported inside, on first use.
-
-def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
-             scale: int = 6, labels: bool = True, radius: float | None = None, segments=None,
-             outline=None) -> np.ndarray:
-    """The map from above as an RGB image: walls in their palettes, region labels,
-    the robot (disk, heading, field of view) and an optional trajectory.
-
-    scale is the number of pixels per grid cell; radius the robot's [m]
-    (by default RobotSettings().radius). ``segments``: pieces of trajectory in
-    their own colours, [(points, (r, g, b)), ...]; ``outline``: {region label:
-    (r, g, b)}, tiles to frame (a start, a target).
-    """
-    check_range("top_view", "scale", scale, 1, 64, integer=True)
-    from PIL import Image, ImageDraw
-    bases = np.array([PALETTES[p][0] for p in map.palettes], np.uint8)
-    g = np.pad(map.grid, 1, constant_values=1)
-    face = (map.grid == 1) & ((g[:-2, 1:-1] == 0) | (g[2:, 1:-1] == 0) | (g[1:-1, :-2] == 0) | (g[1:-1, 2:] == 0))
-    floor = (0.2 * bases[map.palette_index] + 0.8 * 238).astype(np.uint8)        # floors lightly tinted
-    img = np.where(face[..., None], bases[map.palette_index], floor)             # walls in their palette
-    img[(map.grid == 1) & ~face] = (70, 70, 74)                                 # rock behind the walls
-    img = img[::-1]                                                              # north up
-    im = Image.fromarray(np.ascontiguousarray(img)).resize(
-        (img.shape[1] * scale, img.shape[0] * scale), Image.NEAREST)
-    draw = ImageDraw.Draw(im)
-    c = map.settings.cell_size
-    hpx = im.size[1]
-
-    def px(x, y):
-        return (x / c * scale, hpx - y / c * scale)
-
-    if labels:
-        for reg in map.regions:
-            cx, cy = px(*reg.centre)
-            draw.text((cx, cy), reg.label, fill=(60, 60, 60), anchor="mm")
-    ts = map.settings.tile_size
-    for label, colour in (outline or {}).items():
-        x0, y0 = map.region(label).centre[0] - ts / 2, map.region(label).centre[1] - ts / 2
-        draw.rectangle([px(x0, y0 + ts), px(x0 + ts, y0)], outline=tuple(colour), width=max(2, scale // 3))
-    if trajectory is not None and len(trajectory) > 1:
-        draw.line([px(p[0], p[1]) for p in trajectory], fill=(30, 120, 220), width=2)
-    for points, colour in segments or ():
-        if len(points) > 1:
-            draw.line([px(p[0], p[1]) for p in points], fill=tuple(colour), width=max(2, scale // 3))
-    if pose is not None:
-        x, y, th = pose
-        cam = camera or CameraSettings()
-        reach = 1.2
-        for a in (th + cam.fov / 2, th - cam.fov / 2):
-            draw.line([px(x, y), px(x + reach * math.cos(a), y + reach * math.sin(a))],
-                      fill=(240, 170, 0), width=1)
-        r = (radius or RobotSettings().radius) / c * scale
-        cx, cy = px(x, y)
-        draw.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 40, 40), outline=(80, 0, 0))
-        draw.line([(cx, cy), px(x + 0.2 * math.cos(th), y + 0.2 * math.sin(th))], fill=(255, 255, 255), width=2)
-    return np.asarray(im)

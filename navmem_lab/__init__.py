@@ -2,6 +2,7 @@
 
 navmem.py is the paper; this package stands beside it, one module per job:
 
+    training ..... the labelled views the image module learns from, and train_pim
     experiments .. reproduce (the paper's Figures 4-8 and its report), ablations,
                    the image module's evaluation and its 1-NN baseline
     sweeps ....... runs over seeds and settings, local processes or a Dask cluster,
@@ -12,7 +13,8 @@ navmem.py is the paper; this package stands beside it, one module per job:
     diagnostics .. aliasing (which situations need memory; which starts need a landmark),
                    looking inside learners
     localisation . where am I: navigation and self-localisation figures over seeds
-    plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps
+    plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps;
+                   the map from above (top_view) and the notebook pictures
     demos ........ the trained robot (train it) and the demo
     model_files .. every model file: the image module, a behaviour's table and its
                    checkpoints, the trained robot; writing any file safely
@@ -32,6 +34,7 @@ navmem's own::
 
     >>> import navmem, navmem_lab as lab
     >>> lab.reproduce("out", quick=True)
+    >>> pim = lab.train_pim("paper", seed=0)
     >>> cross = navmem.behaviour_registry()["cross_corridor"]
     >>> lab.plot_q_tables(navmem.train_behaviour("paper", cross, 1000))
 
@@ -181,6 +184,7 @@ from navmem_lab.plots import (
     plot_view_classes,
     running_mean,
     state_label,
+    top_view,
 )
 from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.stats import (
@@ -215,6 +219,20 @@ from navmem_lab.sweeps import (
     sweep_run,
     sweep_table,
 )
+from navmem_lab.training import (
+    HEADING_MODES,
+    VIEW_SPLITS,
+    PIMDataSettings,
+    TrainedPIM,
+    ViewData,
+    add_sensor_noise,
+    border_distance,
+    make_entry_views,
+    make_view_data,
+    make_views_at,
+    train_pim,
+    views_rng,
+)
 from navmem_lab.variants import (
     PrioritizedSweeping,
     expected_target,
@@ -232,6 +250,9 @@ from navmem_lab.variants import (
 _ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "NavMemVectorEnv", "register_envs", "gym_env_id")
 
 __all__ = [
+    # training
+    "HEADING_MODES", "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise",
+    "make_view_data", "make_entry_views", "make_views_at", "views_rng", "TrainedPIM", "train_pim",
     # experiments
     "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "format_pim_evaluation", "confusion_matrix",
     "nearest_neighbour_regions",
@@ -260,7 +281,7 @@ __all__ = [
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
-    "plot_belief_steps", "add_notebook_pictures", "close_figures",
+    "plot_belief_steps", "add_notebook_pictures", "close_figures", "top_view",
     # demo
     "train_robot", "demo", "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
@@ -289,7 +310,7 @@ __all__ = [
     "main",
 ]
 
-add_notebook_pictures()     # the image module's and a learner's pictures in a notebook (drawn by navmem_lab.plots)
+add_notebook_pictures()     # navmem's objects get their pictures in a notebook (drawn by navmem_lab.plots)
 
 
 def __getattr__(name):

@@ -10,7 +10,8 @@ drives a robot for a million steps and checks, as it goes, that nothing breaks (
 NaN, never inside a wall, images sound, no memory leak).
 
 Uses from navmem.py: load_map (1. Map), World and its physics (2. World and robot), the stereo
-cameras and cast_rays (3), train_pim, grey_levels, column_disparities and the PIM's perception (4).
+cameras and cast_rays (3), grey_levels, column_disparities and the PIM's perception (4); from the lab:
+train_pim (training).
 """
 
 from __future__ import annotations
@@ -30,7 +31,6 @@ from navmem import (
     NO_CONTACT,
     Map,
     NavmemError,
-    PIMDataSettings,
     ViewSettings,
     World,
     check_range,
@@ -38,12 +38,12 @@ from navmem import (
     grey_levels,
     load_map,
     split_rgb,
-    train_pim,
 )
 from navmem_lab.batched import Robots, render_many
 from navmem_lab.experiments import nearest_neighbour_regions
 from navmem_lab.progress import progress_bar
 from navmem_lab.sweeps import SweepSpec, local_executor, sweep
+from navmem_lab.training import PIMDataSettings, train_pim
 
 
 def bench_pim(map="paper", seed: int = 0, per_region: int | None = None, pairs: int = 1000,

@@ -6,7 +6,7 @@ can make end with one line on stderr (``navmem: error: ...``) and exit status 1;
 ``navmem: interrupted`` and 130. The console script `navmem` and `python -m navmem_lab` run main().
 
 Uses from navmem.py: NavmemError and check_range (0), load_map and bundled_maps (1), World (2),
-train_pim and the image module's settings (4), the behaviour registry (7), BehaviourLearner,
+the image module's settings (4), the behaviour registry (7), BehaviourLearner,
 BehaviourSettings, scenarios and PIMPerception (8); and every module of the lab.
 """
 
@@ -24,7 +24,6 @@ from navmem import (
     BehaviourLearner,
     BehaviourSettings,
     NavmemError,
-    PIMDataSettings,
     PIMPerception,
     RegionSettings,
     World,
@@ -34,7 +33,6 @@ from navmem import (
     check_range,
     load_map,
     scenarios,
-    train_pim,
 )
 from navmem_lab.benchmarks import (
     SOAK_CHECKS,
@@ -93,6 +91,7 @@ from navmem_lab.sweeps import (
     saved_rows,
     sweep,
 )
+from navmem_lab.training import PIMDataSettings, train_pim
 
 
 class _Parser(argparse.ArgumentParser):

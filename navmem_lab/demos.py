@@ -6,9 +6,9 @@ the coordinator take the robot from region to region through its cameras and wri
 picture of the route. walk(), route_pilot() and pilot_action() drive a robot along a route by
 hand (no learning), for tutorials.
 
-Uses from navmem.py: train_pim, PIMPerception (4, 8), train_behaviour, BehaviourLearner,
-Coordinator (8. Coordinator), the behaviour registry (7), World and its cameras (2, 3),
-top_view (9. Pictures).
+Uses from navmem.py: PIMPerception (4, 8), train_behaviour, BehaviourLearner, Coordinator
+(8. Coordinator), the behaviour registry (7), World and its cameras (2, 3); from the lab:
+train_pim (training), top_view (plots).
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ from navmem import (
     Coordinator,
     Map,
     NavmemError,
-    PIMDataSettings,
     PIMPerception,
     Pose,
     StereoCameras,
@@ -40,9 +39,7 @@ from navmem import (
     load_map,
     natural_order,
     scenarios,
-    top_view,
     train_behaviour,
-    train_pim,
     wrap_angle,
 )
 from navmem_lab.model_files import (
@@ -55,8 +52,9 @@ from navmem_lab.model_files import (
     refuse_other_kind,
     save_robot,
 )
-from navmem_lab.plots import belief_image, close_figures
+from navmem_lab.plots import belief_image, close_figures, top_view
 from navmem_lab.progress import progress_bar
+from navmem_lab.training import PIMDataSettings, train_pim
 
 if TYPE_CHECKING:
     from PIL import Image

@@ -11,8 +11,8 @@ format_aliasing() and format_upper_aliasing() write both as `navmem aliasing` pr
 Uses from navmem.py: World, cast_rays and the contact sensors (2, 3), GroundTruthPerception,
 scenarios and the sides of a tile (8. Coordinator), the behaviour registry (7), the
 ProcessingImageModule (4), the turned-angle classes (6. Memory), Update
-(5. Learning core), make_view_data (4. Processing Image Module), places and class_of_region (1. Map,
-6. Memory).
+(5. Learning core), places and class_of_region (1. Map, 6. Memory); from the lab: make_view_data
+(training).
 """
 
 from __future__ import annotations
@@ -40,10 +40,10 @@ from navmem import (
     check_range,
     class_of_region,
     load_map,
-    make_view_data,
     places,
     scenarios,
 )
+from navmem_lab.training import make_view_data
 
 
 def wall_distance(map: Map, x, y, n_rays: int = 72) -> np.ndarray:

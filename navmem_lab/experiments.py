@@ -6,10 +6,10 @@ tasks through the coordinator. ablation() compares the turned-angle memory (arcs
 Dyna planning (5 steps against 0) over seeds. evaluate_pim() measures the Region Classifier and
 the View Classifier on held-out views, beside the 1-NN baseline (nearest_neighbour_regions).
 
-Uses from navmem.py: train_pim, make_view_data, make_entry_views, views_rng, true_profiles and the
-PIM's settings (4. Processing Image Module), LearningSettings (5), train_behaviour, PIMPerception,
-scenarios, Coordinator and their settings (8. Coordinator), the behaviour registry (7. Behaviours),
-load_map (1. Map); from the lab: its model files (model_files).
+Uses from navmem.py: true_profiles and the PIM's settings (4. Processing Image Module),
+LearningSettings (5), train_behaviour, PIMPerception, scenarios, Coordinator and their settings
+(8. Coordinator), the behaviour registry (7. Behaviours), load_map (1. Map); from the lab: its
+model files (model_files), train_pim, make_view_data, make_entry_views and views_rng (training).
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from navmem import (
     CoordinatorSettings,
     LearningSettings,
     NavmemError,
-    PIMDataSettings,
     PIMPerception,
     ProcessingImageModule,
     ViewSettings,
@@ -40,13 +39,9 @@ from navmem import (
     behaviour_registry,
     check_range,
     load_map,
-    make_entry_views,
-    make_view_data,
     scenarios,
     train_behaviour,
-    train_pim,
     true_profiles,
-    views_rng,
 )
 from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
 from navmem_lab.model_files import atomic_write, load_learner, load_pim, save_pim, train_with_checkpoint
@@ -62,6 +57,7 @@ from navmem_lab.sweeps import (
     sweep,
     sweep_table,
 )
+from navmem_lab.training import PIMDataSettings, make_entry_views, make_view_data, train_pim, views_rng
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:

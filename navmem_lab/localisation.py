@@ -12,10 +12,11 @@ squared up after each crossing, or the frames past the borders: CoordinatorSetti
 trajectory_region_classifier() trains the Region Classifier on them and measures it, and the class
 as the coordinator takes it (frame_votes), on held-out trajectories beside the 1-NN baseline.
 
-Uses from navmem.py: load_map, class_of_region (1. Map), train_pim, make_views_at, RegionClassifier,
-ProcessingImageModule, PIMPerception (4, 8), frame_vote (8),
+Uses from navmem.py: load_map, class_of_region (1. Map), RegionClassifier, ProcessingImageModule,
+PIMPerception (4, 8), frame_vote (8),
 the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: localisation_crossings
-(diagnostics), evaluate_pim (experiments), wilson_interval (stats).
+(diagnostics), evaluate_pim (experiments), wilson_interval (stats), train_pim, make_views_at and
+TrainedPIM (training).
 """
 
 from __future__ import annotations
@@ -29,7 +30,6 @@ from navmem import (
     Coordinator,
     Map,
     NavmemError,
-    PIMDataSettings,
     PIMPerception,
     ProcessingImageModule,
     RegionClassifier,
@@ -39,11 +39,10 @@ from navmem import (
     classes_of_region,
     frame_vote,
     load_map,
-    make_views_at,
-    train_pim,
 )
 from navmem_lab.diagnostics import localisation_crossings
 from navmem_lab.stats import wilson_interval
+from navmem_lab.training import PIMDataSettings, TrainedPIM, make_views_at, train_pim
 
 
 def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bool) -> dict:
@@ -122,8 +121,8 @@ def summarise_tasks(rows: list) -> dict:
 def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageModule) -> ProcessingImageModule:
     """``pim`` with the Region Classifier (and its map, its 1-NN baseline) of ``other``: the View
     Classifier stays the one a robot's behaviours learned their classes of view with."""
-    return ProcessingImageModule(other.map, other.region, pim.view, other.baseline, other.data, other.seed,
-                                 pim.cameras.settings, other.timings)
+    return TrainedPIM(other.map, other.region, pim.view, other.baseline, other.data, other.seed,
+                      pim.cameras.settings, other.timings)
 
 
 _SPLITS = ("train", "val", "test")
@@ -242,7 +241,7 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     check_range("trajectory_region_classifier", "tasks", tasks, 3, 100_000, integer=True)
     say = progress or (lambda message: None)
     names = classes_of_region(m)
-    here = ProcessingImageModule(m, pim.region, pim.view, pim.baseline, pim.data, pim.seed, pim.cameras.settings)
+    here = TrainedPIM(m, pim.region, pim.view, pim.baseline, pim.data, pim.seed, pim.cameras.settings)
     recorder = Coordinator(m, learners, PIMPerception(here, region="truth", view="cameras"), seed=seed)
     k = recorder.settings.region_frames if recorder.settings.region_look == "past_border" else 1
     frames, views = {}, {}
@@ -259,8 +258,7 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     if s.layer1_per_class is not None and s.layer1_per_class > fewest:      # a short run: no more than it has
         s = dataclasses.replace(s, layer1_per_class=fewest)
     rc = RegionClassifier.fit(train.images, train.place_class, np.random.default_rng([seed, 99]), s)
-    module = ProcessingImageModule(m, rc, pim.view, (train.images, train.place_class), pim.data, seed,
-                                   pim.cameras.settings)
+    module = TrainedPIM(m, rc, pim.view, (train.images, train.place_class), pim.data, seed, pim.cameras.settings)
     true, voted = frame_votes(frames["val"], rc.predict(views["val"].images), k)
     test, f = views["test"], frames["test"]
     read, near = rc.predict(test.images), nearest_neighbour_regions(train.images, train.place_class, test.images)

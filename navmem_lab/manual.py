@@ -15,7 +15,7 @@ it drives navmem's World itself. ``play(show=False)`` builds the window without 
 that a test (on the Agg backend) can press keys with ManualControl.press.
 
 Uses from navmem.py: check_range (0), World and CONTACT_CLASSES (2. World and robot), StereoView
-(3. Stereo cameras), TurnedAngle (6. Memory), top_view (9. Pictures).
+(3. Stereo cameras), TurnedAngle (6. Memory); from the lab: top_view (plots).
 """
 
 from __future__ import annotations
@@ -25,7 +25,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from navmem import CONTACT_CLASSES, NavmemError, StereoView, TurnedAngle, World, check_range, top_view
+from navmem import (
+    CONTACT_CLASSES,
+    NavmemError,
+    StereoView,
+    TurnedAngle,
+    World,
+    check_range,
+)
+from navmem_lab.plots import top_view
 
 if TYPE_CHECKING:
     from PIL import Image

@@ -9,9 +9,9 @@ rename, so that a failure leaves the old file whole.
 
 Uses from navmem.py: one_line (0), the map's parser, load_map and bundled_dir (1. Map), World,
 RobotSettings and the actions (2), CameraSettings (3), the Processing Image Module's classes, its
-settings and train_pim (4), LearningSettings (5), the behaviour registry and its declarations (7),
+settings (4), LearningSettings (5), the behaviour registry and its declarations (7),
 BehaviourLearner, BehaviourSettings, Activation, scenarios, GroundTruthPerception, PIMPerception and
-train_behaviour (8. Coordinator).
+train_behaviour (8. Coordinator); from the lab: train_pim and TrainedPIM (training).
 """
 
 from __future__ import annotations
@@ -38,7 +38,6 @@ from navmem import (
     Map,
     MapSettings,
     NavmemError,
-    PIMDataSettings,
     PIMPerception,
     ProcessingImageModule,
     RegionClassifier,
@@ -56,8 +55,8 @@ from navmem import (
     parse_map,
     scenarios,
     train_behaviour,
-    train_pim,
 )
+from navmem_lab.training import PIMDataSettings, TrainedPIM, train_pim
 
 # =============================================================================
 # Writing a file safely
@@ -243,7 +242,7 @@ def save_pim(path, pim: ProcessingImageModule) -> Path:
     return path
 
 
-def _pim_from_arrays(a: dict) -> ProcessingImageModule:
+def _pim_from_arrays(a: dict) -> TrainedPIM:
     if int(a["version"]) < 3:
         raise NavmemError(f"a Processing Image Module file of version {int(a['version'])}: its Region Classifier "
                           "tells region labels, which alike regions cannot show; train it again (train_pim or "
@@ -275,11 +274,11 @@ def _pim_from_arrays(a: dict) -> ProcessingImageModule:
     if images.shape[1:] != (2, camera.reduced, camera.reduced, 3) or region.shape != images.shape[:1]:
         raise ValueError(f"baseline views of shape {images.shape} with {region.shape} labels")
     rc = RegionClassifier(nets["layer1"], nets["layer2"][0], nets["layer3"][0], rs)
-    return ProcessingImageModule(m, rc, ViewClassifier(vq, vs), (images, region), data, int(meta["seed"]),
-                                 camera, meta.get("timings"))
+    return TrainedPIM(m, rc, ViewClassifier(vq, vs), (images, region), data, int(meta["seed"]),
+                      camera, meta.get("timings"))
 
 
-def load_pim(path) -> ProcessingImageModule:
+def load_pim(path) -> TrainedPIM:
     """Read a module written by ProcessingImageModule.save.
 
     A file that is not one (truncated, foreign, from a newer navmem, missing or

@@ -6,13 +6,17 @@ Classifier's codebooks and confusion, the classes of view, sweeps, aliasing, the
 matplotlib is imported inside each function, on first use, and never chooses a backend;
 ``path=`` writes the figure too.
 
-Uses from navmem.py: top_view (9. Pictures), places (6. Memory), the learners and their
-Activations (8. Coordinator),
-the Processing Image Module (4), Update (5. Learning core), World and its cameras (2, 3).
+top_view draws the map from above (Pillow, no matplotlib): the notebook pictures of a Map and a
+World, the demo's and the manual drive's frames.
+
+Uses from navmem.py: Map and PALETTES (1. Map), World and RobotSettings (2), StereoView and
+CameraSettings (3), the Processing Image Module (4), Update (5. Learning core), places (6.
+Memory), the learners and their Activations (8. Coordinator).
 """
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import sys
@@ -27,24 +31,86 @@ from navmem import (
     BEHAVIOUR_INPUTS,
     CONTACT_CLASSES,
     NO_CONTACT,
+    PALETTES,
     PLANE_NAMES,
     REGION_KINDS,
     REWARD_SET_NAMES,
     Activation,
     BehaviourLearner,
+    CameraSettings,
     Map,
     NavmemError,
     ProcessingImageModule,
+    RobotSettings,
+    StereoView,
     Update,
     World,
     check_choice,
     check_range,
     places,
-    top_view,
 )
 from navmem_lab.diagnostics import dyna_steps, view_class_map
 from navmem_lab.model_files import LEARNER_FORMAT, LEARNER_VERSION, atomic_write, read_model_file
 from navmem_lab.sweeps import SWEEP_METRICS, SweepResult, sweep_table
+
+# -- The map from above (Pillow, imported inside) -----------------------------
+
+
+def top_view(map: Map, pose=None, trajectory=None, camera: CameraSettings | None = None,
+             scale: int = 6, labels: bool = True, radius: float | None = None, segments=None,
+             outline=None) -> np.ndarray:
+    """The map from above as an RGB image: walls in their palettes, region labels,
+    the robot (disk, heading, field of view) and an optional trajectory.
+
+    scale is the number of pixels per grid cell; radius the robot's [m]
+    (by default RobotSettings().radius). ``segments``: pieces of trajectory in
+    their own colours, [(points, (r, g, b)), ...]; ``outline``: {region label:
+    (r, g, b)}, tiles to frame (a start, a target).
+    """
+    check_range("top_view", "scale", scale, 1, 64, integer=True)
+    from PIL import Image, ImageDraw
+    bases = np.array([PALETTES[p][0] for p in map.palettes], np.uint8)
+    g = np.pad(map.grid, 1, constant_values=1)
+    face = (map.grid == 1) & ((g[:-2, 1:-1] == 0) | (g[2:, 1:-1] == 0) | (g[1:-1, :-2] == 0) | (g[1:-1, 2:] == 0))
+    floor = (0.2 * bases[map.palette_index] + 0.8 * 238).astype(np.uint8)        # floors lightly tinted
+    img = np.where(face[..., None], bases[map.palette_index], floor)             # walls in their palette
+    img[(map.grid == 1) & ~face] = (70, 70, 74)                                 # rock behind the walls
+    img = img[::-1]                                                              # north up
+    im = Image.fromarray(np.ascontiguousarray(img)).resize(
+        (img.shape[1] * scale, img.shape[0] * scale), Image.NEAREST)
+    draw = ImageDraw.Draw(im)
+    c = map.settings.cell_size
+    hpx = im.size[1]
+
+    def px(x, y):
+        return (x / c * scale, hpx - y / c * scale)
+
+    if labels:
+        for reg in map.regions:
+            cx, cy = px(*reg.centre)
+            draw.text((cx, cy), reg.label, fill=(60, 60, 60), anchor="mm")
+    ts = map.settings.tile_size
+    for label, colour in (outline or {}).items():
+        x0, y0 = map.region(label).centre[0] - ts / 2, map.region(label).centre[1] - ts / 2
+        draw.rectangle([px(x0, y0 + ts), px(x0 + ts, y0)], outline=tuple(colour), width=max(2, scale // 3))
+    if trajectory is not None and len(trajectory) > 1:
+        draw.line([px(p[0], p[1]) for p in trajectory], fill=(30, 120, 220), width=2)
+    for points, colour in segments or ():
+        if len(points) > 1:
+            draw.line([px(p[0], p[1]) for p in points], fill=tuple(colour), width=max(2, scale // 3))
+    if pose is not None:
+        x, y, th = pose
+        cam = camera or CameraSettings()
+        reach = 1.2
+        for a in (th + cam.fov / 2, th - cam.fov / 2):
+            draw.line([px(x, y), px(x + reach * math.cos(a), y + reach * math.sin(a))],
+                      fill=(240, 170, 0), width=1)
+        r = (radius or RobotSettings().radius) / c * scale
+        cx, cy = px(x, y)
+        draw.ellipse([cx - r, cy - r, cx + r, cy + r], fill=(220, 40, 40), outline=(80, 0, 0))
+        draw.line([(cx, cy), px(x + 0.2 * math.cos(th), y + 0.2 * math.sin(th))], fill=(255, 255, 255), width=2)
+    return np.asarray(im)
+
 
 # -- Pictures (matplotlib is imported inside, on first use) --------------------
 
@@ -675,9 +741,28 @@ def _figure_png(fig) -> bytes:
     return buf.getvalue()
 
 
+def _png_bytes(image: np.ndarray) -> bytes:
+    """An RGB array as PNG bytes (for _repr_png_)."""
+    from PIL import Image
+    buf = io.BytesIO()
+    Image.fromarray(image).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _stereo_pair(view: StereoView) -> np.ndarray:
+    """Both camera images side by side, a white gap between them."""
+    gap = np.full((view.left.shape[0], 4, 3), 255, np.uint8)
+    return np.concatenate([view.left, gap, view.right], axis=1)
+
+
 def add_notebook_pictures() -> None:
-    """Give navmem's ProcessingImageModule and BehaviourLearner their pictures in a notebook
-    (``_repr_png_``): the first layer's codebooks (plot_codebooks) and the Q-tables (plot_q_tables).
-    navmem.py draws no figure of its own; importing navmem_lab calls this."""
+    """Give navmem's objects their pictures in a notebook (``_repr_png_``): a Map and a World from
+    above (top_view), a StereoView's two images, a ProcessingImageModule's first-layer codebooks
+    (plot_codebooks) and a BehaviourLearner's Q-tables (plot_q_tables). navmem.py draws no picture
+    of its own; importing navmem_lab calls this."""
+    Map._repr_png_ = lambda self: _png_bytes(top_view(self))
+    World._repr_png_ = lambda self: _png_bytes(top_view(self.map, self.pose, camera=self.cameras.settings,
+                                                        radius=self.robot.radius))
+    StereoView._repr_png_ = lambda self: _png_bytes(_stereo_pair(self))
     ProcessingImageModule._repr_png_ = lambda self: _figure_png(plot_codebooks(self))
     BehaviourLearner._repr_png_ = lambda self: _figure_png(plot_q_tables(self))

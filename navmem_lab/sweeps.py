@@ -47,11 +47,11 @@ from navmem import (
     load_map,
     scenarios,
     train_behaviour,
-    train_pim,
 )
 from navmem_lab.model_files import check_writable
 from navmem_lab.progress import progress_bar
 from navmem_lab.stats import bootstrap_interval, mean_interval
+from navmem_lab.training import train_pim
 
 
 def learned_after(history: Sequence[Activation], run: int = 5) -> int | None:

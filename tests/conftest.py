@@ -121,7 +121,7 @@ def models(tmp_path_factory):
     """A learner file and a Processing Image Module file, and their loaders."""
     folder = tmp_path_factory.mktemp("models")
     learner = navmem.train_behaviour("loop", navmem.BehaviourRegistry.discover()["cross_corridor"], 100, seed=1)
-    pim = navmem.train_pim("paper", seed=1, **TINY_PIM)
+    pim = navmem_lab.train_pim("paper", seed=1, **TINY_PIM)
     return {"learner": (navmem_lab.save_learner(folder / "learner.npz", learner), navmem_lab.load_learner),
             "pim": (navmem_lab.save_pim(folder / "pim.npz", pim), navmem_lab.load_pim)}
 
@@ -129,14 +129,14 @@ def models(tmp_path_factory):
 @pytest.fixture(scope="session")
 def pim():
     """A Processing Image Module of the paper's map, small (SMALL_PIM), seed 3."""
-    return navmem.train_pim("paper", seed=3, **SMALL_PIM)
+    return navmem_lab.train_pim("paper", seed=3, **SMALL_PIM)
 
 
 @pytest.fixture(scope="session")
 def pim_file(tmp_path_factory):
     """A Processing Image Module of the loop map, saved."""
     path = tmp_path_factory.mktemp("show") / "pim.npz"
-    navmem_lab.save_pim(path, navmem.train_pim("loop", seed=0, data=navmem.PIMDataSettings(per_region=12)))
+    navmem_lab.save_pim(path, navmem_lab.train_pim("loop", seed=0, data=navmem_lab.PIMDataSettings(per_region=12)))
     return path
 
 

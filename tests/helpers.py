@@ -14,16 +14,17 @@ import numpy as np
 from PIL import Image
 
 import navmem
+import navmem_lab
 
 ROOT = Path(navmem.__file__).resolve().parent
 ENV = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")      # the worktree's navmem, not an installed one
 
 
 # Small models, trained in seconds: the shared fixtures' (conftest.py), and tests that train their own.
-TINY_PIM = dict(data=navmem.PIMDataSettings(per_region=4, test_per_region=2),
+TINY_PIM = dict(data=navmem_lab.PIMDataSettings(per_region=4, test_per_region=2),
                 region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
                 view=navmem.ViewSettings(n_classes=4))
-SMALL_PIM = dict(data=navmem.PIMDataSettings(per_region=12, test_per_region=4),
+SMALL_PIM = dict(data=navmem_lab.PIMDataSettings(per_region=12, test_per_region=4),
                  region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
                  view=navmem.ViewSettings(n_classes=5))
 

@@ -22,14 +22,9 @@ LAB_MODULES = sorted(m.name for m in pkgutil.iter_modules(navmem_lab.__path__) i
 
 # The forward references navmem.py keeps, each from a method or function body, with its reason.
 ALLOWED_FORWARD = {
-    ("Map", "top_view"): "Map's notebook picture is drawn by 9. Pictures",
-    ("World", "top_view"): "World's notebook picture is drawn by 9. Pictures",
     ("World", "StereoCameras"): "the world carries the cameras of 3. Stereo cameras",
     ("LVQNetwork", "fit_lvq_networks"): "LVQNetwork.fit and fit_lvq_networks build each other",
     ("fit_lvq_networks", "RegionSettings"): "its default settings are the Region Classifier's",
-    ("make_view_data", "ViewSettings"): "its default rows are the View Classifier's",
-    ("make_entry_views", "ViewSettings"): "its default rows are the View Classifier's",
-    ("make_views_at", "ViewSettings"): "its default rows are the View Classifier's",
 }
 
 
@@ -91,11 +86,13 @@ def test_navmem_py_never_names_the_lab():
 
 
 # Lines of each part of navmem.py (the preamble is everything before "0. Errors and checks": the
-# docstring, the imports and __all__), so that the file cannot grow again
-# unnoticed: a part that must grow says so here, in a change someone reviews.
-SECTION_BUDGETS = {"preamble": 110, "0. Errors and checks": 110, "1. Map": 670, "2. World and robot": 370, "3. Stereo cameras": 385,
-                   "4. Processing Image Module": 1115, "5. Learning core": 255, "6. Memory": 200,
-                   "7. Behaviours": 290, "8. Coordinator": 1145, "9. Pictures": 65}
+# docstring, the imports and __all__), so that the file cannot grow again unnoticed: a part that
+# must grow says so here, in a change someone reviews. The budgets leave each part a few lines;
+# the whole file is held to MAX_LINES besides, so that one part grows only where another shrinks.
+SECTION_BUDGETS = {"preamble": 100, "0. Errors and checks": 100, "1. Map": 645, "2. World and robot": 350,
+                   "3. Stereo cameras": 360, "4. Processing Image Module": 745, "5. Learning core": 235,
+                   "6. Memory": 195, "7. Behaviours": 275, "8. Coordinator": 1040}
+MAX_LINES = 4000
 
 
 def section_lengths(text: str) -> dict:
@@ -123,6 +120,11 @@ def test_every_section_of_navmem_py_keeps_to_its_line_budget():
     lengths = section_lengths((ROOT / "navmem.py").read_text(encoding="utf-8"))
     assert set(lengths) == set(SECTION_BUDGETS), sorted(lengths)
     assert over_budget(lengths, SECTION_BUDGETS) == []
+
+
+def test_navmem_py_is_at_most_max_lines_long():
+    n = len((ROOT / "navmem.py").read_text(encoding="utf-8").splitlines())
+    assert n <= MAX_LINES, f"navmem.py is {n} lines, {n - MAX_LINES} over its {MAX_LINES}"
 
 
 def test_the_budget_check_says_which_section_is_over_and_by_how_much():
@@ -162,7 +164,7 @@ def test_navmem_py_reads_in_the_order_of_the_data_flow():
     headers = [line[2:].split(":")[0] for line in text.splitlines() if line[:2] == "# " and line[2:3].isdigit()
                and ". " in line[:6]]
     assert headers == ["0. Errors and checks", "1. Map", "2. World and robot", "3. Stereo cameras", "4. Processing Image Module",
-                       "5. Learning core", "6. Memory", "7. Behaviours", "8. Coordinator", "9. Pictures"]
+                       "5. Learning core", "6. Memory", "7. Behaviours", "8. Coordinator"]
 
 
 @pytest.mark.parametrize("name", LAB_MODULES)

@@ -1,12 +1,12 @@
 """The Processing Image Module: LVQ rules by hand, fast paths against slow references, the module and
 its file. The module most tests use is the ``pim`` fixture (conftest.py)."""
-import math
 
 import numpy as np
 import pytest
 from helpers import SMALL_PIM, overlapping_classes, two_codebooks
 
 import navmem
+import navmem_lab
 
 
 def close(a, b):
@@ -173,7 +173,7 @@ def loop_costs(strips, max_d, block):
 
 def test_column_disparities_match_the_loop_over_disparities_on_camera_strips():
     cams = navmem.StereoCameras(navmem.load_map("paper"))
-    views = navmem.make_view_data(cams, 1, np.random.default_rng(3))
+    views = navmem_lab.make_view_data(cams, 1, np.random.default_rng(3))
     cost = loop_costs(views.strips, 30, 7)
     d0 = np.argmin(cost, axis=1)
     np.testing.assert_array_equal(navmem.column_disparities(views.strips, 30, 7, subpixel=False), d0)
@@ -218,7 +218,7 @@ def test_distance_profiles_are_those_of_the_float_cost_volumes_to_the_bit():
     """distance_profiles (its left-edge pass on only the columns it keeps) against the profiles made
     from the reference cost volumes of the whole strips and of the whole mirrored edge."""
     cams = navmem.StereoCameras(navmem.load_map("paper"))
-    views = navmem.make_view_data(cams, 4, np.random.default_rng(5))
+    views = navmem_lab.make_view_data(cams, 4, np.random.default_rng(5))
     s = navmem.ViewSettings()
     D, c = s.max_disparity, s.max_disparity // 3
     for strips in (views.strips, views.strips[:5]):            # a batch, and a few (every disparity at once)
@@ -250,49 +250,12 @@ def test_depth_from_disparity():
     close(navmem.depth_from_disparity([10.0, 2.0, 0.0, -1.0], 100.0, 0.1, max_range=4.0), [1.0, 4.0, 4.0, 4.0])
 
 
-def test_border_distance_by_hand():
-    m = navmem.load_map("paper")                       # tiles of 1.8 m
-    poses = [(0.9, 0.9, 0.0), (0.9, 0.9, math.pi / 2), (1.0, 0.5, math.pi), (0.9, 0.9, math.pi / 4)]
-    close(navmem.border_distance(m, poses), [0.9, 0.9, 1.0, 0.9 * math.sqrt(2)])
-
-
 # -- the module ------------------------------------------------------------------
-
-
-def test_views_are_labelled_reproducible_and_noisy(pim):
-    cams = pim.cameras
-    a = navmem.make_view_data(cams, 2, np.random.default_rng(0))
-    b = navmem.make_view_data(cams, 2, np.random.default_rng(0))
-    np.testing.assert_array_equal(a.images, b.images)
-    assert a.images.shape == (36, 2, 10, 10, 3) and a.strips.shape == (36, 2, 16, 100)
-    assert [cams.map.region_at(x, y).index for x, y, _ in a.poses] == a.region.tolist()
-    clean = navmem.make_view_data(cams, 2, np.random.default_rng(0), navmem.PIMDataSettings(noise=False))
-    np.testing.assert_array_equal(clean.poses, a.poses)
-    assert not np.array_equal(clean.images, a.images)
-    for reg, (_, _, th) in zip(a.region, a.poses):    # travel headings face an opening, within 4 sd
-        side = min(cams.map.regions[reg].openings, key=lambda s: abs(navmem.wrap_angle(navmem.SIDE_HEADING[s] - th)))
-        assert abs(navmem.wrap_angle(navmem.SIDE_HEADING[side] - th)) < math.radians(60)
-
-
-def test_views_at_given_poses_are_those_poses_rendered_labelled_and_spoiled(pim):
-    cams = pim.cameras
-    entry = navmem.make_entry_views(cams, 1, np.random.default_rng(3))
-    at = navmem.make_views_at(cams, entry.poses, entry.region, entry.place_class, np.random.default_rng(4))
-    np.testing.assert_array_equal(at.poses, entry.poses)
-    np.testing.assert_array_equal(at.region, entry.region)
-    np.testing.assert_array_equal(at.place_class, entry.place_class)
-    clean = navmem.make_views_at(cams, entry.poses[:2], entry.region[:2], entry.place_class[:2],
-                                 np.random.default_rng(4), navmem.PIMDataSettings(noise=False))
-    np.testing.assert_array_equal(clean.images[0], cams.reduce(np.stack([cams.render(entry.poses[0]).left,
-                                                                       cams.render(entry.poses[0]).right])[None])[0])
-    assert not np.array_equal(clean.images, at.images[:2])
-    with pytest.raises(navmem.NavmemError, match="one of each a view"):
-        navmem.make_views_at(cams, entry.poses, entry.region[:-1], entry.place_class, np.random.default_rng(0))
 
 
 def test_stereo_profile_is_close_to_the_renderer_depth(pim):
     cams = pim.cameras
-    views = navmem.make_view_data(cams, 6, np.random.default_rng(1))
+    views = navmem_lab.make_view_data(cams, 6, np.random.default_rng(1))
     truth = navmem.true_profiles(views.depth, pim.view.settings)
     err = np.abs(pim.profiles(views.strips) - truth) / truth
     assert np.median(err) < 0.12                # 9.5% on 360 views (ViewSettings.rows): 90 degrees, f = 50 px
@@ -317,7 +280,7 @@ def test_classify_one_pair_and_a_batch_alike(pim):
 
 
 def test_the_paper_s_layer2_input_works_too(pim):
-    train = navmem.make_view_data(pim.cameras, 12, np.random.default_rng(2), SMALL_PIM["data"])
+    train = navmem_lab.make_view_data(pim.cameras, 12, np.random.default_rng(2), SMALL_PIM["data"])
     rc = navmem.RegionClassifier.fit(train.images, train.region, np.random.default_rng(0),
                                      navmem.dataclasses.replace(SMALL_PIM["region"], layer2_input="coords"))
     assert rc.layer2.codebook.shape[1] == 12                       # six winners' (row, col)
@@ -332,28 +295,3 @@ def test_settings_are_checked_by_name():
         navmem.RegionSettings(layer2_input="winners")
     with pytest.raises(navmem.NavmemError, match="ViewSettings.block = 4 must be odd"):
         navmem.ViewSettings(block=4)
-    with pytest.raises(navmem.NavmemError, match="PIMDataSettings.heading = 'north'"):
-        navmem.PIMDataSettings(heading="north")
-    with pytest.raises(navmem.NavmemError, match="PIMDataSettings.per_region"):
-        navmem.PIMDataSettings(per_region=0)
-
-
-# -- the views' margin, a version 1 file, the stereo rows -------------------------
-
-def test_views_keep_the_robot_inside_its_region_by_the_margin():
-    cams = navmem.StereoCameras(navmem.load_map("loop"))
-    ts = cams.map.settings.tile_size
-    for margin in (0.0, 0.15, 0.5):
-        data = navmem.PIMDataSettings(margin=margin, noise=False)
-        views = navmem.make_view_data(cams, 30, np.random.default_rng(0), data)
-        inside = np.minimum(views.poses[:, :2] % ts, ts - views.poses[:, :2] % ts).min(axis=1)
-        assert inside.min() >= margin
-        if margin == 0.0:
-            assert inside.min() < 0.15                          # without it, bodies cross borders
-    with pytest.raises(navmem.NavmemError, match="margin"):
-        navmem.PIMDataSettings(margin=-0.1)
-
-
-def test_stereo_rows_must_hold_the_horizon():
-    with pytest.raises(navmem.NavmemError, match=r"do not hold the cameras' horizon \(row 50.0\)"):
-        navmem.train_pim("loop", view=navmem.ViewSettings(rows=(7, 20)))

@@ -27,7 +27,7 @@ def fingerprint(seed):
     with tempfile.TemporaryDirectory() as folder:
         h.update(navmem_lab.save_learner(Path(folder) / "l.npz", learner).read_bytes())
     h.update(repr(learner.test(3, seed=seed)).encode())
-    pim = navmem.train_pim("paper", seed=seed, data=navmem.PIMDataSettings(per_region=4, test_per_region=2),
+    pim = navmem_lab.train_pim("paper", seed=seed, data=navmem_lab.PIMDataSettings(per_region=4, test_per_region=2),
                            region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
                            view=navmem.ViewSettings(n_classes=4))
     for net in pim.region.layer1 + [pim.region.layer2, pim.region.layer3]:

@@ -9,14 +9,16 @@ import re
 import pytest
 
 import navmem
+import navmem_lab
 import navmem_lab as lab
 from navmem import NavmemError
 
 REGISTRY = navmem.BehaviourRegistry.discover()
 
 
-SETTINGS = sorted((c for c in vars(navmem).values() if isinstance(c, type) and dataclasses.is_dataclass(c)
-                   and c.__name__.endswith("Settings")), key=lambda c: c.__name__)
+SETTINGS = sorted({c for module in (navmem, navmem_lab) for c in vars(module).values()       # the lab's too
+                    if isinstance(c, type) and dataclasses.is_dataclass(c) and c.__name__.endswith("Settings")},
+                   key=lambda c: c.__name__)
 FIELDS = [(cls, f) for cls in SETTINGS for f in dataclasses.fields(cls)]
 NUMERIC = [(c, f) for c, f in FIELDS if f.type in ("int", "float")]
 RANGE = re.compile(r"it must be (a number|an integer) in [\[(](-inf|-?[0-9.e+-]+), (inf|[0-9.e+-]+)[\])]$")
@@ -112,7 +114,7 @@ ZERO_AND_EDGES = [
     (lambda: navmem.CameraSettings(baseline=0.0), f"CameraSettings.baseline = 0.0 is out of range: {N} (0, inf)"),
     (lambda: navmem.CameraSettings(fov=math.pi), "CameraSettings.fov = 3.14"),
     (lambda: navmem.ViewSettings(n_classes=0), "ViewSettings.n_classes = 0 is out of range"),
-    (lambda: navmem.PIMDataSettings(per_region=0), f"PIMDataSettings.per_region = 0 is out of range: {INT} [1, 100000]"),
+    (lambda: navmem_lab.PIMDataSettings(per_region=0), f"PIMDataSettings.per_region = 0 is out of range: {INT} [1, 100000]"),
     (lambda: navmem.CoordinatorSettings(max_activations=0), "CoordinatorSettings.max_activations = 0 is out of range"),
     (lambda: navmem.CoordinatorSettings(region_frames=0), "CoordinatorSettings.region_frames = 0 is out of range"),
     (lambda: navmem.LearningSettings(model_outcomes=0), "LearningSettings.model_outcomes = 0 is out of range"),
@@ -154,5 +156,5 @@ def test_unknown_action_and_behaviour_names_list_the_names():
 @pytest.mark.parametrize("depth", [(0.3, 0.1), (-0.1, 0.2), (0.1, 0.9), (0.1,), ("a", 0.2), 0.2])
 def test_entry_depth_refuses_what_is_no_pair_of_depths(depth):
     with pytest.raises(NavmemError, match=r"PIMDataSettings.entry_depth = .* 0 <= near <= far <= 0.8"):
-        navmem.PIMDataSettings(entry_depth=depth)
-    assert navmem.PIMDataSettings(entry_depth=[0.1, 0.2]).entry_depth == (0.1, 0.2)   # as JSON gives it back
+        navmem_lab.PIMDataSettings(entry_depth=depth)
+    assert navmem_lab.PIMDataSettings(entry_depth=[0.1, 0.2]).entry_depth == (0.1, 0.2)   # as JSON gives it back

@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -87,7 +88,7 @@ axes[0, 1].set_title("right camera 100x100", fontsize=9)
 diff = np.abs(view.left.astype(int) - view.right.astype(int)).sum(axis=2)
 axes[0, 2].imshow(diff, cmap="magma")
 axes[0, 2].set_title("|left - right|: the parallax\n(bright where near edges shift)", fontsize=9)
-axes[0, 3].imshow(navmem.top_view(paper, world.pose, scale=4))
+axes[0, 3].imshow(lab.top_view(paper, world.pose, scale=4))
 axes[0, 3].set_title("where the robot stands (region 6)", fontsize=9)
 for row, (cam, small) in enumerate((("left", small_left), ("right", small_right)), start=1):
     axes[row, 0].imshow(small, interpolation="nearest")

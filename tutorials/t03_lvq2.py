@@ -29,6 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -240,8 +241,8 @@ paper = navmem.load_map("paper")
 cams = navmem.StereoCameras(paper)
 regions = ["6", "12", "4", "2"]
 per_region = 100 if FULL else 30
-train = navmem.make_view_data(cams, per_region, np.random.default_rng(1), regions=regions)
-test = navmem.make_view_data(cams, per_region, np.random.default_rng(2), regions=regions)
+train = lab.make_view_data(cams, per_region, np.random.default_rng(1), regions=regions)
+test = lab.make_view_data(cams, per_region, np.random.default_rng(2), regions=regions)
 print(train, test)
 classes = {int(r): k for k, r in enumerate(np.unique(train.region))}      # region index -> class 0..3
 ytr = np.array([classes[int(r)] for r in train.region])

@@ -58,8 +58,8 @@ def save(fig, name):
 # View Classifier (tutorial 5) on views anywhere.
 
 # %%
-data = navmem.PIMDataSettings() if FULL else navmem.PIMDataSettings(per_region=30, test_per_region=10)
-pim = navmem.train_pim("paper", seed=0, data=data, progress=print)
+data = lab.PIMDataSettings() if FULL else lab.PIMDataSettings(per_region=30, test_per_region=10)
+pim = lab.train_pim("paper", seed=0, data=data, progress=print)
 print(pim)
 print(pim.region)
 print(f"classes of region: {', '.join(pim.classes)}")
@@ -143,7 +143,7 @@ print("wrote", OUT / "t04_codebooks.png")
 # colour tells the region, and the class of region includes the palette.
 
 # %%
-test = navmem.make_entry_views(pim.cameras, data.test_per_region, np.random.default_rng(42), data)
+test = lab.make_entry_views(pim.cameras, data.test_per_region, np.random.default_rng(42), data)
 ours = pim.region.predict(test.images)
 nn = lab.nearest_neighbour_regions(*pim.baseline, test.images)
 paper_way = navmem.RegionClassifier.fit(*pim.baseline, np.random.default_rng(0),
@@ -153,7 +153,7 @@ shares = {}
 for name, guess in (("class distances (navmem)", ours), ("winner coordinates (paper)", theirs), ("1-NN", nn)):
     shares[name] = [np.mean(guess[test.place_class == c] == c) for c in range(len(pim.classes))]
     print(f"{name:27s} {100 * np.mean(guess == test.place_class):5.1f}% right")
-painted = navmem.train_pim("paper-painted", seed=0, data=data)
+painted = lab.train_pim("paper-painted", seed=0, data=data)
 p_result = lab.evaluate_pim(painted)
 print(f"painted map: {len(painted.classes)} classes of region, Region Classifier "
       f"{100 * p_result['class_of_region']:.1f}% right, 1-NN {100 * p_result['baseline']:.1f}%")

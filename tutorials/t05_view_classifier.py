@@ -55,7 +55,7 @@ def save(fig, name):
 paper = navmem.load_map("paper")
 cams = navmem.StereoCameras(paper)
 s = cams.settings
-views = navmem.make_view_data(cams, 40 if FULL else 12, np.random.default_rng(0))
+views = lab.make_view_data(cams, 40 if FULL else 12, np.random.default_rng(0))
 stereo = navmem.distance_profiles(views.strips, s.focal_px, s.baseline)
 truth = navmem.true_profiles(views.depth)
 error = np.abs(stereo - truth) / truth
@@ -124,7 +124,7 @@ for epoch in range(5):                                 # five shuffled passes, a
 # a small budget (tutorial 4).
 
 # %%
-pim = navmem.train_pim("paper", seed=0, data=navmem.PIMDataSettings(per_region=60 if FULL else 20))
+pim = lab.train_pim("paper", seed=0, data=lab.PIMDataSettings(per_region=60 if FULL else 20))
 print(pim.view, pim.view.vq)
 
 # %% [markdown]

@@ -217,7 +217,7 @@ for k, name in enumerate(navmem.ACTION_NAMES):
 ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0), title="greedy action")
 ax.set_title("the learned policy (white: never visited)", fontsize=10)
 ax = axes[1]
-ax.imshow(navmem.top_view(paper, labels=False), extent=(0, paper.width, 0, paper.height))
+ax.imshow(lab.top_view(paper, labels=False), extent=(0, paper.width, 0, paper.height))
 rng = np.random.default_rng(7)
 corridor = paper.region("6")
 for _ in range(5):

@@ -30,6 +30,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
+import navmem_lab as lab
 
 here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
 OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
@@ -168,7 +169,7 @@ ax.set_ylim(0, 105)
 ax.set_title(f"turn right in a curve: {SEEDS} seeds (dots),\n{ITERATIONS} decisions of learning each", fontsize=10)
 ax = axes[1]
 m = learners["memory: 8 arcs"].world.map
-ax.imshow(navmem.top_view(m, labels=False), extent=(0, m.width, 0, m.height))
+ax.imshow(lab.top_view(m, labels=False), extent=(0, m.width, 0, m.height))
 for (name, (poses, act)), colour in zip(runs.items(), ("tab:green", "k")):
     ax.plot(poses[:, 0], poses[:, 1], "o-", ms=3, color=colour, label=f"{name}: {act.outcome}")
 cx, cy = region.centre
@@ -201,5 +202,4 @@ save(fig, "t07_memory.png")
 #   each. With 1 arc it cannot, and the behaviour mostly fails.
 # - The paper's other claim, that blind behaviours learn more slowly than
 #   those at sight, shows in the reward figures: compare tutorial 6's with
-#   `lab.plot_activations(learners["memory: 8 arcs"].history, "fig8.png")`
-#   (the lab's plots: `import navmem_lab as lab`).
+#   `lab.plot_activations(learners["memory: 8 arcs"].history, "fig8.png")`.

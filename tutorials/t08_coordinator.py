@@ -214,7 +214,7 @@ save(fig, "t08_upper_learning.png")
 # must then learn with the module's classes of view:
 #
 # ```python
-# pim = navmem.train_pim("paper", seed=0)
+# pim = lab.train_pim("paper", seed=0)
 # learn_with = navmem.PIMPerception(pim, region="truth", view="truth")   # fast: true depth, PIM's classes
 # learners = {b.name: navmem.train_behaviour("paper", b, 10_000, learn_with) for b in registry}
 # eyes = navmem.PIMPerception(pim, region="pim", view="cameras")          # both classes from the cameras
