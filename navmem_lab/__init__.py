@@ -89,10 +89,12 @@ from navmem_lab.curves import (
     format_curve_table,
     format_effects,
     format_upper,
+    learning_curves,
     learning_report,
     learning_spec,
     perception_text,
     upper_level_curve,
+    upper_level_curves,
     upper_level_report,
 )
 from navmem_lab.demos import (
@@ -266,9 +268,10 @@ __all__ = [
     "wilson_interval",
     # curves
     "CURVE_BUDGETS", "LEVEL", "curve_auc", "decisions_to", "curve_table",
-    "curve_effects", "format_curve_table", "format_effects", "learning_report",
+    "curve_effects", "format_curve_table", "format_effects", "learning_report", "learning_curves",
     "LEARNING_EXPERIMENTS", "VIEW_EXPERIMENTS", "learning_spec",
-    "UPPER_CONDITIONS", "upper_level_curve", "perception_text", "format_upper", "upper_level_report",
+    "UPPER_CONDITIONS", "upper_level_curve", "upper_level_curves", "perception_text", "format_upper",
+    "upper_level_report",
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",

@@ -24,7 +24,6 @@ from navmem import (
     BehaviourLearner,
     BehaviourSettings,
     NavmemError,
-    PIMPerception,
     RegionSettings,
     World,
     __version__,
@@ -45,15 +44,7 @@ from navmem_lab.benchmarks import (
     format_soak,
     soak,
 )
-from navmem_lab.curves import (
-    CURVE_BUDGETS,
-    LEARNING_EXPERIMENTS,
-    VIEW_EXPERIMENTS,
-    learning_report,
-    learning_spec,
-    upper_level_curve,
-    upper_level_report,
-)
+from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_curves, upper_level_curves
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps, format_aliasing, format_upper_aliasing, upper_aliasing
 from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, format_pim_evaluation, reproduce
@@ -88,7 +79,6 @@ from navmem_lab.sweeps import (
     check_sweep_output,
     format_sweep_table,
     parse_sweep_setting,
-    saved_rows,
     sweep,
 )
 from navmem_lab.training import PIMDataSettings, train_pim
@@ -510,37 +500,6 @@ def _budgets(text: str | None) -> tuple:
         raise NavmemError(f"--budgets {text}: give whole numbers of decisions, e.g. 250,1000,4000") from None
 
 
-def _curves_upper(args) -> int:
-    """`navmem curves --upper TASKS [--map NAME]`: the upper level's learning curves, with the map's bundled robot."""
-    check_range("curves", "upper", args.upper, 5, 10_000_000, integer=True)
-    if args.region_frames is not None:
-        check_range("curves", "region_frames", args.region_frames, 1, 100, integer=True)
-    m = load_map(args.map or "paper")
-    robot = bundled_robot(m.name)
-    if robot is None:
-        raise NavmemError(f"map {m.name!r} has no bundled robot (models/{m.name}-robot.npz): the upper level "
-                          f"needs its tables (`navmem demo --map {m.name} --train --iterations 10000 --keep-best 20 "
-                          f"--save-robot models/{m.name}-robot.npz` makes one)")
-    say = Progress(args.quiet)
-    t0 = time.perf_counter()
-    pim, learners = load_robot(robot, m, progress=say)
-    perceive = PIMPerception(pim, region="truth", view="truth")
-    block = max(1, args.upper // 20)
-    frames = args.region_frames
-    curves = [upper_level_curve(learners, perceive, "scratch", args.upper, block, map=m, progress=say,
-                                region_frames=frames)]
-    few = max(block, args.upper // 5)
-    curves += [upper_level_curve(learners, perceive, c, few, block, map=m, progress=say, region_frames=frames)
-               for c in ("routes", "random")]
-    stem = ("upper" if m.name == "paper" else f"upper-{m.name}") + ("" if frames is None else f"-frames{frames}")
-    command = f"navmem curves --upper {args.upper}" + ("" if m.name == "paper" else f" --map {m.name}") \
-        + ("" if frames is None else f" --region-frames {frames}") + f" -o {args.output}"
-    path = upper_level_report(curves, args.output, command=command, robot=f"the bundled robot {robot.name}",
-                              stem=stem, seconds=time.perf_counter() - t0)
-    print(f"wrote {path.resolve()}")
-    return 0
-
-
 def _given(args, *dests) -> list:
     """The flags of the options ``dests`` (argparse dest names) given on the command line (not None)."""
     return [f"--{d.replace('_', '-')}" for d in dests if getattr(args, d) is not None]
@@ -548,42 +507,26 @@ def _given(args, *dests) -> list:
 
 def _cmd_curves(args) -> int:
     budgets = _budgets(args.budgets) or CURVE_BUDGETS
+    say = Progress(args.quiet)
     if args.upper is not None:
-        return _curves_upper(args)
+        frames = args.region_frames
+        name = load_map(args.map).name if args.map else "paper"
+        command = f"navmem curves --upper {args.upper}" + ("" if name == "paper" else f" --map {name}") \
+            + ("" if frames is None else f" --region-frames {frames}") + f" -o {args.output}"
+        path = upper_level_curves(args.upper, args.output, args.map or "paper", frames, say, command)
+        print(f"wrote {path.resolve()}")
+        return 0
     given = _given(args, "map", "region_frames")
     if given:
         verb = "goes" if len(given) == 1 else "go"
         raise NavmemError(f"{' and '.join(given)} only {verb} with --upper "
                           "(the behaviours' curves are on the paper map)")
     names = list(dict.fromkeys(args.experiments or LEARNING_EXPERIMENTS))
-    specs, baselines = {}, {}
-    for n in names:
-        if n in VIEW_EXPERIMENTS:                # through both views: the classifier's measured against the oracle's
-            for view, file in (("oracle", n), ("classifier", f"{n}-classifier")):
-                specs[file] = learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=view)
-                baselines[file] = LEARNING_EXPERIMENTS[n][4]
-        else:
-            specs[n] = learning_spec(n, seeds=args.seeds, tests=args.tests, budgets=budgets, view=args.view)
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise NavmemError(f"-o {args.output} is a file: give a folder for the rows, the report and the plots")
-    out.mkdir(parents=True, exist_ok=True)
-    say = Progress(args.quiet)
-    results = {}
-    for name, spec in specs.items():
-        if args.report_only:
-            found = saved_rows(spec, out / f"{name}.jsonl")
-            if found is not None:
-                results[name] = found
-            continue
-        say(f"{name}: {LEARNING_EXPERIMENTS[name.removesuffix('-classifier')][0]}")
-        results[name] = sweep(spec, out / f"{name}.jsonl", workers=args.workers, progress=say)
     command = "navmem curves " + " ".join(names) + f" -o {args.output} --seeds {args.seeds} --tests {args.tests}" \
         + (f" --budgets {args.budgets}" if args.budgets else "") + (f" --view {args.view}" if args.view != "oracle"
                                                                    else "")
-    if not results:
-        raise NavmemError(f"{out} holds no rows of " + ", ".join(names) + ": run without --report-only first")
-    report = learning_report(results, out, baselines=baselines, command=command)
+    report, results = learning_curves(args.output, names, args.seeds, args.tests, budgets, args.view, args.workers,
+                                      args.report_only, say, command)
     print(f"wrote {report.resolve()} and {len(results)} plots ({sum(len(r.rows) for r in results.values())} runs)")
     return 0
 

@@ -7,9 +7,13 @@ seeds at every budget with a seeded percentile bootstrap interval over seeds (it
 [0, 1]), the area under the curve, the decisions the mean curve needs to reach 90%, and
 learned_after as a secondary figure. curve_effects() compares every setting with a baseline
 (plain Q-learning) seed by seed. The intervals come from navmem_lab.stats. learning_report()
-writes all of it, with the band plot, to a folder.
+writes all of it, with the band plot, to a folder; learning_curves() runs the learning experiments
+and writes it (`navmem curves`). upper_level_curve() and upper_level_curves() do the same for the
+upper level, with the bundled robot's tables (`navmem curves --upper`).
 
-Uses from navmem.py: REWARD_SET_NAMES (7. Behaviours), NavmemError and its range checks.
+Uses from navmem.py: REWARD_SET_NAMES (7. Behaviours), NavmemError and its range checks, load_map
+(1. Map), PIMPerception, Coordinator and CoordinatorSettings (8. Coordinator); from the lab: the
+sweeps, the model files (bundled_robot, load_robot), stats.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import numpy as np
 from navmem import REWARD_SET_NAMES, NavmemError, check_choice, check_range
 from navmem_lab.model_files import atomic_write
 from navmem_lab.stats import bootstrap_interval, wilson_interval
-from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, metric_value, sweep_fields
+from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, metric_value, saved_rows, sweep, sweep_fields
 
 CURVE_BUDGETS = (125, 250, 500, 1000, 2000, 4000, 10000)
 """The budgets of a learning curve [decisions]: the issue's 250-10,000, and 125 so that a setting
@@ -343,6 +347,41 @@ def learning_spec(name: str, seeds: int = 20, tests: int = 20, budgets: Sequence
                      keep=keep, view=view, map=map)
 
 
+def learning_curves(out_dir, experiments: Sequence[str] | None = None, seeds: int = 20, tests: int = 20,
+                    budgets: Sequence[int] = CURVE_BUDGETS, view: str = "oracle", workers: int | None = None,
+                    report_only: bool = False, progress=None, command: str = "") -> tuple:
+    """Run the learning experiments (names of LEARNING_EXPERIMENTS; all by default) into the folder
+    out_dir, one rows file each (resumable: finished runs are read back), a view experiment through
+    both views; report_only reads back only. Writes the report (learning_report) and returns
+    (its path, {name: SweepResult})."""
+    names = list(dict.fromkeys(experiments or LEARNING_EXPERIMENTS))
+    specs, baselines = {}, {}
+    for n in names:
+        if n in VIEW_EXPERIMENTS:                # through both views: the classifier's measured against the oracle's
+            for through, file in (("oracle", n), ("classifier", f"{n}-classifier")):
+                specs[file] = learning_spec(n, seeds=seeds, tests=tests, budgets=budgets, view=through)
+                baselines[file] = LEARNING_EXPERIMENTS[n][4]
+        else:
+            specs[n] = learning_spec(n, seeds=seeds, tests=tests, budgets=budgets, view=view)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise NavmemError(f"-o {out_dir} is a file: give a folder for the rows, the report and the plots")
+    out.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda message: None)
+    results = {}
+    for name, spec in specs.items():
+        if report_only:
+            found = saved_rows(spec, out / f"{name}.jsonl")
+            if found is not None:
+                results[name] = found
+            continue
+        say(f"{name}: {LEARNING_EXPERIMENTS[name.removesuffix('-classifier')][0]}")
+        results[name] = sweep(spec, out / f"{name}.jsonl", workers=workers, progress=progress)
+    if not results:
+        raise NavmemError(f"{out} holds no rows of " + ", ".join(names) + ": run without --report-only first")
+    return learning_report(results, out, baselines=baselines, command=command), results
+
+
 # -- the upper level: learning which behaviour to pick, task after task ----------
 
 UPPER_CONDITIONS = {
@@ -440,3 +479,34 @@ def upper_level_report(curves: list, out_dir, command: str = "", robot: str = "t
     path = out / f"{stem}.md"
     atomic_write(path, lambda f: f.write("\n".join(lines).encode()))
     return path
+
+
+def upper_level_curves(tasks: int, out_dir, map="paper", region_frames: int | None = None, progress=None,
+                       command: str = "") -> Path:
+    """The upper level's curves with the map's bundled robot: from scratch over ``tasks`` tasks, with
+    the a priori routes and at random over a fifth of them, in blocks of a twentieth; written by
+    upper_level_report (its path returned)."""
+    from navmem import PIMPerception, load_map
+    from navmem_lab.model_files import bundled_robot, load_robot
+    check_range("curves", "upper", tasks, 5, 10_000_000, integer=True)
+    if region_frames is not None:
+        check_range("curves", "region_frames", region_frames, 1, 100, integer=True)
+    m = load_map(map)
+    robot = bundled_robot(m.name)
+    if robot is None:
+        raise NavmemError(f"map {m.name!r} has no bundled robot (models/{m.name}-robot.npz): the upper level "
+                          f"needs its tables (`navmem demo --map {m.name} --train --iterations 10000 --keep-best 20 "
+                          f"--save-robot models/{m.name}-robot.npz` makes one)")
+    t0 = time.perf_counter()
+    pim, learners = load_robot(robot, m, progress=progress)
+    perceive = PIMPerception(pim, region="truth", view="truth")
+    block = max(1, tasks // 20)
+    few = max(block, tasks // 5)
+    curves = [upper_level_curve(learners, perceive, "scratch", tasks, block, map=m, progress=progress,
+                                region_frames=region_frames)]
+    curves += [upper_level_curve(learners, perceive, c, few, block, map=m, progress=progress,
+                                 region_frames=region_frames) for c in ("routes", "random")]
+    stem = ("upper" if m.name == "paper" else f"upper-{m.name}") + (
+        "" if region_frames is None else f"-frames{region_frames}")
+    return upper_level_report(curves, out_dir, command=command, robot=f"the bundled robot {robot.name}",
+                              stem=stem, seconds=time.perf_counter() - t0)
