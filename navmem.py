@@ -846,10 +846,8 @@ class Pose(NamedTuple):
     theta: float
 
 
-# Discrete action set: name -> (left wheel, right wheel) speed [m/s].
-# With the default wheel base (0.25 m) and time step (0.1 s): forward moves
-# 3 cm a step; a curve moves 2.25 cm and turns 3.4 degrees; a spin turns
-# 6.9 degrees in place (13 spins make a quarter turn); back moves 1.5 cm.
+# Discrete action set: name -> (left wheel, right wheel) speed [m/s]. With the default robot a
+# forward step moves 3 cm, a curve 2.25 cm turning 3.4 degrees, a spin turns 6.9 degrees in place.
 ACTIONS = {
     "forward": (0.30, 0.30),
     "curve_left": (0.15, 0.30),
@@ -1997,9 +1995,10 @@ class ViewSettings:
     n_classes: int = 8
     """K, the number of classes of view (units of the Kohonen VQ)."""
     rows: tuple = (42, 58)
-    """Image rows (start, stop) matched, around the horizon (row 50 of the level cameras)."""
+    """Image rows (start, stop) matched, around the horizon (row 50 of the level cameras): all wall for
+    every wall nearer than 0.6 m (train_pim refuses rows that miss its cameras' horizon)."""
     max_disparity: int = 30
-    """Largest disparity tried [px], 1 to 1000: walls nearer than focal_px·baseline/max_disparity read wrong."""
+    """Largest disparity tried [px], 1 to 1000: walls nearer than focal_px·baseline/max_disparity [m] read wrong."""
     block: int = 7
     """Columns the matching cost is averaged over [px] (odd)."""
     n_bands: int = 8
@@ -2136,8 +2135,7 @@ def depth_from_disparity(disparity, focal_px: float, baseline: float, max_range:
 
 
 def _band_medians(values, n_bands: int) -> np.ndarray:
-    """Median of (N, W) per-column values in n_bands column bands, (N, n_bands): numpy.array_split's
-    bands, the first W % n_bands of them one column wider."""
+    """Median of (N, W) per-column values in n_bands column bands (numpy.array_split's), (N, n_bands)."""
     values = np.asarray(values, float)
     return np.stack([np.median(band, axis=1) for band in np.array_split(values, n_bands, axis=1)], axis=1)
 
@@ -2213,7 +2211,8 @@ class ProcessingImageModule:
         if confusion is not None and np.shape(confusion) != (len(self.classes),) * 2:
             raise NavmemError(f"the confusion of the classes of region is {len(self.classes)} x "
                               f"{len(self.classes)} on map {map.name!r}, not {np.shape(confusion)}")
-        self._confusion = confusion
+        self.confusion = None if confusion is None else np.asarray(confusion)
+        """C[i, j]: views of class of region i read as j, on views the module did not learn from (or None)."""
 
     def profiles(self, strips) -> np.ndarray:
         """Distance profiles [m] of stereo strips (N, 2, rows, W)."""
@@ -2248,12 +2247,11 @@ class ProcessingImageModule:
         return (int(region[0]), int(view[0])) if single else (region, view)
 
     def region_confusion(self) -> np.ndarray:
-        """C[i, j] = views of class of region i that the Region Classifier reads as j, on views it
-        did not learn from: the coordinator's observation model comes from it."""
-        if self._confusion is None:
+        """``confusion``, the coordinator's observation model's source; NavmemError when there is none."""
+        if self.confusion is None:
             raise NavmemError(f"{self!r} has no measured confusion of its classes of region: give it one "
                               "(confusion=), or give the Coordinator its own")
-        return self._confusion
+        return self.confusion
 
     def classify_view(self, view: StereoView) -> tuple:
         """(class of region, class of view) of what the cameras saw: ``pim.classify_view(world.see())``;
@@ -2483,7 +2481,7 @@ def dyna_q_step(q, model: DynaModel, s, a: int, reward: float, s_next, terminal:
     """One real step of Dyna-Q: the Q update, the model update, then planning_steps planning updates
     (by the model's planner: random replay, or prioritised sweeping from this step).
 
-    With planning_steps = 0 it is exactly plain Q-learning. Returns the cells the planning touched;
+    With planning_steps = 0 it is exactly plain Q-learning (no random draws). Returns the cells touched;
     ``trace`` (a list or a function) gets an Update for every update, in order.
     """
     old = float(q[s][a])
@@ -3077,8 +3075,7 @@ class GroundTruthPerception:
 
     def __call__(self, world: World) -> tuple:
         """(label of the region, class of view) of the world's current pose."""
-        region = world.region
-        return (region.label if region else None), int(self.classes_of_view(world.map, [world.pose])[0])
+        return self.region_of(world), int(self.classes_of_view(world.map, [world.pose])[0])
 
     def classes_of_view(self, map: Map, poses) -> np.ndarray:
         """The class of view of every pose (N, 3) on ``map``, (N,): 9 x left + 3 x centre + right bins."""
@@ -3090,7 +3087,8 @@ class GroundTruthPerception:
         return bins[:, 0] * 9 + bins[:, 1] * 3 + bins[:, 2]
 
     def region_of(self, world: World):
-        """The label of the region alone (for blind behaviours, which need no class of view)."""
+        """The label of the region the robot is in (the simulator's: the border-crossing event), alone
+        (for blind behaviours, which need no class of view)."""
         region = world.region
         return region.label if region else None
 
@@ -3111,7 +3109,8 @@ class PIMPerception:
 
     region: "pim" (the Region Classifier, from the cameras) or "truth" (the map: the ground-truth
     switch, the default); the label ``__call__`` and ``region_of`` give is the simulator's either
-    way. view: "cameras" (the View Classifier) or "truth" (the same classes over the true depth).
+    way. view: "cameras" (the View Classifier) or "truth" (the same classes over the true depth, with
+    no rendering: fast); one Q-table serves both.
     """
 
     def __init__(self, pim: ProcessingImageModule, region: str = "truth", view: str = "cameras"):
@@ -3138,10 +3137,7 @@ class PIMPerception:
         strips = np.stack([grey_levels(seen.left[None, a:b]), grey_levels(seen.right[None, a:b])], axis=1)
         return self.region_of(world), int(self.pim.view.predict(self.pim.profiles(strips))[0])
 
-    def region_of(self, world: World):
-        """The label of the region the robot is in (the simulator's: the border-crossing event)."""
-        true = world.region
-        return true.label if true else None
+    region_of = GroundTruthPerception.region_of
 
     def class_of_region(self, world: World, entry: str) -> str:
         """The class of region seen now (region="pim": the Region Classifier on the cameras' views;
@@ -3296,24 +3292,28 @@ def _looker(perceive, b: Behaviour, n_views: int):
 
 
 class Moment(NamedTuple):
-    """What a watcher of run_activation is shown, after every physics step (ended False) and after
-    every decision (ended True): the region the activation runs in, its decisions so far, the class
-    of view of the last look (0 for a blind behaviour), the turned angle since it began [rad], the
-    reward of the last finished decision (None before the first), the rewards so far (total), and
-    how it ended (outcome, on its last call)."""
+    """What a watcher of run_activation is shown: after every physics step, and after every decision."""
 
     behaviour: str
     region: str
+    """The region the activation runs in (the coordinator's belief)."""
     decision: int
+    """Decisions of this activation so far, the current one included."""
     action: str
     class_of_view: int
+    """As the behaviour saw it at its last look (0 for a blind behaviour, which does not look)."""
     class_of_contact: int
     turned_angle: float
+    """Since the activation began [rad], left turns positive."""
     class_of_turned_angle: int
     reward: float | None
+    """The reward of the last finished decision (None before the first)."""
     total: float
+    """The activation's rewards so far."""
     ended: bool
+    """True on the call after a decision (its reward now in ``reward``), False after a physics step."""
     outcome: str | None
+    """How the activation ended, on its last call; None before."""
 
 
 def hold_action(world: World, move: int, b: Behaviour, s: tuple, view: int, memory: TurnedAngle, look,
@@ -3321,7 +3321,8 @@ def hold_action(world: World, move: int, b: Behaviour, s: tuple, view: int, memo
     """The state after one decision. Holds action ``move`` for chunks of settings.action_repeat
     physics steps, up to settings.hold chunks while the behaviour's state stays ``s`` (and the
     robot sees ``region``); the turned angle adds up every rotation. Returns (the last Step, the
-    region seen, the class of view). ``shown(step, view)`` is called after every physics step."""
+    region seen, the class of view). ``view``: the class of view the decision was taken at;
+    ``shown(step, view)`` is called after every physics step."""
     for _ in range(settings.hold):
         for _ in range(settings.action_repeat):
             step = world.step(move)
@@ -3482,7 +3483,8 @@ class BehaviourLearner:
         self.keep_best = 0
         """Validation scenarios of each keep_best test (0: none)."""
         self.live_q = None
-        """While the learner acts by the kept table (a copy in q): the table learning goes on from."""
+        """While the learner acts by the kept table (a copy in q): the table learning goes on from
+        (learn() takes it back; a saved learner keeps it as its table)."""
         self._scenarios = scenarios(self.world.map, behaviour)
         if not self._scenarios:
             raise NavmemError(f"behaviour {behaviour.name!r} applies nowhere on map {self.world.map.name!r}")
@@ -3557,9 +3559,10 @@ def train_behaviour(map, behaviour: Behaviour, iterations: int = 10_000, perceiv
     """Learn a behaviour for ``iterations`` decisions in all, in blocks of ``every``.
 
     keep_best = n > 0: after every block the frozen greedy policy is tried on n validation scenarios
-    (their own random stream) and the table that did best (the later on a tie) is kept; the learner
-    returned acts by it (``learner.kept``). ``learner``: go on with this one (made by an earlier
-    call with the same arguments); ``after_block(learner)`` is called after every block.
+    (their own random stream: learning goes on exactly as without them) and the table that did best
+    (the later on a tie) is kept; the learner returned acts by it (``learner.kept``). ``learner``: go
+    on with this one (made by an earlier call with the same arguments); ``after_block(learner)`` is
+    called after every block.
     """
     check_range("train_behaviour", "iterations", iterations, 1, None, integer=True)
     check_range("train_behaviour", "every", every, 1, None, integer=True)
@@ -3614,7 +3617,9 @@ class CoordinatorSettings:
     region_look: str = "facing_in"
     """How the robot reads the class of region after crossing a border (REGION_LOOKS): "facing_in"
     squares up to face straight in (square_up) and reads one frame; "past_border" takes the vote
-    (frame_vote) of the region_frames frames past the border, as the crossing behaviour drove them."""
+    (frame_vote) of the region_frames frames past the border, as the crossing behaviour drove them.
+    A robot lost (in a region that is no neighbour of the one it left) starts again from a uniform
+    belief and reads as it stands."""
     observation_floor: float = 0.005
     """The least P(class of region seen | place) of the belief's observation model, in (0, 1): a
     misread never makes the true place impossible (observation_model)."""
@@ -3719,27 +3724,24 @@ class Coordinator:
         classes = classes_of_region(self.map)
         pim = getattr(perceive, "pim", None)
         seen_by_pim = pim is not None and getattr(perceive, "region", "truth") == "pim"
+        if seen_by_pim and tuple(pim.classes) != classes:
+            raise NavmemError(f"the image module tells the classes of region of map {pim.map.name!r}, not of "
+                              f"map {self.map.name!r}")
         if confusion is None:
             confusion = pim.region_confusion() if seen_by_pim else np.eye(len(classes))
         elif np.shape(confusion) != (len(classes),) * 2:
             raise NavmemError(f"the confusion of the classes of region is {len(classes)} x {len(classes)} on map "
                               f"{self.map.name!r}, not {np.shape(confusion)}")
-        if seen_by_pim and tuple(pim.classes) != classes:
-            raise NavmemError(f"the image module tells the classes of region of map {pim.map.name!r}, not of "
-                              f"map {self.map.name!r}")
         self.observation = observation_model(confusion, [classes.index(class_of_region(self.map, lab, side))
                                                          for lab, side in self.places], self.settings.observation_floor)
-        """P(class of region seen | place), (classes, places): from ``confusion`` (true class x class
-        read, counts; e.g. of the frame vote as the coordinator reads it) when given, else the Region
-        Classifier's measured confusion (region="pim"), else a perfect one; floored."""
+        """P(class of region seen | place), (classes, places): from ``confusion`` when given, else the
+        Region Classifier's measured confusion (region="pim"), else a perfect one; floored."""
         self._classes = classes
         self.reads = []
-        """(true class of region, class read) of every update of the belief: the class of region as
-        the coordinator uses it, to be scored."""
+        """(true class of region, class read) of every update of the belief, to be scored."""
         self.belief = start_belief(self.map)
         """The belief over self.places, as the last task left it."""
         self._transitions = {}                                     # place_transition by exit, made once
-        # The go-away behaviour of each region kind (a corridor has none: cross corridor copes alone).
         self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
                          for kind in b.region_kinds}
 
@@ -3897,10 +3899,13 @@ class Coordinator:
         """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other),
         coming in by side ``entry`` of the start (N, E, S or W; random by default).
 
-        It runs a behaviour of the most likely place of its belief (_pick), then predicts and updates
-        the belief (belief_step). known=True: the belief starts certain at the start place; False:
-        uniform, then updated from what it sees. learn=True: SMDP updates of the upper Q-table.
-        ``watch(world, moment)`` is shown every activation as it runs (see run_activation).
+        It runs a behaviour of the most likely place of its belief (with settings.seek, the one whose
+        exit is the information_move while the belief is not certain; squared up first by
+        settings.hand_over), then predicts and updates the belief (belief_step). known=True: the
+        belief starts certain at the start place; False: uniform, then updated from what it sees.
+        learn=True: every activation of a crossing behaviour is an SMDP update of the upper Q-table,
+        from the most likely place before to the one after. ``watch(world, moment)`` is shown every
+        activation as it runs (see run_activation); the square-up spins are not shown.
         """
         rng = self.rng if rng is None else rng
         m, s = self.map, self.settings

@@ -229,6 +229,7 @@ from navmem_lab.training import (
     ViewData,
     add_sensor_noise,
     border_distance,
+    check_trained,
     make_entry_views,
     make_view_data,
     make_views_at,
@@ -254,7 +255,8 @@ _ENVS = ("NavMemEnv", "PerceptObservation", "DiscreteObservation", "NavMemVector
 __all__ = [
     # training
     "HEADING_MODES", "VIEW_SPLITS", "PIMDataSettings", "ViewData", "border_distance", "add_sensor_noise",
-    "make_view_data", "make_entry_views", "make_views_at", "views_rng", "TrainedPIM", "train_pim",
+    "make_view_data", "make_entry_views", "make_views_at", "views_rng", "TrainedPIM", "check_trained",
+    "train_pim",
     # experiments
     "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "format_pim_evaluation", "confusion_matrix",
     "nearest_neighbour_regions",

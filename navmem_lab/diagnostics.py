@@ -31,7 +31,6 @@ from navmem import (
     GroundTruthPerception,
     Map,
     NavmemError,
-    ProcessingImageModule,
     Region,
     Update,
     World,
@@ -43,7 +42,7 @@ from navmem import (
     places,
     scenarios,
 )
-from navmem_lab.training import make_view_data
+from navmem_lab.training import TrainedPIM, check_trained, make_view_data
 
 
 def wall_distance(map: Map, x, y, n_rays: int = 72) -> np.ndarray:
@@ -55,12 +54,13 @@ def wall_distance(map: Map, x, y, n_rays: int = 72) -> np.ndarray:
     return hit.distance.reshape(len(x), n_rays).min(axis=1)
 
 
-def view_class_map(pim: ProcessingImageModule, region, n: int = 300, seed: int = 0) -> dict:
+def view_class_map(pim: TrainedPIM, region, n: int = 300, seed: int = 0) -> dict:
     """Classes of view over heading and wall distance in one region: n poses of any heading.
 
     Returns (n,) arrays heading [degrees, -180..180, 0 facing east],
     wall_distance [m] (to the nearest wall, all round) and view_class.
     """
+    pim = check_trained(pim, "view_class_map")
     reg = pim.map.region(region)
     data = dataclasses.replace(pim.data, heading="uniform")
     views = make_view_data(pim.cameras, n, np.random.default_rng([seed, 5]), data, pim.view.settings.rows,

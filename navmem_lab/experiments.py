@@ -33,7 +33,6 @@ from navmem import (
     LearningSettings,
     NavmemError,
     PIMPerception,
-    ProcessingImageModule,
     ViewSettings,
     __version__,
     behaviour_registry,
@@ -57,7 +56,15 @@ from navmem_lab.sweeps import (
     sweep,
     sweep_table,
 )
-from navmem_lab.training import PIMDataSettings, make_entry_views, make_view_data, train_pim, views_rng
+from navmem_lab.training import (
+    PIMDataSettings,
+    TrainedPIM,
+    check_trained,
+    make_entry_views,
+    make_view_data,
+    train_pim,
+    views_rng,
+)
 
 
 def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
@@ -77,7 +84,7 @@ def confusion_matrix(true, predicted, n: int) -> np.ndarray:
     return c
 
 
-def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region: int | None = None,
+def evaluate_pim(pim: TrainedPIM, seed: int | None = None, per_region: int | None = None,
                  progress=None) -> dict:
     """Held-out accuracy of the Region Classifier and of the 1-NN baseline, in one run, and of the
     View Classifier.
@@ -92,6 +99,7 @@ def evaluate_pim(pim: ProcessingImageModule, seed: int | None = None, per_region
     of view from the stereo pair is the one from the renderer's true depth), 'n_views' and the
     median relative error of the stereo profiles, 'profile_error'.
     """
+    pim = check_trained(pim, "evaluate_pim")
     seed = pim.seed + 1 if seed is None else seed
     check_range("evaluate_pim", "seed", seed, 0, None, integer=True)
     if seed == pim.seed:
@@ -404,7 +412,7 @@ def ablation(kind: str, seeds: int = 5, iterations: int = 10_000, behaviours: Se
     return rows
 
 
-def format_pim_evaluation(r: dict, pim: ProcessingImageModule) -> str:
+def format_pim_evaluation(r: dict, pim: TrainedPIM) -> str:
     """evaluate_pim()'s figures as `navmem pim eval` prints them: the class of region against the 1-NN
     baseline and by class, the class of view and the stereo profile's error."""
     pct = lambda key: f"{100 * r[key]:.1f}%"

@@ -42,7 +42,7 @@ from navmem import (
 )
 from navmem_lab.diagnostics import localisation_crossings
 from navmem_lab.stats import wilson_interval
-from navmem_lab.training import PIMDataSettings, TrainedPIM, make_views_at, train_pim
+from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
 
 def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bool) -> dict:
@@ -118,9 +118,10 @@ def summarise_tasks(rows: list) -> dict:
             "minimum_median": float(np.median(minimum)) if minimum else None}
 
 
-def with_region_classifier(pim: ProcessingImageModule, other: ProcessingImageModule) -> ProcessingImageModule:
+def with_region_classifier(pim: ProcessingImageModule, other: TrainedPIM) -> TrainedPIM:
     """``pim`` with the Region Classifier (and its map, its 1-NN baseline) of ``other``: the View
     Classifier stays the one a robot's behaviours learned their classes of view with."""
+    other = check_trained(other, "with_region_classifier")
     return TrainedPIM(other.map, other.region, pim.view, other.baseline, other.data, other.seed,
                       pim.cameras.settings, other.timings)
 

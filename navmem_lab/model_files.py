@@ -39,7 +39,6 @@ from navmem import (
     MapSettings,
     NavmemError,
     PIMPerception,
-    ProcessingImageModule,
     RegionClassifier,
     RegionSettings,
     RobotSettings,
@@ -56,7 +55,7 @@ from navmem import (
     scenarios,
     train_behaviour,
 )
-from navmem_lab.training import PIMDataSettings, TrainedPIM, train_pim
+from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, train_pim
 
 # =============================================================================
 # Writing a file safely
@@ -220,10 +219,10 @@ def read_model_file(path, fmt: str, newest: int, title: str, origin: str, build)
 # The Processing Image Module
 # =============================================================================
 
-def save_pim(path, pim: ProcessingImageModule) -> Path:
+def save_pim(path, pim: TrainedPIM) -> Path:
     """Write a whole Processing Image Module to one versioned .npz file (no pickle), atomically:
     a save that fails leaves any old file at ``path`` as it was. Returns the path."""
-    path = Path(path)
+    pim, path = check_trained(pim, "save_pim"), Path(path)
     meta = {"map_name": pim.map.name, "map_text": map_text(pim.map),
             "map_settings": dataclasses.asdict(pim.map.settings),
             "camera": dataclasses.asdict(pim.cameras.settings), "data": dataclasses.asdict(pim.data),
@@ -279,7 +278,7 @@ def _pim_from_arrays(a: dict) -> TrainedPIM:
 
 
 def load_pim(path) -> TrainedPIM:
-    """Read a module written by ProcessingImageModule.save.
+    """Read a module written by save_pim.
 
     A file that is not one (truncated, foreign, from a newer navmem, missing or
     misshapen parts) raises NavmemError naming the file and what is wrong.
@@ -429,11 +428,12 @@ def _physics_check(m: Map) -> list:
     return [round(v, 9) for v in world.pose]
 
 
-def save_robot(path, pim: ProcessingImageModule, learners: dict) -> Path:
+def save_robot(path, pim: TrainedPIM, learners: dict) -> Path:
     """Write a trained robot (as train_robot returns it) to one versioned .npz, atomically: the
     behaviours' Q-tables and settings, and what they depend on, so that load_robot can tell a file
     that the code has outgrown. The image module is not stored (it would weigh a megabyte): its
     training settings and the View Classifier's codebook are, and load_robot trains it again."""
+    pim = check_trained(pim, "save_robot")
     m = pim.map
     meta = {"map_name": m.name, "map_text": map_text(m), "map_settings": dataclasses.asdict(m.settings),
             "camera": dataclasses.asdict(pim.cameras.settings), "robot": dataclasses.asdict(RobotSettings()),

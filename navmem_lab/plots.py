@@ -175,7 +175,7 @@ def plot_confusion(result: dict, path=None):
     return _finish_figure(fig, path)
 
 
-def plot_view_classes(pim: ProcessingImageModule, regions=None, n: int = 300, seed: int = 0, path=None):
+def plot_view_classes(pim, regions=None, n: int = 300, seed: int = 0, path=None):
     """How the classes of view fall over heading and distance to the walls: one panel per region
     (by default the first region of every kind), n random poses each; below, the distance
     profile each class of view stands for (its Kohonen unit)."""

@@ -8,7 +8,8 @@ its sides, facing in: the Region Classifier's, labelled with their class of regi
 make_views_at (given poses). Every image is spoiled with sensor noise, then reduced as the cameras
 reduce it. views_rng gives each split (train, val, test, ...) its own stream, so that no two splits
 share a pose. train_pim makes the views and fits both classifiers: a TrainedPIM, which keeps what
-it learned from and measures its own confusion of the classes of region.
+it learned from and measures its own confusion of the classes of region (check_trained refuses
+any other module where that is needed).
 
 Uses from navmem.py: Map, class_of_region, classes_of_region, SIDE_HEADING, OPPOSITE_SIDE,
 SIDE_NAMES, REGION_KINDS, load_map (1. Map); World and wrap_angle (2); StereoCameras,
@@ -296,8 +297,8 @@ class TrainedPIM(ProcessingImageModule):
     """
 
     def __init__(self, map, region, view, baseline: tuple, data: PIMDataSettings, seed: int,
-                 camera=None, timings: dict | None = None):
-        super().__init__(map, region, view, camera)
+                 camera=None, timings: dict | None = None, confusion=None):
+        super().__init__(map, region, view, camera, confusion)
         self.baseline = baseline
         """(images (N, 2, 10, 10, 3) uint8, class of region (N,)) of the training entry views."""
         self.data, self.seed = data, seed
@@ -305,18 +306,27 @@ class TrainedPIM(ProcessingImageModule):
         """Seconds spent making the training views ('data') and fitting ('fit')."""
 
     def region_confusion(self) -> np.ndarray:
-        """C[i, j] = validation entry views of class of region i that the Region Classifier reads as j."""
-        if self._confusion is None:
+        """C[i, j] = validation entry views of class of region i that the Region Classifier reads as j
+        (measured on first need and kept in ``confusion``)."""
+        if self.confusion is None:
             val = make_entry_views(self.cameras, self.data.val_per_region, views_rng(self.seed, "val_entry"),
                                    self.data, self.view.settings.rows)
             C = np.zeros((len(self.classes), len(self.classes)), np.int64)
             np.add.at(C, (val.place_class, self.region.predict(val.images)), 1)
-            self._confusion = C
-        return self._confusion
+            self.confusion = C
+        return self.confusion
 
     def __repr__(self):
-        return (f"ProcessingImageModule(map {self.map.name!r}, {len(self.baseline[1])} entry views of "
+        return (f"TrainedPIM(map {self.map.name!r}, seed {self.seed}, {len(self.baseline[1])} entry views of "
                 f"{len(self.classes)} classes of region, {self.region!r}, {self.view!r})")
+
+
+def check_trained(pim, owner: str) -> TrainedPIM:
+    """Refuse a module that is not a TrainedPIM: what ``owner`` does needs what it was trained from."""
+    if not isinstance(pim, TrainedPIM):
+        raise NavmemError(f"{owner} needs a TrainedPIM (train_pim or load_pim make one), not "
+                          f"{type(pim).__name__}: it reads what the module was trained from")
+    return pim
 
 
 def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
@@ -355,4 +365,4 @@ def train_pim(map="paper", seed: int = 0, data: PIMDataSettings | None = None,
     say(f"view classifier: {view.n_classes} classes of view")
     t2 = time.perf_counter()
     return TrainedPIM(m, rc, vc, (entry.images, entry.place_class), data, seed, camera,
-                                 {"data": t1 - t0, "fit": t2 - t1})
+                      {"data": t1 - t0, "fit": t2 - t1})

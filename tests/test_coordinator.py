@@ -371,8 +371,8 @@ def test_a_three_way_turn_needs_its_eyes():
 
 def test_pim_perception_gives_the_true_region_the_pims_class_of_view_and_its_class_of_region():
     pim = navmem_lab.train_pim("paper", seed=3, data=navmem_lab.PIMDataSettings(per_region=12, test_per_region=4),
-                           region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
-                           view=navmem.ViewSettings(n_classes=5))
+                               region=navmem.RegionSettings(layer1_per_class=2, layer2_per_class=2, placement_epochs=3),
+                               view=navmem.ViewSettings(n_classes=5))
     truth, camera = navmem.PIMPerception(pim), navmem.PIMPerception(pim, region="pim")
     assert truth.n_views == 5 and not truth.ground_truth
     world = World(PAPER, seed=0)

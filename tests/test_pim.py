@@ -1,5 +1,5 @@
-"""The Processing Image Module: LVQ rules by hand, fast paths against slow references, the module and
-its file. The module most tests use is the ``pim`` fixture (conftest.py)."""
+"""The Processing Image Module: LVQ rules by hand, fast paths against slow references, the module.
+The module most tests use is the ``pim`` fixture (conftest.py); its training views are tests/lab's."""
 
 import numpy as np
 import pytest
@@ -276,7 +276,7 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     assert pim.region_classes == pim.classes == navmem.classes_of_region(pim.map)   # not labels: alike regions
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
         pim.classify(views[0].left[:50], views[0].right[:50])
-    assert "ProcessingImageModule(map 'paper', 240 entry views of 7 classes of region" in repr(pim)  # 6 a place
+    assert "TrainedPIM(map 'paper', seed 3, 240 entry views of 7 classes of region" in repr(pim)  # 6 a place
 
 
 def test_the_paper_s_layer2_input_works_too(pim):

@@ -28,8 +28,8 @@ def fingerprint(seed):
         h.update(navmem_lab.save_learner(Path(folder) / "l.npz", learner).read_bytes())
     h.update(repr(learner.test(3, seed=seed)).encode())
     pim = navmem_lab.train_pim("paper", seed=seed, data=navmem_lab.PIMDataSettings(per_region=4, test_per_region=2),
-                           region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
-                           view=navmem.ViewSettings(n_classes=4))
+                               region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
+                               view=navmem.ViewSettings(n_classes=4))
     for net in pim.region.layer1 + [pim.region.layer2, pim.region.layer3]:
         h.update(net.codebook.tobytes())
     h.update(pim.view.vq.codebook.tobytes())

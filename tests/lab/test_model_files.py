@@ -127,8 +127,8 @@ if kind == "learner":
     save = lambda: navmem_lab.save_learner(target, model)
 else:
     model = navmem_lab.train_pim("paper", seed=9, data=navmem_lab.PIMDataSettings(per_region=4, test_per_region=2),
-                             region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
-                             view=navmem.ViewSettings(n_classes=4))
+                                 region=navmem.RegionSettings(layer1_per_class=1, layer2_per_class=1, placement_epochs=1),
+                                 view=navmem.ViewSettings(n_classes=4))
     save = lambda: navmem_lab.save_pim(target, model)
 
 

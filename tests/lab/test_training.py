@@ -42,7 +42,7 @@ def test_views_at_given_poses_are_those_poses_rendered_labelled_and_spoiled(pim)
     np.testing.assert_array_equal(at.region, entry.region)
     np.testing.assert_array_equal(at.place_class, entry.place_class)
     clean = navmem_lab.make_views_at(cams, entry.poses[:2], entry.region[:2], entry.place_class[:2],
-                                 np.random.default_rng(4), navmem_lab.PIMDataSettings(noise=False))
+                                     np.random.default_rng(4), navmem_lab.PIMDataSettings(noise=False))
     np.testing.assert_array_equal(clean.images[0], cams.reduce(np.stack([cams.render(entry.poses[0]).left,
                                                                        cams.render(entry.poses[0]).right])[None])[0])
     assert not np.array_equal(clean.images, at.images[:2])
@@ -105,3 +105,17 @@ def test_navmem_s_module_takes_its_confusion_given_or_says_it_has_none(pim):
         navmem.ProcessingImageModule(pim.map, pim.region, pim.view, confusion=np.eye(2))
     assert isinstance(pim, navmem.ProcessingImageModule) and repr(plain).startswith(
         f"ProcessingImageModule(map 'paper', {n} classes of region, RegionClassifier(")
+
+
+def test_what_needs_a_trained_module_refuses_a_plain_one(pim, tmp_path):
+    plain = navmem.ProcessingImageModule(pim.map, pim.region, pim.view, confusion=np.eye(len(pim.classes)))
+    for call, owner in ((lambda: navmem_lab.evaluate_pim(plain), "evaluate_pim"),
+                        (lambda: navmem_lab.save_pim(tmp_path / "p.npz", plain), "save_pim"),
+                        (lambda: navmem_lab.view_class_map(plain, "1"), "view_class_map"),
+                        (lambda: navmem_lab.with_region_classifier(pim, plain), "with_region_classifier")):
+        with pytest.raises(NavmemError, match=f"{owner} needs a TrainedPIM .*not ProcessingImageModule"):
+            call()
+    assert not (tmp_path / "p.npz").exists()
+    given = navmem_lab.TrainedPIM(pim.map, pim.region, pim.view, pim.baseline, pim.data, pim.seed,
+                                  confusion=np.ones((len(pim.classes),) * 2))
+    assert given.region_confusion().sum() == len(pim.classes) ** 2          # given: not measured again
