@@ -983,7 +983,8 @@ class World:
                               f"cell ({ms.cell_size / 2:g} m), so dt < {ms.cell_size / 2 / fastest:g}")
         self._rows = [bytes(row) for row in self.map.grid]      # pure-Python lookups are fastest here
         self._cell = ms.cell_size
-        self._moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
+        self.moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
+        """(v [m/s], omega [rad/s]) of every action, in ACTION_NAMES' order."""
         self._cameras = None
         self._camera_settings = camera
         self.pose = None
@@ -1081,7 +1082,7 @@ class World:
 
     def step(self, action) -> Step:
         """Drive one time step with the named wheel-speed pair; never enters a wall."""
-        v, omega = self._moves[self.action_index(action)]
+        v, omega = self.moves[self.action_index(action)]
         dt, r = self.robot.dt, self.robot.radius
         start = self.pose
         end = integrate_pose(start, v, omega, dt)
@@ -3878,7 +3879,7 @@ class Coordinator:
         whose spin turns 6.9); returns the physics steps it took (settings.face_in, settings.hand_over)."""
         if entry is not None and entry not in OPPOSITE_SIDE:
             raise NavmemError(f"square_up: entry {entry!r} is not a side; give one of N, E, S, W (or None)")
-        spin = abs(self.world._moves[ACTION_NAMES.index("spin_left")][1]) * self.world.robot.dt
+        spin = abs(self.world.moves[ACTION_NAMES.index("spin_left")][1]) * self.world.robot.dt
         near = max(math.radians(3.5), spin / 2)
         aims = "NESW" if entry is None else OPPOSITE_SIDE[entry]
         for k in range(max(40, math.ceil(math.pi / spin) + 2)):      # 13 spins make a quarter turn: 27 half a turn

@@ -6,8 +6,8 @@ tests parametrised over both check it). render_many renders many poses with one 
 caster. NavMemVectorEnv (envs) steps its robots with them; `navmem bench` measures them
 against a World a robot (docs/guide/many-robots.rst).
 
-Uses from navmem.py: World, Pose, RobotSettings, ACTIONS and ACTION_NAMES, differential_drive,
-integrate_pose, NO_CONTACT and CONTACT_BORDERS (2. World and robot); CameraSettings,
+Uses from navmem.py: World (its moves, random poses and halvings), Pose, RobotSettings, ACTION_NAMES,
+integrate_pose, wrap_angle, NO_CONTACT and CONTACT_BORDERS (2. World and robot); CameraSettings,
 StereoCameras and StereoView (3. Stereo cameras); NavmemError and check_range (0).
 """
 
@@ -20,7 +20,6 @@ import numpy as np
 
 from navmem import (
     ACTION_NAMES,
-    ACTIONS,
     CONTACT_BORDERS,
     NO_CONTACT,
     CameraSettings,
@@ -31,8 +30,8 @@ from navmem import (
     StereoView,
     World,
     check_range,
-    differential_drive,
     integrate_pose,
+    wrap_angle,
 )
 
 
@@ -153,6 +152,9 @@ class Robots:
     map : Map or str
     n : int
         How many robots.
+    robot : RobotSettings, optional
+    camera : CameraSettings, optional
+        As World's: the robots' body and physics, and the cameras ``see`` renders with.
     seed : int, optional
         Seeds the random start poses.
     poses : (n, 3) array, optional
@@ -184,18 +186,16 @@ class Robots:
         sub = 16 if h * w * 256 <= 2 ** 24 else 4 if h * w * 16 <= 2 ** 24 else 1
         self._fine = fine_clearance(self.map.grid, c, r, self._reach, sub).ravel()   # squares of cell/sub
         self._per_m, self._fine_stride = sub / c, w * sub
-        self._moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
-        moves = np.array(self._moves)                        # (actions, 2): v [m/s], omega [rad/s]
+        moves = np.array(self.world.moves)                   # (actions, 2): v [m/s], omega [rad/s]
         dt = self.robot.dt
         straight = np.abs(moves[:, 1]) < 1e-12
-        self._v, self._omega, self._straight = moves[:, 0], moves[:, 1], straight
+        self._omega, self._straight = moves[:, 1], straight
         # Per action, so that one formula serves both kinds of move: x + (vs·dt·cos θ + ρ·(sin θ' - sin θ)),
         # with vs = v and ρ = 0 for a straight move, vs = 0 and ρ = v/ω on an arc (the terms that drop are 0).
         self._vs = np.where(straight, moves[:, 0], 0.0)
         self._rho = np.where(straight, 0.0, moves[:, 0] / np.where(straight, 1.0, moves[:, 1]))
-        self._vdt, self._wdt = self._vs * dt, moves[:, 1] * dt
-        angles = np.array([a for a, _ in CONTACT_BORDERS])
-        self._borders = angles
+        self._wdt = moves[:, 1] * dt
+        self._borders = np.array([a for a, _ in CONTACT_BORDERS])
         self._border_quarters = np.zeros((4, 4), bool)             # border j fires quarters qa and qb
         for j, (_, (qa, qb)) in enumerate(CONTACT_BORDERS):
             self._border_quarters[j, [qa, qb]] = True
@@ -213,7 +213,6 @@ class Robots:
         self.poses = self.poses.copy()
         for k, pose in zip(which, poses):
             self.poses[k] = self.world.reset(pose)                 # checked free, heading wrapped
-        self.world.reset(self.poses[0])
         return self.poses
 
     def clearance_classes(self, x, y) -> np.ndarray:
@@ -275,15 +274,9 @@ class Robots:
             raise NavmemError(f"Robots.step takes ({self.n},) action indices 0..{len(ACTION_NAMES) - 1}, "
                               f"not {actions.dtype} of shape {actions.shape}")
         x, y, th = self.poses.T
-        wdt, rho = self._wdt[actions], self._rho[actions]
-        th2 = th + wdt
-        s, c = np.sin(th), np.cos(th)
-        poses = np.empty((self.n, 3))
-        ex, ey, eth = poses.T
-        a = self._vdt[actions]
-        np.add(x, a * c + rho * (np.sin(th2) - s), out=ex)             # integrate_pose, as _arc
-        np.add(y, a * s - rho * (np.cos(th2) - c), out=ey)
-        np.copyto(eth, np.where(self._straight[actions], th, (th2 + math.pi) % (2.0 * math.pi) - math.pi))
+        wdt = self._wdt[actions]
+        ex, ey = self._arc(x, y, th, self._vs[actions], self._rho[actions], self._omega[actions], self.robot.dt)
+        poses = np.stack([ex, ey, np.where(self._straight[actions], th, wrap_angle(th + wdt))], axis=1)
         near = self.clearance_classes(ex, ey)
         blocked = np.zeros(self.n, bool)
         contacts = np.zeros((self.n, 4), bool)
@@ -299,7 +292,7 @@ class Robots:
             contacts[slow] = self._contacts_at(poses[slow].T)
             classes[slow] = contact_classes(contacts[slow])
         self.poses = poses
-        return RobotSteps(poses, wdt, np.hypot(ex - x, ey - y), blocked, contacts, classes)
+        return RobotSteps(poses, wdt, np.hypot(poses[:, 0] - x, poses[:, 1] - y), blocked, contacts, classes)
 
     def _stop_at_wall(self, b, x, y, th, actions, poses) -> None:
         """World.step's blocked move for robots b: the ten halvings of the clear part of the arc, the
@@ -337,7 +330,7 @@ class Robots:
         which = right.argmax(axis=1)
         px, py = px[np.arange(m), 30 + which], py[np.arange(m), 30 + which]
         for j in np.flatnonzero(~right.any(axis=1)):                      # wrong guesses: World's own halvings
-            v, om = self._moves[actions[j]]
+            v, om = self.world.moves[actions[j]]
             start = Pose(float(x[j]), float(y[j]), float(th[j]))
             px[j], py[j], _ = integrate_pose(start, v, om, dt * self.world.clear_part(start, v, om))
         # Slide, what is left of the move along each axis on its own: (ex, py), then (x', ey) with
@@ -346,7 +339,7 @@ class Robots:
         slide_x = ok[:m]
         poses[b, 0] = np.where(slide_x, ex, px)
         poses[b, 1] = np.where(~slide_x & ok[m:], ey, py)
-        poses[b, 2] = (th + self._wdt[actions] + math.pi) % (2.0 * math.pi) - math.pi
+        poses[b, 2] = wrap_angle(th + self._wdt[actions])
 
     def _contacts_at(self, z) -> np.ndarray:
         """World.contacts at every pose of z (3, m) = (x, y, theta), (m, 4) bool: front, back, left, right."""
@@ -358,8 +351,7 @@ class Robots:
         sq[outside] = np.inf
         wall &= (sq[0][:, None, :] + sq[1][:, :, None]) < reach * reach     # the wall cells within reach
         th = z[2]
-        b = (np.arctan2(rel[1][:, :, None], rel[0][:, None, :]) - th[:, None, None] + math.pi) % (2.0 * math.pi) \
-            - math.pi
+        b = wrap_angle(np.arctan2(rel[1][:, :, None], rel[0][:, None, :]) - th[:, None, None])
         ab = np.abs(b)
         quarter = np.where(ab <= math.pi / 4, 0, np.where(ab >= 3 * math.pi / 4, 1, np.where(b > 0, 2, 3)))
         fired = ((quarter[:, :, :, None] == np.arange(4)) & wall[:, :, :, None]).reshape(m, -1, 4).any(axis=1)

@@ -4,8 +4,10 @@ bench() measures physics steps and rendered stereo steps a second; bench_batch()
 second against the number of robots stepped at once (navmem_lab.batched.Robots beside a loop of Worlds);
 bench_batch_clear() the same far from every wall; bench_floor() what the parts of a stereo step
 that cannot be skipped cost; bench_vector_env() the native vector env beside Gymnasium's
-SyncVectorEnv; bench_pim() the image module's training time and stereo pairs a second (beside the
-1-NN baseline); bench_sweep() the speed-up of a sweep on more worker processes. soak()
+SyncVectorEnv; bench_fast_paths() the block matching's two paths, each beside the other; bench_pim()
+the image module's training time and stereo pairs a second (beside the 1-NN baseline); bench_sweep()
+the speed-up of a sweep on more worker processes; bench_report() all of them, which the format_*
+functions print. soak()
 drives a robot for a million steps and checks, as it goes, that nothing breaks (soak_problem: no
 NaN, never inside a wall, images sound, no memory leak).
 
@@ -126,13 +128,12 @@ def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 
 
 
 def _stereo_step(world: World, action: int) -> None:
-    """One stereo step: the physics, both cameras rendered, the pair reduced in one call, RGB split."""
+    """One stereo step: the physics, both cameras rendered, both images reduced, RGB split."""
     world.step(action)
     cams = world.cameras
     view = cams.render(world.pose)
-    small = cams.reduce(np.stack([view.left, view.right]))
-    split_rgb(small[0])
-    split_rgb(small[1])
+    split_rgb(cams.reduce(view.left))
+    split_rgb(cams.reduce(view.right))
 
 
 def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,

@@ -13,7 +13,7 @@ or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Pape
 ``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
 
 Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact
-sensors, the cameras), wrap_angle, the actions and classes of contact, bundled_maps, load_map and
+sensors, the cameras), wrap_angle, the actions and classes of contact (2); bundled_maps, load_map and
 classes_of_region (1. Map), entry_behind (8); for the percept wrappers GroundTruthPerception (8) and
 TurnedAngle (6. Memory).
 
@@ -387,8 +387,8 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     k with s + k), to the bit: the same observations, rewards, terminations, truncations
     and the next-step autoreset of Gymnasium's vector environments. It steps its robots with
     one Robots call (navmem_lab.batched), casts all their cameras' rays in one call
-    (render_many; each pair is then composed on its own) and reduces all the
-    images in one call (what that buys: ``navmem bench``, docs/guide/speed.rst).
+    (render_many; each pair is then composed on its own) and reduces the images
+    with StereoCameras.reduce (what the whole buys: ``navmem bench``, docs/guide/speed.rst).
     ``info`` holds
     arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
     """

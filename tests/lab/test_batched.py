@@ -12,6 +12,19 @@ from navmem import World
 from navmem_lab.batched import OPEN_REACH, Robots, halving_paths, open_radii, render_many
 
 
+def step_both(robots, worlds, actions, t=None):
+    """Step the robots at once and each World on its own with the same actions; check that robot k
+    did what World k did, to the bit (its distance within 1e-15 m). Returns the robots' RobotSteps."""
+    steps = robots.step(actions)
+    for k, world in enumerate(worlds):
+        one = world.step(int(actions[k]))
+        assert tuple(steps.poses[k]) == tuple(one.pose), (t, k)
+        assert tuple(steps.contacts[k]) == one.contacts and steps.class_of_contact[k] == one.class_of_contact
+        assert steps.blocked[k] == one.blocked and steps.rotation[k] == one.rotation
+        assert steps.distance[k] == pytest.approx(one.distance, abs=1e-15)
+    return steps
+
+
 @pytest.mark.parametrize("map_name", sorted(navmem.bundled_maps()))
 def test_robots_step_as_many_worlds_do_to_the_bit(map_name):
     """B robots stepped at once against B Worlds stepped one by one: the same poses, contacts and
@@ -23,13 +36,7 @@ def test_robots_step_as_many_worlds_do_to_the_bit(map_name):
     for _ in range(150):
         a = rng.integers(len(navmem.ACTIONS), size=24)
         a[rng.random(24) < 0.5] = 0
-        steps = robots.step(a)
-        for k, world in enumerate(worlds):
-            one = world.step(int(a[k]))
-            assert tuple(steps.poses[k]) == tuple(one.pose)
-            assert tuple(steps.contacts[k]) == one.contacts and steps.class_of_contact[k] == one.class_of_contact
-            assert steps.blocked[k] == one.blocked and steps.rotation[k] == one.rotation
-            assert steps.distance[k] == pytest.approx(one.distance, abs=1e-15)
+        steps = step_both(robots, worlds, a)
         blocked += int(steps.blocked.sum())
     assert blocked > 100                            # the walls were met, many times
     with pytest.raises(navmem.NavmemError, match=r"Robots.step takes \(24,\) action indices"):
@@ -69,13 +76,8 @@ def test_a_batch_of_robots_some_against_walls_some_free_steps_as_worlds_do():
     kinds = set()
     for t in range(40):
         a = rng.integers(len(navmem.ACTIONS), size=len(poses)) if t else np.zeros(len(poses), int)
-        steps = robots.step(a)
-        for k, w in enumerate(worlds):
-            one = w.step(int(a[k]))
-            assert tuple(steps.poses[k]) == tuple(one.pose), (t, k)
-            assert tuple(steps.contacts[k]) == one.contacts and steps.class_of_contact[k] == one.class_of_contact
-            assert steps.blocked[k] == one.blocked and steps.rotation[k] == one.rotation
-            kinds.add((one.blocked, one.class_of_contact != navmem.NO_CONTACT))
+        steps = step_both(robots, worlds, a, t)
+        kinds.update(zip(steps.blocked.tolist(), (steps.class_of_contact != navmem.NO_CONTACT).tolist()))
     assert kinds == {(True, True), (False, True), (False, False)}      # every case met, in the same batches
 
 
