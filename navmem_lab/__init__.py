@@ -123,7 +123,6 @@ from navmem_lab.diagnostics import (
 from navmem_lab.experiments import (
     QUICK_NOTE,
     ablation,
-    confusion_matrix,
     evaluate_pim,
     format_pim_evaluation,
     nearest_neighbour_regions,
@@ -191,8 +190,8 @@ from navmem_lab.plots import (
 from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.stats import (
     bootstrap_interval,
+    confusion_matrix,
     mean_interval,
-    normal_quantile,
     student_t_cdf,
     student_t_quantile,
     wilson_interval,
@@ -258,7 +257,7 @@ __all__ = [
     "make_view_data", "make_entry_views", "make_views_at", "views_rng", "TrainedPIM", "check_trained",
     "train_pim",
     # experiments
-    "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "format_pim_evaluation", "confusion_matrix",
+    "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "format_pim_evaluation",
     "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
@@ -266,8 +265,8 @@ __all__ = [
     "sweep_table", "format_sweep_table", "SWEEP_VIEWS", "SWEEP_INTERVALS", "sweep_fields", "metric_value",
     "check_sweep_output", "default_workers", "run_calls", "saved_rows",
     # stats
-    "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval", "normal_quantile",
-    "wilson_interval",
+    "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval",
+    "wilson_interval", "confusion_matrix",
     # curves
     "CURVE_BUDGETS", "LEVEL", "curve_auc", "decisions_to", "curve_table",
     "curve_effects", "format_curve_table", "format_effects", "learning_report", "learning_curves",

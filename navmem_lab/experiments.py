@@ -46,7 +46,7 @@ from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_regi
 from navmem_lab.model_files import atomic_write, load_learner, load_pim, save_pim, train_with_checkpoint
 from navmem_lab.plots import close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
-from navmem_lab.stats import bootstrap_interval, wilson_interval
+from navmem_lab.stats import bootstrap_interval, confusion_matrix, wilson_interval
 from navmem_lab.sweeps import (
     SweepResult,
     SweepSpec,
@@ -75,13 +75,6 @@ def nearest_neighbour_regions(train_images, train_region, images) -> np.ndarray:
     nearest = np.concatenate([np.argmin(a2 - 2 * B[i:i + 512] @ A.T, axis=1)      # + |b|²: same argmin
                               for i in range(0, len(B), 512)])
     return np.asarray(train_region)[nearest]
-
-
-def confusion_matrix(true, predicted, n: int) -> np.ndarray:
-    """C[i, j] = number of views of class i classified as j, (n, n)."""
-    c = np.zeros((n, n), np.int64)
-    np.add.at(c, (np.asarray(true), np.asarray(predicted)), 1)
-    return c
 
 
 def evaluate_pim(pim: TrainedPIM, seed: int | None = None, per_region: int | None = None,

@@ -41,7 +41,7 @@ from navmem import (
     load_map,
 )
 from navmem_lab.diagnostics import localisation_crossings
-from navmem_lab.stats import wilson_interval
+from navmem_lab.stats import confusion_matrix, wilson_interval
 from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
 
@@ -236,7 +236,7 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     takes it is right: the vote of region_frames frames with region_look "past_border", the one
     squared-up frame with "facing_in"), 'n_frames', 'n_crossings', 'n_train'.
     """
-    from navmem_lab.experiments import confusion_matrix, nearest_neighbour_regions
+    from navmem_lab.experiments import nearest_neighbour_regions
     pim, learners = robot
     m = map if isinstance(map, Map) else load_map(map)
     check_range("trajectory_region_classifier", "tasks", tasks, 3, 100_000, integer=True)

@@ -3,7 +3,8 @@
 Intervals of a mean over seeds or of a success rate: mean_interval() (mean ± Student's t · sd / sqrt(n),
 with student_t_cdf and student_t_quantile computed here, no SciPy), bootstrap_interval() (a seeded
 percentile bootstrap, which stays inside [0, 1] for rates), wilson_interval() (one success rate of n
-tests, with normal_quantile). sweeps, curves, experiments and localisation use them.
+tests, its z from the standard library's NormalDist). confusion_matrix() counts (true, read) pairs.
+sweeps, curves, experiments, localisation and training use them.
 
 Uses from navmem.py: NavmemError and its range checks (nothing of the paper's system).
 """
@@ -19,15 +20,6 @@ import numpy as np
 from navmem import NavmemError, check_range
 
 
-def normal_quantile(p: float) -> float:
-    """The x with Φ(x) = p, by bisection on Φ(x) = (1 + erf(x / sqrt 2)) / 2."""
-    low, high = -10.0, 10.0
-    for _ in range(100):
-        mid = (low + high) / 2
-        low, high = (mid, high) if (1 + math.erf(mid / math.sqrt(2))) / 2 < p else (low, mid)
-    return (low + high) / 2
-
-
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple:
     """The Wilson score interval of a success rate p = successes / n (it stays inside [0, 1]):
 
@@ -36,7 +28,7 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple:
     check_range("wilson_interval", "n", n, 1, None, integer=True)
     check_range("wilson_interval", "successes", successes, 0, n, integer=True)
     check_range("wilson_interval", "confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
-    z = normal_quantile((1 + confidence) / 2)
+    z = statistics.NormalDist().inv_cdf((1 + confidence) / 2)
     p = successes / n
     centre = p + z * z / (2 * n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
@@ -111,3 +103,10 @@ def bootstrap_interval(values: Sequence[float], seed: int = 0, resamples: int = 
     pick = np.random.default_rng(seed).integers(values.size, size=(resamples, values.size))
     stats = np.array([statistic(values[k]) for k in pick]) if statistic is not np.mean else values[pick].mean(axis=1)
     return (float(np.quantile(stats, (1 - confidence) / 2)), float(np.quantile(stats, (1 + confidence) / 2)))
+
+
+def confusion_matrix(true, predicted, n: int) -> np.ndarray:
+    """C[i, j] = number of views of class i classified as j, (n, n)."""
+    c = np.zeros((n, n), np.int64)
+    np.add.at(c, (np.asarray(true), np.asarray(predicted)), 1)
+    return c

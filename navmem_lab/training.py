@@ -14,7 +14,7 @@ any other module where that is needed).
 Uses from navmem.py: Map, class_of_region, classes_of_region, SIDE_HEADING, OPPOSITE_SIDE,
 SIDE_NAMES, REGION_KINDS, load_map (1. Map); World and wrap_angle (2); StereoCameras,
 CameraSettings and grey_levels (3); the classifiers, their settings, distance_profiles and
-ProcessingImageModule (4); NavmemError and the checks (0).
+ProcessingImageModule (4); NavmemError and the checks (0). From the lab: confusion_matrix (stats).
 """
 
 from __future__ import annotations
@@ -53,6 +53,7 @@ from navmem import (
     load_map,
     wrap_angle,
 )
+from navmem_lab.stats import confusion_matrix
 
 HEADING_MODES = ("travel", "uniform")
 VIEW_SPLITS = ("train", "val", "test", "test_all", "train_entry", "val_entry", "test_entry")
@@ -311,9 +312,7 @@ class TrainedPIM(ProcessingImageModule):
         if self.confusion is None:
             val = make_entry_views(self.cameras, self.data.val_per_region, views_rng(self.seed, "val_entry"),
                                    self.data, self.view.settings.rows)
-            C = np.zeros((len(self.classes), len(self.classes)), np.int64)
-            np.add.at(C, (val.place_class, self.region.predict(val.images)), 1)
-            self.confusion = C
+            self.confusion = confusion_matrix(val.place_class, self.region.predict(val.images), len(self.classes))
         return self.confusion
 
     def __repr__(self):

@@ -7,8 +7,8 @@ import pytest
 import navmem
 from navmem_lab.stats import (
     bootstrap_interval,
+    confusion_matrix,
     mean_interval,
-    normal_quantile,
     student_t_cdf,
     student_t_quantile,
     wilson_interval,
@@ -58,9 +58,6 @@ def test_bootstrap_interval_stays_inside_the_values_and_is_seeded():
     assert bootstrap_interval([0.0, 1.0], resamples=4000, confidence=0.4) == (0.5, 0.5)
 
 
-def test_the_normal_quantile_inverts_the_normal_cdf():
-    assert normal_quantile(0.5) == pytest.approx(0.0, abs=1e-12)
-    assert normal_quantile(0.975) == pytest.approx(1.959964, abs=1e-6)               # the printed table's
-    for p in (0.01, 0.3, 0.9, 0.999):
-        assert (1 + math.erf(normal_quantile(p) / math.sqrt(2))) / 2 == pytest.approx(p, abs=1e-12)
-    assert normal_quantile(0.025) == pytest.approx(-normal_quantile(0.975), abs=1e-12)
+def test_the_confusion_matrix_counts_by_hand():
+    C = confusion_matrix([0, 0, 1, 2, 2, 2], [0, 1, 1, 2, 0, 2], 3)
+    assert C.tolist() == [[1, 1, 0], [0, 1, 0], [1, 0, 2]] and C.dtype == np.int64
