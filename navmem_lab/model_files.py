@@ -100,10 +100,8 @@ def atomic_write(path: Path, write) -> None:
 PIM_FORMAT = "navmem-pim"
 """The 'format' entry of a Processing Image Module file."""
 PIM_VERSION = 3
-"""The newest file format version this navmem reads and the one it writes. Version 1 had no
-CameraSettings.tilt and no PIMDataSettings.margin: its files are read with tilt 0 and margin 0,
-the level cameras and the data they were trained with. Versions 1 and 2 had a Region Classifier
-of region labels: they are refused (version 3 tells the class of region)."""
+"""The newest file format version this navmem reads and the one it writes. Versions 1 and 2 had a
+Region Classifier of region labels: they are refused (version 3 tells the class of region)."""
 
 
 LEARNER_FORMAT = "navmem-behaviour"
@@ -154,11 +152,28 @@ def map_text(map: Map) -> str:
             + "\npalettes:\n" + "\n".join(f"{reg.label} {reg.palette}" for reg in map.regions) + "\n")
 
 
+def _map_meta(map: Map) -> dict:
+    """What a model file keeps of its map: name, text (map_text) and settings; _map_of rebuilds it."""
+    return {"map_name": map.name, "map_text": map_text(map), "map_settings": dataclasses.asdict(map.settings)}
+
+
+def _map_of(meta: dict) -> Map:
+    """The map a model file's meta holds (_map_meta's entries)."""
+    return parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+
+
+def _view_settings(fields: dict) -> ViewSettings:
+    """ViewSettings from a file's JSON fields (its rows come back as a list)."""
+    return ViewSettings(**{**fields, "rows": tuple(fields["rows"])})
+
+
 def _write_npz(f, arrays: dict) -> None:
     """np.savez_compressed with no pickle and no clock: the same arrays give the same bytes.
 
-    numpy stamps every member of the zip with the time of writing, so two saves of one model
-    would differ; here every member is dated 1980-01-01 (the zip format's first day).
+    Older numpy (the 1.x that setup.cfg still allows) stamps every member of the zip with the time
+    of writing, so two saves of one model would differ; here every member is dated 1980-01-01 (the
+    zip format's first day), and an array that would need pickle is refused. Every model file is
+    written by it.
     """
     import zipfile
     with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as z:
@@ -223,10 +238,9 @@ def save_pim(path, pim: TrainedPIM) -> Path:
     """Write a whole Processing Image Module to one versioned .npz file (no pickle), atomically:
     a save that fails leaves any old file at ``path`` as it was. Returns the path."""
     pim, path = check_trained(pim, "save_pim"), Path(path)
-    meta = {"map_name": pim.map.name, "map_text": map_text(pim.map),
-            "map_settings": dataclasses.asdict(pim.map.settings),
-            "camera": dataclasses.asdict(pim.cameras.settings), "data": dataclasses.asdict(pim.data),
-            "region": dataclasses.asdict(pim.region.settings), "view": dataclasses.asdict(pim.view.settings),
+    meta = {**_map_meta(pim.map), "camera": dataclasses.asdict(pim.cameras.settings),
+            "data": dataclasses.asdict(pim.data), "region": dataclasses.asdict(pim.region.settings),
+            "view": dataclasses.asdict(pim.view.settings),
             "seed": pim.seed, "timings": pim.timings, "navmem": __version__}
     arrays = {"format": np.array(PIM_FORMAT), "version": np.array(PIM_VERSION), "meta": np.array(json.dumps(meta))}
     nets = {"layer1": pim.region.layer1, "layer2": [pim.region.layer2], "layer3": [pim.region.layer3]}
@@ -247,11 +261,9 @@ def _pim_from_arrays(a: dict) -> TrainedPIM:
                           "tells region labels, which alike regions cannot show; train it again (train_pim or "
                           "`navmem pim train`) to learn the class of region")
     meta = json.loads(str(a["meta"]))
-    m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
-    camera = CameraSettings(**{"tilt": 0.0, **meta["camera"]})               # version 1: level cameras
-    data = PIMDataSettings(**{"margin": 0.0, **meta["data"]})               # version 1: no margin
-    rs = RegionSettings(**meta["region"])
-    vs = ViewSettings(**{**meta["view"], "rows": tuple(meta["view"]["rows"])})
+    m = _map_of(meta)
+    camera, data = CameraSettings(**meta["camera"]), PIMDataSettings(**meta["data"])
+    rs, vs = RegionSettings(**meta["region"]), _view_settings(meta["view"])
     nets = {}
     for name in ("layer1", "layer2", "layer3"):
         book, labels, mean, scale = (a[f"{name}_{k}"] for k in ("codebook", "labels", "mean", "scale"))
@@ -299,8 +311,7 @@ def save_learner(path, learner: BehaviourLearner) -> Path:
     meta = {"behaviour": learner.behaviour.name, "rewards": learner.behaviour.rewards,
             "timeout": learner.behaviour.timeout, "actions": list(learner.behaviour.actions),
             "seed": int(learner.seed) if isinstance(learner.seed, (int, np.integer)) else None,
-            "map_name": learner.world.map.name,
-            "map_text": map_text(learner.world.map), "map_settings": dataclasses.asdict(learner.world.map.settings),
+            **_map_meta(learner.world.map),
             "learning": dataclasses.asdict(learner.learning), "settings": dataclasses.asdict(learner.settings),
             "rng": learner.rng.bit_generator.state, "iterations": learner.iterations,
             "n_views": int(learner.perceive.n_views),
@@ -333,7 +344,7 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
 
     def build(a):
         meta = json.loads(str(a["meta"]))
-        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+        m = _map_of(meta)
         b = registry[meta["behaviour"]]
         if (b.rewards != meta["rewards"] or b.timeout != meta["timeout"]
                 or list(b.actions) != meta.get("actions", list(ACTION_NAMES))):
@@ -435,8 +446,8 @@ def save_robot(path, pim: TrainedPIM, learners: dict) -> Path:
     training settings and the View Classifier's codebook are, and load_robot trains it again."""
     pim = check_trained(pim, "save_robot")
     m = pim.map
-    meta = {"map_name": m.name, "map_text": map_text(m), "map_settings": dataclasses.asdict(m.settings),
-            "camera": dataclasses.asdict(pim.cameras.settings), "robot": dataclasses.asdict(RobotSettings()),
+    meta = {**_map_meta(m), "camera": dataclasses.asdict(pim.cameras.settings),
+            "robot": dataclasses.asdict(RobotSettings()),
             "actions": ACTIONS, "physics": _physics_check(m), "pim_seed": pim.seed,
             "pim_data": dataclasses.asdict(pim.data), "pim_region": dataclasses.asdict(pim.region.settings),
             "pim_view": dataclasses.asdict(pim.view.settings), "navmem": __version__,
@@ -448,7 +459,7 @@ def save_robot(path, pim: TrainedPIM, learners: dict) -> Path:
     arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
               "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
     arrays.update({f"q_{name}": lr.q for name, lr in learners.items()})
-    atomic_write(refuse_other_kind(path, ROBOT_FORMAT), lambda f: np.savez_compressed(f, **arrays))
+    atomic_write(refuse_other_kind(path, ROBOT_FORMAT), lambda f: _write_npz(f, arrays))
     return Path(path)
 
 
@@ -477,7 +488,7 @@ def load_robot(path, map=None, progress=None) -> tuple:
     """
     def build(a):
         meta = json.loads(str(a["meta"]))
-        m = parse_map(meta["map_text"], name=meta["map_name"], settings=MapSettings(**meta["map_settings"]))
+        m = _map_of(meta)
         if map is not None:
             want = map if isinstance(map, Map) else load_map(map)
             if map_text(want) != meta["map_text"] or want.settings != m.settings:
@@ -503,7 +514,7 @@ def load_robot(path, map=None, progress=None) -> tuple:
         raise NavmemError(f"{path}: this robot is stale: the {', '.join(changed)} changed since it was made")
     try:
         data, region = PIMDataSettings(**meta["pim_data"]), RegionSettings(**meta["pim_region"])
-        view = ViewSettings(**{**meta["pim_view"], "rows": tuple(meta["pim_view"]["rows"])})
+        view = _view_settings(meta["pim_view"])
         settings = {name: (LearningSettings(**b["learning"]), BehaviourSettings(**b["settings"]))
                     for name, b in meta["behaviours"].items()}
     except TypeError as err:

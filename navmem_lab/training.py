@@ -66,9 +66,11 @@ class PIMDataSettings:
     per_region: int = 150
     """Training views per region, anywhere in it (the View Classifier's); entry_per_place follows from it."""
     val_per_region: int = 40
-    """Validation views per region (to choose settings on; never the test views)."""
+    """Validation views a region, anywhere, and entry views a place (TrainedPIM's confusion; to choose
+    settings on; never the test views)."""
     test_per_region: int = 40
-    """Held-out test views per region, drawn by `navmem pim eval` with another seed."""
+    """Held-out test views a region, anywhere, and entry views a place, drawn by `navmem pim eval`
+    with another seed."""
     margin: float = 0.15
     """Least distance from the robot's centre to its tile's border [m]; the robot's radius
     (0.15) keeps its whole body in the region it is labelled with."""

@@ -119,7 +119,6 @@ CHILD_SAVE = r'''
 import sys, time
 from pathlib import Path
 import navmem
-import navmem
 import navmem_lab
 kind, target, signal_file = sys.argv[1:4]
 if kind == "learner":
@@ -288,14 +287,10 @@ def test_a_failed_save_leaves_the_old_file_intact(pim, saved, tmp_path, monkeypa
 
 
 @pytest.mark.parametrize("version", [1, 2])
-def test_a_file_whose_region_classifier_tells_region_labels_is_refused(pim, tmp_path, version):
+def test_a_file_whose_region_classifier_tells_region_labels_is_refused(pim, saved, tmp_path, version):
     """Versions 1 and 2 learned region labels, which alike regions cannot show: train again."""
-    navmem_lab.save_pim(tmp_path / "new.npz", pim)
-    with np.load(tmp_path / "new.npz") as f:
-        arrays = {k: f[k] for k in f.files}
-    arrays.update(version=np.array(version))
-    np.savez(tmp_path / "old.npz", **arrays)
+    rewrite(saved, tmp_path / "old.npz", version=np.array(version))
     with pytest.raises(navmem.NavmemError, match=rf"old.npz: .*version {version}: its Region Classifier tells "
                                                  r"region labels.*train it again"):
         navmem_lab.load_pim(tmp_path / "old.npz")
-    assert navmem_lab.load_pim(tmp_path / "new.npz").classes == pim.classes
+    assert navmem_lab.load_pim(saved).classes == pim.classes
