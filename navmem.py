@@ -2425,7 +2425,8 @@ class DynaModel:
         """None: planning uses the alpha given to plan; (alpha0, visits, kappa): each cell's own step by
         the step_size rule "by_visits" (set by a learner with step_size_power > 0)."""
 
-    def _step(self, alpha: float, s, a: int) -> float:
+    def step_size(self, alpha: float, s, a: int) -> float:
+        """The step of an update of pair (s, a): ``alpha``, or with step_sizes the pair's own step."""
         if self.step_sizes is None:
             return alpha
         alpha0, visits, kappa = self.step_sizes
@@ -2452,7 +2453,7 @@ class DynaModel:
             seen = self.outcomes[(s, a)]
             reward, s_next, terminal = seen[rng.integers(len(seen))] if len(seen) > 1 else seen[0]
             old = float(q[s][a])
-            q[s][a] = q_update(q, s, a, reward, s_next, self._step(alpha, s, a), gamma, terminal)
+            q[s][a] = q_update(q, s, a, reward, s_next, self.step_size(alpha, s, a), gamma, terminal)
             touched.append((s, a))
             if record:
                 record(Update("planning", s, a, old, float(q[s][a])))
@@ -3436,10 +3437,8 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
             step_rule = learning
             if visits is not None:
                 visits[s][a] += 1
-                if learning.step_size_power:            # this pair's own step, by its visits
-                    alpha_n = variant("step_size", "by_visits", "LearningSettings.step_size_power's rule")(
-                        learning.alpha, int(visits[s][a]), learning.step_size_power)
-                    step_rule = dataclasses.replace(learning, alpha=alpha_n)
+                if learning.step_size_power:            # this pair's own step, by its visits (model.step_sizes)
+                    step_rule = dataclasses.replace(learning, alpha=model.step_size(learning.alpha, s, a))
             dyna_q_step(q, model, s, a, reward, s2, terminal, step_rule, rng, trace)
         breaker.record(s, a, reward)
         total += reward

@@ -199,7 +199,7 @@ class PrioritizedSweeping(navmem.DynaModel):
                 continue
             del best[(s0, a0)]
             old, was = float(q[s0][a0]), value(s0)
-            q[s0][a0] = old + self._step(alpha, s0, a0) * (expected_target(q, self.outcomes[(s0, a0)], gamma,
+            q[s0][a0] = old + self.step_size(alpha, s0, a0) * (expected_target(q, self.outcomes[(s0, a0)], gamma,
                                                                              value) - old)
             touched.append((s0, a0))
             if record:

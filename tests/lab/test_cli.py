@@ -204,7 +204,7 @@ def test_aliasing_upper_writes_the_text_it_prints(tmp_path):
     (("--seeds", "0"), "localisation.seeds = 0 is out of range"),
 ])
 def test_localisation_checks_its_options_and_maps_before_loading_the_robot(monkeypatch, tmp_path, args, words):
-    monkeypatch.setattr("navmem_lab.model_files.load_robot", lambda *a, **k: pytest.fail("the robot was loaded first"))
+    monkeypatch.setattr("navmem_lab.cli.load_robot", lambda *a, **k: pytest.fail("the robot was loaded first"))
     code, printed, err = cli("localisation", *args, "-o", tmp_path / "loc.md")
     assert code == 1 and err.startswith("navmem: error: ") and words in err
     assert len(err.splitlines()) == 1 and not list(tmp_path.iterdir())
