@@ -522,12 +522,12 @@ def format_soak(r: dict) -> str:
     return "\n".join(lines + [f"  {problem}" for problem in r["problems"]])
 
 
-def format_bench_sweep(r: dict, repeats: int) -> str:
+def format_bench_sweep(r: dict) -> str:
     """bench_sweep()'s figures as `navmem bench --sweep` prints them: runs per minute with each number
     of workers, and the speed-up."""
     spec, (fewest, most) = r["spec"], (min(r["rates"]), max(r["rates"]))
     lines = [f"sweep of {r['runs']} runs ({spec.experiment} ablation of {', '.join(spec.behaviours)}, "
-             f"{spec.iterations} decisions and {spec.tests} tests a run), median of {repeats}:"]
+             f"{spec.iterations} decisions and {spec.tests} tests a run), median of {len(r['all_rates'][fewest])}:"]
     lines += [f"  {n} local worker{'s' if n > 1 else ''}: {rate:.1f} runs/minute" for n, rate in r["rates"].items()]
     return "\n".join(lines + [f"  speed-up {most} over {fewest}: {r['speedup']:.2f}x"])
 

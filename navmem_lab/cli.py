@@ -510,10 +510,10 @@ def _cmd_curves(args) -> int:
     say = Progress(args.quiet)
     if args.upper is not None:
         frames = args.region_frames
-        name = load_map(args.map).name if args.map else "paper"
-        command = f"navmem curves --upper {args.upper}" + ("" if name == "paper" else f" --map {name}") \
+        m = load_map(args.map or "paper")
+        command = f"navmem curves --upper {args.upper}" + ("" if m.name == "paper" else f" --map {m.name}") \
             + ("" if frames is None else f" --region-frames {frames}") + f" -o {args.output}"
-        path = upper_level_curves(args.upper, args.output, args.map or "paper", frames, say, command)
+        path = upper_level_curves(args.upper, args.output, m, frames, say, command)
         print(f"wrote {path.resolve()}")
         return 0
     given = _given(args, "map", "region_frames")
@@ -648,7 +648,7 @@ def _cmd_aliasing(args) -> int:
     arcs = BehaviourSettings.arcs if args.arcs is None else args.arcs
     r = aliasing(args.map or "paper", arcs=arcs, behaviours=args.behaviours,
                  progress=Progress(args.quiet))
-    print(format_aliasing(r, arcs))
+    print(format_aliasing(r))
     if out is not None:
         plot_aliasing(r, out)
         close_figures()
@@ -695,7 +695,7 @@ def _cmd_bench(args) -> int:
     check_range("bench", "repeats", repeats, 1, 100, integer=True)
     if args.sweep:
         r = bench_sweep(repeats=repeats, progress=Progress(args.quiet))
-        print(format_bench_sweep(r, repeats))
+        print(format_bench_sweep(r))
         return 0
     print(format_bench(bench_report(args.map, repeats, Progress(args.quiet))))
     return 0

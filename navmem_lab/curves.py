@@ -11,7 +11,7 @@ writes all of it, with the band plot, to a folder; learning_curves() runs the le
 and writes it (`navmem curves`). upper_level_curve() and upper_level_curves() do the same for the
 upper level, with the bundled robot's tables (`navmem curves --upper`).
 
-Uses from navmem.py: REWARD_SET_NAMES (7. Behaviours), NavmemError and its range checks, load_map
+Uses from navmem.py: REWARD_SET_NAMES (7. Behaviours), NavmemError and its range checks, Map and load_map
 (1. Map), PIMPerception, Coordinator and CoordinatorSettings (8. Coordinator); from the lab: the
 sweeps, the model files (bundled_robot, load_robot), stats.
 """
@@ -26,8 +26,18 @@ from pathlib import Path
 
 import numpy as np
 
-from navmem import REWARD_SET_NAMES, NavmemError, check_choice, check_range
-from navmem_lab.model_files import atomic_write
+from navmem import (
+    REWARD_SET_NAMES,
+    Coordinator,
+    CoordinatorSettings,
+    Map,
+    NavmemError,
+    PIMPerception,
+    check_choice,
+    check_range,
+    load_map,
+)
+from navmem_lab.model_files import atomic_write, bundled_robot, load_robot
 from navmem_lab.stats import bootstrap_interval, wilson_interval
 from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, metric_value, saved_rows, sweep, sweep_fields
 
@@ -401,7 +411,6 @@ def upper_level_curve(learners: dict, perceive, condition: str = "scratch", task
     changed); condition: a key of UPPER_CONDITIONS; a task fails after max_activations; region_frames:
     CoordinatorSettings.region_frames (None: its default, 4).
     Returns {"blocks": [...], "condition", ...}."""
-    from navmem import Coordinator, CoordinatorSettings
     check_choice("upper_level_curve", "condition", condition, tuple(UPPER_CONDITIONS))
     check_range("upper_level_curve", "tasks", tasks, 1, 10_000_000, integer=True)
     check_range("upper_level_curve", "block", block, 1, tasks, integer=True)
@@ -485,13 +494,11 @@ def upper_level_curves(tasks: int, out_dir, map="paper", region_frames: int | No
                        command: str = "") -> Path:
     """The upper level's curves with the map's bundled robot: from scratch over ``tasks`` tasks, with
     the a priori routes and at random over a fifth of them, in blocks of a twentieth; written by
-    upper_level_report (its path returned)."""
-    from navmem import PIMPerception, load_map
-    from navmem_lab.model_files import bundled_robot, load_robot
+    upper_level_report (its path returned). ``map``: a Map or the name/path of one."""
     check_range("curves", "upper", tasks, 5, 10_000_000, integer=True)
     if region_frames is not None:
         check_range("curves", "region_frames", region_frames, 1, 100, integer=True)
-    m = load_map(map)
+    m = map if isinstance(map, Map) else load_map(map)
     robot = bundled_robot(m.name)
     if robot is None:
         raise NavmemError(f"map {m.name!r} has no bundled robot (models/{m.name}-robot.npz): the upper level "

@@ -375,10 +375,10 @@ def upper_aliasing(map="paper") -> dict:
             "verdict": verdict}
 
 
-def format_aliasing(r: dict, arcs: int) -> str:
+def format_aliasing(r: dict) -> str:
     """aliasing()'s figures as `navmem aliasing` prints them: a row a behaviour, without memory and
-    with ``arcs`` arcs of turned angle, then the behaviours that need memory and the verdict."""
-    memory = f"with {arcs} arcs"
+    with its arcs of turned angle, then the behaviours that need memory and the verdict."""
+    memory = f"with {r['arcs']} arcs"
     lines = [f"{'behaviour':30s} {'percept':9s} {'situations':>10s}  {'without memory':>17s}  {memory:>17s}",
              f"{'':30s} {'':9s} {'':>10s}  {'ambiguous':>9s} {'wrong':>7s}  {'ambiguous':>9s} {'wrong':>7s}"]
     for row in r["rows"]:

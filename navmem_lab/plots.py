@@ -732,8 +732,6 @@ def close_figures() -> None:
 
 def _figure_png(fig) -> bytes:
     """A matplotlib Figure as PNG bytes, the figure closed (for _repr_png_)."""
-    import io
-
     import matplotlib.pyplot as plt
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=80)

@@ -661,18 +661,13 @@ def run_calls(calls: list, workers: int, done=None) -> list:
                 done(k, out[-1])
         return out
     out = [None] * len(calls)
-    pool = local_executor(min(workers, len(calls)))      # spawned workers that leave Ctrl-C to us
     died = ("in a script, call this under `if __name__ == \"__main__\":` (the workers import the script "
             "again), or pass workers=1")
-    try:
+    with _sweep_executor(min(workers, len(calls)), None, None) as (pool, _):   # an error or Ctrl-C: stops it
         for k, result in _as_completed(pool, calls, died):
             out[k] = result
             if done:
                 done(k, result)
-    except BaseException:                                 # an error or Ctrl-C: start nothing more
-        _stop_pool(pool)
-        raise
-    pool.shutdown()
     return out
 
 
