@@ -57,8 +57,8 @@ __all__ = [
     # 1. Map
     "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "OPPOSITE_SIDE",
     "SIDE_NAMES", "PALETTES", "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map",
-    "parse_map", "bundled_dir", "bundled_maps", "load_map", "OPENING_CLASSES", "class_of_region",
-    "classes_of_region",
+    "parse_map", "bundled_dir", "bundled_maps", "load_map", "RELATIVE_EXITS", "relative_side", "exit_side",
+    "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "CONTACT_BORDERS", "class_of_contact",
     "RobotSettings", "differential_drive", "wrap_angle", "integrate_pose", "Step", "World",
@@ -76,16 +76,16 @@ __all__ = [
     "exploration_rate", "nonzero_fraction", "choose_action", "Update", "trace_recorder", "DynaModel", "new_model",
     "dyna_q_step",
     # 6. Memory
-    "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "belief_predict",
-    "observation_model", "belief_update", "region_belief", "belief_entropy", "expected_entropy",
-    "information_move",
+    "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "place_moves",
+    "belief_predict", "belief_move", "observation_model", "belief_update", "region_belief", "belief_entropy",
+    "expected_entropy", "information_move", "PlaceBelief",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
     "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "behaviour_declaration", "check_behaviour",
     "BehaviourRegistry", "behaviour_registry",
     # 8. Coordinator
-    "relative_side", "entry_behind", "reorient_belief", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
+    "entry_behind", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
     "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table",
     "behaviour_state", "Activation", "LoopBreaker", "Moment", "hold_action", "decision_reward",
     "activation_ending", "run_activation", "SUCCESS_OUTCOMES", "BehaviourLearner", "train_behaviour",
@@ -255,6 +255,25 @@ _STEP = {"N": (0, -1), "E": (1, 0), "S": (0, 1), "W": (-1, 0)}   # (d column, d 
 OPPOSITE_SIDE = {"N": "S", "S": "N", "E": "W", "W": "E"}
 """The side across a region from each side: a robot leaving by one enters the next region by this one."""
 SIDE_NAMES = {"N": "north", "E": "east", "S": "south", "W": "west"}
+RELATIVE_EXITS = ("left", "straight", "right", "back")
+"""The sides of a tile as a robot that came in knows them, without a compass: back is the way it came."""
+_LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
+
+
+def relative_side(entry: str, side: str) -> str:
+    """Where ``side`` of a tile is for a robot that came in by ``entry``: straight, left, right or back."""
+    ahead = OPPOSITE_SIDE[entry]
+    return {ahead: "straight", _LEFT_OF[ahead]: "left", OPPOSITE_SIDE[_LEFT_OF[ahead]]: "right", entry: "back"}[side]
+
+
+def exit_side(entry: str, exit: str) -> str:
+    """The side of a tile that a robot which came in by ``entry`` leaves by going ``exit`` (RELATIVE_EXITS);
+    a side (N, E, S, W: the compass variant) is itself. The inverse of relative_side."""
+    if exit in OPPOSITE_SIDE:
+        return exit
+    if exit not in RELATIVE_EXITS or entry not in OPPOSITE_SIDE:
+        raise NavmemError(f"an exit is one of {', '.join(RELATIVE_EXITS)} (or a side N, E, S, W), not {exit!r}")
+    return next(side for side in "NESW" if relative_side(entry, side) == exit)
 _BLOCKS = ("layout", "labels", "palettes")
 
 # Wall palettes: three colours each (base, stripe, band). Regions look alike
@@ -2547,8 +2566,9 @@ class TurnedAngle:
 # -- The belief over places: memory at the upper level --------------------------
 # On alike regions one look does not tell where the robot is; a memory of what it
 # saw and how it moved does. A place is (region, side entered by); the belief b is
-# a probability vector over places(map). After every activation: predict from the
-# side it left by, then update from the class of region seen on entering. A
+# a probability vector over places(map). After every crossing: predict from the
+# exit the robot left by, relative to facing in (it has no compass: left, straight,
+# right or back), then update from the class of region seen on entering. A
 # discrete Bayes filter (Thrun, Burgard & Fox, Probabilistic Robotics, ch. 2).
 
 
@@ -2572,35 +2592,64 @@ def start_belief(map: Map, start=None, entry: str | None = None) -> np.ndarray:
 
 
 def place_transition(map: Map, exit: str | None) -> np.ndarray:
-    """T[j, i] = P(x' = j | x = i, the robot left by side ``exit``), (P, P): 1 where place j is
-    across side exit of place i's region (entered by the opposite side), a zero column where that
-    side of i is a wall; exit None (the activation ended in its region) is the identity. A move
-    back (a turn-back's: ``exit`` is the side place i was entered by) crosses that side like any other."""
+    """T[j, i] = P(x' = j | x = i, the robot left by ``exit``), (P, P): the predict step's matrix as
+    the formula writes it. ``exit`` is relative to the side place i was entered by (RELATIVE_EXITS)
+    or, for a robot with a compass, a side N, E, S, W: 1 where place j is across that side of i's
+    region (entered by the opposite side), a zero column where it is a wall; None (no crossing) is
+    the identity. Dense, P x P: PlaceBelief moves by place_moves instead, the same in O(P)."""
     where = places(map)
     if exit is None:
         return np.eye(len(where))
-    if exit not in OPPOSITE_SIDE:
-        raise NavmemError(f"an exit side is one of N, E, S, W (or None), not {exit!r}")
     index = {x: k for k, x in enumerate(where)}
     T = np.zeros((len(where), len(where)))
-    for i, (label, _) in enumerate(where):
-        across = map.neighbours(label).get(exit)
+    for i, (label, entry) in enumerate(where):
+        side = exit_side(entry, exit)
+        across = map.neighbours(label).get(side)
         if across is not None:
-            T[index[(across.label, OPPOSITE_SIDE[exit])], i] = 1.0
+            T[index[(across.label, OPPOSITE_SIDE[side])], i] = 1.0
     return T
+
+
+def place_moves(map: Map, exits=RELATIVE_EXITS) -> np.ndarray:
+    """M[i, k] = the place (its index in places(map)) that leaving place i by exits[k] leads to, -1
+    where that side is a wall, (P, len(exits)) integers: place_transition's columns, one number a
+    place. exits: RELATIVE_EXITS (the paper's robot) or "NESW" (with a compass)."""
+    where = places(map)
+    index = {x: k for k, x in enumerate(where)}
+    out = np.full((len(where), len(exits)), -1, dtype=np.int64)
+    for i, (label, entry) in enumerate(where):
+        nb = map.neighbours(label)
+        for k, exit in enumerate(exits):
+            side = exit_side(entry, exit)
+            if side in nb:
+                out[i, k] = index[(nb[side].label, OPPOSITE_SIDE[side])]
+    return out
+
+
+def _normalised(out: np.ndarray, why: str) -> np.ndarray:
+    total = out.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        raise NavmemError(why)
+    return out / total
+
+
+_NO_MOVE = ("no place the robot may be in could have made that move (the belief after the predict step "
+            "sums to 0): the move or the map is not the robot's")
 
 
 def belief_predict(belief, transition) -> np.ndarray:
     """The predict step: b̄(x') = Σ_x P(x' | x, o) · b(x), i.e. b̄ = T @ b.
 
     Raises NavmemError when no place the robot may be in could make the move (b̄ sums to 0)."""
-    b = np.asarray(belief, float)
-    out = np.asarray(transition, float) @ b
-    total = out.sum()
-    if not np.isfinite(total) or total <= 0.0:
-        raise NavmemError("no place the robot may be in could have made that move (the belief after the "
-                          "predict step sums to 0): the move or the map is not the robot's")
-    return out / total
+    return _normalised(np.asarray(transition, float) @ np.asarray(belief, float), _NO_MOVE)
+
+
+def belief_move(belief, across) -> np.ndarray:
+    """The same predict step for a move that leads every place to one place: b̄(x') = Σ b(x) over
+    the x with across[x] = x' (a column of place_moves; -1: x cannot move so), in O(P), not O(P²)."""
+    b, across = np.asarray(belief, float), np.asarray(across)
+    fits = across >= 0
+    return _normalised(np.bincount(across[fits], weights=b[fits], minlength=len(b)), _NO_MOVE)
 
 
 def observation_model(confusion, place_class, floor: float = 0.005) -> np.ndarray:
@@ -2629,12 +2678,8 @@ def belief_update(belief, likelihood) -> np.ndarray:
     b, L = np.asarray(belief, float), np.asarray(likelihood, float)
     if L.shape != b.shape:
         raise NavmemError(f"the likelihood has {L.shape} values, the belief {b.shape}: one a place")
-    out = L * b
-    total = out.sum()
-    if not np.isfinite(total) or total <= 0.0:
-        raise NavmemError("the percept has probability 0 in every place the robot may be in: floor the "
-                          "observation model (observation_model's floor) so that a misread stays possible")
-    return out / total
+    return _normalised(L * b, "the percept has probability 0 in every place the robot may be in: floor the "
+                              "observation model (observation_model's floor) so that a misread stays possible")
 
 
 def region_belief(map: Map, belief, label) -> float:
@@ -2656,18 +2701,19 @@ def belief_entropy(belief) -> float:
     return float(-(b * np.log2(b)).sum())
 
 
-def expected_entropy(belief, transition, observation) -> float:
-    """The entropy expected after trying the move of ``transition`` (T of place_transition) and
-    seeing the class of region on the other side (``observation``: L of observation_model):
+def expected_entropy(belief, across, observation) -> float:
+    """The entropy expected after trying a move (``across``: its column of place_moves) and seeing
+    the class of region on the other side (``observation``: L of observation_model):
 
-        m = Σ T b   (the chance that the move is open from where the robot is),
-        b̄ = T b / m,   P(z) = Σ_x L[z, x] b̄(x),   b_z = L[z] · b̄ / P(z),
+        m = Σ_x b(x) over the places that can make the move,
+        b̄ = the moved belief / m,   P(z) = Σ_x L[z, x] b̄(x),   b_z = L[z] · b̄ / P(z),
         E[H] = (1 - m) · H(b) + m · Σ_z P(z) · H(b_z)
 
     Where the side is a wall the robot stays and learns nothing: that share keeps H(b).
     """
-    b = np.asarray(belief, float)
-    moved = np.asarray(transition, float) @ b
+    b, across = np.asarray(belief, float), np.asarray(across)
+    fits = across >= 0
+    moved = np.bincount(across[fits], weights=b[fits], minlength=len(b))
     m = float(moved.sum())
     if m <= 0.0:
         return belief_entropy(b)
@@ -2677,13 +2723,88 @@ def expected_entropy(belief, transition, observation) -> float:
     return (1.0 - m) * belief_entropy(b) + m * after
 
 
-def information_move(belief, transitions: dict, observation):
-    """The move that is expected to tell most about where the robot is:
-    argmin over the moves s of expected_entropy(b, T_s, L), ``transitions`` {move: T_s} (the
-    first listed wins a tie). Moves are whatever place_transition takes (exit sides N, E, S, W)."""
-    if not transitions:
+def information_move(belief, moves: dict, observation):
+    """The move that is expected to tell most about where the robot is: argmin over the moves s of
+    expected_entropy(b, moves[s], L), ``moves`` {move: its column of place_moves} (the first listed
+    wins a tie: entropies 1e-9 bits apart tie, whatever order the places are summed in)."""
+    if not moves:
         raise NavmemError("information_move needs at least one move to choose among")
-    return min(transitions, key=lambda s: expected_entropy(belief, transitions[s], observation))
+    return min(moves, key=lambda s: round(expected_entropy(belief, moves[s], observation), 9))
+
+
+class PlaceBelief:
+    """The upper level's memory of where it is: a belief over the map's places, which owns its steps.
+
+    >>> belief = PlaceBelief(map, observation)     # L of observation_model, (classes of region, places)
+    >>> belief.reset()                             # an unknown start: uniform (reset(start, entry): told)
+    >>> belief.update(z)                           # saw the class of region z (its index) facing in
+    >>> belief.predict("left")                     # left by the side left of facing in; update again
+
+    compass=True: it moves by sides N, E, S, W instead, a robot with a compass (an easier variant
+    than the paper's). Every step costs time and memory in proportion to the places.
+    """
+
+    def __init__(self, map: Map, observation, compass: bool = False):
+        self.map, self.places = map, places(map)
+        self.exits = tuple("NESW") if compass else RELATIVE_EXITS
+        """The moves it takes: relative exits, or the sides with a compass."""
+        self.moves = place_moves(map, self.exits)
+        self.observation = np.asarray(observation, float)
+        if self.observation.ndim != 2 or self.observation.shape[1] != len(self.places):
+            raise NavmemError(f"the observation model is (classes of region, {len(self.places)} places) on map "
+                              f"{map.name!r}, not {self.observation.shape}")
+        self._region = np.array([map.region(label).index for label, _ in self.places])
+        index = {x: k for k, x in enumerate(self.places)}
+        self._turned = np.array([index.get((label, OPPOSITE_SIDE[side]), k) for k, (label, side) in enumerate(self.places)])
+        self.p = start_belief(map)
+        """The probabilities, one a place (self.places)."""
+
+    def reset(self, start=None, entry: str | None = None) -> np.ndarray:
+        """Start again: certain at (start, entry), over start's sides, or uniform (start_belief)."""
+        self.p = start_belief(self.map, start, entry)
+        return self.p
+
+    def _column(self, exit: str) -> np.ndarray:
+        if exit not in self.exits:
+            raise NavmemError(f"this belief moves by {', '.join(self.exits)}, not by {exit!r}")
+        return self.moves[:, self.exits.index(exit)]
+
+    def predict(self, exit: str | None) -> np.ndarray:
+        """The predict step for leaving by ``exit`` (None: no crossing); NavmemError when no place fits."""
+        if exit is not None:
+            self.p = belief_move(self.p, self._column(exit))
+        return self.p
+
+    def reorient(self) -> np.ndarray:
+        """After a go-away backed the robot across a border it faces the side it came in by: every place
+        (r, e) becomes (r, the side across from e) where that is open, so that straight on is the way
+        back; where it is a wall the place stays (and the robot turns round to face in)."""
+        self.p = np.bincount(self._turned, weights=self.p, minlength=len(self.p))
+        return self.p
+
+    def update(self, z: int) -> np.ndarray:
+        """The update step on the class of region z (an index into the observation model's rows)."""
+        self.p = belief_update(self.p, self.observation[z])
+        return self.p
+
+    def region_probability(self, region) -> float:
+        """P(the robot is in ``region``), any side: what it stops on when it is the target."""
+        index = (region if isinstance(region, Region) else self.map.region(region)).index
+        return float(self.p[self._region == index].sum())
+
+    def most_likely(self) -> tuple:
+        """(Region, side entered by, probability) of its most likely place."""
+        k = int(np.argmax(self.p))
+        return self.map.region(self.places[k][0]), self.places[k][1], float(self.p[k])
+
+    def information_move(self, exits) -> str:
+        """Of ``exits`` (its moves), the one expected to tell most (information_move)."""
+        return information_move(self.p, {exit: self._column(exit) for exit in exits}, self.observation)
+
+    def __repr__(self):
+        region, side, p = self.most_likely()
+        return (f"PlaceBelief({len(self.places)} places of map {self.map.name!r}, moves {'/'.join(self.exits)}; "
+                f"most likely {region.label} entered by {side}, {p:.2f})")
 
 
 # =============================================================================
@@ -2973,34 +3094,14 @@ def behaviour_registry(refresh: bool = False) -> BehaviourRegistry:
 #   Learning alone .... BehaviourLearner, train_behaviour
 #   The upper level ... CoordinatorSettings, Task, Coordinator
 
-_LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
-
-
-def relative_side(entry: str, side: str) -> str:
-    """Where ``side`` of a tile is for a robot that came in by ``entry``: straight, left, right or back."""
-    ahead = OPPOSITE_SIDE[entry]
-    return {ahead: "straight", _LEFT_OF[ahead]: "left", OPPOSITE_SIDE[_LEFT_OF[ahead]]: "right", entry: "back"}[side]
-
-
 def entry_behind(region: Region, theta: float, entry: str) -> str:
     """The side a robot heading ``theta`` [rad] comes into ``region`` by, as its heading tells: the
     opening behind it; ``entry`` if that side is a wall. A go-away that backed the robot across a
-    border leaves the side it crossed ahead of it, not behind (docs/guide/localisation.rst)."""
+    border leaves the side it crossed ahead of it, not behind. The simulator's: the upper level reads
+    no heading but its own odometry's (Coordinator.odometry)."""
     ahead = min("NESW", key=lambda side: abs(wrap_angle(theta - SIDE_HEADING[side])))
     behind = OPPOSITE_SIDE[ahead]
     return behind if behind in region.openings else entry
-
-
-def reorient_belief(map: Map, belief, theta: float) -> np.ndarray:
-    """The belief over places with every place's side entered by read again from the heading:
-    b'(r, entry_behind(r, theta, s)) = sum of b(r, s). After a go-away backed the robot across a
-    border the side it crossed is ahead of it (see entry_behind)."""
-    where = places(map)
-    index = {p: k for k, p in enumerate(where)}
-    out = np.zeros(len(where))
-    for k, (label, side) in enumerate(where):
-        out[index[(label, entry_behind(map.region(label), theta, side))]] += belief[k]
-    return out
 
 
 def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -> bool:
@@ -3617,15 +3718,14 @@ class CoordinatorSettings:
     region_look: str = "facing_in"
     """How the robot reads the class of region after crossing a border (REGION_LOOKS): "facing_in"
     squares up to face straight in (square_up) and reads one frame; "past_border" takes the vote
-    (frame_vote) of the region_frames frames past the border, as the crossing behaviour drove them.
-    A robot lost (in a region that is no neighbour of the one it left) starts again from a uniform
-    belief and reads as it stands."""
+    (frame_vote) of the region_frames frames past the border, as the crossing behaviour drove them
+    (after a go-away backed it across, neither: its views face out; PlaceBelief.reorient)."""
     observation_floor: float = 0.005
     """The least P(class of region seen | place) of the belief's observation model, in (0, 1): a
     misread never makes the true place impossible (observation_model)."""
     face_in: bool = True
-    """At an unknown start, before its first look, the robot spins in place to face the nearest
-    compass direction (square_up); False: it looks as it stands."""
+    """At an unknown start, before its first look, the robot spins in place to face the nearest wall
+    axis (square_up); False: it looks as it stands."""
     hand_over: float = math.radians(30)
     """[rad], 0 to pi. A crossing behaviour activated in a region the robot has just entered starts
     facing straight in (square_up) when the robot heads more than this off it; pi: never."""
@@ -3634,6 +3734,12 @@ class CoordinatorSettings:
     seek: bool = True
     """While the belief is not certain, run the believed place's crossing behaviour whose exit is the
     information_move (Coordinator._seeking); False: always the route's behaviour of the most likely place."""
+    compass: bool = False
+    """True: the robot has a compass; its belief moves by the side it left by (N, E, S, W), an easier
+    variant than the paper's robot, which knows only its exit relative to facing in (the default)."""
+    memory: bool = True
+    """False: a memoryless upper level, which acts on the class of region it saw last alone (its belief
+    is uniform over the places of that class after every look), for the memory ablation."""
 
     def __post_init__(self):
         check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
@@ -3650,6 +3756,8 @@ class CoordinatorSettings:
         check_choice("CoordinatorSettings", "region_look", self.region_look, REGION_LOOKS)
         check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
         check_flag("CoordinatorSettings", "seek", self.seek)
+        check_flag("CoordinatorSettings", "compass", self.compass)
+        check_flag("CoordinatorSettings", "memory", self.memory)
 
 
 class Task(NamedTuple):
@@ -3671,6 +3779,15 @@ class Task(NamedTuple):
     localised: int | None = None
     """Region crossings after which the belief was first certain (CoordinatorSettings.certain) and
     right; None if it never was. 0 for a known start."""
+    stopped: bool = False
+    """True when the robot stopped, believing it had arrived: success if it was right, else a false
+    arrival; False: it ran out of activations (a time-out)."""
+    restarts: int = 0
+    """Times its belief collapsed (no place fitted what it did and saw) and started again from uniform."""
+
+
+_EXIT_POINTS = {"straight": (1.0, 0.0), "left": (0.5, 0.5), "right": (0.5, -0.5), "back": (0.0, 0.0)}
+_TURNS = {"straight": 0.0, "left": math.pi / 2, "right": -math.pi / 2, "back": math.pi}   # facing in, after
 
 
 class Coordinator:
@@ -3719,8 +3836,6 @@ class Coordinator:
                         if exit is not None and behaviour_fits(b, reg, entry, exit):
                             self.q[reg.index, e, target.index, k] = self.settings.prior
         self.tasks = []
-        self.places = places(self.map)
-        """The places the belief is over: (region label, side entered by)."""
         classes = classes_of_region(self.map)
         pim = getattr(perceive, "pim", None)
         seen_by_pim = pim is not None and getattr(perceive, "region", "truth") == "pim"
@@ -3733,15 +3848,18 @@ class Coordinator:
             raise NavmemError(f"the confusion of the classes of region is {len(classes)} x {len(classes)} on map "
                               f"{self.map.name!r}, not {np.shape(confusion)}")
         self.observation = observation_model(confusion, [classes.index(class_of_region(self.map, lab, side))
-                                                         for lab, side in self.places], self.settings.observation_floor)
+                                                         for lab, side in places(self.map)],
+                                             self.settings.observation_floor)
         """P(class of region seen | place), (classes, places): from ``confusion`` when given, else the
         Region Classifier's measured confusion (region="pim"), else a perfect one; floored."""
         self._classes = classes
         self.reads = []
         """(true class of region, class read) of every update of the belief, to be scored."""
-        self.belief = start_belief(self.map)
-        """The belief over self.places, as the last task left it."""
-        self._transitions = {}                                     # place_transition by exit, made once
+        self.belief = PlaceBelief(self.map, self.observation, compass=self.settings.compass)
+        """Its memory of where it is (PlaceBelief), as the last task left it."""
+        self.odometry_offset = 0.0
+        """[rad] The robot's own frame, turned from the world's: its odometry starts there. The upper
+        level does not know it (only differences of odometry mean anything); a test may set any."""
         self._go_away = {kind: (k, b, None) for k, b in enumerate(self.behaviours) if b.exit == "away"
                          for kind in b.region_kinds}
 
@@ -3825,90 +3943,102 @@ class Coordinator:
             return away
         options = self.choices(believed, entry)
         explore = learn and rng.random() < self.settings.epsilon
-        if self.settings.seek and not explore and self.belief.max() < self.settings.certain:
-            options = self._seeking(options)
+        if self.settings.seek and not explore and self.belief.most_likely()[2] < self.settings.certain:
+            options = self._seeking(options, entry)
         values = [self.q[self._state(believed, entry, target)][k] for k, _, _ in options]
         return options[int(rng.integers(len(options))) if explore else greedy_action(values, rng)]
 
-    def _seeking(self, options: list) -> list:
-        """The options whose exit is the information_move among the options' exits (settings.seek),
-        each exit scored as a compass side for every place the robot may be in."""
-        exits = list(dict.fromkeys(exit for _, _, exit in options))
-        if len(exits) < 2:
+    def _seeking(self, options: list, entry: str) -> list:
+        """The options whose move is the belief's information_move among the options' moves
+        (settings.seek): each behaviour's exit relative to facing in (a side with the compass)."""
+        move = (lambda exit: exit) if self.settings.compass else (lambda exit: relative_side(entry, exit))
+        moves = list(dict.fromkeys(move(exit) for _, _, exit in options))
+        if len(moves) < 2:
             return options
-        for exit in exits:
-            if exit not in self._transitions:
-                self._transitions[exit] = place_transition(self.map, exit)
-        best = information_move(self.belief, {exit: self._transitions[exit] for exit in exits}, self.observation)
-        return [o for o in options if o[2] == best]
+        best = self.belief.information_move(moves)
+        return [o for o in options if move(o[2]) == best]
 
-    def believed_place(self) -> tuple:
-        """(Region, side entered by, probability) of the most likely place of the belief."""
-        k = int(np.argmax(self.belief))
-        label, side = self.places[k]
-        return self.map.region(label), side, float(self.belief[k])
+    def odometry(self) -> tuple:
+        """(x, y, heading) of the robot in its own frame, from its wheels: the world's pose turned by
+        odometry_offset, which the upper level does not know; only differences of these mean anything."""
+        x, y, theta = self.world.pose
+        c, s = math.cos(self.odometry_offset), math.sin(self.odometry_offset)
+        return c * x - s * y, s * x + c * y, theta + self.odometry_offset
 
-    def belief_step(self, exit: str | None, entry: str, frames: Sequence = ()) -> np.ndarray:
-        """One step of the belief after an activation: predict from the side the robot left by (None:
-        it stayed), then, when it crossed into a region by ``entry``, update from the class of region
-        seen there (``frames``: what it read at the decisions past the border; see observe).
-        Returns the new belief (also kept in self.belief)."""
-        b = belief_predict(self.belief, place_transition(self.map, exit))
-        if exit is not None:
-            b = self.observe(b, entry, frames)
-        self.belief = b
-        return b
+    def wall_axis(self, heading: float) -> float:
+        """The wall axis nearest ``heading`` (in the robot's frame, as odometry gives it): the views tell
+        how far the robot heads off the nearest wall axis, not which axis that is."""
+        off = (self.world.pose.theta + math.pi / 4) % (math.pi / 2) - math.pi / 4
+        axis = self.odometry()[2] - off
+        return axis + round(wrap_angle(heading - axis) / (math.pi / 2)) * (math.pi / 2)
 
-    def observe(self, belief, entry: str, frames: Sequence = ()) -> np.ndarray:
-        """The update step on the class of region seen on entering (by side ``entry``): the one most of
-        ``frames`` read (the decisions since the robot crossed the border, CoordinatorSettings.
-        region_frames of them; a tie goes to the latest), or the perception's reading now if there
-        are none. Every reading used is kept in self.reads with the true class, to be scored."""
-        reads = [z for z in frames if z is not None]
-        z = frame_vote(reads) if reads else self.perceive.class_of_region(self.world, entry)
-        if z not in self._classes:
-            raise NavmemError(f"the perception saw a class of region {z!r} that map {self.map.name!r} has not")
-        if self.world.region is not None and entry in self.world.region.openings:
-            self.reads.append((class_of_region(self.map, self.world.region, entry), z))
-        return belief_update(belief, self.observation[self._classes.index(z)])
-
-    def square_up(self, entry: str | None = None) -> int:
-        """Spin the robot in place (spin_left, spin_right) until it faces straight in from side ``entry``
-        (None: the nearest compass direction), within half a spin (3.5 degrees for the default robot,
-        whose spin turns 6.9); returns the physics steps it took (settings.face_in, settings.hand_over)."""
-        if entry is not None and entry not in OPPOSITE_SIDE:
-            raise NavmemError(f"square_up: entry {entry!r} is not a side; give one of N, E, S, W (or None)")
+    def square_up(self, aim: float | None = None) -> int:
+        """Spin the robot in place (spin_left, spin_right) until it heads ``aim`` (in its own frame, as
+        odometry gives it; None: the nearest wall axis), within half a spin (3.5 degrees for the default
+        robot, whose spin turns 6.9); returns the physics steps it took (settings.face_in, hand_over)."""
+        if aim is not None and not (isinstance(aim, (int, float)) and math.isfinite(aim)):
+            raise NavmemError(f"square_up: aim {aim!r} is not a heading in radians (or None: the nearest wall axis)")
         spin = abs(self.world.moves[ACTION_NAMES.index("spin_left")][1]) * self.world.robot.dt
         near = max(math.radians(3.5), spin / 2)
-        aims = "NESW" if entry is None else OPPOSITE_SIDE[entry]
+        aim = self.wall_axis(self.odometry()[2]) if aim is None else aim
         for k in range(max(40, math.ceil(math.pi / spin) + 2)):      # 13 spins make a quarter turn: 27 half a turn
-            theta = self.world.pose.theta
-            off = min((wrap_angle(SIDE_HEADING[side] - theta) for side in aims), key=abs)
+            off = wrap_angle(aim - self.odometry()[2])
             if abs(off) <= near:
                 return k
             self.world.step("spin_left" if off > 0 else "spin_right")
         return k + 1
 
-    def _localised(self, region: Region, entry: str) -> bool:
-        """Is the belief certain (settings.certain), and right about (region, entry)?"""
-        believed, side, p = self.believed_place()
-        return p >= self.settings.certain and believed is region and side == entry
+    def exit_by(self, entered: tuple, facing_in: float, crossed: tuple) -> str:
+        """The exit by which the robot left a place, from its odometry: it came in at point ``entered``
+        (x, y in its own frame) facing ``facing_in`` and crossed the next border at ``crossed``. Seen
+        from where it came in, facing in, and in tiles, the border crossed is about 1 ahead (straight),
+        half a tile ahead and to a side (left, right) or where it came in (back): the nearest of these."""
+        c, s, size = math.cos(facing_in), math.sin(facing_in), self.map.settings.tile_size
+        dx, dy = crossed[0] - entered[0], crossed[1] - entered[1]
+        ahead, aside = (c * dx + s * dy) / size, (c * dy - s * dx) / size
+        return min(_EXIT_POINTS, key=lambda x: (ahead - _EXIT_POINTS[x][0]) ** 2 + (aside - _EXIT_POINTS[x][1]) ** 2)
+
+    def compass_side(self, facing_in: float, exit: str) -> str:
+        """With the compass (settings.compass): the side N, E, S, W that ``exit`` leaves by, for a robot
+        facing ``facing_in`` (its own frame; the compass knows odometry_offset)."""
+        heading = facing_in - self.odometry_offset
+        return exit_side(OPPOSITE_SIDE[min("NESW", key=lambda x: abs(wrap_angle(heading - SIDE_HEADING[x])))], exit)
+
+    def _look(self, sim: dict, frames: Sequence = ()) -> int:
+        """The class of region seen (its index): the vote of ``frames`` (settings.region_look
+        "past_border"), else the perception's reading now. ``sim`` (the simulator's true region and
+        side entered by) reaches only the perception, which a ground-truth one needs, and self.reads."""
+        reads = [z for z in frames if z is not None]
+        z = frame_vote(reads) if reads else self.perceive.class_of_region(self.world, sim["entry"])
+        if z not in self._classes:
+            raise NavmemError(f"the perception saw a class of region {z!r} that map {self.map.name!r} has not")
+        if sim["region"] is not None and sim["entry"] in sim["region"].openings:
+            self.reads.append((class_of_region(self.map, sim["region"], sim["entry"]), z))
+        return self._classes.index(z)
+
+    def _localised(self, sim: dict) -> bool:
+        """Is the belief certain (settings.certain), and right about the simulator's place? (the record)"""
+        believed, side, p = self.belief.most_likely()
+        return p >= self.settings.certain and believed is sim["region"] and side == sim["entry"]
 
     def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None,
                  entry: str | None = None, watch=None) -> Task:
         """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other),
         coming in by side ``entry`` of the start (N, E, S or W; random by default).
 
-        It runs a behaviour of the most likely place of its belief (with settings.seek, the one whose
-        exit is the information_move while the belief is not certain; squared up first by
-        settings.hand_over), then predicts and updates the belief (belief_step). known=True: the
-        belief starts certain at the start place; False: uniform, then updated from what it sees.
+        The paper's upper level, knowing only what the robot senses: look (the class of region),
+        believe (the belief's update, and its predict by the exit odometry says the robot left by),
+        choose (a behaviour of the most likely place; with settings.seek the information_move while
+        the belief is not certain), act (run it, squared up first by settings.hand_over). It stops when
+        the belief puts settings.certain on the target region; the task succeeds if the robot is truly
+        there. known=True: the belief starts certain at the start place; False: uniform, then
+        updated from what it sees. A belief that no place fits starts again from uniform (Task.restarts).
         learn=True: every activation of a crossing behaviour is an SMDP update of the upper Q-table,
-        from the most likely place before to the one after. ``watch(world, moment)`` is shown every
-        activation as it runs (see run_activation); the square-up spins are not shown.
+        from the most likely place before to the one after, rewarded by what it believes.
+        ``watch(world, moment)`` is shown every activation as it runs (run_activation).
         """
         rng = self.rng if rng is None else rng
-        m, s = self.map, self.settings
+        m, s, belief = self.map, self.settings, self.belief
         start = m.region(start) if start is not None else m.regions[rng.integers(len(m.regions))]
         targets = [r for r in m.regions if r is not start]
         target = m.region(target) if target is not None else targets[rng.integers(len(targets))]
@@ -3918,76 +4048,95 @@ class Coordinator:
             raise NavmemError(f"region {start.label} has no opening on its {SIDE_NAMES.get(str(entry), repr(entry))} "
                               f"side; its openings are " + ", ".join(start.openings))
         self.world.reset(entry_pose(self.world, start, entry, rng))
-        true_entry = entry                           # where the robot truly is: for the record only
-        steps = contacts = changes = 0
+        sim = {"region": start, "entry": entry}     # the simulator's: for its sensors, its behaviours and the record
+        steps = contacts = changes = restarts = 0
         if known:
-            self.belief = start_belief(m, start, entry)
+            belief.reset(start, entry)
         else:
             steps += self.square_up() if s.face_in else 0
-            self.belief = self.observe(start_belief(m), entry)
-        localised = 0 if self._localised(start, true_entry) else None
-        names, arrived, crossed = [], False, None          # crossed: the side it came in by, past a border
+            belief.reset()
+            belief.update(self._look(sim))
+        *entered, heading = self.odometry()                        # where it came in, in its own frame
+        facing_in = self.wall_axis(heading)                          # and straight in
+        localised = 0 if self._localised(sim) else None
+        names, stopped, crossed = [], False, False
         hops = self._hops[target.label]
         for _ in range(s.max_activations):
-            if self.world.region is target:
+            if belief.region_probability(target) >= s.certain:      # it believes it is there: it stops
+                stopped = True
                 break
-            believed, entry, _ = self.believed_place()
-            k, b, exit = self._pick(believed, entry, target, learn, rng, arrived)
+            believed, believed_entry, _ = belief.most_likely()
+            k, b, exit = self._pick(believed, believed_entry, target, learn, rng, crossed)
             learner = self.learners[b.name]
-            if crossed is not None and b.exit != "away" and \
-                    abs(wrap_angle(self.world.pose.theta - SIDE_HEADING[OPPOSITE_SIDE[crossed]])) > s.hand_over:
-                steps += self.square_up(crossed)          # hand over facing in, as the behaviours learned
-            before, state = self.world.region, self._state(believed, entry, target)
-            # The behaviour runs where the robot truly is: the region and side given to run_activation
-            # only tell it when a border is crossed (the simulator's event) and name its outcome.
-            run_exit = None if b.exit == "away" else next(     # "back" is true_entry itself
-                (side for side in before.openings if relative_side(true_entry, side) == b.exit), None)
-            frames = []                                  # (region, class of region) of every decision past the border
+            if crossed and b.exit != "away" and abs(wrap_angle(self.odometry()[2] - facing_in)) > s.hand_over:
+                steps += self.square_up(facing_in)       # hand over facing in, as the behaviours learned
+            before, state = self.world.region, self._state(believed, believed_entry, target)
+            # The behaviour runs where the robot truly is: the simulator's region and side only tell
+            # run_activation when a border is crossed and name its outcome.
+            run_exit = None if b.exit == "away" else next(
+                (side for side in before.openings if relative_side(sim["entry"], side) == b.exit), None)
+            crossings, frames, last = [], [], [before]
 
-            def look(world, moment, before=before, frames=frames):
-                if s.region_look == "past_border" and moment.ended and world.region not in (before, None):
-                    side = m.side_towards(world.region, before)
-                    frames.append((world.region, None if side is None else self.perceive.class_of_region(world, side)))
+            def look(world, moment):          # the border-crossing event: where, in the robot's own frame
+                if world.region is not last[0] and world.region is not None:
+                    crossings.append(self.odometry()[:2])
+                    side = None if last[0] is None else m.side_towards(world.region, last[0])
+                    sim.update(region=world.region,
+                               entry=side or entry_behind(world.region, world.pose.theta, world.region.openings[0]))
+                    last[0] = world.region
+                if moment is None:
+                    return
+                if s.region_look == "past_border" and moment.ended and crossings and b.exit != "away":
+                    frames.append((len(crossings), self.perceive.class_of_region(world, sim["entry"])))
                 if watch is not None:
                     watch(world, moment)
 
-            act = run_activation(self.world, b, learner.q, self.perceive, before, true_entry, run_exit, rng,
+            act = run_activation(self.world, b, learner.q, self.perceive, before, sim["entry"], run_exit, rng,
                                  settings=dataclasses.replace(learner.settings, region_frames=s.region_frames),
                                  watch=look)
             names.append(b.name)
             steps += act.steps * learner.settings.action_repeat
             contacts += act.contacts
-            now = self.world.region
-            changes += now is not before
-            arrived = now is not before
-            left_by = None if now is before else m.side_towards(before, now)
-            crossed = None if left_by is None or b.exit == "away" else OPPOSITE_SIDE[left_by]
-            theta = self.world.pose.theta
-            if now is not before and left_by is None:    # not a neighbour: lost; start again from uniform
-                true_entry = entry_behind(now, theta, now.openings[0])
-                self.belief = self.observe(start_belief(m), true_entry)
-            elif b.exit == "away" and now is not before:    # backed across a border: the way back is ahead
-                # Its views face out of the region, which the observation model never measured: predict
-                # only, then read every place's side entered by again from the heading.
-                self.belief = reorient_belief(m, belief_predict(self.belief, place_transition(m, left_by)), theta)
-                true_entry = entry_behind(now, theta, OPPOSITE_SIDE[left_by])
-            else:
-                true_entry = true_entry if left_by is None else OPPOSITE_SIDE[left_by]
-                past = [z for r, z in frames if r is now][-s.region_frames:]
-                if left_by is not None and s.region_look == "facing_in":
-                    steps += self.square_up(true_entry)  # then observe reads the one frame facing in
+            look(self.world, None)                    # a crossing no step showed (a scripted activation)
+            for point in crossings:                   # believe: predict by each move, in the robot's own frame
+                moved = self.exit_by(entered, facing_in, point)
+                try:
+                    if not s.memory:
+                        belief.reset()
+                    else:
+                        belief.predict(self.compass_side(facing_in, moved) if s.compass else moved)
+                except NavmemError:                   # no place fits what it did: start again, and say so
+                    belief.reset()
+                    restarts += 1
+                entered, facing_in = point, facing_in + _TURNS[moved]
+            crossed = bool(crossings)
+            changes += len(crossings)
+            if crossed and b.exit == "away":          # backed across: the side it crossed is ahead of it
+                side = belief.most_likely()[1]
+                belief.reorient()                     # its views face out, which no look measured: no update
+                facing_in += math.pi if belief.most_likely()[1] != side else 0.0
+                sim["entry"] = entry_behind(sim["region"], self.world.pose.theta, sim["entry"])    # the same, truly
+            elif crossed:                             # look: facing in, or the frames past the border
+                past = [z for n, z in frames if n == len(crossings)][-s.region_frames:]
+                if s.region_look == "facing_in":
+                    steps += self.square_up(facing_in)
                     past = []
-                self.belief_step(left_by, true_entry, past)
-            if localised is None and self._localised(now, true_entry):
+                try:
+                    belief.update(self._look(sim, past))
+                except NavmemError:
+                    belief.reset()
+                    restarts += 1
+            if localised is None and self._localised(sim):
                 localised = changes
             if learn and exit is not None:               # the upper level learns from crossing behaviours
-                reward = s.closer * (hops[before.label] - hops[now.label]) + (s.reached if now is target else 0.0)
+                after, after_entry, _ = belief.most_likely()
+                there = belief.region_probability(target) >= s.certain
+                reward = s.closer * (hops[believed.label] - hops[after.label]) + (s.reached if there else 0.0)
                 rewards = [0.0] * (act.steps - 1) + [reward]
-                nxt = self._state(*self.believed_place()[:2], target)
-                self.q[state][k] = smdp_update(self.q, state, k, rewards, nxt, self.learning.alpha, s.gamma,
-                                               terminal=now is target)
-        task = Task(start.label, target.label, known, self.world.region is target, len(names), steps, contacts,
-                    changes, tuple(names), localised)
+                self.q[state][k] = smdp_update(self.q, state, k, rewards, self._state(after, after_entry, target),
+                                               self.learning.alpha, s.gamma, terminal=there)
+        task = Task(start.label, target.label, known, stopped and self.world.region is target, len(names), steps,
+                    contacts, changes, tuple(names), localised, stopped, restarts)
         self.tasks.append(task)
         return task
 

@@ -201,3 +201,48 @@ def overlapping_classes():
     rng = np.random.default_rng(0)
     y = np.repeat(np.arange(18), 40)
     return rng.normal(0, 0.35, (18, 20))[y] + rng.normal(size=(len(y), 20)), y
+
+
+# -- a map turned by quarter turns (the paper's "except for a rotation") ------------
+
+CLOCKWISE = {"N": "E", "E": "S", "S": "W", "W": "N"}
+
+
+def turned_side(side: str, quarters: int) -> str:
+    """``side`` of a tile after the map is turned ``quarters`` quarter turns clockwise."""
+    for _ in range(quarters % 4):
+        side = CLOCKWISE[side]
+    return side
+
+
+def rotate_map(m, quarters: int):
+    """The map ``m`` turned ``quarters`` quarter turns clockwise, written out as text and parsed again:
+    every tile, its label and its palette move with it (tile (row, col) of an n-row map goes to
+    (col, n - 1 - row) for each quarter turn)."""
+    by_openings = {"".join(sorted(opens)): tile for tile, (_, opens) in navmem.TILES.items()}
+    cells = {(r.row, r.col): r for r in m.regions}
+    rows, cols = 1 + max(r for r, _ in cells), 1 + max(c for _, c in cells)
+    placed = {}
+    for (row, col), reg in cells.items():
+        r, c, n = row, col, rows
+        for _ in range(quarters % 4):
+            r, c, n = c, n - 1 - r, (cols if n == rows else rows)
+        placed[(r, c)] = reg
+    height, width = (rows, cols) if quarters % 2 == 0 else (cols, rows)
+    layout, labels = [], []
+    for r in range(height):
+        tiles, names = "", []
+        for c in range(width):
+            reg = placed.get((r, c))
+            if reg is None:
+                tiles, names = tiles + ".", names + ["."]
+                continue
+            opens = "".join(sorted(turned_side(side, quarters) for side in reg.openings))
+            tiles, names = tiles + by_openings[opens], names + [reg.label]
+        layout.append(tiles)
+        labels.append(" ".join(names))
+    palettes = sorted({r.palette for r in m.regions})
+    if len(palettes) != 1:
+        raise ValueError("rotate_map turns maps of one palette")
+    text = "layout:\n" + "\n".join(layout) + "\n\nlabels:\n" + "\n".join(labels) + f"\n\npalettes:\n* {palettes[0]}\n"
+    return navmem.parse_map(text, name=f"{m.name}-turned-{quarters % 4}")

@@ -460,17 +460,19 @@ def test_while_the_belief_is_spread_it_runs_the_information_move_and_once_certai
     spread = np.zeros(len(where))
     for place, p in ((("5", "W"), 0.5), (("6", "W"), 0.25), (("12", "W"), 0.25)):
         spread[where.index(place)] = p
-    moves = {exit: navmem.place_transition(PAPER, exit) for _, _, exit in seeking.choices(five, "W")}
+    table = navmem.place_moves(PAPER)                  # the moves relative to facing in: no compass
+    exits = [relative_side("W", exit) for _, _, exit in seeking.choices(five, "W")]
+    moves = {exit: table[:, navmem.RELATIVE_EXITS.index(exit)] for exit in exits}
     best = navmem.information_move(spread, moves, seeking.observation)
     route = routing.route_exit(five, target)
-    assert best != route                             # the case tells the two choices apart
+    assert navmem.exit_side("W", best) != route          # the case tells the two choices apart
     rng = np.random.default_rng(0)
     for c in (seeking, routing):
         c.world.reset((*five.centre, 0.0))
-        c.belief = spread.copy()
-    assert seeking._pick(five, "W", target, False, rng)[2] == best
+        c.belief.p = spread.copy()
+    assert relative_side("W", seeking._pick(five, "W", target, False, rng)[2]) == best
     assert routing._pick(five, "W", target, False, rng)[2] == route
-    seeking.belief = navmem.start_belief(PAPER, 5, "W")                 # certain: the route again
+    seeking.belief.reset(5, "W")                                         # certain: the route again
     assert seeking._pick(five, "W", target, False, rng)[2] == route
 
 
@@ -617,7 +619,7 @@ def test_the_coordinator_turns_back_out_of_a_dead_end_and_the_belief_follows(mon
     task = c.navigate(start=1, target=3, entry="E", rng=np.random.default_rng(0))
     assert ran == [("turn_back", "1", "E", "E"), ("cross_corridor", "2", "W", "E")]
     assert task.success and task.regions == 2
-    assert c.believed_place()[:2] == (DEAD.region(3), "W")
+    assert c.belief.most_likely()[:2] == (DEAD.region(3), "W")
 
 
 def test_a_contact_the_robot_arrives_with_is_the_crossing_behaviours_a_timeout_against_a_wall_the_go_aways(
@@ -640,7 +642,7 @@ def test_a_contact_the_robot_arrives_with_is_the_crossing_behaviours_a_timeout_a
     assert ran == ["cross_corridor", "curve_turn_left", "curve_go_away"]
 
 
-def test_square_up_faces_the_nearest_compass_direction_without_moving():
+def test_square_up_faces_the_nearest_wall_axis_without_moving():
     learners = {b.name: navmem.BehaviourLearner(PAPER, b, seed=0) for b in REGISTRY if navmem.scenarios(PAPER, b)}
     c = navmem.Coordinator(PAPER, learners, GroundTruthPerception(), seed=0)
     x, y = PAPER.region(5).centre
@@ -651,7 +653,7 @@ def test_square_up_faces_the_nearest_compass_direction_without_moving():
         assert abs(off) <= math.radians(3.5) and c.world.pose[:2] == (x, y), (theta, side)
         assert steps == round(abs(navmem.wrap_angle(navmem.SIDE_HEADING[side] - theta)) / math.radians(6.9)), theta
     assert c.square_up() == 0                                  # already square: no step
-    with pytest.raises(NavmemError, match="square_up: entry 'X' is not a side"):
+    with pytest.raises(NavmemError, match="square_up: aim 'X' is not a heading in radians"):
         c.square_up("X")
     for bad in ("", "EW"):
         with pytest.raises(NavmemError, match="region 5 has no opening"):

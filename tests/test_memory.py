@@ -1,5 +1,7 @@
-"""6. Memory at the upper level: the belief over places (a discrete Bayes filter), checked against
-a brute-force enumeration of every path, and its errors."""
+"""6. Memory at the upper level: the belief over places (a discrete Bayes filter) that moves by the
+exit relative to facing in (the paper's robot has no compass), checked against a brute-force
+enumeration of every path, a hand-built table, the compass transition turned, a map turned by quarter
+turns, and its errors."""
 
 import itertools
 import math
@@ -8,6 +10,7 @@ import numpy as np
 import pytest
 
 import navmem
+from helpers import rotate_map, turned_side
 
 # A small alike map: a loop of four curves with a corridor on two sides, one palette.
 SMALL = "┌─┐\n│.│\n└─┘\n\npalettes:\n* sand\n"
@@ -18,19 +21,31 @@ def small():
     return navmem.parse_map(SMALL, name="small")
 
 
+OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
+# Travelling north (entered by S): left is W, right is E, back is S; each quarter turn clockwise moves them on.
+BY_HAND = {"straight": 0, "right": 1, "back": 2, "left": 3}
+
+
+def side_of(entry, exit):
+    """The side a robot that came in by ``entry`` leaves by going ``exit``, by quarter turns from ahead."""
+    return exit if exit in OPPOSITE else turned_side(OPPOSITE[entry], BY_HAND[exit])
+
+
 def enumerate_posterior(m, prior, moves, percepts, L):
     """The slow obvious filter: weight every path of places by its prior, its moves and its percepts.
 
-    A path x0, x1, ..., xk is possible when each x_{t+1} lies across side moves[t] of x_t's region
-    (entered by the opposite side) or, for a move None, equals x_t; its weight is
-    prior(x0) * prod_t P(percepts[t] | x_{t+1}) (no percept after a None move). The posterior over
-    the last place is the normalised sum of the weights of the paths ending there."""
+    A path x0, x1, ..., xk is possible when each x_{t+1} lies across the side that moves[t] leaves
+    x_t by (a relative exit from x_t's side entered by, or a side), entered by the opposite side, or,
+    for a move None, equals x_t; its weight is prior(x0) * prod_t P(percepts[t] | x_{t+1}) (no
+    percept after a None move). The posterior over the last place is the normalised sum of the
+    weights of the paths ending there."""
     where = navmem.places(m)
     weight = dict.fromkeys(where, 0.0)
     for path in itertools.product(where, repeat=len(moves) + 1):
         w = prior[where.index(path[0])]
-        for t, side in enumerate(moves):
+        for t, move in enumerate(moves):
             here, there = path[t], path[t + 1]
+            side = None if move is None else side_of(here[1], move)
             if side is None:
                 ok = there == here
             else:
@@ -39,20 +54,25 @@ def enumerate_posterior(m, prior, moves, percepts, L):
             if not ok:
                 w = 0.0
                 break
-            if side is not None:
+            if move is not None:
                 w *= L[percepts[t], where.index(there)]
         weight[path[-1]] += w
     total = sum(weight.values())
     return np.array([weight[x] / total for x in where])
 
 
-def run_filter(m, prior, moves, percepts, L):
-    b = prior
-    for side, z in zip(moves, percepts):
-        b = navmem.belief_predict(b, navmem.place_transition(m, side))
-        if side is not None:
+def run_filter(m, prior, moves, percepts, L, compass=False):
+    """The belief object's steps, and beside them the dense formula b = T @ b (place_transition)."""
+    belief, b = navmem.PlaceBelief(m, L, compass=compass), prior
+    belief.p = prior
+    for move, z in zip(moves, percepts):
+        belief.predict(move)
+        b = navmem.belief_predict(b, navmem.place_transition(m, move))
+        if move is not None:
+            belief.update(z)
             b = navmem.belief_update(b, L[z])
-    return b
+    assert np.allclose(belief.p, b, atol=1e-12, rtol=0)
+    return belief.p
 
 
 def noisy_model(m, rng):
@@ -68,6 +88,7 @@ def test_the_filter_agrees_with_the_enumeration_of_paths(small, seed):
     L = noisy_model(small, rng)
     where = navmem.places(small)
     prior = rng.dirichlet(np.ones(len(where)))
+    compass = seed % 3 == 2                            # a third of the walks with the compass variant
     # a real walk of the robot: moves it can make from where it truly is, with percepts drawn from L
     here = where[rng.integers(len(where))]
     moves, percepts = [], []
@@ -77,11 +98,12 @@ def test_the_filter_agrees_with_the_enumeration_of_paths(small, seed):
         side = options[rng.integers(len(options))]
         if side is not None:
             across = small.neighbours(region)[side]
-            here = (across.label, {"N": "S", "S": "N", "E": "W", "W": "E"}[side])
-        moves.append(side)
+            move = side if compass else navmem.relative_side(here[1], side)
+            here = (across.label, OPPOSITE[side])
+        moves.append(None if side is None else move)
         p = L[:, where.index(here)]
         percepts.append(int(rng.choice(len(p), p=p / p.sum())))
-    fast = run_filter(small, prior, moves, percepts, L)
+    fast = run_filter(small, prior, moves, percepts, L, compass)
     slow = enumerate_posterior(small, prior, moves, percepts, L)
     assert np.allclose(fast, slow, atol=1e-12, rtol=0)
     assert abs(fast.sum() - 1) < 1e-12
@@ -107,6 +129,83 @@ def test_the_transition_follows_the_region_graph(small):
     assert np.array_equal(navmem.place_transition(small, None), np.eye(len(where)))
 
 
+def test_the_relative_transition_against_a_table_built_by_hand(small):
+    # The loop 1 2 3 / 4 . 5 / 6 7 8 of four curves and four corridors. Entered by its S side, curve 1
+    # (open E, S) turns right into 2 (entered by W); entered by E it turns left into 4 (entered by N).
+    by_hand = {("1", "S"): {"right": ("2", "W")}, ("1", "E"): {"left": ("4", "N")},
+               ("2", "W"): {"straight": ("3", "W")}, ("2", "E"): {"straight": ("1", "E")},
+               ("3", "W"): {"right": ("5", "N")}, ("3", "S"): {"left": ("2", "E")},
+               ("4", "N"): {"straight": ("6", "N")}, ("4", "S"): {"straight": ("1", "S")},
+               ("5", "N"): {"straight": ("8", "N")}, ("5", "S"): {"straight": ("3", "S")},
+               ("6", "N"): {"left": ("7", "W")}, ("6", "E"): {"right": ("4", "S")},
+               ("7", "W"): {"straight": ("8", "W")}, ("7", "E"): {"straight": ("6", "E")},
+               ("8", "N"): {"right": ("7", "E")}, ("8", "W"): {"left": ("5", "S")}}
+    where = navmem.places(small)
+    assert set(by_hand) == set(where)
+    moves = navmem.place_moves(small)
+    for i, place in enumerate(where):
+        for k, exit in enumerate(navmem.RELATIVE_EXITS):
+            want = by_hand[place].get(exit)
+            if exit == "back":                               # back out the way it came: the side it entered by
+                across = small.neighbours(place[0])[place[1]]
+                want = (across.label, OPPOSITE[place[1]])
+            assert moves[i, k] == (-1 if want is None else where.index(want)), (place, exit)
+            T = navmem.place_transition(small, exit)         # the dense matrix: the same move
+            assert T[:, i].sum() == (want is not None) and (want is None or T[where.index(want), i] == 1.0)
+
+
+@pytest.mark.parametrize("name", ["paper", "maze"])
+def test_the_relative_transition_is_the_compass_one_turned_to_each_place(name):
+    m = navmem.load_map(name)
+    where = navmem.places(m)
+    compass = {side: navmem.place_transition(m, side) for side in "NESW"}
+    for exit in navmem.RELATIVE_EXITS:
+        T = navmem.place_transition(m, exit)
+        for i, (_, entry) in enumerate(where):       # column i is the compass move by that place's own side
+            assert np.array_equal(T[:, i], compass[side_of(entry, exit)][:, i]), (where[i], exit)
+    moves = navmem.place_moves(m, tuple("NESW"))
+    for k, side in enumerate("NESW"):
+        dense = np.full(len(where), -1)
+        rows, cols = np.nonzero(compass[side])
+        dense[cols] = rows
+        assert np.array_equal(moves[:, k], dense)
+
+
+@pytest.mark.parametrize("quarters", [1, 2, 3])
+def test_the_same_looks_and_exits_give_beliefs_that_turn_with_the_map(quarters):
+    """The paper's regions are alike "except for a translation or a rotation": on the paper map turned by
+    quarter turns, the same looks and relative exits give the same beliefs, place for turned place, and
+    the same information moves; a compass belief does not (it is told the side)."""
+    m, turned = navmem.load_map("paper"), rotate_map(navmem.load_map("paper"), quarters)
+    where, there = navmem.places(m), navmem.places(turned)
+    order = [there.index((label, turned_side(side, quarters))) for label, side in where]
+    classes = navmem.classes_of_region(m)
+    assert navmem.classes_of_region(turned) == classes
+    L = {mm: navmem.observation_model(np.eye(len(classes)), [classes.index(navmem.class_of_region(mm, *x))
+                                                              for x in navmem.places(mm)]) for mm in (m, turned)}
+    a, b = navmem.PlaceBelief(m, L[m]), navmem.PlaceBelief(turned, L[turned])
+    rng = np.random.default_rng(quarters)
+    here = where[rng.integers(len(where))]
+    z = classes.index(navmem.class_of_region(m, *here))
+    a.update(z)
+    b.update(z)
+    for _ in range(8):                                  # a walk of the robot, told as looks and relative exits
+        assert np.allclose(b.p[order], a.p, atol=1e-12, rtol=0)
+        exits = [x for x in navmem.RELATIVE_EXITS if navmem.exit_side(here[1], x) in m.region(here[0]).openings
+                 and x != "back"]
+        assert a.information_move(exits) == b.information_move(exits)
+        exit = exits[rng.integers(len(exits))]
+        side = navmem.exit_side(here[1], exit)
+        here = (m.neighbours(here[0])[side].label, OPPOSITE[side])
+        z = classes.index(navmem.class_of_region(m, *here))
+        a.predict(exit), b.predict(exit)
+        a.update(z), b.update(z)
+    assert np.allclose(b.p[order], a.p, atol=1e-12, rtol=0)
+    c, d = navmem.PlaceBelief(m, L[m], compass=True), navmem.PlaceBelief(turned, L[turned], compass=True)
+    c.predict("N"), d.predict("N")
+    assert not np.allclose(d.p[order], c.p)
+
+
 def test_a_move_back_out_of_a_dead_end_crosses_the_side_it_came_in_by():
     m = navmem.parse_map("[-]")                  # dead end 1 (open E), corridor 2, dead end 3 (open W)
     where = navmem.places(m)
@@ -126,8 +225,13 @@ def test_asking_about_a_region_the_map_lacks_is_a_clear_error(small):
         navmem.region_belief(small, navmem.start_belief(small), "99")
     with pytest.raises(navmem.NavmemError, match="cannot be entered by side 'N'"):
         navmem.start_belief(small, "1", "N")
-    with pytest.raises(navmem.NavmemError, match="exit side is one of N, E, S, W"):
+    with pytest.raises(navmem.NavmemError, match="an exit is one of left, straight, right, back"):
         navmem.place_transition(small, "up")
+    belief = navmem.PlaceBelief(small, np.ones((1, 16)))
+    with pytest.raises(navmem.NavmemError, match="moves by left, straight, right, back, not by 'N'"):
+        belief.predict("N")
+    with pytest.raises(navmem.NavmemError, match=r"observation model is \(classes of region, 16 places\)"):
+        navmem.PlaceBelief(small, np.ones((2, 3)))
 
 
 def test_a_percept_impossible_everywhere_is_a_clear_error_not_nan(small):
@@ -138,6 +242,8 @@ def test_a_percept_impossible_everywhere_is_a_clear_error_not_nan(small):
         navmem.belief_update(b, L)
     with pytest.raises(navmem.NavmemError, match="could have made that move"):
         navmem.belief_predict(navmem.start_belief(small, "3", "W"), navmem.place_transition(small, "E"))
+    with pytest.raises(navmem.NavmemError, match="could have made that move"):      # a curve has no straight on
+        navmem.belief_move(navmem.start_belief(small, "3", "W"), navmem.place_moves(small)[:, 1])
     with pytest.raises(navmem.NavmemError, match="one a place"):
         navmem.belief_update(b, np.ones(3))
 
@@ -187,23 +293,24 @@ def _entropy(p):
     return -sum(q * math.log2(q) for q in p if q > 0)
 
 
-def slow_expected_entropy(m, belief, side, L):
+def slow_expected_entropy(m, belief, move, L):
     """Every true place and every class it could show after the move, each path weighted: the entropy
-    of the filter's belief after (side, z) by the enumeration, and H(belief) where the side is a wall."""
+    of the filter's belief after (move, z) by the enumeration, and H(belief) where the side is a wall."""
     where = navmem.places(m)
     stay, seen = 0.0, {}
     for x, p in zip(where, belief):
+        side = side_of(x[1], move)
         across = m.neighbours(x[0]).get(side)
         if across is None:
             stay += p
             continue
-        there = where.index((across.label, {"N": "S", "S": "N", "E": "W", "W": "E"}[side]))
+        there = where.index((across.label, OPPOSITE[side]))
         for z in range(len(L)):
             seen[z] = seen.get(z, 0.0) + p * L[z, there]
     out = stay * _entropy(belief)
     for z, pz in seen.items():
         if pz > 0:
-            out += pz * _entropy(enumerate_posterior(m, belief, [side], [z], L))
+            out += pz * _entropy(enumerate_posterior(m, belief, [move], [z], L))
     return out
 
 
@@ -212,20 +319,19 @@ def test_the_expected_entropy_agrees_with_the_enumeration(small, seed):
     rng = np.random.default_rng(seed)
     L = noisy_model(small, rng)
     belief = rng.dirichlet(np.ones(len(navmem.places(small))) * 0.5)
-    for side in "NESW":
-        fast = navmem.expected_entropy(belief, navmem.place_transition(small, side), L)
-        assert abs(fast - slow_expected_entropy(small, belief, side, L)) < 1e-9, side
-    moves = {side: navmem.place_transition(small, side) for side in "NESW"}
-    best = navmem.information_move(belief, moves, L)
-    assert best == min("NESW", key=lambda side: slow_expected_entropy(small, belief, side, L))
+    for exits in (navmem.RELATIVE_EXITS, tuple("NESW")):
+        table = navmem.place_moves(small, exits)
+        for k, move in enumerate(exits):
+            fast = navmem.expected_entropy(belief, table[:, k], L)
+            assert abs(fast - slow_expected_entropy(small, belief, move, L)) < 1e-9, move
+        best = navmem.information_move(belief, {move: table[:, k] for k, move in enumerate(exits)}, L)
+        assert best == min(exits, key=lambda move: slow_expected_entropy(small, belief, move, L))
 
 
 def test_the_information_move_is_the_one_that_tells_the_places_apart():
     # places 0 and 1 are equally likely; move "a" leads them to places of one class (2, 3), move "b"
     # to places of two classes (4, 5): only "b" tells where the robot is.
-    T = {s: np.zeros((6, 6)) for s in "ab"}
-    T["a"][2, 0] = T["a"][3, 1] = 1.0
-    T["b"][4, 0] = T["b"][5, 1] = 1.0
+    T = {"a": np.array([2, 3, -1, -1, -1, -1]), "b": np.array([4, 5, -1, -1, -1, -1])}   # place_moves columns
     L = navmem.observation_model(np.eye(2) * 50, [0, 0, 0, 0, 0, 1], floor=0.02)
     b = np.array([0.5, 0.5, 0, 0, 0, 0])
     assert navmem.belief_entropy(b) == pytest.approx(1.0)
@@ -233,6 +339,6 @@ def test_the_information_move_is_the_one_that_tells_the_places_apart():
     assert navmem.expected_entropy(b, T["b"], L) < 0.3
     assert navmem.information_move(b, T, L) == "b"
     assert navmem.information_move(b, {"a": T["a"], "c": T["a"]}, L) == "a"      # a tie: the first listed
-    assert navmem.expected_entropy(b, np.zeros((6, 6)), L) == pytest.approx(1.0)   # a wall everywhere: no news
+    assert navmem.expected_entropy(b, np.full(6, -1), L) == pytest.approx(1.0)   # a wall everywhere: no news
     with pytest.raises(navmem.NavmemError, match="at least one move"):
         navmem.information_move(b, {}, L)
