@@ -2755,7 +2755,8 @@ class PlaceBelief:
                               f"{map.name!r}, not {self.observation.shape}")
         self._region = np.array([map.region(label).index for label, _ in self.places])
         index = {x: k for k, x in enumerate(self.places)}
-        self._turned = np.array([index.get((label, OPPOSITE_SIDE[side]), k) for k, (label, side) in enumerate(self.places)])
+        self._turned = np.array([index.get((label, OPPOSITE_SIDE[side]), k)       # reorient's places
+                                 for k, (label, side) in enumerate(self.places)])
         self.p = start_belief(map)
         """The probabilities, one a place (self.places)."""
 
@@ -4077,7 +4078,8 @@ class Coordinator:
                 (side for side in before.openings if relative_side(sim["entry"], side) == b.exit), None)
             crossings, frames, last = [], [], [before]
 
-            def look(world, moment):          # the border-crossing event: where, in the robot's own frame
+            def look(world, moment, crossings=crossings, frames=frames, last=last, away=b.exit == "away"):
+                # the border-crossing event: where it happened, in the robot's own frame
                 if world.region is not last[0] and world.region is not None:
                     crossings.append(self.odometry()[:2])
                     side = None if last[0] is None else m.side_towards(world.region, last[0])
@@ -4086,7 +4088,7 @@ class Coordinator:
                     last[0] = world.region
                 if moment is None:
                     return
-                if s.region_look == "past_border" and moment.ended and crossings and b.exit != "away":
+                if s.region_look == "past_border" and moment.ended and crossings and not away:
                     frames.append((len(crossings), self.perceive.class_of_region(world, sim["entry"])))
                 if watch is not None:
                     watch(world, moment)

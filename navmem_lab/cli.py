@@ -323,6 +323,26 @@ def _add_aliasing(sub) -> None:
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
+def _add_upper(sub) -> None:
+    """The arguments of `navmem upper`."""
+    q = sub.add_parser("upper", help="the upper level's memory, measured: belief, memoryless and compass",
+                       description="The map's bundled robot (or --robot) as it ships, its class of region from "
+                       "its own Region Classifier: the same TASKS tasks a seed, drawn uniformly over starts and "
+                       "targets, for the belief over places (no compass: the paper's robot), a memoryless upper "
+                       "level and the belief with a compass, from unknown starts; the belief from known starts "
+                       "and with perfect percepts. Success, false arrivals, time-outs, activations, crossings "
+                       "until certain, each with its 95% interval. About 10 minutes for 3 x 100 tasks on a "
+                       "2-core machine.", epilog="example: navmem upper --seeds 3 --tasks 100 -o upper.md")
+    q.add_argument("--map", default="paper", help="a bundled map with a bundled robot (default: paper)")
+    q.add_argument("--robot", metavar="FILE", help="a robot file (default: the map's bundled one)")
+    q.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: 3)")
+    q.add_argument("--tasks", type=int, default=100, help="tasks per seed (default: 100)")
+    q.add_argument("--view", choices=("cameras", "truth"), default="cameras",
+                   help="the class of view from the cameras (default) or from the true depth (faster)")
+    q.add_argument("-o", "--output", help="also write the tables to this Markdown file")
+    q.add_argument("--quiet", action="store_true", help="print no progress")
+
+
 def _add_localisation(sub) -> None:
     """The arguments of `navmem localisation`."""
     q = sub.add_parser("localisation", help="where am I? navigation and self-localisation figures over seeds",
@@ -387,6 +407,8 @@ def _add_bench(sub) -> None:
     q.add_argument("--seed", type=int, default=0, help="with --soak: random seed of the actions (default: 0)")
     q.add_argument("--sweep", action="store_true", help="instead, runs/minute of a small sweep with 1 and 2 "
                    "local worker processes, and the speed-up")
+    q.add_argument("--belief", type=int, metavar="SIZE", help="instead, one step of the belief over places on a "
+                   "random SIZE x SIZE alike maze (e.g. 48), beside the dense matrix it does without")
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
@@ -431,7 +453,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in (_add_maps, _add_behaviours, _add_reproduce, _add_ablate, _add_sweep, _add_curves, _add_render,
-                _add_demo, _add_show, _add_aliasing, _add_localisation, _add_bench, _add_pim, _add_play):
+                _add_demo, _add_show, _add_aliasing, _add_localisation, _add_upper, _add_bench, _add_pim, _add_play):
         add(sub)
     return p
 
@@ -680,6 +702,25 @@ def _cmd_localisation(args) -> int:
     return 0
 
 
+def _cmd_upper(args) -> int:
+    from navmem_lab.localisation import format_upper_level_figures, upper_level_figures
+    m = load_map(args.map)
+    check_range("upper", "seeds", args.seeds, 1, 1000, integer=True)
+    check_range("upper", "tasks", args.tasks, 1, 100_000, integer=True)
+    out = check_writable(args.output) if args.output else None
+    path = args.robot or bundled_robot(m.name)
+    if path is None:
+        raise NavmemError(f"no bundled robot for map {m.name!r}: give one with --robot")
+    say = Progress(args.quiet)
+    figures = upper_level_figures(load_robot(path, m), m, tuple(range(args.seeds)), args.tasks, args.view, say)
+    text = format_upper_level_figures(figures)
+    print(text)
+    if out is not None:
+        atomic_write(out, lambda f: f.write(text.encode()))
+        print(f"wrote {out.resolve()}")
+    return 0
+
+
 def _cmd_soak(args) -> int:
     r = soak(args.map, args.steps, args.rendered, args.seed, progress=Progress(args.quiet))
     print(format_soak(r))
@@ -696,6 +737,11 @@ def _cmd_bench(args) -> int:
     if args.sweep:
         r = bench_sweep(repeats=repeats, progress=Progress(args.quiet))
         print(format_bench_sweep(r))
+        return 0
+    if args.belief is not None:
+        from navmem_lab.localisation import bench_belief, format_bench_belief
+        check_range("bench", "belief", args.belief, 2, 100, integer=True)
+        print(format_bench_belief(bench_belief(args.belief)))
         return 0
     print(format_bench(bench_report(args.map, repeats, Progress(args.quiet))))
     return 0
@@ -731,7 +777,7 @@ def _cmd_pim(args) -> int:
 
 _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd_reproduce, "ablate": _cmd_ablate,
              "sweep": _cmd_sweep, "render": _cmd_render, "demo": _cmd_demo, "bench": _cmd_bench, "pim": _cmd_pim,
-             "show": _cmd_show, "aliasing": _cmd_aliasing, "localisation": _cmd_localisation,
+             "show": _cmd_show, "aliasing": _cmd_aliasing, "localisation": _cmd_localisation, "upper": _cmd_upper,
              "play": _cmd_play, "curves": _cmd_curves}
 
 

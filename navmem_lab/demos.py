@@ -397,7 +397,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     def frame(world, moment):
         view = world.see()
         read, view_class = pim.classify_view(view)
-        believed, side, p = coordinator.believed_place()
+        believed, side, p = coordinator.belief.most_likely()
         true = world.region
         run["pim_right"] += true is not None and believed is true
         run["estimated"].append((run["steps"], believed.label))
@@ -424,7 +424,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
                                                       else ""), colour[moment.behaviour]),
                  (f"action {moment.action}, last reward {reward}, total {moment.total:+.1f}", (20, 20, 20))]
         segs = [(pts, colour[name]) for name, pts, _ in run["segments"]]
-        top = belief_image(m, coordinator.belief, world.pose, scale=8, camera=world.cameras.settings,
+        top = belief_image(m, coordinator.belief.p, world.pose, scale=8, camera=world.cameras.settings,
                            radius=world.robot.radius, segments=segs,
                            outline={start.label: (30, 30, 200), target.label: (0, 160, 0)})
         return _task_frame(top, view, lines, font, legend=legend).quantize(palette=palette, dither=Image.Dither.NONE)

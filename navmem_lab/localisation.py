@@ -27,21 +27,31 @@ import time
 import numpy as np
 
 from navmem import (
+    OPPOSITE_SIDE,
+    RELATIVE_EXITS,
+    TILES,
     Coordinator,
+    CoordinatorSettings,
     Map,
     NavmemError,
     PIMPerception,
+    PlaceBelief,
     ProcessingImageModule,
     RegionClassifier,
     RegionSettings,
     check_range,
     class_of_region,
     classes_of_region,
+    exit_side,
     frame_vote,
     load_map,
+    observation_model,
+    parse_map,
+    place_transition,
+    places,
 )
 from navmem_lab.diagnostics import localisation_crossings
-from navmem_lab.stats import confusion_matrix, wilson_interval
+from navmem_lab.stats import confusion_matrix, mean_interval, wilson_interval
 from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
 
@@ -61,7 +71,7 @@ def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bo
     return {"start": start.label, "entry": entry, "target": target.label, "known": known, "success": task.success,
             "activations": task.activations, "shortest": hops[target.label],
             "drivable": coordinator.route_length(start.label, entry, target.label), "localised": task.localised,
-            "minimum": least, "crossings": task.regions,
+            "minimum": least, "crossings": task.regions, "false_arrival": task.stopped and not task.success,
             "within": task.localised is not None and least is not None and task.localised <= least + 2}
 
 
@@ -105,7 +115,9 @@ def summarise_tasks(rows: list) -> dict:
     budget = sum(r["activations"] <= 1.5 * r["shortest"] + (r["minimum"] or 0) for r in rows)
     drives = [r for r in rows if r.get("drivable") is not None]
     drive_budget = sum(r["activations"] <= 1.5 * r["drivable"] + (r["minimum"] or 0) for r in drives)
+    wrong = sum(r.get("false_arrival", False) for r in rows)
     return {"tasks": n, "success": ok / n, "success_interval": wilson_interval(ok, n),
+            "false_arrivals": wrong / n, "false_arrivals_interval": wilson_interval(wrong, n),
             "activations": float(np.mean([r["activations"] for r in rows])),
             "shortest": float(np.mean([r["shortest"] for r in rows])),
             "regions": float(np.mean([r["crossings"] for r in rows])),
@@ -221,13 +233,14 @@ past the borders (docs/guide/localisation.rst, "How the defaults were chosen")."
 
 
 def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks: int = 600,
-                                 settings: RegionSettings | None = None, progress=None) -> dict:
+                                 settings: RegionSettings | None = None, progress=None, view: str = "cameras") -> dict:
     """A Region Classifier trained where and how the coordinator asks for the class of region: on the
     frames the robot's own behaviours carry it across borders with (trajectory_frames, sensor noise
     on), its training, validation and test trajectories drawn apart (the test ones held out).
 
     The frames are recorded by a coordinator with the true class of region (region="truth") and the
-    class of view from the cameras, ``tasks`` tasks for training and tasks / 3 each for validation
+    class of view from the cameras (``view``="truth": the same classes from the true depth, which
+    renders only the frames, not every decision: fast), ``tasks`` tasks for training and tasks / 3 each for validation
     and test. Returns 'pim' (the robot's image module with this Region Classifier and, as its 1-NN
     baseline's codebook, the training frames), 'vote_confusion' (true class x class voted, counts, on
     the validation crossings: the observation model of the vote as the coordinator uses it), and
@@ -243,7 +256,7 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     say = progress or (lambda message: None)
     names = classes_of_region(m)
     here = TrainedPIM(m, pim.region, pim.view, pim.baseline, pim.data, pim.seed, pim.cameras.settings)
-    recorder = Coordinator(m, learners, PIMPerception(here, region="truth", view="cameras"), seed=seed)
+    recorder = Coordinator(m, learners, PIMPerception(here, region="truth", view=view), seed=seed)
     k = recorder.settings.region_frames if recorder.settings.region_look == "past_border" else 1
     frames, views = {}, {}
     for split, count in zip(_SPLITS, (tasks, tasks // 3, tasks // 3)):
@@ -270,6 +283,20 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
             "frames_baseline": float(np.mean(near == test.place_class)),
             "votes": float(np.mean(vote_rc == vote_true)), "votes_baseline": float(np.mean(vote_near == vote_true)),
             "n_frames": len(test), "n_crossings": len(vote_true), "n_train": len(train)}
+
+
+def with_trajectory_classifier(robot: tuple, map=None, tasks: int = 600, seed: int = 0, progress=None) -> tuple:
+    """The robot (pim, learners) with the Region Classifier learned from squared-up looks along its own
+    trajectories (trajectory_region_classifier, over ``tasks`` tasks, recorded with the true-depth
+    classes of view) instead of entry views, and as its confusion the measured confusion of the class
+    as the coordinator reads it: what the bundled robots ship (save_robot(..., region_from="trajectories")).
+    Returns (pim, learners, the held-out figures)."""
+    pim, learners = robot
+    found = trajectory_region_classifier(robot, pim.map if map is None else map, seed, tasks, progress=progress,
+                                         view="truth")
+    module = found.pop("pim")
+    module.confusion = found.pop("vote_confusion")
+    return module, learners, found
 
 
 def localisation_inputs(owner: str, maps, seeds, tasks: int, localise: int) -> tuple:
@@ -415,6 +442,9 @@ def format_localisation_figures(figures: dict) -> str:
             q = p[key]
             lines.append(f"| navigation success, {what} | {_spread(seeds, lambda s, k=key: s[k]['success'])} | "
                          f"{100 * q['success']:.0f}% {ci(q['success_interval'])} of {q['tasks']} |")
+            lines.append(f"| false arrivals (it stopped believing it was there), {what} | "
+                         f"{_spread(seeds, lambda s, k=key: s[k]['false_arrivals'])} | "
+                         f"{100 * q['false_arrivals']:.0f}% {ci(q['false_arrivals_interval'])} |")
             lines.append(f"| activations per task / shortest route, {what} | "
                          f"{_spread(seeds, lambda s, k=key: s[k]['activations'], 1, 2, '')} / "
                          f"{_spread(seeds, lambda s, k=key: s[k]['shortest'], 1, 2, '')} "
@@ -433,3 +463,211 @@ def format_localisation_figures(figures: dict) -> str:
                   f"{_median(q['localised_median'])} / "
                   f"{_median(q['minimum_median'])} ({q['never_localised']} never certain) |", ""]
     return "\n".join(lines)
+
+
+# -- The upper level's memory, measured ------------------------------------------
+# The same tasks, drawn uniformly over starts and targets, for the belief, a memoryless
+# coordinator (the class of region it saw last, alone) and the belief with a compass.
+
+UPPER_VARIANTS = {"belief": CoordinatorSettings(), "memoryless": CoordinatorSettings(memory=False),
+                  "compass": CoordinatorSettings(compass=True)}
+"""The upper levels compared on the same tasks: the paper's robot, one with no memory, one with a compass."""
+
+
+def draw_tasks(map: Map, tasks: int, seed: int) -> list:
+    """``tasks`` (start, side entered by, target) drawn uniformly: a start region, one of its sides,
+    and a target among the other regions that a route reaches (random stream (seed, 31))."""
+    rng = np.random.default_rng([seed, 31])
+    out = []
+    for _ in range(tasks):
+        start = map.regions[rng.integers(len(map.regions))]
+        hops = map.hops(start.label)
+        targets = [r for r in map.regions if r is not start and r.label in hops]
+        out.append((start.label, start.openings[rng.integers(len(start.openings))],
+                    targets[rng.integers(len(targets))].label))
+    return out
+
+
+def run_tasks(coordinator: Coordinator, draws: list, known: bool, seed: int, minimum: dict | None = None) -> list:
+    """Each drawn task through ``coordinator`` (task k's own random stream (seed, 32, k): every variant
+    meets the same starting poses), a dict a task: start, entry, target, known, success, stopped,
+    false_arrival (stopped elsewhere), timeout (never stopped), restarts, activations, crossings,
+    localised, and, given the map's ``minimum`` ({place: crossings}), within (certain and right within
+    minimum + 2 crossings)."""
+    rows = []
+    for k, (start, entry, target) in enumerate(draws):
+        task = coordinator.navigate(start, target, known=known, entry=entry, rng=np.random.default_rng([seed, 32, k]))
+        least = 0 if known else (minimum or {}).get((start, entry))
+        rows.append({"start": start, "entry": entry, "target": target, "known": known, "success": task.success,
+                     "stopped": task.stopped, "false_arrival": task.stopped and not task.success,
+                     "timeout": not task.stopped, "restarts": task.restarts, "activations": task.activations,
+                     "crossings": task.regions, "localised": task.localised, "minimum": least,
+                     "within": task.localised is not None and least is not None and task.localised <= least + 2})
+    return rows
+
+
+def _share(rows, key) -> dict:
+    n, k = len(rows), sum(bool(r[key]) for r in rows)
+    return {"share": k / n, "interval": wilson_interval(k, n), "count": k, "of": n}
+
+
+def summarise_upper(rows: list) -> dict:
+    """success, false arrivals, time-outs and certain-within-minimum-+-2 (shares with Wilson 95%
+    intervals), activations (mean with its t interval), restarts, and the median crossings until
+    certain and right."""
+    if not rows:
+        raise NavmemError("no tasks to summarise")
+    localised = [r["localised"] for r in rows if r["localised"] is not None]
+    return {**{key: _share(rows, key) for key in ("success", "false_arrival", "timeout", "within")},
+            "activations": mean_interval([r["activations"] for r in rows]),
+            "restarts": float(np.mean([r["restarts"] for r in rows])),
+            "localised_median": float(np.median(localised)) if localised else None, "tasks": len(rows)}
+
+
+def paired_difference(a: list, b: list, key: str) -> tuple:
+    """(mean, low, high) of a[k][key] - b[k][key] over the same tasks, with its t 95% interval."""
+    if len(a) != len(b) or any((x["start"], x["target"]) != (y["start"], y["target"]) for x, y in zip(a, b)):
+        raise NavmemError("paired_difference needs the same tasks in the same order")
+    mean, _, low, high = mean_interval([float(x[key]) - float(y[key]) for x, y in zip(a, b)])
+    return mean, low, high
+
+
+def upper_level_figures(robot: tuple, map="paper", seeds=(0, 1, 2), tasks: int = 100, view: str = "cameras",
+                        progress=None) -> dict:
+    """The upper level of a trained robot (pim, learners: e.g. the bundled one), through its own image
+    module (the class of region from its Region Classifier, observed through pim.confusion; the class of
+    view from ``view``, "cameras" or "truth"), on ``tasks`` tasks a seed drawn uniformly (draw_tasks), the
+    same tasks for every variant of UPPER_VARIANTS from unknown starts, the belief from known starts too,
+    and the belief with perfect percepts (the true class of region). Returns {"map", "seeds", "rows":
+    {variant: rows}, "summary": {variant: summarise_upper}, "reads": the share of the classes of region
+    read right as the coordinator used them, "memory": belief - memoryless paired differences in
+    success and activations, "compass": belief - compass}."""
+    pim, learners = robot
+    m = map if isinstance(map, Map) else load_map(map)
+    check_range("upper_level_figures", "tasks", tasks, 1, 100_000, integer=True)
+    say = progress or (lambda message: None)
+    minimum = localisation_crossings(m)
+    rows = {name: [] for name in (*UPPER_VARIANTS, "known", "perfect")}
+    reads = []
+    for seed in seeds:
+        draws = draw_tasks(m, tasks, seed)
+        for name in rows:
+            perceive = PIMPerception(pim, region="truth" if name == "perfect" else "pim", view=view)
+            settings = UPPER_VARIANTS.get(name, UPPER_VARIANTS["belief"])
+            c = Coordinator(m, learners, perceive, settings, seed=seed)
+            t0 = time.perf_counter()
+            rows[name] += run_tasks(c, draws, name == "known", seed, minimum)
+            if name not in ("perfect",):
+                reads += c.reads
+            done = summarise_upper(rows[name][-tasks:])
+            say(f"map {m.name}, seed {seed}, {name}: success {100 * done['success']['share']:.0f}%, false arrivals "
+                f"{100 * done['false_arrival']['share']:.0f}%, {done['activations'][0]:.1f} activations a task "
+                f"({time.perf_counter() - t0:.0f} s)")
+    return {"map": m.name, "seeds": list(seeds), "rows": rows,
+            "summary": {name: summarise_upper(r) for name, r in rows.items()},
+            "reads": float(np.mean([a == b for a, b in reads])) if reads else None,
+            **{key: {k: paired_difference(rows["belief"], rows[other], k) for k in ("success", "activations")}
+               for key, other in (("memory", "memoryless"), ("compass", "compass"))}}
+
+
+def format_upper_level_figures(f: dict) -> str:
+    """upper_level_figures as Markdown: a row a variant, and the paired differences."""
+    pct = lambda s: f"{100 * s['share']:.1f}% [{100 * s['interval'][0]:.1f}, {100 * s['interval'][1]:.1f}]"
+    names = {"belief": "belief, unknown start (the paper's robot: no compass)", "known": "belief, known start",
+             "memoryless": "memoryless, unknown start", "compass": "belief with a compass, unknown start",
+             "perfect": "belief, perfect percepts, unknown start"}
+    n = f["summary"]["belief"]["tasks"]
+    lines = [f"### map {f['map']}: the upper level on {n} tasks ({len(f['seeds'])} seeds), the same for every row",
+             "", "| upper level | success | false arrivals | time-outs | activations a task | certain and right "
+             "within the minimum + 2 | crossings until certain (median) |", "|---|---|---|---|---|---|---|"]
+    for name, s in f["summary"].items():
+        a = s["activations"]
+        lines.append(f"| {names[name]} | {pct(s['success'])} | {pct(s['false_arrival'])} | {pct(s['timeout'])} | "
+                     f"{a[0]:.2f} [{a[2]:.2f}, {a[3]:.2f}] | {pct(s['within'])} | "
+                     f"{_median(s['localised_median'])} |")
+    reads = "-" if f["reads"] is None else f"{100 * f['reads']:.1f}%"
+    lines += ["", f"Classes of region read right as the coordinator used them: {reads}.", ""]
+    for key, other in (("memory", "memoryless"), ("compass", "with a compass")):
+        s, a = f[key]["success"], f[key]["activations"]
+        lines.append(f"- belief minus {other}: success {100 * s[0]:+.1f} points [{100 * s[1]:+.1f}, "
+                     f"{100 * s[2]:+.1f}], activations {a[0]:+.2f} [{a[1]:+.2f}, {a[2]:+.2f}] "
+                     "(paired over the same tasks, t 95%)")
+    return "\n".join(lines)
+
+
+# -- The belief's cost on a big map ---------------------------------------------
+
+def alike_maze(size: int = 48, seed: int = 0, loops: float = 0.05) -> Map:
+    """A random maze of size x size alike regions (one palette): a spanning tree of the grid of tiles
+    (a random depth-first walk) and ``loops`` x its size more openings, which close loops."""
+    check_range("alike_maze", "size", size, 2, 100, integer=True)
+    check_range("alike_maze", "loops", loops, 0.0, 1.0)
+    rng = np.random.default_rng([seed, 41])
+    steps = {"N": (-1, 0), "E": (0, 1), "S": (1, 0), "W": (0, -1)}
+    opens = {(r, c): set() for r in range(size) for c in range(size)}
+
+    def join(cell, side):
+        dr, dc = steps[side]
+        opens[cell].add(side)
+        opens[(cell[0] + dr, cell[1] + dc)].add(OPPOSITE_SIDE[side])
+
+    seen, stack = {(0, 0)}, [(0, 0)]
+    while stack:
+        cell = stack[-1]
+        ways = [s for s, (dr, dc) in steps.items() if (cell[0] + dr, cell[1] + dc) in opens
+                and (cell[0] + dr, cell[1] + dc) not in seen]
+        if not ways:
+            stack.pop()
+            continue
+        side = ways[rng.integers(len(ways))]
+        join(cell, side)
+        nxt = (cell[0] + steps[side][0], cell[1] + steps[side][1])
+        seen.add(nxt)
+        stack.append(nxt)
+    walls = [(cell, s) for cell in opens for s in ("E", "S") if s not in opens[cell]
+             and (cell[0] + steps[s][0], cell[1] + steps[s][1]) in opens]
+    for k in rng.permutation(len(walls))[:round(loops * size * size)]:
+        join(*walls[k])
+    tile = {"".join(sorted(o)): t for t, (_, o) in TILES.items()}
+    rows = ["".join(tile["".join(sorted(opens[(r, c)]))] for c in range(size)) for r in range(size)]
+    return parse_map("layout:\n" + "\n".join(rows) + "\n\npalettes:\n* sand\n", name=f"alike-maze-{size}")
+
+
+def bench_belief(size: int = 48, seed: int = 0, steps: int = 200, dense: bool = True) -> dict:
+    """One belief step (predict by a relative exit, then update on a class of region) on
+    alike_maze(size, seed): its median time over ``steps`` steps of a random walk, beside the dense
+    places x places matrix that place_transition builds (its build time and memory; dense=False
+    skips it). Returns places, regions, step_ms, dense_build_s, dense_mb."""
+    m = alike_maze(size, seed)
+    where = places(m)
+    classes = classes_of_region(m)
+    L = observation_model(np.eye(len(classes)), [classes.index(class_of_region(m, *x)) for x in where])
+    belief = PlaceBelief(m, L)
+    rng = np.random.default_rng([seed, 42])
+    here = where[rng.integers(len(where))]
+    belief.update(classes.index(class_of_region(m, *here)))
+    times = []
+    for _ in range(steps):
+        ways = [x for x in RELATIVE_EXITS if exit_side(here[1], x) in m.region(here[0]).openings]
+        exit = ways[rng.integers(len(ways))]
+        side = exit_side(here[1], exit)
+        here = (m.neighbours(here[0])[side].label, OPPOSITE_SIDE[side])
+        t0 = time.perf_counter()
+        belief.predict(exit)
+        belief.update(classes.index(class_of_region(m, *here)))
+        times.append(time.perf_counter() - t0)
+    out = {"size": size, "regions": len(m.regions), "places": len(where), "step_ms": 1000 * float(np.median(times)),
+           "dense_build_s": None, "dense_mb": 8 * len(where) ** 2 / 1e6}
+    if dense:
+        t0 = time.perf_counter()
+        place_transition(m, "straight")
+        out["dense_build_s"] = time.perf_counter() - t0
+    return out
+
+
+def format_bench_belief(r: dict) -> str:
+    """bench_belief's figures, one line each."""
+    dense = "" if r["dense_build_s"] is None else f"; building it takes {r['dense_build_s']:.2f} s"
+    return (f"belief over places on a random {r['size']}x{r['size']} alike maze ({r['regions']} regions, "
+            f"{r['places']} places): one step (predict + update) {r['step_ms']:.2f} ms, median\n"
+            f"the dense places x places matrix of one move would hold {r['dense_mb']:.0f} MB{dense}")

@@ -109,7 +109,10 @@ LEARNER_FORMAT = "navmem-behaviour"
 LEARNER_VERSION = 1
 ROBOT_FORMAT = "navmem-robot"
 """The 'format' entry of a trained robot's file: every behaviour's Q-table, and what they were learned with."""
-ROBOT_VERSION = 1
+ROBOT_VERSION = 2
+"""Version 2 keeps the whole image module, its Region Classifier as it was learned (e.g. on the robot's
+own trajectories) and the confusion its observation model comes from; version 1 kept the recipe of
+an image module learned on entry views, which load_robot trains again."""
 
 
 MODEL_FORMATS = {PIM_FORMAT: ("Processing Image Module", "load_pim (or `navmem pim eval`)"),
@@ -238,11 +241,22 @@ def save_pim(path, pim: TrainedPIM) -> Path:
     """Write a whole Processing Image Module to one versioned .npz file (no pickle), atomically:
     a save that fails leaves any old file at ``path`` as it was. Returns the path."""
     pim, path = check_trained(pim, "save_pim"), Path(path)
-    meta = {**_map_meta(pim.map), "camera": dataclasses.asdict(pim.cameras.settings),
+    arrays = {"format": np.array(PIM_FORMAT), "version": np.array(PIM_VERSION),
+              "meta": np.array(json.dumps(_pim_meta(pim))), **_pim_arrays(pim)}
+    atomic_write(refuse_other_kind(path, PIM_FORMAT), lambda f: _write_npz(f, arrays))
+    return path
+
+
+def _pim_meta(pim: TrainedPIM) -> dict:
+    return {**_map_meta(pim.map), "camera": dataclasses.asdict(pim.cameras.settings),
             "data": dataclasses.asdict(pim.data), "region": dataclasses.asdict(pim.region.settings),
             "view": dataclasses.asdict(pim.view.settings),
             "seed": pim.seed, "timings": pim.timings, "navmem": __version__}
-    arrays = {"format": np.array(PIM_FORMAT), "version": np.array(PIM_VERSION), "meta": np.array(json.dumps(meta))}
+
+
+def _pim_arrays(pim: TrainedPIM) -> dict:
+    """The arrays of a whole image module: its three layers' networks, its View Classifier, its baseline."""
+    arrays = {}
     nets = {"layer1": pim.region.layer1, "layer2": [pim.region.layer2], "layer3": [pim.region.layer3]}
     for name, group in nets.items():
         for key in ("codebook", "labels", "mean", "scale"):
@@ -251,8 +265,7 @@ def save_pim(path, pim: TrainedPIM) -> Path:
     vq = pim.view.vq
     arrays.update(view_codebook=vq.codebook, view_mean=vq.mean, view_scale=vq.scale, view_counts=vq.counts,
                   baseline_images=pim.baseline[0], baseline_region=pim.baseline[1])
-    atomic_write(refuse_other_kind(path, PIM_FORMAT), lambda f: _write_npz(f, arrays))
-    return path
+    return arrays
 
 
 def _pim_from_arrays(a: dict) -> TrainedPIM:
@@ -260,7 +273,11 @@ def _pim_from_arrays(a: dict) -> TrainedPIM:
         raise NavmemError(f"a Processing Image Module file of version {int(a['version'])}: its Region Classifier "
                           "tells region labels, which alike regions cannot show; train it again (train_pim or "
                           "`navmem pim train`) to learn the class of region")
-    meta = json.loads(str(a["meta"]))
+    return _pim_from(a, json.loads(str(a["meta"])))
+
+
+def _pim_from(a: dict, meta: dict, confusion=None) -> TrainedPIM:
+    """The image module of a file's arrays (_pim_arrays) and its meta (_pim_meta)."""
     m = _map_of(meta)
     camera, data = CameraSettings(**meta["camera"]), PIMDataSettings(**meta["data"])
     rs, vs = RegionSettings(**meta["region"]), _view_settings(meta["view"])
@@ -286,7 +303,7 @@ def _pim_from_arrays(a: dict) -> TrainedPIM:
         raise ValueError(f"baseline views of shape {images.shape} with {region.shape} labels")
     rc = RegionClassifier(nets["layer1"], nets["layer2"][0], nets["layer3"][0], rs)
     return TrainedPIM(m, rc, ViewClassifier(vq, vs), (images, region), data, int(meta["seed"]),
-                      camera, meta.get("timings"))
+                      camera, meta.get("timings"), confusion)
 
 
 def load_pim(path) -> TrainedPIM:
@@ -439,25 +456,34 @@ def _physics_check(m: Map) -> list:
     return [round(v, 9) for v in world.pose]
 
 
-def save_robot(path, pim: TrainedPIM, learners: dict) -> Path:
+REGION_SOURCES = ("entry views", "trajectories")
+"""What a robot's Region Classifier learned from: train_pim's views on entering, or the squared-up
+looks along the robot's own trajectories (with_trajectory_classifier)."""
+
+
+def save_robot(path, pim: TrainedPIM, learners: dict, region_from: str = "entry views") -> Path:
     """Write a trained robot (as train_robot returns it) to one versioned .npz, atomically: the
     behaviours' Q-tables and settings, and what they depend on, so that load_robot can tell a file
-    that the code has outgrown. The image module is not stored (it would weigh a megabyte): its
-    training settings and the View Classifier's codebook are, and load_robot trains it again."""
+    that the code has outgrown; the whole image module (its arrays, as save_pim writes them) and
+    the confusion of its classes of region that the coordinator's observation model comes from
+    (pim.confusion, measured now on validation entry views if it has none). ``region_from`` says
+    what its Region Classifier learned from ("entry views", or "trajectories": with_trajectory_classifier)."""
     pim = check_trained(pim, "save_robot")
+    if region_from not in REGION_SOURCES:
+        raise NavmemError(f"save_robot: region_from = {region_from!r} is not one of " + ", ".join(REGION_SOURCES))
     m = pim.map
     meta = {**_map_meta(m), "camera": dataclasses.asdict(pim.cameras.settings),
             "robot": dataclasses.asdict(RobotSettings()),
             "actions": ACTIONS, "physics": _physics_check(m), "pim_seed": pim.seed,
             "pim_data": dataclasses.asdict(pim.data), "pim_region": dataclasses.asdict(pim.region.settings),
             "pim_view": dataclasses.asdict(pim.view.settings), "navmem": __version__,
+            "pim": _pim_meta(pim), "region_from": region_from,
             "behaviours": {name: {"declared": behaviour_declaration(lr.behaviour)[0], "iterations": lr.iterations,
                                   "learning": dataclasses.asdict(lr.learning),
                                   "settings": dataclasses.asdict(lr.settings)}
                            for name, lr in sorted(learners.items())}}
-    vq = pim.view.vq
     arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
-              "view_codebook": vq.codebook, "view_mean": vq.mean, "view_scale": vq.scale}
+              **_pim_arrays(pim), "region_confusion": np.asarray(pim.region_confusion(), np.int64)}
     arrays.update({f"q_{name}": lr.q for name, lr in learners.items()})
     atomic_write(refuse_other_kind(path, ROBOT_FORMAT), lambda f: _write_npz(f, arrays))
     return Path(path)
@@ -478,8 +504,9 @@ def _same_view_classes(vq: KohonenVQ, codebook, mean, scale, rtol: float = 1e-3)
 
 
 def load_robot(path, map=None, progress=None) -> tuple:
-    """Read a robot written by save_robot: train its image module again (as recorded) and rebuild its
-    behaviours. Returns (pim, {name: BehaviourLearner}).
+    """Read a robot written by save_robot: its image module (a version-1 file's is trained again, as
+    recorded) and its behaviours. Returns (pim, {name: BehaviourLearner}); pim.confusion is the
+    confusion its coordinator's observation model comes from.
 
     A file that no longer fits the code (cameras, actions, physics, behaviours, or an image module
     that now learns other classes of view: _same_view_classes), or was made for another map than
@@ -492,7 +519,7 @@ def load_robot(path, map=None, progress=None) -> tuple:
         if map is not None:
             want = map if isinstance(map, Map) else load_map(map)
             if map_text(want) != meta["map_text"] or want.settings != m.settings:
-                return m, meta, a, [f"map (it was made for map {meta['map_name']!r}, not {want.name!r})"]
+                return m, meta, a, [f"map (it was made for map {meta['map_name']!r}, not {want.name!r})"], None
         changed = [what for what, now, then in (
             ("camera settings", dataclasses.asdict(CameraSettings()), meta["camera"]),
             ("robot settings", dataclasses.asdict(RobotSettings()), meta["robot"]),
@@ -506,9 +533,11 @@ def load_robot(path, map=None, progress=None) -> tuple:
             declared = json.loads(json.dumps(behaviour_declaration(registry[name])[0]))       # tuples as lists
             if declared != meta["behaviours"][name]["declared"]:
                 changed.append(f"behaviour {name}")
-        return m, meta, a, changed
+        # version 2 keeps its whole image module; version 1 its recipe (trained again below)
+        pim = _pim_from(a, meta["pim"], a["region_confusion"]) if int(a["version"]) >= 2 and not changed else None
+        return m, meta, a, changed, pim
 
-    m, meta, arrays, changed = read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
+    m, meta, arrays, changed, pim = read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
                                                 "from save_robot or `navmem demo --save-robot`", build)
     if changed:
         raise NavmemError(f"{path}: this robot is stale: the {', '.join(changed)} changed since it was made")
@@ -519,13 +548,15 @@ def load_robot(path, map=None, progress=None) -> tuple:
                     for name, b in meta["behaviours"].items()}
     except TypeError as err:
         raise NavmemError(f"{path}: this robot is stale: its settings no longer fit ({err})") from None
-    pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
-    vq, saved = pim.view.vq, [arrays[k] for k in ("view_codebook", "view_mean", "view_scale")]
-    if not _same_view_classes(vq, *saved):
-        raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes of view")
-    # Its tables learned with the saved classes of view: use them to the bit (another machine's floating
-    # point moves the View Classifier trained again by about 1e-6).
-    pim.view.vq = KohonenVQ(*saved, counts=vq.counts)
+    if pim is None:
+        pim = train_pim(m, meta["pim_seed"], data, region, view, progress=progress)
+        vq, saved = pim.view.vq, [arrays[k] for k in ("view_codebook", "view_mean", "view_scale")]
+        if not _same_view_classes(vq, *saved):
+            raise NavmemError(f"{path}: this robot is stale: the image module trained today gives other classes "
+                              "of view")
+        # Its tables learned with the saved classes of view: use them to the bit (another machine's floating
+        # point moves the View Classifier trained again by about 1e-6).
+        pim.view.vq = KohonenVQ(*saved, counts=vq.counts)
     perceive = PIMPerception(pim, region="truth", view="truth")
     registry = behaviour_registry()
     learners = {}

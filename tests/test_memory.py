@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from helpers import rotate_map, turned_side
 
 import navmem
-from helpers import rotate_map, turned_side
 
 # A small alike map: a loop of four curves with a corridor on two sides, one palette.
 SMALL = "┌─┐\n│.│\n└─┘\n\npalettes:\n* sand\n"

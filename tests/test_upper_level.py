@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from helpers import rotate_map, turned_side
 
 import navmem
-from helpers import rotate_map, turned_side
 from navmem import CoordinatorSettings, GroundTruthPerception, NavmemError
 
 PAPER = navmem.load_map("paper")

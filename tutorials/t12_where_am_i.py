@@ -72,7 +72,9 @@ for place in [("9", "S"), ("9", "E"), ("7", "E"), ("5", "W")]:
 # floored at 2% here, the coordinator floors at 0.5%: a misread must never
 # make the true place impossible). The
 # robot starts in region 18, having come in from the south, and does not know
-# it: the belief is uniform. It drives north three times, then east twice.
+# it: the belief is uniform. It has no compass: it knows only which way it
+# left each region relative to facing in (its odometry tells it), here
+# straight on three times, then right, then straight on.
 
 # %%
 place_class = [classes.index(navmem.class_of_region(paper, *x)) for x in where]
@@ -81,17 +83,18 @@ belief = navmem.start_belief(paper)                       # uniform: nothing kno
 true = ("18", "S")
 belief = navmem.belief_update(belief, L[place_class[where.index(true)]])
 beliefs, truths, titles = [belief], [true[0]], ["at the start"]
-for side in "NNNEE":
+for exit in ("straight", "straight", "straight", "right", "straight"):
+    side = navmem.exit_side(true[1], exit)                 # the side that is, which only the simulator knows
     across = paper.neighbours(true[0])[side]
-    true = (across.label, {"N": "S", "S": "N", "E": "W", "W": "E"}[side])
-    belief = navmem.belief_predict(belief, navmem.place_transition(paper, side))   # moved: left by `side`
+    true = (across.label, navmem.OPPOSITE_SIDE[side])
+    belief = navmem.belief_predict(belief, navmem.place_transition(paper, exit))   # moved: left by `exit`
     seen = place_class[where.index(true)]
     belief = navmem.belief_update(belief, L[seen])                                # looked
     beliefs.append(belief)
     truths.append(true[0])
-    titles.append(f"left by {side}, saw {classes[seen]}")
+    titles.append(f"went {exit}, saw {classes[seen]}")
     best = where[int(np.argmax(belief))]
-    print(f"left by {side}: saw {classes[seen]!r}; most likely {best} with {belief.max():.2f} (truly {true})")
+    print(f"went {exit}: saw {classes[seen]!r}; most likely {best} with {belief.max():.2f} (truly {true})")
 save(lab.plot_belief_steps(paper, beliefs, truths, titles), "t12_belief_by_hand.png")
 
 # %% [markdown]
@@ -105,11 +108,10 @@ save(lab.plot_belief_steps(paper, beliefs, truths, titles), "t12_belief_by_hand.
 
 # %%
 print(f"entropy after the first look: {navmem.belief_entropy(beliefs[0]):.2f} bits")
-for side in "NESW":
-    T = navmem.place_transition(paper, side)
-    print(f"  leave by {side}: expected entropy after the crossing "
-          f"{navmem.expected_entropy(beliefs[0], T, L):.2f} bits")
-moves = {side: navmem.place_transition(paper, side) for side in "NESW"}
+table = navmem.place_moves(paper)          # where each place leads by each exit: one number a place
+moves = {exit: table[:, k] for k, exit in enumerate(navmem.RELATIVE_EXITS)}
+for exit, across in moves.items():
+    print(f"  go {exit}: expected entropy after the crossing {navmem.expected_entropy(beliefs[0], across, L):.2f} bits")
 print("the information move:", navmem.information_move(beliefs[0], moves, L))
 
 # %% [markdown]
@@ -134,7 +136,7 @@ print(lab.upper_aliasing(twins)["verdict"])
 # activation it predicts and updates. It reads the class of region squared
 # up: past a border it spins in place to face straight in from the side it
 # crossed, and looks once (`CoordinatorSettings.region_look`; at an unknown
-# start it faces the nearest compass direction first, `face_in`). We record
+# start it faces the nearest wall axis first, `face_in`). We record
 # the belief after every crossing.
 
 # %%
@@ -148,11 +150,11 @@ steps = []
 def watch(world, moment):
     """After every decision: note the belief once a new region has been entered (from the next activation)."""
     if moment.ended and moment.decision == 1:
-        steps.append((coordinator.belief.copy(), world.region.label))
+        steps.append((coordinator.belief.p.copy(), world.region.label))
 
 
 task = coordinator.navigate("18", "16", known=False, entry="S", watch=watch)
-steps.append((coordinator.belief.copy(), coordinator.world.region.label))
+steps.append((coordinator.belief.p.copy(), coordinator.world.region.label))
 print(f"from region 18 to 16, start unknown: {'reached' if task.success else 'failed'} in {task.activations} "
       f"activations; certain and right after {task.localised} crossings")
 shown = steps[:8]
