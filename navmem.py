@@ -2579,10 +2579,14 @@ def places(map: Map) -> tuple:
 
 def start_belief(map: Map, start=None, entry: str | None = None) -> np.ndarray:
     """The belief before any move: certain at (start, entry) when both are known, uniform over the
-    start's sides when only the region is, uniform over every place when nothing is."""
+    start's sides when only the region is, over the places entered by ``entry`` when only the side
+    is (a compass tells it), over every place when nothing is."""
     where = places(map)
     if start is None:
-        return np.full(len(where), 1.0 / len(where))
+        mask = np.array([entry is None or side == entry for _, side in where], float)
+        if not mask.any():
+            raise NavmemError(f"no region of map {map.name!r} can be entered by side {entry!r}")
+        return mask / mask.sum()
     label = (start if isinstance(start, Region) else map.region(start)).label    # one the map lacks: an error
     if entry is not None and (label, entry) not in where:
         raise NavmemError(f"region {label} cannot be entered by side {entry!r}; its sides are "
@@ -4055,7 +4059,8 @@ class Coordinator:
             belief.reset(start, entry)
         else:
             steps += self.square_up() if s.face_in else 0
-            belief.reset()
+            behind = self.compass_side(self.wall_axis(self.odometry()[2]), "back") if s.compass else None
+            belief.reset(None, behind)                       # with a compass it knows the side behind it
             belief.update(self._look(sim))
         *entered, heading = self.odometry()                        # where it came in, in its own frame
         facing_in = self.wall_axis(heading)                          # and straight in
