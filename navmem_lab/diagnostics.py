@@ -34,12 +34,15 @@ from navmem import (
     Region,
     Update,
     World,
+    behaviour_fits,
     behaviour_registry,
     cast_rays,
     check_range,
     class_of_region,
+    classes_of_region,
     load_map,
     places,
+    relative_side,
     scenarios,
 )
 from navmem_lab.training import TrainedPIM, check_trained, make_view_data
@@ -282,97 +285,322 @@ def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None
             "needs_memory": needed, "verdict": verdict}
 
 
-# -- The upper level: which starts can be told apart ----------------------------
-# A place is (region, side entered by); the robot sees the class of region on
-# entering (perfect percepts here) and knows which side it left by (a compass).
-# It moves on through any open side but the one it came in by (no behaviour
-# turns back); a place it may be in that has that side closed is ruled out, one
-# that has it open moves across it (as the belief's place_transition does).
+# -- The upper level: the exact yardstick ---------------------------------------
+# A place is (region, side entered by). On entering one the robot sees its
+# class of region (perfect percepts here), which tells the kind of region and
+# which of left, straight on and right are open. Without a compass (the paper's
+# robot) its moves are the relative exits left, straight, right and back (back:
+# out by the side it came in by); with one (an easier variant) they are the
+# sides N, E, S, W, and it knows the side it came in by from the start. A move
+# is allowed where some crossing behaviour of the registry drives it: the
+# turn-back at a dead end too, never a go-away.
+#
+# What the robot knows is a set S of places, those consistent with everything it
+# saw: at an unknown start every place of the start's class of region (with the
+# compass: entered by the start's side). A move m and the class c seen after it
+# take S to {the place across m from y : y in S, m allowed at y, that place of
+# class c}. No two places of S lead to one place (a region is entered by a side
+# from one neighbour only), so a uniform prior over S stays uniform.
+#
+# The yardstick searches these sets exhaustively:
+#   truth_aware  a policy that knows the true place and only has to make S a
+#                single place: breadth first over (true place, S); a lower bound
+#   worst        the best policy that does not (its move depends on S alone),
+#                worst case over the true place: by levels, the sets certain at
+#                once, then those with a move all of whose outcomes are in an
+#                earlier level, ... until none is added (never: None)
+#   expected     that policy's expected crossings under a uniform prior over S,
+#                by value iteration over the graph of sets (it can have cycles),
+#                from the worst case down
+# and, for arrival, the same with "certain" read as "every place of S is in the
+# target region".
+
+RELATIVE_MOVES = ("left", "straight", "right", "back")
+"""The moves of a robot without a compass, in the order ties are broken: the relative exits."""
+COMPASS_MOVES = tuple("NESW")
+"""The moves of a robot with a compass: the sides it leaves by."""
 
 
-def _place_moves(m: Map):
-    """(classes, moves, across): class of region of every place, the sides it can move on by, and
-    across[x][side] = the place across that side (None where it is a wall)."""
+class _Places(NamedTuple):
+    """A map's places as the search needs them: by index."""
+
+    where: tuple
+    """The places (region label, side entered by), as navmem.places orders them."""
+    classes: tuple
+    """Class of region of each place."""
+    moves: tuple
+    """moves[k] = {move: index of the place it leads to}, the allowed moves of place k in move order."""
+    starts: tuple
+    """starts[k] = the set S of a robot that starts at place k not knowing where it is."""
+
+
+def _places(m: Map, compass: bool) -> _Places:
+    """The places of map m and their moves, without or with the compass."""
     where = places(m)
     index = {x: k for k, x in enumerate(where)}
-    classes = [class_of_region(m, label, side) for label, side in where]
-    across = []
-    for label, _ in where:
-        nb = m.neighbours(label)
-        across.append({s: (index[(nb[s].label, OPPOSITE_SIDE[s])] if s in nb else None) for s in "NESW"})
-    moves = [[s for s in "NESW" if across[k][s] is not None and s != where[k][1]] for k in range(len(where))]
-    return classes, moves, across
+    classes = tuple(class_of_region(m, label, side) for label, side in where)
+    crossing = [b for b in behaviour_registry() if b.exit != "away"]
+    moves = []
+    for label, entry in where:
+        region, across = m.region(label), m.neighbours(label)
+        out = {}
+        for side in "NESW":
+            if side in across and any(behaviour_fits(b, region, entry, side) for b in crossing):
+                out[side if compass else relative_side(entry, side)] = index[(across[side].label, OPPOSITE_SIDE[side])]
+        order = COMPASS_MOVES if compass else RELATIVE_MOVES
+        moves.append({move: out[move] for move in order if move in out})
+    alike = {}
+    for k, (_, side) in enumerate(where):
+        alike.setdefault((classes[k], side if compass else None), []).append(k)
+    starts = tuple(frozenset(alike[(classes[k], side if compass else None)]) for k, (_, side) in enumerate(where))
+    return _Places(where, classes, tuple(moves), starts)
 
 
-def indistinguishable(map="paper") -> dict:
-    """{place: the other places that no sequence of percepts and moves from it ever tells it apart
-    from}: a robot starting at the place can never be certain of it.
-
-    The largest relation in which x and y differ, show the same class of region, and every move
-    of x can be made from y too, leading to two places that again differ and are again related
-    (two places that a move leads to the same place are told apart: after it the place is sure)."""
-    m = map if isinstance(map, Map) else load_map(map)
-    classes, moves, across = _place_moves(m)
-    n = len(classes)
-    alike = {(x, y) for x in range(n) for y in range(n) if x != y and classes[x] == classes[y]}
-    changed = True
-    while changed:
-        changed = False
-        for x, y in sorted(alike):
-            if any(across[y][s] is None or (across[x][s], across[y][s]) not in alike for s in moves[x]):
-                alike.discard((x, y))
-                changed = True
-    where = places(m)
-    return {where[x]: [where[y] for y in range(n) if (x, y) in alike] for x in range(n)}
+def place_moves(map="paper", compass: bool = False) -> dict:
+    """{place: {move: the place it leads to}}: the moves some crossing behaviour can drive from each
+    place (region, side entered by), the turn-back at a dead end included. Without the compass a
+    move is a relative exit (RELATIVE_MOVES), with it a side (COMPASS_MOVES)."""
+    g = _places(map if isinstance(map, Map) else load_map(map), compass)
+    return {x: {move: g.where[y] for move, y in g.moves[k].items()} for k, x in enumerate(g.where)}
 
 
-def localisation_crossings(map="paper") -> dict:
-    """{place: the fewest region crossings after which a robot starting there (entering it) can be
-    certain of its place, with perfect percepts and the best moves; None if it never can}.
+def _after(g: _Places, S: frozenset, move, seen) -> frozenset:
+    """The set S after ``move`` when the class of region ``seen`` is seen: the places across the move
+    from a place of S where it is allowed, that show that class."""
+    return frozenset(g.moves[y][move] for y in S if move in g.moves[y] and g.classes[g.moves[y][move]] == seen)
 
-    Breadth first over (true place, places it may still be in): start with the places of the
-    start's class of region; every move keeps the places that can make it and see what is seen."""
-    m = map if isinstance(map, Map) else load_map(map)
-    classes, moves, across = _place_moves(m)
-    out = {}
-    for start, place in enumerate(places(m)):
-        state = (start, frozenset(y for y in range(len(classes)) if classes[y] == classes[start]))
-        frontier, seen, depth, found = [state], {state}, 0, None
-        while frontier and found is None:
+
+def _set_graph(g: _Places) -> dict:
+    """{S: {move: ((share, S'), ...)}} over every set reachable from a start: the moves allowed at every
+    place of S, and for each class of region it can show next, the share of S's places that show it and
+    the set then."""
+    graph, todo = {}, sorted(set(g.starts), key=sorted)
+    while todo:
+        S = todo.pop()
+        if S in graph:
+            continue
+        ys = sorted(S)
+        options = {}
+        for move in g.moves[ys[0]]:
+            if not all(move in g.moves[y] for y in ys):
+                continue
+            split = {}
+            for y in ys:
+                split.setdefault(g.classes[g.moves[y][move]], []).append(g.moves[y][move])
+            options[move] = tuple((len(v) / len(S), frozenset(v)) for v in split.values())
+            todo.extend(S2 for _, S2 in options[move] if S2 not in graph)
+        graph[S] = options
+    return graph
+
+
+def _worst_case(graph: dict, stop) -> dict:
+    """{S: the fewest crossings the best policy on S alone needs, whatever the true place, until stop(S)}
+    for every set where that is finite (the others are left out): by levels."""
+    worst = {S: 0 for S in graph if stop(S)}
+    level = 0
+    while True:
+        level += 1
+        new = [S for S, options in graph.items() if S not in worst
+               and any(all(S2 in worst for _, S2 in outcomes) for outcomes in options.values())]
+        if not new:
+            return worst
+        worst.update(dict.fromkeys(new, level))
+
+
+def _expected(graph: dict, stop, worst: dict) -> tuple:
+    """({S: the least expected crossings until stop, uniform prior over S}, {S: the move of the policy that
+    takes them}) for every set of ``worst``: value iteration from the worst case (an upper bound) down,
+    over the moves all of whose outcomes can stop."""
+    value = {S: float(k) for S, k in worst.items()}
+    usable = {S: [(move, outcomes) for move, outcomes in graph[S].items() if all(S2 in worst for _, S2 in outcomes)]
+              for S in worst if not stop(S)}
+
+    def cost(outcomes):
+        return 1.0 + sum(share * value[S2] for share, S2 in outcomes)
+
+    change = 1.0
+    while change > 1e-12:
+        change = 0.0
+        for S, options in usable.items():
+            best = min(cost(outcomes) for _, outcomes in options)
+            change, value[S] = max(change, value[S] - best), best
+    policy = {}
+    for S, options in usable.items():              # the first move (in move order) that is as good as any
+        policy[S] = next(move for move, outcomes in options if cost(outcomes) <= value[S] + 1e-9)
+    return value, policy
+
+
+def _follow(g: _Places, policy: dict, stop, x: int) -> int:
+    """The crossings a policy on S alone takes from the true start x until stop."""
+    S, crossings = g.starts[x], 0
+    while not stop(S):
+        move = policy[S]
+        x = g.moves[x][move]
+        S, crossings = _after(g, S, move, g.classes[x]), crossings + 1
+    return crossings
+
+
+def _truth_aware(g: _Places) -> list:
+    """The fewest crossings to make S a single place, for a policy that knows the true place: breadth
+    first over (true place, S), from each start; None where no moves ever do."""
+    out = []
+    for x in range(len(g.where)):
+        frontier, depth, found = [(x, g.starts[x])], 0, None
+        seen = set(frontier)
+        while frontier:
             if any(len(S) == 1 for _, S in frontier):
                 found = depth
                 break
             nxt = []
-            for x, S in frontier:
-                for s in moves[x]:
-                    x2 = across[x][s]
-                    S2 = frozenset(across[y][s] for y in S if across[y][s] is not None
-                                   and classes[across[y][s]] == classes[x2])
-                    if (x2, S2) not in seen:
-                        seen.add((x2, S2))
-                        nxt.append((x2, S2))
+            for y, S in frontier:
+                for move, y2 in g.moves[y].items():
+                    state = (y2, _after(g, S, move, g.classes[y2]))
+                    if state not in seen:
+                        seen.add(state)
+                        nxt.append(state)
             frontier, depth = nxt, depth + 1
-        out[place] = found
+        out.append(found)
     return out
 
 
-def upper_aliasing(map="paper") -> dict:
-    """The upper-level aliasing of a map: 'crossings' (localisation_crossings), 'alike'
-    (indistinguishable: the places that have twins, with them), 'never' (places that can never be
-    certain), 'needs_landmark' (True when there are any) and 'verdict', one line."""
+def localisation_crossings(map="paper", compass: bool = False) -> dict:
+    """{place: the fewest region crossings after which a robot that starts there (entering it) and knows
+    the truth can make the places consistent with what it saw a single one; None if no moves ever do}.
+
+    A lower bound on any policy's crossings until certain (perfect percepts); without the compass by
+    default, the paper's robot. See localisation_yardstick for the best policy that does not know the
+    truth.
+    """
+    g = _places(map if isinstance(map, Map) else load_map(map), compass)
+    return dict(zip(g.where, _truth_aware(g)))
+
+
+def localisation_yardstick(map="paper", compass: bool = False) -> dict:
+    """The crossings until the place is certain, from each start place, with perfect percepts: the
+    exact figures of an exhaustive search over the sets of places consistent with what was seen.
+
+    Returns a dict, each figure {place: value}: 'truth_aware' (localisation_crossings: a policy that
+    knows the truth; a lower bound), 'worst' (the best policy that does not, its move a function of
+    the set alone: the worst case over the true places of the start's set; map_minimum), 'expected'
+    (the least expected crossings of such a policy, uniform over the start's set: the same for every
+    place of that set), 'taken' (the crossings the policy with that least expectation takes from this
+    true start); None where it can never be certain. Also 'map', 'compass', 'places', 'sets' (how many
+    sets the search went through).
+    """
     m = map if isinstance(map, Map) else load_map(map)
-    crossings = localisation_crossings(m)
+    g = _places(m, compass)
+    graph = _set_graph(g)
+
+    def certain(S):
+        return len(S) == 1
+
+    worst = _worst_case(graph, certain)
+    value, policy = _expected(graph, certain, worst)
+    fits = [g.starts[x] in worst for x in range(len(g.where))]
+    return {"map": m.name, "compass": compass, "places": len(g.where), "sets": len(graph),
+            "truth_aware": dict(zip(g.where, _truth_aware(g))),
+            "worst": {x: worst.get(g.starts[k]) for k, x in enumerate(g.where)},
+            "expected": {x: value.get(g.starts[k]) for k, x in enumerate(g.where)},
+            "taken": {x: _follow(g, policy, certain, k) if fits[k] else None for k, x in enumerate(g.where)}}
+
+
+def map_minimum(map="paper", compass: bool = False) -> dict:
+    """The map's minimum: {place: the crossings the best policy that does not know the truth needs, in the
+    worst case, until a robot that starts there not knowing where it is is certain of its place}
+    (localisation_yardstick's 'worst'; None where it never can be). Perfect percepts, no compass by
+    default."""
+    return localisation_yardstick(map, compass)["worst"]
+
+
+def arrival_yardstick(map="paper", compass: bool = False) -> dict:
+    """The crossings until the robot stops, certain to be at the target, with perfect percepts: for every
+    start place (not knowing it) and every other region as the target, the best policy that does not
+    know the truth, stopping as soon as every place consistent with what it saw is in the target region.
+
+    Returns a dict: 'expected' {(place, target label): the least expected crossings, uniform over the
+    start's set; None where it can never be certain to be there}, 'taken' {(place, target label): the
+    crossings that policy takes from this true start}, 'mean' (of 'expected' over the pairs where it is
+    finite; None if none is), 'pairs' and 'reachable' (how many pairs there are, and finite), 'map',
+    'compass'.
+    """
+    m = map if isinstance(map, Map) else load_map(map)
+    g = _places(m, compass)
+    graph = _set_graph(g)
+    expected, taken = {}, {}
+    for region in m.regions:
+        target = region.label
+
+        def there(S, target=target):
+            return all(g.where[y][0] == target for y in S)
+
+        worst = _worst_case(graph, there)
+        value, policy = _expected(graph, there, worst)
+        for k, x in enumerate(g.where):
+            if x[0] != target:
+                fits = g.starts[k] in worst
+                expected[(x, target)] = value[g.starts[k]] if fits else None
+                taken[(x, target)] = _follow(g, policy, there, k) if fits else None
+    finite = [v for v in expected.values() if v is not None]
+    return {"map": m.name, "compass": compass, "expected": expected, "taken": taken,
+            "mean": float(np.mean(finite)) if finite else None, "pairs": len(expected), "reachable": len(finite)}
+
+
+def indistinguishable(map="paper", compass: bool = False) -> dict:
+    """{place: the other places of its start set that no sequence of percepts and moves from it ever tells
+    it apart from}: a robot starting at the place can never be certain of it.
+
+    The largest relation in which x and y differ, show the same class of region (and, with the compass,
+    were entered by the same side), allow the same moves, and every move leads to two places that are
+    again related."""
+    m = map if isinstance(map, Map) else load_map(map)
+    g = _places(m, compass)
+    alike = {(x, y) for x in range(len(g.where)) for y in g.starts[x]
+             if x != y and g.moves[x].keys() == g.moves[y].keys()}
+    changed = True
+    while changed:
+        changed = False
+        for x, y in sorted(alike):
+            if any((g.moves[x][move], g.moves[y][move]) not in alike for move in g.moves[x]):
+                alike.discard((x, y))
+                changed = True
+    return {p: [g.where[y] for y in sorted(g.starts[x]) if (x, y) in alike] for x, p in enumerate(g.where)}
+
+
+def _spread(values) -> str:
+    """'a to b, median c' of the finite values; 'never' if there are none."""
+    known = [v for v in values if v is not None]
+    if not known:
+        return "never"
+    if min(known) == max(known):
+        return f"{min(known):g} from every start"
+    return f"{min(known):g} to {max(known):g}, median {float(np.median(known)):g}"
+
+
+def upper_aliasing(map="paper") -> dict:
+    """The upper-level aliasing of a map, without and with the compass: 'yardstick' and 'arrival'
+    ({False: ..., True: ...} of localisation_yardstick and arrival_yardstick), 'alike' (indistinguishable,
+    without the compass: the places that have twins, with them), 'never' (the places that can never be
+    certain without the compass), 'needs_landmark' (True when there are any), 'classes' (how many classes of
+    region the map shows) and 'verdict', one line."""
+    m = map if isinstance(map, Map) else load_map(map)
+    yardstick = {c: localisation_yardstick(m, c) for c in (False, True)}
+    arrival = {c: arrival_yardstick(m, c) for c in (False, True)}
     alike = {x: ys for x, ys in indistinguishable(m).items() if ys}
-    never = [x for x, k in crossings.items() if k is None]
-    known = [k for k in crossings.values() if k is not None]
-    verdict = (f"map {m.name!r}: {len(crossings)} places (region, side entered by); "
-               + (f"certain after {min(known)} to {max(known)} crossings (median {float(np.median(known)):g})"
-                  if known else "none can ever be certain"))
-    if never:
-        verdict += (f"; {len(never)} places no percepts and moves can ever tell apart (needs a landmark): "
-                    + ", ".join(f"{label}{side}" for label, side in never[:8]) + (" ..." if len(never) > 8 else ""))
-    return {"map": m.name, "crossings": crossings, "alike": alike, "never": never, "needs_landmark": bool(never),
-            "verdict": verdict}
+    worst = yardstick[False]["worst"]
+    never = [x for x, k in worst.items() if k is None]
+    n = len(worst)
+    if len(never) == n:
+        verdict = (f"map {m.name!r}: without the compass no start can ever be certain of its place: none of its {n} "
+                   "places can be told apart from all the others by any percepts and moves (it needs a landmark)")
+    else:
+        verdict = (f"map {m.name!r}: without the compass the best policy is certain of its place after "
+                   f"{_spread(worst.values())} crossings (worst case from each start)")
+        if never:
+            verdict += (f"; {len(never)} starts no percepts and moves can ever tell apart (they need a landmark): "
+                        + ", ".join(f"{label}{side}" for label, side in never[:8]) + (" ..." if len(never) > 8 else ""))
+    verdict += f"; with the compass after {_spread(yardstick[True]['worst'].values())}"
+    return {"map": m.name, "places": n, "classes": len(classes_of_region(m)), "yardstick": yardstick,
+            "arrival": arrival, "alike": alike, "never": never, "needs_landmark": bool(never), "verdict": verdict}
 
 
 def format_aliasing(r: dict) -> str:
@@ -394,14 +622,48 @@ def format_aliasing(r: dict) -> str:
 
 
 def format_upper_aliasing(r: dict) -> str:
-    """upper_aliasing()'s figures as `navmem aliasing --upper` prints them: the crossings from every start
-    place (region + side entered by), the starts that need a landmark, and the verdict."""
-    lines = [f"map {r['map']}: region crossings until the place is certain, from each start (region + side "
-             f"entered by; '-' never: needs a landmark)"]
+    """upper_aliasing()'s figures as `navmem aliasing --upper` prints them: the yardstick without and with
+    the compass, the crossings from every start place (region + side entered by), the twins that need a
+    landmark, and the verdict."""
+    y, a = r["yardstick"], r["arrival"]
+
+    def mean(values):
+        known = [v for v in values if v is not None]
+        return f"{np.mean(known):.2f}" if known else "never"
+
+    def arrival(c):
+        if a[c]["mean"] is None:
+            return "never"
+        return f"{a[c]['mean']:.2f}" + ("" if a[c]["reachable"] == a[c]["pairs"] else
+                                        f" ({a[c]['reachable']} of {a[c]['pairs']})")
+
+    rows = [("until certain of the place:", "", ""),
+            ("  knowing the truth (a lower bound)", _spread(y[False]["truth_aware"].values()),
+             _spread(y[True]["truth_aware"].values())),
+            ("  the best policy not knowing it, worst case", _spread(y[False]["worst"].values()),
+             _spread(y[True]["worst"].values())),
+            ("  that policy on average, expected", mean(y[False]["expected"].values()),
+             mean(y[True]["expected"].values())),
+            ("until it stops, certain, at the target:", "", ""),
+            (f"  the best policy, expected (mean of {a[False]['pairs']} pairs)", arrival(False), arrival(True))]
+    lines = [f"map {r['map']}: {r['places']} places (region, side entered by), {r['classes']} classes of region; "
+             "region crossings with perfect percepts",
+             f"  {'':50s} {'without compass':>20s}  {'with compass':>20s}"]
+    lines += [f"  {name:50s} {off:>20s}  {on:>20s}".rstrip() for name, off, on in rows]
+    lines.append("  from each start, without the compass then with it: knowing the truth / the best policy's worst "
+                 "case / what it takes ('-' never)")
     by_region = {}
-    for (label, side), k in r["crossings"].items():
-        by_region.setdefault(label, []).append(f"{side} {'-' if k is None else k}")
+    for x in y[False]["worst"]:
+        cells = ["/".join("-" if y[c][f][x] is None else str(y[c][f][x]) for f in ("truth_aware", "worst", "taken"))
+                 for c in (False, True)]
+        by_region.setdefault(x[0], []).append(f"{x[1]} {cells[0]} {cells[1]}")
     lines += [f"  region {label:>4s}: " + ", ".join(cells) for label, cells in by_region.items()]
-    lines += [f"  start {label}{side} cannot be told apart from " + ", ".join(f"{a}{b}" for a, b in twins)
-              + ": needs a landmark" for (label, side), twins in r["alike"].items()]
+    told, groups = set(), []
+    for x, twins in r["alike"].items():                 # each group of twins once
+        if x not in told:
+            told.update([x, *twins])
+            groups.append(" = ".join(f"{label}{side}" for label, side in [x, *twins]))
+    if groups:
+        lines.append("  without the compass no percepts and moves ever tell these starts apart (each needs a "
+                     "landmark): " + ", ".join(groups))
     return "\n".join(lines + [r["verdict"]])
