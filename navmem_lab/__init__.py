@@ -10,7 +10,7 @@ navmem.py is the paper; this package stands beside it, one module per job:
     curves ....... learning curves over seeds: their intervals, AUC, effects against a
                    baseline, the learning report
     stats ........ the intervals: Student's t, the bootstrap, Wilson (and the normal quantile)
-    diagnostics .. aliasing (which situations need memory; which starts need a landmark),
+    diagnostics .. aliasing (which situations need memory; which starts need a landmark; the exact yardstick),
                    looking inside learners
     localisation . where am I: navigation and self-localisation figures over seeds
     plots ........ Q-tables, Dyna traces, activations, codebooks, confusion, sweeps;
@@ -107,15 +107,21 @@ from navmem_lab.demos import (
 )
 from navmem_lab.diagnostics import (
     AMBIGUOUS_SHARE,
+    COMPASS_MOVES,
     MEMORY_GAIN,
+    RELATIVE_MOVES,
     AliasingRow,
     aliasing,
+    arrival_yardstick,
     dyna_steps,
     format_aliasing,
     format_upper_aliasing,
     indistinguishable,
     localisation_crossings,
+    localisation_yardstick,
+    map_minimum,
     percept_mixing,
+    place_moves,
     upper_aliasing,
     view_class_map,
     wall_distance,
@@ -276,7 +282,8 @@ __all__ = [
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
-    "format_aliasing", "format_upper_aliasing",
+    "format_aliasing", "format_upper_aliasing", "RELATIVE_MOVES", "COMPASS_MOVES", "place_moves",
+    "localisation_yardstick", "map_minimum", "arrival_yardstick",
     # localisation
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
     "localisation_figures", "localisation_inputs", "format_localisation_figures", "trajectory_frames",

@@ -315,9 +315,11 @@ def _add_aliasing(sub) -> None:
                    "not with --upper)")
     q.add_argument("--behaviours", nargs="+", metavar="NAME", help="only these behaviours (not with --upper)")
     q.add_argument("--upper", action="store_true",
-                   help="the upper level instead, for every bundled map (or --map given): from each start "
-                   "(region, side entered by), the region crossings needed until the place is certain with "
-                   "perfect percepts, and the starts no percepts and moves can tell apart (they need a landmark)")
+                   help="the upper level instead, for every bundled map (or --map given), without and with a "
+                   "compass: from each start (region, side entered by), the region crossings until the place is "
+                   "certain with perfect percepts (knowing the truth; the best policy not knowing it, worst case "
+                   "and expected), the expected crossings until it stops certain at a target, and the starts no "
+                   "percepts and moves can tell apart (they need a landmark)")
     q.add_argument("-o", "--output", help="also draw the plot into this PNG file (with --upper: also write the "
                    "text printed into this text file, e.g. upper.txt)")
     q.add_argument("--quiet", action="store_true", help="print no progress")

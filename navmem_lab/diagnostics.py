@@ -3,14 +3,22 @@
 aliasing() enumerates the situations of every behaviour's scenarios and tells which ones look
 alike but need different actions: where a behaviour needs the turned-angle memory.
 dyna_steps() groups a Dyna update trace by decision; view_class_map() and wall_distance() show
-what the View Classifier's classes stand for. upper_aliasing() does the same at the upper level:
-from each place, how many region crossings until the place is certain with perfect percepts, and
-which places no sequence of percepts and moves can tell apart (they need a landmark).
-format_aliasing() and format_upper_aliasing() write both as `navmem aliasing` prints them.
+what the View Classifier's classes stand for. The upper level's exact yardstick, with perfect
+percepts and without a compass (the paper's robot) unless asked: localisation_yardstick() (from
+each start, the crossings until the place is certain, for a policy that knows the truth,
+localisation_crossings(), and for the best that does not, worst case, map_minimum(), and
+expected), arrival_yardstick() (the expected crossings until it stops, certain, at a target) and
+indistinguishable() (the starts no percepts and moves can tell apart: they need a landmark);
+upper_aliasing() gathers them without and with the compass. format_aliasing() and
+format_upper_aliasing() write both levels as `navmem aliasing` prints them.
+
+Moved names (issue 22): localisation_crossings, indistinguishable and upper_aliasing assumed a
+compass and no turn-back; they take ``compass`` now (off by default) and allow every move a
+crossing behaviour drives. "The map's minimum" is map_minimum, not localisation_crossings.
 
 Uses from navmem.py: World, cast_rays and the contact sensors (2, 3), GroundTruthPerception,
-scenarios and the sides of a tile (8. Coordinator), the behaviour registry (7), the
-ProcessingImageModule (4), the turned-angle classes (6. Memory), Update
+scenarios, relative_side, behaviour_fits and the sides of a tile (8. Coordinator), the behaviour
+registry (7), the ProcessingImageModule (4), the turned-angle classes (6. Memory), Update
 (5. Learning core), places and class_of_region (1. Map, 6. Memory); from the lab: make_view_data
 (training).
 """
