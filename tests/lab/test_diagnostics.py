@@ -1,6 +1,9 @@
 """navmem_lab.diagnostics: aliasing (which situations need memory, on cases where the answer is known),
 and looking inside learners (the trace of every update, cut into Dyna steps)."""
+import functools
+import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -152,26 +155,77 @@ def test_dyna_steps_refuses_a_trace_that_starts_with_planning():
         lab.dyna_steps([Update("planning", (0, 0, 0), 1, 0.0, 1.0)])
 
 
-# -- the upper level: which starts can be told apart ----------------------------
+# -- the upper level: the exact yardstick ------------------------------------------
 
 TWIN_LOOPS = "┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n"      # two identical loops side by side, not joined
+HOOK = "╶┐\n.╵\n\npalettes:\n* sand\n"                 # dead end 1 (open east), curve 2, dead end 3 (open north)
+TAILED_LOOP = "┌┬┐\n└┘╵\n\npalettes:\n* sand\n"         # a loop of four, with a tail to a dead end
+TREE = "╶┬┐.\n.╵└╴\n\npalettes:\n* sand\n"              # a three-way with branches to three dead ends
+
+
+def test_the_relative_moves_match_a_hand_built_table():
+    """By hand on HOOK: into curve 2 by its west side (facing east) the open south side is on the right;
+    the dead ends are left by turning back, the way the robot came in."""
+    m = navmem.parse_map(HOOK, name="hook")
+    assert lab.place_moves(m) == {("1", "E"): {"back": ("2", "W")}, ("2", "W"): {"right": ("3", "N")},
+                                  ("3", "N"): {"back": ("2", "S")}, ("2", "S"): {"left": ("1", "E")}}
+    assert lab.place_moves(m, compass=True) == {("1", "E"): {"E": ("2", "W")}, ("2", "W"): {"S": ("3", "N")},
+                                                ("3", "N"): {"N": ("2", "S")}, ("2", "S"): {"W": ("1", "E")}}
+
+
+@pytest.mark.parametrize("name", ["paper", "maze", "tmaze"])
+def test_the_relative_moves_are_the_compass_moves_rotated(name):
+    relative, compass = lab.place_moves(name), lab.place_moves(name, compass=True)
+    assert relative.keys() == compass.keys() == set(navmem.places(navmem.load_map(name)))
+    for (label, entry), moves in compass.items():
+        assert {navmem.relative_side(entry, side): y for side, y in moves.items()} == relative[(label, entry)]
+        assert all(move != "back" for move in relative[(label, entry)]) or navmem.load_map(name).region(
+            label).kind == "dead_end"                   # turning back: at a dead end only
+
+
+def test_a_dead_end_is_left_by_turning_back_and_every_maze_start_can_be_told():
+    m = navmem.parse_map(HOOK, name="hook")
+    # by hand: from a dead end (1E or 3N, one class) the only move is back, into the curve, which shows
+    # which dead end it was (curve right from 1, curve left from 3); a curve start is certain at once
+    y = lab.localisation_yardstick(m)
+    assert y["truth_aware"] == y["worst"] == y["taken"] == {("1", "E"): 1, ("2", "W"): 0, ("2", "S"): 0, ("3", "N"): 1}
+    assert y["expected"] == {("1", "E"): 1.0, ("2", "W"): 0.0, ("2", "S"): 0.0, ("3", "N"): 1.0}
+    minimum = lab.map_minimum("maze")                   # the bug: with the turn-back forbidden 12 starts never could
+    assert None not in minimum.values() and max(lab.localisation_crossings("maze").values()) == 3
+    assert lab.upper_aliasing("maze")["never"] == []
+
+
+def test_arrival_by_hand():
+    """HOOK, target region 3 from an unknown start in dead end 1: back into the curve (certain now) and
+    right into 3, 2 crossings; from 3 itself the robot, not knowing it, turns back too and must go round
+    (left into 1, back, right into 3: 4 crossings); expected (2 + 4) / 2 = 3, taken from 1: 2."""
+    a = lab.arrival_yardstick(navmem.parse_map(HOOK, name="hook"))
+    assert a["expected"][(("1", "E"), "3")] == 3.0 and a["taken"][(("1", "E"), "3")] == 2
+    assert a["expected"][(("1", "E"), "2")] == 1.0                   # either dead end: the curve after one
+    assert a["expected"][(("2", "W"), "1")] == 3.0 and a["taken"][(("2", "W"), "1")] == 3
+    assert (a["pairs"], a["reachable"]) == (8, 8) and a["mean"] == 2.0       # 4 ones and 4 threes
+
+
+def test_a_loop_of_alike_curves_is_never_certain_without_the_compass_and_at_once_with_it():
+    """By hand: round a loop of four curves every curve reads "curve right" one way round and "curve
+    left" the other, and the next one reads the same: nothing ever tells them apart. With the compass
+    the side the robot came in by and the class say which curve it is."""
+    m = navmem.parse_map("┌┐\n└┘\n\npalettes:\n* sand\n", name="square")
+    r = lab.upper_aliasing(m)
+    assert set(r["yardstick"][False]["worst"].values()) == {None} and r["needs_landmark"]
+    assert r["yardstick"][True]["truth_aware"] == r["yardstick"][True]["worst"] == dict.fromkeys(navmem.places(m), 0)
+    assert all(len(twins) == 3 for twins in r["alike"].values())      # the other three, the same way round
+    assert "no start can ever be certain" in r["verdict"]
 
 
 def test_a_map_with_two_symmetric_starts_is_reported_as_needing_a_landmark():
     m = navmem.parse_map(TWIN_LOOPS, name="twins")
     r = lab.upper_aliasing(m)
-    assert r["needs_landmark"] and len(r["never"]) == 16 and set(r["crossings"].values()) == {None}
-    assert r["alike"][("1", "E")] == [("3", "E")]          # the same corner of the other loop
-    assert "needs a landmark" in r["verdict"] and "1E" in r["verdict"]
-
-
-def test_a_loop_of_alike_curves_is_certain_after_one_crossing():
-    """By hand: round a loop of four curves all read "curve right" (or all "curve left"), so one
-    look leaves four places; the side the robot then leaves by is open in only one of them."""
-    m = navmem.parse_map("┌┐\n└┘\n\npalettes:\n* sand\n", name="square")
-    r = lab.upper_aliasing(m)
-    assert r["crossings"] == dict.fromkeys(navmem.places(m), 1)
-    assert not r["needs_landmark"] and r["alike"] == {}
+    assert r["needs_landmark"] and len(r["never"]) == 16
+    assert set(r["yardstick"][True]["worst"].values()) == {None}     # the compass cannot tell the loops apart either
+    assert lab.indistinguishable(m, compass=True)[("1", "E")] == [("3", "E")]    # the same corner of the other loop
+    assert ("3", "E") in r["alike"][("1", "E")]
+    assert "needs a landmark" in r["verdict"]
 
 
 def test_a_painted_map_tells_most_places_at_once():
@@ -183,10 +237,105 @@ def test_a_painted_map_tells_most_places_at_once():
                for (label, _), k in crossings.items())
 
 
+# The slow obvious search the yardstick is checked against: every move sequence (a policy that knows the
+# truth), and every decision tree up to a depth (one that does not: the best worst case and the best
+# expectation over the trees of that depth, a tree's branches chosen one by one).
+
+def brute_force(m, compass, depth):
+    moves = lab.place_moves(m, compass)
+    where = list(moves)
+    seen = {x: navmem.class_of_region(m, *x) for x in where}
+    start = {x: frozenset(y for y in where if seen[y] == seen[x] and (not compass or y[1] == x[1])) for x in where}
+
+    def after(S, move, c):
+        return frozenset(moves[y][move] for y in S if move in moves[y] and seen[moves[y][move]] == c)
+
+    def knowing(x, S, d):                    # some sequence of at most d moves from the true place x
+        return len(S) == 1 or d > 0 and any(knowing(x2, after(S, move, seen[x2]), d - 1) for move, x2 in moves[x].items())
+
+    @functools.cache
+    def tree(S, d, stop):                    # (some tree of depth d certain whatever the truth, its least expectation)
+        if stop(S):
+            return True, 0.0
+        if d == 0:
+            return False, math.inf
+        sure, best = False, math.inf
+        for move in set.intersection(*(set(moves[y]) for y in S)):
+            nexts = [moves[y][move] for y in S]
+            branches = [(sum(seen[x] == c for x in nexts) / len(S), tree(after(S, move, c), d - 1, stop))
+                        for c in {seen[x] for x in nexts}]
+            sure = sure or all(b[0] for _, b in branches)
+            best = min(best, 1 + sum(p * b[1] for p, b in branches))
+        return sure, best
+
+    def certain(S):
+        return len(S) == 1
+
+    def first(x, stop):
+        return next((d for d in range(depth + 1) if tree(start[x], d, stop)[0]), None)
+
+    out = {"truth_aware": {x: next((d for d in range(depth + 1) if knowing(x, start[x], d)), None) for x in where},
+           "worst": {x: first(x, certain) for x in where},
+           "expected": {x: tree(start[x], depth, certain)[1] for x in where}, "arrival": {}}
+    for target in {x[0] for x in where}:
+        def there(S, target=target):
+            return all(y[0] == target for y in S)
+        out["arrival"].update({(x, target): tree(start[x], depth, there)[1] for x in where if x[0] != target})
+    return out
+
+
+@pytest.mark.parametrize("text", [HOOK, TAILED_LOOP, TREE, TWIN_LOOPS, "paper", "loop"],
+                         ids=["hook", "tailed_loop", "tree", "twin_loops", "paper", "loop"])
+@pytest.mark.parametrize("compass", [False, True])
+def test_the_yardstick_is_what_a_brute_force_search_finds(text, compass):
+    m = navmem.load_map(text) if text in ("paper", "loop") else navmem.parse_map(text, name="small")
+    depth = 40                                        # past any policy's longest way on these maps
+    slow = brute_force(m, compass, depth)
+    y, a = lab.localisation_yardstick(m, compass), lab.arrival_yardstick(m, compass)
+    assert y["truth_aware"] == slow["truth_aware"] and y["worst"] == slow["worst"]
+    assert y["expected"] == pytest.approx({x: (None if v == math.inf else v) for x, v in slow["expected"].items()})
+    assert a["expected"] == pytest.approx({k: (None if v == math.inf else v) for k, v in slow["arrival"].items()})
+    for x, k in y["worst"].items():                    # the lower bound, and the policy's own crossings
+        if y["truth_aware"][x] is None:
+            assert k is None and y["taken"][x] is None
+        if k is not None:
+            assert y["truth_aware"][x] <= y["taken"][x] <= k
+    starts = {}                                       # the expectation is the mean of what the policy takes
+    for x in y["worst"]:
+        key = (navmem.class_of_region(m, *x), x[1] if compass else None)
+        starts.setdefault(key, []).append(x)
+    for xs in starts.values():
+        if y["expected"][xs[0]] is not None:
+            assert np.mean([y["taken"][x] for x in xs]) == pytest.approx(y["expected"][xs[0]])
+
+
+def test_the_paper_and_maze_figures_are_the_issues():
+    """The figures issue 22 measured with one session's own exhaustive search (perfect percepts)."""
+    def spread(d):
+        known = [v for v in d.values() if v is not None]
+        return min(known), max(known), float(np.median(known))
+
+    assert spread(lab.localisation_crossings("paper")) == (2, 7, 4.0)
+    assert spread(lab.map_minimum("paper")) == (4, 7, 6.5)
+    assert spread(lab.localisation_crossings("maze")) == (1, 3, 2.0)
+    for name, without, with_ in (("paper", 7.67, 4.94), ("maze", 11.57, 10.79)):
+        assert round(lab.arrival_yardstick(name)["mean"], 2) == without
+        assert round(lab.arrival_yardstick(name, compass=True)["mean"], 2) == with_
+
+
 def test_navmem_aliasing_upper_names_the_starts_that_need_a_landmark(tmp_path, capsys):
     path = tmp_path / "twins.txt"
     path.write_text(TWIN_LOOPS, encoding="utf-8")
     assert navmem_lab.main(["aliasing", "--upper", "--map", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "start 1E cannot be told apart from 3E: needs a landmark" in out
-    assert "region    1: E -, S -" in out
+    assert "no percepts and moves ever tell these starts apart (each needs a landmark): 1E = " in out
+    assert "region    1: E -/-/- -/-/-, S -/-/- -/-/-" in out
+
+
+def test_navmem_aliasing_upper_says_plainly_that_tmaze_cannot_be_localised(capsys):
+    assert navmem_lab.main(["aliasing", "--upper", "--map", "tmaze"]) == 0
+    out = capsys.readouterr().out
+    assert "map 'tmaze': without the compass no start can ever be certain of its place" in out
+    assert "with the compass after 0 to 1, median 0.5" in out
+    assert re.search(r"knowing the truth \(a lower bound\) +never +0 to 1, median 0.5\n", out)
+    assert re.search(r"the best policy, expected \(mean of 336 pairs\) +4.03 \(26 of 336\) +4.46\n", out)
