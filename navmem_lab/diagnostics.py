@@ -643,7 +643,7 @@ def format_upper_aliasing(r: dict) -> str:
         if a[c]["mean"] is None:
             return "never"
         return f"{a[c]['mean']:.2f}" + ("" if a[c]["reachable"] == a[c]["pairs"] else
-                                        f" ({a[c]['reachable']} of {a[c]['pairs']})")
+                                        f" ({a[c]['reachable']} of {a[c]['pairs']} can)")
 
     rows = [("until certain of the place:", "", ""),
             ("  knowing the truth (a lower bound)", _spread(y[False]["truth_aware"].values()),

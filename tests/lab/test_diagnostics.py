@@ -338,4 +338,4 @@ def test_navmem_aliasing_upper_says_plainly_that_tmaze_cannot_be_localised(capsy
     assert "map 'tmaze': without the compass no start can ever be certain of its place" in out
     assert "with the compass after 0 to 1, median 0.5" in out
     assert re.search(r"knowing the truth \(a lower bound\) +never +0 to 1, median 0.5\n", out)
-    assert re.search(r"the best policy, expected \(mean of 336 pairs\) +4.03 \(26 of 336\) +4.46\n", out)
+    assert re.search(r"the best policy, expected \(mean of 336 pairs\) +4.03 \(26 of 336 can\) +4.46\n", out)
