@@ -191,7 +191,7 @@ def test_aliasing_upper_writes_the_text_it_prints(tmp_path):
     out.write_text("an older run\n")
     code, printed, err = cli("aliasing", "--upper", "--map", "loop", "-o", out)
     assert code == 0, err
-    assert printed.startswith("map loop: region crossings until the place is certain")
+    assert printed.startswith("map loop: 16 places (region, side entered by), 12 classes of region; region crossings")
     assert printed == out.read_text() + f"wrote {out.resolve()}\n"            # the old text replaced whole
     assert sorted(p.name for p in tmp_path.iterdir()) == ["up.txt"]           # no temporary file left
 
