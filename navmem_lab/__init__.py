@@ -107,12 +107,11 @@ from navmem_lab.demos import (
 )
 from navmem_lab.diagnostics import (
     AMBIGUOUS_SHARE,
-    COMPASS_MOVES,
     MEMORY_GAIN,
-    RELATIVE_MOVES,
     AliasingRow,
     aliasing,
     arrival_yardstick,
+    drivable_moves,
     dyna_steps,
     format_aliasing,
     format_upper_aliasing,
@@ -121,7 +120,6 @@ from navmem_lab.diagnostics import (
     localisation_yardstick,
     map_minimum,
     percept_mixing,
-    place_moves,
     upper_aliasing,
     view_class_map,
     wall_distance,
@@ -282,7 +280,7 @@ __all__ = [
     # diagnostics
     "aliasing", "AliasingRow", "percept_mixing", "AMBIGUOUS_SHARE", "MEMORY_GAIN", "dyna_steps",
     "view_class_map", "wall_distance", "upper_aliasing", "indistinguishable", "localisation_crossings",
-    "format_aliasing", "format_upper_aliasing", "RELATIVE_MOVES", "COMPASS_MOVES", "place_moves",
+    "format_aliasing", "format_upper_aliasing", "drivable_moves",
     "localisation_yardstick", "map_minimum", "arrival_yardstick",
     # localisation
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",

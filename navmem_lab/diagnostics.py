@@ -16,10 +16,10 @@ Moved names (issue 22): localisation_crossings, indistinguishable and upper_alia
 compass and no turn-back; they take ``compass`` now (off by default) and allow every move a
 crossing behaviour drives. "The map's minimum" is map_minimum, not localisation_crossings.
 
-Uses from navmem.py: World, cast_rays and the contact sensors (2, 3), GroundTruthPerception,
-scenarios, relative_side, behaviour_fits and the sides of a tile (8. Coordinator), the behaviour
-registry (7), the ProcessingImageModule (4), the turned-angle classes (6. Memory), Update
-(5. Learning core), places and class_of_region (1. Map, 6. Memory); from the lab: make_view_data
+Uses from navmem.py: the sides of a tile, RELATIVE_EXITS, exit_side and class_of_region (1. Map),
+World, cast_rays and the contact sensors (2, 3), the ProcessingImageModule (4), Update (5. Learning
+core), the turned-angle classes, places and place_moves (6. Memory), the behaviour registry (7),
+GroundTruthPerception, scenarios and behaviour_fits (8. Coordinator); from the lab: make_view_data
 (training).
 """
 
@@ -35,6 +35,7 @@ import numpy as np
 from navmem import (
     NO_CONTACT,
     OPPOSITE_SIDE,
+    RELATIVE_EXITS,
     SIDE_HEADING,
     GroundTruthPerception,
     Map,
@@ -48,9 +49,10 @@ from navmem import (
     check_range,
     class_of_region,
     classes_of_region,
+    exit_side,
     load_map,
+    place_moves,
     places,
-    relative_side,
     scenarios,
 )
 from navmem_lab.training import TrainedPIM, check_trained, make_view_data
@@ -323,12 +325,6 @@ def aliasing(map="paper", arcs: int = 8, behaviours: Sequence[str] | None = None
 # and, for arrival, the same with "certain" read as "every place of S is in the
 # target region".
 
-RELATIVE_MOVES = ("left", "straight", "right", "back")
-"""The moves of a robot without a compass, in the order ties are broken: the relative exits."""
-COMPASS_MOVES = tuple("NESW")
-"""The moves of a robot with a compass: the sides it leaves by."""
-
-
 class _Places(NamedTuple):
     """A map's places as the search needs them: by index."""
 
@@ -337,37 +333,33 @@ class _Places(NamedTuple):
     classes: tuple
     """Class of region of each place."""
     moves: tuple
-    """moves[k] = {move: index of the place it leads to}, the allowed moves of place k in move order."""
+    """moves[k] = {move: index of the place it leads to}, the drivable moves of place k in move order."""
     starts: tuple
     """starts[k] = the set S of a robot that starts at place k not knowing where it is."""
 
 
 def _places(m: Map, compass: bool) -> _Places:
-    """The places of map m and their moves, without or with the compass."""
+    """The places of map m and their drivable moves, without or with the compass: navmem.place_moves
+    (the map's geometry) where some crossing behaviour fits."""
     where = places(m)
-    index = {x: k for k, x in enumerate(where)}
-    classes = tuple(class_of_region(m, label, side) for label, side in where)
+    exits = tuple("NESW") if compass else RELATIVE_EXITS
+    across = place_moves(m, exits)
     crossing = [b for b in behaviour_registry() if b.exit != "away"]
-    moves = []
-    for label, entry in where:
-        region, across = m.region(label), m.neighbours(label)
-        out = {}
-        for side in "NESW":
-            if side in across and any(behaviour_fits(b, region, entry, side) for b in crossing):
-                out[side if compass else relative_side(entry, side)] = index[(across[side].label, OPPOSITE_SIDE[side])]
-        order = COMPASS_MOVES if compass else RELATIVE_MOVES
-        moves.append({move: out[move] for move in order if move in out})
+    classes = tuple(class_of_region(m, label, side) for label, side in where)
+    moves = tuple({exit: int(across[k, j]) for j, exit in enumerate(exits) if across[k, j] >= 0
+                   and any(behaviour_fits(b, m.region(label), entry, exit_side(entry, exit)) for b in crossing)}
+                  for k, (label, entry) in enumerate(where))
     alike = {}
     for k, (_, side) in enumerate(where):
         alike.setdefault((classes[k], side if compass else None), []).append(k)
     starts = tuple(frozenset(alike[(classes[k], side if compass else None)]) for k, (_, side) in enumerate(where))
-    return _Places(where, classes, tuple(moves), starts)
+    return _Places(where, classes, moves, starts)
 
 
-def place_moves(map="paper", compass: bool = False) -> dict:
+def drivable_moves(map="paper", compass: bool = False) -> dict:
     """{place: {move: the place it leads to}}: the moves some crossing behaviour can drive from each
     place (region, side entered by), the turn-back at a dead end included. Without the compass a
-    move is a relative exit (RELATIVE_MOVES), with it a side (COMPASS_MOVES)."""
+    move is a relative exit (navmem.RELATIVE_EXITS), with it a side N, E, S, W."""
     g = _places(map if isinstance(map, Map) else load_map(map), compass)
     return {x: {move: g.where[y] for move, y in g.moves[k].items()} for k, x in enumerate(g.where)}
 

@@ -167,20 +167,24 @@ def test_the_relative_moves_match_a_hand_built_table():
     """By hand on HOOK: into curve 2 by its west side (facing east) the open south side is on the right;
     the dead ends are left by turning back, the way the robot came in."""
     m = navmem.parse_map(HOOK, name="hook")
-    assert lab.place_moves(m) == {("1", "E"): {"back": ("2", "W")}, ("2", "W"): {"right": ("3", "N")},
+    assert lab.drivable_moves(m) == {("1", "E"): {"back": ("2", "W")}, ("2", "W"): {"right": ("3", "N")},
                                   ("3", "N"): {"back": ("2", "S")}, ("2", "S"): {"left": ("1", "E")}}
-    assert lab.place_moves(m, compass=True) == {("1", "E"): {"E": ("2", "W")}, ("2", "W"): {"S": ("3", "N")},
+    assert lab.drivable_moves(m, compass=True) == {("1", "E"): {"E": ("2", "W")}, ("2", "W"): {"S": ("3", "N")},
                                                 ("3", "N"): {"N": ("2", "S")}, ("2", "S"): {"W": ("1", "E")}}
 
 
 @pytest.mark.parametrize("name", ["paper", "maze", "tmaze"])
 def test_the_relative_moves_are_the_compass_moves_rotated(name):
-    relative, compass = lab.place_moves(name), lab.place_moves(name, compass=True)
+    relative, compass = lab.drivable_moves(name), lab.drivable_moves(name, compass=True)
     assert relative.keys() == compass.keys() == set(navmem.places(navmem.load_map(name)))
     for (label, entry), moves in compass.items():
         assert {navmem.relative_side(entry, side): y for side, y in moves.items()} == relative[(label, entry)]
-        assert all(move != "back" for move in relative[(label, entry)]) or navmem.load_map(name).region(
-            label).kind == "dead_end"                   # turning back: at a dead end only
+    m = navmem.load_map(name)                          # the behaviours drive every way the map has on but back,
+    where, table = navmem.places(m), navmem.place_moves(m)          # and back at a dead end only
+    for k, x in enumerate(where):
+        ways = {exit: where[j] for exit, j in zip(navmem.RELATIVE_EXITS, table[k]) if j >= 0
+                and (exit != "back" or m.region(x[0]).kind == "dead_end")}
+        assert relative[x] == ways
 
 
 def test_a_dead_end_is_left_by_turning_back_and_every_maze_start_can_be_told():
@@ -242,7 +246,7 @@ def test_a_painted_map_tells_most_places_at_once():
 # expectation over the trees of that depth, a tree's branches chosen one by one).
 
 def brute_force(m, compass, depth):
-    moves = lab.place_moves(m, compass)
+    moves = lab.drivable_moves(m, compass)
     where = list(moves)
     seen = {x: navmem.class_of_region(m, *x) for x in where}
     start = {x: frozenset(y for y in where if seen[y] == seen[x] and (not compass or y[1] == x[1])) for x in where}
