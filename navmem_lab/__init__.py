@@ -134,17 +134,28 @@ from navmem_lab.experiments import (
 )
 from navmem_lab.localisation import (
     TRAJECTORY_REGION,
+    UPPER_VARIANTS,
     VIEW_SOURCES,
+    alike_maze,
+    bench_belief,
+    draw_tasks,
+    format_bench_belief,
     format_localisation_figures,
+    format_upper_level_figures,
     frame_votes,
     localisation_figures,
     localisation_inputs,
     localisation_tasks,
     navigation_tasks,
+    paired_difference,
+    run_tasks,
     summarise_tasks,
+    summarise_upper,
     trajectory_frames,
     trajectory_region_classifier,
+    upper_level_figures,
     with_region_classifier,
+    with_trajectory_classifier,
 )
 from navmem_lab.manual import PLAY_KEYS, ManualControl, interactive_backend, play, robot_frame
 from navmem_lab.model_files import (
@@ -153,6 +164,7 @@ from navmem_lab.model_files import (
     MODEL_FORMATS,
     PIM_FORMAT,
     PIM_VERSION,
+    REGION_SOURCES,
     ROBOT_FORMAT,
     ROBOT_VERSION,
     atomic_write,
@@ -286,6 +298,9 @@ __all__ = [
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
     "localisation_figures", "localisation_inputs", "format_localisation_figures", "trajectory_frames",
     "frame_votes", "TRAJECTORY_REGION", "trajectory_region_classifier", "VIEW_SOURCES",
+    "with_trajectory_classifier", "UPPER_VARIANTS", "draw_tasks", "run_tasks", "summarise_upper",
+    "paired_difference", "upper_level_figures", "format_upper_level_figures", "alike_maze", "bench_belief",
+    "format_bench_belief",
     # plots
     "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
@@ -296,7 +311,8 @@ __all__ = [
     "route_pilot", "pilot_action", "walk",
     # model files
     "check_writable", "atomic_write", "PIM_FORMAT", "PIM_VERSION", "LEARNER_FORMAT", "LEARNER_VERSION",
-    "ROBOT_FORMAT", "ROBOT_VERSION", "MODEL_FORMATS", "refuse_other_kind", "map_text", "read_model_file",
+    "ROBOT_FORMAT", "ROBOT_VERSION", "REGION_SOURCES", "MODEL_FORMATS", "refuse_other_kind", "map_text",
+    "read_model_file",
     "save_pim", "load_pim", "save_learner", "load_learner", "train_with_checkpoint", "save_robot", "load_robot",
     "bundled_robot",
     # variants

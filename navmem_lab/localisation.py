@@ -2,11 +2,12 @@
 
 navigation_tasks() runs navigation tasks through a coordinator and records, for each, whether it
 reached its target, its activations against the shortest route, and after how many region crossings
-its belief was certain and right, beside the fewest the map itself needs from that start
-(localisation_crossings). localisation_tasks() does the same with targets far away, so that there is
-time to localise. summarise_tasks() turns them into the report's figures (Wilson intervals), and
-localisation_figures() runs it all over seeds on the alike paper map and the painted one: the
-figures of `navmem localisation` and of reproduce's sections 2 and 5. trajectory_frames() records the
+its belief was certain and right, beside the fewest the map itself needs from that start (map_minimum:
+the best policy that does not know the truth, its worst case, without a compass). localisation_tasks()
+does the same with targets far away, so that there is time to localise. summarise_tasks() turns them
+into the report's figures (Wilson intervals), and localisation_figures() runs it all over seeds on the
+alike paper map and the painted one: the figures of `navmem localisation` and of reproduce's sections
+2 and 5. upper_level_figures() measures the upper level's memory (`navmem upper`). trajectory_frames() records the
 frames the coordinator reads the class of region from, on the robot's own trajectories (its looks
 squared up after each crossing, or the frames past the borders: CoordinatorSettings.region_look);
 trajectory_region_classifier() trains the Region Classifier on them and measures it, and the class
@@ -14,8 +15,8 @@ as the coordinator takes it (frame_votes), on held-out trajectories beside the 1
 
 Uses from navmem.py: load_map, class_of_region (1. Map), RegionClassifier, ProcessingImageModule,
 PIMPerception (4, 8), frame_vote (8),
-the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: localisation_crossings
-(diagnostics), evaluate_pim (experiments), wilson_interval (stats), train_pim, make_views_at and
+the belief and Coordinator (6. Memory, 8. Coordinator); from the lab: map_minimum and
+arrival_yardstick (diagnostics), evaluate_pim (experiments), wilson_interval (stats), train_pim, make_views_at and
 TrainedPIM (training).
 """
 
@@ -50,7 +51,7 @@ from navmem import (
     place_transition,
     places,
 )
-from navmem_lab.diagnostics import localisation_crossings
+from navmem_lab.diagnostics import arrival_yardstick, map_minimum
 from navmem_lab.stats import confusion_matrix, mean_interval, wilson_interval
 from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
@@ -84,7 +85,7 @@ def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: in
     that start: 0 when known), within (localised <= minimum + 2)."""
     check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 12, known])
-    minimum = localisation_crossings(coordinator.map)
+    minimum = map_minimum(coordinator.map)
     return [_one_task(coordinator, known, rng, minimum, far=False) for _ in range(tasks)]
 
 
@@ -93,7 +94,7 @@ def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0) -> l
     a task then lasts long enough to show when the robot became sure of its place."""
     check_range("localisation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 13])
-    minimum = localisation_crossings(coordinator.map)
+    minimum = map_minimum(coordinator.map)
     return [_one_task(coordinator, False, rng, minimum, far=True) for _ in range(tasks)]
 
 
@@ -541,12 +542,14 @@ def upper_level_figures(robot: tuple, map="paper", seeds=(0, 1, 2), tasks: int =
     and the belief with perfect percepts (the true class of region). Returns {"map", "seeds", "rows":
     {variant: rows}, "summary": {variant: summarise_upper}, "reads": the share of the classes of region
     read right as the coordinator used them, "memory": belief - memoryless paired differences in
-    success and activations, "compass": belief - compass}."""
+    success and activations, "compass": belief - compass, "yardstick": the mean crossings until the
+    perfect-percept robot stopped at the target ('crossings') beside arrival_yardstick's expected
+    crossings ('best') over the same tasks that succeeded ('tasks')}."""
     pim, learners = robot
     m = map if isinstance(map, Map) else load_map(map)
     check_range("upper_level_figures", "tasks", tasks, 1, 100_000, integer=True)
     say = progress or (lambda message: None)
-    minimum = localisation_crossings(m)
+    minimum = map_minimum(m)
     rows = {name: [] for name in (*UPPER_VARIANTS, "known", "perfect")}
     reads = []
     for seed in seeds:
@@ -563,8 +566,14 @@ def upper_level_figures(robot: tuple, map="paper", seeds=(0, 1, 2), tasks: int =
             say(f"map {m.name}, seed {seed}, {name}: success {100 * done['success']['share']:.0f}%, false arrivals "
                 f"{100 * done['false_arrival']['share']:.0f}%, {done['activations'][0]:.1f} activations a task "
                 f"({time.perf_counter() - t0:.0f} s)")
+    best = arrival_yardstick(m)["expected"]
+    pairs = [(r["crossings"], best.get(((r["start"], r["entry"]), r["target"]))) for r in rows["perfect"]
+             if r["success"]]
+    pairs = [(k, b) for k, b in pairs if b is not None]
     return {"map": m.name, "seeds": list(seeds), "rows": rows,
             "summary": {name: summarise_upper(r) for name, r in rows.items()},
+            "yardstick": {"crossings": float(np.mean([k for k, _ in pairs])) if pairs else None,
+                          "best": float(np.mean([b for _, b in pairs])) if pairs else None, "tasks": len(pairs)},
             "reads": float(np.mean([a == b for a, b in reads])) if reads else None,
             **{key: {k: paired_difference(rows["belief"], rows[other], k) for k in ("success", "activations")}
                for key, other in (("memory", "memoryless"), ("compass", "compass"))}}
@@ -586,7 +595,14 @@ def format_upper_level_figures(f: dict) -> str:
                      f"{a[0]:.2f} [{a[2]:.2f}, {a[3]:.2f}] | {pct(s['within'])} | "
                      f"{_median(s['localised_median'])} |")
     reads = "-" if f["reads"] is None else f"{100 * f['reads']:.1f}%"
-    lines += ["", f"Classes of region read right as the coordinator used them: {reads}.", ""]
+    lines += ["", f"Classes of region read right as the coordinator used them: {reads}. The minimum is the map's "
+              "(map_minimum): the crossings the best policy that does not know the truth needs, worst case, "
+              "no compass.", ""]
+    y = f["yardstick"]
+    if y["best"] is not None:
+        lines.append(f"- perfect percepts: {y['crossings']:.2f} crossings a task until it stopped at the target, "
+                     f"against the exact yardstick's {y['best']:.2f} on the same {y['tasks']} tasks "
+                     f"(arrival_yardstick: {y['crossings'] / y['best']:.2f} x)")
     for key, other in (("memory", "memoryless"), ("compass", "with a compass")):
         s, a = f[key]["success"], f[key]["activations"]
         lines.append(f"- belief minus {other}: success {100 * s[0]:+.1f} points [{100 * s[1]:+.1f}, "

@@ -42,6 +42,7 @@ from navmem import (
     RegionClassifier,
     RegionSettings,
     RobotSettings,
+    StereoCameras,
     ViewClassifier,
     ViewSettings,
     World,
@@ -448,6 +449,14 @@ def train_with_checkpoint(map, behaviour, iterations: int = 10_000, checkpoint=N
 # The trained robot
 # =============================================================================
 
+def _render_check(m: Map, camera: CameraSettings) -> np.ndarray:
+    """The 10x10 stereo pairs at the first three regions' centres, (3, 2, n, n, 3) uint8: a change of the
+    renderer or of the reduction changes them, and a version-2 robot's image module would read them wrong."""
+    cams = StereoCameras(m, camera)
+    views = [cams.render((*r.centre, 0.5)) for r in m.regions[:3]]
+    return np.array([[cams.reduce(v.left), cams.reduce(v.right)] for v in views], np.uint8)
+
+
 def _physics_check(m: Map) -> list:
     """The pose after a fixed drive from the first region's centre: a change of the physics changes it."""
     world = World(m, pose=(*m.regions[0].centre, 0.0))
@@ -464,8 +473,9 @@ looks along the robot's own trajectories (with_trajectory_classifier)."""
 def save_robot(path, pim: TrainedPIM, learners: dict, region_from: str = "entry views") -> Path:
     """Write a trained robot (as train_robot returns it) to one versioned .npz, atomically: the
     behaviours' Q-tables and settings, and what they depend on, so that load_robot can tell a file
-    that the code has outgrown; the whole image module (its arrays, as save_pim writes them) and
-    the confusion of its classes of region that the coordinator's observation model comes from
+    that the code has outgrown; the whole image module (its arrays, as save_pim writes them, but for
+    its 1-NN baseline's training views: a pim file keeps those) and the confusion of its classes of
+    region that the coordinator's observation model comes from
     (pim.confusion, measured now on validation entry views if it has none). ``region_from`` says
     what its Region Classifier learned from ("entry views", or "trajectories": with_trajectory_classifier)."""
     pim = check_trained(pim, "save_robot")
@@ -483,7 +493,9 @@ def save_robot(path, pim: TrainedPIM, learners: dict, region_from: str = "entry 
                                   "settings": dataclasses.asdict(lr.settings)}
                            for name, lr in sorted(learners.items())}}
     arrays = {"format": np.array(ROBOT_FORMAT), "version": np.array(ROBOT_VERSION), "meta": np.array(json.dumps(meta)),
-              **_pim_arrays(pim), "region_confusion": np.asarray(pim.region_confusion(), np.int64)}
+              **_pim_arrays(pim), "region_confusion": np.asarray(pim.region_confusion(), np.int64),
+              "baseline_images": pim.baseline[0][:0], "baseline_region": pim.baseline[1][:0],   # megabytes: not kept
+              "render_check": _render_check(m, pim.cameras.settings)}
     arrays.update({f"q_{name}": lr.q for name, lr in learners.items()})
     atomic_write(refuse_other_kind(path, ROBOT_FORMAT), lambda f: _write_npz(f, arrays))
     return Path(path)
@@ -534,6 +546,10 @@ def load_robot(path, map=None, progress=None) -> tuple:
             if declared != meta["behaviours"][name]["declared"]:
                 changed.append(f"behaviour {name}")
         # version 2 keeps its whole image module; version 1 its recipe (trained again below)
+        if int(a["version"]) >= 2 and not changed:
+            seen = _render_check(m, CameraSettings(**meta["camera"])).astype(int)
+            if seen.shape != a["render_check"].shape or np.abs(seen - a["render_check"]).max() > 1:
+                changed.append("renderer (its image module would read today's images wrong)")
         pim = _pim_from(a, meta["pim"], a["region_confusion"]) if int(a["version"]) >= 2 and not changed else None
         return m, meta, a, changed, pim
 

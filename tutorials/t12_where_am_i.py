@@ -116,14 +116,18 @@ print("the information move:", navmem.information_move(beliefs[0], moves, L))
 
 # %% [markdown]
 # How many crossings does the map itself need? `navmem aliasing --upper`
-# answers for every start, with perfect percepts and the best moves. A map
+# answers for every start, with perfect percepts, by an exhaustive search over
+# the sets of places the robot may be in: for a robot that knew the truth and
+# chose its moves by it (a lower bound), and for the best robot that does not
+# (its worst case: "the map's minimum"), without a compass and with one. A map
 # with symmetric places has starts no percepts and moves can ever tell apart:
 # they need a landmark.
 
 # %%
-need = lab.localisation_crossings(paper)
-print(f"from ('18', 'S') the map needs {need[('18', 'S')]} crossings; over all starts: "
-      f"{min(need.values())} to {max(need.values())}")
+told = lab.localisation_crossings(paper)          # a policy that knows where it is: a lower bound
+need = lab.map_minimum(paper)                     # the best that does not, worst case
+print(f"from ('18', 'S'): {told[('18', 'S')]} crossings knowing the truth, {need[('18', 'S')]} not knowing it; "
+      f"over all starts {min(need.values())} to {max(need.values())}")
 twins = navmem.parse_map("┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n", name="twins")
 print(lab.upper_aliasing(twins)["verdict"])
 

@@ -91,7 +91,7 @@ def test_every_command_has_help_with_an_example(capsys):
     commands = [("maps",), ("behaviours",), ("reproduce",), ("ablate",), ("render",), ("demo",), ("bench",),
                 ("pim",), ("pim", "train"), ("pim", "eval"), ("pim", "bench"), ("show",), ("show", "qtables"),
                 ("show", "codebooks"), ("show", "views"), ("show", "trace"), ("aliasing",), ("sweep",),
-                ("localisation",), ("play",), ("curves",)]
+                ("localisation",), ("upper",), ("play",), ("curves",)]
     assert {c[0] for c in commands} == set(navmem_lab.cli._COMMANDS)
     for command in commands:
         with pytest.raises(SystemExit) as done:

@@ -20,10 +20,12 @@ def small_robot(tmp_path_factory):
 
 @pytest.mark.parametrize("map_name", ["paper", "maze"])
 def test_every_bundled_robot_loads_and_still_fits_the_code(map_name):
-    """A change that alters what the image module learns (the raycaster's, say) makes a robot stale;
-    the demo would then train a new one in its place, quietly."""
+    """A change that alters what the image module sees (the raycaster's, say) makes a robot stale; the
+    demo would then train a new one in its place, quietly. A bundled robot keeps its whole image module,
+    whose Region Classifier learned on its own trajectories (6 x 128 prototypes a class of 100 pixels):
+    a few megabytes, not the 20 minutes of training them again at every load."""
     path = lab.bundled_robot(map_name)
-    assert path is not None and path.stat().st_size < 1_000_000
+    assert path is not None and path.stat().st_size < 6_000_000
     with np.load(path) as npz:
         assert str(npz["format"]) == lab.ROBOT_FORMAT and int(npz["version"]) == lab.ROBOT_VERSION
         meta = json.loads(str(npz["meta"]))
@@ -68,12 +70,18 @@ def test_a_stale_robot_says_what_changed(tmp_path, small_robot, change, words):
         lab.load_robot(stale, "loop")
 
 
-def test_a_robot_for_another_map_or_other_classes_of_view_is_refused(tmp_path, small_robot):
+def test_a_robot_for_another_map_or_a_renderer_that_changed_is_refused(tmp_path, small_robot):
     with pytest.raises(navmem.NavmemError, match="made for map 'loop-robot'|made for map 'loop', not 'paper'"):
         lab.load_robot(small_robot[0], "paper")
-    moved = rewrite(small_robot[0], tmp_path / "moved.npz", view_codebook=small_robot[1].view.vq.codebook + 1.0)
-    with pytest.raises(navmem.NavmemError, match="gives other classes of view"):
-        lab.load_robot(moved, "loop")
+    with np.load(small_robot[0]) as npz:
+        seen = npz["render_check"].astype(int)
+    for shift, stale in ((1, False), (2, True)):     # a grey level of rounding is no change; two are
+        moved = rewrite(small_robot[0], tmp_path / "moved.npz", render_check=np.clip(seen + shift, 0, 255).astype(np.uint8))
+        if stale:
+            with pytest.raises(navmem.NavmemError, match="this robot is stale: the renderer"):
+                lab.load_robot(moved, "loop")
+        else:
+            assert lab.load_robot(moved, "loop")[0].view.vq.codebook.shape == small_robot[1].view.vq.codebook.shape
     with pytest.raises(navmem.NavmemError, match="behaviour's learned table file, not a trained robot; read it with load_learner"):
         lab.save_learner(tmp_path / "l.npz", small_robot[2]["cross_corridor"])
         lab.load_robot(tmp_path / "l.npz")

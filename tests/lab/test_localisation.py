@@ -14,6 +14,9 @@ from navmem_lab.localisation import localisation_inputs
 TWIN_LOOPS = "┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n"      # two alike loops, not joined: every start needs a landmark
 
 
+PAPER = navmem.load_map("paper")
+
+
 def row(success=True, activations=2, shortest=2, localised=0, minimum=0, crossings=2, within=True):
     return {"start": "1", "entry": "E", "target": "3", "known": False, "success": success,
             "activations": activations, "shortest": shortest, "localised": localised, "minimum": minimum,
@@ -142,7 +145,7 @@ def coordinator(m, seed=0):
 
 
 def check_rows(m, c, rows, known, far):
-    minimum = lab.localisation_crossings(m)
+    minimum, lower = lab.map_minimum(m), lab.localisation_crossings(m)
     assert len(rows) == len(c.tasks)
     for r, task in zip(rows, c.tasks):
         start = m.region(r["start"])
@@ -157,8 +160,8 @@ def check_rows(m, c, rows, known, far):
         assert r["minimum"] == (0 if known else minimum[(r["start"], r["entry"])])
         if known:
             assert r["localised"] == 0                   # told where it starts: certain at once
-        elif r["localised"] is not None:                  # perfect percepts cannot beat the map's own minimum
-            assert r["localised"] >= r["minimum"]
+        elif r["localised"] is not None:     # perfect percepts cannot beat a policy that knows the truth
+            assert r["localised"] >= lower[(r["start"], r["entry"])]
         assert r["within"] == (r["localised"] is not None and r["minimum"] is not None
                                and r["localised"] <= r["minimum"] + 2)
 
@@ -173,11 +176,15 @@ def test_navigation_tasks_from_known_and_unknown_starts_record_what_the_coordina
 
 
 def test_localisation_tasks_go_to_the_farthest_regions():
-    m = navmem.load_map("tmaze")
-    c = coordinator(m)
-    rows = lab.localisation_tasks(c, 4, seed=2)
-    check_rows(m, c, rows, False, far=True)
-    assert any(r["minimum"] > 0 for r in rows)           # tmaze: a start needs crossings to be told
+    for name, told in (("paper", True), ("tmaze", False)):
+        m = navmem.load_map(name)
+        c = coordinator(m)
+        rows = lab.localisation_tasks(c, 4, seed=2)
+        check_rows(m, c, rows, False, far=True)
+        if told:                                          # paper: every start needs crossings to be told
+            assert all(r["minimum"] >= 4 for r in rows)
+        else:                                             # tmaze without a compass: no start ever is
+            assert all(r["minimum"] is None and not r["within"] for r in rows)
 
 
 def test_on_twin_loops_no_start_can_be_told_and_the_figures_say_so():
@@ -258,3 +265,45 @@ def test_localisation_figures_checks_its_view_source_first(kw, words, monkeypatc
     monkeypatch.setattr("navmem_lab.localisation.trajectory_frames", lambda *a, **k: pytest.fail("ran before"))
     with pytest.raises(navmem.NavmemError, match=words):
         lab.localisation_figures(NO_ROBOT, maps=("loop",), **kw)
+
+
+# -- the upper level's memory, measured ----------------------------------------------
+
+def test_the_upper_level_figures_compare_the_variants_on_the_same_tasks(pim):
+    """navmem upper's figures on a small image module and random tables: every variant meets the same
+    tasks, the shares are counts over them, the paired difference is the mean of the per-task
+    differences, and the perfect percepts' crossings stand beside the exact yardstick's over the same tasks."""
+    rng = np.random.default_rng(0)
+    learners = {b.name: navmem.BehaviourLearner(PAPER, b, navmem.PIMPerception(pim, view="truth"), seed=0)
+                for b in navmem.behaviour_registry() if navmem.scenarios(PAPER, b)}
+    for learner in learners.values():
+        learner.q = rng.normal(size=learner.q.shape)
+    pim.confusion = np.eye(len(pim.classes), dtype=int) * 20 + 1
+    f = lab.upper_level_figures((pim, learners), PAPER, seeds=(0,), tasks=3, view="truth")
+    rows = f["rows"]
+    assert set(rows) == {"belief", "memoryless", "compass", "known", "perfect"}
+    keys = [[(r["start"], r["entry"], r["target"]) for r in rows[name]] for name in rows]
+    assert all(k == keys[0] for k in keys) and len(keys[0]) == 3
+    for name, s in f["summary"].items():
+        n = len(rows[name])
+        assert s["success"]["count"] == sum(r["success"] for r in rows[name]) and s["success"]["of"] == n
+        assert all(r["success"] + r["false_arrival"] + r["timeout"] == 1 for r in rows[name])
+        assert all(r["success"] == (r["stopped"] and not r["false_arrival"]) for r in rows[name])
+    diff = [r["activations"] - q["activations"] for r, q in zip(rows["belief"], rows["memoryless"])]
+    assert f["memory"]["activations"][0] == pytest.approx(sum(diff) / len(diff))
+    best = lab.arrival_yardstick(PAPER)["expected"]
+    done = [r for r in rows["perfect"] if r["success"]]
+    if done:
+        assert f["yardstick"]["best"] == pytest.approx(
+            sum(best[((r["start"], r["entry"]), r["target"])] for r in done) / len(done))
+    text = lab.format_upper_level_figures(f)
+    assert "| memoryless, unknown start |" in text and "belief minus memoryless" in text
+    assert lab.draw_tasks(PAPER, 3, 0) == [(r["start"], r["entry"], r["target"]) for r in rows["belief"]]
+
+
+def test_the_belief_step_on_a_big_alike_maze_is_in_proportion_to_its_places():
+    m = lab.alike_maze(12, seed=1)
+    assert len(m.regions) == 144 and len({r.palette for r in m.regions}) == 1
+    assert all(m.hops(m.regions[0].label).get(r.label) is not None for r in m.regions)     # one maze, connected
+    r = lab.bench_belief(12, steps=5, dense=False)
+    assert r["places"] == len(navmem.places(m)) and r["step_ms"] > 0 and r["dense_build_s"] is None
