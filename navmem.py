@@ -76,9 +76,8 @@ __all__ = [
     "exploration_rate", "nonzero_fraction", "choose_action", "Update", "trace_recorder", "DynaModel", "new_model",
     "dyna_q_step",
     # 6. Memory
-    "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_transition", "place_moves",
-    "belief_predict", "belief_move", "observation_model", "belief_update", "region_belief", "belief_entropy",
-    "expected_entropy", "information_move", "PlaceBelief",
+    "turned_angle_class", "TurnedAngle", "places", "start_belief", "place_moves", "belief_predict", "belief_move",
+    "observation_model", "belief_update", "belief_entropy", "expected_entropy", "information_move", "PlaceBelief",
     # 7. Behaviours
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
@@ -2595,29 +2594,11 @@ def start_belief(map: Map, start=None, entry: str | None = None) -> np.ndarray:
     return mask / mask.sum()
 
 
-def place_transition(map: Map, exit: str | None) -> np.ndarray:
-    """T[j, i] = P(x' = j | x = i, the robot left by ``exit``), (P, P): the predict step's matrix as
-    the formula writes it. ``exit`` is relative to the side place i was entered by (RELATIVE_EXITS)
-    or, for a robot with a compass, a side N, E, S, W: 1 where place j is across that side of i's
-    region (entered by the opposite side), a zero column where it is a wall; None (no crossing) is
-    the identity. Dense, P x P: PlaceBelief moves by place_moves instead, the same in O(P)."""
-    where = places(map)
-    if exit is None:
-        return np.eye(len(where))
-    index = {x: k for k, x in enumerate(where)}
-    T = np.zeros((len(where), len(where)))
-    for i, (label, entry) in enumerate(where):
-        side = exit_side(entry, exit)
-        across = map.neighbours(label).get(side)
-        if across is not None:
-            T[index[(across.label, OPPOSITE_SIDE[side])], i] = 1.0
-    return T
-
-
 def place_moves(map: Map, exits=RELATIVE_EXITS) -> np.ndarray:
     """M[i, k] = the place (its index in places(map)) that leaving place i by exits[k] leads to, -1
-    where that side is a wall, (P, len(exits)) integers: place_transition's columns, one number a
-    place. exits: RELATIVE_EXITS (the paper's robot) or "NESW" (with a compass)."""
+    where that side is a wall, (P, len(exits)) integers: the transition T[j, i] = 1 for j = M[i, k],
+    one number a place instead of a P x P matrix. exits: RELATIVE_EXITS (the paper's robot) or "NESW"
+    (with a compass)."""
     where = places(map)
     index = {x: k for k, x in enumerate(where)}
     out = np.full((len(where), len(exits)), -1, dtype=np.int64)
@@ -2686,13 +2667,6 @@ def belief_update(belief, likelihood) -> np.ndarray:
                               "observation model (observation_model's floor) so that a misread stays possible")
 
 
-def region_belief(map: Map, belief, label) -> float:
-    """The probability that the robot is in region ``label`` (any side): Σ_side b(label, side)."""
-    label = map.region(label).label                          # a region the map lacks: a clear error
-    b = np.asarray(belief, float)
-    return float(sum(p for (lab, _), p in zip(places(map), b) if lab == label))
-
-
 # -- Moving to find out where one is ----------------------------------------------
 # While the belief is spread, a move is worth what it tells: the coordinator may
 # pick the exit whose crossing is expected to leave the least uncertainty.
@@ -2737,16 +2711,11 @@ def information_move(belief, moves: dict, observation):
 
 
 class PlaceBelief:
-    """The upper level's memory of where it is: a belief over the map's places, which owns its steps.
-
-    >>> belief = PlaceBelief(map, observation)     # L of observation_model, (classes of region, places)
-    >>> belief.reset()                             # an unknown start: uniform (reset(start, entry): told)
-    >>> belief.update(z)                           # saw the class of region z (its index) facing in
-    >>> belief.predict("left")                     # left by the side left of facing in; update again
-
-    compass=True: it moves by sides N, E, S, W instead, a robot with a compass (an easier variant
-    than the paper's). Every step costs time and memory in proportion to the places.
-    """
+    """The upper level's memory of where it is: a belief over the map's places, which owns its steps:
+    ``PlaceBelief(map, L)`` (L of observation_model), then reset() (unknown start: uniform), update(z)
+    (saw class of region z, facing in), predict("left") (left by the side left of facing in), ...
+    compass=True moves by sides N, E, S, W instead (an easier variant than the paper's robot). Every
+    step costs time and memory in proportion to the places."""
 
     def __init__(self, map: Map, observation, compass: bool = False):
         self.map, self.places = map, places(map)
@@ -2774,10 +2743,9 @@ class PlaceBelief:
             raise NavmemError(f"this belief moves by {', '.join(self.exits)}, not by {exit!r}")
         return self.moves[:, self.exits.index(exit)]
 
-    def predict(self, exit: str | None) -> np.ndarray:
-        """The predict step for leaving by ``exit`` (None: no crossing); NavmemError when no place fits."""
-        if exit is not None:
-            self.p = belief_move(self.p, self._column(exit))
+    def predict(self, exit: str) -> np.ndarray:
+        """The predict step for leaving by ``exit``; NavmemError when no place fits."""
+        self.p = belief_move(self.p, self._column(exit))
         return self.p
 
     def reorient(self) -> np.ndarray:
@@ -2808,8 +2776,7 @@ class PlaceBelief:
 
     def __repr__(self):
         region, side, p = self.most_likely()
-        return (f"PlaceBelief({len(self.places)} places of map {self.map.name!r}, moves {'/'.join(self.exits)}; "
-                f"most likely {region.label} entered by {side}, {p:.2f})")
+        return f"PlaceBelief({len(self.places)} places, most likely {region.label} entered by {side}, {p:.2f})"
 
 
 # =============================================================================
@@ -3747,22 +3714,17 @@ class CoordinatorSettings:
     is uniform over the places of that class after every look), for the memory ablation."""
 
     def __post_init__(self):
-        check_range("CoordinatorSettings", "prior", self.prior, 0.0, 1e6)
-        check_range("CoordinatorSettings", "epsilon", self.epsilon, 0.0, 1.0)
-        check_range("CoordinatorSettings", "gamma", self.gamma, 0.0, 1.0)
-        check_range("CoordinatorSettings", "reached", self.reached, 0.0, 1e6)
-        check_range("CoordinatorSettings", "closer", self.closer, 0.0, 1e6)
+        for name, high in (("prior", 1e6), ("epsilon", 1.0), ("gamma", 1.0), ("reached", 1e6), ("closer", 1e6)):
+            check_range("CoordinatorSettings", name, getattr(self, name), 0.0, high)
         check_range("CoordinatorSettings", "max_activations", self.max_activations, 1, 100_000, integer=True)
         check_range("CoordinatorSettings", "region_frames", self.region_frames, 1, 100, integer=True)
         check_range("CoordinatorSettings", "observation_floor", self.observation_floor, 0.0, 1.0,
                      low_open=True, high_open=True)
         check_range("CoordinatorSettings", "certain", self.certain, 0.0, 1.0, low_open=True)
-        check_flag("CoordinatorSettings", "face_in", self.face_in)
         check_choice("CoordinatorSettings", "region_look", self.region_look, REGION_LOOKS)
         check_range("CoordinatorSettings", "hand_over", self.hand_over, 0.0, math.pi)
-        check_flag("CoordinatorSettings", "seek", self.seek)
-        check_flag("CoordinatorSettings", "compass", self.compass)
-        check_flag("CoordinatorSettings", "memory", self.memory)
+        for name in ("face_in", "seek", "compass", "memory"):
+            check_flag("CoordinatorSettings", name, getattr(self, name))
 
 
 class Task(NamedTuple):
@@ -3964,8 +3926,7 @@ class Coordinator:
         return [o for o in options if move(o[2]) == best]
 
     def odometry(self) -> tuple:
-        """(x, y, heading) of the robot in its own frame, from its wheels: the world's pose turned by
-        odometry_offset, which the upper level does not know; only differences of these mean anything."""
+        """(x, y, heading) in the robot's own frame: the world's pose turned by odometry_offset."""
         x, y, theta = self.world.pose
         c, s = math.cos(self.odometry_offset), math.sin(self.odometry_offset)
         return c * x - s * y, s * x + c * y, theta + self.odometry_offset
@@ -3994,18 +3955,16 @@ class Coordinator:
         return k + 1
 
     def exit_by(self, entered: tuple, facing_in: float, crossed: tuple) -> str:
-        """The exit by which the robot left a place, from its odometry: it came in at point ``entered``
-        (x, y in its own frame) facing ``facing_in`` and crossed the next border at ``crossed``. Seen
-        from where it came in, facing in, and in tiles, the border crossed is about 1 ahead (straight),
-        half a tile ahead and to a side (left, right) or where it came in (back): the nearest of these."""
+        """The exit it left a place by, from odometry: it came in at ``entered`` (x, y, its own frame)
+        facing ``facing_in`` and crossed out at ``crossed``, which is, in tiles, about 1 ahead (straight),
+        half ahead and half to a side (left, right) or where it came in (back): the nearest of these."""
         c, s, size = math.cos(facing_in), math.sin(facing_in), self.map.settings.tile_size
         dx, dy = crossed[0] - entered[0], crossed[1] - entered[1]
         ahead, aside = (c * dx + s * dy) / size, (c * dy - s * dx) / size
         return min(_EXIT_POINTS, key=lambda x: (ahead - _EXIT_POINTS[x][0]) ** 2 + (aside - _EXIT_POINTS[x][1]) ** 2)
 
     def compass_side(self, facing_in: float, exit: str) -> str:
-        """With the compass (settings.compass): the side N, E, S, W that ``exit`` leaves by, for a robot
-        facing ``facing_in`` (its own frame; the compass knows odometry_offset)."""
+        """With the compass: the side ``exit`` leaves by for a robot facing ``facing_in`` (its own frame)."""
         heading = facing_in - self.odometry_offset
         return exit_side(OPPOSITE_SIDE[min("NESW", key=lambda x: abs(wrap_angle(heading - SIDE_HEADING[x])))], exit)
 
@@ -4021,27 +3980,22 @@ class Coordinator:
             self.reads.append((class_of_region(self.map, sim["region"], sim["entry"]), z))
         return self._classes.index(z)
 
-    def _localised(self, sim: dict) -> bool:
-        """Is the belief certain (settings.certain), and right about the simulator's place? (the record)"""
+    def _localised(self, sim: dict) -> bool:                  # for the record: certain and right
         believed, side, p = self.belief.most_likely()
         return p >= self.settings.certain and believed is sim["region"] and side == sim["entry"]
 
     def navigate(self, start=None, target=None, known: bool = True, learn: bool = False, rng=None,
                  entry: str | None = None, watch=None) -> Task:
-        """One task: from an entry pose of ``start`` (random by default) to ``target`` (random other),
-        coming in by side ``entry`` of the start (N, E, S or W; random by default).
-
-        The paper's upper level, knowing only what the robot senses: look (the class of region),
-        believe (the belief's update, and its predict by the exit odometry says the robot left by),
-        choose (a behaviour of the most likely place; with settings.seek the information_move while
-        the belief is not certain), act (run it, squared up first by settings.hand_over). It stops when
-        the belief puts settings.certain on the target region; the task succeeds if the robot is truly
-        there. known=True: the belief starts certain at the start place; False: uniform, then
-        updated from what it sees. A belief that no place fits starts again from uniform (Task.restarts).
-        learn=True: every activation of a crossing behaviour is an SMDP update of the upper Q-table,
-        from the most likely place before to the one after, rewarded by what it believes.
-        ``watch(world, moment)`` is shown every activation as it runs (run_activation).
-        """
+        """One task: from an entry pose of ``start`` coming in by side ``entry`` (each random by default)
+        to ``target`` (random other). The paper's upper level, knowing only what the robot senses: look
+        (the class of region), believe (update; predict by the exit odometry says it left by), choose (a
+        behaviour of the most likely place; with settings.seek the information_move while not certain),
+        act (run it, squared up first by settings.hand_over). It stops when the belief puts
+        settings.certain on the target region; it succeeds if it is truly there. known: the belief starts
+        certain at the start place, else uniform. A belief no place fits starts again (Task.restarts).
+        learn: an SMDP update of the upper Q-table after every crossing behaviour, from the most likely
+        place before to the one after, rewarded by what it believes. ``watch(world, moment)``: see
+        run_activation."""
         rng = self.rng if rng is None else rng
         m, s, belief = self.map, self.settings, self.belief
         start = m.region(start) if start is not None else m.regions[rng.integers(len(m.regions))]
@@ -4108,10 +4062,8 @@ class Coordinator:
             for point in crossings:                   # believe: predict by each move, in the robot's own frame
                 moved = self.exit_by(entered, facing_in, point)
                 try:
-                    if not s.memory:
-                        belief.reset()
-                    else:
-                        belief.predict(self.compass_side(facing_in, moved) if s.compass else moved)
+                    belief.predict(self.compass_side(facing_in, moved) if s.compass else moved) if s.memory \
+                        else belief.reset()
                 except NavmemError:                   # no place fits what it did: start again, and say so
                     belief.reset()
                     restarts += 1
@@ -4128,11 +4080,7 @@ class Coordinator:
                 if s.region_look == "facing_in":
                     steps += self.square_up(facing_in)
                     past = []
-                try:
-                    belief.update(self._look(sim, past))
-                except NavmemError:
-                    belief.reset()
-                    restarts += 1
+                belief.update(self._look(sim, past))      # floored: a misread never empties the belief
             if localised is None and self._localised(sim):
                 localised = changes
             if learn and exit is not None:               # the upper level learns from crossing behaviours

@@ -48,7 +48,6 @@ from navmem import (
     load_map,
     observation_model,
     parse_map,
-    place_transition,
     places,
 )
 from navmem_lab.diagnostics import arrival_yardstick, map_minimum
@@ -652,7 +651,7 @@ def alike_maze(size: int = 48, seed: int = 0, loops: float = 0.05) -> Map:
 def bench_belief(size: int = 48, seed: int = 0, steps: int = 200, dense: bool = True) -> dict:
     """One belief step (predict by a relative exit, then update on a class of region) on
     alike_maze(size, seed): its median time over ``steps`` steps of a random walk, beside the dense
-    places x places matrix that place_transition builds (its build time and memory; dense=False
+    places x places matrix of that move (its build time and memory; dense=False
     skips it). Returns places, regions, step_ms, dense_build_s, dense_mb."""
     m = alike_maze(size, seed)
     where = places(m)
@@ -674,9 +673,10 @@ def bench_belief(size: int = 48, seed: int = 0, steps: int = 200, dense: bool = 
         times.append(time.perf_counter() - t0)
     out = {"size": size, "regions": len(m.regions), "places": len(where), "step_ms": 1000 * float(np.median(times)),
            "dense_build_s": None, "dense_mb": 8 * len(where) ** 2 / 1e6}
-    if dense:
+    if dense:                                  # the same move as a dense matrix: T[j, i] = 1, j = M[i, k]
         t0 = time.perf_counter()
-        place_transition(m, "straight")
+        T, column = np.zeros((len(where), len(where))), belief.moves[:, RELATIVE_EXITS.index("straight")]
+        T[column[column >= 0], np.flatnonzero(column >= 0)] = 1.0
         out["dense_build_s"] = time.perf_counter() - t0
     return out
 

@@ -246,3 +246,23 @@ def rotate_map(m, quarters: int):
         raise ValueError("rotate_map turns maps of one palette")
     text = "layout:\n" + "\n".join(layout) + "\n\nlabels:\n" + "\n".join(labels) + f"\n\npalettes:\n* {palettes[0]}\n"
     return navmem.parse_map(text, name=f"{m.name}-turned-{quarters % 4}")
+
+
+# -- the belief's dense transition: the tests' reference ----------------------------
+
+def dense_transition(m, exit):
+    """T[j, i] = P(x' = j | x = i, the robot left by ``exit``), (P, P), built from the map's neighbours
+    as the formula writes it: ``exit`` relative to the side place i was entered by (left, straight,
+    right, back) or a side N, E, S, W (with a compass); 1 where place j is across that side of i's
+    region (entered by the opposite side), a zero column where it is a wall; None is the identity.
+    navmem's belief does without it (navmem.place_moves: one number a place)."""
+    where = navmem.places(m)
+    if exit is None:
+        return np.eye(len(where))
+    T = np.zeros((len(where), len(where)))
+    for i, (label, entry) in enumerate(where):
+        side = navmem.exit_side(entry, exit)
+        across = m.neighbours(label).get(side)
+        if across is not None:
+            T[where.index((across.label, navmem.OPPOSITE_SIDE[side])), i] = 1.0
+    return T

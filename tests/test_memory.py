@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import rotate_map, turned_side
+from helpers import dense_transition, rotate_map, turned_side
 
 import navmem
 
@@ -62,12 +62,13 @@ def enumerate_posterior(m, prior, moves, percepts, L):
 
 
 def run_filter(m, prior, moves, percepts, L, compass=False):
-    """The belief object's steps, and beside them the dense formula b = T @ b (place_transition)."""
+    """The belief object's steps, and beside them the dense formula b = T @ b (dense_transition)."""
     belief, b = navmem.PlaceBelief(m, L, compass=compass), prior
     belief.p = prior
     for move, z in zip(moves, percepts):
-        belief.predict(move)
-        b = navmem.belief_predict(b, navmem.place_transition(m, move))
+        if move is not None:
+            belief.predict(move)
+        b = navmem.belief_predict(b, dense_transition(m, move))
         if move is not None:
             belief.update(z)
             b = navmem.belief_update(b, L[z])
@@ -116,17 +117,20 @@ def test_a_known_start_is_certain_and_an_unknown_one_uniform(small):
     u = navmem.start_belief(small)
     assert np.allclose(u, 1 / len(where)) and len(where) == 16
     both = navmem.start_belief(small, "2")
-    assert navmem.region_belief(small, both, "2") == pytest.approx(1.0) and both.max() == pytest.approx(0.5)
+    belief = navmem.PlaceBelief(small, np.ones((1, len(where))))
+    belief.p = both
+    assert belief.region_probability("2") == pytest.approx(1.0) and both.max() == pytest.approx(0.5)
+    assert belief.region_probability(small.region("1")) == 0.0
 
 
 def test_the_transition_follows_the_region_graph(small):
     where = navmem.places(small)
-    T = navmem.place_transition(small, "E")
+    T = dense_transition(small, "E")
     # region 1 (top left curve, open E and S) left by E: into region 2 by its W side
     assert T[where.index(("2", "W")), where.index(("1", "S"))] == 1.0
     # region 3 (top right curve, open S and W) has no E side: those places are ruled out
     assert T[:, where.index(("3", "W"))].sum() == 0.0
-    assert np.array_equal(navmem.place_transition(small, None), np.eye(len(where)))
+    assert np.array_equal(dense_transition(small, None), np.eye(len(where)))
 
 
 def test_the_relative_transition_against_a_table_built_by_hand(small):
@@ -150,7 +154,7 @@ def test_the_relative_transition_against_a_table_built_by_hand(small):
                 across = small.neighbours(place[0])[place[1]]
                 want = (across.label, OPPOSITE[place[1]])
             assert moves[i, k] == (-1 if want is None else where.index(want)), (place, exit)
-            T = navmem.place_transition(small, exit)         # the dense matrix: the same move
+            T = dense_transition(small, exit)         # the dense matrix: the same move
             assert T[:, i].sum() == (want is not None) and (want is None or T[where.index(want), i] == 1.0)
 
 
@@ -158,9 +162,9 @@ def test_the_relative_transition_against_a_table_built_by_hand(small):
 def test_the_relative_transition_is_the_compass_one_turned_to_each_place(name):
     m = navmem.load_map(name)
     where = navmem.places(m)
-    compass = {side: navmem.place_transition(m, side) for side in "NESW"}
+    compass = {side: dense_transition(m, side) for side in "NESW"}
     for exit in navmem.RELATIVE_EXITS:
-        T = navmem.place_transition(m, exit)
+        T = dense_transition(m, exit)
         for i, (_, entry) in enumerate(where):       # column i is the compass move by that place's own side
             assert np.array_equal(T[:, i], compass[side_of(entry, exit)][:, i]), (where[i], exit)
     moves = navmem.place_moves(m, tuple("NESW"))
@@ -210,9 +214,9 @@ def test_a_move_back_out_of_a_dead_end_crosses_the_side_it_came_in_by():
     m = navmem.parse_map("[-]")                  # dead end 1 (open E), corridor 2, dead end 3 (open W)
     where = navmem.places(m)
     assert where == (("1", "E"), ("2", "E"), ("2", "W"), ("3", "W"))
-    back = navmem.belief_predict(navmem.start_belief(m, "1", "E"), navmem.place_transition(m, "E"))
+    back = navmem.belief_predict(navmem.start_belief(m, "1", "E"), dense_transition(m, "E"))
     assert back[where.index(("2", "W"))] == 1.0   # turned back through E: in the corridor, entered by its W side
-    T = navmem.place_transition(m, "W")          # from the corridor entered by W, back the way it came (W)
+    T = dense_transition(m, "W")          # from the corridor entered by W, back the way it came (W)
     assert T[where.index(("1", "E")), where.index(("2", "W"))] == 1.0
     assert T[where.index(("1", "E")), where.index(("2", "E"))] == 1.0
     assert T[:, where.index(("1", "E"))].sum() == 0.0     # a dead end open E has no W side
@@ -222,11 +226,11 @@ def test_asking_about_a_region_the_map_lacks_is_a_clear_error(small):
     with pytest.raises(navmem.NavmemError, match="has no region '99'; its labels are 1, 2"):
         navmem.start_belief(small, "99")
     with pytest.raises(navmem.NavmemError, match="has no region '99'"):
-        navmem.region_belief(small, navmem.start_belief(small), "99")
+        navmem.PlaceBelief(small, np.ones((1, 16))).region_probability("99")
     with pytest.raises(navmem.NavmemError, match="cannot be entered by side 'N'"):
         navmem.start_belief(small, "1", "N")
     with pytest.raises(navmem.NavmemError, match="an exit is one of left, straight, right, back"):
-        navmem.place_transition(small, "up")
+        navmem.place_moves(small, ("up",))
     belief = navmem.PlaceBelief(small, np.ones((1, 16)))
     with pytest.raises(navmem.NavmemError, match="moves by left, straight, right, back, not by 'N'"):
         belief.predict("N")
@@ -241,7 +245,7 @@ def test_a_percept_impossible_everywhere_is_a_clear_error_not_nan(small):
     with pytest.raises(navmem.NavmemError, match="probability 0 in every place"):
         navmem.belief_update(b, L)
     with pytest.raises(navmem.NavmemError, match="could have made that move"):
-        navmem.belief_predict(navmem.start_belief(small, "3", "W"), navmem.place_transition(small, "E"))
+        navmem.belief_predict(navmem.start_belief(small, "3", "W"), dense_transition(small, "E"))
     with pytest.raises(navmem.NavmemError, match="could have made that move"):      # a curve has no straight on
         navmem.belief_move(navmem.start_belief(small, "3", "W"), navmem.place_moves(small)[:, 1])
     with pytest.raises(navmem.NavmemError, match="one a place"):
@@ -256,7 +260,7 @@ def test_a_misread_never_makes_the_true_place_impossible(small):
     place_class = np.array([classes.index(navmem.class_of_region(small, *x)) for x in where])
     true = where.index(("2", "W"))
     wrong = next(z for z in range(len(classes)) if z != place_class[true])
-    stay = navmem.place_transition(small, None)
+    stay = dense_transition(small, None)
     shares = {}
     for floor in (0.02, 1e-12):
         L = navmem.observation_model(np.eye(len(classes)) * 100, place_class, floor=floor)   # a confident reader

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import rotate_map, turned_side
+from helpers import dense_transition, rotate_map, turned_side
 
 import navmem
 from navmem import CoordinatorSettings, GroundTruthPerception, NavmemError
@@ -67,7 +67,7 @@ def test_no_frame_but_the_robots_own(learners, compass):
 
 
 def reference_beliefs(m, moves):
-    """The dense filter (place_transition, belief_update, by hand) of the true relative exits and
+    """The dense filter (dense_transition, belief_update, by hand) of the true relative exits and
     classes: uniform, then for each activation its crossings' relative exits, then the class seen
     (perfect) or, after a go-away backed across, every place turned to face the way back."""
     where = navmem.places(m)
@@ -79,7 +79,7 @@ def reference_beliefs(m, moves):
         if kind == "look":
             b = navmem.belief_update(b, L[classes.index(value)])
         elif kind == "exit":
-            b = navmem.belief_predict(b, navmem.place_transition(m, value))
+            b = navmem.belief_predict(b, dense_transition(m, value))
         else:                                               # turned: (r, e) -> (r, opposite e) where open
             turned = np.zeros_like(b)
             for k, (label, side) in enumerate(where):

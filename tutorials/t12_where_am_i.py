@@ -80,6 +80,16 @@ for place in [("9", "S"), ("9", "E"), ("7", "E"), ("5", "W")]:
 place_class = [classes.index(navmem.class_of_region(paper, *x)) for x in where]
 L = navmem.observation_model(np.eye(len(classes)) * 100, place_class, floor=0.02)
 belief = navmem.start_belief(paper)                       # uniform: nothing known
+table = navmem.place_moves(paper)            # the place each place leads to by each exit (-1: a wall)
+
+
+def transition(exit):
+    """The predict step's matrix T[j, i] = P(place j | place i, left by `exit`): 1 across that exit."""
+    T, column = np.zeros((len(where), len(where))), table[:, navmem.RELATIVE_EXITS.index(exit)]
+    T[column[column >= 0], np.flatnonzero(column >= 0)] = 1.0
+    return T
+
+
 true = ("18", "S")
 belief = navmem.belief_update(belief, L[place_class[where.index(true)]])
 beliefs, truths, titles = [belief], [true[0]], ["at the start"]
@@ -87,7 +97,7 @@ for exit in ("straight", "straight", "straight", "right", "straight"):
     side = navmem.exit_side(true[1], exit)                 # the side that is, which only the simulator knows
     across = paper.neighbours(true[0])[side]
     true = (across.label, navmem.OPPOSITE_SIDE[side])
-    belief = navmem.belief_predict(belief, navmem.place_transition(paper, exit))   # moved: left by `exit`
+    belief = navmem.belief_predict(belief, transition(exit))          # moved: left by `exit`
     seen = place_class[where.index(true)]
     belief = navmem.belief_update(belief, L[seen])                                # looked
     beliefs.append(belief)
@@ -108,7 +118,6 @@ save(lab.plot_belief_steps(paper, beliefs, truths, titles), "t12_belief_by_hand.
 
 # %%
 print(f"entropy after the first look: {navmem.belief_entropy(beliefs[0]):.2f} bits")
-table = navmem.place_moves(paper)          # where each place leads by each exit: one number a place
 moves = {exit: table[:, k] for k, exit in enumerate(navmem.RELATIVE_EXITS)}
 for exit, across in moves.items():
     print(f"  go {exit}: expected entropy after the crossing {navmem.expected_entropy(beliefs[0], across, L):.2f} bits")
