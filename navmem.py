@@ -1453,6 +1453,7 @@ class StereoCameras:
         self._buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.int32))
         self._sky_buffers = (np.empty((2, s.height, s.width), np.float32), np.empty((2, s.height, s.width), np.intp),
                              np.empty((2, s.height, s.width), np.intp))
+        self._filters = {}                          # (h, w, size) -> reduce's two matrices
 
     def rays(self, pose):
         """Origins and directions of the 2 x width rays (left camera first)."""
@@ -1519,24 +1520,27 @@ class StereoCameras:
         row += self._rows
         return row
 
-    def reduce(self, image: np.ndarray) -> np.ndarray:
-        """Reduce camera images (..., H, W, 3) uint8 to (..., reduced, reduced, 3), one at a time by
-        Pillow's bilinear resize: its triangle filter widens by the reduction factor, so that every
-        output pixel averages its whole patch (the paper's "integrated scaling"; tests/helpers.py
-        writes it out as two matrices, and the tests check Pillow against them)."""
-        from PIL import Image
-        image = np.asarray(image)
+    def reduce(self, image: np.ndarray, size: int | None = None) -> np.ndarray:
+        """Reduce camera images (..., H, W, 3) uint8 to (..., size, size, 3), size settings.reduced unless
+        given (1 to min(H, W)), by Pillow's bilinear filter (a triangle widened by the reduction factor:
+        each output pixel averages its whole patch, the paper's "integrated scaling") as two matrix
+        products, Wy · image · Wxᵀ, rounded once: within a grey level of Pillow, which rounds twice."""
+        image, size = np.asarray(image), self.settings.reduced if size is None else size
         if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
             raise NavmemError(f"StereoCameras.reduce expects (H, W, 3) uint8 RGB images (or a batch of them, "
                               f"(..., H, W, 3)), not {image.dtype} of shape {image.shape}; convert with "
                               "np.clip(image, 0, 255).astype(np.uint8)")
         *batch, h, w, _ = image.shape
-        size = self.settings.reduced
-        flat = np.ascontiguousarray(image.reshape(-1, h, w, 3))
-        out = np.empty((len(flat), size, size, 3), np.uint8)
-        for k, one in enumerate(flat):
-            out[k] = np.asarray(Image.fromarray(one).resize((size, size), Image.BILINEAR))
-        return out.reshape(*batch, size, size, 3)
+        check_range("StereoCameras.reduce", "size", size, 1, min(h, w), integer=True)
+        if (h, w, size) not in self._filters:
+            def triangle(n):                        # [o, x]: 1 - |x - o's centre| / factor, rows summing to 1
+                tent = np.maximum(0, 1 - np.abs((np.arange(n) + 0.5) * size / n - np.arange(size)[:, None] - 0.5))
+                return (tent / tent.sum(axis=1, keepdims=True)).astype(np.float32)
+            self._filters[h, w, size] = triangle(h), triangle(w).T
+        wy, wx = self._filters[h, w, size]
+        rows = np.matmul(wy, image.reshape(-1, h, w * 3).astype(np.float32))           # (N, size, W·3)
+        out = np.matmul(rows.reshape(-1, w, 3).transpose(0, 2, 1), wx).transpose(0, 2, 1)
+        return (out + 0.5).astype(np.uint8).reshape(*batch, size, size, 3)
 
     def __repr__(self):
         s = self.settings

@@ -178,6 +178,22 @@ def matrix_reduce(image: np.ndarray, size: int = 10) -> np.ndarray:
     return grey(bilinear_weights(h, size) @ rows).transpose(1, 2, 0).astype(np.uint8)
 
 
+
+def triangle_reduce(image: np.ndarray, size: int) -> np.ndarray:
+    """The bilinear reduction of an (H, W, 3) image to (size, size, 3), unrounded, in float64, one output
+    pixel at a time: along an axis of n inputs, output o (centred at c = (o + 0.5)·n/size) weighs input
+    x by max(0, 1 - |x + 0.5 - c| / (n/size)), the weights over the axis scaled to sum 1."""
+    def taps(n, o):
+        s = n / size
+        t = np.array([max(0.0, 1.0 - abs(x + 0.5 - (o + 0.5) * s) / s) for x in range(n)])
+        return t / t.sum()
+    h, w, _ = image.shape
+    out = np.zeros((size, size, 3))
+    for i in range(size):
+        for j in range(size):
+            out[i, j] = np.einsum("y,x,yxc->c", taps(h, i), taps(w, j), image.astype(np.float64))
+    return out
+
 # -- codebooks for the LVQ rules ---------------------------------------------------
 
 def two_codebooks():

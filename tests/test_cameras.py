@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import bilinear_weights, matrix_reduce, reference_render
+from helpers import bilinear_weights, matrix_reduce, reference_render, triangle_reduce
 
 import navmem
 from navmem import CameraSettings, StereoCameras, World, cast_rays, split_rgb
@@ -341,33 +341,64 @@ def test_pillows_bilinear_reduction_is_the_two_matrices_on_random_images():
             assert (ours == pillows).all(), (h, w, size)
 
 
-def test_the_cameras_reduction_is_the_two_matrices_on_rendered_images_and_batches():
+def _check_rounded(got, exact):
+    """got is exact rounded to the nearest grey level, wherever exact is not within 0.01 of a tie."""
+    clear = np.abs(exact - np.floor(exact) - 0.5) > 0.01
+    assert got.shape == exact.shape and (got[clear] == np.floor(exact[clear] + 0.5)).all()
+    assert np.abs(got.astype(float) - exact).max() <= 0.51
+
+
+def test_the_cameras_reduction_is_the_bilinear_filter_on_random_and_rendered_images():
+    """StereoCameras.reduce against the filter written out one pixel at a time (helpers.triangle_reduce),
+    to the nearest grey level, and against Pillow, within one (Pillow rounds after each pass)."""
+    cams = StereoCameras(navmem.load_map("paper"))
     world = World("paper", seed=3)
-    views = [world.cameras.render(world.random_pose()) for _ in range(12)]
-    images = np.stack([np.stack([v.left, v.right]) for v in views])         # (12, 2, 100, 100, 3)
-    batch = world.cameras.reduce(images)
-    assert batch.shape == (12, 2, 10, 10, 3) and batch.dtype == np.uint8
-    for k, v in enumerate(views):
-        assert (batch[k, 0] == matrix_reduce(v.left, 10)).all() and (batch[k, 1] == matrix_reduce(v.right, 10)).all()
-        assert (world.cameras.reduce(v.left) == batch[k, 0]).all()
-    for size in (1, 7, 33, 100):
-        assert (matrix_reduce(views[0].left, size) == _pillow_reduce(views[0].left, size)).all()
+    rng = np.random.default_rng(5)
+    for trial in range(24):
+        if trial < 8:
+            img, size = cams.render(world.random_pose()).left, (10, 7, 13, 20, 1, 25, 3, 10)[trial]
+        else:
+            h, w = (int(v) for v in rng.integers(4, 60, 2))
+            size, img = int(rng.integers(1, min(h, w) + 1)), rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+        got = cams.reduce(img, size)
+        assert got.dtype == np.uint8
+        _check_rounded(got, triangle_reduce(img, size))
+        assert np.abs(got.astype(int) - _pillow_reduce(img, size)).max() <= 1, (img.shape, size)
+
+
+def test_the_cameras_reduce_to_every_size_from_10_to_100_within_a_grey_level_of_pillow():
+    cams = StereoCameras(navmem.load_map("paper"))
+    world = World("paper", seed=8)
+    noise = np.random.default_rng(8).integers(0, 256, (100, 100, 3), dtype=np.uint8)
+    for size in range(10, 101):
+        for img in (cams.render(world.random_pose()).right, noise):
+            got = cams.reduce(img, size)
+            assert got.shape == (size, size, 3) and np.abs(got.astype(int) - _pillow_reduce(img, size)).max() <= 1
+    assert (cams.reduce(noise, 100) == noise).all()                    # no reduction: the image itself
+    for bad, words in ((101, r"size = 101 is out of range: it must be an integer in \[1, 100\]"),
+                       (0, "size = 0 is out of range"), (2.5, "size = 2.5 is not an integer")):
+        with pytest.raises(navmem.NavmemError, match="StereoCameras.reduce." + words):
+            cams.reduce(noise, bad)
 
 
 @pytest.mark.parametrize("width, height, reduced", [(100, 100, 10), (37, 20, 7), (20, 37, 5), (64, 64, 64)])
-def test_the_cameras_reduce_a_batch_as_pillow_reduces_each_image(width, height, reduced):
-    """StereoCameras.reduce of batches of every shape, against the filter written out, image by image:
-    to the bit on images no taller than wide, within a grey level on the others."""
+def test_the_cameras_reduce_a_batch_as_each_image(width, height, reduced):
+    """StereoCameras.reduce of batches of every shape: the same as image by image, and within a grey
+    level of Pillow's filter written out (helpers.matrix_reduce)."""
     cams = StereoCameras(navmem.load_map("paper"), CameraSettings(width=width, height=height, reduced=reduced))
     world = World("paper", seed=4)
     rng = np.random.default_rng(width)
     rendered = np.stack([np.stack(cams.render(world.random_pose())[:2]) for _ in range(3)])     # (3, 2, H, W, 3)
     noise = rng.integers(0, 256, (5, 2, height, width, 3), dtype=np.uint8)
-    for images in (rendered, noise, noise[:2], np.concatenate([noise] * 60)):      # 600 images: two tall ones
-        got = cams.reduce(images).astype(int)
-        want = np.stack([[matrix_reduce(img, reduced) for img in pair] for pair in images]).astype(int)
-        assert got.shape == want.shape and np.abs(got - want).max() <= (0 if height <= width else 1)
-    assert (cams.reduce(noise[0, 0]) == _pillow_reduce(noise[0, 0], reduced)).all()      # one image
+    for images in (rendered, noise, noise[:2], np.concatenate([noise] * 60), noise[:0]):      # 600 images, none
+        got = cams.reduce(images)
+        assert got.shape == (*images.shape[:2], reduced, reduced, 3) and got.dtype == np.uint8
+        for k, (pair, reduced_pair) in enumerate(zip(images, got)):
+            for img, small in zip(pair, reduced_pair):
+                assert (cams.reduce(img) == small).all()
+                if k < 3:
+                    assert np.abs(small.astype(int) - matrix_reduce(img, reduced)).max() <= 1
+    assert (cams.reduce(noise[1, 1][None]) == cams.reduce(noise[1, 1])[None]).all()        # one image
 
 
 def test_bilinear_weights_are_a_widened_triangle():
