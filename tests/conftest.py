@@ -10,6 +10,10 @@ function (the guide's "For instructors" page, docs/guide/instructors.rst, prints
 Property tests (hypothesis) draw the same examples on every run; set HYPOTHESIS_PROFILE=explore
 for fresh random ones.
 
+With pytest-xdist installed (the test extra has it), ``python -m pytest`` runs the tests over the
+machine's cores (up to 4 worker processes); ``-n 0`` runs them all in this one, ``-n N`` on N.
+The tests pass either way: none depends on another's order or process.
+
 The fixtures at the end are the models that tests in more than one file need (tests/ and
 tests/lab/ alike: this conftest covers both); plain helpers are in tests/helpers.py.
 """
@@ -39,6 +43,18 @@ def pytest_addoption(parser):
         help="grade a student's module: the functions it defines with the names of navmem's "
              "(q_update, lvq2_update, ...) replace navmem's own for this run. "
              "Example: python -m pytest tests/test_learning.py -k smdp --impl student_rules.py")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    """Spread the tests over the cores (pytest-xdist) unless told how (-n, -p no:xdist, --pdb)."""
+    if not config.pluginmanager.hasplugin("xdist") or os.environ.get("PYTEST_XDIST_WORKER") \
+            or config.getoption("numprocesses", None) is not None or config.getoption("usepdb", False) \
+            or config.getoption("collectonly", False):
+        return
+    cores = min(len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1, 4)
+    if cores > 1:
+        config.option.numprocesses, config.option.dist, config.option.tx = cores, "worksteal", ["popen"] * cores
 
 
 def _student_module(path: Path):
