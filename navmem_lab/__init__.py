@@ -62,6 +62,7 @@ from navmem_lab.benchmarks import (
     bench,
     bench_batch,
     bench_batch_clear,
+    bench_env,
     bench_fast_paths,
     bench_floor,
     bench_pim,
@@ -322,7 +323,8 @@ __all__ = [
     "Robots", "RobotSteps", "contact_classes", "OPEN_REACH", "open_radii", "fine_clearance", "halving_paths",
     "render_many",
     # bench
-    "bench", "bench_batch", "bench_batch_clear", "bench_floor", "bench_fast_paths", "bench_vector_env", "bench_pim",
+    "bench", "bench_batch", "bench_batch_clear", "bench_env", "bench_floor", "bench_fast_paths", "bench_vector_env",
+    "bench_pim",
     "bench_sweep", "soak", "bench_report", "format_bench", "format_bench_sweep", "format_pim_bench", "format_soak",
     "soak_problem", "SOAK_CHECKS",
     # progress

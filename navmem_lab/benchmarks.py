@@ -127,35 +127,50 @@ def bench_sweep(workers: Sequence[int] = (1, 2), repeats: int = 1, seeds: int = 
             "speedup": median[max(workers)] / median[min(workers)]}
 
 
-def _stereo_step(world: World, action: int) -> None:
-    """One stereo step: the physics, both cameras rendered, both images reduced, RGB split."""
+def pillow_reduce(image: np.ndarray, size: int = 10) -> np.ndarray:
+    """The previous StereoCameras.reduce, which bench times beside the present one: Pillow's bilinear
+    resize of (..., H, W, 3) uint8 images to (..., size, size, 3), one image at a time."""
+    from PIL import Image
+    image = np.asarray(image)
+    flat = image.reshape(-1, *image.shape[-3:])
+    out = np.stack([np.asarray(Image.fromarray(one).resize((size, size), Image.BILINEAR)) for one in flat])
+    return out.reshape(*image.shape[:-3], size, size, 3)
+
+
+def _stereo_step(world: World, action: int, reduce=None) -> None:
+    """One stereo step: the physics, both cameras rendered, both images reduced (by the cameras'
+    reduce, or ``reduce``), RGB split."""
     world.step(action)
     cams = world.cameras
+    reduce = reduce or cams.reduce
     view = cams.render(world.pose)
-    split_rgb(cams.reduce(view.left))
-    split_rgb(cams.reduce(view.right))
+    split_rgb(reduce(view.left))
+    split_rgb(reduce(view.right))
 
 
 def bench(map_name: str = "paper", repeats: int = 5, physics_steps: int = 20000,
           stereo_steps: int = 1500, seed: int = 0) -> dict:
     """Steps per second of the physics alone and of a full stereo step (median of repeats): a physics
-    step, both cameras rendered at 100x100, the pair reduced to 10x10 and split into RGB planes."""
+    step, both cameras rendered at 100x100, the pair reduced to 10x10 and split into RGB planes;
+    'stereo_pillow' the same step with the previous reduction (pillow_reduce), taking turns."""
     check_range("bench", "repeats", repeats, 1, 100, integer=True)
     check_range("bench", "physics_steps", physics_steps, 1, None, integer=True)
     check_range("bench", "stereo_steps", stereo_steps, 1, physics_steps, integer=True)
     world = World(map_name, seed=seed)
     actions = [int(a) for a in np.random.default_rng(seed).integers(len(ACTIONS), size=physics_steps)]
-    physics, stereo = [], []
+    physics, stereo, previous = [], [], []
     for _ in range(repeats):
         t = time.perf_counter()
         for a in actions:
             world.step(a)
         physics.append(physics_steps / (time.perf_counter() - t))
-        t = time.perf_counter()
-        for a in actions[:stereo_steps]:
-            _stereo_step(world, a)
-        stereo.append(stereo_steps / (time.perf_counter() - t))
-    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo)}
+        for rates, reduce in ((stereo, None), (previous, pillow_reduce)):
+            t = time.perf_counter()
+            for a in actions[:stereo_steps]:
+                _stereo_step(world, a, reduce)
+            rates.append(stereo_steps / (time.perf_counter() - t))
+    return {"physics": statistics.median(physics), "stereo": statistics.median(stereo),
+            "stereo_pillow": statistics.median(previous)}
 
 
 def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, seed: int = 0) -> dict:
@@ -163,9 +178,10 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
     microseconds a step (best of ``repeats`` over ``steps`` poses of random driving), beside the
     whole step: 'physics' (World.step), 'rays' (cast_rays of the pair's 2 x 100 rays), 'gather'
     (one np.take of a precomputed colour index per pixel, the 20,000 of a pair: the issue's
-    floor of the composition), 'pillow' (Pillow's bilinear resize of both images, the reference
-    the reduction must equal) and 'step' (bench's stereo step). 'floor' is the sum of the four:
-    no stereo step built from these parts is quicker, even if everything else cost nothing.
+    floor of the composition), 'reduce' (StereoCameras.reduce of both images), 'pillow' (the
+    previous reduction, Pillow's resize: pillow_reduce) and 'step' (bench's stereo step). 'floor' is
+    physics + rays + gather + reduce: no stereo step built from these parts is quicker, even if
+    everything else cost nothing.
     """
     from navmem import cast_rays
     check_range("bench_floor", "steps", steps, 1, None, integer=True)
@@ -192,23 +208,31 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
         for _ in poses:
             np.take(cams.colour_table, index)
 
-    def pillow():
+    def reduce():
         for k in range(len(poses)):
             v = views[k % len(views)]
             cams.reduce(v.left)
             cams.reduce(v.right)
 
+    def pillow():
+        for k in range(len(poses)):
+            v = views[k % len(views)]
+            pillow_reduce(v.left)
+            pillow_reduce(v.right)
+
     def step():
         for a in actions:
             _stereo_step(world, a)
 
-    best = dict.fromkeys(("physics", "rays", "gather", "pillow", "step"), math.inf)
+    parts = (("physics", physics), ("rays", rays), ("gather", gather), ("reduce", reduce), ("pillow", pillow),
+             ("step", step))
+    best = dict.fromkeys(dict(parts), math.inf)
     for _ in range(repeats):
-        for key, f in (("physics", physics), ("rays", rays), ("gather", gather), ("pillow", pillow), ("step", step)):
+        for key, f in parts:
             t = time.perf_counter()
             f()
             best[key] = min(best[key], (time.perf_counter() - t) / steps * 1e6)
-    best["floor"] = best["physics"] + best["rays"] + best["gather"] + best["pillow"]
+    best["floor"] = best["physics"] + best["rays"] + best["gather"] + best["reduce"]
     return best
 
 
@@ -378,6 +402,61 @@ def bench_vector_env(num_envs: int = 64, steps: int = 20, repeats: int = 3, seed
     return best
 
 
+def bench_env(steps: int = 300, repeats: int = 3, seed: int = 0) -> dict | None:
+    """Env-steps per second of one navmem/Paper-v0 (gymnasium.make, random actions), best of
+    ``repeats``, the ways taking turns: 'small' observing the paper's 10x10 images, 'small_pillow' the
+    same with the previous reduction (pillow_reduce), 'full' with image_size=100; and, when they are
+    installed (never a dependency), 'minigrid' (MiniGrid FourRooms, RGB 56x56 partial view) and
+    'miniworld' (Miniworld Hallway, one 100x100 camera), else None. None without gymnasium."""
+    check_range("bench_env", "steps", steps, 1, None, integer=True)
+    check_range("bench_env", "repeats", repeats, 1, 100, integer=True)
+    try:
+        import gymnasium
+
+        import navmem_lab.envs  # noqa: F401  (registers the ids)
+    except (ImportError, NavmemError):
+        return None
+    envs = {"small": gymnasium.make("navmem/Paper-v0"), "small_pillow": gymnasium.make("navmem/Paper-v0"),
+            "full": gymnasium.make("navmem/Paper-v0", image_size=100)}
+    envs["small_pillow"].unwrapped.world.cameras.reduce = pillow_reduce      # this one env's cameras only
+    for key, make in (("minigrid", _minigrid), ("miniworld", _miniworld)):
+        try:
+            envs[key] = make(gymnasium)
+        except Exception:                       # not installed, or it cannot start here (no display, ...)
+            envs[key] = None
+    best = dict.fromkeys(envs, 0.0)
+    for env in envs.values():
+        if env is not None:
+            env.reset(seed=seed)
+            env.action_space.seed(seed)
+    for _ in range(repeats):
+        for key, env in envs.items():
+            if env is None:
+                continue
+            acts = [env.action_space.sample() for _ in range(steps)]
+            t = time.perf_counter()
+            for a in acts:
+                if any(env.step(a)[2:4]):
+                    env.reset()
+            best[key] = max(best[key], steps / (time.perf_counter() - t))
+    for env in envs.values():
+        if env is not None:
+            env.close()
+    return {k: (best[k] if envs[k] is not None else None) for k in envs}
+
+
+def _minigrid(gymnasium):
+    """MiniGrid's FourRooms observed as RGB pixels (its partial 7x7-tile view, 56x56)."""
+    from minigrid.wrappers import RGBImgPartialObsWrapper
+    return RGBImgPartialObsWrapper(gymnasium.make("MiniGrid-FourRooms-v0"))
+
+
+def _miniworld(gymnasium):
+    """Miniworld's Hallway through one 100x100 camera."""
+    import miniworld  # noqa: F401  (registers the ids)
+    return gymnasium.make("MiniWorld-Hallway-v0", obs_width=100, obs_height=100)
+
+
 def _rss_bytes() -> int:
     """The memory the process holds now [bytes] (its resident set; the peak where /proc is missing)."""
     try:
@@ -545,8 +624,9 @@ def format_pim_bench(r: dict) -> str:
 
 def bench_report(map_name: str = "paper", repeats: int = 5, progress=None) -> dict:
     """Every figure of `navmem bench`, measured in one run: {"stereo": bench(), "batch": bench_batch(),
-    "clear": bench_batch_clear(), "floor": bench_floor(), "vector": bench_vector_env() (None without
-    gymnasium), "fast_paths": bench_fast_paths(), "pim": bench_pim() on a small module}."""
+    "clear": bench_batch_clear(), "floor": bench_floor(), "env": bench_env(), "vector" and "vector64":
+    bench_vector_env() of 16 and 64 envs (those three None without gymnasium), "fast_paths":
+    bench_fast_paths(), "pim": bench_pim() on a small module}."""
     say = progress or (lambda message: None)
     few = min(repeats, 3)
     map_name = map_name if isinstance(map_name, Map) else load_map(map_name)     # a bad map: said before any work
@@ -556,8 +636,11 @@ def bench_report(map_name: str = "paper", repeats: int = 5, progress=None) -> di
     figures.update(batch=bench_batch(map_name, repeats=few), clear=bench_batch_clear(map_name, repeats=few))
     say("timing the parts of a stereo step ...")
     figures["floor"] = bench_floor(map_name, repeats=few)
-    say("timing the vector env and the block matching's two paths ...")
-    figures.update(vector=bench_vector_env(), fast_paths=bench_fast_paths(map_name, repeats=few))
+    say("timing one environment and the vector env at 16 and 64 ...")
+    figures.update(env=bench_env(repeats=few), vector=bench_vector_env(16, repeats=few))
+    figures["vector64"] = bench_vector_env(64, repeats=few)
+    say("timing the block matching's two paths ...")
+    figures["fast_paths"] = bench_fast_paths(map_name, repeats=few)
     say("training a small image module for its rates ...")
     figures["pim"] = bench_pim(map_name, per_region=20, pairs=512)
     return figures
@@ -569,7 +652,9 @@ def format_bench(figures: dict) -> str:
     x = lambda new, old: f"{new / old:.2f}x"
     s, f, c, p = figures["stereo"], figures["floor"], figures["clear"], figures["pim"]
     lines = [f"physics, one robot: {s['physics']:,.0f} steps/s",
-             f"single stereo step (physics, two 100x100 renders, both reduced, RGB split): {s['stereo']:,.0f} steps/s",
+             f"single stereo step (physics, two 100x100 renders, both reduced, RGB split): {s['stereo']:,.0f} steps/s"
+             f"; with the previous reduction (Pillow's resize) {s['stereo_pillow']:,.0f} "
+             f"({x(s['stereo'], s['stereo_pillow'])}); {s['stereo'] * f['floor'] / 1e6:.2f}x the floor below",
              "robots stepped at once (batched.Robots) beside a Python loop of Worlds [robot-steps/s]; physics: "
              "100 steps", "of random actions from random poses (the share of robot-steps blocked and in contact "
              "beside them):",
@@ -583,13 +668,24 @@ def format_bench(figures: dict) -> str:
     lines += [f"  64 robots far from every wall, turning on the spot (no exact test needed): {c['physics']:,.0f}, "
               f"loop {c['physics_loop']:,.0f} ({x(c['physics'], c['physics_loop'])})",
               f"a stereo step's parts that cannot be skipped [us]: physics {f['physics']:.0f} + cast_rays of 200 rays "
-              f"{f['rays']:.0f} + one gather of 20,000 colours {f['gather']:.0f} + Pillow's two reductions "
-              f"{f['pillow']:.0f} = {f['floor']:.0f}, at most {1e6 / f['floor']:,.0f} steps/s if the rest cost "
-              f"nothing; the whole step {f['step']:.0f} ({1e6 / f['step']:,.0f} steps/s)"]
-    v = figures["vector"]
-    lines.append("vector env: gymnasium is not installed (pip install 'navmem[gym]')" if v is None else
-                 f"vector env, 64 envs of navmem/Paper-v0: native {v['vector']:,.0f} env-steps/s, SyncVectorEnv over "
-                 f"64 single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
+              f"{f['rays']:.0f} + one gather of 20,000 colours {f['gather']:.0f} + the two reductions "
+              f"{f['reduce']:.0f} (Pillow's, before: {f['pillow']:.0f}) = the floor {f['floor']:.0f}, at most "
+              f"{1e6 / f['floor']:,.0f} steps/s if the rest cost nothing; the whole step {f['step']:.0f} "
+              f"({1e6 / f['step']:,.0f} steps/s, {f['floor'] / f['step']:.2f}x the floor)"]
+    e = figures.get("env")
+    if e is None:
+        lines.append("environments: gymnasium is not installed (pip install 'navmem[gym]')")
+    else:
+        beside = "; ".join(f"{name} {e[k]:,.0f}" if e[k] else f"{name}: not installed" for k, name in (
+            ("minigrid", "MiniGrid FourRooms RGB 56x56"), ("miniworld", "Miniworld Hallway 100x100, one camera")))
+        lines.append(f"one navmem/Paper-v0 [env-steps/s]: 10x10 images {e['small']:,.0f} (with Pillow's reduction, "
+                     f"before: {e['small_pillow']:,.0f}), image_size=100 {e['full']:,.0f} "
+                     f"(10x10 at {x(e['small'], e['full'])} the 100x100); {beside}")
+    for key, n in (("vector", 16), ("vector64", 64)):
+        v = figures.get(key)
+        if v is not None:
+            lines.append(f"vector env, {n} envs of navmem/Paper-v0: native {v['vector']:,.0f} env-steps/s, "
+                         f"SyncVectorEnv over {n} single envs {v['sync']:,.0f} ({x(v['vector'], v['sync'])})")
     one, batch = figures["fast_paths"]["one"], figures["fast_paths"]["batch"]
     lines += [f"fast path, block matching [stereo pairs/s]: a pair a call, every disparity at once "
               f"{one['chosen']:,.0f}, one at a time {one['other']:,.0f} ({x(one['chosen'], one['other'])}); "

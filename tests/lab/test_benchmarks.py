@@ -2,6 +2,7 @@
 itself, a million steps, is ``navmem bench --soak``)."""
 import math
 
+import numpy as np
 import pytest
 from helpers import cli
 
@@ -13,8 +14,16 @@ import navmem_lab as lab
 
 def test_bench_api_reports_both_rates():
     rates = lab.bench("loop", repeats=1, physics_steps=300, stereo_steps=30)
-    assert set(rates) == {"physics", "stereo"}
-    assert rates["physics"] > rates["stereo"] > 0
+    assert set(rates) == {"physics", "stereo", "stereo_pillow"}
+    assert rates["physics"] > rates["stereo"] > 0 and rates["physics"] > rates["stereo_pillow"] > 0
+
+
+def test_the_previous_reduction_is_pillows_resize_image_by_image():
+    from PIL import Image
+    images = np.random.default_rng(0).integers(0, 256, (3, 2, 40, 30, 3), dtype=np.uint8)
+    got = lab.benchmarks.pillow_reduce(images, 7)
+    assert got.shape == (3, 2, 7, 7, 3)
+    assert (got[2, 1] == np.asarray(Image.fromarray(images[2, 1]).resize((7, 7), Image.BILINEAR))).all()
 
 
 def test_bench_and_demo_refuse_bad_sizes(tmp_path):
@@ -132,11 +141,18 @@ def test_the_batch_fast_path_and_vector_env_benches_report_their_figures():
     pytest.importorskip("gymnasium")
     vec = lab.bench_vector_env(num_envs=2, steps=2, repeats=1)
     assert set(vec) == {"vector", "sync"} and min(vec.values()) > 0
+    env = lab.bench_env(steps=5, repeats=1)
+    assert set(env) == {"small", "small_pillow", "full", "minigrid", "miniworld"}
+    assert min(env[k] for k in ("small", "small_pillow", "full")) > 0
+    assert all(env[k] is None or env[k] > 0 for k in ("minigrid", "miniworld"))
+    with pytest.raises(navmem.NavmemError, match="bench_env.steps = 0"):
+        lab.bench_env(steps=0)
 
 
 def test_the_floor_of_a_stereo_step_measures_every_part_and_refuses_bad_sizes():
     f = lab.bench_floor("paper", steps=20, repeats=1)
-    assert set(f) == {"physics", "rays", "gather", "pillow", "step", "floor"}
+    assert set(f) == {"physics", "rays", "gather", "reduce", "pillow", "step", "floor"}
+    assert f["floor"] == pytest.approx(f["physics"] + f["rays"] + f["gather"] + f["reduce"])
     assert all(0 < v < 1e6 for v in f.values())              # every part was measured, in microseconds
     with pytest.raises(navmem.NavmemError, match="bench_floor.steps = 0"):
         lab.bench_floor("paper", steps=0)
@@ -150,15 +166,27 @@ def test_the_bench_report_is_formatted_beside_what_each_figure_is_measured_again
     """format_bench on figures made up by hand: every line and ratio where `navmem bench` prints it."""
     batch = {"physics": 200.0, "physics_loop": 100.0, "rendered": 30.0, "rendered_loop": 20.0, "blocked": 0.25,
              "contact": 0.5}
-    figures = {"stereo": {"physics": 5000.0, "stereo": 1000.0}, "batch": {64: batch},
+    figures = {"stereo": {"physics": 5000.0, "stereo": 1000.0, "stereo_pillow": 800.0}, "batch": {64: batch},
                "clear": {"physics": 900.0, "physics_loop": 300.0},
-               "floor": {"physics": 30.0, "rays": 200.0, "gather": 70.0, "pillow": 100.0, "step": 800.0, "floor": 400.0},
-               "vector": None, "fast_paths": {"one": {"chosen": 500.0, "other": 250.0},
-                                              "batch": {"chosen": 3000.0, "other": 2000.0}},
+               "floor": {"physics": 30.0, "rays": 200.0, "gather": 70.0, "reduce": 100.0, "pillow": 180.0, "step": 800.0,
+                         "floor": 400.0},
+               "env": None, "vector": None, "vector64": None, "fast_paths": {"one": {"chosen": 500.0, "other": 250.0},
+                                                                             "batch": {"chosen": 3000.0, "other": 2000.0}},
                "pim": {"region+view": 3000.0, "per_pair": 750.0, "perception": 5000.0, "region": 9000.0, "view": 8000.0}}
     text = lab.format_bench(figures)
     assert "physics, one robot: 5,000 steps/s" in text and "RGB split): 1,000 steps/s" in text
+    assert "with the previous reduction (Pillow's resize) 800 (1.25x); 0.40x the floor below" in text
     assert "    64       200       100  2.00x    5000.0 |     25%     50% |       30    20  1.50x | 33333" in text
-    assert "(3.00x)" in text and "= 400, at most 2,500 steps/s" in text and "gymnasium is not installed" in text
+    assert "(3.00x)" in text and "the two reductions 100 (Pillow's, before: 180) = the floor 400, at most 2,500 steps/s" in text
+    assert "the whole step 800 (1,250 steps/s, 0.50x the floor)" in text
+    assert "gymnasium is not installed" in text and "vector env" not in text
+    figures.update(env={"small": 1500.0, "small_pillow": 1000.0, "full": 1200.0, "minigrid": 1700.0, "miniworld": None},
+                   vector={"vector": 4000.0, "sync": 1000.0}, vector64={"vector": 6000.0, "sync": 2000.0})
+    text = lab.format_bench(figures)
+    assert ("one navmem/Paper-v0 [env-steps/s]: 10x10 images 1,500 (with Pillow's reduction, before: 1,000), "
+            "image_size=100 1,200 (10x10 at 1.25x the 100x100); MiniGrid FourRooms RGB 56x56 1,700; "
+            "Miniworld Hallway 100x100, one camera: not installed") in text
+    assert "vector env, 16 envs of navmem/Paper-v0: native 4,000 env-steps/s, SyncVectorEnv over 16 single envs 1,000 (4.00x)" in text
+    assert "vector env, 64 envs of navmem/Paper-v0: native 6,000 env-steps/s, SyncVectorEnv over 64 single envs 2,000 (3.00x)" in text
     assert "every disparity at once 500, one at a time 250 (2.00x)" in text and "every one at once 2,000 (1.50x)" in text
     assert "3,000 stereo pairs/s; a pair a call 750 (4.00x)" in text
