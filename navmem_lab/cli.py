@@ -786,10 +786,17 @@ _COMMANDS = {"maps": _cmd_maps, "behaviours": _cmd_behaviours, "reproduce": _cmd
 def _kept(args, started: float) -> tuple:
     """After a Ctrl-C: (what the interrupted command kept, whether running it again resumes)."""
     if args.command == "reproduce":
-        tables = sorted(Path(args.output, "tables").glob("*.npz")) if Path(args.output).is_dir() else []
+        out = Path(args.output)
+        tables = sorted((out / "tables").glob("*.npz")) if out.is_dir() else []
+        kept = [f"the image module of map {name} ({out / file})" for name, file in
+                (("paper", "pim.npz"), ("paper-painted", "pim-paper-painted.npz")) if (out / file).is_file()]
         if tables:
-            return (f"{len(tables)} behaviours' checkpoints in {Path(args.output) / 'tables'} (each as of its last "
-                    "thousand decisions)", True)
+            kept.append(f"{len(tables)} behaviours' checkpoints in {out / 'tables'} (each as of its last "
+                        "thousand decisions)")
+        if (out / "memory.jsonl").is_file() and (out / "memory.jsonl").stat().st_size:
+            kept.append(f"the memory ablation's runs finished so far ({out / 'memory.jsonl'})")
+        if kept:
+            return ", ".join(kept[:-1]) + (" and " if len(kept) > 1 else "") + kept[-1], True
     elif args.command == "sweep":
         if args.output and Path(args.output).is_file():
             return f"the runs finished so far, in {args.output}", True

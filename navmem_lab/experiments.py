@@ -33,6 +33,7 @@ from navmem import (
     LearningSettings,
     NavmemError,
     PIMPerception,
+    RegionSettings,
     ViewSettings,
     __version__,
     behaviour_registry,
@@ -43,7 +44,7 @@ from navmem import (
     true_profiles,
 )
 from navmem_lab.localisation import navigation_tasks, summarise_tasks, with_region_classifier
-from navmem_lab.model_files import atomic_write, load_learner, load_pim, save_pim, train_with_checkpoint
+from navmem_lab.model_files import atomic_write, load_learner, load_pim, map_text, save_pim, train_with_checkpoint
 from navmem_lab.plots import close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
 from navmem_lab.stats import bootstrap_interval, confusion_matrix, wilson_interval
@@ -173,11 +174,35 @@ def _rate(rate: float, n: int) -> str:
 _MEMORY_BEHAVIOURS = ("curve_turn_right", "curve_turn_left")
 
 
-def _memory_ablation(quick: bool, workers: int, say) -> SweepResult:
-    """The memory ablation of `reproduce`: turn right and turn left, 8 arcs against 1, through `sweep`."""
+def _memory_ablation(quick: bool, workers: int, rows: Path, progress) -> SweepResult:
+    """The memory ablation of `reproduce`: turn right and turn left, 8 arcs against 1, through `sweep`,
+    each run's row kept in ``rows`` as it ends (a resumed run does only the runs missing there)."""
     spec = SweepSpec("memory", behaviours=_MEMORY_BEHAVIOURS, seeds=2 if quick else 10,
                      iterations=400 if quick else 10_000, tests=5 if quick else 40)
-    return sweep(spec, workers=0 if workers <= 1 else workers, progress=None)
+    return sweep(spec, rows, workers=0 if workers <= 1 else workers, progress=progress)
+
+
+def _reproduce_pim(path: Path, map_name: str, seed: int, data: PIMDataSettings, progress) -> TrainedPIM:
+    """The image module of map ``map_name`` for `reproduce`: the one saved at ``path`` by an earlier
+    run into the folder if it was trained with these settings (it says so), else trained and saved."""
+    say = progress or (lambda message: None)
+    if path.is_file():
+        try:
+            saved = load_pim(path)
+        except NavmemError as err:
+            say(f"image module of map {map_name}: training it again, as {err}")
+        else:
+            same = (saved.seed == seed and saved.data == data and map_text(saved.map) == map_text(load_map(map_name))
+                    and saved.cameras.settings == CameraSettings() and saved.view.settings == ViewSettings()
+                    and saved.region.settings == RegionSettings())
+            if same:
+                say(f"image module of map {map_name}: reusing {path}, trained with this run's settings")
+                return saved
+            say(f"image module of map {map_name}: training it again, as {path} was trained with other settings")
+    with progress_bar(progress, 0, f"image module of map {map_name}: training views", "view") as bar:
+        pim = train_pim(map_name, seed=seed, data=data, progress=say, count=bar.count)
+    save_pim(path, pim)
+    return pim
 
 
 def _memory_lines(result: SweepResult) -> list:
@@ -249,10 +274,9 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     done = sorted(p.stem for p in (out / "tables").glob("*.npz")) if (out / "tables").is_dir() else []
     if done:
         say(f"resuming the run in {out}: {len(done)} behaviours have a checkpoint there, and go on from it")
-    with progress_bar(progress, 0, "image module: training views", "view") as bar:
-        pim = train_pim("paper", seed=seed, data=data, progress=say, count=bar.count)
-    save_pim(out / "pim.npz", pim)
-    painted = with_region_classifier(pim, train_pim("paper-painted", seed=seed, data=data, progress=say))
+    pim = _reproduce_pim(out / "pim.npz", "paper", seed, data, progress)
+    painted = with_region_classifier(pim, _reproduce_pim(out / "pim-paper-painted.npz", "paper-painted", seed, data,
+                                                         progress))
     ev = {"paper": evaluate_pim(pim, progress=say), "paper-painted": evaluate_pim(painted, progress=say)}
     for name, e in ev.items():
         say(f"image module, map {name}: class of region {100 * e['class_of_region']:.1f}% on held-out entry views "
@@ -295,7 +319,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
                                      f"{100 * r[0]['success']:.0f}% reached the target")
         results = dict(zip(conditions, run_calls(calls, workers, tell)))
     used = {name: [z for (n, _), r in results.items() if n == name for z in r[2]] for name in navigate_with}
-    memory = _memory_ablation(quick, workers, say)
+    memory = _memory_ablation(quick, workers, out / "memory.jsonl", progress)
     seconds = time.perf_counter() - t0
     peak = _peak_memory_mb()
     lines = ["# navmem reproduce", "", f"seed {seed}, {'quick' if quick else 'full'} budgets, {seconds:.0f} s "

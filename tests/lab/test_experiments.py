@@ -42,10 +42,21 @@ def test_reproduce_quick_writes_the_report_and_the_papers_figures(tmp_path):
     with pytest.raises(navmem.NavmemError,
                        match=r"holds a run with other settings \(it differs in seed: \{\"seed\": 0\}\)"):
         lab.reproduce(tmp_path / "r", quick=True, seed=1)
-    # In one process, not two: the same figures, bit for bit.
-    alone = lab.reproduce(tmp_path / "alone", quick=True, seed=0, workers=1)
-    assert alone["behaviours"] == info["behaviours"] and alone["navigation"] == info["navigation"]
-    assert alone["report"].read_text().split("\n")[3:] == report.split("\n")[3:]     # all but the timing
+    # The tables the two worker processes learned are those one learns alone, to the bit.
+    see = navmem.PIMPerception(lab.load_pim(tmp_path / "r" / "pim.npz"), region="truth", view="truth")
+    for name in ("cross_corridor", "three_way_wall_right_straight"):
+        alone = navmem.train_behaviour("paper", REGISTRY[name], 400, see, seed=0, keep_best=2)   # as --quick
+        assert lab.save_learner(tmp_path / "alone.npz", alone).read_bytes() == (tmp_path / "r" / "tables" /
+                                                                                 f"{name}.npz").read_bytes()
+    # Run again into the same folder, in one process, not two: it keeps the image modules, the tables
+    # and the memory ablation's rows, says so, and gives the same figures, bit for bit.
+    said = []
+    again = lab.reproduce(tmp_path / "r", quick=True, seed=0, workers=1, progress=said.append)
+    assert again["behaviours"] == info["behaviours"] and again["navigation"] == info["navigation"]
+    assert again["report"].read_text().split("\n")[3:] == report.split("\n")[3:]     # all but the timing
+    assert any("image module of map paper: reusing" in m for m in said)
+    assert any("image module of map paper-painted: reusing" in m for m in said)
+    assert not any("training views" in m for m in said) and any("resuming from 8 runs found in" in m for m in said), said
     with pytest.raises(navmem.NavmemError, match="workers"):
         lab.reproduce(tmp_path / "w", quick=True, workers=0)
 
