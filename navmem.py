@@ -1521,10 +1521,10 @@ class StereoCameras:
         return row
 
     def reduce(self, image: np.ndarray, size: int | None = None) -> np.ndarray:
-        """Reduce camera images (..., H, W, 3) uint8 to (..., size, size, 3), size settings.reduced unless
-        given (1 to min(H, W)), by Pillow's bilinear filter (a triangle widened by the reduction factor:
-        each output pixel averages its whole patch, the paper's "integrated scaling") as two matrix
-        products, Wy · image · Wxᵀ, rounded once: within a grey level of Pillow, which rounds twice."""
+        """Reduce camera images (..., H, W, 3) uint8 to (..., size, size, 3), size 1 to min(H, W) (None:
+        settings.reduced), by Pillow's bilinear filter (a triangle as wide as two patches: each output
+        pixel averages its whole patch, the paper's "integrated scaling") as Wy · image · Wxᵀ, rounded
+        once: within a grey level of Pillow's resize, which rounds after each pass."""
         image, size = np.asarray(image), self.settings.reduced if size is None else size
         if image.dtype != np.uint8 or image.ndim < 3 or image.shape[-1] != 3:
             raise NavmemError(f"StereoCameras.reduce expects (H, W, 3) uint8 RGB images (or a batch of them, "
@@ -1532,15 +1532,15 @@ class StereoCameras:
                               "np.clip(image, 0, 255).astype(np.uint8)")
         *batch, h, w, _ = image.shape
         check_range("StereoCameras.reduce", "size", size, 1, min(h, w), integer=True)
-        if (h, w, size) not in self._filters:
-            def triangle(n):                        # [o, x]: 1 - |x - o's centre| / factor, rows summing to 1
-                tent = np.maximum(0, 1 - np.abs((np.arange(n) + 0.5) * size / n - np.arange(size)[:, None] - 0.5))
-                return (tent / tent.sum(axis=1, keepdims=True)).astype(np.float32)
-            self._filters[h, w, size] = triangle(h), triangle(w).T
+        if (h, w, size) not in self._filters:      # W[o, x] = 1 - |x - o's centre| / factor, rows summing to 1
+            tent = lambda n: np.maximum(0, 1 - np.abs((np.arange(n) + 0.5) * size / n - np.arange(size)[:, None] - 0.5))
+            self._filters[h, w, size] = [(t / t.sum(1, keepdims=True)).astype(np.float32) for t in (tent(h), tent(w))]
         wy, wx = self._filters[h, w, size]
-        rows = np.matmul(wy, image.reshape(-1, h, w * 3).astype(np.float32))           # (N, size, W·3)
-        out = np.matmul(rows.reshape(-1, w, 3).transpose(0, 2, 1), wx).transpose(0, 2, 1)
-        return (out + 0.5).astype(np.uint8).reshape(*batch, size, size, 3)
+        flat, out = image.reshape(-1, h, w * 3), np.empty((int(np.prod(batch, dtype=int)), size, size, 3), np.uint8)
+        for k in range(0, len(flat), 8):           # 8 images at a time: their floats stay in the cache
+            rows = np.matmul(wy, flat[k:k + 8].astype(np.float32)).reshape(-1, w, 3).transpose(0, 2, 1)
+            out[k:k + 8] = (np.matmul(rows, wx.T).transpose(0, 2, 1) + 0.5).reshape(-1, size, size, 3)
+        return out.reshape(*batch, size, size, 3)
 
     def __repr__(self):
         s = self.settings
