@@ -485,7 +485,9 @@ def _cmd_reproduce(args) -> int:
     say = Progress(args.quiet)
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
-    print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s")
+    mine, worker = info["peak_mb"]
+    print(f"wrote {info['report'].resolve()} and {len(info['figures'])} figures in {info['seconds']:.0f} s (peak "
+          f"memory {mine:.0f} MB" + (f", the largest worker {worker:.0f} MB)" if worker else ")"))
     if args.quick:
         print(f"note: {QUICK_NOTE}")
     return 0

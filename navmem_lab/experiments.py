@@ -241,7 +241,8 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     its own seeded random stream, so the results are the same, bit for bit, whatever the number.
     The workers are started fresh ("spawn") and import the calling script again: in a script,
     call reproduce under ``if __name__ == "__main__":``.
-    Returns the figures of the report.
+    Returns the figures of the report, its seconds and its peak memory (peak_mb: this process and its
+    largest worker [MB]).
     """
     workers = default_workers() if workers is None else workers
     check_range("reproduce", "workers", workers, 1, 256, integer=True)
@@ -375,7 +376,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     lines[3:3] = [QUICK_NOTE, ""] if quick else []         # right under the header
     report = out / "report.md"
     atomic_write(report, lambda f: f.write("\n".join(lines).encode()))
-    return {"report": report, "seconds": seconds, "pim": ev, "behaviours": rows, "navigation": results,
+    return {"report": report, "seconds": seconds, "peak_mb": peak, "pim": ev, "behaviours": rows, "navigation": results,
             "memory": sweep_table(memory, "success"), "figures": [out / n for n in figures]}
 
 
