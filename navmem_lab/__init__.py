@@ -73,6 +73,7 @@ from navmem_lab.benchmarks import (
     format_bench_sweep,
     format_pim_bench,
     format_soak,
+    pillow_reduce,
     soak,
     soak_problem,
 )
@@ -324,7 +325,7 @@ __all__ = [
     "render_many",
     # bench
     "bench", "bench_batch", "bench_batch_clear", "bench_env", "bench_floor", "bench_fast_paths", "bench_vector_env",
-    "bench_pim",
+    "bench_pim", "pillow_reduce",
     "bench_sweep", "soak", "bench_report", "format_bench", "format_bench_sweep", "format_pim_bench", "format_soak",
     "soak_problem", "SOAK_CHECKS",
     # progress

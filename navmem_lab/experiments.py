@@ -273,18 +273,12 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
     done = sorted(p.stem for p in (out / "tables").glob("*.npz")) if (out / "tables").is_dir() else []
-    if done:
-        say(f"resuming the run in {out}: {len(done)} behaviours have a checkpoint there, and go on from it")
+    kept = [f"its image module{'s' if (out / 'pim-paper-painted.npz').is_file() else ''}"] \
+        if (out / "pim.npz").is_file() else []
+    kept += [f"{len(done)} behaviours have a checkpoint there, and go on from it"] if done else []
+    if kept:
+        say(f"resuming the run in {out}: " + "; ".join(kept))
     pim = _reproduce_pim(out / "pim.npz", "paper", seed, data, progress)
-    painted = with_region_classifier(pim, _reproduce_pim(out / "pim-paper-painted.npz", "paper-painted", seed, data,
-                                                         progress))
-    ev = {"paper": evaluate_pim(pim, progress=say), "paper-painted": evaluate_pim(painted, progress=say)}
-    for name, e in ev.items():
-        say(f"image module, map {name}: class of region {100 * e['class_of_region']:.1f}% on held-out entry views "
-            f"(1-NN {100 * e['baseline']:.1f}%)")
-    see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
-    navigate_with = {"paper": PIMPerception(pim, region="pim", view="cameras"),
-                     "paper-painted": PIMPerception(painted, region="pim", view="cameras")}
     registry = behaviour_registry()
     (out / "tables").mkdir(exist_ok=True)
     names = [b.name for b in registry if scenarios(load_map("paper"), b)]          # turn_back has no dead end here
@@ -294,6 +288,17 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
         results = run_calls([(_reproduce_behaviour, (out, n, iterations, tests, keep, seed, cameras))
                               for n in names], workers, report)
     rows = [r[0] for r in results]
+    # The alike map's image module and both evaluations after the behaviours: each has its own seeded
+    # views, so the order changes no figure, and a run stopped while learning gets there sooner.
+    painted = with_region_classifier(pim, _reproduce_pim(out / "pim-paper-painted.npz", "paper-painted", seed, data,
+                                                         progress))
+    ev = {"paper": evaluate_pim(pim, progress=say), "paper-painted": evaluate_pim(painted, progress=say)}
+    for name, e in ev.items():
+        say(f"image module, map {name}: class of region {100 * e['class_of_region']:.1f}% on held-out entry views "
+            f"(1-NN {100 * e['baseline']:.1f}%)")
+    see = PIMPerception(pim, region="truth", view="cameras")        # behaviours tested through the cameras
+    navigate_with = {"paper": PIMPerception(pim, region="pim", view="cameras"),
+                     "paper-painted": PIMPerception(painted, region="pim", view="cameras")}
     learners = {}
     for n, (_, _, test, _) in zip(names, results):
         learners[n] = load_learner(out / "tables" / f"{n}.npz", see, registry)     # acts by its kept table
