@@ -47,10 +47,11 @@ def pytest_addoption(parser):
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_cmdline_main(config):
-    """Spread the tests over the cores (pytest-xdist) unless told how (-n, -p no:xdist, --pdb)."""
+    """Spread the tests over the cores (pytest-xdist) unless told how (-n, -p no:xdist, --pdb), and not
+    for a grading run (--impl: a few selected tests, which the suite itself starts in child processes)."""
     if not config.pluginmanager.hasplugin("xdist") or os.environ.get("PYTEST_XDIST_WORKER") \
             or config.getoption("numprocesses", None) is not None or config.getoption("usepdb", False) \
-            or config.getoption("collectonly", False):
+            or config.getoption("collectonly", False) or config.getoption("impl", None):
         return
     cores = min(len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1, 4)
     if cores > 1:
