@@ -213,14 +213,14 @@ class MapSettings:
     """Height of the walls [m]; the cameras sit at half of it by default."""
 
     def __post_init__(self):
-        check_range("MapSettings", "cell_size", self.cell_size, 0.0, None, low_open=True)
+        check_range("MapSettings", "cell_size", self.cell_size, 0.0, 10.0, low_open=True)
         check_range("MapSettings", "cells_per_tile", self.cells_per_tile, 3, 64, integer=True)
         check_range("MapSettings", "corridor_cells", self.corridor_cells, 1, self.cells_per_tile - 2, integer=True)
         if (self.cells_per_tile - self.corridor_cells) % 2:
             raise NavmemError(
                 f"MapSettings.corridor_cells = {self.corridor_cells} cannot sit in the middle of "
                 f"cells_per_tile = {self.cells_per_tile}: their difference must be even")
-        check_range("MapSettings", "wall_height", self.wall_height, 0.0, None, low_open=True)
+        check_range("MapSettings", "wall_height", self.wall_height, 0.0, 100.0, low_open=True)
 
     @property
     def tile_size(self) -> float:
@@ -1073,12 +1073,12 @@ class World:
                 raise NavmemError(f"a pose is three numbers (x [m], y [m], theta [rad]), not {pose!r}") from None
             if not all(math.isfinite(v) for v in (x, y, th)):
                 raise NavmemError(f"pose {tuple(pose)} is not finite")
-            if not self.is_free(x, y):
+            if not (0 <= x <= self.map.width and 0 <= y <= self.map.height and self.is_free(x, y)):
                 raise NavmemError(
-                    f"pose ({x:g}, {y:g}) is inside a wall or closer than the robot's radius "
+                    f"pose ({x:g}, {y:g}) is off the map, inside a wall or closer than the robot's radius "
                     f"({self.robot.radius:g} m) to one; free poses are on the corridors, e.g. a region "
                     f"centre such as {self.map.regions[0].centre[0]:g}, {self.map.regions[0].centre[1]:g} "
-                    f"(the map spans {self.map.width:g} x {self.map.height:g} m)")
+                    f"(the map spans x 0 to {self.map.width:g} m, y 0 to {self.map.height:g} m)")
             pose = Pose(x, y, wrap_angle(th))
         self.pose = pose
         return pose
@@ -1228,8 +1228,8 @@ class CameraSettings:
         check_range("CameraSettings", "width", self.width, 4, 4096, integer=True)
         check_range("CameraSettings", "height", self.height, 4, 4096, integer=True)
         check_range("CameraSettings", "fov", self.fov, 0.0, math.pi, low_open=True, high_open=True)
-        check_range("CameraSettings", "baseline", self.baseline, 0.0, None, low_open=True)   # 0: no stereo
-        check_range("CameraSettings", "camera_height", self.camera_height, 0.0, None, low_open=True)
+        check_range("CameraSettings", "baseline", self.baseline, 0.0, 10.0, low_open=True)   # 0: no stereo
+        check_range("CameraSettings", "camera_height", self.camera_height, 0.0, 100.0, low_open=True)
         check_range("CameraSettings", "reduced", self.reduced, 1, min(self.width, self.height), integer=True)
         check_range("CameraSettings", "floor_tint", self.floor_tint, 0.0, 1.0)
         check_range("CameraSettings", "ceiling_tint", self.ceiling_tint, 0.0, 1.0)
@@ -2043,7 +2043,7 @@ class ViewSettings:
         if self.block % 2 == 0:
             raise NavmemError(f"ViewSettings.block = {self.block} must be odd, so that a window has a centre")
         check_range("ViewSettings", "n_bands", self.n_bands, 1, 1000, integer=True)
-        check_range("ViewSettings", "max_range", self.max_range, 0.0, None, low_open=True)
+        check_range("ViewSettings", "max_range", self.max_range, 0.0, 1e6, low_open=True)
         check_range("ViewSettings", "epochs", self.epochs, 1, 1000, integer=True)
 
 
@@ -2340,7 +2340,7 @@ class LearningSettings:
         check_range("LearningSettings", "random_phase", self.random_phase, 0.0, 1.0, high_open=True)
         check_range("LearningSettings", "alpha", self.alpha, 0.0, 1.0, low_open=True)
         check_range("LearningSettings", "gamma", self.gamma, 0.0, 1.0)
-        check_range("LearningSettings", "exploration_scale", self.exploration_scale, 0.0, None, low_open=True)
+        check_range("LearningSettings", "exploration_scale", self.exploration_scale, 0.0, 1e12, low_open=True)
         check_range("LearningSettings", "planning_steps", self.planning_steps, 0, 10_000, integer=True)
         check_range("LearningSettings", "model_outcomes", self.model_outcomes, 1, 100_000, integer=True)
 
@@ -2989,8 +2989,8 @@ class BehaviourRegistry:
         """Check and add one behaviour module; a name taken by another module is an error naming both."""
         b = check_behaviour(module, origin)
         if b.name in self.behaviours:
-            raise BehaviourError(f"two behaviours are called {b.name!r}: {self.behaviours[b.name].origin} "
-                                 f"and {b.origin}; rename one of them")
+            raise BehaviourError(f"two behaviours are called {b.name!r}: {self.behaviours[b.name].origin} keeps "
+                                 f"the name, {b.origin} is skipped; rename it")
         self.behaviours[b.name] = b
         return b
 
@@ -2999,7 +2999,8 @@ class BehaviourRegistry:
         """Find, check and register navmem's behaviours and those of installed packages.
 
         A plugin that fails to import or breaks the contract is kept in
-        ``problems`` (module name and message); the others are registered.
+        ``problems`` (module name and message), as is one whose name is taken (navmem's own come
+        first and keep theirs); the others are registered.
         """
         registry = cls()
         for module_name, load in _behaviour_modules(entry_points):
@@ -3007,8 +3008,6 @@ class BehaviourRegistry:
                 module = load()
                 registry.register(module, _origin(module, module_name))
             except BehaviourError as err:
-                if str(err).startswith("two behaviours"):
-                    raise
                 registry.problems.append((module_name, str(err)))
             except (Exception, SystemExit) as err:       # a plugin may raise anything while importing
                 registry.problems.append((module_name,

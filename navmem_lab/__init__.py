@@ -28,6 +28,7 @@ navmem.py is the paper; this package stands beside it, one module per job:
     manual ....... drive the robot with the keyboard (`navmem play`)
     envs ......... the Gymnasium environment (optional extra "gym") and its percept wrappers
     cli .......... the `navmem` command line
+    starting ..... a Ctrl-C to the command while the lab still imports: one line
 
 Every public name of those modules is here too, so a REPL needs one import more than
 navmem's own::
@@ -46,6 +47,7 @@ so that ``import navmem_lab`` never needs gymnasium.
 
 import sys
 
+import navmem_lab.starting  # noqa: F401  (before anything slow: the command's Ctrl-C while starting)
 import navmem_lab.variants  # noqa: F401  (first: the variants are registered before any module reads a setting)
 from navmem_lab.batched import (
     OPEN_REACH,
@@ -223,6 +225,7 @@ from navmem_lab.sweeps import (
     SWEEP_VIEWS,
     SweepResult,
     SweepSpec,
+    check_scheduler,
     check_sweep_output,
     dask_executor,
     default_workers,
@@ -281,7 +284,7 @@ __all__ = [
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
     "sweep_table", "format_sweep_table", "SWEEP_VIEWS", "SWEEP_INTERVALS", "sweep_fields", "metric_value",
-    "check_sweep_output", "default_workers", "run_calls", "saved_rows",
+    "check_scheduler", "check_sweep_output", "default_workers", "run_calls", "saved_rows",
     # stats
     "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval",
     "wilson_interval", "confusion_matrix",

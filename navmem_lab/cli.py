@@ -31,7 +31,6 @@ from navmem import (
     bundled_maps,
     check_range,
     load_map,
-    scenarios,
 )
 from navmem_lab.benchmarks import (
     SOAK_CHECKS,
@@ -76,6 +75,7 @@ from navmem_lab.sweeps import (
     SWEEP_METRICS,
     SWEEP_VIEWS,
     SweepSpec,
+    check_scheduler,
     check_sweep_output,
     format_sweep_table,
     parse_sweep_setting,
@@ -123,13 +123,10 @@ def _add_reproduce(sub) -> None:
 
 def _add_ablate(sub) -> None:
     """The arguments of `navmem ablate`: a front end over `navmem sweep memory|dyna`."""
-    registry = behaviour_registry()
-    paper = load_map("paper")
-    memory = [b.name for b in registry
-              if "class_of_turned_angle" in b.inputs and b.exit != "away" and scenarios(paper, b)]
     q = sub.add_parser("ablate", help="memory on/off, Dyna on/off, over several seeds (a sweep)",
                        description="Measure the paper's claims through `navmem sweep`: memory runs the "
-                       f"{len(memory)} crossing behaviours that use the turned angle ({', '.join(memory)}) with 8 "
+                       "crossing behaviours that use the turned angle on the paper's map (`navmem behaviours` "
+                       "lists them; no plugin is read to build this help) with 8 "
                        "arcs and with 1 (no memory) and shows their test success; dyna runs cross_corridor and "
                        "curve_turn_right with 5 planning steps and with none (plain Q-learning) and shows the "
                        "activations until five successes in a row (learned_after: a secondary measure, gated by "
@@ -564,6 +561,8 @@ def _cmd_sweep(args) -> int:
                      keep=args.keep, view=args.view)
     if args.output:
         check_sweep_output(args.output)
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     plot = Path(args.plot) if args.plot else None
     if plot is not None:                         # say so now, not after the sweep
         if plot.suffix.lower() != ".png":
@@ -836,7 +835,11 @@ def _interrupted(args, argv, started: float) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The ``navmem`` command line; returns the exit status."""
-    args = _build_parser().parse_args(argv)
+    try:
+        args = _build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("navmem: interrupted while starting; nothing was done", file=sys.stderr, flush=True)
+        return 130
     started = time.time()
     try:
         return _COMMANDS[args.command](args)

@@ -314,6 +314,11 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     check_range("demo", "max_steps", max_steps, 1, None, integer=True)
     check_range("demo", "every", every, 1, None, integer=True)
     check_range("demo", "seed", seed, 0, None, integer=True)
+    check_range("demo", "iterations", iterations, 1, None, integer=True)
+    check_range("demo", "keep_best", keep_best, 0, 100_000, integer=True)
+    check_range("demo", "per_region", per_region, 1, 100_000, integer=True)
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise NavmemError(f"demo: {out_dir} is a file; give a folder to write the demo's pictures into")
     say = progress if callable(progress) else (lambda message: None)
     m = load_map(map_name) if not isinstance(map_name, Map) else map_name
     if start is None:                # one end of the longest of the shortest routes: the most to see

@@ -45,6 +45,7 @@ from navmem import (
     check_choice,
     check_range,
     load_map,
+    one_line,
     scenarios,
     train_behaviour,
 )
@@ -435,18 +436,58 @@ def _read_row(line: str, columns: tuple, types: dict, fmt: str, where: str) -> d
                 row[c] = v
             else:
                 raise ValueError(f"{c} = {v!r} is not {kind.__name__}")
-    except (ValueError, NavmemError) as err:
-        raise NavmemError(f"{where}: cannot read this row ({err}); is the file damaged?") from None
+    except RecursionError:
+        raise NavmemError(f"{where}: cannot read this row (it nests too deeply); is the file damaged?") from None
+    except (ValueError, NavmemError, csv.Error) as err:
+        raise NavmemError(f"{where}: cannot read this row ({one_line(err)}); is the file damaged?") from None
+    for c in columns:
+        test, expected = _ROW_RANGES.get(c.split("_")[0] if c.startswith("success_") else c, (None, None))
+        if test is not None and not test(row[c], row):
+            raise NavmemError(f"{where}: column {c} = {row[c]!r} is out of its range: it must be {expected}; the "
+                              "file is damaged: delete this line (its run is then done again) or write to another file")
     return row
+
+
+def _fraction(v, row) -> bool:
+    return isinstance(v, float) and 0.0 <= v <= 1.0
+
+
+def _count(v, row) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 2 ** 63
+
+
+_ROW_RANGES = {
+    "success": (_fraction, "a fraction from 0 to 1"), "kept_success": (_fraction, "a fraction from 0 to 1"),
+    "kept_validation": (_fraction, "a fraction from 0 to 1"), "seed": (_count, "a whole number >= 0"),
+    "activations": (lambda v, row: _count(v, row) and v >= 1, "a whole number >= 1"),
+    "kept_at": (_count, "a whole number >= 0"),
+    "learned_after": (lambda v, row: v is None or (_count(v, row) and 1 <= v <= row["activations"]),
+                      "empty (never learned) or a whole number from 1 to the row's activations"),
+    "test_reward": (lambda v, row: abs(v) <= 1e12, "a finite number, at most 1e12 in size"),
+    "test_contacts": (lambda v, row: 0 <= v <= 1e6, "a number from 0 to 1e6 (contacts an activation)"),
+    "seconds": (lambda v, row: 0 <= v <= 1e7, "a number of seconds from 0 to 1e7"),
+    "behaviour": (lambda v, row: v in behaviour_registry().behaviours, "the name of a behaviour navmem knows"),
+    **{name: ((lambda v, row, cls=cls, name=name: _fits(cls, name, v)), f"a value {cls.__name__} takes")
+       for name, (cls, _) in sweep_fields().items()}}
+"""What every column of a sweep's row must hold: name (success_B: success) -> (test(value, row), in words)."""
+
+
+def _fits(cls, name: str, value) -> bool:
+    """Does settings class ``cls`` take ``value`` for its field ``name``?"""
+    try:
+        cls(**{name: value})
+    except NavmemError:
+        return False
+    return True
 
 
 def _columns_of(line: str, fmt: str):
     """The columns the first line of a file states: a CSV header, the keys of a JSON object (or None)."""
-    if fmt == ".csv":
-        return tuple(next(csv.reader([line]), []))
     try:
+        if fmt == ".csv":
+            return tuple(next(csv.reader([line]), []))
         row = json.loads(line)
-    except ValueError:
+    except (ValueError, RecursionError, csv.Error):
         return None
     return tuple(row) if isinstance(row, dict) else None
 
@@ -473,6 +514,9 @@ def _read_sweep_file(path: Path, spec: SweepSpec, say) -> tuple:
     except UnicodeDecodeError:
         raise NavmemError(f"{path} is not a navmem sweep file (not UTF-8 text)") from None
     stated = _columns_of(lines[0], fmt) if lines else columns      # the header, or the first row's keys
+    if stated is None and fmt == ".csv":
+        raise NavmemError(f"{path}, line 1: its header cannot be read as CSV (a cell past csv's field limit?): "
+                          "write to another file")
     if stated is not None and (stated != columns if fmt == ".csv" else set(stated) != set(columns)):
         raise NavmemError(f"{path} holds a sweep with the columns {','.join(stated)}; this one writes "
                           f"{','.join(columns)}: write to another file")
@@ -529,22 +573,38 @@ def check_sweep_output(output) -> Path:
 # -- running: through any concurrent.futures executor --------------------------
 
 
-def _ignore_interrupts() -> None:
-    """A worker process leaves Ctrl-C to the sweep, which stops handing out runs."""
+def _worker_start(parent: int) -> None:
+    """A worker process's first act: leave Ctrl-C to the sweep, which stops handing out runs, and
+    watch the parent: if it dies (even by kill -9, which no clean-up outlives), exit within a second."""
     import signal
+    import threading
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+    threading.Thread(target=watch, name="navmem-parent-watch", daemon=True).start()
 
 
 @contextlib.contextmanager
 def _interrupts_ignored():
-    """Ctrl-C ignored while worker processes start: a process started with SIGINT ignored keeps it so
-    from its first instruction (Python installs its KeyboardInterrupt handler only where SIGINT is at
-    its default), so a Ctrl-C that comes while a worker is still importing cannot print its traceback.
-    Only the main thread can change a signal's handler; elsewhere this does nothing."""
+    """Ctrl-C held back while worker processes start, then delivered: a worker starts with SIGINT
+    blocked (the mask is inherited), so a Ctrl-C that comes while it is still importing cannot print
+    its traceback, and the sweep gets the same Ctrl-C as soon as the workers have started (it is never
+    lost). Where signals cannot be blocked (Windows), SIGINT is ignored meanwhile instead. Only the
+    main thread can change a signal's handling; elsewhere this does nothing."""
     import signal
     import threading
     if threading.current_thread() is not threading.main_thread():
         yield
+        return
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})   # a Ctrl-C held back arrives now
         return
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
@@ -569,7 +629,8 @@ def local_executor(workers: int):
     import multiprocessing
     check_range("sweep", "workers", workers, 1, 1024, integer=True)
     with _interrupts_ignored():              # the pool's helper process starts here, its workers at the first submit
-        return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
+        return concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_worker_start,
+                                                      initargs=(os.getpid(),),
                                                       mp_context=multiprocessing.get_context("spawn"))
 
 
@@ -588,14 +649,35 @@ def _distributed():
     return distributed
 
 
+SCHEDULER_PROTOCOLS = ("tcp", "tls", "ws", "wss")
+"""The protocols a Dask scheduler's address may name."""
+
+
+def check_scheduler(address) -> str:
+    """A Dask scheduler's address, PROTOCOL://HOST:PORT, checked before any work (and before a client
+    exists that would take 20 s to give up on a malformed one)."""
+    from urllib.parse import urlsplit
+    try:
+        parts = urlsplit(str(address))
+        port = parts.port
+    except ValueError:
+        parts, port = None, None
+    if (parts is None or parts.scheme not in SCHEDULER_PROTOCOLS or not parts.hostname or not port
+            or parts.path not in ("", "/") or parts.query or parts.fragment):
+        raise NavmemError(f"the scheduler address {str(address)!r} is not one: give PROTOCOL://HOST:PORT with "
+                          "PROTOCOL one of " + ", ".join(SCHEDULER_PROTOCOLS) + ", e.g. tcp://127.0.0.1:8786")
+    return str(address)
+
+
 @contextlib.contextmanager
-def dask_executor(address: str, timeout: float = 10.0):
+def dask_executor(address: str, timeout: float = 5.0):
     """(executor, workers): a concurrent.futures executor on the Dask cluster whose scheduler is
     at ``address`` ('tcp://HOST:PORT'), and its number of workers; the client closes after the block.
 
     >>> with dask_executor("tcp://127.0.0.1:8786") as (executor, n):
     ...     result = sweep(SweepSpec("memory", seeds=20), "memory.csv", executor=executor)
     """
+    check_scheduler(address)
     distributed = _distributed()
     try:
         client = distributed.Client(address, timeout=timeout, set_as_default=False)

@@ -106,14 +106,16 @@ def test_installed_plugins_are_found_and_broken_ones_reported_by_module(tmp_path
     assert "EXIT = 'sideways'" in problems["morebehaviours.sloppy (entry point 'sloppy')"]
 
 
-def test_two_plugins_with_one_name_is_an_error_naming_both(tmp_path, monkeypatch):
+def test_a_plugin_named_as_a_built_in_is_reported_naming_both_and_skipped(tmp_path, monkeypatch):
     installed_package(tmp_path, "copycat", {"cross": GOOD.replace('"wiggle"', '"cross_corridor"')}, ["cross"])
     monkeypatch.syspath_prepend(str(tmp_path))
-    with pytest.raises(BehaviourError) as info:
-        BehaviourRegistry.discover()
-    message = str(info.value)
-    assert "two behaviours are called 'cross_corridor'" in message
-    assert "navmem_behaviours.cross_corridor" in message and "copycat.cross" in message
+    registry = BehaviourRegistry.discover()
+    (module, message), = registry.problems
+    assert module.startswith("copycat.cross") and "two behaviours are called 'cross_corridor'" in message
+    assert "navmem_behaviours.cross_corridor" in message and "keeps the name, copycat.cross" in message
+    assert "navmem_behaviours.cross_corridor" in registry["cross_corridor"].origin and len(registry) == 16
+    with pytest.raises(BehaviourError, match="two behaviours are called 'curve_turn_left'"):
+        registry.register(registry["curve_turn_left"])                 # registering by hand still refuses it
 
 
 def test_unknown_behaviour_lists_the_names():

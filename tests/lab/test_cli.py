@@ -130,7 +130,10 @@ def test_every_command_has_help(command):
 # -- user errors: one line, a non-zero exit, nothing written ----------------------
 
 @pytest.mark.parametrize("args, words", [
-    (("render", "--pose", "0.1", "0.1", "0", "-o", "x.png"), "is inside a wall"),
+    (("render", "--pose", "0.1", "0.1", "0", "-o", "x.png"), "is off the map, inside a wall"),
+    (("render", "--pose", "1e308", "1", "0", "-o", "x.png"), "(the map spans x 0 to 9 m, y 0 to 9 m)"),
+    (("demo", "--keep-best", "-1", "--train"), "demo.keep_best = -1 is out of range"),
+    (("sweep", "memory", "--scheduler", "not a url"), "the scheduler address 'not a url' is not one"),
     (("render", "--map", "atlantis", "--pose", "1", "1", "0", "-o", "x.png"), "no map 'atlantis'"),
     (("render", "--pose", "4.5", "4.5", "0", "-o", "x.jpg"), "the output must be a .png file"),
     (("render", "--pose", "4.5", "4.5", "0", "-o", "no/such/folder/x.png"),
@@ -149,6 +152,15 @@ def test_user_errors_exit_non_zero_with_one_line(tmp_path, args, words):
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
     assert words in out.stderr and "Traceback" not in out.stderr
     assert not list(tmp_path.iterdir())                   # nothing written on a failure
+
+
+def test_demo_into_a_file_is_refused_before_any_robot_is_loaded(tmp_path, monkeypatch):
+    (tmp_path / "afile.csv").write_text("mine")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("navmem_lab.demos.load_robot", lambda *a, **k: pytest.fail("the robot was loaded first"))
+    code, _, err = cli("demo", "-o", "afile.csv")
+    assert code == 1 and err.strip() == "navmem: error: demo: afile.csv is a file; give a folder to write the " \
+        "demo's pictures into" and (tmp_path / "afile.csv").read_text() == "mine"
 
 
 def test_render_into_a_folder_name_is_refused(tmp_path):
@@ -373,6 +385,9 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         first = proc.stderr.readline()                 # past Python's imports: the command has started
         while k == 0 and "behaviours " not in first:   # the first try: once a behaviour has its checkpoint
             first += proc.stderr.readline()
+        rows = tmp_path / "rows.csv"
+        while k == 1 and proc.poll() is None and (not rows.exists() or rows.read_text().count("\n") < 2):
+            time.sleep(0.02)                            # the first sweep: once a row is kept (to resume)
         time.sleep(rng.uniform(0.0, 4.0) if k % 2 == 0 else rng.uniform(0.0, 2.5))
         os.killpg(proc.pid, signal.SIGINT)
         out, err = proc.communicate(timeout=120)
@@ -389,4 +404,57 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         if k == 0:
             assert "behaviours' checkpoints in" in last and "to resume, run: navmem reproduce" in last, last
     told = " ".join(said)
-    assert "resuming the run in" in told and "resuming from" in told         # a resumed run says so
+    assert "resuming the run in" in told, told         # a resumed run says so
+    assert "resuming from" in told, told
+
+
+def test_a_plugin_named_as_a_built_in_is_one_line_and_version_and_maps_import_no_plugin(tmp_path):
+    pkg, info = tmp_path / "copycat", tmp_path / "copycat-0.1.dist-info"
+    pkg.mkdir()
+    info.mkdir()
+    (pkg / "__init__.py").write_text("")
+    marker = tmp_path / "imported"
+    (pkg / "cross.py").write_text(f"open({str(marker)!r}, 'w').close()\nNAME = 'cross_corridor'\n"
+                                  "REGION_KINDS = ('corridor',)\nINPUTS = ('class_of_contact',)\nEXIT = 'straight'\n"
+                                  "ENDS = 'region_left'\n")
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: copycat\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[navmem.behaviours]\ncross = copycat.cross\n")
+    env = dict(ENV, PYTHONPATH=f"{ROOT}{os.pathsep}{tmp_path}")
+    for command in (["--version"], ["maps"]):
+        out = subprocess.run([sys.executable, "-m", "navmem_lab", *command], capture_output=True, text=True,
+                             env=env, timeout=120)
+        assert out.returncode == 0 and not marker.exists(), (command, out.stderr)
+    out = subprocess.run([sys.executable, "-m", "navmem_lab", "behaviours"], capture_output=True, text=True,
+                         env=env, timeout=120)
+    assert out.returncode == 0 and marker.exists(), out.stderr
+    assert out.stderr.count("\n") == 1 and "two behaviours are called 'cross_corridor'" in out.stderr
+    assert "keeps the name, copycat.cross" in out.stderr and "is skipped" in out.stderr
+    cross = next(line for line in out.stdout.splitlines() if line.startswith("cross_corridor "))
+    assert "navmem_behaviours.cross_corridor" in cross
+
+
+CTRL_C_WHILE_IMPORTING = r'''
+import os, signal, sys
+module = sys.argv[1]
+
+
+class CtrlC:
+    """Ctrl-C at the moment ``module`` is imported (no sleep: the import itself is the cue)."""
+    def find_spec(self, name, path=None, target=None):
+        if name == module:
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+sys.meta_path.insert(0, CtrlC())
+sys.argv = [os.path.join(sys.prefix, "bin", "navmem"), *sys.argv[2:]]     # as the console script starts
+from navmem_lab.cli import main
+sys.exit(main())
+'''
+
+
+@pytest.mark.parametrize("module", ["numpy", "navmem_lab.variants", "navmem_lab.cli"])
+def test_ctrl_c_while_the_command_starts_is_one_line_and_130(module):
+    out = subprocess.run([sys.executable, "-c", CTRL_C_WHILE_IMPORTING, module, "maps"], capture_output=True,
+                         text=True, env=ENV, timeout=120)
+    assert out.returncode == 130 and out.stderr == "navmem: interrupted while starting; nothing was done\n", \
+        out.stderr[-500:]
+    assert out.stdout == ""

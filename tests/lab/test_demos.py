@@ -61,7 +61,8 @@ def rewrite(path, out, meta=None, **arrays):
     (lambda m: m["camera"].update(fov=1.0), "the camera settings changed"),
     (lambda m: m["actions"].update(forward=[0.5, 0.5]), "the actions changed"),
     (lambda m: m["physics"].__setitem__(0, 0.0), "the physics changed"),
-    (lambda m: m["behaviours"]["cross_corridor"]["declared"].update(EXIT="left"), "behaviour cross_corridor changed"),
+    (lambda m: m["behaviours"]["cross_corridor"]["declared"].update(EXIT="left"),
+         "behaviour cross_corridor .its declared EXIT = .left., now .straight.. changed"),
     (lambda m: m["behaviours"].pop("curve_go_away"), "the set of behaviours changed"),
 ])
 def test_a_stale_robot_says_what_changed(tmp_path, small_robot, change, words):

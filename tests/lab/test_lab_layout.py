@@ -122,8 +122,9 @@ def g(x):
 
 # -- navmem.py's private names: none in the lab ---------------------------------------
 
-# Underscored names that are public protocols, not private: namedtuple's API and IPython's display hook.
-PROTOCOLS = {"_fields", "_replace", "_asdict", "_make", "_repr_png_"}
+# Underscored names that are public protocols, not private: namedtuple's API, IPython's display hook and
+# os._exit (the documented exit without clean-up, for a process whose parent is gone).
+PROTOCOLS = {"_fields", "_replace", "_asdict", "_make", "_repr_png_", "_exit"}
 
 
 def private_navmem_uses(source: str) -> list:

@@ -2,6 +2,7 @@
 or newer files are refused, one clear error each; nothing is ever unpickled; a save is the same bytes
 for the same model, and a save killed half-way leaves the previous file whole. The files are the
 ``models`` fixture's (conftest.py)."""
+import os
 import pickle
 import subprocess
 import sys
@@ -175,6 +176,11 @@ def test_a_save_killed_half_way_leaves_the_previous_file_whole(models, kind, tmp
     assert sorted(p.name for p in tmp_path.glob("*.npz")) == ["model.npz"]          # and no model
     with pytest.raises(NavmemError):
         load(partial[0])                                    # nor loadable as one
+    save = {"learner": navmem_lab.save_learner, "pim": navmem_lab.save_pim}[kind]
+    alive = tmp_path / f".model.npz.tmp{os.getppid()}"     # a save going on in a process still running
+    alive.write_bytes(b"half")
+    save(target, load(target))                              # the next save of that file ...
+    assert sorted(p.name for p in tmp_path.iterdir()) == [alive.name, "model.npz", "signal"]   # ... removes it
 
 
 # -- a save never replaces a file of another kind ---------------------------------------

@@ -326,3 +326,143 @@ def test_help_has_an_example_and_the_bench_measures_the_speed_up():
     r = lab.bench_sweep(workers=(1, 2), seeds=2, iterations=100)
     assert r["runs"] == 4 and set(r["rates"]) == {1, 2} and min(r["rates"].values()) > 0
     assert r["speedup"] == pytest.approx(r["rates"][2] / r["rates"][1])
+
+
+# -- damaged files: every kept row is checked against its column ----------------------
+
+def row_is_sound(row):
+    """An independent look at a row: success a fraction, counts whole and >= 0, rewards finite (and no
+    larger than any run could get), learned_after empty or a positive whole number no larger than the
+    activations."""
+    def count(v):
+        return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+    return (0 <= row["success"] <= 1 and count(row["seed"]) and count(row["activations"]) and row["activations"] >= 1
+            and (row["learned_after"] is None or count(row["learned_after"]) and 1 <= row["learned_after"]
+                 <= row["activations"])
+            and all(math.isfinite(row[c]) for c in ("test_reward", "test_contacts", "seconds"))
+            and abs(row["test_reward"]) <= 1e12 and 0 <= row["test_contacts"] <= 1e6 and 0 <= row["seconds"] <= 1e7
+            and row["arcs"] in (1, 8) and row["behaviour"] == "curve_turn_right")
+
+
+VALUES = {"nan": math.nan, "inf": math.inf, "negative": -1, "fraction_above_one": 5.0, "huge": 1e308,
+          "huge_integer": 10 ** 30, "zero": 0, "empty": "", "wrong_type": "x", "boolean": True, "null": None}
+CELLS = {"nan": "nan", "inf": "inf", "negative": "-1", "fraction_above_one": "5.0", "huge": "1e308",
+         "huge_integer": str(10 ** 30), "zero": "0", "empty": "", "wrong_type": "x", "boolean": "true"}
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".jsonl"])
+def test_every_damaged_cell_of_a_kept_row_is_refused_naming_line_and_column(tmp_path, suffix):
+    out = tmp_path / f"rows{suffix}"
+    spec = lab.SweepSpec("memory", behaviours=("curve_turn_right",), seeds=1, iterations=100, tests=2)
+    lab.sweep(spec, out, workers=0)
+    lines = out.read_text().splitlines()
+    header = lines[0].split(",") if suffix == ".csv" else list(json.loads(lines[0]))
+    line = len(lines)                                       # the last row, line by line number
+    refused = kept = 0
+    for c in header:
+        for how, cell in (CELLS if suffix == ".csv" else VALUES).items():
+            if suffix == ".csv":
+                cells = lines[-1].split(",")
+                cells[header.index(c)] = cell
+                damaged = ",".join(cells)
+            else:
+                row = json.loads(lines[-1])
+                row[c] = cell
+                damaged = json.dumps(row)
+            out.write_text("\n".join(lines[:-1] + [damaged]) + "\n")
+            try:
+                result = lab.saved_rows(spec, out)
+            except navmem.NavmemError as err:
+                assert str(err).startswith(f"{out}, line {line}:") and "\n" not in str(err), (c, how, err)
+                assert c in str(err) or c in ("experiment", "map", "iterations", "tests", "view", "behaviour",
+                                               "arcs", "seed"), (c, how, str(err))
+                refused += 1
+            else:
+                assert result is None or all(row_is_sound(r) for r in result.rows), (c, how, result.rows)
+                kept += 1
+    assert refused > 3 * kept
+    deep = "[" * 100_000 + "]" * 100_000
+    for damaged in ([json.dumps({**json.loads(lines[-1]), "success": None})[:-1] + ', "x": ' + deep + "}"]
+                    if suffix == ".jsonl" else ["x" * 200_000 + "," + lines[-1]]):
+        out.write_text("\n".join(lines[:-1] + [damaged]) + "\n")
+        with pytest.raises(navmem.NavmemError, match=rf"line {line}: cannot read this row"):
+            lab.saved_rows(spec, out)
+
+
+# -- Ctrl-C at the start of the workers; no worker outlives its parent ------------------
+
+def children(pid):
+    """The live (not zombie) child processes of ``pid``, from /proc."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+def alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+SWEEP_ARGS = ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "6", "--iterations", "200",
+              "--tests", "5", "--workers", "2"]
+
+CTRL_C_AT_WORKERS_START = r'''
+import concurrent.futures, os, signal, sys
+from pathlib import Path
+import navmem_lab.cli
+spawn = concurrent.futures.ProcessPoolExecutor._spawn_process
+
+
+def spawn_then_ctrl_c(self):            # the moment a worker has started, still importing: Ctrl-C to all
+    spawn(self)
+    if len(self._processes) == 2:
+        Path(sys.argv[1]).write_text(" ".join(map(str, self._processes)))
+        os.killpg(os.getpgid(0), signal.SIGINT)
+concurrent.futures.ProcessPoolExecutor._spawn_process = spawn_then_ctrl_c
+sys.exit(navmem_lab.cli.main(sys.argv[2:]))
+'''
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir() or not hasattr(signal, "pthread_sigmask"), reason="POSIX /proc")
+def test_ctrl_c_as_the_workers_start_stops_the_sweep_with_one_line(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    proc = subprocess.run([sys.executable, "-c", CTRL_C_AT_WORKERS_START, str(tmp_path / "workers"), *SWEEP_ARGS,
+                           "-o", str(tmp_path / "rows.csv"), "--quiet"], capture_output=True, text=True, env=env,
+                          start_new_session=True, timeout=120)
+    assert proc.returncode == 130, proc.stderr                      # never lost, never a traceback
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("navmem: interrupted"), proc.stderr
+    workers = [int(p) for p in (tmp_path / "workers").read_text().split()]
+    deadline = time.monotonic() + 5
+    while any(alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(alive(p) for p in workers)
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the processes from /proc")
+def test_no_worker_outlives_a_parent_killed_by_sigkill(tmp_path):
+    out = tmp_path / "rows.csv"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    proc = subprocess.Popen([sys.executable, "-m", "navmem_lab", *SWEEP_ARGS, "-o", str(out), "--quiet"],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (not out.exists() or out.read_text().count("\n") < 2):
+            time.sleep(0.05)                                        # a row: the workers are at work
+        workers = [p for p in children(proc.pid) if "python" in Path(f"/proc/{p}/cmdline").read_text()]
+        assert len(workers) >= 2
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    deadline = time.monotonic() + 5
+    while any(alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [p for p in workers if alive(p)]
