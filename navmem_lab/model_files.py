@@ -270,29 +270,29 @@ def _finite(v) -> bool:
     return _is(int, float, test=lambda x: math.isfinite(x) and abs(x) <= MAX_NUMBER)(v)
 
 
-TEXT = Want(_is(str, test=lambda v: v != ""), "a text")
-NUMBERS = Want(_is(dict, test=lambda v: all(_is(str)(k) and _finite(x) for k, x in v.items())),
+_TEXT = Want(_is(str, test=lambda v: v != ""), "a text")
+_NUMBERS = Want(_is(dict, test=lambda v: all(_is(str)(k) and _finite(x) for k, x in v.items())),
                f"a dict of finite numbers (at most {MAX_NUMBER:g})")
-RNG = Want(_is(dict, test=lambda v: set(v) == {"bit_generator", "state", "has_uint32", "uinteger"}
+_RNG = Want(_is(dict, test=lambda v: set(v) == {"bit_generator", "state", "has_uint32", "uinteger"}
                and v["bit_generator"] == "PCG64" and _is(dict)(v["state"]) and set(v["state"]) == {"state", "inc"}
                and all(_is(int, test=lambda x: 0 <= x < 2 ** 128)(x) for x in v["state"].values())
                and v["has_uint32"] in (0, 1) and _is(int)(v["has_uint32"])
                and _is(int, test=lambda x: 0 <= x < 2 ** 32)(v["uinteger"])),
            "a PCG64 generator's state (numpy's bit_generator.state)")
-FIELDS = Want(_is(dict), "a dict of settings")
-MAP_META = {"map_name": TEXT, "map_text": TEXT, "map_settings": MapSettings}
+_FIELDS = Want(_is(dict), "a dict of settings")
+MAP_META = {"map_name": _TEXT, "map_text": _TEXT, "map_settings": MapSettings}
 PIM_META = {**MAP_META, "camera": CameraSettings, "data": PIMDataSettings, "region": RegionSettings,
             "view": ViewSettings, "seed": _integer(),
-            "timings": Want(lambda v: v is None or NUMBERS.test(v) and all(x >= 0 for x in v.values()),
+            "timings": Want(lambda v: v is None or _NUMBERS.test(v) and all(x >= 0 for x in v.values()),
                             "null or a dict of seconds", True),
-            "navmem": TEXT}
-LEARNER_META = {**MAP_META, "behaviour": TEXT, "rewards": NUMBERS, "timeout": _integer(1, 1_000_000),
+            "navmem": _TEXT}
+LEARNER_META = {**MAP_META, "behaviour": _TEXT, "rewards": _NUMBERS, "timeout": _integer(1, 1_000_000),
                 "actions": Want(_is(list, test=lambda v: v and all(a in ACTION_NAMES for a in v)),
                                 "a list of action names"),
                 "seed": _integer(none=True), "learning": LearningSettings,
-                "settings": BehaviourSettings, "rng": RNG,
+                "settings": BehaviourSettings, "rng": _RNG,
                 "iterations": _integer(0, 10 ** 12), "n_views": _integer(1, 100_000),
-                "ground_truth": Want(_is(bool), "true or false"), "navmem": TEXT,
+                "ground_truth": Want(_is(bool), "true or false"), "navmem": _TEXT,
                 "kept": Want(lambda v: v is None or (_is(dict)(v) and set(v) == {"score", "iterations"}
                                                      and _finite(v["score"]) and _integer(0, 10 ** 12).test(
                                                          v["iterations"])),
@@ -300,7 +300,7 @@ LEARNER_META = {**MAP_META, "behaviour": TEXT, "rewards": NUMBERS, "timeout": _i
                 "keep_best": _integer(0, 1_000_000), "phase_end": _integer(0, 10 ** 12, none=True)}
 ROBOT_BEHAVIOUR_META = {"declared": Want(_is(dict), "a behaviour's declaration"), "iterations": _integer(0, 10 ** 12),
                         "learning": LearningSettings, "settings": BehaviourSettings}
-ROBOT_META = {**MAP_META, "camera": FIELDS, "robot": FIELDS,
+ROBOT_META = {**MAP_META, "camera": _FIELDS, "robot": _FIELDS,
               "actions": Want(_is(dict, test=lambda v: all(_is(list)(x) and all(_finite(y) for y in x)
                                                           for x in v.values())),
                               "a dict of actions' wheel speeds"),
@@ -308,7 +308,7 @@ ROBOT_META = {**MAP_META, "camera": FIELDS, "robot": FIELDS,
                               "a pose, 3 finite numbers"),
               "pim_seed": _integer(), "pim_data": PIMDataSettings, "pim_region": RegionSettings,
               "pim_view": ViewSettings,
-              "navmem": TEXT,
+              "navmem": _TEXT,
               "behaviours": Want(_is(dict, test=lambda v: all(_is(dict)(b) for b in v.values())),
                                  "a dict of behaviours' records"),
               "pim": Want(_is(dict), "the image module's meta (PIM_META: version 2 keeps it)", optional=True),

@@ -5,6 +5,8 @@ traceback from the middle of some import. When the lab is imported by the comman
 script, or ``python -m navmem_lab``), this module, imported first, makes that Ctrl-C one line on
 stderr and exit status 130, as main() does for one that comes later. Imported as a library (a
 REPL, a script, the tests), it changes nothing.
+
+Uses from navmem.py: nothing (it runs before navmem is imported).
 """
 
 import os
