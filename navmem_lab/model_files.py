@@ -878,7 +878,7 @@ def load_robot(path, map=None, progress=None) -> tuple:
             raise KeyError("pim")
         seen = _render_check(m, CameraSettings(**meta["camera"])).astype(int)
         if check_array(a, "render_check", "u1", 5).shape != seen.shape or np.abs(seen - a["render_check"]).max() > 1:
-            return m, meta, a, ["renderer (its image module would read today's images wrong)"], None
+            return m, meta, a, ["renderer (its render_check: its image module would read today's images wrong)"], None
         confusion, n = check_array(a, "region_confusion", "i", 2, 0), len(classes_of_region(m))
         if confusion.shape != (n, n):
             raise ValueError(f"its array 'region_confusion' is {confusion.shape}, not ({n}, {n}): the map's "
