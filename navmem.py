@@ -2216,7 +2216,7 @@ class ProcessingImageModule:
     """Region Classifier + View Classifier: a stereo pair -> (class of region, class of view).
 
     >>> region, view = pim.classify(left, right)     # (N, 100, 100, 3) uint8 batches, or one pair
-    >>> pim.region_classes[region[0]]                 # class of region -> its name
+    >>> pim.classes[region[0]]                        # class of region -> its name
     >>> label, view = pim.classify_view(world.see())  # or the name at once
 
     The class of region is an index into ``pim.classes`` (the map's classes_of_region). The lab
@@ -2252,12 +2252,6 @@ class ProcessingImageModule:
         images = self.cameras.reduce(np.stack([left, right], axis=1))       # (N, 2, 10, 10, 3)
         a, b = self.view.settings.rows
         return images, np.stack([grey_levels(left[:, a:b]), grey_levels(right[:, a:b])], axis=1)
-
-    @property
-    def region_classes(self) -> tuple:
-        """The table of the classes of region: ``region_classes[k]`` is the name of class k (the
-        same as ``classes``: "corridor", "curve left", ...; on alike regions never a label)."""
-        return self.classes
 
     def classify(self, left, right) -> tuple:
         """Class of region (an index into ``classes``) and class of view of stereo pairs: left, right

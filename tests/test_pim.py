@@ -272,8 +272,8 @@ def test_classify_one_pair_and_a_batch_alike(pim):
     many = [pim.cameras.render(world.random_pose()) for _ in range(150)]           # more than a batch of 128
     regions, kinds = pim.classify(np.stack([v.left for v in many]), np.stack([v.right for v in many]))
     assert [pim.classify(v.left, v.right) for v in many] == list(zip(regions, kinds))
-    assert pim.classify_view(views[0])[0] == pim.classes[region[0]] == pim.region_classes[region[0]]
-    assert pim.region_classes == pim.classes == navmem.classes_of_region(pim.map)   # not labels: alike regions
+    assert pim.classify_view(views[0])[0] == pim.classes[region[0]]
+    assert pim.classes == navmem.classes_of_region(pim.map)   # not labels: alike regions
     with pytest.raises(navmem.NavmemError, match=r"\(N, 100, 100, 3\)"):
         pim.classify(views[0].left[:50], views[0].right[:50])
     assert "TrainedPIM(map 'paper', seed 3, 240 entry views of 7 classes of region" in repr(pim)  # 6 a place
