@@ -228,7 +228,7 @@ class MapSettings:
         return self.cells_per_tile * self.cell_size
 
 
-# Tile characters: kind of region and open sides (N, E, S, W).
+#: Tile characters: the kind of region and the open sides (N, E, S, W) of each.
 TILES = {
     "─": ("corridor", "EW"), "│": ("corridor", "NS"),
     "┌": ("curve", "ES"), "┐": ("curve", "SW"), "└": ("curve", "NE"), "┘": ("curve", "NW"),
@@ -239,21 +239,21 @@ TILES = {
 }
 # A dead end (a corridor closed at one end, open on one side only) is not in the paper: its maze has
 # none. A bigger maze needs them, and the robot needs a behaviour that turns back (behaviours/turn_back.py).
-# An ASCII spelling for each tile, for editors without box-drawing characters:
-# F 7 L J look like the corners they stand for, E and 3 like the side-T's; a dead end is
-# written by the side it opens to, as a cup or a bracket: u (open north), n (south), [ (east), ] (west).
+#: An ASCII spelling for each tile, for editors without box-drawing characters:
+#: F 7 L J look like the corners they stand for, E and 3 like the side-T's; a dead end is
+#: written by the side it opens to, as a cup or a bracket: u (open north), n (south), [ (east), ] (west).
 ASCII_TILES = {"-": "─", "|": "│", "F": "┌", "7": "┐", "L": "└", "J": "┘",
                "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼",
                "u": "╵", "[": "╶", "n": "╷", "]": "╴"}
-EMPTY_TILE = "."
-REGION_KINDS = ("corridor", "curve", "three_way", "four_way", "dead_end")
+EMPTY_TILE = "."          #: The character of a place with no region (no tile) in a layout.
+REGION_KINDS = ("corridor", "curve", "three_way", "four_way", "dead_end")   #: The kinds of region of TILES.
 
 
-SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
+SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   #: Heading out of a side [rad].
 _STEP = {"N": (0, -1), "E": (1, 0), "S": (0, 1), "W": (-1, 0)}   # (d column, d row) in the text
 OPPOSITE_SIDE = {"N": "S", "S": "N", "E": "W", "W": "E"}
 """The side across a region from each side: a robot leaving by one enters the next region by this one."""
-SIDE_NAMES = {"N": "north", "E": "east", "S": "south", "W": "west"}
+SIDE_NAMES = {"N": "north", "E": "east", "S": "south", "W": "west"}   #: Each side's name in words.
 RELATIVE_EXITS = ("left", "straight", "right", "back")
 """The sides of a tile as a robot that came in knows them, without a compass: back is the way it came."""
 _LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
@@ -275,10 +275,10 @@ def exit_side(entry: str, exit: str) -> str:
     return next(side for side in "NESW" if relative_side(entry, side) == exit)
 _BLOCKS = ("layout", "labels", "palettes")
 
-# Wall palettes: three colours each (base, stripe, band). Regions look alike
-# except for their palette, as the paper's regions are alike except for a
-# translation or a rotation; a map may give every region the same palette to
-# make the senses ambiguous on purpose (maps/tmaze.txt).
+#: Wall palettes: three colours each (base, stripe, band). Regions look alike
+#: except for their palette, as the paper's regions are alike except for a
+#: translation or a rotation; a map may give every region the same palette to
+#: make the senses ambiguous on purpose (maps/tmaze.txt).
 PALETTES = {
     "brick": ((178, 74, 52), (120, 40, 30), (222, 170, 140)),
     "sand": ((222, 196, 140), (160, 130, 80), (250, 240, 210)),
@@ -864,8 +864,8 @@ class Pose(NamedTuple):
     theta: float
 
 
-# Discrete action set: name -> (left wheel, right wheel) speed [m/s]. With the default robot a
-# forward step moves 3 cm, a curve 2.25 cm turning 3.4 degrees, a spin turns 6.9 degrees in place.
+#: The discrete actions: name -> (left wheel, right wheel) speed [m/s]. With the default robot a
+#: forward step moves 3 cm, a curve 2.25 cm turning 3.4 degrees, a spin turns 6.9 degrees in place.
 ACTIONS = {
     "forward": (0.30, 0.30),
     "curve_left": (0.15, 0.30),
@@ -874,12 +874,12 @@ ACTIONS = {
     "spin_right": (0.15, -0.15),
     "back": (-0.15, -0.15),
 }
-ACTION_NAMES = tuple(ACTIONS)
+ACTION_NAMES = tuple(ACTIONS)   #: The actions' names, in the order of a Q-table's columns.
 
-# Class of contact: the four binary contact sensors synthesised into one value
-# 5..10, as in the paper (which does not give its mapping; this is ours).
+#: Class of contact: the four binary contact sensors synthesised into one value
+#: 5..10, as in the paper (which does not give its mapping; this is ours).
 CONTACT_CLASSES = {5: "none", 6: "front", 7: "left", 8: "right", 9: "back", 10: "two or more"}
-NO_CONTACT = 5            # the class of contact of a robot touching nothing
+NO_CONTACT = 5            #: The class of contact of a robot touching nothing
 
 CONTACT_BORDERS = ((math.pi / 4, (0, 2)), (3 * math.pi / 4, (2, 1)),
                    (-3 * math.pi / 4, (1, 3)), (-math.pi / 4, (3, 0)))
@@ -1376,7 +1376,7 @@ class StereoView(NamedTuple):
                 f"{self.depth_left.max():.2f} m)")
 
 
-TEXTURE_SIZE = (32, 128)   # texels (rows, columns) of a wall texture; it spans one tile along a wall
+TEXTURE_SIZE = (32, 128)   #: Texels (rows, columns) of a wall texture; it spans one tile along a wall
 
 
 def wall_texture(palette: str, side: int = 0) -> np.ndarray:
@@ -1888,7 +1888,7 @@ class KohonenVQ:
 # region the distance to the region's nearest prototype, which holds the winner
 # and how sure each network is of every other region (docs/guide/pim.rst).
 
-LAYER2_INPUTS = ("class_distances", "coords")
+LAYER2_INPUTS = ("class_distances", "coords")   #: What RegionSettings.layer2_input may feed layer 2.
 
 
 @dataclass(frozen=True)
@@ -1932,7 +1932,7 @@ class RegionSettings:
         check_range("RegionSettings", "knn_k", self.knn_k, 1, 100, integer=True)
 
 
-PLANE_NAMES = tuple(f"{cam} {plane}" for cam in ("left", "right") for plane in ("red", "green", "blue"))
+PLANE_NAMES = tuple(f"{c} {p}" for c in ("left", "right") for p in ("red", "green", "blue"))  #: The 6 planes.
 
 
 def image_planes(images) -> list:
@@ -2808,14 +2808,14 @@ class PlaceBelief:
 #     ACTIONS       optional: the actions it chooses among, names from ACTION_NAMES
 #                   (all of them by default); its Q-table has one column per action
 
-SIGHT = ("class_of_view", "class_of_contact")
-BLIND = ("class_of_contact", "class_of_turned_angle")
-SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle")
+SIGHT = ("class_of_view", "class_of_contact")   #: The INPUTS of a behaviour that sees, without memory.
+BLIND = ("class_of_contact", "class_of_turned_angle")   #: INPUTS that feel and remember, without sight.
+SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle")   #: All three INPUTS.
 # A crossing's behaviours use all three; curves stay blind, as in the paper (docs/guide/learning.rst).
-BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
-BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
-BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")
-BEHAVIOUR_ENDS = ("region_left", "contact_released")
+BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")  #: What INPUTS may name.
+BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")   #: What ENTRY may be: how it starts.
+BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")   #: What EXIT may be: where it leaves to.
+BEHAVIOUR_ENDS = ("region_left", "contact_released")   #: What ENDS may be: when an activation ends.
 DEFAULT_REWARDS = {
     "contact": -1.0,        # every decision that ends touching a wall
     "release": 0.5,         # the decision that moves away from a wall after a contact (less than a
@@ -2825,7 +2825,7 @@ DEFAULT_REWARDS = {
     "right_region": 10.0,   # leaving the region into the planned next one
     "wrong_region": -10.0,  # leaving it into another one
     "timeout": -5.0,        # running out of time
-}
+}  #: The rewards of a behaviour that overrides none (REWARDS): progress is paid as it is made.
 PAPER_REWARDS = {
     "contact": -1.0,        # the paper: "negatively if the agent goes against the wall"
     "release": 0.5,
@@ -2834,8 +2834,8 @@ PAPER_REWARDS = {
     "right_region": 10.0,
     "wrong_region": -10.0,
     "timeout": 0.0,         # nothing for running out of time: "0 otherwise"
-}
-MAX_REWARD = 1e6            # a reward larger than this would overflow the Q-values' sums long before it taught
+}  #: The sparse rewards the paper describes (BehaviourSettings(rewards="paper")).
+MAX_REWARD = 1e6            #: A reward larger than this would overflow the Q-values' sums long before it taught
 # The paper rewards a behaviour "negatively if the agent goes against the wall, otherwise
 # positively"; DEFAULT_REWARDS make "otherwise" the progress it makes and pay the outcome when the
 # region is left; PAPER_REWARDS is the sparse set the paper describes.
@@ -2843,7 +2843,7 @@ REWARD_SETS = {"default": DEFAULT_REWARDS, "paper": PAPER_REWARDS}
 """The named reward sets: BehaviourSettings.rewards picks one by name."""
 REWARD_SET_NAMES = {"default": "DEFAULT_REWARDS", "paper": "PAPER_REWARDS"}
 """How a report names each set."""
-DEFAULT_TIMEOUT = 150       # decisions before an activation is ended
+DEFAULT_TIMEOUT = 150       #: Decisions before an activation is ended
 
 
 class BehaviourError(NavmemError):

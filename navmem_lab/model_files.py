@@ -107,7 +107,7 @@ Region Classifier of region labels: they are refused (version 3 tells the class 
 
 LEARNER_FORMAT = "navmem-behaviour"
 """The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
-LEARNER_VERSION = 1
+LEARNER_VERSION = 1   #: The newest version of a behaviour's file this navmem reads, and the one it writes.
 ROBOT_FORMAT = "navmem-robot"
 """The 'format' entry of a trained robot's file: every behaviour's Q-table, and what they were learned with."""
 ROBOT_VERSION = 2

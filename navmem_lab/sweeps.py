@@ -78,7 +78,7 @@ SWEEP_EXPERIMENTS = {
     "memory": "the turned angle's worth: blind behaviours learn with 8 arcs and with 1 (no memory)",
     "dyna": "Dyna's worth: 5 planning steps after every decision, and none (plain Q-learning)",
     "grid": "a grid of LearningSettings and BehaviourSettings values (--set FIELD=V1,V2,...)",
-}
+}  #: The experiments a sweep runs, by name, and what each one measures.
 _SWEEP_AXIS = {"memory": ("arcs", (8, 1)), "dyna": ("planning_steps", (5, 0))}   # what an ablation varies
 _SWEEP_METRIC = {"memory": "success", "dyna": "learned_after", "grid": "success"}  # what its table shows
 _SWEEP_BEHAVIOURS = ("cross_corridor", "curve_turn_right")      # one at sight, one blind

@@ -55,8 +55,8 @@ from navmem import (
 )
 from navmem_lab.stats import confusion_matrix
 
-HEADING_MODES = ("travel", "uniform")
-VIEW_SPLITS = ("train", "val", "test", "test_all", "train_entry", "val_entry", "test_entry")
+HEADING_MODES = ("travel", "uniform")   #: How PIMDataSettings.heading draws a view's heading.
+VIEW_SPLITS = ("train", "val", "test", "test_all", "train_entry", "val_entry", "test_entry")  #: The sets of views.
 
 
 @dataclass(frozen=True)
