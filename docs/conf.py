@@ -10,6 +10,7 @@ expression over the tutorials' file names, runs only those (the others are shown
 `-D plot_gallery=0` runs none. The test suite builds the site that way (tests/test_docs.py).
 """
 
+import logging
 import os
 import sys
 from pathlib import Path
@@ -47,10 +48,14 @@ author = "the navmem authors"
 release = version = navmem.__version__
 copyright = "the navmem authors"
 extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "sphinx_gallery.gen_gallery"]
-exclude_patterns = ["_build", "navmem_docs.py"]
-html_theme = "alabaster"
-html_theme_options = {"description": "Navigation with memory in a partially observable environment",
-                      "fixed_sidebar": True}
+exclude_patterns = ["_build", "_static", "navmem_docs.py"]
+# Furo: a wide main column whose code blocks scroll sideways instead of being cut, figures that
+# shrink to the column and open full size on a click (html_scaled_image_link), the whole toctree in
+# the sidebar in reading order with its captions, and "next" and "previous" links in that order.
+html_theme = "furo"
+html_title = "navmem"
+html_static_path = ["_static"]
+html_css_files = ["navmem.css"]
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"
 suppress_warnings = ["config.cache"]          # the gallery's scraper is a function: Sphinx cannot pickle it
@@ -70,6 +75,16 @@ sphinx_gallery_conf = {
 }
 
 
+class _OptionalGlob(logging.Filter):
+    """The Gymnasium part of the index takes guide/rl-* (pages on reinforcement-learning libraries)
+    when there are any: a pattern that matches none yet is no error. Sphinx 9 cannot suppress that
+    warning by suppress_warnings (it has no type), so it is dropped here, for this pattern only."""
+
+    def filter(self, record):
+        return "'guide/rl-*' didn't match" not in record.getMessage()
+
+
 def setup(app):
+    logging.getLogger("sphinx.sphinx.directives.other").addFilter(_OptionalGlob())
     app.connect("autodoc-process-docstring", navmem_docs.literal_if_not_rst)
     return {"parallel_read_safe": False}

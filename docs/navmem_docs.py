@@ -10,7 +10,8 @@ writes a copy of a tutorial that sphinx-gallery can read: the first text cell as
 other text cells as `# %%` blocks, every text translated by markdown_to_rst(); the code as it is.
 
 What is translated: ATX headings (#, ##, ###), `code`, [text](url), ![alt](path), **bold** and
-*italic* (the same in both), bullet and numbered lists, pipe tables, fenced code blocks.
+*italic* (the same in both), bullet and numbered lists, pipe tables, fenced code blocks, and
+quotations (> lines, as a block quote).
 """
 
 from __future__ import annotations
@@ -68,7 +69,14 @@ def markdown_to_rst(text: str) -> str:
             continue
         elif re.match(r"^!\[([^\]]*)\]\(([^)]+)\)", line):
             alt, path = re.match(r"^!\[([^\]]*)\]\(([^)]+)\)", line).groups()
-            out += ["", f".. image:: {path}", f"   :alt: {alt}", ""]
+            out += ["", f".. image:: {path}", f"   :alt: {alt}", "   :scale: 100", ""]
+        elif line.startswith(">"):                     # a quotation: an indented block, a paragraph per "> " run
+            out += [""] if out and out[-1] else []
+            while k < len(lines) and lines[k].startswith(">"):
+                out.append(("   " + _inline(lines[k][1:].strip())).rstrip())
+                k += 1
+            out += [""] if k < len(lines) and lines[k].strip() else []
+            continue
         else:
             if re.match(r"^(\s*)(- |\d+\. )", line) and out and out[-1].strip() and \
                     not re.match(r"^(\s*)(- |\d+\. )", out[-1]) and not out[-1].startswith("  "):
@@ -120,7 +128,6 @@ def png_scraper(block, block_vars, gallery_conf):
     """sphinx-gallery image scraper: the PNGs that the code block just wrote (or rewrote) into
     $NAVMEM_OUT, shown under the block. The tutorials save their figures and close them, so the
     matplotlib scraper alone would find none."""
-    from sphinx_gallery.scrapers import figure_rst
     out = Path(os.environ["NAVMEM_OUT"])
     new = []
     for path in sorted(out.glob("*.png"), key=lambda p: p.stat().st_mtime_ns):
@@ -128,12 +135,15 @@ def png_scraper(block, block_vars, gallery_conf):
         if _SEEN.get(path) != stamp:
             _SEEN[path] = stamp
             new.append(path)
-    shown = []
+    rst = []
     for path in new:
-        target = next(block_vars["image_path_iterator"])
+        target = Path(next(block_vars["image_path_iterator"]))
         shutil.copyfile(path, target)
-        shown.append(target)
-    return figure_rst(shown, gallery_conf["src_dir"])
+        # a plain image at its own size, which Sphinx links to the file itself (html_scaled_image_link):
+        # the page shrinks a wide figure to the column, a click opens it full size
+        where = target.relative_to(Path(gallery_conf["src_dir"])).as_posix()
+        rst += ["", f".. image:: /{where}", f"   :alt: {path.stem}", "   :scale: 100", "   :class: navmem-figure", ""]
+    return "\n".join(rst) + "\n" if rst else ""
 
 
 # -- the API reference: navmem.py by its sections, the lab by its modules ----------------

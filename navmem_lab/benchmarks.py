@@ -177,8 +177,8 @@ def bench_floor(map_name: str = "paper", steps: int = 500, repeats: int = 5, see
     """What the parts of a stereo step that no renderer of these images can skip cost, in
     microseconds a step (best of ``repeats`` over ``steps`` poses of random driving), beside the
     whole step: 'physics' (World.step), 'rays' (cast_rays of the pair's 2 x 100 rays), 'gather'
-    (one np.take of a precomputed colour index per pixel, the 20,000 of a pair: the issue's
-    floor of the composition), 'reduce' (StereoCameras.reduce of both images), 'pillow' (the
+    (one np.take of a precomputed colour index per pixel, the 20,000 of a pair: the least
+    that composing the images can cost), 'reduce' (StereoCameras.reduce of both images), 'pillow' (the
     previous reduction, Pillow's resize: pillow_reduce) and 'step' (bench's stereo step). 'floor' is
     physics + rays + gather + reduce: no stereo step built from these parts is quicker, even if
     everything else cost nothing.

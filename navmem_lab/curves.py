@@ -42,7 +42,7 @@ from navmem_lab.stats import bootstrap_interval, wilson_interval
 from navmem_lab.sweeps import SWEEP_VIEWS, SweepResult, SweepSpec, metric_value, saved_rows, sweep, sweep_fields
 
 CURVE_BUDGETS = (125, 250, 500, 1000, 2000, 4000, 10000)
-"""The budgets of a learning curve [decisions]: the issue's 250-10,000, and 125 so that a setting
+"""The budgets of a learning curve [decisions]: 250 to 10,000, and 125 so that a setting
 that halves what plain Q-learning needs at 250 can show it."""
 LEVEL = 0.9
 """The success a curve must reach: "90% greedy success"."""
@@ -320,7 +320,7 @@ def learning_report(results: dict, out_dir, baselines: dict | None = None, comma
 
 # -- the learning experiments: the sweeps behind `navmem curves` ----------------
 
-_BOTH = ("cross_corridor", "curve_turn_right")          # one at sight, one blind, as the issue's figures
+_BOTH = ("cross_corridor", "curve_turn_right")          # one at sight, one blind, as the guide's figures
 LEARNING_EXPERIMENTS = {
     "dyna": ("Dyna-Q's planning steps 0, 5, 20 and 50 under both reward sets (0 = plain Q-learning)",
              {"planning_steps": (0, 5, 20, 50), "rewards": ("default", "paper")}, _BOTH, 0,

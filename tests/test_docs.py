@@ -37,12 +37,31 @@ def test_markdown_becomes_restructured_text():
     assert "The ``q_update``\n----------------" in rst
     assert "`Gym <https://gymnasium.farama.org>`__:\n\n- one\n- two" in rst
     assert ".. list-table::" in rst and "   * - 1\n     - ``x``" in rst
+    quote = navmem_docs.markdown_to_rst("The paper:\n\n> the reference vector is\n> modified `so`\n\nThen.\n")
+    assert "The paper:\n\n   the reference vector is\n   modified ``so``\n\nThen." in quote      # a block quote
+    assert ":scale: 100" in navmem_docs.markdown_to_rst("![a map](map.png)\n")           # linked to its full size
 
 
-def test_the_guide_takes_every_page_and_the_index_every_part():
+READING_ORDER = ("Start", "Maps and the world", "The image module", "Behaviours", "Learning", "Where am I",
+                 "Gymnasium", "For instructors", "Reference")
+
+
+def test_the_index_lists_every_page_in_reading_order():
+    """An explicit toctree per part, in the order of the data flow (the sidebar and the "next" links
+    follow it); every guide page is in one of them, getting started first; the Gymnasium part takes
+    guide/rl-* pages by a pattern."""
     index = (ROOT / "docs" / "index.rst").read_text()
-    assert ":glob:\n\n   guide/*" in index and "tutorials/index" in index and "api/navmem" in index
-    assert len(list((ROOT / "docs" / "guide").glob("*.rst"))) >= 10
+    parts = re.findall(r"\.\. toctree::\n((?:   :.*\n)*)\n((?:   \S.*\n)+)", index)
+    captions = [re.search(r":caption: (.*)", options).group(1) for options, _ in parts]
+    assert captions == list(READING_ORDER)
+    entries = [line.strip() for _, body in parts for line in body.splitlines()]
+    assert entries[0] == "guide/getting-started" and "tutorials/index" in entries
+    assert entries.index("api/navmem") > entries.index("guide/instructors") > entries.index("guide/gymnasium")
+    assert "guide/*" not in entries, "no alphabetical glob of the whole guide"
+    gym_options, gym_body = parts[READING_ORDER.index("Gymnasium")]
+    assert ":glob:" in gym_options and "guide/rl-*" in gym_body
+    for page in (ROOT / "docs" / "guide").glob("*.rst"):
+        assert f"guide/{page.stem}" in entries or page.stem.startswith("rl-"), f"{page.name} is in no toctree"
 
 
 @pytest.mark.skipif(not (importlib.util.find_spec("sphinx") and importlib.util.find_spec("sphinx_gallery")),
@@ -57,11 +76,16 @@ def test_the_site_builds_with_warnings_as_errors(tmp_path):
     for path in TUTORIALS:
         page = tmp_path / "tutorials" / f"{path.stem}.html"
         assert page.is_file() and f"{path.stem}.ipynb" in page.read_text()      # with its notebook
-    assert "sphx_glr_t01_world_001.png" in (tmp_path / "tutorials" / "t01_world.html").read_text()
+    t01 = (tmp_path / "tutorials" / "t01_world.html").read_text()
+    link = re.search(r'<a class="[^"]*image-reference[^"]*" href="([^"]+)"><img[^>]*sphx_glr_t01_world_001.png', t01)
+    assert link and (tmp_path / "tutorials" / link.group(1)).is_file(), "a figure opens full size on a click"
+    assert "<blockquote>" in (tmp_path / "tutorials" / "t03_lvq2.html").read_text(), "the paper's quote renders"
+    assert "furo" in (tmp_path / "index.html").read_text()
     api = (tmp_path / "api" / "navmem.html").read_text()
     for section in ("1. Map", "4. Processing Image Module", "5. Learning core", "8. Coordinator"):
         assert section in api
     assert 'id="navmem.q_update"' in api and 'id="navmem.lvq2_update"' in api
+    assert "new empty dictionary" not in api and "Built-in immutable sequence" not in api   # constants say their meaning
     assert 'id="navmem_lab.envs.PerceptObservation"' in (tmp_path / "api" / "lab.html").read_text()
     for page in (ROOT / "docs" / "guide").glob("*.rst"):
         assert (tmp_path / "guide" / f"{page.stem}.html").is_file()
