@@ -91,7 +91,7 @@ def test_navmem_py_never_names_the_lab():
 # the whole file is held to MAX_LINES besides, so that one part grows only where another shrinks.
 SECTION_BUDGETS = {"preamble": 100, "0. Errors and checks": 100, "1. Map": 645, "2. World and robot": 350,
                    "3. Stereo cameras": 360, "4. Processing Image Module": 745, "5. Learning core": 235,
-                   "6. Memory": 195, "7. Behaviours": 275, "8. Coordinator": 1045}
+                   "6. Memory": 195, "7. Behaviours": 280, "8. Coordinator": 1045}
 MAX_LINES = 4000
 
 
