@@ -82,7 +82,7 @@ __all__ = [
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
     "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "behaviour_declaration", "check_behaviour",
-    "BehaviourRegistry", "behaviour_registry",
+    "BehaviourRegistry", "behaviour_registry", "as_behaviour",
     # 8. Coordinator
     "entry_behind", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
     "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table",
@@ -701,8 +701,7 @@ def _check_joins(tiles, positions, source):
                                    f"to the {SIDE_NAMES[back]} is one of {fits}")
 
 
-def parse_map(text, name: str = "map", source: str | None = None,
-              settings: MapSettings | None = None) -> Map:
+def parse_map(text, name: str = "map", source: str | None = None, settings: MapSettings | None = None) -> Map:
     """Compile the text of a map into a Map.
 
     The format, one block after another (``#`` starts a comment)::
@@ -950,10 +949,8 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
     x, y, th = pose
     if abs(omega) < 1e-12:
         return Pose(x + v * dt * math.cos(th), y + v * dt * math.sin(th), th)
-    th2 = th + omega * dt
-    r = v / omega
-    return Pose(x + r * (math.sin(th2) - math.sin(th)), y - r * (math.cos(th2) - math.cos(th)),
-                wrap_angle(th2))
+    th2, r = th + omega * dt, v / omega                # the arc's end heading and its radius
+    return Pose(x + r * (math.sin(th2) - math.sin(th)), y - r * (math.cos(th2) - math.cos(th)), wrap_angle(th2))
 
 
 class Step(NamedTuple):
@@ -1071,8 +1068,10 @@ class World:
                 x, y, th = (float(v) for v in pose)
             except (TypeError, ValueError):
                 raise NavmemError(f"a pose is three numbers (x [m], y [m], theta [rad]), not {pose!r}") from None
-            if not all(math.isfinite(v) for v in (x, y, th)):
-                raise NavmemError(f"pose {tuple(pose)} is not finite")
+            if not all(math.isfinite(v) for v in (x, y, th)) or abs(th) > 4 * math.pi:
+                raise NavmemError(f"pose {tuple(pose)} is not finite" if not math.isfinite(x + y + th) else
+                                  f"pose heading {th:g} is far outside ±2π: theta is in radians, and "
+                                  f"{th:g} degrees is {math.radians(th):.4f} (math.radians({th:g}))")
             if not self.is_free(x, y):
                 raise NavmemError(
                     f"pose ({x:g}, {y:g}) is inside a wall or closer than the robot's radius "
@@ -3054,6 +3053,11 @@ def behaviour_registry(refresh: bool = False) -> BehaviourRegistry:
     return _REGISTRY
 
 
+def as_behaviour(b) -> Behaviour:
+    """b, or the behaviour of that name in the registry: every function taking a behaviour takes its name."""
+    return behaviour_registry()[b] if isinstance(b, str) else b
+
+
 # =============================================================================
 # 8. Coordinator: activations, rewards and the upper level
 # =============================================================================
@@ -3086,7 +3090,7 @@ def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -
     A go-away behaviour (EXIT 'away') fits any entry of its region kinds, with exit None; a
     turn-back one (EXIT 'back') the exit that is its entry.
     """
-    if region.kind not in b.region_kinds or entry not in region.openings:
+    if region.kind not in (b := as_behaviour(b)).region_kinds or entry not in region.openings:
         return False
     if b.exit == "away":
         return exit is None
@@ -3101,7 +3105,7 @@ def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -
 
 def scenarios(map: Map, b: Behaviour) -> list:
     """Every (region, entry, exit) of the map where behaviour b applies (exit None for go-away)."""
-    out = []
+    out, b = [], as_behaviour(b)
     for reg in map.regions:
         for entry in reg.openings:
             exits = [None] if b.exit == "away" else list(reg.openings)
@@ -3273,7 +3277,7 @@ def behaviour_rewards(b: Behaviour, reward_set: str = "default") -> dict:
     """The rewards behaviour b learns by under a named set: REWARD_SETS[reward_set], with the
     behaviour's own REWARDS overrides (the entries where b.rewards differs from DEFAULT_REWARDS) on top."""
     check_choice("behaviour_rewards", "reward_set", reward_set, tuple(REWARD_SETS))
-    own = {k: v for k, v in b.rewards.items() if DEFAULT_REWARDS.get(k) != v}
+    own = {k: v for k, v in as_behaviour(b).rewards.items() if DEFAULT_REWARDS.get(k) != v}
     return {**REWARD_SETS[reward_set], **own}
 
 
@@ -3285,7 +3289,7 @@ def _table_shape(b: Behaviour, n_views: int, arcs: int) -> tuple:
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
     """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action of
     b.actions); an input the behaviour does not use has 1 class."""
-    return np.zeros(_table_shape(b, n_views, arcs))
+    return np.zeros(_table_shape(as_behaviour(b), n_views, arcs))
 
 
 def behaviour_state(b: Behaviour, class_of_view: int, contact: int, turned: int) -> tuple:
@@ -3306,7 +3310,7 @@ class Activation(NamedTuple):
     contacts: int
     """Decisions that ended touching a wall."""
     outcome: str
-    """'right_region', 'wrong_region', 'released' (go-away), 'contact' (ended by one) or 'timeout'."""
+    """'right_region', 'wrong_region', 'released' (go-away), 'contact', 'timeout'; None if cut (budget)."""
 
 
 def _progress_gauge(world: World, region: Region, exit: str | None):
@@ -3462,7 +3466,7 @@ def _check_q_table(b: Behaviour, q, settings: BehaviourSettings) -> None:
 def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
                    exit: str | None, rng: np.random.Generator, *, epsilon=0.0, learning: LearningSettings | None = None,
                    model: DynaModel | None = None, settings: BehaviourSettings | None = None,
-                   watch=None, trace=None, visits=None) -> Activation:
+                   watch=None, trace=None, visits=None, budget=None) -> Activation:
     """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
 
     Every decision: choose an action (epsilon: a probability, or a function of the decision
@@ -3470,9 +3474,9 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     whether the activation ends (activation_ending). With ``learning`` every decision is a Dyna-Q
     step on ``q`` and ``model`` (``visits``, shaped like q, counts them); without it the greedy
     policy has a LoopBreaker. ``watch(world, moment)`` is shown a Moment after every physics step
-    and every decision; ``trace`` records every Q update (dyna_q_step).
-    """
-    settings = settings or BehaviourSettings()
+    and every decision; ``trace`` records every Q update (dyna_q_step). ``budget``: at most so many
+    decisions (a learner's last; the activation is cut there, with outcome None)."""
+    settings, b = settings or BehaviourSettings(), as_behaviour(b)
     _check_q_table(b, q, settings)
     moves = [ACTION_NAMES.index(name) for name in b.actions]    # column k of the table drives moves[k]
     rewards = b.rewards if settings.rewards == "default" else behaviour_rewards(b, settings.rewards)
@@ -3495,7 +3499,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
         watch(world, Moment(b.name, region.label, decision, ACTION_NAMES[a], view, step.class_of_contact,
                             memory.angle, memory.class_of_turned_angle, last, total, False, None))
 
-    for decision in range(1, b.timeout + 1):
+    for decision in range(1, min(b.timeout, budget or b.timeout) + 1):
         eps = epsilon(decision) if callable(epsilon) else epsilon
         a = breaker.choose(q[s], s, rng) if eps == 0 else choose_action(q[s], eps, rng)
         before = gauge()
@@ -3540,7 +3544,7 @@ class BehaviourLearner:
     def __init__(self, map, behaviour: Behaviour, perceive=None, learning: LearningSettings | None = None,
                  settings: BehaviourSettings | None = None, seed=None):
         self.world = World(map, seed=seed)
-        self.behaviour = behaviour
+        self.behaviour = behaviour = as_behaviour(behaviour)
         self.seed = seed
         """The seed of the learner's generator (None: the operating system's entropy)."""
         self.perceive = perceive or GroundTruthPerception()
@@ -3575,8 +3579,8 @@ class BehaviourLearner:
         return region, entry, exit
 
     def learn(self, iterations: int = 10_000, progress=None, trace=None) -> list:
-        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations,
-        each recorded as it ends (a learner stopped by ``progress(done, goal)`` raising is whole).
+        """Learn for exactly ``iterations`` more decisions (the paper's "10000 epochs"; the last activation
+        is cut); returns their Activations, each recorded as it ends (stopped by ``progress`` raising, it is whole).
         ``trace`` (a list or a function) gets an Update for every change of the Q-table."""
         check_range("learn", "iterations", iterations, 1, None, integer=True)
         if self.live_q is not None:                     # learning goes on from the live table
@@ -3587,7 +3591,7 @@ class BehaviourLearner:
             act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
                                  epsilon=lambda k, n0=self.iterations: self._epsilon(n0 + k),
                                  learning=self.learning, model=self.model, settings=self.settings, trace=trace,
-                                 visits=self.visits)
+                                 visits=self.visits, budget=goal - self.iterations)
             self.iterations += act.steps
             new.append(act)
             self.history.append(act)

@@ -584,9 +584,20 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _pose_of(option) -> tuple:
+    """--pose X Y THETA, THETA in degrees, as (x, y, theta [rad]); a heading beyond a full turn is
+    refused, and one that looks like radians (1.57, not a whole number of degrees) gets a note."""
+    x, y, theta = option
+    if abs(theta) > 360:
+        raise NavmemError(f"--pose {x:g} {y:g} {theta:g}: THETA is in degrees, -360 to 360")
+    if 0 < abs(theta) <= 2 * math.pi and not float(theta).is_integer():
+        print(f"note: --pose THETA is in degrees: {theta:g} is {theta:g} degrees; "
+              f"{theta:g} rad would be {math.degrees(theta):.0f}", file=sys.stderr)
+    return x, y, math.radians(theta)
+
+
 def _cmd_render(args) -> int:
-    x, y, theta = args.pose
-    world = World(args.map, pose=(x, y, math.radians(theta)))
+    world = World(args.map, pose=_pose_of(args.pose))
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise NavmemError(f"-o {args.output}: the output must be a .png file")
@@ -615,7 +626,7 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_play(args) -> int:
-    pose = None if args.pose is None else (args.pose[0], args.pose[1], math.radians(args.pose[2]))
+    pose = None if args.pose is None else _pose_of(args.pose)
     control = play(args.map, pose=pose, target=args.target, repeat=args.repeat, seed=args.seed)
     print(f"drove {control.steps} steps" + (f"; reached region {control.target}" if control.reached else ""))
     return 0

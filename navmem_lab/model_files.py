@@ -370,8 +370,13 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
                              "file was written")
         seeing = perceive or GroundTruthPerception()
         if seeing.n_views != meta["n_views"]:
-            raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
-                             f"{seeing.n_views}")
+            how = ("the ground-truth view (GroundTruthPerception): give no perceive" if meta.get("ground_truth")
+                   else "an image module's View Classifier: give the perception it learned through, "
+                   "perceive=PIMPerception(load_pim(FILE)) with the module of the same run (a `navmem "
+                   "reproduce` folder's pim.npz)")
+            given = (f"the perception given has {seeing.n_views}" if perceive is not None else
+                     f"none was given (the ground truth's has {seeing.n_views})")
+            raise ValueError(f"it was learned with {meta['n_views']} classes of view, {how}; {given}")
         learner = BehaviourLearner(m, b, seeing, LearningSettings(**meta["learning"]),
                                    BehaviourSettings(**meta["settings"]), seed=0)
         learner.seed = meta.get("seed")
@@ -395,7 +400,8 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
             learner.model.learn(tuple(int(v) for v in key[:3]), int(key[3]), float(r), tuple(int(v) for v in nxt),
                                 bool(term))
         columns = [a["history_" + f] for f in Activation._fields]
-        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
+        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c),
+                                      str(o) or None)
                            for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
         return learner
     return read_model_file(path, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",
