@@ -12,6 +12,7 @@ expression over the tutorials' file names, runs only those (the others are shown
 
 import logging
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -36,6 +37,7 @@ for old in GALLERY_SRC.glob("t[0-9][0-9]_*.py"):
     old.unlink()
 for tutorial in sorted((ROOT / "tutorials").glob("t[0-9][0-9]_*.py")):
     navmem_docs.gallery_copy(tutorial, GALLERY_SRC)
+shutil.copyfile(ROOT / "tutorials" / "tutorial.py", GALLERY_SRC / "tutorial.py")   # their set-up, imported
 (GALLERY_SRC / "README.rst").write_text(
     "Tutorials\n=========\n\nStep-by-step tutorials, one idea each, in the paper's words. Each is a "
     "percent-cell script in ``tutorials/``: run it with ``python tutorials/t01_world.py``, or download it "
@@ -64,6 +66,7 @@ sphinx_gallery_conf = {
     "examples_dirs": str(GALLERY_SRC),
     "gallery_dirs": "tutorials",
     "filename_pattern": os.environ.get("NAVMEM_DOCS_RUN", r"t\d\d_"),
+    "ignore_pattern": r"[\\/]tutorial\.py$",           # the tutorials' set-up is no tutorial
     "within_subsection_order": "FileNameSortKey",
     "image_scrapers": ("matplotlib", navmem_docs.png_scraper),
     "download_all_examples": False,

@@ -19,15 +19,11 @@
 
 # %%
 import math
-import os
-from pathlib import Path
 
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
+from tutorial import OUT
 
 # %% [markdown]
 # ## The map
@@ -90,3 +86,20 @@ red, green, blue = navmem.split_rgb(small)
 print("10x10 red plane:\n", red)
 lab.plot_view(world, OUT / "t01_view.png")
 print("wrote", OUT / "t01_view.png")
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Drive the robot from the centre of the four-way crossing 5
+#    (`world.reset((4.5, 4.5, math.pi / 2))`) with `"forward"` until
+#    `step.blocked`. How many steps did it take, and which class of contact
+#    (`step.class_of_contact`, `navmem.CONTACT_CLASSES`) did it end with?
+#    Turn it with `"spin_left"` until the contact is released: how many steps
+#    is a quarter turn?
+# 2. Print `paper.text()` and write a map of your own: a T-maze of five tiles
+#    as a string, read with `navmem.parse_map(text, name="mine")` (the tiles
+#    are in `navmem.TILES`). Give it one bad character and read the
+#    `MapError`: which line and column does it name?
+# 3. `lab.plot_view` at three poses of corridor 6: its middle, 0.3 m off it,
+#    and facing a wall. Which of the cameras' depths (`view.depth_left`)
+#    tells the three apart?

@@ -16,8 +16,6 @@
 
 # %%
 import math
-import os
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -25,17 +23,7 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+from tutorial import save
 
 # %% [markdown]
 # ## Two cameras, one pose
@@ -197,3 +185,17 @@ save(fig, "t02_profiles.png")
 #   f·B/30 = 0.17 m (f = 50 px at 90 degrees) need more than the 30 px of
 #   disparity the matcher tries. The View Classifier works on the log of the profile, where a far
 #   wall's error counts little. Tutorial 5 measures this over many views.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Move the robot 0.1 m closer to the wall ahead and draw the parallax
+#    again: does the disparity of the wall's columns grow or shrink, and by
+#    about how much? Check it against `navmem.depth_from_disparity`.
+# 2. The reduction keeps 10x10 of 100x100 pixels. Compare two poses 0.05 m
+#    apart in the reduced images (`world.cameras.reduce`): what is the
+#    largest pixel difference, and what does it say about how finely a 10x10
+#    image can tell poses apart?
+# 3. Change `CameraSettings(fov=...)` to a narrower field of view and draw
+#    the two cameras again: which parts of a three-way crossing fall out of
+#    sight?

@@ -22,8 +22,6 @@
 # uses more views and epochs (a few seconds more).
 
 # %%
-import os
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -31,21 +29,7 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-FULL = BUDGET == "full"
-
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+from tutorial import budget, save
 
 # %% [markdown]
 # ## A toy problem: three classes in the plane
@@ -161,7 +145,7 @@ def train(m, rule, epochs, alpha0, rng, path):
 
 
 start = X.mean(axis=0) + rng.normal(0, 0.15, m0.shape)
-epochs = (20, 10) if FULL else (8, 4)
+epochs = budget(small=(8, 4), full=(20, 10), test=(3, 2))
 path = [start]
 placed = train(start, "lvq1", epochs[0], 0.05, rng, path)
 n_lvq1 = len(path)
@@ -240,7 +224,7 @@ save(fig, "t03_toy.png")
 paper = navmem.load_map("paper")
 cams = navmem.StereoCameras(paper)
 regions = ["6", "12", "4", "2"]
-per_region = 100 if FULL else 30
+per_region = budget(small=30, full=100, test=12)
 train = lab.make_view_data(cams, per_region, np.random.default_rng(1), regions=regions)
 test = lab.make_view_data(cams, per_region, np.random.default_rng(2), regions=regions)
 print(train, test)
@@ -321,3 +305,18 @@ save(fig, "t03_views.png")
 #
 # Try: w = 0.1 or 0.5 in the window figure; LVQ2 alone from the bad start
 # (skip the LVQ1 placement) and see how little it moves.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Run the training with `window` 0.1, 0.3 and 0.6 (the last argument of
+#    `navmem.lvq2_update`). How many updates does each window allow (count
+#    `navmem.in_window`), and which gives the best accuracy on the toy
+#    problem?
+# 2. Start LVQ2 from random prototypes instead of placing them with LVQ1
+#    first. What happens to the accuracy, and why does the paper's rule need
+#    a good start?
+# 3. Write `lvq2_update` yourself from its docstring's formula, without
+#    looking at navmem's, and check it gives the same prototypes as navmem's
+#    on the toy problem (tutorial 10 and the LVQ2 sheet of the guide grade
+#    exactly that).

@@ -24,8 +24,6 @@
 # `NAVMEM_BUDGET=full` samples 150, as `navmem pim train` does.
 
 # %%
-import os
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -33,21 +31,7 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-FULL = BUDGET == "full"
-
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+from tutorial import OUT, budget
 
 # %% [markdown]
 # ## Training
@@ -58,7 +42,8 @@ def save(fig, name):
 # View Classifier (tutorial 5) on views anywhere.
 
 # %%
-data = lab.PIMDataSettings() if FULL else lab.PIMDataSettings(per_region=30, test_per_region=10)
+data = budget(small=lab.PIMDataSettings(per_region=30, test_per_region=10), full=lab.PIMDataSettings(),
+              test=lab.PIMDataSettings(per_region=10, test_per_region=4))
 pim = lab.train_pim("paper", seed=0, data=data, progress=print)
 print(pim)
 print(pim.region)
@@ -184,3 +169,16 @@ print("wrote", OUT / "t04_classes.png")
 #
 # The command line does the same: `navmem pim train -o pim.npz`, then
 # `navmem pim eval pim.npz --plots plots/`.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Train with `per_region` 10, 30 and 60 (`lab.PIMDataSettings`) and plot
+#    the Region Classifier's accuracy against it. Where does more data stop
+#    helping?
+# 2. Which classes of region does the confusion matrix
+#    (`pim.region_confusion()`) mix up most? Draw a view of each from
+#    `lab.make_entry_views` and say what makes them alike.
+# 3. Give layer 2 the paper's winner coordinates
+#    (`navmem.RegionSettings(layer2_input="coords")`) on the painted map too:
+#    is the gap between the two inputs the same as on the alike map?

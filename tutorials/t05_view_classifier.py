@@ -18,8 +18,6 @@
 # samples more views (a few seconds more).
 
 # %%
-import os
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -27,21 +25,7 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-FULL = BUDGET == "full"
-
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+from tutorial import OUT, budget, save
 
 # %% [markdown]
 # ## Stereo profiles against the true depth
@@ -55,7 +39,7 @@ def save(fig, name):
 paper = navmem.load_map("paper")
 cams = navmem.StereoCameras(paper)
 s = cams.settings
-views = lab.make_view_data(cams, 40 if FULL else 12, np.random.default_rng(0))
+views = lab.make_view_data(cams, budget(small=12, full=40, test=6), np.random.default_rng(0))
 stereo = navmem.distance_profiles(views.strips, s.focal_px, s.baseline)
 truth = navmem.true_profiles(views.depth)
 error = np.abs(stereo - truth) / truth
@@ -124,7 +108,7 @@ for epoch in range(5):                                 # five shuffled passes, a
 # a small budget (tutorial 4).
 
 # %%
-pim = lab.train_pim("paper", seed=0, data=lab.PIMDataSettings(per_region=60 if FULL else 20))
+pim = lab.train_pim("paper", seed=0, data=lab.PIMDataSettings(per_region=budget(small=20, full=60, test=8)))
 print(pim.view, pim.view.vq)
 
 # %% [markdown]
@@ -165,7 +149,7 @@ ax.set_title("the class of view, heading by heading, as the robot turns on the s
              fontsize=10)
 save(fig, "t05_spin.png")
 
-lab.plot_view_classes(pim, n=300 if FULL else 120, path=OUT / "t05_view_classes.png")
+lab.plot_view_classes(pim, n=budget(small=120, full=300, test=40), path=OUT / "t05_view_classes.png")
 print("wrote", OUT / "t05_view_classes.png")
 
 # %% [markdown]
@@ -180,3 +164,16 @@ print("wrote", OUT / "t05_view_classes.png")
 #
 # Try `navmem.ViewSettings(n_classes=4)` or `16` in `train_pim(..., view=...)`
 # and look at the figures again.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Train the View Classifier with `navmem.ViewSettings(n_classes=...)` 5,
+#    12 and 27. How does the number of classes change what one class means
+#    (`lab.plot_view_classes`)?
+# 2. Add noise to the strips before `navmem.distance_profiles` (a few grey
+#    levels of Gaussian noise): how much does the profile error against
+#    `navmem.true_profiles` grow?
+# 3. Turn on the spot at the four-way crossing and count how often the class
+#    of view changes in a full turn. Which classes come back at the same
+#    headings?

@@ -22,8 +22,6 @@
 
 # %%
 import math
-import os
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -31,22 +29,9 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-FULL = BUDGET == "full"
-ITERATIONS = 10_000 if FULL else 3_000
+from tutorial import OUT, budget, save
 
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+ITERATIONS = budget(small=3_000, full=10_000, test=600)
 
 # %% [markdown]
 # ## The behaviour and its table
@@ -248,3 +233,15 @@ save(fig, "t06_policy.png")
 #
 # Try: `navmem.LearningSettings(planning_steps=0)` (plain Q-learning) in
 # `train_behaviour(..., learning=...)` and compare the reward figures.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Learn cross corridor with `navmem.LearningSettings(alpha=...)` 0.05, 0.2
+#    and 0.5 for the same decisions, and compare the reward per activation
+#    while learning. Which step size learns fastest, and which ends best?
+# 2. Switch Dyna planning off (`planning_steps=0`) and on (5, 20): how many
+#    decisions does each need until five test activations in a row succeed?
+# 3. Learn under the paper's sparse rewards
+#    (`navmem.BehaviourSettings(rewards="paper")`) instead of the default
+#    ones: what changes in the table (`lab.plot_q_tables`), and why?

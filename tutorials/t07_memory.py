@@ -23,8 +23,6 @@
 
 # %%
 import math
-import os
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -32,22 +30,9 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-FULL = BUDGET == "full"
-SEEDS, ITERATIONS, TESTS = (5, 10_000, 40) if FULL else (3, 3_000, 30)
+from tutorial import budget, save
 
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+SEEDS, ITERATIONS, TESTS = budget(small=(3, 3_000, 30), full=(5, 10_000, 40), test=(2, 600, 10))
 
 # %% [markdown]
 # ## A blind behaviour
@@ -203,3 +188,17 @@ save(fig, "t07_memory.png")
 # - The paper's other claim, that blind behaviours learn more slowly than
 #   those at sight, shows in the reward figures: compare tutorial 6's with
 #   `lab.plot_activations(learners["memory: 8 arcs"].history, "fig8.png")`.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Learn turn right with 2, 4, 8 and 16 arcs
+#    (`navmem.BehaviourSettings(arcs=...)`). Plot the test success against
+#    the number of arcs: is there a best one, and why does a very fine memory
+#    learn slower?
+# 2. Give turn right its eyes (`dataclasses.replace(b,
+#    inputs=navmem.SIGHT_AND_MEMORY)`): does sight make the memory
+#    unnecessary in a curve?
+# 3. Find a situation in `lab.aliasing("paper")` where the same (class of
+#    view, class of contact) needs two different actions, and show with a
+#    recorded activation how the turned angle tells them apart.

@@ -25,8 +25,6 @@
 # (or resume, from small to full).
 
 # %%
-import os
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -34,22 +32,10 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-FULL = BUDGET == "full"
-ITERATIONS, TASKS = (10_000, 50) if FULL else (1_500, 20)
+from tutorial import OUT, budget, save
 
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+ITERATIONS, TASKS = budget(small=(1_500, 20), full=(10_000, 50), test=(600, 4))
+LESSONS, EXAMS = budget(small=(30, 10), full=(30, 10), test=(6, 3))
 
 # %% [markdown]
 # ## A priori knowledge: the region graph
@@ -181,7 +167,7 @@ print(f"gamma = {g}, k = {len(rewards)}: new Q(s, o) = {new:.4f} (by hand {by_ha
 blank = navmem.Coordinator(paper, learners, perceive, seed=0,
                            settings=navmem.CoordinatorSettings(prior=0.0, max_activations=15))
 rng = np.random.default_rng(3)
-lessons = [blank.navigate(start="6", target="12", learn=True, rng=rng) for _ in range(30)]
+lessons = [blank.navigate(start="6", target="12", learn=True, rng=rng) for _ in range(LESSONS)]
 print("activations per task:", [t.activations for t in lessons])
 twelve = paper.region("12")
 for k, b, exit in blank.choices(five, "W"):
@@ -189,9 +175,9 @@ for k, b, exit in blank.choices(five, "W"):
           f"{blank.q[five.index, 'NESW'.index('W'), twelve.index, k]:+.2f}")
 
 for name, c in (("learned from scratch", blank), ("a priori routes", coordinator)):
-    rng = np.random.default_rng(4)                  # the same ten starts for both
-    exams = [c.navigate(start="6", target="12", rng=rng) for _ in range(10)]
-    print(f"testing, {name:20s}: {sum(t.success for t in exams)}/10 reached corridor 12, "
+    rng = np.random.default_rng(4)                  # the same starts for both
+    exams = [c.navigate(start="6", target="12", rng=rng) for _ in range(EXAMS)]
+    print(f"testing, {name:20s}: {sum(t.success for t in exams)}/{EXAMS} reached corridor 12, "
           f"activations {[t.activations for t in exams]}")
 
 fig, ax = plt.subplots(figsize=(8, 3.6), layout="constrained")
@@ -231,3 +217,16 @@ save(fig, "t08_upper_learning.png")
 #   its update discounts by γ^k.
 # - A priori knowledge (the routes) gives it a good start; without it the
 #   upper level learns the route from its own rewards.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Send the coordinator from corridor 6 to corridor 12 with
+#    `navmem.CoordinatorSettings(epsilon=...)` 0.0, 0.1 and 0.3 while it
+#    learns from scratch. Which finds the route in the fewest tasks?
+# 2. Lower the behaviours' learning budget (ITERATIONS) to 300: which
+#    behaviour fails first, and how does the coordinator's success change
+#    with it?
+# 3. Compute by hand one SMDP update (`navmem.smdp_update`) for an activation
+#    of 20 decisions with reward 10 and gamma 0.9, and check it against the
+#    coordinator's table after one task.

@@ -19,7 +19,6 @@
 # %%
 import importlib
 import importlib.util
-import os
 import sys
 import textwrap
 from pathlib import Path
@@ -29,14 +28,9 @@ import numpy as np
 
 import navmem
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-FULL = BUDGET == "full"
-ITERATIONS = 10_000 if FULL else 2_000
+from tutorial import OUT, budget
+
+ITERATIONS = budget(small=2_000, full=10_000, test=400)
 
 # %% [markdown]
 # ## What a plugin looks like
@@ -307,3 +301,16 @@ print("wrote", project, "- install it with: python -m pip install", project)
 # - The coordinator needs a learner for every behaviour it discovers, so an
 #   installed plugin joins every navigation task; while you experiment,
 #   keep yours uninstalled and learn it with `train_behaviour`.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Write a behaviour `cross_corridor_slow` that may only use the actions
+#    forward and back (`ACTIONS = ("forward", "back")`). Does it still learn,
+#    and what does it do at a contact?
+# 2. Break the plugin on purpose three ways (a NAME with a capital, an
+#    unknown input, a missing EXIT) and read what `navmem.check_behaviour`
+#    says for each.
+# 3. Give your blind corridor behaviour the turned angle (`navmem.BLIND`) and
+#    compare it with the sighted one after the same decisions: what does it
+#    lose without the class of view?

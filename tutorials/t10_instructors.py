@@ -27,7 +27,6 @@
 # %%
 import csv
 import inspect
-import os
 import runpy
 import subprocess
 import sys
@@ -40,10 +39,14 @@ import numpy as np
 
 import navmem
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-ROOT = next((p for p in (here.parent, Path(navmem.__file__).resolve().parent)
+from tutorial import OUT, TUTORIALS
+
+# %% [markdown]
+# Grading runs navmem's own tests (`tests/` of the checkout), so this
+# tutorial needs a checkout of navmem, not only the installed package.
+
+# %%
+ROOT = next((p for p in (TUTORIALS.parent, Path(navmem.__file__).resolve().parent)
              if (p / "tests" / "assignments.py").is_file()), None)
 if ROOT is None:
     raise SystemExit("this tutorial grades with navmem's tests: run it from a checkout of navmem "
@@ -204,3 +207,15 @@ print((OUT / "t10_grades.csv").read_text())
 #   file and fails on classic mistakes (γ instead of γ^k in the SMDP update,
 #   a window on squared distances, ...). Add your students' favourite
 #   mistakes there.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Blank another rule from `tests/assignments.py` (say `q_target`), write a
+#    wrong answer that passes some of its tests, and find which test catches
+#    it.
+# 2. Write the grade sheet as a CSV for a class of three students' files and
+#    open it in a spreadsheet: what does each column hold?
+# 3. Read the three assignment sheets of the guide's "For instructors" page
+#    and run one of their commands on your own answer from tutorial 3, 6 or
+#    12.

@@ -17,8 +17,6 @@
 # `NAVMEM_BUDGET=full` for 600.
 
 # %%
-import os
-from pathlib import Path
 
 import gymnasium
 import matplotlib.pyplot as plt
@@ -27,13 +25,9 @@ import numpy as np
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-EPISODES = 600 if BUDGET == "full" else 20
+from tutorial import OUT, budget
+
+EPISODES = budget(small=20, full=600, test=5)
 
 # %% [markdown]
 # ## The environment, seen through the paper's percepts
@@ -109,3 +103,15 @@ print("wrote", OUT / "t11_learning_curve.png", "; states visited:", int((q != 0)
 # - One table for the whole route is what the paper avoids: its coordinator
 #   picks a behaviour per region, each with its own small table (tutorials
 #   6 to 8). Compare how long each takes to learn.
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Run the loop for 200 episodes with epsilon 0.05, 0.1 and 0.3. Which
+#    learns fastest, and which ends with the highest return in the last
+#    fifth?
+# 2. Wrap the environment to give only the class of view and the class of
+#    contact (no turned angle): how many states are left, and does the agent
+#    still reach region 3?
+# 3. Use `gymnasium.make_vec` with 4 environments and the same loop: what
+#    changes in the code, and how many episodes a second does it run?

@@ -26,30 +26,15 @@
 # runs more tasks.
 
 # %%
-import os
-from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 import navmem
 import navmem_lab as lab
 
-here = Path(__file__).parent if "__file__" in globals() else Path.cwd()
-OUT = Path(os.environ.get("NAVMEM_OUT") or here / "output")
-OUT.mkdir(parents=True, exist_ok=True)
-BUDGET = os.environ.get("NAVMEM_BUDGET", "small")
-if BUDGET not in ("small", "full"):
-    raise SystemExit(f"NAVMEM_BUDGET={BUDGET!r}: use 'small' (the default) or 'full'")
-TASKS = 30 if BUDGET == "full" else 3
+from tutorial import budget, save
 
-
-def save(fig, name):
-    """Write a figure next to the others and close it."""
-    fig.savefig(OUT / name, dpi=110)
-    plt.close(fig)
-    print("wrote", OUT / name)
-
+TASKS = budget(small=3, full=30, test=1)
 
 # %% [markdown]
 # ## Places and their classes of region
@@ -189,3 +174,17 @@ for name in ("paper", "paper-painted"):
               f"{sum(t.success for t in tasks)}/{TASKS} reached, "
               f"{np.mean([t.activations for t in tasks]):.1f} activations a task, "
               f"certain after {np.median(done) if done else float('nan'):g} crossings (median)")
+
+# %% [markdown]
+# ## Exercises
+#
+# 1. Run the filter by hand from another start, region 9 entered from the
+#    south: after how many crossings is the belief certain? Compare with
+#    `lab.localisation_crossings(paper)[("9", "S")]`.
+# 2. Make the reader worse: a confusion matrix with 20% of every class spread
+#    over the others (`navmem.observation_model`). How many more crossings
+#    does localising need, and does the belief ever become certain of a wrong
+#    place?
+# 3. Write `belief_update` yourself from its docstring's formula and check it
+#    against navmem's on the belief above (the belief-update sheet of the
+#    guide grades exactly that).
