@@ -62,6 +62,24 @@ ASSIGNMENTS = {
         "files": ("tests/test_learning.py",),
         "k": "turned_angle",
     },
+    "belief_update": {
+        "also": ("belief_predict",),
+        "rule": "the belief update (a discrete Bayes filter over places)",
+        "formula": "predict: b̄(x') = Σ_x T[x', x] b(x), normalised; update on a percept z: "
+                   "b(x) = η P(z | x) b̄(x), η = 1 / Σ_x P(z | x) b̄(x); NavmemError when a sum is 0",
+        "section": "6. Memory",
+        "files": ("tests/test_memory.py",),
+        "k": "filter_agrees or dead_end or impossible or misread",
+    },
+}
+
+# The assignment sheets of the guide (docs/guide/instructors.rst): each hands out one or more of
+# the rules above, and is graded by their selections together.
+SHEETS = {
+    "lvq2": {"title": "the LVQ2 rule", "assignments": ("lvq2_update",)},
+    "q_turned": {"title": "the Q-learning update with the turned angle",
+                 "assignments": ("q_update", "turned_angle_class")},
+    "belief": {"title": "the belief update", "assignments": ("belief_update",)},
 }
 
 
@@ -75,3 +93,17 @@ def command(name: str, impl: str = "student_rules.py") -> str:
     """The command line that grades one assignment, as the instructors' guide prints it."""
     a = ASSIGNMENTS[name]
     return f'python -m pytest {" ".join(a["files"])} -k "{a["k"]}" --impl {impl}'
+
+
+def sheet_args(sheet: str, impl: str | None = None) -> list:
+    """The pytest arguments that grade one assignment sheet: its rules' test files and selections."""
+    names = SHEETS[sheet]["assignments"]
+    files = [f for n in names for f in ASSIGNMENTS[n]["files"]]
+    k = " or ".join(f"({ASSIGNMENTS[n]['k']})" for n in names) if len(names) > 1 else ASSIGNMENTS[names[0]]["k"]
+    return [*dict.fromkeys(files), "-k", k] + (["--impl", impl] if impl else [])
+
+
+def sheet_command(sheet: str, impl: str = "student_rules.py") -> str:
+    """The command line that grades one sheet, as the guide prints it."""
+    args = sheet_args(sheet)
+    return f'python -m pytest {" ".join(args[:-2])} -k "{args[-1]}" --impl {impl}'

@@ -2,13 +2,14 @@
 a wrong one, and a file that cannot be graded says why (``--impl``, see conftest.py)."""
 import importlib
 import pkgutil
+import shlex
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
 import pytest
-from assignments import ASSIGNMENTS, command, pytest_args
+from assignments import ASSIGNMENTS, SHEETS, command, pytest_args, sheet_command
 
 import navmem
 import navmem_lab
@@ -71,6 +72,26 @@ def smdp_update(q, s, o, rewards, s_next, alpha, gamma, terminal=False):
 def turned_angle_class(angle, arcs):
     k = int((angle % (2 * math.pi)) * arcs / (2 * math.pi))
     return min(k, arcs - 1)
+
+
+def belief_predict(belief, transition):
+    import navmem
+    after = np.asarray(transition, dtype=float).dot(np.asarray(belief, dtype=float))
+    if not after.sum() > 0:
+        raise navmem.NavmemError("no place the robot may be in could have made that move")
+    return after / after.sum()
+
+
+def belief_update(belief, likelihood):
+    import navmem
+    b, p = np.asarray(belief, dtype=float), np.asarray(likelihood, dtype=float)
+    if b.shape != p.shape:
+        raise navmem.NavmemError(f"{p.shape} likelihoods, {b.shape} places: one a place")
+    weighted = [pi * bi for pi, bi in zip(p, b)]
+    total = sum(weighted)
+    if not total > 0:
+        raise navmem.NavmemError("the percept has probability 0 in every place the robot may be in")
+    return np.array(weighted) / total
 '''
 
 # Classic mistakes, one function each: every selection must catch them.
@@ -163,6 +184,23 @@ WRONG = {
             def turned_angle_class(angle, arcs):
                 return round((angle % (2 * math.pi)) / (2 * math.pi) * arcs) % arcs''',
     },
+    "belief_update": {
+        "the transition read backwards": '''
+            import numpy as np
+            def belief_predict(belief, transition):
+                after = np.asarray(transition, dtype=float).T @ np.asarray(belief, dtype=float)
+                return after / after.sum()''',
+        "no normalisation": '''
+            import numpy as np
+            def belief_update(belief, likelihood):
+                return np.asarray(likelihood, dtype=float) * np.asarray(belief, dtype=float)''',
+        "NaN instead of an error": '''
+            import numpy as np
+            def belief_update(belief, likelihood):
+                out = np.asarray(likelihood, dtype=float) * np.asarray(belief, dtype=float)
+                with np.errstate(invalid="ignore"):
+                    return out / out.sum()''',
+    },
 }
 
 
@@ -214,8 +252,8 @@ def test_a_right_file_passes_every_selection(tmp_path):
     every = " or ".join(f"({a['k']})" for a in ASSIGNMENTS.values())
     code, out = grade(tmp_path, [*files, "-k", every], RIGHT)
     assert code == 0, out[-3000:]
-    assert "graded with --impl: dyna_q_step, in_window, lvq2_update, q_update, smdp_update, turned_angle_class, " \
-           "vq_update from" in out
+    assert "graded with --impl: belief_predict, belief_update, dyna_q_step, in_window, lvq2_update, q_update, " \
+           "smdp_update, turned_angle_class, vq_update from" in out
     assert " passed" in out and "failed" not in out
 
 
@@ -250,3 +288,35 @@ def test_without_impl_the_tests_use_navmems_own_rules():
     out = subprocess.run([sys.executable, "-m", "pytest", "tests/test_learning.py", "-k", "smdp", *QUIET],
                          cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0 and "2 passed" in out.stdout and "--impl" not in out.stdout
+
+
+# For each sheet of the guide: a mistake it must catch (one of WRONG's, in a rule the sheet hands out).
+SHEET_MISTAKES = {"lvq2": ("lvq2_update", "signs swapped"), "q_turned": ("turned_angle_class", "rounds to the nearest arc"),
+                  "belief": ("belief_update", "the transition read backwards")}
+
+
+def _run_sheet(sheet, student):
+    """Run the sheet's command exactly as the guide prints it, on a student's file, from the checkout's root."""
+    args = shlex.split(sheet_command(sheet, str(student)))
+    assert args[:3] == ["python", "-m", "pytest"]
+    out = subprocess.run([sys.executable, *args[1:], *QUIET], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    return out.returncode, out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("sheet", list(SHEETS))
+def test_each_sheets_command_passes_a_right_file_and_fails_a_broken_one(tmp_path, sheet):
+    guide = (ROOT / "docs" / "guide" / "instructors.rst").read_text()
+    assert f"Sheet {list(SHEETS).index(sheet) + 1}: {SHEETS[sheet]['title']}" in guide and sheet_command(sheet) in guide, sheet_command(sheet)
+    for name in SHEETS[sheet]["assignments"]:
+        for function in (name, *ASSIGNMENTS[name]["also"]):
+            assert f"``{function}(" in guide, f"the sheet names {function} and its parameters"
+    right = tmp_path / "right.py"
+    right.write_text(RIGHT)
+    code, out = _run_sheet(sheet, right)
+    assert code == 0 and " passed" in out and "graded with --impl" in out, out[-3000:]
+    name, mistake = SHEET_MISTAKES[sheet]
+    assert name in SHEETS[sheet]["assignments"]
+    broken = tmp_path / "broken.py"
+    broken.write_text(textwrap.dedent(WRONG[name][mistake]))
+    code, out = _run_sheet(sheet, broken)
+    assert code == 1 and " failed" in out, out[-3000:]
