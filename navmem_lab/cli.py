@@ -44,7 +44,7 @@ from navmem_lab.benchmarks import (
     format_soak,
     soak,
 )
-from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_curves, upper_level_curves
+from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_curves, learning_spec, upper_level_curves
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps, format_aliasing, format_upper_aliasing, upper_aliasing
 from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, format_pim_evaluation, reproduce
@@ -72,14 +72,20 @@ from navmem_lab.plots import (
 )
 from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.sweeps import (
+    RUN_SECONDS_PER_DECISION,
     SWEEP_EXPERIMENTS,
     SWEEP_METRICS,
     SWEEP_VIEWS,
     SweepSpec,
     check_sweep_output,
+    format_duration,
     format_sweep_table,
+    help_time,
     parse_sweep_setting,
+    run_decisions,
+    seconds_per_decision,
     sweep,
+    sweep_time,
 )
 from navmem_lab.training import PIMDataSettings, train_pim
 
@@ -138,7 +144,10 @@ def _add_ablate(sub) -> None:
                        "keep the rows and resume; the table is the sweep's (mean over seeds, 95% interval: a "
                        "bootstrap over seeds for success, inside [0, 1]; Student's t for counts). Under "
                        "DEFAULT_REWARDS, through the oracle view.",
-                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right --workers 2")
+                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right --workers 2. "
+                       "Time with the defaults: memory " + help_time(SweepSpec("memory")) + ", dyna "
+                       + help_time(SweepSpec("dyna")) + "; it grows with --seeds and --iterations, and the "
+                       "command prints its own estimate before it starts.")
     q.add_argument("kind", choices=["memory", "dyna"], help="which claim")
     q.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
     q.add_argument("--iterations", type=int, default=10_000, help="decisions of learning (default: 10000)")
@@ -161,7 +170,8 @@ def _add_curves(sub) -> None:
                        + ". Each experiment's rows go to DIR/NAME.jsonl as they arrive (run again to resume); "
                        "DIR/report.md gives the mean curves with 95% bootstrap intervals over seeds, the AUC, "
                        "the decisions to 90% and every setting's effect against plain Q-learning, with "
-                       "DIR/curves_NAME.png. Heavy: the four experiments at 20 seeds are about 800 runs.",
+                       "DIR/curves_NAME.png. Heavy: the experiments at 20 seeds are about 800 runs, "
+                       + _curves_help_time() + "; the command prints its own estimate before it starts.",
                        epilog="example: navmem curves dyna prioritized -o learning --workers 2")
     q.add_argument("experiments", nargs="*", choices=[[]] + list(LEARNING_EXPERIMENTS), metavar="EXPERIMENT",
                    help="which (default: all): " + ", ".join(LEARNING_EXPERIMENTS))
@@ -196,7 +206,10 @@ def _add_sweep(sub) -> None:
                        "ends; run the same command again to resume an interrupted sweep. Prints the mean and 95% "
                        "interval over seeds of every setting.",
                        epilog="example: navmem sweep grid --set alpha=0.3,0.45,0.6 --set arcs=1,8 --seeds 5 "
-                       "-o grid.csv --plot grid.png")
+                       "-o grid.csv --plot grid.png. Time: memory with the defaults "
+                       + help_time(SweepSpec("memory")) + "; a run of 10,000 decisions takes about "
+                       f"{round(11_600 * RUN_SECONDS_PER_DECISION)} s a worker there. The command prints "
+                       "its own estimate before it starts.")
     q.add_argument("experiment", choices=list(SWEEP_EXPERIMENTS),
                    help="; ".join(f"{k}: {v}" for k, v in SWEEP_EXPERIMENTS.items()))
     q.add_argument("--set", action="append", default=[], dest="grid", metavar="FIELD=V1,V2",
@@ -508,6 +521,7 @@ def _cmd_ablate(args) -> int:
     if args.output:
         check_sweep_output(args.output)
     say = Progress(args.quiet)
+    say(sweep_time(spec, args.workers)[1])
     result = sweep(spec, args.output, workers=args.workers, progress=say)
     print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
     print(format_sweep_table(result))
@@ -551,10 +565,34 @@ def _cmd_curves(args) -> int:
     command = "navmem curves " + " ".join(names) + f" -o {args.output} --seeds {args.seeds} --tests {args.tests}" \
         + (f" --budgets {args.budgets}" if args.budgets else "") + (f" --view {args.view}" if args.view != "oracle"
                                                                    else "")
+    if not args.report_only:
+        say(_curves_time(names, args, budgets))
     report, results = learning_curves(args.output, names, args.seeds, args.tests, budgets, args.view, args.workers,
                                       args.report_only, say, command)
     print(f"wrote {report.resolve()} and {len(results)} plots ({sum(len(r.rows) for r in results.values())} runs)")
     return 0
+
+
+def _curves_specs(names, seeds=20, tests=20, budgets=CURVE_BUDGETS, view="oracle") -> list:
+    """The sweeps `navmem curves` runs (the views experiment: through the oracle and the classifier)."""
+    return [learning_spec(n, seeds=seeds, tests=tests, budgets=budgets, view=v)
+            for n in names for v in (("oracle", "classifier") if n == "views" else (view,))]
+
+
+def _curves_help_time() -> str:
+    specs = _curves_specs(list(LEARNING_EXPERIMENTS))
+    seconds = sum(math.ceil(len(s.runs()) / 2) * run_decisions(s) * RUN_SECONDS_PER_DECISION for s in specs)
+    return f"{format_duration(seconds)} on the project's 2-core machine for all of them"
+
+
+def _curves_time(names, args, budgets) -> str:
+    """The estimate `navmem curves` prints before it starts: its sweeps' decisions at a rate measured now
+    (on the first of them; a run through the classifier is slower)."""
+    specs = _curves_specs(names, args.seeds, args.tests, budgets, args.view)
+    rate = seconds_per_decision(specs[0])
+    seconds = sum(sweep_time(s, args.workers, rate)[0] for s in specs)
+    runs = sum(len(s.runs()) for s in specs)
+    return f"estimated time: {format_duration(seconds)} ({runs} runs, {1e3 * rate:.2f} ms a decision measured now)"
 
 
 def _cmd_sweep(args) -> int:
@@ -571,6 +609,8 @@ def _cmd_sweep(args) -> int:
         if not plot.parent.is_dir():
             raise NavmemError(f"cannot write {plot}: the folder {plot.parent} does not exist")
     say = Progress(args.quiet)
+    if args.scheduler is None:                   # a cluster's speed is not this machine's
+        say(sweep_time(spec, args.workers)[1])
     result = sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler, progress=say)
     print(f"reward set {spec.reward_set}; learned and tested through {SWEEP_VIEWS[spec.view]}")
     print(format_sweep_table(result, args.metric))

@@ -301,9 +301,8 @@ def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
     The learning and test seeds are those of `navmem ablate`.
     """
     t0 = time.perf_counter()
-    values, fields = dict(setting), sweep_fields()
-    learning = LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings})
-    settings = BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings})
+    values = dict(setting)
+    learning, settings = _run_settings(setting)
     b = behaviour if isinstance(behaviour, Behaviour) else behaviour_registry()[behaviour]
     perceive = _perception(spec)
     extra = {"view": spec.view}
@@ -319,6 +318,72 @@ def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
             "success": _success(test), "test_reward": float(np.mean([a.reward for a in test])),
             "test_contacts": float(np.mean([a.contacts for a in test])),
             "seconds": time.perf_counter() - t0, **extra}
+
+
+# -- times up front ----------------------------------------------------------------------
+# A heavy command says how long it will take before it starts: its decisions (learning and
+# tests, known from its budget) times the seconds a decision takes, measured on a short run like
+# its first, over its workers. --help quotes the same from RUN_SECONDS_PER_DECISION.
+
+RUN_SECONDS_PER_DECISION = 1.3e-3
+"""Seconds a decision of a sweep's run takes on the project's 2-core machine, two runs at once, its
+tests included: `navmem ablate memory --seeds 2` (44 runs of 10,000 decisions and 40 tests on 2
+workers) took 339 s there; one run alone is quicker (docs/learning's saved curve rows: 0.5 to 1 ms)."""
+TEST_DECISIONS = 40
+"""Decisions a test activation takes, about (what an estimate counts for each test)."""
+
+
+def run_decisions(spec: SweepSpec) -> int:
+    """Decisions one run of ``spec`` makes, about: its learning and its tests (at every budget of a curve)."""
+    tests = spec.tests * max(1, len(spec.budgets)) + (spec.keep * spec.iterations // 1000 if spec.keep else 0)
+    return (max(spec.budgets) if spec.budgets else spec.iterations) + TEST_DECISIONS * tests
+
+
+def seconds_per_decision(spec: SweepSpec, decisions: int = 300) -> float:
+    """Seconds a decision takes here and now [s]: one short run like the sweep's first (its setting,
+    behaviour and seed; ``decisions`` of learning and 2 tests), timed."""
+    setting, b, seed = spec.runs()[0]
+    learning, settings = _run_settings(setting)
+    t0 = time.perf_counter()
+    learner = train_behaviour(spec.map, b, decisions, _perception(spec), seed=seed, learning=learning,
+                              settings=settings)
+    learner.test(2, seed=seed + 1000)
+    return (time.perf_counter() - t0) / (decisions + 2 * TEST_DECISIONS)
+
+
+def sweep_time(spec: SweepSpec, workers: int | None = None, per_decision: float | None = None) -> tuple:
+    """(seconds, a line saying so) that the runs of ``spec`` will take on ``workers`` local processes
+    (default: one a core), at ``per_decision`` [s] (default: measured now by seconds_per_decision)."""
+    runs = len(spec.runs())
+    n = max(1, min(runs, default_workers() if workers is None else max(1, workers)))
+    rate = seconds_per_decision(spec) if per_decision is None else per_decision
+    seconds = math.ceil(runs / n) * run_decisions(spec) * rate
+    return seconds, (f"estimated time: {format_duration(seconds)} ({runs} runs of about "
+                     f"{run_decisions(spec):,} decisions on {n} worker{'s' if n > 1 else ''}, "
+                     f"{1e3 * rate:.2f} ms a decision measured now)")
+
+
+def format_duration(seconds: float) -> str:
+    """'about 40 s', 'about 6 min', 'about 1.2 h'."""
+    if seconds < 90:
+        return f"about {max(1, round(seconds))} s"
+    if seconds < 5400:
+        return f"about {round(seconds / 60)} min"
+    return f"about {seconds / 3600:.1f} h"
+
+
+def help_time(spec: SweepSpec, workers: int = 2) -> str:
+    """What --help says a sweep takes on the project's 2-core machine (RUN_SECONDS_PER_DECISION)."""
+    runs = len(spec.runs())
+    seconds = math.ceil(runs / min(workers, runs)) * run_decisions(spec) * RUN_SECONDS_PER_DECISION
+    return f"{format_duration(seconds)} on the project's 2-core machine ({runs} runs)"
+
+
+def _run_settings(setting: tuple) -> tuple:
+    """(LearningSettings, BehaviourSettings) of a run's setting ((field, value), ...)."""
+    values, fields = dict(setting), sweep_fields()
+    return (LearningSettings(**{k: v for k, v in values.items() if fields[k][0] is LearningSettings}),
+            BehaviourSettings(**{k: v for k, v in values.items() if fields[k][0] is BehaviourSettings}))
 
 
 def _success(test) -> float:

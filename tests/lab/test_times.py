@@ -1,0 +1,53 @@
+"""Times up front: a heavy command prints its estimated time before it starts (its decisions at a
+rate measured now, over its workers), and its --help gives the time on the project's 2-core machine."""
+import math
+
+import pytest
+
+from navmem_lab import cli
+from navmem_lab.sweeps import (RUN_SECONDS_PER_DECISION, TEST_DECISIONS, SweepSpec, format_duration, help_time,
+                               run_decisions, seconds_per_decision, sweep_time)
+
+
+def test_a_runs_decisions_are_its_learning_and_its_tests():
+    assert run_decisions(SweepSpec("memory", iterations=1000, tests=10)) == 1000 + 10 * TEST_DECISIONS
+    curve = SweepSpec("grid", (("planning_steps", (0,)),), behaviours=("cross_corridor",), budgets=(100, 400), tests=5)
+    assert run_decisions(curve) == 400 + 2 * 5 * TEST_DECISIONS          # tests at every budget
+
+
+def test_the_estimate_is_the_decisions_at_the_rate_over_the_workers():
+    spec = SweepSpec("memory", behaviours=("curve_turn_right",), seeds=3, iterations=1000, tests=10)   # 6 runs
+    seconds, line = sweep_time(spec, workers=4, per_decision=0.001)
+    assert seconds == pytest.approx(math.ceil(6 / 4) * (1000 + 10 * TEST_DECISIONS) * 0.001)
+    assert line == "estimated time: about 3 s (6 runs of about 1,400 decisions on 4 workers, 1.00 ms a decision measured now)"
+    assert sweep_time(spec, workers=64, per_decision=0.001)[1].endswith("on 6 workers, 1.00 ms a decision measured now)")
+
+
+def test_the_rate_is_measured_on_a_short_run_like_the_first():
+    rate = seconds_per_decision(SweepSpec("memory", behaviours=("curve_turn_right",), seeds=1), decisions=100)
+    assert 1e-6 < rate < 0.1
+
+
+@pytest.mark.parametrize("seconds, said", [(0.2, "about 1 s"), (40, "about 40 s"), (400, "about 7 min"),
+                                           (4000, "about 67 min"), (7200, "about 2.0 h")])
+def test_durations_read_as_a_person_says_them(seconds, said):
+    assert format_duration(seconds) == said
+
+
+def test_help_gives_the_time_on_the_two_core_machine(capsys):
+    spec = SweepSpec("memory", seeds=2)
+    assert help_time(spec) == format_duration(math.ceil(len(spec.runs()) / 2) * run_decisions(spec)
+                                              * RUN_SECONDS_PER_DECISION) + \
+        f" on the project's 2-core machine ({len(spec.runs())} runs)"
+    for command in ("ablate", "sweep", "curves"):
+        with pytest.raises(SystemExit):
+            cli.main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "on the project's 2-core machine" in text and "prints its own estimate before it starts" in text, command
+
+
+def test_ablate_prints_its_estimate_before_the_first_run(capsys):
+    assert cli.main(["ablate", "memory", "--seeds", "1", "--iterations", "60", "--tests", "1",
+                     "--behaviours", "curve_turn_right", "--workers", "0"]) == 0
+    err = capsys.readouterr().err
+    assert "estimated time: about" in err and err.index("estimated time") < err.index("memory sweep 1/2")
