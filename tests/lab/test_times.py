@@ -5,8 +5,16 @@ import math
 import pytest
 
 from navmem_lab import cli
-from navmem_lab.sweeps import (RUN_SECONDS_PER_DECISION, TEST_DECISIONS, SweepSpec, format_duration, help_time,
-                               run_decisions, seconds_per_decision, sweep_time)
+from navmem_lab.sweeps import (
+    RUN_SECONDS_PER_DECISION,
+    TEST_DECISIONS,
+    SweepSpec,
+    format_duration,
+    help_time,
+    run_decisions,
+    seconds_per_decision,
+    sweep_time,
+)
 
 
 def test_a_runs_decisions_are_its_learning_and_its_tests():
