@@ -288,7 +288,8 @@ __all__ = [
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
     "sweep_table", "format_sweep_table", "RUN_SECONDS_PER_DECISION", "TEST_DECISIONS", "run_decisions",
-    "seconds_per_decision", "sweep_time", "format_duration", "help_time", "SWEEP_VIEWS", "SWEEP_INTERVALS", "sweep_fields", "metric_value",
+    "seconds_per_decision", "sweep_time", "format_duration", "help_time", "SWEEP_VIEWS", "SWEEP_INTERVALS",
+    "sweep_fields", "metric_value",
     "check_sweep_output", "default_workers", "run_calls", "saved_rows",
     # stats
     "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval",
