@@ -184,8 +184,10 @@ from navmem_lab.model_files import (
     train_with_checkpoint,
 )
 from navmem_lab.plots import (
+    BEHAVIOUR_COLOURS,
     PAPER_WINDOW,
     add_notebook_pictures,
+    behaviour_colour,
     belief_image,
     close_figures,
     plot_activations,
@@ -313,7 +315,7 @@ __all__ = [
     "paired_difference", "upper_level_figures", "format_upper_level_figures", "alike_maze", "bench_belief",
     "format_bench_belief",
     # plots
-    "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
+    "BEHAVIOUR_COLOURS", "behaviour_colour", "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
     "plot_belief_steps", "add_notebook_pictures", "close_figures", "top_view",

@@ -52,7 +52,7 @@ from navmem_lab.model_files import (
     refuse_other_kind,
     save_robot,
 )
-from navmem_lab.plots import belief_image, close_figures, top_view
+from navmem_lab.plots import behaviour_colour, belief_image, close_figures, top_view
 from navmem_lab.progress import progress_bar
 from navmem_lab.training import PIMDataSettings, train_pim
 
@@ -128,12 +128,6 @@ def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: 
     return pim, learners
 
 
-# Colours of the behaviours in the demo's pictures (the order of the registry).
-_BEHAVIOUR_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-                      (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
-                      (57, 59, 121), (173, 73, 74), (99, 121, 57), (206, 109, 189), (0, 0, 0))
-
-
 HOLD_LAST_FRAME = 3000
 """How long the demo's GIF shows its last frame [ms] (every other frame: 80 ms), before it loops."""
 
@@ -143,28 +137,34 @@ class _DemoStop(Exception):
 
 
 def _font(size: int):
-    """A scalable font for the frames (Pillow's own, or matplotlib's DejaVu Sans), else the bitmap one."""
+    """A scalable font for the frames: matplotlib's DejaVu Sans (matplotlib is always there, and its
+    text keeps its spaces), else Pillow's own scalable one, else the bitmap one."""
     from PIL import ImageFont
     try:
-        return ImageFont.load_default(size=size)
-    except (TypeError, OSError, ImportError):          # Pillow < 10.1, or no FreeType
+        import matplotlib
+        return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts/ttf/DejaVuSans.ttf"), size)
+    except (OSError, ImportError):                      # no FreeType
         try:
-            import matplotlib
-            return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts/ttf/DejaVuSans.ttf"), size)
-        except (OSError, ImportError):
+            return ImageFont.load_default(size=size)
+        except (TypeError, OSError, ImportError):      # Pillow < 10.1
             return ImageFont.load_default()
 
 
 def _gif_palette(m: Map, cameras: StereoCameras, colours) -> Image.Image:
     """One palette for every frame of a GIF of map m: from its top view, a view out of every opening of
-    every region and swatches of ``colours``. Shared, it makes quantizing quick and frames small."""
+    every region, and ``colours`` exactly (the behaviours' and the text's: a frame shows them as the PNG
+    does). Shared, it makes quantizing quick and frames small."""
     from PIL import Image
     views = [cameras.render((*reg.centre, SIDE_HEADING[side])).left for reg in m.regions for side in reg.openings]
     h = views[0].shape[0]
-    swatches = np.concatenate([np.full((h, 12, 3), c, np.uint8) for c in colours], axis=1)
     top = np.asarray(Image.fromarray(top_view(m, scale=2)).resize((h * m.cols, h * m.rows)))[:h]
-    montage = np.concatenate(views + [swatches, top], axis=1)
-    return Image.fromarray(montage).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+    exact = list(dict.fromkeys(tuple(int(v) for v in c) for c in colours))
+    rest = Image.fromarray(np.concatenate(views + [top], axis=1)).quantize(colors=256 - len(exact),
+                                                                           method=Image.Quantize.MEDIANCUT)
+    entries = [tuple(c) for c in exact] + [tuple(rest.getpalette()[3 * k:3 * k + 3]) for k in range(256 - len(exact))]
+    palette = Image.new("P", (1, 1))
+    palette.putpalette([v for c in entries for v in c])
+    return palette
 
 
 def _legend_strip(width: int, colour: dict, font, start: str, target: str) -> Image.Image:
@@ -361,7 +361,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     entry = OPPOSITE_SIDE[exit] if exit and OPPOSITE_SIDE[exit] in start.openings else \
         next((side for side in start.openings if side != exit), exit)      # a dead end: in by its way out
     names = sorted(learners)
-    colour = {n: _BEHAVIOUR_COLOURS[k % len(_BEHAVIOUR_COLOURS)] for k, n in enumerate(names)}
+    colour = {n: behaviour_colour(n) for n in names}           # the same in the GIF, the PNG and the plots
     font, world = _font(13), coordinator.world
     ink = [(0, 0, 0), (60, 60, 60), (20, 20, 20), (0, 130, 0), (200, 0, 0), (250, 250, 250), (255, 255, 255),
            (30, 30, 200), (0, 160, 0), (220, 40, 40), (240, 170, 0)] + list(colour.values())

@@ -53,6 +53,29 @@ from navmem_lab.diagnostics import dyna_steps, view_class_map
 from navmem_lab.model_files import LEARNER_FORMAT, LEARNER_VERSION, atomic_write, read_model_file
 from navmem_lab.sweeps import SWEEP_METRICS, SweepResult, sweep_table
 
+# -- One colour per behaviour ---------------------------------------------------------
+
+BEHAVIOUR_COLOURS = {
+    "cross_corridor": (31, 119, 180), "curve_go_away": (255, 127, 14), "curve_turn_left": (44, 160, 44),
+    "curve_turn_right": (214, 39, 40), "four_way_go_away": (148, 103, 189), "four_way_left": (140, 86, 75),
+    "four_way_right": (247, 129, 191), "four_way_straight": (127, 127, 127), "three_way_go_away": (188, 189, 34),
+    "three_way_stem_left": (23, 190, 207), "three_way_stem_right": (40, 40, 130),
+    "three_way_wall_left_right": (255, 215, 0), "three_way_wall_left_straight": (0, 0, 0),
+    "three_way_wall_right_left": (0, 230, 140), "three_way_wall_right_straight": (128, 0, 0),
+    "turn_back": (200, 0, 200),
+}
+"""The colour [RGB, 0-255] of each of navmem's sixteen behaviours, by name, in every picture (the
+demo's GIF and PNG, the plots): no two closer than 67 apart in RGB, so that none is mistaken for another."""
+
+
+def behaviour_colour(name: str) -> tuple:
+    """A behaviour's colour [RGB, 0-255]: BEHAVIOUR_COLOURS', or for a plugin's behaviour one drawn from
+    its name (the same in every run and picture)."""
+    if name in BEHAVIOUR_COLOURS:
+        return BEHAVIOUR_COLOURS[name]
+    seed = sum((k + 1) * ord(c) for k, c in enumerate(name))
+    return tuple(int(v) for v in np.random.default_rng(seed).integers(30, 226, size=3))
+
 # -- The map from above (Pillow, imported inside) -----------------------------
 
 

@@ -57,3 +57,35 @@ def test_import_is_light():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert out.stdout.strip() == "[]", out.stderr
+
+
+def test_every_behaviour_has_one_colour_far_from_every_other():
+    from navmem_lab.plots import BEHAVIOUR_COLOURS, behaviour_colour
+    names = [b.name for b in REGISTRY]
+    assert len(names) == 16 and set(BEHAVIOUR_COLOURS) == set(names)
+    colours = np.array([behaviour_colour(n) for n in names], float)
+    gaps = np.linalg.norm(colours[:, None] - colours[None], axis=2) + np.eye(len(names)) * 1e9
+    assert gaps.min() >= 60, "two behaviours' colours are too alike to tell apart"
+    assert behaviour_colour("my_plugin") == behaviour_colour("my_plugin") != behaviour_colour("my_other")
+
+
+def test_the_gif_shows_each_behaviours_colour_exactly_as_the_png():
+    """The GIF's shared palette holds the behaviours' colours exactly: a frame maps each to itself."""
+    from PIL import Image
+
+    from navmem_lab import demos
+    from navmem_lab.plots import BEHAVIOUR_COLOURS
+    m = navmem.load_map("paper")
+    palette = demos._gif_palette(m, navmem.StereoCameras(m), list(BEHAVIOUR_COLOURS.values()))
+    strip = np.array([list(BEHAVIOUR_COLOURS.values())], np.uint8)
+    shown = np.asarray(Image.fromarray(strip).quantize(palette=palette, dither=Image.Dither.NONE).convert("RGB"))
+    assert np.array_equal(shown, strip)
+
+
+def test_the_frames_text_keeps_its_spaces():
+    from PIL import Image, ImageDraw
+
+    from navmem_lab import demos
+    font = demos._font(13)
+    draw = ImageDraw.Draw(Image.new("RGB", (10, 10)))
+    assert draw.textlength("left camera", font=font) > draw.textlength("leftcamera", font=font) + 2
