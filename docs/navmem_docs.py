@@ -200,3 +200,75 @@ def literal_if_not_rst(app, what, name, obj, options, lines) -> None:
         clean = False
     if not clean:
         lines[:] = ["::", ""] + ["    " + line for line in lines] + [""]
+
+
+# -- figures quoted in the guide, against the saved runs they come from ------------------
+#
+# A passage of a guide page that quotes a saved run opens with a comment naming the file (under
+# docs/) and the command that makes it, and closes with another:
+#
+#     .. saved-run: learning/report.md; made by: navmem curves ... -o docs/learning --report-only
+#     ... every decimal and percentage quoted here is in docs/learning/report.md ...
+#     .. end-saved-run
+#
+# tests/test_docs.py fails when a figure of such a passage is not in the file it names. When a run
+# is made again, `python docs/navmem_docs.py saved-runs` lists each passage's command and the
+# figures that no longer match (`--run` runs the commands first), for the page to be brought up to date.
+
+_SAVED = re.compile(r"^\.\. saved-run: (\S+); made by: (.+?)\n(.*?)^\.\. end-saved-run$", re.M | re.S)
+_FIGURE = re.compile(r"[+−-]?\d+\.\d+%?|\d+(?:\.\d+)?%")
+
+
+def saved_run_passages(text: str) -> list:
+    """[(file under docs/, command, passage)] of a page's marked passages."""
+    return [(m.group(1), m.group(2).strip(), m.group(3)) for m in _SAVED.finditer(text)]
+
+
+def quoted_figures(passage: str) -> list:
+    """The figures a passage quotes: decimals (0.91, +0.107, −0.035) and percentages (94%), as written."""
+    return _FIGURE.findall(passage)
+
+
+def _plain(figure: str) -> str:
+    return figure.replace("−", "-").lstrip("+").rstrip("%")
+
+
+def stale_figures(page: Path, docs: Path) -> list:
+    """[(saved file, figure)] of the figures of a page's marked passages that its saved run does not hold
+    (a missing file is reported with figure None)."""
+    out = []
+    for name, _, passage in saved_run_passages(page.read_text(encoding="utf-8")):
+        path = docs / name
+        if not path.is_file():
+            out.append((name, None))
+            continue
+        saved = path.read_text(encoding="utf-8").replace("−", "-")
+        held = set(re.findall(r"-?\d+(?:\.\d+)?", saved))
+        out += [(name, f) for f in quoted_figures(passage) if _plain(f) not in held]
+    return out
+
+
+def _saved_runs_main(argv) -> int:
+    import subprocess
+    docs = Path(__file__).resolve().parent
+    pages = sorted((docs / "guide").glob("*.rst"))
+    if "--run" in argv:
+        commands = dict.fromkeys(c for p in pages for _, c, _ in saved_run_passages(p.read_text(encoding="utf-8")))
+        for command in commands:
+            print("running:", command, flush=True)
+            subprocess.run(command, shell=True, check=True, cwd=docs.parent)
+    bad = 0
+    for page in pages:
+        for name, command, passage in saved_run_passages(page.read_text(encoding="utf-8")):
+            stale = [f for n, f in stale_figures(page, docs) if n == name]
+            bad += len(stale)
+            print(f"{page.name}: {len(quoted_figures(passage))} figures from docs/{name} ({command})"
+                  + (f"; not in it: {', '.join(map(str, stale))}" if stale else ": all match"))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    import sys
+    if sys.argv[1:2] != ["saved-runs"]:
+        raise SystemExit("usage: python docs/navmem_docs.py saved-runs [--run]")
+    raise SystemExit(_saved_runs_main(sys.argv[2:]))

@@ -105,3 +105,28 @@ def test_the_readme_is_short_and_every_python_snippet_in_it_runs(tmp_path):
         assert out.returncode == 0, f"README snippet {k}:\n{code}\n{out.stderr[-3000:]}"
     for link in re.findall(r"\]\((docs/[^)]+)\)", readme):
         assert (ROOT / link).is_file(), link
+
+
+def test_the_guides_figures_match_their_saved_runs():
+    """Every decimal and percentage a marked passage of the guide quotes is in the saved run it names
+    (docs/navmem_docs.py: `.. saved-run: FILE; made by: COMMAND` ... `.. end-saved-run`)."""
+    pages = sorted((ROOT / "docs" / "guide").glob("*.rst"))
+    passages = [(p.name, *x) for p in pages for x in navmem_docs.saved_run_passages(p.read_text(encoding="utf-8"))]
+    assert len(passages) >= 3 and sum(len(navmem_docs.quoted_figures(x[3])) for x in passages) >= 50
+    for page in pages:
+        assert navmem_docs.stale_figures(page, ROOT / "docs") == [], page.name
+    out = subprocess.run([sys.executable, str(ROOT / "docs" / "navmem_docs.py"), "saved-runs"], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0 and "learning-curves.rst: 55 figures from docs/learning/report.md" in out.stdout
+
+
+def test_a_figure_that_differs_from_its_saved_run_is_caught(tmp_path):
+    (tmp_path / "guide").mkdir()
+    (tmp_path / "run.md").write_text("success 0.91 [0.83, 0.97]; ΔAUC −0.035; 94% of tasks\n")
+    page = tmp_path / "guide" / "p.rst"
+    page.write_text("Intro 0.5.\n\n.. saved-run: run.md; made by: navmem curves -o x\n\n"
+                    "It reached 0.91 [0.83, 0.98], −0.035 and +0.91, in 94% of tasks.\n\n.. end-saved-run\n\n"
+                    ".. saved-run: gone.md; made by: navmem reproduce\n\n1.5\n\n.. end-saved-run\n")
+    assert navmem_docs.quoted_figures("0.91 [0.83, 0.98], −0.035, +0.107 and 94%") == \
+        ["0.91", "0.83", "0.98", "−0.035", "+0.107", "94%"]
+    assert navmem_docs.stale_figures(page, tmp_path) == [("run.md", "0.98"), ("gone.md", None)]
