@@ -1931,7 +1931,7 @@ class RegionSettings:
         check_range("RegionSettings", "knn_k", self.knn_k, 1, 100, integer=True)
 
 
-PLANE_NAMES = tuple(f"{c} {p}" for c in ("left", "right") for p in ("red", "green", "blue"))  #: The 6 planes.
+PLANE_NAMES = tuple(f"{c} {p}" for c in ("left", "right") for p in ("red", "green", "blue"))  #: Both cameras' RGB.
 
 
 def image_planes(images) -> list:

@@ -29,6 +29,8 @@ os.environ.setdefault("NAVMEM_BUDGET", "small")
 os.environ["NAVMEM_OUT"] = str(BUILD / "tutorial-output")
 os.environ.setdefault("MPLBACKEND", "Agg")
 Path(os.environ["NAVMEM_OUT"]).mkdir(parents=True, exist_ok=True)
+for old in Path(os.environ["NAVMEM_OUT"]).glob("*.png"):      # a figure of an earlier build is none of this one's
+    old.unlink()
 
 # The tutorials as sphinx-gallery reads them (their Markdown cells as reStructuredText), and the API pages.
 GALLERY_SRC = BUILD / "gallery-src"
@@ -66,7 +68,7 @@ sphinx_gallery_conf = {
     "examples_dirs": str(GALLERY_SRC),
     "gallery_dirs": "tutorials",
     "filename_pattern": os.environ.get("NAVMEM_DOCS_RUN", r"t\d\d_"),
-    "ignore_pattern": r"[\\/]tutorial\.py$",           # the tutorials' set-up is no tutorial
+    "ignore_pattern": r"(^|[\\/])tutorial\.py$",       # the tutorials' set-up is no tutorial
     "within_subsection_order": "FileNameSortKey",
     "image_scrapers": ("matplotlib", navmem_docs.png_scraper),
     "download_all_examples": False,
