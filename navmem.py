@@ -3310,7 +3310,7 @@ class Activation(NamedTuple):
     contacts: int
     """Decisions that ended touching a wall."""
     outcome: str
-    """'right_region', 'wrong_region', 'released' (go-away), 'contact', 'timeout'; None if cut (budget)."""
+    """'right_region', 'wrong_region', 'released' (go-away), 'contact' (ended by one) or 'timeout'."""
 
 
 def _progress_gauge(world: World, region: Region, exit: str | None):
@@ -3466,7 +3466,7 @@ def _check_q_table(b: Behaviour, q, settings: BehaviourSettings) -> None:
 def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: Region, entry: str,
                    exit: str | None, rng: np.random.Generator, *, epsilon=0.0, learning: LearningSettings | None = None,
                    model: DynaModel | None = None, settings: BehaviourSettings | None = None,
-                   watch=None, trace=None, visits=None, budget=None) -> Activation:
+                   watch=None, trace=None, visits=None) -> Activation:
     """Run behaviour b from the world's pose until its activation ends; learn when ``learning`` is given.
 
     Every decision: choose an action (epsilon: a probability, or a function of the decision
@@ -3474,8 +3474,8 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     whether the activation ends (activation_ending). With ``learning`` every decision is a Dyna-Q
     step on ``q`` and ``model`` (``visits``, shaped like q, counts them); without it the greedy
     policy has a LoopBreaker. ``watch(world, moment)`` is shown a Moment after every physics step
-    and every decision; ``trace`` records every Q update (dyna_q_step). ``budget``: at most so many
-    decisions (a learner's last; the activation is cut there, with outcome None)."""
+    and every decision; ``trace`` records every Q update (dyna_q_step).
+    """
     settings, b = settings or BehaviourSettings(), as_behaviour(b)
     _check_q_table(b, q, settings)
     moves = [ACTION_NAMES.index(name) for name in b.actions]    # column k of the table drives moves[k]
@@ -3499,7 +3499,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
         watch(world, Moment(b.name, region.label, decision, ACTION_NAMES[a], view, step.class_of_contact,
                             memory.angle, memory.class_of_turned_angle, last, total, False, None))
 
-    for decision in range(1, min(b.timeout, budget or b.timeout) + 1):
+    for decision in range(1, b.timeout + 1):
         eps = epsilon(decision) if callable(epsilon) else epsilon
         a = breaker.choose(q[s], s, rng) if eps == 0 else choose_action(q[s], eps, rng)
         before = gauge()
@@ -3579,8 +3579,10 @@ class BehaviourLearner:
         return region, entry, exit
 
     def learn(self, iterations: int = 10_000, progress=None, trace=None) -> list:
-        """Learn for exactly ``iterations`` more decisions (the paper's "10000 epochs"; the last activation
-        is cut); returns their Activations, each recorded as it ends (stopped by ``progress`` raising, it is whole).
+        """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations,
+        each recorded as it ends (a learner stopped by ``progress(done, goal)`` raising is whole). An
+        activation is never cut: ``self.iterations`` counts every decision, up to one activation past the
+        goal, so that learning to N and then on to M is the same run as learning to M.
         ``trace`` (a list or a function) gets an Update for every change of the Q-table."""
         check_range("learn", "iterations", iterations, 1, None, integer=True)
         if self.live_q is not None:                     # learning goes on from the live table
@@ -3591,7 +3593,7 @@ class BehaviourLearner:
             act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
                                  epsilon=lambda k, n0=self.iterations: self._epsilon(n0 + k),
                                  learning=self.learning, model=self.model, settings=self.settings, trace=trace,
-                                 visits=self.visits, budget=goal - self.iterations)
+                                 visits=self.visits)
             self.iterations += act.steps
             new.append(act)
             self.history.append(act)

@@ -400,8 +400,7 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
             learner.model.learn(tuple(int(v) for v in key[:3]), int(key[3]), float(r), tuple(int(v) for v in nxt),
                                 bool(term))
         columns = [a["history_" + f] for f in Activation._fields]
-        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c),
-                                      str(o) or None)
+        learner.history = [Activation(str(b_), str(reg), str(en), str(ex) or None, int(st), float(rw), int(c), str(o))
                            for b_, reg, en, ex, st, rw, c, o in zip(*columns)]
         return learner
     return read_model_file(path, LEARNER_FORMAT, LEARNER_VERSION, "behaviour's learned table",

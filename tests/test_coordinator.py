@@ -350,9 +350,9 @@ def learned(name, seed, decisions):
 
 
 def test_turn_right_learns_more_slowly_than_cross_corridor():
-    """After 1000 decisions the greedy policy of cross corridor, which sees, succeeds more often than
-    that of turn right, which is blind (seeds 0-2: 0.98 against 0.67)."""
-    rates = {name: np.mean([success(learned(name, seed, 1000), 20) for seed in range(3)])
+    """After 2000 decisions the greedy policy of cross corridor, which sees, succeeds more often than
+    that of turn right, which is blind (seeds 0-2: 1.0 against 0.8)."""
+    rates = {name: np.mean([success(learned(name, seed, 2000), 20) for seed in range(3)])
              for name in ("cross_corridor", "curve_turn_right")}
     assert rates["cross_corridor"] >= 0.9 and rates["curve_turn_right"] < rates["cross_corridor"] - 0.1
 

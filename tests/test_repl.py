@@ -77,7 +77,7 @@ def test_load_learner_says_which_perception_a_table_needs(tmp_path):
                                                  r"perceive=PIMPerception\(load_pim\(FILE\)\).*; none was given "
                                                  r"\(the ground truth's has 27\)"):
         load_learner(path)
-    assert load_learner(path, _TwelveViews()).iterations == 60
+    assert load_learner(path, _TwelveViews()).iterations == learner.iterations
     truth = save_learner(tmp_path / "truth.npz", navmem.train_behaviour("paper", "cross_corridor", 60, seed=0))
     with pytest.raises(navmem.NavmemError, match=r"learned with 27 classes of view, the ground-truth view "
                                                  r"\(GroundTruthPerception\): give no perceive; the perception "
@@ -85,18 +85,13 @@ def test_load_learner_says_which_perception_a_table_needs(tmp_path):
         load_learner(truth, _TwelveViews())
 
 
-def test_a_learner_learns_exactly_as_many_decisions_as_asked():
+def test_a_learners_count_is_every_decision_and_stopping_changes_nothing():
+    """learner.iterations counts every decision exactly, at most one activation past the goal (an
+    activation is never cut), so that learning to 300 and on to 500 is the run that learns to 500."""
     learner = navmem.train_behaviour("paper", "cross_corridor", 500, seed=0)
-    assert learner.iterations == 500 == sum(a.steps for a in learner.history)
-    assert "500 iterations" in repr(learner)
-    learner.learn(7)
-    assert learner.iterations == 507 == sum(a.steps for a in learner.history)
-    assert learner.history[-1].outcome is None or learner.history[-1].steps <= 7
-
-
-def test_a_cut_activation_has_no_outcome_and_keeps_it_through_a_file(tmp_path):
-    learner = navmem.BehaviourLearner("paper", "cross_corridor", seed=0)
-    (act,) = learner.learn(3)                     # no activation of cross corridor ends in 3 decisions
-    assert act.steps == 3 and act.outcome is None
-    again = load_learner(save_learner(tmp_path / "l.npz", learner))
-    assert again.history == learner.history
+    assert learner.iterations == sum(a.steps for a in learner.history)
+    assert 500 <= learner.iterations < 500 + learner.behaviour.timeout
+    assert f"{learner.iterations} iterations" in repr(learner)
+    part = navmem.train_behaviour("paper", "cross_corridor", 300, seed=0)
+    part.learn(500 - part.iterations)
+    assert np.array_equal(part.q, learner.q) and part.history == learner.history
