@@ -354,6 +354,8 @@ def seconds_per_decision(spec: SweepSpec, decisions: int = 300) -> float:
 def sweep_time(spec: SweepSpec, workers: int | None = None, per_decision: float | None = None) -> tuple:
     """(seconds, a line saying so) that the runs of ``spec`` will take on ``workers`` local processes
     (default: one a core), at ``per_decision`` [s] (default: measured now by seconds_per_decision)."""
+    if workers is not None:                      # a wrong count is refused before any probe runs
+        check_range("sweep", "workers", workers, 0, 1024, integer=True)
     runs = len(spec.runs())
     n = max(1, min(runs, default_workers() if workers is None else max(1, workers)))
     rate = seconds_per_decision(spec) if per_decision is None else per_decision
