@@ -22,7 +22,6 @@
 # uses more views and epochs (a few seconds more).
 
 # %%
-
 import matplotlib.pyplot as plt
 import numpy as np
 

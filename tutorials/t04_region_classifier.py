@@ -24,7 +24,6 @@
 # `NAVMEM_BUDGET=full` samples 150, as `navmem pim train` does.
 
 # %%
-
 import matplotlib.pyplot as plt
 import numpy as np
 

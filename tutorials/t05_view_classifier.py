@@ -18,7 +18,6 @@
 # samples more views (a few seconds more).
 
 # %%
-
 import matplotlib.pyplot as plt
 import numpy as np
 

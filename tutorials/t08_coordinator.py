@@ -25,7 +25,6 @@
 # (or resume, from small to full).
 
 # %%
-
 import matplotlib.pyplot as plt
 import numpy as np
 

@@ -17,7 +17,6 @@
 # `NAVMEM_BUDGET=full` for 600.
 
 # %%
-
 import gymnasium
 import matplotlib.pyplot as plt
 import numpy as np

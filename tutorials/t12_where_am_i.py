@@ -26,7 +26,6 @@
 # runs more tasks.
 
 # %%
-
 import numpy as np
 
 import navmem
