@@ -82,7 +82,7 @@ __all__ = [
     "SIGHT", "BLIND", "SIGHT_AND_MEMORY", "BEHAVIOUR_INPUTS", "BEHAVIOUR_ENTRIES", "BEHAVIOUR_EXITS",
     "BEHAVIOUR_ENDS", "DEFAULT_REWARDS", "PAPER_REWARDS", "MAX_REWARD", "REWARD_SETS", "REWARD_SET_NAMES",
     "DEFAULT_TIMEOUT", "BehaviourError", "Behaviour", "behaviour_declaration", "check_behaviour",
-    "BehaviourRegistry", "behaviour_registry",
+    "BehaviourRegistry", "behaviour_registry", "as_behaviour",
     # 8. Coordinator
     "entry_behind", "behaviour_fits", "scenarios", "entry_pose", "wall_pose",
     "GroundTruthPerception", "PIMPerception", "BehaviourSettings", "behaviour_rewards", "new_q_table",
@@ -228,7 +228,7 @@ class MapSettings:
         return self.cells_per_tile * self.cell_size
 
 
-# Tile characters: kind of region and open sides (N, E, S, W).
+#: Tile characters: the kind of region and the open sides (N, E, S, W) of each.
 TILES = {
     "─": ("corridor", "EW"), "│": ("corridor", "NS"),
     "┌": ("curve", "ES"), "┐": ("curve", "SW"), "└": ("curve", "NE"), "┘": ("curve", "NW"),
@@ -239,21 +239,21 @@ TILES = {
 }
 # A dead end (a corridor closed at one end, open on one side only) is not in the paper: its maze has
 # none. A bigger maze needs them, and the robot needs a behaviour that turns back (behaviours/turn_back.py).
-# An ASCII spelling for each tile, for editors without box-drawing characters:
-# F 7 L J look like the corners they stand for, E and 3 like the side-T's; a dead end is
-# written by the side it opens to, as a cup or a bracket: u (open north), n (south), [ (east), ] (west).
+#: An ASCII spelling for each tile, for editors without box-drawing characters:
+#: F 7 L J look like the corners they stand for, E and 3 like the side-T's; a dead end is
+#: written by the side it opens to, as a cup or a bracket: u (open north), n (south), [ (east), ] (west).
 ASCII_TILES = {"-": "─", "|": "│", "F": "┌", "7": "┐", "L": "└", "J": "┘",
                "E": "├", "3": "┤", "T": "┬", "^": "┴", "+": "┼",
                "u": "╵", "[": "╶", "n": "╷", "]": "╴"}
-EMPTY_TILE = "."
-REGION_KINDS = ("corridor", "curve", "three_way", "four_way", "dead_end")
+EMPTY_TILE = "."          #: The character of a place with no region (no tile) in a layout.
+REGION_KINDS = ("corridor", "curve", "three_way", "four_way", "dead_end")   #: The kinds of region of TILES.
 
 
-SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   # leaving through a side [rad]
+SIDE_HEADING = {"E": 0.0, "N": math.pi / 2, "W": math.pi, "S": -math.pi / 2}   #: Heading out of a side [rad].
 _STEP = {"N": (0, -1), "E": (1, 0), "S": (0, 1), "W": (-1, 0)}   # (d column, d row) in the text
 OPPOSITE_SIDE = {"N": "S", "S": "N", "E": "W", "W": "E"}
 """The side across a region from each side: a robot leaving by one enters the next region by this one."""
-SIDE_NAMES = {"N": "north", "E": "east", "S": "south", "W": "west"}
+SIDE_NAMES = {"N": "north", "E": "east", "S": "south", "W": "west"}   #: Each side's name in words.
 RELATIVE_EXITS = ("left", "straight", "right", "back")
 """The sides of a tile as a robot that came in knows them, without a compass: back is the way it came."""
 _LEFT_OF = {"N": "W", "W": "S", "S": "E", "E": "N"}                            # travelling N, left is W
@@ -275,10 +275,10 @@ def exit_side(entry: str, exit: str) -> str:
     return next(side for side in "NESW" if relative_side(entry, side) == exit)
 _BLOCKS = ("layout", "labels", "palettes")
 
-# Wall palettes: three colours each (base, stripe, band). Regions look alike
-# except for their palette, as the paper's regions are alike except for a
-# translation or a rotation; a map may give every region the same palette to
-# make the senses ambiguous on purpose (maps/tmaze.txt).
+#: Wall palettes: three colours each (base, stripe, band). Regions look alike
+#: except for their palette, as the paper's regions are alike except for a
+#: translation or a rotation; a map may give every region the same palette to
+#: make the senses ambiguous on purpose (maps/tmaze.txt).
 PALETTES = {
     "brick": ((178, 74, 52), (120, 40, 30), (222, 170, 140)),
     "sand": ((222, 196, 140), (160, 130, 80), (250, 240, 210)),
@@ -701,8 +701,7 @@ def _check_joins(tiles, positions, source):
                                    f"to the {SIDE_NAMES[back]} is one of {fits}")
 
 
-def parse_map(text, name: str = "map", source: str | None = None,
-              settings: MapSettings | None = None) -> Map:
+def parse_map(text, name: str = "map", source: str | None = None, settings: MapSettings | None = None) -> Map:
     """Compile the text of a map into a Map.
 
     The format, one block after another (``#`` starts a comment)::
@@ -864,8 +863,8 @@ class Pose(NamedTuple):
     theta: float
 
 
-# Discrete action set: name -> (left wheel, right wheel) speed [m/s]. With the default robot a
-# forward step moves 3 cm, a curve 2.25 cm turning 3.4 degrees, a spin turns 6.9 degrees in place.
+#: The discrete actions: name -> (left wheel, right wheel) speed [m/s]. With the default robot a
+#: forward step moves 3 cm, a curve 2.25 cm turning 3.4 degrees, a spin turns 6.9 degrees in place.
 ACTIONS = {
     "forward": (0.30, 0.30),
     "curve_left": (0.15, 0.30),
@@ -874,12 +873,12 @@ ACTIONS = {
     "spin_right": (0.15, -0.15),
     "back": (-0.15, -0.15),
 }
-ACTION_NAMES = tuple(ACTIONS)
+ACTION_NAMES = tuple(ACTIONS)   #: The actions' names, in the order of a Q-table's columns.
 
-# Class of contact: the four binary contact sensors synthesised into one value
-# 5..10, as in the paper (which does not give its mapping; this is ours).
+#: Class of contact: the four binary contact sensors synthesised into one value
+#: 5..10, as in the paper (which does not give its mapping; this is ours).
 CONTACT_CLASSES = {5: "none", 6: "front", 7: "left", 8: "right", 9: "back", 10: "two or more"}
-NO_CONTACT = 5            # the class of contact of a robot touching nothing
+NO_CONTACT = 5            #: The class of contact of a robot touching nothing
 
 CONTACT_BORDERS = ((math.pi / 4, (0, 2)), (3 * math.pi / 4, (2, 1)),
                    (-3 * math.pi / 4, (1, 3)), (-math.pi / 4, (3, 0)))
@@ -950,10 +949,8 @@ def integrate_pose(pose: Pose, v: float, omega: float, dt: float) -> Pose:
     x, y, th = pose
     if abs(omega) < 1e-12:
         return Pose(x + v * dt * math.cos(th), y + v * dt * math.sin(th), th)
-    th2 = th + omega * dt
-    r = v / omega
-    return Pose(x + r * (math.sin(th2) - math.sin(th)), y - r * (math.cos(th2) - math.cos(th)),
-                wrap_angle(th2))
+    th2, r = th + omega * dt, v / omega                # the arc's end heading and its radius
+    return Pose(x + r * (math.sin(th2) - math.sin(th)), y - r * (math.cos(th2) - math.cos(th)), wrap_angle(th2))
 
 
 class Step(NamedTuple):
@@ -1073,6 +1070,9 @@ class World:
                 raise NavmemError(f"a pose is three numbers (x [m], y [m], theta [rad]), not {pose!r}") from None
             if not all(math.isfinite(v) for v in (x, y, th)):
                 raise NavmemError(f"pose {tuple(pose)} is not finite")
+            if abs(th) > 4 * math.pi:
+                raise NavmemError(f"pose heading {th:g} is far outside ±2π: theta is in radians, and "
+                                  f"{th:g} degrees is {math.radians(th):.4f} (math.radians({th:g}))")
             if not (0 <= x <= self.map.width and 0 <= y <= self.map.height and self.is_free(x, y)):
                 raise NavmemError(
                     f"pose ({x:g}, {y:g}) is off the map, inside a wall or closer than the robot's radius "
@@ -1376,7 +1376,7 @@ class StereoView(NamedTuple):
                 f"{self.depth_left.max():.2f} m)")
 
 
-TEXTURE_SIZE = (32, 128)   # texels (rows, columns) of a wall texture; it spans one tile along a wall
+TEXTURE_SIZE = (32, 128)   #: Texels (rows, columns) of a wall texture; it spans one tile along a wall
 
 
 def wall_texture(palette: str, side: int = 0) -> np.ndarray:
@@ -1888,7 +1888,7 @@ class KohonenVQ:
 # region the distance to the region's nearest prototype, which holds the winner
 # and how sure each network is of every other region (docs/guide/pim.rst).
 
-LAYER2_INPUTS = ("class_distances", "coords")
+LAYER2_INPUTS = ("class_distances", "coords")   #: What RegionSettings.layer2_input may feed layer 2.
 
 
 @dataclass(frozen=True)
@@ -1932,7 +1932,7 @@ class RegionSettings:
         check_range("RegionSettings", "knn_k", self.knn_k, 1, 100, integer=True)
 
 
-PLANE_NAMES = tuple(f"{cam} {plane}" for cam in ("left", "right") for plane in ("red", "green", "blue"))
+PLANE_NAMES = tuple(f"{c} {p}" for c in ("left", "right") for p in ("red", "green", "blue"))  #: Both cameras' RGB.
 
 
 def image_planes(images) -> list:
@@ -2802,14 +2802,14 @@ class PlaceBelief:
 #     ACTIONS       optional: the actions it chooses among, names from ACTION_NAMES
 #                   (all of them by default); its Q-table has one column per action
 
-SIGHT = ("class_of_view", "class_of_contact")
-BLIND = ("class_of_contact", "class_of_turned_angle")
-SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle")
+SIGHT = ("class_of_view", "class_of_contact")   #: The INPUTS of a behaviour that sees, without memory.
+BLIND = ("class_of_contact", "class_of_turned_angle")   #: INPUTS that feel and remember, without sight.
+SIGHT_AND_MEMORY = ("class_of_view", "class_of_contact", "class_of_turned_angle")   #: All three INPUTS.
 # A crossing's behaviours use all three; curves stay blind, as in the paper (docs/guide/learning.rst).
-BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")
-BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")
-BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")
-BEHAVIOUR_ENDS = ("region_left", "contact_released")
+BEHAVIOUR_INPUTS = ("class_of_view", "class_of_contact", "class_of_turned_angle")  #: What INPUTS may name.
+BEHAVIOUR_ENTRIES = ("any", "wall_ahead", "wall_left", "wall_right")   #: What ENTRY may be: how it starts.
+BEHAVIOUR_EXITS = ("straight", "left", "right", "back", "away")   #: What EXIT may be: where it leaves to.
+BEHAVIOUR_ENDS = ("region_left", "contact_released")   #: What ENDS may be: when an activation ends.
 DEFAULT_REWARDS = {
     "contact": -1.0,        # every decision that ends touching a wall
     "release": 0.5,         # the decision that moves away from a wall after a contact (less than a
@@ -2819,7 +2819,7 @@ DEFAULT_REWARDS = {
     "right_region": 10.0,   # leaving the region into the planned next one
     "wrong_region": -10.0,  # leaving it into another one
     "timeout": -5.0,        # running out of time
-}
+}  #: The rewards of a behaviour that overrides none (REWARDS): progress is paid as it is made.
 PAPER_REWARDS = {
     "contact": -1.0,        # the paper: "negatively if the agent goes against the wall"
     "release": 0.5,
@@ -2828,8 +2828,8 @@ PAPER_REWARDS = {
     "right_region": 10.0,
     "wrong_region": -10.0,
     "timeout": 0.0,         # nothing for running out of time: "0 otherwise"
-}
-MAX_REWARD = 1e6            # a reward larger than this would overflow the Q-values' sums long before it taught
+}  #: The sparse rewards the paper describes (BehaviourSettings(rewards="paper")).
+MAX_REWARD = 1e6            #: A reward larger than this would overflow the Q-values' sums long before it taught
 # The paper rewards a behaviour "negatively if the agent goes against the wall, otherwise
 # positively"; DEFAULT_REWARDS make "otherwise" the progress it makes and pay the outcome when the
 # region is left; PAPER_REWARDS is the sparse set the paper describes.
@@ -2837,7 +2837,7 @@ REWARD_SETS = {"default": DEFAULT_REWARDS, "paper": PAPER_REWARDS}
 """The named reward sets: BehaviourSettings.rewards picks one by name."""
 REWARD_SET_NAMES = {"default": "DEFAULT_REWARDS", "paper": "PAPER_REWARDS"}
 """How a report names each set."""
-DEFAULT_TIMEOUT = 150       # decisions before an activation is ended
+DEFAULT_TIMEOUT = 150       #: Decisions before an activation is ended
 
 
 class BehaviourError(NavmemError):
@@ -3047,6 +3047,11 @@ def behaviour_registry(refresh: bool = False) -> BehaviourRegistry:
     return _REGISTRY
 
 
+def as_behaviour(b) -> Behaviour:
+    """b, or the behaviour of that name in the registry: every function taking a behaviour takes its name."""
+    return behaviour_registry()[b] if isinstance(b, str) else b
+
+
 # =============================================================================
 # 8. Coordinator: activations, rewards and the upper level
 # =============================================================================
@@ -3079,7 +3084,7 @@ def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -
     A go-away behaviour (EXIT 'away') fits any entry of its region kinds, with exit None; a
     turn-back one (EXIT 'back') the exit that is its entry.
     """
-    if region.kind not in b.region_kinds or entry not in region.openings:
+    if region.kind not in (b := as_behaviour(b)).region_kinds or entry not in region.openings:
         return False
     if b.exit == "away":
         return exit is None
@@ -3094,7 +3099,7 @@ def behaviour_fits(b: Behaviour, region: Region, entry: str, exit: str | None) -
 
 def scenarios(map: Map, b: Behaviour) -> list:
     """Every (region, entry, exit) of the map where behaviour b applies (exit None for go-away)."""
-    out = []
+    out, b = [], as_behaviour(b)
     for reg in map.regions:
         for entry in reg.openings:
             exits = [None] if b.exit == "away" else list(reg.openings)
@@ -3266,7 +3271,7 @@ def behaviour_rewards(b: Behaviour, reward_set: str = "default") -> dict:
     """The rewards behaviour b learns by under a named set: REWARD_SETS[reward_set], with the
     behaviour's own REWARDS overrides (the entries where b.rewards differs from DEFAULT_REWARDS) on top."""
     check_choice("behaviour_rewards", "reward_set", reward_set, tuple(REWARD_SETS))
-    own = {k: v for k, v in b.rewards.items() if DEFAULT_REWARDS.get(k) != v}
+    own = {k: v for k, v in as_behaviour(b).rewards.items() if DEFAULT_REWARDS.get(k) != v}
     return {**REWARD_SETS[reward_set], **own}
 
 
@@ -3278,7 +3283,7 @@ def _table_shape(b: Behaviour, n_views: int, arcs: int) -> tuple:
 def new_q_table(b: Behaviour, n_views: int, arcs: int) -> np.ndarray:
     """A zero Q-table: (class of view, class of contact - NO_CONTACT, class of turned angle, action of
     b.actions); an input the behaviour does not use has 1 class."""
-    return np.zeros(_table_shape(b, n_views, arcs))
+    return np.zeros(_table_shape(as_behaviour(b), n_views, arcs))
 
 
 def behaviour_state(b: Behaviour, class_of_view: int, contact: int, turned: int) -> tuple:
@@ -3465,7 +3470,7 @@ def run_activation(world: World, b: Behaviour, q: np.ndarray, perceive, region: 
     policy has a LoopBreaker. ``watch(world, moment)`` is shown a Moment after every physics step
     and every decision; ``trace`` records every Q update (dyna_q_step).
     """
-    settings = settings or BehaviourSettings()
+    settings, b = settings or BehaviourSettings(), as_behaviour(b)
     _check_q_table(b, q, settings)
     moves = [ACTION_NAMES.index(name) for name in b.actions]    # column k of the table drives moves[k]
     rewards = b.rewards if settings.rewards == "default" else behaviour_rewards(b, settings.rewards)
@@ -3533,7 +3538,7 @@ class BehaviourLearner:
     def __init__(self, map, behaviour: Behaviour, perceive=None, learning: LearningSettings | None = None,
                  settings: BehaviourSettings | None = None, seed=None):
         self.world = World(map, seed=seed)
-        self.behaviour = behaviour
+        self.behaviour = behaviour = as_behaviour(behaviour)
         self.seed = seed
         """The seed of the learner's generator (None: the operating system's entropy)."""
         self.perceive = perceive or GroundTruthPerception()
@@ -3569,7 +3574,9 @@ class BehaviourLearner:
 
     def learn(self, iterations: int = 10_000, progress=None, trace=None) -> list:
         """Learn for ``iterations`` more decisions (the paper's "10000 epochs"); returns their Activations,
-        each recorded as it ends (a learner stopped by ``progress(done, goal)`` raising is whole).
+        each recorded as it ends (a learner stopped by ``progress(done, goal)`` raising is whole). An
+        activation is never cut: ``self.iterations`` counts every decision, up to one activation past the
+        goal, so that learning to N and then on to M is the same run as learning to M.
         ``trace`` (a list or a function) gets an Update for every change of the Q-table."""
         check_range("learn", "iterations", iterations, 1, None, integer=True)
         if self.live_q is not None:                     # learning goes on from the live table

@@ -10,7 +10,9 @@ expression over the tutorials' file names, runs only those (the others are shown
 `-D plot_gallery=0` runs none. The test suite builds the site that way (tests/test_docs.py).
 """
 
+import logging
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -27,6 +29,8 @@ os.environ.setdefault("NAVMEM_BUDGET", "small")
 os.environ["NAVMEM_OUT"] = str(BUILD / "tutorial-output")
 os.environ.setdefault("MPLBACKEND", "Agg")
 Path(os.environ["NAVMEM_OUT"]).mkdir(parents=True, exist_ok=True)
+for old in Path(os.environ["NAVMEM_OUT"]).glob("*.png"):      # a figure of an earlier build is none of this one's
+    old.unlink()
 
 # The tutorials as sphinx-gallery reads them (their Markdown cells as reStructuredText), and the API pages.
 GALLERY_SRC = BUILD / "gallery-src"
@@ -35,6 +39,7 @@ for old in GALLERY_SRC.glob("t[0-9][0-9]_*.py"):
     old.unlink()
 for tutorial in sorted((ROOT / "tutorials").glob("t[0-9][0-9]_*.py")):
     navmem_docs.gallery_copy(tutorial, GALLERY_SRC)
+shutil.copyfile(ROOT / "tutorials" / "tutorial.py", GALLERY_SRC / "tutorial.py")   # their set-up, imported
 (GALLERY_SRC / "README.rst").write_text(
     "Tutorials\n=========\n\nStep-by-step tutorials, one idea each, in the paper's words. Each is a "
     "percent-cell script in ``tutorials/``: run it with ``python tutorials/t01_world.py``, or download it "
@@ -47,10 +52,14 @@ author = "the navmem authors"
 release = version = navmem.__version__
 copyright = "the navmem authors"
 extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "sphinx_gallery.gen_gallery"]
-exclude_patterns = ["_build", "navmem_docs.py"]
-html_theme = "alabaster"
-html_theme_options = {"description": "Navigation with memory in a partially observable environment",
-                      "fixed_sidebar": True}
+exclude_patterns = ["_build", "_static", "navmem_docs.py"]
+# Furo: a wide main column whose code blocks scroll sideways instead of being cut, figures that
+# shrink to the column and open full size on a click (html_scaled_image_link), the whole toctree in
+# the sidebar in reading order with its captions, and "next" and "previous" links in that order.
+html_theme = "furo"
+html_title = "navmem"
+html_static_path = ["_static"]
+html_css_files = ["navmem.css"]
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"
 suppress_warnings = ["config.cache"]          # the gallery's scraper is a function: Sphinx cannot pickle it
@@ -59,6 +68,7 @@ sphinx_gallery_conf = {
     "examples_dirs": str(GALLERY_SRC),
     "gallery_dirs": "tutorials",
     "filename_pattern": os.environ.get("NAVMEM_DOCS_RUN", r"t\d\d_"),
+    "ignore_pattern": r"(^|[\\/])tutorial\.py$",       # the tutorials' set-up is no tutorial
     "within_subsection_order": "FileNameSortKey",
     "image_scrapers": ("matplotlib", navmem_docs.png_scraper),
     "download_all_examples": False,
@@ -70,6 +80,16 @@ sphinx_gallery_conf = {
 }
 
 
+class _OptionalGlob(logging.Filter):
+    """The Gymnasium part of the index takes guide/rl-* (pages on reinforcement-learning libraries)
+    when there are any: a pattern that matches none yet is no error. Sphinx 9 cannot suppress that
+    warning by suppress_warnings (it has no type), so it is dropped here, for this pattern only."""
+
+    def filter(self, record):
+        return "'guide/rl-*' didn't match" not in record.getMessage()
+
+
 def setup(app):
+    logging.getLogger("sphinx.sphinx.directives.other").addFilter(_OptionalGlob())
     app.connect("autodoc-process-docstring", navmem_docs.literal_if_not_rst)
     return {"parallel_read_safe": False}

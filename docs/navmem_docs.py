@@ -10,7 +10,8 @@ writes a copy of a tutorial that sphinx-gallery can read: the first text cell as
 other text cells as `# %%` blocks, every text translated by markdown_to_rst(); the code as it is.
 
 What is translated: ATX headings (#, ##, ###), `code`, [text](url), ![alt](path), **bold** and
-*italic* (the same in both), bullet and numbered lists, pipe tables, fenced code blocks.
+*italic* (the same in both), bullet and numbered lists, pipe tables, fenced code blocks, and
+quotations (> lines, as a block quote).
 """
 
 from __future__ import annotations
@@ -68,7 +69,14 @@ def markdown_to_rst(text: str) -> str:
             continue
         elif re.match(r"^!\[([^\]]*)\]\(([^)]+)\)", line):
             alt, path = re.match(r"^!\[([^\]]*)\]\(([^)]+)\)", line).groups()
-            out += ["", f".. image:: {path}", f"   :alt: {alt}", ""]
+            out += ["", f".. image:: {path}", f"   :alt: {alt}", "   :scale: 100", ""]
+        elif line.startswith(">"):                     # a quotation: an indented block, a paragraph per "> " run
+            out += [""] if out and out[-1] else []
+            while k < len(lines) and lines[k].startswith(">"):
+                out.append(("   " + _inline(lines[k][1:].strip())).rstrip())
+                k += 1
+            out += [""] if k < len(lines) and lines[k].strip() else []
+            continue
         else:
             if re.match(r"^(\s*)(- |\d+\. )", line) and out and out[-1].strip() and \
                     not re.match(r"^(\s*)(- |\d+\. )", out[-1]) and not out[-1].startswith("  "):
@@ -120,7 +128,6 @@ def png_scraper(block, block_vars, gallery_conf):
     """sphinx-gallery image scraper: the PNGs that the code block just wrote (or rewrote) into
     $NAVMEM_OUT, shown under the block. The tutorials save their figures and close them, so the
     matplotlib scraper alone would find none."""
-    from sphinx_gallery.scrapers import figure_rst
     out = Path(os.environ["NAVMEM_OUT"])
     new = []
     for path in sorted(out.glob("*.png"), key=lambda p: p.stat().st_mtime_ns):
@@ -128,12 +135,15 @@ def png_scraper(block, block_vars, gallery_conf):
         if _SEEN.get(path) != stamp:
             _SEEN[path] = stamp
             new.append(path)
-    shown = []
+    rst = []
     for path in new:
-        target = next(block_vars["image_path_iterator"])
+        target = Path(next(block_vars["image_path_iterator"]))
         shutil.copyfile(path, target)
-        shown.append(target)
-    return figure_rst(shown, gallery_conf["src_dir"])
+        # a plain image at its own size, which Sphinx links to the file itself (html_scaled_image_link):
+        # the page shrinks a wide figure to the column, a click opens it full size
+        where = target.relative_to(Path(gallery_conf["src_dir"])).as_posix()
+        rst += ["", f".. image:: /{where}", f"   :alt: {path.stem}", "   :scale: 100", "   :class: navmem-figure", ""]
+    return "\n".join(rst) + "\n" if rst else ""
 
 
 # -- the API reference: navmem.py by its sections, the lab by its modules ----------------
@@ -190,3 +200,75 @@ def literal_if_not_rst(app, what, name, obj, options, lines) -> None:
         clean = False
     if not clean:
         lines[:] = ["::", ""] + ["    " + line for line in lines] + [""]
+
+
+# -- figures quoted in the guide, against the saved runs they come from ------------------
+#
+# A passage of a guide page that quotes a saved run opens with a comment naming the file (under
+# docs/) and the command that makes it, and closes with another:
+#
+#     .. saved-run: learning/report.md; made by: navmem curves ... -o docs/learning --report-only
+#     ... every decimal and percentage quoted here is in docs/learning/report.md ...
+#     .. end-saved-run
+#
+# tests/test_docs.py fails when a figure of such a passage is not in the file it names. When a run
+# is made again, `python docs/navmem_docs.py saved-runs` lists each passage's command and the
+# figures that no longer match (`--run` runs the commands first), for the page to be brought up to date.
+
+_SAVED = re.compile(r"^\.\. saved-run: (\S+); made by: (.+?)\n(.*?)^\.\. end-saved-run$", re.M | re.S)
+_FIGURE = re.compile(r"[+−-]?\d+\.\d+%?|\d+(?:\.\d+)?%")
+
+
+def saved_run_passages(text: str) -> list:
+    """[(file under docs/, command, passage)] of a page's marked passages."""
+    return [(m.group(1), m.group(2).strip(), m.group(3)) for m in _SAVED.finditer(text)]
+
+
+def quoted_figures(passage: str) -> list:
+    """The figures a passage quotes: decimals (0.91, +0.107, −0.035) and percentages (94%), as written."""
+    return _FIGURE.findall(passage)
+
+
+def _plain(figure: str) -> str:
+    return figure.replace("−", "-").lstrip("+").rstrip("%")
+
+
+def stale_figures(page: Path, docs: Path) -> list:
+    """[(saved file, figure)] of the figures of a page's marked passages that its saved run does not hold
+    (a missing file is reported with figure None)."""
+    out = []
+    for name, _, passage in saved_run_passages(page.read_text(encoding="utf-8")):
+        path = docs / name
+        if not path.is_file():
+            out.append((name, None))
+            continue
+        saved = path.read_text(encoding="utf-8").replace("−", "-")
+        held = set(re.findall(r"-?\d+(?:\.\d+)?", saved))
+        out += [(name, f) for f in quoted_figures(passage) if _plain(f) not in held]
+    return out
+
+
+def _saved_runs_main(argv) -> int:
+    import subprocess
+    docs = Path(__file__).resolve().parent
+    pages = sorted((docs / "guide").glob("*.rst"))
+    if "--run" in argv:
+        commands = dict.fromkeys(c for p in pages for _, c, _ in saved_run_passages(p.read_text(encoding="utf-8")))
+        for command in commands:
+            print("running:", command, flush=True)
+            subprocess.run(command, shell=True, check=True, cwd=docs.parent)
+    bad = 0
+    for page in pages:
+        for name, command, passage in saved_run_passages(page.read_text(encoding="utf-8")):
+            stale = [f for n, f in stale_figures(page, docs) if n == name]
+            bad += len(stale)
+            print(f"{page.name}: {len(quoted_figures(passage))} figures from docs/{name} ({command})"
+                  + (f"; not in it: {', '.join(map(str, stale))}" if stale else ": all match"))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    import sys
+    if sys.argv[1:2] != ["saved-runs"]:
+        raise SystemExit("usage: python docs/navmem_docs.py saved-runs [--run]")
+    raise SystemExit(_saved_runs_main(sys.argv[2:]))

@@ -204,8 +204,10 @@ from navmem_lab.model_files import (
     train_with_checkpoint,
 )
 from navmem_lab.plots import (
+    BEHAVIOUR_COLOURS,
     PAPER_WINDOW,
     add_notebook_pictures,
+    behaviour_colour,
     belief_image,
     close_figures,
     plot_activations,
@@ -235,6 +237,7 @@ from navmem_lab.stats import (
     wilson_interval,
 )
 from navmem_lab.sweeps import (
+    RUN_SECONDS_PER_DECISION,
     SCHEDULER_PROTOCOLS,
     SWEEP_EXPERIMENTS,
     SWEEP_FORMATS,
@@ -242,23 +245,29 @@ from navmem_lab.sweeps import (
     SWEEP_METRICS,
     SWEEP_TIMING,
     SWEEP_VIEWS,
+    TEST_DECISIONS,
     SweepResult,
     SweepSpec,
     check_scheduler,
     check_sweep_output,
     dask_executor,
     default_workers,
+    format_duration,
     format_sweep_table,
+    help_time,
     learned_after,
     local_executor,
     metric_value,
     parse_sweep_setting,
     run_calls,
+    run_decisions,
     saved_rows,
+    seconds_per_decision,
     sweep,
     sweep_fields,
     sweep_run,
     sweep_table,
+    sweep_time,
 )
 from navmem_lab.training import (
     HEADING_MODES,
@@ -302,8 +311,10 @@ __all__ = [
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
-    "sweep_table", "format_sweep_table", "SWEEP_VIEWS", "SWEEP_INTERVALS", "sweep_fields", "metric_value",
-    "SCHEDULER_PROTOCOLS", "check_scheduler", "check_sweep_output", "default_workers", "run_calls", "saved_rows",
+    "sweep_table", "format_sweep_table", "RUN_SECONDS_PER_DECISION", "TEST_DECISIONS", "run_decisions",
+    "seconds_per_decision", "sweep_time", "format_duration", "help_time", "SWEEP_VIEWS", "SWEEP_INTERVALS",
+    "sweep_fields", "metric_value", "SCHEDULER_PROTOCOLS", "check_scheduler",
+    "check_sweep_output", "default_workers", "run_calls", "saved_rows",
     # stats
     "student_t_cdf", "student_t_quantile", "mean_interval", "bootstrap_interval",
     "wilson_interval", "confusion_matrix",
@@ -326,7 +337,7 @@ __all__ = [
     "paired_difference", "upper_level_figures", "format_upper_level_figures", "alike_maze", "bench_belief",
     "format_bench_belief",
     # plots
-    "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
+    "BEHAVIOUR_COLOURS", "behaviour_colour", "running_mean", "PAPER_WINDOW", "plot_activations", "plot_paper_figures",
     "plot_q_tables", "state_label", "plot_trace", "plot_codebooks", "plot_confusion",
     "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
     "plot_belief_steps", "add_notebook_pictures", "close_figures", "top_view",

@@ -141,7 +141,7 @@ Region Classifier of region labels: they are refused (version 3 tells the class 
 
 LEARNER_FORMAT = "navmem-behaviour"
 """The 'format' entry of a file of a behaviour learning alone (its table, model, generator, history)."""
-LEARNER_VERSION = 1
+LEARNER_VERSION = 1   #: The newest version of a behaviour's file this navmem reads, and the one it writes.
 ROBOT_FORMAT = "navmem-robot"
 """The 'format' entry of a trained robot's file: every behaviour's Q-table, and what they were learned with."""
 ROBOT_VERSION = 2
@@ -659,8 +659,13 @@ def load_learner(path, perceive=None, registry: BehaviourRegistry | None = None)
                              + "; ".join(f"{k} {one_line(repr(meta.get(k)))}, now {now[k]!r}" for k in odd))
         seeing = perceive or GroundTruthPerception()
         if seeing.n_views != meta["n_views"]:
-            raise ValueError(f"it was learned with {meta['n_views']} classes of view, the perception given has "
-                             f"{seeing.n_views}")
+            how = ("the ground-truth view (GroundTruthPerception): give no perceive" if meta.get("ground_truth")
+                   else "an image module's View Classifier: give the perception it learned through, "
+                   "perceive=PIMPerception(load_pim(FILE)) with the module of the same run (a `navmem "
+                   "reproduce` folder's pim.npz)")
+            given = (f"the perception given has {seeing.n_views}" if perceive is not None else
+                     f"none was given (the ground truth's has {seeing.n_views})")
+            raise ValueError(f"it was learned with {meta['n_views']} classes of view, {how}; {given}")
         learner = BehaviourLearner(m, b, seeing, meta["learning"], meta["settings"], seed=0)
         learner.seed = meta.get("seed")
         shape = learner.q.shape
