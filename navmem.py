@@ -17,7 +17,7 @@ the order of the data flow (Figure 1 of the paper):
     4. Processing Image Module  LVQ rules, Region Classifier (LVQ2), stereo
                               distance profile, View Classifier (Kohonen VQ)
     5. Learning core ........ Q update, exploration, Dyna planning, SMDP update
-    6. Memory ............... the turned angle and its classes
+    6. Memory ............... the turned angle; the belief over places
     7. Behaviours ........... the plugin contract, check_behaviour, the registry
     8. Coordinator .......... activations (state, reward, ending), a behaviour
                               learning alone, the upper level
@@ -56,8 +56,8 @@ __all__ = [
     "VARIANTS", "register_variant", "variant",
     # 1. Map
     "MapSettings", "TILES", "ASCII_TILES", "EMPTY_TILE", "REGION_KINDS", "SIDE_HEADING", "OPPOSITE_SIDE",
-    "SIDE_NAMES", "PALETTES", "MAX_MAP_BYTES", "MAX_MAP_TILES", "MapError", "Region", "natural_order", "Map",
-    "parse_map", "bundled_dir", "bundled_maps", "load_map", "RELATIVE_EXITS", "relative_side", "exit_side",
+    "SIDE_NAMES", "RELATIVE_EXITS", "relative_side", "exit_side", "PALETTES", "MAX_MAP_BYTES", "MAX_MAP_TILES",
+    "MapError", "Region", "natural_order", "Map", "parse_map", "bundled_dir", "bundled_maps", "load_map",
     "OPENING_CLASSES", "class_of_region", "classes_of_region",
     # 2. World and robot
     "Pose", "ACTIONS", "ACTION_NAMES", "CONTACT_CLASSES", "NO_CONTACT", "CONTACT_BORDERS", "class_of_contact",
@@ -2609,22 +2609,19 @@ def place_moves(map: Map, exits=RELATIVE_EXITS) -> np.ndarray:
     return out
 
 
-def _normalised(out: np.ndarray, why: str) -> np.ndarray:
+def _normalised(out: np.ndarray, why: str = "no place the robot may be in could have made that move (the belief "
+                "after the predict step sums to 0): the move or the map is not the robot's") -> np.ndarray:
     total = out.sum()
     if not np.isfinite(total) or total <= 0.0:
         raise NavmemError(why)
     return out / total
 
 
-_NO_MOVE = ("no place the robot may be in could have made that move (the belief after the predict step "
-            "sums to 0): the move or the map is not the robot's")
-
-
 def belief_predict(belief, transition) -> np.ndarray:
     """The predict step: b̄(x') = Σ_x P(x' | x, o) · b(x), i.e. b̄ = T @ b.
 
     Raises NavmemError when no place the robot may be in could make the move (b̄ sums to 0)."""
-    return _normalised(np.asarray(transition, float) @ np.asarray(belief, float), _NO_MOVE)
+    return _normalised(np.asarray(transition, float) @ np.asarray(belief, float))
 
 
 def belief_move(belief, across) -> np.ndarray:
@@ -2632,7 +2629,7 @@ def belief_move(belief, across) -> np.ndarray:
     the x with across[x] = x' (a column of place_moves; -1: x cannot move so), in O(P), not O(P²)."""
     b, across = np.asarray(belief, float), np.asarray(across)
     fits = across >= 0
-    return _normalised(np.bincount(across[fits], weights=b[fits], minlength=len(b)), _NO_MOVE)
+    return _normalised(np.bincount(across[fits], weights=b[fits], minlength=len(b)))
 
 
 def observation_model(confusion, place_class, floor: float = 0.005) -> np.ndarray:
@@ -2717,8 +2714,7 @@ class PlaceBelief:
 
     def __init__(self, map: Map, observation, compass: bool = False):
         self.map, self.places = map, places(map)
-        self.exits = tuple("NESW") if compass else RELATIVE_EXITS
-        """The moves it takes: relative exits, or the sides with a compass."""
+        self.exits = tuple("NESW") if compass else RELATIVE_EXITS          # its moves: relative, or sides
         self.moves = place_moves(map, self.exits)
         self.observation = np.asarray(observation, float)
         if self.observation.ndim != 2 or self.observation.shape[1] != len(self.places):
@@ -2728,8 +2724,7 @@ class PlaceBelief:
         index = {x: k for k, x in enumerate(self.places)}
         self._turned = np.array([index.get((label, OPPOSITE_SIDE[side]), k)       # reorient's places
                                  for k, (label, side) in enumerate(self.places)])
-        self.p = start_belief(map)
-        """The probabilities, one a place (self.places)."""
+        self.p = start_belief(map)                                            # one probability a place
 
     def reset(self, start=None, entry: str | None = None) -> np.ndarray:
         """Start again: certain at (start, entry), over start's sides, or uniform (start_belief)."""

@@ -280,12 +280,15 @@ _RNG = Want(_is(dict, test=lambda v: set(v) == {"bit_generator", "state", "has_u
                and _is(int, test=lambda x: 0 <= x < 2 ** 32)(v["uinteger"])),
            "a PCG64 generator's state (numpy's bit_generator.state)")
 _FIELDS = Want(_is(dict), "a dict of settings")
+#: The meta fields every model file keeps of its map: field -> what a good value is.
 MAP_META = {"map_name": _TEXT, "map_text": _TEXT, "map_settings": MapSettings}
+#: The meta fields of an image module's file (and a version-2 robot's 'pim'): field -> what a good value is.
 PIM_META = {**MAP_META, "camera": CameraSettings, "data": PIMDataSettings, "region": RegionSettings,
             "view": ViewSettings, "seed": _integer(),
             "timings": Want(lambda v: v is None or _NUMBERS.test(v) and all(x >= 0 for x in v.values()),
                             "null or a dict of seconds", True),
             "navmem": _TEXT}
+#: The meta fields of a behaviour learner's file: field -> what a good value is.
 LEARNER_META = {**MAP_META, "behaviour": _TEXT, "rewards": _NUMBERS, "timeout": _integer(1, 1_000_000),
                 "actions": Want(_is(list, test=lambda v: v and all(a in ACTION_NAMES for a in v)),
                                 "a list of action names"),
@@ -298,6 +301,7 @@ LEARNER_META = {**MAP_META, "behaviour": _TEXT, "rewards": _NUMBERS, "timeout": 
                                                          v["iterations"])),
                              "null or {score: a finite number, iterations: a count}"),
                 "keep_best": _integer(0, 1_000_000), "phase_end": _integer(0, 10 ** 12, none=True)}
+#: The meta fields of each behaviour in a trained robot's file: field -> what a good value is.
 ROBOT_BEHAVIOUR_META = {"declared": Want(_is(dict), "a behaviour's declaration"), "iterations": _integer(0, 10 ** 12),
                         "learning": LearningSettings, "settings": BehaviourSettings}
 ROBOT_META = {**MAP_META, "camera": _FIELDS, "robot": _FIELDS,
