@@ -38,15 +38,17 @@ navmem's own::
     >>> cross = navmem.behaviour_registry()["cross_corridor"]
     >>> lab.plot_q_tables(navmem.train_behaviour("paper", cross, 1000))
 
-NavMemEnv, its wrappers, NavMemVectorEnv, register_envs and gym_env_id come from navmem_lab.envs,
-imported on first use
-(or at once when gymnasium is already imported, as gymnasium.make("navmem_lab:...") does),
-so that ``import navmem_lab`` never needs gymnasium.
+NavMemEnv, its wrappers, NavMemVectorEnv, register_envs and gym_env_id come from navmem_lab.envs.
+When gymnasium is installed, ``import navmem_lab`` imports that module, which registers the ids
+(navmem/Paper-v0, ...), so that ``gymnasium.make`` finds them whichever of the two was imported
+first, and ``gymnasium.make("navmem_lab:navmem/Paper-v0")`` works in any process. Without
+gymnasium, ``import navmem_lab`` works all the same, and the names say how to get it on first use.
 """
 
-import sys
+import importlib.util
 
 import navmem_lab.variants  # noqa: F401  (first: the variants are registered before any module reads a setting)
+from navmem import NavmemError
 from navmem_lab.batched import (
     OPEN_REACH,
     Robots,
@@ -349,5 +351,8 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-if sys.modules.get("gymnasium") is not None:   # gymnasium.make("navmem_lab:navmem/Paper-v0"): register now
-    from navmem_lab import envs  # noqa: F401
+if importlib.util.find_spec("gymnasium") is not None:   # gymnasium is installed: register the ids now,
+    try:                                                  # whatever was imported first (a test per order)
+        from navmem_lab import envs  # noqa: F401
+    except NavmemError:                                   # installed but broken: navmem_lab.NavMemEnv says why
+        pass

@@ -4,13 +4,13 @@ One ordinary class, NavMemEnv, its vector form NavMemVectorEnv (many robots at o
 ``gymnasium.make_vec("navmem/Paper-v0", num_envs=64, vectorization_mode="vector_entry_point")``),
 and one Gymnasium id per bundled map (navmem/Paper-v0, the alike paper map and the default;
 navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0, navmem/Tmaze-v0, navmem/Maze-v0), registered when
-this module is imported:
+this module is imported, which ``import navmem_lab`` does whenever gymnasium is installed:
 
-    >>> import gymnasium, navmem_lab
+    >>> import navmem_lab, gymnasium
     >>> env = gymnasium.make("navmem/Paper-v0", memory=True)
 
 or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Paper-v0")``.
-``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
+``import navmem_lab`` never needs gymnasium: without it, this module is not imported.
 
 Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact
 sensors, the cameras), wrap_angle, the actions and classes of contact (2); bundled_maps, load_map and
@@ -357,9 +357,9 @@ def gym_env_id(map_name: str) -> str:
 def register_envs() -> list:
     """Register one Gymnasium id per bundled map (navmem/Paper-v0, ...); returns the ids.
 
-    Called when this module is first imported: by ``navmem_lab.NavMemEnv``, by
-    ``import navmem_lab.envs``, and by ``gymnasium.make("navmem_lab:navmem/Paper-v0")``
-    (gymnasium imports navmem_lab, which imports this module when gymnasium is loaded).
+    Called when this module is first imported, which ``import navmem_lab`` does whenever
+    gymnasium is installed (so also ``gymnasium.make("navmem_lab:navmem/Paper-v0")``, which
+    imports navmem_lab); calling it again registers nothing twice.
     """
     ids = []
     for name in bundled_maps():

@@ -111,12 +111,29 @@ def test_bad_options_are_refused():
     env.unwrapped.step(np.int64(5))                                 # numpy integers are actions too
 
 
-def test_make_with_the_module_prefix_registers_the_ids():
-    code = "import gymnasium; env = gymnasium.make('navmem_lab:navmem/Loop-v0'); print(env.reset(seed=0)[1]['region'])"
+IMPORT_ORDERS = {                          # what a process imports before gymnasium.make, and the ids it makes
+    "navmem_lab first": ("import navmem_lab, gymnasium", ""),
+    "gymnasium first": ("import gymnasium, navmem_lab", ""),
+    "navmem_lab first, with the prefix": ("import navmem_lab, gymnasium", "navmem_lab:"),
+    "only gymnasium, with the prefix": ("import gymnasium", "navmem_lab:"),
+    "navmem only, with the prefix": ("import navmem, gymnasium", "navmem_lab:"),
+}
+
+
+@pytest.mark.parametrize("order", IMPORT_ORDERS)
+def test_every_id_is_made_whatever_was_imported_first(order):
+    """Each order in a fresh process of its own: importing navmem_lab registers the ids whenever
+    gymnasium is installed, and the "navmem_lab:" prefix works even when navmem_lab is loaded already."""
+    imports, prefix = IMPORT_ORDERS[order]
+    code = (f"{imports}\nfor env_id in {IDS!r}:\n"
+            f"    env = gymnasium.make({prefix!r} + env_id)\n"
+            "    print(env_id, env.unwrapped.world.map.name, env.reset(seed=0)[1]['region'])\n")
     env = dict(os.environ, PYTHONPATH=str(Path(navmem.__file__).resolve().parent))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() in navmem.load_map("loop").labels
+    made = [line.split() for line in out.stdout.splitlines()]
+    assert [(i, name) for i, name, _ in made] == [(lab.gym_env_id(m), m) for m in navmem.bundled_maps()]
+    assert all(region in navmem.load_map(name).labels for _, name, region in made)
 
 
 def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
