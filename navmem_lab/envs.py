@@ -35,6 +35,7 @@ from navmem import (
     NO_CONTACT,
     CameraSettings,
     NavmemError,
+    Pose,
     RobotSettings,
     World,
     bundled_maps,
@@ -194,33 +195,48 @@ class NavMemEnv(gym.Env):
     def render(self):
         if self.render_mode is None:
             return None
-        reg = self.world.region
-        text = (f"region {reg.label if reg else '-'} -> target {self.target}   "
-                f"class of contact {self.world.class_of_contact} ({CONTACT_CLASSES[self.world.class_of_contact]})")
-        frame = np.asarray(robot_frame(self.world, self.world.see(), self.trajectory, text))
+        frame = _frame(self.world, self.target, self.trajectory)
         if self.render_mode == "rgb_array":
             return frame
-        import matplotlib.pyplot as plt
-        if not interactive_backend():
-            _warn_no_display()
-            return None
-        if self._figure is None:
-            self._figure = plt.figure("navmem")
-            self._image = self._figure.add_subplot().imshow(frame)
-            self._image.axes.set_axis_off()
-        self._image.set_data(frame)
-        plt.pause(1.0 / self.metadata["render_fps"])
+        self._figure = _show(self._figure, frame, self.metadata["render_fps"])
         return None
 
     def close(self):
-        if self._figure is not None:
-            import matplotlib.pyplot as plt
-            plt.close(self._figure)
-            self._figure = None
+        self._figure = _close(self._figure)
 
     def __repr__(self):
         return (f"NavMemEnv(map={self.world.map.name!r}, image_size={self.image_size}, "
                 f"memory={self.memory}, target={self.target!r})")
+
+
+def _frame(world: World, target, trajectory) -> np.ndarray:
+    """The rgb_array frame of a robot at ``world``'s pose heading for ``target``, along ``trajectory``."""
+    reg, contact = world.region, world.class_of_contact
+    text = (f"region {reg.label if reg else '-'} -> target {target}   "
+            f"class of contact {contact} ({CONTACT_CLASSES[contact]})")
+    return np.asarray(robot_frame(world, world.see(), trajectory, text))
+
+
+def _show(figure, frame: np.ndarray, fps: float):
+    """Draw ``frame`` in the matplotlib window ``figure`` (None: open it); returns the window, or None
+    when there is no display (said once)."""
+    import matplotlib.pyplot as plt
+    if not interactive_backend():
+        _warn_no_display()
+        return None
+    if figure is None:
+        figure = plt.figure("navmem")
+        figure.add_subplot().imshow(frame).axes.set_axis_off()
+    figure.axes[0].images[0].set_data(frame)
+    plt.pause(1.0 / fps)
+    return figure
+
+
+def _close(figure) -> None:
+    """Close a window of _show, if one is open; returns None (no window)."""
+    if figure is not None:
+        import matplotlib.pyplot as plt
+        plt.close(figure)
 
 
 _WARNED = []
@@ -235,7 +251,7 @@ def _warn_no_display() -> None:
         _WARNED.append(True)
         warnings.warn(f"NavMemEnv: render_mode='human' needs a display, and matplotlib's backend is "
                       f"{matplotlib.get_backend()!r}: nothing is shown. Use render_mode='rgb_array' for the "
-                      "frames, or run where there is a display.", UserWarning, stacklevel=3)
+                      "frames, or run where there is a display.", UserWarning, stacklevel=4)
 
 
 # -- the paper's percepts as a discrete observation ---------------------------------
@@ -389,18 +405,25 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     one Robots call (navmem_lab.batched), casts all their cameras' rays in one call
     (render_many; each pair is then composed on its own) and reduces the images
     with StereoCameras.reduce (what the whole buys: ``navmem bench``, docs/guide/speed.rst).
-    ``info`` holds
-    arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
+    ``info`` has the keys and masks SyncVectorEnv gives: ``pose`` ((num_envs, 3) floats here,
+    a Pose per sub-environment there), ``region``, ``region_kind``, ``target`` (labels, None
+    between regions), ``class_of_contact``, each with its ``_key`` mask (all True: every
+    sub-environment gives every key). ``render_mode`` as NavMemEnv's: ``render()`` gives a tuple
+    of the sub-environments' frames ("rgb_array"), each the frame SyncVectorEnv gives, or
+    ("human") draws them in a grid in one window on every reset and step.
     """
 
-    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array", "human"],
+                "render_fps": 12}
 
     def __init__(self, num_envs: int = 1, map="paper", target=None, image_size: int = 10, memory: bool = False,
-                 robot: RobotSettings | None = None, camera: CameraSettings | None = None,
+                 render_mode=None, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
                  max_episode_steps: int | None = None):
         if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
             raise NavmemError(f"num_envs = {num_envs!r}: it must be a whole number >= 1")
-        self._single = NavMemEnv(map, target, image_size, memory, robot=robot, camera=camera)
+        self._single = NavMemEnv(map, target, image_size, memory, render_mode, robot=robot, camera=camera)
+        self.render_mode, self._figure = render_mode, None
+        self._trajectories = [[] for _ in range(num_envs)]        # kept only for render()
         self.robots = Robots(self._single.world.map, num_envs, robot, camera, seed=0)
         self.world = self.robots.world                       # random poses, the cameras
         self.num_envs, self.image_size, self.memory = num_envs, image_size, memory
@@ -428,6 +451,8 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         self.targets[k] = _task_target(m, m.region_at(*self.robots.poses[k, :2]).label,
                                        options.get("target", self.default_target), rng)
         self.turned[k], self.elapsed[k] = 0.0, 0
+        if self.render_mode is not None:
+            self._trajectories[k] = [Pose(*self.robots.poses[k])]
 
     def _observe(self, contacts) -> dict:
         cams = self.world.cameras
@@ -443,9 +468,12 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     def _info(self, contacts) -> dict:
         m = self.world.map
         regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
-        return {"region": np.array([r.label if r else None for r in regions], object),
-                "target": np.array(self.targets, object), "pose": self.robots.poses.copy(),
-                "class_of_contact": contact_classes(contacts)}
+        info = {"pose": self.robots.poses.copy(),
+                "region": np.array([r.label if r else None for r in regions], object),
+                "region_kind": np.array([r.kind if r else None for r in regions], object),
+                "target": np.array(self.targets, object), "class_of_contact": contact_classes(contacts)}
+        every = np.ones(self.num_envs, bool)
+        return {name: value for key, v in info.items() for name, value in ((key, v), ("_" + key, every.copy()))}
 
     def reset(self, *, seed=None, options=None):
         seeds = [None] * self.num_envs if seed is None else \
@@ -456,6 +484,8 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
             self._reset_one(k, s, options)
         self._autoreset[:] = False
         contacts = self.robots.contacts()
+        if self.render_mode == "human":
+            self.render()
         return self._observe(contacts), self._info(contacts)
 
     def step(self, actions):
@@ -480,7 +510,34 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         rewards = np.where(live, _reward(steps.class_of_contact != NO_CONTACT, terminated), 0.0)
         truncated = live & (self.elapsed >= self.max_episode_steps) if self.max_episode_steps else np.zeros_like(live)
         self._autoreset = terminated | truncated
+        if self.render_mode is not None:
+            for k in np.nonzero(live)[0]:
+                self._trajectories[k].append(Pose(*self.robots.poses[k]))
+        if self.render_mode == "human":
+            self.render()
         return self._observe(contacts), rewards, terminated, truncated, self._info(contacts)
+
+    def render(self):
+        """The sub-environments' frames as SyncVectorEnv gives them ("rgb_array"), or ("human")
+        all of them drawn in a grid in one window; None without a render_mode."""
+        if self.render_mode is None:
+            return None
+        world = self._single.world                        # a World to put at each robot's pose in turn
+        frames = []
+        for k in range(self.num_envs):
+            world.reset(self.robots.poses[k])
+            frames.append(_frame(world, self.targets[k], self._trajectories[k]))
+        if self.render_mode == "rgb_array":
+            return tuple(frames)
+        cols = math.ceil(math.sqrt(self.num_envs))             # a grid, as near square as it goes
+        blank = np.full_like(frames[0], 250)
+        frames += [blank] * (-len(frames) % cols)
+        grid = np.concatenate([np.concatenate(frames[r:r + cols], axis=1) for r in range(0, len(frames), cols)])
+        self._figure = _show(self._figure, grid, self.metadata["render_fps"])
+        return None
+
+    def close_extras(self, **kwargs):
+        self._figure = _close(self._figure)
 
     def __repr__(self):
         return f"NavMemVectorEnv({self.num_envs} x map={self.world.map.name!r}, image_size={self.image_size})"

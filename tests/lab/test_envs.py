@@ -173,6 +173,64 @@ def test_the_vector_env_is_sync_vector_env_over_single_envs_step_for_step(kwargs
         vec.step(np.zeros(2, int))
 
 
+def same_info(native: dict, sync: dict) -> bool:
+    """The native vector env's info against SyncVectorEnv's: the same keys in the same order, the
+    same masks, the same values (pose: an (n, 3) array there, a Pose per sub-environment here)."""
+    assert list(native) == list(sync)
+    for key, value in sync.items():
+        ours = native[key]
+        if key == "pose":
+            assert ours.shape == (len(value), 3) and (ours == np.array([tuple(p) for p in value])).all()
+        else:
+            assert ours.dtype == value.dtype and ours.shape == value.shape and (ours == value).all(), key
+    return True
+
+
+def test_the_vector_env_renders_and_informs_as_sync_does():
+    """render_mode="rgb_array": the same frames (a tuple, one per sub-environment) and the same info
+    (region_kind and the _key masks too) as SyncVectorEnv, through the time limit and autoresets."""
+    n = 2
+    vec = gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                       max_episode_steps=6, render_mode="rgb_array")
+    sync = gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="sync", max_episode_steps=6,
+                        render_mode="rgb_array")
+    assert vec.render_mode == sync.render_mode == "rgb_array" and vec.metadata["render_modes"] == ["rgb_array", "human"]
+    (_, ai), (_, bi) = vec.reset(seed=3), sync.reset(seed=3)
+    assert same_info(ai, bi) and {"region_kind", "_region_kind", "_pose"} <= set(ai)
+    rng = np.random.default_rng(1)
+    kinds = set()
+    for t in range(16):
+        act = rng.integers(6, size=n)
+        *_, ai = vec.step(act)
+        *_, bi = sync.step(act)
+        assert same_info(ai, bi), t
+        frames, theirs = vec.render(), sync.render()
+        assert isinstance(frames, tuple) and len(frames) == n
+        assert all(f.dtype == np.uint8 and (f == g).all() for f, g in zip(frames, theirs)), t
+        kinds |= set(ai["region_kind"])
+    assert kinds <= {r.kind for r in navmem.load_map("paper").regions} | {None} and len(kinds) >= 2
+    assert gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="vector_entry_point").render() is None
+    with pytest.raises(navmem.NavmemError, match="render_mode 'video' is not one of rgb_array, human"):
+        gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="vector_entry_point", render_mode="video")
+
+
+def test_the_vector_env_draws_every_robot_in_one_window_in_human_mode(monkeypatch):
+    monkeypatch.setattr(lab.envs, "interactive_backend", lambda: True)        # Agg draws, and pause just waits
+    vec = gym.make_vec("navmem/Loop-v0", num_envs=3, vectorization_mode="vector_entry_point", render_mode="human")
+    frames = lab.NavMemVectorEnv(3, "loop", render_mode="rgb_array")
+    for env in (vec, frames):
+        env.reset(seed=0)
+        env.step(np.array([0, 3, 5]))
+    shown = np.asarray(vec.unwrapped._figure.axes[0].images[0].get_array())
+    f = frames.render()
+    h, w, _ = f[0].shape
+    assert shown.shape == (2 * h, 2 * w, 3)                                  # a 2 x 2 grid, the last one blank
+    assert (shown[:h, :w] == f[0]).all() and (shown[:h, w:] == f[1]).all() and (shown[h:, :w] == f[2]).all()
+    assert (shown[h:, w:] == 250).all()
+    vec.close()
+    assert vec.unwrapped._figure is None
+
+
 # -- human rendering, and the paper's percepts as a discrete observation ----------------
 
 def test_human_mode_renders_on_reset_and_warns_once_without_a_display(monkeypatch):
