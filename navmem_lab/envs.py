@@ -101,8 +101,11 @@ class NavMemEnv(gym.Env):
 
     Observation Space
         ``Dict``: ``left`` and ``right`` camera images, uint8, height x
-        width x 3 (10x10 by default, ``image_size=100`` for the full
-        images); ``contacts``, MultiBinary(4) (front, back, left, right);
+        width x 3: ``image_size`` x ``image_size``, the camera's 100x100
+        images reduced by the filter of the paper's 10x10
+        (StereoCameras.reduce): 10 by default, any size from 10 to 100,
+        such as 36, 64 or 84 for the usual CNN policies, 100 the full
+        images; ``contacts``, MultiBinary(4) (front, back, left, right);
         with ``memory=True`` also ``turned_angle``, the sum of the
         rotations since the episode began, wrapped into [-pi, pi) [rad]
         (the paper bins it into arcs of 360 degrees, so no more is needed).
@@ -130,11 +133,16 @@ class NavMemEnv(gym.Env):
                               + ", ".join(self.metadata["render_modes"]))
         self.world = World(map, robot=robot, camera=camera, seed=0)
         cams = self.world.cameras.settings
-        if image_size not in (cams.reduced, cams.width):
-            raise NavmemError(f"image_size = {image_size!r}: it must be {cams.reduced} (the reduced images) "
-                              f"or {cams.width} (the full camera images)")
         if cams.width != cams.height:
             raise NavmemError("NavMemEnv needs square camera images (CameraSettings.width == height)")
+        low = min(10, cams.reduced)
+        if not isinstance(image_size, (int, np.integer)) or isinstance(image_size, bool) \
+                or not low <= image_size <= cams.width:
+            raise NavmemError(f"image_size = {image_size!r}: it must be a whole number from {low} to {cams.width}: "
+                              f"{cams.reduced} (the paper's reduced images, the default), 36, 64 or 84 for the "
+                              f"usual CNN policies (36 and up for Stable-Baselines3's), or {cams.width} "
+                              "(the full camera images)")
+        image_size = int(image_size)
         self.image_size, self.memory, self.render_mode = image_size, memory, render_mode
         self.default_target = None if target is None else self.world.map.region(target).label
         image = spaces.Box(0, 255, (image_size, image_size, 3), np.uint8)
@@ -149,7 +157,7 @@ class NavMemEnv(gym.Env):
         view = self.world.see()
         left, right = view.left, view.right
         if self.image_size != left.shape[0]:
-            left, right = self.world.cameras.reduce(left), self.world.cameras.reduce(right)
+            left, right = self.world.cameras.reduce(np.stack([left, right]), self.image_size)
         obs = {"left": left, "right": right, "contacts": np.array(contacts, dtype=np.int8)}
         if self.memory:
             obs["turned_angle"] = np.array([wrap_angle(self.turned)], dtype=np.float32).clip(-math.pi, math.pi)
@@ -459,7 +467,7 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         views = render_many(cams, self.robots.poses)                            # the rays in one call
         images = np.stack([np.stack([v.left, v.right]) for v in views])        # (n, 2, H, W, 3)
         if self.image_size != images.shape[2]:
-            images = cams.reduce(images)
+            images = cams.reduce(images, self.image_size)
         obs = {"left": images[:, 0], "right": images[:, 1], "contacts": np.asarray(contacts, np.int8)}
         if self.memory:
             obs["turned_angle"] = wrap_angle(self.turned).astype(np.float32)[:, None].clip(-math.pi, math.pi)

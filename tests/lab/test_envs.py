@@ -96,9 +96,30 @@ def test_rgb_array_render_is_an_image():
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
 
 
+@pytest.mark.parametrize("size", [10, 36, 64, 84, 100, 17])
+def test_image_size_reduces_by_the_filter_of_the_papers_10x10(size):
+    """Every image_size from 10 to 100 is the camera's images through StereoCameras.reduce, the filter of
+    the default 10x10, and within a grey level of Pillow's bilinear reduction (the filter the paper names)."""
+    from PIL import Image
+    env = gym.make("navmem/Paper-v0", image_size=size)
+    assert env.observation_space["left"].shape == (size, size, 3)
+    obs, _ = env.reset(seed=1)
+    view = env.unwrapped.world.see()
+    for side in ("left", "right"):
+        full = getattr(view, side)
+        assert obs[side].shape == (size, size, 3) and obs[side].dtype == np.uint8
+        assert (obs[side] == env.unwrapped.world.cameras.reduce(full, size)).all()
+        pillow = np.asarray(Image.fromarray(full).resize((size, size), Image.BILINEAR))
+        assert np.abs(obs[side].astype(int) - pillow).max() <= 1
+    if size == 10:
+        assert (obs["left"] == env.unwrapped.world.cameras.reduce(view.left)).all()    # the default: the paper's
+
+
 def test_bad_options_are_refused():
-    with pytest.raises(navmem.NavmemError, match="image_size = 50"):
-        gym.make("navmem/Loop-v0", image_size=50)
+    for bad in (9, 101, 36.5, True, "36"):
+        with pytest.raises(navmem.NavmemError, match=rf"image_size = {bad!r}: it must be a whole number from 10 to 100: "
+                                                     r"10 \(the paper's reduced images, the default\), 36, 64 or 84"):
+            gym.make("navmem/Loop-v0", image_size=bad)
     env = gym.make("navmem/Loop-v0")
     with pytest.raises(navmem.NavmemError, match="unknown reset options \\['goal'\\]"):
         env.reset(seed=0, options={"goal": "3"})
@@ -118,6 +139,20 @@ IMPORT_ORDERS = {                          # what a process imports before gymna
     "only gymnasium, with the prefix": ("import gymnasium", "navmem_lab:"),
     "navmem only, with the prefix": ("import navmem, gymnasium", "navmem_lab:"),
 }
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_id_has_its_card_in_the_guide(env_id):
+    """As MiniGrid's pages do: a card per registered id, with its time limit as registered."""
+    page = (Path(navmem.__file__).resolve().parent / "docs" / "guide" / "gymnasium.rst").read_text(encoding="utf-8")
+    card = page[page.index(f"``{env_id}``\n   **Description**"):]
+    card = " ".join(card[:card.index("\n\n")].split())                    # its words, however wrapped
+    for part in ("**Description**", "**Action space**: ``Discrete(6)``", "**Observation space**", "**Rewards**",
+                 "**Termination**"):
+        assert part in card, (env_id, part)
+    assert f"truncated after {gym.spec(env_id).max_episode_steps} steps." in card
+    regions = len(navmem.load_map(gym.spec(env_id).kwargs["map"]).regions)
+    assert f"{regions} regions" in card or f"{regions} alike regions" in card
 
 
 @pytest.mark.parametrize("order", IMPORT_ORDERS)
@@ -146,7 +181,7 @@ def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
     assert "pip install 'navmem[gym]'" in out.stdout
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"memory": True, "image_size": 100}])
+@pytest.mark.parametrize("kwargs", [{}, {"memory": True, "image_size": 100}, {"image_size": 36}])
 def test_the_vector_env_is_sync_vector_env_over_single_envs_step_for_step(kwargs):
     """make_vec(vector_entry_point) against SyncVectorEnv over single envs, the same seeds: the same
     observations, rewards, terminations and truncations, through the time limit and autoresets."""
