@@ -2,6 +2,9 @@
 Stable-Baselines3 is installed: each builds its model, learns a few hundred steps, saves, loads
 and predicts. SB3 (and torch) are no dependency of navmem, not even of the test extra."""
 import importlib.util
+import os
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -61,6 +64,17 @@ def test_a_recipe_builds_learns_saves_loads_and_predicts(recipes, name, tmp_path
     theirs, _ = loaded.predict(obs, deterministic=True)
     assert ours.shape == (env.num_envs,) and (ours == theirs).all()
     assert all(env.action_space.contains(int(a)) for a in theirs)
+
+
+@pytest.mark.parametrize("first", ["navmem_lab", "stable_baselines3"])
+def test_make_vec_env_finds_the_ids_whichever_was_imported_first(first):
+    imports = {"navmem_lab": "import navmem_lab\nfrom stable_baselines3.common.env_util import make_vec_env",
+               "stable_baselines3": "from stable_baselines3.common.env_util import make_vec_env\nimport navmem_lab"}
+    code = imports[first] + "\nprint(make_vec_env('navmem/Loop-v0', n_envs=2).observation_space['left'].shape)"
+    env = dict(os.environ, PYTHONPATH=str(RECIPES_FILE.parents[2]))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["(10,", "10,", "3)"]
 
 
 def test_sb3s_check_env_has_nothing_to_say_at_36_and_warns_at_10():
