@@ -4,13 +4,13 @@ One ordinary class, NavMemEnv, its vector form NavMemVectorEnv (many robots at o
 ``gymnasium.make_vec("navmem/Paper-v0", num_envs=64, vectorization_mode="vector_entry_point")``),
 and one Gymnasium id per bundled map (navmem/Paper-v0, the alike paper map and the default;
 navmem/PaperPainted-v0, its painted reading; navmem/Loop-v0, navmem/Tmaze-v0, navmem/Maze-v0), registered when
-this module is imported:
+this module is imported, which ``import navmem_lab`` does whenever gymnasium is installed:
 
-    >>> import gymnasium, navmem_lab
+    >>> import navmem_lab, gymnasium
     >>> env = gymnasium.make("navmem/Paper-v0", memory=True)
 
 or, without importing navmem_lab first, ``gymnasium.make("navmem_lab:navmem/Paper-v0")``.
-``import navmem_lab`` alone never needs gymnasium: this module is imported only when asked for.
+``import navmem_lab`` never needs gymnasium: without it, this module is not imported.
 
 Uses from navmem.py: World (2. World and robot: the pose, the physics, the contact
 sensors, the cameras), wrap_angle, the actions and classes of contact (2); bundled_maps, load_map and
@@ -35,6 +35,7 @@ from navmem import (
     NO_CONTACT,
     CameraSettings,
     NavmemError,
+    Pose,
     RobotSettings,
     World,
     bundled_maps,
@@ -100,8 +101,11 @@ class NavMemEnv(gym.Env):
 
     Observation Space
         ``Dict``: ``left`` and ``right`` camera images, uint8, height x
-        width x 3 (10x10 by default, ``image_size=100`` for the full
-        images); ``contacts``, MultiBinary(4) (front, back, left, right);
+        width x 3: ``image_size`` x ``image_size``, the camera's 100x100
+        images reduced by the filter of the paper's 10x10
+        (StereoCameras.reduce): 10 by default, any size from 10 to 100,
+        such as 36, 64 or 84 for the usual CNN policies, 100 the full
+        images; ``contacts``, MultiBinary(4) (front, back, left, right);
         with ``memory=True`` also ``turned_angle``, the sum of the
         rotations since the episode began, wrapped into [-pi, pi) [rad]
         (the paper bins it into arcs of 360 degrees, so no more is needed).
@@ -129,11 +133,16 @@ class NavMemEnv(gym.Env):
                               + ", ".join(self.metadata["render_modes"]))
         self.world = World(map, robot=robot, camera=camera, seed=0)
         cams = self.world.cameras.settings
-        if image_size not in (cams.reduced, cams.width):
-            raise NavmemError(f"image_size = {image_size!r}: it must be {cams.reduced} (the reduced images) "
-                              f"or {cams.width} (the full camera images)")
         if cams.width != cams.height:
             raise NavmemError("NavMemEnv needs square camera images (CameraSettings.width == height)")
+        low = min(10, cams.reduced)
+        if not isinstance(image_size, (int, np.integer)) or isinstance(image_size, bool) \
+                or not low <= image_size <= cams.width:
+            raise NavmemError(f"image_size = {image_size!r}: it must be a whole number from {low} to {cams.width}: "
+                              f"{cams.reduced} (the paper's reduced images, the default), 36, 64 or 84 for the "
+                              f"usual CNN policies (36 and up for Stable-Baselines3's), or {cams.width} "
+                              "(the full camera images)")
+        image_size = int(image_size)
         self.image_size, self.memory, self.render_mode = image_size, memory, render_mode
         self.default_target = None if target is None else self.world.map.region(target).label
         image = spaces.Box(0, 255, (image_size, image_size, 3), np.uint8)
@@ -148,7 +157,7 @@ class NavMemEnv(gym.Env):
         view = self.world.see()
         left, right = view.left, view.right
         if self.image_size != left.shape[0]:
-            left, right = self.world.cameras.reduce(left), self.world.cameras.reduce(right)
+            left, right = self.world.cameras.reduce(np.stack([left, right]), self.image_size)
         obs = {"left": left, "right": right, "contacts": np.array(contacts, dtype=np.int8)}
         if self.memory:
             obs["turned_angle"] = np.array([wrap_angle(self.turned)], dtype=np.float32).clip(-math.pi, math.pi)
@@ -194,33 +203,48 @@ class NavMemEnv(gym.Env):
     def render(self):
         if self.render_mode is None:
             return None
-        reg = self.world.region
-        text = (f"region {reg.label if reg else '-'} -> target {self.target}   "
-                f"class of contact {self.world.class_of_contact} ({CONTACT_CLASSES[self.world.class_of_contact]})")
-        frame = np.asarray(robot_frame(self.world, self.world.see(), self.trajectory, text))
+        frame = _frame(self.world, self.target, self.trajectory)
         if self.render_mode == "rgb_array":
             return frame
-        import matplotlib.pyplot as plt
-        if not interactive_backend():
-            _warn_no_display()
-            return None
-        if self._figure is None:
-            self._figure = plt.figure("navmem")
-            self._image = self._figure.add_subplot().imshow(frame)
-            self._image.axes.set_axis_off()
-        self._image.set_data(frame)
-        plt.pause(1.0 / self.metadata["render_fps"])
+        self._figure = _show(self._figure, frame, self.metadata["render_fps"])
         return None
 
     def close(self):
-        if self._figure is not None:
-            import matplotlib.pyplot as plt
-            plt.close(self._figure)
-            self._figure = None
+        self._figure = _close(self._figure)
 
     def __repr__(self):
         return (f"NavMemEnv(map={self.world.map.name!r}, image_size={self.image_size}, "
                 f"memory={self.memory}, target={self.target!r})")
+
+
+def _frame(world: World, target, trajectory) -> np.ndarray:
+    """The rgb_array frame of a robot at ``world``'s pose heading for ``target``, along ``trajectory``."""
+    reg, contact = world.region, world.class_of_contact
+    text = (f"region {reg.label if reg else '-'} -> target {target}   "
+            f"class of contact {contact} ({CONTACT_CLASSES[contact]})")
+    return np.asarray(robot_frame(world, world.see(), trajectory, text))
+
+
+def _show(figure, frame: np.ndarray, fps: float):
+    """Draw ``frame`` in the matplotlib window ``figure`` (None: open it); returns the window, or None
+    when there is no display (said once)."""
+    import matplotlib.pyplot as plt
+    if not interactive_backend():
+        _warn_no_display()
+        return None
+    if figure is None:
+        figure = plt.figure("navmem")
+        figure.add_subplot().imshow(frame).axes.set_axis_off()
+    figure.axes[0].images[0].set_data(frame)
+    plt.pause(1.0 / fps)
+    return figure
+
+
+def _close(figure) -> None:
+    """Close a window of _show, if one is open; returns None (no window)."""
+    if figure is not None:
+        import matplotlib.pyplot as plt
+        plt.close(figure)
 
 
 _WARNED = []
@@ -235,7 +259,7 @@ def _warn_no_display() -> None:
         _WARNED.append(True)
         warnings.warn(f"NavMemEnv: render_mode='human' needs a display, and matplotlib's backend is "
                       f"{matplotlib.get_backend()!r}: nothing is shown. Use render_mode='rgb_array' for the "
-                      "frames, or run where there is a display.", UserWarning, stacklevel=3)
+                      "frames, or run where there is a display.", UserWarning, stacklevel=4)
 
 
 # -- the paper's percepts as a discrete observation ---------------------------------
@@ -357,9 +381,9 @@ def gym_env_id(map_name: str) -> str:
 def register_envs() -> list:
     """Register one Gymnasium id per bundled map (navmem/Paper-v0, ...); returns the ids.
 
-    Called when this module is first imported: by ``navmem_lab.NavMemEnv``, by
-    ``import navmem_lab.envs``, and by ``gymnasium.make("navmem_lab:navmem/Paper-v0")``
-    (gymnasium imports navmem_lab, which imports this module when gymnasium is loaded).
+    Called when this module is first imported, which ``import navmem_lab`` does whenever
+    gymnasium is installed (so also ``gymnasium.make("navmem_lab:navmem/Paper-v0")``, which
+    imports navmem_lab); calling it again registers nothing twice.
     """
     ids = []
     for name in bundled_maps():
@@ -389,18 +413,25 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     one Robots call (navmem_lab.batched), casts all their cameras' rays in one call
     (render_many; each pair is then composed on its own) and reduces the images
     with StereoCameras.reduce (what the whole buys: ``navmem bench``, docs/guide/speed.rst).
-    ``info`` holds
-    arrays: ``region``, ``target`` (labels), ``class_of_contact`` and ``pose`` (num_envs, 3).
+    ``info`` has the keys and masks SyncVectorEnv gives: ``pose`` ((num_envs, 3) floats here,
+    a Pose per sub-environment there), ``region``, ``region_kind``, ``target`` (labels, None
+    between regions), ``class_of_contact``, each with its ``_key`` mask (all True: every
+    sub-environment gives every key). ``render_mode`` as NavMemEnv's: ``render()`` gives a tuple
+    of the sub-environments' frames ("rgb_array"), each the frame SyncVectorEnv gives, or
+    ("human") draws them in a grid in one window on every reset and step.
     """
 
-    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array", "human"],
+                "render_fps": 12}
 
     def __init__(self, num_envs: int = 1, map="paper", target=None, image_size: int = 10, memory: bool = False,
-                 robot: RobotSettings | None = None, camera: CameraSettings | None = None,
+                 render_mode=None, robot: RobotSettings | None = None, camera: CameraSettings | None = None,
                  max_episode_steps: int | None = None):
         if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
             raise NavmemError(f"num_envs = {num_envs!r}: it must be a whole number >= 1")
-        self._single = NavMemEnv(map, target, image_size, memory, robot=robot, camera=camera)
+        self._single = NavMemEnv(map, target, image_size, memory, render_mode, robot=robot, camera=camera)
+        self.render_mode, self._figure = render_mode, None
+        self._trajectories = [[] for _ in range(num_envs)]        # kept only for render()
         self.robots = Robots(self._single.world.map, num_envs, robot, camera, seed=0)
         self.world = self.robots.world                       # random poses, the cameras
         self.num_envs, self.image_size, self.memory = num_envs, image_size, memory
@@ -428,13 +459,15 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         self.targets[k] = _task_target(m, m.region_at(*self.robots.poses[k, :2]).label,
                                        options.get("target", self.default_target), rng)
         self.turned[k], self.elapsed[k] = 0.0, 0
+        if self.render_mode is not None:
+            self._trajectories[k] = [Pose(*self.robots.poses[k])]
 
     def _observe(self, contacts) -> dict:
         cams = self.world.cameras
         views = render_many(cams, self.robots.poses)                            # the rays in one call
         images = np.stack([np.stack([v.left, v.right]) for v in views])        # (n, 2, H, W, 3)
         if self.image_size != images.shape[2]:
-            images = cams.reduce(images)
+            images = cams.reduce(images, self.image_size)
         obs = {"left": images[:, 0], "right": images[:, 1], "contacts": np.asarray(contacts, np.int8)}
         if self.memory:
             obs["turned_angle"] = wrap_angle(self.turned).astype(np.float32)[:, None].clip(-math.pi, math.pi)
@@ -443,9 +476,12 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
     def _info(self, contacts) -> dict:
         m = self.world.map
         regions = [m.region_at(x, y) for x, y in self.robots.poses[:, :2]]
-        return {"region": np.array([r.label if r else None for r in regions], object),
-                "target": np.array(self.targets, object), "pose": self.robots.poses.copy(),
-                "class_of_contact": contact_classes(contacts)}
+        info = {"pose": self.robots.poses.copy(),
+                "region": np.array([r.label if r else None for r in regions], object),
+                "region_kind": np.array([r.kind if r else None for r in regions], object),
+                "target": np.array(self.targets, object), "class_of_contact": contact_classes(contacts)}
+        every = np.ones(self.num_envs, bool)
+        return {name: value for key, v in info.items() for name, value in ((key, v), ("_" + key, every.copy()))}
 
     def reset(self, *, seed=None, options=None):
         seeds = [None] * self.num_envs if seed is None else \
@@ -456,6 +492,8 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
             self._reset_one(k, s, options)
         self._autoreset[:] = False
         contacts = self.robots.contacts()
+        if self.render_mode == "human":
+            self.render()
         return self._observe(contacts), self._info(contacts)
 
     def step(self, actions):
@@ -480,7 +518,34 @@ class NavMemVectorEnv(gym.vector.VectorEnv):
         rewards = np.where(live, _reward(steps.class_of_contact != NO_CONTACT, terminated), 0.0)
         truncated = live & (self.elapsed >= self.max_episode_steps) if self.max_episode_steps else np.zeros_like(live)
         self._autoreset = terminated | truncated
+        if self.render_mode is not None:
+            for k in np.nonzero(live)[0]:
+                self._trajectories[k].append(Pose(*self.robots.poses[k]))
+        if self.render_mode == "human":
+            self.render()
         return self._observe(contacts), rewards, terminated, truncated, self._info(contacts)
+
+    def render(self):
+        """The sub-environments' frames as SyncVectorEnv gives them ("rgb_array"), or ("human")
+        all of them drawn in a grid in one window; None without a render_mode."""
+        if self.render_mode is None:
+            return None
+        world = self._single.world                        # a World to put at each robot's pose in turn
+        frames = []
+        for k in range(self.num_envs):
+            world.reset(self.robots.poses[k])
+            frames.append(_frame(world, self.targets[k], self._trajectories[k]))
+        if self.render_mode == "rgb_array":
+            return tuple(frames)
+        cols = math.ceil(math.sqrt(self.num_envs))             # a grid, as near square as it goes
+        blank = np.full_like(frames[0], 250)
+        frames += [blank] * (-len(frames) % cols)
+        grid = np.concatenate([np.concatenate(frames[r:r + cols], axis=1) for r in range(0, len(frames), cols)])
+        self._figure = _show(self._figure, grid, self.metadata["render_fps"])
+        return None
+
+    def close_extras(self, **kwargs):
+        self._figure = _close(self._figure)
 
     def __repr__(self):
         return f"NavMemVectorEnv({self.num_envs} x map={self.world.map.name!r}, image_size={self.image_size})"

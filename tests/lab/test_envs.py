@@ -96,9 +96,30 @@ def test_rgb_array_render_is_an_image():
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
 
 
+@pytest.mark.parametrize("size", [10, 36, 64, 84, 100, 17])
+def test_image_size_reduces_by_the_filter_of_the_papers_10x10(size):
+    """Every image_size from 10 to 100 is the camera's images through StereoCameras.reduce, the filter of
+    the default 10x10, and within a grey level of Pillow's bilinear reduction (the filter the paper names)."""
+    from PIL import Image
+    env = gym.make("navmem/Paper-v0", image_size=size)
+    assert env.observation_space["left"].shape == (size, size, 3)
+    obs, _ = env.reset(seed=1)
+    view = env.unwrapped.world.see()
+    for side in ("left", "right"):
+        full = getattr(view, side)
+        assert obs[side].shape == (size, size, 3) and obs[side].dtype == np.uint8
+        assert (obs[side] == env.unwrapped.world.cameras.reduce(full, size)).all()
+        pillow = np.asarray(Image.fromarray(full).resize((size, size), Image.BILINEAR))
+        assert np.abs(obs[side].astype(int) - pillow).max() <= 1
+    if size == 10:
+        assert (obs["left"] == env.unwrapped.world.cameras.reduce(view.left)).all()    # the default: the paper's
+
+
 def test_bad_options_are_refused():
-    with pytest.raises(navmem.NavmemError, match="image_size = 50"):
-        gym.make("navmem/Loop-v0", image_size=50)
+    for bad in (9, 101, 36.5, True, "36"):
+        with pytest.raises(navmem.NavmemError, match=rf"image_size = {bad!r}: it must be a whole number from 10 to 100: "
+                                                     r"10 \(the paper's reduced images, the default\), 36, 64 or 84"):
+            gym.make("navmem/Loop-v0", image_size=bad)
     env = gym.make("navmem/Loop-v0")
     with pytest.raises(navmem.NavmemError, match="unknown reset options \\['goal'\\]"):
         env.reset(seed=0, options={"goal": "3"})
@@ -111,12 +132,43 @@ def test_bad_options_are_refused():
     env.unwrapped.step(np.int64(5))                                 # numpy integers are actions too
 
 
-def test_make_with_the_module_prefix_registers_the_ids():
-    code = "import gymnasium; env = gymnasium.make('navmem_lab:navmem/Loop-v0'); print(env.reset(seed=0)[1]['region'])"
+IMPORT_ORDERS = {                          # what a process imports before gymnasium.make, and the ids it makes
+    "navmem_lab first": ("import navmem_lab, gymnasium", ""),
+    "gymnasium first": ("import gymnasium, navmem_lab", ""),
+    "navmem_lab first, with the prefix": ("import navmem_lab, gymnasium", "navmem_lab:"),
+    "only gymnasium, with the prefix": ("import gymnasium", "navmem_lab:"),
+    "navmem only, with the prefix": ("import navmem, gymnasium", "navmem_lab:"),
+}
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_id_has_its_card_in_the_guide(env_id):
+    """As MiniGrid's pages do: a card per registered id, with its time limit as registered."""
+    page = (Path(navmem.__file__).resolve().parent / "docs" / "guide" / "gymnasium.rst").read_text(encoding="utf-8")
+    card = page[page.index(f"``{env_id}``\n   **Description**"):]
+    card = " ".join(card[:card.index("\n\n")].split())                    # its words, however wrapped
+    for part in ("**Description**", "**Action space**: ``Discrete(6)``", "**Observation space**", "**Rewards**",
+                 "**Termination**"):
+        assert part in card, (env_id, part)
+    assert f"truncated after {gym.spec(env_id).max_episode_steps} steps." in card
+    regions = len(navmem.load_map(gym.spec(env_id).kwargs["map"]).regions)
+    assert f"{regions} regions" in card or f"{regions} alike regions" in card
+
+
+@pytest.mark.parametrize("order", IMPORT_ORDERS)
+def test_every_id_is_made_whatever_was_imported_first(order):
+    """Each order in a fresh process of its own: importing navmem_lab registers the ids whenever
+    gymnasium is installed, and the "navmem_lab:" prefix works even when navmem_lab is loaded already."""
+    imports, prefix = IMPORT_ORDERS[order]
+    code = (f"{imports}\nfor env_id in {IDS!r}:\n"
+            f"    env = gymnasium.make({prefix!r} + env_id)\n"
+            "    print(env_id, env.unwrapped.world.map.name, env.reset(seed=0)[1]['region'])\n")
     env = dict(os.environ, PYTHONPATH=str(Path(navmem.__file__).resolve().parent))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() in navmem.load_map("loop").labels
+    made = [line.split() for line in out.stdout.splitlines()]
+    assert [(i, name) for i, name, _ in made] == [(lab.gym_env_id(m), m) for m in navmem.bundled_maps()]
+    assert all(region in navmem.load_map(name).labels for _, name, region in made)
 
 
 def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
@@ -129,7 +181,7 @@ def test_navmem_imports_without_gymnasium_and_says_how_to_get_it():
     assert "pip install 'navmem[gym]'" in out.stdout
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"memory": True, "image_size": 100}])
+@pytest.mark.parametrize("kwargs", [{}, {"memory": True, "image_size": 100}, {"image_size": 36}])
 def test_the_vector_env_is_sync_vector_env_over_single_envs_step_for_step(kwargs):
     """make_vec(vector_entry_point) against SyncVectorEnv over single envs, the same seeds: the same
     observations, rewards, terminations and truncations, through the time limit and autoresets."""
@@ -154,6 +206,64 @@ def test_the_vector_env_is_sync_vector_env_over_single_envs_step_for_step(kwargs
     assert ended >= n * 3                               # every env was reset along the way
     with pytest.raises(navmem.NavmemError, match=r"NavMemVectorEnv.step takes \(3,\) actions"):
         vec.step(np.zeros(2, int))
+
+
+def same_info(native: dict, sync: dict) -> bool:
+    """The native vector env's info against SyncVectorEnv's: the same keys in the same order, the
+    same masks, the same values (pose: an (n, 3) array there, a Pose per sub-environment here)."""
+    assert list(native) == list(sync)
+    for key, value in sync.items():
+        ours = native[key]
+        if key == "pose":
+            assert ours.shape == (len(value), 3) and (ours == np.array([tuple(p) for p in value])).all()
+        else:
+            assert ours.dtype == value.dtype and ours.shape == value.shape and (ours == value).all(), key
+    return True
+
+
+def test_the_vector_env_renders_and_informs_as_sync_does():
+    """render_mode="rgb_array": the same frames (a tuple, one per sub-environment) and the same info
+    (region_kind and the _key masks too) as SyncVectorEnv, through the time limit and autoresets."""
+    n = 2
+    vec = gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                       max_episode_steps=6, render_mode="rgb_array")
+    sync = gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="sync", max_episode_steps=6,
+                        render_mode="rgb_array")
+    assert vec.render_mode == sync.render_mode == "rgb_array" and vec.metadata["render_modes"] == ["rgb_array", "human"]
+    (_, ai), (_, bi) = vec.reset(seed=3), sync.reset(seed=3)
+    assert same_info(ai, bi) and {"region_kind", "_region_kind", "_pose"} <= set(ai)
+    rng = np.random.default_rng(1)
+    kinds = set()
+    for t in range(16):
+        act = rng.integers(6, size=n)
+        *_, ai = vec.step(act)
+        *_, bi = sync.step(act)
+        assert same_info(ai, bi), t
+        frames, theirs = vec.render(), sync.render()
+        assert isinstance(frames, tuple) and len(frames) == n
+        assert all(f.dtype == np.uint8 and (f == g).all() for f, g in zip(frames, theirs)), t
+        kinds |= set(ai["region_kind"])
+    assert kinds <= {r.kind for r in navmem.load_map("paper").regions} | {None} and len(kinds) >= 2
+    assert gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="vector_entry_point").render() is None
+    with pytest.raises(navmem.NavmemError, match="render_mode 'video' is not one of rgb_array, human"):
+        gym.make_vec("navmem/Paper-v0", num_envs=n, vectorization_mode="vector_entry_point", render_mode="video")
+
+
+def test_the_vector_env_draws_every_robot_in_one_window_in_human_mode(monkeypatch):
+    monkeypatch.setattr(lab.envs, "interactive_backend", lambda: True)        # Agg draws, and pause just waits
+    vec = gym.make_vec("navmem/Loop-v0", num_envs=3, vectorization_mode="vector_entry_point", render_mode="human")
+    frames = lab.NavMemVectorEnv(3, "loop", render_mode="rgb_array")
+    for env in (vec, frames):
+        env.reset(seed=0)
+        env.step(np.array([0, 3, 5]))
+    shown = np.asarray(vec.unwrapped._figure.axes[0].images[0].get_array())
+    f = frames.render()
+    h, w, _ = f[0].shape
+    assert shown.shape == (2 * h, 2 * w, 3)                                  # a 2 x 2 grid, the last one blank
+    assert (shown[:h, :w] == f[0]).all() and (shown[:h, w:] == f[1]).all() and (shown[h:, :w] == f[2]).all()
+    assert (shown[h:, w:] == 250).all()
+    vec.close()
+    assert vec.unwrapped._figure is None
 
 
 # -- human rendering, and the paper's percepts as a discrete observation ----------------
