@@ -91,7 +91,14 @@ from navmem_lab.training import PIMDataSettings, train_pim
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line."""
+    """argparse, but a usage error is one line, and a description or epilog may be a function, called
+    only when the help is shown (the times in --help read the behaviours, which --version must not)."""
+
+    def format_help(self):
+        for name in ("description", "epilog"):
+            if callable(getattr(self, name)):
+                setattr(self, name, getattr(self, name)())
+        return super().format_help()
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -141,8 +148,8 @@ def _add_ablate(sub) -> None:
                        "keep the rows and resume; the table is the sweep's (mean over seeds, 95% interval: a "
                        "bootstrap over seeds for success, inside [0, 1]; Student's t for counts). Under "
                        "DEFAULT_REWARDS, through the oracle view.",
-                       epilog="example: navmem ablate memory --seeds 5 --behaviours curve_turn_right --workers 2. "
-                       "Time with the defaults: memory " + help_time(SweepSpec("memory")) + ", dyna "
+                       epilog=lambda: "example: navmem ablate memory --seeds 5 --behaviours curve_turn_right "
+                       "--workers 2. Time with the defaults: memory " + help_time(SweepSpec("memory")) + ", dyna "
                        + help_time(SweepSpec("dyna")) + "; it grows with --seeds and --iterations, and the "
                        "command prints its own estimate before it starts.")
     q.add_argument("kind", choices=["memory", "dyna"], help="which claim")
@@ -160,7 +167,8 @@ def _add_curves(sub) -> None:
     """The arguments of `navmem curves`."""
     q = sub.add_parser("curves", help="learning curves over 20 seeds: Dyna, prioritised sweeping, step sizes, "
                        "the random phase; a report with intervals and band plots",
-                       description="Measure how fast behaviours learn: greedy test success (exploration off, fresh "
+                       description=lambda: "Measure how fast behaviours learn: greedy test success (exploration "
+                       "off, fresh "
                        "scenarios) after " + ", ".join(f"{b:,}" for b in CURVE_BUDGETS) + " decisions, over many "
                        "seeds, for each learning experiment: " + "; ".join(f"{k}: {v[0]}" for k, v in
                                                                         LEARNING_EXPERIMENTS.items())
@@ -202,8 +210,8 @@ def _add_sweep(sub) -> None:
                        "processes, or with --scheduler to a Dask cluster. Each row is written the moment its run "
                        "ends; run the same command again to resume an interrupted sweep. Prints the mean and 95% "
                        "interval over seeds of every setting.",
-                       epilog="example: navmem sweep grid --set alpha=0.3,0.45,0.6 --set arcs=1,8 --seeds 5 "
-                       "-o grid.csv --plot grid.png. Time: memory with the defaults "
+                       epilog=lambda: "example: navmem sweep grid --set alpha=0.3,0.45,0.6 --set arcs=1,8 "
+                       "--seeds 5 -o grid.csv --plot grid.png. Time: memory with the defaults "
                        + help_time(SweepSpec("memory")) + "; a run of 10,000 decisions takes about "
                        f"{round(11_600 * RUN_SECONDS_PER_DECISION)} s a worker there. The command prints "
                        "its own estimate before it starts.")
