@@ -723,10 +723,7 @@ def _cmd_aliasing(args) -> int:
             raise NavmemError(f"-o {args.output}: with --upper there is no plot; -o writes the text (e.g. upper.txt)")
         text = "".join(format_upper_aliasing(upper_aliasing(name)) + "\n"
                        for name in ([args.map] if args.map else list(bundled_maps())))
-        print(text, end="")
-        if out is not None:
-            atomic_write(out, lambda f: f.write(text.encode()))
-            print(f"wrote {out.resolve()}")
+        _print_report(text, out, end="")
         return 0
     out = _png_output(args.output) if args.output else None
     arcs = BehaviourSettings.arcs if args.arcs is None else args.arcs
@@ -738,6 +735,14 @@ def _cmd_aliasing(args) -> int:
         close_figures()
         print(f"wrote {out.resolve()}")
     return 0
+
+
+def _print_report(text: str, out, end: str = "\n") -> None:
+    """Print a report, and write it (atomically) to ``out`` too when one was given."""
+    print(text, end=end)
+    if out is not None:
+        atomic_write(out, lambda f: f.write(text.encode()))
+        print(f"wrote {out.resolve()}")
 
 
 def _cmd_localisation(args) -> int:
@@ -756,11 +761,7 @@ def _cmd_localisation(args) -> int:
     check_range("localisation", "trajectory_tasks", trajectory_tasks, 3, 100_000, integer=True)
     figures = localisation_figures(load_robot(path), maps, tuple(seeds), args.tasks, args.localise, progress=say,
                                    views=args.views, trajectory_tasks=trajectory_tasks)
-    text = format_localisation_figures(figures)
-    print(text)
-    if out is not None:
-        atomic_write(out, lambda f: f.write(text.encode()))
-        print(f"wrote {out.resolve()}")
+    _print_report(format_localisation_figures(figures), out)
     return 0
 
 
@@ -775,11 +776,7 @@ def _cmd_upper(args) -> int:
         raise NavmemError(f"no bundled robot for map {m.name!r}: give one with --robot")
     say = Progress(args.quiet)
     figures = upper_level_figures(load_robot(path, m), m, tuple(range(args.seeds)), args.tasks, args.view, say)
-    text = format_upper_level_figures(figures)
-    print(text)
-    if out is not None:
-        atomic_write(out, lambda f: f.write(text.encode()))
-        print(f"wrote {out.resolve()}")
+    _print_report(format_upper_level_figures(figures), out)
     return 0
 
 

@@ -55,6 +55,16 @@ from navmem_lab.stats import confusion_matrix, mean_interval, wilson_interval
 from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
 
+def _task_row(task, entry: str, least) -> dict:
+    """The row of a navigation Task from a start entered by ``entry``, the map needing ``least`` crossings
+    there (None: never) to localise: what it did, and whether it was certain within least + 2."""
+    return {"start": task.start, "entry": entry, "target": task.target, "known": task.known, "success": task.success,
+            "stopped": task.stopped, "false_arrival": task.stopped and not task.success, "timeout": not task.stopped,
+            "restarts": task.restarts, "activations": task.activations, "crossings": task.regions,
+            "localised": task.localised, "minimum": least,
+            "within": task.localised is not None and least is not None and task.localised <= least + 2}
+
+
 def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bool) -> dict:
     m = coordinator.map
     start = m.regions[rng.integers(len(m.regions))]
@@ -67,12 +77,8 @@ def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bo
         targets = [r for r in m.regions if r is not start and r.label in hops]
     target = targets[rng.integers(len(targets))]
     task = coordinator.navigate(start.label, target.label, known=known, rng=rng, entry=entry)
-    least = 0 if known else minimum[(start.label, entry)]
-    return {"start": start.label, "entry": entry, "target": target.label, "known": known, "success": task.success,
-            "activations": task.activations, "shortest": hops[target.label],
-            "drivable": coordinator.route_length(start.label, entry, target.label), "localised": task.localised,
-            "minimum": least, "crossings": task.regions, "false_arrival": task.stopped and not task.success,
-            "within": task.localised is not None and least is not None and task.localised <= least + 2}
+    return {**_task_row(task, entry, 0 if known else minimum[(start.label, entry)]),
+            "shortest": hops[target.label], "drivable": coordinator.route_length(start.label, entry, target.label)}
 
 
 def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: int = 0) -> list:
@@ -81,7 +87,8 @@ def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: in
     shortest route), drivable (of the shortest route the behaviours can drive from that start and
     side, Coordinator.route_length: none leaves by its entry but a turn-back), localised (crossings
     until the belief was certain and right, None if never), minimum (the fewest the map needs from
-    that start: 0 when known), within (localised <= minimum + 2)."""
+    that start: 0 when known), within (localised <= minimum + 2), and stopped, false_arrival, timeout,
+    restarts and crossings (as run_tasks gives them)."""
     check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 12, known])
     minimum = map_minimum(coordinator.map)
@@ -497,12 +504,7 @@ def run_tasks(coordinator: Coordinator, draws: list, known: bool, seed: int, min
     rows = []
     for k, (start, entry, target) in enumerate(draws):
         task = coordinator.navigate(start, target, known=known, entry=entry, rng=np.random.default_rng([seed, 32, k]))
-        least = 0 if known else (minimum or {}).get((start, entry))
-        rows.append({"start": start, "entry": entry, "target": target, "known": known, "success": task.success,
-                     "stopped": task.stopped, "false_arrival": task.stopped and not task.success,
-                     "timeout": not task.stopped, "restarts": task.restarts, "activations": task.activations,
-                     "crossings": task.regions, "localised": task.localised, "minimum": least,
-                     "within": task.localised is not None and least is not None and task.localised <= least + 2})
+        rows.append(_task_row(task, entry, 0 if known else (minimum or {}).get((start, entry))))
     return rows
 
 
