@@ -4085,7 +4085,8 @@ class Coordinator:
             if learn and exit is not None:               # the upper level learns from crossing behaviours
                 after, after_entry, _ = belief.most_likely()
                 there = belief.region_probability(target) >= s.certain
-                reward = s.closer * (hops[believed.label] - hops[after.label]) + (s.reached if there else 0.0)
+                gain = hops[believed.label] - hops[after.label] if {believed.label, after.label} <= hops.keys() else 0
+                reward = s.closer * gain + (s.reached if there else 0.0)      # believed: no route, no gain
                 rewards = [0.0] * (act.steps - 1) + [reward]
                 self.q[state][k] = smdp_update(self.q, state, k, rewards, self._state(after, after_entry, target),
                                                self.learning.alpha, s.gamma, terminal=there)

@@ -232,3 +232,16 @@ def test_the_upper_levels_options_are_checked(field, value, message):
     c = navmem.Coordinator(PAPER, moving_robot(PAPER), GroundTruthPerception(), seed=0)
     with pytest.raises(NavmemError, match="square_up: aim nan is not a heading"):
         c.square_up(float("nan"))
+
+
+def test_learning_from_a_belief_in_a_loop_the_target_cannot_be_reached_from_is_no_error(monkeypatch):
+    # Two separate alike loops: from an unknown start in the second, the belief's most likely place may
+    # be in the first, from which no route reaches the target. The upper level learns with no gain then.
+    twins = navmem.parse_map("┌┐┌┐\n└┘└┘\n\npalettes:\n* sand\n", name="twins")
+    monkeypatch.setattr(navmem, "run_activation", teleporting(twins))
+    c = navmem.Coordinator(twins, moving_robot(twins), GroundTruthPerception(), seed=0,
+                           settings=CoordinatorSettings(max_activations=4))
+    trace = traced(c)
+    task = c.navigate(start="3", target="4", known=False, learn=True, rng=np.random.default_rng(0))
+    believed = {c.belief.places[int(np.argmax(p))][0] for _, p in trace}
+    assert task.activations == 4 and not task.stopped and believed - set(twins.hops("4"))    # the case was met
