@@ -4029,7 +4029,7 @@ class Coordinator:
             learner = self.learners[b.name]
             if crossed and b.exit != "away" and abs(wrap_angle(self.odometry()[2] - facing_in)) > s.hand_over:
                 steps += self.square_up(facing_in)       # hand over facing in, as the behaviours learned
-            before, state = self.world.region, self._state(believed, believed_entry, target)
+            before, state = sim["region"], self._state(believed, believed_entry, target)
             # The behaviour runs where the robot truly is: the simulator's region and side only tell
             # run_activation when a border is crossed and name its outcome.
             run_exit = None if b.exit == "away" else next(
