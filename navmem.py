@@ -1328,15 +1328,43 @@ def _strides(w: int, n: int) -> tuple:
     return _STRIDES[(w, n)]
 
 
+def _first_wall_of_one(flat: bytes, cell, oa, ob, da, db, stride_a, stride_b, max_crossings) -> tuple:
+    """_first_wall for one ray in plain Python floats, the same operations in the same order, so the
+    same hit to the bit: a few rays (the ground truth's three a decision) cost less so than numpy's set-up."""
+    da = da if da != 0 else 1e-12
+    ahead, inv, last = int(da > 0), 1.0 / da, len(flat) - 1
+    line0 = math.floor(oa / cell) + ahead
+    t0, t_step = max((line0 * cell - oa) * inv, 0.0), cell * abs(inv)
+    a0, a_step, b0, b_step = line0 - 1 + ahead, 1 if ahead else -1, (ob + t0 * db) / cell, t_step * db / cell
+    v_b = math.copysign(_VERTEX, b_step) if b_step else 0.0
+    for j in range(max_crossings):                  # an index off the grid is clipped, as np.take's mode="clip"
+        across, along = (a0 + a_step * j) * stride_a, b0 + b_step * j
+        k, k2 = across + int(along) * stride_b, across + int(along + v_b) * stride_b
+        if flat[k if 0 <= k <= last else (k > 0) * last] or flat[k2 if 0 <= k2 <= last else (k2 > 0) * last]:
+            break
+    a_hit, b_hit = a0 + a_step * j, b0 + b_step * j
+    at, k = int(b_hit), a_hit * stride_a + int(b_hit) * stride_b
+    return t0 + t_step * j, a_hit, at if flat[k if 0 <= k <= last else (k > 0) * last] else int(b_hit + v_b)
+
+
 def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
     """Cast rays from (ox, oy) [m] along (dx, dy) over an occupancy grid.
 
     Vectorised over rays: the crossings of every ray with the grid lines x = k*cell and
     y = k*cell are (rays x crossings) arrays; the first crossing with a wall cell behind it, in
-    either family, is the hit (the map's outer ring is wall).
+    either family, is the hit (the map's outer ring is wall). Up to 8 rays go one at a time in
+    plain Python (_first_wall_of_one), to the same bits.
     """
     dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
     n = dx.size
+    if n <= 8:
+        (h, w), flat, hits = grid.shape, np.asarray(grid, dtype=np.uint8).tobytes(), []
+        for x0, y0, ddx, ddy in zip(*(v.ravel().tolist() for v in np.broadcast_arrays(ox, oy, dx, dy))):
+            tx, ax, bx = _first_wall_of_one(flat, cell, x0, y0, ddx, ddy, 1, w, max(w, h) + 1)
+            ty, ay, by = _first_wall_of_one(flat, cell, y0, x0, ddy, ddx, w, 1, max(w, h) + 1)
+            hits.append((ty, by, ay, 1, x0 + ty * ddx) if ty < tx else (tx, ax, bx, 0, y0 + tx * ddy))
+        return RayHits(*(np.array(c, dtype=t).reshape(n) for c, t in
+                         zip(zip(*hits) if hits else [()] * 5, (float, np.intp, np.intp, np.int8, float))))
     # Both families at once: first every ray against x-lines, then against y-lines;
     # "a" is the coordinate across the lines, "b" the one along them.
     o = np.empty((2, 2, n))                       # [family][a, b]

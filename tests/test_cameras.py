@@ -319,6 +319,30 @@ def test_the_raycaster_bug_of_issue_15():
     assert view.depth_left.min() > 0
 
 
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
+def test_a_few_rays_one_at_a_time_hit_what_the_vectorised_caster_hits_to_the_bit(name):
+    """cast_rays takes up to 8 rays one at a time in plain Python (_first_wall_of_one): from lattice
+    poses on grid lines and at grid vertices, headings every 45 degrees and random ones, and the rays
+    of issue 15 (a heading of exactly pi from a grid line), every field equal to the bit to what the
+    numpy caster gives the same rays in one call of more than 8."""
+    m = navmem.load_map(name)
+    world, cell, rng = World(m, seed=0), m.settings.cell_size, np.random.default_rng(8)
+    points = [p for p in _lattice_on_grid_lines(m) if world.is_free(*p)]
+    sample = [points[k] for k in rng.choice(len(points), 40, replace=False)]
+    sample += [world.random_pose()[:2] for _ in range(40)] + [(4.3, 6.8)] * (name == "paper")
+    for x, y in sample:
+        a = np.concatenate([HEADINGS_45, rng.uniform(-math.pi, math.pi, 3), [math.pi]])
+        ox, oy, dx, dy = np.full(a.size, x), np.full(a.size, y), np.cos(a), np.sin(a)
+        together = cast_rays(m.grid, cell, ox, oy, dx, dy)
+        for k in (slice(0, 8), slice(8, 11), slice(11, 13)):
+            few = cast_rays(m.grid, cell, ox[k], oy[k], dx[k], dy[k])
+            for field, value in zip(few._fields, few):
+                assert value.dtype == getattr(together, field).dtype, field
+                np.testing.assert_array_equal(value, getattr(together, field)[k], err_msg=f"{field} at {x, y}")
+    one = cast_rays(m.grid, cell, 4.3, 6.8, np.ones(1), np.zeros(1))          # scalar origins broadcast
+    assert one.distance.shape == (1,) and one.distance[0] > 0
+
+
 def _pillow_reduce(image, size):
     from PIL import Image
     return np.asarray(Image.fromarray(image).resize((size, size), Image.BILINEAR))
