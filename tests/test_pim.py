@@ -1,6 +1,8 @@
 """The Processing Image Module: LVQ rules by hand, fast paths against slow references, the module.
 The module most tests use is the ``pim`` fixture (conftest.py); its training views are tests/lab's."""
 
+import warnings
+
 import numpy as np
 import pytest
 from helpers import SMALL_PIM, overlapping_classes, two_codebooks
@@ -232,6 +234,22 @@ def test_distance_profiles_are_those_of_the_float_cost_volumes_to_the_bit():
         np.testing.assert_array_equal(got, want)
         assert got.strides == want.strides and (np.log(got).mean(axis=0) == np.log(want).mean(axis=0)).all()
 
+
+
+def test_band_medians_are_each_bands_median_by_hand_and_to_the_bit():
+    """_band_medians (two np.median calls: the wider bands, then the narrower) against np.median of
+    every band of np.array_split on its own, on random widths and band counts (more bands than
+    columns too), with ties, inf and NaN; and a case by hand."""
+    np.testing.assert_array_equal(navmem._band_medians(np.arange(1.0, 11.0)[None], 3), [[2.5, 6.0, 9.0]])
+    rng = np.random.default_rng(4)
+    for k in range(400):
+        n, w, bands = int(rng.integers(1, 5)), int(rng.integers(1, 120)), int(rng.integers(1, 14))
+        values = rng.exponential(2.0, (n, w)).round(k % 3)
+        values[rng.random((n, w)) < 0.05 * (k % 4)] = [np.inf, np.nan][k % 2]
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)            # the median of an empty band
+            want = np.stack([np.median(b, axis=1) for b in np.array_split(values, bands, axis=1)], axis=1)
+            np.testing.assert_array_equal(navmem._band_medians(values, bands), want)
 
 
 def test_column_disparities_against_the_slow_version_and_a_known_shift():
