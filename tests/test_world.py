@@ -273,3 +273,34 @@ def test_a_large_map_builds_its_world_in_memory_of_the_grids_size():
 
 
 
+
+
+def _disk_is_clear(grid, cell, x, y, r):
+    """The slow obvious is_clear: False when a cell the disk's bounding box reaches is off the grid,
+    or when any wall cell of the whole grid is nearer than r to (x, y)."""
+    h, w = grid.shape
+    if math.floor((y - r) / cell) < 0 or math.floor((x - r) / cell) < 0 \
+            or math.floor((y + r) / cell) >= h or math.floor((x + r) / cell) >= w:
+        return False
+    iy, ix = np.nonzero(grid)
+    dx = np.maximum(np.maximum(ix * cell - x, x - (ix + 1) * cell), 0.0)
+    dy = np.maximum(np.maximum(iy * cell - y, y - (iy + 1) * cell), 0.0)
+    return bool((dx * dx + dy * dy >= r * r).all())
+
+
+@pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
+def test_is_clear_with_its_room_per_cell_agrees_with_every_wall_cell_checked(name):
+    """World.is_clear answers away from the walls from each cell's room (a lower bound of the distance to
+    the nearest wall cell): on random points all over the grid, off it, on grid lines and a hair beside
+    them, with the robot's radius, the contact sensors' reach and random radii, it says what checking
+    every wall cell says."""
+    world, rng = World(name, seed=0), np.random.default_rng(3)
+    grid, c = world.map.grid, world.map.settings.cell_size
+    h, w = grid.shape
+    reach = world.robot.radius + world.robot.contact_margin
+    for k in range(3000):
+        x, y = rng.uniform(-0.3, w * c + 0.3), rng.uniform(-0.3, h * c + 0.3)
+        if k % 3 == 0:
+            x, y = round(x / c) * c + rng.choice([0.0, 1e-12, -1e-12]), round(y / c) * c
+        for r in (world.robot.radius, reach, rng.uniform(0.01, 0.9)):
+            assert world.is_clear(x, y, r) == _disk_is_clear(grid, c, x, y, r), (x, y, r)
