@@ -2199,7 +2199,7 @@ def _band_medians(values, n_bands: int) -> np.ndarray:
     """Median of (N, W) per-column values in n_bands column bands (numpy.array_split's), (N, n_bands):
     the first W % n_bands bands one column wider than the rest, each group in one np.median call."""
     values = np.asarray(values, float)
-    (n, w), (q, extra) = values.shape, divmod(values.shape[1], n_bands)
+    n, (q, extra) = len(values), divmod(values.shape[1], n_bands)
     wide, narrow = values[:, :extra * (q + 1)], values[:, extra * (q + 1):]
     return np.concatenate([np.median(wide.reshape(n, extra, q + 1), axis=2),
                            np.median(narrow.reshape(n, n_bands - extra, q), axis=2)], axis=1)
