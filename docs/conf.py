@@ -10,7 +10,6 @@ expression over the tutorials' file names, runs only those (the others are shown
 `-D plot_gallery=0` runs none. The test suite builds the site that way (tests/test_docs.py).
 """
 
-import logging
 import os
 import shutil
 import sys
@@ -80,16 +79,6 @@ sphinx_gallery_conf = {
 }
 
 
-class _OptionalGlob(logging.Filter):
-    """The Gymnasium part of the index takes guide/rl-* (pages on reinforcement-learning libraries)
-    when there are any: a pattern that matches none yet is no error. Sphinx 9 cannot suppress that
-    warning by suppress_warnings (it has no type), so it is dropped here, for this pattern only."""
-
-    def filter(self, record):
-        return "'guide/rl-*' didn't match" not in record.getMessage()
-
-
 def setup(app):
-    logging.getLogger("sphinx.sphinx.directives.other").addFilter(_OptionalGlob())
     app.connect("autodoc-process-docstring", navmem_docs.literal_if_not_rst)
     return {"parallel_read_safe": False}

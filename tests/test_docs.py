@@ -48,8 +48,7 @@ READING_ORDER = ("Start", "Maps and the world", "The image module", "Behaviours"
 
 def test_the_index_lists_every_page_in_reading_order():
     """An explicit toctree per part, in the order of the data flow (the sidebar and the "next" links
-    follow it); every guide page is in one of them, getting started first; the Gymnasium part takes
-    guide/rl-* pages by a pattern."""
+    follow it); every guide page is in one of them, by name (no pattern), getting started first."""
     index = (ROOT / "docs" / "index.rst").read_text()
     parts = re.findall(r"\.\. toctree::\n((?:   :.*\n)*)\n((?:   \S.*\n)+)", index)
     captions = [re.search(r":caption: (.*)", options).group(1) for options, _ in parts]
@@ -58,10 +57,9 @@ def test_the_index_lists_every_page_in_reading_order():
     assert entries[0] == "guide/getting-started" and "tutorials/index" in entries
     assert entries.index("api/navmem") > entries.index("guide/instructors") > entries.index("guide/gymnasium")
     assert "guide/*" not in entries, "no alphabetical glob of the whole guide"
-    gym_options, gym_body = parts[READING_ORDER.index("Gymnasium")]
-    assert ":glob:" in gym_options and "guide/rl-*" in gym_body
+    assert ":glob:" not in index and not any("*" in entry for entry in entries)
     for page in (ROOT / "docs" / "guide").glob("*.rst"):
-        assert f"guide/{page.stem}" in entries or page.stem.startswith("rl-"), f"{page.name} is in no toctree"
+        assert f"guide/{page.stem}" in entries, f"{page.name} is in no toctree"
 
 
 @pytest.mark.skipif(not (importlib.util.find_spec("sphinx") and importlib.util.find_spec("sphinx_gallery")),
