@@ -781,12 +781,19 @@ def _render_check(m: Map, camera: CameraSettings) -> np.ndarray:
     return np.array([[cams.reduce(v.left), cams.reduce(v.right)] for v in views], np.uint8)
 
 
+_PHYSICS_CHECKS = {}
+
+
 def _physics_check(m: Map) -> list:
-    """The pose after a fixed drive from the first region's centre: a change of the physics changes it."""
-    world = World(m, pose=(*m.regions[0].centre, 0.0))
-    for k in range(240):
-        world.step(k // 20 % len(ACTIONS))
-    return [round(v, 9) for v in world.pose]
+    """The pose after a fixed drive from the first region's centre: a change of the physics changes it.
+    Driven once a process for each map's text (the physics cannot change while it runs)."""
+    key = (map_text(m), m.settings)
+    if key not in _PHYSICS_CHECKS:
+        world = World(m, pose=(*m.regions[0].centre, 0.0))
+        for k in range(240):
+            world.step(k // 20 % len(ACTIONS))
+        _PHYSICS_CHECKS[key] = [round(v, 9) for v in world.pose]
+    return list(_PHYSICS_CHECKS[key])
 
 
 REGION_SOURCES = ("entry views", "trajectories")
