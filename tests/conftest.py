@@ -21,20 +21,25 @@ import importlib.util
 import inspect
 import os
 import runpy
+import sys
 from pathlib import Path
 
 import pytest
 from helpers import SMALL_PIM, TINY_PIM
-from hypothesis import settings
 
 import navmem
 import navmem_lab
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-settings.register_profile("repeatable", derandomize=True, database=None)
-settings.register_profile("explore")
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
+# A grading run (--impl) collects none of the property tests: it leaves hypothesis unimported, a second
+# saved in each of the many runs test_grading starts.
+if "--impl" not in sys.argv:
+    from hypothesis import settings
+
+    settings.register_profile("repeatable", derandomize=True, database=None)
+    settings.register_profile("explore")
+    settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 def pytest_addoption(parser):
