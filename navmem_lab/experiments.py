@@ -254,7 +254,7 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
     # run resumes where it stopped. They must come from the same kind of run, though.
     iterations, tests, tasks, keep = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
-    data = PIMDataSettings(per_region=20, val_per_region=5, test_per_region=5) if quick else PIMDataSettings()
+    data = PIMDataSettings(per_region=10, val_per_region=5, test_per_region=5) if quick else PIMDataSettings()
     run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__,
            "camera_settings": dataclasses.asdict(CameraSettings()), "view_settings": dataclasses.asdict(ViewSettings()),
            "pim_data": dataclasses.asdict(data)}

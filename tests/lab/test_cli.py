@@ -370,14 +370,16 @@ def test_bench_prints_training_time_and_rates():
 
 def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tmp_path):
     """Ten Ctrl-Cs (SIGINT to the whole process group, as a terminal sends it) at seeded random moments
-    of a quick reproduce and of a sweep on two worker processes, resumed into the same folder each time."""
+    of a quick reproduce and of a sweep on two worker processes, resumed into the same folder each time.
+    The sweep is far longer than its five runs together, so each is stopped mid-way; the quick reproduce
+    may end before a late one, but not before the first two."""
     import random
     import signal
     rng = random.Random(14)
     commands = [["reproduce", "--quick", "--workers", "2", "-o", str(tmp_path / "run")],
-                ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "4", "--iterations", "300",
+                ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "200", "--iterations", "300",
                  "--tests", "3", "--workers", "2", "-o", str(tmp_path / "rows.csv")]]
-    said = []
+    said, stopped = [], []
     for k in range(10):
         args = commands[k % 2]
         proc = subprocess.Popen([sys.executable, "-m", "navmem_lab", *args], env=ENV, stdout=subprocess.PIPE,
@@ -394,6 +396,7 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         err = first + err
         said.append(err)
         assert "Traceback" not in err and "Error" not in err, err
+        stopped.append(proc.returncode == 130)
         if proc.returncode == 0:                        # it ended before the signal came
             continue
         assert proc.returncode == 130, err
@@ -403,6 +406,7 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         assert ("to resume, run: " in last) == (" kept nothing" not in last), last
         if k == 0:
             assert "behaviours' checkpoints in" in last and "to resume, run: navmem reproduce" in last, last
+    assert all(stopped[1::2]) and all(stopped[0:4:2]), stopped
     told = " ".join(said)
     assert "resuming the run in" in told, told         # a resumed run says so
     assert "resuming from" in told, told
