@@ -3,6 +3,7 @@ reads it: a ``#:`` comment on the line(s) just above its assignment or at the en
 or a string just below it (an attribute docstring). Without one, the API page shows the docstring
 of its type ("dict() -> new empty dictionary")."""
 import ast
+import functools
 import importlib.util
 import io
 import tokenize
@@ -22,8 +23,10 @@ def _is_constant(obj) -> bool:
     return not (isinstance(obj, (type, types.ModuleType)) or callable(obj))
 
 
+@functools.lru_cache(maxsize=None)
 def constant_docs(path: Path) -> dict:
-    """{name: its one-line meaning or None} for every top-level assignment to a public name of a file."""
+    """{name: its one-line meaning or None} for every top-level assignment to a public name of a file
+    (read once a file: each constant's test asks it again; do not change what it returns)."""
     source = path.read_text(encoding="utf-8")
     lines = source.splitlines()
     trailing = {}                                   # line number -> the #: comment ending it
