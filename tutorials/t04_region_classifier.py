@@ -42,7 +42,7 @@ from tutorial import OUT, budget
 
 # %%
 data = budget(small=lab.PIMDataSettings(per_region=30, test_per_region=10), full=lab.PIMDataSettings(),
-              test=lab.PIMDataSettings(per_region=10, test_per_region=4))
+              test=lab.PIMDataSettings(per_region=10, val_per_region=4, test_per_region=4))
 pim = lab.train_pim("paper", seed=0, data=data, progress=print)
 print(pim)
 print(pim.region)

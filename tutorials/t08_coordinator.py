@@ -33,7 +33,7 @@ import navmem_lab as lab
 
 from tutorial import OUT, budget, save
 
-ITERATIONS, TASKS = budget(small=(1_500, 20), full=(10_000, 50), test=(600, 4))
+ITERATIONS, TASKS = budget(small=(1_500, 20), full=(10_000, 50), test=(300, 4))
 LESSONS, EXAMS = budget(small=(30, 10), full=(30, 10), test=(6, 3))
 
 # %% [markdown]
