@@ -23,7 +23,7 @@ def _is_constant(obj) -> bool:
     return not (isinstance(obj, (type, types.ModuleType)) or callable(obj))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def constant_docs(path: Path) -> dict:
     """{name: its one-line meaning or None} for every top-level assignment to a public name of a file
     (read once a file: each constant's test asks it again; do not change what it returns)."""

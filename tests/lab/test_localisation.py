@@ -1,6 +1,7 @@
 """navmem_lab.localisation: the figures of task rows checked by hand (medians of 0, no landmark-free
 start, no readings), the table they print, the checks made before any work, and navigation and
 localisation tasks with the ground-truth perception on small maps."""
+import dataclasses
 import math
 import warnings
 
@@ -269,17 +270,14 @@ def test_localisation_figures_checks_its_view_source_first(kw, words, monkeypatc
 
 # -- the upper level's memory, measured ----------------------------------------------
 
-def test_the_upper_level_figures_compare_the_variants_on_the_same_tasks(pim):
-    """navmem upper's figures on a small image module and random tables: every variant meets the same
-    tasks, the shares are counts over them, the paired difference is the mean of the per-task
-    differences, and the perfect percepts' crossings stand beside the exact yardstick's over the same tasks."""
-    rng = np.random.default_rng(0)
-    learners = {b.name: navmem.BehaviourLearner(PAPER, b, navmem.PIMPerception(pim, view="truth"), seed=0)
-                for b in navmem.behaviour_registry() if navmem.scenarios(PAPER, b)}
-    for learner in learners.values():
-        learner.q = rng.normal(size=learner.q.shape)
-    pim.confusion = np.eye(len(pim.classes), dtype=int) * 20 + 1
-    f = lab.upper_level_figures((pim, learners), PAPER, seeds=(0,), tasks=3, view="truth")
+def test_the_upper_level_figures_compare_the_variants_on_the_same_tasks(monkeypatch):
+    """navmem upper's figures on the bundled paper robot: every variant meets the same tasks, the shares
+    are counts over them, the paired difference is the mean of the per-task differences, and the perfect
+    percepts' crossings stand beside the exact yardstick's over the same tasks (some of which succeed).
+    A task that has not stopped after 12 activations times out (40 by default): the memoryless level's."""
+    for name, settings in lab.UPPER_VARIANTS.items():
+        monkeypatch.setitem(lab.UPPER_VARIANTS, name, dataclasses.replace(settings, max_activations=12))
+    f = lab.upper_level_figures(lab.load_robot(lab.bundled_robot("paper")), PAPER, seeds=(0,), tasks=3, view="truth")
     rows = f["rows"]
     assert set(rows) == {"belief", "memoryless", "compass", "known", "perfect"}
     keys = [[(r["start"], r["entry"], r["target"]) for r in rows[name]] for name in rows]
@@ -293,9 +291,8 @@ def test_the_upper_level_figures_compare_the_variants_on_the_same_tasks(pim):
     assert f["memory"]["activations"][0] == pytest.approx(sum(diff) / len(diff))
     best = lab.arrival_yardstick(PAPER)["expected"]
     done = [r for r in rows["perfect"] if r["success"]]
-    if done:
-        assert f["yardstick"]["best"] == pytest.approx(
-            sum(best[((r["start"], r["entry"]), r["target"])] for r in done) / len(done))
+    assert done and f["yardstick"]["best"] == pytest.approx(
+        sum(best[((r["start"], r["entry"]), r["target"])] for r in done) / len(done))
     text = lab.format_upper_level_figures(f)
     assert "| memoryless, unknown start |" in text and "belief minus memoryless" in text
     assert lab.draw_tasks(PAPER, 3, 0) == [(r["start"], r["entry"], r["target"]) for r in rows["belief"]]
