@@ -326,10 +326,10 @@ def sweep_run(spec: SweepSpec, setting: tuple, behaviour, seed: int) -> dict:
 # tests, known from its budget) times the seconds a decision takes, measured on a short run like
 # its first, over its workers. --help quotes the same from RUN_SECONDS_PER_DECISION.
 
-RUN_SECONDS_PER_DECISION = 1.3e-3
+RUN_SECONDS_PER_DECISION = 0.27e-3
 """Seconds a decision of a sweep's run takes on the project's 2-core machine, two runs at once, its
-tests included: `navmem ablate memory --seeds 2` (44 runs of 10,000 decisions and 40 tests on 2
-workers) took 339 s there; one run alone is quicker (docs/learning's saved curve rows: 0.5 to 1 ms)."""
+tests included: `navmem ablate memory --seeds 1` (22 runs of about 11,600 decisions on 2 workers) took
+34 s there, idle (it took 1.3 ms a decision, 339 s for --seeds 2, before issue 23 made learning quicker)."""
 TEST_DECISIONS = 40
 """Decisions a test activation takes, about (what an estimate counts for each test)."""
 
