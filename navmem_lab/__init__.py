@@ -132,11 +132,14 @@ from navmem_lab.diagnostics import (
 )
 from navmem_lab.experiments import (
     QUICK_NOTE,
+    REPRODUCE_PROBE,
+    REPRODUCE_SECONDS,
     ablation,
     evaluate_pim,
     format_pim_evaluation,
     nearest_neighbour_regions,
     reproduce,
+    reproduce_time,
 )
 from navmem_lab.localisation import (
     TRAJECTORY_REGION,
@@ -308,7 +311,8 @@ __all__ = [
     "make_view_data", "make_entry_views", "make_views_at", "views_rng", "TrainedPIM", "check_trained",
     "train_pim",
     # experiments
-    "reproduce", "QUICK_NOTE", "ablation", "evaluate_pim", "format_pim_evaluation",
+    "reproduce", "QUICK_NOTE", "reproduce_time", "REPRODUCE_SECONDS", "REPRODUCE_PROBE",
+    "ablation", "evaluate_pim", "format_pim_evaluation",
     "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",

@@ -46,7 +46,14 @@ from navmem_lab.benchmarks import (
 from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_curves, learning_spec, upper_level_curves
 from navmem_lab.demos import demo
 from navmem_lab.diagnostics import aliasing, dyna_steps, format_aliasing, format_upper_aliasing, upper_aliasing
-from navmem_lab.experiments import QUICK_NOTE, evaluate_pim, format_pim_evaluation, reproduce
+from navmem_lab.experiments import (
+    QUICK_NOTE,
+    REPRODUCE_SECONDS,
+    evaluate_pim,
+    format_pim_evaluation,
+    reproduce,
+    reproduce_time,
+)
 from navmem_lab.manual import play
 from navmem_lab.model_files import (
     PIM_FORMAT,
@@ -119,11 +126,19 @@ def _add_behaviours(sub) -> None:
                    epilog="example: navmem behaviours")
 
 
+def _reproduce_help_time(quick: bool) -> str:
+    """What --help says reproduce takes on the project's 2-core machine, with its 2 default workers."""
+    alone, work = REPRODUCE_SECONDS["quick" if quick else "full"]
+    return format_duration(alone + work / 2)
+
+
 def _add_reproduce(sub) -> None:
     """The arguments of `navmem reproduce`."""
     q = sub.add_parser("reproduce", help="the paper's experiments: image module, 15 behaviours, figures, navigation",
                        description="Train the image module, learn and test the fifteen behaviours, draw the "
-                       "paper's Figures 4-8, learn and test navigation tasks, and write report.md.",
+                       "paper's Figures 4-8, learn and test navigation tasks, and write report.md. Time on the "
+                       f"project's 2-core machine: {_reproduce_help_time(False)} (--quick: "
+                       f"{_reproduce_help_time(True)}); the command prints its own estimate before it starts.",
                        epilog="example: navmem reproduce -o results --quick")
     q.add_argument("-o", "--output", default="navmem-results", help="folder to write into (default: ./navmem-results)")
     q.add_argument("--quick", action="store_true", help="small budgets (seconds, not minutes)")
@@ -501,6 +516,7 @@ def _cmd_behaviours(args) -> int:
 def _cmd_reproduce(args) -> int:
     check_range("reproduce", "seed", args.seed, 0, None, integer=True)
     say = Progress(args.quiet)
+    say(reproduce_time(args.quick, args.workers)[1])
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
     mine, worker = info["peak_mb"]

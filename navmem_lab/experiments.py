@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -52,8 +53,10 @@ from navmem_lab.sweeps import (
     SweepResult,
     SweepSpec,
     default_workers,
+    format_duration,
     learned_after,
     run_calls,
+    seconds_per_decision,
     sweep,
     sweep_table,
 )
@@ -226,6 +229,31 @@ QUICK_NOTE = ("Quick budgets only check that the pipeline runs end to end: 400 d
               "navigation tasks learn next to nothing, so low scores (0% navigation) are expected; the "
               "paper's figures come from a full run (without --quick).")
 """What a quick run of reproduce says about its figures, in its report and on the command line."""
+
+
+REPRODUCE_SECONDS = {"full": (50.0, 303.0), "quick": (5.3, 13.0)}
+"""What `reproduce` took on the project's 2-core machine, idle, on its 2 default workers, with
+REPRODUCE_PROBE seconds a decision measured: (seconds of its phases in one process: the image modules,
+their evaluation, the upper level learning; worker-seconds of the rest: the behaviours, the navigation
+tests, the memory ablation), for the full and the quick budgets."""
+REPRODUCE_PROBE = 0.205e-3
+"""seconds_per_decision(SweepSpec("memory")) on that machine when REPRODUCE_SECONDS were measured [s]."""
+
+
+def reproduce_time(quick: bool = False, workers: int | None = None, per_decision: float | None = None) -> tuple:
+    """(seconds, a line saying so) that `reproduce` will take here: REPRODUCE_SECONDS, the worker-seconds
+    over ``workers`` (one a core at most), scaled by a decision's time measured now (``per_decision``,
+    default the quicker of two seconds_per_decision of the memory ablation's first run, about 0.2 s: the
+    first in a process pays for the plugins' discovery) against REPRODUCE_PROBE."""
+    if workers is not None:
+        check_range("reproduce", "workers", workers, 1, 256, integer=True)
+    alone, work = REPRODUCE_SECONDS["quick" if quick else "full"]
+    n = min(default_workers() if workers is None else workers, os.cpu_count() or 1)
+    rate = min(seconds_per_decision(SweepSpec("memory")) for _ in range(2)) if per_decision is None else per_decision
+    seconds = (alone + work / n) * rate / REPRODUCE_PROBE
+    return seconds, (f"estimated time: {format_duration(seconds)} ({'quick' if quick else 'full'} budgets on {n} "
+                     f"worker{'s' if n > 1 else ''}, {1e3 * rate:.2f} ms a decision measured now; it took "
+                     f"{format_duration(alone + work / 2)} on the project's 2-core machine)")
 
 
 def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,

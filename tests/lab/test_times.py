@@ -4,6 +4,8 @@ import math
 
 import pytest
 
+import navmem
+
 from navmem_lab import cli
 from navmem_lab.sweeps import (
     RUN_SECONDS_PER_DECISION,
@@ -59,3 +61,28 @@ def test_ablate_prints_its_estimate_before_the_first_run(capsys):
                      "--behaviours", "curve_turn_right", "--workers", "0"]) == 0
     err = capsys.readouterr().err
     assert "estimated time: about" in err and err.index("estimated time") < err.index("memory sweep 1/2")
+
+
+def test_reproduces_estimate_is_its_measured_run_over_the_workers_at_the_rate_now(monkeypatch, capsys):
+    """reproduce_time: the one-process seconds plus the worker-seconds over the workers (one a core at
+    most), scaled by the rate measured now against the one when REPRODUCE_SECONDS were measured; the
+    command prints it first, and --help gives the 2-core machine's time for both budgets."""
+    from navmem_lab import experiments
+    real = experiments.REPRODUCE_SECONDS                     # measured: every figure filled in
+    assert set(real) == {"full", "quick"} and all(a > 0 and w > 0 for a, w in real.values()) \
+        and experiments.REPRODUCE_PROBE > 0
+    monkeypatch.setattr(experiments, "REPRODUCE_SECONDS", {"full": (40.0, 300.0), "quick": (3.0, 10.0)})
+    monkeypatch.setattr(experiments.os, "cpu_count", lambda: 2)
+    probe = experiments.REPRODUCE_PROBE
+    assert experiments.reproduce_time(False, 2, probe)[0] == pytest.approx(40 + 300 / 2)
+    assert experiments.reproduce_time(False, 1, probe)[0] == pytest.approx(40 + 300)
+    assert experiments.reproduce_time(False, 8, probe)[0] == pytest.approx(40 + 300 / 2)    # 2 cores
+    assert experiments.reproduce_time(True, 2, 2 * probe)[0] == pytest.approx(2 * (3 + 10 / 2))
+    assert experiments.reproduce_time(True, 1, probe)[1].startswith("estimated time: about 13 s (quick budgets on 1 "
+                                                                   "worker, ")
+    with pytest.raises(navmem.NavmemError, match="workers"):
+        experiments.reproduce_time(False, 0, probe)
+    with pytest.raises(SystemExit):
+        cli.main(["reproduce", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "Time on the project's 2-core machine: about" in text and "prints its own estimate" in text
