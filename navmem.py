@@ -3588,7 +3588,7 @@ class BehaviourLearner:
         """Real updates of every (state, action) so far (the step size by visit count, the random phase)."""
         self.phase_end = 0 if self.learning.random_phase == 0 else None
         """The decision at which the random phase ended (None while it lasts; 0 without one)."""
-        self.iterations = 0
+        self.iterations, self.asked = 0, 0     # decisions learned; decisions learn() was asked for, in all
         self.history = []           # the Activations while learning
         self.kept = None
         """train_behaviour(keep_best=...)'s best table on validation: {"q", "score", "iterations"}."""
@@ -3619,6 +3619,7 @@ class BehaviourLearner:
         if self.live_q is not None:                     # learning goes on from the live table
             self.q, self.live_q = self.live_q, None
         goal, new = self.iterations + iterations, []
+        self.asked = max(self.asked, self.iterations) + iterations
         while self.iterations < goal:
             region, entry, exit = self._start(self.rng)
             act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
@@ -3662,7 +3663,8 @@ class BehaviourLearner:
         return sum(a.outcome in SUCCESS_OUTCOMES for a in self.test(activations, seed)) / activations
 
     def __repr__(self):
-        return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations, "
+        asked = f" ({self.asked} asked: an activation is never cut)" if 0 < self.asked != self.iterations else ""
+        return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations{asked}, "
                 f"{len(self.history)} activations, table {self.q.shape})")
 
 

@@ -87,11 +87,15 @@ def test_load_learner_says_which_perception_a_table_needs(tmp_path):
 
 def test_a_learners_count_is_every_decision_and_stopping_changes_nothing():
     """learner.iterations counts every decision exactly, at most one activation past the goal (an
-    activation is never cut), so that learning to 300 and on to 500 is the run that learns to 500."""
+    activation is never cut), so that learning to 300 and on to 500 is the run that learns to 500; the
+    learner says how many were asked for beside how many it made (500 asked, 511 made here)."""
     learner = navmem.train_behaviour("paper", "cross_corridor", 500, seed=0)
     assert learner.iterations == sum(a.steps for a in learner.history)
-    assert 500 <= learner.iterations < 500 + learner.behaviour.timeout
-    assert f"{learner.iterations} iterations" in repr(learner)
+    assert 500 < learner.iterations < 500 + learner.behaviour.timeout and learner.asked == 500
+    assert f"{learner.iterations} iterations (500 asked: an activation is never cut)" in repr(learner)
     part = navmem.train_behaviour("paper", "cross_corridor", 300, seed=0)
+    before = part.iterations
     part.learn(500 - part.iterations)
-    assert np.array_equal(part.q, learner.q) and part.history == learner.history
+    assert np.array_equal(part.q, learner.q) and part.history == learner.history and part.asked == 500 > before
+    fresh = navmem.BehaviourLearner("paper", "cross_corridor")
+    assert fresh.asked == 0 and "asked" not in repr(fresh)

@@ -5,7 +5,6 @@ import math
 import pytest
 
 import navmem
-
 from navmem_lab import cli
 from navmem_lab.sweeps import (
     RUN_SECONDS_PER_DECISION,
