@@ -105,10 +105,12 @@ from navmem_lab.curves import (
 )
 from navmem_lab.demos import (
     HOLD_LAST_FRAME,
+    TRAIN_ROBOT_SECONDS,
     demo,
     pilot_action,
     route_pilot,
     train_robot,
+    train_robot_time,
     walk,
 )
 from navmem_lab.diagnostics import (
@@ -132,7 +134,6 @@ from navmem_lab.diagnostics import (
 )
 from navmem_lab.experiments import (
     QUICK_NOTE,
-    REPRODUCE_PROBE,
     REPRODUCE_SECONDS,
     ablation,
     evaluate_pim,
@@ -242,6 +243,7 @@ from navmem_lab.stats import (
     wilson_interval,
 )
 from navmem_lab.sweeps import (
+    PROBE_SECONDS_PER_DECISION,
     RUN_SECONDS_PER_DECISION,
     SCHEDULER_PROTOCOLS,
     SWEEP_EXPERIMENTS,
@@ -264,6 +266,7 @@ from navmem_lab.sweeps import (
     local_executor,
     metric_value,
     parse_sweep_setting,
+    probe_rate,
     run_calls,
     run_decisions,
     saved_rows,
@@ -311,14 +314,15 @@ __all__ = [
     "make_view_data", "make_entry_views", "make_views_at", "views_rng", "TrainedPIM", "check_trained",
     "train_pim",
     # experiments
-    "reproduce", "QUICK_NOTE", "reproduce_time", "REPRODUCE_SECONDS", "REPRODUCE_PROBE",
+    "reproduce", "QUICK_NOTE", "reproduce_time", "REPRODUCE_SECONDS",
     "ablation", "evaluate_pim", "format_pim_evaluation",
     "nearest_neighbour_regions",
     # sweeps
     "SWEEP_EXPERIMENTS", "SWEEP_METRICS", "SWEEP_FORMATS", "SWEEP_TIMING", "parse_sweep_setting", "SweepSpec",
     "sweep_run", "learned_after", "local_executor", "dask_executor", "SweepResult", "sweep",
     "sweep_table", "format_sweep_table", "RUN_SECONDS_PER_DECISION", "TEST_DECISIONS", "run_decisions",
-    "seconds_per_decision", "sweep_time", "format_duration", "help_time", "SWEEP_VIEWS", "SWEEP_INTERVALS",
+    "seconds_per_decision", "probe_rate", "PROBE_SECONDS_PER_DECISION",
+    "sweep_time", "format_duration", "help_time", "SWEEP_VIEWS", "SWEEP_INTERVALS",
     "sweep_fields", "metric_value", "SCHEDULER_PROTOCOLS", "check_scheduler",
     "check_sweep_output", "default_workers", "run_calls", "saved_rows",
     # stats
@@ -348,7 +352,7 @@ __all__ = [
     "plot_view_classes", "plot_sweep", "plot_curves", "plot_upper", "plot_aliasing", "plot_view", "belief_image",
     "plot_belief_steps", "add_notebook_pictures", "close_figures", "top_view",
     # demo
-    "train_robot", "demo", "HOLD_LAST_FRAME",
+    "train_robot", "train_robot_time", "TRAIN_ROBOT_SECONDS", "demo", "HOLD_LAST_FRAME",
     "route_pilot", "pilot_action", "walk",
     # model files
     "check_writable", "atomic_write", "PIM_FORMAT", "PIM_VERSION", "LEARNER_FORMAT", "LEARNER_VERSION",

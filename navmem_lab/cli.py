@@ -44,7 +44,7 @@ from navmem_lab.benchmarks import (
     soak,
 )
 from navmem_lab.curves import CURVE_BUDGETS, LEARNING_EXPERIMENTS, learning_curves, learning_spec, upper_level_curves
-from navmem_lab.demos import demo
+from navmem_lab.demos import demo, train_robot_time
 from navmem_lab.diagnostics import aliasing, dyna_steps, format_aliasing, format_upper_aliasing, upper_aliasing
 from navmem_lab.experiments import (
     QUICK_NOTE,
@@ -78,6 +78,7 @@ from navmem_lab.plots import (
 )
 from navmem_lab.progress import Progress, progress_bar
 from navmem_lab.sweeps import (
+    PROBE_SECONDS_PER_DECISION,
     RUN_SECONDS_PER_DECISION,
     SWEEP_EXPERIMENTS,
     SWEEP_METRICS,
@@ -285,7 +286,11 @@ def _add_demo(sub) -> None:
     q.add_argument("--start", help="region to start in (default: one end of the map's longest route)")
     q.add_argument("--target", help="region to reach (default: the other end)")
     q.add_argument("--steps", type=int, default=3000, help="most physics steps of 0.1 s (default: 3000)")
-    q.add_argument("--train", action="store_true", help="train a robot quickly, even if one is bundled")
+    at = lambda *budget: format_duration(train_robot_time(*budget, per_decision=PROBE_SECONDS_PER_DECISION)[0])
+    q.add_argument("--train", action="store_true",
+                   help=f"train a robot quickly, even if one is bundled ({at(1000)} on the project's 2-core "
+                   f"machine with the defaults, {at(10_000, 20)} with --iterations 10000 --keep-best 20; it "
+                   "prints its own estimate)")
     q.add_argument("--iterations", type=int, default=1000,
                    help="decisions of learning a behaviour when training (default: 1000)")
     q.add_argument("--keep-best", type=int, default=0, metavar="N",

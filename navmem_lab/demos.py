@@ -54,6 +54,7 @@ from navmem_lab.model_files import (
 )
 from navmem_lab.plots import behaviour_colour, belief_image, close_figures, top_view
 from navmem_lab.progress import progress_bar
+from navmem_lab.sweeps import PROBE_SECONDS_PER_DECISION, TEST_DECISIONS, format_duration, probe_rate
 from navmem_lab.training import PIMDataSettings, train_pim
 
 if TYPE_CHECKING:
@@ -96,6 +97,28 @@ def walk(world: World, route: Sequence, max_steps: int = 2000, reach: float = 0.
                 return
             yield world.step(pilot_action(world.pose, target))
             steps += 1
+
+
+TRAIN_ROBOT_SECONDS = (5.9, 0.70e-3, 4.4)
+"""What `navmem demo --train` took on the project's 2-core machine, idle, at PROBE_SECONDS_PER_DECISION
+(its defaults: 20 s): (seconds for the image module of 60 views a region, seconds a decision of a
+behaviour learning through the true view, its keep_best tests included, seconds for the task and its
+pictures)."""
+
+
+def train_robot_time(iterations: int = 1000, keep_best: int = 0, behaviours: int = 15,
+                     per_decision: float | None = None) -> tuple:
+    """(seconds, a line saying so) that demo --train will take here: TRAIN_ROBOT_SECONDS for ``behaviours``
+    behaviours of ``iterations`` decisions each and their keep_best tests (TEST_DECISIONS each), scaled
+    by a decision's time measured now (``per_decision``, default probe_rate()) against
+    PROBE_SECONDS_PER_DECISION."""
+    pim, per, task = TRAIN_ROBOT_SECONDS
+    decisions = behaviours * (iterations + keep_best * (iterations // 1000) * TEST_DECISIONS)
+    rate = probe_rate() if per_decision is None else per_decision
+    seconds = (pim + per * decisions + task) * rate / PROBE_SECONDS_PER_DECISION
+    return seconds, (f"estimated time: {format_duration(seconds)} ({behaviours} behaviours of {iterations:,} "
+                     f"decisions{f' and {keep_best} validation tests every 1,000' if keep_best else ''}, "
+                     f"{1e3 * rate:.2f} ms a decision measured now)")
 
 
 def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, keep_best: int = 0,
@@ -292,12 +315,12 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
     """A trained robot on a whole navigation task: an animated GIF and a summary PNG in ``out_dir``.
 
     The robot is the one navmem ships for the map (bundled_robot; or the file ``robot``), whose
-    behaviours learned 10,000 decisions each: load_robot trains its small image module again in
-    a few seconds. A ``robot`` file that is missing, of another kind or stale is an error (never
+    behaviours learned 10,000 decisions each: load_robot reads its whole image module (a version-1
+    file's is trained again). A ``robot`` file that is missing, of another kind or stale is an error (never
     silently another robot). When no robot is bundled, when the bundled one no longer fits the
-    code (the progress says why) or with train=True, train_robot learns one quickly
-    (``per_region`` views a region for the image module, ``iterations`` decisions a behaviour,
-    ``seed``, ``keep_best``); ``save_to`` keeps it (save_robot), and is refused before any work
+    code (the progress says why) or with train=True, train_robot learns one quickly, after the estimate
+    of its time (train_robot_time) (``per_region`` views a region for the image module, ``iterations``
+    decisions a behaviour, ``seed``, ``keep_best``); ``save_to`` keeps it (save_robot), and is refused before any work
     if it names a file that is not a trained robot.
     Then the Coordinator takes it from ``start`` to ``target`` (by default the ends
     of the map's longest shortest route), seeing through its cameras: the class of region from
@@ -343,7 +366,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
         read_model_file(path, ROBOT_FORMAT, ROBOT_VERSION, "trained robot",
                          "give a file from `navmem demo --save-robot`, or leave out --robot", lambda a: None)
     if path is not None:
-        say(f"loading the robot {path.name}: its image module learns again (a few seconds)")
+        say(f"loading the robot {path.name}")
         try:
             pim, learners = load_robot(path, m, progress=None)
             source = f"loaded from {path.name}"
@@ -355,6 +378,7 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
                 raise NavmemError(f"{err} ({lasting}, or leave out --robot)") from None
             say(f"the bundled robot does not fit: {err}: training a robot quickly instead ({lasting})")
     if learners is None:
+        say(train_robot_time(iterations, keep_best, sum(1 for b in behaviour_registry() if scenarios(m, b)))[1])
         pim, learners = train_robot(m, iterations, seed, per_region, keep_best, say)
         source = f"trained in {time.perf_counter() - t0:.0f} s"
     if save_to is not None:

@@ -50,13 +50,14 @@ from navmem_lab.plots import close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
 from navmem_lab.stats import bootstrap_interval, confusion_matrix, wilson_interval
 from navmem_lab.sweeps import (
+    PROBE_SECONDS_PER_DECISION,
     SweepResult,
     SweepSpec,
     default_workers,
     format_duration,
     learned_after,
+    probe_rate,
     run_calls,
-    seconds_per_decision,
     sweep,
     sweep_table,
 )
@@ -232,25 +233,22 @@ QUICK_NOTE = ("Quick budgets only check that the pipeline runs end to end: 400 d
 
 
 REPRODUCE_SECONDS = {"full": (50.0, 303.0), "quick": (5.3, 13.0)}
-"""What `reproduce` took on the project's 2-core machine, idle, on its 2 default workers, with
-REPRODUCE_PROBE seconds a decision measured: (seconds of its phases in one process: the image modules,
-their evaluation, the upper level learning; worker-seconds of the rest: the behaviours, the navigation
-tests, the memory ablation), for the full and the quick budgets."""
-REPRODUCE_PROBE = 0.205e-3
-"""seconds_per_decision(SweepSpec("memory")) on that machine when REPRODUCE_SECONDS were measured [s]."""
+"""What `reproduce` took on the project's 2-core machine, idle, on its 2 default workers, at
+PROBE_SECONDS_PER_DECISION: (seconds of its phases in one process: the image modules, their evaluation,
+the upper level learning; worker-seconds of the rest: the behaviours, the navigation tests, the memory
+ablation), for the full and the quick budgets."""
 
 
 def reproduce_time(quick: bool = False, workers: int | None = None, per_decision: float | None = None) -> tuple:
     """(seconds, a line saying so) that `reproduce` will take here: REPRODUCE_SECONDS, the worker-seconds
     over ``workers`` (one a core at most), scaled by a decision's time measured now (``per_decision``,
-    default the quicker of two seconds_per_decision of the memory ablation's first run, about 0.2 s: the
-    first in a process pays for the plugins' discovery) against REPRODUCE_PROBE."""
+    default probe_rate()) against PROBE_SECONDS_PER_DECISION."""
     if workers is not None:
         check_range("reproduce", "workers", workers, 1, 256, integer=True)
     alone, work = REPRODUCE_SECONDS["quick" if quick else "full"]
     n = min(default_workers() if workers is None else workers, os.cpu_count() or 1)
-    rate = min(seconds_per_decision(SweepSpec("memory")) for _ in range(2)) if per_decision is None else per_decision
-    seconds = (alone + work / n) * rate / REPRODUCE_PROBE
+    rate = probe_rate() if per_decision is None else per_decision
+    seconds = (alone + work / n) * rate / PROBE_SECONDS_PER_DECISION
     return seconds, (f"estimated time: {format_duration(seconds)} ({'quick' if quick else 'full'} budgets on {n} "
                      f"worker{'s' if n > 1 else ''}, {1e3 * rate:.2f} ms a decision measured now; it took "
                      f"{format_duration(alone + work / 2)} on the project's 2-core machine)")

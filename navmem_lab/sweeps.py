@@ -352,6 +352,17 @@ def seconds_per_decision(spec: SweepSpec, decisions: int = 300) -> float:
     return (time.perf_counter() - t0) / (decisions + 2 * TEST_DECISIONS)
 
 
+PROBE_SECONDS_PER_DECISION = 0.205e-3
+"""probe_rate() on the project's 2-core machine, idle, when the times of reproduce and of demo --train
+that their --help quotes were measured (REPRODUCE_SECONDS, TRAIN_ROBOT_SECONDS) [s]."""
+
+
+def probe_rate() -> float:
+    """How fast this machine learns now [s a decision]: the quicker of two seconds_per_decision of the
+    memory ablation's first run, about 0.2 s (the first in a process also pays for finding the plugins)."""
+    return min(seconds_per_decision(SweepSpec("memory")) for _ in range(2))
+
+
 def sweep_time(spec: SweepSpec, workers: int | None = None, per_decision: float | None = None) -> tuple:
     """(seconds, a line saying so) that the runs of ``spec`` will take on ``workers`` local processes
     (default: one a core), at ``per_decision`` [s] (default: measured now by seconds_per_decision)."""

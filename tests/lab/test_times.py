@@ -69,10 +69,10 @@ def test_reproduces_estimate_is_its_measured_run_over_the_workers_at_the_rate_no
     from navmem_lab import experiments
     real = experiments.REPRODUCE_SECONDS                     # measured: every figure filled in
     assert set(real) == {"full", "quick"} and all(a > 0 and w > 0 for a, w in real.values()) \
-        and experiments.REPRODUCE_PROBE > 0
+        and experiments.PROBE_SECONDS_PER_DECISION > 0
     monkeypatch.setattr(experiments, "REPRODUCE_SECONDS", {"full": (40.0, 300.0), "quick": (3.0, 10.0)})
     monkeypatch.setattr(experiments.os, "cpu_count", lambda: 2)
-    probe = experiments.REPRODUCE_PROBE
+    probe = experiments.PROBE_SECONDS_PER_DECISION
     assert experiments.reproduce_time(False, 2, probe)[0] == pytest.approx(40 + 300 / 2)
     assert experiments.reproduce_time(False, 1, probe)[0] == pytest.approx(40 + 300)
     assert experiments.reproduce_time(False, 8, probe)[0] == pytest.approx(40 + 300 / 2)    # 2 cores
@@ -85,3 +85,20 @@ def test_reproduces_estimate_is_its_measured_run_over_the_workers_at_the_rate_no
         cli.main(["reproduce", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "Time on the project's 2-core machine: about" in text and "prints its own estimate" in text
+
+
+def test_demo_trains_after_its_estimate_of_the_decisions_and_its_image_module(capsys):
+    """train_robot_time: the image module's seconds, a decision's seconds times the behaviours' learning
+    and keep_best tests, and the task's, scaled by the rate now; --help gives the 2-core machine's."""
+    from navmem_lab import demos
+    pim, per, task = demos.TRAIN_ROBOT_SECONDS
+    probe = demos.PROBE_SECONDS_PER_DECISION
+    assert demos.train_robot_time(1000, 0, 15, probe)[0] == pytest.approx(pim + per * 15_000 + task)
+    assert demos.train_robot_time(10_000, 20, 2, 2 * probe)[0] == pytest.approx(
+        2 * (pim + per * 2 * (10_000 + 20 * 10 * TEST_DECISIONS) + task))
+    said = format_duration(pim + per * 15_000 + task)
+    assert demos.train_robot_time(1000, 0, 15, probe)[1].startswith(f"estimated time: {said} (15 behaviours")
+    with pytest.raises(SystemExit):
+        cli.main(["demo", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"({said} on the project's 2-core machine with the defaults" in text and "prints its own estimate" in text
