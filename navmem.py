@@ -1021,7 +1021,7 @@ class World:
         """True where a disk of radius r [m] centred at (x, y) touches no wall (the robot's body: is_free)."""
         c, rows = self._cell, self._rows
         iy, ix = math.floor(y / c), math.floor(x / c)
-        if 0 <= iy < len(rows) and 0 <= ix < len(rows[0]) and self._room[iy][ix] > r:
+        if 0 <= iy < len(rows) and 0 <= ix < len(rows[0]) and self._room[iy][ix] > r >= 0:
             return True                             # the usual case, away from the walls
         r2 = r * r
         for iy in range(math.floor((y - r) / c), math.floor((y + r) / c) + 1):
@@ -1362,19 +1362,22 @@ def cast_rays(grid: np.ndarray, cell: float, ox, oy, dx, dy) -> RayHits:
 
     Vectorised over rays: the crossings of every ray with the grid lines x = k*cell and
     y = k*cell are (rays x crossings) arrays; the first crossing with a wall cell behind it, in
-    either family, is the hit (the map's outer ring is wall). Up to 8 rays go one at a time in
-    plain Python (_first_wall_of_one), to the same bits.
+    either family, is the hit (the map's outer ring is wall). Up to 8 rays on a grid of at most 256
+    cells a side go one at a time in plain Python (_first_wall_of_one), to the same bits.
     """
     dx, dy = np.asarray(dx, float).ravel(), np.asarray(dy, float).ravel()
     n = dx.size
-    if n <= 8:
-        (h, w), flat, hits = grid.shape, np.asarray(grid, dtype=np.uint8).tobytes(), []
-        for x0, y0, ddx, ddy in zip(*(v.ravel().tolist() for v in np.broadcast_arrays(ox, oy, dx, dy))):
-            tx, ax, bx = _first_wall_of_one(flat, cell, x0, y0, ddx, ddy, 1, w, max(w, h) + 1)
-            ty, ay, by = _first_wall_of_one(flat, cell, y0, x0, ddy, ddx, w, 1, max(w, h) + 1)
-            hits.append((ty, by, ay, 1, x0 + ty * ddx) if ty < tx else (tx, ax, bx, 0, y0 + tx * ddy))
-        return RayHits(*(np.array(c, dtype=t).reshape(n) for c, t in
-                         zip(zip(*hits) if hits else [()] * 5, (float, np.intp, np.intp, np.int8, float))))
+    if n <= 8 and max(grid.shape) <= 256:       # (a NaN, an infinity or an overflow goes the numpy way)
+        (h, w), flat, hits, cell = grid.shape, np.asarray(grid, dtype=np.uint8).tobytes(), [], float(cell)
+        try:
+            for x0, y0, ddx, ddy in zip(*(v.ravel().tolist() for v in np.broadcast_arrays(ox, oy, dx, dy))):
+                tx, ax, bx = _first_wall_of_one(flat, cell, x0, y0, ddx, ddy, 1, w, max(w, h) + 1)
+                ty, ay, by = _first_wall_of_one(flat, cell, y0, x0, ddy, ddx, w, 1, max(w, h) + 1)
+                hits.append((ty, by, ay, 1, x0 + ty * ddx) if ty < tx else (tx, ax, bx, 0, y0 + tx * ddy))
+            return RayHits(*(np.array(c, dtype=t).reshape(n) for c, t in
+                             zip(zip(*hits) if hits else [()] * 5, (float, np.intp, np.intp, np.int8, float))))
+        except (ValueError, OverflowError):
+            pass
     # Both families at once: first every ray against x-lines, then against y-lines;
     # "a" is the coordinate across the lines, "b" the one along them.
     o = np.empty((2, 2, n))                       # [family][a, b]
@@ -3619,7 +3622,7 @@ class BehaviourLearner:
         if self.live_q is not None:                     # learning goes on from the live table
             self.q, self.live_q = self.live_q, None
         goal, new = self.iterations + iterations, []
-        self.asked = max(self.asked, self.iterations) + iterations
+        self.asked = goal
         while self.iterations < goal:
             region, entry, exit = self._start(self.rng)
             act = run_activation(self.world, self.behaviour, self.q, self.perceive, region, entry, exit, self.rng,
@@ -3663,7 +3666,7 @@ class BehaviourLearner:
         return sum(a.outcome in SUCCESS_OUTCOMES for a in self.test(activations, seed)) / activations
 
     def __repr__(self):
-        asked = f" ({self.asked} asked: an activation is never cut)" if 0 < self.asked != self.iterations else ""
+        asked = f" ({self.asked} asked: an activation is never cut)" if 0 < self.asked < self.iterations else ""
         return (f"BehaviourLearner({self.behaviour.name!r}, {self.iterations} iterations{asked}, "
                 f"{len(self.history)} activations, table {self.q.shape})")
 

@@ -521,7 +521,8 @@ def _cmd_behaviours(args) -> int:
 def _cmd_reproduce(args) -> int:
     check_range("reproduce", "seed", args.seed, 0, None, integer=True)
     say = Progress(args.quiet)
-    say(reproduce_time(args.quick, args.workers)[1])
+    if not args.quiet:                              # the estimate's probe costs a fifth of a second
+        say(reproduce_time(args.quick, args.workers)[1])
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
     mine, worker = info["peak_mb"]

@@ -378,7 +378,8 @@ def demo(out_dir, map_name: str = "paper", seed: int = 0, iterations: int = 1000
                 raise NavmemError(f"{err} ({lasting}, or leave out --robot)") from None
             say(f"the bundled robot does not fit: {err}: training a robot quickly instead ({lasting})")
     if learners is None:
-        say(train_robot_time(iterations, keep_best, sum(1 for b in behaviour_registry() if scenarios(m, b)))[1])
+        if progress:                                # the estimate's probe costs a fifth of a second
+            say(train_robot_time(iterations, keep_best, sum(1 for b in behaviour_registry() if scenarios(m, b)))[1])
         pim, learners = train_robot(m, iterations, seed, per_region, keep_best, say)
         source = f"trained in {time.perf_counter() - t0:.0f} s"
     if save_to is not None:

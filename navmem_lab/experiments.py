@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import sys
 import time
 from collections.abc import Sequence
@@ -246,7 +245,7 @@ def reproduce_time(quick: bool = False, workers: int | None = None, per_decision
     if workers is not None:
         check_range("reproduce", "workers", workers, 1, 256, integer=True)
     alone, work = REPRODUCE_SECONDS["quick" if quick else "full"]
-    n = min(default_workers() if workers is None else workers, os.cpu_count() or 1)
+    n = min(default_workers() if workers is None else workers, default_workers())       # one a core at most
     rate = probe_rate() if per_decision is None else per_decision
     seconds = (alone + work / n) * rate / PROBE_SECONDS_PER_DECISION
     return seconds, (f"estimated time: {format_duration(seconds)} ({'quick' if quick else 'full'} budgets on {n} "

@@ -51,6 +51,7 @@ from navmem import (
     places,
 )
 from navmem_lab.diagnostics import arrival_yardstick, map_minimum
+from navmem_lab.progress import progress_bar
 from navmem_lab.stats import confusion_matrix, mean_interval, wilson_interval
 from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
@@ -81,27 +82,34 @@ def _one_task(coordinator: Coordinator, known: bool, rng, minimum: dict, far: bo
             "shortest": hops[target.label], "drivable": coordinator.route_length(start.label, entry, target.label)}
 
 
-def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: int = 0) -> list:
+def navigation_tasks(coordinator: Coordinator, known: bool, tasks: int, seed: int = 0, done=None) -> list:
     """``tasks`` navigation tasks from random starts (region and side) to random other regions, each
     a dict: start, entry, target, known, success, activations, shortest (region crossings of the
     shortest route), drivable (of the shortest route the behaviours can drive from that start and
     side, Coordinator.route_length: none leaves by its entry but a turn-back), localised (crossings
     until the belief was certain and right, None if never), minimum (the fewest the map needs from
     that start: 0 when known), within (localised <= minimum + 2), and stopped, false_arrival, timeout,
-    restarts and crossings (as run_tasks gives them)."""
+    restarts and crossings (as run_tasks gives them). ``done()``, if given, is called as each task ends."""
     check_range("navigation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 12, known])
     minimum = map_minimum(coordinator.map)
-    return [_one_task(coordinator, known, rng, minimum, far=False) for _ in range(tasks)]
+    return [_done(_one_task(coordinator, known, rng, minimum, far=False), done) for _ in range(tasks)]
 
 
-def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0) -> list:
+def localisation_tasks(coordinator: Coordinator, tasks: int, seed: int = 0, done=None) -> list:
     """Like navigation_tasks from unknown starts, with targets among the regions farthest from the start:
     a task then lasts long enough to show when the robot became sure of its place."""
     check_range("localisation_tasks", "tasks", tasks, 1, 100_000, integer=True)
     rng = np.random.default_rng([seed, 13])
     minimum = map_minimum(coordinator.map)
-    return [_one_task(coordinator, False, rng, minimum, far=True) for _ in range(tasks)]
+    return [_done(_one_task(coordinator, False, rng, minimum, far=True), done) for _ in range(tasks)]
+
+
+def _done(row, done):
+    """``row``, once ``done()`` (a progress bar's step, or None) has been told."""
+    if done is not None:
+        done()
+    return row
 
 
 def summarise_tasks(rows: list) -> dict:
@@ -166,7 +174,7 @@ class _Recording:
         return self._perceive.class_of_region(world, entry)
 
 
-def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split: str = "train") -> dict:
+def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split: str = "train", done=None) -> dict:
     """The frames the coordinator reads the class of region from, taken on the robot's own
     trajectories over ``tasks`` navigation tasks (half from known starts, half from unknown ones;
     random stream (seed, split)). With CoordinatorSettings.region_look "facing_in" (the default),
@@ -212,7 +220,7 @@ def trajectory_frames(coordinator: Coordinator, tasks: int, seed: int = 0, split
         coordinator.perceive = _Recording(perceive, looked)
     try:
         for k in range(tasks):
-            coordinator.navigate(known=k % 2 == 0, rng=rng, watch=None if facing else watch)
+            _done(coordinator.navigate(known=k % 2 == 0, rng=rng, watch=None if facing else watch), done)
     finally:
         coordinator.perceive = perceive
     return {"poses": np.array(out["poses"], float).reshape(-1, 3), "region": np.array(out["region"], np.int64),
@@ -267,7 +275,8 @@ def trajectory_region_classifier(robot: tuple, map="paper", seed: int = 0, tasks
     k = recorder.settings.region_frames if recorder.settings.region_look == "past_border" else 1
     frames, views = {}, {}
     for split, count in zip(_SPLITS, (tasks, tasks // 3, tasks // 3)):
-        frames[split] = trajectory_frames(recorder, count, seed, split)
+        with progress_bar(progress, count, f"map {m.name}, seed {seed}: {split} trajectories", "task") as bar:
+            frames[split] = trajectory_frames(recorder, count, seed, split, done=bar.step)
         f = frames[split]
         views[split] = make_views_at(here.cameras, f["poses"], f["region"], f["place_class"],
                                      np.random.default_rng([seed, 22, _SPLITS.index(split)]), pim.data,
@@ -377,7 +386,7 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
         for seed in seeds:
             t0 = time.perf_counter()
             if views == "trajectory":
-                on_paths = trajectory_region_classifier(robot, m, seed, trajectory_tasks)
+                on_paths = trajectory_region_classifier(robot, m, seed, trajectory_tasks, progress=progress)
                 module, confusion = on_paths.pop("pim"), on_paths.pop("vote_confusion")
             else:
                 trained = train_pim(m, seed=seed, data=data, camera=pim.cameras.settings)
@@ -385,9 +394,11 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
             ev = evaluate_pim(module, seed=seed + 1000)
             perceive = PIMPerception(module, region="pim", view="cameras")
             coordinator = Coordinator(m, learners, perceive, seed=seed, confusion=confusion)
-            rows = {"known": navigation_tasks(coordinator, True, tasks, seed),
-                    "unknown": navigation_tasks(coordinator, False, tasks, seed),
-                    "localise": localisation_tasks(coordinator, localise, seed)}
+            with progress_bar(progress, 2 * tasks + localise, f"map {m.name}, seed {seed}: navigation and "
+                              "localisation tasks", "task") as bar:
+                rows = {"known": navigation_tasks(coordinator, True, tasks, seed, bar.step),
+                        "unknown": navigation_tasks(coordinator, False, tasks, seed, bar.step),
+                        "localise": localisation_tasks(coordinator, localise, seed, bar.step)}
             for key, value in rows.items():
                 pooled[key] += value
             reads = coordinator.reads

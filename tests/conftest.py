@@ -21,7 +21,6 @@ import importlib.util
 import inspect
 import os
 import runpy
-import sys
 from pathlib import Path
 
 import pytest
@@ -32,14 +31,9 @@ import navmem_lab
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-# A grading run (--impl) collects none of the property tests: it leaves hypothesis unimported, a second
-# saved in each of the many runs test_grading starts.
-if "--impl" not in sys.argv:
-    from hypothesis import settings
-
-    settings.register_profile("repeatable", derandomize=True, database=None)
-    settings.register_profile("explore")
-    settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
+# Hypothesis and its profiles come with the property tests' files (tests/properties.py): a grading run
+# (--impl), which collects none of them, leaves it unimported, a second saved in each of the many runs
+# test_grading starts.
 
 
 def pytest_addoption(parser):

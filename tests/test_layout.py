@@ -98,8 +98,9 @@ SECTION_BUDGETS = {"preamble": 100, "0. Errors and checks": 100, "1. Map": 660, 
 # the relative sides, which moved there).
 # 4,100 until issue 23 made learning quicker, to the same bits: a few rays (the ground truth's three a
 # decision) cast one at a time in plain Python (+28 lines, Stereo cameras), each cell's room from the walls
-# so that is_clear skips its loop away from them (+8, World and robot), the band medians in two calls (+4).
-MAX_LINES = 4145
+# so that is_clear skips its loop away from them (+8, World and robot), the band medians in two calls (+4),
+# and a learner's count of the decisions it was asked for (+2, Behaviours).
+MAX_LINES = 4150
 
 
 def section_lengths(text: str) -> dict:

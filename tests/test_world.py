@@ -4,8 +4,7 @@ import math
 import numpy as np
 import pytest
 from helpers import clearance
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from properties import given, settings, st
 
 import navmem
 from navmem import Pose, World, class_of_contact, differential_drive, integrate_pose

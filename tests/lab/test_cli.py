@@ -406,6 +406,7 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         assert ("to resume, run: " in last) == (" kept nothing" not in last), last
         if k == 0:
             assert "behaviours' checkpoints in" in last and "to resume, run: navmem reproduce" in last, last
+            assert "] estimated time: about " in first.splitlines()[0], first       # before any work
     assert all(stopped[1::2]) and all(stopped[0:4:2]), stopped
     told = " ".join(said)
     assert "resuming the run in" in told, told         # a resumed run says so

@@ -100,6 +100,8 @@ def test_the_demo_trains_quickly_when_its_bundled_robot_is_stale(tmp_path, small
     assert any("the bundled robot does not fit: " in m and "this robot is stale: the camera settings changed since "
                "it was made: training a robot quickly instead" in m for m in said)
     assert any(m.startswith("behaviour 1/") for m in said) and info["robot"].startswith("trained in")
+    estimate = [k for k, m in enumerate(said) if m.startswith("estimated time: about ")]
+    assert estimate and estimate[0] < min(k for k, m in enumerate(said) if "views" in m)     # before the training
     assert info["steps"] == 40 and info["stopped"] and not info["reached"]
     with Image.open(info["gif"]) as im:
         assert im.n_frames == info["frames"] >= 8 and im.size[0] > 500

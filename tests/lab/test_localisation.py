@@ -304,3 +304,18 @@ def test_the_belief_step_on_a_big_alike_maze_is_in_proportion_to_its_places():
     assert all(m.hops(m.regions[0].label).get(r.label) is not None for r in m.regions)     # one maze, connected
     r = lab.bench_belief(12, steps=5, dense=False)
     assert r["places"] == len(navmem.places(m)) and r["step_ms"] > 0 and r["dense_build_s"] is None
+
+
+def test_localisation_shows_progress_in_every_phase():
+    """navmem localisation's long phases each show their count as they go: the trajectories the Region
+    Classifier learns from (train, val, test), then the navigation and localisation tasks; a small robot
+    on the loop map, one task of each kind."""
+    robot = lab.train_robot("loop", iterations=200, seed=1, per_region=10)
+    said = []
+    lab.localisation_figures(robot, maps=("loop",), seeds=(0,), tasks=1, localise=1, trajectory_tasks=3,
+                             progress=said.append)
+    for split, n in (("train", 3), ("val", 1), ("test", 1)):
+        assert [m for m in said if f"seed 0: {split} trajectories: " in m][-1].endswith(f"{n}/{n}"), said
+    counts = [m.rsplit(" ", 1)[1] for m in said if "seed 0: navigation and localisation tasks: " in m]
+    assert counts == ["1/3", "2/3", "3/3"], said
+    assert said[-1].startswith("map loop, seed 0: on held-out trajectories")

@@ -71,7 +71,7 @@ def test_reproduces_estimate_is_its_measured_run_over_the_workers_at_the_rate_no
     assert set(real) == {"full", "quick"} and all(a > 0 and w > 0 for a, w in real.values()) \
         and experiments.PROBE_SECONDS_PER_DECISION > 0
     monkeypatch.setattr(experiments, "REPRODUCE_SECONDS", {"full": (40.0, 300.0), "quick": (3.0, 10.0)})
-    monkeypatch.setattr(experiments.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(experiments, "default_workers", lambda: 2)
     probe = experiments.PROBE_SECONDS_PER_DECISION
     assert experiments.reproduce_time(False, 2, probe)[0] == pytest.approx(40 + 300 / 2)
     assert experiments.reproduce_time(False, 1, probe)[0] == pytest.approx(40 + 300)
