@@ -136,6 +136,7 @@ from navmem_lab.experiments import (
     QUICK_NOTE,
     REPRODUCE_SECONDS,
     ablation,
+    check_reproduce_output,
     evaluate_pim,
     format_pim_evaluation,
     nearest_neighbour_regions,
@@ -314,7 +315,7 @@ __all__ = [
     "make_view_data", "make_entry_views", "make_views_at", "views_rng", "TrainedPIM", "check_trained",
     "train_pim",
     # experiments
-    "reproduce", "QUICK_NOTE", "reproduce_time", "REPRODUCE_SECONDS",
+    "reproduce", "QUICK_NOTE", "reproduce_time", "REPRODUCE_SECONDS", "check_reproduce_output",
     "ablation", "evaluate_pim", "format_pim_evaluation",
     "nearest_neighbour_regions",
     # sweeps

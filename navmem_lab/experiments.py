@@ -253,6 +253,34 @@ def reproduce_time(quick: bool = False, workers: int | None = None, per_decision
                      f"{format_duration(alone + work / 2)} on the project's 2-core machine)")
 
 
+def check_reproduce_output(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False) -> tuple:
+    """What `reproduce` checks before any work, writing nothing: the folder (not a file), and the run
+    stamp of an earlier run into it (readable, with this run's settings: the tables in out/tables are
+    checkpoints, and an interrupted run resumes from them). Returns (folder, stamp, its PIMDataSettings,
+    (iterations, tests, tasks, keep))."""
+    out = Path(out_dir)
+    check_range("reproduce", "seed", seed, 0, None, integer=True)
+    if out.exists() and not out.is_dir():
+        raise NavmemError(f"{out} is a file: reproduce writes into a folder; give a new folder's name")
+    budgets = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
+    data = PIMDataSettings(per_region=10, val_per_region=5, test_per_region=5) if quick else PIMDataSettings()
+    run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__,
+           "camera_settings": dataclasses.asdict(CameraSettings()), "view_settings": dataclasses.asdict(ViewSettings()),
+           "pim_data": dataclasses.asdict(data)}
+    stamp = out / "run.json"
+    if stamp.exists():
+        try:
+            before = json.loads(stamp.read_text(encoding="utf-8"))
+        except (ValueError, OSError):
+            raise NavmemError(f"{stamp} is not a navmem run stamp (damaged?); write into a new folder") from None
+        run = json.loads(json.dumps(run))                       # as it reads back (tuples become lists)
+        if before != run:
+            other = sorted(k for k in set(before) | set(run) if before.get(k) != run.get(k))
+            raise NavmemError(f"{out} holds a run with other settings (it differs in {', '.join(other)}: "
+                              f"{json.dumps({k: before.get(k) for k in other})}); write into a new folder")
+    return out, run, data, budgets
+
+
 def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False, progress=None,
               workers: int | None = None) -> dict:
     """The paper's experiments in one run: train the image module, learn the fifteen behaviours,
@@ -271,29 +299,9 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     """
     workers = default_workers() if workers is None else workers
     check_range("reproduce", "workers", workers, 1, 256, integer=True)
-    out = Path(out_dir)
-    check_range("reproduce", "seed", seed, 0, None, integer=True)
-    if out.exists() and not out.is_dir():
-        raise NavmemError(f"{out} is a file: reproduce writes into a folder; give a new folder's name")
+    out, run, data, (iterations, tests, tasks, keep) = check_reproduce_output(out_dir, quick, seed, cameras)
     out.mkdir(parents=True, exist_ok=True)
-    # The tables in out/tables are checkpoints: run again into the same folder, an interrupted
-    # run resumes where it stopped. They must come from the same kind of run, though.
-    iterations, tests, tasks, keep = (400, 3, 2, 2) if quick else (10_000, 40, 50, 20)
-    data = PIMDataSettings(per_region=10, val_per_region=5, test_per_region=5) if quick else PIMDataSettings()
-    run = {"seed": seed, "quick": quick, "cameras": cameras, "navmem": __version__,
-           "camera_settings": dataclasses.asdict(CameraSettings()), "view_settings": dataclasses.asdict(ViewSettings()),
-           "pim_data": dataclasses.asdict(data)}
     stamp = out / "run.json"
-    if stamp.exists():
-        try:
-            before = json.loads(stamp.read_text(encoding="utf-8"))
-        except (ValueError, OSError):
-            raise NavmemError(f"{stamp} is not a navmem run stamp (damaged?); write into a new folder") from None
-        run = json.loads(json.dumps(run))                       # as it reads back (tuples become lists)
-        if before != run:
-            other = sorted(k for k in set(before) | set(run) if before.get(k) != run.get(k))
-            raise NavmemError(f"{out} holds a run with other settings (it differs in {', '.join(other)}: "
-                              f"{json.dumps({k: before.get(k) for k in other})}); write into a new folder")
     atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
     say = progress or (lambda message: None)
     t0 = time.perf_counter()
