@@ -390,7 +390,7 @@ def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tm
         rows = tmp_path / "rows.csv"
         while k == 1 and proc.poll() is None and (not rows.exists() or rows.read_text().count("\n") < 2):
             time.sleep(0.02)                            # the first sweep: once a row is kept (to resume)
-        time.sleep(rng.uniform(0.0, 4.0) if k % 2 == 0 else rng.uniform(0.0, 2.5))
+        time.sleep(rng.uniform(0.0, 3.0) if k % 2 == 0 else rng.uniform(0.0, 2.5))      # reproduce --quick: 12 s
         os.killpg(proc.pid, signal.SIGINT)
         out, err = proc.communicate(timeout=120)
         err = first + err
