@@ -998,13 +998,6 @@ class World:
                               f"cell ({ms.cell_size / 2:g} m), so dt < {ms.cell_size / 2 / fastest:g}")
         self._rows = [bytes(row) for row in self.map.grid]      # pure-Python lookups are fastest here
         self._cell = ms.cell_size
-        # Room of each cell: a little less than the distance from it to the nearest wall cell (off the grid
-        # is wall), at most 4 cells: a disk whose centre's cell has more room than its radius is clear.
-        walls, (h, w), room = np.pad(self.map.grid != 0, 4, constant_values=True), self.map.grid.shape, 4.0
-        for dy, dx in [(dy, dx) for dy in range(-4, 5) for dx in range(-4, 5)]:
-            gap = math.hypot(max(0, abs(dy) - 1), max(0, abs(dx) - 1))          # [cells] to a wall that far
-            room = np.minimum(room, np.where(walls[4 + dy:4 + dy + h, 4 + dx:4 + dx + w], gap, 4.0))
-        self._room = (np.broadcast_to(room, (h, w)) * ms.cell_size - 1e-9).tolist()
         self.moves = [differential_drive(a, b, self.robot.wheel_base) for a, b in ACTIONS.values()]
         """(v [m/s], omega [rad/s]) of every action, in ACTION_NAMES' order."""
         self._cameras = None
@@ -1020,9 +1013,6 @@ class World:
     def is_clear(self, x: float, y: float, r: float) -> bool:
         """True where a disk of radius r [m] centred at (x, y) touches no wall (the robot's body: is_free)."""
         c, rows = self._cell, self._rows
-        iy, ix = math.floor(y / c), math.floor(x / c)
-        if 0 <= iy < len(rows) and 0 <= ix < len(rows[0]) and self._room[iy][ix] > r >= 0:
-            return True                             # the usual case, away from the walls
         r2 = r * r
         for iy in range(math.floor((y - r) / c), math.floor((y + r) / c) + 1):
             if iy < 0 or iy >= len(rows):

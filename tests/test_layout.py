@@ -89,7 +89,7 @@ def test_navmem_py_never_names_the_lab():
 # docstring, the imports and __all__), so that the file cannot grow again unnoticed: a part that
 # must grow says so here, in a change someone reviews. The budgets leave each part a few lines;
 # the whole file is held to MAX_LINES besides, so that one part grows only where another shrinks.
-SECTION_BUDGETS = {"preamble": 100, "0. Errors and checks": 100, "1. Map": 660, "2. World and robot": 356,
+SECTION_BUDGETS = {"preamble": 100, "0. Errors and checks": 100, "1. Map": 660, "2. World and robot": 350,
                    "3. Stereo cameras": 390, "4. Processing Image Module": 745, "5. Learning core": 235,
                    "6. Memory": 265, "7. Behaviours": 280, "8. Coordinator": 1055}
 # 4,000 until issue 22 gave the upper level what it needs without a compass: the belief as one object
@@ -97,10 +97,9 @@ SECTION_BUDGETS = {"preamble": 100, "0. Errors and checks": 100, "1. Map": 660, 
 # read from it and the arrival it decides itself, +100 lines net (Memory +70, Coordinator +10, Map +15 for
 # the relative sides, which moved there).
 # 4,100 until issue 23 made learning quicker, to the same bits: a few rays (the ground truth's three a
-# decision) cast one at a time in plain Python (+28 lines, Stereo cameras), each cell's room from the walls
-# so that is_clear skips its loop away from them (+8, World and robot), the band medians in two calls (+4),
-# and a learner's count of the decisions it was asked for (+2, Behaviours).
-MAX_LINES = 4150
+# decision) cast one at a time in plain Python (+30 lines, Stereo cameras), the band medians in two calls
+# (+4), and a learner's count of the decisions it was asked for (+2, Behaviours).
+MAX_LINES = 4140
 
 
 def section_lengths(text: str) -> dict:

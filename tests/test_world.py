@@ -288,11 +288,10 @@ def _disk_is_clear(grid, cell, x, y, r):
 
 
 @pytest.mark.parametrize("name", sorted(navmem.bundled_maps()))
-def test_is_clear_with_its_room_per_cell_agrees_with_every_wall_cell_checked(name):
-    """World.is_clear answers away from the walls from each cell's room (a lower bound of the distance to
-    the nearest wall cell): on random points all over the grid, off it, on grid lines and a hair beside
-    them, with the robot's radius, the contact sensors' reach and random radii, it says what checking
-    every wall cell says."""
+def test_is_clear_agrees_with_every_wall_cell_checked(name):
+    """World.is_clear, which checks only the cells near the disk: on random points all over the grid, off
+    it, on grid lines and a hair beside them, with the robot's radius, the contact sensors' reach and
+    random radii, it says what checking every wall cell says."""
     world, rng = World(name, seed=0), np.random.default_rng(3)
     grid, c = world.map.grid, world.map.settings.cell_size
     h, w = grid.shape
