@@ -384,6 +384,12 @@ def _add_upper(sub) -> None:
     q.add_argument("--quiet", action="store_true", help="print no progress")
 
 
+def _localisation_help_time() -> str:
+    """What --help says localisation takes on the project's 2-core machine with its defaults."""
+    from navmem_lab.localisation import localisation_time
+    return format_duration(localisation_time(per_decision=PROBE_SECONDS_PER_DECISION)[0])
+
+
 def _add_localisation(sub) -> None:
     """The arguments of `navmem localisation`."""
     q = sub.add_parser("localisation", help="where am I? navigation and self-localisation figures over seeds",
@@ -393,7 +399,8 @@ def _add_localisation(sub) -> None:
                        "baseline; navigation from known and unknown starts; and localisation "
                        "tasks (far targets): crossings until the belief is certain and right, against the map's "
                        "own minimum. Prints a Markdown table per map (mean and range over seeds; pooled with "
-                       "Wilson intervals).",
+                       "Wilson intervals). Time on the project's 2-core machine with the defaults: "
+                       f"{_localisation_help_time()}; the command prints its own estimate before it starts.",
                        epilog="example: navmem localisation --seeds 5 --tasks 30 --localise 100 -o localisation.md")
     q.add_argument("--robot", metavar="FILE", help="a robot file (default: the bundled one)")
     q.add_argument("--maps", nargs="+", default=["paper", "paper-painted"], help="maps (default: paper paper-painted)")
@@ -772,7 +779,7 @@ def _print_report(text: str, out, end: str = "\n") -> None:
 def _cmd_localisation(args) -> int:
     from navmem_lab.localisation import format_localisation_figures, localisation_figures, localisation_inputs
     check_range("localisation", "seeds", args.seeds, 1, 1000, integer=True)
-    # tasks, localise and every map before the robot is loaded (its image module is trained again: seconds)
+    # tasks, localise and every map before the robot is loaded
     maps, seeds = localisation_inputs("localisation", args.maps, range(args.seeds), args.tasks, args.localise)
     out = check_writable(args.output) if args.output else None
     path = args.robot or bundled_robot("paper")

@@ -53,6 +53,7 @@ from navmem import (
 from navmem_lab.diagnostics import arrival_yardstick, map_minimum
 from navmem_lab.progress import progress_bar
 from navmem_lab.stats import confusion_matrix, mean_interval, wilson_interval
+from navmem_lab.sweeps import PROBE_SECONDS_PER_DECISION, format_duration, probe_rate
 from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
 
@@ -347,6 +348,30 @@ VIEW_SOURCES = ("trajectory", "entry")
 trajectories (trajectory_region_classifier) or views sampled on entering (train_pim's entry views)."""
 
 
+LOCALISATION_SECONDS = (0.204, 35.0, 0.245, 19.0)
+"""What `navmem localisation` took for one map and seed on the project's 2-core machine, idle, at
+PROBE_SECONDS_PER_DECISION (the paper map, the bundled robot): (seconds a trajectory task of the Region
+Classifier's frames, seconds to fit it and evaluate the module, seconds a navigation or localisation
+task, seconds to train the image module on entry views instead, with --views entry: reproduce's 15.4 s
+for the paper map's and 3.5 s for an evaluation). One map and seed took 279 s: 204 s of 1,000 trajectory
+tasks, 35 s to fit and evaluate, 39 s of 160 tasks."""
+
+
+def localisation_time(maps: int = 2, seeds: int = 3, tasks: int = 30, localise: int = 100, trajectory_tasks: int = 600,
+                      views: str = "trajectory", per_decision: float | None = None) -> tuple:
+    """(seconds, a line saying so) that localisation_figures will take here: LOCALISATION_SECONDS for
+    ``maps`` x ``seeds`` runs of (trajectory_tasks for training and a third as many each for validation
+    and test, or an image module on entry views) and 2 x ``tasks`` + ``localise`` tasks, scaled by a
+    decision's time measured now (``per_decision``, default probe_rate()) against
+    PROBE_SECONDS_PER_DECISION."""
+    trajectory, fit, task, entry = LOCALISATION_SECONDS
+    learn = (trajectory_tasks + 2 * (trajectory_tasks // 3)) * trajectory + fit if views == "trajectory" else entry
+    rate = probe_rate() if per_decision is None else per_decision
+    seconds = maps * seeds * (learn + (2 * tasks + localise) * task) * rate / PROBE_SECONDS_PER_DECISION
+    return seconds, (f"estimated time: {format_duration(seconds)} ({maps} map{'s' if maps > 1 else ''} x {seeds} "
+                     f"seed{'s' if seeds > 1 else ''}, {1e3 * rate:.2f} ms a decision measured now)")
+
+
 def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0, 1, 2), tasks: int = 30,
                          localise: int = 100, per_region: int | None = None, progress=None,
                          views: str = "trajectory", trajectory_tasks: int = 600) -> dict:
@@ -380,6 +405,8 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
     for m in loaded:                                      # a map the robot cannot drive fails now, not later
         Coordinator(m, learners, PIMPerception(pim, region="truth", view="cameras"))
     say = progress or (lambda message: None)
+    if progress and not getattr(progress, "quiet", False):      # every check passed: the time the rest takes
+        say(localisation_time(len(loaded), len(seeds), tasks, localise, trajectory_tasks, views)[1])
     out = {}
     for m in loaded:
         per_seed, pooled = [], {"known": [], "unknown": [], "localise": []}
@@ -391,7 +418,7 @@ def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0
             else:
                 trained = train_pim(m, seed=seed, data=data, camera=pim.cameras.settings)
                 module, confusion, on_paths = with_region_classifier(pim, trained), None, {}
-            ev = evaluate_pim(module, seed=seed + 1000)
+            ev = evaluate_pim(module, seed=seed + 1000, progress=progress)
             perceive = PIMPerception(module, region="pim", view="cameras")
             coordinator = Coordinator(m, learners, perceive, seed=seed, confusion=confusion)
             with progress_bar(progress, 2 * tasks + localise, f"map {m.name}, seed {seed}: navigation and "

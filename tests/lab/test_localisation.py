@@ -314,6 +314,7 @@ def test_localisation_shows_progress_in_every_phase():
     said = []
     lab.localisation_figures(robot, maps=("loop",), seeds=(0,), tasks=1, localise=1, trajectory_tasks=3,
                              progress=said.append)
+    assert said[0].startswith("estimated time: about ") and "1 map x 1 seed" in said[0]       # before any work
     for split, n in (("train", 3), ("val", 1), ("test", 1)):
         assert [m for m in said if f"seed 0: {split} trajectories: " in m][-1].endswith(f"{n}/{n}"), said
     counts = [m.rsplit(" ", 1)[1] for m in said if "seed 0: navigation and localisation tasks: " in m]

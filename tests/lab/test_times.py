@@ -102,3 +102,23 @@ def test_demo_trains_after_its_estimate_of_the_decisions_and_its_image_module(ca
         cli.main(["demo", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert f"({said} on the project's 2-core machine with the defaults" in text and "prints its own estimate" in text
+
+
+def test_localisations_estimate_is_its_phases_per_map_and_seed(capsys):
+    """localisation_time: per map and seed, the trajectory tasks (training and a third each for
+    validation and test) or the entry views' image module, the fit, and the tasks, at the rate now;
+    --help gives the 2-core machine's time with the defaults."""
+    from navmem_lab import localisation
+    trajectory, fit, task, entry = localisation.LOCALISATION_SECONDS
+    probe = localisation.PROBE_SECONDS_PER_DECISION
+    assert all(v > 0 for v in localisation.LOCALISATION_SECONDS)
+    one = (600 + 2 * 200) * trajectory + fit + (2 * 30 + 100) * task
+    assert localisation.localisation_time(2, 3, per_decision=probe)[0] == pytest.approx(6 * one)
+    assert localisation.localisation_time(1, 1, 10, 5, 300, per_decision=2 * probe)[0] == pytest.approx(
+        2 * ((300 + 2 * 100) * trajectory + fit + 25 * task))
+    assert localisation.localisation_time(1, 2, 30, 100, views="entry", per_decision=probe)[0] == pytest.approx(
+        2 * (entry + 160 * task))
+    with pytest.raises(SystemExit):
+        cli.main(["localisation", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"with the defaults: {format_duration(6 * one)}; the command prints its own estimate" in text
