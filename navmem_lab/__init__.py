@@ -344,7 +344,8 @@ __all__ = [
     "localisation_yardstick", "map_minimum", "arrival_yardstick",
     # localisation
     "navigation_tasks", "localisation_tasks", "summarise_tasks", "with_region_classifier",
-    "localisation_figures", "localisation_time", "LOCALISATION_SECONDS", "localisation_inputs", "format_localisation_figures", "trajectory_frames",
+    "localisation_figures", "localisation_time", "LOCALISATION_SECONDS",
+    "localisation_inputs", "format_localisation_figures", "trajectory_frames",
     "frame_votes", "TRAJECTORY_REGION", "trajectory_region_classifier", "VIEW_SOURCES",
     "with_trajectory_classifier", "UPPER_VARIANTS", "draw_tasks", "run_tasks", "summarise_upper",
     "paired_difference", "upper_level_figures", "format_upper_level_figures", "alike_maze", "bench_belief",
