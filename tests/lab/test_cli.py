@@ -371,13 +371,14 @@ def test_bench_prints_training_time_and_rates():
 def test_ctrl_c_at_random_moments_gives_one_line_and_the_command_that_resumes(tmp_path):
     """Ten Ctrl-Cs (SIGINT to the whole process group, as a terminal sends it) at seeded random moments
     of a quick reproduce and of a sweep on two worker processes, resumed into the same folder each time.
-    The sweep is far longer than its five runs together, so each is stopped mid-way; the quick reproduce
-    may end before a late one, but not before the first two."""
+    The sweep (2,000 runs, each about 0.1 s) is far longer than its five runs together, so each is stopped
+    mid-way, even on a machine twice as quick; the quick reproduce may end before a late one, but not
+    before the first two."""
     import random
     import signal
     rng = random.Random(14)
     commands = [["reproduce", "--quick", "--workers", "2", "-o", str(tmp_path / "run")],
-                ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "200", "--iterations", "300",
+                ["sweep", "memory", "--behaviours", "curve_turn_right", "--seeds", "1000", "--iterations", "300",
                  "--tests", "3", "--workers", "2", "-o", str(tmp_path / "rows.csv")]]
     said, stopped = [], []
     for k in range(10):
