@@ -775,13 +775,17 @@ def train_with_checkpoint(map, behaviour, iterations: int = 10_000, checkpoint=N
 
 def _render_check(m: Map, camera: CameraSettings) -> np.ndarray:
     """The 10x10 stereo pairs at the first three regions' centres, (3, 2, n, n, 3) uint8: a change of the
-    renderer or of the reduction changes them, and a version-2 robot's image module would read them wrong."""
-    cams = StereoCameras(m, camera)
-    views = [cams.render((*r.centre, 0.5)) for r in m.regions[:3]]
-    return np.array([[cams.reduce(v.left), cams.reduce(v.right)] for v in views], np.uint8)
+    renderer or of the reduction changes them, and a version-2 robot's image module would read them wrong.
+    Rendered once a process for each map's text and camera settings (a copy each time)."""
+    key = (map_text(m), m.settings, camera)
+    if key not in _RENDER_CHECKS:
+        cams = StereoCameras(m, camera)
+        views = [cams.render((*r.centre, 0.5)) for r in m.regions[:3]]
+        _RENDER_CHECKS[key] = np.array([[cams.reduce(v.left), cams.reduce(v.right)] for v in views], np.uint8)
+    return _RENDER_CHECKS[key].copy()
 
 
-_PHYSICS_CHECKS = {}
+_PHYSICS_CHECKS, _RENDER_CHECKS = {}, {}
 
 
 def _physics_check(m: Map) -> list:
