@@ -3581,7 +3581,7 @@ class BehaviourLearner:
         """Real updates of every (state, action) so far (the step size by visit count, the random phase)."""
         self.phase_end = 0 if self.learning.random_phase == 0 else None
         """The decision at which the random phase ended (None while it lasts; 0 without one)."""
-        self.iterations, self.asked = 0, 0     # decisions learned; decisions learn() was asked for, in all
+        self.iterations, self.asked = 0, 0     # decisions learned; the count the last learn() was to reach
         self.history = []           # the Activations while learning
         self.kept = None
         """train_behaviour(keep_best=...)'s best table on validation: {"q", "score", "iterations"}."""
