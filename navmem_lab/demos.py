@@ -54,7 +54,7 @@ from navmem_lab.model_files import (
 )
 from navmem_lab.plots import behaviour_colour, belief_image, close_figures, top_view
 from navmem_lab.progress import progress_bar
-from navmem_lab.sweeps import PROBE_SECONDS_PER_DECISION, TEST_DECISIONS, format_duration, probe_rate
+from navmem_lab.sweeps import TEST_DECISIONS, scaled_estimate
 from navmem_lab.training import PIMDataSettings, train_pim
 
 if TYPE_CHECKING:
@@ -114,11 +114,8 @@ def train_robot_time(iterations: int = 1000, keep_best: int = 0, behaviours: int
     PROBE_SECONDS_PER_DECISION."""
     pim, per, task = TRAIN_ROBOT_SECONDS
     decisions = behaviours * (iterations + keep_best * (iterations // 1000) * TEST_DECISIONS)
-    rate = probe_rate() if per_decision is None else per_decision
-    seconds = (pim + per * decisions + task) * rate / PROBE_SECONDS_PER_DECISION
-    return seconds, (f"estimated time: {format_duration(seconds)} ({behaviours} behaviours of {iterations:,} "
-                     f"decisions{f' and {keep_best} validation tests every 1,000' if keep_best else ''}, "
-                     f"{1e3 * rate:.2f} ms a decision measured now)")
+    return scaled_estimate(pim + per * decisions + task, f"{behaviours} behaviours of {iterations:,} decisions"
+                           + (f" and {keep_best} validation tests every 1,000" if keep_best else ""), per_decision)
 
 
 def train_robot(map="paper", iterations: int = 1000, seed: int = 0, per_region: int = 60, keep_best: int = 0,

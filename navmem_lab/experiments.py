@@ -49,14 +49,13 @@ from navmem_lab.plots import close_figures, plot_paper_figures
 from navmem_lab.progress import progress_bar
 from navmem_lab.stats import bootstrap_interval, confusion_matrix, wilson_interval
 from navmem_lab.sweeps import (
-    PROBE_SECONDS_PER_DECISION,
     SweepResult,
     SweepSpec,
     default_workers,
     format_duration,
     learned_after,
-    probe_rate,
     run_calls,
+    scaled_estimate,
     sweep,
     sweep_table,
 )
@@ -245,12 +244,10 @@ def reproduce_time(quick: bool = False, workers: int | None = None, per_decision
     if workers is not None:
         check_range("reproduce", "workers", workers, 1, 256, integer=True)
     alone, work = REPRODUCE_SECONDS["quick" if quick else "full"]
-    n = min(default_workers() if workers is None else workers, default_workers())       # one a core at most
-    rate = probe_rate() if per_decision is None else per_decision
-    seconds = (alone + work / n) * rate / PROBE_SECONDS_PER_DECISION
-    return seconds, (f"estimated time: {format_duration(seconds)} ({'quick' if quick else 'full'} budgets on {n} "
-                     f"worker{'s' if n > 1 else ''}, {1e3 * rate:.2f} ms a decision measured now; it took "
-                     f"{format_duration(alone + work / 2)} on the project's 2-core machine)")
+    n = default_workers() if workers is None else min(workers, default_workers())       # one a core at most
+    what = f"{'quick' if quick else 'full'} budgets on {n} worker{'s' if n > 1 else ''}"
+    return scaled_estimate(alone + work / n, what, per_decision,
+                           f"; it took {format_duration(alone + work / 2)} on the project's 2-core machine")
 
 
 def check_reproduce_output(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False) -> tuple:

@@ -53,7 +53,7 @@ from navmem import (
 from navmem_lab.diagnostics import arrival_yardstick, map_minimum
 from navmem_lab.progress import progress_bar
 from navmem_lab.stats import confusion_matrix, mean_interval, wilson_interval
-from navmem_lab.sweeps import PROBE_SECONDS_PER_DECISION, format_duration, probe_rate
+from navmem_lab.sweeps import scaled_estimate
 from navmem_lab.training import PIMDataSettings, TrainedPIM, check_trained, make_views_at, train_pim
 
 
@@ -366,10 +366,8 @@ def localisation_time(maps: int = 2, seeds: int = 3, tasks: int = 30, localise: 
     PROBE_SECONDS_PER_DECISION."""
     trajectory, fit, task, entry = LOCALISATION_SECONDS
     learn = (trajectory_tasks + 2 * (trajectory_tasks // 3)) * trajectory + fit if views == "trajectory" else entry
-    rate = probe_rate() if per_decision is None else per_decision
-    seconds = maps * seeds * (learn + (2 * tasks + localise) * task) * rate / PROBE_SECONDS_PER_DECISION
-    return seconds, (f"estimated time: {format_duration(seconds)} ({maps} map{'s' if maps > 1 else ''} x {seeds} "
-                     f"seed{'s' if seeds > 1 else ''}, {1e3 * rate:.2f} ms a decision measured now)")
+    what = f"{maps} map{'s' if maps > 1 else ''} x {seeds} seed{'s' if seeds > 1 else ''}"
+    return scaled_estimate(maps * seeds * (learn + (2 * tasks + localise) * task), what, per_decision)
 
 
 def localisation_figures(robot: tuple, maps=("paper", "paper-painted"), seeds=(0, 1, 2), tasks: int = 30,

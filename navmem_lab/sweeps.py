@@ -363,6 +363,17 @@ def probe_rate() -> float:
     return min(seconds_per_decision(SweepSpec("memory")) for _ in range(2))
 
 
+def scaled_estimate(seconds_there: float, what: str, per_decision: float | None = None, after: str = "") -> tuple:
+    """(seconds, "estimated time: about N (WHAT, R ms a decision measured now AFTER)") of work that took
+    ``seconds_there`` on the project's 2-core machine at PROBE_SECONDS_PER_DECISION, scaled by a decision's
+    time measured now (``per_decision``, default probe_rate()): reproduce_time, train_robot_time and
+    localisation_time."""
+    rate = probe_rate() if per_decision is None else per_decision
+    seconds = seconds_there * rate / PROBE_SECONDS_PER_DECISION
+    return seconds, (f"estimated time: {format_duration(seconds)} ({what}, {1e3 * rate:.2f} ms a decision "
+                     f"measured now{after})")
+
+
 def sweep_time(spec: SweepSpec, workers: int | None = None, per_decision: float | None = None) -> tuple:
     """(seconds, a line saying so) that the runs of ``spec`` will take on ``workers`` local processes
     (default: one a core), at ``per_decision`` [s] (default: measured now by seconds_per_decision)."""

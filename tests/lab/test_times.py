@@ -7,6 +7,7 @@ import pytest
 import navmem
 from navmem_lab import cli
 from navmem_lab.sweeps import (
+    PROBE_SECONDS_PER_DECISION,
     RUN_SECONDS_PER_DECISION,
     TEST_DECISIONS,
     SweepSpec,
@@ -69,10 +70,10 @@ def test_reproduces_estimate_is_its_measured_run_over_the_workers_at_the_rate_no
     from navmem_lab import experiments
     real = experiments.REPRODUCE_SECONDS                     # measured: every figure filled in
     assert set(real) == {"full", "quick"} and all(a > 0 and w > 0 for a, w in real.values()) \
-        and experiments.PROBE_SECONDS_PER_DECISION > 0
+        and PROBE_SECONDS_PER_DECISION > 0
     monkeypatch.setattr(experiments, "REPRODUCE_SECONDS", {"full": (40.0, 300.0), "quick": (3.0, 10.0)})
     monkeypatch.setattr(experiments, "default_workers", lambda: 2)
-    probe = experiments.PROBE_SECONDS_PER_DECISION
+    probe = PROBE_SECONDS_PER_DECISION
     assert experiments.reproduce_time(False, 2, probe)[0] == pytest.approx(40 + 300 / 2)
     assert experiments.reproduce_time(False, 1, probe)[0] == pytest.approx(40 + 300)
     assert experiments.reproduce_time(False, 8, probe)[0] == pytest.approx(40 + 300 / 2)    # 2 cores
@@ -92,7 +93,7 @@ def test_demo_trains_after_its_estimate_of_the_decisions_and_its_image_module(ca
     and keep_best tests, and the task's, scaled by the rate now; --help gives the 2-core machine's."""
     from navmem_lab import demos
     pim, per, task = demos.TRAIN_ROBOT_SECONDS
-    probe = demos.PROBE_SECONDS_PER_DECISION
+    probe = PROBE_SECONDS_PER_DECISION
     assert demos.train_robot_time(1000, 0, 15, probe)[0] == pytest.approx(pim + per * 15_000 + task)
     assert demos.train_robot_time(10_000, 20, 2, 2 * probe)[0] == pytest.approx(
         2 * (pim + per * 2 * (10_000 + 20 * 10 * TEST_DECISIONS) + task))
@@ -110,7 +111,7 @@ def test_localisations_estimate_is_its_phases_per_map_and_seed(capsys):
     --help gives the 2-core machine's time with the defaults."""
     from navmem_lab import localisation
     trajectory, fit, task, entry = localisation.LOCALISATION_SECONDS
-    probe = localisation.PROBE_SECONDS_PER_DECISION
+    probe = PROBE_SECONDS_PER_DECISION
     assert all(v > 0 for v in localisation.LOCALISATION_SECONDS)
     one = (600 + 2 * 200) * trajectory + fit + (2 * 30 + 100) * task
     assert localisation.localisation_time(2, 3, per_decision=probe)[0] == pytest.approx(6 * one)
