@@ -49,11 +49,9 @@ from navmem_lab.diagnostics import aliasing, dyna_steps, format_aliasing, format
 from navmem_lab.experiments import (
     QUICK_NOTE,
     REPRODUCE_SECONDS,
-    check_reproduce_output,
     evaluate_pim,
     format_pim_evaluation,
     reproduce,
-    reproduce_time,
 )
 from navmem_lab.manual import play
 from navmem_lab.model_files import (
@@ -528,10 +526,7 @@ def _cmd_behaviours(args) -> int:
 
 def _cmd_reproduce(args) -> int:
     check_range("reproduce", "seed", args.seed, 0, None, integer=True)
-    check_reproduce_output(args.output, args.quick, args.seed, args.cameras)      # the folder first
     say = Progress(args.quiet)
-    if not args.quiet:                              # the estimate's probe costs a fifth of a second
-        say(reproduce_time(args.quick, args.workers)[1])
     info = reproduce(args.output, quick=args.quick, seed=args.seed, cameras=args.cameras, progress=say,
                      workers=args.workers)
     mine, worker = info["peak_mb"]

@@ -291,12 +291,15 @@ def reproduce(out_dir, quick: bool = False, seed: int = 0, cameras: bool = False
     its own seeded random stream, so the results are the same, bit for bit, whatever the number.
     The workers are started fresh ("spawn") and import the calling script again: in a script,
     call reproduce under ``if __name__ == "__main__":``.
+    With ``progress``, it first says how long it will take (reproduce_time), once its checks pass.
     Returns the figures of the report, its seconds and its peak memory (peak_mb: this process and its
     largest worker [MB]).
     """
     workers = default_workers() if workers is None else workers
     check_range("reproduce", "workers", workers, 1, 256, integer=True)
     out, run, data, (iterations, tests, tasks, keep) = check_reproduce_output(out_dir, quick, seed, cameras)
+    if progress and not getattr(progress, "quiet", False):      # every check passed: the time the rest takes
+        progress(reproduce_time(quick, workers)[1])
     out.mkdir(parents=True, exist_ok=True)
     stamp = out / "run.json"
     atomic_write(stamp, lambda f: f.write(json.dumps(run).encode()))
